@@ -1,0 +1,65 @@
+# vs-suite: the two commands of the README.
+#   make demo   set up .venv (if needed) and run the main job: the E1 step-response experiment with MFF
+#   make test   set up .venv (if needed) and run the test suite
+# Re-running either is fast when nothing changed: each set-up step has a stamp file in .venv.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check -q
+SITE := $(VENV)/lib/python3.11/site-packages
+BUILD := build/vs_interfaces
+MSGS := $(wildcard vs_interfaces/msg/*.msg)
+PYTEST_ARGS ?=
+
+.PHONY: setup demo test bench reproduce clean distclean
+
+$(VENV)/.stamp-venv:
+	$(PYTHON) -m venv $(VENV)
+	touch $@
+
+# Third-party dependencies (runtime + test + rosidl build tools), pinned.
+$(VENV)/.stamp-deps: $(VENV)/.stamp-venv pyproject.toml requirements-build.txt
+	$(PIP) install -r requirements-build.txt
+	$(PY) scripts/print_deps.py | xargs $(PIP) install
+	touch $@
+
+# vs_interfaces messages: rosidl generation + build with CMake, installed into the venv prefix.
+# The generated package-level __init__.py is empty and is removed so that the source package
+# vs_interfaces/ (contract, conversions) owns the import name and joins the generated msg/ via extend_path.
+$(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSGS) vs_interfaces/CMakeLists.txt vs_interfaces/package.xml
+	rm -rf $(BUILD)
+	V=$$(cd $(VENV) && pwd); \
+	AMENT_PREFIX_PATH=$$V cmake -S vs_interfaces -B $(BUILD) -DCMAKE_PREFIX_PATH=$$V -DCMAKE_INSTALL_PREFIX=$$V \
+	  -DPython3_EXECUTABLE=$$V/bin/python -DBUILD_TESTING=OFF > build/vs_interfaces.log 2>&1 \
+	  && cmake --build $(BUILD) -j2 >> build/vs_interfaces.log 2>&1 \
+	  && cmake --install $(BUILD) >> build/vs_interfaces.log 2>&1 \
+	  || { tail -40 build/vs_interfaces.log; exit 1; }
+	rm -f $(SITE)/vs_interfaces/__init__.py
+	touch $@
+
+# The suite itself, editable (compat mode: the repo root on sys.path, so new modules need no reinstall).
+$(VENV)/.stamp-pkg: $(VENV)/.stamp-msgs pyproject.toml
+	$(PIP) install --no-deps --no-build-isolation -e . --config-settings editable_mode=compat
+	touch $@
+
+setup: $(VENV)/.stamp-pkg
+
+demo: setup
+	$(VENV)/bin/vs-run e1_step --mff on
+
+test: setup
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+bench: setup
+	$(PY) benchmarks/run_all.py
+
+reproduce: setup
+	$(VENV)/bin/vs-run --reproduce
+
+clean:
+	rm -rf build runs .pytest_cache
+
+distclean: clean
+	rm -rf $(VENV)

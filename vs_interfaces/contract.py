@@ -1,0 +1,171 @@
+"""The suite's contract: topic names, frame ids, joint names, QoS profiles and shared physical constants.
+
+Every node takes its names from here; no node spells a topic name of its own. Nothing in this module
+imports rclpy, so pure cores may import it too (QoS profiles are built lazily by ``qos()``).
+
+Frames (read right to left in code, as in the paper: ``c_T_m`` is the marker in the camera frame):
+
+=====================  ==================================================================================
+``world``  (Σ_W)       arm base, z up
+``e0``     (Σ_E0)      the hand's initial frame (Eq. 15), fixed in Σ_W
+``camera`` (Σ_C)       hand = camera frame (the paper's Σ_C), midpoint of the stereo baseline, optical
+                       convention: z along the optical axis, x to the right of the image, y down
+``camera_left_optical`` / ``camera_right_optical``   the two cameras, at ∓ baseline/2 along x_C
+``marker`` (Σ_M)       the 3-D marker's joining centre, see ``MARKER_BALLS``
+``mobile_base`` (Σ_R)  the two-wheeled robot that may carry the marker; ``odom`` its odometry frame
+=====================  ==================================================================================
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# --- the arm -------------------------------------------------------------------------------------------
+#: PA-10 joint names in kinematic order (roll, pitch, roll, pitch, roll, pitch, roll).
+JOINT_NAMES: tuple[str, ...] = ("S1", "S2", "S3", "E1", "E2", "W1", "W2")
+N_JOINTS = len(JOINT_NAMES)
+
+# --- frames --------------------------------------------------------------------------------------------
+FRAME_WORLD = "world"
+FRAME_E0 = "e0"
+FRAME_CAMERA = "camera"  # Σ_C: the hand; URDF link of the same name
+FRAME_CAMERA_LEFT = "camera_left_optical"
+FRAME_CAMERA_RIGHT = "camera_right_optical"
+FRAME_MARKER = "marker"
+FRAME_MOBILE_BASE = "mobile_base"
+FRAME_ODOM = "odom"
+
+# --- the 3-D marker (Sec. 4.1): three balls of 50 mm diameter, 150 mm from the joining centre ----------
+#: Ball centres in Σ_M [m]. Layout chosen by the suite (the paper does not give it): an orthogonal tripod,
+#: red on +x_M, green on +y_M, blue on -z_M (towards a camera that looks along +z_M). Three distinct colours
+#: on three non-collinear points make the pose unambiguous, and the blue arm along the line of sight turns
+#: tilts about x_M / y_M into image displacements instead of small depth differences.
+MARKER_BALL_RADIUS = 0.025
+MARKER_ARM_LENGTH = 0.150
+MARKER_BALLS: dict[str, np.ndarray] = {
+    "red": np.array([MARKER_ARM_LENGTH, 0.0, 0.0]),
+    "green": np.array([0.0, MARKER_ARM_LENGTH, 0.0]),
+    "blue": np.array([0.0, 0.0, -MARKER_ARM_LENGTH]),
+}
+#: Nominal RGB colours of the balls (0..255), used by the renderer and as the recogniser's colour model.
+MARKER_COLOURS: dict[str, tuple[int, int, int]] = {
+    "red": (220, 30, 30),
+    "green": (30, 200, 40),
+    "blue": (30, 50, 220),
+}
+
+# --- the stereo camera pair on the hand (Sec. 4.1) -----------------------------------------------------
+CAMERA_HFOV_DEG = 38.0  # Sony CCD-TRV86, f = 3.6 mm on a 1/6-inch CCD
+CAMERA_WIDTH = 320  # default image size (the paper does not give it)
+CAMERA_HEIGHT = 240
+CAMERA_FPS = 30.0
+STEREO_BASELINE = 0.15  # [m] between the two optical centres (not in the paper; a parameter of vs_sim)
+
+# --- the paper's fixed poses ---------------------------------------------------------------------------
+#: Eq. (15): the hand's initial pose ʷT_E0 (optical axis along +x_W, 918 mm ahead, 455 mm up).
+W_T_E0 = np.array(
+    [
+        [0.0, 0.0, 1.0, 0.918],
+        [-1.0, 0.0, 0.0, 0.0],
+        [0.0, -1.0, 0.0, 0.455],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+)
+#: Eq. (20): the marker on the mobile robot, ᴿT_M (300 mm ahead along x_R, 455 mm up, z_M along x_R).
+R_T_M = np.array(
+    [
+        [0.0, 0.0, 1.0, 0.300],
+        [-1.0, 0.0, 0.0, 0.0],
+        [0.0, -1.0, 0.0, 0.455],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+)
+
+
+# --- topics --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Topics:
+    """All topic names of the suite (absolute; remap them with ``--ros-args -r old:=new``)."""
+
+    clock: str = "/clock"  # rosgraph_msgs/Clock, published by vs_sim
+    joint_states: str = "/joint_states"  # sensor_msgs/JointState at a fixed rate (>= 100 Hz)
+    #: sensor_msgs/JointState stamped exactly at each camera frame (the q, q̇ that MFF needs, Eq. 3)
+    frame_joint_states: str = "/stereo/joint_states"
+    #: sensor_msgs/JointState with only ``velocity`` = q̇_d; header.stamp = the camera frame it answers
+    joint_command: str = "/arm/joint_velocity_command"
+    left_image: str = "/stereo/left/image_raw"  # sensor_msgs/Image rgb8
+    left_info: str = "/stereo/left/camera_info"  # sensor_msgs/CameraInfo
+    right_image: str = "/stereo/right/image_raw"
+    right_info: str = "/stereo/right/camera_info"
+    pose_estimate: str = "/recognition/pose_estimate"  # vs_interfaces/PoseEstimate (ᶜT_M)
+    recognition_debug: str = "/recognition/debug_image"  # sensor_msgs/Image, projected model drawn in
+    servo_goal: str = "/servo/goal"  # geometry_msgs/PoseStamped ᶜᵈT_M (optional goal source)
+    servo_status: str = "/servo/status"  # vs_interfaces/ServoStatus
+    # ground truth: for evaluation and tests only, never for recognition or control
+    gt_w_T_c: str = "/ground_truth/w_T_c"  # geometry_msgs/PoseStamped, true hand pose
+    gt_w_T_m: str = "/ground_truth/w_T_m"  # true marker pose as rendered by vs_sim
+    gt_c_T_m: str = "/ground_truth/c_T_m"  # true marker pose in the camera frame
+    # the mobile robot
+    mobile_odom: str = "/mobile_target/odom"  # nav_msgs/Odometry from wheel odometry
+    mobile_joint_states: str = "/mobile_target/wheel_joint_states"  # sensor_msgs/JointState
+    gt_w_T_r: str = "/ground_truth/w_T_r"  # geometry_msgs/PoseStamped, true robot pose
+    #: geometry_msgs/PoseStamped, the marker pose the robot carries (vs_sim places the marker with it)
+    mobile_w_T_m: str = "/mobile_target/w_T_m"
+
+
+TOPICS = Topics()
+
+#: The suite's own message types, by topic (what a recorder or analysis expects to find).
+TOPIC_TYPES: dict[str, str] = {
+    TOPICS.clock: "rosgraph_msgs/msg/Clock",
+    TOPICS.joint_states: "sensor_msgs/msg/JointState",
+    TOPICS.frame_joint_states: "sensor_msgs/msg/JointState",
+    TOPICS.joint_command: "sensor_msgs/msg/JointState",
+    TOPICS.left_image: "sensor_msgs/msg/Image",
+    TOPICS.left_info: "sensor_msgs/msg/CameraInfo",
+    TOPICS.right_image: "sensor_msgs/msg/Image",
+    TOPICS.right_info: "sensor_msgs/msg/CameraInfo",
+    TOPICS.pose_estimate: "vs_interfaces/msg/PoseEstimate",
+    TOPICS.recognition_debug: "sensor_msgs/msg/Image",
+    TOPICS.servo_goal: "geometry_msgs/msg/PoseStamped",
+    TOPICS.servo_status: "vs_interfaces/msg/ServoStatus",
+    TOPICS.gt_w_T_c: "geometry_msgs/msg/PoseStamped",
+    TOPICS.gt_w_T_m: "geometry_msgs/msg/PoseStamped",
+    TOPICS.gt_c_T_m: "geometry_msgs/msg/PoseStamped",
+    TOPICS.mobile_odom: "nav_msgs/msg/Odometry",
+    TOPICS.mobile_joint_states: "sensor_msgs/msg/JointState",
+    TOPICS.gt_w_T_r: "geometry_msgs/msg/PoseStamped",
+    TOPICS.mobile_w_T_m: "geometry_msgs/msg/PoseStamped",
+}
+IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug})
+
+
+# --- QoS -----------------------------------------------------------------------------------------------
+def qos(kind: str):
+    """QoS profile by kind: ``"sensor"`` (images, camera infos, frame-stamped joint states),
+    ``"state"`` (joint states, poses, status, ground truth), ``"command"`` (q̇_d), ``"clock"``.
+
+    Publishers are RELIABLE so that a lockstep run loses nothing (a best-effort subscriber still matches a
+    reliable publisher); subscribers that prefer the newest sample may ask for ``"sensor_latest"``
+    (best effort, depth 1).
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    table = {
+        "sensor": (ReliabilityPolicy.RELIABLE, 4),
+        "sensor_latest": (ReliabilityPolicy.BEST_EFFORT, 1),
+        "state": (ReliabilityPolicy.RELIABLE, 20),
+        "command": (ReliabilityPolicy.RELIABLE, 10),
+        "clock": (ReliabilityPolicy.RELIABLE, 10),
+    }
+    try:
+        reliability, depth = table[kind]
+    except KeyError:
+        raise ValueError(f"unknown QoS kind {kind!r}; expected one of {sorted(table)}") from None
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )

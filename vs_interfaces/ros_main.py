@@ -1,0 +1,75 @@
+"""What every vs-suite node's ``main()`` shares: init, spin, clean shutdown (ros2/demos style).
+
+``run(factory)`` prepares the environment (Fast DDS profile, log dir), makes sim time the default
+(``use_sim_time:=true`` unless the command line says otherwise), builds the node, spins it, and shuts
+down cleanly on Ctrl-C (SIGINT) or SIGTERM. A node whose parameters are invalid raises ``ValueError`` from
+its constructor: ``run`` logs it as one clear error line and exits with status 2 before anything runs.
+
+``BadInput`` keeps the count of rejected messages per kind and logs one throttled line per kind.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from collections import Counter
+from typing import Callable
+
+from .runtime import prepare_environment
+
+
+def _with_sim_time_default(argv: list[str], sim_time: bool) -> list[str]:
+    if not sim_time:
+        return argv
+    # A first --ros-args section with the default; a later -p use_sim_time:=... from the user wins.
+    return [argv[0], "--ros-args", "-p", "use_sim_time:=true"] + list(argv[1:])
+
+
+def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_time: bool = True) -> int:
+    prepare_environment()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    argv = list(sys.argv if args is None else args)
+    rclpy.init(args=_with_sim_time_default(argv, sim_time))
+    node = None
+    try:
+        try:
+            node = factory()
+        except ValueError as exc:  # invalid parameters: refuse to start
+            rclpy.logging.get_logger(argv[0].rsplit("/", 1)[-1]).error(f"refusing to start: {exc}")
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        return 0
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+class BadInput:
+    """Counts rejected inputs per kind and logs one line per kind at most every ``period`` seconds."""
+
+    def __init__(self, logger, period: float = 2.0):
+        self._logger = logger
+        self._period = period
+        self._last: dict[str, float] = {}
+        self.counts: Counter[str] = Counter()
+
+    def reject(self, kind: str, detail: str, level: str = "warn") -> None:
+        self.counts[kind] += 1
+        now = time.monotonic()
+        if now - self._last.get(kind, -1e18) >= self._period:
+            self._last[kind] = now
+            n = self.counts[kind]
+            getattr(self._logger, level)(f"[{kind}] {detail} (rejected {n} so far)")
+
+    def total(self) -> int:
+        return sum(self.counts.values())
