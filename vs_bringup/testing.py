@@ -1,0 +1,191 @@
+"""Topic-level integration testing of real node processes (a pytest plugin, registered as ``vs_harness``).
+
+Fixtures:
+
+``ros_graph``
+    A ``RosGraph``: its own ``ROS_DOMAIN_ID`` (leased, unique on this machine), localhost discovery,
+    ``ROS_LOG_DIR`` in a temp dir, the suite's Fast DDS profile; a test-side rclpy node in its own context;
+    every process it started is stopped at teardown — also when the test fails — and the Fast DDS
+    shared-memory files are cleaned.
+``ros_graph_factory``
+    Call it to get more graphs in one test (e.g. to show two graphs do not see each other).
+
+Example::
+
+    def test_states(ros_graph):
+        ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"})
+        msg = ros_graph.wait_for(TOPICS.joint_states, JointState, lambda m: len(m.position) == 7)
+
+Usable outside pytest too: ``with RosGraph() as g: ...``.
+"""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import pytest
+
+from vs_interfaces.contract import qos as contract_qos
+from vs_interfaces.runtime import dds_environment
+
+from .graph import NodeProcess, ProcessGraph
+from .msgtypes import to_dict
+
+
+def _qos(q):
+    return contract_qos(q) if isinstance(q, str) else q
+
+
+class RosGraph(ProcessGraph):
+    """A ``ProcessGraph`` plus an rclpy node in the test process that joins the same graph."""
+
+    def __init__(self, workdir: Path | str | None = None, **kw):
+        super().__init__(workdir, **kw)
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        # The test process joins the graph with the same discovery settings as its nodes.
+        for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_IMPLEMENTATION"):
+            if k in self.env:
+                os.environ[k] = self.env[k]
+        os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros"))
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id)
+        self.node = rclpy.create_node(f"vs_test_{self.domain_id}", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    # -- helpers ------------------------------------------------------------------------------------------
+    def _check_nodes(self) -> None:
+        dead = self.dead_nodes()
+        if dead:
+            n = dead[0]
+            raise AssertionError(
+                f"node {n.name!r} exited with code {n.returncode} (log {n.log_path}):\n{n.log_tail()}"
+            )
+
+    def spin_for(self, seconds: float, *, check_nodes: bool = True) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            if check_nodes:
+                self._check_nodes()
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float = 30.0, *, what: str = "condition",
+                   check_nodes: bool = True) -> None:
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                raise AssertionError(f"timed out after {timeout:.1f} s waiting for {what}{self._node_summary()}")
+            self.executor.spin_once(timeout_sec=0.05)
+            if check_nodes:
+                self._check_nodes()
+
+    def _node_summary(self) -> str:
+        if not self.nodes:
+            return ""
+        parts = [f"\n--- {n.name} ({'alive' if n.alive() else f'exit {n.returncode}'}), {n.log_path}:\n"
+                 f"{n.log_tail(15)}" for n in self.nodes.values()]
+        return "".join(parts)
+
+    def publisher(self, topic: str, msg_type, qos: Any = "command"):
+        return self.node.create_publisher(msg_type, topic, _qos(qos))
+
+    def collect(self, topic: str, msg_type, *, count: int | None = None, duration: float | None = None,
+                predicate: Callable | None = None, timeout: float = 30.0, qos: Any = "state",
+                check_nodes: bool = True) -> list:
+        """Messages on ``topic`` (matching ``predicate``) until ``count`` arrived or ``duration`` passed.
+
+        With ``count``, fewer than ``count`` messages within ``timeout`` is a test failure."""
+        got: list = []
+        seen = [0]
+
+        def cb(msg):
+            seen[0] += 1
+            if predicate is None or predicate(msg):
+                got.append(msg)
+
+        sub = self.node.create_subscription(msg_type, topic, cb, _qos(qos))
+        try:
+            if count is not None:
+                try:
+                    self.spin_until(lambda: len(got) >= count, timeout,
+                                    what=f"{count} messages on {topic} (got {len(got)} matching of {seen[0]})",
+                                    check_nodes=check_nodes)
+                except AssertionError as exc:
+                    last = f"\nlast message: {to_dict(got[-1])}" if got else ""
+                    raise AssertionError(f"{exc}{last}") from None
+            else:
+                self.spin_for(duration if duration is not None else timeout, check_nodes=check_nodes)
+        finally:
+            self.node.destroy_subscription(sub)
+        return got[:count] if count is not None else got
+
+    def wait_for(self, topic: str, msg_type, predicate: Callable | None = None, timeout: float = 30.0,
+                 qos: Any = "state", check_nodes: bool = True):
+        """The first message on ``topic`` matching ``predicate``; a clear failure after ``timeout``."""
+        last: list = []
+        seen = [0]
+        matched: list = []
+
+        def cb(msg):
+            seen[0] += 1
+            last[:] = [msg]
+            if not matched and (predicate is None or predicate(msg)):
+                matched.append(msg)
+
+        sub = self.node.create_subscription(msg_type, topic, cb, _qos(qos))
+        try:
+            try:
+                self.spin_until(lambda: bool(matched), timeout, what=f"a matching message on {topic}",
+                                check_nodes=check_nodes)
+            except AssertionError as exc:
+                detail = (f"\n{seen[0]} message(s) seen, none matched; last: {to_dict(last[0])}"
+                          if seen[0] else f"\nno message at all on {topic}")
+                raise AssertionError(f"{exc}{detail}") from None
+        finally:
+            self.node.destroy_subscription(sub)
+        return matched[0]
+
+    def topic_names(self) -> dict[str, list[str]]:
+        return dict(self.node.get_topic_names_and_types())
+
+    def close(self) -> None:
+        import rclpy
+
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+            rclpy.try_shutdown(context=self.context)
+        finally:
+            super().close()
+
+
+# -- pytest plugin --------------------------------------------------------------------------------------------
+def pytest_configure(config):
+    os.environ.update(dds_environment())
+    config.addinivalue_line("markers", "graph: topic-level test that starts real node processes")
+
+
+@pytest.fixture
+def ros_graph_factory(tmp_path):
+    graphs: list[RosGraph] = []
+
+    def make(**kw) -> RosGraph:
+        g = RosGraph(tmp_path / f"graph{len(graphs)}", **kw)
+        graphs.append(g)
+        return g
+
+    yield make
+    for g in reversed(graphs):
+        g.close()
+
+
+@pytest.fixture
+def ros_graph(ros_graph_factory) -> RosGraph:
+    return ros_graph_factory()
+
+
+__all__ = ["RosGraph", "NodeProcess", "ros_graph", "ros_graph_factory"]
