@@ -1,0 +1,189 @@
+"""MCAP writing in the ROS 2 profile (no rclpy): schemas with full embedded ``ros2msg`` definitions,
+``cdr`` messages written as received (never re-encoded), zstd chunks flushed by size and by time.
+
+The ``ros2msg`` schema text is what rosbag2 writes: the type's own ``.msg`` file, then every type it
+depends on, each after a line of 80 ``=`` and ``MSG: pkg/Type``. The ``.msg`` files come from the
+installed interface packages (``<prefix>/share/<pkg>/msg/<Type>.msg``), the suite's own included.
+"""
+from __future__ import annotations
+
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+PRIMITIVES = {
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
+    "int64", "uint64", "string", "wstring",
+}
+
+
+def _share_dirs() -> list[Path]:
+    dirs = [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    dirs.append(Path(sys.prefix) / "share")
+    return dirs
+
+
+def msg_file(type_name: str) -> Path:
+    pkg, _, name = _split(type_name)
+    for d in _share_dirs():
+        f = d / pkg / "msg" / f"{name}.msg"
+        if f.is_file():
+            return f
+    raise FileNotFoundError(f"no .msg file for {type_name} under {[str(d) for d in _share_dirs()]}")
+
+
+def _split(type_name: str) -> tuple[str, str, str]:
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        return parts[0], "msg", parts[1]
+    if len(parts) == 3:
+        return parts[0], parts[1], parts[2]
+    raise ValueError(f"bad type name {type_name!r}")
+
+
+def _dependencies(pkg: str, text: str) -> list[str]:
+    """Non-primitive field types of a .msg text (constants such as ``uint8 NAME=1`` are skipped)."""
+    deps = []
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        tokens = line.split(None, 1)
+        if len(tokens) < 2 or "=" in tokens[1]:
+            continue
+        ftype = re.sub(r"\[.*?\]$", "", tokens[0])
+        ftype = re.sub(r"<=\d+$", "", ftype)
+        if ftype in PRIMITIVES:
+            continue
+        if "/" not in ftype:
+            ftype = "std_msgs/Header" if ftype == "Header" else f"{pkg}/{ftype}"
+        deps.append(ftype)
+    return deps
+
+
+def ros2msg_definition(type_name: str) -> str:
+    """Full ``ros2msg`` schema text for ``pkg/msg/Type``: own definition, then all dependencies."""
+    pkg, _, name = _split(type_name)
+    main = msg_file(type_name).read_text()
+    seen: list[str] = []
+    stack = list(_dependencies(pkg, main))
+    parts = [main.rstrip("\n")]
+    while stack:
+        dep = stack.pop(0)
+        if dep in seen:
+            continue
+        seen.append(dep)
+        text = msg_file(dep).read_text()
+        dpkg = dep.split("/")[0]
+        parts.append("=" * 80 + f"\nMSG: {dep}\n" + text.rstrip("\n"))
+        stack.extend(d for d in _dependencies(dpkg, text) if d not in seen)
+    return "\n".join(parts) + "\n"
+
+
+class McapSink:
+    """Writes serialized CDR messages to one MCAP file (profile ``ros2``), chunk by chunk.
+
+    Memory stays bounded: a chunk is compressed and written when it reaches ``chunk_size`` bytes or when
+    ``flush_interval`` seconds have passed since the last chunk, and the file is flushed to the OS then,
+    so a hard kill loses at most the last ``flush_interval`` seconds.
+    """
+
+    def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024, flush_interval: float = 1.0,
+                 compression: str = "zstd"):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = open(self.path, "wb")
+        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
+        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=comp)
+        self._writer.start(profile="ros2", library="vs-suite vs-record")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._seq: dict[str, int] = {}
+        self._flush_interval = flush_interval
+        self._last_flush = time.monotonic()
+        self.messages = 0
+        self.bytes = 0
+        self.closed = False
+
+    def add_channel(self, topic: str, type_name: str, qos_yaml: str = "") -> int:
+        if topic in self._channels:
+            return self._channels[topic]
+        if type_name not in self._schemas:
+            self._schemas[type_name] = self._writer.register_schema(
+                name=type_name, encoding="ros2msg",
+                data=ros2msg_definition(type_name).encode())
+        meta = {"offered_qos_profiles": qos_yaml} if qos_yaml else {}
+        cid = self._writer.register_channel(topic=topic, message_encoding="cdr",
+                                            schema_id=self._schemas[type_name], metadata=meta)
+        self._channels[topic] = cid
+        self._seq[topic] = 0
+        return cid
+
+    def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
+        cid = self._channels[topic]
+        self._writer.add_message(channel_id=cid, log_time=int(log_time_ns), data=bytes(data),
+                                 publish_time=int(publish_time_ns), sequence=self._seq[topic])
+        self._seq[topic] += 1
+        self.messages += 1
+        self.bytes += len(data)
+        if time.monotonic() - self._last_flush >= self._flush_interval:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the current chunk (mcap's Python writer has no public call for it) and flush the file."""
+        self._writer._Writer__finalize_chunk()  # noqa: SLF001 - time-based chunk boundary
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._last_flush = time.monotonic()
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self._writer.finish()
+        self._stream.close()
+
+
+class TolerantReader:
+    """Read an MCAP file record by record, also one whose writer was killed (no summary, no footer).
+
+    ``messages()`` yields ``(schema, channel, message)`` in file order; afterwards ``truncated`` tells
+    whether the file ended before its footer (everything up to the last complete chunk is returned).
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.truncated = False
+        self.metadata: dict[str, dict[str, str]] = {}
+
+    def messages(self):
+        from mcap.exceptions import McapError
+        from mcap.records import Channel, Footer, Message, Metadata, Schema
+        from mcap.stream_reader import StreamReader
+
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
+        footer = False
+        with open(self.path, "rb") as f:
+            try:
+                for rec in StreamReader(f, skip_magic=False).records:
+                    if isinstance(rec, Schema):
+                        schemas[rec.id] = rec
+                    elif isinstance(rec, Channel):
+                        channels[rec.id] = rec
+                    elif isinstance(rec, Message):
+                        ch = channels.get(rec.channel_id)
+                        if ch is not None:
+                            yield schemas.get(ch.schema_id), ch, rec
+                    elif isinstance(rec, Metadata):
+                        self.metadata[rec.name] = dict(rec.metadata)
+                    elif isinstance(rec, Footer):
+                        footer = True
+            except (McapError, EOFError, ValueError):
+                pass
+        self.truncated = not footer

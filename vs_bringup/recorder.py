@@ -1,0 +1,131 @@
+"""``vs-record``: record topics of the graph to one MCAP file (ROS 2 profile), like ``ros2 bag record``.
+
+Messages are taken as serialized CDR (``raw=True``) and written unchanged with their receive time as
+MCAP ``log_time`` and the publisher's source timestamp as ``publish_time``. Schemas carry the full
+``ros2msg`` definitions (the suite's own types too), chunks are zstd-compressed and written out by size
+and every ``flush_interval`` seconds, so memory stays bounded and a hard kill keeps every flushed chunk.
+SIGINT/SIGTERM close the file properly (summary and footer).
+
+Parameters: ``output`` (path, required), ``topics`` (list; empty = every topic of the suite's contract),
+``images`` (``off`` | ``every_n`` | ``all``), ``image_every_n``, ``flush_interval`` [s], ``chunk_size``
+[bytes], ``metadata_json`` (a JSON object written as the MCAP metadata record ``run``).
+"""
+from __future__ import annotations
+
+import json
+import platform
+import time
+from importlib import metadata as importlib_metadata
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from vs_interfaces.contract import IMAGE_TOPICS, TOPIC_TYPES
+from vs_interfaces.ros_main import run
+
+from .mcap_core import McapSink
+from .msgtypes import get_message
+
+QOS_YAML = ("- history: 1\n  depth: 100\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
+            "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
+            "  avoid_ros_namespace_conventions: false\n")
+
+PACKAGES = ("vs-suite", "ros-jazzy-rclpy", "pybullet", "pin", "numpy", "opencv-python-headless", "mcap")
+
+
+def package_versions() -> dict[str, str]:
+    out = {}
+    for p in PACKAGES:
+        try:
+            out[p] = importlib_metadata.version(p)
+        except importlib_metadata.PackageNotFoundError:
+            out[p] = "not installed"
+    out["python"] = platform.python_version()
+    return out
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__("vs_record")
+        d = self.declare_parameter
+        output = d("output", "", ParameterDescriptor(description="MCAP file to write (required)")).value
+        topics = d("topics", [""], ParameterDescriptor(description="topics to record; empty = all suite topics")).value
+        self._images = d("images", "off", ParameterDescriptor(description="off | every_n | all")).value
+        self._every_n = d("image_every_n", 10, ParameterDescriptor(description="keep every Nth image")).value
+        flush = d("flush_interval", 1.0, ParameterDescriptor(description="seconds between forced chunk flushes")).value
+        chunk = d("chunk_size", 4 * 1024 * 1024, ParameterDescriptor(description="MCAP chunk size [bytes]")).value
+        meta = d("metadata_json", "{}", ParameterDescriptor(description="run metadata (JSON object)")).value
+        if not output:
+            raise ValueError("parameter 'output' (the MCAP file to write) is required")
+        if self._images not in ("off", "every_n", "all"):
+            raise ValueError(f"parameter 'images' must be off, every_n or all, got {self._images!r}")
+        if self._every_n < 1 or flush <= 0 or chunk < 1024:
+            raise ValueError("image_every_n must be >= 1, flush_interval > 0, chunk_size >= 1024")
+        try:
+            run_meta = json.loads(meta)
+            if not isinstance(run_meta, dict):
+                raise ValueError
+        except ValueError:
+            raise ValueError(f"parameter 'metadata_json' must be a JSON object, got {meta[:80]!r}") from None
+        wanted = [t for t in topics if t] or sorted(TOPIC_TYPES)
+        if self._images == "off":
+            wanted = [t for t in wanted if t not in IMAGE_TOPICS]
+        self._sink = McapSink(output, chunk_size=int(chunk), flush_interval=float(flush))
+        self._sink.add_metadata("run", {k: v if isinstance(v, str) else json.dumps(v) for k, v in run_meta.items()})
+        self._sink.add_metadata("versions", package_versions())
+        self._pending = set(wanted)
+        self._counts: dict[str, int] = {}
+        self._subs = []
+        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        for t in list(self._pending):
+            if t in TOPIC_TYPES:
+                self._subscribe(t, TOPIC_TYPES[t])
+        self._discover_timer = self.create_timer(0.5, self._discover)
+        self._stats_timer = self.create_timer(5.0, self._log_stats)
+        self._t0 = time.monotonic()
+        self.get_logger().info(f"recording {len(wanted)} topics to {output} (images: {self._images})")
+
+    def _subscribe(self, topic: str, type_name: str) -> None:
+        cls = get_message(type_name)
+        self._sink.add_channel(topic, type_name, QOS_YAML)
+        self._counts[topic] = 0
+        image = topic in IMAGE_TOPICS
+
+        def cb(data, info, topic=topic, image=image):
+            n = self._counts[topic]
+            self._counts[topic] = n + 1
+            if image and self._images == "every_n" and n % self._every_n:
+                return
+            self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
+
+        self._subs.append(self.create_subscription(cls, topic, cb, self._qos, raw=True))
+        self._pending.discard(topic)
+
+    def _discover(self) -> None:
+        if not self._pending:
+            return
+        for name, types in self.get_topic_names_and_types():
+            if name in self._pending and types:
+                self._subscribe(name, types[0])
+
+    def _log_stats(self) -> None:
+        el = time.monotonic() - self._t0
+        self.get_logger().info(
+            f"{self._sink.messages} messages, {self._sink.bytes / 1e6:.1f} MB in {el:.0f} s"
+            + (f"; not yet seen: {sorted(self._pending)}" if self._pending else ""))
+
+    def close(self) -> None:
+        self._sink.add_metadata("received_counts", {k: str(v) for k, v in self._counts.items()})
+        self._sink.close()
+        self.get_logger().info(f"closed {self._sink.path}: {self._sink.messages} messages")
+
+
+def main(args=None) -> int:
+    # Wall-clock node (like rosbag2 without --use-sim-time): its timers must run without /clock.
+    return run(RecorderNode, args, sim_time=False)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
