@@ -1,0 +1,123 @@
+"""Every parameter of ``vs-servo`` in one table: name, default, range, description (no rclpy).
+
+The node declares exactly these (with their descriptions and ranges) and validates them with
+``validate()`` before anything runs; the pure core takes the controller subset as ``ServoParams``.
+Gains: the paper gives none; the defaults were tuned with ``python -m vs_servo.tuning`` (see the README).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: Any
+    description: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    length: int | None = None  # for arrays: required length (None = any, incl. empty)
+
+
+E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
+
+SPECS: tuple[ParamSpec, ...] = (
+    # --- the control law, Eq. (10)-(11) --------------------------------------------------------------
+    ParamSpec("k_pp", 1.2, "K_Pp of Eq. (10): position P gain [1/s]", 0.0, 20.0),
+    ParamSpec("k_vp", 0.0, "K_Vp of Eq. (10): gain on the position-error rate (Eq. 7) [-]", 0.0, 5.0),
+    ParamSpec("k_po", 2.4, "K_Po of Eq. (11): gain on the quaternion error vector [rad/s]; "
+              "2*K_Pp makes the angle converge at the same rate as the position", 0.0, 40.0),
+    ParamSpec("k_vo", 0.0, "K_Vo of Eq. (11): gain on the angular-velocity error (Eq. 8-9) [-]", 0.0, 5.0),
+    ParamSpec("rate_filter_tau", 0.1,
+              "time constant of the first-order low-pass on the pose-error rate of Eq. (7) [s]; 0 = off",
+              0.0, 5.0),
+    ParamSpec("rate_max_gap", 0.2,
+              "an error rate (Eq. 7) is only taken between estimates at most this far apart [s sim time]",
+              0.0, 10.0),
+    # --- lost target ------------------------------------------------------------------------------------
+    ParamSpec("fitness_threshold", 0.5,
+              "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),
+    ParamSpec("estimate_timeout", 0.2,
+              "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]", 0.0, 10.0),
+    # --- singularities, Eq. (12) ----------------------------------------------------------------------
+    ParamSpec("singularity_slowdown", 17.0,
+              "condition number of the 6x7 Jacobian above which motion towards the singularity slows "
+              "down linearly (MoveIt Servo's lower threshold)", 1.0, 1e6),
+    ParamSpec("singularity_stop", 30.0,
+              "condition number at which motion towards the singularity stops (MoveIt Servo's hard stop)",
+              1.0, 1e6),
+    ParamSpec("damping", 0.05,
+              "largest damping factor lambda of the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1",
+              0.0, 1.0),
+    ParamSpec("damping_sigma", 0.05,
+              "smallest singular value of J below which the damping fades in", 0.0, 10.0),
+    # --- joint limits ---------------------------------------------------------------------------------
+    ParamSpec("joint_velocity_limits", [],
+              "per-joint |q_dot_d| limits [rad/s] (S1..W2); empty = the URDF's velocity limits; the whole "
+              "vector is scaled so that its direction is kept", 0.0, 100.0),
+    ParamSpec("joint_limit_margin", 0.1,
+              "zone inside each joint position limit where motion towards the limit slows down [rad]",
+              0.0, 1.0),
+    ParamSpec("null_space_gain", 1.0,
+              "gain of the joint-limit avoidance in the null space of J (the redundant 7th DoF) [rad/s]; 0 = off",
+              0.0, 10.0),
+    ParamSpec("null_space_activation", 0.8,
+              "joint-limit avoidance acts beyond this fraction of each joint's half range", 0.0, 1.0),
+    ParamSpec("max_linear_speed", 0.3, "hand speed limit [m/s] (whole twist scaled, direction kept)", 0.0, 5.0),
+    ParamSpec("max_angular_speed", 0.8, "hand angular speed limit [rad/s] (whole twist scaled)", 0.0, 10.0),
+    # --- the goal ᶜᵈT_M(t) ------------------------------------------------------------------------------
+    ParamSpec("goal_mode", "constant",
+              "servo goal: 'constant' (goal_c_psi_m), 'sinusoid' (Eq. 19) or 'topic' (/servo/goal)",
+              choices=("constant", "sinusoid", "topic")),
+    ParamSpec("goal_c_psi_m", list(E1_GOAL_C_PSI_M),
+              "constant goal c_psi_m = [x, y, z, eps1, eps2, eps3] of the marker in the desired camera "
+              "frame [m, quaternion vector part]", -10.0, 10.0, length=6),
+    ParamSpec("goal_start_time", 0.0, "sim time at which the time-varying goal's t = 0 [s]", 0.0, 1e9),
+    ParamSpec("sinusoid_amplitude", 0.1, "Eq. (19): amplitude of cd_x_M [m]", 0.0, 1.0),
+    ParamSpec("sinusoid_period", 40.0, "Eq. (19): period T [s] (the paper uses 60, 40, 20)", 0.1, 1e4),
+    ParamSpec("sinusoid_y", 0.070, "Eq. (19): cd_y_M [m]", -2.0, 2.0),
+    ParamSpec("sinusoid_z", 1.300, "Eq. (19): cd_z_M [m]", 0.05, 5.0),
+    # --- inputs -------------------------------------------------------------------------------------------
+    ParamSpec("joint_state_tolerance", 0.02,
+              "without a frame joint state stamped exactly like the estimate, use the nearest /joint_states "
+              "within this time [s]", 0.0, 1.0),
+)
+
+SPEC_BY_NAME = {s.name: s for s in SPECS}
+DEFAULTS = {s.name: s.default for s in SPECS}
+
+
+def validate(values: dict[str, Any]) -> dict[str, Any]:
+    """Check every value against its spec; raise ``ValueError`` naming the parameter. Returns a clean copy
+    (floats as float, arrays as lists of float)."""
+    out: dict[str, Any] = {}
+    for name, v in values.items():
+        s = SPEC_BY_NAME.get(name)
+        if s is None:
+            raise ValueError(f"unknown parameter {name!r}")
+        if s.choices is not None:
+            if v not in s.choices:
+                raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
+            out[name] = v
+            continue
+        if isinstance(s.default, list):
+            a = np.asarray(list(v), dtype=float)
+            if s.length is not None and a.size != s.length:
+                raise ValueError(f"parameter {name} needs {s.length} values, got {a.size}: {a.tolist()}")
+            vals = a
+        else:
+            vals = np.asarray([float(v)])
+        if not np.all(np.isfinite(vals)):
+            raise ValueError(f"parameter {name} must be finite, got {v!r}")
+        if s.min is not None and np.any(vals < s.min) or s.max is not None and np.any(vals > s.max):
+            raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
+        out[name] = a.tolist() if isinstance(s.default, list) else float(v)
+    if out.get("singularity_stop", 30.0) <= out.get("singularity_slowdown", 17.0):
+        raise ValueError(
+            f"parameter singularity_stop ({out.get('singularity_stop')}) must be greater than "
+            f"singularity_slowdown ({out.get('singularity_slowdown')})")
+    return out
