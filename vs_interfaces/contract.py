@@ -102,6 +102,8 @@ class Topics:
     recognition_debug: str = "/recognition/debug_image"  # sensor_msgs/Image, projected model drawn in
     servo_goal: str = "/servo/goal"  # geometry_msgs/PoseStamped ᶜᵈT_M (optional goal source)
     servo_status: str = "/servo/status"  # vs_interfaces/ServoStatus
+    #: geometry_msgs/PoseStamped: the goal ᶜᵈT_M(t) the servo used for the frame it answers (for analysis)
+    servo_active_goal: str = "/servo/active_goal"
     # ground truth: for evaluation and tests only, never for recognition or control
     gt_w_T_c: str = "/ground_truth/w_T_c"  # geometry_msgs/PoseStamped, true hand pose
     gt_w_T_m: str = "/ground_truth/w_T_m"  # true marker pose as rendered by vs_sim
@@ -130,6 +132,7 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.recognition_debug: "sensor_msgs/msg/Image",
     TOPICS.servo_goal: "geometry_msgs/msg/PoseStamped",
     TOPICS.servo_status: "vs_interfaces/msg/ServoStatus",
+    TOPICS.servo_active_goal: "geometry_msgs/msg/PoseStamped",
     TOPICS.gt_w_T_c: "geometry_msgs/msg/PoseStamped",
     TOPICS.gt_w_T_m: "geometry_msgs/msg/PoseStamped",
     TOPICS.gt_c_T_m: "geometry_msgs/msg/PoseStamped",
