@@ -1,0 +1,123 @@
+"""vs_analysis on synthetic MCAP files written by the test with known errors."""
+import copy
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from geometry_msgs.msg import PoseStamped
+from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
+
+from vs_analysis import MissingTopicError, compute_figures, load_history, rms, settling_time
+from vs_bringup.mcap_core import McapSink
+from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
+from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
+from vs_interfaces.msg import PoseEstimate
+from vs_interfaces.se3 import as_se3, psi_to_se3, se3_to_psi
+
+FRAME_NS = 33_333_333
+N = 300  # 10 s at 30 fps
+
+
+def _known_error(k: int) -> np.ndarray:
+    """Δψ at frame k: 20 mm / 0.02 until 2 s, then a constant small error (settled)."""
+    t = k * FRAME_NS * 1e-9
+    if t < 2.0:
+        return np.array([0.020, -0.020, 0.010, 0.02, 0.0, -0.01])
+    return np.array([0.003, -0.001, 0.002, 0.001, -0.002, 0.0005])
+
+
+def write_synthetic(path, n=N, close=True, skip_topic=None):
+    sink = McapSink(path, flush_interval=0.0)
+    topics = [TOPICS.gt_w_T_c, TOPICS.gt_w_T_m, TOPICS.servo_active_goal, TOPICS.pose_estimate, TOPICS.clock,
+              TOPICS.gt_c_T_m]
+    for t in topics:
+        if t != skip_topic:
+            sink.add_channel(t, TOPIC_TYPES[t])
+    w_T_m = pin.SE3(pin.utils.rotate("z", 0.1), np.array([1.8, 0.05, 0.45])) * as_se3(
+        np.array([[0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]]))
+    cd_T_m = psi_to_se3([0.0, 0.010, 0.900, 0.0, 0.0, 0.0])
+    e0_T_w = as_se3(W_T_E0).inverse()
+    for k in range(n):
+        ns = k * FRAME_NS
+        stamp = ns_to_stamp(ns)
+        psi_d = se3_to_psi(e0_T_w * w_T_m * cd_T_m.inverse())
+        psi_a = psi_d - _known_error(k)
+        w_T_c = as_se3(W_T_E0) * psi_to_se3(psi_a)
+        msgs = {
+            TOPICS.gt_w_T_c: se3_to_pose_stamped(w_T_c, stamp, "world"),
+            TOPICS.gt_w_T_m: se3_to_pose_stamped(w_T_m, stamp, "world"),
+            TOPICS.servo_active_goal: se3_to_pose_stamped(cd_T_m, stamp, "camera"),
+            TOPICS.gt_c_T_m: se3_to_pose_stamped(w_T_c.inverse() * w_T_m, stamp, "camera"),
+        }
+        est = PoseEstimate()
+        est.header.stamp = stamp
+        est.pose = copy.deepcopy(msgs[TOPICS.gt_c_T_m].pose)
+        est.pose.position.x += 0.004  # a known 4 mm recognition error along x
+        est.fitness = 0.8 if k % 2 else 1.0
+        est.valid = True
+        msgs[TOPICS.pose_estimate] = est
+        clock = Clock()
+        clock.clock = stamp
+        msgs[TOPICS.clock] = clock
+        for topic, m in msgs.items():
+            if topic != skip_topic:
+                sink.write(topic, serialize_message(m), ns + 1000, ns)
+    if close:
+        sink.close()
+    else:
+        sink.flush()
+    return path
+
+
+def test_rms_and_settling_primitives():
+    np.testing.assert_allclose(rms(np.array([[3.0, -4.0], [-3.0, 4.0]])), [3.0, 4.0])
+    t = np.arange(10.0)
+    e = np.array([9, 9, 1, 9, 1, 1, 1, 1, 1, 1.0])
+    assert settling_time(t, e, [2.0]) == 4.0
+    assert settling_time(t, np.ones(10), [2.0]) == 0.0
+    assert settling_time(t, e[::-1], [2.0]) is None
+
+
+def test_figures_of_synthetic_run_are_exact(tmp_path):
+    h = load_history(write_synthetic(tmp_path / "run.mcap"))
+    assert not h.truncated
+    fig = compute_figures(h)
+    assert fig["fitness_mean"] == pytest.approx(0.9, abs=1e-12)  # Eq. (14)
+    errs = np.array([_known_error(k) for k in range(N)])
+    expected = rms(errs)
+    got = fig["hand_error"]["rms_whole"]
+    for i, c in enumerate(("x", "y", "z")):
+        assert got[c] == pytest.approx(1000 * expected[i], abs=1e-3)
+    for i, c in enumerate(("eps1", "eps2", "eps3")):
+        assert got[c] == pytest.approx(expected[3 + i], abs=1e-5)
+    assert fig["hand_error"]["final"]["x"] == pytest.approx(3.0, abs=1e-3)
+    first_settled = next(k for k in range(N) if k * FRAME_NS * 1e-9 >= 2.0)
+    assert fig["settling"]["position_s"] == pytest.approx(first_settled * FRAME_NS * 1e-9, abs=1e-9)
+    assert fig["settling"]["orientation_s"] == pytest.approx(first_settled * FRAME_NS * 1e-9, abs=1e-9)
+    assert fig["recognition"]["position_error_mm"]["median"] == pytest.approx(4.0, abs=1e-6)
+    assert fig["recognition"]["orientation_error_deg"]["max"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_missing_topic_is_named(tmp_path):
+    h = load_history(write_synthetic(tmp_path / "run.mcap", n=20, skip_topic=TOPICS.servo_active_goal))
+    with pytest.raises(MissingTopicError, match="/servo/active_goal"):
+        compute_figures(h)
+
+
+def test_truncated_file_is_analysed_with_a_warning(tmp_path):
+    h = load_history(write_synthetic(tmp_path / "cut.mcap", n=90, close=False))
+    assert h.truncated
+    fig = compute_figures(h)
+    assert fig["generations"] == 90
+    assert any("without a footer" in w for w in fig["warnings"])
+
+
+def test_report_files_written(tmp_path):
+    from vs_analysis.report import analyze_to
+
+    fig = analyze_to(write_synthetic(tmp_path / "run.mcap", n=60), tmp_path / "out")
+    for p in fig["plots"]:
+        assert (tmp_path / "out" / p.split("/")[-1]).stat().st_size > 1000
+    assert (tmp_path / "out" / "run_figures.json").exists()
+    assert "Eq. 14" in (tmp_path / "out" / "run_summary.md").read_text()

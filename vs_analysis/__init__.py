@@ -1,0 +1,10 @@
+"""vs_analysis: MCAP runs of the suite -> one history table -> the paper's figures (Eq. 14-18).
+
+    from vs_analysis import load_history, compute_figures
+    h = load_history("runs/e1/run.mcap")
+    figures = compute_figures(h)          # the same dict that vs-analyze writes as JSON
+"""
+from .history import History, MissingTopicError, load_history
+from .metrics import compute_figures, rms, settling_time
+
+__all__ = ["History", "MissingTopicError", "load_history", "compute_figures", "rms", "settling_time"]

@@ -1,0 +1,130 @@
+"""Read a recorded run (MCAP, ROS 2 profile) into one history table, Corke-style: time x signals.
+
+Decoding uses ``mcap_ros2`` (the MCAP project's ROS 2 decoder) on top of a record-by-record reader that
+also reads files whose recorder was killed (no summary or footer): such a file is analysed up to where
+it ends, and ``History.truncated`` says so.
+
+Every signal is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
+vs_recognition and vs_servo all copy into their headers.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from vs_bringup.mcap_core import TolerantReader
+from vs_interfaces.contract import IMAGE_TOPICS, TOPICS
+from vs_interfaces.se3 import quat_xyzw_to_se3
+
+
+class MissingTopicError(ValueError):
+    def __init__(self, topic: str, path: Path):
+        super().__init__(f"{path}: topic {topic} is not in the recording (needed for this figure)")
+        self.topic = topic
+
+
+def _stamp(h) -> int:
+    return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec)
+
+
+def _se3(p) -> pin.SE3:
+    return quat_xyzw_to_se3((p.position.x, p.position.y, p.position.z),
+                            (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w), tol=1e-2)
+
+
+@dataclass
+class Stream:
+    """One topic: frame stamps [ns], receive (log) and source (publish) wall times [ns], decoded messages."""
+
+    stamps: np.ndarray
+    log_ns: np.ndarray
+    pub_ns: np.ndarray
+    msgs: list
+
+    def __len__(self) -> int:
+        return len(self.msgs)
+
+    def by_stamp(self) -> dict[int, int]:
+        return {int(s): i for i, s in enumerate(self.stamps)}
+
+
+@dataclass
+class History:
+    path: Path
+    streams: dict[str, Stream]
+    metadata: dict[str, dict[str, str]]
+    truncated: bool
+    warnings: list[str] = field(default_factory=list)
+
+    def has(self, topic: str) -> bool:
+        return topic in self.streams and len(self.streams[topic]) > 0
+
+    def stream(self, topic: str) -> Stream:
+        if not self.has(topic):
+            raise MissingTopicError(topic, self.path)
+        return self.streams[topic]
+
+    @property
+    def run_info(self) -> dict:
+        run = dict(self.metadata.get("run", {}))
+        for k in ("parameters", "goal"):
+            if k in run:
+                try:
+                    run[k] = json.loads(run[k])
+                except ValueError:
+                    pass
+        return run
+
+    # -- pose tables ------------------------------------------------------------------------------------
+    def poses(self, topic: str) -> tuple[np.ndarray, list[pin.SE3]]:
+        """(frame stamps [ns], SE3 list) of a PoseStamped topic."""
+        st = self.stream(topic)
+        return st.stamps, [_se3(m.pose) for m in st.msgs]
+
+    def estimates(self) -> tuple[np.ndarray, list[pin.SE3], np.ndarray, np.ndarray]:
+        """PoseEstimate: (stamps, c_T_m estimates, fitness, valid)."""
+        st = self.stream(TOPICS.pose_estimate)
+        return (st.stamps, [_se3(m.pose) for m in st.msgs],
+                np.array([m.fitness for m in st.msgs]), np.array([bool(m.valid) for m in st.msgs]))
+
+
+def load_history(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> History:
+    """Decode a run's MCAP into a ``History`` (images are skipped unless ``images``)."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such MCAP file: {path}")
+    reader = TolerantReader(path)
+    factory = DecoderFactory()
+    decoders: dict[int, object] = {}
+    raw: dict[str, list] = {}
+    for schema, channel, message in reader.messages():
+        topic = channel.topic
+        if (topics is not None and topic not in topics) or (not images and topic in IMAGE_TOPICS):
+            continue
+        dec = decoders.get(channel.id)
+        if dec is None:
+            dec = decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+        msg = dec(message.data)
+        raw.setdefault(topic, []).append((message.log_time, message.publish_time, msg))
+    streams = {}
+    for topic, rows in raw.items():
+        msgs = [r[2] for r in rows]
+        if hasattr(msgs[0], "header"):
+            stamps = np.array([_stamp(m.header) for m in msgs], dtype=np.int64)
+        elif hasattr(msgs[0], "clock"):
+            stamps = np.array([int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for m in msgs], dtype=np.int64)
+        else:
+            stamps = np.array([r[0] for r in rows], dtype=np.int64)
+        streams[topic] = Stream(stamps, np.array([r[0] for r in rows], dtype=np.int64),
+                                np.array([r[1] for r in rows], dtype=np.int64), msgs)
+    h = History(path, streams, reader.metadata, reader.truncated)
+    if reader.truncated:
+        h.warnings.append(f"{path}: the recording ends without a footer (recorder killed?); "
+                          f"analysed up to its last complete chunk")
+    return h

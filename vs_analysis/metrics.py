@@ -1,0 +1,194 @@
+"""The paper's evaluation figures, computed from a ``History`` (Sec. 4.2, Eq. 14-18).
+
+Definitions (also in the README):
+
+* F̄ (Eq. 14): the mean over all generations of the best fitness of each generation.
+* Hand pose error ᴱ⁰Δψ (Eq. 16) = ᴱ⁰ψ_Ed − ᴱ⁰ψ_E: the desired hand pose ʷT_Cd = ʷT_M · ᶜᵈT_M⁻¹ (Eq. 4), from
+  the *true* marker pose and the goal the servo used for that frame, minus the *true* hand pose, both
+  expressed in Σ_E0 (Eq. 15) as ψ = [x, y, z, ε1, ε2, ε3]. Positions in mm in the output.
+* RMS per component (Eq. 17-18) over the whole run and over the steady-state window, which is the second
+  half of the run (for E2 that is at least one whole period of the goal for T <= duration/2).
+* Settling time: the earliest time after which every position component stays within ±5 mm and every ε
+  component within ±0.005 until the end of the run; reported for position, orientation and both.
+* Recognition error: the estimate ᶜT̂_M against the true ᶜT_M of the same frame (mm, degrees).
+* Timing: image→pose and image→command latency from the publishers' source timestamps (the camera info
+  published with each image, the PoseEstimate and the command answering that frame).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.contract import TOPICS, W_T_E0
+from vs_interfaces.se3 import as_se3, se3_to_psi
+
+from .history import History, MissingTopicError
+
+COMPONENTS = ("x", "y", "z", "eps1", "eps2", "eps3")
+POSITION_BAND_M = 0.005
+ORIENTATION_BAND = 0.005
+
+
+def rms(a: np.ndarray) -> np.ndarray:
+    """Root mean square per column (Eq. 17-18)."""
+    a = np.asarray(a, dtype=float)
+    return np.sqrt(np.mean(a * a, axis=0))
+
+
+def settling_time(t: np.ndarray, err: np.ndarray, band) -> float | None:
+    """Earliest time after which |err| <= band (per column) holds until the end; None if never."""
+    t = np.asarray(t, float)
+    e = np.abs(np.asarray(err, float).reshape(len(t), -1))
+    inside = np.all(e <= np.asarray(band, float), axis=1)
+    if len(t) == 0 or not inside[-1]:
+        return None
+    outside = np.nonzero(~inside)[0]
+    if len(outside) == 0:
+        return float(t[0])
+    return float(t[outside[-1] + 1])
+
+
+def _join(*stamp_arrays: np.ndarray) -> np.ndarray:
+    common = stamp_arrays[0]
+    for s in stamp_arrays[1:]:
+        common = np.intersect1d(common, s)
+    return common
+
+
+def hand_pose_error(h: History) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t [s], ᴱ⁰Δψ (n, 6), ᴱ⁰ψ_Ed (n, 6), ᴱ⁰ψ_E (n, 6)) on the frames where all inputs exist. Eq. (16)."""
+    s_c, w_T_c = h.poses(TOPICS.gt_w_T_c)
+    s_m, w_T_m = h.poses(TOPICS.gt_w_T_m)
+    s_g, cd_T_m = h.poses(TOPICS.servo_active_goal)
+    common = _join(s_c, s_m, s_g)
+    ic = {int(s): i for i, s in enumerate(s_c)}
+    im = {int(s): i for i, s in enumerate(s_m)}
+    ig = {int(s): i for i, s in enumerate(s_g)}
+    e0_T_w = as_se3(W_T_E0).inverse()
+    psi_d, psi_a = [], []
+    for s in common:
+        w_T_cd = w_T_m[im[int(s)]] * cd_T_m[ig[int(s)]].inverse()  # Eq. (4)
+        psi_d.append(se3_to_psi(e0_T_w * w_T_cd))
+        psi_a.append(se3_to_psi(e0_T_w * w_T_c[ic[int(s)]]))
+    psi_d, psi_a = np.array(psi_d).reshape(-1, 6), np.array(psi_a).reshape(-1, 6)
+    return common * 1e-9, psi_d - psi_a, psi_d, psi_a
+
+
+def recognition_error(h: History) -> dict:
+    s_e, est, fit, valid = h.estimates()
+    s_g, gt = h.poses(TOPICS.gt_c_T_m)
+    ig = {int(s): i for i, s in enumerate(s_g)}
+    pos, ang, per_axis = [], [], []
+    for i, s in enumerate(s_e):
+        j = ig.get(int(s))
+        if j is None or not valid[i]:
+            continue
+        d = est[i].translation - gt[j].translation
+        per_axis.append(d)
+        pos.append(np.linalg.norm(d))
+        ang.append(np.degrees(np.linalg.norm(pin.log3(est[i].rotation.T @ gt[j].rotation))))
+    out = {"frames_compared": len(pos), "invalid_fraction": float(np.mean(~valid)) if len(valid) else None}
+    if pos:
+        pos_mm, per_mm = 1000 * np.array(pos), 1000 * np.abs(np.array(per_axis))
+        out["position_error_mm"] = _stats(pos_mm)
+        out["position_error_mm_per_axis_median"] = dict(zip("xyz", np.median(per_mm, axis=0).round(3).tolist()))
+        out["orientation_error_deg"] = _stats(np.array(ang))
+    return out
+
+
+def _stats(a: np.ndarray) -> dict:
+    a = np.asarray(a, float)
+    return {"median": round(float(np.median(a)), 4), "p95": round(float(np.percentile(a, 95)), 4),
+            "max": round(float(np.max(a)), 4), "mean": round(float(np.mean(a)), 4)}
+
+
+def timing(h: History) -> dict:
+    out: dict = {}
+    if not h.has(TOPICS.left_info):
+        return {"note": f"{TOPICS.left_info} not recorded: no latency figures"}
+    info = h.stream(TOPICS.left_info)
+    frame_pub = {int(s): int(p) for s, p in zip(info.stamps, info.pub_ns)}
+    out["frames"] = len(frame_pub)
+    for key, topic in (("image_to_pose_ms", TOPICS.pose_estimate), ("image_to_command_ms", TOPICS.joint_command)):
+        if not h.has(topic):
+            continue
+        st = h.stream(topic)
+        lat = [(int(p) - frame_pub[int(s)]) * 1e-6 for s, p in zip(st.stamps, st.pub_ns) if int(s) in frame_pub]
+        if lat:
+            out[key] = _stats(np.array(lat))
+        answered = {int(s) for s in st.stamps}
+        out[key.replace("_ms", "_missing_frames")] = int(sum(1 for s in frame_pub if s not in answered))
+    if h.has(TOPICS.clock):
+        c = h.stream(TOPICS.clock)
+        sim = (c.stamps[-1] - c.stamps[0]) * 1e-9
+        wall = (c.log_ns[-1] - c.log_ns[0]) * 1e-9
+        out["real_time_factor"] = round(float(sim / wall), 4) if wall > 0 else None
+        out["sim_duration_s"] = round(float(sim), 3)
+        out["wall_duration_s"] = round(float(wall), 3)
+    return out
+
+
+def tracking_lag(t: np.ndarray, desired: np.ndarray, actual: np.ndarray, max_lag_s: float = 3.0) -> dict:
+    """Lag [s] of the actual hand pose behind the desired one, per component, by cross-correlation."""
+    out = {}
+    if len(t) < 10:
+        return out
+    dt = float(np.median(np.diff(t)))
+    n = int(max_lag_s / dt)
+    for k, name in enumerate(COMPONENTS):
+        d = desired[:, k] - desired[:, k].mean()
+        a = actual[:, k] - actual[:, k].mean()
+        if np.std(d) < 1e-9:
+            continue
+        lags = range(0, min(n, len(t) // 2))
+        corr = [float(np.dot(d[: len(d) - L], a[L:])) for L in lags]
+        out[name] = round(float(np.argmax(corr) * dt), 4)
+    return out
+
+
+def _components(v: np.ndarray) -> dict:
+    v = np.asarray(v, float)
+    return {c: (round(float(v[i]) * 1000, 3) if i < 3 else round(float(v[i]), 5)) for i, c in enumerate(COMPONENTS)}
+
+
+def compute_figures(h: History) -> dict:
+    """All figures of one run as plain data (what ``vs-analyze`` writes to JSON)."""
+    fig: dict = {"file": str(h.path), "truncated": h.truncated, "warnings": list(h.warnings)}
+    run = h.run_info
+    fig["run"] = {k: run.get(k) for k in ("scenario", "mff", "seed", "clock_mode", "duration", "git_commit")}
+    # Eq. (14)
+    s_e, _est, fit, valid = h.estimates()
+    fig["fitness_mean"] = round(float(np.mean(fit)), 5)
+    fig["generations"] = int(len(fit))
+    t, dpsi, psi_d, psi_a = hand_pose_error(h)
+    if len(t) == 0:
+        raise MissingTopicError(f"{TOPICS.gt_w_T_c} / {TOPICS.gt_w_T_m} / {TOPICS.servo_active_goal} on common frames",
+                                h.path)
+    t_rel = t - t[0]
+    half = t_rel >= t_rel[-1] / 2.0
+    fig["hand_error"] = {
+        "units": "x, y, z in mm; eps1..3 dimensionless (quaternion vector part)",
+        "rms_whole": _components(rms(dpsi)),  # Eq. (17)-(18)
+        "rms_steady": _components(rms(dpsi[half])),
+        "steady_window_s": [round(float(t_rel[half][0]), 3), round(float(t_rel[-1]), 3)],
+        "final": _components(dpsi[-1]),
+        "max_abs": _components(np.max(np.abs(dpsi), axis=0)),
+    }
+    band_p, band_o = [POSITION_BAND_M] * 3, [ORIENTATION_BAND] * 3
+    st_p = settling_time(t_rel, dpsi[:, :3], band_p)
+    st_o = settling_time(t_rel, dpsi[:, 3:], band_o)
+    st_a = settling_time(t_rel, dpsi, band_p + band_o)
+    fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND},
+                       "position_s": st_p, "orientation_s": st_o, "all_s": st_a}
+    fig["tracking_lag_s"] = tracking_lag(t_rel, psi_d, psi_a)
+    try:
+        fig["recognition"] = recognition_error(h)
+    except MissingTopicError as exc:
+        fig["recognition"] = {"note": str(exc)}
+    if h.has(TOPICS.servo_status):
+        states = np.array([m.state for m in h.stream(TOPICS.servo_status).msgs])
+        fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
+                               ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
+                                (4, "WAITING"))}
+    fig["timing"] = timing(h)
+    return fig

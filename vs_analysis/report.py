@@ -1,0 +1,158 @@
+"""Write a run's figures as JSON, a Markdown summary and PNG plots in the style of the paper's figures."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from vs_interfaces.contract import TOPICS
+
+from .history import History, load_history
+from .metrics import COMPONENTS, compute_figures, hand_pose_error
+
+UNITS = ("mm", "mm", "mm", "", "", "")
+
+
+def plot_hand_error(h: History, path: Path, title: str = "") -> Path:
+    """Six error components of ᴱ⁰Δψ against time (the paper's Fig. 8-style plot)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, dpsi, _d, _a = hand_pose_error(h)
+    t = t - t[0]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for k in range(3):
+        axes[0].plot(t, 1000 * dpsi[:, k], label=f"Δ{COMPONENTS[k]}")
+    for k in range(3, 6):
+        axes[1].plot(t, dpsi[:, k], label=f"Δ{COMPONENTS[k].replace('eps', 'ε')}")
+    axes[0].set_ylabel("position error [mm]")
+    axes[1].set_ylabel("orientation error ε [-]")
+    axes[1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncol=3, fontsize=8)
+    axes[0].set_title(title or f"hand pose error ᴱ⁰Δψ — {h.path.name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_desired_actual(h: History, path: Path, title: str = "") -> Path:
+    """Desired vs actual hand pose in Σ_E0 (the paper's moving-target plots)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, _e, d, a = hand_pose_error(h)
+    t = t - t[0]
+    fig, axes = plt.subplots(3, 2, figsize=(10, 7), sharex=True)
+    for k in range(6):
+        ax = axes[k % 3, k // 3]
+        scale = 1000 if k < 3 else 1
+        ax.plot(t, scale * d[:, k], "--", label="desired")
+        ax.plot(t, scale * a[:, k], label="actual")
+        ax.set_ylabel(f"{COMPONENTS[k].replace('eps', 'ε')} {('[' + UNITS[k] + ']') if UNITS[k] else ''}")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[2, 0].set_xlabel("time [s]")
+    axes[2, 1].set_xlabel("time [s]")
+    fig.suptitle(title or f"desired vs actual hand pose in Σ_E0 — {h.path.name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_fitness(h: History, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    st = h.stream(TOPICS.pose_estimate)
+    t = (st.stamps - st.stamps[0]) * 1e-9
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(t, [m.fitness for m in st.msgs])
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("best fitness F")
+    ax.set_ylim(0, 1)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def markdown(fig: dict) -> str:
+    he = fig["hand_error"]
+    lines = [f"# Run analysis: {fig['run'].get('scenario')} (MFF {fig['run'].get('mff')})", "",
+             f"- file: `{fig['file']}`{' (truncated)' if fig['truncated'] else ''}",
+             f"- generations: {fig['generations']}, F̄ (Eq. 14) = {fig['fitness_mean']:.4f}", ""]
+    hdr = "| window | " + " | ".join(["x [mm]", "y [mm]", "z [mm]", "ε1", "ε2", "ε3"]) + " |"
+    lines += ["## Hand pose error ᴱ⁰Δψ, RMS (Eq. 16-18)", "", hdr, "|---" * 7 + "|"]
+    for key, label in (("rms_whole", "whole run"), ("rms_steady", f"steady {he['steady_window_s']} s"),
+                       ("final", "final value"), ("max_abs", "max |.|")):
+        lines.append(f"| {label} | " + " | ".join(f"{he[key][c]:g}" for c in COMPONENTS) + " |")
+    s = fig["settling"]
+    lines += ["", f"## Settling (band ±{s['band']['position_mm']:g} mm, ±{s['band']['eps']:g} in ε)", "",
+              f"- position: {s['position_s']} s, orientation: {s['orientation_s']} s, all: {s['all_s']} s"]
+    if fig.get("tracking_lag_s"):
+        lines.append(f"- tracking lag (cross-correlation, desired → actual): {fig['tracking_lag_s']}")
+    rec = fig.get("recognition", {})
+    if "position_error_mm" in rec:
+        lines += ["", "## Recognition error (estimate vs ground truth)", "",
+                  f"- position [mm]: {rec['position_error_mm']}, per-axis median {rec['position_error_mm_per_axis_median']}",
+                  f"- orientation [deg]: {rec['orientation_error_deg']}",
+                  f"- invalid estimates: {100 * rec['invalid_fraction']:.1f} %"]
+    if "servo_states" in fig:
+        lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
+    lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
+    if fig["warnings"]:
+        lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
+    return "\n".join(lines) + "\n"
+
+
+def analyze_to(mcap: str | Path, out_dir: str | Path, *, plots: bool = True) -> dict:
+    """Analyse one MCAP; write ``figures.json``, ``summary.md`` and PNG plots into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    h = load_history(mcap)
+    fig = compute_figures(h)
+    stem = Path(mcap).stem
+    if plots:
+        fig["plots"] = [str(plot_hand_error(h, out / f"{stem}_hand_error.png")),
+                        str(plot_desired_actual(h, out / f"{stem}_desired_vs_actual.png")),
+                        str(plot_fitness(h, out / f"{stem}_fitness.png"))]
+    (out / f"{stem}_figures.json").write_text(json.dumps(fig, indent=2, default=float))
+    (out / f"{stem}_summary.md").write_text(markdown(fig))
+    return fig
+
+
+def short_summary(fig: dict) -> str:
+    he, s = fig["hand_error"], fig["settling"]
+    f = he["final"]
+    lines = [
+        f"F̄ = {fig['fitness_mean']:.4f} over {fig['generations']} generations",
+        f"final hand error: x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm, "
+        f"ε {f['eps1']:.4f} {f['eps2']:.4f} {f['eps3']:.4f}",
+        "RMS (whole run): " + ", ".join(f"{c} {he['rms_whole'][c]:g}" for c in COMPONENTS),
+        f"settling: position {s['position_s']} s, orientation {s['orientation_s']} s",
+    ]
+    rec = fig.get("recognition", {})
+    if "position_error_mm" in rec:
+        lines.append(f"recognition error: median {rec['position_error_mm']['median']:.1f} mm, "
+                     f"{rec['orientation_error_deg']['median']:.2f} deg; invalid {100 * rec['invalid_fraction']:.1f} %")
+    if fig.get("warnings"):
+        lines += [f"warning: {w}" for w in fig["warnings"]]
+    return "\n".join(lines)
+
+
+def summarize_run(mcap: str | Path, out_dir: str | Path) -> str:
+    """What vs-run prints after a run: analyse, write the files, return a short text summary."""
+    fig = analyze_to(mcap, Path(out_dir) / "analysis")
+    return short_summary(fig) + f"\nanalysis written to {Path(out_dir) / 'analysis'}"
