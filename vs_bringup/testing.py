@@ -52,7 +52,9 @@ class RosGraph(ProcessGraph):
                 os.environ[k] = self.env[k]
         os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros"))
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id)
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(f"vs_test_{self.domain_id}", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

@@ -1,0 +1,378 @@
+"""``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
+
+    vs-run SCENARIO [--mff on|off] [--set key=value ...] [--out DIR] [--quiet]
+    vs-run --list
+    vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
+
+It gives the run its own ROS graph (a leased ROS_DOMAIN_ID and localhost discovery), starts the recorder
+and every node of the scenario as its own process with its parameters, waits until each one is up, shows
+progress (sim time, real-time factor, pose error, fitness), stops the graph after the scenario's duration
+(SIGINT, then SIGTERM/SIGKILL after a grace period), keeps one log file per node and the MCAP, and runs
+the analysis. If a node dies (and may not respawn) or hangs, it stops everything, keeps the MCAP and logs,
+and exits non-zero naming the node and its log. Ctrl-C stops the whole graph cleanly.
+
+Exit codes: 0 ok, 1 a node died or hung, 2 bad scenario or arguments, 130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import yaml
+
+from vs_interfaces.contract import TOPICS
+from vs_interfaces.runtime import prepare_environment
+
+from . import scenario as sc
+from .graph import NodeProcess, ProcessGraph
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+class RunFailed(RuntimeError):
+    def __init__(self, node: str, message: str, log: Path | None):
+        super().__init__(message)
+        self.node, self.log = node, log
+
+
+def git_commit() -> str:
+    try:
+        sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return (sha + ("-dirty" if dirty else "")) if sha else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class Observer:
+    """The orchestrator's own rclpy node in the run's graph: readiness and progress."""
+
+    def __init__(self, graph: ProcessGraph):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+
+        from vs_interfaces.contract import qos
+        from vs_interfaces.msg import PoseEstimate, ServoStatus
+
+        for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_LOG_DIR"):
+            if k in graph.env:
+                os.environ[k] = graph.env[k]
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        from rclpy.signals import SignalHandlerOptions
+
+        # no rclpy signal handlers: Ctrl-C must reach vs-run as KeyboardInterrupt to stop the graph
+        rclpy.init(context=self.context, domain_id=graph.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("vs_run", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.sim_time = None
+        self.first_clock_wall = None
+        self.last_clock_change = time.monotonic()
+        self.status = None
+        self.estimate = None
+        self.last_estimate_wall = None
+        self.last_status_wall = None
+        self.node.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+        self.node.create_subscription(ServoStatus, TOPICS.servo_status, self._on_status, qos("state"))
+        self.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
+
+    def _on_clock(self, msg):
+        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        if self.sim_time is None:
+            self.first_clock_wall = time.monotonic()
+        if self.sim_time is None or t != self.sim_time:
+            self.last_clock_change = time.monotonic()
+        self.sim_time = t
+
+    def _on_status(self, msg):
+        self.status = msg
+        self.last_status_wall = time.monotonic()
+
+    def _on_estimate(self, msg):
+        self.estimate = msg
+        self.last_estimate_wall = time.monotonic()
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                break
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    def node_names(self) -> set[str]:
+        return {n for n, _ns in self.node.get_node_names_and_namespaces()}
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+STATE_NAMES = {0: "TRACKING", 1: "HOLDING_LOST_TARGET", 2: "LIMIT", 3: "STOPPED", 4: "WAITING"}
+
+
+def progress_line(obs: Observer, duration: float, wall0: float) -> str:
+    t = obs.sim_time or 0.0
+    wall = time.monotonic() - (obs.first_clock_wall or wall0)
+    rtf = t / wall if wall > 0 else 0.0
+    parts = [f"t={t:6.2f}/{duration:.1f} s", f"RTF {rtf:4.2f}"]
+    if obs.status is not None:
+        e = obs.status.position_error
+        o = obs.status.orientation_error
+        parts.append(f"|e_p|={1000 * math.sqrt(e.x ** 2 + e.y ** 2 + e.z ** 2):7.1f} mm")
+        parts.append(f"|e_eps|={math.sqrt(o.x ** 2 + o.y ** 2 + o.z ** 2):.4f}")
+        parts.append(STATE_NAMES.get(obs.status.state, str(obs.status.state)))
+    if obs.estimate is not None:
+        parts.append(f"F={obs.estimate.fitness:.3f}{'' if obs.estimate.valid else ' (invalid)'}")
+    return "  ".join(parts)
+
+
+class Run:
+    def __init__(self, s: dict, out: Path, *, quiet: bool = False, hang_timeout: float = 60.0,
+                 argv: list[str] | None = None):
+        self.s, self.out, self.quiet, self.hang_timeout = s, out, quiet, hang_timeout
+        self.argv = argv or []
+        self.graph: ProcessGraph | None = None
+        self.obs: Observer | None = None
+        self.respawns: dict[str, int] = {}
+        self.mcap = out / "run.mcap"
+
+    def say(self, text: str) -> None:
+        if not self.quiet:
+            print(f"[vs-run] {text}", flush=True)
+
+    # -- phases -------------------------------------------------------------------------------------------
+    def metadata(self) -> dict:
+        s = self.s
+        return {
+            "scenario": s["name"],
+            "scenario_file": s.get("_source", ""),
+            "scenario_resolved": yaml.safe_dump({k: v for k, v in s.items() if not k.startswith("_")}),
+            "mff": str(s["mff"]).lower(),
+            "seed": str(s["seed"]),
+            "clock_mode": s["clock_mode"],
+            "duration": str(s["duration"]),
+            "parameters": json.dumps({n: sc.node_params(s, n) for n in s["nodes"]}, sort_keys=True),
+            "goal": json.dumps(s.get("goal", {})),
+            "git_commit": git_commit(),
+            "command": " ".join(self.argv),
+            "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "host_cpus": str(os.cpu_count()),
+        }
+
+    def start_node(self, name: str) -> NodeProcess:
+        spec = self.s["nodes"][name]
+        assert self.graph is not None
+        if name in self.graph.nodes:
+            old = self.graph.nodes.pop(name)
+            old.log_path.rename(old.log_path.with_suffix(f".{self.respawns.get(name, 0)}.log"))
+        return self.graph.start_node(spec["executable"], sc.node_params(self.s, name), name=name)
+
+    def wait_ready(self, name: str, node_name: str, timeout: float) -> None:
+        assert self.obs is not None and self.graph is not None
+        end = time.monotonic() + timeout
+        proc = self.graph.nodes[name]
+        while node_name not in self.obs.node_names():
+            if not proc.alive():
+                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting",
+                                proc.log_path)
+            if time.monotonic() > end:
+                raise RunFailed(name, f"node {name!r} did not come up within {timeout:.0f} s", proc.log_path)
+            self.obs.spin(0.1)
+
+    def start_all(self) -> None:
+        assert self.graph is not None
+        rec = self.s["record"]
+        if rec["enabled"]:
+            self.graph.start_node("vs-record", {
+                "output": str(self.mcap), "topics": rec["topics"] or [""], "images": rec["images"],
+                "image_every_n": rec["image_every_n"], "flush_interval": rec["flush_interval"],
+                "metadata_json": json.dumps(self.metadata())}, name="recorder")
+            self.wait_ready("recorder", "vs_record", 60.0)
+            self.say("recorder up")
+        for name in sc.start_order(self.s):
+            spec = self.s["nodes"][name]
+            self.start_node(name)
+            self.wait_ready(name, sc.EXECUTABLES[spec["executable"]], spec["ready_timeout"])
+            self.say(f"{name} ({spec['executable']}) up")
+
+    def check_nodes(self) -> None:
+        assert self.graph is not None and self.obs is not None
+        for name, proc in list(self.graph.nodes.items()):
+            if proc.alive():
+                continue
+            spec = self.s["nodes"].get(name)
+            n = self.respawns.get(name, 0)
+            if spec and spec["respawn"] and n < spec["max_respawns"]:
+                self.respawns[name] = n + 1
+                self.say(f"{name} exited with code {proc.returncode}; respawning ({n + 1}/{spec['max_respawns']}) "
+                         f"in {spec['respawn_delay']:.1f} s")
+                self.obs.spin(spec["respawn_delay"])
+                self.start_node(name)
+                self.wait_ready(name, sc.EXECUTABLES[spec["executable"]], spec["ready_timeout"])
+                self.say(f"{name} respawned")
+                continue
+            raise RunFailed(name, f"node {name!r} died (exit code {proc.returncode})", proc.log_path)
+        # hangs: the clock must advance, and recognition/servo must keep answering while it does
+        now = time.monotonic()
+        if self.obs.sim_time is not None and now - self.obs.last_clock_change > self.hang_timeout:
+            sim = next((n for n, sp in self.s["nodes"].items() if sp["executable"] == "vs-sim"), "sim")
+            raise RunFailed(sim, f"sim time has not advanced for {self.hang_timeout:.0f} s (node {sim!r} hung?)",
+                            self.graph.nodes[sim].log_path if sim in self.graph.nodes else None)
+        for exe, last, what in (("vs-recognition", self.obs.last_estimate_wall, "pose estimate"),
+                                ("vs-servo", self.obs.last_status_wall, "servo status")):
+            name = next((n for n, sp in self.s["nodes"].items() if sp["executable"] == exe), None)
+            if name is None or self.obs.first_clock_wall is None:
+                continue
+            ref = last if last is not None else self.obs.first_clock_wall
+            if now - ref > self.hang_timeout and self.respawns.get(name, 0) == 0:
+                raise RunFailed(name, f"no {what} for {self.hang_timeout:.0f} s while the clock runs "
+                                      f"(node {name!r} hung?)", self.graph.nodes[name].log_path)
+
+    def monitor(self) -> None:
+        assert self.obs is not None
+        wall0 = time.monotonic()
+        last_print = 0.0
+        tty = sys.stdout.isatty()
+        while self.obs.sim_time is None or self.obs.sim_time < self.s["duration"]:
+            self.obs.spin(0.1)
+            self.check_nodes()
+            if self.obs.sim_time is None and time.monotonic() - wall0 > self.hang_timeout:
+                raise RunFailed("sim", f"no /clock within {self.hang_timeout:.0f} s", None)
+            now = time.monotonic()
+            if not self.quiet and now - last_print >= (1.0 if tty else 5.0):
+                last_print = now
+                line = progress_line(self.obs, self.s["duration"], wall0)
+                print(("\r" + line) if tty else f"[vs-run] {line}", end="" if tty else "\n", flush=True)
+        if tty and not self.quiet:
+            print()
+        self.say(f"reached {self.s['duration']:.1f} s of sim time in {time.monotonic() - wall0:.1f} s wall")
+
+    def stop(self) -> dict:
+        """Stop the scenario's nodes first (the sim first: no new data), the recorder last."""
+        assert self.graph is not None
+        codes = {}
+        order = [n for n in reversed(sc.start_order(self.s)) if n in self.graph.nodes]
+        for n in order:
+            self.graph.nodes[n].signal(signal.SIGINT)
+        for n in order:
+            codes[n] = self.graph.nodes[n].stop(grace=10.0)
+        if "recorder" in self.graph.nodes:
+            if self.obs is not None:
+                self.obs.spin(0.5)
+            codes["recorder"] = self.graph.nodes["recorder"].stop(grace=20.0)
+        return codes
+
+    def execute(self) -> int:
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "scenario.yaml").write_text(
+            yaml.safe_dump({k: v for k, v in self.s.items() if not k.startswith("_")}, sort_keys=False))
+        self.graph = ProcessGraph(self.out)
+        self.say(f"scenario {self.s['name']} (mff {'on' if self.s['mff'] else 'off'}, {self.s['clock_mode']}, "
+                 f"{self.s['duration']:.1f} s sim) in {self.out} on ROS_DOMAIN_ID={self.graph.domain_id}")
+        code = 0
+        failure: RunFailed | None = None
+        try:
+            self.obs = Observer(self.graph)
+            self.start_all()
+            self.monitor()
+        except RunFailed as exc:
+            failure = exc
+            code = 1
+        except KeyboardInterrupt:
+            self.say("interrupted: stopping the graph")
+            code = 130
+        finally:
+            codes = self.stop()
+            final = self.obs.status if self.obs is not None else None
+            if self.obs is not None:
+                self.obs.close()
+            self.graph.close()
+        bad = {n: c for n, c in codes.items() if c not in (0, None, -signal.SIGINT)}
+        if bad and code == 0:
+            self.say(f"warning: nodes exited with non-zero codes at stop: {bad}")
+        if failure is not None:
+            log = f"; see its log: {failure.log}" if failure.log else ""
+            print(f"[vs-run] FAILED: {failure}{log}", file=sys.stderr, flush=True)
+        self.say(f"logs: {self.graph.log_dir}")
+        if self.mcap.exists():
+            self.say(f"MCAP: {self.mcap} ({self.mcap.stat().st_size / 1e6:.1f} MB)")
+        if final is not None:
+            e, o = final.position_error, final.orientation_error
+            self.say(f"last servo status: position error [{1000 * e.x:.1f}, {1000 * e.y:.1f}, {1000 * e.z:.1f}] mm, "
+                     f"orientation error [{o.x:.4f}, {o.y:.4f}, {o.z:.4f}], "
+                     f"state {STATE_NAMES.get(final.state, final.state)}")
+        if code != 130 and self.mcap.exists():
+            self.analyze()
+        return code
+
+    def analyze(self) -> None:
+        try:
+            from vs_analysis.report import summarize_run
+        except ImportError:
+            return
+        try:
+            summary = summarize_run(self.mcap, self.out)
+        except Exception as exc:  # the run itself is done; report the analysis problem and keep the files
+            print(f"[vs-run] analysis failed: {exc}", file=sys.stderr, flush=True)
+            return
+        for line in summary.splitlines():
+            self.say(line)
+
+
+def _sigterm_as_interrupt(signum, frame):
+    """SIGTERM behaves like Ctrl-C: stop the graph cleanly."""
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
+    ap.add_argument("--mff", choices=("on", "off"), help="motion feed-forward in the recogniser")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
+    ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")
+    ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
+    ap.add_argument("--reproduce", action="store_true", help="run every paper experiment and write docs/RESULTS.md")
+    a = ap.parse_args(argv)
+    if a.list:
+        for n in sc.builtin_names():
+            print(n)
+        return 0
+    if a.reproduce:
+        from vs_analysis.reproduce import main as reproduce_main
+
+        return reproduce_main(["--out", str(a.out)] if a.out else [])
+    if not a.scenario:
+        ap.error("a scenario is required (or --list / --reproduce)")
+    try:
+        s = sc.load(a.scenario, sets=a.set, mff=None if a.mff is None else a.mff == "on")
+    except sc.ScenarioError as exc:
+        print(f"vs-run: {exc}", file=sys.stderr)
+        return 2
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
+    prepare_environment()
+    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
+    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    return run.execute()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

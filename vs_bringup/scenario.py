@@ -1,0 +1,224 @@
+"""Scenario files: which nodes run, with which parameters, for how long, and what is recorded.
+
+A scenario is data only (YAML loaded with ``yaml.safe_load``; no code is executed, and only the suite's
+own node executables can be started). It is validated before anything starts: an unknown key or a bad
+value raises ``ScenarioError`` naming the file and the key.
+
+Schema (see ``vs_bringup/scenarios/*.yaml``)::
+
+    name: e1_step                  # required
+    description: free text
+    duration: 30.0                 # sim seconds, > 0
+    clock_mode: lockstep           # lockstep | realtime (passed to vs-sim as clock_mode)
+    seed: 1                        # passed to every node that declares a 'seed' parameter (GA)
+    mff: true                      # passed to vs-recognition as 'mff' (vs-run --mff on|off overrides)
+    goal: {...}                    # informative copy of the servo goal, for analysis (optional)
+    record: {topics: [], images: off, image_every_n: 10, flush_interval: 1.0}
+    nodes:
+      <name>:
+        executable: vs-sim         # one of EXECUTABLES
+        params: {key: value}       # scalars or lists of scalars
+        respawn: false             # restart the node if it dies (as launch's respawn)
+        respawn_delay: 1.0         # seconds before restarting
+        max_respawns: 3
+        ready_timeout: 60.0        # seconds to wait until the node is up
+"""
+from __future__ import annotations
+
+import copy
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: Executables a scenario may start, and the ROS node name each one creates (used to see it is up).
+EXECUTABLES: dict[str, str] = {
+    "vs-sim": "vs_sim",
+    "vs-mobile-target": "vs_mobile_target",
+    "vs-recognition": "vs_recognition",
+    "vs-servo": "vs_servo",
+}
+TOP_KEYS = {"name", "description", "duration", "clock_mode", "seed", "mff", "goal", "record", "nodes",
+            "paper", "stop_on_settle"}
+RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"}
+NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns", "ready_timeout"}
+#: Start order: the recorder is started by vs-run first; the sim last (it drives the clock).
+START_ORDER = ("vs-mobile-target", "vs-recognition", "vs-servo", "vs-sim")
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+def builtin_dir() -> Path:
+    return Path(str(resources.files("vs_bringup").joinpath("scenarios")))
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in builtin_dir().glob("*.yaml"))
+
+
+def resolve_path(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"scenario file {p} does not exist")
+        return p
+    cand = builtin_dir() / f"{name_or_path}.yaml"
+    if not cand.is_file():
+        raise ScenarioError(f"unknown scenario {name_or_path!r}; built-in: {', '.join(builtin_names())}")
+    return cand
+
+
+def _scalar(v) -> bool:
+    return isinstance(v, (bool, int, float, str))
+
+
+def _check_value(where: str, key: str, v) -> None:
+    if _scalar(v):
+        return
+    if isinstance(v, list) and v and all(_scalar(x) for x in v) and len({type(x) for x in v}) == 1:
+        return
+    if isinstance(v, list) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        return
+    raise ScenarioError(f"{where}: key {key!r}: parameter values must be scalars or non-empty lists of one "
+                        f"scalar type, got {v!r}")
+
+
+def validate(data: Any, source: str = "<scenario>") -> dict:
+    """Check a loaded scenario; return a normalised deep copy with defaults filled in."""
+    where = f"scenario file {source}"
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: the top level must be a mapping")
+    s = copy.deepcopy(data)
+    for k in s:
+        if k not in TOP_KEYS:
+            raise ScenarioError(f"{where}: unknown key {k!r} (allowed: {', '.join(sorted(TOP_KEYS))})")
+    if not isinstance(s.get("name"), str) or not s["name"]:
+        raise ScenarioError(f"{where}: key 'name' is required (a non-empty string)")
+    dur = s.get("duration", 30.0)
+    if isinstance(dur, bool) or not isinstance(dur, (int, float)) or not dur > 0:
+        raise ScenarioError(f"{where}: key 'duration' must be a positive number of sim seconds, got {dur!r}")
+    s["duration"] = float(dur)
+    cm = s.setdefault("clock_mode", "lockstep")
+    if cm not in ("lockstep", "realtime"):
+        raise ScenarioError(f"{where}: key 'clock_mode' must be lockstep or realtime, got {cm!r}")
+    seed = s.setdefault("seed", 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f"{where}: key 'seed' must be a non-negative integer, got {seed!r}")
+    mff = s.setdefault("mff", True)
+    if not isinstance(mff, bool):
+        raise ScenarioError(f"{where}: key 'mff' must be true or false, got {mff!r}")
+    rec = s.setdefault("record", {})
+    if not isinstance(rec, dict):
+        raise ScenarioError(f"{where}: key 'record' must be a mapping")
+    for k in rec:
+        if k not in RECORD_KEYS:
+            raise ScenarioError(f"{where}: unknown key 'record.{k}' (allowed: {', '.join(sorted(RECORD_KEYS))})")
+    rec.setdefault("enabled", True)
+    rec.setdefault("topics", [])
+    rec.setdefault("images", "off")
+    rec.setdefault("image_every_n", 10)
+    rec.setdefault("flush_interval", 1.0)
+    if rec["images"] not in ("off", "every_n", "all"):
+        raise ScenarioError(f"{where}: key 'record.images' must be off, every_n or all, got {rec['images']!r}")
+    if not isinstance(rec["topics"], list) or not all(isinstance(t, str) and t.startswith("/") for t in rec["topics"]):
+        raise ScenarioError(f"{where}: key 'record.topics' must be a list of absolute topic names")
+    nodes = s.get("nodes")
+    if not isinstance(nodes, dict) or not nodes:
+        raise ScenarioError(f"{where}: key 'nodes' must be a non-empty mapping of node name -> spec")
+    for name, spec in nodes.items():
+        w = f"nodes.{name}"
+        if not isinstance(name, str) or not name.replace("_", "").isalnum():
+            raise ScenarioError(f"{where}: node name {name!r} must be alphanumeric/underscore")
+        if not isinstance(spec, dict):
+            raise ScenarioError(f"{where}: key {w!r} must be a mapping")
+        for k in spec:
+            if k not in NODE_KEYS:
+                raise ScenarioError(f"{where}: unknown key '{w}.{k}' (allowed: {', '.join(sorted(NODE_KEYS))})")
+        exe = spec.get("executable")
+        if exe not in EXECUTABLES:
+            raise ScenarioError(f"{where}: key '{w}.executable' must be one of the suite's nodes "
+                                f"({', '.join(EXECUTABLES)}), got {exe!r}")
+        params = spec.setdefault("params", {})
+        if not isinstance(params, dict):
+            raise ScenarioError(f"{where}: key '{w}.params' must be a mapping")
+        for k, v in params.items():
+            _check_value(where, f"{w}.params.{k}", v)
+        spec.setdefault("respawn", False)
+        spec.setdefault("respawn_delay", 1.0)
+        spec.setdefault("max_respawns", 3)
+        spec.setdefault("ready_timeout", 60.0)
+        if not isinstance(spec["respawn"], bool):
+            raise ScenarioError(f"{where}: key '{w}.respawn' must be true or false")
+        for k in ("respawn_delay", "ready_timeout"):
+            if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)) or spec[k] < 0:
+                raise ScenarioError(f"{where}: key '{w}.{k}' must be a non-negative number")
+        if isinstance(spec["max_respawns"], bool) or not isinstance(spec["max_respawns"], int) or spec["max_respawns"] < 0:
+            raise ScenarioError(f"{where}: key '{w}.max_respawns' must be a non-negative integer")
+    return s
+
+
+def parse_set(item: str) -> tuple[list[str], Any]:
+    """``a.b.c=value`` -> (["a", "b", "c"], YAML-parsed value)."""
+    if "=" not in item:
+        raise ScenarioError(f"--set {item!r}: expected key=value (e.g. nodes.servo.params.kp_position=2.0)")
+    key, raw = item.split("=", 1)
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise ScenarioError(f"--set {item!r}: empty key")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"--set {item!r}: value is not valid YAML: {exc}") from None
+    return parts, value
+
+
+def apply_sets(data: dict, sets: list[str]) -> dict:
+    out = copy.deepcopy(data)
+    for item in sets:
+        parts, value = parse_set(item)
+        cur = out
+        for p in parts[:-1]:
+            nxt = cur.get(p)
+            if nxt is None:
+                nxt = cur[p] = {}
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"--set {item!r}: {p!r} is not a mapping")
+            cur = nxt
+        cur[parts[-1]] = value
+    return out
+
+
+def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | None = None) -> dict:
+    """Load, override and validate a scenario (built-in name or path)."""
+    path = resolve_path(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+    if sets:
+        data = apply_sets(data if isinstance(data, dict) else {}, sets)
+    if mff is not None and isinstance(data, dict):
+        data["mff"] = mff
+    s = validate(data, str(path))
+    s["_source"] = str(path)
+    return s
+
+
+def node_params(s: dict, name: str) -> dict:
+    """Parameters of node ``name`` with the scenario-wide values (clock mode, seed, mff) filled in."""
+    spec = s["nodes"][name]
+    params = dict(spec["params"])
+    exe = spec["executable"]
+    if exe == "vs-sim":
+        params.setdefault("clock_mode", s["clock_mode"])
+    if exe == "vs-recognition":
+        params["mff"] = s["mff"]
+        params.setdefault("seed", s["seed"])
+    return params
+
+
+def start_order(s: dict) -> list[str]:
+    return sorted(s["nodes"], key=lambda n: START_ORDER.index(s["nodes"][n]["executable"]))
