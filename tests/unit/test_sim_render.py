@@ -1,0 +1,138 @@
+"""vs_sim.render: the stereo renderer draws the marker exactly where vs_interfaces.camera projects it."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vs_interfaces.camera import Pinhole
+from vs_interfaces.contract import (CAMERA_HFOV_DEG, MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS,
+                                    STEREO_BASELINE, W_T_E0)
+from vs_interfaces.se3 import psi_to_se3
+from vs_sim.render import ImageEffects, Lighting, MarkerScene, gl_projection, gl_view
+
+E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+POSES = [E1_START, [0, 0, 0.8, 0, 0, 0], [0.15, -0.1, 1.2, 0.0, 0.3, 0.0], [-0.25, 0.12, 1.3, 0.2, 0.1, -0.3]]
+
+
+def sphere_image_centre(cam: Pinhole, p: np.ndarray, r: float) -> np.ndarray:
+    """Exact centre of the ellipse a sphere (centre p in the optical frame, radius r) projects to: the
+    midpoint of the image of its two extreme rays in the radial direction, tan(θ±α)."""
+    d = np.linalg.norm(p)
+    th, al = np.arccos(p[2] / d), np.arcsin(r / d)
+    radial = np.sin(2 * th) / (np.cos(2 * al) + np.cos(2 * th))
+    xy = radial * p[:2] / np.linalg.norm(p[:2])
+    return np.array([cam.fx * xy[0] + cam.cx, cam.fy * xy[1] + cam.cy])
+
+
+def ball_mask(img, name, tol=2):
+    return np.all(np.abs(img.astype(int) - np.array(MARKER_COLOURS[name])) <= tol, axis=2)
+
+
+@pytest.fixture(scope="module")
+def flat_scenes():
+    """Flat lighting (ambient only) and no rods: every ball pixel has exactly the nominal colour."""
+    scenes = {size: MarkerScene(*size, rods=False, lighting=Lighting(1.0, 0.0, 0.0)) for size in ((320, 240), (640, 480))}
+    yield scenes
+    for s in scenes.values():
+        s.close()
+
+
+def test_projection_matrices_reproduce_the_pinhole():
+    cam = Pinhole.from_hfov(320, 240, CAMERA_HFOV_DEG)
+    P = gl_projection(cam, 0.02, 30.0)
+    w_T_opt = pin.SE3(pin.utils.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.3, -0.2, 0.5]))
+    rng = np.random.default_rng(0)
+    opt_p = np.column_stack([rng.uniform(-0.3, 0.3, 20), rng.uniform(-0.2, 0.2, 20), rng.uniform(0.5, 3, 20)])
+    w_p = (w_T_opt.rotation @ opt_p.T).T + w_T_opt.translation
+    clip = (P @ gl_view(w_T_opt) @ np.column_stack([w_p, np.ones(20)]).T).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    # TinyRenderer's sampling: column u at window x = u, row v at window y = H - 1 - v
+    u = (ndc[:, 0] + 1) * cam.width / 2
+    v = cam.height - 1 - (ndc[:, 1] + 1) * cam.height / 2
+    np.testing.assert_allclose(np.column_stack([u, v]), cam.project(opt_p), atol=1e-9)
+    assert np.all(np.abs(ndc[:, 2]) < 1)
+    with pytest.raises(ValueError, match="near"):
+        gl_projection(cam, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+def test_ball_centres_render_where_the_camera_model_projects_them(flat_scenes, size):
+    scene = flat_scenes[size]
+    errors = []
+    for psi in POSES:
+        c_T_m = psi_to_se3(psi)
+        left, right = scene.render(c_T_m)
+        assert left.shape == right.shape == (size[1], size[0], 3) and left.dtype == np.uint8
+        for img, c_p_opt in ((left, scene.rig.c_p_left), (right, scene.rig.c_p_right)):
+            for name, m_p in MARKER_BALLS.items():
+                p_opt = c_T_m.act(m_p) - c_p_opt
+                mask = ball_mask(img, name)
+                assert mask.sum() > 100, f"{name} ball hardly visible at {psi}"
+                ys, xs = np.nonzero(mask)
+                measured = np.array([xs.mean(), ys.mean()])
+                exact = sphere_image_centre(scene.camera, p_opt, MARKER_BALL_RADIUS)
+                # the sphere's ellipse centre differs from the projected centre by < 0.3 px here
+                assert np.linalg.norm(exact - scene.camera.project(p_opt)) < 0.3
+                errors.append(measured - exact)
+                assert np.linalg.norm(measured - scene.camera.project(p_opt)) < 0.5, (name, psi, measured)
+    errors = np.array(errors)
+    assert np.abs(errors).max() < 0.5
+    assert np.all(np.abs(errors.mean(axis=0)) < 0.1)  # no systematic offset
+
+
+def test_disparity_matches_baseline_and_depth(flat_scenes):
+    scene = flat_scenes[(320, 240)]
+    for z in (0.8, 1.0, 1.3):
+        left, right = scene.render(psi_to_se3([0, 0, z, 0, 0, 0]))
+        xl = np.nonzero(ball_mask(left, "blue"))[1].mean()
+        xr = np.nonzero(ball_mask(right, "blue"))[1].mean()
+        z_blue = z - 0.150  # blue ball on -z_M, towards the camera
+        assert xl - xr == pytest.approx(scene.camera.fx * STEREO_BASELINE / z_blue, abs=0.5)
+
+
+def test_default_lighting_keeps_nominal_colours_at_ball_centres():
+    with MarkerScene() as scene:
+        c_T_m = psi_to_se3(E1_START)
+        left, right = scene.render(c_T_m)
+        for img, c_p_opt in ((left, scene.rig.c_p_left), (right, scene.rig.c_p_right)):
+            for name, m_p in MARKER_BALLS.items():
+                u, v = np.rint(scene.camera.project(c_T_m.act(m_p) - c_p_opt)).astype(int)
+                np.testing.assert_allclose(img[v, u].astype(int), MARKER_COLOURS[name], atol=6, err_msg=name)
+        # rendering is deterministic
+        l2, r2 = scene.render(c_T_m)
+        assert np.array_equal(left, l2) and np.array_equal(right, r2)
+
+
+def test_marker_out_of_view_leaves_no_ball_pixels():
+    with MarkerScene() as scene:
+        left, right = scene.render(psi_to_se3([0, 0, -1.0, 0, 0, 0]))  # behind the cameras
+        for img in (left, right):
+            for name in MARKER_BALLS:
+                assert ball_mask(img, name, tol=40).sum() == 0
+
+
+def test_render_world_places_head_and_marker_freely():
+    w_T_c = pin.SE3(W_T_E0[:3, :3], np.array([0.5, 0.2, 0.6]))
+    c_T_m = psi_to_se3([0.02, -0.03, 0.9, 0, 0, 0])
+    with MarkerScene(rods=False, lighting=Lighting(1.0, 0.0, 0.0)) as scene:
+        a = scene.render_world(w_T_c, w_T_c * c_T_m)
+        scene.w_T_c = w_T_c
+        b = scene.render(c_T_m)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_image_effects_are_off_by_default_and_deterministic():
+    img = np.full((24, 32, 3), 100, np.uint8)
+    assert ImageEffects().apply((img,), 1.0, 3)[0] is img
+    fx = ImageEffects(noise_std=5.0, seed=7)
+    a = fx.apply((img, img), 0.0, 3)
+    b = fx.apply((img, img), 0.0, 3)
+    assert np.array_equal(a[0], b[0]) and not np.array_equal(a[0], a[1])  # cameras get independent noise
+    assert not np.array_equal(a[0], fx.apply((img,), 0.0, 4)[0])  # new noise each frame
+    assert np.std(a[0].astype(float) - 100) == pytest.approx(5.0, rel=0.1)
+    bright = ImageEffects(brightness_amplitude=0.2, brightness_period=4.0)
+    assert bright.apply((img,), 1.0, 0)[0][0, 0, 0] == 120  # peak of the sine at t = T/4
+    assert bright.apply((img,), 3.0, 0)[0][0, 0, 0] == 80
+    with pytest.raises(ValueError, match="noise_std"):
+        ImageEffects(noise_std=-1)
+    with pytest.raises(ValueError, match="brightness_amplitude"):
+        ImageEffects(brightness_amplitude=1.5)
