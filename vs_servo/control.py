@@ -29,7 +29,7 @@ Losing the target, or stopping, forgets the previous estimate, so the first rate
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import Callable
 
@@ -97,6 +97,19 @@ class ServoParams:
     null_space_activation: float = 0.8
     max_linear_speed: float = 0.3
     max_angular_speed: float = 0.8
+
+    @classmethod
+    def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> "ServoParams":
+        """From the node's parameter values (``params.SPECS`` names; others are ignored) and the URDF's
+        limits; a non-empty ``joint_velocity_limits`` overrides ``q_dot_max``."""
+        names = {f.name for f in fields(cls)} - {"q_lower", "q_upper", "q_dot_max"}
+        kw = {k: values[k] for k in names if k in values}
+        vmax = values.get("joint_velocity_limits")
+        if vmax is not None and len(vmax) > 0:
+            if len(vmax) != N_JOINTS:
+                raise ValueError(f"joint_velocity_limits needs {N_JOINTS} values (or none), got {len(vmax)}")
+            q_dot_max = vmax
+        return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **kw)
 
     def __post_init__(self):
         for name in ("q_lower", "q_upper", "q_dot_max"):

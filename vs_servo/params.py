@@ -20,7 +20,13 @@ class ParamSpec:
     min: float | None = None
     max: float | None = None
     choices: tuple[str, ...] | None = None
-    length: int | None = None  # for arrays: required length (None = any, incl. empty)
+    length: int | None = None  # for arrays: required length
+    kind: str = ""  # "float", "str" or "float_array"; derived from the default when empty
+
+    def __post_init__(self):
+        if not self.kind:
+            k = "str" if isinstance(self.default, str) else "float_array" if isinstance(self.default, list) else "float"
+            object.__setattr__(self, "kind", k)
 
 
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
@@ -56,9 +62,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("damping_sigma", 0.05,
               "smallest singular value of J below which the damping fades in", 0.0, 10.0),
     # --- joint limits ---------------------------------------------------------------------------------
-    ParamSpec("joint_velocity_limits", [],
-              "per-joint |q_dot_d| limits [rad/s] (S1..W2); empty = the URDF's velocity limits; the whole "
-              "vector is scaled so that its direction is kept", 0.0, 100.0),
+    ParamSpec("joint_velocity_limits", None,
+              "per-joint |q_dot_d| limits [rad/s] (S1..W2), default the URDF's velocity limits; the whole "
+              "vector is scaled so that its direction is kept", 1e-3, 100.0, length=7, kind="float_array"),
     ParamSpec("joint_limit_margin", 0.1,
               "zone inside each joint position limit where motion towards the limit slows down [rad]",
               0.0, 1.0),
@@ -104,7 +110,10 @@ def validate(values: dict[str, Any]) -> dict[str, Any]:
                 raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
             out[name] = v
             continue
-        if isinstance(s.default, list):
+        if s.kind == "float_array":
+            if v is None:  # "from the URDF" (filled in by the node)
+                out[name] = None
+                continue
             a = np.asarray(list(v), dtype=float)
             if s.length is not None and a.size != s.length:
                 raise ValueError(f"parameter {name} needs {s.length} values, got {a.size}: {a.tolist()}")
@@ -115,7 +124,7 @@ def validate(values: dict[str, Any]) -> dict[str, Any]:
             raise ValueError(f"parameter {name} must be finite, got {v!r}")
         if s.min is not None and np.any(vals < s.min) or s.max is not None and np.any(vals > s.max):
             raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
-        out[name] = a.tolist() if isinstance(s.default, list) else float(v)
+        out[name] = a.tolist() if s.kind == "float_array" else float(v)
     if out.get("singularity_stop", 30.0) <= out.get("singularity_slowdown", 17.0):
         raise ValueError(
             f"parameter singularity_stop ({out.get('singularity_stop')}) must be greater than "

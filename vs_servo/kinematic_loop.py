@@ -1,0 +1,174 @@
+"""A pure-kinematic closed loop of the servo controller and the PA-10 (no ROS, no GA, no dynamics).
+
+Corke-style experiment object: ``KinematicLoop(...).run(duration)`` returns a ``History`` of every frame.
+Used by the unit tests (convergence from the E1 start), by the gain tuning (``python -m vs_servo.tuning``)
+and by the benchmark.
+
+The model of one frame k (period ``frame_dt``, sim time t_k = k·frame_dt), as in the suite's lockstep:
+the "recogniser" sees the true ᶜT_M(t_k) = ʷT_C(q(t_k))⁻¹ ʷT_M, optionally with Gaussian noise
+(``noise_position`` [m] per axis, ``noise_eps`` per quaternion-vector component) and ``estimate_delay``
+whole frames late; the controller answers with q̇_d, which takes effect ``latency`` seconds later and is
+held until the next command takes effect. The joints follow q̇_d through a first-order lag
+``joint_tau`` (0 = exactly), integrated with ``substep``. Everything is seeded: runs are deterministic.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces import se3
+from vs_interfaces.kinematics import ArmKinematics
+
+from .control import ServoController
+from .goals import ConstantGoal
+
+E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)  # Sec. 4.3, ᶜψ_M(0) of E1
+E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # Sec. 4.3, ᶜᵈψ_M of E1
+
+#: Where E1 starts the hand in these loops: ʷT_E0's orientation, moved 0.25 m towards the base along x_W.
+#: From ʷT_E0 itself the E1 goal is out of reach: the relative poses ᶜψ_M(0) and ᶜᵈψ_M put the goal
+#: camera frame at ʷp = (1.107, −0.259, 0.177) m, its wrist centre 1.02 m from the S2 axis, while the
+#: PA-10's shoulder-to-wrist reach is 0.45 + 0.48 = 0.93 m (see the README).
+E1_HAND_START_SHIFT = (-0.25, 0.0, 0.0)
+
+
+@dataclass
+class History:
+    t: np.ndarray  # (n,) frame times [s]
+    q: np.ndarray  # (n, 7)
+    q_dot_d: np.ndarray  # (n, 7)
+    status: np.ndarray  # (n,) StatusCode values
+    velocity_scale: np.ndarray  # (n,)
+    condition_number: np.ndarray  # (n,)
+    c_psi_err: np.ndarray  # (n, 6) true pose error ᶜT_{C,Cd} as ψ (position, quaternion vector)
+    e0_dpsi: np.ndarray  # (n, 6) Eq. (16): ᴱ⁰ψ_Ed − ᴱ⁰ψ_E, desired minus actual hand pose in Σ_E0
+
+    @property
+    def position_error(self) -> np.ndarray:
+        return np.linalg.norm(self.c_psi_err[:, :3], axis=1)
+
+    @property
+    def orientation_error(self) -> np.ndarray:
+        return np.linalg.norm(self.c_psi_err[:, 3:], axis=1)
+
+    def settling_time(self, pos_tol: float = 0.005, eps_tol: float = 0.005) -> float:
+        """First time after which |position error| ≤ pos_tol and |ε error| ≤ eps_tol for the rest of the
+        run (inf if it never settles)."""
+        ok = (self.position_error <= pos_tol) & (self.orientation_error <= eps_tol)
+        if not ok[-1]:
+            return float("inf")
+        bad = np.flatnonzero(~ok)
+        return float(self.t[0] if bad.size == 0 else self.t[min(bad[-1] + 1, len(self.t) - 1)])
+
+    def overshoot(self, min_initial: float = 1e-3) -> np.ndarray:
+        """Per component of ᴱ⁰Δψ (Eq. 16): how far it went past zero, against the sign of its start
+        (0 where it never crossed, or where the start was below ``min_initial``)."""
+        d0 = self.e0_dpsi[0]
+        past = -self.e0_dpsi * np.sign(d0)
+        out = np.maximum(past.max(axis=0), 0.0)
+        out[np.abs(d0) < min_initial] = 0.0
+        return out
+
+    def reversals(self, window_start: float = 0.0, min_step: float = 1e-4) -> int:
+        """Sign changes of the joint-velocity command (any joint, |q̇_d| > min_step) after window_start:
+        a count of oscillation in the command."""
+        sel = self.t >= window_start
+        v = self.q_dot_d[sel]
+        s = np.sign(np.where(np.abs(v) > min_step, v, 0.0))
+        n = 0
+        for j in range(v.shape[1]):
+            nz = s[:, j][s[:, j] != 0]
+            n += int(np.count_nonzero(np.diff(nz)))
+        return n
+
+
+def world_marker_for(kin: ArmKinematics, q: np.ndarray, c_psi_m) -> pin.SE3:
+    """ʷT_M such that the camera at joint angles q sees the marker at ᶜψ_M."""
+    return kin.w_T_c(q) * se3.psi_to_se3(c_psi_m)
+
+
+def e1_setup(kin: ArmKinematics, shift=E1_HAND_START_SHIFT) -> tuple[np.ndarray, pin.SE3]:
+    """(q0, ʷT_M) for E1: the hand at ʷT_E0 moved by ``shift`` (Σ_W) [m], the marker where that camera sees
+    it at ᶜψ_M(0) = E1_START_C_PSI_M."""
+    w_T_e0 = kin.w_T_c(kin.q_e0)
+    q0 = kin.solve_ik(pin.SE3(w_T_e0.rotation, w_T_e0.translation + np.asarray(shift, float)), kin.q_e0)
+    return q0, world_marker_for(kin, q0, E1_START_C_PSI_M)
+
+
+class KinematicLoop:
+    def __init__(self, controller: ServoController, kin: ArmKinematics | None = None, *, q0=None,
+                 w_T_m: pin.SE3 | None = None, goal=None, frame_dt: float = 1.0 / 30.0, latency: float = 0.030,
+                 estimate_delay: int = 0, joint_tau: float = 0.0, substep: float = 1.0 / 600.0,
+                 noise_position: float = 0.0, noise_eps: float = 0.0, seed: int = 0):
+        self.ctrl = controller
+        self.kin = kin or ArmKinematics()
+        self.q = np.array(self.kin.q_e0 if q0 is None else q0, dtype=float)
+        self.w_T_m = w_T_m if w_T_m is not None else world_marker_for(self.kin, self.q, E1_START_C_PSI_M)
+        self.goal = goal or ConstantGoal(E1_GOAL_C_PSI_M)
+        self.frame_dt, self.latency, self.delay = float(frame_dt), float(latency), int(estimate_delay)
+        self.joint_tau, self.substep = float(joint_tau), float(substep)
+        self.noise_position, self.noise_eps = float(noise_position), float(noise_eps)
+        self.rng = np.random.default_rng(seed)
+        self.w_T_e0 = self.kin.w_T_c(self.kin.q_e0)
+
+    def _measure(self, q: np.ndarray) -> pin.SE3:
+        c_T_m = self.kin.w_T_c(q).inverse() * self.w_T_m
+        if self.noise_position > 0.0 or self.noise_eps > 0.0:
+            dp = self.rng.normal(scale=self.noise_position, size=3)
+            deps = self.rng.normal(scale=self.noise_eps, size=3)
+            d_R = pin.Quaternion(np.concatenate([deps, [np.sqrt(max(0.0, 1.0 - deps @ deps))]])).matrix()
+            c_T_m = pin.SE3(d_R @ c_T_m.rotation, c_T_m.translation + dp)
+        return c_T_m
+
+    def run(self, duration: float) -> History:
+        kin, n = self.kin, int(round(duration / self.frame_dt)) + 1
+        rec = {k: [] for k in ("t", "q", "q_dot_d", "status", "scale", "kappa", "err", "e0")}
+        q, q_dot = self.q.copy(), np.zeros(7)
+        pending: deque[tuple[float, np.ndarray]] = deque()  # (time it takes effect, q̇_d)
+        seen: deque[tuple[float, pin.SE3]] = deque()  # estimates waiting for their delay
+        cmd = np.zeros(7)
+        for k in range(n):
+            t = k * self.frame_dt
+            seen.append((t, self._measure(q)))
+            if len(seen) > self.delay:
+                stamp, c_T_m = seen.popleft()
+                g = self.goal.sample(stamp)
+                w_T_c = kin.w_T_c(q)
+                r = self.ctrl.step(c_T_m, stamp, g, q, w_T_c.rotation, kin.w_J_c(q), valid=True, fitness=0.9)
+                q_dot_d, status, scale, kappa = r.q_dot_d, int(r.status), r.velocity_scale, r.condition_number
+            else:
+                q_dot_d, status, scale, kappa = np.zeros(7), 4, 1.0, float("nan")
+            pending.append((t + self.latency, q_dot_d))
+            # the true error at t (what the evaluation sees)
+            g = self.goal.sample(t)
+            c_T_cd = (kin.w_T_c(q).inverse() * self.w_T_m) * g.cd_T_m.inverse()
+            w_T_cd = self.w_T_m * g.cd_T_m.inverse()
+            e0 = (se3.se3_to_psi(self.w_T_e0.inverse() * w_T_cd)
+                  - se3.se3_to_psi(self.w_T_e0.inverse() * kin.w_T_c(q)))
+            for key, v in (("t", t), ("q", q.copy()), ("q_dot_d", q_dot_d), ("status", status),
+                           ("scale", scale), ("kappa", kappa), ("err", se3.se3_to_psi(c_T_cd)), ("e0", e0)):
+                rec[key].append(v)
+            # integrate the joints to the next frame
+            t_next = t + self.frame_dt
+            tt = t
+            while tt < t_next - 1e-12:
+                while pending and pending[0][0] <= tt + 1e-12:
+                    cmd = pending.popleft()[1]
+                h = min(self.substep, t_next - tt)
+                if pending and pending[0][0] < tt + h:
+                    h = max(pending[0][0] - tt, 1e-9)
+                if self.joint_tau > 0.0:
+                    a = 1.0 - np.exp(-h / self.joint_tau)
+                    q_dot_new = q_dot + a * (cmd - q_dot)
+                    q = q + 0.5 * (q_dot + q_dot_new) * h
+                    q_dot = q_dot_new
+                else:
+                    q_dot = cmd
+                    q = q + cmd * h
+                tt += h
+        self.q = q
+        return History(np.array(rec["t"]), np.array(rec["q"]), np.array(rec["q_dot_d"]), np.array(rec["status"]),
+                       np.array(rec["scale"]), np.array(rec["kappa"]), np.array(rec["err"]), np.array(rec["e0"]))
