@@ -1,0 +1,139 @@
+"""Every parameter of ``vs-mobile-target`` in one table: name, default, range, description (no rclpy).
+
+The node declares exactly these and turns them into a ``MobileTargetConfig`` with ``to_config()``, which
+validates everything (this table's ranges, then the core's own checks) and raises ``ValueError`` naming
+the parameter; ``ros_main.run`` turns that into one clear log line and exit code 2.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from .controller import TrackGains, TurnGains
+from .profiles import PROFILES, ProfileSpec
+from .target import MobileTargetConfig
+from .world import WorldConfig
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: Any
+    description: str
+    min: float = -INF  # inclusive bounds (strict ones are checked by the core, with a message)
+    max: float = INF
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def kind(self) -> str:
+        return "str" if isinstance(self.default, str) else "float"
+
+    @property
+    def constraints(self) -> str:
+        if self.choices:
+            return "one of: " + ", ".join(self.choices)
+        return f"range [{self.min}, {self.max}]"
+
+
+SPECS: tuple[ParamSpec, ...] = (
+    # --- the motion -------------------------------------------------------------------------------------
+    ParamSpec("profile", "still", "motion profile: still | turn (Eq. 21-23) | line | circle", choices=PROFILES),
+    ParamSpec("start_delay", 20.0, "sim time the robot stands still before the profile starts (the hand "
+              "converges first, as in the paper) [s]", 0.0, 1e6),
+    ParamSpec("turn_amplitude_deg", 8.0, "Eq. (21): amplitude a of theta_d = a sin(2 pi t / T) [deg]", 0.0, 180.0),
+    ParamSpec("turn_period", 40.0, "Eq. (21): period T [s]", 0.0, 1e6),
+    ParamSpec("turn_kp", TurnGains.kp, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0),
+    ParamSpec("turn_kv", TurnGains.kv, "Eq. (22): kv, heading-rate error -> rim speed [m/s per rad/s]; "
+              "keep (2/track)*kv well below 1 for the 100 Hz loop", 0.0, 10.0),
+    ParamSpec("line_distance", 0.3, "line profile: distance of the back-and-forth run along x_R of the start "
+              "pose [m]; negative = backwards first", -100.0, 100.0),
+    ParamSpec("line_speed", 0.05, "line profile: speed [m/s]", 0.0, 5.0),
+    ParamSpec("circle_radius", 0.5, "circle profile: radius [m]; centre to the left of the start pose, "
+              "negative = to the right", -100.0, 100.0),
+    ParamSpec("circle_speed", 0.05, "circle profile: speed along the circle [m/s]; negative = backwards",
+              -5.0, 5.0),
+    ParamSpec("track_kx", TrackGains.kx, "still/line/circle tracker: along-track gain [1/s]", 0.0, 100.0),
+    ParamSpec("track_omega", TrackGains.omega, "still/line/circle tracker: natural frequency of the "
+              "(critically damped) cross-track and heading response [rad/s]", 0.0, 50.0),
+    # --- the placement, Eq. (24) ------------------------------------------------------------------------
+    ParamSpec("initial_x", 1.938, "w_T_r(0): x on the floor [m]; the paper prints -1938 mm, but the marker "
+              "must be in front of the camera (+x_W): +1.938 m reproduces E3", -1e3, 1e3),
+    ParamSpec("initial_y", 0.0, "w_T_r(0): y on the floor [m]", -1e3, 1e3),
+    ParamSpec("initial_yaw_deg", 0.0, "w_T_r(0): heading about z_W [deg]", -360.0, 360.0),
+    # --- the robot's hardware and world -----------------------------------------------------------------
+    ParamSpec("physics_rate", 1000.0, "fixed physics step rate of the robot's own PyBullet world [Hz]; "
+              "1e9/rate must be an integer number of ns", 1.0, 1e5),
+    ParamSpec("control_rate", 100.0, "rate of the robot's controller (must divide physics_rate) [Hz]",
+              0.0, 1e5),
+    ParamSpec("max_wheel_speed", 0.5, "rim speed limit of the controller [m/s]", 0.0, 10.0),
+    ParamSpec("max_wheel_accel", 1.0, "rim acceleration limit of the controller (a ramp on the command) "
+              "[m/s^2]", 0.0, 100.0),
+    ParamSpec("wheel_max_torque", WorldConfig.wheel_max_torque, "torque limit of each wheel's velocity motor "
+              "[N m]", 0.0, 1e3),
+    ParamSpec("floor_friction", WorldConfig.floor_friction, "Coulomb friction coefficient of the floor "
+              "(tyres 1.0, caster 0.0; Bullet multiplies the two)", 0.0, 10.0),
+    # --- input safety -----------------------------------------------------------------------------------
+    ParamSpec("max_clock_jump", 300.0, "a /clock more than this ahead of the robot's world is refused "
+              "(logged, dropped) instead of being stepped to [s]", 0.0, 1e6),
+)
+
+SPEC_BY_NAME = {s.name: s for s in SPECS}
+DEFAULTS = {s.name: s.default for s in SPECS}
+
+
+def check_value(spec: ParamSpec, value: Any) -> Any:
+    """One value against its spec: a string among the choices, or a finite number within the bounds
+    (an integer is accepted for a float parameter)."""
+    if spec.kind == "str":
+        if not isinstance(value, str):
+            raise ValueError(f"parameter {spec.name} must be a string, got {value!r}")
+        if spec.choices is not None and value not in spec.choices:
+            raise ValueError(f"parameter {spec.name} = {value!r} is unknown; expected one of: "
+                             f"{', '.join(spec.choices)}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"parameter {spec.name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"parameter {spec.name} must be finite, got {value!r}")
+    if not spec.min <= v <= spec.max:
+        raise ValueError(f"parameter {spec.name} = {v:g} is outside [{spec.min:g}, {spec.max:g}]")
+    return v
+
+
+def to_config(values: dict[str, Any]) -> MobileTargetConfig:
+    """Parameter values (missing ones take their defaults) -> a validated ``MobileTargetConfig``."""
+    unknown = sorted(set(values) - set(SPEC_BY_NAME))
+    if unknown:
+        raise ValueError(f"unknown parameter(s): {', '.join(unknown)}")
+    v = {s.name: check_value(s, values.get(s.name, s.default)) for s in SPECS}
+    try:
+        cfg = MobileTargetConfig(
+            profile=ProfileSpec(
+                name=v["profile"],
+                start_delay=v["start_delay"],
+                turn_amplitude=math.radians(v["turn_amplitude_deg"]),
+                turn_period=v["turn_period"],
+                line_distance=v["line_distance"],
+                line_speed=v["line_speed"],
+                circle_radius=v["circle_radius"],
+                circle_speed=v["circle_speed"],
+            ),
+            turn_gains=TurnGains(kp=v["turn_kp"], kv=v["turn_kv"]),
+            track_gains=TrackGains(kx=v["track_kx"], omega=v["track_omega"]),
+            world=WorldConfig(wheel_max_torque=v["wheel_max_torque"], floor_friction=v["floor_friction"]),
+            initial_x=v["initial_x"],
+            initial_y=v["initial_y"],
+            initial_yaw=math.radians(v["initial_yaw_deg"]),
+            physics_rate=v["physics_rate"],
+            control_rate=v["control_rate"],
+            max_wheel_speed=v["max_wheel_speed"],
+            max_wheel_accel=v["max_wheel_accel"],
+            max_clock_jump=v["max_clock_jump"],
+        )
+        return cfg.validate()
+    except ValueError as exc:  # the core's own checks: prefix with "parameter" for the log line
+        raise ValueError(f"invalid parameters: {exc}") from None

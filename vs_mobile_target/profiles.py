@@ -1,0 +1,98 @@
+"""Motion profiles of the mobile robot: the reference it follows with its own closed loop (no rclpy).
+
+Every profile gives, at profile time τ = t − start_delay (the robot stands still while τ < 0, as in the
+paper, where the hand converges first), a reference pose (x, y, θ) in the odometry frame ``odom`` (= Σ_R at
+t = 0) and its body velocities (v, ω):
+
+``still``   stays where it was placed.
+``turn``    turns on the spot about z_R: θ_d = a·sin(2πτ/T) (Eq. 21; a = 8°, T = 40 s in the paper).
+            (The printed Eq. 21 reads "a sin(2π/T) t"; the sine of 2πt/T is what the text and Fig. 13-14 mean.)
+``line``    back and forth along x_R of the start pose, at constant ``speed`` over ``distance`` (a triangle
+            wave in position; a negative distance goes backwards first). The direction of the line is the
+            robot's heading at placement: a differential drive cannot move sideways.
+``circle``  drives a circle of ``radius`` at ``speed``: the centre is ``radius`` to the left of the start pose
+            (to the right for a negative radius); a negative speed drives it backwards.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+PROFILES = ("still", "turn", "line", "circle")
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Reference pose in ``odom`` and body velocities at one instant."""
+
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+    v: float = 0.0
+    omega: float = 0.0
+    active: bool = False  # False while the robot waits for its start delay
+
+
+@dataclass(frozen=True)
+class ProfileSpec:
+    """All profile parameters (only those of the chosen ``name`` matter)."""
+
+    name: str = "still"
+    start_delay: float = 0.0  # [s] of sim time before the profile starts
+    turn_amplitude: float = math.radians(8.0)  # a [rad], Eq. 21
+    turn_period: float = 40.0  # T [s], Eq. 21
+    line_distance: float = 0.3  # [m], signed
+    line_speed: float = 0.05  # [m/s] > 0
+    circle_radius: float = 0.5  # [m], signed
+    circle_speed: float = 0.05  # [m/s], signed
+
+    def validate(self) -> "ProfileSpec":
+        def finite(name, v):
+            if not math.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {v}")
+
+        if self.name not in PROFILES:
+            raise ValueError(f"unknown profile {self.name!r}; expected one of {', '.join(PROFILES)}")
+        for field in ("start_delay", "turn_amplitude", "turn_period", "line_distance", "line_speed",
+                      "circle_radius", "circle_speed"):
+            finite(field, getattr(self, field))
+        if self.start_delay < 0.0:
+            raise ValueError(f"start_delay must be >= 0 s, got {self.start_delay}")
+        if self.turn_period <= 0.0:
+            raise ValueError(f"turn_period must be > 0 s, got {self.turn_period}")
+        if not 0.0 <= self.turn_amplitude <= math.pi:
+            raise ValueError(f"turn_amplitude must be in [0, 180] degrees, got {math.degrees(self.turn_amplitude)}")
+        if self.line_distance == 0.0:
+            raise ValueError("line_distance must not be 0 m (negative = backwards first)")
+        if self.line_speed <= 0.0:
+            raise ValueError(f"line_speed must be > 0 m/s, got {self.line_speed}")
+        if self.circle_radius == 0.0:
+            raise ValueError("circle_radius must not be 0 m (negative = centre on the right)")
+        if self.circle_speed == 0.0:
+            raise ValueError("circle_speed must not be 0 m/s (negative = backwards)")
+        return self
+
+
+def reference(spec: ProfileSpec, t: float) -> Reference:
+    """The reference at sim time ``t`` [s] (pure function of ``t``)."""
+    tau = t - spec.start_delay
+    if spec.name == "still" or tau < 0.0:
+        return Reference()
+    if spec.name == "turn":
+        w = 2.0 * math.pi / spec.turn_period
+        theta_d = spec.turn_amplitude * math.sin(w * tau)  # Eq. (21)
+        return Reference(theta=theta_d, omega=spec.turn_amplitude * w * math.cos(w * tau), active=True)
+    if spec.name == "line":
+        d = abs(spec.line_distance)
+        u = math.fmod(spec.line_speed * tau, 2.0 * d)  # distance travelled within one back-and-forth
+        sign = math.copysign(1.0, spec.line_distance)
+        if u <= d:
+            s, v = u, spec.line_speed
+        else:
+            s, v = 2.0 * d - u, -spec.line_speed
+        return Reference(x=sign * s, v=sign * v, active=True)
+    if spec.name == "circle":
+        R, v = spec.circle_radius, spec.circle_speed
+        phi = v * tau / R
+        return Reference(x=R * math.sin(phi), y=R * (1.0 - math.cos(phi)), theta=phi, v=v, omega=v / R, active=True)
+    raise ValueError(f"unknown profile {spec.name!r}")
