@@ -1,0 +1,108 @@
+"""``vs-mobile-target``: the thin ROS 2 node around ``MobileTarget`` (parameters, /clock in, poses out).
+
+For every ``/clock`` it receives it advances the robot's own world to that time and publishes, stamped
+with exactly that clock time (copied, never computed):
+
+* ``TOPICS.mobile_w_T_m``  geometry_msgs/PoseStamped, ʷT_M — the marker the robot carries (vs_sim places the
+  marker with it; in lockstep it waits for the one stamped like the frame it is about to render)
+* ``TOPICS.gt_w_T_r``      geometry_msgs/PoseStamped, ʷT_R — ground truth, for evaluation only
+* ``TOPICS.mobile_odom``   nav_msgs/Odometry, wheel odometry (frame ``odom`` = ʷT_R(0), child ``mobile_base``)
+* ``TOPICS.mobile_joint_states``  sensor_msgs/JointState of the two wheels
+
+Nothing is published before the first /clock. A /clock earlier than the previous one resets the world
+(one log line) and replays from t = 0; a malformed /clock is logged (throttled) and dropped.
+"""
+from __future__ import annotations
+
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+
+from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
+from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
+from vs_interfaces.ros_main import BadInput, run
+
+from .drive import WHEEL_JOINTS
+from .params import SPECS, to_config
+from .target import NS_PER_S, MobileTarget, TargetStatus
+
+NODE_NAME = "vs_mobile_target"
+CATCH_UP_LOG_S = 1.0  # log when one /clock makes the world catch up more than this much sim time
+
+
+class MobileTargetNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        values = {}
+        for spec in SPECS:
+            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
+                                       dynamic_typing=True)  # ints are fine for float parameters
+            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        config = to_config(values)  # ValueError -> "refusing to start", exit 2
+        self.core = MobileTarget(config)
+        self.bad = BadInput(self.get_logger())
+        self._status: TargetStatus | None = None
+        self._pub_w_T_m = self.create_publisher(PoseStamped, TOPICS.mobile_w_T_m, qos("state"))
+        self._pub_w_T_r = self.create_publisher(PoseStamped, TOPICS.gt_w_T_r, qos("state"))
+        self._pub_odom = self.create_publisher(Odometry, TOPICS.mobile_odom, qos("state"))
+        self._pub_joints = self.create_publisher(JointState, TOPICS.mobile_joint_states, qos("state"))
+        self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+        p = config.profile
+        w = config.w_T_r0.translation
+        self.get_logger().info(
+            f"profile {p.name} (start delay {p.start_delay:g} s), placed at x={w[0]:.3f} y={w[1]:.3f} m "
+            f"yaw={values['initial_yaw_deg']:g} deg, physics {config.physics_rate:g} Hz, control "
+            f"{config.control_rate:g} Hz; waiting for {TOPICS.clock}")
+
+    def _on_clock(self, msg: Clock) -> None:
+        t_ns = stamp_to_ns(msg.clock)
+        first = self.core.last_stamp_ns is None and self.core.resets == 0
+        try:
+            state = self.core.advance_to(t_ns)
+        except ValueError as exc:
+            self.bad.reject("clock", f"{TOPICS.clock} dropped: {exc}")
+            return
+        log = self.get_logger()
+        if first:
+            log.info(f"first {TOPICS.clock} at t = {t_ns / NS_PER_S:.6f} s: publishing the robot's poses")
+        if state.status == TargetStatus.RESET:
+            log.warn(f"{state.message}; reset #{self.core.resets}")
+        elif state.status != self._status:
+            log.info(f"t = {t_ns / NS_PER_S:.3f} s: {state.status.name}: {state.message}")
+            self._status = state.status
+        if state.steps * self.core.config.step_ns > CATCH_UP_LOG_S * NS_PER_S:
+            log.info(f"caught up {state.steps * self.core.config.step_ns / NS_PER_S:.3f} s of sim time "
+                     f"({state.steps} physics steps) for one {TOPICS.clock}")
+        stamp = msg.clock
+        self._pub_w_T_m.publish(se3_to_pose_stamped(state.w_T_m, stamp, FRAME_WORLD))  # Eq. (25)
+        self._pub_w_T_r.publish(se3_to_pose_stamped(state.w_T_r, stamp, FRAME_WORLD))
+        self._pub_odom.publish(self._odometry_msg(state, stamp))
+        self._pub_joints.publish(arrays_to_joint_state(
+            stamp, names=WHEEL_JOINTS, position=state.wheels.position, velocity=state.wheels.velocity,
+            effort=state.wheels.effort, frame_id=FRAME_MOBILE_BASE))
+
+    @staticmethod
+    def _odometry_msg(state, stamp) -> Odometry:
+        odo = state.odometry
+        m = Odometry()
+        m.header.stamp = stamp
+        m.header.frame_id = FRAME_ODOM
+        m.child_frame_id = FRAME_MOBILE_BASE
+        m.pose.pose = se3_to_pose(odo.odom_T_r())
+        m.twist.twist.linear.x = odo.v  # in child_frame_id (Σ_R), as REP 105 / nav_msgs say
+        m.twist.twist.angular.z = odo.omega
+        return m
+
+    def close(self) -> None:
+        self.core.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(MobileTargetNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
