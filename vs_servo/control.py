@@ -225,7 +225,8 @@ class ServoController:
         self._prev: tuple[pin.SE3, float] | None = None
         self._rate = np.zeros(6)  # filtered [ᶜṙ_{C,Cd}; ᶜω_{C,Cd}]
 
-    def _zero(self, status: StatusCode, detail: str, **kw) -> ServoResult:
+    def zero_result(self, status: StatusCode, detail: str, **kw) -> ServoResult:
+        """q̇_d = 0 with ``status`` and its message (``detail`` appended)."""
         msg = STATUS_TEXT[status] + (f": {detail}" if detail else "")
         return ServoResult(np.zeros(N_JOINTS), status, msg, **kw)
 
@@ -252,16 +253,16 @@ class ServoController:
         w_J_c = np.asarray(w_J_c, dtype=float)
         if q.shape != (N_JOINTS,) or w_R_c.shape != (3, 3) or w_J_c.shape != (6, N_JOINTS):
             self.reset()
-            return self._zero(StatusCode.STOPPED, f"bad shapes q {q.shape}, w_R_c {w_R_c.shape}, "
+            return self.zero_result(StatusCode.STOPPED, f"bad shapes q {q.shape}, w_R_c {w_R_c.shape}, "
                                                   f"w_J_c {w_J_c.shape}")
         bad = _nonfinite(c_T_m=c_T_m, stamp=stamp_s, q=q, w_R_c=w_R_c, w_J_c=w_J_c,
                          cd_T_m=None if goal is None else goal.cd_T_m,
                          cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s)
         if bad:
             self.reset()
-            return self._zero(StatusCode.STOPPED, f"{bad} is not finite")
+            return self.zero_result(StatusCode.STOPPED, f"{bad} is not finite")
         if goal is None:
-            return self._zero(StatusCode.WAITING, "no servo goal yet")
+            return self.zero_result(StatusCode.WAITING, "no servo goal yet")
 
         c_T_cd = pose_error(c_T_m, goal.cd_T_m)  # Eq. (6)
         c_r_err = c_T_cd.translation.copy()
@@ -271,7 +272,7 @@ class ServoController:
         reason = self.lost_reason(stamp_s, valid=valid, fitness=fitness, now_s=now_s)
         if reason:
             self.reset()
-            return self._zero(StatusCode.HOLDING_LOST_TARGET, reason, **errors)
+            return self.zero_result(StatusCode.HOLDING_LOST_TARGET, reason, **errors)
 
         # Eq. (7)-(9): the error rate, by finite difference between consecutive estimates.
         raw = None
@@ -320,7 +321,7 @@ class ServoController:
         common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total)
         if not np.all(np.isfinite(q_dot)):
             self.reset()
-            return self._zero(StatusCode.STOPPED, "the command is not finite", **common)
+            return self.zero_result(StatusCode.STOPPED, "the command is not finite", **common)
         reasons = "; ".join(r for sc, r in scales if r and sc < 1.0)
         if reasons:
             return ServoResult(q_dot, StatusCode.LIMIT, f"{STATUS_TEXT[StatusCode.LIMIT]}: {reasons}", **common)

@@ -1,0 +1,260 @@
+"""``vs-servo``: the thin ROS 2 node around ``ServoController`` (parameters, messages in and out).
+
+Subscribes
+* ``TOPICS.pose_estimate``       vs_interfaces/PoseEstimate, ᶜT_M — one control cycle per estimate
+* ``TOPICS.frame_joint_states``  sensor_msgs/JointState stamped at each camera frame (exact match preferred)
+* ``TOPICS.joint_states``        sensor_msgs/JointState (fallback: nearest within ``joint_state_tolerance``)
+* ``TOPICS.servo_goal``          geometry_msgs/PoseStamped ᶜᵈT_M (used when ``goal_mode:=topic``)
+
+Publishes, for every estimate (also while holding: q̇_d = 0, so that vs_sim's lockstep can proceed)
+* ``TOPICS.joint_command``  sensor_msgs/JointState: name = JOINT_NAMES, velocity = q̇_d (Eq. 12),
+  header.stamp = the estimate's stamp (the frame it answers)
+* ``TOPICS.servo_status``   vs_interfaces/ServoStatus with the same stamp (state, message, pose error,
+  q̇_d, condition number, velocity scale)
+When no estimate has come for longer than ``estimate_timeout`` (sim time) a throttled log line says so
+(nothing is published then: a status answers one estimate; vs_sim zeroes a stale command itself).
+
+An estimate whose frame joint state has not arrived yet waits for it up to ``JOINT_STATE_WAIT_S`` (wall
+clock: in lockstep sim time stands still until we answer); then the nearest /joint_states within
+``joint_state_tolerance`` is used, or the cycle is answered with q̇_d = 0 (WAITING). ʷR_C and ʷJ_C come
+from the forward kinematics of the measured q (Pinocchio on the suite's URDF), never from ground truth.
+A malformed message is logged (throttled, ``BadInput``) and dropped; a malformed estimate is still
+answered, with q̇_d = 0 and state STOPPED. Parameters are read at start (changing them later is refused).
+"""
+from __future__ import annotations
+
+import time
+from collections import OrderedDict, deque
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
+from vs_interfaces.conversions import arrays_to_joint_state, joint_state_to_arrays, pose_to_se3, stamp_to_ns
+from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.msg import PoseEstimate, ServoStatus
+from vs_interfaces.ros_main import BadInput, run
+
+from . import params as P
+from .control import ServoController, ServoParams, ServoResult, StatusCode
+from .goals import TopicGoal, make_goal
+
+NODE_NAME = "vs_servo"
+JOINT_STATE_WAIT_S = 0.05  # wall-clock wait for the frame joint state of an estimate that came first
+FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
+JOINT_STATES_KEPT_S = 1.0  # /joint_states history kept for the fallback [s sim time]
+
+
+def _constraints(spec: P.ParamSpec) -> str:
+    if spec.choices:
+        return "one of " + ", ".join(spec.choices)
+    parts = []
+    if spec.min is not None or spec.max is not None:
+        parts.append(f"each in [{spec.min}, {spec.max}]" if spec.kind == "float_array" else
+                     f"in [{spec.min}, {spec.max}]")
+    if spec.length:
+        parts.append(f"{spec.length} values")
+    return "; ".join(parts)
+
+
+class ServoNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        self.kin = ArmKinematics()
+        values = {}
+        for spec in P.SPECS:
+            default = spec.default
+            if spec.name == "joint_velocity_limits":
+                default = self.kin.velocity_limits.tolist()  # the URDF's
+            desc = ParameterDescriptor(description=spec.description, additional_constraints=_constraints(spec),
+                                       dynamic_typing=True)  # ints are fine for float parameters
+            values[spec.name] = self.declare_parameter(spec.name, default, desc).value
+        values = P.validate(values)  # ValueError -> "refusing to start", exit code 2
+        sp = ServoParams.from_values(values, self.kin.lower, self.kin.upper, self.kin.velocity_limits)
+        self.values = values
+        self.ctrl = ServoController(sp, jacobian_fn=self.kin.w_J_c)
+        self.goal = make_goal(values["goal_mode"], c_psi_m=values["goal_c_psi_m"],
+                              amplitude=values["sinusoid_amplitude"], period=values["sinusoid_period"],
+                              y=values["sinusoid_y"], z=values["sinusoid_z"], start_time=values["goal_start_time"],
+                              max_gap=values["rate_max_gap"])
+        self.bad = BadInput(self.get_logger())
+        self._frame_states: OrderedDict[int, np.ndarray] = OrderedDict()  # stamp ns -> q
+        self._joint_states: deque[tuple[int, np.ndarray]] = deque()  # (stamp ns, q), /joint_states
+        self._pending: tuple[PoseEstimate, float] | None = None  # estimate waiting for its joint state
+        self._last_estimate_ns: int | None = None
+        self._state: StatusCode | None = None
+        self.cycles = 0
+
+        self._pub_cmd = self.create_publisher(JointState, TOPICS.joint_command, qos("command"))
+        self._pub_status = self.create_publisher(ServoStatus, TOPICS.servo_status, qos("state"))
+        self.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
+        self.create_subscription(JointState, TOPICS.frame_joint_states, self._on_frame_joint_state, qos("sensor"))
+        self.create_subscription(JointState, TOPICS.joint_states, self._on_joint_state, qos("state"))
+        if isinstance(self.goal, TopicGoal):
+            self.create_subscription(PoseStamped, TOPICS.servo_goal, self._on_goal, qos("state"))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.005, self._check_pending, clock=steady)
+        self.create_timer(0.5, self._watchdog)  # sim time
+        self.add_on_set_parameters_callback(self._refuse_parameter_change)
+        self.get_logger().info(
+            f"goal {values['goal_mode']}"
+            + (f" {values['goal_c_psi_m']}" if values["goal_mode"] == "constant" else "")
+            + f"; K_Pp={values['k_pp']:g} K_Vp={values['k_vp']:g} K_Po={values['k_po']:g} K_Vo={values['k_vo']:g}"
+            f"; waiting for {TOPICS.pose_estimate}")
+
+    # --- inputs --------------------------------------------------------------------------------------------
+    def _on_frame_joint_state(self, msg: JointState) -> None:
+        try:
+            q = joint_state_to_arrays(msg, fields=("position",))["position"]
+        except ValueError as exc:
+            self.bad.reject("frame_joint_state", f"{TOPICS.frame_joint_states} dropped: {exc}")
+            return
+        ns = stamp_to_ns(msg.header.stamp)
+        self._frame_states[ns] = q
+        while len(self._frame_states) > FRAME_STATES_KEPT:
+            self._frame_states.popitem(last=False)
+        if self._pending is not None and stamp_to_ns(self._pending[0].header.stamp) == ns:
+            est, _ = self._pending
+            self._pending = None
+            self._cycle(est, q)
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            q = joint_state_to_arrays(msg, fields=("position",))["position"]
+        except ValueError as exc:
+            self.bad.reject("joint_state", f"{TOPICS.joint_states} dropped: {exc}")
+            return
+        ns = stamp_to_ns(msg.header.stamp)
+        if self._joint_states and ns < self._joint_states[-1][0]:
+            self._joint_states.clear()  # the clock went back (a new run): forget the old history
+        self._joint_states.append((ns, q))
+        while self._joint_states and ns - self._joint_states[0][0] > JOINT_STATES_KEPT_S * 1e9:
+            self._joint_states.popleft()
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        try:
+            cd_T_m = pose_to_se3(msg.pose, name="servo goal pose")
+        except ValueError as exc:
+            self.bad.reject("goal", f"{TOPICS.servo_goal} dropped: {exc}")
+            return
+        ns = stamp_to_ns(msg.header.stamp) or self.get_clock().now().nanoseconds  # unstamped: now
+        self.goal.update(cd_T_m, ns * 1e-9)
+
+    def _on_estimate(self, msg: PoseEstimate) -> None:
+        ns = stamp_to_ns(msg.header.stamp)
+        self._last_estimate_ns = ns
+        if self._pending is not None:  # a newer estimate replaces one still waiting: answer the old one
+            old, _ = self._pending
+            self._pending = None
+            self._answer_without_joint_state(old)
+        q = self._frame_states.get(ns)
+        if q is not None:
+            self._cycle(msg, q)
+        else:
+            self._pending = (msg, time.monotonic())
+
+    def _check_pending(self) -> None:
+        if self._pending is not None and time.monotonic() - self._pending[1] >= JOINT_STATE_WAIT_S:
+            est, _ = self._pending
+            self._pending = None
+            self._answer_without_joint_state(est)
+
+    def _answer_without_joint_state(self, est: PoseEstimate) -> None:
+        ns = stamp_to_ns(est.header.stamp)
+        q = self._nearest_joint_state(ns)
+        if q is not None:
+            self._cycle(est, q)
+            return
+        self.bad.reject("no_joint_state", f"no joint state for the estimate stamped {ns * 1e-9:.6f} s (none on "
+                        f"{TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
+                        f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0")
+        self._publish(est.header.stamp, self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"))
+
+    def _nearest_joint_state(self, ns: int) -> np.ndarray | None:
+        if not self._joint_states:
+            return None
+        stamps = np.array([s for s, _ in self._joint_states])
+        i = int(np.argmin(np.abs(stamps - ns)))
+        if abs(stamps[i] - ns) <= self.values["joint_state_tolerance"] * 1e9:
+            return self._joint_states[i][1]
+        return None
+
+    # --- one control cycle ---------------------------------------------------------------------------------
+    def _cycle(self, est: PoseEstimate, q: np.ndarray) -> None:
+        stamp = est.header.stamp
+        stamp_s = stamp_to_ns(stamp) * 1e-9
+        try:
+            if est.header.frame_id not in ("", FRAME_CAMERA):
+                raise ValueError(f"PoseEstimate.header.frame_id is {est.header.frame_id!r}, expected "
+                                 f"{FRAME_CAMERA!r} (c_T_m)")
+            c_T_m = pose_to_se3(est.pose, name="PoseEstimate.pose")
+            if not np.isfinite(est.fitness):
+                raise ValueError(f"PoseEstimate.fitness is not finite: {est.fitness}")
+        except ValueError as exc:
+            self.bad.reject("estimate", f"{TOPICS.pose_estimate} rejected: {exc}; answering q_dot_d = 0")
+            self.ctrl.reset()
+            self._publish(stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"))
+            return
+        w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
+        now_ns = self.get_clock().now().nanoseconds
+        result = self.ctrl.step(c_T_m, stamp_s, self.goal.sample(stamp_s), q, w_T_c.rotation, self.kin.w_J_c(q),
+                                valid=bool(est.valid), fitness=float(est.fitness),
+                                now_s=now_ns * 1e-9 if now_ns > 0 else None)
+        self._publish(stamp, result)
+
+    def _publish(self, stamp, r: ServoResult) -> None:
+        self.cycles += 1
+        cmd = arrays_to_joint_state(stamp, velocity=r.q_dot_d)
+        self._pub_cmd.publish(cmd)
+        self._pub_status.publish(self._status_msg(stamp, r))
+        if r.status != self._state:  # one line per change of state (rclpy: one severity per call site)
+            line = f"t = {stamp_to_ns(stamp) * 1e-9:.3f} s: {r.status.name}: {r.message}"
+            if r.status in (StatusCode.STOPPED, StatusCode.HOLDING_LOST_TARGET):
+                self.get_logger().warn(line)
+            else:
+                self.get_logger().info(line)
+            self._state = r.status
+
+    @staticmethod
+    def _status_msg(stamp, r: ServoResult) -> ServoStatus:
+        m = ServoStatus()
+        m.header.stamp = stamp
+        m.header.frame_id = FRAME_CAMERA
+        m.state = int(r.status)
+        m.message = r.message
+        m.position_error.x, m.position_error.y, m.position_error.z = (float(v) for v in r.position_error)
+        m.orientation_error.x, m.orientation_error.y, m.orientation_error.z = (float(v) for v in r.orientation_error)
+        m.joint_names = list(JOINT_NAMES)
+        m.q_dot_d = [float(v) for v in r.q_dot_d]
+        m.condition_number = float(r.condition_number)
+        m.velocity_scale = float(r.velocity_scale)
+        return m
+
+    def _watchdog(self) -> None:
+        """Log (throttled) when estimates have stopped coming; nothing is published (a status is one per
+        answered estimate, stamped with its frame, and vs_sim zeroes a stale command itself)."""
+        now_ns = self.get_clock().now().nanoseconds
+        if self._last_estimate_ns is None:
+            self.bad.reject("no_estimate", f"no estimate on {TOPICS.pose_estimate} yet")
+        elif now_ns - self._last_estimate_ns > self.values["estimate_timeout"] * 1e9:
+            age = (now_ns - self._last_estimate_ns) * 1e-9
+            self.bad.reject("estimate_stale", f"no estimate on {TOPICS.pose_estimate} for {age:.2f} s (sim time)")
+
+    def _refuse_parameter_change(self, params) -> SetParametersResult:
+        names = ", ".join(p.name for p in params if p.name in P.SPEC_BY_NAME)
+        if not names:
+            return SetParametersResult(successful=True)
+        return SetParametersResult(successful=False, reason=f"vs-servo reads its parameters at start ({names}): "
+                                                            "restart the node to change them")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(ServoNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
