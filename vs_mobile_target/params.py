@@ -50,7 +50,8 @@ SPECS: tuple[ParamSpec, ...] = (
               "keep (2/track)*kv well below 1 for the 100 Hz loop", 0.0, 10.0),
     ParamSpec("line_distance", 0.3, "line profile: distance of the back-and-forth run along x_R of the start "
               "pose [m]; negative = backwards first", -100.0, 100.0),
-    ParamSpec("line_speed", 0.05, "line profile: speed [m/s]", 0.0, 5.0),
+    ParamSpec("line_speed", 0.05, "line profile: cruising speed [m/s]", 0.0, 5.0),
+    ParamSpec("line_accel", 0.5, "line profile: acceleration at both ends of each leg [m/s^2]", 0.0, 100.0),
     ParamSpec("circle_radius", 0.5, "circle profile: radius [m]; centre to the left of the start pose, "
               "negative = to the right", -100.0, 100.0),
     ParamSpec("circle_speed", 0.05, "circle profile: speed along the circle [m/s]; negative = backwards",
@@ -119,6 +120,7 @@ def to_config(values: dict[str, Any]) -> MobileTargetConfig:
                 turn_period=v["turn_period"],
                 line_distance=v["line_distance"],
                 line_speed=v["line_speed"],
+                line_accel=v["line_accel"],
                 circle_radius=v["circle_radius"],
                 circle_speed=v["circle_speed"],
             ),

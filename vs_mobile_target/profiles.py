@@ -7,9 +7,11 @@ t = 0) and its body velocities (v, ω):
 ``still``   stays where it was placed.
 ``turn``    turns on the spot about z_R: θ_d = a·sin(2πτ/T) (Eq. 21; a = 8°, T = 40 s in the paper).
             (The printed Eq. 21 reads "a sin(2π/T) t"; the sine of 2πt/T is what the text and Fig. 13-14 mean.)
-``line``    back and forth along x_R of the start pose, at constant ``speed`` over ``distance`` (a triangle
-            wave in position; a negative distance goes backwards first). The direction of the line is the
-            robot's heading at placement: a differential drive cannot move sideways.
+``line``    back and forth along x_R of the start pose over ``distance`` (negative = backwards first) at
+            ``speed``, with a trapezoidal speed profile: each leg speeds up and slows down at ``accel``, so
+            the reference never asks for more than the tyres can give (an instant reversal at 0.2 m/s left the
+            robot 8 cm behind its reference). The direction of the line is the robot's heading at placement:
+            a differential drive cannot move sideways.
 ``circle``  drives a circle of ``radius`` at ``speed``: the centre is ``radius`` to the left of the start pose
             (to the right for a negative radius); a negative speed drives it backwards.
 """
@@ -43,6 +45,7 @@ class ProfileSpec:
     turn_period: float = 40.0  # T [s], Eq. 21
     line_distance: float = 0.3  # [m], signed
     line_speed: float = 0.05  # [m/s] > 0
+    line_accel: float = 0.5  # [m/s²] > 0, speeding up / slowing down at each end of a leg
     circle_radius: float = 0.5  # [m], signed
     circle_speed: float = 0.05  # [m/s], signed
 
@@ -54,7 +57,7 @@ class ProfileSpec:
         if self.name not in PROFILES:
             raise ValueError(f"unknown profile {self.name!r}; expected one of {', '.join(PROFILES)}")
         for field in ("start_delay", "turn_amplitude", "turn_period", "line_distance", "line_speed",
-                      "circle_radius", "circle_speed"):
+                      "line_accel", "circle_radius", "circle_speed"):
             finite(field, getattr(self, field))
         if self.start_delay < 0.0:
             raise ValueError(f"start_delay must be >= 0 s, got {self.start_delay}")
@@ -66,6 +69,8 @@ class ProfileSpec:
             raise ValueError("line_distance must not be 0 m (negative = backwards first)")
         if self.line_speed <= 0.0:
             raise ValueError(f"line_speed must be > 0 m/s, got {self.line_speed}")
+        if self.line_accel <= 0.0:
+            raise ValueError(f"line_accel must be > 0 m/s², got {self.line_accel}")
         if self.circle_radius == 0.0:
             raise ValueError("circle_radius must not be 0 m (negative = centre on the right)")
         if self.circle_speed == 0.0:
@@ -84,15 +89,37 @@ def reference(spec: ProfileSpec, t: float) -> Reference:
         return Reference(theta=theta_d, omega=spec.turn_amplitude * w * math.cos(w * tau), active=True)
     if spec.name == "line":
         d = abs(spec.line_distance)
-        u = math.fmod(spec.line_speed * tau, 2.0 * d)  # distance travelled within one back-and-forth
+        t_leg = leg_duration(d, spec.line_speed, spec.line_accel)
+        u = math.fmod(tau, 2.0 * t_leg)  # time within one back-and-forth
         sign = math.copysign(1.0, spec.line_distance)
-        if u <= d:
-            s, v = u, spec.line_speed
+        if u <= t_leg:
+            s, v = _leg(u, d, spec.line_speed, spec.line_accel)
         else:
-            s, v = 2.0 * d - u, -spec.line_speed
+            s, v = _leg(u - t_leg, d, spec.line_speed, spec.line_accel)
+            s, v = d - s, -v
         return Reference(x=sign * s, v=sign * v, active=True)
     if spec.name == "circle":
         R, v = spec.circle_radius, spec.circle_speed
         phi = v * tau / R
         return Reference(x=R * math.sin(phi), y=R * (1.0 - math.cos(phi)), theta=phi, v=v, omega=v / R, active=True)
     raise ValueError(f"unknown profile {spec.name!r}")
+
+
+def leg_duration(d: float, v: float, a: float) -> float:
+    """Duration of one leg of length d with top speed v and acceleration a (trapezoid, or triangle if short)."""
+    if d >= v * v / a:
+        return d / v + v / a
+    return 2.0 * math.sqrt(d / a)
+
+
+def _leg(t: float, d: float, v: float, a: float) -> tuple[float, float]:
+    """(distance, speed) at time t into a leg of length d: speed up at a, cruise at v, slow down at a."""
+    t_a = v / a if d >= v * v / a else math.sqrt(d / a)
+    v_top = a * t_a
+    t_end = leg_duration(d, v, a)
+    if t < t_a:
+        return 0.5 * a * t * t, a * t
+    if t <= t_end - t_a:
+        return 0.5 * a * t_a * t_a + v_top * (t - t_a), v_top
+    r = max(0.0, t_end - t)
+    return d - 0.5 * a * r * r, a * r

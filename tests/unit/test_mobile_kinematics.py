@@ -15,7 +15,7 @@ from vs_mobile_target.controller import (ControlStatus, TrackGains, TurnGains, W
                                          track_twist, turn_wheel_speeds)
 from vs_mobile_target.drive import DriveGeometry, mount_from_urdf, saturate_wheels
 from vs_mobile_target.odometry import OdometryEstimate, WheelOdometry, planar_se3
-from vs_mobile_target.profiles import ProfileSpec, Reference, reference
+from vs_mobile_target.profiles import ProfileSpec, Reference, leg_duration, reference
 
 GEOM = DriveGeometry.from_urdf()
 
@@ -123,16 +123,30 @@ def test_turn_profile_is_eq_21_after_the_start_delay():
         assert r.active and r.x == r.y == r.v == 0.0
 
 
-def test_line_profile_goes_back_and_forth_at_constant_speed():
-    spec = ProfileSpec(name="line", line_distance=0.4, line_speed=0.1).validate()
-    xs = [reference(spec, t).x for t in np.arange(0.0, 16.0, 0.05)]
-    assert min(xs) == pytest.approx(0.0, abs=1e-9) and max(xs) == pytest.approx(0.4, abs=1e-9)
-    assert reference(spec, 2.0).x == pytest.approx(0.2) and reference(spec, 2.0).v == pytest.approx(0.1)
-    assert reference(spec, 6.0).x == pytest.approx(0.2) and reference(spec, 6.0).v == pytest.approx(-0.1)
-    for t in (1.0, 5.5, 13.0):
+def test_line_profile_goes_back_and_forth_with_a_trapezoidal_speed():
+    spec = ProfileSpec(name="line", line_distance=0.4, line_speed=0.1, line_accel=0.5).validate()
+    t_leg = leg_duration(0.4, 0.1, 0.5)
+    assert t_leg == pytest.approx(0.4 / 0.1 + 0.1 / 0.5)
+    ts = np.arange(0.0, 4 * t_leg, 0.001)
+    refs = [reference(spec, t) for t in ts]
+    xs, vs = np.array([r.x for r in refs]), np.array([r.v for r in refs])
+    assert xs.min() == pytest.approx(0.0, abs=1e-9) and xs.max() == pytest.approx(0.4, abs=1e-9)
+    assert np.abs(vs).max() == pytest.approx(0.1)
+    assert np.abs(np.diff(vs)).max() <= 0.5 * 0.001 + 1e-12  # speed is continuous, |acceleration| <= accel
+    mid = reference(spec, t_leg / 2)
+    assert (mid.x, mid.v) == pytest.approx((0.2, 0.1))
+    back = reference(spec, 1.5 * t_leg)
+    assert (back.x, back.v) == pytest.approx((0.2, -0.1))
+    assert reference(spec, t_leg).v == pytest.approx(0.0, abs=1e-12)  # at rest at the reversal
+    for t in (1.0, 0.1, 5.5, 13.0):
         _rate_matches(spec, t)
-    back = ProfileSpec(name="line", line_distance=-0.4, line_speed=0.1).validate()
-    assert reference(back, 2.0).x == pytest.approx(-0.2) and reference(back, 2.0).v == pytest.approx(-0.1)
+    backwards = ProfileSpec(name="line", line_distance=-0.4, line_speed=0.1).validate()
+    assert reference(backwards, t_leg / 2).x == pytest.approx(-0.2)
+    short = ProfileSpec(name="line", line_distance=0.01, line_speed=1.0, line_accel=0.5).validate()
+    t_short = leg_duration(0.01, 1.0, 0.5)  # too short to reach 1 m/s: a triangle
+    assert t_short == pytest.approx(2 * math.sqrt(0.01 / 0.5))
+    assert reference(short, t_short / 2).v == pytest.approx(0.5 * t_short / 2)
+    assert reference(short, t_short).x == pytest.approx(0.01)
 
 
 @pytest.mark.parametrize("radius,speed", [(0.5, 0.05), (-0.3, 0.1), (0.4, -0.08)])
@@ -153,6 +167,7 @@ def test_circle_profile_stays_on_its_circle_tangentially(radius, speed):
     ({"start_delay": -0.1}, "start_delay"),
     ({"line_speed": 0.0}, "line_speed"),
     ({"line_distance": 0.0}, "line_distance"),
+    ({"line_accel": 0.0}, "line_accel"),
     ({"circle_radius": 0.0}, "circle_radius"),
     ({"circle_speed": 0.0}, "circle_speed"),
     ({"turn_amplitude": float("nan")}, "finite"),

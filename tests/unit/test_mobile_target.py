@@ -97,9 +97,10 @@ def test_line_and_circle_are_tracked_in_the_physical_world(make, profile):
         errs.append(math.hypot(ref.x - r0_T_r.translation[0], ref.y - r0_T_r.translation[1]))
         odo_errs.append(math.hypot(s.odometry.x - r0_T_r.translation[0], s.odometry.y - r0_T_r.translation[1]))
     assert s.status in (TargetStatus.MOVING, TargetStatus.SATURATED)
-    # ground truth follows the reference: ~2 cm transients where the reference's speed jumps (start, reversal)
-    assert max(errs) < 0.03 and np.sqrt(np.mean(np.square(errs))) < 0.012, (max(errs), np.sqrt(np.mean(np.square(errs))))
-    assert errs[-1] < 0.01
+    # ground truth follows the reference (measured: line 0.7 mm max; circle 6.6 mm max where its speed jumps
+    # from 0 at the start, 0.2 mm at the end)
+    rms = np.sqrt(np.mean(np.square(errs)))
+    assert max(errs) < 0.01 and rms < 0.003 and errs[-1] < 0.002, (max(errs), rms, errs[-1])
     assert max(odo_errs) < 2e-3, max(odo_errs)  # no noticeable slip
     travelled = np.hypot(*(w_T_r0.inverse() * s.w_T_r).translation[:2])
     assert travelled > 0.05
