@@ -1,0 +1,456 @@
+"""The simulator core (no rclpy): physics clock, command safety, servo amplifier, frames.
+
+``Simulator`` knows no topics. The node hands it joint-velocity commands (``submit_command``) and asks it
+to advance (``advance_to_next_frame``) and to render (``render_frame``); it hands back statuses, joint
+samples and frames. Time is an integer step counter at ``physics_rate`` (default 1200 Hz: 40 steps per
+30 fps frame, 10 per 120 Hz joint-state sample, because 1 kHz does not divide into 30 fps frames); every
+stamp is ``time_ns(step)``, so frame k is at exactly ``time_ns(k * steps_per_frame)``.
+
+Command path, per physics step (``_physics_step``):
+
+1. the pending command whose application step has come becomes active. Lockstep: a command answering the
+   frame at t_k is applied at t_k + ``command_latency`` (default 30 ms, the paper's image-to-pose time);
+   realtime: at the step it arrives.
+2. Safety: an active command older than ``command_timeout`` (default 100 ms of sim time, measured from its
+   stamp) is replaced by q̇_d = 0 (counted once per stale episode); non-finite commands were already
+   replaced by q̇_d = 0 and wrong-length ones rejected (``parse_command``); q̇_d is clamped to the joint
+   velocity limits, and near a position limit it is braked: q̇_d ≤ ``limit_gain`` · (upper − margin − q)
+   (and symmetric), so the joint glides to a stop ``limit_margin`` inside its URDF limit.
+3. The servo amplifier (Eq. 13) turns q̇_d and the measured q̇ into the motor torque; the motor model adds
+   the rotor inertia; PyBullet steps.
+
+``LockstepWait`` and ``RealtimePacer`` are the two clock modes' pure decision logic (the node feeds them
+wall-clock times).
+"""
+from __future__ import annotations
+
+import bisect
+from collections import Counter
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
+from typing import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.camera import Pinhole, StereoRig
+from vs_interfaces.contract import (CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, JOINT_NAMES,
+                                    N_JOINTS, STEREO_BASELINE)
+from vs_interfaces.kinematics import ARMATURE, Q_E0, ArmKinematics
+from vs_interfaces.se3 import psi_to_se3
+
+from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE, ServoAmplifier, scaled_gains
+from .render import ImageEffects, StereoCamera
+from .world import SimWorld
+
+NS = 1_000_000_000
+
+
+# --- commands ------------------------------------------------------------------------------------------------
+class CommandStatus(IntEnum):
+    ACCEPTED = 0
+    CLAMPED = 1
+    NON_FINITE = 2
+    STALE = 3
+    WRONG_LENGTH = 4
+    BAD_NAMES = 5
+    MISSED = 6
+
+
+COMMAND_MESSAGES = {
+    CommandStatus.ACCEPTED: "command accepted",
+    CommandStatus.CLAMPED: "command accepted, clamped to the joint velocity limits",
+    CommandStatus.NON_FINITE: "command contains NaN/inf: replaced by q̇_d = 0",
+    CommandStatus.STALE: "command older than command_timeout: replaced by q̇_d = 0",
+    CommandStatus.WRONG_LENGTH: "command rejected: wrong number of joint velocities",
+    CommandStatus.BAD_NAMES: "command rejected: joint names do not match the arm",
+    CommandStatus.MISSED: "no command answered the frame within lockstep_timeout: q̇_d = 0 applied",
+}
+#: Statuses whose command is not acted upon at all (the previous command stays, and goes stale by itself).
+REJECTED = frozenset({CommandStatus.WRONG_LENGTH, CommandStatus.BAD_NAMES})
+#: Statuses whose command is replaced by q̇_d = 0.
+ZEROED = frozenset({CommandStatus.NON_FINITE, CommandStatus.STALE, CommandStatus.MISSED})
+
+
+def parse_command(names: Sequence[str], velocity: Sequence[float],
+                  joint_names: Sequence[str] = JOINT_NAMES) -> tuple[CommandStatus, np.ndarray | None, str]:
+    """A command's joint names and velocities -> (status, q̇_d in ``joint_names`` order or None, detail).
+
+    ``names`` may be empty (then ``velocity`` is in ``joint_names`` order) or list every joint exactly once,
+    in any order. Non-finite values give ``NON_FINITE`` with q̇_d = 0."""
+    names = list(names)
+    v = np.asarray(list(velocity), dtype=float).reshape(-1)
+    n = len(joint_names)
+    if names:
+        if len(names) != v.size:
+            return CommandStatus.WRONG_LENGTH, None, f"{v.size} velocities for {len(names)} joint names"
+        if len(set(names)) != len(names):
+            return CommandStatus.BAD_NAMES, None, f"duplicate joint names {names}"
+        if set(names) != set(joint_names):
+            return CommandStatus.BAD_NAMES, None, f"joint names {names}, expected {list(joint_names)}"
+        v = v[[names.index(j) for j in joint_names]]
+    elif v.size != n:
+        return CommandStatus.WRONG_LENGTH, None, f"{v.size} velocities, expected {n} (or name the joints)"
+    if not np.all(np.isfinite(v)):
+        return CommandStatus.NON_FINITE, np.zeros(n), f"non-finite velocity {v.tolist()}"
+    return CommandStatus.ACCEPTED, v, ""
+
+
+@dataclass(frozen=True)
+class _Command:
+    apply_step: int
+    stamp_step: int
+    qd: np.ndarray
+
+
+def marker_pose_from_start(c_psi_m, q_start=None, kinematics: ArmKinematics | None = None) -> pin.SE3:
+    """ʷT_M that makes the marker appear at ᶜψ_M from the start hand pose: ʷT_C(q_start) · T(ᶜψ_M).
+
+    (The arm starts still at q_start, held against gravity, so frame 0 sees exactly this ᶜψ_M.)"""
+    kin = kinematics or ArmKinematics()
+    q = kin.q_e0 if q_start is None else kin.check_q(q_start)
+    return kin.w_T_c(q) * psi_to_se3(c_psi_m, name="c_psi_m_at_start")
+
+
+# --- configuration ---------------------------------------------------------------------------------------
+CLOCK_MODES = ("lockstep", "realtime")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    clock_mode: str = "lockstep"
+    physics_rate: int = 1200
+    camera_fps: float = CAMERA_FPS
+    joint_state_rate: float = 120.0
+    width: int = CAMERA_WIDTH
+    height: int = CAMERA_HEIGHT
+    hfov_deg: float = CAMERA_HFOV_DEG
+    baseline: float = STEREO_BASELINE
+    command_latency: float = 0.030
+    command_timeout: float = 0.100
+    velocity_limits: tuple[float, ...] | None = None  # None: the URDF's
+    kp_scale: float = DEFAULT_KP_SCALE
+    ki_scale: float = DEFAULT_KI_SCALE
+    q_start: tuple[float, ...] | None = None  # None: Q_E0 (ʷT_E0, Eq. 15)
+    gravity: bool = True
+    limit_margin: float = 0.02
+    limit_gain: float = 5.0
+    rods: bool = True
+    room: bool = False
+    effects: ImageEffects = field(default_factory=ImageEffects)
+
+    def steps(self, rate: float, what: str) -> int:
+        ratio = self.physics_rate / rate
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"{what} {rate} Hz must divide physics_rate {self.physics_rate} Hz "
+                             f"(e.g. 1200 Hz physics: 30 fps, 100/120/150/200/240/300/400/600 Hz)")
+        return int(round(ratio))
+
+    def validate(self) -> "SimConfig":
+        if self.clock_mode not in CLOCK_MODES:
+            raise ValueError(f"clock_mode must be one of {CLOCK_MODES}, got {self.clock_mode!r}")
+        if int(self.physics_rate) != self.physics_rate or not 100 <= self.physics_rate <= 20000:
+            raise ValueError(f"physics_rate must be an integer number of Hz in [100, 20000], got {self.physics_rate}")
+        if not (np.isfinite(self.camera_fps) and self.camera_fps > 0):
+            raise ValueError(f"camera_fps must be > 0, got {self.camera_fps}")
+        if not (np.isfinite(self.joint_state_rate) and self.joint_state_rate >= 100):
+            raise ValueError(f"joint_state_rate must be >= 100 Hz, got {self.joint_state_rate}")
+        self.steps(self.camera_fps, "camera_fps")
+        self.steps(self.joint_state_rate, "joint_state_rate")
+        if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
+            raise ValueError(f"image size must be within 16..4096 px, got {self.width}x{self.height}")
+        if not 1.0 < self.hfov_deg < 179.0:
+            raise ValueError(f"hfov_deg must be in (1, 179), got {self.hfov_deg}")
+        if not (np.isfinite(self.baseline) and 0 < self.baseline <= 2.0):
+            raise ValueError(f"baseline must be in (0, 2] m, got {self.baseline}")
+        if not (np.isfinite(self.command_latency) and 0 <= self.command_latency <= 1.0):
+            raise ValueError(f"command_latency must be in [0, 1] s, got {self.command_latency}")
+        if not (np.isfinite(self.command_timeout) and 0 < self.command_timeout <= 10.0):
+            raise ValueError(f"command_timeout must be in (0, 10] s, got {self.command_timeout}")
+        if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
+            raise ValueError(f"command_latency ({self.command_latency} s) must be below command_timeout "
+                             f"({self.command_timeout} s), or every lockstep command would arrive stale")
+        if self.velocity_limits is not None:
+            v = np.asarray(self.velocity_limits, dtype=float)
+            if v.shape != (N_JOINTS,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise ValueError(f"velocity_limits must be {N_JOINTS} values > 0 rad/s, got {list(self.velocity_limits)}")
+        if self.q_start is not None:
+            q = np.asarray(self.q_start, dtype=float)
+            if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"q_start must be {N_JOINTS} finite joint angles, got {list(self.q_start)}")
+        for name in ("kp_scale", "ki_scale", "limit_margin", "limit_gain"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v}")
+        if self.kp_scale <= 0:
+            raise ValueError("kp_scale must be > 0")
+        return self
+
+
+# --- outputs ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class JointSample:
+    stamp_ns: int
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray  # motor torque of the amplifier (Eq. 13) during the last step
+
+
+@dataclass(frozen=True)
+class Frame:
+    index: int
+    stamp_ns: int
+    joints: JointSample
+    left: np.ndarray
+    right: np.ndarray
+    w_T_c: pin.SE3
+    w_T_m: pin.SE3 | None  # None while the marker is hidden (no pose known yet)
+    c_T_m: pin.SE3 | None
+
+
+# --- the simulator ---------------------------------------------------------------------------------------
+class Simulator:
+    def __init__(self, config: SimConfig = SimConfig()):
+        self.config = config.validate()
+        c = config
+        self.rate = int(c.physics_rate)
+        self.steps_per_frame = c.steps(c.camera_fps, "camera_fps")
+        self.steps_per_sample = c.steps(c.joint_state_rate, "joint_state_rate")
+        self.latency_steps = int(round(c.command_latency * self.rate))
+        self.timeout_steps = int(round(c.command_timeout * self.rate))
+        self.world = SimWorld(self.rate, gravity=c.gravity, rods=c.rods, room=c.room)
+        kin = self.world.kinematics
+        self.lower, self.upper = kin.lower, kin.upper
+        self.velocity_limits = (np.asarray(c.velocity_limits, dtype=float) if c.velocity_limits is not None
+                                else kin.velocity_limits.copy())
+        self.effort_limits = kin.effort_limits.copy()
+        self.q_start = np.asarray(c.q_start if c.q_start is not None else Q_E0, dtype=float)
+        if not kin.within_limits(self.q_start, margin=c.limit_margin):
+            raise ValueError(f"q_start {self.q_start.tolist()} is not within the joint limits "
+                             f"(minus limit_margin {c.limit_margin} rad)")
+        kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
+        self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
+        self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg), c.baseline)
+        self.stereo = StereoCamera(self.rig)
+        self.stats: Counter[str] = Counter()
+        self.events: list[tuple[str, str]] = []  # (kind, detail) for the node to log
+        self.reset()
+
+    # -- time --------------------------------------------------------------------------------------------
+    def time_ns(self, step: int | None = None) -> int:
+        n = self._step if step is None else int(step)
+        return (n * NS + self.rate // 2) // self.rate
+
+    def step_of(self, stamp_ns: int) -> int:
+        return int((int(stamp_ns) * self.rate + NS // 2) // NS)
+
+    @property
+    def step(self) -> int:
+        return self._step
+
+    @property
+    def frame_index(self) -> int:
+        """Index of the frame at the current time (valid right after a frame boundary)."""
+        return self._step // self.steps_per_frame
+
+    def frame_time_ns(self, k: int) -> int:
+        return self.time_ns(k * self.steps_per_frame)
+
+    @property
+    def next_frame_step(self) -> int:
+        return (self._step // self.steps_per_frame + 1) * self.steps_per_frame
+
+    # -- state -------------------------------------------------------------------------------------------
+    def reset(self, q=None) -> None:
+        q = self.q_start if q is None else np.asarray(q, dtype=float)
+        self._step = 0
+        self.world.reset(q)
+        hold = self.world.holding_torque(q)
+        self.amplifier.reset(hold)  # switched on holding the arm still against gravity
+        self._tau = np.clip(hold, -self.effort_limits, self.effort_limits)
+        self._pending: list[_Command] = []
+        self._active: _Command | None = None
+        self._stale_episode = False
+        self.qd_des = np.zeros(N_JOINTS)
+
+    def joint_sample(self) -> JointSample:
+        q, qd = self.world.state()
+        return JointSample(self.time_ns(), q, qd, self._tau.copy())
+
+    # -- commands ----------------------------------------------------------------------------------------
+    def submit_command(self, stamp_ns: int, names: Sequence[str], velocity: Sequence[float]) -> tuple[CommandStatus, str]:
+        """A joint-velocity command (q̇_d, header stamp = the frame it answers) -> (status, detail)."""
+        status, qd, detail = parse_command(names, velocity)
+        if status in REJECTED:
+            self.stats[status.name.lower()] += 1
+            return status, detail
+        stamp_step = self.step_of(stamp_ns)
+        if status is CommandStatus.ACCEPTED and self._step - stamp_step > self.timeout_steps:
+            status = CommandStatus.STALE
+            detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(self._step - stamp_step) / self.rate * 1e3:.0f} ms old "
+                      f"at {self.time_ns() * 1e-9:.4f} s (command_timeout {self.config.command_timeout * 1e3:.0f} ms)")
+        if status in ZEROED:
+            # a fresh q̇_d = 0, as of now: the arm stops and holds until a valid command arrives
+            self._enqueue(_Command(self._step, self._step, np.zeros(N_JOINTS)))
+        else:
+            limited = np.clip(qd, -self.velocity_limits, self.velocity_limits)
+            if not np.array_equal(limited, qd):
+                status = CommandStatus.CLAMPED
+                detail = f"q̇_d {np.round(qd, 4).tolist()} clamped to ±{np.round(self.velocity_limits, 3).tolist()}"
+            apply = stamp_step + self.latency_steps if self.config.clock_mode == "lockstep" else self._step
+            self._enqueue(_Command(max(apply, self._step), stamp_step, limited))
+        self.stats[status.name.lower()] += 1
+        return status, detail
+
+    def missed_command(self, stamp_ns: int) -> None:
+        """Lockstep: nothing answered the frame at ``stamp_ns`` in time -> q̇_d = 0 from t_k + latency."""
+        stamp_step = self.step_of(stamp_ns)
+        self._enqueue(_Command(max(stamp_step + self.latency_steps, self._step), stamp_step, np.zeros(N_JOINTS)))
+        self.stats[CommandStatus.MISSED.name.lower()] += 1
+
+    def _enqueue(self, cmd: _Command) -> None:
+        keys = [c.apply_step for c in self._pending]
+        self._pending.insert(bisect.bisect_right(keys, cmd.apply_step), cmd)
+
+    # -- physics -----------------------------------------------------------------------------------------
+    def _physics_step(self) -> None:
+        n = self._step
+        while self._pending and self._pending[0].apply_step <= n:
+            self._active = self._pending.pop(0)
+            self._stale_episode = False
+        qd_des = np.zeros(N_JOINTS)
+        if self._active is not None:
+            if n - self._active.stamp_step > self.timeout_steps:
+                if not self._stale_episode and np.any(self._active.qd):
+                    self._stale_episode = True
+                    self.stats["stale_stop"] += 1
+                    self.events.append(("stale_command", f"no fresh command for {self.config.command_timeout * 1e3:.0f} ms "
+                                        f"at {self.time_ns(n) * 1e-9:.3f} s: q̇_d = 0"))
+            else:
+                qd_des = self._active.qd
+        q, qd = self.world.state()
+        # position-limit braking: glide to a stop limit_margin inside the URDF limits
+        c = self.config
+        hi = c.limit_gain * (self.upper - c.limit_margin - q)
+        lo = c.limit_gain * (self.lower + c.limit_margin - q)
+        braked = np.clip(qd_des, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
+        if not np.array_equal(braked, qd_des):
+            self.stats["limit_braking_steps"] += 1
+        self.qd_des = braked
+        self._tau = self.amplifier.torque(braked, qd)  # Eq. (13)
+        self.world.step(q, qd, self._tau)
+        self._step = n + 1
+
+    def advance(self, n_steps: int, on_sample: Callable[[JointSample], None] | None = None) -> None:
+        """Step physics ``n_steps`` times; ``on_sample`` gets each joint-state sample (every
+        ``steps_per_sample`` steps) as it passes."""
+        for _ in range(int(n_steps)):
+            self._physics_step()
+            if on_sample is not None and self._step % self.steps_per_sample == 0:
+                on_sample(self.joint_sample())
+
+    def advance_to_next_frame(self, on_sample: Callable[[JointSample], None] | None = None) -> None:
+        self.advance(self.next_frame_step - self._step, on_sample)
+
+    @property
+    def at_frame(self) -> bool:
+        return self._step % self.steps_per_frame == 0
+
+    # -- the marker and the cameras ----------------------------------------------------------------------
+    def set_marker_pose(self, w_T_m) -> None:
+        self.world.set_marker(w_T_m)
+
+    def hide_marker(self) -> None:
+        self.world.hide_marker()
+
+    def render_frame(self) -> Frame:
+        """The frame at the current time: joint sample, both images, true poses."""
+        sample = self.joint_sample()
+        w_T_c = self.world.w_T_c()
+        left, right = self.stereo.render(self.world.client, w_T_c)
+        k = self._step // self.steps_per_frame
+        left, right = self.config.effects.apply((left, right), sample.stamp_ns * 1e-9, k)
+        hidden = self.world.marker_hidden
+        w_T_m = None if hidden else pin.SE3(self.world.w_T_m)
+        c_T_m = None if hidden else w_T_c.actInv(self.world.w_T_m)
+        return Frame(k, sample.stamp_ns, sample, left, right, w_T_c, w_T_m, c_T_m)
+
+    def close(self) -> None:
+        self.world.close()
+
+
+# --- clock-mode decisions (pure; the node feeds wall-clock times) -------------------------------------------
+class WaitAction(Enum):
+    NONE = "none"
+    REPUBLISH = "republish"  # patient wait (start-up): publish the same data again
+    TIMEOUT = "timeout"  # give up on this reply
+
+
+class Match(Enum):
+    REPLY = "reply"  # the awaited stamp
+    OLD = "old"  # an earlier stamp (a late or duplicate reply): drop
+    UNEXPECTED = "unexpected"  # a later stamp, or nothing awaited: drop
+
+
+class LockstepWait:
+    """Waiting for the one reply stamped ``stamp_ns`` (the command answering a frame, the marker pose at a
+    frame time). ``patient`` (start-up) waits forever and asks for a re-publish every ``republish_period``;
+    otherwise the wait times out after ``timeout`` seconds."""
+
+    def __init__(self, timeout: float, republish_period: float):
+        if not (timeout > 0 and republish_period > 0):
+            raise ValueError("lockstep timeout and republish period must be > 0 s")
+        self.timeout, self.period = float(timeout), float(republish_period)
+        self.stamp_ns: int | None = None
+        self._since = self._last = 0.0
+        self.patient = False
+
+    def start(self, stamp_ns: int, wall_now: float, *, patient: bool = False) -> None:
+        self.stamp_ns, self._since, self._last, self.patient = int(stamp_ns), wall_now, wall_now, patient
+
+    @property
+    def waiting(self) -> bool:
+        return self.stamp_ns is not None
+
+    def match(self, stamp_ns: int) -> Match:
+        if self.stamp_ns is None:
+            return Match.UNEXPECTED
+        if stamp_ns == self.stamp_ns:
+            return Match.REPLY
+        return Match.OLD if stamp_ns < self.stamp_ns else Match.UNEXPECTED
+
+    def done(self) -> None:
+        self.stamp_ns = None
+
+    def poll(self, wall_now: float) -> WaitAction:
+        if self.stamp_ns is None:
+            return WaitAction.NONE
+        if self.patient:
+            if wall_now - self._last >= self.period:
+                self._last = wall_now
+                return WaitAction.REPUBLISH
+            return WaitAction.NONE
+        return WaitAction.TIMEOUT if wall_now - self._since >= self.timeout else WaitAction.NONE
+
+
+class RealtimePacer:
+    """How many physics steps to run now to keep sim time on the wall clock. If the sim falls more than
+    ``max_lag`` behind (a slow render, a loaded machine), the lag is dropped: sim time slips rather than
+    racing to catch up."""
+
+    def __init__(self, rate: int, max_lag: float = 0.1):
+        self.rate, self.max_lag = int(rate), float(max_lag)
+        self._wall0: float | None = None
+        self.slipped = 0.0
+
+    def steps_due(self, wall_now: float, step: int) -> int:
+        if self._wall0 is None:
+            self._wall0 = wall_now - step / self.rate
+        target = int(np.floor((wall_now - self._wall0) * self.rate + 1e-6))
+        behind = target - step
+        if behind > self.max_lag * self.rate:
+            slip = (behind - 1) / self.rate
+            self._wall0 += slip
+            self.slipped += slip
+            behind = 1
+        return max(0, behind)

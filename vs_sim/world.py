@@ -1,0 +1,80 @@
+"""The simulated world (no rclpy): the PA-10 on its base at Σ_W's origin, the floor, the 3-D marker.
+
+One PyBullet DIRECT client at a fixed physics step, gravity on. The arm is driven only through the servo
+amplifier's motor torque (``vs_sim.amplifier``) and its motor model (armature); the marker is a visual-only
+body that is placed, not simulated; the stereo head renders from the ``camera`` link as PyBullet moves it,
+so any vibration of the hand shows in the images.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+
+from vs_interfaces.contract import FRAME_CAMERA
+from vs_interfaces.kinematics import ARMATURE, ArmKinematics
+from vs_interfaces.se3 import as_se3
+
+from .amplifier import MotorModel
+from .arm import PyBulletArm
+from .render import add_environment, add_marker, set_body_pose
+
+#: Where the marker is parked when it must not be seen (no pose known yet): far below the floor.
+HIDDEN_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0]))
+
+
+class SimWorld:
+    def __init__(self, physics_rate: float, *, gravity: bool = True, rods: bool = True, room: bool = False,
+                 armature=ARMATURE, urdf_path: str | None = None):
+        if not (np.isfinite(physics_rate) and physics_rate > 0):
+            raise ValueError(f"physics_rate must be > 0 Hz, got {physics_rate}")
+        self.dt = 1.0 / physics_rate
+        self.client = p.connect(p.DIRECT)
+        p.resetSimulation(physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,
+                                    physicsClientId=self.client)
+        p.setGravity(0.0, 0.0, -9.81 if gravity else 0.0, physicsClientId=self.client)
+        self.kinematics = ArmKinematics(urdf_path)
+        self.arm = PyBulletArm(self.client, self.kinematics.urdf)
+        self.floor = add_environment(self.client, room=room)
+        self.marker = add_marker(self.client, rods=rods)
+        self.motor = MotorModel(self.kinematics.model, armature)
+        if not gravity:
+            self.motor.model.gravity = pin.Motion.Zero()
+        self.w_T_m = HIDDEN_POSE
+        set_body_pose(self.client, self.marker, HIDDEN_POSE)
+
+    def reset(self, q, qd=None) -> None:
+        self.arm.reset(q, qd)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.arm.state()
+
+    def holding_torque(self, q) -> np.ndarray:
+        """Motor torque that holds the arm still at q (gravity)."""
+        return self.motor.gravity(q)
+
+    def step(self, q, qd, tau_motor) -> None:
+        """Apply the motor torque (through the motor model) for one physics step."""
+        self.arm.apply_torque(self.motor.joint_torque(q, qd, tau_motor))
+        p.stepSimulation(physicsClientId=self.client)
+
+    def w_T_c(self) -> pin.SE3:
+        """The true hand/camera pose ʷT_C, as PyBullet simulates it."""
+        return self.arm.link_pose(FRAME_CAMERA)
+
+    def set_marker(self, w_T_m) -> None:
+        self.w_T_m = as_se3(w_T_m)
+        set_body_pose(self.client, self.marker, self.w_T_m)
+
+    def hide_marker(self) -> None:
+        self.set_marker(HIDDEN_POSE)
+
+    @property
+    def marker_hidden(self) -> bool:
+        return bool(np.allclose(self.w_T_m.translation, HIDDEN_POSE.translation))
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
