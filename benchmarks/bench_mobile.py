@@ -77,8 +77,9 @@ def bench_track(spec: ProfileSpec, seconds: float, label: str):
 
 def bench_node(n: int = 300):
     import sys
+    from pathlib import Path
 
-    sys.path.insert(0, "tests/graph")
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "graph"))
     from test_mobile_node import ClockDriver  # the test's lockstep driver
 
     from vs_bringup.testing import RosGraph

@@ -68,8 +68,10 @@ class MobileWorld:
         pb.setGravity(0.0, 0.0, -self.config.gravity, physicsClientId=c)
         pb.setTimeStep(self.config.time_step, physicsClientId=c)
         # Run every solver iteration: with the default early exit (residual 1e-7) the velocity motors leave
-        # the wheels creeping at ~1e-4 rad/s when commanded to stand still.
-        pb.setPhysicsEngineParameter(solverResidualThreshold=0.0, physicsClientId=c)
+        # the wheels creeping at ~1e-4 rad/s when commanded to stand still. Sorted contact pairs keep the
+        # solver's order independent of memory layout (bit-identical runs across processes).
+        pb.setPhysicsEngineParameter(solverResidualThreshold=0.0, deterministicOverlappingPairs=1,
+                                     physicsClientId=c)
         floor_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self._floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=c)
         pb.changeDynamics(self._floor, -1, lateralFriction=self.config.floor_friction, physicsClientId=c)
