@@ -11,7 +11,9 @@ Each candidate runs E1 (``kinematic_loop.e1_setup``) for 12 s in two conditions:
 and reports the settling time (|Δr| ≤ 5 mm and |Δε| ≤ 0.005 for good), the overshoot of the hand pose in
 Σ_E0 (Eq. 16; largest component, mm and ε), the hand jitter after settling (RMS of |Δr| over the last 4 s)
 and, in the ideal condition, the number of sign reversals of q̇_d after 6 s (oscillation; under noise
-every command reverses, so it is not counted there). K_Po = 2 K_Pp throughout: with ᶜΔε =
+every command reverses, so it is not counted there). With ``--sim`` a third condition, ``sim``, closes the loop through vs_sim's pure core instead (PyBullet
+dynamics, the servo amplifier of Eq. 13, the 30 ms command latency; ground-truth poses with the ``real``
+noise and one frame of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε =
 sin(θ/2)·axis, it makes the angle converge at the position's rate, so the hand moves on a near-straight
 path and the marker stays near the image centre.
 """
@@ -48,12 +50,65 @@ def evaluate(values: dict, kin: ArmKinematics, condition: str, duration: float =
                 kappa_max=float(np.nanmax(h.condition_number)))
 
 
+def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed: int = 1) -> dict:
+    """E1 through vs_sim's core (PyBullet + amplifier), poses from ground truth with noise and delay."""
+    from collections import deque
+
+    import pinocchio as pin
+
+    from vs_interfaces import se3
+    from vs_interfaces.contract import JOINT_NAMES
+    from vs_sim.core import SimConfig, Simulator
+
+    from .goals import ConstantGoal
+
+    q0, w_T_m = e1_setup(kin)
+    sp = ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits)
+    ctrl = ServoController(sp, jacobian_fn=kin.w_J_c)
+    goal = ConstantGoal(values["goal_c_psi_m"])
+    w_T_cd = w_T_m * goal.cd_T_m.inverse()
+    sim = Simulator(SimConfig(q_start=tuple(q0)))
+    rng = np.random.default_rng(seed)
+    cond = CONDITIONS["real"]
+    seen: deque = deque()
+    t_l, err, scale = [], [], []
+    try:
+        for _ in range(int(round(duration * 30)) + 1):
+            s = sim.joint_sample()
+            w_T_c = kin.w_T_c(s.q)
+            c_T_m = w_T_c.inverse() * w_T_m
+            d_eps = rng.normal(scale=cond["noise_eps"], size=3)
+            d_R = pin.Quaternion(np.r_[d_eps, np.sqrt(1 - d_eps @ d_eps)]).matrix()
+            seen.append((s.stamp_ns, pin.SE3(d_R @ c_T_m.rotation,
+                                             c_T_m.translation + rng.normal(scale=cond["noise_position"], size=3))))
+            if len(seen) > cond["estimate_delay"]:
+                stamp_ns, est = seen.popleft()
+                r = ctrl.step(est, stamp_ns * 1e-9, goal.sample(0.0), s.q, w_T_c.rotation, kin.w_J_c(s.q))
+                sim.submit_command(s.stamp_ns, JOINT_NAMES, r.q_dot_d)  # answers the current frame
+                scale.append(r.velocity_scale)
+            t_l.append(s.stamp_ns * 1e-9)
+            err.append(se3.se3_to_psi(w_T_c.inverse() * w_T_cd))
+            sim.advance_to_next_frame()
+    finally:
+        sim.close()
+    t, e = np.array(t_l), np.array(err)
+    pe, oe = np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)
+    ok = (pe <= 0.005) & (oe <= 0.005)
+    bad = np.flatnonzero(~ok)
+    settle = float("inf") if not ok[-1] else float(t[bad[-1] + 1] if bad.size else t[0])
+    tail = t >= duration - 4.0
+    return dict(settle=settle, over_mm=float("nan"), over_eps=float("nan"),
+                jitter_mm=1e3 * float(np.sqrt(np.mean(pe[tail] ** 2))), reversals=-1,
+                min_scale=float(min(scale)), kappa_max=float("nan"))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--k-pp", type=float, nargs="+", default=[0.6, 0.9, 1.2, 1.5, 2.0, 3.0])
     ap.add_argument("--k-v", type=float, nargs="+", default=[0.0, 0.1, 0.3],
                     help="K_Vp = K_Vo values to try")
     ap.add_argument("--tau", type=float, nargs="+", default=[0.1], help="rate_filter_tau values")
+    ap.add_argument("--sim", action="store_true", help="also close the loop through vs_sim's core (PyBullet)")
     args = ap.parse_args(argv)
     kin = ArmKinematics()
     base = P.validate(P.DEFAULTS)
@@ -61,8 +116,8 @@ def main(argv=None) -> int:
           f"{'over eps':>8} {'jitter mm':>9} {'revs':>5} {'min scale':>9}")
     for k_pp, k_v, tau in itertools.product(args.k_pp, args.k_v, args.tau):
         values = dict(base, k_pp=k_pp, k_po=2.0 * k_pp, k_vp=k_v, k_vo=k_v, rate_filter_tau=tau)
-        for cond in CONDITIONS:
-            r = evaluate(values, kin, cond)
+        for cond in list(CONDITIONS) + (["sim"] if args.sim else []):
+            r = evaluate_sim(values, kin) if cond == "sim" else evaluate(values, kin, cond)
             print(f"{k_pp:5.2f} {2 * k_pp:5.2f} {k_v:4.2f} {tau:4.2f} | {cond:>5} {r['settle']:8.2f} "
                   f"{r['over_mm']:7.2f} {r['over_eps']:8.4f} {r['jitter_mm']:9.2f} {r['reversals'] if r['reversals'] >= 0 else '-':>5} "
                   f"{r['min_scale']:9.2f}")
