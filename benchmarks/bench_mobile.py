@@ -20,7 +20,11 @@ from vs_interfaces.contract import R_T_M, W_T_E0
 from vs_mobile_target.profiles import ProfileSpec, reference
 from vs_mobile_target.target import NS_PER_S, MobileTarget, MobileTargetConfig, heading_errors
 
-FRAME_NS = NS_PER_S // 30
+
+
+def frame_ns(k: int) -> int:
+    """30 fps frame k, stamped as vs_sim does: round(k·10⁹/30) ns."""
+    return (k * NS_PER_S + 15) // 30
 
 
 def run_profile(spec: ProfileSpec, seconds: float):
@@ -28,10 +32,10 @@ def run_profile(spec: ProfileSpec, seconds: float):
     rows = []
     t0 = time.perf_counter()
     for k in range(int(seconds * 30) + 1):
-        s = m.advance_to(k * FRAME_NS)
+        s = m.advance_to(frame_ns(k))
         rows.append(s)
     wall = time.perf_counter() - t0
-    steps = rows[-1].world_ns // m.config.step_ns
+    steps = m.config.step_at(rows[-1].world_ns)
     m.close()
     return m.config, rows, wall, steps
 
@@ -90,7 +94,7 @@ def bench_node(n: int = 300):
         lat = []
         for k in range(n):
             t0 = time.perf_counter()
-            clock.tick(k * FRAME_NS)
+            clock.tick(frame_ns(k))
             lat.append(time.perf_counter() - t0)
         lat_ms = sorted(x * 1e3 for x in lat[10:])
         print(f"node round trip (/clock published -> all 4 outputs received, 30 fps stamps, {n} clocks): "

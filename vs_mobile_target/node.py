@@ -73,8 +73,8 @@ class MobileTargetNode(Node):
         elif state.status != self._status:
             log.info(f"t = {t_ns / NS_PER_S:.3f} s: {state.status.name}: {state.message}")
             self._status = state.status
-        if state.steps * self.core.config.step_ns > CATCH_UP_LOG_S * NS_PER_S:
-            log.info(f"caught up {state.steps * self.core.config.step_ns / NS_PER_S:.3f} s of sim time "
+        if state.steps > CATCH_UP_LOG_S * self.core.config.rate:
+            log.info(f"caught up {state.steps / self.core.config.rate:.3f} s of sim time "
                      f"({state.steps} physics steps) for one {TOPICS.clock}")
         stamp = msg.clock
         self._pub_w_T_m.publish(se3_to_pose_stamped(state.w_T_m, stamp, FRAME_WORLD))  # Eq. (25)

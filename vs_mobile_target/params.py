@@ -65,8 +65,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("initial_y", 0.0, "w_T_r(0): y on the floor [m]", -1e3, 1e3),
     ParamSpec("initial_yaw_deg", 0.0, "w_T_r(0): heading about z_W [deg]", -360.0, 360.0),
     # --- the robot's hardware and world -----------------------------------------------------------------
-    ParamSpec("physics_rate", 1000.0, "fixed physics step rate of the robot's own PyBullet world [Hz]; "
-              "1e9/rate must be an integer number of ns", 1.0, 1e5),
+    ParamSpec("physics_rate", 1200.0, "fixed physics step rate of the robot's own PyBullet world, a whole "
+              "number of Hz; step n is at round(n 1e9 / rate) ns like vs_sim's (default 1200 Hz = vs_sim's, "
+              "40 steps per 30 fps frame)", 1.0, 1e5),
     ParamSpec("control_rate", 100.0, "rate of the robot's controller (must divide physics_rate) [Hz]",
               0.0, 1e5),
     ParamSpec("max_wheel_speed", 0.5, "rim speed limit of the controller [m/s]", 0.0, 10.0),

@@ -5,11 +5,14 @@ Hand it a sim time, it advances its own PyBullet world in fixed physics steps up
 back a ``TargetState``: the true ʷT_R and ʷT_M (ground truth), the wheel odometry, the wheel joints, the
 reference and a status with a message.
 
-Time. Sim time is integer nanoseconds. The world's step n is at n·Δt (Δt = 1/physics_rate, an integer number
-of ns); ``advance_to(t)`` steps while n·Δt < t, up to step ⌊t/Δt⌋, and reports that state for the time t. The
-state reported for t is therefore a function of t alone — not of how the times before it were spaced — and
-two runs given the same times give bit-identical states. A time earlier than the previous one means a new
-run: the world is rebuilt from scratch (``reset``) and replays from t = 0, status ``RESET``.
+Time. Sim time is integer nanoseconds. The world steps at a whole number of Hz; step n is at
+t(n) = round(n·10⁹/physics_rate) ns — vs_sim's own convention, so with the default 1200 Hz (vs_sim's default
+rate) the robot's steps fall on exactly the same instants as vs_sim's, and a 30 fps frame time t_k is exactly
+the robot's step 40k. ``advance_to(t)`` steps up to the last step n with t(n) <= t and reports that state
+for the time t. The state reported for t is therefore a function of t alone — not of how the times before
+it were spaced — and two runs given the same times give bit-identical states. A time earlier than the
+previous one means a new run: the world is rebuilt from scratch (``reset``) and replays from t = 0, status
+``RESET``.
 
 Placement, Eq. (24). ʷT_R(0) = [R_z(θ0) | (x0, y0, 0)]; the paper prints x0 = −1938 mm, but the marker must be
 in front of the camera, whose optical axis at ʷT_E0 (Eq. 15) points along +x_W: the default is x0 = +1.938 m,
@@ -62,7 +65,7 @@ class MobileTargetConfig:
     initial_x: float = 1.938  # [m] Eq. (24), sign fixed (see module doc)
     initial_y: float = 0.0  # [m]
     initial_yaw: float = 0.0  # [rad]
-    physics_rate: float = 1000.0  # [Hz]
+    physics_rate: float = 1200.0  # [Hz], a whole number (vs_sim's default rate: 40 steps per 30 fps frame)
     control_rate: float = 100.0  # [Hz] the robot's controller; must divide physics_rate
     max_wheel_speed: float = 0.5  # [m/s] rim speed limit of the controller
     max_wheel_accel: float = 1.0  # [m/s²] rim acceleration limit of the controller (a ramp on the command)
@@ -76,12 +79,9 @@ class MobileTargetConfig:
         for name in ("initial_x", "initial_y", "initial_yaw"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
-        if not (math.isfinite(self.physics_rate) and self.physics_rate > 0.0):
-            raise ValueError(f"physics_rate must be > 0 Hz, got {self.physics_rate}")
-        step_ns = NS_PER_S / self.physics_rate
-        if abs(step_ns - round(step_ns)) > 1e-3:
-            raise ValueError(f"physics_rate {self.physics_rate} Hz gives a step of {step_ns} ns: it must be an "
-                             "integer number of nanoseconds (e.g. 1000, 500, 250, 200 Hz)")
+        if not (math.isfinite(self.physics_rate) and self.physics_rate >= 1.0
+                and self.physics_rate == int(self.physics_rate)):
+            raise ValueError(f"physics_rate must be a whole number of Hz >= 1, got {self.physics_rate}")
         if not (math.isfinite(self.control_rate) and 0.0 < self.control_rate <= self.physics_rate):
             raise ValueError(f"control_rate must be in (0, physics_rate = {self.physics_rate}] Hz, "
                              f"got {self.control_rate}")
@@ -97,8 +97,21 @@ class MobileTargetConfig:
         return self
 
     @property
-    def step_ns(self) -> int:
-        return int(round(NS_PER_S / self.physics_rate))
+    def rate(self) -> int:
+        return int(self.physics_rate)
+
+    def time_of(self, n: int) -> int:
+        """t(n) = round(n·10⁹/rate) [ns] (round half up, as vs_sim)."""
+        return (int(n) * NS_PER_S + self.rate // 2) // self.rate
+
+    def step_at(self, t_ns: int) -> int:
+        """The last step n with t(n) <= t_ns."""
+        n = int(t_ns) * self.rate // NS_PER_S
+        while self.time_of(n + 1) <= t_ns:
+            n += 1
+        while n > 0 and self.time_of(n) > t_ns:
+            n -= 1
+        return n
 
     @property
     def control_decimation(self) -> int:
@@ -136,7 +149,7 @@ class MobileTarget:
 
     def __init__(self, config: MobileTargetConfig):
         self.config = config.validate()
-        world_cfg = WorldConfig(**{**config.world.__dict__, "time_step": config.step_ns / NS_PER_S})
+        world_cfg = WorldConfig(**{**config.world.__dict__, "time_step": 1.0 / config.rate})
         self.world = MobileWorld(world_cfg, config.w_T_r0)
         self.geometry = self.world.geometry
         self.odometry = WheelOdometry(self.geometry)
@@ -172,7 +185,7 @@ class MobileTarget:
 
     @property
     def time_ns(self) -> int:
-        return self._n * self.config.step_ns
+        return self.config.time_of(self._n)
 
     @property
     def last_stamp_ns(self) -> int | None:
@@ -196,12 +209,12 @@ class MobileTarget:
                              f"(max_clock_jump = {self.config.max_clock_jump} s); not stepping")
         if backwards:
             self.reset()
-        step_ns, decim = self.config.step_ns, self.config.control_decimation
-        target_n = t_ns // step_ns
+        decim = self.config.control_decimation
+        target_n = self.config.step_at(t_ns)
         steps = 0
         while self._n < target_n:
             if self._n % decim == 0:
-                self._control(self._n * step_ns)
+                self._control(self.config.time_of(self._n))
             self.world.step()
             self._n += 1
             steps += 1

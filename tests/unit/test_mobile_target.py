@@ -8,13 +8,22 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vs_interfaces.contract import R_T_M, W_T_E0
 from vs_mobile_target import params
 from vs_mobile_target.profiles import ProfileSpec, reference
 from vs_mobile_target.target import NS_PER_S, MobileTarget, MobileTargetConfig, TargetStatus, heading_errors
 
-FRAME_NS = NS_PER_S // 30  # 30 fps frames (not a multiple of the 1 ms physics step)
+
+
+def frame_ns(k: int) -> int:
+    """Frame k of a 30 fps camera, stamped as vs_sim stamps it: round(k·10⁹/30) ns."""
+    return (k * NS_PER_S + 15) // 30
+
+
+FRAME_NS = frame_ns(1)
 
 
 @pytest.fixture
@@ -53,7 +62,7 @@ def test_turn_profile_follows_theta_d_from_odometry(make):
     theta_d, true, odo, pos = [], [], [], []
     statuses = set()
     for k in range(0, 22 * 30):  # 1 s still + half a period
-        s = m.advance_to(k * FRAME_NS)
+        s = m.advance_to(frame_ns(k))
         statuses.add(s.status)
         if s.world_ns >= 1 * NS_PER_S:
             theta_d.append(reference(m.config.profile, s.world_ns / NS_PER_S).theta)
@@ -107,31 +116,37 @@ def test_line_and_circle_are_tracked_in_the_physical_world(make, profile):
 
 
 def test_same_times_give_bit_identical_states_however_they_are_spaced(make):
-    a, b, c = make(name="turn", start_delay=0.2, turn_period=4.0), make(name="turn", start_delay=0.2,
-                                                                        turn_period=4.0), \
-        make(name="turn", start_delay=0.2, turn_period=4.0)
-    end = 90 * FRAME_NS
+    kw = dict(name="turn", start_delay=0.2, turn_period=4.0)
+    a, b, c = make(**kw), make(**kw), make(**kw)
     for k in range(91):
-        sa = a.advance_to(k * FRAME_NS)
-        sb = b.advance_to(k * FRAME_NS)
+        sa = a.advance_to(frame_ns(k))
+        sb = b.advance_to(frame_ns(k))
         assert np.array_equal(_pose(sa.w_T_m), _pose(sb.w_T_m))
-    sc = c.advance_to(end)  # one jump instead of 90 frames
-    assert sc.steps == end // m_step(c)
+    sc = c.advance_to(frame_ns(90))  # one jump instead of 90 frames
+    assert sc.steps == 90 * 40
     assert np.array_equal(_pose(sc.w_T_m), _pose(sa.w_T_m))
     assert np.array_equal(_pose(sc.w_T_r), _pose(sa.w_T_r))
     assert sc.odometry == sa.odometry
 
 
-def m_step(m: MobileTarget) -> int:
-    return m.config.step_ns
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 10**13), st.sampled_from([1200.0, 1000.0, 240.0, 7.0, 1999.0]))
+def test_step_times_round_like_vs_sim_and_step_at_inverts_them(t_ns, rate):
+    cfg = MobileTargetConfig(physics_rate=rate, control_rate=1.0)
+    n = cfg.step_at(t_ns)
+    assert cfg.time_of(n) <= t_ns < cfg.time_of(n + 1)
+    assert cfg.time_of(n) == (n * NS_PER_S + int(rate) // 2) // int(rate)
 
 
 def test_state_is_the_last_fixed_step_at_or_before_the_time(make):
-    m = make(name="turn", start_delay=0.0)
-    s = m.advance_to(FRAME_NS)  # 33.333333 ms
-    assert s.stamp_ns == FRAME_NS and s.world_ns == 33 * m_step(m) and s.steps == 33
+    m = make(name="turn", start_delay=0.0)  # 1200 Hz: frame k of 30 fps is exactly step 40 k
+    s = m.advance_to(FRAME_NS - 1)
+    assert s.world_ns == m.config.time_of(39) and s.steps == 39
+    s = m.advance_to(FRAME_NS)  # 33333333 ns
+    assert s.stamp_ns == s.world_ns == FRAME_NS and s.steps == 1
     s = m.advance_to(FRAME_NS)  # the same time again: nothing to step, same state
     assert s.steps == 0 and s.status == TargetStatus.MOVING
+    assert m.advance_to(frame_ns(3)).world_ns == frame_ns(3) == 100_000_000
 
 
 def test_backward_clock_resets_and_replays_bit_identically(make):
@@ -154,7 +169,7 @@ def test_bad_times_are_refused_and_change_nothing(make):
         m.advance_to(-1)
     with pytest.raises(ValueError, match="max_clock_jump"):
         m.advance_to(400 * NS_PER_S)
-    assert m.time_ns == 100 * m_step(m) and m.last_stamp_ns == before.stamp_ns and m.resets == 0
+    assert m.time_ns == NS_PER_S // 10 and m.last_stamp_ns == before.stamp_ns and m.resets == 0
     assert np.array_equal(_pose(m.state().w_T_r), _pose(before.w_T_r))
 
 
@@ -169,8 +184,8 @@ def test_parameter_table_gives_the_e3_defaults_and_refuses_bad_values():
         ({"turn_period": 0.0}, "turn_period must be > 0"),
         ({"turn_period": "40"}, "turn_period must be a number"),
         ({"initial_x": float("nan")}, "initial_x must be finite"),
-        ({"physics_rate": 240.0}, "integer number of nanoseconds"),
-        ({"control_rate": 300.0}, "must divide"),
+        ({"physics_rate": 1200.5}, "whole number of Hz"),
+        ({"control_rate": 700.0}, "must divide"),
         ({"line_speed": 0.0}, "line_speed"),
         ({"no_such": 1.0}, "unknown parameter"),
     ]
