@@ -119,6 +119,8 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
     rec.setdefault("enabled", True)
     rec.setdefault("topics", [])
     rec.setdefault("images", "off")
+    if isinstance(rec["images"], bool):  # YAML 1.1 reads a bare off/on as a boolean
+        rec["images"] = "all" if rec["images"] else "off"
     rec.setdefault("image_every_n", 10)
     rec.setdefault("flush_interval", 1.0)
     if rec["images"] not in ("off", "every_n", "all"):

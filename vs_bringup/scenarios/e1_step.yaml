@@ -1,0 +1,27 @@
+# E1 (Sec. 4.3): static visual servoing of a still target — the step response.
+# Start: the hand at ʷT_E0 (Eq. 15) sees the marker at ᶜψ_M(0) = [-70, 70, 1000 mm, 0.1, -0.2, 0.12];
+# goal ᶜᵈψ_M = [0, 10, 900 mm, 0, 0, 0]. Paper: without MFF the hand oscillates from 6 s to 28 s and settles
+# after ≈ 30 s; with MFF position ≈ 20 s, orientation ≈ 10 s.
+name: e1_step
+description: E1 step response, still target, constant goal
+paper: {section: "4.3 E1", settling_s: {no_mff: 30, mff_position: 20, mff_orientation: 10}}
+duration: 20.0
+clock_mode: lockstep
+seed: 1
+mff: true
+goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
+record: {images: off}
+nodes:
+  sim:
+    executable: vs-sim
+    params:
+      marker_source: param
+      c_psi_m_at_start: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
+  recognition:
+    executable: vs-recognition
+    params: {}
+  servo:
+    executable: vs-servo
+    params:
+      goal_mode: constant
+      goal_c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]

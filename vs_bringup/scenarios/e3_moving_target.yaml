@@ -1,0 +1,34 @@
+# E3 (Sec. 4.3): static visual servoing of a moving target. The marker rides a two-wheeled robot
+# (ᴿT_M, Eq. 20) placed at ʷT_R(0) = [R_z(0) | (+1938 mm, 0, 0)] (Eq. 24, sign corrected: the paper prints
+# -1938 mm, which would put the marker behind the camera). The robot stands still while the hand converges
+# to ᶜᵈψ_M = [0, 10, 900 mm, 0, 0, 0], then turns about its own z: θ_d = 8° sin(2πt/40 s) (Eq. 21).
+name: e3_moving_target
+description: E3 moving target, robot turning per Eq. 21
+paper: {section: "4.3 E3"}
+duration: 90.0
+clock_mode: lockstep
+seed: 1
+mff: true
+goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
+record: {images: off}
+nodes:
+  mobile:
+    executable: vs-mobile-target
+    params:
+      profile: turn
+      start_delay: 10.0
+      turn_amplitude_deg: 8.0
+      turn_period: 40.0
+      initial_x: 1.938
+  sim:
+    executable: vs-sim
+    params:
+      marker_source: topic
+  recognition:
+    executable: vs-recognition
+    params: {}
+  servo:
+    executable: vs-servo
+    params:
+      goal_mode: constant
+      goal_c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
