@@ -79,9 +79,11 @@ def bench_track(spec: ProfileSpec, seconds: float, label: str):
           f"{wall / steps * 1e6:.1f} us/step")
 
 
-def bench_node(n: int = 300):
+def bench_node(n: int = 600):
     import sys
     from pathlib import Path
+
+    import psutil
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "graph"))
     from test_mobile_node import ClockDriver  # the test's lockstep driver
@@ -89,17 +91,22 @@ def bench_node(n: int = 300):
     from vs_bringup.testing import RosGraph
 
     with RosGraph() as g:
-        g.start_node("vs-mobile-target", name="mobile", params={"profile": "turn", "start_delay": 0.0})
+        node = g.start_node("vs-mobile-target", name="mobile", params={"profile": "turn", "start_delay": 0.0})
         clock = ClockDriver(g)
+        proc = psutil.Process(node.proc.pid)
         lat = []
-        for k in range(n):
+        for k in range(n):  # vs_sim's /clock: every 120 Hz joint-state sample, round(k·10⁹/120) ns
+            if k == 20:
+                cpu0 = sum(proc.cpu_times()[:2])
             t0 = time.perf_counter()
-            clock.tick(frame_ns(k))
+            clock.tick((k * NS_PER_S + 60) // 120)
             lat.append(time.perf_counter() - t0)
-        lat_ms = sorted(x * 1e3 for x in lat[10:])
-        print(f"node round trip (/clock published -> all 4 outputs received, 30 fps stamps, {n} clocks): "
+        cpu = sum(proc.cpu_times()[:2]) - cpu0
+        lat_ms = sorted(x * 1e3 for x in lat[20:])
+        print(f"node round trip (/clock published -> all 4 outputs received, 120 Hz stamps as vs_sim's, {n} clocks): "
               f"median {statistics.median(lat_ms):.2f} ms, p95 {lat_ms[int(0.95 * len(lat_ms))]:.2f} ms, "
-              f"max {lat_ms[-1]:.2f} ms")
+              f"max {lat_ms[-1]:.2f} ms; node CPU {cpu / (n - 20) * 1e3:.2f} ms per /clock "
+              f"(= {cpu / (n - 20) * 120 * 100:.0f} % of a core at vs_sim's 120 Hz clock)")
 
 
 def main():
