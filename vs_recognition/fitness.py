@@ -1,0 +1,298 @@
+"""Model-matching fitness of a population of marker poses on a raw RGB stereo pair (no rclpy).
+
+No binarisation, no blobs, no thresholded masks: every pixel the model looks at is scored continuously
+from its raw RGB value.
+
+The model, per ball k (red, green, blue) and camera c (left, right)
+-------------------------------------------------------------------
+The ball's centre is projected with the rig (``model.project_model``); its apparent radius is
+ρ = fx·r/z (ρ_v = fy·r/z). A fixed pattern of unit-disc points is scaled by (ρ, ρ_v) and centred there:
+
+* ``samples_inner`` points on a sunflower (Vogel) spiral spread by area over ``inner_radii``·ρ
+  (default 0.4-0.95) -- the region that should show the ball's colour;
+* ``samples_outer`` points spread by area over the annulus ``outer_radii``·ρ (default 1.05-1.35)
+  -- the surrounding strip that should not.
+
+The pattern crowds the ball's edge from both sides and leaves the centre out: where a ball is, is
+written at its edge, so F falls off linearly with the displacement of the model's edge against the
+image's edge.
+
+Colour agreement of one pixel with ball k (from raw RGB)
+--------------------------------------------------------
+With I = R + G + B, the chromaticity χ = (R, G, B) / I (invariant to shading by a white light, which
+scales all channels alike) and χ_k the chromaticity of the ball's nominal colour
+(``contract.MARKER_COLOURS``)::
+
+    s_k = min(1, I / dark_level) · max(0, 1 - |χ - χ_k|² / τ²)          τ = chroma_tolerance
+
+The first factor fades out dark pixels, whose chromaticity is noise; the second is 1 on the ball's hue
+and 0 for white or grey (|χ_grey - χ_k| ≈ 0.5 for all three colours, τ = 0.3) and for another ball's
+colour (≈ 0.9). ``score`` is this formula; it is tabulated once per ``Fitness`` for every colour
+quantised to 5 bits per channel (a 32768-entry table holding s_r, s_g, s_b as bytes), so scoring a
+pixel is one table look-up.
+
+The fitness (Eq. (14) averages its best value over time)
+--------------------------------------------------------
+::
+
+    F = clip( 1/6 · Σ_{c ∈ {L,R}} Σ_{k ∈ {r,g,b}} [ mean_inner s_k  -  w_out · mean_outer s_k ],  0, 1 )
+
+A correct pose scores about 0.9-0.98 (all inner points on their ball, the strip off it; the grey rods
+that join the balls, shading and edge pixels cost a little); a pose that misses scores 0; a pose that
+hits one ball in one image scores about 1/6, which gives the GA partial credit to climb on. The strip
+makes size, and hence depth, observable in one image: a model too far away (too small) keeps its inner
+points on the ball but puts its strip on the ball too. Depth is mainly fixed by the disparity between
+the two images: one pixel of disparity is worth z²/(fx·b) of depth
+(``StereoRig.depth_per_pixel_disparity``: 14.3 mm at 1 m and 28.1 mm at 1.4 m for 320x240, 38°,
+b = 0.15 m).
+
+Sub-pixel resolution: score first, then interpolate
+---------------------------------------------------
+Each frame, every pixel of both images is scored (one table look-up per pixel, about 0.2 ms per
+320x240 image); the samples then read these score maps with ``cv2.remap`` (``interpolation="bilinear"``:
+OpenCV's fixed-point bilinear interpolation at 1/32 px; zero outside the image, so a model point that
+falls off the image scores 0). Bilinear reading makes F a continuous, piecewise-linear function of the
+pose: a sample between a ball pixel and a background pixel reads the coverage-weighted score. The order
+matters: interpolating the *colours* first and scoring the mixture would be biased, because the
+chromaticity of a red/white mixture is far from red already at 50 % coverage, so every edge would look
+too small and depth would come out too far (measured on vs_sim renders: median bias of the 1-D
+optimum along z 2.6 mm, up to 15 mm; scoring first: 0.9 mm, at most 3 mm). With
+``interpolation="nearest"`` F is piecewise constant and changes only when a sample crosses a pixel
+boundary.
+
+The coarse guide (selection only)
+---------------------------------
+Far from the target F is 0 everywhere and gives the GA nothing to climb. ``guide`` reads, at each
+ball's projected centre, a blurred copy of that ball's score map (resized down by
+``guide_downsample``, Gaussian blur of ``guide_sigmas`` px, divided by its maximum; both in pixels of a
+320-pixel-wide image, scaled with the actual width): G in [0, 1] says which way the balls
+are. The GA ranks by F + ``guide_weight``·G; near the optimum G is flat (the top of the blurred blob)
+and F decides. The reported fitness is F alone.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from vs_interfaces.camera import StereoRig
+
+from .model import BALL_RGB, Projection, project_model
+
+LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
+INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
+
+
+@dataclass(frozen=True)
+class FitnessConfig:
+    """Parameters of the model, the colour score and the guide (see the module docstring)."""
+
+    samples_inner: int = 32  #: points on the ball's disc
+    samples_outer: int = 32  #: points in the surrounding strip
+    inner_radii: tuple[float, float] = (0.4, 0.95)  #: the inner region, in apparent radii
+    outer_radii: tuple[float, float] = (1.05, 1.35)  #: the strip, in apparent radii
+    chroma_tolerance: float = 0.30  #: τ: chromaticity distance at which the score reaches 0
+    dark_level: float = 90.0  #: I = R+G+B below which the score fades out linearly (0..765)
+    outer_weight: float = 1.0  #: w_out: penalty weight of the strip
+    interpolation: str = "bilinear"  #: "bilinear" or "nearest"
+    guide_sigmas: tuple[float, ...] = (16.0,)  #: blur scale(s) of the guide [px at 320 px image width]
+    guide_weight: float = 0.5  #: λ: weight of the guide in the GA's selection score
+    guide_downsample: int = 8  #: reduction of the guide maps [at 320 px image width]
+
+    def validate(self) -> "FitnessConfig":
+        if not 1 <= self.samples_inner <= 1024:
+            raise ValueError(f"samples_inner must be in [1, 1024], got {self.samples_inner}")
+        if not 0 <= self.samples_outer <= 1024:
+            raise ValueError(f"samples_outer must be in [0, 1024], got {self.samples_outer}")
+        a, b = self.inner_radii
+        if not 0.0 <= a < b <= 1.0:
+            raise ValueError(f"inner_radii must satisfy 0 <= inner < outer <= 1, got {self.inner_radii}")
+        a, b = self.outer_radii
+        if not 1.0 <= a < b <= 5.0:
+            raise ValueError(f"outer_radii must satisfy 1 <= inner < outer <= 5, got {self.outer_radii}")
+        if not 0.01 <= self.chroma_tolerance <= 1.0:
+            raise ValueError(f"chroma_tolerance must be in [0.01, 1], got {self.chroma_tolerance}")
+        if not 0.0 < self.dark_level <= 765.0:
+            raise ValueError(f"dark_level must be in (0, 765], got {self.dark_level}")
+        if not 0.0 <= self.outer_weight <= 10.0:
+            raise ValueError(f"outer_weight must be in [0, 10], got {self.outer_weight}")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {sorted(INTERPOLATIONS)}, got {self.interpolation!r}")
+        if not (len(self.guide_sigmas) >= 1 and all(0.5 <= g <= 200.0 for g in self.guide_sigmas)):
+            raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
+        if not 0.0 <= self.guide_weight <= 10.0:
+            raise ValueError(f"guide_weight must be in [0, 10], got {self.guide_weight}")
+        if not 1 <= self.guide_downsample <= 16:
+            raise ValueError(f"guide_downsample must be in [1, 16], got {self.guide_downsample}")
+        return self
+
+
+def _annulus(n: int, a: float, b: float) -> np.ndarray:
+    """n points spread evenly by area over the annulus a <= r <= b (a Vogel / sunflower spiral)."""
+    j = np.arange(n) + 0.5
+    r = np.sqrt(a * a + (b * b - a * a) * j / max(n, 1))
+    th = np.pi * (3.0 - np.sqrt(5.0)) * np.arange(n)  # the golden angle
+    return np.stack([r * np.cos(th), r * np.sin(th)], axis=-1)
+
+
+def sample_pattern(cfg: FitnessConfig) -> tuple[np.ndarray, int]:
+    """The fixed unit-radius pattern (S, 2): the inner points first, then the strip's points."""
+    inner = _annulus(cfg.samples_inner, *cfg.inner_radii)
+    outer = _annulus(cfg.samples_outer, *cfg.outer_radii)
+    return np.concatenate([inner, outer]), cfg.samples_inner
+
+
+def chromaticity(rgb) -> np.ndarray:
+    """(..., 3) RGB -> chromaticity (..., 3) summing to 1 (black maps to 1/3 each)."""
+    c = np.asarray(rgb, dtype=float)
+    s = c.sum(axis=-1, keepdims=True)
+    return np.where(s > 0, c / np.maximum(s, 1e-9), 1.0 / 3.0)
+
+
+class Fitness:
+    """F(ψ) for a population on one stereo pair; see the module docstring for the formula."""
+
+    def __init__(self, rig: StereoRig, config: FitnessConfig = FitnessConfig()):
+        self.rig = rig
+        self.config = config.validate()
+        pattern, self.n_inner = sample_pattern(self.config)
+        self._pattern_u = pattern[:, 0].astype(np.float32)
+        self._pattern_v = pattern[:, 1].astype(np.float32)
+        self.n_samples = pattern.shape[0]
+        self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
+        self._interp = INTERPOLATIONS[self.config.interpolation]
+        w = np.zeros(self.n_samples, dtype=np.float32)
+        w[: self.n_inner] = 1.0 / self.n_inner
+        if self.n_samples > self.n_inner:
+            w[self.n_inner:] = -self.config.outer_weight / (self.n_samples - self.n_inner)
+        self.weights = w  # mean_inner - w_out mean_outer as one dot product (on scores in [0, 1])
+        self._weights_u8 = (w / 255.0).astype(np.float32)  # the same on byte scores
+        self._lut = self._build_lut()
+        # the guide's pixel sizes are given for a 320-pixel-wide image and scale with the image
+        scale = rig.camera.width / 320.0
+        self.guide_downsample = max(1, int(round(self.config.guide_downsample * scale)))
+        self.guide_sigmas = tuple(sg * scale for sg in self.config.guide_sigmas)
+
+    # --- the colour score ----------------------------------------------------------------------------------
+    def score(self, rgb) -> np.ndarray:
+        """The formula: s (..., 3 balls) in [0, 1] of RGB colours (..., 3) against each ball's colour."""
+        c = np.asarray(rgb, dtype=float)
+        intensity = c.sum(axis=-1, keepdims=True)
+        chroma = c / np.maximum(intensity, 1.0)
+        d2 = ((chroma[..., None, :] - self._chroma) ** 2).sum(axis=-1)
+        hue = np.maximum(1.0 - d2 / self.config.chroma_tolerance**2, 0.0)
+        return hue * np.minimum(intensity / self.config.dark_level, 1.0)
+
+    def _build_lut(self) -> np.ndarray:
+        levels = 1 << LUT_BITS
+        q = (np.arange(levels) + 0.5) * (256.0 / levels)  # bin centres
+        r, g, b = np.meshgrid(q, q, q, indexing="ij")
+        s = self.score(np.stack([r, g, b], axis=-1).reshape(-1, 3))  # (levels³, 3)
+        table = np.zeros((levels**3, 4), dtype=np.uint8)
+        table[:, :3] = np.round(s * 255.0)
+        return table.view(np.uint32).ravel()  # one 4-byte word per colour: s_r, s_g, s_b, 0
+
+    def score_maps(self, image: np.ndarray) -> np.ndarray:
+        """(h, w, 4) uint8: s_r, s_g, s_b (1/255 units) of every pixel of an RGB image or crop."""
+        shift = 8 - LUT_BITS
+        x = image >> shift
+        idx = x[..., 0].astype(np.uint16) << (2 * LUT_BITS)
+        idx |= x[..., 1].astype(np.uint16) << LUT_BITS
+        idx |= x[..., 2]
+        return np.take(self._lut, idx).view(np.uint8).reshape(image.shape[0], image.shape[1], 4)
+
+    # --- sampling --------------------------------------------------------------------------------------------
+    def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
+        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``."""
+        ru = proj.ru.astype(np.float32)[None, :, :, None]
+        rv = proj.rv.astype(np.float32)[None, :, :, None]
+        map_u = proj.u.astype(np.float32)[..., None] + ru * self._pattern_u
+        map_v = proj.v.astype(np.float32)[..., None] + rv * self._pattern_v
+        return map_u, map_v
+
+    def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
+        """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image)."""
+        n, k, s = map_u.shape
+        out = cv2.remap(scores, map_u.reshape(n * k, s), map_v.reshape(n * k, s), self._interp,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        balls = np.arange(k)
+        return out.reshape(n, k, s, 4)[:, balls, :, balls]  # ball k reads its own score channel
+
+    def frame_scores(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The score maps of both images (once per frame)."""
+        return self.score_maps(left), self.score_maps(right)
+
+    def ball_terms_on(self, proj: Projection, scores: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball."""
+        map_u, map_v = self.sample_maps(proj)
+        terms = np.empty(map_u.shape[:3], dtype=np.float32)
+        for c in range(2):  # two cameras, not individuals or pixels
+            terms[c] = (self.read(scores[c], map_u[c], map_v[c]) @ self._weights_u8).T
+        return terms
+
+    def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        return self.ball_terms_on(project_model(psi, self.rig), self.frame_scores(left, right))
+
+    # --- the fitness ---------------------------------------------------------------------------------------
+    def __call__(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """F (N,) in [0, 1] for the population ψ (N, 6) on the RGB pair (H, W, 3) uint8."""
+        return self._combine(self.ball_terms(psi, left, right))
+
+    @staticmethod
+    def _combine(terms: np.ndarray) -> np.ndarray:
+        return np.clip(terms.mean(axis=(0, 2)), 0.0, 1.0).astype(float)
+
+    def evaluate(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(F, G) for a population: the fitness and the coarse guide, sharing one projection and one
+        scoring of each image."""
+        proj = project_model(psi, self.rig)
+        scores = self.frame_scores(left, right)
+        F = self._combine(self.ball_terms_on(proj, scores))
+        if self.config.guide_weight <= 0:
+            return F, np.zeros_like(F)
+        return F, self.guide(proj, self.guide_maps(scores))
+
+    # --- the coarse guide (selection only) -----------------------------------------------------------------
+    def guide_maps(self, scores: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Per camera a (h, w, 4) float32 map (channels s_r, s_g, s_b, unused): the score maps reduced by
+        ``guide_downsample`` (bilinear resize of the *scores*, which is linear in coverage; resizing the
+        colours would not be), blurred with each of ``guide_sigmas``, each blur divided by its maximum
+        (floor 0.02, so an absent colour does not amplify noise), averaged over the scales."""
+        d = self.guide_downsample
+        out = []
+        for full in scores:
+            h, w = full.shape[0] // d, full.shape[1] // d
+            small = cv2.resize(full, (w, h), interpolation=cv2.INTER_LINEAR) if d > 1 else full
+            score = small.astype(np.float32)
+            acc = np.zeros_like(score)
+            for sigma in self.guide_sigmas:  # a handful of scales
+                blur = cv2.GaussianBlur(score, (0, 0), sigma / d)
+                peak = cv2.reduce(blur.reshape(-1, 4), 0, cv2.REDUCE_MAX).ravel()
+                acc += blur * (1.0 / np.maximum(peak, 0.02 * 255.0)).astype(np.float32)
+            out.append(acc * np.float32(1.0 / len(self.guide_sigmas)))
+        return out[0], out[1]
+
+    def guide(self, proj: Projection, maps: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """G (N,) in [0, 1]: the guide maps read at each ball's projected centre, mean over the balls and
+        cameras (see the module docstring)."""
+        d = self.guide_downsample
+        total = np.zeros(proj.u.shape[1])
+        balls = np.arange(3)
+        for c in range(2):
+            mu = ((proj.u[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)  # cv2.resize's pixel centres
+            mv = ((proj.v[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)
+            r = cv2.remap(maps[c], mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            total += r[:, balls, balls].sum(axis=1)  # ball k reads its own colour's map
+        return total / 6.0
+
+    def check_images(self, left: np.ndarray, right: np.ndarray) -> None:
+        """Raise ``ValueError`` unless both images are (H, W, 3) uint8 of the rig's size."""
+        cam = self.rig.camera
+        for side, img in (("left", left), ("right", right)):
+            if not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+                raise ValueError(f"{side} image must be an (H, W, 3) uint8 array, got "
+                                 f"{getattr(img, 'dtype', type(img))} {getattr(img, 'shape', '')}")
+            if img.shape[:2] != (cam.height, cam.width):
+                raise ValueError(f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says "
+                                 f"{cam.width}x{cam.height}")

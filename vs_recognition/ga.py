@@ -1,0 +1,259 @@
+"""The 1-Step GA: a persistent, real-coded population that evolves exactly one generation per stereo
+frame pair (paper Sec. 2 and its refs [3], [11]), vectorised with numpy (no rclpy, no loop over
+individuals).
+
+Genes: ψ = [x, y, z, ε1, ε2, ε3] (metres, quaternion vector part), kept inside the search box
+[``box_min``, ``box_max``] and ε inside the unit ball (|ε| <= 0.999, so η = sqrt(1 - |ε|²) >= 0 is real).
+
+One generation (``OneStepGA.next_generation``, called once per frame *before* the frame is evaluated,
+so the population held between frames is always the evaluated one):
+
+* **elitism**: the ``elite`` best individuals are copied unchanged (they are re-evaluated on the new
+  frame like everybody else: the image has changed, old fitness values are not reused);
+* **selection**: tournaments of ``tournament`` individuals drawn with replacement, the fitter wins;
+* **crossover**: with probability ``crossover_rate`` a child is a BLX-α blend of two winners,
+  gene-wise c = p1 + u (p2 - p1), u ~ U(-α, 1 + α); otherwise a copy of the first winner;
+* **mutation**: with probability ``mutation_rate`` a child gets Gaussian noise on each gene with
+  probability ``gene_mutation_rate`` (at least one gene), with a step size drawn per child
+  log-uniformly between ``sigma_min`` and ``sigma_max`` (fractions of the box width). The log-uniform
+  mixture gives, in every generation, both large exploratory jumps and sub-millimetre refinements,
+  without an adaptation state that a lost target would first have to unlearn;
+* **pivot mutation**: a fraction ``pivot_rate`` of the mutated children is instead turned about one of
+  the model's balls -- about the line to another ball (a hinge) or a random axis -- by an angle drawn
+  like the Gaussian steps (scale ``pivot_angle`` rad at ``sigma_max``); see ``pivot_rotate``;
+* **re-seeding**: when the best fitness has stayed below ``reseed_threshold`` for ``reseed_patience``
+  consecutive frames, a fraction ``reseed_fraction`` of the non-elite children is replaced by uniform
+  samples over the whole search box (immigrants), every frame until the target is found again.
+
+Between frames the caller may move the population (motion feed-forward, ``mff.shift``); ``constrain``
+puts it back into the box and the unit ball.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .model import M_P_BALLS, cross, eta_of, project_to_unit_ball, rotate
+
+#: Default search box: the working range of the experiments (0.6-1.6 m deep, the marker centre within
+#: the 38° field of view at 1 m, tilts up to about ±40°).
+DEFAULT_BOX_MIN = (-0.35, -0.30, 0.60, -0.35, -0.35, -0.35)
+DEFAULT_BOX_MAX = (0.35, 0.30, 1.60, 0.35, 0.35, 0.35)
+
+
+@dataclass(frozen=True)
+class GAConfig:
+    population: int = 100
+    box_min: tuple[float, ...] = DEFAULT_BOX_MIN
+    box_max: tuple[float, ...] = DEFAULT_BOX_MAX
+    elite: int = 5
+    tournament: int = 4
+    crossover_rate: float = 0.7
+    blx_alpha: float = 0.3
+    mutation_rate: float = 0.9
+    gene_mutation_rate: float = 0.5
+    sigma_max: float = 0.2
+    sigma_min: float = 2e-4
+    pivot_rate: float = 0.5
+    pivot_angle: float = 0.6
+    reseed_threshold: float = 0.5
+    reseed_patience: int = 3
+    reseed_fraction: float = 0.5
+    seed: int = 0
+
+    def validate(self) -> "GAConfig":
+        lo, hi = np.asarray(self.box_min, float), np.asarray(self.box_max, float)
+        if lo.shape != (6,) or hi.shape != (6,):
+            raise ValueError(f"box_min/box_max must have 6 values [x, y, z, e1, e2, e3], got {lo.size}, {hi.size}")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
+            raise ValueError(f"search box must be finite with box_max > box_min, got {lo.tolist()} .. {hi.tolist()}")
+        if lo[2] <= 0.2:
+            raise ValueError(f"box_min z must be > 0.2 m (the marker must lie in front of the cameras), got {lo[2]}")
+        if np.any(np.abs(np.concatenate([lo[3:], hi[3:]])) >= 1.0):
+            raise ValueError("box bounds of ε must lie strictly inside (-1, 1)")
+        checks = [
+            (2 <= self.population <= 100_000, f"population must be in [2, 100000], got {self.population}"),
+            (0 <= self.elite < self.population, f"elite must be in [0, population), got {self.elite}"),
+            (1 <= self.tournament <= self.population, f"tournament must be in [1, population], got {self.tournament}"),
+            (0.0 <= self.crossover_rate <= 1.0, f"crossover_rate must be in [0, 1], got {self.crossover_rate}"),
+            (0.0 <= self.blx_alpha <= 2.0, f"blx_alpha must be in [0, 2], got {self.blx_alpha}"),
+            (0.0 <= self.mutation_rate <= 1.0, f"mutation_rate must be in [0, 1], got {self.mutation_rate}"),
+            (0.0 < self.gene_mutation_rate <= 1.0, f"gene_mutation_rate must be in (0, 1], got {self.gene_mutation_rate}"),
+            (0.0 < self.sigma_min <= self.sigma_max <= 1.0,
+             f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}"),
+            (0.0 <= self.pivot_rate <= 1.0, f"pivot_rate must be in [0, 1], got {self.pivot_rate}"),
+            (0.0 < self.pivot_angle <= np.pi, f"pivot_angle must be in (0, pi], got {self.pivot_angle}"),
+            (0.0 <= self.reseed_threshold <= 1.0, f"reseed_threshold must be in [0, 1], got {self.reseed_threshold}"),
+            (self.reseed_patience >= 1, f"reseed_patience must be >= 1, got {self.reseed_patience}"),
+            (0.0 <= self.reseed_fraction <= 1.0, f"reseed_fraction must be in [0, 1], got {self.reseed_fraction}"),
+            (0 <= self.seed < 2**63, f"seed must be in [0, 2^63), got {self.seed}"),
+        ]
+        for ok, msg in checks:
+            if not ok:
+                raise ValueError(msg)
+        return self
+
+    def with_(self, **kw) -> "GAConfig":
+        return replace(self, **kw).validate()
+
+
+@dataclass
+class GenerationInfo:
+    """What one generation did (for the estimate and for tests)."""
+
+    generation: int
+    reseeded: int = 0  #: immigrants injected into this generation
+    low_streak: int = 0  #: consecutive frames (before this one) whose best fitness was below threshold
+
+
+class OneStepGA:
+    """The persistent population. ``population`` (N, 6), ``fitness`` (N,) and ``selection`` (N,) always
+    belong together; both are NaN for individuals that have not been evaluated yet.
+
+    ``fitness`` is the model-matching fitness F (reported, thresholds, the best individual);
+    ``selection`` is what tournaments and elitism rank by (F plus a coarse guide, see ``fitness``)."""
+
+    def __init__(self, config: GAConfig = GAConfig(), pivots: np.ndarray = M_P_BALLS):
+        self.config = config.validate()
+        self.pivots = np.asarray(pivots, float)  # model points in Σ_M the pivot mutation turns about
+        self.lo = np.asarray(config.box_min, float)
+        self.hi = np.asarray(config.box_max, float)
+        self.width = self.hi - self.lo
+        self.rng = np.random.default_rng(config.seed)
+        self.generation = 0
+        self.low_streak = 0
+        self.population = self.random_individuals(config.population)
+        self.fitness = np.full(config.population, np.nan)
+        self.selection = np.full(config.population, np.nan)
+        self._best = 0
+
+    # --- helpers -----------------------------------------------------------------------------------------
+    def random_individuals(self, n: int) -> np.ndarray:
+        """n individuals uniform over the search box (ε then constrained to the unit ball)."""
+        return self.constrain(self.lo + self.rng.random((n, 6)) * self.width)
+
+    def constrain(self, psi: np.ndarray) -> np.ndarray:
+        out = np.clip(psi, self.lo, self.hi)
+        out[:, 3:] = project_to_unit_ball(out[:, 3:])
+        return out
+
+    @property
+    def evaluated(self) -> bool:
+        return bool(np.all(np.isfinite(self.fitness)))
+
+    @property
+    def best_index(self) -> int:
+        """Index of the individual with the highest F (0 before any evaluation)."""
+        return self._best
+
+    @property
+    def best(self) -> np.ndarray:
+        return self.population[self._best].copy()
+
+    @property
+    def best_fitness(self) -> float:
+        return float(self.fitness[self._best])
+
+    # --- the generation ----------------------------------------------------------------------------------
+    def next_generation(self) -> GenerationInfo:
+        """Replace the population by the next generation (before the new frame is evaluated).
+
+        The very first generation is the initial random population itself."""
+        cfg, rng = self.config, self.rng
+        info = GenerationInfo(generation=self.generation, low_streak=self.low_streak)
+        if not self.evaluated:  # nothing to select from yet (start, or after reset)
+            self.generation += 1
+            return info
+        n, fit = cfg.population, self.selection
+        order = np.argsort(-fit, kind="stable")
+        keep = order[: cfg.elite].copy()
+        if cfg.elite and self.best_index not in keep:
+            keep[-1] = self.best_index  # the reported best always survives
+        elite = self.population[keep]
+        n_child = n - cfg.elite
+
+        # selection: tournaments (with replacement) for two parents per child
+        contenders = rng.integers(0, n, size=(2 * n_child, cfg.tournament))
+        winners = contenders[np.arange(2 * n_child), np.argmax(fit[contenders], axis=1)]
+        p1, p2 = self.population[winners[:n_child]], self.population[winners[n_child:]]
+
+        # crossover: BLX-alpha blend, gene-wise
+        u = rng.uniform(-cfg.blx_alpha, 1.0 + cfg.blx_alpha, size=(n_child, 6))
+        cross = rng.random(n_child) < cfg.crossover_rate
+        children = np.where(cross[:, None], p1 + u * (p2 - p1), p1)
+
+        # mutation: per-child log-uniform step size, per-gene mask (at least one gene)
+        mutate = rng.random(n_child) < cfg.mutation_rate
+        genes = rng.random((n_child, 6)) < cfg.gene_mutation_rate
+        genes[np.arange(n_child), rng.integers(0, 6, n_child)] = True
+        sigma = cfg.sigma_max * (cfg.sigma_min / cfg.sigma_max) ** rng.random(n_child)
+        noise = rng.standard_normal((n_child, 6)) * (sigma[:, None] * self.width)
+        pivot = mutate & (rng.random(n_child) < cfg.pivot_rate)
+        gauss = mutate & ~pivot
+        children = children + np.where(gauss[:, None] & genes, noise, 0.0)
+        if np.any(pivot):
+            angle = rng.standard_normal(int(pivot.sum())) * (cfg.pivot_angle * sigma[pivot] / cfg.sigma_max)
+            children[pivot] = self.pivot_rotate(children[pivot], angle)
+
+        # re-seeding while the target is lost
+        if self.low_streak >= cfg.reseed_patience:
+            k = int(round(cfg.reseed_fraction * n_child))
+            if k:
+                children[n_child - k:] = self.lo + rng.random((k, 6)) * self.width
+                info.reseeded = k
+
+        self.population = self.constrain(np.concatenate([elite, children]))
+        self.fitness = np.full(n, np.nan)
+        self.selection = np.full(n, np.nan)
+        self._best = 0
+        self.generation += 1
+        return info
+
+    def pivot_rotate(self, psi: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        """Turn each pose (n, 6) by ``angle`` (n,) [rad] about a random model point (a ball centre),
+        about the line to another ball (a hinge) or about a random axis, half and half.
+
+        A partial match -- two balls on their image, the third off -- is the typical local optimum of
+        model matching; turning about the line through the two matched balls moves only the third one,
+        a move that independent gene mutations almost never make."""
+        rng, n, m = self.rng, psi.shape[0], self.pivots.shape[0]
+        r, eps = psi[:, :3], psi[:, 3:6]
+        a = rng.integers(0, m, n)
+        b = (a + rng.integers(1, m, n)) % m  # another ball
+        c_pivot = r + rotate(eps, self.pivots[a])
+        hinge = rotate(eps, self.pivots[b] - self.pivots[a])
+        axis = np.where((rng.random(n) < 0.5)[:, None], hinge, rng.standard_normal((n, 3)))
+        axis /= np.sqrt(np.maximum(np.einsum("ni,ni->n", axis, axis), 1e-24))[:, None]
+        d_eta, d_eps = np.cos(0.5 * angle), np.sin(0.5 * angle)[:, None] * axis  # δq
+        eta = eta_of(eps)
+        new_eta = d_eta * eta - np.einsum("ni,ni->n", d_eps, eps)  # δq ⊗ q: the turn in Σ_C
+        new_eps = d_eta[:, None] * eps + eta[:, None] * d_eps + cross(d_eps, eps)
+        new_eps *= np.where(new_eta < 0.0, -1.0, 1.0)[:, None]  # the same rotation with η >= 0
+        new_r = c_pivot - rotate(new_eps, self.pivots[a])  # the pivot stays where it was
+        return np.concatenate([new_r, new_eps], axis=1)
+
+    def shift(self, delta_fn) -> None:
+        """Move every individual, ψ_i <- delta_fn(ψ) (e.g. MFF), then constrain."""
+        self.population = self.constrain(np.asarray(delta_fn(self.population), float))
+
+    def set_fitness(self, fitness: np.ndarray, selection: np.ndarray | None = None) -> None:
+        """The evaluation of the current population on the current frame (``selection`` defaults to F)."""
+        f = np.asarray(fitness, float)
+        sel = f if selection is None else np.asarray(selection, float)
+        if f.shape != (self.config.population,) or sel.shape != f.shape:
+            raise ValueError(f"fitness and selection must have shape ({self.config.population},), "
+                             f"got {f.shape}, {sel.shape}")
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(sel))):
+            raise ValueError("fitness and selection must be finite")
+        self.fitness, self.selection = f, sel
+        self._best = int(np.argmax(f))
+        self.low_streak = self.low_streak + 1 if self.best_fitness < self.config.reseed_threshold else 0
+
+    def reset(self) -> None:
+        """A fresh random population (same RNG stream, generation count kept)."""
+        self.population = self.random_individuals(self.config.population)
+        self.fitness = np.full(self.config.population, np.nan)
+        self.selection = np.full(self.config.population, np.nan)
+        self._best = 0
+        self.low_streak = 0

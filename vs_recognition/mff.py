@@ -1,0 +1,102 @@
+"""Motion feed-forward (MFF), paper Sec. 2, Eq. (1)-(3) (no rclpy).
+
+The camera rides on the hand, so a still marker moves in Σ_C when the arm moves. With the hand's
+geometric Jacobian in Σ_W, w_J_c = [J_P; J_O] (6x7, LOCAL_WORLD_ALIGNED), ᶜR_W = w_R_c.T and the marker
+pose ᶜψ_M = [ᶜr_M, ᶜε_M] (η >= 0)::
+
+    J_M(q, ᶜψ_M) = [ -ᶜR_W J_P + ᶜR_W S(ʷR_C ᶜr_M) J_O ;  -½ (η I - S(ε)) ᶜR_W J_O ]    # Eq. (1)
+    ᶜψ̇_M = J_M q̇                      (the target's own motion J_N ʷφ̇_M is ignored)     # Eq. (2)
+    ᶜψ̂_M(t+Δt) = ᶜψ̂_M(t) + J_M(q(t), ᶜψ̂_M(t)) q̇(t) Δt                                    # Eq. (3)
+
+Choice (the paper does not say): **every individual is shifted with its own J_M(q, ψ_i)**, not the
+elite's. J_M depends on ψ only through ᶜr_M and (η, ε), and q̇ enters only through the camera twist,
+so with ᶜv = ᶜR_W J_P q̇ and ᶜω = ᶜR_W J_O q̇ (computed once per frame)::
+
+    ᶜṙ_i = -ᶜv + ᶜr_i × ᶜω ,   ε̇_i = -½ (η_i I - S(ε_i)) ᶜω
+
+which is exactly J_M(q, ψ_i) q̇ (the unit tests check it against the explicit 6x7 J_M of ``j_m`` and
+against a numerical derivative of ᶜψ_M(q) through Pinocchio's kinematics) at O(N) cost: an individual
+that is off by a few centimetres is moved the way its own hypothesis would move, so the population's
+shape is kept under rotation of the camera instead of being dragged rigidly. After the shift ε is
+scaled back into the unit ball (η stays real and >= 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import cross, eta_of, project_to_unit_ball
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """S(a) (..., 3, 3) with S(a) b = a × b."""
+    a = np.asarray(a, dtype=float)
+    S = np.zeros(a.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -a[..., 2], a[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = a[..., 2], -a[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -a[..., 1], a[..., 0]
+    return S
+
+
+@dataclass(frozen=True)
+class Motion:
+    """What Eq. (3) needs for one frame interval: the hand's orientation ʷR_C and Jacobian ʷJ_C at q(t),
+    the joint velocity q̇(t) [rad/s] and Δt [s] (the stamp difference of the two frames)."""
+
+    w_R_c: np.ndarray
+    w_J_c: np.ndarray
+    q_dot: np.ndarray
+    dt: float
+
+    def __post_init__(self):
+        R = np.asarray(self.w_R_c, float)
+        J = np.asarray(self.w_J_c, float)
+        qd = np.asarray(self.q_dot, float)
+        if R.shape != (3, 3) or J.shape[0] != 6 or J.ndim != 2 or qd.shape != (J.shape[1],):
+            raise ValueError(f"Motion: expected w_R_c (3,3), w_J_c (6,n), q_dot (n,), got "
+                             f"{R.shape}, {J.shape}, {qd.shape}")
+        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(J)) and np.all(np.isfinite(qd))):
+            raise ValueError("Motion: w_R_c, w_J_c and q_dot must be finite")
+        if not (np.isfinite(self.dt) and self.dt >= 0.0):
+            raise ValueError(f"Motion: dt must be a finite number >= 0, got {self.dt}")
+
+
+def camera_twist(w_R_c: np.ndarray, w_J_c: np.ndarray, q_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ᶜv, ᶜω): the hand's linear and angular velocity expressed in Σ_C."""
+    c_R_w = np.asarray(w_R_c, float).T
+    w_twist = np.asarray(w_J_c, float) @ np.asarray(q_dot, float)
+    return c_R_w @ w_twist[:3], c_R_w @ w_twist[3:]
+
+
+def j_m(w_R_c: np.ndarray, w_J_c: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """The explicit J_M(q, ψ_i) (N, 6, n_joints) of Eq. (1) for a population ψ (N, 6)."""
+    psi = np.atleast_2d(np.asarray(psi, float))
+    w_R_c = np.asarray(w_R_c, float)
+    c_R_w = w_R_c.T
+    J_P, J_O = np.asarray(w_J_c, float)[:3], np.asarray(w_J_c, float)[3:]
+    c_r_m, eps = psi[:, :3], psi[:, 3:]
+    eta = eta_of(eps)
+    w_r = c_r_m @ w_R_c.T  # ʷR_C ᶜr_M, (N, 3)
+    top = -(c_R_w @ J_P)[None] + np.einsum("ij,njk,kl->nil", c_R_w, skew(w_r), J_O)  # Eq. (1), rows 1-3
+    G = eta[:, None, None] * np.eye(3)[None] - skew(eps)
+    bottom = -0.5 * np.einsum("nij,jk,kl->nil", G, c_R_w, J_O)  # Eq. (1), rows 4-6
+    return np.concatenate([top, bottom], axis=1)
+
+
+def psi_rate(psi: np.ndarray, c_v: np.ndarray, c_w: np.ndarray) -> np.ndarray:
+    """ᶜψ̇_M = J_M(q, ψ_i) q̇ (N, 6) for each individual, from the camera twist (ᶜv, ᶜω).  # Eq. (2)"""
+    psi = np.atleast_2d(np.asarray(psi, float))
+    r, eps = psi[:, :3], psi[:, 3:]
+    eta = eta_of(eps)[:, None]
+    r_dot = -c_v[None, :] + cross(r, c_w[None, :])
+    eps_dot = -0.5 * (eta * c_w[None, :] - cross(eps, c_w[None, :]))
+    return np.concatenate([r_dot, eps_dot], axis=1)
+
+
+def shift(psi: np.ndarray, motion: Motion) -> np.ndarray:
+    """Move every individual by its own J_M(q, ψ_i) q̇ Δt and keep ε in the unit ball.  # Eq. (3)"""
+    c_v, c_w = camera_twist(motion.w_R_c, motion.w_J_c, motion.q_dot)
+    out = np.atleast_2d(np.asarray(psi, float)) + psi_rate(psi, c_v, c_w) * motion.dt
+    out[:, 3:] = project_to_unit_ball(out[:, 3:])
+    return out

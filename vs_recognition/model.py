@@ -1,0 +1,118 @@
+"""The 3-D marker model seen by the stereo rig, vectorised over a population of poses (no rclpy).
+
+A candidate pose is ψ = [x, y, z, ε1, ε2, ε3] = ᶜψ_M, the marker frame Σ_M in the camera frame Σ_C (the
+stereo midpoint, optical convention), with the unit quaternion (η, ε), η = sqrt(1 - |ε|²) >= 0 (paper
+Sec. 2). The model is the suite's marker (``contract.MARKER_BALLS``, ``MARKER_BALL_RADIUS``,
+``MARKER_COLOURS``): three balls at known points of Σ_M.
+
+For single poses the suite converts with Pinocchio (``vs_interfaces.se3``); here a whole population
+(N poses) is converted at once, which Pinocchio has no batched call for, so the quaternion -> rotation
+formula is written out with numpy (checked against Pinocchio in the unit tests).
+
+Projection uses ``vs_interfaces.camera.StereoRig``'s conventions (left/right optical centres at ∓ b/2 along
+x_C, same orientation, ideal pinholes). The apparent radius of a ball of radius r at depth z is
+fx·r/z (fy·r/z vertically): the small-angle silhouette of a sphere near the optical axis; the exact
+silhouette is a slightly elongated ellipse off-axis, whose centre moves by < 0.1 px over this suite's
+working range, so it is neglected.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vs_interfaces.camera import StereoRig
+from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS
+
+#: Ball order used everywhere in this package.
+BALL_NAMES: tuple[str, ...] = ("red", "green", "blue")
+#: (3, 3) ball centres in Σ_M, rows in ``BALL_NAMES`` order [m].
+M_P_BALLS: np.ndarray = np.stack([MARKER_BALLS[k] for k in BALL_NAMES])
+#: (3, 3) nominal ball colours, rows in ``BALL_NAMES`` order (0..255 RGB).
+BALL_RGB: np.ndarray = np.array([MARKER_COLOURS[k] for k in BALL_NAMES], dtype=float)
+
+#: Smallest depth a ball centre is projected at [m] (guards individuals that put a ball behind the camera).
+MIN_DEPTH = 0.05
+
+
+def eta_of(eps: np.ndarray) -> np.ndarray:
+    """η = sqrt(1 - |ε|²) >= 0 for ε of shape (..., 3) (|ε| > 1 is treated as 1)."""
+    return np.sqrt(np.clip(1.0 - np.einsum("...i,...i->...", eps, eps), 0.0, 1.0))
+
+
+def project_to_unit_ball(eps: np.ndarray, max_norm: float = 0.999) -> np.ndarray:
+    """Scale every ε (..., 3) whose norm exceeds ``max_norm`` back onto that sphere (keeps η >= 0 real)."""
+    n = np.linalg.norm(eps, axis=-1, keepdims=True)
+    return eps * np.minimum(1.0, max_norm / np.maximum(n, 1e-300))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for (..., 3) arrays (numpy's ``np.cross`` is several times slower on small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def rotate(eps: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R(η(ε), ε) v for (..., 3) arrays, without forming R: v + 2η (ε × v) + 2 ε × (ε × v)."""
+    eta = eta_of(eps)[..., None]
+    t = 2.0 * cross(eps, v)
+    return v + eta * t + cross(eps, t)
+
+
+def rotations(eps: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of the unit quaternions (η(ε), ε):
+    R = (η² - εᵀε) I + 2 ε εᵀ + 2 η S(ε)."""
+    eps = np.asarray(eps, dtype=float)
+    eta = eta_of(eps)
+    x, y, z = eps[..., 0], eps[..., 1], eps[..., 2]
+    R = np.empty(eps.shape[:-1] + (3, 3))
+    R[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    R[..., 0, 1] = 2.0 * (x * y - eta * z)
+    R[..., 1, 0] = 2.0 * (x * y + eta * z)
+    R[..., 0, 2] = 2.0 * (x * z + eta * y)
+    R[..., 2, 0] = 2.0 * (x * z - eta * y)
+    R[..., 1, 2] = 2.0 * (y * z - eta * x)
+    R[..., 2, 1] = 2.0 * (y * z + eta * x)
+    return R
+
+
+def ball_centres(psi: np.ndarray, m_p_balls: np.ndarray = M_P_BALLS) -> np.ndarray:
+    """Ball centres in Σ_C for a population ψ (N, 6) -> (N, 3 balls, 3): ᶜp_k = ᶜr_M + ᶜR_M ᵐp_k."""
+    psi = np.atleast_2d(np.asarray(psi, dtype=float))
+    R = rotations(psi[:, 3:6])
+    return psi[:, None, 0:3] + np.einsum("nij,kj->nki", R, m_p_balls)
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Where the model lands in both images, for N individuals.
+
+    ``u``, ``v``: (2 cameras [left, right], N, 3 balls) pixel coordinates of the ball centres;
+    ``ru``, ``rv``: (N, 3) apparent ball radius in pixels along u and v (the same in both cameras, which
+    share depth); ``z``: (N, 3) ball-centre depths [m]."""
+
+    u: np.ndarray
+    v: np.ndarray
+    ru: np.ndarray
+    rv: np.ndarray
+    z: np.ndarray
+
+
+def project_model(psi: np.ndarray, rig: StereoRig, radius: float = MARKER_BALL_RADIUS,
+                  m_p_balls: np.ndarray = M_P_BALLS) -> Projection:
+    """Project the marker's balls for a population ψ (N, 6) into the left and right image."""
+    c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
+    cam = rig.camera
+    z = np.maximum(c_p[..., 2], MIN_DEPTH)
+    inv_z = 1.0 / z
+    half_b = 0.5 * rig.baseline
+    x_left = c_p[..., 0] + half_b  # the left optical centre is at -b/2 along x_C
+    x_right = c_p[..., 0] - half_b
+    u = np.stack([x_left, x_right]) * (cam.fx * inv_z) + cam.cx
+    v = np.broadcast_to(c_p[..., 1] * (cam.fy * inv_z) + cam.cy, u.shape)
+    return Projection(u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z)

@@ -1,0 +1,141 @@
+"""The estimator cores behind one interface (no rclpy), MoveIt-Servo style: the node hands a stereo pair
+(and, for MFF, the arm's motion over the last frame interval) to ``step`` and gets an ``Estimate`` with a
+``Status`` and a human message back.
+
+* ``Recogniser``          -- the 1-Step GA with motion feed-forward (``ga``, ``fitness``, ``mff``)
+* ``BaselineRecogniser``  -- the classical OpenCV pipeline (``baseline``), same call, same output
+
+One ``Recogniser.step`` is one frame: next generation (elitism, selection, crossover, mutation,
+re-seeding while lost) -> MFF shift of every individual by its own J_M q̇ Δt (Eq. 3) -> fitness of
+the whole population on the new pair -> the best individual is the estimate. The estimate is valid when
+its fitness reaches ``valid_threshold``.
+"""
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.camera import StereoRig
+from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+
+from . import mff as mff_core
+from .baseline import Baseline, BaselineConfig
+from .fitness import Fitness, FitnessConfig
+from .ga import GAConfig, OneStepGA
+
+
+class Status(enum.IntEnum):
+    TRACKING = 0
+    SEARCHING = 1
+    LOST = 2
+
+
+STATUS_MESSAGES = {
+    Status.TRACKING: "best fitness above the validity threshold: the estimate may be used",
+    Status.SEARCHING: "best fitness below the validity threshold: searching (part of the population is "
+                      "re-seeded across the search box while it stays low)",
+    Status.LOST: "the baseline did not find all three balls in both images",
+}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    psi: np.ndarray  #: ᶜψ_M of the best individual [x, y, z, ε1, ε2, ε3]
+    fitness: float
+    generation: int
+    valid: bool
+    mff_applied: bool
+    status: Status
+    message: str
+    estimator: str
+    reseeded: int = 0  #: immigrants injected in this generation
+    compute_time: float = 0.0  #: wall-clock seconds spent in ``step``
+
+    @property
+    def c_T_m(self) -> pin.SE3:
+        return psi_to_se3(self.psi)
+
+
+class Recogniser:
+    """The 1-Step GA estimator with motion feed-forward."""
+
+    name = "ga"
+
+    def __init__(self, rig: StereoRig, ga_config: GAConfig = GAConfig(),
+                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.5):
+        if not 0.0 <= valid_threshold <= 1.0:
+            raise ValueError(f"valid_threshold must be in [0, 1], got {valid_threshold}")
+        self.ga = OneStepGA(ga_config)
+        self.fitness = Fitness(rig, fitness_config)
+        self.valid_threshold = valid_threshold
+
+    @property
+    def rig(self) -> StereoRig:
+        return self.fitness.rig
+
+    def set_rig(self, rig: StereoRig) -> None:
+        """New camera parameters: rebuild the fitness, keep the population."""
+        if rig != self.fitness.rig:
+            self.fitness = Fitness(rig, self.fitness.config)
+
+    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None) -> Estimate:
+        """One generation on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over
+        the interval since the previous pair (``None``: no MFF for this frame)."""
+        t0 = time.perf_counter()
+        self.fitness.check_images(left, right)
+        info = self.ga.next_generation()
+        if motion is not None:
+            self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3)
+        f, g = self.fitness.evaluate(self.ga.population, left, right)
+        self.ga.set_fitness(f, f + self.fitness.config.guide_weight * g)
+        best_f = self.ga.best_fitness
+        valid = bool(best_f >= self.valid_threshold)
+        status = Status.TRACKING if valid else Status.SEARCHING
+        return Estimate(psi=self.ga.best, fitness=best_f, generation=info.generation, valid=valid,
+                        mff_applied=motion is not None, status=status, message=STATUS_MESSAGES[status],
+                        estimator=self.name, reseeded=info.reseeded, compute_time=time.perf_counter() - t0)
+
+
+class BaselineRecogniser:
+    """The classical baseline behind the same call (``motion`` is accepted and ignored: the baseline has
+    no state to feed forward). ``fitness`` is the model-matching F of its pose on the same pair, so the
+    two estimators' fitness values compare directly. When the balls are not found the estimate repeats
+    the last pose found (ψ = [0, 0, 1, 0, 0, 0] before any) with ``valid = False``."""
+
+    name = "baseline"
+
+    def __init__(self, rig: StereoRig, config: BaselineConfig = BaselineConfig(),
+                 fitness_config: FitnessConfig = FitnessConfig()):
+        self.baseline = Baseline(rig, config)
+        self.fitness = Fitness(rig, fitness_config)
+        self.generation = 0
+        self._last = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+
+    @property
+    def rig(self) -> StereoRig:
+        return self.fitness.rig
+
+    def set_rig(self, rig: StereoRig) -> None:
+        if rig != self.fitness.rig:
+            self.baseline = Baseline(rig, self.baseline.config)
+            self.fitness = Fitness(rig, self.fitness.config)
+
+    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None) -> Estimate:
+        t0 = time.perf_counter()
+        self.fitness.check_images(left, right)
+        gen = self.generation
+        self.generation += 1
+        res = self.baseline.estimate(left, right)
+        if res.found:
+            self._last = se3_to_psi(pin.SE3(res.c_R_m, res.c_r_m))
+            status, message = Status.TRACKING, "all three balls found in both images"
+        else:
+            status, message = Status.LOST, f"{STATUS_MESSAGES[Status.LOST]}: {res.reason}"
+        f = float(self.fitness(self._last[None], left, right)[0])
+        return Estimate(psi=self._last.copy(), fitness=f, generation=gen, valid=res.found, mff_applied=False,
+                        status=status, message=message, estimator=self.name,
+                        compute_time=time.perf_counter() - t0)
