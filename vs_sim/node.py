@@ -1,0 +1,324 @@
+"""``vs-sim``: the thin ROS 2 node around ``Simulator`` (parameters, messages in and out, the two clocks).
+
+Publishes (stamps are sim time; vs_sim owns ``/clock`` and itself runs on the wall clock)
+* ``TOPICS.clock``               rosgraph_msgs/Clock at every joint-state sample and at every frame
+* ``TOPICS.joint_states``        sensor_msgs/JointState (position, velocity, effort = amplifier torque) at
+  ``joint_state_rate``
+* at each camera frame t_k, in this order: ``TOPICS.frame_joint_states`` (stamped exactly t_k), the ground
+  truth ``TOPICS.gt_w_T_c`` / ``gt_w_T_m`` / ``gt_c_T_m`` (geometry_msgs/PoseStamped, evaluation only), and
+  ``TOPICS.left_image`` / ``right_image`` (rgb8) with ``left_info`` / ``right_info``
+Subscribes
+* ``TOPICS.joint_command``  sensor_msgs/JointState, velocity = q̇_d, header.stamp = the frame it answers
+* ``TOPICS.mobile_w_T_m``   geometry_msgs/PoseStamped, only with ``marker_source:=topic``
+
+Lockstep (docs/ARCHITECTURE.md): frame k is published, then the node waits for the command stamped t_k
+(frame 0 is re-published every ``startup_republish_period`` until the first answer; later a missing answer
+times out after ``lockstep_timeout`` wall seconds and q̇_d = 0 is applied, counted and logged), applies it
+after ``command_latency`` and steps to t_{k+1}; with a moving marker it then waits for the marker pose
+stamped t_{k+1} before rendering. Realtime: physics paced to the wall clock, frames every 1/``camera_fps``
+of sim time, commands applied on arrival, the newest marker pose used.
+Bad input (malformed, wrong length, NaN, stale, unexpected stamps) is logged through ``BadInput``
+(throttled, counted) and never acted upon, or replaced by q̇_d = 0 as the safety rules say.
+"""
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS,
+                                    qos)
+from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
+                                       se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.ros_main import BadInput, run
+
+from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, LockstepWait, Match, \
+    RealtimePacer, Simulator, WaitAction
+from .params import SPECS, to_settings
+
+NODE_NAME = "vs_sim"
+POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
+STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
+MARKER_POSES_KEPT = 256
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        values = {}
+        for spec in SPECS:
+            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
+                                       dynamic_typing=True)  # ints are fine for float parameters
+            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
+        self.sim = Simulator(s.config)
+        self.lockstep = s.config.clock_mode == "lockstep"
+        self.topic_marker = s.marker_source == "topic"
+        # One BadInput per log level: rclpy refuses two severities from one call site of one logger object.
+        self._bad = {lvl: BadInput(rclpy.logging.get_logger(self.get_logger().name))
+                     for lvl in ("debug", "info", "warn", "error")}
+        self._info_l, self._info_r = stereo_camera_infos(self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT,
+                                                         FRAME_CAMERA_RIGHT)
+        # publishers
+        self._pub_clock = self.create_publisher(Clock, TOPICS.clock, qos("clock"))
+        self._pub_js = self.create_publisher(JointState, TOPICS.joint_states, qos("state"))
+        self._pub_frame_js = self.create_publisher(JointState, TOPICS.frame_joint_states, qos("sensor"))
+        self._pub_gt_c = self.create_publisher(PoseStamped, TOPICS.gt_w_T_c, qos("state"))
+        self._pub_gt_m = self.create_publisher(PoseStamped, TOPICS.gt_w_T_m, qos("state"))
+        self._pub_gt_cm = self.create_publisher(PoseStamped, TOPICS.gt_c_T_m, qos("state"))
+        self._pub_img_l = self.create_publisher(Image, TOPICS.left_image, qos("sensor"))
+        self._pub_img_r = self.create_publisher(Image, TOPICS.right_image, qos("sensor"))
+        self._pub_info_l = self.create_publisher(CameraInfo, TOPICS.left_info, qos("sensor"))
+        self._pub_info_r = self.create_publisher(CameraInfo, TOPICS.right_info, qos("sensor"))
+        # inputs
+        self.create_subscription(JointState, TOPICS.joint_command, self._on_command, qos("command"))
+        if self.topic_marker:
+            self.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, self._on_marker, qos("state"))
+        else:
+            self.sim.set_marker_pose(s.w_T_m)
+        self._markers: OrderedDict[int, object] = OrderedDict()  # stamp ns -> ʷT_M (topic source)
+        self._latest_marker = None
+        # clocks
+        self._wait_cmd = LockstepWait(s.lockstep_timeout, s.startup_republish_period)
+        self._wait_marker = LockstepWait(s.lockstep_timeout, s.startup_republish_period)
+        self._answered_once = False
+        self._last_frame: Frame | None = None
+        self._last_clock_ns = -1
+        self._finished = False
+        self.frames = 0
+        self._wall0 = time.monotonic()
+        self._stats_at = self._wall0
+        steady = RclClock(clock_type=ClockType.STEADY_TIME)
+        if self.lockstep:
+            self.create_timer(POLL_PERIOD_S, self._poll_lockstep, clock=steady)
+        else:
+            self._pacer = RealtimePacer(self.sim.rate)
+            self.create_timer(1.0 / s.config.joint_state_rate, self._tick_realtime, clock=steady)
+        self.create_timer(STATS_PERIOD_S, self._log_progress, clock=steady)
+        self.add_on_set_parameters_callback(self._refuse_parameter_change)
+
+        c = s.config
+        self.get_logger().info(
+            f"{c.clock_mode}, physics {self.sim.rate} Hz ({self.sim.steps_per_frame} steps per frame), frames "
+            f"{c.camera_fps:g} fps {c.width}x{c.height} (hfov {c.hfov_deg:g} deg, baseline {c.baseline:g} m), "
+            f"joint states {c.joint_state_rate:g} Hz, command latency {c.command_latency * 1e3:g} ms, timeout "
+            f"{c.command_timeout * 1e3:g} ms; marker "
+            + (f"from {TOPICS.mobile_w_T_m}" if self.topic_marker else f"still (from {s.marker_from})")
+            + (f"; image effects {c.effects}" if c.effects.active else ""))
+        self._start()
+
+    # --- start ---------------------------------------------------------------------------------------------
+    def _start(self) -> None:
+        if self.topic_marker:
+            self.sim.hide_marker()
+        if self.lockstep and self.topic_marker:
+            self._publish_clock(0, force=True)
+            self._wait_marker.start(0, time.monotonic(), patient=True)
+            self.get_logger().info(f"lockstep: waiting for the marker pose at t = 0 on {TOPICS.mobile_w_T_m}")
+            return
+        self._render_and_publish()
+
+    # --- outputs -------------------------------------------------------------------------------------------
+    def _publish_clock(self, ns: int, *, force: bool = False) -> None:
+        if ns == self._last_clock_ns and not force:
+            return
+        self._last_clock_ns = ns
+        msg = Clock()
+        msg.clock = ns_to_stamp(ns)
+        self._pub_clock.publish(msg)
+
+    def _joint_msg(self, s: JointSample) -> JointState:
+        return arrays_to_joint_state(ns_to_stamp(s.stamp_ns), position=s.q, velocity=s.qd, effort=s.tau)
+
+    def _publish_sample(self, s: JointSample) -> None:
+        self._pub_js.publish(self._joint_msg(s))
+        self._publish_clock(s.stamp_ns)
+
+    def _publish_frame(self, f: Frame, *, again: bool = False) -> None:
+        stamp = ns_to_stamp(f.stamp_ns)
+        self._publish_clock(f.stamp_ns, force=again)
+        self._pub_frame_js.publish(self._joint_msg(f.joints))
+        self._pub_gt_c.publish(se3_to_pose_stamped(f.w_T_c, stamp, FRAME_WORLD))
+        if f.w_T_m is not None:
+            self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))
+            self._pub_gt_cm.publish(se3_to_pose_stamped(f.c_T_m, stamp, FRAME_CAMERA))
+        self._info_l.header.stamp = stamp
+        self._info_r.header.stamp = stamp
+        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
+        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
+        self._pub_info_l.publish(self._info_l)
+        self._pub_info_r.publish(self._info_r)
+
+    def _render_and_publish(self) -> None:
+        f = self.sim.render_frame()
+        self._last_frame = f
+        self.frames += 1
+        self._publish_frame(f)
+        if self.lockstep:
+            self._wait_cmd.start(f.stamp_ns, time.monotonic(), patient=not self._answered_once)
+
+    # --- lockstep ------------------------------------------------------------------------------------------
+    def _advance_lockstep(self) -> None:
+        self.sim.advance_to_next_frame(self._publish_sample)
+        t = self.sim.time_ns()
+        self._publish_clock(t)
+        if self._check_duration():
+            return
+        if self.topic_marker:
+            w_T_m = self._markers.get(t)
+            if w_T_m is None:
+                self._wait_marker.start(t, time.monotonic())
+                return
+            self.sim.set_marker_pose(w_T_m)
+        self._render_and_publish()
+
+    def _poll_lockstep(self) -> None:
+        if self._finished:
+            return
+        now = time.monotonic()
+        act = self._wait_cmd.poll(now)
+        if act is WaitAction.REPUBLISH and self._last_frame is not None:
+            self._publish_frame(self._last_frame, again=True)
+        elif act is WaitAction.TIMEOUT:
+            t = self._wait_cmd.stamp_ns
+            self._wait_cmd.done()
+            self.sim.missed_command(t)
+            self._reject("missed_command", f"no command on {TOPICS.joint_command} answered the frame at "
+                            f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
+                            f"proceeding with q_dot_d = 0")
+            self._advance_lockstep()
+            return
+        act = self._wait_marker.poll(now)
+        if act is WaitAction.REPUBLISH:
+            self._publish_clock(self._wait_marker.stamp_ns, force=True)
+        elif act is WaitAction.TIMEOUT:
+            t = self._wait_marker.stamp_ns
+            self._wait_marker.done()
+            self._reject("missed_marker", f"no marker pose on {TOPICS.mobile_w_T_m} stamped {t * 1e-9:.4f} s "
+                            f"within lockstep_timeout {self.settings.lockstep_timeout:g} s: rendering with the "
+                            f"newest one")
+            if self._latest_marker is not None:
+                self.sim.set_marker_pose(self._latest_marker[1])
+            self._render_and_publish()
+
+    # --- realtime ------------------------------------------------------------------------------------------
+    def _tick_realtime(self) -> None:
+        if self._finished:
+            return
+        n = self._pacer.steps_due(time.monotonic(), self.sim.step)
+        while n > 0:
+            k = min(n, self.sim.next_frame_step - self.sim.step)
+            self.sim.advance(k, self._publish_sample)
+            n -= k
+            if self.sim.at_frame:
+                if self._check_duration():
+                    return
+                self._render_and_publish()
+        self._drain_events()
+
+    # --- inputs --------------------------------------------------------------------------------------------
+    def _on_command(self, msg: JointState) -> None:
+        if self._finished:
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        if self.lockstep:
+            m = self._wait_cmd.match(stamp)
+            if m is Match.OLD:  # a late or duplicate answer (e.g. to a re-published frame 0): harmless
+                self._reject("late_command", f"command stamped {stamp * 1e-9:.4f} s answers an earlier "
+                                f"frame (now at {self.sim.time_ns() * 1e-9:.4f} s): dropped", level="debug")
+                return
+            if m is Match.UNEXPECTED:
+                awaiting = self._wait_cmd.stamp_ns
+                self._reject("unexpected_command", f"command stamped {stamp * 1e-9:.4f} s answers no frame "
+                                + (f"(awaiting {awaiting * 1e-9:.4f} s)" if awaiting is not None
+                                   else "(none awaited)") + ": dropped")
+                return
+        status, detail = self.sim.submit_command(stamp, msg.name, msg.velocity)
+        if status is not CommandStatus.ACCEPTED:
+            level = "error" if status in REJECTED else "warn" if status is not CommandStatus.CLAMPED else "info"
+            self._reject(status.name.lower(), f"{TOPICS.joint_command}: {COMMAND_MESSAGES[status]}: {detail}",
+                            level=level)
+        if status in REJECTED:
+            return  # lockstep: keep waiting for a valid answer (or the timeout)
+        if self.lockstep:
+            self._answered_once = True
+            self._wait_cmd.done()
+            self._advance_lockstep()
+            self._drain_events()
+
+    def _on_marker(self, msg: PoseStamped) -> None:
+        try:
+            if msg.header.frame_id not in ("", FRAME_WORLD):
+                raise ValueError(f"PoseStamped.header.frame_id is {msg.header.frame_id!r}, expected {FRAME_WORLD!r}")
+            w_T_m = pose_to_se3(msg.pose, name="marker pose")
+        except ValueError as exc:
+            self._reject("marker_pose", f"{TOPICS.mobile_w_T_m} dropped: {exc}")
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        self._latest_marker = (stamp, w_T_m)
+        if not self.lockstep:
+            self.sim.set_marker_pose(w_T_m)
+            return
+        self._markers[stamp] = w_T_m
+        while len(self._markers) > MARKER_POSES_KEPT:
+            self._markers.popitem(last=False)
+        if self._wait_marker.match(stamp) is Match.REPLY and not self._finished:
+            self._wait_marker.done()
+            self.sim.set_marker_pose(w_T_m)
+            self._render_and_publish()
+
+    # --- housekeeping --------------------------------------------------------------------------------------
+    def _reject(self, kind: str, detail: str, level: str = "warn") -> None:
+        self._bad[level].reject(kind, detail, level=level)
+
+    def _drain_events(self) -> None:
+        for kind, detail in self.sim.events:
+            self._reject(kind, detail)
+        self.sim.events.clear()
+
+    def _check_duration(self) -> bool:
+        d = self.settings.duration
+        if d <= 0 or self.sim.time_ns() < round(d * 1e9):
+            return False
+        self._finished = True
+        self.get_logger().info(f"duration {d:g} s reached: {self._summary()}; shutting down")
+        rclpy.try_shutdown(context=self.context)
+        return True
+
+    def _summary(self) -> str:
+        wall = time.monotonic() - self._wall0
+        t = self.sim.time_ns() * 1e-9
+        st = self.sim.stats
+        return (f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
+                f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {sum(b.total() for b in self._bad.values())}")
+
+    def _log_progress(self) -> None:
+        if not self._finished:
+            self.get_logger().info(self._summary())
+
+    def _refuse_parameter_change(self, params) -> SetParametersResult:
+        names = [p.name for p in params if p.name != "use_sim_time"]
+        if not names:
+            return SetParametersResult(successful=True)
+        return SetParametersResult(successful=False, reason=f"vs-sim reads its parameters at start ({names})")
+
+    def close(self) -> None:
+        # after shutdown the node's /rosout publisher is gone: log through a plain logger
+        rclpy.logging.get_logger(f"{NODE_NAME}.exit").info(f"stopping: {self._summary()}")
+        self.sim.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(SimNode, args, sim_time=False)  # vs_sim owns /clock: its own timers run on the wall clock
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,201 @@
+"""Every parameter of ``vs-sim`` in one table: name, default, range, description (no rclpy).
+
+The node declares exactly these (descriptions and ranges included) and turns them into a ``SimConfig``
+plus the node-level settings with ``to_settings()``, which raises ``ValueError`` naming the parameter
+("refusing to start", exit code 2).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
+from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.se3 import quat_xyzw_to_se3
+
+from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
+from .core import CLOCK_MODES, SimConfig, marker_pose_from_start
+from .render import ImageEffects
+
+#: E1's start (Sec. 4.3): ᶜψ_M(0) = [-70 mm, 70 mm, 1000 mm, 0.1, -0.2, 0.12].
+E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)
+#: What ``realistic:=true`` switches on (unless the individual parameters are set to non-zero values).
+REALISTIC_NOISE_STD = 2.0
+REALISTIC_BRIGHTNESS_AMPLITUDE = 0.1
+
+_URDF = ArmKinematics()
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: Any
+    description: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    lengths: tuple[int, ...] | None = None  # for arrays: allowed lengths
+
+    @property
+    def kind(self) -> str:
+        d = self.default
+        return ("bool" if isinstance(d, bool) else "str" if isinstance(d, str)
+                else "float_array" if isinstance(d, list) else "float")
+
+    @property
+    def constraints(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        parts = []
+        if self.min is not None or self.max is not None:
+            parts.append(f"{'each ' if self.kind == 'float_array' else ''}in [{self.min}, {self.max}]")
+        if self.lengths:
+            parts.append(" or ".join(str(n) for n in self.lengths) + " values")
+        return "; ".join(parts)
+
+
+SPECS: tuple[ParamSpec, ...] = (
+    # --- clock ---------------------------------------------------------------------------------------------
+    ParamSpec("clock_mode", "lockstep",
+              "lockstep: physics advances to the next frame only after the command answering the current "
+              "frame (or lockstep_timeout); realtime: physics paced to the wall clock, commands applied on "
+              "arrival", choices=CLOCK_MODES),
+    ParamSpec("physics_rate", 1200.0, "physics step rate [Hz]; camera_fps and joint_state_rate must divide it "
+              "(1 kHz does not divide into 30 fps frames)", 100.0, 20000.0),
+    ParamSpec("camera_fps", CAMERA_FPS, "stereo frame rate [Hz] (the paper's cameras: 30 fps)", 1.0, 240.0),
+    ParamSpec("joint_state_rate", 120.0, "rate of /joint_states and /clock during physics [Hz], >= 100",
+              100.0, 20000.0),
+    ParamSpec("command_latency", 0.030, "lockstep: a command answering frame t_k is applied at t_k + this "
+              "[s sim time] (the paper's image-to-pose time)", 0.0, 1.0),
+    ParamSpec("command_timeout", 0.100, "a command older than this (sim time since its stamp) is replaced by "
+              "q_dot_d = 0 [s]", 0.001, 10.0),
+    ParamSpec("lockstep_timeout", 1.0, "lockstep: wall-clock wait for the command answering a frame (or the "
+              "marker pose of a frame, marker_source:=topic) before proceeding with q_dot_d = 0 (counted, "
+              "logged) [s]", 0.01, 3600.0),
+    ParamSpec("startup_republish_period", 1.0, "lockstep: frame 0 is published again every this many "
+              "wall-clock seconds until the first command answers it (nodes may start later) [s]", 0.05, 60.0),
+    ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]",
+              0.0, 1e7),
+    # --- cameras ---------------------------------------------------------------------------------------
+    ParamSpec("image_width", float(CAMERA_WIDTH), "image width [px]", 16.0, 4096.0),
+    ParamSpec("image_height", float(CAMERA_HEIGHT), "image height [px]", 16.0, 4096.0),
+    ParamSpec("hfov_deg", CAMERA_HFOV_DEG, "horizontal field of view [deg] (CCD-TRV86: 38)", 1.0, 179.0),
+    ParamSpec("baseline", STEREO_BASELINE, "stereo baseline between the optical centres [m]", 0.001, 2.0),
+    ParamSpec("render_rods", True, "draw the marker's thin grey rods from the centre to the balls"),
+    ParamSpec("render_room", False, "draw the walls of a 10 m room (background not white; ~2x render time)"),
+    ParamSpec("realistic", False, f"camera realism preset: image_noise_std {REALISTIC_NOISE_STD} and "
+              f"brightness_amplitude {REALISTIC_BRIGHTNESS_AMPLITUDE} where those are left at 0"),
+    ParamSpec("image_noise_std", 0.0, "Gaussian pixel noise, std dev in grey levels (0 = off)", 0.0, 100.0),
+    ParamSpec("brightness_amplitude", 0.0, "exposure change: images scaled by 1 + a sin(2 pi t / "
+              "brightness_period) (0 = off)", 0.0, 0.99),
+    ParamSpec("brightness_period", 10.0, "period of the exposure change [s]", 0.01, 1e6),
+    ParamSpec("realism_seed", 0.0, "seed of the image noise (deterministic per frame)", 0.0, 2.0 ** 31),
+    # --- the marker ------------------------------------------------------------------------------------
+    ParamSpec("marker_source", "param", "param: a still marker at w_T_m / c_psi_m_at_start; topic: placed "
+              "before each render from /mobile_target/w_T_m (lockstep: the pose stamped like the frame)",
+              choices=("param", "topic")),
+    ParamSpec("w_T_m", [], "marker pose in the world [x, y, z, qx, qy, qz, qw] (m, unit quaternion); "
+              "empty = use c_psi_m_at_start", -100.0, 100.0, lengths=(0, 7)),
+    ParamSpec("c_psi_m_at_start", list(E1_START_C_PSI_M), "marker placed so that the start hand pose sees it "
+              "at c_psi_m = [x, y, z, eps1, eps2, eps3] (default: E1's start)", -100.0, 100.0, lengths=(6,)),
+    # --- the arm ---------------------------------------------------------------------------------------
+    ParamSpec("q_start", Q_E0.tolist(), "start joint configuration S1..W2 [rad] (default: w_T_E0, Eq. 15)",
+              -10.0, 10.0, lengths=(7,)),
+    ParamSpec("velocity_limits", _URDF.velocity_limits.tolist(), "joint velocity limits S1..W2 [rad/s]; "
+              "commands are clamped to them", 1e-3, 100.0, lengths=(7,)),
+    ParamSpec("kp_scale", DEFAULT_KP_SCALE, "servo amplifier: K_SP = kp_scale * Table-1 K_SP * rotor "
+              "inertia [1/s per table unit]", 1e-6, 10.0),
+    ParamSpec("ki_scale", DEFAULT_KI_SCALE, "servo amplifier: K_SI = ki_scale * Table-1 K_SI * rotor inertia",
+              0.0, 1000.0),
+    ParamSpec("limit_margin", 0.02, "joints stop this far inside their URDF position limits [rad]", 0.0, 0.5),
+    ParamSpec("limit_gain", 5.0, "near a limit q_dot_d is braked to limit_gain * distance [1/s]", 0.0, 1000.0),
+    ParamSpec("gravity", True, "gravity on (the amplifier starts holding the arm against it)"),
+)
+SPEC_BY_NAME = {s.name: s for s in SPECS}
+DEFAULTS = {s.name: s.default for s in SPECS}
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    config: SimConfig
+    lockstep_timeout: float
+    startup_republish_period: float
+    duration: float
+    marker_source: str
+    w_T_m: pin.SE3  # the still marker (marker_source:=param)
+    marker_from: str  # which parameter placed it
+
+
+def check(values: dict[str, Any]) -> dict[str, Any]:
+    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
+    out: dict[str, Any] = {}
+    for name, v in values.items():
+        s = SPEC_BY_NAME.get(name)
+        if s is None:
+            raise ValueError(f"unknown parameter {name!r}")
+        if s.kind == "str":
+            if v not in (s.choices or (v,)):
+                raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
+            out[name] = v
+            continue
+        if s.kind == "bool":
+            if not isinstance(v, bool):
+                raise ValueError(f"parameter {name} = {v!r} must be true or false")
+            out[name] = v
+            continue
+        try:
+            a = np.asarray(list(v) if s.kind == "float_array" else [v], dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {name} = {v!r} must be {'a list of numbers' if s.kind == 'float_array' else 'a number'}") from None
+        if s.lengths is not None and a.size not in s.lengths:
+            raise ValueError(f"parameter {name} needs {' or '.join(map(str, s.lengths))} values, got {a.size}: {a.tolist()}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"parameter {name} must be finite, got {v!r}")
+        if (s.min is not None and np.any(a < s.min)) or (s.max is not None and np.any(a > s.max)):
+            raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
+        out[name] = a.tolist() if s.kind == "float_array" else float(a[0])
+    return out
+
+
+def to_settings(values: dict[str, Any]) -> NodeSettings:
+    v = dict(DEFAULTS)
+    v.update(check(values))
+    for name in ("physics_rate", "image_width", "image_height", "realism_seed"):
+        if v[name] != int(v[name]):
+            raise ValueError(f"parameter {name} must be a whole number, got {v[name]}")
+    noise, bright = v["image_noise_std"], v["brightness_amplitude"]
+    if v["realistic"]:
+        noise = noise or REALISTIC_NOISE_STD
+        bright = bright or REALISTIC_BRIGHTNESS_AMPLITUDE
+    effects = ImageEffects(noise_std=noise, brightness_amplitude=bright, brightness_period=v["brightness_period"],
+                           seed=int(v["realism_seed"]))
+    config = SimConfig(
+        clock_mode=v["clock_mode"], physics_rate=int(v["physics_rate"]), camera_fps=v["camera_fps"],
+        joint_state_rate=v["joint_state_rate"], width=int(v["image_width"]), height=int(v["image_height"]),
+        hfov_deg=v["hfov_deg"], baseline=v["baseline"], command_latency=v["command_latency"],
+        command_timeout=v["command_timeout"], velocity_limits=tuple(v["velocity_limits"]),
+        kp_scale=v["kp_scale"], ki_scale=v["ki_scale"], q_start=tuple(v["q_start"]), gravity=v["gravity"],
+        limit_margin=v["limit_margin"], limit_gain=v["limit_gain"], rods=v["render_rods"], room=v["render_room"],
+        effects=effects,
+    ).validate()
+    if not _URDF.within_limits(config.q_start, margin=config.limit_margin):
+        raise ValueError(f"parameter q_start {list(config.q_start)} is outside the joint limits "
+                         f"(minus limit_margin {config.limit_margin} rad)")
+    if v["w_T_m"]:
+        w = v["w_T_m"]
+        try:
+            w_T_m = quat_xyzw_to_se3(w[:3], w[3:], name="parameter w_T_m")
+        except ValueError as exc:
+            raise ValueError(str(exc)) from None
+        marker_from = "w_T_m"
+    else:
+        try:
+            w_T_m = marker_pose_from_start(v["c_psi_m_at_start"], config.q_start, _URDF)
+        except ValueError as exc:
+            raise ValueError(f"parameter {exc}") from None
+        marker_from = "c_psi_m_at_start"
+    return NodeSettings(config, v["lockstep_timeout"], v["startup_republish_period"], v["duration"],
+                        v["marker_source"], w_T_m, marker_from)
