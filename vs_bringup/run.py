@@ -340,6 +340,10 @@ def _sigterm_as_interrupt(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if "--reproduce" in argv:  # every paper experiment; the remaining options are the reproducer's
+        from vs_analysis.reproduce import main as reproduce_main
+
+        return reproduce_main([x for x in argv if x != "--reproduce"])
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
     ap.add_argument("--mff", choices=("on", "off"), help="motion feed-forward in the recogniser")
@@ -349,16 +353,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
-    ap.add_argument("--reproduce", action="store_true", help="run every paper experiment and write docs/RESULTS.md")
+    ap.add_argument("--reproduce", action="store_true",
+                    help="run every paper experiment and write the results tables (see vs-run --reproduce --help)")
     a = ap.parse_args(argv)
     if a.list:
         for n in sc.builtin_names():
             print(n)
         return 0
-    if a.reproduce:
-        from vs_analysis.reproduce import main as reproduce_main
-
-        return reproduce_main(["--out", str(a.out)] if a.out else [])
     if not a.scenario:
         ap.error("a scenario is required (or --list / --reproduce)")
     try:
