@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.contract import R_T_M, W_T_E0
+from vs_interfaces.contract import W_T_E0
 from vs_mobile_target.profiles import ProfileSpec, reference
 from vs_mobile_target.target import NS_PER_S, MobileTarget, MobileTargetConfig, heading_errors
 

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 
-from .drive import BASE_LINK, CASTER_LINK, URDF_PATH, WHEEL_JOINTS, WHEEL_LINKS, DriveGeometry
+from .drive import CASTER_LINK, URDF_PATH, WHEEL_JOINTS, WHEEL_LINKS, DriveGeometry
 
 
 @dataclass(frozen=True)
