@@ -5,6 +5,9 @@
 down cleanly on Ctrl-C (SIGINT) or SIGTERM. A node whose parameters are invalid raises ``ValueError`` from
 its constructor: ``run`` logs it as one clear error line and exits with status 2 before anything runs.
 
+A callback that raises (for example rclpy's time source on a ``/clock`` with negative seconds) does not
+kill the node: the exception is logged (throttled, counted) and the node keeps spinning.
+
 ``BadInput`` keeps the count of rejected messages per kind and logs one throttled line per kind.
 """
 from __future__ import annotations
@@ -40,10 +43,15 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
+        guard = BadInput(node.get_logger(), period=5.0)
+        while rclpy.ok():
+            try:
+                executor.spin_once(timeout_sec=0.5)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                break
+            except Exception as exc:  # noqa: BLE001 - a bad message must not kill the node
+                # e.g. rclpy's own /clock subscriber raises on a negative stamp; log it and keep running
+                guard.reject(f"callback:{type(exc).__name__}", f"a callback raised {exc!r}; message dropped", "error")
         return 0
     finally:
         if node is not None:
