@@ -1,0 +1,53 @@
+"""vs_sim.params: the node's parameter table -> SimConfig, with clear refusals."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vs_interfaces.contract import W_T_E0
+from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.se3 import se3_to_psi
+from vs_sim.params import (DEFAULTS, E1_START_C_PSI_M, REALISTIC_BRIGHTNESS_AMPLITUDE, REALISTIC_NOISE_STD,
+                           SPECS, to_settings)
+
+
+def test_defaults():
+    s = to_settings({})
+    c = s.config
+    assert c.clock_mode == "lockstep" and c.physics_rate == 1200 and c.camera_fps == 30
+    assert c.command_latency == 0.030 and c.command_timeout == 0.100
+    np.testing.assert_allclose(c.q_start, Q_E0)
+    assert not c.effects.active and s.marker_source == "param" and s.marker_from == "c_psi_m_at_start"
+    # the default marker is where E1 starts, seen from ʷT_E0
+    c_T_m = pin.SE3(np.linalg.inv(W_T_E0) @ s.w_T_m.homogeneous)
+    np.testing.assert_allclose(se3_to_psi(c_T_m), E1_START_C_PSI_M, atol=1e-9)
+    assert all(spec.description for spec in SPECS) and set(DEFAULTS) == {sp.name for sp in SPECS}
+
+
+def test_w_T_m_wins_and_realistic_preset():
+    s = to_settings({"w_T_m": [2.0, 0.1, 0.5, 0.0, 0.0, 0.0, 1.0], "realistic": True})
+    assert s.marker_from == "w_T_m"
+    np.testing.assert_allclose(s.w_T_m.translation, [2.0, 0.1, 0.5])
+    assert s.config.effects.noise_std == REALISTIC_NOISE_STD
+    assert s.config.effects.brightness_amplitude == REALISTIC_BRIGHTNESS_AMPLITUDE
+    s = to_settings({"realistic": True, "image_noise_std": 5.0})
+    assert s.config.effects.noise_std == 5.0
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"clock_mode": "fast"}, "clock_mode"),
+    ({"physics_rate": 1000}, "must divide physics_rate"),
+    ({"physics_rate": 1200.5}, "whole number"),
+    ({"image_width": -3}, "image_width"),
+    ({"q_start": [0.0] * 6}, "q_start needs 7 values"),
+    ({"q_start": [0.0, 3.0, 0, 0, 0, 0, 0]}, "outside the joint limits"),
+    ({"w_T_m": [1.0, 0.0, 0.5]}, "w_T_m needs 0 or 7 values"),
+    ({"w_T_m": [1.0, 0, 0.5, 0, 0, 0, 2.0]}, "not a unit quaternion"),
+    ({"c_psi_m_at_start": [0, 0, 1, 0.9, 0.9, 0]}, "c_psi_m_at_start"),
+    ({"velocity_limits": [1.0, float("nan"), 1, 1, 1, 1, 1]}, "must be finite"),
+    ({"gravity": "yes"}, "true or false"),
+    ({"command_latency": 0.2}, "below command_timeout"),
+    ({"bogus": 1}, "unknown parameter"),
+])
+def test_refusals_name_the_parameter(values, message):
+    with pytest.raises(ValueError, match=message):
+        to_settings(values)
