@@ -49,7 +49,8 @@ def singularity_scale(kappa: float, kappa_ahead: float | None, slowdown: float, 
     if kappa >= stop:
         return 0.0, f"stopped at a singularity (condition number {kappa:.1f} >= {stop:g})"
     scale = (stop - kappa) / (stop - slowdown)
-    return float(scale), f"slowing near a singularity (condition number {kappa:.1f} > {slowdown:g})"
+    verb = "(all but) stopped near" if scale < 1e-3 else "slowing near"
+    return float(scale), f"{verb} a singularity (condition number {kappa:.1f} > {slowdown:g})"
 
 
 def joint_velocity_scale(q_dot: np.ndarray, q_dot_max: np.ndarray) -> tuple[float, str]:

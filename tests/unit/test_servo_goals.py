@@ -65,3 +65,14 @@ def test_parameter_table_validates():
         params.validate({"k_pd": 1.0})
     for spec in params.SPECS:
         assert spec.description and spec.name in params.DEFAULTS
+
+
+def test_core_defaults_are_the_parameter_table_defaults():
+    import dataclasses
+
+    from vs_servo.control import ServoParams
+
+    for f in dataclasses.fields(ServoParams):
+        if f.name in ("q_lower", "q_upper", "q_dot_max"):
+            continue
+        assert f.default == params.DEFAULTS[f.name], f.name
