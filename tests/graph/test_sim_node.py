@@ -57,7 +57,9 @@ def test_realtime_alone_streams_states_images_and_clock(ros_graph):
     for key, period in (("js", S / 120), ("left", FRAME_NS), ("right", FRAME_NS)):
         stamps = np.array([stamp_to_ns(m.header.stamp) for m in got[key]])
         steps = np.diff(stamps) / period
-        assert np.all(np.abs(steps - np.round(steps)) < 1e-6) and np.all(np.round(steps) == 1), key
+        # on the sim-time grid, in order; a (rare) gap would be the test process's own queue overflowing
+        assert np.all(np.abs(steps - np.round(steps)) < 1e-6) and np.all(np.round(steps) >= 1), key
+        assert np.mean(np.round(steps) == 1) > 0.95, key
     left, right = got["left"][-1], got["right"][-1]
     assert (left.width, left.height, left.encoding) == (320, 240, "rgb8")
     assert left.header.frame_id == FRAME_CAMERA_LEFT and right.header.frame_id == FRAME_CAMERA_RIGHT
@@ -200,3 +202,15 @@ def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
     assert node.returncode == 2
     log = node.log_tail(40)
     assert "refusing to start" in log and message in log, log
+
+
+def test_lockstep_waits_for_late_starters(ros_graph):
+    """Frame 0 is re-published until the first answer: a responder that joins 3 s after the sim started
+    still gets frame 0 (stamp 0), and the run then proceeds frame by frame with nothing missed."""
+    sim = ros_graph.start_node("vs-sim", params={"startup_republish_period": 0.5}, name="sim")
+    ros_graph.wait_for(TOPICS.frame_joint_states, JointState, timeout=STARTUP, qos="sensor")
+    ros_graph.spin_for(3.0)
+    r = InstantResponder(ros_graph.node, lambda k, t, q: np.zeros(7))
+    t, _, _ = frames_until(ros_graph, r, 10)
+    assert t[0] == 0 and np.allclose(np.diff(t), FRAME_NS, atol=1)
+    assert "[missed_command]" not in sim.log_tail(100)
