@@ -31,7 +31,7 @@ E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # Sec. 4.3, ᶜᵈψ_M of 
 #: Where E1 starts the hand in these loops: ʷT_E0's orientation, moved 0.25 m towards the base along x_W.
 #: From ʷT_E0 itself the E1 goal is out of reach: the relative poses ᶜψ_M(0) and ᶜᵈψ_M put the goal
 #: camera frame at ʷp = (1.107, −0.259, 0.177) m, its wrist centre 1.02 m from the S2 axis, while the
-#: PA-10's shoulder-to-wrist reach is 0.45 + 0.48 = 0.93 m (see the README).
+#: PA-10's shoulder-to-wrist reach is 0.45 + 0.48 = 0.93 m (see vs_servo/README.md).
 E1_HAND_START_SHIFT = (-0.25, 0.0, 0.0)
 
 

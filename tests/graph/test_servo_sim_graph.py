@@ -3,7 +3,7 @@
 0.1, −0.2, 0.12] to ᶜᵈψ_M = [0, 10, 900 mm, 0, 0, 0]; the error is measured on the ground truth.
 
 The hand starts at ʷT_E0 moved 0.25 m towards the base (``kinematic_loop.e1_setup``): from ʷT_E0 itself the
-E1 goal is out of the PA-10's reach (see the README)."""
+E1 goal is out of the PA-10's reach (see vs_servo/README.md)."""
 from __future__ import annotations
 
 import numpy as np
