@@ -214,3 +214,14 @@ def test_lockstep_waits_for_late_starters(ros_graph):
     t, _, _ = frames_until(ros_graph, r, 10)
     assert t[0] == 0 and np.allclose(np.diff(t), FRAME_NS, atol=1)
     assert "[missed_command]" not in sim.log_tail(100)
+
+
+def test_duration_stops_the_sim_cleanly(ros_graph):
+    """duration:=0.5 -> 15 frames (0 ... 14/30 s), then exit code 0."""
+    r = InstantResponder(ros_graph.node, lambda k, t, q: np.zeros(7))
+    sim = ros_graph.start_node("vs-sim", params={"duration": 0.5}, name="sim")
+    ros_graph.spin_until(lambda: not sim.alive(), 120, what="vs-sim to stop after 0.5 s of sim time",
+                         check_nodes=False)
+    assert sim.returncode == 0, sim.log_tail()
+    assert sorted(r.frames) == [round(k * FRAME_NS) for k in range(15)]  # frames 0..14, then t = 0.5 s: stop
+    assert "duration 0.5 s reached" in sim.log_tail(20)
