@@ -5,7 +5,8 @@ Used by the unit tests (convergence from the E1 start), by the gain tuning (``py
 and by the benchmark.
 
 The model of one frame k (period ``frame_dt``, sim time t_k = k·frame_dt), as in the suite's lockstep:
-the "recogniser" sees the true ᶜT_M(t_k) = ʷT_C(q(t_k))⁻¹ ʷT_M, optionally with Gaussian noise
+the "recogniser" sees the true ᶜT_M(t_k) = ʷT_C(q(t_k))⁻¹ ʷT_M(t_k) (``w_T_m``: a pose, or a function of t
+for a moving target), optionally with Gaussian noise
 (``noise_position`` [m] per axis, ``noise_eps`` per quaternion-vector component) and ``estimate_delay``
 whole frames late; the controller answers with q̇_d, which takes effect ``latency`` seconds later and is
 held until the next command takes effect. The joints follow q̇_d through a first-order lag
@@ -100,7 +101,7 @@ def e1_setup(kin: ArmKinematics, shift=E1_HAND_START_SHIFT) -> tuple[np.ndarray,
 
 class KinematicLoop:
     def __init__(self, controller: ServoController, kin: ArmKinematics | None = None, *, q0=None,
-                 w_T_m: pin.SE3 | None = None, goal=None, frame_dt: float = 1.0 / 30.0, latency: float = 0.030,
+                 w_T_m=None, goal=None, frame_dt: float = 1.0 / 30.0, latency: float = 0.030,
                  estimate_delay: int = 0, joint_tau: float = 0.0, substep: float = 1.0 / 600.0,
                  noise_position: float = 0.0, noise_eps: float = 0.0, seed: int = 0):
         self.ctrl = controller
@@ -114,8 +115,11 @@ class KinematicLoop:
         self.rng = np.random.default_rng(seed)
         self.w_T_e0 = self.kin.w_T_c(self.kin.q_e0)
 
-    def _measure(self, q: np.ndarray) -> pin.SE3:
-        c_T_m = self.kin.w_T_c(q).inverse() * self.w_T_m
+    def marker_at(self, t: float) -> pin.SE3:
+        return self.w_T_m(t) if callable(self.w_T_m) else self.w_T_m
+
+    def _measure(self, q: np.ndarray, t: float) -> pin.SE3:
+        c_T_m = self.kin.w_T_c(q).inverse() * self.marker_at(t)
         if self.noise_position > 0.0 or self.noise_eps > 0.0:
             dp = self.rng.normal(scale=self.noise_position, size=3)
             deps = self.rng.normal(scale=self.noise_eps, size=3)
@@ -132,7 +136,7 @@ class KinematicLoop:
         cmd = np.zeros(7)
         for k in range(n):
             t = k * self.frame_dt
-            seen.append((t, self._measure(q)))
+            seen.append((t, self._measure(q, t)))
             if len(seen) > self.delay:
                 stamp, c_T_m = seen.popleft()
                 g = self.goal.sample(stamp)
@@ -144,8 +148,9 @@ class KinematicLoop:
             pending.append((t + self.latency, q_dot_d))
             # the true error at t (what the evaluation sees)
             g = self.goal.sample(t)
-            c_T_cd = (kin.w_T_c(q).inverse() * self.w_T_m) * g.cd_T_m.inverse()
-            w_T_cd = self.w_T_m * g.cd_T_m.inverse()
+            w_T_m = self.marker_at(t)
+            c_T_cd = (kin.w_T_c(q).inverse() * w_T_m) * g.cd_T_m.inverse()
+            w_T_cd = w_T_m * g.cd_T_m.inverse()
             e0 = (se3.se3_to_psi(self.w_T_e0.inverse() * w_T_cd)
                   - se3.se3_to_psi(self.w_T_e0.inverse() * kin.w_T_c(q)))
             for key, v in (("t", t), ("q", q.copy()), ("q_dot_d", q_dot_d), ("status", status),

@@ -111,3 +111,22 @@ def test_e2_sinusoid_is_tracked(kin):
     # a P law lags a moving goal by about |ẋ_goal| / K_Pp: 0.1·2π/20 / 1.2 ≈ 26 mm at most
     assert 0.005 < rms[0] < 0.03 and rms[1] < 1e-3 and rms[2] < 1e-3 and np.all(rms[3:] < 1e-3)
     assert np.all(h.status == StatusCode.TRACKING)
+
+
+def test_e3_turning_target_is_followed(kin):
+    # E3's marker on the robot (ᴿT_M, Eq. 20) turning by θ = 8° sin(2πt/40 s) (Eq. 21) after 10 s; the robot
+    # at x = 1.518 m so that the goal is within reach (at the scenario's 1.938 m it is not, see the README).
+    import pinocchio as pin
+
+    from vs_interfaces.contract import R_T_M
+
+    def w_T_m(t):
+        th = np.radians(8.0) * np.sin(2 * np.pi * max(t - 10.0, 0.0) / 40.0)
+        return pin.SE3(pin.exp3(np.array([0.0, 0.0, th])), np.array([1.518, 0.0, 0.0])) * pin.SE3(R_T_M)
+
+    h = KinematicLoop(controller(kin), kin, q0=kin.q_e0, w_T_m=w_T_m).run(30.0)
+    moving = h.t > 10.0
+    rms = np.sqrt(np.mean(h.e0_dpsi[moving] ** 2, axis=0))
+    assert np.all(h.status == StatusCode.TRACKING)
+    assert 1e-3 < rms[0] < 0.015 and rms[4] < 0.01  # it lags the turn (x, ε2) by a few mm / 0.006 ...
+    assert np.max(np.abs(h.e0_dpsi[moving, 0])) < 0.03  # ... and follows it (the desired hand swings ±0.17 m)
