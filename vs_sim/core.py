@@ -402,6 +402,7 @@ class LockstepWait:
             raise ValueError("lockstep timeout and republish period must be > 0 s")
         self.timeout, self.period = float(timeout), float(republish_period)
         self.stamp_ns: int | None = None
+        self.last_stamp_ns: int | None = None  # the previous wait's stamp (replies to it are OLD)
         self._since = self._last = 0.0
         self.patient = False
 
@@ -414,12 +415,15 @@ class LockstepWait:
 
     def match(self, stamp_ns: int) -> Match:
         if self.stamp_ns is None:
-            return Match.UNEXPECTED
+            old = self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns
+            return Match.OLD if old else Match.UNEXPECTED
         if stamp_ns == self.stamp_ns:
             return Match.REPLY
         return Match.OLD if stamp_ns < self.stamp_ns else Match.UNEXPECTED
 
     def done(self) -> None:
+        if self.stamp_ns is not None:
+            self.last_stamp_ns = self.stamp_ns
         self.stamp_ns = None
 
     def poll(self, wall_now: float) -> WaitAction:

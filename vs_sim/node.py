@@ -195,6 +195,7 @@ class SimNode(Node):
                             f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
                             f"proceeding with q_dot_d = 0")
             self._advance_lockstep()
+            self._drain_events()
             return
         act = self._wait_marker.poll(now)
         if act is WaitAction.REPUBLISH:

@@ -229,6 +229,9 @@ def test_lockstep_wait():
     assert w.poll(20.9) is WaitAction.NONE and w.poll(21.0) is WaitAction.TIMEOUT
     w.done()
     assert not w.waiting and w.poll(30.0) is WaitAction.NONE
+    # between waits, replies to the finished wait (or earlier) are OLD, later ones UNEXPECTED
+    assert w.match(33_333_333) is Match.OLD and w.match(0) is Match.OLD
+    assert w.match(66_666_667) is Match.UNEXPECTED
 
 
 def test_realtime_pacer():
