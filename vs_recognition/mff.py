@@ -100,3 +100,30 @@ def shift(psi: np.ndarray, motion: Motion) -> np.ndarray:
     out = np.atleast_2d(np.asarray(psi, float)) + psi_rate(psi, c_v, c_w) * motion.dt
     out[:, 3:] = project_to_unit_ball(out[:, 3:])
     return out
+
+
+MFF_VELOCITIES = ("previous", "mean")
+
+
+def motion_between(kinematics, previous, current, dt: float, mode: str = "previous",
+                   max_dt: float = 0.2) -> tuple[Motion | None, str]:
+    """The ``Motion`` for the interval between two frames, or (None, why not).
+
+    ``previous`` / ``current``: the frame joint states (objects with ``q`` and ``q_dot``) stamped at the
+    previous and the current pair, or None when missing; ``kinematics``: a
+    ``vs_interfaces.kinematics.ArmKinematics``. ``mode`` "previous": q(t_{k-1}), q̇(t_{k-1}) (Eq. (3) as
+    printed; needs only ``previous``); "mean": q̇ = (q(t_k) - q(t_{k-1})) / Δt with J_M at q(t_{k-1}) (the
+    exact mean joint velocity of the interval; needs both)."""
+    if mode not in MFF_VELOCITIES:
+        raise ValueError(f"mode must be one of {MFF_VELOCITIES}, got {mode!r}")
+    if not (np.isfinite(dt) and dt > 0.0):
+        return None, f"frame interval {dt:.6g} s is not positive"
+    if dt > max_dt:
+        return None, f"frame interval {dt * 1e3:.1f} ms exceeds mff_max_dt {max_dt * 1e3:.1f} ms"
+    if previous is None:
+        return None, "no frame joint state stamped at the previous pair"
+    if mode == "mean" and current is None:
+        return None, "no frame joint state stamped at this pair"
+    q = np.asarray(previous.q, float)
+    q_dot = np.asarray(previous.q_dot, float) if mode == "previous" else (np.asarray(current.q, float) - q) / dt
+    return Motion(kinematics.w_T_c(q).rotation, kinematics.w_J_c(q), q_dot, dt), ""

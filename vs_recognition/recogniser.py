@@ -66,7 +66,7 @@ class Recogniser:
     name = "ga"
 
     def __init__(self, rig: StereoRig, ga_config: GAConfig = GAConfig(),
-                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.5):
+                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.7):
         if not 0.0 <= valid_threshold <= 1.0:
             raise ValueError(f"valid_threshold must be in [0, 1], got {valid_threshold}")
         self.ga = OneStepGA(ga_config)

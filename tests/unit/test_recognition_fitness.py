@@ -1,0 +1,116 @@
+"""vs_recognition.fitness on images rendered by vs_sim's camera code: a correct pose scores about 0.9,
+a wrong one about 0, the score map is the tabulated formula, and the optimum resolves depth far better
+than one pixel of disparity."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vs_interfaces.contract import MARKER_BALLS
+from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_recognition.fitness import Fitness, FitnessConfig, chromaticity, sample_pattern
+from vs_recognition.model import BALL_RGB
+from vs_sim.render import MarkerScene
+
+E1_START = np.array([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+POSES = [E1_START, np.array([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]), np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
+         np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1])]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    s = MarkerScene()
+    yield s
+    s.close()
+
+
+@pytest.fixture(scope="module")
+def renders(scene):
+    return [scene.render(psi_to_se3(p)) for p in POSES]
+
+
+@pytest.fixture(scope="module")
+def fit(scene):
+    return Fitness(scene.rig)
+
+
+def test_correct_pose_scores_about_0_9_and_wrong_poses_about_0(fit, renders):
+    rng = np.random.default_rng(0)
+    for psi, (L, R) in zip(POSES, renders):
+        assert 0.9 <= fit(psi[None], L, R)[0] <= 1.0
+        wrong = psi + np.concatenate([rng.choice([-1, 1], 3) * rng.uniform(0.08, 0.2, 3), np.zeros(3)])
+        assert fit(wrong[None], L, R)[0] < 0.05
+    # a model entirely off the image reads black and scores exactly 0
+    assert fit(np.array([[5.0, 5.0, 1.0, 0, 0, 0]]), *renders[0])[0] == 0.0
+
+
+def test_partial_matches_get_partial_credit(fit, renders):
+    """Turning the marker about the line through its red and green balls moves only the blue ball: four of
+    the six ball-camera terms stay, F drops to about 2/3 -- the partial credit the GA climbs on."""
+    psi, (L, R) = POSES[1], renders[1]
+    assert np.all(fit.ball_terms(psi[None], L, R)[:, 0] > 0.85)
+    T = psi_to_se3(psi)
+    p_red, p_green = T.act(MARKER_BALLS["red"]), T.act(MARKER_BALLS["green"])
+    axis = (p_green - p_red) / np.linalg.norm(p_green - p_red)
+    dR = pin.exp3(np.radians(30.0) * axis)
+    turned = pin.SE3(dR @ T.rotation, p_red + dR @ (T.translation - p_red))
+    terms = fit.ball_terms(se3_to_psi(turned)[None], L, R)[:, 0]
+    assert np.all(terms[:, :2] > 0.85) and np.all(terms[:, 2] < 0.05)
+    assert 0.55 < fit(se3_to_psi(turned)[None], L, R)[0] < 0.7
+
+
+def test_fitness_falls_off_monotonically_with_lateral_error(fit, renders):
+    psi, (L, R) = POSES[0], renders[0]
+    offsets = np.array([0.0, 0.002, 0.004, 0.008, 0.016, 0.032])
+    pop = np.tile(psi, (len(offsets), 1))
+    pop[:, 0] += offsets
+    f = fit(pop, L, R)
+    assert np.all(np.diff(f) < 0), f
+
+
+def test_score_table_is_the_formula(fit):
+    rng = np.random.default_rng(1)
+    colours = rng.integers(0, 256, (2000, 3)).astype(np.uint8)
+    exact = fit.score(colours)
+    table = fit.score_maps(colours.reshape(1, -1, 3))[0, :, :3] / 255.0
+    err = np.abs(table - exact)
+    assert err.mean() < 0.02 and err.max() < 0.3  # 5-bit quantisation of the colour
+    # the nominal colours score 1 for their own ball and 0 for the others; grey and white score 0
+    s = fit.score(BALL_RGB)
+    np.testing.assert_allclose(np.diag(s), 1.0)
+    assert np.all(s[~np.eye(3, dtype=bool)] == 0)
+    assert np.all(fit.score([[110, 110, 110], [255, 255, 255], [0, 0, 0]]) == 0)
+    # shading (a white light scales all channels) keeps the chromaticity
+    np.testing.assert_allclose(chromaticity(0.6 * BALL_RGB), chromaticity(BALL_RGB))
+
+
+def test_depth_optimum_is_sub_pixel(fit, renders, scene):
+    """The 1-D optimum of F along the line of sight lies within a fraction of the depth that one pixel of
+    disparity is worth (28 mm at 1.4 m): the fitness resolves better than whole pixels."""
+    ds = np.arange(-0.03, 0.0301, 0.0005)
+    for psi, (L, R) in zip(POSES, renders):
+        pop = np.tile(psi, (len(ds), 1))
+        pop[:, :3] *= (1.0 + ds / psi[2])[:, None]  # slide along the ray through the marker centre
+        best = ds[np.argmax(fit(pop, L, R))]
+        one_px = scene.rig.depth_per_pixel_disparity(psi[2])
+        assert abs(best) <= 0.25 * one_px, (psi, best, one_px)
+
+
+def test_pattern_and_config_validation():
+    pattern, n_inner = sample_pattern(FitnessConfig())
+    r = np.linalg.norm(pattern, axis=1)
+    assert n_inner == 32 and pattern.shape == (64, 2)
+    assert np.all((r[:32] >= 0.4 - 1e-9) & (r[:32] <= 0.95)) and np.all((r[32:] >= 1.05) & (r[32:] <= 1.35))
+    for bad, text in (({"samples_inner": 0}, "samples_inner"), ({"inner_radii": (0.5, 1.2)}, "inner_radii"),
+                      ({"outer_radii": (0.9, 1.3)}, "outer_radii"), ({"interpolation": "cubic"}, "interpolation"),
+                      ({"guide_sigmas": ()}, "guide_sigmas")):
+        with pytest.raises(ValueError, match=text):
+            FitnessConfig(**bad).validate()
+
+
+def test_images_of_the_wrong_size_or_type_are_refused(fit, renders):
+    L, R = renders[0]
+    fit.check_images(L, R)
+    with pytest.raises(ValueError, match="320x240"):
+        fit.check_images(L[:100], R)
+    with pytest.raises(ValueError, match="uint8"):
+        fit.check_images(L.astype(np.float32), R)

@@ -1,0 +1,110 @@
+"""vs_recognition.ga: the 1-Step GA's operators, constraints, elitism, determinism and re-seeding, on
+plain numpy objectives (the image fitness is tested in test_recognition_fitness)."""
+import numpy as np
+import pytest
+
+from vs_recognition.ga import GAConfig, OneStepGA
+from vs_recognition.model import ball_centres
+
+TARGET = np.array([0.05, -0.03, 1.1, 0.1, -0.05, 0.08])
+
+
+def bump(psi, width=np.array([0.05, 0.05, 0.1, 0.1, 0.1, 0.1])):
+    return np.exp(-0.5 * (((psi - TARGET) / width) ** 2).sum(axis=1))
+
+
+def run(ga, objective, n):
+    best = []
+    for _ in range(n):
+        ga.next_generation()
+        ga.set_fitness(objective(ga.population))
+        best.append(ga.best_fitness)
+    return np.array(best)
+
+
+def test_same_seed_same_run_and_different_seed_different_run():
+    a, b, c = OneStepGA(GAConfig(seed=7)), OneStepGA(GAConfig(seed=7)), OneStepGA(GAConfig(seed=8))
+    run(a, bump, 20), run(b, bump, 20), run(c, bump, 20)
+    np.testing.assert_array_equal(a.population, b.population)
+    assert not np.array_equal(a.population, c.population)
+
+
+def test_elitism_never_loses_the_best_on_a_static_objective_and_converges():
+    ga = OneStepGA(GAConfig(seed=1))
+    best = run(ga, bump, 80)
+    assert np.all(np.diff(best) >= -1e-12)  # the best survives every generation
+    assert best[-1] > 0.99
+    np.testing.assert_allclose(ga.best, TARGET, atol=0.01)
+
+
+def test_population_stays_in_the_box_and_the_unit_ball():
+    cfg = GAConfig(seed=2, box_min=(-0.1, -0.1, 0.6, -0.9, -0.9, -0.9), box_max=(0.1, 0.1, 1.6, 0.9, 0.9, 0.9),
+                   sigma_max=1.0)
+    ga = OneStepGA(cfg)
+    for _ in range(30):
+        ga.next_generation()
+        ga.shift(lambda psi: psi + np.array([0.05, 0.0, 0.0, 0.3, 0.3, 0.3]))  # pushes out of the box
+        p = ga.population
+        assert np.all(p >= ga.lo - 1e-12) and np.all(p <= ga.hi + 1e-12)
+        assert np.all(np.linalg.norm(p[:, 3:], axis=1) <= 0.999 + 1e-12)
+        ga.set_fitness(bump(p))
+
+
+def test_one_generation_per_call_and_nothing_reused_from_the_old_frame():
+    ga = OneStepGA(GAConfig(seed=3))
+    info = ga.next_generation()
+    assert info.generation == 0 and np.all(np.isnan(ga.fitness))  # the first generation: the random start
+    ga.set_fitness(bump(ga.population))
+    info = ga.next_generation()
+    assert info.generation == 1 and ga.generation == 2
+    assert np.all(np.isnan(ga.fitness))  # elites too are re-evaluated on the new frame
+    with pytest.raises(ValueError, match="shape"):
+        ga.set_fitness(np.zeros(3))
+    with pytest.raises(ValueError, match="finite"):
+        ga.set_fitness(np.full(ga.config.population, np.nan))
+
+
+def test_reseeding_starts_after_patience_and_stops_when_found():
+    cfg = GAConfig(seed=4, reseed_threshold=0.5, reseed_patience=3, reseed_fraction=0.5)
+    ga = OneStepGA(cfg)
+    infos = []
+    for _ in range(6):  # the target is lost: fitness 0 everywhere
+        infos.append(ga.next_generation())
+        ga.set_fitness(np.zeros(cfg.population))
+    # three frames below the threshold, then half of the 95 children of every generation
+    assert [i.reseeded for i in infos] == [0, 0, 0, 48, 48, 48]
+    ga.next_generation()
+    ga.set_fitness(np.ones(cfg.population))  # found again
+    assert ga.next_generation().reseeded == 0
+
+
+def test_lost_target_is_found_again_by_reseeding():
+    """The population is parked far from a target that then appears: re-seeding finds it."""
+    ga = OneStepGA(GAConfig(seed=5, box_min=(-0.3, -0.3, 0.6, -0.3, -0.3, -0.3), box_max=(0.3, 0.3, 1.6, 0.3, 0.3, 0.3)))
+    ga.population[:] = np.array([-0.3, -0.3, 1.6, -0.3, -0.3, -0.3])
+
+    def narrow(psi):
+        return bump(psi, np.array([0.02, 0.02, 0.05, 0.05, 0.05, 0.05]))
+
+    best = run(ga, narrow, 150)
+    assert best[-1] > 0.9
+
+
+def test_pivot_mutation_keeps_the_pivot_ball_in_place():
+    ga = OneStepGA(GAConfig(seed=6))
+    psi = ga.random_individuals(200)
+    out = ga.pivot_rotate(psi, np.full(len(psi), 0.4))
+    moved = np.linalg.norm(ball_centres(out) - ball_centres(psi), axis=2)  # (n, 3 balls)
+    fixed = (moved < 1e-9).sum(axis=1)
+    assert np.all(fixed >= 1)  # the pivot never moves
+    assert np.mean(fixed >= 2) > 0.3  # about half are hinges: two balls stay
+    assert np.all(np.linalg.norm(out[:, 3:], axis=1) <= 1.0)  # still unit quaternions with η >= 0
+
+
+@pytest.mark.parametrize("bad,text", [({"population": 1}, "population"), ({"elite": 100}, "elite"),
+                                      ({"box_min": (0, 0, 0.1, 0, 0, 0)}, "box_min z"),
+                                      ({"box_max": (1, 1, 1, 1, 1, 1)}, "box"), ({"sigma_min": 0.5}, "sigma"),
+                                      ({"crossover_rate": 1.5}, "crossover_rate")])
+def test_invalid_configuration_is_refused(bad, text):
+    with pytest.raises(ValueError, match=text):
+        GAConfig(**bad).validate()

@@ -1,0 +1,69 @@
+"""vs_recognition.model: the vectorised marker model agrees with Pinocchio and the suite's StereoRig."""
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.camera import Pinhole, StereoRig
+from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS
+from vs_interfaces.se3 import psi_to_se3
+from vs_recognition.model import (BALL_NAMES, ball_centres, cross, eta_of, project_model, project_to_unit_ball,
+                                  rotate, rotations)
+
+RIG = StereoRig(Pinhole.from_hfov(320, 240, 38.0), 0.15)
+
+
+def random_psi(rng, n):
+    eps = rng.uniform(-0.5, 0.5, (n, 3))
+    return np.concatenate([rng.uniform([-0.3, -0.2, 0.6], [0.3, 0.2, 1.6], (n, 3)), eps], axis=1)
+
+
+def test_rotations_match_pinocchio_quaternions():
+    rng = np.random.default_rng(0)
+    psi = random_psi(rng, 50)
+    R = rotations(psi[:, 3:])
+    for i in range(50):
+        np.testing.assert_allclose(R[i], psi_to_se3(psi[i]).rotation, atol=1e-12)
+    np.testing.assert_allclose(rotate(psi[:, 3:], psi[:, :3]), np.einsum("nij,nj->ni", R, psi[:, :3]), atol=1e-12)
+
+
+def test_cross_matches_numpy_and_unit_ball_projection_keeps_eta_real():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
+    np.testing.assert_allclose(cross(a, b), np.cross(a, b), atol=1e-12)
+    eps = rng.normal(size=(100, 3))  # many outside the unit ball
+    out = project_to_unit_ball(eps)
+    assert np.all(np.linalg.norm(out, axis=1) <= 0.999 + 1e-12)
+    inside = np.linalg.norm(eps, axis=1) <= 0.999
+    np.testing.assert_array_equal(out[inside], eps[inside])
+    assert np.all(np.isfinite(eta_of(out))) and np.all(eta_of(out) >= 0)
+
+
+def test_ball_centres_are_the_marker_transformed_by_psi():
+    rng = np.random.default_rng(2)
+    psi = random_psi(rng, 10)
+    c = ball_centres(psi)
+    for i in range(10):
+        T = psi_to_se3(psi[i])
+        for k, name in enumerate(BALL_NAMES):
+            np.testing.assert_allclose(c[i, k], T.act(MARKER_BALLS[name]), atol=1e-12)
+
+
+def test_projection_matches_the_stereo_rig_and_radius_is_fx_r_over_z():
+    rng = np.random.default_rng(3)
+    psi = random_psi(rng, 10)
+    proj = project_model(psi, RIG)
+    left, right = RIG.project(ball_centres(psi))
+    np.testing.assert_allclose(proj.u[0], left[..., 0], atol=1e-9)
+    np.testing.assert_allclose(proj.v[0], left[..., 1], atol=1e-9)
+    np.testing.assert_allclose(proj.u[1], right[..., 0], atol=1e-9)
+    np.testing.assert_allclose(proj.v[1], right[..., 1], atol=1e-9)
+    np.testing.assert_allclose(proj.ru, RIG.camera.fx * MARKER_BALL_RADIUS / ball_centres(psi)[..., 2])
+    # disparity u_left - u_right = fx b / z
+    np.testing.assert_allclose(proj.u[0] - proj.u[1], RIG.camera.fx * RIG.baseline / proj.z, rtol=1e-12)
+
+
+def test_pinocchio_is_the_reference_for_single_poses():
+    psi = np.array([0.01, -0.02, 1.1, 0.1, -0.05, 0.2])
+    T = psi_to_se3(psi)
+    q = pin.Quaternion(T.rotation)
+    assert q.w >= 0
+    np.testing.assert_allclose([q.x, q.y, q.z], psi[3:], atol=1e-12)

@@ -1,0 +1,229 @@
+"""``vs-recognition``: the thin ROS 2 node around the recogniser cores (parameters, messages in and out).
+
+Subscribes (QoS ``sensor``)
+* ``TOPICS.left_image`` / ``right_image``   sensor_msgs/Image rgb8 (bgr8 accepted), paired by exact stamp
+* ``TOPICS.left_info`` / ``right_info``     sensor_msgs/CameraInfo (the newest pair defines the rig)
+* ``TOPICS.frame_joint_states``             sensor_msgs/JointState stamped exactly at each frame (q, q̇
+  for MFF)
+Publishes
+* ``TOPICS.pose_estimate``      vs_interfaces/PoseEstimate for every processed pair (QoS ``state``):
+  header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual
+* ``TOPICS.recognition_debug``  sensor_msgs/Image, the left image with the estimated model drawn in
+  (``debug_image:=true`` only)
+
+Threads: the subscription callbacks only pair stamps and store messages; a completed pair goes into a
+newest-wins slot that one worker thread drains (convert, MFF, one generation, publish). When pairs
+arrive faster than the GA serves them, the worker takes the newest and the skipped ones are counted in
+``PoseEstimate.dropped_frames``; in lockstep (vs_sim waits for each answer) every pair is processed.
+
+Bad input -- an unpaired or out-of-order image, a wrong encoding or size, a missing camera info, a
+malformed joint state, a frame joint state that is missing or too old for MFF -- gives one throttled
+log line per kind (``BadInput``); the image pair is skipped (or MFF is skipped for it and the estimate
+says ``mff_applied = false``), the population is kept and the node keeps running.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import cv2
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, TOPICS, qos
+from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
+                                       ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
+from vs_interfaces.msg import PoseEstimate
+from vs_interfaces.ros_main import BadInput, run
+
+from . import mff as mff_core
+from .model import BALL_RGB, project_model
+from .pairing import JointStateBuffer, LatestSlot, StereoPairer
+from .params import SPECS, to_settings
+from .recogniser import BaselineRecogniser, Recogniser
+
+NODE_NAME = "vs_recognition"
+STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
+
+
+class RecognitionNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        values = {}
+        for spec in SPECS:
+            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
+                                       dynamic_typing=True)
+            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
+        cv2.setNumThreads(s.opencv_threads)
+        self.kinematics = None
+        if s.mff and s.estimator == "ga":
+            from vs_interfaces.kinematics import ArmKinematics
+
+            self.kinematics = ArmKinematics()
+        self.bad = BadInput(self.get_logger())
+        self.pairer = StereoPairer()
+        self.joints = JointStateBuffer()
+        self.slot = LatestSlot()
+        self._infos: dict[str, CameraInfo | None] = {"left": None, "right": None}
+        self._lock = threading.Lock()
+        self.core: Recogniser | BaselineRecogniser | None = None
+        self._prev_stamp: int | None = None
+        self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": time.monotonic()}
+
+        self.pub_estimate = self.create_publisher(PoseEstimate, TOPICS.pose_estimate, qos("state"))
+        self.pub_debug = (self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor"))
+                          if s.debug_image else None)
+        sensor = qos("sensor")
+        self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor)
+        self.create_subscription(Image, TOPICS.right_image, lambda m: self._on_image("right", m), sensor)
+        self.create_subscription(CameraInfo, TOPICS.left_info, lambda m: self._on_info("left", m), sensor)
+        self.create_subscription(CameraInfo, TOPICS.right_info, lambda m: self._on_info("right", m), sensor)
+        self.create_subscription(JointState, TOPICS.frame_joint_states, self._on_joint_state, sensor)
+
+        self._running = True
+        self._worker = threading.Thread(target=self._work, name="vs_recognition_ga", daemon=True)
+        self._worker.start()
+        self.get_logger().info(
+            f"estimator {s.estimator}, population {s.ga.population}, seed {s.ga.seed}, "
+            f"mff {'on (' + s.mff_velocity + ')' if s.mff else 'off'}, valid_threshold {s.valid_threshold}")
+
+    # --- callbacks: cheap, never run the GA -------------------------------------------------------------
+    def _on_image(self, side: str, msg: Image) -> None:
+        pair, rejects = self.pairer.add(side, stamp_to_ns(msg.header.stamp), msg)
+        for r in rejects:
+            self.bad.reject(r.kind, r.detail)
+        if pair is not None:
+            self.slot.put((pair, time.perf_counter()))
+
+    def _on_info(self, side: str, msg: CameraInfo) -> None:
+        with self._lock:
+            self._infos[side] = msg
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            a = joint_state_to_arrays(msg)
+        except ValueError as exc:
+            self.bad.reject("joint_state", f"{exc}; the frame joint state is ignored")
+            return
+        self.joints.add(stamp_to_ns(msg.header.stamp), a["position"], a["velocity"])
+
+    # --- the worker ---------------------------------------------------------------------------------------
+    def _work(self) -> None:
+        while self._running:
+            got = self.slot.take(timeout=0.2)
+            if got is None:
+                continue
+            (pair, t_arrival), dropped = got
+            try:
+                self._process(pair, t_arrival, dropped)
+            except Exception as exc:  # a bug must not kill the node silently: log it, keep serving
+                self.get_logger().error(f"processing the pair stamped {pair.stamp_ns} ns failed: {exc!r}")
+
+    def _rig(self):
+        with self._lock:
+            left, right = self._infos["left"], self._infos["right"]
+        if left is None or right is None:
+            missing = [k for k, v in (("left", left), ("right", right)) if v is None]
+            raise ValueError(f"no {' and '.join(missing)} CameraInfo received yet")
+        return camera_infos_to_rig(left, right)
+
+    def _ensure_core(self, rig) -> None:
+        s = self.settings
+        if self.core is None:
+            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold) if s.estimator == "ga"
+                         else BaselineRecogniser(rig, s.baseline, s.fitness))
+        else:
+            self.core.set_rig(rig)
+
+    def _motion(self, stamp: int) -> mff_core.Motion | None:
+        s = self.settings
+        if self.kinematics is None or self._prev_stamp is None:
+            return None
+        wait = s.joint_state_wait
+        prev = self.joints.at(self._prev_stamp, wait)
+        cur = self.joints.at(stamp, wait) if s.mff_velocity == "mean" else None
+        motion, why = mff_core.motion_between(self.kinematics, prev, cur, (stamp - self._prev_stamp) * 1e-9,
+                                              s.mff_velocity, s.mff_max_dt)
+        if motion is None:
+            newest = self.joints.newest_ns()
+            age = "none received" if newest is None else f"newest stamped {newest} ns"
+            self.bad.reject("mff_skipped", f"MFF skipped for the pair stamped {stamp} ns: {why} "
+                                           f"(frame joint states: {age})")
+        return motion
+
+    def _process(self, pair, t_arrival: float, dropped: int) -> None:
+        stamp = pair.stamp_ns
+        try:
+            rig = self._rig()
+            left = image_to_ndarray(pair.left)
+            right = image_to_ndarray(pair.right)
+            if left.shape != (rig.camera.height, rig.camera.width, 3) or right.shape != left.shape:
+                raise ValueError(f"images are {left.shape[1]}x{left.shape[0]} / {right.shape[1]}x{right.shape[0]}, "
+                                 f"the camera infos say {rig.camera.width}x{rig.camera.height}")
+        except ValueError as exc:
+            self.bad.reject("frame", f"stereo pair stamped {stamp} ns skipped: {exc}")
+            return
+        self._ensure_core(rig)
+        motion = self._motion(stamp)
+        est = self.core.step(left, right, motion)
+        self._prev_stamp = stamp
+
+        msg = PoseEstimate()
+        msg.header.stamp = ns_to_stamp(stamp)
+        msg.header.frame_id = FRAME_CAMERA
+        msg.pose = se3_to_pose(est.c_T_m)
+        msg.fitness = float(est.fitness)
+        msg.generation = int(est.generation)
+        msg.valid = bool(est.valid)
+        msg.mff_applied = bool(est.mff_applied)
+        msg.dropped_frames = int(dropped)
+        msg.estimator = est.estimator
+        msg.processing_time = time.perf_counter() - t_arrival
+        self.pub_estimate.publish(msg)
+        if self.pub_debug is not None:
+            self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
+        self._log_stats(msg, dropped)
+
+    def _debug_image(self, left: np.ndarray, rig, est, stamp) -> Image:
+        img = np.ascontiguousarray(left.copy())
+        proj = project_model(est.psi[None], rig)
+        for k in range(3):
+            centre = (int(round(proj.u[0, 0, k])), int(round(proj.v[0, 0, k])))
+            radius = max(1, int(round(proj.ru[0, k])))
+            colour = tuple(int(c) for c in (255 - BALL_RGB[k]))  # the complementary colour stands out
+            cv2.circle(img, centre, radius, colour, 1, cv2.LINE_AA)
+        cv2.putText(img, f"F={est.fitness:.3f} {'valid' if est.valid else 'invalid'}", (4, 14),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        return ndarray_to_image(img, stamp, FRAME_CAMERA_LEFT)
+
+    def _log_stats(self, msg: PoseEstimate, dropped: int) -> None:
+        st = self._stats
+        st["processed"] += 1
+        st["dropped"] += dropped
+        st["mff"] += int(msg.mff_applied)
+        st["time"] += msg.processing_time
+        now = time.monotonic()
+        if now - st["since"] >= STATS_PERIOD_S:
+            n = st["processed"]
+            self.get_logger().info(
+                f"{n} pairs in {now - st['since']:.1f} s, {st['dropped']} dropped, MFF on {st['mff']}, "
+                f"mean processing {st['time'] / n * 1e3:.2f} ms, last F {msg.fitness:.3f} "
+                f"({'valid' if msg.valid else 'invalid'}), rejected inputs {dict(self.bad.counts)}")
+            self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": now}
+
+    def close(self) -> None:
+        self._running = False
+        self.slot.close()
+        self._worker.join(timeout=2.0)
+
+
+def main(args=None) -> int:
+    return run(RecognitionNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
