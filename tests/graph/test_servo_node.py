@@ -70,8 +70,8 @@ class Rig:
         return np.array(cmd.velocity), self.status[ns]
 
     def wait_connected(self):
-        self.g.spin_until(lambda: self.pub_est.get_subscription_count() > 0
-                          and self.pub_frame_js.get_subscription_count() > 0
+        pubs = (self.pub_est, self.pub_frame_js, self.pub_js, self.pub_clock)
+        self.g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs)
                           and self.g.node.count_publishers(TOPICS.joint_command) > 0, 60,
                           what="vs-servo's subscriptions and publishers")
         self.g.spin_for(0.5)
@@ -168,6 +168,7 @@ def test_servo_node_goal_topic_and_bad_parameters(ros_graph_factory):
     rig = Rig(ros_graph)
     ros_graph.start_node("vs-servo", params={"goal_mode": "topic"}, name="servo")
     rig.wait_connected()
+    ros_graph.spin_until(lambda: rig.pub_goal.get_subscription_count() > 0, 60, what="vs-servo's goal subscription")
     q = kin.q_e0.copy()
     t = 1 * S
     rig.clock(t)
