@@ -11,6 +11,8 @@ Publishes, for every estimate (also while holding: q̇_d = 0, so that vs_sim's l
   header.stamp = the estimate's stamp (the frame it answers)
 * ``TOPICS.servo_status``   vs_interfaces/ServoStatus with the same stamp (state, message, pose error,
   q̇_d, condition number, velocity scale)
+* ``TOPICS.servo_active_goal``  geometry_msgs/PoseStamped, the goal ᶜᵈT_M(t) used for that frame, same stamp
+  (frame_id ``camera``: the pose is Σ_M in the *desired* camera frame Σ_Cd); not published before a goal exists
 When no estimate has come for longer than ``estimate_timeout`` (sim time) a throttled log line says so
 (nothing is published then: a status answers one estimate; vs_sim zeroes a stale command itself).
 
@@ -34,14 +36,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
-from vs_interfaces.conversions import arrays_to_joint_state, joint_state_to_arrays, pose_to_se3, stamp_to_ns
+from vs_interfaces.conversions import (arrays_to_joint_state, joint_state_to_arrays, pose_to_se3, se3_to_pose_stamped,
+                                       stamp_to_ns)
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.msg import PoseEstimate, ServoStatus
 from vs_interfaces.ros_main import BadInput, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
-from .goals import TopicGoal, make_goal
+from .goals import GoalSample, TopicGoal, make_goal
 
 NODE_NAME = "vs_servo"
 JOINT_STATE_WAIT_S = 0.05  # wall-clock wait for the frame joint state of an estimate that came first
@@ -91,6 +94,7 @@ class ServoNode(Node):
 
         self._pub_cmd = self.create_publisher(JointState, TOPICS.joint_command, qos("command"))
         self._pub_status = self.create_publisher(ServoStatus, TOPICS.servo_status, qos("state"))
+        self._pub_goal = self.create_publisher(PoseStamped, TOPICS.servo_active_goal, qos("state"))
         self.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
         self.create_subscription(JointState, TOPICS.frame_joint_states, self._on_frame_joint_state, qos("sensor"))
         self.create_subscription(JointState, TOPICS.joint_states, self._on_joint_state, qos("state"))
@@ -172,7 +176,8 @@ class ServoNode(Node):
         self.bad.reject("no_joint_state", f"no joint state for the estimate stamped {ns * 1e-9:.6f} s (none on "
                         f"{TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
                         f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0")
-        self._publish(est.header.stamp, self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"))
+        self._publish(est.header.stamp, self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
+                      self.goal.sample(ns * 1e-9))
 
     def _nearest_joint_state(self, ns: int) -> np.ndarray | None:
         if not self._joint_states:
@@ -197,20 +202,24 @@ class ServoNode(Node):
         except ValueError as exc:
             self.bad.reject("estimate", f"{TOPICS.pose_estimate} rejected: {exc}; answering q_dot_d = 0")
             self.ctrl.reset()
-            self._publish(stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"))
+            self._publish(stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"),
+                          self.goal.sample(stamp_s))
             return
         w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
         now_ns = self.get_clock().now().nanoseconds
-        result = self.ctrl.step(c_T_m, stamp_s, self.goal.sample(stamp_s), q, w_T_c.rotation, self.kin.w_J_c(q),
+        goal = self.goal.sample(stamp_s)
+        result = self.ctrl.step(c_T_m, stamp_s, goal, q, w_T_c.rotation, self.kin.w_J_c(q),
                                 valid=bool(est.valid), fitness=float(est.fitness),
                                 now_s=now_ns * 1e-9 if now_ns > 0 else None)
-        self._publish(stamp, result)
+        self._publish(stamp, result, goal)
 
-    def _publish(self, stamp, r: ServoResult) -> None:
+    def _publish(self, stamp, r: ServoResult, goal: GoalSample | None) -> None:
         self.cycles += 1
         cmd = arrays_to_joint_state(stamp, velocity=r.q_dot_d)
         self._pub_cmd.publish(cmd)
         self._pub_status.publish(self._status_msg(stamp, r))
+        if goal is not None:
+            self._pub_goal.publish(se3_to_pose_stamped(goal.cd_T_m, stamp, FRAME_CAMERA))
         if r.status != self._state:  # one line per change of state (rclpy: one severity per call site)
             line = f"t = {stamp_to_ns(stamp) * 1e-9:.3f} s: {r.status.name}: {r.message}"
             if r.status in (StatusCode.STOPPED, StatusCode.HOLDING_LOST_TARGET):

@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from vs_interfaces import se3
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
-from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, se3_to_pose, stamp_to_ns
+from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, pose_to_se3, se3_to_pose, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
@@ -35,10 +35,13 @@ class Rig:
         self.g, self.PoseEstimate = g, PoseEstimate
         self.commands: dict[int, JointState] = {}
         self.status: dict[int, object] = {}
+        self.goals: dict[int, PoseStamped] = {}
         g.node.create_subscription(JointState, TOPICS.joint_command,
                                    lambda m: self.commands.__setitem__(stamp_to_ns(m.header.stamp), m), qos("command"))
         g.node.create_subscription(ServoStatus, TOPICS.servo_status,
                                    lambda m: self.status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+        g.node.create_subscription(PoseStamped, TOPICS.servo_active_goal,
+                                   lambda m: self.goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
         self.pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
         self.pub_frame_js = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
         self.pub_js = g.publisher(TOPICS.joint_states, JointState, "state")
@@ -187,6 +190,9 @@ def test_servo_node_goal_topic_and_bad_parameters(ros_graph_factory):
     rig.estimate(t)
     q_dot, st = rig.answer(t)
     assert np.allclose(q_dot, expected(kin, q, goal=goal).q_dot_d, atol=1e-12)
+    ros_graph.spin_until(lambda: t in rig.goals, 30, what="the active goal of the frame")
+    assert np.allclose(se3.se3_to_psi(pose_to_se3(rig.goals[t].pose)), goal)
+    assert 1 * S not in rig.goals  # no goal yet at the first frame: none published
     deadline = time.monotonic() + 60
     while bad.alive() and time.monotonic() < deadline:
         time.sleep(0.1)

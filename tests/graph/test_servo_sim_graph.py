@@ -35,6 +35,7 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
     truth: dict[int, np.ndarray] = {}  # stamp -> true ψ of ᶜT_{C,Cd}
     status: dict[int, ServoStatus] = {}
     commands: dict[int, JointState] = {}
+    goals: dict[int, PoseStamped] = {}
     cd_T_m_inv = se3.psi_to_se3(P.E1_GOAL_C_PSI_M).inverse()
 
     def on_truth(msg: PoseStamped) -> None:  # the test's "recogniser": ground truth, fitness 0.9
@@ -51,6 +52,8 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
                                lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
     g.node.create_subscription(JointState, TOPICS.joint_command,
                                lambda m: commands.__setitem__(stamp_to_ns(m.header.stamp), m), qos("command"))
+    g.node.create_subscription(PoseStamped, TOPICS.servo_active_goal,
+                               lambda m: goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
     g.start_node("vs-servo", name="servo")
     sim = g.start_node("vs-sim", name="sim", params={
         "clock_mode": "lockstep", "q_start": [float(v) for v in q0], "c_psi_m_at_start": list(E1_START_C_PSI_M),
@@ -66,7 +69,8 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
     err = np.array([truth[s] for s in stamps])
     assert np.allclose(err[0], [0.259, 0.278, 0.189, 0.1, -0.2, 0.12], atol=2e-3)  # E1's start error
     # every frame was answered by vs-servo, with a command and a status stamped like the frame
-    assert all(s in commands and s in status for s in stamps[:-1])
+    assert all(s in commands and s in status and s in goals for s in stamps[:-1])
+    assert np.allclose(se3.se3_to_psi(pose_to_se3(goals[stamps[0]].pose)), P.E1_GOAL_C_PSI_M)  # the goal used
     states = {status[s].state for s in stamps[:-1]}
     assert states <= {StatusCode.TRACKING, StatusCode.LIMIT}, states
     assert "missed_command" not in sim.log_path.read_text()
