@@ -111,12 +111,16 @@ class NodeProcess:
             except ProcessLookupError:
                 pass
 
-    def stop(self, grace: float = 5.0) -> int | None:
-        """SIGINT, then SIGTERM after ``grace`` s, then SIGKILL; returns the exit code."""
+    def stop(self, grace: float = 5.0, *, interrupted: bool = False) -> int | None:
+        """SIGINT, then SIGTERM after ``grace`` s, then SIGKILL; returns the exit code.
+
+        ``interrupted``: SIGINT was already sent (do not send it twice: a second one would land in the
+        node's own shutdown)."""
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 5.0)):
             if not self.alive():
                 break
-            self.signal(sig)
+            if not (interrupted and sig == signal.SIGINT):
+                self.signal(sig)
             try:
                 self.proc.wait(timeout=wait)
             except subprocess.TimeoutExpired:
@@ -192,7 +196,7 @@ class ProcessGraph:
         """Stop every node (SIGINT to all first, then escalate per node), clean shared memory."""
         for n in self.nodes.values():
             n.signal(signal.SIGINT)
-        codes = {name: n.stop(grace) for name, n in self.nodes.items()}
+        codes = {name: n.stop(grace, interrupted=True) for name, n in self.nodes.items()}
         clean_shm(self.env)
         return codes
 
@@ -224,3 +228,31 @@ def fastdds_shm_files() -> set[str]:
         return {p for p in os.listdir("/dev/shm") if "fastrtps" in p or "fastdds" in p}
     except FileNotFoundError:
         return set()
+
+
+def shm_files_in_use() -> set[str]:
+    """Fast DDS files in /dev/shm that a live process has mapped or open (scanned from /proc)."""
+    used: set[str] = set()
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/maps") as f:
+                for line in f:
+                    if "/dev/shm/" in line:
+                        used.add(line.rsplit("/dev/shm/", 1)[1].strip())
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                try:
+                    target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                except OSError:
+                    continue
+                if target.startswith("/dev/shm/"):
+                    used.add(target[len("/dev/shm/"):])
+        except (OSError, ValueError):
+            continue
+    return used
+
+
+def leaked_shm_files(before: set[str]) -> set[str]:
+    """Fast DDS files created since ``before`` that no live process uses: left behind by dead processes."""
+    return (fastdds_shm_files() - before) - shm_files_in_use()

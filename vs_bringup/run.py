@@ -269,7 +269,7 @@ class Run:
         for n in order:
             self.graph.nodes[n].signal(signal.SIGINT)
         for n in order:
-            codes[n] = self.graph.nodes[n].stop(grace=10.0)
+            codes[n] = self.graph.nodes[n].stop(grace=10.0, interrupted=True)
         if "recorder" in self.graph.nodes:
             if self.obs is not None:
                 self.obs.spin(0.5)

@@ -76,8 +76,14 @@ class BadInput:
         now = time.monotonic()
         if now - self._last.get(kind, -1e18) >= self._period:
             self._last[kind] = now
-            n = self.counts[kind]
-            getattr(self._logger, level)(f"[{kind}] {detail} (rejected {n} so far)")
+            text = f"[{kind}] {detail} (rejected {self.counts[kind]} so far)"
+            # one call site per severity: rclpy refuses a severity change at the same call site
+            if level == "error":
+                self._logger.error(text)
+            elif level == "info":
+                self._logger.info(text)
+            else:
+                self._logger.warning(text)
 
     def total(self) -> int:
         return sum(self.counts.values())

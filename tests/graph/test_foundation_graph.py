@@ -5,7 +5,7 @@ import pytest
 from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
-from vs_bringup.graph import fastdds_shm_files
+from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
 from vs_bringup.testing import RosGraph
 
 pytestmark = pytest.mark.graph
@@ -75,7 +75,7 @@ def test_teardown_leaves_no_process_and_no_shm(tmp_path):
     assert node.returncode is not None
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
-    assert fastdds_shm_files() - before == set()
+    assert leaked_shm_files(before) == set()
 
 
 def test_harness_reports_dead_node_with_its_log(ros_graph):

@@ -1,6 +1,6 @@
 # E3 (Sec. 4.3): static visual servoing of a moving target. The marker rides a two-wheeled robot
-# (ᴿT_M, Eq. 20) placed at ʷT_R(0) = [R_z(0) | (+1938 mm, 0, 0)] (Eq. 24, sign corrected: the paper prints
-# -1938 mm, which would put the marker behind the camera). The robot stands still while the hand converges
+# (ᴿT_M, Eq. 20) placed at ʷT_R(0) = [R_z(0) | (+1518 mm, 0, 0)] (Eq. 24 prints -1938 mm: sign corrected, and
+# moved within the arm's reach, see below). The robot stands still while the hand converges
 # to ᶜᵈψ_M = [0, 10, 900 mm, 0, 0, 0], then turns about its own z: θ_d = 8° sin(2πt/40 s) (Eq. 21).
 name: e3_moving_target
 description: E3 moving target, robot turning per Eq. 21
@@ -19,7 +19,10 @@ nodes:
       start_delay: 10.0
       turn_amplitude_deg: 8.0
       turn_period: 40.0
-      initial_x: 1.938
+      # Eq. 24 prints -1938 mm (the marker would be behind the camera); +1938 mm puts the goal camera pose
+      # at x_W = 1.338 m, beyond the PA-10's reach. 1.518 m is the farthest placement at which the turning
+      # target keeps the arm's Jacobian condition number below 17 (see README, deviations).
+      initial_x: 1.518
   sim:
     executable: vs-sim
     params:

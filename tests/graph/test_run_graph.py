@@ -1,0 +1,122 @@
+"""vs-run end to end: a short E1 runs and is recorded; failures, Ctrl-C and bad scenarios are handled.
+
+These start the real suite (vs-sim, vs-recognition, vs-servo, vs-record) as processes through vs-run.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
+from vs_interfaces.contract import TOPICS
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+VS_RUN = str(Path(sys.executable).parent / "vs-run")
+
+
+def _run(args, **kw):
+    return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=kw.pop("timeout", 400), **kw)
+
+
+def _read_all(path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out = {}
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, _t, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return out
+
+
+def test_short_e1_runs_records_and_analyses(tmp_path):
+    out = tmp_path / "e1"
+    r = _run(["e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)])
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    mcap = out / "run.mcap"
+    msgs = _read_all(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
+    for topic in (TOPICS.clock, TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_command,
+                  TOPICS.pose_estimate, TOPICS.servo_status, TOPICS.gt_w_T_c, TOPICS.gt_c_T_m, TOPICS.left_info):
+        assert msgs.get(topic), f"{topic} missing from the recording"
+    est = msgs[TOPICS.pose_estimate]
+    assert est[-1].generation >= 60  # ~90 frames in 3 s, one generation each
+    assert msgs[TOPICS.servo_status][-1].joint_names[0] == "S1"
+    # every frame was answered (lockstep): pose estimates and commands for the frames
+    frames = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in msgs[TOPICS.left_info]}
+    answered = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in msgs[TOPICS.joint_command]}
+    assert len(frames - answered) <= 1  # the last frame may be cut by the stop
+    assert "analysis written to" in r.stdout
+    assert (out / "analysis" / "run_figures.json").exists()
+    assert (out / "logs" / "sim.log").exists() and (out / "logs" / "recognition.log").exists()
+
+
+def test_broken_scenario_is_refused_before_any_process(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration: 2\nnodes:\n  sim: {executable: vs-sim, parms: {}}\n")
+    before = {p.pid for p in psutil.process_iter()}
+    r = _run([str(bad), "--out", str(tmp_path / "o")], timeout=60)
+    assert r.returncode == 2
+    assert "unknown key 'nodes.sim.parms'" in r.stderr and str(bad) in r.stderr
+    assert not (tmp_path / "o").exists()
+    new = {p.pid for p in psutil.process_iter()} - before
+    assert not [p for p in new if psutil.pid_exists(p) and "vs-" in " ".join(psutil.Process(p).cmdline())]
+
+
+def _start(args, out):
+    return subprocess.Popen([VS_RUN, *args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+
+
+def _wait_for_progress(proc, out, timeout=180):
+    """Wait until the recording has grown (the loop runs); return the run's node processes."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            raise AssertionError(f"vs-run ended early: {proc.communicate()}")
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        names = {" ".join(k.cmdline()) for k in kids if k.is_running()}
+        mcap = out / "run.mcap"
+        if len(kids) >= 4 and mcap.exists() and mcap.stat().st_size > 30_000 and any("vs-sim" in n for n in names):
+            return kids
+        time.sleep(0.5)
+    raise AssertionError("the run did not start within the timeout")
+
+
+def test_killed_node_stops_the_run_and_is_named(tmp_path):
+    out = tmp_path / "kill"
+    before_shm = fastdds_shm_files()
+    proc = _start(["e1_step", "--set", "duration=60"], out)
+    kids = _wait_for_progress(proc, out)
+    victim = next(k for k in kids if "vs-recognition" in " ".join(k.cmdline()))
+    t_kill = time.monotonic()
+    victim.send_signal(signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1, stdout[-2000:] + stderr[-2000:]
+    assert "node 'recognition' died" in stderr and "recognition.log" in stderr
+    assert time.monotonic() - t_kill < 60
+    for k in kids:
+        assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE
+    # the MCAP written so far is readable (the recorder was stopped cleanly afterwards)
+    msgs = _read_all(out / "run.mcap")
+    assert msgs[TOPICS.pose_estimate]
+    assert leaked_shm_files(before_shm) == set()
+
+
+def test_ctrl_c_leaves_no_process_and_no_shm(tmp_path):
+    out = tmp_path / "int"
+    before_shm = fastdds_shm_files()
+    proc = _start(["e1_step", "--set", "duration=60"], out)
+    kids = _wait_for_progress(proc, out)
+    os.kill(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stdout[-2000:] + stderr[-2000:]
+    for k in kids:
+        assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE, k.cmdline()
+    assert leaked_shm_files(before_shm) == set()
+    assert (out / "run.mcap").exists()
