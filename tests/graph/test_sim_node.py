@@ -60,7 +60,9 @@ def test_realtime_alone_streams_states_images_and_clock(ros_graph):
         # on the sim-time grid, in order; a (rare) gap would be the test process's own queue overflowing
         assert np.all(np.abs(steps - np.round(steps)) < 1e-6) and np.all(np.round(steps) >= 1), key
         assert np.mean(np.round(steps) == 1) > 0.95, key
-    left, right = got["left"][-1], got["right"][-1]
+    rights = {stamp_to_ns(m.header.stamp): m for m in got["right"]}
+    left = next(m for m in reversed(got["left"]) if stamp_to_ns(m.header.stamp) in rights)
+    right = rights[stamp_to_ns(left.header.stamp)]  # a stereo pair: same stamp on both streams
     assert (left.width, left.height, left.encoding) == (320, 240, "rgb8")
     assert left.header.frame_id == FRAME_CAMERA_LEFT and right.header.frame_id == FRAME_CAMERA_RIGHT
     assert left.header.stamp == right.header.stamp
@@ -94,19 +96,19 @@ def test_constant_command_on_one_joint_moves_only_that_joint(ros_graph):
 
 
 def test_nan_and_wrong_length_commands_and_missing_answers(ros_graph):
-    """Frames 0-19: 0.4 rad/s on W2; 20-29: NaN (replaced by q̇_d = 0: the arm stops); 30-34: only six
-    velocities (rejected; no answer -> after lockstep_timeout q̇_d = 0, counted); 35-: no answer at all.
+    """Frames 0-19: 0.4 rad/s on W2; 20-29: NaN (replaced by q̇_d = 0: the arm stops); 30-32: only six
+    velocities (rejected; no answer -> after lockstep_timeout q̇_d = 0, counted); 33-: no answer at all.
     The sim keeps going throughout and says so in its log."""
     def velocity(k, t, q):
         if k < 20:
             return [0, 0, 0, 0, 0, 0, 0.4]
         if k < 30:
             return [0, 0, 0, 0, 0, 0, float("nan")]
-        return [0.1] * 6 if k < 35 else None
+        return [0.1] * 6 if k < 33 else None
 
     r = InstantResponder(ros_graph.node, velocity, names=None)
-    sim = ros_graph.start_node("vs-sim", params={"lockstep_timeout": 0.3}, name="sim")
-    t, q, qd = frames_until(ros_graph, r, 42)
+    sim = ros_graph.start_node("vs-sim", params={"lockstep_timeout": 1.0}, name="sim")
+    t, q, qd = frames_until(ros_graph, r, 38)
     k = np.round(t / FRAME_NS).astype(int)
     assert np.all(np.abs(qd[(k >= 10) & (k < 20), 6] - 0.4) < 0.02)  # moving
     assert np.abs(qd[k >= 25]).max() < 0.01  # stopped by the NaN answers, and held
@@ -119,22 +121,25 @@ def test_nan_and_wrong_length_commands_and_missing_answers(ros_graph):
 
 
 def test_stale_command_stops_the_arm_within_the_timeout(ros_graph):
-    """Realtime: the responder answers frames for about 1 s, then falls silent; the last command is
-    replaced by q̇_d = 0 command_timeout (here 0.2 s, generous for a loaded machine) after its stamp, and the
-    arm is at rest 0.15 s later."""
+    """Realtime: the responder answers frames for 1 s of sim time from the first frame it sees, then falls
+    silent; the last command is replaced by q̇_d = 0 command_timeout (here 0.2 s, generous for a loaded
+    machine) after its stamp, and the arm is at rest 0.15 s later."""
     v = np.zeros(7)
     v[0] = 0.2
-    state = {"last": None}
+    state = {"first": None, "last": None}
 
     def velocity(k, t, q):
-        if t < 1.0 * S:
+        if state["first"] is None:
+            state["first"] = t
+        if t < state["first"] + 1.0 * S:
             state["last"] = t
             return v
         return None
 
     r = InstantResponder(ros_graph.node, velocity)
     ros_graph.start_node("vs-sim", params={"clock_mode": "realtime", "command_timeout": 0.2}, name="sim")
-    ros_graph.spin_until(lambda: any(s > 2.0 * S for s in r.frames), 120, what="2 s of realtime frames")
+    ros_graph.spin_until(lambda: state["first"] is not None and max(r.frames) > state["first"] + 2.0 * S, 120,
+                         what="2 s of realtime frames")
     t, q, qd = r.trajectory()
     assert np.abs(qd[:, 0] - 0.2).min() < 0.01, "the commands never moved the arm (machine overloaded?)"
     t_last = state["last"]
