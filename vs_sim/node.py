@@ -62,9 +62,8 @@ class SimNode(Node):
         self.sim = Simulator(s.config)
         self.lockstep = s.config.clock_mode == "lockstep"
         self.topic_marker = s.marker_source == "topic"
-        # One BadInput per log level: rclpy refuses two severities from one call site of one logger object.
-        self._bad = {lvl: BadInput(rclpy.logging.get_logger(self.get_logger().name))
-                     for lvl in ("debug", "info", "warn", "error")}
+        self.bad = BadInput(self.get_logger())
+        self.late_commands = 0  # duplicate / late answers (e.g. to the re-published frame 0): harmless
         self._info_l, self._info_r = stereo_camera_infos(self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT,
                                                          FRAME_CAMERA_RIGHT)
         # publishers
@@ -233,8 +232,9 @@ class SimNode(Node):
         if self.lockstep:
             m = self._wait_cmd.match(stamp)
             if m is Match.OLD:  # a late or duplicate answer (e.g. to a re-published frame 0): harmless
-                self._reject("late_command", f"command stamped {stamp * 1e-9:.4f} s answers an earlier "
-                                f"frame (now at {self.sim.time_ns() * 1e-9:.4f} s): dropped", level="debug")
+                self.late_commands += 1
+                self.get_logger().debug(f"command stamped {stamp * 1e-9:.4f} s answers an earlier frame (now at "
+                                        f"{self.sim.time_ns() * 1e-9:.4f} s): dropped")
                 return
             if m is Match.UNEXPECTED:
                 awaiting = self._wait_cmd.stamp_ns
@@ -278,7 +278,7 @@ class SimNode(Node):
 
     # --- housekeeping --------------------------------------------------------------------------------------
     def _reject(self, kind: str, detail: str, level: str = "warn") -> None:
-        self._bad[level].reject(kind, detail, level=level)
+        self.bad.reject(kind, detail, level=level)
 
     def _drain_events(self) -> None:
         for kind, detail in self.sim.events:
@@ -299,7 +299,8 @@ class SimNode(Node):
         t = self.sim.time_ns() * 1e-9
         st = self.sim.stats
         return (f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
-                f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {sum(b.total() for b in self._bad.values())}")
+                f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
+                f"late answers dropped {self.late_commands}")
 
     def _log_progress(self) -> None:
         if not self._finished:
