@@ -1,6 +1,9 @@
 """vs_sim: the PA-10 and its hand-eye stereo cameras, emulated in PyBullet, as a ROS 2 node.
 
-Pure cores (no rclpy): ``arm`` (the URDF in PyBullet), ``amplifier`` (servo amplifier, Eq. 13, and the motor
-model), ``render`` (stereo renderer, usable on its own: ``MarkerScene``), ``world`` (arm + floor + marker),
-``core`` (the simulator: clock, command safety, frames). The thin ROS node is ``node`` (``vs-sim``).
+Pure cores (no rclpy): ``arm`` (the suite's URDF in PyBullet), ``amplifier`` (servo amplifier, Eq. 13, and the
+motor model with the rotor inertia), ``render`` (stereo renderer, usable on its own: ``MarkerScene``),
+``world`` (arm + floor + marker), ``core`` (the simulator: clock, command safety, frames; lockstep/realtime
+decisions), ``params`` (the node's parameter table). The thin ROS node is ``node`` (``vs-sim``);
+``responder`` is an instant responder for tests and benchmarks; ``python -m vs_sim.snapshot`` saves a
+rendered stereo pair as PNG.
 """
