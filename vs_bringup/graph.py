@@ -82,6 +82,17 @@ def executable(name: str) -> str:
     return found
 
 
+def _rcl_params(params: dict) -> dict:
+    """rcl cannot parse a list mixing integers and floats: write such lists as floats."""
+    out = {}
+    for k, v in params.items():
+        if isinstance(v, list) and any(isinstance(x, float) for x in v) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            v = [float(x) for x in v]
+        out[k] = v
+    return out
+
+
 @dataclass
 class NodeProcess:
     name: str
@@ -150,7 +161,7 @@ class ProcessGraph:
     # -- starting ---------------------------------------------------------------------------------------
     def write_params(self, name: str, params: dict) -> Path:
         path = self.workdir / f"{name}.params.yaml"
-        path.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}, sort_keys=True))
+        path.write_text(yaml.safe_dump({"/**": {"ros__parameters": _rcl_params(params)}}, sort_keys=True))
         return path
 
     def start_node(
