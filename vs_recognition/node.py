@@ -16,6 +16,9 @@ newest-wins slot that one worker thread drains (convert, MFF, one generation, pu
 arrive faster than the GA serves them, the worker takes the newest and the skipped ones are counted in
 ``PoseEstimate.dropped_frames``; in lockstep (vs_sim waits for each answer) every pair is processed.
 
+A pair re-sent with the stamp of the pair just processed (vs_sim re-publishes frame 0 until it is
+answered) is answered with the same estimate again, without another generation.
+
 Bad input -- an unpaired or out-of-order image, a wrong encoding or size, a missing camera info, a
 malformed joint state, a frame joint state that is missing or too old for MFF -- gives one throttled
 log line per kind (``BadInput``); the image pair is skipped (or MFF is skipped for it and the estimate
@@ -71,8 +74,10 @@ class RecognitionNode(Node):
         self._infos: dict[str, CameraInfo | None] = {"left": None, "right": None}
         self._lock = threading.Lock()
         self.core: Recogniser | BaselineRecogniser | None = None
-        self._prev_stamp: int | None = None
+        self._prev_stamp: int | None = None  # the last pair a generation ran on
+        self._last_msg: PoseEstimate | None = None
         self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": time.monotonic()}
+        self.repeats = 0  # re-sent pairs answered with the estimate already published
 
         self.pub_estimate = self.create_publisher(PoseEstimate, TOPICS.pose_estimate, qos("state"))
         self.pub_debug = (self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor"))
@@ -157,6 +162,12 @@ class RecognitionNode(Node):
 
     def _process(self, pair, t_arrival: float, dropped: int) -> None:
         stamp = pair.stamp_ns
+        if stamp == self._prev_stamp and self._last_msg is not None:
+            # the same frame sent again (vs_sim re-sends frame 0 until it is answered): the same answer,
+            # not another generation
+            self.pub_estimate.publish(self._last_msg)
+            self.repeats += 1
+            return
         try:
             rig = self._rig()
             left = image_to_ndarray(pair.left)
@@ -184,6 +195,7 @@ class RecognitionNode(Node):
         msg.estimator = est.estimator
         msg.processing_time = time.perf_counter() - t_arrival
         self.pub_estimate.publish(msg)
+        self._last_msg = msg
         if self.pub_debug is not None:
             self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
         self._log_stats(msg, dropped)
@@ -212,7 +224,8 @@ class RecognitionNode(Node):
             self.get_logger().info(
                 f"{n} pairs in {now - st['since']:.1f} s, {st['dropped']} dropped, MFF on {st['mff']}, "
                 f"mean processing {st['time'] / n * 1e3:.2f} ms, last F {msg.fitness:.3f} "
-                f"({'valid' if msg.valid else 'invalid'}), rejected inputs {dict(self.bad.counts)}")
+                f"({'valid' if msg.valid else 'invalid'}), re-sent pairs {self.repeats}, "
+                f"rejected inputs {dict(self.bad.counts)}")
             self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": now}
 
     def close(self) -> None:

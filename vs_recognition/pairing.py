@@ -32,8 +32,10 @@ class Pair:
 class StereoPairer:
     """Pairs left and right images with exactly the same stamp.
 
-    * An image whose stamp is not newer than the last pair is rejected (``out_of_order``).
-    * A second image of the same side and stamp is rejected (``duplicate``).
+    * An image older than the last pair is rejected (``out_of_order``). One stamped exactly like the last
+      pair may pair again: a publisher that re-sends a frame (vs_sim re-publishes frame 0 until it is
+      answered) gets it answered; the consumer decides what a repeat means.
+    * A second image of the same side and stamp while the first still waits is rejected (``duplicate``).
     * When a pair is made at stamp t, every image still waiting with a stamp < t will never be paired:
       it is dropped (``unpaired``). At most ``max_pending`` images wait per side (the oldest goes).
     """
@@ -49,8 +51,8 @@ class StereoPairer:
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         rejects: list[Reject] = []
-        if self.last_pair_ns is not None and stamp_ns <= self.last_pair_ns:
-            return None, [Reject("out_of_order", f"{side} image stamped {stamp_ns} ns is not newer than the "
+        if self.last_pair_ns is not None and stamp_ns < self.last_pair_ns:
+            return None, [Reject("out_of_order", f"{side} image stamped {stamp_ns} ns is older than the "
                                                  f"last stereo pair ({self.last_pair_ns} ns); dropped")]
         mine = self.pending[side]
         if stamp_ns in mine:

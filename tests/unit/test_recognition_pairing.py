@@ -30,8 +30,10 @@ def test_unpaired_out_of_order_and_duplicate_images_are_rejected():
     assert pair.left == "L2" and [r.kind for r in rej] == ["unpaired"] and str(F) in rej[0].detail
     _, rej = p.add("right", F, "R1 late")  # older than the last pair
     assert [r.kind for r in rej] == ["out_of_order"]
-    _, rej = p.add("left", 2 * F, "L2 again")
-    assert [r.kind for r in rej] == ["out_of_order"]
+    # a re-sent frame (same stamp as the last pair) pairs again; the consumer decides what to do with it
+    assert p.add("left", 2 * F, "L2 again") == (None, [])
+    pair, rej = p.add("right", 2 * F, "R2 again")
+    assert (pair.stamp_ns, pair.left, rej) == (2 * F, "L2 again", [])
     p.add("left", 3 * F, "L3")
     _, rej = p.add("left", 3 * F, "L3 twice")
     assert [r.kind for r in rej] == ["duplicate"]
