@@ -265,5 +265,8 @@ def shm_files_in_use() -> set[str]:
 
 
 def leaked_shm_files(before: set[str]) -> set[str]:
-    """Fast DDS files created since ``before`` that no live process uses: left behind by dead processes."""
-    return (fastdds_shm_files() - before) - shm_files_in_use()
+    """Fast DDS shared-memory *segments* created since ``before`` that no live process uses: left behind by
+    dead processes. Port files (``fastrtps_port<N>`` and their mutexes) are not counted: Fast DDS keeps one
+    per port number and reuses it across processes (a clean exit leaves them too), so they do not grow."""
+    new = {f for f in fastdds_shm_files() - before if "port" not in f}
+    return new - shm_files_in_use()

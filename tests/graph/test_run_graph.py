@@ -120,3 +120,40 @@ def test_ctrl_c_leaves_no_process_and_no_shm(tmp_path):
         assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE, k.cmdline()
     assert leaked_shm_files(before_shm) == set()
     assert (out / "run.mcap").exists()
+
+
+DETERMINISTIC = (TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_command, TOPICS.pose_estimate,
+                 TOPICS.servo_status, TOPICS.gt_w_T_c, TOPICS.gt_c_T_m, TOPICS.servo_active_goal)
+
+
+def _content(mcap):
+    """Per topic, the recorded messages with wall-clock fields blanked (processing time, drop count)."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    from vs_bringup.mcap_core import TolerantReader
+
+    factory, out = DecoderFactory(), {}
+    for schema, channel, message in TolerantReader(mcap).messages():
+        if channel.topic not in DETERMINISTIC:
+            continue
+        m = factory.decoder_for("cdr", schema)(message.data)
+        if channel.topic == TOPICS.pose_estimate:
+            m.processing_time, m.dropped_frames = 0.0, 0
+        out.setdefault(channel.topic, []).append(repr(m))
+    return out
+
+
+def test_lockstep_runs_are_reproducible(tmp_path):
+    """Same scenario and seed in lockstep -> the same recorded messages (apart from wall-clock fields)."""
+    runs = []
+    for i in range(2):
+        out = tmp_path / f"r{i}"
+        r = _run(["e1_step", "--set", "duration=2.0", "--out", str(out), "--quiet"])
+        assert r.returncode == 0, r.stderr[-3000:]
+        runs.append(_content(out / "run.mcap"))
+    a, b = runs
+    for topic in DETERMINISTIC:
+        assert a[topic], f"{topic} not recorded"
+        n = min(len(a[topic]), len(b[topic]))  # the stop may cut the two runs at slightly different frames
+        assert n >= 0.9 * max(len(a[topic]), len(b[topic])) and n > 10
+        assert a[topic][:n] == b[topic][:n], f"{topic} differs between two identical lockstep runs"
