@@ -21,6 +21,10 @@ so the population held between frames is always the evaluated one):
 * **pivot mutation**: a fraction ``pivot_rate`` of the mutated children is instead turned about one of
   the model's balls -- about the line to another ball (a hinge) or a random axis -- by an angle drawn
   like the Gaussian steps (scale ``pivot_angle`` rad at ``sigma_max``); see ``pivot_rotate``;
+* **ray mutation**: a fraction ``ray_rate`` slides the position along the ray from one of the optical
+  centres (``ray_origins``), by a relative step drawn like the others (scale ``ray_scale``): the model
+  keeps its place in that camera's image and moves along the epipolar line in the other one -- the
+  repair for a model that matches one image at the wrong depth;
 * **re-seeding**: when the best fitness has stayed below ``reseed_threshold`` for ``reseed_patience``
   consecutive frames, a fraction ``reseed_fraction`` of the non-elite children is replaced by uniform
   samples over the whole search box (immigrants), every frame until the target is found again.
@@ -57,6 +61,8 @@ class GAConfig:
     sigma_min: float = 2e-4
     pivot_rate: float = 0.5
     pivot_angle: float = 0.6
+    ray_rate: float = 0.15
+    ray_scale: float = 0.2
     reseed_threshold: float = 0.5
     reseed_patience: int = 3
     reseed_fraction: float = 0.5
@@ -84,6 +90,9 @@ class GAConfig:
              f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}"),
             (0.0 <= self.pivot_rate <= 1.0, f"pivot_rate must be in [0, 1], got {self.pivot_rate}"),
             (0.0 < self.pivot_angle <= np.pi, f"pivot_angle must be in (0, pi], got {self.pivot_angle}"),
+            (0.0 <= self.ray_rate <= 1.0 - self.pivot_rate,
+             f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
+            (0.0 < self.ray_scale <= 1.0, f"ray_scale must be in (0, 1], got {self.ray_scale}"),
             (0.0 <= self.reseed_threshold <= 1.0, f"reseed_threshold must be in [0, 1], got {self.reseed_threshold}"),
             (self.reseed_patience >= 1, f"reseed_patience must be >= 1, got {self.reseed_patience}"),
             (0.0 <= self.reseed_fraction <= 1.0, f"reseed_fraction must be in [0, 1], got {self.reseed_fraction}"),
@@ -114,9 +123,12 @@ class OneStepGA:
     ``fitness`` is the model-matching fitness F (reported, thresholds, the best individual);
     ``selection`` is what tournaments and elitism rank by (F plus a coarse guide, see ``fitness``)."""
 
-    def __init__(self, config: GAConfig = GAConfig(), pivots: np.ndarray = M_P_BALLS):
+    def __init__(self, config: GAConfig = GAConfig(), pivots: np.ndarray = M_P_BALLS,
+                 ray_origins: np.ndarray | None = None):
         self.config = config.validate()
         self.pivots = np.asarray(pivots, float)  # model points in Σ_M the pivot mutation turns about
+        # points in Σ_C the ray mutation slides the position away from / towards (the optical centres)
+        self.ray_origins = np.zeros((1, 3)) if ray_origins is None else np.asarray(ray_origins, float).reshape(-1, 3)
         self.lo = np.asarray(config.box_min, float)
         self.hi = np.asarray(config.box_max, float)
         self.width = self.hi - self.lo
@@ -189,12 +201,20 @@ class OneStepGA:
         genes[np.arange(n_child), rng.integers(0, 6, n_child)] = True
         sigma = cfg.sigma_max * (cfg.sigma_min / cfg.sigma_max) ** rng.random(n_child)
         noise = rng.standard_normal((n_child, 6)) * (sigma[:, None] * self.width)
-        pivot = mutate & (rng.random(n_child) < cfg.pivot_rate)
-        gauss = mutate & ~pivot
+        kind = rng.random(n_child)
+        pivot = mutate & (kind < cfg.pivot_rate)
+        ray = mutate & (kind >= cfg.pivot_rate) & (kind < cfg.pivot_rate + cfg.ray_rate)
+        gauss = mutate & ~pivot & ~ray
         children = children + np.where(gauss[:, None] & genes, noise, 0.0)
         if np.any(pivot):
-            angle = rng.standard_normal(int(pivot.sum())) * (cfg.pivot_angle * sigma[pivot] / cfg.sigma_max)
+            k = int(pivot.sum())
+            angle = rng.standard_normal(k) * (cfg.pivot_angle * sigma[pivot] / cfg.sigma_max)
             children[pivot] = self.pivot_rotate(children[pivot], angle)
+        if np.any(ray):
+            k = int(ray.sum())
+            origin = self.ray_origins[rng.integers(0, len(self.ray_origins), k)]
+            scale = 1.0 + np.maximum(rng.standard_normal(k) * (cfg.ray_scale * sigma[ray] / cfg.sigma_max), -0.5)
+            children[ray, :3] = origin + scale[:, None] * (children[ray, :3] - origin)
 
         # re-seeding while the target is lost
         if self.low_streak >= cfg.reseed_patience:

@@ -90,6 +90,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "(hinge or random axis) instead", 0.0, 1.0),
     ParamSpec("pivot_angle", _GA.pivot_angle, "angle scale of the pivot mutation at sigma_max [rad]",
               1e-6, float(np.pi)),
+    ParamSpec("ray_rate", _GA.ray_rate, "fraction of mutations that slide the position along the ray from one "
+              "optical centre (repairs a wrong depth, keeps that camera's match)", 0.0, 1.0),
+    ParamSpec("ray_scale", _GA.ray_scale, "relative step scale of the ray mutation at sigma_max", 1e-6, 1.0),
     ParamSpec("reseed_threshold", _GA.reseed_threshold, "best fitness below which the target counts as lost",
               0.0, 1.0),
     ParamSpec("reseed_patience", _GA.reseed_patience, "frames below reseed_threshold before re-seeding starts",
@@ -195,7 +198,8 @@ def to_settings(values: dict[str, Any]) -> Settings:
             tournament=v["tournament"], crossover_rate=v["crossover_rate"], blx_alpha=v["blx_alpha"],
             mutation_rate=v["mutation_rate"], gene_mutation_rate=v["gene_mutation_rate"],
             sigma_max=v["sigma_max"], sigma_min=v["sigma_min"], pivot_rate=v["pivot_rate"],
-            pivot_angle=v["pivot_angle"], reseed_threshold=v["reseed_threshold"],
+            pivot_angle=v["pivot_angle"], ray_rate=v["ray_rate"], ray_scale=v["ray_scale"],
+            reseed_threshold=v["reseed_threshold"],
             reseed_patience=v["reseed_patience"], reseed_fraction=v["reseed_fraction"], seed=v["seed"],
         ).validate()
         fitness = FitnessConfig(

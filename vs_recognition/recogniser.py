@@ -69,7 +69,7 @@ class Recogniser:
                  fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.7):
         if not 0.0 <= valid_threshold <= 1.0:
             raise ValueError(f"valid_threshold must be in [0, 1], got {valid_threshold}")
-        self.ga = OneStepGA(ga_config)
+        self.ga = OneStepGA(ga_config, ray_origins=np.stack([rig.c_p_left, rig.c_p_right]))
         self.fitness = Fitness(rig, fitness_config)
         self.valid_threshold = valid_threshold
 

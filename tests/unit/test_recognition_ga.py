@@ -108,3 +108,29 @@ def test_pivot_mutation_keeps_the_pivot_ball_in_place():
 def test_invalid_configuration_is_refused(bad, text):
     with pytest.raises(ValueError, match=text):
         GAConfig(**bad).validate()
+
+
+def test_ray_mutation_slides_along_the_ray_from_an_optical_centre():
+    """With only ray mutations, every child's marker centre stays on the line through its parent's centre
+    and one of the given origins (the optical centres): its image in that camera does not move."""
+    origins = np.array([[-0.075, 0.0, 0.0], [0.075, 0.0, 0.0]])
+    cfg = GAConfig(seed=9, pivot_rate=0.0, ray_rate=1.0, mutation_rate=1.0, crossover_rate=0.0, elite=0,
+                   tournament=1, box_min=(-5, -5, 0.3, -0.5, -0.5, -0.5), box_max=(5, 5, 9, 0.5, 0.5, 0.5))
+    ga = OneStepGA(cfg, ray_origins=origins)
+    ga.population[:, :3] = np.random.default_rng(0).uniform([-0.2, -0.2, 0.8], [0.2, 0.2, 1.4], (cfg.population, 3))
+    ga.set_fitness(np.ones(cfg.population))
+    parents = ga.population.copy()
+    ga.next_generation()
+    children = ga.population
+    assert not np.allclose(children[:, :3], 0) and np.all(children[:, 3:] == np.clip(children[:, 3:], -1, 1))
+    # tournament of one: each child comes from some parent; it must lie on a ray from an origin through it
+    for c in children:
+        ok = False
+        for p in parents:
+            if not np.allclose(c[3:], p[3:]):
+                continue
+            for o in origins:
+                a, b = c[:3] - o, p[:3] - o
+                if np.linalg.norm(np.cross(a, b)) < 1e-9 * np.linalg.norm(a) * np.linalg.norm(b) + 1e-12:
+                    ok = True
+        assert ok
