@@ -27,7 +27,7 @@ from vs_interfaces.ros_main import run
 from .mcap_core import McapSink
 from .msgtypes import get_message
 
-QOS_YAML = ("- history: 1\n  depth: 100\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
+QOS_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
             "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
             "  avoid_ros_namespace_conventions: false\n")
 
@@ -77,8 +77,12 @@ class RecorderNode(Node):
         self._pending = set(wanted)
         self._counts: dict[str, int] = {}
         self._subs = []
-        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+        # deep reader queues: nothing is dropped on the reader side while the recorder is busy (start-up,
+        # a chunk being compressed); image queues are kept shorter to bound memory
+        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
                                reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        self._image_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=60,
+                                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         for t in list(self._pending):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
@@ -100,7 +104,8 @@ class RecorderNode(Node):
                 return
             self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
 
-        self._subs.append(self.create_subscription(cls, topic, cb, self._qos, raw=True))
+        qos = self._image_qos if image else self._qos
+        self._subs.append(self.create_subscription(cls, topic, cb, qos, raw=True))
         self._pending.discard(topic)
 
     def _discover(self) -> None:

@@ -158,9 +158,10 @@ def qos(kind: str):
     table = {
         "sensor": (ReliabilityPolicy.RELIABLE, 4),
         "sensor_latest": (ReliabilityPolicy.BEST_EFFORT, 1),
-        "state": (ReliabilityPolicy.RELIABLE, 20),
+        # deep enough that a reader busy for a second of sim time (e.g. a recorder starting up) loses nothing
+        "state": (ReliabilityPolicy.RELIABLE, 200),
         "command": (ReliabilityPolicy.RELIABLE, 10),
-        "clock": (ReliabilityPolicy.RELIABLE, 10),
+        "clock": (ReliabilityPolicy.RELIABLE, 200),
     }
     try:
         reliability, depth = table[kind]

@@ -16,7 +16,7 @@ Publishes, for every estimate (also while holding: q̇_d = 0, so that vs_sim's l
 When no estimate has come for longer than ``estimate_timeout`` (sim time) a throttled log line says so
 (nothing is published then: a status answers one estimate; vs_sim zeroes a stale command itself).
 
-An estimate whose frame joint state has not arrived yet waits for it up to ``JOINT_STATE_WAIT_S`` (wall
+An estimate whose frame joint state has not arrived yet waits for it up to ``joint_state_wait`` (wall
 clock: in lockstep sim time stands still until we answer); then the nearest /joint_states within
 ``joint_state_tolerance`` is used, or the cycle is answered with q̇_d = 0 (WAITING). ʷR_C and ʷJ_C come
 from the forward kinematics of the measured q (Pinocchio on the suite's URDF), never from ground truth.
@@ -47,7 +47,6 @@ from .control import ServoController, ServoParams, ServoResult, StatusCode
 from .goals import GoalSample, TopicGoal, make_goal
 
 NODE_NAME = "vs_servo"
-JOINT_STATE_WAIT_S = 0.05  # wall-clock wait for the frame joint state of an estimate that came first
 FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
 JOINT_STATES_KEPT_S = 1.0  # /joint_states history kept for the fallback [s sim time]
 
@@ -162,7 +161,7 @@ class ServoNode(Node):
             self._pending = (msg, time.monotonic())
 
     def _check_pending(self) -> None:
-        if self._pending is not None and time.monotonic() - self._pending[1] >= JOINT_STATE_WAIT_S:
+        if self._pending is not None and time.monotonic() - self._pending[1] >= self.values["joint_state_wait"]:
             est, _ = self._pending
             self._pending = None
             self._answer_without_joint_state(est)

@@ -88,6 +88,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("sinusoid_y", 0.070, "Eq. (19): cd_y_M [m]", -2.0, 2.0),
     ParamSpec("sinusoid_z", 1.300, "Eq. (19): cd_z_M [m]", 0.05, 5.0),
     # --- inputs -------------------------------------------------------------------------------------------
+    ParamSpec("joint_state_wait", 0.5,
+              "wall-clock wait for the frame joint state of an estimate that arrived first [s]; only a loaded "
+              "machine ever waits (lockstep runs stay reproducible under load)", 0.0, 10.0),
     ParamSpec("joint_state_tolerance", 0.02,
               "without a frame joint state stamped exactly like the estimate, use the nearest /joint_states "
               "within this time [s]", 0.0, 1.0),

@@ -116,6 +116,43 @@ class SimNode(Node):
 
     # --- start ---------------------------------------------------------------------------------------------
     def _start(self) -> None:
+        if self.lockstep and self.settings.startup_settle > 0:
+            # startup gate: frame 0 only once every subscriber the graph shows is matched (and stays so)
+            self._gate_t0 = self._gate_ok_since = None
+            self._gate_timer = self.create_timer(0.05, self._poll_start_gate,
+                                                 clock=RclClock(clock_type=ClockType.STEADY_TIME))
+            return
+        self._start_now()
+
+    def _gate_publishers(self) -> tuple:
+        return (self._pub_clock, self._pub_js, self._pub_frame_js, self._pub_gt_c, self._pub_gt_m, self._pub_gt_cm,
+                self._pub_img_l, self._pub_img_r, self._pub_info_l, self._pub_info_r)
+
+    def _graph_settled(self) -> bool:
+        return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self._gate_publishers())
+
+    def _poll_start_gate(self) -> None:
+        now = time.monotonic()
+        if self._gate_t0 is None:
+            self._gate_t0 = now
+        present = {n for n, _ns in self.get_node_names_and_namespaces()}
+        if all(n in present for n in self.settings.startup_wait_for_nodes) and self._graph_settled():
+            self._gate_ok_since = self._gate_ok_since or now
+        else:
+            self._gate_ok_since = None
+        timed_out = now - self._gate_t0 > self.settings.startup_timeout
+        if timed_out or (self._gate_ok_since is not None and now - self._gate_ok_since >= self.settings.startup_settle):
+            self.destroy_timer(self._gate_timer)
+            if timed_out:
+                self.get_logger().warning(f"lockstep: the graph did not settle within startup_timeout "
+                                          f"{self.settings.startup_timeout:g} s; starting anyway")
+            else:
+                counts = {p.topic_name: p.get_subscription_count() for p in self._gate_publishers()}
+                self.get_logger().info(f"lockstep: graph settled after {now - self._gate_t0:.2f} s, "
+                                       f"subscribers per topic: {counts}")
+            self._start_now()
+
+    def _start_now(self) -> None:
         if self.topic_marker:
             self.sim.hide_marker()
         if self.lockstep and self.topic_marker:

@@ -42,6 +42,8 @@ class ParamSpec:
     @property
     def kind(self) -> str:
         d = self.default
+        if isinstance(d, list) and d and all(isinstance(x, str) for x in d):
+            return "str_array"
         return ("bool" if isinstance(d, bool) else "str" if isinstance(d, str)
                 else "float_array" if isinstance(d, list) else "float")
 
@@ -77,6 +79,13 @@ SPECS: tuple[ParamSpec, ...] = (
               "logged) [s]", 0.01, 3600.0),
     ParamSpec("startup_republish_period", 1.0, "lockstep: frame 0 is published again every this many "
               "wall-clock seconds until the first command answers it (nodes may start later) [s]", 0.05, 60.0),
+    ParamSpec("startup_settle", 0.5, "lockstep: before frame 0, wait until every subscriber the graph shows "
+              "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
+              "a recorder started first misses nothing and runs record the same messages) [s]", 0.0, 60.0),
+    ParamSpec("startup_wait_for_nodes", [""], "lockstep: node names that must be in the graph before the "
+              "startup_settle period starts (vs-run lists the recorder and every node of the scenario)"),
+    ParamSpec("startup_timeout", 20.0, "lockstep: start anyway after this many wall-clock seconds of waiting "
+              "for the graph to settle (logged) [s]", 0.0, 3600.0),
     ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]",
               0.0, 1e7),
     # --- cameras ---------------------------------------------------------------------------------------
@@ -123,6 +132,9 @@ class NodeSettings:
     config: SimConfig
     lockstep_timeout: float
     startup_republish_period: float
+    startup_settle: float
+    startup_wait_for_nodes: tuple[str, ...]
+    startup_timeout: float
     duration: float
     marker_source: str
     w_T_m: pin.SE3  # the still marker (marker_source:=param)
@@ -140,6 +152,11 @@ def check(values: dict[str, Any]) -> dict[str, Any]:
             if v not in (s.choices or (v,)):
                 raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
             out[name] = v
+            continue
+        if s.kind == "str_array":
+            if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+                raise ValueError(f"parameter {name} = {v!r} must be a list of strings")
+            out[name] = list(v)
             continue
         if s.kind == "bool":
             if not isinstance(v, bool):
@@ -197,5 +214,6 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
         except ValueError as exc:
             raise ValueError(f"parameter {exc}") from None
         marker_from = "c_psi_m_at_start"
-    return NodeSettings(config, v["lockstep_timeout"], v["startup_republish_period"], v["duration"],
+    return NodeSettings(config, v["lockstep_timeout"], v["startup_republish_period"], v["startup_settle"],
+                        tuple(n for n in v["startup_wait_for_nodes"] if n), v["startup_timeout"], v["duration"],
                         v["marker_source"], w_T_m, marker_from)

@@ -139,7 +139,9 @@ def _content(mcap):
         m = factory.decoder_for("cdr", schema)(message.data)
         if channel.topic == TOPICS.pose_estimate:
             m.processing_time, m.dropped_frames = 0.0, 0
-        out.setdefault(channel.topic, []).append(repr(m))
+        rows = out.setdefault(channel.topic, [])
+        if not rows or rows[-1] != repr(m):  # frame 0 may be re-published until answered: drop repeats
+            rows.append(repr(m))
     return out
 
 
