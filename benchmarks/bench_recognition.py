@@ -212,12 +212,14 @@ def bench_accuracy(quick: bool) -> None:
 
 
 # --- motion feed-forward -------------------------------------------------------------------------------------
-def sweep(kin, n, v, w_deg, dt):
-    """q(t) of a hand sweep: v [m/s] along x_C while turning w_deg [deg/s] about -y_C (towards the marker)."""
+def sweep(kin, n, v, w_deg, dt, period=2.0):
+    """q(t) of a hand sweep, one full period of a cosine velocity profile: peak v [m/s] along x_C and peak
+    w_deg [deg/s] about -y_C (turning towards the side it moves to, so the marker stays in view)."""
     qk, qs, qds = Q_E0.copy(), [], []
-    for _ in range(n):
+    for k in range(n):
+        c = np.cos(2.0 * np.pi * k * dt / period)
         R = kin.w_T_c(qk).rotation
-        twist = np.concatenate([R @ np.array([v, 0.0, 0.0]), R @ np.array([0.0, -np.radians(w_deg), 0.0])])
+        twist = c * np.concatenate([R @ np.array([v, 0.0, 0.0]), R @ np.array([0.0, -np.radians(w_deg), 0.0])])
         qd = np.linalg.pinv(kin.w_J_c(qk)) @ twist
         qs.append(qk.copy())
         qds.append(qd)
@@ -229,13 +231,13 @@ def bench_mff(quick: bool) -> None:
     dt, n_still, n_move = 1 / 30, 60, 60
     seeds = range(3 if quick else 6)
     kin = ArmKinematics()
-    print(f"== MFF: still marker at E1's start, hand still for {n_still} frames (convergence), then a sweep for "
-          f"{n_move} frames at 30 fps with known q, q_dot (Eq. 3 with q(t_k-1), q_dot(t_k-1)); GA seeds {list(seeds)}; "
-          f"errors over the last {n_move - 10} moving frames")
+    print(f"== MFF: still marker at E1's start, hand still for {n_still} frames (convergence), then one 2 s period "
+          f"of a cosine hand sweep ({n_move} frames at 30 fps) with known q, q_dot (Eq. 3 with q(t_k-1), "
+          f"q_dot(t_k-1)); GA seeds {list(seeds)}; errors over the last {n_move - 10} moving frames")
     with MarkerScene() as scene:
         w_T_m = kin.w_T_c(Q_E0) * psi_to_se3(E1_START)
         still = scene.render_world(kin.w_T_c(Q_E0), w_T_m)
-        for v, w_deg in ((0.2, 20.0), (0.2, 0.0), (0.0, 20.0), (0.1, 10.0)):
+        for v, w_deg in ((0.2, 0.0), (0.0, 20.0), (0.2, 20.0), (0.1, 10.0)):
             qs, qds = sweep(kin, n_move, v, w_deg, dt)
             frames = [scene.render_world(kin.w_T_c(qk), w_T_m) for qk in qs]
             truth = [se3_to_psi(kin.w_T_c(qk).inverse() * w_T_m) for qk in qs]
@@ -257,9 +259,10 @@ def bench_mff(quick: bool) -> None:
                             fits.append(e.fitness)
                             valid.append(e.valid)
                 res[use_mff] = (errs, angs, fits, valid)
-            moved = np.linalg.norm(truth[-1][:3] - truth[0][:3])
-            print(f"  sweep {v:.1f} m/s + {w_deg:.0f} deg/s (the marker moves {moved * 1e3:.0f} mm in Σ_C over "
-                  f"{n_move} frames):")
+            path = np.array([t[:3] for t in truth])
+            speed = np.linalg.norm(np.diff(path, axis=0), axis=1).max() / dt
+            print(f"  peak {v:.1f} m/s + {w_deg:.0f} deg/s (the marker moves up to {np.ptp(path[:, 0]) * 1e3:.0f} mm "
+                  f"sideways in Σ_C, at up to {speed:.2f} m/s):")
             for use_mff in (True, False):
                 errs, angs, fits, valid = res[use_mff]
                 print(f"    MFF {'on ' if use_mff else 'off'}: position error median {np.median(errs) * 1e3:6.2f} mm "

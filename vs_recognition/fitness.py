@@ -143,6 +143,30 @@ def sample_pattern(cfg: FitnessConfig) -> tuple[np.ndarray, int]:
     return np.concatenate([inner, outer]), cfg.samples_inner
 
 
+_CV_MAX_DIM = 32766  # cv2.remap wants both map dimensions < SHRT_MAX
+
+
+def remap_points(src: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, interpolation: int) -> np.ndarray:
+    """``cv2.remap`` of ``src`` at float32 points of any shape (..., S) -> (..., S[, channels]), zero outside.
+
+    OpenCV limits both map dimensions to < 32767; a large population's (N·3, S) map is laid out as a
+    padded (rows, 4096) block instead."""
+    rows = int(np.prod(map_u.shape[:-1]))
+    cols = map_u.shape[-1]
+    border = dict(borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    if rows <= _CV_MAX_DIM and cols <= _CV_MAX_DIM:
+        out = cv2.remap(src, map_u.reshape(rows, cols), map_v.reshape(rows, cols), interpolation, **border)
+        return out.reshape(map_u.shape + src.shape[2:])
+    n = rows * cols
+    width = 4096
+    height = -(-n // width)
+    pad = height * width - n
+    u = np.concatenate([map_u.reshape(-1), np.full(pad, -1e4, np.float32)]).reshape(height, width)
+    v = np.concatenate([map_v.reshape(-1), np.full(pad, -1e4, np.float32)]).reshape(height, width)
+    out = cv2.remap(src, u, v, interpolation, **border)
+    return out.reshape((height * width,) + src.shape[2:])[:n].reshape(map_u.shape + src.shape[2:])
+
+
 def chromaticity(rgb) -> np.ndarray:
     """(..., 3) RGB -> chromaticity (..., 3) summing to 1 (black maps to 1/3 each)."""
     c = np.asarray(rgb, dtype=float)
@@ -213,11 +237,10 @@ class Fitness:
 
     def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
         """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image)."""
-        n, k, s = map_u.shape
-        out = cv2.remap(scores, map_u.reshape(n * k, s), map_v.reshape(n * k, s), self._interp,
-                        borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        k = map_u.shape[1]
+        out = remap_points(scores, map_u, map_v, self._interp)  # (N, 3 balls, S, 4)
         balls = np.arange(k)
-        return out.reshape(n, k, s, 4)[:, balls, :, balls]  # ball k reads its own score channel
+        return out[:, balls, :, balls]  # ball k reads its own score channel
 
     def frame_scores(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The score maps of both images (once per frame)."""
@@ -282,7 +305,7 @@ class Fitness:
         for c in range(2):
             mu = ((proj.u[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)  # cv2.resize's pixel centres
             mv = ((proj.v[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)
-            r = cv2.remap(maps[c], mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            r = remap_points(maps[c], mu, mv, cv2.INTER_LINEAR)  # (N, 3 balls, 4)
             total += r[:, balls, balls].sum(axis=1)  # ball k reads its own colour's map
         return total / 6.0
 

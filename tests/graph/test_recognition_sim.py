@@ -122,3 +122,21 @@ def test_moving_hand_mff_keeps_the_estimate_where_the_plain_ga_lags(ros_graph_fa
     (e_on, f_on), (e_off, f_off) = result[True], result[False]
     assert e_on < 0.008 and f_on > 0.85, result
     assert e_on < 0.6 * e_off and f_on > f_off + 0.03, result
+
+
+def test_realtime_frames_faster_than_the_ga_newest_wins_no_backlog(ros_graph):
+    """vs-sim in realtime (30 fps wall) and a GA made slow on purpose (population 20000, tens of ms per
+    generation): the node serves the newest pair, counts the skipped ones, and never builds a backlog."""
+    ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
+    ros_graph.start_node("vs-recognition", params={"population": 20000, "elite": 50}, name="rec")
+    ros_graph.wait_for(TOPICS.pose_estimate, PoseEstimate, timeout=STARTUP)
+    got = ros_graph.collect(TOPICS.pose_estimate, PoseEstimate, duration=6.0)
+    assert len(got) >= 10
+    stamps = np.array([stamp_to_ns(m.header.stamp) for m in got])
+    assert np.all(np.diff(stamps) > 0)  # newest first, never an old pair after a newer one
+    dropped = np.array([m.dropped_frames for m in got])
+    gaps = np.round(np.diff(stamps) / (1e9 / 30.0)).astype(int) - 1
+    assert dropped[1:].sum() > 0 and np.all(dropped[1:] <= gaps)  # skipped pairs are counted
+    pt = np.array([m.processing_time for m in got])
+    assert np.median(pt) < 0.5 and pt[-5:].max() < 1.0, pt  # latency stays at one generation: no queue
+    assert [m.generation for m in got] == list(range(got[0].generation, got[0].generation + len(got)))

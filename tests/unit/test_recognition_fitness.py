@@ -114,3 +114,16 @@ def test_images_of_the_wrong_size_or_type_are_refused(fit, renders):
         fit.check_images(L[:100], R)
     with pytest.raises(ValueError, match="uint8"):
         fit.check_images(L.astype(np.float32), R)
+
+
+def test_large_populations_are_evaluated_like_small_ones(fit, renders):
+    """OpenCV's remap limits map dimensions to 32767: a population of 12000 (36000 ball rows) must give the
+    same fitness as evaluating it in small pieces."""
+    L, R = renders[0]
+    rng = np.random.default_rng(5)
+    pop = POSES[0] + rng.normal(0, [0.01, 0.01, 0.02, 0.02, 0.02, 0.02], (12000, 6))
+    F_all, G_all = fit.evaluate(pop, L, R)
+    idx = rng.choice(12000, 200, replace=False)
+    F_part, G_part = fit.evaluate(pop[idx], L, R)
+    np.testing.assert_allclose(F_all[idx], F_part, atol=1e-6)
+    np.testing.assert_allclose(G_all[idx], G_part, atol=1e-6)
