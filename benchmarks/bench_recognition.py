@@ -146,11 +146,12 @@ def visible(scene, psi) -> bool:
                        & (proj.v[:, 0] < cam.height - m)))
 
 
-def run_ga(rig, L, R, psi, seed, frames=90, fitness=FitnessConfig()):
+def run_ga(rig, frames_fn, psi, seed, frames=150, fitness=FitnessConfig()):
+    """GA from a random population on frames_fn(k) -> (left, right); returns (history, convergence frame)."""
     rec = Recogniser(rig, GAConfig(seed=seed), fitness)
     hist = []
-    for _ in range(frames):
-        e = rec.step(L, R)
+    for k in range(frames):
+        e = rec.step(*frames_fn(k))
         d, ang = errors(e.psi, psi)
         hist.append((d, ang, e.fitness, e.valid))
     good = [np.linalg.norm(d) < POS_TOL and a < ANG_TOL and v for d, a, _, v in hist]
@@ -158,57 +159,82 @@ def run_ga(rig, L, R, psi, seed, frames=90, fitness=FitnessConfig()):
     return hist, conv
 
 
-def summarize(label, hist_list, convs, tail_from=60):
-    d = np.array([h[0] for hist in hist_list for h in hist[tail_from:]])
-    a = np.array([h[1] for hist in hist_list for h in hist[tail_from:]])
-    f = np.array([h[2] for hist in hist_list for h in hist[tail_from:]])
+def summarize(label, runs, tail_from=60):
+    hists, convs = [r[0] for r in runs], [r[1] for r in runs]
     c = np.array([k if k is not None else 10**6 for k in convs])
-    n_ok = int(np.sum(c <= 60))
-    print(f"  {label}: converged (within {POS_TOL * 1e3:.0f} mm / {ANG_TOL:.0f} deg and valid from then on) "
-          f"in <= 60 frames: {n_ok}/{len(c)}; frame of convergence median {np.median(c):.0f}, max "
+    n = len(c)
+    print(f"  {label}: converged (within {POS_TOL * 1e3:.0f} mm / {ANG_TOL:.0f} deg and valid from then on) within "
+          f"60 frames: {int(np.sum(c <= 60))}/{n}, within 90: {int(np.sum(c <= 90))}/{n}, within {len(hists[0])}: "
+          f"{int(np.sum(c < 10**6))}/{n}; frame of convergence median {np.median(c):.0f}, max "
           f"{'never' if c.max() >= 10**6 else int(c.max())}")
-    ad = np.abs(d)
-    print(f"    frames {tail_from}-{len(hist_list[0]) - 1}: median |error| x {np.median(ad[:, 0]) * 1e3:.2f}  "
-          f"y {np.median(ad[:, 1]) * 1e3:.2f}  z {np.median(ad[:, 2]) * 1e3:.2f}  |p| "
-          f"{np.median(np.linalg.norm(d, axis=1)) * 1e3:.2f} mm (p90 |p| {q(np.linalg.norm(d, axis=1), 90) * 1e3:.2f}); "
+    ok = [h for h, k in zip(hists, c) if k <= tail_from]
+    d = np.array([x[0] for h in ok for x in h[tail_from:]])
+    a = np.array([x[1] for h in ok for x in h[tail_from:]])
+    f = np.array([x[2] for h in ok for x in h[tail_from:]])
+    ad, dn = np.abs(d), np.linalg.norm(d, axis=1)
+    print(f"    runs converged by frame {tail_from}, frames {tail_from}-{len(hists[0]) - 1}: median |error| x "
+          f"{np.median(ad[:, 0]) * 1e3:.2f}  y {np.median(ad[:, 1]) * 1e3:.2f}  z {np.median(ad[:, 2]) * 1e3:.2f}  "
+          f"|p| {np.median(dn) * 1e3:.2f} mm (p90 {q(dn, 90) * 1e3:.2f}, p90 z {q(ad[:, 2], 90) * 1e3:.2f}); "
           f"orientation median {np.median(a):.3f} deg (p90 {q(a, 90):.3f}); best F median {np.median(f):.3f}, "
           f"min {f.min():.3f}")
 
 
+def baseline_line(label, sc, poses, renders):
+    base = BaselineRecogniser(sc.rig)
+    res = []
+    for p, (L, R) in zip(poses, renders):
+        e = base.step(L, R)
+        res.append((errors(e.psi, p), e.valid, e.fitness))
+    ok = [r for r in res if r[1]]
+    if not ok:
+        print(f"  {label}: valid 0/{len(res)}")
+        return
+    d = np.array([r[0][0] for r in ok])
+    a = np.array([r[0][1] for r in ok])
+    print(f"  {label}: valid {len(ok)}/{len(res)}; median |error| x {np.median(np.abs(d[:, 0])) * 1e3:.2f}  y "
+          f"{np.median(np.abs(d[:, 1])) * 1e3:.2f}  z {np.median(np.abs(d[:, 2])) * 1e3:.2f}  |p| "
+          f"{np.median(np.linalg.norm(d, axis=1)) * 1e3:.2f} mm (max {np.max(np.linalg.norm(d, axis=1)) * 1e3:.2f}); "
+          f"orientation median {np.median(a):.3f} deg (max {a.max():.3f}); its F median "
+          f"{np.median([r[2] for r in ok]):.3f}")
+
+
 def bench_accuracy(quick: bool) -> None:
+    from vs_sim.render import ImageEffects
+
     n = 8 if quick else 24
-    print(f"== accuracy: still camera, {n} poses over 0.8-1.4 m, tilts up to 25 deg, GA from a random population "
-          f"(population 100, 90 frames, seed = pose index)")
+    print(f"== accuracy: still camera, {n} poses over 0.8-1.4 m, tilts up to 25 deg about random axes, GA from a "
+          f"random population (population 100, 150 frames, seed = pose index); images rendered by vs_sim.render")
     with MarkerScene() as scene:
         rig = scene.rig
         for z in (0.8, 1.0, 1.2, 1.4):
             print(f"  one pixel of disparity at z = {z:.1f} m is worth {rig.depth_per_pixel_disparity(z) * 1e3:.1f} mm "
-                  f"(320x240, fx = {rig.camera.fx:.1f} px, b = {rig.baseline} m); 640x480: "
-                  f"{rig.depth_per_pixel_disparity(z) * 500:.1f} mm")
+                  f"at 320x240 (fx = {rig.camera.fx:.1f} px, b = {rig.baseline} m), "
+                  f"{rig.depth_per_pixel_disparity(z) * 500:.1f} mm at 640x480")
         poses = [p for p in working_range_poses(3 * n) if visible(scene, p)][:n]
         renders = [scene.render(psi_to_se3(p)) for p in poses]
-        for label, cfg in (("GA, bilinear (default)", FitnessConfig()),
-                           ("GA, nearest-pixel sampling", FitnessConfig(interpolation="nearest"))):
-            runs = [run_ga(rig, L, R, p, i, fitness=cfg) for i, (p, (L, R)) in enumerate(zip(poses, renders))]
-            summarize(label, [r[0] for r in runs], [r[1] for r in runs])
-        for size in ((320, 240), (640, 480)):
-            with MarkerScene(*size) as sc:
-                base = BaselineRecogniser(sc.rig)
-                res = []
-                for p in poses:
-                    e = base.step(*sc.render(psi_to_se3(p)))
-                    res.append((errors(e.psi, p), e.valid, e.fitness))
-                ok = [r for r in res if r[1]]
-                d = np.array([r[0][0] for r in ok])
-                a = np.array([r[0][1] for r in ok])
-                print(f"  baseline {size[0]}x{size[1]}: valid {len(ok)}/{len(res)}; median |error| x "
-                      f"{np.median(np.abs(d[:, 0])) * 1e3:.2f}  y {np.median(np.abs(d[:, 1])) * 1e3:.2f}  z "
-                      f"{np.median(np.abs(d[:, 2])) * 1e3:.2f}  |p| {np.median(np.linalg.norm(d, axis=1)) * 1e3:.2f} mm "
-                      f"(max {np.max(np.linalg.norm(d, axis=1)) * 1e3:.2f}); orientation median {np.median(a):.3f} deg "
-                      f"(max {a.max():.3f}); its F median {np.median([r[2] for r in ok]):.3f}")
-                if size == (640, 480):
-                    runs = [run_ga(sc.rig, *sc.render(psi_to_se3(p)), p, i) for i, p in enumerate(poses[: max(4, n // 3)])]
-                    summarize(f"GA at 640x480 ({len(runs)} of the poses)", [r[0] for r in runs], [r[1] for r in runs])
+        for label, cfg in (("GA 320x240, bilinear (default)", FitnessConfig()),
+                           ("GA 320x240, nearest-pixel sampling", FitnessConfig(interpolation="nearest"))):
+            summarize(label, [run_ga(rig, lambda k, im=im: im, p, i, fitness=cfg)
+                              for i, (p, im) in enumerate(zip(poses, renders))])
+        baseline_line("baseline 320x240", scene, poses, renders)
+    with MarkerScene(640, 480) as big:
+        renders = [big.render(psi_to_se3(p)) for p in poses]
+        baseline_line("baseline 640x480", big, poses, renders)
+        m = max(4, n // 3)
+        summarize(f"GA 640x480 (the first {m} poses)",
+                  [run_ga(big.rig, lambda k, im=im: im, p, i) for i, (p, im) in enumerate(zip(poses[:m], renders))])
+    noisy = ImageEffects(noise_std=2.0, brightness_amplitude=0.1, brightness_period=2.0, seed=1)
+    m = max(4, n // 3)
+    with MarkerScene(effects=noisy) as sc:
+        print(f"  with vs_sim's 'realistic' image effects (Gaussian noise 2 grey levels, exposure +-10 % over 2 s, "
+              f"new noise every frame), the first {m} poses:")
+        runs = []
+        for i, p in enumerate(poses[:m]):
+            T = psi_to_se3(p)
+            runs.append(run_ga(sc.rig, lambda k, T=T: sc.render(T, t=k / 30.0), p, i))
+        summarize("GA 320x240 realistic", runs)
+        baseline_line("baseline 320x240 realistic (one frame each)", sc, poses[:m],
+                      [sc.render(psi_to_se3(p), t=0.5) for p in poses[:m]])
 
 
 # --- motion feed-forward -------------------------------------------------------------------------------------

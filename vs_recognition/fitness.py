@@ -266,15 +266,16 @@ class Fitness:
     def _combine(terms: np.ndarray) -> np.ndarray:
         return np.clip(terms.mean(axis=(0, 2)), 0.0, 1.0).astype(float)
 
-    def evaluate(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(F, G) for a population: the fitness and the coarse guide, sharing one projection and one
-        scoring of each image."""
+    def evaluate(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(F, G, per-ball match) for a population: the fitness, the coarse guide and each ball's term
+        averaged over the two cameras (N, 3), sharing one projection and one scoring of each image."""
         proj = project_model(psi, self.rig)
         scores = self.frame_scores(left, right)
-        F = self._combine(self.ball_terms_on(proj, scores))
-        if self.config.guide_weight <= 0:
-            return F, np.zeros_like(F)
-        return F, self.guide(proj, self.guide_maps(scores))
+        terms = self.ball_terms_on(proj, scores)
+        F = self._combine(terms)
+        G = (self.guide(proj, self.guide_maps(scores)) if self.config.guide_weight > 0 else np.zeros_like(F))
+        return F, G, terms.mean(axis=0).astype(float)
 
     # --- the coarse guide (selection only) -----------------------------------------------------------------
     def guide_maps(self, scores: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

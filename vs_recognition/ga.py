@@ -25,12 +25,29 @@ so the population held between frames is always the evaluated one):
   centres (``ray_origins``), by a relative step drawn like the others (scale ``ray_scale``): the model
   keeps its place in that camera's image and moves along the epipolar line in the other one -- the
   repair for a model that matches one image at the wrong depth;
+* **hinge sweep**: when the best individual matches two balls (their terms, mean over both images, above
+  ``hinge_match[1]``) but not the third (below ``hinge_match[0]``), ``hinge_sweep`` children are the best
+  turned about the line through its two matched balls at angles spread evenly over the whole circle: a
+  one-frame line search along the only degree of freedom the two matches leave (``turn``). This is the
+  one place where the GA reads more than the scalar fitness (``set_fitness(..., ball_match)``);
 * **re-seeding**: when the best fitness has stayed below ``reseed_threshold`` for ``reseed_patience``
   consecutive frames, a fraction ``reseed_fraction`` of the non-elite children is replaced by uniform
   samples over the whole search box (immigrants), every frame until the target is found again.
 
+Tournaments and elitism rank by the *selection* score (the fitness F plus the coarse guide, see
+``fitness``); the reported best individual is the one with the highest F, and it always survives.
+
 Between frames the caller may move the population (motion feed-forward, ``mff.shift``); ``constrain``
 puts it back into the box and the unit ball.
+
+Defaults (``GAConfig``) and why: population 100, elite 5, tournament 4, crossover 0.7 (BLX-0.3),
+mutation 0.9 (genes 0.5, steps 2e-4 ... 0.2 of the box width), pivot 0.5 (0.6 rad), ray 0.15 (0.2),
+hinge sweep 16 children, re-seeding below F = 0.5 for 3 frames (half of the children). Tuned on vs_sim
+renders of poses over the working range from random starts (share converged within 60 frames):
+tournaments of 3 and a crossover rate of 0.4 converged clearly worse (15 and 17 of 24 against 21); the
+ray mutation took 48 poses x 3 seeds from about 85 % to 98 %; the remaining failures were two-ball
+matches with the third ball 30-50° round its hinge, which the hinge sweep removes (the benchmark's 24
+poses: 21/24 -> 24/24 within 60 frames). Figures: ``benchmarks/bench_recognition.py``.
 """
 from __future__ import annotations
 
@@ -63,6 +80,8 @@ class GAConfig:
     pivot_angle: float = 0.6
     ray_rate: float = 0.15
     ray_scale: float = 0.2
+    hinge_sweep: int = 16
+    hinge_match: tuple[float, float] = (0.3, 0.7)
     reseed_threshold: float = 0.5
     reseed_patience: int = 3
     reseed_fraction: float = 0.5
@@ -93,6 +112,10 @@ class GAConfig:
             (0.0 <= self.ray_rate <= 1.0 - self.pivot_rate,
              f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
             (0.0 < self.ray_scale <= 1.0, f"ray_scale must be in (0, 1], got {self.ray_scale}"),
+            (0 <= self.hinge_sweep <= self.population - self.elite,
+             f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}"),
+            (0.0 <= self.hinge_match[0] < self.hinge_match[1] <= 1.0,
+             f"hinge_match must be (lost, matched) with 0 <= lost < matched <= 1, got {self.hinge_match}"),
             (0.0 <= self.reseed_threshold <= 1.0, f"reseed_threshold must be in [0, 1], got {self.reseed_threshold}"),
             (self.reseed_patience >= 1, f"reseed_patience must be >= 1, got {self.reseed_patience}"),
             (0.0 <= self.reseed_fraction <= 1.0, f"reseed_fraction must be in [0, 1], got {self.reseed_fraction}"),
@@ -113,6 +136,7 @@ class GenerationInfo:
 
     generation: int
     reseeded: int = 0  #: immigrants injected into this generation
+    hinge_sweep: int = 0  #: children that sweep the best's hinge (two balls matched, one lost)
     low_streak: int = 0  #: consecutive frames (before this one) whose best fitness was below threshold
 
 
@@ -138,6 +162,7 @@ class OneStepGA:
         self.population = self.random_individuals(config.population)
         self.fitness = np.full(config.population, np.nan)
         self.selection = np.full(config.population, np.nan)
+        self.ball_match: np.ndarray | None = None
         self._best = 0
 
     # --- helpers -----------------------------------------------------------------------------------------
@@ -216,6 +241,15 @@ class OneStepGA:
             scale = 1.0 + np.maximum(rng.standard_normal(k) * (cfg.ray_scale * sigma[ray] / cfg.sigma_max), -0.5)
             children[ray, :3] = origin + scale[:, None] * (children[ray, :3] - origin)
 
+        # hinge sweep: the best matches two balls but not the third
+        pair = self._hinge_pair()
+        if pair is not None and cfg.hinge_sweep:
+            k = cfg.hinge_sweep
+            angles = np.linspace(-np.pi, np.pi, k + 2)[1:-1]  # the whole circle, 0 excluded
+            best = np.repeat(self.population[self._best][None], k, axis=0)
+            children[:k] = self.turn(best, np.full(k, pair[0]), np.full(k, pair[1]), angles)
+            info.hinge_sweep = k
+
         # re-seeding while the target is lost
         if self.low_streak >= cfg.reseed_patience:
             k = int(round(cfg.reseed_fraction * n_child))
@@ -226,6 +260,7 @@ class OneStepGA:
         self.population = self.constrain(np.concatenate([elite, children]))
         self.fitness = np.full(n, np.nan)
         self.selection = np.full(n, np.nan)
+        self.ball_match = None
         self._best = 0
         self.generation += 1
         return info
@@ -238,14 +273,22 @@ class OneStepGA:
         model matching; turning about the line through the two matched balls moves only the third one,
         a move that independent gene mutations almost never make."""
         rng, n, m = self.rng, psi.shape[0], self.pivots.shape[0]
-        r, eps = psi[:, :3], psi[:, 3:6]
         a = rng.integers(0, m, n)
         b = (a + rng.integers(1, m, n)) % m  # another ball
+        random_axis = np.where((rng.random(n) < 0.5)[:, None], np.nan, rng.standard_normal((n, 3)))
+        return self.turn(psi, a, b, angle, random_axis)
+
+    def turn(self, psi: np.ndarray, a: np.ndarray, b: np.ndarray, angle: np.ndarray,
+             axis: np.ndarray | None = None) -> np.ndarray:
+        """Turn each pose (n, 6) by ``angle`` [rad] about model point ``a`` (indices into ``pivots``), about
+        the line to model point ``b`` -- or about ``axis`` (n, 3, in Σ_C) where that is given (not NaN)."""
+        r, eps = psi[:, :3], psi[:, 3:6]
         c_pivot = r + rotate(eps, self.pivots[a])
         hinge = rotate(eps, self.pivots[b] - self.pivots[a])
-        axis = np.where((rng.random(n) < 0.5)[:, None], hinge, rng.standard_normal((n, 3)))
-        axis /= np.sqrt(np.maximum(np.einsum("ni,ni->n", axis, axis), 1e-24))[:, None]
-        d_eta, d_eps = np.cos(0.5 * angle), np.sin(0.5 * angle)[:, None] * axis  # δq
+        if axis is not None:
+            hinge = np.where(np.isnan(axis), hinge, axis)
+        hinge = hinge / np.sqrt(np.maximum(np.einsum("ni,ni->n", hinge, hinge), 1e-24))[:, None]
+        d_eta, d_eps = np.cos(0.5 * angle), np.sin(0.5 * angle)[:, None] * hinge  # δq
         eta = eta_of(eps)
         new_eta = d_eta * eta - np.einsum("ni,ni->n", d_eps, eps)  # δq ⊗ q: the turn in Σ_C
         new_eps = d_eta[:, None] * eps + eta[:, None] * d_eps + cross(d_eps, eps)
@@ -253,12 +296,26 @@ class OneStepGA:
         new_r = c_pivot - rotate(new_eps, self.pivots[a])  # the pivot stays where it was
         return np.concatenate([new_r, new_eps], axis=1)
 
+    def _hinge_pair(self) -> tuple[int, int] | None:
+        """The two matched balls (a, b) when the best individual matches all balls but one, else None."""
+        if self.ball_match is None or self.pivots.shape[0] != 3:
+            return None
+        m = self.ball_match[self._best]
+        lost, matched = self.config.hinge_match
+        k = int(np.argmin(m))
+        others = [j for j in range(3) if j != k]
+        if m[k] < lost and all(m[j] > matched for j in others):
+            return others[0], others[1]
+        return None
+
     def shift(self, delta_fn) -> None:
         """Move every individual, ψ_i <- delta_fn(ψ) (e.g. MFF), then constrain."""
         self.population = self.constrain(np.asarray(delta_fn(self.population), float))
 
-    def set_fitness(self, fitness: np.ndarray, selection: np.ndarray | None = None) -> None:
-        """The evaluation of the current population on the current frame (``selection`` defaults to F)."""
+    def set_fitness(self, fitness: np.ndarray, selection: np.ndarray | None = None,
+                    ball_match: np.ndarray | None = None) -> None:
+        """The evaluation of the current population on the current frame (``selection`` defaults to F;
+        ``ball_match`` (N, n_pivots): how well each model ball matched, for the hinge sweep)."""
         f = np.asarray(fitness, float)
         sel = f if selection is None else np.asarray(selection, float)
         if f.shape != (self.config.population,) or sel.shape != f.shape:
@@ -267,6 +324,7 @@ class OneStepGA:
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(sel))):
             raise ValueError("fitness and selection must be finite")
         self.fitness, self.selection = f, sel
+        self.ball_match = None if ball_match is None else np.asarray(ball_match, float)
         self._best = int(np.argmax(f))
         self.low_streak = self.low_streak + 1 if self.best_fitness < self.config.reseed_threshold else 0
 
@@ -275,5 +333,6 @@ class OneStepGA:
         self.population = self.random_individuals(self.config.population)
         self.fitness = np.full(self.config.population, np.nan)
         self.selection = np.full(self.config.population, np.nan)
+        self.ball_match = None
         self._best = 0
         self.low_streak = 0

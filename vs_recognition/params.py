@@ -93,6 +93,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("ray_rate", _GA.ray_rate, "fraction of mutations that slide the position along the ray from one "
               "optical centre (repairs a wrong depth, keeps that camera's match)", 0.0, 1.0),
     ParamSpec("ray_scale", _GA.ray_scale, "relative step scale of the ray mutation at sigma_max", 1e-6, 1.0),
+    ParamSpec("hinge_sweep", _GA.hinge_sweep, "children that turn the best about the line through its two "
+              "matched balls, all round, when the third ball is lost (0 = off)", 0, 100000),
+    ParamSpec("hinge_match", list(_GA.hinge_match), "[lost, matched]: per-ball match below / above which a ball "
+              "counts as lost / matched for the hinge sweep", 0.0, 1.0, length=2),
     ParamSpec("reseed_threshold", _GA.reseed_threshold, "best fitness below which the target counts as lost",
               0.0, 1.0),
     ParamSpec("reseed_patience", _GA.reseed_patience, "frames below reseed_threshold before re-seeding starts",
@@ -199,6 +203,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
             mutation_rate=v["mutation_rate"], gene_mutation_rate=v["gene_mutation_rate"],
             sigma_max=v["sigma_max"], sigma_min=v["sigma_min"], pivot_rate=v["pivot_rate"],
             pivot_angle=v["pivot_angle"], ray_rate=v["ray_rate"], ray_scale=v["ray_scale"],
+            hinge_sweep=v["hinge_sweep"], hinge_match=tuple(v["hinge_match"]),
             reseed_threshold=v["reseed_threshold"],
             reseed_patience=v["reseed_patience"], reseed_fraction=v["reseed_fraction"], seed=v["seed"],
         ).validate()

@@ -90,8 +90,8 @@ class Recogniser:
         info = self.ga.next_generation()
         if motion is not None:
             self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3)
-        f, g = self.fitness.evaluate(self.ga.population, left, right)
-        self.ga.set_fitness(f, f + self.fitness.config.guide_weight * g)
+        f, g, balls = self.fitness.evaluate(self.ga.population, left, right)
+        self.ga.set_fitness(f, f + self.fitness.config.guide_weight * g, balls)
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
         status = Status.TRACKING if valid else Status.SEARCHING

@@ -122,8 +122,9 @@ def test_large_populations_are_evaluated_like_small_ones(fit, renders):
     L, R = renders[0]
     rng = np.random.default_rng(5)
     pop = POSES[0] + rng.normal(0, [0.01, 0.01, 0.02, 0.02, 0.02, 0.02], (12000, 6))
-    F_all, G_all = fit.evaluate(pop, L, R)
+    F_all, G_all, B_all = fit.evaluate(pop, L, R)
     idx = rng.choice(12000, 200, replace=False)
-    F_part, G_part = fit.evaluate(pop[idx], L, R)
+    F_part, G_part, B_part = fit.evaluate(pop[idx], L, R)
     np.testing.assert_allclose(F_all[idx], F_part, atol=1e-6)
     np.testing.assert_allclose(G_all[idx], G_part, atol=1e-6)
+    np.testing.assert_allclose(B_all[idx], B_part, atol=1e-6)

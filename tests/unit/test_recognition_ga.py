@@ -134,3 +134,28 @@ def test_ray_mutation_slides_along_the_ray_from_an_optical_centre():
                 if np.linalg.norm(np.cross(a, b)) < 1e-9 * np.linalg.norm(a) * np.linalg.norm(b) + 1e-12:
                     ok = True
         assert ok
+
+
+def test_hinge_sweep_turns_the_best_about_its_two_matched_balls_all_round():
+    """When the best matches two balls and loses the third, some children turn it about the line through
+    the two matched balls at angles spread over the whole circle; the two matched balls stay put."""
+    ga = OneStepGA(GAConfig(seed=10, hinge_sweep=16, box_min=(-1, -1, 0.3, -0.99, -0.99, -0.99),
+                            box_max=(1, 1, 3, 0.99, 0.99, 0.99)))  # an ε box that takes every turn
+    ga.population[0] = np.array([0.0, 0.0, 1.0, 0.1, 0.0, 0.05])
+    match = np.zeros((ga.config.population, 3))
+    match[0] = [0.95, 0.9, 0.05]  # red and green matched, blue lost
+    ga.set_fitness(np.r_[0.6, np.zeros(ga.config.population - 1)], ball_match=match)
+    best = ga.population[0].copy()
+    info = ga.next_generation()
+    assert info.hinge_sweep == 16
+    sweep = ga.population[ga.config.elite:ga.config.elite + 16]
+    moved = np.linalg.norm(ball_centres(sweep) - ball_centres(best[None]), axis=2)
+    assert np.all(moved[:, :2] < 1e-9) and np.all(moved[:, 2] > 1e-3)
+    # the blue ball visits the whole circle: its positions span every direction around the hinge
+    c = ball_centres(sweep)[:, 2]
+    assert np.linalg.matrix_rank(c - c.mean(axis=0), tol=1e-3) == 2 and np.ptp(moved[:, 2]) > 0.2
+    # no sweep when the best matches everything, or nothing
+    for m in ([0.9, 0.9, 0.9], [0.1, 0.1, 0.1]):
+        match[0] = m
+        ga.set_fitness(np.r_[0.6, np.zeros(ga.config.population - 1)], ball_match=match)
+        assert ga.next_generation().hinge_sweep == 0
