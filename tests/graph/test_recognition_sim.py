@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
 from vs_interfaces.conversions import joint_state_to_arrays, pose_to_se3, stamp_to_ns
@@ -82,11 +82,15 @@ def test_still_target_an_estimate_for_every_frame_and_converged_to_ground_truth(
     assert all(servo.estimates[t].valid and servo.estimates[t].fitness >= 0.9 for t in late)
 
 
-def test_baseline_estimator_through_the_node(ros_graph):
+def test_baseline_estimator_through_the_node_with_the_debug_image(ros_graph):
     ros_graph.start_node("vs-sim", name="sim")
-    ros_graph.start_node("vs-recognition", params={"estimator": "baseline"}, name="rec")
+    ros_graph.start_node("vs-recognition", params={"estimator": "baseline", "debug_image": True}, name="rec")
+    debug = []
+    ros_graph.node.create_subscription(Image, TOPICS.recognition_debug, debug.append, qos("sensor"))
     servo = Servo(ros_graph)
     stamps = servo.run(10)
+    assert debug and (debug[-1].width, debug[-1].height, debug[-1].encoding) == (320, 240, "rgb8")
+    assert stamp_to_ns(debug[-1].header.stamp) in servo.estimates
     for t in stamps:
         e = servo.estimates[t]
         pos, ang, _ = servo.errors(t)
