@@ -128,7 +128,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("baseline_min_saturation", _BASE.min_saturation, "baseline: minimum HSV saturation", 0, 255),
     ParamSpec("baseline_min_value", _BASE.min_value, "baseline: minimum HSV value", 0, 255),
     ParamSpec("baseline_min_area", _BASE.min_area, "baseline: minimum blob area [px]", 1, 1000000),
-    ParamSpec("baseline_max_epipolar", _BASE.max_epipolar, "baseline: max |v_left - v_right| of a ball [px]",
+    ParamSpec("baseline_max_epipolar", _BASE.max_epipolar, "baseline: max abs(v_left - v_right) of a ball [px]",
               0.01, 100.0),
     ParamSpec("baseline_max_residual", _BASE.max_residual, "baseline: max RMS residual of the rigid fit [m]",
               1e-5, 1.0),
