@@ -83,8 +83,8 @@ def bench_speed(quick: bool) -> None:
         time_steps(rec, L, R, 60)
         F, pop = rec.fitness, rec.ga.population
         proj = project_model(pop, scene.rig)
-        scores = F.frame_scores(L, R)
-        maps = F.guide_maps(scores)
+        maps = F.guide_maps(L, R)
+        map_u, map_v = F.sample_maps(proj)
 
         def per_call(fn, reps=n):
             t0 = time.thread_time()
@@ -93,13 +93,14 @@ def bench_speed(quick: bool) -> None:
             return (time.thread_time() - t0) / reps * 1e3
 
         parts = {
-            "score maps, both images (per frame)": lambda: F.frame_scores(L, R),
+            "score maps of the sampled boxes, both images": lambda: [F.box_scores(im, map_u[c], map_v[c])
+                                                                    for c, im in enumerate((L, R))],
             "projection of the population": lambda: project_model(pop, scene.rig),
-            "sampling both images (remap + dot)": lambda: F.ball_terms_on(proj, scores),
-            "coarse guide maps (per frame)": lambda: F.guide_maps(scores),
+            "fine terms, both images (boxes + remap + dot)": lambda: F.ball_terms_on(proj, L, R),
+            "coarse guide maps (per frame)": lambda: F.guide_maps(L, R),
             "coarse guide reads": lambda: F.guide(proj, maps),
             "GA operators (selection ... re-seeding)": lambda: (rec.ga.next_generation(),
-                                                                rec.ga.set_fitness(np.zeros(100))),
+                                                                rec.ga.set_fitness(np.full(100, 0.95))),
         }
         print("  population 100, CPU time per call:")
         for name, fn in parts.items():

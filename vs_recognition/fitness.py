@@ -48,8 +48,9 @@ b = 0.15 m).
 
 Sub-pixel resolution: score first, then interpolate
 ---------------------------------------------------
-Each frame, every pixel of both images is scored (one table look-up per pixel, about 0.2 ms per
-320x240 image); the samples then read these score maps with ``cv2.remap`` (``interpolation="bilinear"``:
+Each frame, the pixels inside the bounding box of all sample points are scored (one table look-up per
+pixel; about a third of the image for a converged population, all of it during the search); the
+samples then read these score maps with ``cv2.remap`` (``interpolation="bilinear"``:
 OpenCV's fixed-point bilinear interpolation at 1/32 px; zero outside the image, so a model point that
 falls off the image scores 0). Bilinear reading makes F a continuous, piecewise-linear function of the
 pose: a sample between a ball pixel and a background pixel reads the coverage-weighted score. The order
@@ -63,9 +64,9 @@ boundary.
 The coarse guide (selection only)
 ---------------------------------
 Far from the target F is 0 everywhere and gives the GA nothing to climb. ``guide`` reads, at each
-ball's projected centre, a blurred copy of that ball's score map (resized down by
-``guide_downsample``, Gaussian blur of ``guide_sigmas`` px, divided by its maximum; both in pixels of a
-320-pixel-wide image, scaled with the actual width): G in [0, 1] says which way the balls
+ball's projected centre, a blurred map of that ball's score (every ``guide_downsample``-th pixel, Gaussian
+blur of ``guide_sigmas`` px, divided by its maximum; both in pixels of a 320-pixel-wide image, scaled
+with the actual width): G in [0, 1] says which way the balls
 are. The GA ranks by F + ``guide_weight``·G; near the optimum G is flat (the top of the blurred blob)
 and F decides. The reported fitness is F alone.
 """
@@ -242,20 +243,31 @@ class Fitness:
         balls = np.arange(k)
         return out[:, balls, :, balls]  # ball k reads its own score channel
 
-    def frame_scores(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The score maps of both images (once per frame)."""
-        return self.score_maps(left), self.score_maps(right)
+    def box_scores(self, image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> tuple[np.ndarray | None, int, int]:
+        """(score maps, u0, v0) of the pixels of ``image`` inside the bounding box of the sample points
+        (with the margin bilinear reading needs), or (None, 0, 0) when every point is off the image. Only
+        these pixels can be read, so only these are scored: a converged population spans about a third of
+        the image."""
+        height, width = image.shape[:2]
+        u0, u1 = max(0, int(np.floor(map_u.min())) - 1), min(width, int(np.ceil(map_u.max())) + 2)
+        v0, v1 = max(0, int(np.floor(map_v.min())) - 1), min(height, int(np.ceil(map_v.max())) + 2)
+        if u1 <= u0 or v1 <= v0:
+            return None, 0, 0
+        return self.score_maps(image[v0:v1, u0:u1]), u0, v0
 
-    def ball_terms_on(self, proj: Projection, scores: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    def ball_terms_on(self, proj: Projection, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball."""
         map_u, map_v = self.sample_maps(proj)
-        terms = np.empty(map_u.shape[:3], dtype=np.float32)
-        for c in range(2):  # two cameras, not individuals or pixels
-            terms[c] = (self.read(scores[c], map_u[c], map_v[c]) @ self._weights_u8).T
+        terms = np.zeros(map_u.shape[:3], dtype=np.float32)
+        for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
+            maps, u0, v0 = self.box_scores(image, map_u[c], map_v[c])
+            if maps is not None:  # else every sample is off the image and reads 0
+                read = self.read(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0))
+                terms[c] = (read @ self._weights_u8).T
         return terms
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        return self.ball_terms_on(project_model(psi, self.rig), self.frame_scores(left, right))
+        return self.ball_terms_on(project_model(psi, self.rig), left, right)
 
     # --- the fitness ---------------------------------------------------------------------------------------
     def __call__(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -269,26 +281,23 @@ class Fitness:
     def evaluate(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F, G, per-ball match) for a population: the fitness, the coarse guide and each ball's term
-        averaged over the two cameras (N, 3), sharing one projection and one scoring of each image."""
+        averaged over the two cameras (N, 3), sharing one projection."""
         proj = project_model(psi, self.rig)
-        scores = self.frame_scores(left, right)
-        terms = self.ball_terms_on(proj, scores)
+        terms = self.ball_terms_on(proj, left, right)
         F = self._combine(terms)
-        G = (self.guide(proj, self.guide_maps(scores)) if self.config.guide_weight > 0 else np.zeros_like(F))
+        G = (self.guide(proj, self.guide_maps(left, right)) if self.config.guide_weight > 0 else np.zeros_like(F))
         return F, G, terms.mean(axis=0).astype(float)
 
     # --- the coarse guide (selection only) -----------------------------------------------------------------
-    def guide_maps(self, scores: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Per camera a (h, w, 4) float32 map (channels s_r, s_g, s_b, unused): the score maps reduced by
-        ``guide_downsample`` (bilinear resize of the *scores*, which is linear in coverage; resizing the
-        colours would not be), blurred with each of ``guide_sigmas``, each blur divided by its maximum
-        (floor 0.02, so an absent colour does not amplify noise), averaged over the scales."""
+    def guide_maps(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per camera a (h, w, 4) float32 map (channels s_r, s_g, s_b, unused): the score of every
+        ``guide_downsample``-th pixel (picked, not averaged: averaging colours would mix a ball's colour with
+        the background's and score neither), blurred with each of ``guide_sigmas``, each blur divided by its
+        maximum (floor 0.02, so an absent colour does not amplify noise), averaged over the scales."""
         d = self.guide_downsample
         out = []
-        for full in scores:
-            h, w = full.shape[0] // d, full.shape[1] // d
-            small = cv2.resize(full, (w, h), interpolation=cv2.INTER_LINEAR) if d > 1 else full
-            score = small.astype(np.float32)
+        for image in (left, right):
+            score = self.score_maps(image[d // 2::d, d // 2::d]).astype(np.float32)
             acc = np.zeros_like(score)
             for sigma in self.guide_sigmas:  # a handful of scales
                 blur = cv2.GaussianBlur(score, (0, 0), sigma / d)
@@ -304,8 +313,8 @@ class Fitness:
         total = np.zeros(proj.u.shape[1])
         balls = np.arange(3)
         for c in range(2):
-            mu = ((proj.u[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)  # cv2.resize's pixel centres
-            mv = ((proj.v[c] + 0.5) * (1.0 / d) - 0.5).astype(np.float32)
+            mu = ((proj.u[c] - d // 2) * (1.0 / d)).astype(np.float32)  # pixel u is at (u - d//2) / d
+            mv = ((proj.v[c] - d // 2) * (1.0 / d)).astype(np.float32)
             r = remap_points(maps[c], mu, mv, cv2.INTER_LINEAR)  # (N, 3 balls, 4)
             total += r[:, balls, balls].sum(axis=1)  # ball k reads its own colour's map
         return total / 6.0
