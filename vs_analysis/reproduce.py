@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import shutil
 import sys
 import time
 from datetime import datetime
@@ -20,6 +21,8 @@ from vs_bringup import scenario as sc
 from vs_bringup.run import REPO, Run, git_commit
 
 from .report import analyze_to
+
+DOCS = REPO / "docs"
 
 #: Table 3 of the paper (F̄; RMS x, y, z in mm; RMS ε1, ε2, ε3).
 PAPER_TABLE3 = {
@@ -57,6 +60,13 @@ def run_one(key: str, scen: str, sets: list[str], mff: bool, seed: int, out_root
     if code != 0:
         raise SystemExit(f"run {out} failed with exit code {code}; see {out / 'logs'}")
     fig = analyze_to(out / "run.mcap", out / "analysis")
+    # keep the plots and figures (not the MCAPs) next to the document
+    keep = DOCS / "results" / out.name
+    keep.mkdir(parents=True, exist_ok=True)
+    for f in (out / "analysis").glob("*"):
+        if f.suffix in (".png", ".json", ".md"):
+            shutil.copy(f, keep / f.name)
+    fig["plots"] = [str(keep / Path(p).name) for p in fig.get("plots", [])]
     fig["wall_s"] = round(wall, 1)
     fig["key"], fig["mff"], fig["seed"] = key, mff, seed
     print(f"[reproduce] {key} mff={'on' if mff else 'off'} seed={seed}: F̄={fig['fitness_mean']:.4f} "
@@ -93,7 +103,7 @@ def write_results(results: dict, path: Path, cmd: str) -> None:
     if any(k[0] == "e1" for k in by):
         lines += ["## E1 — step response (still target, constant goal)", "",
                   f"Paper: {PAPER_E1}.", "",
-                  "| MFF | settling position [s] | settling orientation [s] | F̄ | final |Δ| x, y, z [mm] | RMS x, y, z [mm] |",
+                  "| MFF | settling position [s] | settling orientation [s] | F̄ | final Δ x, y, z [mm] | RMS x, y, z [mm] |",
                   "|---|---|---|---|---|---|"]
         for mff in (False, True):
             for f in by.get(("e1", mff), []):
@@ -137,31 +147,36 @@ def write_results(results: dict, path: Path, cmd: str) -> None:
         rec = f.get("recognition", {})
         re_ = (f"{rec['position_error_mm']['median']:.1f} / {rec['orientation_error_deg']['median']:.2f}"
                if "position_error_mm" in rec else "—")
-        plots = ", ".join(f"[{Path(p).stem.split('_', 1)[-1]}]({Path(p).relative_to(path.parent.parent) if Path(p).is_relative_to(path.parent.parent) else p})"
-                          for p in f.get("plots", []))
+        plots = ", ".join(f"[{Path(p).stem.split('_', 1)[-1]}]({Path(p).relative_to(path.parent)})"
+                          for p in f.get("plots", []) if Path(p).is_relative_to(path.parent))
         lines.append(f"| {f['key']} mff {'on' if f['mff'] else 'off'} seed {f['seed']} | {f['wall_s']} | "
                      f"{f['timing'].get('real_time_factor')} | {re_} | {plots} |")
+    discussion = DOCS / "results_discussion.md"
+    if discussion.exists():
+        lines += ["", discussion.read_text().rstrip()]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="vs-run --reproduce", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=REPO / "docs" / "results")
+    ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
     ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3 (or e2_T60 ...)")
     ap.add_argument("--seeds", nargs="*", type=int, default=[1])
-    ap.add_argument("--doc", type=Path, default=REPO / "docs" / "RESULTS_TABLES.md")
+    ap.add_argument("--doc", type=Path, default=DOCS / "RESULTS.md")
     a = ap.parse_args(argv)
     runs = []
     for key, scen, sets, mff in experiments(set(a.only) if a.only else None):
         for seed in a.seeds:
             runs.append(run_one(key, scen, sets, mff, seed, a.out.resolve()))
     results = {"runs": runs}
-    (a.out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    a.out.mkdir(parents=True, exist_ok=True)
+    (DOCS / "results").mkdir(parents=True, exist_ok=True)
+    (DOCS / "results" / "results.json").write_text(json.dumps(results, indent=1, default=float))
     cmd = "vs-run --reproduce" + (f" --only {' '.join(a.only)}" if a.only else "") + \
           (f" --seeds {' '.join(map(str, a.seeds))}" if a.seeds != [1] else "")
     write_results(results, a.doc, cmd)
-    print(f"[reproduce] wrote {a.doc} and {a.out / 'results.json'}")
+    print(f"[reproduce] wrote {a.doc} and {DOCS / 'results' / 'results.json'}")
     return 0
 
 
