@@ -29,7 +29,7 @@ $(VENV)/.stamp-deps: $(VENV)/.stamp-venv pyproject.toml requirements-build.txt
 # The generated package-level __init__.py is empty and is removed so that the source package
 # vs_interfaces/ (contract, conversions) owns the import name and joins the generated msg/ via extend_path.
 $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSGS) vs_interfaces/CMakeLists.txt vs_interfaces/package.xml
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) && mkdir -p build
 	V=$$(cd $(VENV) && pwd); \
 	AMENT_PREFIX_PATH=$$V cmake -S vs_interfaces -B $(BUILD) -DCMAKE_PREFIX_PATH=$$V -DCMAKE_INSTALL_PREFIX=$$V \
 	  -DPython3_EXECUTABLE=$$V/bin/python -DBUILD_TESTING=OFF > build/vs_interfaces.log 2>&1 \
