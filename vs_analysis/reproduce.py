@@ -94,7 +94,7 @@ def _spread(figs: list[dict], path: list[str]) -> str:
 
 def write_results(results: dict, path: Path, cmd: str) -> None:
     lines = ["# Reproduction of the paper's experiments", "",
-             f"Produced by `{cmd}` on {datetime.now().strftime('%Y-%m-%d %H:%M')}, commit `{git_commit()}`, "
+             f"Produced by `{cmd}` on {results.get('date', '?')}, commit `{results.get('commit', '?')}`, "
              f"on this machine: {platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores, "
              f"Python {platform.python_version()}. All runs in lockstep (results independent of machine load).", ""]
     by = {}
@@ -151,9 +151,9 @@ def write_results(results: dict, path: Path, cmd: str) -> None:
                           for p in f.get("plots", []) if Path(p).is_relative_to(path.parent))
         lines.append(f"| {f['key']} mff {'on' if f['mff'] else 'off'} seed {f['seed']} | {f['wall_s']} | "
                      f"{f['timing'].get('real_time_factor')} | {re_} | {plots} |")
-    discussion = DOCS / "results_discussion.md"
-    if discussion.exists():
-        lines += ["", discussion.read_text().rstrip()]
+    for extra in ("results_discussion.md", "performance.md"):  # hand-written parts, kept beside the tables
+        if (DOCS / extra).exists():
+            lines += ["", (DOCS / extra).read_text().rstrip()]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
 
@@ -164,17 +164,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3 (or e2_T60 ...)")
     ap.add_argument("--seeds", nargs="*", type=int, default=[1])
     ap.add_argument("--doc", type=Path, default=DOCS / "RESULTS.md")
+    ap.add_argument("--report-only", action="store_true",
+                    help="rewrite the document from docs/results/results.json (the last reproduction) without running")
     a = ap.parse_args(argv)
+    if a.report_only:
+        saved = json.loads((DOCS / "results" / "results.json").read_text())
+        write_results(saved, a.doc, saved.get("command", "vs-run --reproduce"))
+        print(f"[reproduce] rewrote {a.doc} from {DOCS / 'results' / 'results.json'}")
+        return 0
     runs = []
     for key, scen, sets, mff in experiments(set(a.only) if a.only else None):
         for seed in a.seeds:
             runs.append(run_one(key, scen, sets, mff, seed, a.out.resolve()))
-    results = {"runs": runs}
+    cmd = "vs-run --reproduce" + (f" --only {' '.join(a.only)}" if a.only else "") + \
+          (f" --seeds {' '.join(map(str, a.seeds))}" if a.seeds != [1] else "")
+    results = {"runs": runs, "command": cmd, "commit": git_commit(),
+               "date": datetime.now().strftime("%Y-%m-%d %H:%M")}
     a.out.mkdir(parents=True, exist_ok=True)
     (DOCS / "results").mkdir(parents=True, exist_ok=True)
     (DOCS / "results" / "results.json").write_text(json.dumps(results, indent=1, default=float))
-    cmd = "vs-run --reproduce" + (f" --only {' '.join(a.only)}" if a.only else "") + \
-          (f" --seeds {' '.join(map(str, a.seeds))}" if a.seeds != [1] else "")
     write_results(results, a.doc, cmd)
     print(f"[reproduce] wrote {a.doc} and {DOCS / 'results' / 'results.json'}")
     return 0
