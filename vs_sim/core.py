@@ -55,21 +55,25 @@ class CommandStatus(IntEnum):
     WRONG_LENGTH = 4
     BAD_NAMES = 5
     MISSED = 6
+    ABSURD = 7
 
 
 COMMAND_MESSAGES = {
     CommandStatus.ACCEPTED: "command accepted",
     CommandStatus.CLAMPED: "command accepted, clamped to the joint velocity limits",
     CommandStatus.NON_FINITE: "command contains NaN/inf: replaced by q̇_d = 0",
-    CommandStatus.STALE: "command older than command_timeout: replaced by q̇_d = 0",
+    CommandStatus.STALE: "command older than command_timeout (or stamped beyond it in the future): replaced by q̇_d = 0",
     CommandStatus.WRONG_LENGTH: "command rejected: wrong number of joint velocities",
     CommandStatus.BAD_NAMES: "command rejected: joint names do not match the arm",
     CommandStatus.MISSED: "no command answered the frame within lockstep_timeout: q̇_d = 0 applied",
+    CommandStatus.ABSURD: "command far beyond the joint velocity limits (garbage, not clamped): replaced by q̇_d = 0",
 }
+#: A command above this many times a joint's velocity limit is garbage (ABSURD), not something to clamp.
+ABSURD_FACTOR = 10.0
 #: Statuses whose command is not acted upon at all (the previous command stays, and goes stale by itself).
 REJECTED = frozenset({CommandStatus.WRONG_LENGTH, CommandStatus.BAD_NAMES})
 #: Statuses whose command is replaced by q̇_d = 0.
-ZEROED = frozenset({CommandStatus.NON_FINITE, CommandStatus.STALE, CommandStatus.MISSED})
+ZEROED = frozenset({CommandStatus.NON_FINITE, CommandStatus.STALE, CommandStatus.MISSED, CommandStatus.ABSURD})
 
 
 def parse_command(names: Sequence[str], velocity: Sequence[float],
@@ -109,7 +113,7 @@ def marker_pose_from_start(c_psi_m, q_start=None, kinematics: ArmKinematics | No
     (The arm starts still at q_start, held against gravity, so frame 0 sees exactly this ᶜψ_M.)"""
     kin = kinematics or ArmKinematics()
     q = kin.q_e0 if q_start is None else kin.check_q(q_start)
-    return kin.w_T_c(q) * psi_to_se3(c_psi_m, name="c_psi_m_at_start")
+    return kin.w_T_c(q) * psi_to_se3(c_psi_m, name="c_psi_m_at_start")  # Eq. (5): ʷT_M = ʷT_C ᶜT_M
 
 
 # --- configuration ---------------------------------------------------------------------------------------
@@ -289,6 +293,15 @@ class Simulator:
             status = CommandStatus.STALE
             detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(self._step - stamp_step) / self.rate * 1e3:.0f} ms old "
                       f"at {self.time_ns() * 1e-9:.4f} s (command_timeout {self.config.command_timeout * 1e3:.0f} ms)")
+        elif status is CommandStatus.ACCEPTED and stamp_step - self._step > self.timeout_steps:
+            # a stamp in the future would never go stale: the arm would follow it for ever
+            status = CommandStatus.STALE
+            detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(stamp_step - self._step) / self.rate:.3f} s in the future "
+                      f"at {self.time_ns() * 1e-9:.4f} s (more than command_timeout "
+                      f"{self.config.command_timeout * 1e3:.0f} ms)")
+        if status is CommandStatus.ACCEPTED and np.any(np.abs(qd) > ABSURD_FACTOR * self.velocity_limits):
+            status = CommandStatus.ABSURD
+            detail = f"q̇_d {np.round(qd, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
         if status in ZEROED:
             # a fresh q̇_d = 0, as of now: the arm stops and holds until a valid command arrives
             self._enqueue(_Command(self._step, self._step, np.zeros(N_JOINTS)))
@@ -372,7 +385,7 @@ class Simulator:
         left, right = self.config.effects.apply((left, right), sample.stamp_ns * 1e-9, k)
         hidden = self.world.marker_hidden
         w_T_m = None if hidden else pin.SE3(self.world.w_T_m)
-        c_T_m = None if hidden else w_T_c.actInv(self.world.w_T_m)
+        c_T_m = None if hidden else w_T_c.actInv(self.world.w_T_m)  # Eq. (5): ᶜT_M = ʷT_C⁻¹ ʷT_M
         return Frame(k, sample.stamp_ns, sample, left, right, w_T_c, w_T_m, c_T_m)
 
     def close(self) -> None:
