@@ -58,6 +58,10 @@ class MobileTargetNode(Node):
             f"{config.control_rate:g} Hz; waiting for {TOPICS.clock}")
 
     def _on_clock(self, msg: Clock) -> None:
+        if not 0 <= msg.clock.nanosec < 1_000_000_000:
+            self.bad.reject("clock", f"{TOPICS.clock} dropped: Clock.clock.nanosec {msg.clock.nanosec} is not in "
+                                     f"[0, 1e9)")
+            return
         t_ns = stamp_to_ns(msg.clock)
         first = self.core.last_stamp_ns is None and self.core.resets == 0
         try:

@@ -49,6 +49,22 @@ from .goals import GoalSample, TopicGoal, make_goal
 NODE_NAME = "vs_servo"
 FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
 JOINT_STATES_KEPT_S = 1.0  # /joint_states history kept for the fallback [s sim time]
+#: A marker pose (estimate or goal) farther than this from the camera, or behind it, is garbage [m].
+MAX_MARKER_DISTANCE_M = 10.0
+#: A measured joint angle beyond its URDF limit by more than this is garbage [rad].
+JOINT_LIMIT_SLACK_RAD = 0.5
+#: A measured joint speed above this many times its URDF velocity limit is garbage.
+JOINT_VELOCITY_SLACK = 10.0
+
+
+def check_marker_pose(T, field: str) -> None:
+    """Raise ``ValueError`` naming ``field`` when a ᶜT_M cannot be a marker the cameras see."""
+    p = np.asarray(T.translation)
+    if not p[2] > 0.0:
+        raise ValueError(f"{field}.position.z = {p[2]:g} m: the marker would be behind the camera")
+    if np.linalg.norm(p) > MAX_MARKER_DISTANCE_M:
+        raise ValueError(f"{field}.position is {np.linalg.norm(p):.3g} m from the camera "
+                         f"(> {MAX_MARKER_DISTANCE_M:g} m)")
 
 
 def _constraints(spec: P.ParamSpec) -> str:
@@ -112,7 +128,7 @@ class ServoNode(Node):
     # --- inputs --------------------------------------------------------------------------------------------
     def _on_frame_joint_state(self, msg: JointState) -> None:
         try:
-            q = joint_state_to_arrays(msg, fields=("position",))["position"]
+            q = self._joint_positions(msg)
         except ValueError as exc:
             self.bad.reject("frame_joint_state", f"{TOPICS.frame_joint_states} dropped: {exc}")
             return
@@ -127,7 +143,7 @@ class ServoNode(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         try:
-            q = joint_state_to_arrays(msg, fields=("position",))["position"]
+            q = self._joint_positions(msg)
         except ValueError as exc:
             self.bad.reject("joint_state", f"{TOPICS.joint_states} dropped: {exc}")
             return
@@ -138,9 +154,30 @@ class ServoNode(Node):
         while self._joint_states and ns - self._joint_states[0][0] > JOINT_STATES_KEPT_S * 1e9:
             self._joint_states.popleft()
 
+    def _joint_positions(self, msg: JointState) -> np.ndarray:
+        """q from a JointState; the whole message is rejected when any field it carries is malformed
+        (non-finite, wrong length) or q / q̇ are implausible for the arm."""
+        fields = ("position",) + (("velocity",) if len(msg.velocity) else ()) + (("effort",) if len(msg.effort) else ())
+        a = joint_state_to_arrays(msg, fields=fields)
+        q = a["position"]
+        if "velocity" in a and np.any(np.abs(a["velocity"]) > JOINT_VELOCITY_SLACK * self.kin.velocity_limits):
+            raise ValueError(f"JointState.velocity {a['velocity'].tolist()} exceeds {JOINT_VELOCITY_SLACK:g} x the "
+                             f"joint velocity limits")
+        out = (q < self.kin.lower - JOINT_LIMIT_SLACK_RAD) | (q > self.kin.upper + JOINT_LIMIT_SLACK_RAD)
+        if out.any():
+            raise ValueError(f"JointState.position {q.tolist()} is beyond the joint limits by more than "
+                             f"{JOINT_LIMIT_SLACK_RAD:g} rad ({[n for n, o in zip(JOINT_NAMES, out) if o]})")
+        return q
+
     def _on_goal(self, msg: PoseStamped) -> None:
         try:
+            if msg.header.frame_id not in ("", FRAME_CAMERA):
+                raise ValueError(f"PoseStamped.header.frame_id is {msg.header.frame_id!r}, expected "
+                                 f"{FRAME_CAMERA!r} (cd_T_m)")
+            if msg.header.stamp.sec < 0:
+                raise ValueError(f"PoseStamped.header.stamp is negative ({msg.header.stamp.sec} s)")
             cd_T_m = pose_to_se3(msg.pose, name="servo goal pose")
+            check_marker_pose(cd_T_m, "servo goal pose")
         except ValueError as exc:
             self.bad.reject("goal", f"{TOPICS.servo_goal} dropped: {exc}")
             return
@@ -196,6 +233,7 @@ class ServoNode(Node):
                 raise ValueError(f"PoseEstimate.header.frame_id is {est.header.frame_id!r}, expected "
                                  f"{FRAME_CAMERA!r} (c_T_m)")
             c_T_m = pose_to_se3(est.pose, name="PoseEstimate.pose")
+            check_marker_pose(c_T_m, "PoseEstimate.pose")
             if not np.isfinite(est.fitness):
                 raise ValueError(f"PoseEstimate.fitness is not finite: {est.fitness}")
         except ValueError as exc:

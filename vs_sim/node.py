@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 from collections import OrderedDict
 
+import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -48,6 +49,7 @@ NODE_NAME = "vs_sim"
 POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 MARKER_POSES_KEPT = 256
+MARKER_MAX_DISTANCE_M = 100.0  # a marker pose farther than this from the world origin is garbage
 
 
 class SimNode(Node):
@@ -296,7 +298,12 @@ class SimNode(Node):
         try:
             if msg.header.frame_id not in ("", FRAME_WORLD):
                 raise ValueError(f"PoseStamped.header.frame_id is {msg.header.frame_id!r}, expected {FRAME_WORLD!r}")
+            if msg.header.stamp.sec < 0:
+                raise ValueError(f"PoseStamped.header.stamp is negative ({msg.header.stamp.sec} s)")
             w_T_m = pose_to_se3(msg.pose, name="marker pose")
+            if np.linalg.norm(w_T_m.translation) > MARKER_MAX_DISTANCE_M:
+                raise ValueError(f"marker pose position is {np.linalg.norm(w_T_m.translation):.3g} m from the "
+                                 f"world origin (> {MARKER_MAX_DISTANCE_M:g} m)")
         except ValueError as exc:
             self._reject("marker_pose", f"{TOPICS.mobile_w_T_m} dropped: {exc}")
             return
