@@ -292,6 +292,7 @@ class Run:
         except RunFailed as exc:
             failure = exc
             code = 1
+            print(f"[vs-run] {exc}: stopping the graph", file=sys.stderr, flush=True)  # at once, before the stop
         except KeyboardInterrupt:
             self.say("interrupted: stopping the graph")
             code = 130
