@@ -141,6 +141,7 @@ class SimConfig:
     limit_gain: float = 5.0
     rods: bool = True
     room: bool = False
+    robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
 
     def steps(self, rate: float, what: str) -> int:
@@ -222,7 +223,7 @@ class Simulator:
         self.steps_per_sample = c.steps(c.joint_state_rate, "joint_state_rate")
         self.latency_steps = int(round(c.command_latency * self.rate))
         self.timeout_steps = int(round(c.command_timeout * self.rate))
-        self.world = SimWorld(self.rate, gravity=c.gravity, rods=c.rods, room=c.room)
+        self.world = SimWorld(self.rate, gravity=c.gravity, rods=c.rods, room=c.room, robot_visual=c.robot_visual)
         kin = self.world.kinematics
         self.lower, self.upper = kin.lower, kin.upper
         self.velocity_limits = (np.asarray(c.velocity_limits, dtype=float) if c.velocity_limits is not None

@@ -94,6 +94,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("hfov_deg", CAMERA_HFOV_DEG, "horizontal field of view [deg] (CCD-TRV86: 38)", 1.0, 179.0),
     ParamSpec("baseline", STEREO_BASELINE, "stereo baseline between the optical centres [m]", 0.001, 2.0),
     ParamSpec("render_rods", True, "draw the marker's thin grey rods from the centre to the balls"),
+    ParamSpec("render_robot", False, "with marker_source:=topic, draw the two-wheeled robot under the marker it "
+              "carries (placed at w_T_m R_T_M^-1; visual only). Off by default: the robot model's mast stands "
+              "in front of the green ball, which then is not seen"),
     ParamSpec("render_room", False, "draw the walls of a 10 m room (background not white; ~2x render time)"),
     ParamSpec("realistic", False, f"camera realism preset: image_noise_std {REALISTIC_NOISE_STD} and "
               f"brightness_amplitude {REALISTIC_BRIGHTNESS_AMPLITUDE} where those are left at 0"),
@@ -196,6 +199,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
         command_timeout=v["command_timeout"], velocity_limits=tuple(v["velocity_limits"]),
         kp_scale=v["kp_scale"], ki_scale=v["ki_scale"], q_start=tuple(v["q_start"]), gravity=v["gravity"],
         limit_margin=v["limit_margin"], limit_gain=v["limit_gain"], rods=v["render_rods"], room=v["render_room"],
+        robot_visual=v["render_robot"] and v["marker_source"] == "topic",
         effects=effects,
     ).validate()
     if not _URDF.within_limits(config.q_start, margin=config.limit_margin):

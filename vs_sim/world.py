@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from vs_interfaces.contract import FRAME_CAMERA
+from vs_interfaces.contract import FRAME_CAMERA, R_T_M
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
 from vs_interfaces.se3 import as_se3
 
@@ -25,7 +25,7 @@ HIDDEN_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0]))
 
 class SimWorld:
     def __init__(self, physics_rate: float, *, gravity: bool = True, rods: bool = True, room: bool = False,
-                 armature=ARMATURE, urdf_path: str | None = None):
+                 armature=ARMATURE, urdf_path: str | None = None, robot_visual: bool = False):
         if not (np.isfinite(physics_rate) and physics_rate > 0):
             raise ValueError(f"physics_rate must be > 0 Hz, got {physics_rate}")
         self.dt = 1.0 / physics_rate
@@ -43,6 +43,20 @@ class SimWorld:
             self.motor.model.gravity = pin.Motion.Zero()
         self.w_T_m = HIDDEN_POSE
         set_body_pose(self.client, self.marker, HIDDEN_POSE)
+        # the two-wheeled robot that carries the marker (E3), drawn only: no collision, no dynamics here (its
+        # own node simulates it); placed from the marker pose it carries, ʷT_R = ʷT_M ᴿT_M⁻¹ (Eq. 25)
+        self.robot = self._add_robot_visual() if robot_visual else None
+        self._m_T_r = as_se3(R_T_M).inverse()
+        if self.robot is not None:
+            set_body_pose(self.client, self.robot, HIDDEN_POSE)
+
+    def _add_robot_visual(self) -> int:
+        from vs_mobile_target.drive import URDF_PATH
+
+        body = p.loadURDF(str(URDF_PATH), useFixedBase=True, physicsClientId=self.client)
+        for link in range(-1, p.getNumJoints(body, physicsClientId=self.client)):
+            p.setCollisionFilterGroupMask(body, link, 0, 0, physicsClientId=self.client)
+        return body
 
     def reset(self, q, qd=None) -> None:
         self.arm.reset(q, qd)
@@ -66,6 +80,8 @@ class SimWorld:
     def set_marker(self, w_T_m) -> None:
         self.w_T_m = as_se3(w_T_m)
         set_body_pose(self.client, self.marker, self.w_T_m)
+        if self.robot is not None:
+            set_body_pose(self.client, self.robot, self.w_T_m * self._m_T_r)
 
     def hide_marker(self) -> None:
         self.set_marker(HIDDEN_POSE)
