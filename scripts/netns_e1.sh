@@ -11,7 +11,7 @@
 # The sim stops itself after --duration sim seconds; then the others are stopped (SIGINT), the MCAP is
 # analysed and one line "NETNS_RESULT {...}" (JSON: delay, loss, settling times, final error, wall time)
 # is printed. Needs root and iproute2 (installed with apt-get if missing). Exit 0 when the run completed
-# and converged, 1 otherwise.
+# and converged, 1 otherwise, 3 when tc netem is not available (kernel without sch_netem).
 set -euo pipefail
 
 DELAY=0 LOSS=0 DURATION=20 OUT="" KEEP=0
@@ -67,7 +67,11 @@ ip -n "$NB" link set "${TAG}vb" up
 ip -n "$NA" route add 224.0.0.0/4 dev "${TAG}va"
 ip -n "$NB" route add 224.0.0.0/4 dev "${TAG}vb"
 if [[ "$DELAY" != 0 || "$LOSS" != 0 ]]; then
-  ip netns exec "$NA" tc qdisc add dev "${TAG}va" root netem delay "${DELAY}ms" loss "${LOSS}%"
+  if ! ip netns exec "$NA" tc qdisc add dev "${TAG}va" root netem delay "${DELAY}ms" loss "${LOSS}%"; then
+    echo "netns_e1.sh: tc netem is not available in this kernel ($(uname -r): no sch_netem); cannot emulate" \
+         "${DELAY} ms delay / ${LOSS} % loss" >&2
+    exit 3
+  fi
   ip netns exec "$NB" tc qdisc add dev "${TAG}vb" root netem delay "${DELAY}ms" loss "${LOSS}%"
 fi
 ip -n "$NA" link show "${TAG}va" | grep -q "state UP\|LOWERLAYERDOWN\|UNKNOWN" || true
