@@ -34,4 +34,6 @@ def test_e1_converges_across_two_network_namespaces(tmp_path):
     assert res["servo_states"]["TRACKING"] + res["servo_states"]["LIMIT"] > 0.5, res
     # nothing shared but the link: no namespace is left behind
     left = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
-    assert "vs" not in " ".join(l.split()[0] for l in left.splitlines() if l.strip()).replace("vs_", "")
+    import re
+
+    assert not [l for l in left.splitlines() if re.match(r"vs\d+[ab]\b", l)], left
