@@ -8,8 +8,8 @@ vs-servo answers every bad estimate / estimate without a usable joint state with
 non-finite or non-zero command), vs-recognition publishes no estimate for any bad pair, vs-mobile-target
 publishes no pose for a bad /clock. Finally a valid message shows that the node still serves.
 
-The tables (``*_CASES``) are also what docs/RELIABILITY.md counts (tests/unit/test_reliability_tables.py
-prints them).
+The tables (``*_CASES``) are what docs/RELIABILITY.md counts; ``-s`` prints the messages sent and the log
+lines per kind.
 """
 from __future__ import annotations
 
