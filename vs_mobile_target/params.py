@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from vs_interfaces import params as shared
+
 from .controller import TrackGains, TurnGains
 from .profiles import PROFILES, ProfileSpec
 from .target import MobileTargetConfig
@@ -19,17 +21,10 @@ INF = math.inf
 
 
 @dataclass(frozen=True)
-class ParamSpec:
-    name: str
-    default: Any
-    description: str
+class ParamSpec(shared.ParamSpec):
+    """The shared spec with this node's unbounded defaults and its wording of the constraints."""
     min: float = -INF  # inclusive bounds (strict ones are checked by the core, with a message)
     max: float = INF
-    choices: tuple[str, ...] | None = None
-
-    @property
-    def kind(self) -> str:
-        return "str" if isinstance(self.default, str) else "float"
 
     @property
     def constraints(self) -> str:
@@ -88,22 +83,13 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 
 def check_value(spec: ParamSpec, value: Any) -> Any:
     """One value against its spec: a string among the choices, or a finite number within the bounds
-    (an integer is accepted for a float parameter)."""
-    if spec.kind == "str":
-        if not isinstance(value, str):
-            raise ValueError(f"parameter {spec.name} must be a string, got {value!r}")
-        if spec.choices is not None and value not in spec.choices:
-            raise ValueError(f"parameter {spec.name} = {value!r} is unknown; expected one of: "
-                             f"{', '.join(spec.choices)}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"parameter {spec.name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"parameter {spec.name} must be finite, got {value!r}")
-    if not spec.min <= v <= spec.max:
-        raise ValueError(f"parameter {spec.name} = {v:g} is outside [{spec.min:g}, {spec.max:g}]")
-    return v
+    (an integer is accepted for a float parameter; a bool or a numeric string is not)."""
+    return shared.check_value(spec, value, strict=True)
+
+
+def _pick(values: dict[str, Any], *names: str) -> dict[str, Any]:
+    """The values of the parameters named like the config fields they set."""
+    return {n: values[n] for n in names}
 
 
 def to_config(values: dict[str, Any]) -> MobileTargetConfig:
@@ -111,31 +97,21 @@ def to_config(values: dict[str, Any]) -> MobileTargetConfig:
     unknown = sorted(set(values) - set(SPEC_BY_NAME))
     if unknown:
         raise ValueError(f"unknown parameter(s): {', '.join(unknown)}")
-    v = {s.name: check_value(s, values.get(s.name, s.default)) for s in SPECS}
+    v = shared.check_values(SPECS, {**DEFAULTS, **values}, strict=True)
     try:
         cfg = MobileTargetConfig(
             profile=ProfileSpec(
                 name=v["profile"],
-                start_delay=v["start_delay"],
                 turn_amplitude=math.radians(v["turn_amplitude_deg"]),
-                turn_period=v["turn_period"],
-                line_distance=v["line_distance"],
-                line_speed=v["line_speed"],
-                line_accel=v["line_accel"],
-                circle_radius=v["circle_radius"],
-                circle_speed=v["circle_speed"],
+                **_pick(v, "start_delay", "turn_period", "line_distance", "line_speed", "line_accel",
+                        "circle_radius", "circle_speed"),
             ),
             turn_gains=TurnGains(kp=v["turn_kp"], kv=v["turn_kv"]),
             track_gains=TrackGains(kx=v["track_kx"], omega=v["track_omega"]),
             world=WorldConfig(wheel_max_torque=v["wheel_max_torque"], floor_friction=v["floor_friction"]),
-            initial_x=v["initial_x"],
-            initial_y=v["initial_y"],
             initial_yaw=math.radians(v["initial_yaw_deg"]),
-            physics_rate=v["physics_rate"],
-            control_rate=v["control_rate"],
-            max_wheel_speed=v["max_wheel_speed"],
-            max_wheel_accel=v["max_wheel_accel"],
-            max_clock_jump=v["max_clock_jump"],
+            **_pick(v, "initial_x", "initial_y", "physics_rate", "control_rate", "max_wheel_speed",
+                    "max_wheel_accel", "max_clock_jump"),
         )
         return cfg.validate()
     except ValueError as exc:  # the core's own checks: prefix with "parameter" for the log line

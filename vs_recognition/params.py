@@ -11,45 +11,14 @@ from typing import Any
 
 import numpy as np
 
+from vs_interfaces.params import ParamSpec, check_values
+
 from .baseline import BaselineConfig
 from .fitness import INTERPOLATIONS, FitnessConfig
 from .ga import DEFAULT_BOX_MAX, DEFAULT_BOX_MIN, GAConfig
 
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    name: str
-    default: Any
-    description: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple[str, ...] | None = None
-    length: int | None = None  # for arrays
-
-    @property
-    def kind(self) -> str:
-        d = self.default
-        if isinstance(d, bool):
-            return "bool"
-        if isinstance(d, str):
-            return "str"
-        if isinstance(d, int):
-            return "int"
-        return "float_array" if isinstance(d, list) else "float"
-
-    @property
-    def constraints(self) -> str:
-        if self.choices:
-            return "one of " + ", ".join(self.choices)
-        parts = []
-        if self.min is not None or self.max is not None:
-            parts.append(f"{'each ' if self.kind == 'float_array' else ''}in [{self.min}, {self.max}]")
-        if self.length:
-            parts.append(f"{self.length} values")
-        return "; ".join(parts)
 
 
 _GA, _FIT, _BASE = GAConfig(), FitnessConfig(), BaselineConfig()
@@ -158,39 +127,7 @@ class Settings:
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
     """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
-    out: dict[str, Any] = {}
-    for name, v in values.items():
-        s = SPEC_BY_NAME.get(name)
-        if s is None:
-            raise ValueError(f"unknown parameter {name!r}")
-        if s.kind == "str":
-            if v not in s.choices:
-                raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
-            out[name] = v
-            continue
-        if s.kind == "bool":
-            if not isinstance(v, bool):
-                raise ValueError(f"parameter {name} = {v!r} must be true or false")
-            out[name] = v
-            continue
-        try:
-            a = np.asarray(list(v) if s.kind == "float_array" else [v], dtype=float)
-        except (TypeError, ValueError):
-            want = "a list of numbers" if s.kind == "float_array" else "a number"
-            raise ValueError(f"parameter {name} = {v!r} must be {want}") from None
-        if s.length is not None and a.size != s.length:
-            raise ValueError(f"parameter {name} needs {s.length} values, got {a.size}: {a.tolist()}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"parameter {name} must be finite, got {v!r}")
-        if (s.min is not None and np.any(a < s.min)) or (s.max is not None and np.any(a > s.max)):
-            raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
-        if s.kind == "int":
-            if a[0] != int(a[0]):
-                raise ValueError(f"parameter {name} must be a whole number, got {v!r}")
-            out[name] = int(a[0])
-        else:
-            out[name] = a.tolist() if s.kind == "float_array" else float(a[0])
-    return out
+    return check_values(SPECS, values)
 
 
 def to_settings(values: dict[str, Any]) -> Settings:

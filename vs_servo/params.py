@@ -6,28 +6,9 @@ Gains: the paper gives none; the defaults were tuned with ``python -m vs_servo.t
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    name: str
-    default: Any
-    description: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple[str, ...] | None = None
-    length: int | None = None  # for arrays: required length
-    kind: str = ""  # "float", "str" or "float_array"; derived from the default when empty
-
-    def __post_init__(self):
-        if not self.kind:
-            k = "str" if isinstance(self.default, str) else "float_array" if isinstance(self.default, list) else "float"
-            object.__setattr__(self, "kind", k)
-
+from vs_interfaces.params import ParamSpec, check_values
 
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
 
@@ -103,31 +84,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 def validate(values: dict[str, Any]) -> dict[str, Any]:
     """Check every value against its spec; raise ``ValueError`` naming the parameter. Returns a clean copy
     (floats as float, arrays as lists of float)."""
-    out: dict[str, Any] = {}
-    for name, v in values.items():
-        s = SPEC_BY_NAME.get(name)
-        if s is None:
-            raise ValueError(f"unknown parameter {name!r}")
-        if s.choices is not None:
-            if v not in s.choices:
-                raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
-            out[name] = v
-            continue
-        if s.kind == "float_array":
-            if v is None:  # "from the URDF" (filled in by the node)
-                out[name] = None
-                continue
-            a = np.asarray(list(v), dtype=float)
-            if s.length is not None and a.size != s.length:
-                raise ValueError(f"parameter {name} needs {s.length} values, got {a.size}: {a.tolist()}")
-            vals = a
-        else:
-            vals = np.asarray([float(v)])
-        if not np.all(np.isfinite(vals)):
-            raise ValueError(f"parameter {name} must be finite, got {v!r}")
-        if s.min is not None and np.any(vals < s.min) or s.max is not None and np.any(vals > s.max):
-            raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
-        out[name] = a.tolist() if s.kind == "float_array" else float(v)
+    out = check_values(SPECS, values)
     if out.get("singularity_stop", 30.0) <= out.get("singularity_slowdown", 17.0):
         raise ValueError(
             f"parameter singularity_stop ({out.get('singularity_stop')}) must be greater than "

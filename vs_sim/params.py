@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 
 from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.params import ParamSpec, check_values
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
@@ -27,36 +27,6 @@ REALISTIC_NOISE_STD = 2.0
 REALISTIC_BRIGHTNESS_AMPLITUDE = 0.1
 
 _URDF = ArmKinematics()
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    name: str
-    default: Any
-    description: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple[str, ...] | None = None
-    lengths: tuple[int, ...] | None = None  # for arrays: allowed lengths
-
-    @property
-    def kind(self) -> str:
-        d = self.default
-        if isinstance(d, list) and d and all(isinstance(x, str) for x in d):
-            return "str_array"
-        return ("bool" if isinstance(d, bool) else "str" if isinstance(d, str)
-                else "float_array" if isinstance(d, list) else "float")
-
-    @property
-    def constraints(self) -> str:
-        if self.choices:
-            return "one of " + ", ".join(self.choices)
-        parts = []
-        if self.min is not None or self.max is not None:
-            parts.append(f"{'each ' if self.kind == 'float_array' else ''}in [{self.min}, {self.max}]")
-        if self.lengths:
-            parts.append(" or ".join(str(n) for n in self.lengths) + " values")
-        return "; ".join(parts)
 
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -146,38 +116,7 @@ class NodeSettings:
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
     """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
-    out: dict[str, Any] = {}
-    for name, v in values.items():
-        s = SPEC_BY_NAME.get(name)
-        if s is None:
-            raise ValueError(f"unknown parameter {name!r}")
-        if s.kind == "str":
-            if v not in (s.choices or (v,)):
-                raise ValueError(f"parameter {name} = {v!r} must be one of {list(s.choices)}")
-            out[name] = v
-            continue
-        if s.kind == "str_array":
-            if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
-                raise ValueError(f"parameter {name} = {v!r} must be a list of strings")
-            out[name] = list(v)
-            continue
-        if s.kind == "bool":
-            if not isinstance(v, bool):
-                raise ValueError(f"parameter {name} = {v!r} must be true or false")
-            out[name] = v
-            continue
-        try:
-            a = np.asarray(list(v) if s.kind == "float_array" else [v], dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"parameter {name} = {v!r} must be {'a list of numbers' if s.kind == 'float_array' else 'a number'}") from None
-        if s.lengths is not None and a.size not in s.lengths:
-            raise ValueError(f"parameter {name} needs {' or '.join(map(str, s.lengths))} values, got {a.size}: {a.tolist()}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"parameter {name} must be finite, got {v!r}")
-        if (s.min is not None and np.any(a < s.min)) or (s.max is not None and np.any(a > s.max)):
-            raise ValueError(f"parameter {name} = {v!r} is outside [{s.min}, {s.max}]")
-        out[name] = a.tolist() if s.kind == "float_array" else float(a[0])
-    return out
+    return check_values(SPECS, values)
 
 
 def to_settings(values: dict[str, Any]) -> NodeSettings:

@@ -1,0 +1,155 @@
+"""The parameter tables of the nodes: one ``ParamSpec`` per parameter and one checker (no rclpy).
+
+Each node package keeps its own table (``SPECS`` in its ``params`` module); the node declares exactly
+those parameters (description and ``constraints`` included) and checks the values with ``check_values``
+before anything runs. A bad value raises ``ValueError`` naming the parameter, which ``ros_main.run``
+turns into "refusing to start" and exit code 2.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+KINDS = ("bool", "int", "float", "str", "float_array", "str_array")
+
+
+def kind_of(default: Any) -> str:
+    """The kind a default implies: ``bool``, ``int``, ``str``, ``str_array`` (a non-empty list of strings),
+    ``float_array`` (any other list) or ``float``."""
+    if isinstance(default, bool):
+        return "bool"
+    if isinstance(default, int):
+        return "int"
+    if isinstance(default, str):
+        return "str"
+    if isinstance(default, list):
+        return "str_array" if default and all(isinstance(x, str) for x in default) else "float_array"
+    return "float"
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: Any  # None: filled in by the node (e.g. from the URDF); then None is also an accepted value
+    description: str
+    min: float | None = None  # inclusive bounds; for arrays, of each element
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    lengths: tuple[int, ...] | None = None  # arrays: the allowed lengths
+    length: int | None = None  # arrays: the one allowed length (the same as lengths=(length,))
+    kind: str = ""  # one of KINDS; derived from the default when empty
+
+    def __post_init__(self):
+        if not self.kind:
+            object.__setattr__(self, "kind", kind_of(self.default))
+        elif self.kind not in KINDS:
+            raise ValueError(f"ParamSpec {self.name}: kind {self.kind!r} is not one of {list(KINDS)}")
+        if self.length is not None and self.lengths is None:
+            object.__setattr__(self, "lengths", (self.length,))
+        elif self.lengths is not None and len(self.lengths) == 1 and self.length is None:
+            object.__setattr__(self, "length", self.lengths[0])
+        elif self.length is not None and self.lengths != (self.length,):
+            raise ValueError(f"ParamSpec {self.name}: length {self.length} contradicts lengths {self.lengths}")
+
+    @property
+    def constraints(self) -> str:
+        """The constraints in words (the parameter descriptor's ``additional_constraints``)."""
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        parts = []
+        if self.min is not None or self.max is not None:
+            parts.append(f"{'each ' if self.kind == 'float_array' else ''}in [{self.min}, {self.max}]")
+        if self.lengths:
+            parts.append(" or ".join(str(n) for n in self.lengths) + " values")
+        return "; ".join(parts)
+
+
+def check_values(specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], values: Mapping[str, Any], *,
+                 strict: bool = False) -> dict[str, Any]:
+    """Check each value against the spec of its name (``check_value``); a name without a spec is refused.
+    Returns the clean values, in the order given."""
+    by_name = specs if isinstance(specs, Mapping) else {s.name: s for s in specs}
+    out: dict[str, Any] = {}
+    for name, v in values.items():
+        s = by_name.get(name)
+        if s is None:
+            raise ValueError(f"unknown parameter {name!r}")
+        out[name] = check_value(s, v, strict=strict)
+    return out
+
+
+def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
+    """One value against its spec; ``ValueError`` names the parameter. Returns the clean value: a float (an
+    int for ``int``), a list of floats or of strings for arrays, the value itself for ``str`` and ``bool``.
+
+    By default a number may come as anything NumPy reads as one (an int, a bool, a numeric string).
+    ``strict=True`` takes only ``int``/``float`` (not ``bool``) as a number and only ``str`` as a string,
+    and words the refusals of a choice and a range as ``is unknown; expected one of: a, b`` and
+    ``= 1.5 is outside [0, 1]``.
+    """
+    name, v = spec.name, value
+    if v is None and spec.default is None:
+        return None
+    if spec.kind == "str" or spec.choices:
+        if strict and not isinstance(v, str):
+            raise ValueError(f"parameter {name} must be a string, got {v!r}")
+        if spec.choices and v not in spec.choices:
+            if strict:
+                raise ValueError(f"parameter {name} = {v!r} is unknown; expected one of: {', '.join(spec.choices)}")
+            raise ValueError(f"parameter {name} = {v!r} must be one of {list(spec.choices)}")
+        return v
+    if spec.kind == "bool":
+        if not isinstance(v, bool):
+            raise ValueError(f"parameter {name} = {v!r} must be true or false")
+        return v
+    if spec.kind == "str_array":
+        if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+            raise ValueError(f"parameter {name} = {v!r} must be a list of strings")
+        _check_length(spec, len(v), list(v))
+        return list(v)
+    array = spec.kind == "float_array"
+    want = "a list of numbers" if array else "a number"
+    if strict:
+        numbers = (isinstance(v, (list, tuple)) and all(map(_is_number, v))) if array else _is_number(v)
+        if not numbers:
+            raise ValueError(f"parameter {name} must be {want}, got {v!r}")
+    try:
+        a = np.asarray(list(v) if array else [v], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"parameter {name} = {v!r} must be {want}") from None
+    _check_length(spec, a.size, a.tolist())
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"parameter {name} must be finite, got {v!r}")
+    lo, hi = spec.min, spec.max
+    if (lo is not None and np.any(a < lo)) or (hi is not None and np.any(a > hi)):
+        if strict:
+            shown = ", ".join(f"{x:g}" for x in a.flat)
+            raise ValueError(f"parameter {name} = {f'[{shown}]' if array else shown} is outside "
+                             f"[{_g(lo)}, {_g(hi)}]")
+        raise ValueError(f"parameter {name} = {v!r} is outside [{lo}, {hi}]")
+    if array:
+        return a.tolist()
+    if a.shape != (1,):  # e.g. [0.5] for a number
+        raise ValueError(f"parameter {name} = {v!r} must be {want}")
+    if spec.kind == "int":
+        if a[0] != int(a[0]):
+            raise ValueError(f"parameter {name} must be a whole number, got {v!r}")
+        return int(a[0])
+    return float(a[0])
+
+
+def _check_length(spec: ParamSpec, n: int, shown: list) -> None:
+    if spec.lengths is not None and n not in spec.lengths:
+        raise ValueError(f"parameter {spec.name} needs {' or '.join(map(str, spec.lengths))} values, "
+                         f"got {n}: {shown}")
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _g(bound: float | None) -> str:
+    return "None" if bound is None else f"{bound:g}"
