@@ -13,7 +13,7 @@ BUILD := build/vs_interfaces
 MSGS := $(wildcard vs_interfaces/msg/*.msg)
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test bench reproduce clean distclean
+.PHONY: setup demo test test-long bench reproduce clean distclean
 
 $(VENV)/.stamp-venv:
 	$(PYTHON) -m venv $(VENV)
@@ -50,7 +50,11 @@ demo: setup
 	$(VENV)/bin/vs-run e1_step --mff on
 
 test: setup
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not long" $(PYTEST_ARGS)
+
+# The minutes-long reliability runs (each node killed in turn, hangs, two network namespaces; ~5 min more).
+test-long: setup
+	$(PY) -m pytest -m long $(PYTEST_ARGS)
 
 bench: setup
 	$(PY) benchmarks/run_all.py
