@@ -62,6 +62,21 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
         rclpy.try_shutdown()
 
 
+def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
+    """Declare every parameter of a table (``vs_interfaces.params.ParamSpec``) on ``node``, with its
+    description and constraints, and return the values given at start (``defaults`` overrides a spec's
+    default, e.g. limits read from the URDF). Ints are accepted for float parameters."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    values = {}
+    for spec in specs:
+        desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
+                                   dynamic_typing=True)
+        default = (defaults or {}).get(spec.name, spec.default)
+        values[spec.name] = node.declare_parameter(spec.name, default, desc).value
+    return values
+
+
 class BadInput:
     """Counts rejected inputs per kind and logs one line per kind at most every ``period`` seconds."""
 

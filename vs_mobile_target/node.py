@@ -15,7 +15,6 @@ Nothing is published before the first /clock. A /clock earlier than the previous
 from __future__ import annotations
 
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from geometry_msgs.msg import PoseStamped
@@ -23,7 +22,7 @@ from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
-from vs_interfaces.ros_main import BadInput, run
+from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from .drive import WHEEL_JOINTS
 from .params import SPECS, to_config
@@ -36,11 +35,7 @@ CATCH_UP_LOG_S = 1.0  # log when one /clock makes the world catch up more than t
 class MobileTargetNode(Node):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = {}
-        for spec in SPECS:
-            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
-                                       dynamic_typing=True)  # ints are fine for float parameters
-            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        values = declare_parameters(self, SPECS)
         config = to_config(values)  # ValueError -> "refusing to start", exit 2
         self.core = MobileTarget(config)
         self.bad = BadInput(self.get_logger())

@@ -31,7 +31,6 @@ import time
 
 import cv2
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
@@ -39,7 +38,7 @@ from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA
 from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
                                        ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
 from vs_interfaces.msg import PoseEstimate
-from vs_interfaces.ros_main import BadInput, run
+from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from . import mff as mff_core
 from .model import BALL_RGB, project_model
@@ -58,11 +57,7 @@ FRAME_IDS = {"left": ("", FRAME_CAMERA_LEFT), "right": ("", FRAME_CAMERA_RIGHT)}
 class RecognitionNode(Node):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = {}
-        for spec in SPECS:
-            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
-                                       dynamic_typing=True)
-            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        values = declare_parameters(self, SPECS)
         self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
         cv2.setNumThreads(s.opencv_threads)
         self.kinematics = None

@@ -30,7 +30,7 @@ from collections import OrderedDict, deque
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -40,7 +40,7 @@ from vs_interfaces.conversions import (arrays_to_joint_state, joint_state_to_arr
                                        stamp_to_ns)
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.msg import PoseEstimate, ServoStatus
-from vs_interfaces.ros_main import BadInput, run
+from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
@@ -67,30 +67,12 @@ def check_marker_pose(T, field: str) -> None:
                          f"(> {MAX_MARKER_DISTANCE_M:g} m)")
 
 
-def _constraints(spec: P.ParamSpec) -> str:
-    if spec.choices:
-        return "one of " + ", ".join(spec.choices)
-    parts = []
-    if spec.min is not None or spec.max is not None:
-        parts.append(f"each in [{spec.min}, {spec.max}]" if spec.kind == "float_array" else
-                     f"in [{spec.min}, {spec.max}]")
-    if spec.length:
-        parts.append(f"{spec.length} values")
-    return "; ".join(parts)
-
-
 class ServoNode(Node):
     def __init__(self):
         super().__init__(NODE_NAME)
         self.kin = ArmKinematics()
-        values = {}
-        for spec in P.SPECS:
-            default = spec.default
-            if spec.name == "joint_velocity_limits":
-                default = self.kin.velocity_limits.tolist()  # the URDF's
-            desc = ParameterDescriptor(description=spec.description, additional_constraints=_constraints(spec),
-                                       dynamic_typing=True)  # ints are fine for float parameters
-            values[spec.name] = self.declare_parameter(spec.name, default, desc).value
+        # the URDF's joint velocity limits are the default
+        values = declare_parameters(self, P.SPECS, {"joint_velocity_limits": self.kin.velocity_limits.tolist()})
         values = P.validate(values)  # ValueError -> "refusing to start", exit code 2
         sp = ServoParams.from_values(values, self.kin.lower, self.kin.upper, self.kin.velocity_limits)
         self.values = values

@@ -28,7 +28,7 @@ from collections import OrderedDict
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -39,7 +39,7 @@ from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMER
                                     qos)
 from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
                                        se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
-from vs_interfaces.ros_main import BadInput, run
+from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, LockstepWait, Match, \
     RealtimePacer, Simulator, WaitAction
@@ -55,11 +55,7 @@ MARKER_MAX_DISTANCE_M = 100.0  # a marker pose farther than this from the world 
 class SimNode(Node):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = {}
-        for spec in SPECS:
-            desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
-                                       dynamic_typing=True)  # ints are fine for float parameters
-            values[spec.name] = self.declare_parameter(spec.name, spec.default, desc).value
+        values = declare_parameters(self, SPECS)
         self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
         self.sim = Simulator(s.config)
         self.lockstep = s.config.clock_mode == "lockstep"
