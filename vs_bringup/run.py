@@ -372,6 +372,9 @@ def main(argv: list[str] | None = None) -> int:
     out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
     prepare_environment()
     run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
+    # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
+    # non-interactive shell, which Python would otherwise keep): install the default handler explicitly
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     return run.execute()
 

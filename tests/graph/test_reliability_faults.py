@@ -250,7 +250,13 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     t_restart = stamp_to_ns(est[restart].header.stamp) * 1e-9
     after = times >= t_restart
     seq = [s_ for s_, a in zip(states, after) if a]
-    assert 1 in seq, f"no HOLDING_LOST_TARGET after the respawn: {sorted(set(seq))}"
+    # The servo answers estimates only, so it shows HOLDING_LOST_TARGET while the new recogniser's GA is still
+    # searching (invalid estimates). How many frames that takes depends on when the respawn lands (wall clock);
+    # a GA that is valid from its first generation re-acquired at once, and there is nothing to hold for.
+    if 1 not in seq:
+        assert est[restart].valid, f"no HOLDING_LOST_TARGET after the respawn and no valid estimate: {sorted(set(seq))}"
+        print("respawn: the new recogniser's first estimate was already valid (re-acquired at once)")
+        return
     first_hold = seq.index(1)
     assert 0 in seq[first_hold:], "the servo did not resume TRACKING after the respawn"
     t_hold = times[after][first_hold]
