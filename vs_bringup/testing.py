@@ -165,6 +165,29 @@ class RosGraph(ProcessGraph):
             super().close()
 
 
+def read_mcap_messages(path, *, tolerant: bool = False) -> dict[str, list]:
+    """Every message of a recording, by topic, decoded by an independent reader: rosbags' AnyReader (needs
+    the MCAP's footer) or, for a recording whose recorder was killed, the suite's TolerantReader with
+    mcap-ros2's decoder (scans the flushed chunks)."""
+    out: dict[str, list] = {}
+    if tolerant:
+        from mcap_ros2.decoder import DecoderFactory
+
+        from .mcap_core import TolerantReader
+
+        factory = DecoderFactory()
+        for schema, channel, message in TolerantReader(path).messages():
+            out.setdefault(channel.topic, []).append(factory.decoder_for("cdr", schema)(message.data))
+        return out
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, _t, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return out
+
+
 # -- pytest plugin --------------------------------------------------------------------------------------------
 def pytest_configure(config):
     os.environ.update(dds_environment())
@@ -190,4 +213,4 @@ def ros_graph(ros_graph_factory) -> RosGraph:
     return ros_graph_factory()
 
 
-__all__ = ["RosGraph", "NodeProcess", "ros_graph", "ros_graph_factory"]
+__all__ = ["RosGraph", "NodeProcess", "read_mcap_messages", "ros_graph", "ros_graph_factory"]

@@ -6,10 +6,12 @@ from pathlib import Path
 import pytest
 from std_msgs.msg import String
 
+from vs_bringup.testing import read_mcap_messages
+
 pytestmark = pytest.mark.graph
 
 
-def _read_rosbags(path: Path):
+def read_mcap_messages(path: Path):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -42,7 +44,7 @@ def test_record_and_read_back_with_rosbags_and_mcap_ros2(ros_graph, tmp_path):
     rec.signal(signal.SIGINT)
     assert rec.proc.wait(timeout=30) == 0, rec.log_tail()
 
-    msgs = _read_rosbags(out)
+    msgs = read_mcap_messages(out)
     assert msgs["/servo/status"][0].state == 1
     assert msgs["/servo/status"][0].message == "holding"
     assert list(msgs["/servo/status"][0].q_dot_d) == [0.0, 0.1]

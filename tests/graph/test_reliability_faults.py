@@ -28,6 +28,7 @@ import yaml
 from sensor_msgs.msg import JointState
 
 from vs_bringup import scenario as sc
+from vs_bringup.testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
 
@@ -111,26 +112,6 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
 # ------------------------------------------------------------------------------------------------------
 # through vs-run
 # ------------------------------------------------------------------------------------------------------
-def _read_all(path, *, tolerant=False):
-    """Every message by topic: rosbags' AnyReader (needs the MCAP's footer) or, for a recording whose
-    recorder was killed, the suite's TolerantReader (scans the flushed chunks)."""
-    out = {}
-    if tolerant:
-        from mcap_ros2.decoder import DecoderFactory
-
-        from vs_bringup.mcap_core import TolerantReader
-
-        factory = DecoderFactory()
-        for schema, channel, message in TolerantReader(path).messages():
-            out.setdefault(channel.topic, []).append(factory.decoder_for("cdr", schema)(message.data))
-        return out
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        for conn, _t, raw in reader.messages():
-            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
-    return out
 
 
 class VsRun:
@@ -204,7 +185,7 @@ def test_vs_run_kill_each_node(tmp_path, victim):
     notice = t_notice - t_kill
     assert f"FAILED: node {victim!r} died" in text and f"{victim}.log" in text
     assert notice < 1.0, f"vs-run noticed after {notice:.2f} s"
-    msgs = _read_all(out / "run.mcap", tolerant=victim == "recorder")
+    msgs = read_mcap_messages(out / "run.mcap", tolerant=victim == "recorder")
     kept = sum(len(v) for v in msgs.values())
     js = msgs[TOPICS.joint_states]
     stamps = np.array([stamp_to_ns(m.header.stamp) for m in js])
@@ -240,7 +221,7 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     t_resp = run.first("respawning (1/2)")
     assert t_resp is not None and t_resp - t_kill < 1.0
     assert "recognition respawned" in text
-    msgs = _read_all(out / "run.mcap")
+    msgs = read_mcap_messages(out / "run.mcap")
     st = msgs[TOPICS.servo_status]
     states = [m.state for m in st]
     times = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in st])
@@ -289,4 +270,4 @@ def test_vs_run_detects_a_hung_node(tmp_path, victim):
     # well before the 60 s run would have ended: the timeout plus generous slack for a loaded 2-core machine
     # (the measured figure is printed above and reported in docs/RELIABILITY.md)
     assert t_notice - t_stop < 5.0 + 15.0
-    _read_all(out / "run.mcap")  # readable
+    read_mcap_messages(out / "run.mcap")  # readable

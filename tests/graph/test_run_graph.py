@@ -13,6 +13,7 @@ import psutil
 import pytest
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
+from vs_bringup.testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -24,23 +25,12 @@ def _run(args, **kw):
     return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=kw.pop("timeout", 400), **kw)
 
 
-def _read_all(path):
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
-    out = {}
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        for conn, _t, raw in reader.messages():
-            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
-    return out
-
-
 def test_short_e1_runs_records_and_analyses(tmp_path):
     out = tmp_path / "e1"
     r = _run(["e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)])
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     mcap = out / "run.mcap"
-    msgs = _read_all(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
+    msgs = read_mcap_messages(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
     for topic in (TOPICS.clock, TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_command,
                   TOPICS.pose_estimate, TOPICS.servo_status, TOPICS.gt_w_T_c, TOPICS.gt_c_T_m, TOPICS.left_info):
         assert msgs.get(topic), f"{topic} missing from the recording"
@@ -103,7 +93,7 @@ def test_killed_node_stops_the_run_and_is_named(tmp_path):
     for k in kids:
         assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE
     # the MCAP written so far is readable (the recorder was stopped cleanly afterwards)
-    msgs = _read_all(out / "run.mcap")
+    msgs = read_mcap_messages(out / "run.mcap")
     assert msgs[TOPICS.pose_estimate]
     assert leaked_shm_files(before_shm) == set()
 
