@@ -51,7 +51,12 @@ def run_lockstep(g) -> dict[str, dict[int, PoseStamped]]:
     subs.append(g.node.create_subscription(JointState, TOPICS.frame_joint_states, answer, qos("sensor")))
     g.start_node("vs-mobile-target", name="mobile", params={
         "profile": "turn", "start_delay": DELAY, "turn_period": PERIOD, "turn_amplitude_deg": AMP_DEG})
-    g.start_node("vs-sim", name="sim", params={"clock_mode": "lockstep", "marker_source": "topic"})
+    # the test's own subscriptions must hear the robot's very first pose (stamp 0): start the sim only once the
+    # robot's publisher is in the graph, and let the sim's start gate wait for the robot node too
+    g.spin_until(lambda: g.node.count_publishers(TOPICS.mobile_w_T_m) >= 1, timeout=120,
+                 what=f"the robot's publisher on {TOPICS.mobile_w_T_m}")
+    g.start_node("vs-sim", name="sim", params={"clock_mode": "lockstep", "marker_source": "topic",
+                                               "startup_wait_for_nodes": ["vs_mobile_target"]})
     g.spin_until(lambda: len(frames) >= FRAMES and all(frames[FRAMES - 1] in got[t] for t in POSES),
                  timeout=240, what=f"{FRAMES} lockstep frames with their poses")
     for s in subs:
