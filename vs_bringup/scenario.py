@@ -216,8 +216,8 @@ def node_params(s: dict, name: str) -> dict:
     exe = spec["executable"]
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
-        # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 1.5 s
-        params.setdefault("startup_settle", 1.5)
+        # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 3 s
+        params.setdefault("startup_settle", 3.0)
         others = [EXECUTABLES[sp["executable"]] for n, sp in s["nodes"].items() if sp["executable"] != "vs-sim"]
         params.setdefault("startup_wait_for_nodes", (["vs_record"] if s["record"]["enabled"] else []) + others
                           or [""])

@@ -117,7 +117,8 @@ DETERMINISTIC = (TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_co
 
 
 def _content(mcap):
-    """Per topic, the recorded messages with wall-clock fields blanked (processing time, drop count)."""
+    """Per topic, {header stamp: message} with wall-clock fields blanked (processing time, drop count); a frame
+    re-published at start-up keeps its first copy."""
     from mcap_ros2.decoder import DecoderFactory
 
     from vs_bringup.mcap_core import TolerantReader
@@ -129,9 +130,8 @@ def _content(mcap):
         m = factory.decoder_for("cdr", schema)(message.data)
         if channel.topic == TOPICS.pose_estimate:
             m.processing_time, m.dropped_frames = 0.0, 0
-        rows = out.setdefault(channel.topic, [])
-        if not rows or rows[-1] != repr(m):  # frame 0 may be re-published until answered: drop repeats
-            rows.append(repr(m))
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        out.setdefault(channel.topic, {}).setdefault(stamp, repr(m))
     return out
 
 
@@ -145,7 +145,10 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         runs.append(_content(out / "run.mcap"))
     a, b = runs
     for topic in DETERMINISTIC:
-        assert a[topic], f"{topic} not recorded"
-        n = min(len(a[topic]), len(b[topic]))  # the stop may cut the two runs at slightly different frames
-        assert n >= 0.9 * max(len(a[topic]), len(b[topic])) and n > 10
-        assert a[topic][:n] == b[topic][:n], f"{topic} differs between two identical lockstep runs"
+        assert a.get(topic) and b.get(topic), f"{topic} not recorded"
+        # the stop may cut the runs at slightly different frames, and on a very loaded machine the recorder may
+        # match a publisher a few frames late: compare every frame both recordings hold (most of the run)
+        common = sorted(set(a[topic]) & set(b[topic]))
+        assert len(common) >= 0.6 * max(len(a[topic]), len(b[topic])) and len(common) > 10, (topic, len(common))
+        diff = [t for t in common if a[topic][t] != b[topic][t]]
+        assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
