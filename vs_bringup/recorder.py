@@ -9,6 +9,19 @@ SIGINT/SIGTERM close the file properly (summary and footer).
 Parameters: ``output`` (path, required), ``topics`` (list; empty = every topic of the suite's contract),
 ``images`` (``off`` | ``every_n`` | ``all``), ``image_every_n``, ``flush_interval`` [s], ``chunk_size``
 [bytes], ``metadata_json`` (a JSON object written as the MCAP metadata record ``run``).
+
+What it has matched: ``MATCHED_TOPIC`` (std_msgs/String, JSON ``{"matched": {topic: publishers}}``,
+transient local) is published whenever the number of publishers one of its subscriptions has matched
+changes. ``vs-run`` releases a lockstep sim only once every publisher the graph shows on a recorded topic
+is matched, so that a recording holds every message from frame 0.
+
+What it lost: each message carries its publisher's sequence number (DDS numbers a writer's samples
+1, 2, 3 ...). Per topic the recorder counts the samples it never received: those before the first one it
+got (published before it matched the publisher) and the gaps between (a reader queue that overflowed, a
+best-effort sample lost). A topic whose numbers start again from 1 has a new publisher (a respawned node);
+several publishers on one topic at once are not told apart (the suite has one per topic). The counts are
+written to the MCAP metadata record ``lost`` at close (``{topic: {"before_first": n, "gaps": n}}`` as
+JSON strings per topic, only topics that lost something, plus ``total``) and logged.
 """
 from __future__ import annotations
 
@@ -20,6 +33,7 @@ from importlib import metadata as importlib_metadata
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 from vs_interfaces.contract import IMAGE_TOPICS, TOPIC_TYPES
 from vs_interfaces.ros_main import run
@@ -30,6 +44,9 @@ from .msgtypes import get_message
 QOS_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
             "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
             "  avoid_ros_namespace_conventions: false\n")
+
+#: where the recorder says which publishers it has matched (read by vs-run's lockstep start gate)
+MATCHED_TOPIC = "/vs_record/matched"
 
 PACKAGES = ("vs-suite", "ros-jazzy-rclpy", "pybullet", "pin", "numpy", "opencv-python-headless", "mcap")
 
@@ -76,7 +93,16 @@ class RecorderNode(Node):
         self._sink.add_metadata("versions", package_versions())
         self._pending = set(wanted)
         self._counts: dict[str, int] = {}
-        self._subs = []
+        self._subs: dict[str, object] = {}
+        self._last_seq: dict[str, int] = {}
+        self._lost_before: dict[str, int] = {}
+        self._lost_gaps: dict[str, int] = {}
+        self._publishers_seen: dict[str, int] = {}
+        self._matched_sent: dict[str, int] | None = None
+        self._pub_matched = self.create_publisher(
+            String, MATCHED_TOPIC, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                                              reliability=ReliabilityPolicy.RELIABLE,
+                                              durability=DurabilityPolicy.TRANSIENT_LOCAL))
         # deep reader queues: nothing is dropped on the reader side while the recorder is busy (start-up,
         # a chunk being compressed); image queues are kept shorter to bound memory
         self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
@@ -87,6 +113,7 @@ class RecorderNode(Node):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
         self._discover_timer = self.create_timer(0.5, self._discover)
+        self._matched_timer = self.create_timer(0.1, self._report_matched)
         self._stats_timer = self.create_timer(5.0, self._log_stats)
         self._t0 = time.monotonic()
         self.get_logger().info(f"recording {len(wanted)} topics to {output} (images: {self._images})")
@@ -100,13 +127,41 @@ class RecorderNode(Node):
         def cb(data, info, topic=topic, image=image):
             n = self._counts[topic]
             self._counts[topic] = n + 1
+            self._count_sequence(topic, info.get("publication_sequence_number"))
             if image and self._images == "every_n" and n % self._every_n:
                 return
             self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
 
         qos = self._image_qos if image else self._qos
-        self._subs.append(self.create_subscription(cls, topic, cb, qos, raw=True))
+        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True)
         self._pending.discard(topic)
+
+    def _count_sequence(self, topic: str, seq) -> None:
+        """Samples of this topic's publisher that never arrived (see the module docstring)."""
+        if not isinstance(seq, int) or seq <= 0 or seq >= 2 ** 63:  # not provided by the RMW
+            return
+        last = self._last_seq.get(topic)
+        if last is None or seq <= last:  # the first sample, or a new publisher (numbering starts again)
+            self._publishers_seen[topic] = self._publishers_seen.get(topic, 0) + 1
+            self._lost_before[topic] = self._lost_before.get(topic, 0) + seq - 1
+        elif seq > last + 1:
+            self._lost_gaps[topic] = self._lost_gaps.get(topic, 0) + seq - last - 1
+        self._last_seq[topic] = seq
+
+    def matched(self) -> dict[str, int]:
+        """Publishers each subscription has matched (reader side), by topic."""
+        return {t: sub.get_publisher_count() for t, sub in sorted(self._subs.items())}
+
+    def lost(self) -> dict[str, dict[str, int]]:
+        topics = sorted(set(self._lost_before) | set(self._lost_gaps))
+        out = {t: {"before_first": self._lost_before.get(t, 0), "gaps": self._lost_gaps.get(t, 0)} for t in topics}
+        return {t: v for t, v in out.items() if v["before_first"] or v["gaps"]}
+
+    def _report_matched(self) -> None:
+        m = self.matched()
+        if m != self._matched_sent:
+            self._matched_sent = m
+            self._pub_matched.publish(String(data=json.dumps({"matched": m, "pending": sorted(self._pending)})))
 
     def _discover(self) -> None:
         if not self._pending:
@@ -123,6 +178,11 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         self._sink.add_metadata("received_counts", {k: str(v) for k, v in self._counts.items()})
+        lost = self.lost()
+        total = sum(v["before_first"] + v["gaps"] for v in lost.values())
+        self._sink.add_metadata("lost", {**{t: json.dumps(v) for t, v in lost.items()}, "total": str(total)})
+        if total:
+            self.get_logger().warning(f"lost {total} messages (never received; by topic: {lost})")
         self._sink.close()
         self.get_logger().info(f"closed {self._sink.path}: {self._sink.messages} messages")
 

@@ -37,6 +37,10 @@ from .graph import NodeProcess, ProcessGraph
 REPO = Path(__file__).resolve().parent.parent
 
 
+class SimFinished(Exception):
+    """vs-sim exited by itself (code 0): it reached the duration it was given."""
+
+
 class RunFailed(RuntimeError):
     def __init__(self, node: str, message: str, log: Path | None):
         super().__init__(message)
@@ -87,6 +91,15 @@ class Observer:
         self.node.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
         self.node.create_subscription(ServoStatus, TOPICS.servo_status, self._on_status, qos("state"))
         self.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import String
+
+        from .recorder import MATCHED_TOPIC
+
+        self.recorder_matched: dict[str, int] | None = None
+        self.node.create_subscription(String, MATCHED_TOPIC, self._on_matched, QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.release_node = None
 
     def _on_clock(self, msg):
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
@@ -99,6 +112,27 @@ class Observer:
     def _on_status(self, msg):
         self.status = msg
         self.last_status_wall = time.monotonic()
+
+    def _on_matched(self, msg):
+        self.recorder_matched = json.loads(msg.data)["matched"]
+
+    def publishers(self, topics) -> dict[str, int]:
+        """Publishers this node's view of the graph shows, by topic."""
+        return {t: self.node.count_publishers(t) for t in topics}
+
+    def node_publishes(self, node_name: str, topics) -> bool:
+        """Whether the graph shows at least one publisher of ``node_name`` on one of ``topics``."""
+        try:
+            names = self.node.get_publisher_names_and_types_by_node(node_name, "/")
+        except Exception:  # noqa: BLE001 - rclpy raises NodeNameNonExistentError while the node is not seen
+            return False
+        return any(n in topics for n, _types in names)
+
+    def release(self, name: str) -> None:
+        """Make the node ``name`` appear in the graph (a lockstep sim waits for it before frame 0)."""
+        import rclpy
+
+        self.release_node = rclpy.create_node(name, context=self.context)
 
     def _on_estimate(self, msg):
         self.estimate = msg
@@ -117,9 +151,16 @@ class Observer:
 
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=1.0)
+        if self.release_node is not None:
+            self.release_node.destroy_node()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
 
+
+#: the node name vs-run shows once the recorder has matched every publisher (a lockstep sim waits for it)
+RECORDER_MATCHED_NODE = "vs_run_recorder_matched"
+RECORDER_MATCH_TIMEOUT_S = 60.0
+RECORDER_MATCH_STABLE_S = 0.5
 
 STATE_NAMES = {0: "TRACKING", 1: "HOLDING_LOST_TARGET", 2: "LIMIT", 3: "STOPPED", 4: "WAITING"}
 
@@ -142,8 +183,11 @@ def progress_line(obs: Observer, duration: float, wall0: float) -> str:
 
 class Run:
     def __init__(self, s: dict, out: Path, *, quiet: bool = False, hang_timeout: float = 60.0,
-                 argv: list[str] | None = None):
+                 argv: list[str] | None = None, progress_interval: float | None = None,
+                 fault_hold: float = 0.0):
         self.s, self.out, self.quiet, self.hang_timeout = s, out, quiet, hang_timeout
+        self.progress_interval = progress_interval
+        self.fault_hold = fault_hold
         self.argv = argv or []
         self.graph: ProcessGraph | None = None
         self.obs: Observer | None = None
@@ -179,7 +223,60 @@ class Run:
         if name in self.graph.nodes:
             old = self.graph.nodes.pop(name)
             old.log_path.rename(old.log_path.with_suffix(f".{self.respawns.get(name, 0)}.log"))
-        return self.graph.start_node(spec["executable"], sc.node_params(self.s, name), name=name)
+        params = sc.node_params(self.s, name)
+        if spec["executable"] == "vs-sim":
+            # the sim stops itself at the scenario's duration: every run ends at the same frame
+            params.setdefault("duration", self.s["duration"])
+        if spec["executable"] == "vs-sim" and self.gated():
+            params["startup_wait_for_nodes"] = [n for n in params.get("startup_wait_for_nodes", []) if n] + [
+                RECORDER_MATCHED_NODE]
+        return self.graph.start_node(spec["executable"], params, name=name)
+
+    def gated(self) -> bool:
+        """Lockstep with a recorder: the sim waits for the recorder to match every publisher."""
+        return bool(self.s["record"]["enabled"]) and self.s["clock_mode"] == "lockstep"
+
+    def wait_recorder_matched(self) -> None:
+        """Until the recorder has matched every publisher the graph shows on each topic it records (and every
+        node of the scenario shows its publishers), stable for ``RECORDER_MATCH_STABLE_S``; then release the
+        sim. Publishers the recorder has not matched lose their first messages (DDS volatile durability)."""
+        assert self.obs is not None and self.graph is not None
+        nodes = [sc.EXECUTABLES[sp["executable"]] for sp in self.s["nodes"].values()]
+        t0 = time.monotonic()
+        ok_since = None
+        missing: dict = {}
+        while True:
+            self.check_started()
+            now = time.monotonic()
+            m = self.obs.recorder_matched
+            if m is not None:
+                shown = self.obs.publishers(m)
+                missing = {t: (m[t], n) for t, n in shown.items() if m[t] < n}
+                unseen = [n for n in nodes if not self.obs.node_publishes(n, m)]
+                if not missing and not unseen:
+                    ok_since = ok_since or now
+                    if now - ok_since >= RECORDER_MATCH_STABLE_S:
+                        live = {t: n for t, n in m.items() if n}
+                        self.say(f"recorder matched every publisher after {now - t0:.2f} s ({live}); releasing the sim")
+                        break
+                else:
+                    ok_since = None
+                    missing = {**missing, **{f"(node {n})": "publishers not seen yet" for n in unseen}}
+            if now - t0 > RECORDER_MATCH_TIMEOUT_S:
+                self.say(f"warning: the recorder has not matched every publisher within "
+                         f"{RECORDER_MATCH_TIMEOUT_S:g} s (recorder matched / graph shows: "
+                         f"{missing if m is not None else 'no report from the recorder'}); releasing the sim anyway, "
+                         f"the recording may lack the first messages (see its 'lost' metadata)")
+                break
+            self.obs.spin(0.05)
+        self.obs.release(RECORDER_MATCHED_NODE)
+
+    def check_started(self) -> None:
+        assert self.graph is not None
+        for name, proc in self.graph.nodes.items():
+            if not proc.alive():
+                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting",
+                                proc.log_path)
 
     def wait_ready(self, name: str, node_name: str, timeout: float) -> None:
         assert self.obs is not None and self.graph is not None
@@ -208,6 +305,8 @@ class Run:
             self.start_node(name)
             self.wait_ready(name, sc.EXECUTABLES[spec["executable"]], spec["ready_timeout"])
             self.say(f"{name} ({spec['executable']}) up")
+        if self.gated():
+            self.wait_recorder_matched()
 
     def check_nodes(self) -> None:
         assert self.graph is not None and self.obs is not None
@@ -215,6 +314,8 @@ class Run:
             if proc.alive():
                 continue
             spec = self.s["nodes"].get(name)
+            if spec and spec["executable"] == "vs-sim" and proc.returncode == 0:
+                raise SimFinished  # it reached the scenario's duration and shut down
             n = self.respawns.get(name, 0)
             if spec and spec["respawn"] and n < spec["max_respawns"]:
                 self.respawns[name] = n + 1
@@ -249,17 +350,34 @@ class Run:
         tty = sys.stdout.isatty()
         while self.obs.sim_time is None or self.obs.sim_time < self.s["duration"]:
             self.obs.spin(0.1)
-            self.check_nodes()
+            try:
+                self.check_nodes()
+            except SimFinished:
+                self.obs.spin(0.2)  # the last /clock
+                break
             if self.obs.sim_time is None and time.monotonic() - wall0 > self.hang_timeout:
                 raise RunFailed("sim", f"no /clock within {self.hang_timeout:.0f} s", None)
             now = time.monotonic()
-            if not self.quiet and now - last_print >= (1.0 if tty else 5.0):
+            every = self.progress_interval or (1.0 if tty else 5.0)
+            if not self.quiet and now - last_print >= every:
                 last_print = now
                 line = progress_line(self.obs, self.s["duration"], wall0)
                 print(("\r" + line) if tty else f"[vs-run] {line}", end="" if tty else "\n", flush=True)
         if tty and not self.quiet:
             print()
         self.say(f"reached {self.s['duration']:.1f} s of sim time in {time.monotonic() - wall0:.1f} s wall")
+
+    def hold_after_fault(self) -> None:
+        """Keep the surviving nodes running ``fault_hold`` wall seconds after a fault, so that the recording
+        shows what the arm does without the dead node (the sim's watchdog brings it to rest)."""
+        if self.obs is None:
+            return
+        end = time.monotonic() + self.fault_hold
+        while time.monotonic() < end:
+            try:
+                self.obs.spin(min(0.1, max(0.0, end - time.monotonic())))
+            except KeyboardInterrupt:
+                return
 
     def stop(self) -> dict:
         """Stop the scenario's nodes first (the sim first: no new data), the recorder last."""
@@ -292,7 +410,12 @@ class Run:
         except RunFailed as exc:
             failure = exc
             code = 1
-            print(f"[vs-run] {exc}: stopping the graph", file=sys.stderr, flush=True)  # at once, before the stop
+            if self.fault_hold > 0:
+                print(f"[vs-run] {exc}: keeping the rest of the graph {self.fault_hold:g} s (--fault-hold), then "
+                      f"stopping it", file=sys.stderr, flush=True)
+                self.hold_after_fault()
+            else:
+                print(f"[vs-run] {exc}: stopping the graph", file=sys.stderr, flush=True)  # at once, before the stop
         except KeyboardInterrupt:
             self.say("interrupted: stopping the graph")
             code = 130
@@ -353,6 +476,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")
+    ap.add_argument("--progress-interval", type=float, metavar="S",
+                    help="wall seconds between progress lines (default 1 on a terminal, 5 otherwise)")
+    ap.add_argument("--fault-hold", type=float, default=0.0, metavar="S",
+                    help="after a node dies or hangs, keep the rest of the graph running this many wall seconds "
+                         "before stopping it (the recording then shows the arm coming to rest); default 0")
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
     ap.add_argument("--reproduce", action="store_true",
                     help="run every paper experiment and write the results tables (see vs-run --reproduce --help)")
@@ -371,7 +499,10 @@ def main(argv: list[str] | None = None) -> int:
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
     prepare_environment()
-    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
+    if a.progress_interval is not None and not a.progress_interval > 0:
+        ap.error("--progress-interval must be > 0")
+    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv,
+              progress_interval=a.progress_interval, fault_hold=max(0.0, a.fault_hold))
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
     # non-interactive shell, which Python would otherwise keep): install the default handler explicitly
     signal.signal(signal.SIGINT, signal.default_int_handler)

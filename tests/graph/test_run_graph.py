@@ -146,9 +146,20 @@ def test_lockstep_runs_are_reproducible(tmp_path):
     a, b = runs
     for topic in DETERMINISTIC:
         assert a.get(topic) and b.get(topic), f"{topic} not recorded"
-        # the stop may cut the runs at slightly different frames, and on a very loaded machine the recorder may
-        # match a publisher a few frames late: compare every frame both recordings hold (most of the run)
-        common = sorted(set(a[topic]) & set(b[topic]))
-        assert len(common) >= 0.6 * max(len(a[topic]), len(b[topic])) and len(common) > 10, (topic, len(common))
-        diff = [t for t in common if a[topic][t] != b[topic][t]]
+        # vs-run releases the sim only once the recorder has matched every publisher, and the sim stops itself
+        # at the duration: both recordings hold every frame, message for message
+        only_a, only_b = sorted(set(a[topic]) - set(b[topic])), sorted(set(b[topic]) - set(a[topic]))
+        assert not only_a and not only_b, (f"{topic}: frames only in run 1 {[t * 1e-9 for t in only_a[:5]]}, "
+                                           f"only in run 2 {[t * 1e-9 for t in only_b[:5]]}")
+        diff = [t for t in sorted(a[topic]) if a[topic][t] != b[topic][t]]
         assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
+    for out in (tmp_path / "r0", tmp_path / "r1"):
+        lost = _metadata(out / "run.mcap", "lost")
+        assert lost == {"total": "0"}, f"the recorder lost messages: {lost}"
+
+
+def _metadata(mcap, name: str) -> dict:
+    from mcap.reader import make_reader
+
+    with open(mcap, "rb") as f:
+        return next((dict(m.metadata) for m in make_reader(f).iter_metadata() if m.name == name), {})
