@@ -1,14 +1,16 @@
-"""Faults (issue #9, part 2): SIGKILL / SIGSTOP of each node during E1.
+"""Faults (issues #9, #17): SIGKILL / SIGSTOP of each node during E1.
 
 * ``test_arm_stops_when_*``: the E1 graph (vs-sim lockstep, vs-recognition, vs-servo) through the harness;
   the servo or the recogniser is killed while the arm moves; the sim keeps stepping (each frame after its
-  ``lockstep_timeout``, q̇_d = 0) and the arm must be at rest within 0.2 s of sim time after the stamp of
-  the last command the servo sent (measured on /joint_states).
-* ``test_vs_run_*``: through ``vs-run`` with the recorder: each node killed in turn -> vs-run notices
-  within 1 s wall (its "node ... died" line), exits 1 naming the node, the MCAP is readable and holds the
-  run up to the fault; the arm's stop is measured from the recorded /joint_states as far as it goes.
-* respawn: recognition with ``respawn: true`` is killed; the respawned node re-acquires the target, the
-  servo passes through HOLDING_LOST_TARGET back to TRACKING and the run completes (exit 0).
+  ``lockstep_timeout``, q̇_d = 0): the speed is below 10 % within 0.2 s and every joint below 0.01 rad/s
+  within 0.3 s of sim time after the stamp of the last command the servo sent (measured on /joint_states).
+* ``test_vs_run_kill_each_node``: through ``vs-run --fault-hold`` with the recorder: each node killed in turn
+  -> vs-run notices within 1 s wall (its "node ... died" line), exits 1 naming the node, keeps the survivors
+  running a few seconds; the MCAP is readable, starts with the first command and shows the arm after the
+  fault (at rest within 0.3 s / frozen with the sim / undisturbed by the recorder's death).
+* respawn: recognition with ``respawn: true`` is killed at 2 s; the respawned node re-acquires the target
+  within a bound, the servo passes through HOLDING_LOST_TARGET back to TRACKING, the hand re-converges and
+  the run completes (exit 0).
 * hangs: SIGSTOP of the servo / the sim -> vs-run's hang detection names it.
 """
 from __future__ import annotations
@@ -38,7 +40,7 @@ S = 1_000_000_000
 VS_RUN = str(Path(sys.executable).parent / "vs-run")
 REST = 0.01  # rad/s: every joint slower than this = at rest
 STOP_WITHIN_S = 0.2  # sim s: the speed is below 10 % of what it was at the fault
-REST_WITHIN_S = 0.4  # sim s: every joint below REST
+REST_WITHIN_S = 0.3  # sim s: every joint below REST (issue #17; measured 0.275-0.283 s)
 
 
 def time_to_rest(stamps_ns: np.ndarray, qd: np.ndarray, t_fault_ns: int, rest: float = REST) -> float | None:
@@ -103,7 +105,7 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
           f"arm at rest {dt} s (sim) after the last command's stamp {t_fault * 1e-9:.3f} s")
     assert moving_at_fault > 3 * REST, "the arm was not moving at the fault: nothing measured"
     # the watchdog's q̇_d = 0 acts within 0.2 s (speed below 10 %); the amplifier's tail to < 0.01 rad/s
-    # takes longer (measured 0.275 s), bounded here at 0.4 s
+    # takes longer (measured 0.275 s), bounded here at 0.3 s
     assert dt10 is not None and dt10 <= STOP_WITHIN_S, f"speed below 10 % only after {dt10} s"
     assert dt is not None and dt <= REST_WITHIN_S, f"arm at rest only after {dt} s"
     assert g.nodes["sim"].alive()
@@ -165,19 +167,49 @@ class VsRun:
 
 
 EXE = {"sim": "vs-sim", "recognition": "vs-recognition", "servo": "vs-servo", "recorder": "vs-record"}
+KILL_AT_S = 1.5  # sim s: the arm moves fast then (E1's step response)
+FAULT_HOLD_S = 8.0  # wall s vs-run keeps the survivors after the fault: >= 0.6 s of sim time at 0.3 s per frame
+RESPAWN_KILL_AT_S = 2.0
+REACQUIRE_WITHIN_S = 2.5  # sim s from the new recogniser's first estimate to TRACKING (measured 0.67-1.27 s)
+RECONVERGED_MM = 5.0  # |e_p| at the end of the run
+
+
+def metadata(mcap: Path, name: str) -> dict:
+    from mcap.reader import make_reader
+
+    with open(mcap, "rb") as f:
+        return next((dict(m.metadata) for m in make_reader(f).iter_metadata() if m.name == name), {})
+
+
+def missed_commands(sim_log: str) -> int:
+    """The sim's own count of frames no command answered (its last summary line)."""
+    import re
+
+    counts = re.findall(r"missed commands (\d+)", sim_log)
+    assert counts, "the sim logged no summary"
+    return int(counts[-1])
 
 
 @pytest.mark.long
 @pytest.mark.parametrize("victim", ["recognition", "servo", "sim", "recorder"])
 def test_vs_run_kill_each_node(tmp_path, victim):
+    """Each node killed at 1.5 s of E1 through vs-run with ``--fault-hold``: vs-run notices within 1 s and
+    names the node; the survivors keep running FAULT_HOLD_S so that the recording shows the arm after the fault.
+
+    What "at rest" means per victim: servo or recognition (in the control loop) -> the sim's watchdog applies
+    q̇_d = 0 and every joint is below REST within REST_WITHIN_S of the last command, measured on the recorded
+    /joint_states; sim (the arm itself) -> its state is frozen with it: no joint state, clock or frame is
+    published after the kill, and nothing answers a frame any more; recorder (not in the loop) -> control goes
+    on undisturbed until vs-run stops the graph: the sim counts no missed command."""
     out = tmp_path / victim
-    run = VsRun(["e1_step", "--set", "duration=60", "--set", "nodes.sim.params.lockstep_timeout=0.3"], out)
-    run.wait_sim_time(1.5)
+    run = VsRun(["e1_step", "--set", "duration=60", "--set", "nodes.sim.params.lockstep_timeout=0.3",
+                 "--progress-interval", "0.2", "--fault-hold", str(FAULT_HOLD_S)], out)
+    run.wait_sim_time(KILL_AT_S)
     proc = run.child(EXE[victim])
     assert proc is not None
     proc.send_signal(signal.SIGKILL)
     t_kill = time.monotonic()
-    rc = run.wait()
+    rc = run.wait(timeout=240)
     text = run.text()
     t_notice = run.first(f"node {victim!r} died")
     assert rc == 1, text[-3000:]
@@ -190,19 +222,47 @@ def test_vs_run_kill_each_node(tmp_path, victim):
     js = msgs[TOPICS.joint_states]
     stamps = np.array([stamp_to_ns(m.header.stamp) for m in js])
     qd = np.array([list(m.velocity) for m in js])
-    cmd_stamps = [stamp_to_ns(m.header.stamp) for m in msgs.get(TOPICS.joint_command, [])]
+    cmd_stamps = [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.joint_command]]
     t_fault = max(cmd_stamps)
-    rest = time_to_rest(stamps, qd, t_fault)
     recorded_after = (stamps.max() - t_fault) * 1e-9
-    print(f"kill {victim}: vs-run noticed after {notice:.3f} s wall, exit {rc}; MCAP {kept} messages "
-          f"({len(js)} joint states, sim time up to {stamps.max() * 1e-9:.3f} s); recorded {recorded_after:.3f} s "
-          f"after the last command; arm at rest after {rest}")
-    assert len(msgs[TOPICS.pose_estimate]) > 30 and kept > 500
-    if victim in ("servo", "recognition") and rest is not None:
-        assert rest <= REST_WITHIN_S
+    assert len(msgs[TOPICS.pose_estimate]) > 30 and kept > 500, kept
+    assert min(cmd_stamps) == 0, "the recording lacks the first command (the recorder matched the servo late)"
+    sim_log = (out / "logs" / "sim.log").read_text()
+    summary = f"kill {victim}: vs-run noticed after {notice:.3f} s wall, exit {rc}; MCAP {kept} messages " \
+              f"({len(js)} joint states to {stamps.max() * 1e-9:.3f} s); recorded {recorded_after:.3f} s after the " \
+              f"last command ({t_fault * 1e-9:.3f} s)"
+    if victim in ("servo", "recognition"):
+        near = np.abs(stamps - t_fault) < 0.05 * S
+        moving = float(np.abs(qd[near]).max())
+        rest = time_to_rest(stamps, qd, t_fault)
+        print(f"{summary}; |q̇|max at the fault {moving:.3f} rad/s; arm at rest after {rest} s")
+        assert moving > 3 * REST, "the arm was not moving at the fault: nothing measured"
+        assert recorded_after >= REST_WITHIN_S + 0.1, f"only {recorded_after:.3f} s recorded after the fault"
+        assert rest is not None and rest <= REST_WITHIN_S, f"arm at rest only after {rest} s"
+    elif victim == "sim":
+        gone = time.monotonic()
+        t_clock = max(stamp_to_ns(m.clock) for m in msgs[TOPICS.clock])
+        frames = [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.frame_joint_states]]
+        print(f"{summary}; last /clock {t_clock * 1e-9:.3f} s, last frame {max(frames) * 1e-9:.3f} s")
+        # frozen: nothing after the last frame but the physics up to the next one, and no command for a
+        # frame that was never published
+        assert stamps.max() <= max(frames) + 34_000_000 and t_clock <= max(frames) + 34_000_000
+        assert t_fault <= max(frames)
+        assert gone - t_kill >= FAULT_HOLD_S - 1.0  # the survivors were kept: the freeze is not the stop
+    else:  # recorder
+        missed = missed_commands(sim_log)
+        print(f"{summary}; the sim missed {missed} commands")
+        assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
 
 
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
+    """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of an 8 s E1. The new recogniser's GA starts from
+    a fresh population and needs some generations (measured 20-38) to become valid: the servo holds
+    (HOLDING_LOST_TARGET), then tracks again within REACQUIRE_WITHIN_S, and the hand re-converges.
+
+    The kill is placed by sim time (vs-run's progress every 0.2 s wall). Before, the progress came every 5 s
+    wall and the kill landed anywhere from 2 s to the last second of the run depending on the machine's speed;
+    a kill after ~6.8 s left the fresh GA too few frames: "HOLDING_LOST_TARGET to the end" (issue #17)."""
     s = yaml.safe_load(sc.resolve_path("e1_step").read_text())
     s["nodes"]["recognition"].update(respawn=True, respawn_delay=0.5, max_respawns=2)
     s["nodes"]["sim"]["params"]["lockstep_timeout"] = 0.3
@@ -210,8 +270,8 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     path = tmp_path / "e1_respawn.yaml"
     path.write_text(yaml.safe_dump(s))
     out = tmp_path / "respawn"
-    run = VsRun([str(path)], out)
-    run.wait_sim_time(2.0)
+    run = VsRun([str(path), "--progress-interval", "0.2"], out)
+    run.wait_sim_time(RESPAWN_KILL_AT_S)
     proc = run.child("vs-recognition")
     proc.send_signal(signal.SIGKILL)
     t_kill = time.monotonic()
@@ -223,30 +283,34 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     assert "recognition respawned" in text
     msgs = read_mcap_messages(out / "run.mcap")
     st = msgs[TOPICS.servo_status]
-    states = [m.state for m in st]
     times = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in st])
     est = msgs[TOPICS.pose_estimate]
     gens = [m.generation for m in est]
-    restart = next(i for i in range(1, len(gens)) if gens[i] < gens[i - 1])  # the new node's generation 0
+    restart = next(i for i in range(1, len(gens)) if gens[i] < gens[i - 1])  # the new node's first estimate
+    t_old = stamp_to_ns(est[restart - 1].header.stamp) * 1e-9  # the killed node's last estimate
     t_restart = stamp_to_ns(est[restart].header.stamp) * 1e-9
+    assert RESPAWN_KILL_AT_S - 0.1 <= t_old <= RESPAWN_KILL_AT_S + 1.0, f"the kill landed at {t_old:.3f} s"
     after = times >= t_restart
-    seq = [s_ for s_, a in zip(states, after) if a]
-    # The servo answers estimates only, so it shows HOLDING_LOST_TARGET while the new recogniser's GA is still
-    # searching (invalid estimates). How many frames that takes depends on when the respawn lands (wall clock);
-    # a GA that is valid from its first generation re-acquired at once, and there is nothing to hold for.
-    if 1 not in seq:
-        assert est[restart].valid, f"no HOLDING_LOST_TARGET after the respawn and no valid estimate: {sorted(set(seq))}"
-        print("respawn: the new recogniser's first estimate was already valid (re-acquired at once)")
-        return
-    first_hold = seq.index(1)
-    assert 0 in seq[first_hold:], "the servo did not resume TRACKING after the respawn"
-    t_hold = times[after][first_hold]
-    t_track = times[after][first_hold + seq[first_hold:].index(0)]
+    seq = [m.state for m, a in zip(st, after) if a]
+    # the fresh GA is invalid at first (a valid first generation would be a surprise worth seeing)
+    assert not est[restart].valid and seq[0] == 1, (est[restart].valid, seq[:5])
+    i_track = next((i for i, s_ in enumerate(seq) if s_ in (0, 2)), None)
+    assert i_track is not None, f"the servo did not resume TRACKING after the respawn: {sorted(set(seq))}"
+    t_track = times[after][i_track]
+    assert t_track - t_restart <= REACQUIRE_WITHIN_S, f"re-acquired after {t_track - t_restart:.3f} s"
+    assert all(s_ in (0, 2) for s_ in seq[i_track:]), "the target was lost again after re-acquiring it"
     e = st[-1].position_error
     err = 1000 * np.sqrt(e.x ** 2 + e.y ** 2 + e.z ** 2)
-    print(f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; new recogniser's first estimate at "
-          f"{t_restart:.3f} s sim; HOLDING_LOST_TARGET from {t_hold:.3f} s, TRACKING again at {t_track:.3f} s; "
-          f"final |e_p| {err:.1f} mm at {times[-1]:.2f} s")
+    assert times[-1] >= s["duration"] - 0.05 and err < RECONVERGED_MM, f"|e_p| {err:.1f} mm at {times[-1]:.2f} s"
+    # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
+    # recorder's subscription matched the new publisher
+    lost = metadata(out / "run.mcap", "lost")
+    others = {t: v for t, v in lost.items() if t not in ("total", TOPICS.pose_estimate)}
+    assert not others, f"the recorder lost messages: {lost}"
+    print(f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; old recogniser's last estimate "
+          f"{t_old:.3f} s, new one's first {t_restart:.3f} s sim; TRACKING again at {t_track:.3f} s "
+          f"({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at {times[-1]:.2f} s; "
+          f"recorder lost {lost}")
 
 
 @pytest.mark.long
