@@ -23,6 +23,7 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -40,6 +41,9 @@ ROD_RADIUS = 0.004
 ROD_COLOUR = (0.55, 0.55, 0.55, 1.0)
 FLOOR_COLOUR = (0.45, 0.45, 0.45, 1.0)
 WALL_COLOUR = (0.78, 0.78, 0.74, 1.0)
+#: Icosphere level of the balls (see ``add_sphere_visual``): 1280 triangles, silhouette within ±0.05 % of
+#: the true sphere's area from any view direction.
+SPHERE_SUBDIVISIONS = 3
 
 
 def gl_projection(camera: Pinhole, near: float, far: float) -> np.ndarray:
@@ -134,12 +138,70 @@ def _z_to(direction: np.ndarray) -> list[float]:
     return [float(v) for v in q.coeffs()]
 
 
+_ICOSAHEDRON_FACES = ((0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+                      (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
+                      (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1))
+
+
+@lru_cache(maxsize=8)
+def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) on the unit sphere, triangles (m, 3) counter-clockwise seen from outside): the
+    icosahedron with each triangle split into 4, ``subdivisions`` times (level 3: 642 vertices, 1280 faces)."""
+    if not 0 <= subdivisions <= 6:
+        raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
+    t = (1.0 + 5.0 ** 0.5) / 2.0
+    verts = [np.array(v, dtype=float) for v in ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+                                                (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))]
+    verts = [v / np.linalg.norm(v) for v in verts]
+    faces = list(_ICOSAHEDRON_FACES)
+    for _ in range(subdivisions):
+        midpoint: dict[tuple[int, int], int] = {}
+
+        def mid(a: int, b: int) -> int:
+            key = (min(a, b), max(a, b))
+            if key not in midpoint:
+                m = verts[a] + verts[b]
+                verts.append(m / np.linalg.norm(m))
+                midpoint[key] = len(verts) - 1
+            return midpoint[key]
+
+        new_faces = []
+        for a, b, c in faces:
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            new_faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = new_faces
+    return np.array(verts), np.array(faces, dtype=np.int32)
+
+
+def silhouette_scale(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Factor that gives a polyhedron inscribed in the unit sphere the unit sphere's mean silhouette area.
+
+    Cauchy's projection formula: a convex body's silhouette area, averaged over all view directions, is a
+    quarter of its surface area S; the sphere's is π. Scaling by sqrt(4π / S) makes them equal (the
+    remaining variation with the view direction is ±0.05 % in area at level 3)."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
+    return float(np.sqrt(4.0 * np.pi / area))
+
+
+def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int = SPHERE_SUBDIVISIONS) -> int:
+    """A visual shape that looks like a true sphere of ``radius`` in TinyRenderer's images.
+
+    PyBullet draws ``GEOM_SPHERE`` as a 42-vertex polyhedron inscribed in the sphere: its silhouette is
+    7 % too small in area (3.7 % in radius, measured), which biased the recogniser's depth by +4 mm at 1.3 m.
+    This is an icosphere, scaled by ``silhouette_scale`` so its silhouette has the true sphere's area,
+    with smooth (radial) normals so the shading is the sphere's too."""
+    verts, faces = unit_icosphere(subdivisions)
+    k = silhouette_scale(verts, faces)
+    return p.createVisualShape(p.GEOM_MESH, vertices=(verts * (radius * k)).tolist(), indices=faces.ravel().tolist(),
+                               normals=verts.tolist(), rgbaColor=list(rgba), physicsClientId=client)
+
+
 def add_marker(client: int, *, rods: bool = True) -> int:
     """The 3-D marker as a visual-only multibody whose base frame is Σ_M; returns the body id."""
     vis, pos, orn = [], [], []
     for name, centre in MARKER_BALLS.items():
-        vis.append(p.createVisualShape(p.GEOM_SPHERE, radius=MARKER_BALL_RADIUS, rgbaColor=_rgba(MARKER_COLOURS[name]),
-                                       physicsClientId=client))
+        vis.append(add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name])))
         pos.append([float(v) for v in centre])
         orn.append([0.0, 0.0, 0.0, 1.0])
         if rods:

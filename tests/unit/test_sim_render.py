@@ -136,3 +136,57 @@ def test_image_effects_are_off_by_default_and_deterministic():
         ImageEffects(noise_std=-1)
     with pytest.raises(ValueError, match="brightness_amplitude"):
         ImageEffects(brightness_amplitude=1.5)
+
+
+def exact_sphere_raster(cam: Pinhole, p: np.ndarray, r: float) -> tuple[np.ndarray, tuple[slice, slice]] | None:
+    """The analytic projection of a sphere (centre p in the optical frame), sampled like the renderer: pixel
+    (u, v) is inside iff its central ray, through (u - cx)/fx, (v - cy)/fy, passes within r of p. Returns
+    (mask, (rows, cols)) over a window around the ball, or None if that window is not wholly in the image."""
+    d_p = np.linalg.norm(p)
+    reach = cam.fx * r / np.sqrt(d_p * d_p - r * r) * 1.2 + 3  # > the ellipse's half-axes here
+    u0, v0 = cam.project(p)
+    c0, c1, r0, r1 = int(u0 - reach), int(u0 + reach) + 1, int(v0 - reach), int(v0 + reach) + 1
+    if p[2] <= r or c0 < 1 or r0 < 1 or c1 > cam.width - 1 or r1 > cam.height - 1:
+        return None
+    u, v = np.meshgrid(np.arange(c0, c1), np.arange(r0, r1))
+    d = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones(u.shape)], axis=-1)
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    t = d @ p
+    mask = (t > 0) & (p @ p - t * t <= r * r)
+    assert not (mask[[0, -1]].any() or mask[:, [0, -1]].any())  # the window holds the whole silhouette
+    return mask, (slice(r0, r1), slice(c0, c1))
+
+
+def _cones_overlap(p: np.ndarray, q: np.ndarray, r: float) -> bool:
+    """Do the silhouettes of two spheres of radius r (centres p, q in the optical frame) touch or overlap?"""
+    angle = np.arccos(np.clip(p @ q / np.linalg.norm(p) / np.linalg.norm(q), -1, 1))
+    return bool(angle < np.arcsin(r / np.linalg.norm(p)) + np.arcsin(r / np.linalg.norm(q)) + 0.01)
+
+
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+def test_ball_silhouettes_are_the_true_50mm_spheres(flat_scenes, size):
+    """Each ball's silhouette has the area of the analytic projection of a 50 mm sphere within 0.5 % at
+    every distance in 0.5-2 m: the sum over 12 random placements per distance of every ball wholly in view
+    and apart from the others (summing averages out the pixel quantisation of the edges; at least 20 balls
+    count at each distance). PyBullet's own GEOM_SPHERE (a 42-vertex polyhedron) fails this by 7 %."""
+    scene = flat_scenes[size]
+    rng = np.random.default_rng(3)
+    for z in (0.5, 0.8, 1.1, 1.4, 1.7, 2.0):
+        rendered = exact = counted = 0
+        for _ in range(12):
+            c_T_m = psi_to_se3([*rng.uniform(-0.1, 0.0, 2) * z, z, *rng.uniform(-0.3, 0.3, 3)])
+            left, right = scene.render(c_T_m)
+            for img, c_p_opt in ((left, scene.rig.c_p_left), (right, scene.rig.c_p_right)):
+                centres = {name: c_T_m.act(m_p) - c_p_opt for name, m_p in MARKER_BALLS.items()}
+                for name, p_opt in centres.items():
+                    ball = exact_sphere_raster(scene.camera, p_opt, MARKER_BALL_RADIUS)
+                    if ball is None or any(_cones_overlap(p_opt, q, MARKER_BALL_RADIUS)
+                                           for n, q in centres.items() if n != name):
+                        continue  # not wholly in view, or another ball's silhouette touches it
+                    truth, window = ball
+                    assert ball_mask(img, name)[window].sum() == ball_mask(img, name).sum()
+                    rendered += ball_mask(img, name)[window].sum()
+                    exact += truth.sum()
+                    counted += 1
+        assert counted >= 20, (size, z, counted)
+        assert rendered / exact == pytest.approx(1.0, abs=0.005), (size, z, rendered / exact)
