@@ -11,6 +11,9 @@ Definitions (also in the README):
 * Settling time: the earliest time after which every position component stays within ±5 mm and every ε
   component within ±0.005 until the end of the run; reported for position, orientation and both.
 * Recognition error: the estimate ᶜT̂_M against the true ᶜT_M of the same frame (mm, degrees).
+* Target-twist error (beyond the paper): the recogniser's estimate of the marker's own twist ʷφ̇_M
+  (PoseEstimate.target_twist, on the frames where target_twist_valid) against the true twist derived from
+  /ground_truth/w_T_m by central differences over neighbouring frames (evaluation only).
 * Timing: image→pose and image→command latency from the publishers' source timestamps (the camera info
   published with each image, the PoseEstimate and the command answering that frame).
 """
@@ -93,6 +96,58 @@ def recognition_error(h: History) -> dict:
         out["position_error_mm"] = _stats(pos_mm)
         out["position_error_mm_per_axis_median"] = dict(zip("xyz", np.median(per_mm, axis=0).round(3).tolist()))
         out["orientation_error_deg"] = _stats(np.array(ang))
+    return out
+
+
+def true_marker_twist(h: History) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps [ns], (n, 6) [ʷṙ_M; ʷω_M]) of the true marker from /ground_truth/w_T_m: central differences
+    over the neighbouring samples (ω from the rotation log, in Σ_W); the first and last samples are dropped."""
+    s_m, w_T_m = h.poses(TOPICS.gt_w_T_m)
+    if len(s_m) < 3:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 6))
+    out = []
+    for i in range(1, len(s_m) - 1):
+        dt = (int(s_m[i + 1]) - int(s_m[i - 1])) * 1e-9
+        if dt <= 0:
+            out.append(np.full(6, np.nan))
+            continue
+        v = (w_T_m[i + 1].translation - w_T_m[i - 1].translation) / dt
+        w = pin.log3(w_T_m[i + 1].rotation @ w_T_m[i - 1].rotation.T) / dt
+        out.append(np.concatenate([v, w]))
+    return np.asarray(s_m[1:-1]), np.array(out)
+
+
+def target_twist_error(h: History) -> dict:
+    """The recogniser's target-twist estimate against the true twist (mm/s, mrad/s)."""
+    st = h.stream(TOPICS.pose_estimate)
+    if not st.msgs or not hasattr(st.msgs[0], "target_twist_valid"):
+        return {"note": "the recording's PoseEstimate has no target_twist (recorded before the field existed)"}
+    valid = np.array([bool(m.target_twist_valid) for m in st.msgs])
+    out: dict = {"valid_fraction": round(float(np.mean(valid)), 4) if len(valid) else None}
+    if valid.any():
+        out["first_valid_s"] = round(float((st.stamps[np.argmax(valid)] - st.stamps[0]) * 1e-9), 3)
+    s_t, truth = true_marker_twist(h)
+    it = {int(s): i for i, s in enumerate(s_t)}
+    err, est_rows, true_rows = [], [], []
+    for m, s, ok in zip(st.msgs, st.stamps, valid):
+        j = it.get(int(s))
+        if not ok or j is None or not np.all(np.isfinite(truth[j])):
+            continue
+        t = m.target_twist
+        e = np.array([t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z])
+        err.append(e - truth[j])
+        est_rows.append(e)
+        true_rows.append(truth[j])
+    out["frames_compared"] = len(err)
+    if err:
+        err, true_rows = np.array(err), np.array(true_rows)
+        r = rms(err)
+        out["rms_error"] = {"units": "linear mm/s, angular mrad/s (Σ_W)",
+                            **{k: round(float(v) * 1000, 3) for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), r)}}
+        out["rms_true"] = {k: round(float(v) * 1000, 3)
+                           for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), rms(true_rows))}
+        out["linear_error_mm_s"] = _stats(1000 * np.linalg.norm(err[:, :3], axis=1))
+        out["angular_error_mrad_s"] = _stats(1000 * np.linalg.norm(err[:, 3:], axis=1))
     return out
 
 
@@ -185,6 +240,10 @@ def compute_figures(h: History) -> dict:
         fig["recognition"] = recognition_error(h)
     except MissingTopicError as exc:
         fig["recognition"] = {"note": str(exc)}
+    try:
+        fig["target_twist"] = target_twist_error(h)
+    except MissingTopicError as exc:
+        fig["target_twist"] = {"note": str(exc)}
     if h.has(TOPICS.servo_status):
         states = np.array([m.state for m in h.stream(TOPICS.servo_status).msgs])
         fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in

@@ -111,6 +111,12 @@ def markdown(fig: dict) -> str:
                   f"- invalid estimates: {100 * rec['invalid_fraction']:.1f} %"]
     if "servo_states" in fig:
         lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
+    tt = fig.get("target_twist", {})
+    if "rms_error" in tt:
+        lines += ["", "## Target-twist estimate vs the true twist (from /ground_truth/w_T_m)", "",
+                  f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames (first at {tt.get('first_valid_s')} s), "
+                  f"{tt['frames_compared']} compared",
+                  f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})"]
     lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
     if fig["warnings"]:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
@@ -147,6 +153,10 @@ def short_summary(fig: dict) -> str:
     if "position_error_mm" in rec:
         lines.append(f"recognition error: median {rec['position_error_mm']['median']:.1f} mm, "
                      f"{rec['orientation_error_deg']['median']:.2f} deg; invalid {100 * rec['invalid_fraction']:.1f} %")
+    tt = fig.get("target_twist", {})
+    if "linear_error_mm_s" in tt:
+        lines.append(f"target twist estimate: valid {100 * tt['valid_fraction']:.1f} %, error median "
+                     f"{tt['linear_error_mm_s']['median']:.1f} mm/s, {tt['angular_error_mrad_s']['median']:.1f} mrad/s")
     if fig.get("warnings"):
         lines += [f"warning: {w}" for w in fig["warnings"]]
     return "\n".join(lines)

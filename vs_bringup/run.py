@@ -1,6 +1,7 @@
 """``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
 
-    vs-run SCENARIO [--mff on|off] [--set key=value ...] [--out DIR] [--quiet]
+    vs-run SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target]
+           [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
     vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
 
@@ -161,7 +162,7 @@ class Run:
             "scenario": s["name"],
             "scenario_file": s.get("_source", ""),
             "scenario_resolved": yaml.safe_dump({k: v for k, v in s.items() if not k.startswith("_")}),
-            "mff": str(s["mff"]).lower(),
+            "mff": str(s["mff"]),
             "seed": str(s["seed"]),
             "clock_mode": s["clock_mode"],
             "duration": str(s["duration"]),
@@ -281,7 +282,7 @@ class Run:
         (self.out / "scenario.yaml").write_text(
             yaml.safe_dump({k: v for k, v in self.s.items() if not k.startswith("_")}, sort_keys=False))
         self.graph = ProcessGraph(self.out)
-        self.say(f"scenario {self.s['name']} (mff {'on' if self.s['mff'] else 'off'}, {self.s['clock_mode']}, "
+        self.say(f"scenario {self.s['name']} (mff {self.s['mff']}, {self.s['clock_mode']}, "
                  f"{self.s['duration']:.1f} s sim) in {self.out} on ROS_DOMAIN_ID={self.graph.domain_id}")
         code = 0
         failure: RunFailed | None = None
@@ -347,7 +348,10 @@ def main(argv: list[str] | None = None) -> int:
         return reproduce_main([x for x in argv if x != "--reproduce"])
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
-    ap.add_argument("--mff", choices=("on", "off"), help="motion feed-forward in the recogniser")
+    ap.add_argument("--mff", choices=("on", "off", "hand", "hand_target"),
+                    help="motion feed-forward in the recogniser (on = hand, Eq. 2-3; hand_target adds J_N, Eq. 1)")
+    ap.add_argument("--feedforward", choices=("none", "goal", "goal_target"),
+                    help="the servo's feed-forward (sets nodes.<vs-servo>.params.feedforward; none = the paper)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
@@ -364,12 +368,18 @@ def main(argv: list[str] | None = None) -> int:
     if not a.scenario:
         ap.error("a scenario is required (or --list / --reproduce)")
     try:
-        s = sc.load(a.scenario, sets=a.set, mff=None if a.mff is None else a.mff == "on")
+        s = sc.load(a.scenario, sets=a.set, mff=a.mff)
+        if a.feedforward is not None:
+            servos = [n for n, sp in s["nodes"].items() if sp["executable"] == "vs-servo"]
+            if not servos:
+                raise sc.ScenarioError(f"--feedforward {a.feedforward}: scenario {s['name']} has no vs-servo node")
+            for n in servos:
+                s["nodes"][n]["params"]["feedforward"] = a.feedforward
     except sc.ScenarioError as exc:
         print(f"vs-run: {exc}", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
+    out = a.out or Path("runs") / f"{s['name']}-mff{s['mff']}-{stamp}"
     prepare_environment()
     run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a

@@ -11,7 +11,8 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
     duration: 30.0                 # sim seconds, > 0
     clock_mode: lockstep           # lockstep | realtime (passed to vs-sim as clock_mode)
     seed: 1                        # passed to every node that declares a 'seed' parameter (GA)
-    mff: true                      # passed to vs-recognition as 'mff' (vs-run --mff on|off overrides)
+    mff: hand                      # off | hand | hand_target (true = hand, false = off), passed to
+                                   # vs-recognition as 'mff' (vs-run --mff off|on|hand|hand_target overrides)
     goal: {...}                    # informative copy of the servo goal, for analysis (optional)
     record: {topics: [], images: off, image_every_n: 10, flush_interval: 1.0}
     nodes:
@@ -43,6 +44,9 @@ TOP_KEYS = {"name", "description", "duration", "clock_mode", "seed", "mff", "goa
             "paper", "stop_on_settle"}
 RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"}
 NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns", "ready_timeout"}
+#: The recogniser's motion feed-forward modes, and the old boolean values accepted for them.
+MFF_MODES = ("off", "hand", "hand_target")
+MFF_ALIASES: dict[Any, str] = {True: "hand", False: "off", "on": "hand"}
 #: Start order: the recorder is started by vs-run first; the sim last (it drives the clock).
 START_ORDER = ("vs-mobile-target", "vs-recognition", "vs-servo", "vs-sim")
 
@@ -107,9 +111,11 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
     seed = s.setdefault("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f"{where}: key 'seed' must be a non-negative integer, got {seed!r}")
-    mff = s.setdefault("mff", True)
-    if not isinstance(mff, bool):
-        raise ScenarioError(f"{where}: key 'mff' must be true or false, got {mff!r}")
+    mff = s.setdefault("mff", "hand")
+    if mff not in MFF_MODES and not isinstance(mff, bool) and mff != "on":
+        raise ScenarioError(f"{where}: key 'mff' = {mff!r} is unknown; expected one of: "
+                            f"{', '.join(MFF_MODES)} (or true/on = hand, false = off)")
+    s["mff"] = MFF_ALIASES.get(mff, mff)
     rec = s.setdefault("record", {})
     if not isinstance(rec, dict):
         raise ScenarioError(f"{where}: key 'record' must be a mapping")
@@ -193,7 +199,7 @@ def apply_sets(data: dict, sets: list[str]) -> dict:
     return out
 
 
-def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | None = None) -> dict:
+def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | str | None = None) -> dict:
     """Load, override and validate a scenario (built-in name or path)."""
     path = resolve_path(name_or_path)
     try:

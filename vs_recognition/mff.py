@@ -8,6 +8,15 @@ pose ᶜψ_M = [ᶜr_M, ᶜε_M] (η >= 0)::
     ᶜψ̇_M = J_M q̇                      (the target's own motion J_N ʷφ̇_M is ignored)     # Eq. (2)
     ᶜψ̂_M(t+Δt) = ᶜψ̂_M(t) + J_M(q(t), ᶜψ̂_M(t)) q̇(t) Δt                                    # Eq. (3)
 
+Beyond the paper (``mff: hand_target``): Eq. (1) in full, ᶜψ̇_M = J_M q̇ + J_N ʷφ̇_M, with the target's own
+twist ʷφ̇_M = [ʷṙ_M; ʷω_M] (Σ_W; linear velocity of Σ_M's origin) estimated by ``target_motion``::
+
+    J_N(q, ᶜψ_M) = [ ᶜR_W , 0 ;  0 , ½ (η I - S(ε)) ᶜR_W ]                                  # Eq. (1), J_N
+
+(ᶜr_M = ᶜR_W (ʷr_M - ʷr_C) moves with ᶜR_W ʷṙ_M; a spatial angular velocity ᶜω = ᶜR_W ʷω_M of ᶜR_M gives
+ε̇ = ½ (η I - S(ε)) ᶜω, the mirror of the hand's -½ (η I - S(ε)) ᶜω_C.) ``mff: hand`` is Eq. (2)-(3) as
+printed; ``mff: off`` no shift at all.
+
 Choice (the paper does not say): **every individual is shifted with its own J_M(q, ψ_i)**, not the
 elite's. J_M depends on ψ only through ᶜr_M and (η, ε), and q̇ enters only through the camera twist,
 so with ᶜv = ᶜR_W J_P q̇ and ᶜω = ᶜR_W J_O q̇ (computed once per frame)::
@@ -42,12 +51,14 @@ def skew(a: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class Motion:
     """What Eq. (3) needs for one frame interval: the hand's orientation ʷR_C and Jacobian ʷJ_C at q(t),
-    the joint velocity q̇(t) [rad/s] and Δt [s] (the stamp difference of the two frames)."""
+    the joint velocity q̇(t) [rad/s] and Δt [s] (the stamp difference of the two frames); optionally the
+    target's own twist ʷφ̇_M = [ʷṙ_M; ʷω_M] (Σ_W) for the J_N term (``None``: Eq. (2), the paper)."""
 
     w_R_c: np.ndarray
     w_J_c: np.ndarray
     q_dot: np.ndarray
     dt: float
+    w_twist_m: np.ndarray | None = None
 
     def __post_init__(self):
         R = np.asarray(self.w_R_c, float)
@@ -60,6 +71,14 @@ class Motion:
             raise ValueError("Motion: w_R_c, w_J_c and q_dot must be finite")
         if not (np.isfinite(self.dt) and self.dt >= 0.0):
             raise ValueError(f"Motion: dt must be a finite number >= 0, got {self.dt}")
+        if self.w_twist_m is not None:
+            tw = np.asarray(self.w_twist_m, float)
+            if tw.shape != (6,) or not np.all(np.isfinite(tw)):
+                raise ValueError(f"Motion: w_twist_m must be 6 finite values, got {tw.tolist()}")
+
+    def with_target(self, w_twist_m: np.ndarray | None) -> "Motion":
+        """The same hand motion plus the target's twist (J_N term)."""
+        return Motion(self.w_R_c, self.w_J_c, self.q_dot, self.dt, w_twist_m)
 
 
 def camera_twist(w_R_c: np.ndarray, w_J_c: np.ndarray, q_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -94,15 +113,45 @@ def psi_rate(psi: np.ndarray, c_v: np.ndarray, c_w: np.ndarray) -> np.ndarray:
     return np.concatenate([r_dot, eps_dot], axis=1)
 
 
+def j_n(w_R_c: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """The explicit J_N(q, ψ_i) (N, 6, 6) of Eq. (1): ᶜψ̇_M from the target's twist [ʷṙ_M; ʷω_M]."""
+    psi = np.atleast_2d(np.asarray(psi, float))
+    c_R_w = np.asarray(w_R_c, float).T
+    eps = psi[:, 3:]
+    G = eta_of(eps)[:, None, None] * np.eye(3)[None] - skew(eps)
+    out = np.zeros((psi.shape[0], 6, 6))
+    out[:, :3, :3] = c_R_w  # Eq. (1), J_N rows 1-3
+    out[:, 3:, 3:] = 0.5 * G @ c_R_w  # Eq. (1), J_N rows 4-6
+    return out
+
+
+def target_psi_rate(psi: np.ndarray, w_R_c: np.ndarray, w_twist_m: np.ndarray) -> np.ndarray:
+    """J_N(q, ψ_i) ʷφ̇_M (N, 6) for each individual, without forming J_N.  # Eq. (1), J_N term"""
+    psi = np.atleast_2d(np.asarray(psi, float))
+    c_R_w = np.asarray(w_R_c, float).T
+    tw = np.asarray(w_twist_m, float)
+    c_v_m, c_w_m = c_R_w @ tw[:3], c_R_w @ tw[3:]
+    eps = psi[:, 3:]
+    eta = eta_of(eps)[:, None]
+    r_dot = np.broadcast_to(c_v_m, (psi.shape[0], 3))
+    eps_dot = 0.5 * (eta * c_w_m[None, :] - cross(eps, c_w_m[None, :]))
+    return np.concatenate([r_dot, eps_dot], axis=1)
+
+
 def shift(psi: np.ndarray, motion: Motion) -> np.ndarray:
-    """Move every individual by its own J_M(q, ψ_i) q̇ Δt and keep ε in the unit ball.  # Eq. (3)"""
+    """Move every individual by its own J_M(q, ψ_i) q̇ Δt (+ J_N ʷφ̇_M Δt with a target twist) and keep ε in
+    the unit ball.  # Eq. (3)"""
     c_v, c_w = camera_twist(motion.w_R_c, motion.w_J_c, motion.q_dot)
-    out = np.atleast_2d(np.asarray(psi, float)) + psi_rate(psi, c_v, c_w) * motion.dt
+    rate = psi_rate(psi, c_v, c_w)
+    if motion.w_twist_m is not None:
+        rate = rate + target_psi_rate(psi, motion.w_R_c, motion.w_twist_m)  # Eq. (1), J_N ʷφ̇_M
+    out = np.atleast_2d(np.asarray(psi, float)) + rate * motion.dt
     out[:, 3:] = project_to_unit_ball(out[:, 3:])
     return out
 
 
 MFF_VELOCITIES = ("previous", "mean")
+MFF_MODES = ("off", "hand", "hand_target")
 
 
 def motion_between(kinematics, previous, current, dt: float, mode: str = "previous",

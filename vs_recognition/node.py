@@ -7,7 +7,9 @@ Subscribes (QoS ``sensor``)
   for MFF)
 Publishes
 * ``TOPICS.pose_estimate``      vs_interfaces/PoseEstimate for every processed pair (QoS ``state``):
-  header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual
+  header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual;
+  target_twist (+ covariance, target_twist_valid): the marker's own twist in Σ_W from the target-motion
+  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp
 * ``TOPICS.recognition_debug``  sensor_msgs/Image, the left image with the estimated model drawn in
   (``debug_image:=true`` only)
 
@@ -60,11 +62,10 @@ class RecognitionNode(Node):
         values = declare_parameters(self, SPECS)
         self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
         cv2.setNumThreads(s.opencv_threads)
-        self.kinematics = None
-        if s.mff and s.estimator == "ga":
-            from vs_interfaces.kinematics import ArmKinematics
+        from vs_interfaces.kinematics import ArmKinematics
 
-            self.kinematics = ArmKinematics()
+        # ʷT_C(q_k) for the target-motion filter (every estimator, every mff mode) and J_M for MFF
+        self.kinematics = ArmKinematics()
         self.bad = BadInput(self.get_logger())
         self.pairer = StereoPairer()
         self.joints = JointStateBuffer()
@@ -92,7 +93,8 @@ class RecognitionNode(Node):
         self._worker.start()
         self.get_logger().info(
             f"estimator {s.estimator}, population {s.ga.population}, seed {s.ga.seed}, "
-            f"mff {'on (' + s.mff_velocity + ')' if s.mff else 'off'}, valid_threshold {s.valid_threshold}")
+            f"mff {s.mff + (' (' + s.mff_velocity + ')' if s.mff != 'off' else '')}, "
+            f"valid_threshold {s.valid_threshold}")
 
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------
     def _on_image(self, side: str, msg: Image) -> None:
@@ -151,14 +153,15 @@ class RecognitionNode(Node):
     def _ensure_core(self, rig) -> None:
         s = self.settings
         if self.core is None:
-            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold) if s.estimator == "ga"
-                         else BaselineRecogniser(rig, s.baseline, s.fitness))
+            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold, mff_target=s.mff == "hand_target",
+                                    target_config=s.target) if s.estimator == "ga"
+                         else BaselineRecogniser(rig, s.baseline, s.fitness, target_config=s.target))
         else:
             self.core.set_rig(rig)
 
     def _motion(self, stamp: int) -> mff_core.Motion | None:
         s = self.settings
-        if self.kinematics is None or self._prev_stamp is None:
+        if s.mff == "off" or s.estimator != "ga" or self._prev_stamp is None:
             return None
         wait = s.joint_state_wait
         prev = self.joints.at(self._prev_stamp, wait)
@@ -192,7 +195,12 @@ class RecognitionNode(Node):
             return
         self._ensure_core(rig)
         motion = self._motion(stamp)
-        est = self.core.step(left, right, motion)
+        current = self.joints.at(stamp, self.settings.joint_state_wait)
+        w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
+        if current is None:
+            self.bad.reject("target_no_joint_state", f"no frame joint state stamped {stamp} ns: the pair's "
+                                                     f"estimate does not update the target-motion filter")
+        est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
 
         msg = PoseEstimate()
@@ -205,6 +213,14 @@ class RecognitionNode(Node):
         msg.mff_applied = bool(est.mff_applied)
         msg.dropped_frames = int(dropped)
         msg.estimator = est.estimator
+        tw = est.target
+        if tw is not None:
+            msg.target_twist_valid = bool(tw.converged)
+            (msg.target_twist.linear.x, msg.target_twist.linear.y, msg.target_twist.linear.z) = map(float, tw.linear)
+            (msg.target_twist.angular.x, msg.target_twist.angular.y,
+             msg.target_twist.angular.z) = map(float, tw.angular)
+            msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
+        msg.mff_target_applied = bool(est.mff_target_applied)
         msg.processing_time = time.perf_counter() - t_arrival
         self.pub_estimate.publish(msg)
         self._last_msg = msg

@@ -16,19 +16,33 @@ from vs_interfaces.params import ParamSpec, check_values
 from .baseline import BaselineConfig
 from .fitness import INTERPOLATIONS, FitnessConfig
 from .ga import DEFAULT_BOX_MAX, DEFAULT_BOX_MIN, GAConfig
+from .mff import MFF_MODES
+from .target_motion import TargetMotionConfig
 
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
 
 
-_GA, _FIT, _BASE = GAConfig(), FitnessConfig(), BaselineConfig()
+_GA, _FIT, _BASE, _TM = GAConfig(), FitnessConfig(), BaselineConfig(), TargetMotionConfig()
+#: Old boolean values of ``mff`` (before the modes) still accepted: true = hand, false = off.
+MFF_ALIASES = {True: "hand", False: "off", "on": "hand", "true": "hand", "false": "off"}
+
+
+def mff_mode(value: Any) -> Any:
+    """``mff`` with its aliases resolved (true / on -> hand, false -> off); other values unchanged."""
+    if isinstance(value, (bool, str)):
+        return MFF_ALIASES.get(value, value)
+    return value
+
 
 SPECS: tuple[ParamSpec, ...] = (
     # --- estimator and motion feed-forward -------------------------------------------------------------
     ParamSpec("estimator", "ga", "ga: the 1-Step GA (the paper); baseline: OpenCV colour segmentation -> "
               "centroids -> triangulation -> rigid fit, for comparison", choices=ESTIMATORS),
-    ParamSpec("mff", True, "motion feed-forward (Eq. 1-3): shift every individual by J_M(q, psi_i) q_dot dt "
-              "before each generation"),
+    ParamSpec("mff", "hand", "motion feed-forward before each generation: off; hand = Eq. (2)-(3), shift every "
+              "individual by J_M(q, psi_i) q_dot dt (the paper); hand_target = Eq. (1) in full, plus "
+              "J_N(psi_i) w_phi_dot_m dt with the target twist estimated by the recogniser (true/false are "
+              "accepted for hand/off)", choices=MFF_MODES),
     ParamSpec("mff_velocity", "previous", "previous: q(t_k-1), q_dot(t_k-1) from the frame joint state of "
               "the previous pair, Eq. (3) as printed; mean: q_dot = (q(t_k) - q(t_k-1)) / dt, J_M at "
               "q(t_k-1) (exact mean joint velocity of the interval)", choices=MFF_VELOCITIES),
@@ -38,6 +52,23 @@ SPECS: tuple[ParamSpec, ...] = (
               "before MFF is skipped for the pair [s]", 0.0, 5.0),
     ParamSpec("valid_threshold", 0.7, "an estimate is valid (usable for control) when its fitness reaches "
               "this", 0.0, 1.0),
+    # --- target-motion estimation (vs_recognition/target_motion.py) -------------------------------------
+    ParamSpec("target_sigma_position", _TM.sigma_position, "target-motion Kalman filter: measurement noise std "
+              "of the marker position in world [m]", 1e-6, 1.0),
+    ParamSpec("target_sigma_rotation", _TM.sigma_rotation, "target-motion Kalman filter: measurement noise std "
+              "of the marker rotation vector [rad]", 1e-6, 3.0),
+    ParamSpec("target_q_linear", _TM.q_linear, "target-motion Kalman filter: spectral density of the white "
+              "linear acceleration [m^2/s^3]", 1e-12, 100.0),
+    ParamSpec("target_q_angular", _TM.q_angular, "target-motion Kalman filter: spectral density of the white "
+              "angular acceleration [rad^2/s^3]", 1e-12, 100.0),
+    ParamSpec("target_max_gap", _TM.max_gap, "no valid estimate for longer than this: the target is lost and "
+              "the filter resets [s]", 1e-3, 10.0),
+    ParamSpec("target_min_updates", _TM.min_updates, "valid estimates before the target twist is published",
+              1, 100000),
+    ParamSpec("target_converged_linear_std", _TM.converged_linear_std, "the target twist is published once "
+              "the std of its linear part is below this [m/s]", 1e-6, 10.0),
+    ParamSpec("target_converged_angular_std", _TM.converged_angular_std, "... and the std of its angular part "
+              "below this [rad/s]", 1e-6, 10.0),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec("population", _GA.population, "GA population size", 2, 100000),
     ParamSpec("seed", _GA.seed, "seed of the GA's random generator (runs are reproducible)", 0, 2**62),
@@ -113,7 +144,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 @dataclass(frozen=True)
 class Settings:
     estimator: str
-    mff: bool
+    mff: str
     mff_velocity: str
     mff_max_dt: float
     joint_state_wait: float
@@ -121,12 +152,17 @@ class Settings:
     ga: GAConfig
     fitness: FitnessConfig
     baseline: BaselineConfig
+    target: TargetMotionConfig
     debug_image: bool
     opencv_threads: int
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
-    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
+    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values (``mff``
+    with its boolean aliases resolved)."""
+    values = dict(values)
+    if "mff" in values:
+        values["mff"] = mff_mode(values["mff"])
     return check_values(SPECS, values)
 
 
@@ -156,11 +192,17 @@ def to_settings(values: dict[str, Any]) -> Settings:
             min_value=v["baseline_min_value"], min_area=v["baseline_min_area"],
             max_epipolar=v["baseline_max_epipolar"], max_residual=v["baseline_max_residual"],
         ).validate()
+        target = TargetMotionConfig(
+            sigma_position=v["target_sigma_position"], sigma_rotation=v["target_sigma_rotation"],
+            q_linear=v["target_q_linear"], q_angular=v["target_q_angular"], max_gap=v["target_max_gap"],
+            min_updates=v["target_min_updates"], converged_linear_std=v["target_converged_linear_std"],
+            converged_angular_std=v["target_converged_angular_std"],
+        ).validate()
     except ValueError as exc:
         raise ValueError(f"parameters: {exc}") from None
     return Settings(estimator=v["estimator"], mff=v["mff"], mff_velocity=v["mff_velocity"],
                     mff_max_dt=v["mff_max_dt"], joint_state_wait=v["joint_state_wait"],
-                    valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline,
+                    valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline, target=target,
                     debug_image=v["debug_image"], opencv_threads=v["opencv_threads"])
 
 

@@ -9,6 +9,11 @@ One ``Recogniser.step`` is one frame: next generation (elitism, selection, cross
 re-seeding while lost) -> MFF shift of every individual by its own J_M q̇ Δt (Eq. 3) -> fitness of
 the whole population on the new pair -> the best individual is the estimate. The estimate is valid when
 its fitness reaches ``valid_threshold``.
+
+Both estimators also track the target's own motion (``target_motion``): given the hand pose ʷT_C(q_k) of
+the frame, each valid estimate updates a constant-velocity Kalman filter of ʷT̂_M = ʷT_C ᶜT̂_M, and the
+estimate carries its twist ʷφ̇_M. With ``mff_target`` (``mff: hand_target``) the GA's MFF shift adds the
+J_N ʷφ̇_M Δt term of Eq. (1) with the filter's converged twist of the previous frame.
 """
 from __future__ import annotations
 
@@ -26,6 +31,7 @@ from . import mff as mff_core
 from .baseline import Baseline, BaselineConfig
 from .fitness import Fitness, FitnessConfig
 from .ga import GAConfig, OneStepGA
+from .target_motion import TargetMotionConfig, TargetMotionFilter, TwistEstimate
 
 
 class Status(enum.IntEnum):
@@ -54,10 +60,25 @@ class Estimate:
     estimator: str
     reseeded: int = 0  #: immigrants injected in this generation
     compute_time: float = 0.0  #: wall-clock seconds spent in ``step``
+    target: TwistEstimate | None = None  #: the target's twist after this frame (None: no hand pose yet)
+    mff_target_applied: bool = False  #: the MFF shift included J_N ʷφ̇_M (``mff: hand_target``)
 
     @property
     def c_T_m(self) -> pin.SE3:
         return psi_to_se3(self.psi)
+
+
+def track_target(target: TargetMotionFilter, stamp_s: float | None, w_T_c: pin.SE3 | None, valid: bool,
+                 psi: np.ndarray) -> TwistEstimate | None:
+    """Feed one frame's estimate to the target-motion filter: ʷT̂_M = ʷT_C(q_k) ᶜT̂_M when valid and the hand
+    pose is known, else a miss (which resets the filter once the target has been lost for max_gap)."""
+    if stamp_s is None:
+        return target.estimate()
+    if valid and w_T_c is not None:
+        target.update(stamp_s, w_T_c * psi_to_se3(psi))
+    else:
+        target.miss(stamp_s)
+    return target.estimate()
 
 
 class Recogniser:
@@ -66,12 +87,15 @@ class Recogniser:
     name = "ga"
 
     def __init__(self, rig: StereoRig, ga_config: GAConfig = GAConfig(),
-                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.7):
+                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.7, *,
+                 mff_target: bool = False, target_config: TargetMotionConfig = TargetMotionConfig()):
         if not 0.0 <= valid_threshold <= 1.0:
             raise ValueError(f"valid_threshold must be in [0, 1], got {valid_threshold}")
         self.ga = OneStepGA(ga_config, ray_origins=np.stack([rig.c_p_left, rig.c_p_right]))
         self.fitness = Fitness(rig, fitness_config)
         self.valid_threshold = valid_threshold
+        self.mff_target = bool(mff_target)
+        self.target = TargetMotionFilter(target_config)
 
     @property
     def rig(self) -> StereoRig:
@@ -82,22 +106,33 @@ class Recogniser:
         if rig != self.fitness.rig:
             self.fitness = Fitness(rig, self.fitness.config)
 
-    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None) -> Estimate:
+    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
+             stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
         """One generation on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over
-        the interval since the previous pair (``None``: no MFF for this frame)."""
+        the interval since the previous pair (``None``: no MFF for this frame). ``stamp_s``, ``w_T_c``: the
+        pair's stamp [s] and the hand pose ʷT_C(q_k) at it, for the target-motion filter."""
         t0 = time.perf_counter()
         self.fitness.check_images(left, right)
         info = self.ga.next_generation()
+        target_applied = False
         if motion is not None:
-            self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3)
+            if self.mff_target:
+                tw = self.target.converged_twist()  # ʷφ̇_M of the previous frame (None until converged)
+                if tw is not None:
+                    motion = motion.with_target(tw)
+                    target_applied = True
+            self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3) (+ J_N ʷφ̇_M Δt, Eq. 1)
         f, g, balls = self.fitness.evaluate(self.ga.population, left, right)
         self.ga.set_fitness(f, f + self.fitness.config.guide_weight * g, balls)
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
         status = Status.TRACKING if valid else Status.SEARCHING
-        return Estimate(psi=self.ga.best, fitness=best_f, generation=info.generation, valid=valid,
+        psi = self.ga.best
+        target = track_target(self.target, stamp_s, w_T_c, valid, psi)
+        return Estimate(psi=psi, fitness=best_f, generation=info.generation, valid=valid,
                         mff_applied=motion is not None, status=status, message=STATUS_MESSAGES[status],
-                        estimator=self.name, reseeded=info.reseeded, compute_time=time.perf_counter() - t0)
+                        estimator=self.name, reseeded=info.reseeded, compute_time=time.perf_counter() - t0,
+                        target=target, mff_target_applied=target_applied)
 
 
 class BaselineRecogniser:
@@ -109,9 +144,11 @@ class BaselineRecogniser:
     name = "baseline"
 
     def __init__(self, rig: StereoRig, config: BaselineConfig = BaselineConfig(),
-                 fitness_config: FitnessConfig = FitnessConfig()):
+                 fitness_config: FitnessConfig = FitnessConfig(), *,
+                 target_config: TargetMotionConfig = TargetMotionConfig()):
         self.baseline = Baseline(rig, config)
         self.fitness = Fitness(rig, fitness_config)
+        self.target = TargetMotionFilter(target_config)
         self.generation = 0
         self._last = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
@@ -124,7 +161,8 @@ class BaselineRecogniser:
             self.baseline = Baseline(rig, self.baseline.config)
             self.fitness = Fitness(rig, self.fitness.config)
 
-    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None) -> Estimate:
+    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
+             stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
         t0 = time.perf_counter()
         self.fitness.check_images(left, right)
         gen = self.generation
@@ -136,6 +174,7 @@ class BaselineRecogniser:
         else:
             status, message = Status.LOST, f"{STATUS_MESSAGES[Status.LOST]}: {res.reason}"
         f = float(self.fitness(self._last[None], left, right)[0])
+        target = track_target(self.target, stamp_s, w_T_c, res.found, self._last)
         return Estimate(psi=self._last.copy(), fitness=f, generation=gen, valid=res.found, mff_applied=False,
                         status=status, message=message, estimator=self.name,
-                        compute_time=time.perf_counter() - t0)
+                        compute_time=time.perf_counter() - t0, target=target)

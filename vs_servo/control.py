@@ -18,6 +18,16 @@ The law, one small function per equation:
   (η ≥ 0), i.e. sin(θ/2)·axis: K_Po = 2 K_Pp makes the angle converge at the position's rate.
 * Eq. (12)  q̇_d = J⁺ [ʷṙ_d; ʷω_d], J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ (λ = 0 away from singularities).
 
+Beyond the paper, ``feedforward`` (default ``none``: the paper's controller, Eq. 10-11 as printed) adds the
+desired hand twist, the time derivative of Eq. (4) ʷT_Cd(t) = ʷT_M(t) ᶜᵈT_M(t)⁻¹, to the PD twist before the
+pseudo-inverse (so it passes the same speed limit and safety chain). With ᵐT_Cd = ᶜᵈT_M⁻¹, ʷR_M = ʷR_C ᶜR̂_M::
+
+    ʷω_Cd = ʷω_M + ʷR_M ᵐω_Cd ,   ʷṙ_Cd = ʷṙ_M + ʷω_M × (ʷR_M ᵐr_Cd) + ʷR_M ᵐṙ_Cd
+
+``goal``: only the goal's own (analytic, Eq. 19) rate ᵐṙ_Cd, ᵐω_Cd (the target is taken as still);
+``goal_target``: plus the target's twist ʷφ̇_M = [ʷṙ_M; ʷω_M] estimated by the recogniser (PoseEstimate's
+target_twist, never ground truth); while no converged estimate comes, only the goal term is used.
+
 Then the safety layer (``safety``): hand speed limit, null-space joint-limit avoidance with the redundant
 7th DoF, singularity slow-down/stop on the condition number, joint-position slow-down, joint-velocity
 limits; every scale multiplies the whole vector (the direction is kept).
@@ -41,6 +51,9 @@ from vs_interfaces.contract import N_JOINTS
 
 from . import safety
 from .goals import GoalSample
+
+
+FEEDFORWARD_MODES = ("none", "goal", "goal_target")
 
 
 class StatusCode(IntEnum):
@@ -97,6 +110,7 @@ class ServoParams:
     null_space_activation: float = 0.8
     max_linear_speed: float = 0.3
     max_angular_speed: float = 0.8
+    feedforward: str = "none"
 
     @classmethod
     def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> "ServoParams":
@@ -130,6 +144,9 @@ class ServoParams:
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"ServoParams.{name} must be finite and >= 0, got {v}")
+        if self.feedforward not in FEEDFORWARD_MODES:
+            raise ValueError(f"feedforward {self.feedforward!r} is unknown; expected one of "
+                             f"{', '.join(FEEDFORWARD_MODES)}")
         if not 0.0 <= self.null_space_activation < 1.0:
             raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
         if not 1.0 <= self.singularity_slowdown < self.singularity_stop:
@@ -147,6 +164,8 @@ class ServoResult:
     w_twist_d: np.ndarray = field(default_factory=lambda: np.zeros(6))  # [ʷṙ_d; ʷω_d] after the speed limit
     condition_number: float = float("nan")
     velocity_scale: float = 1.0  # product of every safety scale (1 = none; 0 = stopped by a limit)
+    w_twist_ff: np.ndarray = field(default_factory=lambda: np.zeros(6))  # feed-forward [ʷṙ_Cd; ʷω_Cd] added
+    target_twist_used: bool = False  # goal_target: the target's estimated twist was part of w_twist_ff
 
     def __iter__(self):  # ``q_dot_d, status = controller.step(...)``
         return iter((self.q_dot_d, self.status))
@@ -186,6 +205,27 @@ def pd_twist(c_r_err: np.ndarray, c_r_err_dot: np.ndarray, c_d_eps: np.ndarray, 
     w_r_dot_d = p.k_pp * (w_R_c @ c_r_err) + p.k_vp * (w_R_c @ c_r_err_dot)  # Eq. (10)
     w_omega_d = p.k_po * (w_R_c @ c_d_eps) + p.k_vo * (w_R_c @ c_omega_err)  # Eq. (11)
     return np.concatenate([w_r_dot_d, w_omega_d])
+
+
+def goal_feedforward(c_T_m: pin.SE3, goal: GoalSample, w_R_c: np.ndarray) -> np.ndarray:
+    """[ʷR_M ᵐṙ_Cd; ʷR_M ᵐω_Cd]: the desired hand twist that the goal's own rate ᶜᵈṪ_M asks for (target
+    still). d(ᵐT_Cd)/dt = −ᵐT_Cd ᶜᵈṪ_M ᵐT_Cd; ᵐω_Cd from S(ω) = Ṙ Rᵀ."""
+    m_T_cd = goal.cd_T_m.inverse()
+    H = m_T_cd.homogeneous
+    H_dot = -H @ np.asarray(goal.cd_T_m_dot, float) @ H  # d(T⁻¹)/dt = −T⁻¹ Ṫ T⁻¹
+    S = H_dot[:3, :3] @ H[:3, :3].T
+    m_omega_cd = pin.unSkew(0.5 * (S - S.T))
+    w_R_m = np.asarray(w_R_c, float) @ c_T_m.rotation
+    return np.concatenate([w_R_m @ H_dot[:3, 3], w_R_m @ m_omega_cd])  # d/dt of Eq. (4), goal term
+
+
+def target_feedforward(c_T_m: pin.SE3, goal: GoalSample, w_R_c: np.ndarray, w_twist_m: np.ndarray) -> np.ndarray:
+    """[ʷṙ_M + ʷω_M × (ʷR_M ᵐr_Cd); ʷω_M]: the desired hand twist that the target's own twist asks for (the
+    goal frame Σ_Cd rides rigidly on Σ_M)."""
+    tw = np.asarray(w_twist_m, float)
+    w_R_m = np.asarray(w_R_c, float) @ c_T_m.rotation
+    w_r_m_cd = w_R_m @ goal.cd_T_m.inverse().translation  # ʷR_M ᵐr_Cd
+    return np.concatenate([tw[:3] + np.cross(tw[3:], w_r_m_cd), tw[3:]])  # d/dt of Eq. (4), target term
 
 
 def joint_velocity(w_J_c: np.ndarray, w_twist_d: np.ndarray, damping: float, damping_sigma: float):
@@ -242,10 +282,11 @@ class ServoController:
 
     def step(self, c_T_m: pin.SE3, stamp_s: float, goal: GoalSample | None, q: np.ndarray, w_R_c: np.ndarray,
              w_J_c: np.ndarray, *, valid: bool = True, fitness: float | None = None,
-             now_s: float | None = None) -> ServoResult:
+             now_s: float | None = None, target_twist: np.ndarray | None = None) -> ServoResult:
         """One control cycle for the estimate ᶜT_M stamped ``stamp_s`` (sim time [s]).
 
-        ``valid``/``fitness`` come with the estimate; ``now_s`` (sim time) enables the age check.
+        ``valid``/``fitness`` come with the estimate; ``now_s`` (sim time) enables the age check;
+        ``target_twist``: the recogniser's converged estimate of [ʷṙ_M; ʷω_M] (used by ``goal_target``).
         """
         p = self.params
         q = np.asarray(q, dtype=float).reshape(-1)
@@ -257,7 +298,8 @@ class ServoController:
                                                   f"w_J_c {w_J_c.shape}")
         bad = _nonfinite(c_T_m=c_T_m, stamp=stamp_s, q=q, w_R_c=w_R_c, w_J_c=w_J_c,
                          cd_T_m=None if goal is None else goal.cd_T_m,
-                         cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s)
+                         cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s,
+                         target_twist=target_twist)
         if bad:
             self.reset()
             return self.zero_result(StatusCode.STOPPED, f"{bad} is not finite")
@@ -293,6 +335,14 @@ class ServoController:
         self._prev = (c_T_m, float(stamp_s))
 
         twist = pd_twist(c_r_err, self._rate[:3], c_d_eps, self._rate[3:], w_R_c, p)  # Eq. (10)-(11)
+        ff = np.zeros(6)
+        target_used = False
+        if p.feedforward != "none":  # beyond the paper: d/dt of Eq. (4), before the pseudo-inverse
+            ff = goal_feedforward(c_T_m, goal, w_R_c)
+            if p.feedforward == "goal_target" and target_twist is not None:
+                ff = ff + target_feedforward(c_T_m, goal, w_R_c, target_twist)
+                target_used = True
+            twist = twist + ff
         scales: list[tuple[float, str]] = [safety.twist_speed_scale(twist, p.max_linear_speed,
                                                                      p.max_angular_speed)]
         twist = twist * scales[0][0]
@@ -318,7 +368,8 @@ class ServoController:
         q_dot = q_dot * scales[-1][0]
 
         total = float(np.prod([sc for sc, _ in scales]))
-        common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total)
+        common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total, w_twist_ff=ff,
+                      target_twist_used=target_used)
         if not np.all(np.isfinite(q_dot)):
             self.reset()
             return self.zero_result(StatusCode.STOPPED, "the command is not finite", **common)

@@ -103,7 +103,7 @@ class KinematicLoop:
     def __init__(self, controller: ServoController, kin: ArmKinematics | None = None, *, q0=None,
                  w_T_m=None, goal=None, frame_dt: float = 1.0 / 30.0, latency: float = 0.030,
                  estimate_delay: int = 0, joint_tau: float = 0.0, substep: float = 1.0 / 600.0,
-                 noise_position: float = 0.0, noise_eps: float = 0.0, seed: int = 0):
+                 noise_position: float = 0.0, noise_eps: float = 0.0, seed: int = 0, target_twist=None):
         self.ctrl = controller
         self.kin = kin or ArmKinematics()
         self.q = np.array(self.kin.q_e0 if q0 is None else q0, dtype=float)
@@ -114,6 +114,9 @@ class KinematicLoop:
         self.noise_position, self.noise_eps = float(noise_position), float(noise_eps)
         self.rng = np.random.default_rng(seed)
         self.w_T_e0 = self.kin.w_T_c(self.kin.q_e0)
+        #: optional (stamp [s]) -> [ʷṙ_M; ʷω_M] or None: the target twist handed to the controller
+        #: (``feedforward: goal_target``), e.g. a filter's estimate or, in a test, the true twist
+        self.target_twist = target_twist
 
     def marker_at(self, t: float) -> pin.SE3:
         return self.w_T_m(t) if callable(self.w_T_m) else self.w_T_m
@@ -141,7 +144,9 @@ class KinematicLoop:
                 stamp, c_T_m = seen.popleft()
                 g = self.goal.sample(stamp)
                 w_T_c = kin.w_T_c(q)
-                r = self.ctrl.step(c_T_m, stamp, g, q, w_T_c.rotation, kin.w_J_c(q), valid=True, fitness=0.9)
+                tw = None if self.target_twist is None else self.target_twist(stamp)
+                r = self.ctrl.step(c_T_m, stamp, g, q, w_T_c.rotation, kin.w_J_c(q), valid=True, fitness=0.9,
+                                   target_twist=tw)
                 q_dot_d, status, scale, kappa = r.q_dot_d, int(r.status), r.velocity_scale, r.condition_number
             else:
                 q_dot_d, status, scale, kappa = np.zeros(7), 4, 1.0, float("nan")

@@ -104,6 +104,7 @@ class ServoNode(Node):
         self.get_logger().info(
             f"goal {values['goal_mode']}"
             + (f" {values['goal_c_psi_m']}" if values["goal_mode"] == "constant" else "")
+            + f"; feedforward {values['feedforward']}"
             + f"; K_Pp={values['k_pp']:g} K_Vp={values['k_vp']:g} K_Po={values['k_po']:g} K_Vo={values['k_vo']:g}"
             f"; waiting for {TOPICS.pose_estimate}")
 
@@ -229,8 +230,22 @@ class ServoNode(Node):
         goal = self.goal.sample(stamp_s)
         result = self.ctrl.step(c_T_m, stamp_s, goal, q, w_T_c.rotation, self.kin.w_J_c(q),
                                 valid=bool(est.valid), fitness=float(est.fitness),
-                                now_s=now_ns * 1e-9 if now_ns > 0 else None)
+                                now_s=now_ns * 1e-9 if now_ns > 0 else None,
+                                target_twist=self._target_twist(est))
         self._publish(stamp, result, goal)
+
+    def _target_twist(self, est: PoseEstimate) -> np.ndarray | None:
+        """[ʷṙ_M; ʷω_M] from the estimate's target_twist fields when it is valid and plausible (else None:
+        the feed-forward keeps only its goal term)."""
+        if self.values["feedforward"] != "goal_target" or not est.target_twist_valid:
+            return None
+        t = est.target_twist
+        tw = np.array([t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z], dtype=float)
+        if not np.all(np.isfinite(tw)) or np.linalg.norm(tw[:3]) > self.values["max_target_speed"]:
+            self.bad.reject("target_twist", f"PoseEstimate.target_twist {tw.tolist()} is not finite or faster than "
+                            f"max_target_speed {self.values['max_target_speed']:g} m/s: ignored")
+            return None
+        return tw
 
     def _publish(self, stamp, r: ServoResult, goal: GoalSample | None) -> None:
         self.cycles += 1

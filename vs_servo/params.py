@@ -25,6 +25,15 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("rate_max_gap", 0.2,
               "an error rate (Eq. 7) is only taken between estimates at most this far apart [s sim time]",
               0.0, 10.0),
+    # --- feed-forward (beyond the paper) -----------------------------------------------------------------
+    ParamSpec("feedforward", "none",
+              "desired-hand-twist feed-forward added to Eq. (10)-(11) before the pseudo-inverse, from d/dt of "
+              "Eq. (4): 'none' (the paper), 'goal' (the goal's analytic rate, Eq. 19), 'goal_target' (plus the "
+              "target's twist estimated by vs-recognition, PoseEstimate.target_twist)",
+              choices=("none", "goal", "goal_target")),
+    ParamSpec("max_target_speed", 1.0,
+              "a PoseEstimate.target_twist faster than this is implausible: ignored (goal term only) [m/s]",
+              0.0, 10.0),
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
               "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),

@@ -21,10 +21,18 @@ def test_builtin_scenarios_validate():
     for n in names:
         s = sc.load(n)
         assert s["duration"] > 0
-        for mff in (True, False):
+        for mff, mode in ((True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"), ("hand", "hand"),
+                          ("hand_target", "hand_target")):
             s = sc.load(n, mff=mff)
             rec = [k for k, v in s["nodes"].items() if v["executable"] == "vs-recognition"]
-            assert all(sc.node_params(s, k)["mff"] is mff for k in rec)
+            assert rec and all(sc.node_params(s, k)["mff"] == mode for k in rec)
+
+
+def test_unknown_mff_mode_is_refused_naming_it():
+    with pytest.raises(sc.ScenarioError, match="key 'mff' = 'hand_and_foot' is unknown"):
+        sc.load("e1_step", mff="hand_and_foot")
+    with pytest.raises(sc.ScenarioError, match="'mff'"):
+        sc.load("e1_step", sets=["mff=sideways"])
 
 
 @pytest.mark.parametrize(

@@ -10,7 +10,7 @@ from vs_recognition.params import DEFAULTS, SPECS, markdown_table, to_settings
 def test_defaults_are_the_cores_defaults():
     s = to_settings({})
     assert s.ga == GAConfig() and s.fitness == FitnessConfig()
-    assert s.estimator == "ga" and s.mff is True and s.mff_velocity == "previous"
+    assert s.estimator == "ga" and s.mff == "hand" and s.mff_velocity == "previous"
     assert all(spec.description for spec in SPECS) and len(DEFAULTS) == len(SPECS)
     assert "| `population` | `100` |" in markdown_table()
 
@@ -20,12 +20,24 @@ def test_values_reach_the_configurations():
                      "box_min": [-0.2, -0.2, 0.7, -0.3, -0.3, -0.3], "interpolation": "nearest"})
     assert s.ga.population == 200 and s.ga.seed == 9 and s.ga.box_min[2] == 0.7
     assert s.fitness.guide_sigmas == (20.0,) and s.fitness.interpolation == "nearest"
-    assert s.estimator == "baseline" and s.mff is False
+    assert s.estimator == "baseline" and s.mff == "off"
+
+
+@pytest.mark.parametrize("value,mode", [(True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"),
+                                        ("hand", "hand"), ("hand_target", "hand_target")])
+def test_mff_modes_and_their_boolean_aliases(value, mode):
+    assert to_settings({"mff": value}).mff == mode
+
+
+def test_target_motion_parameters_reach_the_filter():
+    s = to_settings({"target_q_linear": 1e-3, "target_sigma_position": 0.005, "target_min_updates": 3})
+    assert s.target.q_linear == 1e-3 and s.target.sigma_position == 0.005 and s.target.min_updates == 3
 
 
 @pytest.mark.parametrize("values,text", [
     ({"population": 1}, "population"), ({"population": 10.5}, "whole number"), ({"estimator": "cnn"}, "estimator"),
-    ({"mff": "yes"}, "mff"), ({"box_min": [0, 0, 1]}, "box_min needs 6"), ({"elite": 100}, "elite"),
+    ({"mff": "yes"}, "mff"), ({"mff": "hand_and_foot"}, "parameter mff"),
+    ({"target_q_linear": 0.0}, "target_q_linear"), ({"box_min": [0, 0, 1]}, "box_min needs 6"), ({"elite": 100}, "elite"),
     ({"box_min": [0.5, 0, 0.7, 0, 0, 0]}, "box"), ({"inner_radii": [0.9, 0.5]}, "inner_radii"),
     ({"no_such": 1}, "unknown parameter"), ({"valid_threshold": 2.0}, "valid_threshold"),
 ])

@@ -8,7 +8,7 @@ paper: {section: "4.3 E1", settling_s: {no_mff: 30, mff_position: 20, mff_orient
 duration: 20.0
 clock_mode: lockstep
 seed: 1
-mff: true
+mff: hand
 goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
 record: {images: off}
 nodes:

@@ -7,7 +7,7 @@ paper: {section: "4.3 E2", table: 3}
 duration: 60.0
 clock_mode: lockstep
 seed: 1
-mff: true
+mff: hand
 goal: {mode: sinusoid, amplitude: 0.1, period: 40.0, y: 0.070, z: 1.300}
 record: {images: off}
 nodes:

@@ -26,3 +26,16 @@ uint32 dropped_frames
 
 # Which estimator produced it: "ga" (1-Step GA) or "baseline" (colour segmentation + triangulation).
 string estimator
+
+# Beyond the paper: the marker's own twist in Sigma_W at header.stamp, [w_r_dot_m; w_omega_m] (linear
+# velocity of Sigma_M's origin [m/s], angular velocity [rad/s]), from the recogniser's constant-velocity
+# Kalman filter of w_T_c(q_k) * c_T_m (vs_recognition/target_motion.py). In this message, not on a topic of
+# its own, so that it is stamped and delivered with the estimate it belongs to (one message per frame:
+# lockstep runs stay deterministic). Use it only when target_twist_valid (the filter has converged).
+bool target_twist_valid
+geometry_msgs/Twist target_twist
+# Row-major 6x6 covariance of [linear; angular] (zeros before the filter's first update).
+float64[36] target_twist_covariance
+
+# True when the MFF shift also applied the J_N term of Eq. (1) with target_twist (mff: hand_target).
+bool mff_target_applied

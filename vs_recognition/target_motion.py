@@ -1,0 +1,210 @@
+"""Target-motion estimation: the marker's own twist ʷφ̇_M = [ʷṙ_M; ʷω_M] in Σ_W (no rclpy).
+
+The paper's MFF (Eq. 2) drops the term J_N ʷφ̇_M of Eq. (1) because it does not know the target's motion.
+This module estimates it from the recogniser's own output, never from ground truth:
+
+    ʷT̂_M,k = ʷT_C(q_k) ᶜT̂_M,k          (Pinocchio FK of the frame joint state stamped at frame k)
+
+filtered by a **constant-velocity Kalman filter on position + rotation vector** (an error-state filter on
+SE(3) ≅ R³ × SO(3), the rotation kept as a reference ʷR̄_M and a small left perturbation θ):
+
+    state  x = [ʷr_M, ʷṙ_M, θ, ʷω_M]  (12),   ʷR_M = exp(S(θ)) ʷR̄_M   (θ is folded into ʷR̄_M after every update)
+    model  ṙ = v, v̇ = w_a,  θ̇ = ω (world-frame angular velocity), ω̇ = w_α
+           w_a, w_α white, spectral densities q_linear [m²/s³], q_angular [rad²/s³] per axis
+    meas.  z = [ʷr̂_M,k ; log(ʷR̂_M,k ʷR̄_Mᵀ)],  noise std sigma_position [m], sigma_rotation [rad] per axis
+
+Output: ``TwistEstimate`` (ʷṙ_M, ʷω_M, their 6x6 covariance, converged). There is **no output until the
+filter has converged**: at least ``min_updates`` updates and the velocity standard deviations below
+``converged_linear_std`` / ``converged_angular_std``. The filter **resets on loss of the target**: no valid
+estimate for longer than ``max_gap`` (sim time), or ``max_rejects`` consecutive measurements rejected by the
+innovation gate (χ², 6 dof; a GA jump to a wrong pose). A reset starts again from the next valid estimate.
+
+How the noise parameters were chosen (defaults of ``TargetMotionConfig``):
+* sigma_position / sigma_rotation: the still-target scatter of the GA's ᶜψ̂_M (a few mm, ~0.5°) measured on
+  lockstep runs (``benchmarks/bench_feedforward.py`` records the filter's innovations), rounded up so that the
+  gate does not reject ordinary frames.
+* q_linear, q_angular: the targets the suite drives are slow (E3: 8° turn, period 40 s, ≤ 7 mm/s and ≤ 0.02
+  rad/s; vs-mobile-target ``line``: 0.05 m/s legs). A CV filter's velocity time constant is about
+  (σ²/q)^(1/3); q_linear = 1e-4 m²/s³ with σ = 3 mm gives ≈ 0.45 s, short against those motions, while the
+  velocity noise it lets through, ≈ (q² σ²)^(1/6) ≈ 3 mm/s, stays well below the hand's P-gain response to
+  the recognition noise itself (K_Pp σ ≈ 4 mm/s). The unit tests check tracking and noise on synthetic data.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+#: χ² quantile, 6 degrees of freedom, 99.9 %: the innovation gate.
+CHI2_6_999 = 22.458
+
+
+@dataclass(frozen=True)
+class TargetMotionConfig:
+    sigma_position: float = 0.003  #: measurement noise std of ʷr̂_M per axis [m]
+    sigma_rotation: float = 0.01  #: measurement noise std of the rotation vector per axis [rad]
+    q_linear: float = 1e-4  #: spectral density of the white linear acceleration [m²/s³]
+    q_angular: float = 1e-3  #: spectral density of the white angular acceleration [rad²/s³]
+    initial_linear_std: float = 0.5  #: prior std of ʷṙ_M at (re)start [m/s]
+    initial_angular_std: float = 1.0  #: prior std of ʷω_M at (re)start [rad/s]
+    max_gap: float = 0.2  #: no valid estimate for longer than this: target lost, reset [s]
+    min_updates: int = 10  #: updates before any output
+    converged_linear_std: float = 0.01  #: output only once std(ʷṙ_M) per axis is below this [m/s]
+    converged_angular_std: float = 0.05  #: ... and std(ʷω_M) per axis below this [rad/s]
+    gate: float = CHI2_6_999  #: Mahalanobis² above which a measurement is rejected (0 = no gate)
+    max_rejects: int = 5  #: consecutive rejected measurements that reset the filter
+
+    def validate(self) -> "TargetMotionConfig":
+        for name in ("sigma_position", "sigma_rotation", "q_linear", "q_angular", "initial_linear_std",
+                     "initial_angular_std", "max_gap", "converged_linear_std", "converged_angular_std"):
+            v = float(getattr(self, name))
+            if not (np.isfinite(v) and v > 0.0):
+                raise ValueError(f"target motion {name} must be finite and > 0, got {v}")
+        if not (np.isfinite(self.gate) and self.gate >= 0.0):
+            raise ValueError(f"target motion gate must be finite and >= 0, got {self.gate}")
+        if int(self.min_updates) < 1 or int(self.max_rejects) < 1:
+            raise ValueError("target motion min_updates and max_rejects must be >= 1")
+        return self
+
+
+@dataclass(frozen=True)
+class TwistEstimate:
+    """ʷφ̇_M at ``stamp_s``: linear velocity of Σ_M's origin and angular velocity, both in Σ_W."""
+
+    stamp_s: float
+    linear: np.ndarray  #: ʷṙ_M [m/s]
+    angular: np.ndarray  #: ʷω_M [rad/s]
+    covariance: np.ndarray  #: 6x6 of [ʷṙ_M; ʷω_M]
+    converged: bool  #: False: do not use (the fields hold the filter's current, unconverged values)
+
+    @property
+    def twist(self) -> np.ndarray:
+        return np.concatenate([self.linear, self.angular])
+
+
+def world_marker(w_T_c: pin.SE3, c_T_m: pin.SE3) -> pin.SE3:
+    """ʷT̂_M = ʷT_C(q) ᶜT̂_M."""
+    return w_T_c * c_T_m
+
+
+class TargetMotionFilter:
+    """Constant-velocity Kalman filter of the marker's pose in Σ_W (see the module docstring)."""
+
+    def __init__(self, config: TargetMotionConfig = TargetMotionConfig()):
+        self.config = config.validate()
+        self.resets = 0  #: resets since construction (loss of target, gate)
+        self.rejected = 0  #: measurements rejected by the gate since construction
+        self.reset()
+
+    # --- state --------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self.x = np.zeros(12)  # [r, v, θ, ω]
+        self.P = np.eye(12)
+        self.R_ref = np.eye(3)
+        self.t: float | None = None  # stamp of the state
+        self.t_valid: float | None = None  # stamp of the last accepted measurement
+        self.updates = 0
+        self._rejects_in_row = 0
+
+    @property
+    def initialised(self) -> bool:
+        return self.t is not None
+
+    def _init(self, stamp_s: float, w_T_m: pin.SE3) -> None:
+        c = self.config
+        self.reset()
+        self.x[0:3] = w_T_m.translation
+        self.R_ref = np.array(w_T_m.rotation)
+        self.P = np.diag(np.concatenate([np.full(3, c.sigma_position ** 2), np.full(3, c.initial_linear_std ** 2),
+                                         np.full(3, c.sigma_rotation ** 2), np.full(3, c.initial_angular_std ** 2)]))
+        self.t = self.t_valid = float(stamp_s)
+        self.updates = 1
+
+    def _predict(self, stamp_s: float) -> None:
+        dt = stamp_s - self.t
+        if dt <= 0.0:
+            return
+        c = self.config
+        F = np.eye(12)
+        Q = np.zeros((12, 12))
+        for base, q in ((0, c.q_linear), (6, c.q_angular)):
+            i = np.arange(base, base + 3)
+            F[i, i + 3] = dt
+            Q[i, i] = q * dt ** 3 / 3.0  # white-acceleration (Wiener) process noise
+            Q[i, i + 3] = Q[i + 3, i] = q * dt ** 2 / 2.0
+            Q[i + 3, i + 3] = q * dt
+        self.x = F @ self.x
+        self.P = F @ self.P @ F.T + Q
+        self.t = float(stamp_s)
+
+    def _fold_rotation(self) -> None:
+        """ʷR̄_M ← exp(S(θ)) ʷR̄_M, θ ← 0 (first order: the covariance of θ is kept)."""
+        self.R_ref = pin.exp3(self.x[6:9]) @ self.R_ref
+        self.x[6:9] = 0.0
+
+    # --- the filter's inputs --------------------------------------------------------------------------
+    def update(self, stamp_s: float, w_T_m: pin.SE3) -> bool:
+        """A valid estimate ʷT̂_M at ``stamp_s`` [s]. Returns False when the gate rejected it."""
+        c = self.config
+        if self.t is None or self.t_valid is None or stamp_s - self.t_valid > c.max_gap or stamp_s < self.t:
+            if self.t is not None:
+                self.resets += 1
+            self._init(stamp_s, w_T_m)
+            return True
+        self._predict(stamp_s)
+        z = np.concatenate([np.asarray(w_T_m.translation) - self.x[0:3],
+                            pin.log3(np.asarray(w_T_m.rotation) @ self.R_ref.T) - self.x[6:9]])  # innovation
+        H = np.zeros((6, 12))
+        H[0:3, 0:3] = np.eye(3)
+        H[3:6, 6:9] = np.eye(3)
+        Rm = np.diag(np.concatenate([np.full(3, c.sigma_position ** 2), np.full(3, c.sigma_rotation ** 2)]))
+        S = H @ self.P @ H.T + Rm
+        S_inv = np.linalg.inv(S)
+        d2 = float(z @ S_inv @ z)
+        if c.gate > 0.0 and d2 > c.gate:
+            self.rejected += 1
+            self._rejects_in_row += 1
+            if self._rejects_in_row >= c.max_rejects:  # the filter, not the measurement, is wrong: restart
+                self.resets += 1
+                self._init(stamp_s, w_T_m)
+            return False
+        self._rejects_in_row = 0
+        K = self.P @ H.T @ S_inv
+        self.x = self.x + K @ z
+        I_KH = np.eye(12) - K @ H
+        self.P = I_KH @ self.P @ I_KH.T + K @ Rm @ K.T  # Joseph form: stays symmetric positive definite
+        self._fold_rotation()
+        self.t_valid = float(stamp_s)
+        self.updates += 1
+        return True
+
+    def miss(self, stamp_s: float) -> None:
+        """No valid estimate at ``stamp_s``: predict only; reset when the target has been lost too long."""
+        if self.t_valid is not None and stamp_s - self.t_valid > self.config.max_gap:
+            self.resets += 1
+            self.reset()
+
+    # --- output -----------------------------------------------------------------------------------------
+    def estimate(self) -> TwistEstimate | None:
+        """The current ʷφ̇_M (``converged`` says whether to use it), or None before the first measurement."""
+        if self.t is None:
+            return None
+        c = self.config
+        idx = np.r_[3:6, 9:12]
+        cov = self.P[np.ix_(idx, idx)].copy()
+        std = np.sqrt(np.diag(cov))
+        converged = bool(self.updates >= c.min_updates and np.all(std[:3] <= c.converged_linear_std)
+                         and np.all(std[3:] <= c.converged_angular_std))
+        return TwistEstimate(self.t, self.x[3:6].copy(), self.x[9:12].copy(), cov, converged)
+
+    def converged_twist(self) -> np.ndarray | None:
+        """[ʷṙ_M; ʷω_M] if converged, else None."""
+        e = self.estimate()
+        return e.twist if e is not None and e.converged else None
+
+    def pose(self) -> pin.SE3 | None:
+        """The filtered ʷT_M at the state's stamp."""
+        if self.t is None:
+            return None
+        return pin.SE3(pin.exp3(self.x[6:9]) @ self.R_ref, self.x[0:3].copy())
