@@ -1,6 +1,6 @@
 """``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
 
-    vs-run SCENARIO [--mff on|off] [--set key=value ...] [--out DIR] [--quiet]
+    vs-run SCENARIO [--mff on|off] [--preset paper|suite] [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
     vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
 
@@ -162,6 +162,7 @@ class Run:
             "scenario_file": s.get("_source", ""),
             "scenario_resolved": yaml.safe_dump({k: v for k, v in s.items() if not k.startswith("_")}),
             "mff": str(s["mff"]).lower(),
+            "preset": s.get("_preset", ""),
             "seed": str(s["seed"]),
             "clock_mode": s["clock_mode"],
             "duration": str(s["duration"]),
@@ -348,6 +349,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
     ap.add_argument("--mff", choices=("on", "off"), help="motion feed-forward in the recogniser")
+    ap.add_argument("--preset", metavar="NAME", help="the whole experiment as the paper or the suite does it: "
+                    "paper | suite (vs_bringup/presets.py; --set still overrides)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
@@ -364,12 +367,13 @@ def main(argv: list[str] | None = None) -> int:
     if not a.scenario:
         ap.error("a scenario is required (or --list / --reproduce)")
     try:
-        s = sc.load(a.scenario, sets=a.set, mff=None if a.mff is None else a.mff == "on")
+        s = sc.load(a.scenario, sets=a.set, mff=None if a.mff is None else a.mff == "on", preset=a.preset)
     except sc.ScenarioError as exc:
         print(f"vs-run: {exc}", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
+    tag = f"-{a.preset}" if a.preset else ""
+    out = a.out or Path("runs") / f"{s['name']}{tag}-mff{'on' if s['mff'] else 'off'}-{stamp}"
     prepare_environment()
     run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a

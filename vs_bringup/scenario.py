@@ -32,6 +32,8 @@ from typing import Any
 
 import yaml
 
+from . import presets
+
 #: Executables a scenario may start, and the ROS node name each one creates (used to see it is up).
 EXECUTABLES: dict[str, str] = {
     "vs-sim": "vs_sim",
@@ -193,19 +195,26 @@ def apply_sets(data: dict, sets: list[str]) -> dict:
     return out
 
 
-def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | None = None) -> dict:
-    """Load, override and validate a scenario (built-in name or path)."""
+def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | None = None,
+         preset: str | None = None) -> dict:
+    """Load, override and validate a scenario (built-in name or path); ``preset`` (``vs_bringup.presets``)
+    is applied before ``sets``."""
+    if preset is not None and preset not in presets.PRESETS:
+        raise ScenarioError(f"--preset: unknown preset {preset!r} (known: {', '.join(presets.names())})")
     path = resolve_path(name_or_path)
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+    if preset is not None and isinstance(data, dict):
+        data = presets.apply(data, preset)
     if sets:
         data = apply_sets(data if isinstance(data, dict) else {}, sets)
     if mff is not None and isinstance(data, dict):
         data["mff"] = mff
     s = validate(data, str(path))
     s["_source"] = str(path)
+    s["_preset"] = preset or ""
     return s
 
 

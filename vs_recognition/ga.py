@@ -236,10 +236,7 @@ class OneStepGA:
             angle = rng.standard_normal(k) * (cfg.pivot_angle * sigma[pivot] / cfg.sigma_max)
             children[pivot] = self.pivot_rotate(children[pivot], angle)
         if np.any(ray):
-            k = int(ray.sum())
-            origin = self.ray_origins[rng.integers(0, len(self.ray_origins), k)]
-            scale = 1.0 + np.maximum(rng.standard_normal(k) * (cfg.ray_scale * sigma[ray] / cfg.sigma_max), -0.5)
-            children[ray, :3] = origin + scale[:, None] * (children[ray, :3] - origin)
+            children[ray] = self.ray_slide(children[ray], sigma[ray])
 
         # hinge sweep: the best matches two balls but not the third
         pair = self._hinge_pair()
@@ -264,6 +261,16 @@ class OneStepGA:
         self._best = 0
         self.generation += 1
         return info
+
+    def ray_slide(self, psi: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        """Slide each pose's position (n, 6) along the ray from a random optical centre by a relative step
+        drawn like the Gaussian steps (scale ``ray_scale`` at ``sigma_max``; never closer than half way)."""
+        cfg, rng, k = self.config, self.rng, psi.shape[0]
+        origin = self.ray_origins[rng.integers(0, len(self.ray_origins), k)]
+        scale = 1.0 + np.maximum(rng.standard_normal(k) * (cfg.ray_scale * sigma / cfg.sigma_max), -0.5)
+        out = psi.copy()
+        out[:, :3] = origin + scale[:, None] * (psi[:, :3] - origin)
+        return out
 
     def pivot_rotate(self, psi: np.ndarray, angle: np.ndarray) -> np.ndarray:
         """Turn each pose (n, 6) by ``angle`` (n,) [rad] about a random model point (a ball centre),

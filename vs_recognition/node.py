@@ -91,7 +91,7 @@ class RecognitionNode(Node):
         self._worker = threading.Thread(target=self._work, name="vs_recognition_ga", daemon=True)
         self._worker.start()
         self.get_logger().info(
-            f"estimator {s.estimator}, population {s.ga.population}, seed {s.ga.seed}, "
+            f"estimator {s.estimator}, ga_preset {s.ga_preset}, population {s.ga.population}, seed {s.ga.seed}, "
             f"mff {'on (' + s.mff_velocity + ')' if s.mff else 'off'}, valid_threshold {s.valid_threshold}")
 
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------

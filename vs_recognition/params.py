@@ -16,6 +16,8 @@ from vs_interfaces.params import ParamSpec, check_values
 from .baseline import BaselineConfig
 from .fitness import INTERPOLATIONS, FitnessConfig
 from .ga import DEFAULT_BOX_MAX, DEFAULT_BOX_MIN, GAConfig
+from .presets import GA_PRESETS
+from .presets import apply as apply_preset
 
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
@@ -39,6 +41,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("valid_threshold", 0.7, "an estimate is valid (usable for control) when its fitness reaches "
               "this", 0.0, 1.0),
     # --- the GA ----------------------------------------------------------------------------------------
+    ParamSpec("ga_preset", "suite", "suite: the suite's GA (coarse guide, pivot/ray mutations, hinge sweep, "
+              "re-seeding); paper: the plain 1-Step GA of the paper (selection, crossover, mutation, elitism; "
+              "only the fitness reads the images), see README 'GA presets'", choices=GA_PRESETS),
     ParamSpec("population", _GA.population, "GA population size", 2, 100000),
     ParamSpec("seed", _GA.seed, "seed of the GA's random generator (runs are reproducible)", 0, 2**62),
     ParamSpec("box_min", list(DEFAULT_BOX_MIN), "search box, lower corner [x, y, z (m), eps1, eps2, eps3]",
@@ -113,6 +118,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 @dataclass(frozen=True)
 class Settings:
     estimator: str
+    ga_preset: str
     mff: bool
     mff_velocity: str
     mff_max_dt: float
@@ -151,6 +157,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
             interpolation=v["interpolation"], guide_sigmas=(v["guide_sigma"],), guide_weight=v["guide_weight"],
             guide_downsample=v["guide_downsample"],
         ).validate()
+        ga, fitness = apply_preset(v["ga_preset"], ga, fitness)
         baseline = BaselineConfig(
             hue_tolerance=v["baseline_hue_tolerance"], min_saturation=v["baseline_min_saturation"],
             min_value=v["baseline_min_value"], min_area=v["baseline_min_area"],
@@ -158,7 +165,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
         ).validate()
     except ValueError as exc:
         raise ValueError(f"parameters: {exc}") from None
-    return Settings(estimator=v["estimator"], mff=v["mff"], mff_velocity=v["mff_velocity"],
+    return Settings(estimator=v["estimator"], ga_preset=v["ga_preset"], mff=v["mff"], mff_velocity=v["mff_velocity"],
                     mff_max_dt=v["mff_max_dt"], joint_state_wait=v["joint_state_wait"],
                     valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline,
                     debug_image=v["debug_image"], opencv_threads=v["opencv_threads"])

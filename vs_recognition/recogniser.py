@@ -91,7 +91,9 @@ class Recogniser:
         if motion is not None:
             self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3)
         f, g, balls = self.fitness.evaluate(self.ga.population, left, right)
-        self.ga.set_fitness(f, f + self.fitness.config.guide_weight * g, balls)
+        # only what the configuration uses reaches the GA (ga_preset paper: the scalar F alone)
+        w = self.fitness.config.guide_weight
+        self.ga.set_fitness(f, f + w * g if w > 0 else f, balls if self.ga.config.hinge_sweep else None)
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
         status = Status.TRACKING if valid else Status.SEARCHING

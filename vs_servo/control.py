@@ -24,7 +24,7 @@ limits; every scale multiplies the whole vector (the direction is kept).
 
 State machine of one cycle (non-latching: each cycle is judged on its own inputs):
 STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet) > HOLDING_LOST_TARGET (estimate
-invalid, fitness below threshold or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
+invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
 """
 from __future__ import annotations
@@ -62,6 +62,10 @@ STATUS_TEXT: dict[StatusCode, str] = {
 }
 
 
+#: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
+ON_INVALID = ("hold", "use")
+
+
 def _gain(name: str, k) -> np.ndarray:
     a = np.broadcast_to(np.asarray(k, dtype=float), (3,)).copy()
     if not np.all(np.isfinite(a)) or np.any(a < 0):
@@ -87,6 +91,7 @@ class ServoParams:
     rate_filter_tau: float = 0.1
     rate_max_gap: float = 0.2
     fitness_threshold: float = 0.5
+    on_invalid: str = "hold"  #: "hold" | "use": what an invalid / low-fitness estimate does
     estimate_timeout: float = 0.2
     singularity_slowdown: float = 17.0
     singularity_stop: float = 30.0
@@ -130,6 +135,8 @@ class ServoParams:
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"ServoParams.{name} must be finite and >= 0, got {v}")
+        if self.on_invalid not in ON_INVALID:
+            raise ValueError(f"on_invalid must be one of {', '.join(ON_INVALID)}, got {self.on_invalid!r}")
         if not 0.0 <= self.null_space_activation < 1.0:
             raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
         if not 1.0 <= self.singularity_slowdown < self.singularity_stop:
@@ -232,10 +239,11 @@ class ServoController:
 
     def lost_reason(self, stamp_s: float, *, valid: bool, fitness: float | None, now_s: float | None) -> str:
         p = self.params
-        if not valid:
-            return "the estimate is flagged invalid"
-        if fitness is not None and fitness < p.fitness_threshold:
-            return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
+        if p.on_invalid == "hold":  # "use": the paper's servo takes every estimate the GA gives
+            if not valid:
+                return "the estimate is flagged invalid"
+            if fitness is not None and fitness < p.fitness_threshold:
+                return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
         if now_s is not None and now_s - stamp_s > p.estimate_timeout:
             return f"the estimate is {now_s - stamp_s:.3f} s old (> {p.estimate_timeout:g} s)"
         return ""

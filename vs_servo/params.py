@@ -28,6 +28,11 @@ SPECS: tuple[ParamSpec, ...] = (
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
               "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),
+    ParamSpec("on_invalid", "hold",
+              "what an estimate flagged invalid or below fitness_threshold does: hold (q_dot_d = 0, "
+              "HOLDING_LOST_TARGET; the suite) or use (servo on it like on any other; the paper, whose servo "
+              "always takes the GA's best individual); a stale estimate (estimate_timeout) always holds",
+              choices=("hold", "use")),
     ParamSpec("estimate_timeout", 0.2,
               "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]", 0.0, 10.0),
     # --- singularities, Eq. (12) ----------------------------------------------------------------------

@@ -274,7 +274,25 @@ def test_status_codes_mirror_the_message():
         assert getattr(ServoStatus, code.name) == code.value
 
 
+@pytest.mark.parametrize("kw", [dict(valid=False), dict(fitness=0.3), dict(valid=False, fitness=0.1)])
+def test_on_invalid_use_servoes_on_an_invalid_estimate_like_the_paper(kw):
+    """on_invalid = "use": the estimate is used as if it were valid (the same q_dot_d); a stale one still holds."""
+    goal = ConstantGoal(E1_GOAL).sample(0.0)
+    c_T_m, q, R, J = _inputs([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    use = ServoController(params(on_invalid="use", fitness_threshold=0.5))
+    r = use.step(c_T_m, 0.0, goal, q, R, J, **kw)
+    ref = ServoController(params()).step(c_T_m, 0.0, goal, q, R, J)
+    assert r.status == StatusCode.TRACKING and np.linalg.norm(r.q_dot_d) > 0
+    assert np.allclose(r.q_dot_d, ref.q_dot_d)
+    held = ServoController(params(fitness_threshold=0.5)).step(c_T_m, 0.0, goal, q, R, J, **kw)
+    assert held.status == StatusCode.HOLDING_LOST_TARGET
+    stale = use.step(c_T_m, 0.1, goal, q, R, J, now_s=1.0, **kw)
+    assert stale.status == StatusCode.HOLDING_LOST_TARGET and "old" in stale.message
+
+
 def test_params_are_validated():
+    with pytest.raises(ValueError, match="on_invalid"):
+        params(on_invalid="ignore")
     with pytest.raises(ValueError, match="k_pp"):
         params(k_pp=-1.0)
     with pytest.raises(ValueError, match="singularity"):

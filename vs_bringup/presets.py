@@ -1,0 +1,50 @@
+"""Experiment presets of ``vs-run --preset NAME``: one name sets the parameters of every node that together
+make "the paper's method" or "the suite's method" (data only, no rclpy).
+
+* ``suite`` -- the suite's GA (``ga_preset: suite``: coarse guide, pivot/ray mutations, hinge sweep,
+  re-seeding) and a servo that holds still on an invalid estimate (``on_invalid: hold``); the cameras as
+  the scenario has them.
+* ``paper`` -- the plain 1-Step GA of the paper (``ga_preset: paper``), a servo that uses every estimate the
+  GA gives, valid or not (``on_invalid: use``), no goal/target feed-forward in the servo (the controller of
+  Eq. 10-12 with the scenario's gains), and imperfect cameras (vs-sim ``realistic: true``).
+
+A preset is applied to the loaded scenario before ``--set`` overrides, so ``--set`` still wins. MFF is not
+part of a preset: it is the variable the experiments compare (``--mff on|off``).
+"""
+from __future__ import annotations
+
+import copy
+
+#: preset -> executable -> parameters.
+PRESETS: dict[str, dict[str, dict]] = {
+    "suite": {
+        "vs-recognition": {"ga_preset": "suite"},
+        "vs-servo": {"on_invalid": "hold"},
+    },
+    "paper": {
+        "vs-recognition": {"ga_preset": "paper"},
+        "vs-servo": {"on_invalid": "use"},
+        "vs-sim": {"realistic": True},
+    },
+}
+
+
+def names() -> list[str]:
+    return sorted(PRESETS)
+
+
+def apply(data: dict, preset: str) -> dict:
+    """``data`` (a loaded scenario mapping) with the preset's parameters set on every node of the matching
+    executable. ``ValueError`` names an unknown preset."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r} (known: {', '.join(names())})")
+    out = copy.deepcopy(data)
+    nodes = out.get("nodes")
+    if isinstance(nodes, dict):
+        for spec in nodes.values():
+            if isinstance(spec, dict) and spec.get("executable") in PRESETS[preset]:
+                params = spec.get("params")
+                if not isinstance(params, dict):
+                    params = spec["params"] = {}
+                params.update(PRESETS[preset][spec["executable"]])
+    return out
