@@ -29,6 +29,7 @@ from pathlib import Path
 import yaml
 
 from vs_interfaces.contract import TOPICS
+from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
 from . import scenario as sc
@@ -41,17 +42,6 @@ class RunFailed(RuntimeError):
     def __init__(self, node: str, message: str, log: Path | None):
         super().__init__(message)
         self.node, self.log = node, log
-
-
-def git_commit() -> str:
-    try:
-        sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return (sha + ("-dirty" if dirty else "")) if sha else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 class Observer:

@@ -1,0 +1,172 @@
+"""Where a figure came from: the commit, the date, the machine and its load (no rclpy, stdlib only).
+
+Every figure that reaches docs/ or a README is read from a JSON file that a script wrote with
+:func:`write_result`; the file carries :func:`provenance` beside the figures, so a reader can tell which
+commit produced them, whether the tree was clean, and how loaded the 2-core machine was while they were
+measured. :class:`LoadSampler` records the load average during a measurement (not only before it), and
+:func:`quiet` is the one definition of "a quiet machine" that benchmarks use before they call a run quiet.
+
+    with LoadSampler() as load:
+        figures = measure()
+    write_result("benchmarks/results/bench_x.json", figures, load=load, command=sys.argv)
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import socket
+import subprocess
+import threading
+from collections.abc import Mapping, Sequence
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+
+# A run is "quiet" when the 1-minute load average stays below this fraction of the cores (other processes
+# then take less than a quarter of the machine); above it, wall-clock figures are marked as loaded.
+QUIET_LOAD_PER_CORE = 0.25
+
+
+def _git(*args: str, repo: Path = REPO) -> str | None:
+    try:
+        out = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def git_state(repo: Path = REPO) -> dict[str, Any]:
+    """``{"git_commit": sha or "unknown", "git_dirty": bool or None}`` (tracked files only count as dirty)."""
+    sha = _git("rev-parse", "HEAD", repo=repo)
+    if not sha:
+        return {"git_commit": "unknown", "git_dirty": None}
+    status = _git("status", "--porcelain", "--untracked-files=no", repo=repo)
+    return {"git_commit": sha, "git_dirty": bool(status)}
+
+
+def git_commit(repo: Path = REPO) -> str:
+    """The commit as one string: the sha, with ``-dirty`` appended when tracked files have changes."""
+    state = git_state(repo)
+    return state["git_commit"] + ("-dirty" if state["git_dirty"] else "")
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def loadavg() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def quiet(load_1min: float, cores: int | None = None) -> bool:
+    """True when a 1-minute load average leaves the machine quiet (see ``QUIET_LOAD_PER_CORE``)."""
+    return load_1min < QUIET_LOAD_PER_CORE * (cores or os.cpu_count() or 1)
+
+
+def provenance(repo: Path = REPO) -> dict[str, Any]:
+    """Commit, dirty flag, UTC date, host, CPU model, core count and the load average now."""
+    return {
+        **git_state(repo),
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": socket.gethostname(),
+        "cpu_model": cpu_model(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "loadavg": loadavg(),
+    }
+
+
+class LoadSampler:
+    """Samples the 1-minute load average every ``period`` seconds while a measurement runs.
+
+    ``before`` is the load when it started; ``summary()`` gives before / mean / max during, and whether the
+    whole measurement was quiet."""
+
+    def __init__(self, period: float = 2.0):
+        self.period = period
+        self.before: list[float] = []
+        self.samples: list[float] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def __enter__(self) -> LoadSampler:
+        self.before = loadavg()
+        self.samples = [self.before[0]]
+        self._thread = threading.Thread(target=self._run, name="load-sampler", daemon=True)
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period):
+            self.samples.append(loadavg()[0])
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.samples.append(loadavg()[0])
+
+    def summary(self) -> dict[str, Any]:
+        during = self.samples or [float("nan")]
+        peak = max(during)
+        return {
+            "before": self.before,
+            "during_mean": round(sum(during) / len(during), 2),
+            "during_max": round(peak, 2),
+            "quiet": quiet(max(peak, self.before[0] if self.before else 0.0)),
+        }
+
+
+def write_result(path: str | Path, figures: Mapping[str, Any], *, load: LoadSampler | None = None,
+                 command: Sequence[str] | str | None = None, repo: Path = REPO) -> Path:
+    """Write ``figures`` as JSON with :func:`provenance` (and the load during the run) beside them."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc: dict[str, Any] = {"provenance": provenance(repo)}
+    if command is not None:
+        doc["provenance"]["command"] = command if isinstance(command, str) else " ".join(map(str, command))
+    if load is not None:
+        doc["provenance"]["load"] = load.summary()
+    doc["figures"] = dict(figures)
+    path.write_text(json.dumps(doc, indent=2, sort_keys=False, default=_jsonable) + "\n")
+    return path
+
+
+def read_result(path: str | Path) -> dict[str, Any]:
+    """The JSON that :func:`write_result` wrote (``{"provenance": ..., "figures": ...}``)."""
+    return json.loads(Path(path).read_text())
+
+
+def provenance_line(doc: Mapping[str, Any]) -> str:
+    """One line for a generated table's caption: commit, date, load, machine."""
+    p = doc.get("provenance", doc)
+    load = p.get("load") or {}
+    dirty = " (uncommitted changes)" if p.get("git_dirty") else ""
+    during = (f", load during {load.get('during_mean')} mean / {load.get('during_max')} max"
+              f"{'' if load.get('quiet') else ' (not quiet)'}") if load else ""
+    return (f"commit {str(p.get('git_commit', 'unknown'))[:10]}{dirty}, {p.get('date', '?')}, "
+            f"load before {p.get('loadavg', '?')}{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}")
+
+
+def _jsonable(x: Any) -> Any:
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover
+        np = None
+    if np is not None:
+        if isinstance(x, np.generic):
+            return x.item()
+        if isinstance(x, np.ndarray):
+            return x.tolist()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"not JSON-serialisable: {type(x).__name__}")
