@@ -1,6 +1,6 @@
 """``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
 
-    vs-run SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target]
+    vs-run SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target] [--preset paper|suite]
            [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
     vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
@@ -30,6 +30,7 @@ from pathlib import Path
 import yaml
 
 from vs_interfaces.contract import TOPICS
+from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
 from . import scenario as sc
@@ -42,17 +43,6 @@ class RunFailed(RuntimeError):
     def __init__(self, node: str, message: str, log: Path | None):
         super().__init__(message)
         self.node, self.log = node, log
-
-
-def git_commit() -> str:
-    try:
-        sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return (sha + ("-dirty" if dirty else "")) if sha else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 class Observer:
@@ -163,6 +153,7 @@ class Run:
             "scenario_file": s.get("_source", ""),
             "scenario_resolved": yaml.safe_dump({k: v for k, v in s.items() if not k.startswith("_")}),
             "mff": str(s["mff"]),
+            "preset": s.get("_preset", ""),
             "seed": str(s["seed"]),
             "clock_mode": s["clock_mode"],
             "duration": str(s["duration"]),
@@ -352,6 +343,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="motion feed-forward in the recogniser (on = hand, Eq. 2-3; hand_target adds J_N, Eq. 1)")
     ap.add_argument("--feedforward", choices=("none", "goal", "goal_target"),
                     help="the servo's feed-forward (sets nodes.<vs-servo>.params.feedforward; none = the paper)")
+    ap.add_argument("--preset", metavar="NAME", help="the whole experiment as the paper or the suite does it: "
+                    "paper | suite (vs_bringup/presets.py; --set still overrides)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
@@ -368,7 +361,7 @@ def main(argv: list[str] | None = None) -> int:
     if not a.scenario:
         ap.error("a scenario is required (or --list / --reproduce)")
     try:
-        s = sc.load(a.scenario, sets=a.set, mff=a.mff)
+        s = sc.load(a.scenario, sets=a.set, mff=a.mff, preset=a.preset)
         if a.feedforward is not None:
             servos = [n for n, sp in s["nodes"].items() if sp["executable"] == "vs-servo"]
             if not servos:
@@ -379,7 +372,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"vs-run: {exc}", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = a.out or Path("runs") / f"{s['name']}-mff{s['mff']}-{stamp}"
+    tag = f"-{a.preset}" if a.preset else ""
+    out = a.out or Path("runs") / f"{s['name']}{tag}-mff{s['mff']}-{stamp}"
     prepare_environment()
     run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a

@@ -92,7 +92,7 @@ class RecognitionNode(Node):
         self._worker = threading.Thread(target=self._work, name="vs_recognition_ga", daemon=True)
         self._worker.start()
         self.get_logger().info(
-            f"estimator {s.estimator}, population {s.ga.population}, seed {s.ga.seed}, "
+            f"estimator {s.estimator}, ga_preset {s.ga_preset}, population {s.ga.population}, seed {s.ga.seed}, "
             f"mff {s.mff + (' (' + s.mff_velocity + ')' if s.mff != 'off' else '')}, "
             f"valid_threshold {s.valid_threshold}")
 
