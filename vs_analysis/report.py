@@ -114,7 +114,8 @@ def markdown(fig: dict) -> str:
     tt = fig.get("target_twist", {})
     if "rms_error" in tt:
         lines += ["", "## Target-twist estimate vs the true twist (from /ground_truth/w_T_m)", "",
-                  f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames (first at {tt.get('first_valid_s')} s), "
+                  f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames "
+                  f"(first at {tt.get('first_valid_s')} s), "
                   f"{tt['frames_compared']} compared",
                   f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})"]
     lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]

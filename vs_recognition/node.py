@@ -195,7 +195,8 @@ class RecognitionNode(Node):
             return
         self._ensure_core(rig)
         motion = self._motion(stamp)
-        current = self.joints.at(stamp, self.settings.joint_state_wait)
+        # wait for this frame's joint state only when the stream exists (tests that send bare images don't pay)
+        current = self.joints.at(stamp, self.settings.joint_state_wait if self.joints.newest_ns() is not None else 0.0)
         w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
         if current is None:
             self.bad.reject("target_no_joint_state", f"no frame joint state stamped {stamp} ns: the pair's "

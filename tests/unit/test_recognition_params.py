@@ -37,7 +37,8 @@ def test_target_motion_parameters_reach_the_filter():
 @pytest.mark.parametrize("values,text", [
     ({"population": 1}, "population"), ({"population": 10.5}, "whole number"), ({"estimator": "cnn"}, "estimator"),
     ({"mff": "yes"}, "mff"), ({"mff": "hand_and_foot"}, "parameter mff"),
-    ({"target_q_linear": 0.0}, "target_q_linear"), ({"box_min": [0, 0, 1]}, "box_min needs 6"), ({"elite": 100}, "elite"),
+    ({"target_q_linear": 0.0}, "target_q_linear"),
+    ({"box_min": [0, 0, 1]}, "box_min needs 6"), ({"elite": 100}, "elite"),
     ({"box_min": [0.5, 0, 0.7, 0, 0, 0]}, "box"), ({"inner_radii": [0.9, 0.5]}, "inner_radii"),
     ({"no_such": 1}, "unknown parameter"), ({"valid_threshold": 2.0}, "valid_threshold"),
 ])
