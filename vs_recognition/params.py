@@ -71,6 +71,8 @@ SPECS: tuple[ParamSpec, ...] = (
               "the std of its linear part is below this [m/s]", 1e-6, 10.0),
     ParamSpec("target_converged_angular_std", _TM.converged_angular_std, "... and the std of its angular part "
               "below this [rad/s]", 1e-6, 10.0),
+    ParamSpec("target_max_mean_nis", _TM.max_mean_nis, "... and while the running mean of the filter's "
+              "normalised innovation squared (6 dof, expected 6) is at most this", 1.0, 1e6),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec("ga_preset", "suite", "suite: the suite's GA (coarse guide, pivot/ray mutations, hinge sweep, "
               "re-seeding); paper: the plain 1-Step GA of the paper (selection, crossover, mutation, elitism; "
@@ -203,7 +205,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
             sigma_position=v["target_sigma_position"], sigma_rotation=v["target_sigma_rotation"],
             q_linear=v["target_q_linear"], q_angular=v["target_q_angular"], max_gap=v["target_max_gap"],
             min_updates=v["target_min_updates"], converged_linear_std=v["target_converged_linear_std"],
-            converged_angular_std=v["target_converged_angular_std"],
+            converged_angular_std=v["target_converged_angular_std"], max_mean_nis=v["target_max_mean_nis"],
         ).validate()
     except ValueError as exc:
         raise ValueError(f"parameters: {exc}") from None

@@ -14,8 +14,11 @@ SE(3) ≅ R³ × SO(3), the rotation kept as a reference ʷR̄_M and a small lef
     meas.  z = [ʷr̂_M,k ; log(ʷR̂_M,k ʷR̄_Mᵀ)],  noise std sigma_position [m], sigma_rotation [rad] per axis
 
 Output: ``TwistEstimate`` (ʷṙ_M, ʷω_M, their 6x6 covariance, converged). There is **no output until the
-filter has converged**: at least ``min_updates`` updates and the velocity standard deviations below
-``converged_linear_std`` / ``converged_angular_std``. The filter **resets on loss of the target**: no valid
+filter has converged**: at least ``min_updates`` updates, the velocity standard deviations below
+``converged_linear_std`` / ``converged_angular_std`` (these two depend only on time), and the measurements
+agreeing with the model: the running mean of the normalised innovation squared (NIS, 6 dof, expected value
+6) over the last ``min_updates`` updates at most ``max_mean_nis`` -- while the GA is still converging onto
+the marker its estimates jump by centimetres per frame and the filter must not publish a twist from them. The filter **resets on loss of the target**: no valid
 estimate for longer than ``max_gap`` (sim time), or ``max_rejects`` consecutive measurements rejected by the
 innovation gate (χ², 6 dof; a GA jump to a wrong pose). A reset starts again from the next valid estimate.
 
@@ -54,10 +57,12 @@ class TargetMotionConfig:
     converged_angular_std: float = 0.05  #: ... and std(ʷω_M) per axis below this [rad/s]
     gate: float = CHI2_6_999  #: Mahalanobis² above which a measurement is rejected (0 = no gate)
     max_rejects: int = 5  #: consecutive rejected measurements that reset the filter
+    max_mean_nis: float = 18.0  #: converged only while the running mean NIS is at most this (expected: 6)
 
     def validate(self) -> "TargetMotionConfig":
         for name in ("sigma_position", "sigma_rotation", "q_linear", "q_angular", "initial_linear_std",
-                     "initial_angular_std", "max_gap", "converged_linear_std", "converged_angular_std"):
+                     "initial_angular_std", "max_gap", "converged_linear_std", "converged_angular_std",
+                     "max_mean_nis"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0.0):
                 raise ValueError(f"target motion {name} must be finite and > 0, got {v}")
@@ -106,6 +111,7 @@ class TargetMotionFilter:
         self.t_valid: float | None = None  # stamp of the last accepted measurement
         self.updates = 0
         self._rejects_in_row = 0
+        self.mean_nis = float("inf")  # running mean of the NIS over the last min_updates updates
 
     @property
     def initialised(self) -> bool:
@@ -170,6 +176,8 @@ class TargetMotionFilter:
                 self._init(stamp_s, w_T_m)
             return False
         self._rejects_in_row = 0
+        n = min(self.updates, self.config.min_updates)  # updates before this one (>= 1)
+        self.mean_nis = d2 if not np.isfinite(self.mean_nis) else self.mean_nis + (d2 - self.mean_nis) / n
         K = self.P @ H.T @ S_inv
         self.x = self.x + K @ z
         I_KH = np.eye(12) - K @ H
@@ -195,7 +203,7 @@ class TargetMotionFilter:
         cov = self.P[np.ix_(idx, idx)].copy()
         std = np.sqrt(np.diag(cov))
         converged = bool(self.updates >= c.min_updates and np.all(std[:3] <= c.converged_linear_std)
-                         and np.all(std[3:] <= c.converged_angular_std))
+                         and np.all(std[3:] <= c.converged_angular_std) and self.mean_nis <= c.max_mean_nis)
         return TwistEstimate(self.t, self.x[3:6].copy(), self.x[9:12].copy(), cov, converged)
 
     def converged_twist(self) -> np.ndarray | None:

@@ -143,3 +143,17 @@ def test_world_marker_is_hand_pose_times_estimate(kin):
 def test_config_is_validated():
     with pytest.raises(ValueError, match="q_linear"):
         TargetMotionConfig(q_linear=0.0).validate()
+
+
+def test_no_output_while_the_estimates_jump_as_a_converging_ga_does():
+    # a GA still converging: its estimates hop by a few centimetres per frame around a still marker
+    rng = np.random.default_rng(6)
+    f = TargetMotionFilter()
+    T = pin.SE3(np.eye(3), np.array([1.5, 0.0, 0.4]))
+    dt = 1 / 30
+    for k in range(60):
+        f.update(k * dt, noisy(T, rng, sp=0.03, sr=0.05))
+        assert f.converged_twist() is None, k
+    for k in range(60, 150):  # then it has found the marker: ordinary noise
+        f.update(k * dt, noisy(T, rng))
+    assert f.converged_twist() is not None and f.mean_nis < 18.0

@@ -1,0 +1,288 @@
+"""Benchmark of the feed-forward modes (issue #14): real lockstep graph runs through ``vs-run``.
+
+Combinations (recogniser ``mff`` / servo ``feedforward``): off/none, hand/none (the paper), hand/goal,
+hand_target/goal_target, off/goal_target (a ViSP-style "estimate the target's velocity and feed it to the
+controller" baseline without MFF). Cases:
+
+* ``e2_T20``, ``e2_T40``, ``e2_T60``  E2 (Eq. 19) at T = 20 / 40 / 60 s, still target
+* ``e3``      E3, the robot turning θ = 8° sin(2πτ/40 s) (Eq. 21), started after 5 s (not 10 s, to save time)
+* ``line``    the robot driving back and forth along x_R (vs-mobile-target ``line``, 0.2 m towards the arm
+              and back at 0.05 m/s), started after 5 s
+* ``still``   E1 (step to the goal, still target) for 60 s: settling, and the hand jitter after settling
+
+Figures per run, over the case's window (whole half-periods of the motion after the start transient, so the
+RMS of a sinusoidal error equals its RMS over whole periods): the RMS per component of ᴱ⁰Δψ (Eq. 16-18), the
+tracking lag (cross-correlation of desired and actual hand pose), F̄ (Eq. 14, whole run), the target-twist
+estimate's error against ground truth; ``still``: settling times and the jitter (RMS of ᴱ⁰Δψ after 30 s).
+Lockstep: the results do not depend on the machine's load (only the wall time does).
+
+    python benchmarks/bench_feedforward.py run [--cases e2_T20 e3 ...] [--combos hand/none ...] [--seeds 1 2 3]
+                                              [--jobs 2] [--runs DIR]
+    python benchmarks/bench_feedforward.py report [--runs DIR] [--write-docs]
+
+``run`` keeps each run's MCAP and a ``metrics.json`` in ``--runs`` (default /tmp/vs_bench_feedforward) and
+skips runs whose metrics exist; ``report`` aggregates every metrics file into
+``benchmarks/results/bench_feedforward.json`` (mean ± std over seeds, with provenance) and, with
+``--write-docs``, rewrites the generated tables in README.md, vs_servo/README.md, vs_recognition/README.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from vs_analysis.history import load_history  # noqa: E402
+from vs_analysis.metrics import (COMPONENTS, hand_pose_error, rms, settling_time, target_twist_error,  # noqa: E402
+                                 tracking_lag)
+from vs_interfaces.provenance import LoadSampler, loadavg, quiet, write_result  # noqa: E402
+
+RESULT = ROOT / "benchmarks" / "results" / "bench_feedforward.json"
+COMBOS = ("off/none", "hand/none", "hand/goal", "hand_target/goal_target", "off/goal_target")
+PAPER_COMBO = "hand/none"
+SETTLE_S = 6.0  # start transient left out of the E2 windows (GA convergence from its random start)
+
+
+def _e2(T: float) -> dict:
+    w0 = SETTLE_S
+    w1 = w0 + T / 2.0
+    return {"scenario": "e2_dynamic", "window": [w0, w1],
+            "sets": [f"nodes.servo.params.sinusoid_period={T}", f"goal.period={T}", f"duration={w1 + 0.5}"]}
+
+
+CASES: dict[str, dict] = {
+    "e2_T20": _e2(20.0),
+    "e2_T40": _e2(40.0),
+    "e2_T60": _e2(60.0),
+    # the robot starts turning at 5 s; window = the first half period of the turn
+    "e3": {"scenario": "e3_moving_target", "window": [5.0, 25.0],
+           "sets": ["nodes.mobile.params.start_delay=5.0", "duration=25.5"]},
+    # backwards (towards the arm) 0.2 m and back at 0.05 m/s (the farther side is out of the arm's reach)
+    "line": {"scenario": "e3_moving_target", "window": [5.0, 15.0],
+             "sets": ["nodes.mobile.params.profile=line", "nodes.mobile.params.start_delay=5.0",
+                      "nodes.mobile.params.line_distance=-0.2", "nodes.mobile.params.line_speed=0.05",
+                      "duration=15.5"]},
+    "still": {"scenario": "e1_step", "window": [30.0, 60.0], "sets": ["duration=60.0"]},
+}
+
+
+def run_dir(runs: Path, case: str, combo: str, seed: int) -> Path:
+    return runs / f"{case}-{combo.replace('/', '-')}-seed{seed}"
+
+
+def vs_run_command(case: str, combo: str, seed: int, out: Path) -> list[str]:
+    mff, ff = combo.split("/")
+    c = CASES[case]
+    cmd = [str(Path(sys.executable).parent / "vs-run"), c["scenario"], "--mff", mff, "--feedforward", ff,
+           "--set", f"seed={seed}", "--out", str(out), "--quiet"]
+    for s in c["sets"]:
+        cmd += ["--set", s]
+    return cmd
+
+
+def measure(mcap: Path, case: str) -> dict:
+    """The figures of one run from its MCAP."""
+    h = load_history(mcap)
+    t, dpsi, psi_d, psi_a = hand_pose_error(h)
+    t = t - t[0]
+    w0, w1 = CASES[case]["window"]
+    sel = (t >= w0) & (t <= w1)
+    out: dict = {"window_s": [w0, w1], "frames_in_window": int(sel.sum())}
+    r = rms(dpsi[sel])
+    out["rms"] = {c: float(r[i] * (1000 if i < 3 else 1)) for i, c in enumerate(COMPONENTS)}  # mm, ε
+    out["lag_s"] = tracking_lag(t[sel], psi_d[sel], psi_a[sel])
+    amp = np.ptp(psi_d[sel], axis=0)
+    out["moving_component"] = COMPONENTS[int(np.argmax(amp[:3] / 0.001))] if sel.any() else None
+    st = h.stream("/recognition/pose_estimate")
+    fit = np.array([m.fitness for m in st.msgs])
+    out["fitness_mean"] = float(np.mean(fit))  # Eq. (14), whole run
+    out["invalid_fraction"] = float(np.mean([not m.valid for m in st.msgs]))
+    out["mff_target_applied_fraction"] = float(np.mean([bool(getattr(m, "mff_target_applied", False))
+                                                        for m in st.msgs]))
+    out["target_twist"] = target_twist_error(h)
+    if case == "still":
+        p = settling_time(t, dpsi[:, :3], [0.005] * 3)
+        o = settling_time(t, dpsi[:, 3:], [0.005] * 3)
+        out["settling_s"] = {"position": p, "orientation": o}
+        out["jitter_mm"] = float(1000 * np.sqrt(np.mean(np.sum(dpsi[sel, :3] ** 2, axis=1))))
+        out["jitter_eps"] = float(np.sqrt(np.mean(np.sum(dpsi[sel, 3:] ** 2, axis=1))))
+    out["run"] = {k: h.run_info.get(k) for k in ("scenario", "mff", "seed", "git_commit", "command")}
+    return out
+
+
+def one(runs: Path, case: str, combo: str, seed: int) -> dict | None:
+    out = run_dir(runs, case, combo, seed)
+    mfile = out / "metrics.json"
+    if mfile.exists():
+        return json.loads(mfile.read_text())
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = vs_run_command(case, combo, seed, out)
+    t0, load0 = time.time(), loadavg()
+    with open(out / "bench.log", "w") as log:
+        code = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT).returncode
+    wall = time.time() - t0
+    if code != 0 or not (out / "run.mcap").exists():
+        print(f"[bench_feedforward] {case} {combo} seed {seed}: vs-run exit {code}, see {out}/bench.log", flush=True)
+        return None
+    m = measure(out / "run.mcap", case)
+    m.update(case=case, combo=combo, seed=seed, wall_s=round(wall, 1), load_before=load0, load_after=loadavg())
+    mfile.write_text(json.dumps(m, indent=1, default=float))
+    r = m["rms"]
+    print(f"[bench_feedforward] {case} {combo} seed {seed}: x {r['x']:.2f} y {r['y']:.2f} z {r['z']:.2f} mm, "
+          f"lag {m['lag_s']}, F̄ {m['fitness_mean']:.4f}, wall {wall:.0f} s", flush=True)
+    return m
+
+
+def cmd_run(a) -> int:
+    jobs = [(c, k, s) for c in a.cases for k in a.combos for s in a.seeds]
+    with ThreadPoolExecutor(max_workers=a.jobs) as ex:
+        list(ex.map(lambda j: one(a.runs, *j), jobs))
+    return 0
+
+
+# --- report ------------------------------------------------------------------------------------------------
+def _ms(values) -> dict | None:
+    v = np.array([x for x in values if x is not None], float)
+    if v.size == 0:
+        return None
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": int(v.size)}
+
+
+def aggregate(runs: Path) -> dict:
+    rows = [json.loads(p.read_text()) for p in sorted(runs.glob("*/metrics.json"))]
+    out: dict = {"cases": {k: {"scenario": v["scenario"], "window_s": v["window"], "sets": v["sets"]}
+                           for k, v in CASES.items()},
+                 "combos": list(COMBOS), "runs": rows, "summary": {}}
+    for case in CASES:
+        for combo in COMBOS:
+            sel = [r for r in rows if r["case"] == case and r["combo"] == combo]
+            if not sel:
+                continue
+            moving = sel[0]["moving_component"]
+            s = {"seeds": sorted(r["seed"] for r in sel),
+                 "rms": {c: _ms(r["rms"][c] for r in sel) for c in COMPONENTS},
+                 "fitness_mean": _ms(r["fitness_mean"] for r in sel),
+                 "lag_component": moving,
+                 "lag_s": _ms(r["lag_s"].get(moving) for r in sel),
+                 "twist_valid_fraction": _ms(r["target_twist"].get("valid_fraction") for r in sel),
+                 "twist_linear_error_median_mm_s": _ms(r["target_twist"].get("linear_error_mm_s", {}).get("median")
+                                                       for r in sel),
+                 "twist_angular_error_median_mrad_s": _ms(
+                     r["target_twist"].get("angular_error_mrad_s", {}).get("median") for r in sel),
+                 "wall_s": _ms(r["wall_s"] for r in sel)}
+            if case == "still":
+                s["jitter_mm"] = _ms(r["jitter_mm"] for r in sel)
+                s["jitter_eps"] = _ms(r["jitter_eps"] for r in sel)
+                s["settling_position_s"] = _ms(r["settling_s"]["position"] for r in sel)
+                s["settling_orientation_s"] = _ms(r["settling_s"]["orientation"] for r in sel)
+            out["summary"][f"{case}|{combo}"] = s
+    return out
+
+
+def _f(ms: dict | None, nd: int = 2) -> str:
+    if not ms:
+        return "—"
+    return f"{ms['mean']:.{nd}f} ± {ms['std']:.{nd}f}" + ("" if ms["n"] >= 3 else f" (n={ms['n']})")
+
+
+def table(doc: dict) -> str:
+    from vs_interfaces.provenance import provenance_line
+
+    S = doc["figures"]["summary"]
+    lines = ["| case | mff / feedforward | x RMS [mm] | y RMS [mm] | z RMS [mm] | ε RMS (max of 3) | lag [s] | F̄ | "
+             "twist error [mm/s, mrad/s] |", "|---|---|---|---|---|---|---|---|---|"]
+    for case in CASES:
+        for combo in COMBOS:
+            s = S.get(f"{case}|{combo}")
+            if s is None or case == "still":
+                continue
+            eps = max((s["rms"][c] for c in ("eps1", "eps2", "eps3")), key=lambda m: m["mean"])
+            tw = ("—" if not s["twist_linear_error_median_mm_s"] else
+                  f"{s['twist_linear_error_median_mm_s']['mean']:.1f}, "
+                  f"{s['twist_angular_error_median_mrad_s']['mean']:.1f}")
+            paper = " (paper)" if combo == PAPER_COMBO else ""
+            lines.append(f"| {case} | {combo}{paper} | {_f(s['rms']['x'])} | {_f(s['rms']['y'])} | "
+                         f"{_f(s['rms']['z'])} | {_f(eps, 4)} | {_f(s['lag_s'])} ({s['lag_component']}) | "
+                         f"{_f(s['fitness_mean'], 4)} | {tw} |")
+    still = [(c, S[f"still|{c}"]) for c in COMBOS if f"still|{c}" in S]
+    if still:
+        lines += ["", "| still target (E1, 60 s) | jitter after 30 s [mm] | jitter ε | settling position [s] | "
+                  "settling orientation [s] |", "|---|---|---|---|---|"]
+        for c, s in still:
+            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'])} | "
+                         f"{_f(s['jitter_eps'], 5)} | {_f(s['settling_position_s'])} | "
+                         f"{_f(s['settling_orientation_s'])} |")
+    seeds = sorted({r["seed"] for r in doc["figures"]["runs"]})
+    lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
+              + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items()) + ". "
+              f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`), "
+              f"{provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
+              "`python benchmarks/bench_feedforward.py report --write-docs`."]
+    return "\n".join(lines)
+
+
+BEGIN, END = "<!-- bench_feedforward:begin -->", "<!-- bench_feedforward:end -->"
+DOCS = ("README.md", "vs_servo/README.md", "vs_recognition/README.md")
+
+
+def write_docs(doc: dict) -> None:
+    text = table(doc)
+    for rel in DOCS:
+        p = ROOT / rel
+        s = p.read_text()
+        if BEGIN not in s or END not in s:
+            print(f"[bench_feedforward] {rel}: no {BEGIN} ... {END} markers, skipped", flush=True)
+            continue
+        head, rest = s.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        p.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+        print(f"[bench_feedforward] {rel}: table written", flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    r.add_argument("--combos", nargs="+", default=list(COMBOS), choices=list(COMBOS))
+    r.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3])
+    r.add_argument("--jobs", type=int, default=1)
+    r.add_argument("--runs", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward")
+    p = sub.add_parser("report")
+    p.add_argument("--runs", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward")
+    p.add_argument("--write-docs", action="store_true")
+    a = ap.parse_args(argv)
+    if a.cmd == "run":
+        with LoadSampler() as load:
+            code = cmd_run(a)
+        (a.runs / f"load-{int(time.time())}.json").write_text(json.dumps(load.summary()))
+        return code
+    figures = aggregate(a.runs)
+    loads = [json.loads(p.read_text()) for p in sorted(a.runs.glob("load-*.json"))]
+    figures["run_batches_load"] = loads
+    write_result(RESULT, figures, command=sys.argv)
+    doc = json.loads(RESULT.read_text())
+    if loads:  # the load while the runs ran, not while the report was written
+        doc["provenance"]["load"] = {"during_mean": round(float(np.mean([x["during_mean"] for x in loads])), 2),
+                                     "during_max": max(x["during_max"] for x in loads),
+                                     "quiet": all(x["quiet"] for x in loads),
+                                     "before": loads[0]["before"]}
+        RESULT.write_text(json.dumps(doc, indent=2) + "\n")
+    print(table(doc))
+    if a.write_docs:
+        write_docs(doc)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
