@@ -23,7 +23,7 @@ import psutil
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 
-from vs_bringup.testing import RosGraph
+from vs_testing import RosGraph
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
 from vs_interfaces.msg import PoseEstimate, ServoStatus

@@ -88,7 +88,7 @@ def bench_node(n: int = 600):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "graph"))
     from test_mobile_node import ClockDriver  # the test's lockstep driver
 
-    from vs_bringup.testing import RosGraph
+    from vs_testing import RosGraph
 
     with RosGraph() as g:
         node = g.start_node("vs-mobile-target", name="mobile", params={"profile": "turn", "start_delay": 0.0})

@@ -300,7 +300,7 @@ def bench_mff(quick: bool) -> None:
 def bench_node(quick: bool) -> None:
     from sensor_msgs.msg import JointState
 
-    from vs_bringup.testing import RosGraph
+    from vs_testing import RosGraph
     from vs_interfaces.contract import JOINT_NAMES, TOPICS, qos
     from vs_interfaces.conversions import stamp_to_ns
     from vs_interfaces.msg import PoseEstimate

@@ -19,8 +19,8 @@ from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 from vs_servo.goals import ConstantGoal
-from vs_servo.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup
-from vs_servo.tuning import CONDITIONS
+from vs_analysis.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup
+from vs_analysis.tuning import CONDITIONS
 
 S = 1_000_000_000
 
@@ -79,7 +79,7 @@ def bench_node(n: int = 300, rate: float = 30.0) -> None:
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
 
-    from vs_bringup.testing import RosGraph
+    from vs_testing import RosGraph
     from vs_interfaces.contract import FRAME_CAMERA, TOPICS, qos
     from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, se3_to_pose, stamp_to_ns
     from vs_interfaces.msg import PoseEstimate

@@ -75,7 +75,7 @@ def bench_render(n: int = 40) -> None:
 
 
 def bench_node(seconds: float = 10.0, width: int = 320, height: int = 240) -> None:
-    from vs_bringup.testing import RosGraph
+    from vs_testing import RosGraph
     from vs_sim.responder import InstantResponder
 
     n_frames = int(seconds * 30)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from vs_bringup.mcap_core import TolerantReader
+from vs_interfaces.mcap_core import TolerantReader
 from vs_interfaces.contract import IMAGE_TOPICS, TOPICS
 from vs_interfaces.se3 import quat_xyzw_to_se3
 

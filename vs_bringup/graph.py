@@ -1,6 +1,6 @@
 """A ROS graph of real node processes: its own domain, localhost discovery, its own log directory.
 
-Pure Python (no rclpy), shared by the pytest harness (``vs_bringup.testing``) and the orchestrator
+Pure Python (no rclpy), shared by the pytest harness (``vs_testing``) and the orchestrator
 (``vs-run``). Nodes are started with ``subprocess`` (fork + exec, never a bare fork: forking a process that
 has used rclpy hangs the child), each in its own process group, with its parameters in a YAML file passed
 through ``--params-file``. ``stop()`` sends SIGINT, escalates to SIGTERM and SIGKILL after grace periods,

@@ -342,7 +342,7 @@ def _sigterm_as_interrupt(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if "--reproduce" in argv:  # every paper experiment; the remaining options are the reproducer's
-        from vs_analysis.reproduce import main as reproduce_main
+        from .reproduce import main as reproduce_main
 
         return reproduce_main([x for x in argv if x != "--reproduce"])
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])

@@ -11,12 +11,11 @@ checks FK(Q_E0) = ʷT_E0 to 1e-6 and that the solver still finds it).
 """
 from __future__ import annotations
 
-from importlib import resources
-
 import numpy as np
 import pinocchio as pin
 
 from .contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES, N_JOINTS
+from .robot import PA10_URDF
 
 #: Motor (rotor) inertia referred to each joint, 50:1 gearing [kg m²] (PA10.md). Not in the URDF (it has
 #: no field for it); vs_sim adds it in its motor model, Pinocchio users may set ``model.armature``.
@@ -47,7 +46,7 @@ Q_E0 = np.array(
 
 def urdf_path() -> str:
     """Absolute path of the suite's PA-10 URDF."""
-    return str(resources.files("vs_interfaces").joinpath("robot", "pa10.urdf"))
+    return PA10_URDF
 
 
 _default_urdf_path = urdf_path

@@ -10,13 +10,14 @@ Wheel speeds are rim speeds in m/s (V_R, V_L of Eq. 22-23); a wheel's joint rate
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 import pinocchio as pin
 
-#: The robot's URDF, shipped in this package.
-URDF_PATH: str = str(resources.files("vs_mobile_target").joinpath("mobile_robot.urdf"))
+from vs_interfaces.robot import MOBILE_ROBOT_URDF
+
+#: The robot's URDF, shipped with the contract (vs_interfaces/robot/) so vs_sim can draw it without importing us.
+URDF_PATH: str = MOBILE_ROBOT_URDF
 #: URDF link of Σ_R and of Σ_M (the marker's joining centre, Eq. 20).
 BASE_LINK = "mobile_base"
 MARKER_LINK = "marker_mount"

@@ -6,7 +6,8 @@
 * ``safety``   — singularity, joint-velocity and joint-position limits, null-space joint-limit avoidance.
 * ``goals``    — the servo goal ᶜᵈT_M(t): constant, the sinusoid of Eq. (19), or from a topic.
 * ``params``   — every parameter of the node in one table (default, range, description).
-* ``kinematic_loop`` — a pure-kinematic closed loop (no ROS, no GA) used by the tests, the tuning
-  script (``python -m vs_servo.tuning``) and the benchmark.
 * ``node``     — the thin ROS 2 node ``vs-servo``.
+
+The pure-kinematic closed loop and the gain tuning are experiments on this core: ``vs_analysis.kinematic_loop``
+and ``python -m vs_analysis.tuning``.
 """

@@ -2,7 +2,7 @@
 
 The node declares exactly these (with their descriptions and ranges) and validates them with
 ``validate()`` before anything runs; the pure core takes the controller subset as ``ServoParams``.
-Gains: the paper gives none; the defaults were tuned with ``python -m vs_servo.tuning`` (see the README).
+Gains: the paper gives none; the defaults were tuned with ``python -m vs_analysis.tuning`` (see the README).
 """
 from __future__ import annotations
 

@@ -13,6 +13,7 @@ import pybullet as p
 
 from vs_interfaces.contract import FRAME_CAMERA, R_T_M
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
+from vs_interfaces.robot import MOBILE_ROBOT_URDF
 from vs_interfaces.se3 import as_se3
 
 from .amplifier import MotorModel
@@ -51,9 +52,7 @@ class SimWorld:
             set_body_pose(self.client, self.robot, HIDDEN_POSE)
 
     def _add_robot_visual(self) -> int:
-        from vs_mobile_target.drive import URDF_PATH
-
-        body = p.loadURDF(str(URDF_PATH), useFixedBase=True, physicsClientId=self.client)
+        body = p.loadURDF(MOBILE_ROBOT_URDF, useFixedBase=True, physicsClientId=self.client)
         for link in range(-1, p.getNumJoints(body, physicsClientId=self.client)):
             p.setCollisionFilterGroupMask(body, link, 0, 0, physicsClientId=self.client)
         return body

@@ -6,7 +6,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
-from vs_bringup.testing import RosGraph
+from vs_testing import RosGraph
 
 pytestmark = pytest.mark.graph
 

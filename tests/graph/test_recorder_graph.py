@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from std_msgs.msg import String
 
-from vs_bringup.testing import read_mcap_messages
+from vs_testing import read_mcap_messages
 
 pytestmark = pytest.mark.graph
 
@@ -85,7 +85,7 @@ def test_hard_kill_keeps_flushed_chunks_readable(ros_graph, tmp_path):
 
     from mcap_ros2.decoder import DecoderFactory
 
-    from vs_bringup.mcap_core import TolerantReader
+    from vs_interfaces.mcap_core import TolerantReader
 
     reader = TolerantReader(out)  # no summary or footer: scan the file's records until it ends
     factory = DecoderFactory()

@@ -13,7 +13,7 @@ import psutil
 import pytest
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
-from vs_bringup.testing import read_mcap_messages
+from vs_testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -121,7 +121,7 @@ def _content(mcap):
     re-published at start-up keeps its first copy."""
     from mcap_ros2.decoder import DecoderFactory
 
-    from vs_bringup.mcap_core import TolerantReader
+    from vs_interfaces.mcap_core import TolerantReader
 
     factory, out = DecoderFactory(), {}
     for schema, channel, message in TolerantReader(mcap).messages():

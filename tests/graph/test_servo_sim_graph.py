@@ -17,7 +17,7 @@ from vs_interfaces.conversions import pose_to_se3, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import StatusCode
-from vs_servo.kinematic_loop import E1_START_C_PSI_M, e1_setup
+from vs_analysis.kinematic_loop import E1_START_C_PSI_M, e1_setup
 
 pytestmark = pytest.mark.graph
 

@@ -9,7 +9,7 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from vs_analysis import MissingTopicError, compute_figures, load_history, rms, settling_time
-from vs_bringup.mcap_core import McapSink
+from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
 from vs_interfaces.msg import PoseEstimate

@@ -13,7 +13,7 @@ from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import SinusoidGoal
-from vs_servo.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup, world_marker_for
+from vs_analysis.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup, world_marker_for
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """A pure-kinematic closed loop of the servo controller and the PA-10 (no ROS, no GA, no dynamics).
 
 Corke-style experiment object: ``KinematicLoop(...).run(duration)`` returns a ``History`` of every frame.
-Used by the unit tests (convergence from the E1 start), by the gain tuning (``python -m vs_servo.tuning``)
+Used by the unit tests (convergence from the E1 start), by the gain tuning (``python -m vs_analysis.tuning``)
 and by the benchmark.
 
 The model of one frame k (period ``frame_dt``, sim time t_k = k·frame_dt), as in the suite's lockstep:
@@ -23,8 +23,8 @@ import pinocchio as pin
 from vs_interfaces import se3
 from vs_interfaces.kinematics import ArmKinematics
 
-from .control import ServoController
-from .goals import ConstantGoal
+from vs_servo.control import ServoController
+from vs_servo.goals import ConstantGoal
 
 E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)  # Sec. 4.3, ᶜψ_M(0) of E1
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # Sec. 4.3, ᶜᵈψ_M of E1

@@ -1,6 +1,6 @@
 """Gain tuning on the pure-kinematic closed loop (the paper gives no K_Pp, K_Vp, K_Po, K_Vo).
 
-    python -m vs_servo.tuning            # the grid, E1 from the suite's start, printed as a table
+    python -m vs_analysis.tuning            # the grid, E1 from the suite's start, printed as a table
 
 Each candidate runs E1 (``kinematic_loop.e1_setup``) for 12 s in two conditions:
 
@@ -26,8 +26,8 @@ import numpy as np
 
 from vs_interfaces.kinematics import ArmKinematics
 
-from . import params as P
-from .control import ServoController, ServoParams
+from vs_servo import params as P
+from vs_servo.control import ServoController, ServoParams
 from .kinematic_loop import KinematicLoop, e1_setup
 
 CONDITIONS = {
@@ -60,7 +60,7 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
     from vs_interfaces.contract import JOINT_NAMES
     from vs_sim.core import SimConfig, Simulator
 
-    from .goals import ConstantGoal
+    from vs_servo.goals import ConstantGoal
 
     q0, w_T_m = e1_setup(kin)
     sp = ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits)

@@ -1,6 +1,6 @@
-"""Topic-level integration testing of real node processes (a pytest plugin, registered as ``vs_harness``).
+"""Topic-level integration testing of real node processes: ``RosGraph`` (the fixtures are in ``vs_testing.plugin``).
 
-Fixtures:
+Fixtures (pytest plugin ``vs_harness``):
 
 ``ros_graph``
     A ``RosGraph``: its own ``ROS_DOMAIN_ID`` (leased, unique on this machine), localhost discovery,
@@ -25,13 +25,10 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-import pytest
-
 from vs_interfaces.contract import qos as contract_qos
-from vs_interfaces.runtime import dds_environment
 
-from .graph import NodeProcess, ProcessGraph
-from .msgtypes import to_dict
+from vs_bringup.graph import NodeProcess, ProcessGraph
+from vs_bringup.msgtypes import to_dict
 
 
 def _qos(q):
@@ -173,7 +170,7 @@ def read_mcap_messages(path, *, tolerant: bool = False) -> dict[str, list]:
     if tolerant:
         from mcap_ros2.decoder import DecoderFactory
 
-        from .mcap_core import TolerantReader
+        from vs_interfaces.mcap_core import TolerantReader
 
         factory = DecoderFactory()
         for schema, channel, message in TolerantReader(path).messages():
@@ -188,29 +185,4 @@ def read_mcap_messages(path, *, tolerant: bool = False) -> dict[str, list]:
     return out
 
 
-# -- pytest plugin --------------------------------------------------------------------------------------------
-def pytest_configure(config):
-    os.environ.update(dds_environment())
-    config.addinivalue_line("markers", "graph: topic-level test that starts real node processes")
-
-
-@pytest.fixture
-def ros_graph_factory(tmp_path):
-    graphs: list[RosGraph] = []
-
-    def make(**kw) -> RosGraph:
-        g = RosGraph(tmp_path / f"graph{len(graphs)}", **kw)
-        graphs.append(g)
-        return g
-
-    yield make
-    for g in reversed(graphs):
-        g.close()
-
-
-@pytest.fixture
-def ros_graph(ros_graph_factory) -> RosGraph:
-    return ros_graph_factory()
-
-
-__all__ = ["RosGraph", "NodeProcess", "read_mcap_messages", "ros_graph", "ros_graph_factory"]
+__all__ = ["RosGraph", "NodeProcess", "read_mcap_messages"]

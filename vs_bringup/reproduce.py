@@ -17,10 +17,10 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from vs_bringup import scenario as sc
-from vs_bringup.run import REPO, Run, git_commit
+from vs_analysis.report import analyze_to
 
-from .report import analyze_to
+from . import scenario as sc
+from .run import REPO, Run, git_commit
 
 DOCS = REPO / "docs"
 

@@ -1,0 +1,55 @@
+"""The pytest plugin ``vs_harness`` (entry point ``pytest11``): fixtures for topic-level tests.
+
+Loading the plugin changes nothing in the pytest process (no environment variable, no import of rclpy): only a
+test that uses ``ros_graph`` / ``ros_graph_factory`` gets the suite's DDS settings (``dds_environment()``) and
+the variables its ``RosGraph`` sets, and the fixture puts the environment back as it was at teardown.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from typing import Any, Callable
+
+import pytest
+
+from vs_interfaces.runtime import dds_environment
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "graph: topic-level test that starts real node processes")
+
+
+def _restore_environment(before: dict[str, str]) -> None:
+    for key in [k for k in os.environ if k not in before]:
+        del os.environ[key]
+    for key, value in before.items():
+        if os.environ.get(key) != value:
+            os.environ[key] = value
+
+
+@pytest.fixture
+def ros_graph_factory(tmp_path) -> Iterator[Callable[..., Any]]:
+    from .harness import RosGraph
+
+    before = dict(os.environ)
+    os.environ.update(dds_environment())
+    graphs: list[RosGraph] = []
+
+    def make(**kw: Any) -> RosGraph:
+        g = RosGraph(tmp_path / f"graph{len(graphs)}", **kw)
+        graphs.append(g)
+        return g
+
+    try:
+        yield make
+    finally:
+        try:
+            for g in reversed(graphs):
+                g.close()
+        finally:
+            _restore_environment(before)
+
+
+@pytest.fixture
+def ros_graph(ros_graph_factory):
+    return ros_graph_factory()
