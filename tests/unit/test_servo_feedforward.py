@@ -16,7 +16,7 @@ from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, goal_feedforward, target_feedforward
 from vs_servo.goals import ConstantGoal, GoalSample, SinusoidGoal
-from vs_servo.kinematic_loop import KinematicLoop, world_marker_for
+from vs_analysis.kinematic_loop import KinematicLoop, world_marker_for
 
 
 @pytest.fixture(scope="module")
