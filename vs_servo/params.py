@@ -2,7 +2,7 @@
 
 The node declares exactly these (with their descriptions and ranges) and validates them with
 ``validate()`` before anything runs; the pure core takes the controller subset as ``ServoParams``.
-Gains: the paper gives none; the defaults were tuned with ``python -m vs_servo.tuning`` (see the README).
+Gains: the paper gives none; the defaults were tuned with ``python -m vs_analysis.tuning`` (see the README).
 """
 from __future__ import annotations
 
@@ -25,9 +25,23 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("rate_max_gap", 0.2,
               "an error rate (Eq. 7) is only taken between estimates at most this far apart [s sim time]",
               0.0, 10.0),
+    # --- feed-forward (beyond the paper) -----------------------------------------------------------------
+    ParamSpec("feedforward", "none",
+              "desired-hand-twist feed-forward added to Eq. (10)-(11) before the pseudo-inverse, from d/dt of "
+              "Eq. (4): 'none' (the paper), 'goal' (the goal's analytic rate, Eq. 19), 'goal_target' (plus the "
+              "target's twist estimated by vs-recognition, PoseEstimate.target_twist)",
+              choices=("none", "goal", "goal_target")),
+    ParamSpec("max_target_speed", 1.0,
+              "a PoseEstimate.target_twist faster than this is implausible: ignored (goal term only) [m/s]",
+              0.0, 10.0),
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
               "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),
+    ParamSpec("on_invalid", "hold",
+              "what an estimate flagged invalid or below fitness_threshold does: hold (q_dot_d = 0, "
+              "HOLDING_LOST_TARGET; the suite) or use (servo on it like on any other; the paper, whose servo "
+              "always takes the GA's best individual); a stale estimate (estimate_timeout) always holds",
+              choices=("hold", "use")),
     ParamSpec("estimate_timeout", 0.2,
               "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]", 0.0, 10.0),
     # --- singularities, Eq. (12) ----------------------------------------------------------------------
