@@ -184,24 +184,29 @@ def silhouette_scale(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(np.sqrt(4.0 * np.pi / area))
 
 
-def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int = SPHERE_SUBDIVISIONS) -> int:
+def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int | None = SPHERE_SUBDIVISIONS) -> int:
     """A visual shape that looks like a true sphere of ``radius`` in TinyRenderer's images.
 
     PyBullet draws ``GEOM_SPHERE`` as a 42-vertex polyhedron inscribed in the sphere: its silhouette is
     7 % too small in area (3.7 % in radius, measured), which biased the recogniser's depth by +4 mm at 1.3 m.
     This is an icosphere, scaled by ``silhouette_scale`` so its silhouette has the true sphere's area,
-    with smooth (radial) normals so the shading is the sphere's too."""
+    with smooth (radial) normals so the shading is the sphere's too. ``subdivisions=None``: PyBullet's own
+    GEOM_SPHERE (only to measure what it did)."""
+    if subdivisions is None:
+        return p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba), physicsClientId=client)
     verts, faces = unit_icosphere(subdivisions)
     k = silhouette_scale(verts, faces)
     return p.createVisualShape(p.GEOM_MESH, vertices=(verts * (radius * k)).tolist(), indices=faces.ravel().tolist(),
                                normals=verts.tolist(), rgbaColor=list(rgba), physicsClientId=client)
 
 
-def add_marker(client: int, *, rods: bool = True) -> int:
-    """The 3-D marker as a visual-only multibody whose base frame is Σ_M; returns the body id."""
+def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS) -> int:
+    """The 3-D marker as a visual-only multibody whose base frame is Σ_M; returns the body id. The balls are
+    true spheres (``add_sphere_visual``)."""
     vis, pos, orn = [], [], []
     for name, centre in MARKER_BALLS.items():
-        vis.append(add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name])))
+        vis.append(add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name]),
+                                     subdivisions=sphere_subdivisions))
         pos.append([float(v) for v in centre])
         orn.append([0.0, 0.0, 0.0, 1.0])
         if rods:
@@ -311,14 +316,15 @@ class MarkerScene:
 
     def __init__(self, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT, baseline: float = STEREO_BASELINE,
                  hfov_deg: float = CAMERA_HFOV_DEG, *, w_T_c=None, rods: bool = True, room: bool = False,
-                 lighting: Lighting = Lighting(), effects: ImageEffects = ImageEffects()):
+                 lighting: Lighting = Lighting(), effects: ImageEffects = ImageEffects(),
+                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS):
         self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg), baseline)
         self.stereo = StereoCamera(self.rig, lighting=lighting)
         self.effects = effects
         self.w_T_c = as_se3(W_T_E0 if w_T_c is None else w_T_c)
         self.client = p.connect(p.DIRECT)
         add_environment(self.client, room=room)
-        self.marker = add_marker(self.client, rods=rods)
+        self.marker = add_marker(self.client, rods=rods, sphere_subdivisions=sphere_subdivisions)
         self._frame = 0
 
     @property
