@@ -1,15 +1,30 @@
 """The parameter tables of the nodes: one ``ParamSpec`` per parameter and one checker (no rclpy).
 
-Each node package keeps its own table (``SPECS`` in its ``params`` module); the node declares exactly
-those parameters (description and ``constraints`` included) and checks the values with ``check_values``
-before anything runs. A bad value raises ``ValueError`` naming the parameter, which ``ros_main.run``
-turns into "refusing to start" and exit code 2.
+Each node package keeps its own table (``SPECS`` in its ``params`` module), the single source of every
+parameter's name, default, range and description (in the spirit of generate_parameter_library):
+
+* the pure core's config dataclass takes its defaults and range checks from it: a field declared as
+  ``k_pp: float = from_spec()`` (or ``width: int = from_spec("image_width")``) in a class decorated with
+  ``@spec_config(SPECS)`` gets the parameter's default, and ``__post_init__`` checks the value against the
+  spec (``ValueError`` naming the parameter) before the class's own cross-field checks;
+  ``spec_kwargs(Config, values)`` picks a config's fields out of the node's parameter values;
+* the node declares exactly these parameters (``ros_main.declare_parameters``: description, constraints,
+  ROS ranges) and checks the values with ``check_values`` before anything runs; a bad value raises
+  ``ValueError`` naming the parameter, which ``ros_main.run`` turns into "refusing to start", exit code 2;
+* ``vs-run`` checks a scenario's node parameters against the same table before any process starts;
+* each package README's parameter table is generated from it (``scripts/param_tables.py --write``,
+  ``markdown_table``); a unit test fails when a README differs.
+
+Adding a parameter: one ``ParamSpec`` in the node's ``SPECS`` (and a ``from_spec()`` field in the core's
+config if the core uses it), then ``scripts/param_tables.py --write``.
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -153,3 +168,105 @@ def _is_number(x: Any) -> bool:
 
 def _g(bound: float | None) -> str:
     return "None" if bound is None else f"{bound:g}"
+
+
+# --- config dataclasses that derive from a table ------------------------------------------------------------
+class _FromSpec:
+    __slots__ = ("param",)
+
+    def __init__(self, param: str | None):
+        self.param = param
+
+
+def from_spec(param: str | None = None) -> Any:
+    """Placeholder default of a config field that is the parameter ``param`` (default: the field's own name)
+    of the table given to ``@spec_config``: the decorator replaces it with the parameter's default."""
+    return _FromSpec(param)
+
+
+def frozen_value(v: Any) -> Any:
+    """A value as a frozen dataclass field holds it: lists become tuples."""
+    return tuple(v) if isinstance(v, list) else v
+
+
+_C = TypeVar("_C")
+
+
+def spec_config(specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], *, strict: bool = False
+                ) -> Callable[[type[_C]], type[_C]]:
+    """Class decorator (put it *below* ``@dataclass``): the ``from_spec()`` fields of the class take their
+    defaults from ``specs``, and ``__post_init__`` checks each one with ``check_value`` (storing the clean
+    value: float/int, arrays as tuples) before it runs the class's own ``__post_init__``. The map
+    field -> spec is kept as ``cls.__param_specs__`` (see ``spec_kwargs``)."""
+    by_name = specs if isinstance(specs, Mapping) else {s.name: s for s in specs}
+
+    def decorate(cls: type[_C]) -> type[_C]:
+        fields: dict[str, ParamSpec] = dict(getattr(cls, "__param_specs__", {}))
+        for name, value in list(vars(cls).items()):
+            if isinstance(value, _FromSpec):
+                pname = value.param or name
+                if pname not in by_name:
+                    raise TypeError(f"{cls.__name__}.{name}: no parameter {pname!r} in the table")
+                spec = by_name[pname]
+                setattr(cls, name, frozen_value(spec.default))
+                fields[name] = spec
+        own = vars(cls).get("__post_init__")
+
+        def __post_init__(self) -> None:
+            for name, spec in fields.items():
+                try:
+                    clean = check_value(spec, getattr(self, name), strict=strict)
+                except ValueError as exc:
+                    raise ValueError(f"{type(self).__name__}: {exc}") from None
+                object.__setattr__(self, name, frozen_value(clean))
+            if own is not None:
+                own(self)
+
+        cls.__post_init__ = __post_init__  # type: ignore[attr-defined]
+        cls.__param_specs__ = fields  # type: ignore[attr-defined]
+        return cls
+
+    return decorate
+
+
+def spec_kwargs(cls: type, values: Mapping[str, Any]) -> dict[str, Any]:
+    """The constructor arguments of a ``@spec_config`` class from parameter values (by parameter name;
+    parameters the class does not hold are left out)."""
+    specs: dict[str, ParamSpec] = getattr(cls, "__param_specs__")
+    return {f: frozen_value(values[s.name]) for f, s in specs.items() if s.name in values}
+
+
+# --- the README table -----------------------------------------------------------------------------------------
+def _shown(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return f"{v:g}" if math.isfinite(v) else str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_shown(x) for x in v) + "]"
+    if v is None:
+        return "(set by the node)"
+    return str(v)
+
+
+def markdown_table(specs: Iterable[ParamSpec]) -> str:
+    """The parameter table for a README: name, default, constraints, description (one row per spec)."""
+    rows = ["| parameter | default | constraints | description |", "|---|---|---|---|"]
+    for s in specs:
+        cells = (f"`{s.name}`", f"`{_shown(s.default)}`", s.constraints, s.description)
+        rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(rows)
+
+
+TABLE_BEGIN = "<!-- BEGIN parameter table: generated from {module}.SPECS by scripts/param_tables.py --write -->"
+TABLE_END = "<!-- END parameter table -->"
+
+
+def replace_table(readme: str, module: str, table: str) -> str:
+    """``readme`` with the marked section of ``module``'s table replaced by ``table``; ``ValueError`` when
+    the markers are missing."""
+    begin = TABLE_BEGIN.format(module=module)
+    i, j = readme.find(begin), readme.find(TABLE_END)
+    if i < 0 or j < i:
+        raise ValueError(f"no marked parameter table ({begin} ... {TABLE_END})")
+    return readme[: i + len(begin)] + "\n" + table + "\n" + readme[j:]

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 from .drive import DriveGeometry, saturate_wheels
 from .odometry import OdometryEstimate
+from .params import from_spec, spec_config
 from .profiles import Reference
 
 
@@ -41,6 +42,7 @@ class ControlStatus(enum.IntEnum):
 
 
 @dataclass(frozen=True)
+@spec_config
 class TurnGains:
     """Gains of Eq. (22). Not in the paper; chosen for the simulated robot (track b = 0.34 m):
 
@@ -49,8 +51,8 @@ class TurnGains:
     feed-forward of θ̇_d. kv is limited by the sampled loop: (2/b)·kv must stay well below 1 at 100 Hz.
     """
 
-    kp: float = 2.0  # [m/s per rad]
-    kv: float = 0.05  # [m/s per rad/s]
+    kp: float = from_spec("turn_kp")  # [m/s per rad]
+    kv: float = from_spec("turn_kv")  # [m/s per rad/s]
 
     def validate(self) -> "TurnGains":
         if not (math.isfinite(self.kp) and self.kp > 0.0):
@@ -61,11 +63,12 @@ class TurnGains:
 
 
 @dataclass(frozen=True)
+@spec_config
 class TrackGains:
     """Gains of the trajectory tracker for ``still``, ``line`` and ``circle`` (chosen, see the README)."""
 
-    kx: float = 2.0  # [1/s] along-track
-    omega: float = 1.0  # [rad/s] cross-track and heading natural frequency (critically damped)
+    kx: float = from_spec("track_kx")  # [1/s] along-track
+    omega: float = from_spec("track_omega")  # [rad/s] cross-track and heading natural frequency (critically damped)
     v_min: float = 0.02  # [m/s] below this reference speed the cross-track gain fades out
 
     def validate(self) -> "TrackGains":

@@ -1,23 +1,24 @@
 """Every parameter of ``vs-mobile-target`` in one table: name, default, range, description (no rclpy).
 
-The node declares exactly these and turns them into a ``MobileTargetConfig`` with ``to_config()``, which
-validates everything (this table's ranges, then the core's own checks) and raises ``ValueError`` naming
-the parameter; ``ros_main.run`` turns that into one clear log line and exit code 2.
+The single source of every parameter (see ``vs_interfaces.params``): the cores' configs (``ProfileSpec``,
+``TurnGains``, ``TrackGains``, ``WorldConfig``, ``MobileTargetConfig``) take their defaults and ranges from
+here; the node declares exactly these and turns them into a ``MobileTargetConfig`` with ``to_config()``,
+which validates everything (this table's ranges, then the core's own checks) and raises ``ValueError``
+naming the parameter; ``ros_main.run`` turns that into one clear log line and exit code 2.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vs_interfaces import params as shared
 
-from .controller import TrackGains, TurnGains
-from .profiles import PROFILES, ProfileSpec
-from .target import MobileTargetConfig
-from .world import WorldConfig
+if TYPE_CHECKING:
+    from .target import MobileTargetConfig
 
 INF = math.inf
+PROFILES = ("still", "turn", "line", "circle")
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,8 @@ SPECS: tuple[ParamSpec, ...] = (
               "converges first, as in the paper) [s]", 0.0, 1e6),
     ParamSpec("turn_amplitude_deg", 8.0, "Eq. (21): amplitude a of theta_d = a sin(2 pi t / T) [deg]", 0.0, 180.0),
     ParamSpec("turn_period", 40.0, "Eq. (21): period T [s]", 0.0, 1e6),
-    ParamSpec("turn_kp", TurnGains.kp, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0),
-    ParamSpec("turn_kv", TurnGains.kv, "Eq. (22): kv, heading-rate error -> rim speed [m/s per rad/s]; "
+    ParamSpec("turn_kp", 2.0, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0),
+    ParamSpec("turn_kv", 0.05, "Eq. (22): kv, heading-rate error -> rim speed [m/s per rad/s]; "
               "keep (2/track)*kv well below 1 for the 100 Hz loop", 0.0, 10.0),
     ParamSpec("line_distance", 0.3, "line profile: distance of the back-and-forth run along x_R of the start "
               "pose [m]; negative = backwards first", -100.0, 100.0),
@@ -51,8 +52,8 @@ SPECS: tuple[ParamSpec, ...] = (
               "negative = to the right", -100.0, 100.0),
     ParamSpec("circle_speed", 0.05, "circle profile: speed along the circle [m/s]; negative = backwards",
               -5.0, 5.0),
-    ParamSpec("track_kx", TrackGains.kx, "still/line/circle tracker: along-track gain [1/s]", 0.0, 100.0),
-    ParamSpec("track_omega", TrackGains.omega, "still/line/circle tracker: natural frequency of the "
+    ParamSpec("track_kx", 2.0, "still/line/circle tracker: along-track gain [1/s]", 0.0, 100.0),
+    ParamSpec("track_omega", 1.0, "still/line/circle tracker: natural frequency of the "
               "(critically damped) cross-track and heading response [rad/s]", 0.0, 50.0),
     # --- the placement, Eq. (24) ------------------------------------------------------------------------
     ParamSpec("initial_x", 1.938, "w_T_r(0): x on the floor [m]; the paper prints -1938 mm, but the marker "
@@ -68,9 +69,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("max_wheel_speed", 0.5, "rim speed limit of the controller [m/s]", 0.0, 10.0),
     ParamSpec("max_wheel_accel", 1.0, "rim acceleration limit of the controller (a ramp on the command) "
               "[m/s^2]", 0.0, 100.0),
-    ParamSpec("wheel_max_torque", WorldConfig.wheel_max_torque, "torque limit of each wheel's velocity motor "
+    ParamSpec("wheel_max_torque", 5.0, "torque limit of each wheel's velocity motor "
               "[N m]", 0.0, 1e3),
-    ParamSpec("floor_friction", WorldConfig.floor_friction, "Coulomb friction coefficient of the floor "
+    ParamSpec("floor_friction", 0.8, "Coulomb friction coefficient of the floor "
               "(tyres 1.0, caster 0.0; Bullet multiplies the two)", 0.0, 10.0),
     # --- input safety -----------------------------------------------------------------------------------
     ParamSpec("max_clock_jump", 300.0, "a /clock more than this ahead of the robot's world is refused "
@@ -87,31 +88,34 @@ def check_value(spec: ParamSpec, value: Any) -> Any:
     return shared.check_value(spec, value, strict=True)
 
 
-def _pick(values: dict[str, Any], *names: str) -> dict[str, Any]:
-    """The values of the parameters named like the config fields they set."""
-    return {n: values[n] for n in names}
+from_spec = shared.from_spec
 
 
-def to_config(values: dict[str, Any]) -> MobileTargetConfig:
+def spec_config(cls):
+    """``vs_interfaces.params.spec_config`` with this table (strict checks)."""
+    return shared.spec_config(SPECS, strict=True)(cls)
+
+
+def to_config(values: dict[str, Any]) -> "MobileTargetConfig":
     """Parameter values (missing ones take their defaults) -> a validated ``MobileTargetConfig``."""
+    from .controller import TrackGains, TurnGains  # the cores import this table
+    from .profiles import ProfileSpec
+    from .target import MobileTargetConfig
+    from .world import WorldConfig
+
     unknown = sorted(set(values) - set(SPEC_BY_NAME))
     if unknown:
         raise ValueError(f"unknown parameter(s): {', '.join(unknown)}")
     v = shared.check_values(SPECS, {**DEFAULTS, **values}, strict=True)
     try:
         cfg = MobileTargetConfig(
-            profile=ProfileSpec(
-                name=v["profile"],
-                turn_amplitude=math.radians(v["turn_amplitude_deg"]),
-                **_pick(v, "start_delay", "turn_period", "line_distance", "line_speed", "line_accel",
-                        "circle_radius", "circle_speed"),
-            ),
-            turn_gains=TurnGains(kp=v["turn_kp"], kv=v["turn_kv"]),
-            track_gains=TrackGains(kx=v["track_kx"], omega=v["track_omega"]),
-            world=WorldConfig(wheel_max_torque=v["wheel_max_torque"], floor_friction=v["floor_friction"]),
+            profile=ProfileSpec(turn_amplitude=math.radians(v["turn_amplitude_deg"]),
+                                **shared.spec_kwargs(ProfileSpec, v)),
+            turn_gains=TurnGains(**shared.spec_kwargs(TurnGains, v)),
+            track_gains=TrackGains(**shared.spec_kwargs(TrackGains, v)),
+            world=WorldConfig(**shared.spec_kwargs(WorldConfig, v)),
             initial_yaw=math.radians(v["initial_yaw_deg"]),
-            **_pick(v, "initial_x", "initial_y", "physics_rate", "control_rate", "max_wheel_speed",
-                    "max_wheel_accel", "max_clock_jump"),
+            **shared.spec_kwargs(MobileTargetConfig, v),
         )
         return cfg.validate()
     except ValueError as exc:  # the core's own checks: prefix with "parameter" for the log line

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-PROFILES = ("still", "turn", "line", "circle")
+from .params import DEFAULTS, PROFILES, from_spec, spec_config
 
 
 @dataclass(frozen=True)
@@ -36,31 +36,25 @@ class Reference:
 
 
 @dataclass(frozen=True)
+@spec_config
 class ProfileSpec:
-    """All profile parameters (only those of the chosen ``name`` matter)."""
+    """All profile parameters (only those of the chosen ``name`` matter); defaults and ranges from
+    ``params.SPECS``."""
 
-    name: str = "still"
-    start_delay: float = 0.0  # [s] of sim time before the profile starts
-    turn_amplitude: float = math.radians(8.0)  # a [rad], Eq. 21
-    turn_period: float = 40.0  # T [s], Eq. 21
-    line_distance: float = 0.3  # [m], signed
-    line_speed: float = 0.05  # [m/s] > 0
-    line_accel: float = 0.5  # [m/s²] > 0, speeding up / slowing down at each end of a leg
-    circle_radius: float = 0.5  # [m], signed
-    circle_speed: float = 0.05  # [m/s], signed
+    name: str = from_spec("profile")
+    start_delay: float = from_spec()  # [s] of sim time before the profile starts
+    turn_amplitude: float = math.radians(DEFAULTS["turn_amplitude_deg"])  # a [rad], Eq. 21
+    turn_period: float = from_spec()  # T [s], Eq. 21
+    line_distance: float = from_spec()  # [m], signed
+    line_speed: float = from_spec()  # [m/s] > 0
+    line_accel: float = from_spec()  # [m/s²] > 0, speeding up / slowing down at each end of a leg
+    circle_radius: float = from_spec()  # [m], signed
+    circle_speed: float = from_spec()  # [m/s], signed
 
     def validate(self) -> "ProfileSpec":
-        def finite(name, v):
-            if not math.isfinite(v):
-                raise ValueError(f"{name} must be finite, got {v}")
-
-        if self.name not in PROFILES:
-            raise ValueError(f"unknown profile {self.name!r}; expected one of {', '.join(PROFILES)}")
-        for field in ("start_delay", "turn_amplitude", "turn_period", "line_distance", "line_speed",
-                      "line_accel", "circle_radius", "circle_speed"):
-            finite(field, getattr(self, field))
-        if self.start_delay < 0.0:
-            raise ValueError(f"start_delay must be >= 0 s, got {self.start_delay}")
+        # the name, and each from_spec() field's range: checked against params.SPECS on construction
+        if not math.isfinite(self.turn_amplitude):
+            raise ValueError(f"turn_amplitude must be finite, got {self.turn_amplitude}")
         if self.turn_period <= 0.0:
             raise ValueError(f"turn_period must be > 0 s, got {self.turn_period}")
         if not 0.0 <= self.turn_amplitude <= math.pi:

@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from vs_interfaces.contract import R_T_M
 
+from .params import DEFAULTS, from_spec, spec_config
 from .controller import ControlStatus, TrackGains, TurnGains, WheelController
 from .odometry import OdometryEstimate, WheelOdometry, planar_se3
 from .profiles import ProfileSpec, Reference, reference
@@ -57,19 +58,20 @@ _STATUS_MESSAGES = {
 
 
 @dataclass(frozen=True)
+@spec_config
 class MobileTargetConfig:
     profile: ProfileSpec = field(default_factory=ProfileSpec)
     turn_gains: TurnGains = field(default_factory=TurnGains)
     track_gains: TrackGains = field(default_factory=TrackGains)
     world: WorldConfig = field(default_factory=WorldConfig)
-    initial_x: float = 1.938  # [m] Eq. (24), sign fixed (see module doc)
-    initial_y: float = 0.0  # [m]
-    initial_yaw: float = 0.0  # [rad]
-    physics_rate: float = 1200.0  # [Hz], a whole number (vs_sim's default rate: 40 steps per 30 fps frame)
-    control_rate: float = 100.0  # [Hz] the robot's controller; must divide physics_rate
-    max_wheel_speed: float = 0.5  # [m/s] rim speed limit of the controller
-    max_wheel_accel: float = 1.0  # [m/s²] rim acceleration limit of the controller (a ramp on the command)
-    max_clock_jump: float = 300.0  # [s] a time further ahead than this is refused, not stepped to
+    initial_x: float = from_spec()  # [m] Eq. (24), sign fixed (see module doc)
+    initial_y: float = from_spec()  # [m]
+    initial_yaw: float = math.radians(DEFAULTS["initial_yaw_deg"])  # [rad]
+    physics_rate: float = from_spec()  # [Hz], a whole number (vs_sim's default rate: 40 steps per 30 fps frame)
+    control_rate: float = from_spec()  # [Hz] the robot's controller; must divide physics_rate
+    max_wheel_speed: float = from_spec()  # [m/s] rim speed limit of the controller
+    max_wheel_accel: float = from_spec()  # [m/s²] rim acceleration limit of the controller (a ramp on the command)
+    max_clock_jump: float = from_spec()  # [s] a time further ahead than this is refused, not stepped to
 
     def validate(self) -> "MobileTargetConfig":
         self.profile.validate()

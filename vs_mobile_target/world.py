@@ -14,16 +14,18 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 
+from .params import from_spec, spec_config
 from .drive import CASTER_LINK, URDF_PATH, WHEEL_JOINTS, WHEEL_LINKS, DriveGeometry
 
 
 @dataclass(frozen=True)
+@spec_config
 class WorldConfig:
     time_step: float = 0.001  # [s] fixed physics step
-    floor_friction: float = 0.8  # Coulomb μ of the floor; Bullet multiplies it with each link's μ
+    floor_friction: float = from_spec()  # Coulomb μ of the floor; Bullet multiplies it with each link's μ
     wheel_friction: float = 1.0  # μ of the tyres (combined with the floor: 0.8)
     caster_friction: float = 0.0  # the ball caster rolls freely: no friction
-    wheel_max_torque: float = 5.0  # [N·m] per wheel motor
+    wheel_max_torque: float = from_spec()  # [N·m] per wheel motor
     gravity: float = 9.81  # [m/s²]
 
     def validate(self) -> "WorldConfig":

@@ -25,28 +25,26 @@ import numpy as np
 
 from vs_interfaces.camera import StereoRig
 
+from vs_interfaces.params import from_spec, spec_config
+
 from .model import BALL_RGB, M_P_BALLS
+from .params import SPECS
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class BaselineConfig:
-    hue_tolerance: float = 15.0  #: degrees (OpenCV hue is 0..180 for 0..360°)
-    min_saturation: int = 120  #: 0..255
-    min_value: int = 60  #: 0..255
-    min_area: int = 6  #: pixels of the largest component
-    max_epipolar: float = 2.0  #: px, |v_left - v_right|
-    max_residual: float = 0.01  #: m, RMS of the rigid fit
+    """Defaults and ranges: the ``baseline_*`` parameters of ``params.SPECS`` (checked on construction)."""
+
+    hue_tolerance: float = from_spec("baseline_hue_tolerance")  #: degrees (OpenCV hue is 0..180 for 0..360°)
+    min_saturation: int = from_spec("baseline_min_saturation")  #: 0..255
+    min_value: int = from_spec("baseline_min_value")  #: 0..255
+    min_area: int = from_spec("baseline_min_area")  #: pixels of the largest component
+    max_epipolar: float = from_spec("baseline_max_epipolar")  #: px, |v_left - v_right|
+    max_residual: float = from_spec("baseline_max_residual")  #: m, RMS of the rigid fit
 
     def validate(self) -> "BaselineConfig":
-        if not 1.0 <= self.hue_tolerance <= 60.0:
-            raise ValueError(f"hue_tolerance must be in [1, 60] degrees, got {self.hue_tolerance}")
-        if not (0 <= self.min_saturation <= 255 and 0 <= self.min_value <= 255):
-            raise ValueError("min_saturation and min_value must be in [0, 255]")
-        if self.min_area < 1:
-            raise ValueError(f"min_area must be >= 1 pixel, got {self.min_area}")
-        if not self.max_epipolar > 0 or not self.max_residual > 0:
-            raise ValueError("max_epipolar and max_residual must be > 0")
-        return self
+        return self  # each field's range: params.SPECS, checked on construction
 
 
 def _hue_of(rgb) -> float:

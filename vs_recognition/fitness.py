@@ -79,53 +79,40 @@ import numpy as np
 
 from vs_interfaces.camera import StereoRig
 
+from vs_interfaces.params import from_spec, spec_config
+
 from .model import BALL_RGB, Projection, project_model
+from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class FitnessConfig:
     """Parameters of the model, the colour score and the guide (see the module docstring)."""
 
-    samples_inner: int = 32  #: points on the ball's disc
-    samples_outer: int = 32  #: points in the surrounding strip
-    inner_radii: tuple[float, float] = (0.4, 0.95)  #: the inner region, in apparent radii
-    outer_radii: tuple[float, float] = (1.05, 1.35)  #: the strip, in apparent radii
-    chroma_tolerance: float = 0.30  #: τ: chromaticity distance at which the score reaches 0
-    dark_level: float = 90.0  #: I = R+G+B below which the score fades out linearly (0..765)
-    outer_weight: float = 1.0  #: w_out: penalty weight of the strip
-    interpolation: str = "bilinear"  #: "bilinear" or "nearest"
-    guide_sigmas: tuple[float, ...] = (16.0,)  #: blur scale(s) of the guide [px at 320 px image width]
-    guide_weight: float = 0.5  #: λ: weight of the guide in the GA's selection score
-    guide_downsample: int = 8  #: reduction of the guide maps [at 320 px image width]
+    samples_inner: int = from_spec()  #: points on the ball's disc
+    samples_outer: int = from_spec()  #: points in the surrounding strip
+    inner_radii: tuple[float, float] = from_spec()  #: the inner region, in apparent radii
+    outer_radii: tuple[float, float] = from_spec()  #: the strip, in apparent radii
+    chroma_tolerance: float = from_spec()  #: τ: chromaticity distance at which the score reaches 0
+    dark_level: float = from_spec()  #: I = R+G+B below which the score fades out linearly (0..765)
+    outer_weight: float = from_spec()  #: w_out: penalty weight of the strip
+    interpolation: str = from_spec()  #: "bilinear" or "nearest"
+    guide_sigmas: tuple[float, ...] = (DEFAULTS["guide_sigma"],)  #: blur scale(s) of the guide [px at 320 px]
+    guide_weight: float = from_spec()  #: λ: weight of the guide in the GA's selection score
+    guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
 
     def validate(self) -> "FitnessConfig":
-        if not 1 <= self.samples_inner <= 1024:
-            raise ValueError(f"samples_inner must be in [1, 1024], got {self.samples_inner}")
-        if not 0 <= self.samples_outer <= 1024:
-            raise ValueError(f"samples_outer must be in [0, 1024], got {self.samples_outer}")
-        a, b = self.inner_radii
-        if not 0.0 <= a < b <= 1.0:
+        # each from_spec() field's range: params.SPECS, checked on construction
+        if not self.inner_radii[0] < self.inner_radii[1]:
             raise ValueError(f"inner_radii must satisfy 0 <= inner < outer <= 1, got {self.inner_radii}")
-        a, b = self.outer_radii
-        if not 1.0 <= a < b <= 5.0:
+        if not self.outer_radii[0] < self.outer_radii[1]:
             raise ValueError(f"outer_radii must satisfy 1 <= inner < outer <= 5, got {self.outer_radii}")
-        if not 0.01 <= self.chroma_tolerance <= 1.0:
-            raise ValueError(f"chroma_tolerance must be in [0.01, 1], got {self.chroma_tolerance}")
-        if not 0.0 < self.dark_level <= 765.0:
-            raise ValueError(f"dark_level must be in (0, 765], got {self.dark_level}")
-        if not 0.0 <= self.outer_weight <= 10.0:
-            raise ValueError(f"outer_weight must be in [0, 10], got {self.outer_weight}")
-        if self.interpolation not in INTERPOLATIONS:
-            raise ValueError(f"interpolation must be one of {sorted(INTERPOLATIONS)}, got {self.interpolation!r}")
         if not (len(self.guide_sigmas) >= 1 and all(0.5 <= g <= 200.0 for g in self.guide_sigmas)):
             raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
-        if not 0.0 <= self.guide_weight <= 10.0:
-            raise ValueError(f"guide_weight must be in [0, 10], got {self.guide_weight}")
-        if not 1 <= self.guide_downsample <= 16:
-            raise ValueError(f"guide_downsample must be in [1, 16], got {self.guide_downsample}")
         return self
 
 

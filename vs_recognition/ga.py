@@ -55,37 +55,39 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .model import M_P_BALLS, cross, eta_of, project_to_unit_ball, rotate
+from vs_interfaces.params import from_spec, spec_config
 
-#: Default search box: the working range of the experiments (0.6-1.6 m deep, the marker centre within
-#: the 38° field of view at 1 m, tilts up to about ±40°).
-DEFAULT_BOX_MIN = (-0.35, -0.30, 0.60, -0.35, -0.35, -0.35)
-DEFAULT_BOX_MAX = (0.35, 0.30, 1.60, 0.35, 0.35, 0.35)
+from .model import M_P_BALLS, cross, eta_of, project_to_unit_ball, rotate
+from .params import DEFAULT_BOX_MAX, DEFAULT_BOX_MIN, SPECS  # noqa: F401 (the box: re-exported)
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class GAConfig:
-    population: int = 100
-    box_min: tuple[float, ...] = DEFAULT_BOX_MIN
-    box_max: tuple[float, ...] = DEFAULT_BOX_MAX
-    elite: int = 5
-    tournament: int = 4
-    crossover_rate: float = 0.7
-    blx_alpha: float = 0.3
-    mutation_rate: float = 0.9
-    gene_mutation_rate: float = 0.5
-    sigma_max: float = 0.2
-    sigma_min: float = 2e-4
-    pivot_rate: float = 0.5
-    pivot_angle: float = 0.6
-    ray_rate: float = 0.15
-    ray_scale: float = 0.2
-    hinge_sweep: int = 16
-    hinge_match: tuple[float, float] = (0.3, 0.7)
-    reseed_threshold: float = 0.5
-    reseed_patience: int = 3
-    reseed_fraction: float = 0.5
-    seed: int = 0
+    """Defaults and ranges: ``params.SPECS`` (checked on construction); ``validate()`` adds the checks that
+    involve several fields."""
+
+    population: int = from_spec()
+    box_min: tuple[float, ...] = from_spec()
+    box_max: tuple[float, ...] = from_spec()
+    elite: int = from_spec()
+    tournament: int = from_spec()
+    crossover_rate: float = from_spec()
+    blx_alpha: float = from_spec()
+    mutation_rate: float = from_spec()
+    gene_mutation_rate: float = from_spec()
+    sigma_max: float = from_spec()
+    sigma_min: float = from_spec()
+    pivot_rate: float = from_spec()
+    pivot_angle: float = from_spec()
+    ray_rate: float = from_spec()
+    ray_scale: float = from_spec()
+    hinge_sweep: int = from_spec()
+    hinge_match: tuple[float, float] = from_spec()
+    reseed_threshold: float = from_spec()
+    reseed_patience: int = from_spec()
+    reseed_fraction: float = from_spec()
+    seed: int = from_spec()
 
     def validate(self) -> "GAConfig":
         lo, hi = np.asarray(self.box_min, float), np.asarray(self.box_max, float)
@@ -97,29 +99,17 @@ class GAConfig:
             raise ValueError(f"box_min z must be > 0.2 m (the marker must lie in front of the cameras), got {lo[2]}")
         if np.any(np.abs(np.concatenate([lo[3:], hi[3:]])) >= 1.0):
             raise ValueError("box bounds of ε must lie strictly inside (-1, 1)")
-        checks = [
-            (2 <= self.population <= 100_000, f"population must be in [2, 100000], got {self.population}"),
-            (0 <= self.elite < self.population, f"elite must be in [0, population), got {self.elite}"),
-            (1 <= self.tournament <= self.population, f"tournament must be in [1, population], got {self.tournament}"),
-            (0.0 <= self.crossover_rate <= 1.0, f"crossover_rate must be in [0, 1], got {self.crossover_rate}"),
-            (0.0 <= self.blx_alpha <= 2.0, f"blx_alpha must be in [0, 2], got {self.blx_alpha}"),
-            (0.0 <= self.mutation_rate <= 1.0, f"mutation_rate must be in [0, 1], got {self.mutation_rate}"),
-            (0.0 < self.gene_mutation_rate <= 1.0, f"gene_mutation_rate must be in (0, 1], got {self.gene_mutation_rate}"),
-            (0.0 < self.sigma_min <= self.sigma_max <= 1.0,
+        checks = [  # each field's own range: params.SPECS, checked on construction
+            (self.elite < self.population, f"elite must be in [0, population), got {self.elite}"),
+            (self.tournament <= self.population, f"tournament must be in [1, population], got {self.tournament}"),
+            (self.sigma_min <= self.sigma_max,
              f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}"),
-            (0.0 <= self.pivot_rate <= 1.0, f"pivot_rate must be in [0, 1], got {self.pivot_rate}"),
-            (0.0 < self.pivot_angle <= np.pi, f"pivot_angle must be in (0, pi], got {self.pivot_angle}"),
-            (0.0 <= self.ray_rate <= 1.0 - self.pivot_rate,
+            (self.ray_rate <= 1.0 - self.pivot_rate,
              f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
-            (0.0 < self.ray_scale <= 1.0, f"ray_scale must be in (0, 1], got {self.ray_scale}"),
-            (0 <= self.hinge_sweep <= self.population - self.elite,
+            (self.hinge_sweep <= self.population - self.elite,
              f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}"),
-            (0.0 <= self.hinge_match[0] < self.hinge_match[1] <= 1.0,
+            (self.hinge_match[0] < self.hinge_match[1],
              f"hinge_match must be (lost, matched) with 0 <= lost < matched <= 1, got {self.hinge_match}"),
-            (0.0 <= self.reseed_threshold <= 1.0, f"reseed_threshold must be in [0, 1], got {self.reseed_threshold}"),
-            (self.reseed_patience >= 1, f"reseed_patience must be >= 1, got {self.reseed_patience}"),
-            (0.0 <= self.reseed_fraction <= 1.0, f"reseed_fraction must be in [0, 1], got {self.reseed_fraction}"),
-            (0 <= self.seed < 2**63, f"seed must be in [0, 2^63), got {self.seed}"),
         ]
         for ok, msg in checks:
             if not ok:

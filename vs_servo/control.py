@@ -29,7 +29,7 @@ Losing the target, or stopping, forgets the previous estimate, so the first rate
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Callable
 
@@ -38,9 +38,11 @@ import pinocchio as pin
 
 from vs_interfaces import se3
 from vs_interfaces.contract import N_JOINTS
+from vs_interfaces.params import from_spec, spec_config, spec_kwargs
 
 from . import safety
 from .goals import GoalSample
+from .params import SPECS
 
 
 class StatusCode(IntEnum):
@@ -62,54 +64,46 @@ STATUS_TEXT: dict[StatusCode, str] = {
 }
 
 
-def _gain(name: str, k) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(k, dtype=float), (3,)).copy()
-    if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(f"{name} must be finite and >= 0 (a scalar or 3 diagonal entries), got {k!r}")
-    return a
-
-
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ServoParams:
-    """The controller's parameters (see ``params.SPECS`` for their meaning, defaults and ranges).
+    """The controller's parameters: defaults, ranges and meaning are those of ``params.SPECS`` (the single
+    source; each ``from_spec()`` field is checked against its spec on construction).
 
-    Gains may be scalars or 3 diagonal entries (the paper's K matrices are diagonal here).
     ``q_lower``/``q_upper``/``q_dot_max`` come from the URDF (``ArmKinematics``) unless overridden.
     """
 
     q_lower: np.ndarray
     q_upper: np.ndarray
     q_dot_max: np.ndarray
-    k_pp: float | np.ndarray = 1.2
-    k_vp: float | np.ndarray = 0.0
-    k_po: float | np.ndarray = 2.4
-    k_vo: float | np.ndarray = 0.0
-    rate_filter_tau: float = 0.1
-    rate_max_gap: float = 0.2
-    fitness_threshold: float = 0.5
-    estimate_timeout: float = 0.2
-    singularity_slowdown: float = 17.0
-    singularity_stop: float = 30.0
-    damping: float = 0.05
-    damping_sigma: float = 0.05
-    joint_limit_margin: float = 0.1
-    null_space_gain: float = 1.0
-    null_space_activation: float = 0.8
-    max_linear_speed: float = 0.3
-    max_angular_speed: float = 0.8
+    k_pp: float = from_spec()
+    k_vp: float = from_spec()
+    k_po: float = from_spec()
+    k_vo: float = from_spec()
+    rate_filter_tau: float = from_spec()
+    rate_max_gap: float = from_spec()
+    fitness_threshold: float = from_spec()
+    estimate_timeout: float = from_spec()
+    singularity_slowdown: float = from_spec()
+    singularity_stop: float = from_spec()
+    damping: float = from_spec()
+    damping_sigma: float = from_spec()
+    joint_limit_margin: float = from_spec()
+    null_space_gain: float = from_spec()
+    null_space_activation: float = from_spec()
+    max_linear_speed: float = from_spec()
+    max_angular_speed: float = from_spec()
 
     @classmethod
     def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> "ServoParams":
         """From the node's parameter values (``params.SPECS`` names; others are ignored) and the URDF's
         limits; a non-empty ``joint_velocity_limits`` overrides ``q_dot_max``."""
-        names = {f.name for f in fields(cls)} - {"q_lower", "q_upper", "q_dot_max"}
-        kw = {k: values[k] for k in names if k in values}
         vmax = values.get("joint_velocity_limits")
         if vmax is not None and len(vmax) > 0:
             if len(vmax) != N_JOINTS:
                 raise ValueError(f"joint_velocity_limits needs {N_JOINTS} values (or none), got {len(vmax)}")
             q_dot_max = vmax
-        return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **kw)
+        return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **spec_kwargs(cls, values))
 
     def __post_init__(self):
         for name in ("q_lower", "q_upper", "q_dot_max"):
@@ -121,19 +115,10 @@ class ServoParams:
             raise ValueError(f"joint limits must satisfy lower < upper: {self.q_lower} / {self.q_upper}")
         if np.any(self.q_dot_max <= 0):
             raise ValueError(f"joint velocity limits must be > 0, got {self.q_dot_max.tolist()}")
-        for name in ("k_pp", "k_vp", "k_po", "k_vo"):
-            object.__setattr__(self, name, _gain(name, getattr(self, name)))
-        scalars = ("rate_filter_tau", "rate_max_gap", "fitness_threshold", "estimate_timeout", "damping",
-                   "damping_sigma", "joint_limit_margin", "null_space_gain", "max_linear_speed",
-                   "max_angular_speed")
-        for name in scalars:
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v < 0:
-                raise ValueError(f"ServoParams.{name} must be finite and >= 0, got {v}")
-        if not 0.0 <= self.null_space_activation < 1.0:
+        if not self.null_space_activation < 1.0:
             raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
-        if not 1.0 <= self.singularity_slowdown < self.singularity_stop:
-            raise ValueError(f"need 1 <= singularity_slowdown < singularity_stop, got "
+        if not self.singularity_slowdown < self.singularity_stop:
+            raise ValueError(f"need singularity_slowdown < singularity_stop, got "
                              f"{self.singularity_slowdown} / {self.singularity_stop}")
 
 

@@ -34,12 +34,13 @@ import numpy as np
 import pinocchio as pin
 
 from vs_interfaces.camera import Pinhole, StereoRig
-from vs_interfaces.contract import (CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, JOINT_NAMES,
-                                    N_JOINTS, STEREO_BASELINE)
-from vs_interfaces.kinematics import ARMATURE, Q_E0, ArmKinematics
+from vs_interfaces.contract import JOINT_NAMES, N_JOINTS
+from vs_interfaces.kinematics import ARMATURE, ArmKinematics
+from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import psi_to_se3
 
-from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE, ServoAmplifier, scaled_gains
+from .amplifier import ServoAmplifier, scaled_gains
+from .params import CLOCK_MODES, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
 from .render import ImageEffects, StereoCamera
 from .world import SimWorld
 
@@ -117,30 +118,32 @@ def marker_pose_from_start(c_psi_m, q_start=None, kinematics: ArmKinematics | No
 
 
 # --- configuration ---------------------------------------------------------------------------------------
-CLOCK_MODES = ("lockstep", "realtime")
-
-
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class SimConfig:
-    clock_mode: str = "lockstep"
-    physics_rate: int = 1200
-    camera_fps: float = CAMERA_FPS
-    joint_state_rate: float = 120.0
-    width: int = CAMERA_WIDTH
-    height: int = CAMERA_HEIGHT
-    hfov_deg: float = CAMERA_HFOV_DEG
-    baseline: float = STEREO_BASELINE
-    command_latency: float = 0.030
-    command_timeout: float = 0.100
-    velocity_limits: tuple[float, ...] | None = None  # None: the URDF's
-    kp_scale: float = DEFAULT_KP_SCALE
-    ki_scale: float = DEFAULT_KI_SCALE
-    q_start: tuple[float, ...] | None = None  # None: Q_E0 (ʷT_E0, Eq. 15)
-    gravity: bool = True
-    limit_margin: float = 0.02
-    limit_gain: float = 5.0
-    rods: bool = True
-    room: bool = False
+    """The simulator's configuration: defaults and ranges are those of ``params.SPECS`` (the single source;
+    each ``from_spec()`` field is checked against its spec on construction); ``validate()`` adds the checks
+    that involve several fields or the URDF."""
+
+    clock_mode: str = from_spec()
+    physics_rate: int = from_spec()
+    camera_fps: float = from_spec()
+    joint_state_rate: float = from_spec()
+    width: int = from_spec("image_width")
+    height: int = from_spec("image_height")
+    hfov_deg: float = from_spec()
+    baseline: float = from_spec()
+    command_latency: float = from_spec()
+    command_timeout: float = from_spec()
+    velocity_limits: tuple[float, ...] = from_spec()
+    kp_scale: float = from_spec()
+    ki_scale: float = from_spec()
+    q_start: tuple[float, ...] = from_spec()  # default Q_E0 (ʷT_E0, Eq. 15)
+    gravity: bool = from_spec()
+    limit_margin: float = from_spec()
+    limit_gain: float = from_spec()
+    rods: bool = from_spec("render_rods")
+    room: bool = from_spec("render_room")
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
 
@@ -152,44 +155,24 @@ class SimConfig:
         return int(round(ratio))
 
     def validate(self) -> "SimConfig":
-        if self.clock_mode not in CLOCK_MODES:
-            raise ValueError(f"clock_mode must be one of {CLOCK_MODES}, got {self.clock_mode!r}")
-        if int(self.physics_rate) != self.physics_rate or not 100 <= self.physics_rate <= 20000:
-            raise ValueError(f"physics_rate must be an integer number of Hz in [100, 20000], got {self.physics_rate}")
-        if not (np.isfinite(self.camera_fps) and self.camera_fps > 0):
-            raise ValueError(f"camera_fps must be > 0, got {self.camera_fps}")
-        if not (np.isfinite(self.joint_state_rate) and self.joint_state_rate >= 100):
-            raise ValueError(f"joint_state_rate must be >= 100 Hz, got {self.joint_state_rate}")
         self.steps(self.camera_fps, "camera_fps")
         self.steps(self.joint_state_rate, "joint_state_rate")
-        if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
-            raise ValueError(f"image size must be within 16..4096 px, got {self.width}x{self.height}")
-        if not 1.0 < self.hfov_deg < 179.0:
-            raise ValueError(f"hfov_deg must be in (1, 179), got {self.hfov_deg}")
-        if not (np.isfinite(self.baseline) and 0 < self.baseline <= 2.0):
-            raise ValueError(f"baseline must be in (0, 2] m, got {self.baseline}")
-        if not (np.isfinite(self.command_latency) and 0 <= self.command_latency <= 1.0):
-            raise ValueError(f"command_latency must be in [0, 1] s, got {self.command_latency}")
-        if not (np.isfinite(self.command_timeout) and 0 < self.command_timeout <= 10.0):
-            raise ValueError(f"command_timeout must be in (0, 10] s, got {self.command_timeout}")
         if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
             raise ValueError(f"command_latency ({self.command_latency} s) must be below command_timeout "
                              f"({self.command_timeout} s), or every lockstep command would arrive stale")
-        if self.velocity_limits is not None:
-            v = np.asarray(self.velocity_limits, dtype=float)
-            if v.shape != (N_JOINTS,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise ValueError(f"velocity_limits must be {N_JOINTS} values > 0 rad/s, got {list(self.velocity_limits)}")
-        if self.q_start is not None:
-            q = np.asarray(self.q_start, dtype=float)
-            if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"q_start must be {N_JOINTS} finite joint angles, got {list(self.q_start)}")
-        for name in ("kp_scale", "ki_scale", "limit_margin", "limit_gain"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v}")
-        if self.kp_scale <= 0:
-            raise ValueError("kp_scale must be > 0")
+        if not _urdf().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
+            raise ValueError(f"parameter q_start {list(self.q_start)} is outside the joint limits (each joint "
+                             f"must be within the joint limits minus limit_margin {self.limit_margin} rad)")
         return self
+
+
+_URDF_KINEMATICS: list[ArmKinematics] = []
+
+
+def _urdf() -> ArmKinematics:
+    if not _URDF_KINEMATICS:
+        _URDF_KINEMATICS.append(ArmKinematics())
+    return _URDF_KINEMATICS[0]
 
 
 # --- outputs ---------------------------------------------------------------------------------------------
@@ -226,13 +209,9 @@ class Simulator:
         self.world = SimWorld(self.rate, gravity=c.gravity, rods=c.rods, room=c.room, robot_visual=c.robot_visual)
         kin = self.world.kinematics
         self.lower, self.upper = kin.lower, kin.upper
-        self.velocity_limits = (np.asarray(c.velocity_limits, dtype=float) if c.velocity_limits is not None
-                                else kin.velocity_limits.copy())
+        self.velocity_limits = np.asarray(c.velocity_limits, dtype=float)
         self.effort_limits = kin.effort_limits.copy()
-        self.q_start = np.asarray(c.q_start if c.q_start is not None else Q_E0, dtype=float)
-        if not kin.within_limits(self.q_start, margin=c.limit_margin):
-            raise ValueError(f"q_start {self.q_start.tolist()} is not within the joint limits "
-                             f"(minus limit_margin {c.limit_margin} rad)")
+        self.q_start = np.asarray(c.q_start, dtype=float)  # within the joint limits: checked by validate()
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
         self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg), c.baseline)

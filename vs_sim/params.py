@@ -1,24 +1,29 @@
 """Every parameter of ``vs-sim`` in one table: name, default, range, description (no rclpy).
 
-The node declares exactly these (descriptions and ranges included) and turns them into a ``SimConfig``
-plus the node-level settings with ``to_settings()``, which raises ``ValueError`` naming the parameter
-("refusing to start", exit code 2).
+The single source of every parameter (see ``vs_interfaces.params``): ``core.SimConfig`` takes its
+defaults and ranges from here, the node declares exactly these (descriptions and ranges included) and turns
+them into a ``SimConfig`` plus the node-level settings with ``to_settings()``, which raises ``ValueError``
+naming the parameter ("refusing to start", exit code 2). The README's table is generated from ``SPECS``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pinocchio as pin
 
 from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
-from vs_interfaces.params import ParamSpec, check_values
+from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
-from .core import CLOCK_MODES, SimConfig, marker_pose_from_start
 from .render import ImageEffects
+
+if TYPE_CHECKING:
+    from .core import SimConfig
+
+CLOCK_MODES = ("lockstep", "realtime")
 
 #: E1's start (Sec. 4.3): ᶜψ_M(0) = [-70 mm, 70 mm, 1000 mm, 0.1, -0.2, 0.12].
 E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)
@@ -35,7 +40,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "lockstep: physics advances to the next frame only after the command answering the current "
               "frame (or lockstep_timeout); realtime: physics paced to the wall clock, commands applied on "
               "arrival", choices=CLOCK_MODES),
-    ParamSpec("physics_rate", 1200.0, "physics step rate [Hz]; camera_fps and joint_state_rate must divide it "
+    ParamSpec("physics_rate", 1200, "physics step rate [Hz]; camera_fps and joint_state_rate must divide it "
               "(1 kHz does not divide into 30 fps frames)", 100.0, 20000.0),
     ParamSpec("camera_fps", CAMERA_FPS, "stereo frame rate [Hz] (the paper's cameras: 30 fps)", 1.0, 240.0),
     ParamSpec("joint_state_rate", 120.0, "rate of /joint_states and /clock during physics [Hz], >= 100",
@@ -59,8 +64,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]",
               0.0, 1e7),
     # --- cameras ---------------------------------------------------------------------------------------
-    ParamSpec("image_width", float(CAMERA_WIDTH), "image width [px]", 16.0, 4096.0),
-    ParamSpec("image_height", float(CAMERA_HEIGHT), "image height [px]", 16.0, 4096.0),
+    ParamSpec("image_width", CAMERA_WIDTH, "image width [px]", 16, 4096),
+    ParamSpec("image_height", CAMERA_HEIGHT, "image height [px]", 16, 4096),
     ParamSpec("hfov_deg", CAMERA_HFOV_DEG, "horizontal field of view [deg] (CCD-TRV86: 38)", 1.0, 179.0),
     ParamSpec("baseline", STEREO_BASELINE, "stereo baseline between the optical centres [m]", 0.001, 2.0),
     ParamSpec("render_rods", True, "draw the marker's thin grey rods from the centre to the balls"),
@@ -74,7 +79,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("brightness_amplitude", 0.0, "exposure change: images scaled by 1 + a sin(2 pi t / "
               "brightness_period) (0 = off)", 0.0, 0.99),
     ParamSpec("brightness_period", 10.0, "period of the exposure change [s]", 0.01, 1e6),
-    ParamSpec("realism_seed", 0.0, "seed of the image noise (deterministic per frame)", 0.0, 2.0 ** 31),
+    ParamSpec("realism_seed", 0, "seed of the image noise (deterministic per frame)", 0, 2 ** 31),
     # --- the marker ------------------------------------------------------------------------------------
     ParamSpec("marker_source", "param", "param: a still marker at w_T_m / c_psi_m_at_start; topic: placed "
               "before each render from /mobile_target/w_T_m (lockstep: the pose stamped like the frame)",
@@ -102,7 +107,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 
 @dataclass(frozen=True)
 class NodeSettings:
-    config: SimConfig
+    config: "SimConfig"
     lockstep_timeout: float
     startup_republish_period: float
     startup_settle: float
@@ -120,30 +125,18 @@ def check(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def to_settings(values: dict[str, Any]) -> NodeSettings:
+    from .core import SimConfig, marker_pose_from_start  # the core imports this table
+
     v = dict(DEFAULTS)
     v.update(check(values))
-    for name in ("physics_rate", "image_width", "image_height", "realism_seed"):
-        if v[name] != int(v[name]):
-            raise ValueError(f"parameter {name} must be a whole number, got {v[name]}")
     noise, bright = v["image_noise_std"], v["brightness_amplitude"]
     if v["realistic"]:
         noise = noise or REALISTIC_NOISE_STD
         bright = bright or REALISTIC_BRIGHTNESS_AMPLITUDE
     effects = ImageEffects(noise_std=noise, brightness_amplitude=bright, brightness_period=v["brightness_period"],
-                           seed=int(v["realism_seed"]))
-    config = SimConfig(
-        clock_mode=v["clock_mode"], physics_rate=int(v["physics_rate"]), camera_fps=v["camera_fps"],
-        joint_state_rate=v["joint_state_rate"], width=int(v["image_width"]), height=int(v["image_height"]),
-        hfov_deg=v["hfov_deg"], baseline=v["baseline"], command_latency=v["command_latency"],
-        command_timeout=v["command_timeout"], velocity_limits=tuple(v["velocity_limits"]),
-        kp_scale=v["kp_scale"], ki_scale=v["ki_scale"], q_start=tuple(v["q_start"]), gravity=v["gravity"],
-        limit_margin=v["limit_margin"], limit_gain=v["limit_gain"], rods=v["render_rods"], room=v["render_room"],
-        robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-        effects=effects,
-    ).validate()
-    if not _URDF.within_limits(config.q_start, margin=config.limit_margin):
-        raise ValueError(f"parameter q_start {list(config.q_start)} is outside the joint limits "
-                         f"(minus limit_margin {config.limit_margin} rad)")
+                           seed=v["realism_seed"])
+    config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
+                       effects=effects).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:

@@ -124,7 +124,7 @@ def test_turn_profile_is_eq_21_after_the_start_delay():
 
 
 def test_line_profile_goes_back_and_forth_with_a_trapezoidal_speed():
-    spec = ProfileSpec(name="line", line_distance=0.4, line_speed=0.1, line_accel=0.5).validate()
+    spec = ProfileSpec(start_delay=0.0, name="line", line_distance=0.4, line_speed=0.1, line_accel=0.5).validate()
     t_leg = leg_duration(0.4, 0.1, 0.5)
     assert t_leg == pytest.approx(0.4 / 0.1 + 0.1 / 0.5)
     ts = np.arange(0.0, 4 * t_leg, 0.001)
@@ -140,9 +140,9 @@ def test_line_profile_goes_back_and_forth_with_a_trapezoidal_speed():
     assert reference(spec, t_leg).v == pytest.approx(0.0, abs=1e-12)  # at rest at the reversal
     for t in (1.0, 0.1, 5.5, 13.0):
         _rate_matches(spec, t)
-    backwards = ProfileSpec(name="line", line_distance=-0.4, line_speed=0.1).validate()
+    backwards = ProfileSpec(start_delay=0.0, name="line", line_distance=-0.4, line_speed=0.1).validate()
     assert reference(backwards, t_leg / 2).x == pytest.approx(-0.2)
-    short = ProfileSpec(name="line", line_distance=0.01, line_speed=1.0, line_accel=0.5).validate()
+    short = ProfileSpec(start_delay=0.0, name="line", line_distance=0.01, line_speed=1.0, line_accel=0.5).validate()
     t_short = leg_duration(0.01, 1.0, 0.5)  # too short to reach 1 m/s: a triangle
     assert t_short == pytest.approx(2 * math.sqrt(0.01 / 0.5))
     assert reference(short, t_short / 2).v == pytest.approx(0.5 * t_short / 2)
@@ -151,7 +151,7 @@ def test_line_profile_goes_back_and_forth_with_a_trapezoidal_speed():
 
 @pytest.mark.parametrize("radius,speed", [(0.5, 0.05), (-0.3, 0.1), (0.4, -0.08)])
 def test_circle_profile_stays_on_its_circle_tangentially(radius, speed):
-    spec = ProfileSpec(name="circle", circle_radius=radius, circle_speed=speed).validate()
+    spec = ProfileSpec(start_delay=0.0, name="circle", circle_radius=radius, circle_speed=speed).validate()
     centre = np.array([0.0, radius])
     for t in (0.0, 3.0, 11.0, 40.0):
         r = reference(spec, t)
@@ -161,8 +161,8 @@ def test_circle_profile_stays_on_its_circle_tangentially(radius, speed):
 
 
 @pytest.mark.parametrize("kw,match", [
-    ({"name": "spin"}, "unknown profile 'spin'"),
-    ({"turn_period": -1.0}, "turn_period must be > 0"),
+    ({"name": "spin"}, "profile = 'spin' is unknown"),  # the table's choices
+    ({"turn_period": -1.0}, r"turn_period = -1 is outside \[0"),  # the table's range
     ({"turn_period": 0.0}, "turn_period must be > 0"),
     ({"start_delay": -0.1}, "start_delay"),
     ({"line_speed": 0.0}, "line_speed"),
@@ -218,12 +218,12 @@ def _kinematic_run(spec, start, seconds=30.0, dt=0.01):
 
 @pytest.mark.parametrize("spec,start", [
     # standing still, a lateral offset cannot be removed without driving (nonholonomic): along-track only
-    (ProfileSpec(name="still"), (0.03, 0.0, 0.0)),
-    (ProfileSpec(name="still"), (0.0, 0.0, 0.15)),
-    (ProfileSpec(name="line", line_distance=0.5, line_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(name="line", line_distance=-0.5, line_speed=0.05), (0.03, -0.04, 0.15)),  # backwards first
-    (ProfileSpec(name="circle", circle_radius=0.5, circle_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(name="circle", circle_radius=-0.4, circle_speed=-0.05), (0.03, -0.04, 0.15)),  # backwards
+    (ProfileSpec(start_delay=0.0, name="still"), (0.03, 0.0, 0.0)),
+    (ProfileSpec(start_delay=0.0, name="still"), (0.0, 0.0, 0.15)),
+    (ProfileSpec(start_delay=0.0, name="line", line_distance=0.5, line_speed=0.05), (0.03, -0.04, 0.15)),
+    (ProfileSpec(start_delay=0.0, name="line", line_distance=-0.5, line_speed=0.05), (0.03, -0.04, 0.15)),  # backwards first
+    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=0.5, circle_speed=0.05), (0.03, -0.04, 0.15)),
+    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=-0.4, circle_speed=-0.05), (0.03, -0.04, 0.15)),  # backwards
 ])
 def test_tracker_closed_loop_converges_forwards_and_backwards(spec, start):
     errs = _kinematic_run(spec.validate(), start=start)
@@ -235,7 +235,7 @@ def test_tracker_closed_loop_converges_forwards_and_backwards(spec, start):
 
 
 def test_turn_closed_loop_lags_theta_d_by_about_rate_times_b_over_2kp():
-    spec = ProfileSpec(name="turn").validate()
+    spec = ProfileSpec(start_delay=0.0, name="turn").validate()
     errs = _kinematic_run(spec, start=(0.0, 0.0, 0.0), seconds=80.0)
     peak_rate = spec.turn_amplitude * 2 * math.pi / spec.turn_period
     predicted = peak_rate * GEOM.track / (2 * TurnGains().kp)

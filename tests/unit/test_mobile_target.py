@@ -31,7 +31,7 @@ def make():
     made = []
 
     def _make(**profile):
-        cfg = MobileTargetConfig(profile=ProfileSpec(**profile))
+        cfg = MobileTargetConfig(profile=ProfileSpec(**{"start_delay": 0.0, **profile}))  # the table's is 20 s
         m = MobileTarget(cfg)
         made.append(m)
         return m

@@ -18,7 +18,7 @@ E1_GOAL = [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
 
 def params(**kw) -> ServoParams:
     base = dict(q_lower=-np.full(7, 3.0), q_upper=np.full(7, 3.0), q_dot_max=np.full(7, 10.0),
-                max_linear_speed=10.0, max_angular_speed=10.0, null_space_gain=0.0)
+                max_linear_speed=5.0, max_angular_speed=10.0, null_space_gain=0.0)
     base.update(kw)
     return ServoParams(**base)
 

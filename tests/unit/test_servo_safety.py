@@ -21,7 +21,7 @@ def jacobian_with(svals) -> np.ndarray:
 
 def params(**kw) -> ServoParams:
     base = dict(q_lower=-np.full(7, 3.0), q_upper=np.full(7, 3.0), q_dot_max=np.full(7, 10.0),
-                max_linear_speed=10.0, max_angular_speed=10.0, null_space_gain=0.0)
+                max_linear_speed=5.0, max_angular_speed=10.0, null_space_gain=0.0)
     base.update(kw)
     return ServoParams(**base)
 

@@ -206,7 +206,7 @@ def test_config_validation():
         SimConfig(physics_rate=1000).validate()  # 30 fps does not divide 1 kHz
     with pytest.raises(ValueError, match="must divide"):
         SimConfig(joint_state_rate=110).validate()
-    with pytest.raises(ValueError, match=">= 100 Hz"):
+    with pytest.raises(ValueError, match=r"joint_state_rate = 60 is outside \[100"):  # the table's range
         SimConfig(joint_state_rate=60).validate()
     with pytest.raises(ValueError, match="below command_timeout"):
         SimConfig(command_latency=0.2).validate()
