@@ -64,17 +64,39 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
 
 def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
     """Declare every parameter of a table (``vs_interfaces.params.ParamSpec``) on ``node``, with its
-    description and constraints, and return the values given at start (``defaults`` overrides a spec's
-    default, e.g. limits read from the URDF). Ints are accepted for float parameters."""
+    description, constraints and (for a number with both bounds finite) its ROS range, and return the values
+    given at start (``defaults`` overrides a spec's default, e.g. limits read from the URDF). Ints are
+    accepted for float parameters (dynamic typing; the table's checker cleans them). A value outside a ROS
+    range raises ``ValueError`` naming the parameter (exit code 2 in ``run``)."""
     from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterValueException
 
     values = {}
     for spec in specs:
         desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
-                                   dynamic_typing=True)
+                                   dynamic_typing=True, **ros_range(spec))
         default = (defaults or {}).get(spec.name, spec.default)
-        values[spec.name] = node.declare_parameter(spec.name, default, desc).value
+        try:
+            values[spec.name] = node.declare_parameter(spec.name, default, desc).value
+        except InvalidParameterValueException:  # the descriptor's range
+            raise ValueError(f"parameter {spec.name} is outside [{spec.min:g}, {spec.max:g}]") from None
     return values
+
+
+def ros_range(spec) -> dict:
+    """The descriptor's ``floating_point_range`` / ``integer_range`` of a number spec with finite bounds."""
+    import math
+
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+
+    lo, hi = spec.min, spec.max
+    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)) or spec.choices:
+        return {}
+    if spec.kind == "float":
+        return {"floating_point_range": [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]}
+    if spec.kind == "int" and lo == int(lo) and hi == int(hi):
+        return {"integer_range": [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]}
+    return {}
 
 
 class BadInput:

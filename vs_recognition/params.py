@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
+GA_PRESETS = ("suite", "paper")  # see presets.py
 INTERPOLATIONS = ("bilinear", "nearest")  # how samples read the score maps (fitness.INTERPOLATIONS: the cv2 flags)
 #: Default search box: the working range of the experiments (0.6-1.6 m deep, the marker centre within
 #: the 38° field of view at 1 m, tilts up to about ±40°).
@@ -45,6 +46,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("valid_threshold", 0.7, "an estimate is valid (usable for control) when its fitness reaches "
               "this", 0.0, 1.0),
     # --- the GA ----------------------------------------------------------------------------------------
+    ParamSpec("ga_preset", "suite", "suite: the suite's GA (coarse guide, pivot/ray mutations, hinge sweep, "
+              "re-seeding); paper: the plain 1-Step GA of the paper (selection, crossover, mutation, elitism; "
+              "only the fitness reads the images), see README 'GA presets'", choices=GA_PRESETS),
     ParamSpec("population", 100, "GA population size", 2, 100000),
     ParamSpec("seed", 0, "seed of the GA's random generator (runs are reproducible)", 0, 2**62),
     ParamSpec("box_min", list(DEFAULT_BOX_MIN), "search box, lower corner [x, y, z (m), eps1, eps2, eps3]",
@@ -119,6 +123,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 @dataclass(frozen=True)
 class Settings:
     estimator: str
+    ga_preset: str
     mff: bool
     mff_velocity: str
     mff_max_dt: float
@@ -140,16 +145,18 @@ def to_settings(values: dict[str, Any]) -> Settings:
     from .baseline import BaselineConfig  # the cores import this table
     from .fitness import FitnessConfig
     from .ga import GAConfig
+    from .presets import apply as apply_preset
 
     v = dict(DEFAULTS)
     v.update(check(values))
     try:
         ga = GAConfig(**shared.spec_kwargs(GAConfig, v)).validate()
         fitness = FitnessConfig(guide_sigmas=(v["guide_sigma"],), **shared.spec_kwargs(FitnessConfig, v)).validate()
+        ga, fitness = apply_preset(v["ga_preset"], ga, fitness)
         baseline = BaselineConfig(**shared.spec_kwargs(BaselineConfig, v)).validate()
     except ValueError as exc:
         raise ValueError(f"parameters: {exc}") from None
-    return Settings(estimator=v["estimator"], mff=v["mff"], mff_velocity=v["mff_velocity"],
+    return Settings(estimator=v["estimator"], ga_preset=v["ga_preset"], mff=v["mff"], mff_velocity=v["mff_velocity"],
                     mff_max_dt=v["mff_max_dt"], joint_state_wait=v["joint_state_wait"],
                     valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline,
                     debug_image=v["debug_image"], opencv_threads=v["opencv_threads"])

@@ -24,7 +24,7 @@ limits; every scale multiplies the whole vector (the direction is kept).
 
 State machine of one cycle (non-latching: each cycle is judged on its own inputs):
 STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet) > HOLDING_LOST_TARGET (estimate
-invalid, fitness below threshold or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
+invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
 """
 from __future__ import annotations
@@ -42,7 +42,7 @@ from vs_interfaces.params import from_spec, spec_config, spec_kwargs
 
 from . import safety
 from .goals import GoalSample
-from .params import SPECS
+from .params import ON_INVALID, SPECS  # noqa: F401 (ON_INVALID: re-exported)
 
 
 class StatusCode(IntEnum):
@@ -83,6 +83,7 @@ class ServoParams:
     rate_filter_tau: float = from_spec()
     rate_max_gap: float = from_spec()
     fitness_threshold: float = from_spec()
+    on_invalid: str = from_spec()  #: "hold" | "use": what an invalid / low-fitness estimate does
     estimate_timeout: float = from_spec()
     singularity_slowdown: float = from_spec()
     singularity_stop: float = from_spec()
@@ -217,10 +218,11 @@ class ServoController:
 
     def lost_reason(self, stamp_s: float, *, valid: bool, fitness: float | None, now_s: float | None) -> str:
         p = self.params
-        if not valid:
-            return "the estimate is flagged invalid"
-        if fitness is not None and fitness < p.fitness_threshold:
-            return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
+        if p.on_invalid == "hold":  # "use": the paper's servo takes every estimate the GA gives
+            if not valid:
+                return "the estimate is flagged invalid"
+            if fitness is not None and fitness < p.fitness_threshold:
+                return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
         if now_s is not None and now_s - stamp_s > p.estimate_timeout:
             return f"the estimate is {now_s - stamp_s:.3f} s old (> {p.estimate_timeout:g} s)"
         return ""

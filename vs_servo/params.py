@@ -10,6 +10,8 @@ from typing import Any
 
 from vs_interfaces.params import ParamSpec, check_values
 
+#: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
+ON_INVALID = ("hold", "use")
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -28,6 +30,11 @@ SPECS: tuple[ParamSpec, ...] = (
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
               "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),
+    ParamSpec("on_invalid", "hold",
+              "what an estimate flagged invalid or below fitness_threshold does: hold (q_dot_d = 0, "
+              "HOLDING_LOST_TARGET; the suite) or use (servo on it like on any other; the paper, whose servo "
+              "always takes the GA's best individual); a stale estimate (estimate_timeout) always holds",
+              choices=ON_INVALID),
     ParamSpec("estimate_timeout", 0.2,
               "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]", 0.0, 10.0),
     # --- singularities, Eq. (12) ----------------------------------------------------------------------
