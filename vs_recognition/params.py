@@ -1,10 +1,10 @@
 """Every parameter of ``vs-recognition`` in one table: name, default, range, description (no rclpy).
 
 The single source of every parameter (see ``vs_interfaces.params``): the cores' configurations
-(``GAConfig``, ``FitnessConfig``, ``BaselineConfig``) take their defaults and ranges from here; the node
-declares exactly these (with descriptions and constraints) and turns them into the cores' configurations
-with ``to_settings()``, which raises ``ValueError`` naming the parameter (the node then refuses to start,
-exit code 2). The README's table is generated from ``SPECS``.
+(``GAConfig``, ``FitnessConfig``, ``BaselineConfig``, ``TargetMotionConfig``) take their defaults and ranges
+from here; the node declares exactly these (with descriptions and constraints) and turns them into the
+cores' configurations with ``to_settings()``, which raises ``ValueError`` naming the parameter (the node
+then refuses to start, exit code 2). The README's table is generated from ``SPECS``.
 """
 from __future__ import annotations
 
@@ -16,10 +16,13 @@ import numpy as np
 from vs_interfaces import params as shared
 from vs_interfaces.params import ParamSpec, check_values
 
-if TYPE_CHECKING:
+from .mff import MFF_MODES
+
+if TYPE_CHECKING:  # the cores import this table; to_settings imports them
     from .baseline import BaselineConfig
     from .fitness import FitnessConfig
     from .ga import GAConfig
+    from .target_motion import TargetMotionConfig
 
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
@@ -29,13 +32,25 @@ INTERPOLATIONS = ("bilinear", "nearest")  # how samples read the score maps (fit
 #: the 38° field of view at 1 m, tilts up to about ±40°).
 DEFAULT_BOX_MIN = (-0.35, -0.30, 0.60, -0.35, -0.35, -0.35)
 DEFAULT_BOX_MAX = (0.35, 0.30, 1.60, 0.35, 0.35, 0.35)
+#: Old boolean values of ``mff`` (before the modes) still accepted: true = hand, false = off.
+MFF_ALIASES = {True: "hand", False: "off", "on": "hand", "true": "hand", "false": "off"}
+
+
+def mff_mode(value: Any) -> Any:
+    """``mff`` with its aliases resolved (true / on -> hand, false -> off); other values unchanged."""
+    if isinstance(value, (bool, str)):
+        return MFF_ALIASES.get(value, value)
+    return value
+
 
 SPECS: tuple[ParamSpec, ...] = (
     # --- estimator and motion feed-forward -------------------------------------------------------------
     ParamSpec("estimator", "ga", "ga: the 1-Step GA (the paper); baseline: OpenCV colour segmentation -> "
               "centroids -> triangulation -> rigid fit, for comparison", choices=ESTIMATORS),
-    ParamSpec("mff", True, "motion feed-forward (Eq. 1-3): shift every individual by J_M(q, psi_i) q_dot dt "
-              "before each generation"),
+    ParamSpec("mff", "hand", "motion feed-forward before each generation: off; hand = Eq. (2)-(3), shift every "
+              "individual by J_M(q, psi_i) q_dot dt (the paper); hand_target = Eq. (1) in full, plus "
+              "J_N(psi_i) w_phi_dot_m dt with the target twist estimated by the recogniser (true/false are "
+              "accepted for hand/off)", choices=MFF_MODES),
     ParamSpec("mff_velocity", "previous", "previous: q(t_k-1), q_dot(t_k-1) from the frame joint state of "
               "the previous pair, Eq. (3) as printed; mean: q_dot = (q(t_k) - q(t_k-1)) / dt, J_M at "
               "q(t_k-1) (exact mean joint velocity of the interval)", choices=MFF_VELOCITIES),
@@ -45,6 +60,25 @@ SPECS: tuple[ParamSpec, ...] = (
               "before MFF is skipped for the pair [s]", 0.0, 5.0),
     ParamSpec("valid_threshold", 0.7, "an estimate is valid (usable for control) when its fitness reaches "
               "this", 0.0, 1.0),
+    # --- target-motion estimation (vs_recognition/target_motion.py) -------------------------------------
+    ParamSpec("target_sigma_position", 0.003, "target-motion Kalman filter: measurement noise std "
+              "of the marker position in world [m]", 1e-6, 1.0),
+    ParamSpec("target_sigma_rotation", 0.01, "target-motion Kalman filter: measurement noise std "
+              "of the marker rotation vector [rad]", 1e-6, 3.0),
+    ParamSpec("target_q_linear", 1e-4, "target-motion Kalman filter: spectral density of the white "
+              "linear acceleration [m^2/s^3]", 1e-12, 100.0),
+    ParamSpec("target_q_angular", 1e-3, "target-motion Kalman filter: spectral density of the white "
+              "angular acceleration [rad^2/s^3]", 1e-12, 100.0),
+    ParamSpec("target_max_gap", 0.2, "no valid estimate for longer than this: the target is lost and "
+              "the filter resets [s]", 1e-3, 10.0),
+    ParamSpec("target_min_updates", 10, "valid estimates before the target twist is published",
+              1, 100000),
+    ParamSpec("target_converged_linear_std", 0.01, "the target twist is published once "
+              "the std of its linear part is below this [m/s]", 1e-6, 10.0),
+    ParamSpec("target_converged_angular_std", 0.05, "... and the std of its angular part "
+              "below this [rad/s]", 1e-6, 10.0),
+    ParamSpec("target_max_mean_nis", 18.0, "... and while the running mean of the filter's "
+              "normalised innovation squared (6 dof, expected 6) is at most this", 1.0, 1e6),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec("ga_preset", "suite", "suite: the suite's GA (coarse guide, pivot/ray mutations, hinge sweep, "
               "re-seeding); paper: the plain 1-Step GA of the paper (selection, crossover, mutation, elitism; "
@@ -124,7 +158,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 class Settings:
     estimator: str
     ga_preset: str
-    mff: bool
+    mff: str
     mff_velocity: str
     mff_max_dt: float
     joint_state_wait: float
@@ -132,12 +166,17 @@ class Settings:
     ga: "GAConfig"
     fitness: "FitnessConfig"
     baseline: "BaselineConfig"
+    target: "TargetMotionConfig"
     debug_image: bool
     opencv_threads: int
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
-    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
+    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values (``mff``
+    with its boolean aliases resolved)."""
+    values = dict(values)
+    if "mff" in values:
+        values["mff"] = mff_mode(values["mff"])
     return check_values(SPECS, values)
 
 
@@ -146,6 +185,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
     from .fitness import FitnessConfig
     from .ga import GAConfig
     from .presets import apply as apply_preset
+    from .target_motion import TargetMotionConfig
 
     v = dict(DEFAULTS)
     v.update(check(values))
@@ -154,11 +194,12 @@ def to_settings(values: dict[str, Any]) -> Settings:
         fitness = FitnessConfig(guide_sigmas=(v["guide_sigma"],), **shared.spec_kwargs(FitnessConfig, v)).validate()
         ga, fitness = apply_preset(v["ga_preset"], ga, fitness)
         baseline = BaselineConfig(**shared.spec_kwargs(BaselineConfig, v)).validate()
+        target = TargetMotionConfig(**shared.spec_kwargs(TargetMotionConfig, v)).validate()
     except ValueError as exc:
         raise ValueError(f"parameters: {exc}") from None
     return Settings(estimator=v["estimator"], ga_preset=v["ga_preset"], mff=v["mff"], mff_velocity=v["mff_velocity"],
                     mff_max_dt=v["mff_max_dt"], joint_state_wait=v["joint_state_wait"],
-                    valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline,
+                    valid_threshold=v["valid_threshold"], ga=ga, fitness=fitness, baseline=baseline, target=target,
                     debug_image=v["debug_image"], opencv_threads=v["opencv_threads"])
 
 

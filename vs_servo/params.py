@@ -2,7 +2,7 @@
 
 The node declares exactly these (with their descriptions and ranges) and validates them with
 ``validate()`` before anything runs; the pure core takes the controller subset as ``ServoParams``.
-Gains: the paper gives none; the defaults were tuned with ``python -m vs_servo.tuning`` (see the README).
+Gains: the paper gives none; the defaults were tuned with ``python -m vs_analysis.tuning`` (see the README).
 """
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ from vs_interfaces.params import ParamSpec, check_values
 
 #: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
 ON_INVALID = ("hold", "use")
+#: Desired-hand-twist feed-forward: none (the paper), goal (Eq. 19's rate), goal_target (plus the target's twist).
+FEEDFORWARD_MODES = ("none", "goal", "goal_target")
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -26,6 +28,15 @@ SPECS: tuple[ParamSpec, ...] = (
               0.0, 5.0),
     ParamSpec("rate_max_gap", 0.2,
               "an error rate (Eq. 7) is only taken between estimates at most this far apart [s sim time]",
+              0.0, 10.0),
+    # --- feed-forward (beyond the paper) -----------------------------------------------------------------
+    ParamSpec("feedforward", "none",
+              "desired-hand-twist feed-forward added to Eq. (10)-(11) before the pseudo-inverse, from d/dt of "
+              "Eq. (4): 'none' (the paper), 'goal' (the goal's analytic rate, Eq. 19), 'goal_target' (plus the "
+              "target's twist estimated by vs-recognition, PoseEstimate.target_twist)",
+              choices=FEEDFORWARD_MODES),
+    ParamSpec("max_target_speed", 1.0,
+              "a PoseEstimate.target_twist faster than this is implausible: ignored (goal term only) [m/s]",
               0.0, 10.0),
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
