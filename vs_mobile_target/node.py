@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
+from vs_interfaces.plausibility import check_nanosec
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from .drive import WHEEL_JOINTS
@@ -53,9 +54,10 @@ class MobileTargetNode(Node):
             f"{config.control_rate:g} Hz; waiting for {TOPICS.clock}")
 
     def _on_clock(self, msg: Clock) -> None:
-        if not 0 <= msg.clock.nanosec < 1_000_000_000:
-            self.bad.reject("clock", f"{TOPICS.clock} dropped: Clock.clock.nanosec {msg.clock.nanosec} is not in "
-                                     f"[0, 1e9)")
+        try:
+            check_nanosec(msg.clock.nanosec, "Clock.clock")
+        except ValueError as exc:
+            self.bad.reject("clock", f"{TOPICS.clock} dropped: {exc}")
             return
         t_ns = stamp_to_ns(msg.clock)
         first = self.core.last_stamp_ns is None and self.core.resets == 0

@@ -38,6 +38,7 @@ from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA
 from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
                                        ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
 from vs_interfaces.msg import PoseEstimate
+from vs_interfaces.plausibility import check_frame_id, check_not_future
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from . import mff as mff_core
@@ -48,10 +49,7 @@ from .recogniser import BaselineRecogniser, Recogniser
 
 NODE_NAME = "vs_recognition"
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
-#: An image stamped more than this ahead of the node's (sim) clock is garbage: pairing it would make every
-#: later image "out of order" [ns].
-FUTURE_STAMP_TOLERANCE_NS = 1_000_000_000
-FRAME_IDS = {"left": ("", FRAME_CAMERA_LEFT), "right": ("", FRAME_CAMERA_RIGHT)}
+FRAME_IDS = {"left": FRAME_CAMERA_LEFT, "right": FRAME_CAMERA_RIGHT}
 
 
 class RecognitionNode(Node):
@@ -97,14 +95,16 @@ class RecognitionNode(Node):
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------
     def _on_image(self, side: str, msg: Image) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
-        if msg.header.frame_id not in FRAME_IDS[side]:
-            self.bad.reject("frame_id", f"{side} image frame_id {msg.header.frame_id!r} is not "
-                                        f"{FRAME_IDS[side][1]!r}; dropped")
+        try:
+            check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} Image")
+        except ValueError as exc:
+            self.bad.reject("frame_id", f"{exc}; dropped")
             return
-        now = self.get_clock().now().nanoseconds
-        if now > 0 and stamp - now > FUTURE_STAMP_TOLERANCE_NS:
-            self.bad.reject("future_stamp", f"{side} image stamped {stamp} ns is {(stamp - now) * 1e-9:.3f} s ahead "
-                                            f"of the clock ({now} ns); dropped")
+        try:
+            # pairing a far-future image would make every later image "out of order"
+            check_not_future(stamp, self.get_clock().now().nanoseconds, f"{side} image")
+        except ValueError as exc:
+            self.bad.reject("future_stamp", f"{exc}; dropped")
             return
         pair, rejects = self.pairer.add(side, stamp, msg)
         for r in rejects:
@@ -113,9 +113,10 @@ class RecognitionNode(Node):
             self.slot.put((pair, time.perf_counter()))
 
     def _on_info(self, side: str, msg: CameraInfo) -> None:
-        if msg.header.frame_id not in FRAME_IDS[side]:
-            self.bad.reject("frame_id", f"{side} CameraInfo frame_id {msg.header.frame_id!r} is not "
-                                        f"{FRAME_IDS[side][1]!r}; dropped")
+        try:
+            check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} CameraInfo")
+        except ValueError as exc:
+            self.bad.reject("frame_id", f"{exc}; dropped")
             return
         with self._lock:
             self._infos[side] = msg

@@ -26,7 +26,6 @@ answered, with q̇_d = 0 and state STOPPED. Parameters are read at start (changi
 from __future__ import annotations
 
 import time
-from collections import OrderedDict, deque
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -40,31 +39,18 @@ from vs_interfaces.conversions import (arrays_to_joint_state, joint_state_to_arr
                                        stamp_to_ns)
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.msg import PoseEstimate, ServoStatus
+from vs_interfaces.plausibility import check_frame_id, check_joint_state, check_marker_in_camera, \
+    check_stamp_not_negative
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
 from .goals import GoalSample, TopicGoal, make_goal
+from .joint_matching import Answer, JointStateMatcher
 
 NODE_NAME = "vs_servo"
 FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
 JOINT_STATES_KEPT_S = 1.0  # /joint_states history kept for the fallback [s sim time]
-#: A marker pose (estimate or goal) farther than this from the camera, or behind it, is garbage [m].
-MAX_MARKER_DISTANCE_M = 10.0
-#: A measured joint angle beyond its URDF limit by more than this is garbage [rad].
-JOINT_LIMIT_SLACK_RAD = 0.5
-#: A measured joint speed above this many times its URDF velocity limit is garbage.
-JOINT_VELOCITY_SLACK = 10.0
-
-
-def check_marker_pose(T, field: str) -> None:
-    """Raise ``ValueError`` naming ``field`` when a ᶜT_M cannot be a marker the cameras see."""
-    p = np.asarray(T.translation)
-    if not p[2] > 0.0:
-        raise ValueError(f"{field}.position.z = {p[2]:g} m: the marker would be behind the camera")
-    if np.linalg.norm(p) > MAX_MARKER_DISTANCE_M:
-        raise ValueError(f"{field}.position is {np.linalg.norm(p):.3g} m from the camera "
-                         f"(> {MAX_MARKER_DISTANCE_M:g} m)")
 
 
 class ServoNode(Node):
@@ -82,9 +68,8 @@ class ServoNode(Node):
                               y=values["sinusoid_y"], z=values["sinusoid_z"], start_time=values["goal_start_time"],
                               max_gap=values["rate_max_gap"])
         self.bad = BadInput(self.get_logger())
-        self._frame_states: OrderedDict[int, np.ndarray] = OrderedDict()  # stamp ns -> q
-        self._joint_states: deque[tuple[int, np.ndarray]] = deque()  # (stamp ns, q), /joint_states
-        self._pending: tuple[PoseEstimate, float] | None = None  # estimate waiting for its joint state
+        self.matcher = JointStateMatcher(values["joint_state_wait"], values["joint_state_tolerance"],
+                                         frame_states_kept=FRAME_STATES_KEPT, history_s=JOINT_STATES_KEPT_S)
         self._last_estimate_ns: int | None = None
         self._state: StatusCode | None = None
         self.cycles = 0
@@ -114,14 +99,7 @@ class ServoNode(Node):
         except ValueError as exc:
             self.bad.reject("frame_joint_state", f"{TOPICS.frame_joint_states} dropped: {exc}")
             return
-        ns = stamp_to_ns(msg.header.stamp)
-        self._frame_states[ns] = q
-        while len(self._frame_states) > FRAME_STATES_KEPT:
-            self._frame_states.popitem(last=False)
-        if self._pending is not None and stamp_to_ns(self._pending[0].header.stamp) == ns:
-            est, _ = self._pending
-            self._pending = None
-            self._cycle(est, q)
+        self._answer(self.matcher.add_frame_state(stamp_to_ns(msg.header.stamp), q))
 
     def _on_joint_state(self, msg: JointState) -> None:
         try:
@@ -129,37 +107,23 @@ class ServoNode(Node):
         except ValueError as exc:
             self.bad.reject("joint_state", f"{TOPICS.joint_states} dropped: {exc}")
             return
-        ns = stamp_to_ns(msg.header.stamp)
-        if self._joint_states and ns < self._joint_states[-1][0]:
-            self._joint_states.clear()  # the clock went back (a new run): forget the old history
-        self._joint_states.append((ns, q))
-        while self._joint_states and ns - self._joint_states[0][0] > JOINT_STATES_KEPT_S * 1e9:
-            self._joint_states.popleft()
+        self.matcher.add_joint_state(stamp_to_ns(msg.header.stamp), q)
 
     def _joint_positions(self, msg: JointState) -> np.ndarray:
         """q from a JointState; the whole message is rejected when any field it carries is malformed
         (non-finite, wrong length) or q / q̇ are implausible for the arm."""
         fields = ("position",) + (("velocity",) if len(msg.velocity) else ()) + (("effort",) if len(msg.effort) else ())
         a = joint_state_to_arrays(msg, fields=fields)
-        q = a["position"]
-        if "velocity" in a and np.any(np.abs(a["velocity"]) > JOINT_VELOCITY_SLACK * self.kin.velocity_limits):
-            raise ValueError(f"JointState.velocity {a['velocity'].tolist()} exceeds {JOINT_VELOCITY_SLACK:g} x the "
-                             f"joint velocity limits")
-        out = (q < self.kin.lower - JOINT_LIMIT_SLACK_RAD) | (q > self.kin.upper + JOINT_LIMIT_SLACK_RAD)
-        if out.any():
-            raise ValueError(f"JointState.position {q.tolist()} is beyond the joint limits by more than "
-                             f"{JOINT_LIMIT_SLACK_RAD:g} rad ({[n for n, o in zip(JOINT_NAMES, out) if o]})")
-        return q
+        check_joint_state(a["position"], a.get("velocity"), self.kin.lower, self.kin.upper, self.kin.velocity_limits,
+                          JOINT_NAMES)
+        return a["position"]
 
     def _on_goal(self, msg: PoseStamped) -> None:
         try:
-            if msg.header.frame_id not in ("", FRAME_CAMERA):
-                raise ValueError(f"PoseStamped.header.frame_id is {msg.header.frame_id!r}, expected "
-                                 f"{FRAME_CAMERA!r} (cd_T_m)")
-            if msg.header.stamp.sec < 0:
-                raise ValueError(f"PoseStamped.header.stamp is negative ({msg.header.stamp.sec} s)")
+            check_frame_id(msg.header.frame_id, FRAME_CAMERA, "PoseStamped", meaning="cd_T_m")
+            check_stamp_not_negative(msg.header.stamp.sec, "PoseStamped")
             cd_T_m = pose_to_se3(msg.pose, name="servo goal pose")
-            check_marker_pose(cd_T_m, "servo goal pose")
+            check_marker_in_camera(cd_T_m, "servo goal pose")
         except ValueError as exc:
             self.bad.reject("goal", f"{TOPICS.servo_goal} dropped: {exc}")
             return
@@ -169,53 +133,31 @@ class ServoNode(Node):
     def _on_estimate(self, msg: PoseEstimate) -> None:
         ns = stamp_to_ns(msg.header.stamp)
         self._last_estimate_ns = ns
-        if self._pending is not None:  # a newer estimate replaces one still waiting: answer the old one
-            old, _ = self._pending
-            self._pending = None
-            self._answer_without_joint_state(old)
-        q = self._frame_states.get(ns)
-        if q is not None:
-            self._cycle(msg, q)
-        else:
-            self._pending = (msg, time.monotonic())
+        self._answer(self.matcher.add_estimate(ns, msg, time.monotonic()))
 
     def _check_pending(self) -> None:
-        if self._pending is not None and time.monotonic() - self._pending[1] >= self.values["joint_state_wait"]:
-            est, _ = self._pending
-            self._pending = None
-            self._answer_without_joint_state(est)
+        self._answer(self.matcher.poll(time.monotonic()))
 
-    def _answer_without_joint_state(self, est: PoseEstimate) -> None:
-        ns = stamp_to_ns(est.header.stamp)
-        q = self._nearest_joint_state(ns)
-        if q is not None:
-            self._cycle(est, q)
-            return
-        self.bad.reject("no_joint_state", f"no joint state for the estimate stamped {ns * 1e-9:.6f} s (none on "
-                        f"{TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
-                        f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0")
-        self._publish(est.header.stamp, self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
-                      self.goal.sample(ns * 1e-9))
-
-    def _nearest_joint_state(self, ns: int) -> np.ndarray | None:
-        if not self._joint_states:
-            return None
-        stamps = np.array([s for s, _ in self._joint_states])
-        i = int(np.argmin(np.abs(stamps - ns)))
-        if abs(stamps[i] - ns) <= self.values["joint_state_tolerance"] * 1e9:
-            return self._joint_states[i][1]
-        return None
+    def _answer(self, answers: list[Answer]) -> None:
+        for a in answers:
+            if a.q is not None:
+                self._cycle(a.item, a.q)
+                continue
+            self.bad.reject("no_joint_state", f"no joint state for the estimate stamped {a.stamp_ns * 1e-9:.6f} s "
+                            f"(none on {TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
+                            f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0")
+            self._publish(a.item.header.stamp,
+                          self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
+                          self.goal.sample(a.stamp_ns * 1e-9))
 
     # --- one control cycle ---------------------------------------------------------------------------------
     def _cycle(self, est: PoseEstimate, q: np.ndarray) -> None:
         stamp = est.header.stamp
         stamp_s = stamp_to_ns(stamp) * 1e-9
         try:
-            if est.header.frame_id not in ("", FRAME_CAMERA):
-                raise ValueError(f"PoseEstimate.header.frame_id is {est.header.frame_id!r}, expected "
-                                 f"{FRAME_CAMERA!r} (c_T_m)")
+            check_frame_id(est.header.frame_id, FRAME_CAMERA, "PoseEstimate", meaning="c_T_m")
             c_T_m = pose_to_se3(est.pose, name="PoseEstimate.pose")
-            check_marker_pose(c_T_m, "PoseEstimate.pose")
+            check_marker_in_camera(c_T_m, "PoseEstimate.pose")
             if not np.isfinite(est.fitness):
                 raise ValueError(f"PoseEstimate.fitness is not finite: {est.fitness}")
         except ValueError as exc:

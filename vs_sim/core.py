@@ -19,15 +19,15 @@ Command path, per physics step (``_physics_step``):
 3. The servo amplifier (Eq. 13) turns q̇_d and the measured q̇ into the motor torque; the motor model adds
    the rotor inertia; PyBullet steps.
 
-``LockstepWait`` and ``RealtimePacer`` are the two clock modes' pure decision logic (the node feeds them
-wall-clock times).
+The two clock modes' decisions (lockstep waits, start gate, duration stop, realtime pacing) are in
+``vs_sim.lockstep``.
 """
 from __future__ import annotations
 
 import bisect
 from collections import Counter
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
+from enum import IntEnum
 from typing import Callable, Sequence
 
 import numpy as np
@@ -391,84 +391,3 @@ class Simulator:
 
     def close(self) -> None:
         self.world.close()
-
-
-# --- clock-mode decisions (pure; the node feeds wall-clock times) -------------------------------------------
-class WaitAction(Enum):
-    NONE = "none"
-    REPUBLISH = "republish"  # patient wait (start-up): publish the same data again
-    TIMEOUT = "timeout"  # give up on this reply
-
-
-class Match(Enum):
-    REPLY = "reply"  # the awaited stamp
-    OLD = "old"  # an earlier stamp (a late or duplicate reply): drop
-    UNEXPECTED = "unexpected"  # a later stamp, or nothing awaited: drop
-
-
-class LockstepWait:
-    """Waiting for the one reply stamped ``stamp_ns`` (the command answering a frame, the marker pose at a
-    frame time). ``patient`` (start-up) waits forever and asks for a re-publish every ``republish_period``;
-    otherwise the wait times out after ``timeout`` seconds."""
-
-    def __init__(self, timeout: float, republish_period: float):
-        if not (timeout > 0 and republish_period > 0):
-            raise ValueError("lockstep timeout and republish period must be > 0 s")
-        self.timeout, self.period = float(timeout), float(republish_period)
-        self.stamp_ns: int | None = None
-        self.last_stamp_ns: int | None = None  # the previous wait's stamp (replies to it are OLD)
-        self._since = self._last = 0.0
-        self.patient = False
-
-    def start(self, stamp_ns: int, wall_now: float, *, patient: bool = False) -> None:
-        self.stamp_ns, self._since, self._last, self.patient = int(stamp_ns), wall_now, wall_now, patient
-
-    @property
-    def waiting(self) -> bool:
-        return self.stamp_ns is not None
-
-    def match(self, stamp_ns: int) -> Match:
-        if self.stamp_ns is None:
-            old = self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns
-            return Match.OLD if old else Match.UNEXPECTED
-        if stamp_ns == self.stamp_ns:
-            return Match.REPLY
-        return Match.OLD if stamp_ns < self.stamp_ns else Match.UNEXPECTED
-
-    def done(self) -> None:
-        if self.stamp_ns is not None:
-            self.last_stamp_ns = self.stamp_ns
-        self.stamp_ns = None
-
-    def poll(self, wall_now: float) -> WaitAction:
-        if self.stamp_ns is None:
-            return WaitAction.NONE
-        if self.patient:
-            if wall_now - self._last >= self.period:
-                self._last = wall_now
-                return WaitAction.REPUBLISH
-            return WaitAction.NONE
-        return WaitAction.TIMEOUT if wall_now - self._since >= self.timeout else WaitAction.NONE
-
-
-class RealtimePacer:
-    """How many physics steps to run now to keep sim time on the wall clock. If the sim falls more than
-    ``max_lag`` behind (a slow render, a loaded machine), the lag is dropped: sim time slips rather than
-    racing to catch up."""
-
-    def __init__(self, rate: int, max_lag: float = 0.1):
-        self.rate, self.max_lag = int(rate), float(max_lag)
-        self._wall0: float | None = None
-        self.slipped = 0.0
-
-    def steps_due(self, wall_now: float, step: int) -> int:
-        if self._wall0 is None:
-            self._wall0 = wall_now - step / self.rate
-        target = int(np.floor((wall_now - self._wall0) * self.rate + 1e-6))
-        behind = target - step
-        if behind > self.max_lag * self.rate:
-            slip = (behind - 1) / self.rate
-            self._wall0 += slip
-            self.slipped += slip
-            behind = 1
-        return max(0, behind)

@@ -23,9 +23,7 @@ Bad input (malformed, wrong length, NaN, stale, unexpected stamps) is logged thr
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 
-import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
@@ -39,17 +37,18 @@ from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMER
                                     qos)
 from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
                                        se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
 
-from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, LockstepWait, Match, \
-    RealtimePacer, Simulator, WaitAction
+from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
+from .lockstep import (ActionKind, DurationStop, GateState, LockstepScheduler, Match, MarkerBuffer, Next, NextKind,
+                       RealtimePacer, StartGate)
 from .params import SPECS, to_settings
 
 NODE_NAME = "vs_sim"
 POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 MARKER_POSES_KEPT = 256
-MARKER_MAX_DISTANCE_M = 100.0  # a marker pose farther than this from the world origin is garbage
 
 
 class SimNode(Node):
@@ -61,7 +60,6 @@ class SimNode(Node):
         self.lockstep = s.config.clock_mode == "lockstep"
         self.topic_marker = s.marker_source == "topic"
         self.bad = BadInput(self.get_logger())
-        self.late_commands = 0  # duplicate / late answers (e.g. to the re-published frame 0): harmless
         self._info_l, self._info_r = stereo_camera_infos(self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT,
                                                          FRAME_CAMERA_RIGHT)
         # publishers
@@ -81,15 +79,13 @@ class SimNode(Node):
             self.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, self._on_marker, qos("state"))
         else:
             self.sim.set_marker_pose(s.w_T_m)
-        self._markers: OrderedDict[int, object] = OrderedDict()  # stamp ns -> ʷT_M (topic source)
-        self._latest_marker = None
-        # clocks
-        self._wait_cmd = LockstepWait(s.lockstep_timeout, s.startup_republish_period)
-        self._wait_marker = LockstepWait(s.lockstep_timeout, s.startup_republish_period)
-        self._answered_once = False
+        # clocks: the decisions are vs_sim.lockstep's (pure); this node only feeds them and acts
+        self.scheduler = LockstepScheduler(s.lockstep_timeout, s.startup_republish_period, s.duration,
+                                           topic_marker=self.topic_marker, markers_kept=MARKER_POSES_KEPT)
+        self._stop = self.scheduler.stop if self.lockstep else DurationStop(s.duration)
+        self._markers = self.scheduler.markers if self.lockstep else MarkerBuffer(MARKER_POSES_KEPT)
         self._last_frame: Frame | None = None
         self._last_clock_ns = -1
-        self._finished = False
         self.frames = 0
         self._wall0 = time.monotonic()
         self._stats_at = self._wall0
@@ -116,7 +112,8 @@ class SimNode(Node):
     def _start(self) -> None:
         if self.lockstep and self.settings.startup_settle > 0:
             # startup gate: frame 0 only once every subscriber the graph shows is matched (and stays so)
-            self._gate_t0 = self._gate_ok_since = None
+            self._gate = StartGate(self.settings.startup_settle, self.settings.startup_timeout,
+                                   self.settings.startup_wait_for_nodes)
             self._gate_timer = self.create_timer(0.05, self._poll_start_gate,
                                                  clock=RclClock(clock_type=ClockType.STEADY_TIME))
             return
@@ -131,33 +128,29 @@ class SimNode(Node):
 
     def _poll_start_gate(self) -> None:
         now = time.monotonic()
-        if self._gate_t0 is None:
-            self._gate_t0 = now
-        present = {n for n, _ns in self.get_node_names_and_namespaces()}
-        if all(n in present for n in self.settings.startup_wait_for_nodes) and self._graph_settled():
-            self._gate_ok_since = self._gate_ok_since or now
+        present = [n for n, _ns in self.get_node_names_and_namespaces()]
+        state = self._gate.poll(now, present, self._graph_settled)
+        if state is GateState.WAITING:
+            return
+        self.destroy_timer(self._gate_timer)
+        if state is GateState.TIMED_OUT:
+            self.get_logger().warning(f"lockstep: the graph did not settle within startup_timeout "
+                                      f"{self.settings.startup_timeout:g} s; starting anyway")
         else:
-            self._gate_ok_since = None
-        timed_out = now - self._gate_t0 > self.settings.startup_timeout
-        if timed_out or (self._gate_ok_since is not None and now - self._gate_ok_since >= self.settings.startup_settle):
-            self.destroy_timer(self._gate_timer)
-            if timed_out:
-                self.get_logger().warning(f"lockstep: the graph did not settle within startup_timeout "
-                                          f"{self.settings.startup_timeout:g} s; starting anyway")
-            else:
-                counts = {p.topic_name: p.get_subscription_count() for p in self._gate_publishers()}
-                self.get_logger().info(f"lockstep: graph settled after {now - self._gate_t0:.2f} s, "
-                                       f"subscribers per topic: {counts}")
-            self._start_now()
+            counts = {p.topic_name: p.get_subscription_count() for p in self._gate_publishers()}
+            self.get_logger().info(f"lockstep: graph settled after {self._gate.elapsed(now):.2f} s, "
+                                   f"subscribers per topic: {counts}")
+        self._start_now()
 
     def _start_now(self) -> None:
         if self.topic_marker:
             self.sim.hide_marker()
-        if self.lockstep and self.topic_marker:
-            self._publish_clock(0, force=True)
-            self._wait_marker.start(0, time.monotonic(), patient=True)
-            self.get_logger().info(f"lockstep: waiting for the marker pose at t = 0 on {TOPICS.mobile_w_T_m}")
-            return
+        if self.lockstep:
+            nxt = self.scheduler.start(time.monotonic())
+            if nxt.kind is NextKind.WAIT_MARKER:
+                self._publish_clock(0, force=True)
+                self.get_logger().info(f"lockstep: waiting for the marker pose at t = 0 on {TOPICS.mobile_w_T_m}")
+                return
         self._render_and_publish()
 
     # --- outputs -------------------------------------------------------------------------------------------
@@ -197,56 +190,48 @@ class SimNode(Node):
         self.frames += 1
         self._publish_frame(f)
         if self.lockstep:
-            self._wait_cmd.start(f.stamp_ns, time.monotonic(), patient=not self._answered_once)
+            self.scheduler.frame_published(f.stamp_ns, time.monotonic())
 
     # --- lockstep ------------------------------------------------------------------------------------------
     def _advance_lockstep(self) -> None:
         self.sim.advance_to_next_frame(self._publish_sample)
         t = self.sim.time_ns()
         self._publish_clock(t)
-        if self._check_duration():
-            return
-        if self.topic_marker:
-            w_T_m = self._markers.get(t)
-            if w_T_m is None:
-                self._wait_marker.start(t, time.monotonic())
-                return
-            self.sim.set_marker_pose(w_T_m)
-        self._render_and_publish()
+        self._follow(self.scheduler.advanced(t, time.monotonic()))
+
+    def _follow(self, nxt: Next) -> None:
+        if nxt.kind is NextKind.FINISHED:
+            self._finish()
+        elif nxt.kind is NextKind.RENDER:
+            if nxt.pose is not None:
+                self.sim.set_marker_pose(nxt.pose)
+            self._render_and_publish()
+        # WAIT_MARKER: _on_marker or the poll's MARKER_TIMEOUT goes on
 
     def _poll_lockstep(self) -> None:
-        if self._finished:
-            return
-        now = time.monotonic()
-        act = self._wait_cmd.poll(now)
-        if act is WaitAction.REPUBLISH and self._last_frame is not None:
-            self._publish_frame(self._last_frame, again=True)
-        elif act is WaitAction.TIMEOUT:
-            t = self._wait_cmd.stamp_ns
-            self._wait_cmd.done()
-            self.sim.missed_command(t)
-            self._reject("missed_command", f"no command on {TOPICS.joint_command} answered the frame at "
-                            f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
-                            f"proceeding with q_dot_d = 0")
-            self._advance_lockstep()
-            self._drain_events()
-            return
-        act = self._wait_marker.poll(now)
-        if act is WaitAction.REPUBLISH:
-            self._publish_clock(self._wait_marker.stamp_ns, force=True)
-        elif act is WaitAction.TIMEOUT:
-            t = self._wait_marker.stamp_ns
-            self._wait_marker.done()
-            self._reject("missed_marker", f"no marker pose on {TOPICS.mobile_w_T_m} stamped {t * 1e-9:.4f} s "
-                            f"within lockstep_timeout {self.settings.lockstep_timeout:g} s: rendering with the "
-                            f"newest one")
-            if self._latest_marker is not None:
-                self.sim.set_marker_pose(self._latest_marker[1])
-            self._render_and_publish()
+        for act in self.scheduler.poll(time.monotonic()):
+            t = act.stamp_ns
+            if act.kind is ActionKind.REPUBLISH_FRAME:
+                if self._last_frame is not None:
+                    self._publish_frame(self._last_frame, again=True)
+            elif act.kind is ActionKind.COMMAND_TIMEOUT:
+                self.sim.missed_command(t)
+                self._reject("missed_command", f"no command on {TOPICS.joint_command} answered the frame at "
+                                f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
+                                f"proceeding with q_dot_d = 0")
+                self._advance_lockstep()
+                self._drain_events()
+            elif act.kind is ActionKind.REPUBLISH_CLOCK:
+                self._publish_clock(t, force=True)
+            elif act.kind is ActionKind.MARKER_TIMEOUT:
+                self._reject("missed_marker", f"no marker pose on {TOPICS.mobile_w_T_m} stamped {t * 1e-9:.4f} s "
+                                f"within lockstep_timeout {self.settings.lockstep_timeout:g} s: rendering with the "
+                                f"newest one")
+                self._follow(Next(NextKind.RENDER, t, act.pose))
 
     # --- realtime ------------------------------------------------------------------------------------------
     def _tick_realtime(self) -> None:
-        if self._finished:
+        if self._stop.finished:
             return
         n = self._pacer.steps_due(time.monotonic(), self.sim.step)
         while n > 0:
@@ -254,25 +239,25 @@ class SimNode(Node):
             self.sim.advance(k, self._publish_sample)
             n -= k
             if self.sim.at_frame:
-                if self._check_duration():
+                if self._stop.reached(self.sim.time_ns()):
+                    self._finish()
                     return
                 self._render_and_publish()
         self._drain_events()
 
     # --- inputs --------------------------------------------------------------------------------------------
     def _on_command(self, msg: JointState) -> None:
-        if self._finished:
+        if self._stop.finished:
             return
         stamp = stamp_to_ns(msg.header.stamp)
         if self.lockstep:
-            m = self._wait_cmd.match(stamp)
+            m = self.scheduler.command(stamp)
             if m is Match.OLD:  # a late or duplicate answer (e.g. to a re-published frame 0): harmless
-                self.late_commands += 1
                 self.get_logger().debug(f"command stamped {stamp * 1e-9:.4f} s answers an earlier frame (now at "
                                         f"{self.sim.time_ns() * 1e-9:.4f} s): dropped")
                 return
             if m is Match.UNEXPECTED:
-                awaiting = self._wait_cmd.stamp_ns
+                awaiting = self.scheduler.commands.stamp_ns
                 self._reject("unexpected_command", f"command stamped {stamp * 1e-9:.4f} s answers no frame "
                                 + (f"(awaiting {awaiting * 1e-9:.4f} s)" if awaiting is not None
                                    else "(none awaited)") + ": dropped")
@@ -285,36 +270,27 @@ class SimNode(Node):
         if status in REJECTED:
             return  # lockstep: keep waiting for a valid answer (or the timeout)
         if self.lockstep:
-            self._answered_once = True
-            self._wait_cmd.done()
+            self.scheduler.command_accepted()
             self._advance_lockstep()
             self._drain_events()
 
     def _on_marker(self, msg: PoseStamped) -> None:
         try:
-            if msg.header.frame_id not in ("", FRAME_WORLD):
-                raise ValueError(f"PoseStamped.header.frame_id is {msg.header.frame_id!r}, expected {FRAME_WORLD!r}")
-            if msg.header.stamp.sec < 0:
-                raise ValueError(f"PoseStamped.header.stamp is negative ({msg.header.stamp.sec} s)")
+            check_frame_id(msg.header.frame_id, FRAME_WORLD, "PoseStamped")
+            check_stamp_not_negative(msg.header.stamp.sec, "PoseStamped")
             w_T_m = pose_to_se3(msg.pose, name="marker pose")
-            if np.linalg.norm(w_T_m.translation) > MARKER_MAX_DISTANCE_M:
-                raise ValueError(f"marker pose position is {np.linalg.norm(w_T_m.translation):.3g} m from the "
-                                 f"world origin (> {MARKER_MAX_DISTANCE_M:g} m)")
+            check_marker_in_world(w_T_m, "marker pose")
         except ValueError as exc:
             self._reject("marker_pose", f"{TOPICS.mobile_w_T_m} dropped: {exc}")
             return
         stamp = stamp_to_ns(msg.header.stamp)
-        self._latest_marker = (stamp, w_T_m)
         if not self.lockstep:
+            self._markers.add(stamp, w_T_m, keep=False)
             self.sim.set_marker_pose(w_T_m)
             return
-        self._markers[stamp] = w_T_m
-        while len(self._markers) > MARKER_POSES_KEPT:
-            self._markers.popitem(last=False)
-        if self._wait_marker.match(stamp) is Match.REPLY and not self._finished:
-            self._wait_marker.done()
-            self.sim.set_marker_pose(w_T_m)
-            self._render_and_publish()
+        nxt = self.scheduler.marker(stamp, w_T_m)
+        if nxt is not None:
+            self._follow(nxt)
 
     # --- housekeeping --------------------------------------------------------------------------------------
     def _reject(self, kind: str, detail: str, level: str = "warn") -> None:
@@ -325,14 +301,9 @@ class SimNode(Node):
             self._reject(kind, detail)
         self.sim.events.clear()
 
-    def _check_duration(self) -> bool:
-        d = self.settings.duration
-        if d <= 0 or self.sim.time_ns() < round(d * 1e9):
-            return False
-        self._finished = True
-        self.get_logger().info(f"duration {d:g} s reached: {self._summary()}; shutting down")
+    def _finish(self) -> None:
+        self.get_logger().info(f"duration {self.settings.duration:g} s reached: {self._summary()}; shutting down")
         rclpy.try_shutdown(context=self.context)
-        return True
 
     def _summary(self) -> str:
         wall = time.monotonic() - self._wall0
@@ -340,10 +311,10 @@ class SimNode(Node):
         st = self.sim.stats
         return (f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
                 f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
-                f"late answers dropped {self.late_commands}")
+                f"late answers dropped {self.scheduler.late_commands}")
 
     def _log_progress(self) -> None:
-        if not self._finished:
+        if not self._stop.finished:
             self.get_logger().info(self._summary())
 
     def _refuse_parameter_change(self, params) -> SetParametersResult:

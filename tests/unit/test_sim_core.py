@@ -4,8 +4,7 @@ import pytest
 
 from vs_interfaces.contract import JOINT_NAMES, W_T_E0
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
-from vs_sim.core import (CommandStatus, LockstepWait, Match, RealtimePacer, SimConfig, Simulator, WaitAction,
-                         marker_pose_from_start, parse_command)
+from vs_sim.core import CommandStatus, SimConfig, Simulator, marker_pose_from_start, parse_command
 
 E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
 
@@ -214,30 +213,3 @@ def test_config_validation():
         SimConfig(velocity_limits=(1.0,) * 6).validate()
     with pytest.raises(ValueError, match="within the joint limits"):
         Simulator(SimConfig(q_start=(0, 3.0, 0, 0, 0, 0, 0)))
-
-
-def test_lockstep_wait():
-    w = LockstepWait(timeout=1.0, republish_period=0.5)
-    assert w.match(0) is Match.UNEXPECTED and w.poll(0.0) is WaitAction.NONE
-    w.start(0, 10.0, patient=True)
-    assert w.poll(10.4) is WaitAction.NONE and w.poll(10.5) is WaitAction.REPUBLISH
-    assert w.poll(10.6) is WaitAction.NONE and w.poll(11.0) is WaitAction.REPUBLISH
-    assert w.poll(1000.0) is WaitAction.REPUBLISH  # patient: never times out
-    assert w.match(0) is Match.REPLY
-    w.start(33_333_333, 20.0)
-    assert w.match(0) is Match.OLD and w.match(66_666_667) is Match.UNEXPECTED
-    assert w.poll(20.9) is WaitAction.NONE and w.poll(21.0) is WaitAction.TIMEOUT
-    w.done()
-    assert not w.waiting and w.poll(30.0) is WaitAction.NONE
-    # between waits, replies to the finished wait (or earlier) are OLD, later ones UNEXPECTED
-    assert w.match(33_333_333) is Match.OLD and w.match(0) is Match.OLD
-    assert w.match(66_666_667) is Match.UNEXPECTED
-
-
-def test_realtime_pacer():
-    p = RealtimePacer(1200, max_lag=0.1)
-    assert p.steps_due(100.0, 0) == 0
-    assert p.steps_due(100.01, 0) == 12
-    assert p.steps_due(100.02, 12) == 12
-    assert p.steps_due(105.0, 24) == 1 and p.slipped > 4.8  # far behind: slip, do not race
-    assert p.steps_due(105.01, 25) == 12
