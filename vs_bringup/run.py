@@ -1,6 +1,7 @@
 """``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
 
-    vs-run SCENARIO [--mff on|off] [--set key=value ...] [--out DIR] [--quiet]
+    vs-run SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target] [--preset paper|suite]
+           [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
     vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
 
@@ -29,6 +30,7 @@ from pathlib import Path
 import yaml
 
 from vs_interfaces.contract import TOPICS
+from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
 from . import scenario as sc
@@ -41,17 +43,6 @@ class RunFailed(RuntimeError):
     def __init__(self, node: str, message: str, log: Path | None):
         super().__init__(message)
         self.node, self.log = node, log
-
-
-def git_commit() -> str:
-    try:
-        sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return (sha + ("-dirty" if dirty else "")) if sha else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 class Observer:
@@ -161,7 +152,8 @@ class Run:
             "scenario": s["name"],
             "scenario_file": s.get("_source", ""),
             "scenario_resolved": yaml.safe_dump({k: v for k, v in s.items() if not k.startswith("_")}),
-            "mff": str(s["mff"]).lower(),
+            "mff": str(s["mff"]),
+            "preset": s.get("_preset", ""),
             "seed": str(s["seed"]),
             "clock_mode": s["clock_mode"],
             "duration": str(s["duration"]),
@@ -281,7 +273,7 @@ class Run:
         (self.out / "scenario.yaml").write_text(
             yaml.safe_dump({k: v for k, v in self.s.items() if not k.startswith("_")}, sort_keys=False))
         self.graph = ProcessGraph(self.out)
-        self.say(f"scenario {self.s['name']} (mff {'on' if self.s['mff'] else 'off'}, {self.s['clock_mode']}, "
+        self.say(f"scenario {self.s['name']} (mff {self.s['mff']}, {self.s['clock_mode']}, "
                  f"{self.s['duration']:.1f} s sim) in {self.out} on ROS_DOMAIN_ID={self.graph.domain_id}")
         code = 0
         failure: RunFailed | None = None
@@ -342,12 +334,17 @@ def _sigterm_as_interrupt(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if "--reproduce" in argv:  # every paper experiment; the remaining options are the reproducer's
-        from vs_analysis.reproduce import main as reproduce_main
+        from .reproduce import main as reproduce_main
 
         return reproduce_main([x for x in argv if x != "--reproduce"])
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
-    ap.add_argument("--mff", choices=("on", "off"), help="motion feed-forward in the recogniser")
+    ap.add_argument("--mff", choices=("on", "off", "hand", "hand_target"),
+                    help="motion feed-forward in the recogniser (on = hand, Eq. 2-3; hand_target adds J_N, Eq. 1)")
+    ap.add_argument("--feedforward", choices=("none", "goal", "goal_target"),
+                    help="the servo's feed-forward (sets nodes.<vs-servo>.params.feedforward; none = the paper)")
+    ap.add_argument("--preset", metavar="NAME", help="the whole experiment as the paper or the suite does it: "
+                    "paper | suite (vs_bringup/presets.py; --set still overrides)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
@@ -364,12 +361,19 @@ def main(argv: list[str] | None = None) -> int:
     if not a.scenario:
         ap.error("a scenario is required (or --list / --reproduce)")
     try:
-        s = sc.load(a.scenario, sets=a.set, mff=None if a.mff is None else a.mff == "on")
+        s = sc.load(a.scenario, sets=a.set, mff=a.mff, preset=a.preset)
+        if a.feedforward is not None:
+            servos = [n for n, sp in s["nodes"].items() if sp["executable"] == "vs-servo"]
+            if not servos:
+                raise sc.ScenarioError(f"--feedforward {a.feedforward}: scenario {s['name']} has no vs-servo node")
+            for n in servos:
+                s["nodes"][n]["params"]["feedforward"] = a.feedforward
     except sc.ScenarioError as exc:
         print(f"vs-run: {exc}", file=sys.stderr)
         return 2
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = a.out or Path("runs") / f"{s['name']}-mff{'on' if s['mff'] else 'off'}-{stamp}"
+    tag = f"-{a.preset}" if a.preset else ""
+    out = a.out or Path("runs") / f"{s['name']}{tag}-mff{s['mff']}-{stamp}"
     prepare_environment()
     run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
