@@ -90,6 +90,52 @@ def vs_run_command(case: str, combo: str, seed: int, out: Path) -> list[str]:
     return cmd
 
 
+def lag_fit(t: np.ndarray, desired: np.ndarray, actual: np.ndarray, sel: np.ndarray, max_lag: float = 2.5,
+            step: float = 0.005) -> float | None:
+    """The delay L [s] that best explains the actual hand pose as the desired one delayed, a(t) ≈ d(t − L), by
+    least squares over the window ``sel`` (d interpolated over the whole run, so the window is not cut short;
+    a plain cross-correlation over a half period is biased towards L = 0). None if d does not move."""
+    if np.ptp(desired[sel]) < 1e-6:
+        return None
+    best, best_L = np.inf, None
+    for L in np.arange(0.0, max_lag + 1e-12, step):
+        ts = t[sel] - L
+        ok = ts >= t[0]
+        if ok.sum() < 10:
+            break
+        e = np.mean((actual[sel][ok] - np.interp(ts[ok], t, desired)) ** 2)
+        if e < best:
+            best, best_L = e, float(L)
+    return best_L
+
+
+def estimate_error(h, sel_t: tuple[float, float]) -> dict:
+    """The recogniser's ʷT̂_M = ʷT_C ᶜT̂_M against the true marker (both from ground truth hand poses, evaluation
+    only) over the window: bias and std per axis (mm, mrad) -- the measurement noise the target filter sees."""
+    from vs_interfaces.contract import TOPICS
+
+    s_e, est, _fit, valid = h.estimates()
+    s_c, w_T_c = h.poses(TOPICS.gt_w_T_c)
+    s_m, w_T_m = h.poses(TOPICS.gt_w_T_m)
+    ic, im = {int(s): i for i, s in enumerate(s_c)}, {int(s): i for i, s in enumerate(s_m)}
+    P, R = [], []
+    import pinocchio as pin
+
+    for i, s in enumerate(s_e):
+        t = (int(s) - int(s_e[0])) * 1e-9
+        if not (sel_t[0] <= t <= sel_t[1]) or not valid[i] or int(s) not in ic or int(s) not in im:
+            continue
+        w = w_T_c[ic[int(s)]] * est[i]
+        m = w_T_m[im[int(s)]]
+        P.append(w.translation - m.translation)
+        R.append(pin.log3(w.rotation @ m.rotation.T))
+    if len(P) < 3:
+        return {}
+    P, R = 1000 * np.array(P), 1000 * np.array(R)
+    return {"frames": len(P), "position_bias_mm": P.mean(0).tolist(), "position_std_mm": P.std(0).tolist(),
+            "rotation_bias_mrad": R.mean(0).tolist(), "rotation_std_mrad": R.std(0).tolist()}
+
+
 def measure(mcap: Path, case: str) -> dict:
     """The figures of one run from its MCAP."""
     h = load_history(mcap)
@@ -100,9 +146,11 @@ def measure(mcap: Path, case: str) -> dict:
     out: dict = {"window_s": [w0, w1], "frames_in_window": int(sel.sum())}
     r = rms(dpsi[sel])
     out["rms"] = {c: float(r[i] * (1000 if i < 3 else 1)) for i, c in enumerate(COMPONENTS)}  # mm, ε
-    out["lag_s"] = tracking_lag(t[sel], psi_d[sel], psi_a[sel])
+    out["lag_xcorr_s"] = tracking_lag(t[sel], psi_d[sel], psi_a[sel])
+    out["lag_s"] = {c: lag_fit(t, psi_d[:, i], psi_a[:, i], sel) for i, c in enumerate(COMPONENTS)}
     amp = np.ptp(psi_d[sel], axis=0)
-    out["moving_component"] = COMPONENTS[int(np.argmax(amp[:3] / 0.001))] if sel.any() else None
+    out["moving_component"] = COMPONENTS[int(np.argmax(amp[:3]))] if sel.any() else None
+    out["estimate_error"] = estimate_error(h, (w0, w1))
     st = h.stream("/recognition/pose_estimate")
     fit = np.array([m.fitness for m in st.msgs])
     out["fitness_mean"] = float(np.mean(fit))  # Eq. (14), whole run
@@ -141,6 +189,16 @@ def one(runs: Path, case: str, combo: str, seed: int) -> dict | None:
     print(f"[bench_feedforward] {case} {combo} seed {seed}: x {r['x']:.2f} y {r['y']:.2f} z {r['z']:.2f} mm, "
           f"lag {m['lag_s']}, F̄ {m['fitness_mean']:.4f}, wall {wall:.0f} s", flush=True)
     return m
+
+
+def cmd_remeasure(runs: Path) -> None:
+    """Recompute every run's figures from its kept MCAP with this file's ``measure`` (same runs, new figures)."""
+    for mfile in sorted(runs.glob("*/metrics.json")):
+        old = json.loads(mfile.read_text())
+        m = measure(mfile.parent / "run.mcap", old["case"])
+        for k in ("case", "combo", "seed", "wall_s", "load_before", "load_after"):
+            m[k] = old[k]
+        mfile.write_text(json.dumps(m, indent=1, default=float))
 
 
 def cmd_run(a) -> int:
@@ -261,12 +319,15 @@ def main(argv=None) -> int:
     p = sub.add_parser("report")
     p.add_argument("--runs", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward")
     p.add_argument("--write-docs", action="store_true")
+    p.add_argument("--remeasure", action="store_true", help="recompute the figures from the kept MCAPs first")
     a = ap.parse_args(argv)
     if a.cmd == "run":
         with LoadSampler() as load:
             code = cmd_run(a)
         (a.runs / f"load-{int(time.time())}.json").write_text(json.dumps(load.summary()))
         return code
+    if a.remeasure:
+        cmd_remeasure(a.runs)
     figures = aggregate(a.runs)
     loads = [json.loads(p.read_text()) for p in sorted(a.runs.glob("load-*.json"))]
     figures["run_batches_load"] = loads

@@ -18,19 +18,20 @@ filter has converged**: at least ``min_updates`` updates, the velocity standard 
 ``converged_linear_std`` / ``converged_angular_std`` (these two depend only on time), and the measurements
 agreeing with the model: the running mean of the normalised innovation squared (NIS, 6 dof, expected value
 6) over the last ``min_updates`` updates at most ``max_mean_nis`` -- while the GA is still converging onto
-the marker its estimates jump by centimetres per frame and the filter must not publish a twist from them. The filter **resets on loss of the target**: no valid
-estimate for longer than ``max_gap`` (sim time), or ``max_rejects`` consecutive measurements rejected by the
-innovation gate (χ², 6 dof; a GA jump to a wrong pose). A reset starts again from the next valid estimate.
+the marker its estimates jump by centimetres per frame and the filter must not publish a twist from them.
+The filter **resets on loss of the target**: no valid estimate for longer than ``max_gap`` (sim time), or
+``max_rejects`` consecutive measurements rejected by the innovation gate (χ², 6 dof; a GA jump to a wrong
+pose). A reset starts again from the next valid estimate.
 
 How the noise parameters were chosen (defaults of ``TargetMotionConfig``):
-* sigma_position / sigma_rotation: the still-target scatter of the GA's ᶜψ̂_M (a few mm, ~0.5°) measured on
-  lockstep runs (``benchmarks/bench_feedforward.py`` records the filter's innovations), rounded up so that the
-  gate does not reject ordinary frames.
+* sigma_position / sigma_rotation: the scatter of ʷT̂_M against the true marker pose on the benchmark's lockstep
+  runs (``estimate_error`` in benchmarks/results/bench_feedforward.json, evaluation only: about 1-1.5 mm along the
+  optical axis, a few tenths of a mm across it, 1.5-2 mrad in rotation), rounded up 2-5x so that the gate does
+  not reject ordinary frames while the hand moves.
 * q_linear, q_angular: the targets the suite drives are slow (E3: 8° turn, period 40 s, ≤ 7 mm/s and ≤ 0.02
   rad/s; vs-mobile-target ``line``: 0.05 m/s legs). A CV filter's velocity time constant is about
   (σ²/q)^(1/3); q_linear = 1e-4 m²/s³ with σ = 3 mm gives ≈ 0.45 s, short against those motions, while the
-  velocity noise it lets through, ≈ (q² σ²)^(1/6) ≈ 3 mm/s, stays well below the hand's P-gain response to
-  the recognition noise itself (K_Pp σ ≈ 4 mm/s). The unit tests check tracking and noise on synthetic data.
+  velocity noise it lets through stays at a few mm/s. The unit tests check tracking and noise on synthetic data.
 """
 from __future__ import annotations
 
