@@ -10,6 +10,10 @@ from typing import Any
 
 from vs_interfaces.params import ParamSpec, check_values
 
+#: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
+ON_INVALID = ("hold", "use")
+#: Desired-hand-twist feed-forward: none (the paper), goal (Eq. 19's rate), goal_target (plus the target's twist).
+FEEDFORWARD_MODES = ("none", "goal", "goal_target")
 E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -30,7 +34,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "desired-hand-twist feed-forward added to Eq. (10)-(11) before the pseudo-inverse, from d/dt of "
               "Eq. (4): 'none' (the paper), 'goal' (the goal's analytic rate, Eq. 19), 'goal_target' (plus the "
               "target's twist estimated by vs-recognition, PoseEstimate.target_twist)",
-              choices=("none", "goal", "goal_target")),
+              choices=FEEDFORWARD_MODES),
     ParamSpec("max_target_speed", 1.0,
               "a PoseEstimate.target_twist faster than this is implausible: ignored (goal term only) [m/s]",
               0.0, 10.0),
@@ -41,7 +45,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "what an estimate flagged invalid or below fitness_threshold does: hold (q_dot_d = 0, "
               "HOLDING_LOST_TARGET; the suite) or use (servo on it like on any other; the paper, whose servo "
               "always takes the GA's best individual); a stale estimate (estimate_timeout) always holds",
-              choices=("hold", "use")),
+              choices=ON_INVALID),
     ParamSpec("estimate_timeout", 0.2,
               "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]", 0.0, 10.0),
     # --- singularities, Eq. (12) ----------------------------------------------------------------------
