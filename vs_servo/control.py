@@ -18,18 +18,28 @@ The law, one small function per equation:
   (η ≥ 0), i.e. sin(θ/2)·axis: K_Po = 2 K_Pp makes the angle converge at the position's rate.
 * Eq. (12)  q̇_d = J⁺ [ʷṙ_d; ʷω_d], J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ (λ = 0 away from singularities).
 
+Beyond the paper, ``feedforward`` (default ``none``: the paper's controller, Eq. 10-11 as printed) adds the
+desired hand twist, the time derivative of Eq. (4) ʷT_Cd(t) = ʷT_M(t) ᶜᵈT_M(t)⁻¹, to the PD twist before the
+pseudo-inverse (so it passes the same speed limit and safety chain). With ᵐT_Cd = ᶜᵈT_M⁻¹, ʷR_M = ʷR_C ᶜR̂_M::
+
+    ʷω_Cd = ʷω_M + ʷR_M ᵐω_Cd ,   ʷṙ_Cd = ʷṙ_M + ʷω_M × (ʷR_M ᵐr_Cd) + ʷR_M ᵐṙ_Cd
+
+``goal``: only the goal's own (analytic, Eq. 19) rate ᵐṙ_Cd, ᵐω_Cd (the target is taken as still);
+``goal_target``: plus the target's twist ʷφ̇_M = [ʷṙ_M; ʷω_M] estimated by the recogniser (PoseEstimate's
+target_twist, never ground truth); while no converged estimate comes, only the goal term is used.
+
 Then the safety layer (``safety``): hand speed limit, null-space joint-limit avoidance with the redundant
 7th DoF, singularity slow-down/stop on the condition number, joint-position slow-down, joint-velocity
 limits; every scale multiplies the whole vector (the direction is kept).
 
 State machine of one cycle (non-latching: each cycle is judged on its own inputs):
 STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet) > HOLDING_LOST_TARGET (estimate
-invalid, fitness below threshold or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
+invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Callable
 
@@ -38,9 +48,11 @@ import pinocchio as pin
 
 from vs_interfaces import se3
 from vs_interfaces.contract import N_JOINTS
+from vs_interfaces.params import from_spec, spec_config, spec_kwargs
 
 from . import safety
 from .goals import GoalSample
+from .params import FEEDFORWARD_MODES, ON_INVALID, SPECS  # noqa: F401 (the modes: re-exported)
 
 
 class StatusCode(IntEnum):
@@ -62,54 +74,48 @@ STATUS_TEXT: dict[StatusCode, str] = {
 }
 
 
-def _gain(name: str, k) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(k, dtype=float), (3,)).copy()
-    if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(f"{name} must be finite and >= 0 (a scalar or 3 diagonal entries), got {k!r}")
-    return a
-
-
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ServoParams:
-    """The controller's parameters (see ``params.SPECS`` for their meaning, defaults and ranges).
+    """The controller's parameters: defaults, ranges and meaning are those of ``params.SPECS`` (the single
+    source; each ``from_spec()`` field is checked against its spec on construction).
 
-    Gains may be scalars or 3 diagonal entries (the paper's K matrices are diagonal here).
     ``q_lower``/``q_upper``/``q_dot_max`` come from the URDF (``ArmKinematics``) unless overridden.
     """
 
     q_lower: np.ndarray
     q_upper: np.ndarray
     q_dot_max: np.ndarray
-    k_pp: float | np.ndarray = 1.2
-    k_vp: float | np.ndarray = 0.0
-    k_po: float | np.ndarray = 2.4
-    k_vo: float | np.ndarray = 0.0
-    rate_filter_tau: float = 0.1
-    rate_max_gap: float = 0.2
-    fitness_threshold: float = 0.5
-    estimate_timeout: float = 0.2
-    singularity_slowdown: float = 17.0
-    singularity_stop: float = 30.0
-    damping: float = 0.05
-    damping_sigma: float = 0.05
-    joint_limit_margin: float = 0.1
-    null_space_gain: float = 1.0
-    null_space_activation: float = 0.8
-    max_linear_speed: float = 0.3
-    max_angular_speed: float = 0.8
+    k_pp: float = from_spec()
+    k_vp: float = from_spec()
+    k_po: float = from_spec()
+    k_vo: float = from_spec()
+    rate_filter_tau: float = from_spec()
+    rate_max_gap: float = from_spec()
+    fitness_threshold: float = from_spec()
+    on_invalid: str = from_spec()  #: "hold" | "use": what an invalid / low-fitness estimate does
+    estimate_timeout: float = from_spec()
+    singularity_slowdown: float = from_spec()
+    singularity_stop: float = from_spec()
+    damping: float = from_spec()
+    damping_sigma: float = from_spec()
+    joint_limit_margin: float = from_spec()
+    null_space_gain: float = from_spec()
+    null_space_activation: float = from_spec()
+    max_linear_speed: float = from_spec()
+    max_angular_speed: float = from_spec()
+    feedforward: str = from_spec()
 
     @classmethod
     def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> "ServoParams":
         """From the node's parameter values (``params.SPECS`` names; others are ignored) and the URDF's
         limits; a non-empty ``joint_velocity_limits`` overrides ``q_dot_max``."""
-        names = {f.name for f in fields(cls)} - {"q_lower", "q_upper", "q_dot_max"}
-        kw = {k: values[k] for k in names if k in values}
         vmax = values.get("joint_velocity_limits")
         if vmax is not None and len(vmax) > 0:
             if len(vmax) != N_JOINTS:
                 raise ValueError(f"joint_velocity_limits needs {N_JOINTS} values (or none), got {len(vmax)}")
             q_dot_max = vmax
-        return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **kw)
+        return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **spec_kwargs(cls, values))
 
     def __post_init__(self):
         for name in ("q_lower", "q_upper", "q_dot_max"):
@@ -121,19 +127,10 @@ class ServoParams:
             raise ValueError(f"joint limits must satisfy lower < upper: {self.q_lower} / {self.q_upper}")
         if np.any(self.q_dot_max <= 0):
             raise ValueError(f"joint velocity limits must be > 0, got {self.q_dot_max.tolist()}")
-        for name in ("k_pp", "k_vp", "k_po", "k_vo"):
-            object.__setattr__(self, name, _gain(name, getattr(self, name)))
-        scalars = ("rate_filter_tau", "rate_max_gap", "fitness_threshold", "estimate_timeout", "damping",
-                   "damping_sigma", "joint_limit_margin", "null_space_gain", "max_linear_speed",
-                   "max_angular_speed")
-        for name in scalars:
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v < 0:
-                raise ValueError(f"ServoParams.{name} must be finite and >= 0, got {v}")
-        if not 0.0 <= self.null_space_activation < 1.0:
+        if not self.null_space_activation < 1.0:
             raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
-        if not 1.0 <= self.singularity_slowdown < self.singularity_stop:
-            raise ValueError(f"need 1 <= singularity_slowdown < singularity_stop, got "
+        if not self.singularity_slowdown < self.singularity_stop:
+            raise ValueError(f"need singularity_slowdown < singularity_stop, got "
                              f"{self.singularity_slowdown} / {self.singularity_stop}")
 
 
@@ -147,6 +144,8 @@ class ServoResult:
     w_twist_d: np.ndarray = field(default_factory=lambda: np.zeros(6))  # [ʷṙ_d; ʷω_d] after the speed limit
     condition_number: float = float("nan")
     velocity_scale: float = 1.0  # product of every safety scale (1 = none; 0 = stopped by a limit)
+    w_twist_ff: np.ndarray = field(default_factory=lambda: np.zeros(6))  # feed-forward [ʷṙ_Cd; ʷω_Cd] added
+    target_twist_used: bool = False  # goal_target: the target's estimated twist was part of w_twist_ff
 
     def __iter__(self):  # ``q_dot_d, status = controller.step(...)``
         return iter((self.q_dot_d, self.status))
@@ -186,6 +185,27 @@ def pd_twist(c_r_err: np.ndarray, c_r_err_dot: np.ndarray, c_d_eps: np.ndarray, 
     w_r_dot_d = p.k_pp * (w_R_c @ c_r_err) + p.k_vp * (w_R_c @ c_r_err_dot)  # Eq. (10)
     w_omega_d = p.k_po * (w_R_c @ c_d_eps) + p.k_vo * (w_R_c @ c_omega_err)  # Eq. (11)
     return np.concatenate([w_r_dot_d, w_omega_d])
+
+
+def goal_feedforward(c_T_m: pin.SE3, goal: GoalSample, w_R_c: np.ndarray) -> np.ndarray:
+    """[ʷR_M ᵐṙ_Cd; ʷR_M ᵐω_Cd]: the desired hand twist that the goal's own rate ᶜᵈṪ_M asks for (target
+    still). d(ᵐT_Cd)/dt = −ᵐT_Cd ᶜᵈṪ_M ᵐT_Cd; ᵐω_Cd from S(ω) = Ṙ Rᵀ."""
+    m_T_cd = goal.cd_T_m.inverse()
+    H = m_T_cd.homogeneous
+    H_dot = -H @ np.asarray(goal.cd_T_m_dot, float) @ H  # d(T⁻¹)/dt = −T⁻¹ Ṫ T⁻¹
+    S = H_dot[:3, :3] @ H[:3, :3].T
+    m_omega_cd = pin.unSkew(0.5 * (S - S.T))
+    w_R_m = np.asarray(w_R_c, float) @ c_T_m.rotation
+    return np.concatenate([w_R_m @ H_dot[:3, 3], w_R_m @ m_omega_cd])  # d/dt of Eq. (4), goal term
+
+
+def target_feedforward(c_T_m: pin.SE3, goal: GoalSample, w_R_c: np.ndarray, w_twist_m: np.ndarray) -> np.ndarray:
+    """[ʷṙ_M + ʷω_M × (ʷR_M ᵐr_Cd); ʷω_M]: the desired hand twist that the target's own twist asks for (the
+    goal frame Σ_Cd rides rigidly on Σ_M)."""
+    tw = np.asarray(w_twist_m, float)
+    w_R_m = np.asarray(w_R_c, float) @ c_T_m.rotation
+    w_r_m_cd = w_R_m @ goal.cd_T_m.inverse().translation  # ʷR_M ᵐr_Cd
+    return np.concatenate([tw[:3] + np.cross(tw[3:], w_r_m_cd), tw[3:]])  # d/dt of Eq. (4), target term
 
 
 def joint_velocity(w_J_c: np.ndarray, w_twist_d: np.ndarray, damping: float, damping_sigma: float):
@@ -232,20 +252,22 @@ class ServoController:
 
     def lost_reason(self, stamp_s: float, *, valid: bool, fitness: float | None, now_s: float | None) -> str:
         p = self.params
-        if not valid:
-            return "the estimate is flagged invalid"
-        if fitness is not None and fitness < p.fitness_threshold:
-            return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
+        if p.on_invalid == "hold":  # "use": the paper's servo takes every estimate the GA gives
+            if not valid:
+                return "the estimate is flagged invalid"
+            if fitness is not None and fitness < p.fitness_threshold:
+                return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
         if now_s is not None and now_s - stamp_s > p.estimate_timeout:
             return f"the estimate is {now_s - stamp_s:.3f} s old (> {p.estimate_timeout:g} s)"
         return ""
 
     def step(self, c_T_m: pin.SE3, stamp_s: float, goal: GoalSample | None, q: np.ndarray, w_R_c: np.ndarray,
              w_J_c: np.ndarray, *, valid: bool = True, fitness: float | None = None,
-             now_s: float | None = None) -> ServoResult:
+             now_s: float | None = None, target_twist: np.ndarray | None = None) -> ServoResult:
         """One control cycle for the estimate ᶜT_M stamped ``stamp_s`` (sim time [s]).
 
-        ``valid``/``fitness`` come with the estimate; ``now_s`` (sim time) enables the age check.
+        ``valid``/``fitness`` come with the estimate; ``now_s`` (sim time) enables the age check;
+        ``target_twist``: the recogniser's converged estimate of [ʷṙ_M; ʷω_M] (used by ``goal_target``).
         """
         p = self.params
         q = np.asarray(q, dtype=float).reshape(-1)
@@ -257,7 +279,8 @@ class ServoController:
                                                   f"w_J_c {w_J_c.shape}")
         bad = _nonfinite(c_T_m=c_T_m, stamp=stamp_s, q=q, w_R_c=w_R_c, w_J_c=w_J_c,
                          cd_T_m=None if goal is None else goal.cd_T_m,
-                         cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s)
+                         cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s,
+                         target_twist=target_twist)
         if bad:
             self.reset()
             return self.zero_result(StatusCode.STOPPED, f"{bad} is not finite")
@@ -293,6 +316,14 @@ class ServoController:
         self._prev = (c_T_m, float(stamp_s))
 
         twist = pd_twist(c_r_err, self._rate[:3], c_d_eps, self._rate[3:], w_R_c, p)  # Eq. (10)-(11)
+        ff = np.zeros(6)
+        target_used = False
+        if p.feedforward != "none":  # beyond the paper: d/dt of Eq. (4), before the pseudo-inverse
+            ff = goal_feedforward(c_T_m, goal, w_R_c)
+            if p.feedforward == "goal_target" and target_twist is not None:
+                ff = ff + target_feedforward(c_T_m, goal, w_R_c, target_twist)
+                target_used = True
+            twist = twist + ff
         scales: list[tuple[float, str]] = [safety.twist_speed_scale(twist, p.max_linear_speed,
                                                                      p.max_angular_speed)]
         twist = twist * scales[0][0]
@@ -318,7 +349,8 @@ class ServoController:
         q_dot = q_dot * scales[-1][0]
 
         total = float(np.prod([sc for sc, _ in scales]))
-        common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total)
+        common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total, w_twist_ff=ff,
+                      target_twist_used=target_used)
         if not np.all(np.isfinite(q_dot)):
             self.reset()
             return self.zero_result(StatusCode.STOPPED, "the command is not finite", **common)
