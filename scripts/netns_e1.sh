@@ -1,28 +1,34 @@
 #!/usr/bin/env bash
 # E1 across two "hosts": two Linux network namespaces joined by a veth pair, nothing shared but that link.
 #
-#   sudo scripts/netns_e1.sh [--delay MS] [--loss PCT] [--duration S] [--out DIR] [--keep]
+#   sudo scripts/netns_e1.sh [--loss PCT] [--rate KBIT] [--delay MS] [--duration S] [--out DIR] [--json FILE]
 #
 # Host A (netns vs_host_a, 10.77.0.1): vs-sim.   Host B (netns vs_host_b, 10.77.0.2): vs-recognition,
 # vs-servo, vs-record. Discovery is limited to the link: ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET plus
-# ROS_STATIC_PEERS=<the other host>, and VS_FASTDDS_PROFILE=udp (UDPv4 only, no shared memory). Each node
-# gets its parameters from a params file written from the e1_step scenario (as vs-run does). With --delay /
-# --loss, `tc netem` shapes both ends of the link (each direction gets the delay and the loss).
+# ROS_STATIC_PEERS=<the other host>, and VS_FASTDDS_PROFILE=udp (UDPv4 only, no shared memory; its socket
+# buffers need net.core.rmem_max / wmem_max >= 4194304, checked below). Each node gets its parameters from a
+# params file written from the e1_step scenario (as vs-run does).
+# --loss PCT: every packet leaving either end is dropped with probability PCT % (nftables `numgen random`,
+#   in both namespaces). --rate KBIT: `tc tbf` limits both ends of the link to KBIT kbit/s.
+# --delay MS needs `tc netem`; a kernel without sch_netem (this one) -> exit 3 saying so.
 # The sim stops itself after --duration sim seconds; then the others are stopped (SIGINT), the MCAP is
-# analysed and one line "NETNS_RESULT {...}" (JSON: delay, loss, settling times, final error, wall time)
-# is printed. Needs root and iproute2 (installed with apt-get if missing). Exit 0 when the run completed
-# and converged, 1 otherwise, 3 when tc netem is not available (kernel without sch_netem).
+# analysed and one line "NETNS_RESULT {...}" (JSON: loss, rate, settling times, final error, missed commands,
+# wall time) is printed (and written with provenance to --json FILE). Needs root, iproute2 and nftables
+# (installed with apt-get if missing). Exit 0 when the run completed and converged, 1 otherwise, 3 when the
+# kernel cannot emulate what was asked.
 set -euo pipefail
 
-DELAY=0 LOSS=0 DURATION=20 OUT="" KEEP=0
+DELAY=0 LOSS=0 RATE=0 DURATION=20 OUT="" KEEP=0 JSON=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --delay) DELAY="$2"; shift 2 ;;
     --loss) LOSS="$2"; shift 2 ;;
+    --rate) RATE="$2"; shift 2 ;;
+    --json) JSON="$2"; shift 2 ;;
     --duration) DURATION="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
     --keep) KEEP=1; shift ;;
-    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -66,14 +72,33 @@ ip -n "$NB" link set "${TAG}vb" up
 # multicast (SPDP discovery) goes over the link
 ip -n "$NA" route add 224.0.0.0/4 dev "${TAG}va"
 ip -n "$NB" route add 224.0.0.0/4 dev "${TAG}vb"
-if [[ "$DELAY" != 0 || "$LOSS" != 0 ]]; then
-  if ! ip netns exec "$NA" tc qdisc add dev "${TAG}va" root netem delay "${DELAY}ms" loss "${LOSS}%"; then
+if [[ "$DELAY" != 0 ]]; then
+  if ! ip netns exec "$NA" tc qdisc add dev "${TAG}va" root netem delay "${DELAY}ms"; then
     echo "netns_e1.sh: tc netem is not available in this kernel ($(uname -r): no sch_netem); cannot emulate" \
-         "${DELAY} ms delay / ${LOSS} % loss" >&2
+         "${DELAY} ms delay" >&2
     exit 3
   fi
-  ip netns exec "$NB" tc qdisc add dev "${TAG}vb" root netem delay "${DELAY}ms" loss "${LOSS}%"
+  ip netns exec "$NB" tc qdisc add dev "${TAG}vb" root netem delay "${DELAY}ms"
 fi
+if [[ "$LOSS" != 0 ]]; then
+  command -v nft >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nftables; }
+  # numgen random mod 10000 < LOSS*100: each packet leaving the namespace dropped with probability LOSS %
+  thr=$(python3 -c "print(int(round(float('$LOSS') * 100)))")
+  for ns in "$NA" "$NB"; do
+    ip netns exec "$ns" nft add table inet vsloss
+    ip netns exec "$ns" nft add chain inet vsloss out '{ type filter hook output priority 0; policy accept; }'
+    ip netns exec "$ns" nft add rule inet vsloss out oifname != "lo" numgen random mod 10000 lt "$thr" counter drop
+  done
+fi
+if [[ "$RATE" != 0 ]]; then
+  ip netns exec "$NA" tc qdisc add dev "${TAG}va" root tbf rate "${RATE}kbit" burst 256kb latency 400ms
+  ip netns exec "$NB" tc qdisc add dev "${TAG}vb" root tbf rate "${RATE}kbit" burst 256kb latency 400ms
+fi
+for k in rmem_max wmem_max; do
+  v=$(sysctl -n net.core.$k)
+  [[ $v -ge 4194304 ]] || echo "[netns] warning: net.core.$k = $v < 4194304: the UDP profile's 4 MB socket buffers" \
+    "are capped (sysctl -w net.core.$k=4194304)" >&2
+done
 ip -n "$NA" link show "${TAG}va" | grep -q "state UP\|LOWERLAYERDOWN\|UNKNOWN" || true
 
 # --- parameters (from the scenario, as vs-run writes them) ---------------------------------------------
@@ -127,15 +152,28 @@ kill -INT "${PIDS[0]}" 2>/dev/null || true
 for p in "${PIDS[@]:0:3}"; do for _ in $(seq 40); do kill -0 "$p" 2>/dev/null || break; sleep 0.5; done; done
 PIDS=()
 grep -h "missed commands" "$OUT/logs/sim.log" | tail -1 || true
+DROPPED=""
+if [[ "$LOSS" != 0 ]]; then
+  DROPPED=$(for ns in "$NA" "$NB"; do ip netns exec "$ns" nft list table inet vsloss | grep -o "packets [0-9]*" | awk '{s+=$2} END {print s}'; done | paste -sd+ | bc)
+fi
 
-"$PY" - "$OUT" "$DELAY" "$LOSS" "$T0" "$T1" <<'EOF'
-import json, sys
+"$PY" - "$OUT" "$DELAY" "$LOSS" "$RATE" "$T0" "$T1" "$JSON" "${DROPPED:-0}" <<'EOF'
+import json, re, sys
 from pathlib import Path
 from vs_analysis.report import analyze_to
-out, delay, loss, t0, t1 = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+out, delay, loss, rate = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+t0, t1, json_path, dropped = float(sys.argv[5]), float(sys.argv[6]), sys.argv[7], int(sys.argv[8] or 0)
 fig = analyze_to(out / "run.mcap", out / "analysis")
 st = fig.get("settling", {})
-res = {"delay_ms": delay, "loss_pct": loss, "wall_s": round(t1 - t0, 1), "settling": st,
-       "final": fig["hand_error"]["final"], "servo_states": fig.get("servo_states"), "out": str(out)}
+sim_log = (out / "logs" / "sim.log").read_text()
+summ = re.findall(r"sim ([\d.]+) s in [\d.]+ s wall .*?(\d+) frames, missed commands (\d+)", sim_log)
+frames, missed = (int(summ[-1][1]), int(summ[-1][2])) if summ else (None, None)
+res = {"delay_ms": delay, "loss_pct": loss, "rate_kbit": rate, "wall_s": round(t1 - t0, 1), "settling": st,
+       "final": fig["hand_error"]["final"], "servo_states": fig.get("servo_states"), "frames": frames,
+       "missed_commands": missed, "packets_dropped_by_nft": dropped, "timing": fig.get("timing"),
+       "recording": fig.get("recording"), "out": str(out)}
 print("NETNS_RESULT " + json.dumps(res, default=str))
+if json_path:
+    from vs_interfaces.provenance import write_result
+    write_result(json_path, res, command=["scripts/netns_e1.sh", *sys.argv[2:5]])
 EOF

@@ -250,4 +250,27 @@ def compute_figures(h: History) -> dict:
                                ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
                                 (4, "WAITING"))}
     fig["timing"] = timing(h)
+    fig["recording"] = recording_losses(h, fig["timing"])
+    fig["warnings"] += fig["recording"]["warnings"]
     return fig
+
+
+def recording_losses(h: History, tim: dict) -> dict:
+    """What the recording lacks: messages the recorder never received (its ``lost`` metadata: publisher
+    sequence numbers it did not see) and camera frames without an estimate / a command in the recording."""
+    import json
+
+    meta = h.metadata.get("lost")
+    lost = {t: json.loads(v) for t, v in (meta or {}).items() if t != "total"}
+    out: dict = {"lost_by_topic": lost, "lost_total": int(meta["total"]) if meta and "total" in meta else None,
+                 "frames_without_estimate": tim.get("image_to_pose_missing_frames"),
+                 "frames_without_command": tim.get("image_to_command_missing_frames"), "warnings": []}
+    if meta is None:
+        out["warnings"].append("the recording has no 'lost' record (recorder killed, or an older recorder): "
+                               "what it may have missed is unknown")
+    elif out["lost_total"]:
+        out["warnings"].append(f"the recorder lost {out['lost_total']} messages: {lost}")
+    for key, what in (("frames_without_estimate", "an estimate"), ("frames_without_command", "a command")):
+        if out[key]:
+            out["warnings"].append(f"{out[key]} of {tim.get('frames')} recorded frames have no {what} in the recording")
+    return out

@@ -119,6 +119,11 @@ def markdown(fig: dict) -> str:
                   f"{tt['frames_compared']} compared",
                   f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})"]
     lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
+    r = fig.get("recording")
+    if r:
+        lines += ["", "## Recording", "", f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",
+                  f"- recorded frames without an estimate: {r['frames_without_estimate']}, without a command: "
+                  f"{r['frames_without_command']}"]
     if fig["warnings"]:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
     return "\n".join(lines) + "\n"

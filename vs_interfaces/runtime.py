@@ -8,6 +8,12 @@
   to keep Fast DDS's built-in transports, or ``VS_FASTDDS_PROFILE=udp`` for the UDP-only profile (nodes in
   different network namespaces or hosts, where shared memory must not be used).
 * ``ROS_LOG_DIR``: rclpy needs a log directory; without ``HOME`` or ``ROS_LOG_DIR`` one is made in /tmp.
+* Who can reach the graph: unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set, a node discovers (and is
+  discovered) on this host only (``LOCALHOST``), also when started by hand. The Fast DDS of the PyPI wheels
+  has no DDS-Security: any participant that discovers the graph can publish a joint command. To span hosts,
+  opt in on a trusted network only: ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (multicast discovery on the
+  segment) or keep ``LOCALHOST`` and list the other hosts in ``ROS_STATIC_PEERS``, with
+  ``VS_FASTDDS_PROFILE=udp`` (docs/RELIABILITY.md). ``ROS_LOCALHOST_ONLY`` (deprecated) is honoured when set.
 """
 from __future__ import annotations
 
@@ -34,6 +40,8 @@ def dds_environment(env: dict | None = None) -> dict:
     if "FASTRTPS_DEFAULT_PROFILES_FILE" not in out and choice != "default":
         out["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile_path(choice)
     out.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    if "ROS_LOCALHOST_ONLY" not in out:
+        out.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # opt in to a network explicitly
     if "ROS_LOG_DIR" not in out and not out.get("HOME"):
         out["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="vs_ros_log_")
     return out

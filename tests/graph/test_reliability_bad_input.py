@@ -338,6 +338,22 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     pub_marker.publish(_marker(clock[0]))
     g.spin_until(lambda: len(gt_m) > 0, 30, what="the valid marker pose rendered")
     assert gt_m[-1].pose.position.x == pytest.approx(1.3)
+    # ... and a valid command still moves the arm: W2 at 0.3 rad/s for 0.5 s (commands act on arrival in
+    # realtime; each is stamped now, so it is fresh), the other joints at 0
+    w2 = SEVEN.index("W2")
+    n_valid = len(states)
+    q_w2_before = states[-1].position[w2]
+    for _ in range(25):
+        m = JointState()
+        m.header.stamp = ns_to_stamp(clock[0])
+        m.name, m.velocity = SEVEN, [0.3 if k == w2 else 0.0 for k in range(7)]
+        pub_cmd.publish(m)
+        g.spin_for(0.02)
+    moved = states[n_valid:]
+    peak_w2 = max(abs(m.velocity[w2]) for m in moved)
+    others = max(abs(v) for m in moved for k, v in enumerate(m.velocity) if k != w2)
+    assert peak_w2 > 0.1, f"a valid command after the bad ones did not move W2 (peak |q̇_W2| {peak_w2:.4f} rad/s)"
+    assert abs(moved[-1].position[w2] - q_w2_before) > 0.01 and others < 0.05
     assert sim.alive()
     lines = check_throttled(sim.log_path.read_text(), set(sent), time.monotonic() - t0)
     print("vs-sim bad inputs sent per kind:", dict(sent), "log lines:", dict(lines))
