@@ -1,6 +1,7 @@
 # vs-suite: the two commands of the README.
 #   make demo   set up .venv (if needed) and run the main job: the E1 step-response experiment with MFF
 #   make test   set up .venv (if needed) and run the test suite
+#   make lint   ruff (lint + format check), mypy --strict on the pure cores, the layering contracts, duplicates
 # Re-running either is fast when nothing changed: each set-up step has a stamp file in .venv.
 
 SHELL := /bin/bash
@@ -13,7 +14,7 @@ BUILD := build/vs_interfaces
 MSGS := $(wildcard vs_interfaces/msg/*.msg)
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test test-long bench reproduce clean distclean
+.PHONY: setup demo test test-long lint mypy-strict bench reproduce clean distclean
 
 $(VENV)/.stamp-venv:
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +56,27 @@ test: setup
 # The minutes-long reliability runs (each node killed in turn, hangs, two network namespaces; ~5 min more).
 test-long: setup
 	$(PY) -m pytest -m long $(PYTEST_ARGS)
+
+# The pure math cores that mypy checks with --strict (no rclpy; numpy, Pinocchio and the contract only).
+MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
+	vs_servo/safety.py vs_servo/goals.py vs_recognition/pairing.py vs_sim/amplifier.py \
+	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py \
+	vs_analysis/history.py vs_analysis/metrics.py
+# Production code for `duplicates` (tests and benchmarks may repeat themselves).
+PRODUCTION := vs_
+
+mypy-strict: setup
+	$(VENV)/bin/mypy $(MYPY_STRICT)
+
+# Every step runs, and the target fails if any failed (so one run shows everything to fix).
+lint: setup
+	@fail=0; \
+	echo "== ruff check"; $(VENV)/bin/ruff check . || fail=1; \
+	echo "== ruff format --check"; $(VENV)/bin/ruff format --check . || fail=1; \
+	echo "== mypy --strict (pure cores)"; $(MAKE) -s mypy-strict || fail=1; \
+	echo "== lint-imports (layering, pyproject.toml [tool.importlinter])"; $(VENV)/bin/lint-imports --no-cache || fail=1; \
+	echo "== duplicates (production code)"; $(PY) scripts/check_duplicates.py $(PRODUCTION) || fail=1; \
+	exit $$fail
 
 bench: setup
 	$(PY) benchmarks/run_all.py
