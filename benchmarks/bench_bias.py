@@ -1,0 +1,194 @@
+"""Bias of the still-camera estimate: the MEAN error (not only the median of |error|) per axis, at every pose of a
+grid over the working range, over seeds, with and without MFF, for both GA presets.
+
+    .venv/bin/python benchmarks/bench_bias.py                 # the grid, 3 seeds -> benchmarks/results/bench_bias.json
+    .venv/bin/python benchmarks/bench_bias.py --write-docs    # the README table from the JSON (no measuring)
+    .venv/bin/python benchmarks/bench_bias.py --quick         # 2 depths, 2 seeds (a smoke run, no JSON)
+
+Grid: depths 0.8, 1.0, 1.2, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
+25 deg about y_C, both signs). Each run: the GA from a random population on the still rendered pair for
+``--frames`` frames; the estimate of the last ``--tail`` frames is averaged. A run counts as converged when its
+tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the converged runs' tail frames (all
+seeds pooled). Start: "near" -- the population uniform in a box around the truth (±30 mm x, y, ±50 mm z,
+±0.05 ε), so the GA tracks (both presets; the plain paper GA rarely finds the marker from a random population,
+see the robustness sweeps); "random" -- the suite's GA from a random population over the search box. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
+node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off"; both are run
+so that the JSON shows it. Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
+from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_recognition import presets
+from vs_recognition.mff import Motion
+from vs_recognition.recogniser import Recogniser
+from vs_sim.render import MarkerScene
+
+HERE = Path(__file__).resolve().parent
+RESULT = HERE / "results" / "bench_bias.json"
+README = HERE.parent / "vs_recognition" / "README.md"
+BOUNDS = {"x": 0.5e-3, "y": 0.5e-3, "z": 1.0e-3, "e1": 1e-3, "e2": 1e-3, "e3": 1e-3}
+AXES = list(BOUNDS)
+POS_TOL, ANG_TOL = 0.010, 2.0
+TILTS = (("none", None, 0.0), ("+25 x", 0, 25.0), ("-25 x", 0, -25.0), ("+25 y", 1, 25.0), ("-25 y", 1, -25.0))
+
+
+def grid(depths) -> list[dict]:
+    out = []
+    for z in depths:
+        for name, axis, deg in TILTS:
+            w = np.zeros(3)
+            if axis is not None:
+                w[axis] = np.radians(deg)
+            psi = se3_to_psi(pin.SE3(pin.exp3(w), np.array([0.0, 0.0, z])))
+            out.append({"z": float(z), "tilt": name, "psi": psi})
+    return out
+
+
+NEAR = np.array([0.03, 0.03, 0.05, 0.05, 0.05, 0.05])  #: half-widths of the "near" start box around the truth
+
+
+def start_near(rec: Recogniser, psi_true: np.ndarray, seed: int) -> None:
+    """Replace the random population by one uniform in a box around the truth (±30 mm in x, y, ±50 mm in z,
+    ±0.05 in ε): the GA then tracks the target, as in a servo run after the search; the estimate's bias is
+    the bias of what it tracks, without the search problem (which the robustness sweeps measure)."""
+    rng = np.random.default_rng([seed, 7])
+    n = rec.ga.config.population
+    rec.ga.population = rec.ga.constrain(psi_true + rng.uniform(-1.0, 1.0, (n, 6)) * NEAR)
+
+
+def run(rig, images, psi_true, preset, seed, use_mff, frames, tail, still_motion, start="near"):
+    ga, fit = presets.configs(preset, seed=seed)
+    rec = Recogniser(rig, ga, fit)
+    if start == "near":
+        start_near(rec, psi_true, seed)
+    errs, good, fits = [], [], []
+    for k in range(frames):
+        e = rec.step(*images, still_motion if use_mff else None)
+        if k >= frames - tail:
+            d = e.psi - psi_true
+            ang = np.degrees(np.linalg.norm(pin.log3(psi_to_se3(psi_true).rotation.T @ psi_to_se3(e.psi).rotation)))
+            errs.append(d)
+            fits.append(e.fitness)
+            good.append(bool(np.linalg.norm(d[:3]) < POS_TOL and ang < ANG_TOL and e.valid))
+    return np.array(errs), all(good), float(np.mean(fits))
+
+
+def measure(depths, seeds, frames, tail) -> dict:
+    kin = ArmKinematics()
+    still = Motion(kin.w_T_c(Q_E0).rotation, kin.w_J_c(Q_E0), np.zeros(7), 1.0 / 30.0)
+    rows = []
+    with MarkerScene() as scene:
+        for pose in grid(depths):
+            images = scene.render(psi_to_se3(pose["psi"]))
+            for preset, start in (("suite", "near"), ("paper", "near"), ("suite", "random")):
+                for use_mff in (False, True):
+                    errs, conv, fits = [], 0, []
+                    for seed in seeds:
+                        e, ok, f = run(scene.rig, images, pose["psi"], preset, seed, use_mff, frames, tail, still,
+                                       start)
+                        if ok:
+                            errs.append(e)
+                            conv += 1
+                            fits.append(f)
+                    row = {"z": pose["z"], "tilt": pose["tilt"], "psi": pose["psi"].tolist(), "preset": preset,
+                           "start": start, "mff": use_mff, "converged": conv, "runs": len(seeds)}
+                    if errs:
+                        allerr = np.concatenate(errs)
+                        seed_means = np.array([x.mean(axis=0) for x in errs])
+                        row["mean"] = dict(zip(AXES, allerr.mean(axis=0).tolist()))
+                        row["std_of_seed_means"] = dict(zip(AXES, seed_means.std(axis=0).tolist()))
+                        row["median_abs"] = dict(zip(AXES, np.median(np.abs(allerr), axis=0).tolist()))
+                        row["fitness_mean"] = float(np.mean(fits))
+                        row["within_bounds"] = bool(all(abs(row["mean"][a]) <= BOUNDS[a] for a in AXES))
+                    else:
+                        row["within_bounds"] = False
+                    rows.append(row)
+                    print(f"  z {pose['z']:.1f} {pose['tilt']:6s} {preset:5s} {start:6s} MFF {'on ' if use_mff else 'off'}: "
+                          f"converged {conv}/{len(seeds)}" + (
+                              "  mean " + " ".join(f"{a} {row['mean'][a] * (1e3 if a in 'xyz' else 1):+.4f}"
+                                                   for a in AXES) + f"  {'ok' if row['within_bounds'] else 'OUT'}"
+                              if "mean" in row else ""), flush=True)
+    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows if r["preset"] == p and r["start"] == st)
+              for p, st in (("suite", "near"), ("paper", "near"), ("suite", "random"))}
+    return {"rows": rows, "bounds": BOUNDS, "depths": list(depths), "tilts": [t[0] for t in TILTS],
+            "seeds": list(seeds), "frames": frames, "tail": tail, "passed": passed,
+            "mff_on_equals_off": all(
+                a.get("mean") == b.get("mean") for a, b in zip(rows[0::2], rows[1::2]))}
+
+
+def table(doc: dict) -> str:
+    f = doc["figures"]
+    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from a "
+             f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames; x, y, z "
+             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) equals MFF off: "
+             f"{'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. Passed: "
+             + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".", "",
+             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | in bounds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in f["rows"]:
+        if r["mff"]:
+            continue
+        if "mean" in r:
+            m = r["mean"]
+            vals = " | ".join(f"{m[a] * 1e3:+.2f}" for a in AXES)
+        else:
+            vals = " | ".join("–" for _ in AXES)
+        lines.append(f"| {r['z']:.1f} | {r['tilt']} | {r['preset']} | {r['start']} | {r['converged']}/{r['runs']} | {vals} | "
+                     f"{'yes' if r['within_bounds'] else '**no**'} |")
+    lines.append("")
+    lines.append(f"({provenance_line(doc)}.)")
+    return "\n".join(lines)
+
+
+BEGIN, END = "<!-- bench_bias:begin -->", "<!-- bench_bias:end -->"
+
+
+def write_docs() -> None:
+    doc = read_result(RESULT)
+    text = README.read_text()
+    block = f"{BEGIN}\n{table(doc)}\n{END}"
+    if BEGIN in text:
+        a, b = text.index(BEGIN), text.index(END) + len(END)
+        text = text[:a] + block + text[b:]
+    else:
+        text = text.rstrip("\n") + "\n\n" + block + "\n"
+    README.write_text(text)
+    print(f"wrote the bias table into {README}")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--write-docs", action="store_true")
+    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--tail", type=int, default=50)
+    ap.add_argument("--seeds", type=int, default=3)
+    a = ap.parse_args()
+    if a.write_docs:
+        write_docs()
+        return 0
+    depths = (0.8, 1.4) if a.quick else (0.8, 1.0, 1.2, 1.4)
+    seeds = range(2 if a.quick else a.seeds)
+    t0 = time.perf_counter()
+    with LoadSampler() as load:
+        figures = measure(depths, seeds, a.frames, a.tail)
+    print(f"passed: {figures['passed']}; MFF on == off: {figures['mff_on_equals_off']}; "
+          f"{time.perf_counter() - t0:.0f} s")
+    if not a.quick:
+        write_result(RESULT, figures, load=load, command=sys.argv)
+        print(f"wrote {RESULT}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
