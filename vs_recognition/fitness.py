@@ -5,8 +5,9 @@ from its raw RGB value.
 
 The model, per ball k (red, green, blue) and camera c (left, right)
 -------------------------------------------------------------------
-The ball's centre is projected with the rig (``model.project_model``); its apparent radius is
-ρ = fx·r/z (ρ_v = fy·r/z). A fixed pattern of unit-disc points is scaled by (ρ, ρ_v) and centred there:
+Each ball is projected with the rig (``model.project_model``) as its silhouette: the exact perspective
+ellipse of a sphere (``silhouette="ellipse"``; near the optical axis a disc of radius ρ = fx·r/z, which
+``silhouette="circle"`` uses everywhere). A fixed pattern of unit-disc points is mapped onto it:
 
 * ``samples_inner`` points on a sunflower (Vogel) spiral spread by area over ``inner_radii``·ρ
   (default 0.4-0.95) -- the region that should show the ball's colour;
@@ -79,7 +80,7 @@ import numpy as np
 
 from vs_interfaces.camera import StereoRig
 
-from .model import BALL_RGB, Projection, project_model
+from .model import BALL_RGB, SILHOUETTES, Projection, project_model
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
@@ -100,6 +101,7 @@ class FitnessConfig:
     guide_sigmas: tuple[float, ...] = (16.0,)  #: blur scale(s) of the guide [px at 320 px image width]
     guide_weight: float = 0.5  #: λ: weight of the guide in the GA's selection score
     guide_downsample: int = 8  #: reduction of the guide maps [at 320 px image width]
+    silhouette: str = "ellipse"  #: each ball's outline: the exact perspective ellipse, or the r/z "circle"
 
     def validate(self) -> "FitnessConfig":
         if not 1 <= self.samples_inner <= 1024:
@@ -124,6 +126,8 @@ class FitnessConfig:
             raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
         if not 0.0 <= self.guide_weight <= 10.0:
             raise ValueError(f"guide_weight must be in [0, 10], got {self.guide_weight}")
+        if self.silhouette not in SILHOUETTES:
+            raise ValueError(f"silhouette must be one of {list(SILHOUETTES)}, got {self.silhouette!r}")
         if not 1 <= self.guide_downsample <= 16:
             raise ValueError(f"guide_downsample must be in [1, 16], got {self.guide_downsample}")
         return self
@@ -228,13 +232,19 @@ class Fitness:
         return np.take(self._lut, idx).view(np.uint8).reshape(image.shape[0], image.shape[1], 4)
 
     # --- sampling --------------------------------------------------------------------------------------------
+    def project(self, psi: np.ndarray) -> Projection:
+        return project_model(psi, self.rig, silhouette=self.config.silhouette)
+
     def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
-        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``."""
-        ru = proj.ru.astype(np.float32)[None, :, :, None]
-        rv = proj.rv.astype(np.float32)[None, :, :, None]
-        map_u = proj.u.astype(np.float32)[..., None] + ru * self._pattern_u
-        map_v = proj.v.astype(np.float32)[..., None] + rv * self._pattern_v
-        return map_u, map_v
+        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``: the unit pattern
+        mapped onto each ball's silhouette in normalised coordinates, (xn, yn) + M p, then the camera."""
+        f32 = np.float32
+        pu, pv = self._pattern_u, self._pattern_v
+        m00, m01, m11 = (a.astype(f32)[..., None] for a in (proj.m00, proj.m01, proj.m11))
+        xn = proj.xn.astype(f32)[..., None] + m00 * pu + m01 * pv
+        yn = proj.yn.astype(f32)[..., None] + m01 * pu + m11 * pv
+        cam = self.rig.camera
+        return xn * f32(cam.fx) + f32(cam.cx), yn * f32(cam.fy) + f32(cam.cy)
 
     def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
         """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image)."""
@@ -267,7 +277,7 @@ class Fitness:
         return terms
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        return self.ball_terms_on(project_model(psi, self.rig), left, right)
+        return self.ball_terms_on(self.project(psi), left, right)
 
     # --- the fitness ---------------------------------------------------------------------------------------
     def __call__(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -282,7 +292,7 @@ class Fitness:
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F, G, per-ball match) for a population: the fitness, the coarse guide and each ball's term
         averaged over the two cameras (N, 3), sharing one projection."""
-        proj = project_model(psi, self.rig)
+        proj = self.project(psi)
         terms = self.ball_terms_on(proj, left, right)
         F = self._combine(terms)
         G = (self.guide(proj, self.guide_maps(left, right)) if self.config.guide_weight > 0 else np.zeros_like(F))

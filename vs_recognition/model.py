@@ -10,10 +10,19 @@ For single poses the suite converts with Pinocchio (``vs_interfaces.se3``); here
 formula is written out with numpy (checked against Pinocchio in the unit tests).
 
 Projection uses ``vs_interfaces.camera.StereoRig``'s conventions (left/right optical centres at ∓ b/2 along
-x_C, same orientation, ideal pinholes). The apparent radius of a ball of radius r at depth z is
-fx·r/z (fy·r/z vertically): the small-angle silhouette of a sphere near the optical axis; the exact
-silhouette is a slightly elongated ellipse off-axis, whose centre moves by < 0.1 px over this suite's
-working range, so it is neglected.
+x_C, same orientation). ``Projection`` carries each ball's centre in pixels (``u``, ``v``, the pinhole image
+of the sphere's centre) and its *silhouette* in normalised image coordinates (x/z, y/z): the centre
+(``xn``, ``yn``) and a symmetric 2x2 matrix M (``m00``, ``m01``, ``m11``) that maps the unit disc onto it,
+so a model point of the fitness's unit pattern p lands at (xn, yn) + M p before the lens (distortion, K).
+
+The silhouette of a sphere of radius r whose centre is at distance d, at angle θ off the optical axis, is
+the section of its tangent cone (half-angle α, sin α = r/d) with the image plane: an ellipse whose
+radial semi-axis is sin α cos α / (cos²θ − sin²α), whose tangential one is sin α / sqrt(cos²θ − sin²α),
+and whose centre lies at sin θ cos θ / (cos²θ − sin²α) from the principal point (``silhouette="ellipse"``,
+the default). Near the axis both semi-axes are r/z (fx·r/z pixels): ``silhouette="circle"`` uses that
+small-angle disc at the projected centre. The difference is the 1/cos θ elongation of the radial axis:
++0.9 % (0.1 px) for a ball 150 mm off the axis at 1.1 m, which biased the depth by -1 to -3 mm on true
+spheres (measured with ``benchmarks/bench_bias.py``; see the README).
 """
 from __future__ import annotations
 
@@ -92,27 +101,67 @@ def ball_centres(psi: np.ndarray, m_p_balls: np.ndarray = M_P_BALLS) -> np.ndarr
 class Projection:
     """Where the model lands in both images, for N individuals.
 
-    ``u``, ``v``: (2 cameras [left, right], N, 3 balls) pixel coordinates of the ball centres;
-    ``ru``, ``rv``: (N, 3) apparent ball radius in pixels along u and v (the same in both cameras, which
-    share depth); ``z``: (N, 3) ball-centre depths [m]."""
+    ``u``, ``v``: (2 cameras [left, right], N, 3 balls) pixel coordinates of the ball centres (ideal pinhole);
+    ``ru``, ``rv``: (N, 3) small-angle apparent ball radius fx·r/z, fy·r/z in pixels (the same in both
+    cameras, which share depth); ``z``: (N, 3) ball-centre depths [m]; ``xn``, ``yn``, ``m00``, ``m01``,
+    ``m11``: (2, N, 3) each ball's silhouette in normalised image coordinates, centre and unit-disc matrix
+    (see the module docstring)."""
 
     u: np.ndarray
     v: np.ndarray
     ru: np.ndarray
     rv: np.ndarray
     z: np.ndarray
+    xn: np.ndarray
+    yn: np.ndarray
+    m00: np.ndarray
+    m01: np.ndarray
+    m11: np.ndarray
+
+
+SILHOUETTES = ("ellipse", "circle")
+
+
+def silhouettes(x: np.ndarray, y: np.ndarray, z: np.ndarray, radius: float, kind: str = "ellipse"):
+    """Silhouette of spheres of ``radius`` centred at (x, y, z) in a camera's optical frame (arrays of one
+    shape): normalised centre (xn, yn) and unit-disc matrix (m00, m01, m11)."""
+    if kind == "circle":
+        inv_z = 1.0 / z
+        k = radius * inv_z
+        return x * inv_z, y * inv_z, k, np.zeros_like(k), k
+    if kind != "ellipse":
+        raise ValueError(f"silhouette must be one of {SILHOUETTES}, got {kind!r}")
+    rho2 = x * x + y * y
+    d2 = rho2 + z * z
+    sin2_a = np.minimum(radius * radius / d2, 0.99)
+    cos2_t = z * z / d2
+    den = np.maximum(cos2_t - sin2_a, 1e-6)
+    sin_a, cos_a = np.sqrt(sin2_a), np.sqrt(1.0 - sin2_a)
+    a_rad = sin_a * cos_a / den  # radial semi-axis
+    b_tan = sin_a / np.sqrt(den)  # tangential semi-axis
+    rho = np.sqrt(rho2)
+    inv_rho = 1.0 / np.maximum(rho, 1e-12)
+    er_x = np.where(rho > 1e-12, x * inv_rho, 1.0)
+    er_y = np.where(rho > 1e-12, y * inv_rho, 0.0)
+    centre = np.sqrt(cos2_t * (1.0 - cos2_t)) / den  # sin θ cos θ / (cos²θ - sin²α)
+    diff = a_rad - b_tan
+    return (centre * er_x, centre * er_y, b_tan + diff * er_x * er_x, diff * er_x * er_y,
+            b_tan + diff * er_y * er_y)
 
 
 def project_model(psi: np.ndarray, rig: StereoRig, radius: float = MARKER_BALL_RADIUS,
-                  m_p_balls: np.ndarray = M_P_BALLS) -> Projection:
+                  m_p_balls: np.ndarray = M_P_BALLS, silhouette: str = "ellipse") -> Projection:
     """Project the marker's balls for a population ψ (N, 6) into the left and right image."""
     c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
     cam = rig.camera
     z = np.maximum(c_p[..., 2], MIN_DEPTH)
     inv_z = 1.0 / z
     half_b = 0.5 * rig.baseline
-    x_left = c_p[..., 0] + half_b  # the left optical centre is at -b/2 along x_C
-    x_right = c_p[..., 0] - half_b
-    u = np.stack([x_left, x_right]) * (cam.fx * inv_z) + cam.cx
-    v = np.broadcast_to(c_p[..., 1] * (cam.fy * inv_z) + cam.cy, u.shape)
-    return Projection(u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z)
+    x = np.stack([c_p[..., 0] + half_b, c_p[..., 0] - half_b])  # the left optical centre is at -b/2 along x_C
+    y = np.broadcast_to(c_p[..., 1], x.shape)
+    u = x * (cam.fx * inv_z) + cam.cx
+    v = y * (cam.fy * inv_z) + cam.cy
+    zz = np.broadcast_to(z, x.shape)
+    xn, yn, m00, m01, m11 = silhouettes(x, y, zz, radius, silhouette)
+    return Projection(u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z,
+                      xn=xn, yn=yn, m00=m00, m01=m01, m11=m11)

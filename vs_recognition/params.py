@@ -88,6 +88,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "reaches 0", 0.01, 1.0),
     ParamSpec("dark_level", _FIT.dark_level, "R+G+B below which the colour score fades out", 1.0, 765.0),
     ParamSpec("outer_weight", _FIT.outer_weight, "penalty weight of the strip", 0.0, 10.0),
+    ParamSpec("silhouette", _FIT.silhouette, "each ball's outline in the model: ellipse (the exact perspective "
+              "silhouette of a sphere) or circle (the small-angle disc fx*r/z at the projected centre)",
+              choices=("ellipse", "circle")),
     ParamSpec("interpolation", _FIT.interpolation, "how samples read the score maps",
               choices=tuple(sorted(INTERPOLATIONS))),
     ParamSpec("guide_sigma", _FIT.guide_sigmas[0], "blur of the coarse guide that steers the search "
@@ -155,7 +158,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
             inner_radii=tuple(v["inner_radii"]), outer_radii=tuple(v["outer_radii"]),
             chroma_tolerance=v["chroma_tolerance"], dark_level=v["dark_level"], outer_weight=v["outer_weight"],
             interpolation=v["interpolation"], guide_sigmas=(v["guide_sigma"],), guide_weight=v["guide_weight"],
-            guide_downsample=v["guide_downsample"],
+            guide_downsample=v["guide_downsample"], silhouette=v["silhouette"],
         ).validate()
         ga, fitness = apply_preset(v["ga_preset"], ga, fitness)
         baseline = BaselineConfig(

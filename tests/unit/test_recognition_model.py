@@ -1,6 +1,7 @@
 """vs_recognition.model: the vectorised marker model agrees with Pinocchio and the suite's StereoRig."""
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from vs_interfaces.camera import Pinhole, StereoRig
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS
@@ -67,3 +68,33 @@ def test_pinocchio_is_the_reference_for_single_poses():
     q = pin.Quaternion(T.rotation)
     assert q.w >= 0
     np.testing.assert_allclose([q.x, q.y, q.z], psi[3:], atol=1e-12)
+
+
+def test_silhouette_ellipse_is_the_section_of_the_spheres_tangent_cone():
+    """Every point of the unit circle mapped by (xn, yn) + M p lies on the cone of rays tangent to the sphere
+    (angle asin(r/d) to its centre), for spheres far off the axis; 'circle' is the r/z disc at the centre."""
+    from vs_recognition.model import silhouettes
+
+    rng = np.random.default_rng(5)
+    r = MARKER_BALL_RADIUS
+    p = np.stack([rng.uniform(-0.5, 0.5, 50), rng.uniform(-0.4, 0.4, 50), rng.uniform(0.5, 1.5, 50)], axis=-1)
+    xn, yn, m00, m01, m11 = silhouettes(p[:, 0], p[:, 1], p[:, 2], r)
+    t = np.linspace(0, 2 * np.pi, 90, endpoint=False)
+    cu, cv = np.cos(t), np.sin(t)
+    ex = xn[:, None] + m00[:, None] * cu + m01[:, None] * cv
+    ey = yn[:, None] + m01[:, None] * cu + m11[:, None] * cv
+    rays = np.stack([ex, ey, np.ones_like(ex)], axis=-1)
+    rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
+    d = np.linalg.norm(p, axis=-1)
+    cos_angle = np.einsum("nsi,ni->ns", rays, p / d[:, None])
+    np.testing.assert_allclose(cos_angle, np.broadcast_to(np.sqrt(1 - (r / d[:, None]) ** 2), cos_angle.shape),
+                               atol=1e-12)
+    # on the axis, both forms are the disc of radius r / sqrt(z² - r²) ~ r / z
+    xc, yc, c00, c01, c11 = silhouettes(p[:, 0], p[:, 1], p[:, 2], r, "circle")
+    np.testing.assert_allclose(xc, p[:, 0] / p[:, 2])
+    np.testing.assert_allclose(c00, r / p[:, 2])
+    assert np.all(c01 == 0) and np.array_equal(c00, c11)
+    e = silhouettes(np.zeros(1), np.zeros(1), np.ones(1), r)
+    np.testing.assert_allclose([e[2][0], e[4][0]], r / np.sqrt(1 - r * r), rtol=1e-12)
+    with pytest.raises(ValueError, match="silhouette"):
+        silhouettes(p[:, 0], p[:, 1], p[:, 2], r, "square")
