@@ -23,7 +23,7 @@ PRESETS: dict[str, dict[str, dict]] = {
     },
     "paper": {
         "vs-recognition": {"ga_preset": "paper"},
-        "vs-servo": {"on_invalid": "use"},
+        "vs-servo": {"on_invalid": "use", "feedforward": "none"},
         "vs-sim": {"realistic": True},
     },
 }

@@ -20,8 +20,9 @@ def test_paper_preset_sets_every_node():
     s = sc.load("e2_dynamic", preset="paper", mff=False)
     assert [p["ga_preset"] for p in _params(s, "vs-recognition")] == ["paper"]
     assert [p["on_invalid"] for p in _params(s, "vs-servo")] == ["use"]
+    assert [p["feedforward"] for p in _params(s, "vs-servo")] == ["none"]  # the paper's controller
     assert [p["realistic"] for p in _params(s, "vs-sim")] == [True]
-    assert s["mff"] is False and s["_preset"] == "paper"
+    assert s["mff"] == "off" and s["_preset"] == "paper"
     s = sc.load("e2_dynamic", preset="suite")
     assert [p["ga_preset"] for p in _params(s, "vs-recognition")] == ["suite"]
     assert [p["on_invalid"] for p in _params(s, "vs-servo")] == ["hold"]
