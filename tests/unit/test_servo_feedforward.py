@@ -133,7 +133,7 @@ def test_non_finite_target_twist_stops(kin):
 def test_unknown_feedforward_mode_is_refused_naming_it(kin):
     with pytest.raises(ValueError, match="feedforward"):
         P.validate({"feedforward": "psychic"})
-    with pytest.raises(ValueError, match="feedforward 'psychic' is unknown"):
+    with pytest.raises(ValueError, match="feedforward = 'psychic' must be one of"):
         ServoParams(q_lower=kin.lower, q_upper=kin.upper, q_dot_max=kin.velocity_limits, feedforward="psychic")
 
 
