@@ -18,8 +18,7 @@ from typing import Any
 
 from .fitness import FitnessConfig
 from .ga import GAConfig
-
-GA_PRESETS = ("suite", "paper")
+from .params import GA_PRESETS  # noqa: F401 (re-exported; the parameter table's choices)
 
 #: What ``paper`` turns off: parameter name -> (config it belongs to, value in the paper preset, what it is).
 PAPER_OFF: dict[str, tuple[str, Any, str]] = {
