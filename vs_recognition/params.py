@@ -127,6 +127,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "reaches 0", 0.01, 1.0),
     ParamSpec("dark_level", 90.0, "R+G+B below which the colour score fades out", 1.0, 765.0),
     ParamSpec("outer_weight", 1.0, "penalty weight of the strip", 0.0, 10.0),
+    ParamSpec("silhouette", "ellipse", "each ball's outline in the model: ellipse (the exact perspective "
+              "silhouette of a sphere) or circle (the small-angle disc fx*r/z at the projected centre)",
+              choices=("ellipse", "circle")),
     ParamSpec("interpolation", "bilinear", "how samples read the score maps",
               choices=INTERPOLATIONS),
     ParamSpec("guide_sigma", 16.0, "blur of the coarse guide that steers the search "
