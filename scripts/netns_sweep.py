@@ -47,7 +47,7 @@ def main() -> int:
                    *args_for(case)]
             print(f"[sweep] {case}: {' '.join(cmd)}", flush=True)
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
-            line = next((l for l in r.stdout.splitlines() if l.startswith("NETNS_RESULT ")), None)
+            line = next((x for x in r.stdout.splitlines() if x.startswith("NETNS_RESULT ")), None)
             res = json.loads(line.split(" ", 1)[1]) if line else {}
             res.update(case=case, exit_code=r.returncode, command=" ".join(cmd[0:1] + cmd[3:]).replace(
                 str(REPO) + "/", ""))

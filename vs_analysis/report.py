@@ -4,8 +4,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
 from vs_interfaces.contract import TOPICS
 
 from .history import History, load_history

@@ -36,9 +36,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import String
 
 from vs_interfaces.contract import IMAGE_TOPICS, TOPIC_TYPES
+from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.ros_main import run
 
-from vs_interfaces.mcap_core import McapSink
 from .msgtypes import get_message
 
 QOS_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"

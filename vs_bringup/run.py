@@ -21,10 +21,9 @@ import json
 import math
 import os
 import signal
-import subprocess
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import yaml
@@ -205,7 +204,7 @@ class Run:
             "goal": json.dumps(s.get("goal", {})),
             "git_commit": git_commit(),
             "command": " ".join(self.argv),
-            "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "started_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             "host_cpus": str(os.cpu_count()),
         }
 

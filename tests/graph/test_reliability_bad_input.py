@@ -25,10 +25,23 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces import se3
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES,
-                                    TOPICS, qos)
-from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, se3_to_pose,
-                                       stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_WORLD,
+    JOINT_NAMES,
+    TOPICS,
+    qos,
+)
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+    stereo_camera_infos,
+)
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.msg import PoseEstimate, ServoStatus
 from vs_interfaces.se3 import psi_to_se3

@@ -30,9 +30,9 @@ import yaml
 from sensor_msgs.msg import JointState
 
 from vs_bringup import scenario as sc
-from vs_testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
+from vs_testing import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

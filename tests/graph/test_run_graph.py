@@ -13,8 +13,8 @@ import psutil
 import pytest
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
-from vs_testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS
+from vs_testing import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
