@@ -54,8 +54,17 @@ def test_broken_scenario_is_refused_before_any_process(tmp_path):
     assert r.returncode == 2
     assert "unknown key 'nodes.sim.parms'" in r.stderr and str(bad) in r.stderr
     assert not (tmp_path / "o").exists()
+    # no node of this run was started (nodes get --params-file under the run's --out directory); other vs-*
+    # processes on a shared machine are not this run's
     new = {p.pid for p in psutil.process_iter()} - before
-    assert not [p for p in new if psutil.pid_exists(p) and "vs-" in " ".join(psutil.Process(p).cmdline())]
+
+    def ours(pid):
+        try:
+            return str(tmp_path) in " ".join(psutil.Process(pid).cmdline())
+        except psutil.Error:
+            return False
+
+    assert not [p for p in new if ours(p)]
 
 
 def _start(args, out):
