@@ -16,10 +16,12 @@ import numpy as np
 
 from vs_interfaces import se3
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 from vs_servo.goals import ConstantGoal
-from vs_analysis.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup
+from vs_analysis.kinematic_loop import KinematicLoop, e1_setup
+from vs_analysis.metrics import overshoot, position_norm, settling
 from vs_analysis.tuning import CONDITIONS
 
 S = 1_000_000_000
@@ -67,9 +69,9 @@ def bench_loop() -> None:
         t0 = time.perf_counter()
         h = loop.run(12.0)
         wall = time.perf_counter() - t0
-        over = h.overshoot()
-        print(f"  {cond:5s} settling (|dr| <= 5 mm, |deps| <= 0.005) {h.settling_time():5.2f} s, overshoot "
-              f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, final |dr| {1e3 * h.position_error[-1]:.2f} mm,"
+        over = overshoot(h.e0_dpsi)
+        print(f"  {cond:5s} settling (E0 dpsi, each within 5 mm / 0.005) {settling(h)['all_s']} s, overshoot "
+              f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, final |dr| {1e3 * position_norm(h.c_psi_err)[-1]:.2f} mm,"
               f" min velocity scale {h.velocity_scale.min():.2f}  ({len(h.t)} frames in {wall:.2f} s wall)")
 
 

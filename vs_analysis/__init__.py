@@ -1,10 +1,22 @@
-"""vs_analysis: MCAP runs of the suite -> one history table -> the paper's figures (Eq. 14-18).
+"""vs_analysis: the experiment layer — recorded runs and experiments on the pure cores, one set of metrics.
 
-    from vs_analysis import load_history, compute_figures
-    h = load_history("runs/e1/run.mcap")
-    figures = compute_figures(h)          # the same dict that vs-analyze writes as JSON
+* ``history``  — ``History`` (time × signals, what every experiment produces) and ``Recording`` (a run's MCAP
+  decoded per topic, ``load_recording``).
+* ``metrics``  — every figure, one definition each: the paper's (F̄ Eq. 14, ᴱ⁰Δψ Eq. 16, RMS Eq. 17-18), the
+  settling time, overshoot, command reversals, recognition error, timing.
+* ``report`` / ``cli`` — figures JSON, Markdown summary and plots of a run (``vs-analyze``).
+* ``kinematic_loop`` — the servo core closed around the PA-10's kinematics (no ROS, no GA), used by tests,
+  the gain tuning and the servo benchmark; ``tuning`` — the gain grid (``python -m vs_analysis.tuning``).
+
+The paper's numbers are in ``vs_interfaces.paper``. Layering: imports vs_interfaces and the node packages' pure
+cores; never vs_bringup (which runs experiments through processes and calls this package to analyse them).
+
+    from vs_analysis import load_recording, compute_figures
+    rec = load_recording("runs/e1/run.mcap")
+    figures = compute_figures(rec)          # the same dict that vs-analyze writes as JSON
 """
-from .history import History, MissingTopicError, load_history
-from .metrics import compute_figures, rms, settling_time
+from .history import History, MissingTopicError, Recording, load_recording
+from .metrics import compute_figures, rms, settling, settling_time
 
-__all__ = ["History", "MissingTopicError", "load_history", "compute_figures", "rms", "settling_time"]
+__all__ = ["History", "MissingTopicError", "Recording", "load_recording", "compute_figures", "rms", "settling",
+           "settling_time"]

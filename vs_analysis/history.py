@@ -1,24 +1,66 @@
-"""Read a recorded run (MCAP, ROS 2 profile) into one history table, Corke-style: time x signals.
+"""The experiment layer's two tables.
 
-Decoding uses ``mcap_ros2`` (the MCAP project's ROS 2 decoder) on top of a record-by-record reader that
-also reads files whose recorder was killed (no summary or footer): such a file is analysed up to where
-it ends, and ``History.truncated`` says so.
+``History`` — time × signals, Corke-style: one row per camera frame (``t`` [s]) and named signals whose first
+axis is time (``h.q``, ``h.e0_dpsi``, ...). Both experiment kinds produce it — the pure-kinematic closed loop
+(``kinematic_loop.KinematicLoop.run``) and a recorded run (``metrics.hand_pose_error``) — and the metrics
+(``metrics.settling``, ``rms``, ...) take it, so the tuning's figures and the analysis' figures are the same
+definitions on the same signals.
 
-Every signal is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
+``Recording`` — a run's MCAP (ROS 2 profile) decoded per topic (``load_recording``). Decoding uses ``mcap_ros2``
+(the MCAP project's ROS 2 decoder) on top of a record-by-record reader that also reads files whose recorder was
+killed (no summary or footer): such a file is analysed up to where it ends, and ``Recording.truncated`` says so.
+Every stream is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
 vs_recognition and vs_servo all copy into their headers.
 """
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.mcap_core import TolerantReader
 from vs_interfaces.contract import IMAGE_TOPICS, TOPICS
+from vs_interfaces.mcap_core import TolerantReader
 from vs_interfaces.se3 import quat_xyzw_to_se3
+
+
+@dataclass
+class History:
+    """Time × signals: ``t`` (n,) [s] and ``signals[name]`` (n, ...), read as ``h.name`` or ``h["name"]``."""
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.t = np.asarray(self.t, dtype=float).reshape(-1)
+        self.signals = {k: np.asarray(v) for k, v in self.signals.items()}
+        for name, v in self.signals.items():
+            if v.shape[:1] != self.t.shape:
+                raise ValueError(f"signal {name!r} has {v.shape[0] if v.ndim else 0} rows, t has {len(self.t)}")
+
+    @classmethod
+    def from_rows(cls, t: list[float], rows: Mapping[str, list[Any]]) -> History:
+        return cls(np.array(t, dtype=float), {k: np.array(v) for k, v in rows.items()})
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        signals = self.__dict__.get("signals")
+        if signals is not None and name in signals:
+            return signals[name]  # type: ignore[no-any-return]
+        raise AttributeError(f"History has no signal {name!r} (signals: {sorted(signals or {})})")
+
+    def select(self, mask: np.ndarray) -> History:
+        """The rows where ``mask`` is true (e.g. ``h.select(h.t >= 8.0)``)."""
+        return History(self.t[mask], {k: v[mask] for k, v in self.signals.items()})
 
 
 class MissingTopicError(ValueError):
@@ -48,12 +90,11 @@ class Stream:
     def __len__(self) -> int:
         return len(self.msgs)
 
-    def by_stamp(self) -> dict[int, int]:
-        return {int(s): i for i, s in enumerate(self.stamps)}
-
 
 @dataclass
-class History:
+class Recording:
+    """A run's topics as recorded: ``streams[topic]``, the MCAP metadata, whether the file was cut short."""
+
     path: Path
     streams: dict[str, Stream]
     metadata: dict[str, dict[str, str]]
@@ -92,8 +133,8 @@ class History:
                 np.array([m.fitness for m in st.msgs]), np.array([bool(m.valid) for m in st.msgs]))
 
 
-def load_history(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> History:
-    """Decode a run's MCAP into a ``History`` (images are skipped unless ``images``)."""
+def load_recording(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> Recording:
+    """Decode a run's MCAP into a ``Recording`` (images are skipped unless ``images``)."""
     from mcap_ros2.decoder import DecoderFactory
 
     path = Path(path)
@@ -123,8 +164,8 @@ def load_history(path: str | Path, *, topics: set[str] | None = None, images: bo
             stamps = np.array([r[0] for r in rows], dtype=np.int64)
         streams[topic] = Stream(stamps, np.array([r[0] for r in rows], dtype=np.int64),
                                 np.array([r[1] for r in rows], dtype=np.int64), msgs)
-    h = History(path, streams, reader.metadata, reader.truncated)
+    rec = Recording(path, streams, reader.metadata, reader.truncated)
     if reader.truncated:
-        h.warnings.append(f"{path}: the recording ends without a footer (recorder killed?); "
+        rec.warnings.append(f"{path}: the recording ends without a footer (recorder killed?); "
                           f"analysed up to its last complete chunk")
-    return h
+    return rec

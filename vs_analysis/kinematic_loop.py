@@ -1,6 +1,9 @@
 """A pure-kinematic closed loop of the servo controller and the PA-10 (no ROS, no GA, no dynamics).
 
-Corke-style experiment object: ``KinematicLoop(...).run(duration)`` returns a ``History`` of every frame.
+Corke-style experiment object: ``KinematicLoop(...).run(duration)`` returns a ``History`` (time × signals) of
+every frame: ``q``, ``q_dot_d``, ``status``, ``velocity_scale``, ``condition_number``, ``c_psi_err`` (the true
+pose error ᶜT_{C,Cd} as ψ) and ``e0_dpsi`` (Eq. 16, what the recorded runs' analysis computes), for
+``vs_analysis.metrics``. The E1 poses are the paper's (``vs_interfaces.paper``).
 Used by the unit tests (convergence from the E1 start), by the gain tuning (``python -m vs_analysis.tuning``)
 and by the benchmark.
 
@@ -15,75 +18,17 @@ held until the next command takes effect. The joints follow q̇_d through a firs
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from vs_interfaces import se3
 from vs_interfaces.kinematics import ArmKinematics
-
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_HAND_START_SHIFT, E1_START_C_PSI_M
 from vs_servo.control import ServoController
 from vs_servo.goals import ConstantGoal
 
-E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)  # Sec. 4.3, ᶜψ_M(0) of E1
-E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # Sec. 4.3, ᶜᵈψ_M of E1
-
-#: Where E1 starts the hand in these loops: ʷT_E0's orientation, moved 0.25 m towards the base along x_W.
-#: From ʷT_E0 itself the E1 goal is out of reach: the relative poses ᶜψ_M(0) and ᶜᵈψ_M put the goal
-#: camera frame at ʷp = (1.107, −0.259, 0.177) m, its wrist centre 1.02 m from the S2 axis, while the
-#: PA-10's shoulder-to-wrist reach is 0.45 + 0.48 = 0.93 m (see vs_servo/README.md).
-E1_HAND_START_SHIFT = (-0.25, 0.0, 0.0)
-
-
-@dataclass
-class History:
-    t: np.ndarray  # (n,) frame times [s]
-    q: np.ndarray  # (n, 7)
-    q_dot_d: np.ndarray  # (n, 7)
-    status: np.ndarray  # (n,) StatusCode values
-    velocity_scale: np.ndarray  # (n,)
-    condition_number: np.ndarray  # (n,)
-    c_psi_err: np.ndarray  # (n, 6) true pose error ᶜT_{C,Cd} as ψ (position, quaternion vector)
-    e0_dpsi: np.ndarray  # (n, 6) Eq. (16): ᴱ⁰ψ_Ed − ᴱ⁰ψ_E, desired minus actual hand pose in Σ_E0
-
-    @property
-    def position_error(self) -> np.ndarray:
-        return np.linalg.norm(self.c_psi_err[:, :3], axis=1)
-
-    @property
-    def orientation_error(self) -> np.ndarray:
-        return np.linalg.norm(self.c_psi_err[:, 3:], axis=1)
-
-    def settling_time(self, pos_tol: float = 0.005, eps_tol: float = 0.005) -> float:
-        """First time after which |position error| ≤ pos_tol and |ε error| ≤ eps_tol for the rest of the
-        run (inf if it never settles)."""
-        ok = (self.position_error <= pos_tol) & (self.orientation_error <= eps_tol)
-        if not ok[-1]:
-            return float("inf")
-        bad = np.flatnonzero(~ok)
-        return float(self.t[0] if bad.size == 0 else self.t[min(bad[-1] + 1, len(self.t) - 1)])
-
-    def overshoot(self, min_initial: float = 1e-3) -> np.ndarray:
-        """Per component of ᴱ⁰Δψ (Eq. 16): how far it went past zero, against the sign of its start
-        (0 where it never crossed, or where the start was below ``min_initial``)."""
-        d0 = self.e0_dpsi[0]
-        past = -self.e0_dpsi * np.sign(d0)
-        out = np.maximum(past.max(axis=0), 0.0)
-        out[np.abs(d0) < min_initial] = 0.0
-        return out
-
-    def reversals(self, window_start: float = 0.0, min_step: float = 1e-4) -> int:
-        """Sign changes of the joint-velocity command (any joint, |q̇_d| > min_step) after window_start:
-        a count of oscillation in the command."""
-        sel = self.t >= window_start
-        v = self.q_dot_d[sel]
-        s = np.sign(np.where(np.abs(v) > min_step, v, 0.0))
-        n = 0
-        for j in range(v.shape[1]):
-            nz = s[:, j][s[:, j] != 0]
-            n += int(np.count_nonzero(np.diff(nz)))
-        return n
+from .history import History
 
 
 def world_marker_for(kin: ArmKinematics, q: np.ndarray, c_psi_m) -> pin.SE3:
@@ -93,7 +38,7 @@ def world_marker_for(kin: ArmKinematics, q: np.ndarray, c_psi_m) -> pin.SE3:
 
 def e1_setup(kin: ArmKinematics, shift=E1_HAND_START_SHIFT) -> tuple[np.ndarray, pin.SE3]:
     """(q0, ʷT_M) for E1: the hand at ʷT_E0 moved by ``shift`` (Σ_W) [m], the marker where that camera sees
-    it at ᶜψ_M(0) = E1_START_C_PSI_M."""
+    it at ᶜψ_M(0) = E1_START_C_PSI_M (vs_interfaces.paper; the shift is the suite's documented deviation)."""
     w_T_e0 = kin.w_T_c(kin.q_e0)
     q0 = kin.solve_ik(pin.SE3(w_T_e0.rotation, w_T_e0.translation + np.asarray(shift, float)), kin.q_e0)
     return q0, world_marker_for(kin, q0, E1_START_C_PSI_M)
@@ -132,7 +77,8 @@ class KinematicLoop:
 
     def run(self, duration: float) -> History:
         kin, n = self.kin, int(round(duration / self.frame_dt)) + 1
-        rec = {k: [] for k in ("t", "q", "q_dot_d", "status", "scale", "kappa", "err", "e0")}
+        rec: dict[str, list] = {k: [] for k in ("t", "q", "q_dot_d", "status", "velocity_scale", "condition_number",
+                                                 "c_psi_err", "e0_dpsi")}
         q, q_dot = self.q.copy(), np.zeros(7)
         pending: deque[tuple[float, np.ndarray]] = deque()  # (time it takes effect, q̇_d)
         seen: deque[tuple[float, pin.SE3]] = deque()  # estimates waiting for their delay
@@ -159,7 +105,8 @@ class KinematicLoop:
             e0 = (se3.se3_to_psi(self.w_T_e0.inverse() * w_T_cd)
                   - se3.se3_to_psi(self.w_T_e0.inverse() * kin.w_T_c(q)))
             for key, v in (("t", t), ("q", q.copy()), ("q_dot_d", q_dot_d), ("status", status),
-                           ("scale", scale), ("kappa", kappa), ("err", se3.se3_to_psi(c_T_cd)), ("e0", e0)):
+                           ("velocity_scale", scale), ("condition_number", kappa),
+                           ("c_psi_err", se3.se3_to_psi(c_T_cd)), ("e0_dpsi", e0)):
                 rec[key].append(v)
             # integrate the joints to the next frame
             t_next = t + self.frame_dt
@@ -180,5 +127,4 @@ class KinematicLoop:
                     q = q + cmd * h
                 tt += h
         self.q = q
-        return History(np.array(rec["t"]), np.array(rec["q"]), np.array(rec["q_dot_d"]), np.array(rec["status"]),
-                       np.array(rec["scale"]), np.array(rec["kappa"]), np.array(rec["err"]), np.array(rec["e0"]))
+        return History.from_rows(rec.pop("t"), rec)

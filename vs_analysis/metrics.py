@@ -1,4 +1,5 @@
-"""The paper's evaluation figures, computed from a ``History`` (Sec. 4.2, Eq. 14-18).
+"""The experiment layer's metrics, one definition each (Sec. 4.2, Eq. 14-18): on a ``History`` (time × signals:
+the kinematic loop's, the tuning's, or a recorded run's hand pose error) and on a ``Recording`` (a decoded MCAP).
 
 Definitions (also in the README):
 
@@ -8,8 +9,9 @@ Definitions (also in the README):
   expressed in Σ_E0 (Eq. 15) as ψ = [x, y, z, ε1, ε2, ε3]. Positions in mm in the output.
 * RMS per component (Eq. 17-18) over the whole run and over the steady-state window, which is the second
   half of the run (for E2 that is at least one whole period of the goal for T <= duration/2).
-* Settling time: the earliest time after which every position component stays within ±5 mm and every ε
-  component within ±0.005 until the end of the run; reported for position, orientation and both.
+* Settling time (``settling``; the one definition, also used by the gain tuning and the kinematic-loop tests):
+  the earliest time after which every position component of ᴱ⁰Δψ stays within ±5 mm and every ε component
+  within ±0.005 until the end of the run; reported for position, orientation and both (None: never).
 * Recognition error: the estimate ᶜT̂_M against the true ᶜT_M of the same frame (mm, degrees).
 * Target-twist error (beyond the paper): the recogniser's estimate of the marker's own twist ʷφ̇_M
   (PoseEstimate.target_twist, on the frames where target_twist_valid) against the true twist derived from
@@ -25,7 +27,7 @@ import pinocchio as pin
 from vs_interfaces.contract import TOPICS, W_T_E0
 from vs_interfaces.se3 import as_se3, se3_to_psi
 
-from .history import History, MissingTopicError
+from .history import History, MissingTopicError, Recording
 
 COMPONENTS = ("x", "y", "z", "eps1", "eps2", "eps3")
 POSITION_BAND_M = 0.005
@@ -51,6 +53,50 @@ def settling_time(t: np.ndarray, err: np.ndarray, band) -> float | None:
     return float(t[outside[-1] + 1])
 
 
+def settling(h: History, signal: str = "e0_dpsi", *, position_band: float = POSITION_BAND_M,
+             orientation_band: float = ORIENTATION_BAND) -> dict[str, float | None]:
+    """Settling times [s from the first row] of a pose-error signal ψ (n, 6): position (x, y, z within
+    ±position_band), orientation (ε within ±orientation_band) and both; None where it never settles."""
+    t = h.t - h.t[0] if len(h) else h.t
+    err = h[signal]
+    band_p, band_o = [position_band] * 3, [orientation_band] * 3
+    return {"position_s": settling_time(t, err[:, :3], band_p), "orientation_s": settling_time(t, err[:, 3:], band_o),
+            "all_s": settling_time(t, err, band_p + band_o)}
+
+
+def position_norm(psi: np.ndarray) -> np.ndarray:
+    """|Δr| per row of a pose error ψ (n, 6) [m]."""
+    return np.linalg.norm(np.asarray(psi, float)[:, :3], axis=1)
+
+
+def orientation_norm(psi: np.ndarray) -> np.ndarray:
+    """|Δε| per row of a pose error ψ (n, 6)."""
+    return np.linalg.norm(np.asarray(psi, float)[:, 3:], axis=1)
+
+
+def overshoot(err: np.ndarray, min_initial: float = 1e-3) -> np.ndarray:
+    """Per component of an error signal (n, k): how far it went past zero, against the sign of its start
+    (0 where it never crossed, or where the start was below ``min_initial``)."""
+    err = np.asarray(err, float)
+    d0 = err[0]
+    past = -err * np.sign(d0)
+    out = np.maximum(past.max(axis=0), 0.0)
+    out[np.abs(d0) < min_initial] = 0.0
+    return out
+
+
+def reversals(t: np.ndarray, command: np.ndarray, window_start: float = 0.0, min_step: float = 1e-4) -> int:
+    """Sign changes of a command (n, k) (any column, |value| > min_step) at t >= window_start: a count of
+    oscillation in the command."""
+    v = np.asarray(command, float)[np.asarray(t) >= window_start]
+    s = np.sign(np.where(np.abs(v) > min_step, v, 0.0))
+    n = 0
+    for j in range(v.shape[1]):
+        nz = s[:, j][s[:, j] != 0]
+        n += int(np.count_nonzero(np.diff(nz)))
+    return n
+
+
 def _join(*stamp_arrays: np.ndarray) -> np.ndarray:
     common = stamp_arrays[0]
     for s in stamp_arrays[1:]:
@@ -58,11 +104,12 @@ def _join(*stamp_arrays: np.ndarray) -> np.ndarray:
     return common
 
 
-def hand_pose_error(h: History) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t [s], ᴱ⁰Δψ (n, 6), ᴱ⁰ψ_Ed (n, 6), ᴱ⁰ψ_E (n, 6)) on the frames where all inputs exist. Eq. (16)."""
-    s_c, w_T_c = h.poses(TOPICS.gt_w_T_c)
-    s_m, w_T_m = h.poses(TOPICS.gt_w_T_m)
-    s_g, cd_T_m = h.poses(TOPICS.servo_active_goal)
+def hand_pose_error(rec: Recording) -> History:
+    """Eq. (16) on the frames where all inputs exist: a ``History`` (t = frame stamps [s]) with the signals
+    ``e0_dpsi`` (ᴱ⁰Δψ, n × 6), ``e0_psi_d`` (ᴱ⁰ψ_Ed) and ``e0_psi`` (ᴱ⁰ψ_E)."""
+    s_c, w_T_c = rec.poses(TOPICS.gt_w_T_c)
+    s_m, w_T_m = rec.poses(TOPICS.gt_w_T_m)
+    s_g, cd_T_m = rec.poses(TOPICS.servo_active_goal)
     common = _join(s_c, s_m, s_g)
     ic = {int(s): i for i, s in enumerate(s_c)}
     im = {int(s): i for i, s in enumerate(s_m)}
@@ -74,12 +121,12 @@ def hand_pose_error(h: History) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
         psi_d.append(se3_to_psi(e0_T_w * w_T_cd))
         psi_a.append(se3_to_psi(e0_T_w * w_T_c[ic[int(s)]]))
     psi_d, psi_a = np.array(psi_d).reshape(-1, 6), np.array(psi_a).reshape(-1, 6)
-    return common * 1e-9, psi_d - psi_a, psi_d, psi_a
+    return History(common * 1e-9, {"e0_dpsi": psi_d - psi_a, "e0_psi_d": psi_d, "e0_psi": psi_a})
 
 
-def recognition_error(h: History) -> dict:
-    s_e, est, fit, valid = h.estimates()
-    s_g, gt = h.poses(TOPICS.gt_c_T_m)
+def recognition_error(rec: Recording) -> dict:
+    s_e, est, fit, valid = rec.estimates()
+    s_g, gt = rec.poses(TOPICS.gt_c_T_m)
     ig = {int(s): i for i, s in enumerate(s_g)}
     pos, ang, per_axis = [], [], []
     for i, s in enumerate(s_e):
@@ -99,10 +146,10 @@ def recognition_error(h: History) -> dict:
     return out
 
 
-def true_marker_twist(h: History) -> tuple[np.ndarray, np.ndarray]:
+def true_marker_twist(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     """(stamps [ns], (n, 6) [ʷṙ_M; ʷω_M]) of the true marker from /ground_truth/w_T_m: central differences
     over the neighbouring samples (ω from the rotation log, in Σ_W); the first and last samples are dropped."""
-    s_m, w_T_m = h.poses(TOPICS.gt_w_T_m)
+    s_m, w_T_m = rec.poses(TOPICS.gt_w_T_m)
     if len(s_m) < 3:
         return np.zeros(0, dtype=np.int64), np.zeros((0, 6))
     out = []
@@ -117,16 +164,16 @@ def true_marker_twist(h: History) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(s_m[1:-1]), np.array(out)
 
 
-def target_twist_error(h: History) -> dict:
+def target_twist_error(rec: Recording) -> dict:
     """The recogniser's target-twist estimate against the true twist (mm/s, mrad/s)."""
-    st = h.stream(TOPICS.pose_estimate)
+    st = rec.stream(TOPICS.pose_estimate)
     if not st.msgs or not hasattr(st.msgs[0], "target_twist_valid"):
         return {"note": "the recording's PoseEstimate has no target_twist (recorded before the field existed)"}
     valid = np.array([bool(m.target_twist_valid) for m in st.msgs])
     out: dict = {"valid_fraction": round(float(np.mean(valid)), 4) if len(valid) else None}
     if valid.any():
         out["first_valid_s"] = round(float((st.stamps[np.argmax(valid)] - st.stamps[0]) * 1e-9), 3)
-    s_t, truth = true_marker_twist(h)
+    s_t, truth = true_marker_twist(rec)
     it = {int(s): i for i, s in enumerate(s_t)}
     err, est_rows, true_rows = [], [], []
     for m, s, ok in zip(st.msgs, st.stamps, valid):
@@ -157,24 +204,24 @@ def _stats(a: np.ndarray) -> dict:
             "max": round(float(np.max(a)), 4), "mean": round(float(np.mean(a)), 4)}
 
 
-def timing(h: History) -> dict:
+def timing(rec: Recording) -> dict:
     out: dict = {}
-    if not h.has(TOPICS.left_info):
+    if not rec.has(TOPICS.left_info):
         return {"note": f"{TOPICS.left_info} not recorded: no latency figures"}
-    info = h.stream(TOPICS.left_info)
+    info = rec.stream(TOPICS.left_info)
     frame_pub = {int(s): int(p) for s, p in zip(info.stamps, info.pub_ns)}
     out["frames"] = len(frame_pub)
     for key, topic in (("image_to_pose_ms", TOPICS.pose_estimate), ("image_to_command_ms", TOPICS.joint_command)):
-        if not h.has(topic):
+        if not rec.has(topic):
             continue
-        st = h.stream(topic)
+        st = rec.stream(topic)
         lat = [(int(p) - frame_pub[int(s)]) * 1e-6 for s, p in zip(st.stamps, st.pub_ns) if int(s) in frame_pub]
         if lat:
             out[key] = _stats(np.array(lat))
         answered = {int(s) for s in st.stamps}
         out[key.replace("_ms", "_missing_frames")] = int(sum(1 for s in frame_pub if s not in answered))
-    if h.has(TOPICS.clock):
-        c = h.stream(TOPICS.clock)
+    if rec.has(TOPICS.clock):
+        c = rec.stream(TOPICS.clock)
         sim = (c.stamps[-1] - c.stamps[0]) * 1e-9
         wall = (c.log_ns[-1] - c.log_ns[0]) * 1e-9
         out["real_time_factor"] = round(float(sim / wall), 4) if wall > 0 else None
@@ -206,19 +253,20 @@ def _components(v: np.ndarray) -> dict:
     return {c: (round(float(v[i]) * 1000, 3) if i < 3 else round(float(v[i]), 5)) for i, c in enumerate(COMPONENTS)}
 
 
-def compute_figures(h: History) -> dict:
+def compute_figures(rec: Recording) -> dict:
     """All figures of one run as plain data (what ``vs-analyze`` writes to JSON)."""
-    fig: dict = {"file": str(h.path), "truncated": h.truncated, "warnings": list(h.warnings)}
-    run = h.run_info
+    fig: dict = {"file": str(rec.path), "truncated": rec.truncated, "warnings": list(rec.warnings)}
+    run = rec.run_info
     fig["run"] = {k: run.get(k) for k in ("scenario", "mff", "seed", "clock_mode", "duration", "git_commit")}
     # Eq. (14)
-    s_e, _est, fit, valid = h.estimates()
+    s_e, _est, fit, valid = rec.estimates()
     fig["fitness_mean"] = round(float(np.mean(fit)), 5)
     fig["generations"] = int(len(fit))
-    t, dpsi, psi_d, psi_a = hand_pose_error(h)
+    hist = hand_pose_error(rec)
+    t, dpsi, psi_d, psi_a = hist.t, hist.e0_dpsi, hist.e0_psi_d, hist.e0_psi
     if len(t) == 0:
         raise MissingTopicError(f"{TOPICS.gt_w_T_c} / {TOPICS.gt_w_T_m} / {TOPICS.servo_active_goal} on common frames",
-                                h.path)
+                                rec.path)
     t_rel = t - t[0]
     half = t_rel >= t_rel[-1] / 2.0
     fig["hand_error"] = {
@@ -229,25 +277,20 @@ def compute_figures(h: History) -> dict:
         "final": _components(dpsi[-1]),
         "max_abs": _components(np.max(np.abs(dpsi), axis=0)),
     }
-    band_p, band_o = [POSITION_BAND_M] * 3, [ORIENTATION_BAND] * 3
-    st_p = settling_time(t_rel, dpsi[:, :3], band_p)
-    st_o = settling_time(t_rel, dpsi[:, 3:], band_o)
-    st_a = settling_time(t_rel, dpsi, band_p + band_o)
-    fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND},
-                       "position_s": st_p, "orientation_s": st_o, "all_s": st_a}
+    fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND}, **settling(hist)}
     fig["tracking_lag_s"] = tracking_lag(t_rel, psi_d, psi_a)
     try:
-        fig["recognition"] = recognition_error(h)
+        fig["recognition"] = recognition_error(rec)
     except MissingTopicError as exc:
         fig["recognition"] = {"note": str(exc)}
     try:
-        fig["target_twist"] = target_twist_error(h)
+        fig["target_twist"] = target_twist_error(rec)
     except MissingTopicError as exc:
         fig["target_twist"] = {"note": str(exc)}
-    if h.has(TOPICS.servo_status):
-        states = np.array([m.state for m in h.stream(TOPICS.servo_status).msgs])
+    if rec.has(TOPICS.servo_status):
+        states = np.array([m.state for m in rec.stream(TOPICS.servo_status).msgs])
         fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
                                ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
                                 (4, "WAITING"))}
-    fig["timing"] = timing(h)
+    fig["timing"] = timing(rec)
     return fig

@@ -8,21 +8,21 @@ import numpy as np
 
 from vs_interfaces.contract import TOPICS
 
-from .history import History, load_history
+from .history import Recording, load_recording
 from .metrics import COMPONENTS, compute_figures, hand_pose_error
 
 UNITS = ("mm", "mm", "mm", "", "", "")
 
 
-def plot_hand_error(h: History, path: Path, title: str = "") -> Path:
+def plot_hand_error(rec: Recording, path: Path, title: str = "") -> Path:
     """Six error components of ᴱ⁰Δψ against time (the paper's Fig. 8-style plot)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    t, dpsi, _d, _a = hand_pose_error(h)
-    t = t - t[0]
+    hist = hand_pose_error(rec)
+    t, dpsi = hist.t - hist.t[0], hist.e0_dpsi
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for k in range(3):
         axes[0].plot(t, 1000 * dpsi[:, k], label=f"Δ{COMPONENTS[k]}")
@@ -34,22 +34,22 @@ def plot_hand_error(h: History, path: Path, title: str = "") -> Path:
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", ncol=3, fontsize=8)
-    axes[0].set_title(title or f"hand pose error ᴱ⁰Δψ — {h.path.name}")
+    axes[0].set_title(title or f"hand pose error ᴱ⁰Δψ — {rec.path.name}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def plot_desired_actual(h: History, path: Path, title: str = "") -> Path:
+def plot_desired_actual(rec: Recording, path: Path, title: str = "") -> Path:
     """Desired vs actual hand pose in Σ_E0 (the paper's moving-target plots)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    t, _e, d, a = hand_pose_error(h)
-    t = t - t[0]
+    hist = hand_pose_error(rec)
+    t, d, a = hist.t - hist.t[0], hist.e0_psi_d, hist.e0_psi
     fig, axes = plt.subplots(3, 2, figsize=(10, 7), sharex=True)
     for k in range(6):
         ax = axes[k % 3, k // 3]
@@ -61,20 +61,20 @@ def plot_desired_actual(h: History, path: Path, title: str = "") -> Path:
     axes[0, 0].legend(fontsize=8)
     axes[2, 0].set_xlabel("time [s]")
     axes[2, 1].set_xlabel("time [s]")
-    fig.suptitle(title or f"desired vs actual hand pose in Σ_E0 — {h.path.name}")
+    fig.suptitle(title or f"desired vs actual hand pose in Σ_E0 — {rec.path.name}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def plot_fitness(h: History, path: Path) -> Path:
+def plot_fitness(rec: Recording, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    st = h.stream(TOPICS.pose_estimate)
+    st = rec.stream(TOPICS.pose_estimate)
     t = (st.stamps - st.stamps[0]) * 1e-9
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, [m.fitness for m in st.msgs])
@@ -128,13 +128,13 @@ def analyze_to(mcap: str | Path, out_dir: str | Path, *, plots: bool = True) -> 
     """Analyse one MCAP; write ``figures.json``, ``summary.md`` and PNG plots into ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    h = load_history(mcap)
-    fig = compute_figures(h)
+    rec = load_recording(mcap)
+    fig = compute_figures(rec)
     stem = Path(mcap).stem
     if plots:
-        fig["plots"] = [str(plot_hand_error(h, out / f"{stem}_hand_error.png")),
-                        str(plot_desired_actual(h, out / f"{stem}_desired_vs_actual.png")),
-                        str(plot_fitness(h, out / f"{stem}_fitness.png"))]
+        fig["plots"] = [str(plot_hand_error(rec, out / f"{stem}_hand_error.png")),
+                        str(plot_desired_actual(rec, out / f"{stem}_desired_vs_actual.png")),
+                        str(plot_fitness(rec, out / f"{stem}_fitness.png"))]
     (out / f"{stem}_figures.json").write_text(json.dumps(fig, indent=2, default=float))
     (out / f"{stem}_summary.md").write_text(markdown(fig))
     return fig

@@ -8,13 +8,14 @@ Each candidate runs E1 (``kinematic_loop.e1_setup``) for 12 s in two conditions:
 * ``real``   — recognition noise (3 mm per axis, 0.005 per ε component, Gaussian, seeded), 30 ms latency
   plus one whole frame of estimate delay, and joints that follow q̇_d with a 50 ms first-order lag.
 
-and reports the settling time (|Δr| ≤ 5 mm and |Δε| ≤ 0.005 for good), the overshoot of the hand pose in
-Σ_E0 (Eq. 16; largest component, mm and ε), the hand jitter after settling (RMS of |Δr| over the last 4 s)
-and, in the ideal condition, the number of sign reversals of q̇_d after 6 s (oscillation; under noise
-every command reverses, so it is not counted there). With ``--sim`` a third condition, ``sim``, closes the loop through vs_sim's pure core instead (PyBullet
-dynamics, the servo amplifier of Eq. 13, the 30 ms command latency; ground-truth poses with the ``real``
-noise and one frame of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε =
-sin(θ/2)·axis, it makes the angle converge at the position's rate, so the hand moves on a near-straight
+and reports the settling time (``vs_analysis.metrics.settling`` on ᴱ⁰Δψ, Eq. 16: every position component
+within ±5 mm and every ε component within ±0.005 for good, the definition the recorded runs' analysis uses),
+the overshoot of the hand pose in Σ_E0 (Eq. 16; largest component, mm and ε), the hand jitter after settling
+(RMS of |Δr| over the last 4 s) and, in the ideal condition, the number of sign reversals of q̇_d after 6 s
+(oscillation; under noise every command reverses, so it is not counted there). With ``--sim`` a third
+condition, ``sim``, closes the loop through vs_sim's pure core instead (PyBullet dynamics, the servo
+amplifier of Eq. 13, the 30 ms command latency; ground-truth poses with the ``real`` noise and one frame
+of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε = sin(θ/2)·axis, it makes the angle converge at the position's rate, so the hand moves on a near-straight
 path and the marker stays near the image centre.
 """
 from __future__ import annotations
@@ -25,10 +26,12 @@ import itertools
 import numpy as np
 
 from vs_interfaces.kinematics import ArmKinematics
-
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
+
+from .history import History
 from .kinematic_loop import KinematicLoop, e1_setup
+from .metrics import overshoot, position_norm, reversals, settling
 
 CONDITIONS = {
     "ideal": dict(latency=0.030),
@@ -42,12 +45,17 @@ def evaluate(values: dict, kin: ArmKinematics, condition: str, duration: float =
     loop = KinematicLoop(ServoController(sp, jacobian_fn=kin.w_J_c), kin, q0=q0, w_T_m=w_T_m, seed=seed,
                          **CONDITIONS[condition])
     h = loop.run(duration)
-    over = h.overshoot()
+    over = overshoot(h.e0_dpsi)
     tail = h.t >= duration - 4.0
-    return dict(settle=h.settling_time(), over_mm=1e3 * over[:3].max(), over_eps=over[3:].max(),
-                jitter_mm=1e3 * float(np.sqrt(np.mean(h.position_error[tail] ** 2))),
-                reversals=h.reversals(6.0) if condition == "ideal" else -1, min_scale=float(h.velocity_scale.min()),
-                kappa_max=float(np.nanmax(h.condition_number)))
+    return dict(settle=_settle(h), over_mm=1e3 * over[:3].max(), over_eps=over[3:].max(),
+                jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))),
+                reversals=reversals(h.t, h.q_dot_d, 6.0) if condition == "ideal" else -1,
+                min_scale=float(h.velocity_scale.min()), kappa_max=float(np.nanmax(h.condition_number)))
+
+
+def _settle(h: History) -> float:
+    t = settling(h)["all_s"]
+    return float("inf") if t is None else t
 
 
 def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed: int = 1) -> dict:
@@ -58,9 +66,8 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
 
     from vs_interfaces import se3
     from vs_interfaces.contract import JOINT_NAMES
-    from vs_sim.core import SimConfig, Simulator
-
     from vs_servo.goals import ConstantGoal
+    from vs_sim.core import SimConfig, Simulator
 
     q0, w_T_m = e1_setup(kin)
     sp = ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits)
@@ -71,7 +78,9 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
     rng = np.random.default_rng(seed)
     cond = CONDITIONS["real"]
     seen: deque = deque()
-    t_l, err, scale = [], [], []
+    e0_T_w = kin.w_T_c(kin.q_e0).inverse()
+    e0_psi_d = se3.se3_to_psi(e0_T_w * w_T_cd)
+    t_l, err, e0_dpsi, scale = [], [], [], []
     try:
         for _ in range(int(round(duration * 30)) + 1):
             s = sim.joint_sample()
@@ -88,17 +97,14 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
                 scale.append(r.velocity_scale)
             t_l.append(s.stamp_ns * 1e-9)
             err.append(se3.se3_to_psi(w_T_c.inverse() * w_T_cd))
+            e0_dpsi.append(e0_psi_d - se3.se3_to_psi(e0_T_w * w_T_c))  # Eq. (16)
             sim.advance_to_next_frame()
     finally:
         sim.close()
-    t, e = np.array(t_l), np.array(err)
-    pe, oe = np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)
-    ok = (pe <= 0.005) & (oe <= 0.005)
-    bad = np.flatnonzero(~ok)
-    settle = float("inf") if not ok[-1] else float(t[bad[-1] + 1] if bad.size else t[0])
-    tail = t >= duration - 4.0
-    return dict(settle=settle, over_mm=float("nan"), over_eps=float("nan"),
-                jitter_mm=1e3 * float(np.sqrt(np.mean(pe[tail] ** 2))), reversals=-1,
+    h = History.from_rows(t_l, {"c_psi_err": err, "e0_dpsi": e0_dpsi})
+    tail = h.t >= duration - 4.0
+    return dict(settle=_settle(h), over_mm=float("nan"), over_eps=float("nan"),
+                jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))), reversals=-1,
                 min_scale=float(min(scale)), kappa_max=float("nan"))
 
 
@@ -118,9 +124,9 @@ def main(argv=None) -> int:
         values = dict(base, k_pp=k_pp, k_po=2.0 * k_pp, k_vp=k_v, k_vo=k_v, rate_filter_tau=tau)
         for cond in list(CONDITIONS) + (["sim"] if args.sim else []):
             r = evaluate_sim(values, kin) if cond == "sim" else evaluate(values, kin, cond)
+            revs = r["reversals"] if r["reversals"] >= 0 else "-"
             print(f"{k_pp:5.2f} {2 * k_pp:5.2f} {k_v:4.2f} {tau:4.2f} | {cond:>5} {r['settle']:8.2f} "
-                  f"{r['over_mm']:7.2f} {r['over_eps']:8.4f} {r['jitter_mm']:9.2f} {r['reversals'] if r['reversals'] >= 0 else '-':>5} "
-                  f"{r['min_scale']:9.2f}")
+                  f"{r['over_mm']:7.2f} {r['over_eps']:8.4f} {r['jitter_mm']:9.2f} {revs:>5} {r['min_scale']:9.2f}")
     return 0
 
 

@@ -18,29 +18,20 @@ from datetime import datetime
 from pathlib import Path
 
 from vs_analysis.report import analyze_to
+from vs_interfaces.paper import E1_PAPER_TEXT, E2_PERIODS_S, TABLE3
 
 from . import scenario as sc
 from .run import REPO, Run, git_commit
 
 DOCS = REPO / "docs"
 
-#: Table 3 of the paper (F̄; RMS x, y, z in mm; RMS ε1, ε2, ε3).
-PAPER_TABLE3 = {
-    (60, False): (0.8416, 73.92, 92.06, 37.25, 0.035, 0.029, 0.025),
-    (60, True): (0.9032, 51.00, 52.85, 21.46, 0.020, 0.020, 0.014),
-    (40, False): (0.7822, 80.39, 82.94, 37.92, 0.032, 0.041, 0.034),
-    (40, True): (0.9052, 43.78, 51.48, 18.16, 0.019, 0.018, 0.014),
-    (20, False): (0.7241, 96.39, 76.48, 31.63, 0.022, 0.045, 0.043),
-    (20, True): (0.9068, 51.04, 56.46, 21.43, 0.022, 0.019, 0.015),
-}
-PAPER_E1 = "without MFF ≈ 30 s (oscillating 6–28 s); with MFF position ≈ 20 s, orientation ≈ 10 s"
 
 
 def experiments(only: set[str] | None) -> list[tuple[str, str, list[str], bool]]:
     out = []
     for mff in (False, True):
         out.append(("e1", "e1_step", [], mff))
-    for T in (60, 40, 20):
+    for T in (int(p) for p in E2_PERIODS_S):
         for mff in (False, True):
             out.append((f"e2_T{T}", "e2_dynamic", [f"nodes.servo.params.sinusoid_period={T}.0",
                                                     f"goal.period={T}.0"], mff))
@@ -102,7 +93,7 @@ def write_results(results: dict, path: Path, cmd: str) -> None:
         by.setdefault((f["key"], f["mff"]), []).append(f)
     if any(k[0] == "e1" for k in by):
         lines += ["## E1 — step response (still target, constant goal)", "",
-                  f"Paper: {PAPER_E1}.", "",
+                  f"Paper: {E1_PAPER_TEXT}.", "",
                   "| MFF | settling position [s] | settling orientation [s] | F̄ | final Δ x, y, z [mm] | RMS x, y, z [mm] |",
                   "|---|---|---|---|---|---|"]
         for mff in (False, True):
@@ -117,10 +108,10 @@ def write_results(results: dict, path: Path, cmd: str) -> None:
         lines += ["## E2 — Table 3 (time-varying goal, Eq. 19): ours next to the paper's", "",
                   "RMS of ᴱ⁰Δψ over the whole run (Eq. 16–18); x, y, z in mm.", "",
                   "| condition | source | F̄ | x | y | z | ε1 | ε2 | ε3 |", "|---|---|---|---|---|---|---|---|---|"]
-        for T in (60, 40, 20):
+        for T in (int(p) for p in E2_PERIODS_S):
             for mff in (False, True):
                 cond = f"T={T} s, {'MFF' if mff else 'no MFF'}"
-                p = PAPER_TABLE3[(T, mff)]
+                p = TABLE3[(T, mff)]
                 lines.append(f"| {cond} | paper | {p[0]:.4f} | {p[1]:.2f} | {p[2]:.2f} | {p[3]:.2f} | "
                              f"{p[4]:.3f} | {p[5]:.3f} | {p[6]:.3f} |")
                 figs = by.get((f"e2_T{T}", mff), [])

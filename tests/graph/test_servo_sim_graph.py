@@ -17,7 +17,10 @@ from vs_interfaces.conversions import pose_to_se3, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import StatusCode
-from vs_analysis.kinematic_loop import E1_START_C_PSI_M, e1_setup
+from vs_analysis.history import History
+from vs_analysis.kinematic_loop import e1_setup
+from vs_analysis.metrics import settling
+from vs_interfaces.paper import E1_START_C_PSI_M
 
 pytestmark = pytest.mark.graph
 
@@ -76,13 +79,11 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
     assert "missed_command" not in sim.log_path.read_text()
 
     pe, oe = np.linalg.norm(err[:, :3], axis=1), np.linalg.norm(err[:, 3:], axis=1)
-    ok = (pe <= 0.005) & (oe <= 0.005)
-    assert ok[-1], f"not settled after {RUN_S} s: |dr| {pe[-1] * 1e3:.1f} mm, |deps| {oe[-1]:.4f}"
-    bad = np.flatnonzero(~ok)
-    settling = t[bad[-1] + 1] if bad.size else t[0]
-    print(f"\nE1 in lockstep (vs-sim + vs-servo, ground-truth poses): settling time {settling:.2f} s "
-          f"(|dr| <= 5 mm and |deps| <= 0.005); final |dr| {pe[-1] * 1e3:.2f} mm, |deps| {oe[-1]:.5f}")
-    assert settling <= 5.0
+    settled = settling(History(t, {"c_psi_err": err}), "c_psi_err")["all_s"]  # the analysis' definition
+    assert settled is not None, f"not settled after {RUN_S} s: |dr| {pe[-1] * 1e3:.1f} mm, |deps| {oe[-1]:.4f}"
+    print(f"\nE1 in lockstep (vs-sim + vs-servo, ground-truth poses): settling time {settled:.2f} s "
+          f"(each component within 5 mm / 0.005); final |dr| {pe[-1] * 1e3:.2f} mm, |deps| {oe[-1]:.5f}")
+    assert settled <= 5.0
     assert pe[-1] < 1e-3 and oe[-1] < 1e-3
     # no overshoot: the position error never grows by more than numerical noise
     assert np.all(np.diff(pe) <= 2e-4)

@@ -8,7 +8,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
-from vs_analysis import MissingTopicError, compute_figures, load_history, rms, settling_time
+from vs_analysis import MissingTopicError, compute_figures, load_recording, rms, settling_time
 from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
@@ -80,7 +80,7 @@ def test_rms_and_settling_primitives():
 
 
 def test_figures_of_synthetic_run_are_exact(tmp_path):
-    h = load_history(write_synthetic(tmp_path / "run.mcap"))
+    h = load_recording(write_synthetic(tmp_path / "run.mcap"))
     assert not h.truncated
     fig = compute_figures(h)
     assert fig["fitness_mean"] == pytest.approx(0.9, abs=1e-12)  # Eq. (14)
@@ -100,13 +100,13 @@ def test_figures_of_synthetic_run_are_exact(tmp_path):
 
 
 def test_missing_topic_is_named(tmp_path):
-    h = load_history(write_synthetic(tmp_path / "run.mcap", n=20, skip_topic=TOPICS.servo_active_goal))
+    h = load_recording(write_synthetic(tmp_path / "run.mcap", n=20, skip_topic=TOPICS.servo_active_goal))
     with pytest.raises(MissingTopicError, match="/servo/active_goal"):
         compute_figures(h)
 
 
 def test_truncated_file_is_analysed_with_a_warning(tmp_path):
-    h = load_history(write_synthetic(tmp_path / "cut.mcap", n=90, close=False))
+    h = load_recording(write_synthetic(tmp_path / "cut.mcap", n=90, close=False))
     assert h.truncated
     fig = compute_figures(h)
     assert fig["generations"] == 90

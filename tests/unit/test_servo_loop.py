@@ -13,7 +13,9 @@ from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import SinusoidGoal
-from vs_analysis.kinematic_loop import E1_START_C_PSI_M, KinematicLoop, e1_setup, world_marker_for
+from vs_analysis.kinematic_loop import KinematicLoop, e1_setup, world_marker_for
+from vs_analysis.metrics import orientation_norm, overshoot, position_norm, reversals, settling
+from vs_interfaces.paper import E1_START_C_PSI_M
 
 
 @pytest.fixture(scope="module")
@@ -32,12 +34,12 @@ def test_e1_converges_with_perfect_poses(kin):
     loop = KinematicLoop(controller(kin), kin, q0=q0, w_T_m=w_T_m)
     h = loop.run(10.0)
     assert np.allclose(h.c_psi_err[0], [0.259, 0.278, 0.189, 0.1, -0.2, 0.12], atol=2e-3)  # the E1 start
-    assert h.position_error[-1] < 1e-4 and h.orientation_error[-1] < 1e-4
-    assert h.settling_time() <= 5.0
-    assert np.all(h.overshoot()[:3] < 1e-3) and np.all(h.overshoot()[3:] < 1e-3)  # no overshoot
-    assert h.reversals(2.0) == 0  # no oscillation of the command
+    assert position_norm(h.c_psi_err)[-1] < 1e-4 and orientation_norm(h.c_psi_err)[-1] < 1e-4
+    assert settling(h)["all_s"] <= 5.0
+    assert np.all(overshoot(h.e0_dpsi)[:3] < 1e-3) and np.all(overshoot(h.e0_dpsi)[3:] < 1e-3)  # no overshoot
+    assert reversals(h.t, h.q_dot_d, 2.0) == 0  # no oscillation of the command
     # the error never grows (a monotone step response), limits respected
-    assert np.all(np.diff(h.position_error) <= 1e-9)
+    assert np.all(np.diff(position_norm(h.c_psi_err)) <= 1e-9)
     assert np.all(h.q >= kin.lower) and np.all(h.q <= kin.upper)
     assert np.all(np.abs(h.q_dot_d) <= kin.velocity_limits + 1e-12)
     assert set(np.unique(h.status)) <= {StatusCode.TRACKING, StatusCode.LIMIT}
@@ -49,9 +51,9 @@ def test_e1_converges_with_noise_delay_and_joint_lag(kin):
     loop = KinematicLoop(controller(kin), kin, q0=q0, w_T_m=w_T_m, latency=0.030, estimate_delay=1,
                          joint_tau=0.05, noise_position=0.003, noise_eps=0.005, seed=4)
     h = loop.run(12.0)
-    assert h.settling_time(pos_tol=0.008, eps_tol=0.006) <= 6.0
+    assert settling(h, position_band=0.008, orientation_band=0.006)["all_s"] <= 6.0
     tail = h.t >= 8.0
-    assert np.sqrt(np.mean(h.position_error[tail] ** 2)) < 0.005
+    assert np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2)) < 0.005
 
 
 def test_unreachable_goal_from_w_T_e0_stops_safely_at_a_limit(kin):
@@ -63,7 +65,7 @@ def test_unreachable_goal_from_w_T_e0_stops_safely_at_a_limit(kin):
     assert np.all(h.q >= kin.lower - 1e-9) and np.all(h.q <= kin.upper + 1e-9)
     assert h.status[-1] == StatusCode.LIMIT
     assert np.max(np.abs(h.q_dot_d[-1])) < 1e-3  # it has come to rest ...
-    assert h.position_error[-1] > 0.05  # ... short of the (unreachable) goal
+    assert position_norm(h.c_psi_err)[-1] > 0.05  # ... short of the (unreachable) goal
 
 
 class _Blackout:
@@ -86,7 +88,7 @@ def test_lost_target_mid_run_holds_the_arm_then_resumes(kin):
     assert np.all(h.status[lost] == StatusCode.HOLDING_LOST_TARGET)
     held = (h.t >= 1.0 + 1 / 30 + 1e-9) & (h.t < 2.0)
     assert np.ptp(h.q[held], axis=0).max() < 1e-12  # not a joint moved while holding
-    assert h.position_error[-1] < 1e-3  # and it got there afterwards
+    assert position_norm(h.c_psi_err)[-1] < 1e-3  # and it got there afterwards
 
 
 def test_null_space_motion_does_not_move_the_hand(kin):
