@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.fitness import FitnessConfig
 from vs_recognition.ga import GAConfig
@@ -29,7 +30,7 @@ from vs_recognition.model import project_model
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser
 from vs_sim.render import MarkerScene
 
-E1_START = np.array([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+E1_START = np.array(E1_START_C_PSI_M)
 POS_TOL, ANG_TOL = 0.010, 2.0  # "converged": within 10 mm and 2 degrees, and valid, from then on
 
 
@@ -300,10 +301,10 @@ def bench_mff(quick: bool) -> None:
 def bench_node(quick: bool) -> None:
     from sensor_msgs.msg import JointState
 
-    from vs_testing import RosGraph
     from vs_interfaces.contract import JOINT_NAMES, TOPICS, qos
     from vs_interfaces.conversions import stamp_to_ns
     from vs_interfaces.msg import PoseEstimate
+    from vs_testing import RosGraph
 
     n = 150 if quick else 300
     print(f"== node: vs-sim (lockstep, still target) + vs-recognition, the benchmark answers each estimate with "

@@ -18,8 +18,8 @@ import numpy as np
 import pybullet as p
 
 from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
-from vs_sim.params import E1_START_C_PSI_M
 
 S = 1_000_000_000
 
@@ -75,8 +75,8 @@ def bench_render(n: int = 40) -> None:
 
 
 def bench_node(seconds: float = 10.0, width: int = 320, height: int = 240) -> None:
-    from vs_testing import RosGraph
     from vs_sim.responder import InstantResponder
+    from vs_testing import RosGraph
 
     n_frames = int(seconds * 30)
     with RosGraph() as g:

@@ -26,7 +26,6 @@ from .run import REPO, Run, git_commit
 DOCS = REPO / "docs"
 
 
-
 def experiments(only: set[str] | None) -> list[tuple[str, str, list[str], bool]]:
     out = []
     for mff in (False, True):

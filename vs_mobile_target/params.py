@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from vs_interfaces import paper
 from vs_interfaces import params as shared
 
 if TYPE_CHECKING:
@@ -39,8 +40,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("profile", "still", "motion profile: still | turn (Eq. 21-23) | line | circle", choices=PROFILES),
     ParamSpec("start_delay", 20.0, "sim time the robot stands still before the profile starts (the hand "
               "converges first, as in the paper) [s]", 0.0, 1e6),
-    ParamSpec("turn_amplitude_deg", 8.0, "Eq. (21): amplitude a of theta_d = a sin(2 pi t / T) [deg]", 0.0, 180.0),
-    ParamSpec("turn_period", 40.0, "Eq. (21): period T [s]", 0.0, 1e6),
+    ParamSpec("turn_amplitude_deg", paper.E3_TURN_AMPLITUDE_DEG, "Eq. (21): amplitude a of theta_d = a sin(2 pi t / T) [deg]", 0.0, 180.0),
+    ParamSpec("turn_period", paper.E3_TURN_PERIOD_S, "Eq. (21): period T [s]", 0.0, 1e6),
     ParamSpec("turn_kp", 2.0, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0),
     ParamSpec("turn_kv", 0.05, "Eq. (22): kv, heading-rate error -> rim speed [m/s per rad/s]; "
               "keep (2/track)*kv well below 1 for the 100 Hz loop", 0.0, 10.0),
@@ -56,7 +57,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("track_omega", 1.0, "still/line/circle tracker: natural frequency of the "
               "(critically damped) cross-track and heading response [rad/s]", 0.0, 50.0),
     # --- the placement, Eq. (24) ------------------------------------------------------------------------
-    ParamSpec("initial_x", 1.938, "w_T_r(0): x on the floor [m]; the paper prints -1938 mm, but the marker "
+    ParamSpec("initial_x", paper.E3_INITIAL_X, "w_T_r(0): x on the floor [m]; the paper prints -1938 mm, but the marker "
               "must be in front of the camera (+x_W): +1.938 m reproduces E3", -1e3, 1e3),
     ParamSpec("initial_y", 0.0, "w_T_r(0): y on the floor [m]", -1e3, 1e3),
     ParamSpec("initial_yaw_deg", 0.0, "w_T_r(0): heading about z_W [deg]", -360.0, 360.0),

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E2_PERIODS_S, E2_SINUSOID_AMPLITUDE, E2_SINUSOID_Y, E2_SINUSOID_Z
 from vs_interfaces.params import ParamSpec, check_values
 
 #: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
 ON_INVALID = ("hold", "use")
 #: Desired-hand-twist feed-forward: none (the paper), goal (Eq. 19's rate), goal_target (plus the target's twist).
 FEEDFORWARD_MODES = ("none", "goal", "goal_target")
-E1_GOAL_C_PSI_M = (0.0, 0.010, 0.900, 0.0, 0.0, 0.0)  # E1 / E3 goal ᶜᵈψ_M (Sec. 4.3)
 
 SPECS: tuple[ParamSpec, ...] = (
     # --- the control law, Eq. (10)-(11) --------------------------------------------------------------
@@ -82,10 +82,10 @@ SPECS: tuple[ParamSpec, ...] = (
               "constant goal c_psi_m = [x, y, z, eps1, eps2, eps3] of the marker in the desired camera "
               "frame [m, quaternion vector part]", -10.0, 10.0, length=6),
     ParamSpec("goal_start_time", 0.0, "sim time at which the time-varying goal's t = 0 [s]", 0.0, 1e9),
-    ParamSpec("sinusoid_amplitude", 0.1, "Eq. (19): amplitude of cd_x_M [m]", 0.0, 1.0),
-    ParamSpec("sinusoid_period", 40.0, "Eq. (19): period T [s] (the paper uses 60, 40, 20)", 0.1, 1e4),
-    ParamSpec("sinusoid_y", 0.070, "Eq. (19): cd_y_M [m]", -2.0, 2.0),
-    ParamSpec("sinusoid_z", 1.300, "Eq. (19): cd_z_M [m]", 0.05, 5.0),
+    ParamSpec("sinusoid_amplitude", E2_SINUSOID_AMPLITUDE, "Eq. (19): amplitude of cd_x_M [m]", 0.0, 1.0),
+    ParamSpec("sinusoid_period", E2_PERIODS_S[1], "Eq. (19): period T [s] (the paper uses 60, 40, 20)", 0.1, 1e4),
+    ParamSpec("sinusoid_y", E2_SINUSOID_Y, "Eq. (19): cd_y_M [m]", -2.0, 2.0),
+    ParamSpec("sinusoid_z", E2_SINUSOID_Z, "Eq. (19): cd_z_M [m]", 0.05, 5.0),
     # --- inputs -------------------------------------------------------------------------------------------
     ParamSpec("joint_state_wait", 0.5,
               "wall-clock wait for the frame joint state of an estimate that arrived first [s]; only a loaded "

@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
@@ -25,8 +26,6 @@ if TYPE_CHECKING:
 
 CLOCK_MODES = ("lockstep", "realtime")
 
-#: E1's start (Sec. 4.3): ᶜψ_M(0) = [-70 mm, 70 mm, 1000 mm, 0.1, -0.2, 0.12].
-E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)
 #: What ``realistic:=true`` switches on (unless the individual parameters are set to non-zero values).
 REALISTIC_NOISE_STD = 2.0
 REALISTIC_BRIGHTNESS_AMPLITUDE = 0.1

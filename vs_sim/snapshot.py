@@ -15,9 +15,9 @@ import cv2
 import numpy as np
 
 from vs_interfaces.contract import MARKER_BALLS
+from vs_interfaces.paper import E1_START_C_PSI_M
 
 from .core import SimConfig, Simulator, marker_pose_from_start
-from .params import E1_START_C_PSI_M
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,17 +11,23 @@ import pytest
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES, TOPICS
-from vs_interfaces.conversions import arrays_to_joint_state, ndarray_to_image, ns_to_stamp, stamp_to_ns, \
-    stereo_camera_infos
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    ndarray_to_image,
+    ns_to_stamp,
+    stamp_to_ns,
+    stereo_camera_infos,
+)
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.msg import PoseEstimate
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3
 from vs_sim.render import MarkerScene
 
 pytestmark = pytest.mark.graph
 
 F = 33_333_333  # one frame [ns]
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_START = list(E1_START_C_PSI_M)
 STARTUP = 90.0  # s: generous, the machine is shared
 
 

@@ -25,12 +25,26 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces import se3
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES,
-                                    TOPICS, qos)
-from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, se3_to_pose,
-                                       stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_WORLD,
+    JOINT_NAMES,
+    TOPICS,
+    qos,
+)
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+    stereo_camera_infos,
+)
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.msg import PoseEstimate, ServoStatus
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3
 
 pytestmark = pytest.mark.graph
@@ -40,8 +54,8 @@ F = 33_333_333
 STARTUP = 120.0  # s: generous, the machine is shared
 BURST = 3  # each case is sent this many times in a row
 THROTTLE_PERIOD = 2.0  # BadInput's default period in every node
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
-E1_GOAL = [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
+E1_START = list(E1_START_C_PSI_M)
+E1_GOAL = list(E1_GOAL_C_PSI_M)
 NAN, INF = float("nan"), float("inf")
 SEVEN = list(JOINT_NAMES)
 

@@ -16,13 +16,14 @@ from vs_interfaces import se3
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, pose_to_se3, se3_to_pose, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import ConstantGoal
 
 pytestmark = pytest.mark.graph
 
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_START = list(E1_START_C_PSI_M)
 S = 1_000_000_000
 
 

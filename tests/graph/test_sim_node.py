@@ -10,11 +10,17 @@ from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS,
-                                    W_T_E0, qos)
-from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, ns_to_stamp, pose_to_se3,
-                                       se3_to_pose_stamped, stamp_to_ns)
+from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS, W_T_E0, qos
+from vs_interfaces.conversions import (
+    camera_infos_to_rig,
+    image_to_ndarray,
+    ns_to_stamp,
+    pose_to_se3,
+    se3_to_pose_stamped,
+    stamp_to_ns,
+)
 from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_sim.responder import InstantResponder
 
@@ -22,7 +28,7 @@ pytestmark = pytest.mark.graph
 
 S = 1_000_000_000
 FRAME_NS = S / 30.0
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_START = list(E1_START_C_PSI_M)
 STARTUP = 90.0  # s: generous, the machine is shared
 
 

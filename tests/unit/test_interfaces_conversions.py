@@ -11,6 +11,7 @@ from vs_interfaces import conversions as cv
 from vs_interfaces import se3
 from vs_interfaces.camera import Pinhole, StereoRig
 from vs_interfaces.contract import JOINT_NAMES, MARKER_BALLS, TOPIC_TYPES, TOPICS, W_T_E0
+from vs_interfaces.paper import E1_START_C_PSI_M
 
 
 def test_psi_roundtrip_and_eta_positive():
@@ -38,7 +39,7 @@ def test_psi_outside_unit_ball_and_nan_rejected():
 
 
 def test_pose_roundtrip():
-    T = se3.psi_to_se3([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    T = se3.psi_to_se3(E1_START_C_PSI_M)
     back = cv.pose_to_se3(cv.se3_to_pose(T))
     assert back.isApprox(T, 1e-12)
 

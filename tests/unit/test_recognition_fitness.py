@@ -6,12 +6,13 @@ import pinocchio as pin
 import pytest
 
 from vs_interfaces.contract import MARKER_BALLS
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.fitness import Fitness, FitnessConfig, chromaticity, sample_pattern
 from vs_recognition.model import BALL_RGB
 from vs_sim.render import MarkerScene
 
-E1_START = np.array([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+E1_START = np.array(E1_START_C_PSI_M)
 POSES = [E1_START, np.array([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]), np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
          np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1])]
 

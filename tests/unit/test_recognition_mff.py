@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.mff import Motion, camera_twist, j_m, motion_between, psi_rate, shift
 from vs_recognition.pairing import JointSample
@@ -48,7 +49,7 @@ def test_shift_predicts_the_next_frame_to_second_order(kin):
     """Eq. (3) over one 33 ms frame at a brisk hand motion: the error is O(Δt²), far below the motion."""
     rng = np.random.default_rng(5)
     q = Q_E0.copy()
-    w_T_m = kin.w_T_c(q) * psi_to_se3([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    w_T_m = kin.w_T_c(q) * psi_to_se3(E1_START_C_PSI_M)
     q_dot = rng.normal(0, 0.3, 7)
     dt = 1 / 30
     before, after = c_psi_m(kin, q, w_T_m), c_psi_m(kin, q + q_dot * dt, w_T_m)

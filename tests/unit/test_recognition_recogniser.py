@@ -6,13 +6,14 @@ import pinocchio as pin
 import pytest
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.ga import GAConfig
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser, Status
 from vs_sim.render import MarkerScene
 
-E1_START = np.array([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+E1_START = np.array(E1_START_C_PSI_M)
 
 
 @pytest.fixture(scope="module")

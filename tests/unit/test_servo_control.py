@@ -8,12 +8,13 @@ import pytest
 
 from vs_interfaces import se3
 from vs_interfaces.contract import N_JOINTS
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import control
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import ConstantGoal, GoalSample
 
 RNG = np.random.default_rng(7)
-E1_GOAL = [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
+E1_GOAL = list(E1_GOAL_C_PSI_M)
 
 
 def params(**kw) -> ServoParams:
@@ -225,7 +226,7 @@ def test_rate_low_pass_is_first_order():
 def test_lost_target_holds_still_and_recovers(kw, needle):
     ctrl = ServoController(params(estimate_timeout=0.2, fitness_threshold=0.5, k_vp=1.0))
     goal = ConstantGoal(E1_GOAL).sample(0.0)
-    c_T_m, q, R, J = _inputs([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    c_T_m, q, R, J = _inputs(E1_START_C_PSI_M)
     assert ctrl.step(c_T_m, 0.0, goal, q, R, J).status == StatusCode.TRACKING
     r = ctrl.step(c_T_m, 0.5, goal, q, R, J, **kw)
     assert r.status == StatusCode.HOLDING_LOST_TARGET and needle in r.message
@@ -241,7 +242,7 @@ def test_lost_target_holds_still_and_recovers(kw, needle):
 
 def test_nan_anywhere_stops():
     goal = ConstantGoal(E1_GOAL).sample(0.0)
-    c_T_m, q, R, J = _inputs([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    c_T_m, q, R, J = _inputs(E1_START_C_PSI_M)
     bad_T = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 1.0]))
     cases = {
         "c_T_m": (bad_T, 0.0, goal, q, R, J),
@@ -278,7 +279,7 @@ def test_status_codes_mirror_the_message():
 def test_on_invalid_use_servoes_on_an_invalid_estimate_like_the_paper(kw):
     """on_invalid = "use": the estimate is used as if it were valid (the same q_dot_d); a stale one still holds."""
     goal = ConstantGoal(E1_GOAL).sample(0.0)
-    c_T_m, q, R, J = _inputs([-0.07, 0.07, 1.0, 0.1, -0.2, 0.12])
+    c_T_m, q, R, J = _inputs(E1_START_C_PSI_M)
     use = ServoController(params(on_invalid="use", fitness_threshold=0.5))
     r = use.step(c_T_m, 0.0, goal, q, R, J, **kw)
     ref = ServoController(params()).step(c_T_m, 0.0, goal, q, R, J)

@@ -4,13 +4,14 @@ from __future__ import annotations
 import numpy as np
 
 from vs_interfaces import se3
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import safety
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import ConstantGoal
 
 RNG = np.random.default_rng(3)
-E1_GOAL = [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_GOAL = list(E1_GOAL_C_PSI_M)
+E1_START = list(E1_START_C_PSI_M)
 
 
 def jacobian_with(svals) -> np.ndarray:

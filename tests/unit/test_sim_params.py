@@ -5,9 +5,9 @@ import pytest
 
 from vs_interfaces.contract import W_T_E0
 from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import se3_to_psi
-from vs_sim.params import (DEFAULTS, E1_START_C_PSI_M, REALISTIC_BRIGHTNESS_AMPLITUDE, REALISTIC_NOISE_STD,
-                           SPECS, to_settings)
+from vs_sim.params import DEFAULTS, REALISTIC_BRIGHTNESS_AMPLITUDE, REALISTIC_NOISE_STD, SPECS, to_settings
 
 
 def test_defaults():

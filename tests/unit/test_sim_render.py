@@ -4,12 +4,19 @@ import pinocchio as pin
 import pytest
 
 from vs_interfaces.camera import Pinhole
-from vs_interfaces.contract import (CAMERA_HFOV_DEG, MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS,
-                                    STEREO_BASELINE, W_T_E0)
+from vs_interfaces.contract import (
+    CAMERA_HFOV_DEG,
+    MARKER_BALL_RADIUS,
+    MARKER_BALLS,
+    MARKER_COLOURS,
+    STEREO_BASELINE,
+    W_T_E0,
+)
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3
 from vs_sim.render import ImageEffects, Lighting, MarkerScene, gl_projection, gl_view
 
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_START = list(E1_START_C_PSI_M)
 POSES = [E1_START, [0, 0, 0.8, 0, 0, 0], [0.15, -0.1, 1.2, 0.0, 0.3, 0.0], [-0.25, 0.12, 1.3, 0.2, 0.1, -0.3]]
 
 
