@@ -132,9 +132,8 @@ class McapSink:
             self.flush()
 
     def flush(self) -> None:
-        """Close the current chunk (mcap's Python writer has no public call for it) and flush the file."""
-        self._writer._Writer__finalize_chunk()  # noqa: SLF001 - time-based chunk boundary
-        self._stream.flush()
+        """Close the current chunk and write it out (mcap's ``Writer.flush``), then fsync the file."""
+        self._writer.flush()
         os.fsync(self._stream.fileno())
         self._last_flush = time.monotonic()
 

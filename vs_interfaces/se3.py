@@ -55,15 +55,6 @@ def se3_to_psi(T: pin.SE3) -> np.ndarray:
     return np.concatenate([p, q[:3]])
 
 
-def quat_error(q_from_xyzw, q_to_xyzw) -> np.ndarray:
-    """Vector part of the quaternion error q_err = q_to ⊗ q_from⁻¹ (η >= 0)."""
-    a = pin.Quaternion(np.asarray(q_from_xyzw, float))
-    b = pin.Quaternion(np.asarray(q_to_xyzw, float))
-    e = b * a.inverse()
-    c = np.array(e.coeffs())
-    return c[:3] if c[3] >= 0 else -c[:3]
-
-
 def as_se3(T) -> pin.SE3:
     """Accept a ``pin.SE3`` or a 4x4 homogeneous matrix."""
     if isinstance(T, pin.SE3):

@@ -70,7 +70,7 @@ class MobileTargetNode(Node):
         if first:
             log.info(f"first {TOPICS.clock} at t = {t_ns / NS_PER_S:.6f} s: publishing the robot's poses")
         if state.status == TargetStatus.RESET:
-            log.warn(f"{state.message}; reset #{self.core.resets}")
+            log.warning(f"{state.message}; reset #{self.core.resets}")
         elif state.status != self._status:
             log.info(f"t = {t_ns / NS_PER_S:.3f} s: {state.status.name}: {state.message}")
             self._status = state.status

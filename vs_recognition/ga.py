@@ -51,7 +51,7 @@ poses: 21/24 -> 24/24 within 60 frames). Figures: ``benchmarks/bench_recognition
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -115,9 +115,6 @@ class GAConfig:
             if not ok:
                 raise ValueError(msg)
         return self
-
-    def with_(self, **kw) -> "GAConfig":
-        return replace(self, **kw).validate()
 
 
 @dataclass

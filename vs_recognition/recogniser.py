@@ -1,6 +1,6 @@
 """The estimator cores behind one interface (no rclpy), MoveIt-Servo style: the node hands a stereo pair
-(and, for MFF, the arm's motion over the last frame interval) to ``step`` and gets an ``Estimate`` with a
-``Status`` and a human message back.
+(and, for MFF, the arm's motion over the last frame interval) to ``step`` and gets an ``Estimate`` back
+(pose, fitness, validity: what the node publishes).
 
 * ``Recogniser``          -- the 1-Step GA with motion feed-forward (``ga``, ``fitness``, ``mff``)
 * ``BaselineRecogniser``  -- the classical OpenCV pipeline (``baseline``), same call, same output
@@ -17,8 +17,6 @@ J_N ʷφ̇_M Δt term of Eq. (1) with the filter's converged twist of the previo
 """
 from __future__ import annotations
 
-import enum
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,20 +32,6 @@ from .ga import GAConfig, OneStepGA
 from .target_motion import TargetMotionConfig, TargetMotionFilter, TwistEstimate
 
 
-class Status(enum.IntEnum):
-    TRACKING = 0
-    SEARCHING = 1
-    LOST = 2
-
-
-STATUS_MESSAGES = {
-    Status.TRACKING: "best fitness above the validity threshold: the estimate may be used",
-    Status.SEARCHING: "best fitness below the validity threshold: searching (part of the population is "
-                      "re-seeded across the search box while it stays low)",
-    Status.LOST: "the baseline did not find all three balls in both images",
-}
-
-
 @dataclass(frozen=True)
 class Estimate:
     psi: np.ndarray  #: ᶜψ_M of the best individual [x, y, z, ε1, ε2, ε3]
@@ -55,11 +39,8 @@ class Estimate:
     generation: int
     valid: bool
     mff_applied: bool
-    status: Status
-    message: str
     estimator: str
     reseeded: int = 0  #: immigrants injected in this generation
-    compute_time: float = 0.0  #: wall-clock seconds spent in ``step``
     target: TwistEstimate | None = None  #: the target's twist after this frame (None: no hand pose yet)
     mff_target_applied: bool = False  #: the MFF shift included J_N ʷφ̇_M (``mff: hand_target``)
 
@@ -111,7 +92,6 @@ class Recogniser:
         """One generation on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over
         the interval since the previous pair (``None``: no MFF for this frame). ``stamp_s``, ``w_T_c``: the
         pair's stamp [s] and the hand pose ʷT_C(q_k) at it, for the target-motion filter."""
-        t0 = time.perf_counter()
         self.fitness.check_images(left, right)
         info = self.ga.next_generation()
         target_applied = False
@@ -128,12 +108,10 @@ class Recogniser:
         self.ga.set_fitness(f, f + w * g if w > 0 else f, balls if self.ga.config.hinge_sweep else None)
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
-        status = Status.TRACKING if valid else Status.SEARCHING
         psi = self.ga.best
         target = track_target(self.target, stamp_s, w_T_c, valid, psi)
         return Estimate(psi=psi, fitness=best_f, generation=info.generation, valid=valid,
-                        mff_applied=motion is not None, status=status, message=STATUS_MESSAGES[status],
-                        estimator=self.name, reseeded=info.reseeded, compute_time=time.perf_counter() - t0,
+                        mff_applied=motion is not None, estimator=self.name, reseeded=info.reseeded,
                         target=target, mff_target_applied=target_applied)
 
 
@@ -165,18 +143,13 @@ class BaselineRecogniser:
 
     def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
              stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
-        t0 = time.perf_counter()
         self.fitness.check_images(left, right)
         gen = self.generation
         self.generation += 1
         res = self.baseline.estimate(left, right)
         if res.found:
             self._last = se3_to_psi(pin.SE3(res.c_R_m, res.c_r_m))
-            status, message = Status.TRACKING, "all three balls found in both images"
-        else:
-            status, message = Status.LOST, f"{STATUS_MESSAGES[Status.LOST]}: {res.reason}"
         f = float(self.fitness(self._last[None], left, right)[0])
         target = track_target(self.target, stamp_s, w_T_c, res.found, self._last)
         return Estimate(psi=self._last.copy(), fitness=f, generation=gen, valid=res.found, mff_applied=False,
-                        status=status, message=message, estimator=self.name,
-                        compute_time=time.perf_counter() - t0, target=target)
+                        estimator=self.name, target=target)

@@ -179,11 +179,11 @@ def quaternion_error(c_T_cd: pin.SE3) -> np.ndarray:
     return se3.se3_to_psi(c_T_cd)[3:]
 
 
-def pd_twist(c_r_err: np.ndarray, c_r_err_dot: np.ndarray, c_d_eps: np.ndarray, c_omega_err: np.ndarray,
+def pd_twist(c_r_err: np.ndarray, c_r_err_dot: np.ndarray, c_eps_err: np.ndarray, c_omega_err: np.ndarray,
              w_R_c: np.ndarray, p: ServoParams) -> np.ndarray:
     """[ʷṙ_d; ʷω_d]: the PD laws in position and orientation, rotated from Σ_C into Σ_W with ʷR_C."""
     w_r_dot_d = p.k_pp * (w_R_c @ c_r_err) + p.k_vp * (w_R_c @ c_r_err_dot)  # Eq. (10)
-    w_omega_d = p.k_po * (w_R_c @ c_d_eps) + p.k_vo * (w_R_c @ c_omega_err)  # Eq. (11)
+    w_omega_d = p.k_po * (w_R_c @ c_eps_err) + p.k_vo * (w_R_c @ c_omega_err)  # Eq. (11)
     return np.concatenate([w_r_dot_d, w_omega_d])
 
 
@@ -289,8 +289,8 @@ class ServoController:
 
         c_T_cd = pose_error(c_T_m, goal.cd_T_m)  # Eq. (6)
         c_r_err = c_T_cd.translation.copy()
-        c_d_eps = quaternion_error(c_T_cd)
-        errors = dict(position_error=c_r_err, orientation_error=c_d_eps)
+        c_eps_err = quaternion_error(c_T_cd)
+        errors = dict(position_error=c_r_err, orientation_error=c_eps_err)
 
         reason = self.lost_reason(stamp_s, valid=valid, fitness=fitness, now_s=now_s)
         if reason:
@@ -315,7 +315,7 @@ class ServoController:
             self._rate = raw
         self._prev = (c_T_m, float(stamp_s))
 
-        twist = pd_twist(c_r_err, self._rate[:3], c_d_eps, self._rate[3:], w_R_c, p)  # Eq. (10)-(11)
+        twist = pd_twist(c_r_err, self._rate[:3], c_eps_err, self._rate[3:], w_R_c, p)  # Eq. (10)-(11)
         ff = np.zeros(6)
         target_used = False
         if p.feedforward != "none":  # beyond the paper: d/dt of Eq. (4), before the pseudo-inverse

@@ -199,7 +199,7 @@ class ServoNode(Node):
         if r.status != self._state:  # one line per change of state (rclpy: one severity per call site)
             line = f"t = {stamp_to_ns(stamp) * 1e-9:.3f} s: {r.status.name}: {r.message}"
             if r.status in (StatusCode.STOPPED, StatusCode.HOLDING_LOST_TARGET):
-                self.get_logger().warn(line)
+                self.get_logger().warning(line)
             else:
                 self.get_logger().info(line)
             self._state = r.status

@@ -85,9 +85,9 @@ class ServoAmplifier:
         self.integral = np.clip(np.divide(tau, self.ki, out=np.zeros_like(tau), where=self.ki > 0),
                                 -self._i_max, self._i_max)
 
-    def torque(self, qd_des, qd) -> np.ndarray:
+    def torque(self, q_dot_d, q_dot) -> np.ndarray:
         """One step: the motor torque for the commanded q̇_d and the measured q̇ (clamped to the caps)."""
-        e = np.asarray(qd_des, dtype=float) - np.asarray(qd, dtype=float)
+        e = np.asarray(q_dot_d, dtype=float) - np.asarray(q_dot, dtype=float)
         candidate = np.clip(self.integral + e * self.dt, -self._i_max, self._i_max)
         tau_free = self.kp * e + self.ki * candidate  # Eq. (13)
         saturated = np.abs(tau_free) > self.caps
@@ -110,13 +110,13 @@ class MotorModel:
         self.data = self.model.createData()
         self._plain = model.createData()
 
-    def joint_torque(self, q, qd, tau_motor) -> np.ndarray:
+    def joint_torque(self, q, q_dot, tau_motor) -> np.ndarray:
         """τ_j = τ − I_a q̈ with (M + I_a) q̈ + h = τ."""
         tau = np.asarray(tau_motor, dtype=float)
         if not np.any(self.armature):
             return tau
-        qdd = pin.aba(self.model, self.data, q, qd, tau)
-        return tau - self.armature * qdd
+        q_ddot = pin.aba(self.model, self.data, q, q_dot, tau)
+        return tau - self.armature * q_ddot
 
     def gravity(self, q) -> np.ndarray:
         """Torque that holds the arm still at q (the armature plays no role at rest)."""

@@ -44,10 +44,10 @@ class PyBulletArm:
         p.setJointMotorControlArray(self.body, self.joints, p.VELOCITY_CONTROL, forces=[0.0] * N_JOINTS,
                                     physicsClientId=client)
 
-    def reset(self, q, qd=None) -> None:
+    def reset(self, q, q_dot=None) -> None:
         q = np.asarray(q, dtype=float)
-        qd = np.zeros(N_JOINTS) if qd is None else np.asarray(qd, dtype=float)
-        for j, qi, vi in zip(self.joints, q, qd):
+        q_dot = np.zeros(N_JOINTS) if q_dot is None else np.asarray(q_dot, dtype=float)
+        for j, qi, vi in zip(self.joints, q, q_dot):
             p.resetJointState(self.body, j, float(qi), float(vi), physicsClientId=self.client)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -79,6 +79,6 @@ class PyBulletArm:
     def mass_matrix(self, q) -> np.ndarray:
         return np.array(p.calculateMassMatrix(self.body, [float(v) for v in q], physicsClientId=self.client))
 
-    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+    def inverse_dynamics(self, q, q_dot, q_ddot) -> np.ndarray:
         f = lambda a: [float(v) for v in a]  # noqa: E731
-        return np.array(p.calculateInverseDynamics(self.body, f(q), f(qd), f(qdd), physicsClientId=self.client))
+        return np.array(p.calculateInverseDynamics(self.body, f(q), f(q_dot), f(q_ddot), physicsClientId=self.client))

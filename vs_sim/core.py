@@ -105,7 +105,7 @@ def parse_command(names: Sequence[str], velocity: Sequence[float],
 class _Command:
     apply_step: int
     stamp_step: int
-    qd: np.ndarray
+    q_dot_d: np.ndarray
 
 
 def marker_pose_from_start(c_psi_m, q_start=None, kinematics: ArmKinematics | None = None) -> pin.SE3:
@@ -180,7 +180,7 @@ def _urdf() -> ArmKinematics:
 class JointSample:
     stamp_ns: int
     q: np.ndarray
-    qd: np.ndarray
+    q_dot: np.ndarray
     tau: np.ndarray  # motor torque of the amplifier (Eq. 13) during the last step
 
 
@@ -255,16 +255,16 @@ class Simulator:
         self._pending: list[_Command] = []
         self._active: _Command | None = None
         self._stale_episode = False
-        self.qd_des = np.zeros(N_JOINTS)
+        self.q_dot_d = np.zeros(N_JOINTS)
 
     def joint_sample(self) -> JointSample:
-        q, qd = self.world.state()
-        return JointSample(self.time_ns(), q, qd, self._tau.copy())
+        q, q_dot = self.world.state()
+        return JointSample(self.time_ns(), q, q_dot, self._tau.copy())
 
     # -- commands ----------------------------------------------------------------------------------------
     def submit_command(self, stamp_ns: int, names: Sequence[str], velocity: Sequence[float]) -> tuple[CommandStatus, str]:
         """A joint-velocity command (q̇_d, header stamp = the frame it answers) -> (status, detail)."""
-        status, qd, detail = parse_command(names, velocity)
+        status, q_dot_d, detail = parse_command(names, velocity)
         if status in REJECTED:
             self.stats[status.name.lower()] += 1
             return status, detail
@@ -279,17 +279,17 @@ class Simulator:
             detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(stamp_step - self._step) / self.rate:.3f} s in the future "
                       f"at {self.time_ns() * 1e-9:.4f} s (more than command_timeout "
                       f"{self.config.command_timeout * 1e3:.0f} ms)")
-        if status is CommandStatus.ACCEPTED and np.any(np.abs(qd) > ABSURD_FACTOR * self.velocity_limits):
+        if status is CommandStatus.ACCEPTED and np.any(np.abs(q_dot_d) > ABSURD_FACTOR * self.velocity_limits):
             status = CommandStatus.ABSURD
-            detail = f"q̇_d {np.round(qd, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
+            detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
         if status in ZEROED:
             # a fresh q̇_d = 0, as of now: the arm stops and holds until a valid command arrives
             self._enqueue(_Command(self._step, self._step, np.zeros(N_JOINTS)))
         else:
-            limited = np.clip(qd, -self.velocity_limits, self.velocity_limits)
-            if not np.array_equal(limited, qd):
+            limited = np.clip(q_dot_d, -self.velocity_limits, self.velocity_limits)
+            if not np.array_equal(limited, q_dot_d):
                 status = CommandStatus.CLAMPED
-                detail = f"q̇_d {np.round(qd, 4).tolist()} clamped to ±{np.round(self.velocity_limits, 3).tolist()}"
+                detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} clamped to ±{np.round(self.velocity_limits, 3).tolist()}"
             apply = stamp_step + self.latency_steps if self.config.clock_mode == "lockstep" else self._step
             self._enqueue(_Command(max(apply, self._step), stamp_step, limited))
         self.stats[status.name.lower()] += 1
@@ -311,27 +311,27 @@ class Simulator:
         while self._pending and self._pending[0].apply_step <= n:
             self._active = self._pending.pop(0)
             self._stale_episode = False
-        qd_des = np.zeros(N_JOINTS)
+        q_dot_d = np.zeros(N_JOINTS)
         if self._active is not None:
             if n - self._active.stamp_step > self.timeout_steps:
-                if not self._stale_episode and np.any(self._active.qd):
+                if not self._stale_episode and np.any(self._active.q_dot_d):
                     self._stale_episode = True
                     self.stats["stale_stop"] += 1
                     self.events.append(("stale_command", f"no fresh command for {self.config.command_timeout * 1e3:.0f} ms "
                                         f"at {self.time_ns(n) * 1e-9:.3f} s: q̇_d = 0"))
             else:
-                qd_des = self._active.qd
-        q, qd = self.world.state()
+                q_dot_d = self._active.q_dot_d
+        q, q_dot = self.world.state()
         # position-limit braking: glide to a stop limit_margin inside the URDF limits
         c = self.config
         hi = c.limit_gain * (self.upper - c.limit_margin - q)
         lo = c.limit_gain * (self.lower + c.limit_margin - q)
-        braked = np.clip(qd_des, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
-        if not np.array_equal(braked, qd_des):
+        braked = np.clip(q_dot_d, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
+        if not np.array_equal(braked, q_dot_d):
             self.stats["limit_braking_steps"] += 1
-        self.qd_des = braked
-        self._tau = self.amplifier.torque(braked, qd)  # Eq. (13)
-        self.world.step(q, qd, self._tau)
+        self.q_dot_d = braked
+        self._tau = self.amplifier.torque(braked, q_dot)  # Eq. (13)
+        self.world.step(q, q_dot, self._tau)
         self._step = n + 1
 
     def advance(self, n_steps: int, on_sample: Callable[[JointSample], None] | None = None) -> None:

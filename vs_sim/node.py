@@ -163,7 +163,7 @@ class SimNode(Node):
         self._pub_clock.publish(msg)
 
     def _joint_msg(self, s: JointSample) -> JointState:
-        return arrays_to_joint_state(ns_to_stamp(s.stamp_ns), position=s.q, velocity=s.qd, effort=s.tau)
+        return arrays_to_joint_state(ns_to_stamp(s.stamp_ns), position=s.q, velocity=s.q_dot, effort=s.tau)
 
     def _publish_sample(self, s: JointSample) -> None:
         self._pub_js.publish(self._joint_msg(s))

@@ -57,8 +57,8 @@ class SimWorld:
             p.setCollisionFilterGroupMask(body, link, 0, 0, physicsClientId=self.client)
         return body
 
-    def reset(self, q, qd=None) -> None:
-        self.arm.reset(q, qd)
+    def reset(self, q, q_dot=None) -> None:
+        self.arm.reset(q, q_dot)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.arm.state()
@@ -67,9 +67,9 @@ class SimWorld:
         """Motor torque that holds the arm still at q (gravity)."""
         return self.motor.gravity(q)
 
-    def step(self, q, qd, tau_motor) -> None:
+    def step(self, q, q_dot, tau_motor) -> None:
         """Apply the motor torque (through the motor model) for one physics step."""
-        self.arm.apply_torque(self.motor.joint_torque(q, qd, tau_motor))
+        self.arm.apply_torque(self.motor.joint_torque(q, q_dot, tau_motor))
         p.stepSimulation(physicsClientId=self.client)
 
     def w_T_c(self) -> pin.SE3:

@@ -10,7 +10,7 @@ from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.ga import GAConfig
 from vs_recognition.mff import Motion
-from vs_recognition.recogniser import BaselineRecogniser, Recogniser, Status
+from vs_recognition.recogniser import BaselineRecogniser, Recogniser
 from vs_sim.render import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
@@ -39,11 +39,11 @@ def errors(psi_est, psi_true):
 def test_converges_from_a_random_population_within_60_frames(scene, psi, seed):
     L, R = scene.render(psi_to_se3(psi))
     rec = Recogniser(scene.rig, GAConfig(seed=seed))
-    assert rec.step(L, R).status == Status.SEARCHING  # a random population does not match
+    assert not rec.step(L, R).valid  # a random population does not match
     for _ in range(59):
         est = rec.step(L, R)
     pos, ang = errors(est.psi, psi)
-    assert est.valid and est.status == Status.TRACKING and est.fitness >= 0.9
+    assert est.valid and est.fitness >= 0.9
     assert pos < 0.01 and ang < 2.0, (pos, ang)
     assert est.generation == 59 and not est.mff_applied
 
@@ -99,12 +99,12 @@ def test_baseline_measures_the_pose_and_says_when_it_lost_it(scene):
     base = BaselineRecogniser(scene.rig)
     est = base.step(L, R)
     pos, ang = errors(est.psi, psi)
-    assert est.valid and est.status == Status.TRACKING and est.estimator == "baseline"
+    assert est.valid and est.estimator == "baseline"
     assert pos < 0.005 and ang < 1.0 and est.fitness > 0.9
     off = np.array([0.3, 0.0, 0.8, 0.0, 0.0, 0.0])  # the red ball leaves the image
     L2, R2 = scene.render(psi_to_se3(off))
     lost = base.step(L2, R2)
-    assert not lost.valid and lost.status == Status.LOST and "red" in lost.message
+    assert not lost.valid and "red" in base.baseline.estimate(L2, R2).reason  # the baseline says why
     np.testing.assert_allclose(lost.psi, est.psi)  # repeats the last pose found
     assert lost.generation == est.generation + 1
 

@@ -101,7 +101,7 @@ def test_velocity_step_settles_without_oscillation(sim, joint):
             sim.submit_command(sim.time_ns(), [], cmd)
         sim.advance(1)
         s = sim.joint_sample()
-        v.append(s.qd)
+        v.append(s.q_dot)
         q.append(s.q)
     v, q = np.array(v), np.array(q)
     e = (step - v[:, joint]) / step

@@ -68,7 +68,7 @@ def test_starts_still_at_q_e0_with_the_marker_where_asked(lock):
     np.testing.assert_allclose(se3_to_psi(f0.c_T_m), E1_START, atol=1e-6)
     lock.advance(1200)  # 1 s with no command: held still against gravity
     s = lock.joint_sample()
-    assert np.abs(s.q - lock.q_start).max() < 1e-4 and np.abs(s.qd).max() < 1e-3
+    assert np.abs(s.q - lock.q_start).max() < 1e-4 and np.abs(s.q_dot).max() < 1e-3
     lock.hide_marker()
     f = lock.render_frame()
     assert f.w_T_m is None and f.c_T_m is None
@@ -83,8 +83,8 @@ def test_constant_command_moves_only_that_joint_at_that_speed(lock):
     frames = run_lockstep(lock, 45, lambda k: v)
     late = [s for s in frames if s.stamp_ns > 0.5e9]
     for s in late:
-        assert s.qd[3] == pytest.approx(0.25, rel=0.03)
-        assert np.abs(np.delete(s.qd, 3)).max() < 0.005
+        assert s.q_dot[3] == pytest.approx(0.25, rel=0.03)
+        assert np.abs(np.delete(s.q_dot, 3)).max() < 0.005
     others = np.array([np.delete(s.q - lock.q_start, 3) for s in frames])
     assert np.abs(others).max() < 0.01
     # the joint moved by v (t_end - latency), up to the velocity loop's small lag
@@ -97,9 +97,9 @@ def test_command_applied_after_the_latency(lock):
     v = np.full(7, 0.1)
     assert lock.submit_command(lock.time_ns(), [], v)[0] is CommandStatus.ACCEPTED
     lock.advance(lock.latency_steps)  # 36 steps = 30 ms: not yet applied
-    assert np.all(lock.qd_des == 0)
+    assert np.all(lock.q_dot_d == 0)
     lock.advance(1)
-    np.testing.assert_allclose(lock.qd_des, v)
+    np.testing.assert_allclose(lock.q_dot_d, v)
 
 
 def test_lockstep_runs_are_bit_identical(lock):
@@ -117,8 +117,8 @@ def test_lockstep_runs_are_bit_identical(lock):
         other.close()
     for x, y, z in zip(a, b, c):
         assert x.stamp_ns == y.stamp_ns == z.stamp_ns
-        assert np.array_equal(x.q, y.q) and np.array_equal(x.qd, y.qd) and np.array_equal(x.tau, y.tau)
-        assert np.array_equal(x.q, z.q) and np.array_equal(x.qd, z.qd)
+        assert np.array_equal(x.q, y.q) and np.array_equal(x.q_dot, y.q_dot) and np.array_equal(x.tau, y.tau)
+        assert np.array_equal(x.q, z.q) and np.array_equal(x.q_dot, z.q_dot)
     assert np.array_equal(fa.left, fc.left) and np.array_equal(fa.right, fc.right)
 
 
@@ -130,13 +130,13 @@ def test_stale_command_stops_the_arm_within_the_timeout(rt):
     t0 = rt.time_ns()
     rt.submit_command(t0, [], v)
     rt.advance(rt.timeout_steps + 1)  # the step at exactly 100 ms still uses it
-    assert rt.joint_sample().qd[0] == pytest.approx(0.3, rel=0.05)
-    np.testing.assert_allclose(rt.qd_des, v)
+    assert rt.joint_sample().q_dot[0] == pytest.approx(0.3, rel=0.05)
+    np.testing.assert_allclose(rt.q_dot_d, v)
     rt.advance(1)  # older than 100 ms
-    assert np.all(rt.qd_des == 0)
+    assert np.all(rt.q_dot_d == 0)
     assert rt.stats["stale_stop"] == 1 and rt.events[-1][0] == "stale_command"
     rt.advance(int(0.1 * rt.rate))
-    assert abs(rt.joint_sample().qd[0]) < 0.01  # stopped 100 ms later
+    assert abs(rt.joint_sample().q_dot[0]) < 0.01  # stopped 100 ms later
 
 
 def test_stale_on_arrival_is_replaced_by_zero(rt):
@@ -145,7 +145,7 @@ def test_stale_on_arrival_is_replaced_by_zero(rt):
     status, detail = rt.submit_command(rt.time_ns(50), [], np.full(7, 0.2))  # stamped 125 ms ago
     assert status is CommandStatus.STALE and "ms old" in detail
     rt.advance(50)
-    assert np.all(rt.qd_des == 0) and np.abs(rt.joint_sample().qd).max() < 1e-3
+    assert np.all(rt.q_dot_d == 0) and np.abs(rt.joint_sample().q_dot).max() < 1e-3
 
 
 def test_nan_command_is_replaced_by_zero_and_wrong_length_rejected(rt):
@@ -156,13 +156,13 @@ def test_nan_command_is_replaced_by_zero_and_wrong_length_rejected(rt):
     status, _ = rt.submit_command(rt.time_ns(), [], [np.nan] * 7)
     assert status is CommandStatus.NON_FINITE
     rt.advance(1)
-    assert np.all(rt.qd_des == 0)
+    assert np.all(rt.q_dot_d == 0)
     rt.submit_command(rt.time_ns(), [], v)
     rt.advance(1)
     status, _ = rt.submit_command(rt.time_ns(), [], [0.5] * 6)
     assert status is CommandStatus.WRONG_LENGTH
     rt.advance(1)
-    np.testing.assert_allclose(rt.qd_des, v)  # the rejected command was not acted upon
+    np.testing.assert_allclose(rt.q_dot_d, v)  # the rejected command was not acted upon
     assert rt.stats["non_finite"] == 1 and rt.stats["wrong_length"] == 1
 
 
@@ -172,7 +172,7 @@ def test_velocity_commands_are_clamped_to_the_limits(rt):
     status, detail = rt.submit_command(rt.time_ns(), [], v)
     assert status is CommandStatus.CLAMPED and "clamped" in detail
     rt.advance(1)
-    np.testing.assert_allclose(rt.qd_des, [1.0, -1.0, 0, 0, 0, 0, 2 * np.pi])
+    np.testing.assert_allclose(rt.q_dot_d, [1.0, -1.0, 0, 0, 0, 0, 2 * np.pi])
 
 
 def test_position_limits_are_respected(rt):
@@ -186,7 +186,7 @@ def test_position_limits_are_respected(rt):
         rt.advance_to_next_frame()
         qmax = max(qmax, rt.joint_sample().q[5])
     assert qmax < rt.upper[5] - 0.01
-    assert rt.joint_sample().q[5] > rt.upper[5] - 0.05 and abs(rt.joint_sample().qd[5]) < 0.05
+    assert rt.joint_sample().q[5] > rt.upper[5] - 0.05 and abs(rt.joint_sample().q_dot[5]) < 0.05
     assert rt.stats["limit_braking_steps"] > 0
 
 
@@ -196,7 +196,7 @@ def test_missed_lockstep_answer_applies_zero(lock):
     lock.advance_to_next_frame()
     lock.missed_command(lock.time_ns())
     lock.advance_to_next_frame()
-    assert np.all(lock.qd_des == 0) and lock.stats["missed"] >= 1
+    assert np.all(lock.q_dot_d == 0) and lock.stats["missed"] >= 1
 
 
 def test_config_validation():
