@@ -241,7 +241,10 @@ def _shown(v: Any) -> str:
     if isinstance(v, bool):
         return str(v).lower()
     if isinstance(v, float):
-        return f"{v:g}" if math.isfinite(v) else str(v)
+        text = f"{v:g}"
+        return text if any(c in text for c in ".ein") else text + ".0"  # a float reads as one
+    if isinstance(v, str):
+        return v if v else '""'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_shown(x) for x in v) + "]"
     if v is None:

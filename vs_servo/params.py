@@ -40,7 +40,8 @@ SPECS: tuple[ParamSpec, ...] = (
               0.0, 10.0),
     # --- lost target ------------------------------------------------------------------------------------
     ParamSpec("fitness_threshold", 0.5,
-              "estimates with a lower fitness count as a lost target (about 0.9 is a good match)", 0.0, 1.0),
+              "estimates with a lower fitness count as a lost target (about 0.9 is a good match; the paper: "
+              "0.72-0.84 without MFF)", 0.0, 1.0),
     ParamSpec("on_invalid", "hold",
               "what an estimate flagged invalid or below fitness_threshold does: hold (q_dot_d = 0, "
               "HOLDING_LOST_TARGET; the suite) or use (servo on it like on any other; the paper, whose servo "

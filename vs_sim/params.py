@@ -56,7 +56,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "wall-clock seconds until the first command answers it (nodes may start later) [s]", 0.05, 60.0),
     ParamSpec("startup_settle", 0.5, "lockstep: before frame 0, wait until every subscriber the graph shows "
               "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
-              "a recorder started first misses nothing and runs record the same messages) [s]", 0.0, 60.0),
+              "a recorder started first misses nothing and runs record the same messages; vs-run sets 3 s) [s]", 0.0, 60.0),
     ParamSpec("startup_wait_for_nodes", [""], "lockstep: node names that must be in the graph before the "
               "startup_settle period starts (vs-run lists the recorder and every node of the scenario)"),
     ParamSpec("startup_timeout", 20.0, "lockstep: start anyway after this many wall-clock seconds of waiting "

@@ -1,0 +1,130 @@
+"""The parameter tables are the single source: the cores' configs take their defaults and ranges from them,
+and each README's table is generated from them (a README that differs fails here)."""
+import dataclasses
+import importlib.util
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from vs_interfaces.params import (ParamSpec, from_spec, markdown_table, replace_table, spec_config,
+                                  spec_kwargs)
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("param_tables", REPO / "scripts" / "param_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_readme_table_is_the_one_its_specs_give():
+    tables = _script()
+    assert set(tables.TABLES) == {"vs_sim.params", "vs_servo.params", "vs_recognition.params",
+                                  "vs_mobile_target.params"}
+    assert tables.stale() == [], "run .venv/bin/python scripts/param_tables.py --write"
+
+
+def test_a_readme_that_differs_is_found_and_rewritten():
+    tables = _script()
+    path = REPO / tables.TABLES["vs_servo.params"]
+    text = path.read_text()
+    assert "| `k_pp` | `1.2` |" in text
+    edited = text.replace("| `k_pp` | `1.2` |", "| `k_pp` | `1.5` |")  # a hand edit of the default
+    assert tables.expected("vs_servo.params", edited) == text  # the check sees it; --write restores it
+    with pytest.raises(ValueError, match="no marked parameter table"):
+        replace_table("# no markers here\n", "vs_servo.params", "| table |")
+
+
+def test_markdown_table_shows_defaults_and_constraints():
+    specs = (ParamSpec("gain", 1.0, "a gain [1/s]", 0.0, 5.0), ParamSpec("mode", "a", "a | b", choices=("a", "b")),
+             ParamSpec("flag", True, "on"), ParamSpec("names", [""], "node names"))
+    rows = markdown_table(specs).splitlines()
+    assert rows[2] == "| `gain` | `1.0` | in [0.0, 5.0] | a gain [1/s] |"
+    assert rows[3] == "| `mode` | `a` | one of a, b | a \\| b |"  # a pipe in a cell is escaped
+    assert rows[4] == "| `flag` | `true` |  | on |" and rows[5].startswith('| `names` | `[""]` |')
+
+
+SPECS = (ParamSpec("rate", 100.0, "rate [Hz]", 1.0, 1000.0), ParamSpec("image_width", 320, "px", 16, 4096),
+         ParamSpec("box", [0.0, 1.0], "box", -1.0, 1.0, length=2))
+
+
+@dataclass(frozen=True)
+@spec_config(SPECS)
+class _Config:
+    name: str
+    rate: float = from_spec()
+    width: int = from_spec("image_width")
+    box: tuple[float, ...] = from_spec()
+    extra: float = 0.5
+
+    def __post_init__(self):
+        if self.extra > self.rate:
+            raise ValueError("extra must not exceed rate")
+
+
+def test_spec_config_takes_defaults_and_ranges_from_the_table():
+    c = _Config("x")
+    assert (c.rate, c.width, c.box, c.extra) == (100.0, 320, (0.0, 1.0), 0.5)
+    assert _Config("x", rate=50).rate == 50.0 and isinstance(_Config("x", rate=50).rate, float)
+    with pytest.raises(ValueError, match=r"_Config: parameter rate = 0.5 is outside \[1.0, 1000.0\]"):
+        _Config("x", rate=0.5)
+    with pytest.raises(ValueError, match="image_width must be a whole number"):
+        _Config("x", width=320.5)
+    with pytest.raises(ValueError, match="box needs 2 values"):
+        _Config("x", box=(0.0,))
+    with pytest.raises(ValueError, match="extra must not exceed rate"):  # the class's own check runs after
+        _Config("x", rate=1.0, extra=2.0)
+    assert spec_kwargs(_Config, {"rate": 10.0, "image_width": 64, "box": [0.1, 0.2], "other": 1}) == {
+        "rate": 10.0, "width": 64, "box": (0.1, 0.2)}
+    with pytest.raises(TypeError, match="no parameter 'nope'"):
+        @spec_config(SPECS)
+        class _Bad:
+            x: float = from_spec("nope")
+
+
+def _configs():
+    from vs_mobile_target import params as mobile
+    from vs_mobile_target.controller import TrackGains, TurnGains
+    from vs_mobile_target.profiles import ProfileSpec
+    from vs_mobile_target.target import MobileTargetConfig
+    from vs_mobile_target.world import WorldConfig
+    from vs_recognition import params as rec
+    from vs_recognition.baseline import BaselineConfig
+    from vs_recognition.fitness import FitnessConfig
+    from vs_recognition.ga import GAConfig
+    from vs_recognition.target_motion import TargetMotionConfig
+    from vs_servo import params as servo
+    from vs_servo.control import ServoParams
+    from vs_sim import params as sim
+    from vs_sim.core import SimConfig
+
+    return [(ServoParams, servo, ""), (SimConfig, sim, ""), (GAConfig, rec, ""), (FitnessConfig, rec, ""),
+            (BaselineConfig, rec, "baseline_"), (TargetMotionConfig, rec, "target_"), (ProfileSpec, mobile, ""),
+            (TurnGains, mobile, "turn_"), (TrackGains, mobile, "track_"), (WorldConfig, mobile, ""),
+            (MobileTargetConfig, mobile, "")]
+
+
+@pytest.mark.parametrize("cls,module,prefix", _configs(), ids=lambda x: getattr(x, "__name__", str(x)))
+def test_core_configs_take_every_parameter_they_hold_from_the_table(cls, module, prefix):
+    """A core field named like a parameter must be a ``from_spec()`` field (no second default, no
+    second range), and its default is the table's."""
+    held = cls.__param_specs__
+    assert held, f"{cls.__name__} takes nothing from the table"
+    for f in dataclasses.fields(cls):
+        if f.default_factory is not dataclasses.MISSING:  # a nested config (MobileTargetConfig.profile)
+            continue
+        if f.name in module.SPEC_BY_NAME or prefix + f.name in module.SPEC_BY_NAME:
+            assert f.name in held, f"{cls.__name__}.{f.name} repeats a parameter: declare it with from_spec()"
+        if f.name in held:
+            d = held[f.name].default
+            assert f.default == (tuple(d) if isinstance(d, list) else d), f.name
+
+
+def test_start_delay_is_the_same_for_the_core_and_the_node():
+    from vs_mobile_target import params
+    from vs_mobile_target.profiles import ProfileSpec
+
+    assert ProfileSpec().start_delay == params.DEFAULTS["start_delay"] == params.to_config({}).profile.start_delay
