@@ -114,6 +114,8 @@ class Topics:
     gt_w_T_r: str = "/ground_truth/w_T_r"  # geometry_msgs/PoseStamped, true robot pose
     #: geometry_msgs/PoseStamped, the marker pose the robot carries (vs_sim places the marker with it)
     mobile_w_T_m: str = "/mobile_target/w_T_m"
+    #: diagnostic_msgs/DiagnosticArray: every node's health (OK / WARN / ERROR and its counters), ~1 Hz wall clock
+    diagnostics: str = "/diagnostics"
 
 
 TOPICS = Topics()
@@ -140,6 +142,7 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.mobile_joint_states: "sensor_msgs/msg/JointState",
     TOPICS.gt_w_T_r: "geometry_msgs/msg/PoseStamped",
     TOPICS.mobile_w_T_m: "geometry_msgs/msg/PoseStamped",
+    TOPICS.diagnostics: "diagnostic_msgs/msg/DiagnosticArray",
 }
 IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug})
 

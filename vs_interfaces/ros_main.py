@@ -5,19 +5,35 @@
 down cleanly on Ctrl-C (SIGINT) or SIGTERM. A node whose parameters are invalid raises ``ValueError`` from
 its constructor: ``run`` logs it as one clear error line and exits with status 2 before anything runs.
 
-A callback that raises (for example rclpy's time source on a ``/clock`` with negative seconds) does not
-kill the node: the exception is logged (throttled, counted) and the node keeps spinning.
+A callback that raises (a bug, or rclpy's own time source on a ``/clock`` with negative seconds) does not
+kill the node, nor does it pass in silence: ``CallbackFailures`` counts it by exception type and logs the
+first of each type with its traceback (then one throttled line), and the node's ``/diagnostics`` status
+turns ERROR with the count.
+
+``NodeHealth`` is what every node reports on ``TOPICS.diagnostics`` (diagnostic_msgs/DiagnosticArray, about
+1 Hz of wall clock, and at once after a callback failure): its ``BadInput`` counts, its callback failures and
+the node's own counters, as ``vs_interfaces.health`` rates them (OK / WARN / ERROR). A node builds one in
+its constructor (``self.health = NodeHealth(self, counters)``; ``run`` gives one to a node that has none).
+It also declares ``vs_interfaces.health.HEALTH_SPECS``: ``fault_inject_raise:=<topic>`` makes that
+subscription's callback raise on every message (fault injection for tests; refused at start when the node
+does not subscribe to that topic).
 
 ``BadInput`` keeps the count of rejected messages per kind and logs one throttled line per kind.
 """
 from __future__ import annotations
 
 import sys
+import threading
 import time
+import traceback
 from collections import Counter
 from typing import Callable
 
+from .health import HEALTH_SPECS, Counters, HealthMonitor, Report
 from .runtime import prepare_environment
+
+DIAGNOSTICS_PERIOD_S = 1.0  # wall clock
+DIAGNOSTICS_MIN_GAP_S = 0.1  # an extra report after a callback failure comes no sooner than this
 
 
 def _with_sim_time_default(argv: list[str], sim_time: bool) -> list[str]:
@@ -38,20 +54,24 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
     try:
         try:
             node = factory()
+            health = getattr(node, "health", None)
+            if not isinstance(health, NodeHealth):
+                health = node.health = NodeHealth(node)
+            health.inject_faults()
         except ValueError as exc:  # invalid parameters: refuse to start
             rclpy.logging.get_logger(argv[0].rsplit("/", 1)[-1]).error(f"refusing to start: {exc}")
             return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        guard = BadInput(node.get_logger(), period=5.0)
         while rclpy.ok():
             try:
                 executor.spin_once(timeout_sec=0.5)
             except (KeyboardInterrupt, ExternalShutdownException):
                 break
-            except Exception as exc:  # noqa: BLE001 - a bad message must not kill the node
-                # e.g. rclpy's own /clock subscriber raises on a negative stamp; log it and keep running
-                guard.reject(f"callback:{type(exc).__name__}", f"a callback raised {exc!r}; message dropped", "error")
+            except Exception as exc:  # noqa: BLE001 - one failing callback must not kill the node
+                # counted, logged with its traceback (then throttled), ERROR on /diagnostics; keep running
+                health.failures.failed(exc)
+                health.publish_soon()
         return 0
     finally:
         if node is not None:
@@ -102,3 +122,115 @@ class BadInput:
 
     def total(self) -> int:
         return sum(self.counts.values())
+
+
+class CallbackFailures:
+    """Counts exceptions that escaped a callback, by exception type. The first of each type is logged with
+    its traceback; later ones give one throttled line (at most every ``period`` s) with the count.
+    Thread-safe (a node's worker thread reports here too)."""
+
+    def __init__(self, logger, period: float = 5.0):
+        self._logger = logger
+        self._period = period
+        self._last: dict[str, float] = {}
+        self._lock = threading.Lock()
+        self.counts: Counter[str] = Counter()
+
+    def failed(self, exc: BaseException, where: str = "a callback") -> None:
+        kind = type(exc).__name__
+        with self._lock:
+            self.counts[kind] += 1
+            n = self.counts[kind]
+            now = time.monotonic()
+            first = n == 1
+            due = first or now - self._last.get(kind, -1e18) >= self._period
+            if due:
+                self._last[kind] = now
+        if first:
+            tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip()
+            self._logger.error(f"[callback:{kind}] {where} raised {exc!r} (the node keeps running; failure "
+                               f"#1 of this kind, later ones are throttled):\n{tb}")
+        elif due:
+            self._logger.error(f"[callback:{kind}] {where} raised {exc!r} ({n} {kind} so far)")
+
+    def snapshot(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self.counts)
+
+
+class NodeHealth:
+    """One node's ``/diagnostics``: its ``BadInput`` (``bad``), its ``CallbackFailures`` (``failures``) and
+    ``counters()`` (a callable giving the node's own cumulative counters: ``dropped_frames`` and
+    ``late_commands`` are reported under those names, any other key as an extra value)."""
+
+    def __init__(self, node, counters: Callable[[], dict[str, int]] | None = None, *,
+                 period: float = DIAGNOSTICS_PERIOD_S):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.clock import Clock, ClockType
+
+        from .contract import TOPICS, qos
+
+        self.node = node
+        self.bad = BadInput(node.get_logger())
+        self.failures = CallbackFailures(node.get_logger())
+        self._counters = counters or (lambda: {})
+        self.monitor = HealthMonitor()
+        self.fault_topic = declare_parameters(node, HEALTH_SPECS)["fault_inject_raise"]
+        self._pub = node.create_publisher(DiagnosticArray, TOPICS.diagnostics, qos("state"))
+        self._last_publish = -1e18
+        self._soon = False
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        node.create_timer(period, self.publish, clock=steady)
+        node.create_timer(DIAGNOSTICS_MIN_GAP_S, self._publish_if_soon, clock=steady)
+
+    def counters(self) -> Counters:
+        own = dict(self._counters())
+        dropped, late = int(own.pop("dropped_frames", 0)), int(own.pop("late_commands", 0))
+        return Counters(dict(self.bad.counts), self.failures.snapshot(), dropped, late, own)
+
+    def report(self) -> Report:
+        return self.monitor.report(time.monotonic(), self.counters())
+
+    def publish(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        r = self.report()
+        status = DiagnosticStatus(level=bytes([int(r.level)]), name=self.node.get_name(), message=r.message,
+                                  hardware_id="vs-suite",
+                                  values=[KeyValue(key=k, value=v) for k, v in r.values])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+        self._last_publish = time.monotonic()
+        self._soon = False
+
+    def publish_soon(self) -> None:
+        """Report again within ``DIAGNOSTICS_MIN_GAP_S`` (after a failure: a test or an operator sees it at once)."""
+        self._soon = True
+
+    def _publish_if_soon(self) -> None:
+        if self._soon and time.monotonic() - self._last_publish >= DIAGNOSTICS_MIN_GAP_S:
+            self.publish()
+
+    def inject_faults(self) -> None:
+        """``fault_inject_raise:=<topic>``: wrap that subscription's callback so that it raises (tests only)."""
+        topic = self.fault_topic
+        if not topic:
+            return
+        from rclpy.time_source import TimeSource
+
+        # the node's own subscriptions (not rclpy's time source, which also listens to /clock)
+        subs = [s for s in self.node.subscriptions if s.topic_name == topic
+                and not isinstance(getattr(s.callback, "__self__", None), TimeSource)]
+        if not subs:
+            names = sorted({s.topic_name for s in self.node.subscriptions})
+            raise ValueError(f"parameter 'fault_inject_raise': {self.node.get_name()} subscribes to no topic "
+                             f"{topic!r} (its subscriptions: {names})")
+        for sub in subs:
+            def raising(msg, _topic=topic):
+                raise RuntimeError(f"fault injected by fault_inject_raise:={_topic}")
+
+            sub.callback = raising
+        self.node.get_logger().warning(f"FAULT INJECTION: every message on {topic} makes its callback raise "
+                                       f"(fault_inject_raise)")
+

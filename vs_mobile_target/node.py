@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
 from vs_interfaces.plausibility import check_nanosec
-from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from .drive import WHEEL_JOINTS
 from .params import SPECS, to_config
@@ -39,7 +39,8 @@ class MobileTargetNode(Node):
         values = declare_parameters(self, SPECS)
         config = to_config(values)  # ValueError -> "refusing to start", exit 2
         self.core = MobileTarget(config)
-        self.bad = BadInput(self.get_logger())
+        self.health = NodeHealth(self, lambda: {"resets": self.core.resets})  # /diagnostics
+        self.bad = self.health.bad
         self._status: TargetStatus | None = None
         self._pub_w_T_m = self.create_publisher(PoseStamped, TOPICS.mobile_w_T_m, qos("state"))
         self._pub_w_T_r = self.create_publisher(PoseStamped, TOPICS.gt_w_T_r, qos("state"))

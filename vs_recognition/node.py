@@ -41,7 +41,7 @@ from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, jo
                                        ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_not_future
-from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from . import mff as mff_core
 from .model import BALL_RGB, project_model
@@ -64,7 +64,10 @@ class RecognitionNode(Node):
 
         # ʷT_C(q_k) for the target-motion filter (every estimator, every mff mode) and J_M for MFF
         self.kinematics = ArmKinematics()
-        self.bad = BadInput(self.get_logger())
+        self.health = NodeHealth(self, self._health_counters)  # /diagnostics
+        self.bad = self.health.bad
+        self.dropped_frames = 0  # pairs skipped by the newest-wins hand-off (cumulative)
+        self.processed = 0
         self.pairer = StereoPairer()
         self.joints = JointStateBuffer()
         self.slot = LatestSlot()
@@ -138,10 +141,12 @@ class RecognitionNode(Node):
             if got is None:
                 continue
             (pair, t_arrival), dropped = got
+            self.dropped_frames += dropped
             try:
                 self._process(pair, t_arrival, dropped)
-            except Exception as exc:  # a bug must not kill the node silently: log it, keep serving
-                self.get_logger().error(f"processing the pair stamped {pair.stamp_ns} ns failed: {exc!r}")
+            except Exception as exc:  # noqa: BLE001 - a bug must not kill the node: count, log, report, go on
+                self.health.failures.failed(exc, f"processing the pair stamped {pair.stamp_ns} ns")
+                self.health.publish_soon()
 
     def _rig(self):
         with self._lock:
@@ -242,7 +247,11 @@ class RecognitionNode(Node):
                     cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
         return ndarray_to_image(img, stamp, FRAME_CAMERA_LEFT)
 
+    def _health_counters(self) -> dict[str, int]:
+        return {"dropped_frames": self.dropped_frames, "pairs_processed": self.processed, "repeats": self.repeats}
+
     def _log_stats(self, msg: PoseEstimate, dropped: int) -> None:
+        self.processed += 1
         st = self._stats
         st["processed"] += 1
         st["dropped"] += dropped

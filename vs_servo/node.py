@@ -41,7 +41,7 @@ from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.msg import PoseEstimate, ServoStatus
 from vs_interfaces.plausibility import check_frame_id, check_joint_state, check_marker_in_camera, \
     check_stamp_not_negative
-from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
@@ -67,7 +67,8 @@ class ServoNode(Node):
                               amplitude=values["sinusoid_amplitude"], period=values["sinusoid_period"],
                               y=values["sinusoid_y"], z=values["sinusoid_z"], start_time=values["goal_start_time"],
                               max_gap=values["rate_max_gap"])
-        self.bad = BadInput(self.get_logger())
+        self.health = NodeHealth(self, lambda: {"cycles": self.cycles})  # /diagnostics
+        self.bad = self.health.bad
         self.matcher = JointStateMatcher(values["joint_state_wait"], values["joint_state_tolerance"],
                                          frame_states_kept=FRAME_STATES_KEPT, history_s=JOINT_STATES_KEPT_S)
         self._last_estimate_ns: int | None = None

@@ -38,7 +38,7 @@ from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMER
 from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
                                        se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
-from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
 from .lockstep import (ActionKind, DurationStop, GateState, LockstepScheduler, Match, MarkerBuffer, Next, NextKind,
@@ -59,7 +59,8 @@ class SimNode(Node):
         self.sim = Simulator(s.config)
         self.lockstep = s.config.clock_mode == "lockstep"
         self.topic_marker = s.marker_source == "topic"
-        self.bad = BadInput(self.get_logger())
+        self.health = NodeHealth(self, self._health_counters)  # /diagnostics
+        self.bad = self.health.bad
         self._info_l, self._info_r = stereo_camera_infos(self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT,
                                                          FRAME_CAMERA_RIGHT)
         # publishers
@@ -312,6 +313,11 @@ class SimNode(Node):
         return (f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
                 f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
                 f"late answers dropped {self.scheduler.late_commands}")
+
+    def _health_counters(self) -> dict[str, int]:
+        st = self.sim.stats
+        return {"late_commands": self.scheduler.late_commands, "frames": self.frames,
+                "missed_commands": st["missed"], "stale_stops": st["stale_stop"]}
 
     def _log_progress(self) -> None:
         if not self._stop.finished:

@@ -6,7 +6,9 @@ Fixtures (pytest plugin ``vs_harness``):
     A ``RosGraph``: its own ``ROS_DOMAIN_ID`` (leased, unique on this machine), localhost discovery,
     ``ROS_LOG_DIR`` in a temp dir, the suite's Fast DDS profile; a test-side rclpy node in its own context;
     every process it started is stopped at teardown — also when the test fails — and the Fast DDS
-    shared-memory files are cleaned.
+    shared-memory files are cleaned. It listens to ``/diagnostics`` for the whole test: a node that reports
+    a callback failure fails the test at teardown, unless the test said it expects them
+    (``ros_graph.expect_callback_failures("vs_servo")``, or with no name: from any node).
 ``ros_graph_factory``
     Call it to get more graphs in one test (e.g. to show two graphs do not see each other).
 
@@ -25,6 +27,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from vs_interfaces.contract import TOPICS
 from vs_interfaces.contract import qos as contract_qos
 
 from vs_bringup.graph import NodeProcess, ProcessGraph
@@ -55,6 +58,47 @@ class RosGraph(ProcessGraph):
         self.node = rclpy.create_node(f"vs_test_{self.domain_id}", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        # every node's health, newest status per node name (see check_health)
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self.health: dict[str, Any] = {}
+        self._failures_expected: set[str] | None = set()  # None: from any node
+        self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics,
+                                      _qos("state"))
+
+    # -- health -------------------------------------------------------------------------------------------
+    def _on_diagnostics(self, msg) -> None:
+        for st in msg.status:
+            self.health[st.name] = st
+
+    def expect_callback_failures(self, *node_names: str) -> None:
+        """This test provokes callback failures in these nodes (none named: in any node); teardown accepts them."""
+        if not node_names:
+            self._failures_expected = None
+        elif self._failures_expected is not None:
+            self._failures_expected.update(node_names)
+
+    def callback_failures(self) -> dict[str, int]:
+        """Callback failures per node, from the newest /diagnostics status of each."""
+        out = {}
+        for name, st in self.health.items():
+            values = {kv.key: kv.value for kv in st.values}
+            out[name] = int(values.get("callback_failures", 0))
+        return out
+
+    def check_health(self, settle: float = 0.3) -> None:
+        """Fail when a node reported callback failures the test did not expect (after ``settle`` s of spinning
+        for the newest reports: a node reports within 0.1 s of a failure)."""
+        if self.nodes:
+            self.spin_for(settle, check_nodes=False)
+        expected = self._failures_expected
+        bad = {n: c for n, c in self.callback_failures().items()
+               if c > 0 and expected is not None and n not in expected}
+        if bad:
+            lines = [f"{n}: {c} callback failure(s): {self.health[n].message}" for n, c in sorted(bad.items())]
+            raise AssertionError("nodes reported callback failures on /diagnostics that the test did not expect "
+                                 "(see each node's log for the traceback; a test that provokes them calls "
+                                 "ros_graph.expect_callback_failures(name)):\n" + "\n".join(lines))
 
     # -- helpers ------------------------------------------------------------------------------------------
     def _check_nodes(self) -> None:

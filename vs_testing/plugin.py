@@ -40,14 +40,22 @@ def ros_graph_factory(tmp_path) -> Iterator[Callable[..., Any]]:
         graphs.append(g)
         return g
 
+    unhealthy: list[AssertionError] = []
     try:
         yield make
     finally:
         try:
             for g in reversed(graphs):
-                g.close()
+                try:
+                    g.check_health()  # a node's unexpected callback failure fails the test
+                except AssertionError as exc:
+                    unhealthy.append(exc)
+                finally:
+                    g.close()
         finally:
             _restore_environment(before)
+    if unhealthy:
+        raise unhealthy[0]
 
 
 @pytest.fixture

@@ -567,6 +567,7 @@ def test_mobile_target_drops_bad_clocks(ros_graph):
     sub = g.node.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, poses.append, qos("state"))
     pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
     node = g.start_node("vs-mobile-target", name="mobile")
+    g.expect_callback_failures("vs_mobile_target")  # rclpy's own time source raises on the negative /clock
     g.spin_until(lambda: pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0, STARTUP,
                  what="vs-mobile-target's topics")
     g.spin_for(0.5)
