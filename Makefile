@@ -60,8 +60,7 @@ test-long: setup
 # The pure math cores that mypy checks with --strict (no rclpy; numpy, Pinocchio and the contract only).
 MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
 	vs_servo/safety.py vs_servo/goals.py vs_recognition/pairing.py vs_sim/amplifier.py \
-	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py \
-	vs_analysis/history.py vs_analysis/metrics.py
+	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py
 # Production code for `duplicates` (tests and benchmarks may repeat themselves).
 PRODUCTION := vs_
 

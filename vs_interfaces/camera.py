@@ -52,7 +52,7 @@ class StereoRig:
     camera: Pinhole
     baseline: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not np.isfinite(self.baseline) or self.baseline <= 0:
             raise ValueError(f"stereo baseline must be a positive number of metres, got {self.baseline}")
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES, N_JOINTS
 from .robot import PA10_URDF
@@ -75,48 +76,48 @@ class ArmKinematics:
     def frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):
             raise ValueError(f"URDF {self.urdf} has no frame {name!r}")
-        return self.model.getFrameId(name)
+        return int(self.model.getFrameId(name))
 
     def _fid(self, frame: int | str | None) -> int:
         if frame is None:
             return self.camera_frame
         return self.frame_id(frame) if isinstance(frame, str) else int(frame)
 
-    def check_q(self, q) -> np.ndarray:
+    def check_q(self, q: ArrayLike) -> np.ndarray:
         """``q`` as a (7,) float array; raises ``ValueError`` for a wrong length or non-finite values."""
-        q = np.asarray(q, dtype=float).reshape(-1)
-        if q.shape != (N_JOINTS,):
-            raise ValueError(f"q must have {N_JOINTS} joint angles, got {q.shape[0]}")
-        if not np.all(np.isfinite(q)):
-            raise ValueError(f"q is not finite: {q.tolist()}")
-        return q
+        q_arr: np.ndarray = np.asarray(q, dtype=float).reshape(-1)
+        if q_arr.shape != (N_JOINTS,):
+            raise ValueError(f"q must have {N_JOINTS} joint angles, got {q_arr.shape[0]}")
+        if not np.all(np.isfinite(q_arr)):
+            raise ValueError(f"q is not finite: {q_arr.tolist()}")
+        return q_arr
 
-    def w_T_frame(self, q, frame: int | str | None = None) -> pin.SE3:
+    def w_T_frame(self, q: ArrayLike, frame: int | str | None = None) -> pin.SE3:
         """Any URDF frame (default Σ_C) in Σ_W."""
         pin.framesForwardKinematics(self.model, self.data, self.check_q(q))
         return pin.SE3(self.data.oMf[self._fid(frame)])
 
-    def w_T_c(self, q) -> pin.SE3:
+    def w_T_c(self, q: ArrayLike) -> pin.SE3:
         """Σ_C (hand = camera frame) in Σ_W."""
         return self.w_T_frame(q, self.camera_frame)
 
-    def w_J_frame(self, q, frame: int | str | None = None) -> np.ndarray:
+    def w_J_frame(self, q: ArrayLike, frame: int | str | None = None) -> np.ndarray:
         """6x7 geometric Jacobian of a frame, rows [linear; angular], in Σ_W (LOCAL_WORLD_ALIGNED)."""
         J = pin.computeFrameJacobian(self.model, self.data, self.check_q(q), self._fid(frame), pin.LOCAL_WORLD_ALIGNED)
         return np.array(J)
 
-    def w_J_c(self, q) -> np.ndarray:
+    def w_J_c(self, q: ArrayLike) -> np.ndarray:
         """6x7 geometric Jacobian of Σ_C in Σ_W, rows [linear velocity of Σ_C's origin; angular velocity]."""
         return self.w_J_frame(q, self.camera_frame)
 
-    def within_limits(self, q, margin: float = 0.0) -> bool:
-        q = self.check_q(q)
-        return bool(np.all(q >= self.lower + margin) and np.all(q <= self.upper - margin))
+    def within_limits(self, q: ArrayLike, margin: float = 0.0) -> bool:
+        q_arr = self.check_q(q)
+        return bool(np.all(q_arr >= self.lower + margin) and np.all(q_arr <= self.upper - margin))
 
     def solve_ik(
         self,
-        w_T_target,
-        q_init=None,
+        w_T_target: pin.SE3,
+        q_init: ArrayLike | None = None,
         *,
         frame: int | str | None = None,
         tol: float = 1e-12,

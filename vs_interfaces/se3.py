@@ -9,16 +9,17 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 
-def _finite(name: str, a) -> np.ndarray:
+def _finite(name: str, a: ArrayLike) -> np.ndarray:
     arr = np.asarray(a, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} is not finite: {arr.tolist()}")
     return arr
 
 
-def quat_xyzw_to_se3(position, quat_xyzw, *, name: str = "pose", tol: float = 1e-3) -> pin.SE3:
+def quat_xyzw_to_se3(position: ArrayLike, quat_xyzw: ArrayLike, *, name: str = "pose", tol: float = 1e-3) -> pin.SE3:
     """Position + quaternion (x, y, z, w) -> ``pin.SE3``; the quaternion must be unit within ``tol``
     (it is then renormalised)."""
     p = _finite(f"{name}.position", position).reshape(3)
@@ -38,7 +39,7 @@ def se3_to_quat_xyzw(T: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
     return np.array(xyzq[:3]), q
 
 
-def psi_to_se3(psi, *, name: str = "psi") -> pin.SE3:
+def psi_to_se3(psi: ArrayLike, *, name: str = "psi") -> pin.SE3:
     """ψ = [x, y, z, ε1, ε2, ε3] -> ``pin.SE3`` with η = sqrt(1 - |ε|²)."""
     v = _finite(name, psi).reshape(6)
     eps = v[3:]
@@ -55,7 +56,7 @@ def se3_to_psi(T: pin.SE3) -> np.ndarray:
     return np.concatenate([p, q[:3]])
 
 
-def as_se3(T) -> pin.SE3:
+def as_se3(T: pin.SE3 | ArrayLike) -> pin.SE3:
     """Accept a ``pin.SE3`` or a 4x4 homogeneous matrix."""
     if isinstance(T, pin.SE3):
         return T

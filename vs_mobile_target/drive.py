@@ -34,7 +34,7 @@ class DriveGeometry:
     wheel_radius: float
     track: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (np.isfinite(self.wheel_radius) and self.wheel_radius > 0.0):
             raise ValueError(f"wheel_radius must be positive, got {self.wheel_radius}")
         if not (np.isfinite(self.track) and self.track > 0.0):

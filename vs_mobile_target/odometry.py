@@ -14,6 +14,7 @@ Slip between wheel and floor is what makes odometry differ from ground truth.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,7 @@ class WheelOdometry:
     def started(self) -> bool:
         return self._phi0 is not None
 
-    def update(self, phi_lr, phi_dot_lr) -> OdometryEstimate:
+    def update(self, phi_lr: Iterable[float], phi_dot_lr: Iterable[float]) -> OdometryEstimate:
         """Feed one encoder sample (left, right) [rad] and tachometer sample [rad/s]."""
         phi_l, phi_r = (float(v) for v in phi_lr)
         rate_l, rate_r = (float(v) for v in phi_dot_lr)

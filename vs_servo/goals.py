@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from vs_interfaces import se3
 
@@ -26,7 +27,7 @@ class GoalSample:
 
 
 class ConstantGoal:
-    def __init__(self, cd_psi_m):
+    def __init__(self, cd_psi_m: ArrayLike) -> None:
         self.cd_T_m = se3.psi_to_se3(cd_psi_m, name="goal_c_psi_m")
         self._sample = GoalSample(self.cd_T_m)
 
@@ -83,10 +84,13 @@ class TopicGoal:
         return GoalSample(T, rate.copy())
 
 
-def make_goal(mode: str, *, c_psi_m=None, amplitude: float = 0.1, period: float = 40.0, y: float = 0.070,
-              z: float = 1.300, start_time: float = 0.0, max_gap: float = 0.2):
+def make_goal(mode: str, *, c_psi_m: ArrayLike | None = None, amplitude: float = 0.1, period: float = 40.0,
+              y: float = 0.070, z: float = 1.300, start_time: float = 0.0,
+              max_gap: float = 0.2) -> ConstantGoal | SinusoidGoal | TopicGoal:
     """Goal from the node's parameters (``goal_mode`` = constant | sinusoid | topic)."""
     if mode == "constant":
+        if c_psi_m is None:
+            raise ValueError("goal_mode constant needs c_psi_m")
         return ConstantGoal(c_psi_m)
     if mode == "sinusoid":
         return SinusoidGoal(amplitude, period, y, z, start_time)

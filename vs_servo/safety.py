@@ -108,4 +108,4 @@ def joint_limit_avoidance(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, a
     half = 0.5 * (upper - lower)
     s = (q - mid) / half
     excess = np.maximum(np.abs(s) - activation, 0.0) / max(1.0 - activation, 1e-9)
-    return -gain * excess * np.sign(s)
+    return np.asarray(-gain * excess * np.sign(s), dtype=float)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 #: Table 1 of the paper (joints L1..L7 = S1..W2), hardware-amplifier units.
 K_SP_TABLE = np.array([3200.0, 3200.0, 1400.0, 1400.0, 1000.0, 1000.0, 1000.0])
@@ -41,8 +42,8 @@ DEFAULT_KP_SCALE = 0.35
 DEFAULT_KI_SCALE = 12.0
 
 
-def scaled_gains(armature, kp_scale: float = DEFAULT_KP_SCALE, ki_scale: float = DEFAULT_KI_SCALE,
-                 kp_table=K_SP_TABLE, ki_table=K_SI_TABLE) -> tuple[np.ndarray, np.ndarray]:
+def scaled_gains(armature: ArrayLike, kp_scale: float = DEFAULT_KP_SCALE, ki_scale: float = DEFAULT_KI_SCALE,
+                 kp_table: ArrayLike = K_SP_TABLE, ki_table: ArrayLike = K_SI_TABLE) -> tuple[np.ndarray, np.ndarray]:
     """(K_SP [N·m·s/rad], K_SI [N·m/rad]) from Table 1's shape, the rotor inertias and the two scales."""
     ia = np.asarray(armature, dtype=float)
     kp_t, ki_t = np.asarray(kp_table, dtype=float), np.asarray(ki_table, dtype=float)
@@ -59,7 +60,7 @@ def scaled_gains(armature, kp_scale: float = DEFAULT_KP_SCALE, ki_scale: float =
 class ServoAmplifier:
     """Eq. (13) per joint, at a fixed step ``dt``; state: the integral ∫(q̇_d − q̇)dt [rad]."""
 
-    def __init__(self, kp, ki, effort_limits, dt: float):
+    def __init__(self, kp: ArrayLike, ki: ArrayLike, effort_limits: ArrayLike, dt: float):
         self.kp = np.asarray(kp, dtype=float)
         self.ki = np.asarray(ki, dtype=float)
         self.caps = np.asarray(effort_limits, dtype=float)
@@ -75,7 +76,7 @@ class ServoAmplifier:
         with np.errstate(divide="ignore"):
             self._i_max = np.where(self.ki > 0, self.caps / np.where(self.ki > 0, self.ki, 1.0), 0.0)
 
-    def reset(self, holding_torque=None) -> None:
+    def reset(self, holding_torque: ArrayLike | None = None) -> None:
         """Zero the integral, or preload it so that the output is ``holding_torque`` at zero error (the
         amplifier is switched on holding the arm still, e.g. against gravity, as when brakes are released)."""
         if holding_torque is None:
@@ -85,7 +86,7 @@ class ServoAmplifier:
         self.integral = np.clip(np.divide(tau, self.ki, out=np.zeros_like(tau), where=self.ki > 0),
                                 -self._i_max, self._i_max)
 
-    def torque(self, q_dot_d, q_dot) -> np.ndarray:
+    def torque(self, q_dot_d: ArrayLike, q_dot: ArrayLike) -> np.ndarray:
         """One step: the motor torque for the commanded q̇_d and the measured q̇ (clamped to the caps)."""
         e = np.asarray(q_dot_d, dtype=float) - np.asarray(q_dot, dtype=float)
         candidate = np.clip(self.integral + e * self.dt, -self._i_max, self._i_max)
@@ -94,13 +95,13 @@ class ServoAmplifier:
         # conditional integration: freeze the integral where the output saturates in the error's direction
         freeze = saturated & (np.sign(tau_free) == np.sign(e))
         self.integral = np.where(freeze, self.integral, candidate)
-        return np.clip(self.kp * e + self.ki * self.integral, -self.caps, self.caps)
+        return np.asarray(np.clip(self.kp * e + self.ki * self.integral, -self.caps, self.caps), dtype=float)
 
 
 class MotorModel:
     """Reflected rotor inertia (armature) on top of the rigid-body dynamics simulated by PyBullet."""
 
-    def __init__(self, model: pin.Model, armature):
+    def __init__(self, model: pin.Model, armature: ArrayLike):
         armature = np.asarray(armature, dtype=float)
         if armature.shape != (model.nv,) or np.any(armature < 0) or not np.all(np.isfinite(armature)):
             raise ValueError(f"armature must be {model.nv} finite values >= 0")
@@ -110,14 +111,14 @@ class MotorModel:
         self.data = self.model.createData()
         self._plain = model.createData()
 
-    def joint_torque(self, q, q_dot, tau_motor) -> np.ndarray:
+    def joint_torque(self, q: ArrayLike, q_dot: ArrayLike, tau_motor: ArrayLike) -> np.ndarray:
         """τ_j = τ − I_a q̈ with (M + I_a) q̈ + h = τ."""
         tau = np.asarray(tau_motor, dtype=float)
         if not np.any(self.armature):
             return tau
         q_ddot = pin.aba(self.model, self.data, q, q_dot, tau)
-        return tau - self.armature * q_ddot
+        return np.asarray(tau - self.armature * q_ddot, dtype=float)
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> np.ndarray:
         """Torque that holds the arm still at q (the armature plays no role at rest)."""
         return np.array(pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)))
