@@ -346,7 +346,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--preset", metavar="NAME", help="the whole experiment as the paper or the suite does it: "
                     "paper | suite (vs_bringup/presets.py; --set still overrides)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
+                    help="override a scenario value, e.g. duration=5 or nodes.servo.params.k_pp=2.0 (node "
+                         "parameters are checked against the node's table before anything starts)")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")

@@ -2,7 +2,11 @@
 
 A scenario is data only (YAML loaded with ``yaml.safe_load``; no code is executed, and only the suite's
 own node executables can be started). It is validated before anything starts: an unknown key or a bad
-value raises ``ScenarioError`` naming the file and the key.
+value raises ``ScenarioError`` naming the file and the key. Each node's parameters are checked against
+that node's parameter table (``SPECS`` in ``vs_<node>/params.py``, imported without rclpy): an unknown
+name, a value of the wrong type or out of range is refused naming the file (or the ``--set``/``--preset``
+that gave it), the key and the allowed names or range; then the node's own conversion (the one it runs
+at start, e.g. ``vs_sim.params.to_settings``) checks what involves several parameters.
 
 Schema (see ``vs_bringup/scenarios/*.yaml``)::
 
@@ -27,6 +31,7 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
 from __future__ import annotations
 
 import copy
+import importlib
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -49,6 +54,18 @@ NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns",
 #: The recogniser's motion feed-forward modes, and the old boolean values accepted for them.
 MFF_MODES = ("off", "hand", "hand_target")
 MFF_ALIASES: dict[Any, str] = {True: "hand", False: "off", "on": "hand"}
+#: The parameter table of each executable (a ``params`` module: ``SPECS``, ``SPEC_BY_NAME``; no rclpy) and
+#: the function the node runs on its values at start (``ValueError`` on a bad combination).
+PARAM_TABLES: dict[str, tuple[str, str]] = {
+    "vs-sim": ("vs_sim.params", "to_settings"),
+    "vs-mobile-target": ("vs_mobile_target.params", "to_config"),
+    "vs-recognition": ("vs_recognition.params", "to_settings"),
+    "vs-servo": ("vs_servo.params", "validate"),
+}
+#: Node parameters vs-run fills in from scenario-wide keys (``node_params``): executable -> param -> key.
+FROM_TOP_KEYS = {"vs-sim": {"clock_mode": "clock_mode"}, "vs-recognition": {"mff": "mff", "seed": "seed"}}
+#: ... of which vs-run always takes the scenario's value (the node's own is refused when it differs).
+FORCED_FROM_TOP_KEYS = {"vs-recognition": {"mff": "mff"}}
 #: Start order: the recorder is started by vs-run first; the sim last (it drives the clock).
 START_ORDER = ("vs-mobile-target", "vs-recognition", "vs-servo", "vs-sim")
 
@@ -173,7 +190,7 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
 def parse_set(item: str) -> tuple[list[str], Any]:
     """``a.b.c=value`` -> (["a", "b", "c"], YAML-parsed value)."""
     if "=" not in item:
-        raise ScenarioError(f"--set {item!r}: expected key=value (e.g. nodes.servo.params.kp_position=2.0)")
+        raise ScenarioError(f"--set {item!r}: expected key=value (e.g. nodes.servo.params.k_pp=2.0)")
     key, raw = item.split("=", 1)
     parts = [p for p in key.strip().split(".") if p]
     if not parts:
@@ -212,16 +229,97 @@ def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | str | 
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+    origins: dict[tuple[str, ...], str] = {}  # key path -> what set it, when not the file
     if preset is not None and isinstance(data, dict):
         data = presets.apply(data, preset)
+        for name, spec in (data.get("nodes") or {}).items():
+            for k in presets.PRESETS[preset].get(spec.get("executable") if isinstance(spec, dict) else None, {}):
+                origins[("nodes", name, "params", k)] = f"--preset {preset}"
     if sets:
         data = apply_sets(data if isinstance(data, dict) else {}, sets)
+        for item in sets:
+            parts, value = parse_set(item)
+            origins[tuple(parts)] = f"--set {item}"
+            for sub in _leaf_keys(value):  # e.g. --set nodes.servo.params={k_pp: 1.0}
+                origins[tuple(parts) + sub] = f"--set {item}"
     if mff is not None and isinstance(data, dict):
         data["mff"] = mff
+        origins[("mff",)] = f"--mff {mff}"
     s = validate(data, str(path))
     s["_source"] = str(path)
     s["_preset"] = preset or ""
+    check_node_params(s, str(path), origins)
     return s
+
+
+def _leaf_keys(value: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    if not isinstance(value, dict):
+        return [prefix] if prefix else []
+    return [k for key, v in value.items() for k in _leaf_keys(v, prefix + (str(key),))]
+
+
+def param_table(executable: str):
+    """The ``params`` module of an executable (its ``SPECS``; imports no rclpy)."""
+    return importlib.import_module(PARAM_TABLES[executable][0])
+
+
+def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None
+                      ) -> None:
+    """Every node's parameters (as ``node_params`` passes them) against its executable's table: an unknown
+    name, a wrong type or a value out of range raises ``ScenarioError`` naming where the value came from
+    (the scenario file, a ``--set`` or a ``--preset``), the key and what is allowed; then the node's own
+    start-up conversion runs on them (``PARAM_TABLES``)."""
+    from vs_interfaces.params import check_value
+
+    origins = origins or {}
+
+    def where(path: tuple[str, ...]) -> str:
+        for n in range(len(path), 0, -1):  # the most specific --set that covers the key
+            if path[:n] in origins:
+                return origins[path[:n]]
+        return f"scenario file {source}"
+
+    for name, spec in s["nodes"].items():
+        exe = spec["executable"]
+        table = param_table(exe)
+        by_name = table.SPEC_BY_NAME
+        params = node_params(s, name)
+        for key, top in FORCED_FROM_TOP_KEYS.get(exe, {}).items():
+            if key in spec["params"] and _table_value(table, key, spec["params"][key]) != params[key]:
+                path = ("nodes", name, "params", key)
+                raise ScenarioError(f"{where(path)}: key {'.'.join(path)!r} = {spec['params'][key]!r} would be "
+                                    f"replaced by the scenario's {top!r} ({params[key]!r}); set {top!r} instead "
+                                    f"(--set {top}=... or vs-run --{top})")
+        for key, value in params.items():
+            top = FROM_TOP_KEYS.get(exe, {}).get(key)
+            path = (top,) if top and key not in spec["params"] else ("nodes", name, "params", key)
+            dotted = ".".join(path)
+            if key not in by_name:
+                raise ScenarioError(f"{where(path)}: key {dotted!r}: {exe} has no parameter {key!r}; "
+                                    f"its parameters: {', '.join(sorted(by_name))}")
+            p = by_name[key]
+            try:
+                check_value(p, _table_value(table, key, value), strict=True)
+            except ValueError as exc:
+                raise ScenarioError(f"{where(path)}: key {dotted!r}: {exc} (allowed: {_allowed(p)})") from None
+        convert = getattr(table, PARAM_TABLES[exe][1])
+        try:
+            convert(params)
+        except ValueError as exc:
+            keys = sorted({where(("nodes", name, "params", k)) for k in spec["params"]} | {f"scenario file {source}"})
+            raise ScenarioError(f"{' / '.join(keys)}: nodes.{name} ({exe}): {exc}") from None
+
+
+def _table_value(table, key: str, value: Any) -> Any:
+    """A value as the node reads it (vs-recognition's ``mff`` takes true/false for hand/off)."""
+    alias = getattr(table, "mff_mode", None)
+    return alias(value) if key == "mff" and alias is not None else value
+
+
+def _allowed(spec) -> str:
+    kind = {"bool": "true or false", "int": "a whole number", "float": "a number", "str": "a string",
+            "float_array": "a list of numbers", "str_array": "a list of strings"}[spec.kind]
+    return kind + (f", {spec.constraints}" if spec.constraints else "")
 
 
 def node_params(s: dict, name: str) -> dict:

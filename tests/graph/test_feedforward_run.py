@@ -53,9 +53,10 @@ def test_unknown_modes_are_refused_before_any_process(tmp_path, args, text):
     assert not (tmp_path / "o").exists()
 
 
-def test_unknown_feedforward_set_on_the_node_is_refused_at_its_start(tmp_path):
+def test_unknown_feedforward_set_on_the_node_is_refused_before_any_process(tmp_path):
+    """vs-run checks node parameters against the node's table at load (the node would refuse it too)."""
     r = _run(["e1_step", "--set", "nodes.servo.params.feedforward=psychic", "--set", "duration=2.0",
               "--out", str(tmp_path / "o")], timeout=200)
-    assert r.returncode != 0
-    log = (tmp_path / "o" / "logs" / "servo.log").read_text()
-    assert "feedforward" in log and "psychic" in log
+    assert r.returncode == 2, r.stderr
+    assert "--set nodes.servo.params.feedforward=psychic" in r.stderr and "'psychic' is unknown" in r.stderr
+    assert "none, goal, goal_target" in r.stderr and not (tmp_path / "o").exists()

@@ -11,7 +11,7 @@ def _write(tmp_path, data, name="s.yaml"):
     return p
 
 
-GOOD = {"name": "t", "duration": 2.0, "nodes": {"sim": {"executable": "vs-sim", "params": {"a": 1}}}}
+GOOD = {"name": "t", "duration": 2.0, "nodes": {"sim": {"executable": "vs-sim", "params": {"camera_fps": 30}}}}
 
 
 def test_builtin_scenarios_validate():
@@ -68,9 +68,9 @@ def test_yaml_is_data_only(tmp_path):
 
 
 def test_set_overrides_and_parse():
-    s = sc.load("e1_step", sets=["duration=3.5", "nodes.servo.params.new_param=[1.0, 2.0]"])
+    s = sc.load("e1_step", sets=["duration=3.5", "nodes.servo.params.goal_c_psi_m=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]"])
     assert s["duration"] == 3.5
-    assert s["nodes"]["servo"]["params"]["new_param"] == [1.0, 2.0]
+    assert s["nodes"]["servo"]["params"]["goal_c_psi_m"] == [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
     with pytest.raises(sc.ScenarioError, match="expected key=value"):
         sc.load("e1_step", sets=["duration"])
 
@@ -84,3 +84,104 @@ def test_start_order_puts_sim_last():
     s = sc.load("e3_moving_target")
     order = sc.start_order(s)
     assert s["nodes"][order[-1]]["executable"] == "vs-sim"
+
+
+# --- node parameters against the nodes' tables (vs_*/params.py SPECS) ----------------------------------------
+def _e1_with_servo_params(tmp_path, **params):
+    d = yaml.safe_load((sc.builtin_dir() / "e1_step.yaml").read_text())
+    d["nodes"]["servo"]["params"].update(params)
+    return _write(tmp_path, d, "mine.yaml")
+
+
+@pytest.mark.parametrize("params,sets,match", [
+    # unknown name: the allowed names are listed
+    ({"kp_position": 2.0}, [], r"key 'nodes.servo.params.kp_position': vs-servo has no parameter 'kp_position'; "
+                               r"its parameters: .*\bk_pp\b"),
+    ({}, ["nodes.servo.params.kp_position=2.0"], r"^--set nodes.servo.params.kp_position=2.0: key "
+                                                 r"'nodes.servo.params.kp_position': vs-servo has no parameter"),
+    # wrong type
+    ({"k_pp": "fast"}, [], r"key 'nodes.servo.params.k_pp': parameter k_pp must be a number, got 'fast' "
+                           r"\(allowed: a number, in \[0.0, 20.0\]\)"),
+    ({}, ["nodes.servo.params.k_pp=fast"], r"^--set nodes.servo.params.k_pp=fast: key 'nodes.servo.params.k_pp': "
+                                           r"parameter k_pp must be a number"),
+    ({"goal_mode": 3}, [], r"key 'nodes.servo.params.goal_mode': parameter goal_mode must be a string.*"
+                           r"one of constant, sinusoid, topic"),
+    ({}, ["nodes.sim.params.render_room=1"], r"^--set nodes.sim.params.render_room=1: .*must be true or false"),
+    # out of range
+    ({"k_pp": -1.0}, [], r"key 'nodes.servo.params.k_pp': parameter k_pp = -1 is outside \[0, 20\]"),
+    ({}, ["nodes.servo.params.k_pp=25"], r"^--set nodes.servo.params.k_pp=25: key 'nodes.servo.params.k_pp': "
+                                         r"parameter k_pp = 25 is outside \[0, 20\]"),
+    ({}, ["nodes.servo.params.goal_c_psi_m=[0, 0, 1]"], r"^--set .*goal_c_psi_m needs 6 values"),
+    ({}, ["nodes.servo.params.feedforward=psychic"], r"^--set .*feedforward = 'psychic' is unknown; "
+                                                     r"expected one of: none, goal, goal_target"),
+])
+def test_node_parameters_are_checked_against_the_nodes_tables(tmp_path, params, sets, match):
+    p = _e1_with_servo_params(tmp_path, **params)
+    with pytest.raises(sc.ScenarioError, match=match) as e:
+        sc.load(str(p), sets=sets)
+    if not sets:
+        assert str(e.value).startswith(f"scenario file {p}: ")
+
+
+def test_preset_values_and_combinations_are_checked_naming_their_origin(tmp_path):
+    with pytest.raises(sc.ScenarioError, match=r"^--set nodes.sim.params.physics_rate=1000 / scenario file .*: "
+                                               r"nodes.sim \(vs-sim\): camera_fps 30.0 Hz must divide"):
+        sc.load("e1_step", sets=["nodes.sim.params.physics_rate=1000"])  # each value fine, the pair is not
+    assert sc.load("e2_dynamic", preset="paper")["nodes"]["sim"]["params"]["realistic"] is True
+
+
+def test_a_node_mff_that_the_scenario_mff_would_replace_is_refused():
+    """The issue's run: --set nodes.recognition.params.mff=hand_target used to record plain MFF silently."""
+    with pytest.raises(sc.ScenarioError, match=r"^--set nodes.recognition.params.mff=hand_target: key "
+                                               r"'nodes.recognition.params.mff' = 'hand_target' would be replaced by "
+                                               r"the scenario's 'mff' \('hand'\); set 'mff' instead"):
+        sc.load("e2_dynamic", sets=["nodes.servo.params.feedforward=goal_target",
+                                    "nodes.recognition.params.mff=hand_target"])
+    s = sc.load("e2_dynamic", sets=["nodes.servo.params.feedforward=goal_target", "mff=hand_target"])
+    assert sc.node_params(s, "recognition")["mff"] == "hand_target"
+    assert sc.load("e2_dynamic", sets=["nodes.recognition.params.mff=true"])["mff"] == "hand"  # the same: fine
+
+
+def test_every_builtin_scenario_and_preset_passes_the_tables():
+    for n in sc.builtin_names():
+        for preset in (None, "paper", "suite"):
+            s = sc.load(n, preset=preset)
+            for name in s["nodes"]:
+                table = sc.param_table(s["nodes"][name]["executable"])
+                assert set(sc.node_params(s, name)) <= set(table.SPEC_BY_NAME)
+
+
+def test_the_help_example_is_accepted_and_reaches_the_node(capsys):
+    import re
+
+    from vs_bringup import run
+
+    with pytest.raises(SystemExit):
+        run.main(["--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    example = re.search(r"(nodes\.\w+\.params\.\w+)=(\S+?)[ ,)]", helptext)
+    assert example, helptext
+    s = sc.load("e1_step", sets=[example.group(0)[:-1]])
+    node, key = example.group(1).split(".")[1], example.group(1).split(".")[3]
+    assert sc.node_params(s, node)[key] == yaml.safe_load(example.group(2))
+
+
+def test_vs_run_exits_2_before_any_process(tmp_path, capsys):
+    from vs_bringup import run
+
+    out = tmp_path / "o"
+    assert run.main(["e1_step", "--set", "nodes.servo.params.kp_position=2.0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vs-run: --set nodes.servo.params.kp_position=2.0: key 'nodes.servo.params.kp_position'")
+    assert "k_pp" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_checking_a_scenario_imports_no_rclpy():
+    import subprocess
+    import sys
+
+    code = ("import sys; from vs_bringup import scenario as sc; sc.load('e3_moving_target', preset='paper'); "
+            "bad = [m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.')]; assert not bad, bad")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
