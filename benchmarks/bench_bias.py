@@ -4,6 +4,7 @@ grid over the working range, over seeds, with and without MFF, for both GA prese
     .venv/bin/python benchmarks/bench_bias.py                 # the grid, 3 seeds -> benchmarks/results/bench_bias.json
     .venv/bin/python benchmarks/bench_bias.py --write-docs    # the README table from the JSON (no measuring)
     .venv/bin/python benchmarks/bench_bias.py --quick         # 2 depths, 2 seeds (a smoke run, no JSON)
+    .venv/bin/python benchmarks/bench_bias.py --isolate       # the fitness's own optimum per variant (no GA)
 
 Grid: depths 0.8, 1.0, 1.2, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
 25 deg about y_C, both signs). Each run: the GA from a random population on the still rendered pair for
@@ -150,13 +151,85 @@ def table(doc: dict) -> str:
     return "\n".join(lines)
 
 
+# --- isolating experiment: where is the fitness's own optimum, and how far does the GA scatter? -----------------
+SCAN_STEP = np.array([0.05e-3, 0.05e-3, 0.2e-3, 0.2e-3, 0.2e-3, 0.2e-3])  # scan resolution per axis
+ISOLATE_RESULT = HERE / "results" / "bench_bias_isolate.json"
+
+
+def optimum_offsets(F, images, psi) -> np.ndarray:
+    """Per axis, the offset from the truth of the top of F along that axis alone (the others at the truth):
+    the centroid of the scan points within 0.002 of the maximum (F is piecewise linear, its top a short
+    plateau). Not the joint optimum, but free of the GA: a non-zero offset is the fitness's own bias."""
+    out = []
+    for i in range(6):
+        d = np.arange(-40, 41) * SCAN_STEP[i]
+        P = np.repeat(psi[None], len(d), 0)
+        P[:, i] += d
+        f = F(P, *images)
+        out.append(float(d[f >= f.max() - 0.002].mean()))
+    return np.array(out)
+
+
+def isolate(depths) -> dict:
+    """Variants that each remove one suspected cause: the silhouette model (ellipse vs the r/z circle), the
+    marker's grey rods (they cross in front of the balls), the renderer's sphere (true sphere vs PyBullet's
+    42-vertex GEOM_SPHERE), and the image resolution (pixel quantisation of the edges: 640x480)."""
+    from vs_recognition.fitness import Fitness, FitnessConfig
+
+    variants = [("true spheres, rods, ellipse", {}, "ellipse", 320),
+                ("true spheres, rods, circle", {}, "circle", 320),
+                ("true spheres, no rods, ellipse", {"rods": False}, "ellipse", 320),
+                ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, "ellipse", 320),
+                ("true spheres, rods, ellipse, 640x480", {}, "ellipse", 640)]
+    rows = []
+    for name, scene_kw, sil, width in variants:
+        with MarkerScene(width, width * 3 // 4, **scene_kw) as scene:
+            F = Fitness(scene.rig, FitnessConfig(silhouette=sil))
+            offs = []
+            for pose in grid(depths):
+                offs.append(optimum_offsets(F, scene.render(psi_to_se3(pose["psi"])), pose["psi"]))
+            offs = np.array(offs)
+            row = {"variant": name, "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
+                   "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
+                   "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES))
+                                                  for o in offs)), "poses": len(offs),
+                   "offsets": offs.tolist()}
+            rows.append(row)
+            print(f"  {name:40s} mean " + " ".join(f"{a} {row['mean_offset'][a] * 1e3:+.2f}" for a in AXES)
+                  + "  max|.| " + " ".join(f"{row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
+                  + f"  in bounds {row['poses_within_bounds']}/{row['poses']}", flush=True)
+    return {"rows": rows, "depths": list(depths), "tilts": [t[0] for t in TILTS], "scan_step": SCAN_STEP.tolist(),
+            "bounds": BOUNDS}
+
+
+def isolate_table(doc: dict) -> str:
+    f = doc["figures"]
+    lines = ["Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own optimum "
+             "from the truth, per axis alone (no GA), over the same grid; mean and max |offset| over the poses "
+             "(x, y, z in mm, ε ×1000), and the poses whose offsets are all within the bounds:", "",
+             "| variant | mean x / y / z | mean ε1 / ε2 / ε3 | max abs x / y / z | max abs ε1 / ε2 / ε3 | in bounds |",
+             "|---|---|---|---|---|---|"]
+    for r in f["rows"]:
+        m, x = r["mean_offset"], r["max_abs_offset"]
+        lines.append(f"| {r['variant']} | " + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[:3]) + " | "
+                     + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[3:]) + " | "
+                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[:3]) + " | "
+                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[3:]) + f" | {r['poses_within_bounds']}/"
+                     f"{r['poses']} |")
+    lines += ["", f"({provenance_line(doc)}.)"]
+    return "\n".join(lines)
+
+
 BEGIN, END = "<!-- bench_bias:begin -->", "<!-- bench_bias:end -->"
 
 
 def write_docs() -> None:
     doc = read_result(RESULT)
     text = README.read_text()
-    block = f"{BEGIN}\n{table(doc)}\n{END}"
+    body = table(doc)
+    if ISOLATE_RESULT.exists():
+        body += "\n\n" + isolate_table(read_result(ISOLATE_RESULT))
+    block = f"{BEGIN}\n{body}\n{END}"
     if BEGIN in text:
         a, b = text.index(BEGIN), text.index(END) + len(END)
         text = text[:a] + block + text[b:]
@@ -173,9 +246,16 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--tail", type=int, default=50)
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
     a = ap.parse_args()
     if a.write_docs:
         write_docs()
+        return 0
+    if a.isolate:
+        with LoadSampler() as load:
+            figures = isolate((0.8, 1.0, 1.2, 1.4))
+        write_result(ISOLATE_RESULT, figures, load=load, command=sys.argv)
+        print(f"wrote {ISOLATE_RESULT}")
         return 0
     depths = (0.8, 1.4) if a.quick else (0.8, 1.0, 1.2, 1.4)
     seeds = range(2 if a.quick else a.seeds)
