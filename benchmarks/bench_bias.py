@@ -13,8 +13,8 @@ tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the c
 seeds pooled). Start: "near" -- the population uniform in a box around the truth (±30 mm x, y, ±50 mm z,
 ±0.05 ε), so the GA tracks (both presets; the plain paper GA rarely finds the marker from a random population,
 see the robustness sweeps); "random" -- the suite's GA from a random population over the search box. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
-node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off"; both are run
-so that the JSON shows it. Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
+node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off": it is run for
+the first seed and compared frame by frame with "off" (``identical_to_mff_off_seed0``). Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
 """
 from __future__ import annotations
 
@@ -92,17 +92,26 @@ def measure(depths, seeds, frames, tail) -> dict:
         for pose in grid(depths):
             images = scene.render(psi_to_se3(pose["psi"]))
             for preset, start in (("suite", "near"), ("paper", "near"), ("suite", "random")):
+                off_seed0 = None
                 for use_mff in (False, True):
                     errs, conv, fits = [], 0, []
-                    for seed in seeds:
+                    for seed in (seeds if not use_mff else seeds[:1]):  # on: seed 0, compared with off
                         e, ok, f = run(scene.rig, images, pose["psi"], preset, seed, use_mff, frames, tail, still,
                                        start)
+                        if seed == seeds[0]:
+                            if not use_mff:
+                                off_seed0 = e
+                            else:
+                                identical = bool(np.array_equal(e, off_seed0))
                         if ok:
                             errs.append(e)
                             conv += 1
                             fits.append(f)
                     row = {"z": pose["z"], "tilt": pose["tilt"], "psi": pose["psi"].tolist(), "preset": preset,
-                           "start": start, "mff": use_mff, "converged": conv, "runs": len(seeds)}
+                           "start": start, "mff": use_mff, "converged": conv,
+                           "runs": len(seeds) if not use_mff else 1}
+                    if use_mff:
+                        row["identical_to_mff_off_seed0"] = identical
                     if errs:
                         allerr = np.concatenate(errs)
                         seed_means = np.array([x.mean(axis=0) for x in errs])
@@ -115,24 +124,25 @@ def measure(depths, seeds, frames, tail) -> dict:
                         row["within_bounds"] = False
                     rows.append(row)
                     print(f"  z {pose['z']:.1f} {pose['tilt']:6s} {preset:5s} {start:6s} MFF {'on ' if use_mff else 'off'}: "
-                          f"converged {conv}/{len(seeds)}" + (
+                          f"converged {conv}/{row['runs']}" + (
                               "  mean " + " ".join(f"{a} {row['mean'][a] * (1e3 if a in 'xyz' else 1):+.4f}"
                                                    for a in AXES) + f"  {'ok' if row['within_bounds'] else 'OUT'}"
                               if "mean" in row else ""), flush=True)
-    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows if r["preset"] == p and r["start"] == st)
+    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows
+                                       if r["preset"] == p and r["start"] == st and not r["mff"])
               for p, st in (("suite", "near"), ("paper", "near"), ("suite", "random"))}
     return {"rows": rows, "bounds": BOUNDS, "depths": list(depths), "tilts": [t[0] for t in TILTS],
             "seeds": list(seeds), "frames": frames, "tail": tail, "passed": passed,
-            "mff_on_equals_off": all(
-                a.get("mean") == b.get("mean") for a, b in zip(rows[0::2], rows[1::2]))}
+            "mff_on_equals_off": all(r["identical_to_mff_off_seed0"] for r in rows if r["mff"])}
 
 
 def table(doc: dict) -> str:
     f = doc["figures"]
     lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from a "
              f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames; x, y, z "
-             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) equals MFF off: "
-             f"{'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. Passed: "
+             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
+             f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
+             f"Passed: "
              + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".", "",
              "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | in bounds |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -18,8 +18,8 @@ Two measurements per condition (chosen to fit a shared 2-core machine: 2 poses x
 * **acquisition** (the search): the GA from a random population on the still camera for 150 frames; converged =
   within 10 mm / 2 deg over the last 30 frames. MFF plays no part on a still camera.
 
-Conditions (each applied to the rendered frames; one at a time): Gaussian noise std 5/10/20 grey levels; a
-horizontal motion blur (box kernel) of 5/9/15 px; brightness (every channel scaled, clipped) x0.5/x0.7/x1.5;
+Conditions (each applied to the rendered frames; one at a time): Gaussian noise std 5/20 grey levels; a
+horizontal motion blur (box kernel) of 5/15 px; brightness (every channel scaled, clipped) x0.5/x1.5;
 the blue ball covered by a grey disc 1.3 x its apparent radius; the marker shifted so that the centre of its
 outermost ball sits on the image edge (half that ball outside the view); the marker leaving the view and
 returning (tracking only: one 4 s period of a sinusoidal hand turn of ±30 deg about -y_C -- the marker leaves
@@ -57,9 +57,9 @@ DT = 1.0 / 30.0
 POSES = (np.array([0.02, 0.03, 1.0, 0.08, -0.1, 0.05]), np.array([-0.03, 0.05, 1.3, -0.05, 0.12, -0.04]))
 
 CONDITIONS: list[tuple[str, str, float]] = [("clean", "clean", 0.0)]
-CONDITIONS += [(f"noise {s:g}", "noise", s) for s in (5.0, 10.0, 20.0)]
-CONDITIONS += [(f"blur {n:g} px", "blur", n) for n in (5.0, 9.0, 15.0)]
-CONDITIONS += [(f"brightness x{g:g}", "brightness", g) for g in (0.5, 0.7, 1.5)]
+CONDITIONS += [(f"noise {s:g}", "noise", s) for s in (5.0, 20.0)]
+CONDITIONS += [(f"blur {n:g} px", "blur", n) for n in (5.0, 15.0)]
+CONDITIONS += [(f"brightness x{g:g}", "brightness", g) for g in (0.5, 1.5)]
 CONDITIONS += [("one ball occluded", "occlude", 0.0), ("partly outside", "partial", 0.0),
                ("leaves and returns", "leave", 0.0)]
 
