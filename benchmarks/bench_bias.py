@@ -12,7 +12,7 @@ Grid: depths 0.8, 1.0, 1.2, 1.4 m on the optical axis x 5 orientations (none; 25
 tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the converged runs' tail frames (all
 seeds pooled). Start: "near" -- the population uniform in a box around the truth (±30 mm x, y, ±50 mm z,
 ±0.05 ε), so the GA tracks (both presets; the plain paper GA rarely finds the marker from a random population,
-see the robustness sweeps); "random" -- the suite's GA from a random population over the search box. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
+see the robustness sweeps); "random" (``--with-random``) -- the suite's GA from a random population. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
 node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off": it is run for
 the first seed and compared frame by frame with "off" (``identical_to_mff_off_seed0``). Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
 """
@@ -41,6 +41,11 @@ BOUNDS = {"x": 0.5e-3, "y": 0.5e-3, "z": 1.0e-3, "e1": 1e-3, "e2": 1e-3, "e3": 1
 AXES = list(BOUNDS)
 POS_TOL, ANG_TOL = 0.010, 2.0
 TILTS = (("none", None, 0.0), ("+25 x", 0, 25.0), ("-25 x", 0, -25.0), ("+25 y", 1, 25.0), ("-25 y", 1, -25.0))
+
+
+#: (preset, start) measured; ("suite", "random") -- the suite's GA from a random population -- is left out of the
+#: default run to fit the shared machine (``--with-random`` adds it).
+CONFIGS: list[tuple[str, str]] = [("suite", "near"), ("paper", "near")]
 
 
 def grid(depths) -> list[dict]:
@@ -91,7 +96,7 @@ def measure(depths, seeds, frames, tail) -> dict:
     with MarkerScene() as scene:
         for pose in grid(depths):
             images = scene.render(psi_to_se3(pose["psi"]))
-            for preset, start in (("suite", "near"), ("paper", "near"), ("suite", "random")):
+            for preset, start in CONFIGS:
                 off_seed0 = None
                 for use_mff in (False, True):
                     errs, conv, fits = [], 0, []
@@ -130,7 +135,7 @@ def measure(depths, seeds, frames, tail) -> dict:
                               if "mean" in row else ""), flush=True)
     passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows
                                        if r["preset"] == p and r["start"] == st and not r["mff"])
-              for p, st in (("suite", "near"), ("paper", "near"), ("suite", "random"))}
+              for p, st in CONFIGS}
     return {"rows": rows, "bounds": BOUNDS, "depths": list(depths), "tilts": [t[0] for t in TILTS],
             "seeds": list(seeds), "frames": frames, "tail": tail, "passed": passed,
             "mff_on_equals_off": all(r["identical_to_mff_off_seed0"] for r in rows if r["mff"])}
@@ -183,18 +188,25 @@ def optimum_offsets(F, images, psi) -> np.ndarray:
 def isolate(depths) -> dict:
     """Variants that each remove one suspected cause: the silhouette model (ellipse vs the r/z circle), the
     marker's grey rods (they cross in front of the balls), the renderer's sphere (true sphere vs PyBullet's
-    42-vertex GEOM_SPHERE), and the image resolution (pixel quantisation of the edges: 640x480)."""
+    42-vertex GEOM_SPHERE), the image resolution (pixel quantisation of the edges: 640x480), and the
+    fitness's sample pattern (32 + 32 points per ball: where the top of F lies depends on which discrete
+    points cross an edge first; 256 + 256, and the dead band between the inner and the outer points)."""
     from vs_recognition.fitness import Fitness, FitnessConfig
 
-    variants = [("true spheres, rods, ellipse", {}, "ellipse", 320),
-                ("true spheres, rods, circle", {}, "circle", 320),
-                ("true spheres, no rods, ellipse", {"rods": False}, "ellipse", 320),
-                ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, "ellipse", 320),
-                ("true spheres, rods, ellipse, 640x480", {}, "ellipse", 640)]
+    dense = dict(samples_inner=256, samples_outer=256)
+    variants = [("true spheres, rods, ellipse (the default)", {}, {}, 320),
+                ("true spheres, rods, circle", {}, {"silhouette": "circle"}, 320),
+                ("true spheres, no rods, ellipse", {"rods": False}, {}, 320),
+                ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, {}, 320),
+                ("true spheres, rods, ellipse, 640x480", {}, {}, 640),
+                ("true spheres, rods, ellipse, 256+256 samples", {}, dense, 320),
+                ("true spheres, no rods, ellipse, 256+256 samples", {"rods": False}, dense, 320),
+                ("true spheres, no rods, ellipse, 256+256 samples, bands 0.99/1.01", {"rods": False},
+                 dict(dense, inner_radii=(0.4, 0.99), outer_radii=(1.01, 1.35)), 320)]
     rows = []
-    for name, scene_kw, sil, width in variants:
+    for name, scene_kw, fit_kw, width in variants:
         with MarkerScene(width, width * 3 // 4, **scene_kw) as scene:
-            F = Fitness(scene.rig, FitnessConfig(silhouette=sil))
+            F = Fitness(scene.rig, FitnessConfig(**fit_kw))
             offs = []
             for pose in grid(depths):
                 offs.append(optimum_offsets(F, scene.render(psi_to_se3(pose["psi"])), pose["psi"]))
@@ -256,6 +268,7 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--tail", type=int, default=50)
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
     ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
     a = ap.parse_args()
     if a.write_docs:
@@ -267,6 +280,8 @@ def main() -> int:
         write_result(ISOLATE_RESULT, figures, load=load, command=sys.argv)
         print(f"wrote {ISOLATE_RESULT}")
         return 0
+    if a.with_random:
+        CONFIGS.append(("suite", "random"))
     depths = (0.8, 1.4) if a.quick else (0.8, 1.0, 1.2, 1.4)
     seeds = range(2 if a.quick else a.seeds)
     t0 = time.perf_counter()
