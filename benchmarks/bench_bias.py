@@ -6,7 +6,7 @@ grid over the working range, over seeds, with and without MFF, for both GA prese
     .venv/bin/python benchmarks/bench_bias.py --quick         # 2 depths, 2 seeds (a smoke run, no JSON)
     .venv/bin/python benchmarks/bench_bias.py --isolate       # the fitness's own optimum per variant (no GA)
 
-Grid: depths 0.8, 1.0, 1.2, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
+Grid: depths 0.8, 1.1, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
 25 deg about y_C, both signs). Each run: the GA from a random population on the still rendered pair for
 ``--frames`` frames; the estimate of the last ``--tail`` frames is averaged. A run counts as converged when its
 tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the converged runs' tail frames (all
@@ -265,7 +265,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--write-docs", action="store_true")
-    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--tail", type=int, default=50)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
@@ -276,13 +276,13 @@ def main() -> int:
         return 0
     if a.isolate:
         with LoadSampler() as load:
-            figures = isolate((0.8, 1.0, 1.2, 1.4))
+            figures = isolate((0.8, 1.1, 1.4))
         write_result(ISOLATE_RESULT, figures, load=load, command=sys.argv)
         print(f"wrote {ISOLATE_RESULT}")
         return 0
     if a.with_random:
         CONFIGS.append(("suite", "random"))
-    depths = (0.8, 1.4) if a.quick else (0.8, 1.0, 1.2, 1.4)
+    depths = (0.8, 1.4) if a.quick else (0.8, 1.1, 1.4)
     seeds = range(2 if a.quick else a.seeds)
     t0 = time.perf_counter()
     with LoadSampler() as load:

@@ -6,7 +6,8 @@ ball occluded, the marker partly outside the view and the marker leaving the vie
     .venv/bin/python benchmarks/bench_robustness.py --write-docs  # README table + plot from the JSON
     .venv/bin/python benchmarks/bench_robustness.py --quick       # 1 pose, 2 seeds, no JSON
 
-Two measurements per condition (chosen to fit a shared 2-core machine: 2 poses x 3 seeds):
+Two measurements per condition (chosen to fit a shared 2-core machine at a load of about 20: one pose, 3 seeds;
+``POSES`` holds a second one for ``measure(2, ...)``):
 
 * **tracking** (the servo's situation): the population starts uniform in a box around the truth (±30 mm x, y,
   ±50 mm z, ±0.05 ε; ``bench_bias.start_near``); 30 frames with the hand still, then one 2 s period of a cosine
@@ -15,7 +16,7 @@ Two measurements per condition (chosen to fit a shared 2-core machine: 2 poses x
   occluded the best F cannot reach valid_threshold); error = median position
   error and fitness = mean best F over the 60 moving frames. The baseline runs on the same frames (no state; it
   counts as locked only when it also found all balls).
-* **acquisition** (the search): the GA from a random population on the still camera for 150 frames; converged =
+* **acquisition** (the search): the GA from a random population on the still camera for 100 frames; converged =
   within 10 mm / 2 deg over the last 30 frames. MFF plays no part on a still camera.
 
 Conditions (each applied to the rendered frames; one at a time): Gaussian noise std 5/20 grey levels; a
@@ -164,7 +165,7 @@ def track_baseline(rig, seq, kind, level):
             "fitness": float(np.mean(fs)), "valid": float(np.mean(valid))}
 
 
-def acquire(rig, images, truth, kind, level, preset, seed, frames=150, tail=30):
+def acquire(rig, images, truth, kind, level, preset, seed, frames=100, tail=30):
     ga, fit = presets.configs(preset, seed=seed)
     rec = Recogniser(rig, ga, fit)
     good, pe, fs = [], [], []
@@ -310,7 +311,7 @@ def main() -> int:
     cv2.setNumThreads(1)
     t0 = time.perf_counter()
     with LoadSampler() as load:
-        figures = measure(1 if a.quick else len(POSES), range(2 if a.quick else 3))
+        figures = measure(1, range(2 if a.quick else 3))
     print(f"{time.perf_counter() - t0:.0f} s")
     if not a.quick:
         write_result(RESULT, figures, load=load, command=sys.argv)
