@@ -144,21 +144,24 @@ def measure(depths, seeds, frames, tail) -> dict:
 def table(doc: dict) -> str:
     f = doc["figures"]
     lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from a "
-             f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames; x, y, z "
+             f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames (seed std: the "
+             f"scatter of the per-seed means); x, y, z "
              f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
              f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
              f"Passed: "
              + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".", "",
-             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | in bounds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | "
+             "seed std z / max ε | in bounds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in f["rows"]:
         if r["mff"]:
             continue
         if "mean" in r:
-            m = r["mean"]
+            m, sd = r["mean"], r["std_of_seed_means"]
             vals = " | ".join(f"{m[a] * 1e3:+.2f}" for a in AXES)
+            vals += f" | {sd['z'] * 1e3:.2f} / {max(sd[a] for a in AXES[3:]) * 1e3:.2f}"
         else:
-            vals = " | ".join("–" for _ in AXES)
+            vals = " | ".join("–" for _ in range(len(AXES) + 1))
         lines.append(f"| {r['z']:.1f} | {r['tilt']} | {r['preset']} | {r['start']} | {r['converged']}/{r['runs']} | {vals} | "
                      f"{'yes' if r['within_bounds'] else '**no**'} |")
     lines.append("")
