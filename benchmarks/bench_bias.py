@@ -143,8 +143,8 @@ def measure(depths, seeds, frames, tail) -> dict:
 
 def table(doc: dict) -> str:
     f = doc["figures"]
-    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from a "
-             f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames (seed std: the "
+    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from the "
+             f"start in the 'start' column, mean over the converged runs' last {f['tail']} of {f['frames']} frames (seed std: the "
              f"scatter of the per-seed means); x, y, z "
              f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
              f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
