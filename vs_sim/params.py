@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
@@ -25,8 +26,6 @@ if TYPE_CHECKING:
 
 CLOCK_MODES = ("lockstep", "realtime")
 
-#: E1's start (Sec. 4.3): ᶜψ_M(0) = [-70 mm, 70 mm, 1000 mm, 0.1, -0.2, 0.12].
-E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)
 #: What ``realistic:=true`` switches on (unless the individual parameters are set to non-zero values).
 REALISTIC_NOISE_STD = 2.0
 REALISTIC_BRIGHTNESS_AMPLITUDE = 0.1
@@ -56,7 +55,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "wall-clock seconds until the first command answers it (nodes may start later) [s]", 0.05, 60.0),
     ParamSpec("startup_settle", 0.5, "lockstep: before frame 0, wait until every subscriber the graph shows "
               "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
-              "a recorder started first misses nothing and runs record the same messages) [s]", 0.0, 60.0),
+              "a recorder started first misses nothing and runs record the same messages; vs-run sets 3 s) [s]", 0.0, 60.0),
     ParamSpec("startup_wait_for_nodes", [""], "lockstep: node names that must be in the graph before the "
               "startup_settle period starts (vs-run lists the recorder and every node of the scenario)"),
     ParamSpec("startup_timeout", 20.0, "lockstep: start anyway after this many wall-clock seconds of waiting "
