@@ -2,7 +2,9 @@
 
 `duplicates` always exits 0 and reads the whole tree; this keeps the rows whose two sides are both in
 production code (paths starting with one of the given prefixes, default ``vs_``) and fails if any remain, or
-if the tool could not read everything. Without the tool installed the check says so and fails.
+if the tool could not read everything. Rows the tool marks ``boilerplate`` (what they share is mostly thin:
+punctuation, keywords, a shape that recurs across a folder) are listed but do not fail the check. Without the
+tool installed the check says so and fails.
 """
 from __future__ import annotations
 
@@ -22,9 +24,11 @@ def main(argv: list[str]) -> int:
         return 1
     out = subprocess.run([tool, "--most", "200", "--seconds", "120"], capture_output=True, text=True, check=False)
     lines = out.stdout.splitlines()
-    rows = [ln for ln in lines if (m := ROW.match(ln)) and m[1].startswith(prefixes) and m[2].startswith(prefixes)]
+    production = [ln for ln in lines
+                  if (m := ROW.match(ln)) and m[1].startswith(prefixes) and m[2].startswith(prefixes)]
+    rows = [ln for ln in production if "boilerplate" not in ln]
     incomplete = [ln for ln in lines if ln.startswith("incomplete:")]
-    for ln in rows + incomplete:
+    for ln in production + incomplete:
         print(ln)
     if rows or incomplete:
         print(f"duplicates: {len(rows)} pair(s) in production code", file=sys.stderr)
