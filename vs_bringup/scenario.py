@@ -306,8 +306,8 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
         try:
             convert(params)
         except ValueError as exc:
-            keys = sorted({where(("nodes", name, "params", k)) for k in spec["params"]} | {f"scenario file {source}"})
-            raise ScenarioError(f"{' / '.join(keys)}: nodes.{name} ({exe}): {exc}") from None
+            given = {where(("nodes", name, "params", k)) for k in spec["params"]} | {f"scenario file {source}"}
+            raise ScenarioError(f"{' / '.join(sorted(given))}: nodes.{name} ({exe}): {exc}") from None
 
 
 def _table_value(table, key: str, value: Any) -> Any:

@@ -221,9 +221,11 @@ def _kinematic_run(spec, start, seconds=30.0, dt=0.01):
     (ProfileSpec(start_delay=0.0, name="still"), (0.03, 0.0, 0.0)),
     (ProfileSpec(start_delay=0.0, name="still"), (0.0, 0.0, 0.15)),
     (ProfileSpec(start_delay=0.0, name="line", line_distance=0.5, line_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="line", line_distance=-0.5, line_speed=0.05), (0.03, -0.04, 0.15)),  # backwards first
+    (ProfileSpec(start_delay=0.0, name="line", line_distance=-0.5, line_speed=0.05),  # backwards first
+     (0.03, -0.04, 0.15)),
     (ProfileSpec(start_delay=0.0, name="circle", circle_radius=0.5, circle_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=-0.4, circle_speed=-0.05), (0.03, -0.04, 0.15)),  # backwards
+    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=-0.4, circle_speed=-0.05),  # backwards
+     (0.03, -0.04, 0.15)),
 ])
 def test_tracker_closed_loop_converges_forwards_and_backwards(spec, start):
     errs = _kinematic_run(spec.validate(), start=start)
