@@ -244,6 +244,36 @@ def aggregate(runs: Path) -> dict:
                 s["settling_position_s"] = _ms(r["settling_s"]["position"] for r in sel)
                 s["settling_orientation_s"] = _ms(r["settling_s"]["orientation"] for r in sel)
             out["summary"][f"{case}|{combo}"] = s
+    out["acceptance"] = acceptance(out["summary"])
+    return out
+
+
+def acceptance(S: dict) -> dict:
+    """Issue #14's acceptance targets, judged on the means (None: not measured)."""
+    best, paper = "hand_target/goal_target", PAPER_COMBO
+
+    def m(key, *path):
+        v = S.get(key)
+        for p in path:
+            v = None if v is None else v.get(p)
+        return None if v is None else v["mean"]
+
+    out = {}
+    x20 = m(f"e2_T20|{best}", "rms", "x")
+    out["e2_T20_x_rms_le_5mm"] = {"value_mm": x20, "ok": None if x20 is None else x20 <= 5.0}
+    lag, lag_off = m(f"e3|{best}", "lag_s"), m("e3|off/none", "lag_s")
+    x3 = m(f"e3|{best}", "rms", "x")
+    out["e3_lag_below_no_mff"] = {"value_s": lag, "no_mff_s": lag_off,
+                                  "ok": None if lag is None or lag_off is None else lag < lag_off}
+    out["e3_x_rms_le_4mm"] = {"value_mm": x3, "ok": None if x3 is None else x3 <= 4.0}
+    j, j0 = m(f"still|{best}", "jitter_mm"), m(f"still|{paper}", "jitter_mm")
+    out["still_jitter_le_1.2x_paper"] = {"value_mm": j, "paper_mm": j0,
+                                         "ratio": None if j is None or not j0 else j / j0,
+                                         "ok": None if j is None or not j0 else j <= 1.2 * j0}
+    for part in ("position", "orientation"):
+        st, st0 = m(f"still|{best}", f"settling_{part}_s"), m(f"still|{paper}", f"settling_{part}_s")
+        out[f"e1_settling_{part}_not_slower"] = {"value_s": st, "paper_s": st0,
+                                                 "ok": None if st is None or st0 is None else st <= st0}
     return out
 
 
@@ -280,6 +310,12 @@ def table(doc: dict) -> str:
             lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'])} | "
                          f"{_f(s['jitter_eps'], 5)} | {_f(s['settling_position_s'])} | "
                          f"{_f(s['settling_orientation_s'])} |")
+    acc = doc["figures"].get("acceptance", {})
+    if acc:
+        lines += ["", "Acceptance (issue #14, hand_target/goal_target, means): " + "; ".join(
+            f"{k} {'✔' if v['ok'] else ('✘' if v['ok'] is False else 'not measured')} "
+            f"({', '.join(f'{a} {b:.3g}' for a, b in v.items() if a != 'ok' and b is not None)})"
+            for k, v in acc.items())]
     seeds = sorted({r["seed"] for r in doc["figures"]["runs"]})
     lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
               + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items()) + ". "
