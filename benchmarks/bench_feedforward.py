@@ -162,8 +162,15 @@ def measure(mcap: Path, case: str) -> dict:
         p = settling_time(t, dpsi[:, :3], [0.005] * 3)
         o = settling_time(t, dpsi[:, 3:], [0.005] * 3)
         out["settling_s"] = {"position": p, "orientation": o}
-        out["jitter_mm"] = float(1000 * np.sqrt(np.mean(np.sum(dpsi[sel, :3] ** 2, axis=1))))
-        out["jitter_eps"] = float(np.sqrt(np.mean(np.sum(dpsi[sel, 3:] ** 2, axis=1))))
+        # jitter: the fluctuation about the mean (the recognition's constant bias is not jitter); and the RMS
+        out["jitter_mm"] = float(1000 * np.sqrt(np.sum(np.var(dpsi[sel, :3], axis=0))))
+        out["jitter_eps"] = float(np.sqrt(np.sum(np.var(dpsi[sel, 3:], axis=0))))
+        out["rms_settled_mm"] = float(1000 * np.sqrt(np.mean(np.sum(dpsi[sel, :3] ** 2, axis=1))))
+        # the joint-velocity command's activity after settling (a runaway shows here first)
+        cmd = h.stream("/arm/joint_velocity_command")
+        tc = (cmd.stamps - cmd.stamps[0]) * 1e-9
+        qd = np.array([m.velocity for m in cmd.msgs])[(tc >= w0) & (tc <= w1)]
+        out["q_dot_d_rms"] = float(np.sqrt(np.mean(np.sum(qd ** 2, axis=1)))) if len(qd) else None
     out["run"] = {k: h.run_info.get(k) for k in ("scenario", "mff", "seed", "git_commit", "command")}
     return out
 
@@ -241,6 +248,8 @@ def aggregate(runs: Path) -> dict:
             if case == "still":
                 s["jitter_mm"] = _ms(r["jitter_mm"] for r in sel)
                 s["jitter_eps"] = _ms(r["jitter_eps"] for r in sel)
+                s["rms_settled_mm"] = _ms(r.get("rms_settled_mm") for r in sel)
+                s["q_dot_d_rms"] = _ms(r.get("q_dot_d_rms") for r in sel)
                 s["settling_position_s"] = _ms(r["settling_s"]["position"] for r in sel)
                 s["settling_orientation_s"] = _ms(r["settling_s"]["orientation"] for r in sel)
             out["summary"][f"{case}|{combo}"] = s
@@ -304,12 +313,13 @@ def table(doc: dict) -> str:
                          f"{_f(s['fitness_mean'], 4)} | {tw} |")
     still = [(c, S[f"still|{c}"]) for c in COMBOS if f"still|{c}" in S]
     if still:
-        lines += ["", "| still target (E1, 60 s) | jitter after 30 s [mm] | jitter ε | settling position [s] | "
-                  "settling orientation [s] |", "|---|---|---|---|---|"]
+        lines += ["", "| still target (E1, 60 s) | hand jitter after 30 s [mm] (std) | RMS after 30 s [mm] | "
+                  "jitter ε | RMS q̇_d [rad/s] | settling position [s] | settling orientation [s] |",
+                  "|---|---|---|---|---|---|---|"]
         for c, s in still:
-            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'])} | "
-                         f"{_f(s['jitter_eps'], 5)} | {_f(s['settling_position_s'])} | "
-                         f"{_f(s['settling_orientation_s'])} |")
+            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'], 3)} | "
+                         f"{_f(s['rms_settled_mm'])} | {_f(s['jitter_eps'], 5)} | {_f(s['q_dot_d_rms'], 4)} | "
+                         f"{_f(s['settling_position_s'])} | {_f(s['settling_orientation_s'])} |")
     acc = doc["figures"].get("acceptance", {})
     if acc:
         lines += ["", "Acceptance (issue #14, hand_target/goal_target, means): " + "; ".join(
