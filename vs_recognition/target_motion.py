@@ -40,25 +40,34 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from vs_interfaces.params import from_spec, spec_config
+
+from .params import SPECS
+
 #: χ² quantile, 6 degrees of freedom, 99.9 %: the innovation gate.
 CHI2_6_999 = 22.458
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class TargetMotionConfig:
-    sigma_position: float = 0.003  #: measurement noise std of ʷr̂_M per axis [m]
-    sigma_rotation: float = 0.01  #: measurement noise std of the rotation vector per axis [rad]
-    q_linear: float = 1e-4  #: spectral density of the white linear acceleration [m²/s³]
-    q_angular: float = 1e-3  #: spectral density of the white angular acceleration [rad²/s³]
+    """Defaults and ranges of the ``from_spec()`` fields: the ``target_*`` parameters of ``params.SPECS``."""
+
+    sigma_position: float = from_spec("target_sigma_position")  #: measurement noise std of ʷr̂_M [m]
+    sigma_rotation: float = from_spec("target_sigma_rotation")  #: ... of the rotation vector per axis [rad]
+    q_linear: float = from_spec("target_q_linear")  #: spectral density of the white linear accel. [m²/s³]
+    q_angular: float = from_spec("target_q_angular")  #: ... of the white angular acceleration [rad²/s³]
     initial_linear_std: float = 0.5  #: prior std of ʷṙ_M at (re)start [m/s]
     initial_angular_std: float = 1.0  #: prior std of ʷω_M at (re)start [rad/s]
-    max_gap: float = 0.2  #: no valid estimate for longer than this: target lost, reset [s]
-    min_updates: int = 10  #: updates before any output
-    converged_linear_std: float = 0.01  #: output only once std(ʷṙ_M) per axis is below this [m/s]
-    converged_angular_std: float = 0.05  #: ... and std(ʷω_M) per axis below this [rad/s]
+    max_gap: float = from_spec("target_max_gap")  #: no valid estimate for longer than this: target lost, reset [s]
+    min_updates: int = from_spec("target_min_updates")  #: updates before any output
+    #: output only once std(ʷṙ_M) per axis is below this [m/s]
+    converged_linear_std: float = from_spec("target_converged_linear_std")
+    converged_angular_std: float = from_spec("target_converged_angular_std")  #: ... and std(ʷω_M) [rad/s]
     gate: float = CHI2_6_999  #: Mahalanobis² above which a measurement is rejected (0 = no gate)
     max_rejects: int = 5  #: consecutive rejected measurements that reset the filter
-    max_mean_nis: float = 18.0  #: converged only while the running mean NIS is at most this (expected: 6)
+    #: converged only while the running mean NIS is at most this (expected: 6)
+    max_mean_nis: float = from_spec("target_max_mean_nis")
 
     def validate(self) -> "TargetMotionConfig":
         for name in ("sigma_position", "sigma_rotation", "q_linear", "q_angular", "initial_linear_std",

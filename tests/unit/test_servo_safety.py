@@ -4,13 +4,14 @@ from __future__ import annotations
 import numpy as np
 
 from vs_interfaces import se3
+from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import safety
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import ConstantGoal
 
 RNG = np.random.default_rng(3)
-E1_GOAL = [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]
-E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
+E1_GOAL = list(E1_GOAL_C_PSI_M)
+E1_START = list(E1_START_C_PSI_M)
 
 
 def jacobian_with(svals) -> np.ndarray:
@@ -21,7 +22,7 @@ def jacobian_with(svals) -> np.ndarray:
 
 def params(**kw) -> ServoParams:
     base = dict(q_lower=-np.full(7, 3.0), q_upper=np.full(7, 3.0), q_dot_max=np.full(7, 10.0),
-                max_linear_speed=10.0, max_angular_speed=10.0, null_space_gain=0.0)
+                max_linear_speed=5.0, max_angular_speed=10.0, null_space_gain=0.0)
     base.update(kw)
     return ServoParams(**base)
 
