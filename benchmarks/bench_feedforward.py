@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from vs_analysis.history import load_history  # noqa: E402
+from vs_analysis.history import load_recording  # noqa: E402
 from vs_analysis.metrics import (COMPONENTS, hand_pose_error, rms, settling_time, target_twist_error,  # noqa: E402
                                  tracking_lag)
 from vs_interfaces.provenance import LoadSampler, loadavg, quiet, write_result  # noqa: E402
@@ -138,8 +138,9 @@ def estimate_error(h, sel_t: tuple[float, float]) -> dict:
 
 def measure(mcap: Path, case: str) -> dict:
     """The figures of one run from its MCAP."""
-    h = load_history(mcap)
-    t, dpsi, psi_d, psi_a = hand_pose_error(h)
+    h = load_recording(mcap)
+    he = hand_pose_error(h)
+    t, dpsi, psi_d, psi_a = he.t, he.e0_dpsi, he.e0_psi_d, he.e0_psi
     t = t - t[0]
     w0, w1 = CASES[case]["window"]
     sel = (t >= w0) & (t <= w1)
