@@ -55,6 +55,7 @@ class RosGraph(ProcessGraph):
         from rclpy.signals import SignalHandlerOptions
 
         rclpy.init(context=self.context, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        self._closed = False
         self.node = rclpy.create_node(f"vs_test_{self.domain_id}", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -89,7 +90,7 @@ class RosGraph(ProcessGraph):
     def check_health(self, settle: float = 0.3) -> None:
         """Fail when a node reported callback failures the test did not expect (after ``settle`` s of spinning
         for the newest reports: a node reports within 0.1 s of a failure)."""
-        if self.nodes:
+        if self.nodes and not self._closed:  # a graph the test closed itself: judge the reports it got
             self.spin_for(settle, check_nodes=False)
         expected = self._failures_expected
         bad = {n: c for n, c in self.callback_failures().items()
@@ -198,6 +199,7 @@ class RosGraph(ProcessGraph):
     def close(self) -> None:
         import rclpy
 
+        self._closed = True
         try:
             self.executor.shutdown(timeout_sec=1.0)
             self.node.destroy_node()
