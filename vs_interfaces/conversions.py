@@ -15,7 +15,7 @@ from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from . import se3
-from .camera import Pinhole, StereoRig
+from .camera import Pinhole, StereoRig, check_distortion
 from .contract import JOINT_NAMES
 
 # --- time ---------------------------------------------------------------------------------------------
@@ -125,8 +125,8 @@ def stereo_camera_infos(rig: StereoRig, stamp: Time, frame_left: str, frame_righ
         m.header.stamp = stamp
         m.header.frame_id = frame
         m.width, m.height = rig.camera.width, rig.camera.height
-        m.distortion_model = "plumb_bob"
-        m.d = [0.0] * 5
+        m.distortion_model = rig.camera.distortion_model
+        m.d = [float(v) for v in rig.camera.D]
         m.k = [float(v) for v in rig.camera.K.ravel()]
         m.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
         m.p = [float(v) for v in P.ravel()]
@@ -149,7 +149,16 @@ def camera_infos_to_rig(left: CameraInfo, right: CameraInfo) -> StereoRig:
     if fx <= 0 or fy <= 0:
         raise ValueError(f"CameraInfo.p focal lengths must be positive, got fx={fx}, fy={fy}")
     baseline = -Pr[0, 3] / Pr[0, 0]
-    cam = Pinhole(int(left.width), int(left.height), float(fx), float(fy), float(cx), float(cy))
+    for side, m in (("left", left), ("right", right)):
+        try:
+            check_distortion(m.distortion_model or "plumb_bob", list(m.d), f"{side} CameraInfo.distortion_model/d:")
+        except ValueError as exc:
+            raise ValueError(str(exc)) from None
+    if list(left.d) != list(right.d) or left.distortion_model != right.distortion_model:
+        raise ValueError(f"left/right CameraInfo distortion differ: {left.distortion_model} {list(left.d)} vs "
+                         f"{right.distortion_model} {list(right.d)} (the rig model has one lens for both)")
+    cam = Pinhole(int(left.width), int(left.height), float(fx), float(fy), float(cx), float(cy),
+                  check_distortion(left.distortion_model or "plumb_bob", list(left.d)))
     return StereoRig(cam, float(baseline))
 
 

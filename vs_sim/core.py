@@ -33,7 +33,7 @@ from typing import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.camera import Pinhole, StereoRig
+from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig, check_distortion
 from vs_interfaces.contract import JOINT_NAMES, N_JOINTS
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
 from vs_interfaces.params import from_spec, spec_config
@@ -41,8 +41,8 @@ from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
 from .params import CLOCK_MODES, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
-from .render import ImageEffects, StereoCamera
-from .world import SimWorld
+from .render import ImageEffects, MotionBlur, StereoCamera, exposure_poses, set_body_pose
+from .world import HIDE_TARGETS, SimWorld
 
 NS = 1_000_000_000
 
@@ -146,6 +146,10 @@ class SimConfig:
     room: bool = from_spec("render_room")
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
+    blur: MotionBlur = field(default_factory=MotionBlur)
+    distortion: tuple[float, ...] = NO_DISTORTION  # plumb_bob D of both cameras (published in CameraInfo)
+    hide_interval: tuple[float, ...] = ()  # [t0, t1) sim seconds during which hide_target is not drawn
+    hide_target: str = "marker"  # marker | red | green | blue
 
     def steps(self, rate: float, what: str) -> int:
         ratio = self.physics_rate / rate
@@ -157,6 +161,15 @@ class SimConfig:
     def validate(self) -> "SimConfig":
         self.steps(self.camera_fps, "camera_fps")
         self.steps(self.joint_state_rate, "joint_state_rate")
+        if self.blur.exposure >= 1.0 / self.camera_fps:
+            raise ValueError(f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
+                             f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)")
+        check_distortion("plumb_bob", self.distortion, "parameter distortion_coeffs:")
+        if self.hide_interval and not (len(self.hide_interval) == 2 and 0 <= self.hide_interval[0] < self.hide_interval[1]):
+            raise ValueError(f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got "
+                             f"{list(self.hide_interval)}")
+        if self.hide_target not in HIDE_TARGETS:
+            raise ValueError(f"parameter hide_target {self.hide_target!r} must be one of {HIDE_TARGETS}")
         if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
             raise ValueError(f"command_latency ({self.command_latency} s) must be below command_timeout "
                              f"({self.command_timeout} s), or every lockstep command would arrive stale")
@@ -214,8 +227,10 @@ class Simulator:
         self.q_start = np.asarray(c.q_start, dtype=float)  # within the joint limits: checked by validate()
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
-        self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg), c.baseline)
+        self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg, c.distortion), c.baseline)
         self.stereo = StereoCamera(self.rig)
+        self.exposure_steps = int(round(c.blur.exposure * self.rate))
+        self.last_subframes = 1  # sub-frames of the last frame's exposure (motion blur)
         self.stats: Counter[str] = Counter()
         self.events: list[tuple[str, str]] = []  # (kind, detail) for the node to log
         self.reset()
@@ -256,6 +271,8 @@ class Simulator:
         self._active: _Command | None = None
         self._stale_episode = False
         self.qd_des = np.zeros(N_JOINTS)
+        self._exposure_w_T_c: dict[int, pin.SE3] = {}
+        self._last_marker: tuple[float, pin.SE3] | None = None  # (time, ʷT_M) at the previous frame
 
     def joint_sample(self) -> JointSample:
         q, qd = self.world.state()
@@ -333,6 +350,8 @@ class Simulator:
         self._tau = self.amplifier.torque(braked, qd)  # Eq. (13)
         self.world.step(q, qd, self._tau)
         self._step = n + 1
+        if self.exposure_steps and self.next_frame_step - self._step < self.exposure_steps + 1:
+            self._exposure_w_T_c[self._step] = self.world.w_T_c()  # the shutter of the coming frame is open
 
     def advance(self, n_steps: int, on_sample: Callable[[JointSample], None] | None = None) -> None:
         """Step physics ``n_steps`` times; ``on_sample`` gets each joint-state sample (every
@@ -356,16 +375,59 @@ class Simulator:
     def hide_marker(self) -> None:
         self.world.hide_marker()
 
+    def hidden_at(self, t: float) -> str | None:
+        """What ``hide_interval`` hides at sim time t (None: everything is drawn)."""
+        iv = self.config.hide_interval
+        return self.config.hide_target if iv and iv[0] <= t < iv[1] else None
+
+    def _pose_at(self, t: float) -> tuple[pin.SE3, pin.SE3 | None]:
+        """(ʷT_C, ʷT_M) at sim time t within the current frame's exposure: the head from the physics steps
+        recorded while the shutter was open (interpolated between steps), the marker interpolated between
+        its pose at the previous frame and now (None while it is parked out of the world)."""
+        s = t * self.rate
+        lo, hi = int(np.floor(s)), int(np.ceil(s))
+        rec = self._exposure_w_T_c
+        rec.setdefault(self._step, self.world.w_T_c())
+        if lo in rec and hi in rec:
+            w_T_c = pin.SE3.Interpolate(rec[lo], rec[hi], s - lo) if hi != lo else rec[lo]
+        else:  # before the first recorded step (e.g. frame 0: nothing moved before it)
+            w_T_c = rec[min(rec)] if s < min(rec) else rec[max(rec)]
+        if self.world.marker_hidden:
+            return w_T_c, None
+        now = self.time_ns() * 1e-9
+        w_T_m = self.world.w_T_m
+        if self._last_marker is not None and self._last_marker[0] < now:
+            t0, w_T_m0 = self._last_marker
+            w_T_m = pin.SE3.Interpolate(w_T_m0, w_T_m, float(np.clip((t - t0) / (now - t0), 0.0, 1.0)))
+        return w_T_c, w_T_m
+
     def render_frame(self) -> Frame:
-        """The frame at the current time: joint sample, both images, true poses."""
+        """The frame at the current time: joint sample, both images (exposed over ``blur.exposure`` before
+        now, through the lens, the sensor's effects), true poses."""
         sample = self.joint_sample()
         w_T_c = self.world.w_T_c()
-        left, right = self.stereo.render(self.world.client, w_T_c)
+        t = sample.stamp_ns * 1e-9
+        self.world.set_marker_visibility(self.hidden_at(t))
+        client = self.world.client
+        if self.config.blur.active:
+            poses = exposure_poses(self.config.blur, self.rig, self._pose_at, t)
+
+            def place(i: int) -> None:
+                if poses[i][1] is not None:
+                    set_body_pose(client, self.world.marker, poses[i][1])
+
+            left, right = self.stereo.render_exposure(client, [c for c, _ in poses], place)
+            set_body_pose(client, self.world.marker, self.world.w_T_m)
+            self.last_subframes = len(poses)
+        else:
+            left, right = self.stereo.render(client, w_T_c)
+        self._exposure_w_T_c = {}
         k = self._step // self.steps_per_frame
-        left, right = self.config.effects.apply((left, right), sample.stamp_ns * 1e-9, k)
+        left, right = self.config.effects.apply((left, right), t, k)
         hidden = self.world.marker_hidden
         w_T_m = None if hidden else pin.SE3(self.world.w_T_m)
         c_T_m = None if hidden else w_T_c.actInv(self.world.w_T_m)  # Eq. (5): ᶜT_M = ʷT_C⁻¹ ʷT_M
+        self._last_marker = None if hidden else (t, pin.SE3(self.world.w_T_m))
         return Frame(k, sample.stamp_ns, sample, left, right, w_T_c, w_T_m, c_T_m)
 
     def close(self) -> None:

@@ -105,7 +105,11 @@ class SimNode(Node):
             f"joint states {c.joint_state_rate:g} Hz, command latency {c.command_latency * 1e3:g} ms, timeout "
             f"{c.command_timeout * 1e3:g} ms; marker "
             + (f"from {TOPICS.mobile_w_T_m}" if self.topic_marker else f"still (from {s.marker_from})")
-            + (f"; image effects {c.effects}" if c.effects.active else ""))
+            + (f"; image effects {c.effects}" if c.effects.active else "")
+            + (f"; motion blur {c.blur}" if c.blur.active else "")
+            + (f"; lens distortion plumb_bob D = {list(c.distortion)}" if any(c.distortion) else "")
+            + (f"; {c.hide_target} hidden from {c.hide_interval[0]:g} s to {c.hide_interval[1]:g} s"
+               if c.hide_interval else ""))
         self._start()
 
     # --- start ---------------------------------------------------------------------------------------------

@@ -18,7 +18,10 @@ from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
-from .render import ImageEffects
+from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
+
+from .render import ImageEffects, MotionBlur
+from .world import HIDE_TARGETS
 
 if TYPE_CHECKING:
     from .core import SimConfig
@@ -27,9 +30,17 @@ CLOCK_MODES = ("lockstep", "realtime")
 
 #: E1's start (Sec. 4.3): ᶜψ_M(0) = [-70 mm, 70 mm, 1000 mm, 0.1, -0.2, 0.12].
 E1_START_C_PSI_M = (-0.07, 0.07, 1.0, 0.1, -0.2, 0.12)
-#: What ``realistic:=true`` switches on (unless the individual parameters are set to non-zero values).
-REALISTIC_NOISE_STD = 2.0
-REALISTIC_BRIGHTNESS_AMPLITUDE = 0.1
+#: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
+REALISTIC: dict[str, Any] = {
+    "exposure_time": 1.0 / 60.0,  # NTSC camcorder in auto mode: one field
+    "image_noise_std": 2.0,  # read noise [grey levels]
+    "shot_noise": 0.02,  # variance per grey level: std 2 at a bright ball (200)
+    "distortion_coeffs": (-0.05, 0.0, 0.0, 0.0, 0.0),  # mild barrel: -0.9 % at the corners of the 38 deg view
+    "right_camera_gain": (1.04, 1.0, 0.96),  # the right camera a little warmer than the left
+    "brightness_amplitude": 0.1,
+}
+REALISTIC_NOISE_STD = REALISTIC["image_noise_std"]
+REALISTIC_BRIGHTNESS_AMPLITUDE = REALISTIC["brightness_amplitude"]
 
 _URDF = ArmKinematics()
 
@@ -73,13 +84,36 @@ SPECS: tuple[ParamSpec, ...] = (
               "carries (placed at w_T_m R_T_M^-1; visual only). Off by default: the robot model's mast stands "
               "in front of the green ball, which then is not seen"),
     ParamSpec("render_room", False, "draw the walls of a 10 m room (background not white; ~2x render time)"),
-    ParamSpec("realistic", False, f"camera realism preset: image_noise_std {REALISTIC_NOISE_STD} and "
-              f"brightness_amplitude {REALISTIC_BRIGHTNESS_AMPLITUDE} where those are left at 0"),
-    ParamSpec("image_noise_std", 0.0, "Gaussian pixel noise, std dev in grey levels (0 = off)", 0.0, 100.0),
+    ParamSpec("realistic", False, "camera realism preset: every camera imperfection below that is left at its "
+              f"default is switched on with its realistic value: exposure_time {REALISTIC['exposure_time']:.4g} s, "
+              f"image_noise_std {REALISTIC['image_noise_std']:g}, shot_noise {REALISTIC['shot_noise']:g}, "
+              f"distortion_coeffs {list(REALISTIC['distortion_coeffs'])}, right_camera_gain "
+              f"{list(REALISTIC['right_camera_gain'])}, brightness_amplitude {REALISTIC['brightness_amplitude']:g}"),
+    ParamSpec("exposure_time", 0.0, "shutter time before each frame's stamp [s]: motion blur integrated over the "
+              "simulated motion of the head and the marker (0 = instantaneous; realistic: 1/60 s, an NTSC CCD "
+              "camcorder's field)", 0.0, 1.0),
+    ParamSpec("blur_step_px", 1.0, "motion blur: at most this image distance between two of the renders "
+              "averaged over the exposure [px] (their number grows with the motion)", 0.05, 100.0),
+    ParamSpec("blur_max_subframes", 16, "motion blur: at most this many renders per exposure (cost: one render "
+              "each; a still scene costs one)", 1, 256),
+    ParamSpec("distortion_model", "plumb_bob", "lens distortion model, published in CameraInfo",
+              choices=DISTORTION_MODELS),
+    ParamSpec("distortion_coeffs", list(NO_DISTORTION), "lens distortion D = [k1, k2, p1, p2, k3] of both "
+              "cameras (plumb_bob, as CameraInfo.d; all 0 = none; realistic: k1 -0.05, barrel)", -10.0, 10.0,
+              lengths=(5,)),
+    ParamSpec("image_noise_std", 0.0, "read noise: Gaussian, std dev in grey levels (0 = off)", 0.0, 100.0),
+    ParamSpec("shot_noise", 0.0, "shot (photon) noise: variance = shot_noise x signal [grey levels^2 per grey "
+              "level] (0 = off)", 0.0, 100.0),
+    ParamSpec("right_camera_gain", [1.0, 1.0, 1.0], "RGB gains of the right camera relative to the left (two "
+              "units of one camcorder model differ in gain and white balance)", 0.2, 5.0, lengths=(3,)),
     ParamSpec("brightness_amplitude", 0.0, "exposure change: images scaled by 1 + a sin(2 pi t / "
               "brightness_period) (0 = off)", 0.0, 0.99),
     ParamSpec("brightness_period", 10.0, "period of the exposure change [s]", 0.01, 1e6),
     ParamSpec("realism_seed", 0, "seed of the image noise (deterministic per frame)", 0, 2 ** 31),
+    ParamSpec("hide_interval", [], "[t0, t1]: the hide_target is not drawn from sim time t0 to t1 [s] (a lost "
+              "target; its ground truth is still published); [] = never", 0.0, 1e7, lengths=(0, 2)),
+    ParamSpec("hide_target", "marker", "what hide_interval hides: the whole marker or one ball",
+              choices=HIDE_TARGETS),
     # --- the marker ------------------------------------------------------------------------------------
     ParamSpec("marker_source", "param", "param: a still marker at w_T_m / c_psi_m_at_start; topic: placed "
               "before each render from /mobile_target/w_T_m (lockstep: the pose stamped like the frame)",
@@ -129,14 +163,22 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
 
     v = dict(DEFAULTS)
     v.update(check(values))
-    noise, bright = v["image_noise_std"], v["brightness_amplitude"]
     if v["realistic"]:
-        noise = noise or REALISTIC_NOISE_STD
-        bright = bright or REALISTIC_BRIGHTNESS_AMPLITUDE
-    effects = ImageEffects(noise_std=noise, brightness_amplitude=bright, brightness_period=v["brightness_period"],
-                           seed=v["realism_seed"])
+        for name, value in REALISTIC.items():
+            tuple_valued = isinstance(value, tuple)
+            at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
+            if at_default:
+                v[name] = list(value) if tuple_valued else value
+    effects = ImageEffects(noise_std=v["image_noise_std"], shot_noise=v["shot_noise"],
+                           brightness_amplitude=v["brightness_amplitude"], brightness_period=v["brightness_period"],
+                           camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])), seed=v["realism_seed"])
+    try:
+        blur = MotionBlur(v["exposure_time"], v["blur_step_px"], v["blur_max_subframes"])
+    except ValueError as exc:
+        raise ValueError(f"parameter {exc}") from None
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-                       effects=effects).validate()
+                       effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"]),
+                       hide_interval=tuple(v["hide_interval"]), hide_target=v["hide_target"]).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:

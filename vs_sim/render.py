@@ -22,14 +22,16 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
 from functools import lru_cache
 
+import cv2
 import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from vs_interfaces.camera import Pinhole, StereoRig
+from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
 from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
                                     MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
 from vs_interfaces.se3 import as_se3
@@ -82,13 +84,30 @@ class Lighting:
 
 
 class StereoCamera:
-    """Renders the left/right rgb8 images of a ``StereoRig`` whose Σ_C is at ʷT_C, in a PyBullet client."""
+    """Renders the left/right rgb8 images of a ``StereoRig`` whose Σ_C is at ʷT_C, in a PyBullet client.
+
+    Lens distortion (``rig.camera.D``, plumb_bob): TinyRenderer draws an ideal pinhole image with a margin
+    wide enough for every distorted pixel's source (``render_camera``), then one ``cv2.remap`` (bilinear,
+    the map from ``Pinhole.undistort_pixels``, computed once) bends it into the distorted image, so a point
+    lands exactly where ``Pinhole.project`` (= cv2.projectPoints with D) puts it.
+    """
 
     def __init__(self, rig: StereoRig, *, near: float = 0.02, far: float = 30.0, lighting: Lighting = Lighting()):
         self.rig = rig
-        self.camera = rig.camera
+        self.camera = cam = rig.camera
         self.lighting = lighting
-        self._proj = _column_major(gl_projection(rig.camera, near, far))
+        self._maps = None
+        self.margin = 0
+        if cam.distorted:
+            u, v = np.meshgrid(np.arange(cam.width, dtype=float), np.arange(cam.height, dtype=float))
+            ideal = cam.undistort_pixels(np.column_stack([u.ravel(), v.ravel()]))
+            over = max(0.0, -ideal.min(), ideal[:, 0].max() - (cam.width - 1), ideal[:, 1].max() - (cam.height - 1))
+            m = self.margin = int(np.ceil(over)) + 2
+            self._maps = ((ideal[:, 0] + m).reshape(cam.height, cam.width).astype(np.float32),
+                          (ideal[:, 1] + m).reshape(cam.height, cam.width).astype(np.float32))
+        m = self.margin
+        self.render_camera = Pinhole(cam.width + 2 * m, cam.height + 2 * m, cam.fx, cam.fy, cam.cx + m, cam.cy + m)
+        self._proj = _column_major(gl_projection(self.render_camera, near, far))
         self._c_T_left = pin.SE3(np.eye(3), rig.c_p_left)
         self._c_T_right = pin.SE3(np.eye(3), rig.c_p_right)
 
@@ -97,10 +116,10 @@ class StereoCamera:
         w_T_c = as_se3(w_T_c)
         return w_T_c * self._c_T_left, w_T_c * self._c_T_right
 
-    def render_view(self, client: int, w_T_opt) -> np.ndarray:
-        """One (H, W, 3) uint8 rgb image seen from optical frame ʷT_opt."""
+    def render_ideal(self, client: int, w_T_opt) -> np.ndarray:
+        """The undistorted (H + 2 margin, W + 2 margin, 3) uint8 image seen from optical frame ʷT_opt."""
         w_T_opt = as_se3(w_T_opt)
-        cam = self.camera
+        cam = self.render_camera
         light = w_T_opt.rotation @ np.array([0.0, 0.0, -1.0])  # headlight: from the camera towards the scene
         out = p.getCameraImage(
             cam.width,
@@ -121,10 +140,70 @@ class StereoCamera:
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(cam.height, cam.width, 4)
         return np.ascontiguousarray(rgba[:, :, :3])
 
+    def distort(self, img: np.ndarray) -> np.ndarray:
+        """Ideal render (with margin) -> the image through the lens (identity without distortion)."""
+        if self._maps is None:
+            return img
+        return cv2.remap(img, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+    def render_view(self, client: int, w_T_opt) -> np.ndarray:
+        """One (H, W, 3) uint8 rgb image seen from optical frame ʷT_opt."""
+        return self.distort(self.render_ideal(client, w_T_opt))
+
     def render(self, client: int, w_T_c) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) rgb8 images of the stereo head at ʷT_C."""
         w_T_l, w_T_r = self.optical_poses(w_T_c)
         return self.render_view(client, w_T_l), self.render_view(client, w_T_r)
+
+    def render_exposure(self, client: int, w_T_cs: Sequence, before_each: Callable[[int], None] | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Motion blur: the mean of the renders at the sub-exposure head poses ``w_T_cs`` (``before_each(i)``
+        places the scene for sub-frame i), as float32 (H, W, 3) images through the lens."""
+        acc = None
+        for i, w_T_c in enumerate(w_T_cs):
+            if before_each is not None:
+                before_each(i)
+            w_T_l, w_T_r = self.optical_poses(w_T_c)
+            pair = (self.render_ideal(client, w_T_l).astype(np.float32), self.render_ideal(client, w_T_r).astype(np.float32))
+            acc = pair if acc is None else (acc[0] + pair[0], acc[1] + pair[1])
+        if acc is None:
+            raise ValueError("render_exposure needs at least one head pose")
+        n = np.float32(len(w_T_cs))
+        return self.distort(acc[0] / n), self.distort(acc[1] / n)
+
+
+@dataclass(frozen=True)
+class MotionBlur:
+    """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
+    each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
+    interval, with the head and the marker where the simulation had them then. K grows with the motion:
+    the balls' image displacement over the exposure divided by ``step_px`` (sub-frames at most that far
+    apart, so the sum is a continuous smear rather than separate copies), at most ``max_subframes``;
+    K = 1 (one render, no extra cost) when nothing moves. ``exposure = 0`` is an instantaneous shutter.
+    """
+
+    exposure: float = 0.0
+    step_px: float = 1.0
+    max_subframes: int = 16
+
+    def __post_init__(self):
+        if not (np.isfinite(self.exposure) and self.exposure >= 0):
+            raise ValueError(f"exposure_time must be >= 0 s, got {self.exposure}")
+        if not (np.isfinite(self.step_px) and self.step_px > 0):
+            raise ValueError(f"blur_step_px must be > 0, got {self.step_px}")
+        if int(self.max_subframes) != self.max_subframes or self.max_subframes < 1:
+            raise ValueError(f"blur_max_subframes must be a whole number >= 1, got {self.max_subframes}")
+
+    @property
+    def active(self) -> bool:
+        return self.exposure > 0
+
+    def subframes(self, displacement_px: float) -> int:
+        return int(np.clip(np.ceil(displacement_px / self.step_px), 1, self.max_subframes))
+
+    def times(self, t_end: float, k: int) -> np.ndarray:
+        """The K sub-frame times: midpoints of K equal parts of [t_end - exposure, t_end]."""
+        return t_end - self.exposure + self.exposure * (np.arange(k) + 0.5) / k
 
 
 # --- scene content ---------------------------------------------------------------------------------------
@@ -266,43 +345,90 @@ def add_environment(client: int, *, room: bool = False) -> int:
 # --- optional camera realism (off by default) ------------------------------------------------------------
 @dataclass(frozen=True)
 class ImageEffects:
-    """Post-render image effects, all off by default. Deterministic given ``seed`` and the frame index.
+    """The sensor, after the lens and the exposure: all off by default. Deterministic given ``seed`` and the
+    frame index. Per camera c and pixel value I (the render, 0..255, as the light collected)::
 
-    ``noise_std``: zero-mean Gaussian pixel noise [grey levels, 0..255 scale], independent per pixel,
-    channel and camera. ``brightness_amplitude``: exposure change, every pixel scaled by
-    1 + a·sin(2π t / ``brightness_period``) (same for both cameras). Camera vibration is not faked: it comes
-    from the arm's own dynamics (the cameras ride on the simulated link).
+        S = I · g(t) · gain_c           exposure change g(t) = 1 + a·sin(2π t / brightness_period), both cameras
+        out = round(S + sqrt(shot_noise · S) · n1 + noise_std · n2), clipped to 0..255     n1, n2 ~ N(0, 1)
+
+    ``noise_std``: read noise [grey levels], independent per pixel, channel and camera. ``shot_noise``: photon
+    (shot) noise, its variance proportional to the signal [grey levels² per grey level, i.e. the gain in
+    grey levels per photo-electron]. ``camera_gains``: per-camera RGB gains (left, right), the colour/gain
+    difference between two units of the same camcorder. Camera vibration is not faked: it comes from the arm's
+    own dynamics (the cameras ride on the simulated link).
     """
 
     noise_std: float = 0.0
+    shot_noise: float = 0.0
     brightness_amplitude: float = 0.0
     brightness_period: float = 10.0
+    camera_gains: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
     seed: int = 0
 
     def __post_init__(self):
         if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ValueError(f"image noise_std must be >= 0, got {self.noise_std}")
+        if not (np.isfinite(self.shot_noise) and self.shot_noise >= 0):
+            raise ValueError(f"shot_noise must be >= 0, got {self.shot_noise}")
         if not (np.isfinite(self.brightness_amplitude) and 0 <= self.brightness_amplitude < 1):
             raise ValueError(f"brightness_amplitude must be in [0, 1), got {self.brightness_amplitude}")
         if not (np.isfinite(self.brightness_period) and self.brightness_period > 0):
             raise ValueError(f"brightness_period must be > 0 s, got {self.brightness_period}")
+        gains = tuple(tuple(float(x) for x in g) for g in self.camera_gains)
+        if len(gains) != 2 or any(len(g) != 3 or not all(np.isfinite(g)) or min(g) <= 0 for g in gains):
+            raise ValueError(f"camera_gains must be two RGB triples > 0, got {self.camera_gains}")
+        object.__setattr__(self, "camera_gains", gains)
 
     @property
     def active(self) -> bool:
-        return self.noise_std > 0 or self.brightness_amplitude > 0
+        return (self.noise_std > 0 or self.shot_noise > 0 or self.brightness_amplitude > 0
+                or any(x != 1.0 for g in self.camera_gains for x in g))
 
     def apply(self, images: tuple[np.ndarray, ...], t: float, frame_index: int) -> tuple[np.ndarray, ...]:
+        """Images (uint8, or float32 from ``render_exposure``) -> uint8 images as the cameras deliver them."""
         if not self.active:
-            return images
-        gain = 1.0 + self.brightness_amplitude * np.sin(2.0 * np.pi * t / self.brightness_period)
+            return tuple(img if img.dtype == np.uint8 else np.clip(np.rint(img), 0, 255).astype(np.uint8)
+                         for img in images)
+        g = 1.0 + self.brightness_amplitude * np.sin(2.0 * np.pi * t / self.brightness_period)
         rng = np.random.default_rng([self.seed, frame_index])
         out = []
-        for img in images:
-            f = img.astype(np.float32) * np.float32(gain)
+        for c, img in enumerate(images):
+            gain = np.float32(g) * np.asarray(self.camera_gains[min(c, 1)], dtype=np.float32)
+            f = img.astype(np.float32) * gain
+            if self.shot_noise > 0:
+                f += np.sqrt(np.float32(self.shot_noise) * np.maximum(f, 0.0)) * rng.standard_normal(
+                    img.shape, dtype=np.float32)
             if self.noise_std > 0:
                 f += rng.normal(0.0, self.noise_std, size=img.shape).astype(np.float32)
             out.append(np.clip(np.rint(f), 0, 255).astype(np.uint8))
         return tuple(out)
+
+
+def image_path_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> float:
+    """Longest image path [px, left camera] of a ball centre through the (ʷT_C, ʷT_M) poses, in order;
+    with no marker pose, of a point fixed in the world 1 m in front of the last head pose."""
+    w_T_c_last = as_se3(poses[-1][0])
+    anchor = [w_T_c_last.act(np.array([0.0, 0.0, 1.0]))]
+    tracks = []
+    for w_T_c, w_T_m in poses:
+        w_p = anchor if w_T_m is None else [as_se3(w_T_m).act(m_p) for m_p in MARKER_BALLS.values()]
+        opt = (as_se3(w_T_c) * pin.SE3(np.eye(3), rig.c_p_left)).inverse()
+        pts = np.array([opt.act(x) for x in w_p])
+        tracks.append(np.where(pts[:, 2:3] > 1e-3, rig.camera.project(np.maximum(pts, 1e-3)), np.nan))
+    steps = np.linalg.norm(np.diff(np.array(tracks), axis=0), axis=2)  # (poses - 1, points)
+    length = np.nansum(steps, axis=0)
+    return float(length.max()) if length.size else 0.0
+
+
+def exposure_poses(blur: MotionBlur, rig: StereoRig, pose_at: Callable[[float], tuple[pin.SE3, pin.SE3 | None]],
+                   t_end: float) -> list[tuple[pin.SE3, pin.SE3 | None]]:
+    """The (ʷT_C, ʷT_M) of each sub-frame of the exposure that ends at ``t_end``: K from the balls' image
+    path over the exposure (sampled at its start, middle and end), poses from ``pose_at(t)``."""
+    if not blur.active:
+        return [pose_at(t_end)]
+    t0 = t_end - blur.exposure
+    k = blur.subframes(image_path_px(rig, [pose_at(t0), pose_at(0.5 * (t0 + t_end)), pose_at(t_end)]))
+    return [pose_at(float(t)) for t in blur.times(t_end, k)]
 
 
 # --- the convenience scene ---------------------------------------------------------------------------------
@@ -317,8 +443,10 @@ class MarkerScene:
     def __init__(self, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT, baseline: float = STEREO_BASELINE,
                  hfov_deg: float = CAMERA_HFOV_DEG, *, w_T_c=None, rods: bool = True, room: bool = False,
                  lighting: Lighting = Lighting(), effects: ImageEffects = ImageEffects(),
-                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS):
-        self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg), baseline)
+                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS, distortion=NO_DISTORTION,
+                 blur: MotionBlur = MotionBlur()):
+        self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg, distortion), baseline)
+        self.blur = blur
         self.stereo = StereoCamera(self.rig, lighting=lighting)
         self.effects = effects
         self.w_T_c = as_se3(W_T_E0 if w_T_c is None else w_T_c)
@@ -334,6 +462,18 @@ class MarkerScene:
     def render_world(self, w_T_c, w_T_m, *, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         set_body_pose(self.client, self.marker, w_T_m)
         images = self.stereo.render(self.client, w_T_c)
+        self._frame += 1
+        return self.effects.apply(images, t, self._frame)
+
+    def render_motion(self, pose_at: Callable[[float], tuple], t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) rgb8 images of the exposure that ends at ``t``, with the head and the marker moving
+        as ``pose_at(t) -> (ʷT_C, ʷT_M)`` says (motion blur per ``self.blur``; as vs_sim's simulator does)."""
+        poses = exposure_poses(self.blur, self.rig, pose_at, t)
+
+        def place(i: int) -> None:
+            set_body_pose(self.client, self.marker, poses[i][1])
+
+        images = self.stereo.render_exposure(self.client, [c for c, _ in poses], place)
         self._frame += 1
         return self.effects.apply(images, t, self._frame)
 

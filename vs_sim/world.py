@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from vs_interfaces.contract import FRAME_CAMERA, R_T_M
+from vs_interfaces.contract import FRAME_CAMERA, MARKER_BALLS, R_T_M
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
 from vs_interfaces.robot import MOBILE_ROBOT_URDF
 from vs_interfaces.se3 import as_se3
@@ -19,6 +19,9 @@ from vs_interfaces.se3 import as_se3
 from .amplifier import MotorModel
 from .arm import PyBulletArm
 from .render import add_environment, add_marker, set_body_pose
+
+#: What ``set_marker_visibility`` can hide: the whole marker (balls, rods, hub) or one ball.
+HIDE_TARGETS = ("marker", "red", "green", "blue")
 
 #: Where the marker is parked when it must not be seen (no pose known yet): far below the floor.
 HIDDEN_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0]))
@@ -39,6 +42,11 @@ class SimWorld:
         self.arm = PyBulletArm(self.client, self.kinematics.urdf)
         self.floor = add_environment(self.client, room=room)
         self.marker = add_marker(self.client, rods=rods)
+        # link -> rgba of every visual of the marker (to hide by alpha 0, which TinyRenderer honours)
+        self._marker_rgba = {d[1]: tuple(d[7]) for d in p.getVisualShapeData(self.marker, physicsClientId=self.client)}
+        per_ball = 2 if rods else 1  # add_marker: ball, then its rod, per ball
+        self._ball_links = {name: i * per_ball for i, name in enumerate(MARKER_BALLS)}
+        self._hidden_target: str | None = None
         self.motor = MotorModel(self.kinematics.model, armature)
         if not gravity:
             self.motor.model.gravity = pin.Motion.Zero()
@@ -84,6 +92,19 @@ class SimWorld:
 
     def hide_marker(self) -> None:
         self.set_marker(HIDDEN_POSE)
+
+    def set_marker_visibility(self, hidden: str | None) -> None:
+        """Draw everything (None), or not the whole marker ("marker") or one ball ("red", "green", "blue"):
+        an occlusion, the marker stays where it is (its ground truth is still published)."""
+        if hidden == self._hidden_target:
+            return
+        if hidden is not None and hidden not in HIDE_TARGETS:
+            raise ValueError(f"hide target must be one of {HIDE_TARGETS}, got {hidden!r}")
+        for link, rgba in self._marker_rgba.items():
+            off = hidden == "marker" or (hidden is not None and hidden != "marker" and link == self._ball_links[hidden])
+            p.changeVisualShape(self.marker, link, rgbaColor=[*rgba[:3], 0.0 if off else rgba[3]],
+                                physicsClientId=self.client)
+        self._hidden_target = hidden
 
     @property
     def marker_hidden(self) -> bool:

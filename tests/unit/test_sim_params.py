@@ -35,6 +35,15 @@ def test_w_T_m_wins_and_realistic_preset():
 
 @pytest.mark.parametrize("values, message", [
     ({"clock_mode": "fast"}, "clock_mode"),
+    ({"exposure_time": -0.01}, "exposure_time"),
+    ({"exposure_time": 0.04}, "exposure_time"),  # longer than a 30 fps frame
+    ({"blur_step_px": 0.0}, "blur_step_px"),
+    ({"distortion_model": "fisheye"}, "distortion_model"),
+    ({"distortion_coeffs": [0.1, 0.0]}, "distortion_coeffs"),
+    ({"shot_noise": -1.0}, "shot_noise"),
+    ({"right_camera_gain": [1.0, 0.0, 1.0]}, "right_camera_gain"),
+    ({"hide_interval": [2.0, 1.0]}, "hide_interval"),
+    ({"hide_target": "yellow"}, "hide_target"),
     ({"physics_rate": 1000}, "must divide physics_rate"),
     ({"physics_rate": 1200.5}, "whole number"),
     ({"image_width": -3}, "image_width"),
@@ -51,3 +60,18 @@ def test_w_T_m_wins_and_realistic_preset():
 def test_refusals_name_the_parameter(values, message):
     with pytest.raises(ValueError, match=message):
         to_settings(values)
+
+
+def test_realistic_turns_on_every_camera_imperfection():
+    from vs_sim.params import REALISTIC
+
+    c = to_settings({"realistic": True}).config
+    assert c.blur.exposure == pytest.approx(1 / 60) and c.distortion == REALISTIC["distortion_coeffs"]
+    e = c.effects
+    assert e.noise_std > 0 and e.shot_noise > 0 and e.brightness_amplitude > 0
+    assert e.camera_gains == ((1.0, 1.0, 1.0), REALISTIC["right_camera_gain"])
+    # each one alone, with its own value, overrides the preset; off by default
+    c = to_settings({"realistic": True, "exposure_time": 0.005, "distortion_coeffs": [0.01, 0, 0, 0, 0]}).config
+    assert c.blur.exposure == 0.005 and c.distortion == (0.01, 0, 0, 0, 0)
+    c = to_settings({}).config
+    assert not c.blur.active and not any(c.distortion) and not c.effects.active and not c.hide_interval
