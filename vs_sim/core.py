@@ -410,13 +410,13 @@ class Simulator:
         self.world.set_marker_visibility(self.hidden_at(t))
         client = self.world.client
         if self.config.blur.active:
-            poses = exposure_poses(self.config.blur, self.rig, self._pose_at, t)
+            poses, kernel = exposure_poses(self.config.blur, self.rig, self._pose_at, t)
 
             def place(i: int) -> None:
                 if poses[i][1] is not None:
                     set_body_pose(client, self.world.marker, poses[i][1])
 
-            left, right = self.stereo.render_exposure(client, [c for c, _ in poses], place)
+            left, right = self.stereo.render_exposure(client, [c for c, _ in poses], place, kernel)
             set_body_pose(client, self.world.marker, self.world.w_T_m)
             self.last_subframes = len(poses)
         else:

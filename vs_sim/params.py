@@ -92,8 +92,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("exposure_time", 0.0, "shutter time before each frame's stamp [s]: motion blur integrated over the "
               "simulated motion of the head and the marker (0 = instantaneous; realistic: 1/60 s, an NTSC CCD "
               "camcorder's field)", 0.0, 1.0),
-    ParamSpec("blur_step_px", 1.0, "motion blur: at most this image distance between two of the renders "
-              "averaged over the exposure [px] (their number grows with the motion)", 0.05, 100.0),
+    ParamSpec("blur_step_px", 4.0, "motion blur: at most this image distance between two of the renders "
+              "averaged over the exposure, each smeared over its own part [px] (their number grows with the "
+              "motion)", 0.05, 100.0),
     ParamSpec("blur_max_subframes", 16, "motion blur: at most this many renders per exposure (cost: one render "
               "each; a still scene costs one)", 1, 256),
     ParamSpec("distortion_model", "plumb_bob", "lens distortion model, published in CameraInfo",

@@ -155,10 +155,11 @@ class StereoCamera:
         w_T_l, w_T_r = self.optical_poses(w_T_c)
         return self.render_view(client, w_T_l), self.render_view(client, w_T_r)
 
-    def render_exposure(self, client: int, w_T_cs: Sequence, before_each: Callable[[int], None] | None = None
-                        ) -> tuple[np.ndarray, np.ndarray]:
+    def render_exposure(self, client: int, w_T_cs: Sequence, before_each: Callable[[int], None] | None = None,
+                        kernel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Motion blur: the mean of the renders at the sub-exposure head poses ``w_T_cs`` (``before_each(i)``
-        places the scene for sub-frame i), as float32 (H, W, 3) images through the lens."""
+        places the scene for sub-frame i), each smeared over its own part of the exposure by ``kernel``, as
+        float32 (H, W, 3) images through the lens."""
         acc = None
         for i, w_T_c in enumerate(w_T_cs):
             if before_each is not None:
@@ -169,21 +170,26 @@ class StereoCamera:
         if acc is None:
             raise ValueError("render_exposure needs at least one head pose")
         n = np.float32(len(w_T_cs))
-        return self.distort(acc[0] / n), self.distort(acc[1] / n)
+        out = [a / n for a in acc]
+        if kernel is not None:
+            out = [cv2.filter2D(a, -1, kernel, borderType=cv2.BORDER_REPLICATE) for a in out]
+        return self.distort(out[0]), self.distort(out[1])
 
 
 @dataclass(frozen=True)
 class MotionBlur:
     """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
     each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
-    interval, with the head and the marker where the simulation had them then. K grows with the motion:
-    the balls' image displacement over the exposure divided by ``step_px`` (sub-frames at most that far
-    apart, so the sum is a continuous smear rather than separate copies), at most ``max_subframes``;
-    K = 1 (one render, no extra cost) when nothing moves. ``exposure = 0`` is an instantaneous shutter.
+    interval, with the head and the marker where the simulation had them then, each render smeared by a box
+    of 1/K of the balls' mean image displacement over the exposure (``line_kernel``): for an image motion
+    that is a translation over each part this is exactly the box integral over the whole exposure, with K
+    renders instead of one per pixel of smear. K grows with the motion: the balls' image path over the
+    exposure divided by ``step_px``, at most ``max_subframes``; K = 1 (one render and a small filter) for a
+    smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
     """
 
     exposure: float = 0.0
-    step_px: float = 1.0
+    step_px: float = 4.0
     max_subframes: int = 16
 
     def __post_init__(self):
@@ -395,40 +401,69 @@ class ImageEffects:
         for c, img in enumerate(images):
             gain = np.float32(g) * np.asarray(self.camera_gains[min(c, 1)], dtype=np.float32)
             f = img.astype(np.float32) * gain
-            if self.shot_noise > 0:
-                f += np.sqrt(np.float32(self.shot_noise) * np.maximum(f, 0.0)) * rng.standard_normal(
-                    img.shape, dtype=np.float32)
-            if self.noise_std > 0:
-                f += rng.normal(0.0, self.noise_std, size=img.shape).astype(np.float32)
+            if self.shot_noise > 0 or self.noise_std > 0:
+                # shot + read noise in one draw: independent Gaussians add their variances
+                var = np.float32(self.shot_noise) * np.maximum(f, 0.0) + np.float32(self.noise_std ** 2)
+                f += np.sqrt(var) * rng.standard_normal(img.shape, dtype=np.float32)
             out.append(np.clip(np.rint(f), 0, 255).astype(np.uint8))
         return tuple(out)
 
 
-def image_path_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> float:
-    """Longest image path [px, left camera] of a ball centre through the (ʷT_C, ʷT_M) poses, in order;
-    with no marker pose, of a point fixed in the world 1 m in front of the last head pose."""
+def image_motion_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> tuple[float, np.ndarray]:
+    """(longest image path [px], mean displacement first -> last [px, (du, dv)]) of the ball centres through
+    the (ʷT_C, ʷT_M) poses, in order, in the left camera's ideal image; with no marker pose, of a point fixed
+    in the world 1 m in front of the last head pose."""
     w_T_c_last = as_se3(poses[-1][0])
     anchor = [w_T_c_last.act(np.array([0.0, 0.0, 1.0]))]
+    cam = rig.camera.ideal()
     tracks = []
     for w_T_c, w_T_m in poses:
         w_p = anchor if w_T_m is None else [as_se3(w_T_m).act(m_p) for m_p in MARKER_BALLS.values()]
         opt = (as_se3(w_T_c) * pin.SE3(np.eye(3), rig.c_p_left)).inverse()
         pts = np.array([opt.act(x) for x in w_p])
-        tracks.append(np.where(pts[:, 2:3] > 1e-3, rig.camera.project(np.maximum(pts, 1e-3)), np.nan))
-    steps = np.linalg.norm(np.diff(np.array(tracks), axis=0), axis=2)  # (poses - 1, points)
-    length = np.nansum(steps, axis=0)
-    return float(length.max()) if length.size else 0.0
+        pts[:, 2] = np.maximum(pts[:, 2], 1e-3)
+        tracks.append(cam.project(pts))
+    tracks = np.array(tracks)  # (poses, points, 2)
+    path = np.linalg.norm(np.diff(tracks, axis=0), axis=2).sum(axis=0)
+    return float(path.max()), (tracks[-1] - tracks[0]).mean(axis=0)
+
+
+def line_kernel(d: np.ndarray) -> np.ndarray | None:
+    """Normalised 2-D kernel that smears a point-sampled render along d like a box of length |d| px: bilinear
+    splats of points along a segment shortened to sqrt(|d|² - 2), because splatting itself adds 1/6 px² of
+    variance on average and a box of length L has L²/12; None for |d| < sqrt(2) px (the copies of a render
+    that far apart already make a smear of the right spread to within 1/6 px²)."""
+    length2 = float(d @ d) - 2.0
+    if length2 <= 0.0:
+        return None
+    d = np.asarray(d, dtype=float) * np.sqrt(length2 / float(d @ d))
+    length = float(np.linalg.norm(d))
+    half = int(np.ceil(length / 2.0)) + 1
+    k = np.zeros((2 * half + 1, 2 * half + 1), np.float32)
+    n = int(np.ceil(8 * length)) + 1
+    for s in (np.arange(n) + 0.5) / n - 0.5:  # midpoints of n equal parts: the box's own spread
+        x, y = half + s * d[0], half + s * d[1]
+        x0, y0 = int(np.floor(x)), int(np.floor(y))
+        fx, fy = x - x0, y - y0
+        k[y0, x0] += (1 - fx) * (1 - fy)
+        k[y0, x0 + 1] += fx * (1 - fy)
+        k[y0 + 1, x0] += (1 - fx) * fy
+        k[y0 + 1, x0 + 1] += fx * fy
+    return k / k.sum()
 
 
 def exposure_poses(blur: MotionBlur, rig: StereoRig, pose_at: Callable[[float], tuple[pin.SE3, pin.SE3 | None]],
-                   t_end: float) -> list[tuple[pin.SE3, pin.SE3 | None]]:
-    """The (ʷT_C, ʷT_M) of each sub-frame of the exposure that ends at ``t_end``: K from the balls' image
-    path over the exposure (sampled at its start, middle and end), poses from ``pose_at(t)``."""
+                   t_end: float) -> tuple[list[tuple[pin.SE3, pin.SE3 | None]], np.ndarray | None]:
+    """The (ʷT_C, ʷT_M) of each sub-frame of the exposure that ends at ``t_end`` and the kernel that smears
+    each over its own part of the exposure: K from the balls' image path over the exposure (sampled at its
+    start, middle and end), poses from ``pose_at(t)``; the kernel smears by the mean image displacement / K
+    (``line_kernel``)."""
     if not blur.active:
-        return [pose_at(t_end)]
+        return [pose_at(t_end)], None
     t0 = t_end - blur.exposure
-    k = blur.subframes(image_path_px(rig, [pose_at(t0), pose_at(0.5 * (t0 + t_end)), pose_at(t_end)]))
-    return [pose_at(float(t)) for t in blur.times(t_end, k)]
+    path, mean_d = image_motion_px(rig, [pose_at(t0), pose_at(0.5 * (t0 + t_end)), pose_at(t_end)])
+    k = blur.subframes(path)
+    return [pose_at(float(t)) for t in blur.times(t_end, k)], line_kernel(mean_d / k)
 
 
 # --- the convenience scene ---------------------------------------------------------------------------------
@@ -468,12 +503,12 @@ class MarkerScene:
     def render_motion(self, pose_at: Callable[[float], tuple], t: float) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) rgb8 images of the exposure that ends at ``t``, with the head and the marker moving
         as ``pose_at(t) -> (ʷT_C, ʷT_M)`` says (motion blur per ``self.blur``; as vs_sim's simulator does)."""
-        poses = exposure_poses(self.blur, self.rig, pose_at, t)
+        poses, kernel = exposure_poses(self.blur, self.rig, pose_at, t)
 
         def place(i: int) -> None:
             set_body_pose(self.client, self.marker, poses[i][1])
 
-        images = self.stereo.render_exposure(self.client, [c for c, _ in poses], place)
+        images = self.stereo.render_exposure(self.client, [c for c, _ in poses], place, kernel)
         self._frame += 1
         return self.effects.apply(images, t, self._frame)
 

@@ -42,11 +42,13 @@ def moments_u(alpha: np.ndarray) -> tuple[float, float, float]:
     return float(m), float(mu), float((alpha * (u - mu) ** 2).sum() / m)
 
 
-@pytest.mark.parametrize("speed", [0.6, 1.2])
-def test_blur_length_is_image_speed_times_exposure(speed):
+@pytest.mark.parametrize("speed, step_px", [(0.6, 4.0), (1.2, 4.0), (1.2, 1.0)])
+def test_blur_length_is_image_speed_times_exposure(speed, step_px):
     """The head moves along x_C at a known speed past a still marker at 1 m: the red ball (at exactly 1 m
     depth) smears along u over fx·v/z·T. Measured from the coverage profile: a box of length L adds L²/12 to
-    the variance along u (the K sub-frames give L²/12·(1 - 1/K²), < 1 % less in L here)."""
+    the variance along u. With step_px 1 (K = L renders) and 4 (K = L/4 renders, each smeared over L/K).
+    Blurs of 4.6 and 9.3 px: for much shorter ones the sharp ball's own pixel quantisation (its variance
+    changes by ±0.6 px² with the sub-pixel position) would hide the L²/12 to measure."""
     exposure = 1.0 / 60.0
     w_T_c1 = head_looking_up()
     c_T_m = psi_to_se3([-0.05, 0.0, 1.0, 0.0, 0.0, 0.0])  # red ball at c = (0.10, 0, 1.0)
@@ -56,9 +58,10 @@ def test_blur_length_is_image_speed_times_exposure(speed):
     def pose_at(t):  # t = 0 at the end of the exposure
         return pin.SE3(w_T_c1.rotation, w_T_c1.translation + x_c * speed * t), w_T_m
 
-    with MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=MotionBlur(exposure=exposure)) as blurred, \
+    with MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=MotionBlur(exposure=exposure, step_px=step_px)) as blurred, \
             MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1) as sharp:
-        still, _ = sharp.render_world(w_T_c1, w_T_m)
+        # the sharp ball's spread, averaged over the sub-pixel positions it takes during the exposure
+        stills = [sharp.render_world(*pose_at(-exposure * f))[0] for f in (np.arange(8) + 0.5) / 8]
         moving, _ = blurred.render_motion(pose_at, 0.0)
         mid, _ = sharp.render_world(*pose_at(-exposure / 2))
         cam = blurred.camera
@@ -66,14 +69,15 @@ def test_blur_length_is_image_speed_times_exposure(speed):
     assert red_opt[2] == pytest.approx(1.0)
     expected = cam.fx * speed / red_opt[2] * exposure  # image speed x exposure [px]
     uv = cam.project(red_opt)
-    m0, _, var0 = moments_u(red_coverage(still, uv))
+    m0, _, _ = moments_u(red_coverage(stills[0], uv))
+    var0 = np.mean([moments_u(red_coverage(s, uv))[2] for s in stills])
     m1, mu1, var1 = moments_u(red_coverage(moving, uv))
     _, mu_mid, _ = moments_u(red_coverage(mid, uv))
     length = np.sqrt(12.0 * (var1 - var0))
     assert length == pytest.approx(expected, rel=0.03), (length, expected)
     assert m1 == pytest.approx(m0, rel=0.02)  # blur spreads the ball, adds or removes none (pixel quantisation)
     assert mu1 == pytest.approx(mu_mid, abs=0.1)  # centred on the mid-exposure position
-    assert expected > 4.0  # a blur worth measuring
+    assert expected > 2.0  # a blur worth measuring
 
 
 def test_still_scene_costs_one_render_and_is_unchanged_by_the_exposure():
@@ -83,6 +87,7 @@ def test_still_scene_costs_one_render_and_is_unchanged_by_the_exposure():
         np.testing.assert_array_equal(a.render_motion(still, 1.0)[0], b.render(T)[0])
     assert MotionBlur(exposure=0.01).subframes(0.0) == 1
     assert MotionBlur(exposure=0.01, step_px=1.0, max_subframes=16).subframes(7.2) == 8
+    assert MotionBlur(exposure=0.01).subframes(7.2) == 2  # default step 4 px
     assert MotionBlur(exposure=0.01, max_subframes=16).subframes(100.0) == 16
     np.testing.assert_allclose(MotionBlur(exposure=0.02).times(1.0, 4), [0.9825, 0.9875, 0.9925, 0.9975])
     for bad, name in ((dict(exposure=-0.01), "exposure_time"), (dict(step_px=0.0), "blur_step_px"),
