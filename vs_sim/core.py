@@ -148,8 +148,8 @@ class SimConfig:
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
     distortion: tuple[float, ...] = NO_DISTORTION  # plumb_bob D of both cameras (published in CameraInfo)
-    hide_interval: tuple[float, ...] = ()  # [t0, t1) sim seconds during which hide_target is not drawn
-    hide_target: str = "marker"  # marker | red | green | blue
+    hide_interval: tuple[float, ...] = from_spec()  # [t0, t1) sim seconds during which hide_target is not drawn
+    hide_target: str = from_spec()  # marker | red | green | blue
 
     def steps(self, rate: float, what: str) -> int:
         ratio = self.physics_rate / rate

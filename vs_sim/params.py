@@ -177,8 +177,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
     except ValueError as exc:
         raise ValueError(f"parameter {exc}") from None
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-                       effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"]),
-                       hide_interval=tuple(v["hide_interval"]), hide_target=v["hide_target"]).validate()
+                       effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"])).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:
