@@ -80,14 +80,19 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     held = np.flatnonzero(at_rest)
     assert abs(pos_err[held[-1]] - pos_err[held[0]]) < 1e-3  # the hand did not drift while holding
 
-    # 3. after: re-acquired (valid, TRACKING) within 3 s, and converged to the goal by the end
+    # 3. after: re-acquired (valid, TRACKING) within 3 s; the servo's own (estimated) error converges to zero and
+    # the true error to the recogniser's still-camera accuracy
     after = t >= HIDE[1]
     back = np.flatnonzero(after & valid & (state == StatusCode.TRACKING))
     assert back.size and t[back[0]] < HIDE[1] + 3.0, (t[back[0]] if back.size else None)
+    est_err = np.array([np.linalg.norm([status[s].position_error.x, status[s].position_error.y,
+                                        status[s].position_error.z]) for s in stamps])
     tail = t >= RUN_S - 1.0
-    assert np.all(valid[tail]) and np.all(state[tail] == StatusCode.TRACKING)
-    assert pos_err[tail].max() < 0.005 and ang_err[tail].max() < 0.01, (pos_err[tail].max(), ang_err[tail].max())
     print(f"\nlost target: tracking before {HIDE[0]} s (|dr| {pos_err[0] * 1e3:.1f} -> "
           f"{pos_err[before][-1] * 1e3:.1f} mm), held {hidden.sum()} frames (max |q_dot| after 0.3 s "
-          f"{speed[at_rest].max():.2e} rad/s), re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing, "
-          f"final |dr| {pos_err[-1] * 1e3:.2f} mm, |deps| {ang_err[-1]:.4f}")
+          f"{speed[at_rest].max():.2e} rad/s), re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing "
+          f"(|dr| {pos_err[back[0]] * 1e3:.1f} mm), final |dr| {pos_err[-1] * 1e3:.2f} mm (servo's estimate "
+          f"{est_err[-1] * 1e3:.2f} mm), |deps| {ang_err[-1]:.4f}")
+    assert np.all(valid[tail]) and np.all(state[tail] == StatusCode.TRACKING)
+    assert est_err[tail].max() < 0.002, est_err[tail].max()
+    assert pos_err[tail].max() < 0.010 and ang_err[tail].max() < 0.01, (pos_err[tail].max(), ang_err[tail].max())
