@@ -50,9 +50,12 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     g.spin_until(lambda: any(t >= RUN_S * S for t in status), timeout=900, what=f"{RUN_S} s of sim time")
     g.spin_for(0.5)
 
-    stamps = np.array(sorted(t for t in status if t <= RUN_S * S))
+    answered = sorted(t for t in status if t <= RUN_S * S)
+    assert len(answered) >= int(RUN_S * 30) - 1  # the servo answered every frame
+    # frames whose ground truth, joint state and estimate all arrived (best-effort sensor topics may drop one)
+    stamps = np.array([s for s in answered if s in error and s in qd and s in estimates])
+    assert len(stamps) >= 0.97 * len(answered)
     t = stamps * 1e-9
-    assert len(stamps) >= int(RUN_S * 30) - 1 and all(s in error and s in qd and s in estimates for s in stamps)
     state = np.array([status[s].state for s in stamps])
     cmd = np.array([np.abs(status[s].q_dot_d).max() for s in stamps])
     speed = np.array([np.abs(qd[s]).max() for s in stamps])
