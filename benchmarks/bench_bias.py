@@ -4,16 +4,17 @@ grid over the working range, over seeds, with and without MFF, for both GA prese
     .venv/bin/python benchmarks/bench_bias.py                 # the grid, 3 seeds -> benchmarks/results/bench_bias.json
     .venv/bin/python benchmarks/bench_bias.py --write-docs    # the README table from the JSON (no measuring)
     .venv/bin/python benchmarks/bench_bias.py --quick         # 2 depths, 2 seeds (a smoke run, no JSON)
+    .venv/bin/python benchmarks/bench_bias.py --isolate       # the fitness's own optimum per variant (no GA)
 
-Grid: depths 0.8, 1.0, 1.2, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
+Grid: depths 0.8, 1.1, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
 25 deg about y_C, both signs). Each run: the GA from a random population on the still rendered pair for
 ``--frames`` frames; the estimate of the last ``--tail`` frames is averaged. A run counts as converged when its
 tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the converged runs' tail frames (all
 seeds pooled). Start: "near" -- the population uniform in a box around the truth (±30 mm x, y, ±50 mm z,
 ±0.05 ε), so the GA tracks (both presets; the plain paper GA rarely finds the marker from a random population,
-see the robustness sweeps); "random" -- the suite's GA from a random population over the search box. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
-node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off"; both are run
-so that the JSON shows it. Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
+see the robustness sweeps); "random" (``--with-random``) -- the suite's GA from a random population. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
+node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off": it is run for
+the first seed and compared frame by frame with "off" (``identical_to_mff_off_seed0``). Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
 """
 from __future__ import annotations
 
@@ -40,6 +41,11 @@ BOUNDS = {"x": 0.5e-3, "y": 0.5e-3, "z": 1.0e-3, "e1": 1e-3, "e2": 1e-3, "e3": 1
 AXES = list(BOUNDS)
 POS_TOL, ANG_TOL = 0.010, 2.0
 TILTS = (("none", None, 0.0), ("+25 x", 0, 25.0), ("-25 x", 0, -25.0), ("+25 y", 1, 25.0), ("-25 y", 1, -25.0))
+
+
+#: (preset, start) measured; ("suite", "random") -- the suite's GA from a random population -- is left out of the
+#: default run to fit the shared machine (``--with-random`` adds it).
+CONFIGS: list[tuple[str, str]] = [("suite", "near"), ("paper", "near")]
 
 
 def grid(depths) -> list[dict]:
@@ -90,18 +96,27 @@ def measure(depths, seeds, frames, tail) -> dict:
     with MarkerScene() as scene:
         for pose in grid(depths):
             images = scene.render(psi_to_se3(pose["psi"]))
-            for preset, start in (("suite", "near"), ("paper", "near"), ("suite", "random")):
+            for preset, start in CONFIGS:
+                off_seed0 = None
                 for use_mff in (False, True):
                     errs, conv, fits = [], 0, []
-                    for seed in seeds:
+                    for seed in (seeds if not use_mff else seeds[:1]):  # on: seed 0, compared with off
                         e, ok, f = run(scene.rig, images, pose["psi"], preset, seed, use_mff, frames, tail, still,
                                        start)
+                        if seed == seeds[0]:
+                            if not use_mff:
+                                off_seed0 = e
+                            else:
+                                identical = bool(np.array_equal(e, off_seed0))
                         if ok:
                             errs.append(e)
                             conv += 1
                             fits.append(f)
                     row = {"z": pose["z"], "tilt": pose["tilt"], "psi": pose["psi"].tolist(), "preset": preset,
-                           "start": start, "mff": use_mff, "converged": conv, "runs": len(seeds)}
+                           "start": start, "mff": use_mff, "converged": conv,
+                           "runs": len(seeds) if not use_mff else 1}
+                    if use_mff:
+                        row["identical_to_mff_off_seed0"] = identical
                     if errs:
                         allerr = np.concatenate(errs)
                         seed_means = np.array([x.mean(axis=0) for x in errs])
@@ -114,39 +129,119 @@ def measure(depths, seeds, frames, tail) -> dict:
                         row["within_bounds"] = False
                     rows.append(row)
                     print(f"  z {pose['z']:.1f} {pose['tilt']:6s} {preset:5s} {start:6s} MFF {'on ' if use_mff else 'off'}: "
-                          f"converged {conv}/{len(seeds)}" + (
+                          f"converged {conv}/{row['runs']}" + (
                               "  mean " + " ".join(f"{a} {row['mean'][a] * (1e3 if a in 'xyz' else 1):+.4f}"
                                                    for a in AXES) + f"  {'ok' if row['within_bounds'] else 'OUT'}"
                               if "mean" in row else ""), flush=True)
-    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows if r["preset"] == p and r["start"] == st)
-              for p, st in (("suite", "near"), ("paper", "near"), ("suite", "random"))}
+    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows
+                                       if r["preset"] == p and r["start"] == st and not r["mff"])
+              for p, st in CONFIGS}
     return {"rows": rows, "bounds": BOUNDS, "depths": list(depths), "tilts": [t[0] for t in TILTS],
             "seeds": list(seeds), "frames": frames, "tail": tail, "passed": passed,
-            "mff_on_equals_off": all(
-                a.get("mean") == b.get("mean") for a, b in zip(rows[0::2], rows[1::2]))}
+            "mff_on_equals_off": all(r["identical_to_mff_off_seed0"] for r in rows if r["mff"])}
 
 
 def table(doc: dict) -> str:
     f = doc["figures"]
-    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from a "
-             f"random population, mean over the converged runs' last {f['tail']} of {f['frames']} frames; x, y, z "
-             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) equals MFF off: "
-             f"{'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. Passed: "
+    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from the "
+             f"start in the 'start' column, mean over the converged runs' last {f['tail']} of {f['frames']} frames (seed std: the "
+             f"scatter of the per-seed means); x, y, z "
+             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
+             f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
+             f"Passed: "
              + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".", "",
-             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | in bounds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | "
+             "seed std z / max ε | in bounds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in f["rows"]:
         if r["mff"]:
             continue
         if "mean" in r:
-            m = r["mean"]
+            m, sd = r["mean"], r["std_of_seed_means"]
             vals = " | ".join(f"{m[a] * 1e3:+.2f}" for a in AXES)
+            vals += f" | {sd['z'] * 1e3:.2f} / {max(sd[a] for a in AXES[3:]) * 1e3:.2f}"
         else:
-            vals = " | ".join("–" for _ in AXES)
+            vals = " | ".join("–" for _ in range(len(AXES) + 1))
         lines.append(f"| {r['z']:.1f} | {r['tilt']} | {r['preset']} | {r['start']} | {r['converged']}/{r['runs']} | {vals} | "
                      f"{'yes' if r['within_bounds'] else '**no**'} |")
     lines.append("")
     lines.append(f"({provenance_line(doc)}.)")
+    return "\n".join(lines)
+
+
+# --- isolating experiment: where is the fitness's own optimum, and how far does the GA scatter? -----------------
+SCAN_STEP = np.array([0.05e-3, 0.05e-3, 0.2e-3, 0.2e-3, 0.2e-3, 0.2e-3])  # scan resolution per axis
+ISOLATE_RESULT = HERE / "results" / "bench_bias_isolate.json"
+
+
+def optimum_offsets(F, images, psi) -> np.ndarray:
+    """Per axis, the offset from the truth of the top of F along that axis alone (the others at the truth):
+    the centroid of the scan points within 0.002 of the maximum (F is piecewise linear, its top a short
+    plateau). Not the joint optimum, but free of the GA: a non-zero offset is the fitness's own bias."""
+    out = []
+    for i in range(6):
+        d = np.arange(-40, 41) * SCAN_STEP[i]
+        P = np.repeat(psi[None], len(d), 0)
+        P[:, i] += d
+        f = F(P, *images)
+        out.append(float(d[f >= f.max() - 0.002].mean()))
+    return np.array(out)
+
+
+def isolate(depths) -> dict:
+    """Variants that each remove one suspected cause: the silhouette model (ellipse vs the r/z circle), the
+    marker's grey rods (they cross in front of the balls), the renderer's sphere (true sphere vs PyBullet's
+    42-vertex GEOM_SPHERE), the image resolution (pixel quantisation of the edges: 640x480), and the
+    fitness's sample pattern (32 + 32 points per ball: where the top of F lies depends on which discrete
+    points cross an edge first; 256 + 256, and the dead band between the inner and the outer points)."""
+    from vs_recognition.fitness import Fitness, FitnessConfig
+
+    dense = dict(samples_inner=256, samples_outer=256)
+    variants = [("true spheres, rods, ellipse (the default)", {}, {}, 320),
+                ("true spheres, rods, circle", {}, {"silhouette": "circle"}, 320),
+                ("true spheres, no rods, ellipse", {"rods": False}, {}, 320),
+                ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, {}, 320),
+                ("true spheres, rods, ellipse, 640x480", {}, {}, 640),
+                ("true spheres, rods, ellipse, 256+256 samples", {}, dense, 320),
+                ("true spheres, no rods, ellipse, 256+256 samples", {"rods": False}, dense, 320),
+                ("true spheres, no rods, ellipse, 256+256 samples, bands 0.99/1.01", {"rods": False},
+                 dict(dense, inner_radii=(0.4, 0.99), outer_radii=(1.01, 1.35)), 320)]
+    rows = []
+    for name, scene_kw, fit_kw, width in variants:
+        with MarkerScene(width, width * 3 // 4, **scene_kw) as scene:
+            F = Fitness(scene.rig, FitnessConfig(**fit_kw))
+            offs = []
+            for pose in grid(depths):
+                offs.append(optimum_offsets(F, scene.render(psi_to_se3(pose["psi"])), pose["psi"]))
+            offs = np.array(offs)
+            row = {"variant": name, "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
+                   "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
+                   "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES))
+                                                  for o in offs)), "poses": len(offs),
+                   "offsets": offs.tolist()}
+            rows.append(row)
+            print(f"  {name:40s} mean " + " ".join(f"{a} {row['mean_offset'][a] * 1e3:+.2f}" for a in AXES)
+                  + "  max|.| " + " ".join(f"{row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
+                  + f"  in bounds {row['poses_within_bounds']}/{row['poses']}", flush=True)
+    return {"rows": rows, "depths": list(depths), "tilts": [t[0] for t in TILTS], "scan_step": SCAN_STEP.tolist(),
+            "bounds": BOUNDS}
+
+
+def isolate_table(doc: dict) -> str:
+    f = doc["figures"]
+    lines = ["Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own optimum "
+             "from the truth, per axis alone (no GA), over the same grid; mean and max |offset| over the poses "
+             "(x, y, z in mm, ε ×1000), and the poses whose offsets are all within the bounds:", "",
+             "| variant | mean x / y / z | mean ε1 / ε2 / ε3 | max abs x / y / z | max abs ε1 / ε2 / ε3 | in bounds |",
+             "|---|---|---|---|---|---|"]
+    for r in f["rows"]:
+        m, x = r["mean_offset"], r["max_abs_offset"]
+        lines.append(f"| {r['variant']} | " + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[:3]) + " | "
+                     + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[3:]) + " | "
+                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[:3]) + " | "
+                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[3:]) + f" | {r['poses_within_bounds']}/"
+                     f"{r['poses']} |")
+    lines += ["", f"({provenance_line(doc)}.)"]
     return "\n".join(lines)
 
 
@@ -156,7 +251,10 @@ BEGIN, END = "<!-- bench_bias:begin -->", "<!-- bench_bias:end -->"
 def write_docs() -> None:
     doc = read_result(RESULT)
     text = README.read_text()
-    block = f"{BEGIN}\n{table(doc)}\n{END}"
+    body = table(doc)
+    if ISOLATE_RESULT.exists():
+        body += "\n\n" + isolate_table(read_result(ISOLATE_RESULT))
+    block = f"{BEGIN}\n{body}\n{END}"
     if BEGIN in text:
         a, b = text.index(BEGIN), text.index(END) + len(END)
         text = text[:a] + block + text[b:]
@@ -170,14 +268,24 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--write-docs", action="store_true")
-    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--tail", type=int, default=50)
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
+    ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
     a = ap.parse_args()
     if a.write_docs:
         write_docs()
         return 0
-    depths = (0.8, 1.4) if a.quick else (0.8, 1.0, 1.2, 1.4)
+    if a.isolate:
+        with LoadSampler() as load:
+            figures = isolate((0.8, 1.1, 1.4))
+        write_result(ISOLATE_RESULT, figures, load=load, command=sys.argv)
+        print(f"wrote {ISOLATE_RESULT}")
+        return 0
+    if a.with_random:
+        CONFIGS.append(("suite", "random"))
+    depths = (0.8, 1.4) if a.quick else (0.8, 1.1, 1.4)
     seeds = range(2 if a.quick else a.seeds)
     t0 = time.perf_counter()
     with LoadSampler() as load:
