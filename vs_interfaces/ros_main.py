@@ -69,6 +69,8 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
             except (KeyboardInterrupt, ExternalShutdownException):
                 break
             except Exception as exc:  # noqa: BLE001 - one failing callback must not kill the node
+                if not rclpy.ok():  # SIGINT/SIGTERM shut the context down while a callback ran: not a failure
+                    break
                 # counted, logged with its traceback (then throttled), ERROR on /diagnostics; keep running
                 health.failures.failed(exc)
                 health.publish_soon()

@@ -11,10 +11,18 @@ with exactly that clock time (copied, never computed):
 
 Nothing is published before the first /clock. A /clock earlier than the previous one resets the world
 (one log line) and replays from t = 0; a malformed /clock is logged (throttled) and dropped.
+
+With ``use_sim_time:=false`` (running alone, no vs_sim) the node steps its world on the wall clock
+instead: every 1/``control_rate`` s (steady clock) it advances to the wall time elapsed since its first tick
+and publishes, stamped with the node's (system) clock; /clock is not subscribed then.
 """
 from __future__ import annotations
 
+import time
+
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from geometry_msgs.msg import PoseStamped
@@ -46,13 +54,20 @@ class MobileTargetNode(Node):
         self._pub_w_T_r = self.create_publisher(PoseStamped, TOPICS.gt_w_T_r, qos("state"))
         self._pub_odom = self.create_publisher(Odometry, TOPICS.mobile_odom, qos("state"))
         self._pub_joints = self.create_publisher(JointState, TOPICS.mobile_joint_states, qos("state"))
-        self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._wall0: int | None = None
+        if self.sim_time:
+            self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+        else:  # alone: the world runs on the wall clock
+            self.create_timer(1.0 / config.control_rate, self._on_wall_tick,
+                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
         p = config.profile
         w = config.w_T_r0.translation
         self.get_logger().info(
             f"profile {p.name} (start delay {p.start_delay:g} s), placed at x={w[0]:.3f} y={w[1]:.3f} m "
             f"yaw={values['initial_yaw_deg']:g} deg, physics {config.physics_rate:g} Hz, control "
-            f"{config.control_rate:g} Hz; waiting for {TOPICS.clock}")
+            f"{config.control_rate:g} Hz; "
+            + (f"waiting for {TOPICS.clock}" if self.sim_time else "use_sim_time false: running on the wall clock"))
 
     def _on_clock(self, msg: Clock) -> None:
         try:
@@ -60,16 +75,25 @@ class MobileTargetNode(Node):
         except ValueError as exc:
             self.bad.reject("clock", f"{TOPICS.clock} dropped: {exc}")
             return
-        t_ns = stamp_to_ns(msg.clock)
+        self._advance(stamp_to_ns(msg.clock), msg.clock, TOPICS.clock)
+
+    def _on_wall_tick(self) -> None:
+        now = time.monotonic_ns()
+        if self._wall0 is None:
+            self._wall0 = now
+        self._advance(now - self._wall0, self.get_clock().now().to_msg(), "wall clock tick")
+
+    def _advance(self, t_ns: int, stamp, source: str) -> None:
+        """Step the world to ``t_ns`` and publish its state stamped ``stamp``."""
         first = self.core.last_stamp_ns is None and self.core.resets == 0
         try:
             state = self.core.advance_to(t_ns)
         except ValueError as exc:
-            self.bad.reject("clock", f"{TOPICS.clock} dropped: {exc}")
+            self.bad.reject("clock", f"{source} dropped: {exc}")
             return
         log = self.get_logger()
         if first:
-            log.info(f"first {TOPICS.clock} at t = {t_ns / NS_PER_S:.6f} s: publishing the robot's poses")
+            log.info(f"first {source} at t = {t_ns / NS_PER_S:.6f} s: publishing the robot's poses")
         if state.status == TargetStatus.RESET:
             log.warn(f"{state.message}; reset #{self.core.resets}")
         elif state.status != self._status:
@@ -77,8 +101,7 @@ class MobileTargetNode(Node):
             self._status = state.status
         if state.steps > CATCH_UP_LOG_S * self.core.config.rate:
             log.info(f"caught up {state.steps / self.core.config.rate:.3f} s of sim time "
-                     f"({state.steps} physics steps) for one {TOPICS.clock}")
-        stamp = msg.clock
+                     f"({state.steps} physics steps) for one {source}")
         self._pub_w_T_m.publish(se3_to_pose_stamped(state.w_T_m, stamp, FRAME_WORLD))  # Eq. (25)
         self._pub_w_T_r.publish(se3_to_pose_stamped(state.w_T_r, stamp, FRAME_WORLD))
         self._pub_odom.publish(self._odometry_msg(state, stamp))

@@ -145,6 +145,8 @@ class RecognitionNode(Node):
             try:
                 self._process(pair, t_arrival, dropped)
             except Exception as exc:  # noqa: BLE001 - a bug must not kill the node: count, log, report, go on
+                if not self.context.ok():  # shutting down: publishing fails, that is no bug
+                    break
                 self.health.failures.failed(exc, f"processing the pair stamped {pair.stamp_ns} ns")
                 self.health.publish_soon()
 
