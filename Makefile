@@ -61,7 +61,8 @@ test-long: setup
 MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
 	vs_servo/safety.py vs_servo/goals.py vs_recognition/pairing.py vs_sim/amplifier.py \
 	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py \
-	vs_analysis/history.py vs_analysis/metrics.py
+	vs_analysis/history.py vs_analysis/metrics.py \
+	vs_sim/lockstep.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py
 # Production code for `duplicates` (tests and benchmarks may repeat themselves).
 PRODUCTION := vs_
 

@@ -18,9 +18,9 @@ node's extras), so a recording shows when each started to grow.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Mapping
 
 from .params import ParamSpec
 

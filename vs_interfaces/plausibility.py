@@ -11,9 +11,15 @@ vs_servo's own).
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
+
+
+class _Pose(Protocol):  # a pin.SE3 (anything with a translation)
+    @property
+    def translation(self) -> Any: ...
 
 #: A marker pose (estimate or goal) farther than this from the camera is garbage [m].
 MAX_MARKER_DISTANCE_CAMERA_M = 10.0
@@ -54,7 +60,7 @@ def check_not_future(stamp_ns: int, now_ns: int, what: str,
                          f"({now_ns} ns)")
 
 
-def check_marker_in_camera(c_T_m, field: str, max_distance: float = MAX_MARKER_DISTANCE_CAMERA_M) -> None:
+def check_marker_in_camera(c_T_m: _Pose, field: str, max_distance: float = MAX_MARKER_DISTANCE_CAMERA_M) -> None:
     """A ᶜT_M (or ᶜᵈT_M) the cameras could see: in front of the camera and not farther than ``max_distance``."""
     p = np.asarray(c_T_m.translation)
     if not p[2] > 0.0:
@@ -64,7 +70,7 @@ def check_marker_in_camera(c_T_m, field: str, max_distance: float = MAX_MARKER_D
                          f"(> {max_distance:g} m)")
 
 
-def check_marker_in_world(w_T_m, field: str = "marker pose",
+def check_marker_in_world(w_T_m: _Pose, field: str = "marker pose",
                           max_distance: float = MAX_MARKER_DISTANCE_WORLD_M) -> None:
     d = float(np.linalg.norm(np.asarray(w_T_m.translation)))
     if d > max_distance:

@@ -27,7 +27,7 @@ import threading
 import time
 import traceback
 from collections import Counter
-from typing import Callable
+from collections.abc import Callable
 
 from .health import HEALTH_SPECS, Counters, HealthMonitor, Report
 from .runtime import prepare_environment

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import time
 
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos

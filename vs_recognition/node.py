@@ -37,8 +37,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
-from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
-                                       ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
+from vs_interfaces.conversions import (
+    camera_infos_to_rig,
+    image_to_ndarray,
+    joint_state_to_arrays,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+)
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_not_future
 from vs_interfaces.ros_main import NodeHealth, declare_parameters, run

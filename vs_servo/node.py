@@ -35,12 +35,21 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
-from vs_interfaces.conversions import (arrays_to_joint_state, joint_state_to_arrays, pose_to_se3, se3_to_pose_stamped,
-                                       stamp_to_ns)
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    joint_state_to_arrays,
+    pose_to_se3,
+    se3_to_pose_stamped,
+    stamp_to_ns,
+)
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.msg import PoseEstimate, ServoStatus
-from vs_interfaces.plausibility import check_frame_id, check_joint_state, check_marker_in_camera, \
-    check_stamp_not_negative
+from vs_interfaces.plausibility import (
+    check_frame_id,
+    check_joint_state,
+    check_marker_in_camera,
+    check_stamp_not_negative,
+)
 from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from . import params as P
@@ -96,24 +105,25 @@ class ServoNode(Node):
 
     # --- inputs --------------------------------------------------------------------------------------------
     def _on_frame_joint_state(self, msg: JointState) -> None:
-        try:
-            q = self._joint_positions(msg)
-        except ValueError as exc:
-            self.bad.reject("frame_joint_state", f"{TOPICS.frame_joint_states} dropped: {exc}")
-            return
-        self._answer(self.matcher.add_frame_state(stamp_to_ns(msg.header.stamp), q))
+        q = self._joint_positions(msg, "frame_joint_state", TOPICS.frame_joint_states)
+        if q is not None:
+            self._answer(self.matcher.add_frame_state(stamp_to_ns(msg.header.stamp), q))
 
     def _on_joint_state(self, msg: JointState) -> None:
-        try:
-            q = self._joint_positions(msg)
-        except ValueError as exc:
-            self.bad.reject("joint_state", f"{TOPICS.joint_states} dropped: {exc}")
-            return
-        self.matcher.add_joint_state(stamp_to_ns(msg.header.stamp), q)
+        q = self._joint_positions(msg, "joint_state", TOPICS.joint_states)
+        if q is not None:
+            self.matcher.add_joint_state(stamp_to_ns(msg.header.stamp), q)
 
-    def _joint_positions(self, msg: JointState) -> np.ndarray:
-        """q from a JointState; the whole message is rejected when any field it carries is malformed
+    def _joint_positions(self, msg: JointState, kind: str, topic: str) -> np.ndarray | None:
+        """q from a JointState, or None (rejected as ``kind``, logged) when any field it carries is malformed
         (non-finite, wrong length) or q / q̇ are implausible for the arm."""
+        try:
+            return self._checked_positions(msg)
+        except ValueError as exc:
+            self.bad.reject(kind, f"{topic} dropped: {exc}")
+            return None
+
+    def _checked_positions(self, msg: JointState) -> np.ndarray:
         fields = ("position",) + (("velocity",) if len(msg.velocity) else ()) + (("effort",) if len(msg.effort) else ())
         a = joint_state_to_arrays(msg, fields=fields)
         check_joint_state(a["position"], a.get("velocity"), self.kin.lower, self.kin.upper, self.kin.velocity_limits,

@@ -17,9 +17,10 @@ to be re-published every ``republish_period`` (a servo that comes up late still 
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -254,18 +255,18 @@ class LockstepScheduler:
         if self.finished:
             return []
         out: list[Action] = []
+        t = self.commands.stamp_ns  # a wait that asks for something is waiting: t is not None then
         act = self.commands.poll(now)
-        if act is WaitAction.REPUBLISH:
-            out.append(Action(ActionKind.REPUBLISH_FRAME, self.commands.stamp_ns))
-        elif act is WaitAction.TIMEOUT:
-            t = self.commands.stamp_ns
+        if act is WaitAction.REPUBLISH and t is not None:
+            out.append(Action(ActionKind.REPUBLISH_FRAME, t))
+        elif act is WaitAction.TIMEOUT and t is not None:
             self.commands.done()
             return [Action(ActionKind.COMMAND_TIMEOUT, t)]  # the node advances: nothing else this poll
+        t = self.marker_wait.stamp_ns
         act = self.marker_wait.poll(now)
-        if act is WaitAction.REPUBLISH:
-            out.append(Action(ActionKind.REPUBLISH_CLOCK, self.marker_wait.stamp_ns))
-        elif act is WaitAction.TIMEOUT:
-            t = self.marker_wait.stamp_ns
+        if act is WaitAction.REPUBLISH and t is not None:
+            out.append(Action(ActionKind.REPUBLISH_CLOCK, t))
+        elif act is WaitAction.TIMEOUT and t is not None:
             self.marker_wait.done()
             latest = self.markers.latest
             out.append(Action(ActionKind.MARKER_TIMEOUT, t, None if latest is None else latest[1]))

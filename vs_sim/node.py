@@ -33,16 +33,32 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS,
-                                    qos)
-from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
-                                       se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS, qos
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    ndarray_to_image,
+    ns_to_stamp,
+    pose_to_se3,
+    se3_to_pose_stamped,
+    stamp_to_ns,
+    stereo_camera_infos,
+)
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
 from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
-from .lockstep import (ActionKind, DurationStop, GateState, LockstepScheduler, Match, MarkerBuffer, Next, NextKind,
-                       RealtimePacer, StartGate)
+from .lockstep import (
+    ActionKind,
+    DurationStop,
+    GateState,
+    LockstepScheduler,
+    MarkerBuffer,
+    Match,
+    Next,
+    NextKind,
+    RealtimePacer,
+    StartGate,
+)
 from .params import SPECS, to_settings
 
 NODE_NAME = "vs_sim"

@@ -24,14 +24,14 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
-
-from vs_interfaces.contract import TOPICS
-from vs_interfaces.contract import qos as contract_qos
+from typing import Any
 
 from vs_bringup.graph import NodeProcess, ProcessGraph
 from vs_bringup.msgtypes import to_dict
+from vs_interfaces.contract import TOPICS
+from vs_interfaces.contract import qos as contract_qos
 
 
 def _qos(q):

@@ -14,8 +14,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
-from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, se3_to_pose,
-                                       stamp_to_ns, stereo_camera_infos)
+from vs_interfaces.conversions import (
+    arrays_to_joint_state,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+    stereo_camera_infos,
+)
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3

@@ -2,8 +2,21 @@
 duration stop) and the realtime pacer, driven with hand-made wall times and stamps, without ROS."""
 import pytest
 
-from vs_sim.lockstep import (Action, ActionKind, DurationStop, GateState, LockstepScheduler, LockstepWait, MarkerBuffer,
-                             Match, Next, NextKind, RealtimePacer, StartGate, WaitAction)
+from vs_sim.lockstep import (
+    Action,
+    ActionKind,
+    DurationStop,
+    GateState,
+    LockstepScheduler,
+    LockstepWait,
+    MarkerBuffer,
+    Match,
+    Next,
+    NextKind,
+    RealtimePacer,
+    StartGate,
+    WaitAction,
+)
 
 FRAME = 33_333_333  # ns between frames at 30 fps
 
