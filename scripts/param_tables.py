@@ -17,6 +17,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from vs_interfaces.health import HEALTH_SPECS  # noqa: E402
 from vs_interfaces.params import markdown_table, replace_table  # noqa: E402
 
 #: params module -> the README that shows its table
@@ -29,8 +30,9 @@ TABLES = {
 
 
 def expected(module: str, readme: str) -> str:
-    """The README text with the table of ``module`` regenerated."""
-    specs = importlib.import_module(module).SPECS
+    """The README text with the table of ``module`` regenerated (its ``SPECS``, then the parameters every
+    node declares: ``vs_interfaces.health.HEALTH_SPECS``)."""
+    specs = tuple(importlib.import_module(module).SPECS) + tuple(HEALTH_SPECS)
     try:
         return replace_table(readme, module, markdown_table(specs))
     except ValueError as exc:

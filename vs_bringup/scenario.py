@@ -269,8 +269,10 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
     name, a wrong type or a value out of range raises ``ScenarioError`` naming where the value came from
     (the scenario file, a ``--set`` or a ``--preset``), the key and what is allowed; then the node's own
     start-up conversion runs on them (``PARAM_TABLES``)."""
+    from vs_interfaces.health import HEALTH_SPECS  # declared by every node (ros_main)
     from vs_interfaces.params import check_value
 
+    shared = {p.name: p for p in HEALTH_SPECS}
     origins = origins or {}
 
     def where(path: tuple[str, ...]) -> str:
@@ -282,7 +284,7 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
     for name, spec in s["nodes"].items():
         exe = spec["executable"]
         table = param_table(exe)
-        by_name = table.SPEC_BY_NAME
+        by_name = {**table.SPEC_BY_NAME, **shared}
         params = node_params(s, name)
         for key, top in FORCED_FROM_TOP_KEYS.get(exe, {}).items():
             if key in spec["params"] and _table_value(table, key, spec["params"][key]) != params[key]:
@@ -304,7 +306,7 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
                 raise ScenarioError(f"{where(path)}: key {dotted!r}: {exc} (allowed: {_allowed(p)})") from None
         convert = getattr(table, PARAM_TABLES[exe][1])
         try:
-            convert(params)
+            convert({k: v for k, v in params.items() if k in table.SPEC_BY_NAME})
         except ValueError as exc:
             given = {where(("nodes", name, "params", k)) for k in spec["params"]} | {f"scenario file {source}"}
             raise ScenarioError(f"{' / '.join(sorted(given))}: nodes.{name} ({exe}): {exc}") from None

@@ -151,6 +151,13 @@ def test_every_builtin_scenario_and_preset_passes_the_tables():
                 assert set(sc.node_params(s, name)) <= set(table.SPEC_BY_NAME)
 
 
+def test_the_parameters_every_node_declares_are_accepted():
+    s = sc.load("e1_step", sets=["nodes.servo.params.fault_inject_raise=/recognition/pose_estimate"])
+    assert sc.node_params(s, "servo")["fault_inject_raise"] == "/recognition/pose_estimate"
+    with pytest.raises(sc.ScenarioError, match="fault_inject_raise must be a string"):
+        sc.load("e1_step", sets=["nodes.servo.params.fault_inject_raise=3"])
+
+
 def test_the_help_example_is_accepted_and_reaches_the_node(capsys):
     import re
 
