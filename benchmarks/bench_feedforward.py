@@ -139,8 +139,8 @@ def estimate_error(h, sel_t: tuple[float, float]) -> dict:
 def measure(mcap: Path, case: str) -> dict:
     """The figures of one run from its MCAP."""
     h = load_recording(mcap)
-    hist = hand_pose_error(h)
-    t, dpsi, psi_d, psi_a = hist.t, hist.e0_dpsi, hist.e0_psi_d, hist.e0_psi
+    he = hand_pose_error(h)
+    t, dpsi, psi_d, psi_a = he.t, he.e0_dpsi, he.e0_psi_d, he.e0_psi
     t = t - t[0]
     w0, w1 = CASES[case]["window"]
     sel = (t >= w0) & (t <= w1)
@@ -163,8 +163,15 @@ def measure(mcap: Path, case: str) -> dict:
         p = settling_time(t, dpsi[:, :3], [0.005] * 3)
         o = settling_time(t, dpsi[:, 3:], [0.005] * 3)
         out["settling_s"] = {"position": p, "orientation": o}
-        out["jitter_mm"] = float(1000 * np.sqrt(np.mean(np.sum(dpsi[sel, :3] ** 2, axis=1))))
-        out["jitter_eps"] = float(np.sqrt(np.mean(np.sum(dpsi[sel, 3:] ** 2, axis=1))))
+        # jitter: the fluctuation about the mean (the recognition's constant bias is not jitter); and the RMS
+        out["jitter_mm"] = float(1000 * np.sqrt(np.sum(np.var(dpsi[sel, :3], axis=0))))
+        out["jitter_eps"] = float(np.sqrt(np.sum(np.var(dpsi[sel, 3:], axis=0))))
+        out["rms_settled_mm"] = float(1000 * np.sqrt(np.mean(np.sum(dpsi[sel, :3] ** 2, axis=1))))
+        # the joint-velocity command's activity after settling (a runaway shows here first)
+        cmd = h.stream("/arm/joint_velocity_command")
+        tc = (cmd.stamps - cmd.stamps[0]) * 1e-9
+        qd = np.array([m.velocity for m in cmd.msgs])[(tc >= w0) & (tc <= w1)]
+        out["q_dot_d_rms"] = float(np.sqrt(np.mean(np.sum(qd ** 2, axis=1)))) if len(qd) else None
     out["run"] = {k: h.run_info.get(k) for k in ("scenario", "mff", "seed", "git_commit", "command")}
     return out
 
@@ -242,9 +249,41 @@ def aggregate(runs: Path) -> dict:
             if case == "still":
                 s["jitter_mm"] = _ms(r["jitter_mm"] for r in sel)
                 s["jitter_eps"] = _ms(r["jitter_eps"] for r in sel)
+                s["rms_settled_mm"] = _ms(r.get("rms_settled_mm") for r in sel)
+                s["q_dot_d_rms"] = _ms(r.get("q_dot_d_rms") for r in sel)
                 s["settling_position_s"] = _ms(r["settling_s"]["position"] for r in sel)
                 s["settling_orientation_s"] = _ms(r["settling_s"]["orientation"] for r in sel)
             out["summary"][f"{case}|{combo}"] = s
+    out["acceptance"] = acceptance(out["summary"])
+    return out
+
+
+def acceptance(S: dict) -> dict:
+    """Issue #14's acceptance targets, judged on the means (None: not measured)."""
+    best, paper = "hand_target/goal_target", PAPER_COMBO
+
+    def m(key, *path):
+        v = S.get(key)
+        for p in path:
+            v = None if v is None else v.get(p)
+        return None if v is None else v["mean"]
+
+    out = {}
+    x20 = m(f"e2_T20|{best}", "rms", "x")
+    out["e2_T20_x_rms_le_5mm"] = {"value_mm": x20, "ok": None if x20 is None else x20 <= 5.0}
+    lag, lag_off = m(f"e3|{best}", "lag_s"), m("e3|off/none", "lag_s")
+    x3 = m(f"e3|{best}", "rms", "x")
+    out["e3_lag_below_no_mff"] = {"value_s": lag, "no_mff_s": lag_off,
+                                  "ok": None if lag is None or lag_off is None else lag < lag_off}
+    out["e3_x_rms_le_4mm"] = {"value_mm": x3, "ok": None if x3 is None else x3 <= 4.0}
+    j, j0 = m(f"still|{best}", "jitter_mm"), m(f"still|{paper}", "jitter_mm")
+    out["still_jitter_le_1.2x_paper"] = {"value_mm": j, "paper_mm": j0,
+                                         "ratio": None if j is None or not j0 else j / j0,
+                                         "ok": None if j is None or not j0 else j <= 1.2 * j0}
+    for part in ("position", "orientation"):
+        st, st0 = m(f"still|{best}", f"settling_{part}_s"), m(f"still|{paper}", f"settling_{part}_s")
+        out[f"e1_settling_{part}_not_slower"] = {"value_s": st, "paper_s": st0,
+                                                 "ok": None if st is None or st0 is None else st <= st0}
     return out
 
 
@@ -275,12 +314,19 @@ def table(doc: dict) -> str:
                          f"{_f(s['fitness_mean'], 4)} | {tw} |")
     still = [(c, S[f"still|{c}"]) for c in COMBOS if f"still|{c}" in S]
     if still:
-        lines += ["", "| still target (E1, 60 s) | jitter after 30 s [mm] | jitter ε | settling position [s] | "
-                  "settling orientation [s] |", "|---|---|---|---|---|"]
+        lines += ["", "| still target (E1, 60 s) | hand jitter after 30 s [mm] (std) | RMS after 30 s [mm] | "
+                  "jitter ε | RMS q̇_d [rad/s] | settling position [s] | settling orientation [s] |",
+                  "|---|---|---|---|---|---|---|"]
         for c, s in still:
-            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'])} | "
-                         f"{_f(s['jitter_eps'], 5)} | {_f(s['settling_position_s'])} | "
-                         f"{_f(s['settling_orientation_s'])} |")
+            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'], 3)} | "
+                         f"{_f(s['rms_settled_mm'])} | {_f(s['jitter_eps'], 5)} | {_f(s['q_dot_d_rms'], 4)} | "
+                         f"{_f(s['settling_position_s'])} | {_f(s['settling_orientation_s'])} |")
+    acc = doc["figures"].get("acceptance", {})
+    if acc:
+        lines += ["", "Acceptance (issue #14, hand_target/goal_target, means): " + "; ".join(
+            f"{k} {'✔' if v['ok'] else ('✘' if v['ok'] is False else 'not measured')} "
+            f"({', '.join(f'{a} {b:.3g}' for a, b in v.items() if a != 'ok' and b is not None)})"
+            for k, v in acc.items())]
     seeds = sorted({r["seed"] for r in doc["figures"]["runs"]})
     lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
               + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items()) + ". "
