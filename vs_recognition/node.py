@@ -37,8 +37,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
-from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
-                                       ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
+from vs_interfaces.conversions import (
+    camera_infos_to_rig,
+    image_to_ndarray,
+    joint_state_to_arrays,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+)
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_not_future
 from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
@@ -145,6 +152,8 @@ class RecognitionNode(Node):
             try:
                 self._process(pair, t_arrival, dropped)
             except Exception as exc:  # noqa: BLE001 - a bug must not kill the node: count, log, report, go on
+                if not self.context.ok():  # shutting down: publishing fails, that is no bug
+                    break
                 self.health.failures.failed(exc, f"processing the pair stamped {pair.stamp_ns} ns")
                 self.health.publish_soon()
 
