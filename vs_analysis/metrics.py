@@ -304,7 +304,7 @@ def recording_losses(rec: Recording, tim: dict) -> dict:
     import json
 
     meta = rec.metadata.get("lost")
-    lost = {t: json.loads(v) for t, v in (meta or {}).items() if t != "total"}
+    lost = {t: json.loads(v) for t, v in (meta or {}).items() if t not in ("total", "not_counted")}
     out: dict = {"lost_by_topic": lost, "lost_total": int(meta["total"]) if meta and "total" in meta else None,
                  "frames_without_estimate": tim.get("image_to_pose_missing_frames"),
                  "frames_without_command": tim.get("image_to_command_missing_frames"), "warnings": []}

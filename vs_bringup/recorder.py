@@ -19,9 +19,10 @@ What it lost: each message carries its publisher's sequence number (DDS numbers 
 1, 2, 3 ...). Per topic the recorder counts the samples it never received: those before the first one it
 got (published before it matched the publisher) and the gaps between (a reader queue that overflowed, a
 best-effort sample lost). A topic whose numbers start again from 1 has a new publisher (a respawned node);
-several publishers on one topic at once are not told apart (the suite has one per topic). The counts are
-written to the MCAP metadata record ``lost`` at close (``{topic: {"before_first": n, "gaps": n}}`` as
-JSON strings per topic, only topics that lost something, plus ``total``) and logged.
+a topic with several publishers at once (``/diagnostics``: every node) is not counted, since a sample does
+not say whose number it carries. The counts are written to the MCAP metadata record ``lost`` at close
+(``{topic: {"before_first": n, "gaps": n}}`` as JSON strings per topic, only topics that lost something,
+plus ``total`` and ``not_counted``, the topics left out) and logged.
 """
 from __future__ import annotations
 
@@ -98,6 +99,7 @@ class RecorderNode(Node):
         self._lost_before: dict[str, int] = {}
         self._lost_gaps: dict[str, int] = {}
         self._publishers_seen: dict[str, int] = {}
+        self._multi: set[str] = set()  # topics with several publishers at once: losses not counted
         self._matched_sent: dict[str, int] | None = None
         self._pub_matched = self.create_publisher(
             String, MATCHED_TOPIC, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -140,6 +142,11 @@ class RecorderNode(Node):
         """Samples of this topic's publisher that never arrived (see the module docstring)."""
         if not isinstance(seq, int) or seq <= 0 or seq >= 2 ** 63:  # not provided by the RMW
             return
+        if topic in self._multi or self._subs[topic].get_publisher_count() > 1:
+            # several publishers at once (e.g. /diagnostics from every node): their numbers interleave and the
+            # sample does not say whose it is, so nothing can be counted
+            self._multi.add(topic)
+            return
         last = self._last_seq.get(topic)
         if last is None or seq <= last:  # the first sample, or a new publisher (numbering starts again)
             self._publishers_seen[topic] = self._publishers_seen.get(topic, 0) + 1
@@ -155,7 +162,7 @@ class RecorderNode(Node):
     def lost(self) -> dict[str, dict[str, int]]:
         topics = sorted(set(self._lost_before) | set(self._lost_gaps))
         out = {t: {"before_first": self._lost_before.get(t, 0), "gaps": self._lost_gaps.get(t, 0)} for t in topics}
-        return {t: v for t, v in out.items() if v["before_first"] or v["gaps"]}
+        return {t: v for t, v in out.items() if (v["before_first"] or v["gaps"]) and t not in self._multi}
 
     def _report_matched(self) -> None:
         m = self.matched()
@@ -180,7 +187,8 @@ class RecorderNode(Node):
         self._sink.add_metadata("received_counts", {k: str(v) for k, v in self._counts.items()})
         lost = self.lost()
         total = sum(v["before_first"] + v["gaps"] for v in lost.values())
-        self._sink.add_metadata("lost", {**{t: json.dumps(v) for t, v in lost.items()}, "total": str(total)})
+        self._sink.add_metadata("lost", {**{t: json.dumps(v) for t, v in lost.items()}, "total": str(total),
+                                         "not_counted": json.dumps(sorted(self._multi))})
         if total:
             self.get_logger().warning(f"lost {total} messages (never received; by topic: {lost})")
         self._sink.close()

@@ -305,7 +305,7 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
     # recorder's subscription matched the new publisher
     lost = metadata(out / "run.mcap", "lost")
-    others = {t: v for t, v in lost.items() if t not in ("total", TOPICS.pose_estimate)}
+    others = {t: v for t, v in lost.items() if t not in ("total", "not_counted", TOPICS.pose_estimate)}
     assert not others, f"the recorder lost messages: {lost}"
     print(f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; old recogniser's last estimate "
           f"{t_old:.3f} s, new one's first {t_restart:.3f} s sim; TRACKING again at {t_track:.3f} s "

@@ -149,7 +149,10 @@ def test_lockstep_runs_are_reproducible(tmp_path):
     runs = []
     for i in range(2):
         out = tmp_path / f"r{i}"
-        r = _run(["e1_step", "--set", "duration=2.0", "--out", str(out), "--quiet"])
+        # a lockstep_timeout far beyond any answer time: on a loaded machine an answer slower than the default
+        # 1 s wall made the sim proceed with q̇_d = 0 (a missed command) and the runs differ
+        r = _run(["e1_step", "--set", "duration=2.0", "--set", "nodes.sim.params.lockstep_timeout=60",
+                  "--out", str(out), "--quiet"])
         assert r.returncode == 0, r.stderr[-3000:]
         runs.append(_content(out / "run.mcap"))
     a, b = runs
@@ -164,7 +167,8 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
     for out in (tmp_path / "r0", tmp_path / "r1"):
         lost = _metadata(out / "run.mcap", "lost")
-        assert lost == {"total": "0"}, f"the recorder lost messages: {lost}"
+        assert lost.get("total") == "0", f"the recorder lost messages: {lost}"
+        assert "missed commands 0," in (out / "logs" / "sim.log").read_text()
 
 
 def _metadata(mcap, name: str) -> dict:
