@@ -41,9 +41,20 @@ DT, N_STILL, N_MOVE, SKIP = 1.0 / 30.0, 60, 60, 10
 
 
 def realistic_scene() -> tuple[MarkerScene, dict]:
-    """A MarkerScene with exactly the image effects vs-sim's ``realistic:=true`` gives."""
+    """A MarkerScene with exactly the cameras vs-sim's ``realistic:=true`` gives: its image effects (noise,
+    exposure, right-camera gain), its motion blur over the exposure and its lens distortion (which the
+    recogniser's rig then carries, as it would from the CameraInfo)."""
     cfg = sim_settings({"realistic": True}).config
-    return MarkerScene(effects=cfg.effects), {"effects": repr(cfg.effects)}
+    scene = MarkerScene(effects=cfg.effects, blur=cfg.blur, distortion=cfg.distortion)
+    return scene, {"effects": repr(cfg.effects), "blur": repr(cfg.blur), "distortion": list(cfg.distortion)}
+
+
+def q_at(qs: np.ndarray, qds: np.ndarray, t: float) -> np.ndarray:
+    """The sweep's joint angles at time t [s] from its start (constant q_dot within each frame interval)."""
+    if t <= 0.0:
+        return qs[0]
+    k = min(int(np.floor(t / DT)), len(qs) - 1)
+    return qs[k] + qds[k] * (t - k * DT)
 
 
 def measure(sweeps, seeds) -> dict:
@@ -52,10 +63,12 @@ def measure(sweeps, seeds) -> dict:
     scene, cameras = realistic_scene()
     with scene:
         w_T_m = kin.w_T_c(Q_E0) * psi_to_se3(E1_START)
-        still = [scene.render_world(kin.w_T_c(Q_E0), w_T_m, t=k * DT) for k in range(N_STILL)]
+        still = [scene.render_motion(lambda t: (kin.w_T_c(Q_E0), w_T_m), k * DT) for k in range(N_STILL)]
         for v, w_deg in sweeps:
             qs, qds = sweep(kin, N_MOVE, v, w_deg, DT)
-            frames = [scene.render_world(kin.w_T_c(qk), w_T_m, t=(N_STILL + k) * DT) for k, qk in enumerate(qs)]
+            t0 = N_STILL * DT  # the sweep starts at frame N_STILL; the exposure of frame k ends at t0 + k DT
+            frames = [scene.render_motion(lambda t: (kin.w_T_c(q_at(qs, qds, t - t0)), w_T_m), t0 + k * DT)
+                      for k in range(N_MOVE)]
             truth = [se3_to_psi(kin.w_T_c(qk).inverse() * w_T_m) for qk in qs]
             path = np.array([t[:3] for t in truth])
             for preset in presets.GA_PRESETS:
@@ -97,8 +110,10 @@ def measure(sweeps, seeds) -> dict:
 
 def table(doc: dict) -> str:
     f = doc["figures"]
+    cams = f["cameras"]
     lines = [f"MFF with each GA preset (`benchmarks/bench_mff_presets.py`; realistic cameras: "
-             f"`{f['cameras']['effects']}`; {len(f['seeds'])} seeds; F̄ mean ± std over the seeds; errors pooled):",
+             f"`{cams['effects']}`, blur `{cams.get('blur', 'none')}`, lens D {cams.get('distortion', 'none')}; "
+             f"{len(f['seeds'])} seeds; F̄ mean ± std over the seeds; errors pooled):",
              "", "| hand sweep (peak) | preset | MFF | position error median / p90 [mm] | orientation median [deg] | "
              "F̄ | valid |", "|---|---|---|---|---|---|---|"]
     for r in f["rows"]:

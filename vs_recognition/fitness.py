@@ -229,6 +229,9 @@ class Fitness:
         xn = proj.xn.astype(f32)[..., None] + m00 * pu + m01 * pv
         yn = proj.yn.astype(f32)[..., None] + m01 * pu + m11 * pv
         cam = self.rig.camera
+        if cam.distorted:  # the lens (plumb_bob D of the CameraInfo): the shared projection of vs_interfaces
+            u, v = cam.normalised_to_pixel(xn, yn)
+            return u.astype(f32), v.astype(f32)
         return xn * f32(cam.fx) + f32(cam.cx), yn * f32(cam.fy) + f32(cam.cy)
 
     def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:

@@ -191,6 +191,10 @@ class RecognitionNode(Node):
             return
         try:
             rig = self._rig()
+        except ValueError as exc:  # e.g. a distortion model the recogniser cannot use: one clear line per kind
+            self.bad.reject("camera_info", f"stereo pair stamped {stamp} ns skipped: {exc}")
+            return
+        try:
             left = image_to_ndarray(pair.left)
             right = image_to_ndarray(pair.right)
             if left.shape != (rig.camera.height, rig.camera.width, 3) or right.shape != left.shape:
@@ -209,6 +213,8 @@ class RecognitionNode(Node):
                                                      f"estimate does not update the target-motion filter")
         est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
+        if est.lens_warning:  # the GA checks the CameraInfo's D against the images
+            self.bad.reject("camera_info_distortion", est.lens_warning)
 
         msg = PoseEstimate()
         msg.header.stamp = ns_to_stamp(stamp)

@@ -29,6 +29,7 @@ from . import mff as mff_core
 from .baseline import Baseline, BaselineConfig
 from .fitness import Fitness, FitnessConfig
 from .ga import GAConfig, OneStepGA
+from .lens_check import LensCheck
 from .target_motion import TargetMotionConfig, TargetMotionFilter, TwistEstimate
 
 
@@ -43,6 +44,7 @@ class Estimate:
     reseeded: int = 0  #: immigrants injected in this generation
     target: TwistEstimate | None = None  #: the target's twist after this frame (None: no hand pose yet)
     mff_target_applied: bool = False  #: the MFF shift included J_N ʷφ̇_M (``mff: hand_target``)
+    lens_warning: str | None = None  #: the CameraInfo's D disagrees with the images (``lens_check``)
 
     @property
     def c_T_m(self) -> pin.SE3:
@@ -77,15 +79,17 @@ class Recogniser:
         self.valid_threshold = valid_threshold
         self.mff_target = bool(mff_target)
         self.target = TargetMotionFilter(target_config)
+        self.lens = LensCheck(rig, fitness_config)
 
     @property
     def rig(self) -> StereoRig:
         return self.fitness.rig
 
     def set_rig(self, rig: StereoRig) -> None:
-        """New camera parameters: rebuild the fitness, keep the population."""
+        """New camera parameters: rebuild the fitness (and the lens check), keep the population."""
         if rig != self.fitness.rig:
             self.fitness = Fitness(rig, self.fitness.config)
+            self.lens = LensCheck(rig, self.fitness.config)
 
     def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
              stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
@@ -110,9 +114,10 @@ class Recogniser:
         valid = bool(best_f >= self.valid_threshold)
         psi = self.ga.best
         target = track_target(self.target, stamp_s, w_T_c, valid, psi)
+        lens_warning = self.lens.update(psi, valid, left, right)
         return Estimate(psi=psi, fitness=best_f, generation=info.generation, valid=valid,
                         mff_applied=motion is not None, estimator=self.name, reseeded=info.reseeded,
-                        target=target, mff_target_applied=target_applied)
+                        target=target, mff_target_applied=target_applied, lens_warning=lens_warning)
 
 
 class BaselineRecogniser:
