@@ -40,9 +40,9 @@ from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
-from .params import CLOCK_MODES, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
+from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
 from .render import ImageEffects, MotionBlur, StereoCamera, exposure_poses, set_body_pose
-from .world import HIDE_TARGETS, SimWorld
+from .world import SimWorld
 
 NS = 1_000_000_000
 

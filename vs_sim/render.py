@@ -34,7 +34,10 @@ import pybullet as p
 from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
 from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
                                     MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
+from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
+
+from .params import SPECS
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -177,6 +180,7 @@ class StereoCamera:
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class MotionBlur:
     """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
     each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
@@ -188,9 +192,9 @@ class MotionBlur:
     smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
     """
 
-    exposure: float = 0.0
-    step_px: float = 4.0
-    max_subframes: int = 16
+    exposure: float = from_spec("exposure_time")
+    step_px: float = from_spec("blur_step_px")
+    max_subframes: int = from_spec("blur_max_subframes")
 
     def __post_init__(self):
         if not (np.isfinite(self.exposure) and self.exposure >= 0):
@@ -350,6 +354,7 @@ def add_environment(client: int, *, room: bool = False) -> int:
 
 # --- optional camera realism (off by default) ------------------------------------------------------------
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ImageEffects:
     """The sensor, after the lens and the exposure: all off by default. Deterministic given ``seed`` and the
     frame index. Per camera c and pixel value I (the render, 0..255, as the light collected)::
@@ -364,12 +369,12 @@ class ImageEffects:
     own dynamics (the cameras ride on the simulated link).
     """
 
-    noise_std: float = 0.0
-    shot_noise: float = 0.0
-    brightness_amplitude: float = 0.0
-    brightness_period: float = 10.0
+    noise_std: float = from_spec("image_noise_std")
+    shot_noise: float = from_spec()
+    brightness_amplitude: float = from_spec()
+    brightness_period: float = from_spec()
     camera_gains: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
-    seed: int = 0
+    seed: int = from_spec("realism_seed")
 
     def __post_init__(self):
         if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
