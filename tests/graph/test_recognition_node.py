@@ -111,6 +111,25 @@ def test_missing_camera_info_skips_the_pair_and_the_next_one_is_served(ros_graph
     assert ros_graph.nodes["rec"].alive()
 
 
+def test_a_distortion_model_it_cannot_use_is_refused_in_one_line(ros_graph, images):
+    """A CameraInfo with a lens model the recogniser cannot project (not plumb_bob): the pair is skipped with one
+    line naming the model; with a usable CameraInfo again the next pair is served."""
+    f = start(ros_graph, images)
+    l, r = stereo_camera_infos(f.rig, ns_to_stamp(1 * F), FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT)
+    for m in (l, r):
+        m.distortion_model = "equidistant"
+        m.d = [0.1, 0.0, 0.0, 0.0]
+    f.pub["info_l"].publish(l)
+    f.pub["info_r"].publish(r)
+    f.frame(1 * F, infos=False)
+    f.none_for(1 * F)
+    lines = [x for x in log(ros_graph).splitlines() if "[camera_info]" in x]
+    assert len(lines) == 1 and "'equidistant'" in lines[0] and "plumb_bob" in lines[0]
+    f.frame(2 * F)
+    assert f.estimate(2 * F).generation == 0
+    assert ros_graph.nodes["rec"].alive()
+
+
 def test_wrong_encoding_skips_the_pair_and_keeps_the_population(ros_graph, images):
     f = start(ros_graph, images)
     f.frame(1 * F)
