@@ -28,7 +28,19 @@ $(VENV)/.stamp-deps: $(VENV)/.stamp-venv pyproject.toml requirements-build.txt
 # vs_interfaces messages: rosidl generation + build with CMake, installed into the venv prefix.
 # The generated package-level __init__.py is empty and is removed so that the source package
 # vs_interfaces/ (contract, conversions) owns the import name and joins the generated msg/ via extend_path.
-$(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSGS) vs_interfaces/CMakeLists.txt vs_interfaces/package.xml
+# tf2_msgs (the standard TF messages, not in the PyPI wheels): generated and built the same way, first.
+TF2_BUILD := build/tf2_msgs
+$(VENV)/.stamp-tf2msgs: $(VENV)/.stamp-deps $(wildcard third_party/tf2_msgs/msg/*.msg) third_party/tf2_msgs/CMakeLists.txt
+	rm -rf $(TF2_BUILD) && mkdir -p build
+	V=$$(cd $(VENV) && pwd); \
+	AMENT_PREFIX_PATH=$$V cmake -S third_party/tf2_msgs -B $(TF2_BUILD) -DCMAKE_PREFIX_PATH=$$V \
+	  -DCMAKE_INSTALL_PREFIX=$$V -DPython3_EXECUTABLE=$$V/bin/python -DBUILD_TESTING=OFF > build/tf2_msgs.log 2>&1 \
+	  && cmake --build $(TF2_BUILD) -j2 >> build/tf2_msgs.log 2>&1 \
+	  && cmake --install $(TF2_BUILD) >> build/tf2_msgs.log 2>&1 \
+	  || { tail -40 build/tf2_msgs.log; exit 1; }
+	touch $@
+
+$(VENV)/.stamp-msgs: $(VENV)/.stamp-tf2msgs $(MSGS) vs_interfaces/CMakeLists.txt vs_interfaces/package.xml
 	rm -rf $(BUILD) && mkdir -p build
 	V=$$(cd $(VENV) && pwd); \
 	AMENT_PREFIX_PATH=$$V cmake -S vs_interfaces -B $(BUILD) -DCMAKE_PREFIX_PATH=$$V -DCMAKE_INSTALL_PREFIX=$$V \

@@ -21,7 +21,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vs_interfaces.contract import IMAGE_TOPICS, TOPIC_TYPES
+from vs_interfaces.contract import IMAGE_TOPICS, LATCHED_TOPICS, TOPIC_TYPES
 from vs_interfaces.ros_main import run
 
 from .mcap_core import McapSink
@@ -30,6 +30,9 @@ from .msgtypes import get_message
 QOS_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
             "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
             "  avoid_ros_namespace_conventions: false\n")
+#: Latched topics (/tf_static, /robot_description): offered transient local (durability 1), depth 1, so that a
+#: player republishes them latched, as rosbag2 records them.
+QOS_YAML_LATCHED = QOS_YAML.replace("depth: 500", "depth: 1").replace("durability: 2", "durability: 1")
 
 PACKAGES = ("vs-suite", "ros-jazzy-rclpy", "pybullet", "pin", "numpy", "opencv-python-headless", "mcap")
 
@@ -83,6 +86,11 @@ class RecorderNode(Node):
                                reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._image_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=60,
                                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        # latched topics: transient local, so the message published before the recorder matched is still
+        # delivered once, at the start of the file (as rosbag2 records transient-local topics)
+        self._latched_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,  # one per publisher
+                                       reliability=ReliabilityPolicy.RELIABLE,
+                                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for t in list(self._pending):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
@@ -93,7 +101,8 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic: str, type_name: str) -> None:
         cls = get_message(type_name)
-        self._sink.add_channel(topic, type_name, QOS_YAML)
+        latched = topic in LATCHED_TOPICS
+        self._sink.add_channel(topic, type_name, QOS_YAML_LATCHED if latched else QOS_YAML)
         self._counts[topic] = 0
         image = topic in IMAGE_TOPICS
 
@@ -104,7 +113,7 @@ class RecorderNode(Node):
                 return
             self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
 
-        qos = self._image_qos if image else self._qos
+        qos = self._latched_qos if latched else self._image_qos if image else self._qos
         self._subs.append(self.create_subscription(cls, topic, cb, qos, raw=True))
         self._pending.discard(topic)
 

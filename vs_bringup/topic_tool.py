@@ -4,6 +4,8 @@
     vs-topic echo TOPIC [--count N] [--type T]     print messages (type found from the graph)
     vs-topic hz TOPIC [--window S] [--type T]      message rate
     vs-topic pub TOPIC TYPE [YAML] [--rate HZ] [--count N]   publish a message built from YAML fields
+    vs-topic info TOPIC [--wait S]                 type, publishers and subscribers with their QoS (ros2 topic info -v)
+    vs-topic bw TOPIC [--window S] [--count N]     bandwidth of the serialized messages
 
 The graph is chosen as for any node: ``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE``.
 """
@@ -48,6 +50,38 @@ def _resolve_type(node, topic: str, given: str | None, wait: float):
     raise SystemExit(f"vs-topic: topic {topic} not seen on domain within {wait:.0f} s; pass --type")
 
 
+def _size(n: float) -> str:
+    for unit, scale in (("MB", 1e6), ("KB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.2f} {unit}"
+    return f"{n:.0f} B"
+
+
+def format_bandwidth(topic: str, sizes: list[int], seconds: float) -> str:
+    """One ``ros2 topic bw`` line: bytes per second over the window, mean/min/max message size."""
+    if not sizes:
+        return f"{topic}: no messages in {seconds:.1f} s"
+    return (f"{topic}: {_size(sum(sizes) / seconds)}/s from {len(sizes)} messages; "
+            f"mean {_size(sum(sizes) / len(sizes))}, min {_size(min(sizes))}, max {_size(max(sizes))}")
+
+
+def format_endpoint(e) -> str:
+    """One endpoint of ``ros2 topic info -v``: node, type, and the QoS that matters for matching."""
+    q = e.qos_profile
+
+    def name(policy) -> str:
+        return getattr(policy, "name", str(policy)).upper()
+
+    def duration(d) -> str:
+        return "Infinite" if d.nanoseconds >= 2**63 - 1 else f"{d.nanoseconds} nanoseconds"
+
+    # DDS discovery does not carry a remote endpoint's history and depth (ros2 prints UNKNOWN too)
+    return (f"  Node name: {e.node_name}\n  Node namespace: {e.node_namespace}\n  Topic type: {e.topic_type}\n"
+            f"  QoS profile:\n    Reliability: {name(q.reliability)}\n    History (Depth): {name(q.history)} "
+            f"({q.depth})\n    Durability: {name(q.durability)}\n    Lifespan: {duration(q.lifespan)}\n"
+            f"    Deadline: {duration(q.deadline)}\n    Liveliness: {name(q.liveliness)}")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = []
@@ -73,6 +107,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("fields", nargs="?", default="{}")
     p.add_argument("--rate", type=float, default=1.0)
     p.add_argument("--count", type=int, default=0, help="0 = until interrupted")
+    p = sub.add_parser("info")
+    p.add_argument("topic")
+    p.add_argument("--wait", type=float, default=2.0)
+    p = sub.add_parser("bw")
+    p.add_argument("topic")
+    p.add_argument("--type")
+    p.add_argument("--window", type=float, default=5.0)
+    p.add_argument("--count", type=int, default=0, help="windows to print; 0 = until interrupted")
     a = ap.parse_args(argv)
 
     prepare_environment()
@@ -113,6 +155,31 @@ def main(argv: list[str] | None = None) -> int:
                     rclpy.spin_once(node, timeout_sec=0.05)
                 rate = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 else 0.0
                 print(f"{a.topic}: {rate:.2f} Hz over {len(stamps)} messages", flush=True)
+        elif a.cmd == "info":
+            end = time.monotonic() + a.wait
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            pubs = [p for p in node.get_publishers_info_by_topic(a.topic) if p.node_name != "vs_topic"]
+            subs = [s for s in node.get_subscriptions_info_by_topic(a.topic) if s.node_name != "vs_topic"]
+            types = sorted({e.topic_type for e in pubs + subs})
+            print(f"Type: {', '.join(types) or '(topic not seen)'}")
+            for title, ends in (("Publisher", pubs), ("Subscription", subs)):
+                print(f"\n{title} count: {len(ends)}")
+                for e in ends:
+                    print(format_endpoint(e))
+        elif a.cmd == "bw":
+            cls = _resolve_type(node, a.topic, a.type, 10.0)
+            sizes: list[int] = []
+            node.create_subscription(cls, a.topic, lambda m: sizes.append(len(m)),
+                                     QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+            windows = 0
+            while rclpy.ok() and (a.count == 0 or windows < a.count):
+                sizes.clear()
+                t0 = time.monotonic()
+                while time.monotonic() - t0 < a.window:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                print(format_bandwidth(a.topic, sizes, time.monotonic() - t0), flush=True)
+                windows += 1
         elif a.cmd == "pub":
             cls = get_message(a.type)
             msg = _fill(cls(), yaml.safe_load(a.fields) or {})

@@ -35,6 +35,8 @@ FRAME_CAMERA_RIGHT = "camera_right_optical"
 FRAME_MARKER = "marker"
 FRAME_MOBILE_BASE = "mobile_base"
 FRAME_ODOM = "odom"
+FRAME_MARKER_TRUE = "marker_true"  # the true marker on /tf (vs-sim; evaluation only, like /ground_truth/*)
+FRAME_MARKER_ESTIMATE = "marker_estimate"  # ᶜT̂_M on /tf (vs-recognition), child of camera
 
 # --- the 3-D marker (Sec. 4.1): three balls of 50 mm diameter, 150 mm from the joining centre ----------
 #: Ball centres in Σ_M [m]. Layout chosen by the suite (the paper does not give it): an orthogonal tripod,
@@ -114,6 +116,11 @@ class Topics:
     gt_w_T_r: str = "/ground_truth/w_T_r"  # geometry_msgs/PoseStamped, true robot pose
     #: geometry_msgs/PoseStamped, the marker pose the robot carries (vs_sim places the marker with it)
     mobile_w_T_m: str = "/mobile_target/w_T_m"
+    # TF and robot models (for RViz / Foxglove)
+    tf: str = "/tf"  # tf2_msgs/TFMessage: moving links, marker_true, marker_estimate, odom -> mobile_base
+    tf_static: str = "/tf_static"  # tf2_msgs/TFMessage, latched: fixed joints, world -> base_link, world -> odom
+    robot_description: str = "/robot_description"  # std_msgs/String, latched: the PA-10 URDF vs-sim loads
+    mobile_robot_description: str = "/mobile_target/robot_description"  # std_msgs/String, latched
 
 
 TOPICS = Topics()
@@ -140,14 +147,22 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.mobile_joint_states: "sensor_msgs/msg/JointState",
     TOPICS.gt_w_T_r: "geometry_msgs/msg/PoseStamped",
     TOPICS.mobile_w_T_m: "geometry_msgs/msg/PoseStamped",
+    TOPICS.tf: "tf2_msgs/msg/TFMessage",
+    TOPICS.tf_static: "tf2_msgs/msg/TFMessage",
+    TOPICS.robot_description: "std_msgs/msg/String",
+    TOPICS.mobile_robot_description: "std_msgs/msg/String",
 }
+#: Topics whose publishers are transient local (latched): a late subscriber gets the last message.
+LATCHED_TOPICS = frozenset({TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description})
 IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug})
 
 
 # --- QoS -----------------------------------------------------------------------------------------------
 def qos(kind: str):
     """QoS profile by kind: ``"sensor"`` (images, camera infos, frame-stamped joint states),
-    ``"state"`` (joint states, poses, status, ground truth), ``"command"`` (q̇_d), ``"clock"``.
+    ``"state"`` (joint states, poses, status, ground truth), ``"command"`` (q̇_d), ``"clock"``, ``"tf"``
+    (tf2's dynamic broadcaster: reliable, depth 100), ``"latched"`` (/tf_static, /robot_description: reliable,
+    transient local, depth 1, as tf2's static broadcaster and robot_state_publisher).
 
     Publishers are RELIABLE so that a lockstep run loses nothing (a best-effort subscriber still matches a
     reliable publisher); subscribers that prefer the newest sample may ask for ``"sensor_latest"``
@@ -162,6 +177,8 @@ def qos(kind: str):
         "state": (ReliabilityPolicy.RELIABLE, 200),
         "command": (ReliabilityPolicy.RELIABLE, 10),
         "clock": (ReliabilityPolicy.RELIABLE, 200),
+        "tf": (ReliabilityPolicy.RELIABLE, 100),
+        "latched": (ReliabilityPolicy.RELIABLE, 1),
     }
     try:
         reliability, depth = table[kind]
@@ -171,5 +188,5 @@ def qos(kind: str):
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
         reliability=reliability,
-        durability=DurabilityPolicy.VOLATILE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if kind == "latched" else DurabilityPolicy.VOLATILE,
     )

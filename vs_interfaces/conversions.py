@@ -11,8 +11,10 @@ from typing import Iterable, Sequence
 import numpy as np
 import pinocchio as pin
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseStamped
+from geometry_msgs.msg import Pose, PoseStamped, TransformStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
 from . import se3
 from .camera import Pinhole, StereoRig
@@ -63,6 +65,36 @@ def se3_to_pose_stamped(T, stamp: Time, frame_id: str) -> PoseStamped:
     msg.header.frame_id = frame_id
     msg.pose = se3_to_pose(T)
     return msg
+
+
+# --- TF ----------------------------------------------------------------------------------------------
+
+
+def se3_to_transform_stamped(T, stamp: Time, parent: str, child: str) -> TransformStamped:
+    """ᵖᵃʳᵉⁿᵗT_child as geometry_msgs/TransformStamped (header.frame_id = parent, child_frame_id = child)."""
+    pose = se3_to_pose(T)
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = (
+        pose.position.x, pose.position.y, pose.position.z)
+    msg.transform.rotation = pose.orientation
+    return msg
+
+
+def transform_to_se3(msg: TransformStamped) -> pin.SE3:
+    t, r = msg.transform.translation, msg.transform.rotation
+    return se3.quat_xyzw_to_se3((t.x, t.y, t.z), (r.x, r.y, r.z, r.w), name=f"transform {msg.child_frame_id}")
+
+
+def tf_message(transforms: Iterable, stamp: Time) -> TFMessage:
+    """A tf2_msgs/TFMessage from ``vs_interfaces.tf_tree.Transform`` items, all stamped ``stamp``."""
+    return TFMessage(transforms=[se3_to_transform_stamped(t.T, stamp, t.parent, t.child) for t in transforms])
+
+
+def string_msg(text: str) -> String:
+    return String(data=text)
 
 
 # --- images -------------------------------------------------------------------------------------------

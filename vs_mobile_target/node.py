@@ -23,8 +23,10 @@ from sensor_msgs.msg import JointState
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.tf_ros import RobotTfPublisher
+from vs_interfaces.tf_tree import UrdfTree, mobile_static_transforms, odom_transform
 
-from .drive import WHEEL_JOINTS
+from .drive import URDF_PATH, WHEEL_JOINTS
 from .params import SPECS, to_config
 from .target import NS_PER_S, MobileTarget, TargetStatus
 
@@ -44,6 +46,11 @@ class MobileTargetNode(Node):
         self._pub_w_T_r = self.create_publisher(PoseStamped, TOPICS.gt_w_T_r, qos("state"))
         self._pub_odom = self.create_publisher(Odometry, TOPICS.mobile_odom, qos("state"))
         self._pub_joints = self.create_publisher(JointState, TOPICS.mobile_joint_states, qos("state"))
+        self._tf = None
+        if values["tf"]:  # robot_state_publisher for the robot's URDF; odom -> mobile_base as a base driver does
+            tree = UrdfTree(URDF_PATH)
+            self._tf = RobotTfPublisher(self, tree, TOPICS.mobile_robot_description,
+                                        mobile_static_transforms(tree, config.w_T_r0))
         self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
         p = config.profile
         w = config.w_T_r0.translation
@@ -82,6 +89,9 @@ class MobileTargetNode(Node):
         self._pub_joints.publish(arrays_to_joint_state(
             stamp, names=WHEEL_JOINTS, position=state.wheels.position, velocity=state.wheels.velocity,
             effort=state.wheels.effort, frame_id=FRAME_MOBILE_BASE))
+        if self._tf is not None:
+            self._tf.send_joints(dict(zip(WHEEL_JOINTS, state.wheels.position)), stamp,
+                                 [odom_transform(state.odometry.odom_T_r())])
 
     @staticmethod
     def _odometry_msg(state, stamp) -> Odometry:

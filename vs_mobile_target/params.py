@@ -75,6 +75,9 @@ SPECS: tuple[ParamSpec, ...] = (
     # --- input safety -----------------------------------------------------------------------------------
     ParamSpec("max_clock_jump", 300.0, "a /clock more than this ahead of the robot's world is refused "
               "(logged, dropped) instead of being stepped to [s]", 0.0, 1e6),
+    # --- visualisation ---------------------------------------------------------------------------------
+    ParamSpec("tf", True, "publish /tf (odom -> mobile_base from the wheel odometry, the wheels), /tf_static "
+              "(world -> odom = w_T_R(0), fixed links) and /mobile_target/robot_description (the URDF)"),
 )
 
 SPEC_BY_NAME = {s.name: s for s in SPECS}

@@ -39,6 +39,8 @@ from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, jo
                                        ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.tf_ros import TfPublisher
+from vs_interfaces.tf_tree import marker_estimate_transform
 
 from . import mff as mff_core
 from .model import BALL_RGB, project_model
@@ -80,6 +82,7 @@ class RecognitionNode(Node):
         self.pub_estimate = self.create_publisher(PoseEstimate, TOPICS.pose_estimate, qos("state"))
         self.pub_debug = (self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor"))
                           if s.debug_image else None)
+        self.tf = TfPublisher(self) if values["tf"] else None
         sensor = qos("sensor")
         self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor)
         self.create_subscription(Image, TOPICS.right_image, lambda m: self._on_image("right", m), sensor)
@@ -206,6 +209,8 @@ class RecognitionNode(Node):
         msg.dropped_frames = int(dropped)
         msg.estimator = est.estimator
         msg.processing_time = time.perf_counter() - t_arrival
+        if self.tf is not None:  # camera -> marker_estimate, stamped like the estimate
+            self.tf.send([marker_estimate_transform(est.c_T_m)], msg.header.stamp)
         self.pub_estimate.publish(msg)
         self._last_msg = msg
         if self.pub_debug is not None:

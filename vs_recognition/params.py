@@ -105,6 +105,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("debug_image", False, "publish the left image with the estimated model drawn in "
               "(TOPICS.recognition_debug)"),
     ParamSpec("opencv_threads", 1, "OpenCV worker threads (1: the GA runs on one core, as measured)", 1, 64),
+    ParamSpec("tf", True, "publish the estimate on /tf as camera -> marker_estimate (stamped like the estimate)"),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}

@@ -35,11 +35,13 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, TOPICS,
-                                    qos)
+from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES,
+                                    TOPICS, qos)
 from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, ns_to_stamp, pose_to_se3,
                                        se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
+from vs_interfaces.tf_ros import RobotTfPublisher
+from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, LockstepWait, Match, \
     RealtimePacer, Simulator, WaitAction
@@ -75,6 +77,12 @@ class SimNode(Node):
         self._pub_img_r = self.create_publisher(Image, TOPICS.right_image, qos("sensor"))
         self._pub_info_l = self.create_publisher(CameraInfo, TOPICS.left_info, qos("sensor"))
         self._pub_info_r = self.create_publisher(CameraInfo, TOPICS.right_info, qos("sensor"))
+        # TF + robot_description, as robot_state_publisher (Pinocchio FK of the URDF the simulator loads)
+        self._tf = None
+        if values["tf"]:
+            tree = UrdfTree(self.sim.world.kinematics.urdf)
+            self._tf = RobotTfPublisher(self, tree, TOPICS.robot_description,
+                                        arm_static_transforms(tree, s.config.baseline), ns_to_stamp(0))
         # inputs
         self.create_subscription(JointState, TOPICS.joint_command, self._on_command, qos("command"))
         if self.topic_marker:
@@ -174,12 +182,17 @@ class SimNode(Node):
 
     def _publish_sample(self, s: JointSample) -> None:
         self._pub_js.publish(self._joint_msg(s))
+        if self._tf is not None:
+            self._tf.send_joints(dict(zip(JOINT_NAMES, s.q)), ns_to_stamp(s.stamp_ns))
         self._publish_clock(s.stamp_ns)
 
     def _publish_frame(self, f: Frame, *, again: bool = False) -> None:
         stamp = ns_to_stamp(f.stamp_ns)
         self._publish_clock(f.stamp_ns, force=again)
         self._pub_frame_js.publish(self._joint_msg(f.joints))
+        if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
+            self._tf.send_joints(dict(zip(JOINT_NAMES, f.joints.q)), stamp,
+                                 [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)])
         self._pub_gt_c.publish(se3_to_pose_stamped(f.w_T_c, stamp, FRAME_WORLD))
         if f.w_T_m is not None:
             self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))

@@ -95,6 +95,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("limit_margin", 0.02, "joints stop this far inside their URDF position limits [rad]", 0.0, 0.5),
     ParamSpec("limit_gain", 5.0, "near a limit q_dot_d is braked to limit_gain * distance [1/s]", 0.0, 1000.0),
     ParamSpec("gravity", True, "gravity on (the amplifier starts holding the arm against it)"),
+    # --- visualisation ---------------------------------------------------------------------------------
+    ParamSpec("tf", True, "publish /tf (every PA-10 link at each joint-state sample and frame, marker_true), "
+              "/tf_static and /robot_description (the URDF), as robot_state_publisher would"),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}

@@ -1,0 +1,147 @@
+"""A vs-run recording is Foxglove-ready: TF (tf2_msgs/TFMessage on /tf and /tf_static) composes from world through
+every PA-10 link to the camera and the estimate, the URDFs are on the latched description topics; vs-bag
+describes and replays it.
+
+One short E1 (3 s of sim time, lockstep) is recorded by vs-run; every test reads that file with an independent
+reader (rosbags' AnyReader with its own Jazzy type store).
+"""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from vs_bringup.testing import read_mcap_messages
+from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_MARKER_ESTIMATE,
+                                    FRAME_MARKER_TRUE, FRAME_WORLD, TOPICS)
+from vs_interfaces.kinematics import urdf_path
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+BIN = Path(sys.executable).parent
+
+
+def _se3_t(ts) -> pin.SE3:
+    t, q = ts.transform.translation, ts.transform.rotation
+    return pin.XYZQUATToSE3(np.array([t.x, t.y, t.z, q.x, q.y, q.z, q.w]))
+
+
+def _se3_p(p) -> pin.SE3:
+    q = p.orientation
+    return pin.XYZQUATToSE3(np.array([p.position.x, p.position.y, p.position.z, q.x, q.y, q.z, q.w]))
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+@pytest.fixture(scope="module")
+def e1_recording(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fox") / "e1"
+    r = subprocess.run([str(BIN / "vs-run"), "e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)],
+                       capture_output=True, text=True, timeout=400)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return out / "run.mcap"
+
+
+@pytest.fixture(scope="module")
+def msgs(e1_recording):
+    return read_mcap_messages(e1_recording)
+
+
+def test_tf_chain_world_to_marker_estimate_composes_to_the_estimate(msgs):
+    static = {}
+    for m in msgs[TOPICS.tf_static]:
+        for t in m.transforms:
+            static[t.child_frame_id] = (t.header.frame_id, _se3_t(t))
+    assert static["base_link"][0] == FRAME_WORLD
+    for f in (FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT):
+        assert static[f][0] == FRAME_CAMERA
+    # /tf by stamp: child -> (parent, T)
+    dynamic: dict[int, dict] = {}
+    for m in msgs[TOPICS.tf]:
+        for t in m.transforms:
+            dynamic.setdefault(_ns(t.header.stamp), {})[t.child_frame_id] = (t.header.frame_id, _se3_t(t))
+    gt_w_T_c = {_ns(m.header.stamp): _se3_p(m.pose) for m in msgs[TOPICS.gt_w_T_c]}
+    gt_w_T_m = {_ns(m.header.stamp): _se3_p(m.pose) for m in msgs[TOPICS.gt_w_T_m]}
+
+    def lookup(stamp, child, parent=FRAME_WORLD):
+        T, frame, chain = pin.SE3.Identity(), child, [child]
+        while frame != parent:
+            parent_frame, T_pc = dynamic.get(stamp, {}).get(frame) or static[frame]
+            T, frame = T_pc * T, parent_frame
+            chain.append(frame)
+        return T, chain
+
+    checked = 0
+    for est in msgs[TOPICS.pose_estimate]:
+        s = _ns(est.header.stamp)
+        if s not in gt_w_T_c:
+            continue
+        w_T_me, chain = lookup(s, FRAME_MARKER_ESTIMATE)
+        assert chain[:2] == [FRAME_MARKER_ESTIMATE, FRAME_CAMERA] and chain[-2:] == ["base_link", FRAME_WORLD]
+        assert {"link1", "link7", "flange"} <= set(chain)
+        expected = gt_w_T_c[s] * _se3_p(est.pose)  # ʷT_C (true) · ᶜT̂_M
+        assert np.linalg.norm(w_T_me.translation - expected.translation) < 1e-3
+        assert np.linalg.norm(pin.log3(w_T_me.rotation.T @ expected.rotation)) < 1e-3
+        w_T_mt, _ = lookup(s, FRAME_MARKER_TRUE)
+        assert np.linalg.norm(w_T_mt.translation - gt_w_T_m[s].translation) < 1e-6
+        checked += 1
+    assert checked >= 60  # ~90 frames in 3 s
+
+
+def test_robot_description_is_the_urdf_the_simulator_loads(msgs):
+    desc = msgs[TOPICS.robot_description]
+    assert len(desc) == 1
+    assert desc[0].data == Path(urdf_path()).read_text()
+    assert '<robot name="pa10">' in desc[0].data
+
+
+def test_latched_topics_are_offered_transient_local_and_recorded_once(e1_recording):
+    from vs_bringup.bag_core import read_info
+
+    info = read_info(e1_recording)
+    for t in (TOPICS.tf_static, TOPICS.robot_description):
+        assert info.topics[t].latched and info.topics[t].count == 1, t
+    assert info.topics[TOPICS.tf].type_name == "tf2_msgs/msg/TFMessage" and not info.topics[TOPICS.tf].latched
+    for t in (TOPICS.left_info, TOPICS.right_info):
+        assert info.topics[t].count > 0
+
+
+def test_vs_bag_info_lists_topics_counts_and_duration(e1_recording, msgs):
+    r = subprocess.run([str(BIN / "vs-bag"), "info", str(e1_recording)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "Storage id:        mcap" in r.stdout and "Duration:" in r.stdout
+    line = next(ln for ln in r.stdout.splitlines() if f"Topic: {TOPICS.pose_estimate} " in ln)
+    assert f"Count: {len(msgs[TOPICS.pose_estimate])} " in line and "vs_interfaces/msg/PoseEstimate" in line
+    r = subprocess.run([str(BIN / "vs-bag"), "info", "/nonexistent.mcap"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "no such MCAP file" in r.stderr
+
+
+def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording, ros_graph, tmp_path):
+    """Play the recording into a fresh graph with a recorder listening: every message of every topic comes out
+    again, the same count and the same bytes, in the same order per topic."""
+    from vs_bringup.mcap_core import TolerantReader
+
+    def by_topic(path):
+        out = {}
+        for _s, ch, m in TolerantReader(path).messages():
+            out.setdefault(ch.topic, []).append(bytes(m.data))
+        return out
+
+    original = by_topic(e1_recording)
+    replay = tmp_path / "replay.mcap"
+    topics = sorted(original)
+    recorder = ros_graph.start_node("vs-record", {"output": str(replay), "topics": topics})
+    r = subprocess.run([str(BIN / "vs-bag"), "play", str(e1_recording), "--wait-for-subscribers", "60",
+                        "--linger", "3"], capture_output=True, text=True, timeout=300, env=ros_graph.env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "no subscriber" not in r.stderr
+    assert recorder.stop() == 0
+    replayed = by_topic(replay)
+    assert sorted(replayed) == topics
+    for t in topics:
+        assert len(replayed[t]) == len(original[t]), t
+        assert replayed[t] == original[t], t

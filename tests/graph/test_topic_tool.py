@@ -1,0 +1,54 @@
+"""vs-topic info (publishers, subscribers, QoS) and bw (bandwidth) against publishers of known QoS and size."""
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+pytestmark = [pytest.mark.graph]
+
+VS_TOPIC = str(Path(sys.executable).parent / "vs-topic")
+
+
+def _run_spinning(g, args, timeout=60):
+    """Run vs-topic in the graph while the test node spins (it publishes and must answer discovery)."""
+    proc = subprocess.Popen([VS_TOPIC, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=g.env)
+    end = time.monotonic() + timeout
+    while proc.poll() is None and time.monotonic() < end:
+        g.spin_for(0.1)
+    if proc.poll() is None:
+        proc.kill()
+    out, err = proc.communicate()
+    return proc.returncode, out, err
+
+
+def test_info_lists_publisher_subscriber_and_their_qos(ros_graph):
+    g = ros_graph
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub = g.node.create_publisher(String, "/info_me", latched)
+    pub.publish(String(data="x"))
+    g.node.create_subscription(String, "/info_me", lambda m: None,
+                               QoSProfile(depth=7, reliability=ReliabilityPolicy.BEST_EFFORT))
+    code, out, err = _run_spinning(g, ["info", "/info_me", "--wait", "3"])
+    assert code == 0, err
+    assert "Type: std_msgs/msg/String" in out
+    assert "Publisher count: 1" in out and "Subscription count: 1" in out
+    pub_part, sub_part = out.split("Subscription count")
+    assert "Durability: TRANSIENT_LOCAL" in pub_part and "Reliability: RELIABLE" in pub_part
+    assert "Reliability: BEST_EFFORT" in sub_part and "Durability: VOLATILE" in sub_part
+
+
+def test_bw_measures_the_serialized_size(ros_graph):
+    g = ros_graph
+    pub = g.node.create_publisher(String, "/bw_me", QoSProfile(depth=10))
+    payload = "a" * 1000  # CDR: 4 encapsulation + 4 length + 1000 + NUL, padded
+    g.node.create_timer(0.05, lambda: pub.publish(String(data=payload)))
+    code, out, err = _run_spinning(g, ["bw", "/bw_me", "--type", "std_msgs/msg/String", "--window", "3",
+                                       "--count", "1"])
+    assert code == 0, err
+    line = out.strip().splitlines()[-1]
+    assert line.startswith("/bw_me: ") and "messages" in line
+    assert "mean 1.01 KB, min 1.01 KB, max 1.01 KB" in line, line

@@ -1,0 +1,51 @@
+"""The ROS side of TF and robot models: publishers of /tf, /tf_static and a robot_description (rclpy).
+
+``RobotTfPublisher`` is what robot_state_publisher does for one URDF, inside the node that owns the robot:
+the URDF text on a latched std_msgs/String, the fixed joints (plus any extra static transforms) once on the
+latched /tf_static, and the moving joints on /tf for each joint-state sample it is given. The transforms
+come from the pure ``vs_interfaces.tf_tree``.
+"""
+from __future__ import annotations
+
+from typing import Iterable, Mapping
+
+from builtin_interfaces.msg import Time
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+
+from .contract import TOPICS, qos
+from .conversions import tf_message
+from .tf_tree import Transform, UrdfTree
+
+
+class TfPublisher:
+    """/tf and /tf_static publishers of one node (tf2's TransformBroadcaster + StaticTransformBroadcaster)."""
+
+    def __init__(self, node):
+        self._pub = node.create_publisher(TFMessage, TOPICS.tf, qos("tf"))
+        self._pub_static = node.create_publisher(TFMessage, TOPICS.tf_static, qos("latched"))
+        self._static: list[Transform] = []
+
+    def send(self, transforms: Iterable[Transform], stamp: Time) -> None:
+        self._pub.publish(tf_message(transforms, stamp))
+
+    def send_static(self, transforms: Iterable[Transform], stamp: Time) -> None:
+        """Add static transforms; the latched message always holds all of this node's (as tf2 does)."""
+        children = {t.child for t in transforms}
+        self._static = [t for t in self._static if t.child not in children] + list(transforms)
+        self._pub_static.publish(tf_message(self._static, stamp))
+
+
+class RobotTfPublisher(TfPublisher):
+    """robot_state_publisher for one URDF: its description, its fixed joints, its moving joints."""
+
+    def __init__(self, node, tree: UrdfTree, description_topic: str, static: Iterable[Transform] | None = None,
+                 stamp: Time | None = None):
+        super().__init__(node)
+        self.tree = tree
+        self._pub_desc = node.create_publisher(String, description_topic, qos("latched"))
+        self._pub_desc.publish(String(data=tree.urdf_text))
+        self.send_static(tree.static_transforms() if static is None else list(static), stamp or Time())
+
+    def send_joints(self, positions: Mapping[str, float], stamp: Time, extra: Iterable[Transform] = ()) -> None:
+        self.send(self.tree.transforms(positions) + list(extra), stamp)
