@@ -5,8 +5,9 @@ from its raw RGB value.
 
 The model, per ball k (red, green, blue) and camera c (left, right)
 -------------------------------------------------------------------
-The ball's centre is projected with the rig (``model.project_model``); its apparent radius is
-ρ = fx·r/z (ρ_v = fy·r/z). A fixed pattern of unit-disc points is scaled by (ρ, ρ_v) and centred there:
+Each ball is projected with the rig (``model.project_model``) as its silhouette: the exact perspective
+ellipse of a sphere (``silhouette="ellipse"``; near the optical axis a disc of radius ρ = fx·r/z, which
+``silhouette="circle"`` uses everywhere). A fixed pattern of unit-disc points is mapped onto it:
 
 * ``samples_inner`` points on a sunflower (Vogel) spiral spread by area over ``inner_radii``·ρ
   (default 0.4-0.95) -- the region that should show the ball's colour;
@@ -79,53 +80,41 @@ import numpy as np
 
 from vs_interfaces.camera import StereoRig
 
+from vs_interfaces.params import from_spec, spec_config
+
 from .model import BALL_RGB, Projection, project_model
+from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class FitnessConfig:
     """Parameters of the model, the colour score and the guide (see the module docstring)."""
 
-    samples_inner: int = 32  #: points on the ball's disc
-    samples_outer: int = 32  #: points in the surrounding strip
-    inner_radii: tuple[float, float] = (0.4, 0.95)  #: the inner region, in apparent radii
-    outer_radii: tuple[float, float] = (1.05, 1.35)  #: the strip, in apparent radii
-    chroma_tolerance: float = 0.30  #: τ: chromaticity distance at which the score reaches 0
-    dark_level: float = 90.0  #: I = R+G+B below which the score fades out linearly (0..765)
-    outer_weight: float = 1.0  #: w_out: penalty weight of the strip
-    interpolation: str = "bilinear"  #: "bilinear" or "nearest"
-    guide_sigmas: tuple[float, ...] = (16.0,)  #: blur scale(s) of the guide [px at 320 px image width]
-    guide_weight: float = 0.5  #: λ: weight of the guide in the GA's selection score
-    guide_downsample: int = 8  #: reduction of the guide maps [at 320 px image width]
+    samples_inner: int = from_spec()  #: points on the ball's disc
+    samples_outer: int = from_spec()  #: points in the surrounding strip
+    inner_radii: tuple[float, float] = from_spec()  #: the inner region, in apparent radii
+    outer_radii: tuple[float, float] = from_spec()  #: the strip, in apparent radii
+    chroma_tolerance: float = from_spec()  #: τ: chromaticity distance at which the score reaches 0
+    dark_level: float = from_spec()  #: I = R+G+B below which the score fades out linearly (0..765)
+    outer_weight: float = from_spec()  #: w_out: penalty weight of the strip
+    interpolation: str = from_spec()  #: "bilinear" or "nearest"
+    guide_sigmas: tuple[float, ...] = (DEFAULTS["guide_sigma"],)  #: blur scale(s) of the guide [px at 320 px]
+    guide_weight: float = from_spec()  #: λ: weight of the guide in the GA's selection score
+    guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
+    silhouette: str = from_spec()  #: each ball's outline: the exact perspective "ellipse", or the r/z "circle"
 
     def validate(self) -> "FitnessConfig":
-        if not 1 <= self.samples_inner <= 1024:
-            raise ValueError(f"samples_inner must be in [1, 1024], got {self.samples_inner}")
-        if not 0 <= self.samples_outer <= 1024:
-            raise ValueError(f"samples_outer must be in [0, 1024], got {self.samples_outer}")
-        a, b = self.inner_radii
-        if not 0.0 <= a < b <= 1.0:
+        # each from_spec() field's range: params.SPECS, checked on construction
+        if not self.inner_radii[0] < self.inner_radii[1]:
             raise ValueError(f"inner_radii must satisfy 0 <= inner < outer <= 1, got {self.inner_radii}")
-        a, b = self.outer_radii
-        if not 1.0 <= a < b <= 5.0:
+        if not self.outer_radii[0] < self.outer_radii[1]:
             raise ValueError(f"outer_radii must satisfy 1 <= inner < outer <= 5, got {self.outer_radii}")
-        if not 0.01 <= self.chroma_tolerance <= 1.0:
-            raise ValueError(f"chroma_tolerance must be in [0.01, 1], got {self.chroma_tolerance}")
-        if not 0.0 < self.dark_level <= 765.0:
-            raise ValueError(f"dark_level must be in (0, 765], got {self.dark_level}")
-        if not 0.0 <= self.outer_weight <= 10.0:
-            raise ValueError(f"outer_weight must be in [0, 10], got {self.outer_weight}")
-        if self.interpolation not in INTERPOLATIONS:
-            raise ValueError(f"interpolation must be one of {sorted(INTERPOLATIONS)}, got {self.interpolation!r}")
         if not (len(self.guide_sigmas) >= 1 and all(0.5 <= g <= 200.0 for g in self.guide_sigmas)):
             raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
-        if not 0.0 <= self.guide_weight <= 10.0:
-            raise ValueError(f"guide_weight must be in [0, 10], got {self.guide_weight}")
-        if not 1 <= self.guide_downsample <= 16:
-            raise ValueError(f"guide_downsample must be in [1, 16], got {self.guide_downsample}")
         return self
 
 
@@ -228,13 +217,19 @@ class Fitness:
         return np.take(self._lut, idx).view(np.uint8).reshape(image.shape[0], image.shape[1], 4)
 
     # --- sampling --------------------------------------------------------------------------------------------
+    def project(self, psi: np.ndarray) -> Projection:
+        return project_model(psi, self.rig, silhouette=self.config.silhouette)
+
     def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
-        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``."""
-        ru = proj.ru.astype(np.float32)[None, :, :, None]
-        rv = proj.rv.astype(np.float32)[None, :, :, None]
-        map_u = proj.u.astype(np.float32)[..., None] + ru * self._pattern_u
-        map_v = proj.v.astype(np.float32)[..., None] + rv * self._pattern_v
-        return map_u, map_v
+        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``: the unit pattern
+        mapped onto each ball's silhouette in normalised coordinates, (xn, yn) + M p, then the camera."""
+        f32 = np.float32
+        pu, pv = self._pattern_u, self._pattern_v
+        m00, m01, m11 = (a.astype(f32)[..., None] for a in (proj.m00, proj.m01, proj.m11))
+        xn = proj.xn.astype(f32)[..., None] + m00 * pu + m01 * pv
+        yn = proj.yn.astype(f32)[..., None] + m01 * pu + m11 * pv
+        cam = self.rig.camera
+        return xn * f32(cam.fx) + f32(cam.cx), yn * f32(cam.fy) + f32(cam.cy)
 
     def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
         """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image)."""
@@ -267,7 +262,7 @@ class Fitness:
         return terms
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        return self.ball_terms_on(project_model(psi, self.rig), left, right)
+        return self.ball_terms_on(self.project(psi), left, right)
 
     # --- the fitness ---------------------------------------------------------------------------------------
     def __call__(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -282,7 +277,7 @@ class Fitness:
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F, G, per-ball match) for a population: the fitness, the coarse guide and each ball's term
         averaged over the two cameras (N, 3), sharing one projection."""
-        proj = project_model(psi, self.rig)
+        proj = self.project(psi)
         terms = self.ball_terms_on(proj, left, right)
         F = self._combine(terms)
         G = (self.guide(proj, self.guide_maps(left, right)) if self.config.guide_weight > 0 else np.zeros_like(F))

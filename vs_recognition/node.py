@@ -7,7 +7,9 @@ Subscribes (QoS ``sensor``)
   for MFF)
 Publishes
 * ``TOPICS.pose_estimate``      vs_interfaces/PoseEstimate for every processed pair (QoS ``state``):
-  header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual
+  header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual;
+  target_twist (+ covariance, target_twist_valid): the marker's own twist in Σ_W from the target-motion
+  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp
 * ``TOPICS.recognition_debug``  sensor_msgs/Image, the left image with the estimated model drawn in
   (``debug_image:=true`` only)
 
@@ -38,6 +40,7 @@ from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA
 from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
                                        ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
 from vs_interfaces.msg import PoseEstimate
+from vs_interfaces.plausibility import check_frame_id, check_not_future
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
@@ -50,10 +53,7 @@ from .recogniser import BaselineRecogniser, Recogniser
 
 NODE_NAME = "vs_recognition"
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
-#: An image stamped more than this ahead of the node's (sim) clock is garbage: pairing it would make every
-#: later image "out of order" [ns].
-FUTURE_STAMP_TOLERANCE_NS = 1_000_000_000
-FRAME_IDS = {"left": ("", FRAME_CAMERA_LEFT), "right": ("", FRAME_CAMERA_RIGHT)}
+FRAME_IDS = {"left": FRAME_CAMERA_LEFT, "right": FRAME_CAMERA_RIGHT}
 
 
 class RecognitionNode(Node):
@@ -62,11 +62,10 @@ class RecognitionNode(Node):
         values = declare_parameters(self, SPECS)
         self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
         cv2.setNumThreads(s.opencv_threads)
-        self.kinematics = None
-        if s.mff and s.estimator == "ga":
-            from vs_interfaces.kinematics import ArmKinematics
+        from vs_interfaces.kinematics import ArmKinematics
 
-            self.kinematics = ArmKinematics()
+        # ʷT_C(q_k) for the target-motion filter (every estimator, every mff mode) and J_M for MFF
+        self.kinematics = ArmKinematics()
         self.bad = BadInput(self.get_logger())
         self.pairer = StereoPairer()
         self.joints = JointStateBuffer()
@@ -94,20 +93,23 @@ class RecognitionNode(Node):
         self._worker = threading.Thread(target=self._work, name="vs_recognition_ga", daemon=True)
         self._worker.start()
         self.get_logger().info(
-            f"estimator {s.estimator}, population {s.ga.population}, seed {s.ga.seed}, "
-            f"mff {'on (' + s.mff_velocity + ')' if s.mff else 'off'}, valid_threshold {s.valid_threshold}")
+            f"estimator {s.estimator}, ga_preset {s.ga_preset}, population {s.ga.population}, seed {s.ga.seed}, "
+            f"mff {s.mff + (' (' + s.mff_velocity + ')' if s.mff != 'off' else '')}, "
+            f"valid_threshold {s.valid_threshold}")
 
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------
     def _on_image(self, side: str, msg: Image) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
-        if msg.header.frame_id not in FRAME_IDS[side]:
-            self.bad.reject("frame_id", f"{side} image frame_id {msg.header.frame_id!r} is not "
-                                        f"{FRAME_IDS[side][1]!r}; dropped")
+        try:
+            check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} Image")
+        except ValueError as exc:
+            self.bad.reject("frame_id", f"{exc}; dropped")
             return
-        now = self.get_clock().now().nanoseconds
-        if now > 0 and stamp - now > FUTURE_STAMP_TOLERANCE_NS:
-            self.bad.reject("future_stamp", f"{side} image stamped {stamp} ns is {(stamp - now) * 1e-9:.3f} s ahead "
-                                            f"of the clock ({now} ns); dropped")
+        try:
+            # pairing a far-future image would make every later image "out of order"
+            check_not_future(stamp, self.get_clock().now().nanoseconds, f"{side} image")
+        except ValueError as exc:
+            self.bad.reject("future_stamp", f"{exc}; dropped")
             return
         pair, rejects = self.pairer.add(side, stamp, msg)
         for r in rejects:
@@ -116,9 +118,10 @@ class RecognitionNode(Node):
             self.slot.put((pair, time.perf_counter()))
 
     def _on_info(self, side: str, msg: CameraInfo) -> None:
-        if msg.header.frame_id not in FRAME_IDS[side]:
-            self.bad.reject("frame_id", f"{side} CameraInfo frame_id {msg.header.frame_id!r} is not "
-                                        f"{FRAME_IDS[side][1]!r}; dropped")
+        try:
+            check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} CameraInfo")
+        except ValueError as exc:
+            self.bad.reject("frame_id", f"{exc}; dropped")
             return
         with self._lock:
             self._infos[side] = msg
@@ -154,14 +157,15 @@ class RecognitionNode(Node):
     def _ensure_core(self, rig) -> None:
         s = self.settings
         if self.core is None:
-            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold) if s.estimator == "ga"
-                         else BaselineRecogniser(rig, s.baseline, s.fitness))
+            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold, mff_target=s.mff == "hand_target",
+                                    target_config=s.target) if s.estimator == "ga"
+                         else BaselineRecogniser(rig, s.baseline, s.fitness, target_config=s.target))
         else:
             self.core.set_rig(rig)
 
     def _motion(self, stamp: int) -> mff_core.Motion | None:
         s = self.settings
-        if self.kinematics is None or self._prev_stamp is None:
+        if s.mff == "off" or s.estimator != "ga" or self._prev_stamp is None:
             return None
         wait = s.joint_state_wait
         prev = self.joints.at(self._prev_stamp, wait)
@@ -195,7 +199,13 @@ class RecognitionNode(Node):
             return
         self._ensure_core(rig)
         motion = self._motion(stamp)
-        est = self.core.step(left, right, motion)
+        # wait for this frame's joint state only when the stream exists (tests that send bare images don't pay)
+        current = self.joints.at(stamp, self.settings.joint_state_wait if self.joints.newest_ns() is not None else 0.0)
+        w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
+        if current is None:
+            self.bad.reject("target_no_joint_state", f"no frame joint state stamped {stamp} ns: the pair's "
+                                                     f"estimate does not update the target-motion filter")
+        est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
 
         msg = PoseEstimate()
@@ -208,6 +218,14 @@ class RecognitionNode(Node):
         msg.mff_applied = bool(est.mff_applied)
         msg.dropped_frames = int(dropped)
         msg.estimator = est.estimator
+        tw = est.target
+        if tw is not None:
+            msg.target_twist_valid = bool(tw.converged)
+            (msg.target_twist.linear.x, msg.target_twist.linear.y, msg.target_twist.linear.z) = map(float, tw.linear)
+            (msg.target_twist.angular.x, msg.target_twist.angular.y,
+             msg.target_twist.angular.z) = map(float, tw.angular)
+            msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
+        msg.mff_target_applied = bool(est.mff_target_applied)
         msg.processing_time = time.perf_counter() - t_arrival
         if self.tf is not None:  # camera -> marker_estimate, stamped like the estimate
             self.tf.send([marker_estimate_transform(est.c_T_m)], msg.header.stamp)
