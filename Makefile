@@ -9,7 +9,11 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check -q
-SITE := $(VENV)/lib/python3.11/site-packages
+# the venv's own site-packages (python3.11 or python3.12), looked up when first needed
+SITE = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+# the system's cmake, or the one from PyPI that the deps step puts into the venv when the system has none
+CMAKE = $(shell command -v cmake 2>/dev/null || echo $(CURDIR)/$(VENV)/bin/cmake)
+CMAKE_PYPI := cmake==3.31.6
 BUILD := build/vs_interfaces
 MSGS := $(wildcard vs_interfaces/msg/*.msg)
 PYTEST_ARGS ?=
@@ -17,12 +21,14 @@ PYTEST_ARGS ?=
 .PHONY: setup demo test test-long lint mypy-strict bench reproduce clean distclean
 
 $(VENV)/.stamp-venv:
+	@scripts/check_prereqs.sh $(PYTHON)
 	$(PYTHON) -m venv $(VENV)
 	touch $@
 
 # Third-party dependencies (runtime + test + rosidl build tools), pinned.
 $(VENV)/.stamp-deps: $(VENV)/.stamp-venv pyproject.toml requirements-build.txt
 	$(PIP) install -r requirements-build.txt
+	command -v cmake >/dev/null 2>&1 || $(PIP) install '$(CMAKE_PYPI)'
 	$(PY) scripts/print_deps.py | xargs $(PIP) install
 	touch $@
 
@@ -34,20 +40,20 @@ TF2_BUILD := build/tf2_msgs
 $(VENV)/.stamp-tf2msgs: $(VENV)/.stamp-deps $(wildcard third_party/tf2_msgs/msg/*.msg) third_party/tf2_msgs/CMakeLists.txt
 	rm -rf $(TF2_BUILD) && mkdir -p build
 	V=$$(cd $(VENV) && pwd); \
-	AMENT_PREFIX_PATH=$$V cmake -S third_party/tf2_msgs -B $(TF2_BUILD) -DCMAKE_PREFIX_PATH=$$V \
+	AMENT_PREFIX_PATH=$$V $(CMAKE) -S third_party/tf2_msgs -B $(TF2_BUILD) -DCMAKE_PREFIX_PATH=$$V \
 	  -DCMAKE_INSTALL_PREFIX=$$V -DPython3_EXECUTABLE=$$V/bin/python -DBUILD_TESTING=OFF > build/tf2_msgs.log 2>&1 \
-	  && cmake --build $(TF2_BUILD) -j2 >> build/tf2_msgs.log 2>&1 \
-	  && cmake --install $(TF2_BUILD) >> build/tf2_msgs.log 2>&1 \
+	  && $(CMAKE) --build $(TF2_BUILD) -j2 >> build/tf2_msgs.log 2>&1 \
+	  && $(CMAKE) --install $(TF2_BUILD) >> build/tf2_msgs.log 2>&1 \
 	  || { tail -40 build/tf2_msgs.log; exit 1; }
 	touch $@
 
 $(VENV)/.stamp-msgs: $(VENV)/.stamp-tf2msgs $(MSGS) vs_interfaces/CMakeLists.txt vs_interfaces/package.xml
 	rm -rf $(BUILD) && mkdir -p build
 	V=$$(cd $(VENV) && pwd); \
-	AMENT_PREFIX_PATH=$$V cmake -S vs_interfaces -B $(BUILD) -DCMAKE_PREFIX_PATH=$$V -DCMAKE_INSTALL_PREFIX=$$V \
+	AMENT_PREFIX_PATH=$$V $(CMAKE) -S vs_interfaces -B $(BUILD) -DCMAKE_PREFIX_PATH=$$V -DCMAKE_INSTALL_PREFIX=$$V \
 	  -DPython3_EXECUTABLE=$$V/bin/python -DBUILD_TESTING=OFF > build/vs_interfaces.log 2>&1 \
-	  && cmake --build $(BUILD) -j2 >> build/vs_interfaces.log 2>&1 \
-	  && cmake --install $(BUILD) >> build/vs_interfaces.log 2>&1 \
+	  && $(CMAKE) --build $(BUILD) -j2 >> build/vs_interfaces.log 2>&1 \
+	  && $(CMAKE) --install $(BUILD) >> build/vs_interfaces.log 2>&1 \
 	  || { tail -40 build/vs_interfaces.log; exit 1; }
 	rm -f $(SITE)/vs_interfaces/__init__.py
 	touch $@

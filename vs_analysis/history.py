@@ -79,6 +79,33 @@ class History:
                     pass
         return run
 
+    # -- tables for notebooks ---------------------------------------------------------------------------
+    def table(self, topic: str, max_array: int = 16) -> dict[str, np.ndarray]:
+        """One topic as columns: ``stamp_ns``, ``log_ns``, ``publish_ns`` and every numeric or string field of the
+        message, flattened (``pose.position.x``; arrays up to ``max_array`` long as ``q_dot_d[0]`` …)."""
+        st = self.stream(topic)
+        rows = [_flatten(m, "", max_array) for m in st.msgs]
+        keys = list(dict.fromkeys(k for r in rows for k in r))
+        cols = {"stamp_ns": st.stamps, "log_ns": st.log_ns, "publish_ns": st.pub_ns}
+        for k in keys:
+            cols[k] = np.array([r.get(k) for r in rows])
+        return cols
+
+    def dataframe(self, topic: str, max_array: int = 16):
+        """``table(topic)`` as a pandas DataFrame indexed by the sim-time stamp in seconds (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("History.dataframe needs pandas (pip install pandas); History.table gives the same "
+                              "columns as numpy arrays") from None
+        cols = self.table(topic, max_array)
+        df = pd.DataFrame(cols)
+        df.index = pd.Index(cols["stamp_ns"] * 1e-9, name="t_s")
+        return df
+
+    def topics(self) -> list[str]:
+        return sorted(t for t in self.streams if len(self.streams[t]))
+
     # -- pose tables ------------------------------------------------------------------------------------
     def poses(self, topic: str) -> tuple[np.ndarray, list[pin.SE3]]:
         """(frame stamps [ns], SE3 list) of a PoseStamped topic."""
@@ -90,6 +117,29 @@ class History:
         st = self.stream(TOPICS.pose_estimate)
         return (st.stamps, [_se3(m.pose) for m in st.msgs],
                 np.array([m.fitness for m in st.msgs]), np.array([bool(m.valid) for m in st.msgs]))
+
+
+def _flatten(msg, prefix: str, max_array: int) -> dict:
+    out: dict = {}
+    slots = getattr(type(msg), "__slots__", None) or [k for k in vars(msg) if not k.startswith("_")]
+    for name in slots:
+        v = getattr(msg, name)
+        key = prefix + name
+        if isinstance(v, (bool, int, float, str)):
+            out[key] = v
+        elif isinstance(v, (bytes, bytearray)):
+            out[key] = f"<{len(v)} bytes>"
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            if len(v) <= max_array and all(isinstance(x, (bool, int, float, str, np.number)) for x in v):
+                out.update({f"{key}[{i}]": x for i, x in enumerate(v)})
+            elif len(v) <= max_array:
+                for i, x in enumerate(v):
+                    out.update(_flatten(x, f"{key}[{i}].", max_array))
+            else:
+                out[key] = f"<{len(v)} values>"
+        elif v is not None and (hasattr(type(v), "__slots__") or hasattr(v, "__dict__")):
+            out.update(_flatten(v, key + ".", max_array))
+    return out
 
 
 def load_history(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> History:

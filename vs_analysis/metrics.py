@@ -206,8 +206,42 @@ def _components(v: np.ndarray) -> dict:
     return {c: (round(float(v[i]) * 1000, 3) if i < 3 else round(float(v[i]), 5)) for i, c in enumerate(COMPONENTS)}
 
 
+GROUND_TRUTH_TOPICS = (TOPICS.gt_w_T_c, TOPICS.gt_w_T_m)
+
+
+def servo_error(h: History) -> dict:
+    """The servo's own pose error ᶜT_{C,Cd} (Eq. 6, /servo/status): what a recording without ground truth (a
+    real arm's) still tells about convergence. RMS, final value and settling in the same bands as the hand error."""
+    st = h.stream(TOPICS.servo_status)
+    t = (st.stamps - st.stamps[0]) * 1e-9
+    e = np.array([[m.position_error.x, m.position_error.y, m.position_error.z, m.orientation_error.x,
+                   m.orientation_error.y, m.orientation_error.z] for m in st.msgs], dtype=float)
+    band_p, band_o = [POSITION_BAND_M] * 3, [ORIENTATION_BAND] * 3
+    half = t >= t[-1] / 2.0
+    return {"units": "x, y, z in mm; eps1..3 dimensionless", "cycles": len(t),
+            "rms_whole": _components(rms(e)), "rms_steady": _components(rms(e[half])), "final": _components(e[-1]),
+            "settling": {"position_s": _seconds(settling_time(t, e[:, :3], band_p)),
+                         "orientation_s": _seconds(settling_time(t, e[:, 3:], band_o)),
+                         "all_s": _seconds(settling_time(t, e, band_p + band_o))}}
+
+
+def _seconds(v: float | None) -> float | None:
+    """A time figure rounded to the microsecond (frame stamps are whole ns; the float sums are not)."""
+    return None if v is None else round(float(v), 6)
+
+
+def estimate_figures(h: History) -> dict:
+    """What the estimates say of themselves: invalid fraction, frames the recogniser skipped."""
+    st = h.stream(TOPICS.pose_estimate)
+    valid = np.array([bool(m.valid) for m in st.msgs])
+    return {"frames": len(valid), "invalid_fraction": round(float(np.mean(~valid)), 5),
+            "dropped_frames": int(sum(int(getattr(m, "dropped_frames", 0)) for m in st.msgs))}
+
+
 def compute_figures(h: History) -> dict:
-    """All figures of one run as plain data (what ``vs-analyze`` writes to JSON)."""
+    """All figures of one run as plain data (what ``vs-analyze`` writes to JSON). A recording without the
+    /ground_truth topics (e.g. a real arm's, ``ros2 bag record``) gets every figure it allows; the ground-truth
+    ones say ``{"unavailable": why}``."""
     fig: dict = {"file": str(h.path), "truncated": h.truncated, "warnings": list(h.warnings)}
     run = h.run_info
     fig["run"] = {k: run.get(k) for k in ("scenario", "mff", "seed", "clock_mode", "duration", "git_commit")}
@@ -215,6 +249,19 @@ def compute_figures(h: History) -> dict:
     s_e, _est, fit, valid = h.estimates()
     fig["fitness_mean"] = round(float(np.mean(fit)), 5)
     fig["generations"] = int(len(fit))
+    fig["estimates"] = estimate_figures(h)
+    fig["servo_error"] = servo_error(h) if h.has(TOPICS.servo_status) else {
+        "unavailable": f"{TOPICS.servo_status} is not in the recording"}
+    missing = [tp for tp in GROUND_TRUTH_TOPICS if not h.has(tp)]
+    if missing:
+        why = {"unavailable": f"no ground truth in the recording ({', '.join(missing)} missing)"}
+        fig["ground_truth"] = False
+        for key in ("hand_error", "settling", "tracking_lag_s", "recognition", "target_twist"):
+            fig[key] = dict(why)
+        _servo_states(h, fig)
+        fig["timing"] = timing(h)
+        return fig
+    fig["ground_truth"] = True
     t, dpsi, psi_d, psi_a = hand_pose_error(h)
     if len(t) == 0:
         raise MissingTopicError(f"{TOPICS.gt_w_T_c} / {TOPICS.gt_w_T_m} / {TOPICS.servo_active_goal} on common frames",
@@ -244,10 +291,14 @@ def compute_figures(h: History) -> dict:
         fig["target_twist"] = target_twist_error(h)
     except MissingTopicError as exc:
         fig["target_twist"] = {"note": str(exc)}
+    _servo_states(h, fig)
+    fig["timing"] = timing(h)
+    return fig
+
+
+def _servo_states(h: History, fig: dict) -> None:
     if h.has(TOPICS.servo_status):
         states = np.array([m.state for m in h.stream(TOPICS.servo_status).msgs])
         fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
                                ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
                                 (4, "WAITING"))}
-    fig["timing"] = timing(h)
-    return fig

@@ -94,6 +94,23 @@ def markdown(fig: dict) -> str:
              f"- file: `{fig['file']}`{' (truncated)' if fig['truncated'] else ''}",
              f"- generations: {fig['generations']}, F̄ (Eq. 14) = {fig['fitness_mean']:.4f}", ""]
     hdr = "| window | " + " | ".join(["x [mm]", "y [mm]", "z [mm]", "ε1", "ε2", "ε3"]) + " |"
+    se = fig.get("servo_error", {})
+    if "rms_whole" in se:
+        lines += ["## The servo's own pose error ᶜT_{C,Cd} (Eq. 6, from /servo/status)", "", hdr, "|---" * 7 + "|"]
+        for key, label in (("rms_whole", "whole run"), ("rms_steady", "second half"), ("final", "final value")):
+            lines.append(f"| {label} | " + " | ".join(f"{se[key][c]:g}" for c in COMPONENTS) + " |")
+        lines += ["", f"- settling: {se['settling']}", ""]
+    if "estimates" in fig:
+        lines += [f"- estimates: {fig['estimates']}", ""]
+    if "unavailable" in he:
+        lines += ["## Ground-truth figures", "", f"Unavailable: {he['unavailable']} (hand pose error in Σ_E0, "
+                  "settling, tracking lag, recognition error, target twist).", ""]
+        if "servo_states" in fig:
+            lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
+        lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
+        if fig["warnings"]:
+            lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
+        return "\n".join(lines) + "\n"
     lines += ["## Hand pose error ᴱ⁰Δψ, RMS (Eq. 16-18)", "", hdr, "|---" * 7 + "|"]
     for key, label in (("rms_whole", "whole run"), ("rms_steady", f"steady {he['steady_window_s']} s"),
                        ("final", "final value"), ("max_abs", "max |.|")):
@@ -132,24 +149,42 @@ def analyze_to(mcap: str | Path, out_dir: str | Path, *, plots: bool = True) -> 
     fig = compute_figures(h)
     stem = Path(mcap).stem
     if plots:
-        fig["plots"] = [str(plot_hand_error(h, out / f"{stem}_hand_error.png")),
-                        str(plot_desired_actual(h, out / f"{stem}_desired_vs_actual.png")),
-                        str(plot_fitness(h, out / f"{stem}_fitness.png"))]
+        fig["plots"] = [str(plot_fitness(h, out / f"{stem}_fitness.png"))]
+        if fig.get("ground_truth", True):
+            fig["plots"] += [str(plot_hand_error(h, out / f"{stem}_hand_error.png")),
+                             str(plot_desired_actual(h, out / f"{stem}_desired_vs_actual.png"))]
     (out / f"{stem}_figures.json").write_text(json.dumps(fig, indent=2, default=float))
     (out / f"{stem}_summary.md").write_text(markdown(fig))
     return fig
 
 
+def _s(v) -> str:
+    return "not settled" if v is None else f"{v:.2f} s"
+
+
 def short_summary(fig: dict) -> str:
+    lines = [f"F̄ = {fig['fitness_mean']:.4f} over {fig['generations']} generations"]
     he, s = fig["hand_error"], fig["settling"]
-    f = he["final"]
-    lines = [
-        f"F̄ = {fig['fitness_mean']:.4f} over {fig['generations']} generations",
-        f"final hand error: x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm, "
-        f"ε {f['eps1']:.4f} {f['eps2']:.4f} {f['eps3']:.4f}",
-        "RMS (whole run): " + ", ".join(f"{c} {he['rms_whole'][c]:g}" for c in COMPONENTS),
-        f"settling: position {s['position_s']} s, orientation {s['orientation_s']} s",
-    ]
+    if "unavailable" in he:
+        lines.append(f"hand error, settling, recognition error: unavailable ({he['unavailable']})")
+    else:
+        f = he["final"]
+        lines += [
+            f"final hand error: x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm, "
+            f"ε {f['eps1']:.4f} {f['eps2']:.4f} {f['eps3']:.4f}",
+            "RMS (whole run): " + ", ".join(f"{c} {he['rms_whole'][c]:.4g}" for c in COMPONENTS),
+            f"settling: position {_s(s['position_s'])}, orientation {_s(s['orientation_s'])}",
+        ]
+    se = fig.get("servo_error", {})
+    if "settling" in se:
+        f = se["final"]
+        lines.append(f"servo's own pose error (/servo/status): final x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm; "
+                     f"settling position {_s(se['settling']['position_s'])}, "
+                     f"orientation {_s(se['settling']['orientation_s'])}")
+    est = fig.get("estimates", {})
+    if est:
+        lines.append(f"estimates: invalid {100 * est['invalid_fraction']:.1f} %, "
+                     f"frames dropped by the recogniser {est['dropped_frames']}")
     rec = fig.get("recognition", {})
     if "position_error_mm" in rec:
         lines.append(f"recognition error: median {rec['position_error_mm']['median']:.1f} mm, "

@@ -4,14 +4,15 @@ play schedule (which message goes out when, with which QoS).
 Both read the file record by record (``TolerantReader``), so a recording whose recorder was killed (no
 summary section) is described and played up to its last complete chunk.
 """
+
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
-from .mcap_core import TolerantReader
+from vs_interfaces.mcap_core import TolerantReader
 
 
 @dataclass
@@ -56,9 +57,12 @@ def read_info(path: str | Path) -> BagInfo:
     for schema, channel, message in reader.messages():
         t = info.topics.get(channel.topic)
         if t is None:
-            t = info.topics[channel.topic] = TopicInfo(channel.topic, schema.name if schema else "?",
-                                                       channel.message_encoding, latched=offered_latched(
-                                                           dict(channel.metadata)))
+            t = info.topics[channel.topic] = TopicInfo(
+                channel.topic,
+                schema.name if schema else "?",
+                channel.message_encoding,
+                latched=offered_latched(dict(channel.metadata)),
+            )
         t.count += 1
         lt = message.log_time
         info.start_ns = lt if info.start_ns is None else min(info.start_ns, lt)
@@ -70,8 +74,7 @@ def read_info(path: str | Path) -> BagInfo:
 def _utc(ns: int | None) -> str:
     if ns is None:
         return "-"
-    return datetime.fromtimestamp(ns * 1e-9, tz=timezone.utc).strftime("%b %d %Y %H:%M:%S.%f")[:-3] + \
-        f" ({ns * 1e-9:.9f})"
+    return datetime.fromtimestamp(ns * 1e-9, tz=UTC).strftime("%b %d %Y %H:%M:%S.%f")[:-3] + f" ({ns * 1e-9:.9f})"
 
 
 def format_info(info: BagInfo) -> str:
@@ -87,13 +90,16 @@ def format_info(info: BagInfo) -> str:
         f"Messages:          {info.messages}",
     ]
     if info.truncated:
-        lines.append("Note:              the file ends without a footer (recorder killed?): read up to its last "
-                     "complete chunk")
+        lines.append(
+            "Note:              the file ends without a footer (recorder killed?): read up to its last complete chunk"
+        )
     head = "Topic information: "
     for i, t in enumerate(sorted(info.topics.values(), key=lambda x: x.topic)):
-        lines.append((head if i == 0 else " " * len(head))
-                     + f"Topic: {t.topic:<{width}} | Type: {t.type_name} | Count: {t.count} | "
-                     f"Serialization Format: {t.encoding}" + (" | latched" if t.latched else ""))
+        lines.append(
+            (head if i == 0 else " " * len(head))
+            + f"Topic: {t.topic:<{width}} | Type: {t.type_name} | Count: {t.count} | "
+            f"Serialization Format: {t.encoding}" + (" | latched" if t.latched else "")
+        )
     return "\n".join(lines)
 
 

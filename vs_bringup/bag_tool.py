@@ -12,6 +12,7 @@ does), without the recorded one. ``--wait-for-subscribers S`` holds the start un
 subscriber (at most S seconds), for replaying into a node under test. The graph is chosen as for any node
 (``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,8 +44,12 @@ def _play(a) -> int:
             t = info.topics[topic]
             latched = t.latched
             depth = max(1, t.count) if latched else 1000
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=depth,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+            )
             pubs[topic] = node.create_publisher(get_message(t.type_name), topic, qos)
         clock_pub = node.create_publisher(Clock, TOPICS.clock, QoSProfile(depth=200)) if a.clock > 0 else None
         if a.wait_for_subscribers > 0:
@@ -53,12 +58,17 @@ def _play(a) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
             missing = [t for t, p in pubs.items() if p.get_subscription_count() == 0]
             if missing:
-                print(f"vs-bag: no subscriber after {a.wait_for_subscribers:g} s on {missing}; playing anyway",
-                      file=sys.stderr)
+                print(
+                    f"vs-bag: no subscriber after {a.wait_for_subscribers:g} s on {missing}; playing anyway",
+                    file=sys.stderr,
+                )
         if a.delay > 0:
             time.sleep(a.delay)
-        print(f"vs-bag: playing {len(items)} messages on {len(used)} topics from {a.file} "
-              f"({info.duration_s / a.rate:.2f} s at rate {a.rate:g})", flush=True)
+        print(
+            f"vs-bag: playing {len(items)} messages on {len(used)} topics from {a.file} "
+            f"({info.duration_s / a.rate:.2f} s at rate {a.rate:g})",
+            flush=True,
+        )
         start = time.monotonic()
         next_clock = 0.0
         for item in items:
@@ -98,13 +108,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("file")
     p.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
     p.add_argument("--topics", nargs="+", help="only these topics")
-    p.add_argument("--clock", type=float, default=0.0, help="publish the recording's time on /clock at this "
-                   "rate [Hz] instead of the recorded /clock")
+    p.add_argument(
+        "--clock",
+        type=float,
+        default=0.0,
+        help="publish the recording's time on /clock at this rate [Hz] instead of the recorded /clock",
+    )
     p.add_argument("--delay", type=float, default=0.0, help="wait this long before playing [s]")
-    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
-                   help="wait up to S seconds until every topic has a subscriber")
-    p.add_argument("--linger", type=float, default=1.0, help="stay on the graph this long after the last "
-                   "message [s]")
+    p.add_argument(
+        "--wait-for-subscribers",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="wait up to S seconds until every topic has a subscriber",
+    )
+    p.add_argument("--linger", type=float, default=1.0, help="stay on the graph this long after the last message [s]")
     a = ap.parse_args(argv)
     try:
         if a.cmd == "info":

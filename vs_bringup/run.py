@@ -133,8 +133,9 @@ def progress_line(obs: Observer, duration: float, wall0: float) -> str:
 
 class Run:
     def __init__(self, s: dict, out: Path, *, quiet: bool = False, hang_timeout: float = 60.0,
-                 argv: list[str] | None = None):
+                 argv: list[str] | None = None, live: str | None = None):
         self.s, self.out, self.quiet, self.hang_timeout = s, out, quiet, hang_timeout
+        self.live = live  # HOST:PORT of a vs-foxglove server for the run (None: no live view)
         self.argv = argv or []
         self.graph: ProcessGraph | None = None
         self.obs: Observer | None = None
@@ -195,6 +196,11 @@ class Run:
                 "metadata_json": json.dumps(self.metadata())}, name="recorder")
             self.wait_ready("recorder", "vs_record", 60.0)
             self.say("recorder up")
+        if self.live:
+            host, _, port = self.live.rpartition(":")
+            self.graph.start_node("vs-foxglove", {"host": host or "127.0.0.1", "port": int(port)}, name="foxglove")
+            self.wait_ready("foxglove", "vs_foxglove", 60.0)
+            self.say(f"live view: Foxglove WebSocket on ws://{host or '127.0.0.1'}:{port}")
         for name in sc.start_order(self.s):
             spec = self.s["nodes"][name]
             self.start_node(name)
@@ -266,6 +272,8 @@ class Run:
             if self.obs is not None:
                 self.obs.spin(0.5)
             codes["recorder"] = self.graph.nodes["recorder"].stop(grace=20.0)
+        if "foxglove" in self.graph.nodes:
+            codes["foxglove"] = self.graph.nodes["foxglove"].stop(grace=5.0)
         return codes
 
     def execute(self) -> int:
@@ -349,6 +357,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a scenario value, e.g. duration=5 or nodes.servo.params.kp_position=2.0")
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--live", nargs="?", const="127.0.0.1:8765", metavar="[HOST:]PORT",
+                    help="also serve the run live to the Foxglove app (vs-foxglove; default 127.0.0.1:8765)")
     ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
     ap.add_argument("--reproduce", action="store_true",
@@ -375,7 +385,10 @@ def main(argv: list[str] | None = None) -> int:
     tag = f"-{a.preset}" if a.preset else ""
     out = a.out or Path("runs") / f"{s['name']}{tag}-mff{s['mff']}-{stamp}"
     prepare_environment()
-    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv)
+    if a.live is not None and not a.live.rpartition(":")[2].isdigit():
+        print(f"vs-run: --live {a.live}: expected [HOST:]PORT", file=sys.stderr)
+        return 2
+    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv, live=a.live)
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
     # non-interactive shell, which Python would otherwise keep): install the default handler explicitly
     signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -102,6 +102,10 @@ class Topics:
     right_info: str = "/stereo/right/camera_info"
     pose_estimate: str = "/recognition/pose_estimate"  # vs_interfaces/PoseEstimate (ᶜT_M)
     recognition_debug: str = "/recognition/debug_image"  # sensor_msgs/Image, projected model drawn in
+    recognition_debug_right: str = "/recognition/debug_image_right"  # the same for the right camera
+    recognition_markers: str = "/recognition/markers"  # visualization_msgs/MarkerArray (model, population, MFF)
+    camera_frustums: str = "/stereo/frustums"  # visualization_msgs/MarkerArray, latched: both viewing pyramids
+    diagnostics: str = "/diagnostics"  # diagnostic_msgs/DiagnosticArray (recorded for Foxglove's diagnostics panel)
     servo_goal: str = "/servo/goal"  # geometry_msgs/PoseStamped ᶜᵈT_M (optional goal source)
     servo_status: str = "/servo/status"  # vs_interfaces/ServoStatus
     #: geometry_msgs/PoseStamped: the goal ᶜᵈT_M(t) the servo used for the frame it answers (for analysis)
@@ -137,6 +141,10 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.right_info: "sensor_msgs/msg/CameraInfo",
     TOPICS.pose_estimate: "vs_interfaces/msg/PoseEstimate",
     TOPICS.recognition_debug: "sensor_msgs/msg/Image",
+    TOPICS.recognition_debug_right: "sensor_msgs/msg/Image",
+    TOPICS.recognition_markers: "visualization_msgs/msg/MarkerArray",
+    TOPICS.camera_frustums: "visualization_msgs/msg/MarkerArray",
+    TOPICS.diagnostics: "diagnostic_msgs/msg/DiagnosticArray",
     TOPICS.servo_goal: "geometry_msgs/msg/PoseStamped",
     TOPICS.servo_status: "vs_interfaces/msg/ServoStatus",
     TOPICS.servo_active_goal: "geometry_msgs/msg/PoseStamped",
@@ -153,8 +161,10 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.mobile_robot_description: "std_msgs/msg/String",
 }
 #: Topics whose publishers are transient local (latched): a late subscriber gets the last message.
-LATCHED_TOPICS = frozenset({TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description})
-IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug})
+LATCHED_TOPICS = frozenset({TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description,
+                            TOPICS.camera_frustums})
+IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug,
+                          TOPICS.recognition_debug_right})
 
 
 # --- QoS -----------------------------------------------------------------------------------------------

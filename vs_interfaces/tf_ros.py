@@ -5,9 +5,10 @@ the URDF text on a latched std_msgs/String, the fixed joints (plus any extra sta
 latched /tf_static, and the moving joints on /tf for each joint-state sample it is given. The transforms
 come from the pure ``vs_interfaces.tf_tree``.
 """
+
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 from builtin_interfaces.msg import Time
 from std_msgs.msg import String
@@ -39,8 +40,14 @@ class TfPublisher:
 class RobotTfPublisher(TfPublisher):
     """robot_state_publisher for one URDF: its description, its fixed joints, its moving joints."""
 
-    def __init__(self, node, tree: UrdfTree, description_topic: str, static: Iterable[Transform] | None = None,
-                 stamp: Time | None = None):
+    def __init__(
+        self,
+        node,
+        tree: UrdfTree,
+        description_topic: str,
+        static: Iterable[Transform] | None = None,
+        stamp: Time | None = None,
+    ):
         super().__init__(node)
         self.tree = tree
         self._pub_desc = node.create_publisher(String, description_topic, qos("latched"))
@@ -49,3 +56,28 @@ class RobotTfPublisher(TfPublisher):
 
     def send_joints(self, positions: Mapping[str, float], stamp: Time, extra: Iterable[Transform] = ()) -> None:
         self.send(self.tree.transforms(positions) + list(extra), stamp)
+
+
+def frustum_markers(rig, frames: tuple[str, str], depth: float, stamp: Time):
+    """visualization_msgs/MarkerArray: each camera's viewing pyramid to ``depth`` [m] as a LINE_LIST in its optical
+    frame (frame_locked: it moves with the frame on /tf)."""
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from .tf_tree import frustum_lines
+
+    c = rig.camera
+    out = MarkerArray()
+    for i, frame in enumerate(frames):
+        m = Marker()
+        m.header.stamp, m.header.frame_id = stamp, frame
+        m.ns, m.id, m.type, m.action, m.frame_locked = "camera_frustum", i, Marker.LINE_LIST, Marker.ADD, True
+        m.pose.orientation.w = 1.0
+        m.scale.x = 0.003
+        m.color.r, m.color.g, m.color.b, m.color.a = (0.2, 0.6, 1.0, 0.8) if i == 0 else (1.0, 0.5, 0.2, 0.8)
+        m.points = [
+            Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+            for p in frustum_lines(c.width, c.height, c.fx, c.fy, c.cx, c.cy, depth)
+        ]
+        out.markers.append(m)
+    return out

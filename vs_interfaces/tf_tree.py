@@ -18,17 +18,26 @@ The suite's frames (README frame table; REP-103: x forward, y left, z up for ``w
 
 ``Transform.T`` is ᵖᵃʳᵉⁿᵗT_child (read right to left: the child frame in the parent frame).
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
 
-from .contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_MARKER_ESTIMATE,
-                       FRAME_MARKER_TRUE, FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD)
+from .contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_MARKER_ESTIMATE,
+    FRAME_MARKER_TRUE,
+    FRAME_MOBILE_BASE,
+    FRAME_ODOM,
+    FRAME_WORLD,
+)
 
 ARM_ROOT_LINK = "base_link"  # the PA-10 URDF's root link; placed at the origin of world (vs_sim loads it there)
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
@@ -53,8 +62,10 @@ def read_urdf_joints(urdf_text: str) -> tuple[str, list[UrdfJoint]]:
     """(root link, joints in file order) of a URDF; ``ValueError`` for a URDF that is not a tree."""
     root = ET.fromstring(urdf_text)
     links = [e.get("name") for e in root.findall("link")]
-    joints = [UrdfJoint(e.get("name"), e.get("type"), e.find("parent").get("link"), e.find("child").get("link"))
-              for e in root.findall("joint")]
+    joints = [
+        UrdfJoint(e.get("name"), e.get("type"), e.find("parent").get("link"), e.find("child").get("link"))
+        for e in root.findall("joint")
+    ]
     children = {j.child for j in joints}
     roots = [n for n in links if n not in children]
     if len(roots) != 1:
@@ -105,8 +116,10 @@ class UrdfTree:
     def _compute(self, q: np.ndarray, joints: list[UrdfJoint]) -> list[Transform]:
         pin.framesForwardKinematics(self.model, self.data, q)
         oMf = self.data.oMf
-        return [Transform(j.parent, j.child, pin.SE3(oMf[self._body[j.parent]].actInv(oMf[self._body[j.child]])))
-                for j in joints]
+        return [
+            Transform(j.parent, j.child, pin.SE3(oMf[self._body[j.parent]].actInv(oMf[self._body[j.child]])))
+            for j in joints
+        ]
 
     def static_transforms(self) -> list[Transform]:
         """Every fixed joint's child link in its parent link."""
@@ -171,3 +184,17 @@ def compose(transforms: list[Transform], parent: str, child: str) -> pin.SE3:
         T = t.T * T
         frame = t.parent
     return T
+
+
+def frustum_lines(width: int, height: int, fx: float, fy: float, cx: float, cy: float, depth: float) -> np.ndarray:
+    """Line segments (2K, 3) of a pinhole camera's viewing pyramid to ``depth`` in its optical frame (z forward)."""
+    corners = np.array(
+        [
+            [(u - cx) / fx * depth, (v - cy) / fy * depth, depth]
+            for u, v in ((0, 0), (width, 0), (width, height), (0, height))
+        ]
+    )
+    seg = []
+    for i in range(4):
+        seg += [np.zeros(3), corners[i], corners[i], corners[(i + 1) % 4]]
+    return np.array(seg)

@@ -45,6 +45,8 @@ from vs_interfaces.ros_main import BadInput, declare_parameters, run
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
+from . import viz
+
 from . import mff as mff_core
 from .model import BALL_RGB, project_model
 from .pairing import JointStateBuffer, LatestSlot, StereoPairer
@@ -82,6 +84,14 @@ class RecognitionNode(Node):
         self.pub_debug = (self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor"))
                           if s.debug_image else None)
         self.tf = TfPublisher(self) if values["tf"] else None
+        self.pub_markers = None
+        if values["markers"]:
+            from visualization_msgs.msg import MarkerArray
+
+            self.pub_markers = self.create_publisher(MarkerArray, TOPICS.recognition_markers, qos("state"))
+        self.pub_debug_r = (self.create_publisher(Image, TOPICS.recognition_debug_right, qos("sensor"))
+                            if s.debug_image and values["markers"] else None)
+        self._prev_psi = None
         sensor = qos("sensor")
         self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor)
         self.create_subscription(Image, TOPICS.right_image, lambda m: self._on_image("right", m), sensor)
@@ -233,19 +243,28 @@ class RecognitionNode(Node):
         self._last_msg = msg
         if self.pub_debug is not None:
             self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
+        if self.pub_debug_r is not None:
+            self.pub_debug_r.publish(self._debug_image(right, rig, est, pair.right.header.stamp, side="right"))
+        if self.pub_markers is not None and hasattr(self.core, "ga"):
+            predicted = (mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
+                         if motion is not None and self._prev_psi is not None else None)
+            self.pub_markers.publish(marker_array(viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness,
+                                                            predicted), msg.header.stamp))
+        self._prev_psi = np.asarray(est.psi, float).copy()
         self._log_stats(msg, dropped)
 
-    def _debug_image(self, left: np.ndarray, rig, est, stamp) -> Image:
+    def _debug_image(self, left: np.ndarray, rig, est, stamp, side: str = "left") -> Image:
         img = np.ascontiguousarray(left.copy())
         proj = project_model(est.psi[None], rig)
+        cam = 0 if side == "left" else 1
         for k in range(3):
-            centre = (int(round(proj.u[0, 0, k])), int(round(proj.v[0, 0, k])))
+            centre = (int(round(proj.u[cam, 0, k])), int(round(proj.v[cam, 0, k])))
             radius = max(1, int(round(proj.ru[0, k])))
             colour = tuple(int(c) for c in (255 - BALL_RGB[k]))  # the complementary colour stands out
             cv2.circle(img, centre, radius, colour, 1, cv2.LINE_AA)
         cv2.putText(img, f"F={est.fitness:.3f} {'valid' if est.valid else 'invalid'}", (4, 14),
                     cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
-        return ndarray_to_image(img, stamp, FRAME_CAMERA_LEFT)
+        return ndarray_to_image(img, stamp, FRAME_CAMERA_LEFT if side == "left" else FRAME_CAMERA_RIGHT)
 
     def _log_stats(self, msg: PoseEstimate, dropped: int) -> None:
         st = self._stats
@@ -267,6 +286,40 @@ class RecognitionNode(Node):
         self._running = False
         self.slot.close()
         self._worker.join(timeout=2.0)
+
+
+def marker_array(sc: "viz.Scene", stamp):
+    """visualization_msgs/MarkerArray of a ``viz.Scene`` in frame camera (namespaces: model, population, elite,
+    mff_prediction; a frame without MFF deletes the prediction)."""
+    from geometry_msgs.msg import Point
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    def marker(ns, kind, points, rgba, size, colours=None):
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = FRAME_CAMERA
+        m.ns, m.id, m.type, m.action = ns, 0, kind, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.scale.x = m.scale.y = m.scale.z = size
+        m.color = ColorRGBA(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]), a=float(rgba[3]))
+        m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
+        if colours is not None:
+            m.colors = [ColorRGBA(r=float(c[0]), g=float(c[1]), b=float(c[2]), a=float(c[3])) for c in colours]
+        return m
+
+    out = MarkerArray()
+    ball = 2 * viz.MARKER_BALL_RADIUS
+    out.markers.append(marker("model", Marker.SPHERE_LIST, sc.balls, (1, 1, 1, 1), ball, viz.BALL_RGBA))
+    out.markers.append(marker("population", Marker.POINTS, sc.population, (1, 1, 1, 1), 0.008, sc.population_rgba))
+    out.markers.append(marker("elite", Marker.SPHERE_LIST, [sc.elite], (1.0, 0.85, 0.0, 1.0), 0.025))
+    if sc.prediction is not None:
+        out.markers.append(marker("mff_prediction", Marker.SPHERE_LIST, sc.prediction, (1, 1, 1, 0.35), ball))
+    else:
+        m = Marker()
+        m.header.stamp, m.header.frame_id, m.ns, m.action = stamp, FRAME_CAMERA, "mff_prediction", Marker.DELETE
+        out.markers.append(m)
+    return out
 
 
 def main(args=None) -> int:

@@ -153,6 +153,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "(TOPICS.recognition_debug)"),
     ParamSpec("opencv_threads", 1, "OpenCV worker threads (1: the GA runs on one core, as measured)", 1, 64),
     ParamSpec("tf", True, "publish the estimate on /tf as camera -> marker_estimate (stamped like the estimate)"),
+    ParamSpec("markers", False, "publish /recognition/markers (visualization_msgs/MarkerArray in frame camera): the "
+              "model at the estimate, the GA population coloured by fitness with the elite, the MFF prediction; "
+              "and the debug image of the right camera too when debug_image is on (vs-run scenarios turn it on)"),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}

@@ -39,7 +39,7 @@ from vs_interfaces.conversions import (arrays_to_joint_state, ndarray_to_image, 
                                        se3_to_pose_stamped, stamp_to_ns, stereo_camera_infos)
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
 from vs_interfaces.ros_main import BadInput, declare_parameters, run
-from vs_interfaces.tf_ros import RobotTfPublisher
+from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
@@ -81,6 +81,11 @@ class SimNode(Node):
             tree = UrdfTree(self.sim.world.kinematics.urdf)
             self._tf = RobotTfPublisher(self, tree, TOPICS.robot_description,
                                         arm_static_transforms(tree, s.config.baseline), ns_to_stamp(0))
+            from visualization_msgs.msg import MarkerArray
+
+            self._pub_frustums = self.create_publisher(MarkerArray, TOPICS.camera_frustums, qos("latched"))
+            self._pub_frustums.publish(frustum_markers(self.sim.rig, (FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT), 1.2,
+                                                       ns_to_stamp(0)))
         # inputs
         self.create_subscription(JointState, TOPICS.joint_command, self._on_command, qos("command"))
         if self.topic_marker:

@@ -5,6 +5,7 @@ describes and replays it.
 One short E1 (3 s of sim time, lockstep) is recorded by vs-run; every test reads that file with an independent
 reader (rosbags' AnyReader with its own Jazzy type store).
 """
+
 import subprocess
 import sys
 from pathlib import Path
@@ -13,10 +14,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from vs_bringup.testing import read_mcap_messages
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_MARKER_ESTIMATE,
-                                    FRAME_MARKER_TRUE, FRAME_WORLD, TOPICS)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_MARKER_ESTIMATE,
+    FRAME_MARKER_TRUE,
+    FRAME_WORLD,
+    TOPICS,
+)
 from vs_interfaces.kinematics import urdf_path
+from vs_testing.harness import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -40,8 +48,12 @@ def _ns(stamp) -> int:
 @pytest.fixture(scope="module")
 def e1_recording(tmp_path_factory):
     out = tmp_path_factory.mktemp("fox") / "e1"
-    r = subprocess.run([str(BIN / "vs-run"), "e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)],
-                       capture_output=True, text=True, timeout=400)
+    r = subprocess.run(
+        [str(BIN / "vs-run"), "e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     return out / "run.mcap"
 
@@ -123,7 +135,7 @@ def test_vs_bag_info_lists_topics_counts_and_duration(e1_recording, msgs):
 def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording, ros_graph, tmp_path):
     """Play the recording into a fresh graph with a recorder listening: every message of every topic comes out
     again, the same count and the same bytes, in the same order per topic."""
-    from vs_bringup.mcap_core import TolerantReader
+    from vs_interfaces.mcap_core import TolerantReader
 
     def by_topic(path):
         out = {}
@@ -135,8 +147,13 @@ def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording
     replay = tmp_path / "replay.mcap"
     topics = sorted(original)
     recorder = ros_graph.start_node("vs-record", {"output": str(replay), "topics": topics})
-    r = subprocess.run([str(BIN / "vs-bag"), "play", str(e1_recording), "--wait-for-subscribers", "60",
-                        "--linger", "3"], capture_output=True, text=True, timeout=300, env=ros_graph.env)
+    r = subprocess.run(
+        [str(BIN / "vs-bag"), "play", str(e1_recording), "--wait-for-subscribers", "60", "--linger", "3"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=ros_graph.env,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "no subscriber" not in r.stderr
     assert recorder.stop() == 0
@@ -145,3 +162,103 @@ def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording
     for t in topics:
         assert len(replayed[t]) == len(original[t]), t
         assert replayed[t] == original[t], t
+
+
+def _strip_ground_truth(src: Path, dst: Path) -> None:
+    """Copy a recording without its /ground_truth/* topics (what a real arm's `ros2 bag record` would hold)."""
+    from mcap.writer import Writer
+
+    from vs_interfaces.mcap_core import TolerantReader
+
+    reader = TolerantReader(src)
+    with open(dst, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        schemas, channels = {}, {}
+        for schema, ch, m in reader.messages():
+            if ch.topic.startswith("/ground_truth/") or ch.topic in (TOPICS.tf, TOPICS.tf_static):
+                continue  # /tf carries marker_true: strip it too (a real arm has no true marker)
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if ch.id not in channels:
+                channels[ch.id] = w.register_channel(
+                    ch.topic, ch.message_encoding, schemas[schema.id], dict(ch.metadata)
+                )
+            w.add_message(channels[ch.id], m.log_time, m.data, m.publish_time, m.sequence)
+        for name, data in reader.metadata.items():
+            w.add_metadata(name, data)
+        w.finish()
+
+
+def test_vs_analyze_without_ground_truth_computes_what_the_recording_allows(e1_recording, tmp_path):
+    import json
+
+    stripped = tmp_path / "real_arm.mcap"
+    _strip_ground_truth(e1_recording, stripped)
+    info_topics = set(read_mcap_messages(stripped))
+    assert not any(t.startswith("/ground_truth/") for t in info_topics)
+    r = subprocess.run(
+        [str(BIN / "vs-analyze"), str(stripped), "--out", str(tmp_path / "a")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "unavailable" in r.stdout and "servo's own pose error" in r.stdout
+    fig = json.loads((tmp_path / "a" / "real_arm_figures.json").read_text())
+    assert fig["ground_truth"] is False
+    for key in ("hand_error", "settling", "recognition", "target_twist"):
+        assert "unavailable" in fig[key], key
+    assert 0.5 < fig["fitness_mean"] <= 1.0 and fig["generations"] >= 60
+    se = fig["servo_error"]
+    assert se["cycles"] >= 60 and set(se["final"]) == {"x", "y", "z", "eps1", "eps2", "eps3"}
+    assert 0.0 <= fig["estimates"]["invalid_fraction"] <= 1.0 and fig["estimates"]["dropped_frames"] >= 0
+    assert fig["timing"]["image_to_pose_ms"]["median"] > 0
+    assert fig["timing"]["image_to_command_missing_frames"] <= 1
+    # the same figures as the full recording gives, where both have them
+    full = subprocess.run(
+        [str(BIN / "vs-analyze"), str(e1_recording), "--out", str(tmp_path / "b"), "--no-plots"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert full.returncode == 0, full.stderr
+    ref = json.loads((tmp_path / "b" / "run_figures.json").read_text())
+    assert ref["ground_truth"] is True
+    assert fig["fitness_mean"] == ref["fitness_mean"] and fig["servo_error"] == ref["servo_error"]
+    assert fig["estimates"] == ref["estimates"]
+
+
+def test_notebook_entry_point_gives_columns_per_topic(e1_recording):
+    from vs_analysis import load_history
+
+    h = load_history(e1_recording)
+    assert TOPICS.servo_status in h.topics() and TOPICS.tf in h.topics()
+    cols = h.table(TOPICS.servo_status)
+    n = len(h.stream(TOPICS.servo_status))
+    assert len(cols["stamp_ns"]) == n and len(cols["position_error.x"]) == n
+    assert cols["q_dot_d[0]"].dtype.kind == "f" and cols["joint_names[0]"][0] == "S1"
+    est = h.table(TOPICS.pose_estimate)
+    assert np.all((est["fitness"] >= 0) & (est["fitness"] <= 1)) and "pose.orientation.w" in est
+
+
+def test_markers_model_population_prediction_and_frustums(msgs):
+    arrays = msgs[TOPICS.recognition_markers]
+    est = {_ns(m.header.stamp): m for m in msgs[TOPICS.pose_estimate]}
+    assert len(arrays) >= len(est) - 1
+    with_prediction = 0
+    for a in arrays:
+        by_ns = {m.ns: m for m in a.markers}
+        model, pop, elite = by_ns["model"], by_ns["population"], by_ns["elite"]
+        e = est[_ns(model.header.stamp)]
+        assert model.header.frame_id == FRAME_CAMERA and len(model.points) == 3 and len(model.colors) == 3
+        # the model's balls at the estimate: red on +x_M, 150 mm from the centre
+        c_T_m = _se3_p(e.pose)
+        red = c_T_m.act(np.array([0.150, 0.0, 0.0]))
+        assert np.allclose([model.points[0].x, model.points[0].y, model.points[0].z], red, atol=1e-6)
+        assert len(pop.points) == len(pop.colors) >= 20
+        assert np.allclose([elite.points[0].x, elite.points[0].y, elite.points[0].z], c_T_m.translation, atol=1e-6)
+        with_prediction += by_ns["mff_prediction"].action == 0  # ADD (MFF on from the second frame)
+    assert with_prediction >= len(arrays) - 2
+    fr = msgs[TOPICS.camera_frustums]
+    assert len(fr) == 1 and {m.header.frame_id for m in fr[0].markers} == {FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT}

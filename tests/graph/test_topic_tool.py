@@ -1,4 +1,5 @@
 """vs-topic info (publishers, subscribers, QoS) and bw (bandwidth) against publishers of known QoS and size."""
+
 import subprocess
 import sys
 import time
@@ -30,8 +31,9 @@ def test_info_lists_publisher_subscriber_and_their_qos(ros_graph):
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pub = g.node.create_publisher(String, "/info_me", latched)
     pub.publish(String(data="x"))
-    g.node.create_subscription(String, "/info_me", lambda m: None,
-                               QoSProfile(depth=7, reliability=ReliabilityPolicy.BEST_EFFORT))
+    g.node.create_subscription(
+        String, "/info_me", lambda m: None, QoSProfile(depth=7, reliability=ReliabilityPolicy.BEST_EFFORT)
+    )
     code, out, err = _run_spinning(g, ["info", "/info_me", "--wait", "3"])
     assert code == 0, err
     assert "Type: std_msgs/msg/String" in out
@@ -46,8 +48,9 @@ def test_bw_measures_the_serialized_size(ros_graph):
     pub = g.node.create_publisher(String, "/bw_me", QoSProfile(depth=10))
     payload = "a" * 1000  # CDR: 4 encapsulation + 4 length + 1000 + NUL, padded
     g.node.create_timer(0.05, lambda: pub.publish(String(data=payload)))
-    code, out, err = _run_spinning(g, ["bw", "/bw_me", "--type", "std_msgs/msg/String", "--window", "3",
-                                       "--count", "1"])
+    code, out, err = _run_spinning(
+        g, ["bw", "/bw_me", "--type", "std_msgs/msg/String", "--window", "3", "--count", "1"]
+    )
     assert code == 0, err
     line = out.strip().splitlines()[-1]
     assert line.startswith("/bw_me: ") and "messages" in line

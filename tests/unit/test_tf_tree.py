@@ -1,5 +1,6 @@
 """The TF tree (vs_interfaces.tf_tree): the chains compose to the kinematics' poses; the TF types are the
 standard ones (type hash checked against rosbags' independent Jazzy type store)."""
+
 import json
 import sys
 from pathlib import Path
@@ -10,8 +11,14 @@ import pytest
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES
 from vs_interfaces.kinematics import Q_E0, ArmKinematics, urdf_path
-from vs_interfaces.tf_tree import (UrdfTree, arm_static_transforms, compose, marker_estimate_transform,
-                                   mobile_static_transforms, odom_transform)
+from vs_interfaces.tf_tree import (
+    UrdfTree,
+    arm_static_transforms,
+    compose,
+    marker_estimate_transform,
+    mobile_static_transforms,
+    odom_transform,
+)
 from vs_mobile_target.drive import URDF_PATH as MOBILE_URDF
 
 
@@ -24,8 +31,15 @@ def test_arm_tree_has_every_link_once(arm):
     tfs = arm_static_transforms(arm, 0.15) + arm.transforms(dict(zip(JOINT_NAMES, Q_E0)))
     children = [t.child for t in tfs]
     assert len(children) == len(set(children))
-    assert set(children) >= {"base_link", "link1", "link7", "flange", FRAME_CAMERA, FRAME_CAMERA_LEFT,
-                             FRAME_CAMERA_RIGHT}
+    assert set(children) >= {
+        "base_link",
+        "link1",
+        "link7",
+        "flange",
+        FRAME_CAMERA,
+        FRAME_CAMERA_LEFT,
+        FRAME_CAMERA_RIGHT,
+    }
     assert [j.name for j in arm.moving] == list(JOINT_NAMES)
 
 
@@ -50,8 +64,11 @@ def test_baseline_moves_the_optical_frames(arm):
 
 def test_estimate_hangs_off_the_camera(arm):
     c_T_m = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.01, -0.02, 0.6]))
-    tfs = (arm_static_transforms(arm, 0.15) + arm.transforms(dict(zip(JOINT_NAMES, Q_E0)))
-           + [marker_estimate_transform(c_T_m)])
+    tfs = (
+        arm_static_transforms(arm, 0.15)
+        + arm.transforms(dict(zip(JOINT_NAMES, Q_E0)))
+        + [marker_estimate_transform(c_T_m)]
+    )
     w_T_m = compose(tfs, FRAME_WORLD, "marker_estimate")
     assert np.allclose(w_T_m.homogeneous, (ArmKinematics().w_T_c(Q_E0) * c_T_m).homogeneous, atol=1e-9)
 
@@ -61,8 +78,11 @@ def test_mobile_tree_wheels_and_odom():
     assert tree.root_link == "mobile_base"
     w_T_r0 = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.5), np.array([1.5, 0.2, 0.0]))
     odom_T_r = pin.SE3(pin.rpy.rpyToMatrix(0, 0, -0.3), np.array([0.4, 0.1, 0.0]))
-    tfs = (mobile_static_transforms(tree, w_T_r0) + [odom_transform(odom_T_r)]
-           + tree.transforms({"wheel_left_joint": 1.0, "wheel_right_joint": -2.0}))
+    tfs = (
+        mobile_static_transforms(tree, w_T_r0)
+        + [odom_transform(odom_T_r)]
+        + tree.transforms({"wheel_left_joint": 1.0, "wheel_right_joint": -2.0})
+    )
     assert np.allclose(compose(tfs, FRAME_WORLD, "mobile_base").homogeneous, (w_T_r0 * odom_T_r).homogeneous)
     # a wheel turned by a about its axis: the wheel's pose relative to its zero pose is a rotation by a
     zero = {t.child: t.T for t in tree.transforms({"wheel_left_joint": 0.0, "wheel_right_joint": 0.0})}

@@ -23,7 +23,7 @@ nodes:
       q_start: [0.0, 0.269746, 0.0, 1.964831, 0.0, -0.66378, -1.570796]
   recognition:
     executable: vs-recognition
-    params: {}
+    params: {markers: true}  # /recognition/markers for Foxglove / RViz (model, GA population, MFF prediction)
   servo:
     executable: vs-servo
     params:

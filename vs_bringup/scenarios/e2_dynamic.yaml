@@ -18,7 +18,7 @@ nodes:
       c_psi_m_at_start: [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]
   recognition:
     executable: vs-recognition
-    params: {}
+    params: {markers: true}  # /recognition/markers for Foxglove / RViz (model, GA population, MFF prediction)
   servo:
     executable: vs-servo
     params:

@@ -29,7 +29,7 @@ nodes:
       marker_source: topic
   recognition:
     executable: vs-recognition
-    params: {}
+    params: {markers: true}  # /recognition/markers for Foxglove / RViz (model, GA population, MFF prediction)
   servo:
     executable: vs-servo
     params:
