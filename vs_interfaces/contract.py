@@ -105,7 +105,6 @@ class Topics:
     recognition_debug_right: str = "/recognition/debug_image_right"  # the same for the right camera
     recognition_markers: str = "/recognition/markers"  # visualization_msgs/MarkerArray (model, population, MFF)
     camera_frustums: str = "/stereo/frustums"  # visualization_msgs/MarkerArray, latched: both viewing pyramids
-    diagnostics: str = "/diagnostics"  # diagnostic_msgs/DiagnosticArray (recorded for Foxglove's diagnostics panel)
     servo_goal: str = "/servo/goal"  # geometry_msgs/PoseStamped ᶜᵈT_M (optional goal source)
     servo_status: str = "/servo/status"  # vs_interfaces/ServoStatus
     #: geometry_msgs/PoseStamped: the goal ᶜᵈT_M(t) the servo used for the frame it answers (for analysis)
@@ -125,6 +124,8 @@ class Topics:
     tf_static: str = "/tf_static"  # tf2_msgs/TFMessage, latched: fixed joints, world -> base_link, world -> odom
     robot_description: str = "/robot_description"  # std_msgs/String, latched: the PA-10 URDF vs-sim loads
     mobile_robot_description: str = "/mobile_target/robot_description"  # std_msgs/String, latched
+    #: diagnostic_msgs/DiagnosticArray: every node's health (OK / WARN / ERROR and its counters), ~1 Hz wall clock
+    diagnostics: str = "/diagnostics"
 
 
 TOPICS = Topics()
@@ -144,7 +145,6 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.recognition_debug_right: "sensor_msgs/msg/Image",
     TOPICS.recognition_markers: "visualization_msgs/msg/MarkerArray",
     TOPICS.camera_frustums: "visualization_msgs/msg/MarkerArray",
-    TOPICS.diagnostics: "diagnostic_msgs/msg/DiagnosticArray",
     TOPICS.servo_goal: "geometry_msgs/msg/PoseStamped",
     TOPICS.servo_status: "vs_interfaces/msg/ServoStatus",
     TOPICS.servo_active_goal: "geometry_msgs/msg/PoseStamped",
@@ -159,6 +159,7 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.tf_static: "tf2_msgs/msg/TFMessage",
     TOPICS.robot_description: "std_msgs/msg/String",
     TOPICS.mobile_robot_description: "std_msgs/msg/String",
+    TOPICS.diagnostics: "diagnostic_msgs/msg/DiagnosticArray",
 }
 #: Topics whose publishers are transient local (latched): a late subscriber gets the last message.
 LATCHED_TOPICS = frozenset({TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description,

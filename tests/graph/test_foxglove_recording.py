@@ -230,9 +230,9 @@ def test_vs_analyze_without_ground_truth_computes_what_the_recording_allows(e1_r
 
 
 def test_notebook_entry_point_gives_columns_per_topic(e1_recording):
-    from vs_analysis import load_history
+    from vs_analysis import load_recording
 
-    h = load_history(e1_recording)
+    h = load_recording(e1_recording)
     assert TOPICS.servo_status in h.topics() and TOPICS.tf in h.topics()
     cols = h.table(TOPICS.servo_status)
     n = len(h.stream(TOPICS.servo_status))
