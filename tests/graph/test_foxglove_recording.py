@@ -144,11 +144,23 @@ def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording
         return out
 
     original = by_topic(e1_recording)
+    # /diagnostics is left out: the receiving graph's own recorder publishes it too (live health, not the run's)
+    original.pop(TOPICS.diagnostics, None)
     replay = tmp_path / "replay.mcap"
     topics = sorted(original)
     recorder = ros_graph.start_node("vs-record", {"output": str(replay), "topics": topics})
     r = subprocess.run(
-        [str(BIN / "vs-bag"), "play", str(e1_recording), "--wait-for-subscribers", "60", "--linger", "3"],
+        [
+            str(BIN / "vs-bag"),
+            "play",
+            str(e1_recording),
+            "--topics",
+            *topics,
+            "--wait-for-subscribers",
+            "60",
+            "--linger",
+            "3",
+        ],
         capture_output=True,
         text=True,
         timeout=300,
