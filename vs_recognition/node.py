@@ -37,8 +37,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
-from vs_interfaces.conversions import (camera_infos_to_rig, image_to_ndarray, joint_state_to_arrays,
-                                       ndarray_to_image, ns_to_stamp, se3_to_pose, stamp_to_ns)
+from vs_interfaces.conversions import (
+    camera_infos_to_rig,
+    image_to_ndarray,
+    joint_state_to_arrays,
+    ndarray_to_image,
+    ns_to_stamp,
+    se3_to_pose,
+    stamp_to_ns,
+)
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_not_future
 from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
@@ -158,6 +165,8 @@ class RecognitionNode(Node):
             try:
                 self._process(pair, t_arrival, dropped)
             except Exception as exc:  # noqa: BLE001 - a bug must not kill the node: count, log, report, go on
+                if not self.context.ok():  # shutting down: publishing fails, that is no bug
+                    break
                 self.health.failures.failed(exc, f"processing the pair stamped {pair.stamp_ns} ns")
                 self.health.publish_soon()
 
@@ -204,6 +213,10 @@ class RecognitionNode(Node):
             return
         try:
             rig = self._rig()
+        except ValueError as exc:  # e.g. a distortion model the recogniser cannot use: one clear line per kind
+            self.bad.reject("camera_info", f"stereo pair stamped {stamp} ns skipped: {exc}")
+            return
+        try:
             left = image_to_ndarray(pair.left)
             right = image_to_ndarray(pair.right)
             if left.shape != (rig.camera.height, rig.camera.width, 3) or right.shape != left.shape:
@@ -222,6 +235,8 @@ class RecognitionNode(Node):
                                                      f"estimate does not update the target-motion filter")
         est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
+        if est.lens_warning:  # the GA checks the CameraInfo's D against the images
+            self.bad.reject("camera_info_distortion", est.lens_warning)
 
         msg = PoseEstimate()
         msg.header.stamp = ns_to_stamp(stamp)
