@@ -71,7 +71,8 @@ def bench_loop() -> None:
         wall = time.perf_counter() - t0
         over = overshoot(h.e0_dpsi)
         print(f"  {cond:5s} settling (E0 dpsi, each within 5 mm / 0.005) {settling(h)['all_s']} s, overshoot "
-              f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, final |dr| {1e3 * position_norm(h.c_psi_err)[-1]:.2f} mm,"
+              f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, "
+              f"final |dr| {1e3 * position_norm(h.c_psi_err)[-1]:.2f} mm,"
               f" min velocity scale {h.velocity_scale.min():.2f}  ({len(h.t)} frames in {wall:.2f} s wall)")
 
 

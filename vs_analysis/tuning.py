@@ -15,7 +15,8 @@ the overshoot of the hand pose in Σ_E0 (Eq. 16; largest component, mm and ε), 
 (oscillation; under noise every command reverses, so it is not counted there). With ``--sim`` a third
 condition, ``sim``, closes the loop through vs_sim's pure core instead (PyBullet dynamics, the servo
 amplifier of Eq. 13, the 30 ms command latency; ground-truth poses with the ``real`` noise and one frame
-of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε = sin(θ/2)·axis, it makes the angle converge at the position's rate, so the hand moves on a near-straight
+of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε = sin(θ/2)·axis, it makes the angle
+converge at the position's rate, so the hand moves on a near-straight
 path and the marker stays near the image centre.
 """
 from __future__ import annotations

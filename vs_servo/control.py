@@ -34,7 +34,8 @@ limits; every scale multiplies the whole vector (the direction is kept).
 
 State machine of one cycle (non-latching: each cycle is judged on its own inputs):
 STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet) > HOLDING_LOST_TARGET (estimate
-invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0) > LIMIT (a safety scale < 1 is active) > TRACKING.
+invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0)
+> LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
 """
 from __future__ import annotations

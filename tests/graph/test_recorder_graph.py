@@ -1,7 +1,6 @@
 """vs-record: MCAP in the ROS 2 profile, readable by independent readers, robust to SIGINT and SIGKILL."""
 import json
 import signal
-from pathlib import Path
 
 import pytest
 from std_msgs.msg import String
@@ -9,17 +8,6 @@ from std_msgs.msg import String
 from vs_testing import read_mcap_messages
 
 pytestmark = pytest.mark.graph
-
-
-def read_mcap_messages(path: Path):
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
-    out = {}
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        for conn, _t, raw in reader.messages():
-            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
-    return out
 
 
 def _start_talkers(g):

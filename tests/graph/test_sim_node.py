@@ -21,7 +21,7 @@ from vs_interfaces.conversions import (
 )
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
-from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_interfaces.se3 import se3_to_psi
 from vs_sim.responder import InstantResponder
 
 pytestmark = pytest.mark.graph
@@ -157,7 +157,7 @@ def run_lockstep_once(g, name, n_frames=60):
     rng = np.random.default_rng(11)
     cmds = rng.uniform(-0.15, 0.15, size=(n_frames + 10, 7))
     r = InstantResponder(g.node, lambda k, t, q: cmds[k])
-    node = g.start_node("vs-sim", params={"lockstep_timeout": 60.0}, name=name)
+    g.start_node("vs-sim", params={"lockstep_timeout": 60.0}, name=name)
     t, q, qd = frames_until(g, r, n_frames)
     r.close()
     g.close()
