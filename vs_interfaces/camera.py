@@ -11,17 +11,19 @@ camera's frame.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: The distortion models this suite can render and project (CameraInfo.distortion_model).
 DISTORTION_MODELS = ("plumb_bob",)
 NO_DISTORTION = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-def check_distortion(model: str, D, what: str = "distortion") -> tuple[float, ...]:
+def check_distortion(model: str, D: Sequence[float], what: str = "distortion") -> tuple[float, ...]:
     """``D`` as a 5-tuple for ``model``; ``ValueError`` for a model we cannot use or a bad D."""
     if model not in DISTORTION_MODELS:
         raise ValueError(f"{what} model {model!r} is not supported (supported: {', '.join(DISTORTION_MODELS)})")
@@ -42,11 +44,11 @@ class Pinhole:
     D: tuple[float, ...] = NO_DISTORTION  # plumb_bob k1, k2, p1, p2, k3
     distortion_model: str = "plumb_bob"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "D", check_distortion(self.distortion_model, self.D))
 
     @classmethod
-    def from_hfov(cls, width: int, height: int, hfov_deg: float, D=NO_DISTORTION) -> "Pinhole":
+    def from_hfov(cls, width: int, height: int, hfov_deg: float, D: Sequence[float] = NO_DISTORTION) -> "Pinhole":
         if width <= 0 or height <= 0:
             raise ValueError(f"image size must be positive, got {width}x{height}")
         if not 1.0 < hfov_deg < 179.0:
@@ -62,7 +64,7 @@ class Pinhole:
         """The same camera without distortion."""
         return Pinhole(self.width, self.height, self.fx, self.fy, self.cx, self.cy)
 
-    def distort_normalised(self, xn, yn) -> tuple[np.ndarray, np.ndarray]:
+    def distort_normalised(self, xn: ArrayLike, yn: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """plumb_bob on normalised coordinates (numpy, any shape): OpenCV's model, as cv2.projectPoints."""
         k1, k2, p1, p2, k3 = self.D
         xn, yn = np.asarray(xn, dtype=float), np.asarray(yn, dtype=float)
@@ -74,7 +76,7 @@ class Pinhole:
         yd = yn * radial + p1 * (r2 + 2.0 * yn * yn) + 2.0 * p2 * xn * yn
         return xd, yd
 
-    def normalised_to_pixel(self, xn, yn) -> tuple[np.ndarray, np.ndarray]:
+    def normalised_to_pixel(self, xn: ArrayLike, yn: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Normalised (undistorted) coordinates -> pixel (u, v), distortion included."""
         xd, yd = self.distort_normalised(xn, yn)
         return self.fx * xd + self.cx, self.fy * yd + self.cy
