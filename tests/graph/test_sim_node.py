@@ -206,6 +206,8 @@ def test_marker_from_topic_waits_for_each_frame_stamp(ros_graph):
     ({"clock_mode": "fast"}, "clock_mode"),
     ({"q_start": [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0]}, "outside the joint limits"),
     ({"w_T_m": [1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 2.0]}, "not a unit quaternion"),
+    ({"exposure_time": -0.01}, "exposure_time"),
+    ({"distortion_model": "fisheye"}, "distortion_model"),
 ])
 def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
     node = ros_graph.start_node("vs-sim", params=params, name="sim")
@@ -236,3 +238,18 @@ def test_duration_stops_the_sim_cleanly(ros_graph):
     assert sim.returncode == 0, sim.log_tail()
     assert sorted(r.frames) == [round(k * FRAME_NS) for k in range(15)]  # frames 0..14, then t = 0.5 s: stop
     assert "duration 0.5 s reached" in sim.log_tail(20)
+
+
+def test_realistic_cameras_publish_their_lens_distortion(ros_graph):
+    """realistic:=true: both CameraInfo messages carry plumb_bob D = the realistic lens, and the rig read from
+    them projects with it (the images are rendered through the same D: tests/unit/test_sim_camera_effects.py)."""
+    from vs_sim.params import REALISTIC
+
+    ros_graph.start_node("vs-sim", params={"clock_mode": "realtime", "realistic": True}, name="sim")
+    left = ros_graph.wait_for(TOPICS.left_info, CameraInfo, timeout=STARTUP)
+    right = ros_graph.wait_for(TOPICS.right_info, CameraInfo, timeout=STARTUP)
+    for m in (left, right):
+        assert m.distortion_model == "plumb_bob"
+        np.testing.assert_allclose(m.d, REALISTIC["distortion_coeffs"])
+    rig = camera_infos_to_rig(left, right)
+    assert rig.camera.D == tuple(REALISTIC["distortion_coeffs"]) and rig.camera.distorted
