@@ -4,7 +4,8 @@ Every topic of the suite's contract (or the ``topics`` given, plus any further t
 ``discover`` is on) becomes one WebSocket channel with the ROS 2 encodings the Foxglove app's ROS panels read:
 schema encoding ``ros2msg`` (the full ``.msg`` definition with its dependencies, as the recorder writes it) and
 message encoding ``cdr`` (the serialized message exactly as received, never re-encoded). Latched topics
-(/tf_static, /robot_description) are subscribed transient local, so a client connecting late still gets them.
+(/tf_static, /robot_description) are subscribed transient local and their last message is sent again every second,
+so a client connecting late still gets them.
 
 Safety: the server binds to ``host`` (default 127.0.0.1: only this machine can connect; set ``host:=0.0.0.0``
 deliberately to serve other machines) and advertises no capability: clients can subscribe to topics, and
@@ -30,6 +31,7 @@ from vs_interfaces.ros_main import run
 from .msgtypes import get_message
 
 NODE_NAME = "vs_foxglove"
+LATCHED_REPEAT_S = 1.0
 
 
 def check_host(host: str) -> str:
@@ -80,9 +82,13 @@ class FoxgloveNode(Node):
         for t in sorted(self._wanted):
             if t in TOPIC_TYPES:
                 self._forward(t, TOPIC_TYPES[t])
+        self._latched: dict[str, tuple] = {}  # latched topic -> (channel, last message)
         self.create_timer(1.0, self._discover_topics)
+        # a WebSocket client that subscribes later still gets the latched topics (/tf_static, the descriptions):
+        # their last message is sent again every second (the SDK keeps no history for late subscribers)
+        self.create_timer(LATCHED_REPEAT_S, self._repeat_latched)
         self.get_logger().info(
-            f"Foxglove WebSocket server on ws://{host}:{self.server.port()} "
+            f"Foxglove WebSocket server on ws://{host}:{self.server.port} "
             f"({len(self._channels)} topics; subscribe only)"
         )
 
@@ -106,10 +112,16 @@ class FoxgloveNode(Node):
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
         )
 
-        def cb(data, info, channel=channel):
+        def cb(data, info, channel=channel, topic=topic, latched=latched):
+            if latched:
+                self._latched[topic] = (channel, bytes(data))
             channel.log(bytes(data), log_time=info["received_timestamp"])
 
         self._subs.append(self.create_subscription(cls, topic, cb, qos, raw=True))
+
+    def _repeat_latched(self) -> None:
+        for channel, data in list(self._latched.values()):
+            channel.log(data)
 
     def _discover_topics(self) -> None:
         if not self._discover:
