@@ -33,7 +33,7 @@ from typing import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig, check_distortion
+from vs_interfaces.camera import Pinhole, StereoRig, check_distortion
 from vs_interfaces.contract import JOINT_NAMES, N_JOINTS
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
 from vs_interfaces.params import from_spec, spec_config
@@ -147,7 +147,7 @@ class SimConfig:
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
-    distortion: tuple[float, ...] = NO_DISTORTION  # plumb_bob D of both cameras (published in CameraInfo)
+    distortion: tuple[float, ...] = from_spec("distortion_coeffs")  # plumb_bob D of both cameras (published in CameraInfo)
     hide_interval: tuple[float, ...] = from_spec()  # [t0, t1) sim seconds during which hide_target is not drawn
     hide_target: str = from_spec()  # marker | red | green | blue
 

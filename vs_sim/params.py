@@ -21,13 +21,13 @@ from vs_interfaces.se3 import quat_xyzw_to_se3
 from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
 
-from .render import ImageEffects, MotionBlur
-from .world import HIDE_TARGETS
 
 if TYPE_CHECKING:
     from .core import SimConfig
 
 CLOCK_MODES = ("lockstep", "realtime")
+#: What ``hide_interval`` may hide (``world.HIDE_TARGETS``).
+HIDE_TARGETS = ("marker", "red", "green", "blue")
 
 #: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
 REALISTIC: dict[str, Any] = {
@@ -159,7 +159,8 @@ def check(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def to_settings(values: dict[str, Any]) -> NodeSettings:
-    from .core import SimConfig, marker_pose_from_start  # the core imports this table
+    from .core import SimConfig, marker_pose_from_start  # the cores import this table
+    from .render import ImageEffects, MotionBlur
 
     v = dict(DEFAULTS)
     v.update(check(values))
@@ -169,15 +170,11 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
             at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
             if at_default:
                 v[name] = list(value) if tuple_valued else value
-    effects = ImageEffects(noise_std=v["image_noise_std"], shot_noise=v["shot_noise"],
-                           brightness_amplitude=v["brightness_amplitude"], brightness_period=v["brightness_period"],
-                           camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])), seed=v["realism_seed"])
-    try:
-        blur = MotionBlur(v["exposure_time"], v["blur_step_px"], v["blur_max_subframes"])
-    except ValueError as exc:
-        raise ValueError(f"parameter {exc}") from None
+    effects = ImageEffects(camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])),
+                           **spec_kwargs(ImageEffects, v))
+    blur = MotionBlur(**spec_kwargs(MotionBlur, v))
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-                       effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"])).validate()
+                       effects=effects, blur=blur).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:

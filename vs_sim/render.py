@@ -34,7 +34,10 @@ import pybullet as p
 from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
 from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
                                     MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
+from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
+
+from .params import SPECS
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -177,6 +180,7 @@ class StereoCamera:
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class MotionBlur:
     """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
     each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
@@ -188,17 +192,9 @@ class MotionBlur:
     smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
     """
 
-    exposure: float = 0.0
-    step_px: float = 4.0
-    max_subframes: int = 16
-
-    def __post_init__(self):
-        if not (np.isfinite(self.exposure) and self.exposure >= 0):
-            raise ValueError(f"exposure_time must be >= 0 s, got {self.exposure}")
-        if not (np.isfinite(self.step_px) and self.step_px > 0):
-            raise ValueError(f"blur_step_px must be > 0, got {self.step_px}")
-        if int(self.max_subframes) != self.max_subframes or self.max_subframes < 1:
-            raise ValueError(f"blur_max_subframes must be a whole number >= 1, got {self.max_subframes}")
+    exposure: float = from_spec("exposure_time")  # defaults and ranges: params.SPECS
+    step_px: float = from_spec("blur_step_px")
+    max_subframes: int = from_spec("blur_max_subframes")
 
     @property
     def active(self) -> bool:
@@ -350,6 +346,7 @@ def add_environment(client: int, *, room: bool = False) -> int:
 
 # --- optional camera realism (off by default) ------------------------------------------------------------
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ImageEffects:
     """The sensor, after the lens and the exposure: all off by default. Deterministic given ``seed`` and the
     frame index. Per camera c and pixel value I (the render, 0..255, as the light collected)::
@@ -364,22 +361,14 @@ class ImageEffects:
     own dynamics (the cameras ride on the simulated link).
     """
 
-    noise_std: float = 0.0
-    shot_noise: float = 0.0
-    brightness_amplitude: float = 0.0
-    brightness_period: float = 10.0
+    noise_std: float = from_spec("image_noise_std")  # defaults and ranges: params.SPECS
+    shot_noise: float = from_spec()
+    brightness_amplitude: float = from_spec()
+    brightness_period: float = from_spec()
     camera_gains: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
-    seed: int = 0
+    seed: int = from_spec("realism_seed")
 
     def __post_init__(self):
-        if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
-            raise ValueError(f"image noise_std must be >= 0, got {self.noise_std}")
-        if not (np.isfinite(self.shot_noise) and self.shot_noise >= 0):
-            raise ValueError(f"shot_noise must be >= 0, got {self.shot_noise}")
-        if not (np.isfinite(self.brightness_amplitude) and 0 <= self.brightness_amplitude < 1):
-            raise ValueError(f"brightness_amplitude must be in [0, 1), got {self.brightness_amplitude}")
-        if not (np.isfinite(self.brightness_period) and self.brightness_period > 0):
-            raise ValueError(f"brightness_period must be > 0 s, got {self.brightness_period}")
         gains = tuple(tuple(float(x) for x in g) for g in self.camera_gains)
         if len(gains) != 2 or any(len(g) != 3 or not all(np.isfinite(g)) or min(g) <= 0 for g in gains):
             raise ValueError(f"camera_gains must be two RGB triples > 0, got {self.camera_gains}")

@@ -100,8 +100,9 @@ def _configs():
     from vs_servo.control import ServoParams
     from vs_sim import params as sim
     from vs_sim.core import SimConfig
+    from vs_sim.render import ImageEffects, MotionBlur
 
-    return [(ServoParams, servo, ""), (SimConfig, sim, ""), (GAConfig, rec, ""), (FitnessConfig, rec, ""),
+    return [(ServoParams, servo, ""), (SimConfig, sim, ""), (ImageEffects, sim, ""), (MotionBlur, sim, "blur_"), (GAConfig, rec, ""), (FitnessConfig, rec, ""),
             (BaselineConfig, rec, "baseline_"), (TargetMotionConfig, rec, "target_"), (ProfileSpec, mobile, ""),
             (TurnGains, mobile, "turn_"), (TrackGains, mobile, "track_"), (WorldConfig, mobile, ""),
             (MobileTargetConfig, mobile, "")]
