@@ -40,9 +40,9 @@ from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
-from .params import CLOCK_MODES, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
+from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
 from .render import ImageEffects, MotionBlur, StereoCamera, exposure_poses, set_body_pose
-from .world import HIDE_TARGETS, SimWorld
+from .world import SimWorld
 
 NS = 1_000_000_000
 
@@ -147,7 +147,7 @@ class SimConfig:
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
-    distortion: tuple[float, ...] = from_spec("distortion_coeffs")  # plumb_bob D of both cameras (published in CameraInfo)
+    distortion: tuple[float, ...] = from_spec("distortion_coeffs")  # plumb_bob D of both cameras (CameraInfo)
     hide_interval: tuple[float, ...] = from_spec()  # [t0, t1) sim seconds during which hide_target is not drawn
     hide_target: str = from_spec()  # marker | red | green | blue
 

@@ -18,15 +18,15 @@ from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
-from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
 
+from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 
 if TYPE_CHECKING:
     from .core import SimConfig
 
 CLOCK_MODES = ("lockstep", "realtime")
-#: What ``hide_interval`` may hide (``world.HIDE_TARGETS``).
+#: What ``hide_interval`` can hide: the whole marker (balls, rods, hub) or one ball.
 HIDE_TARGETS = ("marker", "red", "green", "blue")
 
 #: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
@@ -159,8 +159,8 @@ def check(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def to_settings(values: dict[str, Any]) -> NodeSettings:
-    from .core import SimConfig, marker_pose_from_start  # the cores import this table
-    from .render import ImageEffects, MotionBlur
+    from .core import SimConfig, marker_pose_from_start  # the core imports this table
+    from .render import ImageEffects, MotionBlur  # so does the renderer
 
     v = dict(DEFAULTS)
     v.update(check(values))
@@ -170,8 +170,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
             at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
             if at_default:
                 v[name] = list(value) if tuple_valued else value
-    effects = ImageEffects(camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])),
-                           **spec_kwargs(ImageEffects, v))
+    effects = ImageEffects(**spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])))
     blur = MotionBlur(**spec_kwargs(MotionBlur, v))
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
                        effects=effects, blur=blur).validate()

@@ -192,9 +192,17 @@ class MotionBlur:
     smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
     """
 
-    exposure: float = from_spec("exposure_time")  # defaults and ranges: params.SPECS
+    exposure: float = from_spec("exposure_time")
     step_px: float = from_spec("blur_step_px")
     max_subframes: int = from_spec("blur_max_subframes")
+
+    def __post_init__(self):
+        if not (np.isfinite(self.exposure) and self.exposure >= 0):
+            raise ValueError(f"exposure_time must be >= 0 s, got {self.exposure}")
+        if not (np.isfinite(self.step_px) and self.step_px > 0):
+            raise ValueError(f"blur_step_px must be > 0, got {self.step_px}")
+        if int(self.max_subframes) != self.max_subframes or self.max_subframes < 1:
+            raise ValueError(f"blur_max_subframes must be a whole number >= 1, got {self.max_subframes}")
 
     @property
     def active(self) -> bool:
@@ -361,7 +369,7 @@ class ImageEffects:
     own dynamics (the cameras ride on the simulated link).
     """
 
-    noise_std: float = from_spec("image_noise_std")  # defaults and ranges: params.SPECS
+    noise_std: float = from_spec("image_noise_std")
     shot_noise: float = from_spec()
     brightness_amplitude: float = from_spec()
     brightness_period: float = from_spec()
@@ -369,6 +377,14 @@ class ImageEffects:
     seed: int = from_spec("realism_seed")
 
     def __post_init__(self):
+        if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
+            raise ValueError(f"image noise_std must be >= 0, got {self.noise_std}")
+        if not (np.isfinite(self.shot_noise) and self.shot_noise >= 0):
+            raise ValueError(f"shot_noise must be >= 0, got {self.shot_noise}")
+        if not (np.isfinite(self.brightness_amplitude) and 0 <= self.brightness_amplitude < 1):
+            raise ValueError(f"brightness_amplitude must be in [0, 1), got {self.brightness_amplitude}")
+        if not (np.isfinite(self.brightness_period) and self.brightness_period > 0):
+            raise ValueError(f"brightness_period must be > 0 s, got {self.brightness_period}")
         gains = tuple(tuple(float(x) for x in g) for g in self.camera_gains)
         if len(gains) != 2 or any(len(g) != 3 or not all(np.isfinite(g)) or min(g) <= 0 for g in gains):
             raise ValueError(f"camera_gains must be two RGB triples > 0, got {self.camera_gains}")

@@ -18,7 +18,7 @@ from vs_interfaces.se3 import as_se3
 
 from .amplifier import MotorModel
 from .arm import PyBulletArm
-from .params import HIDE_TARGETS  # noqa: F401 (re-exported): the whole marker (balls, rods, hub) or one ball
+from .params import HIDE_TARGETS
 from .render import add_environment, add_marker, set_body_pose
 
 #: Where the marker is parked when it must not be seen (no pose known yet): far below the floor.
