@@ -3,7 +3,8 @@
 Each camera is a pinhole with square pixels and, optionally, lens distortion in ROS's ``plumb_bob`` model
 (OpenCV's Brown-Conrady k1, k2, p1, p2, k3; ``D`` as in CameraInfo, all zero = none). A point in the optical
 frame goes to normalised x_n = x/z, y_n = y/z, is distorted (``distort_normalised``), then K maps it to
-pixels (``normalised_to_pixel``); ``project`` does all of it and agrees with ``cv2.projectPoints`` (tested). The left and right optical frames sit
+pixels (``normalised_to_pixel``); ``project`` does all of it and agrees with ``cv2.projectPoints`` (tested).
+The left and right optical frames sit
 at ∓ baseline/2 along x_C of the hand/camera frame Σ_C and share its orientation, so a point ᶜp in Σ_C is
 at ᶜp + [±b/2, 0, 0] in the left/right optical frame. As in ROS stereo (REP 104 / CameraInfo), the right
 camera's projection matrix carries P[0,3] = -fx * baseline in the *left* camera's frame.

@@ -165,7 +165,8 @@ class SimConfig:
             raise ValueError(f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
                              f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)")
         check_distortion("plumb_bob", self.distortion, "parameter distortion_coeffs:")
-        if self.hide_interval and not (len(self.hide_interval) == 2 and 0 <= self.hide_interval[0] < self.hide_interval[1]):
+        iv = self.hide_interval
+        if iv and not (len(iv) == 2 and 0 <= iv[0] < iv[1]):
             raise ValueError(f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got "
                              f"{list(self.hide_interval)}")
         if self.hide_target not in HIDE_TARGETS:

@@ -12,13 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 import pinocchio as pin
 
+from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
 from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
-
-from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
 
 from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 
@@ -170,7 +169,8 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
             at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
             if at_default:
                 v[name] = list(value) if tuple_valued else value
-    effects = ImageEffects(**spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])))
+    effects = ImageEffects(**spec_kwargs(ImageEffects, v),
+                           camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])))
     blur = MotionBlur(**spec_kwargs(MotionBlur, v))
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
                        effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"])).validate()

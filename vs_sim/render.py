@@ -22,9 +22,9 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -32,8 +32,16 @@ import pinocchio as pin
 import pybullet as p
 
 from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
-from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
-                                    MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
+from vs_interfaces.contract import (
+    CAMERA_HEIGHT,
+    CAMERA_HFOV_DEG,
+    CAMERA_WIDTH,
+    MARKER_BALL_RADIUS,
+    MARKER_BALLS,
+    MARKER_COLOURS,
+    STEREO_BASELINE,
+    W_T_E0,
+)
 from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
 
@@ -168,7 +176,8 @@ class StereoCamera:
             if before_each is not None:
                 before_each(i)
             w_T_l, w_T_r = self.optical_poses(w_T_c)
-            pair = (self.render_ideal(client, w_T_l).astype(np.float32), self.render_ideal(client, w_T_r).astype(np.float32))
+            pair = (self.render_ideal(client, w_T_l).astype(np.float32),
+                    self.render_ideal(client, w_T_r).astype(np.float32))
             acc = pair if acc is None else (acc[0] + pair[0], acc[1] + pair[1])
         if acc is None:
             raise ValueError("render_exposure needs at least one head pose")
@@ -239,14 +248,14 @@ def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray,
     if not 0 <= subdivisions <= 6:
         raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
     t = (1.0 + 5.0 ** 0.5) / 2.0
-    verts = [np.array(v, dtype=float) for v in ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
-                                                (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))]
-    verts = [v / np.linalg.norm(v) for v in verts]
+    corners = ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+               (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))
+    verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in corners]
     faces = list(_ICOSAHEDRON_FACES)
     for _ in range(subdivisions):
         midpoint: dict[tuple[int, int], int] = {}
 
-        def mid(a: int, b: int) -> int:
+        def mid(a: int, b: int, midpoint: dict[tuple[int, int], int] = midpoint) -> int:
             key = (min(a, b), max(a, b))
             if key not in midpoint:
                 m = verts[a] + verts[b]

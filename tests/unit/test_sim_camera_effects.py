@@ -58,7 +58,8 @@ def test_blur_length_is_image_speed_times_exposure(speed, step_px):
     def pose_at(t):  # t = 0 at the end of the exposure
         return pin.SE3(w_T_c1.rotation, w_T_c1.translation + x_c * speed * t), w_T_m
 
-    with MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=MotionBlur(exposure=exposure, step_px=step_px)) as blurred, \
+    blur = MotionBlur(exposure=exposure, step_px=step_px)
+    with MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=blur) as blurred, \
             MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1) as sharp:
         # the sharp ball's spread, averaged over the sub-pixel positions it takes during the exposure
         stills = [sharp.render_world(*pose_at(-exposure * f))[0] for f in (np.arange(8) + 0.5) / 8]
@@ -195,9 +196,7 @@ def test_simulator_blurs_with_its_own_motion_and_hides_the_marker_for_an_interva
     """In vs_sim's Simulator: a still arm costs one render per frame; a turning arm is blurred by its own
     simulated motion during the shutter (several renders, the balls' colour spread out); the marker is not
     drawn during hide_interval while its ground truth stays published."""
-    from vs_sim.core import SimConfig, Simulator
-
-    from vs_sim.core import marker_pose_from_start
+    from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
     from vs_sim.params import E1_START_C_PSI_M
 
     sim = Simulator(SimConfig(blur=MotionBlur(exposure=1 / 60), hide_interval=(0.2, 0.3)))
@@ -232,9 +231,7 @@ def test_simulator_blurs_with_its_own_motion_and_hides_the_marker_for_an_interva
 
 
 def test_hiding_one_ball():
-    from vs_sim.core import SimConfig, Simulator
-
-    from vs_sim.core import marker_pose_from_start
+    from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
     from vs_sim.params import E1_START_C_PSI_M
 
     sim = Simulator(SimConfig(hide_interval=(0.0, 1.0), hide_target="green"))
