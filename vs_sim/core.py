@@ -33,7 +33,7 @@ from typing import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig, check_distortion
+from vs_interfaces.camera import Pinhole, StereoRig, check_distortion
 from vs_interfaces.contract import JOINT_NAMES, N_JOINTS
 from vs_interfaces.kinematics import ARMATURE, ArmKinematics
 from vs_interfaces.params import from_spec, spec_config
@@ -147,7 +147,7 @@ class SimConfig:
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
-    distortion: tuple[float, ...] = NO_DISTORTION  # plumb_bob D of both cameras (published in CameraInfo)
+    distortion: tuple[float, ...] = from_spec("distortion_coeffs")  # plumb_bob D of both cameras (CameraInfo)
     hide_interval: tuple[float, ...] = from_spec()  # [t0, t1) sim seconds during which hide_target is not drawn
     hide_target: str = from_spec()  # marker | red | green | blue
 
@@ -165,7 +165,8 @@ class SimConfig:
             raise ValueError(f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
                              f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)")
         check_distortion("plumb_bob", self.distortion, "parameter distortion_coeffs:")
-        if self.hide_interval and not (len(self.hide_interval) == 2 and 0 <= self.hide_interval[0] < self.hide_interval[1]):
+        iv = self.hide_interval
+        if iv and not (len(iv) == 2 and 0 <= iv[0] < iv[1]):
             raise ValueError(f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got "
                              f"{list(self.hide_interval)}")
         if self.hide_target not in HIDE_TARGETS:
