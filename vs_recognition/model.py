@@ -21,8 +21,8 @@ radial semi-axis is sin α cos α / (cos²θ − sin²α), whose tangential one 
 and whose centre lies at sin θ cos θ / (cos²θ − sin²α) from the principal point (``silhouette="ellipse"``,
 the default). Near the axis both semi-axes are r/z (fx·r/z pixels): ``silhouette="circle"`` uses that
 small-angle disc at the projected centre. The difference is the 1/cos θ elongation of the radial axis:
-+0.9 % (0.1 px) for a ball 150 mm off the axis at 1.1 m, which biased the depth by -1 to -3 mm on true
-spheres (measured with ``benchmarks/bench_bias.py``; see the README).
++0.9 % (0.1 px) for a ball 150 mm off the axis at 1.1 m, which pulls the depth towards the camera (the
+circle's share of the depth bias: ``benchmarks/bench_bias.py --isolate``, table in the README).
 """
 from __future__ import annotations
 
