@@ -62,6 +62,7 @@ class RosGraph(ProcessGraph):
         from diagnostic_msgs.msg import DiagnosticArray
 
         self.health: dict[str, Any] = {}
+        self._closed = False
         self._failures_expected: set[str] | None = set()  # None: from any node
         self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics,
                                       _qos("state"))
@@ -89,7 +90,7 @@ class RosGraph(ProcessGraph):
     def check_health(self, settle: float = 0.3) -> None:
         """Fail when a node reported callback failures the test did not expect (after ``settle`` s of spinning
         for the newest reports: a node reports within 0.1 s of a failure)."""
-        if self.nodes:
+        if self.nodes and not self._closed:  # a closed graph keeps what it collected up to its close()
             self.spin_for(settle, check_nodes=False)
         expected = self._failures_expected
         bad = {n: c for n, c in self.callback_failures().items()
@@ -198,7 +199,15 @@ class RosGraph(ProcessGraph):
     def close(self) -> None:
         import rclpy
 
+        if self._closed:
+            return
+        self._closed = True
         try:
+            if self.nodes:  # the nodes' newest health reports, for check_health after the close
+                try:
+                    self.spin_for(0.3, check_nodes=False)
+                except Exception:  # noqa: BLE001 - closing must go on
+                    pass
             self.executor.shutdown(timeout_sec=1.0)
             self.node.destroy_node()
             rclpy.try_shutdown(context=self.context)
