@@ -14,6 +14,9 @@ cores; never vs_bringup (which runs experiments through processes and calls this
     from vs_analysis import load_recording, compute_figures
     rec = load_recording("runs/e1/run.mcap")
     figures = compute_figures(rec)          # the same dict that vs-analyze writes as JSON
+    rec.topics()                            # what the recording holds
+    rec.table("/servo/status")              # one topic as numpy columns (fields flattened: position_error.x ...)
+    rec.dataframe("/servo/status")          # the same as a pandas DataFrame indexed by sim time [s] (needs pandas)
 """
 from .history import History, MissingTopicError, Recording, load_recording
 from .metrics import compute_figures, rms, settling, settling_time
