@@ -176,7 +176,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
                            camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])))
     blur = MotionBlur(**spec_kwargs(MotionBlur, v))
     config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-                       effects=effects, blur=blur, distortion=tuple(v["distortion_coeffs"])).validate()
+                       effects=effects, blur=blur).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:
