@@ -22,9 +22,9 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -32,9 +32,20 @@ import pinocchio as pin
 import pybullet as p
 
 from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
-from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
-                                    MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
+from vs_interfaces.contract import (
+    CAMERA_HEIGHT,
+    CAMERA_HFOV_DEG,
+    CAMERA_WIDTH,
+    MARKER_BALL_RADIUS,
+    MARKER_BALLS,
+    MARKER_COLOURS,
+    STEREO_BASELINE,
+    W_T_E0,
+)
+from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
+
+from .params import SPECS
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -165,7 +176,8 @@ class StereoCamera:
             if before_each is not None:
                 before_each(i)
             w_T_l, w_T_r = self.optical_poses(w_T_c)
-            pair = (self.render_ideal(client, w_T_l).astype(np.float32), self.render_ideal(client, w_T_r).astype(np.float32))
+            pair = (self.render_ideal(client, w_T_l).astype(np.float32),
+                    self.render_ideal(client, w_T_r).astype(np.float32))
             acc = pair if acc is None else (acc[0] + pair[0], acc[1] + pair[1])
         if acc is None:
             raise ValueError("render_exposure needs at least one head pose")
@@ -177,6 +189,7 @@ class StereoCamera:
 
 
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class MotionBlur:
     """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
     each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
@@ -188,9 +201,9 @@ class MotionBlur:
     smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
     """
 
-    exposure: float = 0.0
-    step_px: float = 4.0
-    max_subframes: int = 16
+    exposure: float = from_spec("exposure_time")
+    step_px: float = from_spec("blur_step_px")
+    max_subframes: int = from_spec("blur_max_subframes")
 
     def __post_init__(self):
         if not (np.isfinite(self.exposure) and self.exposure >= 0):
@@ -235,14 +248,14 @@ def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray,
     if not 0 <= subdivisions <= 6:
         raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
     t = (1.0 + 5.0 ** 0.5) / 2.0
-    verts = [np.array(v, dtype=float) for v in ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
-                                                (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))]
-    verts = [v / np.linalg.norm(v) for v in verts]
+    corners = ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+               (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))
+    verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in corners]
     faces = list(_ICOSAHEDRON_FACES)
     for _ in range(subdivisions):
         midpoint: dict[tuple[int, int], int] = {}
 
-        def mid(a: int, b: int) -> int:
+        def mid(a: int, b: int, midpoint: dict[tuple[int, int], int] = midpoint) -> int:
             key = (min(a, b), max(a, b))
             if key not in midpoint:
                 m = verts[a] + verts[b]
@@ -350,6 +363,7 @@ def add_environment(client: int, *, room: bool = False) -> int:
 
 # --- optional camera realism (off by default) ------------------------------------------------------------
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ImageEffects:
     """The sensor, after the lens and the exposure: all off by default. Deterministic given ``seed`` and the
     frame index. Per camera c and pixel value I (the render, 0..255, as the light collected)::
@@ -364,12 +378,12 @@ class ImageEffects:
     own dynamics (the cameras ride on the simulated link).
     """
 
-    noise_std: float = 0.0
-    shot_noise: float = 0.0
-    brightness_amplitude: float = 0.0
-    brightness_period: float = 10.0
+    noise_std: float = from_spec("image_noise_std")
+    shot_noise: float = from_spec()
+    brightness_amplitude: float = from_spec()
+    brightness_period: float = from_spec()
     camera_gains: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
-    seed: int = 0
+    seed: int = from_spec("realism_seed")
 
     def __post_init__(self):
         if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
