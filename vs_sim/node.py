@@ -29,12 +29,20 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES,
-                                    TOPICS, qos)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_WORLD,
+    JOINT_NAMES,
+    TOPICS,
+    qos,
+)
 from vs_interfaces.conversions import (
     arrays_to_joint_state,
     ndarray_to_image,
@@ -65,6 +73,7 @@ from .lockstep import (
 from .params import SPECS, to_settings
 
 NODE_NAME = "vs_sim"
+FINISH_ACK_TIMEOUT_S = 5.0  # wall s: at the duration, wait this long at most for readers to acknowledge
 POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 MARKER_POSES_KEPT = 256
@@ -343,6 +352,14 @@ class SimNode(Node):
 
     def _finish(self) -> None:
         self.get_logger().info(f"duration {self.settings.duration:g} s reached: {self._summary()}; shutting down")
+        # the last samples are still in flight: shutting down at once destroys the writers before every
+        # reliable reader (a recorder) has them; wait (bounded) until each is acknowledged
+        deadline = time.monotonic() + FINISH_ACK_TIMEOUT_S
+        for pub in self.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(f"{pub.topic_name}: not every sample acknowledged within "
+                                          f"{FINISH_ACK_TIMEOUT_S:g} s of the end")
         rclpy.try_shutdown(context=self.context)
 
     def _summary(self) -> str:
