@@ -52,9 +52,8 @@ from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
-from . import viz
-
 from . import mff as mff_core
+from . import viz
 from .model import BALL_RGB, project_model
 from .pairing import JointStateBuffer, LatestSlot, StereoPairer
 from .params import SPECS, to_settings
@@ -312,7 +311,7 @@ class RecognitionNode(Node):
         self._worker.join(timeout=2.0)
 
 
-def marker_array(sc: "viz.Scene", stamp):
+def marker_array(sc: viz.Scene, stamp):
     """visualization_msgs/MarkerArray of a ``viz.Scene`` in frame camera (namespaces: model, population, elite,
     mff_prediction; a frame without MFF deletes the prediction)."""
     from geometry_msgs.msg import Point

@@ -33,8 +33,15 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, FRAME_WORLD, JOINT_NAMES,
-                                    TOPICS, qos)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    FRAME_WORLD,
+    JOINT_NAMES,
+    TOPICS,
+    qos,
+)
 from vs_interfaces.conversions import (
     arrays_to_joint_state,
     ndarray_to_image,

@@ -7,8 +7,8 @@ the variables its ``RosGraph`` sets, and the fixture puts the environment back a
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
-from typing import Any, Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import pytest
 
