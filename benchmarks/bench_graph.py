@@ -86,7 +86,8 @@ def main() -> int:
     for r in results:
         ip, ic = r["image_to_pose_ms"] or {}, r["image_to_command_ms"] or {}
         print(f"| {r['mode']} | {r['images']} | {r['sim_s']} | {r['wall_s']} | {r['rtf']} | "
-              f"{ip.get('median')}/{ip.get('p95')}/{ip.get('max')} | {ic.get('median')}/{ic.get('p95')}/{ic.get('max')} | "
+              f"{ip.get('median')}/{ip.get('p95')}/{ip.get('max')} | "
+              f"{ic.get('median')}/{ic.get('p95')}/{ic.get('max')} | "
               f"{r['mcap_mb']} | {r['mcap_mb_per_wall_min']} | {r['mcap_mb_per_sim_min']} |")
     print()
     print("| run | node | RSS MB first | at 25 % of the run | end | peak |")

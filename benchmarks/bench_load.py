@@ -88,7 +88,8 @@ def main() -> None:
         print(f"load: {a.width}x{a.height} @ {a.fps:g} fps, population {a.population}, {wall:.0f} s wall")
         print(f"  frames offered {len(frames)} ({len(frames) / wall:.1f}/s), estimates {len(msgs)} "
               f"({len(msgs) / wall:.1f}/s), dropped_frames total {dropped}")
-        print(f"  processing latency ms: p50 {pct(pt, 50):.1f}  p95 {pct(pt, 95):.1f}  max {pt.max() if len(pt) else 0:.1f}")
+        print(f"  processing latency ms: p50 {pct(pt, 50):.1f}  p95 {pct(pt, 95):.1f}  "
+              f"max {pt.max() if len(pt) else 0:.1f}")
         if len(ages):
             print(f"  age of the estimate behind each moving command (sim s): p50 {pct(ages, 50):.3f} "
                   f"p95 {pct(ages, 95):.3f} max {ages.max():.3f}; older than estimate_timeout: {too_old}")

@@ -52,12 +52,15 @@ def bench_turn():
     e0 = pin.SE3(W_T_E0).inverse()
     e0_p_m = np.array([(e0 * s.w_T_m).translation for s in rows])
     print("E3 turn (a = 8 deg, T = 40 s, start delay 5 s, 80 s = 2 periods, sampled at 30 fps):")
-    print(f"  heading error theta_d - theta (ground truth): max {e_true['max_deg']:.3f} deg, RMS {e_true['rms_deg']:.3f} deg")
-    print(f"  heading error theta_d - theta (odometry):     max {e_odo['max_deg']:.3f} deg, RMS {e_odo['rms_deg']:.3f} deg")
+    print(f"  heading error theta_d - theta (ground truth): max {e_true['max_deg']:.3f} deg, "
+          f"RMS {e_true['rms_deg']:.3f} deg")
+    print(f"  heading error theta_d - theta (odometry):     max {e_odo['max_deg']:.3f} deg, "
+          f"RMS {e_odo['rms_deg']:.3f} deg")
     peak_rate = spec.turn_amplitude * 2 * math.pi / spec.turn_period
     print(f"  predicted lag at the peak rate {math.degrees(peak_rate):.2f} deg/s: "
           f"{math.degrees(peak_rate * 0.34 / (2 * cfg.turn_gains.kp)):.3f} deg (kp = {cfg.turn_gains.kp}, b = 0.34 m)")
-    print(f"  odometry vs ground-truth heading: max {e_ot['max_deg']:.4f} deg; base drift on the spot: max {drift * 1e3:.2f} mm")
+    print(f"  odometry vs ground-truth heading: max {e_ot['max_deg']:.4f} deg; "
+          f"base drift on the spot: max {drift * 1e3:.2f} mm")
     print(f"  marker in E0 at t = 0: {np.round(e0_p_m[0], 4).tolist()} m; lateral swing (x_E0) over the run: "
           f"{(e0_p_m[:, 0].min()) * 1e3:.1f} .. {(e0_p_m[:, 0].max()) * 1e3:.1f} mm "
           f"(300 mm arm * sin 8 deg = {300 * math.sin(math.radians(8)):.1f} mm)")
