@@ -321,6 +321,14 @@ def table(doc: dict) -> str:
             lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'], 3)} | "
                          f"{_f(s['rms_settled_mm'])} | {_f(s['jitter_eps'], 5)} | {_f(s['q_dot_d_rms'], 4)} | "
                          f"{_f(s['settling_position_s'])} | {_f(s['settling_orientation_s'])} |")
+    noise = [r["estimate_error"] for r in doc["figures"]["runs"] if r.get("estimate_error")]
+    if noise:
+        ps = np.median([n["position_std_mm"] for n in noise], axis=0)
+        rs = np.median([n["rotation_std_mrad"] for n in noise], axis=0)
+        lines += ["", f"Measurement noise the target filter sees (std of ʷT̂_M = ʷT_C ᶜT̂_M against the true marker pose "
+                  f"over each window, median over {len(noise)} runs; Σ_W, x_W is the optical axis): position "
+                  f"{ps[0]:.2f} / {ps[1]:.2f} / {ps[2]:.2f} mm, rotation {rs[0]:.1f} / {rs[1]:.1f} / {rs[2]:.1f} mrad "
+                  f"(x / y / z)."]
     acc = doc["figures"].get("acceptance", {})
     if acc:
         lines += ["", "Acceptance (issue #14, hand_target/goal_target, means): " + "; ".join(

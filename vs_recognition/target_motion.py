@@ -25,9 +25,8 @@ pose). A reset starts again from the next valid estimate.
 
 How the noise parameters were chosen (defaults of ``TargetMotionConfig``):
 * sigma_position / sigma_rotation: the scatter of ʷT̂_M against the true marker pose on the benchmark's lockstep
-  runs (``estimate_error`` in benchmarks/results/bench_feedforward.json, evaluation only: about 1-1.5 mm along the
-  optical axis, a few tenths of a mm across it, 1.5-2 mrad in rotation), rounded up 2-5x so that the gate does
-  not reject ordinary frames while the hand moves.
+  runs (``estimate_error`` in benchmarks/results/bench_feedforward.json, evaluation only; largest along the
+  optical axis), rounded up so that the gate does not reject ordinary frames while the hand moves.
 * q_linear, q_angular: the targets the suite drives are slow (E3: 8° turn, period 40 s, ≤ 7 mm/s and ≤ 0.02
   rad/s; vs-mobile-target ``line``: 0.05 m/s legs). A CV filter's velocity time constant is about
   (σ²/q)^(1/3); q_linear = 1e-4 m²/s³ with σ = 3 mm gives ≈ 0.45 s, short against those motions, while the
