@@ -336,10 +336,14 @@ def table(doc: dict) -> str:
             f"({', '.join(f'{a} {b:.3g}' for a, b in v.items() if a != 'ok' and b is not None)})"
             for k, v in acc.items())]
     seeds = sorted({r["seed"] for r in doc["figures"]["runs"]})
+    commits = sorted({str(r["run"].get("git_commit"))[:10] for r in doc["figures"]["runs"]})
+    if "e3|hand/goal" in S:
+        lines += ["", "E3's goal is constant, so there `goal` adds nothing and `hand/goal` repeats `hand/none` exactly "
+                  "(lockstep: the same seed gives the same run)."]
     lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
               + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items()) + ". "
-              f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`), "
-              f"{provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
+              f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`) at commit {', '.join(commits)}; "
+              f"report: {provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
               "`python benchmarks/bench_feedforward.py report --write-docs`."]
     return "\n".join(lines)
 
