@@ -340,8 +340,11 @@ def table(doc: dict) -> str:
     if "e3|hand/goal" in S:
         lines += ["", "E3's goal is constant, so there `goal` adds nothing and `hand/goal` repeats `hand/none` exactly "
                   "(lockstep: the same seed gives the same run)."]
+    measured = {r["case"] for r in doc["figures"]["runs"]}
+    missing = [k for k in CASES if k not in measured]
     lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
-              + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items()) + ". "
+              + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items() if k in measured)
+              + (f"; not run in this batch (machine time): {', '.join(missing)}" if missing else "") + ". "
               f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`) at commit {', '.join(commits)}; "
               f"report: {provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
               "`python benchmarks/bench_feedforward.py report --write-docs`."]
