@@ -11,11 +11,13 @@ from typing import Iterable, Sequence
 import numpy as np
 import pinocchio as pin
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseStamped
+from geometry_msgs.msg import Pose, PoseStamped, TransformStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
 from . import se3
-from .camera import Pinhole, StereoRig
+from .camera import Pinhole, StereoRig, check_distortion
 from .contract import JOINT_NAMES
 
 # --- time ---------------------------------------------------------------------------------------------
@@ -63,6 +65,36 @@ def se3_to_pose_stamped(T, stamp: Time, frame_id: str) -> PoseStamped:
     msg.header.frame_id = frame_id
     msg.pose = se3_to_pose(T)
     return msg
+
+
+# --- TF ----------------------------------------------------------------------------------------------
+
+
+def se3_to_transform_stamped(T, stamp: Time, parent: str, child: str) -> TransformStamped:
+    """ᵖᵃʳᵉⁿᵗT_child as geometry_msgs/TransformStamped (header.frame_id = parent, child_frame_id = child)."""
+    pose = se3_to_pose(T)
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = (
+        pose.position.x, pose.position.y, pose.position.z)
+    msg.transform.rotation = pose.orientation
+    return msg
+
+
+def transform_to_se3(msg: TransformStamped) -> pin.SE3:
+    t, r = msg.transform.translation, msg.transform.rotation
+    return se3.quat_xyzw_to_se3((t.x, t.y, t.z), (r.x, r.y, r.z, r.w), name=f"transform {msg.child_frame_id}")
+
+
+def tf_message(transforms: Iterable, stamp: Time) -> TFMessage:
+    """A tf2_msgs/TFMessage from ``vs_interfaces.tf_tree.Transform`` items, all stamped ``stamp``."""
+    return TFMessage(transforms=[se3_to_transform_stamped(t.T, stamp, t.parent, t.child) for t in transforms])
+
+
+def string_msg(text: str) -> String:
+    return String(data=text)
 
 
 # --- images -------------------------------------------------------------------------------------------
@@ -125,8 +157,8 @@ def stereo_camera_infos(rig: StereoRig, stamp: Time, frame_left: str, frame_righ
         m.header.stamp = stamp
         m.header.frame_id = frame
         m.width, m.height = rig.camera.width, rig.camera.height
-        m.distortion_model = "plumb_bob"
-        m.d = [0.0] * 5
+        m.distortion_model = rig.camera.distortion_model
+        m.d = [float(v) for v in rig.camera.D]
         m.k = [float(v) for v in rig.camera.K.ravel()]
         m.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
         m.p = [float(v) for v in P.ravel()]
@@ -149,7 +181,16 @@ def camera_infos_to_rig(left: CameraInfo, right: CameraInfo) -> StereoRig:
     if fx <= 0 or fy <= 0:
         raise ValueError(f"CameraInfo.p focal lengths must be positive, got fx={fx}, fy={fy}")
     baseline = -Pr[0, 3] / Pr[0, 0]
-    cam = Pinhole(int(left.width), int(left.height), float(fx), float(fy), float(cx), float(cy))
+    for side, m in (("left", left), ("right", right)):
+        try:
+            check_distortion(m.distortion_model or "plumb_bob", list(m.d), f"{side} CameraInfo.distortion_model/d:")
+        except ValueError as exc:
+            raise ValueError(str(exc)) from None
+    if list(left.d) != list(right.d) or left.distortion_model != right.distortion_model:
+        raise ValueError(f"left/right CameraInfo distortion differ: {left.distortion_model} {list(left.d)} vs "
+                         f"{right.distortion_model} {list(right.d)} (the rig model has one lens for both)")
+    cam = Pinhole(int(left.width), int(left.height), float(fx), float(fy), float(cx), float(cy),
+                  check_distortion(left.distortion_model or "plumb_bob", list(left.d)))
     return StereoRig(cam, float(baseline))
 
 

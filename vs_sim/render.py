@@ -24,15 +24,28 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable, Sequence
 
+import cv2
 import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from vs_interfaces.camera import Pinhole, StereoRig
-from vs_interfaces.contract import (CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, MARKER_BALL_RADIUS,
-                                    MARKER_BALLS, MARKER_COLOURS, STEREO_BASELINE, W_T_E0)
+from vs_interfaces.camera import NO_DISTORTION, Pinhole, StereoRig
+from vs_interfaces.contract import (
+    CAMERA_HEIGHT,
+    CAMERA_HFOV_DEG,
+    CAMERA_WIDTH,
+    MARKER_BALL_RADIUS,
+    MARKER_BALLS,
+    MARKER_COLOURS,
+    STEREO_BASELINE,
+    W_T_E0,
+)
+from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
+
+from .params import SPECS
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -82,13 +95,30 @@ class Lighting:
 
 
 class StereoCamera:
-    """Renders the left/right rgb8 images of a ``StereoRig`` whose Σ_C is at ʷT_C, in a PyBullet client."""
+    """Renders the left/right rgb8 images of a ``StereoRig`` whose Σ_C is at ʷT_C, in a PyBullet client.
+
+    Lens distortion (``rig.camera.D``, plumb_bob): TinyRenderer draws an ideal pinhole image with a margin
+    wide enough for every distorted pixel's source (``render_camera``), then one ``cv2.remap`` (bilinear,
+    the map from ``Pinhole.undistort_pixels``, computed once) bends it into the distorted image, so a point
+    lands exactly where ``Pinhole.project`` (= cv2.projectPoints with D) puts it.
+    """
 
     def __init__(self, rig: StereoRig, *, near: float = 0.02, far: float = 30.0, lighting: Lighting = Lighting()):
         self.rig = rig
-        self.camera = rig.camera
+        self.camera = cam = rig.camera
         self.lighting = lighting
-        self._proj = _column_major(gl_projection(rig.camera, near, far))
+        self._maps = None
+        self.margin = 0
+        if cam.distorted:
+            u, v = np.meshgrid(np.arange(cam.width, dtype=float), np.arange(cam.height, dtype=float))
+            ideal = cam.undistort_pixels(np.column_stack([u.ravel(), v.ravel()]))
+            over = max(0.0, -ideal.min(), ideal[:, 0].max() - (cam.width - 1), ideal[:, 1].max() - (cam.height - 1))
+            m = self.margin = int(np.ceil(over)) + 2
+            self._maps = ((ideal[:, 0] + m).reshape(cam.height, cam.width).astype(np.float32),
+                          (ideal[:, 1] + m).reshape(cam.height, cam.width).astype(np.float32))
+        m = self.margin
+        self.render_camera = Pinhole(cam.width + 2 * m, cam.height + 2 * m, cam.fx, cam.fy, cam.cx + m, cam.cy + m)
+        self._proj = _column_major(gl_projection(self.render_camera, near, far))
         self._c_T_left = pin.SE3(np.eye(3), rig.c_p_left)
         self._c_T_right = pin.SE3(np.eye(3), rig.c_p_right)
 
@@ -97,10 +127,10 @@ class StereoCamera:
         w_T_c = as_se3(w_T_c)
         return w_T_c * self._c_T_left, w_T_c * self._c_T_right
 
-    def render_view(self, client: int, w_T_opt) -> np.ndarray:
-        """One (H, W, 3) uint8 rgb image seen from optical frame ʷT_opt."""
+    def render_ideal(self, client: int, w_T_opt) -> np.ndarray:
+        """The undistorted (H + 2 margin, W + 2 margin, 3) uint8 image seen from optical frame ʷT_opt."""
         w_T_opt = as_se3(w_T_opt)
-        cam = self.camera
+        cam = self.render_camera
         light = w_T_opt.rotation @ np.array([0.0, 0.0, -1.0])  # headlight: from the camera towards the scene
         out = p.getCameraImage(
             cam.width,
@@ -121,10 +151,78 @@ class StereoCamera:
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(cam.height, cam.width, 4)
         return np.ascontiguousarray(rgba[:, :, :3])
 
+    def distort(self, img: np.ndarray) -> np.ndarray:
+        """Ideal render (with margin) -> the image through the lens (identity without distortion)."""
+        if self._maps is None:
+            return img
+        return cv2.remap(img, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+    def render_view(self, client: int, w_T_opt) -> np.ndarray:
+        """One (H, W, 3) uint8 rgb image seen from optical frame ʷT_opt."""
+        return self.distort(self.render_ideal(client, w_T_opt))
+
     def render(self, client: int, w_T_c) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) rgb8 images of the stereo head at ʷT_C."""
         w_T_l, w_T_r = self.optical_poses(w_T_c)
         return self.render_view(client, w_T_l), self.render_view(client, w_T_r)
+
+    def render_exposure(self, client: int, w_T_cs: Sequence, before_each: Callable[[int], None] | None = None,
+                        kernel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Motion blur: the mean of the renders at the sub-exposure head poses ``w_T_cs`` (``before_each(i)``
+        places the scene for sub-frame i), each smeared over its own part of the exposure by ``kernel``, as
+        float32 (H, W, 3) images through the lens."""
+        acc = None
+        for i, w_T_c in enumerate(w_T_cs):
+            if before_each is not None:
+                before_each(i)
+            w_T_l, w_T_r = self.optical_poses(w_T_c)
+            pair = (self.render_ideal(client, w_T_l).astype(np.float32),
+                    self.render_ideal(client, w_T_r).astype(np.float32))
+            acc = pair if acc is None else (acc[0] + pair[0], acc[1] + pair[1])
+        if acc is None:
+            raise ValueError("render_exposure needs at least one head pose")
+        n = np.float32(len(w_T_cs))
+        out = [a / n for a in acc]
+        if kernel is not None:
+            out = [cv2.filter2D(a, -1, kernel, borderType=cv2.BORDER_REPLICATE) for a in out]
+        return self.distort(out[0]), self.distort(out[1])
+
+
+@dataclass(frozen=True)
+@spec_config(SPECS)
+class MotionBlur:
+    """Motion blur from the simulated motion itself: the shutter is open for ``exposure`` seconds before
+    each frame's stamp, and the image is the mean of K renders at the midpoints of K equal parts of that
+    interval, with the head and the marker where the simulation had them then, each render smeared by a box
+    of 1/K of the balls' mean image displacement over the exposure (``line_kernel``): for an image motion
+    that is a translation over each part this is exactly the box integral over the whole exposure, with K
+    renders instead of one per pixel of smear. K grows with the motion: the balls' image path over the
+    exposure divided by ``step_px``, at most ``max_subframes``; K = 1 (one render and a small filter) for a
+    smear below ``step_px``, and no filter when nothing moves. ``exposure = 0`` is an instantaneous shutter.
+    """
+
+    exposure: float = from_spec("exposure_time")
+    step_px: float = from_spec("blur_step_px")
+    max_subframes: int = from_spec("blur_max_subframes")
+
+    def __post_init__(self):
+        if not (np.isfinite(self.exposure) and self.exposure >= 0):
+            raise ValueError(f"exposure_time must be >= 0 s, got {self.exposure}")
+        if not (np.isfinite(self.step_px) and self.step_px > 0):
+            raise ValueError(f"blur_step_px must be > 0, got {self.step_px}")
+        if int(self.max_subframes) != self.max_subframes or self.max_subframes < 1:
+            raise ValueError(f"blur_max_subframes must be a whole number >= 1, got {self.max_subframes}")
+
+    @property
+    def active(self) -> bool:
+        return self.exposure > 0
+
+    def subframes(self, displacement_px: float) -> int:
+        return int(np.clip(np.ceil(displacement_px / self.step_px), 1, self.max_subframes))
+
+    def times(self, t_end: float, k: int) -> np.ndarray:
+        """The K sub-frame times: midpoints of K equal parts of [t_end - exposure, t_end]."""
+        return t_end - self.exposure + self.exposure * (np.arange(k) + 0.5) / k
 
 
 # --- scene content ---------------------------------------------------------------------------------------
@@ -150,14 +248,14 @@ def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray,
     if not 0 <= subdivisions <= 6:
         raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
     t = (1.0 + 5.0 ** 0.5) / 2.0
-    verts = [np.array(v, dtype=float) for v in ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
-                                                (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))]
-    verts = [v / np.linalg.norm(v) for v in verts]
+    corners = ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+               (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))
+    verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in corners]
     faces = list(_ICOSAHEDRON_FACES)
     for _ in range(subdivisions):
         midpoint: dict[tuple[int, int], int] = {}
 
-        def mid(a: int, b: int) -> int:
+        def mid(a: int, b: int, midpoint: dict[tuple[int, int], int] = midpoint) -> int:
             key = (min(a, b), max(a, b))
             if key not in midpoint:
                 m = verts[a] + verts[b]
@@ -265,44 +363,121 @@ def add_environment(client: int, *, room: bool = False) -> int:
 
 # --- optional camera realism (off by default) ------------------------------------------------------------
 @dataclass(frozen=True)
+@spec_config(SPECS)
 class ImageEffects:
-    """Post-render image effects, all off by default. Deterministic given ``seed`` and the frame index.
+    """The sensor, after the lens and the exposure: all off by default. Deterministic given ``seed`` and the
+    frame index. Per camera c and pixel value I (the render, 0..255, as the light collected)::
 
-    ``noise_std``: zero-mean Gaussian pixel noise [grey levels, 0..255 scale], independent per pixel,
-    channel and camera. ``brightness_amplitude``: exposure change, every pixel scaled by
-    1 + a·sin(2π t / ``brightness_period``) (same for both cameras). Camera vibration is not faked: it comes
-    from the arm's own dynamics (the cameras ride on the simulated link).
+        S = I · g(t) · gain_c           exposure change g(t) = 1 + a·sin(2π t / brightness_period), both cameras
+        out = round(S + sqrt(shot_noise · S) · n1 + noise_std · n2), clipped to 0..255     n1, n2 ~ N(0, 1)
+
+    ``noise_std``: read noise [grey levels], independent per pixel, channel and camera. ``shot_noise``: photon
+    (shot) noise, its variance proportional to the signal [grey levels² per grey level, i.e. the gain in
+    grey levels per photo-electron]. ``camera_gains``: per-camera RGB gains (left, right), the colour/gain
+    difference between two units of the same camcorder. Camera vibration is not faked: it comes from the arm's
+    own dynamics (the cameras ride on the simulated link).
     """
 
-    noise_std: float = 0.0
-    brightness_amplitude: float = 0.0
-    brightness_period: float = 10.0
-    seed: int = 0
+    noise_std: float = from_spec("image_noise_std")
+    shot_noise: float = from_spec()
+    brightness_amplitude: float = from_spec()
+    brightness_period: float = from_spec()
+    camera_gains: tuple[tuple[float, float, float], ...] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
+    seed: int = from_spec("realism_seed")
 
     def __post_init__(self):
         if not (np.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ValueError(f"image noise_std must be >= 0, got {self.noise_std}")
+        if not (np.isfinite(self.shot_noise) and self.shot_noise >= 0):
+            raise ValueError(f"shot_noise must be >= 0, got {self.shot_noise}")
         if not (np.isfinite(self.brightness_amplitude) and 0 <= self.brightness_amplitude < 1):
             raise ValueError(f"brightness_amplitude must be in [0, 1), got {self.brightness_amplitude}")
         if not (np.isfinite(self.brightness_period) and self.brightness_period > 0):
             raise ValueError(f"brightness_period must be > 0 s, got {self.brightness_period}")
+        gains = tuple(tuple(float(x) for x in g) for g in self.camera_gains)
+        if len(gains) != 2 or any(len(g) != 3 or not all(np.isfinite(g)) or min(g) <= 0 for g in gains):
+            raise ValueError(f"camera_gains must be two RGB triples > 0, got {self.camera_gains}")
+        object.__setattr__(self, "camera_gains", gains)
 
     @property
     def active(self) -> bool:
-        return self.noise_std > 0 or self.brightness_amplitude > 0
+        return (self.noise_std > 0 or self.shot_noise > 0 or self.brightness_amplitude > 0
+                or any(x != 1.0 for g in self.camera_gains for x in g))
 
     def apply(self, images: tuple[np.ndarray, ...], t: float, frame_index: int) -> tuple[np.ndarray, ...]:
+        """Images (uint8, or float32 from ``render_exposure``) -> uint8 images as the cameras deliver them."""
         if not self.active:
-            return images
-        gain = 1.0 + self.brightness_amplitude * np.sin(2.0 * np.pi * t / self.brightness_period)
+            return tuple(img if img.dtype == np.uint8 else np.clip(np.rint(img), 0, 255).astype(np.uint8)
+                         for img in images)
+        g = 1.0 + self.brightness_amplitude * np.sin(2.0 * np.pi * t / self.brightness_period)
         rng = np.random.default_rng([self.seed, frame_index])
         out = []
-        for img in images:
-            f = img.astype(np.float32) * np.float32(gain)
-            if self.noise_std > 0:
-                f += rng.normal(0.0, self.noise_std, size=img.shape).astype(np.float32)
+        for c, img in enumerate(images):
+            gain = np.float32(g) * np.asarray(self.camera_gains[min(c, 1)], dtype=np.float32)
+            f = img.astype(np.float32) * gain
+            if self.shot_noise > 0 or self.noise_std > 0:
+                # shot + read noise in one draw: independent Gaussians add their variances
+                var = np.float32(self.shot_noise) * np.maximum(f, 0.0) + np.float32(self.noise_std ** 2)
+                f += np.sqrt(var) * rng.standard_normal(img.shape, dtype=np.float32)
             out.append(np.clip(np.rint(f), 0, 255).astype(np.uint8))
         return tuple(out)
+
+
+def image_motion_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> tuple[float, np.ndarray]:
+    """(longest image path [px], mean displacement first -> last [px, (du, dv)]) of the ball centres through
+    the (ʷT_C, ʷT_M) poses, in order, in the left camera's ideal image; with no marker pose, of a point fixed
+    in the world 1 m in front of the last head pose."""
+    w_T_c_last = as_se3(poses[-1][0])
+    anchor = [w_T_c_last.act(np.array([0.0, 0.0, 1.0]))]
+    cam = rig.camera.ideal()
+    tracks = []
+    for w_T_c, w_T_m in poses:
+        w_p = anchor if w_T_m is None else [as_se3(w_T_m).act(m_p) for m_p in MARKER_BALLS.values()]
+        opt = (as_se3(w_T_c) * pin.SE3(np.eye(3), rig.c_p_left)).inverse()
+        pts = np.array([opt.act(x) for x in w_p])
+        pts[:, 2] = np.maximum(pts[:, 2], 1e-3)
+        tracks.append(cam.project(pts))
+    tracks = np.array(tracks)  # (poses, points, 2)
+    path = np.linalg.norm(np.diff(tracks, axis=0), axis=2).sum(axis=0)
+    return float(path.max()), (tracks[-1] - tracks[0]).mean(axis=0)
+
+
+def line_kernel(d: np.ndarray) -> np.ndarray | None:
+    """Normalised 2-D kernel that smears a point-sampled render along d like a box of length |d| px: bilinear
+    splats of points along a segment shortened to sqrt(|d|² - 2), because splatting itself adds 1/6 px² of
+    variance on average and a box of length L has L²/12; None for |d| < sqrt(2) px (the copies of a render
+    that far apart already make a smear of the right spread to within 1/6 px²)."""
+    length2 = float(d @ d) - 2.0
+    if length2 <= 0.0:
+        return None
+    d = np.asarray(d, dtype=float) * np.sqrt(length2 / float(d @ d))
+    length = float(np.linalg.norm(d))
+    half = int(np.ceil(length / 2.0)) + 1
+    k = np.zeros((2 * half + 1, 2 * half + 1), np.float32)
+    n = int(np.ceil(8 * length)) + 1
+    for s in (np.arange(n) + 0.5) / n - 0.5:  # midpoints of n equal parts: the box's own spread
+        x, y = half + s * d[0], half + s * d[1]
+        x0, y0 = int(np.floor(x)), int(np.floor(y))
+        fx, fy = x - x0, y - y0
+        k[y0, x0] += (1 - fx) * (1 - fy)
+        k[y0, x0 + 1] += fx * (1 - fy)
+        k[y0 + 1, x0] += (1 - fx) * fy
+        k[y0 + 1, x0 + 1] += fx * fy
+    return k / k.sum()
+
+
+def exposure_poses(blur: MotionBlur, rig: StereoRig, pose_at: Callable[[float], tuple[pin.SE3, pin.SE3 | None]],
+                   t_end: float) -> tuple[list[tuple[pin.SE3, pin.SE3 | None]], np.ndarray | None]:
+    """The (ʷT_C, ʷT_M) of each sub-frame of the exposure that ends at ``t_end`` and the kernel that smears
+    each over its own part of the exposure: K from the balls' image path over the exposure (sampled at its
+    start, middle and end), poses from ``pose_at(t)``; the kernel smears by the mean image displacement / K
+    (``line_kernel``)."""
+    if not blur.active:
+        return [pose_at(t_end)], None
+    t0 = t_end - blur.exposure
+    path, mean_d = image_motion_px(rig, [pose_at(t0), pose_at(0.5 * (t0 + t_end)), pose_at(t_end)])
+    k = blur.subframes(path)
+    return [pose_at(float(t)) for t in blur.times(t_end, k)], line_kernel(mean_d / k)
 
 
 # --- the convenience scene ---------------------------------------------------------------------------------
@@ -317,8 +492,10 @@ class MarkerScene:
     def __init__(self, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT, baseline: float = STEREO_BASELINE,
                  hfov_deg: float = CAMERA_HFOV_DEG, *, w_T_c=None, rods: bool = True, room: bool = False,
                  lighting: Lighting = Lighting(), effects: ImageEffects = ImageEffects(),
-                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS):
-        self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg), baseline)
+                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS, distortion=NO_DISTORTION,
+                 blur: MotionBlur = MotionBlur()):
+        self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg, distortion), baseline)
+        self.blur = blur
         self.stereo = StereoCamera(self.rig, lighting=lighting)
         self.effects = effects
         self.w_T_c = as_se3(W_T_E0 if w_T_c is None else w_T_c)
@@ -334,6 +511,18 @@ class MarkerScene:
     def render_world(self, w_T_c, w_T_m, *, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         set_body_pose(self.client, self.marker, w_T_m)
         images = self.stereo.render(self.client, w_T_c)
+        self._frame += 1
+        return self.effects.apply(images, t, self._frame)
+
+    def render_motion(self, pose_at: Callable[[float], tuple], t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) rgb8 images of the exposure that ends at ``t``, with the head and the marker moving
+        as ``pose_at(t) -> (ʷT_C, ʷT_M)`` says (motion blur per ``self.blur``; as vs_sim's simulator does)."""
+        poses, kernel = exposure_poses(self.blur, self.rig, pose_at, t)
+
+        def place(i: int) -> None:
+            set_body_pose(self.client, self.marker, poses[i][1])
+
+        images = self.stereo.render_exposure(self.client, [c for c, _ in poses], place, kernel)
         self._frame += 1
         return self.effects.apply(images, t, self._frame)
 
