@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Generate the tables of docs/RELIABILITY.md (and the README's reliability counts) from their sources:
+
+* bad input: the case tables of tests/graph/test_reliability_bad_input.py (every case is sent BURST times);
+* across hosts: benchmarks/results/netns_e1.json (written by scripts/netns_sweep.py, with provenance).
+
+    .venv/bin/python scripts/reliability_doc.py          # rewrite the generated blocks
+    .venv/bin/python scripts/reliability_doc.py --check  # exit 1 if a block is out of date
+
+Each block sits between ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import re
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+DOC = REPO / "docs" / "RELIABILITY.md"
+README = REPO / "README.md"
+NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
+
+
+def _bad_input_module():
+    path = REPO / "tests" / "graph" / "test_reliability_bad_input.py"
+    spec = importlib.util.spec_from_file_location("bad_input_tables", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def bad_input_rows() -> list[tuple[str, str, int, int]]:
+    """(node, topic, kinds of bad input, messages sent) per row, from the test's tables."""
+    m = _bad_input_module()
+    n_js = len(m.JOINT_STATE_CASES)
+    n_js_rec = len([c for c, _ in m.JOINT_STATE_CASES if c not in ("velocity_absurd_1e9", "position_absurd_1e6_rad")])
+    rows = [
+        ("vs-sim (realtime)", "/arm/joint_velocity_command", len(m.COMMAND_CASES)),
+        ("vs-sim", "/mobile_target/w_T_m", len(m.MARKER_CASES)),
+        ("vs-servo", "/recognition/pose_estimate", len(m.ESTIMATE_CASES)),
+        ("vs-servo", "/stereo/joint_states", n_js),
+        ("vs-servo", "/joint_states", n_js),
+        ("vs-servo (goal_mode:=topic)", "/servo/goal", len(m.GOAL_CASES)),
+        ("vs-recognition", "/stereo/{left,right}/image_raw", len(m.IMAGE_CASES)),
+        ("vs-recognition", "image pairs", len(m.PAIR_CASES)),
+        ("vs-recognition", "/stereo/{left,right}/camera_info", len(m.INFO_CASES)),
+        ("vs-recognition", "/stereo/joint_states", n_js_rec),
+        ("vs-mobile-target", "/clock", len(m.CLOCK_CASES)),
+    ]
+    return [(node, topic, k, k * m.BURST) for node, topic, k in rows]
+
+
+def bad_input_block() -> str:
+    rows = bad_input_rows()
+    lines = ["| node | topic | kinds (cases) | messages | ≥ 10 kinds |", "|---|---|---|---|---|"]
+    for node, topic, k, n in rows:
+        lines.append(f"| {node} | `{topic}` | {k} | {n} | {'yes' if k >= 10 else '**no**'} |")
+    short = [f"`{t}` {k}" for _n, t, k, _m in rows if k < 10]
+    lines += ["", f"{len(rows)} rows, {sum(k for *_x, k, _m in rows)} cases, {sum(m for *_x, m in rows)} messages; "
+              + (f"fewer than 10 kinds: {', '.join(short)}." if short else "every row has ≥ 10 kinds.")]
+    return "\n".join(lines)
+
+
+def readme_counts_block() -> str:
+    rows = bad_input_rows()
+    under = sum(1 for *_x, k, _m in rows if k < 10)
+    return (f"{len(rows)} topic rows, {sum(k for *_x, k, _m in rows)} kinds of bad message, "
+            f"{sum(m for *_x, m in rows)} messages; {len(rows) - under} rows with ≥ 10 kinds")
+
+
+def netns_block() -> str:
+    if not NETNS.exists():
+        return f"(no results yet: run `sudo .venv/bin/python scripts/netns_sweep.py`, which writes {NETNS.name})"
+    doc = json.loads(NETNS.read_text())
+    prov, fig = doc["provenance"], doc["figures"]
+    load = prov.get("load", {})
+    lines = ["| network | exit | frames missing their command | packets dropped | settling (sim) position / "
+             "orientation | final error x, y, z | image → command median / p95 / max | wall |",
+             "|---|---|---|---|---|---|---|---|"]
+    label = {"base": "no shaping"}
+    for case, r in fig["cases"].items():
+        name = label.get(case) or case.replace("loss", "loss ").replace("rate", "tbf ").replace("delay", "delay ")
+        name += " %" if case.startswith("loss") else " kbit/s" if case.startswith("rate") else (
+            " ms" if case.startswith("delay") else "")
+        if r.get("exit_code") == 3 or "frames" not in r:
+            why = "; ".join(r.get("stderr_tail") or ["not run"])
+            lines.append(f"| {name} | {r.get('exit_code')} | not run: {why} | | | | | |")
+            continue
+        st, fin, tim = r["settling"], r["final"], (r.get("timing") or {}).get("image_to_command_ms") or {}
+        pos = f"{st['position_s']:.2f}" if st.get("position_s") is not None else "not within 5 mm"
+        ori = f"{st['orientation_s']:.2f}" if st.get("orientation_s") is not None else "no"
+        lines.append(f"| {name} | {r['exit_code']} | {r['missed_commands']} of {r['frames']} | "
+                     f"{r.get('packets_dropped_by_nft', 0)} | {pos} / {ori} s | {fin['x']:.2f}, {fin['y']:.2f}, "
+                     f"{fin['z']:.2f} mm | {tim.get('median', 0):.0f} / {tim.get('p95', 0):.0f} / "
+                     f"{tim.get('max', 0):.0f} ms | {r['wall_s']:.0f} s |")
+    lines += ["", f"From `{NETNS.relative_to(REPO)}`: {fig['duration_s']:g} s of E1 per case, started at commit "
+              f"{fig['started']['git_commit'][:7]} (clean: {not fig['started']['git_dirty']}), "
+              f"{fig['started']['date']}; load average during the sweep {load.get('during_mean')} "
+              f"(max {load.get('during_max')}) on {prov.get('cores')} cores; command `{prov.get('command')}`."]
+    return "\n".join(lines)
+
+
+def replace_block(text: str, name: str, body: str) -> str:
+    pat = re.compile(rf"(<!-- generated:{name} -->)(.*?)(<!-- /generated:{name} -->)", re.S)
+    if not pat.search(text):
+        raise SystemExit(f"no generated block {name!r}")
+    return pat.sub(lambda m: m.group(1) + "\n" + body + "\n" + m.group(3), text)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true")
+    a = ap.parse_args()
+    changed = []
+    for path, blocks in ((DOC, {"bad_input": bad_input_block(), "netns": netns_block()}),
+                         (README, {"reliability_counts": readme_counts_block()})):
+        old = path.read_text()
+        new = old
+        for name, body in blocks.items():
+            new = replace_block(new, name, body)
+        if new != old:
+            changed.append(path.name)
+            if not a.check:
+                path.write_text(new)
+    if a.check and changed:
+        print(f"out of date: {changed} (run scripts/reliability_doc.py)", file=sys.stderr)
+        return 1
+    print(("would change " if a.check else "updated ") + (", ".join(changed) or "nothing"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
