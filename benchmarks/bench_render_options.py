@@ -1,0 +1,138 @@
+"""Renderer candidates (issue #15): the stereo pair the simulator renders now vs cheaper scenes, as CPU-time
+ratios measured interleaved (A B A B, thread CPU time, so other processes on a loaded machine matter less), and
+whether each candidate keeps the image (marker pixels and the whole image compared with the current render).
+
+Candidates, each a separate PyBullet DIRECT client holding what the cameras can see (rendered from the same
+head poses as vs_sim's Simulator at q_E0 with the marker at the E1 start, and at a few poses around it):
+
+    render_only   the floor box + the marker, no arm links (the hand cameras never see them)
+    floor_quad    the floor as one 2-triangle quad (its top face) instead of the 12-triangle box
+    floor_grid20  the floor as a 20 x 20 grid of quads (smaller triangles: less bounding-box scan)
+    no_floor      the marker alone (NOT image-preserving: the cost of the floor, for reference)
+
+    .venv/bin/python benchmarks/bench_render_options.py      # -> benchmarks/results/render_options.json
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _floor_grid(client: int, n: int, colour) -> None:
+    xs = np.linspace(-5.0, 5.0, n + 1)
+    verts = [[float(x), float(y), 0.0] for y in xs for x in xs]
+    idx: list[int] = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            idx += [a, a + 1, a + n + 2, a, a + n + 2, a + n + 1]
+    vs = p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, normals=[[0.0, 0.0, 1.0]] * len(verts),
+                             rgbaColor=list(colour), physicsClientId=client)
+    p.createMultiBody(0.0, -1, vs, physicsClientId=client)
+
+
+def measure(reps: int, n: int) -> dict:
+    from vs_interfaces.paper import E1_START_C_PSI_M
+    from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
+    from vs_sim.render import FLOOR_COLOUR, add_environment, add_marker, set_body_pose
+
+    sim = Simulator(SimConfig())
+    try:
+        sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
+        world = sim.world
+        w_T_m = pin.SE3(world.w_T_m)
+        clients: dict[str, tuple[int, int]] = {}
+        for name in ("render_only", "floor_quad", "floor_grid20", "no_floor"):
+            c = p.connect(p.DIRECT)
+            if name == "render_only":
+                add_environment(c)
+            elif name == "floor_quad":
+                _floor_grid(c, 1, FLOOR_COLOUR)
+            elif name == "floor_grid20":
+                _floor_grid(c, 20, FLOOR_COLOUR)
+            clients[name] = (c, add_marker(c))
+        w_T_c0 = world.w_T_c()
+        rng = np.random.default_rng(0)
+        poses = [w_T_c0] + [w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.03, 3), rng.normal(0, 0.05, 3)]))
+                            for _ in range(4)]
+
+        def place(m_T: pin.SE3) -> None:
+            set_body_pose(world.client, world.marker, m_T)
+            for c, body in clients.values():
+                set_body_pose(c, body, m_T)
+
+        place(w_T_m)
+        marker_px = {}
+        diffs: dict[str, dict] = {k: {"max_marker_diff": 0, "max_image_diff": 0, "pixels_differing": 0}
+                                  for k in clients}
+        for w_T_c in poses:
+            ref = sim.stereo.render(world.client, w_T_c)
+            place(pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0])))  # marker out of view: the background alone
+            empty = sim.stereo.render(world.client, w_T_c)
+            place(w_T_m)
+            mask = [np.any(r != e, axis=2) for r, e in zip(ref, empty)]  # the marker's pixels
+            marker_px.setdefault("per_pose", []).append([int(m.sum()) for m in mask])
+            for k, (c, _) in clients.items():
+                img = sim.stereo.render(c, w_T_c)
+                d = [np.abs(a.astype(int) - b.astype(int)) for a, b in zip(ref, img)]
+                r = diffs[k]
+                r["max_marker_diff"] = max(r["max_marker_diff"], *(int(x[m].max()) for x, m in zip(d, mask)))
+                r["max_image_diff"] = max(r["max_image_diff"], *(int(x.max()) for x in d))
+                r["pixels_differing"] = max(r["pixels_differing"], *(int(np.any(x > 0, axis=2).sum()) for x in d))
+
+        def cpu(client: int) -> float:
+            t0 = time.thread_time()
+            for _ in range(n):
+                sim.stereo.render(client, w_T_c0)
+            return (time.thread_time() - t0) / n
+
+        ratios: dict[str, list[float]] = {k: [] for k in clients}
+        base_ms = []
+        for _ in range(reps):  # A B A B: each candidate against the current render, pair by pair
+            for k, (c, _) in clients.items():
+                a = cpu(world.client)
+                b = cpu(c)
+                ratios[k].append(b / a)
+                base_ms.append(a * 1e3)
+        out = {k: {"cpu_ratio_median": float(np.median(v)), "cpu_ratio_min": float(np.min(v)),
+                   "cpu_ratio_max": float(np.max(v)), **diffs[k],
+                   "keeps_marker_pixels": diffs[k]["max_marker_diff"] <= 1}
+               for k, v in ratios.items()}
+        for c, _ in clients.values():
+            p.disconnect(c)
+    finally:
+        sim.close()
+    return {"candidates": out, "pairs": reps, "renders_per_sample": n, "marker_pixels": marker_px,
+            "current_pair_cpu_ms_under_load_median": float(np.median(base_ms)),
+            "note": "ratio = candidate CPU time / current render CPU time per stereo pair (< 1 is faster); "
+                    "the machine was loaded: ratios only"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pairs", type=int, default=6)
+    ap.add_argument("--renders", type=int, default=8)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "render_options.json")
+    a = ap.parse_args(argv)
+    from vs_interfaces.provenance import LoadSampler, write_result
+    with LoadSampler() as load:
+        figures = measure(a.pairs, a.renders)
+    write_result(a.out, figures, load=load, command=sys.argv)
+    for k, v in figures["candidates"].items():
+        print(f"{k:14s} CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} max "
+              f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
+              f"({v['pixels_differing']} px)")
+    print("load", load.summary())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
