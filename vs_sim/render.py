@@ -22,9 +22,9 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -57,6 +57,8 @@ WALL_COLOUR = (0.78, 0.78, 0.74, 1.0)
 #: Icosphere level of the balls (see ``add_sphere_visual``): 1280 triangles, silhouette within ±0.05 % of
 #: the true sphere's area from any view direction.
 SPHERE_SUBDIVISIONS = 3
+#: The floor's top face as FLOOR_TILES x FLOOR_TILES quads (``floor_visual``): the same image, rendered faster.
+FLOOR_TILES = 20
 
 
 def gl_projection(camera: Pinhole, near: float, far: float) -> np.ndarray:
@@ -309,13 +311,15 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
         orn.append([0.0, 0.0, 0.0, 1.0])
         if rods:
             length = float(np.linalg.norm(centre)) - MARKER_BALL_RADIUS
-            vis.append(p.createVisualShape(p.GEOM_CYLINDER, radius=ROD_RADIUS, length=length, rgbaColor=list(ROD_COLOUR),
+            vis.append(p.createVisualShape(p.GEOM_CYLINDER, radius=ROD_RADIUS, length=length,
+                                           rgbaColor=list(ROD_COLOUR),
                                            physicsClientId=client))
             pos.append([float(v) for v in centre / np.linalg.norm(centre) * (length / 2.0)])
             orn.append(_z_to(centre))
     hub = -1
     if rods:
-        hub = p.createVisualShape(p.GEOM_SPHERE, radius=1.5 * ROD_RADIUS, rgbaColor=list(ROD_COLOUR), physicsClientId=client)
+        hub = p.createVisualShape(p.GEOM_SPHERE, radius=1.5 * ROD_RADIUS, rgbaColor=list(ROD_COLOUR),
+                                  physicsClientId=client)
     n = len(vis)
     return p.createMultiBody(
         baseMass=0.0,
@@ -341,13 +345,39 @@ def set_body_pose(client: int, body: int, w_T_b) -> None:
                                       physicsClientId=client)
 
 
-def add_environment(client: int, *, room: bool = False) -> int:
-    """Floor (with collision, top face at z = 0) and, optionally, the walls of a room; returns the floor id."""
+def floor_visual(client: int, half: Sequence[float], tiles: int = FLOOR_TILES) -> int:
+    """The floor's visual: its top face (z = half[2] in the body frame) as a tiles x tiles grid of quads.
+
+    TinyRenderer scans each triangle's screen bounding box, so the box's 12 big triangles (their bounding boxes
+    cover most of the image) cost more than the same pixels drawn as smaller quads; the bottom and the sides
+    of the box are never seen from above it. The images are the same pixel for pixel
+    (tests/unit/test_sim_render.py::test_tiled_floor_renders_the_box_floor_s_image;
+    benchmarks/bench_render_options.py measures the ratio). ``tiles=0``: PyBullet's GEOM_BOX (for that A/B)."""
+    if tiles == 0:
+        return p.createVisualShape(p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(FLOOR_COLOUR),
+                                   physicsClientId=client)
+    if tiles < 0:
+        raise ValueError(f"floor tiles must be >= 0, got {tiles}")
+    xs = np.linspace(-half[0], half[0], tiles + 1)
+    ys = np.linspace(-half[1], half[1], tiles + 1)
+    verts = [[float(x), float(y), float(half[2])] for y in ys for x in xs]
+    idx: list[int] = []
+    for j in range(tiles):
+        for i in range(tiles):
+            a = j * (tiles + 1) + i  # counter-clockwise seen from above (+z)
+            idx += [a, a + 1, a + tiles + 2, a, a + tiles + 2, a + tiles + 1]
+    return p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, normals=[[0.0, 0.0, 1.0]] * len(verts),
+                               rgbaColor=list(FLOOR_COLOUR), physicsClientId=client)
+
+
+def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR_TILES) -> int:
+    """Floor (with collision, top face at z = 0; drawn by ``floor_visual``) and, optionally, the walls of a
+    room; returns the floor id."""
     half = [5.0, 5.0, 0.05]
     floor = p.createMultiBody(
         0.0,
         p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client),
-        p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(FLOOR_COLOUR), physicsClientId=client),
+        floor_visual(client, half, floor_tiles),
         basePosition=[0.0, 0.0, -0.05],
         physicsClientId=client,
     )

@@ -37,7 +37,8 @@ def ball_mask(img, name, tol=2):
 @pytest.fixture(scope="module")
 def flat_scenes():
     """Flat lighting (ambient only) and no rods: every ball pixel has exactly the nominal colour."""
-    scenes = {size: MarkerScene(*size, rods=False, lighting=Lighting(1.0, 0.0, 0.0)) for size in ((320, 240), (640, 480))}
+    scenes = {size: MarkerScene(*size, rods=False, lighting=Lighting(1.0, 0.0, 0.0))
+              for size in ((320, 240), (640, 480))}
     yield scenes
     for s in scenes.values():
         s.close()
@@ -197,3 +198,52 @@ def test_ball_silhouettes_are_the_true_50mm_spheres(flat_scenes, size):
                     counted += 1
         assert counted >= 20, (size, z, counted)
         assert rendered / exact == pytest.approx(1.0, abs=0.005), (size, z, rendered / exact)
+
+
+def test_tiled_floor_renders_the_box_floor_s_image():
+    """The floor drawn as tiles (``floor_visual``, faster in TinyRenderer) gives the image of the old GEOM_BOX
+    floor: the marker's pixels identical or within 1 grey level, the rest of the image too, from head poses that
+    see the floor at different angles (the E1 start, a few around it, one looking down steeply)."""
+    import pybullet as pb
+
+    from vs_interfaces.camera import StereoRig
+    from vs_sim.render import StereoCamera, add_environment, add_marker, set_body_pose
+
+    rig = StereoRig(Pinhole.from_hfov(320, 240, CAMERA_HFOV_DEG), STEREO_BASELINE)
+    stereo = StereoCamera(rig)
+    w_T_c0 = pin.SE3(W_T_E0) if not isinstance(W_T_E0, pin.SE3) else W_T_E0
+    rng = np.random.default_rng(3)
+    heads = [w_T_c0] + [w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.15, 3)]))
+                        for _ in range(2)]
+    for tilt in (0.3, 0.6, 1.0):  # optical z from horizontal (x_W) down towards the floor, camera 1.2 m up
+        w_R_h = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z along x_W, y down
+        w_R_opt = pin.utils.rpyToMatrix(0.0, tilt, 0.0) @ w_R_h
+        heads.append(pin.SE3(w_R_opt, np.array([0.0, 0.0, 1.2])))
+    clients = []
+    for tiles in (0, None):
+        c = pb.connect(pb.DIRECT)
+        add_environment(c) if tiles is None else add_environment(c, floor_tiles=tiles)
+        clients.append((c, add_marker(c)))
+    try:
+        n_marker = n_floor = 0
+        for w_T_c in heads:
+            w_T_m = w_T_c * psi_to_se3(E1_START)
+            renders = []
+            for c, body in clients:
+                set_body_pose(c, body, pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0])))  # out of view
+                empty = stereo.render(c, w_T_c)
+                set_body_pose(c, body, w_T_m)
+                renders.append((stereo.render(c, w_T_c), empty))
+            (box, box_empty), (tiled, tiled_empty) = renders
+            for b, b0, t, t0 in zip(box, box_empty, tiled, tiled_empty):
+                marker = np.any(b != b0, axis=2)
+                n_marker += int(marker.sum())
+                d = np.abs(b.astype(int) - t.astype(int))
+                assert d[marker].max() <= 1, "marker pixels changed"
+                assert np.mean(np.any(d > 1, axis=2)) <= 1e-3, "background changed"
+                floor = np.all(b0 != 255, axis=2)
+                n_floor += int(floor.sum())
+        assert n_marker > 1000 and n_floor > 100_000  # marker and floor in view: the comparison means something
+    finally:
+        for c, _ in clients:
+            pb.disconnect(c)
