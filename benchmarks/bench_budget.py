@@ -36,6 +36,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULT = ROOT / "benchmarks" / "results" / "budget.json"
+#: the same budget measured before the floor was tiled (vs_sim.render.floor_visual, tiles=0: the GEOM_BOX)
+BEFORE = ROOT / "benchmarks" / "results" / "budget_box_floor.json"
 DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_budget:begin -->", "<!-- bench_budget:end -->"
 
@@ -165,7 +167,7 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
     }
 
 
-def table(doc: dict) -> str:
+def table(doc: dict, before: dict | None = None) -> str:
     f, pv = doc["figures"], doc["provenance"]
     load = pv.get("load", {})
     lines = [
@@ -176,10 +178,22 @@ def table(doc: dict) -> str:
         f"{f['population']}, {f['frames_counted']} E1 frames in lockstep, in-process, thread CPU time). "
         "Fractions only: the machine was loaded.",
         "",
-        "| node | stage | fraction of the frame |",
-        "|---|---|---|",
     ]
-    lines += [f"| {r['node']} | {r['stage']} | {100 * r['fraction']:.1f} % |" for r in f["stages"]]
+    prev = {}
+    if before is not None:
+        prev = {r["stage"]: r["fraction"] for r in before["figures"]["stages"]}
+        bp = before["provenance"]
+        lines[0] += (f" Before: the GEOM_BOX floor, {before['provenance'].get('command', '')!s} at commit "
+                     f"{bp.get('git_commit', '?')[:10]} (benchmarks/results/budget_box_floor.json, load mean "
+                     f"{bp.get('load', {}).get('during_mean', '?')}).")
+        lines += ["| node | stage | fraction of the frame | before (GEOM_BOX floor) |", "|---|---|---|---|"]
+    else:
+        lines += ["| node | stage | fraction of the frame |", "|---|---|---|"]
+    for r in f["stages"]:
+        row = f"| {r['node']} | {r['stage']} | {100 * r['fraction']:.1f} % |"
+        if before is not None:
+            row += f" {100 * prev[r['stage']]:.1f} % |" if r["stage"] in prev else " |"
+        lines.append(row)
     p = f["profile"]
     lines += ["", f"cProfile: PyBullet getCameraImage is {100 * p['getCameraImage_fraction_of_render']:.0f} % of "
               f"render; the fitness is {100 * p['fitness_fraction_of_recogniser_step']:.0f} % of the recogniser "
@@ -189,7 +203,8 @@ def table(doc: dict) -> str:
 
 def write_docs(doc: dict) -> None:
     text = DOC.read_text()
-    block = f"{BEGIN}\n{table(doc)}\n{END}"
+    before = json.loads(BEFORE.read_text()) if BEFORE.exists() else None
+    block = f"{BEGIN}\n{table(doc, before)}\n{END}"
     if BEGIN in text and END in text:
         text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END):]
     else:
