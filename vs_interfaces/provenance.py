@@ -95,12 +95,14 @@ class LoadSampler:
         self.period = period
         self.before: list[float] = []
         self.samples: list[float] = []
+        self.started: dict[str, Any] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
     def __enter__(self) -> LoadSampler:
         self.before = loadavg()
         self.samples = [self.before[0]]
+        self.started = git_state()
         self._thread = threading.Thread(target=self._run, name="load-sampler", daemon=True)
         self._thread.start()
         return self
@@ -128,7 +130,10 @@ class LoadSampler:
 
 def write_result(path: str | Path, figures: Mapping[str, Any], *, load: LoadSampler | None = None,
                  command: Sequence[str] | str | None = None, repo: Path = REPO) -> Path:
-    """Write ``figures`` as JSON with :func:`provenance` (and the load during the run) beside them."""
+    """Write ``figures`` as JSON with :func:`provenance` (and the load during the run) beside them.
+
+    With ``load``, the commit recorded is the one the measurement started at; if the tree changed while it ran
+    (a commit, or an edit of tracked files), ``tree_changed_during_run`` says so."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     doc: dict[str, Any] = {"provenance": provenance(repo)}
@@ -136,6 +141,10 @@ def write_result(path: str | Path, figures: Mapping[str, Any], *, load: LoadSamp
         doc["provenance"]["command"] = command if isinstance(command, str) else " ".join(map(str, command))
     if load is not None:
         doc["provenance"]["load"] = load.summary()
+        # the tree the measurement ran on is the one at its start: a commit (or an edit) while it ran is recorded
+        if load.started and load.started != git_state(repo):
+            doc["provenance"].update(load.started)
+            doc["provenance"]["tree_changed_during_run"] = True
     doc["figures"] = dict(figures)
     path.write_text(json.dumps(doc, indent=2, sort_keys=False, default=_jsonable) + "\n")
     return path

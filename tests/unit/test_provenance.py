@@ -31,3 +31,14 @@ def test_quiet_is_a_fraction_of_the_cores():
 def test_git_state_outside_a_repository(tmp_path):
     assert pv.git_state(tmp_path) == {"git_commit": "unknown", "git_dirty": None}
     assert pv.git_commit(tmp_path) == "unknown"
+
+
+def test_a_tree_that_changes_during_the_run_is_recorded(tmp_path, monkeypatch):
+    states = iter([{"git_commit": "a" * 40, "git_dirty": False}])
+    monkeypatch.setattr(pv, "git_state", lambda repo=pv.REPO: next(states, {"git_commit": "b" * 40,
+                                                                         "git_dirty": False}))
+    with pv.LoadSampler(period=0.01) as load:
+        pass
+    doc = json.loads(pv.write_result(tmp_path / "r.json", {"x": 1}, load=load).read_text())
+    assert doc["provenance"]["git_commit"] == "a" * 40
+    assert doc["provenance"]["tree_changed_during_run"] is True
