@@ -307,6 +307,8 @@ def compute_figures(rec: Recording) -> dict:
             fig[key] = dict(why)
         _servo_states(rec, fig)
         fig["timing"] = timing(rec)
+        fig["recording"] = recording_losses(rec, fig["timing"])
+        fig["warnings"] += fig["recording"]["warnings"]
         return fig
     fig["ground_truth"] = True
     hist = hand_pose_error(rec)
@@ -336,6 +338,8 @@ def compute_figures(rec: Recording) -> dict:
         fig["target_twist"] = {"note": str(exc)}
     _servo_states(rec, fig)
     fig["timing"] = timing(rec)
+    fig["recording"] = recording_losses(rec, fig["timing"])
+    fig["warnings"] += fig["recording"]["warnings"]
     return fig
 
 
@@ -345,3 +349,22 @@ def _servo_states(rec: Recording, fig: dict) -> None:
         fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
                                ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
                                 (4, "WAITING"))}
+def recording_losses(rec: Recording, tim: dict) -> dict:
+    """What the recording lacks: messages the recorder never received (its ``lost`` metadata: publisher
+    sequence numbers it did not see) and camera frames without an estimate / a command in the recording."""
+    import json
+
+    meta = rec.metadata.get("lost")
+    lost = {t: json.loads(v) for t, v in (meta or {}).items() if t not in ("total", "not_counted")}
+    out: dict = {"lost_by_topic": lost, "lost_total": int(meta["total"]) if meta and "total" in meta else None,
+                 "frames_without_estimate": tim.get("image_to_pose_missing_frames"),
+                 "frames_without_command": tim.get("image_to_command_missing_frames"), "warnings": []}
+    if meta is None:
+        out["warnings"].append("the recording has no 'lost' record (recorder killed, or an older recorder): "
+                               "what it may have missed is unknown")
+    elif out["lost_total"]:
+        out["warnings"].append(f"the recorder lost {out['lost_total']} messages: {lost}")
+    for key, what in (("frames_without_estimate", "an estimate"), ("frames_without_command", "a command")):
+        if out[key]:
+            out["warnings"].append(f"{out[key]} of {tim.get('frames')} recorded frames have no {what} in the recording")
+    return out

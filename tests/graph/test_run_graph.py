@@ -13,8 +13,8 @@ import psutil
 import pytest
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
-from vs_testing import read_mcap_messages
 from vs_interfaces.contract import TOPICS
+from vs_testing import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -54,8 +54,17 @@ def test_broken_scenario_is_refused_before_any_process(tmp_path):
     assert r.returncode == 2
     assert "unknown key 'nodes.sim.parms'" in r.stderr and str(bad) in r.stderr
     assert not (tmp_path / "o").exists()
+    # no node of this run was started (nodes get --params-file under the run's --out directory); other vs-*
+    # processes on a shared machine are not this run's
     new = {p.pid for p in psutil.process_iter()} - before
-    assert not [p for p in new if psutil.pid_exists(p) and "vs-" in " ".join(psutil.Process(p).cmdline())]
+
+    def ours(pid):
+        try:
+            return str(tmp_path) in " ".join(psutil.Process(pid).cmdline())
+        except psutil.Error:
+            return False
+
+    assert not [p for p in new if ours(p)]
 
 
 def _start(args, out):
@@ -140,15 +149,30 @@ def test_lockstep_runs_are_reproducible(tmp_path):
     runs = []
     for i in range(2):
         out = tmp_path / f"r{i}"
-        r = _run(["e1_step", "--set", "duration=2.0", "--out", str(out), "--quiet"])
+        # a lockstep_timeout far beyond any answer time: on a loaded machine an answer slower than the default
+        # 1 s wall made the sim proceed with q̇_d = 0 (a missed command) and the runs differ
+        r = _run(["e1_step", "--set", "duration=2.0", "--set", "nodes.sim.params.lockstep_timeout=60",
+                  "--out", str(out), "--quiet"])
         assert r.returncode == 0, r.stderr[-3000:]
         runs.append(_content(out / "run.mcap"))
     a, b = runs
     for topic in DETERMINISTIC:
         assert a.get(topic) and b.get(topic), f"{topic} not recorded"
-        # the stop may cut the runs at slightly different frames, and on a very loaded machine the recorder may
-        # match a publisher a few frames late: compare every frame both recordings hold (most of the run)
-        common = sorted(set(a[topic]) & set(b[topic]))
-        assert len(common) >= 0.6 * max(len(a[topic]), len(b[topic])) and len(common) > 10, (topic, len(common))
-        diff = [t for t in common if a[topic][t] != b[topic][t]]
+        # vs-run releases the sim only once the recorder has matched every publisher, and the sim stops itself
+        # at the duration: both recordings hold every frame, message for message
+        only_a, only_b = sorted(set(a[topic]) - set(b[topic])), sorted(set(b[topic]) - set(a[topic]))
+        assert not only_a and not only_b, (f"{topic}: frames only in run 1 {[t * 1e-9 for t in only_a[:5]]}, "
+                                           f"only in run 2 {[t * 1e-9 for t in only_b[:5]]}")
+        diff = [t for t in sorted(a[topic]) if a[topic][t] != b[topic][t]]
         assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
+    for out in (tmp_path / "r0", tmp_path / "r1"):
+        lost = _metadata(out / "run.mcap", "lost")
+        assert lost.get("total") == "0", f"the recorder lost messages: {lost}"
+        assert "missed commands 0," in (out / "logs" / "sim.log").read_text()
+
+
+def _metadata(mcap, name: str) -> dict:
+    from mcap.reader import make_reader
+
+    with open(mcap, "rb") as f:
+        return next((dict(m.metadata) for m in make_reader(f).iter_metadata() if m.name == name), {})
