@@ -5,10 +5,13 @@ whether each candidate keeps the image (marker pixels and the whole image compar
 Candidates, each a separate PyBullet DIRECT client holding what the cameras can see (rendered from the same
 head poses as vs_sim's Simulator at q_E0 with the marker at the E1 start, and at a few poses around it):
 
-    render_only   the floor box + the marker, no arm links (the hand cameras never see them)
-    floor_quad    the floor as one 2-triangle quad (its top face) instead of the 12-triangle box
-    floor_grid20  the floor as a 20 x 20 grid of quads (smaller triangles: less bounding-box scan)
+    render_only   the current floor (``floor_visual``) + the marker, no arm links (the hand cameras never see them)
+    floor_quad    the floor as one 2-triangle quad (its top face), no arm
+    floor_grid20  the floor as a 20 x 20 grid of quads (smaller triangles: less bounding-box scan), no arm
     no_floor      the marker alone (NOT image-preserving: the cost of the floor, for reference)
+
+and ``simulator``: vs_sim's Simulator as it is (arm + floor_visual tiles) against the same Simulator built with
+the GEOM_BOX floor visual (``floor_tiles=0``), pair by pair, with the images compared at the same poses.
 
     .venv/bin/python benchmarks/bench_render_options.py      # -> benchmarks/results/render_options.json
 """
@@ -37,6 +40,45 @@ def _floor_grid(client: int, n: int, colour) -> None:
     vs = p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, normals=[[0.0, 0.0, 1.0]] * len(verts),
                              rgbaColor=list(colour), physicsClientId=client)
     p.createMultiBody(0.0, -1, vs, physicsClientId=client)
+
+
+def measure_simulator(reps: int, n: int) -> dict:
+    """CPU ratio tiled floor / GEOM_BOX floor of the real Simulator's stereo render (arm in the world)."""
+    import functools
+
+    from vs_interfaces.paper import E1_START_C_PSI_M
+    from vs_sim import world as world_mod
+    from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
+
+    orig = world_mod.add_environment
+    world_mod.add_environment = functools.partial(orig, floor_tiles=0)
+    try:
+        box = Simulator(SimConfig())
+    finally:
+        world_mod.add_environment = orig
+    tiled = Simulator(SimConfig())
+    try:
+        for sim in (box, tiled):
+            sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
+        w_T_c = tiled.world.w_T_c()
+        imgs = [s.stereo.render(s.world.client, w_T_c) for s in (box, tiled)]
+        max_diff = max(int(np.abs(a.astype(int) - b.astype(int)).max()) for a, b in zip(*imgs))
+
+        def cpu(sim) -> float:
+            t0 = time.thread_time()
+            for _ in range(n):
+                sim.stereo.render(sim.world.client, w_T_c)
+            return (time.thread_time() - t0) / n
+
+        ratios = []
+        for _ in range(reps):
+            a = cpu(box)
+            ratios.append(cpu(tiled) / a)
+    finally:
+        box.close()
+        tiled.close()
+    return {"cpu_ratio_median": float(np.median(ratios)), "cpu_ratio_min": float(np.min(ratios)),
+            "cpu_ratio_max": float(np.max(ratios)), "max_image_diff": max_diff, "pairs": reps}
 
 
 def measure(reps: int, n: int) -> dict:
@@ -125,11 +167,15 @@ def main(argv: list[str] | None = None) -> int:
     from vs_interfaces.provenance import LoadSampler, write_result
     with LoadSampler() as load:
         figures = measure(a.pairs, a.renders)
+        figures["simulator_tiled_vs_box_floor"] = measure_simulator(2 * a.pairs, a.renders)
     write_result(a.out, figures, load=load, command=sys.argv)
     for k, v in figures["candidates"].items():
         print(f"{k:14s} CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} max "
               f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
               f"({v['pixels_differing']} px)")
+    v = figures["simulator_tiled_vs_box_floor"]
+    print(f"Simulator, tiled / GEOM_BOX floor: CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} "
+          f"max {v['cpu_ratio_max']:.3f}), image diff {v['max_image_diff']}")
     print("load", load.summary())
     return 0
 
