@@ -202,8 +202,6 @@ class SimNode(Node):
 
     def _publish_sample(self, s: JointSample) -> None:
         self._pub_js.publish(self._joint_msg(s))
-        if self._tf is not None:
-            self._tf.send_joints(dict(zip(JOINT_NAMES, s.q)), ns_to_stamp(s.stamp_ns))
         self._publish_clock(s.stamp_ns)
 
     def _publish_frame(self, f: Frame, *, again: bool = False) -> None:

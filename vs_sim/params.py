@@ -134,7 +134,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("limit_gain", 5.0, "near a limit q_dot_d is braked to limit_gain * distance [1/s]", 0.0, 1000.0),
     ParamSpec("gravity", True, "gravity on (the amplifier starts holding the arm against it)"),
     # --- visualisation ---------------------------------------------------------------------------------
-    ParamSpec("tf", True, "publish /tf (every PA-10 link at each joint-state sample and frame, marker_true), "
+    ParamSpec("tf", True, "publish /tf (every PA-10 link and marker_true at each camera frame), "
               "/tf_static and /robot_description (the URDF), as robot_state_publisher would"),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
