@@ -132,7 +132,7 @@ class Recording:
             cols[k] = np.array([r.get(k) for r in rows])
         return cols
 
-    def dataframe(self, topic: str, max_array: int = 16):
+    def dataframe(self, topic: str, max_array: int = 16) -> Any:
         """``table(topic)`` as a pandas DataFrame indexed by the sim-time stamp in seconds (needs pandas)."""
         try:
             import pandas as pd
@@ -160,8 +160,8 @@ class Recording:
                 np.array([m.fitness for m in st.msgs]), np.array([bool(m.valid) for m in st.msgs]))
 
 
-def _flatten(msg, prefix: str, max_array: int) -> dict:
-    out: dict = {}
+def _flatten(msg: Any, prefix: str, max_array: int) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     slots = getattr(type(msg), "__slots__", None) or [k for k in vars(msg) if not k.startswith("_")]
     for name in slots:
         v = getattr(msg, name)

@@ -21,6 +21,8 @@ Definitions (also in the README):
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -256,7 +258,7 @@ def _components(v: np.ndarray) -> dict:
 GROUND_TRUTH_TOPICS = (TOPICS.gt_w_T_c, TOPICS.gt_w_T_m)
 
 
-def servo_error(rec: Recording) -> dict:
+def servo_error(rec: Recording) -> dict[str, Any]:
     """The servo's own pose error ᶜT_{C,Cd} (Eq. 6, /servo/status): what a recording without ground truth (a
     real arm's) still tells about convergence. RMS, final value and settling in the same bands as the hand error."""
     st = rec.stream(TOPICS.servo_status)
@@ -277,7 +279,7 @@ def _seconds(v: float | None) -> float | None:
     return None if v is None else round(float(v), 6)
 
 
-def estimate_figures(rec: Recording) -> dict:
+def estimate_figures(rec: Recording) -> dict[str, Any]:
     """What the estimates say of themselves: invalid fraction, frames the recogniser skipped."""
     st = rec.stream(TOPICS.pose_estimate)
     valid = np.array([bool(m.valid) for m in st.msgs])
@@ -301,7 +303,7 @@ def compute_figures(rec: Recording) -> dict:
         "unavailable": f"{TOPICS.servo_status} is not in the recording"}
     missing = [tp for tp in GROUND_TRUTH_TOPICS if not rec.has(tp)]
     if missing:
-        why = {"unavailable": f"no ground truth in the recording ({', '.join(missing)} missing)"}
+        why: dict[str, Any] = {"unavailable": f"no ground truth in the recording ({', '.join(missing)} missing)"}
         fig["ground_truth"] = False
         for key in ("hand_error", "settling", "tracking_lag_s", "recognition", "target_twist"):
             fig[key] = dict(why)
@@ -343,7 +345,7 @@ def compute_figures(rec: Recording) -> dict:
     return fig
 
 
-def _servo_states(rec: Recording, fig: dict) -> None:
+def _servo_states(rec: Recording, fig: dict[str, Any]) -> None:
     if rec.has(TOPICS.servo_status):
         states = np.array([m.state for m in rec.stream(TOPICS.servo_status).msgs])
         fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
