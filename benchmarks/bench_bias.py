@@ -12,10 +12,13 @@ Grid: depths 0.8, 1.1, 1.4 m on the optical axis x 5 orientations (none; 25 deg 
 tail stays within 10 mm / 2 deg and valid; the per-pose mean is taken over the converged runs' tail frames (all
 seeds pooled). Start: "near" -- the population uniform in a box around the truth (±30 mm x, y, ±50 mm z,
 ±0.05 ε), so the GA tracks (both presets; the plain paper GA rarely finds the marker from a random population,
-see the robustness sweeps); "random" (``--with-random``) -- the suite's GA from a random population. MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
+see the robustness sweeps); "random" (``--with-random``) -- the suite's GA from a random population.
+MFF "on": every frame is fed forward with the measured motion of a still arm (q_dot = 0, the
 node's path with frame joint states present) -- by Eq. (3) a zero shift, so "on" must equal "off": it is run for
-the first seed and compared frame by frame with "off" (``identical_to_mff_off_seed0``). Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
+the first seed and compared frame by frame with "off" (``identical_to_mff_off_seed0``).
+Bounds (issue #13): |mean| <= 0.5 mm in x and y, <= 1.0 mm in z, <= 0.001 in each eps.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -100,9 +103,10 @@ def measure(depths, seeds, frames, tail) -> dict:
                 off_seed0 = None
                 for use_mff in (False, True):
                     errs, conv, fits = [], 0, []
-                    for seed in (seeds if not use_mff else seeds[:1]):  # on: seed 0, compared with off
-                        e, ok, f = run(scene.rig, images, pose["psi"], preset, seed, use_mff, frames, tail, still,
-                                       start)
+                    for seed in seeds if not use_mff else seeds[:1]:  # on: seed 0, compared with off
+                        e, ok, f = run(
+                            scene.rig, images, pose["psi"], preset, seed, use_mff, frames, tail, still, start
+                        )
                         if seed == seeds[0]:
                             if not use_mff:
                                 off_seed0 = e
@@ -112,9 +116,16 @@ def measure(depths, seeds, frames, tail) -> dict:
                             errs.append(e)
                             conv += 1
                             fits.append(f)
-                    row = {"z": pose["z"], "tilt": pose["tilt"], "psi": pose["psi"].tolist(), "preset": preset,
-                           "start": start, "mff": use_mff, "converged": conv,
-                           "runs": len(seeds) if not use_mff else 1}
+                    row = {
+                        "z": pose["z"],
+                        "tilt": pose["tilt"],
+                        "psi": pose["psi"].tolist(),
+                        "preset": preset,
+                        "start": start,
+                        "mff": use_mff,
+                        "converged": conv,
+                        "runs": len(seeds) if not use_mff else 1,
+                    }
                     if use_mff:
                         row["identical_to_mff_off_seed0"] = identical
                     if errs:
@@ -128,31 +139,53 @@ def measure(depths, seeds, frames, tail) -> dict:
                     else:
                         row["within_bounds"] = False
                     rows.append(row)
-                    print(f"  z {pose['z']:.1f} {pose['tilt']:6s} {preset:5s} {start:6s} MFF {'on ' if use_mff else 'off'}: "
-                          f"converged {conv}/{row['runs']}" + (
-                              "  mean " + " ".join(f"{a} {row['mean'][a] * (1e3 if a in 'xyz' else 1):+.4f}"
-                                                   for a in AXES) + f"  {'ok' if row['within_bounds'] else 'OUT'}"
-                              if "mean" in row else ""), flush=True)
-    passed = {f"{p} ({st} start)": all(r["within_bounds"] for r in rows
-                                       if r["preset"] == p and r["start"] == st and not r["mff"])
-              for p, st in CONFIGS}
-    return {"rows": rows, "bounds": BOUNDS, "depths": list(depths), "tilts": [t[0] for t in TILTS],
-            "seeds": list(seeds), "frames": frames, "tail": tail, "passed": passed,
-            "mff_on_equals_off": all(r["identical_to_mff_off_seed0"] for r in rows if r["mff"])}
+                    print(
+                        f"  z {pose['z']:.1f} {pose['tilt']:6s} {preset:5s} {start:6s} "
+                        f"MFF {'on ' if use_mff else 'off'}: "
+                        f"converged {conv}/{row['runs']}"
+                        + (
+                            "  mean "
+                            + " ".join(f"{a} {row['mean'][a] * (1e3 if a in 'xyz' else 1):+.4f}" for a in AXES)
+                            + f"  {'ok' if row['within_bounds'] else 'OUT'}"
+                            if "mean" in row
+                            else ""
+                        ),
+                        flush=True,
+                    )
+    passed = {
+        f"{p} ({st} start)": all(
+            r["within_bounds"] for r in rows if r["preset"] == p and r["start"] == st and not r["mff"]
+        )
+        for p, st in CONFIGS
+    }
+    return {
+        "rows": rows,
+        "bounds": BOUNDS,
+        "depths": list(depths),
+        "tilts": [t[0] for t in TILTS],
+        "seeds": list(seeds),
+        "frames": frames,
+        "tail": tail,
+        "passed": passed,
+        "mff_on_equals_off": all(r["identical_to_mff_off_seed0"] for r in rows if r["mff"]),
+    }
 
 
 def table(doc: dict) -> str:
     f = doc["figures"]
-    lines = [f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from the "
-             f"start in the 'start' column, mean over the converged runs' last {f['tail']} of {f['frames']} frames (seed std: the "
-             f"scatter of the per-seed means); x, y, z "
-             f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
-             f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
-             f"Passed: "
-             + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".", "",
-             "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | "
-             "seed std z / max ε | in bounds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Bias of the still-camera estimate (`benchmarks/bench_bias.py`, {len(f['seeds'])} seeds, GA from the "
+        f"start in the 'start' column, mean over the converged runs' last {f['tail']} of {f['frames']} frames "
+        f"(seed std: the "
+        f"scatter of the per-seed means); x, y, z "
+        f"in mm, ε ×1000; bounds |x|, |y| ≤ 0.5 mm, |z| ≤ 1.0 mm, |ε| ≤ 1). MFF on (q̇ = 0) identical to MFF off, "
+        f"frame by frame, at every pose: {'yes' if f['mff_on_equals_off'] else 'NO'}, so only MFF off is shown. "
+        f"Passed: " + ", ".join(f"{p} {'yes' if ok else 'no'}" for p, ok in f["passed"].items()) + ".",
+        "",
+        "| z [m] | tilt | preset | start | converged | mean x | mean y | mean z | mean ε1 | mean ε2 | mean ε3 | "
+        "seed std z / max ε | in bounds |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in f["rows"]:
         if r["mff"]:
             continue
@@ -162,8 +195,10 @@ def table(doc: dict) -> str:
             vals += f" | {sd['z'] * 1e3:.2f} / {max(sd[a] for a in AXES[3:]) * 1e3:.2f}"
         else:
             vals = " | ".join("–" for _ in range(len(AXES) + 1))
-        lines.append(f"| {r['z']:.1f} | {r['tilt']} | {r['preset']} | {r['start']} | {r['converged']}/{r['runs']} | {vals} | "
-                     f"{'yes' if r['within_bounds'] else '**no**'} |")
+        lines.append(
+            f"| {r['z']:.1f} | {r['tilt']} | {r['preset']} | {r['start']} | {r['converged']}/{r['runs']} | {vals} | "
+            f"{'yes' if r['within_bounds'] else '**no**'} |"
+        )
     lines.append("")
     lines.append(f"({provenance_line(doc)}.)")
     return "\n".join(lines)
@@ -197,15 +232,21 @@ def isolate(depths) -> dict:
     from vs_recognition.fitness import Fitness, FitnessConfig
 
     dense = dict(samples_inner=256, samples_outer=256)
-    variants = [("true spheres, rods, ellipse (the default)", {}, {}, 320),
-                ("true spheres, rods, circle", {}, {"silhouette": "circle"}, 320),
-                ("true spheres, no rods, ellipse", {"rods": False}, {}, 320),
-                ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, {}, 320),
-                ("true spheres, rods, ellipse, 640x480", {}, {}, 640),
-                ("true spheres, rods, ellipse, 256+256 samples", {}, dense, 320),
-                ("true spheres, no rods, ellipse, 256+256 samples", {"rods": False}, dense, 320),
-                ("true spheres, no rods, ellipse, 256+256 samples, bands 0.99/1.01", {"rods": False},
-                 dict(dense, inner_radii=(0.4, 0.99), outer_radii=(1.01, 1.35)), 320)]
+    variants = [
+        ("true spheres, rods, ellipse (the default)", {}, {}, 320),
+        ("true spheres, rods, circle", {}, {"silhouette": "circle"}, 320),
+        ("true spheres, no rods, ellipse", {"rods": False}, {}, 320),
+        ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, {}, 320),
+        ("true spheres, rods, ellipse, 640x480", {}, {}, 640),
+        ("true spheres, rods, ellipse, 256+256 samples", {}, dense, 320),
+        ("true spheres, no rods, ellipse, 256+256 samples", {"rods": False}, dense, 320),
+        (
+            "true spheres, no rods, ellipse, 256+256 samples, bands 0.99/1.01",
+            {"rods": False},
+            dict(dense, inner_radii=(0.4, 0.99), outer_radii=(1.01, 1.35)),
+            320,
+        ),
+    ]
     rows = []
     for name, scene_kw, fit_kw, width in variants:
         with MarkerScene(width, width * 3 // 4, **scene_kw) as scene:
@@ -214,33 +255,56 @@ def isolate(depths) -> dict:
             for pose in grid(depths):
                 offs.append(optimum_offsets(F, scene.render(psi_to_se3(pose["psi"])), pose["psi"]))
             offs = np.array(offs)
-            row = {"variant": name, "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
-                   "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
-                   "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES))
-                                                  for o in offs)), "poses": len(offs),
-                   "offsets": offs.tolist()}
+            row = {
+                "variant": name,
+                "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
+                "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
+                "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES)) for o in offs)),
+                "poses": len(offs),
+                "offsets": offs.tolist(),
+            }
             rows.append(row)
-            print(f"  {name:40s} mean " + " ".join(f"{a} {row['mean_offset'][a] * 1e3:+.2f}" for a in AXES)
-                  + "  max|.| " + " ".join(f"{row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
-                  + f"  in bounds {row['poses_within_bounds']}/{row['poses']}", flush=True)
-    return {"rows": rows, "depths": list(depths), "tilts": [t[0] for t in TILTS], "scan_step": SCAN_STEP.tolist(),
-            "bounds": BOUNDS}
+            print(
+                f"  {name:40s} mean "
+                + " ".join(f"{a} {row['mean_offset'][a] * 1e3:+.2f}" for a in AXES)
+                + "  max|.| "
+                + " ".join(f"{row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
+                + f"  in bounds {row['poses_within_bounds']}/{row['poses']}",
+                flush=True,
+            )
+    return {
+        "rows": rows,
+        "depths": list(depths),
+        "tilts": [t[0] for t in TILTS],
+        "scan_step": SCAN_STEP.tolist(),
+        "bounds": BOUNDS,
+    }
 
 
 def isolate_table(doc: dict) -> str:
     f = doc["figures"]
-    lines = ["Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own optimum "
-             "from the truth, per axis alone (no GA), over the same grid; mean and max |offset| over the poses "
-             "(x, y, z in mm, ε ×1000), and the poses whose offsets are all within the bounds:", "",
-             "| variant | mean x / y / z | mean ε1 / ε2 / ε3 | max abs x / y / z | max abs ε1 / ε2 / ε3 | in bounds |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own optimum "
+        "from the truth, per axis alone (no GA), over the same grid; mean and max |offset| over the poses "
+        "(x, y, z in mm, ε ×1000), and the poses whose offsets are all within the bounds:",
+        "",
+        "| variant | mean x / y / z | mean ε1 / ε2 / ε3 | max abs x / y / z | max abs ε1 / ε2 / ε3 | in bounds |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in f["rows"]:
         m, x = r["mean_offset"], r["max_abs_offset"]
-        lines.append(f"| {r['variant']} | " + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[:3]) + " | "
-                     + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[3:]) + " | "
-                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[:3]) + " | "
-                     + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[3:]) + f" | {r['poses_within_bounds']}/"
-                     f"{r['poses']} |")
+        lines.append(
+            f"| {r['variant']} | "
+            + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[:3])
+            + " | "
+            + " / ".join(f"{m[a] * 1e3:+.2f}" for a in AXES[3:])
+            + " | "
+            + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[:3])
+            + " | "
+            + " / ".join(f"{x[a] * 1e3:.2f}" for a in AXES[3:])
+            + f" | {r['poses_within_bounds']}/"
+            f"{r['poses']} |"
+        )
     lines += ["", f"({provenance_line(doc)}.)"]
     return "\n".join(lines)
 
@@ -290,8 +354,9 @@ def main() -> int:
     t0 = time.perf_counter()
     with LoadSampler() as load:
         figures = measure(depths, seeds, a.frames, a.tail)
-    print(f"passed: {figures['passed']}; MFF on == off: {figures['mff_on_equals_off']}; "
-          f"{time.perf_counter() - t0:.0f} s")
+    print(
+        f"passed: {figures['passed']}; MFF on == off: {figures['mff_on_equals_off']}; {time.perf_counter() - t0:.0f} s"
+    )
     if not a.quick:
         write_result(RESULT, figures, load=load, command=sys.argv)
         print(f"wrote {RESULT}")

@@ -21,6 +21,7 @@ are not in this in-process budget.
     .venv/bin/python benchmarks/bench_budget.py --write-docs    # also the table in docs/performance.md
     .venv/bin/python benchmarks/bench_budget.py --docs-only     # the table from the existing JSON
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,9 +43,15 @@ DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_budget:begin -->", "<!-- bench_budget:end -->"
 
 STAGES = [
-    ("vs-sim", "physics"), ("vs-sim", "render"), ("vs-sim", "image conversion"), ("vs-sim", "publish (CDR)"),
-    ("vs-recognition", "receive (CDR + conversion)"), ("vs-recognition", "GA"), ("vs-recognition", "MFF"),
-    ("vs-servo", "servo"), ("vs-record", "recorder"),
+    ("vs-sim", "physics"),
+    ("vs-sim", "render"),
+    ("vs-sim", "image conversion"),
+    ("vs-sim", "publish (CDR)"),
+    ("vs-recognition", "receive (CDR + conversion)"),
+    ("vs-recognition", "GA"),
+    ("vs-recognition", "MFF"),
+    ("vs-servo", "servo"),
+    ("vs-record", "recorder"),
 ]
 
 
@@ -109,12 +116,22 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
             est = rec.step(left, right, motion, stamp_s=frame.stamp_ns * 1e-9, w_T_c=kin.w_T_c(q))
             t7 = tick()
             w_T_c = kin.w_T_c(q)
-            result = ctrl.step(est.c_T_m, frame.stamp_ns * 1e-9, goal.sample(frame.stamp_ns * 1e-9), q,
-                               w_T_c.rotation, kin.w_J_c(q), valid=est.valid, fitness=est.fitness)
+            result = ctrl.step(
+                est.c_T_m,
+                frame.stamp_ns * 1e-9,
+                goal.sample(frame.stamp_ns * 1e-9),
+                q,
+                w_T_c.rotation,
+                kin.w_J_c(q),
+                valid=est.valid,
+                fitness=est.fitness,
+            )
             q_dot_d = np.asarray(result.q_dot_d, dtype=float)
             t8 = tick()
-            for topic, js in (("/frame_joint_states", arrays_to_joint_state(stamp, position=q, velocity=q_dot)),
-                              ("/joint_command", arrays_to_joint_state(stamp, velocity=q_dot_d))):
+            for topic, js in (
+                ("/frame_joint_states", arrays_to_joint_state(stamp, position=q, velocity=q_dot)),
+                ("/joint_command", arrays_to_joint_state(stamp, velocity=q_dot_d)),
+            ):
                 sink.write(topic, serialize_message(js), frame.stamp_ns, frame.stamp_ns)
             t9 = tick()
             prev = frame.stamp_ns
@@ -124,8 +141,10 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
             wall_total.append(time.perf_counter() - w0)
             if k == 0:  # warm-up frame (first render, GA search from scratch): not counted
                 continue
-            for name, dt in zip([s for _, s in STAGES if s != "MFF" and s != "GA"] + ["motion", "rec"],
-                                [t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t8 - t7, t9 - t8, t6 - t5, t7 - t6]):
+            for name, dt in zip(
+                [s for _, s in STAGES if s != "MFF" and s != "GA"] + ["motion", "rec"],
+                [t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t8 - t7, t9 - t8, t6 - t5, t7 - t6],
+            ):
                 cpu.setdefault(name, []).append(dt)
     finally:
         sink.close()
@@ -149,10 +168,15 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
     cpu["GA"] = list(rec_cpu * (1.0 - mff_frac))
     means = {s: float(np.mean(cpu[s])) for _, s in STAGES}
     total = sum(means.values())
-    rows = [{"node": node, "stage": s, "fraction": means[s] / total, "cpu_ms_under_load": means[s] * 1e-6}
-            for node, s in STAGES]
+    rows = [
+        {"node": node, "stage": s, "fraction": means[s] / total, "cpu_ms_under_load": means[s] * 1e-6}
+        for node, s in STAGES
+    ]
     return {
-        "frames_counted": len(wall_total) - 1, "frames_profiled": frames // 2, "width": width, "height": height,
+        "frames_counted": len(wall_total) - 1,
+        "frames_profiled": frames // 2,
+        "width": width,
+        "height": height,
         "population": population,
         "stages": rows,
         "total_cpu_ms_under_load": total * 1e-6,
@@ -163,7 +187,7 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
             "mff_shift_fraction_of_recogniser_step": mff_frac,
         },
         "note": "fractions of the in-process CPU time of one frame (thread CPU time); the machine was loaded, "
-                "so absolute ms are not figures of this machine's speed",
+        "so absolute ms are not figures of this machine's speed",
     }
 
 
@@ -183,9 +207,11 @@ def table(doc: dict, before: dict | None = None) -> str:
     if before is not None:
         prev = {r["stage"]: r["fraction"] for r in before["figures"]["stages"]}
         bp = before["provenance"]
-        lines[0] += (f" Before: the GEOM_BOX floor, {before['provenance'].get('command', '')!s} at commit "
-                     f"{bp.get('git_commit', '?')[:10]} (benchmarks/results/budget_box_floor.json, load mean "
-                     f"{bp.get('load', {}).get('during_mean', '?')}).")
+        lines[0] += (
+            f" Before: the GEOM_BOX floor, {before['provenance'].get('command', '')!s} at commit "
+            f"{bp.get('git_commit', '?')[:10]} (benchmarks/results/budget_box_floor.json, load mean "
+            f"{bp.get('load', {}).get('during_mean', '?')})."
+        )
         lines += ["| node | stage | fraction of the frame | before (GEOM_BOX floor) |", "|---|---|---|---|"]
     else:
         lines += ["| node | stage | fraction of the frame |", "|---|---|---|"]
@@ -195,9 +221,12 @@ def table(doc: dict, before: dict | None = None) -> str:
             row += f" {100 * prev[r['stage']]:.1f} % |" if r["stage"] in prev else " |"
         lines.append(row)
     p = f["profile"]
-    lines += ["", f"cProfile: PyBullet getCameraImage is {100 * p['getCameraImage_fraction_of_render']:.0f} % of "
-              f"render; the fitness is {100 * p['fitness_fraction_of_recogniser_step']:.0f} % of the recogniser "
-              f"step. Not in this budget: DDS transport between processes, executors, rclpy callbacks."]
+    lines += [
+        "",
+        f"cProfile: PyBullet getCameraImage is {100 * p['getCameraImage_fraction_of_render']:.0f} % of "
+        f"render; the fitness is {100 * p['fitness_fraction_of_recogniser_step']:.0f} % of the recogniser "
+        f"step. Not in this budget: DDS transport between processes, executors, rclpy callbacks.",
+    ]
     return "\n".join(lines)
 
 
@@ -206,7 +235,7 @@ def write_docs(doc: dict) -> None:
     before = json.loads(BEFORE.read_text()) if BEFORE.exists() else None
     block = f"{BEGIN}\n{table(doc, before)}\n{END}"
     if BEGIN in text and END in text:
-        text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END):]
+        text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END) :]
     else:
         text = text.rstrip("\n") + "\n\n" + block + "\n"
     DOC.write_text(text)
@@ -224,6 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if not a.docs_only:
         from vs_interfaces.provenance import LoadSampler, write_result
+
         with LoadSampler() as load:
             figures = measure(a.frames, a.width, a.height, a.population)
         write_result(a.out, figures, load=load, command=sys.argv)

@@ -25,6 +25,7 @@ skips runs whose metrics exist; ``report`` aggregates every metrics file into
 ``benchmarks/results/bench_feedforward.json`` (mean ± std over seeds, with provenance) and, with
 ``--write-docs``, rewrites the generated tables in README.md, vs_servo/README.md, vs_recognition/README.md.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,9 +44,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from vs_analysis.history import load_recording  # noqa: E402
-from vs_analysis.metrics import (COMPONENTS, hand_pose_error, rms, settling_time, target_twist_error,  # noqa: E402
-                                 tracking_lag)
-from vs_interfaces.provenance import LoadSampler, loadavg, quiet, write_result  # noqa: E402
+from vs_analysis.metrics import COMPONENTS, hand_pose_error, rms, settling_time, target_twist_error, tracking_lag  # noqa: E402
+from vs_interfaces.provenance import LoadSampler, loadavg, write_result  # noqa: E402
 
 RESULT = ROOT / "benchmarks" / "results" / "bench_feedforward.json"
 COMBOS = ("off/none", "hand/none", "hand/goal", "hand_target/goal_target", "off/goal_target")
@@ -56,8 +56,11 @@ SETTLE_S = 6.0  # start transient left out of the E2 windows (GA convergence fro
 def _e2(T: float) -> dict:
     w0 = SETTLE_S
     w1 = w0 + T / 2.0
-    return {"scenario": "e2_dynamic", "window": [w0, w1],
-            "sets": [f"nodes.servo.params.sinusoid_period={T}", f"goal.period={T}", f"duration={w1 + 0.5}"]}
+    return {
+        "scenario": "e2_dynamic",
+        "window": [w0, w1],
+        "sets": [f"nodes.servo.params.sinusoid_period={T}", f"goal.period={T}", f"duration={w1 + 0.5}"],
+    }
 
 
 CASES: dict[str, dict] = {
@@ -65,13 +68,23 @@ CASES: dict[str, dict] = {
     "e2_T40": _e2(40.0),
     "e2_T60": _e2(60.0),
     # the robot starts turning at 5 s; window = the first half period of the turn
-    "e3": {"scenario": "e3_moving_target", "window": [5.0, 25.0],
-           "sets": ["nodes.mobile.params.start_delay=5.0", "duration=25.5"]},
+    "e3": {
+        "scenario": "e3_moving_target",
+        "window": [5.0, 25.0],
+        "sets": ["nodes.mobile.params.start_delay=5.0", "duration=25.5"],
+    },
     # backwards (towards the arm) 0.2 m and back at 0.05 m/s (the farther side is out of the arm's reach)
-    "line": {"scenario": "e3_moving_target", "window": [5.0, 15.0],
-             "sets": ["nodes.mobile.params.profile=line", "nodes.mobile.params.start_delay=5.0",
-                      "nodes.mobile.params.line_distance=-0.2", "nodes.mobile.params.line_speed=0.05",
-                      "duration=15.5"]},
+    "line": {
+        "scenario": "e3_moving_target",
+        "window": [5.0, 15.0],
+        "sets": [
+            "nodes.mobile.params.profile=line",
+            "nodes.mobile.params.start_delay=5.0",
+            "nodes.mobile.params.line_distance=-0.2",
+            "nodes.mobile.params.line_speed=0.05",
+            "duration=15.5",
+        ],
+    },
     "still": {"scenario": "e1_step", "window": [30.0, 60.0], "sets": ["duration=60.0"]},
 }
 
@@ -83,15 +96,27 @@ def run_dir(runs: Path, case: str, combo: str, seed: int) -> Path:
 def vs_run_command(case: str, combo: str, seed: int, out: Path) -> list[str]:
     mff, ff = combo.split("/")
     c = CASES[case]
-    cmd = [str(Path(sys.executable).parent / "vs-run"), c["scenario"], "--mff", mff, "--feedforward", ff,
-           "--set", f"seed={seed}", "--out", str(out), "--quiet"]
+    cmd = [
+        str(Path(sys.executable).parent / "vs-run"),
+        c["scenario"],
+        "--mff",
+        mff,
+        "--feedforward",
+        ff,
+        "--set",
+        f"seed={seed}",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     for s in c["sets"]:
         cmd += ["--set", s]
     return cmd
 
 
-def lag_fit(t: np.ndarray, desired: np.ndarray, actual: np.ndarray, sel: np.ndarray, max_lag: float = 2.5,
-            step: float = 0.005) -> float | None:
+def lag_fit(
+    t: np.ndarray, desired: np.ndarray, actual: np.ndarray, sel: np.ndarray, max_lag: float = 2.5, step: float = 0.005
+) -> float | None:
     """The delay L [s] that best explains the actual hand pose as the desired one delayed, a(t) ≈ d(t − L), by
     least squares over the window ``sel`` (d interpolated over the whole run, so the window is not cut short;
     a plain cross-correlation over a half period is biased towards L = 0). None if d does not move."""
@@ -132,8 +157,13 @@ def estimate_error(h, sel_t: tuple[float, float]) -> dict:
     if len(P) < 3:
         return {}
     P, R = 1000 * np.array(P), 1000 * np.array(R)
-    return {"frames": len(P), "position_bias_mm": P.mean(0).tolist(), "position_std_mm": P.std(0).tolist(),
-            "rotation_bias_mrad": R.mean(0).tolist(), "rotation_std_mrad": R.std(0).tolist()}
+    return {
+        "frames": len(P),
+        "position_bias_mm": P.mean(0).tolist(),
+        "position_std_mm": P.std(0).tolist(),
+        "rotation_bias_mrad": R.mean(0).tolist(),
+        "rotation_std_mrad": R.std(0).tolist(),
+    }
 
 
 def measure(mcap: Path, case: str) -> dict:
@@ -156,8 +186,9 @@ def measure(mcap: Path, case: str) -> dict:
     fit = np.array([m.fitness for m in st.msgs])
     out["fitness_mean"] = float(np.mean(fit))  # Eq. (14), whole run
     out["invalid_fraction"] = float(np.mean([not m.valid for m in st.msgs]))
-    out["mff_target_applied_fraction"] = float(np.mean([bool(getattr(m, "mff_target_applied", False))
-                                                        for m in st.msgs]))
+    out["mff_target_applied_fraction"] = float(
+        np.mean([bool(getattr(m, "mff_target_applied", False)) for m in st.msgs])
+    )
     out["target_twist"] = target_twist_error(h)
     if case == "still":
         p = settling_time(t, dpsi[:, :3], [0.005] * 3)
@@ -171,7 +202,7 @@ def measure(mcap: Path, case: str) -> dict:
         cmd = h.stream("/arm/joint_velocity_command")
         tc = (cmd.stamps - cmd.stamps[0]) * 1e-9
         qd = np.array([m.velocity for m in cmd.msgs])[(tc >= w0) & (tc <= w1)]
-        out["q_dot_d_rms"] = float(np.sqrt(np.mean(np.sum(qd ** 2, axis=1)))) if len(qd) else None
+        out["q_dot_d_rms"] = float(np.sqrt(np.mean(np.sum(qd**2, axis=1)))) if len(qd) else None
     out["run"] = {k: h.run_info.get(k) for k in ("scenario", "mff", "seed", "git_commit", "command")}
     return out
 
@@ -194,8 +225,11 @@ def one(runs: Path, case: str, combo: str, seed: int) -> dict | None:
     m.update(case=case, combo=combo, seed=seed, wall_s=round(wall, 1), load_before=load0, load_after=loadavg())
     mfile.write_text(json.dumps(m, indent=1, default=float))
     r = m["rms"]
-    print(f"[bench_feedforward] {case} {combo} seed {seed}: x {r['x']:.2f} y {r['y']:.2f} z {r['z']:.2f} mm, "
-          f"lag {m['lag_s']}, F̄ {m['fitness_mean']:.4f}, wall {wall:.0f} s", flush=True)
+    print(
+        f"[bench_feedforward] {case} {combo} seed {seed}: x {r['x']:.2f} y {r['y']:.2f} z {r['z']:.2f} mm, "
+        f"lag {m['lag_s']}, F̄ {m['fitness_mean']:.4f}, wall {wall:.0f} s",
+        flush=True,
+    )
     return m
 
 
@@ -226,26 +260,33 @@ def _ms(values) -> dict | None:
 
 def aggregate(runs: Path) -> dict:
     rows = [json.loads(p.read_text()) for p in sorted(runs.glob("*/metrics.json"))]
-    out: dict = {"cases": {k: {"scenario": v["scenario"], "window_s": v["window"], "sets": v["sets"]}
-                           for k, v in CASES.items()},
-                 "combos": list(COMBOS), "runs": rows, "summary": {}}
+    out: dict = {
+        "cases": {k: {"scenario": v["scenario"], "window_s": v["window"], "sets": v["sets"]} for k, v in CASES.items()},
+        "combos": list(COMBOS),
+        "runs": rows,
+        "summary": {},
+    }
     for case in CASES:
         for combo in COMBOS:
             sel = [r for r in rows if r["case"] == case and r["combo"] == combo]
             if not sel:
                 continue
             moving = sel[0]["moving_component"]
-            s = {"seeds": sorted(r["seed"] for r in sel),
-                 "rms": {c: _ms(r["rms"][c] for r in sel) for c in COMPONENTS},
-                 "fitness_mean": _ms(r["fitness_mean"] for r in sel),
-                 "lag_component": moving,
-                 "lag_s": _ms(r["lag_s"].get(moving) for r in sel),
-                 "twist_valid_fraction": _ms(r["target_twist"].get("valid_fraction") for r in sel),
-                 "twist_linear_error_median_mm_s": _ms(r["target_twist"].get("linear_error_mm_s", {}).get("median")
-                                                       for r in sel),
-                 "twist_angular_error_median_mrad_s": _ms(
-                     r["target_twist"].get("angular_error_mrad_s", {}).get("median") for r in sel),
-                 "wall_s": _ms(r["wall_s"] for r in sel)}
+            s = {
+                "seeds": sorted(r["seed"] for r in sel),
+                "rms": {c: _ms(r["rms"][c] for r in sel) for c in COMPONENTS},
+                "fitness_mean": _ms(r["fitness_mean"] for r in sel),
+                "lag_component": moving,
+                "lag_s": _ms(r["lag_s"].get(moving) for r in sel),
+                "twist_valid_fraction": _ms(r["target_twist"].get("valid_fraction") for r in sel),
+                "twist_linear_error_median_mm_s": _ms(
+                    r["target_twist"].get("linear_error_mm_s", {}).get("median") for r in sel
+                ),
+                "twist_angular_error_median_mrad_s": _ms(
+                    r["target_twist"].get("angular_error_mrad_s", {}).get("median") for r in sel
+                ),
+                "wall_s": _ms(r["wall_s"] for r in sel),
+            }
             if case == "still":
                 s["jitter_mm"] = _ms(r["jitter_mm"] for r in sel)
                 s["jitter_eps"] = _ms(r["jitter_eps"] for r in sel)
@@ -273,17 +314,26 @@ def acceptance(S: dict) -> dict:
     out["e2_T20_x_rms_le_5mm"] = {"value_mm": x20, "ok": None if x20 is None else x20 <= 5.0}
     lag, lag_off = m(f"e3|{best}", "lag_s"), m("e3|off/none", "lag_s")
     x3 = m(f"e3|{best}", "rms", "x")
-    out["e3_lag_below_no_mff"] = {"value_s": lag, "no_mff_s": lag_off,
-                                  "ok": None if lag is None or lag_off is None else lag < lag_off}
+    out["e3_lag_below_no_mff"] = {
+        "value_s": lag,
+        "no_mff_s": lag_off,
+        "ok": None if lag is None or lag_off is None else lag < lag_off,
+    }
     out["e3_x_rms_le_4mm"] = {"value_mm": x3, "ok": None if x3 is None else x3 <= 4.0}
     j, j0 = m(f"still|{best}", "jitter_mm"), m(f"still|{paper}", "jitter_mm")
-    out["still_jitter_le_1.2x_paper"] = {"value_mm": j, "paper_mm": j0,
-                                         "ratio": None if j is None or not j0 else j / j0,
-                                         "ok": None if j is None or not j0 else j <= 1.2 * j0}
+    out["still_jitter_le_1.2x_paper"] = {
+        "value_mm": j,
+        "paper_mm": j0,
+        "ratio": None if j is None or not j0 else j / j0,
+        "ok": None if j is None or not j0 else j <= 1.2 * j0,
+    }
     for part in ("position", "orientation"):
         st, st0 = m(f"still|{best}", f"settling_{part}_s"), m(f"still|{paper}", f"settling_{part}_s")
-        out[f"e1_settling_{part}_not_slower"] = {"value_s": st, "paper_s": st0,
-                                                 "ok": None if st is None or st0 is None else st <= st0}
+        out[f"e1_settling_{part}_not_slower"] = {
+            "value_s": st,
+            "paper_s": st0,
+            "ok": None if st is None or st0 is None else st <= st0,
+        }
     return out
 
 
@@ -297,57 +347,85 @@ def table(doc: dict) -> str:
     from vs_interfaces.provenance import provenance_line
 
     S = doc["figures"]["summary"]
-    lines = ["| case | mff / feedforward | x RMS [mm] | y RMS [mm] | z RMS [mm] | ε RMS (max of 3) | lag [s] | F̄ | "
-             "twist error [mm/s, mrad/s] |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| case | mff / feedforward | x RMS [mm] | y RMS [mm] | z RMS [mm] | ε RMS (max of 3) | lag [s] | F̄ | "
+        "twist error [mm/s, mrad/s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for case in CASES:
         for combo in COMBOS:
             s = S.get(f"{case}|{combo}")
             if s is None or case == "still":
                 continue
             eps = max((s["rms"][c] for c in ("eps1", "eps2", "eps3")), key=lambda m: m["mean"])
-            tw = ("—" if not s["twist_linear_error_median_mm_s"] else
-                  f"{s['twist_linear_error_median_mm_s']['mean']:.1f}, "
-                  f"{s['twist_angular_error_median_mrad_s']['mean']:.1f}")
+            tw = (
+                "—"
+                if not s["twist_linear_error_median_mm_s"]
+                else f"{s['twist_linear_error_median_mm_s']['mean']:.1f}, "
+                f"{s['twist_angular_error_median_mrad_s']['mean']:.1f}"
+            )
             paper = " (paper)" if combo == PAPER_COMBO else ""
-            lines.append(f"| {case} | {combo}{paper} | {_f(s['rms']['x'])} | {_f(s['rms']['y'])} | "
-                         f"{_f(s['rms']['z'])} | {_f(eps, 4)} | {_f(s['lag_s'])} ({s['lag_component']}) | "
-                         f"{_f(s['fitness_mean'], 4)} | {tw} |")
+            lines.append(
+                f"| {case} | {combo}{paper} | {_f(s['rms']['x'])} | {_f(s['rms']['y'])} | "
+                f"{_f(s['rms']['z'])} | {_f(eps, 4)} | {_f(s['lag_s'])} ({s['lag_component']}) | "
+                f"{_f(s['fitness_mean'], 4)} | {tw} |"
+            )
     still = [(c, S[f"still|{c}"]) for c in COMBOS if f"still|{c}" in S]
     if still:
-        lines += ["", "| still target (E1, 60 s) | hand jitter after 30 s [mm] (std) | RMS after 30 s [mm] | "
-                  "jitter ε | RMS q̇_d [rad/s] | settling position [s] | settling orientation [s] |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "| still target (E1, 60 s) | hand jitter after 30 s [mm] (std) | RMS after 30 s [mm] | "
+            "jitter ε | RMS q̇_d [rad/s] | settling position [s] | settling orientation [s] |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for c, s in still:
-            lines.append(f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'], 3)} | "
-                         f"{_f(s['rms_settled_mm'])} | {_f(s['jitter_eps'], 5)} | {_f(s['q_dot_d_rms'], 4)} | "
-                         f"{_f(s['settling_position_s'])} | {_f(s['settling_orientation_s'])} |")
+            lines.append(
+                f"| {c}{' (paper)' if c == PAPER_COMBO else ''} | {_f(s['jitter_mm'], 3)} | "
+                f"{_f(s['rms_settled_mm'])} | {_f(s['jitter_eps'], 5)} | {_f(s['q_dot_d_rms'], 4)} | "
+                f"{_f(s['settling_position_s'])} | {_f(s['settling_orientation_s'])} |"
+            )
     noise = [r["estimate_error"] for r in doc["figures"]["runs"] if r.get("estimate_error")]
     if noise:
         ps = np.median([n["position_std_mm"] for n in noise], axis=0)
         rs = np.median([n["rotation_std_mrad"] for n in noise], axis=0)
-        lines += ["", f"Measurement noise the target filter sees (std of ʷT̂_M = ʷT_C ᶜT̂_M against the true marker pose "
-                  f"over each window, median over {len(noise)} runs; Σ_W, x_W is the optical axis): position "
-                  f"{ps[0]:.2f} / {ps[1]:.2f} / {ps[2]:.2f} mm, rotation {rs[0]:.1f} / {rs[1]:.1f} / {rs[2]:.1f} mrad "
-                  f"(x / y / z)."]
+        lines += [
+            "",
+            f"Measurement noise the target filter sees (std of ʷT̂_M = ʷT_C ᶜT̂_M against the true marker pose "
+            f"over each window, median over {len(noise)} runs; Σ_W, x_W is the optical axis): position "
+            f"{ps[0]:.2f} / {ps[1]:.2f} / {ps[2]:.2f} mm, rotation {rs[0]:.1f} / {rs[1]:.1f} / {rs[2]:.1f} mrad "
+            f"(x / y / z).",
+        ]
     acc = doc["figures"].get("acceptance", {})
     if acc:
-        lines += ["", "Acceptance (issue #14, hand_target/goal_target, means): " + "; ".join(
-            f"{k} {'✔' if v['ok'] else ('✘' if v['ok'] is False else 'not measured')} "
-            f"({', '.join(f'{a} {b:.3g}' for a, b in v.items() if a != 'ok' and b is not None)})"
-            for k, v in acc.items())]
+        lines += [
+            "",
+            "Acceptance (issue #14, hand_target/goal_target, means): "
+            + "; ".join(
+                f"{k} {'✔' if v['ok'] else ('✘' if v['ok'] is False else 'not measured')} "
+                f"({', '.join(f'{a} {b:.3g}' for a, b in v.items() if a != 'ok' and b is not None)})"
+                for k, v in acc.items()
+            ),
+        ]
     seeds = sorted({r["seed"] for r in doc["figures"]["runs"]})
     commits = sorted({str(r["run"].get("git_commit"))[:10] for r in doc["figures"]["runs"]})
     if "e3|hand/goal" in S:
-        lines += ["", "E3's goal is constant, so there `goal` adds nothing and `hand/goal` repeats `hand/none` exactly "
-                  "(lockstep: the same seed gives the same run)."]
+        lines += [
+            "",
+            "E3's goal is constant, so there `goal` adds nothing and `hand/goal` repeats `hand/none` exactly "
+            "(lockstep: the same seed gives the same run).",
+        ]
     measured = {r["case"] for r in doc["figures"]["runs"]}
     missing = [k for k in CASES if k not in measured]
-    lines += ["", f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
-              + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items() if k in measured)
-              + (f"; not run in this batch (machine time): {', '.join(missing)}" if missing else "") + ". "
-              f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`) at commit {', '.join(commits)}; "
-              f"report: {provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
-              "`python benchmarks/bench_feedforward.py report --write-docs`."]
+    lines += [
+        "",
+        f"Mean ± std over seeds {seeds} (n < 3 marked); windows per case: "
+        + "; ".join(f"{k} {v['window_s']} s" for k, v in doc["figures"]["cases"].items() if k in measured)
+        + (f"; not run in this batch (machine time): {', '.join(missing)}" if missing else "")
+        + ". "
+        f"Lockstep graph runs (`python benchmarks/bench_feedforward.py run`) at commit {', '.join(commits)}; "
+        f"report: {provenance_line(doc)}. Generated from `benchmarks/results/bench_feedforward.json` by "
+        "`python benchmarks/bench_feedforward.py report --write-docs`.",
+    ]
     return "\n".join(lines)
 
 
@@ -396,10 +474,12 @@ def main(argv=None) -> int:
     write_result(RESULT, figures, command=sys.argv)
     doc = json.loads(RESULT.read_text())
     if loads:  # the load while the runs ran, not while the report was written
-        doc["provenance"]["load"] = {"during_mean": round(float(np.mean([x["during_mean"] for x in loads])), 2),
-                                     "during_max": max(x["during_max"] for x in loads),
-                                     "quiet": all(x["quiet"] for x in loads),
-                                     "before": loads[0]["before"]}
+        doc["provenance"]["load"] = {
+            "during_mean": round(float(np.mean([x["during_mean"] for x in loads])), 2),
+            "during_max": max(x["during_max"] for x in loads),
+            "quiet": all(x["quiet"] for x in loads),
+            "before": loads[0]["before"],
+        }
         RESULT.write_text(json.dumps(doc, indent=2) + "\n")
     print(table(doc))
     if a.write_docs:

@@ -13,6 +13,7 @@ end (sampled every 5 s).
 
 Numbers depend on the machine's load (a 2-core machine shared with others); they are measured, not asserted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,10 +24,10 @@ import psutil
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 
-from vs_testing import RosGraph
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
 from vs_interfaces.msg import PoseEstimate, ServoStatus
+from vs_testing import RosGraph
 
 
 def pct(a, q):
@@ -46,22 +47,41 @@ def main() -> None:
         cmds: list[tuple[int, int, float]] = []  # (stamp, sim clock at receipt, |q̇_d|max)
         frames = []
         clock = [0]
-        g.node.create_subscription(Clock, TOPICS.clock, lambda m: clock.__setitem__(0, stamp_to_ns(m.clock)),
-                                   qos("clock"))
-        g.node.create_subscription(PoseEstimate, TOPICS.pose_estimate,
-                                   lambda m: est.append((time.monotonic(), m)), qos("state"))
-        g.node.create_subscription(Image, TOPICS.left_info.replace("camera_info", "image_raw"),
-                                   lambda m: frames.append(stamp_to_ns(m.header.stamp)), qos("sensor_latest"))
-        g.node.create_subscription(JointState, TOPICS.joint_command, lambda m: cmds.append(
-            (stamp_to_ns(m.header.stamp), clock[0], float(np.abs(m.velocity).max()) if len(m.velocity) else 0.0)),
-            qos("command"))
+        g.node.create_subscription(
+            Clock, TOPICS.clock, lambda m: clock.__setitem__(0, stamp_to_ns(m.clock)), qos("clock")
+        )
+        g.node.create_subscription(
+            PoseEstimate, TOPICS.pose_estimate, lambda m: est.append((time.monotonic(), m)), qos("state")
+        )
+        g.node.create_subscription(
+            Image,
+            TOPICS.left_info.replace("camera_info", "image_raw"),
+            lambda m: frames.append(stamp_to_ns(m.header.stamp)),
+            qos("sensor_latest"),
+        )
+        g.node.create_subscription(
+            JointState,
+            TOPICS.joint_command,
+            lambda m: cmds.append(
+                (stamp_to_ns(m.header.stamp), clock[0], float(np.abs(m.velocity).max()) if len(m.velocity) else 0.0)
+            ),
+            qos("command"),
+        )
         status: list[ServoStatus] = []
         g.node.create_subscription(ServoStatus, TOPICS.servo_status, status.append, qos("state"))
         physics = 1200.0 if 1200.0 % a.fps == 0 else a.fps * 20
-        g.start_node("vs-sim", params={"clock_mode": "realtime", "camera_fps": a.fps, "image_width": a.width,
-                                       "image_height": a.height, "physics_rate": physics,
-                                       "joint_state_rate": 120.0 if physics % 120 == 0 else a.fps * 2},
-                     name="sim")
+        g.start_node(
+            "vs-sim",
+            params={
+                "clock_mode": "realtime",
+                "camera_fps": a.fps,
+                "image_width": a.width,
+                "image_height": a.height,
+                "physics_rate": physics,
+                "joint_state_rate": 120.0 if physics % 120 == 0 else a.fps * 2,
+            },
+            name="sim",
+        )
         g.start_node("vs-recognition", params={"population": a.population}, name="rec")
         g.start_node("vs-servo", params={"goal_mode": "constant"}, name="servo")
         g.wait_for(TOPICS.pose_estimate, PoseEstimate, timeout=180)
@@ -86,16 +106,27 @@ def main() -> None:
         too_old = int(np.sum(ages > timeout + 1.0 / a.fps))  # one frame of slack: the clock we saw is later
         states = np.array([m.state for m in status])
         print(f"load: {a.width}x{a.height} @ {a.fps:g} fps, population {a.population}, {wall:.0f} s wall")
-        print(f"  frames offered {len(frames)} ({len(frames) / wall:.1f}/s), estimates {len(msgs)} "
-              f"({len(msgs) / wall:.1f}/s), dropped_frames total {dropped}")
-        print(f"  processing latency ms: p50 {pct(pt, 50):.1f}  p95 {pct(pt, 95):.1f}  "
-              f"max {pt.max() if len(pt) else 0:.1f}")
+        print(
+            f"  frames offered {len(frames)} ({len(frames) / wall:.1f}/s), estimates {len(msgs)} "
+            f"({len(msgs) / wall:.1f}/s), dropped_frames total {dropped}"
+        )
+        print(
+            f"  processing latency ms: p50 {pct(pt, 50):.1f}  p95 {pct(pt, 95):.1f}  "
+            f"max {pt.max() if len(pt) else 0:.1f}"
+        )
         if len(ages):
-            print(f"  age of the estimate behind each moving command (sim s): p50 {pct(ages, 50):.3f} "
-                  f"p95 {pct(ages, 95):.3f} max {ages.max():.3f}; older than estimate_timeout: {too_old}")
+            print(
+                f"  age of the estimate behind each moving command (sim s): p50 {pct(ages, 50):.3f} "
+                f"p95 {pct(ages, 95):.3f} max {ages.max():.3f}; older than estimate_timeout: {too_old}"
+            )
         if len(states):
-            print(f"  servo states: " + ", ".join(f"{n} {np.mean(states == k):.2f}" for k, n in
-                                                  ((0, "TRACKING"), (1, "HOLDING"), (2, "LIMIT"), (4, "WAITING"))))
+            print(
+                "  servo states: "
+                + ", ".join(
+                    f"{n} {np.mean(states == k):.2f}"
+                    for k, n in ((0, "TRACKING"), (1, "HOLDING"), (2, "LIMIT"), (4, "WAITING"))
+                )
+            )
         for n, m in mem.items():
             print(f"  RSS {n}: start {m[0]:.0f} MB, end {m[-1]:.0f} MB, max {max(m):.0f} MB ({len(m)} samples)")
 

@@ -13,6 +13,7 @@ q_dot fed forward by Eq. (3) (q(t_k-1), q_dot(t_k-1)) or not. Figures over the l
 the seeds, and F̄ (Eq. 14: the mean best fitness) per seed, mean ± std. Sweeps: peak 0.2 m/s along x_C; 20 deg/s
 about -y_C; both; 0.1 m/s + 10 deg/s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,9 +22,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from bench_bias import start_near
 from bench_recognition import E1_START, errors, sweep
+
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
 from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
@@ -67,8 +68,10 @@ def measure(sweeps, seeds) -> dict:
         for v, w_deg in sweeps:
             qs, qds = sweep(kin, N_MOVE, v, w_deg, DT)
             t0 = N_STILL * DT  # the sweep starts at frame N_STILL; the exposure of frame k ends at t0 + k DT
-            frames = [scene.render_motion(lambda t: (kin.w_T_c(q_at(qs, qds, t - t0)), w_T_m), t0 + k * DT)
-                      for k in range(N_MOVE)]
+            frames = [
+                scene.render_motion(lambda t: (kin.w_T_c(q_at(qs, qds, t - t0)), w_T_m), t0 + k * DT)
+                for k in range(N_MOVE)
+            ]
             truth = [se3_to_psi(kin.w_T_c(qk).inverse() * w_T_m) for qk in qs]
             path = np.array([t[:3] for t in truth])
             for preset in presets.GA_PRESETS:
@@ -92,34 +95,54 @@ def measure(sweeps, seeds) -> dict:
                                 valid.append(bool(e.valid))
                                 fs.append(e.fitness)
                         fbar.append(float(np.mean(fs)))
-                    row = {"v": v, "w_deg": w_deg, "preset": preset, "mff": use_mff,
-                           "marker_travel_mm": float(np.ptp(path[:, 0]) * 1e3),
-                           "marker_speed": float(np.linalg.norm(np.diff(path, axis=0), axis=1).max() / DT),
-                           "pos_median_mm": float(np.median(errs) * 1e3),
-                           "pos_p90_mm": float(np.percentile(errs, 90) * 1e3),
-                           "ang_median_deg": float(np.median(angs)), "valid_pct": float(np.mean(valid) * 100),
-                           "fbar_mean": float(np.mean(fbar)), "fbar_std": float(np.std(fbar))}
+                    row = {
+                        "v": v,
+                        "w_deg": w_deg,
+                        "preset": preset,
+                        "mff": use_mff,
+                        "marker_travel_mm": float(np.ptp(path[:, 0]) * 1e3),
+                        "marker_speed": float(np.linalg.norm(np.diff(path, axis=0), axis=1).max() / DT),
+                        "pos_median_mm": float(np.median(errs) * 1e3),
+                        "pos_p90_mm": float(np.percentile(errs, 90) * 1e3),
+                        "ang_median_deg": float(np.median(angs)),
+                        "valid_pct": float(np.mean(valid) * 100),
+                        "fbar_mean": float(np.mean(fbar)),
+                        "fbar_std": float(np.std(fbar)),
+                    }
                     rows.append(row)
-                    print(f"  {v:.1f} m/s + {w_deg:4.0f} deg/s  {preset:5s} MFF {'on ' if use_mff else 'off'}: "
-                          f"pos median {row['pos_median_mm']:6.2f} mm p90 {row['pos_p90_mm']:6.2f}; ang "
-                          f"{row['ang_median_deg']:5.2f} deg; F̄ {row['fbar_mean']:.3f} ± {row['fbar_std']:.3f}; "
-                          f"valid {row['valid_pct']:5.1f} %", flush=True)
-    return {"rows": rows, "seeds": list(seeds), "cameras": cameras, "frames": {"still": N_STILL, "moving": N_MOVE,
-                                                                                "skipped": SKIP}}
+                    print(
+                        f"  {v:.1f} m/s + {w_deg:4.0f} deg/s  {preset:5s} MFF {'on ' if use_mff else 'off'}: "
+                        f"pos median {row['pos_median_mm']:6.2f} mm p90 {row['pos_p90_mm']:6.2f}; ang "
+                        f"{row['ang_median_deg']:5.2f} deg; F̄ {row['fbar_mean']:.3f} ± {row['fbar_std']:.3f}; "
+                        f"valid {row['valid_pct']:5.1f} %",
+                        flush=True,
+                    )
+    return {
+        "rows": rows,
+        "seeds": list(seeds),
+        "cameras": cameras,
+        "frames": {"still": N_STILL, "moving": N_MOVE, "skipped": SKIP},
+    }
 
 
 def table(doc: dict) -> str:
     f = doc["figures"]
     cams = f["cameras"]
-    lines = [f"MFF with each GA preset (`benchmarks/bench_mff_presets.py`; realistic cameras: "
-             f"`{cams['effects']}`, blur `{cams.get('blur', 'none')}`, lens D {cams.get('distortion', 'none')}; "
-             f"{len(f['seeds'])} seeds; F̄ mean ± std over the seeds; errors pooled):",
-             "", "| hand sweep (peak) | preset | MFF | position error median / p90 [mm] | orientation median [deg] | "
-             "F̄ | valid |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"MFF with each GA preset (`benchmarks/bench_mff_presets.py`; realistic cameras: "
+        f"`{cams['effects']}`, blur `{cams.get('blur', 'none')}`, lens D {cams.get('distortion', 'none')}; "
+        f"{len(f['seeds'])} seeds; F̄ mean ± std over the seeds; errors pooled):",
+        "",
+        "| hand sweep (peak) | preset | MFF | position error median / p90 [mm] | orientation median [deg] | "
+        "F̄ | valid |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in f["rows"]:
-        lines.append(f"| {r['v']:.1f} m/s + {r['w_deg']:.0f} °/s | {r['preset']} | {'on' if r['mff'] else 'off'} | "
-                     f"{r['pos_median_mm']:.2f} / {r['pos_p90_mm']:.2f} | {r['ang_median_deg']:.2f} | "
-                     f"{r['fbar_mean']:.3f} ± {r['fbar_std']:.3f} | {r['valid_pct']:.0f} % |")
+        lines.append(
+            f"| {r['v']:.1f} m/s + {r['w_deg']:.0f} °/s | {r['preset']} | {'on' if r['mff'] else 'off'} | "
+            f"{r['pos_median_mm']:.2f} / {r['pos_p90_mm']:.2f} | {r['ang_median_deg']:.2f} | "
+            f"{r['fbar_mean']:.3f} ± {r['fbar_std']:.3f} | {r['valid_pct']:.0f} % |"
+        )
     lines += ["", f"({provenance_line(doc)}.)"]
     return "\n".join(lines)
 

@@ -15,6 +15,7 @@ the GEOM_BOX floor visual (``floor_tiles=0``), pair by pair, with the images com
 
     .venv/bin/python benchmarks/bench_render_options.py      # -> benchmarks/results/render_options.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,14 @@ def _floor_grid(client: int, n: int, colour) -> None:
         for i in range(n):
             a = j * (n + 1) + i
             idx += [a, a + 1, a + n + 2, a, a + n + 2, a + n + 1]
-    vs = p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, normals=[[0.0, 0.0, 1.0]] * len(verts),
-                             rgbaColor=list(colour), physicsClientId=client)
+    vs = p.createVisualShape(
+        p.GEOM_MESH,
+        vertices=verts,
+        indices=idx,
+        normals=[[0.0, 0.0, 1.0]] * len(verts),
+        rgbaColor=list(colour),
+        physicsClientId=client,
+    )
     p.createMultiBody(0.0, -1, vs, physicsClientId=client)
 
 
@@ -77,8 +84,13 @@ def measure_simulator(reps: int, n: int) -> dict:
     finally:
         box.close()
         tiled.close()
-    return {"cpu_ratio_median": float(np.median(ratios)), "cpu_ratio_min": float(np.min(ratios)),
-            "cpu_ratio_max": float(np.max(ratios)), "max_image_diff": max_diff, "pairs": reps}
+    return {
+        "cpu_ratio_median": float(np.median(ratios)),
+        "cpu_ratio_min": float(np.min(ratios)),
+        "cpu_ratio_max": float(np.max(ratios)),
+        "max_image_diff": max_diff,
+        "pairs": reps,
+    }
 
 
 def measure(reps: int, n: int) -> dict:
@@ -103,8 +115,9 @@ def measure(reps: int, n: int) -> dict:
             clients[name] = (c, add_marker(c))
         w_T_c0 = world.w_T_c()
         rng = np.random.default_rng(0)
-        poses = [w_T_c0] + [w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.03, 3), rng.normal(0, 0.05, 3)]))
-                            for _ in range(4)]
+        poses = [w_T_c0] + [
+            w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.03, 3), rng.normal(0, 0.05, 3)])) for _ in range(4)
+        ]
 
         def place(m_T: pin.SE3) -> None:
             set_body_pose(world.client, world.marker, m_T)
@@ -113,8 +126,9 @@ def measure(reps: int, n: int) -> dict:
 
         place(w_T_m)
         marker_px = {}
-        diffs: dict[str, dict] = {k: {"max_marker_diff": 0, "max_image_diff": 0, "pixels_differing": 0}
-                                  for k in clients}
+        diffs: dict[str, dict] = {
+            k: {"max_marker_diff": 0, "max_image_diff": 0, "pixels_differing": 0} for k in clients
+        }
         for w_T_c in poses:
             ref = sim.stereo.render(world.client, w_T_c)
             place(pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0])))  # marker out of view: the background alone
@@ -144,18 +158,29 @@ def measure(reps: int, n: int) -> dict:
                 b = cpu(c)
                 ratios[k].append(b / a)
                 base_ms.append(a * 1e3)
-        out = {k: {"cpu_ratio_median": float(np.median(v)), "cpu_ratio_min": float(np.min(v)),
-                   "cpu_ratio_max": float(np.max(v)), **diffs[k],
-                   "keeps_marker_pixels": diffs[k]["max_marker_diff"] <= 1}
-               for k, v in ratios.items()}
+        out = {
+            k: {
+                "cpu_ratio_median": float(np.median(v)),
+                "cpu_ratio_min": float(np.min(v)),
+                "cpu_ratio_max": float(np.max(v)),
+                **diffs[k],
+                "keeps_marker_pixels": diffs[k]["max_marker_diff"] <= 1,
+            }
+            for k, v in ratios.items()
+        }
         for c, _ in clients.values():
             p.disconnect(c)
     finally:
         sim.close()
-    return {"candidates": out, "pairs": reps, "renders_per_sample": n, "marker_pixels": marker_px,
-            "current_pair_cpu_ms_under_load_median": float(np.median(base_ms)),
-            "note": "ratio = candidate CPU time / current render CPU time per stereo pair (< 1 is faster); "
-                    "the machine was loaded: ratios only"}
+    return {
+        "candidates": out,
+        "pairs": reps,
+        "renders_per_sample": n,
+        "marker_pixels": marker_px,
+        "current_pair_cpu_ms_under_load_median": float(np.median(base_ms)),
+        "note": "ratio = candidate CPU time / current render CPU time per stereo pair (< 1 is faster); "
+        "the machine was loaded: ratios only",
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -165,17 +190,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "render_options.json")
     a = ap.parse_args(argv)
     from vs_interfaces.provenance import LoadSampler, write_result
+
     with LoadSampler() as load:
         figures = measure(a.pairs, a.renders)
         figures["simulator_tiled_vs_box_floor"] = measure_simulator(2 * a.pairs, a.renders)
     write_result(a.out, figures, load=load, command=sys.argv)
     for k, v in figures["candidates"].items():
-        print(f"{k:14s} CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} max "
-              f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
-              f"({v['pixels_differing']} px)")
+        print(
+            f"{k:14s} CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} max "
+            f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
+            f"({v['pixels_differing']} px)"
+        )
     v = figures["simulator_tiled_vs_box_floor"]
-    print(f"Simulator, tiled / GEOM_BOX floor: CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} "
-          f"max {v['cpu_ratio_max']:.3f}), image diff {v['max_image_diff']}")
+    print(
+        f"Simulator, tiled / GEOM_BOX floor: CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} "
+        f"max {v['cpu_ratio_max']:.3f}), image diff {v['max_image_diff']}"
+    )
     print("load", load.summary())
     return 0
 

@@ -27,6 +27,7 @@ returning (tracking only: one 4 s period of a sinusoidal hand turn of ±30 deg a
 the view fully to one side for about 0.9 s and all but one ball to the other -- then 30 still frames; "locked"
 at the end = re-acquired; its error is dominated by the frames without the marker). Results: mean ± std over the seeds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,9 +38,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pinocchio as pin
-
 from bench_bias import start_near
 from bench_recognition import sweep
+
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
 from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
@@ -61,8 +62,11 @@ CONDITIONS: list[tuple[str, str, float]] = [("clean", "clean", 0.0)]
 CONDITIONS += [(f"noise {s:g}", "noise", s) for s in (5.0, 20.0)]
 CONDITIONS += [(f"blur {n:g} px", "blur", n) for n in (5.0, 15.0)]
 CONDITIONS += [(f"brightness x{g:g}", "brightness", g) for g in (0.5, 1.5)]
-CONDITIONS += [("one ball occluded", "occlude", 0.0), ("partly outside", "partial", 0.0),
-               ("leaves and returns", "leave", 0.0)]
+CONDITIONS += [
+    ("one ball occluded", "occlude", 0.0),
+    ("partly outside", "partial", 0.0),
+    ("leaves and returns", "leave", 0.0),
+]
 
 
 def err(psi, truth):
@@ -119,8 +123,9 @@ def sequences(scene, kin, kind):
             qs, qds = sweep(kin, 120, 0.0, 47.0, DT, period=4.0)
         else:
             qs, qds = sweep(kin, 60, 0.1, 10.0, DT)
-        qs = np.concatenate([np.repeat(Q_E0[None], 30, 0), qs] + ([np.repeat(qs[-1:], 30, 0)] if kind == "leave"
-                                                                 else []))
+        qs = np.concatenate(
+            [np.repeat(Q_E0[None], 30, 0), qs] + ([np.repeat(qs[-1:], 30, 0)] if kind == "leave" else [])
+        )
         qds = np.concatenate([np.zeros((30, 7)), qds] + ([np.zeros((30, 7))] if kind == "leave" else []))
         frames = [scene.render_world(kin.w_T_c(q), w_T_m) for q in qs]
         truths = [se3_to_psi(kin.w_T_c(q).inverse() * w_T_m) for q in qs]
@@ -145,8 +150,7 @@ def track(rig, kin, seq, kind, level, preset, seed, use_mff):
             pe.append(err(e.psi, truth)[0])
             fs.append(e.fitness)
     d, a = err(e.psi, truths[-1])
-    return {"locked": bool(d < POS_TOL and a < ANG_TOL), "error": float(np.median(pe)),
-            "fitness": float(np.mean(fs))}
+    return {"locked": bool(d < POS_TOL and a < ANG_TOL), "error": float(np.median(pe)), "fitness": float(np.mean(fs))}
 
 
 def track_baseline(rig, seq, kind, level):
@@ -161,8 +165,12 @@ def track_baseline(rig, seq, kind, level):
             fs.append(e.fitness)
             valid.append(e.valid)
     d, a = err(e.psi, truths[-1])
-    return {"locked": bool(d < POS_TOL and a < ANG_TOL and e.valid), "error": float(np.median(pe)),
-            "fitness": float(np.mean(fs)), "valid": float(np.mean(valid))}
+    return {
+        "locked": bool(d < POS_TOL and a < ANG_TOL and e.valid),
+        "error": float(np.median(pe)),
+        "fitness": float(np.mean(fs)),
+        "valid": float(np.mean(valid)),
+    }
 
 
 def acquire(rig, images, truth, kind, level, preset, seed, frames=100, tail=30):
@@ -205,49 +213,83 @@ def measure(n_poses: int, seeds) -> dict:
                     per_seed = []
                     for seed in seeds:
                         r = [track(rig, kin, s, kind, level, preset, seed, use_mff) for s in seqs]
-                        per_seed.append({"locked": np.mean([x["locked"] for x in r]),
-                                         "error": np.mean([x["error"] for x in r]),
-                                         "fitness": np.mean([x["fitness"] for x in r])})
+                        per_seed.append(
+                            {
+                                "locked": np.mean([x["locked"] for x in r]),
+                                "error": np.mean([x["error"] for x in r]),
+                                "fitness": np.mean([x["fitness"] for x in r]),
+                            }
+                        )
                     row[f"track {preset} mff {'on' if use_mff else 'off'}"] = agg(per_seed)
             b = [track_baseline(rig, s, kind, level) for s in seqs]
-            row["track baseline"] = {k: {"mean": float(np.mean([x[k] for x in b])),
-                                         "std": float(np.std([x[k] for x in b]))} for k in b[0]}
+            row["track baseline"] = {
+                k: {"mean": float(np.mean([x[k] for x in b])), "std": float(np.std([x[k] for x in b]))} for k in b[0]
+            }
             if kind != "leave":
                 for preset in presets.GA_PRESETS:
                     per_seed = []
                     for seed in seeds:
                         r = [acquire(rig, s[0][0], s[1][0], kind, level, preset, seed) for s in seqs]
-                        per_seed.append({"locked": np.mean([x["locked"] for x in r]),
-                                         "error": np.mean([x["error"] for x in r]),
-                                         "fitness": np.mean([x["fitness"] for x in r])})
+                        per_seed.append(
+                            {
+                                "locked": np.mean([x["locked"] for x in r]),
+                                "error": np.mean([x["error"] for x in r]),
+                                "fitness": np.mean([x["fitness"] for x in r]),
+                            }
+                        )
                     row[f"acquire {preset}"] = agg(per_seed)
             rows.append(row)
-            print(f"  {label:20s} " + "  ".join(
-                f"{k.replace('track ', '')}: {v['locked']['mean']:.2f}/{v['error']['mean'] * 1e3:.1f}mm/"
-                f"{v['fitness']['mean']:.2f}" for k, v in row.items() if isinstance(v, dict))
-                + f"  ({time.perf_counter() - t0:.0f} s)", flush=True)
-    return {"rows": rows, "poses": [p.tolist() for p in POSES[:n_poses]], "seeds": list(seeds),
-            "tolerance": {"position_m": POS_TOL, "angle_deg": ANG_TOL}}
+            print(
+                f"  {label:20s} "
+                + "  ".join(
+                    f"{k.replace('track ', '')}: {v['locked']['mean']:.2f}/{v['error']['mean'] * 1e3:.1f}mm/"
+                    f"{v['fitness']['mean']:.2f}"
+                    for k, v in row.items()
+                    if isinstance(v, dict)
+                )
+                + f"  ({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
+    return {
+        "rows": rows,
+        "poses": [p.tolist() for p in POSES[:n_poses]],
+        "seeds": list(seeds),
+        "tolerance": {"position_m": POS_TOL, "angle_deg": ANG_TOL},
+    }
 
 
-COLUMNS = ["track suite mff on", "track suite mff off", "track paper mff on", "track paper mff off",
-           "track baseline", "acquire suite", "acquire paper"]
+COLUMNS = [
+    "track suite mff on",
+    "track suite mff off",
+    "track paper mff on",
+    "track paper mff off",
+    "track baseline",
+    "acquire suite",
+    "acquire paper",
+]
 
 
 def cell(v: dict | None) -> str:
     if v is None:
         return "–"
     lk, e, f = v["locked"], v["error"], v["fitness"]
-    return (f"{lk['mean'] * 100:.0f}±{lk['std'] * 100:.0f} % · {e['mean'] * 1e3:.1f}±{e['std'] * 1e3:.1f} mm · "
-            f"F {f['mean']:.2f}±{f['std']:.2f}")
+    return (
+        f"{lk['mean'] * 100:.0f}±{lk['std'] * 100:.0f} % · {e['mean'] * 1e3:.1f}±{e['std'] * 1e3:.1f} mm · "
+        f"F {f['mean']:.2f}±{f['std']:.2f}"
+    )
 
 
 def table(doc: dict) -> str:
     f = doc["figures"]
     head = "| condition | " + " | ".join(COLUMNS) + " |"
-    lines = [f"Robustness (`benchmarks/bench_robustness.py`; {len(f['poses'])} poses × {len(f['seeds'])} seeds; each "
-             "cell: locked/converged rate · median position error · mean best F, mean ± std over the seeds; the "
-             "baseline's ± is over the poses):", "", head, "|" + "---|" * (len(COLUMNS) + 1)]
+    lines = [
+        f"Robustness (`benchmarks/bench_robustness.py`; {len(f['poses'])} poses × {len(f['seeds'])} seeds; each "
+        "cell: locked/converged rate · median position error · mean best F, mean ± std over the seeds; the "
+        "baseline's ± is over the poses):",
+        "",
+        head,
+        "|" + "---|" * (len(COLUMNS) + 1),
+    ]
     for r in f["rows"]:
         lines.append(f"| {r['condition']} | " + " | ".join(cell(r.get(c)) for c in COLUMNS) + " |")
     lines += ["", f"![robustness](../benchmarks/results/{PLOT.name})", "", f"({provenance_line(doc)}.)"]
@@ -262,8 +304,11 @@ def plot(doc: dict) -> None:
 
     f = doc["figures"]
     rows = f["rows"]
-    metrics = (("locked", "locked / converged rate", 1.0), ("error", "median position error [mm]", 1e3),
-               ("fitness", "mean best F", 1.0))
+    metrics = (
+        ("locked", "locked / converged rate", 1.0),
+        ("error", "median position error [mm]", 1e3),
+        ("fitness", "mean best F", 1.0),
+    )
     fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True)
     x = np.arange(len(rows))
     width = 0.8 / len(COLUMNS)

@@ -6,6 +6,7 @@ default gains, and the node's input-to-command latency over DDS.
 
 Sim-time figures (settling, overshoot) are deterministic; wall-clock figures depend on the machine's load.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -14,15 +15,15 @@ import time
 
 import numpy as np
 
+from vs_analysis.kinematic_loop import KinematicLoop, e1_setup
+from vs_analysis.metrics import overshoot, position_norm, settling
+from vs_analysis.tuning import CONDITIONS
 from vs_interfaces import se3
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 from vs_servo.goals import ConstantGoal
-from vs_analysis.kinematic_loop import KinematicLoop, e1_setup
-from vs_analysis.metrics import overshoot, position_norm, settling
-from vs_analysis.tuning import CONDITIONS
 
 S = 1_000_000_000
 
@@ -41,8 +42,10 @@ def bench_core(n: int = 3000) -> None:
     q = kin.q_e0.copy()
     goal = ConstantGoal(P.E1_GOAL_C_PSI_M).sample(0.0)
     rng = np.random.default_rng(0)
-    poses = [se3.psi_to_se3(np.array(E1_START_C_PSI_M) + np.r_[rng.normal(0, 0.003, 3), rng.normal(0, 0.003, 3)])
-             for _ in range(n)]
+    poses = [
+        se3.psi_to_se3(np.array(E1_START_C_PSI_M) + np.r_[rng.normal(0, 0.003, 3), rng.normal(0, 0.003, 3)])
+        for _ in range(n)
+    ]
     ctrl = _controller(kin)
     step_us, full_us = [], []
     for k, c_T_m in enumerate(poses):
@@ -54,8 +57,10 @@ def bench_core(n: int = 3000) -> None:
         t2 = time.perf_counter()
         step_us.append((t2 - t1) * 1e6)
         full_us.append((t2 - t0) * 1e6)
-    print(f"core: ServoController.step (Eq. 6-12 + safety, incl. the look-ahead Jacobian only near singularities), "
-          f"{n} steps:")
+    print(
+        f"core: ServoController.step (Eq. 6-12 + safety, incl. the look-ahead Jacobian only near singularities), "
+        f"{n} steps:"
+    )
     print(f"  step              median {statistics.median(step_us):7.1f} us   p95 {_pct(step_us, 95):7.1f} us")
     print(f"  FK + Jacobian + step median {statistics.median(full_us):4.1f} us   p95 {_pct(full_us, 95):7.1f} us")
 
@@ -70,10 +75,12 @@ def bench_loop() -> None:
         h = loop.run(12.0)
         wall = time.perf_counter() - t0
         over = overshoot(h.e0_dpsi)
-        print(f"  {cond:5s} settling (E0 dpsi, each within 5 mm / 0.005) {settling(h)['all_s']} s, overshoot "
-              f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, "
-              f"final |dr| {1e3 * position_norm(h.c_psi_err)[-1]:.2f} mm,"
-              f" min velocity scale {h.velocity_scale.min():.2f}  ({len(h.t)} frames in {wall:.2f} s wall)")
+        print(
+            f"  {cond:5s} settling (E0 dpsi, each within 5 mm / 0.005) {settling(h)['all_s']} s, overshoot "
+            f"{1e3 * over[:3].max():.2f} mm / {over[3:].max():.4f}, "
+            f"final |dr| {1e3 * position_norm(h.c_psi_err)[-1]:.2f} mm,"
+            f" min velocity scale {h.velocity_scale.min():.2f}  ({len(h.t)} frames in {wall:.2f} s wall)"
+        )
 
 
 def bench_node(n: int = 300, rate: float = 30.0) -> None:
@@ -82,23 +89,29 @@ def bench_node(n: int = 300, rate: float = 30.0) -> None:
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
 
-    from vs_testing import RosGraph
     from vs_interfaces.contract import FRAME_CAMERA, TOPICS, qos
     from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, se3_to_pose, stamp_to_ns
     from vs_interfaces.msg import PoseEstimate
+    from vs_testing import RosGraph
 
     kin = ArmKinematics()
     with RosGraph() as g:
         g.start_node("vs-servo", name="servo")
         got: dict[int, float] = {}
-        g.node.create_subscription(JointState, TOPICS.joint_command,
-                                   lambda m: got.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()),
-                                   qos("command"))
+        g.node.create_subscription(
+            JointState,
+            TOPICS.joint_command,
+            lambda m: got.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()),
+            qos("command"),
+        )
         pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
         pub_js = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
         pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
-        g.spin_until(lambda: pub_est.get_subscription_count() > 0 and g.node.count_publishers(TOPICS.joint_command) > 0,
-                     60, what="vs-servo up")
+        g.spin_until(
+            lambda: pub_est.get_subscription_count() > 0 and g.node.count_publishers(TOPICS.joint_command) > 0,
+            60,
+            what="vs-servo up",
+        )
         g.spin_for(1.0)
         sent: dict[int, float] = {}
         est = PoseEstimate()

@@ -7,6 +7,7 @@ vs-sim node alone in lockstep with an instant responder.
 All figures are wall-clock and depend on the machine's load (2 shared cores): run it on a quiet machine and
 read the load average it prints.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,16 +48,19 @@ def bench_physics(seconds: float = 5.0) -> None:
         bare = time.perf_counter() - t1
     finally:
         sim.close()
-    print(f"physics ({sim.rate} Hz step, 7-DoF PA-10, amplifier Eq. 13 + armature motor model + PyBullet), "
-          f"{steps} steps:")
-    print(f"  Simulator.advance      {steps / wall:8.0f} steps/s  ({wall / steps * 1e6:5.1f} us/step, "
-          f"x{steps / sim.rate / wall:.1f} real time without rendering)")
+    print(
+        f"physics ({sim.rate} Hz step, 7-DoF PA-10, amplifier Eq. 13 + armature motor model + PyBullet), {steps} steps:"
+    )
+    print(
+        f"  Simulator.advance      {steps / wall:8.0f} steps/s  ({wall / steps * 1e6:5.1f} us/step, "
+        f"x{steps / sim.rate / wall:.1f} real time without rendering)"
+    )
     print(f"  pybullet.stepSimulation {steps / bare:7.0f} steps/s  ({bare / steps * 1e6:5.1f} us/step)")
 
 
 def bench_render(n: int = 40) -> None:
     print("render (TinyRenderer, E1 start pose, marker + floor + arm in the world), per stereo pair:")
-    for (w, h) in ((320, 240), (640, 480)):
+    for w, h in ((320, 240), (640, 480)):
         for room in (False, True):
             sim = Simulator(SimConfig(width=w, height=h, room=room))
             try:
@@ -70,8 +74,10 @@ def bench_render(n: int = 40) -> None:
                     ms.append((time.perf_counter() - t0) * 1e3)
             finally:
                 sim.close()
-            print(f"  {w}x{h}{' + room walls' if room else '             '}  median {statistics.median(ms):6.1f} ms"
-                  f"   p95 {_pct(ms, 95):6.1f} ms   ({n} pairs)")
+            print(
+                f"  {w}x{h}{' + room walls' if room else '             '}  median {statistics.median(ms):6.1f} ms"
+                f"   p95 {_pct(ms, 95):6.1f} ms   ({n} pairs)"
+            )
 
 
 def bench_node(seconds: float = 10.0, width: int = 320, height: int = 240) -> None:
@@ -81,8 +87,11 @@ def bench_node(seconds: float = 10.0, width: int = 320, height: int = 240) -> No
     n_frames = int(seconds * 30)
     with RosGraph() as g:
         r = InstantResponder(g.node, lambda k, t, q: np.zeros(7))
-        g.start_node("vs-sim", params={"image_width": float(width), "image_height": float(height),
-                                       "lockstep_timeout": 60.0}, name="sim")
+        g.start_node(
+            "vs-sim",
+            params={"image_width": float(width), "image_height": float(height), "lockstep_timeout": 60.0},
+            name="sim",
+        )
         g.spin_until(lambda: len(r.frames) >= 1, 120, what="the first frame")
         g.spin_until(lambda: len(r.frames) >= 3, 60, what="frames")  # past the start-up re-publishing
         w0, f0 = time.perf_counter(), len(r.frames)
@@ -91,16 +100,20 @@ def bench_node(seconds: float = 10.0, width: int = 320, height: int = 240) -> No
         t, q, qd = r.trajectory()
         sim_s = (t[f0 + n_frames - 1] - t[f0 - 1]) / S
     print(f"vs-sim node, lockstep, {width}x{height}, instant responder in another process, {n_frames} frames:")
-    print(f"  real-time factor {sim_s / wall:5.2f}  ({sim_s:.2f} s sim in {wall:.2f} s wall, "
-          f"{n_frames / wall:5.1f} frames/s)")
+    print(
+        f"  real-time factor {sim_s / wall:5.2f}  ({sim_s:.2f} s sim in {wall:.2f} s wall, "
+        f"{n_frames / wall:5.1f} frames/s)"
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--no-node", action="store_true", help="skip the ROS node benchmark")
     a = ap.parse_args()
-    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} on {os.cpu_count()} cores; "
-          f"q_start = q_e0 = {np.round(Q_E0, 4).tolist()}")
+    print(
+        f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} on {os.cpu_count()} cores; "
+        f"q_start = q_e0 = {np.round(Q_E0, 4).tolist()}"
+    )
     bench_physics()
     bench_render()
     if not a.no_node:

@@ -3,6 +3,7 @@
 Run it on a quiet machine (2 cores: other load changes every wall-clock figure); each script prints the load
 average it saw. About 15 minutes in all.
 """
+
 import subprocess
 import sys
 from pathlib import Path

@@ -10,6 +10,7 @@ counters and levels: health is wall-clock driven). A frame re-published at start
 runs may stop a few frames apart, so the frames both recordings hold are compared. Exit 1 when a common frame
 differs or a topic of the first recording is missing from the second.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,13 @@ def compare(a: dict, b: dict) -> dict[str, dict]:
     for topic in sorted(a):
         common = sorted(set(a[topic]) & set(b.get(topic, {})))
         diff = [t for t in common if a[topic][t] != b[topic][t]]
-        report[topic] = {"frames_a": len(a[topic]), "frames_b": len(b.get(topic, {})), "common": len(common),
-                         "differ": len(diff), "first_difference_s": diff[0] * 1e-9 if diff else None}
+        report[topic] = {
+            "frames_a": len(a[topic]),
+            "frames_b": len(b.get(topic, {})),
+            "common": len(common),
+            "differ": len(diff),
+            "first_difference_s": diff[0] * 1e-9 if diff else None,
+        }
     return report
 
 
@@ -58,13 +64,18 @@ def main(argv: list[str] | None = None) -> int:
     for topic, r in report.items():
         bad = r["differ"] > 0 or r["common"] == 0
         ok &= not bad
-        print(f"{'DIFF' if bad else 'same'}  {topic:40s} common {r['common']:5d} (a {r['frames_a']}, b {r['frames_b']})"
-              + (f", {r['differ']} differ, first at {r['first_difference_s']:.4f} s" if r["differ"] else ""))
+        print(
+            f"{'DIFF' if bad else 'same'}  {topic:40s} common {r['common']:5d} (a {r['frames_a']}, b {r['frames_b']})"
+            + (f", {r['differ']} differ, first at {r['first_difference_s']:.4f} s" if r["differ"] else "")
+        )
     if args.json:
         from vs_interfaces.provenance import write_result
 
-        write_result(args.json, {"a": args.a, "b": args.b, "note": args.note, "identical_on_common_frames": ok,
-                                 "topics": report}, command=sys.argv)
+        write_result(
+            args.json,
+            {"a": args.a, "b": args.b, "note": args.note, "identical_on_common_frames": ok, "topics": report},
+            command=sys.argv,
+        )
     print("identical on every common frame of every topic" if ok else "recordings DIFFER")
     return 0 if ok else 1
 

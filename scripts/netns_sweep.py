@@ -8,6 +8,7 @@ Cases: ``base`` (no shaping), ``lossN`` (N % of the packets leaving each end dro
 ``rateK`` (tc tbf, K kbit/s each way), ``delayD`` (tc netem, D ms; this kernel has no sch_netem: the case
 records that). Each case: settling time, final error, missed commands (the sim's count), servo states.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,7 +28,7 @@ def args_for(case: str) -> list[str]:
         return []
     for prefix, opt in (("loss", "--loss"), ("rate", "--rate"), ("delay", "--delay")):
         if case.startswith(prefix):
-            return [opt, case[len(prefix):]]
+            return [opt, case[len(prefix) :]]
     raise SystemExit(f"unknown case {case!r}")
 
 
@@ -43,21 +44,39 @@ def main() -> int:
     with LoadSampler() as load:
         for case in a.cases.split(","):
             out = a.workdir / case
-            cmd = [str(REPO / "scripts" / "netns_e1.sh"), "--duration", str(a.duration), "--out", str(out),
-                   *args_for(case)]
+            cmd = [
+                str(REPO / "scripts" / "netns_e1.sh"),
+                "--duration",
+                str(a.duration),
+                "--out",
+                str(out),
+                *args_for(case),
+            ]
             print(f"[sweep] {case}: {' '.join(cmd)}", flush=True)
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
             line = next((x for x in r.stdout.splitlines() if x.startswith("NETNS_RESULT ")), None)
             res = json.loads(line.split(" ", 1)[1]) if line else {}
-            res.update(case=case, exit_code=r.returncode, command=" ".join(cmd[0:1] + cmd[3:]).replace(
-                str(REPO) + "/", ""))
+            res.update(
+                case=case, exit_code=r.returncode, command=" ".join(cmd[0:1] + cmd[3:]).replace(str(REPO) + "/", "")
+            )
             if r.returncode == 3 or not line:
                 res["stderr_tail"] = r.stderr.strip().splitlines()[-3:]
             results[case] = res
-            print(f"[sweep] {case}: exit {r.returncode}, missed {res.get('missed_commands')} of "
-                  f"{res.get('frames')} frames, settling {res.get('settling', {}).get('position_s')} s", flush=True)
-    write_result(a.out, {"duration_s": a.duration, "started": {k: started[k] for k in ("git_commit", "git_dirty",
-                 "date")}, "cases": results}, load=load, command=sys.argv)
+            print(
+                f"[sweep] {case}: exit {r.returncode}, missed {res.get('missed_commands')} of "
+                f"{res.get('frames')} frames, settling {res.get('settling', {}).get('position_s')} s",
+                flush=True,
+            )
+    write_result(
+        a.out,
+        {
+            "duration_s": a.duration,
+            "started": {k: started[k] for k in ("git_commit", "git_dirty", "date")},
+            "cases": results,
+        },
+        load=load,
+        command=sys.argv,
+    )
     print(f"[sweep] wrote {a.out}")
     return 0
 

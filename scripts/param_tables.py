@@ -7,6 +7,7 @@
 Each README holds its table between the markers of ``vs_interfaces.params`` (``TABLE_BEGIN`` / ``TABLE_END``);
 nothing outside them is touched. ``tests/unit/test_param_tables.py`` runs the check.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,8 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     bad = stale()
     for path in bad:
-        print(f"{path}: the parameter table differs from its SPECS; run scripts/param_tables.py --write",
-              file=sys.stderr)
+        print(
+            f"{path}: the parameter table differs from its SPECS; run scripts/param_tables.py --write", file=sys.stderr
+        )
     return 1 if bad else 0
 
 

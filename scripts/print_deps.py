@@ -1,4 +1,5 @@
 """Print the pinned runtime, test and lint dependencies of pyproject.toml, one per line (used by the Makefile)."""
+
 import pathlib
 import tomllib
 

@@ -9,6 +9,7 @@
 
 Each block sits between ``<!-- generated:NAME -->`` and ``<!-- /generated:NAME -->``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,16 +60,21 @@ def bad_input_block() -> str:
     for node, topic, k, n in rows:
         lines.append(f"| {node} | `{topic}` | {k} | {n} | {'yes' if k >= 10 else '**no**'} |")
     short = [f"`{t}` {k}" for _n, t, k, _m in rows if k < 10]
-    lines += ["", f"{len(rows)} rows, {sum(k for *_x, k, _m in rows)} cases, {sum(m for *_x, m in rows)} messages; "
-              + (f"fewer than 10 kinds: {', '.join(short)}." if short else "every row has ≥ 10 kinds.")]
+    lines += [
+        "",
+        f"{len(rows)} rows, {sum(k for *_x, k, _m in rows)} cases, {sum(m for *_x, m in rows)} messages; "
+        + (f"fewer than 10 kinds: {', '.join(short)}." if short else "every row has ≥ 10 kinds."),
+    ]
     return "\n".join(lines)
 
 
 def readme_counts_block() -> str:
     rows = bad_input_rows()
     under = sum(1 for *_x, k, _m in rows if k < 10)
-    return (f"{len(rows)} topic rows, {sum(k for *_x, k, _m in rows)} kinds of bad message, "
-            f"{sum(m for *_x, m in rows)} messages; {len(rows) - under} rows with ≥ 10 kinds")
+    return (
+        f"{len(rows)} topic rows, {sum(k for *_x, k, _m in rows)} kinds of bad message, "
+        f"{sum(m for *_x, m in rows)} messages; {len(rows) - under} rows with ≥ 10 kinds"
+    )
 
 
 def netns_block() -> str:
@@ -77,14 +83,21 @@ def netns_block() -> str:
     doc = json.loads(NETNS.read_text())
     prov, fig = doc["provenance"], doc["figures"]
     load = prov.get("load", {})
-    lines = ["| network | exit | frames missing their command | packets dropped | settling (sim) position / "
-             "orientation | final error x, y, z | image → command median / p95 / max | wall |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| network | exit | frames missing their command | packets dropped | settling (sim) position / "
+        "orientation | final error x, y, z | image → command median / p95 / max | wall |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     label = {"base": "no shaping"}
     for case, r in fig["cases"].items():
         name = label.get(case) or case.replace("loss", "loss ").replace("rate", "tbf ").replace("delay", "delay ")
-        name += " %" if case.startswith("loss") else " kbit/s" if case.startswith("rate") else (
-            " ms" if case.startswith("delay") else "")
+        name += (
+            " %"
+            if case.startswith("loss")
+            else " kbit/s"
+            if case.startswith("rate")
+            else (" ms" if case.startswith("delay") else "")
+        )
         if r.get("exit_code") == 3 or "frames" not in r:
             why = "; ".join(r.get("stderr_tail") or ["not run"])
             lines.append(f"| {name} | {r.get('exit_code')} | not run: {why} | | | | | |")
@@ -92,14 +105,19 @@ def netns_block() -> str:
         st, fin, tim = r["settling"], r["final"], (r.get("timing") or {}).get("image_to_command_ms") or {}
         pos = f"{st['position_s']:.2f}" if st.get("position_s") is not None else "not within 5 mm"
         ori = f"{st['orientation_s']:.2f}" if st.get("orientation_s") is not None else "no"
-        lines.append(f"| {name} | {r['exit_code']} | {r['missed_commands']} of {r['frames']} | "
-                     f"{r.get('packets_dropped_by_nft', 0)} | {pos} / {ori} s | {fin['x']:.2f}, {fin['y']:.2f}, "
-                     f"{fin['z']:.2f} mm | {tim.get('median', 0):.0f} / {tim.get('p95', 0):.0f} / "
-                     f"{tim.get('max', 0):.0f} ms | {r['wall_s']:.0f} s |")
-    lines += ["", f"From `{NETNS.relative_to(REPO)}`: {fig['duration_s']:g} s of E1 per case, started at commit "
-              f"{fig['started']['git_commit'][:7]} (clean: {not fig['started']['git_dirty']}), "
-              f"{fig['started']['date']}; load average during the sweep {load.get('during_mean')} "
-              f"(max {load.get('during_max')}) on {prov.get('cores')} cores; command `{prov.get('command')}`."]
+        lines.append(
+            f"| {name} | {r['exit_code']} | {r['missed_commands']} of {r['frames']} | "
+            f"{r.get('packets_dropped_by_nft', 0)} | {pos} / {ori} s | {fin['x']:.2f}, {fin['y']:.2f}, "
+            f"{fin['z']:.2f} mm | {tim.get('median', 0):.0f} / {tim.get('p95', 0):.0f} / "
+            f"{tim.get('max', 0):.0f} ms | {r['wall_s']:.0f} s |"
+        )
+    lines += [
+        "",
+        f"From `{NETNS.relative_to(REPO)}`: {fig['duration_s']:g} s of E1 per case, started at commit "
+        f"{fig['started']['git_commit'][:7]} (clean: {not fig['started']['git_dirty']}), "
+        f"{fig['started']['date']}; load average during the sweep {load.get('during_mean')} "
+        f"(max {load.get('during_max')}) on {prov.get('cores')} cores; command `{prov.get('command')}`.",
+    ]
     return "\n".join(lines)
 
 
@@ -115,8 +133,10 @@ def main() -> int:
     ap.add_argument("--check", action="store_true")
     a = ap.parse_args()
     changed = []
-    for path, blocks in ((DOC, {"bad_input": bad_input_block(), "netns": netns_block()}),
-                         (README, {"reliability_counts": readme_counts_block()})):
+    for path, blocks in (
+        (DOC, {"bad_input": bad_input_block(), "netns": netns_block()}),
+        (README, {"reliability_counts": readme_counts_block()}),
+    ):
         old = path.read_text()
         new = old
         for name, body in blocks.items():

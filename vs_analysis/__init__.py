@@ -18,8 +18,17 @@ cores; never vs_bringup (which runs experiments through processes and calls this
     rec.table("/servo/status")              # one topic as numpy columns (fields flattened: position_error.x ...)
     rec.dataframe("/servo/status")          # the same as a pandas DataFrame indexed by sim time [s] (needs pandas)
 """
+
 from .history import History, MissingTopicError, Recording, load_recording
 from .metrics import compute_figures, rms, settling, settling_time
 
-__all__ = ["History", "MissingTopicError", "Recording", "load_recording", "compute_figures", "rms", "settling",
-           "settling_time"]
+__all__ = [
+    "History",
+    "MissingTopicError",
+    "Recording",
+    "load_recording",
+    "compute_figures",
+    "rms",
+    "settling",
+    "settling_time",
+]

@@ -4,6 +4,7 @@ For each file it writes ``<stem>_figures.json``, ``<stem>_summary.md`` and PNG p
 (default: an ``analysis`` folder next to the file) and prints a short summary. Exit code 1 when a file
 cannot be analysed (e.g. a needed topic is missing: the message names it).
 """
+
 from __future__ import annotations
 
 import argparse

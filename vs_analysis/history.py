@@ -12,6 +12,7 @@ killed (no summary or footer): such a file is analysed up to where it ends, and 
 Every stream is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
 vs_recognition and vs_servo all copy into their headers.
 """
+
 from __future__ import annotations
 
 import json
@@ -74,8 +75,11 @@ def _stamp(h) -> int:
 
 
 def _se3(p) -> pin.SE3:
-    return quat_xyzw_to_se3((p.position.x, p.position.y, p.position.z),
-                            (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w), tol=1e-2)
+    return quat_xyzw_to_se3(
+        (p.position.x, p.position.y, p.position.z),
+        (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w),
+        tol=1e-2,
+    )
 
 
 @dataclass
@@ -137,8 +141,10 @@ class Recording:
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("History.dataframe needs pandas (pip install pandas); History.table gives the same "
-                              "columns as numpy arrays") from None
+            raise ImportError(
+                "History.dataframe needs pandas (pip install pandas); History.table gives the same "
+                "columns as numpy arrays"
+            ) from None
         cols = self.table(topic, max_array)
         df = pd.DataFrame(cols)
         df.index = pd.Index(cols["stamp_ns"] * 1e-9, name="t_s")
@@ -156,8 +162,12 @@ class Recording:
     def estimates(self) -> tuple[np.ndarray, list[pin.SE3], np.ndarray, np.ndarray]:
         """PoseEstimate: (stamps, c_T_m estimates, fitness, valid)."""
         st = self.stream(TOPICS.pose_estimate)
-        return (st.stamps, [_se3(m.pose) for m in st.msgs],
-                np.array([m.fitness for m in st.msgs]), np.array([bool(m.valid) for m in st.msgs]))
+        return (
+            st.stamps,
+            [_se3(m.pose) for m in st.msgs],
+            np.array([m.fitness for m in st.msgs]),
+            np.array([bool(m.valid) for m in st.msgs]),
+        )
 
 
 def _flatten(msg: Any, prefix: str, max_array: int) -> dict[str, Any]:
@@ -212,10 +222,12 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
             stamps = np.array([int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for m in msgs], dtype=np.int64)
         else:
             stamps = np.array([r[0] for r in rows], dtype=np.int64)
-        streams[topic] = Stream(stamps, np.array([r[0] for r in rows], dtype=np.int64),
-                                np.array([r[1] for r in rows], dtype=np.int64), msgs)
+        streams[topic] = Stream(
+            stamps, np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=np.int64), msgs
+        )
     rec = Recording(path, streams, reader.metadata, reader.truncated)
     if reader.truncated:
-        rec.warnings.append(f"{path}: the recording ends without a footer (recorder killed?); "
-                          f"analysed up to its last complete chunk")
+        rec.warnings.append(
+            f"{path}: the recording ends without a footer (recorder killed?); analysed up to its last complete chunk"
+        )
     return rec

@@ -15,6 +15,7 @@ whole frames late; the controller answers with q̇_d, which takes effect ``laten
 held until the next command takes effect. The joints follow q̇_d through a first-order lag
 ``joint_tau`` (0 = exactly), integrated with ``substep``. Everything is seeded: runs are deterministic.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -45,10 +46,24 @@ def e1_setup(kin: ArmKinematics, shift=E1_HAND_START_SHIFT) -> tuple[np.ndarray,
 
 
 class KinematicLoop:
-    def __init__(self, controller: ServoController, kin: ArmKinematics | None = None, *, q0=None,
-                 w_T_m=None, goal=None, frame_dt: float = 1.0 / 30.0, latency: float = 0.030,
-                 estimate_delay: int = 0, joint_tau: float = 0.0, substep: float = 1.0 / 600.0,
-                 noise_position: float = 0.0, noise_eps: float = 0.0, seed: int = 0, target_twist=None):
+    def __init__(
+        self,
+        controller: ServoController,
+        kin: ArmKinematics | None = None,
+        *,
+        q0=None,
+        w_T_m=None,
+        goal=None,
+        frame_dt: float = 1.0 / 30.0,
+        latency: float = 0.030,
+        estimate_delay: int = 0,
+        joint_tau: float = 0.0,
+        substep: float = 1.0 / 600.0,
+        noise_position: float = 0.0,
+        noise_eps: float = 0.0,
+        seed: int = 0,
+        target_twist=None,
+    ):
         self.ctrl = controller
         self.kin = kin or ArmKinematics()
         self.q = np.array(self.kin.q_e0 if q0 is None else q0, dtype=float)
@@ -77,8 +92,9 @@ class KinematicLoop:
 
     def run(self, duration: float) -> History:
         kin, n = self.kin, int(round(duration / self.frame_dt)) + 1
-        rec: dict[str, list] = {k: [] for k in ("t", "q", "q_dot_d", "status", "velocity_scale", "condition_number",
-                                                 "c_psi_err", "e0_dpsi")}
+        rec: dict[str, list] = {
+            k: [] for k in ("t", "q", "q_dot_d", "status", "velocity_scale", "condition_number", "c_psi_err", "e0_dpsi")
+        }
         q, q_dot = self.q.copy(), np.zeros(7)
         pending: deque[tuple[float, np.ndarray]] = deque()  # (time it takes effect, q̇_d)
         seen: deque[tuple[float, pin.SE3]] = deque()  # estimates waiting for their delay
@@ -91,8 +107,9 @@ class KinematicLoop:
                 g = self.goal.sample(stamp)
                 w_T_c = kin.w_T_c(q)
                 tw = None if self.target_twist is None else self.target_twist(stamp)
-                r = self.ctrl.step(c_T_m, stamp, g, q, w_T_c.rotation, kin.w_J_c(q), valid=True, fitness=0.9,
-                                   target_twist=tw)
+                r = self.ctrl.step(
+                    c_T_m, stamp, g, q, w_T_c.rotation, kin.w_J_c(q), valid=True, fitness=0.9, target_twist=tw
+                )
                 q_dot_d, status, scale, kappa = r.q_dot_d, int(r.status), r.velocity_scale, r.condition_number
             else:
                 q_dot_d, status, scale, kappa = np.zeros(7), 4, 1.0, float("nan")
@@ -102,11 +119,17 @@ class KinematicLoop:
             w_T_m = self.marker_at(t)
             c_T_cd = (kin.w_T_c(q).inverse() * w_T_m) * g.cd_T_m.inverse()
             w_T_cd = w_T_m * g.cd_T_m.inverse()
-            e0 = (se3.se3_to_psi(self.w_T_e0.inverse() * w_T_cd)
-                  - se3.se3_to_psi(self.w_T_e0.inverse() * kin.w_T_c(q)))
-            for key, v in (("t", t), ("q", q.copy()), ("q_dot_d", q_dot_d), ("status", status),
-                           ("velocity_scale", scale), ("condition_number", kappa),
-                           ("c_psi_err", se3.se3_to_psi(c_T_cd)), ("e0_dpsi", e0)):
+            e0 = se3.se3_to_psi(self.w_T_e0.inverse() * w_T_cd) - se3.se3_to_psi(self.w_T_e0.inverse() * kin.w_T_c(q))
+            for key, v in (
+                ("t", t),
+                ("q", q.copy()),
+                ("q_dot_d", q_dot_d),
+                ("status", status),
+                ("velocity_scale", scale),
+                ("condition_number", kappa),
+                ("c_psi_err", se3.se3_to_psi(c_T_cd)),
+                ("e0_dpsi", e0),
+            ):
                 rec[key].append(v)
             # integrate the joints to the next frame
             t_next = t + self.frame_dt

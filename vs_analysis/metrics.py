@@ -19,6 +19,7 @@ Definitions (also in the README):
 * Timing: image→pose and image→command latency from the publishers' source timestamps (the camera info
   published with each image, the PoseEstimate and the command answering that frame).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -55,15 +56,23 @@ def settling_time(t: np.ndarray, err: np.ndarray, band) -> float | None:
     return float(t[outside[-1] + 1])
 
 
-def settling(h: History, signal: str = "e0_dpsi", *, position_band: float = POSITION_BAND_M,
-             orientation_band: float = ORIENTATION_BAND) -> dict[str, float | None]:
+def settling(
+    h: History,
+    signal: str = "e0_dpsi",
+    *,
+    position_band: float = POSITION_BAND_M,
+    orientation_band: float = ORIENTATION_BAND,
+) -> dict[str, float | None]:
     """Settling times [s from the first row] of a pose-error signal ψ (n, 6): position (x, y, z within
     ±position_band), orientation (ε within ±orientation_band) and both; None where it never settles."""
     t = h.t - h.t[0] if len(h) else h.t
     err = h[signal]
     band_p, band_o = [position_band] * 3, [orientation_band] * 3
-    return {"position_s": settling_time(t, err[:, :3], band_p), "orientation_s": settling_time(t, err[:, 3:], band_o),
-            "all_s": settling_time(t, err, band_p + band_o)}
+    return {
+        "position_s": settling_time(t, err[:, :3], band_p),
+        "orientation_s": settling_time(t, err[:, 3:], band_o),
+        "all_s": settling_time(t, err, band_p + band_o),
+    }
 
 
 def position_norm(psi: np.ndarray) -> np.ndarray:
@@ -191,10 +200,13 @@ def target_twist_error(rec: Recording) -> dict:
     if err:
         err, true_rows = np.array(err), np.array(true_rows)
         r = rms(err)
-        out["rms_error"] = {"units": "linear mm/s, angular mrad/s (Σ_W)",
-                            **{k: round(float(v) * 1000, 3) for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), r)}}
-        out["rms_true"] = {k: round(float(v) * 1000, 3)
-                           for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), rms(true_rows))}
+        out["rms_error"] = {
+            "units": "linear mm/s, angular mrad/s (Σ_W)",
+            **{k: round(float(v) * 1000, 3) for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), r)},
+        }
+        out["rms_true"] = {
+            k: round(float(v) * 1000, 3) for k, v in zip(("vx", "vy", "vz", "wx", "wy", "wz"), rms(true_rows))
+        }
         out["linear_error_mm_s"] = _stats(1000 * np.linalg.norm(err[:, :3], axis=1))
         out["angular_error_mrad_s"] = _stats(1000 * np.linalg.norm(err[:, 3:], axis=1))
     return out
@@ -202,8 +214,12 @@ def target_twist_error(rec: Recording) -> dict:
 
 def _stats(a: np.ndarray) -> dict:
     a = np.asarray(a, float)
-    return {"median": round(float(np.median(a)), 4), "p95": round(float(np.percentile(a, 95)), 4),
-            "max": round(float(np.max(a)), 4), "mean": round(float(np.mean(a)), 4)}
+    return {
+        "median": round(float(np.median(a)), 4),
+        "p95": round(float(np.percentile(a, 95)), 4),
+        "max": round(float(np.max(a)), 4),
+        "mean": round(float(np.mean(a)), 4),
+    }
 
 
 def timing(rec: Recording) -> dict:
@@ -263,15 +279,34 @@ def servo_error(rec: Recording) -> dict[str, Any]:
     real arm's) still tells about convergence. RMS, final value and settling in the same bands as the hand error."""
     st = rec.stream(TOPICS.servo_status)
     t = (st.stamps - st.stamps[0]) * 1e-9
-    e = np.array([[m.position_error.x, m.position_error.y, m.position_error.z, m.orientation_error.x,
-                   m.orientation_error.y, m.orientation_error.z] for m in st.msgs], dtype=float)
+    e = np.array(
+        [
+            [
+                m.position_error.x,
+                m.position_error.y,
+                m.position_error.z,
+                m.orientation_error.x,
+                m.orientation_error.y,
+                m.orientation_error.z,
+            ]
+            for m in st.msgs
+        ],
+        dtype=float,
+    )
     band_p, band_o = [POSITION_BAND_M] * 3, [ORIENTATION_BAND] * 3
     half = t >= t[-1] / 2.0
-    return {"units": "x, y, z in mm; eps1..3 dimensionless", "cycles": len(t),
-            "rms_whole": _components(rms(e)), "rms_steady": _components(rms(e[half])), "final": _components(e[-1]),
-            "settling": {"position_s": _seconds(settling_time(t, e[:, :3], band_p)),
-                         "orientation_s": _seconds(settling_time(t, e[:, 3:], band_o)),
-                         "all_s": _seconds(settling_time(t, e, band_p + band_o))}}
+    return {
+        "units": "x, y, z in mm; eps1..3 dimensionless",
+        "cycles": len(t),
+        "rms_whole": _components(rms(e)),
+        "rms_steady": _components(rms(e[half])),
+        "final": _components(e[-1]),
+        "settling": {
+            "position_s": _seconds(settling_time(t, e[:, :3], band_p)),
+            "orientation_s": _seconds(settling_time(t, e[:, 3:], band_o)),
+            "all_s": _seconds(settling_time(t, e, band_p + band_o)),
+        },
+    }
 
 
 def _seconds(v: float | None) -> float | None:
@@ -283,8 +318,11 @@ def estimate_figures(rec: Recording) -> dict[str, Any]:
     """What the estimates say of themselves: invalid fraction, frames the recogniser skipped."""
     st = rec.stream(TOPICS.pose_estimate)
     valid = np.array([bool(m.valid) for m in st.msgs])
-    return {"frames": len(valid), "invalid_fraction": round(float(np.mean(~valid)), 5),
-            "dropped_frames": int(sum(int(getattr(m, "dropped_frames", 0)) for m in st.msgs))}
+    return {
+        "frames": len(valid),
+        "invalid_fraction": round(float(np.mean(~valid)), 5),
+        "dropped_frames": int(sum(int(getattr(m, "dropped_frames", 0)) for m in st.msgs)),
+    }
 
 
 def compute_figures(rec: Recording) -> dict:
@@ -299,8 +337,11 @@ def compute_figures(rec: Recording) -> dict:
     fig["fitness_mean"] = round(float(np.mean(fit)), 5)
     fig["generations"] = int(len(fit))
     fig["estimates"] = estimate_figures(rec)
-    fig["servo_error"] = servo_error(rec) if rec.has(TOPICS.servo_status) else {
-        "unavailable": f"{TOPICS.servo_status} is not in the recording"}
+    fig["servo_error"] = (
+        servo_error(rec)
+        if rec.has(TOPICS.servo_status)
+        else {"unavailable": f"{TOPICS.servo_status} is not in the recording"}
+    )
     missing = [tp for tp in GROUND_TRUTH_TOPICS if not rec.has(tp)]
     if missing:
         why: dict[str, Any] = {"unavailable": f"no ground truth in the recording ({', '.join(missing)} missing)"}
@@ -316,8 +357,9 @@ def compute_figures(rec: Recording) -> dict:
     hist = hand_pose_error(rec)
     t, dpsi, psi_d, psi_a = hist.t, hist.e0_dpsi, hist.e0_psi_d, hist.e0_psi
     if len(t) == 0:
-        raise MissingTopicError(f"{TOPICS.gt_w_T_c} / {TOPICS.gt_w_T_m} / {TOPICS.servo_active_goal} on common frames",
-                                rec.path)
+        raise MissingTopicError(
+            f"{TOPICS.gt_w_T_c} / {TOPICS.gt_w_T_m} / {TOPICS.servo_active_goal} on common frames", rec.path
+        )
     t_rel = t - t[0]
     half = t_rel >= t_rel[-1] / 2.0
     fig["hand_error"] = {
@@ -348,9 +390,18 @@ def compute_figures(rec: Recording) -> dict:
 def _servo_states(rec: Recording, fig: dict[str, Any]) -> None:
     if rec.has(TOPICS.servo_status):
         states = np.array([m.state for m in rec.stream(TOPICS.servo_status).msgs])
-        fig["servo_states"] = {name: round(float(np.mean(states == code)), 4) for code, name in
-                               ((0, "TRACKING"), (1, "HOLDING_LOST_TARGET"), (2, "LIMIT"), (3, "STOPPED"),
-                                (4, "WAITING"))}
+        fig["servo_states"] = {
+            name: round(float(np.mean(states == code)), 4)
+            for code, name in (
+                (0, "TRACKING"),
+                (1, "HOLDING_LOST_TARGET"),
+                (2, "LIMIT"),
+                (3, "STOPPED"),
+                (4, "WAITING"),
+            )
+        }
+
+
 def recording_losses(rec: Recording, tim: dict) -> dict:
     """What the recording lacks: messages the recorder never received (its ``lost`` metadata: publisher
     sequence numbers it did not see) and camera frames without an estimate / a command in the recording."""
@@ -358,12 +409,18 @@ def recording_losses(rec: Recording, tim: dict) -> dict:
 
     meta = rec.metadata.get("lost")
     lost = {t: json.loads(v) for t, v in (meta or {}).items() if t not in ("total", "not_counted")}
-    out: dict = {"lost_by_topic": lost, "lost_total": int(meta["total"]) if meta and "total" in meta else None,
-                 "frames_without_estimate": tim.get("image_to_pose_missing_frames"),
-                 "frames_without_command": tim.get("image_to_command_missing_frames"), "warnings": []}
+    out: dict = {
+        "lost_by_topic": lost,
+        "lost_total": int(meta["total"]) if meta and "total" in meta else None,
+        "frames_without_estimate": tim.get("image_to_pose_missing_frames"),
+        "frames_without_command": tim.get("image_to_command_missing_frames"),
+        "warnings": [],
+    }
     if meta is None:
-        out["warnings"].append("the recording has no 'lost' record (recorder killed, or an older recorder): "
-                               "what it may have missed is unknown")
+        out["warnings"].append(
+            "the recording has no 'lost' record (recorder killed, or an older recorder): "
+            "what it may have missed is unknown"
+        )
     elif out["lost_total"]:
         out["warnings"].append(f"the recorder lost {out['lost_total']} messages: {lost}")
     for key, what in (("frames_without_estimate", "an estimate"), ("frames_without_command", "a command")):

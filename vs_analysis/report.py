@@ -1,4 +1,5 @@
 """Write a run's figures as JSON, a Markdown summary and PNG plots in the style of the paper's figures."""
+
 from __future__ import annotations
 
 import json
@@ -88,9 +89,13 @@ def plot_fitness(rec: Recording, path: Path) -> Path:
 
 def markdown(fig: dict) -> str:
     he = fig["hand_error"]
-    lines = [f"# Run analysis: {fig['run'].get('scenario')} (MFF {fig['run'].get('mff')})", "",
-             f"- file: `{fig['file']}`{' (truncated)' if fig['truncated'] else ''}",
-             f"- generations: {fig['generations']}, F̄ (Eq. 14) = {fig['fitness_mean']:.4f}", ""]
+    lines = [
+        f"# Run analysis: {fig['run'].get('scenario')} (MFF {fig['run'].get('mff')})",
+        "",
+        f"- file: `{fig['file']}`{' (truncated)' if fig['truncated'] else ''}",
+        f"- generations: {fig['generations']}, F̄ (Eq. 14) = {fig['fitness_mean']:.4f}",
+        "",
+    ]
     hdr = "| window | " + " | ".join(["x [mm]", "y [mm]", "z [mm]", "ε1", "ε2", "ε3"]) + " |"
     se = fig.get("servo_error", {})
     if "rms_whole" in se:
@@ -101,8 +106,13 @@ def markdown(fig: dict) -> str:
     if "estimates" in fig:
         lines += [f"- estimates: {fig['estimates']}", ""]
     if "unavailable" in he:
-        lines += ["## Ground-truth figures", "", f"Unavailable: {he['unavailable']} (hand pose error in Σ_E0, "
-                  "settling, tracking lag, recognition error, target twist).", ""]
+        lines += [
+            "## Ground-truth figures",
+            "",
+            f"Unavailable: {he['unavailable']} (hand pose error in Σ_E0, "
+            "settling, tracking lag, recognition error, target twist).",
+            "",
+        ]
         if "servo_states" in fig:
             lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
         lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
@@ -110,35 +120,56 @@ def markdown(fig: dict) -> str:
             lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
         return "\n".join(lines) + "\n"
     lines += ["## Hand pose error ᴱ⁰Δψ, RMS (Eq. 16-18)", "", hdr, "|---" * 7 + "|"]
-    for key, label in (("rms_whole", "whole run"), ("rms_steady", f"steady {he['steady_window_s']} s"),
-                       ("final", "final value"), ("max_abs", "max |.|")):
+    for key, label in (
+        ("rms_whole", "whole run"),
+        ("rms_steady", f"steady {he['steady_window_s']} s"),
+        ("final", "final value"),
+        ("max_abs", "max |.|"),
+    ):
         lines.append(f"| {label} | " + " | ".join(f"{he[key][c]:g}" for c in COMPONENTS) + " |")
     s = fig["settling"]
-    lines += ["", f"## Settling (band ±{s['band']['position_mm']:g} mm, ±{s['band']['eps']:g} in ε)", "",
-              f"- position: {s['position_s']} s, orientation: {s['orientation_s']} s, all: {s['all_s']} s"]
+    lines += [
+        "",
+        f"## Settling (band ±{s['band']['position_mm']:g} mm, ±{s['band']['eps']:g} in ε)",
+        "",
+        f"- position: {s['position_s']} s, orientation: {s['orientation_s']} s, all: {s['all_s']} s",
+    ]
     if fig.get("tracking_lag_s"):
         lines.append(f"- tracking lag (cross-correlation, desired → actual): {fig['tracking_lag_s']}")
     rec = fig.get("recognition", {})
     if "position_error_mm" in rec:
-        lines += ["", "## Recognition error (estimate vs ground truth)", "",
-                  f"- position [mm]: {rec['position_error_mm']}, per-axis median {rec['position_error_mm_per_axis_median']}",
-                  f"- orientation [deg]: {rec['orientation_error_deg']}",
-                  f"- invalid estimates: {100 * rec['invalid_fraction']:.1f} %"]
+        lines += [
+            "",
+            "## Recognition error (estimate vs ground truth)",
+            "",
+            f"- position [mm]: {rec['position_error_mm']}, per-axis median {rec['position_error_mm_per_axis_median']}",
+            f"- orientation [deg]: {rec['orientation_error_deg']}",
+            f"- invalid estimates: {100 * rec['invalid_fraction']:.1f} %",
+        ]
     if "servo_states" in fig:
         lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
     tt = fig.get("target_twist", {})
     if "rms_error" in tt:
-        lines += ["", "## Target-twist estimate vs the true twist (from /ground_truth/w_T_m)", "",
-                  f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames "
-                  f"(first at {tt.get('first_valid_s')} s), "
-                  f"{tt['frames_compared']} compared",
-                  f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})"]
+        lines += [
+            "",
+            "## Target-twist estimate vs the true twist (from /ground_truth/w_T_m)",
+            "",
+            f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames "
+            f"(first at {tt.get('first_valid_s')} s), "
+            f"{tt['frames_compared']} compared",
+            f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})",
+        ]
     lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
     r = fig.get("recording")
     if r:
-        lines += ["", "## Recording", "", f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",
-                  f"- recorded frames without an estimate: {r['frames_without_estimate']}, without a command: "
-                  f"{r['frames_without_command']}"]
+        lines += [
+            "",
+            "## Recording",
+            "",
+            f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",
+            f"- recorded frames without an estimate: {r['frames_without_estimate']}, without a command: "
+            f"{r['frames_without_command']}",
+        ]
     if fig["warnings"]:
         lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
     return "\n".join(lines) + "\n"
@@ -154,8 +185,10 @@ def analyze_to(mcap: str | Path, out_dir: str | Path, *, plots: bool = True) -> 
     if plots:
         fig["plots"] = [str(plot_fitness(rec, out / f"{stem}_fitness.png"))]
         if fig.get("ground_truth", True):
-            fig["plots"] += [str(plot_hand_error(rec, out / f"{stem}_hand_error.png")),
-                             str(plot_desired_actual(rec, out / f"{stem}_desired_vs_actual.png"))]
+            fig["plots"] += [
+                str(plot_hand_error(rec, out / f"{stem}_hand_error.png")),
+                str(plot_desired_actual(rec, out / f"{stem}_desired_vs_actual.png")),
+            ]
     (out / f"{stem}_figures.json").write_text(json.dumps(fig, indent=2, default=float))
     (out / f"{stem}_summary.md").write_text(markdown(fig))
     return fig
@@ -181,21 +214,29 @@ def short_summary(fig: dict) -> str:
     se = fig.get("servo_error", {})
     if "settling" in se:
         f = se["final"]
-        lines.append(f"servo's own pose error (/servo/status): final x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm; "
-                     f"settling position {_s(se['settling']['position_s'])}, "
-                     f"orientation {_s(se['settling']['orientation_s'])}")
+        lines.append(
+            f"servo's own pose error (/servo/status): final x {f['x']:.1f} y {f['y']:.1f} z {f['z']:.1f} mm; "
+            f"settling position {_s(se['settling']['position_s'])}, "
+            f"orientation {_s(se['settling']['orientation_s'])}"
+        )
     est = fig.get("estimates", {})
     if est:
-        lines.append(f"estimates: invalid {100 * est['invalid_fraction']:.1f} %, "
-                     f"frames dropped by the recogniser {est['dropped_frames']}")
+        lines.append(
+            f"estimates: invalid {100 * est['invalid_fraction']:.1f} %, "
+            f"frames dropped by the recogniser {est['dropped_frames']}"
+        )
     rec = fig.get("recognition", {})
     if "position_error_mm" in rec:
-        lines.append(f"recognition error: median {rec['position_error_mm']['median']:.1f} mm, "
-                     f"{rec['orientation_error_deg']['median']:.2f} deg; invalid {100 * rec['invalid_fraction']:.1f} %")
+        lines.append(
+            f"recognition error: median {rec['position_error_mm']['median']:.1f} mm, "
+            f"{rec['orientation_error_deg']['median']:.2f} deg; invalid {100 * rec['invalid_fraction']:.1f} %"
+        )
     tt = fig.get("target_twist", {})
     if "linear_error_mm_s" in tt:
-        lines.append(f"target twist estimate: valid {100 * tt['valid_fraction']:.1f} %, error median "
-                     f"{tt['linear_error_mm_s']['median']:.1f} mm/s, {tt['angular_error_mrad_s']['median']:.1f} mrad/s")
+        lines.append(
+            f"target twist estimate: valid {100 * tt['valid_fraction']:.1f} %, error median "
+            f"{tt['linear_error_mm_s']['median']:.1f} mm/s, {tt['angular_error_mrad_s']['median']:.1f} mrad/s"
+        )
     if fig.get("warnings"):
         lines += [f"warning: {w}" for w in fig["warnings"]]
     return "\n".join(lines)

@@ -19,6 +19,7 @@ of delay; no ROS, no rendering). K_Po = 2 K_Pp throughout: with ᶜΔε = sin(θ
 converge at the position's rate, so the hand moves on a near-straight
 path and the marker stays near the image centre.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,15 +44,21 @@ CONDITIONS = {
 def evaluate(values: dict, kin: ArmKinematics, condition: str, duration: float = 12.0, seed: int = 1) -> dict:
     q0, w_T_m = e1_setup(kin)
     sp = ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits)
-    loop = KinematicLoop(ServoController(sp, jacobian_fn=kin.w_J_c), kin, q0=q0, w_T_m=w_T_m, seed=seed,
-                         **CONDITIONS[condition])
+    loop = KinematicLoop(
+        ServoController(sp, jacobian_fn=kin.w_J_c), kin, q0=q0, w_T_m=w_T_m, seed=seed, **CONDITIONS[condition]
+    )
     h = loop.run(duration)
     over = overshoot(h.e0_dpsi)
     tail = h.t >= duration - 4.0
-    return dict(settle=_settle(h), over_mm=1e3 * over[:3].max(), over_eps=over[3:].max(),
-                jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))),
-                reversals=reversals(h.t, h.q_dot_d, 6.0) if condition == "ideal" else -1,
-                min_scale=float(h.velocity_scale.min()), kappa_max=float(np.nanmax(h.condition_number)))
+    return dict(
+        settle=_settle(h),
+        over_mm=1e3 * over[:3].max(),
+        over_eps=over[3:].max(),
+        jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))),
+        reversals=reversals(h.t, h.q_dot_d, 6.0) if condition == "ideal" else -1,
+        min_scale=float(h.velocity_scale.min()),
+        kappa_max=float(np.nanmax(h.condition_number)),
+    )
 
 
 def _settle(h: History) -> float:
@@ -89,8 +96,12 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
             c_T_m = w_T_c.inverse() * w_T_m
             d_eps = rng.normal(scale=cond["noise_eps"], size=3)
             d_R = pin.Quaternion(np.r_[d_eps, np.sqrt(1 - d_eps @ d_eps)]).matrix()
-            seen.append((s.stamp_ns, pin.SE3(d_R @ c_T_m.rotation,
-                                             c_T_m.translation + rng.normal(scale=cond["noise_position"], size=3))))
+            seen.append(
+                (
+                    s.stamp_ns,
+                    pin.SE3(d_R @ c_T_m.rotation, c_T_m.translation + rng.normal(scale=cond["noise_position"], size=3)),
+                )
+            )
             if len(seen) > cond["estimate_delay"]:
                 stamp_ns, est = seen.popleft()
                 r = ctrl.step(est, stamp_ns * 1e-9, goal.sample(0.0), s.q, w_T_c.rotation, kin.w_J_c(s.q))
@@ -104,30 +115,39 @@ def evaluate_sim(values: dict, kin: ArmKinematics, duration: float = 12.0, seed:
         sim.close()
     h = History.from_rows(t_l, {"c_psi_err": err, "e0_dpsi": e0_dpsi})
     tail = h.t >= duration - 4.0
-    return dict(settle=_settle(h), over_mm=float("nan"), over_eps=float("nan"),
-                jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))), reversals=-1,
-                min_scale=float(min(scale)), kappa_max=float("nan"))
+    return dict(
+        settle=_settle(h),
+        over_mm=float("nan"),
+        over_eps=float("nan"),
+        jitter_mm=1e3 * float(np.sqrt(np.mean(position_norm(h.c_psi_err)[tail] ** 2))),
+        reversals=-1,
+        min_scale=float(min(scale)),
+        kappa_max=float("nan"),
+    )
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--k-pp", type=float, nargs="+", default=[0.6, 0.9, 1.2, 1.5, 2.0, 3.0])
-    ap.add_argument("--k-v", type=float, nargs="+", default=[0.0, 0.1, 0.3],
-                    help="K_Vp = K_Vo values to try")
+    ap.add_argument("--k-v", type=float, nargs="+", default=[0.0, 0.1, 0.3], help="K_Vp = K_Vo values to try")
     ap.add_argument("--tau", type=float, nargs="+", default=[0.1], help="rate_filter_tau values")
     ap.add_argument("--sim", action="store_true", help="also close the loop through vs_sim's core (PyBullet)")
     args = ap.parse_args(argv)
     kin = ArmKinematics()
     base = P.validate(P.DEFAULTS)
-    print(f"{'K_Pp':>5} {'K_Po':>5} {'K_V':>4} {'tau':>4} | {'cond':>5} {'settle s':>8} {'over mm':>7} "
-          f"{'over eps':>8} {'jitter mm':>9} {'revs':>5} {'min scale':>9}")
+    print(
+        f"{'K_Pp':>5} {'K_Po':>5} {'K_V':>4} {'tau':>4} | {'cond':>5} {'settle s':>8} {'over mm':>7} "
+        f"{'over eps':>8} {'jitter mm':>9} {'revs':>5} {'min scale':>9}"
+    )
     for k_pp, k_v, tau in itertools.product(args.k_pp, args.k_v, args.tau):
         values = dict(base, k_pp=k_pp, k_po=2.0 * k_pp, k_vp=k_v, k_vo=k_v, rate_filter_tau=tau)
         for cond in list(CONDITIONS) + (["sim"] if args.sim else []):
             r = evaluate_sim(values, kin) if cond == "sim" else evaluate(values, kin, cond)
             revs = r["reversals"] if r["reversals"] >= 0 else "-"
-            print(f"{k_pp:5.2f} {2 * k_pp:5.2f} {k_v:4.2f} {tau:4.2f} | {cond:>5} {r['settle']:8.2f} "
-                  f"{r['over_mm']:7.2f} {r['over_eps']:8.4f} {r['jitter_mm']:9.2f} {revs:>5} {r['min_scale']:9.2f}")
+            print(
+                f"{k_pp:5.2f} {2 * k_pp:5.2f} {k_v:4.2f} {tau:4.2f} | {cond:>5} {r['settle']:8.2f} "
+                f"{r['over_mm']:7.2f} {r['over_eps']:8.4f} {r['jitter_mm']:9.2f} {revs:>5} {r['min_scale']:9.2f}"
+            )
     return 0
 
 

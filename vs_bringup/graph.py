@@ -6,6 +6,7 @@ has used rclpy hangs the child), each in its own process group, with its paramet
 through ``--params-file``. ``stop()`` sends SIGINT, escalates to SIGTERM and SIGKILL after grace periods,
 and removes the Fast DDS shared-memory segments that killed processes leave in /dev/shm.
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -86,8 +87,11 @@ def _rcl_params(params: dict) -> dict:
     """rcl cannot parse a list mixing integers and floats: write such lists as floats."""
     out = {}
     for k, v in params.items():
-        if isinstance(v, list) and any(isinstance(x, float) for x in v) and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        if (
+            isinstance(v, list)
+            and any(isinstance(x, float) for x in v)
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        ):
             v = [float(x) for x in v]
         out[k] = v
     return out
@@ -191,8 +195,13 @@ class ProcessGraph:
         if env:
             proc_env.update(env)
         proc = subprocess.Popen(
-            cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=proc_env,
-            cwd=str(self.workdir), start_new_session=True,
+            cmd,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=proc_env,
+            cwd=str(self.workdir),
+            start_new_session=True,
         )
         log.close()
         node = NodeProcess(name, cmd, log_path, proc)
@@ -217,7 +226,7 @@ class ProcessGraph:
         if self._own_dir and os.environ.get("VS_KEEP_GRAPH_DIR") != "1":
             shutil.rmtree(self.workdir, ignore_errors=True)
 
-    def __enter__(self) -> "ProcessGraph":
+    def __enter__(self) -> ProcessGraph:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -229,8 +238,14 @@ def clean_shm(env: dict | None = None) -> None:
     exe = Path(sys.executable).parent / "fastdds"
     if not exe.exists():
         return
-    subprocess.run([str(exe), "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   env=env or os.environ, timeout=60, check=False)
+    subprocess.run(
+        [str(exe), "shm", "clean"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env or os.environ,
+        timeout=60,
+        check=False,
+    )
 
 
 def fastdds_shm_files() -> set[str]:
@@ -258,7 +273,7 @@ def shm_files_in_use() -> set[str]:
                 except OSError:
                     continue
                 if target.startswith("/dev/shm/"):
-                    used.add(target[len("/dev/shm/"):])
+                    used.add(target[len("/dev/shm/") :])
         except (OSError, ValueError):
             continue
     return used

@@ -1,5 +1,6 @@
 """Import a ROS message class from its type name (``pkg/msg/Type`` or ``pkg/Type``) — what
 ``rosidl_runtime_py.utilities.get_message`` does, which is not on PyPI."""
+
 from __future__ import annotations
 
 import importlib

@@ -11,6 +11,7 @@ make "the paper's method" or "the suite's method" (data only, no rclpy).
 A preset is applied to the loaded scenario before ``--set`` overrides, so ``--set`` still wins. MFF is not
 part of a preset: it is the variable the experiments compare (``--mff on|off``).
 """
+
 from __future__ import annotations
 
 import copy

@@ -24,6 +24,7 @@ not say whose number it carries. The counts are written to the MCAP metadata rec
 (``{topic: {"before_first": n, "gaps": n}}`` as JSON strings per topic, only topics that lost something,
 plus ``total`` and ``not_counted``, the topics left out) and logged.
 """
+
 from __future__ import annotations
 
 import json
@@ -42,9 +43,11 @@ from vs_interfaces.ros_main import run
 
 from .msgtypes import get_message
 
-QOS_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
-            "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
-            "  avoid_ros_namespace_conventions: false\n")
+QOS_YAML = (
+    "- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline: {sec: 0, nsec: 0}\n"
+    "  lifespan: {sec: 0, nsec: 0}\n  liveliness: 1\n  liveliness_lease_duration: {sec: 0, nsec: 0}\n"
+    "  avoid_ros_namespace_conventions: false\n"
+)
 #: Latched topics (/tf_static, /robot_description): offered transient local (durability 1), depth 1, so that a
 #: player republishes them latched, as rosbag2 records them.
 QOS_YAML_LATCHED = QOS_YAML.replace("depth: 500", "depth: 1").replace("durability: 2", "durability: 1")
@@ -105,20 +108,37 @@ class RecorderNode(Node):
         self._multi: set[str] = set()  # topics with several publishers at once: losses not counted
         self._matched_sent: dict[str, int] | None = None
         self._pub_matched = self.create_publisher(
-            String, MATCHED_TOPIC, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                                              reliability=ReliabilityPolicy.RELIABLE,
-                                              durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            String,
+            MATCHED_TOPIC,
+            QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=1,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            ),
+        )
         # deep reader queues: nothing is dropped on the reader side while the recorder is busy (start-up,
         # a chunk being compressed); image queues are kept shorter to bound memory
-        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
-                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-        self._image_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=60,
-                                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        self._qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=500,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        self._image_qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=60,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
         # latched topics: transient local, so the message published before the recorder matched is still
         # delivered once, at the start of the file (as rosbag2 records transient-local topics)
-        self._latched_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,  # one per publisher
-                                       reliability=ReliabilityPolicy.RELIABLE,
-                                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._latched_qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=10,  # one per publisher
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         for t in list(self._pending):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
@@ -149,7 +169,7 @@ class RecorderNode(Node):
 
     def _count_sequence(self, topic: str, seq) -> None:
         """Samples of this topic's publisher that never arrived (see the module docstring)."""
-        if not isinstance(seq, int) or seq <= 0 or seq >= 2 ** 63:  # not provided by the RMW
+        if not isinstance(seq, int) or seq <= 0 or seq >= 2**63:  # not provided by the RMW
             return
         if topic in self._multi or self._subs[topic].get_publisher_count() > 1:
             # several publishers at once (e.g. /diagnostics from every node): their numbers interleave and the
@@ -190,14 +210,21 @@ class RecorderNode(Node):
         el = time.monotonic() - self._t0
         self.get_logger().info(
             f"{self._sink.messages} messages, {self._sink.bytes / 1e6:.1f} MB in {el:.0f} s"
-            + (f"; not yet seen: {sorted(self._pending)}" if self._pending else ""))
+            + (f"; not yet seen: {sorted(self._pending)}" if self._pending else "")
+        )
 
     def close(self) -> None:
         self._sink.add_metadata("received_counts", {k: str(v) for k, v in self._counts.items()})
         lost = self.lost()
         total = sum(v["before_first"] + v["gaps"] for v in lost.values())
-        self._sink.add_metadata("lost", {**{t: json.dumps(v) for t, v in lost.items()}, "total": str(total),
-                                         "not_counted": json.dumps(sorted(self._multi))})
+        self._sink.add_metadata(
+            "lost",
+            {
+                **{t: json.dumps(v) for t, v in lost.items()},
+                "total": str(total),
+                "not_counted": json.dumps(sorted(self._multi)),
+            },
+        )
         if total:
             self.get_logger().warning(f"lost {total} messages (never received; by topic: {lost})")
         self._sink.close()

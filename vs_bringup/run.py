@@ -14,6 +14,7 @@ and exits non-zero naming the node and its log. Ctrl-C stops the whole graph cle
 
 Exit codes: 0 ok, 1 a node died or hung, 2 bad scenario or arguments, 130 interrupted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -87,8 +88,12 @@ class Observer:
         from .recorder import MATCHED_TOPIC
 
         self.recorder_matched: dict[str, int] | None = None
-        self.node.create_subscription(String, MATCHED_TOPIC, self._on_matched, QoSProfile(
-            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.node.create_subscription(
+            String,
+            MATCHED_TOPIC,
+            self._on_matched,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        )
         self.release_node = None
 
     def _on_clock(self, msg):
@@ -163,8 +168,8 @@ def progress_line(obs: Observer, duration: float, wall0: float) -> str:
     if obs.status is not None:
         e = obs.status.position_error
         o = obs.status.orientation_error
-        parts.append(f"|e_p|={1000 * math.sqrt(e.x ** 2 + e.y ** 2 + e.z ** 2):7.1f} mm")
-        parts.append(f"|e_eps|={math.sqrt(o.x ** 2 + o.y ** 2 + o.z ** 2):.4f}")
+        parts.append(f"|e_p|={1000 * math.sqrt(e.x**2 + e.y**2 + e.z**2):7.1f} mm")
+        parts.append(f"|e_eps|={math.sqrt(o.x**2 + o.y**2 + o.z**2):.4f}")
         parts.append(STATE_NAMES.get(obs.status.state, str(obs.status.state)))
     if obs.estimate is not None:
         parts.append(f"F={obs.estimate.fitness:.3f}{'' if obs.estimate.valid else ' (invalid)'}")
@@ -172,9 +177,18 @@ def progress_line(obs: Observer, duration: float, wall0: float) -> str:
 
 
 class Run:
-    def __init__(self, s: dict, out: Path, *, quiet: bool = False, hang_timeout: float = 60.0,
-                 argv: list[str] | None = None, live: str | None = None, progress_interval: float | None = None,
-                 fault_hold: float = 0.0):
+    def __init__(
+        self,
+        s: dict,
+        out: Path,
+        *,
+        quiet: bool = False,
+        hang_timeout: float = 60.0,
+        argv: list[str] | None = None,
+        live: str | None = None,
+        progress_interval: float | None = None,
+        fault_hold: float = 0.0,
+    ):
         self.s, self.out, self.quiet, self.hang_timeout = s, out, quiet, hang_timeout
         self.live = live  # HOST:PORT of a vs-foxglove server for the run (None: no live view)
         self.progress_interval = progress_interval
@@ -221,7 +235,8 @@ class Run:
             params.setdefault("duration", self.s["duration"])
         if spec["executable"] == "vs-sim" and self.gated():
             params["startup_wait_for_nodes"] = [n for n in params.get("startup_wait_for_nodes", []) if n] + [
-                RECORDER_MATCHED_NODE]
+                RECORDER_MATCHED_NODE
+            ]
         return self.graph.start_node(spec["executable"], params, name=name)
 
     def gated(self) -> bool:
@@ -255,10 +270,12 @@ class Run:
                     ok_since = None
                     missing = {**missing, **{f"(node {n})": "publishers not seen yet" for n in unseen}}
             if now - t0 > RECORDER_MATCH_TIMEOUT_S:
-                self.say(f"warning: the recorder has not matched every publisher within "
-                         f"{RECORDER_MATCH_TIMEOUT_S:g} s (recorder matched / graph shows: "
-                         f"{missing if m is not None else 'no report from the recorder'}); releasing the sim anyway, "
-                         f"the recording may lack the first messages (see its 'lost' metadata)")
+                self.say(
+                    f"warning: the recorder has not matched every publisher within "
+                    f"{RECORDER_MATCH_TIMEOUT_S:g} s (recorder matched / graph shows: "
+                    f"{missing if m is not None else 'no report from the recorder'}); releasing the sim anyway, "
+                    f"the recording may lack the first messages (see its 'lost' metadata)"
+                )
                 break
             self.obs.spin(0.05)
         self.obs.release(RECORDER_MATCHED_NODE)
@@ -267,8 +284,7 @@ class Run:
         assert self.graph is not None
         for name, proc in self.graph.nodes.items():
             if not proc.alive():
-                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting",
-                                proc.log_path)
+                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting", proc.log_path)
 
     def wait_ready(self, name: str, node_name: str, timeout: float) -> None:
         assert self.obs is not None and self.graph is not None
@@ -276,8 +292,7 @@ class Run:
         proc = self.graph.nodes[name]
         while node_name not in self.obs.node_names():
             if not proc.alive():
-                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting",
-                                proc.log_path)
+                raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting", proc.log_path)
             if time.monotonic() > end:
                 raise RunFailed(name, f"node {name!r} did not come up within {timeout:.0f} s", proc.log_path)
             self.obs.spin(0.1)
@@ -286,10 +301,18 @@ class Run:
         assert self.graph is not None
         rec = self.s["record"]
         if rec["enabled"]:
-            self.graph.start_node("vs-record", {
-                "output": str(self.mcap), "topics": rec["topics"] or [""], "images": rec["images"],
-                "image_every_n": rec["image_every_n"], "flush_interval": rec["flush_interval"],
-                "metadata_json": json.dumps(self.metadata())}, name="recorder")
+            self.graph.start_node(
+                "vs-record",
+                {
+                    "output": str(self.mcap),
+                    "topics": rec["topics"] or [""],
+                    "images": rec["images"],
+                    "image_every_n": rec["image_every_n"],
+                    "flush_interval": rec["flush_interval"],
+                    "metadata_json": json.dumps(self.metadata()),
+                },
+                name="recorder",
+            )
             self.wait_ready("recorder", "vs_record", 60.0)
             self.say("recorder up")
         if self.live:
@@ -316,8 +339,10 @@ class Run:
             n = self.respawns.get(name, 0)
             if spec and spec["respawn"] and n < spec["max_respawns"]:
                 self.respawns[name] = n + 1
-                self.say(f"{name} exited with code {proc.returncode}; respawning ({n + 1}/{spec['max_respawns']}) "
-                         f"in {spec['respawn_delay']:.1f} s")
+                self.say(
+                    f"{name} exited with code {proc.returncode}; respawning ({n + 1}/{spec['max_respawns']}) "
+                    f"in {spec['respawn_delay']:.1f} s"
+                )
                 self.obs.spin(spec["respawn_delay"])
                 self.start_node(name)
                 self.wait_ready(name, sc.EXECUTABLES[spec["executable"]], spec["ready_timeout"])
@@ -328,17 +353,25 @@ class Run:
         now = time.monotonic()
         if self.obs.sim_time is not None and now - self.obs.last_clock_change > self.hang_timeout:
             sim = next((n for n, sp in self.s["nodes"].items() if sp["executable"] == "vs-sim"), "sim")
-            raise RunFailed(sim, f"sim time has not advanced for {self.hang_timeout:.0f} s (node {sim!r} hung?)",
-                            self.graph.nodes[sim].log_path if sim in self.graph.nodes else None)
-        for exe, last, what in (("vs-recognition", self.obs.last_estimate_wall, "pose estimate"),
-                                ("vs-servo", self.obs.last_status_wall, "servo status")):
+            raise RunFailed(
+                sim,
+                f"sim time has not advanced for {self.hang_timeout:.0f} s (node {sim!r} hung?)",
+                self.graph.nodes[sim].log_path if sim in self.graph.nodes else None,
+            )
+        for exe, last, what in (
+            ("vs-recognition", self.obs.last_estimate_wall, "pose estimate"),
+            ("vs-servo", self.obs.last_status_wall, "servo status"),
+        ):
             name = next((n for n, sp in self.s["nodes"].items() if sp["executable"] == exe), None)
             if name is None or self.obs.first_clock_wall is None:
                 continue
             ref = last if last is not None else self.obs.first_clock_wall
             if now - ref > self.hang_timeout and self.respawns.get(name, 0) == 0:
-                raise RunFailed(name, f"no {what} for {self.hang_timeout:.0f} s while the clock runs "
-                                      f"(node {name!r} hung?)", self.graph.nodes[name].log_path)
+                raise RunFailed(
+                    name,
+                    f"no {what} for {self.hang_timeout:.0f} s while the clock runs (node {name!r} hung?)",
+                    self.graph.nodes[name].log_path,
+                )
 
     def monitor(self) -> None:
         assert self.obs is not None
@@ -396,10 +429,13 @@ class Run:
     def execute(self) -> int:
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / "scenario.yaml").write_text(
-            yaml.safe_dump({k: v for k, v in self.s.items() if not k.startswith("_")}, sort_keys=False))
+            yaml.safe_dump({k: v for k, v in self.s.items() if not k.startswith("_")}, sort_keys=False)
+        )
         self.graph = ProcessGraph(self.out)
-        self.say(f"scenario {self.s['name']} (mff {self.s['mff']}, {self.s['clock_mode']}, "
-                 f"{self.s['duration']:.1f} s sim) in {self.out} on ROS_DOMAIN_ID={self.graph.domain_id}")
+        self.say(
+            f"scenario {self.s['name']} (mff {self.s['mff']}, {self.s['clock_mode']}, "
+            f"{self.s['duration']:.1f} s sim) in {self.out} on ROS_DOMAIN_ID={self.graph.domain_id}"
+        )
         code = 0
         failure: RunFailed | None = None
         try:
@@ -410,8 +446,12 @@ class Run:
             failure = exc
             code = 1
             if self.fault_hold > 0:
-                print(f"[vs-run] {exc}: keeping the rest of the graph {self.fault_hold:g} s (--fault-hold), then "
-                      f"stopping it", file=sys.stderr, flush=True)
+                print(
+                    f"[vs-run] {exc}: keeping the rest of the graph {self.fault_hold:g} s (--fault-hold), then "
+                    f"stopping it",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 self.hold_after_fault()
             else:
                 print(f"[vs-run] {exc}: stopping the graph", file=sys.stderr, flush=True)  # at once, before the stop
@@ -435,9 +475,11 @@ class Run:
             self.say(f"MCAP: {self.mcap} ({self.mcap.stat().st_size / 1e6:.1f} MB)")
         if final is not None:
             e, o = final.position_error, final.orientation_error
-            self.say(f"last servo status: position error [{1000 * e.x:.1f}, {1000 * e.y:.1f}, {1000 * e.z:.1f}] mm, "
-                     f"orientation error [{o.x:.4f}, {o.y:.4f}, {o.z:.4f}], "
-                     f"state {STATE_NAMES.get(final.state, final.state)}")
+            self.say(
+                f"last servo status: position error [{1000 * e.x:.1f}, {1000 * e.y:.1f}, {1000 * e.z:.1f}] mm, "
+                f"orientation error [{o.x:.4f}, {o.y:.4f}, {o.z:.4f}], "
+                f"state {STATE_NAMES.get(final.state, final.state)}"
+            )
         if code != 130 and self.mcap.exists():
             self.analyze()
         return code
@@ -469,28 +511,60 @@ def main(argv: list[str] | None = None) -> int:
         return reproduce_main([x for x in argv if x != "--reproduce"])
     ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
-    ap.add_argument("--mff", choices=("on", "off", "hand", "hand_target"),
-                    help="motion feed-forward in the recogniser (on = hand, Eq. 2-3; hand_target adds J_N, Eq. 1)")
-    ap.add_argument("--feedforward", choices=("none", "goal", "goal_target"),
-                    help="the servo's feed-forward (sets nodes.<vs-servo>.params.feedforward; none = the paper)")
-    ap.add_argument("--preset", metavar="NAME", help="the whole experiment as the paper or the suite does it: "
-                    "paper | suite (vs_bringup/presets.py; --set still overrides)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a scenario value, e.g. duration=5 or nodes.servo.params.k_pp=2.0 (node "
-                         "parameters are checked against the node's table before anything starts)")
+    ap.add_argument(
+        "--mff",
+        choices=("on", "off", "hand", "hand_target"),
+        help="motion feed-forward in the recogniser (on = hand, Eq. 2-3; hand_target adds J_N, Eq. 1)",
+    )
+    ap.add_argument(
+        "--feedforward",
+        choices=("none", "goal", "goal_target"),
+        help="the servo's feed-forward (sets nodes.<vs-servo>.params.feedforward; none = the paper)",
+    )
+    ap.add_argument(
+        "--preset",
+        metavar="NAME",
+        help="the whole experiment as the paper or the suite does it: "
+        "paper | suite (vs_bringup/presets.py; --set still overrides)",
+    )
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. duration=5 or nodes.servo.params.k_pp=2.0 (node "
+        "parameters are checked against the node's table before anything starts)",
+    )
     ap.add_argument("--out", type=Path, help="output directory (default runs/<scenario>-<mff>-<time>)")
     ap.add_argument("--quiet", action="store_true")
-    ap.add_argument("--live", nargs="?", const="127.0.0.1:8765", metavar="[HOST:]PORT",
-                    help="also serve the run live to the Foxglove app (vs-foxglove; default 127.0.0.1:8765)")
+    ap.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="also serve the run live to the Foxglove app (vs-foxglove; default 127.0.0.1:8765)",
+    )
     ap.add_argument("--hang-timeout", type=float, default=60.0, help="wall seconds without progress = hung")
-    ap.add_argument("--progress-interval", type=float, metavar="S",
-                    help="wall seconds between progress lines (default 1 on a terminal, 5 otherwise)")
-    ap.add_argument("--fault-hold", type=float, default=0.0, metavar="S",
-                    help="after a node dies or hangs, keep the rest of the graph running this many wall seconds "
-                         "before stopping it (the recording then shows the arm coming to rest); default 0")
+    ap.add_argument(
+        "--progress-interval",
+        type=float,
+        metavar="S",
+        help="wall seconds between progress lines (default 1 on a terminal, 5 otherwise)",
+    )
+    ap.add_argument(
+        "--fault-hold",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="after a node dies or hangs, keep the rest of the graph running this many wall seconds "
+        "before stopping it (the recording then shows the arm coming to rest); default 0",
+    )
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
-    ap.add_argument("--reproduce", action="store_true",
-                    help="run every paper experiment and write the results tables (see vs-run --reproduce --help)")
+    ap.add_argument(
+        "--reproduce",
+        action="store_true",
+        help="run every paper experiment and write the results tables (see vs-run --reproduce --help)",
+    )
     a = ap.parse_args(argv)
     if a.list:
         for n in sc.builtin_names():
@@ -518,8 +592,16 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if a.progress_interval is not None and not a.progress_interval > 0:
         ap.error("--progress-interval must be > 0")
-    run = Run(s, out.resolve(), quiet=a.quiet, hang_timeout=a.hang_timeout, argv=["vs-run"] + argv, live=a.live,
-              progress_interval=a.progress_interval, fault_hold=max(0.0, a.fault_hold))
+    run = Run(
+        s,
+        out.resolve(),
+        quiet=a.quiet,
+        hang_timeout=a.hang_timeout,
+        argv=["vs-run"] + argv,
+        live=a.live,
+        progress_interval=a.progress_interval,
+        fault_hold=max(0.0, a.fault_hold),
+    )
     # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
     # non-interactive shell, which Python would otherwise keep): install the default handler explicitly
     signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -28,6 +28,7 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
         max_respawns: 3
         ready_timeout: 60.0        # seconds to wait until the node is up
 """
+
 from __future__ import annotations
 
 import copy
@@ -47,8 +48,19 @@ EXECUTABLES: dict[str, str] = {
     "vs-recognition": "vs_recognition",
     "vs-servo": "vs_servo",
 }
-TOP_KEYS = {"name", "description", "duration", "clock_mode", "seed", "mff", "goal", "record", "nodes",
-            "paper", "stop_on_settle"}
+TOP_KEYS = {
+    "name",
+    "description",
+    "duration",
+    "clock_mode",
+    "seed",
+    "mff",
+    "goal",
+    "record",
+    "nodes",
+    "paper",
+    "stop_on_settle",
+}
 RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"}
 NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns", "ready_timeout"}
 #: The recogniser's motion feed-forward modes, and the old boolean values accepted for them.
@@ -105,8 +117,9 @@ def _check_value(where: str, key: str, v) -> None:
         return
     if isinstance(v, list) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
         return
-    raise ScenarioError(f"{where}: key {key!r}: parameter values must be scalars or non-empty lists of one "
-                        f"scalar type, got {v!r}")
+    raise ScenarioError(
+        f"{where}: key {key!r}: parameter values must be scalars or non-empty lists of one scalar type, got {v!r}"
+    )
 
 
 def validate(data: Any, source: str = "<scenario>") -> dict:
@@ -132,8 +145,10 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
         raise ScenarioError(f"{where}: key 'seed' must be a non-negative integer, got {seed!r}")
     mff = s.setdefault("mff", "hand")
     if mff not in MFF_MODES and not isinstance(mff, bool) and mff != "on":
-        raise ScenarioError(f"{where}: key 'mff' = {mff!r} is unknown; expected one of: "
-                            f"{', '.join(MFF_MODES)} (or true/on = hand, false = off)")
+        raise ScenarioError(
+            f"{where}: key 'mff' = {mff!r} is unknown; expected one of: "
+            f"{', '.join(MFF_MODES)} (or true/on = hand, false = off)"
+        )
     s["mff"] = MFF_ALIASES.get(mff, mff)
     rec = s.setdefault("record", {})
     if not isinstance(rec, dict):
@@ -166,8 +181,10 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
                 raise ScenarioError(f"{where}: unknown key '{w}.{k}' (allowed: {', '.join(sorted(NODE_KEYS))})")
         exe = spec.get("executable")
         if exe not in EXECUTABLES:
-            raise ScenarioError(f"{where}: key '{w}.executable' must be one of the suite's nodes "
-                                f"({', '.join(EXECUTABLES)}), got {exe!r}")
+            raise ScenarioError(
+                f"{where}: key '{w}.executable' must be one of the suite's nodes "
+                f"({', '.join(EXECUTABLES)}), got {exe!r}"
+            )
         params = spec.setdefault("params", {})
         if not isinstance(params, dict):
             raise ScenarioError(f"{where}: key '{w}.params' must be a mapping")
@@ -182,7 +199,11 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
         for k in ("respawn_delay", "ready_timeout"):
             if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)) or spec[k] < 0:
                 raise ScenarioError(f"{where}: key '{w}.{k}' must be a non-negative number")
-        if isinstance(spec["max_respawns"], bool) or not isinstance(spec["max_respawns"], int) or spec["max_respawns"] < 0:
+        if (
+            isinstance(spec["max_respawns"], bool)
+            or not isinstance(spec["max_respawns"], int)
+            or spec["max_respawns"] < 0
+        ):
             raise ScenarioError(f"{where}: key '{w}.max_respawns' must be a non-negative integer")
     return s
 
@@ -218,8 +239,9 @@ def apply_sets(data: dict, sets: list[str]) -> dict:
     return out
 
 
-def load(name_or_path: str, *, sets: list[str] | None = None, mff: bool | str | None = None,
-         preset: str | None = None) -> dict:
+def load(
+    name_or_path: str, *, sets: list[str] | None = None, mff: bool | str | None = None, preset: str | None = None
+) -> dict:
     """Load, override and validate a scenario (built-in name or path); ``preset`` (``vs_bringup.presets``)
     is applied before ``sets``."""
     if preset is not None and preset not in presets.PRESETS:
@@ -263,8 +285,7 @@ def param_table(executable: str):
     return importlib.import_module(PARAM_TABLES[executable][0])
 
 
-def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None
-                      ) -> None:
+def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None) -> None:
     """Every node's parameters (as ``node_params`` passes them) against its executable's table: an unknown
     name, a wrong type or a value out of range raises ``ScenarioError`` naming where the value came from
     (the scenario file, a ``--set`` or a ``--preset``), the key and what is allowed; then the node's own
@@ -289,16 +310,20 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
         for key, top in FORCED_FROM_TOP_KEYS.get(exe, {}).items():
             if key in spec["params"] and _table_value(table, key, spec["params"][key]) != params[key]:
                 path = ("nodes", name, "params", key)
-                raise ScenarioError(f"{where(path)}: key {'.'.join(path)!r} = {spec['params'][key]!r} would be "
-                                    f"replaced by the scenario's {top!r} ({params[key]!r}); set {top!r} instead "
-                                    f"(--set {top}=... or vs-run --{top})")
+                raise ScenarioError(
+                    f"{where(path)}: key {'.'.join(path)!r} = {spec['params'][key]!r} would be "
+                    f"replaced by the scenario's {top!r} ({params[key]!r}); set {top!r} instead "
+                    f"(--set {top}=... or vs-run --{top})"
+                )
         for key, value in params.items():
             top = FROM_TOP_KEYS.get(exe, {}).get(key)
             path = (top,) if top and key not in spec["params"] else ("nodes", name, "params", key)
             dotted = ".".join(path)
             if key not in by_name:
-                raise ScenarioError(f"{where(path)}: key {dotted!r}: {exe} has no parameter {key!r}; "
-                                    f"its parameters: {', '.join(sorted(by_name))}")
+                raise ScenarioError(
+                    f"{where(path)}: key {dotted!r}: {exe} has no parameter {key!r}; "
+                    f"its parameters: {', '.join(sorted(by_name))}"
+                )
             p = by_name[key]
             try:
                 check_value(p, _table_value(table, key, value), strict=True)
@@ -319,8 +344,14 @@ def _table_value(table, key: str, value: Any) -> Any:
 
 
 def _allowed(spec) -> str:
-    kind = {"bool": "true or false", "int": "a whole number", "float": "a number", "str": "a string",
-            "float_array": "a list of numbers", "str_array": "a list of strings"}[spec.kind]
+    kind = {
+        "bool": "true or false",
+        "int": "a whole number",
+        "float": "a number",
+        "str": "a string",
+        "float_array": "a list of numbers",
+        "str_array": "a list of strings",
+    }[spec.kind]
     return kind + (f", {spec.constraints}" if spec.constraints else "")
 
 
@@ -334,8 +365,7 @@ def node_params(s: dict, name: str) -> dict:
         # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 3 s
         params.setdefault("startup_settle", 3.0)
         others = [EXECUTABLES[sp["executable"]] for n, sp in s["nodes"].items() if sp["executable"] != "vs-sim"]
-        params.setdefault("startup_wait_for_nodes", (["vs_record"] if s["record"]["enabled"] else []) + others
-                          or [""])
+        params.setdefault("startup_wait_for_nodes", (["vs_record"] if s["record"]["enabled"] else []) + others or [""])
     if exe == "vs-recognition":
         params["mff"] = s["mff"]
         # wait (wall clock) for a late frame joint state rather than skip MFF: reproducible under load

@@ -4,6 +4,7 @@ and benchmarks: ``python -m vs_bringup.stream_test --size 640x480 --rate 30 --co
 Each image's ``header.frame_id`` carries its sequence number so a subscriber can count losses. The
 publisher waits until ``--wait-subscribers`` readers are matched on both topics before streaming.
 """
+
 from __future__ import annotations
 
 import argparse

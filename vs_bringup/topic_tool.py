@@ -9,6 +9,7 @@
 
 The graph is chosen as for any node: ``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,8 +62,10 @@ def format_bandwidth(topic: str, sizes: list[int], seconds: float) -> str:
     """One ``ros2 topic bw`` line: bytes per second over the window, mean/min/max message size."""
     if not sizes:
         return f"{topic}: no messages in {seconds:.1f} s"
-    return (f"{topic}: {_size(sum(sizes) / seconds)}/s from {len(sizes)} messages; "
-            f"mean {_size(sum(sizes) / len(sizes))}, min {_size(min(sizes))}, max {_size(max(sizes))}")
+    return (
+        f"{topic}: {_size(sum(sizes) / seconds)}/s from {len(sizes)} messages; "
+        f"mean {_size(sum(sizes) / len(sizes))}, min {_size(min(sizes))}, max {_size(max(sizes))}"
+    )
 
 
 def format_endpoint(e) -> str:
@@ -76,10 +79,12 @@ def format_endpoint(e) -> str:
         return "Infinite" if d.nanoseconds >= 2**63 - 1 else f"{d.nanoseconds} nanoseconds"
 
     # DDS discovery does not carry a remote endpoint's history and depth (ros2 prints UNKNOWN too)
-    return (f"  Node name: {e.node_name}\n  Node namespace: {e.node_namespace}\n  Topic type: {e.topic_type}\n"
-            f"  QoS profile:\n    Reliability: {name(q.reliability)}\n    History (Depth): {name(q.history)} "
-            f"({q.depth})\n    Durability: {name(q.durability)}\n    Lifespan: {duration(q.lifespan)}\n"
-            f"    Deadline: {duration(q.deadline)}\n    Liveliness: {name(q.liveliness)}")
+    return (
+        f"  Node name: {e.node_name}\n  Node namespace: {e.node_namespace}\n  Topic type: {e.topic_type}\n"
+        f"  QoS profile:\n    Reliability: {name(q.reliability)}\n    History (Depth): {name(q.history)} "
+        f"({q.depth})\n    Durability: {name(q.durability)}\n    Lifespan: {duration(q.lifespan)}\n"
+        f"    Deadline: {duration(q.deadline)}\n    Liveliness: {name(q.liveliness)}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -146,8 +151,12 @@ def main(argv: list[str] | None = None) -> int:
         elif a.cmd == "hz":
             cls = _resolve_type(node, a.topic, a.type, 10.0)
             stamps: list[float] = []
-            node.create_subscription(cls, a.topic, lambda m: stamps.append(time.monotonic()),
-                                     QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT))
+            node.create_subscription(
+                cls,
+                a.topic,
+                lambda m: stamps.append(time.monotonic()),
+                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
+            )
             while rclpy.ok():
                 end = time.monotonic() + a.window
                 stamps.clear()
@@ -170,8 +179,13 @@ def main(argv: list[str] | None = None) -> int:
         elif a.cmd == "bw":
             cls = _resolve_type(node, a.topic, a.type, 10.0)
             sizes: list[int] = []
-            node.create_subscription(cls, a.topic, lambda m: sizes.append(len(m)),
-                                     QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+            node.create_subscription(
+                cls,
+                a.topic,
+                lambda m: sizes.append(len(m)),
+                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
+                raw=True,
+            )
             windows = 0
             while rclpy.ok() and (a.count == 0 or windows < a.count):
                 sizes.clear()

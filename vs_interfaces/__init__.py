@@ -11,6 +11,7 @@ Two things live under this one import name:
 
 The generated part and this source part are two directories of one package; ``extend_path`` joins them.
 """
+
 from pkgutil import extend_path
 
 __path__ = extend_path(__path__, __name__)  # noqa: F821  (join the rosidl-generated msg/ subpackage)

@@ -9,6 +9,7 @@ orientation, so a point ᶜp in Σ_C is at ᶜp + [±b/2, 0, 0] in the left/righ
 (REP 104 / CameraInfo), the right camera's projection matrix carries P[0,3] = -fx * baseline in the *left*
 camera's frame.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -48,7 +49,7 @@ class Pinhole:
         object.__setattr__(self, "D", check_distortion(self.distortion_model, self.D))
 
     @classmethod
-    def from_hfov(cls, width: int, height: int, hfov_deg: float, D: Sequence[float] = NO_DISTORTION) -> "Pinhole":
+    def from_hfov(cls, width: int, height: int, hfov_deg: float, D: Sequence[float] = NO_DISTORTION) -> Pinhole:
         if width <= 0 or height <= 0:
             raise ValueError(f"image size must be positive, got {width}x{height}")
         if not 1.0 < hfov_deg < 179.0:
@@ -60,7 +61,7 @@ class Pinhole:
     def distorted(self) -> bool:
         return any(self.D)
 
-    def ideal(self) -> "Pinhole":
+    def ideal(self) -> Pinhole:
         """The same camera without distortion."""
         return Pinhole(self.width, self.height, self.fx, self.fy, self.cx, self.cy)
 

@@ -15,6 +15,7 @@ Frames (read right to left in code, as in the paper: ``c_T_m`` is the marker in 
 ``mobile_base`` (Σ_R)  the two-wheeled robot that may carry the marker; ``odom`` its odometry frame
 =====================  ==================================================================================
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -162,10 +163,12 @@ TOPIC_TYPES: dict[str, str] = {
     TOPICS.diagnostics: "diagnostic_msgs/msg/DiagnosticArray",
 }
 #: Topics whose publishers are transient local (latched): a late subscriber gets the last message.
-LATCHED_TOPICS = frozenset({TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description,
-                            TOPICS.camera_frustums})
-IMAGE_TOPICS = frozenset({TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug,
-                          TOPICS.recognition_debug_right})
+LATCHED_TOPICS = frozenset(
+    {TOPICS.tf_static, TOPICS.robot_description, TOPICS.mobile_robot_description, TOPICS.camera_frustums}
+)
+IMAGE_TOPICS = frozenset(
+    {TOPICS.left_image, TOPICS.right_image, TOPICS.recognition_debug, TOPICS.recognition_debug_right}
+)
 
 
 # --- QoS -----------------------------------------------------------------------------------------------

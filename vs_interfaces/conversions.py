@@ -4,9 +4,10 @@ Every function validates its input and raises ``ValueError`` with a message that
 field (``Image.encoding``, ``Pose.orientation``, ``JointState.velocity`` ...), so a node can log one
 clear line and drop the message instead of acting on garbage.
 """
+
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -78,7 +79,10 @@ def se3_to_transform_stamped(T, stamp: Time, parent: str, child: str) -> Transfo
     msg.header.frame_id = parent
     msg.child_frame_id = child
     msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = (
-        pose.position.x, pose.position.y, pose.position.z)
+        pose.position.x,
+        pose.position.y,
+        pose.position.z,
+    )
     msg.transform.rotation = pose.orientation
     return msg
 
@@ -120,8 +124,9 @@ def image_to_ndarray(msg: Image, *, encoding: str = "rgb8") -> np.ndarray:
     n = len(data)
     if n != expected:
         raise ValueError(f"Image.data has {n} bytes, but step*height = {expected}")
-    buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)) else data,
-                        dtype=np.uint8)
+    buf = np.frombuffer(
+        bytes(data) if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)) else data, dtype=np.uint8
+    )
     img = buf.reshape(msg.height, msg.step)[:, : msg.width * ch].reshape(msg.height, msg.width, ch)
     if msg.encoding != encoding:
         img = img[:, :, ::-1]  # rgb8 <-> bgr8 swap the channel order
@@ -148,7 +153,9 @@ def ndarray_to_image(img: np.ndarray, stamp: Time, frame_id: str, *, encoding: s
 # --- camera info --------------------------------------------------------------------------------------
 
 
-def stereo_camera_infos(rig: StereoRig, stamp: Time, frame_left: str, frame_right: str) -> tuple[CameraInfo, CameraInfo]:
+def stereo_camera_infos(
+    rig: StereoRig, stamp: Time, frame_left: str, frame_right: str
+) -> tuple[CameraInfo, CameraInfo]:
     """CameraInfo pair for an ideal rectified stereo rig (right P carries -fx*baseline, as ROS stereo)."""
     P_l, P_r = rig.projection_matrices()
     out = []
@@ -174,7 +181,9 @@ def camera_infos_to_rig(left: CameraInfo, right: CameraInfo) -> StereoRig:
         if len(m.p) != 12 or not np.all(np.isfinite(np.asarray(m.p, float))):
             raise ValueError(f"{side} CameraInfo.p must be 12 finite numbers")
     if (left.width, left.height) != (right.width, right.height):
-        raise ValueError(f"left/right CameraInfo sizes differ: {left.width}x{left.height} vs {right.width}x{right.height}")
+        raise ValueError(
+            f"left/right CameraInfo sizes differ: {left.width}x{left.height} vs {right.width}x{right.height}"
+        )
     P = np.asarray(left.p, float).reshape(3, 4)
     Pr = np.asarray(right.p, float).reshape(3, 4)
     fx, fy, cx, cy = P[0, 0], P[1, 1], P[0, 2], P[1, 2]
@@ -187,10 +196,19 @@ def camera_infos_to_rig(left: CameraInfo, right: CameraInfo) -> StereoRig:
         except ValueError as exc:
             raise ValueError(str(exc)) from None
     if list(left.d) != list(right.d) or left.distortion_model != right.distortion_model:
-        raise ValueError(f"left/right CameraInfo distortion differ: {left.distortion_model} {list(left.d)} vs "
-                         f"{right.distortion_model} {list(right.d)} (the rig model has one lens for both)")
-    cam = Pinhole(int(left.width), int(left.height), float(fx), float(fy), float(cx), float(cy),
-                  check_distortion(left.distortion_model or "plumb_bob", list(left.d)))
+        raise ValueError(
+            f"left/right CameraInfo distortion differ: {left.distortion_model} {list(left.d)} vs "
+            f"{right.distortion_model} {list(right.d)} (the rig model has one lens for both)"
+        )
+    cam = Pinhole(
+        int(left.width),
+        int(left.height),
+        float(fx),
+        float(fy),
+        float(cx),
+        float(cy),
+        check_distortion(left.distortion_model or "plumb_bob", list(left.d)),
+    )
     return StereoRig(cam, float(baseline))
 
 

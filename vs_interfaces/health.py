@@ -15,6 +15,7 @@ The key/values always carry every cumulative counter (``callback_failures``, ``b
 ``bad_input.<kind>``, ``callback_failure.<ExceptionType>``, ``dropped_frames``, ``late_commands``, and the
 node's extras), so a recording shows when each started to grow.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -35,9 +36,13 @@ class Level(IntEnum):
 
 #: Parameters every node declares beside its own table (``ros_main.NodeHealth``).
 HEALTH_SPECS = (
-    ParamSpec("fault_inject_raise", "", "FAULT INJECTION, for tests only: the subscription callback of this "
-              "topic raises RuntimeError on every message (the node must count, log and report it on "
-              "/diagnostics as ERROR, and keep running); empty = off"),
+    ParamSpec(
+        "fault_inject_raise",
+        "",
+        "FAULT INJECTION, for tests only: the subscription callback of this "
+        "topic raises RuntimeError on every message (the node must count, log and report it on "
+        "/diagnostics as ERROR, and keep running); empty = off",
+    ),
 )
 
 
@@ -71,8 +76,12 @@ class Report:
 
 
 def key_values(c: Counters) -> tuple[tuple[str, str], ...]:
-    out = [("callback_failures", c.failure_total), ("bad_inputs", c.bad_total),
-           ("dropped_frames", c.dropped_frames), ("late_commands", c.late_commands)]
+    out = [
+        ("callback_failures", c.failure_total),
+        ("bad_inputs", c.bad_total),
+        ("dropped_frames", c.dropped_frames),
+        ("late_commands", c.late_commands),
+    ]
     out += [(f"callback_failure.{k}", v) for k, v in sorted(c.callback_failures.items())]
     out += [(f"bad_input.{k}", v) for k, v in sorted(c.bad_inputs.items())]
     out += [(k, v) for k, v in sorted(c.extra.items())]

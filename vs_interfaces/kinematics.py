@@ -9,6 +9,7 @@ velocity of Σ_C's origin), plus the joint limits read from the URDF.
 ``contract.W_T_E0``), solved once with ``ArmKinematics.solve_ik`` and hard-coded here (a unit test
 checks FK(Q_E0) = ʷT_E0 to 1e-6 and that the solver still finds it).
 """
+
 from __future__ import annotations
 
 import numpy as np

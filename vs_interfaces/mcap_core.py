@@ -5,6 +5,7 @@ The ``ros2msg`` schema text is what rosbag2 writes: the type's own ``.msg`` file
 depends on, each after a line of 80 ``=`` and ``MSG: pkg/Type``. The ``.msg`` files come from the
 installed interface packages (``<prefix>/share/<pkg>/msg/<Type>.msg``), the suite's own included.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,8 +17,21 @@ from pathlib import Path
 from mcap.writer import CompressionType, Writer
 
 PRIMITIVES = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-    "int64", "uint64", "string", "wstring",
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
 }
 
 
@@ -90,8 +104,14 @@ class McapSink:
     so a hard kill loses at most the last ``flush_interval`` seconds.
     """
 
-    def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024, flush_interval: float = 1.0,
-                 compression: str = "zstd"):
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        chunk_size: int = 4 * 1024 * 1024,
+        flush_interval: float = 1.0,
+        compression: str = "zstd",
+    ):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = open(self.path, "wb")
@@ -112,19 +132,25 @@ class McapSink:
             return self._channels[topic]
         if type_name not in self._schemas:
             self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding="ros2msg",
-                data=ros2msg_definition(type_name).encode())
+                name=type_name, encoding="ros2msg", data=ros2msg_definition(type_name).encode()
+            )
         meta = {"offered_qos_profiles": qos_yaml} if qos_yaml else {}
-        cid = self._writer.register_channel(topic=topic, message_encoding="cdr",
-                                            schema_id=self._schemas[type_name], metadata=meta)
+        cid = self._writer.register_channel(
+            topic=topic, message_encoding="cdr", schema_id=self._schemas[type_name], metadata=meta
+        )
         self._channels[topic] = cid
         self._seq[topic] = 0
         return cid
 
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
         cid = self._channels[topic]
-        self._writer.add_message(channel_id=cid, log_time=int(log_time_ns), data=bytes(data),
-                                 publish_time=int(publish_time_ns), sequence=self._seq[topic])
+        self._writer.add_message(
+            channel_id=cid,
+            log_time=int(log_time_ns),
+            data=bytes(data),
+            publish_time=int(publish_time_ns),
+            sequence=self._seq[topic],
+        )
         self._seq[topic] += 1
         self.messages += 1
         self.bytes += len(data)

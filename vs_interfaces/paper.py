@@ -6,6 +6,7 @@ the reproduction (``vs-run --reproduce``) take them from here. No rclpy, no nump
 Poses are ψ = [x, y, z, ε1, ε2, ε3] (m, quaternion vector part). ʷT_E0 (Eq. 15) and ᴿT_M (Eq. 20) are frames of
 the contract: ``vs_interfaces.contract.W_T_E0`` and ``R_T_M``.
 """
+
 from __future__ import annotations
 
 # --- E1 (Sec. 4.3): step response, still target, constant goal -------------------------------------------------

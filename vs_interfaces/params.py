@@ -18,10 +18,9 @@ parameter's name, default, range and description (in the spirit of generate_para
 Adding a parameter: one ``ParamSpec`` in the node's ``SPECS`` (and a ``from_spec()`` field in the core's
 config if the core uses it), then ``scripts/param_tables.py --write``.
 """
+
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -82,8 +81,9 @@ class ParamSpec:
         return "; ".join(parts)
 
 
-def check_values(specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], values: Mapping[str, Any], *,
-                 strict: bool = False) -> dict[str, Any]:
+def check_values(
+    specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], values: Mapping[str, Any], *, strict: bool = False
+) -> dict[str, Any]:
     """Check each value against the spec of its name (``check_value``); a name without a spec is refused.
     Returns the clean values, in the order given."""
     by_name = specs if isinstance(specs, Mapping) else {s.name: s for s in specs}
@@ -142,8 +142,7 @@ def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
     if (lo is not None and np.any(a < lo)) or (hi is not None and np.any(a > hi)):
         if strict:
             shown = ", ".join(f"{x:g}" for x in a.flat)
-            raise ValueError(f"parameter {name} = {f'[{shown}]' if array else shown} is outside "
-                             f"[{_g(lo)}, {_g(hi)}]")
+            raise ValueError(f"parameter {name} = {f'[{shown}]' if array else shown} is outside [{_g(lo)}, {_g(hi)}]")
         raise ValueError(f"parameter {name} = {v!r} is outside [{lo}, {hi}]")
     if array:
         return a.tolist()
@@ -158,8 +157,7 @@ def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
 
 def _check_length(spec: ParamSpec, n: int, shown: list) -> None:
     if spec.lengths is not None and n not in spec.lengths:
-        raise ValueError(f"parameter {spec.name} needs {' or '.join(map(str, spec.lengths))} values, "
-                         f"got {n}: {shown}")
+        raise ValueError(f"parameter {spec.name} needs {' or '.join(map(str, spec.lengths))} values, got {n}: {shown}")
 
 
 def _is_number(x: Any) -> bool:
@@ -192,8 +190,9 @@ def frozen_value(v: Any) -> Any:
 _C = TypeVar("_C")
 
 
-def spec_config(specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], *, strict: bool = False
-                ) -> Callable[[type[_C]], type[_C]]:
+def spec_config(
+    specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], *, strict: bool = False
+) -> Callable[[type[_C]], type[_C]]:
     """Class decorator (put it *below* ``@dataclass``): the ``from_spec()`` fields of the class take their
     defaults from ``specs``, and ``__post_init__`` checks each one with ``check_value`` (storing the clean
     value: float/int, arrays as tuples) before it runs the class's own ``__post_init__``. The map
@@ -232,7 +231,7 @@ def spec_config(specs: Iterable[ParamSpec] | Mapping[str, ParamSpec], *, strict:
 def spec_kwargs(cls: type, values: Mapping[str, Any]) -> dict[str, Any]:
     """The constructor arguments of a ``@spec_config`` class from parameter values (by parameter name;
     parameters the class does not hold are left out)."""
-    specs: dict[str, ParamSpec] = getattr(cls, "__param_specs__")
+    specs: dict[str, ParamSpec] = cls.__param_specs__
     return {f: frozen_value(values[s.name]) for f, s in specs.items() if s.name in values}
 
 

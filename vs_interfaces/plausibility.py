@@ -9,6 +9,7 @@ far-future stamp, a marker behind the camera or kilometres away, joint angles fa
 The bounds are deliberately loose (garbage detectors, not safety limits: those are vs_sim's and
 vs_servo's own).
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -20,6 +21,7 @@ import numpy as np
 class _Pose(Protocol):  # a pin.SE3 (anything with a translation)
     @property
     def translation(self) -> Any: ...
+
 
 #: A marker pose (estimate or goal) farther than this from the camera is garbage [m].
 MAX_MARKER_DISTANCE_CAMERA_M = 10.0
@@ -36,8 +38,9 @@ JOINT_VELOCITY_SLACK = 10.0
 def check_frame_id(frame_id: str, expected: str, what: str, *, meaning: str = "") -> None:
     """``frame_id`` must be ``expected`` or empty (unset: the contract's frame is assumed)."""
     if frame_id not in ("", expected):
-        raise ValueError(f"{what}.header.frame_id is {frame_id!r}, expected {expected!r}"
-                         + (f" ({meaning})" if meaning else ""))
+        raise ValueError(
+            f"{what}.header.frame_id is {frame_id!r}, expected {expected!r}" + (f" ({meaning})" if meaning else "")
+        )
 
 
 def check_stamp_not_negative(stamp_sec: int, what: str) -> None:
@@ -51,13 +54,13 @@ def check_nanosec(nanosec: int, field: str) -> None:
         raise ValueError(f"{field}.nanosec {nanosec} is not in [0, 1e9)")
 
 
-def check_not_future(stamp_ns: int, now_ns: int, what: str,
-                     tolerance_ns: int = FUTURE_STAMP_TOLERANCE_NS) -> None:
+def check_not_future(stamp_ns: int, now_ns: int, what: str, tolerance_ns: int = FUTURE_STAMP_TOLERANCE_NS) -> None:
     """A stamp more than ``tolerance_ns`` ahead of the clock ``now_ns`` (no check while ``now_ns`` is 0: the
     clock has not started)."""
     if now_ns > 0 and stamp_ns - now_ns > tolerance_ns:
-        raise ValueError(f"{what} stamped {stamp_ns} ns is {(stamp_ns - now_ns) * 1e-9:.3f} s ahead of the clock "
-                         f"({now_ns} ns)")
+        raise ValueError(
+            f"{what} stamped {stamp_ns} ns is {(stamp_ns - now_ns) * 1e-9:.3f} s ahead of the clock ({now_ns} ns)"
+        )
 
 
 def check_marker_in_camera(c_T_m: _Pose, field: str, max_distance: float = MAX_MARKER_DISTANCE_CAMERA_M) -> None:
@@ -66,25 +69,36 @@ def check_marker_in_camera(c_T_m: _Pose, field: str, max_distance: float = MAX_M
     if not p[2] > 0.0:
         raise ValueError(f"{field}.position.z = {p[2]:g} m: the marker would be behind the camera")
     if np.linalg.norm(p) > max_distance:
-        raise ValueError(f"{field}.position is {np.linalg.norm(p):.3g} m from the camera "
-                         f"(> {max_distance:g} m)")
+        raise ValueError(f"{field}.position is {np.linalg.norm(p):.3g} m from the camera (> {max_distance:g} m)")
 
 
-def check_marker_in_world(w_T_m: _Pose, field: str = "marker pose",
-                          max_distance: float = MAX_MARKER_DISTANCE_WORLD_M) -> None:
+def check_marker_in_world(
+    w_T_m: _Pose, field: str = "marker pose", max_distance: float = MAX_MARKER_DISTANCE_WORLD_M
+) -> None:
     d = float(np.linalg.norm(np.asarray(w_T_m.translation)))
     if d > max_distance:
         raise ValueError(f"{field} position is {d:.3g} m from the world origin (> {max_distance:g} m)")
 
 
-def check_joint_state(q: np.ndarray, q_dot: np.ndarray | None, lower: np.ndarray, upper: np.ndarray,
-                      velocity_limits: np.ndarray, names: Sequence[str], *,
-                      limit_slack: float = JOINT_LIMIT_SLACK_RAD, velocity_slack: float = JOINT_VELOCITY_SLACK) -> None:
+def check_joint_state(
+    q: np.ndarray,
+    q_dot: np.ndarray | None,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    velocity_limits: np.ndarray,
+    names: Sequence[str],
+    *,
+    limit_slack: float = JOINT_LIMIT_SLACK_RAD,
+    velocity_slack: float = JOINT_VELOCITY_SLACK,
+) -> None:
     """Measured q (and q̇, if given) an arm with these limits can have, with generous slack."""
     if q_dot is not None and np.any(np.abs(q_dot) > velocity_slack * np.asarray(velocity_limits)):
-        raise ValueError(f"JointState.velocity {np.asarray(q_dot).tolist()} exceeds {velocity_slack:g} x the "
-                         f"joint velocity limits")
+        raise ValueError(
+            f"JointState.velocity {np.asarray(q_dot).tolist()} exceeds {velocity_slack:g} x the joint velocity limits"
+        )
     out = (q < np.asarray(lower) - limit_slack) | (q > np.asarray(upper) + limit_slack)
     if out.any():
-        raise ValueError(f"JointState.position {np.asarray(q).tolist()} is beyond the joint limits by more than "
-                         f"{limit_slack:g} rad ({[n for n, o in zip(names, out) if o]})")
+        raise ValueError(
+            f"JointState.position {np.asarray(q).tolist()} is beyond the joint limits by more than "
+            f"{limit_slack:g} rad ({[n for n, o in zip(names, out) if o]})"
+        )

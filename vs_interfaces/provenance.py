@@ -10,6 +10,7 @@ measured. :class:`LoadSampler` records the load average during a measurement (no
         figures = measure()
     write_result("benchmarks/results/bench_x.json", figures, load=load, command=sys.argv)
 """
+
 from __future__ import annotations
 
 import json
@@ -19,7 +20,7 @@ import socket
 import subprocess
 import threading
 from collections.abc import Mapping, Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +77,7 @@ def provenance(repo: Path = REPO) -> dict[str, Any]:
     """Commit, dirty flag, UTC date, host, CPU model, core count and the load average now."""
     return {
         **git_state(repo),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "host": socket.gethostname(),
         "cpu_model": cpu_model(),
         "cores": os.cpu_count(),
@@ -128,8 +129,14 @@ class LoadSampler:
         }
 
 
-def write_result(path: str | Path, figures: Mapping[str, Any], *, load: LoadSampler | None = None,
-                 command: Sequence[str] | str | None = None, repo: Path = REPO) -> Path:
+def write_result(
+    path: str | Path,
+    figures: Mapping[str, Any],
+    *,
+    load: LoadSampler | None = None,
+    command: Sequence[str] | str | None = None,
+    repo: Path = REPO,
+) -> Path:
     """Write ``figures`` as JSON with :func:`provenance` (and the load during the run) beside them.
 
     With ``load``, the commit recorded is the one the measurement started at; if the tree changed while it ran
@@ -160,10 +167,18 @@ def provenance_line(doc: Mapping[str, Any]) -> str:
     p = doc.get("provenance", doc)
     load = p.get("load") or {}
     dirty = " (uncommitted changes)" if p.get("git_dirty") else ""
-    during = (f", load during {load.get('during_mean')} mean / {load.get('during_max')} max"
-              f"{'' if load.get('quiet') else ' (not quiet)'}") if load else ""
-    return (f"commit {str(p.get('git_commit', 'unknown'))[:10]}{dirty}, {p.get('date', '?')}, "
-            f"load before {p.get('loadavg', '?')}{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}")
+    during = (
+        (
+            f", load during {load.get('during_mean')} mean / {load.get('during_max')} max"
+            f"{'' if load.get('quiet') else ' (not quiet)'}"
+        )
+        if load
+        else ""
+    )
+    return (
+        f"commit {str(p.get('git_commit', 'unknown'))[:10]}{dirty}, {p.get('date', '?')}, "
+        f"load before {p.get('loadavg', '?')}{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}"
+    )
 
 
 def _jsonable(x: Any) -> Any:

@@ -20,6 +20,7 @@ does not subscribe to that topic).
 
 ``BadInput`` keeps the count of rejected messages per kind and logs one throttled line per kind.
 """
+
 from __future__ import annotations
 
 import sys
@@ -95,8 +96,12 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
 
     values = {}
     for spec in specs:
-        desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.constraints,
-                                   dynamic_typing=True, **ros_range(spec))
+        desc = ParameterDescriptor(
+            description=spec.description,
+            additional_constraints=spec.constraints,
+            dynamic_typing=True,
+            **ros_range(spec),
+        )
         default = (defaults or {}).get(spec.name, spec.default)
         try:
             values[spec.name] = node.declare_parameter(spec.name, default, desc).value
@@ -172,8 +177,10 @@ class CallbackFailures:
                 self._last[kind] = now
         if first:
             tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip()
-            self._logger.error(f"[callback:{kind}] {where} raised {exc!r} (the node keeps running; failure "
-                               f"#1 of this kind, later ones are throttled):\n{tb}")
+            self._logger.error(
+                f"[callback:{kind}] {where} raised {exc!r} (the node keeps running; failure "
+                f"#1 of this kind, later ones are throttled):\n{tb}"
+            )
         elif due:
             self._logger.error(f"[callback:{kind}] {where} raised {exc!r} ({n} {kind} so far)")
 
@@ -187,8 +194,9 @@ class NodeHealth:
     ``counters()`` (a callable giving the node's own cumulative counters: ``dropped_frames`` and
     ``late_commands`` are reported under those names, any other key as an extra value)."""
 
-    def __init__(self, node, counters: Callable[[], dict[str, int]] | None = None, *,
-                 period: float = DIAGNOSTICS_PERIOD_S):
+    def __init__(
+        self, node, counters: Callable[[], dict[str, int]] | None = None, *, period: float = DIAGNOSTICS_PERIOD_S
+    ):
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.clock import Clock, ClockType
 
@@ -219,9 +227,13 @@ class NodeHealth:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
         r = self.report()
-        status = DiagnosticStatus(level=bytes([int(r.level)]), name=self.node.get_name(), message=r.message,
-                                  hardware_id="vs-suite",
-                                  values=[KeyValue(key=k, value=v) for k, v in r.values])
+        status = DiagnosticStatus(
+            level=bytes([int(r.level)]),
+            name=self.node.get_name(),
+            message=r.message,
+            hardware_id="vs-suite",
+            values=[KeyValue(key=k, value=v) for k, v in r.values],
+        )
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self._pub.publish(msg)
@@ -244,17 +256,23 @@ class NodeHealth:
         from rclpy.time_source import TimeSource
 
         # the node's own subscriptions (not rclpy's time source, which also listens to /clock)
-        subs = [s for s in self.node.subscriptions if s.topic_name == topic
-                and not isinstance(getattr(s.callback, "__self__", None), TimeSource)]
+        subs = [
+            s
+            for s in self.node.subscriptions
+            if s.topic_name == topic and not isinstance(getattr(s.callback, "__self__", None), TimeSource)
+        ]
         if not subs:
             names = sorted({s.topic_name for s in self.node.subscriptions})
-            raise ValueError(f"parameter 'fault_inject_raise': {self.node.get_name()} subscribes to no topic "
-                             f"{topic!r} (its subscriptions: {names})")
+            raise ValueError(
+                f"parameter 'fault_inject_raise': {self.node.get_name()} subscribes to no topic "
+                f"{topic!r} (its subscriptions: {names})"
+            )
         for sub in subs:
+
             def raising(msg, _topic=topic):
                 raise RuntimeError(f"fault injected by fault_inject_raise:={_topic}")
 
             sub.callback = raising
-        self.node.get_logger().warning(f"FAULT INJECTION: every message on {topic} makes its callback raise "
-                                       f"(fault_inject_raise)")
-
+        self.node.get_logger().warning(
+            f"FAULT INJECTION: every message on {topic} makes its callback raise (fault_inject_raise)"
+        )

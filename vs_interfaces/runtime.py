@@ -15,6 +15,7 @@
   segment) or keep ``LOCALHOST`` and list the other hosts in ``ROS_STATIC_PEERS``, with
   ``VS_FASTDDS_PROFILE=udp`` (docs/RELIABILITY.md). ``ROS_LOCALHOST_ONLY`` (deprecated) is honoured when set.
 """
+
 from __future__ import annotations
 
 import os

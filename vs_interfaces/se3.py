@@ -5,6 +5,7 @@ quaternion (η, ε) with η = sqrt(1 - |ε|²) >= 0 (Sec. 2). These functions co
 ``pin.SE3`` and 4x4 homogeneous matrices, and validate their input: a non-finite value or an ε outside the
 unit ball raises ``ValueError`` naming the offending field.
 """
+
 from __future__ import annotations
 
 import numpy as np

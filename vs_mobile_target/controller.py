@@ -17,6 +17,7 @@ Rim speeds are saturated to ``max_wheel_speed`` and their change per control tic
 0.2 m/s asks the 5 N·m motors for more than the tyres' friction, and the wheels slip (odometry drifted
 67 mm in 30 s).
 """
+
 from __future__ import annotations
 
 import enum
@@ -54,7 +55,7 @@ class TurnGains:
     kp: float = from_spec("turn_kp")  # [m/s per rad]
     kv: float = from_spec("turn_kv")  # [m/s per rad/s]
 
-    def validate(self) -> "TurnGains":
+    def validate(self) -> TurnGains:
         if not (math.isfinite(self.kp) and self.kp > 0.0):
             raise ValueError(f"turn_kp must be > 0, got {self.kp}")
         if not (math.isfinite(self.kv) and self.kv >= 0.0):
@@ -71,7 +72,7 @@ class TrackGains:
     omega: float = from_spec("track_omega")  # [rad/s] cross-track and heading natural frequency (critically damped)
     v_min: float = 0.02  # [m/s] below this reference speed the cross-track gain fades out
 
-    def validate(self) -> "TrackGains":
+    def validate(self) -> TrackGains:
         for name in ("kx", "omega"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
@@ -102,10 +103,21 @@ def track_twist(ref: Reference, odo: OdometryEstimate, gains: TrackGains) -> tup
 class WheelController:
     """Chooses the law for the profile and returns saturated rim speeds (V_L, V_R) with a status."""
 
-    def __init__(self, profile: str, geometry: DriveGeometry, turn: TurnGains, track: TrackGains,
-                 max_wheel_speed: float, max_wheel_accel: float, period: float):
-        for name, v in (("max_wheel_speed", max_wheel_speed), ("max_wheel_accel", max_wheel_accel),
-                        ("control period", period)):
+    def __init__(
+        self,
+        profile: str,
+        geometry: DriveGeometry,
+        turn: TurnGains,
+        track: TrackGains,
+        max_wheel_speed: float,
+        max_wheel_accel: float,
+        period: float,
+    ):
+        for name, v in (
+            ("max_wheel_speed", max_wheel_speed),
+            ("max_wheel_accel", max_wheel_accel),
+            ("control period", period),
+        ):
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{name} must be > 0, got {v}")
         self.profile = profile

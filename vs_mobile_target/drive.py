@@ -7,6 +7,7 @@ radius, track, marker mount) from that one file with Pinocchio, so they cannot d
 
 Wheel speeds are rim speeds in m/s (V_R, V_L of Eq. 22-23); a wheel's joint rate is V / wheel_radius.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -41,7 +42,7 @@ class DriveGeometry:
             raise ValueError(f"track must be positive, got {self.track}")
 
     @classmethod
-    def from_urdf(cls, path: str = URDF_PATH) -> "DriveGeometry":
+    def from_urdf(cls, path: str = URDF_PATH) -> DriveGeometry:
         """Read r (the radius of the wheels' collision shapes) and b (the wheel joints' y offsets) with
         Pinocchio."""
         model = pin.buildModelFromUrdf(path)

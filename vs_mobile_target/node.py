@@ -16,6 +16,7 @@ With ``use_sim_time:=false`` (running alone, no vs_sim) the node steps its world
 instead: every 1/``control_rate`` s (steady clock) it advances to the wall time elapsed since its first tick
 and publishes, stamped with the node's (system) clock; /clock is not subscribed then.
 """
+
 from __future__ import annotations
 
 import time
@@ -59,22 +60,25 @@ class MobileTargetNode(Node):
         self._tf = None
         if values["tf"]:  # robot_state_publisher for the robot's URDF; odom -> mobile_base as a base driver does
             tree = UrdfTree(URDF_PATH)
-            self._tf = RobotTfPublisher(self, tree, TOPICS.mobile_robot_description,
-                                        mobile_static_transforms(tree, config.w_T_r0))
+            self._tf = RobotTfPublisher(
+                self, tree, TOPICS.mobile_robot_description, mobile_static_transforms(tree, config.w_T_r0)
+            )
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self._wall0: int | None = None
         if self.sim_time:
             self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
         else:  # alone: the world runs on the wall clock
-            self.create_timer(1.0 / config.control_rate, self._on_wall_tick,
-                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(
+                1.0 / config.control_rate, self._on_wall_tick, clock=RclClock(clock_type=ClockType.STEADY_TIME)
+            )
         p = config.profile
         w = config.w_T_r0.translation
         self.get_logger().info(
             f"profile {p.name} (start delay {p.start_delay:g} s), placed at x={w[0]:.3f} y={w[1]:.3f} m "
             f"yaw={values['initial_yaw_deg']:g} deg, physics {config.physics_rate:g} Hz, control "
             f"{config.control_rate:g} Hz; "
-            + (f"waiting for {TOPICS.clock}" if self.sim_time else "use_sim_time false: running on the wall clock"))
+            + (f"waiting for {TOPICS.clock}" if self.sim_time else "use_sim_time false: running on the wall clock")
+        )
 
     def _on_clock(self, msg: Clock) -> None:
         try:
@@ -107,17 +111,27 @@ class MobileTargetNode(Node):
             log.info(f"t = {t_ns / NS_PER_S:.3f} s: {state.status.name}: {state.message}")
             self._status = state.status
         if state.steps > CATCH_UP_LOG_S * self.core.config.rate:
-            log.info(f"caught up {state.steps / self.core.config.rate:.3f} s of sim time "
-                     f"({state.steps} physics steps) for one {source}")
+            log.info(
+                f"caught up {state.steps / self.core.config.rate:.3f} s of sim time "
+                f"({state.steps} physics steps) for one {source}"
+            )
         self._pub_w_T_m.publish(se3_to_pose_stamped(state.w_T_m, stamp, FRAME_WORLD))  # Eq. (25)
         self._pub_w_T_r.publish(se3_to_pose_stamped(state.w_T_r, stamp, FRAME_WORLD))
         self._pub_odom.publish(self._odometry_msg(state, stamp))
-        self._pub_joints.publish(arrays_to_joint_state(
-            stamp, names=WHEEL_JOINTS, position=state.wheels.position, velocity=state.wheels.velocity,
-            effort=state.wheels.effort, frame_id=FRAME_MOBILE_BASE))
+        self._pub_joints.publish(
+            arrays_to_joint_state(
+                stamp,
+                names=WHEEL_JOINTS,
+                position=state.wheels.position,
+                velocity=state.wheels.velocity,
+                effort=state.wheels.effort,
+                frame_id=FRAME_MOBILE_BASE,
+            )
+        )
         if self._tf is not None:
-            self._tf.send_joints(dict(zip(WHEEL_JOINTS, state.wheels.position)), stamp,
-                                 [odom_transform(state.odometry.odom_T_r())])
+            self._tf.send_joints(
+                dict(zip(WHEEL_JOINTS, state.wheels.position)), stamp, [odom_transform(state.odometry.odom_T_r())]
+            )
 
     @staticmethod
     def _odometry_msg(state, stamp) -> Odometry:

@@ -11,6 +11,7 @@ The robot knows only its wheel encoders (joint angles φ_L, φ_R) and tachometer
 Everything is in the odometry frame ``odom``, which coincides with Σ_R at the first sample (ʷT_R(0)).
 Slip between wheel and floor is what makes odometry differ from ground truth.
 """
+
 from __future__ import annotations
 
 import math

@@ -15,12 +15,13 @@ t = 0) and its body velocities (v, ω):
 ``circle``  drives a circle of ``radius`` at ``speed``: the centre is ``radius`` to the left of the start pose
             (to the right for a negative radius); a negative speed drives it backwards.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from .params import DEFAULTS, PROFILES, from_spec, spec_config
+from .params import DEFAULTS, from_spec, spec_config
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ class ProfileSpec:
     circle_radius: float = from_spec()  # [m], signed
     circle_speed: float = from_spec()  # [m/s], signed
 
-    def validate(self) -> "ProfileSpec":
+    def validate(self) -> ProfileSpec:
         # the name, and each from_spec() field's range: checked against params.SPECS on construction
         if not math.isfinite(self.turn_amplitude):
             raise ValueError(f"turn_amplitude must be finite, got {self.turn_amplitude}")

@@ -18,6 +18,7 @@ Placement, Eq. (24). ʷT_R(0) = [R_z(θ0) | (x0, y0, 0)]; the paper prints x0 = 
 in front of the camera, whose optical axis at ʷT_E0 (Eq. 15) points along +x_W: the default is x0 = +1.938 m,
 which puts the marker (Eq. 20 and 25) 1.32 m ahead of Σ_E0 on its optical axis (ᴱ⁰T_M = [I | (0, 0, 1.32)]).
 """
+
 from __future__ import annotations
 
 import enum
@@ -29,9 +30,9 @@ import pinocchio as pin
 
 from vs_interfaces.contract import R_T_M
 
-from .params import DEFAULTS, from_spec, spec_config
 from .controller import ControlStatus, TrackGains, TurnGains, WheelController
 from .odometry import OdometryEstimate, WheelOdometry, planar_se3
+from .params import DEFAULTS, from_spec, spec_config
 from .profiles import ProfileSpec, Reference, reference
 from .world import MobileWorld, WheelState, WorldConfig
 
@@ -73,7 +74,7 @@ class MobileTargetConfig:
     max_wheel_accel: float = from_spec()  # [m/s²] rim acceleration limit of the controller (a ramp on the command)
     max_clock_jump: float = from_spec()  # [s] a time further ahead than this is refused, not stepped to
 
-    def validate(self) -> "MobileTargetConfig":
+    def validate(self) -> MobileTargetConfig:
         self.profile.validate()
         self.turn_gains.validate()
         self.track_gains.validate()
@@ -81,12 +82,16 @@ class MobileTargetConfig:
         for name in ("initial_x", "initial_y", "initial_yaw"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
-        if not (math.isfinite(self.physics_rate) and self.physics_rate >= 1.0
-                and self.physics_rate == int(self.physics_rate)):
+        if not (
+            math.isfinite(self.physics_rate)
+            and self.physics_rate >= 1.0
+            and self.physics_rate == int(self.physics_rate)
+        ):
             raise ValueError(f"physics_rate must be a whole number of Hz >= 1, got {self.physics_rate}")
         if not (math.isfinite(self.control_rate) and 0.0 < self.control_rate <= self.physics_rate):
-            raise ValueError(f"control_rate must be in (0, physics_rate = {self.physics_rate}] Hz, "
-                             f"got {self.control_rate}")
+            raise ValueError(
+                f"control_rate must be in (0, physics_rate = {self.physics_rate}] Hz, got {self.control_rate}"
+            )
         ratio = self.physics_rate / self.control_rate
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"control_rate {self.control_rate} Hz must divide physics_rate {self.physics_rate} Hz")
@@ -155,9 +160,15 @@ class MobileTarget:
         self.world = MobileWorld(world_cfg, config.w_T_r0)
         self.geometry = self.world.geometry
         self.odometry = WheelOdometry(self.geometry)
-        self.controller = WheelController(config.profile.name, self.geometry, config.turn_gains,
-                                          config.track_gains, config.max_wheel_speed, config.max_wheel_accel,
-                                          1.0 / config.control_rate)
+        self.controller = WheelController(
+            config.profile.name,
+            self.geometry,
+            config.turn_gains,
+            config.track_gains,
+            config.max_wheel_speed,
+            config.max_wheel_accel,
+            1.0 / config.control_rate,
+        )
         self.r_T_m = pin.SE3(R_T_M[:3, :3].copy(), R_T_M[:3, 3].copy())  # Eq. (20)
         self._last_stamp: int | None = None
         self.resets = 0
@@ -207,8 +218,10 @@ class MobileTarget:
         backwards = previous is not None and t_ns < previous
         ahead = t_ns - (0 if backwards else self.time_ns)
         if ahead > self.config.max_clock_jump * NS_PER_S:
-            raise ValueError(f"sim time {t_ns * 1e-9:.3f} s is {ahead * 1e-9:.1f} s ahead of the robot's world "
-                             f"(max_clock_jump = {self.config.max_clock_jump} s); not stepping")
+            raise ValueError(
+                f"sim time {t_ns * 1e-9:.3f} s is {ahead * 1e-9:.1f} s ahead of the robot's world "
+                f"(max_clock_jump = {self.config.max_clock_jump} s); not stepping"
+            )
         if backwards:
             self.reset()
         decim = self.config.control_decimation
@@ -225,8 +238,9 @@ class MobileTarget:
         self._last_stamp = t_ns
         if backwards:
             status = TargetStatus.RESET
-            message = (f"{TargetStatus.RESET.message} (clock went from {previous * 1e-9:.6f} s "
-                       f"back to {t_ns * 1e-9:.6f} s)")
+            message = (
+                f"{TargetStatus.RESET.message} (clock went from {previous * 1e-9:.6f} s back to {t_ns * 1e-9:.6f} s)"
+            )
         else:
             status = self._steady_status()
             message = status.message

@@ -6,6 +6,7 @@ PyBullet velocity motors with a torque limit: the robot's "hardware" speed loop,
 ``reset()`` rebuilds everything from scratch (``resetSimulation``), so a world that was reset replays a
 fresh world bit for bit.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -14,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 
-from .params import from_spec, spec_config
 from .drive import CASTER_LINK, URDF_PATH, WHEEL_JOINTS, WHEEL_LINKS, DriveGeometry
+from .params import from_spec, spec_config
 
 
 @dataclass(frozen=True)
@@ -28,7 +29,7 @@ class WorldConfig:
     wheel_max_torque: float = from_spec()  # [N·m] per wheel motor
     gravity: float = 9.81  # [m/s²]
 
-    def validate(self) -> "WorldConfig":
+    def validate(self) -> WorldConfig:
         checks = {
             "time_step": self.time_step > 0.0,
             "floor_friction": self.floor_friction > 0.0,
@@ -72,25 +73,45 @@ class MobileWorld:
         # Run every solver iteration: with the default early exit (residual 1e-7) the velocity motors leave
         # the wheels creeping at ~1e-4 rad/s when commanded to stand still. Sorted contact pairs keep the
         # solver's order independent of memory layout (bit-identical runs across processes).
-        pb.setPhysicsEngineParameter(solverResidualThreshold=0.0, deterministicOverlappingPairs=1,
-                                     physicsClientId=c)
+        pb.setPhysicsEngineParameter(solverResidualThreshold=0.0, deterministicOverlappingPairs=1, physicsClientId=c)
         floor_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self._floor = pb.createMultiBody(0.0, floor_shape, physicsClientId=c)
         pb.changeDynamics(self._floor, -1, lateralFriction=self.config.floor_friction, physicsClientId=c)
         pos = self.w_T_r0.translation
         quat = pin.Quaternion(self.w_T_r0.rotation).coeffs()  # (x, y, z, w)
-        self._robot = pb.loadURDF(self.urdf_path, basePosition=pos.tolist(), baseOrientation=quat.tolist(),
-                                  flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
-        links = {pb.getJointInfo(self._robot, j, physicsClientId=c)[12].decode(): j
-                 for j in range(pb.getNumJoints(self._robot, physicsClientId=c))}
-        joints = {pb.getJointInfo(self._robot, j, physicsClientId=c)[1].decode(): j
-                  for j in range(pb.getNumJoints(self._robot, physicsClientId=c))}
+        self._robot = pb.loadURDF(
+            self.urdf_path,
+            basePosition=pos.tolist(),
+            baseOrientation=quat.tolist(),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
+        links = {
+            pb.getJointInfo(self._robot, j, physicsClientId=c)[12].decode(): j
+            for j in range(pb.getNumJoints(self._robot, physicsClientId=c))
+        }
+        joints = {
+            pb.getJointInfo(self._robot, j, physicsClientId=c)[1].decode(): j
+            for j in range(pb.getNumJoints(self._robot, physicsClientId=c))
+        }
         self._wheels = [joints[n] for n in WHEEL_JOINTS]
         for name in WHEEL_LINKS:
-            pb.changeDynamics(self._robot, links[name], lateralFriction=self.config.wheel_friction,
-                              rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
-        pb.changeDynamics(self._robot, links[CASTER_LINK], lateralFriction=self.config.caster_friction,
-                          rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
+            pb.changeDynamics(
+                self._robot,
+                links[name],
+                lateralFriction=self.config.wheel_friction,
+                rollingFriction=0.0,
+                spinningFriction=0.0,
+                physicsClientId=c,
+            )
+        pb.changeDynamics(
+            self._robot,
+            links[CASTER_LINK],
+            lateralFriction=self.config.caster_friction,
+            rollingFriction=0.0,
+            spinningFriction=0.0,
+            physicsClientId=c,
+        )
         # the base's link frame (Σ_R) relative to its inertial frame, which PyBullet reports
         info = pb.getDynamicsInfo(self._robot, -1, physicsClientId=c)
         self._com_T_base = pin.XYZQUATToSE3(np.array([*info[3], *info[4]])).inverse()
@@ -106,9 +127,13 @@ class MobileWorld:
         """Command rim speeds [m/s] to the two wheel motors (velocity loop with the torque limit)."""
         r = self.geometry.wheel_radius
         pb.setJointMotorControlArray(
-            self._robot, self._wheels, pb.VELOCITY_CONTROL,
+            self._robot,
+            self._wheels,
+            pb.VELOCITY_CONTROL,
             targetVelocities=[v_left / r, v_right / r],
-            forces=[self.config.wheel_max_torque] * 2, physicsClientId=self._client)
+            forces=[self.config.wheel_max_torque] * 2,
+            physicsClientId=self._client,
+        )
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self._client)
@@ -116,8 +141,9 @@ class MobileWorld:
     # --- sensing --------------------------------------------------------------------------------------
     def wheel_state(self) -> WheelState:
         states = pb.getJointStates(self._robot, self._wheels, physicsClientId=self._client)
-        return WheelState(np.array([s[0] for s in states]), np.array([s[1] for s in states]),
-                          np.array([s[3] for s in states]))
+        return WheelState(
+            np.array([s[0] for s in states]), np.array([s[1] for s in states]), np.array([s[3] for s in states])
+        )
 
     def w_T_r(self) -> pin.SE3:
         """Ground truth ʷT_R (the base's link frame, not its centre of mass)."""

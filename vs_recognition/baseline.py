@@ -16,6 +16,7 @@ Known limits (why the paper matches a model instead): a thresholded mask loses t
 information, a partly hidden ball moves its centroid, the thresholds depend on the lighting, and three
 points leave no redundancy to reject an outlier.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,7 +25,6 @@ import cv2
 import numpy as np
 
 from vs_interfaces.camera import StereoRig
-
 from vs_interfaces.params import from_spec, spec_config
 
 from .model import BALL_RGB, M_P_BALLS
@@ -43,7 +43,7 @@ class BaselineConfig:
     max_epipolar: float = from_spec("baseline_max_epipolar")  #: px, |v_left - v_right|
     max_residual: float = from_spec("baseline_max_residual")  #: m, RMS of the rigid fit
 
-    def validate(self) -> "BaselineConfig":
+    def validate(self) -> BaselineConfig:
         return self  # each field's range: params.SPECS, checked on construction
 
 
@@ -113,13 +113,23 @@ class Baseline:
     def estimate(self, left: np.ndarray, right: np.ndarray) -> BaselineResult:
         cents = np.stack([self.centroids(left), self.centroids(right)])
         if np.any(np.isnan(cents)):
-            missing = [f"{side} {name}" for side, c in zip(("left", "right"), cents)
-                       for name, p in zip(("red", "green", "blue"), c) if np.isnan(p[0])]
+            missing = [
+                f"{side} {name}"
+                for side, c in zip(("left", "right"), cents)
+                for name, p in zip(("red", "green", "blue"), c)
+                if np.isnan(p[0])
+            ]
             return BaselineResult(False, None, None, np.inf, cents, "not found: " + ", ".join(missing))
         dv = np.abs(cents[0, :, 1] - cents[1, :, 1])
         if np.any(dv > self.config.max_epipolar):
-            return BaselineResult(False, None, None, np.inf, cents,
-                                  f"epipolar check failed: |v_left - v_right| = {np.round(dv, 2).tolist()} px")
+            return BaselineResult(
+                False,
+                None,
+                None,
+                np.inf,
+                cents,
+                f"epipolar check failed: |v_left - v_right| = {np.round(dv, 2).tolist()} px",
+            )
         X = cv2.triangulatePoints(self.P_left, self.P_right, cents[0].T.copy(), cents[1].T.copy())
         left_p = (X[:3] / X[3]).T  # in the left optical frame
         c_p = left_p + self.rig.c_p_left  # in Σ_C
@@ -127,6 +137,12 @@ class Baseline:
             return BaselineResult(False, None, None, np.inf, cents, "triangulated behind the cameras")
         R, t, res = rigid_fit(M_P_BALLS, c_p)
         if res > self.config.max_residual:
-            return BaselineResult(False, R, t, res, cents,
-                                  f"rigid fit residual {res * 1e3:.1f} mm > {self.config.max_residual * 1e3:.1f} mm")
+            return BaselineResult(
+                False,
+                R,
+                t,
+                res,
+                cents,
+                f"rigid fit residual {res * 1e3:.1f} mm > {self.config.max_residual * 1e3:.1f} mm",
+            )
         return BaselineResult(True, R, t, res, cents, "")

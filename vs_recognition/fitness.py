@@ -71,6 +71,7 @@ with the actual width): G in [0, 1] says which way the balls
 are. The GA ranks by F + ``guide_weight``·G; near the optimum G is flat (the top of the blurred blob)
 and F decides. The reported fitness is F alone.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -79,7 +80,6 @@ import cv2
 import numpy as np
 
 from vs_interfaces.camera import StereoRig
-
 from vs_interfaces.params import from_spec, spec_config
 
 from .model import BALL_RGB, Projection, project_model
@@ -107,7 +107,7 @@ class FitnessConfig:
     guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
     silhouette: str = from_spec()  #: each ball's outline: the exact perspective "ellipse", or the r/z "circle"
 
-    def validate(self) -> "FitnessConfig":
+    def validate(self) -> FitnessConfig:
         # each from_spec() field's range: params.SPECS, checked on construction
         if not self.inner_radii[0] < self.inner_radii[1]:
             raise ValueError(f"inner_radii must satisfy 0 <= inner < outer <= 1, got {self.inner_radii}")
@@ -179,7 +179,7 @@ class Fitness:
         w = np.zeros(self.n_samples, dtype=np.float32)
         w[: self.n_inner] = 1.0 / self.n_inner
         if self.n_samples > self.n_inner:
-            w[self.n_inner:] = -self.config.outer_weight / (self.n_samples - self.n_inner)
+            w[self.n_inner :] = -self.config.outer_weight / (self.n_samples - self.n_inner)
         self.weights = w  # mean_inner - w_out mean_outer as one dot product (on scores in [0, 1])
         self._weights_u8 = (w / 255.0).astype(np.float32)  # the same on byte scores
         self._lut = self._build_lut()
@@ -276,14 +276,15 @@ class Fitness:
     def _combine(terms: np.ndarray) -> np.ndarray:
         return np.clip(terms.mean(axis=(0, 2)), 0.0, 1.0).astype(float)
 
-    def evaluate(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(
+        self, psi: np.ndarray, left: np.ndarray, right: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F, G, per-ball match) for a population: the fitness, the coarse guide and each ball's term
         averaged over the two cameras (N, 3), sharing one projection."""
         proj = self.project(psi)
         terms = self.ball_terms_on(proj, left, right)
         F = self._combine(terms)
-        G = (self.guide(proj, self.guide_maps(left, right)) if self.config.guide_weight > 0 else np.zeros_like(F))
+        G = self.guide(proj, self.guide_maps(left, right)) if self.config.guide_weight > 0 else np.zeros_like(F)
         return F, G, terms.mean(axis=0).astype(float)
 
     # --- the coarse guide (selection only) -----------------------------------------------------------------
@@ -295,7 +296,7 @@ class Fitness:
         d = self.guide_downsample
         out = []
         for image in (left, right):
-            score = self.score_maps(image[d // 2::d, d // 2::d]).astype(np.float32)
+            score = self.score_maps(image[d // 2 :: d, d // 2 :: d]).astype(np.float32)
             acc = np.zeros_like(score)
             for sigma in self.guide_sigmas:  # a handful of scales
                 blur = cv2.GaussianBlur(score, (0, 0), sigma / d)
@@ -322,8 +323,11 @@ class Fitness:
         cam = self.rig.camera
         for side, img in (("left", left), ("right", right)):
             if not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
-                raise ValueError(f"{side} image must be an (H, W, 3) uint8 array, got "
-                                 f"{getattr(img, 'dtype', type(img))} {getattr(img, 'shape', '')}")
+                raise ValueError(
+                    f"{side} image must be an (H, W, 3) uint8 array, got "
+                    f"{getattr(img, 'dtype', type(img))} {getattr(img, 'shape', '')}"
+                )
             if img.shape[:2] != (cam.height, cam.width):
-                raise ValueError(f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says "
-                                 f"{cam.width}x{cam.height}")
+                raise ValueError(
+                    f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
+                )

@@ -49,6 +49,7 @@ ray mutation took 48 poses x 3 seeds from about 85 % to 98 %; the remaining fail
 matches with the third ball 30-50° round its hinge, which the hinge sweep removes (the benchmark's 24
 poses: 21/24 -> 24/24 within 60 frames). Figures: ``benchmarks/bench_recognition.py``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -89,7 +90,7 @@ class GAConfig:
     reseed_fraction: float = from_spec()
     seed: int = from_spec()
 
-    def validate(self) -> "GAConfig":
+    def validate(self) -> GAConfig:
         lo, hi = np.asarray(self.box_min, float), np.asarray(self.box_max, float)
         if lo.shape != (6,) or hi.shape != (6,):
             raise ValueError(f"box_min/box_max must have 6 values [x, y, z, e1, e2, e3], got {lo.size}, {hi.size}")
@@ -102,14 +103,19 @@ class GAConfig:
         checks = [  # each field's own range: params.SPECS, checked on construction
             (self.elite < self.population, f"elite must be in [0, population), got {self.elite}"),
             (self.tournament <= self.population, f"tournament must be in [1, population], got {self.tournament}"),
-            (self.sigma_min <= self.sigma_max,
-             f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}"),
-            (self.ray_rate <= 1.0 - self.pivot_rate,
-             f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
-            (self.hinge_sweep <= self.population - self.elite,
-             f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}"),
-            (self.hinge_match[0] < self.hinge_match[1],
-             f"hinge_match must be (lost, matched) with 0 <= lost < matched <= 1, got {self.hinge_match}"),
+            (
+                self.sigma_min <= self.sigma_max,
+                f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}",
+            ),
+            (self.ray_rate <= 1.0 - self.pivot_rate, f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
+            (
+                self.hinge_sweep <= self.population - self.elite,
+                f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}",
+            ),
+            (
+                self.hinge_match[0] < self.hinge_match[1],
+                f"hinge_match must be (lost, matched) with 0 <= lost < matched <= 1, got {self.hinge_match}",
+            ),
         ]
         for ok, msg in checks:
             if not ok:
@@ -134,8 +140,9 @@ class OneStepGA:
     ``fitness`` is the model-matching fitness F (reported, thresholds, the best individual);
     ``selection`` is what tournaments and elitism rank by (F plus a coarse guide, see ``fitness``)."""
 
-    def __init__(self, config: GAConfig = GAConfig(), pivots: np.ndarray = M_P_BALLS,
-                 ray_origins: np.ndarray | None = None):
+    def __init__(
+        self, config: GAConfig = GAConfig(), pivots: np.ndarray = M_P_BALLS, ray_origins: np.ndarray | None = None
+    ):
         self.config = config.validate()
         self.pivots = np.asarray(pivots, float)  # model points in Σ_M the pivot mutation turns about
         # points in Σ_C the ray mutation slides the position away from / towards (the optical centres)
@@ -238,7 +245,7 @@ class OneStepGA:
         if self.low_streak >= cfg.reseed_patience:
             k = int(round(cfg.reseed_fraction * n_child))
             if k:
-                children[n_child - k:] = self.lo + rng.random((k, 6)) * self.width
+                children[n_child - k :] = self.lo + rng.random((k, 6)) * self.width
                 info.reseeded = k
 
         self.population = self.constrain(np.concatenate([elite, children]))
@@ -272,8 +279,9 @@ class OneStepGA:
         random_axis = np.where((rng.random(n) < 0.5)[:, None], np.nan, rng.standard_normal((n, 3)))
         return self.turn(psi, a, b, angle, random_axis)
 
-    def turn(self, psi: np.ndarray, a: np.ndarray, b: np.ndarray, angle: np.ndarray,
-             axis: np.ndarray | None = None) -> np.ndarray:
+    def turn(
+        self, psi: np.ndarray, a: np.ndarray, b: np.ndarray, angle: np.ndarray, axis: np.ndarray | None = None
+    ) -> np.ndarray:
         """Turn each pose (n, 6) by ``angle`` [rad] about model point ``a`` (indices into ``pivots``), about
         the line to model point ``b`` -- or about ``axis`` (n, 3, in Σ_C) where that is given (not NaN)."""
         r, eps = psi[:, :3], psi[:, 3:6]
@@ -306,15 +314,17 @@ class OneStepGA:
         """Move every individual, ψ_i <- delta_fn(ψ) (e.g. MFF), then constrain."""
         self.population = self.constrain(np.asarray(delta_fn(self.population), float))
 
-    def set_fitness(self, fitness: np.ndarray, selection: np.ndarray | None = None,
-                    ball_match: np.ndarray | None = None) -> None:
+    def set_fitness(
+        self, fitness: np.ndarray, selection: np.ndarray | None = None, ball_match: np.ndarray | None = None
+    ) -> None:
         """The evaluation of the current population on the current frame (``selection`` defaults to F;
         ``ball_match`` (N, n_pivots): how well each model ball matched, for the hinge sweep)."""
         f = np.asarray(fitness, float)
         sel = f if selection is None else np.asarray(selection, float)
         if f.shape != (self.config.population,) or sel.shape != f.shape:
-            raise ValueError(f"fitness and selection must have shape ({self.config.population},), "
-                             f"got {f.shape}, {sel.shape}")
+            raise ValueError(
+                f"fitness and selection must have shape ({self.config.population},), got {f.shape}, {sel.shape}"
+            )
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(sel))):
             raise ValueError("fitness and selection must be finite")
         self.fitness, self.selection = f, sel

@@ -14,6 +14,7 @@ to win in spite of that. What it cannot see: a wrong D whose effect on the marke
 than ``margin`` (a lens error that matters less than that to the fitness does not matter to the estimate
 either). Tested in ``tests/unit/test_recognition_lens_check.py`` on images rendered through a known lens.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -36,9 +37,12 @@ class LensCheckConfig:
 
 def probe_lenses(D: tuple[float, ...], k1_step: float) -> dict[str, tuple[float, ...]]:
     d = tuple(float(x) for x in D)
-    probes = {"published": d, "none": (0.0,) * 5,
-              f"k1 {d[0] - k1_step:+.3f}": (d[0] - k1_step,) + d[1:],
-              f"k1 {d[0] + k1_step:+.3f}": (d[0] + k1_step,) + d[1:]}
+    probes = {
+        "published": d,
+        "none": (0.0,) * 5,
+        f"k1 {d[0] - k1_step:+.3f}": (d[0] - k1_step,) + d[1:],
+        f"k1 {d[0] + k1_step:+.3f}": (d[0] + k1_step,) + d[1:],
+    }
     return {k: v for k, v in probes.items() if k == "published" or v != d}
 
 
@@ -47,8 +51,10 @@ class LensCheck:
         self.config = config
         self.rig = rig
         self.lenses = probe_lenses(rig.camera.D, config.k1_step)
-        self.fitness = {name: Fitness(replace(rig, camera=replace(rig.camera, D=D)), fitness_config)
-                        for name, D in self.lenses.items()}
+        self.fitness = {
+            name: Fitness(replace(rig, camera=replace(rig.camera, D=D)), fitness_config)
+            for name, D in self.lenses.items()
+        }
         self.history: deque[dict[str, float]] = deque(maxlen=config.window)
         self._count = 0
         self.reported: str | None = None
@@ -68,10 +74,12 @@ class LensCheck:
         best = max(means, key=means.get)
         if best != "published" and means[best] - means["published"] > self.config.margin:
             k1 = self.lenses[best][0]
-            self.reported = (f"camera_info D disagrees with the images: the model fits better with lens '{best}' "
-                             f"(k1 {k1:+.3f}; mean F {means[best]:.3f}) than with the published D "
-                             f"{list(self.lenses['published'])} (mean F {means['published']:.3f}) over the last "
-                             f"{len(self.history)} checks")
+            self.reported = (
+                f"camera_info D disagrees with the images: the model fits better with lens '{best}' "
+                f"(k1 {k1:+.3f}; mean F {means[best]:.3f}) than with the published D "
+                f"{list(self.lenses['published'])} (mean F {means['published']:.3f}) over the last "
+                f"{len(self.history)} checks"
+            )
             return self.reported
         self.reported = None
         return None

@@ -29,6 +29,7 @@ that is off by a few centimetres is moved the way its own hypothesis would move,
 shape is kept under rotation of the camera instead of being dragged rigidly. After the shift ε is
 scaled back into the unit ball (η stays real and >= 0).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -65,8 +66,9 @@ class Motion:
         J = np.asarray(self.w_J_c, float)
         qd = np.asarray(self.q_dot, float)
         if R.shape != (3, 3) or J.shape[0] != 6 or J.ndim != 2 or qd.shape != (J.shape[1],):
-            raise ValueError(f"Motion: expected w_R_c (3,3), w_J_c (6,n), q_dot (n,), got "
-                             f"{R.shape}, {J.shape}, {qd.shape}")
+            raise ValueError(
+                f"Motion: expected w_R_c (3,3), w_J_c (6,n), q_dot (n,), got {R.shape}, {J.shape}, {qd.shape}"
+            )
         if not (np.all(np.isfinite(R)) and np.all(np.isfinite(J)) and np.all(np.isfinite(qd))):
             raise ValueError("Motion: w_R_c, w_J_c and q_dot must be finite")
         if not (np.isfinite(self.dt) and self.dt >= 0.0):
@@ -76,7 +78,7 @@ class Motion:
             if tw.shape != (6,) or not np.all(np.isfinite(tw)):
                 raise ValueError(f"Motion: w_twist_m must be 6 finite values, got {tw.tolist()}")
 
-    def with_target(self, w_twist_m: np.ndarray | None) -> "Motion":
+    def with_target(self, w_twist_m: np.ndarray | None) -> Motion:
         """The same hand motion plus the target's twist (J_N term)."""
         return Motion(self.w_R_c, self.w_J_c, self.q_dot, self.dt, w_twist_m)
 
@@ -154,8 +156,9 @@ MFF_VELOCITIES = ("previous", "mean")
 MFF_MODES = ("off", "hand", "hand_target")
 
 
-def motion_between(kinematics, previous, current, dt: float, mode: str = "previous",
-                   max_dt: float = 0.2) -> tuple[Motion | None, str]:
+def motion_between(
+    kinematics, previous, current, dt: float, mode: str = "previous", max_dt: float = 0.2
+) -> tuple[Motion | None, str]:
     """The ``Motion`` for the interval between two frames, or (None, why not).
 
     ``previous`` / ``current``: the frame joint states (objects with ``q`` and ``q_dot``) stamped at the

@@ -24,6 +24,7 @@ small-angle disc at the projected centre. The difference is the 1/cos θ elongat
 +0.9 % (0.1 px) for a ball 150 mm off the axis at 1.1 m, which pulls the depth towards the camera (the
 circle's share of the depth bias: ``benchmarks/bench_bias.py --isolate``, table in the README).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -145,12 +146,16 @@ def silhouettes(x: np.ndarray, y: np.ndarray, z: np.ndarray, radius: float, kind
     er_y = np.where(rho > 1e-12, y * inv_rho, 0.0)
     centre = np.sqrt(cos2_t * (1.0 - cos2_t)) / den  # sin θ cos θ / (cos²θ - sin²α)
     diff = a_rad - b_tan
-    return (centre * er_x, centre * er_y, b_tan + diff * er_x * er_x, diff * er_x * er_y,
-            b_tan + diff * er_y * er_y)
+    return (centre * er_x, centre * er_y, b_tan + diff * er_x * er_x, diff * er_x * er_y, b_tan + diff * er_y * er_y)
 
 
-def project_model(psi: np.ndarray, rig: StereoRig, radius: float = MARKER_BALL_RADIUS,
-                  m_p_balls: np.ndarray = M_P_BALLS, silhouette: str = "ellipse") -> Projection:
+def project_model(
+    psi: np.ndarray,
+    rig: StereoRig,
+    radius: float = MARKER_BALL_RADIUS,
+    m_p_balls: np.ndarray = M_P_BALLS,
+    silhouette: str = "ellipse",
+) -> Projection:
     """Project the marker's balls for a population ψ (N, 6) into the left and right image."""
     c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
     cam = rig.camera
@@ -163,5 +168,6 @@ def project_model(psi: np.ndarray, rig: StereoRig, radius: float = MARKER_BALL_R
     v = y * (cam.fy * inv_z) + cam.cy
     zz = np.broadcast_to(z, x.shape)
     xn, yn, m00, m01, m11 = silhouettes(x, y, zz, radius, silhouette)
-    return Projection(u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z,
-                      xn=xn, yn=yn, m00=m00, m01=m01, m11=m11)
+    return Projection(
+        u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z, xn=xn, yn=yn, m00=m00, m01=m01, m11=m11
+    )

@@ -26,6 +26,7 @@ malformed joint state, a frame joint state that is missing or too old for MFF --
 log line per kind (``BadInput``); the image pair is skipped (or MFF is skipped for it and the estimate
 says ``mff_applied = false``), the population is kept and the node keeps running.
 """
+
 from __future__ import annotations
 
 import threading
@@ -90,16 +91,20 @@ class RecognitionNode(Node):
         self.repeats = 0  # re-sent pairs answered with the estimate already published
 
         self.pub_estimate = self.create_publisher(PoseEstimate, TOPICS.pose_estimate, qos("state"))
-        self.pub_debug = (self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor"))
-                          if s.debug_image else None)
+        self.pub_debug = (
+            self.create_publisher(Image, TOPICS.recognition_debug, qos("sensor")) if s.debug_image else None
+        )
         self.tf = TfPublisher(self) if values["tf"] else None
         self.pub_markers = None
         if values["markers"]:
             from visualization_msgs.msg import MarkerArray
 
             self.pub_markers = self.create_publisher(MarkerArray, TOPICS.recognition_markers, qos("state"))
-        self.pub_debug_r = (self.create_publisher(Image, TOPICS.recognition_debug_right, qos("sensor"))
-                            if s.debug_image and values["markers"] else None)
+        self.pub_debug_r = (
+            self.create_publisher(Image, TOPICS.recognition_debug_right, qos("sensor"))
+            if s.debug_image and values["markers"]
+            else None
+        )
         self._prev_psi = None
         sensor = qos("sensor")
         self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor)
@@ -114,7 +119,8 @@ class RecognitionNode(Node):
         self.get_logger().info(
             f"estimator {s.estimator}, ga_preset {s.ga_preset}, population {s.ga.population}, seed {s.ga.seed}, "
             f"mff {s.mff + (' (' + s.mff_velocity + ')' if s.mff != 'off' else '')}, "
-            f"valid_threshold {s.valid_threshold}")
+            f"valid_threshold {s.valid_threshold}"
+        )
 
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------
     def _on_image(self, side: str, msg: Image) -> None:
@@ -180,9 +186,13 @@ class RecognitionNode(Node):
     def _ensure_core(self, rig) -> None:
         s = self.settings
         if self.core is None:
-            self.core = (Recogniser(rig, s.ga, s.fitness, s.valid_threshold, mff_target=s.mff == "hand_target",
-                                    target_config=s.target) if s.estimator == "ga"
-                         else BaselineRecogniser(rig, s.baseline, s.fitness, target_config=s.target))
+            self.core = (
+                Recogniser(
+                    rig, s.ga, s.fitness, s.valid_threshold, mff_target=s.mff == "hand_target", target_config=s.target
+                )
+                if s.estimator == "ga"
+                else BaselineRecogniser(rig, s.baseline, s.fitness, target_config=s.target)
+            )
         else:
             self.core.set_rig(rig)
 
@@ -193,13 +203,15 @@ class RecognitionNode(Node):
         wait = s.joint_state_wait
         prev = self.joints.at(self._prev_stamp, wait)
         cur = self.joints.at(stamp, wait) if s.mff_velocity == "mean" else None
-        motion, why = mff_core.motion_between(self.kinematics, prev, cur, (stamp - self._prev_stamp) * 1e-9,
-                                              s.mff_velocity, s.mff_max_dt)
+        motion, why = mff_core.motion_between(
+            self.kinematics, prev, cur, (stamp - self._prev_stamp) * 1e-9, s.mff_velocity, s.mff_max_dt
+        )
         if motion is None:
             newest = self.joints.newest_ns()
             age = "none received" if newest is None else f"newest stamped {newest} ns"
-            self.bad.reject("mff_skipped", f"MFF skipped for the pair stamped {stamp} ns: {why} "
-                                           f"(frame joint states: {age})")
+            self.bad.reject(
+                "mff_skipped", f"MFF skipped for the pair stamped {stamp} ns: {why} (frame joint states: {age})"
+            )
         return motion
 
     def _process(self, pair, t_arrival: float, dropped: int) -> None:
@@ -219,8 +231,10 @@ class RecognitionNode(Node):
             left = image_to_ndarray(pair.left)
             right = image_to_ndarray(pair.right)
             if left.shape != (rig.camera.height, rig.camera.width, 3) or right.shape != left.shape:
-                raise ValueError(f"images are {left.shape[1]}x{left.shape[0]} / {right.shape[1]}x{right.shape[0]}, "
-                                 f"the camera infos say {rig.camera.width}x{rig.camera.height}")
+                raise ValueError(
+                    f"images are {left.shape[1]}x{left.shape[0]} / {right.shape[1]}x{right.shape[0]}, "
+                    f"the camera infos say {rig.camera.width}x{rig.camera.height}"
+                )
         except ValueError as exc:
             self.bad.reject("frame", f"stereo pair stamped {stamp} ns skipped: {exc}")
             return
@@ -230,8 +244,11 @@ class RecognitionNode(Node):
         current = self.joints.at(stamp, self.settings.joint_state_wait if self.joints.newest_ns() is not None else 0.0)
         w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
         if current is None:
-            self.bad.reject("target_no_joint_state", f"no frame joint state stamped {stamp} ns: the pair's "
-                                                     f"estimate does not update the target-motion filter")
+            self.bad.reject(
+                "target_no_joint_state",
+                f"no frame joint state stamped {stamp} ns: the pair's "
+                f"estimate does not update the target-motion filter",
+            )
         est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
         if est.lens_warning:  # the GA checks the CameraInfo's D against the images
@@ -251,8 +268,9 @@ class RecognitionNode(Node):
         if tw is not None:
             msg.target_twist_valid = bool(tw.converged)
             (msg.target_twist.linear.x, msg.target_twist.linear.y, msg.target_twist.linear.z) = map(float, tw.linear)
-            (msg.target_twist.angular.x, msg.target_twist.angular.y,
-             msg.target_twist.angular.z) = map(float, tw.angular)
+            (msg.target_twist.angular.x, msg.target_twist.angular.y, msg.target_twist.angular.z) = map(
+                float, tw.angular
+            )
             msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
         msg.mff_target_applied = bool(est.mff_target_applied)
         msg.processing_time = time.perf_counter() - t_arrival
@@ -265,10 +283,16 @@ class RecognitionNode(Node):
         if self.pub_debug_r is not None:
             self.pub_debug_r.publish(self._debug_image(right, rig, est, pair.right.header.stamp, side="right"))
         if self.pub_markers is not None and hasattr(self.core, "ga"):
-            predicted = (mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
-                         if motion is not None and self._prev_psi is not None else None)
-            self.pub_markers.publish(marker_array(viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness,
-                                                            predicted), msg.header.stamp))
+            predicted = (
+                mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
+                if motion is not None and self._prev_psi is not None
+                else None
+            )
+            self.pub_markers.publish(
+                marker_array(
+                    viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness, predicted), msg.header.stamp
+                )
+            )
         self._prev_psi = np.asarray(est.psi, float).copy()
         self._log_stats(msg, dropped)
 
@@ -281,8 +305,16 @@ class RecognitionNode(Node):
             radius = max(1, int(round(proj.ru[0, k])))
             colour = tuple(int(c) for c in (255 - BALL_RGB[k]))  # the complementary colour stands out
             cv2.circle(img, centre, radius, colour, 1, cv2.LINE_AA)
-        cv2.putText(img, f"F={est.fitness:.3f} {'valid' if est.valid else 'invalid'}", (4, 14),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            f"F={est.fitness:.3f} {'valid' if est.valid else 'invalid'}",
+            (4, 14),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            (0, 0, 0),
+            1,
+            cv2.LINE_AA,
+        )
         return ndarray_to_image(img, stamp, FRAME_CAMERA_LEFT if side == "left" else FRAME_CAMERA_RIGHT)
 
     def _health_counters(self) -> dict[str, int]:
@@ -302,7 +334,8 @@ class RecognitionNode(Node):
                 f"{n} pairs in {now - st['since']:.1f} s, {st['dropped']} dropped, MFF on {st['mff']}, "
                 f"mean processing {st['time'] / n * 1e3:.2f} ms, last F {msg.fitness:.3f} "
                 f"({'valid' if msg.valid else 'invalid'}), re-sent pairs {self.repeats}, "
-                f"rejected inputs {dict(self.bad.counts)}")
+                f"rejected inputs {dict(self.bad.counts)}"
+            )
             self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": now}
 
     def close(self) -> None:

@@ -5,6 +5,7 @@ callbacks to the worker that runs the GA.
 Stamps are integer nanoseconds (``conversions.stamp_to_ns``); nodes never compute other nodes' stamps,
 they compare them.
 """
+
 from __future__ import annotations
 
 import threading
@@ -52,8 +53,13 @@ class StereoPairer:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         rejects: list[Reject] = []
         if self.last_pair_ns is not None and stamp_ns < self.last_pair_ns:
-            return None, [Reject("out_of_order", f"{side} image stamped {stamp_ns} ns is older than the "
-                                                 f"last stereo pair ({self.last_pair_ns} ns); dropped")]
+            return None, [
+                Reject(
+                    "out_of_order",
+                    f"{side} image stamped {stamp_ns} ns is older than the "
+                    f"last stereo pair ({self.last_pair_ns} ns); dropped",
+                )
+            ]
         mine = self.pending[side]
         if stamp_ns in mine:
             return None, [Reject("duplicate", f"a second {side} image stamped {stamp_ns} ns; dropped")]
@@ -61,18 +67,30 @@ class StereoPairer:
         while len(mine) > self.max_pending:
             old = min(mine)
             del mine[old]
-            rejects.append(Reject("unpaired", f"{side} image stamped {old} ns found no partner among "
-                                              f"{self.max_pending} waiting images; dropped"))
+            rejects.append(
+                Reject(
+                    "unpaired",
+                    f"{side} image stamped {old} ns found no partner among {self.max_pending} waiting images; dropped",
+                )
+            )
         other = self.pending["right" if side == "left" else "left"]
         if stamp_ns not in other:
             return None, rejects
-        pair = Pair(stamp_ns, mine.pop(stamp_ns) if side == "left" else other.pop(stamp_ns),
-                    other.pop(stamp_ns) if side == "left" else mine.pop(stamp_ns))
+        pair = Pair(
+            stamp_ns,
+            mine.pop(stamp_ns) if side == "left" else other.pop(stamp_ns),
+            other.pop(stamp_ns) if side == "left" else mine.pop(stamp_ns),
+        )
         for s in SIDES:
             for old in [t for t in self.pending[s] if t < stamp_ns]:
                 del self.pending[s][old]
-                rejects.append(Reject("unpaired", f"{s} image stamped {old} ns has no partner and is older "
-                                                  f"than the pair at {stamp_ns} ns; dropped"))
+                rejects.append(
+                    Reject(
+                        "unpaired",
+                        f"{s} image stamped {old} ns has no partner and is older "
+                        f"than the pair at {stamp_ns} ns; dropped",
+                    )
+                )
         self.last_pair_ns = stamp_ns
         return pair, rejects
 

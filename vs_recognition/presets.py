@@ -11,6 +11,7 @@ mutation (slides along a camera's ray, ``ray_rate``), the hinge sweep (reads the
 
 The operators each preset uses and where they come from: ``vs_recognition/README.md`` ("GA presets").
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -36,8 +37,9 @@ def check_preset(name: str) -> str:
     return name
 
 
-def apply(name: str, ga: GAConfig = GAConfig(), fitness: FitnessConfig = FitnessConfig()
-          ) -> tuple[GAConfig, FitnessConfig]:
+def apply(
+    name: str, ga: GAConfig = GAConfig(), fitness: FitnessConfig = FitnessConfig()
+) -> tuple[GAConfig, FitnessConfig]:
     """The configurations of preset ``name`` built on ``ga`` / ``fitness``.
 
     ``paper`` refuses (``ValueError`` naming the parameter) an extra that was set to something other than
@@ -51,8 +53,10 @@ def apply(name: str, ga: GAConfig = GAConfig(), fitness: FitnessConfig = Fitness
     for param, (which, off, what) in PAPER_OFF.items():
         v = getattr(given[which], param)
         if v != getattr(suite[which], param) and v != off:
-            raise ValueError(f"{param}: ga_preset 'paper' has no {what}; got {param}={v!r} "
-                             f"(use ga_preset:=suite, or leave {param} at its default)")
+            raise ValueError(
+                f"{param}: ga_preset 'paper' has no {what}; got {param}={v!r} "
+                f"(use ga_preset:=suite, or leave {param} at its default)"
+            )
         (ga_kw if which == "ga" else fit_kw)[param] = off
     return replace(ga, **ga_kw).validate(), replace(fitness, **fit_kw).validate()
 

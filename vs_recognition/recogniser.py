@@ -15,6 +15,7 @@ the frame, each valid estimate updates a constant-velocity Kalman filter of ʷT�
 estimate carries its twist ʷφ̇_M. With ``mff_target`` (``mff: hand_target``) the GA's MFF shift adds the
 J_N ʷφ̇_M Δt term of Eq. (1) with the filter's converged twist of the previous frame.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -51,8 +52,9 @@ class Estimate:
         return psi_to_se3(self.psi)
 
 
-def track_target(target: TargetMotionFilter, stamp_s: float | None, w_T_c: pin.SE3 | None, valid: bool,
-                 psi: np.ndarray) -> TwistEstimate | None:
+def track_target(
+    target: TargetMotionFilter, stamp_s: float | None, w_T_c: pin.SE3 | None, valid: bool, psi: np.ndarray
+) -> TwistEstimate | None:
     """Feed one frame's estimate to the target-motion filter: ʷT̂_M = ʷT_C(q_k) ᶜT̂_M when valid and the hand
     pose is known, else a miss (which resets the filter once the target has been lost for max_gap)."""
     if stamp_s is None:
@@ -69,9 +71,16 @@ class Recogniser:
 
     name = "ga"
 
-    def __init__(self, rig: StereoRig, ga_config: GAConfig = GAConfig(),
-                 fitness_config: FitnessConfig = FitnessConfig(), valid_threshold: float = 0.7, *,
-                 mff_target: bool = False, target_config: TargetMotionConfig = TargetMotionConfig()):
+    def __init__(
+        self,
+        rig: StereoRig,
+        ga_config: GAConfig = GAConfig(),
+        fitness_config: FitnessConfig = FitnessConfig(),
+        valid_threshold: float = 0.7,
+        *,
+        mff_target: bool = False,
+        target_config: TargetMotionConfig = TargetMotionConfig(),
+    ):
         if not 0.0 <= valid_threshold <= 1.0:
             raise ValueError(f"valid_threshold must be in [0, 1], got {valid_threshold}")
         self.ga = OneStepGA(ga_config, ray_origins=np.stack([rig.c_p_left, rig.c_p_right]))
@@ -91,8 +100,15 @@ class Recogniser:
             self.fitness = Fitness(rig, self.fitness.config)
             self.lens = LensCheck(rig, self.fitness.config)
 
-    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
-             stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
+    def step(
+        self,
+        left: np.ndarray,
+        right: np.ndarray,
+        motion: mff_core.Motion | None = None,
+        *,
+        stamp_s: float | None = None,
+        w_T_c: pin.SE3 | None = None,
+    ) -> Estimate:
         """One generation on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over
         the interval since the previous pair (``None``: no MFF for this frame). ``stamp_s``, ``w_T_c``: the
         pair's stamp [s] and the hand pose ʷT_C(q_k) at it, for the target-motion filter."""
@@ -115,9 +131,18 @@ class Recogniser:
         psi = self.ga.best
         target = track_target(self.target, stamp_s, w_T_c, valid, psi)
         lens_warning = self.lens.update(psi, valid, left, right)
-        return Estimate(psi=psi, fitness=best_f, generation=info.generation, valid=valid,
-                        mff_applied=motion is not None, estimator=self.name, reseeded=info.reseeded,
-                        target=target, mff_target_applied=target_applied, lens_warning=lens_warning)
+        return Estimate(
+            psi=psi,
+            fitness=best_f,
+            generation=info.generation,
+            valid=valid,
+            mff_applied=motion is not None,
+            estimator=self.name,
+            reseeded=info.reseeded,
+            target=target,
+            mff_target_applied=target_applied,
+            lens_warning=lens_warning,
+        )
 
 
 class BaselineRecogniser:
@@ -128,9 +153,14 @@ class BaselineRecogniser:
 
     name = "baseline"
 
-    def __init__(self, rig: StereoRig, config: BaselineConfig = BaselineConfig(),
-                 fitness_config: FitnessConfig = FitnessConfig(), *,
-                 target_config: TargetMotionConfig = TargetMotionConfig()):
+    def __init__(
+        self,
+        rig: StereoRig,
+        config: BaselineConfig = BaselineConfig(),
+        fitness_config: FitnessConfig = FitnessConfig(),
+        *,
+        target_config: TargetMotionConfig = TargetMotionConfig(),
+    ):
         self.baseline = Baseline(rig, config)
         self.fitness = Fitness(rig, fitness_config)
         self.target = TargetMotionFilter(target_config)
@@ -146,8 +176,15 @@ class BaselineRecogniser:
             self.baseline = Baseline(rig, self.baseline.config)
             self.fitness = Fitness(rig, self.fitness.config)
 
-    def step(self, left: np.ndarray, right: np.ndarray, motion: mff_core.Motion | None = None, *,
-             stamp_s: float | None = None, w_T_c: pin.SE3 | None = None) -> Estimate:
+    def step(
+        self,
+        left: np.ndarray,
+        right: np.ndarray,
+        motion: mff_core.Motion | None = None,
+        *,
+        stamp_s: float | None = None,
+        w_T_c: pin.SE3 | None = None,
+    ) -> Estimate:
         self.fitness.check_images(left, right)
         gen = self.generation
         self.generation += 1
@@ -156,5 +193,12 @@ class BaselineRecogniser:
             self._last = se3_to_psi(pin.SE3(res.c_R_m, res.c_r_m))
         f = float(self.fitness(self._last[None], left, right)[0])
         target = track_target(self.target, stamp_s, w_T_c, res.found, self._last)
-        return Estimate(psi=self._last.copy(), fitness=f, generation=gen, valid=res.found, mff_applied=False,
-                        estimator=self.name, target=target)
+        return Estimate(
+            psi=self._last.copy(),
+            fitness=f,
+            generation=gen,
+            valid=res.found,
+            mff_applied=False,
+            estimator=self.name,
+            target=target,
+        )

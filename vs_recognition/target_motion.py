@@ -32,6 +32,7 @@ How the noise parameters were chosen (defaults of ``TargetMotionConfig``):
   (σ²/q)^(1/3); q_linear = 1e-4 m²/s³ with σ = 3 mm gives ≈ 0.45 s, short against those motions, while the
   velocity noise it lets through stays at a few mm/s. The unit tests check tracking and noise on synthetic data.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -68,10 +69,19 @@ class TargetMotionConfig:
     #: converged only while the running mean NIS is at most this (expected: 6)
     max_mean_nis: float = from_spec("target_max_mean_nis")
 
-    def validate(self) -> "TargetMotionConfig":
-        for name in ("sigma_position", "sigma_rotation", "q_linear", "q_angular", "initial_linear_std",
-                     "initial_angular_std", "max_gap", "converged_linear_std", "converged_angular_std",
-                     "max_mean_nis"):
+    def validate(self) -> TargetMotionConfig:
+        for name in (
+            "sigma_position",
+            "sigma_rotation",
+            "q_linear",
+            "q_angular",
+            "initial_linear_std",
+            "initial_angular_std",
+            "max_gap",
+            "converged_linear_std",
+            "converged_angular_std",
+            "max_mean_nis",
+        ):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0.0):
                 raise ValueError(f"target motion {name} must be finite and > 0, got {v}")
@@ -131,8 +141,16 @@ class TargetMotionFilter:
         self.reset()
         self.x[0:3] = w_T_m.translation
         self.R_ref = np.array(w_T_m.rotation)
-        self.P = np.diag(np.concatenate([np.full(3, c.sigma_position ** 2), np.full(3, c.initial_linear_std ** 2),
-                                         np.full(3, c.sigma_rotation ** 2), np.full(3, c.initial_angular_std ** 2)]))
+        self.P = np.diag(
+            np.concatenate(
+                [
+                    np.full(3, c.sigma_position**2),
+                    np.full(3, c.initial_linear_std**2),
+                    np.full(3, c.sigma_rotation**2),
+                    np.full(3, c.initial_angular_std**2),
+                ]
+            )
+        )
         self.t = self.t_valid = float(stamp_s)
         self.updates = 1
 
@@ -146,8 +164,8 @@ class TargetMotionFilter:
         for base, q in ((0, c.q_linear), (6, c.q_angular)):
             i = np.arange(base, base + 3)
             F[i, i + 3] = dt
-            Q[i, i] = q * dt ** 3 / 3.0  # white-acceleration (Wiener) process noise
-            Q[i, i + 3] = Q[i + 3, i] = q * dt ** 2 / 2.0
+            Q[i, i] = q * dt**3 / 3.0  # white-acceleration (Wiener) process noise
+            Q[i, i + 3] = Q[i + 3, i] = q * dt**2 / 2.0
             Q[i + 3, i + 3] = q * dt
         self.x = F @ self.x
         self.P = F @ self.P @ F.T + Q
@@ -168,12 +186,16 @@ class TargetMotionFilter:
             self._init(stamp_s, w_T_m)
             return True
         self._predict(stamp_s)
-        z = np.concatenate([np.asarray(w_T_m.translation) - self.x[0:3],
-                            pin.log3(np.asarray(w_T_m.rotation) @ self.R_ref.T) - self.x[6:9]])  # innovation
+        z = np.concatenate(
+            [
+                np.asarray(w_T_m.translation) - self.x[0:3],
+                pin.log3(np.asarray(w_T_m.rotation) @ self.R_ref.T) - self.x[6:9],
+            ]
+        )  # innovation
         H = np.zeros((6, 12))
         H[0:3, 0:3] = np.eye(3)
         H[3:6, 6:9] = np.eye(3)
-        Rm = np.diag(np.concatenate([np.full(3, c.sigma_position ** 2), np.full(3, c.sigma_rotation ** 2)]))
+        Rm = np.diag(np.concatenate([np.full(3, c.sigma_position**2), np.full(3, c.sigma_rotation**2)]))
         S = H @ self.P @ H.T + Rm
         S_inv = np.linalg.inv(S)
         d2 = float(z @ S_inv @ z)
@@ -211,8 +233,12 @@ class TargetMotionFilter:
         idx = np.r_[3:6, 9:12]
         cov = self.P[np.ix_(idx, idx)].copy()
         std = np.sqrt(np.diag(cov))
-        converged = bool(self.updates >= c.min_updates and np.all(std[:3] <= c.converged_linear_std)
-                         and np.all(std[3:] <= c.converged_angular_std) and self.mean_nis <= c.max_mean_nis)
+        converged = bool(
+            self.updates >= c.min_updates
+            and np.all(std[:3] <= c.converged_linear_std)
+            and np.all(std[3:] <= c.converged_angular_std)
+            and self.mean_nis <= c.max_mean_nis
+        )
         return TwistEstimate(self.t, self.x[3:6].copy(), self.x[9:12].copy(), cov, converged)
 
     def converged_twist(self) -> np.ndarray | None:

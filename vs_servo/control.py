@@ -38,11 +38,12 @@ invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the def
 > LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -108,7 +109,7 @@ class ServoParams:
     feedforward: str = from_spec()
 
     @classmethod
-    def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> "ServoParams":
+    def from_values(cls, values: dict, q_lower, q_upper, q_dot_max) -> ServoParams:
         """From the node's parameter values (``params.SPECS`` names; others are ignored) and the URDF's
         limits; a non-empty ``joint_velocity_limits`` overrides ``q_dot_max``."""
         vmax = values.get("joint_velocity_limits")
@@ -131,8 +132,10 @@ class ServoParams:
         if not self.null_space_activation < 1.0:
             raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
         if not self.singularity_slowdown < self.singularity_stop:
-            raise ValueError(f"need singularity_slowdown < singularity_stop, got "
-                             f"{self.singularity_slowdown} / {self.singularity_stop}")
+            raise ValueError(
+                f"need singularity_slowdown < singularity_stop, got "
+                f"{self.singularity_slowdown} / {self.singularity_stop}"
+            )
 
 
 @dataclass(frozen=True)
@@ -160,8 +163,9 @@ def pose_error(c_T_m: pin.SE3, cd_T_m: pin.SE3) -> pin.SE3:
     return c_T_m * cd_T_m.inverse()  # Eq. (6)
 
 
-def pose_error_rate(c_T_m: pin.SE3, c_T_m_prev: pin.SE3, dt: float, cd_T_m: pin.SE3,
-                    cd_T_m_dot: np.ndarray) -> np.ndarray:
+def pose_error_rate(
+    c_T_m: pin.SE3, c_T_m_prev: pin.SE3, dt: float, cd_T_m: pin.SE3, cd_T_m_dot: np.ndarray
+) -> np.ndarray:
     """ᶜṪ_{C,Cd} (4x4) from a finite difference of the measured ᶜT_M and the goal's analytic rate."""
     c_T_m_dot = (c_T_m.homogeneous - c_T_m_prev.homogeneous) / dt  # ᶜṪ_M ≈ (ᶜT_M(t) − ᶜT_M(t−Δt)) / Δt
     m_T_cd = cd_T_m.inverse().homogeneous
@@ -180,8 +184,14 @@ def quaternion_error(c_T_cd: pin.SE3) -> np.ndarray:
     return se3.se3_to_psi(c_T_cd)[3:]
 
 
-def pd_twist(c_r_err: np.ndarray, c_r_err_dot: np.ndarray, c_eps_err: np.ndarray, c_omega_err: np.ndarray,
-             w_R_c: np.ndarray, p: ServoParams) -> np.ndarray:
+def pd_twist(
+    c_r_err: np.ndarray,
+    c_r_err_dot: np.ndarray,
+    c_eps_err: np.ndarray,
+    c_omega_err: np.ndarray,
+    w_R_c: np.ndarray,
+    p: ServoParams,
+) -> np.ndarray:
     """[ʷṙ_d; ʷω_d]: the PD laws in position and orientation, rotated from Σ_C into Σ_W with ʷR_C."""
     w_r_dot_d = p.k_pp * (w_R_c @ c_r_err) + p.k_vp * (w_R_c @ c_r_err_dot)  # Eq. (10)
     w_omega_d = p.k_po * (w_R_c @ c_eps_err) + p.k_vo * (w_R_c @ c_omega_err)  # Eq. (11)
@@ -262,9 +272,20 @@ class ServoController:
             return f"the estimate is {now_s - stamp_s:.3f} s old (> {p.estimate_timeout:g} s)"
         return ""
 
-    def step(self, c_T_m: pin.SE3, stamp_s: float, goal: GoalSample | None, q: np.ndarray, w_R_c: np.ndarray,
-             w_J_c: np.ndarray, *, valid: bool = True, fitness: float | None = None,
-             now_s: float | None = None, target_twist: np.ndarray | None = None) -> ServoResult:
+    def step(
+        self,
+        c_T_m: pin.SE3,
+        stamp_s: float,
+        goal: GoalSample | None,
+        q: np.ndarray,
+        w_R_c: np.ndarray,
+        w_J_c: np.ndarray,
+        *,
+        valid: bool = True,
+        fitness: float | None = None,
+        now_s: float | None = None,
+        target_twist: np.ndarray | None = None,
+    ) -> ServoResult:
         """One control cycle for the estimate ᶜT_M stamped ``stamp_s`` (sim time [s]).
 
         ``valid``/``fitness`` come with the estimate; ``now_s`` (sim time) enables the age check;
@@ -276,12 +297,21 @@ class ServoController:
         w_J_c = np.asarray(w_J_c, dtype=float)
         if q.shape != (N_JOINTS,) or w_R_c.shape != (3, 3) or w_J_c.shape != (6, N_JOINTS):
             self.reset()
-            return self.zero_result(StatusCode.STOPPED, f"bad shapes q {q.shape}, w_R_c {w_R_c.shape}, "
-                                                  f"w_J_c {w_J_c.shape}")
-        bad = _nonfinite(c_T_m=c_T_m, stamp=stamp_s, q=q, w_R_c=w_R_c, w_J_c=w_J_c,
-                         cd_T_m=None if goal is None else goal.cd_T_m,
-                         cd_T_m_dot=None if goal is None else goal.cd_T_m_dot, fitness=fitness, now=now_s,
-                         target_twist=target_twist)
+            return self.zero_result(
+                StatusCode.STOPPED, f"bad shapes q {q.shape}, w_R_c {w_R_c.shape}, w_J_c {w_J_c.shape}"
+            )
+        bad = _nonfinite(
+            c_T_m=c_T_m,
+            stamp=stamp_s,
+            q=q,
+            w_R_c=w_R_c,
+            w_J_c=w_J_c,
+            cd_T_m=None if goal is None else goal.cd_T_m,
+            cd_T_m_dot=None if goal is None else goal.cd_T_m_dot,
+            fitness=fitness,
+            now=now_s,
+            target_twist=target_twist,
+        )
         if bad:
             self.reset()
             return self.zero_result(StatusCode.STOPPED, f"{bad} is not finite")
@@ -305,8 +335,7 @@ class ServoController:
             dt = stamp_s - t_prev
             if 0.0 < dt <= p.rate_max_gap:
                 c_T_cd_dot = pose_error_rate(c_T_m, c_T_m_prev, dt, goal.cd_T_m, goal.cd_T_m_dot)  # Eq. (7)
-                raw = np.concatenate([c_T_cd_dot[:3, 3],
-                                      angular_velocity_error(c_T_cd.rotation, c_T_cd_dot[:3, :3])])
+                raw = np.concatenate([c_T_cd_dot[:3, 3], angular_velocity_error(c_T_cd.rotation, c_T_cd_dot[:3, :3])])
         if raw is None:
             self._rate = np.zeros(6)
         elif p.rate_filter_tau > 0.0:
@@ -325,15 +354,13 @@ class ServoController:
                 ff = ff + target_feedforward(c_T_m, goal, w_R_c, target_twist)
                 target_used = True
             twist = twist + ff
-        scales: list[tuple[float, str]] = [safety.twist_speed_scale(twist, p.max_linear_speed,
-                                                                     p.max_angular_speed)]
+        scales: list[tuple[float, str]] = [safety.twist_speed_scale(twist, p.max_linear_speed, p.max_angular_speed)]
         twist = twist * scales[0][0]
 
         q_dot, J_pinv, s = joint_velocity(w_J_c, twist, p.damping, p.damping_sigma)  # Eq. (12)
         kappa = safety.condition_number(s)
         if p.null_space_gain > 0.0:
-            q_dot_0 = safety.joint_limit_avoidance(q, p.q_lower, p.q_upper, p.null_space_activation,
-                                                   p.null_space_gain)
+            q_dot_0 = safety.joint_limit_avoidance(q, p.q_lower, p.q_upper, p.null_space_activation, p.null_space_gain)
             q_dot = q_dot + (np.eye(N_JOINTS) - J_pinv @ w_J_c) @ q_dot_0  # null space of J: 7th DoF
 
         n = float(np.max(np.abs(q_dot)))
@@ -341,8 +368,11 @@ class ServoController:
         if self.jacobian_fn is not None and kappa >= p.singularity_slowdown and n > 0.0:
             s_ahead = np.linalg.svd(self.jacobian_fn(q + q_dot * (1e-3 / n)), compute_uv=False)
             kappa_ahead = safety.condition_number(s_ahead)  # κ a 1 mrad step ahead: towards or away?
-        scales.append(safety.singularity_scale(kappa, kappa_ahead, p.singularity_slowdown, p.singularity_stop)
-                      if n > 0.0 else (1.0, ""))
+        scales.append(
+            safety.singularity_scale(kappa, kappa_ahead, p.singularity_slowdown, p.singularity_stop)
+            if n > 0.0
+            else (1.0, "")
+        )
         q_dot = q_dot * scales[-1][0]
         scales.append(safety.joint_position_scale(q, q_dot, p.q_lower, p.q_upper, p.joint_limit_margin))
         q_dot = q_dot * scales[-1][0]
@@ -350,8 +380,14 @@ class ServoController:
         q_dot = q_dot * scales[-1][0]
 
         total = float(np.prod([sc for sc, _ in scales]))
-        common = dict(errors, w_twist_d=twist, condition_number=kappa, velocity_scale=total, w_twist_ff=ff,
-                      target_twist_used=target_used)
+        common = dict(
+            errors,
+            w_twist_d=twist,
+            condition_number=kappa,
+            velocity_scale=total,
+            w_twist_ff=ff,
+            target_twist_used=target_used,
+        )
         if not np.all(np.isfinite(q_dot)):
             self.reset()
             return self.zero_result(StatusCode.STOPPED, "the command is not finite", **common)

@@ -9,6 +9,7 @@ A goal gives, at sim time t [s], a ``GoalSample``: the pose ᶜᵈT_M(t) and its
 * ``TopicGoal``: the latest pose received (e.g. from ``/servo/goal``), with the rate estimated by a finite
   difference of the last two messages while they are recent; ``None`` until the first one arrives.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -38,11 +39,13 @@ class ConstantGoal:
 class SinusoidGoal:
     """Eq. (19): ᶜᵈx_M(τ) = A sin(2π τ / T), ᶜᵈy_M = y, ᶜᵈz_M = z, ᶜᵈε_M = 0, with τ = t − start_time."""
 
-    def __init__(self, amplitude: float = 0.1, period: float = 40.0, y: float = 0.070, z: float = 1.300,
-                 start_time: float = 0.0):
+    def __init__(
+        self, amplitude: float = 0.1, period: float = 40.0, y: float = 0.070, z: float = 1.300, start_time: float = 0.0
+    ):
         if not (np.isfinite(amplitude) and np.isfinite(period) and period > 0):
-            raise ValueError(f"sinusoid goal needs a finite amplitude and a positive period, got "
-                             f"A={amplitude}, T={period}")
+            raise ValueError(
+                f"sinusoid goal needs a finite amplitude and a positive period, got A={amplitude}, T={period}"
+            )
         self.amplitude, self.period, self.y, self.z = float(amplitude), float(period), float(y), float(z)
         self.start_time = float(start_time)
 
@@ -84,9 +87,17 @@ class TopicGoal:
         return GoalSample(T, rate.copy())
 
 
-def make_goal(mode: str, *, c_psi_m: ArrayLike | None = None, amplitude: float = 0.1, period: float = 40.0,
-              y: float = 0.070, z: float = 1.300, start_time: float = 0.0,
-              max_gap: float = 0.2) -> ConstantGoal | SinusoidGoal | TopicGoal:
+def make_goal(
+    mode: str,
+    *,
+    c_psi_m: ArrayLike | None = None,
+    amplitude: float = 0.1,
+    period: float = 40.0,
+    y: float = 0.070,
+    z: float = 1.300,
+    start_time: float = 0.0,
+    max_gap: float = 0.2,
+) -> ConstantGoal | SinusoidGoal | TopicGoal:
     """Goal from the node's parameters (``goal_mode`` = constant | sinusoid | topic)."""
     if mode == "constant":
         if c_psi_m is None:

@@ -12,6 +12,7 @@ its forward kinematics). ``JointStateMatcher`` pairs them by stamp (integer ns, 
 The node feeds it messages already checked (``vs_interfaces.plausibility``) and answers each ``Answer``
 it hands back, in order.
 """
+
 from __future__ import annotations
 
 from collections import OrderedDict, deque

@@ -23,6 +23,7 @@ from the forward kinematics of the measured q (Pinocchio on the suite's URDF), n
 A malformed message is logged (throttled, ``BadInput``) and dropped; a malformed estimate is still
 answered, with q̇_d = 0 and state STOPPED. Parameters are read at start (changing them later is refused).
 """
+
 from __future__ import annotations
 
 import time
@@ -72,14 +73,24 @@ class ServoNode(Node):
         sp = ServoParams.from_values(values, self.kin.lower, self.kin.upper, self.kin.velocity_limits)
         self.values = values
         self.ctrl = ServoController(sp, jacobian_fn=self.kin.w_J_c)
-        self.goal = make_goal(values["goal_mode"], c_psi_m=values["goal_c_psi_m"],
-                              amplitude=values["sinusoid_amplitude"], period=values["sinusoid_period"],
-                              y=values["sinusoid_y"], z=values["sinusoid_z"], start_time=values["goal_start_time"],
-                              max_gap=values["rate_max_gap"])
+        self.goal = make_goal(
+            values["goal_mode"],
+            c_psi_m=values["goal_c_psi_m"],
+            amplitude=values["sinusoid_amplitude"],
+            period=values["sinusoid_period"],
+            y=values["sinusoid_y"],
+            z=values["sinusoid_z"],
+            start_time=values["goal_start_time"],
+            max_gap=values["rate_max_gap"],
+        )
         self.health = NodeHealth(self, lambda: {"cycles": self.cycles})  # /diagnostics
         self.bad = self.health.bad
-        self.matcher = JointStateMatcher(values["joint_state_wait"], values["joint_state_tolerance"],
-                                         frame_states_kept=FRAME_STATES_KEPT, history_s=JOINT_STATES_KEPT_S)
+        self.matcher = JointStateMatcher(
+            values["joint_state_wait"],
+            values["joint_state_tolerance"],
+            frame_states_kept=FRAME_STATES_KEPT,
+            history_s=JOINT_STATES_KEPT_S,
+        )
         self._last_estimate_ns: int | None = None
         self._state: StatusCode | None = None
         self.cycles = 0
@@ -101,7 +112,8 @@ class ServoNode(Node):
             + (f" {values['goal_c_psi_m']}" if values["goal_mode"] == "constant" else "")
             + f"; feedforward {values['feedforward']}"
             + f"; K_Pp={values['k_pp']:g} K_Vp={values['k_vp']:g} K_Po={values['k_po']:g} K_Vo={values['k_vo']:g}"
-            f"; waiting for {TOPICS.pose_estimate}")
+            f"; waiting for {TOPICS.pose_estimate}"
+        )
 
     # --- inputs --------------------------------------------------------------------------------------------
     def _on_frame_joint_state(self, msg: JointState) -> None:
@@ -126,8 +138,9 @@ class ServoNode(Node):
     def _checked_positions(self, msg: JointState) -> np.ndarray:
         fields = ("position",) + (("velocity",) if len(msg.velocity) else ()) + (("effort",) if len(msg.effort) else ())
         a = joint_state_to_arrays(msg, fields=fields)
-        check_joint_state(a["position"], a.get("velocity"), self.kin.lower, self.kin.upper, self.kin.velocity_limits,
-                          JOINT_NAMES)
+        check_joint_state(
+            a["position"], a.get("velocity"), self.kin.lower, self.kin.upper, self.kin.velocity_limits, JOINT_NAMES
+        )
         return a["position"]
 
     def _on_goal(self, msg: PoseStamped) -> None:
@@ -155,12 +168,17 @@ class ServoNode(Node):
             if a.q is not None:
                 self._cycle(a.item, a.q)
                 continue
-            self.bad.reject("no_joint_state", f"no joint state for the estimate stamped {a.stamp_ns * 1e-9:.6f} s "
-                            f"(none on {TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
-                            f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0")
-            self._publish(a.item.header.stamp,
-                          self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
-                          self.goal.sample(a.stamp_ns * 1e-9))
+            self.bad.reject(
+                "no_joint_state",
+                f"no joint state for the estimate stamped {a.stamp_ns * 1e-9:.6f} s "
+                f"(none on {TOPICS.frame_joint_states}, none on {TOPICS.joint_states} within "
+                f"{self.values['joint_state_tolerance']:g} s): answering q_dot_d = 0",
+            )
+            self._publish(
+                a.item.header.stamp,
+                self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
+                self.goal.sample(a.stamp_ns * 1e-9),
+            )
 
     # --- one control cycle ---------------------------------------------------------------------------------
     def _cycle(self, est: PoseEstimate, q: np.ndarray) -> None:
@@ -175,16 +193,25 @@ class ServoNode(Node):
         except ValueError as exc:
             self.bad.reject("estimate", f"{TOPICS.pose_estimate} rejected: {exc}; answering q_dot_d = 0")
             self.ctrl.reset()
-            self._publish(stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"),
-                          self.goal.sample(stamp_s))
+            self._publish(
+                stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"), self.goal.sample(stamp_s)
+            )
             return
         w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
         now_ns = self.get_clock().now().nanoseconds
         goal = self.goal.sample(stamp_s)
-        result = self.ctrl.step(c_T_m, stamp_s, goal, q, w_T_c.rotation, self.kin.w_J_c(q),
-                                valid=bool(est.valid), fitness=float(est.fitness),
-                                now_s=now_ns * 1e-9 if now_ns > 0 else None,
-                                target_twist=self._target_twist(est))
+        result = self.ctrl.step(
+            c_T_m,
+            stamp_s,
+            goal,
+            q,
+            w_T_c.rotation,
+            self.kin.w_J_c(q),
+            valid=bool(est.valid),
+            fitness=float(est.fitness),
+            now_s=now_ns * 1e-9 if now_ns > 0 else None,
+            target_twist=self._target_twist(est),
+        )
         self._publish(stamp, result, goal)
 
     def _target_twist(self, est: PoseEstimate) -> np.ndarray | None:
@@ -195,8 +222,11 @@ class ServoNode(Node):
         t = est.target_twist
         tw = np.array([t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z], dtype=float)
         if not np.all(np.isfinite(tw)) or np.linalg.norm(tw[:3]) > self.values["max_target_speed"]:
-            self.bad.reject("target_twist", f"PoseEstimate.target_twist {tw.tolist()} is not finite or faster than "
-                            f"max_target_speed {self.values['max_target_speed']:g} m/s: ignored")
+            self.bad.reject(
+                "target_twist",
+                f"PoseEstimate.target_twist {tw.tolist()} is not finite or faster than "
+                f"max_target_speed {self.values['max_target_speed']:g} m/s: ignored",
+            )
             return None
         return tw
 
@@ -244,8 +274,10 @@ class ServoNode(Node):
         names = ", ".join(p.name for p in params if p.name in P.SPEC_BY_NAME)
         if not names:
             return SetParametersResult(successful=True)
-        return SetParametersResult(successful=False, reason=f"vs-servo reads its parameters at start ({names}): "
-                                                            "restart the node to change them")
+        return SetParametersResult(
+            successful=False,
+            reason=f"vs-servo reads its parameters at start ({names}): restart the node to change them",
+        )
 
 
 def main(args: list[str] | None = None) -> int:

@@ -4,6 +4,7 @@ Every function is small and returns ``(value, reason)`` — MoveIt Servo style: 
 1.0 means "nothing to do"; scales multiply the *whole* joint-velocity vector so that the hand keeps the
 direction of the commanded twist.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -64,8 +65,9 @@ def joint_velocity_scale(q_dot: np.ndarray, q_dot_max: np.ndarray) -> tuple[floa
     return float(ratio[i]), f"joint velocity limit of {JOINT_NAMES[i]} ({q_dot_max[i]:.2f} rad/s)"
 
 
-def joint_position_scale(q: np.ndarray, q_dot: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                         margin: float) -> tuple[float, str]:
+def joint_position_scale(
+    q: np.ndarray, q_dot: np.ndarray, lower: np.ndarray, upper: np.ndarray, margin: float
+) -> tuple[float, str]:
     """Slow-down near the joint position limits.
 
     A joint inside ``margin`` of a limit and moving towards it scales the whole command by its distance to
@@ -95,8 +97,9 @@ def twist_speed_scale(w_twist: np.ndarray, max_linear: float, max_angular: float
     return sw, f"hand angular speed limit ({max_angular:g} rad/s)"
 
 
-def joint_limit_avoidance(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, activation: float,
-                          gain: float) -> np.ndarray:
+def joint_limit_avoidance(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, activation: float, gain: float
+) -> np.ndarray:
     """Secondary-task joint velocity pushing joints back from their limits.
 
     With s_i = (q_i − mid_i) / half_range_i and e_i = max(0, |s_i| − a) / (1 − a) (0 in the central band

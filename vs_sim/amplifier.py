@@ -29,6 +29,7 @@ the joint torque to hand to PyBullet, τ_j = τ − I_a q̈ with q̈ from Pinocc
 ``model.armature = I_a``, i.e. (M + I_a) q̈ + h = τ; PyBullet then integrates M q̈ + h = τ_j, which is the
 same motion.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -42,8 +43,13 @@ DEFAULT_KP_SCALE = 0.35
 DEFAULT_KI_SCALE = 12.0
 
 
-def scaled_gains(armature: ArrayLike, kp_scale: float = DEFAULT_KP_SCALE, ki_scale: float = DEFAULT_KI_SCALE,
-                 kp_table: ArrayLike = K_SP_TABLE, ki_table: ArrayLike = K_SI_TABLE) -> tuple[np.ndarray, np.ndarray]:
+def scaled_gains(
+    armature: ArrayLike,
+    kp_scale: float = DEFAULT_KP_SCALE,
+    ki_scale: float = DEFAULT_KI_SCALE,
+    kp_table: ArrayLike = K_SP_TABLE,
+    ki_table: ArrayLike = K_SI_TABLE,
+) -> tuple[np.ndarray, np.ndarray]:
     """(K_SP [N·m·s/rad], K_SI [N·m/rad]) from Table 1's shape, the rotor inertias and the two scales."""
     ia = np.asarray(armature, dtype=float)
     kp_t, ki_t = np.asarray(kp_table, dtype=float), np.asarray(ki_table, dtype=float)
@@ -83,8 +89,9 @@ class ServoAmplifier:
             self.integral[:] = 0.0
             return
         tau = np.clip(np.asarray(holding_torque, dtype=float), -self.caps, self.caps)
-        self.integral = np.clip(np.divide(tau, self.ki, out=np.zeros_like(tau), where=self.ki > 0),
-                                -self._i_max, self._i_max)
+        self.integral = np.clip(
+            np.divide(tau, self.ki, out=np.zeros_like(tau), where=self.ki > 0), -self._i_max, self._i_max
+        )
 
     def torque(self, q_dot_d: ArrayLike, q_dot: ArrayLike) -> np.ndarray:
         """One step: the motor torque for the commanded q̇_d and the measured q̇ (clamped to the caps)."""

@@ -6,6 +6,7 @@ a fixed base at the origin of Σ_W, no self-collision. PyBullet's default joint 
 default link damping (0.04) is set to zero, so the servo amplifier's torque (Eq. 13) and gravity are the
 only joint-level forces.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -39,10 +40,12 @@ class PyBulletArm:
         self.joints = [joint_index[n] for n in JOINT_NAMES]
         # zero PyBullet's default link damping and disable the default velocity motors (torque control)
         for i in [-1, *self.link_index.values()]:
-            p.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
-                             physicsClientId=client)
-        p.setJointMotorControlArray(self.body, self.joints, p.VELOCITY_CONTROL, forces=[0.0] * N_JOINTS,
-                                    physicsClientId=client)
+            p.changeDynamics(
+                self.body, i, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=client
+            )
+        p.setJointMotorControlArray(
+            self.body, self.joints, p.VELOCITY_CONTROL, forces=[0.0] * N_JOINTS, physicsClientId=client
+        )
 
     def reset(self, q, q_dot=None) -> None:
         q = np.asarray(q, dtype=float)
@@ -56,13 +59,13 @@ class PyBulletArm:
         return np.array([x[0] for x in s]), np.array([x[1] for x in s])
 
     def apply_torque(self, tau) -> None:
-        p.setJointMotorControlArray(self.body, self.joints, p.TORQUE_CONTROL, forces=[float(t) for t in tau],
-                                    physicsClientId=self.client)
+        p.setJointMotorControlArray(
+            self.body, self.joints, p.TORQUE_CONTROL, forces=[float(t) for t in tau], physicsClientId=self.client
+        )
 
     def link_pose(self, name: str) -> pin.SE3:
         """The URDF frame of link ``name`` in Σ_W, as PyBullet simulates it."""
-        s = p.getLinkState(self.body, self.link_index[name], computeForwardKinematics=True,
-                           physicsClientId=self.client)
+        s = p.getLinkState(self.body, self.link_index[name], computeForwardKinematics=True, physicsClientId=self.client)
         return pin.XYZQUATToSE3(np.concatenate([s[4], s[5]]))
 
     def link_jacobian(self, name: str, q) -> np.ndarray:
@@ -72,8 +75,15 @@ class PyBulletArm:
         ``localPosition`` is taken relative to the URDF link frame, not to the centre of mass (whatever the
         quick-start guide suggests), so the frame origin is ``[0, 0, 0]``."""
         zeros = [0.0] * N_JOINTS
-        lin, ang = p.calculateJacobian(self.body, self.link_index[name], [0.0, 0.0, 0.0], [float(v) for v in q],
-                                       zeros, zeros, physicsClientId=self.client)
+        lin, ang = p.calculateJacobian(
+            self.body,
+            self.link_index[name],
+            [0.0, 0.0, 0.0],
+            [float(v) for v in q],
+            zeros,
+            zeros,
+            physicsClientId=self.client,
+        )
         return np.vstack([np.array(lin), np.array(ang)])
 
     def mass_matrix(self, q) -> np.ndarray:

@@ -22,13 +22,14 @@ Command path, per physics step (``_physics_step``):
 The two clock modes' decisions (lockstep waits, start gate, duration stop, realtime pacing) are in
 ``vs_sim.lockstep``.
 """
+
 from __future__ import annotations
 
 import bisect
 from collections import Counter
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -77,8 +78,9 @@ REJECTED = frozenset({CommandStatus.WRONG_LENGTH, CommandStatus.BAD_NAMES})
 ZEROED = frozenset({CommandStatus.NON_FINITE, CommandStatus.STALE, CommandStatus.MISSED, CommandStatus.ABSURD})
 
 
-def parse_command(names: Sequence[str], velocity: Sequence[float],
-                  joint_names: Sequence[str] = JOINT_NAMES) -> tuple[CommandStatus, np.ndarray | None, str]:
+def parse_command(
+    names: Sequence[str], velocity: Sequence[float], joint_names: Sequence[str] = JOINT_NAMES
+) -> tuple[CommandStatus, np.ndarray | None, str]:
     """A command's joint names and velocities -> (status, q̇_d in ``joint_names`` order or None, detail).
 
     ``names`` may be empty (then ``velocity`` is in ``joint_names`` order) or list every joint exactly once,
@@ -154,29 +156,38 @@ class SimConfig:
     def steps(self, rate: float, what: str) -> int:
         ratio = self.physics_rate / rate
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise ValueError(f"{what} {rate} Hz must divide physics_rate {self.physics_rate} Hz "
-                             f"(e.g. 1200 Hz physics: 30 fps, 100/120/150/200/240/300/400/600 Hz)")
+            raise ValueError(
+                f"{what} {rate} Hz must divide physics_rate {self.physics_rate} Hz "
+                f"(e.g. 1200 Hz physics: 30 fps, 100/120/150/200/240/300/400/600 Hz)"
+            )
         return int(round(ratio))
 
-    def validate(self) -> "SimConfig":
+    def validate(self) -> SimConfig:
         self.steps(self.camera_fps, "camera_fps")
         self.steps(self.joint_state_rate, "joint_state_rate")
         if self.blur.exposure >= 1.0 / self.camera_fps:
-            raise ValueError(f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
-                             f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)")
+            raise ValueError(
+                f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
+                f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
+            )
         check_distortion("plumb_bob", self.distortion, "parameter distortion_coeffs:")
         iv = self.hide_interval
         if iv and not (len(iv) == 2 and 0 <= iv[0] < iv[1]):
-            raise ValueError(f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got "
-                             f"{list(self.hide_interval)}")
+            raise ValueError(
+                f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got {list(self.hide_interval)}"
+            )
         if self.hide_target not in HIDE_TARGETS:
             raise ValueError(f"parameter hide_target {self.hide_target!r} must be one of {HIDE_TARGETS}")
         if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
-            raise ValueError(f"command_latency ({self.command_latency} s) must be below command_timeout "
-                             f"({self.command_timeout} s), or every lockstep command would arrive stale")
+            raise ValueError(
+                f"command_latency ({self.command_latency} s) must be below command_timeout "
+                f"({self.command_timeout} s), or every lockstep command would arrive stale"
+            )
         if not _urdf().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
-            raise ValueError(f"parameter q_start {list(self.q_start)} is outside the joint limits (each joint "
-                             f"must be within the joint limits minus limit_margin {self.limit_margin} rad)")
+            raise ValueError(
+                f"parameter q_start {list(self.q_start)} is outside the joint limits (each joint "
+                f"must be within the joint limits minus limit_margin {self.limit_margin} rad)"
+            )
         return self
 
 
@@ -280,7 +291,9 @@ class Simulator:
         return JointSample(self.time_ns(), q, q_dot, self._tau.copy())
 
     # -- commands ----------------------------------------------------------------------------------------
-    def submit_command(self, stamp_ns: int, names: Sequence[str], velocity: Sequence[float]) -> tuple[CommandStatus, str]:
+    def submit_command(
+        self, stamp_ns: int, names: Sequence[str], velocity: Sequence[float]
+    ) -> tuple[CommandStatus, str]:
         """A joint-velocity command (q̇_d, header stamp = the frame it answers) -> (status, detail)."""
         status, q_dot_d, detail = parse_command(names, velocity)
         if status in REJECTED:
@@ -289,14 +302,18 @@ class Simulator:
         stamp_step = self.step_of(stamp_ns)
         if status is CommandStatus.ACCEPTED and self._step - stamp_step > self.timeout_steps:
             status = CommandStatus.STALE
-            detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(self._step - stamp_step) / self.rate * 1e3:.0f} ms old "
-                      f"at {self.time_ns() * 1e-9:.4f} s (command_timeout {self.config.command_timeout * 1e3:.0f} ms)")
+            detail = (
+                f"stamp {stamp_ns * 1e-9:.4f} s is {(self._step - stamp_step) / self.rate * 1e3:.0f} ms old "
+                f"at {self.time_ns() * 1e-9:.4f} s (command_timeout {self.config.command_timeout * 1e3:.0f} ms)"
+            )
         elif status is CommandStatus.ACCEPTED and stamp_step - self._step > self.timeout_steps:
             # a stamp in the future would never go stale: the arm would follow it for ever
             status = CommandStatus.STALE
-            detail = (f"stamp {stamp_ns * 1e-9:.4f} s is {(stamp_step - self._step) / self.rate:.3f} s in the future "
-                      f"at {self.time_ns() * 1e-9:.4f} s (more than command_timeout "
-                      f"{self.config.command_timeout * 1e3:.0f} ms)")
+            detail = (
+                f"stamp {stamp_ns * 1e-9:.4f} s is {(stamp_step - self._step) / self.rate:.3f} s in the future "
+                f"at {self.time_ns() * 1e-9:.4f} s (more than command_timeout "
+                f"{self.config.command_timeout * 1e3:.0f} ms)"
+            )
         if status is CommandStatus.ACCEPTED and np.any(np.abs(q_dot_d) > ABSURD_FACTOR * self.velocity_limits):
             status = CommandStatus.ABSURD
             detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
@@ -335,8 +352,13 @@ class Simulator:
                 if not self._stale_episode and np.any(self._active.q_dot_d):
                     self._stale_episode = True
                     self.stats["stale_stop"] += 1
-                    self.events.append(("stale_command", f"no fresh command for {self.config.command_timeout * 1e3:.0f} ms "
-                                        f"at {self.time_ns(n) * 1e-9:.3f} s: q̇_d = 0"))
+                    self.events.append(
+                        (
+                            "stale_command",
+                            f"no fresh command for {self.config.command_timeout * 1e3:.0f} ms "
+                            f"at {self.time_ns(n) * 1e-9:.3f} s: q̇_d = 0",
+                        )
+                    )
             else:
                 q_dot_d = self._active.q_dot_d
         q, q_dot = self.world.state()

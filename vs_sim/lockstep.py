@@ -14,6 +14,7 @@ Lockstep, one frame (docs/ARCHITECTURE.md)::
 Until the first command is accepted the command wait is *patient*: it never times out and asks for frame 0
 to be re-published every ``republish_period`` (a servo that comes up late still gets its first frame).
 """
+
 from __future__ import annotations
 
 from collections import OrderedDict
@@ -192,8 +193,15 @@ class LockstepScheduler:
     Counters: ``late_commands`` (answers to an earlier frame, e.g. to the re-published frame 0: harmless).
     """
 
-    def __init__(self, timeout: float, republish_period: float, duration: float = 0.0, *,
-                 topic_marker: bool = False, markers_kept: int = 256):
+    def __init__(
+        self,
+        timeout: float,
+        republish_period: float,
+        duration: float = 0.0,
+        *,
+        topic_marker: bool = False,
+        markers_kept: int = 256,
+    ):
         self.commands = LockstepWait(timeout, republish_period)
         self.marker_wait = LockstepWait(timeout, republish_period)
         self.markers = MarkerBuffer(markers_kept)

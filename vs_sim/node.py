@@ -20,6 +20,7 @@ of sim time, commands applied on arrival, the newest marker pose used.
 Bad input (malformed, wrong length, NaN, stale, unexpected stamps) is logged through ``BadInput``
 (throttled, counted) and never acted upon, or replaced by q̇_d = 0 as the safety rules say.
 """
+
 from __future__ import annotations
 
 import time
@@ -89,8 +90,9 @@ class SimNode(Node):
         self.topic_marker = s.marker_source == "topic"
         self.health = NodeHealth(self, self._health_counters)  # /diagnostics
         self.bad = self.health.bad
-        self._info_l, self._info_r = stereo_camera_infos(self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT,
-                                                         FRAME_CAMERA_RIGHT)
+        self._info_l, self._info_r = stereo_camera_infos(
+            self.sim.rig, ns_to_stamp(0), FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT
+        )
         # publishers
         self._pub_clock = self.create_publisher(Clock, TOPICS.clock, qos("clock"))
         self._pub_js = self.create_publisher(JointState, TOPICS.joint_states, qos("state"))
@@ -106,13 +108,15 @@ class SimNode(Node):
         self._tf = None
         if values["tf"]:
             tree = UrdfTree(self.sim.world.kinematics.urdf)
-            self._tf = RobotTfPublisher(self, tree, TOPICS.robot_description,
-                                        arm_static_transforms(tree, s.config.baseline), ns_to_stamp(0))
+            self._tf = RobotTfPublisher(
+                self, tree, TOPICS.robot_description, arm_static_transforms(tree, s.config.baseline), ns_to_stamp(0)
+            )
             from visualization_msgs.msg import MarkerArray
 
             self._pub_frustums = self.create_publisher(MarkerArray, TOPICS.camera_frustums, qos("latched"))
-            self._pub_frustums.publish(frustum_markers(self.sim.rig, (FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT), 1.2,
-                                                       ns_to_stamp(0)))
+            self._pub_frustums.publish(
+                frustum_markers(self.sim.rig, (FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT), 1.2, ns_to_stamp(0))
+            )
         # inputs
         self.create_subscription(JointState, TOPICS.joint_command, self._on_command, qos("command"))
         if self.topic_marker:
@@ -120,8 +124,13 @@ class SimNode(Node):
         else:
             self.sim.set_marker_pose(s.w_T_m)
         # clocks: the decisions are vs_sim.lockstep's (pure); this node only feeds them and acts
-        self.scheduler = LockstepScheduler(s.lockstep_timeout, s.startup_republish_period, s.duration,
-                                           topic_marker=self.topic_marker, markers_kept=MARKER_POSES_KEPT)
+        self.scheduler = LockstepScheduler(
+            s.lockstep_timeout,
+            s.startup_republish_period,
+            s.duration,
+            topic_marker=self.topic_marker,
+            markers_kept=MARKER_POSES_KEPT,
+        )
         self._stop = self.scheduler.stop if self.lockstep else DurationStop(s.duration)
         self._markers = self.scheduler.markers if self.lockstep else MarkerBuffer(MARKER_POSES_KEPT)
         self._last_frame: Frame | None = None
@@ -148,24 +157,40 @@ class SimNode(Node):
             + (f"; image effects {c.effects}" if c.effects.active else "")
             + (f"; motion blur {c.blur}" if c.blur.active else "")
             + (f"; lens distortion plumb_bob D = {list(c.distortion)}" if any(c.distortion) else "")
-            + (f"; {c.hide_target} hidden from {c.hide_interval[0]:g} s to {c.hide_interval[1]:g} s"
-               if c.hide_interval else ""))
+            + (
+                f"; {c.hide_target} hidden from {c.hide_interval[0]:g} s to {c.hide_interval[1]:g} s"
+                if c.hide_interval
+                else ""
+            )
+        )
         self._start()
 
     # --- start ---------------------------------------------------------------------------------------------
     def _start(self) -> None:
         if self.lockstep and self.settings.startup_settle > 0:
             # startup gate: frame 0 only once every subscriber the graph shows is matched (and stays so)
-            self._gate = StartGate(self.settings.startup_settle, self.settings.startup_timeout,
-                                   self.settings.startup_wait_for_nodes)
-            self._gate_timer = self.create_timer(0.05, self._poll_start_gate,
-                                                 clock=RclClock(clock_type=ClockType.STEADY_TIME))
+            self._gate = StartGate(
+                self.settings.startup_settle, self.settings.startup_timeout, self.settings.startup_wait_for_nodes
+            )
+            self._gate_timer = self.create_timer(
+                0.05, self._poll_start_gate, clock=RclClock(clock_type=ClockType.STEADY_TIME)
+            )
             return
         self._start_now()
 
     def _gate_publishers(self) -> tuple:
-        return (self._pub_clock, self._pub_js, self._pub_frame_js, self._pub_gt_c, self._pub_gt_m, self._pub_gt_cm,
-                self._pub_img_l, self._pub_img_r, self._pub_info_l, self._pub_info_r)
+        return (
+            self._pub_clock,
+            self._pub_js,
+            self._pub_frame_js,
+            self._pub_gt_c,
+            self._pub_gt_m,
+            self._pub_gt_cm,
+            self._pub_img_l,
+            self._pub_img_r,
+            self._pub_info_l,
+            self._pub_info_r,
+        )
 
     def _graph_settled(self) -> bool:
         return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self._gate_publishers())
@@ -178,12 +203,15 @@ class SimNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         if state is GateState.TIMED_OUT:
-            self.get_logger().warning(f"lockstep: the graph did not settle within startup_timeout "
-                                      f"{self.settings.startup_timeout:g} s; starting anyway")
+            self.get_logger().warning(
+                f"lockstep: the graph did not settle within startup_timeout "
+                f"{self.settings.startup_timeout:g} s; starting anyway"
+            )
         else:
             counts = {p.topic_name: p.get_subscription_count() for p in self._gate_publishers()}
-            self.get_logger().info(f"lockstep: graph settled after {self._gate.elapsed(now):.2f} s, "
-                                   f"subscribers per topic: {counts}")
+            self.get_logger().info(
+                f"lockstep: graph settled after {self._gate.elapsed(now):.2f} s, subscribers per topic: {counts}"
+            )
         self._start_now()
 
     def _start_now(self) -> None:
@@ -218,8 +246,9 @@ class SimNode(Node):
         self._publish_clock(f.stamp_ns, force=again)
         self._pub_frame_js.publish(self._joint_msg(f.joints))
         if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
-            self._tf.send_joints(dict(zip(JOINT_NAMES, f.joints.q)), stamp,
-                                 [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)])
+            self._tf.send_joints(
+                dict(zip(JOINT_NAMES, f.joints.q)), stamp, [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)]
+            )
         self._pub_gt_c.publish(se3_to_pose_stamped(f.w_T_c, stamp, FRAME_WORLD))
         if f.w_T_m is not None:
             self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))
@@ -263,17 +292,23 @@ class SimNode(Node):
                     self._publish_frame(self._last_frame, again=True)
             elif act.kind is ActionKind.COMMAND_TIMEOUT:
                 self.sim.missed_command(t)
-                self._reject("missed_command", f"no command on {TOPICS.joint_command} answered the frame at "
-                                f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
-                                f"proceeding with q_dot_d = 0")
+                self._reject(
+                    "missed_command",
+                    f"no command on {TOPICS.joint_command} answered the frame at "
+                    f"{t * 1e-9:.4f} s within lockstep_timeout {self.settings.lockstep_timeout:g} s: "
+                    f"proceeding with q_dot_d = 0",
+                )
                 self._advance_lockstep()
                 self._drain_events()
             elif act.kind is ActionKind.REPUBLISH_CLOCK:
                 self._publish_clock(t, force=True)
             elif act.kind is ActionKind.MARKER_TIMEOUT:
-                self._reject("missed_marker", f"no marker pose on {TOPICS.mobile_w_T_m} stamped {t * 1e-9:.4f} s "
-                                f"within lockstep_timeout {self.settings.lockstep_timeout:g} s: rendering with the "
-                                f"newest one")
+                self._reject(
+                    "missed_marker",
+                    f"no marker pose on {TOPICS.mobile_w_T_m} stamped {t * 1e-9:.4f} s "
+                    f"within lockstep_timeout {self.settings.lockstep_timeout:g} s: rendering with the "
+                    f"newest one",
+                )
                 self._follow(Next(NextKind.RENDER, t, act.pose))
 
     # --- realtime ------------------------------------------------------------------------------------------
@@ -300,20 +335,26 @@ class SimNode(Node):
         if self.lockstep:
             m = self.scheduler.command(stamp)
             if m is Match.OLD:  # a late or duplicate answer (e.g. to a re-published frame 0): harmless
-                self.get_logger().debug(f"command stamped {stamp * 1e-9:.4f} s answers an earlier frame (now at "
-                                        f"{self.sim.time_ns() * 1e-9:.4f} s): dropped")
+                self.get_logger().debug(
+                    f"command stamped {stamp * 1e-9:.4f} s answers an earlier frame (now at "
+                    f"{self.sim.time_ns() * 1e-9:.4f} s): dropped"
+                )
                 return
             if m is Match.UNEXPECTED:
                 awaiting = self.scheduler.commands.stamp_ns
-                self._reject("unexpected_command", f"command stamped {stamp * 1e-9:.4f} s answers no frame "
-                                + (f"(awaiting {awaiting * 1e-9:.4f} s)" if awaiting is not None
-                                   else "(none awaited)") + ": dropped")
+                self._reject(
+                    "unexpected_command",
+                    f"command stamped {stamp * 1e-9:.4f} s answers no frame "
+                    + (f"(awaiting {awaiting * 1e-9:.4f} s)" if awaiting is not None else "(none awaited)")
+                    + ": dropped",
+                )
                 return
         status, detail = self.sim.submit_command(stamp, msg.name, msg.velocity)
         if status is not CommandStatus.ACCEPTED:
             level = "error" if status in REJECTED else "warn" if status is not CommandStatus.CLAMPED else "info"
-            self._reject(status.name.lower(), f"{TOPICS.joint_command}: {COMMAND_MESSAGES[status]}: {detail}",
-                            level=level)
+            self._reject(
+                status.name.lower(), f"{TOPICS.joint_command}: {COMMAND_MESSAGES[status]}: {detail}", level=level
+            )
         if status in REJECTED:
             return  # lockstep: keep waiting for a valid answer (or the timeout)
         if self.lockstep:
@@ -356,22 +397,29 @@ class SimNode(Node):
         for pub in self.publishers:
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.get_logger().warning(f"{pub.topic_name}: not every sample acknowledged within "
-                                          f"{FINISH_ACK_TIMEOUT_S:g} s of the end")
+                self.get_logger().warning(
+                    f"{pub.topic_name}: not every sample acknowledged within {FINISH_ACK_TIMEOUT_S:g} s of the end"
+                )
         rclpy.try_shutdown(context=self.context)
 
     def _summary(self) -> str:
         wall = time.monotonic() - self._wall0
         t = self.sim.time_ns() * 1e-9
         st = self.sim.stats
-        return (f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
-                f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
-                f"late answers dropped {self.scheduler.late_commands}")
+        return (
+            f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
+            f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
+            f"late answers dropped {self.scheduler.late_commands}"
+        )
 
     def _health_counters(self) -> dict[str, int]:
         st = self.sim.stats
-        return {"late_commands": self.scheduler.late_commands, "frames": self.frames,
-                "missed_commands": st["missed"], "stale_stops": st["stale_stop"]}
+        return {
+            "late_commands": self.scheduler.late_commands,
+            "frames": self.frames,
+            "missed_commands": st["missed"],
+            "stale_stops": st["stale_stop"],
+        }
 
     def _log_progress(self) -> None:
         if not self._stop.finished:

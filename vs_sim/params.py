@@ -5,6 +5,7 @@ defaults and ranges from here, the node declares exactly these (descriptions and
 them into a ``SimConfig`` plus the node-level settings with ``to_settings()``, which raises ``ValueError``
 naming the parameter ("refusing to start", exit code 2). The README's table is generated from ``SPECS``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -45,97 +46,239 @@ _URDF = ArmKinematics()
 
 SPECS: tuple[ParamSpec, ...] = (
     # --- clock ---------------------------------------------------------------------------------------------
-    ParamSpec("clock_mode", "lockstep",
-              "lockstep: physics advances to the next frame only after the command answering the current "
-              "frame (or lockstep_timeout); realtime: physics paced to the wall clock, commands applied on "
-              "arrival", choices=CLOCK_MODES),
-    ParamSpec("physics_rate", 1200, "physics step rate [Hz]; camera_fps and joint_state_rate must divide it "
-              "(1 kHz does not divide into 30 fps frames)", 100.0, 20000.0),
+    ParamSpec(
+        "clock_mode",
+        "lockstep",
+        "lockstep: physics advances to the next frame only after the command answering the current "
+        "frame (or lockstep_timeout); realtime: physics paced to the wall clock, commands applied on "
+        "arrival",
+        choices=CLOCK_MODES,
+    ),
+    ParamSpec(
+        "physics_rate",
+        1200,
+        "physics step rate [Hz]; camera_fps and joint_state_rate must divide it "
+        "(1 kHz does not divide into 30 fps frames)",
+        100.0,
+        20000.0,
+    ),
     ParamSpec("camera_fps", CAMERA_FPS, "stereo frame rate [Hz] (the paper's cameras: 30 fps)", 1.0, 240.0),
-    ParamSpec("joint_state_rate", 120.0, "rate of /joint_states and /clock during physics [Hz], >= 100",
-              100.0, 20000.0),
-    ParamSpec("command_latency", 0.030, "lockstep: a command answering frame t_k is applied at t_k + this "
-              "[s sim time] (the paper's image-to-pose time)", 0.0, 1.0),
-    ParamSpec("command_timeout", 0.100, "a command older than this (sim time since its stamp) is replaced by "
-              "q_dot_d = 0 [s]", 0.001, 10.0),
-    ParamSpec("lockstep_timeout", 1.0, "lockstep: wall-clock wait for the command answering a frame (or the "
-              "marker pose of a frame, marker_source:=topic) before proceeding with q_dot_d = 0 (counted, "
-              "logged) [s]", 0.01, 3600.0),
-    ParamSpec("startup_republish_period", 1.0, "lockstep: frame 0 is published again every this many "
-              "wall-clock seconds until the first command answers it (nodes may start later) [s]", 0.05, 60.0),
-    ParamSpec("startup_settle", 0.5, "lockstep: before frame 0, wait until every subscriber the graph shows "
-              "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
-              "a recorder started first misses nothing and runs record the same messages; vs-run sets 3 s) [s]", 0.0, 60.0),
-    ParamSpec("startup_wait_for_nodes", [""], "lockstep: node names that must be in the graph before the "
-              "startup_settle period starts (vs-run lists the recorder and every node of the scenario)"),
-    ParamSpec("startup_timeout", 20.0, "lockstep: start anyway after this many wall-clock seconds of waiting "
-              "for the graph to settle (logged) [s]", 0.0, 3600.0),
-    ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]",
-              0.0, 1e7),
+    ParamSpec(
+        "joint_state_rate", 120.0, "rate of /joint_states and /clock during physics [Hz], >= 100", 100.0, 20000.0
+    ),
+    ParamSpec(
+        "command_latency",
+        0.030,
+        "lockstep: a command answering frame t_k is applied at t_k + this "
+        "[s sim time] (the paper's image-to-pose time)",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "command_timeout",
+        0.100,
+        "a command older than this (sim time since its stamp) is replaced by q_dot_d = 0 [s]",
+        0.001,
+        10.0,
+    ),
+    ParamSpec(
+        "lockstep_timeout",
+        1.0,
+        "lockstep: wall-clock wait for the command answering a frame (or the "
+        "marker pose of a frame, marker_source:=topic) before proceeding with q_dot_d = 0 (counted, "
+        "logged) [s]",
+        0.01,
+        3600.0,
+    ),
+    ParamSpec(
+        "startup_republish_period",
+        1.0,
+        "lockstep: frame 0 is published again every this many "
+        "wall-clock seconds until the first command answers it (nodes may start later) [s]",
+        0.05,
+        60.0,
+    ),
+    ParamSpec(
+        "startup_settle",
+        0.5,
+        "lockstep: before frame 0, wait until every subscriber the graph shows "
+        "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
+        "a recorder started first misses nothing and runs record the same messages; vs-run sets 3 s) [s]",
+        0.0,
+        60.0,
+    ),
+    ParamSpec(
+        "startup_wait_for_nodes",
+        [""],
+        "lockstep: node names that must be in the graph before the "
+        "startup_settle period starts (vs-run lists the recorder and every node of the scenario)",
+    ),
+    ParamSpec(
+        "startup_timeout",
+        20.0,
+        "lockstep: start anyway after this many wall-clock seconds of waiting for the graph to settle (logged) [s]",
+        0.0,
+        3600.0,
+    ),
+    ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]", 0.0, 1e7),
     # --- cameras ---------------------------------------------------------------------------------------
     ParamSpec("image_width", CAMERA_WIDTH, "image width [px]", 16, 4096),
     ParamSpec("image_height", CAMERA_HEIGHT, "image height [px]", 16, 4096),
     ParamSpec("hfov_deg", CAMERA_HFOV_DEG, "horizontal field of view [deg] (CCD-TRV86: 38)", 1.0, 179.0),
     ParamSpec("baseline", STEREO_BASELINE, "stereo baseline between the optical centres [m]", 0.001, 2.0),
     ParamSpec("render_rods", True, "draw the marker's thin grey rods from the centre to the balls"),
-    ParamSpec("render_robot", False, "with marker_source:=topic, draw the two-wheeled robot under the marker it "
-              "carries (placed at w_T_m R_T_M^-1; visual only). Off by default: the robot model's mast stands "
-              "in front of the green ball, which then is not seen"),
+    ParamSpec(
+        "render_robot",
+        False,
+        "with marker_source:=topic, draw the two-wheeled robot under the marker it "
+        "carries (placed at w_T_m R_T_M^-1; visual only). Off by default: the robot model's mast stands "
+        "in front of the green ball, which then is not seen",
+    ),
     ParamSpec("render_room", False, "draw the walls of a 10 m room (background not white; ~2x render time)"),
-    ParamSpec("realistic", False, "camera realism preset: every camera imperfection below that is left at its "
-              f"default is switched on with its realistic value: exposure_time {REALISTIC['exposure_time']:.4g} s, "
-              f"image_noise_std {REALISTIC['image_noise_std']:g}, shot_noise {REALISTIC['shot_noise']:g}, "
-              f"distortion_coeffs {list(REALISTIC['distortion_coeffs'])}, right_camera_gain "
-              f"{list(REALISTIC['right_camera_gain'])}, brightness_amplitude {REALISTIC['brightness_amplitude']:g}"),
-    ParamSpec("exposure_time", 0.0, "shutter time before each frame's stamp [s]: motion blur integrated over the "
-              "simulated motion of the head and the marker (0 = instantaneous; realistic: 1/60 s, an NTSC CCD "
-              "camcorder's field)", 0.0, 1.0),
-    ParamSpec("blur_step_px", 4.0, "motion blur: at most this image distance between two of the renders "
-              "averaged over the exposure, each smeared over its own part [px] (their number grows with the "
-              "motion)", 0.05, 100.0),
-    ParamSpec("blur_max_subframes", 16, "motion blur: at most this many renders per exposure (cost: one render "
-              "each; a still scene costs one)", 1, 256),
-    ParamSpec("distortion_model", "plumb_bob", "lens distortion model, published in CameraInfo",
-              choices=DISTORTION_MODELS),
-    ParamSpec("distortion_coeffs", list(NO_DISTORTION), "lens distortion D = [k1, k2, p1, p2, k3] of both "
-              "cameras (plumb_bob, as CameraInfo.d; all 0 = none; realistic: k1 -0.05, barrel)", -10.0, 10.0,
-              lengths=(5,)),
+    ParamSpec(
+        "realistic",
+        False,
+        "camera realism preset: every camera imperfection below that is left at its "
+        f"default is switched on with its realistic value: exposure_time {REALISTIC['exposure_time']:.4g} s, "
+        f"image_noise_std {REALISTIC['image_noise_std']:g}, shot_noise {REALISTIC['shot_noise']:g}, "
+        f"distortion_coeffs {list(REALISTIC['distortion_coeffs'])}, right_camera_gain "
+        f"{list(REALISTIC['right_camera_gain'])}, brightness_amplitude {REALISTIC['brightness_amplitude']:g}",
+    ),
+    ParamSpec(
+        "exposure_time",
+        0.0,
+        "shutter time before each frame's stamp [s]: motion blur integrated over the "
+        "simulated motion of the head and the marker (0 = instantaneous; realistic: 1/60 s, an NTSC CCD "
+        "camcorder's field)",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "blur_step_px",
+        4.0,
+        "motion blur: at most this image distance between two of the renders "
+        "averaged over the exposure, each smeared over its own part [px] (their number grows with the "
+        "motion)",
+        0.05,
+        100.0,
+    ),
+    ParamSpec(
+        "blur_max_subframes",
+        16,
+        "motion blur: at most this many renders per exposure (cost: one render each; a still scene costs one)",
+        1,
+        256,
+    ),
+    ParamSpec(
+        "distortion_model", "plumb_bob", "lens distortion model, published in CameraInfo", choices=DISTORTION_MODELS
+    ),
+    ParamSpec(
+        "distortion_coeffs",
+        list(NO_DISTORTION),
+        "lens distortion D = [k1, k2, p1, p2, k3] of both "
+        "cameras (plumb_bob, as CameraInfo.d; all 0 = none; realistic: k1 -0.05, barrel)",
+        -10.0,
+        10.0,
+        lengths=(5,),
+    ),
     ParamSpec("image_noise_std", 0.0, "read noise: Gaussian, std dev in grey levels (0 = off)", 0.0, 100.0),
-    ParamSpec("shot_noise", 0.0, "shot (photon) noise: variance = shot_noise x signal [grey levels^2 per grey "
-              "level] (0 = off)", 0.0, 100.0),
-    ParamSpec("right_camera_gain", [1.0, 1.0, 1.0], "RGB gains of the right camera relative to the left (two "
-              "units of one camcorder model differ in gain and white balance)", 0.2, 5.0, lengths=(3,)),
-    ParamSpec("brightness_amplitude", 0.0, "exposure change: images scaled by 1 + a sin(2 pi t / "
-              "brightness_period) (0 = off)", 0.0, 0.99),
+    ParamSpec(
+        "shot_noise",
+        0.0,
+        "shot (photon) noise: variance = shot_noise x signal [grey levels^2 per grey level] (0 = off)",
+        0.0,
+        100.0,
+    ),
+    ParamSpec(
+        "right_camera_gain",
+        [1.0, 1.0, 1.0],
+        "RGB gains of the right camera relative to the left (two "
+        "units of one camcorder model differ in gain and white balance)",
+        0.2,
+        5.0,
+        lengths=(3,),
+    ),
+    ParamSpec(
+        "brightness_amplitude",
+        0.0,
+        "exposure change: images scaled by 1 + a sin(2 pi t / brightness_period) (0 = off)",
+        0.0,
+        0.99,
+    ),
     ParamSpec("brightness_period", 10.0, "period of the exposure change [s]", 0.01, 1e6),
-    ParamSpec("realism_seed", 0, "seed of the image noise (deterministic per frame)", 0, 2 ** 31),
-    ParamSpec("hide_interval", [], "[t0, t1]: the hide_target is not drawn from sim time t0 to t1 [s] (a lost "
-              "target; its ground truth is still published); [] = never", 0.0, 1e7, lengths=(0, 2)),
-    ParamSpec("hide_target", "marker", "what hide_interval hides: the whole marker or one ball",
-              choices=HIDE_TARGETS),
+    ParamSpec("realism_seed", 0, "seed of the image noise (deterministic per frame)", 0, 2**31),
+    ParamSpec(
+        "hide_interval",
+        [],
+        "[t0, t1]: the hide_target is not drawn from sim time t0 to t1 [s] (a lost "
+        "target; its ground truth is still published); [] = never",
+        0.0,
+        1e7,
+        lengths=(0, 2),
+    ),
+    ParamSpec("hide_target", "marker", "what hide_interval hides: the whole marker or one ball", choices=HIDE_TARGETS),
     # --- the marker ------------------------------------------------------------------------------------
-    ParamSpec("marker_source", "param", "param: a still marker at w_T_m / c_psi_m_at_start; topic: placed "
-              "before each render from /mobile_target/w_T_m (lockstep: the pose stamped like the frame)",
-              choices=("param", "topic")),
-    ParamSpec("w_T_m", [], "marker pose in the world [x, y, z, qx, qy, qz, qw] (m, unit quaternion); "
-              "empty = use c_psi_m_at_start", -100.0, 100.0, lengths=(0, 7)),
-    ParamSpec("c_psi_m_at_start", list(E1_START_C_PSI_M), "marker placed so that the start hand pose sees it "
-              "at c_psi_m = [x, y, z, eps1, eps2, eps3] (default: E1's start)", -100.0, 100.0, lengths=(6,)),
+    ParamSpec(
+        "marker_source",
+        "param",
+        "param: a still marker at w_T_m / c_psi_m_at_start; topic: placed "
+        "before each render from /mobile_target/w_T_m (lockstep: the pose stamped like the frame)",
+        choices=("param", "topic"),
+    ),
+    ParamSpec(
+        "w_T_m",
+        [],
+        "marker pose in the world [x, y, z, qx, qy, qz, qw] (m, unit quaternion); empty = use c_psi_m_at_start",
+        -100.0,
+        100.0,
+        lengths=(0, 7),
+    ),
+    ParamSpec(
+        "c_psi_m_at_start",
+        list(E1_START_C_PSI_M),
+        "marker placed so that the start hand pose sees it "
+        "at c_psi_m = [x, y, z, eps1, eps2, eps3] (default: E1's start)",
+        -100.0,
+        100.0,
+        lengths=(6,),
+    ),
     # --- the arm ---------------------------------------------------------------------------------------
-    ParamSpec("q_start", Q_E0.tolist(), "start joint configuration S1..W2 [rad] (default: w_T_E0, Eq. 15)",
-              -10.0, 10.0, lengths=(7,)),
-    ParamSpec("velocity_limits", _URDF.velocity_limits.tolist(), "joint velocity limits S1..W2 [rad/s]; "
-              "commands are clamped to them", 1e-3, 100.0, lengths=(7,)),
-    ParamSpec("kp_scale", DEFAULT_KP_SCALE, "servo amplifier: K_SP = kp_scale * Table-1 K_SP * rotor "
-              "inertia [1/s per table unit]", 1e-6, 10.0),
-    ParamSpec("ki_scale", DEFAULT_KI_SCALE, "servo amplifier: K_SI = ki_scale * Table-1 K_SI * rotor inertia",
-              0.0, 1000.0),
+    ParamSpec(
+        "q_start",
+        Q_E0.tolist(),
+        "start joint configuration S1..W2 [rad] (default: w_T_E0, Eq. 15)",
+        -10.0,
+        10.0,
+        lengths=(7,),
+    ),
+    ParamSpec(
+        "velocity_limits",
+        _URDF.velocity_limits.tolist(),
+        "joint velocity limits S1..W2 [rad/s]; commands are clamped to them",
+        1e-3,
+        100.0,
+        lengths=(7,),
+    ),
+    ParamSpec(
+        "kp_scale",
+        DEFAULT_KP_SCALE,
+        "servo amplifier: K_SP = kp_scale * Table-1 K_SP * rotor inertia [1/s per table unit]",
+        1e-6,
+        10.0,
+    ),
+    ParamSpec(
+        "ki_scale", DEFAULT_KI_SCALE, "servo amplifier: K_SI = ki_scale * Table-1 K_SI * rotor inertia", 0.0, 1000.0
+    ),
     ParamSpec("limit_margin", 0.02, "joints stop this far inside their URDF position limits [rad]", 0.0, 0.5),
     ParamSpec("limit_gain", 5.0, "near a limit q_dot_d is braked to limit_gain * distance [1/s]", 0.0, 1000.0),
     ParamSpec("gravity", True, "gravity on (the amplifier starts holding the arm against it)"),
     # --- visualisation ---------------------------------------------------------------------------------
-    ParamSpec("tf", True, "publish /tf (every PA-10 link and marker_true at each camera frame), "
-              "/tf_static and /robot_description (the URDF), as robot_state_publisher would"),
+    ParamSpec(
+        "tf",
+        True,
+        "publish /tf (every PA-10 link and marker_true at each camera frame), "
+        "/tf_static and /robot_description (the URDF), as robot_state_publisher would",
+    ),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}
@@ -143,7 +286,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 
 @dataclass(frozen=True)
 class NodeSettings:
-    config: "SimConfig"
+    config: SimConfig
     lockstep_timeout: float
     startup_republish_period: float
     startup_settle: float
@@ -172,11 +315,16 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
             at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
             if at_default:
                 v[name] = list(value) if tuple_valued else value
-    effects = ImageEffects(**spec_kwargs(ImageEffects, v),
-                           camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"])))
+    effects = ImageEffects(
+        **spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"]))
+    )
     blur = MotionBlur(**spec_kwargs(MotionBlur, v))
-    config = SimConfig(**spec_kwargs(SimConfig, v), robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-                       effects=effects, blur=blur).validate()
+    config = SimConfig(
+        **spec_kwargs(SimConfig, v),
+        robot_visual=v["render_robot"] and v["marker_source"] == "topic",
+        effects=effects,
+        blur=blur,
+    ).validate()
     if v["w_T_m"]:
         w = v["w_T_m"]
         try:
@@ -190,6 +338,15 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
         except ValueError as exc:
             raise ValueError(f"parameter {exc}") from None
         marker_from = "c_psi_m_at_start"
-    return NodeSettings(config, v["lockstep_timeout"], v["startup_republish_period"], v["startup_settle"],
-                        tuple(n for n in v["startup_wait_for_nodes"] if n), v["startup_timeout"], v["duration"],
-                        v["marker_source"], w_T_m, marker_from)
+    return NodeSettings(
+        config,
+        v["lockstep_timeout"],
+        v["startup_republish_period"],
+        v["startup_settle"],
+        tuple(n for n in v["startup_wait_for_nodes"] if n),
+        v["startup_timeout"],
+        v["duration"],
+        v["marker_source"],
+        w_T_m,
+        marker_from,
+    )

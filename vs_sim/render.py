@@ -20,6 +20,7 @@ diffuse 0.4, no specular, no shadows), so the centre of each ball shows exactly 
 The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_BALLS`` in Σ_M with
 ``MARKER_COLOURS``, joined to the centre by thin grey rods (optional), a visual-only body (no collision).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -116,8 +117,10 @@ class StereoCamera:
             ideal = cam.undistort_pixels(np.column_stack([u.ravel(), v.ravel()]))
             over = max(0.0, -ideal.min(), ideal[:, 0].max() - (cam.width - 1), ideal[:, 1].max() - (cam.height - 1))
             m = self.margin = int(np.ceil(over)) + 2
-            self._maps = ((ideal[:, 0] + m).reshape(cam.height, cam.width).astype(np.float32),
-                          (ideal[:, 1] + m).reshape(cam.height, cam.width).astype(np.float32))
+            self._maps = (
+                (ideal[:, 0] + m).reshape(cam.height, cam.width).astype(np.float32),
+                (ideal[:, 1] + m).reshape(cam.height, cam.width).astype(np.float32),
+            )
         m = self.margin
         self.render_camera = Pinhole(cam.width + 2 * m, cam.height + 2 * m, cam.fx, cam.fy, cam.cx + m, cam.cy + m)
         self._proj = _column_major(gl_projection(self.render_camera, near, far))
@@ -168,8 +171,13 @@ class StereoCamera:
         w_T_l, w_T_r = self.optical_poses(w_T_c)
         return self.render_view(client, w_T_l), self.render_view(client, w_T_r)
 
-    def render_exposure(self, client: int, w_T_cs: Sequence, before_each: Callable[[int], None] | None = None,
-                        kernel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def render_exposure(
+        self,
+        client: int,
+        w_T_cs: Sequence,
+        before_each: Callable[[int], None] | None = None,
+        kernel: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Motion blur: the mean of the renders at the sub-exposure head poses ``w_T_cs`` (``before_each(i)``
         places the scene for sub-frame i), each smeared over its own part of the exposure by ``kernel``, as
         float32 (H, W, 3) images through the lens."""
@@ -178,8 +186,10 @@ class StereoCamera:
             if before_each is not None:
                 before_each(i)
             w_T_l, w_T_r = self.optical_poses(w_T_c)
-            pair = (self.render_ideal(client, w_T_l).astype(np.float32),
-                    self.render_ideal(client, w_T_r).astype(np.float32))
+            pair = (
+                self.render_ideal(client, w_T_l).astype(np.float32),
+                self.render_ideal(client, w_T_r).astype(np.float32),
+            )
             acc = pair if acc is None else (acc[0] + pair[0], acc[1] + pair[1])
         if acc is None:
             raise ValueError("render_exposure needs at least one head pose")
@@ -238,9 +248,28 @@ def _z_to(direction: np.ndarray) -> list[float]:
     return [float(v) for v in q.coeffs()]
 
 
-_ICOSAHEDRON_FACES = ((0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
-                      (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
-                      (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1))
+_ICOSAHEDRON_FACES = (
+    (0, 11, 5),
+    (0, 5, 1),
+    (0, 1, 7),
+    (0, 7, 10),
+    (0, 10, 11),
+    (1, 5, 9),
+    (5, 11, 4),
+    (11, 10, 2),
+    (10, 7, 6),
+    (7, 1, 8),
+    (3, 9, 4),
+    (3, 4, 2),
+    (3, 2, 6),
+    (3, 6, 8),
+    (3, 8, 9),
+    (4, 9, 5),
+    (2, 4, 11),
+    (6, 2, 10),
+    (8, 6, 7),
+    (9, 8, 1),
+)
 
 
 @lru_cache(maxsize=8)
@@ -249,9 +278,21 @@ def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray,
     icosahedron with each triangle split into 4, ``subdivisions`` times (level 3: 642 vertices, 1280 faces)."""
     if not 0 <= subdivisions <= 6:
         raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
-    t = (1.0 + 5.0 ** 0.5) / 2.0
-    corners = ((-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
-               (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1))
+    t = (1.0 + 5.0**0.5) / 2.0
+    corners = (
+        (-1, t, 0),
+        (1, t, 0),
+        (-1, -t, 0),
+        (1, -t, 0),
+        (0, -1, t),
+        (0, 1, t),
+        (0, -1, -t),
+        (0, 1, -t),
+        (t, 0, -1),
+        (t, 0, 1),
+        (-t, 0, -1),
+        (-t, 0, 1),
+    )
     verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in corners]
     faces = list(_ICOSAHEDRON_FACES)
     for _ in range(subdivisions):
@@ -296,8 +337,14 @@ def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int | N
         return p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba), physicsClientId=client)
     verts, faces = unit_icosphere(subdivisions)
     k = silhouette_scale(verts, faces)
-    return p.createVisualShape(p.GEOM_MESH, vertices=(verts * (radius * k)).tolist(), indices=faces.ravel().tolist(),
-                               normals=verts.tolist(), rgbaColor=list(rgba), physicsClientId=client)
+    return p.createVisualShape(
+        p.GEOM_MESH,
+        vertices=(verts * (radius * k)).tolist(),
+        indices=faces.ravel().tolist(),
+        normals=verts.tolist(),
+        rgbaColor=list(rgba),
+        physicsClientId=client,
+    )
 
 
 def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS) -> int:
@@ -305,21 +352,29 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
     true spheres (``add_sphere_visual``)."""
     vis, pos, orn = [], [], []
     for name, centre in MARKER_BALLS.items():
-        vis.append(add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name]),
-                                     subdivisions=sphere_subdivisions))
+        vis.append(
+            add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name]), subdivisions=sphere_subdivisions)
+        )
         pos.append([float(v) for v in centre])
         orn.append([0.0, 0.0, 0.0, 1.0])
         if rods:
             length = float(np.linalg.norm(centre)) - MARKER_BALL_RADIUS
-            vis.append(p.createVisualShape(p.GEOM_CYLINDER, radius=ROD_RADIUS, length=length,
-                                           rgbaColor=list(ROD_COLOUR),
-                                           physicsClientId=client))
+            vis.append(
+                p.createVisualShape(
+                    p.GEOM_CYLINDER,
+                    radius=ROD_RADIUS,
+                    length=length,
+                    rgbaColor=list(ROD_COLOUR),
+                    physicsClientId=client,
+                )
+            )
             pos.append([float(v) for v in centre / np.linalg.norm(centre) * (length / 2.0)])
             orn.append(_z_to(centre))
     hub = -1
     if rods:
-        hub = p.createVisualShape(p.GEOM_SPHERE, radius=1.5 * ROD_RADIUS, rgbaColor=list(ROD_COLOUR),
-                                  physicsClientId=client)
+        hub = p.createVisualShape(
+            p.GEOM_SPHERE, radius=1.5 * ROD_RADIUS, rgbaColor=list(ROD_COLOUR), physicsClientId=client
+        )
     n = len(vis)
     return p.createMultiBody(
         baseMass=0.0,
@@ -341,8 +396,9 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
 
 def set_body_pose(client: int, body: int, w_T_b) -> None:
     xyzq = pin.SE3ToXYZQUAT(as_se3(w_T_b))
-    p.resetBasePositionAndOrientation(body, [float(v) for v in xyzq[:3]], [float(v) for v in xyzq[3:]],
-                                      physicsClientId=client)
+    p.resetBasePositionAndOrientation(
+        body, [float(v) for v in xyzq[:3]], [float(v) for v in xyzq[3:]], physicsClientId=client
+    )
 
 
 def floor_visual(client: int, half: Sequence[float], tiles: int = FLOOR_TILES) -> int:
@@ -354,8 +410,9 @@ def floor_visual(client: int, half: Sequence[float], tiles: int = FLOOR_TILES) -
     (tests/unit/test_sim_render.py::test_tiled_floor_renders_the_box_floor_s_image;
     benchmarks/bench_render_options.py measures the ratio). ``tiles=0``: PyBullet's GEOM_BOX (for that A/B)."""
     if tiles == 0:
-        return p.createVisualShape(p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(FLOOR_COLOUR),
-                                   physicsClientId=client)
+        return p.createVisualShape(
+            p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(FLOOR_COLOUR), physicsClientId=client
+        )
     if tiles < 0:
         raise ValueError(f"floor tiles must be >= 0, got {tiles}")
     xs = np.linspace(-half[0], half[0], tiles + 1)
@@ -366,8 +423,14 @@ def floor_visual(client: int, half: Sequence[float], tiles: int = FLOOR_TILES) -
         for i in range(tiles):
             a = j * (tiles + 1) + i  # counter-clockwise seen from above (+z)
             idx += [a, a + 1, a + tiles + 2, a, a + tiles + 2, a + tiles + 1]
-    return p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, normals=[[0.0, 0.0, 1.0]] * len(verts),
-                               rgbaColor=list(FLOOR_COLOUR), physicsClientId=client)
+    return p.createVisualShape(
+        p.GEOM_MESH,
+        vertices=verts,
+        indices=idx,
+        normals=[[0.0, 0.0, 1.0]] * len(verts),
+        rgbaColor=list(FLOOR_COLOUR),
+        physicsClientId=client,
+    )
 
 
 def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR_TILES) -> int:
@@ -382,12 +445,20 @@ def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR
         physicsClientId=client,
     )
     if room:
-        for centre, ext in (([5.05, 0, 2], [0.05, 5.1, 2]), ([-5.05, 0, 2], [0.05, 5.1, 2]),
-                            ([0, 5.05, 2], [5.1, 0.05, 2]), ([0, -5.05, 2], [5.1, 0.05, 2]),
-                            ([0, 0, 4.05], [5.1, 5.1, 0.05])):
-            p.createMultiBody(0.0, -1, p.createVisualShape(p.GEOM_BOX, halfExtents=ext, rgbaColor=list(WALL_COLOUR),
-                                                           physicsClientId=client),
-                              basePosition=centre, physicsClientId=client)
+        for centre, ext in (
+            ([5.05, 0, 2], [0.05, 5.1, 2]),
+            ([-5.05, 0, 2], [0.05, 5.1, 2]),
+            ([0, 5.05, 2], [5.1, 0.05, 2]),
+            ([0, -5.05, 2], [5.1, 0.05, 2]),
+            ([0, 0, 4.05], [5.1, 5.1, 0.05]),
+        ):
+            p.createMultiBody(
+                0.0,
+                -1,
+                p.createVisualShape(p.GEOM_BOX, halfExtents=ext, rgbaColor=list(WALL_COLOUR), physicsClientId=client),
+                basePosition=centre,
+                physicsClientId=client,
+            )
     return floor
 
 
@@ -431,14 +502,19 @@ class ImageEffects:
 
     @property
     def active(self) -> bool:
-        return (self.noise_std > 0 or self.shot_noise > 0 or self.brightness_amplitude > 0
-                or any(x != 1.0 for g in self.camera_gains for x in g))
+        return (
+            self.noise_std > 0
+            or self.shot_noise > 0
+            or self.brightness_amplitude > 0
+            or any(x != 1.0 for g in self.camera_gains for x in g)
+        )
 
     def apply(self, images: tuple[np.ndarray, ...], t: float, frame_index: int) -> tuple[np.ndarray, ...]:
         """Images (uint8, or float32 from ``render_exposure``) -> uint8 images as the cameras deliver them."""
         if not self.active:
-            return tuple(img if img.dtype == np.uint8 else np.clip(np.rint(img), 0, 255).astype(np.uint8)
-                         for img in images)
+            return tuple(
+                img if img.dtype == np.uint8 else np.clip(np.rint(img), 0, 255).astype(np.uint8) for img in images
+            )
         g = 1.0 + self.brightness_amplitude * np.sin(2.0 * np.pi * t / self.brightness_period)
         rng = np.random.default_rng([self.seed, frame_index])
         out = []
@@ -447,7 +523,7 @@ class ImageEffects:
             f = img.astype(np.float32) * gain
             if self.shot_noise > 0 or self.noise_std > 0:
                 # shot + read noise in one draw: independent Gaussians add their variances
-                var = np.float32(self.shot_noise) * np.maximum(f, 0.0) + np.float32(self.noise_std ** 2)
+                var = np.float32(self.shot_noise) * np.maximum(f, 0.0) + np.float32(self.noise_std**2)
                 f += np.sqrt(var) * rng.standard_normal(img.shape, dtype=np.float32)
             out.append(np.clip(np.rint(f), 0, 255).astype(np.uint8))
         return tuple(out)
@@ -496,8 +572,9 @@ def line_kernel(d: np.ndarray) -> np.ndarray | None:
     return k / k.sum()
 
 
-def exposure_poses(blur: MotionBlur, rig: StereoRig, pose_at: Callable[[float], tuple[pin.SE3, pin.SE3 | None]],
-                   t_end: float) -> tuple[list[tuple[pin.SE3, pin.SE3 | None]], np.ndarray | None]:
+def exposure_poses(
+    blur: MotionBlur, rig: StereoRig, pose_at: Callable[[float], tuple[pin.SE3, pin.SE3 | None]], t_end: float
+) -> tuple[list[tuple[pin.SE3, pin.SE3 | None]], np.ndarray | None]:
     """The (ʷT_C, ʷT_M) of each sub-frame of the exposure that ends at ``t_end`` and the kernel that smears
     each over its own part of the exposure: K from the balls' image path over the exposure (sampled at its
     start, middle and end), poses from ``pose_at(t)``; the kernel smears by the mean image displacement / K
@@ -519,11 +596,22 @@ class MarkerScene:
     ``render_world(w_T_c, w_T_m)`` places both freely. Close with ``close()`` or use as a context manager.
     """
 
-    def __init__(self, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT, baseline: float = STEREO_BASELINE,
-                 hfov_deg: float = CAMERA_HFOV_DEG, *, w_T_c=None, rods: bool = True, room: bool = False,
-                 lighting: Lighting = Lighting(), effects: ImageEffects = ImageEffects(),
-                 sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS, distortion=NO_DISTORTION,
-                 blur: MotionBlur = MotionBlur()):
+    def __init__(
+        self,
+        width: int = CAMERA_WIDTH,
+        height: int = CAMERA_HEIGHT,
+        baseline: float = STEREO_BASELINE,
+        hfov_deg: float = CAMERA_HFOV_DEG,
+        *,
+        w_T_c=None,
+        rods: bool = True,
+        room: bool = False,
+        lighting: Lighting = Lighting(),
+        effects: ImageEffects = ImageEffects(),
+        sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS,
+        distortion=NO_DISTORTION,
+        blur: MotionBlur = MotionBlur(),
+    ):
         self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg, distortion), baseline)
         self.blur = blur
         self.stereo = StereoCamera(self.rig, lighting=lighting)

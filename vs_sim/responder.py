@@ -5,9 +5,10 @@ It plays the recogniser + servo pair in the smallest possible way: for each fram
 q̇_d = ``velocity(k, t_k, q)``, which closes vs-sim's lockstep loop with no processing time. It attaches to
 any rclpy node (e.g. the test harness's ``ros_graph.node``); it is test tooling, not a suite node.
 """
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -22,8 +23,15 @@ class InstantResponder:
     """``velocity(k, stamp_ns, q)`` -> q̇_d for frame k (None: do not answer this frame). ``names`` = None
     sends unnamed commands; a list sends those names (e.g. to test the sim's checks)."""
 
-    def __init__(self, node, velocity: VelocityFn, *, fps: float = CAMERA_FPS, names=JOINT_NAMES,
-                 answer_each_frame_once: bool = True):
+    def __init__(
+        self,
+        node,
+        velocity: VelocityFn,
+        *,
+        fps: float = CAMERA_FPS,
+        names=JOINT_NAMES,
+        answer_each_frame_once: bool = True,
+    ):
         self.node, self.velocity, self.fps = node, velocity, fps
         self.names = None if names is None else list(names)
         self.once = answer_each_frame_once
@@ -56,8 +64,11 @@ class InstantResponder:
         """(stamps ns, q, q̇) of the frames seen so far, in time order."""
         stamps = sorted(self.frames)
         arr = [joint_state_to_arrays(self.frames[s], fields=("position", "velocity")) for s in stamps]
-        return (np.array(stamps), np.array([a["position"] for a in arr]).reshape(-1, 7),
-                np.array([a["velocity"] for a in arr]).reshape(-1, 7))
+        return (
+            np.array(stamps),
+            np.array([a["position"] for a in arr]).reshape(-1, 7),
+            np.array([a["velocity"] for a in arr]).reshape(-1, 7),
+        )
 
     def close(self) -> None:
         self.node.destroy_subscription(self.sub)

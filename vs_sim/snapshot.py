@@ -6,6 +6,7 @@
 Frame 0 of a ``Simulator`` with the arm at q_e0 (ʷT_E0, Eq. 15) and the marker placed so that ᶜψ_M(0) is
 the given pose (default: E1's start); prints what it wrote and where each ball centre projects.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,8 +41,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"wrote {path} ({img.shape[1]}x{img.shape[0]})")
         for name, m_p in MARKER_BALLS.items():
             uv_l, uv_r = sim.rig.project(f.c_T_m.act(m_p))
-            print(f"{name:5s} ball: left ({uv_l[0]:6.1f}, {uv_l[1]:6.1f}) px, right ({uv_r[0]:6.1f}, {uv_r[1]:6.1f}) px, "
-                  f"disparity {uv_l[0] - uv_r[0]:5.1f} px")
+            print(
+                f"{name:5s} ball: left ({uv_l[0]:6.1f}, {uv_l[1]:6.1f}) px, right ({uv_r[0]:6.1f}, {uv_r[1]:6.1f}) px, "
+                f"disparity {uv_l[0] - uv_r[0]:5.1f} px"
+            )
     finally:
         sim.close()
     return 0

@@ -5,6 +5,7 @@ amplifier's motor torque (``vs_sim.amplifier``) and its motor model (armature); 
 body that is placed, not simulated; the stereo head renders from the ``camera`` link as PyBullet moves it,
 so any vibration of the hand shows in the images.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,15 +27,23 @@ HIDDEN_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0]))
 
 
 class SimWorld:
-    def __init__(self, physics_rate: float, *, gravity: bool = True, rods: bool = True, room: bool = False,
-                 armature=ARMATURE, urdf_path: str | None = None, robot_visual: bool = False):
+    def __init__(
+        self,
+        physics_rate: float,
+        *,
+        gravity: bool = True,
+        rods: bool = True,
+        room: bool = False,
+        armature=ARMATURE,
+        urdf_path: str | None = None,
+        robot_visual: bool = False,
+    ):
         if not (np.isfinite(physics_rate) and physics_rate > 0):
             raise ValueError(f"physics_rate must be > 0 Hz, got {physics_rate}")
         self.dt = 1.0 / physics_rate
         self.client = p.connect(p.DIRECT)
         p.resetSimulation(physicsClientId=self.client)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1,
-                                    physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1, physicsClientId=self.client)
         p.setGravity(0.0, 0.0, -9.81 if gravity else 0.0, physicsClientId=self.client)
         self.kinematics = ArmKinematics(urdf_path)
         self.arm = PyBulletArm(self.client, self.kinematics.urdf)
@@ -100,8 +109,9 @@ class SimWorld:
             raise ValueError(f"hide target must be one of {HIDE_TARGETS}, got {hidden!r}")
         for link, rgba in self._marker_rgba.items():
             off = hidden == "marker" or (hidden is not None and hidden != "marker" and link == self._ball_links[hidden])
-            p.changeVisualShape(self.marker, link, rgbaColor=[*rgba[:3], 0.0 if off else rgba[3]],
-                                physicsClientId=self.client)
+            p.changeVisualShape(
+                self.marker, link, rgbaColor=[*rgba[:3], 0.0 if off else rgba[3]], physicsClientId=self.client
+            )
         self._hidden_target = hidden
 
     @property

@@ -9,6 +9,7 @@
 
 Layering: vs_testing may import every package of the suite; no suite package imports vs_testing.
 """
+
 from .harness import NodeProcess, RosGraph, read_mcap_messages
 
 __all__ = ["NodeProcess", "RosGraph", "read_mcap_messages"]

@@ -20,6 +20,7 @@ Example::
 
 Usable outside pytest too: ``with RosGraph() as g: ...``.
 """
+
 from __future__ import annotations
 
 import os
@@ -64,8 +65,7 @@ class RosGraph(ProcessGraph):
 
         self.health: dict[str, Any] = {}
         self._failures_expected: set[str] | None = set()  # None: from any node
-        self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics,
-                                      _qos("state"))
+        self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics, _qos("state"))
 
     # -- health -------------------------------------------------------------------------------------------
     def _on_diagnostics(self, msg) -> None:
@@ -93,22 +93,23 @@ class RosGraph(ProcessGraph):
         if self.nodes and not self._closed:  # a graph the test closed itself: judge the reports it got at close()
             self.spin_for(settle, check_nodes=False)
         expected = self._failures_expected
-        bad = {n: c for n, c in self.callback_failures().items()
-               if c > 0 and expected is not None and n not in expected}
+        bad = {
+            n: c for n, c in self.callback_failures().items() if c > 0 and expected is not None and n not in expected
+        }
         if bad:
             lines = [f"{n}: {c} callback failure(s): {self.health[n].message}" for n, c in sorted(bad.items())]
-            raise AssertionError("nodes reported callback failures on /diagnostics that the test did not expect "
-                                 "(see each node's log for the traceback; a test that provokes them calls "
-                                 "ros_graph.expect_callback_failures(name)):\n" + "\n".join(lines))
+            raise AssertionError(
+                "nodes reported callback failures on /diagnostics that the test did not expect "
+                "(see each node's log for the traceback; a test that provokes them calls "
+                "ros_graph.expect_callback_failures(name)):\n" + "\n".join(lines)
+            )
 
     # -- helpers ------------------------------------------------------------------------------------------
     def _check_nodes(self) -> None:
         dead = self.dead_nodes()
         if dead:
             n = dead[0]
-            raise AssertionError(
-                f"node {n.name!r} exited with code {n.returncode} (log {n.log_path}):\n{n.log_tail()}"
-            )
+            raise AssertionError(f"node {n.name!r} exited with code {n.returncode} (log {n.log_path}):\n{n.log_tail()}")
 
     def spin_for(self, seconds: float, *, check_nodes: bool = True) -> None:
         end = time.monotonic() + seconds
@@ -117,8 +118,9 @@ class RosGraph(ProcessGraph):
             if check_nodes:
                 self._check_nodes()
 
-    def spin_until(self, predicate: Callable[[], bool], timeout: float = 30.0, *, what: str = "condition",
-                   check_nodes: bool = True) -> None:
+    def spin_until(
+        self, predicate: Callable[[], bool], timeout: float = 30.0, *, what: str = "condition", check_nodes: bool = True
+    ) -> None:
         end = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() > end:
@@ -130,16 +132,27 @@ class RosGraph(ProcessGraph):
     def _node_summary(self) -> str:
         if not self.nodes:
             return ""
-        parts = [f"\n--- {n.name} ({'alive' if n.alive() else f'exit {n.returncode}'}), {n.log_path}:\n"
-                 f"{n.log_tail(15)}" for n in self.nodes.values()]
+        parts = [
+            f"\n--- {n.name} ({'alive' if n.alive() else f'exit {n.returncode}'}), {n.log_path}:\n{n.log_tail(15)}"
+            for n in self.nodes.values()
+        ]
         return "".join(parts)
 
     def publisher(self, topic: str, msg_type, qos: Any = "command"):
         return self.node.create_publisher(msg_type, topic, _qos(qos))
 
-    def collect(self, topic: str, msg_type, *, count: int | None = None, duration: float | None = None,
-                predicate: Callable | None = None, timeout: float = 30.0, qos: Any = "state",
-                check_nodes: bool = True) -> list:
+    def collect(
+        self,
+        topic: str,
+        msg_type,
+        *,
+        count: int | None = None,
+        duration: float | None = None,
+        predicate: Callable | None = None,
+        timeout: float = 30.0,
+        qos: Any = "state",
+        check_nodes: bool = True,
+    ) -> list:
         """Messages on ``topic`` (matching ``predicate``) until ``count`` arrived or ``duration`` passed.
 
         With ``count``, fewer than ``count`` messages within ``timeout`` is a test failure."""
@@ -155,9 +168,12 @@ class RosGraph(ProcessGraph):
         try:
             if count is not None:
                 try:
-                    self.spin_until(lambda: len(got) >= count, timeout,
-                                    what=f"{count} messages on {topic} (got {len(got)} matching of {seen[0]})",
-                                    check_nodes=check_nodes)
+                    self.spin_until(
+                        lambda: len(got) >= count,
+                        timeout,
+                        what=f"{count} messages on {topic} (got {len(got)} matching of {seen[0]})",
+                        check_nodes=check_nodes,
+                    )
                 except AssertionError as exc:
                     last = f"\nlast message: {to_dict(got[-1])}" if got else ""
                     raise AssertionError(f"{exc}{last}") from None
@@ -167,8 +183,15 @@ class RosGraph(ProcessGraph):
             self.node.destroy_subscription(sub)
         return got[:count] if count is not None else got
 
-    def wait_for(self, topic: str, msg_type, predicate: Callable | None = None, timeout: float = 30.0,
-                 qos: Any = "state", check_nodes: bool = True):
+    def wait_for(
+        self,
+        topic: str,
+        msg_type,
+        predicate: Callable | None = None,
+        timeout: float = 30.0,
+        qos: Any = "state",
+        check_nodes: bool = True,
+    ):
         """The first message on ``topic`` matching ``predicate``; a clear failure after ``timeout``."""
         last: list = []
         seen = [0]
@@ -183,11 +206,15 @@ class RosGraph(ProcessGraph):
         sub = self.node.create_subscription(msg_type, topic, cb, _qos(qos))
         try:
             try:
-                self.spin_until(lambda: bool(matched), timeout, what=f"a matching message on {topic}",
-                                check_nodes=check_nodes)
+                self.spin_until(
+                    lambda: bool(matched), timeout, what=f"a matching message on {topic}", check_nodes=check_nodes
+                )
             except AssertionError as exc:
-                detail = (f"\n{seen[0]} message(s) seen, none matched; last: {to_dict(last[0])}"
-                          if seen[0] else f"\nno message at all on {topic}")
+                detail = (
+                    f"\n{seen[0]} message(s) seen, none matched; last: {to_dict(last[0])}"
+                    if seen[0]
+                    else f"\nno message at all on {topic}"
+                )
                 raise AssertionError(f"{exc}{detail}") from None
         finally:
             self.node.destroy_subscription(sub)

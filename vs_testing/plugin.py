@@ -4,6 +4,7 @@ Loading the plugin changes nothing in the pytest process (no environment variabl
 test that uses ``ros_graph`` / ``ros_graph_factory`` gets the suite's DDS settings (``dds_environment()``) and
 the variables its ``RosGraph`` sets, and the fixture puts the environment back as it was at teardown.
 """
+
 from __future__ import annotations
 
 import os

@@ -4,6 +4,7 @@ the MCAP, and the node keeps serving; the harness fails a test whose nodes repor
 Nothing is killed: ``fault_inject_raise:=/clock`` makes vs-mobile-target's /clock callback raise on every
 message (the documented fault-injection parameter of every node, ``vs_interfaces.health.HEALTH_SPECS``).
 """
+
 from __future__ import annotations
 
 import signal
@@ -41,11 +42,13 @@ def test_raising_callback_is_error_with_its_count_on_diagnostics_and_in_the_mcap
     g = ros_graph
     out = tmp_path / "diag.mcap"
     rec = g.start_node("vs-record", params={"output": str(out), "flush_interval": 0.2}, name="recorder")
-    target = g.start_node("vs-mobile-target", params={"profile": "turn", "fault_inject_raise": TOPICS.clock},
-                          name="target")
+    target = g.start_node(
+        "vs-mobile-target", params={"profile": "turn", "fault_inject_raise": TOPICS.clock}, name="target"
+    )
     # healthy first: OK, no failures (both nodes report)
-    ok = g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: status_of(m, "vs_mobile_target") is not None,
-                    STARTUP)
+    ok = g.wait_for(
+        TOPICS.diagnostics, DiagnosticArray, lambda m: status_of(m, "vs_mobile_target") is not None, STARTUP
+    )
     st = status_of(ok, "vs_mobile_target")
     assert level(st) == OK and values(st)["callback_failures"] == "0", st
     g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: status_of(m, "vs_record") is not None, STARTUP)

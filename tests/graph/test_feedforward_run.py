@@ -3,6 +3,7 @@ vs-analyze compares it with the true twist; unknown modes are refused at start n
 
 These start the real suite (vs-sim, vs-recognition, vs-servo, vs-record) as processes through vs-run.
 """
+
 import json
 import subprocess
 import sys
@@ -24,8 +25,21 @@ def _run(args, **kw):
 
 def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path):
     out = tmp_path / "e2"
-    r = _run(["e2_dynamic", "--mff", "hand_target", "--feedforward", "goal_target", "--set", "duration=4.0",
-              "--set", "nodes.servo.params.sinusoid_period=20.0", "--out", str(out)])
+    r = _run(
+        [
+            "e2_dynamic",
+            "--mff",
+            "hand_target",
+            "--feedforward",
+            "goal_target",
+            "--set",
+            "duration=4.0",
+            "--set",
+            "nodes.servo.params.sinusoid_period=20.0",
+            "--out",
+            str(out),
+        ]
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     est = read_mcap_messages(out / "run.mcap")[TOPICS.pose_estimate]
     valid = [m for m in est if m.target_twist_valid]
@@ -42,11 +56,14 @@ def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path)
     assert "feedforward: goal_target" in params
 
 
-@pytest.mark.parametrize("args,text", [
-    (["--mff", "sideways"], "--mff: invalid choice: 'sideways'"),
-    (["--set", "mff=sideways"], "key 'mff' = 'sideways' is unknown"),
-    (["--feedforward", "psychic"], "--feedforward: invalid choice: 'psychic'"),
-])
+@pytest.mark.parametrize(
+    "args,text",
+    [
+        (["--mff", "sideways"], "--mff: invalid choice: 'sideways'"),
+        (["--set", "mff=sideways"], "key 'mff' = 'sideways' is unknown"),
+        (["--feedforward", "psychic"], "--feedforward: invalid choice: 'psychic'"),
+    ],
+)
 def test_unknown_modes_are_refused_before_any_process(tmp_path, args, text):
     r = _run(["e1_step", *args, "--out", str(tmp_path / "o")], timeout=60)
     assert r.returncode == 2 and text in r.stderr, r.stderr
@@ -55,8 +72,18 @@ def test_unknown_modes_are_refused_before_any_process(tmp_path, args, text):
 
 def test_unknown_feedforward_set_on_the_node_is_refused_before_any_process(tmp_path):
     """vs-run checks node parameters against the node's table at load (the node would refuse it too)."""
-    r = _run(["e1_step", "--set", "nodes.servo.params.feedforward=psychic", "--set", "duration=2.0",
-              "--out", str(tmp_path / "o")], timeout=200)
+    r = _run(
+        [
+            "e1_step",
+            "--set",
+            "nodes.servo.params.feedforward=psychic",
+            "--set",
+            "duration=2.0",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        timeout=200,
+    )
     assert r.returncode == 2, r.stderr
     assert "--set nodes.servo.params.feedforward=psychic" in r.stderr and "'psychic' is unknown" in r.stderr
     assert "none, goal, goal_target" in r.stderr and not (tmp_path / "o").exists()

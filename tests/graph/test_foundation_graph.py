@@ -1,4 +1,5 @@
 """Foundation: custom messages across processes, graph isolation, image transport, clean teardown."""
+
 import sys
 
 import pytest
@@ -16,9 +17,14 @@ def test_pose_estimate_across_processes(ros_graph):
 
     ros_graph.start_node(
         "vs-topic",
-        args=["pub", "/test/pose_estimate", "vs_interfaces/msg/PoseEstimate",
-              "{fitness: 0.91, generation: 7, valid: true, mff_applied: true, estimator: ga,"
-              " pose: {position: {z: 0.9}}}", "--rate", "10"],
+        args=[
+            "pub",
+            "/test/pose_estimate",
+            "vs_interfaces/msg/PoseEstimate",
+            "{fitness: 0.91, generation: 7, valid: true, mff_applied: true, estimator: ga, pose: {position: {z: 0.9}}}",
+            "--rate",
+            "10",
+        ],
         name="talker",
     )
     msg = ros_graph.wait_for("/test/pose_estimate", PoseEstimate, lambda m: m.generation == 7, timeout=60)
@@ -30,8 +36,9 @@ def test_pose_estimate_across_processes(ros_graph):
 def test_two_graphs_do_not_see_each_other(ros_graph_factory):
     a, b = ros_graph_factory(), ros_graph_factory()
     assert a.domain_id != b.domain_id
-    a.start_node("vs-topic", args=["pub", "/chatter", "std_msgs/msg/String", "{data: graph-a}", "--rate", "20"],
-                 name="talker_a")
+    a.start_node(
+        "vs-topic", args=["pub", "/chatter", "std_msgs/msg/String", "{data: graph-a}", "--rate", "20"], name="talker_a"
+    )
     # graph A's observer hears its talker ...
     got = a.wait_for("/chatter", String, timeout=60)
     assert got.data == "graph-a"
@@ -49,12 +56,18 @@ def test_two_640x480_streams_at_30hz_lose_no_frame_best_effort(ros_graph):
     count = 90
     seen = {"/stream/left": set(), "/stream/right": set()}
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=30, reliability=ReliabilityPolicy.BEST_EFFORT)
-    subs = [ros_graph.node.create_subscription(Image, t, (lambda t: lambda m: seen[t].add(int(m.header.frame_id)))(t), qos)
-            for t in seen]
-    ros_graph.start_node(sys.executable, args=["-m", "vs_bringup.stream_test", "--size", "640x480",
-                                              "--rate", "30", "--count", str(count)], name="streamer")
-    ros_graph.spin_until(lambda: not ros_graph.nodes["streamer"].alive(), timeout=120,
-                         what="the streamer to finish", check_nodes=False)
+    subs = [
+        ros_graph.node.create_subscription(Image, t, (lambda t: lambda m: seen[t].add(int(m.header.frame_id)))(t), qos)
+        for t in seen
+    ]
+    ros_graph.start_node(
+        sys.executable,
+        args=["-m", "vs_bringup.stream_test", "--size", "640x480", "--rate", "30", "--count", str(count)],
+        name="streamer",
+    )
+    ros_graph.spin_until(
+        lambda: not ros_graph.nodes["streamer"].alive(), timeout=120, what="the streamer to finish", check_nodes=False
+    )
     ros_graph.spin_for(0.5, check_nodes=False)
     assert ros_graph.nodes["streamer"].returncode == 0, ros_graph.nodes["streamer"].log_tail()
     for t, s in seen.items():

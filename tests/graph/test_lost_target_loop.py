@@ -2,6 +2,7 @@
 vs-recognition and vs-servo as real processes in lockstep. Before: the servo tracks and the arm moves; while
 hidden: HOLDING_LOST_TARGET on every frame, q̇_d = 0 and the arm comes to rest; after: the GA re-acquires,
 the servo tracks again and the hand converges to the goal. Checked on vs-sim's ground truth (issue #13.6)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,20 +34,41 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     qd: dict[int, np.ndarray] = {}  # frame stamp -> measured joint velocities
     cd_T_m_inv = se3.psi_to_se3(P.E1_GOAL_C_PSI_M).inverse()
     n = g.node
-    n.create_subscription(ServoStatus, TOPICS.servo_status,
-                          lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
-    n.create_subscription(PoseEstimate, TOPICS.pose_estimate,
-                          lambda m: estimates.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
-    n.create_subscription(PoseStamped, TOPICS.gt_c_T_m, lambda m: error.__setitem__(
-        stamp_to_ns(m.header.stamp), se3.se3_to_psi(pose_to_se3(m.pose) * cd_T_m_inv)), qos("state"))
-    n.create_subscription(JointState, TOPICS.frame_joint_states, lambda m: qd.__setitem__(
-        stamp_to_ns(m.header.stamp), joint_state_to_arrays(m, fields=("velocity",))["velocity"]), qos("sensor"))
+    n.create_subscription(
+        ServoStatus, TOPICS.servo_status, lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
+    n.create_subscription(
+        PoseEstimate,
+        TOPICS.pose_estimate,
+        lambda m: estimates.__setitem__(stamp_to_ns(m.header.stamp), m),
+        qos("state"),
+    )
+    n.create_subscription(
+        PoseStamped,
+        TOPICS.gt_c_T_m,
+        lambda m: error.__setitem__(stamp_to_ns(m.header.stamp), se3.se3_to_psi(pose_to_se3(m.pose) * cd_T_m_inv)),
+        qos("state"),
+    )
+    n.create_subscription(
+        JointState,
+        TOPICS.frame_joint_states,
+        lambda m: qd.__setitem__(
+            stamp_to_ns(m.header.stamp), joint_state_to_arrays(m, fields=("velocity",))["velocity"]
+        ),
+        qos("sensor"),
+    )
     g.start_node("vs-recognition", name="rec")
     g.start_node("vs-servo", name="servo")
-    sim = g.start_node("vs-sim", name="sim", params={
-        "c_psi_m_at_start": START_C_PSI_M, "hide_interval": list(HIDE), "hide_target": "marker",
-        "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
-    })
+    sim = g.start_node(
+        "vs-sim",
+        name="sim",
+        params={
+            "c_psi_m_at_start": START_C_PSI_M,
+            "hide_interval": list(HIDE),
+            "hide_target": "marker",
+            "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
+        },
+    )
     g.spin_until(lambda: any(t >= RUN_S * S for t in status), timeout=900, what=f"{RUN_S} s of sim time")
     g.spin_for(0.5)
 
@@ -87,15 +109,21 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     # the true error to the recogniser's still-camera accuracy
     after = t >= HIDE[1]
     back = np.flatnonzero(after & valid & (state == StatusCode.TRACKING))
-    assert back.size and t[back[0]] < HIDE[1] + 3.0, (t[back[0]] if back.size else None)
-    est_err = np.array([np.linalg.norm([status[s].position_error.x, status[s].position_error.y,
-                                        status[s].position_error.z]) for s in stamps])
+    assert back.size and t[back[0]] < HIDE[1] + 3.0, t[back[0]] if back.size else None
+    est_err = np.array(
+        [
+            np.linalg.norm([status[s].position_error.x, status[s].position_error.y, status[s].position_error.z])
+            for s in stamps
+        ]
+    )
     tail = t >= RUN_S - 1.0
-    print(f"\nlost target: tracking before {HIDE[0]} s (|dr| {pos_err[0] * 1e3:.1f} -> "
-          f"{pos_err[before][-1] * 1e3:.1f} mm), held {hidden.sum()} frames (max |q_dot| after 0.3 s "
-          f"{speed[at_rest].max():.2e} rad/s), re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing "
-          f"(|dr| {pos_err[back[0]] * 1e3:.1f} mm), final |dr| {pos_err[-1] * 1e3:.2f} mm (servo's estimate "
-          f"{est_err[-1] * 1e3:.2f} mm), |deps| {ang_err[-1]:.4f}")
+    print(
+        f"\nlost target: tracking before {HIDE[0]} s (|dr| {pos_err[0] * 1e3:.1f} -> "
+        f"{pos_err[before][-1] * 1e3:.1f} mm), held {hidden.sum()} frames (max |q_dot| after 0.3 s "
+        f"{speed[at_rest].max():.2e} rad/s), re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing "
+        f"(|dr| {pos_err[back[0]] * 1e3:.1f} mm), final |dr| {pos_err[-1] * 1e3:.2f} mm (servo's estimate "
+        f"{est_err[-1] * 1e3:.2f} mm), |deps| {ang_err[-1]:.4f}"
+    )
     assert np.all(valid[tail]) and np.all(state[tail] == StatusCode.TRACKING)
     # the servo's error is the GA's estimate: it scatters frame to frame by a few mm around its settled value
     assert np.median(est_err[tail]) < 0.002 and est_err[tail].max() < 0.008, est_err[tail]

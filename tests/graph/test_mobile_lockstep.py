@@ -2,6 +2,7 @@
 (a zero command answering each frame, stamped with the frame's stamp). The marker vs_sim renders is the
 robot's pose for exactly the frame time, the marker seen by the camera turns as the profile says, and two
 identical runs give identical poses."""
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,12 @@ def run_lockstep(g) -> dict[str, dict[int, PoseStamped]]:
     """Start both nodes in graph ``g``, answer FRAMES frames with q̇_d = 0, return the poses by stamp."""
     got: dict[str, dict[int, PoseStamped]] = {t: {} for t in POSES}
     frames: list[int] = []
-    subs = [g.node.create_subscription(PoseStamped, t, (lambda t: lambda m: got[t].setdefault(
-        stamp_to_ns(m.header.stamp), m))(t), qos("state")) for t in POSES]
+    subs = [
+        g.node.create_subscription(
+            PoseStamped, t, (lambda t: lambda m: got[t].setdefault(stamp_to_ns(m.header.stamp), m))(t), qos("state")
+        )
+        for t in POSES
+    ]
     cmd = g.publisher(TOPICS.joint_command, JointState, "command")
 
     def answer(frame: JointState):
@@ -49,16 +54,28 @@ def run_lockstep(g) -> dict[str, dict[int, PoseStamped]]:
         cmd.publish(reply)
 
     subs.append(g.node.create_subscription(JointState, TOPICS.frame_joint_states, answer, qos("sensor")))
-    g.start_node("vs-mobile-target", name="mobile", params={
-        "profile": "turn", "start_delay": DELAY, "turn_period": PERIOD, "turn_amplitude_deg": AMP_DEG})
+    g.start_node(
+        "vs-mobile-target",
+        name="mobile",
+        params={"profile": "turn", "start_delay": DELAY, "turn_period": PERIOD, "turn_amplitude_deg": AMP_DEG},
+    )
     # the test's own subscriptions must hear the robot's very first pose (stamp 0): start the sim only once the
     # robot's publisher is in the graph, and let the sim's start gate wait for the robot node too
-    g.spin_until(lambda: g.node.count_publishers(TOPICS.mobile_w_T_m) >= 1, timeout=120,
-                 what=f"the robot's publisher on {TOPICS.mobile_w_T_m}")
-    g.start_node("vs-sim", name="sim", params={"clock_mode": "lockstep", "marker_source": "topic",
-                                               "startup_wait_for_nodes": ["vs_mobile_target"]})
-    g.spin_until(lambda: len(frames) >= FRAMES and all(frames[FRAMES - 1] in got[t] for t in POSES),
-                 timeout=240, what=f"{FRAMES} lockstep frames with their poses")
+    g.spin_until(
+        lambda: g.node.count_publishers(TOPICS.mobile_w_T_m) >= 1,
+        timeout=120,
+        what=f"the robot's publisher on {TOPICS.mobile_w_T_m}",
+    )
+    g.start_node(
+        "vs-sim",
+        name="sim",
+        params={"clock_mode": "lockstep", "marker_source": "topic", "startup_wait_for_nodes": ["vs_mobile_target"]},
+    )
+    g.spin_until(
+        lambda: len(frames) >= FRAMES and all(frames[FRAMES - 1] in got[t] for t in POSES),
+        timeout=240,
+        what=f"{FRAMES} lockstep frames with their poses",
+    )
     for s in subs:
         g.node.destroy_subscription(s)
     g.stop()

@@ -1,5 +1,6 @@
 """vs-mobile-target alone, as a real process over DDS: the test process plays vs_sim's part and drives
 ``/clock`` in lockstep (publish t_k, wait for the robot's answer stamped exactly t_k)."""
+
 from __future__ import annotations
 
 import math
@@ -32,16 +33,20 @@ class ClockDriver:
     def __init__(self, g):
         self.g = g
         self.got: dict[str, dict[int, list]] = {t: defaultdict(list) for t in OUTPUTS}
-        self.subs = [g.node.create_subscription(T, topic, self._cb(topic), qos("state"))
-                     for topic, T in OUTPUTS.items()]
+        self.subs = [
+            g.node.create_subscription(T, topic, self._cb(topic), qos("state")) for topic, T in OUTPUTS.items()
+        ]
         self.pub = g.publisher(TOPICS.clock, Clock, qos("clock"))
-        g.spin_until(lambda: self.pub.get_subscription_count() >= 1
-                     and all(s.get_publisher_count() >= 1 for s in self.subs),
-                     timeout=90, what="vs-mobile-target to match /clock and its outputs")
+        g.spin_until(
+            lambda: self.pub.get_subscription_count() >= 1 and all(s.get_publisher_count() >= 1 for s in self.subs),
+            timeout=90,
+            what="vs-mobile-target to match /clock and its outputs",
+        )
 
     def _cb(self, topic):
         def cb(msg):
             self.got[topic][stamp_to_ns(msg.header.stamp)].append(msg)
+
         return cb
 
     def clear(self):
@@ -53,8 +58,11 @@ class ClockDriver:
         msg.clock = ns_to_stamp(t_ns)
         self.pub.publish(msg)
         if answered:
-            self.g.spin_until(lambda: all(self.got[t].get(t_ns) for t in OUTPUTS), timeout=timeout,
-                              what=f"the robot's outputs stamped {t_ns} ns")
+            self.g.spin_until(
+                lambda: all(self.got[t].get(t_ns) for t in OUTPUTS),
+                timeout=timeout,
+                what=f"the robot's outputs stamped {t_ns} ns",
+            )
 
 
 def _yaw(pose_msg) -> float:
@@ -70,8 +78,11 @@ def _exact(m: PoseStamped) -> tuple:
 def test_turn_follows_theta_d_every_clock_answered_and_a_backward_jump_replays(ros_graph):
     g = ros_graph
     delay, period, amp = 0.5, 10.0, math.radians(8.0)
-    node = g.start_node("vs-mobile-target", name="mobile", params={
-        "profile": "turn", "start_delay": delay, "turn_period": period, "turn_amplitude_deg": 8.0})
+    node = g.start_node(
+        "vs-mobile-target",
+        name="mobile",
+        params={"profile": "turn", "start_delay": delay, "turn_period": period, "turn_amplitude_deg": 8.0},
+    )
     clock = ClockDriver(g)
     stamps = [k * 50_000_000 for k in range(0, 221)]  # 20 Hz for 11 s of sim time
     for t in stamps:
@@ -128,10 +139,13 @@ def test_turn_follows_theta_d_every_clock_answered_and_a_backward_jump_replays(r
     assert "jumped backwards" in log and "reset #1" in log
 
 
-@pytest.mark.parametrize("params,message", [
-    ({"profile": "zigzag"}, "profile = 'zigzag' is unknown"),
-    ({"profile": "turn", "turn_period": -40.0}, "turn_period"),
-])
+@pytest.mark.parametrize(
+    "params,message",
+    [
+        ({"profile": "zigzag"}, "profile = 'zigzag' is unknown"),
+        ({"profile": "turn", "turn_period": -40.0}, "turn_period"),
+    ],
+)
 def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
     node = ros_graph.start_node("vs-mobile-target", name="mobile", params=params)
     assert node.proc.wait(timeout=120) == 2

@@ -1,6 +1,7 @@
 """Every node runs alone (issue #12.7): each test starts ONE node of the suite, as its README's "Run it alone"
 says, gives it only what that section says it needs (nothing, or the input messages a neighbour would send),
 and sees its outputs — and its health on /diagnostics (reported, no callback failure)."""
+
 from __future__ import annotations
 
 import signal
@@ -36,8 +37,7 @@ ERROR = 2
 
 def healthy(g, node_name: str, timeout: float = 30.0):
     """The node's own /diagnostics status: reported, not ERROR, no callback failure."""
-    msg = g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: any(s.name == node_name for s in m.status),
-                     timeout)
+    msg = g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: any(s.name == node_name for s in m.status), timeout)
     st = next(s for s in msg.status if s.name == node_name)
     values = {kv.key: kv.value for kv in st.values}
     assert st.level[0] != ERROR and values["callback_failures"] == "0", (st.message, values)
@@ -57,13 +57,22 @@ def test_mobile_target_alone_on_the_wall_clock(ros_graph):
     """``vs-mobile-target --ros-args -p profile:=turn -p use_sim_time:=false``: no /clock anywhere, and it
     publishes — its world steps on the wall clock (the turn starts after start_delay)."""
     g = ros_graph
-    g.start_node("vs-mobile-target", name="target",
-                 ros_args=["-p", "profile:=turn", "-p", "use_sim_time:=false", "-p", "start_delay:=0.5"])
+    g.start_node(
+        "vs-mobile-target",
+        name="target",
+        ros_args=["-p", "profile:=turn", "-p", "use_sim_time:=false", "-p", "start_delay:=0.5"],
+    )
     first = g.wait_for(TOPICS.mobile_w_T_m, PoseStamped, timeout=STARTUP)
-    got = collect_all(g, {"w_T_m": (PoseStamped, TOPICS.mobile_w_T_m, "state"),
-                          "odom": (Odometry, TOPICS.mobile_odom, "state"),
-                          "wheels": (JointState, TOPICS.mobile_joint_states, "state"),
-                          "clock": (Clock, TOPICS.clock, "clock")}, 3.0)
+    got = collect_all(
+        g,
+        {
+            "w_T_m": (PoseStamped, TOPICS.mobile_w_T_m, "state"),
+            "odom": (Odometry, TOPICS.mobile_odom, "state"),
+            "wheels": (JointState, TOPICS.mobile_joint_states, "state"),
+            "clock": (Clock, TOPICS.clock, "clock"),
+        },
+        3.0,
+    )
     assert not got["clock"], "nobody publishes /clock in this test"
     assert len(got["w_T_m"]) > 20 and got["odom"] and got["wheels"]
     stamps = [stamp_to_ns(m.header.stamp) for m in got["w_T_m"]]
@@ -83,11 +92,17 @@ def test_sim_alone_publishes_frame_zero_until_answered(ros_graph):
     g.start_node("vs-sim", name="sim")
     first = g.wait_for(TOPICS.left_image, Image, timeout=STARTUP, qos="sensor")
     assert stamp_to_ns(first.header.stamp) == 0 and first.header.frame_id == FRAME_CAMERA_LEFT
-    got = collect_all(g, {"left": (Image, TOPICS.left_image, "sensor"),
-                          "right": (Image, TOPICS.right_image, "sensor"),
-                          "info": (CameraInfo, TOPICS.left_info, "sensor"),
-                          "frame_js": (JointState, TOPICS.frame_joint_states, "sensor"),
-                          "clock": (Clock, TOPICS.clock, "clock")}, 2.5)
+    got = collect_all(
+        g,
+        {
+            "left": (Image, TOPICS.left_image, "sensor"),
+            "right": (Image, TOPICS.right_image, "sensor"),
+            "info": (CameraInfo, TOPICS.left_info, "sensor"),
+            "frame_js": (JointState, TOPICS.frame_joint_states, "sensor"),
+            "clock": (Clock, TOPICS.clock, "clock"),
+        },
+        2.5,
+    )
     for k, msgs in got.items():
         assert msgs, f"nothing on {k}"
     stamps = {stamp_to_ns(m.clock if k == "clock" else m.header.stamp) for k, msgs in got.items() for m in msgs}
@@ -108,8 +123,11 @@ def test_servo_alone_answers_an_estimate(ros_graph):
     g.node.create_subscription(JointState, TOPICS.joint_command, commands.append, qos("command"))
     status: list = []
     g.node.create_subscription(ServoStatus, TOPICS.servo_status, status.append, qos("state"))
-    g.spin_until(lambda: pub_est.get_subscription_count() > 0 and pub_js.get_subscription_count() > 0, STARTUP,
-                 what="vs-servo's subscriptions")
+    g.spin_until(
+        lambda: pub_est.get_subscription_count() > 0 and pub_js.get_subscription_count() > 0,
+        STARTUP,
+        what="vs-servo's subscriptions",
+    )
     g.spin_for(1.0)
     t = 2 * S
     pub_js.publish(arrays_to_joint_state(ns_to_stamp(t), position=Q_E0, velocity=np.zeros(7), effort=np.zeros(7)))
@@ -135,14 +153,23 @@ def test_recognition_alone_estimates_a_rendered_pair(ros_graph):
         rig, (left, right) = scene.rig, scene.render(psi_to_se3(list(E1_START_C_PSI_M)))
     g = ros_graph
     g.start_node("vs-recognition", name="rec")
-    pubs = {k: g.publisher(topic, t, "sensor") for k, t, topic in (
-        ("left", Image, TOPICS.left_image), ("right", Image, TOPICS.right_image),
-        ("info_l", CameraInfo, TOPICS.left_info), ("info_r", CameraInfo, TOPICS.right_info),
-        ("js", JointState, TOPICS.frame_joint_states))}
+    pubs = {
+        k: g.publisher(topic, t, "sensor")
+        for k, t, topic in (
+            ("left", Image, TOPICS.left_image),
+            ("right", Image, TOPICS.right_image),
+            ("info_l", CameraInfo, TOPICS.left_info),
+            ("info_r", CameraInfo, TOPICS.right_info),
+            ("js", JointState, TOPICS.frame_joint_states),
+        )
+    }
     estimates: list = []
     g.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, estimates.append, qos("state"))
-    g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), STARTUP,
-                 what="vs-recognition's subscriptions")
+    g.spin_until(
+        lambda: all(p.get_subscription_count() > 0 for p in pubs.values()),
+        STARTUP,
+        what="vs-recognition's subscriptions",
+    )
     g.spin_for(1.0)
     t = S
     stamp = ns_to_stamp(t)

@@ -1,5 +1,6 @@
 """Each node declares its table's parameters with description, constraints and ROS range (in-process rclpy
 node; the table is the one vs-run checks scenarios against)."""
+
 import pytest
 
 from vs_interfaces.runtime import prepare_environment

@@ -2,6 +2,7 @@
 each kind of bad input (missing camera info, wrong encoding, unpaired / out-of-order images, a frame
 joint state too old for MFF, a malformed joint state) is logged, the pair or MFF is skipped, the
 population is kept and the node keeps serving; bad parameters refuse to start (exit code 2)."""
+
 from __future__ import annotations
 
 import time
@@ -43,17 +44,29 @@ class Feeder:
     def __init__(self, g, rig, pair):
         self.g, self.rig, (self.left, self.right) = g, rig, pair
         n = g.node
-        self.pub = {k: n.create_publisher(t, topic, 10) for k, t, topic in (
-            ("left", Image, TOPICS.left_image), ("right", Image, TOPICS.right_image),
-            ("info_l", CameraInfo, TOPICS.left_info), ("info_r", CameraInfo, TOPICS.right_info),
-            ("js", JointState, TOPICS.frame_joint_states))}
+        self.pub = {
+            k: n.create_publisher(t, topic, 10)
+            for k, t, topic in (
+                ("left", Image, TOPICS.left_image),
+                ("right", Image, TOPICS.right_image),
+                ("info_l", CameraInfo, TOPICS.left_info),
+                ("info_r", CameraInfo, TOPICS.right_info),
+                ("js", JointState, TOPICS.frame_joint_states),
+            )
+        }
         self.estimates: dict[int, PoseEstimate] = {}
-        self.sub = n.create_subscription(PoseEstimate, TOPICS.pose_estimate,
-                                         lambda m: self.estimates.setdefault(stamp_to_ns(m.header.stamp), m), 20)
+        self.sub = n.create_subscription(
+            PoseEstimate, TOPICS.pose_estimate, lambda m: self.estimates.setdefault(stamp_to_ns(m.header.stamp), m), 20
+        )
 
     def wait_connected(self, node_name="rec"):
-        self.g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in self.pub.values())
-                          and self.sub.get_publisher_count() > 0, STARTUP, what=f"{node_name}'s topics")
+        self.g.spin_until(
+            lambda: (
+                all(p.get_subscription_count() > 0 for p in self.pub.values()) and self.sub.get_publisher_count() > 0
+            ),
+            STARTUP,
+            what=f"{node_name}'s topics",
+        )
         self.g.spin_for(1.0)  # matching is not symmetric at once: give the node's side time to match too
 
     def infos(self, t):
@@ -62,8 +75,11 @@ class Feeder:
         self.pub["info_r"].publish(r)
 
     def image(self, side, t, encoding="rgb8"):
-        img = ndarray_to_image(self.left if side == "left" else self.right, ns_to_stamp(t),
-                               FRAME_CAMERA_LEFT if side == "left" else FRAME_CAMERA_RIGHT)
+        img = ndarray_to_image(
+            self.left if side == "left" else self.right,
+            ns_to_stamp(t),
+            FRAME_CAMERA_LEFT if side == "left" else FRAME_CAMERA_RIGHT,
+        )
         if encoding != "rgb8":
             img.encoding = encoding
         self.pub[side].publish(img)

@@ -1,6 +1,7 @@
 """vs-sim + vs-recognition as real processes in lockstep: the test plays the servo, answering every
 PoseEstimate at once with a command stamped like it (q̇_d = 0 for a still hand, or a hand sweep), so
 vs-sim advances frame by frame whatever the machine's load. Checked against vs-sim's ground truth."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,9 +33,12 @@ class Servo:
         self.answers: dict[int, np.ndarray] = {}
         self.pub = n.create_publisher(JointState, TOPICS.joint_command, qos("command"))
         n.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
-        n.create_subscription(PoseStamped, TOPICS.gt_c_T_m,
-                              lambda m: self.truth.setdefault(stamp_to_ns(m.header.stamp), pose_to_se3(m.pose)),
-                              qos("state"))
+        n.create_subscription(
+            PoseStamped,
+            TOPICS.gt_c_T_m,
+            lambda m: self.truth.setdefault(stamp_to_ns(m.header.stamp), pose_to_se3(m.pose)),
+            qos("state"),
+        )
         n.create_subscription(JointState, TOPICS.frame_joint_states, self._on_frame, qos("sensor"))
 
     def _on_frame(self, m):
@@ -45,15 +49,17 @@ class Servo:
         if t not in self.estimates:  # a repeat (vs-sim re-sent the frame) is answered again, the same way
             self.estimates[t] = m
             k = len(self.estimates) - 1
-            self.answers[t] = (np.zeros(7) if self.velocity is None or t not in self.frames
-                               else self.velocity(k, self.frames[t]))
+            self.answers[t] = (
+                np.zeros(7) if self.velocity is None or t not in self.frames else self.velocity(k, self.frames[t])
+            )
         cmd = JointState(name=list(JOINT_NAMES), velocity=[float(v) for v in self.answers[t]])
         cmd.header.stamp = m.header.stamp
         self.pub.publish(cmd)
 
     def run(self, n_frames, timeout=STARTUP):
-        self.g.spin_until(lambda: len(self.estimates) >= n_frames, timeout,
-                          what=f"{n_frames} estimates (got {len(self.estimates)})")
+        self.g.spin_until(
+            lambda: len(self.estimates) >= n_frames, timeout, what=f"{n_frames} estimates (got {len(self.estimates)})"
+        )
         self.g.spin_for(0.3)  # let the last ground-truth messages arrive
         return sorted(self.estimates)[:n_frames]
 

@@ -1,4 +1,5 @@
 """vs-record: MCAP in the ROS 2 profile, readable by independent readers, robust to SIGINT and SIGKILL."""
+
 import json
 import signal
 
@@ -11,11 +12,21 @@ pytestmark = pytest.mark.graph
 
 
 def _start_talkers(g):
-    g.start_node("vs-topic", args=["pub", "/servo/status", "vs_interfaces/msg/ServoStatus",
-                                   "{state: 1, message: holding, q_dot_d: [0.0, 0.1], velocity_scale: 0.5}",
-                                   "--rate", "20"], name="status_talker")
-    g.start_node("vs-topic", args=["pub", "/custom/chatter", "std_msgs/msg/String", "{data: hi}", "--rate", "20"],
-                 name="chatter")
+    g.start_node(
+        "vs-topic",
+        args=[
+            "pub",
+            "/servo/status",
+            "vs_interfaces/msg/ServoStatus",
+            "{state: 1, message: holding, q_dot_d: [0.0, 0.1], velocity_scale: 0.5}",
+            "--rate",
+            "20",
+        ],
+        name="status_talker",
+    )
+    g.start_node(
+        "vs-topic", args=["pub", "/custom/chatter", "std_msgs/msg/String", "{data: hi}", "--rate", "20"], name="chatter"
+    )
 
 
 def test_record_and_read_back_with_rosbags_and_mcap_ros2(ros_graph, tmp_path):
@@ -23,9 +34,16 @@ def test_record_and_read_back_with_rosbags_and_mcap_ros2(ros_graph, tmp_path):
 
     out = tmp_path / "run.mcap"
     _start_talkers(ros_graph)
-    rec = ros_graph.start_node("vs-record", params={
-        "output": str(out), "topics": ["/servo/status", "/custom/chatter"], "flush_interval": 0.2,
-        "metadata_json": json.dumps({"scenario": "unit", "seed": 7})}, name="recorder")
+    rec = ros_graph.start_node(
+        "vs-record",
+        params={
+            "output": str(out),
+            "topics": ["/servo/status", "/custom/chatter"],
+            "flush_interval": 0.2,
+            "metadata_json": json.dumps({"scenario": "unit", "seed": 7}),
+        },
+        name="recorder",
+    )
     ros_graph.wait_for("/servo/status", ServoStatus, timeout=60)
     ros_graph.wait_for("/custom/chatter", String, timeout=60)
     ros_graph.spin_for(2.0)
@@ -64,8 +82,9 @@ def test_hard_kill_keeps_flushed_chunks_readable(ros_graph, tmp_path):
 
     out = tmp_path / "killed.mcap"
     _start_talkers(ros_graph)
-    rec = ros_graph.start_node("vs-record", params={
-        "output": str(out), "topics": ["/servo/status"], "flush_interval": 0.2}, name="recorder")
+    rec = ros_graph.start_node(
+        "vs-record", params={"output": str(out), "topics": ["/servo/status"], "flush_interval": 0.2}, name="recorder"
+    )
     ros_graph.wait_for("/servo/status", ServoStatus, timeout=60)
     ros_graph.spin_for(3.0)
     rec.signal(signal.SIGKILL)

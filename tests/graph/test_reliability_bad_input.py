@@ -11,6 +11,7 @@ publishes no pose for a bad /clock. Finally a valid message shows that the node 
 The tables (``*_CASES``) are what docs/RELIABILITY.md counts; ``-s`` prints the messages sent and the log
 lines per kind.
 """
+
 from __future__ import annotations
 
 import math
@@ -167,11 +168,15 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     cmds: dict[int, JointState] = {}
     status: dict[int, ServoStatus] = {}
     all_cmds: list[JointState] = []
-    g.node.create_subscription(JointState, TOPICS.joint_command,
-                               lambda m: (cmds.__setitem__(stamp_to_ns(m.header.stamp), m), all_cmds.append(m)),
-                               qos("command"))
-    g.node.create_subscription(ServoStatus, TOPICS.servo_status,
-                               lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+    g.node.create_subscription(
+        JointState,
+        TOPICS.joint_command,
+        lambda m: (cmds.__setitem__(stamp_to_ns(m.header.stamp), m), all_cmds.append(m)),
+        qos("command"),
+    )
+    g.node.create_subscription(
+        ServoStatus, TOPICS.servo_status, lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
     pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
     pub_fjs = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
     pub_js = g.publisher(TOPICS.joint_states, JointState, "state")
@@ -179,8 +184,11 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
     servo = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
     pubs = (pub_clock, pub_fjs, pub_js, pub_est, pub_goal)
-    g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs)
-                 and g.node.count_publishers(TOPICS.joint_command) > 0, STARTUP, what="vs-servo's topics")
+    g.spin_until(
+        lambda: all(p.get_subscription_count() > 0 for p in pubs) and g.node.count_publishers(TOPICS.joint_command) > 0,
+        STARTUP,
+        what="vs-servo's topics",
+    )
     g.spin_for(0.5)
 
     def answer(ns):
@@ -216,8 +224,10 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
             assert np.all(np.isfinite(qd)) and not qd.any(), f"{case}: answered {qd.tolist()} ({st.message})"
             sent[kind] += 1
     # 2. bad frame joint states and bad /joint_states: the estimate has no usable joint state -> q̇_d = 0
-    for topic, pub, kind in ((TOPICS.frame_joint_states, pub_fjs, "frame_joint_state"),
-                             (TOPICS.joint_states, pub_js, "joint_state")):
+    for topic, pub, kind in (
+        (TOPICS.frame_joint_states, pub_fjs, "frame_joint_state"),
+        (TOPICS.joint_states, pub_js, "joint_state"),
+    ):
         for case, over in JOINT_STATE_CASES:
             for _ in range(BURST):
                 t += F
@@ -238,9 +248,11 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     frame(t)
     pub_est.publish(_estimate(t))
     qd, st = answer(t)
-    assert np.allclose([st.position_error.x, st.position_error.y, st.position_error.z],
-                       [ref_st.position_error.x, ref_st.position_error.y, ref_st.position_error.z], atol=1e-9), \
-        "a bad goal replaced the valid one"
+    assert np.allclose(
+        [st.position_error.x, st.position_error.y, st.position_error.z],
+        [ref_st.position_error.x, ref_st.position_error.y, ref_st.position_error.z],
+        atol=1e-9,
+    ), "a bad goal replaced the valid one"
     assert np.linalg.norm(qd) > 0.0 and np.all(np.isfinite(qd))
     # no command ever non-finite or above the joint velocity limits
     from vs_interfaces.kinematics import ArmKinematics
@@ -312,13 +324,15 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     clock = [0]
     g.node.create_subscription(JointState, TOPICS.joint_states, states.append, qos("state"))
     g.node.create_subscription(PoseStamped, TOPICS.gt_w_T_m, gt_m.append, qos("state"))
-    g.node.create_subscription(Clock, TOPICS.clock, lambda m: clock.__setitem__(0, stamp_to_ns(m.clock)),
-                               qos("clock"))
+    g.node.create_subscription(Clock, TOPICS.clock, lambda m: clock.__setitem__(0, stamp_to_ns(m.clock)), qos("clock"))
     pub_cmd = g.publisher(TOPICS.joint_command, JointState, "command")
     pub_marker = g.publisher(TOPICS.mobile_w_T_m, PoseStamped, "state")
     sim = g.start_node("vs-sim", params={"clock_mode": "realtime", "marker_source": "topic"}, name="sim")
-    g.spin_until(lambda: clock[0] > 1 * S and pub_cmd.get_subscription_count() > 0
-                 and pub_marker.get_subscription_count() > 0, STARTUP, what="vs-sim running with its subscriptions")
+    g.spin_until(
+        lambda: clock[0] > 1 * S and pub_cmd.get_subscription_count() > 0 and pub_marker.get_subscription_count() > 0,
+        STARTUP,
+        what="vs-sim running with its subscriptions",
+    )
     g.spin_until(lambda: clock[0] > 4 * S, STARTUP, what="4 s of sim time (the arm settled)")
     t0 = time.monotonic()
     n_before = len(states)
@@ -340,7 +354,7 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
             g.spin_for(0.03)
     g.spin_for(1.5)
     # the arm held: never moved on any of them
-    held = states[n_before - 10:]
+    held = states[n_before - 10 :]
     qd = np.array([m.velocity for m in held])
     q = np.array([m.position for m in held])
     assert len(held) > 50
@@ -385,8 +399,15 @@ def scene_images():
 
 
 def _bad_image(img: Image, case: str) -> Image:
-    m = Image(header=img.header, height=img.height, width=img.width, encoding=img.encoding,
-              is_bigendian=img.is_bigendian, step=img.step, data=img.data)
+    m = Image(
+        header=img.header,
+        height=img.height,
+        width=img.width,
+        encoding=img.encoding,
+        is_bigendian=img.is_bigendian,
+        step=img.step,
+        data=img.data,
+    )
     if case == "encoding_mono8":
         m.encoding = "mono8"
     elif case == "encoding_16UC1":
@@ -412,13 +433,26 @@ def _bad_image(img: Image, case: str) -> Image:
     return m
 
 
-IMAGE_CASES = ["encoding_mono8", "encoding_16UC1", "encoding_empty", "width_disagrees_with_data",
-               "height_disagrees_with_data", "step_too_small", "step_disagrees_with_data", "data_empty",
-               "size_zero", "frame_id_unknown"]
+IMAGE_CASES = [
+    "encoding_mono8",
+    "encoding_16UC1",
+    "encoding_empty",
+    "width_disagrees_with_data",
+    "height_disagrees_with_data",
+    "step_too_small",
+    "step_disagrees_with_data",
+    "data_empty",
+    "size_zero",
+    "frame_id_unknown",
+]
 #: whole-pair cases: (case, kind)
-PAIR_CASES = [("left_right_sizes_differ", "frame"), ("pair_smaller_than_camera_info", "frame"),
-              ("stamp_far_future", "future_stamp"), ("stamp_older_than_last_pair", "out_of_order"),
-              ("right_image_never_comes", "unpaired")]
+PAIR_CASES = [
+    ("left_right_sizes_differ", "frame"),
+    ("pair_smaller_than_camera_info", "frame"),
+    ("stamp_far_future", "future_stamp"),
+    ("stamp_older_than_last_pair", "out_of_order"),
+    ("right_image_never_comes", "unpaired"),
+]
 INFO_CASES = ["p_inf", "p_nan", "focal_zero", "size_zero", "left_right_sizes_differ", "frame_id_unknown"]
 
 
@@ -449,22 +483,34 @@ def _bad_infos(l: CameraInfo, r: CameraInfo, case: str):
 def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, scene_images):
     g = ros_graph
     rig, (left, right) = scene_images
-    pubs = {k: g.node.create_publisher(t, topic, qos("sensor")) for k, t, topic in (
-        ("left", Image, TOPICS.left_image), ("right", Image, TOPICS.right_image),
-        ("info_l", CameraInfo, TOPICS.left_info), ("info_r", CameraInfo, TOPICS.right_info),
-        ("js", JointState, TOPICS.frame_joint_states))}
+    pubs = {
+        k: g.node.create_publisher(t, topic, qos("sensor"))
+        for k, t, topic in (
+            ("left", Image, TOPICS.left_image),
+            ("right", Image, TOPICS.right_image),
+            ("info_l", CameraInfo, TOPICS.left_info),
+            ("info_r", CameraInfo, TOPICS.right_info),
+            ("js", JointState, TOPICS.frame_joint_states),
+        )
+    }
     pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
     estimates: dict[int, PoseEstimate] = {}
-    sub = g.node.create_subscription(PoseEstimate, TOPICS.pose_estimate,
-                                     lambda m: estimates.setdefault(stamp_to_ns(m.header.stamp), m), qos("state"))
+    sub = g.node.create_subscription(
+        PoseEstimate, TOPICS.pose_estimate, lambda m: estimates.setdefault(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
     rec = g.start_node("vs-recognition", name="rec")
-    g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
-                 and sub.get_publisher_count() > 0, STARTUP, what="vs-recognition's topics")
+    g.spin_until(
+        lambda: all(p.get_subscription_count() > 0 for p in pubs.values()) and sub.get_publisher_count() > 0,
+        STARTUP,
+        what="vs-recognition's topics",
+    )
     g.spin_for(1.0)
 
     def imgs(t):
-        return (ndarray_to_image(left, ns_to_stamp(t), FRAME_CAMERA_LEFT),
-                ndarray_to_image(right, ns_to_stamp(t), FRAME_CAMERA_RIGHT))
+        return (
+            ndarray_to_image(left, ns_to_stamp(t), FRAME_CAMERA_LEFT),
+            ndarray_to_image(right, ns_to_stamp(t), FRAME_CAMERA_RIGHT),
+        )
 
     def infos(t, case=None):
         l, r = stereo_camera_infos(rig, ns_to_stamp(t), FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT)
@@ -513,10 +559,11 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
                 small = ndarray_to_image(np.ascontiguousarray(right[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_RIGHT)
                 frame(t, r_img=small)
             elif case == "pair_smaller_than_camera_info":
-                frame(t, l_img=ndarray_to_image(np.ascontiguousarray(left[::2, ::2]), ns_to_stamp(t),
-                                                FRAME_CAMERA_LEFT),
-                      r_img=ndarray_to_image(np.ascontiguousarray(right[::2, ::2]), ns_to_stamp(t),
-                                             FRAME_CAMERA_RIGHT))
+                frame(
+                    t,
+                    l_img=ndarray_to_image(np.ascontiguousarray(left[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_LEFT),
+                    r_img=ndarray_to_image(np.ascontiguousarray(right[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_RIGHT),
+                )
             elif case == "stamp_far_future":
                 far = t + 1_000_000 * S
                 fl, fr = imgs(far)
@@ -576,8 +623,9 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
     assert rec.alive()
     kinds = set(sent) | {"mff_skipped"}
     lines = check_throttled(rec.log_path.read_text(), kinds, time.monotonic() - t0)
-    print("vs-recognition bad inputs sent per kind:", dict(sent), "log lines:", dict(lines),
-          "estimates:", len(estimates))
+    print(
+        "vs-recognition bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "estimates:", len(estimates)
+    )
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -585,7 +633,7 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
 # --------------------------------------------------------------------------------------------------------
 CLOCK_CASES = [
     ("sec_negative", "callback:", dict(sec=-1, nanosec=0)),
-    ("far_future_int32_max", "clock", dict(sec=2 ** 31 - 1, nanosec=0)),
+    ("far_future_int32_max", "clock", dict(sec=2**31 - 1, nanosec=0)),
     ("jump_ahead_1000_s", "clock", dict(sec=1000, nanosec=0)),
     ("nanosec_not_normalised", "clock", dict(sec=1, nanosec=4_000_000_000)),
 ]
@@ -598,8 +646,11 @@ def test_mobile_target_drops_bad_clocks(ros_graph):
     pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
     node = g.start_node("vs-mobile-target", name="mobile")
     g.expect_callback_failures("vs_mobile_target")  # rclpy's own time source raises on the negative /clock
-    g.spin_until(lambda: pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0, STARTUP,
-                 what="vs-mobile-target's topics")
+    g.spin_until(
+        lambda: pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0,
+        STARTUP,
+        what="vs-mobile-target's topics",
+    )
     g.spin_for(0.5)
     t0 = time.monotonic()
     pub_clock.publish(Clock(clock=ns_to_stamp(S)))

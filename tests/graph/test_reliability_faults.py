@@ -13,6 +13,7 @@
   the run completes (exit 0).
 * hangs: SIGSTOP of the servo / the sim -> vs-run's hang detection names it.
 """
+
 from __future__ import annotations
 
 import os
@@ -77,10 +78,15 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
     s, params = _e1_params()
     states: list[tuple[int, list]] = []
     cmds: list[int] = []
-    g.node.create_subscription(JointState, TOPICS.joint_states,
-                               lambda m: states.append((stamp_to_ns(m.header.stamp), list(m.velocity))), qos("state"))
-    g.node.create_subscription(JointState, TOPICS.joint_command,
-                               lambda m: cmds.append(stamp_to_ns(m.header.stamp)), qos("command"))
+    g.node.create_subscription(
+        JointState,
+        TOPICS.joint_states,
+        lambda m: states.append((stamp_to_ns(m.header.stamp), list(m.velocity))),
+        qos("state"),
+    )
+    g.node.create_subscription(
+        JointState, TOPICS.joint_command, lambda m: cmds.append(stamp_to_ns(m.header.stamp)), qos("command")
+    )
     for name in sc.start_order(s):
         g.start_node(s["nodes"][name]["executable"], params=params[name], name=name)
     g.spin_until(lambda: states and states[-1][0] > 1.5 * S, 240, what="1.5 s of E1 (sim time)")
@@ -97,12 +103,17 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
     moving_at_fault = np.abs(qd[near]).max()
     dt = time_to_rest(stamps, qd, t_fault)
     dt10 = time_to_rest(stamps, qd, t_fault, 0.1 * moving_at_fault)
-    prof = [(round((t - t_fault) * 1e-9, 3), round(float(np.abs(v).max()), 3)) for t, v in zip(stamps, qd)
-            if 0 <= t - t_fault <= 0.4 * S][::6]
+    prof = [
+        (round((t - t_fault) * 1e-9, 3), round(float(np.abs(v).max()), 3))
+        for t, v in zip(stamps, qd)
+        if 0 <= t - t_fault <= 0.4 * S
+    ][::6]
     print(f"profile (s after fault, max|q̇|): {prof}")
     print(f"below 10 % of the speed at the fault after {dt10} s; ", end="")
-    print(f"kill {victim}: |q̇|max at the fault {moving_at_fault:.3f} rad/s (at the kill {qd_now:.3f}); "
-          f"arm at rest {dt} s (sim) after the last command's stamp {t_fault * 1e-9:.3f} s")
+    print(
+        f"kill {victim}: |q̇|max at the fault {moving_at_fault:.3f} rad/s (at the kill {qd_now:.3f}); "
+        f"arm at rest {dt} s (sim) after the last command's stamp {t_fault * 1e-9:.3f} s"
+    )
     assert moving_at_fault > 3 * REST, "the arm was not moving at the fault: nothing measured"
     # the watchdog's q̇_d = 0 acts within 0.2 s (speed below 10 %); the amplifier's tail to < 0.01 rad/s
     # takes longer (measured 0.275 s), bounded here at 0.3 s
@@ -121,8 +132,14 @@ class VsRun:
 
     def __init__(self, args, out: Path):
         self.out = out
-        self.proc = subprocess.Popen([VS_RUN, *args, "--out", str(out)], stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True, bufsize=1)
+        self.proc = subprocess.Popen(
+            [VS_RUN, *args, "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+            bufsize=1,
+        )
         self.lines: list[tuple[float, str]] = []
         self._t = threading.Thread(target=self._read, daemon=True)
         self._t.start()
@@ -202,8 +219,20 @@ def test_vs_run_kill_each_node(tmp_path, victim):
     published after the kill, and nothing answers a frame any more; recorder (not in the loop) -> control goes
     on undisturbed until vs-run stops the graph: the sim counts no missed command."""
     out = tmp_path / victim
-    run = VsRun(["e1_step", "--set", "duration=60", "--set", "nodes.sim.params.lockstep_timeout=0.3",
-                 "--progress-interval", "0.2", "--fault-hold", str(FAULT_HOLD_S)], out)
+    run = VsRun(
+        [
+            "e1_step",
+            "--set",
+            "duration=60",
+            "--set",
+            "nodes.sim.params.lockstep_timeout=0.3",
+            "--progress-interval",
+            "0.2",
+            "--fault-hold",
+            str(FAULT_HOLD_S),
+        ],
+        out,
+    )
     run.wait_sim_time(KILL_AT_S)
     proc = run.child(EXE[victim])
     assert proc is not None
@@ -228,9 +257,11 @@ def test_vs_run_kill_each_node(tmp_path, victim):
     assert len(msgs[TOPICS.pose_estimate]) > 30 and kept > 500, kept
     assert min(cmd_stamps) == 0, "the recording lacks the first command (the recorder matched the servo late)"
     sim_log = (out / "logs" / "sim.log").read_text()
-    summary = f"kill {victim}: vs-run noticed after {notice:.3f} s wall, exit {rc}; MCAP {kept} messages " \
-              f"({len(js)} joint states to {stamps.max() * 1e-9:.3f} s); recorded {recorded_after:.3f} s after the " \
-              f"last command ({t_fault * 1e-9:.3f} s)"
+    summary = (
+        f"kill {victim}: vs-run noticed after {notice:.3f} s wall, exit {rc}; MCAP {kept} messages "
+        f"({len(js)} joint states to {stamps.max() * 1e-9:.3f} s); recorded {recorded_after:.3f} s after the "
+        f"last command ({t_fault * 1e-9:.3f} s)"
+    )
     if victim in ("servo", "recognition"):
         near = np.abs(stamps - t_fault) < 0.05 * S
         moving = float(np.abs(qd[near]).max())
@@ -300,25 +331,29 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     assert t_track - t_restart <= REACQUIRE_WITHIN_S, f"re-acquired after {t_track - t_restart:.3f} s"
     assert all(s_ in (0, 2) for s_ in seq[i_track:]), "the target was lost again after re-acquiring it"
     e = st[-1].position_error
-    err = 1000 * np.sqrt(e.x ** 2 + e.y ** 2 + e.z ** 2)
+    err = 1000 * np.sqrt(e.x**2 + e.y**2 + e.z**2)
     assert times[-1] >= s["duration"] - 0.05 and err < RECONVERGED_MM, f"|e_p| {err:.1f} mm at {times[-1]:.2f} s"
     # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
     # recorder's subscription matched the new publisher
     lost = metadata(out / "run.mcap", "lost")
     others = {t: v for t, v in lost.items() if t not in ("total", "not_counted", TOPICS.pose_estimate)}
     assert not others, f"the recorder lost messages: {lost}"
-    print(f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; old recogniser's last estimate "
-          f"{t_old:.3f} s, new one's first {t_restart:.3f} s sim; TRACKING again at {t_track:.3f} s "
-          f"({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at {times[-1]:.2f} s; "
-          f"recorder lost {lost}")
+    print(
+        f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; old recogniser's last estimate "
+        f"{t_old:.3f} s, new one's first {t_restart:.3f} s sim; TRACKING again at {t_track:.3f} s "
+        f"({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at {times[-1]:.2f} s; "
+        f"recorder lost {lost}"
+    )
 
 
 @pytest.mark.long
 @pytest.mark.parametrize("victim", ["servo", "sim"])
 def test_vs_run_detects_a_hung_node(tmp_path, victim):
     out = tmp_path / f"hang_{victim}"
-    run = VsRun(["e1_step", "--set", "duration=60", "--hang-timeout", "5",
-                 "--set", "nodes.sim.params.lockstep_timeout=0.3"], out)
+    run = VsRun(
+        ["e1_step", "--set", "duration=60", "--hang-timeout", "5", "--set", "nodes.sim.params.lockstep_timeout=0.3"],
+        out,
+    )
     run.wait_sim_time(1.5)
     proc = run.child(EXE[victim])
     proc.send_signal(signal.SIGSTOP)
@@ -329,8 +364,10 @@ def test_vs_run_detects_a_hung_node(tmp_path, victim):
     assert "hung?" in text and f"{victim!r}" in text.split("FAILED:")[1], text[-3000:]
     t_notice = run.first("hung?")  # the line vs-run prints at once, before stopping the graph
     t_exit = run.first("FAILED:")
-    print(f"SIGSTOP {victim}: vs-run noticed the hang {t_notice - t_stop:.2f} s wall later (hang timeout 5 s), "
-          f"graph stopped and FAILED printed after {t_exit - t_stop:.2f} s")
+    print(
+        f"SIGSTOP {victim}: vs-run noticed the hang {t_notice - t_stop:.2f} s wall later (hang timeout 5 s), "
+        f"graph stopped and FAILED printed after {t_exit - t_stop:.2f} s"
+    )
     # well before the 60 s run would have ended: the timeout plus generous slack for a loaded 2-core machine
     # (the measured figure is printed above and reported in docs/RELIABILITY.md)
     assert t_notice - t_stop < 5.0 + 15.0

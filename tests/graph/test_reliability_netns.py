@@ -6,6 +6,7 @@ buffers and heartbeats) and the hand must converge (the analysis of the recorded
 (network namespaces); skipped otherwise. The loss / rate-limit runs are
 scripts/netns_sweep.py (minutes each), not tests.
 """
+
 from __future__ import annotations
 
 import json
@@ -22,8 +23,9 @@ SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "netns_e1.sh"
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="network namespaces need root")
 def test_e1_converges_across_two_network_namespaces(tmp_path):
-    r = subprocess.run([str(SCRIPT), "--duration", "10", "--out", str(tmp_path / "netns")], capture_output=True,
-                       text=True, timeout=900)
+    r = subprocess.run(
+        [str(SCRIPT), "--duration", "10", "--out", str(tmp_path / "netns")], capture_output=True, text=True, timeout=900
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     line = next(l for l in r.stdout.splitlines() if l.startswith("NETNS_RESULT "))
     res = json.loads(line.split(" ", 1)[1])

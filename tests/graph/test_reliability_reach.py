@@ -13,6 +13,7 @@ the user opts in (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` or ``ROS_STATIC_PEERS
   not keep it out (the same node with the UDP profile is answered), and once the node opts in (UDP profile,
   SUBNET) the same participant sees it (the check can fail).
 """
+
 from __future__ import annotations
 
 import json
@@ -51,8 +52,13 @@ PROBE = textwrap.dedent("""
 
 def probe(env: dict, seconds: float = 8.0, prefix: list[str] | None = None) -> set[str]:
     """Topics a fresh participant with ``env`` sees within ``seconds`` (the suite's contract topics only)."""
-    r = subprocess.run([*(prefix or []), sys.executable, "-c", PROBE, str(seconds)], env=env, capture_output=True,
-                       text=True, timeout=seconds + 120)
+    r = subprocess.run(
+        [*(prefix or []), sys.executable, "-c", PROBE, str(seconds)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=seconds + 120,
+    )
     line = next((x for x in r.stdout.splitlines() if x.startswith("PROBE ")), None)
     assert line is not None, r.stdout[-2000:] + r.stderr[-2000:]
     return set(json.loads(line[6:])) & set(TOPIC_TYPES)
@@ -97,17 +103,29 @@ def test_a_node_started_by_hand_is_not_seen_from_another_network_namespace(tmp_p
         # a user's shell: no ROS_* discovery settings at all
         base = {k: v for k, v in os.environ.items() if not k.startswith(("ROS_", "FASTRTPS", "VS_FASTDDS"))}
         base.update(ROS_DOMAIN_ID=domain, HOME=os.environ.get("HOME", "/root"), ROS_LOG_DIR=str(tmp_path / "ros"))
-        stranger = {**base, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "ROS_STATIC_PEERS": "10.78.0.1",
-                    "VS_FASTDDS_PROFILE": "udp"}
+        stranger = {
+            **base,
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
+            "ROS_STATIC_PEERS": "10.78.0.1",
+            "VS_FASTDDS_PROFILE": "udp",
+        }
         sim = executable("vs-sim")
         results = {}
         # the opt-in, as documented: the UDP profile (no loopback-only interface) and SUBNET discovery
         opt_in = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "VS_FASTDDS_PROFILE": "udp"}
-        for label, extra in (("default", {}), ("localhost_range_udp", {"VS_FASTDDS_PROFILE": "udp"}),
-                             ("opted_in", opt_in)):
+        for label, extra in (
+            ("default", {}),
+            ("localhost_range_udp", {"VS_FASTDDS_PROFILE": "udp"}),
+            ("opted_in", opt_in),
+        ):
             log = open(tmp_path / f"sim_{label}.log", "wb")
-            p = subprocess.Popen(["ip", "netns", "exec", a, sim, "--ros-args", "-p", "clock_mode:=realtime"],
-                                 env={**base, **extra}, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            p = subprocess.Popen(
+                ["ip", "netns", "exec", a, sim, "--ros-args", "-p", "clock_mode:=realtime"],
+                env={**base, **extra},
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
             procs.append(p)
             time.sleep(3.0)
             assert p.poll() is None, (tmp_path / f"sim_{label}.log").read_text()[-2000:]

@@ -2,6 +2,7 @@
 
 These start the real suite (vs-sim, vs-recognition, vs-servo, vs-record) as processes through vs-run.
 """
+
 import os
 import signal
 import subprocess
@@ -31,8 +32,17 @@ def test_short_e1_runs_records_and_analyses(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     mcap = out / "run.mcap"
     msgs = read_mcap_messages(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
-    for topic in (TOPICS.clock, TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_command,
-                  TOPICS.pose_estimate, TOPICS.servo_status, TOPICS.gt_w_T_c, TOPICS.gt_c_T_m, TOPICS.left_info):
+    for topic in (
+        TOPICS.clock,
+        TOPICS.joint_states,
+        TOPICS.frame_joint_states,
+        TOPICS.joint_command,
+        TOPICS.pose_estimate,
+        TOPICS.servo_status,
+        TOPICS.gt_w_T_c,
+        TOPICS.gt_c_T_m,
+        TOPICS.left_info,
+    ):
         assert msgs.get(topic), f"{topic} missing from the recording"
     est = msgs[TOPICS.pose_estimate]
     assert est[-1].generation >= 60  # ~90 frames in 3 s, one generation each
@@ -68,8 +78,13 @@ def test_broken_scenario_is_refused_before_any_process(tmp_path):
 
 
 def _start(args, out):
-    return subprocess.Popen([VS_RUN, *args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    return subprocess.Popen(
+        [VS_RUN, *args, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def _wait_for_progress(proc, out, timeout=180):
@@ -121,8 +136,16 @@ def test_ctrl_c_leaves_no_process_and_no_shm(tmp_path):
     assert (out / "run.mcap").exists()
 
 
-DETERMINISTIC = (TOPICS.joint_states, TOPICS.frame_joint_states, TOPICS.joint_command, TOPICS.pose_estimate,
-                 TOPICS.servo_status, TOPICS.gt_w_T_c, TOPICS.gt_c_T_m, TOPICS.servo_active_goal)
+DETERMINISTIC = (
+    TOPICS.joint_states,
+    TOPICS.frame_joint_states,
+    TOPICS.joint_command,
+    TOPICS.pose_estimate,
+    TOPICS.servo_status,
+    TOPICS.gt_w_T_c,
+    TOPICS.gt_c_T_m,
+    TOPICS.servo_active_goal,
+)
 
 
 def _content(mcap):
@@ -151,8 +174,18 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         out = tmp_path / f"r{i}"
         # a lockstep_timeout far beyond any answer time: on a loaded machine an answer slower than the default
         # 1 s wall made the sim proceed with q̇_d = 0 (a missed command) and the runs differ
-        r = _run(["e1_step", "--set", "duration=2.0", "--set", "nodes.sim.params.lockstep_timeout=60",
-                  "--out", str(out), "--quiet"])
+        r = _run(
+            [
+                "e1_step",
+                "--set",
+                "duration=2.0",
+                "--set",
+                "nodes.sim.params.lockstep_timeout=60",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         runs.append(_content(out / "run.mcap"))
     a, b = runs
@@ -161,8 +194,10 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         # vs-run releases the sim only once the recorder has matched every publisher, and the sim stops itself
         # at the duration: both recordings hold every frame, message for message
         only_a, only_b = sorted(set(a[topic]) - set(b[topic])), sorted(set(b[topic]) - set(a[topic]))
-        assert not only_a and not only_b, (f"{topic}: frames only in run 1 {[t * 1e-9 for t in only_a[:5]]}, "
-                                           f"only in run 2 {[t * 1e-9 for t in only_b[:5]]}")
+        assert not only_a and not only_b, (
+            f"{topic}: frames only in run 1 {[t * 1e-9 for t in only_a[:5]]}, "
+            f"only in run 2 {[t * 1e-9 for t in only_b[:5]]}"
+        )
         diff = [t for t in sorted(a[topic]) if a[topic][t] != b[topic][t]]
         assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
     for out in (tmp_path / "r0", tmp_path / "r1"):

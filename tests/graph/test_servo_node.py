@@ -2,6 +2,7 @@
 (PoseEstimate) and checks every answer: stamped with the frame it answers, equal to the pure core's
 q̇_d, zero while the target is lost, on a malformed estimate, and without a joint state; the joint-state
 fallback and the wait for a late frame joint state; the goal topic; refusing bad parameters."""
+
 from __future__ import annotations
 
 import time
@@ -37,12 +38,24 @@ class Rig:
         self.commands: dict[int, JointState] = {}
         self.status: dict[int, object] = {}
         self.goals: dict[int, PoseStamped] = {}
-        g.node.create_subscription(JointState, TOPICS.joint_command,
-                                   lambda m: self.commands.__setitem__(stamp_to_ns(m.header.stamp), m), qos("command"))
-        g.node.create_subscription(ServoStatus, TOPICS.servo_status,
-                                   lambda m: self.status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
-        g.node.create_subscription(PoseStamped, TOPICS.servo_active_goal,
-                                   lambda m: self.goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+        g.node.create_subscription(
+            JointState,
+            TOPICS.joint_command,
+            lambda m: self.commands.__setitem__(stamp_to_ns(m.header.stamp), m),
+            qos("command"),
+        )
+        g.node.create_subscription(
+            ServoStatus,
+            TOPICS.servo_status,
+            lambda m: self.status.__setitem__(stamp_to_ns(m.header.stamp), m),
+            qos("state"),
+        )
+        g.node.create_subscription(
+            PoseStamped,
+            TOPICS.servo_active_goal,
+            lambda m: self.goals.__setitem__(stamp_to_ns(m.header.stamp), m),
+            qos("state"),
+        )
         self.pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
         self.pub_frame_js = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
         self.pub_js = g.publisher(TOPICS.joint_states, JointState, "state")
@@ -67,25 +80,32 @@ class Rig:
         self.pub_est.publish(m)
 
     def answer(self, ns, timeout=30.0):
-        self.g.spin_until(lambda: ns in self.commands and ns in self.status, timeout,
-                          what=f"vs-servo's answer to the estimate stamped {ns / S:.3f} s")
+        self.g.spin_until(
+            lambda: ns in self.commands and ns in self.status,
+            timeout,
+            what=f"vs-servo's answer to the estimate stamped {ns / S:.3f} s",
+        )
         cmd = self.commands[ns]
         assert list(cmd.name) == list(JOINT_NAMES)
         return np.array(cmd.velocity), self.status[ns]
 
     def wait_connected(self):
         pubs = (self.pub_est, self.pub_frame_js, self.pub_js, self.pub_clock)
-        self.g.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs)
-                          and self.g.node.count_publishers(TOPICS.joint_command) > 0, 60,
-                          what="vs-servo's subscriptions and publishers")
+        self.g.spin_until(
+            lambda: (
+                all(p.get_subscription_count() > 0 for p in pubs)
+                and self.g.node.count_publishers(TOPICS.joint_command) > 0
+            ),
+            60,
+            what="vs-servo's subscriptions and publishers",
+        )
         self.g.spin_for(0.5)
 
 
 def expected(kin, q, c_psi_m=E1_START, goal=P.E1_GOAL_C_PSI_M):
     values = P.validate(P.DEFAULTS)
     c = ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
-    return c.step(se3.psi_to_se3(c_psi_m), 1.0, ConstantGoal(goal).sample(0.0), q, kin.w_T_c(q).rotation,
-                  kin.w_J_c(q))
+    return c.step(se3.psi_to_se3(c_psi_m), 1.0, ConstantGoal(goal).sample(0.0), q, kin.w_T_c(q).rotation, kin.w_J_c(q))
 
 
 def test_servo_node_answers_every_estimate(ros_graph):

@@ -4,6 +4,7 @@
 
 The hand starts at ʷT_E0 moved 0.25 m towards the base (``kinematic_loop.e1_setup``): from ʷT_E0 itself the
 E1 goal is out of the PA-10's reach (see vs_servo/README.md)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,16 +12,16 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
+from vs_analysis.history import History
+from vs_analysis.kinematic_loop import e1_setup
+from vs_analysis.metrics import settling
 from vs_interfaces import se3
 from vs_interfaces.contract import FRAME_CAMERA, TOPICS, qos
 from vs_interfaces.conversions import pose_to_se3, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import StatusCode
-from vs_analysis.history import History
-from vs_analysis.kinematic_loop import e1_setup
-from vs_analysis.metrics import settling
-from vs_interfaces.paper import E1_START_C_PSI_M
 
 pytestmark = pytest.mark.graph
 
@@ -51,20 +52,29 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
         truth[stamp_to_ns(msg.header.stamp)] = se3.se3_to_psi(pose_to_se3(msg.pose) * cd_T_m_inv)
 
     g.node.create_subscription(PoseStamped, TOPICS.gt_c_T_m, on_truth, qos("state"))
-    g.node.create_subscription(ServoStatus, TOPICS.servo_status,
-                               lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
-    g.node.create_subscription(JointState, TOPICS.joint_command,
-                               lambda m: commands.__setitem__(stamp_to_ns(m.header.stamp), m), qos("command"))
-    g.node.create_subscription(PoseStamped, TOPICS.servo_active_goal,
-                               lambda m: goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+    g.node.create_subscription(
+        ServoStatus, TOPICS.servo_status, lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
+    g.node.create_subscription(
+        JointState, TOPICS.joint_command, lambda m: commands.__setitem__(stamp_to_ns(m.header.stamp), m), qos("command")
+    )
+    g.node.create_subscription(
+        PoseStamped, TOPICS.servo_active_goal, lambda m: goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
     g.start_node("vs-servo", name="servo")
-    sim = g.start_node("vs-sim", name="sim", params={
-        "clock_mode": "lockstep", "q_start": [float(v) for v in q0], "c_psi_m_at_start": list(E1_START_C_PSI_M),
-        "image_width": 64.0, "image_height": 48.0,  # nobody looks at the images here: keep rendering cheap
-        "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
-    })
-    g.spin_until(lambda: any(t >= RUN_S * S for t in truth), timeout=600,
-                 what=f"{RUN_S} s of sim time in lockstep")
+    sim = g.start_node(
+        "vs-sim",
+        name="sim",
+        params={
+            "clock_mode": "lockstep",
+            "q_start": [float(v) for v in q0],
+            "c_psi_m_at_start": list(E1_START_C_PSI_M),
+            "image_width": 64.0,
+            "image_height": 48.0,  # nobody looks at the images here: keep rendering cheap
+            "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
+        },
+    )
+    g.spin_until(lambda: any(t >= RUN_S * S for t in truth), timeout=600, what=f"{RUN_S} s of sim time in lockstep")
     g.spin_for(0.5)
 
     stamps = np.array(sorted(t for t in truth if t <= RUN_S * S))
@@ -81,8 +91,10 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
     pe, oe = np.linalg.norm(err[:, :3], axis=1), np.linalg.norm(err[:, 3:], axis=1)
     settled = settling(History(t, {"c_psi_err": err}), "c_psi_err")["all_s"]  # the analysis' definition
     assert settled is not None, f"not settled after {RUN_S} s: |dr| {pe[-1] * 1e3:.1f} mm, |deps| {oe[-1]:.4f}"
-    print(f"\nE1 in lockstep (vs-sim + vs-servo, ground-truth poses): settling time {settled:.2f} s "
-          f"(each component within 5 mm / 0.005); final |dr| {pe[-1] * 1e3:.2f} mm, |deps| {oe[-1]:.5f}")
+    print(
+        f"\nE1 in lockstep (vs-sim + vs-servo, ground-truth poses): settling time {settled:.2f} s "
+        f"(each component within 5 mm / 0.005); final |dr| {pe[-1] * 1e3:.2f} mm, |deps| {oe[-1]:.5f}"
+    )
     assert settled <= 5.0
     assert pe[-1] < 1e-3 and oe[-1] < 1e-3
     # no overshoot: the position error never grows by more than numerical noise

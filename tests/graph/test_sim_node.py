@@ -1,6 +1,7 @@
 """vs-sim as a real process over DDS: streams alone in realtime; lockstep with an instant responder
 (one joint at a commanded speed, NaN / wrong-length answers, missing answers, bit-identical reruns);
 a stale command in realtime; the marker placed from a topic stamp by stamp; refusing bad parameters."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,8 +34,11 @@ STARTUP = 90.0  # s: generous, the machine is shared
 
 
 def frames_until(g, responder, n_frames, timeout=120.0):
-    g.spin_until(lambda: len(responder.frames) >= n_frames, timeout,
-                 what=f"{n_frames} frames from vs-sim (got {len(responder.frames)})")
+    g.spin_until(
+        lambda: len(responder.frames) >= n_frames,
+        timeout,
+        what=f"{n_frames} frames from vs-sim (got {len(responder.frames)})",
+    )
     return responder.trajectory()
 
 
@@ -54,8 +58,9 @@ def test_realtime_alone_streams_states_images_and_clock(ros_graph):
         n.create_subscription(Clock, TOPICS.clock, got["clock"].append, qos("clock")),
         n.create_subscription(PoseStamped, TOPICS.gt_c_T_m, got["gt"].append, qos("state")),
     ]
-    ros_graph.spin_until(lambda: len(got["left"]) >= 60 and len(got["right"]) >= 60, 120,
-                         what="two seconds of stereo frames")
+    ros_graph.spin_until(
+        lambda: len(got["left"]) >= 60 and len(got["right"]) >= 60, 120, what="two seconds of stereo frames"
+    )
     for s in subs:
         n.destroy_subscription(s)
     js = got["js"]
@@ -105,6 +110,7 @@ def test_nan_and_wrong_length_commands_and_missing_answers(ros_graph):
     """Frames 0-19: 0.4 rad/s on W2; 20-29: NaN (replaced by q̇_d = 0: the arm stops); 30-32: only six
     velocities (rejected; no answer -> after lockstep_timeout q̇_d = 0, counted); 33-: no answer at all.
     The sim keeps going throughout and says so in its log."""
+
     def velocity(k, t, q):
         if k < 20:
             return [0, 0, 0, 0, 0, 0, 0.4]
@@ -144,8 +150,11 @@ def test_stale_command_stops_the_arm_within_the_timeout(ros_graph):
 
     r = InstantResponder(ros_graph.node, velocity)
     ros_graph.start_node("vs-sim", params={"clock_mode": "realtime", "command_timeout": 0.2}, name="sim")
-    ros_graph.spin_until(lambda: state["first"] is not None and max(r.frames) > state["first"] + 2.0 * S, 120,
-                         what="2 s of realtime frames")
+    ros_graph.spin_until(
+        lambda: state["first"] is not None and max(r.frames) > state["first"] + 2.0 * S,
+        120,
+        what="2 s of realtime frames",
+    )
     t, q, qd = r.trajectory()
     assert np.abs(qd[:, 0] - 0.2).min() < 0.01, "the commands never moved the arm (machine overloaded?)"
     t_last = state["last"]
@@ -189,8 +198,9 @@ def test_marker_from_topic_waits_for_each_frame_stamp(ros_graph):
 
     ros_graph.node.create_subscription(Clock, TOPICS.clock, on_clock, qos("clock"))
     gt = {}
-    ros_graph.node.create_subscription(PoseStamped, TOPICS.gt_w_T_m,
-                                       lambda m: gt.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+    ros_graph.node.create_subscription(
+        PoseStamped, TOPICS.gt_w_T_m, lambda m: gt.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
+    )
     r = InstantResponder(ros_graph.node, lambda k, t, q: np.zeros(7))
     ros_graph.start_node("vs-sim", params={"marker_source": "topic"}, name="sim")
     frames_until(ros_graph, r, 20)
@@ -201,14 +211,17 @@ def test_marker_from_topic_waits_for_each_frame_stamp(ros_graph):
         np.testing.assert_allclose(pose_to_se3(gt[ns].pose).translation, w_T_m(ns).translation, atol=1e-9)
 
 
-@pytest.mark.parametrize("params, message", [
-    ({"physics_rate": 1000.0}, "must divide physics_rate"),
-    ({"clock_mode": "fast"}, "clock_mode"),
-    ({"q_start": [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0]}, "outside the joint limits"),
-    ({"w_T_m": [1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 2.0]}, "not a unit quaternion"),
-    ({"exposure_time": -0.01}, "exposure_time"),
-    ({"distortion_model": "fisheye"}, "distortion_model"),
-])
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"physics_rate": 1000.0}, "must divide physics_rate"),
+        ({"clock_mode": "fast"}, "clock_mode"),
+        ({"q_start": [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0]}, "outside the joint limits"),
+        ({"w_T_m": [1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 2.0]}, "not a unit quaternion"),
+        ({"exposure_time": -0.01}, "exposure_time"),
+        ({"distortion_model": "fisheye"}, "distortion_model"),
+    ],
+)
 def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
     node = ros_graph.start_node("vs-sim", params=params, name="sim")
     node.proc.wait(timeout=STARTUP)
@@ -233,8 +246,7 @@ def test_duration_stops_the_sim_cleanly(ros_graph):
     """duration:=0.5 -> 15 frames (0 ... 14/30 s), then exit code 0."""
     r = InstantResponder(ros_graph.node, lambda k, t, q: np.zeros(7))
     sim = ros_graph.start_node("vs-sim", params={"duration": 0.5}, name="sim")
-    ros_graph.spin_until(lambda: not sim.alive(), 120, what="vs-sim to stop after 0.5 s of sim time",
-                         check_nodes=False)
+    ros_graph.spin_until(lambda: not sim.alive(), 120, what="vs-sim to stop after 0.5 s of sim time", check_nodes=False)
     assert sim.returncode == 0, sim.log_tail()
     assert sorted(r.frames) == [round(k * FRAME_NS) for k in range(15)]  # frames 0..14, then t = 0.5 s: stop
     assert "duration 0.5 s reached" in sim.log_tail(20)

@@ -1,4 +1,5 @@
 """History (time × signals) and the one settling-time definition, shared by the kinematic loop and the analysis."""
+
 from __future__ import annotations
 
 import numpy as np

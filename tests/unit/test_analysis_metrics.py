@@ -1,17 +1,17 @@
 """vs_analysis on synthetic MCAP files written by the test with known errors."""
+
 import copy
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from geometry_msgs.msg import PoseStamped
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from vs_analysis import MissingTopicError, compute_figures, load_recording, rms, settling_time
-from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
+from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.se3 import as_se3, psi_to_se3, se3_to_psi
 
@@ -29,13 +29,20 @@ def _known_error(k: int) -> np.ndarray:
 
 def write_synthetic(path, n=N, close=True, skip_topic=None):
     sink = McapSink(path, flush_interval=0.0)
-    topics = [TOPICS.gt_w_T_c, TOPICS.gt_w_T_m, TOPICS.servo_active_goal, TOPICS.pose_estimate, TOPICS.clock,
-              TOPICS.gt_c_T_m]
+    topics = [
+        TOPICS.gt_w_T_c,
+        TOPICS.gt_w_T_m,
+        TOPICS.servo_active_goal,
+        TOPICS.pose_estimate,
+        TOPICS.clock,
+        TOPICS.gt_c_T_m,
+    ]
     for t in topics:
         if t != skip_topic:
             sink.add_channel(t, TOPIC_TYPES[t])
     w_T_m = pin.SE3(pin.utils.rotate("z", 0.1), np.array([1.8, 0.05, 0.45])) * as_se3(
-        np.array([[0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]]))
+        np.array([[0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]])
+    )
     cd_T_m = psi_to_se3([0.0, 0.010, 0.900, 0.0, 0.0, 0.0])
     e0_T_w = as_se3(W_T_E0).inverse()
     for k in range(n):

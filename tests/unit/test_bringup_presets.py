@@ -1,5 +1,6 @@
 """vs-run --preset: one name sets the paper's (or the suite's) method on every node; an unknown preset is
 refused before anything starts (exit 2, naming it)."""
+
 import pytest
 
 from vs_bringup import presets

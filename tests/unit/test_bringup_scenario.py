@@ -1,4 +1,5 @@
 """Scenario files are data only and are validated before anything starts."""
+
 import pytest
 import yaml
 
@@ -21,8 +22,14 @@ def test_builtin_scenarios_validate():
     for n in names:
         s = sc.load(n)
         assert s["duration"] > 0
-        for mff, mode in ((True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"), ("hand", "hand"),
-                          ("hand_target", "hand_target")):
+        for mff, mode in (
+            (True, "hand"),
+            (False, "off"),
+            ("on", "hand"),
+            ("off", "off"),
+            ("hand", "hand"),
+            ("hand_target", "hand_target"),
+        ):
             s = sc.load(n, mff=mff)
             rec = [k for k, v in s["nodes"].items() if v["executable"] == "vs-recognition"]
             assert rec and all(sc.node_params(s, k)["mff"] == mode for k in rec)
@@ -93,28 +100,59 @@ def _e1_with_servo_params(tmp_path, **params):
     return _write(tmp_path, d, "mine.yaml")
 
 
-@pytest.mark.parametrize("params,sets,match", [
-    # unknown name: the allowed names are listed
-    ({"kp_position": 2.0}, [], r"key 'nodes.servo.params.kp_position': vs-servo has no parameter 'kp_position'; "
-                               r"its parameters: .*\bk_pp\b"),
-    ({}, ["nodes.servo.params.kp_position=2.0"], r"^--set nodes.servo.params.kp_position=2.0: key "
-                                                 r"'nodes.servo.params.kp_position': vs-servo has no parameter"),
-    # wrong type
-    ({"k_pp": "fast"}, [], r"key 'nodes.servo.params.k_pp': parameter k_pp must be a number, got 'fast' "
-                           r"\(allowed: a number, in \[0.0, 20.0\]\)"),
-    ({}, ["nodes.servo.params.k_pp=fast"], r"^--set nodes.servo.params.k_pp=fast: key 'nodes.servo.params.k_pp': "
-                                           r"parameter k_pp must be a number"),
-    ({"goal_mode": 3}, [], r"key 'nodes.servo.params.goal_mode': parameter goal_mode must be a string.*"
-                           r"one of constant, sinusoid, topic"),
-    ({}, ["nodes.sim.params.render_room=1"], r"^--set nodes.sim.params.render_room=1: .*must be true or false"),
-    # out of range
-    ({"k_pp": -1.0}, [], r"key 'nodes.servo.params.k_pp': parameter k_pp = -1 is outside \[0, 20\]"),
-    ({}, ["nodes.servo.params.k_pp=25"], r"^--set nodes.servo.params.k_pp=25: key 'nodes.servo.params.k_pp': "
-                                         r"parameter k_pp = 25 is outside \[0, 20\]"),
-    ({}, ["nodes.servo.params.goal_c_psi_m=[0, 0, 1]"], r"^--set .*goal_c_psi_m needs 6 values"),
-    ({}, ["nodes.servo.params.feedforward=psychic"], r"^--set .*feedforward = 'psychic' is unknown; "
-                                                     r"expected one of: none, goal, goal_target"),
-])
+@pytest.mark.parametrize(
+    "params,sets,match",
+    [
+        # unknown name: the allowed names are listed
+        (
+            {"kp_position": 2.0},
+            [],
+            r"key 'nodes.servo.params.kp_position': vs-servo has no parameter 'kp_position'; "
+            r"its parameters: .*\bk_pp\b",
+        ),
+        (
+            {},
+            ["nodes.servo.params.kp_position=2.0"],
+            r"^--set nodes.servo.params.kp_position=2.0: key "
+            r"'nodes.servo.params.kp_position': vs-servo has no parameter",
+        ),
+        # wrong type
+        (
+            {"k_pp": "fast"},
+            [],
+            r"key 'nodes.servo.params.k_pp': parameter k_pp must be a number, got 'fast' "
+            r"\(allowed: a number, in \[0.0, 20.0\]\)",
+        ),
+        (
+            {},
+            ["nodes.servo.params.k_pp=fast"],
+            r"^--set nodes.servo.params.k_pp=fast: key 'nodes.servo.params.k_pp': "
+            r"parameter k_pp must be a number",
+        ),
+        (
+            {"goal_mode": 3},
+            [],
+            r"key 'nodes.servo.params.goal_mode': parameter goal_mode must be a string.*"
+            r"one of constant, sinusoid, topic",
+        ),
+        ({}, ["nodes.sim.params.render_room=1"], r"^--set nodes.sim.params.render_room=1: .*must be true or false"),
+        # out of range
+        ({"k_pp": -1.0}, [], r"key 'nodes.servo.params.k_pp': parameter k_pp = -1 is outside \[0, 20\]"),
+        (
+            {},
+            ["nodes.servo.params.k_pp=25"],
+            r"^--set nodes.servo.params.k_pp=25: key 'nodes.servo.params.k_pp': "
+            r"parameter k_pp = 25 is outside \[0, 20\]",
+        ),
+        ({}, ["nodes.servo.params.goal_c_psi_m=[0, 0, 1]"], r"^--set .*goal_c_psi_m needs 6 values"),
+        (
+            {},
+            ["nodes.servo.params.feedforward=psychic"],
+            r"^--set .*feedforward = 'psychic' is unknown; "
+            r"expected one of: none, goal, goal_target",
+        ),
+    ],
+)
 def test_node_parameters_are_checked_against_the_nodes_tables(tmp_path, params, sets, match):
     p = _e1_with_servo_params(tmp_path, **params)
     with pytest.raises(sc.ScenarioError, match=match) as e:
@@ -124,19 +162,27 @@ def test_node_parameters_are_checked_against_the_nodes_tables(tmp_path, params, 
 
 
 def test_preset_values_and_combinations_are_checked_naming_their_origin(tmp_path):
-    with pytest.raises(sc.ScenarioError, match=r"^--set nodes.sim.params.physics_rate=1000 / scenario file .*: "
-                                               r"nodes.sim \(vs-sim\): camera_fps 30.0 Hz must divide"):
+    with pytest.raises(
+        sc.ScenarioError,
+        match=r"^--set nodes.sim.params.physics_rate=1000 / scenario file .*: "
+        r"nodes.sim \(vs-sim\): camera_fps 30.0 Hz must divide",
+    ):
         sc.load("e1_step", sets=["nodes.sim.params.physics_rate=1000"])  # each value fine, the pair is not
     assert sc.load("e2_dynamic", preset="paper")["nodes"]["sim"]["params"]["realistic"] is True
 
 
 def test_a_node_mff_that_the_scenario_mff_would_replace_is_refused():
     """The issue's run: --set nodes.recognition.params.mff=hand_target used to record plain MFF silently."""
-    with pytest.raises(sc.ScenarioError, match=r"^--set nodes.recognition.params.mff=hand_target: key "
-                                               r"'nodes.recognition.params.mff' = 'hand_target' would be replaced by "
-                                               r"the scenario's 'mff' \('hand'\); set 'mff' instead"):
-        sc.load("e2_dynamic", sets=["nodes.servo.params.feedforward=goal_target",
-                                    "nodes.recognition.params.mff=hand_target"])
+    with pytest.raises(
+        sc.ScenarioError,
+        match=r"^--set nodes.recognition.params.mff=hand_target: key "
+        r"'nodes.recognition.params.mff' = 'hand_target' would be replaced by "
+        r"the scenario's 'mff' \('hand'\); set 'mff' instead",
+    ):
+        sc.load(
+            "e2_dynamic",
+            sets=["nodes.servo.params.feedforward=goal_target", "nodes.recognition.params.mff=hand_target"],
+        )
     s = sc.load("e2_dynamic", sets=["nodes.servo.params.feedforward=goal_target", "mff=hand_target"])
     assert sc.node_params(s, "recognition")["mff"] == "hand_target"
     assert sc.load("e2_dynamic", sets=["nodes.recognition.params.mff=true"])["mff"] == "hand"  # the same: fine
@@ -188,7 +234,9 @@ def test_checking_a_scenario_imports_no_rclpy():
     import subprocess
     import sys
 
-    code = ("import sys; from vs_bringup import scenario as sc; sc.load('e3_moving_target', preset='paper'); "
-            "bad = [m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.')]; assert not bad, bad")
+    code = (
+        "import sys; from vs_bringup import scenario as sc; sc.load('e3_moving_target', preset='paper'); "
+        "bad = [m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.')]; assert not bad, bad"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

@@ -1,5 +1,6 @@
 """vs_interfaces.ros_main.CallbackFailures: every escaped exception counted by type, the first of each type logged
 with its traceback, later ones throttled (a Python logger stands in for the node's: same error() call)."""
+
 import logging
 import threading
 
@@ -40,8 +41,9 @@ def test_throttled_line_carries_the_count(caplog):
 
 def test_thread_safe_counts():
     f = CallbackFailures(logging.getLogger("vs_test_failures3"), period=3600.0)
-    threads = [threading.Thread(target=lambda: [raise_and_report(f, OSError("x")) for _ in range(200)])
-               for _ in range(4)]
+    threads = [
+        threading.Thread(target=lambda: [raise_and_report(f, OSError("x")) for _ in range(200)]) for _ in range(4)
+    ]
     for t in threads:
         t.start()
     for t in threads:

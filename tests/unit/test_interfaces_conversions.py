@@ -1,4 +1,5 @@
 """vs_interfaces: conversions validate their input and name the offending field."""
+
 import math
 
 import numpy as np

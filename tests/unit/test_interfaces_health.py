@@ -1,4 +1,5 @@
 """vs_interfaces.health: counters -> OK / WARN / ERROR and key/values, as /diagnostics reports them."""
+
 import pytest
 
 from vs_interfaces.health import Counters, HealthMonitor, Level, evaluate, key_values
@@ -7,17 +8,29 @@ from vs_interfaces.health import Counters, HealthMonitor, Level, evaluate, key_v
 def test_ok_when_nothing_happened():
     level, message = evaluate(Counters(), None)
     assert level is Level.OK and message == "ok"
-    assert dict(key_values(Counters())) == {"callback_failures": "0", "bad_inputs": "0", "dropped_frames": "0",
-                                            "late_commands": "0"}
+    assert dict(key_values(Counters())) == {
+        "callback_failures": "0",
+        "bad_inputs": "0",
+        "dropped_frames": "0",
+        "late_commands": "0",
+    }
 
 
 def test_key_values_carry_every_counter():
-    c = Counters({"clock": 3, "frame_id": 1}, {"RuntimeError": 2}, dropped_frames=5, late_commands=7,
-                 extra={"frames": 40})
+    c = Counters(
+        {"clock": 3, "frame_id": 1}, {"RuntimeError": 2}, dropped_frames=5, late_commands=7, extra={"frames": 40}
+    )
     kv = dict(key_values(c))
-    assert kv == {"callback_failures": "2", "bad_inputs": "4", "dropped_frames": "5", "late_commands": "7",
-                  "callback_failure.RuntimeError": "2", "bad_input.clock": "3", "bad_input.frame_id": "1",
-                  "frames": "40"}
+    assert kv == {
+        "callback_failures": "2",
+        "bad_inputs": "4",
+        "dropped_frames": "5",
+        "late_commands": "7",
+        "callback_failure.RuntimeError": "2",
+        "bad_input.clock": "3",
+        "bad_input.frame_id": "1",
+        "frames": "40",
+    }
 
 
 def test_levels_from_what_grew_within_the_window():

@@ -1,4 +1,5 @@
 """vs_interfaces.plausibility: the checks of well-formed messages that cannot be true, shared by the nodes."""
+
 import numpy as np
 import pinocchio as pin
 import pytest

@@ -1,11 +1,18 @@
 """vs_interfaces.kinematics: Q_E0 gives ʷT_E0 (Eq. 15); Pinocchio and PyBullet agree on the one URDF."""
+
 import numpy as np
 import pinocchio as pin
 import pybullet as p
 import pytest
 
-from vs_interfaces.contract import (FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES,
-                                    STEREO_BASELINE, W_T_E0)
+from vs_interfaces.contract import (
+    FRAME_CAMERA,
+    FRAME_CAMERA_LEFT,
+    FRAME_CAMERA_RIGHT,
+    JOINT_NAMES,
+    STEREO_BASELINE,
+    W_T_E0,
+)
 from vs_interfaces.kinematics import ARMATURE, Q_E0, Q_E0_GUESS, ArmKinematics, urdf_path
 from vs_sim.arm import PyBulletArm
 
@@ -120,5 +127,6 @@ def test_pybullet_and_pinocchio_agree_on_dynamics(kin, bullet):
         M_pin = pin.crba(model, data, q)
         M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
         np.testing.assert_allclose(bullet.mass_matrix(q), M_pin, atol=1e-9)
-        np.testing.assert_allclose(bullet.inverse_dynamics(q, qd, np.zeros(7)),
-                                   pin.rnea(model, data, q, qd, np.zeros(7)), atol=1e-8)
+        np.testing.assert_allclose(
+            bullet.inverse_dynamics(q, qd, np.zeros(7)), pin.rnea(model, data, q, qd, np.zeros(7)), atol=1e-8
+        )

@@ -2,6 +2,7 @@
 
 Each case copies the suite's packages and pyproject.toml into a temporary directory, breaks one rule there
 with one added import, and runs the real checker (``lint-imports``, what ``make lint`` runs) on the copy."""
+
 from __future__ import annotations
 
 import os
@@ -26,8 +27,9 @@ def _copy(tmp: Path) -> Path:
 
 def _lint(root: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=str(root))
-    return subprocess.run([str(LINT_IMPORTS), "--no-cache"], cwd=root, env=env, capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [str(LINT_IMPORTS), "--no-cache"], cwd=root, env=env, capture_output=True, text=True, timeout=120
+    )
 
 
 def _add_import(root: Path, module: str, line: str) -> None:
@@ -41,14 +43,17 @@ def test_the_tree_keeps_every_contract(tmp_path):
     assert "0 broken" in r.stdout and "broken" in r.stdout
 
 
-@pytest.mark.parametrize("module, line, importer, imported", [
-    ("vs_servo.tuning_probe", "import vs_sim.core", "vs_servo", "vs_sim"),  # a node package imports another
-    ("vs_sim.world", "from vs_mobile_target import drive", "vs_sim", "vs_mobile_target"),
-    ("vs_interfaces.se3", "import vs_servo.control", "vs_interfaces", "vs_servo"),  # the contract imports up
-    ("vs_analysis.metrics", "from vs_bringup import run", "vs_analysis", "vs_bringup"),  # analysis -> bringup
-    ("vs_bringup.run", "import vs_testing.harness", "vs_bringup", "vs_testing"),  # runtime -> test harness
-    ("vs_servo.control", "import rclpy", "vs_servo.control", "rclpy"),  # a pure core imports rclpy
-])
+@pytest.mark.parametrize(
+    "module, line, importer, imported",
+    [
+        ("vs_servo.tuning_probe", "import vs_sim.core", "vs_servo", "vs_sim"),  # a node package imports another
+        ("vs_sim.world", "from vs_mobile_target import drive", "vs_sim", "vs_mobile_target"),
+        ("vs_interfaces.se3", "import vs_servo.control", "vs_interfaces", "vs_servo"),  # the contract imports up
+        ("vs_analysis.metrics", "from vs_bringup import run", "vs_analysis", "vs_bringup"),  # analysis -> bringup
+        ("vs_bringup.run", "import vs_testing.harness", "vs_bringup", "vs_testing"),  # runtime -> test harness
+        ("vs_servo.control", "import rclpy", "vs_servo.control", "rclpy"),  # a pure core imports rclpy
+    ],
+)
 def test_a_broken_rule_fails_the_check(tmp_path, module, line, importer, imported):
     root = _copy(tmp_path)
     f = root / (module.replace(".", "/") + ".py")

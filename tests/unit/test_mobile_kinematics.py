@@ -1,5 +1,6 @@
 """vs_mobile_target without ROS and without PyBullet: the robot's description, differential-drive
 kinematics, wheel odometry, motion profiles (Eq. 21) and the controllers (Eq. 22-23, tracker)."""
+
 from __future__ import annotations
 
 import math
@@ -11,8 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vs_interfaces.contract import R_T_M
-from vs_mobile_target.controller import (ControlStatus, TrackGains, TurnGains, WheelController,
-                                         track_twist, turn_wheel_speeds)
+from vs_mobile_target.controller import (
+    ControlStatus,
+    TrackGains,
+    TurnGains,
+    WheelController,
+    track_twist,
+    turn_wheel_speeds,
+)
 from vs_mobile_target.drive import DriveGeometry, mount_from_urdf, saturate_wheels
 from vs_mobile_target.odometry import OdometryEstimate, WheelOdometry, planar_se3
 from vs_mobile_target.profiles import ProfileSpec, Reference, leg_duration, reference
@@ -97,7 +104,8 @@ def test_odometry_twist_from_the_tachometers_and_bad_samples_refused():
     with pytest.raises(ValueError, match="not finite"):
         odo.update((float("nan"), 0.0), (0.0, 0.0))
     assert planar_se3(1.0, 2.0, math.pi / 2).homogeneous == pytest.approx(
-        np.array([[0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 0], [0, 0, 0, 1]]), abs=1e-15)
+        np.array([[0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 0], [0, 0, 0, 1]]), abs=1e-15
+    )
 
 
 # --- profiles -------------------------------------------------------------------------------------------
@@ -160,18 +168,21 @@ def test_circle_profile_stays_on_its_circle_tangentially(radius, speed):
     assert reference(spec, 0.0).theta == 0.0 and reference(spec, 1.0).omega == pytest.approx(speed / radius)
 
 
-@pytest.mark.parametrize("kw,match", [
-    ({"name": "spin"}, "profile = 'spin' is unknown"),  # the table's choices
-    ({"turn_period": -1.0}, r"turn_period = -1 is outside \[0"),  # the table's range
-    ({"turn_period": 0.0}, "turn_period must be > 0"),
-    ({"start_delay": -0.1}, "start_delay"),
-    ({"line_speed": 0.0}, "line_speed"),
-    ({"line_distance": 0.0}, "line_distance"),
-    ({"line_accel": 0.0}, "line_accel"),
-    ({"circle_radius": 0.0}, "circle_radius"),
-    ({"circle_speed": 0.0}, "circle_speed"),
-    ({"turn_amplitude": float("nan")}, "finite"),
-])
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        ({"name": "spin"}, "profile = 'spin' is unknown"),  # the table's choices
+        ({"turn_period": -1.0}, r"turn_period = -1 is outside \[0"),  # the table's range
+        ({"turn_period": 0.0}, "turn_period must be > 0"),
+        ({"start_delay": -0.1}, "start_delay"),
+        ({"line_speed": 0.0}, "line_speed"),
+        ({"line_distance": 0.0}, "line_distance"),
+        ({"line_accel": 0.0}, "line_accel"),
+        ({"circle_radius": 0.0}, "circle_radius"),
+        ({"circle_speed": 0.0}, "circle_speed"),
+        ({"turn_amplitude": float("nan")}, "finite"),
+    ],
+)
 def test_profile_parameters_are_validated(kw, match):
     with pytest.raises(ValueError, match=match):
         ProfileSpec(**kw).validate()
@@ -216,20 +227,27 @@ def _kinematic_run(spec, start, seconds=30.0, dt=0.01):
     return np.array(errs)
 
 
-@pytest.mark.parametrize("spec,start", [
-    # standing still, a lateral offset cannot be removed without driving (nonholonomic): along-track only
-    (ProfileSpec(start_delay=0.0, name="still"), (0.03, 0.0, 0.0)),
-    (ProfileSpec(start_delay=0.0, name="still"), (0.0, 0.0, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="line", line_distance=0.5, line_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="line", line_distance=-0.5, line_speed=0.05),  # backwards first
-     (0.03, -0.04, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=0.5, circle_speed=0.05), (0.03, -0.04, 0.15)),
-    (ProfileSpec(start_delay=0.0, name="circle", circle_radius=-0.4, circle_speed=-0.05),  # backwards
-     (0.03, -0.04, 0.15)),
-])
+@pytest.mark.parametrize(
+    "spec,start",
+    [
+        # standing still, a lateral offset cannot be removed without driving (nonholonomic): along-track only
+        (ProfileSpec(start_delay=0.0, name="still"), (0.03, 0.0, 0.0)),
+        (ProfileSpec(start_delay=0.0, name="still"), (0.0, 0.0, 0.15)),
+        (ProfileSpec(start_delay=0.0, name="line", line_distance=0.5, line_speed=0.05), (0.03, -0.04, 0.15)),
+        (
+            ProfileSpec(start_delay=0.0, name="line", line_distance=-0.5, line_speed=0.05),  # backwards first
+            (0.03, -0.04, 0.15),
+        ),
+        (ProfileSpec(start_delay=0.0, name="circle", circle_radius=0.5, circle_speed=0.05), (0.03, -0.04, 0.15)),
+        (
+            ProfileSpec(start_delay=0.0, name="circle", circle_radius=-0.4, circle_speed=-0.05),  # backwards
+            (0.03, -0.04, 0.15),
+        ),
+    ],
+)
 def test_tracker_closed_loop_converges_forwards_and_backwards(spec, start):
     errs = _kinematic_run(spec.validate(), start=start)
-    late = errs[len(errs) // 2:]
+    late = errs[len(errs) // 2 :]
     # converged; a few mm at the line's instantaneous reversals (the command ramp limits the acceleration)
     assert np.sqrt(np.mean(late[:, 0] ** 2)) < 1e-3, f"position error RMS {np.sqrt(np.mean(late[:, 0] ** 2))} m"
     assert np.max(late[:, 0]) < 5e-3, f"position error {np.max(late[:, 0])} m"
@@ -241,7 +259,7 @@ def test_turn_closed_loop_lags_theta_d_by_about_rate_times_b_over_2kp():
     errs = _kinematic_run(spec, start=(0.0, 0.0, 0.0), seconds=80.0)
     peak_rate = spec.turn_amplitude * 2 * math.pi / spec.turn_period
     predicted = peak_rate * GEOM.track / (2 * TurnGains().kp)
-    lag = np.max(np.abs(errs[len(errs) // 4:, 1]))
+    lag = np.max(np.abs(errs[len(errs) // 4 :, 1]))
     assert lag == pytest.approx(predicted, rel=0.1)
     assert np.max(errs[:, 0]) == 0.0  # on the spot
 

@@ -1,6 +1,7 @@
 """vs_mobile_target's core ``MobileTarget`` with its real PyBullet world (no ROS): placement (Eq. 24),
 marker pose (Eq. 25), the turn profile through the robot's own closed loop (Eq. 21-23), odometry against
 ground truth, determinism, and the clock rules (fixed steps, backward jump = reset)."""
+
 from __future__ import annotations
 
 import math
@@ -15,7 +16,6 @@ from vs_interfaces.contract import R_T_M, W_T_E0
 from vs_mobile_target import params
 from vs_mobile_target.profiles import ProfileSpec, reference
 from vs_mobile_target.target import NS_PER_S, MobileTarget, MobileTargetConfig, TargetStatus, heading_errors
-
 
 
 def frame_ns(k: int) -> int:
@@ -91,10 +91,13 @@ def test_still_profile_holds_the_placement(make):
     assert abs(s.w_T_r.translation[2]) < 1e-4  # resting on the floor
 
 
-@pytest.mark.parametrize("profile", [
-    dict(name="line", line_distance=0.2, line_speed=0.1, start_delay=0.5),
-    dict(name="circle", circle_radius=0.4, circle_speed=0.1, start_delay=0.5),
-])
+@pytest.mark.parametrize(
+    "profile",
+    [
+        dict(name="line", line_distance=0.2, line_speed=0.1, start_delay=0.5),
+        dict(name="circle", circle_radius=0.4, circle_speed=0.1, start_delay=0.5),
+    ],
+)
 def test_line_and_circle_are_tracked_in_the_physical_world(make, profile):
     m = make(**profile)
     w_T_r0 = m.config.w_T_r0
@@ -150,8 +153,7 @@ def test_state_is_the_last_fixed_step_at_or_before_the_time(make):
 
 
 def test_backward_clock_resets_and_replays_bit_identically(make):
-    fresh, m = make(name="turn", start_delay=0.1, turn_period=2.0), make(name="turn", start_delay=0.1,
-                                                                         turn_period=2.0)
+    fresh, m = make(name="turn", start_delay=0.1, turn_period=2.0), make(name="turn", start_delay=0.1, turn_period=2.0)
     m.advance_to(2 * NS_PER_S)
     s = m.advance_to(NS_PER_S // 2)
     assert s.status == TargetStatus.RESET and "backwards" in s.message and m.resets == 1

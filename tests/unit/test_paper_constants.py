@@ -1,5 +1,6 @@
 """The paper's numbers live in vs_interfaces.paper; the scenario YAML (data only) and the node parameter
 defaults must agree with them. The YAML keeps its values for readers; this test is what keeps them true."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """The parameter tables are the single source: the cores' configs take their defaults and ranges from them,
 and each README's table is generated from them (a README that differs fails here)."""
+
 import dataclasses
 import importlib.util
 from dataclasses import dataclass
@@ -7,8 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from vs_interfaces.params import (ParamSpec, from_spec, markdown_table, replace_table, spec_config,
-                                  spec_kwargs)
+from vs_interfaces.params import ParamSpec, from_spec, markdown_table, replace_table, spec_config, spec_kwargs
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -22,8 +22,12 @@ def _script():
 
 def test_every_readme_table_is_the_one_its_specs_give():
     tables = _script()
-    assert set(tables.TABLES) == {"vs_sim.params", "vs_servo.params", "vs_recognition.params",
-                                  "vs_mobile_target.params"}
+    assert set(tables.TABLES) == {
+        "vs_sim.params",
+        "vs_servo.params",
+        "vs_recognition.params",
+        "vs_mobile_target.params",
+    }
     assert tables.stale() == [], "run .venv/bin/python scripts/param_tables.py --write"
 
 
@@ -39,16 +43,23 @@ def test_a_readme_that_differs_is_found_and_rewritten():
 
 
 def test_markdown_table_shows_defaults_and_constraints():
-    specs = (ParamSpec("gain", 1.0, "a gain [1/s]", 0.0, 5.0), ParamSpec("mode", "a", "a | b", choices=("a", "b")),
-             ParamSpec("flag", True, "on"), ParamSpec("names", [""], "node names"))
+    specs = (
+        ParamSpec("gain", 1.0, "a gain [1/s]", 0.0, 5.0),
+        ParamSpec("mode", "a", "a | b", choices=("a", "b")),
+        ParamSpec("flag", True, "on"),
+        ParamSpec("names", [""], "node names"),
+    )
     rows = markdown_table(specs).splitlines()
     assert rows[2] == "| `gain` | `1.0` | in [0.0, 5.0] | a gain [1/s] |"
     assert rows[3] == "| `mode` | `a` | one of a, b | a \\| b |"  # a pipe in a cell is escaped
     assert rows[4] == "| `flag` | `true` |  | on |" and rows[5].startswith('| `names` | `[""]` |')
 
 
-SPECS = (ParamSpec("rate", 100.0, "rate [Hz]", 1.0, 1000.0), ParamSpec("image_width", 320, "px", 16, 4096),
-         ParamSpec("box", [0.0, 1.0], "box", -1.0, 1.0, length=2))
+SPECS = (
+    ParamSpec("rate", 100.0, "rate [Hz]", 1.0, 1000.0),
+    ParamSpec("image_width", 320, "px", 16, 4096),
+    ParamSpec("box", [0.0, 1.0], "box", -1.0, 1.0, length=2),
+)
 
 
 @dataclass(frozen=True)
@@ -78,8 +89,12 @@ def test_spec_config_takes_defaults_and_ranges_from_the_table():
     with pytest.raises(ValueError, match="extra must not exceed rate"):  # the class's own check runs after
         _Config("x", rate=1.0, extra=2.0)
     assert spec_kwargs(_Config, {"rate": 10.0, "image_width": 64, "box": [0.1, 0.2], "other": 1}) == {
-        "rate": 10.0, "width": 64, "box": (0.1, 0.2)}
+        "rate": 10.0,
+        "width": 64,
+        "box": (0.1, 0.2),
+    }
     with pytest.raises(TypeError, match="no parameter 'nope'"):
+
         @spec_config(SPECS)
         class _Bad:
             x: float = from_spec("nope")
@@ -102,10 +117,21 @@ def _configs():
     from vs_sim.core import SimConfig
     from vs_sim.render import ImageEffects, MotionBlur
 
-    return [(ServoParams, servo, ""), (SimConfig, sim, ""), (ImageEffects, sim, ""), (MotionBlur, sim, "blur_"), (GAConfig, rec, ""), (FitnessConfig, rec, ""),
-            (BaselineConfig, rec, "baseline_"), (TargetMotionConfig, rec, "target_"), (ProfileSpec, mobile, ""),
-            (TurnGains, mobile, "turn_"), (TrackGains, mobile, "track_"), (WorldConfig, mobile, ""),
-            (MobileTargetConfig, mobile, "")]
+    return [
+        (ServoParams, servo, ""),
+        (SimConfig, sim, ""),
+        (ImageEffects, sim, ""),
+        (MotionBlur, sim, "blur_"),
+        (GAConfig, rec, ""),
+        (FitnessConfig, rec, ""),
+        (BaselineConfig, rec, "baseline_"),
+        (TargetMotionConfig, rec, "target_"),
+        (ProfileSpec, mobile, ""),
+        (TurnGains, mobile, "turn_"),
+        (TrackGains, mobile, "track_"),
+        (WorldConfig, mobile, ""),
+        (MobileTargetConfig, mobile, ""),
+    ]
 
 
 @pytest.mark.parametrize("cls,module,prefix", _configs(), ids=lambda x: getattr(x, "__name__", str(x)))

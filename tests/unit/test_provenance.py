@@ -1,4 +1,5 @@
 """vs_interfaces.provenance: the record every figure file carries."""
+
 import json
 import subprocess
 
@@ -12,8 +13,9 @@ def test_write_result_records_commit_load_and_figures(tmp_path):
     doc = json.loads(path.read_text())
     assert doc["figures"] == figures
     p = doc["provenance"]
-    head = subprocess.run(["git", "-C", str(pv.REPO), "rev-parse", "HEAD"], capture_output=True,
-                          text=True).stdout.strip()
+    head = subprocess.run(
+        ["git", "-C", str(pv.REPO), "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     assert p["git_commit"] == head
     assert isinstance(p["git_dirty"], bool)
     assert p["command"] == "bench.py --x"
@@ -35,8 +37,9 @@ def test_git_state_outside_a_repository(tmp_path):
 
 def test_a_tree_that_changes_during_the_run_is_recorded(tmp_path, monkeypatch):
     states = iter([{"git_commit": "a" * 40, "git_dirty": False}])
-    monkeypatch.setattr(pv, "git_state", lambda repo=pv.REPO: next(states, {"git_commit": "b" * 40,
-                                                                         "git_dirty": False}))
+    monkeypatch.setattr(
+        pv, "git_state", lambda repo=pv.REPO: next(states, {"git_commit": "b" * 40, "git_dirty": False})
+    )
     with pv.LoadSampler(period=0.01) as load:
         pass
     doc = json.loads(pv.write_result(tmp_path / "r.json", {"x": 1}, load=load).read_text())

@@ -1,6 +1,7 @@
 """vs_recognition.fitness on images rendered by vs_sim's camera code: a correct pose scores about 0.9,
 a wrong one about 0, the score map is the tabulated formula, and the optimum resolves depth far better
 than one pixel of disparity."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,8 +14,12 @@ from vs_recognition.model import BALL_RGB
 from vs_sim.render import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
-POSES = [E1_START, np.array([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]), np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
-         np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1])]
+POSES = [
+    E1_START,
+    np.array([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]),
+    np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
+    np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1]),
+]
 
 
 @pytest.fixture(scope="module")
@@ -101,9 +106,13 @@ def test_pattern_and_config_validation():
     r = np.linalg.norm(pattern, axis=1)
     assert n_inner == 32 and pattern.shape == (64, 2)
     assert np.all((r[:32] >= 0.4 - 1e-9) & (r[:32] <= 0.95)) and np.all((r[32:] >= 1.05) & (r[32:] <= 1.35))
-    for bad, text in (({"samples_inner": 0}, "samples_inner"), ({"inner_radii": (0.5, 1.2)}, "inner_radii"),
-                      ({"outer_radii": (0.9, 1.3)}, "outer_radii"), ({"interpolation": "cubic"}, "interpolation"),
-                      ({"guide_sigmas": ()}, "guide_sigmas")):
+    for bad, text in (
+        ({"samples_inner": 0}, "samples_inner"),
+        ({"inner_radii": (0.5, 1.2)}, "inner_radii"),
+        ({"outer_radii": (0.9, 1.3)}, "outer_radii"),
+        ({"interpolation": "cubic"}, "interpolation"),
+        ({"guide_sigmas": ()}, "guide_sigmas"),
+    ):
         with pytest.raises(ValueError, match=text):
             FitnessConfig(**bad).validate()
 

@@ -1,5 +1,6 @@
 """vs_recognition.ga: the 1-Step GA's operators, constraints, elitism, determinism and re-seeding, on
 plain numpy objectives (the image fitness is tested in test_recognition_fitness)."""
+
 import numpy as np
 import pytest
 
@@ -38,8 +39,9 @@ def test_elitism_never_loses_the_best_on_a_static_objective_and_converges():
 
 
 def test_population_stays_in_the_box_and_the_unit_ball():
-    cfg = GAConfig(seed=2, box_min=(-0.1, -0.1, 0.6, -0.9, -0.9, -0.9), box_max=(0.1, 0.1, 1.6, 0.9, 0.9, 0.9),
-                   sigma_max=1.0)
+    cfg = GAConfig(
+        seed=2, box_min=(-0.1, -0.1, 0.6, -0.9, -0.9, -0.9), box_max=(0.1, 0.1, 1.6, 0.9, 0.9, 0.9), sigma_max=1.0
+    )
     ga = OneStepGA(cfg)
     for _ in range(30):
         ga.next_generation()
@@ -80,7 +82,9 @@ def test_reseeding_starts_after_patience_and_stops_when_found():
 
 def test_lost_target_is_found_again_by_reseeding():
     """The population is parked far from a target that then appears: re-seeding finds it."""
-    ga = OneStepGA(GAConfig(seed=5, box_min=(-0.3, -0.3, 0.6, -0.3, -0.3, -0.3), box_max=(0.3, 0.3, 1.6, 0.3, 0.3, 0.3)))
+    ga = OneStepGA(
+        GAConfig(seed=5, box_min=(-0.3, -0.3, 0.6, -0.3, -0.3, -0.3), box_max=(0.3, 0.3, 1.6, 0.3, 0.3, 0.3))
+    )
     ga.population[:] = np.array([-0.3, -0.3, 1.6, -0.3, -0.3, -0.3])
 
     def narrow(psi):
@@ -101,10 +105,17 @@ def test_pivot_mutation_keeps_the_pivot_ball_in_place():
     assert np.all(np.linalg.norm(out[:, 3:], axis=1) <= 1.0)  # still unit quaternions with η >= 0
 
 
-@pytest.mark.parametrize("bad,text", [({"population": 1}, "population"), ({"elite": 100}, "elite"),
-                                      ({"box_min": (0, 0, 0.1, 0, 0, 0)}, "box_min z"),
-                                      ({"box_max": (1, 1, 1, 1, 1, 1)}, "box"), ({"sigma_min": 0.5}, "sigma"),
-                                      ({"crossover_rate": 1.5}, "crossover_rate")])
+@pytest.mark.parametrize(
+    "bad,text",
+    [
+        ({"population": 1}, "population"),
+        ({"elite": 100}, "elite"),
+        ({"box_min": (0, 0, 0.1, 0, 0, 0)}, "box_min z"),
+        ({"box_max": (1, 1, 1, 1, 1, 1)}, "box"),
+        ({"sigma_min": 0.5}, "sigma"),
+        ({"crossover_rate": 1.5}, "crossover_rate"),
+    ],
+)
 def test_invalid_configuration_is_refused(bad, text):
     with pytest.raises(ValueError, match=text):
         GAConfig(**bad).validate()
@@ -114,8 +125,17 @@ def test_ray_mutation_slides_along_the_ray_from_an_optical_centre():
     """With only ray mutations, every child's marker centre stays on the line through its parent's centre
     and one of the given origins (the optical centres): its image in that camera does not move."""
     origins = np.array([[-0.075, 0.0, 0.0], [0.075, 0.0, 0.0]])
-    cfg = GAConfig(seed=9, pivot_rate=0.0, ray_rate=1.0, mutation_rate=1.0, crossover_rate=0.0, elite=0,
-                   tournament=1, box_min=(-5, -5, 0.3, -0.5, -0.5, -0.5), box_max=(5, 5, 9, 0.5, 0.5, 0.5))
+    cfg = GAConfig(
+        seed=9,
+        pivot_rate=0.0,
+        ray_rate=1.0,
+        mutation_rate=1.0,
+        crossover_rate=0.0,
+        elite=0,
+        tournament=1,
+        box_min=(-5, -5, 0.3, -0.5, -0.5, -0.5),
+        box_max=(5, 5, 9, 0.5, 0.5, 0.5),
+    )
     ga = OneStepGA(cfg, ray_origins=origins)
     ga.population[:, :3] = np.random.default_rng(0).uniform([-0.2, -0.2, 0.8], [0.2, 0.2, 1.4], (cfg.population, 3))
     ga.set_fitness(np.ones(cfg.population))
@@ -139,8 +159,11 @@ def test_ray_mutation_slides_along_the_ray_from_an_optical_centre():
 def test_hinge_sweep_turns_the_best_about_its_two_matched_balls_all_round():
     """When the best matches two balls and loses the third, some children turn it about the line through
     the two matched balls at angles spread over the whole circle; the two matched balls stay put."""
-    ga = OneStepGA(GAConfig(seed=10, hinge_sweep=16, box_min=(-1, -1, 0.3, -0.99, -0.99, -0.99),
-                            box_max=(1, 1, 3, 0.99, 0.99, 0.99)))  # an ε box that takes every turn
+    ga = OneStepGA(
+        GAConfig(
+            seed=10, hinge_sweep=16, box_min=(-1, -1, 0.3, -0.99, -0.99, -0.99), box_max=(1, 1, 3, 0.99, 0.99, 0.99)
+        )
+    )  # an ε box that takes every turn
     ga.population[0] = np.array([0.0, 0.0, 1.0, 0.1, 0.0, 0.05])
     match = np.zeros((ga.config.population, 3))
     match[0] = [0.95, 0.9, 0.05]  # red and green matched, blue lost
@@ -148,7 +171,7 @@ def test_hinge_sweep_turns_the_best_about_its_two_matched_balls_all_round():
     best = ga.population[0].copy()
     info = ga.next_generation()
     assert info.hinge_sweep == 16
-    sweep = ga.population[ga.config.elite:ga.config.elite + 16]
+    sweep = ga.population[ga.config.elite : ga.config.elite + 16]
     moved = np.linalg.norm(ball_centres(sweep) - ball_centres(best[None]), axis=2)
     assert np.all(moved[:, :2] < 1e-9) and np.all(moved[:, 2] > 1e-3)
     # the blue ball visits the whole circle: its positions span every direction around the hinge

@@ -1,5 +1,6 @@
 """The recogniser projects through the CameraInfo's lens distortion (plumb_bob D), and says so when the published D
 disagrees with the images (vs_recognition.lens_check), on images rendered by vs_sim through a known lens."""
+
 import numpy as np
 import pytest
 

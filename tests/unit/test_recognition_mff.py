@@ -1,5 +1,6 @@
 """vs_recognition.mff: J_M of Eq. (1) against the factored per-individual rate and against a numerical
 derivative of ᶜψ_M(q) = se3_to_psi(w_T_c(q)⁻¹ w_T_m) through Pinocchio's PA-10 kinematics."""
+
 import numpy as np
 import pytest
 
@@ -34,8 +35,9 @@ def test_jm_matches_the_numerical_derivative_along_random_q_dot(kin, seed):
     rng = np.random.default_rng(seed)
     q = Q_E0 + rng.uniform(-0.4, 0.4, 7)
     # a still marker somewhere in front of the camera, tilted
-    c_T_m = psi_to_se3([rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(0.8, 1.4),
-                        *rng.uniform(-0.25, 0.25, 3)])
+    c_T_m = psi_to_se3(
+        [rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(0.8, 1.4), *rng.uniform(-0.25, 0.25, 3)]
+    )
     w_T_m = kin.w_T_c(q) * c_T_m
     psi = c_psi_m(kin, q, w_T_m)
     q_dot = rng.normal(0, 0.5, 7)
@@ -84,7 +86,11 @@ def test_motion_between_frames(kin):
     m, why = motion_between(kin, prev, cur, 1 / 30, "mean")
     assert why == "" and np.allclose(m.q_dot, 0.2)
     np.testing.assert_allclose(m.w_J_c, kin.w_J_c(Q_E0))
-    for args, text in (((None, cur, 1 / 30, "previous"), "previous pair"), ((prev, None, 1 / 30, "mean"), "this pair"),
-                       ((prev, cur, 0.5, "previous"), "exceeds"), ((prev, cur, 0.0, "previous"), "not positive")):
+    for args, text in (
+        ((None, cur, 1 / 30, "previous"), "previous pair"),
+        ((prev, None, 1 / 30, "mean"), "this pair"),
+        ((prev, cur, 0.5, "previous"), "exceeds"),
+        ((prev, cur, 0.0, "previous"), "not positive"),
+    ):
         m, why = motion_between(kin, *args)
         assert m is None and text in why

@@ -1,4 +1,5 @@
 """vs_recognition.model: the vectorised marker model agrees with Pinocchio and the suite's StereoRig."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -6,8 +7,16 @@ import pytest
 from vs_interfaces.camera import Pinhole, StereoRig
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS
 from vs_interfaces.se3 import psi_to_se3
-from vs_recognition.model import (BALL_NAMES, ball_centres, cross, eta_of, project_model, project_to_unit_ball,
-                                  rotate, rotations)
+from vs_recognition.model import (
+    BALL_NAMES,
+    ball_centres,
+    cross,
+    eta_of,
+    project_model,
+    project_to_unit_ball,
+    rotate,
+    rotations,
+)
 
 RIG = StereoRig(Pinhole.from_hfov(320, 240, 38.0), 0.15)
 
@@ -87,8 +96,9 @@ def test_silhouette_ellipse_is_the_section_of_the_spheres_tangent_cone():
     rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
     d = np.linalg.norm(p, axis=-1)
     cos_angle = np.einsum("nsi,ni->ns", rays, p / d[:, None])
-    np.testing.assert_allclose(cos_angle, np.broadcast_to(np.sqrt(1 - (r / d[:, None]) ** 2), cos_angle.shape),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        cos_angle, np.broadcast_to(np.sqrt(1 - (r / d[:, None]) ** 2), cos_angle.shape), atol=1e-12
+    )
     # on the axis, both forms are the disc of radius r / sqrt(z² - r²) ~ r / z
     xc, yc, c00, c01, c11 = silhouettes(p[:, 0], p[:, 1], p[:, 2], r, "circle")
     np.testing.assert_allclose(xc, p[:, 0] / p[:, 2])

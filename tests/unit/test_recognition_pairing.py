@@ -1,4 +1,5 @@
 """vs_recognition.pairing: exact-stamp stereo pairing, the frame joint-state buffer, newest-wins slot."""
+
 import threading
 import time
 

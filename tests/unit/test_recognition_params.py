@@ -1,5 +1,6 @@
 """vs_recognition.params: the node's parameter table turns into validated core configurations; a bad
 value is refused with a message naming the parameter."""
+
 import pytest
 
 from vs_recognition.fitness import FitnessConfig
@@ -16,15 +17,26 @@ def test_defaults_are_the_cores_defaults():
 
 
 def test_values_reach_the_configurations():
-    s = to_settings({"population": 200, "seed": 9, "estimator": "baseline", "mff": False, "guide_sigma": 20.0,
-                     "box_min": [-0.2, -0.2, 0.7, -0.3, -0.3, -0.3], "interpolation": "nearest"})
+    s = to_settings(
+        {
+            "population": 200,
+            "seed": 9,
+            "estimator": "baseline",
+            "mff": False,
+            "guide_sigma": 20.0,
+            "box_min": [-0.2, -0.2, 0.7, -0.3, -0.3, -0.3],
+            "interpolation": "nearest",
+        }
+    )
     assert s.ga.population == 200 and s.ga.seed == 9 and s.ga.box_min[2] == 0.7
     assert s.fitness.guide_sigmas == (20.0,) and s.fitness.interpolation == "nearest"
     assert s.estimator == "baseline" and s.mff == "off"
 
 
-@pytest.mark.parametrize("value,mode", [(True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"),
-                                        ("hand", "hand"), ("hand_target", "hand_target")])
+@pytest.mark.parametrize(
+    "value,mode",
+    [(True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"), ("hand", "hand"), ("hand_target", "hand_target")],
+)
 def test_mff_modes_and_their_boolean_aliases(value, mode):
     assert to_settings({"mff": value}).mff == mode
 
@@ -34,14 +46,23 @@ def test_target_motion_parameters_reach_the_filter():
     assert s.target.q_linear == 1e-3 and s.target.sigma_position == 0.005 and s.target.min_updates == 3
 
 
-@pytest.mark.parametrize("values,text", [
-    ({"population": 1}, "population"), ({"population": 10.5}, "whole number"), ({"estimator": "cnn"}, "estimator"),
-    ({"mff": "yes"}, "mff"), ({"mff": "hand_and_foot"}, "parameter mff"),
-    ({"target_q_linear": 0.0}, "target_q_linear"),
-    ({"box_min": [0, 0, 1]}, "box_min needs 6"), ({"elite": 100}, "elite"),
-    ({"box_min": [0.5, 0, 0.7, 0, 0, 0]}, "box"), ({"inner_radii": [0.9, 0.5]}, "inner_radii"),
-    ({"no_such": 1}, "unknown parameter"), ({"valid_threshold": 2.0}, "valid_threshold"),
-])
+@pytest.mark.parametrize(
+    "values,text",
+    [
+        ({"population": 1}, "population"),
+        ({"population": 10.5}, "whole number"),
+        ({"estimator": "cnn"}, "estimator"),
+        ({"mff": "yes"}, "mff"),
+        ({"mff": "hand_and_foot"}, "parameter mff"),
+        ({"target_q_linear": 0.0}, "target_q_linear"),
+        ({"box_min": [0, 0, 1]}, "box_min needs 6"),
+        ({"elite": 100}, "elite"),
+        ({"box_min": [0.5, 0, 0.7, 0, 0, 0]}, "box"),
+        ({"inner_radii": [0.9, 0.5]}, "inner_radii"),
+        ({"no_such": 1}, "unknown parameter"),
+        ({"valid_threshold": 2.0}, "valid_threshold"),
+    ],
+)
 def test_bad_values_are_refused_naming_the_parameter(values, text):
     with pytest.raises(ValueError, match=text):
         to_settings(values)

@@ -1,6 +1,7 @@
 """vs_recognition.presets: ga_preset 'paper' is the plain 1-Step GA -- nothing but the scalar fitness of each
 individual reaches it (no coarse guide, no pivot/ray mutation, no hinge sweep, no re-seeding); 'suite' is the
 suite's GA unchanged."""
+
 import numpy as np
 import pytest
 
@@ -25,16 +26,23 @@ def test_paper_turns_every_extra_off_and_keeps_the_plain_operators():
     assert s.fitness.guide_weight == 0.0
     g = GAConfig()  # selection, crossover, mutation, elitism as in the suite
     assert (s.ga.elite, s.ga.tournament, s.ga.crossover_rate, s.ga.mutation_rate) == (
-        g.elite, g.tournament, g.crossover_rate, g.mutation_rate)
+        g.elite,
+        g.tournament,
+        g.crossover_rate,
+        g.mutation_rate,
+    )
     assert s.ga.seed == 3 and s.ga.population == 60
 
 
-@pytest.mark.parametrize("values,text", [
-    ({"ga_preset": "plain"}, "ga_preset"),
-    ({"ga_preset": "paper", "pivot_rate": 0.3}, "pivot_rate"),
-    ({"ga_preset": "paper", "guide_weight": 1.0}, "guide_weight"),
-    ({"ga_preset": "paper", "hinge_sweep": 4}, "hinge_sweep"),
-])
+@pytest.mark.parametrize(
+    "values,text",
+    [
+        ({"ga_preset": "plain"}, "ga_preset"),
+        ({"ga_preset": "paper", "pivot_rate": 0.3}, "pivot_rate"),
+        ({"ga_preset": "paper", "guide_weight": 1.0}, "guide_weight"),
+        ({"ga_preset": "paper", "hinge_sweep": 4}, "hinge_sweep"),
+    ],
+)
 def test_unknown_preset_or_a_contradicting_extra_is_refused(values, text):
     with pytest.raises(ValueError, match=text):
         to_settings(values)
@@ -43,14 +51,20 @@ def test_unknown_preset_or_a_contradicting_extra_is_refused(values, text):
 def _forbid(monkeypatch, cls, name):
     def boom(*a, **k):
         raise AssertionError(f"ga_preset paper called {cls.__name__}.{name}")
+
     monkeypatch.setattr(cls, name, boom)
 
 
 def test_paper_recogniser_reads_the_images_only_through_the_fitness(monkeypatch):
     """A lost target (blank images, F = 0 for 40 frames) would make the suite re-seed and its guide read
     the images every frame; the paper preset calls none of the extras."""
-    for cls, name in ((Fitness, "guide_maps"), (Fitness, "guide"), (OneStepGA, "pivot_rotate"),
-                      (OneStepGA, "ray_slide"), (OneStepGA, "turn")):
+    for cls, name in (
+        (Fitness, "guide_maps"),
+        (Fitness, "guide"),
+        (OneStepGA, "pivot_rotate"),
+        (OneStepGA, "ray_slide"),
+        (OneStepGA, "turn"),
+    ):
         _forbid(monkeypatch, cls, name)
     rig = StereoRig(Pinhole.from_hfov(320, 240, 38.0), 0.15)
     ga, fit = presets.configs("paper", seed=1, population=40)

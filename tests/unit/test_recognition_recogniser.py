@@ -1,6 +1,7 @@
 """vs_recognition.recogniser on images rendered by vs_sim's camera code: the 1-Step GA converges from a
 random population, MFF keeps the estimate on a moving hand camera where the plain GA lags, and the
 classical baseline measures the same poses (or says it lost them)."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -34,8 +35,14 @@ def errors(psi_est, psi_true):
     return pos, ang
 
 
-@pytest.mark.parametrize("psi,seed", [(E1_START, 0), (np.array([0.05, -0.05, 1.3, -0.1, 0.15, 0.05]), 1),
-                                      (np.array([0.0, 0.03, 0.85, 0.2, 0.1, -0.2]), 2)])
+@pytest.mark.parametrize(
+    "psi,seed",
+    [
+        (E1_START, 0),
+        (np.array([0.05, -0.05, 1.3, -0.1, 0.15, 0.05]), 1),
+        (np.array([0.0, 0.03, 0.85, 0.2, 0.1, -0.2]), 2),
+    ],
+)
 def test_converges_from_a_random_population_within_60_frames(scene, psi, seed):
     L, R = scene.render(psi_to_se3(psi))
     rec = Recogniser(scene.rig, GAConfig(seed=seed))

@@ -5,6 +5,7 @@ twist; a population shifted with J_N ʷφ̇_M Δt follows a target moving at con
 is still; the filter recovers a known twist from noisy poses, gives nothing before it has converged, and
 resets when the target is lost.
 """
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -30,13 +31,15 @@ def test_jn_matches_the_numerical_derivative_along_a_random_target_twist(kin, se
     rng = np.random.default_rng(seed)
     q = Q_E0 + rng.uniform(-0.4, 0.4, 7)
     w_T_c = kin.w_T_c(q)
-    c_T_m = psi_to_se3([rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(0.8, 1.4),
-                        *rng.uniform(-0.3, 0.3, 3)])
+    c_T_m = psi_to_se3(
+        [rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(0.8, 1.4), *rng.uniform(-0.3, 0.3, 3)]
+    )
     w_T_m = w_T_c * c_T_m
     twist = np.concatenate([rng.normal(0, 0.1, 3), rng.normal(0, 0.5, 3)])
     h = 1e-6
-    numeric = (se3_to_psi(w_T_c.inverse() * moved(w_T_m, twist, h))
-               - se3_to_psi(w_T_c.inverse() * moved(w_T_m, twist, -h))) / (2 * h)
+    numeric = (
+        se3_to_psi(w_T_c.inverse() * moved(w_T_m, twist, h)) - se3_to_psi(w_T_c.inverse() * moved(w_T_m, twist, -h))
+    ) / (2 * h)
     psi = se3_to_psi(c_T_m)[None]
     analytic = j_n(w_T_c.rotation, psi)[0] @ twist  # Eq. (1), J_N ʷφ̇_M
     np.testing.assert_allclose(analytic, numeric, atol=1e-7)

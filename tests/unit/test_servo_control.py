@@ -1,5 +1,6 @@
 """vs_servo's control law (Eq. 6-12): each equation's sign and frame against a numerical derivative or a
 hand-made case, and the controller's states (zero at the goal, lost target, NaN)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,14 @@ E1_GOAL = list(E1_GOAL_C_PSI_M)
 
 
 def params(**kw) -> ServoParams:
-    base = dict(q_lower=-np.full(7, 3.0), q_upper=np.full(7, 3.0), q_dot_max=np.full(7, 10.0),
-                max_linear_speed=5.0, max_angular_speed=10.0, null_space_gain=0.0)
+    base = dict(
+        q_lower=-np.full(7, 3.0),
+        q_upper=np.full(7, 3.0),
+        q_dot_max=np.full(7, 10.0),
+        max_linear_speed=5.0,
+        max_angular_speed=10.0,
+        null_space_gain=0.0,
+    )
     base.update(kw)
     return ServoParams(**base)
 
@@ -65,8 +72,9 @@ def test_pose_error_equals_world_form_of_eq_4_5():
         w_T_m, c_T_m, cd_T_m = random_se3(1.0), random_se3(1.0), random_se3(1.0)
         w_T_cd = w_T_m * cd_T_m.inverse()
         w_T_c = w_T_m * c_T_m.inverse()
-        assert np.allclose(control.pose_error(c_T_m, cd_T_m).homogeneous,
-                           (w_T_c.inverse() * w_T_cd).homogeneous, atol=1e-12)
+        assert np.allclose(
+            control.pose_error(c_T_m, cd_T_m).homogeneous, (w_T_c.inverse() * w_T_cd).homogeneous, atol=1e-12
+        )
 
 
 # --- Eq. (7)-(9) -------------------------------------------------------------------------------------
@@ -80,8 +88,10 @@ def test_pose_error_rate_matches_numerical_derivative():
     cd_T_m = lambda s: se3_at(cd_T_m0, xi_d, s)  # noqa: E731
     cd_dot = (cd_T_m(t + h).homogeneous - cd_T_m(t - h).homogeneous) / (2 * h)  # the goal's rate, given
     got = control.pose_error_rate(c_T_m(t), c_T_m(t - h), h, cd_T_m(t), cd_dot)
-    numeric = (control.pose_error(c_T_m(t + h), cd_T_m(t + h)).homogeneous
-               - control.pose_error(c_T_m(t - h), cd_T_m(t - h)).homogeneous) / (2 * h)
+    numeric = (
+        control.pose_error(c_T_m(t + h), cd_T_m(t + h)).homogeneous
+        - control.pose_error(c_T_m(t - h), cd_T_m(t - h)).homogeneous
+    ) / (2 * h)
     assert np.allclose(got, numeric, atol=1e-5)
 
 
@@ -142,8 +152,9 @@ def test_position_law_moves_the_camera_towards_the_desired_frame():
     w_T_cd = w_T_m * cd_T_m.inverse()
     w_T_c = pin.SE3(w_T_cd.rotation, w_T_cd.translation + np.array([-0.05, 0.1, 0.02]))
     c_T_cd = control.pose_error(w_T_c.inverse() * w_T_m, cd_T_m)
-    twist = control.pd_twist(c_T_cd.translation, np.zeros(3), control.quaternion_error(c_T_cd), np.zeros(3),
-                             w_T_c.rotation, p)
+    twist = control.pd_twist(
+        c_T_cd.translation, np.zeros(3), control.quaternion_error(c_T_cd), np.zeros(3), w_T_c.rotation, p
+    )
     assert np.allclose(twist[:3], 1.5 * (w_T_cd.translation - w_T_c.translation))
     assert np.allclose(twist[3:], 0.0)
 
@@ -218,11 +229,14 @@ def test_rate_low_pass_is_first_order():
     assert np.allclose(out[:3], expect, atol=1e-9)
 
 
-@pytest.mark.parametrize("kw, needle", [
-    (dict(valid=False), "invalid"),
-    (dict(fitness=0.3), "fitness"),
-    (dict(now_s=1.0), "old"),
-])
+@pytest.mark.parametrize(
+    "kw, needle",
+    [
+        (dict(valid=False), "invalid"),
+        (dict(fitness=0.3), "fitness"),
+        (dict(now_s=1.0), "old"),
+    ],
+)
 def test_lost_target_holds_still_and_recovers(kw, needle):
     ctrl = ServoController(params(estimate_timeout=0.2, fitness_threshold=0.5, k_vp=1.0))
     goal = ConstantGoal(E1_GOAL).sample(0.0)

@@ -6,17 +6,18 @@ bit for bit; the speed limit still bounds the total twist; in the kinematic loop
 ``feedforward: goal`` has an x RMS below a third of ``none``, and a turning E3 target with the true twist
 (``goal_target``) is followed more closely than with ``goal``.
 """
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from vs_analysis.kinematic_loop import KinematicLoop, world_marker_for
 from vs_interfaces import se3
 from vs_interfaces.contract import R_T_M
 from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, goal_feedforward, target_feedforward
 from vs_servo.goals import ConstantGoal, GoalSample, SinusoidGoal
-from vs_analysis.kinematic_loop import KinematicLoop, world_marker_for
 
 
 @pytest.fixture(scope="module")
@@ -26,8 +27,9 @@ def kin():
 
 def controller(kin, **kw) -> ServoController:
     values = dict(P.validate(P.DEFAULTS), **kw)
-    return ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits),
-                           jacobian_fn=kin.w_J_c)
+    return ServoController(
+        ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), jacobian_fn=kin.w_J_c
+    )
 
 
 def twist_of(T_of_t, t: float, h: float = 1e-6) -> np.ndarray:
@@ -95,16 +97,20 @@ def test_modes_none_goal_goal_target_in_one_step(kin):
     g = SinusoidGoal(0.1, 20.0, 0.07, 1.3).sample(2.0)
     c_T_m = se3.psi_to_se3([0.01, 0.07, 1.3, 0.0, 0.0, 0.0])
     tw = np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.02])
-    r = {m: controller(kin, feedforward=m).step(c_T_m, 2.0, g, q, w_T_c.rotation, J, target_twist=tw)
-         for m in ("none", "goal", "goal_target")}
+    r = {
+        m: controller(kin, feedforward=m).step(c_T_m, 2.0, g, q, w_T_c.rotation, J, target_twist=tw)
+        for m in ("none", "goal", "goal_target")
+    }
     paper = controller(kin).step(c_T_m, 2.0, g, q, w_T_c.rotation, J)
     np.testing.assert_array_equal(r["none"].q_dot_d, paper.q_dot_d)  # none = the paper's law, bit for bit
     assert np.all(r["none"].w_twist_ff == 0) and not r["none"].target_twist_used
-    np.testing.assert_allclose(r["goal"].w_twist_d - r["none"].w_twist_d,
-                               goal_feedforward(c_T_m, g, w_T_c.rotation), atol=1e-12)
+    np.testing.assert_allclose(
+        r["goal"].w_twist_d - r["none"].w_twist_d, goal_feedforward(c_T_m, g, w_T_c.rotation), atol=1e-12
+    )
     assert r["goal_target"].target_twist_used
-    np.testing.assert_allclose(r["goal_target"].w_twist_d - r["goal"].w_twist_d,
-                               target_feedforward(c_T_m, g, w_T_c.rotation, tw), atol=1e-12)
+    np.testing.assert_allclose(
+        r["goal_target"].w_twist_d - r["goal"].w_twist_d, target_feedforward(c_T_m, g, w_T_c.rotation, tw), atol=1e-12
+    )
     # without a converged twist, goal_target is goal
     no_tw = controller(kin, feedforward="goal_target").step(c_T_m, 2.0, g, q, w_T_c.rotation, J)
     np.testing.assert_allclose(no_tw.q_dot_d, r["goal"].q_dot_d, atol=1e-12)
@@ -125,8 +131,9 @@ def test_non_finite_target_twist_stops(kin):
     q = kin.q_e0
     w_T_c = kin.w_T_c(q)
     g = GoalSample(se3.psi_to_se3([0.0, 0.01, 0.9, 0, 0, 0]))
-    r = controller(kin, feedforward="goal_target").step(g.cd_T_m, 0.0, g, q, w_T_c.rotation, kin.w_J_c(q),
-                                                       target_twist=np.r_[np.nan, 0, 0, 0, 0, 0])
+    r = controller(kin, feedforward="goal_target").step(
+        g.cd_T_m, 0.0, g, q, w_T_c.rotation, kin.w_J_c(q), target_twist=np.r_[np.nan, 0, 0, 0, 0, 0]
+    )
     assert r.status.name == "STOPPED" and np.all(r.q_dot_d == 0)
 
 
@@ -140,10 +147,11 @@ def test_unknown_feedforward_mode_is_refused_naming_it(kin):
 def e2_rms(kin, mode: str, period: float = 20.0) -> np.ndarray:
     q0 = kin.q_e0
     w_T_m = world_marker_for(kin, q0, [0.0, 0.070, 1.300, 0.0, 0.0, 0.0])
-    loop = KinematicLoop(controller(kin, feedforward=mode), kin, q0=q0, w_T_m=w_T_m,
-                         goal=SinusoidGoal(0.1, period, 0.070, 1.300))
+    loop = KinematicLoop(
+        controller(kin, feedforward=mode), kin, q0=q0, w_T_m=w_T_m, goal=SinusoidGoal(0.1, period, 0.070, 1.300)
+    )
     h = loop.run(period)
-    return np.sqrt(np.mean(h.e0_dpsi ** 2, axis=0))
+    return np.sqrt(np.mean(h.e0_dpsi**2, axis=0))
 
 
 def test_e2_at_20_s_goal_feedforward_cuts_the_x_rms_below_a_third(kin):
@@ -166,8 +174,14 @@ def test_e3_turning_target_with_its_true_twist_is_followed_closer(kin):
     q0 = kin.solve_ik(w_T_m(0.0) * ConstantGoal([0.0, 0.010, 0.900, 0, 0, 0]).cd_T_m.inverse(), kin.q_e0)
     rms = {}
     for mode, tw in (("goal", None), ("goal_target", true_twist)):
-        loop = KinematicLoop(controller(kin, feedforward=mode), kin, q0=q0, w_T_m=w_T_m,
-                             goal=ConstantGoal([0.0, 0.010, 0.900, 0, 0, 0]), target_twist=tw)
+        loop = KinematicLoop(
+            controller(kin, feedforward=mode),
+            kin,
+            q0=q0,
+            w_T_m=w_T_m,
+            goal=ConstantGoal([0.0, 0.010, 0.900, 0, 0, 0]),
+            target_twist=tw,
+        )
         h = loop.run(22.0)
         rms[mode] = np.sqrt(np.mean(h.c_psi_err[h.t > 2.0, :3] ** 2, axis=0))
     assert np.linalg.norm(rms["goal"]) > 1e-3  # the turn is felt

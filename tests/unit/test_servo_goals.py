@@ -1,4 +1,5 @@
 """vs_servo's goals (constant, Eq. 19 sinusoid, topic) and parameter table."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """vs_servo.joint_matching: which measured q each estimate is answered with (exact frame stamp, a bounded wait,
 the nearest /joint_states within the tolerance, or none), without ROS."""
+
 import numpy as np
 
 from vs_servo.joint_matching import Answer, JointStateMatcher

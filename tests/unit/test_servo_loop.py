@@ -4,18 +4,19 @@ E1: from ᶜψ_M(0) = [−70, 70, 1000 mm, 0.1, −0.2, 0.12] to ᶜᵈψ_M = [0
 poses (and once with recognition noise and delay); the arm stays within its limits when the goal is out of
 reach; a lost target holds the arm; E2's sinusoid is tracked.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from vs_analysis.kinematic_loop import KinematicLoop, e1_setup, world_marker_for
+from vs_analysis.metrics import orientation_norm, overshoot, position_norm, reversals, settling
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import SinusoidGoal
-from vs_analysis.kinematic_loop import KinematicLoop, e1_setup, world_marker_for
-from vs_analysis.metrics import orientation_norm, overshoot, position_norm, reversals, settling
-from vs_interfaces.paper import E1_START_C_PSI_M
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +26,9 @@ def kin():
 
 def controller(kin, **kw) -> ServoController:
     values = dict(P.validate(P.DEFAULTS), **kw)
-    return ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits),
-                           jacobian_fn=kin.w_J_c)
+    return ServoController(
+        ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), jacobian_fn=kin.w_J_c
+    )
 
 
 def test_e1_converges_with_perfect_poses(kin):
@@ -48,8 +50,18 @@ def test_e1_converges_with_perfect_poses(kin):
 
 def test_e1_converges_with_noise_delay_and_joint_lag(kin):
     q0, w_T_m = e1_setup(kin)
-    loop = KinematicLoop(controller(kin), kin, q0=q0, w_T_m=w_T_m, latency=0.030, estimate_delay=1,
-                         joint_tau=0.05, noise_position=0.003, noise_eps=0.005, seed=4)
+    loop = KinematicLoop(
+        controller(kin),
+        kin,
+        q0=q0,
+        w_T_m=w_T_m,
+        latency=0.030,
+        estimate_delay=1,
+        joint_tau=0.05,
+        noise_position=0.003,
+        noise_eps=0.005,
+        seed=4,
+    )
     h = loop.run(12.0)
     assert settling(h, position_band=0.008, orientation_band=0.006)["all_s"] <= 6.0
     tail = h.t >= 8.0
@@ -58,8 +70,7 @@ def test_e1_converges_with_noise_delay_and_joint_lag(kin):
 
 def test_unreachable_goal_from_w_T_e0_stops_safely_at_a_limit(kin):
     # From ʷT_E0 itself the E1 goal is out of the arm's reach: the controller must not blow up.
-    loop = KinematicLoop(controller(kin), kin, q0=kin.q_e0,
-                         w_T_m=world_marker_for(kin, kin.q_e0, E1_START_C_PSI_M))
+    loop = KinematicLoop(controller(kin), kin, q0=kin.q_e0, w_T_m=world_marker_for(kin, kin.q_e0, E1_START_C_PSI_M))
     h = loop.run(6.0)
     assert np.all(np.isfinite(h.q_dot_d))
     assert np.all(h.q >= kin.lower - 1e-9) and np.all(h.q <= kin.upper + 1e-9)
@@ -109,7 +120,7 @@ def test_e2_sinusoid_is_tracked(kin):
     w_T_m = world_marker_for(kin, q0, [0.0, 0.070, 1.300, 0.0, 0.0, 0.0])  # E2 start: the goal at t = 0
     loop = KinematicLoop(controller(kin), kin, q0=q0, w_T_m=w_T_m, goal=SinusoidGoal(0.1, 20.0, 0.070, 1.300))
     h = loop.run(20.0)
-    rms = np.sqrt(np.mean(h.e0_dpsi ** 2, axis=0))
+    rms = np.sqrt(np.mean(h.e0_dpsi**2, axis=0))
     # a P law lags a moving goal by about |ẋ_goal| / K_Pp: 0.1·2π/20 / 1.2 ≈ 26 mm at most
     assert 0.005 < rms[0] < 0.03 and rms[1] < 1e-3 and rms[2] < 1e-3 and np.all(rms[3:] < 1e-3)
     assert np.all(h.status == StatusCode.TRACKING)

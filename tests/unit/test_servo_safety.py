@@ -1,4 +1,5 @@
 """vs_servo's safety layer: damped pseudo-inverse, singularity slow-down/stop, joint limits, null space."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,8 +22,14 @@ def jacobian_with(svals) -> np.ndarray:
 
 
 def params(**kw) -> ServoParams:
-    base = dict(q_lower=-np.full(7, 3.0), q_upper=np.full(7, 3.0), q_dot_max=np.full(7, 10.0),
-                max_linear_speed=5.0, max_angular_speed=10.0, null_space_gain=0.0)
+    base = dict(
+        q_lower=-np.full(7, 3.0),
+        q_upper=np.full(7, 3.0),
+        q_dot_max=np.full(7, 10.0),
+        max_linear_speed=5.0,
+        max_angular_speed=10.0,
+        null_space_gain=0.0,
+    )
     base.update(kw)
     return ServoParams(**base)
 
@@ -88,8 +95,7 @@ def test_null_space_avoidance_leaves_the_hand_twist_alone_and_pushes_back_from_l
     p = params(null_space_gain=1.0, q_lower=lo, q_upper=hi)
     goal = ConstantGoal(E1_GOAL).sample(0.0)
     r = ServoController(p).step(se3.psi_to_se3(E1_START), 0.0, goal, q, np.eye(3), J)
-    r0 = ServoController(params(q_lower=lo, q_upper=hi)).step(se3.psi_to_se3(E1_START), 0.0, goal, q,
-                                                               np.eye(3), J)
+    r0 = ServoController(params(q_lower=lo, q_upper=hi)).step(se3.psi_to_se3(E1_START), 0.0, goal, q, np.eye(3), J)
     assert np.allclose(J @ r.q_dot_d, J @ r0.q_dot_d, atol=1e-10)  # same hand twist
     assert not np.allclose(r.q_dot_d, r0.q_dot_d)  # but the joints differ ...
     d = r.q_dot_d - r0.q_dot_d
@@ -101,8 +107,7 @@ def test_controller_reports_limit_and_scales_the_whole_vector():
     goal = ConstantGoal(E1_GOAL).sample(0.0)
     free = ServoController(params()).step(se3.psi_to_se3(E1_START), 0.0, goal, np.zeros(7), np.eye(3), J)
     vmax = np.full(7, 0.5 * np.max(np.abs(free.q_dot_d)))
-    r = ServoController(params(q_dot_max=vmax)).step(se3.psi_to_se3(E1_START), 0.0, goal, np.zeros(7),
-                                                     np.eye(3), J)
+    r = ServoController(params(q_dot_max=vmax)).step(se3.psi_to_se3(E1_START), 0.0, goal, np.zeros(7), np.eye(3), J)
     assert r.status == StatusCode.LIMIT and "joint velocity limit" in r.message
     assert np.isclose(r.velocity_scale, 0.5)
     assert np.allclose(r.q_dot_d, 0.5 * free.q_dot_d)

@@ -1,11 +1,19 @@
 """vs_sim.amplifier: the servo amplifier (Eq. 13), its scaling, anti-windup, and the motor model."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from vs_interfaces.kinematics import ARMATURE, Q_E0, ArmKinematics
-from vs_sim.amplifier import (DEFAULT_KI_SCALE, DEFAULT_KP_SCALE, K_SI_TABLE, K_SP_TABLE, MotorModel,
-                              ServoAmplifier, scaled_gains)
+from vs_sim.amplifier import (
+    DEFAULT_KI_SCALE,
+    DEFAULT_KP_SCALE,
+    K_SI_TABLE,
+    K_SP_TABLE,
+    MotorModel,
+    ServoAmplifier,
+    scaled_gains,
+)
 from vs_sim.core import SimConfig, Simulator
 
 CAPS = np.array([200.0, 200, 80, 80, 15, 15, 10])

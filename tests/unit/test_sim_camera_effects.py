@@ -1,5 +1,6 @@
 """vs_sim's imperfect cameras: motion blur from the motion during the exposure, lens distortion as
 CameraInfo states it, shot/read noise and per-camera gains (issue #13.4)."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -28,10 +29,10 @@ def red_coverage(img: np.ndarray, uv: np.ndarray, half: int = 30) -> np.ndarray:
     g_red = MARKER_COLOURS["red"][1]
     alpha = np.zeros(img.shape[:2])
     u, v = np.rint(uv).astype(int)
-    win = img[v - half:v + half, u - half:u + half].astype(float)
+    win = img[v - half : v + half, u - half : u + half].astype(float)
     assert win.shape[:2] == (2 * half, 2 * half)
     assert np.all(np.abs(win[:, :, 1] - win[:, :, 2]) <= 2)  # only red over white in the window
-    alpha[v - half:v + half, u - half:u + half] = np.clip((255.0 - win[:, :, 1]) / (255.0 - g_red), 0.0, 1.0)
+    alpha[v - half : v + half, u - half : u + half] = np.clip((255.0 - win[:, :, 1]) / (255.0 - g_red), 0.0, 1.0)
     return alpha
 
 
@@ -59,8 +60,10 @@ def test_blur_length_is_image_speed_times_exposure(speed, step_px):
         return pin.SE3(w_T_c1.rotation, w_T_c1.translation + x_c * speed * t), w_T_m
 
     blur = MotionBlur(exposure=exposure, step_px=step_px)
-    with MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=blur) as blurred, \
-            MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1) as sharp:
+    with (
+        MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1, blur=blur) as blurred,
+        MarkerScene(rods=False, lighting=FLAT, w_T_c=w_T_c1) as sharp,
+    ):
         # the sharp ball's spread, averaged over the sub-pixel positions it takes during the exposure
         stills = [sharp.render_world(*pose_at(-exposure * f))[0] for f in (np.arange(8) + 0.5) / 8]
         moving, _ = blurred.render_motion(pose_at, 0.0)
@@ -91,8 +94,11 @@ def test_still_scene_costs_one_render_and_is_unchanged_by_the_exposure():
     assert MotionBlur(exposure=0.01).subframes(7.2) == 2  # default step 4 px
     assert MotionBlur(exposure=0.01, max_subframes=16).subframes(100.0) == 16
     np.testing.assert_allclose(MotionBlur(exposure=0.02).times(1.0, 4), [0.9825, 0.9875, 0.9925, 0.9975])
-    for bad, name in ((dict(exposure=-0.01), "exposure_time"), (dict(step_px=0.0), "blur_step_px"),
-                      (dict(max_subframes=0), "blur_max_subframes")):
+    for bad, name in (
+        (dict(exposure=-0.01), "exposure_time"),
+        (dict(step_px=0.0), "blur_step_px"),
+        (dict(max_subframes=0), "blur_max_subframes"),
+    ):
         with pytest.raises(ValueError, match=name):
             MotionBlur(**bad)
 
@@ -125,11 +131,11 @@ def coverage_centroid(img: np.ndarray, name: str, uv: np.ndarray, half: int) -> 
     blends the edge pixels, and which ones stay pure depends on the map's sub-pixel phase.)"""
     ch = 1 if name == "red" else 0
     u, v = np.rint(uv).astype(int)
-    win = img[v - half:v + half + 1, u - half:u + half + 1].astype(float)
+    win = img[v - half : v + half + 1, u - half : u + half + 1].astype(float)
     assert win.shape[:2] == (2 * half + 1, 2 * half + 1)
     alpha = np.clip((255.0 - win[:, :, ch]) / (255.0 - MARKER_COLOURS[name][ch]), 0.0, 1.0)
     assert alpha[[0, -1]].max() == 0 and alpha[:, [0, -1]].max() == 0  # the whole ball, and only it
-    ys, xs = np.mgrid[v - half:v + half + 1, u - half:u + half + 1]
+    ys, xs = np.mgrid[v - half : v + half + 1, u - half : u + half + 1]
     return np.array([(alpha * xs).sum(), (alpha * ys).sum()]) / alpha.sum()
 
 
@@ -138,8 +144,12 @@ def test_distorted_images_put_ball_centres_where_camera_info_says(size):
     """Rendered through D, each ball's centre is within 0.3 px of where the D that CameraInfo publishes puts
     it (vs_interfaces.camera = cv2.projectPoints, applied to the centre of the sphere's perspective ellipse);
     the ideal pinhole would be off by more than 1 px."""
-    poses = [[-0.07, 0.07, 1.0, 0.1, -0.2, 0.12], [0.15, -0.1, 1.2, 0.0, 0.3, 0.0],
-             [-0.25, 0.12, 1.3, 0.2, 0.1, -0.3], [-0.05, -0.1, 0.9, 0.0, 0.0, 0.0]]
+    poses = [
+        [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12],
+        [0.15, -0.1, 1.2, 0.0, 0.3, 0.0],
+        [-0.25, 0.12, 1.3, 0.2, 0.1, -0.3],
+        [-0.05, -0.1, 0.9, 0.0, 0.0, 0.0],
+    ]
     errors, ideal_errors = [], []
     with MarkerScene(*size, rods=False, lighting=FLAT, distortion=D_TEST, w_T_c=head_looking_up()) as scene:
         cam = scene.camera

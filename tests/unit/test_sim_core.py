@@ -1,10 +1,11 @@
 """vs_sim.core: clock, command safety and frames of the simulator, without ROS."""
+
 import numpy as np
 import pytest
 
 from vs_interfaces.contract import JOINT_NAMES, W_T_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
-from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_interfaces.se3 import se3_to_psi
 from vs_sim.core import CommandStatus, SimConfig, Simulator, marker_pose_from_start, parse_command
 
 E1_START = list(E1_START_C_PSI_M)

@@ -1,5 +1,6 @@
 """vs_sim.lockstep: the lockstep protocol's decisions (start gate, command and marker waits, marker buffer,
 duration stop) and the realtime pacer, driven with hand-made wall times and stamps, without ROS."""
+
 import pytest
 
 from vs_sim.lockstep import (
@@ -173,4 +174,3 @@ def test_scheduler_topic_marker_waits_for_the_pose_of_each_frame():
     # render with the pose received last (m0: it came after m1), as the node did before
     assert s.poll(62.2) == [Action(ActionKind.MARKER_TIMEOUT, 2 * FRAME, "m0")]
     assert s.marker(2 * FRAME, "late") is None  # too late: filed, nothing rendered twice
-

@@ -1,4 +1,5 @@
 """vs_sim.params: the node's parameter table -> SimConfig, with clear refusals."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -33,30 +34,33 @@ def test_w_T_m_wins_and_realistic_preset():
     assert s.config.effects.noise_std == 5.0
 
 
-@pytest.mark.parametrize("values, message", [
-    ({"clock_mode": "fast"}, "clock_mode"),
-    ({"exposure_time": -0.01}, "exposure_time"),
-    ({"exposure_time": 0.04}, "exposure_time"),  # longer than a 30 fps frame
-    ({"blur_step_px": 0.0}, "blur_step_px"),
-    ({"distortion_model": "fisheye"}, "distortion_model"),
-    ({"distortion_coeffs": [0.1, 0.0]}, "distortion_coeffs"),
-    ({"shot_noise": -1.0}, "shot_noise"),
-    ({"right_camera_gain": [1.0, 0.0, 1.0]}, "right_camera_gain"),
-    ({"hide_interval": [2.0, 1.0]}, "hide_interval"),
-    ({"hide_target": "yellow"}, "hide_target"),
-    ({"physics_rate": 1000}, "must divide physics_rate"),
-    ({"physics_rate": 1200.5}, "whole number"),
-    ({"image_width": -3}, "image_width"),
-    ({"q_start": [0.0] * 6}, "q_start needs 7 values"),
-    ({"q_start": [0.0, 3.0, 0, 0, 0, 0, 0]}, "outside the joint limits"),
-    ({"w_T_m": [1.0, 0.0, 0.5]}, "w_T_m needs 0 or 7 values"),
-    ({"w_T_m": [1.0, 0, 0.5, 0, 0, 0, 2.0]}, "not a unit quaternion"),
-    ({"c_psi_m_at_start": [0, 0, 1, 0.9, 0.9, 0]}, "c_psi_m_at_start"),
-    ({"velocity_limits": [1.0, float("nan"), 1, 1, 1, 1, 1]}, "must be finite"),
-    ({"gravity": "yes"}, "true or false"),
-    ({"command_latency": 0.2}, "below command_timeout"),
-    ({"bogus": 1}, "unknown parameter"),
-])
+@pytest.mark.parametrize(
+    "values, message",
+    [
+        ({"clock_mode": "fast"}, "clock_mode"),
+        ({"exposure_time": -0.01}, "exposure_time"),
+        ({"exposure_time": 0.04}, "exposure_time"),  # longer than a 30 fps frame
+        ({"blur_step_px": 0.0}, "blur_step_px"),
+        ({"distortion_model": "fisheye"}, "distortion_model"),
+        ({"distortion_coeffs": [0.1, 0.0]}, "distortion_coeffs"),
+        ({"shot_noise": -1.0}, "shot_noise"),
+        ({"right_camera_gain": [1.0, 0.0, 1.0]}, "right_camera_gain"),
+        ({"hide_interval": [2.0, 1.0]}, "hide_interval"),
+        ({"hide_target": "yellow"}, "hide_target"),
+        ({"physics_rate": 1000}, "must divide physics_rate"),
+        ({"physics_rate": 1200.5}, "whole number"),
+        ({"image_width": -3}, "image_width"),
+        ({"q_start": [0.0] * 6}, "q_start needs 7 values"),
+        ({"q_start": [0.0, 3.0, 0, 0, 0, 0, 0]}, "outside the joint limits"),
+        ({"w_T_m": [1.0, 0.0, 0.5]}, "w_T_m needs 0 or 7 values"),
+        ({"w_T_m": [1.0, 0, 0.5, 0, 0, 0, 2.0]}, "not a unit quaternion"),
+        ({"c_psi_m_at_start": [0, 0, 1, 0.9, 0.9, 0]}, "c_psi_m_at_start"),
+        ({"velocity_limits": [1.0, float("nan"), 1, 1, 1, 1, 1]}, "must be finite"),
+        ({"gravity": "yes"}, "true or false"),
+        ({"command_latency": 0.2}, "below command_timeout"),
+        ({"bogus": 1}, "unknown parameter"),
+    ],
+)
 def test_refusals_name_the_parameter(values, message):
     with pytest.raises(ValueError, match=message):
         to_settings(values)

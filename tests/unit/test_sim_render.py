@@ -1,4 +1,5 @@
 """vs_sim.render: the stereo renderer draws the marker exactly where vs_interfaces.camera projects it."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -37,8 +38,9 @@ def ball_mask(img, name, tol=2):
 @pytest.fixture(scope="module")
 def flat_scenes():
     """Flat lighting (ambient only) and no rods: every ball pixel has exactly the nominal colour."""
-    scenes = {size: MarkerScene(*size, rods=False, lighting=Lighting(1.0, 0.0, 0.0))
-              for size in ((320, 240), (640, 480))}
+    scenes = {
+        size: MarkerScene(*size, rods=False, lighting=Lighting(1.0, 0.0, 0.0)) for size in ((320, 240), (640, 480))
+    }
     yield scenes
     for s in scenes.values():
         s.close()
@@ -188,8 +190,9 @@ def test_ball_silhouettes_are_the_true_50mm_spheres(flat_scenes, size):
                 centres = {name: c_T_m.act(m_p) - c_p_opt for name, m_p in MARKER_BALLS.items()}
                 for name, p_opt in centres.items():
                     ball = exact_sphere_raster(scene.camera, p_opt, MARKER_BALL_RADIUS)
-                    if ball is None or any(_cones_overlap(p_opt, q, MARKER_BALL_RADIUS)
-                                           for n, q in centres.items() if n != name):
+                    if ball is None or any(
+                        _cones_overlap(p_opt, q, MARKER_BALL_RADIUS) for n, q in centres.items() if n != name
+                    ):
                         continue  # not wholly in view, or another ball's silhouette touches it
                     truth, window = ball
                     assert ball_mask(img, name)[window].sum() == ball_mask(img, name).sum()
@@ -213,8 +216,9 @@ def test_tiled_floor_renders_the_box_floor_s_image():
     stereo = StereoCamera(rig)
     w_T_c0 = pin.SE3(W_T_E0) if not isinstance(W_T_E0, pin.SE3) else W_T_E0
     rng = np.random.default_rng(3)
-    heads = [w_T_c0] + [w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.15, 3)]))
-                        for _ in range(2)]
+    heads = [w_T_c0] + [
+        w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.15, 3)])) for _ in range(2)
+    ]
     for tilt in (0.3, 0.6, 1.0):  # optical z from horizontal (x_W) down towards the floor, camera 1.2 m up
         w_R_h = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z along x_W, y down
         w_R_opt = pin.utils.rpyToMatrix(0.0, tilt, 0.0) @ w_R_h

@@ -1,4 +1,5 @@
 """vs_sim draws the mobile robot under the marker it carries: ʷT_R = ʷT_M ᴿT_M⁻¹ (Eq. 25), visual only."""
+
 import numpy as np
 import pinocchio as pin
 import pybullet as p

@@ -5,6 +5,7 @@ node package may load them without importing another node package:
 * ``mobile_robot.urdf``: the two-wheeled robot that carries the marker in E3 (``MOBILE_ROBOT_URDF``), simulated
   by vs_mobile_target and drawn by vs_sim.
 """
+
 from importlib import resources
 
 PA10_URDF: str = str(resources.files("vs_interfaces").joinpath("robot", "pa10.urdf"))
