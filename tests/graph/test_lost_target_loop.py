@@ -34,10 +34,10 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     qd: dict[int, np.ndarray] = {}  # frame stamp -> measured joint velocities
     cd_T_m_inv = se3.psi_to_se3(P.E1_GOAL_C_PSI_M).inverse()
     n = g.node
-    n.create_subscription(
+    status_sub = n.create_subscription(
         ServoStatus, TOPICS.servo_status, lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
     )
-    n.create_subscription(
+    estimate_sub = n.create_subscription(
         PoseEstimate,
         TOPICS.pose_estimate,
         lambda m: estimates.__setitem__(stamp_to_ns(m.header.stamp), m),
@@ -59,6 +59,14 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     )
     g.start_node("vs-recognition", name="rec")
     g.start_node("vs-servo", name="servo")
+    # the sim's start gate waits for the subscribers of the sim's own topics; the estimate and the status come
+    # from the other two nodes, so this test waits until its own subscriptions have matched them (else it can miss
+    # the first frames on a loaded machine)
+    g.spin_until(
+        lambda: estimate_sub.get_publisher_count() >= 1 and status_sub.get_publisher_count() >= 1,
+        timeout=120,
+        what="the test's subscriptions matched with vs-recognition's and vs-servo's publishers",
+    )
     sim = g.start_node(
         "vs-sim",
         name="sim",
