@@ -75,6 +75,9 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
             "hide_interval": list(HIDE),
             "hide_target": "marker",
             "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
+            # the sim's start gate can only wait for subscribers it has discovered: name this test's node so the
+            # gate waits until it is in the sim's graph (else the test may miss the first frames of the sim's topics)
+            "startup_wait_for_nodes": [n.get_name()],
         },
     )
     g.spin_until(lambda: any(t >= RUN_S * S for t in status), timeout=900, what=f"{RUN_S} s of sim time")
