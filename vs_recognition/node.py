@@ -156,6 +156,7 @@ class RecognitionNode(Node):
             a = joint_state_to_arrays(msg)
         except ValueError as exc:
             self.bad.reject("joint_state", f"{exc}; the frame joint state is ignored")
+            self.joints.reject(stamp_to_ns(msg.header.stamp))  # its frame must not wait for it
             return
         self.joints.add(stamp_to_ns(msg.header.stamp), a["position"], a["velocity"])
 

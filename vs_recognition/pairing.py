@@ -103,11 +103,15 @@ class JointSample:
 
 
 class JointStateBuffer:
-    """The last ``capacity`` frame-stamped joint states, looked up by exact stamp (thread-safe)."""
+    """The last ``capacity`` frame-stamped joint states, looked up by exact stamp (thread-safe).
+
+    A joint state that arrived but was rejected is remembered by its stamp (``reject``): a look-up of that stamp
+    returns None at once instead of waiting for a sample that will not come."""
 
     def __init__(self, capacity: int = 64):
         self.capacity = capacity
         self._items: dict[int, JointSample] = {}
+        self._rejected: dict[int, None] = {}  # insertion-ordered set of the stamps of rejected joint states
         self._cond = threading.Condition()
 
     def add(self, stamp_ns: int, q: np.ndarray, q_dot: np.ndarray) -> None:
@@ -117,14 +121,23 @@ class JointStateBuffer:
                 del self._items[min(self._items)]
             self._cond.notify_all()
 
+    def reject(self, stamp_ns: int) -> None:
+        """A joint state stamped ``stamp_ns`` arrived and was refused: nothing is to be waited for at that stamp."""
+        with self._cond:
+            self._rejected[stamp_ns] = None
+            while len(self._rejected) > self.capacity:
+                del self._rejected[next(iter(self._rejected))]
+            self._cond.notify_all()
+
     def newest_ns(self) -> int | None:
         with self._cond:
             return max(self._items) if self._items else None
 
     def at(self, stamp_ns: int, wait: float = 0.0) -> JointSample | None:
-        """The sample stamped exactly ``stamp_ns``, waiting up to ``wait`` seconds (wall) for it."""
+        """The sample stamped exactly ``stamp_ns``, waiting up to ``wait`` seconds (wall) for it (no wait for a
+        stamp whose joint state was rejected)."""
         with self._cond:
-            self._cond.wait_for(lambda: stamp_ns in self._items, timeout=max(0.0, wait))
+            self._cond.wait_for(lambda: stamp_ns in self._items or stamp_ns in self._rejected, timeout=max(0.0, wait))
             return self._items.get(stamp_ns)
 
 

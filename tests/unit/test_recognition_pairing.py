@@ -71,3 +71,17 @@ def test_latest_slot_keeps_the_newest_and_counts_the_dropped():
     assert s.take(timeout=0.01) == ("d", 0)
     s.close()
     assert s.take(timeout=None) is None  # close wakes a waiting consumer
+
+
+def test_a_rejected_joint_state_is_not_waited_for():
+    import time
+
+    from vs_recognition.pairing import JointStateBuffer
+
+    buf = JointStateBuffer()
+    buf.reject(5)
+    t0 = time.monotonic()
+    assert buf.at(5, wait=5.0) is None
+    assert time.monotonic() - t0 < 2.0  # answered at once, not after the 5 s wait
+    buf.add(6, [0.0] * 7, [0.0] * 7)
+    assert buf.at(6, wait=5.0).stamp_ns == 6
