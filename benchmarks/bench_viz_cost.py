@@ -17,7 +17,37 @@ import sys
 import tempfile
 from pathlib import Path
 
-from vs_interfaces.provenance import LoadSampler, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+BEGIN, END = "<!-- bench_viz_cost:begin -->", "<!-- bench_viz_cost:end -->"
+
+
+def docs_block(path: Path) -> str:
+    """The README's sentence on the cost of TF and markers, from the JSON ``path`` (never typed by hand)."""
+    doc = read_result(path)
+    f = doc["figures"]
+    ratios = ", ".join(f"{p['ratio_on_off']:.3f}" for p in f["pairs"])
+    load = doc["provenance"].get("load", {})
+    verdict = (
+        "a drop within the 10 % bound"
+        if f["ratio_min"] >= 0.9
+        else f"a drop of up to {f['drop_percent_worst']:.1f} %, beyond the 10 % bound"
+    )
+    quiet = "quiet" if load.get("quiet") else "NOT quiet: treat as indicative"
+    return (
+        f"Cost of TF and markers, measured (`benchmarks/bench_viz_cost.py --pairs {len(f['pairs'])} "
+        f"--duration {f['duration_s']:g}`, lockstep E1, A = `tf:=false` + `markers:=false`, B = defaults, A B A B): "
+        f"on/off RTF ratio per pair {ratios}, {verdict} (`{path.relative_to(README.parent)}`; "
+        f"{provenance_line(doc)}; machine {quiet})."
+    )
+
+
+def write_docs(path: Path) -> None:
+    text = README.read_text()
+    i, j = text.index(BEGIN), text.index(END)
+    README.write_text(text[: i + len(BEGIN)] + "\n" + docs_block(path) + "\n" + text[j:])
+
 
 OFF = [
     "--set",
@@ -57,7 +87,11 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=2)
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_viz_cost.json"))
+    ap.add_argument("--docs-only", action="store_true", help="only rewrite the README sentence from --out")
     a = ap.parse_args()
+    if a.docs_only:
+        write_docs(Path(a.out).resolve())
+        return
     pairs = []
     with LoadSampler() as load:
         for _ in range(a.pairs):
