@@ -29,17 +29,17 @@ def docs_block(path: Path) -> str:
     f = doc["figures"]
     ratios = ", ".join(f"{p['ratio_on_off']:.3f}" for p in f["pairs"])
     load = doc["provenance"].get("load", {})
-    verdict = (
-        "a drop within the 10 % bound"
-        if f["ratio_min"] >= 0.9
-        else f"a drop of up to {f['drop_percent_worst']:.1f} %, beyond the 10 % bound"
-    )
-    quiet = "quiet" if load.get("quiet") else "NOT quiet: treat as indicative"
+    if not load.get("quiet"):
+        verdict = "not decisive either way (the machine was not quiet: re-run it on a quiet one)"
+    elif f["ratio_min"] >= 0.9:
+        verdict = "a drop within the 10 % bound"
+    else:
+        verdict = f"a drop of up to {f['drop_percent_worst']:.1f} %, beyond the 10 % bound"
     return (
         f"Cost of TF and markers, measured (`benchmarks/bench_viz_cost.py --pairs {len(f['pairs'])} "
         f"--duration {f['duration_s']:g}`, lockstep E1, A = `tf:=false` + `markers:=false`, B = defaults, A B A B): "
         f"on/off RTF ratio per pair {ratios}, {verdict} (`{path.relative_to(README.parent)}`; "
-        f"{provenance_line(doc)}; machine {quiet})."
+        f"{provenance_line(doc)})."
     )
 
 
