@@ -90,7 +90,7 @@ class LoadSampler:
     """Samples the 1-minute load average every ``period`` seconds while a measurement runs.
 
     ``before`` is the load when it started; ``summary()`` gives before / mean / max during, and whether the
-    whole measurement was quiet."""
+    machine was quiet when it started (the load during a run includes the run's own processes)."""
 
     def __init__(self, period: float = 2.0):
         self.period = period
@@ -125,7 +125,8 @@ class LoadSampler:
             "before": self.before,
             "during_mean": round(sum(during) / len(during), 2),
             "during_max": round(peak, 2),
-            "quiet": quiet(max(peak, self.before[0] if self.before else 0.0)),
+            # judged on the load before the run: during it, the measured processes load the machine themselves
+            "quiet": quiet(self.before[0]) if self.before else False,
         }
 
 
