@@ -67,6 +67,14 @@ class RosGraph(ProcessGraph):
         self._failures_expected: set[str] | None = set()  # None: from any node
         self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics, _qos("state"))
 
+    def start_node(self, exe: str, params: dict | None = None, **kw: Any):
+        """As ``ProcessGraph.start_node``; a lockstep vs-sim also waits for this test's own node: its start gate can
+        only count the subscribers it has discovered, and it could open before discovering the test's (the test
+        then missed the first frames on a loaded machine). A test that sets ``startup_wait_for_nodes`` keeps it."""
+        if Path(exe).name == "vs-sim" and "startup_wait_for_nodes" not in (params or {}):
+            params = {**(params or {}), "startup_wait_for_nodes": [self.node.get_name()]}
+        return super().start_node(exe, params, **kw)
+
     # -- health -------------------------------------------------------------------------------------------
     def _on_diagnostics(self, msg) -> None:
         for st in msg.status:
