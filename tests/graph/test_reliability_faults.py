@@ -286,6 +286,8 @@ def test_vs_run_kill_each_node(tmp_path, victim):
         assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
 
 
+# in `make test-long`, not `make test`: it failed 2 of the last 3 clean-clone CI runs (issue #17 keeps it open)
+@pytest.mark.long
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
     """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of an 8 s E1. The new recogniser's GA starts from
     a fresh population and needs some generations (measured 20-38) to become valid: the servo holds
