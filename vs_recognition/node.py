@@ -9,7 +9,8 @@ Publishes
 * ``TOPICS.pose_estimate``      vs_interfaces/PoseEstimate for every processed pair (QoS ``state``):
   header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual;
   target_twist (+ covariance, target_twist_valid): the marker's own twist in Σ_W from the target-motion
-  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp
+  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp; only its
+  significant part (``target_motion.shrink_twist``): this is what MFF and the servo feed forward
 * ``TOPICS.recognition_debug``  sensor_msgs/Image, the left image with the estimated model drawn in
   (``debug_image:=true`` only)
 

@@ -86,28 +86,28 @@ SPECS: tuple[ParamSpec, ...] = (
     # --- target-motion estimation (vs_recognition/target_motion.py) -------------------------------------
     ParamSpec(
         "target_sigma_position",
-        0.003,
+        0.001,
         "target-motion Kalman filter: measurement noise std of the marker position in world [m]",
         1e-6,
         1.0,
     ),
     ParamSpec(
         "target_sigma_rotation",
-        0.01,
+        0.0025,
         "target-motion Kalman filter: measurement noise std of the marker rotation vector [rad]",
         1e-6,
         3.0,
     ),
     ParamSpec(
         "target_q_linear",
-        1e-4,
+        1.1e-6,
         "target-motion Kalman filter: spectral density of the white linear acceleration [m^2/s^3]",
         1e-12,
         100.0,
     ),
     ParamSpec(
         "target_q_angular",
-        1e-3,
+        6.25e-6,
         "target-motion Kalman filter: spectral density of the white angular acceleration [rad^2/s^3]",
         1e-12,
         100.0,
@@ -137,6 +137,14 @@ SPECS: tuple[ParamSpec, ...] = (
         "normalised innovation squared (6 dof, expected 6) is at most this",
         1.0,
         1e6,
+    ),
+    ParamSpec(
+        "target_twist_shrinkage",
+        3.0,
+        "the published (fed-forward) target twist is the filter's, each part v (linear, angular) scaled by "
+        "max(0, 1 - k / (v^T P_v^-1 v)): a still target's noise is fed forward as ~nothing; 0 = off",
+        0.0,
+        1000.0,
     ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(

@@ -23,19 +23,24 @@ The filter **resets on loss of the target**: no valid estimate for longer than `
 ``max_rejects`` consecutive measurements rejected by the innovation gate (χ², 6 dof; a GA jump to a wrong
 pose). A reset starts again from the next valid estimate.
 
+The published (and fed-forward) twist is only its **significant part** (``shrink_twist``): each part v (linear,
+angular; 3 dof) scaled by max(0, 1 − k / vᵀ P_v⁻¹ v) (positive-part James-Stein shrinkage, k =
+``twist_shrinkage`` = 3): a still target's noise (vᵀ P_v⁻¹ v ≈ χ²₃) is fed forward as (almost) nothing.
+
 How the noise parameters were chosen (defaults of ``TargetMotionConfig``):
 * sigma_position / sigma_rotation: the scatter of ʷT̂_M against the true marker pose on the benchmark's lockstep
-  runs (``estimate_error`` in benchmarks/results/bench_feedforward.json, evaluation only; largest along the
-  optical axis), rounded up so that the gate does not reject ordinary frames while the hand moves.
-* q_linear, q_angular: the targets the suite drives are slow (E3: 8° turn, period 40 s, ≤ 7 mm/s and ≤ 0.02
-  rad/s; vs-mobile-target ``line``: 0.05 m/s legs). A CV filter's velocity time constant is about
-  (σ²/q)^(1/3); q_linear = 1e-4 m²/s³ with σ = 3 mm gives ≈ 0.45 s, short against those motions, while the
-  velocity noise it lets through stays at a few mm/s. The unit tests check tracking and noise on synthetic data.
+  runs (``estimate_error`` in benchmarks/results/bench_feedforward.json, evaluation only: ≈ 1 mm along the optical
+  axis, 0.2-0.4 mm across it, 1.5-4 mrad).
+* q_linear, q_angular: by replaying this filter offline over the recorded estimates of ``hand/none`` runs
+  (``bench_feedforward.py replay`` -> benchmarks/results/target_filter_replay.json): the smaller q, the less twist
+  noise on a still target and the smaller the twist error on E3 (period 40 s); the velocity time constant
+  (σ²/q)^(1/3) ≈ 1 s is still short against the targets the suite drives. The unit tests check tracking, noise
+  and the shrinkage on synthetic data.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -64,6 +69,8 @@ class TargetMotionConfig:
     #: output only once std(ʷṙ_M) per axis is below this [m/s]
     converged_linear_std: float = from_spec("target_converged_linear_std")
     converged_angular_std: float = from_spec("target_converged_angular_std")  #: ... and std(ʷω_M) [rad/s]
+    #: shrinkage constant k of the output twist, per part: v · max(0, 1 − k / (vᵀ P_v⁻¹ v)) (0 = off)
+    twist_shrinkage: float = from_spec("target_twist_shrinkage")
     gate: float = CHI2_6_999  #: Mahalanobis² above which a measurement is rejected (0 = no gate)
     max_rejects: int = 5  #: consecutive rejected measurements that reset the filter
     #: converged only while the running mean NIS is at most this (expected: 6)
@@ -85,6 +92,8 @@ class TargetMotionConfig:
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0.0):
                 raise ValueError(f"target motion {name} must be finite and > 0, got {v}")
+        if not (np.isfinite(self.twist_shrinkage) and self.twist_shrinkage >= 0.0):
+            raise ValueError(f"target motion twist_shrinkage must be finite and >= 0, got {self.twist_shrinkage}")
         if not (np.isfinite(self.gate) and self.gate >= 0.0):
             raise ValueError(f"target motion gate must be finite and >= 0, got {self.gate}")
         if int(self.min_updates) < 1 or int(self.max_rejects) < 1:
@@ -97,14 +106,33 @@ class TwistEstimate:
     """ʷφ̇_M at ``stamp_s``: linear velocity of Σ_M's origin and angular velocity, both in Σ_W."""
 
     stamp_s: float
-    linear: np.ndarray  #: ʷṙ_M [m/s]
-    angular: np.ndarray  #: ʷω_M [rad/s]
-    covariance: np.ndarray  #: 6x6 of [ʷṙ_M; ʷω_M]
+    linear: np.ndarray  #: ʷṙ_M [m/s]: the significant part of the filter's velocity (``shrink_twist``)
+    angular: np.ndarray  #: ʷω_M [rad/s]: ... of its angular velocity
+    covariance: np.ndarray  #: 6x6 of the filter's [ʷṙ_M; ʷω_M]
     converged: bool  #: False: do not use (the fields hold the filter's current, unconverged values)
+    #: the filter's [ʷṙ_M; ʷω_M] before the shrinkage
+    raw: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    #: vᵀ P_v⁻¹ v of the linear and the angular part (χ², 3 dof each)
+    significance: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
     @property
     def twist(self) -> np.ndarray:
         return np.concatenate([self.linear, self.angular])
+
+
+def shrink_twist(raw: np.ndarray, covariance: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
+    """The statistically significant part of a twist estimate: each part v (linear, angular; 3 dof) scaled by
+    max(0, 1 − k / d²), d² = vᵀ P_v⁻¹ v its squared Mahalanobis norm under the filter's covariance P_v
+    (positive-part James-Stein shrinkage towards zero). A still target's twist (d² ≈ χ²₃, mean ≤ 3) is fed
+    forward as (almost) nothing; a clearly moving one (d² ≫ k) nearly in full. Returns (twist, [d²_lin, d²_ang])."""
+    out = np.array(raw, dtype=float)
+    d2 = np.zeros(2)
+    for n, i in enumerate((slice(0, 3), slice(3, 6))):
+        v = out[i]
+        d2[n] = float(v @ np.linalg.solve(covariance[i, i], v))
+        if k > 0.0:
+            out[i] = v * max(0.0, 1.0 - k / d2[n]) if d2[n] > 0.0 else 0.0
+    return out, d2
 
 
 def world_marker(w_T_c: pin.SE3, c_T_m: pin.SE3) -> pin.SE3:
@@ -239,10 +267,12 @@ class TargetMotionFilter:
             and np.all(std[3:] <= c.converged_angular_std)
             and self.mean_nis <= c.max_mean_nis
         )
-        return TwistEstimate(self.t, self.x[3:6].copy(), self.x[9:12].copy(), cov, converged)
+        raw = np.concatenate([self.x[3:6], self.x[9:12]])
+        twist, d2 = shrink_twist(raw, cov, c.twist_shrinkage)
+        return TwistEstimate(self.t, twist[:3], twist[3:], cov, converged, raw=raw, significance=d2)
 
     def converged_twist(self) -> np.ndarray | None:
-        """[ʷṙ_M; ʷω_M] if converged, else None."""
+        """The significant [ʷṙ_M; ʷω_M] (after ``shrink_twist``) if converged, else None."""
         e = self.estimate()
         return e.twist if e is not None and e.converged else None
 

@@ -13,7 +13,7 @@ import pytest
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.mff import Motion, j_n, shift, target_psi_rate
-from vs_recognition.target_motion import TargetMotionConfig, TargetMotionFilter, world_marker
+from vs_recognition.target_motion import TargetMotionConfig, TargetMotionFilter, shrink_twist, world_marker
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,8 @@ def test_population_moves_with_a_constant_velocity_target_while_the_hand_is_stil
     np.testing.assert_allclose(with_target.std(axis=0), pop.std(axis=0), rtol=0.05)
 
 
-def noisy(T: pin.SE3, rng, sp=0.002, sr=0.005) -> pin.SE3:
+def noisy(T: pin.SE3, rng, sp=0.001, sr=0.0025) -> pin.SE3:
+    """White noise of the size of the recogniser's measured ʷT̂_M scatter (the filter's sigma defaults)."""
     return pin.SE3(pin.exp3(rng.normal(0, sr, 3)) @ T.rotation, T.translation + rng.normal(0, sp, 3))
 
 
@@ -87,7 +88,7 @@ def test_filter_recovers_a_constant_twist_from_noisy_poses():
         out.append(f.estimate())
     assert not out[0].converged and out[0].twist.shape == (6,)
     first = next(i for i, e in enumerate(out) if e.converged)
-    assert 10 <= first < 90  # needs min_updates, converges within 3 s
+    assert 9 <= first < 90  # needs min_updates (index 9 = the 10th update), converges within 3 s
     late = np.array([e.twist for e in out[150:]])
     err = np.abs(late.mean(axis=0) - twist)
     assert np.all(err[:3] < 2e-3) and np.all(err[3:] < 5e-3), err
@@ -160,3 +161,84 @@ def test_no_output_while_the_estimates_jump_as_a_converging_ga_does():
     for k in range(60, 150):  # then it has found the marker: ordinary noise
         f.update(k * dt, noisy(T, rng))
     assert f.converged_twist() is not None and f.mean_nis < 18.0
+
+
+def run_filter(f: TargetMotionFilter, w_T_m0: pin.SE3, twist: np.ndarray, seconds: float, rng, noise) -> list:
+    dt, out = 1 / 30, []
+    for k in range(int(seconds / dt)):
+        f.update(k * dt, noise(moved(w_T_m0, twist, k * dt), rng))
+        out.append(f.estimate())
+    return out
+
+
+def ar1_noisy(rho: float = 0.9):
+    """Time-correlated pose noise (AR(1), the same marginal std as ``noisy``): a one-step GA's estimate wanders
+    from frame to frame rather than jumping independently."""
+    state = {"p": np.zeros(3), "r": np.zeros(3)}
+
+    def noise(T: pin.SE3, rng) -> pin.SE3:
+        g = np.sqrt(1 - rho**2)
+        state["p"] = rho * state["p"] + g * rng.normal(0, 0.001, 3)
+        state["r"] = rho * state["r"] + g * rng.normal(0, 0.0025, 3)
+        return pin.SE3(pin.exp3(state["r"]) @ T.rotation, T.translation + state["p"])
+
+    return noise
+
+
+@pytest.mark.parametrize(
+    ("noise", "frac", "lin", "ang", "zero"),
+    [(noisy, 0.15, 1e-4, 3e-4, 0.8), (ar1_noisy(0.5), 0.35, 4e-4, 1e-3, 0.5)],  # correlated noise: a looser bound
+    ids=["white", "ar1"],
+)
+def test_a_still_target_with_noisy_estimates_feeds_forward_almost_nothing(noise, frac, lin, ang, zero):
+    rng = np.random.default_rng(11)
+    f = TargetMotionFilter()
+    T = pin.SE3(pin.exp3(np.array([0.1, -0.2, 0.3])), np.array([1.5, 0.1, 0.4]))
+    out = [e for e in run_filter(f, T, np.zeros(6), 30.0, rng, noise)[90:] if e.converged]
+    assert len(out) > 600  # converged nearly all the time
+    fed = np.array([e.twist for e in out])
+    raw = np.array([e.raw for e in out])
+    rms = lambda a: float(np.sqrt(np.mean(np.sum(a**2, axis=1))))  # noqa: E731
+    # the filter's own velocity noise is there (the test would fail without the shrinkage) ...
+    assert rms(raw[:, :3]) > 2e-4 and rms(raw[:, 3:]) > 5e-4
+    # ... but what is fed forward is a small fraction of it (white noise: below 0.1 mm/s and 0.3 mrad/s RMS)
+    assert rms(fed[:, :3]) < frac * rms(raw[:, :3]) and rms(fed[:, :3]) < lin
+    assert rms(fed[:, 3:]) < frac * rms(raw[:, 3:]) and rms(fed[:, 3:]) < ang
+    assert np.mean(np.all(fed == 0.0, axis=1)) > zero  # most frames: exactly nothing
+
+
+@pytest.mark.parametrize(
+    ("twist", "rtol"),
+    [
+        (np.array([0.0, 0.005, 0.0, 0.0, 0.0, 0.015]), 0.15),  # E3: ~5 mm/s and 0.015 rad/s at its fastest
+        (np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]), 0.02),  # vs-mobile-target line: 0.05 m/s
+        (np.array([0.02, -0.01, 0.01, 0.05, 0.0, -0.05]), 0.05),
+    ],
+)
+def test_a_constant_velocity_target_feeds_forward_its_velocity_after_convergence(twist, rtol):
+    rng = np.random.default_rng(12)
+    f = TargetMotionFilter()
+    T = pin.SE3(pin.exp3(np.array([0.1, -0.2, 0.3])), np.array([1.5, 0.1, 0.4]))
+    out = run_filter(f, T, twist, 12.0, rng, noisy)
+    late = np.array([e.twist for e in out[180:]])  # after 6 s
+    assert all(e.converged for e in out[180:])
+    for part in (slice(0, 3), slice(3, 6)):
+        speed = np.linalg.norm(twist[part])
+        if speed == 0.0:  # the still part: (almost) nothing
+            assert np.sqrt(np.mean(np.sum(late[:, part] ** 2, axis=1))) < 1e-4
+            continue
+        fed = np.linalg.norm(late[:, part].mean(axis=0))
+        assert abs(fed - speed) < rtol * speed, (fed, speed)
+
+
+def test_twist_shrinkage_is_per_part_and_zero_turns_it_off():
+    P = np.diag([1e-6] * 3 + [1e-4] * 3)  # std 1 mm/s and 10 mrad/s
+    raw = np.array([0.01, 0.0, 0.0, 0.005, 0.0, 0.0])  # d² = 100 (linear) and 0.25 (angular)
+    tw, d2 = shrink_twist(raw, P, 3.0)
+    np.testing.assert_allclose(d2, [100.0, 0.25])
+    np.testing.assert_allclose(tw, [0.01 * 0.97, 0, 0, 0, 0, 0])
+    tw0, _ = shrink_twist(raw, P, 0.0)
+    np.testing.assert_allclose(tw0, raw)
+    assert np.all(shrink_twist(np.zeros(6), P, 3.0)[0] == 0.0)
+    with pytest.raises(ValueError, match="twist_shrinkage"):
+        TargetMotionConfig(twist_shrinkage=-1.0).validate()
