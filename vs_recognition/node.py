@@ -275,9 +275,9 @@ class RecognitionNode(Node):
             msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
         msg.mff_target_applied = bool(est.mff_target_applied)
         msg.processing_time = time.perf_counter() - t_arrival
+        self.pub_estimate.publish(msg)  # first: the servo (and in lockstep the whole loop) waits for it
         if self.tf is not None:  # camera -> marker_estimate, stamped like the estimate
             self.tf.send([marker_estimate_transform(est.c_T_m)], msg.header.stamp)
-        self.pub_estimate.publish(msg)
         self._last_msg = msg
         if self.pub_debug is not None:
             self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))

@@ -245,6 +245,14 @@ class SimNode(Node):
         stamp = ns_to_stamp(f.stamp_ns)
         self._publish_clock(f.stamp_ns, force=again)
         self._pub_frame_js.publish(self._joint_msg(f.joints))
+        # What the lockstep chain waits for goes out first (the recogniser starts on the pair at once);
+        # TF and ground truth, for viewers, the recorder and evaluation only, follow.
+        self._info_l.header.stamp = stamp
+        self._info_r.header.stamp = stamp
+        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
+        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
+        self._pub_info_l.publish(self._info_l)
+        self._pub_info_r.publish(self._info_r)
         if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
             self._tf.send_joints(
                 dict(zip(JOINT_NAMES, f.joints.q)), stamp, [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)]
@@ -253,12 +261,6 @@ class SimNode(Node):
         if f.w_T_m is not None:
             self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))
             self._pub_gt_cm.publish(se3_to_pose_stamped(f.c_T_m, stamp, FRAME_CAMERA))
-        self._info_l.header.stamp = stamp
-        self._info_r.header.stamp = stamp
-        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
-        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
-        self._pub_info_l.publish(self._info_l)
-        self._pub_info_r.publish(self._info_r)
 
     def _render_and_publish(self) -> None:
         f = self.sim.render_frame()
