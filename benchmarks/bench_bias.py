@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
-from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import presets
 from vs_recognition.mff import Motion
@@ -309,22 +309,15 @@ def isolate_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-BEGIN, END = "<!-- bench_bias:begin -->", "<!-- bench_bias:end -->"
+BLOCK = "bench_bias"  # <!-- bench_bias:begin --> ... :end -->
 
 
 def write_docs() -> None:
     doc = read_result(RESULT)
-    text = README.read_text()
     body = table(doc)
     if ISOLATE_RESULT.exists():
         body += "\n\n" + isolate_table(read_result(ISOLATE_RESULT))
-    block = f"{BEGIN}\n{body}\n{END}"
-    if BEGIN in text:
-        a, b = text.index(BEGIN), text.index(END) + len(END)
-        text = text[:a] + block + text[b:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + block + "\n"
-    README.write_text(text)
+    replace_block(README, BLOCK, body, missing="append")
     print(f"wrote the bias table into {README}")
 
 

@@ -35,12 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
+from vs_interfaces.provenance import replace_block
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULT = ROOT / "benchmarks" / "results" / "budget.json"
 #: the same budget measured before the floor was tiled (vs_sim.render.floor_visual, tiles=0: the GEOM_BOX)
 BEFORE = ROOT / "benchmarks" / "results" / "budget_box_floor.json"
 DOC = ROOT / "docs" / "performance.md"
-BEGIN, END = "<!-- bench_budget:begin -->", "<!-- bench_budget:end -->"
+BLOCK = "bench_budget"  # <!-- bench_budget:begin --> ... :end -->
 
 STAGES = [
     ("vs-sim", "physics"),
@@ -231,14 +233,8 @@ def table(doc: dict, before: dict | None = None) -> str:
 
 
 def write_docs(doc: dict) -> None:
-    text = DOC.read_text()
     before = json.loads(BEFORE.read_text()) if BEFORE.exists() else None
-    block = f"{BEGIN}\n{table(doc, before)}\n{END}"
-    if BEGIN in text and END in text:
-        text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END) :]
-    else:
-        text = text.rstrip("\n") + "\n\n" + block + "\n"
-    DOC.write_text(text)
+    replace_block(DOC, BLOCK, table(doc, before), missing="append")
 
 
 def main(argv: list[str] | None = None) -> int:

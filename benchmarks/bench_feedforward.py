@@ -45,7 +45,7 @@ if str(ROOT) not in sys.path:
 
 from vs_analysis.history import load_recording  # noqa: E402
 from vs_analysis.metrics import COMPONENTS, hand_pose_error, rms, settling_time, target_twist_error, tracking_lag  # noqa: E402
-from vs_interfaces.provenance import LoadSampler, loadavg, write_result  # noqa: E402
+from vs_interfaces.provenance import DocsBlockError, LoadSampler, loadavg, replace_block, write_result  # noqa: E402
 
 RESULT = ROOT / "benchmarks" / "results" / "bench_feedforward.json"
 COMBOS = ("off/none", "hand/none", "hand/goal", "hand_target/goal_target", "off/goal_target")
@@ -429,21 +429,18 @@ def table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-BEGIN, END = "<!-- bench_feedforward:begin -->", "<!-- bench_feedforward:end -->"
+BLOCK = "bench_feedforward"  # <!-- bench_feedforward:begin --> ... :end -->
 DOCS = ("README.md", "vs_servo/README.md", "vs_recognition/README.md")
 
 
 def write_docs(doc: dict) -> None:
     text = table(doc)
     for rel in DOCS:
-        p = ROOT / rel
-        s = p.read_text()
-        if BEGIN not in s or END not in s:
-            print(f"[bench_feedforward] {rel}: no {BEGIN} ... {END} markers, skipped", flush=True)
+        try:
+            replace_block(ROOT / rel, BLOCK, text)
+        except DocsBlockError as e:
+            print(f"[bench_feedforward] {e}, skipped", flush=True)
             continue
-        head, rest = s.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        p.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
         print(f"[bench_feedforward] {rel}: table written", flush=True)
 
 

@@ -26,7 +26,7 @@ from bench_bias import start_near
 from bench_recognition import E1_START, errors, sweep
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
-from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import presets
 from vs_recognition.mff import Motion
@@ -147,19 +147,12 @@ def table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-BEGIN, END = "<!-- bench_mff_presets:begin -->", "<!-- bench_mff_presets:end -->"
+BLOCK = "bench_mff_presets"  # <!-- bench_mff_presets:begin --> ... :end -->
 
 
 def write_docs() -> None:
     doc = read_result(RESULT)
-    text = README.read_text()
-    block = f"{BEGIN}\n{table(doc)}\n{END}"
-    if BEGIN in text:
-        a, b = text.index(BEGIN), text.index(END) + len(END)
-        text = text[:a] + block + text[b:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + block + "\n"
-    README.write_text(text)
+    replace_block(README, BLOCK, table(doc), missing="append")
     print(f"wrote the MFF table into {README}")
 
 

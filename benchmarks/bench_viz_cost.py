@@ -17,10 +17,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 
 README = Path(__file__).resolve().parent.parent / "README.md"
-BEGIN, END = "<!-- bench_viz_cost:begin -->", "<!-- bench_viz_cost:end -->"
+BLOCK = "bench_viz_cost"  # <!-- bench_viz_cost:begin --> ... :end -->
 
 
 def docs_block(path: Path) -> str:
@@ -44,9 +44,7 @@ def docs_block(path: Path) -> str:
 
 
 def write_docs(path: Path) -> None:
-    text = README.read_text()
-    i, j = text.index(BEGIN), text.index(END)
-    README.write_text(text[: i + len(BEGIN)] + "\n" + docs_block(path) + "\n" + text[j:])
+    replace_block(README, BLOCK, docs_block(path))
 
 
 OFF = [

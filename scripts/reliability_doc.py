@@ -15,9 +15,10 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import re
 import sys
 from pathlib import Path
+
+from vs_interfaces.provenance import DocsBlockError, replace_block_text
 
 REPO = Path(__file__).resolve().parent.parent
 DOC = REPO / "docs" / "RELIABILITY.md"
@@ -122,10 +123,11 @@ def netns_block() -> str:
 
 
 def replace_block(text: str, name: str, body: str) -> str:
-    pat = re.compile(rf"(<!-- generated:{name} -->)(.*?)(<!-- /generated:{name} -->)", re.S)
-    if not pat.search(text):
-        raise SystemExit(f"no generated block {name!r}")
-    return pat.sub(lambda m: m.group(1) + "\n" + body + "\n" + m.group(3), text)
+    markers = (f"<!-- generated:{name} -->", f"<!-- /generated:{name} -->")
+    try:
+        return replace_block_text(text, name, body, markers=markers)
+    except DocsBlockError as e:
+        raise SystemExit(str(e)) from None
 
 
 def main() -> int:

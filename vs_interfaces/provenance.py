@@ -9,6 +9,9 @@ measured. :class:`LoadSampler` records the load average during a measurement (no
     with LoadSampler() as load:
         figures = measure()
     write_result("benchmarks/results/bench_x.json", figures, load=load, command=sys.argv)
+
+A generated table then goes into a README or doc between two markers with :func:`replace_block` (the one
+docs-block writer every benchmark uses): ``<!-- name:begin -->`` ... ``<!-- name:end -->``.
 """
 
 from __future__ import annotations
@@ -180,6 +183,60 @@ def provenance_line(doc: Mapping[str, Any]) -> str:
         f"commit {str(p.get('git_commit', 'unknown'))[:10]}{dirty}, {p.get('date', '?')}, "
         f"load before {p.get('loadavg', '?')}{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}"
     )
+
+
+class DocsBlockError(ValueError):
+    """A generated block's markers are missing, repeated or out of order (the message names file and marker)."""
+
+
+def block_markers(name: str) -> tuple[str, str]:
+    """The begin / end markers of the generated block ``name``: ``<!-- name:begin -->``, ``<!-- name:end -->``."""
+    return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+
+
+def replace_block_text(
+    text: str, name: str, body: str, *, markers: tuple[str, str] | None = None, missing: str = "raise"
+) -> str:
+    """``text`` with the block between the markers of ``name`` replaced by ``body`` (markers kept, one newline
+    on each side of ``body``).
+
+    ``markers`` overrides :func:`block_markers` (for docs with their own marker style). When neither marker is
+    in ``text``: ``missing="raise"`` raises :class:`DocsBlockError`, ``"append"`` appends the block at the end.
+    One marker without the other, a repeated marker or an end before its begin always raises."""
+    if missing not in ("raise", "append"):
+        raise ValueError(f"missing must be 'raise' or 'append', not {missing!r}")
+    begin, end = markers or block_markers(name)
+    n_begin, n_end = text.count(begin), text.count(end)
+    block = f"{begin}\n{body}\n{end}"
+    if n_begin == 0 and n_end == 0:
+        if missing == "append":
+            return text.rstrip("\n") + "\n\n" + block + "\n"
+        raise DocsBlockError(f"no generated block {name!r}: the markers {begin} ... {end} are missing")
+    if n_begin != 1 or n_end != 1:
+        raise DocsBlockError(
+            f"generated block {name!r}: {begin} found {n_begin} times, {end} {n_end} times (want once each)"
+        )
+    a, b = text.index(begin), text.index(end)
+    if b < a:
+        raise DocsBlockError(f"generated block {name!r}: {end} comes before {begin}")
+    return text[:a] + block + text[b + len(end) :]
+
+
+def replace_block(
+    path: str | Path, name: str, body: str, *, markers: tuple[str, str] | None = None, missing: str = "raise"
+) -> bool:
+    """Replace the generated block ``name`` of the file ``path`` by ``body`` (see :func:`replace_block_text`);
+    the error names the file. Returns whether the file changed (it is written only then)."""
+    path = Path(path)
+    old = path.read_text()
+    try:
+        new = replace_block_text(old, name, body, markers=markers, missing=missing)
+    except DocsBlockError as e:
+        raise DocsBlockError(f"{path}: {e}") from None
+    if new == old:
+        return False
+    path.write_text(new)
+    return True
 
 
 def _jsonable(x: Any) -> Any:

@@ -3,6 +3,8 @@
 import json
 import subprocess
 
+import pytest
+
 from vs_interfaces import provenance as pv
 
 
@@ -45,3 +47,48 @@ def test_a_tree_that_changes_during_the_run_is_recorded(tmp_path, monkeypatch):
     doc = json.loads(pv.write_result(tmp_path / "r.json", {"x": 1}, load=load).read_text())
     assert doc["provenance"]["git_commit"] == "a" * 40
     assert doc["provenance"]["tree_changed_during_run"] is True
+
+
+def test_replace_block_replaces_only_between_the_markers(tmp_path):
+    doc = tmp_path / "README.md"
+    doc.write_text("# T\n\nbefore\n<!-- x:begin -->\nold\nlines\n<!-- x:end -->\nafter\n")
+    assert pv.replace_block(doc, "x", "| new |")
+    assert doc.read_text() == "# T\n\nbefore\n<!-- x:begin -->\n| new |\n<!-- x:end -->\nafter\n"
+    # the same body again: nothing to change, the file is not rewritten
+    mtime = doc.stat().st_mtime_ns
+    assert not pv.replace_block(doc, "x", "| new |")
+    assert doc.stat().st_mtime_ns == mtime
+
+
+def test_replace_block_custom_markers_and_append():
+    markers = ("<!-- BEGIN t: generated -->", "<!-- END t -->")
+    text = "a\n<!-- BEGIN t: generated -->\nold\n<!-- END t -->\nb"
+    assert pv.replace_block_text(text, "t", "new", markers=markers) == (
+        "a\n<!-- BEGIN t: generated -->\nnew\n<!-- END t -->\nb"
+    )
+    assert pv.replace_block_text("a\n\n\n", "y", "body", missing="append") == (
+        "a\n\n<!-- y:begin -->\nbody\n<!-- y:end -->\n"
+    )
+
+
+@pytest.mark.parametrize(
+    "text, why",
+    [
+        ("no markers at all\n", "are missing"),
+        ("<!-- x:begin -->\nonly the begin\n", "found 1 times, <!-- x:end --> 0 times"),
+        ("only the end\n<!-- x:end -->\n", "found 0 times"),
+        ("<!-- x:begin -->\n<!-- x:end -->\n<!-- x:begin -->\n<!-- x:end -->\n", "found 2 times"),
+        ("<!-- x:end -->\n<!-- x:begin -->\n", "comes before"),
+    ],
+)
+def test_replace_block_refuses_missing_or_broken_markers(tmp_path, text, why):
+    doc = tmp_path / "doc.md"
+    doc.write_text(text)
+    with pytest.raises(pv.DocsBlockError, match=why) as err:
+        pv.replace_block(doc, "x", "body")
+    assert str(doc) in str(err.value)
+    assert doc.read_text() == text  # nothing written
+    # append mode appends only when both markers are absent; a broken pair still raises
+    if why != "are missing":
+        with pytest.raises(pv.DocsBlockError):
+            pv.replace_block_text(text, "x", "body", missing="append")
