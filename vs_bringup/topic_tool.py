@@ -51,6 +51,15 @@ def _resolve_type(node, topic: str, given: str | None, wait: float):
     raise SystemExit(f"vs-topic: topic {topic} not seen on domain within {wait:.0f} s; pass --type")
 
 
+def _measure(node, a, callback, *, raw: bool) -> None:
+    """The subscription of ``hz`` and ``bw``: best effort (so it never slows a publisher), depth 50."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    cls = _resolve_type(node, a.topic, a.type, 10.0)
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+    node.create_subscription(cls, a.topic, callback, qos, raw=raw)
+
+
 def _size(n: float) -> str:
     for unit, scale in (("MB", 1e6), ("KB", 1e3)):
         if n >= scale:
@@ -149,14 +158,8 @@ def main(argv: list[str] | None = None) -> int:
             while rclpy.ok() and (a.count == 0 or n[0] < a.count):
                 rclpy.spin_once(node, timeout_sec=0.1)
         elif a.cmd == "hz":
-            cls = _resolve_type(node, a.topic, a.type, 10.0)
             stamps: list[float] = []
-            node.create_subscription(
-                cls,
-                a.topic,
-                lambda m: stamps.append(time.monotonic()),
-                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
-            )
+            _measure(node, a, lambda m: stamps.append(time.monotonic()), raw=False)
             while rclpy.ok():
                 end = time.monotonic() + a.window
                 stamps.clear()
@@ -177,15 +180,8 @@ def main(argv: list[str] | None = None) -> int:
                 for e in ends:
                     print(format_endpoint(e))
         elif a.cmd == "bw":
-            cls = _resolve_type(node, a.topic, a.type, 10.0)
             sizes: list[int] = []
-            node.create_subscription(
-                cls,
-                a.topic,
-                lambda m: sizes.append(len(m)),
-                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
-                raw=True,
-            )
+            _measure(node, a, lambda m: sizes.append(len(m)), raw=True)
             windows = 0
             while rclpy.ok() and (a.count == 0 or windows < a.count):
                 sizes.clear()

@@ -95,23 +95,16 @@ class MobileWorld:
             for j in range(pb.getNumJoints(self._robot, physicsClientId=c))
         }
         self._wheels = [joints[n] for n in WHEEL_JOINTS]
-        for name in WHEEL_LINKS:
+        friction = {**dict.fromkeys(WHEEL_LINKS, self.config.wheel_friction), CASTER_LINK: self.config.caster_friction}
+        for name, mu in friction.items():  # sliding friction only: the wheels roll on their joints
             pb.changeDynamics(
                 self._robot,
                 links[name],
-                lateralFriction=self.config.wheel_friction,
+                lateralFriction=mu,
                 rollingFriction=0.0,
                 spinningFriction=0.0,
                 physicsClientId=c,
             )
-        pb.changeDynamics(
-            self._robot,
-            links[CASTER_LINK],
-            lateralFriction=self.config.caster_friction,
-            rollingFriction=0.0,
-            spinningFriction=0.0,
-            physicsClientId=c,
-        )
         # the base's link frame (Σ_R) relative to its inertial frame, which PyBullet reports
         info = pb.getDynamicsInfo(self._robot, -1, physicsClientId=c)
         self._com_T_base = pin.XYZQUATToSE3(np.array([*info[3], *info[4]])).inverse()
