@@ -10,8 +10,8 @@ head poses as vs_sim's Simulator at q_E0 with the marker at the E1 start, and at
     floor_grid20  the floor as a 20 x 20 grid of quads (smaller triangles: less bounding-box scan), no arm
     no_floor      the marker alone (NOT image-preserving: the cost of the floor, for reference)
 
-and ``simulator``: vs_sim's Simulator as it is (arm + floor_visual tiles) against the same Simulator built with
-the GEOM_BOX floor visual (``floor_tiles=0``), pair by pair, with the images compared at the same poses.
+and ``simulator``: vs_sim's Simulator with one floor mode against another (SimConfig.floor = vs-sim
+render_floor: box -> tiled, tiled -> painted), pair by pair, with the images compared at the same poses.
 
     .venv/bin/python benchmarks/bench_render_options.py      # -> benchmarks/results/render_options.json
 """
@@ -49,27 +49,28 @@ def _floor_grid(client: int, n: int, colour) -> None:
     p.createMultiBody(0.0, -1, vs, physicsClientId=client)
 
 
-def measure_simulator(reps: int, n: int) -> dict:
-    """CPU ratio tiled floor / GEOM_BOX floor of the real Simulator's stereo render (arm in the world)."""
-    import functools
-
+def measure_simulator(reps: int, n: int, a_floor: str = "box", b_floor: str = "tiled") -> dict:
+    """CPU ratio of the real Simulator's stereo render (arm in the world) with floor ``b_floor`` over
+    ``a_floor`` (vs-sim render_floor), A B A B, at the E1 start and four head poses around it; the images are
+    compared at every pose (max difference, pixels differing by more than 1 grey level)."""
     from vs_interfaces.paper import E1_START_C_PSI_M
-    from vs_sim import world as world_mod
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
 
-    orig = world_mod.add_environment
-    world_mod.add_environment = functools.partial(orig, floor_tiles=0)
+    sims = [Simulator(SimConfig(floor=a_floor)), Simulator(SimConfig(floor=b_floor))]
     try:
-        box = Simulator(SimConfig())
-    finally:
-        world_mod.add_environment = orig
-    tiled = Simulator(SimConfig())
-    try:
-        for sim in (box, tiled):
+        for sim in sims:
             sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
-        w_T_c = tiled.world.w_T_c()
-        imgs = [s.stereo.render(s.world.client, w_T_c) for s in (box, tiled)]
-        max_diff = max(int(np.abs(a.astype(int) - b.astype(int)).max()) for a, b in zip(*imgs))
+        w_T_c = sims[1].world.w_T_c()
+        rng = np.random.default_rng(0)
+        poses = [w_T_c] + [
+            w_T_c * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.03, 3), rng.normal(0, 0.15, 3)])) for _ in range(4)
+        ]
+        max_diff = over_1 = 0
+        for pose in poses:
+            imgs = [s.stereo.render(s.world.client, pose) for s in sims]
+            for a, b in zip(*imgs):
+                d = np.abs(a.astype(int) - b.astype(int)).max(axis=2)
+                max_diff, over_1 = max(max_diff, int(d.max())), max(over_1, int((d > 1).sum()))
 
         def cpu(sim) -> float:
             t0 = time.thread_time()
@@ -77,18 +78,25 @@ def measure_simulator(reps: int, n: int) -> dict:
                 sim.stereo.render(sim.world.client, w_T_c)
             return (time.thread_time() - t0) / n
 
-        ratios = []
+        ratios, a_ms = [], []
         for _ in range(reps):
-            a = cpu(box)
-            ratios.append(cpu(tiled) / a)
+            a = cpu(sims[0])
+            ratios.append(cpu(sims[1]) / a)
+            a_ms.append(a * 1e3)
     finally:
-        box.close()
-        tiled.close()
+        for sim in sims:
+            sim.close()
     return {
+        "a_floor": a_floor,
+        "b_floor": b_floor,
         "cpu_ratio_median": float(np.median(ratios)),
         "cpu_ratio_min": float(np.min(ratios)),
         "cpu_ratio_max": float(np.max(ratios)),
+        "a_pair_cpu_ms_median": float(np.median(a_ms)),
+        "b_pair_cpu_ms_median": float(np.median(a_ms) * np.median(ratios)),
         "max_image_diff": max_diff,
+        "max_pixels_differing_over_1": over_1,
+        "poses": len(poses),
         "pairs": reps,
     }
 
@@ -98,7 +106,7 @@ def measure(reps: int, n: int) -> dict:
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
     from vs_sim.render import FLOOR_COLOUR, add_environment, add_marker, set_body_pose
 
-    sim = Simulator(SimConfig())
+    sim = Simulator(SimConfig(floor="tiled"))  # the candidates against the tiled floor (session 2's render)
     try:
         sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
         world = sim.world
@@ -193,7 +201,8 @@ def main(argv: list[str] | None = None) -> int:
 
     with LoadSampler() as load:
         figures = measure(a.pairs, a.renders)
-        figures["simulator_tiled_vs_box_floor"] = measure_simulator(2 * a.pairs, a.renders)
+        figures["simulator_tiled_vs_box_floor"] = measure_simulator(2 * a.pairs, a.renders, "box", "tiled")
+        figures["simulator_painted_vs_tiled_floor"] = measure_simulator(2 * a.pairs, a.renders, "tiled", "painted")
     write_result(a.out, figures, load=load, command=sys.argv)
     for k, v in figures["candidates"].items():
         print(
@@ -201,11 +210,13 @@ def main(argv: list[str] | None = None) -> int:
             f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
             f"({v['pixels_differing']} px)"
         )
-    v = figures["simulator_tiled_vs_box_floor"]
-    print(
-        f"Simulator, tiled / GEOM_BOX floor: CPU ratio {v['cpu_ratio_median']:.3f} (min {v['cpu_ratio_min']:.3f} "
-        f"max {v['cpu_ratio_max']:.3f}), image diff {v['max_image_diff']}"
-    )
+    for k in ("simulator_tiled_vs_box_floor", "simulator_painted_vs_tiled_floor"):
+        v = figures[k]
+        print(
+            f"Simulator, {v['b_floor']} / {v['a_floor']} floor: CPU ratio {v['cpu_ratio_median']:.3f} (min "
+            f"{v['cpu_ratio_min']:.3f} max {v['cpu_ratio_max']:.3f}), image diff {v['max_image_diff']} "
+            f"({v['max_pixels_differing_over_1']} px > 1)"
+        )
     print("load", load.summary())
     return 0
 

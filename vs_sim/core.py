@@ -42,7 +42,7 @@ from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
 from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
-from .render import ImageEffects, MotionBlur, StereoCamera, exposure_poses, set_body_pose
+from .render import ImageEffects, MotionBlur, PaintedFloor, StereoCamera, exposure_poses, set_body_pose
 from .world import SimWorld
 
 NS = 1_000_000_000
@@ -146,6 +146,7 @@ class SimConfig:
     limit_gain: float = from_spec()
     rods: bool = from_spec("render_rods")
     room: bool = from_spec("render_room")
+    floor: str = from_spec("render_floor")
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
@@ -231,7 +232,9 @@ class Simulator:
         self.steps_per_sample = c.steps(c.joint_state_rate, "joint_state_rate")
         self.latency_steps = int(round(c.command_latency * self.rate))
         self.timeout_steps = int(round(c.command_timeout * self.rate))
-        self.world = SimWorld(self.rate, gravity=c.gravity, rods=c.rods, room=c.room, robot_visual=c.robot_visual)
+        self.world = SimWorld(
+            self.rate, gravity=c.gravity, rods=c.rods, room=c.room, robot_visual=c.robot_visual, floor=c.floor
+        )
         kin = self.world.kinematics
         self.lower, self.upper = kin.lower, kin.upper
         self.velocity_limits = np.asarray(c.velocity_limits, dtype=float)
@@ -240,7 +243,7 @@ class Simulator:
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
         self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg, c.distortion), c.baseline)
-        self.stereo = StereoCamera(self.rig)
+        self.stereo = StereoCamera(self.rig, floor=PaintedFloor() if c.floor == "painted" else None)
         self.exposure_steps = int(round(c.blur.exposure * self.rate))
         self.last_subframes = 1  # sub-frames of the last frame's exposure (motion blur)
         self.stats: Counter[str] = Counter()

@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 
 CLOCK_MODES = ("lockstep", "realtime")
 #: What ``hide_interval`` can hide: the whole marker (balls, rods, hub) or one ball.
+#: How the floor is drawn (render_floor; vs_sim.render): painted = no floor geometry in the render, the
+#: StereoCamera paints its pixels (render.PaintedFloor, fastest); tiled = render.floor_visual quads; box = GEOM_BOX.
+FLOOR_MODES = ("painted", "tiled", "box")
 HIDE_TARGETS = ("marker", "red", "green", "blue")
 
 #: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
@@ -135,6 +138,13 @@ SPECS: tuple[ParamSpec, ...] = (
         "in front of the green ball, which then is not seen",
     ),
     ParamSpec("render_room", False, "draw the walls of a 10 m room (background not white; ~2x render time)"),
+    ParamSpec(
+        "render_floor",
+        "painted",
+        "how the floor is drawn, same image: painted (no floor geometry, its pixels painted per view, fastest), "
+        "tiled (20x20 quads), box (PyBullet's GEOM_BOX)",
+        choices=FLOOR_MODES,
+    ),
     ParamSpec(
         "realistic",
         False,

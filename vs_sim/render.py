@@ -10,7 +10,9 @@ matrix is built from fx, fy, cx, cy with pixel *centres* at integer pixel coordi
 [-0.5, 0.5]²) and TinyRenderer's own sampling convention (see ``gl_projection``), so a point projects where
 ``Pinhole.project`` says (tested on ball centres: mean error < 0.1 px, each < 0.5 px).
 
-Scene (``add_environment``): a mid-grey 10 m x 10 m floor at z = 0 around Σ_W's origin; optionally the
+Scene (``add_environment``): a mid-grey 10 m x 10 m floor at z = 0 around Σ_W's origin (by default not
+geometry in the render: ``PaintedFloor`` paints its pixels into each image, the same image at ~half the render
+cost; ``floor="tiled"`` / ``"box"`` draw it as geometry); optionally the
 light-grey walls of a 10 m x 10 m x 4 m room (``room=True``; off by default because TinyRenderer is
 fill-rate bound: at 320x240 the walls double the render time, 14 -> 32 ms per stereo pair; without them
 the background is TinyRenderer's white). Even lighting from a "headlight" at each camera (ambient 0.6 +
@@ -46,7 +48,7 @@ from vs_interfaces.contract import (
 from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
 
-from .params import SPECS
+from .params import FLOOR_MODES, SPECS
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -60,6 +62,8 @@ WALL_COLOUR = (0.78, 0.78, 0.74, 1.0)
 SPHERE_SUBDIVISIONS = 3
 #: The floor's top face as FLOOR_TILES x FLOOR_TILES quads (``floor_visual``): the same image, rendered faster.
 FLOOR_TILES = 20
+#: Half extents of the floor box (its top face at z = 0 in Σ_W).
+FLOOR_HALF = (5.0, 5.0, 0.05)
 
 
 def gl_projection(camera: Pinhole, near: float, far: float) -> np.ndarray:
@@ -97,6 +101,82 @@ class Lighting:
     specular: float = 0.0
 
 
+@dataclass(frozen=True)
+class PaintedFloor:
+    """The floor's top face (z = 0, |x| <= half_x, |y| <= half_y in Σ_W) painted into a render made without it.
+
+    TinyRenderer is fill-rate bound and the floor covers most of each image (about half the render's cost).
+    Under our lighting (a directional headlight, no shadows, no specular) its shading is one colour per view:
+    ``int(int(255 c) (ambient + diffuse max(0, n·l)))`` with n = z_W and l = -z_opt, TinyRenderer's integer
+    rounding. ``mask`` casts each pixel's ray (pixel centres at integer coordinates, as ``gl_projection``),
+    intersects it with the plane and, where the hit lies on the face, in front of what the depth buffer holds
+    and between the clip planes, writes that colour: TinyRenderer's z-test, done analytically
+    (tests/unit/test_sim_render.py::test_floor_modes_render_the_box_floor_s_image)."""
+
+    half_x: float = FLOOR_HALF[0]
+    half_y: float = FLOOR_HALF[1]
+    colour: tuple[float, ...] = FLOOR_COLOUR
+
+    def shade(self, w_T_opt, lighting: Lighting) -> np.ndarray:
+        """The floor's rgb8 colour seen (and lit) from optical frame ʷT_opt."""
+        if lighting.specular != 0.0:
+            raise ValueError("a painted floor needs lighting.specular == 0 (specular shading is not one colour)")
+        n_dot_l = max(0.0, -float(as_se3(w_T_opt).rotation[2, 2]))  # n = z_W, l = -z_opt (the headlight)
+        base = np.floor(255.0 * np.asarray(self.colour[:3]))
+        return np.minimum(np.floor(base * (lighting.ambient + lighting.diffuse * n_dot_l)), 255).astype(np.uint8)
+
+    def mask(self, w_T_opt, camera: Pinhole, depth: np.ndarray, near: float, far: float) -> np.ndarray:
+        """(H, W) bool: the pixels of ``camera`` at ʷT_opt where the floor is the nearest surface (``depth``:
+        TinyRenderer's depth buffer of the render without the floor, 1 = nothing drawn).
+
+        Along one image row the ray is linear in xn = (u - cx) / fx, and each condition (the ray goes down,
+        near < t < far, |x|, |y| within the face) is linear in xn once multiplied by the ray's (negative) z, so
+        the floor's pixels of a row are one interval of u, computed per row; only the pixels where something
+        was drawn need the floor's depth."""
+        T = as_se3(w_T_opt)
+        R, c = T.rotation, T.translation
+        H, W = depth.shape
+        if c[2] <= 0.0:  # below (or in) the floor: its top face is not seen (``floor_visual`` has no bottom)
+            return np.zeros(depth.shape, dtype=bool)
+        yn = (np.arange(H) - camera.cy) / camera.fy
+        a = R[:, 0]  # the ray of pixel (u, v): d = a xn + b with b = R[:, 1] yn + R[:, 2]; the hit is c + t d
+        b = R[:, 1][:, None] * yn[None, :] + R[:, 2][:, None]  # (3, H): one b per row
+        # each condition as k1 xn + k0 >= 0 (k1 the same for all rows, k0 per row)
+        conds = [
+            (-a[2], -b[2]),  # the ray goes down: dz < 0
+            (near * a[2], near * b[2] + c[2]),  # t > near  <=>  near dz + c_z > 0
+            (-far * a[2], -(far * b[2] + c[2])),  # t < far  <=>  far dz + c_z < 0
+        ]
+        for i, h in ((0, self.half_x), (1, self.half_y)):
+            for sgn in (1.0, -1.0):  # x_i <= h: (c_i - h) dz - c_z d_i >= 0; x_i >= -h: the same negated
+                k = c[i] - sgn * h
+                conds.append((sgn * (k * a[2] - c[2] * a[i]), sgn * (k * b[2] - c[2] * b[i])))
+        lo, hi = np.full(H, -np.inf), np.full(H, np.inf)
+        for k1, k0 in conds:
+            if k1 > 0.0:
+                lo = np.maximum(lo, -k0 / k1)
+            elif k1 < 0.0:
+                hi = np.minimum(hi, -k0 / k1)
+            else:
+                hi = np.where(k0 < 0.0, -np.inf, hi)  # never (or always) true along the whole row
+        u = np.arange(W, dtype=float)[None, :]
+        inside = (u >= (camera.cx + camera.fx * lo)[:, None]) & (u <= (camera.cx + camera.fx * hi)[:, None])
+        drawn = depth < 1.0
+        mask = inside & ~drawn
+        v, u_ = np.nonzero(inside & drawn)  # something drawn where the floor is: TinyRenderer's z-test
+        if v.size:
+            xn = (u_ - camera.cx) / camera.fx
+            t = -c[2] / (a[2] * xn + b[2, v])
+            mask[v, u_] = _window_depth(t, near, far) < depth[v, u_]
+        return mask
+
+
+def _window_depth(t, near: float, far: float):
+    """The OpenGL window depth (0 near .. 1 far) of optical depth t, as TinyRenderer's buffer holds it."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return 0.5 * ((far + near) / (far - near) - 2.0 * far * near / ((far - near) * t) + 1.0)
+
+
 class StereoCamera:
     """Renders the left/right rgb8 images of a ``StereoRig`` whose Σ_C is at ʷT_C, in a PyBullet client.
 
@@ -104,12 +184,27 @@ class StereoCamera:
     wide enough for every distorted pixel's source (``render_camera``), then one ``cv2.remap`` (bilinear,
     the map from ``Pinhole.undistort_pixels``, computed once) bends it into the distorted image, so a point
     lands exactly where ``Pinhole.project`` (= cv2.projectPoints with D) puts it.
+
+    ``floor``: a ``PaintedFloor`` to paint into each ideal render (the client then holds no floor visual:
+    ``add_environment(floor="painted")``), or None when the floor, if any, is geometry in the client.
     """
 
-    def __init__(self, rig: StereoRig, *, near: float = 0.02, far: float = 30.0, lighting: Lighting = Lighting()):
+    def __init__(
+        self,
+        rig: StereoRig,
+        *,
+        near: float = 0.02,
+        far: float = 30.0,
+        lighting: Lighting = Lighting(),
+        floor: PaintedFloor | None = None,
+    ):
         self.rig = rig
         self.camera = cam = rig.camera
         self.lighting = lighting
+        self.near, self.far = near, far
+        self.floor = floor
+        if floor is not None:
+            floor.shade(pin.SE3.Identity(), lighting)  # refuses a lighting it cannot paint, here and not mid-run
         self._maps = None
         self.margin = 0
         if cam.distorted:
@@ -154,7 +249,11 @@ class StereoCamera:
             physicsClientId=client,
         )
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(cam.height, cam.width, 4)
-        return np.ascontiguousarray(rgba[:, :, :3])
+        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        if self.floor is not None:
+            depth = np.asarray(out[3], dtype=np.float32).reshape(cam.height, cam.width)
+            rgb[self.floor.mask(w_T_opt, cam, depth, self.near, self.far)] = self.floor.shade(w_T_opt, self.lighting)
+        return rgb
 
     def distort(self, img: np.ndarray) -> np.ndarray:
         """Ideal render (with margin) -> the image through the lens (identity without distortion)."""
@@ -433,14 +532,24 @@ def floor_visual(client: int, half: Sequence[float], tiles: int = FLOOR_TILES) -
     )
 
 
-def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR_TILES) -> int:
-    """Floor (with collision, top face at z = 0; drawn by ``floor_visual``) and, optionally, the walls of a
-    room; returns the floor id."""
-    half = [5.0, 5.0, 0.05]
-    floor = p.createMultiBody(
+def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR_TILES, floor: str = "tiled") -> int:
+    """Floor (with collision, top face at z = 0) and, optionally, the walls of a room; returns the floor id.
+
+    ``floor`` (``FLOOR_MODES``): tiled = ``floor_visual(floor_tiles)``, box = its GEOM_BOX, painted = an invisible
+    visual (the ``StereoCamera`` must then paint it: ``StereoCamera(rig, floor=PaintedFloor())``)."""
+    if floor not in FLOOR_MODES:
+        raise ValueError(f"floor must be one of {FLOOR_MODES}, got {floor!r}")
+    half = list(FLOOR_HALF)
+    if floor == "painted":  # alpha 0: TinyRenderer skips it (with no visual at all it would draw the collision box)
+        visual = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=half, rgbaColor=[*FLOOR_COLOUR[:3], 0.0], physicsClientId=client
+        )
+    else:
+        visual = floor_visual(client, half, 0 if floor == "box" else floor_tiles)
+    body = p.createMultiBody(
         0.0,
         p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client),
-        floor_visual(client, half, floor_tiles),
+        visual,
         basePosition=[0.0, 0.0, -0.05],
         physicsClientId=client,
     )
@@ -459,7 +568,7 @@ def add_environment(client: int, *, room: bool = False, floor_tiles: int = FLOOR
                 basePosition=centre,
                 physicsClientId=client,
             )
-    return floor
+    return body
 
 
 # --- optional camera realism (off by default) ------------------------------------------------------------
@@ -590,7 +699,7 @@ def exposure_poses(
 # --- the convenience scene ---------------------------------------------------------------------------------
 class MarkerScene:
     """A PyBullet DIRECT world with the floor (optionally a room) and the marker, and a stereo head; no arm,
-    no ROS.
+    no ROS. ``floor``: one of ``FLOOR_MODES`` (default painted, tiled when ``lighting`` has specular).
 
     ``render(c_T_m)`` places the head at ``w_T_c`` (default ʷT_E0, Eq. 15) and the marker at ʷT_C ᶜT_M;
     ``render_world(w_T_c, w_T_m)`` places both freely. Close with ``close()`` or use as a context manager.
@@ -611,14 +720,18 @@ class MarkerScene:
         sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS,
         distortion=NO_DISTORTION,
         blur: MotionBlur = MotionBlur(),
+        floor: str | None = None,
     ):
         self.rig = StereoRig(Pinhole.from_hfov(width, height, hfov_deg, distortion), baseline)
         self.blur = blur
-        self.stereo = StereoCamera(self.rig, lighting=lighting)
+        if floor is None:  # painted unless the lighting has specular (not one colour per view)
+            floor = "painted" if lighting.specular == 0.0 else "tiled"
+        painted = PaintedFloor() if floor == "painted" else None
+        self.stereo = StereoCamera(self.rig, lighting=lighting, floor=painted)
         self.effects = effects
         self.w_T_c = as_se3(W_T_E0 if w_T_c is None else w_T_c)
         self.client = p.connect(p.DIRECT)
-        add_environment(self.client, room=room)
+        add_environment(self.client, room=room, floor=floor)
         self.marker = add_marker(self.client, rods=rods, sphere_subdivisions=sphere_subdivisions)
         self._frame = 0
 

@@ -37,6 +37,7 @@ class SimWorld:
         armature=ARMATURE,
         urdf_path: str | None = None,
         robot_visual: bool = False,
+        floor: str = "tiled",
     ):
         if not (np.isfinite(physics_rate) and physics_rate > 0):
             raise ValueError(f"physics_rate must be > 0 Hz, got {physics_rate}")
@@ -47,7 +48,7 @@ class SimWorld:
         p.setGravity(0.0, 0.0, -9.81 if gravity else 0.0, physicsClientId=self.client)
         self.kinematics = ArmKinematics(urdf_path)
         self.arm = PyBulletArm(self.client, self.kinematics.urdf)
-        self.floor = add_environment(self.client, room=room)
+        self.floor = add_environment(self.client, room=room, floor=floor)
         self.marker = add_marker(self.client, rods=rods)
         # link -> rgba of every visual of the marker (to hide by alpha 0, which TinyRenderer honours)
         self._marker_rgba = {d[1]: tuple(d[7]) for d in p.getVisualShapeData(self.marker, physicsClientId=self.client)}

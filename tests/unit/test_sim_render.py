@@ -203,51 +203,77 @@ def test_ball_silhouettes_are_the_true_50mm_spheres(flat_scenes, size):
         assert rendered / exact == pytest.approx(1.0, abs=0.005), (size, z, rendered / exact)
 
 
-def test_tiled_floor_renders_the_box_floor_s_image():
-    """The floor drawn as tiles (``floor_visual``, faster in TinyRenderer) gives the image of the old GEOM_BOX
-    floor: the marker's pixels identical or within 1 grey level, the rest of the image too, from head poses that
-    see the floor at different angles (the E1 start, a few around it, one looking down steeply)."""
+@pytest.mark.parametrize(
+    "floor, lighting",
+    [("tiled", Lighting()), ("painted", Lighting()), ("painted", Lighting(ambient=0.35, diffuse=0.7))],
+)
+def test_floor_modes_render_the_box_floor_s_image(floor, lighting):
+    """The floor drawn as tiles (``floor_visual``) or painted into a render without it (``PaintedFloor``, both
+    faster in TinyRenderer) gives the image of the GEOM_BOX floor: the marker's pixels identical or within 1 grey
+    level, the rest of the image too, from head poses that see the floor at different angles (the E1 start, a
+    few around it, looking down at 0.3 / 0.6 / 1.0 rad from 1.2 m: the floor's far edge in view, and straight
+    down at the marker sunk half into the floor: the painted floor must hide what is below it)."""
     import pybullet as pb
 
     from vs_interfaces.camera import StereoRig
-    from vs_sim.render import StereoCamera, add_environment, add_marker, set_body_pose
+    from vs_sim.render import PaintedFloor, StereoCamera, add_environment, add_marker, set_body_pose
 
     rig = StereoRig(Pinhole.from_hfov(320, 240, CAMERA_HFOV_DEG), STEREO_BASELINE)
-    stereo = StereoCamera(rig)
     w_T_c0 = pin.SE3(W_T_E0) if not isinstance(W_T_E0, pin.SE3) else W_T_E0
     rng = np.random.default_rng(3)
-    heads = [w_T_c0] + [
-        w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.15, 3)])) for _ in range(2)
+    heads = [(h, h * psi_to_se3(E1_START_C_PSI_M)) for h in [w_T_c0]] + [
+        (h, h * psi_to_se3(E1_START_C_PSI_M))
+        for h in (w_T_c0 * pin.exp6(pin.Motion(np.r_[rng.normal(0, 0.05, 3), rng.normal(0, 0.15, 3)])) for _ in "ab")
     ]
+    w_R_h = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z along x_W, y down
     for tilt in (0.3, 0.6, 1.0):  # optical z from horizontal (x_W) down towards the floor, camera 1.2 m up
-        w_R_h = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z along x_W, y down
-        w_R_opt = pin.utils.rpyToMatrix(0.0, tilt, 0.0) @ w_R_h
-        heads.append(pin.SE3(w_R_opt, np.array([0.0, 0.0, 1.2])))
-    clients = []
-    for tiles in (0, None):
+        h = pin.SE3(pin.utils.rpyToMatrix(0.0, tilt, 0.0) @ w_R_h, np.array([0.0, 0.0, 1.2]))
+        heads.append((h, h * psi_to_se3(E1_START_C_PSI_M)))
+    down = pin.SE3(pin.utils.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.3, 0.1, 0.6]))  # optical z = -z_W
+    heads.append((down, pin.SE3(np.eye(3), np.array([0.3, 0.1, 0.0]))))  # balls half below z = 0
+    setups = []
+    for mode in ("box", floor):
         c = pb.connect(pb.DIRECT)
-        add_environment(c) if tiles is None else add_environment(c, floor_tiles=tiles)
-        clients.append((c, add_marker(c)))
+        add_environment(c, floor=mode)
+        painted = PaintedFloor() if mode == "painted" else None
+        setups.append((c, add_marker(c), StereoCamera(rig, lighting=lighting, floor=painted)))
     try:
         n_marker = n_floor = 0
-        for w_T_c in heads:
-            w_T_m = w_T_c * psi_to_se3(E1_START)
+        for w_T_c, w_T_m in heads:
             renders = []
-            for c, body in clients:
+            for c, body, stereo in setups:
                 set_body_pose(c, body, pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0])))  # out of view
                 empty = stereo.render(c, w_T_c)
                 set_body_pose(c, body, w_T_m)
                 renders.append((stereo.render(c, w_T_c), empty))
-            (box, box_empty), (tiled, tiled_empty) = renders
-            for b, b0, t, t0 in zip(box, box_empty, tiled, tiled_empty):
+            (box, box_empty), (other, other_empty) = renders
+            for b, b0, t, t0 in zip(box, box_empty, other, other_empty):
                 marker = np.any(b != b0, axis=2)
                 n_marker += int(marker.sum())
                 d = np.abs(b.astype(int) - t.astype(int))
                 assert d[marker].max() <= 1, "marker pixels changed"
                 assert np.mean(np.any(d > 1, axis=2)) <= 1e-3, "background changed"
-                floor = np.all(b0 != 255, axis=2)
-                n_floor += int(floor.sum())
+                assert np.array_equal(b0 != 255, t0 != 255), "the floor covers other pixels"
+                floor_px = np.all(b0 != 255, axis=2)
+                n_floor += int(floor_px.sum())
         assert n_marker > 1000 and n_floor > 100_000  # marker and floor in view: the comparison means something
     finally:
-        for c, _ in clients:
+        for c, _, _ in setups:
             pb.disconnect(c)
+
+
+def test_painted_floor_refuses_specular_lighting_and_unknown_modes():
+    import pybullet as pb
+
+    from vs_interfaces.camera import StereoRig
+    from vs_sim.render import PaintedFloor, StereoCamera, add_environment
+
+    rig = StereoRig(Pinhole.from_hfov(64, 48, CAMERA_HFOV_DEG), STEREO_BASELINE)
+    with pytest.raises(ValueError, match="specular"):
+        StereoCamera(rig, lighting=Lighting(specular=0.3), floor=PaintedFloor())
+    c = pb.connect(pb.DIRECT)
+    try:
+        with pytest.raises(ValueError, match="floor must be one of"):
+            add_environment(c, floor="carpet")
+    finally:
+        pb.disconnect(c)
