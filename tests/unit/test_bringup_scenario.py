@@ -151,6 +151,11 @@ def _e1_with_servo_params(tmp_path, **params):
             r"^--set .*feedforward = 'psychic' is unknown; "
             r"expected one of: none, goal, goal_target",
         ),
+        (
+            {},
+            ["nodes.recognition.params.target_twist_shrinkage=-1"],
+            r"^--set .*target_twist_shrinkage = -1 is outside \[0, 1000\]",
+        ),
     ],
 )
 def test_node_parameters_are_checked_against_the_nodes_tables(tmp_path, params, sets, match):
