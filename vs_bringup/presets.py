@@ -2,8 +2,9 @@
 make "the paper's method" or "the suite's method" (data only, no rclpy).
 
 * ``suite`` -- the suite's GA (``ga_preset: suite``: coarse guide, pivot/ray mutations, hinge sweep,
-  re-seeding) and a servo that holds still on an invalid estimate (``on_invalid: hold``); the cameras as
-  the scenario has them.
+  re-seeding), a servo that holds still on an invalid estimate (``on_invalid: hold``) and the same imperfect
+  cameras as ``paper`` (vs-sim ``realistic: true``), so that the two presets differ only in the method. Its
+  feed-forward modes are chosen per run (``--mff hand_target --feedforward goal_target``), not by the preset.
 * ``paper`` -- the plain 1-Step GA of the paper (``ga_preset: paper``), a servo that uses every estimate the
   GA gives, valid or not (``on_invalid: use``), no goal/target feed-forward in the servo (the controller of
   Eq. 10-12 with the scenario's gains), and imperfect cameras (vs-sim ``realistic: true``).
@@ -21,6 +22,7 @@ PRESETS: dict[str, dict[str, dict]] = {
     "suite": {
         "vs-recognition": {"ga_preset": "suite"},
         "vs-servo": {"on_invalid": "hold"},
+        "vs-sim": {"realistic": True},
     },
     "paper": {
         "vs-recognition": {"ga_preset": "paper"},

@@ -1,231 +1,328 @@
-"""Reproduce the paper's experiments and write ``docs/RESULTS.md`` (``vs-run --reproduce``).
+"""``vs-run --reproduce``: every experiment of the paper, for the ``paper`` and ``suite`` presets, at one commit,
+then docs/results/results.json, docs/RESULTS.md, README's results table and the plots.
 
-Runs E1 ± MFF, E2 at T = 60/40/20 s ± MFF and E3 ± MFF through the orchestrator (lockstep, so the
-numbers do not depend on this machine's load), analyses every MCAP, and writes our Table 3 next to the
-paper's, the E1 settling times, the E3 lag, plots and the commands. ``--only e1`` etc. runs a subset
-(the document then contains only those rows); ``--seeds 1 2`` repeats each run to show the run-to-run
-spread.
+    vs-run --reproduce [--presets paper suite] [--only e1 e2 e3 e2_T20 ...] [--seeds 1 2 3 | --quick]
+                       [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run]
+    vs-run --reproduce --report-only        (rebuild the documents from docs/results/results.json)
+
+Conditions: for each preset, E1, E2 at T = 60/40/20 s and E3, each without and with MFF (``--mff off`` /
+``hand``); for ``suite`` also the best feed-forward mode (``--mff hand_target --feedforward goal_target``);
+plus one still-camera run per preset (E2's start pose, a constant goal: the reference F̄ of "MFF matches the
+still camera"). Every condition runs for every seed (default 1 2 3; ``--quick``: seed 1 only, and the document
+says so). ``--jobs N`` runs N of them at once, each a ``vs-run`` process with its own leased ROS domain (lockstep:
+the results do not depend on the load, tests/graph/test_reproduce_jobs.py shows a run records the same messages
+alone and beside another).
+
+Provenance: a tree with uncommitted changes is refused (exit 2) unless ``--allow-dirty``, which marks the header
+and every row; every run records the commit in its MCAP (vs-run's metadata) and the figures; at the end every
+run's commit must equal the one the reproduction started at, or RESULTS.md is not written (exit 1, naming the
+odd runs). ``--set`` overrides reach every run (e.g. ``--set duration=3`` for a smoke test; the document then
+says the setup is not the paper's).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import platform
 import shutil
+import subprocess
 import sys
 import time
-from datetime import datetime
+from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
-from vs_analysis.report import analyze_to
-from vs_interfaces.paper import E1_PAPER_TEXT, E2_PERIODS_S, TABLE3
+from vs_interfaces.paper import E2_PERIODS_S
+from vs_interfaces.provenance import LoadSampler, git_state, provenance
 
-from . import scenario as sc
-from .run import REPO, Run, git_commit
+from . import presets as presets_mod
 
+REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
+RESULTS_JSON = DOCS / "results" / "results.json"
+
+#: variant -> (vs-run --mff, --feedforward or None)
+VARIANTS: dict[str, tuple[str, str | None]] = {
+    "no_mff": ("off", None),
+    "mff": ("hand", None),
+    "mff_ff": ("hand_target", "goal_target"),
+    "still": ("off", None),
+}
+#: the variants each preset runs (the suite's best feed-forward mode only for the suite)
+PRESET_VARIANTS: dict[str, tuple[str, ...]] = {"paper": ("no_mff", "mff"), "suite": ("no_mff", "mff", "mff_ff")}
+DEFAULT_SEEDS = (1, 2, 3)
+#: the still-camera reference: E2's start pose with a constant goal (the hand does not move)
+STILL_DURATION_S = 20.0
 
 
-def experiments(only: set[str] | None) -> list[tuple[str, str, list[str], bool]]:
-    out = []
-    for mff in (False, True):
-        out.append(("e1", "e1_step", [], mff))
-    for T in (int(p) for p in E2_PERIODS_S):
-        for mff in (False, True):
-            out.append(
-                (f"e2_T{T}", "e2_dynamic", [f"nodes.servo.params.sinusoid_period={T}.0", f"goal.period={T}.0"], mff)
+@dataclass(frozen=True)
+class Condition:
+    preset: str
+    key: str  # e1, e2_T60, e2_T40, e2_T20, e2_still, e3
+    variant: str
+    scenario: str
+    sets: tuple[str, ...] = ()
+
+    def name(self, seed: int) -> str:
+        return f"{self.preset}/{self.key}-{self.variant}-seed{seed}"
+
+    def argv(self, seed: int, out: Path, extra_sets: tuple[str, ...] = ()) -> list[str]:
+        """The ``vs-run`` command line of this condition for one seed."""
+        mff, ff = VARIANTS[self.variant]
+        cmd = ["vs-run", self.scenario, "--preset", self.preset, "--mff", mff]
+        if ff:
+            cmd += ["--feedforward", ff]
+        for s in (f"seed={seed}", *self.sets, *extra_sets):
+            cmd += ["--set", s]
+        return cmd + ["--out", str(out), "--quiet"]
+
+
+def _e2_sets(period: float) -> tuple[str, ...]:
+    return (f"nodes.servo.params.sinusoid_period={period}", f"goal.period={period}")
+
+
+def conditions(presets: list[str], only: set[str] | None = None) -> list[Condition]:
+    """Every condition of the reproduction, in run order (``only``: e1, e2, e3, e2_T20, e2_still ...)."""
+    out: list[Condition] = []
+    for p in presets:
+        if p not in PRESET_VARIANTS:
+            raise ValueError(f"unknown preset {p!r} (known: {', '.join(PRESET_VARIANTS)})")
+        variants = PRESET_VARIANTS[p]
+        out += [Condition(p, "e1", v, "e1_step") for v in variants]
+        for T in E2_PERIODS_S:
+            out += [Condition(p, f"e2_T{int(T)}", v, "e2_dynamic", _e2_sets(T)) for v in variants]
+        out.append(
+            Condition(
+                p,
+                "e2_still",
+                "still",
+                "e2_dynamic",
+                ("nodes.servo.params.sinusoid_amplitude=0.0", "goal.amplitude=0.0", f"duration={STILL_DURATION_S}"),
             )
-    for mff in (False, True):
-        out.append(("e3", "e3_moving_target", [], mff))
+        )
+        out += [Condition(p, "e3", v, "e3_moving_target") for v in variants]
     if only:
-        out = [e for e in out if e[0].split("_")[0] in only or e[0] in only]
+        out = [c for c in out if c.key in only or c.key.split("_")[0] in only]
     return out
 
 
-def run_one(key: str, scen: str, sets: list[str], mff: bool, seed: int, out_root: Path) -> dict:
-    s = sc.load(scen, sets=sets + [f"seed={seed}"], mff=mff)
-    out = out_root / f"{key}-mff{'on' if mff else 'off'}-seed{seed}"
-    t0 = time.monotonic()
-    code = Run(
-        s,
-        out,
-        quiet=True,
-        argv=["vs-run", scen, "--mff", "on" if mff else "off", *sum((["--set", x] for x in sets), [])],
-    ).execute()
-    wall = time.monotonic() - t0
-    if code != 0:
-        raise SystemExit(f"run {out} failed with exit code {code}; see {out / 'logs'}")
-    fig = analyze_to(out / "run.mcap", out / "analysis")
-    # keep the plots and figures (not the MCAPs) next to the document
-    keep = DOCS / "results" / out.name
-    keep.mkdir(parents=True, exist_ok=True)
-    for f in (out / "analysis").glob("*"):
-        if f.suffix in (".png", ".json", ".md"):
-            shutil.copy(f, keep / f.name)
-    fig["plots"] = [str(keep / Path(p).name) for p in fig.get("plots", [])]
-    fig["wall_s"] = round(wall, 1)
-    fig["key"], fig["mff"], fig["seed"] = key, mff, seed
-    print(
-        f"[reproduce] {key} mff={'on' if mff else 'off'} seed={seed}: F̄={fig['fitness_mean']:.4f} "
-        f"settling {fig['settling']['position_s']} / {fig['settling']['orientation_s']} s, wall {wall:.0f} s",
-        flush=True,
-    )
-    return fig
-
-
-def _fmt(v, nd=3):
-    return "—" if v is None else (f"{v:.{nd}f}" if isinstance(v, float) else str(v))
-
-
-def _spread(figs: list[dict], path: list[str]) -> str:
-    vals = []
-    for f in figs:
-        cur = f
-        for p in path:
-            cur = cur.get(p) if isinstance(cur, dict) else None
-        if isinstance(cur, (int, float)):
-            vals.append(float(cur))
-    if len(vals) < 2:
-        return ""
-    return f" (±{(max(vals) - min(vals)) / 2:.3g})"
-
-
-def write_results(results: dict, path: Path, cmd: str) -> None:
-    lines = [
-        "# Reproduction of the paper's experiments",
-        "",
-        f"Produced by `{cmd}` on {results.get('date', '?')}, commit `{results.get('commit', '?')}`, "
-        f"on this machine: {platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores, "
-        f"Python {platform.python_version()}. All runs in lockstep (results independent of machine load).",
-        "",
-    ]
-    by = {}
-    for f in results["runs"]:
-        by.setdefault((f["key"], f["mff"]), []).append(f)
-    if any(k[0] == "e1" for k in by):
-        lines += [
-            "## E1 — step response (still target, constant goal)",
-            "",
-            f"Paper: {E1_PAPER_TEXT}.",
-            "",
-            "| MFF | settling position [s] | settling orientation [s] | F̄ | final Δ x, y, z [mm] | RMS x, y, z [mm] |",
-            "|---|---|---|---|---|---|",
-        ]
-        for mff in (False, True):
-            for f in by.get(("e1", mff), []):
-                he = f["hand_error"]
-                lines.append(
-                    f"| {'on' if mff else 'off'} (seed {f['seed']}) | {_fmt(f['settling']['position_s'], 2)} | "
-                    f"{_fmt(f['settling']['orientation_s'], 2)} | {f['fitness_mean']:.4f} | "
-                    f"{he['final']['x']:.1f}, {he['final']['y']:.1f}, {he['final']['z']:.1f} | "
-                    f"{he['rms_whole']['x']:.1f}, {he['rms_whole']['y']:.1f}, {he['rms_whole']['z']:.1f} |"
-                )
-        lines.append("")
-    if any(k[0].startswith("e2") for k in by):
-        lines += [
-            "## E2 — Table 3 (time-varying goal, Eq. 19): ours next to the paper's",
-            "",
-            "RMS of ᴱ⁰Δψ over the whole run (Eq. 16–18); x, y, z in mm.",
-            "",
-            "| condition | source | F̄ | x | y | z | ε1 | ε2 | ε3 |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for T in (int(p) for p in E2_PERIODS_S):
-            for mff in (False, True):
-                cond = f"T={T} s, {'MFF' if mff else 'no MFF'}"
-                p = TABLE3[(T, mff)]
-                lines.append(
-                    f"| {cond} | paper | {p[0]:.4f} | {p[1]:.2f} | {p[2]:.2f} | {p[3]:.2f} | "
-                    f"{p[4]:.3f} | {p[5]:.3f} | {p[6]:.3f} |"
-                )
-                figs = by.get((f"e2_T{T}", mff), [])
-                if figs:
-                    f = figs[0]
-                    r = f["hand_error"]["rms_whole"]
-                    lines.append(
-                        f"| {cond} | ours | {f['fitness_mean']:.4f}{_spread(figs, ['fitness_mean'])} | "
-                        f"{r['x']:.2f}{_spread(figs, ['hand_error', 'rms_whole', 'x'])} | "
-                        f"{r['y']:.2f} | {r['z']:.2f} | {r['eps1']:.4f} | {r['eps2']:.4f} | {r['eps3']:.4f} |"
-                    )
-        lines.append("")
-    if any(k[0] == "e3" for k in by):
-        lines += [
-            "## E3 — moving target (robot turning, Eq. 21)",
-            "",
-            "| MFF | F̄ | RMS x, y, z [mm] | RMS ε1, ε2, ε3 | lag of the hand behind the target [s] |",
-            "|---|---|---|---|---|",
-        ]
-        for mff in (False, True):
-            for f in by.get(("e3", mff), []):
-                r = f["hand_error"]["rms_whole"]
-                lines.append(
-                    f"| {'on' if mff else 'off'} | {f['fitness_mean']:.4f} | {r['x']:.1f}, {r['y']:.1f}, "
-                    f"{r['z']:.1f} | {r['eps1']:.4f}, {r['eps2']:.4f}, {r['eps3']:.4f} | "
-                    f"{f.get('tracking_lag_s')} |"
-                )
-        lines.append("")
-    lines += [
-        "## Runs",
-        "",
-        "| run | wall [s] | RTF | recognition error median [mm / deg] | plots |",
-        "|---|---|---|---|---|",
-    ]
-    for f in results["runs"]:
-        rec = f.get("recognition", {})
-        re_ = (
-            f"{rec['position_error_mm']['median']:.1f} / {rec['orientation_error_deg']['median']:.2f}"
-            if "position_error_mm" in rec
-            else "—"
+def dirty_refusal(repo: Path = REPO) -> str | None:
+    """The one-line reason to refuse a reproduction on this tree, or None when it is clean."""
+    st = git_state(repo)
+    if st["git_dirty"] is None:
+        return f"cannot tell whether {repo} has uncommitted changes (not a git checkout?); pass --allow-dirty"
+    if st["git_dirty"]:
+        return (
+            f"the tree has uncommitted changes (commit {st['git_commit'][:10]}): commit them first, or pass "
+            "--allow-dirty (every row of the results is then marked)"
         )
-        plots = ", ".join(
-            f"[{Path(p).stem.split('_', 1)[-1]}]({Path(p).relative_to(path.parent)})"
-            for p in f.get("plots", [])
-            if Path(p).is_relative_to(path.parent)
-        )
-        lines.append(
-            f"| {f['key']} mff {'on' if f['mff'] else 'off'} seed {f['seed']} | {f['wall_s']} | "
-            f"{f['timing'].get('real_time_factor')} | {re_} | {plots} |"
-        )
-    for extra in ("results_discussion.md", "performance.md"):  # hand-written parts, kept beside the tables
-        if (DOCS / extra).exists():
-            lines += ["", (DOCS / extra).read_text().rstrip()]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    return None
 
 
-def main(argv: list[str] | None = None) -> int:
+def expected_commit(repo: Path = REPO) -> str:
+    st = git_state(repo)
+    return st["git_commit"] + ("-dirty" if st["git_dirty"] else "")
+
+
+@dataclass
+class Job:
+    condition: Condition
+    seed: int
+    out: Path
+    argv: list[str]
+    proc: subprocess.Popen | None = None
+    t0: float = 0.0
+    wall_s: float = 0.0
+    code: int | None = None
+
+
+def _executable(argv: list[str]) -> list[str]:
+    exe = Path(sys.executable).parent / argv[0]
+    return [str(exe) if exe.exists() else argv[0], *argv[1:]]
+
+
+def run_jobs(jobs: list[Job], n_parallel: int, say=print) -> list[Job]:
+    """Run every job's ``vs-run`` as its own process, ``n_parallel`` at a time (each leases its own ROS domain);
+    records each one's wall time and exit code. Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
+    pending, running, done = list(jobs), [], []
+    try:
+        while pending or running:
+            while pending and len(running) < max(1, n_parallel):
+                j = pending.pop(0)
+                if j.out.exists():  # the run directory holds only this run
+                    shutil.rmtree(j.out)
+                j.out.mkdir(parents=True)
+                log = open(j.out / "vs-run.log", "w")  # noqa: SIM115 - closed with the process below
+                j.t0 = time.monotonic()
+                j.proc = subprocess.Popen(_executable(j.argv), stdout=log, stderr=subprocess.STDOUT, cwd=REPO)
+                log.close()
+                running.append(j)
+                say(f"[reproduce] started {j.condition.name(j.seed)} (pid {j.proc.pid})")
+            time.sleep(0.5)
+            for j in list(running):
+                assert j.proc is not None
+                if j.proc.poll() is None:
+                    continue
+                j.code, j.wall_s = j.proc.returncode, round(time.monotonic() - j.t0, 1)
+                running.remove(j)
+                done.append(j)
+                say(f"[reproduce] {j.condition.name(j.seed)}: exit {j.code}, wall {j.wall_s:.0f} s")
+    except KeyboardInterrupt:
+        for j in running:
+            assert j.proc is not None
+            j.proc.send_signal(2)
+        for j in running:
+            assert j.proc is not None
+            j.proc.wait(timeout=60)
+        raise
+    return done
+
+
+def run_figures(job: Job) -> dict:
+    """The figures vs-run's analysis wrote for a job (run_figures.json), with the reproduction's labels."""
+    path = job.out / "analysis" / "run_figures.json"
+    fig = json.loads(path.read_text()) if path.exists() else {"warnings": [f"no analysis: {path} missing"]}
+    fig.pop("plots", None)
+    c = job.condition
+    mff, ff = VARIANTS[c.variant]
+    return fig | {
+        "name": c.name(job.seed),
+        "preset": c.preset,
+        "key": c.key,
+        "variant": c.variant,
+        "seed": job.seed,
+        "mff": mff,
+        "feedforward": ff or "none",
+        "command": " ".join(job.argv),
+        "mcap": str(job.out / "run.mcap"),
+        "exit_code": job.code,
+        "wall_s": job.wall_s,
+    }
+
+
+def check_commits(runs: list[dict], expected: str) -> list[str]:
+    """The runs whose recorded commit is not ``expected`` (``sha`` or ``sha-dirty``), as 'name (commit)'."""
+    odd = []
+    for r in runs:
+        got = str((r.get("run") or {}).get("git_commit") or "none")
+        if got != expected:
+            odd.append(f"{r['name']} ({got[:10]}{'-dirty' if got.endswith('-dirty') else ''})")
+    return odd
+
+
+def _command(a: argparse.Namespace) -> str:
+    parts = ["vs-run --reproduce"]
+    if a.presets != list(PRESET_VARIANTS):
+        parts.append("--presets " + " ".join(a.presets))
+    if a.only:
+        parts.append("--only " + " ".join(a.only))
+    if a.quick:
+        parts.append("--quick")
+    elif list(a.seeds) != list(DEFAULT_SEEDS):
+        parts.append("--seeds " + " ".join(map(str, a.seeds)))
+    if a.jobs != 1:
+        parts.append(f"--jobs {a.jobs}")
+    if a.allow_dirty:
+        parts.append("--allow-dirty")
+    parts += [f"--set {s}" for s in a.set]
+    return " ".join(parts)
+
+
+def report(results_path: Path, doc: Path | None = None, *, readme: bool = True, plots: bool = True) -> None:
+    """Plots (into results.json's folder), then RESULTS.md and README's results table from results.json."""
+    from vs_analysis import results_doc
+
+    if plots:
+        from vs_analysis import results_plots
+
+        results_plots.make_all(json.loads(results_path.read_text()), results_path.parent)
+    results_doc.build(results_path, doc or results_doc.RESULTS_MD, results_doc.README if readme else None)
+
+
+def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     ap = argparse.ArgumentParser(prog="vs-run --reproduce", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--presets", nargs="+", default=list(PRESET_VARIANTS), choices=presets_mod.names())
+    ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3, or a key (e2_T20, e2_still)")
+    ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
+    ap.add_argument("--quick", action="store_true", help="one seed per condition (no spread over seeds)")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at once (each in its own ROS domain)")
+    ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
     ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
-    ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3 (or e2_T60 ...)")
-    ap.add_argument("--seeds", nargs="*", type=int, default=[1])
-    ap.add_argument("--doc", type=Path, default=DOCS / "RESULTS.md")
-    ap.add_argument(
-        "--report-only",
-        action="store_true",
-        help="rewrite the document from docs/results/results.json (the last reproduction) without running",
-    )
+    ap.add_argument("--results", type=Path, default=RESULTS_JSON, help="where results.json goes")
+    ap.add_argument("--doc", type=Path, default=None, help="RESULTS.md to write (default docs/RESULTS.md)")
+    ap.add_argument("--no-readme", action="store_true", help="do not update README's results table")
+    ap.add_argument("--dry-run", action="store_true", help="print the vs-run commands and stop")
+    ap.add_argument("--report-only", action="store_true", help="rebuild the documents from --results")
     a = ap.parse_args(argv)
     if a.report_only:
-        saved = json.loads((DOCS / "results" / "results.json").read_text())
-        write_results(saved, a.doc, saved.get("command", "vs-run --reproduce"))
-        print(f"[reproduce] rewrote {a.doc} from {DOCS / 'results' / 'results.json'}")
+        report(a.results, a.doc, readme=not a.no_readme)
+        print(f"[reproduce] rebuilt the documents from {a.results}")
         return 0
-    runs = []
-    for key, scen, sets, mff in experiments(set(a.only) if a.only else None):
-        for seed in a.seeds:
-            runs.append(run_one(key, scen, sets, mff, seed, a.out.resolve()))
-    cmd = (
-        "vs-run --reproduce"
-        + (f" --only {' '.join(a.only)}" if a.only else "")
-        + (f" --seeds {' '.join(map(str, a.seeds))}" if a.seeds != [1] else "")
+    if a.jobs < 1:
+        ap.error("--jobs must be >= 1")
+    seeds = [a.seeds[0]] if a.quick else a.seeds
+    conds = conditions(a.presets, set(a.only) if a.only else None)
+    if not conds:
+        print(f"vs-run --reproduce: --only {' '.join(a.only or [])} selects no condition", file=sys.stderr)
+        return 2
+    out_root = a.out.resolve()
+    jobs = [Job(c, s, out_root / c.preset / f"{c.key}-{c.variant}-seed{s}", []) for c in conds for s in seeds]
+    for j in jobs:
+        j.argv = j.condition.argv(j.seed, j.out, tuple(a.set))
+    if a.dry_run:
+        for j in jobs:
+            print(" ".join(j.argv))
+        return 0
+    if not a.allow_dirty and (why := dirty_refusal(repo)):
+        print(f"vs-run --reproduce: {why}", file=sys.stderr)
+        return 2
+    expected = expected_commit(repo)
+    start = provenance(repo)
+    print(
+        f"[reproduce] {len(jobs)} runs ({len(conds)} conditions x {len(seeds)} seed(s)"
+        f"{', --quick: one seed, no spread' if a.quick else ''}), jobs {a.jobs}, commit {expected[:10]}"
+        f"{' (dirty, --allow-dirty)' if a.allow_dirty and expected.endswith('-dirty') else ''}",
+        flush=True,
     )
-    results = {"runs": runs, "command": cmd, "commit": git_commit(), "date": datetime.now().strftime("%Y-%m-%d %H:%M")}
-    a.out.mkdir(parents=True, exist_ok=True)
-    (DOCS / "results").mkdir(parents=True, exist_ok=True)
-    (DOCS / "results" / "results.json").write_text(json.dumps(results, indent=1, default=float))
-    write_results(results, a.doc, cmd)
-    print(f"[reproduce] wrote {a.doc} and {DOCS / 'results' / 'results.json'}")
+    t0 = time.monotonic()
+    with LoadSampler() as load:
+        done = run_jobs(jobs, a.jobs)
+    wall_total = round(time.monotonic() - t0, 1)
+    runs = [run_figures(j) for j in sorted(done, key=lambda j: jobs.index(j))]
+    results = {
+        "schema": 2,
+        "command": _command(a),
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "provenance": start | {"load": load.summary()},
+        "expected_commit": expected,
+        "allow_dirty": bool(a.allow_dirty),
+        "quick": bool(a.quick),
+        "seeds": seeds,
+        "jobs": a.jobs,
+        "overrides": list(a.set),
+        "wall_s_total": wall_total,
+        "runs": runs,
+    }
+    a.results.parent.mkdir(parents=True, exist_ok=True)
+    failed = [r["name"] for r in runs if r["exit_code"] != 0]
+    odd = check_commits(runs, expected)
+    if failed or odd:
+        keep = out_root / "results.json"
+        keep.write_text(json.dumps(results, indent=1, default=float) + "\n")
+        if failed:
+            print(f"vs-run --reproduce: {len(failed)} run(s) failed: {', '.join(failed)}", file=sys.stderr)
+        if odd:
+            print(f"vs-run --reproduce: not every run has commit {expected[:10]}: {', '.join(odd)}", file=sys.stderr)
+        print(f"vs-run --reproduce: RESULTS.md not written; the runs' figures are in {keep}", file=sys.stderr)
+        return 1
+    a.results.write_text(json.dumps(results, indent=1, default=float) + "\n")
+    report(a.results, a.doc, readme=not a.no_readme)
+    print(
+        f"[reproduce] {len(runs)} runs at {expected[:10]} in {wall_total:.0f} s wall (jobs {a.jobs}); wrote "
+        f"{a.results}, {a.doc or DOCS / 'RESULTS.md'}{'' if a.no_readme else ', README.md'} and the plots",
+        flush=True,
+    )
     return 0
 
 

@@ -48,8 +48,9 @@ TABLE3: dict[tuple[int, bool], tuple[float, ...]] = {
 
 # --- the suite's documented deviations (README, "deviations") --------------------------------------------------
 #: E1 starts the hand at ʷT_E0 moved 0.25 m towards the base along x_W [m]: from ʷT_E0 itself the goal camera
-#: pose lies 1.02 m from the shoulder, beyond the PA-10's 0.93 m reach. The relative poses are the paper's.
+#: pose is out of the PA-10's reach. The relative poses are the paper's; the posture and the condition number
+#: of every shift are in docs/DEVIATIONS.md (scripts/deviations.py).
 E1_HAND_START_SHIFT: tuple[float, ...] = (-0.25, 0.0, 0.0)
-#: E3 places the robot at x = 1.518 m: the farthest placement at which the turning target keeps the arm's
-#: Jacobian condition number below 17 (at E3_INITIAL_X the goal camera pose is out of reach).
+#: E3 places the robot at x = 1.518 m = 918 + 900 - 300 mm (ʷT_E0's x + the goal's depth - ᴿT_M's offset): the
+#: converged hand pose is then the paper's ʷT_E0 (at E3_INITIAL_X the goal is out of reach; docs/DEVIATIONS.md).
 E3_INITIAL_X_REACHABLE = 1.518

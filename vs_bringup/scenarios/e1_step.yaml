@@ -18,8 +18,10 @@ nodes:
       marker_source: param
       c_psi_m_at_start: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
       # ʷT_E0 (Eq. 15) moved 0.25 m towards the base along x_W: from the printed ʷT_E0 the goal camera pose
-      # lies 1.02 m from the shoulder, beyond the PA-10's 0.93 m reach (see README, deviations). The
-      # relative poses (start, goal) are the paper's; the analysis in Σ_E0 is unaffected.
+      # is out of the PA-10's reach. The shift changes the posture (elbow 112.6 deg instead of 70.3 deg) and
+      # keeps the Jacobian's condition number near 10 all the way to the goal: docs/DEVIATIONS.md (generated
+      # by scripts/deviations.py). The relative poses (start, goal) are the paper's; the analysis in Σ_E0 is
+      # unaffected.
       q_start: [0.0, 0.269746, 0.0, 1.964831, 0.0, -0.66378, -1.570796]
   recognition:
     executable: vs-recognition

@@ -19,9 +19,9 @@ nodes:
       start_delay: 10.0
       turn_amplitude_deg: 8.0
       turn_period: 40.0
-      # Eq. 24 prints -1938 mm (the marker would be behind the camera); +1938 mm puts the goal camera pose
-      # at x_W = 1.338 m, beyond the PA-10's reach. 1.518 m is the farthest placement at which the turning
-      # target keeps the arm's Jacobian condition number below 17 (see README, deviations).
+      # Eq. 24 prints -1938 mm (the marker would be behind the camera); +1938 mm is beyond the PA-10's reach.
+      # 1518 mm = 918 + 900 - 300 mm: the converged hand pose is the paper's ʷT_E0 (up to the goal's 10 mm
+      # below the optical axis), so E3 starts 10 mm from its goal (docs/DEVIATIONS.md, scripts/deviations.py).
       initial_x: 1.518
   sim:
     executable: vs-sim

@@ -1,0 +1,159 @@
+"""docs/RESULTS.md is built from docs/results/results.json and states no number that file does not contain; the
+discussion template has no literal numbers; README's results table is RESULTS.md's; the claims are computed
+with documented thresholds (they make the paper's own claims hold on its Table 3); DEVIATIONS.md is generated
+from benchmarks/results/deviations.json. (Issue #18, item 3: this is the consistency test of make test.)"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from vs_analysis import results_doc as rd
+from vs_interfaces import paper
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    return json.loads(rd.RESULTS_JSON.read_text())
+
+
+def test_results_json_derived_sections_are_up_to_date(results):
+    """The summary, claims, commits and paper numbers in results.json are what the code computes from its runs."""
+    again = rd.complete(results)
+    for key in ("paper", "summary", "claims", "paper_claims", "commits", "thresholds", "timing_by_experiment"):
+        assert results[key] == json.loads(json.dumps(again[key], default=float)), key
+
+
+def test_results_md_is_what_results_json_builds(results):
+    assert rd.RESULTS_MD.read_text() == rd.render(results), (
+        "docs/RESULTS.md differs from what docs/results/results.json builds: run "
+        "`.venv/bin/vs-run --reproduce --report-only` (and do not edit RESULTS.md by hand)"
+    )
+
+
+def test_results_md_states_no_number_results_json_lacks(results):
+    foreign = rd.foreign_numbers(rd.RESULTS_MD.read_text(), [results])
+    assert foreign == [], f"numbers in docs/RESULTS.md that results.json does not contain: {foreign}"
+
+
+def test_the_number_check_catches_a_hand_typed_number(results):
+    text = rd.RESULTS_MD.read_text() + "\nWith MFF the hand settles after 3.14159 s, 2718 frames.\n"
+    assert rd.foreign_numbers(text, [results]) == ["3.14159", "2718"]
+    # references, component names, code and links are not results
+    assert rd.numbers_in("Eq. 19, Table 3, ε1, e2_T60, `abc123`, [x](results/e1-seed2.png), #13") == []
+
+
+def test_template_states_no_literal_number():
+    assert rd.template_literals(rd.TEMPLATE.read_text()) == []
+    assert rd.template_literals("settles in {{summary.x:.2f}} s, not 4.3 s") == ["4.3"]
+
+
+def test_readme_results_table_is_results_md_s():
+    block = rd.extract_block(rd.RESULTS_MD.read_text())
+    assert rd.extract_block(rd.README.read_text()) == block, (
+        "README's results table differs from docs/RESULTS.md: run `.venv/bin/vs-run --reproduce --report-only`"
+    )
+
+
+def test_header_states_the_commits_and_dirty_runs(results):
+    text = rd.RESULTS_MD.read_text()
+    cm = results["commits"]
+    if cm["one_clean_commit"]:
+        assert "All" in text and "with a clean tree" in text
+    else:
+        assert "Not a reproduction at one clean commit" in text
+        assert f"{cm['distinct']} commit(s), {cm['dirty_runs']} of them" in text
+        # every table row of a condition with a dirty run is marked
+        for p, keys in results["summary"].items():
+            for key, variants in keys.items():
+                for v, cell in variants.items():
+                    if cell["dirty"]:
+                        assert any(
+                            f"| {p} | {rd.VARIANT_TEXT[v]} |" in line and "†" in line for line in text.splitlines()
+                        ) or any(
+                            f"| {rd.VARIANT_TEXT[v]} | {p} |" in line and "†" in line for line in text.splitlines()
+                        )
+
+
+def _st(mean, std, n=3):
+    return {"n": n, "mean": mean, "std": std, "missing": 0}
+
+
+def test_less_needs_a_resolved_difference():
+    assert rd.less(_st(4.0, 0.1), _st(5.0, 0.1)) == "less"
+    assert rd.less(_st(6.0, 0.1), _st(5.0, 0.1)) == "greater"
+    assert rd.less(_st(4.9, 0.5), _st(5.0, 0.5)) == "within spread"
+    assert rd.less(_st(4.9, None, 1), _st(5.0, None, 1)) == "less"  # one seed: the sign
+    assert rd.less(None, _st(5.0, 0.1)) == "missing"
+
+
+def test_paper_claims_hold_on_the_papers_own_table3():
+    assert rd.paper_claims(rd.paper_numbers()) == {"e2_no_mff_degrades": "holds (one seed)", "e2_mff_flat": "holds"}
+
+
+def test_claims_verdicts_and_causes():
+    def cells(e3_lag_mff):
+        c = {
+            "e1": {
+                "mff": {
+                    "settling_position_s": _st(4.0, 0.1),
+                    "settling_orientation_s": _st(3.0, 0.1),
+                    "fbar": _st(1, 0),
+                },
+                "no_mff": {"settling_position_s": _st(6.0, 0.1), "settling_orientation_s": _st(5.0, 0.1)},
+            },
+            "e3": {"mff": {"lag_x_s": _st(e3_lag_mff, 0.01)}, "no_mff": {"lag_x_s": _st(0.9, 0.01)}},
+        }
+        for k, (f_no, x_no) in zip(rd.E2_KEYS, ((0.84, 74.0), (0.78, 80.0), (0.72, 96.0)), strict=True):
+            c[k] = {
+                "no_mff": {"fbar": _st(f_no, 0.001), "x": _st(x_no, 1.0)},
+                "mff": {"fbar": _st(0.905, 0.001), "x": _st(50.0, 1.0)},
+            }
+        return c
+
+    good = rd.claims_for(cells(0.5), "p", still=_st(0.906, 0.001))
+    assert good["e1_settles_faster"]["verdict"] == "holds"
+    assert good["e2_no_mff_degrades"]["verdict"] == "holds"
+    assert good["e2_mff_flat"]["verdict"] == "holds"
+    assert good["e2_mff_matches_still"]["verdict"] == "holds"
+    assert good["e3_lags_less"]["verdict"] == "holds" and "cause" not in good["e3_lags_less"]
+    assert good["e1_oscillates_less"]["verdict"] == "not measured"
+    bad = rd.claims_for(cells(1.1), "p")
+    assert bad["e3_lags_less"]["verdict"] == "does not hold"
+    assert bad["e3_lags_less"]["evidence"] == "benchmarks/results/bench_feedforward.json"
+    assert bad["e2_mff_matches_still"]["verdict"] == "not measured"
+
+
+def test_every_cause_cites_an_existing_benchmark_with_provenance():
+    for claim, by_preset in rd.CAUSES.items():
+        for preset, (text, evidence) in by_preset.items():
+            assert text and not rd.numbers_in(text), (claim, preset)
+            assert evidence is not None
+            doc = json.loads((rd.REPO / evidence).read_text())
+            assert "git_commit" in doc["provenance"], evidence
+
+
+def test_paper_numbers_are_vs_interfaces_paper(results):
+    for (T, mff), vals in paper.TABLE3.items():
+        row = results["paper"]["table3"][f"e2_T{T}"]["mff" if mff else "no_mff"]
+        assert [row[c] for c in ("fbar", "x", "y", "z", "eps1", "eps2", "eps3")] == list(vals)
+
+
+def test_odd_runs_are_named():
+    runs = [
+        rd.normalise_run({"key": "e1", "seed": 1, "preset": "paper", "variant": "mff", "run": {"git_commit": "abc"}}),
+        rd.normalise_run(
+            {"key": "e1", "seed": 2, "preset": "paper", "variant": "mff", "run": {"git_commit": "abc-dirty"}}
+        ),
+    ]
+    assert rd.odd_runs(runs, "abc") == ["paper/e1-mff-seed2"]
+    assert rd.commits(runs)["one_clean_commit"] is False
+
+
+def test_deviations_md_is_generated_from_its_json(tmp_path):
+    out = rd.write_deviations(out=tmp_path / "DEVIATIONS.md")
+    assert rd.DEVIATIONS_MD.read_text() == out.read_text(), "run `.venv/bin/python scripts/deviations.py --docs-only`"
+    doc = json.loads(rd.DEVIATIONS_JSON.read_text())
+    assert rd.foreign_numbers(out.read_text(), [doc]) == []
+    assert rd.template_literals(rd.DEVIATIONS_TEMPLATE.read_text()) == []

@@ -1,0 +1,910 @@
+"""docs/RESULTS.md from docs/results/results.json: every number in the document is a value of that file.
+
+``vs-run --reproduce`` writes the runs' figures into results.json; :func:`complete` adds, by code, the paper's
+numbers (``vs_interfaces.paper``), the statistics over the seeds of every condition (:func:`summarise`, mean and
+sample standard deviation, rounded to the digits the document prints) and the claims table (:func:`claims`).
+:func:`render` then writes the tables and fills the hand-written discussion (docs/RESULTS.template.md) whose
+numbers are placeholders ``{{path.into.results:fmt}}``; ``{{P.…}}`` inside a ``<!-- per-preset -->`` block is
+repeated for every preset. tests/unit/test_results_doc.py checks that RESULTS.md is what this module builds
+from results.json, that it states no number results.json does not contain, and that README's results table is
+RESULTS.md's. No rclpy: a pure module (matplotlib only in :mod:`vs_analysis.results_plots`).
+
+Claims (thresholds, also printed under the claims table): two conditions differ when their means differ by
+more than ``RESOLVE_SE`` standard errors of the difference (one seed: by the sign alone, marked); "flat" means
+F̄ varies by at most ``FLAT_FBAR`` over the three periods and the x RMS by at most a factor ``FLAT_X_RATIO``;
+"F̄ matches the still camera" means within ``STILL_FBAR`` of the still-camera run's F̄ at every period.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+DOCS = REPO / "docs"
+RESULTS_JSON = DOCS / "results" / "results.json"
+RESULTS_MD = DOCS / "RESULTS.md"
+TEMPLATE = DOCS / "RESULTS.template.md"
+DEVIATIONS_MD = DOCS / "DEVIATIONS.md"
+DEVIATIONS_TEMPLATE = DOCS / "DEVIATIONS.template.md"
+DEVIATIONS_JSON = REPO / "benchmarks" / "results" / "deviations.json"
+README = REPO / "README.md"
+BLOCK = "results"  # <!-- results:begin --> ... <!-- results:end --> in RESULTS.md and README.md
+
+RESOLVE_SE = 2.0
+FLAT_FBAR = 0.01
+FLAT_X_RATIO = 1.25
+STILL_FBAR = 0.01
+
+#: The source column of the paper's own rows (not the preset ``paper``, which is our run of the paper's method).
+PAPER_ROW = "Song & Minami"
+#: Label of the runs that predate presets (session 1: the defaults of that time, ideal cameras).
+NO_PRESET = "session1"
+PRESET_TEXT = {
+    "paper": "the paper's method: its 1-Step GA, the servo uses every estimate, no feed-forward, realistic cameras",
+    "suite": "the suite's method: its GA, the servo holds on an invalid estimate, realistic cameras",
+    NO_PRESET: "no preset (session-1 runs: the suite's GA and servo defaults of that time, ideal cameras)",
+}
+VARIANT_TEXT = {
+    "no_mff": "no MFF",
+    "mff": "MFF (Eq. 2-3)",
+    "mff_ff": "MFF + J_N, goal/target feed-forward",
+    "still": "still camera",
+}
+E2_KEYS = ("e2_T60", "e2_T40", "e2_T20")
+EXPERIMENT_KEYS = ("e1", *E2_KEYS, "e2_still", "e3")
+
+#: column -> (where in a run's figures, scale, digits); mean and std are stored rounded to these digits.
+COLUMNS: dict[str, tuple[tuple[str, ...], float, int]] = {
+    "fbar": (("fitness_mean",), 1.0, 4),
+    "x": (("hand_error", "rms_whole", "x"), 1.0, 2),
+    "y": (("hand_error", "rms_whole", "y"), 1.0, 2),
+    "z": (("hand_error", "rms_whole", "z"), 1.0, 2),
+    "eps1": (("hand_error", "rms_whole", "eps1"), 1.0, 4),
+    "eps2": (("hand_error", "rms_whole", "eps2"), 1.0, 4),
+    "eps3": (("hand_error", "rms_whole", "eps3"), 1.0, 4),
+    "settling_position_s": (("settling", "position_s"), 1.0, 2),
+    "settling_orientation_s": (("settling", "orientation_s"), 1.0, 2),
+    "overshoot_mm": (("hand_error", "overshoot_position_mm"), 1.0, 2),
+    "lag_x_s": (("tracking_lag_s", "x"), 1.0, 2),
+    "lag_eps2_s": (("tracking_lag_s", "eps2"), 1.0, 2),
+    "invalid_pct": (("estimates", "invalid_fraction"), 100.0, 1),
+    "frames_without_estimate": (("recording", "frames_without_estimate"), 1.0, 1),
+    "frames_without_command": (("recording", "frames_without_command"), 1.0, 1),
+    "recorder_lost": (("recording", "lost_total"), 1.0, 1),
+    "rtf": (("timing", "real_time_factor"), 1.0, 2),
+    "wall_s": (("wall_s",), 1.0, 0),
+}
+#: fallbacks for runs analysed before a figure moved (session 1)
+FALLBACK = {
+    "invalid_pct": ("recognition", "invalid_fraction"),
+    "frames_without_estimate": ("timing", "image_to_pose_missing_frames"),
+    "frames_without_command": ("timing", "image_to_command_missing_frames"),
+}
+
+
+# --- the data ----------------------------------------------------------------------------------------------
+def _get(d: Any, path: Iterable[str]) -> Any:
+    for p in path:
+        if not isinstance(d, dict) or p not in d:
+            return None
+        d = d[p]
+    return d
+
+
+def normalise_run(r: dict) -> dict:
+    """A run as the report reads it: preset, key, variant, seed, commit, dirty flag (session-1 runs have no
+    preset and a boolean mff)."""
+    commit = str(_get(r, ("run", "git_commit")) or r.get("git_commit") or "unknown")
+    variant = r.get("variant") or ("mff" if r.get("mff") in (True, "hand", "on", "true") else "no_mff")
+    return {
+        "name": r.get("name") or f"{r.get('preset') or NO_PRESET}/{r['key']}-{variant}-seed{r['seed']}",
+        "preset": r.get("preset") or NO_PRESET,
+        "key": r["key"],
+        "variant": variant,
+        "seed": int(r["seed"]),
+        "commit": commit.removesuffix("-dirty"),
+        "dirty": commit.endswith("-dirty"),
+        "duration_s": float(_get(r, ("run", "duration")) or _get(r, ("timing", "sim_duration_s")) or 0.0),
+        "figures": r,
+    }
+
+
+def column_value(fig: dict, col: str) -> float | None:
+    path, scale, _ = COLUMNS[col]
+    v = _get(fig, path)
+    if v is None and col in FALLBACK:
+        v = _get(fig, FALLBACK[col])
+    return None if not isinstance(v, (int, float)) or isinstance(v, bool) else float(v) * scale
+
+
+def stat(values: list[float | None], digits: int) -> dict:
+    """n, mean and sample standard deviation (ddof 1; None for one value) rounded to ``digits``; ``missing``
+    counts the runs without the figure (e.g. never settled)."""
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    out: dict[str, Any] = {"n": len(v), "missing": len(values) - len(v)}
+    if not v:
+        return out | {"mean": None, "std": None}
+    mean = sum(v) / len(v)
+    std = math.sqrt(sum((x - mean) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else None
+    return out | {"mean": round(mean, digits), "std": None if std is None else round(std, digits)}
+
+
+def summarise(runs: list[dict]) -> dict:
+    """preset -> key -> variant -> column -> stat, plus the runs, commits and dirty flag of each condition."""
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for r in runs:
+        groups.setdefault((r["preset"], r["key"], r["variant"]), []).append(r)
+    out: dict[str, Any] = {}
+    order = {v: i for i, v in enumerate(VARIANT_TEXT)}
+    for (preset, key, variant), rs in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1], order.get(kv[0][2], 9))
+    ):
+        cell: dict[str, Any] = {
+            col: stat([column_value(r["figures"], col) for r in rs], COLUMNS[col][2]) for col in COLUMNS
+        }
+        cell["seeds"] = sorted(r["seed"] for r in rs)
+        cell["runs"] = [r["name"] for r in sorted(rs, key=lambda r: r["seed"])]
+        cell["dirty"] = any(r["dirty"] for r in rs)
+        cell["commits"] = sorted({r["commit"][:10] for r in rs})
+        out.setdefault(preset, {}).setdefault(key, {})[variant] = cell
+    return out
+
+
+def paper_numbers() -> dict:
+    """The paper's figures (vs_interfaces.paper) in the shape of the summary's cells."""
+    from vs_interfaces import paper
+
+    names = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3")
+    table3: dict[str, dict[str, dict[str, float]]] = {}
+    for (T, mff), vals in sorted(paper.TABLE3.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
+        table3.setdefault(f"e2_T{T}", {})["mff" if mff else "no_mff"] = dict(zip(names, vals, strict=True))
+    return {
+        "table3": table3,
+        "e1_settling_s": dict(paper.E1_SETTLING_S),
+        "e1_text": paper.E1_PAPER_TEXT,
+        "periods_s": [int(p) for p in paper.E2_PERIODS_S],
+    }
+
+
+# --- claims ------------------------------------------------------------------------------------------------
+def _num(st: dict | None) -> str:
+    if not st or st.get("mean") is None:
+        return "—"
+    return f"{st['mean']}" + (f" ± {st['std']}" if st.get("std") is not None else "")
+
+
+def less(a: dict | None, b: dict | None) -> str:
+    """'less' / 'greater' / 'within spread' / 'missing' for the means of two stats (a against b)."""
+    if not a or not b or a.get("mean") is None or b.get("mean") is None:
+        return "missing"
+    d = a["mean"] - b["mean"]
+    if a["n"] < 2 or b["n"] < 2:
+        return "less" if d < 0 else ("greater" if d > 0 else "within spread")
+    se = math.sqrt(a["std"] ** 2 / a["n"] + b["std"] ** 2 / b["n"])
+    if abs(d) <= RESOLVE_SE * se:
+        return "within spread"
+    return "less" if d < 0 else "greater"
+
+
+#: Where a claim does not hold: the isolating experiment that found why (a benchmark JSON), by claim and preset
+#: ("*": every preset). Text without numbers: the numbers are in the cited JSON.
+CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
+    "e3_lags_less": {
+        "*": (
+            "MFF as printed (Eq. 2) predicts only the image motion the hand causes; on a moving target it removes "
+            "the part of the apparent motion that was cancelling the target's own. Adding the target's motion "
+            "(the J_N term of Eq. 1, mff hand_target) removes the lag: isolated by the feed-forward benchmark "
+            "(hand/none against hand_target rows of E3).",
+            "benchmarks/results/bench_feedforward.json",
+        )
+    },
+    "e2_mff_flat": {
+        "*": (
+            "The RMS x error with MFF grows as T shrinks because it is the controller's lag behind the moving goal "
+            "(Eq. 10-11 have no feed-forward of the goal's rate), not the recogniser's: the servo's goal "
+            "feed-forward (feedforward goal) removes it, isolated by the feed-forward benchmark (E2 rows).",
+            "benchmarks/results/bench_feedforward.json",
+        )
+    },
+    "e3_other_axes_less": {
+        "*": (
+            "The same cause as the lag: with the hand-only prediction the hand follows the turning target later, "
+            "so the sideways axes deviate more; the feed-forward benchmark isolates it (E3 rows).",
+            "benchmarks/results/bench_feedforward.json",
+        )
+    },
+}
+NOT_ISOLATED = "cause not yet isolated"
+
+
+def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None) -> dict:
+    out = {"claim": text, "verdict": verdict, "figure": figure, "threshold": threshold, "plot": plot}
+    if verdict != "holds":
+        cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
+        if verdict.startswith("not measured"):
+            cause, evidence = "the runs do not contain the figure", None
+        out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
+    return out
+
+
+def _verdict(parts: list[str], one_seed: bool) -> str:
+    if "missing" in parts:
+        return "not measured"
+    if all(p == "less" for p in parts):
+        return "holds" + (" (one seed)" if one_seed else "")
+    if any(p == "greater" for p in parts):
+        return "does not hold"
+    return "not resolved (within the spread over seeds)"
+
+
+#: The claims that compare MFF with no MFF on one experiment: id -> (claim, experiment, [(column, label, unit)],
+#: threshold text, plot). Each holds when every column is lower with MFF, resolved (``less``).
+PAIR_CLAIMS: dict[str, tuple[str, str, tuple[tuple[str, str, str], ...], str, str]] = {
+    "e1_settles_faster": (
+        "E1: with MFF the hand settles faster (position and orientation)",
+        "e1",
+        (("settling_position_s", "settling position", "s"), ("settling_orientation_s", "settling orientation", "s")),
+        "both settling times lower with MFF, resolved",
+        "results/e1_hand_pose.png",
+    ),
+    "e1_oscillates_less": (
+        "E1: with MFF the hand oscillates less",
+        "e1",
+        (("overshoot_mm", "overshoot past the goal (largest position component)", "mm"),),
+        "overshoot lower with MFF, resolved",
+        "results/e1_hand_pose.png",
+    ),
+    "e3_lags_less": (
+        "E3: with MFF the hand lags less behind the turning target",
+        "e3",
+        (("lag_x_s", "lag of the hand (x, the sideways swing)", "s"),),
+        "lag lower with MFF, resolved",
+        "results/e3_turn.png",
+    ),
+    "e3_other_axes_less": (
+        "E3: with MFF the other axes deviate less",
+        "e3",
+        (("y", "RMS y", "mm"), ("z", "RMS z", "mm"), ("eps1", "RMS ε1", ""), ("eps3", "RMS ε3", "")),
+        "every one of y, z, ε1, ε3 lower with MFF, resolved",
+        "results/e3_turn.png",
+    ),
+}
+
+
+def _pair_claim(
+    cells: dict,
+    preset: str,
+    one: bool,
+    claim_id: str,
+    text: str,
+    key: str,
+    cols: tuple[tuple[str, str, str], ...],
+    threshold: str,
+    plot: str,
+) -> dict:
+    on, off = cells.get(key, {}).get("mff", {}), cells.get(key, {}).get("no_mff", {})
+    parts = [less(on.get(col), off.get(col)) for col, _, _ in cols]
+    figure = "; ".join(
+        f"{label} {_num(on.get(col))} {unit} with MFF against {_num(off.get(col))} {unit} without".replace("  ", " ")
+        for col, label, unit in cols
+    )
+    return _claim(text, _verdict(parts, one), figure, threshold, claim_id, preset, plot)
+
+
+def claims_for(cells: dict, preset: str, still: dict | None = None) -> dict:
+    """The paper's claims, judged on one preset's summary (``cells``: key -> variant -> column -> stat)."""
+
+    def c(key: str, variant: str, col: str) -> dict | None:
+        return _get(cells, (key, variant, col))
+
+    one = any(_get(cells, (k, v, "fbar", "n")) == 1 for k in cells for v in cells[k])
+    out: dict[str, dict] = {
+        k: _pair_claim(cells, preset, one, k, *spec) for k, spec in PAIR_CLAIMS.items() if k[:2] == "e1"
+    }
+    # E2
+    f_no = [c(k, "no_mff", "fbar") for k in E2_KEYS]
+    x_no = [c(k, "no_mff", "x") for k in E2_KEYS]
+    if any(s is None or s.get("mean") is None for s in f_no + x_no):
+        verdict = "not measured"
+    else:
+        parts = [less(f_no[2], f_no[0]), less(x_no[0], x_no[2])]
+        mono = (
+            f_no[0]["mean"] > f_no[1]["mean"] > f_no[2]["mean"] and x_no[0]["mean"] < x_no[1]["mean"] < x_no[2]["mean"]
+        )
+        verdict = _verdict(parts, one) if mono or "greater" in parts else "does not hold"
+    out["e2_no_mff_degrades"] = _claim(
+        "E2: without MFF F̄ falls and the errors grow as T shrinks",
+        verdict,
+        "no MFF, T = 60 / 40 / 20 s: F̄ "
+        + " / ".join(_num(s) for s in f_no)
+        + "; RMS x "
+        + " / ".join(_num(s) for s in x_no)
+        + " mm",
+        "F̄ decreasing and RMS x (the axis the goal moves along) increasing from T = 60 to 20 s, "
+        "the end points resolved",
+        "e2_no_mff_degrades",
+        preset,
+        "results/e2_table3.png",
+    )
+    f_on = [c(k, "mff", "fbar") for k in E2_KEYS]
+    x_on = [c(k, "mff", "x") for k in E2_KEYS]
+    if any(s is None or s.get("mean") is None for s in f_on + x_on):
+        verdict, fig_text = "not measured", "—"
+    else:
+        f_range = round(max(s["mean"] for s in f_on) - min(s["mean"] for s in f_on), 4)
+        x_ratio = round(max(s["mean"] for s in x_on) / max(min(s["mean"] for s in x_on), 1e-9), 2)
+        verdict = "holds" if f_range <= FLAT_FBAR and x_ratio <= FLAT_X_RATIO else "does not hold"
+        fig_text = (
+            "MFF, T = 60 / 40 / 20 s: F̄ "
+            + " / ".join(_num(s) for s in f_on)
+            + f" (range {f_range}); RMS x "
+            + " / ".join(_num(s) for s in x_on)
+            + f" mm (max / min {x_ratio})"
+        )
+    out["e2_mff_flat"] = _claim(
+        "E2: with MFF F̄ and the errors stay flat as T shrinks",
+        verdict,
+        fig_text,
+        f"F̄ range over T at most {FLAT_FBAR}, RMS x max / min at most {FLAT_X_RATIO}",
+        "e2_mff_flat",
+        preset,
+        "results/e2_table3.png",
+    )
+    if still is None or still.get("mean") is None or any(s is None or s.get("mean") is None for s in f_on):
+        verdict, fig_text = "not measured", "no still-camera run in these results"
+    else:
+        gaps = [round(abs(s["mean"] - still["mean"]), 4) for s in f_on]
+        verdict = "holds" if max(gaps) <= STILL_FBAR else "does not hold"
+        fig_text = f"still camera F̄ {_num(still)}; MFF at T = 60 / 40 / 20 s differs by " + " / ".join(map(str, gaps))
+    out["e2_mff_matches_still"] = _claim(
+        "E2: with MFF F̄ matches the still camera's",
+        verdict,
+        fig_text,
+        f"|F̄(MFF, T) − F̄(still)| at most {STILL_FBAR} at every T",
+        "e2_mff_matches_still",
+        preset,
+        "results/e2_table3.png",
+    )
+    out |= {k: _pair_claim(cells, preset, one, k, *spec) for k, spec in PAIR_CLAIMS.items() if k[:2] == "e3"}
+    return out
+
+
+def paper_claims(paper: dict) -> dict:
+    """The same code on the paper's own Table 3 (one 'seed'): the thresholds make the paper's claims hold."""
+    t3 = paper["table3"]
+    cells = {
+        k: {v: {col: {"n": 1, "mean": val, "std": None} for col, val in t3[k][v].items()} for v in t3[k]} for k in t3
+    }
+    got = claims_for(cells, "paper_table3")
+    return {k: got[k]["verdict"] for k in ("e2_no_mff_degrades", "e2_mff_flat")}
+
+
+def claims(summary: dict) -> dict:
+    out = {}
+    for preset, cells in summary.items():
+        still = _get(cells, ("e2_still", "still", "fbar"))
+        out[preset] = claims_for(cells, preset, still)
+    return out
+
+
+# --- provenance of the whole set ---------------------------------------------------------------------------
+def commits(runs: list[dict]) -> dict:
+    by: dict[str, dict[str, int]] = {}
+    for r in runs:
+        d = by.setdefault(r["commit"], {"runs": 0, "dirty": 0})
+        d["runs"] += 1
+        d["dirty"] += int(r["dirty"])
+    return {
+        "distinct": len(by),
+        "runs": len(runs),
+        "dirty_runs": sum(d["dirty"] for d in by.values()),
+        "one_clean_commit": len(by) == 1 and not any(d["dirty"] for d in by.values()),
+        "by_commit": {k[:10]: v for k, v in sorted(by.items(), key=lambda kv: -kv[1]["runs"])},
+    }
+
+
+def odd_runs(runs: list[dict], expected: str) -> list[str]:
+    """Names of the runs whose recorded commit (``sha`` or ``sha-dirty``) is not ``expected``."""
+    return [r["name"] for r in runs if r["commit"] + ("-dirty" if r["dirty"] else "") != expected]
+
+
+def timing_estimate(runs: list[dict], plan: dict[str, float], jobs_measured: int) -> dict:
+    """Wall seconds per simulated second by experiment (measured), and the full reproduction's wall time they
+    imply: ``plan`` = experiment key -> simulated seconds of the whole plan for that key (an estimate)."""
+    per: dict[str, list[float]] = {}
+    for r in runs:
+        w, d = column_value(r["figures"], "wall_s"), r["duration_s"]
+        if w and d:
+            per.setdefault(r["key"], []).append(w / d)
+    ratio = {k: round(sum(v) / len(v), 2) for k, v in per.items()}
+    known = [k for k in plan if k in ratio]
+    est = sum(plan[k] * ratio[k] for k in known)
+    return {
+        "wall_per_sim_s": ratio,
+        "jobs_measured": jobs_measured,
+        "estimate_full_min": round(est / 60.0) if len(known) == len(plan) else None,
+        "estimate_note": "an estimate: measured wall per simulated second by experiment x the full plan's "
+        "simulated seconds, at the jobs the runs were made with",
+    }
+
+
+def complete(results: dict) -> dict:
+    """results.json with the derived sections (paper, summary, claims, commits) recomputed from its runs."""
+    runs = [normalise_run(r) for r in results["runs"]]
+    out = dict(results)
+    out["paper"] = paper_numbers()
+    out["summary"] = summarise(runs)
+    out["claims"] = claims(out["summary"])
+    out["paper_claims"] = paper_claims(out["paper"])
+    out["commits"] = commits(runs)
+    out["preset_text"] = {p: PRESET_TEXT.get(p, p) for p in out["summary"]}
+    out.setdefault("jobs", 1)  # session-1 results ran one run at a time
+    out["thresholds"] = {
+        "resolve_se": RESOLVE_SE,
+        "flat_fbar": FLAT_FBAR,
+        "flat_x_ratio": FLAT_X_RATIO,
+        "still_fbar": STILL_FBAR,
+    }
+    out["timing_by_experiment"] = {
+        k: stat([column_value(r["figures"], "wall_s") for r in runs if r["key"] == k], 0)
+        for k in EXPERIMENT_KEYS
+        if any(r["key"] == k for r in runs)
+    }
+    return out
+
+
+# --- the document ------------------------------------------------------------------------------------------
+PLACEHOLDER = re.compile(r"\{\{\s*([^}:\s]+)\s*(?::([^}]*))?\}\}")
+PER_PRESET = re.compile(r"<!-- per-preset -->\n(.*?)<!-- /per-preset -->\n", re.S)
+
+
+def lookup(values: dict, path: str) -> Any:
+    cur: Any = values
+    for p in path.split("."):
+        if isinstance(cur, dict) and p in cur:
+            cur = cur[p]
+        elif isinstance(cur, list) and p.isdigit() and int(p) < len(cur):
+            cur = cur[int(p)]
+        else:
+            raise KeyError(f"placeholder {{{{{path}}}}}: {p!r} is not in the results")
+    return cur
+
+
+def fill(text: str, values: dict) -> str:
+    def one(m: re.Match) -> str:
+        v = lookup(values, m.group(1))
+        fmt = m.group(2)
+        if isinstance(v, dict) and "mean" in v:
+            return _num(v)
+        return format(v, fmt) if fmt else str(v)
+
+    return PLACEHOLDER.sub(one, text)
+
+
+def render_template(text: str, values: dict, presets: list[str]) -> str:
+    """Fill ``text``; a ``<!-- per-preset -->`` block is repeated per preset, with ``P`` in a placeholder's path
+    standing for the preset and ``summary.…`` / ``claims.…`` read under it."""
+
+    def bind(p: str) -> Callable[[re.Match], str]:
+        def one(m: re.Match) -> str:
+            parts = [p if x == "P" else x for x in m.group(1).split(".")]
+            if parts == [p]:
+                return p
+            if parts[0] in ("summary", "claims"):
+                parts.insert(1, p)
+            return "{{" + ".".join(parts) + (f":{m.group(2)}" if m.group(2) else "") + "}}"
+
+        return one
+
+    def block(m: re.Match) -> str:
+        return "".join(PLACEHOLDER.sub(bind(p), m.group(1)) for p in presets)
+
+    return fill(PER_PRESET.sub(block, text), values)
+
+
+def _cell(st: dict | None, dirty: bool = False) -> str:
+    s = _num(st)
+    if st and st.get("mean") is not None and st["n"] < 3:
+        s += f" (n={st['n']})"
+    if st and st.get("missing"):
+        s += f" [{st['missing']} none]"
+    return s + (" †" if dirty else "")
+
+
+def _missed(cell: dict) -> str:
+    return " / ".join(_num(cell.get(k)) for k in ("frames_without_estimate", "frames_without_command", "recorder_lost"))
+
+
+def _row(labels: list[str], cell: dict, cols: tuple[str, ...]) -> str:
+    """A table row: labels, the columns' mean ± std (the first marked † when a run was dirty), the misses."""
+    values = [_cell(cell[cols[0]], cell["dirty"])] + [_cell(cell[c]) for c in cols[1:]]
+    return "| " + " | ".join([*labels, *values, _missed(cell)]) + " |"
+
+
+def _presets(summary: dict) -> list[str]:
+    order = ["paper", "suite", NO_PRESET]
+    return [p for p in order if p in summary] + sorted(p for p in summary if p not in order)
+
+
+def header(results: dict) -> list[str]:
+    cm, prov = results["commits"], results.get("provenance", {})
+    lines = [
+        "# Reproduction of the paper's experiments",
+        "",
+        "<!-- generated by vs_analysis/results_doc.py from docs/results/results.json "
+        "(vs-run --reproduce; --report-only rebuilds it): do not edit, edit docs/RESULTS.template.md -->",
+        "",
+        f"Command: `{results.get('command', 'vs-run --reproduce')}`; {results.get('date', prov.get('date', '?'))}; "
+        + (f"{prov['cores']} cores {prov.get('cpu_model', '')}; " if "cores" in prov else "")
+        + f"jobs {results['jobs']}.",
+        "",
+    ]
+    if cm["one_clean_commit"]:
+        lines.append(f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, with a clean tree.")
+    else:
+        by = ", ".join(
+            f"`{c}` {v['runs']} run(s)" + (f" ({v['dirty']} with uncommitted changes)" if v["dirty"] else "")
+            for c, v in cm["by_commit"].items()
+        )
+        lines += [
+            f"**Not a reproduction at one clean commit.** The {cm['runs']} runs come from {cm['distinct']} "
+            f"commit(s), {cm['dirty_runs']} of them made with uncommitted changes (marked † in every table): {by}. "
+            "Read these numbers as provisional: the document is regenerated at one clean commit by "
+            "`vs-run --reproduce` (which refuses a dirty tree and checks every run's commit).",
+        ]
+    if results.get("quick"):
+        lines += ["", "**Quick run (`--quick`): one seed per condition, no spread over seeds.**"]
+    if results.get("overrides"):
+        lines += ["", f"**Overrides for every run (not the paper's setup):** `{' '.join(results['overrides'])}`."]
+    lines += [
+        "",
+        "Every run is a real graph in lockstep (its figures do not depend on the machine's load). Tables give "
+        "mean ± standard deviation over the seeds (sample std; n < 3 marked); the paper's row is beside ours. "
+        "Presets:",
+        "",
+    ]
+    lines += [f"- **{p}**: {PRESET_TEXT.get(p, p)}" for p in _presets(results["summary"])]
+    return lines + [""]
+
+
+def summary_block(results: dict) -> list[str]:
+    """The short table README repeats (between the results markers)."""
+    s, paper = results["summary"], results["paper"]
+    lines = [
+        f"<!-- {BLOCK}:begin -->",
+        "| preset | condition | E1 settling position / orientation [s] | E2 F̄ at T = 60 / 40 / 20 s | "
+        "E2 RMS x at T = 60 / 40 / 20 s [mm] | E3 lag x [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for v in ("no_mff", "mff"):
+        t3 = [paper["table3"][k][v] for k in E2_KEYS]
+        e1 = (
+            f"{paper['e1_settling_s']['no_mff']}"
+            if v == "no_mff"
+            else f"{paper['e1_settling_s']['mff_position']} / {paper['e1_settling_s']['mff_orientation']}"
+        )
+        lines.append(
+            f"| {PAPER_ROW} | {VARIANT_TEXT[v]} | {e1} | {' / '.join(str(t['fbar']) for t in t3)} | "
+            f"{' / '.join(str(t['x']) for t in t3)} | — |"
+        )
+    for p in _presets(s):
+        for v in ("no_mff", "mff", "mff_ff"):
+            if not any(v in s[p].get(k, {}) for k in s[p]):
+                continue
+
+            def g(k: str, col: str, p: str = p, v: str = v) -> str:
+                return _num(_get(s[p], (k, v, col)))
+
+            dirty = any(_get(s[p], (k, v, "dirty")) for k in s[p])
+            lines.append(
+                f"| {p}{' †' if dirty else ''} | {VARIANT_TEXT[v]} | {g('e1', 'settling_position_s')} / "
+                f"{g('e1', 'settling_orientation_s')} | {' / '.join(g(k, 'fbar') for k in E2_KEYS)} | "
+                f"{' / '.join(g(k, 'x') for k in E2_KEYS)} | {g('e3', 'lag_x_s')} |"
+            )
+    cl = results["claims"]
+    verdicts = "; ".join(
+        f"{p}: {sum(c['verdict'].startswith('holds') for c in cl[p].values())} of {len(cl[p])} hold"
+        for p in _presets(s)
+    )
+    lines += ["", f"Claims of the paper (docs/RESULTS.md, claims table): {verdicts}.", f"<!-- {BLOCK}:end -->"]
+    return lines
+
+
+def _section(title: str, columns: list[str]) -> list[str]:
+    """A section heading and the header of its table."""
+    return [f"## {title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
+def claims_table(results: dict) -> list[str]:
+    lines = _section(
+        "The paper's claims, judged by code",
+        ["preset", "claim", "verdict", "measured", "cause where it does not hold", "plot"],
+    )
+    for p in _presets(results["summary"]):
+        for c in results["claims"][p].values():
+            cause = ""
+            if "cause" in c:
+                cause = c["cause"] + (
+                    f" ([{Path(c['evidence']).name}](../{c['evidence']}))" if c.get("evidence") else ""
+                )
+            plot = f"[plot]({c['plot']})" if c.get("plot") and (DOCS / c["plot"]).exists() else "—"
+            lines.append(f"| {p} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
+    pc = results["paper_claims"]
+    lines += [
+        "",
+        "Thresholds: two means differ when they differ by more than "
+        f"{RESOLVE_SE} standard errors of the difference (one seed: by the sign); flat = F̄ range at most "
+        f"{FLAT_FBAR} and RMS x max / min at most {FLAT_X_RATIO} over the periods; matches the still camera = within "
+        f"{STILL_FBAR} at every period. The same code on the paper's own Table 3: "
+        + ", ".join(f"{k} {v}" for k, v in pc.items())
+        + ". A cause cites the experiment that isolated it, or says it is not yet isolated.",
+        "",
+    ]
+    return lines
+
+
+def e1_table(results: dict) -> list[str]:
+    s, paper = results["summary"], results["paper"]["e1_settling_s"]
+    lines = [
+        "## E1 — step response (still target, constant goal)",
+        "",
+        f"Paper: {results['paper']['e1_text']}. Settling: every component within the band until the end "
+        "(±5 mm, ±0.005 in ε; [k none] = k runs never settled).",
+        "",
+        "| preset | condition | settling position [s] | settling orientation [s] | overshoot [mm] | F̄ | "
+        "invalid estimates [%] | frames without estimate / command, recorder lost |",
+        "|---|---|---|---|---|---|---|---|",
+        f"| {PAPER_ROW} | {VARIANT_TEXT['no_mff']} | {paper['no_mff']} | {paper['no_mff']} | — | — | — | — |",
+        f"| {PAPER_ROW} | {VARIANT_TEXT['mff']} | {paper['mff_position']} | {paper['mff_orientation']} "
+        "| — | — | — | — |",
+    ]
+    for p in _presets(s):
+        for v, cell in s[p].get("e1", {}).items():
+            d = cell["dirty"]
+            lines.append(
+                f"| {p} | {VARIANT_TEXT[v]} | {_cell(cell['settling_position_s'], d)} | "
+                f"{_cell(cell['settling_orientation_s'])} | {_cell(cell['overshoot_mm'])} | {_cell(cell['fbar'])} | "
+                f"{_cell(cell['invalid_pct'])} | {_missed(cell)} |"
+            )
+    return lines + [""]
+
+
+def e2_table(results: dict) -> list[str]:
+    s, t3 = results["summary"], results["paper"]["table3"]
+    cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3")
+    lines = [
+        "## E2 — Table 3 (time-varying goal, Eq. 19): ours next to the paper's",
+        "",
+        "RMS of ᴱ⁰Δψ over the whole run (Eq. 16–18); x, y, z in mm.",
+        "",
+        "| T [s] | condition | source | F̄ | x | y | z | ε1 | ε2 | ε3 | frames without estimate / command, lost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for k in E2_KEYS:
+        T = k.removeprefix("e2_T")
+        for v in ("no_mff", "mff", "mff_ff"):
+            if v in t3[k]:
+                lines.append(
+                    f"| {T} | {VARIANT_TEXT[v]} | {PAPER_ROW} | "
+                    + " | ".join(str(t3[k][v][c]) for c in cols)
+                    + " | — |"
+                )
+            for p in _presets(s):
+                cell = _get(s[p], (k, v))
+                if cell:
+                    lines.append(_row([T, VARIANT_TEXT[v], p], cell, cols))
+    for p in _presets(s):
+        cell = _get(s[p], ("e2_still", "still"))
+        if cell:
+            lines.append(_row(["still", VARIANT_TEXT["still"], p], cell, cols))
+    return lines + [""]
+
+
+def e3_table(results: dict) -> list[str]:
+    s = results["summary"]
+    cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3", "lag_x_s", "lag_eps2_s")
+    lines = [
+        "## E3 — moving target (robot turning, Eq. 21)",
+        "",
+        "The paper reports no table for E3; its claim is that with MFF the hand lags less and the other axes "
+        "deviate less. RMS over the whole run; lag of the hand behind the target by cross-correlation.",
+        "",
+        "| preset | condition | F̄ | x [mm] | y [mm] | z [mm] | ε1 | ε2 | ε3 | lag x [s] | lag ε2 [s] | "
+        "frames without estimate / command, lost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for p in _presets(s):
+        for v, cell in s[p].get("e3", {}).items():
+            lines.append(_row([p, VARIANT_TEXT[v]], cell, cols))
+    return lines + [""]
+
+
+def runs_table(results: dict) -> list[str]:
+    lines = _section(
+        "Runs",
+        [
+            "run",
+            "commit",
+            "wall [s]",
+            "real-time factor",
+            "frames without estimate / command",
+            "recorder lost",
+            "warnings",
+        ],
+    )
+    for raw in results["runs"]:
+        r = normalise_run(raw)
+        f = r["figures"]
+
+        def n(col: str, f: dict = f) -> str:
+            v = column_value(f, col)
+            return "—" if v is None else str(round(v, COLUMNS[col][2]) if COLUMNS[col][2] else round(v))
+
+        lines.append(
+            f"| {r['name']} | `{r['commit'][:10]}`{' †' if r['dirty'] else ''} | {n('wall_s')} | {n('rtf')} | "
+            f"{n('frames_without_estimate')} / {n('frames_without_command')} | {n('recorder_lost')} | "
+            f"{len(f.get('warnings', []))} |"
+        )
+    tb = results["timing_by_experiment"]
+    lines += [
+        "",
+        "Wall time per run by experiment (jobs "
+        + str(results.get("jobs", 1))
+        + "): "
+        + "; ".join(f"{k} {_num(v)} s" for k, v in tb.items())
+        + (f"; the whole reproduction took {results['wall_s_total']} s." if results.get("wall_s_total") else "."),
+        "",
+    ]
+    return lines
+
+
+def plots_section() -> list[str]:
+    names = {
+        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF (one axes per component group)",
+        "e2_table3.png": "E2: Table 3 as bars per period, ours beside the paper's",
+        "e3_turn.png": "E3: the target's and the hand's angle against time, and the lag",
+    }
+    lines = ["## Plots", ""]
+    for f, what in names.items():
+        lines.append(f"- {what}: " + (f"![{f}](results/{f})" if (DOCS / "results" / f).exists() else "not made yet"))
+    return lines + [""]
+
+
+def render(results: dict, template: str | None = None) -> str:
+    presets = _presets(results["summary"])
+    lines = header(results)
+    lines += ["## Summary", "", *summary_block(results), ""]
+    lines += claims_table(results) + e1_table(results) + e2_table(results) + e3_table(results)
+    lines += plots_section()
+    if template is None and TEMPLATE.exists():
+        template = TEMPLATE.read_text()
+    if template:
+        lines += [render_template(template, results, presets).rstrip(), ""]
+    lines += runs_table(results)
+    lines += [
+        "## Deviations from the paper",
+        "",
+        "Listed once, with their measured justification, in [DEVIATIONS.md](DEVIATIONS.md).",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+# --- files -------------------------------------------------------------------------------------------------
+def replace_block(text: str, block: str, name: str = BLOCK) -> str:
+    """``text`` with its ``<!-- name:begin -->`` ... ``<!-- name:end -->`` block replaced by ``block``."""
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"no {begin} ... {end} block")
+    return text[:i] + block.strip() + text[j + len(end) :]
+
+
+def extract_block(text: str, name: str = BLOCK) -> str:
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"no {begin} ... {end} block")
+    return text[i : j + len(end)]
+
+
+def build(results_path: Path = RESULTS_JSON, doc: Path = RESULTS_MD, readme: Path | None = README) -> dict:
+    """Complete results.json (derived sections), write RESULTS.md and README's results block; returns it."""
+    results = complete(json.loads(results_path.read_text()))
+    results_path.write_text(json.dumps(results, indent=1, ensure_ascii=False, default=float) + "\n")
+    text = render(results)
+    doc.write_text(text)
+    if readme is not None and readme.exists():
+        readme.write_text(replace_block(readme.read_text(), extract_block(text)))
+    return results
+
+
+# --- the number check (tests/unit/test_results_doc.py) -----------------------------------------------------
+NUMBER = re.compile(r"(?<![\w.])[-−]?\d+(?:\.\d+)?(?![\w])")
+#: contexts whose digits are not results: code spans, link targets, HTML comments, equation/table/section
+#: references, component names (ε1, E2, T60), ±5 mm/±0.005 band text is taken from the figures' band.
+IGNORED = (
+    re.compile(r"`[^`]*`"),
+    re.compile(r"\]\([^)]*\)"),
+    re.compile(r"<!--.*?-->", re.S),
+    re.compile(r"\b(?:Eq|Eqs|Table|Sec|Fig)\.? ?\d+(?:[.–-]\d+)*"),
+    re.compile(r"[A-Za-zεψΔ_]\d+"),
+    re.compile(r"#\d+"),
+    re.compile(r"\(\d\)"),  # ψ(0): the value at time zero
+    re.compile(r"PA-10|1-Step"),  # the robot's and the GA's names
+)
+
+
+def numbers_in(text: str) -> list[str]:
+    for pat in IGNORED:
+        text = pat.sub(" ", text)
+    return [m.group(0).replace("−", "-") for m in NUMBER.finditer(text)]
+
+
+def leaf_strings(obj: Any, out: set[str] | None = None) -> set[str]:
+    """Every number of a JSON document, as the strings it may be printed as (itself, and rounded to 0-4
+    digits), plus the numbers inside its strings."""
+    out = set() if out is None else out
+    if isinstance(obj, bool) or obj is None:
+        return out
+    if isinstance(obj, (int, float)):
+        x = float(obj)
+        out.add(str(obj))
+        for d in range(5):
+            out.add(f"{x:.{d}f}")
+            out.add(f"{round(x, d):g}")
+        return out
+    if isinstance(obj, str):
+        out.update(numbers_in(obj))
+        return out
+    items: Iterable[Any] = obj.values() if isinstance(obj, dict) else obj
+    for v in items:
+        leaf_strings(v, out)
+    if isinstance(obj, dict):
+        for k in obj:
+            out.update(numbers_in(str(k)))
+    return out
+
+
+def foreign_numbers(text: str, sources: Iterable[Any]) -> list[str]:
+    """Numbers in ``text`` that none of ``sources`` (JSON documents) contains."""
+    known: set[str] = set()
+    for s in sources:
+        leaf_strings(s, known)
+    return [n for n in numbers_in(text) if n not in known and n.lstrip("-") not in known]
+
+
+def template_literals(template: str) -> list[str]:
+    """Numbers a template states outside its placeholders (must be none: numbers come from results.json)."""
+    return numbers_in(PLACEHOLDER.sub(" ", template))
+
+
+# --- DEVIATIONS.md -----------------------------------------------------------------------------------------
+def write_deviations(
+    src: Path = DEVIATIONS_JSON, template: Path = DEVIATIONS_TEMPLATE, out: Path = DEVIATIONS_MD
+) -> Path:
+    doc = json.loads(src.read_text())
+    values = {"f": doc["figures"], "provenance": doc["provenance"]}
+    body = fill(template.read_text(), values | {"e1_table": "\n".join(_e1_shift_rows(doc["figures"]))})
+    out.write_text(body)
+    return out
+
+
+def _e1_shift_rows(fig: dict) -> list[str]:
+    rows = [
+        "| shift towards the base [m] | goal reached | elbow at the start [deg] | elbow at the goal [deg] | "
+        "κ at the goal | κ max on the path | goal camera from the shoulder [m] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in fig["e1"]["rows"]:
+        mark = " (chosen)" if r["shift_m"] == fig["e1"]["chosen_shift_m"] else ""
+        rows.append(
+            f"| {r['shift_m']}{mark} | {'yes' if r.get('goal_reached') else 'no'} | {r.get('elbow_start_deg', '—')} | "
+            f"{r.get('elbow_goal_deg', '—')} | {r.get('kappa_goal', '—')} | {r.get('kappa_path_max', '—')} | "
+            f"{r.get('goal_from_shoulder_m', '—')} |"
+        )
+    return rows
