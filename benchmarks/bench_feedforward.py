@@ -18,11 +18,13 @@ Lockstep: the results do not depend on the machine's load (only the wall time do
 
     python benchmarks/bench_feedforward.py run [--cases e2_T20 e3 ...] [--combos hand/none ...] [--seeds 1 2 3]
                                               [--jobs 2] [--runs DIR]
-    python benchmarks/bench_feedforward.py report [--runs DIR] [--write-docs]
+    python benchmarks/bench_feedforward.py report [--runs DIR [DIR ...]] [--remeasure] [--write-docs]
     python benchmarks/bench_feedforward.py replay [--runs DIR]   # the target filter's noise parameters, offline
 
 ``run`` keeps each run's MCAP and a ``metrics.json`` in ``--runs`` (default /tmp/vs_bench_feedforward) and
-skips runs whose metrics exist; ``report`` aggregates every metrics file into
+skips runs whose metrics exist, so a subset (``--cases``/``--combos``/``--seeds``, run seed by seed) can be run now
+and the rest later into the same directory; ``report`` merges every metrics file of one or more ``--runs``
+directories into
 ``benchmarks/results/bench_feedforward.json`` (mean ± std over seeds, with provenance) and, with
 ``--write-docs``, rewrites the generated tables in README.md, vs_servo/README.md, vs_recognition/README.md.
 """
@@ -243,9 +245,19 @@ def one(runs: Path, case: str, combo: str, seed: int) -> dict | None:
     return m
 
 
-def cmd_remeasure(runs: Path) -> None:
+def metric_files(runs: list[Path]) -> list[Path]:
+    """Every run's metrics.json in the run directories (merged: a later directory's run replaces an earlier one's
+    of the same case, combo and seed)."""
+    by_name: dict[str, Path] = {}
+    for d in runs:
+        for mfile in sorted(d.glob("*/metrics.json")):
+            by_name[mfile.parent.name] = mfile
+    return [by_name[k] for k in sorted(by_name)]
+
+
+def cmd_remeasure(runs: list[Path]) -> None:
     """Recompute every run's figures from its kept MCAP with this file's ``measure`` (same runs, new figures)."""
-    for mfile in sorted(runs.glob("*/metrics.json")):
+    for mfile in metric_files(runs):
         old = json.loads(mfile.read_text())
         m = measure(mfile.parent / "run.mcap", old["case"])
         for k in ("case", "combo", "seed", "wall_s", "load_before", "load_after"):
@@ -254,7 +266,8 @@ def cmd_remeasure(runs: Path) -> None:
 
 
 def cmd_run(a) -> int:
-    jobs = [(c, k, s) for c in a.cases for k in a.combos for s in a.seeds]
+    # seed by seed: a batch cut short leaves every case and combo with the same seeds
+    jobs = [(c, k, s) for s in a.seeds for c in a.cases for k in a.combos]
     with ThreadPoolExecutor(max_workers=a.jobs) as ex:
         list(ex.map(lambda j: one(a.runs, *j), jobs))
     return 0
@@ -400,8 +413,8 @@ def _ms(values) -> dict | None:
     return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": int(v.size)}
 
 
-def aggregate(runs: Path) -> dict:
-    rows = [json.loads(p.read_text()) for p in sorted(runs.glob("*/metrics.json"))]
+def aggregate(runs: list[Path]) -> dict:
+    rows = [json.loads(p.read_text()) for p in metric_files(runs)]
     out: dict = {
         "cases": {k: {"scenario": v["scenario"], "window_s": v["window"], "sets": v["sets"]} for k, v in CASES.items()},
         "combos": list(COMBOS),
@@ -495,6 +508,36 @@ def _f(ms: dict | None, nd: int = 2) -> str:
     return f"{ms['mean']:.{nd}f} ± {ms['std']:.{nd}f}" + ("" if ms["n"] >= 3 else f" (n={ms['n']})")
 
 
+def worse_than_paper(S: dict) -> list[str]:
+    """Every (case, combo, figure) where a mode is worse than the paper's combo beyond the seeds' scatter: the RMS
+    per position component, the lag and, on the still target, the jitter and the settling to the steady state."""
+    out = []
+    for case in CASES:
+        ref = S.get(f"{case}|{PAPER_COMBO}")
+        if ref is None:
+            continue
+        for combo in COMBOS:
+            s = S.get(f"{case}|{combo}")
+            if combo == PAPER_COMBO or s is None:
+                continue
+            figs = [(f"{c} RMS", s["rms"][c], ref["rms"][c], "mm") for c in ("x", "y", "z")]
+            figs.append(("lag", s["lag_s"], ref["lag_s"], "s"))
+            if case == "still":
+                figs += [
+                    ("jitter", s["jitter_mm"], ref["jitter_mm"], "mm"),
+                    (
+                        "settling to steady state",
+                        s.get("settling_steady_position_s"),
+                        ref.get("settling_steady_position_s"),
+                        "s",
+                    ),
+                ]
+            for name, a, b, unit in figs:
+                if a and b and a["mean"] > b["mean"] + a["std"] + b["std"]:
+                    out.append(f"{case} {combo} {name} {a['mean']:.2f} vs {b['mean']:.2f} {unit}")
+    return out
+
+
 def _fig(name: str, value) -> str:
     return value if isinstance(value, str) else f"{name} {value:.3g}"
 
@@ -568,6 +611,14 @@ def table(doc: dict) -> str:
             f"{ps[0]:.2f} / {ps[1]:.2f} / {ps[2]:.2f} mm, rotation {rs[0]:.1f} / {rs[1]:.1f} / {rs[2]:.1f} mrad "
             f"(x / y / z).",
         ]
+    worse = worse_than_paper(S)
+    if worse:
+        lines += [
+            "",
+            "Worse than the paper's hand/none (mean higher by more than the two std combined): "
+            + "; ".join(worse)
+            + ".",
+        ]
     acc = doc["figures"].get("acceptance", {})
     if acc:
         lines += [
@@ -629,7 +680,13 @@ def main(argv=None) -> int:
     rp = sub.add_parser("replay", help="the target filter's parameters, replayed over recorded hand/none runs")
     rp.add_argument("--runs", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward")
     p = sub.add_parser("report")
-    p.add_argument("--runs", type=Path, default=Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward")
+    p.add_argument(
+        "--runs",
+        type=Path,
+        nargs="+",
+        default=[Path(os.environ.get("TMPDIR", "/tmp")) / "vs_bench_feedforward"],
+        help="run directories to merge",
+    )
     p.add_argument("--write-docs", action="store_true")
     p.add_argument("--remeasure", action="store_true", help="recompute the figures from the kept MCAPs first")
     a = ap.parse_args(argv)
@@ -643,7 +700,7 @@ def main(argv=None) -> int:
     if a.remeasure:
         cmd_remeasure(a.runs)
     figures = aggregate(a.runs)
-    loads = [json.loads(p.read_text()) for p in sorted(a.runs.glob("load-*.json"))]
+    loads = [json.loads(p.read_text()) for d in a.runs for p in sorted(d.glob("load-*.json"))]
     figures["run_batches_load"] = loads
     write_result(RESULT, figures, command=sys.argv)
     doc = json.loads(RESULT.read_text())
