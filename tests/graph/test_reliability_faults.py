@@ -189,6 +189,10 @@ FAULT_HOLD_S = 8.0  # wall s vs-run keeps the survivors after the fault: >= 0.6 
 RESPAWN_KILL_AT_S = 2.0
 REACQUIRE_WITHIN_S = 2.5  # sim s from the new recogniser's first estimate to TRACKING (measured 0.67-1.27 s)
 RECONVERGED_MM = 5.0  # |e_p| at the end of the run
+LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
+FRAME_RATE = 30.0  # frames per sim second (E1)
+MAX_UNRECORDED_S = 1.0  # sim s of the new recogniser's first estimates the recorder may miss (measured 0-16 frames)
+MAX_GAP_S = 2.0  # sim s of frames without estimate/command at the respawn (measured 0.40 s; 18 s wall outage)
 
 
 def metadata(mcap: Path, name: str) -> dict:
@@ -196,6 +200,20 @@ def metadata(mcap: Path, name: str) -> dict:
 
     with open(mcap, "rb") as f:
         return next((dict(m.metadata) for m in make_reader(f).iter_metadata() if m.name == name), {})
+
+
+def publish_time_s(mcap: Path, topic: str, stamp) -> float:
+    """Wall time [s] the publisher sent the message of ``topic`` stamped ``stamp`` (its MCAP publish_time)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(mcap, "rb") as f:
+        for _s, _c, m, ros in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=[topic]
+        ):
+            if ros.header.stamp.sec == stamp.sec and ros.header.stamp.nanosec == stamp.nanosec:
+                return m.publish_time * 1e-9
+    raise AssertionError(f"no {topic} message stamped {stamp}")
 
 
 def missed_commands(sim_log: str) -> int:
@@ -286,19 +304,43 @@ def test_vs_run_kill_each_node(tmp_path, victim):
         assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
 
 
-# in `make test-long`, not `make test`: it failed 2 of the last 3 clean-clone CI runs (issue #17 keeps it open)
-@pytest.mark.long
+def respawn_gap(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: list[int], t_old: int) -> dict:
+    """The frames of a respawn, around the killed recogniser's last estimate ``t_old``: ``gap``, those with no
+    command after the last command before ``t_old`` (nobody answered: the sim stepped each on its
+    lockstep_timeout with q̇_d = 0) up to the first command after it (``resumed``); ``unrecorded``, the
+    commanded frames from ``resumed`` on whose estimate the recording lacks (the new recogniser published them
+    before the recorder matched its publisher: the servo had them); and ``outside``, any other
+    frame without an estimate or a command (lost elsewhere: must be none)."""
+    cmds, ests = set(cmd_stamps), set(est_stamps)
+    frames = sorted(set(frame_stamps))
+    resumed = min((t for t in cmds if t > t_old), default=None)
+    # the old node's last estimate may have reached the recorder and not the servo (the kill cut its delivery)
+    last_cmd = max((t for t in cmds if t <= t_old), default=-1)
+    gap = [t for t in frames if t > last_cmd and (resumed is None or t < resumed)]
+    first_est = min((t for t in ests if t > t_old), default=None)
+    unrecorded = [t for t in frames if resumed is not None and resumed <= t and (first_est is None or t < first_est)]
+    outside = [t for t in frames if t not in gap and t not in unrecorded and (t not in cmds or t not in ests)]
+    return {"gap": gap, "resumed": resumed, "unrecorded": unrecorded, "outside": outside}
+
+
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
     """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of an 8 s E1. The new recogniser's GA starts from
-    a fresh population and needs some generations (measured 20-38) to become valid: the servo holds
-    (HOLDING_LOST_TARGET), then tracks again within REACQUIRE_WITHIN_S, and the hand re-converges.
+    a fresh population (its generation count starts again): it may need some generations (measured 0-38) to
+    become valid -- the servo holds (HOLDING_LOST_TARGET) meanwhile -- or be valid at once (a fresh population
+    seeded near the marker: observed in 2 of 3 CI runs, the cause of the test's earlier failures, issue #17).
+    Either way the servo tracks again within REACQUIRE_WITHIN_S, the hand re-converges and the run completes.
+
+    Losses at the respawn: the frames between the old node's last estimate and the first command after the new
+    node's first estimate had neither estimate nor command (the sim stepped each after lockstep_timeout with
+    q̇_d = 0): their number is bounded by the respawn's wall time / lockstep_timeout, and no frame outside
+    that gap lacks an estimate or a command.
 
     The kill is placed by sim time (vs-run's progress every 0.2 s wall). Before, the progress came every 5 s
     wall and the kill landed anywhere from 2 s to the last second of the run depending on the machine's speed;
     a kill after ~6.8 s left the fresh GA too few frames: "HOLDING_LOST_TARGET to the end" (issue #17)."""
     s = yaml.safe_load(sc.resolve_path("e1_step").read_text())
     s["nodes"]["recognition"].update(respawn=True, respawn_delay=0.5, max_respawns=2)
-    s["nodes"]["sim"]["params"]["lockstep_timeout"] = 0.3
+    s["nodes"]["sim"]["params"]["lockstep_timeout"] = LOCKSTEP_TIMEOUT_S
     s["duration"] = 8.0
     path = tmp_path / "e1_respawn.yaml"
     path.write_text(yaml.safe_dump(s))
@@ -306,33 +348,47 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     run = VsRun([str(path), "--progress-interval", "0.2"], out)
     run.wait_sim_time(RESPAWN_KILL_AT_S)
     proc = run.child("vs-recognition")
+    assert proc is not None
+    old_pid = proc.pid
     proc.send_signal(signal.SIGKILL)
-    t_kill = time.monotonic()
+    t_kill, t_kill_wall = time.monotonic(), time.time()
+    new_pid = None
+    while new_pid in (None, old_pid) and run.proc.poll() is None and time.monotonic() - t_kill < 120:
+        k = run.child("vs-recognition")
+        new_pid = k.pid if k is not None else None
+        time.sleep(0.05)
     rc = run.wait(timeout=400)
     text = run.text()
     assert rc == 0, text[-4000:]
     t_resp = run.first("respawning (1/2)")
+    t_ready = run.first("recognition respawned")
     assert t_resp is not None and t_resp - t_kill < 1.0
-    assert "recognition respawned" in text
+    assert t_ready is not None, text[-4000:]
+    assert new_pid is not None and new_pid != old_pid, "no new vs-recognition process"
     msgs = read_mcap_messages(out / "run.mcap")
     st = msgs[TOPICS.servo_status]
     times = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in st])
     est = msgs[TOPICS.pose_estimate]
     gens = [m.generation for m in est]
-    restart = next(i for i in range(1, len(gens)) if gens[i] < gens[i - 1])  # the new node's first estimate
+    # the new node's first estimate: its generation count starts again (a new GA, a new publisher)
+    restarts = [i for i in range(1, len(gens)) if gens[i] < gens[i - 1]]
+    assert len(restarts) == 1, f"generation count restarted {len(restarts)} times: {restarts}"
+    restart = restarts[0]
+    lost = metadata(out / "run.mcap", "lost")
     t_old = stamp_to_ns(est[restart - 1].header.stamp) * 1e-9  # the killed node's last estimate
     t_restart = stamp_to_ns(est[restart].header.stamp) * 1e-9
     assert RESPAWN_KILL_AT_S - 0.1 <= t_old <= RESPAWN_KILL_AT_S + 1.0, f"the kill landed at {t_old:.3f} s"
     after = times >= t_restart
     seq = [m.state for m, a in zip(st, after) if a]
-    # the fresh GA is invalid at first (a valid first generation would be a surprise worth seeing)
-    assert not est[restart].valid and seq[0] == 1, (est[restart].valid, seq[:5])
+    first_valid = est[restart].valid
+    # an invalid first estimate -> the servo holds; a valid one -> it tracks at once (both seen, issue #17)
+    assert seq[0] == (0 if first_valid else 1) or (first_valid and seq[0] == 2), (first_valid, seq[:5])
     i_track = next((i for i, s_ in enumerate(seq) if s_ in (0, 2)), None)
     assert i_track is not None, f"the servo did not resume TRACKING after the respawn: {sorted(set(seq))}"
     t_track = times[after][i_track]
     assert t_track - t_restart <= REACQUIRE_WITHIN_S, f"re-acquired after {t_track - t_restart:.3f} s"
     # a fresh GA may dip below the validity threshold once or twice while it converges (the servo holds on those
-    # frames): what must hold is re-convergence — tracking through the whole last second of the run
+    # frames): what must hold is re-convergence -- tracking through the whole last second of the run
     last_second = [m.state for m, t_ in zip(st, times) if t_ >= times[-1] - 1.0]
     assert len(last_second) >= 29 and all(s_ in (0, 2) for s_ in last_second), (
         f"not tracking through the last second: {sorted(set(last_second))}"
@@ -341,16 +397,35 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     e = st[-1].position_error
     err = 1000 * np.sqrt(e.x**2 + e.y**2 + e.z**2)
     assert times[-1] >= s["duration"] - 0.05 and err < RECONVERGED_MM, f"|e_p| {err:.1f} mm at {times[-1]:.2f} s"
+    # losses at the respawn, counted on the recorded frames (the sim's per-frame joint states)
+    gap = respawn_gap(
+        [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.frame_joint_states]],
+        [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.joint_command]],
+        [stamp_to_ns(m.header.stamp) for m in est],
+        stamp_to_ns(est[restart - 1].header.stamp),
+    )
+    n_gap, n_unrec = len(gap["gap"]), len(gap["unrecorded"])
+    # the new GA counts generations from 0, one per frame: its first recorded estimate's generation is the number
+    # of its estimates the recording lacks (the servo answered them: commanded frames)
+    assert gens[restart] == n_unrec < gens[restart - 1], (gens[restart - 1 : restart + 2], gap)
+    assert n_unrec / FRAME_RATE <= MAX_UNRECORDED_S, f"the recorder missed the new recogniser's first {n_unrec}"
+    outage = publish_time_s(out / "run.mcap", TOPICS.pose_estimate, est[restart].header.stamp) - t_kill_wall
+    assert not gap["outside"], gap
+    # each unanswered frame cost the sim one lockstep_timeout of wall time: the gap holds no more frames than the
+    # outage (kill -> the new node's first estimate, wall) explains, and at most MAX_GAP_S of sim time
+    assert 1 <= n_gap <= outage / LOCKSTEP_TIMEOUT_S + 1, (n_gap, outage)
+    assert n_gap / FRAME_RATE <= MAX_GAP_S, f"{n_gap} frames without estimate or command"
     # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
     # recorder's subscription matched the new publisher
-    lost = metadata(out / "run.mcap", "lost")
     others = {t: v for t, v in lost.items() if t not in ("total", "not_counted", TOPICS.pose_estimate)}
     assert not others, f"the recorder lost messages: {lost}"
     print(
-        f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall; old recogniser's last estimate "
-        f"{t_old:.3f} s, new one's first {t_restart:.3f} s sim; TRACKING again at {t_track:.3f} s "
-        f"({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at {times[-1]:.2f} s; "
-        f"recorder lost {lost}; target lost again {relost} time(s) while the fresh GA converged"
+        f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall (ready after {t_ready - t_kill:.3f} s); old "
+        f"recogniser's last estimate {t_old:.3f} s, new one's first {t_restart:.3f} s sim (generation "
+        f"{gens[restart]}, valid {first_valid}); outage {outage:.3f} s wall, {n_gap} frames without estimate "
+        f"or command ({n_gap / FRAME_RATE:.2f} s sim), {n_unrec} estimates unrecorded; TRACKING again at "
+        f"{t_track:.3f} s ({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at "
+        f"{times[-1]:.2f} s; recorder lost {lost}; target lost again {relost} time(s) while the fresh GA converged"
     )
 
 
