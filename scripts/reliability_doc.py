@@ -2,7 +2,8 @@
 """Generate the tables of docs/RELIABILITY.md (and the README's reliability counts) from their sources:
 
 * bad input: the case tables of tests/graph/test_reliability_bad_input.py (every case is sent BURST times);
-* across hosts: benchmarks/results/netns_e1.json (written by scripts/netns_sweep.py, with provenance).
+* across hosts: benchmarks/results/netns_e1.json (written by scripts/netns_sweep.py, with provenance);
+* ``make test`` runs on fresh clones: docs/reliability_runs.json (one record per scripts/test_runs.py call).
 
     .venv/bin/python scripts/reliability_doc.py          # rewrite the generated blocks
     .venv/bin/python scripts/reliability_doc.py --check  # exit 1 if a block is out of date
@@ -23,10 +24,13 @@ REPO = Path(__file__).resolve().parent.parent
 DOC = REPO / "docs" / "RELIABILITY.md"
 README = REPO / "README.md"
 NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
+RUNS = REPO / "docs" / "reliability_runs.json"
+FULL_SUITE_ARGS = "-q"  # a run with other PYTEST_ARGS is a subset (a smoke run): listed, not counted in a series
 
 
 def _bad_input_module():
     path = REPO / "tests" / "graph" / "test_reliability_bad_input.py"
+    sys.path.insert(0, str(REPO))  # the test imports vs_testing (the repository root, as under pytest)
     spec = importlib.util.spec_from_file_location("bad_input_tables", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -45,10 +49,12 @@ def bad_input_rows() -> list[tuple[str, str, int, int]]:
         ("vs-servo", "/stereo/joint_states", n_js),
         ("vs-servo", "/joint_states", n_js),
         ("vs-servo (goal_mode:=topic)", "/servo/goal", len(m.GOAL_CASES)),
+        ("vs-servo", "/clock", len(m.CLOCK_CASES)),
         ("vs-recognition", "/stereo/{left,right}/image_raw", len(m.IMAGE_CASES)),
         ("vs-recognition", "image pairs", len(m.PAIR_CASES)),
         ("vs-recognition", "/stereo/{left,right}/camera_info", len(m.INFO_CASES)),
         ("vs-recognition", "/stereo/joint_states", n_js_rec),
+        ("vs-recognition", "/clock", len(m.CLOCK_CASES)),
         ("vs-mobile-target", "/clock", len(m.CLOCK_CASES)),
     ]
     return [(node, topic, k, k * m.BURST) for node, topic, k in rows]
@@ -121,6 +127,52 @@ def netns_block() -> str:
     return "\n".join(lines)
 
 
+def longest_streak(oks: list[bool]) -> int:
+    best = cur = 0
+    for ok in oks:
+        cur = cur + 1 if ok else 0
+        best = max(best, cur)
+    return best
+
+
+def test_runs_block(path: Path = RUNS) -> str:
+    if not path.exists():
+        return f"(no runs recorded yet: `.venv/bin/python scripts/test_runs.py [--hog 2]` appends to {path.name})"
+    runs = json.loads(path.read_text())["figures"]["runs"]
+    lines = [
+        "| # | date (UTC) | commit | hog | PYTEST_ARGS | passed | failed | errors | skipped | make test | "
+        "load before / during mean / max | failed tests |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for i, r in enumerate(runs, 1):
+        load = r.get("load") or {}
+        before = (load.get("before") or ["?"])[0]
+        failed = ", ".join(f"`{t}`" for t in r.get("failed_ids", [])) or ("—" if r.get("ok") else "(see log_tail)")
+        lines.append(
+            f"| {i} | {r['date']} | {r['commit'][:7]} | {r.get('hog', 0)} | `{r.get('pytest_args', '')}` | "
+            f"{r['passed']} | {r['failed']} | {r['errors']} | {r['skipped']} | "
+            f"{'exit ' + str(r['rc']) if r.get('rc') else 'pass'} in {r.get('duration_s', 0):.0f} s | "
+            f"{before} / {load.get('during_mean', '?')} / {load.get('during_max', '?')} | {failed} |"
+        )
+    series: dict[tuple[str, bool], list[bool]] = {}
+    for r in runs:
+        if r.get("pytest_args", FULL_SUITE_ARGS) == FULL_SUITE_ARGS:
+            series.setdefault((r["commit"], r.get("hog", 0) > 0), []).append(bool(r.get("ok")))
+    lines.append("")
+    if not series:
+        lines.append("No full-suite run recorded yet (the rows above ran a subset of the tests).")
+    for (commit, hog), oks in series.items():
+        lines.append(
+            f"- commit {commit[:7]}, {'with a CPU hog' if hog else 'no hog'}: {len(oks)} full runs, "
+            f"{sum(oks)} passed, longest run of consecutive passes {longest_streak(oks)}."
+        )
+    lines.append(
+        f"\nFrom `{path.relative_to(REPO)}` (written by `scripts/test_runs.py`: a fresh clone, `make setup`, "
+        "`make test`, each record with its own date and load)."
+    )
+    return "\n".join(lines)
+
+
 def replace_block(text: str, name: str, body: str) -> str:
     pat = re.compile(rf"(<!-- generated:{name} -->)(.*?)(<!-- /generated:{name} -->)", re.S)
     if not pat.search(text):
@@ -134,7 +186,7 @@ def main() -> int:
     a = ap.parse_args()
     changed = []
     for path, blocks in (
-        (DOC, {"bad_input": bad_input_block(), "netns": netns_block()}),
+        (DOC, {"bad_input": bad_input_block(), "netns": netns_block(), "test_runs": test_runs_block()}),
         (README, {"reliability_counts": readme_counts_block()}),
     ):
         old = path.read_text()

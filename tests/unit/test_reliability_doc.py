@@ -1,0 +1,68 @@
+"""docs/RELIABILITY.md and the README's reliability counts are generated (scripts/reliability_doc.py), and the
+make-test run records (scripts/test_runs.py) are parsed and rendered as they say."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_generated_blocks_are_up_to_date():
+    r = subprocess.run([sys.executable, "scripts/reliability_doc.py", "--check"], cwd=REPO, capture_output=True)
+    assert r.returncode == 0, (r.stdout + r.stderr).decode() + " (run .venv/bin/python scripts/reliability_doc.py)"
+
+
+def test_junit_counts(tmp_path):
+    xml = tmp_path / "j.xml"
+    xml.write_text(
+        '<testsuites><testsuite name="pytest">'
+        '<testcase classname="tests.unit.test_a" name="test_ok"/>'
+        '<testcase classname="tests.unit.test_a" name="test_bad"><failure message="x"/></testcase>'
+        '<testcase classname="tests.graph.test_b" name="test_err"><error message="y"/></testcase>'
+        '<testcase classname="tests.graph.test_b" name="test_skip"><skipped message="z"/></testcase>'
+        "</testsuite></testsuites>"
+    )
+    c = _script("test_runs").junit_counts(xml)
+    assert (c["passed"], c["failed"], c["errors"], c["skipped"]) == (1, 1, 1, 1)
+    assert c["failed_ids"] == ["tests.unit.test_a::test_bad", "tests.graph.test_b::test_err"]
+
+
+def test_runs_table_counts_consecutive_passes_per_commit_and_leaves_subsets_out(tmp_path):
+    doc = _script("reliability_doc")
+    run = dict(commit="a" * 40, date="2026-12-15T06:00:00+00:00", hog=0, pytest_args="-q", rc=0, ok=True)
+    counts = dict(passed=300, failed=0, errors=0, skipped=2, failed_ids=[], duration_s=900.0)
+    runs = [
+        {**run, **counts},
+        {**run, **counts, "rc": 1, "ok": False, "failed": 1, "failed_ids": ["t::x"]},
+        {**run, **counts},
+        {**run, **counts},
+        {**run, **counts, "hog": 2},
+        {**run, **counts, "pytest_args": "tests/unit -q"},
+    ]
+    path = tmp_path / "runs.json"
+    path.write_text(json.dumps({"provenance": {}, "figures": {"runs": runs}}))
+    doc.REPO = tmp_path
+    text = doc.test_runs_block(path)
+    assert text.count("\n| ") == len(runs)  # one row per record
+    assert "no hog: 4 full runs, 3 passed, longest run of consecutive passes 2." in text
+    assert "with a CPU hog: 1 full runs, 1 passed, longest run of consecutive passes 1." in text
+    assert "`t::x`" in text
+    assert doc.longest_streak([True, True, False, True]) == 2 and doc.longest_streak([]) == 0
+
+
+def test_every_bad_input_row_has_ten_kinds():
+    rows = _script("reliability_doc").bad_input_rows()
+    short = [(node, topic, k) for node, topic, k, _n in rows if k < 10]
+    assert not short, short
