@@ -33,6 +33,9 @@ FUTURE_STAMP_TOLERANCE_NS = 1_000_000_000
 JOINT_LIMIT_SLACK_RAD = 0.5
 #: A measured joint speed above this many times its URDF velocity limit is garbage.
 JOINT_VELOCITY_SLACK = 10.0
+#: A /clock more than this ahead of the last accepted one is garbage [ns] (vs_mobile_target has its own
+#: parameter ``max_clock_jump``, same default).
+MAX_CLOCK_JUMP_NS = 300 * 1_000_000_000
 
 
 def check_frame_id(frame_id: str, expected: str, what: str, *, meaning: str = "") -> None:
@@ -102,3 +105,35 @@ def check_joint_state(
             f"JointState.position {np.asarray(q).tolist()} is beyond the joint limits by more than "
             f"{limit_slack:g} rad ({[n for n, o in zip(names, out) if o]})"
         )
+
+
+class ClockGuard:
+    """The sim time a node may trust: the last /clock that passed :meth:`accept`.
+
+    rclpy's own time source takes every /clock as it comes (a nanosec >= 1e9, a jump of hours); a node that
+    compares stamps with "now" (is this image from the future? has the estimate gone stale?) reads
+    :attr:`now_ns` instead, which only a plausible clock moves. A clock earlier than the last one is a restarted
+    sim: accepted (``backwards`` counts them), as vs_mobile_target resets its world."""
+
+    def __init__(self, max_jump_ns: int = MAX_CLOCK_JUMP_NS):
+        self.max_jump_ns = int(max_jump_ns)
+        self.now_ns = 0  # 0: no clock yet (check_not_future then checks nothing)
+        self.started = False
+        self.backwards = 0
+
+    def accept(self, sec: int, nanosec: int, field: str = "Clock.clock") -> int:
+        """The clock's time [ns], now trusted; ``ValueError`` (nothing changed) for a negative time, a nanosec
+        outside [0, 1e9) or a jump more than ``max_jump_ns`` ahead of the last accepted clock."""
+        check_nanosec(nanosec, field)
+        if sec < 0:
+            raise ValueError(f"{field} is negative ({sec} s)")
+        t_ns = int(sec) * 1_000_000_000 + int(nanosec)
+        if self.started and t_ns - self.now_ns > self.max_jump_ns:
+            raise ValueError(
+                f"{field} {t_ns * 1e-9:.3f} s is {(t_ns - self.now_ns) * 1e-9:.1f} s ahead of the last clock "
+                f"(at most {self.max_jump_ns * 1e-9:g} s)"
+            )
+        if self.started and t_ns < self.now_ns:
+            self.backwards += 1
+        self.now_ns, self.started = t_ns, True
+        return t_ns

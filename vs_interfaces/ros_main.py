@@ -276,3 +276,36 @@ class NodeHealth:
         self.node.get_logger().warning(
             f"FAULT INJECTION: every message on {topic} makes its callback raise (fault_inject_raise)"
         )
+
+
+class TrustedClock:
+    """A node's "now" that only a plausible /clock moves (``vs_interfaces.plausibility.ClockGuard``).
+
+    With ``use_sim_time`` the node subscribes to /clock itself and passes each message through the guard; an
+    implausible one (negative, nanosec >= 1e9, a jump beyond ``MAX_CLOCK_JUMP_NS``) is rejected as ``clock``
+    (``bad``: one throttled line, counted on /diagnostics) and leaves :meth:`now_ns` where it was. rclpy's time
+    source still takes every /clock for ``node.get_clock()``: read :meth:`now_ns` wherever a stamp is compared
+    with "now". Without sim time it is the node's own (system) clock."""
+
+    def __init__(self, node, bad: BadInput):
+        from rosgraph_msgs.msg import Clock
+
+        from .contract import TOPICS, qos
+        from .plausibility import ClockGuard
+
+        self.node, self.bad = node, bad
+        self.sim_time = bool(node.get_parameter("use_sim_time").value)
+        self.guard = ClockGuard()
+        if self.sim_time:
+            node.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+
+    def _on_clock(self, msg) -> None:
+        from .contract import TOPICS
+
+        try:
+            self.guard.accept(msg.clock.sec, msg.clock.nanosec)
+        except ValueError as exc:
+            self.bad.reject("clock", f"{TOPICS.clock} ignored: {exc}")
+
+    def now_ns(self) -> int:
+        return self.guard.now_ns if self.sim_time else self.node.get_clock().now().nanoseconds

@@ -48,8 +48,8 @@ from vs_interfaces.conversions import (
     stamp_to_ns,
 )
 from vs_interfaces.msg import PoseEstimate
-from vs_interfaces.plausibility import check_frame_id, check_not_future
-from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
+from vs_interfaces.plausibility import check_frame_id, check_nanosec, check_not_future, check_stamp_not_negative
+from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
@@ -77,6 +77,7 @@ class RecognitionNode(Node):
         self.kinematics = ArmKinematics()
         self.health = NodeHealth(self, self._health_counters)  # /diagnostics
         self.bad = self.health.bad
+        self.clock = TrustedClock(self, self.bad)  # "now" from plausible /clocks only (kind ``clock``)
         self.dropped_frames = 0  # pairs skipped by the newest-wins hand-off (cumulative)
         self.processed = 0
         self.pairer = StereoPairer()
@@ -131,8 +132,14 @@ class RecognitionNode(Node):
             self.bad.reject("frame_id", f"{exc}; dropped")
             return
         try:
+            check_stamp_not_negative(msg.header.stamp.sec, f"{side} Image")
+            check_nanosec(msg.header.stamp.nanosec, f"{side} Image.header.stamp")
+        except ValueError as exc:
+            self.bad.reject("stamp", f"{exc}; dropped")
+            return
+        try:
             # pairing a far-future image would make every later image "out of order"
-            check_not_future(stamp, self.get_clock().now().nanoseconds, f"{side} image")
+            check_not_future(stamp, self.clock.now_ns(), f"{side} image")
         except ValueError as exc:
             self.bad.reject("future_stamp", f"{exc}; dropped")
             return

@@ -49,9 +49,11 @@ from vs_interfaces.plausibility import (
     check_frame_id,
     check_joint_state,
     check_marker_in_camera,
+    check_nanosec,
+    check_not_future,
     check_stamp_not_negative,
 )
-from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
@@ -85,6 +87,7 @@ class ServoNode(Node):
         )
         self.health = NodeHealth(self, lambda: {"cycles": self.cycles})  # /diagnostics
         self.bad = self.health.bad
+        self.clock = TrustedClock(self, self.bad)  # "now" from plausible /clocks only (kind ``clock``)
         self.matcher = JointStateMatcher(
             values["joint_state_wait"],
             values["joint_state_tolerance"],
@@ -147,12 +150,14 @@ class ServoNode(Node):
         try:
             check_frame_id(msg.header.frame_id, FRAME_CAMERA, "PoseStamped", meaning="cd_T_m")
             check_stamp_not_negative(msg.header.stamp.sec, "PoseStamped")
+            check_nanosec(msg.header.stamp.nanosec, "PoseStamped.header.stamp")
+            check_not_future(stamp_to_ns(msg.header.stamp), self.clock.now_ns(), "servo goal")
             cd_T_m = pose_to_se3(msg.pose, name="servo goal pose")
             check_marker_in_camera(cd_T_m, "servo goal pose")
         except ValueError as exc:
             self.bad.reject("goal", f"{TOPICS.servo_goal} dropped: {exc}")
             return
-        ns = stamp_to_ns(msg.header.stamp) or self.get_clock().now().nanoseconds  # unstamped: now
+        ns = stamp_to_ns(msg.header.stamp) or self.clock.now_ns()  # unstamped: now
         self.goal.update(cd_T_m, ns * 1e-9)
 
     def _on_estimate(self, msg: PoseEstimate) -> None:
@@ -198,7 +203,7 @@ class ServoNode(Node):
             )
             return
         w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = self.clock.now_ns()
         goal = self.goal.sample(stamp_s)
         result = self.ctrl.step(
             c_T_m,
@@ -263,7 +268,7 @@ class ServoNode(Node):
     def _watchdog(self) -> None:
         """Log (throttled) when estimates have stopped coming; nothing is published (a status is one per
         answered estimate, stamped with its frame, and vs_sim zeroes a stale command itself)."""
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = self.clock.now_ns()
         if self._last_estimate_ns is None:
             self.bad.reject("no_estimate", f"no estimate on {TOPICS.pose_estimate} yet")
         elif now_ns - self._last_estimate_ns > self.values["estimate_timeout"] * 1e9:

@@ -300,6 +300,10 @@ class Simulator:
             self.stats[status.name.lower()] += 1
             return status, detail
         stamp_step = self.step_of(stamp_ns)
+        # an absurd magnitude is absurd whatever its stamp (checked first: a late absurd command is not "stale")
+        if status is CommandStatus.ACCEPTED and np.any(np.abs(q_dot_d) > ABSURD_FACTOR * self.velocity_limits):
+            status = CommandStatus.ABSURD
+            detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
         if status is CommandStatus.ACCEPTED and self._step - stamp_step > self.timeout_steps:
             status = CommandStatus.STALE
             detail = (
@@ -314,9 +318,6 @@ class Simulator:
                 f"at {self.time_ns() * 1e-9:.4f} s (more than command_timeout "
                 f"{self.config.command_timeout * 1e3:.0f} ms)"
             )
-        if status is CommandStatus.ACCEPTED and np.any(np.abs(q_dot_d) > ABSURD_FACTOR * self.velocity_limits):
-            status = CommandStatus.ABSURD
-            detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} > {ABSURD_FACTOR:g} x the limits"
         if status in ZEROED:
             # a fresh q̇_d = 0, as of now: the arm stops and holds until a valid command arrives
             self._enqueue(_Command(self._step, self._step, np.zeros(N_JOINTS)))

@@ -8,40 +8,20 @@ import signal
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
-from vs_interfaces.conversions import (
-    arrays_to_joint_state,
-    ndarray_to_image,
-    ns_to_stamp,
-    se3_to_pose,
-    stamp_to_ns,
-    stereo_camera_infos,
-)
+from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, TOPICS, qos
+from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, stamp_to_ns
 from vs_interfaces.kinematics import Q_E0
-from vs_interfaces.paper import E1_START_C_PSI_M
-from vs_interfaces.se3 import psi_to_se3
 from vs_testing import read_mcap_messages
+from vs_testing.node_inputs import STARTUP, RecognitionInputs, estimate, healthy, render_e1_start
 
 pytestmark = pytest.mark.graph
 
-STARTUP = 120.0  # s: generous, the machine is shared
 S = 1_000_000_000
-ERROR = 2
-
-
-def healthy(g, node_name: str, timeout: float = 30.0):
-    """The node's own /diagnostics status: reported, not ERROR, no callback failure."""
-    msg = g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: any(s.name == node_name for s in m.status), timeout)
-    st = next(s for s in msg.status if s.name == node_name)
-    values = {kv.key: kv.value for kv in st.values}
-    assert st.level[0] != ERROR and values["callback_failures"] == "0", (st.message, values)
-    return values
 
 
 def collect_all(g, subs: dict[str, tuple], seconds: float) -> dict[str, list]:
@@ -132,10 +112,7 @@ def test_servo_alone_answers_an_estimate(ros_graph):
     t = 2 * S
     pub_js.publish(arrays_to_joint_state(ns_to_stamp(t), position=Q_E0, velocity=np.zeros(7), effort=np.zeros(7)))
     g.spin_for(0.2)
-    est = PoseEstimate()
-    est.header.stamp, est.header.frame_id = ns_to_stamp(t), FRAME_CAMERA
-    est.pose = se3_to_pose(psi_to_se3(list(E1_START_C_PSI_M)))
-    est.fitness, est.valid, est.estimator = 0.9, True, "ga"
+    est = estimate(t)
     pub_est.publish(est)
     g.spin_until(lambda: commands and status, 30, what="the command answering the estimate")
     cmd = commands[0]
@@ -147,39 +124,21 @@ def test_servo_alone_answers_an_estimate(ros_graph):
 def test_recognition_alone_estimates_a_rendered_pair(ros_graph):
     """``vs-recognition`` alone: camera infos, a stereo pair and its frame joint state in, an estimate out."""
     from vs_interfaces.msg import PoseEstimate
-    from vs_sim.render import MarkerScene
 
-    with MarkerScene() as scene:
-        rig, (left, right) = scene.rig, scene.render(psi_to_se3(list(E1_START_C_PSI_M)))
+    rig, (left, right) = render_e1_start()
     g = ros_graph
     g.start_node("vs-recognition", name="rec")
-    pubs = {
-        k: g.publisher(topic, t, "sensor")
-        for k, t, topic in (
-            ("left", Image, TOPICS.left_image),
-            ("right", Image, TOPICS.right_image),
-            ("info_l", CameraInfo, TOPICS.left_info),
-            ("info_r", CameraInfo, TOPICS.right_info),
-            ("js", JointState, TOPICS.frame_joint_states),
-        )
-    }
+    inp = RecognitionInputs(g, rig, left, right)
     estimates: list = []
     g.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, estimates.append, qos("state"))
-    g.spin_until(
-        lambda: all(p.get_subscription_count() > 0 for p in pubs.values()),
-        STARTUP,
-        what="vs-recognition's subscriptions",
-    )
-    g.spin_for(1.0)
+    inp.wait_subscribed()
     t = S
-    stamp = ns_to_stamp(t)
-    info_l, info_r = stereo_camera_infos(rig, stamp, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT)
-    pubs["info_l"].publish(info_l)
-    pubs["info_r"].publish(info_r)
-    pubs["js"].publish(arrays_to_joint_state(stamp, position=Q_E0, velocity=np.zeros(7)))
+    inp.infos(t)
+    inp.pubs["js"].publish(arrays_to_joint_state(ns_to_stamp(t), position=Q_E0, velocity=np.zeros(7)))
     g.spin_for(0.2)
-    pubs["left"].publish(ndarray_to_image(left, stamp, FRAME_CAMERA_LEFT))
-    pubs["right"].publish(ndarray_to_image(right, stamp, FRAME_CAMERA_RIGHT))
+    li, ri = inp.images(t)
+    inp.pubs["left"].publish(li)
+    inp.pubs["right"].publish(ri)
     g.spin_until(lambda: estimates, 60, what="the estimate of the pair")
     e = estimates[0]
     assert stamp_to_ns(e.header.stamp) == t and e.header.frame_id == FRAME_CAMERA and np.isfinite(e.fitness)

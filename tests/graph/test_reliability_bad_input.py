@@ -25,7 +25,6 @@ from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from vs_interfaces import se3
 from vs_interfaces.contract import (
     FRAME_CAMERA,
     FRAME_CAMERA_LEFT,
@@ -35,28 +34,29 @@ from vs_interfaces.contract import (
     TOPICS,
     qos,
 )
-from vs_interfaces.conversions import (
-    arrays_to_joint_state,
-    ndarray_to_image,
-    ns_to_stamp,
-    se3_to_pose,
-    stamp_to_ns,
-    stereo_camera_infos,
-)
-from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.conversions import ndarray_to_image, ns_to_stamp, stamp_to_ns
 from vs_interfaces.msg import PoseEstimate, ServoStatus
-from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
-from vs_interfaces.se3 import psi_to_se3
+from vs_interfaces.paper import E1_GOAL_C_PSI_M
+from vs_testing.node_inputs import (
+    STARTUP,
+    RecognitionInputs,
+    assert_counted,
+    clock,
+    estimate,
+    goal,
+    joint_state,
+    render_e1_start,
+    stamped_pose,
+)
 
 pytestmark = pytest.mark.graph
 
 S = 1_000_000_000
 F = 33_333_333
-STARTUP = 120.0  # s: generous, the machine is shared
 BURST = 3  # each case is sent this many times in a row
 THROTTLE_PERIOD = 2.0  # BadInput's default period in every node
-E1_START = list(E1_START_C_PSI_M)
 E1_GOAL = list(E1_GOAL_C_PSI_M)
+E1_START_SHIFTED = [E1_GOAL[0] + 0.05, *E1_GOAL[1:]]  # a different goal: it would change the position error
 NAN, INF = float("nan"), float("inf")
 SEVEN = list(JOINT_NAMES)
 
@@ -79,13 +79,6 @@ JOINT_STATE_CASES = [
 ]
 
 
-def joint_state(ns: int, **over) -> JointState:
-    m = arrays_to_joint_state(ns_to_stamp(ns), position=Q_E0, velocity=np.zeros(7), effort=np.zeros(7))
-    for k, v in over.items():
-        setattr(m, k, v)
-    return m
-
-
 def tagged_lines(text: str) -> Counter:
     """Log lines per ``[kind]`` tag of BadInput."""
     return Counter(re.findall(r"\]: \[([\w:]+)\] ", text))
@@ -102,23 +95,41 @@ def check_throttled(text: str, kinds: set[str], elapsed: float) -> Counter:
 
 
 # --------------------------------------------------------------------------------------------------------
+# /clock cases, shared by every node that runs on sim time: (case, Clock fields; "ahead" seconds are added to
+# the last valid clock). Every one is rejected as ``clock`` (vs_interfaces.plausibility.ClockGuard, and
+# vs_mobile_target's own checks); rclpy's time source additionally raises on the negative ones (counted as
+# callback failures: the tests expect them).
+# --------------------------------------------------------------------------------------------------------
+CLOCK_CASES = [
+    ("sec_negative", dict(sec=-1)),
+    ("sec_int32_min", dict(sec=-(2**31))),
+    ("sec_negative_nanosec_max", dict(sec=-1, nanosec=999_999_999)),
+    ("nanosec_not_normalised", dict(ahead=0, nanosec=4_000_000_000)),
+    ("nanosec_exactly_1e9", dict(ahead=0, nanosec=1_000_000_000)),
+    ("nanosec_uint32_max", dict(ahead=0, nanosec=2**32 - 1)),
+    ("far_future_int32_max", dict(sec=2**31 - 1)),
+    ("jump_just_over_300_s", dict(ahead=301)),
+    ("jump_ahead_1000_s", dict(ahead=1000)),
+    ("jump_ahead_1e6_s", dict(ahead=1_000_000)),  # last: a node that took the bad clocks would now be here
+]
+CLOCK_NEGATIVE = {"sec_negative", "sec_int32_min", "sec_negative_nanosec_max"}
+
+
+def bad_clock(last_valid_ns: int, sec: int | None = None, ahead: int | None = None, nanosec: int = 0) -> Clock:
+    return clock(last_valid_ns // S + ahead if ahead is not None else sec, nanosec)
+
+
+def send_bad_clocks(g, pub_clock, last_valid_ns: int, sent: Counter) -> None:
+    for _case, kw in CLOCK_CASES:
+        for _ in range(BURST):
+            pub_clock.publish(bad_clock(last_valid_ns, **kw))
+            sent["clock"] += 1
+            g.spin_for(0.03)
+
+
+# --------------------------------------------------------------------------------------------------------
 # vs-servo
 # --------------------------------------------------------------------------------------------------------
-def _estimate(ns, psi=E1_START, frame_id=FRAME_CAMERA, fitness=0.9, pos=None, quat=None, sec=None) -> PoseEstimate:
-    m = PoseEstimate()
-    m.header.stamp = ns_to_stamp(ns)
-    if sec is not None:
-        m.header.stamp.sec = sec
-    m.header.frame_id = frame_id
-    m.pose = se3_to_pose(se3.psi_to_se3(psi))
-    if pos is not None:
-        m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-    if quat is not None:
-        m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = quat
-    m.fitness, m.valid, m.estimator = fitness, True, "ga"
-    return m
-
-
 #: (case, kind expected in the log or None if it is answered without a log line, estimate kwargs)
 ESTIMATE_CASES = [
     ("position_nan", "estimate", dict(pos=(NAN, 0.0, 1.0))),
@@ -146,21 +157,19 @@ GOAL_CASES = [
     ("position_absurd_1e6_m", dict(pos=(1e6, 0.0, 0.9))),
     ("goal_behind_camera", dict(pos=(0.0, 0.0, -0.9))),
     ("stamp_negative", dict(sec=-100)),
+    ("quaternion_inf", dict(quat=(0.0, INF, 0.0, 1.0))),
+    ("frame_id_world", dict(frame_id=FRAME_WORLD)),
+    ("stamp_far_future", dict(sec=2_000_000_000)),
+    ("nanosec_not_normalised", dict(nanosec=3_000_000_000)),
 ]
 
 
-def _goal(ns, psi=E1_GOAL, frame_id=FRAME_CAMERA, pos=None, quat=None, sec=None) -> PoseStamped:
-    m = PoseStamped()
-    m.header.stamp = ns_to_stamp(ns)
-    if sec is not None:
-        m.header.stamp.sec = sec
-    m.header.frame_id = frame_id
-    m.pose = se3_to_pose(se3.psi_to_se3(psi))
-    if pos is not None:
-        m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-    if quat is not None:
-        m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = quat
-    return m
+def _estimate(ns, **kw) -> PoseEstimate:
+    return estimate(ns, **kw)
+
+
+def _goal(ns, **kw) -> PoseStamped:
+    return goal(ns, E1_GOAL, **kw)
 
 
 def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
@@ -183,6 +192,7 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
     pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
     servo = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
+    g.expect_callback_failures("vs_servo")  # rclpy's own time source raises on the negative /clocks
     pubs = (pub_clock, pub_fjs, pub_js, pub_est, pub_goal)
     g.spin_until(
         lambda: all(p.get_subscription_count() > 0 for p in pubs) and g.node.count_publishers(TOPICS.joint_command) > 0,
@@ -238,7 +248,12 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
                 qd, st = answer(t)
                 assert np.all(np.isfinite(qd)) and not qd.any(), f"{topic} {case}: answered {qd.tolist()}"
                 sent[kind] += 1
-    # 3. bad goals: dropped; the valid goal stays (same position error as the reference cycle)
+    # 3. bad /clocks: ignored by the servo's trusted clock; a goal stamped 1000 s after the last valid clock is
+    # still "from the future" afterwards (it would not be, had the servo taken the 1e6 s jump), and is dropped
+    send_bad_clocks(g, pub_clock, t, sent)
+    pub_goal.publish(goal(t + 1000 * S, E1_START_SHIFTED))
+    sent["goal"] += 1
+    # 4. bad goals: dropped; the valid goal stays (same position error as the reference cycle)
     for case, kw in GOAL_CASES:
         for _ in range(BURST):
             pub_goal.publish(_goal(t, **kw))
@@ -264,7 +279,8 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     g.spin_for(0.5)
     assert servo.alive()
     lines = check_throttled(servo.log_path.read_text(), set(sent), time.monotonic() - t0)
-    print("vs-servo bad inputs sent per kind:", dict(sent), "log lines:", dict(lines))
+    counted = assert_counted(g, "vs_servo", sent)
+    print("vs-servo bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -302,45 +318,36 @@ MARKER_CASES = [
 ]
 
 
-def _marker(ns, frame_id=FRAME_WORLD, pos=None, quat=None, sec=None) -> PoseStamped:
-    m = PoseStamped()
-    m.header.stamp = ns_to_stamp(max(ns, 0))
-    if sec is not None:
-        m.header.stamp.sec = sec
-    m.header.frame_id = frame_id
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = (1.3, 0.0, 0.5)
-    m.pose.orientation.w = 1.0
-    if pos is not None:
-        m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-    if quat is not None:
-        m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = quat
-    return m
+def _marker(ns, frame_id=FRAME_WORLD, **kw) -> PoseStamped:
+    return stamped_pose(PoseStamped(), ns, [1.3, 0.0, 0.5, 0.0, 0.0, 0.0], frame_id, **kw)
 
 
 def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     g = ros_graph
     states: list[JointState] = []
     gt_m: list[PoseStamped] = []
-    clock = [0]
+    sim_now = [0]
     g.node.create_subscription(JointState, TOPICS.joint_states, states.append, qos("state"))
     g.node.create_subscription(PoseStamped, TOPICS.gt_w_T_m, gt_m.append, qos("state"))
-    g.node.create_subscription(Clock, TOPICS.clock, lambda m: clock.__setitem__(0, stamp_to_ns(m.clock)), qos("clock"))
+    g.node.create_subscription(
+        Clock, TOPICS.clock, lambda m: sim_now.__setitem__(0, stamp_to_ns(m.clock)), qos("clock")
+    )
     pub_cmd = g.publisher(TOPICS.joint_command, JointState, "command")
     pub_marker = g.publisher(TOPICS.mobile_w_T_m, PoseStamped, "state")
     sim = g.start_node("vs-sim", params={"clock_mode": "realtime", "marker_source": "topic"}, name="sim")
     g.spin_until(
-        lambda: clock[0] > 1 * S and pub_cmd.get_subscription_count() > 0 and pub_marker.get_subscription_count() > 0,
+        lambda: sim_now[0] > 1 * S and pub_cmd.get_subscription_count() > 0 and pub_marker.get_subscription_count() > 0,
         STARTUP,
         what="vs-sim running with its subscriptions",
     )
-    g.spin_until(lambda: clock[0] > 4 * S, STARTUP, what="4 s of sim time (the arm settled)")
+    g.spin_until(lambda: sim_now[0] > 4 * S, STARTUP, what="4 s of sim time (the arm settled)")
     t0 = time.monotonic()
     n_before = len(states)
     sent = Counter()
     for case, kind, kw in COMMAND_CASES:
         for _ in range(BURST):
             m = JointState()
-            m.header.stamp = ns_to_stamp(max(0, clock[0] + kw.get("stamp", 0)))
+            m.header.stamp = ns_to_stamp(max(0, sim_now[0] + kw.get("stamp", 0)))
             if "sec" in kw:
                 m.header.stamp.sec = kw["sec"]
             m.name, m.velocity = kw["name"], [float(v) for v in kw["velocity"]]
@@ -349,7 +356,7 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
             g.spin_for(0.03)
     for case, kw in MARKER_CASES:
         for _ in range(BURST):
-            pub_marker.publish(_marker(clock[0], **kw))
+            pub_marker.publish(_marker(sim_now[0], **kw))
             sent["marker_pose"] += 1
             g.spin_for(0.03)
     g.spin_for(1.5)
@@ -363,7 +370,7 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     # no marker was placed from a bad pose (ground truth shows only finite, valid poses, if any)
     assert not gt_m, f"a bad marker pose was rendered: {gt_m[-1]}"
     # still serving: a valid marker pose is placed, a valid command moves W2
-    pub_marker.publish(_marker(clock[0]))
+    pub_marker.publish(_marker(sim_now[0]))
     g.spin_until(lambda: len(gt_m) > 0, 30, what="the valid marker pose rendered")
     assert gt_m[-1].pose.position.x == pytest.approx(1.3)
     # ... and a valid command still moves the arm: W2 at 0.3 rad/s for 0.5 s (commands act on arrival in
@@ -373,7 +380,7 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     q_w2_before = states[-1].position[w2]
     for _ in range(25):
         m = JointState()
-        m.header.stamp = ns_to_stamp(clock[0])
+        m.header.stamp = ns_to_stamp(sim_now[0])
         m.name, m.velocity = SEVEN, [0.3 if k == w2 else 0.0 for k in range(7)]
         pub_cmd.publish(m)
         g.spin_for(0.02)
@@ -392,10 +399,7 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
 # --------------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def scene_images():
-    from vs_sim.render import MarkerScene
-
-    with MarkerScene() as scene:
-        return scene.rig, scene.render(psi_to_se3(E1_START))
+    return render_e1_start()
 
 
 def _bad_image(img: Image, case: str) -> Image:
@@ -452,29 +456,60 @@ PAIR_CASES = [
     ("stamp_far_future", "future_stamp"),
     ("stamp_older_than_last_pair", "out_of_order"),
     ("right_image_never_comes", "unpaired"),
+    ("left_image_never_comes", "unpaired"),
+    ("left_right_stamps_differ", "unpaired"),
+    ("left_image_twice", "duplicate"),
+    ("stamp_negative", "stamp"),
+    ("nanosec_not_normalised", "stamp"),
+    ("frame_ids_swapped", "frame_id"),
 ]
-INFO_CASES = ["p_inf", "p_nan", "focal_zero", "size_zero", "left_right_sizes_differ", "frame_id_unknown"]
+#: camera-info cases: (case, kind); an unusable pair of infos skips the pairs that need them (``camera_info``)
+INFO_CASES = [
+    ("p_inf", "camera_info"),
+    ("p_nan", "camera_info"),
+    ("focal_zero", "camera_info"),
+    ("focal_negative", "camera_info"),
+    ("size_zero", "camera_info"),
+    ("left_right_sizes_differ", "camera_info"),
+    ("distortion_model_unknown", "camera_info"),
+    ("d_nan", "camera_info"),
+    ("d_3_values", "camera_info"),
+    ("left_right_distortion_differ", "camera_info"),
+    ("frame_id_unknown", "frame_id"),  # dropped on arrival: the valid infos before it stay in use
+    ("frame_ids_swapped", "frame_id"),
+]
 
 
 def _bad_infos(l: CameraInfo, r: CameraInfo, case: str):
+    def p_with(m: CameraInfo, i: int, v: float) -> None:
+        p = list(m.p)
+        p[i] = v
+        m.p = p
+
     if case == "p_inf":  # (a wrong length cannot go over the wire: p is float64[12])
-        p = list(r.p)
-        p[3] = INF
-        r.p = p
+        p_with(r, 3, INF)
     elif case == "p_nan":
-        p = list(l.p)
-        p[2] = NAN
-        l.p = p
+        p_with(l, 2, NAN)
     elif case == "focal_zero":
-        p = list(l.p)
-        p[0] = 0.0
-        l.p = p
+        p_with(l, 0, 0.0)
+    elif case == "focal_negative":
+        p_with(l, 5, -500.0)
     elif case == "size_zero":
         l.width = l.height = 0
     elif case == "left_right_sizes_differ":
         r.width, r.height = 640, 480
+    elif case == "distortion_model_unknown":
+        l.distortion_model = r.distortion_model = "fisheye_unknown"
+    elif case == "d_nan":
+        l.d = r.d = [NAN, 0.0, 0.0, 0.0, 0.0]
+    elif case == "d_3_values":
+        l.d = r.d = [-0.05, 0.0, 0.0]
+    elif case == "left_right_distortion_differ":
+        r.d = [-0.05, 0.0, 0.0, 0.0, 0.0]
     elif case == "frame_id_unknown":
         l.header.frame_id = "bogus_frame"
+    elif case == "frame_ids_swapped":
+        l.header.frame_id, r.header.frame_id = FRAME_CAMERA_RIGHT, FRAME_CAMERA_LEFT
     else:
         raise AssertionError(case)
     return l, r
@@ -483,58 +518,27 @@ def _bad_infos(l: CameraInfo, r: CameraInfo, case: str):
 def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, scene_images):
     g = ros_graph
     rig, (left, right) = scene_images
-    pubs = {
-        k: g.node.create_publisher(t, topic, qos("sensor"))
-        for k, t, topic in (
-            ("left", Image, TOPICS.left_image),
-            ("right", Image, TOPICS.right_image),
-            ("info_l", CameraInfo, TOPICS.left_info),
-            ("info_r", CameraInfo, TOPICS.right_info),
-            ("js", JointState, TOPICS.frame_joint_states),
-        )
-    }
-    pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
+    inp = RecognitionInputs(g, rig, left, right)
     estimates: dict[int, PoseEstimate] = {}
     sub = g.node.create_subscription(
         PoseEstimate, TOPICS.pose_estimate, lambda m: estimates.setdefault(stamp_to_ns(m.header.stamp), m), qos("state")
     )
     rec = g.start_node("vs-recognition", name="rec")
-    g.spin_until(
-        lambda: all(p.get_subscription_count() > 0 for p in pubs.values()) and sub.get_publisher_count() > 0,
-        STARTUP,
-        what="vs-recognition's topics",
-    )
-    g.spin_for(1.0)
-
-    def imgs(t):
-        return (
-            ndarray_to_image(left, ns_to_stamp(t), FRAME_CAMERA_LEFT),
-            ndarray_to_image(right, ns_to_stamp(t), FRAME_CAMERA_RIGHT),
-        )
-
-    def infos(t, case=None):
-        l, r = stereo_camera_infos(rig, ns_to_stamp(t), FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT)
-        if case:
-            l, r = _bad_infos(l, r, case)
-        pubs["info_l"].publish(l)
-        pubs["info_r"].publish(r)
-
-    def frame(t, l_img=None, r_img=None, js=None):
-        pub_clock.publish(Clock(clock=ns_to_stamp(t)))
-        pubs["js"].publish(js if js is not None else joint_state(t))
-        g.spin_for(0.03)
-        li, ri = imgs(t)
-        pubs["left"].publish(l_img if l_img is not None else li)
-        pubs["right"].publish(r_img if r_img is not None else ri)
-        g.spin_for(0.03)
+    g.expect_callback_failures("vs_recognition")  # rclpy's own time source raises on the negative /clocks
+    inp.wait_subscribed(lambda: sub.get_publisher_count() > 0 and inp.pub_clock.get_subscription_count() > 0)
+    imgs, frame = inp.images, inp.frame
 
     def served(t):
         g.spin_until(lambda: t in estimates, 30, what=f"the estimate stamped {t}")
         return estimates[t]
 
+    def stamped(img: Image, sec: int, nanosec: int) -> Image:
+        img.header.stamp.sec, img.header.stamp.nanosec = sec, nanosec
+        return img
+
     t0 = time.monotonic()
     t = 100 * F
-    infos(t)
+    inp.infos(t)
     frame(t)
     gen0 = served(t).generation
     bad_stamps: list[int] = []
@@ -555,15 +559,14 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
         for _ in range(BURST):
             t += F
             li, ri = imgs(t)
+            half = [
+                ndarray_to_image(np.ascontiguousarray(a[::2, ::2]), ns_to_stamp(t), f)
+                for a, f in ((left, FRAME_CAMERA_LEFT), (right, FRAME_CAMERA_RIGHT))
+            ]
             if case == "left_right_sizes_differ":
-                small = ndarray_to_image(np.ascontiguousarray(right[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_RIGHT)
-                frame(t, r_img=small)
+                frame(t, r_img=half[1])
             elif case == "pair_smaller_than_camera_info":
-                frame(
-                    t,
-                    l_img=ndarray_to_image(np.ascontiguousarray(left[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_LEFT),
-                    r_img=ndarray_to_image(np.ascontiguousarray(right[::2, ::2]), ns_to_stamp(t), FRAME_CAMERA_RIGHT),
-                )
+                frame(t, l_img=half[0], r_img=half[1])
             elif case == "stamp_far_future":
                 far = t + 1_000_000 * S
                 fl, fr = imgs(far)
@@ -573,29 +576,47 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
                 ol, orr = imgs(50 * F)
                 frame(t, l_img=ol, r_img=orr)
                 bad_stamps.append(50 * F)
-            elif case == "right_image_never_comes":
-                pub_clock.publish(Clock(clock=ns_to_stamp(t)))
-                pubs["left"].publish(li)
+            elif case in ("right_image_never_comes", "left_image_never_comes"):
+                inp.pub_clock.publish(clock(t // S, t % S))
+                inp.pubs["left" if case.startswith("right") else "right"].publish(
+                    li if case.startswith("right") else ri
+                )
                 g.spin_for(0.05)
+            elif case == "left_right_stamps_differ":  # the right image half a frame later: no partner either
+                frame(t, r_img=imgs(t + F // 2)[1])
+                bad_stamps.append(t + F // 2)
+            elif case == "left_image_twice":  # the second left image of a stamp is dropped; the pair is served
+                inp.pubs["left"].publish(imgs(t)[0])
+                frame(t)
+                served(t)
+                sent[kind] += 1
+                continue
+            elif case == "stamp_negative":
+                frame(t, l_img=stamped(li, -1, 0), r_img=stamped(ri, -1, 0))
+            elif case == "nanosec_not_normalised":
+                sec = t // S
+                frame(t, l_img=stamped(li, sec, 2_000_000_000), r_img=stamped(ri, sec, 2_000_000_000))
+                bad_stamps.append(sec * S + 2_000_000_000)
+            elif case == "frame_ids_swapped":
+                li.header.frame_id, ri.header.frame_id = FRAME_CAMERA_RIGHT, FRAME_CAMERA_LEFT
+                frame(t, l_img=li, r_img=ri)
             bad_stamps.append(t)
             sent[kind] += 1
-        if case == "right_image_never_comes":
+        if kind == "unpaired":
             t += F
-            frame(t)  # the pair that makes the lone left images unpairable
+            frame(t)  # the pair that makes the lone images unpairable
             served(t)
     # 3. bad camera infos: the next pair is skipped; valid infos again afterwards
-    for case in INFO_CASES:
+    for case, kind in INFO_CASES:
         for _ in range(BURST):
             t += F
-            infos(t, case)
+            inp.infos(t, lambda l_, r_: _bad_infos(l_, r_, case))
             g.spin_for(0.05)
             frame(t)
-            if case == "frame_id_unknown":  # dropped on arrival: the valid infos before it stay in use
-                sent["frame_id"] += 1
-            else:  # stored; the pair that needs them is skipped
+            if kind != "frame_id":  # stored; the pair that needs them is skipped (frame_id: dropped on arrival)
                 bad_stamps.append(t)
-                sent["frame"] += 1
-        infos(t)
+            sent[kind] += 1
+        inp.infos(t)
     g.spin_for(0.3)
     # 4. bad frame joint states: rejected; the pair is still served (MFF skipped for it or the next)
     js_stamps = []
@@ -609,9 +630,18 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
             sent["joint_state"] += 1
     for ts in js_stamps:
         served(ts)
-    # 5. still serving, the population kept: the bad pairs consumed no generation
+    # 5. bad /clocks: ignored by the trusted clock; a pair stamped 1000 s after the last valid clock is still
+    # "from the future" afterwards (it would not be, had the node taken the 1e6 s jump) and gets no estimate
+    send_bad_clocks(g, inp.pub_clock, t, sent)
+    fut = t + 1000 * S
+    fl, fr = imgs(fut)
+    inp.pubs["left"].publish(fl)
+    inp.pubs["right"].publish(fr)
+    bad_stamps.append(fut)
+    sent["future_stamp"] += 1
+    # 6. still serving, the population kept: the bad pairs consumed no generation
     t += F
-    infos(t)
+    inp.infos(t)
     g.spin_for(0.2)
     frame(t)
     last = served(t)
@@ -623,22 +653,22 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
     assert rec.alive()
     kinds = set(sent) | {"mff_skipped"}
     lines = check_throttled(rec.log_path.read_text(), kinds, time.monotonic() - t0)
+    counted = assert_counted(g, "vs_recognition", sent)
     print(
-        "vs-recognition bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "estimates:", len(estimates)
+        "vs-recognition bad inputs sent per kind:",
+        dict(sent),
+        "log lines:",
+        dict(lines),
+        "counted:",
+        counted,
+        "estimates:",
+        len(estimates),
     )
 
 
 # --------------------------------------------------------------------------------------------------------
 # vs-mobile-target: its only input is /clock
 # --------------------------------------------------------------------------------------------------------
-CLOCK_CASES = [
-    ("sec_negative", "callback:", dict(sec=-1, nanosec=0)),
-    ("far_future_int32_max", "clock", dict(sec=2**31 - 1, nanosec=0)),
-    ("jump_ahead_1000_s", "clock", dict(sec=1000, nanosec=0)),
-    ("nanosec_not_normalised", "clock", dict(sec=1, nanosec=4_000_000_000)),
-]
-
-
 def test_mobile_target_drops_bad_clocks(ros_graph):
     g = ros_graph
     poses: list[PoseStamped] = []
@@ -656,13 +686,7 @@ def test_mobile_target_drops_bad_clocks(ros_graph):
     pub_clock.publish(Clock(clock=ns_to_stamp(S)))
     g.spin_until(lambda: len(poses) >= 1, 30, what="the pose for t = 1 s")
     sent = Counter()
-    for case, kind, kw in CLOCK_CASES:
-        for _ in range(BURST):
-            c = Clock()
-            c.clock.sec, c.clock.nanosec = kw["sec"], kw["nanosec"]
-            pub_clock.publish(c)
-            sent[kind] += 1
-            g.spin_for(0.05)
+    send_bad_clocks(g, pub_clock, S, sent)
     g.spin_for(1.0)
     stamps = [stamp_to_ns(p.header.stamp) for p in poses]
     assert stamps == [S], f"poses published for bad clocks: {stamps}"
@@ -674,4 +698,6 @@ def test_mobile_target_drops_bad_clocks(ros_graph):
     lines = tagged_lines(text)
     assert lines["clock"] >= 1 and any(k.startswith("callback:") for k in lines), dict(lines)
     assert all(n <= 1 + math.ceil((time.monotonic() - t0) / 2.0) for n in lines.values()), dict(lines)
-    print("vs-mobile-target bad clocks sent per kind:", dict(sent), "log lines:", dict(lines))
+    # every bad clock counted: the negative ones also by the node itself (not only by rclpy's time source)
+    counted = assert_counted(g, "vs_mobile_target", sent)
+    print("vs-mobile-target bad clocks sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)

@@ -60,3 +60,22 @@ def test_joint_state_against_the_arm():
         P.check_joint_state(beyond, None, lo, hi, vmax, JOINT_NAMES)
     with pytest.raises(ValueError, match="exceeds 10 x the joint velocity limits"):
         P.check_joint_state(mid, 10.01 * vmax, lo, hi, vmax, JOINT_NAMES)
+
+
+def test_clock_guard_trusts_only_plausible_clocks():
+    g = P.ClockGuard(max_jump_ns=300 * 1_000_000_000)
+    assert g.now_ns == 0 and not g.started
+    assert g.accept(1, 500) == 1_000_000_500 and g.now_ns == 1_000_000_500
+    for sec, nanosec, what in (
+        (-1, 0, "negative"),
+        (-(2**31), 0, "negative"),
+        (2, 1_000_000_000, "nanosec"),
+        (2, 2**32 - 1, "nanosec"),
+        (2**31 - 1, 0, "ahead"),
+        (302, 0, "ahead"),
+    ):
+        with pytest.raises(ValueError, match=what):
+            g.accept(sec, nanosec)
+        assert g.now_ns == 1_000_000_500  # nothing changed
+    assert g.accept(300, 0) == 300 * 1_000_000_000  # 299 s ahead: within the bound
+    assert g.accept(0, 0) == 0 and g.backwards == 1  # a restarted sim
