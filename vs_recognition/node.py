@@ -9,7 +9,8 @@ Publishes
 * ``TOPICS.pose_estimate``      vs_interfaces/PoseEstimate for every processed pair (QoS ``state``):
   header.stamp = the pair's stamp, frame_id = ``FRAME_CAMERA``, pose = ᶜT_M of the best individual;
   target_twist (+ covariance, target_twist_valid): the marker's own twist in Σ_W from the target-motion
-  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp
+  filter (``target_motion``), fed with ʷT_C(q_k) ᶜT̂_M from the frame joint state of the same stamp; only its
+  significant part (``target_motion.shrink_twist``): this is what MFF and the servo feed forward
 * ``TOPICS.recognition_debug``  sensor_msgs/Image, the left image with the estimated model drawn in
   (``debug_image:=true`` only)
 
@@ -282,9 +283,9 @@ class RecognitionNode(Node):
             msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
         msg.mff_target_applied = bool(est.mff_target_applied)
         msg.processing_time = time.perf_counter() - t_arrival
+        self.pub_estimate.publish(msg)  # first: the servo (and in lockstep the whole loop) waits for it
         if self.tf is not None:  # camera -> marker_estimate, stamped like the estimate
             self.tf.send([marker_estimate_transform(est.c_T_m)], msg.header.stamp)
-        self.pub_estimate.publish(msg)
         self._last_msg = msg
         if self.pub_debug is not None:
             self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
