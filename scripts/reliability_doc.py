@@ -26,6 +26,8 @@ DOC = REPO / "docs" / "RELIABILITY.md"
 README = REPO / "README.md"
 NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
 RUNS = REPO / "docs" / "reliability_runs.json"
+WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
+SERVO_README = REPO / "vs_servo" / "README.md"
 FULL_SUITE_ARGS = "-q"  # a run with other PYTEST_ARGS is a subset (a smoke run): listed, not counted in a series
 
 
@@ -128,6 +130,38 @@ def netns_block() -> str:
     return "\n".join(lines)
 
 
+def workspace_block(path: Path = WORKSPACE) -> str:
+    if not path.exists():
+        return (
+            "(no results yet: `VS_RECORD_RESULTS=1 .venv/bin/python -m pytest "
+            f"tests/graph/test_reliability_workspace.py -q` writes {path.name})"
+        )
+    doc = json.loads(path.read_text())
+    prov, cases = doc["provenance"], doc["figures"]["cases"]
+    lines = [
+        "| faulty goal ᶜᵈψ_M | frames LIMIT before the switch | κ max (stop) | velocity scale at the end | "
+        "\\|e_p\\| at the end | max \\|q̇\\| in the last 0.5 s | min margin to a joint limit | back in reach: settled "
+        "after | final \\|e_p\\| |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for case, r in cases.items():
+        lines.append(
+            f"| {case.replace('_', ' ')} `{r['goal_c_psi_m']}` | {r['frames_limit']} of {r['frames_before_switch']} | "
+            f"{r['kappa_max']:.1f} ({r['singularity_stop']:g}) | {r['velocity_scale_end']:.3f} | "
+            f"{r['position_error_end_m'] * 1e3:.0f} mm | {r['rest_max_q_dot']:.4f} rad/s | "
+            f"{r['min_joint_limit_margin_rad']:.3f} rad | {r['settled_after_switch_s']:.2f} s | "
+            f"{r['final_position_error_m'] * 1e3:.2f} mm |"
+        )
+    lines += [
+        "",
+        f"From `{path.relative_to(REPO)}` (`tests/graph/test_reliability_workspace.py` with `VS_RECORD_RESULTS=1`; "
+        f"vs-sim lockstep + vs-servo over DDS, the goal switched back into reach at "
+        f"{next(iter(cases.values()))['t_switch_s']:.2f} s sim): commit {prov['git_commit'][:7]} "
+        f"(dirty: {prov['git_dirty']}), {prov['date']}, load {prov['loadavg']}.",
+    ]
+    return "\n".join(lines)
+
+
 def longest_streak(oks: list[bool]) -> int:
     best = cur = 0
     for ok in oks:
@@ -188,8 +222,17 @@ def main() -> int:
     a = ap.parse_args()
     changed = []
     for path, blocks in (
-        (DOC, {"bad_input": bad_input_block(), "netns": netns_block(), "test_runs": test_runs_block()}),
+        (
+            DOC,
+            {
+                "bad_input": bad_input_block(),
+                "netns": netns_block(),
+                "test_runs": test_runs_block(),
+                "workspace_faults": workspace_block(),
+            },
+        ),
         (README, {"reliability_counts": readme_counts_block()}),
+        (SERVO_README, {"workspace_faults": workspace_block()}),
     ):
         old = path.read_text()
         new = old

@@ -405,9 +405,10 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
         stamp_to_ns(est[restart - 1].header.stamp),
     )
     n_gap, n_unrec = len(gap["gap"]), len(gap["unrecorded"])
-    # the new GA counts generations from 0, one per frame: its first recorded estimate's generation is the number
-    # of its estimates the recording lacks (the servo answered them: commanded frames)
-    assert gens[restart] == n_unrec < gens[restart - 1], (gens[restart - 1 : restart + 2], gap)
+    # the new GA counts generations from 0, one per frame: its first recorded estimate's generation counts its
+    # estimates the recording lacks -- those the servo answered (commanded frames) and those of gap frames that
+    # neither the servo nor the recorder had matched in time (measured: 0-21)
+    assert n_unrec <= gens[restart] <= n_unrec + n_gap < gens[restart - 1], (gens[restart - 1 : restart + 2], gap)
     assert n_unrec / FRAME_RATE <= MAX_UNRECORDED_S, f"the recorder missed the new recogniser's first {n_unrec}"
     outage = publish_time_s(out / "run.mcap", TOPICS.pose_estimate, est[restart].header.stamp) - t_kill_wall
     assert not gap["outside"], gap
