@@ -4,7 +4,8 @@ topic" (lockstep runs of the same scenario and seed, one before and one after a 
 
     .venv/bin/python scripts/compare_recordings.py before/run.mcap after/run.mcap [--json out.json]
 
-Per topic of the first recording, messages are keyed by header stamp (``/clock`` by its time) and compared
+Per topic of the first recording, messages are keyed by header stamp (``/clock`` by its time, a message without a
+stamp by its order on the topic) and compared
 whole, with the wall-clock fields blanked (PoseEstimate.processing_time / dropped_frames, the /diagnostics
 counters and levels: health is wall-clock driven). A frame re-published at start-up keeps its first copy; the
 runs may stop a few frames apart, so the frames both recordings hold are compared. Exit 1 when a common frame
@@ -19,7 +20,7 @@ import sys
 WALL_CLOCK_TOPICS = {"/diagnostics", "/rosout"}
 
 
-def content(path: str) -> dict[str, dict[int, str]]:
+def content(path: str) -> dict[str, dict[tuple[int, str], str]]:
     from mcap_ros2.decoder import DecoderFactory
 
     from vs_interfaces.mcap_core import TolerantReader
@@ -31,10 +32,22 @@ def content(path: str) -> dict[str, dict[int, str]]:
         m = factory.decoder_for("cdr", schema)(message.data)
         if hasattr(m, "processing_time"):
             m.processing_time, m.dropped_frames = 0.0, 0
-        t = m.clock if channel.topic == "/clock" else m.header.stamp
-        stamp = t.sec * 1_000_000_000 + t.nanosec
-        out.setdefault(channel.topic, {}).setdefault(stamp, repr(m))
+        topic = out.setdefault(channel.topic, {})
+        topic.setdefault(_key(m, len(topic)), repr(m))
     return out
+
+
+def _key(m, ordinal: int) -> tuple[int, str]:
+    """(frame stamp [ns], which publisher): the header's stamp (/clock: its time). A tf2_msgs/TFMessage is keyed by
+    its first transform's stamp and its child frames (several nodes publish /tf for the same frame, in an order
+    that depends on timing); a message without a stamp (std_msgs/String such as /robot_description) by its order
+    on the topic."""
+    t = getattr(m, "clock", None) or getattr(getattr(m, "header", None), "stamp", None)
+    who = ""
+    if t is None and getattr(m, "transforms", None):
+        t = m.transforms[0].header.stamp
+        who = ",".join(tf.child_frame_id for tf in m.transforms)
+    return (ordinal, "") if t is None else (t.sec * 1_000_000_000 + t.nanosec, who)
 
 
 def compare(a: dict, b: dict) -> dict[str, dict]:
@@ -47,7 +60,7 @@ def compare(a: dict, b: dict) -> dict[str, dict]:
             "frames_b": len(b.get(topic, {})),
             "common": len(common),
             "differ": len(diff),
-            "first_difference_s": diff[0] * 1e-9 if diff else None,
+            "first_difference_s": diff[0][0] * 1e-9 if diff else None,
         }
     return report
 

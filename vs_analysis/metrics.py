@@ -369,6 +369,9 @@ def compute_figures(rec: Recording) -> dict:
         "steady_window_s": [round(float(t_rel[half][0]), 3), round(float(t_rel[-1]), 3)],
         "final": _components(dpsi[-1]),
         "max_abs": _components(np.max(np.abs(dpsi), axis=0)),
+        # how far the hand went past the goal (largest position component, against the sign of its start): the
+        # oscillation figure of E1's claim "MFF oscillates less" [mm]
+        "overshoot_position_mm": round(1000 * float(np.max(overshoot(dpsi[:, :3]))), 3),
     }
     fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND}, **settling(hist)}
     fig["tracking_lag_s"] = tracking_lag(t_rel, psi_d, psi_a)

@@ -413,23 +413,24 @@ def odd_runs(runs: list[dict], expected: str) -> list[str]:
     return [r["name"] for r in runs if r["commit"] + ("-dirty" if r["dirty"] else "") != expected]
 
 
-def timing_estimate(runs: list[dict], plan: dict[str, float], jobs_measured: int) -> dict:
-    """Wall seconds per simulated second by experiment (measured), and the full reproduction's wall time they
-    imply: ``plan`` = experiment key -> simulated seconds of the whole plan for that key (an estimate)."""
-    per: dict[str, list[float]] = {}
-    for r in runs:
-        w, d = column_value(r["figures"], "wall_s"), r["duration_s"]
-        if w and d:
-            per.setdefault(r["key"], []).append(w / d)
-    ratio = {k: round(sum(v) / len(v), 2) for k, v in per.items()}
-    known = [k for k in plan if k in ratio]
-    est = sum(plan[k] * ratio[k] for k in known)
-    return {
-        "wall_per_sim_s": ratio,
-        "jobs_measured": jobs_measured,
-        "estimate_full_min": round(est / 60.0) if len(known) == len(plan) else None,
-        "estimate_note": "an estimate: measured wall per simulated second by experiment x the full plan's "
-        "simulated seconds, at the jobs the runs were made with",
+def timing_estimate(runs: list[dict], plan: dict | None, jobs: int) -> dict:
+    """How long the full reproduction (``plan``: its number of runs and simulated seconds) would take, from these
+    runs: a least-squares line wall = a + b * simulated seconds over the runs (a = start-up and analysis per run),
+    at the ``jobs`` they ran with. An estimate, labelled so; the real run's measured total replaces it."""
+    pts = [(r["duration_s"], w) for r in runs if (w := column_value(r["figures"], "wall_s")) and r["duration_s"] > 0]
+    out: dict[str, Any] = {"jobs": jobs, "runs_fitted": len(pts)}
+    if plan is None or len({d for d, _ in pts}) < 2:
+        return out | {"estimate_min": None}
+    n = len(pts)
+    mx, my = sum(d for d, _ in pts) / n, sum(w for _, w in pts) / n
+    b = sum((d - mx) * (w - my) for d, w in pts) / sum((d - mx) ** 2 for d, _ in pts)
+    a = my - b * mx
+    return out | {
+        "startup_s": round(a, 1),
+        "wall_per_sim_s": round(b, 2),
+        "plan_runs": plan["runs"],
+        "plan_sim_s": plan["sim_s"],
+        "estimate_min": round((plan["runs"] * a + b * plan["sim_s"]) / 60.0 / jobs),
     }
 
 
@@ -437,19 +438,20 @@ def complete(results: dict) -> dict:
     """results.json with the derived sections (paper, summary, claims, commits) recomputed from its runs."""
     runs = [normalise_run(r) for r in results["runs"]]
     out = dict(results)
+    out.setdefault("jobs", 1)  # session-1 results ran one run at a time
     out["paper"] = paper_numbers()
     out["summary"] = summarise(runs)
     out["claims"] = claims(out["summary"])
     out["paper_claims"] = paper_claims(out["paper"])
     out["commits"] = commits(runs)
     out["preset_text"] = {p: PRESET_TEXT.get(p, p) for p in out["summary"]}
-    out.setdefault("jobs", 1)  # session-1 results ran one run at a time
     out["thresholds"] = {
         "resolve_se": RESOLVE_SE,
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,
     }
+    out["timing_estimate"] = timing_estimate(runs, results.get("plan_full"), int(out["jobs"]))
     out["timing_by_experiment"] = {
         k: stat([column_value(r["figures"], "wall_s") for r in runs if r["key"] == k], 0)
         for k in EXPERIMENT_KEYS
@@ -750,16 +752,27 @@ def runs_table(results: dict) -> list[str]:
             f"{n('frames_without_estimate')} / {n('frames_without_command')} | {n('recorder_lost')} | "
             f"{len(f.get('warnings', []))} |"
         )
-    tb = results["timing_by_experiment"]
+    tb, est = results["timing_by_experiment"], results["timing_estimate"]
     lines += [
         "",
         "Wall time per run by experiment (jobs "
-        + str(results.get("jobs", 1))
+        + str(results["jobs"])
         + "): "
         + "; ".join(f"{k} {_num(v)} s" for k, v in tb.items())
-        + (f"; the whole reproduction took {results['wall_s_total']} s." if results.get("wall_s_total") else "."),
-        "",
+        + (f"; the whole set took {results['wall_s_total']} s." if results.get("wall_s_total") else "."),
     ]
+    if est.get("estimate_min") is not None:
+        lines.append(
+            f"**How long the full reproduction takes (an estimate, not a measurement):** about "
+            f"{est['estimate_min']} min at jobs {est['jobs']}, from a straight-line fit of these "
+            f"{est['runs_fitted']} runs' wall time against their simulated time ({est['startup_s']} s per run "
+            f"plus {est['wall_per_sim_s']} s per simulated second) applied to the full plan ({est['plan_runs']} runs, "
+            f"{est['plan_sim_s']} simulated seconds); these runs' cameras and load may differ from the full "
+            "reproduction's. The full run's measured total replaces it. Jobs 2 is not measured here."
+            if not results.get("wall_s_total") or est["plan_runs"] != len(results["runs"])
+            else f"The full reproduction took {results['wall_s_total']} s at jobs {est['jobs']} (measured)."
+        )
+    lines.append("")
     return lines
 
 

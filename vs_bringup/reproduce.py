@@ -228,10 +228,31 @@ def _command(a: argparse.Namespace) -> str:
     return " ".join(parts)
 
 
+def full_plan() -> dict:
+    """The default reproduction (both presets, every condition, DEFAULT_SEEDS): runs and simulated seconds."""
+    from . import scenario as sc
+
+    by_key: dict[str, float] = {}
+    for c in conditions(list(PRESET_VARIANTS)):
+        sets = [x.split("=", 1) for x in c.sets]
+        duration = next((float(v) for k, v in sets if k == "duration"), None) or sc.load(c.scenario)["duration"]
+        by_key[c.key] = by_key.get(c.key, 0.0) + duration * len(DEFAULT_SEEDS)
+    return {
+        "runs": len(conditions(list(PRESET_VARIANTS))) * len(DEFAULT_SEEDS),
+        "sim_s": sum(by_key.values()),
+        "sim_s_by_key": by_key,
+        "seeds": list(DEFAULT_SEEDS),
+    }
+
+
 def report(results_path: Path, doc: Path | None = None, *, readme: bool = True, plots: bool = True) -> None:
-    """Plots (into results.json's folder), then RESULTS.md and README's results table from results.json."""
+    """Plots (into results.json's folder), then RESULTS.md and README's results table from results.json (with the
+    full reproduction's plan, for the document's time estimate)."""
     from vs_analysis import results_doc
 
+    results = json.loads(results_path.read_text())
+    results["plan_full"] = full_plan()
+    results_path.write_text(json.dumps(results, indent=1, ensure_ascii=False, default=float) + "\n")
     if plots:
         from vs_analysis import results_plots
 

@@ -9,6 +9,7 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from vs_analysis import MissingTopicError, compute_figures, load_recording, rms, settling_time
+from vs_analysis.metrics import overshoot
 from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
 from vs_interfaces.mcap_core import McapSink
@@ -86,6 +87,11 @@ def test_rms_and_settling_primitives():
     assert settling_time(t, e[::-1], [2.0]) is None
 
 
+def test_overshoot_is_how_far_past_zero_against_the_start():
+    err = np.array([[0.020, -0.010], [-0.005, 0.002], [0.001, 0.0]])
+    np.testing.assert_allclose(overshoot(err), [0.005, 0.002])
+
+
 def test_figures_of_synthetic_run_are_exact(tmp_path):
     h = load_recording(write_synthetic(tmp_path / "run.mcap"))
     assert not h.truncated
@@ -99,6 +105,7 @@ def test_figures_of_synthetic_run_are_exact(tmp_path):
     for i, c in enumerate(("eps1", "eps2", "eps3")):
         assert got[c] == pytest.approx(expected[3 + i], abs=1e-5)
     assert fig["hand_error"]["final"]["x"] == pytest.approx(3.0, abs=1e-3)
+    assert fig["hand_error"]["overshoot_position_mm"] == 0.0  # the synthetic error never crosses zero
     first_settled = next(k for k in range(N) if k * FRAME_NS * 1e-9 >= 2.0)
     assert fig["settling"]["position_s"] == pytest.approx(first_settled * FRAME_NS * 1e-9, abs=1e-9)
     assert fig["settling"]["orientation_s"] == pytest.approx(first_settled * FRAME_NS * 1e-9, abs=1e-9)
