@@ -1,11 +1,21 @@
 """Whole-graph figures: real-time factor in both clock modes, image->pose / image->command latency, recorder
-throughput and MCAP size per minute with and without images, and each node's resident memory over the run.
+throughput and MCAP size per minute with and without images, each node's resident memory over the run, and
+in realtime mode what the graph loses (issue #15, item 3), read from the nodes' own /diagnostics counters in
+the recording and from the recording itself:
 
-    .venv/bin/python benchmarks/bench_graph.py                    # E1 runs of 60 s sim (about 6 min)
-    .venv/bin/python benchmarks/bench_graph.py --duration 600     # the 10-minute memory run (realtime)
+    sim late frames      frames vs-sim published more than one frame period after their wall time
+    sim slipped frames   frames' worth of sim time vs-sim dropped to stay on the wall clock (never rendered)
+    recognition dropped  stereo pairs vs-recognition skipped (newest frame wins)
+    commands missing     frames no /joint_command answered (the servo's missed commands)
+    stale stops          commands vs-sim refused as older than command_timeout (applied: q_dot_d = 0)
+
+    .venv/bin/python benchmarks/bench_graph.py                    # E1, 60 s sim per config (about 5 min)
+    .venv/bin/python benchmarks/bench_graph.py --duration 600     # the 10-minute memory run
+    .venv/bin/python benchmarks/bench_graph.py --configs realtime:off:640x480:400   # the overload case
 
 Each configuration is a real `vs-run e1_step` (vs-sim, vs-recognition, vs-servo, vs-record as processes);
-memory is sampled from /proc every second (psutil). Figures are wall-clock and depend on the machine's load.
+memory is sampled from /proc every second (psutil). Figures are wall-clock and depend on the machine's load;
+they are written to benchmarks/results/graph.json (``--out``) with their provenance.
 """
 
 from __future__ import annotations
@@ -21,12 +31,69 @@ from pathlib import Path
 
 import psutil
 
+ROOT = Path(__file__).resolve().parents[1]
+RESULT = ROOT / "benchmarks" / "results" / "graph.json"
 VS_RUN = str(Path(sys.executable).parent / "vs-run")
 NODES = ("vs-sim", "vs-recognition", "vs-servo", "vs-record")
 
 
-def run(mode: str, images: str, duration: float, workdir: Path) -> dict:
-    out = workdir / f"{mode}-{images}"
+def diagnostics(mcap: Path) -> dict[str, dict[str, int]]:
+    """The newest /diagnostics counters of each node in a recording (published ~1 Hz wall: the last second of
+    the run may be missing from them)."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    last: dict[str, dict[str, int]] = {}
+    for m in read_ros2_messages(str(mcap), topics=["/diagnostics"]):
+        for st in m.ros_msg.status:
+            last[st.name] = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip("-").isdigit()}
+    return last
+
+
+def losses(diag: dict[str, dict[str, int]], timing: dict) -> dict:
+    """What a run lost, as counts and fractions of the frames vs-sim published."""
+    sim, rec = diag.get("vs_sim", {}), diag.get("vs_recognition", {})
+    frames = int(timing.get("frames") or sim.get("frames") or 0)
+    counts = {
+        "sim_late_frames": sim.get("late_frames", 0),
+        "sim_slipped_frames": sim.get("slipped_frames", 0),
+        "recognition_dropped_frames": rec.get("dropped_frames", 0),
+        "commands_missing": int(timing.get("image_to_command_missing_frames") or 0),
+    }
+    # a frame slipped was never rendered: it counts against the frames that should have been
+    due = frames + counts["sim_slipped_frames"]
+    out: dict = {"frames_published": frames, "frames_due": due, **counts}
+    out["stale_stops"] = sim.get("stale_stops", 0)
+    out["recognition_pairs_processed"] = rec.get("pairs_processed")
+    out["fractions"] = {k: (v / due if due else None) for k, v in counts.items()}
+    out["dropped_anywhere_fraction"] = (
+        (counts["sim_slipped_frames"] + counts["sim_late_frames"] + counts["commands_missing"]) / due if due else None
+    )
+    out["diagnostics_found"] = sorted(diag)
+    return out
+
+
+def run(
+    mode: str,
+    images: str,
+    duration: float,
+    workdir: Path,
+    *,
+    size: tuple[int, int] | None = None,
+    population: int | None = None,
+) -> dict:
+    tag = f"{mode}-{images}" + (f"-{size[0]}x{size[1]}" if size else "")
+    tag += f"-pop{population}" if population else ""
+    out = workdir / tag
+    extra = []
+    if size:
+        extra += [
+            "--set",
+            f"nodes.sim.params.image_width={size[0]}",
+            "--set",
+            f"nodes.sim.params.image_height={size[1]}",
+        ]
+    if population:
+        extra += ["--set", f"nodes.recognition.params.population={population}"]
     cmd = [
         VS_RUN,
         "e1_step",
@@ -39,6 +106,7 @@ def run(mode: str, images: str, duration: float, workdir: Path) -> dict:
         f"clock_mode={mode}",
         "--set",
         f"record.images={images}",
+        *extra,
     ]
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -62,6 +130,8 @@ def run(mode: str, images: str, duration: float, workdir: Path) -> dict:
     res = {
         "mode": mode,
         "images": images,
+        "size": list(size) if size else [320, 240],
+        "population": population or 100,
         "wall_s": round(wall, 1),
         "rtf": t.get("real_time_factor"),
         "sim_s": t.get("sim_duration_s"),
@@ -69,6 +139,7 @@ def run(mode: str, images: str, duration: float, workdir: Path) -> dict:
         "image_to_command_ms": t.get("image_to_command_ms"),
         "missing_pose_frames": t.get("image_to_pose_missing_frames"),
         "mcap_mb": round(mcap.stat().st_size / 1e6, 2),
+        "losses": losses(diagnostics(mcap), t),
     }
     rec_wall = t.get("wall_duration_s") or wall
     res["mcap_mb_per_wall_min"] = round(res["mcap_mb"] / rec_wall * 60, 2)
@@ -87,21 +158,48 @@ def run(mode: str, images: str, duration: float, workdir: Path) -> dict:
     return res
 
 
+def parse_config(cfg: str) -> dict:
+    """``mode:images[:WxH[:population]]`` -> run() keyword arguments."""
+    parts = cfg.split(":")
+    if len(parts) < 2 or len(parts) > 4:
+        raise SystemExit(f"--configs entry {cfg!r}: want mode:images[:WxH[:population]]")
+    out: dict = {"mode": parts[0], "images": parts[1]}
+    if len(parts) > 2 and parts[2]:
+        w, h = parts[2].split("x")
+        out["size"] = (int(w), int(h))
+    if len(parts) > 3:
+        out["population"] = int(parts[3])
+    return out
+
+
+def run_configs(configs: list[str], duration: float) -> list[dict]:
+    results = []
+    with tempfile.TemporaryDirectory(prefix="vs_bench_graph_") as d:
+        for cfg in configs:
+            kw = parse_config(cfg)
+            r = run(kw.pop("mode"), kw.pop("images"), duration, Path(d), **kw)
+            r["config"] = cfg
+            results.append(r)
+            print(json.dumps(r), flush=True)
+    return results
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=60.0, help="sim seconds per run")
     ap.add_argument(
-        "--configs", default="lockstep:off,lockstep:all,realtime:off", help="comma list of clock_mode:images"
+        "--configs",
+        default="lockstep:off,lockstep:all,realtime:off",
+        help="comma list of clock_mode:images[:WxH[:population]]",
     )
+    ap.add_argument("--out", type=Path, default=RESULT)
     a = ap.parse_args()
+    from vs_interfaces.provenance import LoadSampler, write_result
+
     print(f"load average before: {os.getloadavg()}", flush=True)
-    results = []
-    with tempfile.TemporaryDirectory(prefix="vs_bench_graph_") as d:
-        for cfg in a.configs.split(","):
-            mode, images = cfg.split(":")
-            r = run(mode, images, a.duration, Path(d))
-            results.append(r)
-            print(json.dumps(r), flush=True)
+    with LoadSampler() as load:
+        results = run_configs(a.configs.split(","), a.duration)
+    write_result(a.out, {"duration_s": a.duration, "runs": results}, load=load, command=sys.argv)
     print()
     print(
         "| clock mode | images recorded | sim s | wall s | RTF | image→pose ms (median/p95/max) | "
@@ -122,7 +220,15 @@ def main() -> int:
     for r in results:
         for n, m in r["rss_mb"].items():
             print(f"| {r['mode']}/{r['images']} | {n} | {m['first']} | {m['at_25pct']} | {m['end']} | {m['peak']} |")
-    print(f"\nload average after: {os.getloadavg()}")
+    print("\n| run | frames due | sim late | sim slipped | recognition dropped | commands missing | stale stops |")
+    print("|---|---|---|---|---|---|---|")
+    for r in results:
+        lo = r["losses"]
+        print(
+            f"| {r['config']} | {lo['frames_due']} | {lo['sim_late_frames']} | {lo['sim_slipped_frames']} | "
+            f"{lo['recognition_dropped_frames']} | {lo['commands_missing']} | {lo['stale_stops']} |"
+        )
+    print(f"\nload average after: {os.getloadavg()} -> {a.out}")
     return 0
 
 

@@ -217,6 +217,7 @@ def _stats(a: np.ndarray) -> dict:
     return {
         "median": round(float(np.median(a)), 4),
         "p95": round(float(np.percentile(a, 95)), 4),
+        "p99": round(float(np.percentile(a, 99)), 4),
         "max": round(float(np.max(a)), 4),
         "mean": round(float(np.mean(a)), 4),
     }

@@ -289,7 +289,13 @@ class RealtimePacer:
     def __init__(self, rate: int, max_lag: float = 0.1):
         self.rate, self.max_lag = int(rate), float(max_lag)
         self._wall0: float | None = None
-        self.slipped = 0.0
+        self.slipped = 0.0  # sim seconds dropped in all (frames never rendered on time: slipped x fps)
+
+    def lateness(self, wall_now: float, step: int) -> float:
+        """Seconds the wall clock is past the wall time of sim step ``step`` (after the slips; 0 before start)."""
+        if self._wall0 is None:
+            return 0.0
+        return wall_now - (self._wall0 + step / self.rate)
 
     def steps_due(self, wall_now: float, step: int) -> int:
         if self._wall0 is None:

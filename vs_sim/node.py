@@ -136,6 +136,7 @@ class SimNode(Node):
         self._last_frame: Frame | None = None
         self._last_clock_ns = -1
         self.frames = 0
+        self.late_frames = 0  # realtime: frames published more than one frame period after their wall time
         self._wall0 = time.monotonic()
         self._stats_at = self._wall0
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
@@ -327,6 +328,8 @@ class SimNode(Node):
                     self._finish()
                     return
                 self._render_and_publish()
+                if self._pacer.lateness(time.monotonic(), self.sim.step) > 1.0 / self.settings.config.camera_fps:
+                    self.late_frames += 1
         self._drain_events()
 
     # --- inputs --------------------------------------------------------------------------------------------
@@ -412,13 +415,21 @@ class SimNode(Node):
             f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
             f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
             f"late answers dropped {self.scheduler.late_commands}"
+            + ("" if self.lockstep else f", late frames {self.late_frames}, slipped frames {self._slipped_frames()}")
         )
+
+    def _slipped_frames(self) -> int:
+        """Realtime: frames' worth of sim time the pacer dropped to stay on the wall clock (0 in lockstep)."""
+        pacer = getattr(self, "_pacer", None)
+        return 0 if pacer is None else int(round(pacer.slipped * self.settings.config.camera_fps))
 
     def _health_counters(self) -> dict[str, int]:
         st = self.sim.stats
         return {
             "late_commands": self.scheduler.late_commands,
             "frames": self.frames,
+            "late_frames": self.late_frames,
+            "slipped_frames": self._slipped_frames(),
             "missed_commands": st["missed"],
             "stale_stops": st["stale_stop"],
         }

@@ -56,6 +56,16 @@ def test_realtime_pacer():
     assert p.steps_due(105.01, 25) == 12
 
 
+def test_realtime_pacer_lateness_counts_from_the_wall_time_of_a_step():
+    p = RealtimePacer(1200, max_lag=0.1)
+    assert p.lateness(50.0, 0) == 0.0  # not started
+    p.steps_due(100.0, 0)
+    assert p.lateness(100.05, 40) == pytest.approx(0.05 - 40 / 1200)  # step 40 was due at 100.0333 s
+    assert p.lateness(100.0, 40) < 0  # early
+    p.steps_due(105.0, 40)  # 4.97 s behind: slipped; the step just run is on time again
+    assert p.lateness(105.0, 41) == pytest.approx(0.0, abs=1e-9)
+
+
 # --- start gate ------------------------------------------------------------------------------------------
 def test_start_gate_opens_after_the_graph_stayed_settled():
     g = StartGate(settle=0.5, timeout=20.0, wait_for_nodes=("vs_servo", "vs_record"))
