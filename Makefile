@@ -18,7 +18,7 @@ BUILD := build/vs_interfaces
 MSGS := $(wildcard vs_interfaces/msg/*.msg)
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test test-long lint mypy-strict bench reproduce clean distclean
+.PHONY: setup demo test test-long lint mypy-strict bench bench-full reproduce clean distclean
 
 $(VENV)/.stamp-venv:
 	@scripts/check_prereqs.sh $(PYTHON)
@@ -96,8 +96,13 @@ lint: setup
 	echo "== duplicates (production code)"; $(PY) scripts/check_duplicates.py $(PRODUCTION) || fail=1; \
 	exit $$fail
 
+# <= 15 min: each benchmark with short settings and its own time budget (benchmarks/run_all.py); results in
+# benchmarks/results/*.json, the README goals table and docs/performance.md regenerated. bench-full: full settings.
 bench: setup
 	$(PY) benchmarks/run_all.py
+
+bench-full: setup
+	$(PY) benchmarks/run_all.py --full
 
 reproduce: setup
 	$(VENV)/bin/vs-run --reproduce

@@ -65,9 +65,10 @@ def losses(diag: dict[str, dict[str, int]], timing: dict) -> dict:
     out["stale_stops"] = sim.get("stale_stops", 0)
     out["recognition_pairs_processed"] = rec.get("pairs_processed")
     out["fractions"] = {k: (v / due if due else None) for k, v in counts.items()}
-    out["dropped_anywhere_fraction"] = (
-        (counts["sim_slipped_frames"] + counts["sim_late_frames"] + counts["commands_missing"]) / due if due else None
-    )
+    # frames never rendered + rendered late + never answered (recognition's drops are among the unanswered):
+    # an upper bound of the frames lost anywhere, as a frame may be late and unanswered
+    hit = counts["sim_slipped_frames"] + counts["sim_late_frames"] + counts["commands_missing"]
+    out["dropped_anywhere_fraction"] = min(1.0, hit / due) if due else None
     out["diagnostics_found"] = sorted(diag)
     return out
 

@@ -1,0 +1,223 @@
+"""The goals table of issue #15, measured: every row by one run of this script, written to
+benchmarks/results/goals.json (with provenance) and into README.md's <!-- bench_goals:begin/end --> block.
+
+    .venv/bin/python benchmarks/bench_goals.py                # ~6 min: measure, write the JSON and the README
+    .venv/bin/python benchmarks/bench_goals.py --full         # 60 s lockstep runs too (~9 min)
+    .venv/bin/python benchmarks/bench_goals.py --docs-only    # the README block from the JSON
+
+Rows (320x240 stereo, 30 fps, population 100, recorder on, images not recorded, E1 = `vs-run e1_step`):
+
+    whole graph RTF, lockstep                 bench_graph run lockstep:off
+    whole graph in realtime: RTF, and frames lost anywhere in 60 s (sim late / slipped, recognition dropped,
+                                              command missing: the nodes' /diagnostics + the recording)
+    one stereo pair rendered                  bench_budget's render stage (Simulator.render_frame, thread CPU)
+    one GA generation, population 100 / 400   bench_budget's GA stage (Recogniser.step minus MFF, tracking E1)
+    image stamp -> command, lockstep          median / p99 of the lockstep run's recording
+    the same graph at 640x480, lockstep RTF   bench_graph run lockstep:off:640x480
+and, without a goal, the overload case of item 3: realtime at 640x480 with population 400 (newest frame wins:
+recognition drops pairs; no command applied older than command_timeout: vs-sim refuses and counts them).
+
+A goal not met gets its reason, measured: the per-stage budget of the same sitting (bench_budget.measure).
+Figures measured while the load average says the machine is not quiet are marked so (provenance.quiet).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+import bench_budget  # noqa: E402
+import bench_graph  # noqa: E402
+
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result  # noqa: E402
+
+RESULT = ROOT / "benchmarks" / "results" / "goals.json"
+README = ROOT / "README.md"
+BLOCK = "bench_goals"  # <!-- bench_goals:begin --> ... :end -->
+FRAME_MS = 1000.0 / 30.0
+
+
+def stage(budget: dict, name: str) -> float:
+    return next(float(r["cpu_ms_under_load"]) for r in budget["stages"] if r["stage"] == name)
+
+
+def graph(cfg: str, duration: float) -> dict:
+    return bench_graph.run_configs([cfg], duration)[0]
+
+
+def measure(frames: int, lockstep_s: float, realtime_s: float) -> dict:
+    budget = {
+        "320x240_pop100": bench_budget.measure(frames, 320, 240, 100),
+        "320x240_pop400": bench_budget.measure(max(6, frames // 2), 320, 240, 400),
+        "640x480_pop100": bench_budget.measure(max(6, frames // 3), 640, 480, 100),
+    }
+    runs = {
+        "lockstep": graph("lockstep:off", lockstep_s),
+        "realtime": graph("realtime:off", realtime_s),
+        "lockstep_640x480": graph("lockstep:off:640x480", lockstep_s / 2),
+        "overload_realtime_640x480_pop400": graph("realtime:off:640x480:400", realtime_s / 2),
+    }
+    return {"budget_frames": frames, "lockstep_s": lockstep_s, "realtime_s": realtime_s, "budget": budget, "runs": runs}
+
+
+def _reason_chain(b: dict, need_ms: float, rtf: float | None = None) -> str:
+    """Why a real-time factor falls short: the CPU of one frame's chain (the budget) against what the goal
+    allows, and with the run's RTF, the wall time one frame took (the rest: DDS hops, wake-ups, other load)."""
+    top = sorted(b["stages"], key=lambda r: -r["cpu_ms_under_load"])[:3]
+    parts = ", ".join(f"{r['stage']} {r['cpu_ms_under_load']:.1f}" for r in top)
+    out = (
+        f"one frame's chain costs {b['total_cpu_ms_under_load']:.1f} ms CPU ({parts} ms) against {need_ms:.1f} ms "
+        "for the goal"
+    )
+    if rtf:
+        out += f"; the run took {FRAME_MS / rtf:.1f} ms wall per frame"
+    return out
+
+
+def rows(doc: dict) -> list[dict]:
+    """The goals table: figure, measured value, goal, met, and for an unmet goal the measured reason."""
+    f = doc["figures"]
+    b100, b400, b640 = (f["budget"][k] for k in ("320x240_pop100", "320x240_pop400", "640x480_pop100"))
+    r = f["runs"]
+    out = []
+
+    def row(figure, value, goal, met, reason):
+        met = bool(met)
+        out.append({"figure": figure, "measured": value, "goal": goal, "met": met, "reason": "" if met else reason})
+
+    rtf = r["lockstep"]["rtf"] or 0.0
+    reason = _reason_chain(b100, FRAME_MS / 1.5, rtf)
+    row("whole graph real-time factor, lockstep", f"{rtf:.2f}", "≥ 1.5", rtf >= 1.5, reason)
+    rt, lo = r["realtime"], r["realtime"]["losses"]
+    lost = lo["dropped_anywhere_fraction"]
+    row(
+        f"whole graph in realtime mode: RTF, frames lost anywhere in {rt['sim_s']:.0f} s sim (sim late / slipped, "
+        "recognition dropped, command missing)",
+        f"{rt['rtf']:.2f}, {100 * (lost or 0):.1f} % ({lo['sim_late_frames']} / {lo['sim_slipped_frames']}, "
+        f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})",
+        "≥ 1.0, ≤ 0.5 %",
+        (rt["rtf"] or 0) >= 1.0 and lost is not None and lost <= 0.005,
+        _reason_chain(b100, FRAME_MS, rt["rtf"]) + "; realtime loses what the chain cannot do within the frame",
+    )
+    render = stage(b100, "render")
+    gl = b100["profile"]["getCameraImage_fraction_of_render"] or 0.0
+    row(
+        "one stereo pair rendered (same images: painted floor, tests pin the pixels)",
+        f"{render:.1f} ms CPU",
+        "≤ 5 ms",
+        render <= 5.0,
+        f"TinyRenderer's getCameraImage is {100 * gl:.0f} % of it (with the floor painted: its per-image fixed "
+        "cost, the marker's and the arm's triangles)",
+    )
+    g100, g400 = stage(b100, "GA"), stage(b400, "GA")
+    fit = b100["profile"]["fitness_fraction_of_recogniser_step"] or 0.0
+    row(
+        "one GA generation, tracking, population 100 / 400",
+        f"{g100:.2f} / {g400:.2f} ms CPU",
+        "≤ 1.0 / ≤ 1.8 ms",
+        g100 <= 1.0 and g400 <= 1.8,
+        f"the fitness (sampling the images) is {100 * fit:.0f} % of the GA step",
+    )
+    ic = r["lockstep"]["image_to_command_ms"] or {}
+    med, p99 = ic.get("median", float("nan")), ic.get("p99", float("nan"))
+    row(
+        "image stamp → command, lockstep, median / p99",
+        f"{med:.1f} / {p99:.1f} ms",
+        "≤ 6 / ≤ 12 ms",
+        med <= 6.0 and p99 <= 12.0,
+        f"the path holds receive {stage(b100, 'receive (CDR + conversion)'):.1f} + GA {g100:.1f} + MFF "
+        f"{stage(b100, 'MFF'):.1f} + servo {stage(b100, 'servo'):.1f} ms CPU and two DDS hops, on 2 cores shared "
+        "with vs-sim and the recorder",
+    )
+    r640 = r["lockstep_640x480"]["rtf"] or 0.0
+    row(
+        "the same graph at 640×480: lockstep RTF",
+        f"{r640:.2f}",
+        "≥ 1.0",
+        r640 >= 1.0,
+        f"render {stage(b640, 'render'):.1f} ms CPU per frame at 640×480; " + _reason_chain(b640, FRAME_MS, r640),
+    )
+    return out
+
+
+def overload_line(doc: dict) -> str:
+    o = doc["figures"]["runs"]["overload_realtime_640x480_pop400"]
+    lo, ic = o["losses"], o["image_to_command_ms"] or {}
+    fr = lo["fractions"]
+    return (
+        f"Overload (item 3: realtime, 640×480, population 400, {o['sim_s']:.0f} s sim): RTF {o['rtf']:.2f}; of "
+        f"{lo['frames_due']} frames due, {100 * fr['sim_slipped_frames']:.1f} % slipped and "
+        f"{100 * fr['sim_late_frames']:.1f} % late in vs-sim, {100 * fr['recognition_dropped_frames']:.1f} % "
+        f"dropped by vs-recognition (newest frame wins: {lo['recognition_pairs_processed']} pairs processed), "
+        f"{100 * fr['commands_missing']:.1f} % without a command; image → command median {ic.get('median')} ms, "
+        f"max {ic.get('max')} ms; {lo['stale_stops']} commands refused by vs-sim as older than command_timeout."
+    )
+
+
+def docs_block(doc: dict) -> str:
+    p = doc["provenance"]
+    quiet = (p.get("load") or {}).get("quiet")
+    lines = [
+        "| figure (320×240 stereo, 30 fps, population 100, recorder on, images not recorded) | measured | goal "
+        "| met? | reason (measured) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows(doc):
+        lines.append(
+            f"| {r['figure']} | {r['measured']} | {r['goal']} | {'yes' if r['met'] else 'no'} | {r['reason']} |"
+        )
+    lines += [
+        "",
+        overload_line(doc),
+        "",
+        f"Generated by `.venv/bin/python benchmarks/bench_goals.py` (`make bench` runs it) from "
+        f"`benchmarks/results/goals.json`; {provenance_line(doc)}."
+        + (
+            ""
+            if quiet
+            else " **Not quiet**: other processes shared the 2 cores, so every figure above is slower "
+            "than this machine alone; re-run `make bench` on a quiet machine and commit the JSON."
+        ),
+    ]
+    return "\n".join(lines)
+
+
+def write_docs(doc: dict) -> None:
+    replace_block(README, BLOCK, docs_block(doc))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--full", action="store_true", help="60 s lockstep runs, 150 budget frames")
+    ap.add_argument("--lockstep-s", type=float, help="sim seconds of the lockstep run (default 30, --full 60)")
+    ap.add_argument("--realtime-s", type=float, default=60.0, help="sim seconds of the realtime run")
+    ap.add_argument("--frames", type=int, help="budget frames (default 90, --full 150)")
+    ap.add_argument("--out", type=Path, default=RESULT)
+    ap.add_argument("--docs-only", action="store_true", help="only the README block from --out")
+    ap.add_argument("--no-docs", action="store_true", help="measure and write the JSON only")
+    a = ap.parse_args(argv)
+    if not a.docs_only:
+        with LoadSampler() as load:
+            figures = measure(
+                a.frames or (150 if a.full else 90), a.lockstep_s or (60.0 if a.full else 30.0), a.realtime_s
+            )
+        write_result(a.out, figures, load=load, command=sys.argv)
+    doc = read_result(a.out)
+    doc["figures"]["goals"] = rows(doc)
+    for r in doc["figures"]["goals"]:
+        print(f"{'MET  ' if r['met'] else 'unmet'} {r['figure']}: {r['measured']} (goal {r['goal']}) {r['reason']}")
+    print(overload_line(doc))
+    if not a.no_docs:
+        write_docs(doc)
+        print(f"wrote the goals table into {README}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

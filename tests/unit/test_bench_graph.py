@@ -1,0 +1,37 @@
+"""benchmarks/bench_graph.py: what a realtime run lost, from the nodes' /diagnostics and the recording."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+
+import bench_graph  # noqa: E402
+
+
+def test_losses_count_each_kind_against_the_frames_due():
+    diag = {
+        "vs_sim": {"frames": 590, "late_frames": 6, "slipped_frames": 10, "stale_stops": 1},
+        "vs_recognition": {"dropped_frames": 4, "pairs_processed": 585},
+    }
+    lo = bench_graph.losses(diag, {"frames": 590, "image_to_command_missing_frames": 5})
+    assert lo["frames_due"] == 600  # published + never rendered
+    assert (lo["sim_late_frames"], lo["sim_slipped_frames"], lo["recognition_dropped_frames"]) == (6, 10, 4)
+    assert lo["commands_missing"] == 5 and lo["stale_stops"] == 1
+    assert lo["fractions"]["sim_slipped_frames"] == pytest.approx(10 / 600)
+    assert lo["dropped_anywhere_fraction"] == pytest.approx((10 + 6 + 5) / 600)
+    nothing = bench_graph.losses({}, {"frames": 0})
+    assert nothing["dropped_anywhere_fraction"] is None and nothing["diagnostics_found"] == []
+
+
+def test_parse_config():
+    assert bench_graph.parse_config("lockstep:off") == {"mode": "lockstep", "images": "off"}
+    assert bench_graph.parse_config("realtime:off:640x480:400") == {
+        "mode": "realtime",
+        "images": "off",
+        "size": (640, 480),
+        "population": 400,
+    }
+    with pytest.raises(SystemExit, match="want mode:images"):
+        bench_graph.parse_config("realtime")
