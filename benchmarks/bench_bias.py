@@ -5,6 +5,7 @@ grid over the working range, over seeds, with and without MFF, for both GA prese
     .venv/bin/python benchmarks/bench_bias.py --write-docs    # the README table from the JSON (no measuring)
     .venv/bin/python benchmarks/bench_bias.py --quick         # 2 depths, 2 seeds (a smoke run, no JSON)
     .venv/bin/python benchmarks/bench_bias.py --isolate       # the fitness's own optimum per variant (no GA)
+    .venv/bin/python benchmarks/bench_bias.py --cost          # CPU per generation: default vs the first pattern
 
 Grid: depths 0.8, 1.1, 1.4 m on the optical axis x 5 orientations (none; 25 deg about x_C, both signs;
 25 deg about y_C, both signs). Each run: the GA from a random population on the still rendered pair for
@@ -204,59 +205,63 @@ def table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-# --- isolating experiment: where is the fitness's own optimum, and how far does the GA scatter? -----------------
-SCAN_STEP = np.array([0.05e-3, 0.05e-3, 0.2e-3, 0.2e-3, 0.2e-3, 0.2e-3])  # scan resolution per axis
+# --- isolating experiment: where is the fitness's own optimum? ----------------------------------------------
 ISOLATE_RESULT = HERE / "results" / "bench_bias_isolate.json"
+COST_RESULT = HERE / "results" / "bench_bias_cost.json"
+#: the first default of the sample pattern (32 + 32 points over 0.4-0.95 / 1.05-1.35, no self-occlusion)
+OLD_PATTERN = dict(samples_inner=32, samples_outer=32, inner_radii=(0.4, 0.95), outer_radii=(1.05, 1.35))
+SEARCH_SIGMAS = (2.0, 1.0, 0.5, 0.5, 0.25, 0.25, 0.1, 0.1, 0.05)  #: local search steps [mm, and ε / 1000]
 
 
 def optimum_offsets(F, images, psi) -> np.ndarray:
-    """Per axis, the offset from the truth of the top of F along that axis alone (the others at the truth):
-    the centroid of the scan points within 0.002 of the maximum (F is piecewise linear, its top a short
-    plateau). Not the joint optimum, but free of the GA: a non-zero offset is the fitness's own bias."""
-    out = []
-    for i in range(6):
-        d = np.arange(-40, 41) * SCAN_STEP[i]
-        P = np.repeat(psi[None], len(d), 0)
-        P[:, i] += d
-        f = F(P, *images)
-        out.append(float(d[f >= f.max() - 0.002].mean()))
-    return np.array(out)
+    """The offset from the truth of the fitness's own joint optimum near the truth, free of the GA: a local
+    random search from the truth (per step 5 rounds of 400 Gaussian candidates about the best so far, the
+    step shrinking from 2 to 0.05 mm / 0.002 to 0.00005 in ε; fixed seed). A non-zero offset is the
+    fitness's own bias (the GA, given time, finds the same top: the GA table's means are of this size)."""
+    rng = np.random.default_rng(1)
+    best, f_best = psi.copy(), F(psi[None], *images)[0]
+    for sigma in SEARCH_SIGMAS:
+        for _ in range(5):
+            cand = best + rng.normal(size=(400, 6)) * 1e-3 * sigma
+            f = F(cand, *images)
+            j = int(f.argmax())
+            if f[j] > f_best:
+                best, f_best = cand[j], f[j]
+    return best - psi
 
 
 def isolate(depths) -> dict:
-    """Variants that each remove one suspected cause: the silhouette model (ellipse vs the r/z circle), the
-    marker's grey rods (they cross in front of the balls), the renderer's sphere (true sphere vs PyBullet's
-    42-vertex GEOM_SPHERE), the image resolution (pixel quantisation of the edges: 640x480), and the
-    fitness's sample pattern (32 + 32 points per ball: where the top of F lies depends on which discrete
-    points cross an edge first; 256 + 256, and the dead band between the inner and the outer points)."""
+    """Variants that each remove or restore one suspected cause: the sample pattern (the first default's 32 +
+    32 points over 0.4-0.95 / 1.05-1.35 vs the rim pattern of 128 + 128 over 0.8-0.98 / 1.02-1.2, and 64 +
+    64 / 256 + 256 of each), the model's self-occlusion (a nearer ball hides part of another), the marker's
+    grey rods in the images (not in the model), the reading of the score maps (bilinear vs nearest pixel)
+    and the silhouette model (ellipse vs the r/z circle)."""
     from vs_recognition.fitness import Fitness, FitnessConfig
 
-    dense = dict(samples_inner=256, samples_outer=256)
+    blind = dict(self_occlusion="none")
     variants = [
-        ("true spheres, rods, ellipse (the default)", {}, {}, 320),
-        ("true spheres, rods, circle", {}, {"silhouette": "circle"}, 320),
-        ("true spheres, no rods, ellipse", {"rods": False}, {}, 320),
-        ("GEOM_SPHERE, rods, ellipse", {"sphere_subdivisions": None}, {}, 320),
-        ("true spheres, rods, ellipse, 640x480", {}, {}, 640),
-        ("true spheres, rods, ellipse, 256+256 samples", {}, dense, 320),
-        ("true spheres, no rods, ellipse, 256+256 samples", {"rods": False}, dense, 320),
-        (
-            "true spheres, no rods, ellipse, 256+256 samples, bands 0.99/1.01",
-            {"rods": False},
-            dict(dense, inner_radii=(0.4, 0.99), outer_radii=(1.01, 1.35)),
-            320,
-        ),
+        ("rim 128+128, self-occlusion (the default)", {}, {}),
+        ("rim 128+128, no self-occlusion", {}, blind),
+        ("rim 128+128, self-occlusion, images without rods", {"rods": False}, {}),
+        ("rim 128+128, self-occlusion, nearest pixel", {}, dict(interpolation="nearest")),
+        ("rim 128+128, self-occlusion, circle", {}, dict(silhouette="circle")),
+        ("rim 64+64, self-occlusion", {}, dict(samples_inner=64, samples_outer=64)),
+        ("first pattern 32+32, no self-occlusion (the old default)", {}, dict(OLD_PATTERN, **blind)),
+        ("first pattern 32+32, self-occlusion", {}, OLD_PATTERN),
+        ("first pattern 256+256, self-occlusion", {}, dict(OLD_PATTERN, samples_inner=256, samples_outer=256)),
     ]
     rows = []
-    for name, scene_kw, fit_kw, width in variants:
-        with MarkerScene(width, width * 3 // 4, **scene_kw) as scene:
+    with MarkerScene() as scene, MarkerScene(rods=False) as bare:
+        poses = grid(depths)
+        shots = {True: [scene.render(psi_to_se3(p["psi"])) for p in poses]}
+        shots[False] = [bare.render(psi_to_se3(p["psi"])) for p in poses]
+        for name, scene_kw, fit_kw in variants:
             F = Fitness(scene.rig, FitnessConfig(**fit_kw))
-            offs = []
-            for pose in grid(depths):
-                offs.append(optimum_offsets(F, scene.render(psi_to_se3(pose["psi"])), pose["psi"]))
-            offs = np.array(offs)
+            images = shots[scene_kw.get("rods", True)]
+            offs = np.array([optimum_offsets(F, im, p["psi"]) for p, im in zip(poses, images)])
             row = {
                 "variant": name,
+                "fitness": fit_kw,
                 "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
                 "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
                 "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES)) for o in offs)),
@@ -265,10 +270,8 @@ def isolate(depths) -> dict:
             }
             rows.append(row)
             print(
-                f"  {name:40s} mean "
-                + " ".join(f"{a} {row['mean_offset'][a] * 1e3:+.2f}" for a in AXES)
-                + "  max|.| "
-                + " ".join(f"{row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
+                f"  {name:58s} max|.| "
+                + " ".join(f"{a} {row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
                 + f"  in bounds {row['poses_within_bounds']}/{row['poses']}",
                 flush=True,
             )
@@ -276,17 +279,60 @@ def isolate(depths) -> dict:
         "rows": rows,
         "depths": list(depths),
         "tilts": [t[0] for t in TILTS],
-        "scan_step": SCAN_STEP.tolist(),
+        "search_sigmas": list(SEARCH_SIGMAS),
         "bounds": BOUNDS,
     }
+
+
+def cost(pairs: int = 10, block: int = 20) -> dict:
+    """CPU time of one ``Recogniser.step`` (one generation: GA operators + fitness of the population) with
+    the default fitness (A) and with the first pattern without self-occlusion (B), population 100 and 400,
+    tracking at 1.1 m on a still pair: A and B in turn, ``block`` generations each, ``pairs`` times; the
+    ratio is taken pair by pair (process CPU time, so the other processes' load shows less)."""
+    from dataclasses import replace
+
+    out = []
+    with MarkerScene() as scene:
+        pose = grid((1.1,))[0]
+        images = scene.render(psi_to_se3(pose["psi"]))
+        for population in (100, 400):
+            recs = []
+            for kw in ({}, dict(OLD_PATTERN, self_occlusion="none")):
+                ga, fit = presets.configs("suite", seed=0, population=population)
+                rec = Recogniser(scene.rig, ga, replace(fit, **kw))
+                start_near(rec, pose["psi"], 0)
+                for _ in range(10):
+                    rec.step(*images)
+                recs.append(rec)
+            ms: list[list[float]] = [[], []]
+            for _ in range(pairs):
+                for rec, t in zip(recs, ms):
+                    t0 = time.process_time()
+                    for _ in range(block):
+                        rec.step(*images)
+                    t.append((time.process_time() - t0) / block * 1e3)
+            a, b = np.array(ms[0]), np.array(ms[1])
+            out.append(
+                {
+                    "population": population,
+                    "ms_default": float(np.median(a)),
+                    "ms_old_pattern": float(np.median(b)),
+                    "ratio_median": float(np.median(a / b)),
+                    "ratio_min": float((a / b).min()),
+                    "ratio_max": float((a / b).max()),
+                }
+            )
+            print(f"  population {population}: {out[-1]}", flush=True)
+    return {"rows": out, "pairs": pairs, "block": block}
 
 
 def isolate_table(doc: dict) -> str:
     f = doc["figures"]
     lines = [
-        "Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own optimum "
-        "from the truth, per axis alone (no GA), over the same grid; mean and max |offset| over the poses "
-        "(x, y, z in mm, ε ×1000), and the poses whose offsets are all within the bounds:",
+        "Isolating experiment (`benchmarks/bench_bias.py --isolate`): the offset of the fitness's own joint "
+        "optimum from the truth (a local search from the truth, no GA) over the same grid, one variant of the "
+        "model or the images at a time; mean and max |offset| over the poses (x, y, z in mm, ε ×1000), and the "
+        "poses whose offsets are all within the bounds:",
         "",
         "| variant | mean x / y / z | mean ε1 / ε2 / ε3 | max abs x / y / z | max abs ε1 / ε2 / ε3 | in bounds |",
         "|---|---|---|---|---|---|",
@@ -309,6 +355,27 @@ def isolate_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def cost_table(doc: dict) -> str:
+    f = doc["figures"]
+    lines = [
+        f"Cost of the fitness (`benchmarks/bench_bias.py --cost`): CPU time of one generation (GA + fitness of the "
+        f"population) on a still pair at 1.1 m, the default fitness (rim 128+128 points, self-occlusion) and the "
+        f"first pattern (32+32, none), in turn {f['pairs']} times {f['block']} generations; the ratio is taken "
+        f"pair by pair (median, min-max). Milliseconds from a shared, loaded machine: compare the ratio, not the "
+        f"times.",
+        "",
+        "| population | default [ms] | first pattern [ms] | ratio (min-max) |",
+        "|---|---|---|---|",
+    ]
+    for r in f["rows"]:
+        lines.append(
+            f"| {r['population']} | {r['ms_default']:.2f} | {r['ms_old_pattern']:.2f} | "
+            f"{r['ratio_median']:.2f} ({r['ratio_min']:.2f}-{r['ratio_max']:.2f}) |"
+        )
+    lines += ["", f"({provenance_line(doc)}.)"]
+    return "\n".join(lines)
+
+
 BEGIN, END = "<!-- bench_bias:begin -->", "<!-- bench_bias:end -->"
 
 
@@ -318,6 +385,8 @@ def write_docs() -> None:
     body = table(doc)
     if ISOLATE_RESULT.exists():
         body += "\n\n" + isolate_table(read_result(ISOLATE_RESULT))
+    if COST_RESULT.exists():
+        body += "\n\n" + cost_table(read_result(COST_RESULT))
     block = f"{BEGIN}\n{body}\n{END}"
     if BEGIN in text:
         a, b = text.index(BEGIN), text.index(END) + len(END)
@@ -337,6 +406,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
     ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
+    ap.add_argument("--cost", action="store_true", help="CPU per generation (default vs first) -> bench_bias_cost.json")
     a = ap.parse_args()
     if a.write_docs:
         write_docs()
@@ -346,6 +416,12 @@ def main() -> int:
             figures = isolate((0.8, 1.1, 1.4))
         write_result(ISOLATE_RESULT, figures, load=load, command=sys.argv)
         print(f"wrote {ISOLATE_RESULT}")
+        return 0
+    if a.cost:
+        with LoadSampler() as load:
+            figures = cost()
+        write_result(COST_RESULT, figures, load=load, command=sys.argv)
+        print(f"wrote {COST_RESULT}")
         return 0
     if a.with_random:
         CONFIGS.append(("suite", "random"))

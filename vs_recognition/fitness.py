@@ -9,14 +9,26 @@ Each ball is projected with the rig (``model.project_model``) as its silhouette:
 ellipse of a sphere (``silhouette="ellipse"``; near the optical axis a disc of radius ρ = fx·r/z, which
 ``silhouette="circle"`` uses everywhere). A fixed pattern of unit-disc points is mapped onto it:
 
-* ``samples_inner`` points on a sunflower (Vogel) spiral spread by area over ``inner_radii``·ρ
-  (default 0.4-0.95) -- the region that should show the ball's colour;
-* ``samples_outer`` points spread by area over the annulus ``outer_radii``·ρ (default 1.05-1.35)
+* ``samples_inner`` points (default 128) on a sunflower (Vogel) spiral spread by area over
+  ``inner_radii``·ρ (default 0.8-0.98) -- the rim of the region that should show the ball's colour;
+* ``samples_outer`` points (128) spread by area over the annulus ``outer_radii``·ρ (default 1.02-1.2)
   -- the surrounding strip that should not.
 
 The pattern crowds the ball's edge from both sides and leaves the centre out: where a ball is, is
 written at its edge, so F falls off linearly with the displacement of the model's edge against the
-image's edge.
+image's edge. Only the points within a pixel or two of the edge say where it is, so they are all put
+there, densely, with a narrow dead band (0.98-1.02) between the two sides: with 32 + 32 points over
+0.4-0.95 / 1.05-1.35 (the first default) about 8 + 10 points per ball sat near the edge, the top of F
+was a plateau about a pixel wide, and where the GA found its highest point on it depended on which few
+points crossed a pixel first: the still-camera estimate's mean error reached several mm in z and a few
+0.001 in ε (``benchmarks/bench_bias.py``; the isolating experiment ``--isolate`` and the generation
+cost ``--cost`` are tabulated in the README).
+
+The model knows its own marker: where a nearer ball hides part of a ball in one image
+(``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
+the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
+ball that does not fit, and the optimum moves to cover that. The thin grey rods that join the balls are
+not modelled (the isolating experiment measures what they move).
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
@@ -38,8 +50,9 @@ The fitness (Eq. (14) averages its best value over time)
 
     F = clip( 1/6 · Σ_{c ∈ {L,R}} Σ_{k ∈ {r,g,b}} [ mean_inner s_k  -  w_out · mean_outer s_k ],  0, 1 )
 
-A correct pose scores about 0.9-0.98 (all inner points on their ball, the strip off it; the grey rods
-that join the balls, shading and edge pixels cost a little); a pose that misses scores 0; a pose that
+A correct pose scores about 0.85-0.95 (all inner points on their ball, the strip off it; the points
+next to the edge read the edge pixels in part, and the grey rods that join the balls and shading cost a
+little); a pose that misses scores 0; a pose that
 hits one ball in one image scores about 1/6, which gives the GA partial credit to climb on. The strip
 makes size, and hence depth, observable in one image: a model too far away (too small) keeps its inner
 points on the ball but puts its strip on the ball too. Depth is mainly fixed by the disparity between
@@ -102,6 +115,7 @@ class FitnessConfig:
     dark_level: float = from_spec()  #: I = R+G+B below which the score fades out linearly (0..765)
     outer_weight: float = from_spec()  #: w_out: penalty weight of the strip
     interpolation: str = from_spec()  #: "bilinear" or "nearest"
+    self_occlusion: str = from_spec()  #: "balls": a nearer ball hides a ball's samples; "none"
     guide_sigmas: tuple[float, ...] = (DEFAULTS["guide_sigma"],)  #: blur scale(s) of the guide [px at 320 px]
     guide_weight: float = from_spec()  #: λ: weight of the guide in the GA's selection score
     guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
@@ -173,6 +187,7 @@ class Fitness:
         pattern, self.n_inner = sample_pattern(self.config)
         self._pattern_u = pattern[:, 0].astype(np.float32)
         self._pattern_v = pattern[:, 1].astype(np.float32)
+        self._pattern_h = np.stack([np.ones(len(pattern)), pattern[:, 0], pattern[:, 1]]).astype(np.float32)  # (3, S)
         self.n_samples = pattern.shape[0]
         self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
         self._interp = INTERPOLATIONS[self.config.interpolation]
@@ -220,24 +235,86 @@ class Fitness:
     def project(self, psi: np.ndarray) -> Projection:
         return project_model(psi, self.rig, silhouette=self.config.silhouette)
 
-    def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
-        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 maps for ``cv2.remap``: the unit pattern
-        mapped onto each ball's silhouette in normalised coordinates, (xn, yn) + M p, then the camera."""
+    def sample_points(
+        self, proj: Projection, scale: tuple[float, float] = (1.0, 1.0), offset: tuple[float, float] = (0.0, 0.0)
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample points (2 cameras, N, 3 balls, S), float32: the unit pattern mapped onto each ball's
+        silhouette in normalised image coordinates, (xn, yn) + M p, then scaled and offset per axis (K's
+        fx, cx and fy, cy give pixels). One matrix product per axis: [1, pu, pv] times each silhouette's
+        [x0, m0, m1]."""
         f32 = np.float32
-        pu, pv = self._pattern_u, self._pattern_v
-        m00, m01, m11 = (a.astype(f32)[..., None] for a in (proj.m00, proj.m01, proj.m11))
-        xn = proj.xn.astype(f32)[..., None] + m00 * pu + m01 * pv
-        yn = proj.yn.astype(f32)[..., None] + m01 * pu + m11 * pv
+        out = []
+        for centre, m_a, m_b, k, c in (
+            (proj.xn, proj.m00, proj.m01, scale[0], offset[0]),
+            (proj.yn, proj.m01, proj.m11, scale[1], offset[1]),
+        ):
+            coef = np.stack([centre * k + c, m_a * k, m_b * k], axis=-1).astype(f32)  # (2, N, 3, 3)
+            out.append(coef @ self._pattern_h)  # (2, N, 3, S)
+        return out[0], out[1]
+
+    def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
+        """Sample coordinates (2 cameras, N, 3 balls, S) as float32 pixel maps for ``cv2.remap``: the unit
+        pattern mapped onto each ball's silhouette in normalised coordinates, (xn, yn) + M p, then the camera
+        (through the lens when it has distortion, then K)."""
         cam = self.rig.camera
         if cam.distorted:  # the lens (plumb_bob D of the CameraInfo): the shared projection of vs_interfaces
-            u, v = cam.normalised_to_pixel(xn, yn)
-            return u.astype(f32), v.astype(f32)
-        return xn * f32(cam.fx) + f32(cam.cx), yn * f32(cam.fy) + f32(cam.cy)
+            u, v = cam.normalised_to_pixel(*self.sample_points(proj))
+            return u.astype(np.float32), v.astype(np.float32)
+        return self.sample_points(proj, (cam.fx, cam.fy), (cam.cx, cam.cy))
 
-    def read(self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
-        """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image)."""
+    def channels(self, proj: Projection) -> np.ndarray | None:
+        """Which ball's colour each sample should show where the marker hides part of itself
+        (``self_occlusion="balls"``): (2 cameras, N, 3 balls, S) int8 ball index, or None when no individual
+        has two overlapping silhouettes in either image (then every sample of ball k reads s_k).
+
+        An inner sample of ball k that falls inside the silhouette of a ball j nearer to that camera sees j,
+        not k, so it reads s_j (the model predicts j's colour there). The strip's samples keep s_k (inside
+        another ball they read about 0, as they should). Only the pairs whose silhouettes can overlap
+        (centre distance below the sum of their bounding radii) are tested, so a marker whose balls are
+        apart costs one comparison per pair."""
+        if self.config.self_occlusion == "none":
+            return None
+        ni = self.n_inner
+        # a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis
+        rad = np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
+        dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
+        dy = proj.yn[..., :, None] - proj.yn[..., None, :]
+        reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
+        nearer = proj.dist[..., None, :] < proj.dist[..., :, None]  # j nearer than k (the diagonal is False)
+        c, n, k, j = np.nonzero(nearer & (dx * dx + dy * dy < reach * reach))
+        if c.size == 0:
+            return None
+        # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
+        pu, pv = self._pattern_u[:ni], self._pattern_v[:ni]
+        ka, kb, kd = (m[c, n, k, None] for m in (proj.m00, proj.m01, proj.m11))
+        qx = proj.xn[c, n, k, None] + ka * pu + kb * pv - proj.xn[c, n, j, None]
+        qy = proj.yn[c, n, k, None] + kb * pu + kd * pv - proj.yn[c, n, j, None]
+        a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
+        det = a * d - b * b
+        px, py = (d * qx - b * qy) / det, (a * qy - b * qx) / det
+        inside = px * px + py * py < 1.0
+        shape = proj.xn.shape + (self.n_samples,)
+        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        # a ball hidden by both others: the nearer occluder is written last
+        order = np.lexsort((-proj.dist[c, n, j], k, n, c))
+        first = np.ones(order.size, dtype=bool)
+        key = (c * shape[1] + n) * 3 + k
+        first[1:] = key[order][1:] != key[order][:-1]
+        for rows in (order[first], order[~first]):
+            if rows.size:
+                cur = ch[c[rows], n[rows], k[rows], :ni]
+                ch[c[rows], n[rows], k[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
+        return ch
+
+    def read(
+        self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(3 balls, N, S) uint8: each sample of ball k reads s_k at its point (0 off the image), or the
+        score of the ball ``channels`` (N, 3, S) names for it."""
         k = map_u.shape[1]
         out = remap_points(scores, map_u, map_v, self._interp)  # (N, 3 balls, S, 4)
+        if channels is not None:
+            return np.take_along_axis(out, channels[..., None], axis=-1)[..., 0].transpose(1, 0, 2)
         balls = np.arange(k)
         return out[:, balls, :, balls]  # ball k reads its own score channel
 
@@ -256,11 +333,14 @@ class Fitness:
     def ball_terms_on(self, proj: Projection, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball."""
         map_u, map_v = self.sample_maps(proj)
+        ch = self.channels(proj)
         terms = np.zeros(map_u.shape[:3], dtype=np.float32)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
             maps, u0, v0 = self.box_scores(image, map_u[c], map_v[c])
             if maps is not None:  # else every sample is off the image and reads 0
-                read = self.read(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0))
+                read = self.read(
+                    maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0), None if ch is None else ch[c]
+                )
                 terms[c] = (read @ self._weights_u8).T
         return terms
 

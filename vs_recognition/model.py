@@ -106,7 +106,8 @@ class Projection:
     ``ru``, ``rv``: (N, 3) small-angle apparent ball radius fx·r/z, fy·r/z in pixels (the same in both
     cameras, which share depth); ``z``: (N, 3) ball-centre depths [m]; ``xn``, ``yn``, ``m00``, ``m01``,
     ``m11``: (2, N, 3) each ball's silhouette in normalised image coordinates, centre and unit-disc matrix
-    (see the module docstring)."""
+    (see the module docstring); ``dist``: (2, N, 3) each ball centre's distance from each camera's centre,
+    which orders the balls where their silhouettes overlap (the nearer one hides the other)."""
 
     u: np.ndarray
     v: np.ndarray
@@ -118,6 +119,7 @@ class Projection:
     m00: np.ndarray
     m01: np.ndarray
     m11: np.ndarray
+    dist: np.ndarray  #: (2, N, 3) distance of each ball's centre from each camera's optical centre [m]
 
 
 SILHOUETTES = ("ellipse", "circle")
@@ -168,6 +170,17 @@ def project_model(
     v = y * (cam.fy * inv_z) + cam.cy
     zz = np.broadcast_to(z, x.shape)
     xn, yn, m00, m01, m11 = silhouettes(x, y, zz, radius, silhouette)
+    dist = np.sqrt(x * x + y * y + zz * zz)
     return Projection(
-        u=u, v=v, ru=cam.fx * radius * inv_z, rv=cam.fy * radius * inv_z, z=z, xn=xn, yn=yn, m00=m00, m01=m01, m11=m11
+        u=u,
+        v=v,
+        ru=cam.fx * radius * inv_z,
+        rv=cam.fy * radius * inv_z,
+        z=z,
+        xn=xn,
+        yn=yn,
+        m00=m00,
+        m01=m01,
+        m11=m11,
+        dist=dist,
     )

@@ -222,10 +222,10 @@ SPECS: tuple[ParamSpec, ...] = (
         1.0,
     ),
     # --- the model and fitness -------------------------------------------------------------------------
-    ParamSpec("samples_inner", 32, "sample points on each ball's disc", 1, 1024),
-    ParamSpec("samples_outer", 32, "sample points in the strip around each ball", 0, 1024),
-    ParamSpec("inner_radii", [0.4, 0.95], "inner region [from, to] in apparent ball radii", 0.0, 1.0, length=2),
-    ParamSpec("outer_radii", [1.05, 1.35], "surrounding strip [from, to] in apparent ball radii", 1.0, 5.0, length=2),
+    ParamSpec("samples_inner", 128, "sample points on each ball's disc", 1, 1024),
+    ParamSpec("samples_outer", 128, "sample points in the strip around each ball", 0, 1024),
+    ParamSpec("inner_radii", [0.8, 0.98], "inner region [from, to] in apparent ball radii", 0.0, 1.0, length=2),
+    ParamSpec("outer_radii", [1.02, 1.2], "surrounding strip [from, to] in apparent ball radii", 1.0, 5.0, length=2),
     ParamSpec("chroma_tolerance", 0.30, "chromaticity distance at which the colour score reaches 0", 0.01, 1.0),
     ParamSpec("dark_level", 90.0, "R+G+B below which the colour score fades out", 1.0, 765.0),
     ParamSpec("outer_weight", 1.0, "penalty weight of the strip", 0.0, 10.0),
@@ -237,6 +237,13 @@ SPECS: tuple[ParamSpec, ...] = (
         choices=("ellipse", "circle"),
     ),
     ParamSpec("interpolation", "bilinear", "how samples read the score maps", choices=INTERPOLATIONS),
+    ParamSpec(
+        "self_occlusion",
+        "balls",
+        "what of its own marker the model lets hide a ball's samples: balls (a nearer ball's silhouette: the "
+        "hidden samples read the nearer ball's colour) or none (every ball is seen whole)",
+        choices=("balls", "none"),
+    ),
     ParamSpec(
         "guide_sigma",
         16.0,

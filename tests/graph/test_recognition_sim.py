@@ -85,7 +85,7 @@ def test_still_target_an_estimate_for_every_frame_and_converged_to_ground_truth(
     errs = np.array([servo.errors(t)[:2] for t in late])
     assert np.all(errs[:, 0] < 0.012) and np.all(errs[:, 1] < 2.0), errs
     assert np.median(errs[:, 0]) < 0.006
-    assert all(servo.estimates[t].valid and servo.estimates[t].fitness >= 0.9 for t in late)
+    assert all(servo.estimates[t].valid and servo.estimates[t].fitness >= 0.85 for t in late)
 
 
 def test_baseline_estimator_through_the_node_with_the_debug_image(ros_graph):
@@ -100,7 +100,7 @@ def test_baseline_estimator_through_the_node_with_the_debug_image(ros_graph):
     for t in stamps:
         e = servo.estimates[t]
         pos, ang, _ = servo.errors(t)
-        assert e.estimator == "baseline" and e.valid and not e.mff_applied and e.fitness > 0.9
+        assert e.estimator == "baseline" and e.valid and not e.mff_applied and e.fitness > 0.85
         assert pos < 0.005 and ang < 1.0
 
 

@@ -42,7 +42,7 @@ def fit(scene):
 def test_correct_pose_scores_about_0_9_and_wrong_poses_about_0(fit, renders):
     rng = np.random.default_rng(0)
     for psi, (L, R) in zip(POSES, renders):
-        assert 0.9 <= fit(psi[None], L, R)[0] <= 1.0
+        assert 0.85 <= fit(psi[None], L, R)[0] <= 1.0
         wrong = psi + np.concatenate([rng.choice([-1, 1], 3) * rng.uniform(0.08, 0.2, 3), np.zeros(3)])
         assert fit(wrong[None], L, R)[0] < 0.05
     # a model entirely off the image reads black and scores exactly 0
@@ -104,13 +104,16 @@ def test_depth_optimum_is_sub_pixel(fit, renders, scene):
 def test_pattern_and_config_validation():
     pattern, n_inner = sample_pattern(FitnessConfig())
     r = np.linalg.norm(pattern, axis=1)
-    assert n_inner == 32 and pattern.shape == (64, 2)
-    assert np.all((r[:32] >= 0.4 - 1e-9) & (r[:32] <= 0.95)) and np.all((r[32:] >= 1.05) & (r[32:] <= 1.35))
+    assert n_inner == 128 and pattern.shape == (256, 2)
+    assert np.all((r[:128] >= 0.8 - 1e-9) & (r[:128] <= 0.98)) and np.all((r[128:] >= 1.02) & (r[128:] <= 1.2))
+    # spread by area: each half of an annulus' area holds half of its points
+    assert abs(np.sum(r[:128] ** 2 < (0.8**2 + 0.98**2) / 2) - 64) <= 1
     for bad, text in (
         ({"samples_inner": 0}, "samples_inner"),
         ({"inner_radii": (0.5, 1.2)}, "inner_radii"),
         ({"outer_radii": (0.9, 1.3)}, "outer_radii"),
         ({"interpolation": "cubic"}, "interpolation"),
+        ({"self_occlusion": "rods"}, "self_occlusion"),
         ({"guide_sigmas": ()}, "guide_sigmas"),
     ):
         with pytest.raises(ValueError, match=text):
@@ -138,3 +141,50 @@ def test_large_populations_are_evaluated_like_small_ones(fit, renders):
     np.testing.assert_allclose(F_all[idx], F_part, atol=1e-6)
     np.testing.assert_allclose(G_all[idx], G_part, atol=1e-6)
     np.testing.assert_allclose(B_all[idx], B_part, atol=1e-6)
+
+
+def test_the_fitness_is_continuous_in_the_pose(fit, renders):
+    """Bilinear reading: a shift of the pose by a tenth of a pixel changes F; nearest-pixel reading keeps F
+    on a step for most such shifts (it changes only when a sample crosses a pixel boundary)."""
+    psi, (L, R) = POSES[1], renders[1]
+    px = psi[2] / fit.rig.camera.fx  # metres per pixel at this depth
+    shifts = psi + np.outer(np.arange(1, 6) * 0.1 * px, [1, 0, 0, 0, 0, 0])
+    f0 = fit(psi[None], L, R)[0]
+    assert np.all(np.abs(fit(shifts, L, R) - f0) > 1e-5)
+    near = Fitness(fit.rig, FitnessConfig(interpolation="nearest", samples_inner=8, samples_outer=8))
+    fn = near(np.stack([psi, psi + [0.01 * px, 0, 0, 0, 0, 0]]), L, R)
+    assert fn[0] == fn[1]
+
+
+#: 1.1 m, turned 25 deg about -y_C: the blue ball (nearer) covers part of the red ball in the left image
+OVERLAP = se3_to_psi(pin.SE3(pin.exp3(np.radians(-25.0) * np.array([0.0, 1.0, 0.0])), np.array([0.0, 0.0, 1.1])))
+
+
+def test_a_ball_the_model_itself_hides_reads_the_nearer_balls_colour(scene):
+    L, R = scene.render(psi_to_se3(OVERLAP))
+    seen = Fitness(scene.rig)
+    blind = Fitness(scene.rig, FitnessConfig(self_occlusion="none"))
+    ch = seen.channels(seen.project(OVERLAP[None]))
+    assert ch is not None and np.any(ch[0, 0, 0] == 2) and np.all(ch[1, 0, 0] == 0)  # red partly behind blue (left)
+    assert np.all(ch[:, 0, 0, seen.n_inner :] == 0)  # the strip keeps its own ball's score
+    red_left = seen.ball_terms(OVERLAP[None], L, R)[0, 0, 0]
+    assert red_left > 0.85 > blind.ball_terms(OVERLAP[None], L, R)[0, 0, 0]
+    apart = np.array([0.0, 0.0, 1.1, 0.0, 0.0, 0.0])
+    assert seen.channels(seen.project(apart[None])) is None  # no overlap: nothing to test per sample
+
+
+def test_the_still_estimate_is_unbiased_within_the_bounds_at_an_overlapping_pose(scene):
+    """Issue #13's bias bounds at one grid pose of benchmarks/bench_bias.py (where one ball hides part of
+    another): the mean of the GA's estimate over 20 frames after 40, tracking from near the truth."""
+    from vs_recognition import presets
+    from vs_recognition.recogniser import Recogniser
+
+    L, R = scene.render(psi_to_se3(OVERLAP))
+    rec = Recogniser(scene.rig, *presets.configs("suite", seed=0))
+    rng = np.random.default_rng([0, 7])
+    near = np.array([0.03, 0.03, 0.05, 0.05, 0.05, 0.05])
+    rec.ga.population = rec.ga.constrain(OVERLAP + rng.uniform(-1.0, 1.0, (rec.ga.config.population, 6)) * near)
+    errs = [rec.step(L, R).psi - OVERLAP for _ in range(60)][40:]
+    mean = np.mean(errs, axis=0)
+    bounds = np.array([0.5e-3, 0.5e-3, 1.0e-3, 1e-3, 1e-3, 1e-3])
+    assert np.all(np.abs(mean) <= bounds), mean

@@ -50,7 +50,7 @@ def test_converges_from_a_random_population_within_60_frames(scene, psi, seed):
     for _ in range(59):
         est = rec.step(L, R)
     pos, ang = errors(est.psi, psi)
-    assert est.valid and est.fitness >= 0.9
+    assert est.valid and est.fitness >= 0.85
     assert pos < 0.01 and ang < 2.0, (pos, ang)
     assert est.generation == 59 and not est.mff_applied
 
@@ -107,7 +107,7 @@ def test_baseline_measures_the_pose_and_says_when_it_lost_it(scene):
     est = base.step(L, R)
     pos, ang = errors(est.psi, psi)
     assert est.valid and est.estimator == "baseline"
-    assert pos < 0.005 and ang < 1.0 and est.fitness > 0.9
+    assert pos < 0.005 and ang < 1.0 and est.fitness > 0.85
     off = np.array([0.3, 0.0, 0.8, 0.0, 0.0, 0.0])  # the red ball leaves the image
     L2, R2 = scene.render(psi_to_se3(off))
     lost = base.step(L2, R2)
