@@ -136,6 +136,7 @@ class SimNode(Node):
         self._last_frame: Frame | None = None
         self._last_clock_ns = -1
         self.frames = 0
+        self.late_frames = 0  # realtime: frames published more than one frame period after their wall time
         self._wall0 = time.monotonic()
         self._stats_at = self._wall0
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
@@ -245,6 +246,14 @@ class SimNode(Node):
         stamp = ns_to_stamp(f.stamp_ns)
         self._publish_clock(f.stamp_ns, force=again)
         self._pub_frame_js.publish(self._joint_msg(f.joints))
+        # What the lockstep chain waits for goes out first (the recogniser starts on the pair at once);
+        # TF and ground truth, for viewers, the recorder and evaluation only, follow.
+        self._info_l.header.stamp = stamp
+        self._info_r.header.stamp = stamp
+        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
+        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
+        self._pub_info_l.publish(self._info_l)
+        self._pub_info_r.publish(self._info_r)
         if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
             self._tf.send_joints(
                 dict(zip(JOINT_NAMES, f.joints.q)), stamp, [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)]
@@ -253,12 +262,6 @@ class SimNode(Node):
         if f.w_T_m is not None:
             self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))
             self._pub_gt_cm.publish(se3_to_pose_stamped(f.c_T_m, stamp, FRAME_CAMERA))
-        self._info_l.header.stamp = stamp
-        self._info_r.header.stamp = stamp
-        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
-        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
-        self._pub_info_l.publish(self._info_l)
-        self._pub_info_r.publish(self._info_r)
 
     def _render_and_publish(self) -> None:
         f = self.sim.render_frame()
@@ -325,6 +328,8 @@ class SimNode(Node):
                     self._finish()
                     return
                 self._render_and_publish()
+                if self._pacer.lateness(time.monotonic(), self.sim.step) > 1.0 / self.settings.config.camera_fps:
+                    self.late_frames += 1
         self._drain_events()
 
     # --- inputs --------------------------------------------------------------------------------------------
@@ -410,13 +415,21 @@ class SimNode(Node):
             f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
             f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
             f"late answers dropped {self.scheduler.late_commands}"
+            + ("" if self.lockstep else f", late frames {self.late_frames}, slipped frames {self._slipped_frames()}")
         )
+
+    def _slipped_frames(self) -> int:
+        """Realtime: frames' worth of sim time the pacer dropped to stay on the wall clock (0 in lockstep)."""
+        pacer = getattr(self, "_pacer", None)
+        return 0 if pacer is None else int(round(pacer.slipped * self.settings.config.camera_fps))
 
     def _health_counters(self) -> dict[str, int]:
         st = self.sim.stats
         return {
             "late_commands": self.scheduler.late_commands,
             "frames": self.frames,
+            "late_frames": self.late_frames,
+            "slipped_frames": self._slipped_frames(),
             "missed_commands": st["missed"],
             "stale_stops": st["stale_stop"],
         }
