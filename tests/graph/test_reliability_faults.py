@@ -192,7 +192,7 @@ RECONVERGED_MM = 5.0  # |e_p| at the end of the run
 LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
 FRAME_RATE = 30.0  # frames per sim second (E1)
 MAX_UNRECORDED_S = 1.0  # sim s of the new recogniser's first estimates the recorder may miss (measured 0-16 frames)
-MAX_GAP_S = 2.0  # sim s of frames without estimate/command at the respawn (measured 0.40 s; 18 s wall outage)
+MAX_GAP_S = 2.0  # sim s from the old node's last estimate until every frame is answered (measured 0.3-0.5 s)
 
 
 def metadata(mcap: Path, name: str) -> dict:
@@ -304,23 +304,32 @@ def test_vs_run_kill_each_node(tmp_path, victim):
         assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
 
 
-def respawn_gap(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: list[int], t_old: int) -> dict:
-    """The frames of a respawn, around the killed recogniser's last estimate ``t_old``: ``gap``, those with no
-    command after the last command before ``t_old`` (nobody answered: the sim stepped each on its
-    lockstep_timeout with q̇_d = 0) up to the first command after it (``resumed``); ``unrecorded``, the
-    commanded frames from ``resumed`` on whose estimate the recording lacks (the new recogniser published them
-    before the recorder matched its publisher: the servo had them); and ``outside``, any other
-    frame without an estimate or a command (lost elsewhere: must be none)."""
+def respawn_window(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: list[int], t_old: int) -> dict:
+    """The frames of a respawn, around the killed recogniser's last estimate ``t_old``.
+
+    ``window``: from the first frame after the last command before ``t_old`` (the old node's last estimate may
+    have reached the recorder and not the servo: the kill cut its delivery) up to ``steady``, the first frame from
+    which on every frame has a recorded estimate and a command. In the window, ``no_command`` frames nobody
+    answered in time (the sim stepped each after its lockstep_timeout with q̇_d = 0: the outage, and a cold new
+    node's first slow answers) and ``unrecorded`` ones the servo answered but whose estimate the recording lacks
+    (published before the recorder matched the new publisher). ``outside``: any frame before the window without
+    an estimate or a command (lost elsewhere: must be none)."""
     cmds, ests = set(cmd_stamps), set(est_stamps)
     frames = sorted(set(frame_stamps))
-    resumed = min((t for t in cmds if t > t_old), default=None)
-    # the old node's last estimate may have reached the recorder and not the servo (the kill cut its delivery)
     last_cmd = max((t for t in cmds if t <= t_old), default=-1)
-    gap = [t for t in frames if t > last_cmd and (resumed is None or t < resumed)]
-    first_est = min((t for t in ests if t > t_old), default=None)
-    unrecorded = [t for t in frames if resumed is not None and resumed <= t and (first_est is None or t < first_est)]
-    outside = [t for t in frames if t not in gap and t not in unrecorded and (t not in cmds or t not in ests)]
-    return {"gap": gap, "resumed": resumed, "unrecorded": unrecorded, "outside": outside}
+    complete = [t in cmds and t in ests for t in frames]
+    steady_i = len(frames)
+    while steady_i > 0 and complete[steady_i - 1] and frames[steady_i - 1] > last_cmd:
+        steady_i -= 1
+    steady = frames[steady_i] if steady_i < len(frames) else None
+    window = [t for t in frames[:steady_i] if t > last_cmd]
+    return {
+        "window": window,
+        "steady": steady,
+        "no_command": [t for t in window if t not in cmds],
+        "unrecorded": [t for t in window if t in cmds and t not in ests],
+        "outside": [t for t, ok in zip(frames, complete) if t <= last_cmd and not ok],
+    }
 
 
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
@@ -398,24 +407,28 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     err = 1000 * np.sqrt(e.x**2 + e.y**2 + e.z**2)
     assert times[-1] >= s["duration"] - 0.05 and err < RECONVERGED_MM, f"|e_p| {err:.1f} mm at {times[-1]:.2f} s"
     # losses at the respawn, counted on the recorded frames (the sim's per-frame joint states)
-    gap = respawn_gap(
-        [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.frame_joint_states]],
+    frame_stamps = [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.frame_joint_states]]
+    gap = respawn_window(
+        frame_stamps,
         [stamp_to_ns(m.header.stamp) for m in msgs[TOPICS.joint_command]],
         [stamp_to_ns(m.header.stamp) for m in est],
         stamp_to_ns(est[restart - 1].header.stamp),
     )
-    n_gap, n_unrec = len(gap["gap"]), len(gap["unrecorded"])
-    # the new GA counts generations from 0, one per frame: its first recorded estimate's generation counts its
-    # estimates the recording lacks -- those the servo answered (commanded frames) and those of gap frames that
-    # neither the servo nor the recorder had matched in time (measured: 0-21)
-    assert n_unrec <= gens[restart] <= n_unrec + n_gap < gens[restart - 1], (gens[restart - 1 : restart + 2], gap)
+    n_gap, n_unrec = len(gap["no_command"]), len(gap["unrecorded"])
+    assert not gap["outside"] and gap["steady"] is not None, gap
+    # the new GA counts generations from 0, one per frame pair: no more generations before its first recorded
+    # estimate than frames since the old node's last one
+    t_old_ns, t_restart_ns = (stamp_to_ns(est[i].header.stamp) for i in (restart - 1, restart))
+    before_first = sum(1 for t in set(frame_stamps) if t_old_ns < t < t_restart_ns)
+    assert gens[restart] <= before_first < gens[restart - 1], (gens[restart - 1 : restart + 2], before_first)
     assert n_unrec / FRAME_RATE <= MAX_UNRECORDED_S, f"the recorder missed the new recogniser's first {n_unrec}"
-    outage = publish_time_s(out / "run.mcap", TOPICS.pose_estimate, est[restart].header.stamp) - t_kill_wall
-    assert not gap["outside"], gap
-    # each unanswered frame cost the sim one lockstep_timeout of wall time: the gap holds no more frames than the
-    # outage (kill -> the new node's first estimate, wall) explains, and at most MAX_GAP_S of sim time
+    # each unanswered frame cost the sim one lockstep_timeout of wall time: the window holds no more of them than
+    # the outage (kill -> the estimate of the first steady frame, wall) explains; the new node answers steadily
+    # within MAX_GAP_S of sim time after the old one's last estimate
+    steady_est = next(m for m in est if stamp_to_ns(m.header.stamp) == gap["steady"])
+    outage = publish_time_s(out / "run.mcap", TOPICS.pose_estimate, steady_est.header.stamp) - t_kill_wall
     assert 1 <= n_gap <= outage / LOCKSTEP_TIMEOUT_S + 1, (n_gap, outage)
-    assert n_gap / FRAME_RATE <= MAX_GAP_S, f"{n_gap} frames without estimate or command"
+    assert (gap["steady"] - t_old_ns) * 1e-9 <= MAX_GAP_S, gap["steady"]
     # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
     # recorder's subscription matched the new publisher
     others = {t: v for t, v in lost.items() if t not in ("total", "not_counted", TOPICS.pose_estimate)}
@@ -423,8 +436,9 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     print(
         f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall (ready after {t_ready - t_kill:.3f} s); old "
         f"recogniser's last estimate {t_old:.3f} s, new one's first {t_restart:.3f} s sim (generation "
-        f"{gens[restart]}, valid {first_valid}); outage {outage:.3f} s wall, {n_gap} frames without estimate "
-        f"or command ({n_gap / FRAME_RATE:.2f} s sim), {n_unrec} estimates unrecorded; TRACKING again at "
+        f"{gens[restart]}, valid {first_valid}); outage {outage:.3f} s wall, {n_gap} frames without a command "
+        f"({n_gap / FRAME_RATE:.2f} s sim), {n_unrec} estimates unrecorded, steady from "
+        f"{gap['steady'] * 1e-9:.3f} s; TRACKING again at "
         f"{t_track:.3f} s ({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at "
         f"{times[-1]:.2f} s; recorder lost {lost}; target lost again {relost} time(s) while the fresh GA converged"
     )
