@@ -333,7 +333,7 @@ def respawn_window(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: l
 
 
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
-    """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of an 8 s E1. The new recogniser's GA starts from
+    """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of a 10 s E1. The new recogniser's GA starts from
     a fresh population (its generation count starts again): it may need some generations (measured 0-38) to
     become valid -- the servo holds (HOLDING_LOST_TARGET) meanwhile -- or be valid at once (a fresh population
     seeded near the marker: observed in 2 of 3 CI runs, the cause of the test's earlier failures, issue #17).
@@ -350,7 +350,7 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     s = yaml.safe_load(sc.resolve_path("e1_step").read_text())
     s["nodes"]["recognition"].update(respawn=True, respawn_delay=0.5, max_respawns=2)
     s["nodes"]["sim"]["params"]["lockstep_timeout"] = LOCKSTEP_TIMEOUT_S
-    s["duration"] = 8.0
+    s["duration"] = 10.0  # the fresh GA may need 1.6 s to track again (loaded machine): margin for |e_p| at the end
     path = tmp_path / "e1_respawn.yaml"
     path.write_text(yaml.safe_dump(s))
     out = tmp_path / "respawn"
