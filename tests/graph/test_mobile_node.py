@@ -42,6 +42,23 @@ class ClockDriver:
             timeout=90,
             what="vs-mobile-target to match /clock and its outputs",
         )
+        self._handshake()
+
+    def _handshake(self, attempts: int = 60) -> None:
+        """Our ends have matched, the robot's may not have yet: a message either way before its reader (or
+        writer) has matched ours is lost (volatile). So t = 0 is re-sent each second until the robot's answer
+        arrives -- it answers a repeated stamp again without stepping -- and that answer is then forgotten."""
+        answered = lambda: all(self.got[t].get(0) for t in OUTPUTS)  # noqa: E731
+        for _ in range(attempts - 1):
+            self.tick(0, answered=False)
+            try:
+                self.g.spin_until(answered, timeout=1.0, what="the robot's answer to /clock 0")
+                break
+            except AssertionError:
+                assert all(n.alive() for n in self.g.nodes.values()), "a node died during the /clock handshake"
+        else:
+            self.tick(0, timeout=1.0)  # the last attempt fails with the harness' node summary
+        self.clear()
 
     def _cb(self, topic):
         def cb(msg):
