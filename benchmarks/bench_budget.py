@@ -39,8 +39,9 @@ from vs_interfaces.provenance import replace_block
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULT = ROOT / "benchmarks" / "results" / "budget.json"
-#: the same budget measured before the floor was tiled (vs_sim.render.floor_visual, tiles=0: the GEOM_BOX)
-BEFORE = ROOT / "benchmarks" / "results" / "budget_box_floor.json"
+#: the same budget measured before the floor was painted and the render cropped (session 3: the tiled floor,
+#: the whole image drawn); budget_box_floor.json is the one before that (the GEOM_BOX floor)
+BEFORE = ROOT / "benchmarks" / "results" / "budget_tiled_floor.json"
 DOC = ROOT / "docs" / "performance.md"
 BLOCK = "bench_budget"  # <!-- bench_budget:begin --> ... :end -->
 
@@ -210,17 +211,22 @@ def table(doc: dict, before: dict | None = None) -> str:
         prev = {r["stage"]: r["fraction"] for r in before["figures"]["stages"]}
         bp = before["provenance"]
         lines[0] += (
-            f" Before: the GEOM_BOX floor, {before['provenance'].get('command', '')!s} at commit "
-            f"{bp.get('git_commit', '?')[:10]} (benchmarks/results/budget_box_floor.json, load mean "
-            f"{bp.get('load', {}).get('during_mean', '?')})."
+            f" Before: the tiled floor, the whole image drawn, {before['provenance'].get('command', '')!s} at commit "
+            f"{bp.get('git_commit', '?')[:10]} (benchmarks/results/budget_tiled_floor.json, load mean "
+            f"{bp.get('load', {}).get('during_mean', '?')}); ms under different loads: compare the fractions."
         )
-        lines += ["| node | stage | fraction of the frame | before (GEOM_BOX floor) |", "|---|---|---|---|"]
+        prev_ms = {r["stage"]: r["cpu_ms_under_load"] for r in before["figures"]["stages"]}
+        lines += [
+            "| node | stage | fraction of the frame | ms CPU (under load) | before: fraction | before: ms |",
+            "|---|---|---|---|---|---|",
+        ]
     else:
-        lines += ["| node | stage | fraction of the frame |", "|---|---|---|"]
+        lines += ["| node | stage | fraction of the frame | ms CPU (under load) |", "|---|---|---|---|"]
     for r in f["stages"]:
-        row = f"| {r['node']} | {r['stage']} | {100 * r['fraction']:.1f} % |"
+        row = f"| {r['node']} | {r['stage']} | {100 * r['fraction']:.1f} % | {r['cpu_ms_under_load']:.2f} |"
         if before is not None:
-            row += f" {100 * prev[r['stage']]:.1f} % |" if r["stage"] in prev else " |"
+            s_ = r["stage"]
+            row += f" {100 * prev[s_]:.1f} % | {prev_ms[s_]:.2f} |" if s_ in prev else " | |"
         lines.append(row)
     p = f["profile"]
     lines += [

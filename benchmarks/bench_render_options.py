@@ -49,14 +49,20 @@ def _floor_grid(client: int, n: int, colour) -> None:
     p.createMultiBody(0.0, -1, vs, physicsClientId=client)
 
 
-def measure_simulator(reps: int, n: int, a_floor: str = "box", b_floor: str = "tiled") -> dict:
+def measure_simulator(
+    reps: int, n: int, a_floor: str = "box", b_floor: str = "tiled", *, a_crop: bool = False, b_crop: bool = False
+) -> dict:
     """CPU ratio of the real Simulator's stereo render (arm in the world) with floor ``b_floor`` over
     ``a_floor`` (vs-sim render_floor), A B A B, at the E1 start and four head poses around it; the images are
-    compared at every pose (max difference, pixels differing by more than 1 grey level)."""
+    compared at every pose (max difference, pixels differing by more than 1 grey level). ``*_crop``: keep the
+    painted floor's cropped render (``StereoCamera.bounds``; off: the whole image drawn)."""
     from vs_interfaces.paper import E1_START_C_PSI_M
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
 
     sims = [Simulator(SimConfig(floor=a_floor)), Simulator(SimConfig(floor=b_floor))]
+    for sim, crop in zip(sims, (a_crop, b_crop)):
+        if not crop:
+            sim.stereo.bounds = None
     try:
         for sim in sims:
             sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
@@ -87,8 +93,8 @@ def measure_simulator(reps: int, n: int, a_floor: str = "box", b_floor: str = "t
         for sim in sims:
             sim.close()
     return {
-        "a_floor": a_floor,
-        "b_floor": b_floor,
+        "a_floor": a_floor + (" cropped" if a_crop else ""),
+        "b_floor": b_floor + (" cropped" if b_crop else ""),
         "cpu_ratio_median": float(np.median(ratios)),
         "cpu_ratio_min": float(np.min(ratios)),
         "cpu_ratio_max": float(np.max(ratios)),
@@ -191,18 +197,118 @@ def measure(reps: int, n: int) -> dict:
     }
 
 
+def measure_gil(calls: int = 20) -> dict:
+    """Does getCameraImage release Python's GIL (could two threads render the two cameras at once)? A spinner
+    thread stamps the time while the main thread renders: the longest stretch of a call without a stamp is
+    the part of the call that holds the GIL (measured: the rasterisation; the copy-out at its end does not)."""
+    import threading
+
+    from vs_sim.render import add_environment, add_marker
+
+    c = p.connect(p.DIRECT)
+    add_environment(c, floor="tiled")
+    add_marker(c)
+    ticks: list[float] = []
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(0.0005)
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    spans = []
+    try:
+        time.sleep(0.05)
+        for _ in range(calls):
+            t0 = time.perf_counter()
+            p.getCameraImage(320, 240, renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=c)
+            spans.append((t0, time.perf_counter()))
+            time.sleep(0.002)
+    finally:
+        stop.set()
+        th.join()
+        sys.setswitchinterval(old)
+        p.disconnect(c)
+    t = np.asarray(ticks)
+    held = []
+    for a, b in spans:
+        inside = t[(t > a) & (t < b)]
+        held.append(float(np.max(np.diff(np.r_[a, inside, b]))) / (b - a))
+    return {
+        "calls": calls,
+        "call_ms_median": float(np.median([1e3 * (b - a) for a, b in spans])),
+        "gil_held_fraction_of_call_median": float(np.median(held)),
+        "gil_held_fraction_of_call_min": float(np.min(held)),
+    }
+
+
+DOC = ROOT / "docs" / "performance.md"
+BLOCK = "bench_render_options"  # <!-- bench_render_options:begin --> ... :end -->
+
+
+def docs_block(doc: dict) -> str:
+    """The renderer table of docs/performance.md from the JSON (render_options.json)."""
+    from vs_interfaces.provenance import provenance_line
+
+    f = doc["figures"]
+    lines = [
+        "| vs_sim Simulator stereo render, B against A (E1 start, arm in the world) | CPU ratio B/A, median "
+        "(min-max) | A ms CPU per pair (under load) | images: max difference, pixels > 1 grey level |",
+        "|---|---|---|---|",
+    ]
+    for k, v in f.items():
+        if k.startswith("simulator_"):
+            lines.append(
+                f"| {v['b_floor']} floor against {v['a_floor']} | {v['cpu_ratio_median']:.2f} "
+                f"({v['cpu_ratio_min']:.2f}-{v['cpu_ratio_max']:.2f}), {v['pairs']} pairs | "
+                f"{v['a_pair_cpu_ms_median']:.1f} | {v['max_image_diff']}, {v['max_pixels_differing_over_1']} at "
+                f"{v['poses']} poses |"
+            )
+    g = f.get("gil")
+    lines += [
+        "",
+        ""
+        if g is None
+        else f"getCameraImage holds Python's GIL for {100 * g['gil_held_fraction_of_call_median']:.0f} % of each "
+        f"call (median of {g['calls']}, min {100 * g['gil_held_fraction_of_call_min']:.0f} %: the rasterisation): "
+        "two threads cannot render the two cameras at once.",
+        "",
+        "A B A B in one process, thread CPU time (`.venv/bin/python benchmarks/bench_render_options.py "
+        f"--write-docs` -> `benchmarks/results/render_options.json`; {provenance_line(doc)}). painted = "
+        "`render_floor:=painted` (no floor geometry, its pixels painted per view), cropped = TinyRenderer draws only "
+        "the rectangle of the marker and of the arm's moving links (`StereoCamera.bounds`); both are the default.",
+    ]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--renders", type=int, default=8)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "render_options.json")
+    ap.add_argument("--write-docs", action="store_true", help="also the table in docs/performance.md")
+    ap.add_argument("--docs-only", action="store_true", help="only the docs table from --out")
     a = ap.parse_args(argv)
-    from vs_interfaces.provenance import LoadSampler, write_result
+    from vs_interfaces.provenance import LoadSampler, read_result, replace_block, write_result
+
+    if a.docs_only:
+        replace_block(DOC, BLOCK, docs_block(read_result(a.out)))
+        return 0
 
     with LoadSampler() as load:
         figures = measure(a.pairs, a.renders)
+        figures["gil"] = measure_gil()
         figures["simulator_tiled_vs_box_floor"] = measure_simulator(2 * a.pairs, a.renders, "box", "tiled")
         figures["simulator_painted_vs_tiled_floor"] = measure_simulator(2 * a.pairs, a.renders, "tiled", "painted")
+        figures["simulator_cropped_vs_whole_painted"] = measure_simulator(
+            2 * a.pairs, a.renders, "painted", "painted", b_crop=True
+        )
+        figures["simulator_cropped_painted_vs_tiled"] = measure_simulator(
+            2 * a.pairs, a.renders, "tiled", "painted", b_crop=True
+        )
     write_result(a.out, figures, load=load, command=sys.argv)
     for k, v in figures["candidates"].items():
         print(
@@ -210,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{v['cpu_ratio_max']:.3f})  marker diff {v['max_marker_diff']}  image diff {v['max_image_diff']} "
             f"({v['pixels_differing']} px)"
         )
-    for k in ("simulator_tiled_vs_box_floor", "simulator_painted_vs_tiled_floor"):
+    for k in [k for k in figures if k.startswith("simulator_")]:
         v = figures[k]
         print(
             f"Simulator, {v['b_floor']} / {v['a_floor']} floor: CPU ratio {v['cpu_ratio_median']:.3f} (min "
@@ -218,6 +324,8 @@ def main(argv: list[str] | None = None) -> int:
             f"({v['max_pixels_differing_over_1']} px > 1)"
         )
     print("load", load.summary())
+    if a.write_docs:
+        replace_block(DOC, BLOCK, docs_block(read_result(a.out)))
     return 0
 
 

@@ -31,7 +31,7 @@ PLAN: list[tuple[str, list[str], list[str], float]] = [
     ("bench_servo.py", [], [], 50),
     ("bench_mobile.py", [], [], 75),
     ("bench_recognition.py", ["--only", "speed", "--quick"], [], 90),
-    ("bench_render_options.py", ["--pairs", "3"], [], 60),
+    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 75),
     ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 45),
     ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
     ("bench_goals.py", [], ["--full"], 420),

@@ -42,7 +42,16 @@ from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
 from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
-from .render import ImageEffects, MotionBlur, PaintedFloor, StereoCamera, exposure_poses, set_body_pose
+from .render import (
+    ImageEffects,
+    MotionBlur,
+    PaintedFloor,
+    StereoCamera,
+    exposure_poses,
+    link_bounds,
+    marker_bounds,
+    set_body_pose,
+)
 from .world import SimWorld
 
 NS = 1_000_000_000
@@ -244,6 +253,15 @@ class Simulator:
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
         self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg, c.distortion), c.baseline)
         self.stereo = StereoCamera(self.rig, floor=PaintedFloor() if c.floor == "painted" else None)
+        if c.floor == "painted" and not c.room and not c.robot_visual:
+            # TinyRenderer draws only the rectangle of the marker and of the arm's links that move relative to
+            # the cameras (base .. link6; the links after joint 7 are rigid with the cameras and, as the test
+            # test_sim_render::test_cropped_render_is_the_full_render shows, never in their view)
+            arm = self.world.arm
+            moving = [-1, *range(max(arm.joints))]
+            self.stereo.bounds = lambda: (
+                marker_bounds(arm.client, self.world.marker) + link_bounds(arm.client, arm.body, moving)
+            )
         self.exposure_steps = int(round(c.blur.exposure * self.rate))
         self.last_subframes = 1  # sub-frames of the last frame's exposure (motion blur)
         self.stats: Counter[str] = Counter()

@@ -25,6 +25,7 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -187,6 +188,7 @@ class StereoCamera:
 
     ``floor``: a ``PaintedFloor`` to paint into each ideal render (the client then holds no floor visual:
     ``add_environment(floor="painted")``), or None when the floor, if any, is geometry in the client.
+    ``bounds`` (set after construction, e.g. ``marker_bounds``): see ``render_ideal``.
     """
 
     def __init__(
@@ -203,6 +205,9 @@ class StereoCamera:
         self.lighting = lighting
         self.near, self.far = near, far
         self.floor = floor
+        #: () -> [(points (k, 3) in Σ_W, radius), ...]: hulls (grown by the radius) that hold every body the
+        #: cameras can see (the painted floor aside), or None: then each image is drawn whole (``render_ideal``)
+        self.bounds: Callable[[], Sequence[tuple[np.ndarray, float]]] | None = None
         if floor is not None:
             floor.shade(pin.SE3.Identity(), lighting)  # refuses a lighting it cannot paint, here and not mid-run
         self._maps = None
@@ -228,15 +233,39 @@ class StereoCamera:
         return w_T_c * self._c_T_left, w_T_c * self._c_T_right
 
     def render_ideal(self, client: int, w_T_opt) -> np.ndarray:
-        """The undistorted (H + 2 margin, W + 2 margin, 3) uint8 image seen from optical frame ʷT_opt."""
+        """The undistorted (H + 2 margin, W + 2 margin, 3) uint8 image seen from optical frame ʷT_opt.
+
+        With a painted floor and ``bounds`` (hulls that hold every body drawn), TinyRenderer draws only the
+        image rectangle those spheres can cover (the same rays: the principal point shifted by the corner),
+        the rest is the background (white) and the painted floor: the same image, at the cost of the
+        rectangle (tests/unit/test_sim_render.py::test_cropped_render_is_the_full_render)."""
         w_T_opt = as_se3(w_T_opt)
         cam = self.render_camera
+        rect = None
+        if self.floor is not None and self.bounds is not None:
+            rect = self._rect(w_T_opt, self.bounds())
+        if rect is None:
+            rgb, depth = self._draw(client, w_T_opt, cam, self._proj)
+        else:
+            rgb = np.full((cam.height, cam.width, 3), 255, dtype=np.uint8)  # TinyRenderer's background
+            depth = np.ones((cam.height, cam.width), dtype=np.float32)
+            if rect:
+                u0, v0, u1, v1 = rect
+                sub = Pinhole(u1 - u0, v1 - v0, cam.fx, cam.fy, cam.cx - u0, cam.cy - v0)
+                proj = _column_major(gl_projection(sub, self.near, self.far))
+                rgb[v0:v1, u0:u1], depth[v0:v1, u0:u1] = self._draw(client, w_T_opt, sub, proj)
+        if self.floor is not None:
+            rgb[self.floor.mask(w_T_opt, cam, depth, self.near, self.far)] = self.floor.shade(w_T_opt, self.lighting)
+        return rgb
+
+    def _draw(self, client: int, w_T_opt: pin.SE3, cam: Pinhole, proj: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        """TinyRenderer's (rgb (H, W, 3) uint8, depth (H, W) float32) of ``cam`` at ʷT_opt."""
         light = w_T_opt.rotation @ np.array([0.0, 0.0, -1.0])  # headlight: from the camera towards the scene
         out = p.getCameraImage(
             cam.width,
             cam.height,
             viewMatrix=_column_major(gl_view(w_T_opt)),
-            projectionMatrix=self._proj,
+            projectionMatrix=proj,
             lightDirection=[float(v) for v in light],
             lightColor=[1.0, 1.0, 1.0],
             lightDistance=10.0,
@@ -249,11 +278,38 @@ class StereoCamera:
             physicsClientId=client,
         )
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(cam.height, cam.width, 4)
-        rgb = np.ascontiguousarray(rgba[:, :, :3])
-        if self.floor is not None:
-            depth = np.asarray(out[3], dtype=np.float32).reshape(cam.height, cam.width)
-            rgb[self.floor.mask(w_T_opt, cam, depth, self.near, self.far)] = self.floor.shade(w_T_opt, self.lighting)
-        return rgb
+        return np.ascontiguousarray(rgba[:, :, :3]), np.asarray(out[3], dtype=np.float32).reshape(cam.height, cam.width)
+
+    def _rect(self, w_T_opt: pin.SE3, items) -> tuple[int, ...] | None:
+        """The pixel rectangle (u0, v0, u1, v1), end exclusive, that the items (points (k, 3) in Σ_W, radius: their
+        hull grown by the radius) can cover, 2 px wider; () when none is in view; None (draw it all) when one
+        straddles the near plane or the rectangle is the whole image. An item wholly behind the near plane is
+        not drawn by TinyRenderer (clipped) and is skipped."""
+        cam = self.render_camera
+        R, t = w_T_opt.rotation, w_T_opt.translation
+        us: list[float] = []
+        vs: list[float] = []
+        for w_pts, r in items:
+            x, y, z = ((np.asarray(w_pts, dtype=float).reshape(-1, 3) - t) @ R).T  # in the optical frame
+            if z.max() + r <= self.near:
+                continue
+            if z.min() - r <= self.near:
+                return None
+            # each point's box [x +- r] x [y +- r] x [z +- r]: x/z and y/z are extreme at its corners
+            for zz in (z - r, z + r):
+                us += [*((x - r) / zz), *((x + r) / zz)]
+                vs += [*((y - r) / zz), *((y + r) / zz)]
+        if not us:
+            return ()
+        u0 = max(0, int(np.floor(cam.cx + cam.fx * min(us))) - 2)
+        u1 = min(cam.width, int(np.ceil(cam.cx + cam.fx * max(us))) + 3)
+        v0 = max(0, int(np.floor(cam.cy + cam.fy * min(vs))) - 2)
+        v1 = min(cam.height, int(np.ceil(cam.cy + cam.fy * max(vs))) + 3)
+        if u0 >= u1 or v0 >= v1:
+            return ()
+        if (u0, v0, u1, v1) == (0, 0, cam.width, cam.height):
+            return None
+        return (u0, v0, u1, v1)
 
     def distort(self, img: np.ndarray) -> np.ndarray:
         """Ideal render (with margin) -> the image through the lens (identity without distortion)."""
@@ -491,6 +547,25 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
         linkJointAxis=[[0.0, 0.0, 1.0]] * n,
         physicsClientId=client,
     )
+
+
+def marker_bounds(client: int, body: int) -> list[tuple[np.ndarray, float]]:
+    """``StereoCamera.bounds`` items of the marker body as PyBullet has it placed now: its three balls, and
+    its centre with the rods' radius (the rods run from the centre to the balls: inside their hull)."""
+    pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=client)
+    w_T_m = pin.XYZQUATToSE3(np.r_[pos, quat])
+    out = [(w_T_m.act(np.asarray(c, dtype=float)), MARKER_BALL_RADIUS) for c in MARKER_BALLS.values()]
+    return out + [(w_T_m.translation.copy(), ROD_RADIUS)]
+
+
+def link_bounds(client: int, body: int, links: Sequence[int]) -> list[tuple[np.ndarray, float]]:
+    """``StereoCamera.bounds`` items of a body's links: the 8 corners of each link's AABB (PyBullet's, of
+    its collision shapes: the PA-10's visuals are the same cylinders)."""
+    out = []
+    for link in links:
+        lo, hi = p.getAABB(body, link, physicsClientId=client)
+        out.append((np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]), 0.0))
+    return out
 
 
 def set_body_pose(client: int, body: int, w_T_b) -> None:
@@ -733,6 +808,8 @@ class MarkerScene:
         self.client = p.connect(p.DIRECT)
         add_environment(self.client, room=room, floor=floor)
         self.marker = add_marker(self.client, rods=rods, sphere_subdivisions=sphere_subdivisions)
+        if painted is not None and not room:  # draw only the marker's rectangle (``StereoCamera.render_ideal``)
+            self.stereo.bounds = functools.partial(marker_bounds, self.client, self.marker)
         self._frame = 0
 
     @property

@@ -277,3 +277,58 @@ def test_painted_floor_refuses_specular_lighting_and_unknown_modes():
             add_environment(c, floor="carpet")
     finally:
         pb.disconnect(c)
+
+
+@pytest.mark.parametrize("distortion", [False, True])
+def test_cropped_render_is_the_full_render(distortion):
+    """The Simulator draws only the rectangle of the marker and of the arm's moving links
+    (``StereoCamera.bounds``) and paints the rest: the same image as drawing it all, at the E1 start, at arm
+    poses around it (joints moved by up to ~0.6 rad) with the marker at random places in and partly out of
+    view, with the marker hidden (then TinyRenderer is not called at all), through the lens."""
+    from vs_sim.core import SimConfig, Simulator
+    from vs_sim.render import set_body_pose
+    from vs_sim.world import HIDDEN_POSE
+
+    cfg = SimConfig(distortion=(-0.05, 0.01, 0.0, 0.0, 0.0)) if distortion else SimConfig()
+    sim = Simulator(cfg)
+    try:
+        assert sim.stereo.bounds is not None
+        client, stereo = sim.world.client, sim.stereo
+        rng = np.random.default_rng(5)
+        cases = [(np.asarray(cfg.q_start), np.asarray(E1_START_C_PSI_M))]
+        for _ in range(6):
+            psi = (
+                np.asarray(E1_START_C_PSI_M)
+                + np.r_[rng.normal(0, 0.15, 2), rng.normal(0, 0.2, 1), rng.normal(0, 0.3, 3)]
+            )
+            cases.append((np.asarray(cfg.q_start) + rng.normal(0, 0.3, 7), psi))
+        cases.append((np.asarray(cfg.q_start), None))  # the marker hidden
+        cropped_px = 0
+        for q, psi in cases:
+            sim.world.reset(q)
+            w_T_c = sim.world.w_T_c()
+            if psi is None:
+                set_body_pose(client, sim.world.marker, HIDDEN_POSE)
+            else:
+                set_body_pose(client, sim.world.marker, w_T_c * psi_to_se3(psi))
+            bounds = stereo.bounds
+            crop = stereo.render(client, w_T_c)
+            stereo.bounds = None
+            full = stereo.render(client, w_T_c)
+            stereo.bounds = bounds
+            for a, b in zip(crop, full):
+                d = np.abs(a.astype(int) - b.astype(int)).max(axis=2)
+                assert d.max() <= 1 and np.mean(d > 0) <= 1e-3, (int(d.max()), int((d > 0).sum()))
+            for wo in stereo.optical_poses(w_T_c):
+                r = stereo._rect(wo, bounds())
+                cropped_px += (
+                    stereo.render_camera.width * stereo.render_camera.height
+                    if r is None
+                    else ((r[2] - r[0]) * (r[3] - r[1]) if r else 0)
+                )
+                if psi is None:
+                    assert r == ()  # nothing in view: TinyRenderer not called
+        full_px = 2 * len(cases) * stereo.render_camera.width * stereo.render_camera.height
+        assert cropped_px < 0.6 * full_px  # the rectangles were smaller than the image: the test means something
+    finally:
+        sim.close()
