@@ -24,6 +24,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from .metrics import ORIENTATION_BAND, POSITION_BAND_M
+
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
 RESULTS_JSON = DOCS / "results" / "results.json"
@@ -39,6 +41,9 @@ RESOLVE_SE = 2.0
 FLAT_FBAR = 0.01
 FLAT_X_RATIO = 1.25
 STILL_FBAR = 0.01
+MIN_SEEDS = 3  # conditions with fewer seeds are marked (n=…)
+#: the settling band of vs_analysis.metrics, as the document prints it
+SETTLING_BAND = {"position_mm": round(POSITION_BAND_M * 1000, 6), "eps": ORIENTATION_BAND}
 
 #: The source column of the paper's own rows (not the preset ``paper``, which is our run of the paper's method).
 PAPER_ROW = "Song & Minami"
@@ -450,6 +455,12 @@ def complete(results: dict) -> dict:
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,
+        "min_seeds": MIN_SEEDS,
+        "settling_band": SETTLING_BAND,
+    }
+    out["claims_count"] = {
+        p: {"holds": sum(c["verdict"].startswith("holds") for c in cl.values()), "of": len(cl)}
+        for p, cl in out["claims"].items()
     }
     out["timing_estimate"] = timing_estimate(runs, results.get("plan_full"), int(out["jobs"]))
     out["timing_by_experiment"] = {
@@ -511,7 +522,7 @@ def render_template(text: str, values: dict, presets: list[str]) -> str:
 
 def _cell(st: dict | None, dirty: bool = False) -> str:
     s = _num(st)
-    if st and st.get("mean") is not None and st["n"] < 3:
+    if st and st.get("mean") is not None and st["n"] < MIN_SEEDS:
         s += f" (n={st['n']})"
     if st and st.get("missing"):
         s += f" [{st['missing']} none]"
@@ -566,7 +577,8 @@ def header(results: dict) -> list[str]:
     lines += [
         "",
         "Every run is a real graph in lockstep (its figures do not depend on the machine's load). Tables give "
-        "mean ± standard deviation over the seeds (sample std; n < 3 marked); the paper's row is beside ours. "
+        f"mean ± standard deviation over the seeds (sample std; n < {results['thresholds']['min_seeds']} marked); "
+        "the paper's row is beside ours. "
         "Presets:",
         "",
     ]
@@ -608,10 +620,8 @@ def summary_block(results: dict) -> list[str]:
                 f"{g('e1', 'settling_orientation_s')} | {' / '.join(g(k, 'fbar') for k in E2_KEYS)} | "
                 f"{' / '.join(g(k, 'x') for k in E2_KEYS)} | {g('e3', 'lag_x_s')} |"
             )
-    cl = results["claims"]
     verdicts = "; ".join(
-        f"{p}: {sum(c['verdict'].startswith('holds') for c in cl[p].values())} of {len(cl[p])} hold"
-        for p in _presets(s)
+        f"{p}: {results['claims_count'][p]['holds']} of {results['claims_count'][p]['of']} hold" for p in _presets(s)
     )
     lines += ["", f"Claims of the paper (docs/RESULTS.md, claims table): {verdicts}.", f"<!-- {BLOCK}:end -->"]
     return lines
@@ -628,6 +638,7 @@ def claims_table(results: dict) -> list[str]:
         ["preset", "claim", "verdict", "measured", "cause where it does not hold", "plot"],
     )
     for p in _presets(results["summary"]):
+        dirty = " †" if any(cell["dirty"] for key in results["summary"][p].values() for cell in key.values()) else ""
         for c in results["claims"][p].values():
             cause = ""
             if "cause" in c:
@@ -635,7 +646,7 @@ def claims_table(results: dict) -> list[str]:
                     f" ([{Path(c['evidence']).name}](../{c['evidence']}))" if c.get("evidence") else ""
                 )
             plot = f"[plot]({c['plot']})" if c.get("plot") and (DOCS / c["plot"]).exists() else "—"
-            lines.append(f"| {p} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
+            lines.append(f"| {p}{dirty} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
     pc = results["paper_claims"]
     lines += [
         "",
@@ -652,11 +663,12 @@ def claims_table(results: dict) -> list[str]:
 
 def e1_table(results: dict) -> list[str]:
     s, paper = results["summary"], results["paper"]["e1_settling_s"]
+    band = results["thresholds"]["settling_band"]
     lines = [
         "## E1 — step response (still target, constant goal)",
         "",
         f"Paper: {results['paper']['e1_text']}. Settling: every component within the band until the end "
-        "(±5 mm, ±0.005 in ε; [k none] = k runs never settled).",
+        f"(±{band['position_mm']} mm, ±{band['eps']} in ε; [k none] = k runs never settled).",
         "",
         "| preset | condition | settling position [s] | settling orientation [s] | overshoot [mm] | F̄ | "
         "invalid estimates [%] | frames without estimate / command, recorder lost |",
@@ -839,7 +851,7 @@ def build(results_path: Path = RESULTS_JSON, doc: Path = RESULTS_MD, readme: Pat
 # --- the number check (tests/unit/test_results_doc.py) -----------------------------------------------------
 NUMBER = re.compile(r"(?<![\w.])[-−]?\d+(?:\.\d+)?(?![\w])")
 #: contexts whose digits are not results: code spans, link targets, HTML comments, equation/table/section
-#: references, component names (ε1, E2, T60), ±5 mm/±0.005 band text is taken from the figures' band.
+#: references, component names (ε1, E2, T60).
 IGNORED = (
     re.compile(r"`[^`]*`"),
     re.compile(r"\]\([^)]*\)"),

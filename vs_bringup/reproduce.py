@@ -17,7 +17,9 @@ Provenance: a tree with uncommitted changes is refused (exit 2) unless ``--allow
 and every row; every run records the commit in its MCAP (vs-run's metadata) and the figures; at the end every
 run's commit must equal the one the reproduction started at, or RESULTS.md is not written (exit 1, naming the
 odd runs). ``--set`` overrides reach every run (e.g. ``--set duration=3`` for a smoke test; the document then
-says the setup is not the paper's).
+says the setup is not the paper's). A subset (``--only``, ``--presets``, ``--set``) writes its results.json and
+RESULTS.md into ``--out`` unless ``--results`` / ``--doc`` say otherwise: only the whole reproduction replaces
+docs/results/results.json, docs/RESULTS.md and README's table.
 """
 
 from __future__ import annotations
@@ -270,12 +272,24 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
     ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
-    ap.add_argument("--results", type=Path, default=RESULTS_JSON, help="where results.json goes")
-    ap.add_argument("--doc", type=Path, default=None, help="RESULTS.md to write (default docs/RESULTS.md)")
+    ap.add_argument(
+        "--results",
+        type=Path,
+        help="where results.json goes (default docs/results/results.json for the whole reproduction, OUT/results.json "
+        "for a subset: --only, --presets or --set)",
+    )
+    ap.add_argument("--doc", type=Path, default=None, help="RESULTS.md to write (default beside --results' docs)")
     ap.add_argument("--no-readme", action="store_true", help="do not update README's results table")
     ap.add_argument("--dry-run", action="store_true", help="print the vs-run commands and stop")
     ap.add_argument("--report-only", action="store_true", help="rebuild the documents from --results")
     a = ap.parse_args(argv)
+    subset = bool(a.only or a.set or a.presets != list(PRESET_VARIANTS))
+    if a.results is None:
+        # a subset never replaces the documented reproduction unless asked to
+        a.results = (a.out.resolve() / "results.json") if subset and not a.report_only else RESULTS_JSON
+        if subset and not a.report_only:
+            a.doc = a.doc or a.out.resolve() / "RESULTS.md"
+            a.no_readme = True
     if a.report_only:
         report(a.results, a.doc, readme=not a.no_readme)
         print(f"[reproduce] rebuilt the documents from {a.results}")

@@ -27,6 +27,7 @@ def test_paper_preset_sets_every_node():
     s = sc.load("e2_dynamic", preset="suite")
     assert [p["ga_preset"] for p in _params(s, "vs-recognition")] == ["suite"]
     assert [p["on_invalid"] for p in _params(s, "vs-servo")] == ["hold"]
+    assert [p["realistic"] for p in _params(s, "vs-sim")] == [True]  # paper's cameras: only the method differs
     assert sc.load("e2_dynamic")["_preset"] == ""
 
 

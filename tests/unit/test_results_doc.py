@@ -157,3 +157,58 @@ def test_deviations_md_is_generated_from_its_json(tmp_path):
     doc = json.loads(rd.DEVIATIONS_JSON.read_text())
     assert rd.foreign_numbers(out.read_text(), [doc]) == []
     assert rd.template_literals(rd.DEVIATIONS_TEMPLATE.read_text()) == []
+
+
+def _run(preset, key, variant, seed, commit, wall=40.0, duration=20.0):
+    k = seed * 0.01
+    return {
+        "preset": preset,
+        "key": key,
+        "variant": variant,
+        "seed": seed,
+        "name": f"{preset}/{key}-{variant}-seed{seed}",
+        "run": {"git_commit": commit, "duration": str(duration)},
+        "fitness_mean": 0.9 + k,
+        "hand_error": {
+            "rms_whole": {c: 1.0 + k for c in ("x", "y", "z", "eps1", "eps2", "eps3")},
+            "overshoot_position_mm": 2.0 + k,
+        },
+        "settling": {"position_s": 4.0 + k, "orientation_s": None},
+        "tracking_lag_s": {"x": 0.5 + k},
+        "estimates": {"invalid_fraction": 0.01},
+        "recording": {"frames_without_estimate": 0, "frames_without_command": 1, "lost_total": 0},
+        "timing": {"real_time_factor": 0.5},
+        "wall_s": wall + 10 * seed,
+        "warnings": [],
+    }
+
+
+def test_a_dirty_or_quick_set_is_marked_in_the_header_and_every_row():
+    """What --allow-dirty and --quick produce: the header says so and every row of a dirty condition has †."""
+    runs = [
+        _run(p, key, v, 1, "a" * 40 + ("-dirty" if p == "suite" else ""), duration=20.0 if key == "e1" else 60.0)
+        for p, variants in (("paper", ("no_mff", "mff")), ("suite", ("no_mff", "mff", "mff_ff")))
+        for key in ("e1", *rd.E2_KEYS, "e3")
+        for v in variants
+    ]
+    plan = {"runs": 81, "sim_s": 4470.0}
+    results = rd.complete(
+        {
+            "runs": runs,
+            "command": "vs-run --reproduce --quick --allow-dirty",
+            "quick": True,
+            "jobs": 2,
+            "plan_full": plan,
+        }
+    )
+    text = rd.render(results, template=rd.TEMPLATE.read_text())
+    assert "Quick run (`--quick`): one seed per condition" in text
+    assert "Not a reproduction at one clean commit" in text and "15 of them made with uncommitted changes" in text
+    rows = [line for line in text.splitlines() if line.startswith("| suite")]
+    assert rows and all("†" in line for line in rows)
+    assert not any("†" in line for line in text.splitlines() if line.startswith("| paper |"))
+    assert "### Preset paper" in text and "### Preset suite" in text  # the discussion, per preset
+    assert "holds (one seed)" in text  # one seed: verdicts by sign, and say so
+    assert "[1 none]" in text  # a run that never settled is counted, not averaged
+    assert results["timing_estimate"]["estimate_min"] is not None and "an estimate, not a measurement" in text
+    assert rd.foreign_numbers(text, [json.loads(json.dumps(results, default=float))]) == []
