@@ -225,6 +225,7 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
     },
 }
 NOT_ISOLATED = "cause not yet isolated"
+NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
 
 
 def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None) -> dict:
@@ -232,7 +233,7 @@ def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, 
     if verdict != "holds":
         cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
         if verdict.startswith("not measured"):
-            cause, evidence = "the runs do not contain the figure", None
+            cause, evidence = NOT_MEASURED, None
         out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
     return out
 

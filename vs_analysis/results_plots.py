@@ -138,9 +138,10 @@ def plot_e2(completed: dict, path: Path) -> Path | None:
         if col != "fbar":
             ax.set_yscale("log")
     axes[0].set_ylim(0.5, 1.0)
-    axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8)
     fig.suptitle("E2 (Table 3): the paper's bars (hatched) beside ours, mean ± std over the seeds")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06 * ((len(labels) + 3) // 4), 1, 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
@@ -202,5 +203,5 @@ def make_all(results: dict, out_dir: Path) -> dict[str, str | None]:
         "e3_turn.png": plot_e3(results, completed, out_dir / "e3_turn.png"),
     }
     for name, p in made.items():
-        print(f"[plots] {name}: {p if p else 'not made (no MCAPs of these runs on this machine)'}")
+        print(f"[plots] {name}: {p if p else 'not made (no runs of that experiment, or their MCAPs are not here)'}")
     return {k: (str(v) if v else None) for k, v in made.items()}

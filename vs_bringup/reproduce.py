@@ -254,6 +254,11 @@ def report(results_path: Path, doc: Path | None = None, *, readme: bool = True, 
 
     results = json.loads(results_path.read_text())
     results["plan_full"] = full_plan()
+    if results_path.resolve() == RESULTS_JSON.resolve() and results.get("schema") == 2:
+        # a new reproduction replaces the documented one: per-run folders of older ones would be stale evidence
+        for stale in sorted(RESULTS_JSON.parent.glob("*/run_figures.json")):
+            shutil.rmtree(stale.parent)
+            print(f"[reproduce] removed {stale.parent} (a per-run folder of an older reproduction)")
     results_path.write_text(json.dumps(results, indent=1, ensure_ascii=False, default=float) + "\n")
     if plots:
         from vs_analysis import results_plots
