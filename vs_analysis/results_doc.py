@@ -791,13 +791,20 @@ def runs_table(results: dict) -> list[str]:
 
 def plots_section() -> list[str]:
     names = {
-        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF (one axes per component group)",
+        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF on the same axes (position; orientation)",
         "e2_table3.png": "E2: Table 3 as bars per period, ours beside the paper's",
         "e3_turn.png": "E3: the target's and the hand's angle against time, and the lag",
     }
     lines = ["## Plots", ""]
     for f, what in names.items():
-        lines.append(f"- {what}: " + (f"![{f}](results/{f})" if (DOCS / "results" / f).exists() else "not made yet"))
+        lines.append(
+            f"- {what}: "
+            + (
+                f"![{f}](results/{f})"
+                if (DOCS / "results" / f).exists()
+                else "not made: it is drawn from the runs' MCAPs, which these results do not have here"
+            )
+        )
     return lines + [""]
 
 
