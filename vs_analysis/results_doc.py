@@ -24,6 +24,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from .metrics import ORIENTATION_BAND, POSITION_BAND_M
+
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
 RESULTS_JSON = DOCS / "results" / "results.json"
@@ -39,6 +41,9 @@ RESOLVE_SE = 2.0
 FLAT_FBAR = 0.01
 FLAT_X_RATIO = 1.25
 STILL_FBAR = 0.01
+MIN_SEEDS = 3  # conditions with fewer seeds are marked (n=…)
+#: the settling band of vs_analysis.metrics, as the document prints it
+SETTLING_BAND = {"position_mm": round(POSITION_BAND_M * 1000, 6), "eps": ORIENTATION_BAND}
 
 #: The source column of the paper's own rows (not the preset ``paper``, which is our run of the paper's method).
 PAPER_ROW = "Song & Minami"
@@ -220,6 +225,7 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
     },
 }
 NOT_ISOLATED = "cause not yet isolated"
+NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
 
 
 def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None) -> dict:
@@ -227,7 +233,7 @@ def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, 
     if verdict != "holds":
         cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
         if verdict.startswith("not measured"):
-            cause, evidence = "the runs do not contain the figure", None
+            cause, evidence = NOT_MEASURED, None
         out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
     return out
 
@@ -413,23 +419,24 @@ def odd_runs(runs: list[dict], expected: str) -> list[str]:
     return [r["name"] for r in runs if r["commit"] + ("-dirty" if r["dirty"] else "") != expected]
 
 
-def timing_estimate(runs: list[dict], plan: dict[str, float], jobs_measured: int) -> dict:
-    """Wall seconds per simulated second by experiment (measured), and the full reproduction's wall time they
-    imply: ``plan`` = experiment key -> simulated seconds of the whole plan for that key (an estimate)."""
-    per: dict[str, list[float]] = {}
-    for r in runs:
-        w, d = column_value(r["figures"], "wall_s"), r["duration_s"]
-        if w and d:
-            per.setdefault(r["key"], []).append(w / d)
-    ratio = {k: round(sum(v) / len(v), 2) for k, v in per.items()}
-    known = [k for k in plan if k in ratio]
-    est = sum(plan[k] * ratio[k] for k in known)
-    return {
-        "wall_per_sim_s": ratio,
-        "jobs_measured": jobs_measured,
-        "estimate_full_min": round(est / 60.0) if len(known) == len(plan) else None,
-        "estimate_note": "an estimate: measured wall per simulated second by experiment x the full plan's "
-        "simulated seconds, at the jobs the runs were made with",
+def timing_estimate(runs: list[dict], plan: dict | None, jobs: int) -> dict:
+    """How long the full reproduction (``plan``: its number of runs and simulated seconds) would take, from these
+    runs: a least-squares line wall = a + b * simulated seconds over the runs (a = start-up and analysis per run),
+    at the ``jobs`` they ran with. An estimate, labelled so; the real run's measured total replaces it."""
+    pts = [(r["duration_s"], w) for r in runs if (w := column_value(r["figures"], "wall_s")) and r["duration_s"] > 0]
+    out: dict[str, Any] = {"jobs": jobs, "runs_fitted": len(pts)}
+    if plan is None or len({d for d, _ in pts}) < 2:
+        return out | {"estimate_min": None}
+    n = len(pts)
+    mx, my = sum(d for d, _ in pts) / n, sum(w for _, w in pts) / n
+    b = sum((d - mx) * (w - my) for d, w in pts) / sum((d - mx) ** 2 for d, _ in pts)
+    a = my - b * mx
+    return out | {
+        "startup_s": round(a, 1),
+        "wall_per_sim_s": round(b, 2),
+        "plan_runs": plan["runs"],
+        "plan_sim_s": plan["sim_s"],
+        "estimate_min": round((plan["runs"] * a + b * plan["sim_s"]) / 60.0 / jobs),
     }
 
 
@@ -437,19 +444,26 @@ def complete(results: dict) -> dict:
     """results.json with the derived sections (paper, summary, claims, commits) recomputed from its runs."""
     runs = [normalise_run(r) for r in results["runs"]]
     out = dict(results)
+    out.setdefault("jobs", 1)  # session-1 results ran one run at a time
     out["paper"] = paper_numbers()
     out["summary"] = summarise(runs)
     out["claims"] = claims(out["summary"])
     out["paper_claims"] = paper_claims(out["paper"])
     out["commits"] = commits(runs)
     out["preset_text"] = {p: PRESET_TEXT.get(p, p) for p in out["summary"]}
-    out.setdefault("jobs", 1)  # session-1 results ran one run at a time
     out["thresholds"] = {
         "resolve_se": RESOLVE_SE,
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,
+        "min_seeds": MIN_SEEDS,
+        "settling_band": SETTLING_BAND,
     }
+    out["claims_count"] = {
+        p: {"holds": sum(c["verdict"].startswith("holds") for c in cl.values()), "of": len(cl)}
+        for p, cl in out["claims"].items()
+    }
+    out["timing_estimate"] = timing_estimate(runs, results.get("plan_full"), int(out["jobs"]))
     out["timing_by_experiment"] = {
         k: stat([column_value(r["figures"], "wall_s") for r in runs if r["key"] == k], 0)
         for k in EXPERIMENT_KEYS
@@ -509,7 +523,7 @@ def render_template(text: str, values: dict, presets: list[str]) -> str:
 
 def _cell(st: dict | None, dirty: bool = False) -> str:
     s = _num(st)
-    if st and st.get("mean") is not None and st["n"] < 3:
+    if st and st.get("mean") is not None and st["n"] < MIN_SEEDS:
         s += f" (n={st['n']})"
     if st and st.get("missing"):
         s += f" [{st['missing']} none]"
@@ -564,7 +578,8 @@ def header(results: dict) -> list[str]:
     lines += [
         "",
         "Every run is a real graph in lockstep (its figures do not depend on the machine's load). Tables give "
-        "mean ± standard deviation over the seeds (sample std; n < 3 marked); the paper's row is beside ours. "
+        f"mean ± standard deviation over the seeds (sample std; n < {results['thresholds']['min_seeds']} marked); "
+        "the paper's row is beside ours. "
         "Presets:",
         "",
     ]
@@ -606,10 +621,8 @@ def summary_block(results: dict) -> list[str]:
                 f"{g('e1', 'settling_orientation_s')} | {' / '.join(g(k, 'fbar') for k in E2_KEYS)} | "
                 f"{' / '.join(g(k, 'x') for k in E2_KEYS)} | {g('e3', 'lag_x_s')} |"
             )
-    cl = results["claims"]
     verdicts = "; ".join(
-        f"{p}: {sum(c['verdict'].startswith('holds') for c in cl[p].values())} of {len(cl[p])} hold"
-        for p in _presets(s)
+        f"{p}: {results['claims_count'][p]['holds']} of {results['claims_count'][p]['of']} hold" for p in _presets(s)
     )
     lines += ["", f"Claims of the paper (docs/RESULTS.md, claims table): {verdicts}.", f"<!-- {BLOCK}:end -->"]
     return lines
@@ -626,6 +639,7 @@ def claims_table(results: dict) -> list[str]:
         ["preset", "claim", "verdict", "measured", "cause where it does not hold", "plot"],
     )
     for p in _presets(results["summary"]):
+        dirty = " †" if any(cell["dirty"] for key in results["summary"][p].values() for cell in key.values()) else ""
         for c in results["claims"][p].values():
             cause = ""
             if "cause" in c:
@@ -633,7 +647,7 @@ def claims_table(results: dict) -> list[str]:
                     f" ([{Path(c['evidence']).name}](../{c['evidence']}))" if c.get("evidence") else ""
                 )
             plot = f"[plot]({c['plot']})" if c.get("plot") and (DOCS / c["plot"]).exists() else "—"
-            lines.append(f"| {p} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
+            lines.append(f"| {p}{dirty} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
     pc = results["paper_claims"]
     lines += [
         "",
@@ -650,11 +664,12 @@ def claims_table(results: dict) -> list[str]:
 
 def e1_table(results: dict) -> list[str]:
     s, paper = results["summary"], results["paper"]["e1_settling_s"]
+    band = results["thresholds"]["settling_band"]
     lines = [
         "## E1 — step response (still target, constant goal)",
         "",
         f"Paper: {results['paper']['e1_text']}. Settling: every component within the band until the end "
-        "(±5 mm, ±0.005 in ε; [k none] = k runs never settled).",
+        f"(±{band['position_mm']} mm, ±{band['eps']} in ε; [k none] = k runs never settled).",
         "",
         "| preset | condition | settling position [s] | settling orientation [s] | overshoot [mm] | F̄ | "
         "invalid estimates [%] | frames without estimate / command, recorder lost |",
@@ -750,16 +765,27 @@ def runs_table(results: dict) -> list[str]:
             f"{n('frames_without_estimate')} / {n('frames_without_command')} | {n('recorder_lost')} | "
             f"{len(f.get('warnings', []))} |"
         )
-    tb = results["timing_by_experiment"]
+    tb, est = results["timing_by_experiment"], results["timing_estimate"]
     lines += [
         "",
         "Wall time per run by experiment (jobs "
-        + str(results.get("jobs", 1))
+        + str(results["jobs"])
         + "): "
         + "; ".join(f"{k} {_num(v)} s" for k, v in tb.items())
-        + (f"; the whole reproduction took {results['wall_s_total']} s." if results.get("wall_s_total") else "."),
-        "",
+        + (f"; the whole set took {results['wall_s_total']} s." if results.get("wall_s_total") else "."),
     ]
+    if est.get("estimate_min") is not None:
+        lines.append(
+            f"**How long the full reproduction takes (an estimate, not a measurement):** about "
+            f"{est['estimate_min']} min at jobs {est['jobs']}, from a straight-line fit of these "
+            f"{est['runs_fitted']} runs' wall time against their simulated time ({est['startup_s']} s per run "
+            f"plus {est['wall_per_sim_s']} s per simulated second) applied to the full plan ({est['plan_runs']} runs, "
+            f"{est['plan_sim_s']} simulated seconds); these runs' cameras and load may differ from the full "
+            "reproduction's. The full run's measured total replaces it. Jobs 2 is not measured here."
+            if not results.get("wall_s_total") or est["plan_runs"] != len(results["runs"])
+            else f"The full reproduction took {results['wall_s_total']} s at jobs {est['jobs']} (measured)."
+        )
+    lines.append("")
     return lines
 
 
@@ -826,7 +852,7 @@ def build(results_path: Path = RESULTS_JSON, doc: Path = RESULTS_MD, readme: Pat
 # --- the number check (tests/unit/test_results_doc.py) -----------------------------------------------------
 NUMBER = re.compile(r"(?<![\w.])[-−]?\d+(?:\.\d+)?(?![\w])")
 #: contexts whose digits are not results: code spans, link targets, HTML comments, equation/table/section
-#: references, component names (ε1, E2, T60), ±5 mm/±0.005 band text is taken from the figures' band.
+#: references, component names (ε1, E2, T60).
 IGNORED = (
     re.compile(r"`[^`]*`"),
     re.compile(r"\]\([^)]*\)"),
