@@ -791,7 +791,7 @@ def runs_table(results: dict) -> list[str]:
 
 def plots_section() -> list[str]:
     names = {
-        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF on the same axes (position; orientation)",
+        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF on the same axes",
         "e2_table3.png": "E2: Table 3 as bars per period, ours beside the paper's",
         "e3_turn.png": "E3: the target's and the hand's angle against time, and the lag",
     }
