@@ -326,8 +326,15 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         flush=True,
     )
     t0 = time.monotonic()
-    with LoadSampler() as load:
-        done = run_jobs(jobs, a.jobs)
+    try:
+        with LoadSampler() as load:
+            done = run_jobs(jobs, a.jobs)
+    except KeyboardInterrupt:
+        print(
+            "vs-run --reproduce: interrupted; the running vs-run processes were stopped, nothing written",
+            file=sys.stderr,
+        )
+        return 130
     wall_total = round(time.monotonic() - t0, 1)
     runs = [run_figures(j) for j in sorted(done, key=lambda j: jobs.index(j))]
     results = {
