@@ -59,7 +59,7 @@ from . import viz
 from .model import BALL_RGB, project_model
 from .pairing import JointStateBuffer, LatestSlot, StereoPairer
 from .params import SPECS, to_settings
-from .recogniser import BaselineRecogniser, Recogniser
+from .recogniser import BaselineRecogniser, Estimator, Recogniser
 
 NODE_NAME = "vs_recognition"
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
@@ -86,7 +86,7 @@ class RecognitionNode(Node):
         self.slot = LatestSlot()
         self._infos: dict[str, CameraInfo | None] = {"left": None, "right": None}
         self._lock = threading.Lock()
-        self.core: Recogniser | BaselineRecogniser | None = None
+        self.core: Estimator | None = None
         self._prev_stamp: int | None = None  # the last pair a generation ran on
         self._last_msg: PoseEstimate | None = None
         self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": time.monotonic()}
@@ -291,7 +291,7 @@ class RecognitionNode(Node):
             self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
         if self.pub_debug_r is not None:
             self.pub_debug_r.publish(self._debug_image(right, rig, est, pair.right.header.stamp, side="right"))
-        if self.pub_markers is not None and hasattr(self.core, "ga"):
+        if self.pub_markers is not None and isinstance(self.core, Recogniser):
             predicted = (
                 mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
                 if motion is not None and self._prev_psi is not None

@@ -2,6 +2,7 @@
 (and, for MFF, the arm's motion over the last frame interval) to ``step`` and gets an ``Estimate`` back
 (pose, fitness, validity: what the node publishes).
 
+* ``Estimator``           -- the common interface (``rig``, ``set_rig``, ``step``): the base class of both
 * ``Recogniser``          -- the 1-Step GA with motion feed-forward (``ga``, ``fitness``, ``mff``)
 * ``BaselineRecogniser``  -- the classical OpenCV pipeline (``baseline``), same call, same output
 
@@ -18,6 +19,7 @@ J_N ʷφ̇_M Δt term of Eq. (1) with the filter's converged twist of the previo
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +68,61 @@ def track_target(
     return target.estimate()
 
 
-class Recogniser:
+@dataclass(frozen=True)
+class Frame:
+    """One ``step``'s inputs (see ``Estimator.step``)."""
+
+    left: np.ndarray
+    right: np.ndarray
+    motion: mff_core.Motion | None
+    stamp_s: float | None
+    w_T_c: pin.SE3 | None
+
+
+class Estimator(ABC):
+    """What the node calls on either estimator: ``rig``, ``set_rig`` and one ``step`` per stereo pair. The
+    images are checked against the rig here; a subclass implements ``_estimate`` (the frame's work) and
+    ``_rebuild`` (what depends on the camera parameters)."""
+
+    name: str
+    fitness: Fitness
+    target: TargetMotionFilter
+
+    @property
+    def rig(self) -> StereoRig:
+        return self.fitness.rig
+
+    def set_rig(self, rig: StereoRig) -> None:
+        """New camera parameters: rebuild what depends on them (the fitness, ...), keep the estimator's state."""
+        if rig != self.fitness.rig:
+            self._rebuild(rig)
+
+    def step(
+        self,
+        left: np.ndarray,
+        right: np.ndarray,
+        motion: mff_core.Motion | None = None,
+        *,
+        stamp_s: float | None = None,
+        w_T_c: pin.SE3 | None = None,
+    ) -> Estimate:
+        """One frame on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over the
+        interval since the previous pair (``None``: no MFF for this frame). ``stamp_s``, ``w_T_c``: the pair's
+        stamp [s] and the hand pose ʷT_C(q_k) at it, for the target-motion filter."""
+        self.fitness.check_images(left, right)
+        return self._estimate(Frame(left, right, motion, stamp_s, w_T_c))
+
+    def _track(self, frame: Frame, valid: bool, psi: np.ndarray) -> TwistEstimate | None:
+        return track_target(self.target, frame.stamp_s, frame.w_T_c, valid, psi)
+
+    @abstractmethod
+    def _estimate(self, frame: Frame) -> Estimate: ...
+
+    @abstractmethod
+    def _rebuild(self, rig: StereoRig) -> None: ...
+
+
+class Recogniser(Estimator):
     """The 1-Step GA estimator with motion feed-forward."""
 
     name = "ga"
@@ -90,29 +146,14 @@ class Recogniser:
         self.target = TargetMotionFilter(target_config)
         self.lens = LensCheck(rig, fitness_config)
 
-    @property
-    def rig(self) -> StereoRig:
-        return self.fitness.rig
+    def _rebuild(self, rig: StereoRig) -> None:
+        """The fitness and the lens check follow the rig; the population is kept."""
+        self.fitness = Fitness(rig, self.fitness.config)
+        self.lens = LensCheck(rig, self.fitness.config)
 
-    def set_rig(self, rig: StereoRig) -> None:
-        """New camera parameters: rebuild the fitness (and the lens check), keep the population."""
-        if rig != self.fitness.rig:
-            self.fitness = Fitness(rig, self.fitness.config)
-            self.lens = LensCheck(rig, self.fitness.config)
-
-    def step(
-        self,
-        left: np.ndarray,
-        right: np.ndarray,
-        motion: mff_core.Motion | None = None,
-        *,
-        stamp_s: float | None = None,
-        w_T_c: pin.SE3 | None = None,
-    ) -> Estimate:
-        """One generation on one stereo pair (RGB uint8, the rig's size). ``motion``: the arm's q, q̇ over
-        the interval since the previous pair (``None``: no MFF for this frame). ``stamp_s``, ``w_T_c``: the
-        pair's stamp [s] and the hand pose ʷT_C(q_k) at it, for the target-motion filter."""
-        self.fitness.check_images(left, right)
+    def _estimate(self, frame: Frame) -> Estimate:
+        """One generation (see the module docstring)."""
+        left, right, motion = frame.left, frame.right, frame.motion
         info = self.ga.next_generation()
         target_applied = False
         if motion is not None:
@@ -129,7 +170,7 @@ class Recogniser:
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
         psi = self.ga.best
-        target = track_target(self.target, stamp_s, w_T_c, valid, psi)
+        target = self._track(frame, valid, psi)
         lens_warning = self.lens.update(psi, valid, left, right)
         return Estimate(
             psi=psi,
@@ -145,7 +186,7 @@ class Recogniser:
         )
 
 
-class BaselineRecogniser:
+class BaselineRecogniser(Estimator):
     """The classical baseline behind the same call (``motion`` is accepted and ignored: the baseline has
     no state to feed forward). ``fitness`` is the model-matching F of its pose on the same pair, so the
     two estimators' fitness values compare directly. When the balls are not found the estimate repeats
@@ -167,32 +208,18 @@ class BaselineRecogniser:
         self.generation = 0
         self._last = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
-    @property
-    def rig(self) -> StereoRig:
-        return self.fitness.rig
+    def _rebuild(self, rig: StereoRig) -> None:
+        self.baseline = Baseline(rig, self.baseline.config)
+        self.fitness = Fitness(rig, self.fitness.config)
 
-    def set_rig(self, rig: StereoRig) -> None:
-        if rig != self.fitness.rig:
-            self.baseline = Baseline(rig, self.baseline.config)
-            self.fitness = Fitness(rig, self.fitness.config)
-
-    def step(
-        self,
-        left: np.ndarray,
-        right: np.ndarray,
-        motion: mff_core.Motion | None = None,
-        *,
-        stamp_s: float | None = None,
-        w_T_c: pin.SE3 | None = None,
-    ) -> Estimate:
-        self.fitness.check_images(left, right)
+    def _estimate(self, frame: Frame) -> Estimate:
         gen = self.generation
         self.generation += 1
-        res = self.baseline.estimate(left, right)
+        res = self.baseline.estimate(frame.left, frame.right)
         if res.found:
             self._last = se3_to_psi(pin.SE3(res.c_R_m, res.c_r_m))
-        f = float(self.fitness(self._last[None], left, right)[0])
-        target = track_target(self.target, stamp_s, w_T_c, res.found, self._last)
+        f = float(self.fitness(self._last[None], frame.left, frame.right)[0])
+        target = self._track(frame, res.found, self._last)
         return Estimate(
             psi=self._last.copy(),
             fitness=f,
