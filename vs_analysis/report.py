@@ -87,6 +87,21 @@ def plot_fitness(rec: Recording, path: Path) -> Path:
     return path
 
 
+TABLE_HEADER = ["| window | " + " | ".join(["x [mm]", "y [mm]", "z [mm]", "ε1", "ε2", "ε3"]) + " |", "|---" * 7 + "|"]
+
+
+def _table(title: str, figures: dict, rows: tuple[tuple[str, str], ...]) -> list[str]:
+    """A section with one table of the six pose components: a row for each (figure key, row label)."""
+    lines = [f"## {title}", "", *TABLE_HEADER]
+    for key, label in rows:
+        lines.append(f"| {label} | " + " | ".join(f"{figures[key][c]:g}" for c in COMPONENTS) + " |")
+    return lines
+
+
+def _section(title: str, *items: str) -> list[str]:
+    return ["", f"## {title}", "", *items]
+
+
 def markdown(fig: dict) -> str:
     he = fig["hand_error"]
     lines = [
@@ -96,16 +111,17 @@ def markdown(fig: dict) -> str:
         f"- generations: {fig['generations']}, F̄ (Eq. 14) = {fig['fitness_mean']:.4f}",
         "",
     ]
-    hdr = "| window | " + " | ".join(["x [mm]", "y [mm]", "z [mm]", "ε1", "ε2", "ε3"]) + " |"
     se = fig.get("servo_error", {})
     if "rms_whole" in se:
-        lines += ["## The servo's own pose error ᶜT_{C,Cd} (Eq. 6, from /servo/status)", "", hdr, "|---" * 7 + "|"]
-        for key, label in (("rms_whole", "whole run"), ("rms_steady", "second half"), ("final", "final value")):
-            lines.append(f"| {label} | " + " | ".join(f"{se[key][c]:g}" for c in COMPONENTS) + " |")
+        rows = (("rms_whole", "whole run"), ("rms_steady", "second half"), ("final", "final value"))
+        lines += _table("The servo's own pose error ᶜT_{C,Cd} (Eq. 6, from /servo/status)", se, rows)
         lines += ["", f"- settling: {se['settling']}", ""]
     if "estimates" in fig:
         lines += [f"- estimates: {fig['estimates']}", ""]
-    if "unavailable" in he:
+    ground_truth = "unavailable" not in he
+    if ground_truth:
+        lines += _ground_truth_sections(fig)
+    else:
         lines += [
             "## Ground-truth figures",
             "",
@@ -115,64 +131,57 @@ def markdown(fig: dict) -> str:
         ]
         if "servo_states" in fig:
             lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
-        lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
-        if fig["warnings"]:
-            lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
-        return "\n".join(lines) + "\n"
-    lines += ["## Hand pose error ᴱ⁰Δψ, RMS (Eq. 16-18)", "", hdr, "|---" * 7 + "|"]
-    for key, label in (
+    lines += _section("Timing", f"- {json.dumps(fig['timing'])}")
+    r = fig.get("recording")
+    if r and ground_truth:
+        lines += _section(
+            "Recording",
+            f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",
+            f"- recorded frames without an estimate: {r['frames_without_estimate']}, without a command: "
+            f"{r['frames_without_command']}",
+        )
+    if fig["warnings"]:
+        lines += _section("Warnings", *(f"- {w}" for w in fig["warnings"]))
+    return "\n".join(lines) + "\n"
+
+
+def _ground_truth_sections(fig: dict) -> list[str]:
+    """Hand pose error, settling, tracking lag, recognition error, servo states, target twist."""
+    he = fig["hand_error"]
+    rows = (
         ("rms_whole", "whole run"),
         ("rms_steady", f"steady {he['steady_window_s']} s"),
         ("final", "final value"),
         ("max_abs", "max |.|"),
-    ):
-        lines.append(f"| {label} | " + " | ".join(f"{he[key][c]:g}" for c in COMPONENTS) + " |")
+    )
+    lines = _table("Hand pose error ᴱ⁰Δψ, RMS (Eq. 16-18)", he, rows)
     s = fig["settling"]
-    lines += [
-        "",
-        f"## Settling (band ±{s['band']['position_mm']:g} mm, ±{s['band']['eps']:g} in ε)",
-        "",
+    lines += _section(
+        f"Settling (band ±{s['band']['position_mm']:g} mm, ±{s['band']['eps']:g} in ε)",
         f"- position: {s['position_s']} s, orientation: {s['orientation_s']} s, all: {s['all_s']} s",
-    ]
+    )
     if fig.get("tracking_lag_s"):
         lines.append(f"- tracking lag (cross-correlation, desired → actual): {fig['tracking_lag_s']}")
     rec = fig.get("recognition", {})
     if "position_error_mm" in rec:
-        lines += [
-            "",
-            "## Recognition error (estimate vs ground truth)",
-            "",
+        lines += _section(
+            "Recognition error (estimate vs ground truth)",
             f"- position [mm]: {rec['position_error_mm']}, per-axis median {rec['position_error_mm_per_axis_median']}",
             f"- orientation [deg]: {rec['orientation_error_deg']}",
             f"- invalid estimates: {100 * rec['invalid_fraction']:.1f} %",
-        ]
+        )
     if "servo_states" in fig:
         lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
     tt = fig.get("target_twist", {})
     if "rms_error" in tt:
-        lines += [
-            "",
-            "## Target-twist estimate vs the true twist (from /ground_truth/w_T_m)",
-            "",
+        lines += _section(
+            "Target-twist estimate vs the true twist (from /ground_truth/w_T_m)",
             f"- valid on {100 * tt['valid_fraction']:.1f} % of the frames "
             f"(first at {tt.get('first_valid_s')} s), "
             f"{tt['frames_compared']} compared",
             f"- RMS error {tt['rms_error']} (true twist RMS {tt['rms_true']})",
-        ]
-    lines += ["", "## Timing", "", f"- {json.dumps(fig['timing'])}"]
-    r = fig.get("recording")
-    if r:
-        lines += [
-            "",
-            "## Recording",
-            "",
-            f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",
-            f"- recorded frames without an estimate: {r['frames_without_estimate']}, without a command: "
-            f"{r['frames_without_command']}",
-        ]
-    if fig["warnings"]:
-        lines += ["", "## Warnings", ""] + [f"- {w}" for w in fig["warnings"]]
-    return "\n".join(lines) + "\n"
+        )
+    return lines
 
 
 def analyze_to(mcap: str | Path, out_dir: str | Path, *, plots: bool = True) -> dict:
