@@ -234,8 +234,8 @@ def isolate(depths) -> dict:
     """Variants that each remove or restore one suspected cause: the sample pattern (the first default's 32 +
     32 points over 0.4-0.95 / 1.05-1.35 vs the rim pattern of 128 + 128 over 0.8-0.98 / 1.02-1.2, and 64 +
     64 / 256 + 256 of each), the model's self-occlusion (a nearer ball hides part of another), the marker's
-    grey rods in the images (not in the model), the reading of the score maps (bilinear vs nearest pixel)
-    and the silhouette model (ellipse vs the r/z circle)."""
+    grey rods in the images (not in the default model; ``balls_rods`` models them), the reading of the score
+    maps (bilinear vs nearest pixel) and the silhouette model (ellipse vs the r/z circle)."""
     from vs_recognition.fitness import Fitness, FitnessConfig
 
     blind = dict(self_occlusion="none")
@@ -243,6 +243,7 @@ def isolate(depths) -> dict:
         ("rim 128+128, self-occlusion (the default)", {}, {}),
         ("rim 128+128, no self-occlusion", {}, blind),
         ("rim 128+128, self-occlusion, images without rods", {"rods": False}, {}),
+        ("rim 128+128, self-occlusion with the rods (balls_rods)", {}, dict(self_occlusion="balls_rods")),
         ("rim 128+128, self-occlusion, nearest pixel", {}, dict(interpolation="nearest")),
         ("rim 128+128, self-occlusion, circle", {}, dict(silhouette="circle")),
         ("rim 64+64, self-occlusion", {}, dict(samples_inner=64, samples_outer=64)),

@@ -46,6 +46,8 @@ FRAME_MARKER_ESTIMATE = "marker_estimate"  # ᶜT̂_M on /tf (vs-recognition), c
 #: tilts about x_M / y_M into image displacements instead of small depth differences.
 MARKER_BALL_RADIUS = 0.025
 MARKER_ARM_LENGTH = 0.150
+#: the thin rods that join each ball to the centre (from the centre to the ball's surface) [m]
+MARKER_ROD_RADIUS = 0.004
 MARKER_BALLS: dict[str, np.ndarray] = {
     "red": np.array([MARKER_ARM_LENGTH, 0.0, 0.0]),
     "green": np.array([0.0, MARKER_ARM_LENGTH, 0.0]),

@@ -27,8 +27,11 @@ cost ``--cost`` are tabulated in the README).
 The model knows its own marker: where a nearer ball hides part of a ball in one image
 (``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
 the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
-ball that does not fit, and the optimum moves to cover that. The thin grey rods that join the balls are
-not modelled (the isolating experiment measures what they move).
+ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` also
+knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``): where a
+rod runs in front of its ball, the inner points it covers read nothing (channel 3 of the score map,
+always 0), so F neither gains nor loses by where the real rod lies (``model.RodImages``). It is not
+the default: it costs CPU for a small gain (the isolating experiment in the README).
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
@@ -115,7 +118,7 @@ class FitnessConfig:
     dark_level: float = from_spec()  #: I = R+G+B below which the score fades out linearly (0..765)
     outer_weight: float = from_spec()  #: w_out: penalty weight of the strip
     interpolation: str = from_spec()  #: "bilinear" or "nearest"
-    self_occlusion: str = from_spec()  #: "balls": a nearer ball hides a ball's samples; "none"
+    self_occlusion: str = from_spec()  #: "balls": a nearer ball hides a ball's samples; "balls_rods"; "none"
     guide_sigmas: tuple[float, ...] = (DEFAULTS["guide_sigma"],)  #: blur scale(s) of the guide [px at 320 px]
     guide_weight: float = from_spec()  #: λ: weight of the guide in the GA's selection score
     guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
@@ -233,7 +236,8 @@ class Fitness:
 
     # --- sampling --------------------------------------------------------------------------------------------
     def project(self, psi: np.ndarray) -> Projection:
-        return project_model(psi, self.rig, silhouette=self.config.silhouette)
+        rods = self.config.self_occlusion == "balls_rods"
+        return project_model(psi, self.rig, silhouette=self.config.silhouette, rods=rods)
 
     def sample_points(
         self, proj: Projection, scale: tuple[float, float] = (1.0, 1.0), offset: tuple[float, float] = (0.0, 0.0)
@@ -275,6 +279,10 @@ class Fitness:
         if self.config.self_occlusion == "none":
             return None
         ni = self.n_inner
+        shape = proj.xn.shape + (self.n_samples,)
+        ch: np.ndarray | None = None
+        if proj.rods is not None:
+            ch = self._rod_channels(proj, shape)
         # a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis
         rad = np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
@@ -283,18 +291,15 @@ class Fitness:
         nearer = proj.dist[..., None, :] < proj.dist[..., :, None]  # j nearer than k (the diagonal is False)
         c, n, k, j = np.nonzero(nearer & (dx * dx + dy * dy < reach * reach))
         if c.size == 0:
-            return None
+            return ch
         # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
-        pu, pv = self._pattern_u[:ni], self._pattern_v[:ni]
-        ka, kb, kd = (m[c, n, k, None] for m in (proj.m00, proj.m01, proj.m11))
-        qx = proj.xn[c, n, k, None] + ka * pu + kb * pv - proj.xn[c, n, j, None]
-        qy = proj.yn[c, n, k, None] + kb * pu + kd * pv - proj.yn[c, n, j, None]
+        qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
         a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
         det = a * d - b * b
         px, py = (d * qx - b * qy) / det, (a * qy - b * qx) / det
         inside = px * px + py * py < 1.0
-        shape = proj.xn.shape + (self.n_samples,)
-        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        if ch is None:
+            ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
         # a ball hidden by both others: the nearer occluder is written last
         order = np.lexsort((-proj.dist[c, n, j], k, n, c))
         first = np.ones(order.size, dtype=bool)
@@ -304,6 +309,38 @@ class Fitness:
             if rows.size:
                 cur = ch[c[rows], n[rows], k[rows], :ni]
                 ch[c[rows], n[rows], k[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
+        return ch
+
+    def _inner_points(self, proj: Projection, rows: tuple, x0: np.ndarray, y0: np.ndarray):
+        """The inner sample points of the (camera, individual, ball) ``rows`` (normalised coordinates, (R, n_inner))
+        relative to the points (x0, y0) (R, 1)."""
+        pu, pv = self._pattern_u[: self.n_inner], self._pattern_v[: self.n_inner]
+        ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
+        return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
+
+    def _rod_channels(self, proj: Projection, shape: tuple[int, ...]) -> np.ndarray | None:
+        """Inner samples of ball k that its own rod covers (``RodImages``: the rod leaves the sphere on the
+        side the camera sees) read channel 3 of the score map, which is 0: the model predicts grey there,
+        so F neither gains nor loses by where the real rod lies under the model's rod."""
+        rods = proj.rods
+        assert rods is not None
+        ni = self.n_inner
+        # E's image inside the inner region (|M_k^-1 (e - centre_k)| below the inner radius): else the rod's
+        # image starts outside it and covers no inner sample (it runs away from the ball's centre)
+        ex, ey = rods.ex - proj.xn, rods.ey - proj.yn
+        det = proj.m00 * proj.m11 - proj.m01 * proj.m01
+        px, py = (proj.m11 * ex - proj.m01 * ey) / det, (proj.m00 * ey - proj.m01 * ex) / det
+        c, n, k = np.nonzero(rods.front & (px * px + py * py < self.config.inner_radii[1] ** 2))
+        if c.size == 0:
+            return None
+        qx, qy = self._inner_points(proj, (c, n, k), rods.ex[c, n, k, None], rods.ey[c, n, k, None])
+        dx, dy = rods.hx[c, n, k] - rods.ex[c, n, k], rods.hy[c, n, k] - rods.ey[c, n, k]
+        length = np.maximum(np.hypot(dx, dy), 1e-12)
+        dx, dy = (dx / length)[:, None], (dy / length)[:, None]
+        along, across = qx * dx + qy * dy, qx * dy - qy * dx
+        covered = (along > 0.0) & (np.abs(across) < rods.half_width[c, n, k, None])
+        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        ch[c, n, k, :ni] = np.where(covered, np.int8(3), ch[c, n, k, :ni])
         return ch
 
     def read(

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vs_interfaces.camera import StereoRig
-from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS
+from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS, MARKER_ROD_RADIUS
 
 #: Ball order used everywhere in this package.
 BALL_NAMES: tuple[str, ...] = ("red", "green", "blue")
@@ -120,6 +120,48 @@ class Projection:
     m01: np.ndarray
     m11: np.ndarray
     dist: np.ndarray  #: (2, N, 3) distance of each ball's centre from each camera's optical centre [m]
+    rods: RodImages | None = None  #: where each ball's rod leaves it, in both images (``project_model(rods=True)``)
+
+
+@dataclass(frozen=True)
+class RodImages:
+    """The rod that joins ball k to the marker's centre, seen from each camera: it leaves the sphere at
+    E_k = C_k + r u_k (u_k towards the centre) and runs to the centre H. Where the rod leaves the sphere on
+    the side the camera sees ((E_k - C_k)·(O - E_k) > 0: ``front``), the rod's image covers the ball's
+    silhouette from E_k's image out to its edge, a band of half-width ``half_width`` = r_rod / depth(E_k)
+    (normalised units) along the segment from E_k's image (``ex``, ``ey``) to H's (``hx``, ``hy``); elsewhere
+    the ball hides the rod. All (2 cameras, N, 3 balls)."""
+
+    ex: np.ndarray
+    ey: np.ndarray
+    hx: np.ndarray
+    hy: np.ndarray
+    half_width: np.ndarray
+    front: np.ndarray
+
+
+def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, rod_radius: float) -> RodImages:
+    """``RodImages`` for ball centres ``c_p`` (N, 3, 3) and marker centres ``hub`` (N, 3) in Σ_C."""
+    to_hub = hub[:, None, :] - c_p
+    u = to_hub / np.maximum(np.linalg.norm(to_hub, axis=-1, keepdims=True), 1e-12)
+    e = c_p + radius * u  # (N, 3, 3)
+    out = []
+    for o_x in (-half_b, half_b):  # the left, then the right optical centre along x_C
+        o = np.array([o_x, 0.0, 0.0])
+        ez = np.maximum(e[..., 2], MIN_DEPTH)
+        hz = np.maximum(hub[:, None, 2], MIN_DEPTH)
+        front = np.einsum("nki,nki->nk", e - c_p, o - e) > 0.0
+        out.append(
+            (
+                (e[..., 0] - o_x) / ez,
+                e[..., 1] / ez,
+                np.broadcast_to((hub[:, None, 0] - o_x) / hz, ez.shape),
+                np.broadcast_to(hub[:, None, 1] / hz, ez.shape),
+                rod_radius / ez,
+                front,
+            )
+        )
+    return RodImages(*(np.stack([a, b]) for a, b in zip(*out)))
 
 
 SILHOUETTES = ("ellipse", "circle")
@@ -157,8 +199,11 @@ def project_model(
     radius: float = MARKER_BALL_RADIUS,
     m_p_balls: np.ndarray = M_P_BALLS,
     silhouette: str = "ellipse",
+    rods: bool = False,
+    rod_radius: float = MARKER_ROD_RADIUS,
 ) -> Projection:
-    """Project the marker's balls for a population ψ (N, 6) into the left and right image."""
+    """Project the marker's balls for a population ψ (N, 6) into the left and right image (``rods``: and
+    where each ball's rod covers it, ``RodImages``)."""
     c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
     cam = rig.camera
     z = np.maximum(c_p[..., 2], MIN_DEPTH)
@@ -183,4 +228,7 @@ def project_model(
         m01=m01,
         m11=m11,
         dist=dist,
+        rods=rod_images(c_p, np.atleast_2d(np.asarray(psi, dtype=float))[:, :3], half_b, radius, rod_radius)
+        if rods
+        else None,
     )

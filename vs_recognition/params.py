@@ -249,8 +249,9 @@ SPECS: tuple[ParamSpec, ...] = (
         "self_occlusion",
         "balls",
         "what of its own marker the model lets hide a ball's samples: balls (a nearer ball's silhouette: the "
-        "hidden samples read the nearer ball's colour) or none (every ball is seen whole)",
-        choices=("balls", "none"),
+        "hidden samples read the nearer ball's colour), balls_rods (also the grey rod that joins a ball to the "
+        "centre where it runs in front of the ball: those samples read nothing; costs CPU) or none",
+        choices=("balls_rods", "balls", "none"),
     ),
     ParamSpec(
         "guide_sigma",

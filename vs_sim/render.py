@@ -43,6 +43,7 @@ from vs_interfaces.contract import (
     MARKER_BALL_RADIUS,
     MARKER_BALLS,
     MARKER_COLOURS,
+    MARKER_ROD_RADIUS,
     STEREO_BASELINE,
     W_T_E0,
 )
@@ -54,7 +55,7 @@ from .params import FLOOR_MODES, SPECS
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0, 1.0])
 
-ROD_RADIUS = 0.004
+ROD_RADIUS = MARKER_ROD_RADIUS
 ROD_COLOUR = (0.55, 0.55, 0.55, 1.0)
 FLOOR_COLOUR = (0.45, 0.45, 0.45, 1.0)
 WALL_COLOUR = (0.78, 0.78, 0.74, 1.0)

@@ -188,3 +188,24 @@ def test_the_still_estimate_is_unbiased_within_the_bounds_at_an_overlapping_pose
     mean = np.mean(errs, axis=0)
     bounds = np.array([0.5e-3, 0.5e-3, 1.0e-3, 1e-3, 1e-3, 1e-3])
     assert np.all(np.abs(mean) <= bounds), mean
+
+
+def test_the_models_rods_lie_where_the_rendered_rods_are(scene):
+    """``self_occlusion="balls_rods"``: the inner samples the model says its rods cover read grey (s_k about 0)
+    in vs_sim's render, the other inner samples read their ball; a rod behind its ball covers nothing."""
+    psi = se3_to_psi(pin.SE3(pin.exp3(np.radians(25.0) * np.array([1.0, 0.0, 0.0])), np.array([0.0, 0.0, 0.8])))
+    L, R = scene.render(psi_to_se3(psi))
+    fit = Fitness(scene.rig, FitnessConfig(self_occlusion="balls_rods"))
+    proj = fit.project(psi[None])
+    ch = fit.channels(proj)
+    assert ch is not None
+    covered = ch[:, 0, :, : fit.n_inner] == 3  # (2 cameras, 3 balls, inner samples)
+    assert covered.sum() >= 4 and not np.any(covered[:, 2])  # blue's rod runs away from the camera, behind it
+    map_u, map_v = fit.sample_maps(proj)
+    for c, image in enumerate((L, R)):
+        maps, u0, v0 = fit.box_scores(image, map_u[c], map_v[c])
+        own = fit.read(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0))[:, 0, : fit.n_inner] / 255.0
+        if covered[c].any():
+            assert own[covered[c]].mean() < 0.3
+        assert own[~covered[c]].mean() > 0.85
+    assert Fitness(scene.rig).channels(Fitness(scene.rig).project(psi[None])) is None  # "balls": no rods
