@@ -75,11 +75,16 @@ test: setup
 test-long: setup
 	$(PY) -m pytest -m long $(PYTEST_ARGS)
 
-# The pure math cores that mypy checks with --strict (no rclpy; numpy, Pinocchio and the contract only).
+# The pure modules that mypy checks with --strict (no rclpy: math cores, parameter tables, document builders).
 MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
 	vs_servo/safety.py vs_servo/goals.py vs_recognition/pairing.py vs_sim/amplifier.py \
 	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py \
-	vs_sim/lockstep.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py
+	vs_sim/lockstep.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py \
+	vs_interfaces/params.py vs_interfaces/provenance.py vs_interfaces/runtime.py \
+	vs_sim/params.py vs_servo/params.py vs_recognition/params.py vs_mobile_target/params.py \
+	vs_recognition/recogniser.py vs_recognition/presets.py vs_recognition/lens_check.py vs_recognition/viz.py \
+	vs_mobile_target/profiles.py vs_mobile_target/target.py vs_mobile_target/world.py \
+	vs_analysis/results_doc.py vs_bringup/presets.py
 # Production code for `duplicates` (tests and benchmarks may repeat themselves).
 PRODUCTION := vs_
 

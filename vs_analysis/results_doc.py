@@ -101,7 +101,7 @@ def _get(d: Any, path: Iterable[str]) -> Any:
     return d
 
 
-def normalise_run(r: dict) -> dict:
+def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
     """A run as the report reads it: preset, key, variant, seed, commit, dirty flag (session-1 runs have no
     preset and a boolean mff)."""
     commit = str(_get(r, ("run", "git_commit")) or r.get("git_commit") or "unknown")
@@ -119,7 +119,7 @@ def normalise_run(r: dict) -> dict:
     }
 
 
-def column_value(fig: dict, col: str) -> float | None:
+def column_value(fig: dict[str, Any], col: str) -> float | None:
     path, scale, _ = COLUMNS[col]
     v = _get(fig, path)
     if v is None and col in FALLBACK:
@@ -127,7 +127,7 @@ def column_value(fig: dict, col: str) -> float | None:
     return None if not isinstance(v, (int, float)) or isinstance(v, bool) else float(v) * scale
 
 
-def stat(values: list[float | None], digits: int) -> dict:
+def stat(values: list[float | None], digits: int) -> dict[str, Any]:
     """n, mean and sample standard deviation (ddof 1; None for one value) rounded to ``digits``; ``missing``
     counts the runs without the figure (e.g. never settled)."""
     v = [x for x in values if x is not None and math.isfinite(x)]
@@ -139,9 +139,9 @@ def stat(values: list[float | None], digits: int) -> dict:
     return out | {"mean": round(mean, digits), "std": None if std is None else round(std, digits)}
 
 
-def summarise(runs: list[dict]) -> dict:
+def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """preset -> key -> variant -> column -> stat, plus the runs, commits and dirty flag of each condition."""
-    groups: dict[tuple[str, str, str], list[dict]] = {}
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in runs:
         groups.setdefault((r["preset"], r["key"], r["variant"]), []).append(r)
     out: dict[str, Any] = {}
@@ -160,7 +160,7 @@ def summarise(runs: list[dict]) -> dict:
     return out
 
 
-def paper_numbers() -> dict:
+def paper_numbers() -> dict[str, Any]:
     """The paper's figures (vs_interfaces.paper) in the shape of the summary's cells."""
     from vs_interfaces import paper
 
@@ -177,13 +177,13 @@ def paper_numbers() -> dict:
 
 
 # --- claims ------------------------------------------------------------------------------------------------
-def _num(st: dict | None) -> str:
+def _num(st: dict[str, Any] | None) -> str:
     if not st or st.get("mean") is None:
         return "—"
     return f"{st['mean']}" + (f" ± {st['std']}" if st.get("std") is not None else "")
 
 
-def less(a: dict | None, b: dict | None) -> str:
+def less(a: dict[str, Any] | None, b: dict[str, Any] | None) -> str:
     """'less' / 'greater' / 'within spread' / 'missing' for the means of two stats (a against b)."""
     if not a or not b or a.get("mean") is None or b.get("mean") is None:
         return "missing"
@@ -228,7 +228,9 @@ NOT_ISOLATED = "cause not yet isolated"
 NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
 
 
-def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None) -> dict:
+def _claim(
+    text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None
+) -> dict[str, Any]:
     out = {"claim": text, "verdict": verdict, "figure": figure, "threshold": threshold, "plot": plot}
     if verdict != "holds":
         cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
@@ -283,7 +285,7 @@ PAIR_CLAIMS: dict[str, tuple[str, str, tuple[tuple[str, str, str], ...], str, st
 
 
 def _pair_claim(
-    cells: dict,
+    cells: dict[str, Any],
     preset: str,
     one: bool,
     claim_id: str,
@@ -292,7 +294,7 @@ def _pair_claim(
     cols: tuple[tuple[str, str, str], ...],
     threshold: str,
     plot: str,
-) -> dict:
+) -> dict[str, Any]:
     on, off = cells.get(key, {}).get("mff", {}), cells.get(key, {}).get("no_mff", {})
     parts = [less(on.get(col), off.get(col)) for col, _, _ in cols]
     figure = "; ".join(
@@ -302,14 +304,14 @@ def _pair_claim(
     return _claim(text, _verdict(parts, one), figure, threshold, claim_id, preset, plot)
 
 
-def claims_for(cells: dict, preset: str, still: dict | None = None) -> dict:
+def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None = None) -> dict[str, Any]:
     """The paper's claims, judged on one preset's summary (``cells``: key -> variant -> column -> stat)."""
 
-    def c(key: str, variant: str, col: str) -> dict | None:
+    def c(key: str, variant: str, col: str) -> Any:  # a stat dict[str, Any] or None
         return _get(cells, (key, variant, col))
 
     one = any(_get(cells, (k, v, "fbar", "n")) == 1 for k in cells for v in cells[k])
-    out: dict[str, dict] = {
+    out: dict[str, dict[str, Any]] = {
         k: _pair_claim(cells, preset, one, k, *spec) for k, spec in PAIR_CLAIMS.items() if k[:2] == "e1"
     }
     # E2
@@ -380,7 +382,7 @@ def claims_for(cells: dict, preset: str, still: dict | None = None) -> dict:
     return out
 
 
-def paper_claims(paper: dict) -> dict:
+def paper_claims(paper: dict[str, Any]) -> dict[str, Any]:
     """The same code on the paper's own Table 3 (one 'seed'): the thresholds make the paper's claims hold."""
     t3 = paper["table3"]
     cells = {
@@ -390,7 +392,7 @@ def paper_claims(paper: dict) -> dict:
     return {k: got[k]["verdict"] for k in ("e2_no_mff_degrades", "e2_mff_flat")}
 
 
-def claims(summary: dict) -> dict:
+def claims(summary: dict[str, Any]) -> dict[str, Any]:
     out = {}
     for preset, cells in summary.items():
         still = _get(cells, ("e2_still", "still", "fbar"))
@@ -399,7 +401,7 @@ def claims(summary: dict) -> dict:
 
 
 # --- provenance of the whole set ---------------------------------------------------------------------------
-def commits(runs: list[dict]) -> dict:
+def commits(runs: list[dict[str, Any]]) -> dict[str, Any]:
     by: dict[str, dict[str, int]] = {}
     for r in runs:
         d = by.setdefault(r["commit"], {"runs": 0, "dirty": 0})
@@ -414,12 +416,12 @@ def commits(runs: list[dict]) -> dict:
     }
 
 
-def odd_runs(runs: list[dict], expected: str) -> list[str]:
+def odd_runs(runs: list[dict[str, Any]], expected: str) -> list[str]:
     """Names of the runs whose recorded commit (``sha`` or ``sha-dirty``) is not ``expected``."""
     return [r["name"] for r in runs if r["commit"] + ("-dirty" if r["dirty"] else "") != expected]
 
 
-def timing_estimate(runs: list[dict], plan: dict | None, jobs: int) -> dict:
+def timing_estimate(runs: list[dict[str, Any]], plan: dict[str, Any] | None, jobs: int) -> dict[str, Any]:
     """How long the full reproduction (``plan``: its number of runs and simulated seconds) would take, from these
     runs: a least-squares line wall = a + b * simulated seconds over the runs (a = start-up and analysis per run),
     at the ``jobs`` they ran with. An estimate, labelled so; the real run's measured total replaces it."""
@@ -440,7 +442,7 @@ def timing_estimate(runs: list[dict], plan: dict | None, jobs: int) -> dict:
     }
 
 
-def complete(results: dict) -> dict:
+def complete(results: dict[str, Any]) -> dict[str, Any]:
     """results.json with the derived sections (paper, summary, claims, commits) recomputed from its runs."""
     runs = [normalise_run(r) for r in results["runs"]]
     out = dict(results)
@@ -477,7 +479,7 @@ PLACEHOLDER = re.compile(r"\{\{\s*([^}:\s]+)\s*(?::([^}]*))?\}\}")
 PER_PRESET = re.compile(r"<!-- per-preset -->\n(.*?)<!-- /per-preset -->\n", re.S)
 
 
-def lookup(values: dict, path: str) -> Any:
+def lookup(values: dict[str, Any], path: str) -> Any:
     cur: Any = values
     for p in path.split("."):
         if isinstance(cur, dict) and p in cur:
@@ -489,8 +491,8 @@ def lookup(values: dict, path: str) -> Any:
     return cur
 
 
-def fill(text: str, values: dict) -> str:
-    def one(m: re.Match) -> str:
+def fill(text: str, values: dict[str, Any]) -> str:
+    def one(m: re.Match[str]) -> str:
         v = lookup(values, m.group(1))
         fmt = m.group(2)
         if isinstance(v, dict) and "mean" in v:
@@ -500,12 +502,12 @@ def fill(text: str, values: dict) -> str:
     return PLACEHOLDER.sub(one, text)
 
 
-def render_template(text: str, values: dict, presets: list[str]) -> str:
+def render_template(text: str, values: dict[str, Any], presets: list[str]) -> str:
     """Fill ``text``; a ``<!-- per-preset -->`` block is repeated per preset, with ``P`` in a placeholder's path
     standing for the preset and ``summary.…`` / ``claims.…`` read under it."""
 
-    def bind(p: str) -> Callable[[re.Match], str]:
-        def one(m: re.Match) -> str:
+    def bind(p: str) -> Callable[[re.Match[str]], str]:
+        def one(m: re.Match[str]) -> str:
             parts = [p if x == "P" else x for x in m.group(1).split(".")]
             if parts == [p]:
                 return p
@@ -515,13 +517,13 @@ def render_template(text: str, values: dict, presets: list[str]) -> str:
 
         return one
 
-    def block(m: re.Match) -> str:
+    def block(m: re.Match[str]) -> str:
         return "".join(PLACEHOLDER.sub(bind(p), m.group(1)) for p in presets)
 
     return fill(PER_PRESET.sub(block, text), values)
 
 
-def _cell(st: dict | None, dirty: bool = False) -> str:
+def _cell(st: dict[str, Any] | None, dirty: bool = False) -> str:
     s = _num(st)
     if st and st.get("mean") is not None and st["n"] < MIN_SEEDS:
         s += f" (n={st['n']})"
@@ -530,22 +532,22 @@ def _cell(st: dict | None, dirty: bool = False) -> str:
     return s + (" †" if dirty else "")
 
 
-def _missed(cell: dict) -> str:
+def _missed(cell: dict[str, Any]) -> str:
     return " / ".join(_num(cell.get(k)) for k in ("frames_without_estimate", "frames_without_command", "recorder_lost"))
 
 
-def _row(labels: list[str], cell: dict, cols: tuple[str, ...]) -> str:
+def _row(labels: list[str], cell: dict[str, Any], cols: tuple[str, ...]) -> str:
     """A table row: labels, the columns' mean ± std (the first marked † when a run was dirty), the misses."""
     values = [_cell(cell[cols[0]], cell["dirty"])] + [_cell(cell[c]) for c in cols[1:]]
     return "| " + " | ".join([*labels, *values, _missed(cell)]) + " |"
 
 
-def _presets(summary: dict) -> list[str]:
+def _presets(summary: dict[str, Any]) -> list[str]:
     order = ["paper", "suite", NO_PRESET]
     return [p for p in order if p in summary] + sorted(p for p in summary if p not in order)
 
 
-def header(results: dict) -> list[str]:
+def header(results: dict[str, Any]) -> list[str]:
     cm, prov = results["commits"], results.get("provenance", {})
     lines = [
         "# Reproduction of the paper's experiments",
@@ -587,7 +589,7 @@ def header(results: dict) -> list[str]:
     return lines + [""]
 
 
-def summary_block(results: dict) -> list[str]:
+def summary_block(results: dict[str, Any]) -> list[str]:
     """The short table README repeats (between the results markers)."""
     s, paper = results["summary"], results["paper"]
     lines = [
@@ -633,7 +635,7 @@ def _section(title: str, columns: list[str]) -> list[str]:
     return [f"## {title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
 
 
-def claims_table(results: dict) -> list[str]:
+def claims_table(results: dict[str, Any]) -> list[str]:
     lines = _section(
         "The paper's claims, judged by code",
         ["preset", "claim", "verdict", "measured", "cause where it does not hold", "plot"],
@@ -662,7 +664,7 @@ def claims_table(results: dict) -> list[str]:
     return lines
 
 
-def e1_table(results: dict) -> list[str]:
+def e1_table(results: dict[str, Any]) -> list[str]:
     s, paper = results["summary"], results["paper"]["e1_settling_s"]
     band = results["thresholds"]["settling_band"]
     lines = [
@@ -689,7 +691,7 @@ def e1_table(results: dict) -> list[str]:
     return lines + [""]
 
 
-def e2_table(results: dict) -> list[str]:
+def e2_table(results: dict[str, Any]) -> list[str]:
     s, t3 = results["summary"], results["paper"]["table3"]
     cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3")
     lines = [
@@ -720,7 +722,7 @@ def e2_table(results: dict) -> list[str]:
     return lines + [""]
 
 
-def e3_table(results: dict) -> list[str]:
+def e3_table(results: dict[str, Any]) -> list[str]:
     s = results["summary"]
     cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3", "lag_x_s", "lag_eps2_s")
     lines = [
@@ -739,7 +741,7 @@ def e3_table(results: dict) -> list[str]:
     return lines + [""]
 
 
-def runs_table(results: dict) -> list[str]:
+def runs_table(results: dict[str, Any]) -> list[str]:
     lines = _section(
         "Runs",
         [
@@ -756,7 +758,7 @@ def runs_table(results: dict) -> list[str]:
         r = normalise_run(raw)
         f = r["figures"]
 
-        def n(col: str, f: dict = f) -> str:
+        def n(col: str, f: dict[str, Any] = f) -> str:
             v = column_value(f, col)
             return "—" if v is None else str(round(v, COLUMNS[col][2]) if COLUMNS[col][2] else round(v))
 
@@ -808,7 +810,7 @@ def plots_section() -> list[str]:
     return lines + [""]
 
 
-def render(results: dict, template: str | None = None) -> str:
+def render(results: dict[str, Any], template: str | None = None) -> str:
     presets = _presets(results["summary"])
     lines = header(results)
     lines += ["## Summary", "", *summary_block(results), ""]
@@ -845,7 +847,7 @@ def extract_block(text: str, name: str = BLOCK) -> str:
     return text[i : j + len(end)]
 
 
-def build(results_path: Path = RESULTS_JSON, doc: Path = RESULTS_MD, readme: Path | None = README) -> dict:
+def build(results_path: Path = RESULTS_JSON, doc: Path = RESULTS_MD, readme: Path | None = README) -> dict[str, Any]:
     """Complete results.json (derived sections), write RESULTS.md and README's results block; returns it."""
     results = complete(json.loads(results_path.read_text()))
     results_path.write_text(json.dumps(results, indent=1, ensure_ascii=False, default=float) + "\n")
@@ -927,7 +929,7 @@ def write_deviations(
     return out
 
 
-def _e1_shift_rows(fig: dict) -> list[str]:
+def _e1_shift_rows(fig: dict[str, Any]) -> list[str]:
     rows = [
         "| shift towards the base [m] | goal reached | elbow at the start [deg] | elbow at the goal [deg] | "
         "κ at the goal | κ max on the path | goal camera from the shoulder [m] |",

@@ -16,9 +16,10 @@ part of a preset: it is the variable the experiments compare (``--mff on|off``).
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 #: preset -> executable -> parameters.
-PRESETS: dict[str, dict[str, dict]] = {
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "suite": {
         "vs-recognition": {"ga_preset": "suite"},
         "vs-servo": {"on_invalid": "hold"},
@@ -36,7 +37,7 @@ def names() -> list[str]:
     return sorted(PRESETS)
 
 
-def apply(data: dict, preset: str) -> dict:
+def apply(data: dict[str, Any], preset: str) -> dict[str, Any]:
     """``data`` (a loaded scenario mapping) with the preset's parameters set on every node of the matching
     executable. ``ValueError`` names an unknown preset."""
     if preset not in PRESETS:

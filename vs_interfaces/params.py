@@ -56,7 +56,7 @@ class ParamSpec:
     length: int | None = None  # arrays: the one allowed length (the same as lengths=(length,))
     kind: str = ""  # one of KINDS; derived from the default when empty
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not self.kind:
             object.__setattr__(self, "kind", kind_of(self.default))
         elif self.kind not in KINDS:
@@ -155,7 +155,7 @@ def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
     return float(a[0])
 
 
-def _check_length(spec: ParamSpec, n: int, shown: list) -> None:
+def _check_length(spec: ParamSpec, n: int, shown: list[Any]) -> None:
     if spec.lengths is not None and n not in spec.lengths:
         raise ValueError(f"parameter {spec.name} needs {' or '.join(map(str, spec.lengths))} values, got {n}: {shown}")
 
@@ -211,7 +211,7 @@ def spec_config(
                 fields[name] = spec
         own = vars(cls).get("__post_init__")
 
-        def __post_init__(self) -> None:
+        def __post_init__(self: Any) -> None:
             for name, spec in fields.items():
                 try:
                     clean = check_value(spec, getattr(self, name), strict=strict)
@@ -231,7 +231,7 @@ def spec_config(
 def spec_kwargs(cls: type, values: Mapping[str, Any]) -> dict[str, Any]:
     """The constructor arguments of a ``@spec_config`` class from parameter values (by parameter name;
     parameters the class does not hold are left out)."""
-    specs: dict[str, ParamSpec] = cls.__param_specs__
+    specs: dict[str, ParamSpec] = cls.__param_specs__  # type: ignore[attr-defined]
     return {f: frozen_value(values[s.name]) for f, s in specs.items() if s.name in values}
 
 

@@ -54,7 +54,7 @@ def git_state(repo: Path = REPO) -> dict[str, Any]:
 def git_commit(repo: Path = REPO) -> str:
     """The commit as one string: the sha, with ``-dirty`` appended when tracked files have changes."""
     state = git_state(repo)
-    return state["git_commit"] + ("-dirty" if state["git_dirty"] else "")
+    return str(state["git_commit"]) + ("-dirty" if state["git_dirty"] else "")
 
 
 def cpu_model() -> str:
@@ -163,7 +163,8 @@ def write_result(
 
 def read_result(path: str | Path) -> dict[str, Any]:
     """The JSON that :func:`write_result` wrote (``{"provenance": ..., "figures": ...}``)."""
-    return json.loads(Path(path).read_text())
+    doc: dict[str, Any] = json.loads(Path(path).read_text())
+    return doc
 
 
 def provenance_line(doc: Mapping[str, Any]) -> str:
@@ -243,7 +244,7 @@ def _jsonable(x: Any) -> Any:
     try:
         import numpy as np
     except ImportError:  # pragma: no cover
-        np = None
+        np = None  # type: ignore[assignment]
     if np is not None:
         if isinstance(x, np.generic):
             return x.item()

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Mapping
 from importlib import resources
 
 PROFILES = {"shm": "fastdds_profile.xml", "udp": "fastdds_profile_udp.xml"}
@@ -34,7 +35,7 @@ def profile_path(kind: str = "shm") -> str:
     return str(resources.files("vs_interfaces").joinpath(name))
 
 
-def dds_environment(env: dict | None = None) -> dict:
+def dds_environment(env: Mapping[str, str] | None = None) -> dict[str, str]:
     """Return a copy of ``env`` (default ``os.environ``) with the suite's DDS settings filled in."""
     out = dict(os.environ if env is None else env)
     choice = out.get("VS_FASTDDS_PROFILE", "shm")

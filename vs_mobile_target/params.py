@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from vs_interfaces import paper
 from vs_interfaces import params as shared
@@ -153,9 +153,10 @@ def check_value(spec: ParamSpec, value: Any) -> Any:
 
 
 from_spec = shared.from_spec
+_C = TypeVar("_C")
 
 
-def spec_config(cls):
+def spec_config(cls: type[_C]) -> type[_C]:
     """``vs_interfaces.params.spec_config`` with this table (strict checks)."""
     return shared.spec_config(SPECS, strict=True)(cls)
 

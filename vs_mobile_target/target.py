@@ -237,6 +237,7 @@ class MobileTarget:
             self._odo = self.odometry.update(self._wheels.position, self._wheels.velocity)
         self._last_stamp = t_ns
         if backwards:
+            assert previous is not None  # backwards implies a previous stamp
             status = TargetStatus.RESET
             message = (
                 f"{TargetStatus.RESET.message} (clock went from {previous * 1e-9:.6f} s back to {t_ns * 1e-9:.6f} s)"

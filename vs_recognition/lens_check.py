@@ -71,7 +71,7 @@ class LensCheck:
         if len(self.history) < self.config.window:
             return None
         means = {name: float(np.mean([h[name] for h in self.history])) for name in self.lenses}
-        best = max(means, key=means.get)
+        best = max(means, key=lambda name: means[name])
         if best != "published" and means[best] - means["published"] > self.config.margin:
             k1 = self.lenses[best][0]
             self.reported = (

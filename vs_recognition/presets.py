@@ -47,7 +47,8 @@ def apply(
     check_preset(name)
     if name == "suite":
         return ga.validate(), fitness.validate()
-    ga_kw, fit_kw = {}, {}
+    ga_kw: dict[str, Any] = {}
+    fit_kw: dict[str, Any] = {}
     suite = {"ga": GAConfig(), "fitness": FitnessConfig()}
     given = {"ga": ga, "fitness": fitness}
     for param, (which, off, what) in PAPER_OFF.items():
@@ -61,7 +62,7 @@ def apply(
     return replace(ga, **ga_kw).validate(), replace(fitness, **fit_kw).validate()
 
 
-def configs(name: str, **ga_kw) -> tuple[GAConfig, FitnessConfig]:
+def configs(name: str, **ga_kw: Any) -> tuple[GAConfig, FitnessConfig]:
     """Shorthand for benchmarks and tests: preset ``name`` on ``GAConfig(**ga_kw)`` and the default fitness."""
     return apply(name, GAConfig(**ga_kw), FitnessConfig())
 

@@ -30,7 +30,8 @@ class Scene:
 def balls_in_camera(psi: np.ndarray) -> np.ndarray:
     """The three ball centres of the model at ᶜψ_M, in Σ_C."""
     c_T_m = psi_to_se3(np.asarray(psi, float))
-    return (c_T_m.rotation @ M_P_BALLS.T).T + c_T_m.translation
+    c_p_balls: np.ndarray = (c_T_m.rotation @ M_P_BALLS.T).T + c_T_m.translation
+    return c_p_balls
 
 
 def fitness_rgba(fitness: np.ndarray) -> np.ndarray:
