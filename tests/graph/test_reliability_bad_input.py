@@ -391,7 +391,8 @@ def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
     assert abs(moved[-1].position[w2] - q_w2_before) > 0.01 and others < 0.05
     assert sim.alive()
     lines = check_throttled(sim.log_path.read_text(), set(sent), time.monotonic() - t0)
-    print("vs-sim bad inputs sent per kind:", dict(sent), "log lines:", dict(lines))
+    counted = assert_counted(g, "vs_sim", sent)
+    print("vs-sim bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
 
 
 # --------------------------------------------------------------------------------------------------------
