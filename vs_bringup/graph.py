@@ -24,6 +24,8 @@ import yaml
 
 from vs_interfaces.runtime import dds_environment
 
+from . import pdeathsig
+
 #: Domain ids handed out by ``DomainLease`` (Fast DDS accepts 0..232; 0 is left to users' own graphs).
 DOMAIN_RANGE = range(20, 230)
 LOCK_DIR = Path(tempfile.gettempdir()) / "vs_suite_domains"
@@ -195,7 +197,7 @@ class ProcessGraph:
         if env:
             proc_env.update(env)
         proc = subprocess.Popen(
-            cmd,
+            pdeathsig.wrap(cmd),  # dies with this process, even a SIGKILLed one: no orphan node
             stdout=log,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
