@@ -155,8 +155,9 @@ def overload_line(doc: dict) -> str:
         f"{lo['frames_due']} frames due, {100 * fr['sim_slipped_frames']:.1f} % slipped and "
         f"{100 * fr['sim_late_frames']:.1f} % late in vs-sim, {100 * fr['recognition_dropped_frames']:.1f} % "
         f"dropped by vs-recognition (newest frame wins: {lo['recognition_pairs_processed']} pairs processed), "
-        f"{100 * fr['commands_missing']:.1f} % without a command; image → command median {ic.get('median')} ms, "
-        f"max {ic.get('max')} ms; {lo['stale_stops']} commands refused by vs-sim as older than command_timeout."
+        f"{100 * fr['commands_missing']:.1f} % without a command; image → command median "
+        f"{ic.get('median', float('nan')):.1f} ms, max {ic.get('max', float('nan')):.1f} ms; {lo['stale_stops']} "
+        "commands refused by vs-sim as older than command_timeout (q_dot_d = 0 applied instead)."
     )
 
 
