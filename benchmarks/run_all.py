@@ -7,7 +7,8 @@
 Run it on a quiet machine (2 cores: other load changes every wall-clock figure); each script records the load
 average it saw. The scripts that write JSON (benchmarks/results/) and generated docs: bench_goals.py (goals.json
 + the README's goals table), bench_budget.py (budget.json + docs/performance.md), bench_render_options.py
-(render_options.json), bench_graph.py (graph.json); the others print their figures. A script that overruns its
+(render_options.json + docs/performance.md), bench_render_identity.py (render_identity.json + docs/performance.md),
+bench_graph.py (graph.json); the others print their figures. A script that overruns its
 budget is stopped (SIGINT to its process group, then SIGKILL) and the run fails. Not run here (each is a
 reproduction-length experiment with its own README command): bench_bias, bench_feedforward, bench_mff_presets,
 bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load.
@@ -27,14 +28,15 @@ HERE = Path(__file__).resolve().parent
 
 #: (script, short args, full args, budget in seconds of the short run); the budgets sum to <= 15 min
 PLAN: list[tuple[str, list[str], list[str], float]] = [
-    ("bench_sim.py", [], [], 75),
+    ("bench_sim.py", [], [], 65),
     ("bench_servo.py", [], [], 50),
-    ("bench_mobile.py", [], [], 75),
+    ("bench_mobile.py", [], [], 65),
     ("bench_recognition.py", ["--only", "speed", "--quick"], [], 90),
     ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 75),
     ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 45),
     ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
-    ("bench_goals.py", [], ["--full"], 420),
+    ("bench_render_identity.py", [], [], 60),
+    ("bench_goals.py", [], ["--full"], 380),
 ]
 TOTAL_BUDGET_S = 15 * 60
 

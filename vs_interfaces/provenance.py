@@ -42,12 +42,18 @@ def _git(*args: str, repo: Path = REPO) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
+#: Generated outputs that do not make a tree dirty: a figure depends on the code, not on them, and ``make bench``
+#: writes them script after script (the JSON results, the docs and READMEs the tables go into).
+GENERATED_PATHSPEC = (":(exclude)benchmarks/results", ":(exclude,glob)**/*.md")
+
+
 def git_state(repo: Path = REPO) -> dict[str, Any]:
-    """``{"git_commit": sha or "unknown", "git_dirty": bool or None}`` (tracked files only count as dirty)."""
+    """``{"git_commit": sha or "unknown", "git_dirty": bool or None}`` (tracked files only count as dirty, and
+    not the generated outputs of ``GENERATED_PATHSPEC``)."""
     sha = _git("rev-parse", "HEAD", repo=repo)
     if not sha:
         return {"git_commit": "unknown", "git_dirty": None}
-    status = _git("status", "--porcelain", "--untracked-files=no", repo=repo)
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", ".", *GENERATED_PATHSPEC, repo=repo)
     return {"git_commit": sha, "git_dirty": bool(status)}
 
 

@@ -92,3 +92,22 @@ def test_replace_block_refuses_missing_or_broken_markers(tmp_path, text, why):
     if why != "are missing":
         with pytest.raises(pv.DocsBlockError):
             pv.replace_block_text(text, "x", "body", missing="append")
+
+
+def test_generated_outputs_do_not_make_the_tree_dirty(tmp_path):
+    """make bench writes results and docs script after script: they must not mark the next script's figures as
+    measured on uncommitted code; a code change still does."""
+    repo = tmp_path / "repo"
+    (repo / "benchmarks" / "results").mkdir(parents=True)
+    (repo / "docs").mkdir()
+    files = {"code.py": "x = 1\n", "docs/a.md": "a\n", "benchmarks/results/r.json": "{}\n"}
+    for name, text in files.items():
+        (repo / name).write_text(text)
+    for cmd in (["init", "-q"], ["add", "."], ["-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "x"]):
+        subprocess.run(["git", "-C", str(repo), *cmd], check=True, capture_output=True)
+    assert pv.git_state(repo)["git_dirty"] is False
+    (repo / "docs" / "a.md").write_text("changed\n")
+    (repo / "benchmarks" / "results" / "r.json").write_text('{"a": 1}\n')
+    assert pv.git_state(repo)["git_dirty"] is False
+    (repo / "code.py").write_text("x = 2\n")
+    assert pv.git_state(repo)["git_dirty"] is True
