@@ -48,12 +48,13 @@ def docs_block(doc: dict) -> str:
     img = "; ".join(
         f"{t}: {v['frames_differing']} of {v['frames']} frames differ, at most {v['max_pixels_differing_in_a_frame']} "
         f"pixel(s) in one, {v['pixels_over_1_grey_level_in_all']} pixel(s) by more than 1 grey level in all "
-        f"(max {v['max_diff']})"
+        f"(max {v['max_diff']}; {v.get('of_them_background_vs_floor', '?')} of them white background in one image "
+        "and floor in the other: the floor's far edge)"
         for t, v in f["images"].items()
     )
     verdict = (
         "every other recorded topic (joint states, estimates, commands, servo status, ...) is identical message "
-        "for message: the renderer change does not change the behaviour"
+        "for message over the run: no behaviour change"
         if f["non_image_topics_identical"]
         else "other topics differ too (see the JSON)"
     )
@@ -99,12 +100,19 @@ def main(argv: list[str] | None = None) -> int:
             ia, ib = images(runs["tiled_whole"], topic), images(runs["default"], topic)
             common = sorted(set(ia) & set(ib))
             d_ = [np.abs(ia[k].astype(int) - ib[k].astype(int)).max(axis=2) for k in common]
+            # a pixel > 1 grey level off where one image has the white background and the other a grey (floor)
+            edge = 0
+            for k, x in zip(common, d_):
+                for v, u in zip(*np.nonzero(x > 1)):
+                    pa, pb = ia[k][v, u], ib[k][v, u]
+                    edge += int(any((q == 255).all() for q in (pa, pb)) and all(len(set(q)) == 1 for q in (pa, pb)))
             pixels[topic] = {
                 "frames": len(common),
                 "frames_differing": sum(int(x.max() > 0) for x in d_),
                 "max_diff": int(max(x.max() for x in d_)),
                 "max_pixels_differing_in_a_frame": int(max((x > 0).sum() for x in d_)),
                 "pixels_over_1_grey_level_in_all": int(sum((x > 1).sum() for x in d_)),
+                "of_them_background_vs_floor": edge,
             }
     non_image = {t: s for t, s in topics.items() if t not in IMAGES}
     figures = {
