@@ -88,6 +88,37 @@ def test_realtime_alone_streams_states_images_and_clock(ros_graph):
     assert got["gt"][0].header.frame_id == FRAME_CAMERA
 
 
+def test_realtime_counts_every_frame_due_as_published_or_slipped(ros_graph):
+    """Realtime vs-sim reports on /diagnostics what it could not do on time (issue #15): frames published more
+    than a frame period late (late_frames) and frames' worth of sim time it dropped to stay on the wall clock
+    (slipped_frames). Whatever the machine's speed, published + slipped frames follow the wall clock at 30 fps
+    (within the pacer's 0.1 s catch-up window and the reports' timing), and late frames are published frames."""
+    import time
+
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    reports: list[tuple[float, dict[str, int]]] = []
+
+    def on_diag(msg) -> None:
+        for st in msg.status:
+            if st.name == "vs_sim":
+                reports.append((time.monotonic(), {kv.key: int(kv.value) for kv in st.values}))
+
+    sub = ros_graph.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, on_diag, qos("state"))
+    ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
+    ros_graph.spin_until(lambda: reports and reports[-1][1].get("frames", 0) >= 30, STARTUP, what="frames reported")
+    first = reports[-1]
+    ros_graph.spin_until(lambda: reports[-1][0] - first[0] >= 6.0, 60, what="6 s of reports")
+    last = reports[-1]
+    ros_graph.node.destroy_subscription(sub)
+    wall = last[0] - first[0]
+    (a, b) = (first[1], last[1])
+    due = (b["frames"] - a["frames"]) + (b["slipped_frames"] - a["slipped_frames"])
+    assert abs(due - 30.0 * wall) <= 0.15 * 30.0 * wall + 6, (due, wall, a, b)
+    assert 0 <= b["late_frames"] <= b["frames"] and b["slipped_frames"] >= 0
+    assert a["missed_commands"] == b["missed_commands"] == 0  # realtime: nothing waits for answers
+
+
 def test_constant_command_on_one_joint_moves_only_that_joint(ros_graph):
     """Lockstep + instant responder: q̇_d = 0.3 rad/s on E2. Tolerance: from 0.5 s on, E2 within 3 % of
     0.3 rad/s and every other joint below 0.005 rad/s; other joints stay within 0.01 rad of q_e0."""
