@@ -225,6 +225,7 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
     },
 }
 NOT_ISOLATED = "cause not yet isolated"
+NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
 
 
 def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None) -> dict:
@@ -232,7 +233,7 @@ def _claim(text: str, verdict: str, figure: str, threshold: str, claim_id: str, 
     if verdict != "holds":
         cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
         if verdict.startswith("not measured"):
-            cause, evidence = "the runs do not contain the figure", None
+            cause, evidence = NOT_MEASURED, None
         out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
     return out
 
@@ -790,13 +791,20 @@ def runs_table(results: dict) -> list[str]:
 
 def plots_section() -> list[str]:
     names = {
-        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF (one axes per component group)",
+        "e1_hand_pose.png": "E1: the hand pose against time, with and without MFF on the same axes",
         "e2_table3.png": "E2: Table 3 as bars per period, ours beside the paper's",
         "e3_turn.png": "E3: the target's and the hand's angle against time, and the lag",
     }
     lines = ["## Plots", ""]
     for f, what in names.items():
-        lines.append(f"- {what}: " + (f"![{f}](results/{f})" if (DOCS / "results" / f).exists() else "not made yet"))
+        lines.append(
+            f"- {what}: "
+            + (
+                f"![{f}](results/{f})"
+                if (DOCS / "results" / f).exists()
+                else "not made: it is drawn from the runs' MCAPs, which these results do not have here"
+            )
+        )
     return lines + [""]
 
 
