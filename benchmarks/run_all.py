@@ -35,7 +35,7 @@ PLAN: list[tuple[str, list[str], list[str], float]] = [
     ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 75),
     ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 45),
     ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
-    ("bench_render_identity.py", [], [], 60),
+    ("bench_render_identity.py", ["--duration", "4"], [], 60),
     ("bench_goals.py", [], ["--full"], 380),
 ]
 TOTAL_BUDGET_S = 15 * 60
