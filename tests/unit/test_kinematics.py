@@ -13,15 +13,10 @@ from vs_interfaces.contract import (
     STEREO_BASELINE,
     W_T_E0,
 )
-from vs_interfaces.kinematics import ARMATURE, Q_E0, Q_E0_GUESS, ArmKinematics, urdf_path
+from vs_interfaces.kinematics import ARMATURE, Q_E0, Q_E0_GUESS, urdf_path
 from vs_sim.arm import PyBulletArm
 
 FRAMES = (FRAME_CAMERA, "flange", FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, "link4", "link7")
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
 
 
 @pytest.fixture(scope="module")

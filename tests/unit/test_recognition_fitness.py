@@ -11,7 +11,6 @@ from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.fitness import Fitness, FitnessConfig, chromaticity, sample_pattern
 from vs_recognition.model import BALL_RGB
-from vs_sim.render import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
 POSES = [
@@ -20,13 +19,6 @@ POSES = [
     np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
     np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1]),
 ]
-
-
-@pytest.fixture(scope="module")
-def scene():
-    s = MarkerScene()
-    yield s
-    s.close()
 
 
 @pytest.fixture(scope="module")

@@ -4,16 +4,11 @@ derivative of ᶜψ_M(q) = se3_to_psi(w_T_c(q)⁻¹ w_T_m) through Pinocchio's P
 import numpy as np
 import pytest
 
-from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.mff import Motion, camera_twist, j_m, motion_between, psi_rate, shift
 from vs_recognition.pairing import JointSample
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
 
 
 def c_psi_m(kin, q, w_T_m):

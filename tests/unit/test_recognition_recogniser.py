@@ -6,27 +6,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.ga import GAConfig
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser
-from vs_sim.render import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
-
-
-@pytest.fixture(scope="module")
-def scene():
-    s = MarkerScene()
-    yield s
-    s.close()
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
 
 
 def errors(psi_est, psi_true):

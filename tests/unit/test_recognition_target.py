@@ -10,15 +10,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.mff import Motion, j_n, shift, target_psi_rate
 from vs_recognition.target_motion import TargetMotionConfig, TargetMotionFilter, shrink_twist, world_marker
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
 
 
 def moved(w_T_m: pin.SE3, twist: np.ndarray, t: float) -> pin.SE3:

@@ -6,29 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from servo_setup import params
 
 from vs_interfaces import se3
 from vs_interfaces.contract import N_JOINTS
 from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import control
-from vs_servo.control import ServoController, ServoParams, StatusCode
+from vs_servo.control import ServoController, StatusCode
 from vs_servo.goals import ConstantGoal, GoalSample
 
 RNG = np.random.default_rng(7)
 E1_GOAL = list(E1_GOAL_C_PSI_M)
-
-
-def params(**kw) -> ServoParams:
-    base = dict(
-        q_lower=-np.full(7, 3.0),
-        q_upper=np.full(7, 3.0),
-        q_dot_max=np.full(7, 10.0),
-        max_linear_speed=5.0,
-        max_angular_speed=10.0,
-        null_space_gain=0.0,
-    )
-    base.update(kw)
-    return ServoParams(**base)
 
 
 def random_se3(scale=0.3) -> pin.SE3:

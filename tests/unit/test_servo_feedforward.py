@@ -10,26 +10,14 @@ bit for bit; the speed limit still bounds the total twist; in the kinematic loop
 import numpy as np
 import pinocchio as pin
 import pytest
+from servo_setup import controller
 
 from vs_analysis.kinematic_loop import KinematicLoop, world_marker_for
 from vs_interfaces import se3
 from vs_interfaces.contract import R_T_M
-from vs_interfaces.kinematics import ArmKinematics
 from vs_servo import params as P
-from vs_servo.control import ServoController, ServoParams, goal_feedforward, target_feedforward
+from vs_servo.control import ServoParams, goal_feedforward, target_feedforward
 from vs_servo.goals import ConstantGoal, GoalSample, SinusoidGoal
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
-
-
-def controller(kin, **kw) -> ServoController:
-    values = dict(P.validate(P.DEFAULTS), **kw)
-    return ServoController(
-        ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), jacobian_fn=kin.w_J_c
-    )
 
 
 def twist_of(T_of_t, t: float, h: float = 1e-6) -> np.ndarray:

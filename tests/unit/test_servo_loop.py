@@ -8,27 +8,14 @@ reach; a lost target holds the arm; E2's sinusoid is tracked.
 from __future__ import annotations
 
 import numpy as np
-import pytest
+from servo_setup import controller
 
 from vs_analysis.kinematic_loop import KinematicLoop, e1_setup, world_marker_for
 from vs_analysis.metrics import orientation_norm, overshoot, position_norm, reversals, settling
-from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
-from vs_servo.control import ServoController, ServoParams, StatusCode
+from vs_servo.control import StatusCode
 from vs_servo.goals import SinusoidGoal
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return ArmKinematics()
-
-
-def controller(kin, **kw) -> ServoController:
-    values = dict(P.validate(P.DEFAULTS), **kw)
-    return ServoController(
-        ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), jacobian_fn=kin.w_J_c
-    )
 
 
 def test_e1_converges_with_perfect_poses(kin):

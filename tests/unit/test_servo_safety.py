@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from servo_setup import params
 
 from vs_interfaces import se3
 from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import safety
-from vs_servo.control import ServoController, ServoParams, StatusCode
+from vs_servo.control import ServoController, StatusCode
 from vs_servo.goals import ConstantGoal
 
 RNG = np.random.default_rng(3)
@@ -19,19 +20,6 @@ def jacobian_with(svals) -> np.ndarray:
     U, _ = np.linalg.qr(RNG.normal(size=(6, 6)))
     V, _ = np.linalg.qr(RNG.normal(size=(7, 7)))
     return (U * np.asarray(svals, float)) @ V[:, :6].T
-
-
-def params(**kw) -> ServoParams:
-    base = dict(
-        q_lower=-np.full(7, 3.0),
-        q_upper=np.full(7, 3.0),
-        q_dot_max=np.full(7, 10.0),
-        max_linear_speed=5.0,
-        max_angular_speed=10.0,
-        null_space_gain=0.0,
-    )
-    base.update(kw)
-    return ServoParams(**base)
 
 
 def test_damped_pinv_is_exact_when_well_conditioned_and_bounded_when_singular():
