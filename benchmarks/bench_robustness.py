@@ -30,19 +30,19 @@ at the end = re-acquired; its error is dominated by the frames without the marke
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
 
 import cv2
+import measure_cli
 import numpy as np
 import pinocchio as pin
 from bench_bias import start_near
 from bench_recognition import sweep
 
 from vs_interfaces.kinematics import Q_E0, ArmKinematics
-from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
+from vs_interfaces.provenance import provenance_line, read_result, replace_block
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import presets
 from vs_recognition.mff import Motion
@@ -339,22 +339,12 @@ def write_docs() -> None:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--write-docs", action="store_true")
-    a = ap.parse_args()
+    a = measure_cli.parser(__doc__).parse_args()
     if a.write_docs:
         write_docs()
         return 0
     cv2.setNumThreads(1)
-    t0 = time.perf_counter()
-    with LoadSampler() as load:
-        figures = measure(1, range(2 if a.quick else 3))
-    print(f"{time.perf_counter() - t0:.0f} s")
-    if not a.quick:
-        write_result(RESULT, figures, load=load, command=sys.argv)
-        print(f"wrote {RESULT}")
-    return 0
+    return measure_cli.measure_and_write(RESULT, lambda: measure(1, range(2 if a.quick else 3)), quick=a.quick)
 
 
 if __name__ == "__main__":
