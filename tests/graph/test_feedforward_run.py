@@ -5,27 +5,19 @@ These start the real suite (vs-sim, vs-recognition, vs-servo, vs-record) as proc
 """
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from vs_run_cli import vs_run
 
 from vs_interfaces.contract import TOPICS
 from vs_testing import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-VS_RUN = str(Path(sys.executable).parent / "vs-run")
-
-
-def _run(args, **kw):
-    return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=kw.pop("timeout", 400), **kw)
-
 
 def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path):
     out = tmp_path / "e2"
-    r = _run(
+    r = vs_run(
         [
             "e2_dynamic",
             "--mff",
@@ -65,14 +57,14 @@ def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path)
     ],
 )
 def test_unknown_modes_are_refused_before_any_process(tmp_path, args, text):
-    r = _run(["e1_step", *args, "--out", str(tmp_path / "o")], timeout=60)
+    r = vs_run(["e1_step", *args, "--out", str(tmp_path / "o")], timeout=60)
     assert r.returncode == 2 and text in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
 
 
 def test_unknown_feedforward_set_on_the_node_is_refused_before_any_process(tmp_path):
     """vs-run checks node parameters against the node's table at load (the node would refuse it too)."""
-    r = _run(
+    r = vs_run(
         [
             "e1_step",
             "--set",

@@ -6,12 +6,11 @@ These start the real suite (vs-sim, vs-recognition, vs-servo, vs-record) as proc
 import os
 import signal
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import psutil
 import pytest
+from vs_run_cli import VS_RUN, vs_run
 
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
 from vs_interfaces.contract import TOPICS
@@ -19,16 +18,10 @@ from vs_testing import read_mcap_messages
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-VS_RUN = str(Path(sys.executable).parent / "vs-run")
-
-
-def _run(args, **kw):
-    return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=kw.pop("timeout", 400), **kw)
-
 
 def test_short_e1_runs_records_and_analyses(tmp_path):
     out = tmp_path / "e1"
-    r = _run(["e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)])
+    r = vs_run(["e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)])
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     mcap = out / "run.mcap"
     msgs = read_mcap_messages(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
@@ -60,7 +53,7 @@ def test_broken_scenario_is_refused_before_any_process(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nduration: 2\nnodes:\n  sim: {executable: vs-sim, parms: {}}\n")
     before = {p.pid for p in psutil.process_iter()}
-    r = _run([str(bad), "--out", str(tmp_path / "o")], timeout=60)
+    r = vs_run([str(bad), "--out", str(tmp_path / "o")], timeout=60)
     assert r.returncode == 2
     assert "unknown key 'nodes.sim.parms'" in r.stderr and str(bad) in r.stderr
     assert not (tmp_path / "o").exists()
@@ -174,7 +167,7 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         out = tmp_path / f"r{i}"
         # a lockstep_timeout far beyond any answer time: on a loaded machine an answer slower than the default
         # 1 s wall made the sim proceed with q̇_d = 0 (a missed command) and the runs differ
-        r = _run(
+        r = vs_run(
             [
                 "e1_step",
                 "--set",

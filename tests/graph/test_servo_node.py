@@ -79,6 +79,15 @@ class Rig:
         m.fitness, m.valid, m.estimator = fitness, valid, "ga"
         self.pub_est.publish(m)
 
+    def frame(self, ns, q, *, settle=0.2, **estimate_kw):
+        """One frame as the sim and the recogniser send it (/clock, the frame joint state, ``settle`` s later
+        its estimate): vs-servo's answer (q̇_d, status)."""
+        self.clock(ns)
+        self.frame_js(ns, q)
+        self.g.spin_for(settle)
+        self.estimate(ns, **estimate_kw)
+        return self.answer(ns)
+
     def answer(self, ns, timeout=30.0):
         self.g.spin_until(
             lambda: ns in self.commands and ns in self.status,
@@ -117,11 +126,7 @@ def test_servo_node_answers_every_estimate(ros_graph):
 
     # 1. a frame joint state and its estimate: the core's q̇_d, stamped with the frame
     t = 1 * S
-    rig.clock(t)
-    rig.frame_js(t, q)
-    ros_graph.spin_for(0.2)
-    rig.estimate(t)
-    q_dot, st = rig.answer(t)
+    q_dot, st = rig.frame(t, q)
     ref = expected(kin, q)
     assert np.allclose(q_dot, ref.q_dot_d, atol=1e-12) and np.linalg.norm(q_dot) > 0.1
     assert st.state == int(ref.status) and st.state in (StatusCode.TRACKING, StatusCode.LIMIT)
@@ -142,11 +147,7 @@ def test_servo_node_answers_every_estimate(ros_graph):
     # 3. lost target: flagged invalid / low fitness / too old -> q̇_d = 0, HOLDING_LOST_TARGET
     for k, kw in enumerate([dict(valid=False), dict(fitness=0.2)]):
         t = (3 + k) * S
-        rig.clock(t)
-        rig.frame_js(t, q)
-        ros_graph.spin_for(0.1)
-        rig.estimate(t, **kw)
-        q_dot, st = rig.answer(t)
+        q_dot, st = rig.frame(t, q, settle=0.1, **kw)
         assert not q_dot.any() and st.state == StatusCode.HOLDING_LOST_TARGET, st.message
     t_old, t_now = 5 * S, 6 * S
     rig.frame_js(t_old, q)
@@ -158,11 +159,7 @@ def test_servo_node_answers_every_estimate(ros_graph):
 
     # 4. a malformed estimate (not a unit quaternion) is answered with zero, STOPPED; the node lives on
     t = 7 * S
-    rig.clock(t)
-    rig.frame_js(t, q)
-    ros_graph.spin_for(0.1)
-    rig.estimate(t, quat=(0.0, 0.0, 0.0, 2.0))
-    q_dot, st = rig.answer(t)
+    q_dot, st = rig.frame(t, q, settle=0.1, quat=(0.0, 0.0, 0.0, 2.0))
     assert not q_dot.any() and st.state == StatusCode.STOPPED and "unit quaternion" in st.message
 
     # 5. no joint state at all for that frame: answered with zero, WAITING
@@ -195,21 +192,13 @@ def test_servo_node_goal_topic_and_bad_parameters(ros_graph_factory):
     ros_graph.spin_until(lambda: rig.pub_goal.get_subscription_count() > 0, 60, what="vs-servo's goal subscription")
     q = kin.q_e0.copy()
     t = 1 * S
-    rig.clock(t)
-    rig.frame_js(t, q)
-    ros_graph.spin_for(0.2)
-    rig.estimate(t)
-    q_dot, st = rig.answer(t)
+    q_dot, st = rig.frame(t, q)
     assert not q_dot.any() and st.state == StatusCode.WAITING and "goal" in st.message  # no goal yet
     goal = [0.02, 0.0, 0.95, 0.0, 0.05, 0.0]
     rig.pub_goal.publish(PoseStamped(header=rig.commands[t].header, pose=se3_to_pose(se3.psi_to_se3(goal))))
     ros_graph.spin_for(0.3)
     t = 2 * S
-    rig.clock(t)
-    rig.frame_js(t, q)
-    ros_graph.spin_for(0.2)
-    rig.estimate(t)
-    q_dot, st = rig.answer(t)
+    q_dot, st = rig.frame(t, q)
     assert np.allclose(q_dot, expected(kin, q, goal=goal).q_dot_d, atol=1e-12)
     ros_graph.spin_until(lambda: t in rig.goals, 30, what="the active goal of the frame")
     assert np.allclose(se3.se3_to_psi(pose_to_se3(rig.goals[t].pose)), goal)

@@ -1,0 +1,15 @@
+"""vs-run as the graph tests call it (imported by name: pytest puts tests/graph on sys.path)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+VS_RUN = str(Path(sys.executable).parent / "vs-run")
+
+
+def vs_run(args: list[str], timeout: float = 400, **kw: Any) -> subprocess.CompletedProcess[str]:
+    """Run ``vs-run ARGS`` to the end (output captured as text; ``kw`` go to ``subprocess.run``)."""
+    return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=timeout, **kw)
