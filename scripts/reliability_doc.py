@@ -27,6 +27,7 @@ README = REPO / "README.md"
 NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
 RUNS = REPO / "docs" / "reliability_runs.json"
 WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
+FAULTS = REPO / "benchmarks" / "results" / "faults.json"
 SERVO_README = REPO / "vs_servo" / "README.md"
 FULL_SUITE_ARGS = "-q"  # a run with other PYTEST_ARGS is a subset (a smoke run): listed, not counted in a series
 
@@ -130,6 +131,65 @@ def netns_block() -> str:
     return "\n".join(lines)
 
 
+def _fault_row(case: str, r: dict) -> str:
+    kind, victim = case.rstrip("]").split("[")
+    test = "tests/graph/test_reliability_faults.py::"
+    if kind == "arm_stops":
+        return (
+            f"| SIGKILL vs-{victim} at t ≈ 1.5 s of E1 (arm at {r['q_dot_at_fault']:.2f} rad/s) | harness, sim "
+            f"`lockstep_timeout` 0.3 s | speed < 10 % after **{r['below_10pct_s']:.3f} s**; every joint < 0.01 rad/s "
+            f"after **{r['at_rest_s']:.3f} s** (sim, from the last command's stamp) | — | — | "
+            f"`{test}test_arm_stops_when_a_node_is_killed[{victim}]` |"
+        )
+    if kind == "kill":
+        rest = f"at rest {r['at_rest_s']:.3f} s after the last command" if r.get("at_rest_s") is not None else "—"
+        return (
+            f"| SIGKILL vs-{victim} | `vs-run --fault-hold 8` | {rest} | noticed **{r['noticed_s']:.3f} s** wall, "
+            f"exit {r['exit_code']}, named | readable, {r['mcap_messages']} messages (to {r['recorded_to_s']:.2f} s, "
+            f"{r['recorded_after_fault_s']:.2f} s after the last command) | "
+            f"`{test}test_vs_run_kill_each_node[{victim}]` |"
+        )
+    if kind == "respawn":
+        return (
+            f"| SIGKILL vs-{victim} with `respawn: true` | `vs-run` (`respawn_delay: 0.5`, {r['duration_s']:g} s) "
+            "| — | "
+            f"respawning after {r['respawning_after_s']:.3f} s wall; run completes, exit 0 | old recogniser's last "
+            f"estimate {r['old_last_estimate_s']:.3f} s, new one's first recorded {r['new_first_recorded_s']:.3f} s "
+            f"(generation {r['new_first_generation']}, valid {r['new_first_valid']}); {r['frames_without_command']} "
+            f"frames without a command (outage {r['outage_wall_s']:.1f} s wall), {r['estimates_unrecorded']} estimates "
+            f"unrecorded; TRACKING again {r['tracking_again_after_s']:.2f} s later; final \\|e_p\\| "
+            f"{r['final_position_error_mm']:.1f} mm | `{test}test_vs_run_respawned_recognition_reacquires_and_the_run_"
+            "completes` |"
+        )
+    return (
+        f"| SIGSTOP vs-{victim} | `vs-run --hang-timeout {r['hang_timeout_s']:g}` | — | noticed "
+        f'{r["noticed_s"]:.2f} s wall after the SIGSTOP, exit {r["exit_code"]} naming the node ("hung?"); FAILED '
+        f"printed after {r['failed_printed_s']:.1f} s | readable | `{test}test_vs_run_detects_a_hung_node[{victim}]` |"
+    )
+
+
+def faults_block(path: Path = FAULTS) -> str:
+    if not path.exists():
+        return (
+            "(no results yet: `VS_RECORD_RESULTS=1 .venv/bin/python -m pytest tests/graph/test_reliability_faults.py "
+            f"-q` (with `-m 'long or not long'`) writes {path.name})"
+        )
+    doc = json.loads(path.read_text())
+    prov, cases = doc["provenance"], doc["figures"]["cases"]
+    order = ("arm_stops", "kill", "respawn", "hang")
+    lines = [
+        "| fault | how | time to arm stop (sim) | orchestrator | MCAP / run | produced by |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [_fault_row(c, cases[c]) for c in sorted(cases, key=lambda c: (order.index(c.split("[")[0]), c))]
+    lines += [
+        "",
+        f"From `{path.relative_to(REPO)}` (the tests with `VS_RECORD_RESULTS=1`): commit {prov['git_commit'][:7]} "
+        f"(dirty: {prov['git_dirty']}), {prov['date']}, load {prov['loadavg']} (the last case written).",
+    ]
+    return "\n".join(lines)
+
+
 def workspace_block(path: Path = WORKSPACE) -> str:
     if not path.exists():
         return (
@@ -229,6 +289,7 @@ def main() -> int:
                 "netns": netns_block(),
                 "test_runs": test_runs_block(),
                 "workspace_faults": workspace_block(),
+                "faults": faults_block(),
             },
         ),
         (README, {"reliability_counts": readme_counts_block()}),

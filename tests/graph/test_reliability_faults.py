@@ -35,6 +35,7 @@ from vs_bringup import scenario as sc
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
 from vs_testing import read_mcap_messages
+from vs_testing.results import record_case
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -121,6 +122,11 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
     assert dt10 is not None and dt10 <= STOP_WITHIN_S, f"speed below 10 % only after {dt10} s"
     assert dt is not None and dt <= REST_WITHIN_S, f"arm at rest only after {dt} s"
     assert g.nodes["sim"].alive()
+    record_case(
+        "faults",
+        f"arm_stops[{victim}]",
+        {"q_dot_at_fault": float(moving_at_fault), "below_10pct_s": dt10, "at_rest_s": dt, "t_fault_s": t_fault * 1e-9},
+    )
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -303,6 +309,18 @@ def test_vs_run_kill_each_node(tmp_path, victim):
         missed = missed_commands(sim_log)
         print(f"{summary}; the sim missed {missed} commands")
         assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
+    record_case(
+        "faults",
+        f"kill[{victim}]",
+        {
+            "noticed_s": notice,
+            "exit_code": rc,
+            "mcap_messages": kept,
+            "recorded_to_s": float(stamps.max() * 1e-9),
+            "recorded_after_fault_s": float(recorded_after),
+            "at_rest_s": time_to_rest(stamps, qd, t_fault) if victim in ("servo", "recognition") else None,
+        },
+    )
 
 
 def respawn_window(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: list[int], t_old: int) -> dict:
@@ -443,6 +461,23 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
         f"{t_track:.3f} s ({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at "
         f"{times[-1]:.2f} s; recorder lost {lost}; target lost again {relost} time(s) while the fresh GA converged"
     )
+    record_case(
+        "faults",
+        "respawn[recognition]",
+        {
+            "respawning_after_s": t_resp - t_kill,
+            "old_last_estimate_s": t_old,
+            "new_first_recorded_s": t_restart,
+            "new_first_generation": int(gens[restart]),
+            "new_first_valid": bool(first_valid),
+            "frames_without_command": n_gap,
+            "estimates_unrecorded": n_unrec,
+            "outage_wall_s": outage,
+            "tracking_again_after_s": float(t_track - t_restart),
+            "final_position_error_mm": float(err),
+            "duration_s": s["duration"],
+        },
+    )
 
 
 @pytest.mark.long
@@ -471,3 +506,8 @@ def test_vs_run_detects_a_hung_node(tmp_path, victim):
     # (the measured figure is printed above and reported in docs/RELIABILITY.md)
     assert t_notice - t_stop < 5.0 + 15.0
     read_mcap_messages(out / "run.mcap")  # readable
+    record_case(
+        "faults",
+        f"hang[{victim}]",
+        {"noticed_s": t_notice - t_stop, "failed_printed_s": t_exit - t_stop, "exit_code": rc, "hang_timeout_s": 5.0},
+    )

@@ -18,10 +18,6 @@ reach -- the error settling (each component within 5 mm / 0.005) within RECOVER_
 
 from __future__ import annotations
 
-import os
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
@@ -38,6 +34,7 @@ from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import StatusCode
 from vs_testing.node_inputs import goal
+from vs_testing.results import record_case
 
 pytestmark = pytest.mark.graph
 
@@ -54,19 +51,6 @@ REST = 0.01  # rad/s: every joint slower than this = at rest
 REST_CHECK_S = 0.5  # sim s before the switch in which the stopped arm must be at rest
 RECOVER_WITHIN_S = 5.0  # sim s after the switch (the kinematic loop: 3.4 s)
 STOP_KAPPA = next(s.default for s in P.SPECS if s.name == "singularity_stop")
-#: with VS_RECORD_RESULTS=1 the measured figures go here (scripts/reliability_doc.py renders them into
-#: docs/RELIABILITY.md and vs_servo/README.md); make test leaves the tree alone
-RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "workspace_faults.json"
-
-
-def record(case: str, figures: dict) -> None:
-    if not os.environ.get("VS_RECORD_RESULTS"):
-        return
-    from vs_interfaces.provenance import read_result, write_result
-
-    cases = read_result(RESULTS)["figures"]["cases"] if RESULTS.exists() else {}
-    cases[case] = figures
-    write_result(RESULTS, {"cases": cases}, command=["VS_RECORD_RESULTS=1", "pytest", *sys.argv[1:]])
 
 
 @pytest.mark.parametrize("case", sorted(FAULTY_GOALS))
@@ -164,7 +148,8 @@ def test_unreachable_goal_stops_at_the_singularity_and_recovers(ros_graph, case)
     )
     assert settled is not None and settled <= RECOVER_WITHIN_S, f"not settled {RECOVER_WITHIN_S} s after the switch"
     assert np.linalg.norm(err[-1, :3]) < 2e-3
-    record(
+    record_case(
+        "workspace_faults",
         case,
         {
             "goal_c_psi_m": FAULTY_GOALS[case],
