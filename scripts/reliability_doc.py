@@ -134,9 +134,10 @@ def netns_block() -> str:
 def _fault_row(case: str, r: dict) -> str:
     kind, victim = case.rstrip("]").split("[")
     test = "tests/graph/test_reliability_faults.py::"
+    exe = "vs-record" if victim == "recorder" else f"vs-{victim}"
     if kind == "arm_stops":
         return (
-            f"| SIGKILL vs-{victim} at t ≈ 1.5 s of E1 (arm at {r['q_dot_at_fault']:.2f} rad/s) | harness, sim "
+            f"| SIGKILL {exe} at t ≈ 1.5 s of E1 (arm at {r['q_dot_at_fault']:.2f} rad/s) | harness, sim "
             f"`lockstep_timeout` 0.3 s | speed < 10 % after **{r['below_10pct_s']:.3f} s**; every joint < 0.01 rad/s "
             f"after **{r['at_rest_s']:.3f} s** (sim, from the last command's stamp) | — | — | "
             f"`{test}test_arm_stops_when_a_node_is_killed[{victim}]` |"
@@ -144,14 +145,14 @@ def _fault_row(case: str, r: dict) -> str:
     if kind == "kill":
         rest = f"at rest {r['at_rest_s']:.3f} s after the last command" if r.get("at_rest_s") is not None else "—"
         return (
-            f"| SIGKILL vs-{victim} | `vs-run --fault-hold 8` | {rest} | noticed **{r['noticed_s']:.3f} s** wall, "
+            f"| SIGKILL {exe} | `vs-run --fault-hold 8` | {rest} | noticed **{r['noticed_s']:.3f} s** wall, "
             f"exit {r['exit_code']}, named | readable, {r['mcap_messages']} messages (to {r['recorded_to_s']:.2f} s, "
             f"{r['recorded_after_fault_s']:.2f} s after the last command) | "
             f"`{test}test_vs_run_kill_each_node[{victim}]` |"
         )
     if kind == "respawn":
         return (
-            f"| SIGKILL vs-{victim} with `respawn: true` | `vs-run` (`respawn_delay: 0.5`, {r['duration_s']:g} s) "
+            f"| SIGKILL {exe} with `respawn: true` | `vs-run` (`respawn_delay: 0.5`, {r['duration_s']:g} s) "
             "| — | "
             f"respawning after {r['respawning_after_s']:.3f} s wall; run completes, exit 0 | old recogniser's last "
             f"estimate {r['old_last_estimate_s']:.3f} s, new one's first recorded {r['new_first_recorded_s']:.3f} s "
@@ -162,7 +163,7 @@ def _fault_row(case: str, r: dict) -> str:
             "completes` |"
         )
     return (
-        f"| SIGSTOP vs-{victim} | `vs-run --hang-timeout {r['hang_timeout_s']:g}` | — | noticed "
+        f"| SIGSTOP {exe} | `vs-run --hang-timeout {r['hang_timeout_s']:g}` | — | noticed "
         f'{r["noticed_s"]:.2f} s wall after the SIGSTOP, exit {r["exit_code"]} naming the node ("hung?"); FAILED '
         f"printed after {r['failed_printed_s']:.1f} s | readable | `{test}test_vs_run_detects_a_hung_node[{victim}]` |"
     )
