@@ -52,6 +52,7 @@ poses: 21/24 -> 24/24 within 60 frames). Figures: ``benchmarks/bench_recognition
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -165,7 +166,7 @@ class OneStepGA:
         return self.constrain(self.lo + self.rng.random((n, 6)) * self.width)
 
     def constrain(self, psi: np.ndarray) -> np.ndarray:
-        out = np.clip(psi, self.lo, self.hi)
+        out: np.ndarray = np.clip(psi, self.lo, self.hi)
         out[:, 3:] = project_to_unit_ball(out[:, 3:])
         return out
 
@@ -180,7 +181,8 @@ class OneStepGA:
 
     @property
     def best(self) -> np.ndarray:
-        return self.population[self._best].copy()
+        best: np.ndarray = self.population[self._best].copy()
+        return best
 
     @property
     def best_fitness(self) -> float:
@@ -273,7 +275,7 @@ class OneStepGA:
         A partial match -- two balls on their image, the third off -- is the typical local optimum of
         model matching; turning about the line through the two matched balls moves only the third one,
         a move that independent gene mutations almost never make."""
-        rng, n, m = self.rng, psi.shape[0], self.pivots.shape[0]
+        rng, n, m = self.rng, int(psi.shape[0]), int(self.pivots.shape[0])
         a = rng.integers(0, m, n)
         b = (a + rng.integers(1, m, n)) % m  # another ball
         random_axis = np.where((rng.random(n) < 0.5)[:, None], np.nan, rng.standard_normal((n, 3)))
@@ -310,7 +312,7 @@ class OneStepGA:
             return others[0], others[1]
         return None
 
-    def shift(self, delta_fn) -> None:
+    def shift(self, delta_fn: Callable[[np.ndarray], np.ndarray]) -> None:
         """Move every individual, ψ_i <- delta_fn(ψ) (e.g. MFF), then constrain."""
         self.population = self.constrain(np.asarray(delta_fn(self.population), float))
 
