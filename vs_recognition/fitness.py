@@ -103,6 +103,7 @@ from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
+READ_BLOCK = 32  #: individuals read per block in ``Fitness.ball_terms_on`` (a block's temporaries stay in cache)
 
 
 @dataclass(frozen=True)
@@ -350,10 +351,13 @@ class Fitness:
         score of the ball ``channels`` (N, 3, S) names for it."""
         k = map_u.shape[1]
         out = remap_points(scores, map_u, map_v, self._interp)  # (N, 3 balls, S, 4)
-        if channels is not None:
-            return np.take_along_axis(out, channels[..., None], axis=-1)[..., 0].transpose(1, 0, 2)
         balls = np.arange(k)
-        return out[:, balls, :, balls]  # ball k reads its own score channel
+        own = out[:, balls, :, balls]  # ball k reads its own score channel
+        if channels is not None:  # only the few (individual, ball) rows the marker hides in part read others
+            n, b = np.nonzero((channels != balls[:, None].astype(channels.dtype)).any(axis=-1))
+            if n.size:
+                own[b, n] = np.take_along_axis(out[n, b], channels[n, b][..., None].astype(np.intp), axis=-1)[..., 0]
+        return own
 
     def box_scores(self, image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> tuple[np.ndarray | None, int, int]:
         """(score maps, u0, v0) of the pixels of ``image`` inside the bounding box of the sample points
@@ -374,11 +378,15 @@ class Fitness:
         terms = np.zeros(map_u.shape[:3], dtype=np.float32)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
             maps, u0, v0 = self.box_scores(image, map_u[c], map_v[c])
-            if maps is not None:  # else every sample is off the image and reads 0
-                read = self.read(
-                    maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0), None if ch is None else ch[c]
-                )
-                terms[c] = (read @ self._weights_u8).T
+            if maps is None:  # every sample is off the image and reads 0
+                continue
+            du, dv = np.float32(u0), np.float32(v0)
+            # blocks of individuals: a block's temporaries (its maps, the 4-channel reads) stay in the CPU cache;
+            # a whole large population's do not (memory-bound: 4x the population cost 6x before the blocks)
+            for n0 in range(0, map_u.shape[1], READ_BLOCK):
+                b = slice(n0, n0 + READ_BLOCK)
+                read = self.read(maps, map_u[c, b] - du, map_v[c, b] - dv, None if ch is None else ch[c, b])
+                terms[c, b] = (read @ self._weights_u8).T
         return terms
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:

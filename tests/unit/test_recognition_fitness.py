@@ -209,3 +209,51 @@ def test_the_models_rods_lie_where_the_rendered_rods_are(scene):
             assert own[covered[c]].mean() < 0.3
         assert own[~covered[c]].mean() > 0.85
     assert Fitness(scene.rig).channels(Fitness(scene.rig).project(psi[None])) is None  # "balls": no rods
+
+
+def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The ball terms as ``ball_terms_on`` computed them before it read in blocks of individuals and fixed
+    up only the partly hidden rows: one remap of the whole population, every sample's channel gathered."""
+    import cv2
+
+    from vs_recognition.fitness import remap_points
+
+    proj = fit.project(psi)
+    map_u, map_v = fit.sample_maps(proj)
+    ch = fit.channels(proj)
+    terms = np.zeros(map_u.shape[:3], dtype=np.float32)
+    interp = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}[fit.config.interpolation]
+    for c, image in enumerate((L, R)):
+        maps, u0, v0 = fit.box_scores(image, map_u[c], map_v[c])
+        if maps is None:
+            continue
+        out = remap_points(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0), interp)
+        if ch is None:
+            read = out[:, np.arange(3), :, np.arange(3)]
+        else:
+            read = np.take_along_axis(out, ch[c][..., None], axis=-1)[..., 0].transpose(1, 0, 2)
+        terms[c] = (read @ fit.weights.astype(np.float32) / np.float32(255.0)).T
+    return terms
+
+
+@pytest.mark.parametrize("occlusion", ["balls", "balls_rods", "none"])
+def test_the_block_reading_gives_the_reference_terms_on_random_populations(scene, occlusion):
+    """``ball_terms_on`` (blocks of ``READ_BLOCK`` individuals, only partly hidden rows gathered) equals the
+    whole-population reading at float32 rounding, on populations about a pose where one ball hides part of
+    another (and one far off, partly off the image), larger than a block and not a multiple of it."""
+    from vs_recognition.fitness import READ_BLOCK
+
+    L, R = scene.render(psi_to_se3(OVERLAP))
+    fit = Fitness(scene.rig, FitnessConfig(self_occlusion=occlusion))
+    rng = np.random.default_rng([3, len(occlusion)])
+    near, wide = np.array([0.005, 0.005, 0.01, 0.05, 0.05, 0.05]), np.array([0.2, 0.15, 0.3, 1.0, 1.0, 1.0])
+    for spread, top in ((near, 0.5), (wide, 0.0)):
+        psi = OVERLAP + rng.uniform(-1.0, 1.0, (2 * READ_BLOCK + 7, 6)) * spread
+        proj = fit.project(psi)
+        ch = fit.channels(proj)
+        if occlusion != "none":
+            assert ch is not None and np.any(ch != np.arange(3, dtype=np.int8)[:, None])  # some rows read others
+        got = fit.ball_terms_on(proj, L, R)
+        ref = _reference_terms(fit, psi, L, R)
+        assert np.any(ref > top)  # the population sees the marker (near: well; wide: some samples)
+        np.testing.assert_allclose(got, ref, rtol=1e-5, atol=1e-6)
