@@ -193,6 +193,7 @@ class Fitness:
         self._pattern_v = pattern[:, 1].astype(np.float32)
         self._pattern_h = np.stack([np.ones(len(pattern)), pattern[:, 0], pattern[:, 1]]).astype(np.float32)  # (3, S)
         self.n_samples = pattern.shape[0]
+        self._reach = (float(np.abs(self._pattern_u).max()), float(np.abs(self._pattern_v).max()))
         self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
         self._interp = INTERPOLATIONS[self.config.interpolation]
         w = np.zeros(self.n_samples, dtype=np.float32)
@@ -247,14 +248,20 @@ class Fitness:
         silhouette in normalised image coordinates, (xn, yn) + M p, then scaled and offset per axis (K's
         fx, cx and fy, cy give pixels). One matrix product per axis: [1, pu, pv] times each silhouette's
         [x0, m0, m1]."""
-        f32 = np.float32
+        cu, cv = self._coefs(proj, scale, offset)
+        return cu @ self._pattern_h, cv @ self._pattern_h  # (2, N, 3, S) each
+
+    @staticmethod
+    def _coefs(
+        proj: Projection, scale: tuple[float, float], offset: tuple[float, float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per axis (2 cameras, N, 3 balls, 3) float32: each silhouette's [x0, m0, m1], scaled and offset."""
         out = []
         for centre, m_a, m_b, k, c in (
             (proj.xn, proj.m00, proj.m01, scale[0], offset[0]),
             (proj.yn, proj.m01, proj.m11, scale[1], offset[1]),
         ):
-            coef = np.stack([centre * k + c, m_a * k, m_b * k], axis=-1).astype(f32)  # (2, N, 3, 3)
-            out.append(coef @ self._pattern_h)  # (2, N, 3, S)
+            out.append(np.stack([centre * k + c, m_a * k, m_b * k], axis=-1).astype(np.float32))
         return out[0], out[1]
 
     def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
@@ -364,30 +371,58 @@ class Fitness:
         (with the margin bilinear reading needs), or (None, 0, 0) when every point is off the image. Only
         these pixels can be read, so only these are scored: a converged population spans about a third of
         the image."""
+        return self._box_scores(image, (map_u.min(), map_u.max()), (map_v.min(), map_v.max()))
+
+    def _box_scores(self, image: np.ndarray, u_range, v_range) -> tuple[np.ndarray | None, int, int]:
         height, width = image.shape[:2]
-        u0, u1 = max(0, int(np.floor(map_u.min())) - 1), min(width, int(np.ceil(map_u.max())) + 2)
-        v0, v1 = max(0, int(np.floor(map_v.min())) - 1), min(height, int(np.ceil(map_v.max())) + 2)
+        u0, u1 = max(0, int(np.floor(u_range[0])) - 1), min(width, int(np.ceil(u_range[1])) + 2)
+        v0, v1 = max(0, int(np.floor(v_range[0])) - 1), min(height, int(np.ceil(v_range[1])) + 2)
         if u1 <= u0 or v1 <= v0:
             return None, 0, 0
         return self.score_maps(image[v0:v1, u0:u1]), u0, v0
 
     def ball_terms_on(self, proj: Projection, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball."""
-        map_u, map_v = self.sample_maps(proj)
+        """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball.
+
+        In blocks of ``READ_BLOCK`` individuals: a block's temporaries (its sample maps, the 4-channel reads)
+        stay in the CPU cache, a whole large population's do not (the reading is memory-bound: 4x the
+        population cost about 6x at once). Without lens distortion the block's pixel maps are computed in the
+        block (the box to score is bounded from each silhouette's extent); with it, they are sliced from
+        ``sample_maps``. Either way each sample's pixel coordinates are the same floats as ``sample_maps``'."""
         ch = self.channels(proj)
-        terms = np.zeros(map_u.shape[:3], dtype=np.float32)
+        cam = self.rig.camera
+        if cam.distorted:
+            map_u, map_v = self.sample_maps(proj)
+            ranges = [((u.min(), u.max()), (v.min(), v.max())) for u, v in zip(map_u, map_v)]
+
+            def block_maps(c: int, b: slice) -> tuple[np.ndarray, np.ndarray]:
+                return map_u[c, b], map_v[c, b]
+        else:
+            cu, cv = self._coefs(proj, (cam.fx, cam.fy), (cam.cx, cam.cy))
+            ranges = [(self._extent(cu[c], 0), self._extent(cv[c], 1)) for c in range(2)]
+
+            def block_maps(c: int, b: slice) -> tuple[np.ndarray, np.ndarray]:
+                return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
+
+        terms = np.zeros(proj.xn.shape, dtype=np.float32)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
-            maps, u0, v0 = self.box_scores(image, map_u[c], map_v[c])
+            maps, u0, v0 = self._box_scores(image, *ranges[c])
             if maps is None:  # every sample is off the image and reads 0
                 continue
             du, dv = np.float32(u0), np.float32(v0)
-            # blocks of individuals: a block's temporaries (its maps, the 4-channel reads) stay in the CPU cache;
-            # a whole large population's do not (memory-bound: 4x the population cost 6x before the blocks)
-            for n0 in range(0, map_u.shape[1], READ_BLOCK):
+            for n0 in range(0, terms.shape[1], READ_BLOCK):
                 b = slice(n0, n0 + READ_BLOCK)
-                read = self.read(maps, map_u[c, b] - du, map_v[c, b] - dv, None if ch is None else ch[c, b])
+                u, v = block_maps(c, b)
+                read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
                 terms[c, b] = (read @ self._weights_u8).T
         return terms
+
+    def _extent(self, coef: np.ndarray, axis: int) -> tuple[float, float]:
+        """(min, max) over one camera's silhouettes (N, 3, [x0, m0, m1]) that bound their sample points along
+        one pixel axis: x0 ± (|m0| max|p_u| + |m1| max|p_v|), widened by a float32 rounding margin."""
+        reach = np.abs(coef[..., 1]) * self._reach[0] + np.abs(coef[..., 2]) * self._reach[1]
+        slack = 1e-3 * (1.0 + float(np.abs(coef[..., 0]).max()) * 1e-3)
+        return float((coef[..., 0] - reach).min()) - slack, float((coef[..., 0] + reach).max()) + slack
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         return self.ball_terms_on(self.project(psi), left, right)

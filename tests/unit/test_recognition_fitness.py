@@ -236,15 +236,25 @@ def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray
     return terms
 
 
+@pytest.fixture(scope="module")
+def barrel():
+    with MarkerScene(distortion=(-0.05, 0.0, 0.0, 0.0, 0.0)) as scene:
+        yield scene
+
+
 @pytest.mark.parametrize("occlusion", ["balls", "balls_rods", "none"])
-def test_the_block_reading_gives_the_reference_terms_on_random_populations(scene, occlusion):
-    """``ball_terms_on`` (blocks of ``READ_BLOCK`` individuals, only partly hidden rows gathered) equals the
-    whole-population reading at float32 rounding, on populations about a pose where one ball hides part of
-    another (and one far off, partly off the image), larger than a block and not a multiple of it."""
+@pytest.mark.parametrize("lens", ["ideal", "barrel"])
+def test_the_block_reading_gives_the_reference_terms_on_random_populations(request, occlusion, lens):
+    """``ball_terms_on`` (blocks of ``READ_BLOCK`` individuals, each block's pixel maps computed in the block
+    or, with lens distortion, sliced; only partly hidden rows gathered) equals the whole-population reading
+    at float32 rounding, on populations about a pose where one ball hides part of another (and one far off,
+    partly off the image), larger than a block and not a multiple of it."""
     from vs_recognition.fitness import READ_BLOCK
 
+    scene = request.getfixturevalue("scene" if lens == "ideal" else "barrel")
     L, R = scene.render(psi_to_se3(OVERLAP))
     fit = Fitness(scene.rig, FitnessConfig(self_occlusion=occlusion))
+    assert fit.rig.camera.distorted == (lens == "barrel")
     rng = np.random.default_rng([3, len(occlusion)])
     near, wide = np.array([0.005, 0.005, 0.01, 0.05, 0.05, 0.05]), np.array([0.2, 0.15, 0.3, 1.0, 1.0, 1.0])
     for spread, top in ((near, 0.5), (wide, 0.0)):
