@@ -230,6 +230,8 @@ def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray
 
 @pytest.fixture(scope="module")
 def barrel():
+    from vs_sim.render import MarkerScene
+
     with MarkerScene(distortion=(-0.05, 0.0, 0.0, 0.0, 0.0)) as scene:
         yield scene
 
