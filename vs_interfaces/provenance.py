@@ -42,19 +42,25 @@ def _git(*args: str, repo: Path = REPO) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
+#: Generated outputs that do not make a tree dirty: a figure depends on the code, not on them, and ``make bench``
+#: writes them script after script (the JSON results, the docs and READMEs the tables go into).
+GENERATED_PATHSPEC = (":(exclude)benchmarks/results", ":(exclude,glob)**/*.md")
+
+
 def git_state(repo: Path = REPO) -> dict[str, Any]:
-    """``{"git_commit": sha or "unknown", "git_dirty": bool or None}`` (tracked files only count as dirty)."""
+    """``{"git_commit": sha or "unknown", "git_dirty": bool or None}`` (tracked files only count as dirty, and
+    not the generated outputs of ``GENERATED_PATHSPEC``)."""
     sha = _git("rev-parse", "HEAD", repo=repo)
     if not sha:
         return {"git_commit": "unknown", "git_dirty": None}
-    status = _git("status", "--porcelain", "--untracked-files=no", repo=repo)
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", ".", *GENERATED_PATHSPEC, repo=repo)
     return {"git_commit": sha, "git_dirty": bool(status)}
 
 
 def git_commit(repo: Path = REPO) -> str:
     """The commit as one string: the sha, with ``-dirty`` appended when tracked files have changes."""
     state = git_state(repo)
-    return state["git_commit"] + ("-dirty" if state["git_dirty"] else "")
+    return str(state["git_commit"]) + ("-dirty" if state["git_dirty"] else "")
 
 
 def cpu_model() -> str:
@@ -163,7 +169,8 @@ def write_result(
 
 def read_result(path: str | Path) -> dict[str, Any]:
     """The JSON that :func:`write_result` wrote (``{"provenance": ..., "figures": ...}``)."""
-    return json.loads(Path(path).read_text())
+    doc: dict[str, Any] = json.loads(Path(path).read_text())
+    return doc
 
 
 def provenance_line(doc: Mapping[str, Any]) -> str:
@@ -243,7 +250,7 @@ def _jsonable(x: Any) -> Any:
     try:
         import numpy as np
     except ImportError:  # pragma: no cover
-        np = None
+        np = None  # type: ignore[assignment]
     if np is not None:
         if isinstance(x, np.generic):
             return x.item()

@@ -27,8 +27,11 @@ cost ``--cost`` are tabulated in the README).
 The model knows its own marker: where a nearer ball hides part of a ball in one image
 (``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
 the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
-ball that does not fit, and the optimum moves to cover that. The thin grey rods that join the balls are
-not modelled (the isolating experiment measures what they move).
+ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` also
+knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``): where a
+rod runs in front of its ball, the inner points it covers read nothing (channel 3 of the score map,
+always 0), so F neither gains nor loses by where the real rod lies (``model.RodImages``). It is not
+the default: it costs CPU for a small gain (the isolating experiment in the README).
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
@@ -100,6 +103,7 @@ from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
+READ_BLOCK = 32  #: individuals read per block in ``Fitness.ball_terms_on`` (a block's temporaries stay in cache)
 
 
 @dataclass(frozen=True)
@@ -115,7 +119,7 @@ class FitnessConfig:
     dark_level: float = from_spec()  #: I = R+G+B below which the score fades out linearly (0..765)
     outer_weight: float = from_spec()  #: w_out: penalty weight of the strip
     interpolation: str = from_spec()  #: "bilinear" or "nearest"
-    self_occlusion: str = from_spec()  #: "balls": a nearer ball hides a ball's samples; "none"
+    self_occlusion: str = from_spec()  #: "balls": a nearer ball hides a ball's samples; "balls_rods"; "none"
     guide_sigmas: tuple[float, ...] = (DEFAULTS["guide_sigma"],)  #: blur scale(s) of the guide [px at 320 px]
     guide_weight: float = from_spec()  #: λ: weight of the guide in the GA's selection score
     guide_downsample: int = from_spec()  #: reduction of the guide maps [at 320 px image width]
@@ -189,6 +193,7 @@ class Fitness:
         self._pattern_v = pattern[:, 1].astype(np.float32)
         self._pattern_h = np.stack([np.ones(len(pattern)), pattern[:, 0], pattern[:, 1]]).astype(np.float32)  # (3, S)
         self.n_samples = pattern.shape[0]
+        self._reach = (float(np.abs(self._pattern_u).max()), float(np.abs(self._pattern_v).max()))
         self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
         self._interp = INTERPOLATIONS[self.config.interpolation]
         w = np.zeros(self.n_samples, dtype=np.float32)
@@ -233,7 +238,8 @@ class Fitness:
 
     # --- sampling --------------------------------------------------------------------------------------------
     def project(self, psi: np.ndarray) -> Projection:
-        return project_model(psi, self.rig, silhouette=self.config.silhouette)
+        rods = self.config.self_occlusion == "balls_rods"
+        return project_model(psi, self.rig, silhouette=self.config.silhouette, rods=rods)
 
     def sample_points(
         self, proj: Projection, scale: tuple[float, float] = (1.0, 1.0), offset: tuple[float, float] = (0.0, 0.0)
@@ -242,14 +248,20 @@ class Fitness:
         silhouette in normalised image coordinates, (xn, yn) + M p, then scaled and offset per axis (K's
         fx, cx and fy, cy give pixels). One matrix product per axis: [1, pu, pv] times each silhouette's
         [x0, m0, m1]."""
-        f32 = np.float32
+        cu, cv = self._coefs(proj, scale, offset)
+        return cu @ self._pattern_h, cv @ self._pattern_h  # (2, N, 3, S) each
+
+    @staticmethod
+    def _coefs(
+        proj: Projection, scale: tuple[float, float], offset: tuple[float, float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per axis (2 cameras, N, 3 balls, 3) float32: each silhouette's [x0, m0, m1], scaled and offset."""
         out = []
         for centre, m_a, m_b, k, c in (
             (proj.xn, proj.m00, proj.m01, scale[0], offset[0]),
             (proj.yn, proj.m01, proj.m11, scale[1], offset[1]),
         ):
-            coef = np.stack([centre * k + c, m_a * k, m_b * k], axis=-1).astype(f32)  # (2, N, 3, 3)
-            out.append(coef @ self._pattern_h)  # (2, N, 3, S)
+            out.append(np.stack([centre * k + c, m_a * k, m_b * k], axis=-1).astype(np.float32))
         return out[0], out[1]
 
     def sample_maps(self, proj: Projection) -> tuple[np.ndarray, np.ndarray]:
@@ -275,6 +287,10 @@ class Fitness:
         if self.config.self_occlusion == "none":
             return None
         ni = self.n_inner
+        shape = proj.xn.shape + (self.n_samples,)
+        ch: np.ndarray | None = None
+        if proj.rods is not None:
+            ch = self._rod_channels(proj, shape)
         # a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis
         rad = np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
@@ -283,18 +299,15 @@ class Fitness:
         nearer = proj.dist[..., None, :] < proj.dist[..., :, None]  # j nearer than k (the diagonal is False)
         c, n, k, j = np.nonzero(nearer & (dx * dx + dy * dy < reach * reach))
         if c.size == 0:
-            return None
+            return ch
         # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
-        pu, pv = self._pattern_u[:ni], self._pattern_v[:ni]
-        ka, kb, kd = (m[c, n, k, None] for m in (proj.m00, proj.m01, proj.m11))
-        qx = proj.xn[c, n, k, None] + ka * pu + kb * pv - proj.xn[c, n, j, None]
-        qy = proj.yn[c, n, k, None] + kb * pu + kd * pv - proj.yn[c, n, j, None]
+        qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
         a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
         det = a * d - b * b
         px, py = (d * qx - b * qy) / det, (a * qy - b * qx) / det
         inside = px * px + py * py < 1.0
-        shape = proj.xn.shape + (self.n_samples,)
-        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        if ch is None:
+            ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
         # a ball hidden by both others: the nearer occluder is written last
         order = np.lexsort((-proj.dist[c, n, j], k, n, c))
         first = np.ones(order.size, dtype=bool)
@@ -306,6 +319,38 @@ class Fitness:
                 ch[c[rows], n[rows], k[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
         return ch
 
+    def _inner_points(self, proj: Projection, rows: tuple, x0: np.ndarray, y0: np.ndarray):
+        """The inner sample points of the (camera, individual, ball) ``rows`` (normalised coordinates, (R, n_inner))
+        relative to the points (x0, y0) (R, 1)."""
+        pu, pv = self._pattern_u[: self.n_inner], self._pattern_v[: self.n_inner]
+        ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
+        return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
+
+    def _rod_channels(self, proj: Projection, shape: tuple[int, ...]) -> np.ndarray | None:
+        """Inner samples of ball k that its own rod covers (``RodImages``: the rod leaves the sphere on the
+        side the camera sees) read channel 3 of the score map, which is 0: the model predicts grey there,
+        so F neither gains nor loses by where the real rod lies under the model's rod."""
+        rods = proj.rods
+        assert rods is not None
+        ni = self.n_inner
+        # E's image inside the inner region (|M_k^-1 (e - centre_k)| below the inner radius): else the rod's
+        # image starts outside it and covers no inner sample (it runs away from the ball's centre)
+        ex, ey = rods.ex - proj.xn, rods.ey - proj.yn
+        det = proj.m00 * proj.m11 - proj.m01 * proj.m01
+        px, py = (proj.m11 * ex - proj.m01 * ey) / det, (proj.m00 * ey - proj.m01 * ex) / det
+        c, n, k = np.nonzero(rods.front & (px * px + py * py < self.config.inner_radii[1] ** 2))
+        if c.size == 0:
+            return None
+        qx, qy = self._inner_points(proj, (c, n, k), rods.ex[c, n, k, None], rods.ey[c, n, k, None])
+        dx, dy = rods.hx[c, n, k] - rods.ex[c, n, k], rods.hy[c, n, k] - rods.ey[c, n, k]
+        length = np.maximum(np.hypot(dx, dy), 1e-12)
+        dx, dy = (dx / length)[:, None], (dy / length)[:, None]
+        along, across = qx * dx + qy * dy, qx * dy - qy * dx
+        covered = (along > 0.0) & (np.abs(across) < rods.half_width[c, n, k, None])
+        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        ch[c, n, k, :ni] = np.where(covered, np.int8(3), ch[c, n, k, :ni])
+        return ch
+
     def read(
         self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None = None
     ) -> np.ndarray:
@@ -313,36 +358,71 @@ class Fitness:
         score of the ball ``channels`` (N, 3, S) names for it."""
         k = map_u.shape[1]
         out = remap_points(scores, map_u, map_v, self._interp)  # (N, 3 balls, S, 4)
-        if channels is not None:
-            return np.take_along_axis(out, channels[..., None], axis=-1)[..., 0].transpose(1, 0, 2)
         balls = np.arange(k)
-        return out[:, balls, :, balls]  # ball k reads its own score channel
+        own = out[:, balls, :, balls]  # ball k reads its own score channel
+        if channels is not None:  # only the few (individual, ball) rows the marker hides in part read others
+            n, b = np.nonzero((channels != balls[:, None].astype(channels.dtype)).any(axis=-1))
+            if n.size:
+                own[b, n] = np.take_along_axis(out[n, b], channels[n, b][..., None].astype(np.intp), axis=-1)[..., 0]
+        return own
 
     def box_scores(self, image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> tuple[np.ndarray | None, int, int]:
         """(score maps, u0, v0) of the pixels of ``image`` inside the bounding box of the sample points
         (with the margin bilinear reading needs), or (None, 0, 0) when every point is off the image. Only
         these pixels can be read, so only these are scored: a converged population spans about a third of
         the image."""
+        return self._box_scores(image, (map_u.min(), map_u.max()), (map_v.min(), map_v.max()))
+
+    def _box_scores(self, image: np.ndarray, u_range, v_range) -> tuple[np.ndarray | None, int, int]:
         height, width = image.shape[:2]
-        u0, u1 = max(0, int(np.floor(map_u.min())) - 1), min(width, int(np.ceil(map_u.max())) + 2)
-        v0, v1 = max(0, int(np.floor(map_v.min())) - 1), min(height, int(np.ceil(map_v.max())) + 2)
+        u0, u1 = max(0, int(np.floor(u_range[0])) - 1), min(width, int(np.ceil(u_range[1])) + 2)
+        v0, v1 = max(0, int(np.floor(v_range[0])) - 1), min(height, int(np.ceil(v_range[1])) + 2)
         if u1 <= u0 or v1 <= v0:
             return None, 0, 0
         return self.score_maps(image[v0:v1, u0:u1]), u0, v0
 
     def ball_terms_on(self, proj: Projection, left: np.ndarray, right: np.ndarray) -> np.ndarray:
-        """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball."""
-        map_u, map_v = self.sample_maps(proj)
+        """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball.
+
+        In blocks of ``READ_BLOCK`` individuals: a block's temporaries (its sample maps, the 4-channel reads)
+        stay in the CPU cache, a whole large population's do not (the reading is memory-bound: 4x the
+        population cost about 6x at once). Without lens distortion the block's pixel maps are computed in the
+        block (the box to score is bounded from each silhouette's extent); with it, they are sliced from
+        ``sample_maps``. Either way each sample's pixel coordinates are the same floats as ``sample_maps``'."""
         ch = self.channels(proj)
-        terms = np.zeros(map_u.shape[:3], dtype=np.float32)
+        cam = self.rig.camera
+        if cam.distorted:
+            map_u, map_v = self.sample_maps(proj)
+            ranges = [((u.min(), u.max()), (v.min(), v.max())) for u, v in zip(map_u, map_v)]
+
+            def block_maps(c: int, b: slice) -> tuple[np.ndarray, np.ndarray]:
+                return map_u[c, b], map_v[c, b]
+        else:
+            cu, cv = self._coefs(proj, (cam.fx, cam.fy), (cam.cx, cam.cy))
+            ranges = [(self._extent(cu[c], 0), self._extent(cv[c], 1)) for c in range(2)]
+
+            def block_maps(c: int, b: slice) -> tuple[np.ndarray, np.ndarray]:
+                return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
+
+        terms = np.zeros(proj.xn.shape, dtype=np.float32)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
-            maps, u0, v0 = self.box_scores(image, map_u[c], map_v[c])
-            if maps is not None:  # else every sample is off the image and reads 0
-                read = self.read(
-                    maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0), None if ch is None else ch[c]
-                )
-                terms[c] = (read @ self._weights_u8).T
+            maps, u0, v0 = self._box_scores(image, *ranges[c])
+            if maps is None:  # every sample is off the image and reads 0
+                continue
+            du, dv = np.float32(u0), np.float32(v0)
+            for n0 in range(0, terms.shape[1], READ_BLOCK):
+                b = slice(n0, n0 + READ_BLOCK)
+                u, v = block_maps(c, b)
+                read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
+                terms[c, b] = (read @ self._weights_u8).T
         return terms
+
+    def _extent(self, coef: np.ndarray, axis: int) -> tuple[float, float]:
+        """(min, max) over one camera's silhouettes (N, 3, [x0, m0, m1]) that bound their sample points along
+        one pixel axis: x0 ± (|m0| max|p_u| + |m1| max|p_v|), widened by a float32 rounding margin."""
+        reach = np.abs(coef[..., 1]) * self._reach[0] + np.abs(coef[..., 2]) * self._reach[1]
+        slack = 1e-3 * (1.0 + float(np.abs(coef[..., 0]).max()) * 1e-3)
+        return float((coef[..., 0] - reach).min()) - slack, float((coef[..., 0] + reach).max()) + slack
 
     def ball_terms(self, psi: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         return self.ball_terms_on(self.project(psi), left, right)

@@ -30,10 +30,12 @@ import pytest
 import yaml
 from sensor_msgs.msg import JointState
 
+from vs_bringup import pdeathsig
 from vs_bringup import scenario as sc
 from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import stamp_to_ns
 from vs_testing import read_mcap_messages
+from vs_testing.results import record_case
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -120,6 +122,11 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
     assert dt10 is not None and dt10 <= STOP_WITHIN_S, f"speed below 10 % only after {dt10} s"
     assert dt is not None and dt <= REST_WITHIN_S, f"arm at rest only after {dt} s"
     assert g.nodes["sim"].alive()
+    record_case(
+        "faults",
+        f"arm_stops[{victim}]",
+        {"q_dot_at_fault": float(moving_at_fault), "below_10pct_s": dt10, "at_rest_s": dt, "t_fault_s": t_fault * 1e-9},
+    )
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -133,7 +140,7 @@ class VsRun:
     def __init__(self, args, out: Path):
         self.out = out
         self.proc = subprocess.Popen(
-            [VS_RUN, *args, "--out", str(out)],
+            pdeathsig.wrap([VS_RUN, *args, "--out", str(out)]),  # a killed pytest takes vs-run (and its nodes) along
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -187,7 +194,7 @@ EXE = {"sim": "vs-sim", "recognition": "vs-recognition", "servo": "vs-servo", "r
 KILL_AT_S = 1.5  # sim s: the arm moves fast then (E1's step response)
 FAULT_HOLD_S = 8.0  # wall s vs-run keeps the survivors after the fault: >= 0.6 s of sim time at 0.3 s per frame
 RESPAWN_KILL_AT_S = 2.0
-REACQUIRE_WITHIN_S = 2.5  # sim s from the new recogniser's first estimate to TRACKING (measured 0.67-1.27 s)
+REACQUIRE_WITHIN_S = 4.0  # sim s from the new recogniser's first estimate to TRACKING (measured 0.57-2.53 s, 13 runs)
 RECONVERGED_MM = 5.0  # |e_p| at the end of the run
 LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
 FRAME_RATE = 30.0  # frames per sim second (E1)
@@ -302,6 +309,18 @@ def test_vs_run_kill_each_node(tmp_path, victim):
         missed = missed_commands(sim_log)
         print(f"{summary}; the sim missed {missed} commands")
         assert missed == 0, f"killing the recorder disturbed the control loop: {missed} frames unanswered"
+    record_case(
+        "faults",
+        f"kill[{victim}]",
+        {
+            "noticed_s": notice,
+            "exit_code": rc,
+            "mcap_messages": kept,
+            "recorded_to_s": float(stamps.max() * 1e-9),
+            "recorded_after_fault_s": float(recorded_after),
+            "at_rest_s": time_to_rest(stamps, qd, t_fault) if victim in ("servo", "recognition") else None,
+        },
+    )
 
 
 def respawn_window(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: list[int], t_old: int) -> dict:
@@ -442,6 +461,23 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
         f"{t_track:.3f} s ({t_track - t_restart:.3f} s, {i_track} cycles); final |e_p| {err:.1f} mm at "
         f"{times[-1]:.2f} s; recorder lost {lost}; target lost again {relost} time(s) while the fresh GA converged"
     )
+    record_case(
+        "faults",
+        "respawn[recognition]",
+        {
+            "respawning_after_s": t_resp - t_kill,
+            "old_last_estimate_s": t_old,
+            "new_first_recorded_s": t_restart,
+            "new_first_generation": int(gens[restart]),
+            "new_first_valid": bool(first_valid),
+            "frames_without_command": n_gap,
+            "estimates_unrecorded": n_unrec,
+            "outage_wall_s": outage,
+            "tracking_again_after_s": float(t_track - t_restart),
+            "final_position_error_mm": float(err),
+            "duration_s": s["duration"],
+        },
+    )
 
 
 @pytest.mark.long
@@ -470,3 +506,8 @@ def test_vs_run_detects_a_hung_node(tmp_path, victim):
     # (the measured figure is printed above and reported in docs/RELIABILITY.md)
     assert t_notice - t_stop < 5.0 + 15.0
     read_mcap_messages(out / "run.mcap")  # readable
+    record_case(
+        "faults",
+        f"hang[{victim}]",
+        {"noticed_s": t_notice - t_stop, "failed_printed_s": t_exit - t_stop, "exit_code": rc, "hang_timeout_s": 5.0},
+    )

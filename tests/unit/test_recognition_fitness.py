@@ -11,7 +11,6 @@ from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition.fitness import Fitness, FitnessConfig, chromaticity, sample_pattern
 from vs_recognition.model import BALL_RGB
-from vs_sim.render import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
 POSES = [
@@ -20,13 +19,6 @@ POSES = [
     np.array([0.05, -0.04, 1.4, -0.15, 0.1, 0.2]),
     np.array([-0.1, 0.05, 1.2, 0.2, 0.05, -0.1]),
 ]
-
-
-@pytest.fixture(scope="module")
-def scene():
-    s = MarkerScene()
-    yield s
-    s.close()
 
 
 @pytest.fixture(scope="module")
@@ -188,3 +180,84 @@ def test_the_still_estimate_is_unbiased_within_the_bounds_at_an_overlapping_pose
     mean = np.mean(errs, axis=0)
     bounds = np.array([0.5e-3, 0.5e-3, 1.0e-3, 1e-3, 1e-3, 1e-3])
     assert np.all(np.abs(mean) <= bounds), mean
+
+
+def test_the_models_rods_lie_where_the_rendered_rods_are(scene):
+    """``self_occlusion="balls_rods"``: the inner samples the model says its rods cover read grey (s_k about 0)
+    in vs_sim's render, the other inner samples read their ball; a rod behind its ball covers nothing."""
+    psi = se3_to_psi(pin.SE3(pin.exp3(np.radians(25.0) * np.array([1.0, 0.0, 0.0])), np.array([0.0, 0.0, 0.8])))
+    L, R = scene.render(psi_to_se3(psi))
+    fit = Fitness(scene.rig, FitnessConfig(self_occlusion="balls_rods"))
+    proj = fit.project(psi[None])
+    ch = fit.channels(proj)
+    assert ch is not None
+    covered = ch[:, 0, :, : fit.n_inner] == 3  # (2 cameras, 3 balls, inner samples)
+    assert covered.sum() >= 4 and not np.any(covered[:, 2])  # blue's rod runs away from the camera, behind it
+    map_u, map_v = fit.sample_maps(proj)
+    for c, image in enumerate((L, R)):
+        maps, u0, v0 = fit.box_scores(image, map_u[c], map_v[c])
+        own = fit.read(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0))[:, 0, : fit.n_inner] / 255.0
+        if covered[c].any():
+            assert own[covered[c]].mean() < 0.3
+        assert own[~covered[c]].mean() > 0.85
+    assert Fitness(scene.rig).channels(Fitness(scene.rig).project(psi[None])) is None  # "balls": no rods
+
+
+def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The ball terms as ``ball_terms_on`` computed them before it read in blocks of individuals and fixed
+    up only the partly hidden rows: one remap of the whole population, every sample's channel gathered."""
+    import cv2
+
+    from vs_recognition.fitness import remap_points
+
+    proj = fit.project(psi)
+    map_u, map_v = fit.sample_maps(proj)
+    ch = fit.channels(proj)
+    terms = np.zeros(map_u.shape[:3], dtype=np.float32)
+    interp = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}[fit.config.interpolation]
+    for c, image in enumerate((L, R)):
+        maps, u0, v0 = fit.box_scores(image, map_u[c], map_v[c])
+        if maps is None:
+            continue
+        out = remap_points(maps, map_u[c] - np.float32(u0), map_v[c] - np.float32(v0), interp)
+        if ch is None:
+            read = out[:, np.arange(3), :, np.arange(3)]
+        else:
+            read = np.take_along_axis(out, ch[c][..., None], axis=-1)[..., 0].transpose(1, 0, 2)
+        terms[c] = (read @ fit.weights.astype(np.float32) / np.float32(255.0)).T
+    return terms
+
+
+@pytest.fixture(scope="module")
+def barrel():
+    from vs_sim.render import MarkerScene
+
+    with MarkerScene(distortion=(-0.05, 0.0, 0.0, 0.0, 0.0)) as scene:
+        yield scene
+
+
+@pytest.mark.parametrize("occlusion", ["balls", "balls_rods", "none"])
+@pytest.mark.parametrize("lens", ["ideal", "barrel"])
+def test_the_block_reading_gives_the_reference_terms_on_random_populations(request, occlusion, lens):
+    """``ball_terms_on`` (blocks of ``READ_BLOCK`` individuals, each block's pixel maps computed in the block
+    or, with lens distortion, sliced; only partly hidden rows gathered) equals the whole-population reading
+    at float32 rounding, on populations about a pose where one ball hides part of another (and one far off,
+    partly off the image), larger than a block and not a multiple of it."""
+    from vs_recognition.fitness import READ_BLOCK
+
+    scene = request.getfixturevalue("scene" if lens == "ideal" else "barrel")
+    L, R = scene.render(psi_to_se3(OVERLAP))
+    fit = Fitness(scene.rig, FitnessConfig(self_occlusion=occlusion))
+    assert fit.rig.camera.distorted == (lens == "barrel")
+    rng = np.random.default_rng([3, len(occlusion)])
+    near, wide = np.array([0.005, 0.005, 0.01, 0.05, 0.05, 0.05]), np.array([0.2, 0.15, 0.3, 1.0, 1.0, 1.0])
+    for spread, top in ((near, 0.5), (wide, 0.0)):
+        psi = OVERLAP + rng.uniform(-1.0, 1.0, (2 * READ_BLOCK + 7, 6)) * spread
+        proj = fit.project(psi)
+        ch = fit.channels(proj)
+        if occlusion != "none":
+            assert ch is not None and np.any(ch != np.arange(3, dtype=np.int8)[:, None])  # some rows read others
+        got = fit.ball_terms_on(proj, L, R)
+        ref = _reference_terms(fit, psi, L, R)
+        assert np.any(ref > top)  # the population sees the marker (near: well; wide: some samples)
+        np.testing.assert_allclose(got, ref, rtol=1e-5, atol=1e-6)
