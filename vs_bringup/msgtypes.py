@@ -4,9 +4,10 @@
 from __future__ import annotations
 
 import importlib
+from typing import Any
 
 
-def get_message(type_name: str):
+def get_message(type_name: str) -> Any:
     parts = type_name.split("/")
     if len(parts) == 2:
         parts = [parts[0], "msg", parts[1]]
@@ -20,13 +21,13 @@ def get_message(type_name: str):
         raise ValueError(f"unknown message type {type_name!r}: {exc}") from None
 
 
-def type_name(msg_or_cls) -> str:
+def type_name(msg_or_cls: Any) -> str:
     cls = msg_or_cls if isinstance(msg_or_cls, type) else type(msg_or_cls)
     pkg = cls.__module__.split(".")[0]
     return f"{pkg}/msg/{cls.__name__}"
 
 
-def to_dict(msg, max_array: int = 16):
+def to_dict(msg: Any, max_array: int = 16) -> Any:
     """A message as plain Python data (arrays longer than ``max_array`` are summarised)."""
     if hasattr(msg, "get_fields_and_field_types"):
         return {f: to_dict(getattr(msg, f), max_array) for f in msg.get_fields_and_field_types()}
