@@ -133,7 +133,7 @@ def markdown(fig: dict) -> str:
             lines.append(f"- servo states (fraction of cycles): {fig['servo_states']}")
     lines += _section("Timing", f"- {json.dumps(fig['timing'])}")
     r = fig.get("recording")
-    if r and ground_truth:
+    if r:  # losses are a property of the recording: reported with or without ground truth
         lines += _section(
             "Recording",
             f"- messages the recorder lost: {r['lost_total']} {r['lost_by_topic'] or ''}",

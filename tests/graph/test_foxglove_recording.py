@@ -217,6 +217,8 @@ def test_vs_analyze_without_ground_truth_computes_what_the_recording_allows(e1_r
     )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "unavailable" in r.stdout and "servo's own pose error" in r.stdout
+    summary = (tmp_path / "a" / "real_arm_summary.md").read_text()
+    assert "## Recording" in summary and "messages the recorder lost" in summary  # drop counts, no ground truth
     fig = json.loads((tmp_path / "a" / "real_arm_figures.json").read_text())
     assert fig["ground_truth"] is False
     for key in ("hand_error", "settling", "recognition", "target_twist"):
