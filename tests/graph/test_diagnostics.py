@@ -38,6 +38,22 @@ def status_of(msg: DiagnosticArray, name: str):
     return next((s for s in msg.status if s.name == name), None)
 
 
+def _recorded_ok(path, name: str) -> bool:
+    """Whether the (still growing) recording at ``path`` holds an OK report of node ``name``."""
+    from rclpy.serialization import deserialize_message
+
+    from vs_interfaces.mcap_core import TolerantReader
+
+    if not path.exists():
+        return False
+    for _schema, channel, m in TolerantReader(path).messages():
+        if channel.topic == TOPICS.diagnostics:
+            s = status_of(deserialize_message(m.data, DiagnosticArray), name)
+            if s is not None and level(s) == OK:
+                return True
+    return False
+
+
 def test_raising_callback_is_error_with_its_count_on_diagnostics_and_in_the_mcap(ros_graph, tmp_path):
     g = ros_graph
     out = tmp_path / "diag.mcap"
@@ -52,6 +68,8 @@ def test_raising_callback_is_error_with_its_count_on_diagnostics_and_in_the_mcap
     st = status_of(ok, "vs_mobile_target")
     assert level(st) == OK and values(st)["callback_failures"] == "0", st
     g.wait_for(TOPICS.diagnostics, DiagnosticArray, lambda m: status_of(m, "vs_record") is not None, STARTUP)
+    # the recorder matches the target's /diagnostics on its own time: the fault starts once the file holds an OK
+    g.spin_until(lambda: _recorded_ok(out, "vs_mobile_target"), STARTUP, what="the recording to hold an OK report")
     pub = g.publisher(TOPICS.clock, Clock, "clock")
 
     def all_matched():  # every /clock subscription in the graph (the target's among them) matched to us
