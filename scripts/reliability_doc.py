@@ -231,23 +231,28 @@ def longest_streak(oks: list[bool]) -> int:
     return best
 
 
+def _outcome(rc: int | None) -> str:
+    return "?" if rc is None else "pass" if rc == 0 else f"exit {rc}"
+
+
 def test_runs_block(path: Path = RUNS) -> str:
     if not path.exists():
         return f"(no runs recorded yet: `.venv/bin/python scripts/test_runs.py [--hog 2]` appends to {path.name})"
     runs = json.loads(path.read_text())["figures"]["runs"]
     lines = [
-        "| # | date (UTC) | commit | hog | PYTEST_ARGS | passed | failed | errors | skipped | make test | "
-        "load before / during mean / max | failed tests |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| # | date (UTC) | commit | Python | hog | PYTEST_ARGS | passed | failed | errors | skipped | make test | "
+        "make lint | load before / during mean / max | failed tests |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for i, r in enumerate(runs, 1):
         load = r.get("load") or {}
         before = (load.get("before") or ["?"])[0]
         failed = ", ".join(f"`{t}`" for t in r.get("failed_ids", [])) or ("—" if r.get("ok") else "(see log_tail)")
         lines.append(
-            f"| {i} | {r['date']} | {r['commit'][:7]} | {r.get('hog', 0)} | `{r.get('pytest_args', '')}` | "
-            f"{r['passed']} | {r['failed']} | {r['errors']} | {r['skipped']} | "
-            f"{'exit ' + str(r['rc']) if r.get('rc') else 'pass'} in {r.get('duration_s', 0):.0f} s | "
+            f"| {i} | {r['date']} | {r['commit'][:7]} | {r.get('python') or '?'} | {r.get('hog', 0)} | "
+            f"`{r.get('pytest_args', '')}` | {r['passed']} | {r['failed']} | {r['errors']} | {r['skipped']} | "
+            f"{_outcome(r.get('test_rc', r.get('rc')))} in {r.get('duration_s', 0):.0f} s | "
+            f"{_outcome(r['lint_rc']) if r.get('ci') else 'not run'} | "
             f"{before} / {load.get('during_mean', '?')} / {load.get('during_max', '?')} | {failed} |"
         )
     series: dict[tuple[str, bool], list[bool]] = {}
@@ -264,7 +269,8 @@ def test_runs_block(path: Path = RUNS) -> str:
         )
     lines.append(
         f"\nFrom `{path.relative_to(REPO)}` (written by `scripts/test_runs.py`: a fresh clone, `make setup`, "
-        "`make test`, each record with its own date and load)."
+        "`make test` -- or with `--ci` the whole `.ci/run`, make lint included --, each record with its own date "
+        "and load)."
     )
     return "\n".join(lines)
 

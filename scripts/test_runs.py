@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shlex
 import subprocess
 import sys
@@ -95,17 +96,25 @@ def record_run(a: argparse.Namespace) -> dict[str, Any]:
         commit = subprocess.run(
             ["git", "-C", str(clone), "rev-parse", "HEAD"], check=True, capture_output=True, text=True
         ).stdout.strip()
-        setup_rc, setup_s = run_logged(["make", "setup"], clone, log, a.timeout)
+        make_vars = [f"PYTHON={a.python}"] if a.python else []
+        setup_rc, setup_s = run_logged(["make", "setup", *make_vars], clone, log, a.timeout)
         rec: dict[str, Any] = {"commit": commit, "ref": a.ref, "hog": a.hog, "pytest_args": a.pytest_args}
+        rec["python"] = _venv_python(clone)
+        rec["ci"] = a.ci
         rec["setup_s"], rec["setup_rc"] = setup_s, setup_rc
         if setup_rc != 0:
             rec.update(rc=setup_rc, passed=0, failed=0, errors=0, skipped=0, failed_ids=[], duration_s=0.0)
             rec["log_tail"] = log.read_text(errors="replace").splitlines()[-20:]
             return rec
         args = f"{a.pytest_args} --junitxml={junit}"
+        # --ci: the whole CI entry point (make test, then make lint) instead of make test alone
+        cmd = ["env", f"PYTEST_ARGS={args}", *make_vars, ".ci/run"] if a.ci else ["make", "test", f"PYTEST_ARGS={args}"]
         with Hog(a.hog), LoadSampler() as load:
-            rc, duration = run_logged(["make", "test", f"PYTEST_ARGS={args}"], clone, log, a.timeout)
+            rc, duration = run_logged(cmd if a.ci else [*cmd, *make_vars], clone, log, a.timeout)
         rec.update(rc=rc, duration_s=duration, load=load.summary())
+        if a.ci:  # .ci/run ends with "make test: exit T; make lint: exit L"
+            m = re.search(r"make test: exit (\d+); make lint: exit (\d+)", log.read_text(errors="replace"))
+            rec["test_rc"], rec["lint_rc"] = (int(m[1]), int(m[2])) if m else (None, None)
         if junit.exists():
             rec.update(junit_counts(junit))
         else:
@@ -116,6 +125,15 @@ def record_run(a: argparse.Namespace) -> dict[str, Any]:
         if a.keep_log:
             Path(a.keep_log).write_text(log.read_text(errors="replace"))
         return rec
+
+
+def _venv_python(clone: Path) -> str | None:
+    """The version of the Python the clone's .venv was made with (None when set-up failed before it)."""
+    exe = clone / ".venv" / "bin" / "python"
+    if not exe.exists():
+        return None
+    out = subprocess.run([str(exe), "-c", "import platform; print(platform.python_version())"], capture_output=True)
+    return out.stdout.decode().strip() or None
 
 
 def append(path: Path, rec: dict[str, Any], command: list[str]) -> None:
@@ -131,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ref", default="main", help="branch to clone (default main)")
     ap.add_argument("--hog", type=int, default=0, metavar="N", help="busy-loop processes beside the run")
     ap.add_argument("--pytest-args", default="-q", help="PYTEST_ARGS for make test (default -q)")
+    ap.add_argument("--python", help="the Python to set up with (make's PYTHON=, e.g. a python3.12)")
+    ap.add_argument("--ci", action="store_true", help="run .ci/run (make test, then make lint) instead of make test")
     ap.add_argument("--timeout", type=float, default=7200.0, help="wall seconds for make setup / make test each")
     ap.add_argument("--out", type=Path, default=RUNS, help=f"records file (default {RUNS.relative_to(REPO)})")
     ap.add_argument("--keep-log", metavar="FILE", help="copy the run's log here")
