@@ -24,20 +24,25 @@ import sys
 import time
 from pathlib import Path
 
+from vs_interfaces.provenance import wait_until_quiet
+
 HERE = Path(__file__).resolve().parent
 
-#: (script, short args, full args, budget in seconds of the short run); the budgets sum to <= 15 min
+#: (script, short args, full args, budget in seconds of the short run: about twice its quiet-machine time)
 PLAN: list[tuple[str, list[str], list[str], float]] = [
-    ("bench_sim.py", [], [], 65),
-    ("bench_servo.py", [], [], 50),
-    ("bench_mobile.py", [], [], 65),
-    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 90),
-    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 75),
-    ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 45),
+    ("bench_sim.py", [], [], 40),
+    ("bench_servo.py", [], [], 35),
+    ("bench_mobile.py", [], [], 40),
+    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 45),
+    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 45),
+    ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 30),
     ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
     ("bench_render_identity.py", ["--duration", "4"], [], 60),
-    ("bench_goals.py", [], ["--full"], 380),
+    ("bench_goals.py", [], ["--full"], 330),
 ]
+#: seconds to wait at most, before a script whose figures are absolute, for the load average to say quiet
+#: (it trails by a minute: the previous benchmark's own load would count as 'other load' otherwise)
+SETTLE_S = {"bench_goals.py": 120.0}
 TOTAL_BUDGET_S = 15 * 60
 
 
@@ -64,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--full", action="store_true", help="each script's full settings, no time budget")
     ap.add_argument("--only", help="comma list of scripts to run (of the plan)")
     a = ap.parse_args(argv)
-    assert sum(b for *_, b in PLAN) <= TOTAL_BUDGET_S
+    assert sum(b for *_, b in PLAN) + sum(SETTLE_S.values()) <= TOTAL_BUDGET_S
     only = set(a.only.split(",")) if a.only else None
     t0 = time.monotonic()
     summary = []
@@ -72,6 +77,9 @@ def main(argv: list[str] | None = None) -> int:
         if only is not None and script not in only:
             continue
         args = full if a.full else short
+        if script in SETTLE_S:
+            waited = wait_until_quiet(SETTLE_S[script])
+            print(f"[run_all] waited {waited:.0f} s for the load average to settle before {script}", flush=True)
         print(f"\n===== {script} {' '.join(args)} (budget {'none' if a.full else f'{budget:.0f} s'}) =====", flush=True)
         code, took = run(script, args, None if a.full else budget)
         summary.append((script, code, took))

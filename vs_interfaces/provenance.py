@@ -22,6 +22,7 @@ import platform
 import socket
 import subprocess
 import threading
+import time
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
@@ -80,6 +81,17 @@ def loadavg() -> list[float]:
 def quiet(load_1min: float, cores: int | None = None) -> bool:
     """True when a 1-minute load average leaves the machine quiet (see ``QUIET_LOAD_PER_CORE``)."""
     return load_1min < QUIET_LOAD_PER_CORE * (cores or os.cpu_count() or 1)
+
+
+def wait_until_quiet(max_wait_s: float, poll_s: float = 5.0) -> float:
+    """Sleep until the 1-minute load average says quiet, at most ``max_wait_s``; the seconds waited.
+
+    The load average trails the machine by about a minute: a benchmark that follows another one would otherwise
+    see the first one's load as 'before' and be reported not quiet although nothing else ran."""
+    t0 = time.monotonic()
+    while not quiet(os.getloadavg()[0]) and time.monotonic() - t0 < max_wait_s:
+        time.sleep(poll_s)
+    return time.monotonic() - t0
 
 
 def provenance(repo: Path = REPO) -> dict[str, Any]:

@@ -111,3 +111,19 @@ def test_generated_outputs_do_not_make_the_tree_dirty(tmp_path):
     assert pv.git_state(repo)["git_dirty"] is False
     (repo / "code.py").write_text("x = 2\n")
     assert pv.git_state(repo)["git_dirty"] is True
+
+
+def test_wait_until_quiet_waits_for_the_load_average_and_gives_up_at_its_bound(monkeypatch):
+    from vs_interfaces import provenance
+
+    loads = iter([5.0, 3.0, 0.1])
+    monkeypatch.setattr(provenance.os, "getloadavg", lambda: (next(loads, 0.1), 0.0, 0.0))
+    monkeypatch.setattr(provenance.os, "cpu_count", lambda: 2)
+    slept: list[float] = []
+    monkeypatch.setattr(provenance.time, "sleep", slept.append)
+    provenance.wait_until_quiet(60.0, poll_s=1.0)
+    assert slept == [1.0, 1.0]  # two loaded readings, then quiet
+    monkeypatch.setattr(provenance.os, "getloadavg", lambda: (9.0, 0.0, 0.0))
+    t = iter([0.0, 10.0, 20.0, 30.0, 30.0])
+    monkeypatch.setattr(provenance.time, "monotonic", lambda: next(t))
+    assert provenance.wait_until_quiet(25.0) == 30.0  # never quiet: returns once the bound has passed
