@@ -200,7 +200,9 @@ def provenance_line(doc: Mapping[str, Any]) -> str:
     )
     return (
         f"commit {str(p.get('git_commit', 'unknown'))[:10]}{dirty}, {p.get('date', '?')}, "
-        f"load before {p.get('loadavg', '?')}{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}"
+        # the sampler's reading before the measurement (what 'quiet' is judged on); else the one at writing time
+        f"load {'before' if load.get('before') else 'at writing'} {load.get('before') or p.get('loadavg', '?')}"
+        f"{during}, {p.get('cores', '?')} cores {p.get('cpu_model', '')}"
     )
 
 
