@@ -169,14 +169,20 @@ def _fault_row(case: str, r: dict) -> str:
     )
 
 
-def faults_block(path: Path = FAULTS) -> str:
+def _recorded_cases(path: Path, test: str, extra: str = "") -> tuple[dict, dict] | str:
+    """(provenance, cases) of a results file the graph tests write with VS_RECORD_RESULTS=1, or the line to print
+    in its place when there is none yet."""
     if not path.exists():
-        return (
-            "(no results yet: `VS_RECORD_RESULTS=1 .venv/bin/python -m pytest tests/graph/test_reliability_faults.py "
-            f"-q` (with `-m 'long or not long'`) writes {path.name})"
-        )
+        return f"(no results yet: `VS_RECORD_RESULTS=1 .venv/bin/python -m pytest {test} -q`{extra} writes {path.name})"
     doc = json.loads(path.read_text())
-    prov, cases = doc["provenance"], doc["figures"]["cases"]
+    return doc["provenance"], doc["figures"]["cases"]
+
+
+def faults_block(path: Path = FAULTS) -> str:
+    got = _recorded_cases(path, "tests/graph/test_reliability_faults.py", " (with `-m 'long or not long'`)")
+    if isinstance(got, str):
+        return got
+    prov, cases = got
     order = ("arm_stops", "kill", "respawn", "hang")
     lines = [
         "| fault | how | time to arm stop (sim) | orchestrator | MCAP / run | produced by |",
@@ -192,13 +198,10 @@ def faults_block(path: Path = FAULTS) -> str:
 
 
 def workspace_block(path: Path = WORKSPACE) -> str:
-    if not path.exists():
-        return (
-            "(no results yet: `VS_RECORD_RESULTS=1 .venv/bin/python -m pytest "
-            f"tests/graph/test_reliability_workspace.py -q` writes {path.name})"
-        )
-    doc = json.loads(path.read_text())
-    prov, cases = doc["provenance"], doc["figures"]["cases"]
+    got = _recorded_cases(path, "tests/graph/test_reliability_workspace.py")
+    if isinstance(got, str):
+        return got
+    prov, cases = got
     lines = [
         "| faulty goal ᶜᵈψ_M | frames LIMIT before the switch | κ max (stop) | velocity scale at the end | "
         "\\|e_p\\| at the end | max \\|q̇\\| in the last 0.5 s | min margin to a joint limit | back in reach: settled "

@@ -22,15 +22,16 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
+from sim_setup import start_blind_lockstep_sim, truth_as_estimate
 
 from vs_analysis.history import History
 from vs_analysis.kinematic_loop import e1_setup
 from vs_analysis.metrics import settling
 from vs_interfaces import se3
-from vs_interfaces.contract import FRAME_CAMERA, TOPICS, qos
+from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import pose_to_se3, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
-from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
+from vs_interfaces.paper import E1_GOAL_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import StatusCode
 from vs_testing.node_inputs import goal
@@ -72,12 +73,7 @@ def test_unreachable_goal_stops_at_the_singularity_and_recovers(ros_graph, case)
         if t >= T_SWITCH_S * S and not switched:
             pub_goal.publish(goal(t, list(E1_GOAL_C_PSI_M)))
             switched.append(t)
-        est = PoseEstimate()
-        est.header = msg.header
-        est.header.frame_id = FRAME_CAMERA
-        est.pose = msg.pose
-        est.fitness, est.valid, est.estimator = 0.9, True, "ground_truth"
-        pub_est.publish(est)
+        pub_est.publish(truth_as_estimate(msg))
         truth[t] = msg
 
     g.node.create_subscription(PoseStamped, TOPICS.gt_c_T_m, on_truth, qos("state"))
@@ -89,18 +85,7 @@ def test_unreachable_goal_stops_at_the_singularity_and_recovers(ros_graph, case)
     g.spin_until(lambda: pub_goal.get_subscription_count() > 0, 120, what="vs-servo's goal subscription")
     pub_goal.publish(goal(0, FAULTY_GOALS[case]))
     g.spin_for(0.5)
-    sim = g.start_node(
-        "vs-sim",
-        name="sim",
-        params={
-            "clock_mode": "lockstep",
-            "q_start": [float(v) for v in q0],
-            "c_psi_m_at_start": list(E1_START_C_PSI_M),
-            "image_width": 64.0,
-            "image_height": 48.0,  # nobody looks at the images here: keep rendering cheap
-            "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
-        },
-    )
+    sim = start_blind_lockstep_sim(g, q0)
     g.spin_until(lambda: any(t >= RUN_S * S for t in truth), timeout=900, what=f"{RUN_S} s of sim time in lockstep")
     g.spin_for(0.5)
 

@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
+from sim_setup import start_blind_lockstep_sim, truth_as_estimate
 
 from vs_analysis.history import History
 from vs_analysis.kinematic_loop import e1_setup
 from vs_analysis.metrics import settling
 from vs_interfaces import se3
-from vs_interfaces.contract import FRAME_CAMERA, TOPICS, qos
+from vs_interfaces.contract import TOPICS, qos
 from vs_interfaces.conversions import pose_to_se3, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
-from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_servo import params as P
 from vs_servo.control import StatusCode
 
@@ -43,12 +43,7 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
     cd_T_m_inv = se3.psi_to_se3(P.E1_GOAL_C_PSI_M).inverse()
 
     def on_truth(msg: PoseStamped) -> None:  # the test's "recogniser": ground truth, fitness 0.9
-        est = PoseEstimate()
-        est.header = msg.header
-        est.header.frame_id = FRAME_CAMERA
-        est.pose = msg.pose
-        est.fitness, est.valid, est.estimator = 0.9, True, "ground_truth"
-        pub.publish(est)
+        pub.publish(truth_as_estimate(msg))
         truth[stamp_to_ns(msg.header.stamp)] = se3.se3_to_psi(pose_to_se3(msg.pose) * cd_T_m_inv)
 
     g.node.create_subscription(PoseStamped, TOPICS.gt_c_T_m, on_truth, qos("state"))
@@ -62,18 +57,7 @@ def test_e1_lockstep_with_vs_sim_settles(ros_graph):
         PoseStamped, TOPICS.servo_active_goal, lambda m: goals.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
     )
     g.start_node("vs-servo", name="servo")
-    sim = g.start_node(
-        "vs-sim",
-        name="sim",
-        params={
-            "clock_mode": "lockstep",
-            "q_start": [float(v) for v in q0],
-            "c_psi_m_at_start": list(E1_START_C_PSI_M),
-            "image_width": 64.0,
-            "image_height": 48.0,  # nobody looks at the images here: keep rendering cheap
-            "lockstep_timeout": 30.0,  # a loaded machine must not turn into missed commands
-        },
-    )
+    sim = start_blind_lockstep_sim(g, q0)
     g.spin_until(lambda: any(t >= RUN_S * S for t in truth), timeout=600, what=f"{RUN_S} s of sim time in lockstep")
     g.spin_for(0.5)
 
