@@ -258,16 +258,17 @@ def test_runs_block(path: Path = RUNS) -> str:
             f"{_outcome(r['lint_rc']) if r.get('ci') else 'not run'} | "
             f"{before} / {load.get('during_mean', '?')} / {load.get('during_max', '?')} | {failed} |"
         )
-    series: dict[tuple[str, bool], list[bool]] = {}
+    series: dict[tuple[str, bool, str], list[bool]] = {}
     for r in runs:
         if r.get("pytest_args", FULL_SUITE_ARGS) == FULL_SUITE_ARGS:
-            series.setdefault((r["commit"], r.get("hog", 0) > 0), []).append(bool(r.get("ok")))
+            key = (r["commit"], r.get("hog", 0) > 0, r.get("python") or "?")
+            series.setdefault(key, []).append(bool(r.get("ok")))
     lines.append("")
     if not series:
         lines.append("No full-suite run recorded yet (the rows above ran a subset of the tests).")
-    for (commit, hog), oks in series.items():
+    for (commit, hog, python), oks in series.items():
         lines.append(
-            f"- commit {commit[:7]}, {'with a CPU hog' if hog else 'no hog'}: {len(oks)} full runs, "
+            f"- commit {commit[:7]}, Python {python}, {'with a CPU hog' if hog else 'no hog'}: {len(oks)} full runs, "
             f"{sum(oks)} passed, longest run of consecutive passes {longest_streak(oks)}."
         )
     lines.append(

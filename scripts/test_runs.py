@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Record one ``make test`` run on a fresh clone (issue #17: "10 + 3 make test runs", docs/RELIABILITY.md §7).
+"""Record one ``make test`` run on a fresh clone (issue #17: "10 + 3 make test runs", docs/RELIABILITY.md §6).
 
 Clones ``--ref`` (default ``main``) of ``--source`` (default: this repository) into a temporary directory, runs
 ``make setup`` there (timed on its own), then ``make test`` with ``--junitxml`` and appends one record to
