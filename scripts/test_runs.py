@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shlex
 import subprocess
@@ -77,13 +78,25 @@ class Hog:
             p.wait(timeout=10)
 
 
+#: what the ROS 2 wheels' start-up bootstrap of THIS interpreter put into the environment: inherited, the clone's
+#: own interpreter would skip its bootstrap and load this venv's ROS libraries (with another Python: a crash)
+_INHERITED_BY_MISTAKE = ("LD_LIBRARY_PATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE", "AMENT_PREFIX_PATH", "PYTHONPATH")
+
+
+def clean_env() -> dict[str, str]:
+    """The environment for the fresh clone's make: this one without what this venv's bootstrap set."""
+    return {k: v for k, v in os.environ.items() if k not in _INHERITED_BY_MISTAKE}
+
+
 def run_logged(cmd: list[str], cwd: Path, log: Path, timeout: float) -> tuple[int, float]:
     t0 = time.monotonic()
     with open(log, "ab") as f:
         f.write(f"$ {shlex.join(cmd)}\n".encode())
         f.flush()
         try:
-            rc = subprocess.run(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT, timeout=timeout).returncode
+            rc = subprocess.run(
+                cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT, timeout=timeout, env=clean_env()
+            ).returncode
         except subprocess.TimeoutExpired:
             rc = -1
     return rc, round(time.monotonic() - t0, 1)
@@ -132,7 +145,8 @@ def _venv_python(clone: Path) -> str | None:
     exe = clone / ".venv" / "bin" / "python"
     if not exe.exists():
         return None
-    out = subprocess.run([str(exe), "-c", "import platform; print(platform.python_version())"], capture_output=True)
+    cmd = [str(exe), "-c", "import platform; print(platform.python_version())"]
+    out = subprocess.run(cmd, capture_output=True, env=clean_env())
     return out.stdout.decode().strip() or None
 
 

@@ -66,3 +66,14 @@ def test_every_bad_input_row_has_ten_kinds():
     rows = _script("reliability_doc").bad_input_rows()
     short = [(node, topic, k) for node, topic, k, _n in rows if k < 10]
     assert not short, short
+
+
+def test_the_fresh_clone_runs_without_this_venvs_ros_bootstrap(monkeypatch):
+    """Inherited, LD_LIBRARY_PATH + _ROS_WHEELS_BOOTSTRAP_COMPLETE made a python3.12 clone load this 3.11 venv's
+    ROS libraries (a crash in every node); the clone's make must get an environment without them."""
+    monkeypatch.setenv("LD_LIBRARY_PATH", "/some/venv/lib")
+    monkeypatch.setenv("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "1")
+    monkeypatch.setenv("HOME", "/root")
+    env = _script("test_runs").clean_env()
+    assert "LD_LIBRARY_PATH" not in env and "_ROS_WHEELS_BOOTSTRAP_COMPLETE" not in env
+    assert env["HOME"] == "/root"
