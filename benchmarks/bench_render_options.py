@@ -30,23 +30,11 @@ import pybullet as p
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _floor_grid(client: int, n: int, colour) -> None:
-    xs = np.linspace(-5.0, 5.0, n + 1)
-    verts = [[float(x), float(y), 0.0] for y in xs for x in xs]
-    idx: list[int] = []
-    for j in range(n):
-        for i in range(n):
-            a = j * (n + 1) + i
-            idx += [a, a + 1, a + n + 2, a, a + n + 2, a + n + 1]
-    vs = p.createVisualShape(
-        p.GEOM_MESH,
-        vertices=verts,
-        indices=idx,
-        normals=[[0.0, 0.0, 1.0]] * len(verts),
-        rgbaColor=list(colour),
-        physicsClientId=client,
-    )
-    p.createMultiBody(0.0, -1, vs, physicsClientId=client)
+def _floor_grid(client: int, n: int) -> None:
+    """The 10 m floor's top face as an n x n grid of quads at z = 0 (vs_sim.render.floor_visual), a body of its own."""
+    from vs_sim.render import floor_visual
+
+    p.createMultiBody(0.0, -1, floor_visual(client, (5.0, 5.0, 0.0), n), physicsClientId=client)
 
 
 def measure_simulator(
@@ -110,7 +98,7 @@ def measure_simulator(
 def measure(reps: int, n: int) -> dict:
     from vs_interfaces.paper import E1_START_C_PSI_M
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
-    from vs_sim.render import FLOOR_COLOUR, add_environment, add_marker, set_body_pose
+    from vs_sim.render import add_environment, add_marker, set_body_pose
 
     sim = Simulator(SimConfig(floor="tiled"))  # the candidates against the tiled floor (session 2's render)
     try:
@@ -123,9 +111,9 @@ def measure(reps: int, n: int) -> dict:
             if name == "render_only":
                 add_environment(c)
             elif name == "floor_quad":
-                _floor_grid(c, 1, FLOOR_COLOUR)
+                _floor_grid(c, 1)
             elif name == "floor_grid20":
-                _floor_grid(c, 20, FLOOR_COLOUR)
+                _floor_grid(c, 20)
             clients[name] = (c, add_marker(c))
         w_T_c0 = world.w_T_c()
         rng = np.random.default_rng(0)
