@@ -1,0 +1,309 @@
+"""How often does a FRESH 1-Step GA stall, and on what? (issue #17's respawn test, isolated from the servo.)
+
+In ``tests/graph/test_reliability_faults.py::test_vs_run_respawned_recognition_reacquires_and_the_run_completes``
+vs-recognition is SIGKILLed at ~2.0-2.5 s of E1 and respawned: a new GA (the scenario's seed, population 100)
+starts from a random population while the arm holds still. Usually it is valid after 0.6-2.8 s; once it sat at
+F = 0.54 for 6.4 s, just above ``reseed_threshold`` 0.5, so re-seeding never started. This benchmark asks how
+likely that is, without ROS and without the servo: the arm is put (vs_sim's pure core) at joint configurations
+that a recorded E1 passes through between ``--t0`` and ``--t1`` s of sim time, one still stereo pair is rendered
+there, exactly as vs-sim renders it from the scenario's parameters (static camera, so MFF off), and a fresh
+``Recogniser`` (the node's settings from the scenario's parameters, one seed per run) runs ``--generations``
+generations on that pair. Per run: the generations until the estimate is first valid, whether it stalled (not
+valid within ``--stall`` generations = 4 s at 30 fps), the best fitness then, and where the stalled model sits
+against the true c_T_m (pose error, and for each model ball the true ball it lies on).
+
+Configurations: ``suite`` (the node's default GA), ``paper`` (``ga_preset: paper``), ``suite_reseed_0.7``
+(the suite's GA re-seeding while the estimate is invalid, ``reseed_threshold`` 0.7 instead of 0.5).
+
+    .venv/bin/vs-run e1_step --out /tmp/e1x                # the recorded E1 whose joint states are used (~1 min)
+    .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap   # -> results/bench_fresh_ga.json
+    .venv/bin/python benchmarks/bench_fresh_ga.py --summary  # the table again, from the JSON (no measuring)
+
+The graph test runs E1 without ``--preset``: ideal cameras (vs-sim ``realistic: false``), the suite's GA.
+``--cameras realistic`` renders through the suite preset's imperfect cameras instead (``realistic: true``; one
+frozen pair: its noise does not change from generation to generation as it would in a run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from vs_analysis.history import load_recording
+from vs_bringup import scenario as sc
+from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, TOPICS
+from vs_interfaces.provenance import LoadSampler, read_result, write_result
+from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_recognition import params as rec_params
+from vs_recognition.model import ball_centres
+from vs_recognition.recogniser import Recogniser
+from vs_sim import params as sim_params
+from vs_sim.core import Simulator
+
+HERE = Path(__file__).resolve().parent
+RESULT = HERE / "results" / "bench_fresh_ga.json"
+BALLS = list(MARKER_BALLS)  # red, green, blue: the model's ball order
+
+#: configuration name -> vs-recognition parameters over the scenario's
+CONFIGS: dict[str, dict[str, Any]] = {
+    "suite": {"ga_preset": "suite"},
+    "paper": {"ga_preset": "paper"},
+    "suite_reseed_0.7": {"ga_preset": "suite", "reseed_threshold": 0.7},
+}
+
+
+# --- the start configurations -------------------------------------------------------------------------------
+def start_configurations(mcap: Path, t0: float, t1: float, n: int) -> list[dict[str, Any]]:
+    """``n`` frames of the recording evenly spread over [t0, t1] s: their frame joint state q and the true
+    c_T_m recorded with them (ψ)."""
+    rec = load_recording(mcap, topics={TOPICS.frame_joint_states, TOPICS.gt_c_T_m})
+    js = rec.stream(TOPICS.frame_joint_states)
+    gt = rec.stream(TOPICS.gt_c_T_m)
+    t = js.stamps * 1e-9
+    idx = np.flatnonzero((t >= t0 - 1e-6) & (t <= t1 + 1e-6))
+    if len(idx) < n:
+        raise SystemExit(f"{mcap}: only {len(idx)} frame joint states in [{t0}, {t1}] s, {n} wanted")
+    pick = idx[np.unique(np.round(np.linspace(0, len(idx) - 1, n)).astype(int))]
+    gt_at = {int(s): m for s, m in zip(gt.stamps, gt.msgs)}
+    out = []
+    for i in pick:
+        stamp = int(js.stamps[i])
+        row: dict[str, Any] = {"t": round(float(t[i]), 4), "q": list(map(float, js.msgs[i].position))}
+        m = gt_at.get(stamp)
+        if m is not None:
+            p, o = m.pose.position, m.pose.orientation
+            T = pin.XYZQUATToSE3(np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w]))
+            row["recorded_c_psi_m"] = se3_to_psi(T).tolist()
+        out.append(row)
+    return out
+
+
+# --- one run ----------------------------------------------------------------------------------------------
+def stalled_pose(rec: Recogniser, psi: np.ndarray, truth: pin.SE3, images) -> dict[str, Any]:
+    """Where the estimate ψ sits against the truth: position and rotation error, each model ball's match and
+    the true ball it lies on (nearest centre; 'none' farther than one ball radius from every true ball)."""
+    T = psi_to_se3(psi)
+    d_rot = pin.log3(truth.rotation.T @ T.rotation)  # in Σ_M of the truth
+    est_b = ball_centres(psi)[0]
+    true_b = ball_centres(se3_to_psi(truth))[0]
+    dist = np.linalg.norm(est_b[:, None, :] - true_b[None, :, :], axis=2)  # (model ball, true ball)
+    _, _, match = rec.fitness.evaluate(np.asarray(psi)[None], *images)
+    on, label = [], []
+    for k, name in enumerate(BALLS):
+        j = int(dist[k].argmin())
+        on.append(BALLS[j] if dist[k, j] <= MARKER_BALL_RADIUS else "none")
+        d = dist[k, j] * 1e3
+        label.append(f"{name} on {BALLS[j]}" if on[-1] != "none" else f"{name} off ({d:.0f} mm from {BALLS[j]})")
+    return {
+        "psi": np.round(psi, 5).tolist(),
+        "position_error_mm": np.round((T.translation - truth.translation) * 1e3, 1).tolist(),
+        "rotation_error_deg": round(float(np.degrees(np.linalg.norm(d_rot))), 1),
+        "rotation_axis_m": np.round(d_rot / max(np.linalg.norm(d_rot), 1e-12), 3).tolist(),
+        "ball_match": dict(zip(BALLS, np.round(match[0], 3).tolist())),
+        "ball_offset_mm": dict(zip(BALLS, np.round(np.diag(dist) * 1e3, 1).tolist())),
+        "ball_on": dict(zip(BALLS, on)),  # model ball -> the true ball it lies on
+        "label": ", ".join(label),  # model ball -> nearest true ball, distance
+    }
+
+
+def run_once(settings, rig, images, truth: pin.SE3, generations: int, stall: int) -> dict[str, Any]:
+    """A fresh Recogniser on one still pair for ``generations`` generations (MFF off: the camera is still)."""
+    rec = Recogniser(rig, settings.ga, settings.fitness, settings.valid_threshold)
+    first_valid = None
+    reseeded = 0
+    fit_at_stall = None
+    psi_at_stall = None
+    trace = []
+    for g in range(1, generations + 1):
+        e = rec.step(*images)
+        reseeded += e.reseeded
+        if g % 10 == 0:
+            trace.append(round(e.fitness, 3))
+        if e.valid and first_valid is None:
+            first_valid = g
+            break  # what happens after it is valid is not the question
+        if g == stall:
+            fit_at_stall, psi_at_stall = e.fitness, np.asarray(e.psi).copy()
+    stalled = first_valid is None or first_valid > stall
+    out: dict[str, Any] = {
+        "generations_to_valid": first_valid,
+        "stalled": stalled,
+        "immigrants": int(reseeded),
+        "final_fitness": round(e.fitness, 4),
+        "final_valid": bool(e.valid),
+        "fitness_every_10": trace,
+    }
+    if stalled and psi_at_stall is not None:
+        out["stall_fitness"] = round(float(fit_at_stall), 4)
+        out["stall_estimate"] = stalled_pose(rec, psi_at_stall, truth, images)
+    out["final_estimate_error_mm"] = round(
+        float(np.linalg.norm(psi_to_se3(e.psi).translation - truth.translation)) * 1e3, 1
+    )
+    return out
+
+
+# --- the summary ------------------------------------------------------------------------------------------
+def summarise(runs: list[dict[str, Any]], horizon: int) -> dict[str, Any]:
+    """Per configuration: runs, stalls (and the fraction), the runs valid within the horizon and their
+    generations to valid (median, p90, max; nearest-rank p90), and the stalled runs' best fitness."""
+    out: dict[str, Any] = {}
+    for name in dict.fromkeys(r["config"] for r in runs):
+        rs = [r for r in runs if r["config"] == name]
+        g = sorted(r["generations_to_valid"] for r in rs if r["generations_to_valid"] is not None)
+        stalls = [r for r in rs if r["stalled"]]
+        out[name] = {
+            "runs": len(rs),
+            "stalled": len(stalls),
+            "stall_fraction": len(stalls) / len(rs) if rs else 0.0,
+            "valid_within_horizon": len(g),
+            "horizon": horizon,
+            "gens_to_valid_median": float(np.median(g)) if g else None,
+            "gens_to_valid_p90": g[int(np.ceil(0.9 * len(g))) - 1] if g else None,
+            "gens_to_valid_max": g[-1] if g else None,
+            "stall_fitness": sorted(r["stall_fitness"] for r in stalls if "stall_fitness" in r),
+        }
+    return out
+
+
+def table(figures: dict[str, Any]) -> str:
+    s = figures["summary"]
+    stall = figures["stall_generations"]
+    lines = [
+        f"| config | runs | stalled (> {stall} gen) | stall fraction | valid by {figures['generations']} | "
+        "gens to valid median / p90 / max | stalled best F |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, r in s.items():
+        gv = (
+            "–"
+            if r["gens_to_valid_median"] is None
+            else (f"{r['gens_to_valid_median']:g} / {r['gens_to_valid_p90']} / {r['gens_to_valid_max']}")
+        )
+        sf = ", ".join(f"{f:.2f}" for f in r["stall_fitness"]) or "–"
+        lines.append(
+            f"| {name} | {r['runs']} | {r['stalled']} | {r['stall_fraction']:.3f} | {r['valid_within_horizon']} | "
+            f"{gv} | {sf} |"
+        )
+    return "\n".join(lines)
+
+
+def stall_lines(figures: dict[str, Any]) -> str:
+    lines = []
+    for r in figures["runs"]:
+        if r["stalled"] and "stall_estimate" in r:
+            e = r["stall_estimate"]
+            lines.append(
+                f"  {r['config']:17s} t={r['t']:.3f} s seed {r['seed']}: F {r['stall_fitness']:.3f} "
+                f"[{e['label']}] match {e['ball_match']} |dp| {np.linalg.norm(e['position_error_mm']):.0f} mm "
+                f"rot {e['rotation_error_deg']:.0f} deg about {e['rotation_axis_m']}; "
+                f"valid at {r['generations_to_valid']}, final F {r['final_fitness']:.3f}"
+            )
+    return "\n".join(lines)
+
+
+# --- main -------------------------------------------------------------------------------------------------
+#: camera set -> the vs-run preset whose vs-sim parameters render it (None: the scenario's own, as the graph test)
+CAMERAS: dict[str, str | None] = {"ideal": None, "realistic": "suite"}
+
+
+def measure_cameras(a: argparse.Namespace, cameras: str, starts: list[dict[str, Any]], seeds: list[int]) -> list:
+    """Every (start, configuration, seed) run on the pairs vs-sim renders with ``cameras``."""
+    s = sc.load(a.scenario, preset=CAMERAS[cameras])
+    sim_settings = sim_params.to_settings(sc.node_params(s, "sim"))
+    rec_values = sc.node_params(s, "recognition")
+    configs = [c for c in CONFIGS if not a.configs or c in a.configs]
+    runs = []
+    sim = Simulator(sim_settings.config)
+    try:
+        for st in starts:
+            sim.reset(st["q"])
+            sim.set_marker_pose(sim_settings.w_T_m)
+            frame = sim.render_frame()
+            truth = frame.c_T_m
+            st["c_psi_m"] = se3_to_psi(truth).tolist()
+            if "recorded_c_psi_m" in st:  # the recording's ground truth at that frame vs the rendered pose
+                st["recorded_vs_rendered_mm"] = round(
+                    float(np.linalg.norm(np.subtract(st["recorded_c_psi_m"][:3], st["c_psi_m"][:3]))) * 1e3, 3
+                )
+            images = (frame.left, frame.right)
+            for name in configs:
+                label = name if cameras == "ideal" else f"{name} ({cameras})"
+                for seed in seeds:
+                    settings = rec_params.to_settings({**rec_values, **CONFIGS[name], "seed": seed})
+                    t_cpu = time.process_time()
+                    r = run_once(settings, sim.rig, images, truth, a.generations, a.stall)
+                    r = {"config": label, "cameras": cameras, "t": st["t"], "seed": seed, **r}
+                    r["cpu_s"] = round(time.process_time() - t_cpu, 2)
+                    runs.append(r)
+                    stall = (
+                        f"  STALL F {r['stall_fitness']:.3f} [{r['stall_estimate']['label']}]" if r["stalled"] else ""
+                    )
+                    print(
+                        f"  t={st['t']:.3f} {label:28s} seed {seed:2d}: valid at {r['generations_to_valid']}{stall}",
+                        flush=True,
+                    )
+    finally:
+        sim.close()
+    return runs
+
+
+def measure(a: argparse.Namespace) -> dict[str, Any]:
+    starts = start_configurations(Path(a.mcap), a.t0, a.t1, a.starts)
+    seeds = list(range(1, a.seeds + 1))
+    runs = []
+    for cameras in a.cameras:
+        runs += measure_cameras(a, cameras, starts, seeds)
+    s = sc.load(a.scenario)
+    return {
+        "scenario": a.scenario,
+        "mcap": str(a.mcap),
+        "window_s": [a.t0, a.t1],
+        "starts": starts,
+        "seeds": seeds,
+        "generations": a.generations,
+        "stall_generations": a.stall,
+        "configs": {c: CONFIGS[c] for c in CONFIGS if not a.configs or c in a.configs},
+        "cameras": {c: CAMERAS[c] for c in a.cameras},
+        "recognition_params": {k: v for k, v in sc.node_params(s, "recognition").items() if k != "seed"},
+        "runs": runs,
+        "summary": summarise(runs, a.generations),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--mcap", default="/tmp/e1x/run.mcap", help="a recorded E1 (vs-run e1_step --out DIR)")
+    ap.add_argument("--scenario", default="e1_step")
+    ap.add_argument("--cameras", nargs="+", default=list(CAMERAS), choices=list(CAMERAS), help="ideal: as in the test")
+    ap.add_argument("--t0", type=float, default=1.8)
+    ap.add_argument("--t1", type=float, default=3.0)
+    ap.add_argument("--starts", type=int, default=24)
+    ap.add_argument("--seeds", type=int, default=12, help="GA seeds 1..N")
+    ap.add_argument("--generations", type=int, default=300)
+    ap.add_argument("--stall", type=int, default=120, help="not valid within this many generations = stalled")
+    ap.add_argument("--configs", nargs="*", default=None, help=f"subset of {list(CONFIGS)}")
+    ap.add_argument("--out", default=str(RESULT))
+    ap.add_argument("--summary", action="store_true", help="only print the table from --out")
+    a = ap.parse_args()
+    if a.summary:
+        figures = read_result(a.out)["figures"]
+    else:
+        t0 = time.perf_counter()
+        with LoadSampler() as load:
+            figures = measure(a)
+        figures["wall_s"] = round(time.perf_counter() - t0, 1)
+        write_result(a.out, figures, load=load, command=sys.argv)
+        print(f"wrote {a.out} ({figures['wall_s']:.0f} s)")
+    print(table(figures))
+    print(stall_lines(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
