@@ -11,7 +11,7 @@ average it saw. The scripts that write JSON (benchmarks/results/) and generated 
 bench_graph.py (graph.json); the others print their figures. A script that overruns its
 budget is stopped (SIGINT to its process group, then SIGKILL) and the run fails. Not run here (each is a
 reproduction-length experiment with its own README command): bench_bias, bench_feedforward, bench_mff_presets,
-bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load.
+bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load, bench_fresh_ga.
 """
 
 from __future__ import annotations
