@@ -10,10 +10,12 @@ Parameters: ``output`` (path, required), ``topics`` (list; empty = every topic o
 ``images`` (``off`` | ``every_n`` | ``all``), ``image_every_n``, ``flush_interval`` [s], ``chunk_size``
 [bytes], ``metadata_json`` (a JSON object written as the MCAP metadata record ``run``).
 
-What it has matched: ``MATCHED_TOPIC`` (std_msgs/String, JSON ``{"matched": {topic: publishers}}``,
-transient local) is published whenever the number of publishers one of its subscriptions has matched
-changes. ``vs-run`` releases a lockstep sim only once every publisher the graph shows on a recorded topic
-is matched, so that a recording holds every message from frame 0.
+What it has matched: ``MATCHED_TOPIC`` (std_msgs/String, JSON ``{"matched": {topic: publishers},
+"matched_total": {topic: publishers ever matched}}``, transient local) is published whenever one of those
+numbers changes. ``vs-run`` releases a lockstep sim only once every publisher the graph shows on a recorded
+topic is matched, so that a recording holds every message from frame 0; when it respawns a node, it holds
+the sim until ``matched_total`` has grown on each topic the node published (the dead node's publishers
+stay matched until their DDS lease ends, so the current count cannot tell).
 
 What it lost: each message carries its publisher's sequence number (DDS numbers a writer's samples
 1, 2, 3 ...). Per topic the recorder counts the samples it never received: those before the first one it
@@ -33,6 +35,7 @@ import time
 from importlib import metadata as importlib_metadata
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
@@ -106,7 +109,8 @@ class RecorderNode(Node):
         self._lost_gaps: dict[str, int] = {}
         self._publishers_seen: dict[str, int] = {}
         self._multi: set[str] = set()  # topics with several publishers at once: losses not counted
-        self._matched_sent: dict[str, int] | None = None
+        self._matched_sent: tuple | None = None
+        self._matched_total: dict[str, int] = {}  # publishers each subscription has ever matched, by topic
         self._pub_matched = self.create_publisher(
             String,
             MATCHED_TOPIC,
@@ -164,7 +168,14 @@ class RecorderNode(Node):
             self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
 
         qos = self._latched_qos if latched else self._image_qos if image else self._qos
-        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True)
+
+        def on_matched(info, topic=topic):
+            # cumulative: a respawned node's new publisher raises it even while the dead one's is still matched
+            self._matched_total[topic] = int(info.total_count)
+
+        self._subs[topic] = self.create_subscription(
+            cls, topic, cb, qos, raw=True, event_callbacks=SubscriptionEventCallbacks(matched=on_matched)
+        )
         self._pending.discard(topic)
 
     def _count_sequence(self, topic: str, seq) -> None:
@@ -194,10 +205,11 @@ class RecorderNode(Node):
         return {t: v for t, v in out.items() if (v["before_first"] or v["gaps"]) and t not in self._multi}
 
     def _report_matched(self) -> None:
-        m = self.matched()
-        if m != self._matched_sent:
-            self._matched_sent = m
-            self._pub_matched.publish(String(data=json.dumps({"matched": m, "pending": sorted(self._pending)})))
+        m, total = self.matched(), dict(sorted(self._matched_total.items()))
+        if (m, total) != self._matched_sent:
+            self._matched_sent = (m, total)
+            report = {"matched": m, "matched_total": total, "pending": sorted(self._pending)}
+            self._pub_matched.publish(String(data=json.dumps(report)))
 
     def _discover(self) -> None:
         if not self._pending:

@@ -88,6 +88,7 @@ class Observer:
         from .recorder import MATCHED_TOPIC
 
         self.recorder_matched: dict[str, int] | None = None
+        self.recorder_matched_total: dict[str, int] = {}
         self.node.create_subscription(
             String,
             MATCHED_TOPIC,
@@ -109,7 +110,16 @@ class Observer:
         self.last_status_wall = time.monotonic()
 
     def _on_matched(self, msg):
-        self.recorder_matched = json.loads(msg.data)["matched"]
+        report = json.loads(msg.data)
+        self.recorder_matched = report["matched"]
+        self.recorder_matched_total = report.get("matched_total", {})
+
+    def publisher_topics(self, node_name: str) -> set[str]:
+        """The topics the graph shows ``node_name`` publishing (a node killed a moment ago is still shown)."""
+        try:
+            return {n for n, _types in self.node.get_publisher_names_and_types_by_node(node_name, "/")}
+        except Exception:  # noqa: BLE001 - rclpy raises NodeNameNonExistentError while the node is not seen
+            return set()
 
     def publishers(self, topics) -> dict[str, int]:
         """Publishers this node's view of the graph shows, by topic."""
@@ -117,17 +127,19 @@ class Observer:
 
     def node_publishes(self, node_name: str, topics) -> bool:
         """Whether the graph shows at least one publisher of ``node_name`` on one of ``topics``."""
-        try:
-            names = self.node.get_publisher_names_and_types_by_node(node_name, "/")
-        except Exception:  # noqa: BLE001 - rclpy raises NodeNameNonExistentError while the node is not seen
-            return False
-        return any(n in topics for n, _types in names)
+        return bool(self.publisher_topics(node_name) & set(topics))
 
     def release(self, name: str) -> None:
         """Make the node ``name`` appear in the graph (a lockstep sim waits for it before frame 0)."""
         import rclpy
 
         self.release_node = rclpy.create_node(name, context=self.context)
+
+    def unrelease(self) -> None:
+        """Remove the node ``release`` made (a lockstep sim with it in ``lockstep_hold_for_nodes`` holds)."""
+        if self.release_node is not None:
+            self.release_node.destroy_node()
+            self.release_node = None
 
     def _on_estimate(self, msg):
         self.estimate = msg
@@ -197,6 +209,7 @@ class Run:
         self.graph: ProcessGraph | None = None
         self.obs: Observer | None = None
         self.respawns: dict[str, int] = {}
+        self.recorded_topics: dict[str, set[str]] = {}  # node -> recorded topics it publishes (seen at the start)
         self.mcap = out / "run.mcap"
 
     def say(self, text: str) -> None:
@@ -234,9 +247,8 @@ class Run:
             # the sim stops itself at the scenario's duration: every run ends at the same frame
             params.setdefault("duration", self.s["duration"])
         if spec["executable"] == "vs-sim" and self.gated():
-            params["startup_wait_for_nodes"] = [n for n in params.get("startup_wait_for_nodes", []) if n] + [
-                RECORDER_MATCHED_NODE
-            ]
+            for key in ("startup_wait_for_nodes", "lockstep_hold_for_nodes"):
+                params[key] = [n for n in params.get(key, []) if n] + [RECORDER_MATCHED_NODE]
         return self.graph.start_node(spec["executable"], params, name=name)
 
     def gated(self) -> bool:
@@ -263,6 +275,10 @@ class Run:
                 if not missing and not unseen:
                     ok_since = ok_since or now
                     if now - ok_since >= RECORDER_MATCH_STABLE_S:
+                        for name, sp in self.s["nodes"].items():  # what a respawn must see matched again
+                            self.recorded_topics[name] = self.obs.publisher_topics(
+                                sc.EXECUTABLES[sp["executable"]]
+                            ) & set(m)
                         live = {t: n for t, n in m.items() if n}
                         self.say(f"recorder matched every publisher after {now - t0:.2f} s ({live}); releasing the sim")
                         break
@@ -275,6 +291,31 @@ class Run:
                     f"{RECORDER_MATCH_TIMEOUT_S:g} s (recorder matched / graph shows: "
                     f"{missing if m is not None else 'no report from the recorder'}); releasing the sim anyway, "
                     f"the recording may lack the first messages (see its 'lost' metadata)"
+                )
+                break
+            self.obs.spin(0.05)
+        self.obs.release(RECORDER_MATCHED_NODE)
+
+    def wait_recorder_matched_again(self, name: str, total0: dict[str, int]) -> None:
+        """After a respawn: until the recorder has matched a new publisher on each recorded topic the dead node
+        published (``matched_total`` grew past ``total0``); then release the held sim."""
+        assert self.obs is not None
+        t0 = time.monotonic()
+        while True:
+            self.check_started()
+            total = self.obs.recorder_matched_total
+            waiting = sorted(t for t, n in total0.items() if total.get(t, 0) <= n)
+            if not waiting:
+                self.say(
+                    f"recorder matched the respawned {name}'s publishers ({sorted(total0)}) after "
+                    f"{time.monotonic() - t0:.2f} s; releasing the sim"
+                )
+                break
+            if time.monotonic() - t0 > RECORDER_MATCH_TIMEOUT_S:
+                self.say(
+                    f"warning: the recorder has not matched the respawned {name}'s publishers on {waiting} within "
+                    f"{RECORDER_MATCH_TIMEOUT_S:g} s; releasing the sim anyway (the recording may lack its first "
+                    f"messages)"
                 )
                 break
             self.obs.spin(0.05)
@@ -343,10 +384,28 @@ class Run:
                     f"{name} exited with code {proc.returncode}; respawning ({n + 1}/{spec['max_respawns']}) "
                     f"in {spec['respawn_delay']:.1f} s"
                 )
+                # a gated lockstep sim holds until the recorder has matched the new node's publishers too
+                # (else the recording lacks its first messages); not for the sim itself (it starts anew)
+                hold = self.gated() and spec["executable"] != "vs-sim"
+                if hold:
+                    self.obs.unrelease()
+                    node_name = sc.EXECUTABLES[spec["executable"]]
+                    topics = self.recorded_topics.get(name, set()) | (
+                        self.obs.publisher_topics(node_name) & set(self.obs.recorder_matched or {})
+                    )
+                    total0 = {t: self.obs.recorder_matched_total.get(t, 0) for t in topics}
                 self.obs.spin(spec["respawn_delay"])
                 self.start_node(name)
                 self.wait_ready(name, sc.EXECUTABLES[spec["executable"]], spec["ready_timeout"])
                 self.say(f"{name} respawned")
+                if hold:
+                    self.wait_recorder_matched_again(name, total0)
+                    # the hold stopped the clock and the answers: the hang checks count from the release
+                    now = time.monotonic()
+                    self.obs.last_clock_change = now
+                    for attr in ("last_estimate_wall", "last_status_wall"):
+                        if getattr(self.obs, attr) is not None:
+                            setattr(self.obs, attr, now)
                 continue
             raise RunFailed(name, f"node {name!r} died (exit code {proc.returncode})", proc.log_path)
         # hangs: the clock must advance, and recognition/servo must keep answering while it does

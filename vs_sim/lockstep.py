@@ -61,6 +61,10 @@ class LockstepWait:
     def waiting(self) -> bool:
         return self.stamp_ns is not None
 
+    def restart(self, wall_now: float) -> None:
+        """The wait's clocks start again (its timeout and re-publish period count from ``wall_now``)."""
+        self._since = self._last = wall_now
+
     def match(self, stamp_ns: int) -> Match:
         if self.stamp_ns is None:
             old = self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns
@@ -209,6 +213,7 @@ class LockstepScheduler:
         self.topic_marker = bool(topic_marker)
         self.answered_once = False
         self.late_commands = 0
+        self.held = False
 
     @property
     def finished(self) -> bool:
@@ -258,9 +263,29 @@ class LockstepScheduler:
             return Next(NextKind.RENDER, stamp_ns, pose)
         return None
 
-    def poll(self, now: float) -> list[Action]:
-        """What the waits ask for now (called every few ms of wall time)."""
+    def hold(self) -> None:
+        """Hold the sim (a node it depends on is gone, e.g. while vs-run respawns it): the waits neither time
+        out nor re-publish until ``release``; a reply that still arrives is handled as usual."""
+        self.held = True
+
+    def release(self, now: float) -> list[Action]:
+        """End a hold: each wait still open restarts its clock at ``now`` and its request goes out again (the
+        frame for a respawned recogniser, the clock for a respawned mobile target), as they were missed."""
+        if not self.held:
+            return []
+        self.held = False
         if self.finished:
+            return []
+        out: list[Action] = []
+        for wait, kind in ((self.commands, ActionKind.REPUBLISH_FRAME), (self.marker_wait, ActionKind.REPUBLISH_CLOCK)):
+            if wait.stamp_ns is not None:
+                wait.restart(now)
+                out.append(Action(kind, wait.stamp_ns))
+        return out
+
+    def poll(self, now: float) -> list[Action]:
+        """What the waits ask for now (called every few ms of wall time; nothing while held)."""
+        if self.finished or self.held:
             return []
         out: list[Action] = []
         t = self.commands.stamp_ns  # a wait that asks for something is waiting: t is not None then

@@ -76,6 +76,7 @@ from .params import SPECS, to_settings
 NODE_NAME = "vs_sim"
 FINISH_ACK_TIMEOUT_S = 5.0  # wall s: at the duration, wait this long at most for readers to acknowledge
 POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
+HOLD_POLL_PERIOD_S = 0.05  # lockstep: wall-clock poll of the graph for lockstep_hold_for_nodes
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 MARKER_POSES_KEPT = 256
 
@@ -136,6 +137,8 @@ class SimNode(Node):
         self._last_frame: Frame | None = None
         self._last_clock_ns = -1
         self.frames = 0
+        self.holds = 0  # lockstep: holds for lockstep_hold_for_nodes
+        self._held_since = 0.0
         self.late_frames = 0  # realtime: frames published more than one frame period after their wall time
         self._wall0 = time.monotonic()
         self._stats_at = self._wall0
@@ -218,6 +221,8 @@ class SimNode(Node):
     def _start_now(self) -> None:
         if self.topic_marker:
             self.sim.hide_marker()
+        if self.lockstep and self.settings.lockstep_hold_for_nodes:
+            self.create_timer(HOLD_POLL_PERIOD_S, self._poll_hold, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.lockstep:
             nxt = self.scheduler.start(time.monotonic())
             if nxt.kind is NextKind.WAIT_MARKER:
@@ -287,8 +292,31 @@ class SimNode(Node):
             self._render_and_publish()
         # WAIT_MARKER: _on_marker or the poll's MARKER_TIMEOUT goes on
 
+    def _poll_hold(self) -> None:
+        """lockstep_hold_for_nodes: hold while one of them is absent from the graph (vs-run respawning a node)."""
+        present = {n for n, _ns in self.get_node_names_and_namespaces()}
+        absent = [n for n in self.settings.lockstep_hold_for_nodes if n not in present]
+        now = time.monotonic()
+        if absent and not self.scheduler.held:
+            self.scheduler.hold()
+            self._held_since = now
+            self.holds += 1
+            self.get_logger().warning(
+                f"lockstep: holding at {self.sim.time_ns() * 1e-9:.4f} s: node(s) {absent} absent from the graph "
+                f"(lockstep_hold_for_nodes)"
+            )
+        elif not absent and self.scheduler.held:
+            self.get_logger().info(
+                f"lockstep: released after {now - self._held_since:.2f} s wall: "
+                f"{list(self.settings.lockstep_hold_for_nodes)} back in the graph; the awaited frame goes out again"
+            )
+            self._act(self.scheduler.release(now))
+
     def _poll_lockstep(self) -> None:
-        for act in self.scheduler.poll(time.monotonic()):
+        self._act(self.scheduler.poll(time.monotonic()))
+
+    def _act(self, actions) -> None:
+        for act in actions:
             t = act.stamp_ns
             if act.kind is ActionKind.REPUBLISH_FRAME:
                 if self._last_frame is not None:
@@ -415,6 +443,7 @@ class SimNode(Node):
             f"sim {t:.2f} s in {wall:.1f} s wall (x{t / wall if wall > 0 else 0:.2f}), {self.frames} frames, "
             f"missed commands {st['missed']}, stale stops {st['stale_stop']}, bad inputs {self.bad.total()}, "
             f"late answers dropped {self.scheduler.late_commands}"
+            + (f", holds {self.holds}" if self.settings.lockstep_hold_for_nodes else "")
             + ("" if self.lockstep else f", late frames {self.late_frames}, slipped frames {self._slipped_frames()}")
         )
 
@@ -429,6 +458,7 @@ class SimNode(Node):
             "late_commands": self.scheduler.late_commands,
             "frames": self.frames,
             "late_frames": self.late_frames,
+            "holds": self.holds,
             "slipped_frames": self._slipped_frames(),
             "missed_commands": st["missed"],
             "stale_stops": st["stale_stop"],

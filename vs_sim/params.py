@@ -117,6 +117,14 @@ SPECS: tuple[ParamSpec, ...] = (
         "startup_settle period starts (vs-run lists the recorder and every node of the scenario)",
     ),
     ParamSpec(
+        "lockstep_hold_for_nodes",
+        [""],
+        "lockstep: after the start, hold the sim (no step, no command timeout) while any of these nodes is "
+        "absent from the graph, and re-publish the awaited frame when they are back (vs-run lists its "
+        "vs_run_recorder_matched node and removes it while it respawns a node, until the recorder has matched "
+        "the new node's publishers)",
+    ),
+    ParamSpec(
         "startup_timeout",
         20.0,
         "lockstep: start anyway after this many wall-clock seconds of waiting for the graph to settle (logged) [s]",
@@ -302,6 +310,7 @@ class NodeSettings:
     startup_settle: float
     startup_wait_for_nodes: tuple[str, ...]
     startup_timeout: float
+    lockstep_hold_for_nodes: tuple[str, ...]
     duration: float
     marker_source: str
     w_T_m: pin.SE3  # the still marker (marker_source:=param)
@@ -355,6 +364,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
         v["startup_settle"],
         tuple(n for n in v["startup_wait_for_nodes"] if n),
         v["startup_timeout"],
+        tuple(n for n in v["lockstep_hold_for_nodes"] if n),
         v["duration"],
         v["marker_source"],
         w_T_m,

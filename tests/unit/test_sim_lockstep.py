@@ -184,3 +184,47 @@ def test_scheduler_topic_marker_waits_for_the_pose_of_each_frame():
     # render with the pose received last (m0: it came after m1), as the node did before
     assert s.poll(62.2) == [Action(ActionKind.MARKER_TIMEOUT, 2 * FRAME, "m0")]
     assert s.marker(2 * FRAME, "late") is None  # too late: filed, nothing rendered twice
+
+
+def test_scheduler_hold_stops_the_timeouts_and_release_asks_again():
+    """A hold (vs-run respawning a node): no timeout and no re-publish however long it lasts; the release
+    re-publishes the frame still awaited and its timeout counts from the release; a reply during the hold is
+    handled as usual."""
+    s = LockstepScheduler(timeout=1.0, republish_period=0.5)
+    s.start(0.0)
+    s.frame_published(0, 0.0)
+    s.command(0)
+    s.command_accepted()
+    s.advanced(FRAME, 0.1)
+    s.frame_published(FRAME, 0.1)
+    s.hold()
+    assert s.held and s.poll(0.5) == [] and s.poll(1000.0) == []
+    assert s.release(1000.0) == [Action(ActionKind.REPUBLISH_FRAME, FRAME)] and not s.held
+    assert s.release(1000.0) == []  # not held: nothing
+    assert s.poll(1000.99) == [] and s.poll(1001.0) == [Action(ActionKind.COMMAND_TIMEOUT, FRAME)]
+    # a reply that still arrives while held is accepted (the sim advances; the next wait is held too)
+    s.frame_published(2 * FRAME, 1001.1)
+    s.hold()
+    assert s.command(2 * FRAME) is Match.REPLY
+    s.command_accepted()
+    assert s.advanced(3 * FRAME, 1001.2) == Next(NextKind.RENDER, 3 * FRAME)
+    s.frame_published(3 * FRAME, 1001.2)
+    assert s.poll(5000.0) == []
+    assert s.release(5000.0) == [Action(ActionKind.REPUBLISH_FRAME, 3 * FRAME)]
+
+
+def test_scheduler_release_re_sends_the_clock_a_marker_wait_needs():
+    s = LockstepScheduler(timeout=1.0, republish_period=0.5, topic_marker=True)
+    s.start(0.0)
+    s.marker(0, "m0")
+    s.frame_published(0, 0.0)
+    s.command(0)
+    s.command_accepted()
+    assert s.advanced(FRAME, 0.1) == Next(NextKind.WAIT_MARKER, FRAME)
+    s.hold()
+    assert s.poll(100.0) == []
+    assert s.release(100.0) == [Action(ActionKind.REPUBLISH_CLOCK, FRAME)]
+    assert s.poll(100.5) == [] and s.poll(101.0) == [Action(ActionKind.MARKER_TIMEOUT, FRAME, "m0")]
+    s.stop.finished = True
+    s.hold()
+    assert s.release(200.0) == []  # finished: nothing to ask for
