@@ -110,6 +110,24 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
     return values
 
 
+def wait_publishers_matched(node, publishers, timeout: float, poll: float = 0.02) -> dict[str, tuple[int, int]]:
+    """Block (a worker thread, not a callback) until each publisher has matched, on the writer side, every
+    subscription the graph shows on its topic, or ``timeout`` wall seconds passed. A node that comes up in a
+    running graph (a respawned one) loses what it publishes before its writers matched the readers (DDS
+    volatile durability), even after the readers reported the match. Returns what is still unmatched:
+    ``{topic: (matched, shown)}`` (empty: all matched)."""
+    end = time.monotonic() + timeout
+    while True:
+        short = {
+            p.topic_name: (m, n)
+            for p in publishers
+            if (m := p.get_subscription_count()) < (n := node.count_subscribers(p.topic_name))
+        }
+        if not short or time.monotonic() >= end:
+            return short
+        time.sleep(poll)
+
+
 def ros_range(spec) -> dict:
     """The descriptor's ``floating_point_range`` / ``integer_range`` of a number spec with finite bounds."""
     import math

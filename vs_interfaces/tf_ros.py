@@ -27,6 +27,11 @@ class TfPublisher:
         self._pub_static = node.create_publisher(TFMessage, TOPICS.tf_static, qos("latched"))
         self._static: list[Transform] = []
 
+    @property
+    def publisher(self):
+        """The /tf publisher (e.g. to wait until it matched its subscribers)."""
+        return self._pub
+
     def send(self, transforms: Iterable[Transform], stamp: Time) -> None:
         self._pub.publish(tf_message(transforms, stamp))
 

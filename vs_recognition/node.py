@@ -50,7 +50,7 @@ from vs_interfaces.conversions import (
 )
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_nanosec, check_not_future, check_stamp_not_negative
-from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run, wait_publishers_matched
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
@@ -91,6 +91,7 @@ class RecognitionNode(Node):
         self._last_msg: PoseEstimate | None = None
         self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": time.monotonic()}
         self.repeats = 0  # re-sent pairs answered with the estimate already published
+        self._matched_once = False  # the first-estimate wait for the publishers' matches (done once)
 
         self.pub_estimate = self.create_publisher(PoseEstimate, TOPICS.pose_estimate, qos("state"))
         self.pub_debug = (
@@ -225,6 +226,8 @@ class RecognitionNode(Node):
 
     def _process(self, pair, t_arrival: float, dropped: int) -> None:
         stamp = pair.stamp_ns
+        if self._last_msg is None and not self._matched_once:
+            self._wait_matched()
         if stamp == self._prev_stamp and self._last_msg is not None:
             # the same frame sent again (vs_sim re-sends frame 0 until it is answered): the same answer,
             # not another generation
@@ -304,6 +307,22 @@ class RecognitionNode(Node):
             )
         self._prev_psi = np.asarray(est.psi, float).copy()
         self._log_stats(msg, dropped)
+
+    def _wait_matched(self) -> None:
+        """Before the first estimate: its publishers must have matched every subscriber in the graph."""
+        self._matched_once = True
+        pubs = [self.pub_estimate] + [p for p in (self.pub_markers,) if p is not None]
+        if self.tf is not None:
+            pubs.append(self.tf.publisher)
+        t0 = time.monotonic()
+        short = wait_publishers_matched(self, pubs, self.settings.publish_match_timeout)
+        if short:
+            self.get_logger().warning(
+                f"publishing the first estimate although the publishers have not matched every subscriber within "
+                f"publish_match_timeout {self.settings.publish_match_timeout:g} s (matched, shown): {short}"
+            )
+        elif time.monotonic() - t0 > 0.05:
+            self.get_logger().info(f"publishers matched every subscriber after {time.monotonic() - t0:.2f} s")
 
     def _debug_image(self, left: np.ndarray, rig, est, stamp, side: str = "left") -> Image:
         img = np.ascontiguousarray(left.copy())

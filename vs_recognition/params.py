@@ -146,6 +146,15 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         1000.0,
     ),
+    ParamSpec(
+        "publish_match_timeout",
+        5.0,
+        "before its first estimate, wait until its publishers have matched every subscriber the graph shows "
+        "(a respawned node joins a running graph: what it publishes before that is lost), at most this many "
+        "wall-clock seconds [s]",
+        0.0,
+        3600.0,
+    ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(
         "ga_preset",
@@ -302,6 +311,7 @@ class Settings:
     target: TargetMotionConfig
     debug_image: bool
     opencv_threads: int
+    publish_match_timeout: float = 5.0
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
@@ -344,6 +354,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
         target=target,
         debug_image=v["debug_image"],
         opencv_threads=v["opencv_threads"],
+        publish_match_timeout=v["publish_match_timeout"],
     )
 
 

@@ -198,7 +198,6 @@ REACQUIRE_WITHIN_S = 4.0  # sim s from the new recogniser's first estimate to TR
 RECONVERGED_MM = 5.0  # |e_p| at the end of the run
 LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
 FRAME_RATE = 30.0  # frames per sim second (E1)
-MAX_UNRECORDED_S = 1.0  # sim s of the new recogniser's first estimates the recorder may miss (measured 0-16 frames)
 MAX_GAP_S = 2.0  # sim s from the old node's last estimate until every frame is answered (measured 0.3-0.5 s)
 
 
@@ -358,10 +357,17 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     seeded near the marker: observed in 2 of 3 CI runs, the cause of the test's earlier failures, issue #17).
     Either way the servo tracks again within REACQUIRE_WITHIN_S, the hand re-converges and the run completes.
 
-    Losses at the respawn: the frames between the old node's last estimate and the first command after the new
-    node's first estimate had neither estimate nor command (the sim stepped each after lockstep_timeout with
-    q̇_d = 0): their number is bounded by the respawn's wall time / lockstep_timeout, and no frame outside
-    that gap lacks an estimate or a command.
+    The hold: vs-run removes its ``vs_run_recorder_matched`` node when the recogniser dies and shows it again
+    once the recorder has matched the new recogniser's publishers; the lockstep sim (``lockstep_hold_for_nodes``)
+    holds meanwhile and re-publishes the awaited frame at the release. So the recording holds the new node's
+    estimates from its first one (before the hold, 0-21 of them were lost: the recorder matched the new
+    publisher after the servo did; once, under CI load, so many that the generation count's restart was not
+    recorded at all), and the recorder lost nothing on any topic.
+
+    Losses at the respawn: the frames between the old node's last estimate and the start of the hold (and one
+    after the release if the servo matched the new publisher late) had neither estimate nor command (the sim
+    stepped each after lockstep_timeout with q̇_d = 0): their number is bounded by the respawn's wall time /
+    lockstep_timeout, and no frame outside that gap lacks an estimate or a command.
 
     The kill is placed by sim time (vs-run's progress every 0.2 s wall). Before, the progress came every 5 s
     wall and the kill landed anywhere from 2 s to the last second of the run depending on the machine's speed;
@@ -400,7 +406,12 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     gens = [m.generation for m in est]
     # the new node's first estimate: its generation count starts again (a new GA, a new publisher)
     restarts = [i for i in range(1, len(gens)) if gens[i] < gens[i - 1]]
-    assert len(restarts) == 1, f"generation count restarted {len(restarts)} times: {restarts}"
+    assert len(restarts) == 1, f"generation count restarted {len(restarts)} times: {restarts} ({gens})"
+    sim_log = (out / "logs" / "sim.log").read_text()
+    assert sim_log.count("lockstep: holding at") == 1 and sim_log.count("lockstep: released after") == 1, sim_log[
+        -3000:
+    ]
+    assert run.first("recorder matched the respawned recognition's publishers") is not None, text[-4000:]
     restart = restarts[0]
     lost = metadata(out / "run.mcap", "lost")
     t_old = stamp_to_ns(est[restart - 1].header.stamp) * 1e-9  # the killed node's last estimate
@@ -440,17 +451,16 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     t_old_ns, t_restart_ns = (stamp_to_ns(est[i].header.stamp) for i in (restart - 1, restart))
     before_first = sum(1 for t in set(frame_stamps) if t_old_ns < t < t_restart_ns)
     assert gens[restart] <= before_first < gens[restart - 1], (gens[restart - 1 : restart + 2], before_first)
-    assert n_unrec / FRAME_RATE <= MAX_UNRECORDED_S, f"the recorder missed the new recogniser's first {n_unrec}"
+    assert n_unrec == 0, f"the recorder missed the new recogniser's first {n_unrec} estimates (the hold failed)"
     # each unanswered frame cost the sim one lockstep_timeout of wall time: the window holds no more of them than
     # the outage (kill -> the estimate of the first steady frame, wall) explains; the new node answers steadily
     # within MAX_GAP_S of sim time after the old one's last estimate
     steady_est = next(m for m in est if stamp_to_ns(m.header.stamp) == gap["steady"])
     outage = publish_time_s(out / "run.mcap", TOPICS.pose_estimate, steady_est.header.stamp) - t_kill_wall
-    assert 1 <= n_gap <= outage / LOCKSTEP_TIMEOUT_S + 1, (n_gap, outage)
+    assert 0 <= n_gap <= outage / LOCKSTEP_TIMEOUT_S + 1, (n_gap, outage)
     assert (gap["steady"] - t_old_ns) * 1e-9 <= MAX_GAP_S, gap["steady"]
-    # the recorder: nothing lost but (at most) the new recogniser's first estimates, published before the
-    # recorder's subscription matched the new publisher
-    others = {t: v for t, v in lost.items() if t not in ("total", "not_counted", TOPICS.pose_estimate)}
+    # the recorder: nothing lost (the sim held until it had matched the new recogniser's publishers)
+    others = {t: v for t, v in lost.items() if t not in ("total", "not_counted")}
     assert not others, f"the recorder lost messages: {lost}"
     print(
         f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall (ready after {t_ready - t_kill:.3f} s); old "
