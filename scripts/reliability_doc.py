@@ -28,6 +28,7 @@ NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
 RUNS = REPO / "docs" / "reliability_runs.json"
 WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
 FAULTS = REPO / "benchmarks" / "results" / "faults.json"
+PY312 = REPO / "benchmarks" / "results" / "setup_py312.json"
 SERVO_README = REPO / "vs_servo" / "README.md"
 FULL_SUITE_ARGS = "-q"  # a run with other PYTEST_ARGS is a subset (a smoke run): listed, not counted in a series
 
@@ -84,6 +85,20 @@ def readme_counts_block() -> str:
     return (
         f"{len(rows)} topic rows, {sum(k for *_x, k, _m in rows)} kinds of bad message, "
         f"{sum(m for *_x, m in rows)} messages; {len(rows) - under} rows with ≥ 10 kinds"
+    )
+
+
+def py312_setup_block() -> str:
+    """The README's Python 3.12 set-up figures, from benchmarks/results/setup_py312.json."""
+    doc = json.loads(PY312.read_text())
+    prov, fig = doc["provenance"], doc["figures"]
+    wheel, setup = fig["pybullet_sdist_build"], fig["make_setup_with_cached_pybullet"]
+    return (
+        f"With {fig['python']}, pybullet 3.2.7 has no wheel and pip compiles its sdist once (then caches the wheel): "
+        f"on this shared 2-core machine, under load average ≈ {wheel['loadavg_at_end'][0]:.0f}, that build took "
+        f"{wheel['seconds']} s, and `make setup` from a clean clone with the cached wheel {setup['seconds']} s "
+        f"(`{PY312.relative_to(REPO)}`, commit {prov['git_commit'][:7]}, {prov['date'][:10]}; "
+        "`scripts/record_py312_setup.py`)."
     )
 
 
@@ -303,7 +318,7 @@ def main() -> int:
                 "faults": faults_block(),
             },
         ),
-        (README, {"reliability_counts": readme_counts_block()}),
+        (README, {"reliability_counts": readme_counts_block(), "py312_setup": py312_setup_block()}),
         (SERVO_README, {"workspace_faults": workspace_block()}),
     ):
         old = path.read_text()
