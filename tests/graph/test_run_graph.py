@@ -12,6 +12,7 @@ import psutil
 import pytest
 from vs_run_cli import VS_RUN, vs_run
 
+from vs_bringup import pdeathsig
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
 from vs_interfaces.contract import TOPICS
 from vs_testing import read_mcap_messages
@@ -72,7 +73,7 @@ def test_broken_scenario_is_refused_before_any_process(tmp_path):
 
 def _start(args, out):
     return subprocess.Popen(
-        [VS_RUN, *args, "--out", str(out)],
+        pdeathsig.wrap([VS_RUN, *args, "--out", str(out)]),  # exec: the same pid; a killed pytest takes it along
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

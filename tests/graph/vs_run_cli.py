@@ -7,9 +7,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from vs_bringup import pdeathsig
+
 VS_RUN = str(Path(sys.executable).parent / "vs-run")
 
 
 def vs_run(args: list[str], timeout: float = 400, **kw: Any) -> subprocess.CompletedProcess[str]:
     """Run ``vs-run ARGS`` to the end (output captured as text; ``kw`` go to ``subprocess.run``)."""
-    return subprocess.run([VS_RUN, *args], capture_output=True, text=True, timeout=timeout, **kw)
+    # through the pdeathsig wrapper (it execs vs-run): a killed pytest takes vs-run and its nodes along
+    return subprocess.run(pdeathsig.wrap([VS_RUN, *args]), capture_output=True, text=True, timeout=timeout, **kw)
