@@ -194,7 +194,11 @@ EXE = {"sim": "vs-sim", "recognition": "vs-recognition", "servo": "vs-servo", "r
 KILL_AT_S = 1.5  # sim s: the arm moves fast then (E1's step response)
 FAULT_HOLD_S = 8.0  # wall s vs-run keeps the survivors after the fault: >= 0.6 s of sim time at 0.3 s per frame
 RESPAWN_KILL_AT_S = 2.0
-REACQUIRE_WITHIN_S = 4.0  # sim s from the new recogniser's first estimate to TRACKING (measured 0.57-2.53 s, 13 runs)
+# sim s from the new recogniser's first estimate to TRACKING: measured 0.57-2.8 s in 20 runs, once 6.43 s (a fresh GA
+# stalled at F 0.54: two balls matched, one lost); a fresh suite GA stalls in 3.5 % of starts on still E1 pairs,
+# mostly by seed (benchmarks/results/bench_fresh_ga.json; seed 1, the respawned node's, 0 of 48): room for a stall
+REACQUIRE_WITHIN_S = 12.0
+RESPAWN_RUN_S = 20.0  # the run's duration: a stalled fresh GA still re-converges before the end
 RECONVERGED_MM = 5.0  # |e_p| at the end of the run
 LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
 FRAME_RATE = 30.0  # frames per sim second (E1)
@@ -351,7 +355,7 @@ def respawn_window(frame_stamps: list[int], cmd_stamps: list[int], est_stamps: l
 
 
 def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path):
-    """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of a 10 s E1. The new recogniser's GA starts from
+    """vs-recognition (``respawn: true``) is SIGKILLed at 2 s of a 20 s E1. The new recogniser's GA starts from
     a fresh population (its generation count starts again): it may need some generations (measured 0-38) to
     become valid -- the servo holds (HOLDING_LOST_TARGET) meanwhile -- or be valid at once (a fresh population
     seeded near the marker: observed in 2 of 3 CI runs, the cause of the test's earlier failures, issue #17).
@@ -375,7 +379,7 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     s = yaml.safe_load(sc.resolve_path("e1_step").read_text())
     s["nodes"]["recognition"].update(respawn=True, respawn_delay=0.5, max_respawns=2)
     s["nodes"]["sim"]["params"]["lockstep_timeout"] = LOCKSTEP_TIMEOUT_S
-    s["duration"] = 10.0  # the fresh GA may need 1.6 s to track again (loaded machine): margin for |e_p| at the end
+    s["duration"] = RESPAWN_RUN_S
     path = tmp_path / "e1_respawn.yaml"
     path.write_text(yaml.safe_dump(s))
     out = tmp_path / "respawn"
