@@ -2,6 +2,7 @@
 
     vs-bag info FILE.mcap                               topics, types, counts, duration (as ros2 bag info)
     vs-bag play FILE.mcap [--rate R] [--topics T ...] [--clock HZ] [--delay S] [--wait-for-subscribers S]
+                          [--linger S] [--ack-timeout S]
 
 ``play`` republishes the recorded messages on the graph, byte for byte (serialized CDR, never re-encoded),
 with the recording's timing (log time; ``--rate`` scales it), each topic with its recorded type; topics the
@@ -9,7 +10,9 @@ recorder marked transient local (/tf_static, /robot_description) are republished
 ``/clock`` (the sim time every stamp refers to) is replayed like any topic, so nodes with use_sim_time follow
 it; ``--clock HZ`` instead publishes the recording's own time as /clock at HZ (what ``ros2 bag play --clock``
 does), without the recorded one. ``--wait-for-subscribers S`` holds the start until every topic has a matched
-subscriber (at most S seconds), for replaying into a node under test. The graph is chosen as for any node
+subscriber (at most S seconds), for replaying into a node under test. At the end it waits until every matched
+subscriber has acknowledged every sample (at most ``--ack-timeout`` seconds; a busy recorder may lag), then
+stays ``--linger`` seconds. The graph is chosen as for any node
 (``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE``).
 """
 
@@ -86,7 +89,22 @@ def _play(a) -> int:
                 wake = due if clock_pub is None else min(due, start + next_clock)
                 time.sleep(max(0.0, min(0.05, wake - now)))
             pubs[item.topic].publish(item.data)
-        # keep latched topics available and let reliable deliveries finish
+        # let reliable deliveries finish: every matched reader has acknowledged every sample (a busy
+        # subscriber may still be taking them; destroying the writer before that loses them), bounded
+        from rclpy.duration import Duration
+
+        ack_end = time.monotonic() + a.ack_timeout
+        unacked = [
+            t
+            for t, p in pubs.items()
+            if not p.wait_for_all_acked(Duration(nanoseconds=int(max(0.0, ack_end - time.monotonic()) * 1e9)))
+        ]
+        if unacked:
+            print(
+                f"vs-bag: not every sample acknowledged within --ack-timeout {a.ack_timeout:g} s on {unacked}",
+                file=sys.stderr,
+            )
+        # keep latched topics available
         end = time.monotonic() + a.linger
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -123,13 +141,19 @@ def main(argv: list[str] | None = None) -> int:
         help="wait up to S seconds until every topic has a subscriber",
     )
     p.add_argument("--linger", type=float, default=1.0, help="stay on the graph this long after the last message [s]")
+    p.add_argument(
+        "--ack-timeout",
+        type=float,
+        default=30.0,
+        help="wait at most this long for every subscriber to acknowledge every (reliable) sample [s]",
+    )
     a = ap.parse_args(argv)
     try:
         if a.cmd == "info":
             print(format_info(read_info(a.file)))
             return 0
-        if a.rate <= 0 or a.clock < 0:
-            print("vs-bag: --rate must be > 0 and --clock >= 0", file=sys.stderr)
+        if a.rate <= 0 or a.clock < 0 or a.ack_timeout < 0:
+            print("vs-bag: --rate must be > 0, --clock and --ack-timeout >= 0", file=sys.stderr)
             return 2
         return _play(a)
     except (FileNotFoundError, ValueError) as exc:

@@ -134,7 +134,11 @@ def test_vs_bag_info_lists_topics_counts_and_duration(e1_recording, msgs):
 
 def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording, ros_graph, tmp_path):
     """Play the recording into a fresh graph with a recorder listening: every message of every topic comes out
-    again, the same count and the same bytes, in the same order per topic."""
+    again, the same count and the same bytes, in the order played per topic: log-time order (as ros2 bag play).
+    A topic with several publishers (/tf: the sim's and the recogniser's) is not in log-time order in the file
+    of the original recording under load (the recorder writes in the order it takes the samples; a CI run
+    failed on /tf at index 165 comparing file orders), so the original is read in the player's order."""
+    from vs_bringup.bag_core import play_schedule
     from vs_interfaces.mcap_core import TolerantReader
 
     def by_topic(path):
@@ -143,7 +147,9 @@ def test_vs_bag_play_into_a_fresh_recorder_reproduces_every_message(e1_recording
             out.setdefault(ch.topic, []).append(bytes(m.data))
         return out
 
-    original = by_topic(e1_recording)
+    original = {}
+    for item in play_schedule(e1_recording)[1]:  # log-time order, file order within one log time
+        original.setdefault(item.topic, []).append(item.data)
     # /diagnostics is left out: the receiving graph's own recorder publishes it too (live health, not the run's)
     original.pop(TOPICS.diagnostics, None)
     replay = tmp_path / "replay.mcap"
