@@ -197,10 +197,11 @@ def less(a: dict[str, Any] | None, b: dict[str, Any] | None) -> str:
 
 
 #: Where a claim does not hold: the isolating experiment that found why (a benchmark JSON), by claim and preset
-#: ("*": every preset). Text without numbers: the numbers are in the cited JSON.
+#: ("*": every preset). Text without numbers: the numbers are in the cited JSON. The feed-forward benchmark ran
+#: the suite's GA, so its causes are the suite preset's; the paper preset's failures have their own.
 CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
     "e3_lags_less": {
-        "*": (
+        "suite": (
             "MFF as printed (Eq. 2) predicts only the image motion the hand causes; on a moving target it removes "
             "the part of the apparent motion that was cancelling the target's own. Adding the target's motion "
             "(the J_N term of Eq. 1, mff hand_target) removes the lag: isolated by the feed-forward benchmark "
@@ -209,7 +210,7 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
         )
     },
     "e2_mff_flat": {
-        "*": (
+        "suite": (
             "The RMS x error with MFF grows as T shrinks because it is the controller's lag behind the moving goal "
             "(Eq. 10-11 have no feed-forward of the goal's rate), not the recogniser's: the servo's goal "
             "feed-forward (feedforward goal) removes it, isolated by the feed-forward benchmark (E2 rows).",
@@ -217,13 +218,21 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
         )
     },
     "e3_other_axes_less": {
-        "*": (
+        "suite": (
             "The same cause as the lag: with the hand-only prediction the hand follows the turning target later, "
             "so the sideways axes deviate more; the feed-forward benchmark isolates it (E3 rows).",
             "benchmarks/results/bench_feedforward.json",
         )
     },
 }
+#: The paper preset's cause for every claim that does not hold: its recognition, isolated without servo or motion
+PAPER_GA_CAUSE = (
+    "The paper preset's plain 1-Step GA rarely finds the marker from its random start: a fresh GA on still E1 "
+    "stereo pairs, without servo or motion, mostly does not become valid within four seconds of frames (the fresh-GA "
+    "benchmark, paper rows), so the recognition fails, not the controller. Why our paper GA fails where the "
+    "paper's succeeded is not yet isolated.",
+    "benchmarks/results/bench_fresh_ga.json",
+)
 NOT_ISOLATED = "cause not yet isolated"
 NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
 
@@ -233,7 +242,12 @@ def _claim(
 ) -> dict[str, Any]:
     out = {"claim": text, "verdict": verdict, "figure": figure, "threshold": threshold, "plot": plot}
     if verdict != "holds":
-        cause, evidence = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*") or (None, None)
+        cause, evidence = (
+            CAUSES.get(claim_id, {}).get(preset)
+            or CAUSES.get(claim_id, {}).get("*")
+            or (PAPER_GA_CAUSE if preset == "paper" else None)
+            or (None, None)
+        )
         if verdict.startswith("not measured"):
             cause, evidence = NOT_MEASURED, None
         out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}

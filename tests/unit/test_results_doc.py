@@ -121,17 +121,24 @@ def test_claims_verdicts_and_causes():
     assert good["e1_oscillates_less"]["verdict"] == "not measured"
     bad = rd.claims_for(cells(1.1), "p")
     assert bad["e3_lags_less"]["verdict"] == "does not hold"
-    assert bad["e3_lags_less"]["evidence"] == "benchmarks/results/bench_feedforward.json"
+    assert bad["e3_lags_less"]["cause"] == rd.NOT_ISOLATED and bad["e3_lags_less"]["evidence"] is None
     assert bad["e2_mff_matches_still"]["verdict"] == "not measured"
+    # the feed-forward benchmark ran the suite's GA: its causes are the suite preset's; the paper preset's
+    # failures cite the fresh-GA benchmark (its recognition fails without servo or motion)
+    suite = rd.claims_for(cells(1.1), "suite")
+    assert suite["e3_lags_less"]["evidence"] == "benchmarks/results/bench_feedforward.json"
+    paper = rd.claims_for(cells(1.1), "paper")
+    assert paper["e3_lags_less"]["evidence"] == "benchmarks/results/bench_fresh_ga.json"
+    assert paper["e3_lags_less"]["cause"] == rd.PAPER_GA_CAUSE[0]
 
 
 def test_every_cause_cites_an_existing_benchmark_with_provenance():
-    for claim, by_preset in rd.CAUSES.items():
-        for preset, (text, evidence) in by_preset.items():
-            assert text and not rd.numbers_in(text), (claim, preset)
-            assert evidence is not None
-            doc = json.loads((rd.REPO / evidence).read_text())
-            assert "git_commit" in doc["provenance"], evidence
+    causes = [(c, p, te) for c, by_preset in rd.CAUSES.items() for p, te in by_preset.items()]
+    for claim, preset, (text, evidence) in [*causes, ("*", "paper", rd.PAPER_GA_CAUSE)]:
+        assert text and not rd.numbers_in(text), (claim, preset)
+        assert evidence is not None
+        doc = json.loads((rd.REPO / evidence).read_text())
+        assert "git_commit" in doc["provenance"], evidence
 
 
 def test_paper_numbers_are_vs_interfaces_paper(results):
