@@ -141,12 +141,8 @@ def main(argv: list[str] | None = None) -> int:
         help="wait up to S seconds until every topic has a subscriber",
     )
     p.add_argument("--linger", type=float, default=1.0, help="stay on the graph this long after the last message [s]")
-    p.add_argument(
-        "--ack-timeout",
-        type=float,
-        default=30.0,
-        help="wait at most this long for every subscriber to acknowledge every (reliable) sample [s]",
-    )
+    ack_help = "wait at most this long for every subscriber to acknowledge every (reliable) sample [s]"
+    p.add_argument("--ack-timeout", type=float, default=30.0, help=ack_help)
     a = ap.parse_args(argv)
     try:
         if a.cmd == "info":
