@@ -96,7 +96,10 @@ def test_baseline_estimator_through_the_node_with_the_debug_image(ros_graph):
     servo = Servo(ros_graph)
     stamps = servo.run(10)
     assert debug and (debug[-1].width, debug[-1].height, debug[-1].encoding) == (320, 240, "rgb8")
-    assert stamp_to_ns(debug[-1].header.stamp) in servo.estimates
+    # the node publishes a frame's estimate before its debug image, but over two topics (two readers): the test
+    # may take the image first (a fresh-clone CI run did); the estimate of that stamp must arrive too
+    t_debug = stamp_to_ns(debug[-1].header.stamp)
+    ros_graph.spin_until(lambda: t_debug in servo.estimates, 30.0, what=f"the estimate stamped {t_debug} ns")
     for t in stamps:
         e = servo.estimates[t]
         pos, ang, _ = servo.errors(t)
