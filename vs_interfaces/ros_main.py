@@ -118,14 +118,20 @@ def wait_publishers_matched(node, publishers, timeout: float, poll: float = 0.02
     ``{topic: (matched, shown)}`` (empty: all matched)."""
     end = time.monotonic() + timeout
     while True:
-        short = {
-            p.topic_name: (m, n)
-            for p in publishers
-            if (m := p.get_subscription_count()) < (n := node.count_subscribers(p.topic_name))
-        }
+        short = unmatched_publishers(node, publishers)
         if not short or time.monotonic() >= end:
             return short
         time.sleep(poll)
+
+
+def unmatched_publishers(node, publishers) -> dict[str, tuple[int, int]]:
+    """The publishers that have matched (writer side) fewer subscriptions than the graph shows on their topic:
+    ``{topic: (matched, shown)}``."""
+    return {
+        p.topic_name: (m, n)
+        for p in publishers
+        if (m := p.get_subscription_count()) < (n := node.count_subscribers(p.topic_name))
+    }
 
 
 def ros_range(spec) -> dict:

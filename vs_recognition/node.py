@@ -226,7 +226,7 @@ class RecognitionNode(Node):
 
     def _process(self, pair, t_arrival: float, dropped: int) -> None:
         stamp = pair.stamp_ns
-        if self._last_msg is None and not self._matched_once:
+        if not self._matched_once:
             self._wait_matched()
         if stamp == self._prev_stamp and self._last_msg is not None:
             # the same frame sent again (vs_sim re-sends frame 0 until it is answered): the same answer,

@@ -54,7 +54,7 @@ from vs_interfaces.conversions import (
     stereo_camera_infos,
 )
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
-from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, declare_parameters, run, unmatched_publishers
 from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
@@ -197,7 +197,7 @@ class SimNode(Node):
         )
 
     def _graph_settled(self) -> bool:
-        return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self._gate_publishers())
+        return not unmatched_publishers(self, self._gate_publishers())
 
     def _poll_start_gate(self) -> None:
         now = time.monotonic()
