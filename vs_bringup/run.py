@@ -24,6 +24,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -255,71 +256,72 @@ class Run:
         """Lockstep with a recorder: the sim waits for the recorder to match every publisher."""
         return bool(self.s["record"]["enabled"]) and self.s["clock_mode"] == "lockstep"
 
+    def release_when(self, pending: Callable[[], object], stable_s: float, what: str) -> bool:
+        """Hold the gated sim until ``pending()`` (what is still missing; falsy when nothing is) has stayed falsy
+        for ``stable_s``, then release it. After ``RECORDER_MATCH_TIMEOUT_S`` release it anyway with a warning
+        naming ``what`` and what was missing. True when it was released because nothing was missing."""
+        assert self.obs is not None
+        t0 = time.monotonic()
+        ok_since: float | None = None
+        while True:
+            self.check_started()
+            now = time.monotonic()
+            missing = pending()
+            if not missing:
+                ok_since = ok_since or now
+                if now - ok_since >= stable_s:
+                    ok = True
+                    break
+            else:
+                ok_since = None
+            if now - t0 > RECORDER_MATCH_TIMEOUT_S:
+                self.say(
+                    f"warning: the recorder has not matched {what} within {RECORDER_MATCH_TIMEOUT_S:g} s "
+                    f"(missing: {missing}); releasing the sim anyway, the recording may lack the first messages "
+                    f"(see its 'lost' metadata)"
+                )
+                ok = False
+                break
+            self.obs.spin(0.05)
+        self.obs.release(RECORDER_MATCHED_NODE)
+        if ok:
+            self.say(f"recorder matched {what} after {time.monotonic() - t0:.2f} s; released the sim")
+        return ok
+
     def wait_recorder_matched(self) -> None:
         """Until the recorder has matched every publisher the graph shows on each topic it records (and every
         node of the scenario shows its publishers), stable for ``RECORDER_MATCH_STABLE_S``; then release the
         sim. Publishers the recorder has not matched lose their first messages (DDS volatile durability)."""
-        assert self.obs is not None and self.graph is not None
+        assert self.obs is not None
+        obs = self.obs
         nodes = [sc.EXECUTABLES[sp["executable"]] for sp in self.s["nodes"].values()]
-        t0 = time.monotonic()
-        ok_since = None
-        missing: dict = {}
-        while True:
-            self.check_started()
-            now = time.monotonic()
-            m = self.obs.recorder_matched
-            if m is not None:
-                shown = self.obs.publishers(m)
-                missing = {t: (m[t], n) for t, n in shown.items() if m[t] < n}
-                unseen = [n for n in nodes if not self.obs.node_publishes(n, m)]
-                if not missing and not unseen:
-                    ok_since = ok_since or now
-                    if now - ok_since >= RECORDER_MATCH_STABLE_S:
-                        for name, sp in self.s["nodes"].items():  # what a respawn must see matched again
-                            self.recorded_topics[name] = self.obs.publisher_topics(
-                                sc.EXECUTABLES[sp["executable"]]
-                            ) & set(m)
-                        live = {t: n for t, n in m.items() if n}
-                        self.say(f"recorder matched every publisher after {now - t0:.2f} s ({live}); releasing the sim")
-                        break
-                else:
-                    ok_since = None
-                    missing = {**missing, **{f"(node {n})": "publishers not seen yet" for n in unseen}}
-            if now - t0 > RECORDER_MATCH_TIMEOUT_S:
-                self.say(
-                    f"warning: the recorder has not matched every publisher within "
-                    f"{RECORDER_MATCH_TIMEOUT_S:g} s (recorder matched / graph shows: "
-                    f"{missing if m is not None else 'no report from the recorder'}); releasing the sim anyway, "
-                    f"the recording may lack the first messages (see its 'lost' metadata)"
-                )
-                break
-            self.obs.spin(0.05)
-        self.obs.release(RECORDER_MATCHED_NODE)
+
+        def pending() -> object:
+            m = obs.recorder_matched
+            if m is None:
+                return "no report from the recorder"
+            shown = obs.publishers(m)
+            missing: dict = {t: (m[t], n) for t, n in shown.items() if m[t] < n}
+            missing.update({f"(node {n})": "publishers not seen yet" for n in nodes if not obs.node_publishes(n, m)})
+            return missing
+
+        if self.release_when(pending, RECORDER_MATCH_STABLE_S, "every publisher the graph shows"):
+            m = obs.recorder_matched or {}
+            for name, sp in self.s["nodes"].items():  # what a respawn must see matched again
+                self.recorded_topics[name] = obs.publisher_topics(sc.EXECUTABLES[sp["executable"]]) & set(m)
+            self.say(f"recorder matched: { ({t: n for t, n in m.items() if n}) }")
 
     def wait_recorder_matched_again(self, name: str, total0: dict[str, int]) -> None:
         """After a respawn: until the recorder has matched a new publisher on each recorded topic the dead node
         published (``matched_total`` grew past ``total0``); then release the held sim."""
         assert self.obs is not None
-        t0 = time.monotonic()
-        while True:
-            self.check_started()
-            total = self.obs.recorder_matched_total
-            waiting = sorted(t for t, n in total0.items() if total.get(t, 0) <= n)
-            if not waiting:
-                self.say(
-                    f"recorder matched the respawned {name}'s publishers ({sorted(total0)}) after "
-                    f"{time.monotonic() - t0:.2f} s; releasing the sim"
-                )
-                break
-            if time.monotonic() - t0 > RECORDER_MATCH_TIMEOUT_S:
-                self.say(
-                    f"warning: the recorder has not matched the respawned {name}'s publishers on {waiting} within "
-                    f"{RECORDER_MATCH_TIMEOUT_S:g} s; releasing the sim anyway (the recording may lack its first "
-                    f"messages)"
-                )
-                break
-            self.obs.spin(0.05)
-        self.obs.release(RECORDER_MATCHED_NODE)
+        obs = self.obs
+
+        def pending() -> list[str]:
+            total = obs.recorder_matched_total
+            return sorted(t for t, n in total0.items() if total.get(t, 0) <= n)
+
+        self.release_when(pending, 0.0, f"the respawned {name}'s publishers ({sorted(total0)})")
 
     def check_started(self) -> None:
         assert self.graph is not None
