@@ -26,7 +26,7 @@ import time
 import pytest
 from rosgraph_msgs.msg import Clock
 
-from vs_bringup.graph import executable
+from vs_bringup.graph import DomainLease, executable
 from vs_interfaces.contract import TOPIC_TYPES, TOPICS, qos
 from vs_interfaces.runtime import dds_environment
 
@@ -72,8 +72,12 @@ def test_another_domain_sees_none_of_the_graph(ros_graph):
     g.spin_until(lambda: clock[0] > 0, 120, what="vs-sim's clock")
     env = dict(g.env)  # the graph's own environment: its domain, localhost discovery
     same = probe(env)
-    other_id = (int(env["ROS_DOMAIN_ID"]) + 1) % 230
-    other = probe({**env, "ROS_DOMAIN_ID": str(other_id)})
+    lease = DomainLease()  # another domain no graph on this machine uses (not the neighbour id: it may be leased)
+    try:
+        other_id = lease.domain_id
+        other = probe({**env, "ROS_DOMAIN_ID": str(other_id)})
+    finally:
+        lease.release()
     print(f"domain {env['ROS_DOMAIN_ID']}: the same domain sees {sorted(same)}; domain {other_id} sees {sorted(other)}")
     assert TOPICS.clock in same and TOPICS.joint_states in same, "the positive control saw nothing"
     assert not other, f"a participant on domain {other_id} sees the graph's topics {sorted(other)}"
@@ -87,7 +91,8 @@ def _netns(*cmd: str) -> None:
 def test_a_node_started_by_hand_is_not_seen_from_another_network_namespace(tmp_path):
     tag = f"vsr{os.getpid() % 10000}"
     a, b = f"{tag}a", f"{tag}b"
-    domain = str(230 - os.getpid() % 10)
+    lease = DomainLease()  # a domain no other graph on this machine uses (shared memory crosses namespaces)
+    domain = str(lease.domain_id)
     _netns("netns", "add", a)
     _netns("netns", "add", b)
     procs = []
@@ -144,6 +149,7 @@ def test_a_node_started_by_hand_is_not_seen_from_another_network_namespace(tmp_p
                 p.kill()
         subprocess.run(["ip", "netns", "del", a], capture_output=True)
         subprocess.run(["ip", "netns", "del", b], capture_output=True)
+        lease.release()
 
 
 def test_dds_environment_defaults_to_localhost_and_keeps_an_opt_in():
