@@ -29,6 +29,7 @@ RUNS = REPO / "docs" / "reliability_runs.json"
 WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
 FAULTS = REPO / "benchmarks" / "results" / "faults.json"
 PY312 = REPO / "benchmarks" / "results" / "setup_py312.json"
+RESPAWN_LOOP = REPO / "benchmarks" / "results" / "respawn_loop.json"
 SERVO_README = REPO / "vs_servo" / "README.md"
 FULL_SUITE_ARGS = "-q"  # a run with other PYTEST_ARGS is a subset (a smoke run): listed, not counted in a series
 
@@ -241,6 +242,51 @@ def workspace_block(path: Path = WORKSPACE) -> str:
     return "\n".join(lines)
 
 
+def respawn_loop_block(path: Path = RESPAWN_LOOP) -> str:
+    """The respawn test run in a loop (scripts/loop_test.py): outcomes and the spread of what each run measured."""
+    if not path.exists():
+        return (
+            "(no loop recorded yet: `.venv/bin/python scripts/loop_test.py "
+            "tests/graph/test_reliability_faults.py::test_vs_run_respawned_recognition_reacquires_and_the_run_completes"
+            f" --runs 10 --name {path.stem}`)"
+        )
+    doc = json.loads(path.read_text())
+    prov, runs = doc["provenance"], doc["figures"]["runs"]
+    rows = [r["cases"]["respawn[recognition]"] for r in runs if "respawn[recognition]" in r["cases"]]
+    n_ok = sum(r["ok"] for r in runs)
+
+    def spread(key: str, fmt: str) -> str:
+        v = sorted(float(r[key]) for r in rows)
+        if not v:
+            return "—"
+        med = v[len(v) // 2] if len(v) % 2 else (v[len(v) // 2 - 1] + v[len(v) // 2]) / 2
+        return f"{v[0]:{fmt}} / {med:{fmt}} / {v[-1]:{fmt}}"
+
+    lines = [
+        f"{n_ok} of {len(runs)} runs passed ({len(rows)} recorded their figures). Over the recorded runs, "
+        "min / median / max:",
+        "",
+        "| figure | min / median / max |",
+        "|---|---|",
+        "| TRACKING again after the new recogniser's first estimate [s sim] | "
+        f"{spread('tracking_again_after_s', '.2f')} |",
+        f"| frames without a command at the respawn | {spread('frames_without_command', '.0f')} |",
+        f"| estimates of the new recogniser the recorder missed | {spread('estimates_unrecorded', '.0f')} |",
+        f"| outage, kill → the new node's steady answers [s wall] | {spread('outage_wall_s', '.1f')} |",
+        f"| final \\|e_p\\| [mm] | {spread('final_position_error_mm', '.1f')} |",
+        "| first estimate of the new GA already valid | "
+        f"{sum(bool(r['new_first_valid']) for r in rows)} of {len(rows)} |",
+        "",
+        f"From `{path.relative_to(REPO)}` (`{prov.get('command')}`): commit {prov['git_commit'][:7]} "
+        f"(dirty: {prov['git_dirty']}), {prov['date']}, load during {(prov.get('load') or {}).get('during_mean')} "
+        f"mean on {prov.get('cores')} cores.",
+    ]
+    failed = [r for r in runs if not r["ok"]]
+    for r in failed:
+        lines.append(f"A failed run's last line: `{(r.get('log_tail') or ['?'])[-1]}`")
+    return "\n".join(lines)
+
+
 def longest_streak(oks: list[bool]) -> int:
     best = cur = 0
     for ok in oks:
@@ -316,6 +362,7 @@ def main() -> int:
                 "test_runs": test_runs_block(),
                 "workspace_faults": workspace_block(),
                 "faults": faults_block(),
+                "respawn_loop": respawn_loop_block(),
             },
         ),
         (README, {"reliability_counts": readme_counts_block(), "py312_setup": py312_setup_block()}),

@@ -12,6 +12,12 @@ from typing import Any
 RESULTS = Path(__file__).resolve().parent.parent / "benchmarks" / "results"
 
 
+def results_dir() -> Path:
+    """Where ``record_case`` writes: benchmarks/results/, or ``VS_RESULTS_DIR`` (scripts/loop_test.py gives each
+    run of a loop its own directory)."""
+    return Path(os.environ.get("VS_RESULTS_DIR") or RESULTS)
+
+
 def recording() -> bool:
     return bool(os.environ.get("VS_RECORD_RESULTS"))
 
@@ -22,7 +28,7 @@ def record_case(name: str, case: str, figures: dict[str, Any]) -> Path | None:
         return None
     from vs_interfaces.provenance import read_result, write_result
 
-    path = RESULTS / f"{name}.json"
+    path = results_dir() / f"{name}.json"
     cases = read_result(path)["figures"]["cases"] if path.exists() else {}
     cases[case] = figures
     return write_result(path, {"cases": cases}, command=["VS_RECORD_RESULTS=1", "pytest", *sys.argv[1:]])
