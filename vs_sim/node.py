@@ -252,13 +252,16 @@ class SimNode(Node):
         self._publish_clock(f.stamp_ns, force=again)
         self._pub_frame_js.publish(self._joint_msg(f.joints))
         # What the lockstep chain waits for goes out first (the recogniser starts on the pair at once);
-        # TF and ground truth, for viewers, the recorder and evaluation only, follow.
+        # TF and ground truth, for viewers, the recorder and evaluation only, follow. The camera infos (small)
+        # go just before their images: their publish time is then the frame's, a lower bound of the images'
+        # (the analysis measures image -> pose from it; after the images, a loaded machine could delay it past
+        # the estimate and the latency came out negative)
         self._info_l.header.stamp = stamp
         self._info_r.header.stamp = stamp
-        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
-        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
         self._pub_info_l.publish(self._info_l)
         self._pub_info_r.publish(self._info_r)
+        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
+        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
         if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
             self._tf.send_joints(
                 dict(zip(JOINT_NAMES, f.joints.q)), stamp, [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)]

@@ -155,7 +155,9 @@ def test_realtime_frames_faster_than_the_ga_newest_wins_no_backlog(ros_graph):
     gaps = np.round(np.diff(stamps) / (1e9 / 30.0)).astype(int) - 1
     assert dropped[1:].sum() > 0 and np.all(dropped[1:] <= gaps)  # skipped pairs are counted
     pt = np.array([m.processing_time for m in got])
-    # latency stays at one generation, whatever the machine's speed: the last ones are no slower than the
-    # typical one (a queue would make them grow by a frame period per frame)
-    assert pt[-5:].max() < 2.0 * np.median(pt) + 0.1, pt
+    # latency stays at one generation, whatever the machine's speed: the last five are typically no slower than
+    # the first five. A queue would make each one wait longer than the one before by (generation time - frame
+    # period), here about 0.3 s, so ~2 s between the two groups; one slow generation on a loaded machine is one
+    # value, not a trend (seen in a fresh-clone run under load): medians, not the max
+    assert np.median(pt[-5:]) < 2.0 * np.median(pt[:5]) + 0.1, pt
     assert [m.generation for m in got] == list(range(got[0].generation, got[0].generation + len(got)))
