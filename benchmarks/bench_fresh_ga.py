@@ -15,6 +15,16 @@ against the true c_T_m (pose error, and for each model ball the true ball it lie
 Configurations: ``suite`` (the node's default GA), ``paper`` (``ga_preset: paper``), ``suite_reseed_0.7``
 (the suite's GA re-seeding while the estimate is invalid, ``reseed_threshold`` 0.7 instead of 0.5).
 
+Issue #18 asks why the paper preset's plain GA rarely acquires. The isolating configurations change one thing at
+a time: against ``paper``, the sample pattern (``paper_wide_pattern``: the first, wide pattern; ``paper_disc_pattern``:
+the refs' whole disc and a wide strip), the population (``paper_pop400``), the search box (``paper_box_eps0.2``,
+``paper_box_small``, and ``paper_wide_pattern_box_small``); against ``suite``, one of its extras off at a time
+(``suite_without_guide_weight`` ... ``suite_without_reseed_fraction``). Because F's scale changes with the
+pattern, each run also reports when the estimate first came within 10 mm and 3° of the truth ("near")::
+
+    .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap --cameras ideal --starts 8 --seeds 4 \
+        --configs paper paper_wide_pattern ... --out benchmarks/results/bench_fresh_ga_isolate.json
+
     .venv/bin/vs-run e1_step --out /tmp/e1x                # the recorded E1 whose joint states are used (~1 min)
     .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap   # -> results/bench_fresh_ga.json
     .venv/bin/python benchmarks/bench_fresh_ga.py --summary  # the table again, from the JSON (no measuring)
@@ -55,7 +65,55 @@ CONFIGS: dict[str, dict[str, Any]] = {
     "suite": {"ga_preset": "suite"},
     "paper": {"ga_preset": "paper"},
     "suite_reseed_0.7": {"ga_preset": "suite", "reseed_threshold": 0.7},
+    # issue #18: why the paper's plain GA rarely acquires -- one change at a time against "paper"
+    # the first sample pattern (sessions 1-2: wide inner disc and strip, 32 + 32 points), a basin wider than the rim's
+    "paper_wide_pattern": {
+        "ga_preset": "paper",
+        "samples_inner": 32,
+        "samples_outer": 32,
+        "inner_radii": [0.4, 0.95],
+        "outer_radii": [1.05, 1.35],
+    },
+    # the refs' model read literally: the whole disc, and a strip as wide again
+    "paper_disc_pattern": {
+        "ga_preset": "paper",
+        "samples_inner": 64,
+        "samples_outer": 64,
+        "inner_radii": [0.0, 0.95],
+        "outer_radii": [1.05, 1.5],
+    },
+    "paper_pop400": {"ga_preset": "paper", "population": 400},
+    # the search box: orientation +-0.2 instead of +-0.35 (quaternion vector part: +-23 deg instead of +-41 deg; the
+    # E1 starts have eps2 down to -0.16)
+    "paper_box_eps0.2": {
+        "ga_preset": "paper",
+        "box_min": [-0.35, -0.30, 0.60, -0.2, -0.2, -0.2],
+        "box_max": [0.35, 0.30, 1.60, 0.2, 0.2, 0.2],
+    },
+    # and the position too: x, y +-0.1 m, z 0.8-1.2 m
+    "paper_box_small": {
+        "ga_preset": "paper",
+        "box_min": [-0.1, -0.1, 0.8, -0.2, -0.2, -0.2],
+        "box_max": [0.1, 0.1, 1.2, 0.2, 0.2, 0.2],
+    },
 }
+# the suite without one of its extras at a time (which one makes the suite's GA acquire where the paper's does not)
+for _extra, _off in (
+    ("guide_weight", 0.0),
+    ("pivot_rate", 0.0),
+    ("ray_rate", 0.0),
+    ("hinge_sweep", 0),
+    ("reseed_fraction", 0.0),
+):
+    CONFIGS[f"suite_without_{_extra}"] = {"ga_preset": "suite", _extra: _off}
+CONFIGS["paper_wide_pattern_box_small"] = {
+    **CONFIGS["paper_wide_pattern"],
+    "box_min": CONFIGS["paper_box_small"]["box_min"],
+    "box_max": CONFIGS["paper_box_small"]["box_max"],
+}
+#: "near the truth": the estimate within this position [m] and rotation [deg] error (a criterion on the pose, not
+#: on F, whose scale changes with the sample pattern)
+NEAR_M, NEAR_DEG = 0.010, 3.0
 
 
 # --- the start configurations -------------------------------------------------------------------------------
@@ -112,6 +170,12 @@ def stalled_pose(rec: Recogniser, psi: np.ndarray, truth: pin.SE3, images) -> di
     }
 
 
+def near(T: pin.SE3, truth: pin.SE3) -> bool:
+    """Within ``NEAR_M`` and ``NEAR_DEG`` of the true pose."""
+    d_rot = np.degrees(np.linalg.norm(pin.log3(truth.rotation.T @ T.rotation)))
+    return bool(np.linalg.norm(T.translation - truth.translation) <= NEAR_M and d_rot <= NEAR_DEG)
+
+
 def run_once(settings, rig, images, truth: pin.SE3, generations: int, stall: int) -> dict[str, Any]:
     """A fresh Recogniser on one still pair for ``generations`` generations (MFF off: the camera is still)."""
     rec = Recogniser(rig, settings.ga, settings.fitness, settings.valid_threshold)
@@ -120,6 +184,7 @@ def run_once(settings, rig, images, truth: pin.SE3, generations: int, stall: int
     fit_at_stall = None
     psi_at_stall = None
     trace = []
+    first_near = None
     for g in range(1, generations + 1):
         e = rec.step(*images)
         reseeded += e.reseeded
@@ -127,12 +192,16 @@ def run_once(settings, rig, images, truth: pin.SE3, generations: int, stall: int
             trace.append(round(e.fitness, 3))
         if e.valid and first_valid is None:
             first_valid = g
-            break  # what happens after it is valid is not the question
+        if first_near is None and near(psi_to_se3(e.psi), truth):
+            first_near = g
+        if first_valid is not None and first_near is not None:
+            break  # what happens after it is valid and near the truth is not the question
         if g == stall:
             fit_at_stall, psi_at_stall = e.fitness, np.asarray(e.psi).copy()
     stalled = first_valid is None or first_valid > stall
     out: dict[str, Any] = {
         "generations_to_valid": first_valid,
+        "generations_to_near": first_near,
         "stalled": stalled,
         "immigrants": int(reseeded),
         "final_fitness": round(e.fitness, 4),
@@ -168,6 +237,10 @@ def summarise(runs: list[dict[str, Any]], horizon: int) -> dict[str, Any]:
             "gens_to_valid_max": g[-1] if g else None,
             "stall_fitness": sorted(r["stall_fitness"] for r in stalls if "stall_fitness" in r),
         }
+        near_g = sorted(r["generations_to_near"] for r in rs if r.get("generations_to_near") is not None)
+        if any("generations_to_near" in r for r in rs):  # runs recorded before the criterion existed have none
+            out[name]["near_within_horizon"] = len(near_g)
+            out[name]["gens_to_near_median"] = float(np.median(near_g)) if near_g else None
     return out
 
 
@@ -176,8 +249,9 @@ def table(figures: dict[str, Any]) -> str:
     stall = figures["stall_generations"]
     lines = [
         f"| config | runs | stalled (> {stall} gen) | stall fraction | valid by {figures['generations']} | "
-        "gens to valid median / p90 / max | stalled best F |",
-        "|---|---|---|---|---|---|---|",
+        f"gens to valid median / p90 / max | stalled best F | near the truth (≤ {NEAR_M * 1e3:g} mm, ≤ {NEAR_DEG:g}°) "
+        "by the end, gens median |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, r in s.items():
         gv = (
@@ -186,9 +260,14 @@ def table(figures: dict[str, Any]) -> str:
             else (f"{r['gens_to_valid_median']:g} / {r['gens_to_valid_p90']} / {r['gens_to_valid_max']}")
         )
         sf = ", ".join(f"{f:.2f}" for f in r["stall_fitness"]) or "–"
+        nr = (
+            "not recorded"
+            if "near_within_horizon" not in r
+            else f"{r['near_within_horizon']}, {r['gens_to_near_median'] if r['gens_to_near_median'] else '–'}"
+        )
         lines.append(
             f"| {name} | {r['runs']} | {r['stalled']} | {r['stall_fraction']:.3f} | {r['valid_within_horizon']} | "
-            f"{gv} | {sf} |"
+            f"{gv} | {sf} | {nr} |"
         )
     return "\n".join(lines)
 
