@@ -392,6 +392,8 @@ class Run:
                 if hold:
                     self.obs.unrelease()
                     node_name = sc.EXECUTABLES[spec["executable"]]
+                    # what it published at the start (empty when the start gate timed out) and what the graph
+                    # still shows of it now (its writers stay until their lease ends; empty if already gone)
                     topics = self.recorded_topics.get(name, set()) | (
                         self.obs.publisher_topics(node_name) & set(self.obs.recorder_matched or {})
                     )
