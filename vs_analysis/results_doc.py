@@ -227,11 +227,16 @@ CAUSES: dict[str, dict[str, tuple[str, str | None]]] = {
 }
 #: The paper preset's cause for every claim that does not hold: its recognition, isolated without servo or motion
 PAPER_GA_CAUSE = (
-    "The paper preset's plain 1-Step GA rarely finds the marker from its random start: a fresh GA on still E1 "
-    "stereo pairs, without servo or motion, mostly does not become valid within four seconds of frames (the fresh-GA "
-    "benchmark, paper rows), so the recognition fails, not the controller. Why our paper GA fails where the "
-    "paper's succeeded is not yet isolated.",
-    "benchmarks/results/bench_fresh_ga.json",
+    "The paper preset's plain 1-Step GA does not find the marker from its random start, so the recognition fails, "
+    "not the controller. Isolated on still E1 stereo pairs without servo or motion (the fresh-GA isolation "
+    "benchmark), one change at a time: the paper's operators (selection, crossover, Gaussian mutation, elitism; "
+    "only the fitness reads the images) stall in partial matches, one or two balls matched and the rest off, in "
+    "every start; a wider sample pattern, a larger population or a smaller search box each frees only a few; the "
+    "suite's GA without its coarse guide (a blurred colour-score map read in selection) stalls in most starts "
+    "too, and without any one of its other extras rarely. So what acquires the marker here is a search aid that "
+    "reads the images beyond the fitness; how the paper's GA acquired without one (its model, search range and "
+    "initial population are not given) is not known.",
+    "benchmarks/results/bench_fresh_ga_isolate.json",
 )
 NOT_ISOLATED = "cause not yet isolated"
 NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"

@@ -38,3 +38,23 @@ def test_summary_of_a_config_that_never_becomes_valid():
     s = bench_fresh_ga.summarise([run("p", None, True, 0.29)], horizon=300)["p"]
     assert s["stall_fraction"] == 1.0 and s["valid_within_horizon"] == 0
     assert s["gens_to_valid_median"] is None and s["gens_to_valid_max"] is None
+
+
+def test_near_is_a_pose_criterion_and_the_summary_counts_it():
+    import numpy as np
+    import pinocchio as pin
+
+    truth = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.05), np.array([0.0, 0.05, 1.0]))
+    assert bench_fresh_ga.near(truth, truth)
+    moved = pin.SE3(truth.rotation, truth.translation + np.array([0.0, 0.0, 0.011]))  # 11 mm: beyond 10 mm
+    assert not bench_fresh_ga.near(moved, truth)
+    turned = pin.SE3(truth.rotation @ pin.exp3(np.array([np.radians(3.5), 0.0, 0.0])), truth.translation)
+    assert not bench_fresh_ga.near(turned, truth)
+    assert bench_fresh_ga.near(pin.SE3(truth.rotation, truth.translation + np.array([0.009, 0.0, 0.0])), truth)
+    runs = [
+        {**run("a", 10, False), "generations_to_near": 12},
+        {**run("a", None, True, 0.5), "generations_to_near": None},
+    ]
+    s = bench_fresh_ga.summarise(runs, horizon=300)["a"]
+    assert s["near_within_horizon"] == 1 and s["gens_to_near_median"] == 12.0
+    assert "near_within_horizon" not in bench_fresh_ga.summarise([run("b", 5, False)], horizon=300)["b"]

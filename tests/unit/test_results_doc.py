@@ -128,7 +128,7 @@ def test_claims_verdicts_and_causes():
     suite = rd.claims_for(cells(1.1), "suite")
     assert suite["e3_lags_less"]["evidence"] == "benchmarks/results/bench_feedforward.json"
     paper = rd.claims_for(cells(1.1), "paper")
-    assert paper["e3_lags_less"]["evidence"] == "benchmarks/results/bench_fresh_ga.json"
+    assert paper["e3_lags_less"]["evidence"] == "benchmarks/results/bench_fresh_ga_isolate.json"
     assert paper["e3_lags_less"]["cause"] == rd.PAPER_GA_CAUSE[0]
 
 
