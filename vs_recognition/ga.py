@@ -32,7 +32,12 @@ so the population held between frames is always the evaluated one):
   one place where the GA reads more than the scalar fitness (``set_fitness(..., ball_match)``);
 * **re-seeding**: when the best fitness has stayed below ``reseed_threshold`` for ``reseed_patience``
   consecutive frames, a fraction ``reseed_fraction`` of the non-elite children is replaced by uniform
-  samples over the whole search box (immigrants), every frame until the target is found again.
+  samples over the whole search box (immigrants), every frame until the target is found again. Until the
+  best fitness has reached ``reseed_threshold`` once (a fresh population, which is random already), the
+  patience is ``reseed_patience_start`` instead: immigrants into a population that is still converging only
+  slow it down (benchmarks/results/bench_fresh_ga_reseed.json: a fresh suite GA on still E1 pairs acquired
+  faster and stalled less often without them), and the longer patience keeps them as the way out of a start
+  that does get stuck.
 
 Tournaments and elitism rank by the *selection* score (the fitness F plus the coarse guide, see
 ``fitness``); the reported best individual is the one with the highest F, and it always survives.
@@ -42,7 +47,8 @@ puts it back into the box and the unit ball.
 
 Defaults (``GAConfig``) and why: population 100, elite 5, tournament 4, crossover 0.7 (BLX-0.3),
 mutation 0.9 (genes 0.5, steps 2e-4 ... 0.2 of the box width), pivot 0.5 (0.6 rad), ray 0.15 (0.2),
-hinge sweep 16 children, re-seeding below F = 0.5 for 3 frames (half of the children). Tuned on vs_sim
+hinge sweep 16 children, re-seeding below F = 0.5 for 3 frames (90 before the first time F reached 0.5; half
+of the children). Tuned on vs_sim
 renders of poses over the working range from random starts (share converged within 60 frames):
 tournaments of 3 and a crossover rate of 0.4 converged clearly worse (15 and 17 of 24 against 21); the
 ray mutation took 48 poses x 3 seeds from about 85 % to 98 %; the remaining failures were two-ball
@@ -88,6 +94,7 @@ class GAConfig:
     hinge_match: tuple[float, float] = from_spec()
     reseed_threshold: float = from_spec()
     reseed_patience: int = from_spec()
+    reseed_patience_start: int = from_spec()
     reseed_fraction: float = from_spec()
     seed: int = from_spec()
 
@@ -154,6 +161,7 @@ class OneStepGA:
         self.rng = np.random.default_rng(config.seed)
         self.generation = 0
         self.low_streak = 0
+        self.found = False  #: the best fitness has reached reseed_threshold since the population was random
         self.population = self.random_individuals(config.population)
         self.fitness = np.full(config.population, np.nan)
         self.selection = np.full(config.population, np.nan)
@@ -243,8 +251,8 @@ class OneStepGA:
             children[:k] = self.turn(best, np.full(k, pair[0]), np.full(k, pair[1]), angles)
             info.hinge_sweep = k
 
-        # re-seeding while the target is lost
-        if self.low_streak >= cfg.reseed_patience:
+        # re-seeding while the target is lost (a population not yet converged once: the longer patience)
+        if self.low_streak >= (cfg.reseed_patience if self.found else cfg.reseed_patience_start):
             k = int(round(cfg.reseed_fraction * n_child))
             if k:
                 children[n_child - k :] = self.lo + rng.random((k, 6)) * self.width
@@ -333,6 +341,7 @@ class OneStepGA:
         self.ball_match = None if ball_match is None else np.asarray(ball_match, float)
         self._best = int(np.argmax(f))
         self.low_streak = self.low_streak + 1 if self.best_fitness < self.config.reseed_threshold else 0
+        self.found = self.found or self.best_fitness >= self.config.reseed_threshold
 
     def reset(self) -> None:
         """A fresh random population (same RNG stream, generation count kept)."""
@@ -342,3 +351,4 @@ class OneStepGA:
         self.ball_match = None
         self._best = 0
         self.low_streak = 0
+        self.found = False

@@ -232,6 +232,13 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("reseed_threshold", 0.5, "best fitness below which the target counts as lost", 0.0, 1.0),
     ParamSpec("reseed_patience", 3, "frames below reseed_threshold before re-seeding starts", 1, 100000),
     ParamSpec(
+        "reseed_patience_start",
+        90,
+        "the same before the best fitness has first reached reseed_threshold (a fresh, random population)",
+        1,
+        100000,
+    ),
+    ParamSpec(
         "reseed_fraction",
         0.5,
         "fraction of the children replaced by uniform samples over the search box while lost",

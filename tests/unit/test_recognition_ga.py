@@ -67,13 +67,21 @@ def test_one_generation_per_call_and_nothing_reused_from_the_old_frame():
 
 
 def test_reseeding_starts_after_patience_and_stops_when_found():
-    cfg = GAConfig(seed=4, reseed_threshold=0.5, reseed_patience=3, reseed_fraction=0.5)
+    cfg = GAConfig(seed=4, reseed_threshold=0.5, reseed_patience=3, reseed_patience_start=5, reseed_fraction=0.5)
     ga = OneStepGA(cfg)
+    infos = []
+    for _ in range(8):  # a fresh population that finds nothing: the start's patience (5 frames)
+        infos.append(ga.next_generation())
+        ga.set_fitness(np.zeros(cfg.population))
+    assert [i.reseeded for i in infos] == [0, 0, 0, 0, 0, 48, 48, 48]
+    ga.next_generation()
+    ga.set_fitness(np.ones(cfg.population))  # found
+    assert ga.found
     infos = []
     for _ in range(6):  # the target is lost: fitness 0 everywhere
         infos.append(ga.next_generation())
         ga.set_fitness(np.zeros(cfg.population))
-    # three frames below the threshold, then half of the 95 children of every generation
+    # once found: three frames below the threshold, then half of the 95 children of every generation
     assert [i.reseeded for i in infos] == [0, 0, 0, 48, 48, 48]
     ga.next_generation()
     ga.set_fitness(np.ones(cfg.population))  # found again
@@ -86,6 +94,7 @@ def test_lost_target_is_found_again_by_reseeding():
         GAConfig(seed=5, box_min=(-0.3, -0.3, 0.6, -0.3, -0.3, -0.3), box_max=(0.3, 0.3, 1.6, 0.3, 0.3, 0.3))
     )
     ga.population[:] = np.array([-0.3, -0.3, 1.6, -0.3, -0.3, -0.3])
+    ga.found = True  # it had the target before (a population parked far away, not a fresh one)
 
     def narrow(psi):
         return bump(psi, np.array([0.02, 0.02, 0.05, 0.05, 0.05, 0.05]))

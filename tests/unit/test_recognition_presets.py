@@ -77,7 +77,7 @@ def test_paper_recogniser_reads_the_images_only_through_the_fitness(monkeypatch)
         seen.append((e.reseeded, rec.ga.ball_match is None, np.array_equal(rec.ga.selection, rec.ga.fitness)))
     assert all(r == (0, True, True) for r in seen)
     # and the same images do make the suite use its extras (the test above can fail)
-    rec = Recogniser(rig, GAConfig(seed=1, population=40), FitnessConfig())
+    rec = Recogniser(rig, GAConfig(seed=1, population=40, reseed_patience_start=3), FitnessConfig())
     monkeypatch.undo()
     reseeded = [rec.step(blank, blank).reseeded for _ in range(10)]
     assert max(reseeded) > 0
