@@ -106,8 +106,8 @@ for _extra, _off in (
     ("reseed_fraction", 0.0),
 ):
     CONFIGS[f"suite_without_{_extra}"] = {"ga_preset": "suite", _extra: _off}
-# re-seeding from the third low frame on, also before the first find (the suite's default before reseed_patience_start)
-CONFIGS["suite_reseed_from_start"] = {"ga_preset": "suite", "reseed_patience_start": 3}
+# no re-seeding until 90 frames of a fresh population not yet found (the default waits 3 frames in any case)
+CONFIGS["suite_reseed_patience_start_90"] = {"ga_preset": "suite", "reseed_patience_start": 90}
 CONFIGS["paper_wide_pattern_box_small"] = {
     **CONFIGS["paper_wide_pattern"],
     "box_min": CONFIGS["paper_box_small"]["box_min"],

@@ -34,10 +34,12 @@ so the population held between frames is always the evaluated one):
   consecutive frames, a fraction ``reseed_fraction`` of the non-elite children is replaced by uniform
   samples over the whole search box (immigrants), every frame until the target is found again. Until the
   best fitness has reached ``reseed_threshold`` once (a fresh population, which is random already), the
-  patience is ``reseed_patience_start`` instead: immigrants into a population that is still converging only
-  slow it down (benchmarks/results/bench_fresh_ga_reseed.json: a fresh suite GA on still E1 pairs acquired
-  faster and stalled less often without them), and the longer patience keeps them as the way out of a start
-  that does get stuck.
+  patience is ``reseed_patience_start`` (default: the same 3 frames). Measured: a fresh suite GA on still E1
+  pairs acquired faster and stalled less often without immigrants (benchmarks/results/bench_fresh_ga_reseed.json)
+  and with ``reseed_patience_start`` 90 (bench_fresh_ga_reseed_start.json; 12 seeds x 3 poses of the unit
+  test: more within 60 frames), but with 90 the still-target and moving-hand starts of
+  tests/graph/test_recognition_sim.py (one seed each) no longer converged in time: not the default until a
+  wider benchmark decides.
 
 Tournaments and elitism rank by the *selection* score (the fitness F plus the coarse guide, see
 ``fitness``); the reported best individual is the one with the highest F, and it always survives.
@@ -47,8 +49,7 @@ puts it back into the box and the unit ball.
 
 Defaults (``GAConfig``) and why: population 100, elite 5, tournament 4, crossover 0.7 (BLX-0.3),
 mutation 0.9 (genes 0.5, steps 2e-4 ... 0.2 of the box width), pivot 0.5 (0.6 rad), ray 0.15 (0.2),
-hinge sweep 16 children, re-seeding below F = 0.5 for 3 frames (90 before the first time F reached 0.5; half
-of the children). Tuned on vs_sim
+hinge sweep 16 children, re-seeding below F = 0.5 for 3 frames (half of the children). Tuned on vs_sim
 renders of poses over the working range from random starts (share converged within 60 frames):
 tournaments of 3 and a crossover rate of 0.4 converged clearly worse (15 and 17 of 24 against 21); the
 ray mutation took 48 poses x 3 seeds from about 85 % to 98 %; the remaining failures were two-ball

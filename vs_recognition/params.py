@@ -233,8 +233,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("reseed_patience", 3, "frames below reseed_threshold before re-seeding starts", 1, 100000),
     ParamSpec(
         "reseed_patience_start",
-        90,
-        "the same before the best fitness has first reached reseed_threshold (a fresh, random population)",
+        3,
+        "the same before the best fitness has first reached reseed_threshold (a fresh, random population); "
+        "90 acquired faster on still E1 pairs but stalled two graph-test starts, see vs_recognition/ga.py",
         1,
         100000,
     ),
