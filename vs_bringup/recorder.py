@@ -20,11 +20,12 @@ stay matched until their DDS lease ends, so the current count cannot tell).
 What it lost: each message carries its publisher's sequence number (DDS numbers a writer's samples
 1, 2, 3 ...). Per topic the recorder counts the samples it never received: those before the first one it
 got (published before it matched the publisher) and the gaps between (a reader queue that overflowed, a
-best-effort sample lost). A topic whose numbers start again from 1 has a new publisher (a respawned node);
-a topic with several publishers at once (``/diagnostics``: every node) is not counted, since a sample does
-not say whose number it carries. The counts are written to the MCAP metadata record ``lost`` at close
-(``{topic: {"before_first": n, "gaps": n}}`` as JSON strings per topic, only topics that lost something,
-plus ``total`` and ``not_counted``, the topics left out) and logged.
+best-effort sample lost). A topic whose numbers start again while the recorder has matched a new publisher
+has a new publisher (a respawned node, counted even while the dead one's match lingers); a topic with several
+live publishers at once (``/diagnostics``: every node) is not counted, since a sample does not say whose
+number it carries (``loss_count.SequenceLossCounter``, the pure core). The counts are written to the MCAP
+metadata record ``lost`` at close (``{topic: {"before_first": n, "gaps": n}}`` as JSON strings per topic, only
+topics that lost something, plus ``total`` and ``not_counted``, the topics left out) and logged.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from vs_interfaces.contract import IMAGE_TOPICS, LATCHED_TOPICS, TOPIC_TYPES
 from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.ros_main import run
 
+from .loss_count import SequenceLossCounter
 from .msgtypes import get_message
 
 QOS_YAML = (
@@ -104,11 +106,7 @@ class RecorderNode(Node):
         self._pending = set(wanted)
         self._counts: dict[str, int] = {}
         self._subs: dict[str, object] = {}
-        self._last_seq: dict[str, int] = {}
-        self._lost_before: dict[str, int] = {}
-        self._lost_gaps: dict[str, int] = {}
-        self._publishers_seen: dict[str, int] = {}
-        self._multi: set[str] = set()  # topics with several publishers at once: losses not counted
+        self._loss: dict[str, SequenceLossCounter] = {}  # per topic, from the samples' DDS sequence numbers
         self._matched_sent: tuple | None = None
         self._matched_total: dict[str, int] = {}  # publishers each subscription has ever matched, by topic
         self._pub_matched = self.create_publisher(
@@ -157,12 +155,13 @@ class RecorderNode(Node):
         latched = topic in LATCHED_TOPICS
         self._sink.add_channel(topic, type_name, QOS_YAML_LATCHED if latched else QOS_YAML)
         self._counts[topic] = 0
+        self._loss[topic] = SequenceLossCounter()
         image = topic in IMAGE_TOPICS
 
         def cb(data, info, topic=topic, image=image):
             n = self._counts[topic]
             self._counts[topic] = n + 1
-            self._count_sequence(topic, info.get("publication_sequence_number"))
+            self._loss[topic].sample(info.get("publication_sequence_number"), self._matched_total.get(topic, 0))
             if image and self._images == "every_n" and n % self._every_n:
                 return
             self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
@@ -178,31 +177,16 @@ class RecorderNode(Node):
         )
         self._pending.discard(topic)
 
-    def _count_sequence(self, topic: str, seq) -> None:
-        """Samples of this topic's publisher that never arrived (see the module docstring)."""
-        if not isinstance(seq, int) or seq <= 0 or seq >= 2**63:  # not provided by the RMW
-            return
-        if topic in self._multi or self._subs[topic].get_publisher_count() > 1:
-            # several publishers at once (e.g. /diagnostics from every node): their numbers interleave and the
-            # sample does not say whose it is, so nothing can be counted
-            self._multi.add(topic)
-            return
-        last = self._last_seq.get(topic)
-        if last is None or seq <= last:  # the first sample, or a new publisher (numbering starts again)
-            self._publishers_seen[topic] = self._publishers_seen.get(topic, 0) + 1
-            self._lost_before[topic] = self._lost_before.get(topic, 0) + seq - 1
-        elif seq > last + 1:
-            self._lost_gaps[topic] = self._lost_gaps.get(topic, 0) + seq - last - 1
-        self._last_seq[topic] = seq
-
     def matched(self) -> dict[str, int]:
         """Publishers each subscription has matched (reader side), by topic."""
         return {t: sub.get_publisher_count() for t, sub in sorted(self._subs.items())}
 
     def lost(self) -> dict[str, dict[str, int]]:
-        topics = sorted(set(self._lost_before) | set(self._lost_gaps))
-        out = {t: {"before_first": self._lost_before.get(t, 0), "gaps": self._lost_gaps.get(t, 0)} for t in topics}
-        return {t: v for t, v in out.items() if (v["before_first"] or v["gaps"]) and t not in self._multi}
+        return {t: {"before_first": c.before_first, "gaps": c.gaps} for t, c in sorted(self._loss.items()) if c.lost}
+
+    def not_counted(self) -> list[str]:
+        """Topics with several live publishers at once: their losses cannot be counted."""
+        return sorted(t for t, c in self._loss.items() if c.multi)
 
     def _report_matched(self) -> None:
         m, total = self.matched(), dict(sorted(self._matched_total.items()))
@@ -234,7 +218,7 @@ class RecorderNode(Node):
             {
                 **{t: json.dumps(v) for t, v in lost.items()},
                 "total": str(total),
-                "not_counted": json.dumps(sorted(self._multi)),
+                "not_counted": json.dumps(self.not_counted()),
             },
         )
         if total:

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -466,6 +467,8 @@ def test_vs_run_respawned_recognition_reacquires_and_the_run_completes(tmp_path)
     # the recorder: nothing lost (the sim held until it had matched the new recogniser's publishers)
     others = {t: v for t, v in lost.items() if t not in ("total", "not_counted")}
     assert not others, f"the recorder lost messages: {lost}"
+    # and it could count them on the respawned node's topic (two writers matched, one of them dead)
+    assert TOPICS.pose_estimate not in json.loads(lost["not_counted"]), lost
     print(
         f"respawn: vs-run respawned after {t_resp - t_kill:.3f} s wall (ready after {t_ready - t_kill:.3f} s); old "
         f"recogniser's last estimate {t_old:.3f} s, new one's first {t_restart:.3f} s sim (generation "
