@@ -147,6 +147,44 @@ def netns_block() -> str:
     return "\n".join(lines)
 
 
+def readme_faults_block(path: Path = FAULTS) -> str:
+    """The README's one-line summary of the kill cases, from benchmarks/results/faults.json."""
+    got = _recorded_cases(path, "tests/graph/test_reliability_faults.py", " (with `-m 'long or not long'`)")
+    if isinstance(got, str):
+        return got
+    prov, cases = got
+    stops = [r for c, r in cases.items() if c.startswith("arm_stops[")]
+    kills = [r for c, r in cases.items() if c.startswith("kill[")]
+    rest = [r["at_rest_s"] for r in kills if r.get("at_rest_s") is not None]
+    return (
+        f"the arm's speed is below 10 % {max(r['below_10pct_s'] for r in stops):.3f} s and every joint below "
+        f"0.01 rad/s {max(r['at_rest_s'] for r in stops):.3f} s after the last command (sim; under `vs-run` at "
+        f"rest {max(rest):.3f} s after it); `vs-run` notices within {max(r['noticed_s'] for r in kills):.3f} s wall "
+        f"(`{path.relative_to(REPO)}`, commit {prov['git_commit'][:7]}, {prov['date'][:10]}, load "
+        f"{prov['loadavg'][0]})"
+    )
+
+
+def readme_netns_block() -> str:
+    """The README's one-line summary of the netns sweep, from benchmarks/results/netns_e1.json."""
+    if not NETNS.exists():
+        return f"(no results yet: run `sudo .venv/bin/python scripts/netns_sweep.py`, which writes {NETNS.name})"
+    doc = json.loads(NETNS.read_text())
+    prov, fig = doc["provenance"], doc["figures"]
+    cases = {c: r for c, r in fig["cases"].items() if "frames" in r}
+
+    def missed(case: str) -> str:
+        r = cases.get(case)
+        return f"{r['missed_commands']} of {r['frames']}" if r else "not run"
+
+    return (
+        f"{missed('base')} frames missing their command with no shaping, {missed('loss1')} with 1 % and "
+        f"{missed('loss5')} with 5 % packet loss, {missed('rate5000')} at a 5 Mbit/s rate limit "
+        f"(`{NETNS.relative_to(REPO)}`, commit {fig['started']['git_commit'][:7]}, {fig['started']['date'][:10]}, "
+        f"load average {prov.get('load', {}).get('during_mean')} on {prov.get('cores')} cores)"
+    )
+
+
 def _fault_row(case: str, r: dict) -> str:
     kind, victim = case.rstrip("]").split("[")
     test = "tests/graph/test_reliability_faults.py::"
@@ -365,7 +403,15 @@ def main() -> int:
                 "respawn_loop": respawn_loop_block(),
             },
         ),
-        (README, {"reliability_counts": readme_counts_block(), "py312_setup": py312_setup_block()}),
+        (
+            README,
+            {
+                "reliability_counts": readme_counts_block(),
+                "py312_setup": py312_setup_block(),
+                "readme_faults": readme_faults_block(),
+                "readme_netns": readme_netns_block(),
+            },
+        ),
         (SERVO_README, {"workspace_faults": workspace_block()}),
     ):
         old = path.read_text()
