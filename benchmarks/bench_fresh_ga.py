@@ -104,6 +104,7 @@ for _extra, _off in (
     ("ray_rate", 0.0),
     ("hinge_sweep", 0),
     ("reseed_fraction", 0.0),
+    ("restart_patience", 0),
 ):
     CONFIGS[f"suite_without_{_extra}"] = {"ga_preset": "suite", _extra: _off}
 # no re-seeding until 90 frames of a fresh population not yet found (the default waits 3 frames in any case)

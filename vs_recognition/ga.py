@@ -39,7 +39,13 @@ so the population held between frames is always the evaluated one):
   and with ``reseed_patience_start`` 90 (bench_fresh_ga_reseed_start.json; 12 seeds x 3 poses of the unit
   test: more within 60 frames), but with 90 the still-target and moving-hand starts of
   tests/graph/test_recognition_sim.py (one seed each) no longer converged in time: not the default until a
-  wider benchmark decides.
+  wider benchmark decides;
+* **restart of a stalled start**: while the best fitness has never reached ``reseed_threshold`` (a fresh
+  population, e.g. a respawned node's), a best fitness that has not risen by ``RESTART_MIN_GAIN`` for
+  ``restart_patience`` frames starts the population afresh (uniform over the box, the same RNG stream). A fresh
+  GA stalls in a few percent of starts (benchmarks/results/bench_fresh_ga.json), and immigrants rarely free it;
+  a new start succeeds as often as the first. Runs that keep improving never restart and stay identical bit for
+  bit. Never after the first find: a lost target is better searched from the population that had it.
 
 Tournaments and elitism rank by the *selection* score (the fitness F plus the coarse guide, see
 ``fitness``); the reported best individual is the one with the highest F, and it always survives.
@@ -97,6 +103,7 @@ class GAConfig:
     reseed_patience: int = from_spec()
     reseed_patience_start: int = from_spec()
     reseed_fraction: float = from_spec()
+    restart_patience: int = from_spec()
     seed: int = from_spec()
 
     def validate(self) -> GAConfig:
@@ -132,11 +139,16 @@ class GAConfig:
         return self
 
 
+#: the rise of the best fitness that counts as progress for ``restart_patience``
+RESTART_MIN_GAIN = 0.02
+
+
 @dataclass
 class GenerationInfo:
     """What one generation did (for the estimate and for tests)."""
 
     generation: int
+    restarted: bool = False  #: a stalled start was begun afresh (a random population) in this generation
     reseeded: int = 0  #: immigrants injected into this generation
     hinge_sweep: int = 0  #: children that sweep the best's hinge (two balls matched, one lost)
     low_streak: int = 0  #: consecutive frames (before this one) whose best fitness was below threshold
@@ -163,6 +175,8 @@ class OneStepGA:
         self.generation = 0
         self.low_streak = 0
         self.found = False  #: the best fitness has reached reseed_threshold since the population was random
+        self._plateau_best = -np.inf  # best fitness at the last rise by RESTART_MIN_GAIN (before the first find)
+        self._plateau_frames = 0  # frames since that rise
         self.population = self.random_individuals(config.population)
         self.fitness = np.full(config.population, np.nan)
         self.selection = np.full(config.population, np.nan)
@@ -204,6 +218,9 @@ class OneStepGA:
         The very first generation is the initial random population itself."""
         cfg, rng = self.config, self.rng
         info = GenerationInfo(generation=self.generation, low_streak=self.low_streak)
+        if not self.found and cfg.restart_patience and self._plateau_frames >= cfg.restart_patience:
+            self.reset()  # a start that stopped improving: begin afresh
+            info.restarted = True
         if not self.evaluated:  # nothing to select from yet (start, or after reset)
             self.generation += 1
             return info
@@ -343,6 +360,10 @@ class OneStepGA:
         self._best = int(np.argmax(f))
         self.low_streak = self.low_streak + 1 if self.best_fitness < self.config.reseed_threshold else 0
         self.found = self.found or self.best_fitness >= self.config.reseed_threshold
+        if self.best_fitness > self._plateau_best + RESTART_MIN_GAIN:
+            self._plateau_best, self._plateau_frames = self.best_fitness, 0
+        else:
+            self._plateau_frames += 1
 
     def reset(self) -> None:
         """A fresh random population (same RNG stream, generation count kept)."""
@@ -353,3 +374,4 @@ class OneStepGA:
         self._best = 0
         self.low_streak = 0
         self.found = False
+        self._plateau_best, self._plateau_frames = -np.inf, 0

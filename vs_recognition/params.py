@@ -246,6 +246,13 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         1.0,
     ),
+    ParamSpec(
+        "restart_patience",
+        45,
+        "frames without progress after which a start that has never reached reseed_threshold begins afresh (0 = never)",
+        0,
+        100000,
+    ),
     # --- the model and fitness -------------------------------------------------------------------------
     ParamSpec("samples_inner", 128, "sample points on each ball's disc", 1, 1024),
     ParamSpec("samples_outer", 128, "sample points in the strip around each ball", 0, 1024),

@@ -5,7 +5,8 @@ the suite's GA with its image-reading search aids, kept as our improvement.
 fitness F of each individual reaches the GA. Off: the coarse guide (a blurred colour-score map read in
 selection, ``guide_weight``), the pivot mutation (turns about the model's balls, ``pivot_rate``), the ray
 mutation (slides along a camera's ray, ``ray_rate``), the hinge sweep (reads the per-ball match,
-``hinge_sweep``) and re-seeding (immigrants while the target is lost, ``reseed_fraction``: not in the paper).
+``hinge_sweep``), re-seeding (immigrants while the target is lost, ``reseed_fraction``) and the restart of a
+stalled start (``restart_patience``): none of them in the paper.
 
 ``suite``: every operator at its ``GAConfig`` / ``FitnessConfig`` default.
 
@@ -28,6 +29,7 @@ PAPER_OFF: dict[str, tuple[str, Any, str]] = {
     "ray_rate": ("ga", 0.0, "the ray mutation (slides the model along a camera's ray)"),
     "hinge_sweep": ("ga", 0, "the hinge sweep (reads the per-ball match of the best)"),
     "reseed_fraction": ("ga", 0.0, "re-seeding while the target is lost (immigrants)"),
+    "restart_patience": ("ga", 0, "restarting a fresh population that has stopped improving"),
 }
 
 

@@ -191,3 +191,32 @@ def test_hinge_sweep_turns_the_best_about_its_two_matched_balls_all_round():
         match[0] = m
         ga.set_fitness(np.r_[0.6, np.zeros(ga.config.population - 1)], ball_match=match)
         assert ga.next_generation().hinge_sweep == 0
+
+
+def test_a_start_that_stops_improving_begins_afresh_but_a_found_target_never_does():
+    cfg = GAConfig(seed=7, restart_patience=5, reseed_patience_start=1000, reseed_patience=1000)
+    ga = OneStepGA(cfg)
+    infos = []
+    for _ in range(8):  # a fresh population on a flat, low fitness: no progress
+        infos.append(ga.next_generation())
+        ga.set_fitness(np.full(cfg.population, 0.2))
+    # evaluated at generations 0..7; after the first value 5 frames without a rise -> the 7th generation restarts
+    assert [i.restarted for i in infos] == [False] * 6 + [True, False]
+    first = OneStepGA(cfg).population  # the same seed's first population
+    assert not np.allclose(ga.population, first)  # a new draw from the same stream, not a replay
+    # a rising fitness never restarts
+    ga2 = OneStepGA(cfg)
+    for k in range(12):
+        assert not ga2.next_generation().restarted
+        ga2.set_fitness(np.full(cfg.population, 0.1 + 0.03 * k))
+    # once found (best >= reseed_threshold), a flat fitness no longer restarts it
+    ga2.next_generation()
+    ga2.set_fitness(np.full(cfg.population, 0.6))
+    for _ in range(10):
+        assert not ga2.next_generation().restarted
+        ga2.set_fitness(np.full(cfg.population, 0.2))
+    # and restart_patience 0 is off
+    ga3 = OneStepGA(GAConfig(seed=7, restart_patience=0))
+    for _ in range(10):
+        assert not ga3.next_generation().restarted
+        ga3.set_fitness(np.full(ga3.config.population, 0.2))

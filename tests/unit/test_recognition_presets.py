@@ -22,7 +22,13 @@ def test_suite_is_the_default_and_unchanged():
 def test_paper_turns_every_extra_off_and_keeps_the_plain_operators():
     s = to_settings({"ga_preset": "paper", "seed": 3, "population": 60})
     assert presets.uses_image_extras(s.ga, s.fitness) == []
-    assert (s.ga.pivot_rate, s.ga.ray_rate, s.ga.hinge_sweep, s.ga.reseed_fraction) == (0.0, 0.0, 0, 0.0)
+    assert (s.ga.pivot_rate, s.ga.ray_rate, s.ga.hinge_sweep, s.ga.reseed_fraction, s.ga.restart_patience) == (
+        0.0,
+        0.0,
+        0,
+        0.0,
+        0,
+    )
     assert s.fitness.guide_weight == 0.0
     g = GAConfig()  # selection, crossover, mutation, elitism as in the suite
     assert (s.ga.elite, s.ga.tournament, s.ga.crossover_rate, s.ga.mutation_rate) == (
