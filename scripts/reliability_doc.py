@@ -4,6 +4,8 @@
 * bad input: the case tables of tests/graph/test_reliability_bad_input.py (every case is sent BURST times);
 * across hosts: benchmarks/results/netns_e1.json (written by scripts/netns_sweep.py, with provenance);
 * ``make test`` runs on fresh clones: docs/reliability_runs.json (one record per scripts/test_runs.py call).
+* the README's one-line summaries of the kills (``readme_faults``, from benchmarks/results/faults.json) and of
+  the netns sweep (``readme_netns``, from netns_e1.json).
 
     .venv/bin/python scripts/reliability_doc.py          # rewrite the generated blocks
     .venv/bin/python scripts/reliability_doc.py --check  # exit 1 if a block is out of date
