@@ -196,8 +196,8 @@ KILL_AT_S = 1.5  # sim s: the arm moves fast then (E1's step response)
 FAULT_HOLD_S = 8.0  # wall s vs-run keeps the survivors after the fault: >= 0.6 s of sim time at 0.3 s per frame
 RESPAWN_KILL_AT_S = 2.0
 # sim s from the new recogniser's first estimate to TRACKING (the spread over a loop of this test:
-# benchmarks/results/respawn_loop.json); a fresh suite GA can stall in a local optimum (two balls matched, one lost),
-# mostly by seed (benchmarks/results/bench_fresh_ga.json; seed 1, the respawned node's, never): room for a stall
+# benchmarks/results/respawn_loop.json); a fresh suite GA can stall in a local optimum, rarely since a stalled start
+# begins afresh (restart_patience; benchmarks/results/bench_fresh_ga_restart.json): room for one stall and restart
 REACQUIRE_WITHIN_S = 12.0
 RESPAWN_RUN_S = 20.0  # the run's duration: a stalled fresh GA still re-converges before the end
 RECONVERGED_MM = 5.0  # |e_p| at the end of the run
