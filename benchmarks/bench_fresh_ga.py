@@ -60,28 +60,22 @@ HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_fresh_ga.json"
 BALLS = list(MARKER_BALLS)  # red, green, blue: the model's ball order
 
+
 #: configuration name -> vs-recognition parameters over the scenario's
+def _pattern(n: int, inner: tuple[float, float], outer: tuple[float, float]) -> dict[str, Any]:
+    """The fitness' sample pattern: n points on each ball's disc band ``inner`` and n in the strip ``outer``."""
+    return {"samples_inner": n, "samples_outer": n, "inner_radii": list(inner), "outer_radii": list(outer)}
+
+
 CONFIGS: dict[str, dict[str, Any]] = {
     "suite": {"ga_preset": "suite"},
     "paper": {"ga_preset": "paper"},
     "suite_reseed_0.7": {"ga_preset": "suite", "reseed_threshold": 0.7},
     # issue #18: why the paper's plain GA rarely acquires -- one change at a time against "paper"
     # the first sample pattern (sessions 1-2: wide inner disc and strip, 32 + 32 points), a basin wider than the rim's
-    "paper_wide_pattern": {
-        "ga_preset": "paper",
-        "samples_inner": 32,
-        "samples_outer": 32,
-        "inner_radii": [0.4, 0.95],
-        "outer_radii": [1.05, 1.35],
-    },
+    "paper_wide_pattern": {"ga_preset": "paper", **_pattern(32, (0.4, 0.95), (1.05, 1.35))},
     # the refs' model read literally: the whole disc, and a strip as wide again
-    "paper_disc_pattern": {
-        "ga_preset": "paper",
-        "samples_inner": 64,
-        "samples_outer": 64,
-        "inner_radii": [0.0, 0.95],
-        "outer_radii": [1.05, 1.5],
-    },
+    "paper_disc_pattern": {"ga_preset": "paper", **_pattern(64, (0.0, 0.95), (1.05, 1.5))},
     "paper_pop400": {"ga_preset": "paper", "population": 400},
     # the search box: orientation +-0.2 instead of +-0.35 (quaternion vector part: +-23 deg instead of +-41 deg; the
     # E1 starts have eps2 down to -0.16)
