@@ -110,16 +110,27 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
     return values
 
 
-def wait_publishers_matched(node, publishers, timeout: float, poll: float = 0.02) -> dict[str, tuple[int, int]]:
+def wait_publishers_matched(
+    node, publishers, timeout: float, poll: float = 0.02, settle: float = 0.0
+) -> dict[str, tuple[int, int]]:
     """Block (a worker thread, not a callback) until each publisher has matched, on the writer side, every
     subscription the graph shows on its topic, or ``timeout`` wall seconds passed. A node that comes up in a
     running graph (a respawned one) loses what it publishes before its writers matched the readers (DDS
-    volatile durability), even after the readers reported the match. Returns what is still unmatched:
-    ``{topic: (matched, shown)}`` (empty: all matched)."""
+    volatile durability), even after the readers reported the match. With ``settle`` > 0 the state must also
+    hold that long with the subscriber counts unchanged (a joining node's graph may not show every reader yet).
+    Returns what is still unmatched: ``{topic: (matched, shown)}`` (empty: all matched)."""
     end = time.monotonic() + timeout
+    since: float | None = None
+    counts: list[int] | None = None
     while True:
         short = unmatched_publishers(node, publishers)
-        if not short or time.monotonic() >= end:
+        now = time.monotonic()
+        shown = [node.count_subscribers(p.topic_name) for p in publishers]
+        if short or shown != counts:
+            since, counts = None if short else now, shown
+        if since is not None and now - since >= settle:
+            return short
+        if now >= end:
             return short
         time.sleep(poll)
 

@@ -227,7 +227,7 @@ class RecognitionNode(Node):
     def _process(self, pair, t_arrival: float, dropped: int) -> None:
         stamp = pair.stamp_ns
         if not self._matched_once:
-            self._wait_matched()
+            self._wait_matched(joining=stamp > 0)
         if stamp == self._prev_stamp and self._last_msg is not None:
             # the same frame sent again (vs_sim re-sends frame 0 until it is answered): the same answer,
             # not another generation
@@ -308,14 +308,16 @@ class RecognitionNode(Node):
         self._prev_psi = np.asarray(est.psi, float).copy()
         self._log_stats(msg, dropped)
 
-    def _wait_matched(self) -> None:
-        """Before the first estimate: its publishers must have matched every subscriber in the graph."""
+    def _wait_matched(self, joining: bool) -> None:
+        """Before the first estimate: its publishers must have matched every subscriber in the graph (and, when
+        the node joins a running graph, for ``publish_match_settle`` with no new subscriber appearing)."""
         self._matched_once = True
         pubs = [self.pub_estimate] + [p for p in (self.pub_markers,) if p is not None]
         if self.tf is not None:
             pubs.append(self.tf.publisher)
         t0 = time.monotonic()
-        short = wait_publishers_matched(self, pubs, self.settings.publish_match_timeout)
+        settle = self.settings.publish_match_settle if joining else 0.0
+        short = wait_publishers_matched(self, pubs, self.settings.publish_match_timeout, settle=settle)
         if short:
             self.get_logger().warning(
                 f"publishing the first estimate although the publishers have not matched every subscriber within "

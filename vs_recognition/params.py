@@ -155,6 +155,14 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         3600.0,
     ),
+    ParamSpec(
+        "publish_match_settle",
+        0.5,
+        "when it joins a running graph (its first stereo pair is stamped after 0), the matches must also hold "
+        "this long with no new subscriber appearing: the graph may not show every reader yet [s]",
+        0.0,
+        60.0,
+    ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(
         "ga_preset",
@@ -327,6 +335,7 @@ class Settings:
     debug_image: bool
     opencv_threads: int
     publish_match_timeout: float = 5.0
+    publish_match_settle: float = 0.5
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
@@ -370,6 +379,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
         debug_image=v["debug_image"],
         opencv_threads=v["opencv_threads"],
         publish_match_timeout=v["publish_match_timeout"],
+        publish_match_settle=v["publish_match_settle"],
     )
 
 
