@@ -120,29 +120,28 @@ def wait_publishers_matched(
     hold that long with the subscriber counts unchanged (a joining node's graph may not show every reader yet).
     Returns what is still unmatched: ``{topic: (matched, shown)}`` (empty: all matched)."""
     end = time.monotonic() + timeout
-    since: float | None = None
+    since: float | None = None  # when the state became all-matched with the current subscriber counts
     counts: list[int] | None = None
     while True:
-        short = unmatched_publishers(node, publishers)
-        now = time.monotonic()
         shown = [node.count_subscribers(p.topic_name) for p in publishers]
-        if short or shown != counts:
-            since, counts = None if short else now, shown
-        if since is not None and now - since >= settle:
-            return short
-        if now >= end:
+        short = unmatched_publishers(node, publishers, shown)
+        now = time.monotonic()
+        if short:
+            since = None
+        elif since is None or shown != counts:
+            since = now
+        counts = shown
+        if (since is not None and now - since >= settle) or now >= end:
             return short
         time.sleep(poll)
 
 
-def unmatched_publishers(node, publishers) -> dict[str, tuple[int, int]]:
+def unmatched_publishers(node, publishers, shown: list[int] | None = None) -> dict[str, tuple[int, int]]:
     """The publishers that have matched (writer side) fewer subscriptions than the graph shows on their topic:
-    ``{topic: (matched, shown)}``."""
-    return {
-        p.topic_name: (m, n)
-        for p in publishers
-        if (m := p.get_subscription_count()) < (n := node.count_subscribers(p.topic_name))
-    }
+    ``{topic: (matched, shown)}``. ``shown``: the graph's subscriber count per publisher, if already queried."""
+    if shown is None:
+        shown = [node.count_subscribers(p.topic_name) for p in publishers]
+    return {p.topic_name: (m, n) for p, n in zip(publishers, shown) if (m := p.get_subscription_count()) < n}
 
 
 def ros_range(spec) -> dict:
