@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -299,7 +300,7 @@ def respawn_loop_block(path: Path = RESPAWN_LOOP) -> str:
         v = sorted(float(r[key]) for r in rows)
         if not v:
             return "—"
-        med = v[len(v) // 2] if len(v) % 2 else (v[len(v) // 2 - 1] + v[len(v) // 2]) / 2
+        med = statistics.median(v)
         return f"{v[0]:{fmt}} / {med:{fmt}} / {v[-1]:{fmt}}"
 
     lines = [
