@@ -81,16 +81,37 @@ def _start(args, out):
     )
 
 
+def _node_processes(proc) -> dict[psutil.Process, str]:
+    """vs-run's live descendants and their command lines. A short-lived helper (``fastdds shm clean``) can be a
+    zombie or gone between listing and reading it: it is skipped, not an error."""
+    kids = {}
+    for k in psutil.Process(proc.pid).children(recursive=True):
+        try:
+            if k.status() != psutil.STATUS_ZOMBIE:
+                kids[k] = " ".join(k.cmdline())
+        except psutil.Error:
+            continue
+    return kids
+
+
+def _gone(k: psutil.Process) -> bool:
+    """The process has exited (a zombie awaiting its parent's wait counts as exited)."""
+    try:
+        return not k.is_running() or k.status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
 def _wait_for_progress(proc, out, timeout=180):
     """Wait until the recording has grown (the loop runs); return the run's node processes."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if proc.poll() is not None:
             raise AssertionError(f"vs-run ended early: {proc.communicate()}")
-        kids = psutil.Process(proc.pid).children(recursive=True)
-        names = {" ".join(k.cmdline()) for k in kids if k.is_running()}
+        kids = _node_processes(proc)
         mcap = out / "run.mcap"
-        if len(kids) >= 4 and mcap.exists() and mcap.stat().st_size > 30_000 and any("vs-sim" in n for n in names):
+        started = any("vs-sim" in line for line in kids.values())
+        if len(kids) >= 4 and mcap.exists() and mcap.stat().st_size > 30_000 and started:
             return kids
         time.sleep(0.5)
     raise AssertionError("the run did not start within the timeout")
@@ -101,7 +122,7 @@ def test_killed_node_stops_the_run_and_is_named(tmp_path):
     before_shm = fastdds_shm_files()
     proc = _start(["e1_step", "--set", "duration=60"], out)
     kids = _wait_for_progress(proc, out)
-    victim = next(k for k in kids if "vs-recognition" in " ".join(k.cmdline()))
+    victim = next(k for k, line in kids.items() if "vs-recognition" in line)
     t_kill = time.monotonic()
     victim.send_signal(signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
@@ -109,7 +130,7 @@ def test_killed_node_stops_the_run_and_is_named(tmp_path):
     assert "node 'recognition' died" in stderr and "recognition.log" in stderr
     assert time.monotonic() - t_kill < 60
     for k in kids:
-        assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE
+        assert _gone(k), kids[k]
     # the MCAP written so far is readable (the recorder was stopped cleanly afterwards)
     msgs = read_mcap_messages(out / "run.mcap")
     assert msgs[TOPICS.pose_estimate]
@@ -125,7 +146,7 @@ def test_ctrl_c_leaves_no_process_and_no_shm(tmp_path):
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stdout[-2000:] + stderr[-2000:]
     for k in kids:
-        assert not k.is_running() or k.status() == psutil.STATUS_ZOMBIE, k.cmdline()
+        assert _gone(k), kids[k]
     assert leaked_shm_files(before_shm) == set()
     assert (out / "run.mcap").exists()
 
