@@ -103,6 +103,8 @@ for _extra, _off in (
     CONFIGS[f"suite_without_{_extra}"] = {"ga_preset": "suite", _extra: _off}
 # no re-seeding until 90 frames of a fresh population not yet found (the default waits 3 frames in any case)
 CONFIGS["suite_reseed_patience_start_90"] = {"ga_preset": "suite", "reseed_patience_start": 90}
+# issue #13: the model's rods (self_occlusion balls_rods, the default since the exact ray test) against balls only
+CONFIGS["suite_self_occlusion_balls"] = {"ga_preset": "suite", "self_occlusion": "balls"}
 CONFIGS["paper_wide_pattern_box_small"] = {
     **CONFIGS["paper_wide_pattern"],
     "box_min": CONFIGS["paper_box_small"]["box_min"],

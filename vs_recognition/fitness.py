@@ -291,8 +291,7 @@ class Fitness:
         ch: np.ndarray | None = None
         if proj.rods is not None:
             ch = self._rod_channels(proj, shape)
-        # a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis
-        rad = np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
+        rad = self._silhouette_bound(proj)
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
         dy = proj.yn[..., :, None] - proj.yn[..., None, :]
         reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
@@ -327,29 +326,59 @@ class Fitness:
         return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
 
     def _rod_channels(self, proj: Projection, shape: tuple[int, ...]) -> np.ndarray | None:
-        """Inner samples of ball k that its own rod covers (``RodImages``: the rod leaves the sphere on the
-        side the camera sees) read channel 3 of the score map, which is 0: the model predicts grey there,
-        so F neither gains nor loses by where the real rod lies under the model's rod."""
+        """Inner samples of ball k that a rod covers read channel 3 of the score map, which is 0: the model
+        predicts grey there, so F neither gains nor loses by where the real rod lies under the model's rod.
+        Any rod j may cover ball k: its own rod where it leaves the ball on the side the camera sees (also
+        when it leaves at the limb: the rod is thick, ``RodImages.visible``), another ball's rod where it
+        runs in front of it.
+
+        Two tests, cheap first: in 2-D, the rows (camera, individual, ball k, rod j) whose rod segment comes
+        within reach of k's inner region, then their inner samples within the rod image's half-width of the
+        rod's line; in 3-D, for those samples only, the exact one: the sample's ray meets rod j's cylinder
+        (between where it enters ball j and the hub) before it meets ball k's sphere."""
         rods = proj.rods
         assert rods is not None
-        ni = self.n_inner
-        # E's image inside the inner region (|M_k^-1 (e - centre_k)| below the inner radius): else the rod's
-        # image starts outside it and covers no inner sample (it runs away from the ball's centre)
-        ex, ey = rods.ex - proj.xn, rods.ey - proj.yn
-        det = proj.m00 * proj.m11 - proj.m01 * proj.m01
-        px, py = (proj.m11 * ex - proj.m01 * ey) / det, (proj.m00 * ey - proj.m01 * ex) / det
-        c, n, k = np.nonzero(rods.front & (px * px + py * py < self.config.inner_radii[1] ** 2))
+        rad = self._silhouette_bound(proj)
+        sx, sy = rods.hx - rods.ex, rods.hy - rods.ey  # (2, N, rod j): the rod's image, from E_j to H
+        seg = np.maximum(sx * sx + sy * sy, 1e-18)
+        dx = proj.xn[..., :, None] - rods.ex[..., None, :]  # (2, N, ball k, rod j)
+        dy = proj.yn[..., :, None] - rods.ey[..., None, :]
+        t = np.clip((dx * sx[..., None, :] + dy * sy[..., None, :]) / seg[..., None, :], 0.0, 1.0)
+        px, py = dx - t * sx[..., None, :], dy - t * sy[..., None, :]
+        reach = rad[..., :, None] * self.config.inner_radii[1] + rods.half_width[..., None, :]
+        own = np.eye(3, dtype=bool)
+        near = (px * px + py * py < reach * reach) & (~own | rods.visible[..., None, :])
+        c, n, k, j = np.nonzero(near)
         if c.size == 0:
             return None
-        qx, qy = self._inner_points(proj, (c, n, k), rods.ex[c, n, k, None], rods.ey[c, n, k, None])
-        dx, dy = rods.hx[c, n, k] - rods.ex[c, n, k], rods.hy[c, n, k] - rods.ey[c, n, k]
-        length = np.maximum(np.hypot(dx, dy), 1e-12)
-        dx, dy = (dx / length)[:, None], (dy / length)[:, None]
-        along, across = qx * dx + qy * dy, qx * dy - qy * dx
-        covered = (along > 0.0) & (np.abs(across) < rods.half_width[c, n, k, None])
+        qx, qy = self._inner_points(proj, (c, n, k), 0.0, 0.0)  # (R, n_inner) normalised image coordinates
+        norm = np.sqrt(seg[c, n, j])
+        ax, ay = qx - rods.ex[c, n, j, None], qy - rods.ey[c, n, j, None]
+        across = (ax * sy[c, n, j, None] - ay * sx[c, n, j, None]) / norm[:, None]
+        row, col = np.nonzero(np.abs(across) < rods.half_width[c, n, j, None])
+        if row.size == 0:
+            return None
+        c, n, k, j = c[row], n[row], k[row], j[row]
+        d = np.stack([qx[row, col], qy[row, col], np.ones(row.size)], axis=-1)  # the sample's ray, t d (t > 0)
+        hit = _rod_before_ball(
+            d,
+            rods.centre[c, n, k],
+            rods.centre[c, n, j],
+            rods.axis[n, j],
+            rods.length[n, j],
+            rods.radius,
+            rods.rod_radius,
+        )
+        if not hit.any():
+            return None
         ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
-        ch[c, n, k, :ni] = np.where(covered, np.int8(3), ch[c, n, k, :ni])
+        ch[c[hit], n[hit], k[hit], col[hit]] = np.int8(3)
         return ch
+
+    @staticmethod
+    def _silhouette_bound(proj: Projection) -> np.ndarray:
+        """(2, N, 3) a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis."""
+        return np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
 
     def read(
         self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None = None
@@ -491,3 +520,31 @@ class Fitness:
                 raise ValueError(
                     f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
                 )
+
+
+def _rod_before_ball(
+    d: np.ndarray, ball: np.ndarray, rod_ball: np.ndarray, axis: np.ndarray, length: np.ndarray, r: float, r_rod: float
+) -> np.ndarray:
+    """(M,) bool: the rays t d (t > 0, from the camera's centre; d (M, 3)) meet the rod -- the cylinder of radius
+    r_rod about ``rod_ball`` + s ``axis``, sqrt(r² - r_rod²) <= s <= ``length`` (from where it enters its ball to
+    the hub) -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the camera's frame)."""
+    dd = np.einsum("mi,mi->m", d, d)
+    dc = np.einsum("mi,mi->m", d, ball)
+    disc = dc * dc - dd * (np.einsum("mi,mi->m", ball, ball) - r * r)
+    t_ball = np.where(disc > 0.0, (dc - np.sqrt(np.maximum(disc, 0.0))) / dd, np.inf)
+    da = np.einsum("mi,mi->m", d, axis)
+    ma = -np.einsum("mi,mi->m", rod_ball, axis)  # the camera's centre relative to the rod, along its axis
+    d_perp = d - da[:, None] * axis
+    m_perp = -rod_ball - ma[:, None] * axis
+    a = np.einsum("mi,mi->m", d_perp, d_perp)
+    b = 2.0 * np.einsum("mi,mi->m", d_perp, m_perp)
+    cc = np.einsum("mi,mi->m", m_perp, m_perp) - r_rod * r_rod
+    disc = b * b - 4.0 * a * cc
+    ok = (disc >= 0.0) & (a > 1e-18)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    s_min = np.sqrt(max(r * r - r_rod * r_rod, 0.0))
+    hit = np.zeros(d.shape[0], dtype=bool)
+    for t in ((-b - root) / np.maximum(2.0 * a, 1e-18), (-b + root) / np.maximum(2.0 * a, 1e-18)):
+        s = ma + t * da  # where the ray meets the cylinder, along the rod's axis from its ball's centre
+        hit |= ok & (t > 0.0) & (t < t_ball) & (s >= s_min) & (s <= length)
+    return hit

@@ -125,43 +125,61 @@ class Projection:
 
 @dataclass(frozen=True)
 class RodImages:
-    """The rod that joins ball k to the marker's centre, seen from each camera: it leaves the sphere at
-    E_k = C_k + r u_k (u_k towards the centre) and runs to the centre H. Where the rod leaves the sphere on
-    the side the camera sees ((E_k - C_k)·(O - E_k) > 0: ``front``), the rod's image covers the ball's
-    silhouette from E_k's image out to its edge, a band of half-width ``half_width`` = r_rod / depth(E_k)
-    (normalised units) along the segment from E_k's image (``ex``, ``ey``) to H's (``hx``, ``hy``); elsewhere
-    the ball hides the rod. All (2 cameras, N, 3 balls)."""
+    """The rod that joins ball k to the marker's centre H, seen from each camera: a cylinder of radius r_rod
+    along the unit axis a_k (from the ball's centre C_k towards H), from where it enters the sphere
+    (|C_k + s a_k - C_k| = s >= sqrt(r² - r_rod²)) to H.
+
+    2-D, for a cheap first test (normalised units): the images of E_k = C_k + r a_k (``ex``, ``ey``) and of H
+    (``hx``, ``hy``), and ``half_width`` = r_rod / (the rod's smallest depth), a bound on the half-width of the
+    rod's image. 3-D, for the exact test (``Fitness`` casts each candidate sample's ray at the rod and at the
+    ball): ``centre`` (2, N, 3, 3) each ball's centre in each camera's frame, ``hub`` (2, N, 3) H there,
+    ``axis`` (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|. ``visible`` (2, N, 3):
+    some of the rod near its ball can face the camera (the angle between a_k and the view ray at E_k below
+    90° + asin(r_rod / r), with a small margin); where it cannot, the ball hides the rod from that camera."""
 
     ex: np.ndarray
     ey: np.ndarray
     hx: np.ndarray
     hy: np.ndarray
     half_width: np.ndarray
-    front: np.ndarray
+    visible: np.ndarray
+    centre: np.ndarray
+    hub: np.ndarray
+    axis: np.ndarray
+    length: np.ndarray
+    radius: float  #: the balls' radius r [m]
+    rod_radius: float  #: r_rod [m]
 
 
 def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, rod_radius: float) -> RodImages:
     """``RodImages`` for ball centres ``c_p`` (N, 3, 3) and marker centres ``hub`` (N, 3) in Σ_C."""
     to_hub = hub[:, None, :] - c_p
-    u = to_hub / np.maximum(np.linalg.norm(to_hub, axis=-1, keepdims=True), 1e-12)
-    e = c_p + radius * u  # (N, 3, 3)
+    length = np.linalg.norm(to_hub, axis=-1)
+    axis = to_hub / np.maximum(length, 1e-12)[..., None]
+    e = c_p + radius * axis  # (N, 3, 3)
+    margin = -rod_radius / radius - 0.02  # cos(90° + asin(r_rod / r)), less a margin for the ray's spread
     out = []
     for o_x in (-half_b, half_b):  # the left, then the right optical centre along x_C
-        o = np.array([o_x, 0.0, 0.0])
+        shift = np.array([o_x, 0.0, 0.0])
         ez = np.maximum(e[..., 2], MIN_DEPTH)
         hz = np.maximum(hub[:, None, 2], MIN_DEPTH)
-        front = np.einsum("nki,nki->nk", e - c_p, o - e) > 0.0
+        to_cam = shift - e
+        cos_view = np.einsum("nki,nki->nk", axis, to_cam) / np.maximum(np.linalg.norm(to_cam, axis=-1), 1e-12)
         out.append(
             (
                 (e[..., 0] - o_x) / ez,
                 e[..., 1] / ez,
                 np.broadcast_to((hub[:, None, 0] - o_x) / hz, ez.shape),
                 np.broadcast_to(hub[:, None, 1] / hz, ez.shape),
-                rod_radius / ez,
-                front,
+                rod_radius / np.minimum(ez, hz),
+                cos_view > margin,
+                c_p - shift,
+                hub - shift,
             )
         )
-    return RodImages(*(np.stack([a, b]) for a, b in zip(*out)))
+    return RodImages(
+        *(np.stack([a, b]) for a, b in zip(*out)), axis=axis, length=length, radius=radius, rod_radius=rod_radius
+    )
 
 
 SILHOUETTES = ("ellipse", "circle")

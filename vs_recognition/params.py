@@ -279,10 +279,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("interpolation", "bilinear", "how samples read the score maps", choices=INTERPOLATIONS),
     ParamSpec(
         "self_occlusion",
-        "balls",
+        "balls_rods",
         "what of its own marker the model lets hide a ball's samples: balls (a nearer ball's silhouette: the "
-        "hidden samples read the nearer ball's colour), balls_rods (also the grey rod that joins a ball to the "
-        "centre where it runs in front of the ball: those samples read nothing; costs CPU) or none",
+        "hidden samples read the nearer ball's colour), balls_rods (also the grey rods that join the balls to the "
+        "centre, where one runs in front of a ball: those samples read nothing) or none",
         choices=("balls_rods", "balls", "none"),
     ),
     ParamSpec(

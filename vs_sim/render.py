@@ -26,7 +26,7 @@ The marker (``add_marker``): three balls of ``MARKER_BALL_RADIUS`` at ``MARKER_B
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -503,9 +503,13 @@ def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int | N
     )
 
 
-def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS) -> int:
+def add_marker(
+    client: int, *, rods: bool | Collection[str] = True, sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS
+) -> int:
     """The 3-D marker as a visual-only multibody whose base frame is Σ_M; returns the body id. The balls are
-    true spheres (``add_sphere_visual``)."""
+    true spheres (``add_sphere_visual``). ``rods``: all the rods and the hub (True), none (False), or only the
+    rods of the named balls, without the hub (an experiment's marker: ``benchmarks/bench_bias.py --isolate``)."""
+    drawn = set(MARKER_BALLS) if rods is True else set(rods or ())
     vis, pos, orn = [], [], []
     for name, centre in MARKER_BALLS.items():
         vis.append(
@@ -513,7 +517,7 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
         )
         pos.append([float(v) for v in centre])
         orn.append([0.0, 0.0, 0.0, 1.0])
-        if rods:
+        if name in drawn:
             length = float(np.linalg.norm(centre)) - MARKER_BALL_RADIUS
             vis.append(
                 p.createVisualShape(
@@ -527,7 +531,7 @@ def add_marker(client: int, *, rods: bool = True, sphere_subdivisions: int | Non
             pos.append([float(v) for v in centre / np.linalg.norm(centre) * (length / 2.0)])
             orn.append(_z_to(centre))
     hub = -1
-    if rods:
+    if rods is True:
         hub = p.createVisualShape(
             p.GEOM_SPHERE, radius=1.5 * ROD_RADIUS, rgbaColor=list(ROD_COLOUR), physicsClientId=client
         )
@@ -789,7 +793,7 @@ class MarkerScene:
         hfov_deg: float = CAMERA_HFOV_DEG,
         *,
         w_T_c=None,
-        rods: bool = True,
+        rods: bool | Collection[str] = True,
         room: bool = False,
         lighting: Lighting = Lighting(),
         effects: ImageEffects = ImageEffects(),

@@ -154,7 +154,7 @@ OVERLAP = se3_to_psi(pin.SE3(pin.exp3(np.radians(-25.0) * np.array([0.0, 1.0, 0.
 
 def test_a_ball_the_model_itself_hides_reads_the_nearer_balls_colour(scene):
     L, R = scene.render(psi_to_se3(OVERLAP))
-    seen = Fitness(scene.rig)
+    seen = Fitness(scene.rig, FitnessConfig(self_occlusion="balls"))
     blind = Fitness(scene.rig, FitnessConfig(self_occlusion="none"))
     ch = seen.channels(seen.project(OVERLAP[None]))
     assert ch is not None and np.any(ch[0, 0, 0] == 2) and np.all(ch[1, 0, 0] == 0)  # red partly behind blue (left)
@@ -200,7 +200,8 @@ def test_the_models_rods_lie_where_the_rendered_rods_are(scene):
         if covered[c].any():
             assert own[covered[c]].mean() < 0.3
         assert own[~covered[c]].mean() > 0.85
-    assert Fitness(scene.rig).channels(Fitness(scene.rig).project(psi[None])) is None  # "balls": no rods
+    balls = Fitness(scene.rig, FitnessConfig(self_occlusion="balls"))
+    assert balls.channels(balls.project(psi[None])) is None  # "balls": no rods, and no ball hides another here
 
 
 def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray) -> np.ndarray:
