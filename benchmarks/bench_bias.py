@@ -233,49 +233,56 @@ def optimum_offsets(F, images, psi) -> np.ndarray:
 def isolate(depths) -> dict:
     """Variants that each remove or restore one suspected cause: the sample pattern (the first default's 32 +
     32 points over 0.4-0.95 / 1.05-1.35 vs the rim pattern of 128 + 128 over 0.8-0.98 / 1.02-1.2, and 64 +
-    64 / 256 + 256 of each), the model's self-occlusion (a nearer ball hides part of another), the marker's
-    grey rods in the images (not in the default model; ``balls_rods`` models them), the reading of the score
-    maps (bilinear vs nearest pixel) and the silhouette model (ellipse vs the r/z circle)."""
+    64 / 256 + 256 of each), the model's self-occlusion (a nearer ball hides part of another; ``balls_rods``,
+    the default: the rods too, by an exact ray test), the marker's grey rods in the images (none, or one
+    ball's rod only, against a model of the balls only), the reading of the score maps (bilinear vs nearest
+    pixel) and the silhouette model (ellipse vs the r/z circle)."""
     from vs_recognition.fitness import Fitness, FitnessConfig
 
     blind = dict(self_occlusion="none")
+    balls = dict(self_occlusion="balls")
     variants = [
-        ("rim 128+128, self-occlusion (the default)", {}, {}),
-        ("rim 128+128, no self-occlusion", {}, blind),
-        ("rim 128+128, self-occlusion, images without rods", {"rods": False}, {}),
-        ("rim 128+128, self-occlusion with the rods (balls_rods)", {}, dict(self_occlusion="balls_rods")),
-        ("rim 128+128, self-occlusion, nearest pixel", {}, dict(interpolation="nearest")),
-        ("rim 128+128, self-occlusion, circle", {}, dict(silhouette="circle")),
-        ("rim 64+64, self-occlusion", {}, dict(samples_inner=64, samples_outer=64)),
-        ("first pattern 32+32, no self-occlusion (the old default)", {}, dict(OLD_PATTERN, **blind)),
-        ("first pattern 32+32, self-occlusion", {}, OLD_PATTERN),
-        ("first pattern 256+256, self-occlusion", {}, dict(OLD_PATTERN, samples_inner=256, samples_outer=256)),
+        ("rim 128+128, balls and rods in the model (balls_rods, the default)", True, {}),
+        ("rim 128+128, balls only in the model (the previous default)", True, balls),
+        ("rim 128+128, no self-occlusion", True, blind),
+        ("rim 128+128, balls only, images without rods", False, balls),
+        ("rim 128+128, balls only, images with red's rod only", ("red",), balls),
+        ("rim 128+128, balls only, images with green's rod only", ("green",), balls),
+        ("rim 128+128, balls only, images with blue's rod only", ("blue",), balls),
+        ("rim 128+128, balls and rods, nearest pixel", True, dict(interpolation="nearest")),
+        ("rim 128+128, balls and rods, circle", True, dict(silhouette="circle")),
+        ("rim 64+64, balls and rods", True, dict(samples_inner=64, samples_outer=64)),
+        ("first pattern 32+32, no self-occlusion (the first default)", True, dict(OLD_PATTERN, **blind)),
+        ("first pattern 32+32, balls and rods", True, OLD_PATTERN),
+        ("first pattern 256+256, balls and rods", True, dict(OLD_PATTERN, samples_inner=256, samples_outer=256)),
     ]
+    poses = grid(depths)
+    shots = {}
+    for rods in dict.fromkeys(v[1] for v in variants):  # the images of each marker variant (rods drawn)
+        with MarkerScene(rods=rods) as scene:
+            rig = scene.rig
+            shots[rods] = [scene.render(psi_to_se3(p["psi"])) for p in poses]
     rows = []
-    with MarkerScene() as scene, MarkerScene(rods=False) as bare:
-        poses = grid(depths)
-        shots = {True: [scene.render(psi_to_se3(p["psi"])) for p in poses]}
-        shots[False] = [bare.render(psi_to_se3(p["psi"])) for p in poses]
-        for name, scene_kw, fit_kw in variants:
-            F = Fitness(scene.rig, FitnessConfig(**fit_kw))
-            images = shots[scene_kw.get("rods", True)]
-            offs = np.array([optimum_offsets(F, im, p["psi"]) for p, im in zip(poses, images)])
-            row = {
-                "variant": name,
-                "fitness": fit_kw,
-                "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
-                "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
-                "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES)) for o in offs)),
-                "poses": len(offs),
-                "offsets": offs.tolist(),
-            }
-            rows.append(row)
-            print(
-                f"  {name:58s} max|.| "
-                + " ".join(f"{a} {row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
-                + f"  in bounds {row['poses_within_bounds']}/{row['poses']}",
-                flush=True,
-            )
+    for name, rods, fit_kw in variants:
+        F = Fitness(rig, FitnessConfig(**fit_kw))
+        offs = np.array([optimum_offsets(F, im, p["psi"]) for p, im in zip(poses, shots[rods])])
+        row = {
+            "variant": name,
+            "fitness": fit_kw,
+            "image_rods": list(rods) if isinstance(rods, tuple) else rods,
+            "mean_offset": dict(zip(AXES, offs.mean(axis=0).tolist())),
+            "max_abs_offset": dict(zip(AXES, np.abs(offs).max(axis=0).tolist())),
+            "poses_within_bounds": int(sum(all(abs(o[j]) <= BOUNDS[a] for j, a in enumerate(AXES)) for o in offs)),
+            "poses": len(offs),
+            "offsets": offs.tolist(),
+        }
+        rows.append(row)
+        print(
+            f"  {name:66s} max|.| "
+            + " ".join(f"{a} {row['max_abs_offset'][a] * 1e3:.2f}" for a in AXES)
+            + f"  in bounds {row['poses_within_bounds']}/{row['poses']}",
+            flush=True,
+        )
     return {
         "rows": rows,
         "depths": list(depths),
@@ -285,11 +292,19 @@ def isolate(depths) -> dict:
     }
 
 
+#: the fitness variants the cost is measured for, against the default (the first)
+COST_VARIANTS = (
+    ("default (rim 128+128, balls and rods)", {}),
+    ("balls only (rim 128+128)", dict(self_occlusion="balls")),
+    ("first pattern (32+32, none)", dict(OLD_PATTERN, self_occlusion="none")),
+)
+
+
 def cost(pairs: int = 10, block: int = 20) -> dict:
     """CPU time of one ``Recogniser.step`` (one generation: GA operators + fitness of the population) with
-    the default fitness (A) and with the first pattern without self-occlusion (B), population 100 and 400,
-    tracking at 1.1 m on a still pair: A and B in turn, ``block`` generations each, ``pairs`` times; the
-    ratio is taken pair by pair (process CPU time, so the other processes' load shows less)."""
+    each of ``COST_VARIANTS``, population 100 and 400, tracking at 1.1 m on a still pair: the variants in
+    turn, ``block`` generations each, ``pairs`` times; the ratio of the default to each is taken round by
+    round (process CPU time, so the other processes' load shows less)."""
     from dataclasses import replace
 
     out = []
@@ -298,32 +313,38 @@ def cost(pairs: int = 10, block: int = 20) -> dict:
         images = scene.render(psi_to_se3(pose["psi"]))
         for population in (100, 400):
             recs = []
-            for kw in ({}, dict(OLD_PATTERN, self_occlusion="none")):
+            for _, kw in COST_VARIANTS:
                 ga, fit = presets.configs("suite", seed=0, population=population)
                 rec = Recogniser(scene.rig, ga, replace(fit, **kw))
                 start_near(rec, pose["psi"], 0)
                 for _ in range(10):
                     rec.step(*images)
                 recs.append(rec)
-            ms: list[list[float]] = [[], []]
+            ms: list[list[float]] = [[] for _ in recs]
             for _ in range(pairs):
                 for rec, t in zip(recs, ms):
                     t0 = time.process_time()
                     for _ in range(block):
                         rec.step(*images)
                     t.append((time.process_time() - t0) / block * 1e3)
-            a, b = np.array(ms[0]), np.array(ms[1])
-            out.append(
-                {
-                    "population": population,
-                    "ms_default": float(np.median(a)),
-                    "ms_old_pattern": float(np.median(b)),
-                    "ratio_median": float(np.median(a / b)),
-                    "ratio_min": float((a / b).min()),
-                    "ratio_max": float((a / b).max()),
-                }
-            )
-            print(f"  population {population}: {out[-1]}", flush=True)
+            a = np.array(ms[0])
+            row = {"population": population, "variants": []}
+            for (name, kw), t in zip(COST_VARIANTS, ms):
+                ratio = a / np.array(t)
+                row["variants"].append(
+                    {
+                        "variant": name,
+                        "fitness": kw,
+                        "ms": float(np.median(t)),
+                        "default_over_this": {
+                            "median": float(np.median(ratio)),
+                            "min": float(ratio.min()),
+                            "max": float(ratio.max()),
+                        },
+                    }
+                )
+            out.append(row)
+            print(f"  population {population}: {row}", flush=True)
     return {"rows": out, "pairs": pairs, "block": block}
 
 
@@ -358,21 +379,25 @@ def isolate_table(doc: dict) -> str:
 
 def cost_table(doc: dict) -> str:
     f = doc["figures"]
+    names = [v["variant"] for v in f["rows"][0]["variants"]]
     lines = [
         f"Cost of the fitness (`benchmarks/bench_bias.py --cost`): CPU time of one generation (GA + fitness of the "
-        f"population) on a still pair at 1.1 m, the default fitness (rim 128+128 points, self-occlusion) and the "
-        f"first pattern (32+32, none), in turn {f['pairs']} times {f['block']} generations; the ratio is taken "
-        f"pair by pair (median, min-max). Milliseconds from a shared, loaded machine: compare the ratio, not the "
-        f"times.",
+        f"population) on a still pair at 1.1 m for each fitness variant, in turn {f['pairs']} times {f['block']} "
+        f"generations; the ratio of the default to each is taken round by round (median, min-max). Compare the "
+        f"ratios, not the milliseconds, when the machine was loaded (the provenance line).",
         "",
-        "| population | default [ms] | first pattern [ms] | ratio (min-max) |",
-        "|---|---|---|---|",
+        "| population | "
+        + " | ".join(f"{n} [ms]" for n in names)
+        + " | "
+        + " | ".join(f"default / {n}" for n in names[1:])
+        + " |",
+        "|---|" + "---|" * (2 * len(names) - 1),
     ]
     for r in f["rows"]:
-        lines.append(
-            f"| {r['population']} | {r['ms_default']:.2f} | {r['ms_old_pattern']:.2f} | "
-            f"{r['ratio_median']:.2f} ({r['ratio_min']:.2f}-{r['ratio_max']:.2f}) |"
-        )
+        ms = " | ".join(f"{v['ms']:.2f}" for v in r["variants"])
+        ratio = [v["default_over_this"] for v in r["variants"][1:]]
+        ratios = " | ".join(f"{q['median']:.2f} ({q['min']:.2f}-{q['max']:.2f})" for q in ratio)
+        lines.append(f"| {r['population']} | {ms} | {ratios} |")
     lines += ["", f"({provenance_line(doc)}.)"]
     return "\n".join(lines)
 
@@ -400,7 +425,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
     ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
-    ap.add_argument("--cost", action="store_true", help="CPU per generation (default vs first) -> bench_bias_cost.json")
+    ap.add_argument("--cost", action="store_true", help="CPU per generation of COST_VARIANTS -> bench_bias_cost.json")
     a = ap.parse_args()
     if a.write_docs:
         write_docs()

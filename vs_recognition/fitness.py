@@ -27,11 +27,17 @@ cost ``--cost`` are tabulated in the README).
 The model knows its own marker: where a nearer ball hides part of a ball in one image
 (``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
 the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
-ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` also
-knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``): where a
-rod runs in front of its ball, the inner points it covers read nothing (channel 3 of the score map,
-always 0), so F neither gains nor loses by where the real rod lies (``model.RodImages``). It is not
-the default: it costs CPU for a small gain (the isolating experiment in the README).
+ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` (the
+default) also knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``):
+where a rod runs in front of a ball -- its own rod where it leaves the ball on the side a camera sees
+(also at the limb: the rod is 8 mm thick), or another ball's rod -- the inner points it covers read
+nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
+(``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
+cylinder before the ball's sphere, ``_rod_before_ball``) on the few points a 2-D test near the rod's
+image leaves. The hub sphere at the centre is not modelled: it lies far from every ball. Without the
+rods in the model the still-camera optimum left the bias bounds at two poses of the working range
+(``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
+tabulates them).
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
@@ -90,6 +96,7 @@ and F decides. The reported fitness is F alone.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -444,7 +451,20 @@ class Fitness:
                 u, v = block_maps(c, b)
                 read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
                 terms[c, b] = (read @ self._weights_u8).T
+                if ch is not None:
+                    self._renormalise_covered(terms[c, b], read, ch[c, b])
         return terms
+
+    def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, ch: np.ndarray) -> None:
+        """Inner samples a rod covers (channel 3) read 0; the inner mean of their rows is taken over the samples
+        the model predicts visible instead, so F's scale does not depend on how much of a ball the model's
+        rods hide: mean_inner = Σ s / (n_inner - m) for m covered points, added to ``terms`` (N, 3) in place."""
+        ni = self.n_inner
+        m = np.count_nonzero(ch[..., :ni] == 3, axis=-1)  # (N, 3 balls)
+        n, k = np.nonzero(m)
+        if n.size:
+            inner = read[k, n, :ni].sum(axis=-1, dtype=np.float32) / np.float32(255.0)
+            terms[n, k] += inner * (np.float32(1.0) / (ni - m[n, k]) - np.float32(1.0) / ni)
 
     def _extent(self, coef: np.ndarray, axis: int) -> tuple[float, float]:
         """(min, max) over one camera's silhouettes (N, 3, [x0, m0, m1]) that bound their sample points along
@@ -527,24 +547,31 @@ def _rod_before_ball(
 ) -> np.ndarray:
     """(M,) bool: the rays t d (t > 0, from the camera's centre; d (M, 3)) meet the rod -- the cylinder of radius
     r_rod about ``rod_ball`` + s ``axis``, sqrt(r² - r_rod²) <= s <= ``length`` (from where it enters its ball to
-    the hub) -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the camera's frame)."""
-    dd = np.einsum("mi,mi->m", d, d)
-    dc = np.einsum("mi,mi->m", d, ball)
-    disc = dc * dc - dd * (np.einsum("mi,mi->m", ball, ball) - r * r)
+    the hub), its side or an end -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the
+    camera's frame). The ray is inside the finite cylinder on the intersection of two intervals of t: inside the
+    infinite one (a quadratic in t; all t or none for a ray parallel to the axis) and between the two end planes."""
+    dot = functools.partial(np.einsum, "mi,mi->m")
+    dc = dot(d, ball)
+    dd = dot(d, d)
+    disc = dc * dc - dd * (dot(ball, ball) - r * r)
     t_ball = np.where(disc > 0.0, (dc - np.sqrt(np.maximum(disc, 0.0))) / dd, np.inf)
-    da = np.einsum("mi,mi->m", d, axis)
-    ma = -np.einsum("mi,mi->m", rod_ball, axis)  # the camera's centre relative to the rod, along its axis
+    da = dot(d, axis)
+    ma = -dot(rod_ball, axis)  # the camera's centre, along the rod's axis from its ball's centre
     d_perp = d - da[:, None] * axis
     m_perp = -rod_ball - ma[:, None] * axis
-    a = np.einsum("mi,mi->m", d_perp, d_perp)
-    b = 2.0 * np.einsum("mi,mi->m", d_perp, m_perp)
-    cc = np.einsum("mi,mi->m", m_perp, m_perp) - r_rod * r_rod
+    a, b = dot(d_perp, d_perp), 2.0 * dot(d_perp, m_perp)
+    cc = dot(m_perp, m_perp) - r_rod * r_rod
     disc = b * b - 4.0 * a * cc
-    ok = (disc >= 0.0) & (a > 1e-18)
-    root = np.sqrt(np.maximum(disc, 0.0))
     s_min = np.sqrt(max(r * r - r_rod * r_rod, 0.0))
-    hit = np.zeros(d.shape[0], dtype=bool)
-    for t in ((-b - root) / np.maximum(2.0 * a, 1e-18), (-b + root) / np.maximum(2.0 * a, 1e-18)):
-        s = ma + t * da  # where the ray meets the cylinder, along the rod's axis from its ball's centre
-        hit |= ok & (t > 0.0) & (t < t_ball) & (s >= s_min) & (s <= length)
-    return hit
+    with np.errstate(divide="ignore", invalid="ignore"):
+        parallel = a < 1e-18
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t1 = np.where(parallel, np.where(cc < 0.0, -np.inf, np.inf), (-b - root) / (2.0 * a))
+        t2 = np.where(parallel, np.where(cc < 0.0, np.inf, -np.inf), (-b + root) / (2.0 * a))
+        t1 = np.where(~parallel & (disc < 0.0), np.inf, t1)
+        ta, tb = (s_min - ma) / da, (length - ma) / da
+        between = (ma >= s_min) & (ma <= length)  # a ray across the axis (da = 0) stays at s = ma
+        lo = np.where(da != 0.0, np.minimum(ta, tb), np.where(between, -np.inf, np.inf))
+        hi = np.where(da != 0.0, np.maximum(ta, tb), np.where(between, np.inf, -np.inf))
+    t_in = np.maximum(np.maximum(t1, lo), 0.0)
+    return (t_in < np.minimum(t2, hi)) & (t_in < t_ball)

@@ -182,17 +182,28 @@ def test_the_still_estimate_is_unbiased_within_the_bounds_at_an_overlapping_pose
     assert np.all(np.abs(mean) <= bounds), mean
 
 
-def test_the_models_rods_lie_where_the_rendered_rods_are(scene):
+@pytest.mark.parametrize(
+    "depth, tilt_deg, least",
+    [
+        (0.8, 25.0, {1: 4}),  # green's rod runs in front of its ball
+        (1.4, 25.0, {1: 4}),
+        (1.4, -25.0, {0: 1}),  # red's rod leaves its ball at the limb (the bias benchmark's worst pose before)
+    ],
+)
+def test_the_models_rods_lie_where_the_rendered_rods_are(scene, depth, tilt_deg, least):
     """``self_occlusion="balls_rods"``: the inner samples the model says its rods cover read grey (s_k about 0)
-    in vs_sim's render, the other inner samples read their ball; a rod behind its ball covers nothing."""
-    psi = se3_to_psi(pin.SE3(pin.exp3(np.radians(25.0) * np.array([1.0, 0.0, 0.0])), np.array([0.0, 0.0, 0.8])))
+    in vs_sim's render, the other inner samples read their ball; a rod behind its ball covers nothing.
+    ``least``: ball -> the fewest samples its rod covers in the left image."""
+    psi = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt_deg) * np.array([1.0, 0.0, 0.0])), np.array([0.0, 0.0, depth])))
     L, R = scene.render(psi_to_se3(psi))
     fit = Fitness(scene.rig, FitnessConfig(self_occlusion="balls_rods"))
     proj = fit.project(psi[None])
     ch = fit.channels(proj)
     assert ch is not None
     covered = ch[:, 0, :, : fit.n_inner] == 3  # (2 cameras, 3 balls, inner samples)
-    assert covered.sum() >= 4 and not np.any(covered[:, 2])  # blue's rod runs away from the camera, behind it
+    assert not np.any(covered[:, 2])  # blue's rod runs away from the camera, behind it
+    for ball, n in least.items():
+        assert covered[0, ball].sum() >= n, covered.sum(axis=-1)
     map_u, map_v = fit.sample_maps(proj)
     for c, image in enumerate((L, R)):
         maps, u0, v0 = fit.box_scores(image, map_u[c], map_v[c])
@@ -226,6 +237,11 @@ def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray
         else:
             read = np.take_along_axis(out, ch[c][..., None], axis=-1)[..., 0].transpose(1, 0, 2)
         terms[c] = (read @ fit.weights.astype(np.float32) / np.float32(255.0)).T
+        if ch is not None:  # a row whose inner points a rod covers (channel 3): the inner mean over the others
+            ni = fit.n_inner
+            visible = (ch[c][..., :ni] != 3).sum(axis=-1)  # (N, 3)
+            inner = read.transpose(1, 0, 2)[..., :ni].sum(axis=-1) / np.float32(255.0)  # (N, 3)
+            terms[c] += np.where(visible < ni, inner / np.maximum(visible, 1) - inner / ni, 0.0).astype(np.float32)
     return terms
 
 
@@ -262,3 +278,38 @@ def test_the_block_reading_gives_the_reference_terms_on_random_populations(reque
         ref = _reference_terms(fit, psi, L, R)
         assert np.any(ref > top)  # the population sees the marker (near: well; wide: some samples)
         np.testing.assert_allclose(got, ref, rtol=1e-5, atol=1e-6)
+
+
+def test_a_ray_meets_a_rod_before_a_ball_only_where_the_rod_is_in_front():
+    """``_rod_before_ball`` on hand-made geometry (camera at the origin looking along +z): a ball at 1 m, a
+    rod across it in front, behind, too short to reach the ray, beside the ray, along the ray (end on, parallel
+    to the axis: the end cap covers), and a rod's part inside its own ball (not drawn)."""
+    from vs_recognition.fitness import _rod_before_ball
+
+    r, r_rod = 0.025, 0.004
+    ball = np.array([0.0, 0.0, 1.0])
+    x = np.array([1.0, 0.0, 0.0])
+
+    def hit(d, rod_ball, axis, length):
+        return bool(
+            _rod_before_ball(
+                np.array([d], float),
+                ball[None],
+                np.array([rod_ball], float),
+                np.array([axis], float),
+                np.array([length]),
+                r,
+                r_rod,
+            )[0]
+        )
+
+    ahead = [0.0, 0.0, 1.0]
+    assert hit(ahead, [-0.1, 0.0, 0.9], x, 0.2)  # a rod across the ball, 0.1 m in front
+    assert not hit(ahead, [-0.1, 0.0, 1.1], x, 0.2)  # the same rod behind it
+    assert not hit(ahead, [-0.1, 0.0, 0.9], x, 0.05)  # ends before the ray (x from -0.075 to -0.05)
+    assert not hit([0.0, 0.01, 1.0], [-0.1, 0.0, 0.9], x, 0.2)  # passes 9 mm beside the ray (radius 4 mm)
+    assert hit([0.0, 0.003, 1.0], [-0.1, 0.0, 0.9], x, 0.2)  # 2.7 mm beside it: on the rod
+    assert hit(ahead, [0.0, 0.0, 1.0], [0.0, 0.0, -1.0], 0.15)  # its own rod pointing at the camera, end on
+    assert not hit(ahead, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], 0.15)  # pointing away: behind its ball
+    # the rod of the ball itself, leaving it sideways: the ray through the ball's centre meets the sphere first
+    assert not hit(ahead, [0.0, 0.0, 1.0], x, 0.15)
