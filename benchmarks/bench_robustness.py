@@ -6,8 +6,8 @@ ball occluded, the marker partly outside the view and the marker leaving the vie
     .venv/bin/python benchmarks/bench_robustness.py --write-docs  # README table + plot from the JSON
     .venv/bin/python benchmarks/bench_robustness.py --quick       # 1 pose, 2 seeds, no JSON
 
-Two measurements per condition (chosen to fit a shared 2-core machine at a load of about 20: one pose, 3 seeds;
-``POSES`` holds a second one for ``measure(2, ...)``):
+Two measurements per condition, at each of ``POSES`` (``--poses 1``: the first only, to fit a loaded machine), 3
+seeds:
 
 * **tracking** (the servo's situation): the population starts uniform in a box around the truth (±30 mm x, y,
   ±50 mm z, ±0.05 ε; ``bench_bias.start_near``); 30 frames with the hand still, then one 2 s period of a cosine
@@ -339,12 +339,15 @@ def write_docs() -> None:
 
 
 def main() -> int:
-    a = measure_cli.parser(__doc__).parse_args()
+    ap = measure_cli.parser(__doc__)
+    ap.add_argument("--poses", type=int, default=len(POSES), choices=range(1, len(POSES) + 1), help="of POSES")
+    a = ap.parse_args()
     if a.write_docs:
         write_docs()
         return 0
     cv2.setNumThreads(1)
-    return measure_cli.measure_and_write(RESULT, lambda: measure(1, range(2 if a.quick else 3)), quick=a.quick)
+    poses = 1 if a.quick else a.poses
+    return measure_cli.measure_and_write(RESULT, lambda: measure(poses, range(2 if a.quick else 3)), quick=a.quick)
 
 
 if __name__ == "__main__":
