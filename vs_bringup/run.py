@@ -356,7 +356,7 @@ class Run:
                 },
                 name="recorder",
             )
-            self.wait_ready("recorder", "vs_record", 60.0)
+            self.wait_ready("recorder", sc.RECORDER_NODE, 60.0)
             self.say("recorder up")
         if self.live:
             host, _, port = self.live.rpartition(":")

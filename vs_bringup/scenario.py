@@ -39,6 +39,8 @@ from typing import Any
 
 import yaml
 
+from vs_interfaces.contract import TOPICS
+
 from . import presets
 
 #: Executables a scenario may start, and the ROS node name each one creates (used to see it is up).
@@ -355,6 +357,9 @@ def _allowed(spec) -> str:
     return kind + (f", {spec.constraints}" if spec.constraints else "")
 
 
+RECORDER_NODE = "vs_record"  #: vs-record's node name
+
+
 def node_params(s: dict, name: str) -> dict:
     """Parameters of node ``name`` with the scenario-wide values (clock mode, seed, mff) filled in."""
     spec = s["nodes"][name]
@@ -365,12 +370,17 @@ def node_params(s: dict, name: str) -> dict:
         # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 3 s
         params.setdefault("startup_settle", 3.0)
         others = [EXECUTABLES[sp["executable"]] for n, sp in s["nodes"].items() if sp["executable"] != "vs-sim"]
-        params.setdefault("startup_wait_for_nodes", (["vs_record"] if s["record"]["enabled"] else []) + others or [""])
+        recorder = [RECORDER_NODE] if s["record"]["enabled"] else []
+        params.setdefault("startup_wait_for_nodes", recorder + others or [""])
     if exe == "vs-recognition":
         params["mff"] = s["mff"]
         # wait (wall clock) for a late frame joint state rather than skip MFF: reproducible under load
         params.setdefault("joint_state_wait", 0.5)
         params.setdefault("seed", s["seed"])
+        # its first estimates reach the recorder also when it joins a running graph (a respawn, issue #17)
+        rec = s["record"]
+        if rec["enabled"] and (not rec["topics"] or TOPICS.pose_estimate in rec["topics"]):
+            params.setdefault("publish_match_wait_for_nodes", [RECORDER_NODE])
     return params
 
 

@@ -111,20 +111,28 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
 
 
 def wait_publishers_matched(
-    node, publishers, timeout: float, poll: float = 0.02, settle: float = 0.0
-) -> dict[str, tuple[int, int]]:
+    node, publishers, timeout: float, poll: float = 0.02, settle: float = 0.0, subscriber_nodes=()
+) -> dict[str, object]:
     """Block (a worker thread, not a callback) until each publisher has matched, on the writer side, every
     subscription the graph shows on its topic, or ``timeout`` wall seconds passed. A node that comes up in a
     running graph (a respawned one) loses what it publishes before its writers matched the readers (DDS
     volatile durability), even after the readers reported the match. With ``settle`` > 0 the state must also
     hold that long with the subscriber counts unchanged (a joining node's graph may not show every reader yet).
-    Returns what is still unmatched: ``{topic: (matched, shown)}`` (empty: all matched)."""
+    ``subscriber_nodes``: nodes that must also be seen subscribing to at least one of the publishers' topics
+    (their subscriptions then count among the matched ones): a joining node's discovery can take longer than
+    any settle time to show a reader, under load (issue #17: a respawned recogniser lost its first estimates to
+    the recorder after a 0.5 s settle). Returns what is still missing: ``{topic: (matched, shown)}`` and
+    ``{"node NAME": "no subscription seen"}`` (empty: all matched)."""
     end = time.monotonic() + timeout
     since: float | None = None  # when the state became all-matched with the current subscriber counts
     counts: list[int] | None = None
+    topics = {p.topic_name for p in publishers}
     while True:
         shown = [node.count_subscribers(p.topic_name) for p in publishers]
-        short = unmatched_publishers(node, publishers, shown)
+        short: dict[str, object] = dict(unmatched_publishers(node, publishers, shown))
+        for name in subscriber_nodes:
+            if not topics & subscribed_topics(node, name):
+                short[f"node {name}"] = "no subscription seen"
         now = time.monotonic()
         if short:
             since = None
@@ -134,6 +142,16 @@ def wait_publishers_matched(
         if (since is not None and now - since >= settle) or now >= end:
             return short
         time.sleep(poll)
+
+
+def subscribed_topics(node, name: str, namespace: str = "/") -> set[str]:
+    """The topics the graph shows node ``name`` subscribing to (empty while the node is not seen)."""
+    from rclpy.node import NodeNameNonExistentError
+
+    try:
+        return {t for t, _types in node.get_subscriber_names_and_types_by_node(name, namespace)}
+    except NodeNameNonExistentError:  # the node is not seen (yet)
+        return set()
 
 
 def unmatched_publishers(node, publishers, shown: list[int] | None = None) -> dict[str, tuple[int, int]]:

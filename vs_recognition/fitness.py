@@ -110,6 +110,7 @@ from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
+ROD = 3  #: the channel a point covered by one of the marker's rods reads (the score map's fourth, always 0)
 READ_BLOCK = 32  #: individuals read per block in ``Fitness.ball_terms_on`` (a block's temporaries stay in cache)
 
 
@@ -201,6 +202,9 @@ class Fitness:
         self._pattern_h = np.stack([np.ones(len(pattern)), pattern[:, 0], pattern[:, 1]]).astype(np.float32)  # (3, S)
         self.n_samples = pattern.shape[0]
         self._reach = (float(np.abs(self._pattern_u).max()), float(np.abs(self._pattern_v).max()))
+        angle = np.arctan2(pattern[: self.n_inner, 1], pattern[: self.n_inner, 0])  # in [-π, π]
+        by_angle = np.argsort(angle)
+        self._inner_by_angle = (by_angle, angle[by_angle])  # the inner points sorted by angle (rod windows)
         self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
         self._interp = INTERPOLATIONS[self.config.interpolation]
         w = np.zeros(self.n_samples, dtype=np.float32)
@@ -339,10 +343,12 @@ class Fitness:
         when it leaves at the limb: the rod is thick, ``RodImages.visible``), another ball's rod where it
         runs in front of it.
 
-        Two tests, cheap first: in 2-D, the rows (camera, individual, ball k, rod j) whose rod segment comes
-        within reach of k's inner region, then their inner samples within the rod image's half-width of the
-        rod's line; in 3-D, for those samples only, the exact one: the sample's ray meets rod j's cylinder
-        (between where it enters ball j and the hub) before it meets ball k's sphere."""
+        Cheap tests first, in 2-D: the rows (camera, individual, ball k, rod j) whose rod segment comes within
+        reach of k's inner region; in a row of its own rod, the inner points within an angular window about
+        the rod's direction in the pattern's frame (``_own_rod_candidates``: a few of ``n_inner``); in a row
+        of another ball's rod (rare), the inner points within the rod image's half-width of its line. Then,
+        for those points only, the exact test in 3-D: the point's ray meets rod j's cylinder (between where
+        it enters ball j and the hub) before it meets ball k's sphere."""
         rods = proj.rods
         assert rods is not None
         rad = self._silhouette_bound(proj)
@@ -354,19 +360,35 @@ class Fitness:
         px, py = dx - t * sx[..., None, :], dy - t * sy[..., None, :]
         reach = rad[..., :, None] * self.config.inner_radii[1] + rods.half_width[..., None, :]
         own = np.eye(3, dtype=bool)
-        near = (px * px + py * py < reach * reach) & (~own | rods.visible[..., None, :])
+        # another ball's rod can cover ball k only if part of it is nearer than k's tangent points
+        tangent = np.sqrt(np.maximum(proj.dist**2 - rods.radius**2, 0.0))  # (2, N, ball k)
+        nearer = rods.nearest[..., None, :] < tangent[..., :, None]
+        near = (px * px + py * py < reach * reach) & np.where(own, rods.visible[..., None, :], nearer)
         c, n, k, j = np.nonzero(near)
         if c.size == 0:
             return None
-        qx, qy = self._inner_points(proj, (c, n, k), 0.0, 0.0)  # (R, n_inner) normalised image coordinates
-        norm = np.sqrt(seg[c, n, j])
-        ax, ay = qx - rods.ex[c, n, j, None], qy - rods.ey[c, n, j, None]
-        across = (ax * sy[c, n, j, None] - ay * sx[c, n, j, None]) / norm[:, None]
-        row, col = np.nonzero(np.abs(across) < rods.half_width[c, n, j, None])
-        if row.size == 0:
-            return None
+        rows, cols = [], []
+        mine = np.flatnonzero(k == j)
+        if mine.size:
+            r, col = self._own_rod_candidates(proj, (c[mine], n[mine], k[mine]))
+            rows.append(mine[r])
+            cols.append(col)
+        other = np.flatnonzero(k != j)  # another ball's rod (rare): every inner point is a candidate
+        if other.size:
+            rows.append(np.repeat(other, self.n_inner))
+            cols.append(np.tile(np.arange(self.n_inner), other.size))
+        row, col = np.concatenate(rows), np.concatenate(cols)
         c, n, k, j = c[row], n[row], k[row], j[row]
-        d = np.stack([qx[row, col], qy[row, col], np.ones(row.size)], axis=-1)  # the sample's ray, t d (t > 0)
+        pu, pv = self._pattern_u[col], self._pattern_v[col]
+        qx = proj.xn[c, n, k] + proj.m00[c, n, k] * pu + proj.m01[c, n, k] * pv
+        qy = proj.yn[c, n, k] + proj.m01[c, n, k] * pu + proj.m11[c, n, k] * pv
+        # the band: within the rod image's half-width of its line (the exact test below decides)
+        across = (qx - rods.ex[c, n, j]) * sy[c, n, j] - (qy - rods.ey[c, n, j]) * sx[c, n, j]
+        band = np.flatnonzero(np.abs(across) < rods.half_width[c, n, j] * np.sqrt(seg[c, n, j]))
+        if band.size == 0:
+            return None
+        c, n, k, j, col, qx, qy = (a[band] for a in (c, n, k, j, col, qx, qy))
+        d = np.stack([qx, qy, np.ones(band.size)], axis=-1)  # the point's ray, t d (t > 0)
         hit = _rod_before_ball(
             d,
             rods.centre[c, n, k],
@@ -379,8 +401,46 @@ class Fitness:
         if not hit.any():
             return None
         ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
-        ch[c[hit], n[hit], k[hit], col[hit]] = np.int8(3)
+        ch[c[hit], n[hit], k[hit], col[hit]] = np.int8(ROD)
         return ch
+
+    def _own_rod_candidates(self, proj: Projection, rows: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """(row, inner point) pairs that ball k's own rod may cover, for the (camera, individual, ball) ``rows``.
+
+        In the pattern's frame (p = M⁻¹ (q - centre), the silhouette is the unit disc) the rod's image is a
+        band from E's image towards H's, of half-width at most hw / λ_min(M), whose line passes the origin at
+        a distance δ (about 0: the rod's axis runs through the ball's centre). An inner point at radius ρ >=
+        ``inner_radii[0]`` and angle φ can lie in the band only if |sin(φ - θ)| <= (δ + hw_p) / ρ, θ the band's
+        direction: the pattern's points sorted by angle give that window by two binary searches. A window
+        wider than ±90° (a rod pointing at the camera, a small inner radius) takes every inner point."""
+        ni = self.n_inner
+        rods = proj.rods
+        a, b, d = proj.m00[rows], proj.m01[rows], proj.m11[rows]
+        det = a * d - b * b
+        x0, y0 = proj.xn[rows], proj.yn[rows]
+
+        def pattern_frame(x, y):
+            return (d * (x - x0) - b * (y - y0)) / det, (a * (y - y0) - b * (x - x0)) / det
+
+        ex, ey = pattern_frame(rods.ex[rows], rods.ey[rows])
+        hx, hy = pattern_frame(rods.hx[rows], rods.hy[rows])
+        ux, uy = hx - ex, hy - ey
+        length = np.maximum(np.hypot(ux, uy), 1e-12)
+        lam_min = 0.5 * (a + d) - np.sqrt(0.25 * (a - d) ** 2 + b * b)
+        hw = rods.half_width[rows] / np.maximum(lam_min, 1e-12)
+        offset = np.abs(ex * uy - ey * ux) / length
+        reach = (offset + hw) / max(self.config.inner_radii[0], 1e-6)
+        wide = (reach >= 1.0) | (length < hw)
+        half = np.where(wide, np.pi, np.arcsin(np.minimum(reach, 1.0)))
+        theta = np.arctan2(uy, ux)
+        order, angles = self._inner_by_angle
+        lo = np.searchsorted(angles, _wrap(theta - half))
+        hi = np.searchsorted(angles, _wrap(theta + half))
+        count = np.where(wide, ni, (hi - lo) % ni)
+        width = int(count.max(initial=0))
+        span = np.arange(width)
+        r, s = np.nonzero(span < count[:, None])
+        return r, order[(lo[r] + s) % ni]
 
     @staticmethod
     def _silhouette_bound(proj: Projection) -> np.ndarray:
@@ -399,7 +459,15 @@ class Fitness:
         if channels is not None:  # only the few (individual, ball) rows the marker hides in part read others
             n, b = np.nonzero((channels != balls[:, None].astype(channels.dtype)).any(axis=-1))
             if n.size:
-                own[b, n] = np.take_along_axis(out[n, b], channels[n, b][..., None].astype(np.intp), axis=-1)[..., 0]
+                ch = channels[n, b]  # (R, S)
+                ball = (ch != b[:, None]) & (ch != ROD)  # points another ball hides: gather its score
+                g = ball.any(axis=-1)
+                if g.any():
+                    idx = ch[g][..., None].astype(np.intp)
+                    own[b[g], n[g]] = np.take_along_axis(out[n[g], b[g]], idx, axis=-1)[..., 0]
+                rod = ~g  # rows only rods hide: their covered points read 0 (channel 3)
+                if rod.any():
+                    own[b[rod], n[rod]] = np.where(ch[rod] == ROD, np.uint8(0), own[b[rod], n[rod]])
         return own
 
     def box_scores(self, image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> tuple[np.ndarray | None, int, int]:
@@ -441,6 +509,8 @@ class Fitness:
                 return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
 
         terms = np.zeros(proj.xn.shape, dtype=np.float32)
+        # per (camera, individual, ball) the inner points a rod covers: their rows' inner mean is renormalised
+        covered = None if ch is None else np.count_nonzero(ch[..., : self.n_inner] == ROD, axis=-1)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
             maps, u0, v0 = self._box_scores(image, *ranges[c])
             if maps is None:  # every sample is off the image and reads 0
@@ -451,16 +521,16 @@ class Fitness:
                 u, v = block_maps(c, b)
                 read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
                 terms[c, b] = (read @ self._weights_u8).T
-                if ch is not None:
-                    self._renormalise_covered(terms[c, b], read, ch[c, b])
+                if covered is not None:
+                    self._renormalise_covered(terms[c, b], read, covered[c, b])
         return terms
 
-    def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, ch: np.ndarray) -> None:
-        """Inner samples a rod covers (channel 3) read 0; the inner mean of their rows is taken over the samples
-        the model predicts visible instead, so F's scale does not depend on how much of a ball the model's
-        rods hide: mean_inner = Σ s / (n_inner - m) for m covered points, added to ``terms`` (N, 3) in place."""
+    def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, m: np.ndarray) -> None:
+        """Inner samples a rod covers (channel ``ROD``) read 0; the inner mean of their rows is taken over the
+        samples the model predicts visible instead, so F's scale does not depend on how much of a ball the
+        model's rods hide: mean_inner = Σ s / (n_inner - m) for the m covered points of each row (``m`` (N, 3)),
+        added to ``terms`` (N, 3) in place."""
         ni = self.n_inner
-        m = np.count_nonzero(ch[..., :ni] == 3, axis=-1)  # (N, 3 balls)
         n, k = np.nonzero(m)
         if n.size:
             inner = read[k, n, :ni].sum(axis=-1, dtype=np.float32) / np.float32(255.0)
@@ -540,6 +610,11 @@ class Fitness:
                 raise ValueError(
                     f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
                 )
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles to [-π, π)."""
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _rod_before_ball(

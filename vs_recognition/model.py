@@ -133,7 +133,9 @@ class RodImages:
     (``hx``, ``hy``), and ``half_width`` = r_rod / (the rod's smallest depth), a bound on the half-width of the
     rod's image. 3-D, for the exact test (``Fitness`` casts each candidate sample's ray at the rod and at the
     ball): ``centre`` (2, N, 3, 3) each ball's centre in each camera's frame, ``hub`` (2, N, 3) H there,
-    ``axis`` (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|. ``visible`` (2, N, 3):
+    ``axis`` (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|, ``nearest`` (2, N, 3) the
+    rod's smallest distance from each camera's centre (a rod farther than a ball's tangent points, the
+    farthest points of it a camera sees, cannot cover that ball). ``visible`` (2, N, 3):
     some of the rod near its ball can face the camera (the angle between a_k and the view ray at E_k below
     90° + asin(r_rod / r), with a small margin); where it cannot, the ball hides the rod from that camera."""
 
@@ -145,10 +147,18 @@ class RodImages:
     visible: np.ndarray
     centre: np.ndarray
     hub: np.ndarray
+    nearest: np.ndarray
     axis: np.ndarray
     length: np.ndarray
     radius: float  #: the balls' radius r [m]
     rod_radius: float  #: r_rod [m]
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(...,) distance of the origin from the segments a-b (..., 3)."""
+    ab = b - a
+    t = np.clip(-np.einsum("...i,...i->...", a, ab) / np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-18), 0, 1)
+    return np.linalg.norm(a + t[..., None] * ab, axis=-1)
 
 
 def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, rod_radius: float) -> RodImages:
@@ -175,6 +185,7 @@ def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, r
                 cos_view > margin,
                 c_p - shift,
                 hub - shift,
+                _segment_distance(e - shift, hub[:, None, :] - shift) - rod_radius,
             )
         )
     return RodImages(

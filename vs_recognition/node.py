@@ -317,11 +317,18 @@ class RecognitionNode(Node):
             pubs.append(self.tf.publisher)
         t0 = time.monotonic()
         settle = self.settings.publish_match_settle if joining else 0.0
-        short = wait_publishers_matched(self, pubs, self.settings.publish_match_timeout, settle=settle)
+        short = wait_publishers_matched(
+            self,
+            pubs,
+            self.settings.publish_match_timeout,
+            settle=settle,
+            subscriber_nodes=self.settings.publish_match_wait_for_nodes,
+        )
         if short:
             self.get_logger().warning(
                 f"publishing the first estimate although the publishers have not matched every subscriber within "
-                f"publish_match_timeout {self.settings.publish_match_timeout:g} s (matched, shown): {short}"
+                f"publish_match_timeout {self.settings.publish_match_timeout:g} s (topic: (matched, shown), or a "
+                f"node of publish_match_wait_for_nodes not seen subscribing): {short}"
             )
         elif time.monotonic() - t0 > 0.05:
             self.get_logger().info(f"publishers matched every subscriber after {time.monotonic() - t0:.2f} s")

@@ -163,6 +163,13 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         60.0,
     ),
+    ParamSpec(
+        "publish_match_wait_for_nodes",
+        [""],
+        "before its first estimate, also wait (within publish_match_timeout) until the graph shows each of these "
+        "nodes subscribing to one of its topics and its publishers matched them (vs-run lists its recorder, "
+        "vs_record: a joining node's discovery can take longer than publish_match_settle to show a reader)",
+    ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(
         "ga_preset",
@@ -336,6 +343,7 @@ class Settings:
     opencv_threads: int
     publish_match_timeout: float = 5.0
     publish_match_settle: float = 0.5
+    publish_match_wait_for_nodes: tuple[str, ...] = ()
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
@@ -380,6 +388,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
         opencv_threads=v["opencv_threads"],
         publish_match_timeout=v["publish_match_timeout"],
         publish_match_settle=v["publish_match_settle"],
+        publish_match_wait_for_nodes=tuple(n for n in v["publish_match_wait_for_nodes"] if n),
     )
 
 

@@ -313,3 +313,44 @@ def test_a_ray_meets_a_rod_before_a_ball_only_where_the_rod_is_in_front():
     assert not hit(ahead, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], 0.15)  # pointing away: behind its ball
     # the rod of the ball itself, leaving it sideways: the ray through the ball's centre meets the sphere first
     assert not hit(ahead, [0.0, 0.0, 1.0], x, 0.15)
+
+
+@pytest.mark.parametrize("pattern", ["rim", "disc"])
+def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
+    """``_rod_channels`` tests only a few candidate points per row (an angular window for a ball's own rod,
+    a depth bound and a band for another ball's); its channels must equal the exact ray test run on every
+    inner point against every rod, on random populations over the grid's tilts and beyond (and with the refs'
+    whole-disc pattern, whose window takes every point)."""
+    from vs_recognition.fitness import _rod_before_ball
+
+    cfg = FitnessConfig() if pattern == "rim" else FitnessConfig(samples_inner=64, inner_radii=(0.0, 0.95))
+    fit = Fitness(scene.rig, cfg)
+    rng = np.random.default_rng(11)
+    psi = []
+    for tilt in ([0, 0, 0], [25, 0, 0], [-25, 0, 0], [0, 25, 0], [0, -25, 0], [40, 40, 0], [0, 0, 60], [80, 0, 0]):
+        base = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt)), np.array([0.0, 0.0, 1.1])))
+        psi.append(base + rng.normal(0.0, [0.05, 0.05, 0.2, 0.1, 0.1, 0.1], (30, 6)))
+    proj = fit.project(np.concatenate(psi))
+    got = fit._rod_channels(proj, proj.xn.shape + (fit.n_samples,))  # before balls hide balls (``channels``)
+    rods, ni = proj.rods, fit.n_inner
+    n_ind = proj.xn.shape[1]
+    c, n, k, s = (a.ravel() for a in np.meshgrid(*map(np.arange, (2, n_ind, 3, ni)), indexing="ij"))
+    pu, pv = fit._pattern_u[s], fit._pattern_v[s]
+    qx = proj.xn[c, n, k] + proj.m00[c, n, k] * pu + proj.m01[c, n, k] * pv
+    qy = proj.yn[c, n, k] + proj.m01[c, n, k] * pu + proj.m11[c, n, k] * pv
+    d = np.stack([qx, qy, np.ones(qx.size)], axis=-1)
+    covered = np.zeros(qx.size, dtype=bool)
+    for j in range(3):
+        covered |= _rod_before_ball(
+            d,
+            rods.centre[c, n, k],
+            rods.centre[c, n, j],
+            rods.axis[n, j],
+            rods.length[n, j],
+            rods.radius,
+            rods.rod_radius,
+        )
+    expect = covered.reshape(2, n_ind, 3, ni)
+    assert expect.sum() > 100
+    assert got is not None
+    np.testing.assert_array_equal(got[..., :ni] == 3, expect)

@@ -1,4 +1,5 @@
-"""vs_interfaces.ros_main.wait_publishers_matched with stand-in node and publishers (the logic, not DDS)."""
+"""vs_interfaces.ros_main.wait_publishers_matched with stand-in node and publishers (the logic, not DDS; the real
+respawn over DDS: tests/graph/test_reliability_faults.py)."""
 
 import time
 
@@ -14,11 +15,20 @@ class Pub:
 
 
 class Graph:
-    def __init__(self, shown):
+    def __init__(self, shown, nodes=None):
         self._shown = list(shown)
+        self._nodes = list(nodes or [{}])  # per poll: {node name: topics it subscribes to}; the last one stays
 
     def count_subscribers(self, topic):
         return self._shown.pop(0) if len(self._shown) > 1 else self._shown[0]
+
+    def get_subscriber_names_and_types_by_node(self, name, namespace):
+        seen = self._nodes.pop(0) if len(self._nodes) > 1 else self._nodes[0]
+        if name not in seen:
+            from rclpy.node import NodeNameNonExistentError
+
+            raise NodeNameNonExistentError(f"node {name} not found")
+        return [(t, ["some/msg/Type"]) for t in seen[name]]
 
 
 def test_returns_once_matched_without_waiting_for_the_timeout():
@@ -37,3 +47,16 @@ def test_settle_restarts_when_a_new_subscriber_appears_and_times_out_unmatched()
     t0 = time.monotonic()
     assert wait_publishers_matched(Graph([2]), [Pub("/a", [2])], timeout=30.0, poll=0.001, settle=0.1) == {}
     assert 0.1 <= time.monotonic() - t0 < 10.0
+
+
+def test_a_named_subscriber_node_must_be_seen_on_one_of_the_topics():
+    # matched and stable, but the recorder is not seen subscribing (not in the graph, then only on another
+    # topic): missing at the timeout, named
+    graph = Graph([1], [{}, {"vs_record": ["/other"]}])
+    short = wait_publishers_matched(graph, [Pub("/a", [1])], timeout=0.2, poll=0.001, subscriber_nodes=["vs_record"])
+    assert short == {"node vs_record": "no subscription seen"}
+    # it appears on /a after a few polls (and the publisher matched it: 2 of 2): done, before the timeout
+    graph = Graph([1, 1, 1, 2], [{}, {}, {}, {"vs_record": ["/a"]}])
+    t0 = time.monotonic()
+    assert wait_publishers_matched(graph, [Pub("/a", [1, 1, 1, 2])], 30.0, 0.001, subscriber_nodes=["vs_record"]) == {}
+    assert time.monotonic() - t0 < 10.0
