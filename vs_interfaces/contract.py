@@ -175,10 +175,11 @@ IMAGE_TOPICS = frozenset(
 
 # --- QoS -----------------------------------------------------------------------------------------------
 def qos(kind: str):
-    """QoS profile by kind: ``"sensor"`` (images, camera infos, frame-stamped joint states),
-    ``"state"`` (joint states, poses, status, ground truth), ``"command"`` (q̇_d), ``"clock"``, ``"tf"``
-    (tf2's dynamic broadcaster: reliable, depth 100), ``"latched"`` (/tf_static, /robot_description: reliable,
-    transient local, depth 1, as tf2's static broadcaster and robot_state_publisher).
+    """QoS profile by kind: ``"sensor"`` (images, camera infos; the subscribers of the frame-stamped joint
+    states), ``"state"`` (joint states, the frame-stamped ones' publisher, poses, status, ground truth),
+    ``"command"`` (q̇_d), ``"clock"``, ``"tf"`` (tf2's dynamic broadcaster: reliable, depth 100), ``"latched"``
+    (/tf_static, /robot_description: reliable, transient local, depth 1, as tf2's static broadcaster and
+    robot_state_publisher).
 
     Publishers are RELIABLE so that a lockstep run loses nothing (a best-effort subscriber still matches a
     reliable publisher); subscribers that prefer the newest sample may ask for ``"sensor_latest"``

@@ -97,7 +97,9 @@ class SimNode(Node):
         # publishers
         self._pub_clock = self.create_publisher(Clock, TOPICS.clock, qos("clock"))
         self._pub_js = self.create_publisher(JointState, TOPICS.joint_states, qos("state"))
-        self._pub_frame_js = self.create_publisher(JointState, TOPICS.frame_joint_states, qos("sensor"))
+        # small and one per frame: a deep history, so that a reader lagging a few frames (the recorder, a test on
+        # a loaded machine) loses none (depth 4, the images' "sensor" depth, lost some: issue #17)
+        self._pub_frame_js = self.create_publisher(JointState, TOPICS.frame_joint_states, qos("state"))
         self._pub_gt_c = self.create_publisher(PoseStamped, TOPICS.gt_w_T_c, qos("state"))
         self._pub_gt_m = self.create_publisher(PoseStamped, TOPICS.gt_w_T_m, qos("state"))
         self._pub_gt_cm = self.create_publisher(PoseStamped, TOPICS.gt_c_T_m, qos("state"))

@@ -55,7 +55,7 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
         lambda m: qd.__setitem__(
             stamp_to_ns(m.header.stamp), joint_state_to_arrays(m, fields=("velocity",))["velocity"]
         ),
-        qos("sensor"),
+        qos("state"),  # deep: a test process lagging a few frames on a loaded machine loses none
     )
     g.start_node("vs-recognition", name="rec")
     g.start_node("vs-servo", name="servo")
@@ -85,9 +85,15 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
 
     answered = sorted(t for t in status if t <= RUN_S * S)
     assert len(answered) >= int(RUN_S * 30) - 1  # the servo answered every frame
-    # frames whose ground truth, joint state and estimate all arrived (best-effort sensor topics may drop one)
+    # frames whose ground truth, joint state and estimate all arrived (all reliable with deep queues: a shortfall
+    # names the topic). A fresh-clone run under a CPU hog missed 17 of 331 (issue #17); rerun under a hog, the
+    # missing ones were frame joint states, then published with the images' depth-4 history
     stamps = np.array([s for s in answered if s in error and s in qd and s in estimates])
-    assert len(stamps) >= 0.97 * len(answered)
+    missing = {
+        name: sum(s not in d for s in answered)
+        for name, d in (("ground truth", error), ("frame joint states", qd), ("estimate", estimates))
+    }
+    assert len(stamps) >= 0.97 * len(answered), f"of {len(answered)} answered frames the test missed {missing}"
     t = stamps * 1e-9
     state = np.array([status[s].state for s in stamps])
     cmd = np.array([np.abs(status[s].q_dot_d).max() for s in stamps])
@@ -131,7 +137,8 @@ def test_servo_holds_while_the_marker_is_hidden_and_converges_after_it_returns(r
     print(
         f"\nlost target: tracking before {HIDE[0]} s (|dr| {pos_err[0] * 1e3:.1f} -> "
         f"{pos_err[before][-1] * 1e3:.1f} mm), held {hidden.sum()} frames (max |q_dot| after 0.3 s "
-        f"{speed[at_rest].max():.2e} rad/s), re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing "
+        f"{speed[at_rest].max():.2e} rad/s, frames missed by the test {missing}), "
+        f"re-acquired {t[back[0]] - HIDE[1]:.2f} s after reappearing "
         f"(|dr| {pos_err[back[0]] * 1e3:.1f} mm), final |dr| {pos_err[-1] * 1e3:.2f} mm (servo's estimate "
         f"{est_err[-1] * 1e3:.2f} mm), |deps| {ang_err[-1]:.4f}"
     )
