@@ -28,6 +28,8 @@ pattern, each run also reports when the estimate first came within 10 mm and 3°
     .venv/bin/vs-run e1_step --out /tmp/e1x                # the recorded E1 whose joint states are used (~1 min)
     .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap   # -> results/bench_fresh_ga.json
     .venv/bin/python benchmarks/bench_fresh_ga.py --summary  # the table again, from the JSON (no measuring)
+    .venv/bin/python benchmarks/bench_fresh_ga.py --out benchmarks/results/bench_fresh_ga_rods.json \
+        --write-docs bench_fresh_ga_rods          # a table into vs_recognition/README.md
 
 The graph test runs E1 without ``--preset``: ideal cameras (vs-sim ``realistic: false``), the suite's GA.
 ``--cameras realistic`` renders through the suite preset's imperfect cameras instead (``realistic: true``; one
@@ -48,7 +50,7 @@ import pinocchio as pin
 from vs_analysis.history import load_recording
 from vs_bringup import scenario as sc
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, TOPICS
-from vs_interfaces.provenance import LoadSampler, read_result, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import params as rec_params
 from vs_recognition.model import ball_centres
@@ -58,6 +60,7 @@ from vs_sim.core import Simulator
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_fresh_ga.json"
+README = HERE.parent / "vs_recognition" / "README.md"
 BALLS = list(MARKER_BALLS)  # red, green, blue: the model's ball order
 
 
@@ -368,7 +371,18 @@ def main() -> int:
     ap.add_argument("--configs", nargs="*", default=None, help=f"subset of {list(CONFIGS)}")
     ap.add_argument("--out", default=str(RESULT))
     ap.add_argument("--summary", action="store_true", help="only print the table from --out")
+    ap.add_argument(
+        "--write-docs",
+        metavar="BLOCK",
+        help="write the table from --out into the block BLOCK of vs_recognition/README.md (no measuring)",
+    )
     a = ap.parse_args()
+    if a.write_docs:
+        doc = read_result(a.out)
+        body = f"`{Path(a.out).resolve().relative_to(HERE.parent)}`:\n\n{table(doc['figures'])}\n\n({provenance_line(doc)}.)"
+        replace_block(README, a.write_docs, body)
+        print(f"wrote the block {a.write_docs} of {README}")
+        return 0
     if a.summary:
         figures = read_result(a.out)["figures"]
     else:
