@@ -33,7 +33,7 @@ where a rod runs in front of a ball -- its own rod where it leaves the ball on t
 (also at the limb: the rod is 8 mm thick), or another ball's rod -- the inner points it covers read
 nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
 (``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
-cylinder before the ball's sphere, ``_rod_before_ball``) on the few points a 2-D test near the rod's
+cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
 image leaves. The hub sphere at the centre is not modelled: it lies far from every ball. Without the
 rods in the model the still-camera optimum left the bias bounds at two poses of the working range
 (``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
@@ -96,7 +96,6 @@ and F decides. The reported fitness is F alone.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import cv2
@@ -389,15 +388,7 @@ class Fitness:
             return None
         c, n, k, j, col, qx, qy = (a[band] for a in (c, n, k, j, col, qx, qy))
         d = np.stack([qx, qy, np.ones(band.size)], axis=-1)  # the point's ray, t d (t > 0)
-        hit = _rod_before_ball(
-            d,
-            rods.centre[c, n, k],
-            rods.centre[c, n, j],
-            rods.axis[n, j],
-            rods.length[n, j],
-            rods.radius,
-            rods.rod_radius,
-        )
+        hit = rods.covers(d, c, n, k, j)
         if not hit.any():
             return None
         ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
@@ -615,38 +606,3 @@ class Fitness:
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Angles to [-π, π)."""
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def _rod_before_ball(
-    d: np.ndarray, ball: np.ndarray, rod_ball: np.ndarray, axis: np.ndarray, length: np.ndarray, r: float, r_rod: float
-) -> np.ndarray:
-    """(M,) bool: the rays t d (t > 0, from the camera's centre; d (M, 3)) meet the rod -- the cylinder of radius
-    r_rod about ``rod_ball`` + s ``axis``, sqrt(r² - r_rod²) <= s <= ``length`` (from where it enters its ball to
-    the hub), its side or an end -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the
-    camera's frame). The ray is inside the finite cylinder on the intersection of two intervals of t: inside the
-    infinite one (a quadratic in t; all t or none for a ray parallel to the axis) and between the two end planes."""
-    dot = functools.partial(np.einsum, "mi,mi->m")
-    dc = dot(d, ball)
-    dd = dot(d, d)
-    disc = dc * dc - dd * (dot(ball, ball) - r * r)
-    t_ball = np.where(disc > 0.0, (dc - np.sqrt(np.maximum(disc, 0.0))) / dd, np.inf)
-    da = dot(d, axis)
-    ma = -dot(rod_ball, axis)  # the camera's centre, along the rod's axis from its ball's centre
-    d_perp = d - da[:, None] * axis
-    m_perp = -rod_ball - ma[:, None] * axis
-    a, b = dot(d_perp, d_perp), 2.0 * dot(d_perp, m_perp)
-    cc = dot(m_perp, m_perp) - r_rod * r_rod
-    disc = b * b - 4.0 * a * cc
-    s_min = np.sqrt(max(r * r - r_rod * r_rod, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        parallel = a < 1e-18
-        root = np.sqrt(np.maximum(disc, 0.0))
-        t1 = np.where(parallel, np.where(cc < 0.0, -np.inf, np.inf), (-b - root) / (2.0 * a))
-        t2 = np.where(parallel, np.where(cc < 0.0, np.inf, -np.inf), (-b + root) / (2.0 * a))
-        t1 = np.where(~parallel & (disc < 0.0), np.inf, t1)
-        ta, tb = (s_min - ma) / da, (length - ma) / da
-        between = (ma >= s_min) & (ma <= length)  # a ray across the axis (da = 0) stays at s = ma
-        lo = np.where(da != 0.0, np.minimum(ta, tb), np.where(between, -np.inf, np.inf))
-        hi = np.where(da != 0.0, np.maximum(ta, tb), np.where(between, np.inf, -np.inf))
-    t_in = np.maximum(np.maximum(t1, lo), 0.0)
-    return (t_in < np.minimum(t2, hi)) & (t_in < t_ball)

@@ -27,6 +27,7 @@ circle's share of the depth bias: ``benchmarks/bench_bias.py --isolate``, table 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -153,6 +154,14 @@ class RodImages:
     radius: float  #: the balls' radius r [m]
     rod_radius: float  #: r_rod [m]
 
+    def covers(self, d: np.ndarray, c, n, k, j) -> np.ndarray:
+        """(M,) bool: the rays t d (M, 3) of camera c meet rod j of individual n before ball k (index arrays of
+        length M; ``rod_before_ball``)."""
+        centre = self.centre
+        return rod_before_ball(
+            d, centre[c, n, k], centre[c, n, j], self.axis[n, j], self.length[n, j], self.radius, self.rod_radius
+        )
+
 
 def _segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(...,) distance of the origin from the segments a-b (..., 3)."""
@@ -261,3 +270,38 @@ def project_model(
         if rods
         else None,
     )
+
+
+def rod_before_ball(
+    d: np.ndarray, ball: np.ndarray, rod_ball: np.ndarray, axis: np.ndarray, length: np.ndarray, r: float, r_rod: float
+) -> np.ndarray:
+    """(M,) bool: the rays t d (t > 0, from the camera's centre; d (M, 3)) meet the rod -- the cylinder of radius
+    r_rod about ``rod_ball`` + s ``axis``, sqrt(r² - r_rod²) <= s <= ``length`` (from where it enters its ball to
+    the hub), its side or an end -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the
+    camera's frame). The ray is inside the finite cylinder on the intersection of two intervals of t: inside the
+    infinite one (a quadratic in t; all t or none for a ray parallel to the axis) and between the two end planes."""
+    dot = functools.partial(np.einsum, "mi,mi->m")
+    dc = dot(d, ball)
+    dd = dot(d, d)
+    disc = dc * dc - dd * (dot(ball, ball) - r * r)
+    t_ball = np.where(disc > 0.0, (dc - np.sqrt(np.maximum(disc, 0.0))) / dd, np.inf)
+    da = dot(d, axis)
+    ma = -dot(rod_ball, axis)  # the camera's centre, along the rod's axis from its ball's centre
+    d_perp = d - da[:, None] * axis
+    m_perp = -rod_ball - ma[:, None] * axis
+    a, b = dot(d_perp, d_perp), 2.0 * dot(d_perp, m_perp)
+    cc = dot(m_perp, m_perp) - r_rod * r_rod
+    disc = b * b - 4.0 * a * cc
+    s_min = np.sqrt(max(r * r - r_rod * r_rod, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        parallel = a < 1e-18
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t1 = np.where(parallel, np.where(cc < 0.0, -np.inf, np.inf), (-b - root) / (2.0 * a))
+        t2 = np.where(parallel, np.where(cc < 0.0, np.inf, -np.inf), (-b + root) / (2.0 * a))
+        t1 = np.where(~parallel & (disc < 0.0), np.inf, t1)
+        ta, tb = (s_min - ma) / da, (length - ma) / da
+        between = (ma >= s_min) & (ma <= length)  # a ray across the axis (da = 0) stays at s = ma
+        lo = np.where(da != 0.0, np.minimum(ta, tb), np.where(between, -np.inf, np.inf))
+        hi = np.where(da != 0.0, np.maximum(ta, tb), np.where(between, np.inf, -np.inf))
+    t_in = np.maximum(np.maximum(t1, lo), 0.0)
+    return (t_in < np.minimum(t2, hi)) & (t_in < t_ball)

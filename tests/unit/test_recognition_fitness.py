@@ -281,10 +281,10 @@ def test_the_block_reading_gives_the_reference_terms_on_random_populations(reque
 
 
 def test_a_ray_meets_a_rod_before_a_ball_only_where_the_rod_is_in_front():
-    """``_rod_before_ball`` on hand-made geometry (camera at the origin looking along +z): a ball at 1 m, a
+    """``rod_before_ball`` on hand-made geometry (camera at the origin looking along +z): a ball at 1 m, a
     rod across it in front, behind, too short to reach the ray, beside the ray, along the ray (end on, parallel
     to the axis: the end cap covers), and a rod's part inside its own ball (not drawn)."""
-    from vs_recognition.fitness import _rod_before_ball
+    from vs_recognition.model import rod_before_ball
 
     r, r_rod = 0.025, 0.004
     ball = np.array([0.0, 0.0, 1.0])
@@ -292,7 +292,7 @@ def test_a_ray_meets_a_rod_before_a_ball_only_where_the_rod_is_in_front():
 
     def hit(d, rod_ball, axis, length):
         return bool(
-            _rod_before_ball(
+            rod_before_ball(
                 np.array([d], float),
                 ball[None],
                 np.array([rod_ball], float),
@@ -321,8 +321,6 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
     a depth bound and a band for another ball's); its channels must equal the exact ray test run on every
     inner point against every rod, on random populations over the grid's tilts and beyond (and with the refs'
     whole-disc pattern, whose window takes every point)."""
-    from vs_recognition.fitness import _rod_before_ball
-
     cfg = FitnessConfig() if pattern == "rim" else FitnessConfig(samples_inner=64, inner_radii=(0.0, 0.95))
     fit = Fitness(scene.rig, cfg)
     rng = np.random.default_rng(11)
@@ -341,15 +339,7 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
     d = np.stack([qx, qy, np.ones(qx.size)], axis=-1)
     covered = np.zeros(qx.size, dtype=bool)
     for j in range(3):
-        covered |= _rod_before_ball(
-            d,
-            rods.centre[c, n, k],
-            rods.centre[c, n, j],
-            rods.axis[n, j],
-            rods.length[n, j],
-            rods.radius,
-            rods.rod_radius,
-        )
+        covered |= rods.covers(d, c, n, k, np.full_like(k, j))
     expect = covered.reshape(2, n_ind, 3, ni)
     assert expect.sum() > 100
     assert got is not None
