@@ -379,7 +379,8 @@ def main() -> int:
     a = ap.parse_args()
     if a.write_docs:
         doc = read_result(a.out)
-        body = f"`{Path(a.out).resolve().relative_to(HERE.parent)}`:\n\n{table(doc['figures'])}\n\n({provenance_line(doc)}.)"
+        source = Path(a.out).resolve().relative_to(HERE.parent)
+        body = f"`{source}`:\n\n{table(doc['figures'])}\n\n({provenance_line(doc)}.)"
         replace_block(README, a.write_docs, body)
         print(f"wrote the block {a.write_docs} of {README}")
         return 0
