@@ -25,7 +25,7 @@ def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path)
             "--feedforward",
             "goal_target",
             "--set",
-            "duration=4.0",
+            "duration=5.0",
             "--set",
             "nodes.servo.params.sinusoid_period=20.0",
             "--out",
@@ -34,9 +34,12 @@ def test_hand_target_goal_target_run_records_the_twist_and_analyses_it(tmp_path)
     )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     est = read_mcap_messages(out / "run.mcap")[TOPICS.pose_estimate]
-    valid = [m for m in est if m.target_twist_valid]
-    assert len(valid) > len(est) // 2  # converged within the run and stayed so
-    assert not est[0].target_twist_valid  # nothing before the filter has converged
+    # converged within the run and stayed so: counted from the first valid twist, since when the GA acquires the
+    # marker (and so when the filter can start) depends on its seed
+    first = next((i for i, m in enumerate(est) if m.target_twist_valid), None)
+    assert first is not None and first > 0  # nothing before the filter has converged
+    after = [m.target_twist_valid for m in est[first:]]
+    assert len(after) >= 30 and sum(after) >= 0.9 * len(after), (first, len(est), sum(after))
     assert any(m.mff_target_applied for m in est) and not est[0].mff_target_applied
     assert all(len(m.target_twist_covariance) == 36 for m in est)
     fig = json.loads((out / "analysis" / "run_figures.json").read_text())

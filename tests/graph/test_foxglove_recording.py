@@ -229,7 +229,10 @@ def test_vs_analyze_without_ground_truth_computes_what_the_recording_allows(e1_r
     assert fig["ground_truth"] is False
     for key in ("hand_error", "settling", "recognition", "target_twist"):
         assert "unavailable" in fig[key], key
-    assert 0.5 < fig["fitness_mean"] <= 1.0 and fig["generations"] >= 60
+    # Eq. (14) over the recorded estimates, computed here: how early the GA acquires (its seed) does not matter
+    recorded = [m.fitness for m in read_mcap_messages(stripped)[TOPICS.pose_estimate]]
+    assert fig["generations"] == len(recorded) >= 60
+    assert fig["fitness_mean"] == pytest.approx(np.mean(recorded), abs=1e-5) and max(recorded) > 0.8
     se = fig["servo_error"]
     assert se["cycles"] >= 60 and set(se["final"]) == {"x", "y", "z", "eps1", "eps2", "eps3"}
     assert 0.0 <= fig["estimates"]["invalid_fraction"] <= 1.0 and fig["estimates"]["dropped_frames"] >= 0

@@ -92,7 +92,13 @@ def test_arm_stops_when_a_node_is_killed(ros_graph, victim):
     )
     for name in sc.start_order(s):
         g.start_node(s["nodes"][name]["executable"], params=params[name], name=name)
-    g.spin_until(lambda: states and states[-1][0] > 1.5 * S, 240, what="1.5 s of E1 (sim time)")
+    # the kill lands while the arm moves: after 1.5 s of E1 and once the servo drives it (when the GA acquires
+    # the marker depends on its seed)
+    g.spin_until(
+        lambda: states and states[-1][0] > 1.5 * S and np.abs(states[-1][1]).max() > 10 * REST,
+        240,
+        what="the arm moving after 1.5 s of E1 (sim time)",
+    )
     qd_now = np.abs(states[-1][1]).max()
     os.killpg(g.nodes[victim].proc.pid, signal.SIGKILL)
     g.nodes[victim].proc.wait(timeout=30)
