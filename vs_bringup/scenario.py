@@ -39,8 +39,6 @@ from typing import Any
 
 import yaml
 
-from vs_interfaces.contract import TOPICS
-
 from . import presets
 
 #: Executables a scenario may start, and the ROS node name each one creates (used to see it is up).
@@ -377,9 +375,10 @@ def node_params(s: dict, name: str) -> dict:
         # wait (wall clock) for a late frame joint state rather than skip MFF: reproducible under load
         params.setdefault("joint_state_wait", 0.5)
         params.setdefault("seed", s["seed"])
-        # its first estimates reach the recorder also when it joins a running graph (a respawn, issue #17)
+        # its first messages reach the recorder also when it joins a running graph (a respawn, issue #17): when
+        # the recorder records every topic, it must be seen subscribing to each of the node's
         rec = s["record"]
-        if rec["enabled"] and (not rec["topics"] or TOPICS.pose_estimate in rec["topics"]):
+        if rec["enabled"] and not rec["topics"]:
             params.setdefault("publish_match_wait_for_nodes", [RECORDER_NODE])
     return params
 

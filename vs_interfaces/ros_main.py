@@ -118,11 +118,12 @@ def wait_publishers_matched(
     running graph (a respawned one) loses what it publishes before its writers matched the readers (DDS
     volatile durability), even after the readers reported the match. With ``settle`` > 0 the state must also
     hold that long with the subscriber counts unchanged (a joining node's graph may not show every reader yet).
-    ``subscriber_nodes``: nodes that must also be seen subscribing to at least one of the publishers' topics
-    (their subscriptions then count among the matched ones): a joining node's discovery can take longer than
-    any settle time to show a reader, under load (issue #17: a respawned recogniser lost its first estimates to
-    the recorder after a 0.5 s settle). Returns what is still missing: ``{topic: (matched, shown)}`` and
-    ``{"node NAME": "no subscription seen"}`` (empty: all matched)."""
+    ``subscriber_nodes``: nodes that must also be seen subscribing to every one of the publishers' topics (their
+    subscriptions then count among the matched ones; a joining node discovers each reader on its own, so one
+    topic's reader says nothing of another's): a joining node's discovery can take longer than any settle time to
+    show a reader, under load (issue #17: a respawned recogniser lost its first estimates to the recorder after a
+    0.5 s settle). Returns what is still missing: ``{topic: (matched, shown)}`` and ``{"node NAME": [topics it is
+    not seen subscribing to]}`` (empty: all matched)."""
     end = time.monotonic() + timeout
     since: float | None = None  # when the state became all-matched with the current subscriber counts
     counts: list[int] | None = None
@@ -131,8 +132,9 @@ def wait_publishers_matched(
         shown = [node.count_subscribers(p.topic_name) for p in publishers]
         short: dict[str, object] = dict(unmatched_publishers(node, publishers, shown))
         for name in subscriber_nodes:
-            if not topics & subscribed_topics(node, name):
-                short[f"node {name}"] = "no subscription seen"
+            unseen = sorted(topics - subscribed_topics(node, name))
+            if unseen:
+                short[f"node {name}"] = unseen
         now = time.monotonic()
         if short:
             since = None

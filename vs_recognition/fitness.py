@@ -525,7 +525,8 @@ class Fitness:
         n, k = np.nonzero(m)
         if n.size:
             inner = read[k, n, :ni].sum(axis=-1, dtype=np.float32) / np.float32(255.0)
-            terms[n, k] += inner * (np.float32(1.0) / (ni - m[n, k]) - np.float32(1.0) / ni)
+            visible = np.maximum(ni - m[n, k], 1)  # a ball the rods hide entirely keeps its (zero) inner mean
+            terms[n, k] += inner * (np.float32(1.0) / visible - np.float32(1.0) / ni)
 
     def _extent(self, coef: np.ndarray, axis: int) -> tuple[float, float]:
         """(min, max) over one camera's silhouettes (N, 3, [x0, m0, m1]) that bound their sample points along

@@ -130,15 +130,19 @@ class RodImages:
     along the unit axis a_k (from the ball's centre C_k towards H), from where it enters the sphere
     (|C_k + s a_k - C_k| = s >= sqrt(r² - r_rod²)) to H.
 
-    2-D, for a cheap first test (normalised units): the images of E_k = C_k + r a_k (``ex``, ``ey``) and of H
-    (``hx``, ``hy``), and ``half_width`` = r_rod / (the rod's smallest depth), a bound on the half-width of the
-    rod's image. 3-D, for the exact test (``Fitness`` casts each candidate sample's ray at the rod and at the
-    ball): ``centre`` (2, N, 3, 3) each ball's centre in each camera's frame, ``hub`` (2, N, 3) H there,
-    ``axis`` (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|, ``nearest`` (2, N, 3) the
-    rod's smallest distance from each camera's centre (a rod farther than a ball's tangent points, the
-    farthest points of it a camera sees, cannot cover that ball). ``visible`` (2, N, 3):
-    some of the rod near its ball can face the camera (the angle between a_k and the view ray at E_k below
-    90° + asin(r_rod / r), with a small margin); where it cannot, the ball hides the rod from that camera."""
+    2-D, for a cheap first test (normalised units): the images of E_k = C_k + r a_k (``ex``, ``ey``) and of
+    H (``hx``, ``hy``), and ``half_width`` = r_rod / (the rod's smallest depth) × 1/cos(its largest angle
+    off the optical axis), a bound on the half-width of the rod's image.
+
+    3-D, for the exact test (``Fitness`` casts each candidate sample's ray at the rod and at the ball):
+    ``centre`` (2, N, 3, 3) each ball's centre in each camera's frame, ``hub`` (2, N, 3) H there, ``axis``
+    (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|, ``nearest`` (2, N, 3) the rod's
+    smallest distance from each camera's centre (a rod farther than a ball's tangent points, the farthest
+    points of it a camera sees, cannot cover that ball).
+
+    ``visible`` (2, N, 3): some of the rod near its ball can face the camera (the angle between a_k and the
+    view ray at E_k below 90° + asin(r_rod / r), with a small margin); where it cannot, the ball hides the
+    rod from that camera."""
 
     ex: np.ndarray
     ey: np.ndarray
@@ -161,6 +165,11 @@ class RodImages:
         return rod_before_ball(
             d, centre[c, n, k], centre[c, n, j], self.axis[n, j], self.length[n, j], self.radius, self.rod_radius
         )
+
+
+def _obliquity(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(...,) the larger of |p| / p_z over the points a, b (..., 3): 1 / cos of the angle off the optical axis."""
+    return np.maximum(*(np.linalg.norm(p, axis=-1) / np.maximum(p[..., 2], MIN_DEPTH) for p in (a, b)))
 
 
 def _segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -190,7 +199,9 @@ def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, r
                 e[..., 1] / ez,
                 np.broadcast_to((hub[:, None, 0] - o_x) / hz, ez.shape),
                 np.broadcast_to(hub[:, None, 1] / hz, ez.shape),
-                rod_radius / np.minimum(ez, hz),
+                # r_rod / depth, widened by the obliquity of the rod's farthest-off-axis end: a rod seen
+                # off the axis looks wider by up to 1/cos of that angle (a bound, not the exact width)
+                rod_radius / np.minimum(ez, hz) * _obliquity(e - shift, hub[:, None, :] - shift) * 1.02,
                 cos_view > margin,
                 c_p - shift,
                 hub - shift,

@@ -167,8 +167,9 @@ SPECS: tuple[ParamSpec, ...] = (
         "publish_match_wait_for_nodes",
         [""],
         "before its first estimate, also wait (within publish_match_timeout) until the graph shows each of these "
-        "nodes subscribing to one of its topics and its publishers matched them (vs-run lists its recorder, "
-        "vs_record: a joining node's discovery can take longer than publish_match_settle to show a reader)",
+        "nodes subscribing to every topic it publishes (estimate, markers, tf) and its publishers matched them "
+        "(vs-run lists its recorder, vs_record, when it records every topic: a joining node's discovery can take "
+        "longer than publish_match_settle to show a reader)",
     ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(

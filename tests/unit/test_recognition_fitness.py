@@ -325,9 +325,12 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
     fit = Fitness(scene.rig, cfg)
     rng = np.random.default_rng(11)
     psi = []
-    for tilt in ([0, 0, 0], [25, 0, 0], [-25, 0, 0], [0, 25, 0], [0, -25, 0], [40, 40, 0], [0, 0, 60], [80, 0, 0]):
-        base = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt)), np.array([0.0, 0.0, 1.1])))
-        psi.append(base + rng.normal(0.0, [0.05, 0.05, 0.2, 0.1, 0.1, 0.1], (30, 6)))
+    tilts = ([0, 0, 0], [25, 0, 0], [-25, 0, 0], [0, 25, 0], [0, -25, 0], [40, 40, 0], [0, 0, 60], [80, 0, 0])
+    # on the axis and towards the image's edges and corners (a rod seen off the axis looks wider)
+    for at in ([0.0, 0.0, 1.1], [0.3, 0.0, 1.1], [-0.25, 0.2, 1.0], [0.3, -0.22, 1.1]):
+        for tilt in tilts:
+            base = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt)), np.array(at)))
+            psi.append(base + rng.normal(0.0, [0.05, 0.05, 0.2, 0.1, 0.1, 0.1], (12, 6)))
     proj = fit.project(np.concatenate(psi))
     got = fit._rod_channels(proj, proj.xn.shape + (fit.n_samples,))  # before balls hide balls (``channels``)
     rods, ni = proj.rods, fit.n_inner

@@ -49,14 +49,16 @@ def test_settle_restarts_when_a_new_subscriber_appears_and_times_out_unmatched()
     assert 0.1 <= time.monotonic() - t0 < 10.0
 
 
-def test_a_named_subscriber_node_must_be_seen_on_one_of_the_topics():
-    # matched and stable, but the recorder is not seen subscribing (not in the graph, then only on another
-    # topic): missing at the timeout, named
-    graph = Graph([1], [{}, {"vs_record": ["/other"]}])
-    short = wait_publishers_matched(graph, [Pub("/a", [1])], timeout=0.2, poll=0.001, subscriber_nodes=["vs_record"])
-    assert short == {"node vs_record": "no subscription seen"}
-    # it appears on /a after a few polls (and the publisher matched it: 2 of 2): done, before the timeout
-    graph = Graph([1, 1, 1, 2], [{}, {}, {}, {"vs_record": ["/a"]}])
+def test_a_named_subscriber_node_must_be_seen_on_every_topic():
+    # matched and stable, but the recorder is not seen subscribing (not in the graph, then only on /b of /a, /b):
+    # missing at the timeout, named with the topic it is not seen on
+    pubs = [Pub("/a", [1]), Pub("/b", [1])]
+    graph = Graph([1], [{}, {"vs_record": ["/b", "/other"]}])
+    short = wait_publishers_matched(graph, pubs, timeout=0.2, poll=0.001, subscriber_nodes=["vs_record"])
+    assert short == {"node vs_record": ["/a"]}
+    # it appears on both after a few polls (and the publishers matched it: 2 of 2): done, before the timeout
+    graph = Graph([1, 1, 1, 2], [{}, {}, {}, {"vs_record": ["/a", "/b"]}])
+    pubs = [Pub("/a", [1, 1, 1, 2]), Pub("/b", [1, 1, 1, 2])]
     t0 = time.monotonic()
-    assert wait_publishers_matched(graph, [Pub("/a", [1, 1, 1, 2])], 30.0, 0.001, subscriber_nodes=["vs_record"]) == {}
+    assert wait_publishers_matched(graph, pubs, 30.0, 0.001, subscriber_nodes=["vs_record"]) == {}
     assert time.monotonic() - t0 < 10.0
