@@ -299,9 +299,9 @@ class Fitness:
         ni = self.n_inner
         shape = proj.xn.shape + (self.n_samples,)
         ch: np.ndarray | None = None
-        if proj.rods is not None:
-            ch = self._rod_channels(proj, shape)
         rad = self._silhouette_bound(proj)
+        if proj.rods is not None:
+            ch = self._rod_channels(proj, shape, rad)
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
         dy = proj.yn[..., :, None] - proj.yn[..., None, :]
         reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
@@ -312,8 +312,7 @@ class Fitness:
         # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
         qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
         a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
-        det = a * d - b * b
-        px, py = (d * qx - b * qy) / det, (a * qy - b * qx) / det
+        px, py = _unit_disc(a, b, d, qx, qy)
         inside = px * px + py * py < 1.0
         if ch is None:
             ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
@@ -335,7 +334,7 @@ class Fitness:
         ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
         return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
 
-    def _rod_channels(self, proj: Projection, shape: tuple[int, ...]) -> np.ndarray | None:
+    def _rod_channels(self, proj: Projection, shape: tuple[int, ...], rad: np.ndarray) -> np.ndarray | None:
         """Inner samples of ball k that a rod covers read channel 3 of the score map, which is 0: the model
         predicts grey there, so F neither gains nor loses by where the real rod lies under the model's rod.
         Any rod j may cover ball k: its own rod where it leaves the ball on the side the camera sees (also
@@ -347,10 +346,9 @@ class Fitness:
         the rod's direction in the pattern's frame (``_own_rod_candidates``: a few of ``n_inner``); in a row
         of another ball's rod (rare), the inner points within the rod image's half-width of its line. Then,
         for those points only, the exact test in 3-D: the point's ray meets rod j's cylinder (between where
-        it enters ball j and the hub) before it meets ball k's sphere."""
+        it enters ball j and the hub) before it meets ball k's sphere. ``rad``: ``_silhouette_bound(proj)``."""
         rods = proj.rods
         assert rods is not None
-        rad = self._silhouette_bound(proj)
         sx, sy = rods.hx - rods.ex, rods.hy - rods.ey  # (2, N, rod j): the rod's image, from E_j to H
         seg = np.maximum(sx * sx + sy * sy, 1e-18)
         dx = proj.xn[..., :, None] - rods.ex[..., None, :]  # (2, N, ball k, rod j)
@@ -407,14 +405,9 @@ class Fitness:
         ni = self.n_inner
         rods = proj.rods
         a, b, d = proj.m00[rows], proj.m01[rows], proj.m11[rows]
-        det = a * d - b * b
         x0, y0 = proj.xn[rows], proj.yn[rows]
-
-        def pattern_frame(x, y):
-            return (d * (x - x0) - b * (y - y0)) / det, (a * (y - y0) - b * (x - x0)) / det
-
-        ex, ey = pattern_frame(rods.ex[rows], rods.ey[rows])
-        hx, hy = pattern_frame(rods.hx[rows], rods.hy[rows])
+        ex, ey = _unit_disc(a, b, d, rods.ex[rows] - x0, rods.ey[rows] - y0)
+        hx, hy = _unit_disc(a, b, d, rods.hx[rows] - x0, rods.hy[rows] - y0)
         ux, uy = hx - ex, hy - ey
         length = np.maximum(np.hypot(ux, uy), 1e-12)
         lam_min = 0.5 * (a + d) - np.sqrt(0.25 * (a - d) ** 2 + b * b)
@@ -602,6 +595,13 @@ class Fitness:
                 raise ValueError(
                     f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
                 )
+
+
+def _unit_disc(a, b, d, x, y) -> tuple[np.ndarray, np.ndarray]:
+    """M⁻¹ (x, y) for the symmetric silhouette matrices M = [[a, b], [b, d]]: offsets from a silhouette's centre
+    in the frame where it is the unit disc."""
+    det = a * d - b * b
+    return (d * x - b * y) / det, (a * y - b * x) / det
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:

@@ -332,7 +332,8 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
             base = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt)), np.array(at)))
             psi.append(base + rng.normal(0.0, [0.05, 0.05, 0.2, 0.1, 0.1, 0.1], (12, 6)))
     proj = fit.project(np.concatenate(psi))
-    got = fit._rod_channels(proj, proj.xn.shape + (fit.n_samples,))  # before balls hide balls (``channels``)
+    # the rods' channels alone, before balls hide balls (``channels``)
+    got = fit._rod_channels(proj, proj.xn.shape + (fit.n_samples,), fit._silhouette_bound(proj))
     rods, ni = proj.rods, fit.n_inner
     n_ind = proj.xn.shape[1]
     c, n, k, s = (a.ravel() for a in np.meshgrid(*map(np.arange, (2, n_ind, 3, ni)), indexing="ij"))
