@@ -1,7 +1,7 @@
 """The goals table of issue #15, measured: every row by one run of this script, written to
 benchmarks/results/goals.json (with provenance) and into README.md's <!-- bench_goals:begin/end --> block.
 
-    .venv/bin/python benchmarks/bench_goals.py                # ~6 min: measure, write the JSON and the README
+    .venv/bin/python benchmarks/bench_goals.py                # ~5 min: measure, write the JSON and the README
     .venv/bin/python benchmarks/bench_goals.py --full         # 60 s lockstep runs too (~9 min)
     .venv/bin/python benchmarks/bench_goals.py --docs-only    # the README block from the JSON
 
@@ -17,7 +17,9 @@ Rows (320x240 stereo, 30 fps, population 100, recorder on, images not recorded, 
 and, without a goal, the overload case of item 3: realtime at 640x480 with population 400 (newest frame wins:
 recognition drops pairs; no command applied older than command_timeout: vs-sim refuses and counts them).
 
-A goal not met gets its reason, measured: the per-stage budget of the same sitting (bench_budget.measure).
+A goal not met gets its reason, measured: the per-stage budget of the same sitting (bench_budget.measure), the
+CPU each node used in the graph runs (bench_graph.cpu_cores), an isolating realtime run with population 24, and
+the GA's cost with the first, lighter fitness pattern (bench_bias.cost).
 Figures measured while the load average says the machine is not quiet are marked so (provenance.quiet).
 """
 
@@ -32,6 +34,7 @@ ROOT = HERE.parent
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
+import bench_bias  # noqa: E402
 import bench_budget  # noqa: E402
 import bench_graph  # noqa: E402
 
@@ -60,10 +63,22 @@ def measure(frames: int, lockstep_s: float, realtime_s: float) -> dict:
     runs = {
         "lockstep": graph("lockstep:off", lockstep_s),
         "realtime": graph("realtime:off", realtime_s),
+        # the isolating run of the realtime row: the same graph with a quarter of the individuals (>= elite +
+        # hinge_sweep)
+        "realtime_pop24": graph("realtime:off::24", realtime_s / 3),
         "lockstep_640x480": graph("lockstep:off:640x480", lockstep_s / 2),
         "overload_realtime_640x480_pop400": graph("realtime:off:640x480:400", realtime_s / 2),
     }
-    return {"budget_frames": frames, "lockstep_s": lockstep_s, "realtime_s": realtime_s, "budget": budget, "runs": runs}
+    # the GA row's reason: what the fitness #13 needs costs against the first, lighter pattern (same sitting)
+    ga_cost = bench_bias.cost(pairs=4, block=20)
+    return {
+        "budget_frames": frames,
+        "lockstep_s": lockstep_s,
+        "realtime_s": realtime_s,
+        "budget": budget,
+        "runs": runs,
+        "ga_cost": ga_cost,
+    }
 
 
 def _reason_chain(b: dict, need_ms: float, rtf: float | None = None) -> str:
@@ -80,6 +95,48 @@ def _reason_chain(b: dict, need_ms: float, rtf: float | None = None) -> str:
     return out
 
 
+def _cores(run: dict) -> str:
+    """The CPU the graph's processes used while it ran (bench_graph.cpu_cores), or nothing for an older file."""
+    c = run.get("cpu_cores") or {}
+    if not c.get("total"):
+        return ""
+    per = ", ".join(f"{n.removeprefix('vs-')} {v:.2f}" for n, v in sorted(c["per_node"].items(), key=lambda x: -x[1]))
+    return f"; its nodes used {c['total']:.2f} of the 2 cores ({per})"
+
+
+def _isolated(run: dict | None) -> str:
+    """The realtime row's isolating run: the same graph with population 24."""
+    if not run:
+        return ""
+    lo = run["losses"]
+    lost = lo["dropped_anywhere_fraction"]
+    return (
+        f"; the same graph with population 24: RTF {run['rtf']:.2f}, "
+        f"{100 * (lost or 0):.1f} % lost ({lo['sim_late_frames']} / {lo['sim_slipped_frames']}, "
+        f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})" + _cores(run)
+    )
+
+
+def _ga_cost(cost: dict | None) -> str:
+    """The GA row's isolating figures: bench_bias.cost's variants in the same sitting (process CPU, paired)."""
+    if not cost:
+        return ""
+    parts = []
+    for row in cost["rows"]:
+        v = {x["variant"]: x for x in row["variants"]}
+        first = next(x for name, x in v.items() if name.startswith("first pattern"))
+        balls = next(x for name, x in v.items() if name.startswith("balls only"))
+        parts.append(
+            f"population {row['population']}: {first['ms']:.2f} ms with the first pattern (32+32 points, no "
+            f"self-occlusion), the default costs {first['default_over_this']['median']:.2f}× that "
+            f"({balls['default_over_this']['median']:.2f}× the balls-only model)"
+        )
+    return (
+        "; " + "; ".join(parts) + " (`bench_bias.py --cost` variants, paired): the 128+128-point rim and the "
+        "rods' model are what the bias bounds of #13 need"
+    )
+
+
 def rows(doc: dict) -> list[dict]:
     """The goals table: figure, measured value, goal, met, and for an unmet goal the measured reason."""
     f = doc["figures"]
@@ -92,7 +149,7 @@ def rows(doc: dict) -> list[dict]:
         out.append({"figure": figure, "measured": value, "goal": goal, "met": met, "reason": "" if met else reason})
 
     rtf = r["lockstep"]["rtf"] or 0.0
-    reason = _reason_chain(b100, FRAME_MS / 1.5, rtf)
+    reason = _reason_chain(b100, FRAME_MS / 1.5, rtf) + _cores(r["lockstep"])
     row("whole graph real-time factor, lockstep", f"{rtf:.2f}", "≥ 1.5", rtf >= 1.5, reason)
     rt, lo = r["realtime"], r["realtime"]["losses"]
     lost = lo["dropped_anywhere_fraction"]
@@ -103,7 +160,7 @@ def rows(doc: dict) -> list[dict]:
         f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})",
         "≥ 1.0, ≤ 0.5 %",
         (rt["rtf"] or 0) >= 1.0 and lost is not None and lost <= 0.005,
-        _reason_chain(b100, FRAME_MS, rt["rtf"]) + "; realtime loses what the chain cannot do within the frame",
+        _reason_chain(b100, FRAME_MS, rt["rtf"]) + _cores(rt) + _isolated(r.get("realtime_pop24")),
     )
     render = stage(b100, "render")
     gl = b100["profile"]["getCameraImage_fraction_of_render"] or 0.0
@@ -122,7 +179,7 @@ def rows(doc: dict) -> list[dict]:
         f"{g100:.2f} / {g400:.2f} ms CPU",
         "≤ 1.0 / ≤ 1.8 ms",
         g100 <= 1.0 and g400 <= 1.8,
-        f"the fitness (sampling the images) is {100 * fit:.0f} % of the GA step",
+        f"the fitness (sampling the images) is {100 * fit:.0f} % of the GA step" + _ga_cost(f.get("ga_cost")),
     )
     ic = r["lockstep"]["image_to_command_ms"] or {}
     med, p99 = ic.get("median", float("nan")), ic.get("p99", float("nan"))

@@ -112,13 +112,19 @@ def run(
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rss: dict[str, list[tuple[float, float]]] = {n: [] for n in NODES}
+    cpu: dict[str, tuple[float, float, float]] = {}  # node -> (first seen, last seen, CPU s then) per the newest sample
+    first_cpu: dict[str, float] = {}
     while proc.poll() is None:
         try:
             for k in psutil.Process(proc.pid).children(recursive=True):
                 line = " ".join(k.cmdline())
                 for n in NODES:
                     if f"/{n} " in line + " " or line.endswith(n):
-                        rss[n].append((time.monotonic() - t0, k.memory_info().rss / 2**20))
+                        now = time.monotonic() - t0
+                        rss[n].append((now, k.memory_info().rss / 2**20))
+                        used = sum(k.cpu_times()[:2])  # user + system seconds of the node's process
+                        first_cpu.setdefault(n, used)
+                        cpu[n] = (cpu.get(n, (now,))[0], now, used)
         except psutil.Error:
             pass
         time.sleep(1.0)
@@ -156,7 +162,18 @@ def run(
                 "end": round(vals[-1], 1),
                 "peak": round(max(vals), 1),
             }
+    res["cpu_cores"] = cpu_cores(cpu, first_cpu)
     return res
+
+
+def cpu_cores(cpu: dict[str, tuple[float, float, float]], first_cpu: dict[str, float]) -> dict:
+    """Each node's CPU use in cores (CPU seconds / wall seconds between its first and last sample: start-up
+    and shut-down left out), and their sum: how much of the 2 cores the graph asked for while it ran."""
+    out = {}
+    for n, (t_first, t_last, used) in cpu.items():
+        if t_last - t_first >= 2.0:
+            out[n] = round((used - first_cpu[n]) / (t_last - t_first), 3)
+    return {"per_node": out, "total": round(sum(out.values()), 3) if out else None}
 
 
 def parse_config(cfg: str) -> dict:
@@ -221,6 +238,11 @@ def main() -> int:
     for r in results:
         for n, m in r["rss_mb"].items():
             print(f"| {r['mode']}/{r['images']} | {n} | {m['first']} | {m['at_25pct']} | {m['end']} | {m['peak']} |")
+    print("\n| run | CPU cores used (sum) | per node |")
+    print("|---|---|---|")
+    for r in results:
+        c = r["cpu_cores"]
+        print(f"| {r['config']} | {c['total']} | {', '.join(f'{n} {v}' for n, v in c['per_node'].items())} |")
     print("\n| run | frames due | sim late | sim slipped | recognition dropped | commands missing | stale stops |")
     print("|---|---|---|---|---|---|---|")
     for r in results:

@@ -38,7 +38,7 @@ PLAN: list[tuple[str, list[str], list[str], float]] = [
     ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 30),
     ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
     ("bench_render_identity.py", ["--duration", "4"], [], 60),
-    ("bench_goals.py", [], ["--full"], 330),
+    ("bench_goals.py", [], ["--full"], 380),
 ]
 #: seconds to wait at most, before a script whose figures are absolute, for the load average to say quiet
 #: (it trails by a minute: the previous benchmark's own load would count as 'other load' otherwise)

@@ -35,3 +35,14 @@ def test_parse_config():
     }
     with pytest.raises(SystemExit, match="want mode:images"):
         bench_graph.parse_config("realtime")
+
+
+def test_cpu_cores_per_node_between_first_and_last_sample():
+    # (first seen, last seen, CPU s at the last sample), CPU s at the first sample
+    cpu = {"vs-sim": (1.0, 11.0, 9.0), "vs-servo": (1.0, 11.0, 1.5), "vs-record": (5.0, 6.0, 3.0)}
+    first = {"vs-sim": 1.0, "vs-servo": 0.5, "vs-record": 2.0}
+    c = bench_graph.cpu_cores(cpu, first)
+    assert c["per_node"] == {"vs-sim": 0.8, "vs-servo": 0.1}  # vs-record: seen for < 2 s, left out
+    assert c["total"] == pytest.approx(0.9)
+    assert bench_graph.cpu_cores({}, {}) == {"per_node": {}, "total": None}
+    assert bench_graph.parse_config("realtime:off::24") == {"mode": "realtime", "images": "off", "population": 24}
