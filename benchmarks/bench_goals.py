@@ -218,6 +218,43 @@ def overload_line(doc: dict) -> str:
     )
 
 
+def node_table(doc: dict) -> list[str]:
+    """Per node, CPU ms per frame in the graph runs (cores used x wall ms per frame: what the process spent,
+    DDS, executor and rclpy included) beside the in-process budget of its stages (the pure cores only): the
+    difference is what the ROS 2 plumbing costs. Empty for a results file without ``cpu_cores``."""
+    f = doc["figures"]
+    b = f["budget"]["320x240_pop100"]
+    runs = [(name, f["runs"].get(name)) for name in ("lockstep", "realtime", "realtime_pop24")]
+    runs = [(name, r) for name, r in runs if r and (r.get("cpu_cores") or {}).get("total") and r.get("rtf")]
+    if not runs:
+        return []
+    stages: dict[str, float] = {}
+    for r in b["stages"]:
+        stages[r["node"]] = stages.get(r["node"], 0.0) + float(r["cpu_ms_under_load"])
+    head = " | ".join(f"{name} graph, ms CPU per frame" for name, _ in runs)
+    lines = [
+        f"| node | in-process budget of its stages, ms CPU per frame | {head} |",
+        "|---|---|" + "---|" * len(runs),
+    ]
+    nodes = sorted({n for _, r in runs for n in r["cpu_cores"]["per_node"]} | set(stages))
+    for n in nodes + ["all"]:
+        cells = []
+        for _, r in runs:
+            cores = r["cpu_cores"]["total"] if n == "all" else r["cpu_cores"]["per_node"].get(n)
+            cells.append("" if cores is None else f"{cores * FRAME_MS / r['rtf']:.1f}")
+        own = sum(stages.values()) if n == "all" else stages.get(n)
+        lines.append(f"| {n} | {'' if own is None else f'{own:.1f}'} | " + " | ".join(cells) + " |")
+    return [
+        "",
+        "Where one frame's CPU goes in the running graph (`bench_graph.cpu_cores`: each node process's user + "
+        "system CPU between its first and last sample, per frame at the run's real-time factor) against the "
+        "in-process budget of the same sitting (the pure cores at population 100, `bench_budget.py`); "
+        "realtime_pop24 is the realtime row's isolating run:",
+        "",
+        *lines,
+    ]
+
+
 def docs_block(doc: dict) -> str:
     p = doc["provenance"]
     quiet = (p.get("load") or {}).get("quiet")
@@ -230,6 +267,7 @@ def docs_block(doc: dict) -> str:
         lines.append(
             f"| {r['figure']} | {r['measured']} | {r['goal']} | {'yes' if r['met'] else 'no'} | {r['reason']} |"
         )
+    lines += node_table(doc)
     lines += [
         "",
         overload_line(doc),
