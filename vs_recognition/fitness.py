@@ -375,22 +375,26 @@ class Fitness:
             rows.append(np.repeat(other, self.n_inner))
             cols.append(np.tile(np.arange(self.n_inner), other.size))
         row, col = np.concatenate(rows), np.concatenate(cols)
-        c, n, k, j = c[row], n[row], k[row], j[row]
+        # each row's constants gathered once, then read per candidate point by its row (a 1-D gather: the same
+        # floats as indexing the (camera, individual, ball) arrays per point, at a fraction of the cost)
+        xn, yn, ma, mb, md = (m[c, n, k][row] for m in (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11))
+        ex, ey, ux, uy, hw, sg = (m[c, n, j][row] for m in (rods.ex, rods.ey, sx, sy, rods.half_width, seg))
         pu, pv = self._pattern_u[col], self._pattern_v[col]
-        qx = proj.xn[c, n, k] + proj.m00[c, n, k] * pu + proj.m01[c, n, k] * pv
-        qy = proj.yn[c, n, k] + proj.m01[c, n, k] * pu + proj.m11[c, n, k] * pv
+        qx = xn + ma * pu + mb * pv
+        qy = yn + mb * pu + md * pv
         # the band: within the rod image's half-width of its line (the exact test below decides)
-        across = (qx - rods.ex[c, n, j]) * sy[c, n, j] - (qy - rods.ey[c, n, j]) * sx[c, n, j]
-        band = np.flatnonzero(np.abs(across) < rods.half_width[c, n, j] * np.sqrt(seg[c, n, j]))
+        across = (qx - ex) * uy - (qy - ey) * ux
+        band = np.flatnonzero(np.abs(across) < hw * np.sqrt(sg))
         if band.size == 0:
             return None
-        c, n, k, j, col, qx, qy = (a[band] for a in (c, n, k, j, col, qx, qy))
+        row, col, qx, qy = row[band], col[band], qx[band], qy[band]
         d = np.stack([qx, qy, np.ones(band.size)], axis=-1)  # the point's ray, t d (t > 0)
-        hit = rods.covers(d, c, n, k, j)
+        hit = rods.covers_rows(d, (c, n, k, j), row)
         if not hit.any():
             return None
         ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
-        ch[c[hit], n[hit], k[hit], col[hit]] = np.int8(ROD)
+        r = row[hit]
+        ch[c[r], n[r], k[r], col[hit]] = np.int8(ROD)
         return ch
 
     def _own_rod_candidates(self, proj: Projection, rows: tuple) -> tuple[np.ndarray, np.ndarray]:

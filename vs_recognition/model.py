@@ -161,10 +161,14 @@ class RodImages:
     def covers(self, d: np.ndarray, c, n, k, j) -> np.ndarray:
         """(M,) bool: the rays t d (M, 3) of camera c meet rod j of individual n before ball k (index arrays of
         length M; ``rod_before_ball``)."""
-        centre = self.centre
-        return rod_before_ball(
-            d, centre[c, n, k], centre[c, n, j], self.axis[n, j], self.length[n, j], self.radius, self.rod_radius
-        )
+        return self.covers_rows(d, (c, n, k, j), np.arange(len(d)))
+
+    def covers_rows(self, d: np.ndarray, rows: tuple, row: np.ndarray) -> np.ndarray:
+        """``covers`` for rays that share their (camera, individual, ball k, rod j): ray i belongs to the
+        ``row[i]``-th of the index arrays ``rows`` = (c, n, k, j); each row's geometry is gathered once."""
+        c, n, k, j = rows
+        geometry = (self.centre[c, n, k], self.centre[c, n, j], self.axis[n, j], self.length[n, j])
+        return rod_before_ball(d, *(g[row] for g in geometry), self.radius, self.rod_radius)
 
 
 def _obliquity(a: np.ndarray, b: np.ndarray) -> np.ndarray:
