@@ -65,6 +65,7 @@ class RosGraph(ProcessGraph):
 
         self.health: dict[str, Any] = {}
         self._failures_expected: set[str] | None = set()  # None: from any node
+        self._failure_kinds: dict[str, dict[str, int]] = {}  # node -> the exact failures by type it must report
         self.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, self._on_diagnostics, _qos("state"))
 
     def start_node(self, exe: str, params: dict | None = None, **kw: Any):
@@ -80,12 +81,20 @@ class RosGraph(ProcessGraph):
         for st in msg.status:
             self.health[st.name] = st
 
-    def expect_callback_failures(self, *node_names: str) -> None:
-        """This test provokes callback failures in these nodes (none named: in any node); teardown accepts them."""
+    def expect_callback_failures(self, *node_names: str, kinds: dict[str, int] | None = None) -> None:
+        """This test provokes callback failures in these nodes (none named: in any node); teardown accepts them.
+        With ``kinds`` (exception type -> count, e.g. ``{"ValueError": 9}``) teardown accepts exactly those of
+        each named node and fails on any other or on a different count: a bug that raises on some bad input
+        cannot hide among the failures the test provokes on purpose."""
         if not node_names:
+            if kinds is not None:
+                raise ValueError("kinds needs the node names it applies to")
             self._failures_expected = None
         elif self._failures_expected is not None:
             self._failures_expected.update(node_names)
+        if kinds is not None:
+            for n in node_names:
+                self._failure_kinds[n] = dict(kinds)
 
     def callback_failures(self) -> dict[str, int]:
         """Callback failures per node, from the newest /diagnostics status of each."""
@@ -94,6 +103,14 @@ class RosGraph(ProcessGraph):
             values = {kv.key: kv.value for kv in st.values}
             out[name] = int(values.get("callback_failures", 0))
         return out
+
+    def callback_failure_kinds(self, node: str) -> dict[str, int]:
+        """One node's callback failures by exception type (``callback_failure.<type>``), newest /diagnostics."""
+        st = self.health.get(node)
+        prefix = "callback_failure."
+        if st is None:
+            return {}
+        return {kv.key[len(prefix) :]: int(kv.value) for kv in st.values if kv.key.startswith(prefix)}
 
     def check_health(self, settle: float = 0.3) -> None:
         """Fail when a node reported callback failures the test did not expect (after ``settle`` s of spinning
@@ -110,6 +127,16 @@ class RosGraph(ProcessGraph):
                 "nodes reported callback failures on /diagnostics that the test did not expect "
                 "(see each node's log for the traceback; a test that provokes them calls "
                 "ros_graph.expect_callback_failures(name)):\n" + "\n".join(lines)
+            )
+        wrong = {
+            n: (want, got)
+            for n, want in sorted(self._failure_kinds.items())
+            if (got := self.callback_failure_kinds(n)) != want
+        }
+        if wrong:
+            raise AssertionError(
+                "nodes reported other callback failures than the test provoked (see each node's log for the "
+                "traceback):\n" + "\n".join(f"{n}: expected {w}, reported {g}" for n, (w, g) in wrong.items())
             )
 
     # -- helpers ------------------------------------------------------------------------------------------

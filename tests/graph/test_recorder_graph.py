@@ -86,6 +86,18 @@ def test_hard_kill_keeps_flushed_chunks_readable(ros_graph, tmp_path):
         "vs-record", params={"output": str(out), "topics": ["/servo/status"], "flush_interval": 0.2}, name="recorder"
     )
     ros_graph.wait_for("/servo/status", ServoStatus, timeout=60)
+    # from the moment the recorder says it has matched the talker (its own report, transient local)
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from vs_bringup.recorder import MATCHED_TOPIC
+
+    ros_graph.wait_for(
+        MATCHED_TOPIC,
+        String,
+        lambda m: json.loads(m.data)["matched"].get("/servo/status", 0) >= 1,
+        timeout=60,
+        qos=QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    )
     ros_graph.spin_for(3.0)
     rec.signal(signal.SIGKILL)
     rec.proc.wait(timeout=10)
@@ -100,7 +112,10 @@ def test_hard_kill_keeps_flushed_chunks_readable(ros_graph, tmp_path):
     for schema, _channel, message in reader.messages():
         assert factory.decoder_for("cdr", schema)(message.data).state == 1
         n += 1
-    assert reader.truncated  # 3 s at 20 Hz were flushed every 0.2 s before the kill
+    assert reader.truncated  # no summary, no footer: the file ends where the kill left it
+    # 3 s at 20 Hz after the match, flushed every 0.2 s: the file holds them but the last unflushed 0.2 s (at least 2 s
+    # of messages is asked, so that a talker slowed by a loaded machine still passes)
+    assert n >= 40, f"only {n} messages readable after the kill"
 
 
 def test_bad_parameters_refused(ros_graph):

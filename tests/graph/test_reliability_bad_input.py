@@ -113,6 +113,8 @@ CLOCK_CASES = [
     ("jump_ahead_1e6_s", dict(ahead=1_000_000)),  # last: a node that took the bad clocks would now be here
 ]
 CLOCK_NEGATIVE = {"sec_negative", "sec_int32_min", "sec_negative_nanosec_max"}
+#: the callback failures a node reports for the bad clocks: rclpy's time source raises on each negative one
+NEGATIVE_CLOCK_FAILURES = {"ValueError": len(CLOCK_NEGATIVE) * BURST}
 
 
 def bad_clock(last_valid_ns: int, sec: int | None = None, ahead: int | None = None, nanosec: int = 0) -> Clock:
@@ -192,7 +194,8 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
     pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
     pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
     servo = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
-    g.expect_callback_failures("vs_servo")  # rclpy's own time source raises on the negative /clocks
+    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
+    g.expect_callback_failures("vs_servo", kinds=NEGATIVE_CLOCK_FAILURES)
     pubs = (pub_clock, pub_fjs, pub_js, pub_est, pub_goal)
     g.spin_until(
         lambda: all(p.get_subscription_count() > 0 for p in pubs) and g.node.count_publishers(TOPICS.joint_command) > 0,
@@ -525,7 +528,8 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
         PoseEstimate, TOPICS.pose_estimate, lambda m: estimates.setdefault(stamp_to_ns(m.header.stamp), m), qos("state")
     )
     rec = g.start_node("vs-recognition", name="rec")
-    g.expect_callback_failures("vs_recognition")  # rclpy's own time source raises on the negative /clocks
+    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
+    g.expect_callback_failures("vs_recognition", kinds=NEGATIVE_CLOCK_FAILURES)
     inp.wait_subscribed(lambda: sub.get_publisher_count() > 0 and inp.pub_clock.get_subscription_count() > 0)
     imgs, frame = inp.images, inp.frame
 
@@ -676,7 +680,8 @@ def test_mobile_target_drops_bad_clocks(ros_graph):
     sub = g.node.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, poses.append, qos("state"))
     pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
     node = g.start_node("vs-mobile-target", name="mobile")
-    g.expect_callback_failures("vs_mobile_target")  # rclpy's own time source raises on the negative /clock
+    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
+    g.expect_callback_failures("vs_mobile_target", kinds=NEGATIVE_CLOCK_FAILURES)
     g.spin_until(
         lambda: pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0,
         STARTUP,
