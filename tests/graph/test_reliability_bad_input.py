@@ -235,6 +235,9 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
             ns = stamp_to_ns(m.header.stamp)
             qd, st = answer(ns)
             assert np.all(np.isfinite(qd)) and not qd.any(), f"{case}: answered {qd.tolist()} ({st.message})"
+            # a bad estimate stops the arm (STOPPED); one stamped where no joint state is leaves it WAITING
+            want = ServoStatus.STOPPED if kind == "estimate" else ServoStatus.WAITING
+            assert st.state == want, f"{case}: state {st.state} ({st.message}), expected {want}"
             sent[kind] += 1
     # 2. bad frame joint states and bad /joint_states: the estimate has no usable joint state -> q̇_d = 0
     for topic, pub, kind in (
@@ -250,6 +253,7 @@ def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
                 pub_est.publish(_estimate(t))
                 qd, st = answer(t)
                 assert np.all(np.isfinite(qd)) and not qd.any(), f"{topic} {case}: answered {qd.tolist()}"
+                assert st.state == ServoStatus.WAITING, f"{topic} {case}: state {st.state} ({st.message})"
                 sent[kind] += 1
     # 3. bad /clocks: ignored by the servo's trusted clock; a goal stamped 1000 s after the last valid clock is
     # still "from the future" afterwards (it would not be, had the servo taken the 1e6 s jump), and is dropped
