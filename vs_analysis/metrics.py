@@ -427,7 +427,7 @@ def recording_losses(rec: Recording, tim: dict) -> dict:
         )
     elif out["lost_total"]:
         out["warnings"].append(f"the recorder lost {out['lost_total']} messages: {lost}")
-    for key, what in (("frames_without_estimate", "an estimate"), ("frames_without_command", "a command")):
+    for key, what in (("frames_without_estimate", "estimate"), ("frames_without_command", "command")):
         if out[key]:
             out["warnings"].append(f"{out[key]} of {tim.get('frames')} recorded frames have no {what} in the recording")
     return out

@@ -246,6 +246,14 @@ def short_summary(fig: dict) -> str:
             f"target twist estimate: valid {100 * tt['valid_fraction']:.1f} %, error median "
             f"{tt['linear_error_mm_s']['median']:.1f} mm/s, {tt['angular_error_mrad_s']['median']:.1f} mrad/s"
         )
+    r = fig.get("recording")
+    if r:  # what the recording lacks, zeros included (a run that lost nothing says so too)
+        frames = (fig.get("timing") or {}).get("frames")
+        n = {k: "unknown" if r.get(k) is None else r[k] for k in r}
+        lines.append(
+            f"recording: messages the recorder lost {n['lost_total']}; of {frames} recorded frames, without an "
+            f"estimate {n['frames_without_estimate']}, without a command {n['frames_without_command']}"
+        )
     if fig.get("warnings"):
         lines += [f"warning: {w}" for w in fig["warnings"]]
     return "\n".join(lines)

@@ -253,8 +253,8 @@ class Run:
         return self.graph.start_node(spec["executable"], params, name=name)
 
     def gated(self) -> bool:
-        """Lockstep with a recorder: the sim waits for the recorder to match every publisher."""
-        return bool(self.s["record"]["enabled"]) and self.s["clock_mode"] == "lockstep"
+        """With a recorder (either clock mode): the sim waits for the recorder to match every publisher."""
+        return bool(self.s["record"]["enabled"])
 
     def release_when(self, pending: Callable[[], object], stable_s: float, what: str) -> bool:
         """Hold the gated sim until ``pending()`` (what is still missing; falsy when nothing is) has stayed falsy
@@ -388,7 +388,7 @@ class Run:
                 )
                 # a gated lockstep sim holds until the recorder has matched the new node's publishers too
                 # (else the recording lacks its first messages); not for the sim itself (it starts anew)
-                hold = self.gated() and spec["executable"] != "vs-sim"
+                hold = self.gated() and self.s["clock_mode"] == "lockstep" and spec["executable"] != "vs-sim"
                 if hold:
                     self.obs.unrelease()
                     node_name = sc.EXECUTABLES[spec["executable"]]

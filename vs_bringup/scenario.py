@@ -365,7 +365,8 @@ def node_params(s: dict, name: str) -> dict:
     exe = spec["executable"]
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
-        # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 3 s
+        # frame 0 (and in realtime, sim time) only after the whole graph (recorder included) has matched and stayed
+        # so 3 s
         params.setdefault("startup_settle", 3.0)
         others = [EXECUTABLES[sp["executable"]] for n, sp in s["nodes"].items() if sp["executable"] != "vs-sim"]
         recorder = [RECORDER_NODE] if s["record"]["enabled"] else []

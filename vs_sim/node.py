@@ -142,6 +142,7 @@ class SimNode(Node):
         self.holds = 0  # lockstep: holds for lockstep_hold_for_nodes
         self._held_since = 0.0
         self.late_frames = 0  # realtime: frames published more than one frame period after their wall time
+        self._running = False  # both modes: physics and frames only after the start gate
         self._wall0 = time.monotonic()
         self._stats_at = self._wall0
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
@@ -173,8 +174,10 @@ class SimNode(Node):
 
     # --- start ---------------------------------------------------------------------------------------------
     def _start(self) -> None:
-        if self.lockstep and self.settings.startup_settle > 0:
-            # startup gate: frame 0 only once every subscriber the graph shows is matched (and stays so)
+        if self.settings.startup_settle > 0:
+            # startup gate (both clock modes): frame 0 only once every subscriber the graph shows is matched (and
+            # stays so); in realtime, sim time starts then too -- before it, a recorder or a recogniser started
+            # with the sim missed the run's first seconds (issue #17: 2 s of a 3 s realtime E1 were not recorded)
             self._gate = StartGate(
                 self.settings.startup_settle, self.settings.startup_timeout, self.settings.startup_wait_for_nodes
             )
@@ -210,17 +213,19 @@ class SimNode(Node):
         self.destroy_timer(self._gate_timer)
         if state is GateState.TIMED_OUT:
             self.get_logger().warning(
-                f"lockstep: the graph did not settle within startup_timeout "
+                f"{self.settings.config.clock_mode}: the graph did not settle within startup_timeout "
                 f"{self.settings.startup_timeout:g} s; starting anyway"
             )
         else:
             counts = {p.topic_name: p.get_subscription_count() for p in self._gate_publishers()}
             self.get_logger().info(
-                f"lockstep: graph settled after {self._gate.elapsed(now):.2f} s, subscribers per topic: {counts}"
+                f"{self.settings.config.clock_mode}: graph settled after {self._gate.elapsed(now):.2f} s, "
+                f"subscribers per topic: {counts}"
             )
         self._start_now()
 
     def _start_now(self) -> None:
+        self._running = True
         if self.topic_marker:
             self.sim.hide_marker()
         if self.lockstep and self.settings.lockstep_hold_for_nodes:
@@ -349,7 +354,7 @@ class SimNode(Node):
 
     # --- realtime ------------------------------------------------------------------------------------------
     def _tick_realtime(self) -> None:
-        if self._stop.finished:
+        if self._stop.finished or not self._running:  # not before the start gate opened
             return
         n = self._pacer.steps_due(time.monotonic(), self.sim.step)
         while n > 0:

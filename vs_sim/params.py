@@ -104,17 +104,18 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "startup_settle",
         0.5,
-        "lockstep: before frame 0, wait until every subscriber the graph shows "
-        "on each of the sim's topics is matched, and has stayed so for this many wall-clock seconds (so "
-        "a recorder started first misses nothing and runs record the same messages; vs-run sets 3 s) [s]",
+        "before frame 0 (both clock modes; in realtime sim time starts then), wait until every subscriber "
+        "the graph shows on each of the sim's topics is matched, and has stayed so for this many wall-clock "
+        "seconds (so a recorder started first misses nothing and runs record the same messages; vs-run sets "
+        "3 s; 0 = start at once) [s]",
         0.0,
         60.0,
     ),
     ParamSpec(
         "startup_wait_for_nodes",
         [""],
-        "lockstep: node names that must be in the graph before the "
-        "startup_settle period starts (vs-run lists the recorder and every node of the scenario)",
+        "node names that must be in the graph before the startup_settle period starts (both clock modes; "
+        "vs-run lists the recorder and every node of the scenario)",
     ),
     ParamSpec(
         "lockstep_hold_for_nodes",
@@ -127,7 +128,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "startup_timeout",
         20.0,
-        "lockstep: start anyway after this many wall-clock seconds of waiting for the graph to settle (logged) [s]",
+        "start anyway after this many wall-clock seconds of waiting for the graph to settle (logged) [s]",
         0.0,
         3600.0,
     ),

@@ -226,3 +226,43 @@ def _metadata(mcap, name: str) -> dict:
 
     with open(mcap, "rb") as f:
         return next((dict(m.metadata) for m in make_reader(f).iter_metadata() if m.name == name), {})
+
+
+def test_realtime_run_reports_what_its_recording_lacks(tmp_path):
+    """Realtime (#17 item 2): the recorder stores what it never received in the MCAP's ``lost`` metadata, and
+    vs-run's analysis reports it with the frames that have no estimate or command -- counts that agree with an
+    independent count over the recording. Nothing here forces a loss (the counts may be 0): the test checks that
+    what is reported is what the file holds."""
+    import json
+
+    out = tmp_path / "rt"
+    r = vs_run(["e1_step", "--set", "duration=3.0", "--set", "clock_mode=realtime", "--out", str(out)])
+    assert r.returncode == 0, r.stderr[-3000:]
+    lost = _metadata(out / "run.mcap", "lost")
+    assert "total" in lost, f"no 'lost' record in a realtime recording: {lost}"
+    fig = json.loads((out / "analysis" / "run_figures.json").read_text())
+    rec = fig["recording"]
+    assert rec["lost_total"] == int(lost["total"])
+    msgs = read_mcap_messages(out / "run.mcap")
+
+    def stamps(topic):
+        return {m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs.get(topic, [])}
+
+    frames = stamps(TOPICS.left_info)
+    assert len(frames) >= 30, f"{len(frames)} frames recorded in 3 s of realtime"
+    assert rec["frames_without_estimate"] == len(frames - stamps(TOPICS.pose_estimate))
+    assert rec["frames_without_command"] == len(frames - stamps(TOPICS.joint_command))
+    # vs-run's summary and the analysis' report say the same, zeros included
+    assert (
+        f"recording: messages the recorder lost {rec['lost_total']}; of {len(frames)} recorded frames, without an "
+        f"estimate {rec['frames_without_estimate']}, without a command {rec['frames_without_command']}" in r.stdout
+    ), r.stdout[-3000:]
+    for key, what in (("frames_without_estimate", "estimate"), ("frames_without_command", "command")):
+        said = f"{rec[key]} of {len(frames)} recorded frames have no {what} in the recording"
+        assert (said in r.stdout) == (rec[key] > 0), (key, rec[key])
+    report = (out / "analysis" / "run_summary.md").read_text()
+    assert f"- messages the recorder lost: {rec['lost_total']}" in report
+    assert (
+        f"- recorded frames without an estimate: {rec['frames_without_estimate']}, without a command: "
+        f"{rec['frames_without_command']}" in report
+    )

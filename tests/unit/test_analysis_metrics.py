@@ -135,3 +135,33 @@ def test_report_files_written(tmp_path):
         assert (tmp_path / "out" / p.split("/")[-1]).stat().st_size > 1000
     assert (tmp_path / "out" / "run_figures.json").exists()
     assert "Eq. 14" in (tmp_path / "out" / "run_summary.md").read_text()
+
+
+def test_recording_losses_say_what_the_recording_lacks():
+    from types import SimpleNamespace
+
+    from vs_analysis.metrics import recording_losses
+    from vs_analysis.report import short_summary
+
+    tim = {"frames": 90, "image_to_pose_missing_frames": 4, "image_to_command_missing_frames": 0}
+    lossy = SimpleNamespace(metadata={"lost": {"total": "7", "/clock": '{"before_first": 5, "gaps": 2}'}})
+    out = recording_losses(lossy, tim)
+    assert out["lost_total"] == 7 and out["lost_by_topic"] == {"/clock": {"before_first": 5, "gaps": 2}}
+    assert (out["frames_without_estimate"], out["frames_without_command"]) == (4, 0)
+    assert out["warnings"] == [
+        "the recorder lost 7 messages: {'/clock': {'before_first': 5, 'gaps': 2}}",
+        "4 of 90 recorded frames have no estimate in the recording",
+    ]
+    clean = recording_losses(SimpleNamespace(metadata={"lost": {"total": "0"}}), {"frames": 90})
+    assert clean["lost_total"] == 0 and clean["warnings"] == []
+    unknown = recording_losses(SimpleNamespace(metadata={}), {"frames": 90})
+    assert unknown["lost_total"] is None and "no 'lost' record" in unknown["warnings"][0]
+    # vs-run's summary line: the counts, zeros and unknowns included
+    fig = {"fitness_mean": 0.9, "generations": 90, "hand_error": {"unavailable": "x"}, "settling": {}}
+    line = short_summary(fig | {"recording": out, "timing": tim, "warnings": out["warnings"]}).splitlines()
+    assert (
+        "recording: messages the recorder lost 7; of 90 recorded frames, without an estimate 4, without a command 0"
+        in line
+    )
+    line = short_summary(fig | {"recording": unknown, "timing": {"frames": 90}, "warnings": []})
+    assert "messages the recorder lost unknown;" in line
