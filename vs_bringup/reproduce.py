@@ -16,10 +16,13 @@ alone and beside another).
 Provenance: a tree with uncommitted changes is refused (exit 2) unless ``--allow-dirty``, which marks the header
 and every row; every run records the commit in its MCAP (vs-run's metadata) and the figures; at the end every
 run's commit must equal the one the reproduction started at, or RESULTS.md is not written (exit 1, naming the
-odd runs). ``--set`` overrides reach every run (e.g. ``--set duration=3`` for a smoke test; the document then
-says the setup is not the paper's). A subset (``--only``, ``--presets``, ``--set``) writes its results.json and
-RESULTS.md into ``--out`` unless ``--results`` / ``--doc`` say otherwise: only the whole reproduction replaces
-docs/results/results.json, docs/RESULTS.md and README's table.
+odd runs). A run that fails (a non-zero exit, no analysis written, or longer than ``--job-timeout``) is run
+again up to ``--retries`` times (default 1: lockstep runs are deterministic, so a second attempt that passes records
+what the first would have); the document names every retried run with its first attempt's reason, and a run that
+fails every attempt leaves RESULTS.md unwritten. ``--set`` overrides reach every run (e.g. ``--set duration=3``
+for a smoke test; the document then says the setup is not the paper's). A subset (``--only``, ``--presets``,
+``--set``) writes its results.json and RESULTS.md into ``--out`` unless ``--results`` / ``--doc`` say otherwise:
+only the whole reproduction replaces docs/results/results.json, docs/RESULTS.md and README's table.
 """
 
 from __future__ import annotations
@@ -55,6 +58,12 @@ PRESET_VARIANTS: dict[str, tuple[str, ...]] = {"paper": ("no_mff", "mff"), "suit
 DEFAULT_SEEDS = (1, 2, 3)
 #: the still-camera reference: E2's start pose with a constant goal (the hand does not move)
 STILL_DURATION_S = 20.0
+#: E1's sim time in the reproduction: the paper's hand settles after about 30 s without MFF (Sec. 4.3), so a run
+#: must be longer than that to tell "settles late" from "never settles" (the scenario file's 20 s is for demos)
+E1_DURATION_S = 40.0
+#: wall seconds one vs-run may take before it is stopped and counted as failed (the longest, E2 at T = 60 s,
+#: takes a few minutes beside another run here)
+JOB_TIMEOUT_S = 1800.0
 
 
 @dataclass(frozen=True)
@@ -90,7 +99,7 @@ def conditions(presets: list[str], only: set[str] | None = None) -> list[Conditi
         if p not in PRESET_VARIANTS:
             raise ValueError(f"unknown preset {p!r} (known: {', '.join(PRESET_VARIANTS)})")
         variants = PRESET_VARIANTS[p]
-        out += [Condition(p, "e1", v, "e1_step") for v in variants]
+        out += [Condition(p, "e1", v, "e1_step", (f"duration={E1_DURATION_S}",)) for v in variants]
         for T in E2_PERIODS_S:
             out += [Condition(p, f"e2_T{int(T)}", v, "e2_dynamic", _e2_sets(T)) for v in variants]
         out.append(
@@ -136,6 +145,28 @@ class Job:
     t0: float = 0.0
     wall_s: float = 0.0
     code: int | None = None
+    failed_attempts: list[dict] | None = None  # {exit_code, reason, wall_s, log} of each attempt that failed
+
+    @property
+    def attempts(self) -> int:
+        return 1 + len(self.failed_attempts or [])
+
+
+def failure_reason(job: Job) -> str | None:
+    """Why a finished attempt failed, or None when it did not: a non-zero exit (with vs-run's last message), or
+    an exit 0 without the analysis the reproduction reads."""
+    log = job.out / "vs-run.log"
+    last = ""
+    if log.exists():
+        lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+        last = next((ln for ln in reversed(lines) if "vs-run" in ln or "Error" in ln), lines[-1] if lines else "")
+    if job.code == 124:
+        return f"stopped after the job timeout ({job.wall_s:.0f} s wall)"
+    if job.code != 0:
+        return f"exit code {job.code}: {last[:300]}"
+    if not (job.out / "analysis" / "run_figures.json").exists():
+        return f"exit 0 but no analysis/run_figures.json (vs-run's analysis failed: {last[:300]})"
+    return None
 
 
 def _executable(argv: list[str]) -> list[str]:
@@ -143,9 +174,23 @@ def _executable(argv: list[str]) -> list[str]:
     return [str(exe) if exe.exists() else argv[0], *argv[1:]]
 
 
-def run_jobs(jobs: list[Job], n_parallel: int, say=print) -> list[Job]:
+def _stop(proc: subprocess.Popen, grace_s: float = 60.0) -> None:
+    """SIGINT (vs-run stops its graph and writes its files), then SIGKILL after ``grace_s``."""
+    proc.send_signal(2)
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def run_jobs(
+    jobs: list[Job], n_parallel: int, say=print, *, retries: int = 1, timeout_s: float = JOB_TIMEOUT_S
+) -> list[Job]:
     """Run every job's ``vs-run`` as its own process, ``n_parallel`` at a time (each leases its own ROS domain);
-    records each one's wall time and exit code. Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
+    records each one's wall time and exit code. A failed attempt (``failure_reason``) is run again, up to
+    ``retries`` times, its log kept beside the run's folder; a job past ``timeout_s`` wall is stopped (exit 124).
+    Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
     pending, running, done = list(jobs), [], []
     try:
         while pending or running:
@@ -163,19 +208,31 @@ def run_jobs(jobs: list[Job], n_parallel: int, say=print) -> list[Job]:
             time.sleep(0.5)
             for j in list(running):
                 assert j.proc is not None
-                if j.proc.poll() is None:
+                timed_out = j.proc.poll() is None and time.monotonic() - j.t0 > timeout_s
+                if timed_out:
+                    _stop(j.proc)
+                elif j.proc.poll() is None:
                     continue
-                j.code, j.wall_s = j.proc.returncode, round(time.monotonic() - j.t0, 1)
+                j.code, j.wall_s = (124 if timed_out else j.proc.returncode), round(time.monotonic() - j.t0, 1)
                 running.remove(j)
+                why = failure_reason(j)
+                name = j.condition.name(j.seed)
+                if why is not None and j.attempts <= retries:
+                    kept = j.out.parent / f"{j.out.name}.attempt{j.attempts}.log"
+                    shutil.copyfile(j.out / "vs-run.log", kept)
+                    j.failed_attempts = [
+                        *(j.failed_attempts or []),
+                        {"exit_code": j.code, "reason": why, "wall_s": j.wall_s, "log": str(kept)},
+                    ]
+                    say(f"[reproduce] {name}: attempt {j.attempts - 1} failed ({why}); running it again")
+                    pending.insert(0, j)
+                    continue
                 done.append(j)
-                say(f"[reproduce] {j.condition.name(j.seed)}: exit {j.code}, wall {j.wall_s:.0f} s")
+                say(f"[reproduce] {name}: exit {j.code}, wall {j.wall_s:.0f} s" + (f" ({why})" if why else ""))
     except KeyboardInterrupt:
         for j in running:
             assert j.proc is not None
-            j.proc.send_signal(2)
-        for j in running:
-            assert j.proc is not None
-            j.proc.wait(timeout=60)
+            _stop(j.proc)
         raise
     return done
 
@@ -198,7 +255,10 @@ def run_figures(job: Job) -> dict:
         "command": " ".join(job.argv),
         "mcap": str(job.out / "run.mcap"),
         "exit_code": job.code,
+        "failure": failure_reason(job),
         "wall_s": job.wall_s,
+        "attempts": job.attempts,
+        "failed_attempts": list(job.failed_attempts or []),
     }
 
 
@@ -274,6 +334,10 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
     ap.add_argument("--quick", action="store_true", help="one seed per condition (no spread over seeds)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at once (each in its own ROS domain)")
+    ap.add_argument("--retries", type=int, default=1, help="attempts more for a run that fails (default 1)")
+    ap.add_argument(
+        "--job-timeout", type=float, default=JOB_TIMEOUT_S, help="wall seconds before a run is stopped as failed"
+    )
     ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
     ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
@@ -301,6 +365,8 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         return 0
     if a.jobs < 1:
         ap.error("--jobs must be >= 1")
+    if a.retries < 0 or a.job_timeout <= 0:
+        ap.error("--retries must be >= 0 and --job-timeout > 0")
     seeds = [a.seeds[0]] if a.quick else a.seeds
     conds = conditions(a.presets, set(a.only) if a.only else None)
     if not conds:
@@ -328,7 +394,7 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     t0 = time.monotonic()
     try:
         with LoadSampler() as load:
-            done = run_jobs(jobs, a.jobs)
+            done = run_jobs(jobs, a.jobs, retries=a.retries, timeout_s=a.job_timeout)
     except KeyboardInterrupt:
         print(
             "vs-run --reproduce: interrupted; the running vs-run processes were stopped, nothing written",
@@ -352,13 +418,15 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         "runs": runs,
     }
     a.results.parent.mkdir(parents=True, exist_ok=True)
-    failed = [r["name"] for r in runs if r["exit_code"] != 0]
-    odd = check_commits(runs, expected)
+    failed = [f"{r['name']} ({r['failure']})" for r in runs if r["failure"]]
+    odd = check_commits([r for r in runs if not r["failure"]], expected)
     if failed or odd:
         keep = out_root / "results.json"
         keep.write_text(json.dumps(results, indent=1, default=float) + "\n")
         if failed:
-            print(f"vs-run --reproduce: {len(failed)} run(s) failed: {', '.join(failed)}", file=sys.stderr)
+            print(
+                f"vs-run --reproduce: {len(failed)} run(s) failed every attempt: {'; '.join(failed)}", file=sys.stderr
+            )
         if odd:
             print(f"vs-run --reproduce: not every run has commit {expected[:10]}: {', '.join(odd)}", file=sys.stderr)
         print(f"vs-run --reproduce: RESULTS.md not written; the runs' figures are in {keep}", file=sys.stderr)

@@ -109,3 +109,55 @@ def test_quick_is_one_seed_and_the_command_says_so(capsys):
     assert len(lines) == 2 and all("seed=1" in line for line in lines)
     assert rp.main(["--only", "e1", "--presets", "paper", "--dry-run"]) == 0
     assert len(capsys.readouterr().out.strip().splitlines()) == 2 * len(rp.DEFAULT_SEEDS)
+
+
+def _shell_job(tmp_path, name: str, script: str) -> rp.Job:
+    """A job whose 'vs-run' is a shell script (run in the job's folder: $1) -- real processes, no graph."""
+    c = rp.Condition("suite", "e1", "mff", "e1_step")
+    out = tmp_path / name
+    return rp.Job(c, 1, out, ["sh", "-c", script, "sh", str(out)])
+
+
+ANALYSIS = 'mkdir -p "$1/analysis" && echo "{}" > "$1/analysis/run_figures.json"'
+
+
+def test_a_failed_run_is_run_again_and_its_first_attempt_is_kept(tmp_path):
+    marker = tmp_path / "failed_once"
+    flaky = _shell_job(
+        tmp_path,
+        "flaky",
+        f'if [ ! -e {marker} ]; then touch {marker}; echo "[vs-run] node \'servo\' died"; exit 1; fi; {ANALYSIS}',
+    )
+    fine = _shell_job(tmp_path, "fine", ANALYSIS)
+    said: list[str] = []
+    done = rp.run_jobs([flaky, fine], 2, said.append, retries=1)
+    assert {j.out.name for j in done} == {"flaky", "fine"}
+    assert (flaky.code, flaky.attempts, fine.attempts) == (0, 2, 1)
+    (first,) = flaky.failed_attempts
+    assert first["exit_code"] == 1 and "node 'servo' died" in first["reason"]
+    assert "node 'servo' died" in (tmp_path / "flaky.attempt1.log").read_text()
+    assert any("attempt 1 failed" in s for s in said)
+    fig = rp.run_figures(flaky)
+    assert fig["attempts"] == 2 and fig["failure"] is None and fig["failed_attempts"] == [first]
+
+
+def test_a_run_that_fails_every_attempt_or_writes_no_analysis_or_hangs_is_failed(tmp_path):
+    broken = _shell_job(tmp_path, "broken", 'echo "[vs-run] sim died"; exit 1')
+    silent = _shell_job(tmp_path, "silent", "exit 0")  # exit 0 without the analysis: a failure, not "commit none"
+    hung = _shell_job(tmp_path, "hung", "exec sleep 60")  # exec: SIGINT reaches the sleeping process
+    done = rp.run_jobs([broken, silent, hung], 3, lambda s: None, retries=1, timeout_s=1.0)
+    by = {j.out.name: j for j in done}
+    assert by["broken"].attempts == 2 and rp.failure_reason(by["broken"]).startswith("exit code 1: [vs-run] sim died")
+    assert "no analysis/run_figures.json" in rp.run_figures(by["silent"])["failure"]
+    assert by["hung"].code == 124 and "job timeout" in rp.failure_reason(by["hung"])
+    assert by["hung"].wall_s < 30  # stopped by SIGINT, not left running
+    no_retry = _shell_job(tmp_path, "once", "exit 3")
+    (j,) = rp.run_jobs([no_retry], 1, lambda s: None, retries=0)
+    assert j.attempts == 1 and j.code == 3
+
+
+def test_e1_runs_longer_than_the_paper_s_settling_time():
+    e1 = [c for c in rp.conditions(["paper", "suite"]) if c.key == "e1"]
+    assert e1 and all(f"duration={rp.E1_DURATION_S}" in c.sets for c in e1)
+    assert rp.E1_DURATION_S > 30.0  # the paper's E1 without MFF settles after about 30 s
+    assert rp.full_plan()["sim_s_by_key"]["e1"] == rp.E1_DURATION_S * 5 * len(rp.DEFAULT_SEEDS)
