@@ -12,7 +12,13 @@ RESULTS.md's. No rclpy: a pure module (matplotlib only in :mod:`vs_analysis.resu
 Claims (thresholds, also printed under the claims table): two conditions differ when their means differ by
 more than ``RESOLVE_SE`` standard errors of the difference (one seed: by the sign alone, marked); "flat" means
 F̄ varies by at most ``FLAT_FBAR`` over the three periods and the x RMS by at most a factor ``FLAT_X_RATIO``;
-"F̄ matches the still camera" means within ``STILL_FBAR`` of the still-camera run's F̄ at every period.
+"F̄ matches the still camera" means within ``STILL_FBAR`` of the still-camera run's F̄ at every period. A run
+that never settled has no settling time: MFF "settles faster" only when its runs settle (none settling in either
+variant: does not hold). The paper preset's recognition cause (``PAPER_GA_CAUSE``) is attached only where every
+condition a claim compares had at least ``GA_FAILS_INVALID_PCT`` % invalid estimates.
+
+A subset of the reproduction (``vs-run --reproduce --only e2``) renders too: a placeholder naming a preset,
+experiment or variant these results do not have reads "n/a"; any other unknown name is an error.
 """
 
 from __future__ import annotations
@@ -42,6 +48,11 @@ FLAT_FBAR = 0.01
 FLAT_X_RATIO = 1.25
 STILL_FBAR = 0.01
 MIN_SEEDS = 3  # conditions with fewer seeds are marked (n=…)
+#: PAPER_GA_CAUSE (the paper GA does not find the marker) is named only when every condition a claim compares had
+#: at least this mean percentage of frames without a valid estimate; below it the cause is "not yet isolated".
+GA_FAILS_INVALID_PCT = 20.0
+#: what a placeholder of a preset, experiment or variant absent from these results (a subset) reads
+NA = "n/a"
 #: the settling band of vs_analysis.metrics, as the document prints it
 SETTLING_BAND = {"position_mm": round(POSITION_BAND_M * 1000, 6), "eps": ORIENTATION_BAND}
 
@@ -239,24 +250,70 @@ PAPER_GA_CAUSE = (
     "benchmarks/results/bench_fresh_ga_isolate.json",
 )
 NOT_ISOLATED = "cause not yet isolated"
-NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
+NOT_MEASURED = "no run of these results has the figure (analysed before the figure existed)"
+NOT_RUN = "these results have no run of this condition (a subset of the reproduction)"
+
+
+def _invalid_range(cells: dict[str, Any], compared: Iterable[tuple[str, str]]) -> tuple[float, float] | None:
+    """(lowest, highest) mean invalid-estimate percentage over the compared (key, variant) conditions; None when
+    one of them lacks the figure."""
+    vals = [_get(cells, (k, v, "invalid_pct", "mean")) for k, v in compared]
+    if not vals or any(x is None for x in vals):
+        return None
+    return min(vals), max(vals)
+
+
+def _paper_cause(cells: dict[str, Any], compared: tuple[tuple[str, str], ...]) -> tuple[str, str | None]:
+    """PAPER_GA_CAUSE with the measured invalid-estimate share it rests on, when that share is high (at least
+    GA_FAILS_INVALID_PCT in every compared condition); otherwise "not yet isolated" with the measured share."""
+    got = _invalid_range(cells, compared)
+    if got is None:
+        return NOT_ISOLATED, None
+    lo, hi = got
+    share = f"{lo} %" if lo == hi else f"{lo} to {hi} %"
+    if lo >= GA_FAILS_INVALID_PCT:
+        return (
+            f"{PAPER_GA_CAUSE[0]} Measured here: {share} of the frames of the compared conditions had no valid "
+            f"estimate (this cause is named at {GA_FAILS_INVALID_PCT} % or more).",
+            PAPER_GA_CAUSE[1],
+        )
+    return (
+        f"{NOT_ISOLATED} (invalid estimates in {share} of the frames, below the {GA_FAILS_INVALID_PCT} % at which "
+        "the paper GA's failure to find the marker is named as the cause)",
+        None,
+    )
 
 
 def _claim(
-    text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None
+    text: str,
+    verdict: str,
+    figure: str,
+    threshold: str,
+    claim_id: str,
+    preset: str,
+    plot: str | None,
+    *,
+    cells: dict[str, Any] | None = None,
+    compared: tuple[tuple[str, str], ...] = (),
+    not_run: bool = False,
 ) -> dict[str, Any]:
+    """One claim's row; where it does not hold, the cause: the isolating experiment of ``CAUSES``, else (preset
+    ``paper``) ``PAPER_GA_CAUSE`` gated on the ``compared`` conditions' invalid estimates, else not isolated."""
     out = {"claim": text, "verdict": verdict, "figure": figure, "threshold": threshold, "plot": plot}
-    if verdict != "holds":
-        cause, evidence = (
-            CAUSES.get(claim_id, {}).get(preset)
-            or CAUSES.get(claim_id, {}).get("*")
-            or (PAPER_GA_CAUSE if preset == "paper" else None)
-            or (None, None)
-        )
-        if verdict.startswith("not measured"):
-            cause, evidence = NOT_MEASURED, None
-        out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
-    return out
+    if verdict.startswith("holds"):
+        return out
+    specific = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*")
+    cause: str
+    evidence: str | None
+    if verdict.startswith("not measured"):
+        cause, evidence = (NOT_RUN if not_run else NOT_MEASURED), None
+    elif specific:
+        cause, evidence = specific
+    elif preset == "paper":
+        cause, evidence = _paper_cause(cells or {}, compared)
+    else:
+        cause, evidence = NOT_ISOLATED, None
+    return out | {"cause": cause, "evidence": evidence}
 
 
 def _verdict(parts: list[str], one_seed: bool) -> str:
@@ -315,12 +372,69 @@ def _pair_claim(
     plot: str,
 ) -> dict[str, Any]:
     on, off = cells.get(key, {}).get("mff", {}), cells.get(key, {}).get("no_mff", {})
-    parts = [less(on.get(col), off.get(col)) for col, _, _ in cols]
-    figure = "; ".join(
-        f"{label} {_num(on.get(col))} {unit} with MFF against {_num(off.get(col))} {unit} without".replace("  ", " ")
-        for col, label, unit in cols
+    compared = ((key, "mff"), (key, "no_mff"))
+    if not on or not off:
+        return _claim(
+            text,
+            "not measured",
+            f"no {key} runs with and without MFF in these results",
+            threshold,
+            claim_id,
+            preset,
+            plot,
+            not_run=True,
+        )
+    parts, figures = [], []
+    for col, label, unit in cols:
+        a, b = on.get(col), off.get(col)
+        if col.startswith("settling_"):
+            parts.append(settles_less(a, b))
+            figures.append(_settling_figure(label, a, b))
+        else:
+            parts.append(less(a, b))
+            figures.append(f"{label} {_num(a)} {unit} with MFF against {_num(b)} {unit} without".replace("  ", " "))
+    return _claim(
+        text,
+        _verdict(parts, one),
+        "; ".join(figures),
+        threshold,
+        claim_id,
+        preset,
+        plot,
+        cells=cells,
+        compared=compared,
     )
-    return _claim(text, _verdict(parts, one), figure, threshold, claim_id, preset, plot)
+
+
+def _runs(st: dict[str, Any] | None) -> int:
+    return 0 if not st else int(st.get("n", 0)) + int(st.get("missing", 0))
+
+
+def settles_less(on: dict[str, Any] | None, off: dict[str, Any] | None) -> str:
+    """:func:`less` for settling times, where a run that never settled has no figure (the stat's ``missing``):
+    with MFF never settling it cannot settle faster ('greater', also when neither settles); every MFF run settled
+    and none without: 'less'; both settled in every run: the means compared; otherwise 'within spread'."""
+    if not _runs(on) or not _runs(off):
+        return "missing"
+    assert on is not None and off is not None
+    if not on["missing"] and not off["missing"]:
+        return less(on, off)
+    if on["n"] == 0:
+        return "greater"
+    if off["n"] == 0 and not on["missing"]:
+        return "less"
+    return "within spread"
+
+
+def _settling_figure(label: str, on: dict[str, Any] | None, off: dict[str, Any] | None) -> str:
+    if _runs(on) and _runs(off) and on and off and not on["missing"] and not off["missing"]:
+        return f"{label} {_num(on)} s with MFF against {_num(off)} s without"
+
+    def part(st: dict[str, Any] | None, what: str) -> str:
+        n = 0 if not st else st.get("n", 0)
+        return f"{n} of {_runs(st)}{what}" + (f" ({_num(st)} s)" if n else "")
+
+    return f"{label}: settled in {part(on, ' runs with MFF')}, {part(off, ' without')}"
 
 
 def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -336,6 +450,7 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
     # E2
     f_no = [c(k, "no_mff", "fbar") for k in E2_KEYS]
     x_no = [c(k, "no_mff", "x") for k in E2_KEYS]
+    no_run = {v: not all(_get(cells, (k, v)) for k in E2_KEYS) for v in ("no_mff", "mff")}
     if any(s is None or s.get("mean") is None for s in f_no + x_no):
         verdict = "not measured"
     else:
@@ -347,7 +462,9 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
     out["e2_no_mff_degrades"] = _claim(
         "E2: without MFF F̄ falls and the errors grow as T shrinks",
         verdict,
-        "no MFF, T = 60 / 40 / 20 s: F̄ "
+        "no E2 runs without MFF at every period in these results"
+        if no_run["no_mff"]
+        else "no MFF, T = 60 / 40 / 20 s: F̄ "
         + " / ".join(_num(s) for s in f_no)
         + "; RMS x "
         + " / ".join(_num(s) for s in x_no)
@@ -357,11 +474,17 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_no_mff_degrades",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=tuple((k, "no_mff") for k in E2_KEYS),
+        not_run=no_run["no_mff"],
     )
     f_on = [c(k, "mff", "fbar") for k in E2_KEYS]
     x_on = [c(k, "mff", "x") for k in E2_KEYS]
     if any(s is None or s.get("mean") is None for s in f_on + x_on):
-        verdict, fig_text = "not measured", "—"
+        verdict, fig_text = (
+            "not measured",
+            "no E2 runs with MFF at every period in these results" if no_run["mff"] else "—",
+        )
     else:
         f_range = round(max(s["mean"] for s in f_on) - min(s["mean"] for s in f_on), 4)
         x_ratio = round(max(s["mean"] for s in x_on) / max(min(s["mean"] for s in x_on), 1e-9), 2)
@@ -381,9 +504,19 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_mff_flat",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=tuple((k, "mff") for k in E2_KEYS),
+        not_run=no_run["mff"],
     )
     if still is None or still.get("mean") is None or any(s is None or s.get("mean") is None for s in f_on):
-        verdict, fig_text = "not measured", "no still-camera run in these results"
+        verdict = "not measured"
+        fig_text = (
+            "no still-camera run in these results"
+            if not _get(cells, ("e2_still", "still"))
+            else "no E2 runs with MFF at every period in these results"
+            if no_run["mff"]
+            else "—"
+        )
     else:
         gaps = [round(abs(s["mean"] - still["mean"]), 4) for s in f_on]
         verdict = "holds" if max(gaps) <= STILL_FBAR else "does not hold"
@@ -396,6 +529,9 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_mff_matches_still",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=(*((k, "mff") for k in E2_KEYS), ("e2_still", "still")),
+        not_run=no_run["mff"] or not _get(cells, ("e2_still", "still")),
     )
     out |= {k: _pair_claim(cells, preset, one, k, *spec) for k, spec in PAIR_CLAIMS.items() if k[:2] == "e3"}
     return out
@@ -477,6 +613,7 @@ def complete(results: dict[str, Any]) -> dict[str, Any]:
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,
+        "ga_fails_invalid_pct": GA_FAILS_INVALID_PCT,
         "min_seeds": MIN_SEEDS,
         "settling_band": SETTLING_BAND,
     }

@@ -92,26 +92,34 @@ def test_paper_claims_hold_on_the_papers_own_table3():
     assert rd.paper_claims(rd.paper_numbers()) == {"e2_no_mff_degrades": "holds (one seed)", "e2_mff_flat": "holds"}
 
 
-def test_claims_verdicts_and_causes():
-    def cells(e3_lag_mff):
-        c = {
-            "e1": {
-                "mff": {
-                    "settling_position_s": _st(4.0, 0.1),
-                    "settling_orientation_s": _st(3.0, 0.1),
-                    "fbar": _st(1, 0),
-                },
-                "no_mff": {"settling_position_s": _st(6.0, 0.1), "settling_orientation_s": _st(5.0, 0.1)},
-            },
-            "e3": {"mff": {"lag_x_s": _st(e3_lag_mff, 0.01)}, "no_mff": {"lag_x_s": _st(0.9, 0.01)}},
-        }
-        for k, (f_no, x_no) in zip(rd.E2_KEYS, ((0.84, 74.0), (0.78, 80.0), (0.72, 96.0)), strict=True):
-            c[k] = {
-                "no_mff": {"fbar": _st(f_no, 0.001), "x": _st(x_no, 1.0)},
-                "mff": {"fbar": _st(0.905, 0.001), "x": _st(50.0, 1.0)},
+def _cells(e3_lag_mff, invalid_pct=None):
+    """One preset's summary cells: E1 settles faster with MFF, E2 as the paper's Table 3, E3's lag as given."""
+    inv = {} if invalid_pct is None else {"invalid_pct": _st(invalid_pct, 0.0)}
+    c = {
+        "e1": {
+            "mff": {
+                "settling_position_s": _st(4.0, 0.1),
+                "settling_orientation_s": _st(3.0, 0.1),
+                "fbar": _st(1, 0),
             }
-        return c
+            | inv,
+            "no_mff": {"settling_position_s": _st(6.0, 0.1), "settling_orientation_s": _st(5.0, 0.1)} | inv,
+        },
+        "e3": {
+            "mff": {"lag_x_s": _st(e3_lag_mff, 0.01)} | inv,
+            "no_mff": {"lag_x_s": _st(0.9, 0.01)} | inv,
+        },
+    }
+    for k, (f_no, x_no) in zip(rd.E2_KEYS, ((0.84, 74.0), (0.78, 80.0), (0.72, 96.0)), strict=True):
+        c[k] = {
+            "no_mff": {"fbar": _st(f_no, 0.001), "x": _st(x_no, 1.0)} | inv,
+            "mff": {"fbar": _st(0.905, 0.001), "x": _st(50.0, 1.0)} | inv,
+        }
+    return c
 
+
+def test_claims_verdicts_and_causes():
+    cells = _cells
     good = rd.claims_for(cells(0.5), "p", still=_st(0.906, 0.001))
     assert good["e1_settles_faster"]["verdict"] == "holds"
     assert good["e2_no_mff_degrades"]["verdict"] == "holds"
@@ -127,9 +135,58 @@ def test_claims_verdicts_and_causes():
     # failures cite the fresh-GA benchmark (its recognition fails without servo or motion)
     suite = rd.claims_for(cells(1.1), "suite")
     assert suite["e3_lags_less"]["evidence"] == "benchmarks/results/bench_feedforward.json"
-    paper = rd.claims_for(cells(1.1), "paper")
+    paper = rd.claims_for(cells(1.1, invalid_pct=100.0), "paper")
     assert paper["e3_lags_less"]["evidence"] == "benchmarks/results/bench_fresh_ga_isolate.json"
-    assert paper["e3_lags_less"]["cause"] == rd.PAPER_GA_CAUSE[0]
+    assert paper["e3_lags_less"]["cause"].startswith(rd.PAPER_GA_CAUSE[0])
+    assert "100.0 % of the frames" in paper["e3_lags_less"]["cause"]
+    # one seed: a claim that holds (by the sign) has no cause either
+    one = {
+        k: {v: {c: _st(st["mean"], None, 1) for c, st in cols.items()} for v, cols in vs.items()}
+        for k, vs in cells(0.5).items()
+    }
+    assert all("cause" not in c for c in rd.claims_for(one, "p").values() if c["verdict"].startswith("holds"))
+
+
+def test_the_paper_ga_cause_is_gated_on_the_measured_invalid_estimates():
+    """PAPER_GA_CAUSE ("does not find the marker") is named only where the compared runs' recognition failed
+    often (GA_FAILS_INVALID_PCT); otherwise, or without the figure, the cause is not isolated."""
+    high = rd.claims_for(_cells(1.1, invalid_pct=rd.GA_FAILS_INVALID_PCT), "paper")["e3_lags_less"]
+    assert high["cause"].startswith(rd.PAPER_GA_CAUSE[0]) and high["evidence"] == rd.PAPER_GA_CAUSE[1]
+    low = rd.claims_for(_cells(1.1, invalid_pct=5.0), "paper")["e3_lags_less"]
+    assert low["verdict"] == "does not hold"
+    assert low["cause"].startswith(rd.NOT_ISOLATED) and "5.0 %" in low["cause"] and low["evidence"] is None
+    assert rd.PAPER_GA_CAUSE[0] not in low["cause"]
+    none = rd.claims_for(_cells(1.1), "paper")["e3_lags_less"]
+    assert none["cause"] == rd.NOT_ISOLATED and none["evidence"] is None
+    # one compared condition below the threshold is enough to withhold it
+    mixed = _cells(1.1, invalid_pct=90.0)
+    mixed["e3"]["mff"]["invalid_pct"] = _st(3.0, 0.0)
+    assert rd.claims_for(mixed, "paper")["e3_lags_less"]["cause"].startswith(rd.NOT_ISOLATED)
+
+
+def _never(n=3):
+    return {"n": 0, "mean": None, "std": None, "missing": n}
+
+
+def test_runs_that_never_settle_do_not_settle_faster():
+    """Every seed ran and none settled, with or without MFF: 'does not hold', with the counts, not 'not measured'."""
+    cells = _cells(0.5, invalid_pct=100.0)
+    for v in ("mff", "no_mff"):
+        cells["e1"][v] |= {"settling_position_s": _never(), "settling_orientation_s": _never()}
+    got = rd.claims_for(cells, "paper")["e1_settles_faster"]
+    assert got["verdict"] == "does not hold"
+    assert "settling position: settled in 0 of 3 runs with MFF, 0 of 3 without" in got["figure"]
+    assert got["cause"].startswith(rd.PAPER_GA_CAUSE[0])
+    assert rd.settles_less(_never(), _never()) == "greater"
+    assert rd.settles_less(_never(), _st(6.0, 0.1)) == "greater"  # only without MFF settles
+    assert rd.settles_less(_st(4.0, 0.1), _never()) == "less"  # every MFF run settled, none without
+    assert rd.settles_less(_st(4.0, 0.1, n=2) | {"missing": 1}, _never()) == "within spread"
+    assert rd.settles_less(_st(4.0, 0.1), _st(6.0, 0.1)) == "less"
+    assert rd.settles_less(None, _never()) == "missing"
+    part = _st(4.0, 0.1, n=2) | {"missing": 1}
+    assert rd._settling_figure("settling position", part, _never()) == (
+        "settling position: settled in 2 of 3 runs with MFF (4.0 ± 0.1 s), 0 of 3 without"
+    )
 
 
 def test_every_cause_cites_an_existing_benchmark_with_provenance():
