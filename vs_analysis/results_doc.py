@@ -113,8 +113,9 @@ def _get(d: Any, path: Iterable[str]) -> Any:
 
 
 def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
-    """A run as the report reads it: preset, key, variant, seed, commit, dirty flag (session-1 runs have no
-    preset and a boolean mff)."""
+    """A run as the report reads it: preset, key, variant, seed, commit, dirty flag, exit code (None: not
+    recorded), attempts and the failed attempts before the one kept (results.json files written before the retry
+    existed have neither: one attempt, none failed). Session-1 runs have no preset and a boolean mff."""
     commit = str(_get(r, ("run", "git_commit")) or r.get("git_commit") or "unknown")
     variant = r.get("variant") or ("mff" if r.get("mff") in (True, "hand", "on", "true") else "no_mff")
     return {
@@ -126,6 +127,9 @@ def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
         "commit": commit.removesuffix("-dirty"),
         "dirty": commit.endswith("-dirty"),
         "duration_s": float(_get(r, ("run", "duration")) or _get(r, ("timing", "sim_duration_s")) or 0.0),
+        "exit_code": r.get("exit_code"),
+        "attempts": int(r.get("attempts") or 1),
+        "failed_attempts": list(r.get("failed_attempts") or []),
         "figures": r,
     }
 
@@ -635,21 +639,64 @@ PLACEHOLDER = re.compile(r"\{\{\s*([^}:\s]+)\s*(?::([^}]*))?\}\}")
 PER_PRESET = re.compile(r"<!-- per-preset -->\n(.*?)<!-- /per-preset -->\n", re.S)
 
 
+class AbsentFromResults(KeyError):
+    """A placeholder names a preset, experiment or variant that these results (a subset) do not have."""
+
+
+def _schema() -> dict[str, list[set[str]]]:
+    """section -> the names each later part of a path into it may have (the shape complete() gives them)."""
+    presets = set(PRESET_TEXT) | {"paper", "suite"}
+    claim_ids = set(PAIR_CLAIMS) | {"e2_no_mff_degrades", "e2_mff_flat", "e2_mff_matches_still"}
+    return {
+        "summary": [
+            presets,
+            set(EXPERIMENT_KEYS),
+            set(VARIANT_TEXT),
+            set(COLUMNS) | {"seeds", "runs", "dirty", "commits"},
+            {"n", "missing", "mean", "std"},
+        ],
+        "claims": [presets, claim_ids, {"claim", "verdict", "figure", "threshold", "plot", "cause", "evidence"}],
+        "claims_count": [presets, {"holds", "of"}],
+        "preset_text": [presets],
+        "errors_vs_paper": [presets],
+    }
+
+
+def _absent_may_be(parts: list[str], i: int) -> bool:
+    """Whether part ``i`` of a placeholder's path is a name of the reproduction's plan that a subset may lack
+    (a known preset, experiment key or variant at its place in the path) and the rest of the path is well formed
+    for it; anything else (a typo) is an error."""
+    shape = _schema().get(parts[0])
+    if shape is None or i == 0 or len(parts) - 1 > len(shape):
+        return False
+    return all(parts[j] in shape[j - 1] for j in range(i, len(parts)))
+
+
 def lookup(values: dict[str, Any], path: str) -> Any:
+    """The value at ``path`` (dots); raises :class:`AbsentFromResults` for a preset, experiment or variant these
+    results lack, KeyError for any other missing name (a typo in the template)."""
     cur: Any = values
-    for p in path.split("."):
+    parts = path.split(".")
+    for i, p in enumerate(parts):
         if isinstance(cur, dict) and p in cur:
             cur = cur[p]
         elif isinstance(cur, list) and p.isdigit() and int(p) < len(cur):
             cur = cur[int(p)]
+        elif _absent_may_be(parts, i):
+            raise AbsentFromResults(f"placeholder {{{{{path}}}}}: {p!r} is not in these results (a subset)")
         else:
             raise KeyError(f"placeholder {{{{{path}}}}}: {p!r} is not in the results")
     return cur
 
 
 def fill(text: str, values: dict[str, Any]) -> str:
+    """``text`` with its placeholders filled from ``values``; one of a condition absent from them reads NA."""
+
     def one(m: re.Match[str]) -> str:
-        v = lookup(values, m.group(1))
+        try:
+            v = lookup(values, m.group(1))
+        except AbsentFromResults:
+            return NA
         fmt = m.group(2)
         if isinstance(v, dict) and "mean" in v:
             return _num(v)
@@ -679,6 +726,51 @@ def render_template(text: str, values: dict[str, Any], presets: list[str]) -> st
     return fill(PER_PRESET.sub(block, text), values)
 
 
+#: the RMS columns of Table 3 compared with the paper's, with their names in the text
+ERROR_COLUMNS = (("x", "x"), ("y", "y"), ("z", "z"), ("eps1", "ε1"), ("eps2", "ε2"), ("eps3", "ε3"))
+
+
+def errors_vs_paper(results: dict[str, Any]) -> dict[str, str]:
+    """preset -> a sentence saying, per RMS component, whether its E2 errors are smaller or larger than the
+    paper's Table 3 at every period with and without MFF (computed, so the discussion cannot claim the wrong one)."""
+    s, t3 = results["summary"], results["paper"]["table3"]
+    out = {}
+    for p in _presets(s):
+        by: dict[str, set[str]] = {}
+        example = None
+        for k in E2_KEYS:
+            for v in ("no_mff", "mff"):
+                for col, label in ERROR_COLUMNS:
+                    ours, theirs = _get(s[p], (k, v, col, "mean")), _get(t3, (k, v, col))
+                    if ours is None or theirs is None:
+                        continue
+                    by.setdefault(label, set()).add("smaller" if ours < theirs else "larger" if ours > theirs else "=")
+                    if example is None and col == "x":
+                        T, st = k.removeprefix("e2_T"), _get(s[p], (k, v, col))
+                        example = (
+                            f"RMS x at T = {T} s, {VARIANT_TEXT[v]}: {_num(st)} mm against the paper's {theirs} mm"
+                        )
+        if not by:
+            out[p] = "These results have no E2 run of this preset to compare with the paper's Table 3."
+            continue
+        kinds = {
+            "smaller in every condition": [lb for lb, k in by.items() if k == {"smaller"}],
+            "larger in every condition": [lb for lb, k in by.items() if k == {"larger"}],
+            "equal in every condition": [lb for lb, k in by.items() if k == {"="}],
+            "smaller in some conditions and larger or equal in others": [
+                lb for lb, k in by.items() if k not in ({"smaller"}, {"larger"}, {"="})
+            ],
+        }
+        parts = [f"{what} for {', '.join(labels)}" for what, labels in kinds.items() if labels]
+        out[p] = (
+            "Our RMS errors against the paper's Table 3 (E2, each period, with and without MFF) are "
+            + "; ".join(parts)
+            + (f" (e.g. {example})" if example else "")
+            + "."
+        )
+    return out
+
+
 def _cell(st: dict[str, Any] | None, dirty: bool = False) -> str:
     s = _num(st)
     if st and st.get("mean") is not None and st["n"] < MIN_SEEDS:
@@ -703,6 +795,69 @@ def _presets(summary: dict[str, Any]) -> list[str]:
     return [p for p in order if p in summary] + sorted(p for p in summary if p not in order)
 
 
+def run_health(results: dict[str, Any]) -> dict[str, Any]:
+    """What the header says about the runs themselves: the commit the reproduction started at and the runs that
+    recorded another, the runs that failed (non-zero exit code) or have none recorded, and the retried ones."""
+    runs = [normalise_run(r) for r in results["runs"]]
+    expected = results.get("expected_commit")
+    return {
+        "expected": expected,
+        "odd": odd_runs(runs, expected) if expected else None,
+        "failed": [(r["name"], r["exit_code"]) for r in runs if r["exit_code"] not in (0, None)],
+        "no_exit_code": [r["name"] for r in runs if r["exit_code"] is None],
+        "retried": [(r["name"], r["attempts"], r["failed_attempts"]) for r in runs if r["attempts"] > 1],
+        "runs": len(runs),
+    }
+
+
+def _first_failure(failed_attempts: list[dict[str, Any]]) -> str:
+    if not failed_attempts:
+        return "first attempt not recorded"
+    a = failed_attempts[0]
+    return f"first attempt: exit {a.get('exit_code', '?')}, {a.get('reason') or 'no reason recorded'}"
+
+
+def health_lines(results: dict[str, Any]) -> list[str]:
+    """The header's lines on the start commit, the exit codes and the retries (a failed run is a warning)."""
+    h, n = run_health(results), len(results["runs"])
+    lines: list[str] = []
+    if h["failed"]:
+        lines += [
+            f"**Warning: {len(h['failed'])} of {n} runs failed (non-zero exit code):** "
+            + ", ".join(f"{name} (exit {code})" for name, code in h["failed"])
+            + ". Their figures are whatever their analysis left; this is not a complete reproduction.",
+            "",
+        ]
+    if h["expected"] is None:
+        commit = "The commit the reproduction started at is not recorded in these results."
+    elif h["odd"]:
+        commit = (
+            f"The reproduction started at commit `{h['expected']}`; **{len(h['odd'])} run(s) recorded another "
+            f"commit**: {', '.join(h['odd'])}."
+        )
+    else:
+        commit = f"The reproduction started at commit `{h['expected']}`; every run's recorded commit equals it."
+    if h["failed"]:
+        codes = "Exit codes: see the warning above."
+    elif h["no_exit_code"]:
+        codes = (
+            f"Exit codes: {len(h['no_exit_code'])} of {n} runs have none recorded (results written before the "
+            "exit code was recorded); the others exited with 0."
+            if len(h["no_exit_code"]) < n
+            else "Exit codes: not recorded in these results."
+        )
+    else:
+        codes = "Every run exited with code 0."
+    if h["retried"]:
+        retries = f"**{len(h['retried'])} run(s) needed a retry** (run again after a failed attempt): " + "; ".join(
+            f"{name} ({attempts} attempts; {_first_failure(failed)})" for name, attempts, failed in h["retried"]
+        )
+        retries += "."
+    else:
+        retries = "No run needed a retry."
+    return lines + [f"{commit} {codes} {retries}", ""]
+
+
 def header(results: dict[str, Any]) -> list[str]:
     cm, prov = results["commits"], results.get("provenance", {})
     lines = [
@@ -716,8 +871,16 @@ def header(results: dict[str, Any]) -> list[str]:
         + f"jobs {results['jobs']}.",
         "",
     ]
-    if cm["one_clean_commit"]:
+    lines += health_lines(results)
+    h = run_health(results)
+    if cm["one_clean_commit"] and not h["failed"] and not h["odd"]:
         lines.append(f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, with a clean tree.")
+    elif cm["one_clean_commit"]:
+        # the tree had no uncommitted changes, but a run failed or differs from the start commit: not "clean"
+        lines.append(
+            f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, without uncommitted changes "
+            "(see the warnings above)."
+        )
     else:
         by = ", ".join(
             f"`{c}` {v['runs']} run(s)" + (f" ({v['dirty']} with uncommitted changes)" if v["dirty"] else "")
@@ -903,6 +1066,8 @@ def runs_table(results: dict[str, Any]) -> list[str]:
         [
             "run",
             "commit",
+            "exit code",
+            "attempts",
             "wall [s]",
             "real-time factor",
             "frames without estimate / command",
@@ -918,8 +1083,11 @@ def runs_table(results: dict[str, Any]) -> list[str]:
             v = column_value(f, col)
             return "—" if v is None else str(round(v, COLUMNS[col][2]) if COLUMNS[col][2] else round(v))
 
+        code = "—" if r["exit_code"] is None else f"{r['exit_code']}" + (" ⚠" if r["exit_code"] != 0 else "")
+        attempts = "1" if r["attempts"] == 1 else f"**{r['attempts']}** ({_first_failure(r['failed_attempts'])})"
         lines.append(
-            f"| {r['name']} | `{r['commit'][:10]}`{' †' if r['dirty'] else ''} | {n('wall_s')} | {n('rtf')} | "
+            f"| {r['name']} | `{r['commit'][:10]}`{' †' if r['dirty'] else ''} | {code} | {attempts} | "
+            f"{n('wall_s')} | {n('rtf')} | "
             f"{n('frames_without_estimate')} / {n('frames_without_command')} | {n('recorder_lost')} | "
             f"{len(f.get('warnings', []))} |"
         )
@@ -975,7 +1143,8 @@ def render(results: dict[str, Any], template: str | None = None) -> str:
     if template is None and TEMPLATE.exists():
         template = TEMPLATE.read_text()
     if template:
-        lines += [render_template(template, results, presets).rstrip(), ""]
+        values = results | {"errors_vs_paper": errors_vs_paper(results)}
+        lines += [render_template(template, values, presets).rstrip(), ""]
     lines += runs_table(results)
     lines += [
         "## Deviations from the paper",

@@ -223,9 +223,9 @@ def test_deviations_md_is_generated_from_its_json(tmp_path):
     assert rd.template_literals(rd.DEVIATIONS_TEMPLATE.read_text()) == []
 
 
-def _run(preset, key, variant, seed, commit, wall=40.0, duration=20.0):
+def _run(preset, key, variant, seed, commit, wall=40.0, duration=20.0, **extra):
     k = seed * 0.01
-    return {
+    return extra | {
         "preset": preset,
         "key": key,
         "variant": variant,
@@ -276,3 +276,142 @@ def test_a_dirty_or_quick_set_is_marked_in_the_header_and_every_row():
     assert "[1 none]" in text  # a run that never settled is counted, not averaged
     assert results["timing_estimate"]["estimate_min"] is not None and "an estimate, not a measurement" in text
     assert rd.foreign_numbers(text, [json.loads(json.dumps(results, default=float))]) == []
+
+
+PLAN = {"runs": 81, "sim_s": 4470.0}
+
+
+def _runs(keys, presets=(("paper", ("no_mff", "mff")), ("suite", ("no_mff", "mff", "mff_ff"))), seeds=(1, 2, 3)):
+    """A clean set of synthetic runs (the shape reproduce.py writes) of the given experiment keys."""
+    return [
+        _run(p, key, v if key != "e2_still" else "still", seed, "a" * 40, duration=20.0 if key == "e1" else 60.0)
+        | {"exit_code": 0, "attempts": 1, "failed_attempts": []}
+        for p, variants in presets
+        for key in keys
+        for v in (variants if key != "e2_still" else ("still",))
+        for seed in seeds
+    ]
+
+
+def _complete(runs, **extra):
+    return rd.complete(
+        {"runs": runs, "command": "vs-run --reproduce", "jobs": 1, "plan_full": PLAN, "expected_commit": "a" * 40}
+        | extra
+    )
+
+
+@pytest.mark.parametrize(
+    "keys, absent",
+    [((*rd.E2_KEYS, "e2_still"), ("e1", "e3")), (("e3",), ("e1", "e2_T60"))],
+    ids=["e2-only", "e3-only"],
+)
+def test_a_subset_renders_with_na_for_what_it_did_not_run(keys, absent):
+    """`vs-run --reproduce --only e2` (or e3): the template's placeholders of the experiments not run read n/a,
+    their claims are 'not measured' because not run, and the document states no number results.json lacks."""
+    results = _complete(_runs(keys))
+    text = rd.render(results, template=rd.TEMPLATE.read_text())
+    assert "### Preset paper" in text and "### Preset suite" in text
+    assert f"Invalid estimates (% of the frames): {rd.NA} with MFF, {rd.NA}" in text  # no E1 runs
+    for p in ("paper", "suite"):
+        for claim_id, c in results["claims"][p].items():
+            if claim_id.startswith(absent):
+                assert c["verdict"] == "not measured" and c["cause"] == rd.NOT_RUN, (p, claim_id)
+    if "e3" in keys:
+        assert "no E2 run of this preset" in text
+    else:
+        assert "Our RMS errors against the paper's Table 3" in text
+    assert rd.foreign_numbers(text, [json.loads(json.dumps(results, default=float))]) == []
+
+
+def test_a_typo_in_a_placeholder_still_raises():
+    """n/a is only for a preset, experiment or variant the results lack; any other missing name is an error,
+    in a subset and in a complete reproduction alike."""
+    full = _complete(_runs(("e1", *rd.E2_KEYS, "e2_still", "e3")))
+    e2 = _complete(_runs(rd.E2_KEYS))
+    presets = ["paper", "suite"]
+    block = "<!-- per-preset -->\n{}\n<!-- /per-preset -->\n"
+    # inside a per-preset block summary.… and claims.… are read under the preset
+    ok = block.format("{{summary.e1.mff.invalid_pct}} {{summary.e3.mff_ff.x}}")
+    assert rd.NA not in rd.render_template(ok, full, ["suite"])
+    assert rd.render_template(ok, e2, presets).split() == [rd.NA] * 4
+    for typo in (
+        "{{summary.e1.mff.invalid_pc}}",  # a column
+        "{{summary.e1.mf.invalid_pct}}",  # a variant
+        "{{summary.e4.mff.invalid_pct}}",  # an experiment
+        "{{claims.e1_settles_fastr.verdict}}",  # a claim
+        "{{summary.mff.e1.x}}",  # a known name at the wrong place
+        "{{preset_txt.P}}",  # a section
+    ):
+        for results in (full, e2):
+            with pytest.raises(KeyError, match="is not in the results"):
+                rd.render_template(block.format(typo), results, presets)
+    with pytest.raises(KeyError):
+        rd.render_template("{{sumary.paper.e1.mff.x}}", full, presets)
+    with pytest.raises(KeyError):
+        rd.render_template("{{summary.sute.e1.mff.x}}", full, presets)  # an unknown preset is a typo
+
+
+def test_the_header_states_the_start_commit_exit_codes_and_retries():
+    runs = _runs(("e1",), presets=(("suite", ("no_mff", "mff")),))
+    clean = _complete(runs)
+    head = "\n".join(rd.header(clean))
+    assert f"started at commit `{'a' * 40}`; every run's recorded commit equals it" in head
+    assert "Every run exited with code 0. No run needed a retry." in head
+    assert "with a clean tree" in head and "Warning" not in head
+
+    runs[1] |= {
+        "attempts": 2,
+        "failed_attempts": [{"exit_code": 1, "reason": "no progress for 60 s", "wall_s": 75.5}],
+    }
+    runs[2] |= {"exit_code": 1}
+    bad = _complete(runs)
+    text = rd.render(bad, template="")
+    head = "\n".join(rd.header(bad))
+    assert "**Warning: 1 of 6 runs failed (non-zero exit code):** suite/e1-no_mff-seed3 (exit 1)" in head
+    assert "clean tree" not in head and "without uncommitted changes" in head  # never "clean" when a run failed
+    assert "every run's recorded commit equals it" in head
+    assert "**1 run(s) needed a retry**" in head
+    assert "suite/e1-no_mff-seed2 (2 attempts; first attempt: exit 1, no progress for 60 s)" in head
+    row = next(line for line in text.splitlines() if line.startswith("| suite/e1-no_mff-seed2 |"))
+    assert "| 0 | **2** (first attempt: exit 1, no progress for 60 s) |" in row
+    row = next(line for line in text.splitlines() if line.startswith("| suite/e1-no_mff-seed3 |"))
+    assert "| 1 ⚠ | 1 |" in row
+    assert rd.foreign_numbers(text, [json.loads(json.dumps(bad, default=float))]) == []
+
+    runs[3]["run"]["git_commit"] = "b" * 40  # a run at another commit than the start's
+    head = "\n".join(rd.header(_complete(runs)))
+    assert "1 run(s) recorded another commit**: suite/e1-mff-seed1." in head
+    assert "Not a reproduction at one clean commit" in head and "clean tree" not in head
+
+
+def test_older_results_without_exit_codes_attempts_or_start_commit():
+    """results.json written before the retry (no attempts, failed_attempts) and before expected_commit."""
+    runs = _runs(("e1",), presets=(("suite", ("no_mff", "mff")),))
+    for r in runs:
+        for k in ("attempts", "failed_attempts", "exit_code"):
+            r.pop(k)
+    results = rd.complete({"runs": runs, "command": "vs-run --reproduce", "jobs": 1})
+    head = "\n".join(rd.header(results))
+    assert "The commit the reproduction started at is not recorded in these results." in head
+    assert "Exit codes: not recorded in these results. No run needed a retry." in head
+    assert all(rd.normalise_run(r)["attempts"] == 1 for r in runs)
+
+
+def test_absolute_errors_against_the_paper_are_computed_per_preset():
+    """The discussion's comparison with Table 3 is generated: a preset with larger errors is not called smaller."""
+    t3 = rd.paper_numbers()["table3"]
+    cols = [c for c, _ in rd.ERROR_COLUMNS]
+
+    def preset(scale):
+        return {k: {v: {c: _st(t3[k][v][c] * scale, 0.0) for c in cols} for v in ("no_mff", "mff")} for k in rd.E2_KEYS}
+
+    mixed = preset(0.5)
+    mixed["e2_T20"]["mff"]["y"] = _st(t3["e2_T20"]["mff"]["y"] * 2, 0.0)
+    got = rd.errors_vs_paper({"summary": {"paper": preset(4.0), "suite": mixed, "x": {}}, "paper": {"table3": t3}})
+    assert "are larger in every condition for x, y, z, ε1, ε2, ε3" in got["paper"]
+    assert "smaller" not in got["paper"]
+    assert "smaller in every condition for x, z, ε1, ε2, ε3" in got["suite"]
+    assert "smaller in some conditions and larger or equal in others for y" in got["suite"]
+    assert "no E2 run" in got["x"]
+    template = rd.TEMPLATE.read_text()
+    assert "{{errors_vs_paper.P}}" in template and "errors are smaller than the paper's" not in template
