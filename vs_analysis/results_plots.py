@@ -1,9 +1,10 @@
 """The reproduction's plots in the paper's figure style, into docs/results/ (matplotlib, Agg):
 
 * ``e1_hand_pose.png`` -- E1: the hand pose ᴱ⁰ψ_E against time, with and without MFF on the same axes (one row
-  per preset; position left, ε right; the goal dotted), from each condition's first seed's MCAP;
+  per preset; position left, ε right; the goal dotted in both), from each condition's first seed's MCAP;
 * ``e2_table3.png`` -- E2: Table 3 as bars per period (F̄ and RMS x, y, z), the paper's beside ours (mean ± std
-  over the seeds), from results.json;
+  over the seeds), from results.json; the colour is the variant, the hatch and lightness the source (the paper's
+  Table 3, or which preset of ours), so every (source, variant) bar has its own style and legend entry;
 * ``e3_turn.png`` -- E3: the target's heading and the hand's (both about z_W, from the ground truth) against time,
   with and without MFF, the lag of each from results.json in the legend.
 
@@ -21,6 +22,11 @@ import numpy as np
 from . import results_doc as rd
 
 STYLE = {"no_mff": ("tab:red", "--"), "mff": ("tab:blue", "-"), "mff_ff": ("tab:green", "-.")}
+#: E2 bars: source -> (lightness: 0 the variant's colour, 1 white; hatch). "" is the paper's own Table 3.
+SOURCE_STYLE: dict[str, tuple[float, str | None]] = {"": (0.65, "//"), "paper": (0.35, ".."), "suite": (0.0, None)}
+OTHER_SOURCE_STYLE = (0.2, "\\\\")
+#: margin below the lowest F̄ bar (mean - std) of the E2 plot; the axis starts at a multiple of 0.1 under it
+FBAR_MARGIN = 0.05
 
 
 def _plt() -> Any:
@@ -63,6 +69,22 @@ def _figure(results: dict, key: str, ncols: int, width: float) -> tuple[Any, Any
     return rows, plt, fig, axes
 
 
+def _lighter(color: str, f: float) -> tuple[float, float, float]:
+    """``color`` mixed with white by ``f`` (0: itself, 1: white)."""
+    from matplotlib.colors import to_rgb
+
+    return tuple(c + (1.0 - c) * f for c in to_rgb(color))  # type: ignore[return-value]
+
+
+def fbar_ylim(values: list[tuple[float, float]]) -> tuple[float, float]:
+    """The F̄ axis of the E2 plot: from a multiple of 0.1 at least FBAR_MARGIN below the lowest mean - std (never
+    below 0) to 1, so that every bar shows (the ``paper`` preset's F̄ is far below the paper's)."""
+    lows = [m - s for m, s in values if math.isfinite(m)]
+    if not lows:
+        return 0.0, 1.0
+    return max(0.0, math.floor((min(lows) - FBAR_MARGIN) * 10) / 10), 1.0
+
+
 def plot_e1(results: dict, path: Path) -> Path | None:
     from .history import load_recording
     from .metrics import hand_pose_error
@@ -83,6 +105,7 @@ def plot_e1(results: dict, path: Path) -> Path | None:
                     axes[row, 0].plot([], [], ls, color=color, label=f"{rd.VARIANT_TEXT[v]} (seed {r['seed']})")
             for k in range(3):
                 axes[row, 1].plot(t, h.e0_psi[:, 3 + k], ls, color=color, lw=1.2 - 0.3 * k, alpha=1 - 0.25 * k)
+                axes[row, 1].plot(t, h.e0_psi_d[:, 3 + k], ":", color="grey", lw=0.8)
         axes[row, 0].set_ylabel(f"{p}: hand x, y, z in Σ_E0 [mm]")
         axes[row, 1].set_ylabel("hand ε1, ε2, ε3")
         axes[row, 0].legend(fontsize=8, loc="upper right")
@@ -109,6 +132,7 @@ def plot_e2(completed: dict, path: Path) -> Path | None:
     bars = [("", v) for v in ("no_mff", "mff")] + [(p, v) for p in presets for v in ("no_mff", "mff", "mff_ff")]
     bars = [b for b in bars if b[0] == "" or any(b[1] in s[b[0]].get(k, {}) for k in rd.E2_KEYS)]
     width = 0.8 / len(bars)
+    fbars: list[tuple[float, float]] = []
     for ax, (col, label) in zip(axes, cols, strict=True):
         for i, (src, v) in enumerate(bars):
             means, stds = [], []
@@ -118,29 +142,36 @@ def plot_e2(completed: dict, path: Path) -> Path | None:
                     stds.append(0.0)
                 else:
                     st = rd._get(s[src], (k, v, col)) or {}
-                    means.append(st.get("mean") or math.nan)
+                    means.append(math.nan if st.get("mean") is None else st["mean"])
                     stds.append(st.get("std") or 0.0)
             x = np.arange(len(rd.E2_KEYS)) + (i - (len(bars) - 1) / 2) * width
             color, _ = STYLE.get(v, ("k", "-"))
+            light, hatch = SOURCE_STYLE.get(src, OTHER_SOURCE_STYLE)
+            if col == "fbar":
+                fbars += list(zip(means, stds, strict=True))
             ax.bar(
                 x,
                 means,
                 width,
                 yerr=stds,
-                color=color,
-                alpha=0.35 if src == "" else 0.9,
-                hatch="//" if src == "" else None,
-                label=f"{src or rd.PAPER_ROW}, {rd.VARIANT_TEXT[v]}",
+                color=_lighter(color, light),
+                edgecolor=color,
+                linewidth=0.6,
+                hatch=hatch,
+                label=(f"{rd.PAPER_ROW} (Table 3)" if src == "" else f"ours, preset {src}") + f", {rd.VARIANT_TEXT[v]}",
             )
         ax.set_xticks(np.arange(len(rd.E2_KEYS)), [f"T = {k.removeprefix('e2_T')} s" for k in rd.E2_KEYS])
         ax.set_title(label)
         ax.grid(True, axis="y", alpha=0.3)
         if col != "fbar":
             ax.set_yscale("log")
-    axes[0].set_ylim(0.5, 1.0)
+    axes[0].set_ylim(*fbar_ylim(fbars))
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8)
-    fig.suptitle("E2 (Table 3): the paper's bars (hatched) beside ours, mean ± std over the seeds")
+    fig.suptitle(
+        "E2 (Table 3): the paper's bars (light, hatched //) beside ours (one shade and hatch per preset), "
+        "mean ± std over the seeds"
+    )
     fig.tight_layout(rect=(0, 0.06 * ((len(labels) + 3) // 4), 1, 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
