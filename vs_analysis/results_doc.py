@@ -12,7 +12,13 @@ RESULTS.md's. No rclpy: a pure module (matplotlib only in :mod:`vs_analysis.resu
 Claims (thresholds, also printed under the claims table): two conditions differ when their means differ by
 more than ``RESOLVE_SE`` standard errors of the difference (one seed: by the sign alone, marked); "flat" means
 F̄ varies by at most ``FLAT_FBAR`` over the three periods and the x RMS by at most a factor ``FLAT_X_RATIO``;
-"F̄ matches the still camera" means within ``STILL_FBAR`` of the still-camera run's F̄ at every period.
+"F̄ matches the still camera" means within ``STILL_FBAR`` of the still-camera run's F̄ at every period. A run
+that never settled has no settling time: MFF "settles faster" only when its runs settle (none settling in either
+variant: does not hold). The paper preset's recognition cause (``PAPER_GA_CAUSE``) is attached only where every
+condition a claim compares had at least ``GA_FAILS_INVALID_PCT`` % invalid estimates.
+
+A subset of the reproduction (``vs-run --reproduce --only e2``) renders too: a placeholder naming a preset,
+experiment or variant these results do not have reads "n/a"; any other unknown name is an error.
 """
 
 from __future__ import annotations
@@ -42,6 +48,11 @@ FLAT_FBAR = 0.01
 FLAT_X_RATIO = 1.25
 STILL_FBAR = 0.01
 MIN_SEEDS = 3  # conditions with fewer seeds are marked (n=…)
+#: PAPER_GA_CAUSE (the paper GA does not find the marker) is named only when every condition a claim compares had
+#: at least this mean percentage of frames without a valid estimate; below it the cause is "not yet isolated".
+GA_FAILS_INVALID_PCT = 20.0
+#: what a placeholder of a preset, experiment or variant absent from these results (a subset) reads
+NA = "n/a"
 #: the settling band of vs_analysis.metrics, as the document prints it
 SETTLING_BAND = {"position_mm": round(POSITION_BAND_M * 1000, 6), "eps": ORIENTATION_BAND}
 
@@ -102,8 +113,9 @@ def _get(d: Any, path: Iterable[str]) -> Any:
 
 
 def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
-    """A run as the report reads it: preset, key, variant, seed, commit, dirty flag (session-1 runs have no
-    preset and a boolean mff)."""
+    """A run as the report reads it: preset, key, variant, seed, commit, dirty flag, exit code (None: not
+    recorded), attempts and the failed attempts before the one kept (results.json files written before the retry
+    existed have neither: one attempt, none failed). Session-1 runs have no preset and a boolean mff."""
     commit = str(_get(r, ("run", "git_commit")) or r.get("git_commit") or "unknown")
     variant = r.get("variant") or ("mff" if r.get("mff") in (True, "hand", "on", "true") else "no_mff")
     return {
@@ -115,6 +127,9 @@ def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
         "commit": commit.removesuffix("-dirty"),
         "dirty": commit.endswith("-dirty"),
         "duration_s": float(_get(r, ("run", "duration")) or _get(r, ("timing", "sim_duration_s")) or 0.0),
+        "exit_code": r.get("exit_code"),
+        "attempts": int(r.get("attempts") or 1),
+        "failed_attempts": list(r.get("failed_attempts") or []),
         "figures": r,
     }
 
@@ -239,24 +254,70 @@ PAPER_GA_CAUSE = (
     "benchmarks/results/bench_fresh_ga_isolate.json",
 )
 NOT_ISOLATED = "cause not yet isolated"
-NOT_MEASURED = "no run of these results has the figure (not run, never settled, or analysed before the figure existed)"
+NOT_MEASURED = "no run of these results has the figure (analysed before the figure existed)"
+NOT_RUN = "these results have no run of this condition (a subset of the reproduction)"
+
+
+def _invalid_range(cells: dict[str, Any], compared: Iterable[tuple[str, str]]) -> tuple[float, float] | None:
+    """(lowest, highest) mean invalid-estimate percentage over the compared (key, variant) conditions; None when
+    one of them lacks the figure."""
+    vals = [_get(cells, (k, v, "invalid_pct", "mean")) for k, v in compared]
+    if not vals or any(x is None for x in vals):
+        return None
+    return min(vals), max(vals)
+
+
+def _paper_cause(cells: dict[str, Any], compared: tuple[tuple[str, str], ...]) -> tuple[str, str | None]:
+    """PAPER_GA_CAUSE with the measured invalid-estimate share it rests on, when that share is high (at least
+    GA_FAILS_INVALID_PCT in every compared condition); otherwise "not yet isolated" with the measured share."""
+    got = _invalid_range(cells, compared)
+    if got is None:
+        return NOT_ISOLATED, None
+    lo, hi = got
+    share = f"{lo} %" if lo == hi else f"{lo} to {hi} %"
+    if lo >= GA_FAILS_INVALID_PCT:
+        return (
+            f"{PAPER_GA_CAUSE[0]} Measured here: {share} of the frames of the compared conditions had no valid "
+            f"estimate (this cause is named at {GA_FAILS_INVALID_PCT} % or more).",
+            PAPER_GA_CAUSE[1],
+        )
+    return (
+        f"{NOT_ISOLATED} (invalid estimates in {share} of the frames, below the {GA_FAILS_INVALID_PCT} % at which "
+        "the paper GA's failure to find the marker is named as the cause)",
+        None,
+    )
 
 
 def _claim(
-    text: str, verdict: str, figure: str, threshold: str, claim_id: str, preset: str, plot: str | None
+    text: str,
+    verdict: str,
+    figure: str,
+    threshold: str,
+    claim_id: str,
+    preset: str,
+    plot: str | None,
+    *,
+    cells: dict[str, Any] | None = None,
+    compared: tuple[tuple[str, str], ...] = (),
+    not_run: bool = False,
 ) -> dict[str, Any]:
+    """One claim's row; where it does not hold, the cause: the isolating experiment of ``CAUSES``, else (preset
+    ``paper``) ``PAPER_GA_CAUSE`` gated on the ``compared`` conditions' invalid estimates, else not isolated."""
     out = {"claim": text, "verdict": verdict, "figure": figure, "threshold": threshold, "plot": plot}
-    if verdict != "holds":
-        cause, evidence = (
-            CAUSES.get(claim_id, {}).get(preset)
-            or CAUSES.get(claim_id, {}).get("*")
-            or (PAPER_GA_CAUSE if preset == "paper" else None)
-            or (None, None)
-        )
-        if verdict.startswith("not measured"):
-            cause, evidence = NOT_MEASURED, None
-        out |= {"cause": cause or NOT_ISOLATED, "evidence": evidence}
-    return out
+    if verdict.startswith("holds"):
+        return out
+    specific = CAUSES.get(claim_id, {}).get(preset) or CAUSES.get(claim_id, {}).get("*")
+    cause: str
+    evidence: str | None
+    if verdict.startswith("not measured"):
+        cause, evidence = (NOT_RUN if not_run else NOT_MEASURED), None
+    elif specific:
+        cause, evidence = specific
+    elif preset == "paper":
+        cause, evidence = _paper_cause(cells or {}, compared)
+    else:
+        cause, evidence = NOT_ISOLATED, None
+    return out | {"cause": cause, "evidence": evidence}
 
 
 def _verdict(parts: list[str], one_seed: bool) -> str:
@@ -315,12 +376,69 @@ def _pair_claim(
     plot: str,
 ) -> dict[str, Any]:
     on, off = cells.get(key, {}).get("mff", {}), cells.get(key, {}).get("no_mff", {})
-    parts = [less(on.get(col), off.get(col)) for col, _, _ in cols]
-    figure = "; ".join(
-        f"{label} {_num(on.get(col))} {unit} with MFF against {_num(off.get(col))} {unit} without".replace("  ", " ")
-        for col, label, unit in cols
+    compared = ((key, "mff"), (key, "no_mff"))
+    if not on or not off:
+        return _claim(
+            text,
+            "not measured",
+            f"no {key} runs with and without MFF in these results",
+            threshold,
+            claim_id,
+            preset,
+            plot,
+            not_run=True,
+        )
+    parts, figures = [], []
+    for col, label, unit in cols:
+        a, b = on.get(col), off.get(col)
+        if col.startswith("settling_"):
+            parts.append(settles_less(a, b))
+            figures.append(_settling_figure(label, a, b))
+        else:
+            parts.append(less(a, b))
+            figures.append(f"{label} {_num(a)} {unit} with MFF against {_num(b)} {unit} without".replace("  ", " "))
+    return _claim(
+        text,
+        _verdict(parts, one),
+        "; ".join(figures),
+        threshold,
+        claim_id,
+        preset,
+        plot,
+        cells=cells,
+        compared=compared,
     )
-    return _claim(text, _verdict(parts, one), figure, threshold, claim_id, preset, plot)
+
+
+def _runs(st: dict[str, Any] | None) -> int:
+    return 0 if not st else int(st.get("n", 0)) + int(st.get("missing", 0))
+
+
+def settles_less(on: dict[str, Any] | None, off: dict[str, Any] | None) -> str:
+    """:func:`less` for settling times, where a run that never settled has no figure (the stat's ``missing``):
+    with MFF never settling it cannot settle faster ('greater', also when neither settles); every MFF run settled
+    and none without: 'less'; both settled in every run: the means compared; otherwise 'within spread'."""
+    if not _runs(on) or not _runs(off):
+        return "missing"
+    assert on is not None and off is not None
+    if not on["missing"] and not off["missing"]:
+        return less(on, off)
+    if on["n"] == 0:
+        return "greater"
+    if off["n"] == 0 and not on["missing"]:
+        return "less"
+    return "within spread"
+
+
+def _settling_figure(label: str, on: dict[str, Any] | None, off: dict[str, Any] | None) -> str:
+    if _runs(on) and _runs(off) and on and off and not on["missing"] and not off["missing"]:
+        return f"{label} {_num(on)} s with MFF against {_num(off)} s without"
+
+    def part(st: dict[str, Any] | None, what: str) -> str:
+        n = 0 if not st else st.get("n", 0)
+        return f"{n} of {_runs(st)}{what}" + (f" ({_num(st)} s)" if n else "")
+
+    return f"{label}: settled in {part(on, ' runs with MFF')}, {part(off, ' without')}"
 
 
 def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -336,6 +454,7 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
     # E2
     f_no = [c(k, "no_mff", "fbar") for k in E2_KEYS]
     x_no = [c(k, "no_mff", "x") for k in E2_KEYS]
+    no_run = {v: not all(_get(cells, (k, v)) for k in E2_KEYS) for v in ("no_mff", "mff")}
     if any(s is None or s.get("mean") is None for s in f_no + x_no):
         verdict = "not measured"
     else:
@@ -347,7 +466,9 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
     out["e2_no_mff_degrades"] = _claim(
         "E2: without MFF F̄ falls and the errors grow as T shrinks",
         verdict,
-        "no MFF, T = 60 / 40 / 20 s: F̄ "
+        "no E2 runs without MFF at every period in these results"
+        if no_run["no_mff"]
+        else "no MFF, T = 60 / 40 / 20 s: F̄ "
         + " / ".join(_num(s) for s in f_no)
         + "; RMS x "
         + " / ".join(_num(s) for s in x_no)
@@ -357,11 +478,17 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_no_mff_degrades",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=tuple((k, "no_mff") for k in E2_KEYS),
+        not_run=no_run["no_mff"],
     )
     f_on = [c(k, "mff", "fbar") for k in E2_KEYS]
     x_on = [c(k, "mff", "x") for k in E2_KEYS]
     if any(s is None or s.get("mean") is None for s in f_on + x_on):
-        verdict, fig_text = "not measured", "—"
+        verdict, fig_text = (
+            "not measured",
+            "no E2 runs with MFF at every period in these results" if no_run["mff"] else "—",
+        )
     else:
         f_range = round(max(s["mean"] for s in f_on) - min(s["mean"] for s in f_on), 4)
         x_ratio = round(max(s["mean"] for s in x_on) / max(min(s["mean"] for s in x_on), 1e-9), 2)
@@ -381,9 +508,19 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_mff_flat",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=tuple((k, "mff") for k in E2_KEYS),
+        not_run=no_run["mff"],
     )
     if still is None or still.get("mean") is None or any(s is None or s.get("mean") is None for s in f_on):
-        verdict, fig_text = "not measured", "no still-camera run in these results"
+        verdict = "not measured"
+        fig_text = (
+            "no still-camera run in these results"
+            if not _get(cells, ("e2_still", "still"))
+            else "no E2 runs with MFF at every period in these results"
+            if no_run["mff"]
+            else "—"
+        )
     else:
         gaps = [round(abs(s["mean"] - still["mean"]), 4) for s in f_on]
         verdict = "holds" if max(gaps) <= STILL_FBAR else "does not hold"
@@ -396,6 +533,9 @@ def claims_for(cells: dict[str, Any], preset: str, still: dict[str, Any] | None 
         "e2_mff_matches_still",
         preset,
         "results/e2_table3.png",
+        cells=cells,
+        compared=(*((k, "mff") for k in E2_KEYS), ("e2_still", "still")),
+        not_run=no_run["mff"] or not _get(cells, ("e2_still", "still")),
     )
     out |= {k: _pair_claim(cells, preset, one, k, *spec) for k, spec in PAIR_CLAIMS.items() if k[:2] == "e3"}
     return out
@@ -477,6 +617,7 @@ def complete(results: dict[str, Any]) -> dict[str, Any]:
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,
+        "ga_fails_invalid_pct": GA_FAILS_INVALID_PCT,
         "min_seeds": MIN_SEEDS,
         "settling_band": SETTLING_BAND,
     }
@@ -498,21 +639,64 @@ PLACEHOLDER = re.compile(r"\{\{\s*([^}:\s]+)\s*(?::([^}]*))?\}\}")
 PER_PRESET = re.compile(r"<!-- per-preset -->\n(.*?)<!-- /per-preset -->\n", re.S)
 
 
+class AbsentFromResults(KeyError):
+    """A placeholder names a preset, experiment or variant that these results (a subset) do not have."""
+
+
+def _schema() -> dict[str, list[set[str]]]:
+    """section -> the names each later part of a path into it may have (the shape complete() gives them)."""
+    presets = set(PRESET_TEXT) | {"paper", "suite"}
+    claim_ids = set(PAIR_CLAIMS) | {"e2_no_mff_degrades", "e2_mff_flat", "e2_mff_matches_still"}
+    return {
+        "summary": [
+            presets,
+            set(EXPERIMENT_KEYS),
+            set(VARIANT_TEXT),
+            set(COLUMNS) | {"seeds", "runs", "dirty", "commits"},
+            {"n", "missing", "mean", "std"},
+        ],
+        "claims": [presets, claim_ids, {"claim", "verdict", "figure", "threshold", "plot", "cause", "evidence"}],
+        "claims_count": [presets, {"holds", "of"}],
+        "preset_text": [presets],
+        "errors_vs_paper": [presets],
+    }
+
+
+def _absent_may_be(parts: list[str], i: int) -> bool:
+    """Whether part ``i`` of a placeholder's path is a name of the reproduction's plan that a subset may lack
+    (a known preset, experiment key or variant at its place in the path) and the rest of the path is well formed
+    for it; anything else (a typo) is an error."""
+    shape = _schema().get(parts[0])
+    if shape is None or i == 0 or len(parts) - 1 > len(shape):
+        return False
+    return all(parts[j] in shape[j - 1] for j in range(i, len(parts)))
+
+
 def lookup(values: dict[str, Any], path: str) -> Any:
+    """The value at ``path`` (dots); raises :class:`AbsentFromResults` for a preset, experiment or variant these
+    results lack, KeyError for any other missing name (a typo in the template)."""
     cur: Any = values
-    for p in path.split("."):
+    parts = path.split(".")
+    for i, p in enumerate(parts):
         if isinstance(cur, dict) and p in cur:
             cur = cur[p]
         elif isinstance(cur, list) and p.isdigit() and int(p) < len(cur):
             cur = cur[int(p)]
+        elif _absent_may_be(parts, i):
+            raise AbsentFromResults(f"placeholder {{{{{path}}}}}: {p!r} is not in these results (a subset)")
         else:
             raise KeyError(f"placeholder {{{{{path}}}}}: {p!r} is not in the results")
     return cur
 
 
 def fill(text: str, values: dict[str, Any]) -> str:
+    """``text`` with its placeholders filled from ``values``; one of a condition absent from them reads NA."""
+
     def one(m: re.Match[str]) -> str:
-        v = lookup(values, m.group(1))
+        try:
+            v = lookup(values, m.group(1))
+        except AbsentFromResults:
+            return NA
         fmt = m.group(2)
         if isinstance(v, dict) and "mean" in v:
             return _num(v)
@@ -542,6 +726,51 @@ def render_template(text: str, values: dict[str, Any], presets: list[str]) -> st
     return fill(PER_PRESET.sub(block, text), values)
 
 
+#: the RMS columns of Table 3 compared with the paper's, with their names in the text
+ERROR_COLUMNS = (("x", "x"), ("y", "y"), ("z", "z"), ("eps1", "ε1"), ("eps2", "ε2"), ("eps3", "ε3"))
+
+
+def errors_vs_paper(results: dict[str, Any]) -> dict[str, str]:
+    """preset -> a sentence saying, per RMS component, whether its E2 errors are smaller or larger than the
+    paper's Table 3 at every period with and without MFF (computed, so the discussion cannot claim the wrong one)."""
+    s, t3 = results["summary"], results["paper"]["table3"]
+    out = {}
+    for p in _presets(s):
+        by: dict[str, set[str]] = {}
+        example = None
+        for k in E2_KEYS:
+            for v in ("no_mff", "mff"):
+                for col, label in ERROR_COLUMNS:
+                    ours, theirs = _get(s[p], (k, v, col, "mean")), _get(t3, (k, v, col))
+                    if ours is None or theirs is None:
+                        continue
+                    by.setdefault(label, set()).add("smaller" if ours < theirs else "larger" if ours > theirs else "=")
+                    if example is None and col == "x":
+                        T, st = k.removeprefix("e2_T"), _get(s[p], (k, v, col))
+                        example = (
+                            f"RMS x at T = {T} s, {VARIANT_TEXT[v]}: {_num(st)} mm against the paper's {theirs} mm"
+                        )
+        if not by:
+            out[p] = "These results have no E2 run of this preset to compare with the paper's Table 3."
+            continue
+        kinds = {
+            "smaller in every condition": [lb for lb, k in by.items() if k == {"smaller"}],
+            "larger in every condition": [lb for lb, k in by.items() if k == {"larger"}],
+            "equal in every condition": [lb for lb, k in by.items() if k == {"="}],
+            "smaller in some conditions and larger or equal in others": [
+                lb for lb, k in by.items() if k not in ({"smaller"}, {"larger"}, {"="})
+            ],
+        }
+        parts = [f"{what} for {', '.join(labels)}" for what, labels in kinds.items() if labels]
+        out[p] = (
+            "Our RMS errors against the paper's Table 3 (E2, each period, with and without MFF) are "
+            + "; ".join(parts)
+            + (f" (e.g. {example})" if example else "")
+            + "."
+        )
+    return out
+
+
 def _cell(st: dict[str, Any] | None, dirty: bool = False) -> str:
     s = _num(st)
     if st and st.get("mean") is not None and st["n"] < MIN_SEEDS:
@@ -566,6 +795,69 @@ def _presets(summary: dict[str, Any]) -> list[str]:
     return [p for p in order if p in summary] + sorted(p for p in summary if p not in order)
 
 
+def run_health(results: dict[str, Any]) -> dict[str, Any]:
+    """What the header says about the runs themselves: the commit the reproduction started at and the runs that
+    recorded another, the runs that failed (non-zero exit code) or have none recorded, and the retried ones."""
+    runs = [normalise_run(r) for r in results["runs"]]
+    expected = results.get("expected_commit")
+    return {
+        "expected": expected,
+        "odd": odd_runs(runs, expected) if expected else None,
+        "failed": [(r["name"], r["exit_code"]) for r in runs if r["exit_code"] not in (0, None)],
+        "no_exit_code": [r["name"] for r in runs if r["exit_code"] is None],
+        "retried": [(r["name"], r["attempts"], r["failed_attempts"]) for r in runs if r["attempts"] > 1],
+        "runs": len(runs),
+    }
+
+
+def _first_failure(failed_attempts: list[dict[str, Any]]) -> str:
+    if not failed_attempts:
+        return "first attempt not recorded"
+    a = failed_attempts[0]
+    return f"first attempt: exit {a.get('exit_code', '?')}, {a.get('reason') or 'no reason recorded'}"
+
+
+def health_lines(results: dict[str, Any]) -> list[str]:
+    """The header's lines on the start commit, the exit codes and the retries (a failed run is a warning)."""
+    h, n = run_health(results), len(results["runs"])
+    lines: list[str] = []
+    if h["failed"]:
+        lines += [
+            f"**Warning: {len(h['failed'])} of {n} runs failed (non-zero exit code):** "
+            + ", ".join(f"{name} (exit {code})" for name, code in h["failed"])
+            + ". Their figures are whatever their analysis left; this is not a complete reproduction.",
+            "",
+        ]
+    if h["expected"] is None:
+        commit = "The commit the reproduction started at is not recorded in these results."
+    elif h["odd"]:
+        commit = (
+            f"The reproduction started at commit `{h['expected']}`; **{len(h['odd'])} run(s) recorded another "
+            f"commit**: {', '.join(h['odd'])}."
+        )
+    else:
+        commit = f"The reproduction started at commit `{h['expected']}`; every run's recorded commit equals it."
+    if h["failed"]:
+        codes = "Exit codes: see the warning above."
+    elif h["no_exit_code"]:
+        codes = (
+            f"Exit codes: {len(h['no_exit_code'])} of {n} runs have none recorded (results written before the "
+            "exit code was recorded); the others exited with 0."
+            if len(h["no_exit_code"]) < n
+            else "Exit codes: not recorded in these results."
+        )
+    else:
+        codes = "Every run exited with code 0."
+    if h["retried"]:
+        retries = f"**{len(h['retried'])} run(s) needed a retry** (run again after a failed attempt): " + "; ".join(
+            f"{name} ({attempts} attempts; {_first_failure(failed)})" for name, attempts, failed in h["retried"]
+        )
+        retries += "."
+    else:
+        retries = "No run needed a retry."
+    return lines + [f"{commit} {codes} {retries}", ""]
+
+
 def header(results: dict[str, Any]) -> list[str]:
     cm, prov = results["commits"], results.get("provenance", {})
     lines = [
@@ -579,8 +871,16 @@ def header(results: dict[str, Any]) -> list[str]:
         + f"jobs {results['jobs']}.",
         "",
     ]
-    if cm["one_clean_commit"]:
+    lines += health_lines(results)
+    h = run_health(results)
+    if cm["one_clean_commit"] and not h["failed"] and not h["odd"]:
         lines.append(f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, with a clean tree.")
+    elif cm["one_clean_commit"]:
+        # the tree had no uncommitted changes, but a run failed or differs from the start commit: not "clean"
+        lines.append(
+            f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, without uncommitted changes "
+            "(see the warnings above)."
+        )
     else:
         by = ", ".join(
             f"`{c}` {v['runs']} run(s)" + (f" ({v['dirty']} with uncommitted changes)" if v["dirty"] else "")
@@ -766,6 +1066,8 @@ def runs_table(results: dict[str, Any]) -> list[str]:
         [
             "run",
             "commit",
+            "exit code",
+            "attempts",
             "wall [s]",
             "real-time factor",
             "frames without estimate / command",
@@ -781,8 +1083,11 @@ def runs_table(results: dict[str, Any]) -> list[str]:
             v = column_value(f, col)
             return "—" if v is None else str(round(v, COLUMNS[col][2]) if COLUMNS[col][2] else round(v))
 
+        code = "—" if r["exit_code"] is None else f"{r['exit_code']}" + (" ⚠" if r["exit_code"] != 0 else "")
+        attempts = "1" if r["attempts"] == 1 else f"**{r['attempts']}** ({_first_failure(r['failed_attempts'])})"
         lines.append(
-            f"| {r['name']} | `{r['commit'][:10]}`{' †' if r['dirty'] else ''} | {n('wall_s')} | {n('rtf')} | "
+            f"| {r['name']} | `{r['commit'][:10]}`{' †' if r['dirty'] else ''} | {code} | {attempts} | "
+            f"{n('wall_s')} | {n('rtf')} | "
             f"{n('frames_without_estimate')} / {n('frames_without_command')} | {n('recorder_lost')} | "
             f"{len(f.get('warnings', []))} |"
         )
@@ -838,7 +1143,8 @@ def render(results: dict[str, Any], template: str | None = None) -> str:
     if template is None and TEMPLATE.exists():
         template = TEMPLATE.read_text()
     if template:
-        lines += [render_template(template, results, presets).rstrip(), ""]
+        values = results | {"errors_vs_paper": errors_vs_paper(results)}
+        lines += [render_template(template, values, presets).rstrip(), ""]
     lines += runs_table(results)
     lines += [
         "## Deviations from the paper",
