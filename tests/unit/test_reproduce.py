@@ -126,7 +126,7 @@ def test_a_failed_run_is_run_again_and_its_first_attempt_is_kept(tmp_path):
     flaky = _shell_job(
         tmp_path,
         "flaky",
-        f'if [ ! -e {marker} ]; then touch {marker}; echo "[vs-run] node \'servo\' died"; exit 1; fi; {ANALYSIS}',
+        f"if [ ! -e {marker} ]; then touch {marker}; echo \"[vs-run] node 'servo' died\"; exit 1; fi; {ANALYSIS}",
     )
     fine = _shell_job(tmp_path, "fine", ANALYSIS)
     said: list[str] = []
