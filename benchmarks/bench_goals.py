@@ -95,13 +95,24 @@ def _reason_chain(b: dict, need_ms: float, rtf: float | None = None) -> str:
     return out
 
 
-def _cores(run: dict) -> str:
-    """The CPU the graph's processes used while it ran (bench_graph.cpu_cores), or nothing for an older file."""
+def _cores(run: dict, budget: dict | None = None, need_ms: float | None = None) -> str:
+    """The CPU the graph's processes used while it ran (bench_graph.cpu_cores), or nothing for an older file; with
+    the budget and the frame time the goal allows: the graph's CPU per frame, what of it lies outside the pure
+    cores' budget, and the two cores' CPU the goal leaves per frame."""
     c = run.get("cpu_cores") or {}
     if not c.get("total"):
         return ""
     per = ", ".join(f"{n.removeprefix('vs-')} {v:.2f}" for n, v in sorted(c["per_node"].items(), key=lambda x: -x[1]))
-    return f"; its nodes used {c['total']:.2f} of the 2 cores ({per})"
+    out = f"; its nodes used {c['total']:.2f} of the 2 cores ({per})"
+    if budget is not None and need_ms is not None and run.get("rtf"):
+        per_frame = c["total"] * FRAME_MS / run["rtf"]
+        outside = per_frame - budget["total_cpu_ms_under_load"]
+        out += (
+            f": {per_frame:.1f} ms CPU per frame, {outside:.1f} ms of it outside the pure cores' budget (DDS, "
+            f"executors, rclpy callbacks: the table below), against 2 × {need_ms:.1f} ms of the 2 cores per frame "
+            "that the goal leaves"
+        )
+    return out
 
 
 def _isolated(run: dict | None) -> str:
@@ -149,7 +160,11 @@ def rows(doc: dict) -> list[dict]:
         out.append({"figure": figure, "measured": value, "goal": goal, "met": met, "reason": "" if met else reason})
 
     rtf = r["lockstep"]["rtf"] or 0.0
-    reason = _reason_chain(b100, FRAME_MS / 1.5, rtf) + _cores(r["lockstep"])
+    reason = (
+        _reason_chain(b100, FRAME_MS / 1.5, rtf)
+        + _cores(r["lockstep"], b100, FRAME_MS / 1.5)
+        + " (and in lockstep each frame's render, GA and servo run one after another)"
+    )
     row("whole graph real-time factor, lockstep", f"{rtf:.2f}", "≥ 1.5", rtf >= 1.5, reason)
     rt, lo = r["realtime"], r["realtime"]["losses"]
     lost = lo["dropped_anywhere_fraction"]
@@ -160,7 +175,7 @@ def rows(doc: dict) -> list[dict]:
         f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})",
         "≥ 1.0, ≤ 0.5 %",
         (rt["rtf"] or 0) >= 1.0 and lost is not None and lost <= 0.005,
-        _reason_chain(b100, FRAME_MS, rt["rtf"]) + _cores(rt) + _isolated(r.get("realtime_pop24")),
+        _reason_chain(b100, FRAME_MS, rt["rtf"]) + _cores(rt, b100, FRAME_MS) + _isolated(r.get("realtime_pop24")),
     )
     render = stage(b100, "render")
     gl = b100["profile"]["getCameraImage_fraction_of_render"] or 0.0

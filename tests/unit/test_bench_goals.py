@@ -55,3 +55,12 @@ def test_ga_cost_reason_names_the_first_pattern_and_the_ratios():
     text = bench_goals._ga_cost(cost)
     assert "population 100: 1.00 ms with the first pattern" in text
     assert "the default costs 4.00× that (2.00× the balls-only model)" in text
+
+
+def test_cores_reason_puts_the_graph_s_cpu_per_frame_against_what_the_goal_leaves():
+    run = {"rtf": 0.5, "cpu_cores": {"per_node": {"vs-sim": 0.6, "vs-recognition": 0.3}, "total": 0.9}}
+    text = bench_goals._cores(run, {"total_cpu_ms_under_load": 13.0}, 22.2)
+    per_frame = 0.9 * 1000 / 30 / 0.5
+    assert "its nodes used 0.90 of the 2 cores (sim 0.60, recognition 0.30)" in text
+    assert f": {per_frame:.1f} ms CPU per frame, {per_frame - 13.0:.1f} ms of it outside" in text
+    assert "against 2 × 22.2 ms of the 2 cores per frame" in text
