@@ -188,6 +188,7 @@ def paper_numbers() -> dict[str, Any]:
         "e1_settling_s": dict(paper.E1_SETTLING_S),
         "e1_text": paper.E1_PAPER_TEXT,
         "periods_s": [int(p) for p in paper.E2_PERIODS_S],
+        "still_fbar": paper.STILL_FBAR,
     }
 
 
@@ -1034,6 +1035,9 @@ def e2_table(results: dict[str, Any]) -> list[str]:
                 cell = _get(s[p], (k, v))
                 if cell:
                     lines.append(_row([T, VARIANT_TEXT[v], p], cell, cols))
+    still = results["paper"].get("still_fbar")
+    if still is not None:  # the paper gives the still camera's F̄ only (Sec. 4.3), no errors
+        lines.append(f"| still | {VARIANT_TEXT['still']} | {PAPER_ROW} | {still} | — | — | — | — | — | — | — |")
     for p in _presets(s):
         cell = _get(s[p], ("e2_still", "still"))
         if cell:

@@ -117,14 +117,24 @@ def conditions(presets: list[str], only: set[str] | None = None) -> list[Conditi
     return out
 
 
+#: Markdown files that are inputs of the document (git_state ignores *.md: results and docs that scripts write)
+DOCUMENT_INPUTS = ("docs/RESULTS.template.md", "docs/DEVIATIONS.template.md")
+
+
 def dirty_refusal(repo: Path = REPO) -> str | None:
     """The one-line reason to refuse a reproduction on this tree, or None when it is clean."""
     st = git_state(repo)
     if st["git_dirty"] is None:
         return f"cannot tell whether {repo} has uncommitted changes (not a git checkout?); pass --allow-dirty"
-    if st["git_dirty"]:
+    inputs = subprocess.run(
+        ["git", "status", "--porcelain", "--", *DOCUMENT_INPUTS], cwd=repo, capture_output=True, text=True
+    ).stdout.strip()
+    if st["git_dirty"] or inputs:
+        what = (
+            "uncommitted changes" if st["git_dirty"] else f"uncommitted changes of the document's templates ({inputs})"
+        )
         return (
-            f"the tree has uncommitted changes (commit {st['git_commit'][:10]}): commit them first, or pass "
+            f"the tree has {what} (commit {st['git_commit'][:10]}): commit them first, or pass "
             "--allow-dirty (every row of the results is then marked)"
         )
     return None

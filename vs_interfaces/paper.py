@@ -36,6 +36,9 @@ E3_TURN_PERIOD_S = 40.0
 E3_INITIAL_X_PRINTED = -1.938
 E3_INITIAL_X = 1.938
 
+#: F̄ (Eq. 14) the paper reports with the hand still (Sec. 4.3: the reference MFF's F̄ is compared with).
+STILL_FBAR = 0.9126
+
 #: Table 3 of the paper, E2: (T [s], MFF) -> (F̄; RMS x, y, z in mm; RMS ε1, ε2, ε3).
 TABLE3: dict[tuple[int, bool], tuple[float, ...]] = {
     (60, False): (0.8416, 73.92, 92.06, 37.25, 0.035, 0.029, 0.025),

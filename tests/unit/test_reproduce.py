@@ -161,3 +161,19 @@ def test_e1_runs_longer_than_the_paper_s_settling_time():
     assert e1 and all(f"duration={rp.E1_DURATION_S}" in c.sets for c in e1)
     assert rp.E1_DURATION_S > 30.0  # the paper's E1 without MFF settles after about 30 s
     assert rp.full_plan()["sim_s_by_key"]["e1"] == rp.E1_DURATION_S * 5 * len(rp.DEFAULT_SEEDS)
+
+
+def test_an_uncommitted_template_of_the_document_counts_as_dirty(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "docs").mkdir(parents=True)
+    _git(repo, "init", "-q")
+    (repo / "docs" / "RESULTS.template.md").write_text("{{x}}\n")
+    (repo / "docs" / "notes.md").write_text("a\n")
+    _git(repo, "add", ".")
+    _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "c")
+    assert rp.dirty_refusal(repo) is None
+    (repo / "docs" / "notes.md").write_text("b\n")  # other markdown: written by scripts, ignored
+    assert rp.dirty_refusal(repo) is None
+    (repo / "docs" / "RESULTS.template.md").write_text("{{y}}\n")  # an input of RESULTS.md: refused
+    why = rp.dirty_refusal(repo)
+    assert why is not None and "RESULTS.template.md" in why and "--allow-dirty" in why
