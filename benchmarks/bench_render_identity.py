@@ -12,6 +12,7 @@ Lockstep figures do not depend on the machine's load (the graph waits for each a
 from __future__ import annotations
 
 import argparse
+import re
 import subprocess
 import sys
 import tempfile
@@ -52,12 +53,21 @@ def docs_block(doc: dict) -> str:
         "and floor in the other: the floor's far edge)"
         for t, v in f["images"].items()
     )
-    verdict = (
-        "every other recorded topic (joint states, estimates, commands, servo status, ...) is identical message "
-        "for message over the run: no behaviour change"
-        if f["non_image_topics_identical"]
-        else "other topics differ too (see the JSON)"
-    )
+    if f["non_image_topics_identical"]:
+        verdict = (
+            "every other recorded topic (joint states, estimates, commands, servo status, ...) is identical message "
+            "for message over the run: no behaviour change"
+        )
+    else:
+        odd = {t: v for t, v in f["topics"].items() if t not in f["images"] and not v.startswith("same")}
+        listed = "; ".join(f"{t}: {re.sub(r'^.*common +', '', v)}" for t, v in sorted(odd.items()))
+        arm = ("/arm/joint_velocity_command", "/joint_states")
+        moved_alike = all(f["topics"].get(t, "").startswith("same") for t in arm)
+        verdict = f"other topics differ too ({listed})" + (
+            "; the commands and the joint states are identical message for message: the arm moved alike"
+            if moved_alike
+            else "; the commands or the joint states differ: the arm did not move alike"
+        )
     return (
         f"E1 in lockstep, {f['duration_s']:g} s, session 2's render (`render_floor:=tiled`, whole image) against "
         f"the default (painted floor, cropped): {same} of {len(f['topics'])} recorded topics identical; {img}; "
