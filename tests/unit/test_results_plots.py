@@ -140,10 +140,9 @@ def test_each_plot_returns_none_without_its_data(mcap, tmp_path):
     assert not (tmp_path / "e2.png").exists() and not (tmp_path / "x.png").exists()
 
 
-def test_e2_plot_shows_every_bar_and_tells_the_sources_apart(tmp_path, monkeypatch):
-    """The F̄ axis reaches below the lowest bar (the paper preset's F̄ is far below the paper's), and each
-    (source, variant) pair has its own bar style and a legend entry naming the preset."""
-    completed = rd.complete(_results(None, keys=rd.E2_KEYS))
+@pytest.fixture
+def saved():
+    """{"fig": the last matplotlib Figure saved}: the plot functions save and close their figure; this keeps it."""
     seen: dict = {}
     real_savefig = matplotlib.figure.Figure.savefig
 
@@ -151,9 +150,17 @@ def test_e2_plot_shows_every_bar_and_tells_the_sources_apart(tmp_path, monkeypat
         seen["fig"] = fig
         return real_savefig(fig, *a, **kw)
 
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(matplotlib.figure.Figure, "savefig", savefig)
+        yield seen
+
+
+def test_e2_plot_shows_every_bar_and_tells_the_sources_apart(tmp_path, saved):
+    """The F̄ axis reaches below the lowest bar (the paper preset's F̄ is far below the paper's), and each
+    (source, variant) pair has its own bar style and a legend entry naming the preset."""
+    completed = rd.complete(_results(None, keys=rd.E2_KEYS))
     _png(rp.plot_e2(completed, tmp_path / "e2.png"))
-    ax = seen["fig"].axes[0]
+    ax = saved["fig"].axes[0]
     lows = [b.get_y() + b.get_height() for b in ax.patches if b.get_height() == b.get_height()]
     assert ax.get_ylim()[0] <= min(lows) and ax.get_ylim()[1] == 1.0
     styles = {}
@@ -175,16 +182,8 @@ def test_fbar_axis_starts_below_the_lowest_bar():
     assert rp.fbar_ylim([(math.nan, 0.0)]) == (0.0, 1.0)
 
 
-def test_e1_plot_draws_the_goal_for_position_and_orientation(mcap, tmp_path, monkeypatch):
-    seen: dict = {}
-    real_savefig = matplotlib.figure.Figure.savefig
-
-    def savefig(fig, *a, **kw):
-        seen["fig"] = fig
-        return real_savefig(fig, *a, **kw)
-
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+def test_e1_plot_draws_the_goal_for_position_and_orientation(mcap, tmp_path, saved):
     _png(rp.plot_e1(_results(mcap, keys=("e1",)), tmp_path / "e1.png"))
-    pos, eps = seen["fig"].axes[0], seen["fig"].axes[1]
+    pos, eps = saved["fig"].axes[0], saved["fig"].axes[1]
     for ax in (pos, eps):
         assert any(line.get_linestyle() == ":" and line.get_color() == "grey" for line in ax.lines)
