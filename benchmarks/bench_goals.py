@@ -95,6 +95,22 @@ def _reason_chain(b: dict, need_ms: float, rtf: float | None = None) -> str:
     return out
 
 
+def _losses(run: dict, after_pct: str = "") -> str:
+    """What a realtime run lost, as the goals table states it: "P %{after_pct} (late / slipped, dropped, missing of
+    due)"."""
+    lo = run["losses"]
+    return (
+        f"{100 * (lo['dropped_anywhere_fraction'] or 0):.1f} %{after_pct} ({lo['sim_late_frames']} / "
+        f"{lo['sim_slipped_frames']}, {lo['recognition_dropped_frames']}, {lo['commands_missing']} of "
+        f"{lo['frames_due']})"
+    )
+
+
+def _cpu_ms_per_frame(cores: float, rtf: float) -> float:
+    """CPU ms per frame of processes that used ``cores`` while the sim ran at ``rtf``."""
+    return cores * FRAME_MS / rtf
+
+
 def _cores(run: dict, budget: dict | None = None, need_ms: float | None = None) -> str:
     """The CPU the graph's processes used while it ran (bench_graph.cpu_cores), or nothing for an older file; with
     the budget and the frame time the goal allows: the graph's CPU per frame, what of it lies outside the pure
@@ -105,7 +121,7 @@ def _cores(run: dict, budget: dict | None = None, need_ms: float | None = None) 
     per = ", ".join(f"{n.removeprefix('vs-')} {v:.2f}" for n, v in sorted(c["per_node"].items(), key=lambda x: -x[1]))
     out = f"; its nodes used {c['total']:.2f} of the 2 cores ({per})"
     if budget is not None and need_ms is not None and run.get("rtf"):
-        per_frame = c["total"] * FRAME_MS / run["rtf"]
+        per_frame = _cpu_ms_per_frame(c["total"], run["rtf"])
         outside = per_frame - budget["total_cpu_ms_under_load"]
         out += (
             f": {per_frame:.1f} ms CPU per frame, {outside:.1f} ms of it outside the pure cores' budget (DDS, "
@@ -119,13 +135,7 @@ def _isolated(run: dict | None) -> str:
     """The realtime row's isolating run: the same graph with population 24."""
     if not run:
         return ""
-    lo = run["losses"]
-    lost = lo["dropped_anywhere_fraction"]
-    return (
-        f"; the same graph with population 24: RTF {run['rtf']:.2f}, "
-        f"{100 * (lost or 0):.1f} % lost ({lo['sim_late_frames']} / {lo['sim_slipped_frames']}, "
-        f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})" + _cores(run)
-    )
+    return f"; the same graph with population 24: RTF {run['rtf']:.2f}, {_losses(run, ' lost')}" + _cores(run)
 
 
 def _ga_cost(cost: dict | None) -> str:
@@ -171,8 +181,7 @@ def rows(doc: dict) -> list[dict]:
     row(
         f"whole graph in realtime mode: RTF, frames lost anywhere in {rt['sim_s']:.0f} s sim (sim late / slipped, "
         "recognition dropped, command missing)",
-        f"{rt['rtf']:.2f}, {100 * (lost or 0):.1f} % ({lo['sim_late_frames']} / {lo['sim_slipped_frames']}, "
-        f"{lo['recognition_dropped_frames']}, {lo['commands_missing']} of {lo['frames_due']})",
+        f"{rt['rtf']:.2f}, {_losses(rt)}",
         "≥ 1.0, ≤ 0.5 %",
         (rt["rtf"] or 0) >= 1.0 and lost is not None and lost <= 0.005,
         _reason_chain(b100, FRAME_MS, rt["rtf"]) + _cores(rt, b100, FRAME_MS) + _isolated(r.get("realtime_pop24")),
@@ -256,7 +265,7 @@ def node_table(doc: dict) -> list[str]:
         cells = []
         for _, r in runs:
             cores = r["cpu_cores"]["total"] if n == "all" else r["cpu_cores"]["per_node"].get(n)
-            cells.append("" if cores is None else f"{cores * FRAME_MS / r['rtf']:.1f}")
+            cells.append("" if cores is None else f"{_cpu_ms_per_frame(cores, r['rtf']):.1f}")
         own = sum(stages.values()) if n == "all" else stages.get(n)
         lines.append(f"| {n} | {'' if own is None else f'{own:.1f}'} | " + " | ".join(cells) + " |")
     return [

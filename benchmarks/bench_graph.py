@@ -112,8 +112,8 @@ def run(
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rss: dict[str, list[tuple[float, float]]] = {n: [] for n in NODES}
-    cpu: dict[str, tuple[float, float, float]] = {}  # node -> (first seen, last seen, CPU s then) per the newest sample
-    first_cpu: dict[str, float] = {}
+    first: dict[str, tuple[float, float]] = {}  # node -> (s since start, CPU s) of its first sample
+    last: dict[str, tuple[float, float]] = {}  # ... and of its newest
     while proc.poll() is None:
         try:
             for k in psutil.Process(proc.pid).children(recursive=True):
@@ -123,8 +123,8 @@ def run(
                         now = time.monotonic() - t0
                         rss[n].append((now, k.memory_info().rss / 2**20))
                         used = sum(k.cpu_times()[:2])  # user + system seconds of the node's process
-                        first_cpu.setdefault(n, used)
-                        cpu[n] = (cpu.get(n, (now,))[0], now, used)
+                        first.setdefault(n, (now, used))
+                        last[n] = (now, used)
         except psutil.Error:
             pass
         time.sleep(1.0)
@@ -162,17 +162,19 @@ def run(
                 "end": round(vals[-1], 1),
                 "peak": round(max(vals), 1),
             }
-    res["cpu_cores"] = cpu_cores(cpu, first_cpu)
+    res["cpu_cores"] = cpu_cores(first, last)
     return res
 
 
-def cpu_cores(cpu: dict[str, tuple[float, float, float]], first_cpu: dict[str, float]) -> dict:
-    """Each node's CPU use in cores (CPU seconds / wall seconds between its first and last sample: start-up
-    and shut-down left out), and their sum: how much of the 2 cores the graph asked for while it ran."""
+def cpu_cores(first: dict[str, tuple[float, float]], last: dict[str, tuple[float, float]]) -> dict:
+    """Each node's CPU use in cores (CPU seconds / wall seconds between its first and last sample, each a
+    (wall s, CPU s) pair: start-up and shut-down left out), and their sum: how much of the 2 cores the graph
+    asked for while it ran."""
     out = {}
-    for n, (t_first, t_last, used) in cpu.items():
+    for n, (t_last, used) in last.items():
+        t_first, used_first = first[n]
         if t_last - t_first >= 2.0:
-            out[n] = round((used - first_cpu[n]) / (t_last - t_first), 3)
+            out[n] = round((used - used_first) / (t_last - t_first), 3)
     return {"per_node": out, "total": round(sum(out.values()), 3) if out else None}
 
 

@@ -38,10 +38,10 @@ def test_parse_config():
 
 
 def test_cpu_cores_per_node_between_first_and_last_sample():
-    # (first seen, last seen, CPU s at the last sample), CPU s at the first sample
-    cpu = {"vs-sim": (1.0, 11.0, 9.0), "vs-servo": (1.0, 11.0, 1.5), "vs-record": (5.0, 6.0, 3.0)}
-    first = {"vs-sim": 1.0, "vs-servo": 0.5, "vs-record": 2.0}
-    c = bench_graph.cpu_cores(cpu, first)
+    # (wall s, CPU s) of each node's first and last sample
+    first = {"vs-sim": (1.0, 1.0), "vs-servo": (1.0, 0.5), "vs-record": (5.0, 2.0)}
+    last = {"vs-sim": (11.0, 9.0), "vs-servo": (11.0, 1.5), "vs-record": (6.0, 3.0)}
+    c = bench_graph.cpu_cores(first, last)
     assert c["per_node"] == {"vs-sim": 0.8, "vs-servo": 0.1}  # vs-record: seen for < 2 s, left out
     assert c["total"] == pytest.approx(0.9)
     assert bench_graph.cpu_cores({}, {}) == {"per_node": {}, "total": None}
