@@ -818,9 +818,10 @@ def _first_failure(failed_attempts: list[dict[str, Any]]) -> str:
     return f"first attempt: exit {a.get('exit_code', '?')}, {a.get('reason') or 'no reason recorded'}"
 
 
-def health_lines(results: dict[str, Any]) -> list[str]:
-    """The header's lines on the start commit, the exit codes and the retries (a failed run is a warning)."""
-    h, n = run_health(results), len(results["runs"])
+def health_lines(results: dict[str, Any], h: dict[str, Any]) -> list[str]:
+    """The header's lines on the start commit, the exit codes and the retries (a failed run is a warning), from
+    ``h = run_health(results)``."""
+    n = len(results["runs"])
     lines: list[str] = []
     if h["failed"]:
         lines += [
@@ -872,8 +873,8 @@ def header(results: dict[str, Any]) -> list[str]:
         + f"jobs {results['jobs']}.",
         "",
     ]
-    lines += health_lines(results)
     h = run_health(results)
+    lines += health_lines(results, h)
     if cm["one_clean_commit"] and not h["failed"] and not h["odd"]:
         lines.append(f"All {cm['runs']} runs at one commit, `{next(iter(cm['by_commit']))}`, with a clean tree.")
     elif cm["one_clean_commit"]:

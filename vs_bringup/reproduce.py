@@ -156,6 +156,7 @@ class Job:
     wall_s: float = 0.0
     code: int | None = None
     failed_attempts: list[dict] | None = None  # {exit_code, reason, wall_s, log} of each attempt that failed
+    failure: str | None = None  # failure_reason of the attempt kept (None: it passed)
 
     @property
     def attempts(self) -> int:
@@ -237,6 +238,7 @@ def run_jobs(
                     say(f"[reproduce] {name}: attempt {j.attempts - 1} failed ({why}); running it again")
                     pending.insert(0, j)
                     continue
+                j.failure = why
                 done.append(j)
                 say(f"[reproduce] {name}: exit {j.code}, wall {j.wall_s:.0f} s" + (f" ({why})" if why else ""))
     except KeyboardInterrupt:
@@ -265,7 +267,7 @@ def run_figures(job: Job) -> dict:
         "command": " ".join(job.argv),
         "mcap": str(job.out / "run.mcap"),
         "exit_code": job.code,
-        "failure": failure_reason(job),
+        "failure": job.failure,
         "wall_s": job.wall_s,
         "attempts": job.attempts,
         "failed_attempts": list(job.failed_attempts or []),
