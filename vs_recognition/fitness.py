@@ -376,7 +376,8 @@ class Fitness:
             cols.append(np.tile(np.arange(self.n_inner), other.size))
         row, col = np.concatenate(rows), np.concatenate(cols)
         # each row's constants gathered once, then read per candidate point by its row (a 1-D gather: the same
-        # floats as indexing the (camera, individual, ball) arrays per point, at a fraction of the cost)
+        # floats as indexing the (camera, individual, ball) arrays per point; a generation's CPU did not measurably
+        # change with it, paired on a quiet machine)
         xn, yn, ma, mb, md = (m[c, n, k][row] for m in (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11))
         ex, ey, ux, uy, hw, sg = (m[c, n, j][row] for m in (rods.ex, rods.ey, sx, sy, rods.half_width, seg))
         pu, pv = self._pattern_u[col], self._pattern_v[col]
