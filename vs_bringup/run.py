@@ -36,6 +36,7 @@ from vs_interfaces.runtime import prepare_environment
 
 from . import scenario as sc
 from .graph import NodeProcess, ProcessGraph
+from .interrupt import StopRequest
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -53,7 +54,7 @@ class RunFailed(RuntimeError):
 class Observer:
     """The orchestrator's own rclpy node in the run's graph: readiness and progress."""
 
-    def __init__(self, graph: ProcessGraph):
+    def __init__(self, graph: ProcessGraph, stop: StopRequest | None = None):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
@@ -68,7 +69,8 @@ class Observer:
         self.context = rclpy.Context()
         from rclpy.signals import SignalHandlerOptions
 
-        # no rclpy signal handlers: Ctrl-C must reach vs-run as KeyboardInterrupt to stop the graph
+        # no rclpy signal handlers: Ctrl-C reaches vs-run's StopRequest, acted on between two spin_once
+        self.stop = stop or StopRequest()
         rclpy.init(context=self.context, domain_id=graph.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("vs_run", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -152,7 +154,9 @@ class Observer:
             left = end - time.monotonic()
             if left <= 0:
                 break
+            self.stop.check()  # a Ctrl-C raises here, never inside rclpy's take_message
             self.executor.spin_once(timeout_sec=min(left, 0.05))
+        self.stop.check()
 
     def node_names(self) -> set[str]:
         return {n for n, _ns in self.node.get_node_names_and_namespaces()}
@@ -212,6 +216,7 @@ class Run:
         self.respawns: dict[str, int] = {}
         self.recorded_topics: dict[str, set[str]] = {}  # node -> recorded topics it publishes (seen at the start)
         self.mcap = out / "run.mcap"
+        self.stop_request = StopRequest()  # main() installs its handler for SIGINT and SIGTERM
 
     def say(self, text: str) -> None:
         if not self.quiet:
@@ -501,8 +506,9 @@ class Run:
         )
         code = 0
         failure: RunFailed | None = None
+        self.stop_request.armed = True
         try:
-            self.obs = Observer(self.graph)
+            self.obs = Observer(self.graph, self.stop_request)
             self.start_all()
             self.monitor()
         except RunFailed as exc:
@@ -527,6 +533,10 @@ class Run:
             if self.obs is not None:
                 self.obs.close()
             self.graph.close()
+            self.stop_request.armed = False
+        if self.stop_request.requested and code == 0:
+            self.say("interrupted while stopping the graph")
+            code = 130
         bad = {n: c for n, c in codes.items() if c not in (0, None, -signal.SIGINT)}
         if bad and code == 0:
             self.say(f"warning: nodes exited with non-zero codes at stop: {bad}")
@@ -559,11 +569,6 @@ class Run:
             return
         for line in summary.splitlines():
             self.say(line)
-
-
-def _sigterm_as_interrupt(signum, frame):
-    """SIGTERM behaves like Ctrl-C: stop the graph cleanly."""
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -665,10 +670,8 @@ def main(argv: list[str] | None = None) -> int:
         progress_interval=a.progress_interval,
         fault_hold=max(0.0, a.fault_hold),
     )
-    # Ctrl-C stops the graph even when vs-run was started with SIGINT ignored (e.g. as a background job of a
-    # non-interactive shell, which Python would otherwise keep): install the default handler explicitly
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    # Ctrl-C and SIGTERM stop the graph cleanly, also when vs-run was started with SIGINT ignored
+    run.stop_request.install()
     return run.execute()
 
 
