@@ -26,6 +26,7 @@ from vs_interfaces.contract import TOPICS
 from vs_interfaces.runtime import prepare_environment
 
 from .bag_core import format_info, play_schedule, read_info
+from .interrupt import StopRequest
 from .msgtypes import get_message
 
 
@@ -37,9 +38,13 @@ def _play(a) -> int:
     prepare_environment()
     import rclpy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
 
-    rclpy.init(args=["vs-bag"])
+    rclpy.init(args=["vs-bag"], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopRequest()  # Ctrl-C ends the play between two spin_once, never inside rclpy (vs_bringup/interrupt.py)
+    stop.install()
+    stop.armed = True
     node = rclpy.create_node("vs_bag_player")
     pubs = {}
     try:
@@ -58,7 +63,7 @@ def _play(a) -> int:
         if a.wait_for_subscribers > 0:
             end = time.monotonic() + a.wait_for_subscribers
             while time.monotonic() < end and not all(p.get_subscription_count() > 0 for p in pubs.values()):
-                rclpy.spin_once(node, timeout_sec=0.05)
+                stop.spin_once(node, timeout_sec=0.05)
             missing = [t for t, p in pubs.items() if p.get_subscription_count() == 0]
             if missing:
                 print(
@@ -67,6 +72,7 @@ def _play(a) -> int:
                 )
         if a.delay > 0:
             time.sleep(a.delay)
+            stop.check()
         print(
             f"vs-bag: playing {len(items)} messages on {len(used)} topics from {a.file} "
             f"({info.duration_s / a.rate:.2f} s at rate {a.rate:g})",
@@ -88,6 +94,7 @@ def _play(a) -> int:
                     break
                 wake = due if clock_pub is None else min(due, start + next_clock)
                 time.sleep(max(0.0, min(0.05, wake - now)))
+                stop.check()
             pubs[item.topic].publish(item.data)
         # let reliable deliveries finish: every matched reader has acknowledged every sample (a busy
         # subscriber may still be taking them; destroying the writer before that loses them), bounded
@@ -107,7 +114,7 @@ def _play(a) -> int:
         # keep latched topics available
         end = time.monotonic() + a.linger
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            stop.spin_once(node, timeout_sec=0.05)
         print(f"vs-bag: played {len(items)} messages in {time.monotonic() - start:.2f} s", flush=True)
     except KeyboardInterrupt:
         pass

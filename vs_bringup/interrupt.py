@@ -7,6 +7,8 @@ instead, and vs-run exited 1 without its clean stop (a fresh-clone run at 6739c5
 ``test_ctrl_c_leaves_no_process_and_no_shm``; ``tests/graph/test_interrupt_in_rclpy.py`` reproduces the conversion
 deterministically). :class:`StopRequest` only counts the signal while the graph runs; the loop calls
 :meth:`StopRequest.check` between two ``spin_once`` and raises KeyboardInterrupt there, from plain Python.
+vs-run, vs-topic and vs-bag use it (each after ``rclpy.init`` without rclpy's own signal handlers, which chain to
+Python's default one).
 """
 
 from __future__ import annotations
@@ -43,6 +45,14 @@ class StopRequest:
     @property
     def requested(self) -> bool:
         return self.signals > 0
+
+    def spin_once(self, node: object, timeout_sec: float) -> None:
+        """``rclpy.spin_once`` between two :meth:`check`: a Ctrl-C ends the caller's loop here."""
+        import rclpy
+
+        self.check()
+        rclpy.spin_once(node, timeout_sec=timeout_sec)
+        self.check()
 
     def install(self) -> None:
         """SIGINT and SIGTERM to :meth:`handler`, also when the process was started with SIGINT ignored (a

@@ -54,6 +54,7 @@ from . import presets as presets_mod
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
 RESULTS_JSON = DOCS / "results" / "results.json"
+DEFAULT_OUT = REPO / "runs" / "reproduce"
 
 #: variant -> (vs-run --mff, --feedforward or None)
 VARIANTS: dict[str, tuple[str, str | None]] = {
@@ -406,7 +407,20 @@ def _command(a: argparse.Namespace) -> str:
     if a.resume:
         parts.append("--resume")
     parts += [f"--set {s}" for s in a.set]
+    # where the runs and the results went, when not the default (the command must rebuild the same files)
+    out = getattr(a, "out", None)
+    if out is not None and Path(out).resolve() != DEFAULT_OUT.resolve():
+        parts.append(f"--out {_shown(out)}")
+    results = getattr(a, "results", None)
+    derived = RESULTS_JSON if out is None else Path(out).resolve() / "results.json"
+    if results is not None and Path(results).resolve() not in (RESULTS_JSON.resolve(), derived):
+        parts.append(f"--results {_shown(results)}")
     return " ".join(parts)
+
+
+def _shown(path: Path) -> str:
+    p = Path(path).resolve()
+    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
 
 
 def full_plan() -> dict:
@@ -473,7 +487,7 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     )
     ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
-    ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="runs (MCAPs, logs)")
     ap.add_argument(
         "--results",
         type=Path,

@@ -34,6 +34,7 @@ from vs_interfaces.contract import TOPICS
 from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
+from . import presets
 from . import scenario as sc
 from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
@@ -593,7 +594,8 @@ def main(argv: list[str] | None = None) -> int:
         "--preset",
         metavar="NAME",
         help="the whole experiment as the paper or the suite does it: "
-        "paper | suite (vs_bringup/presets.py; --set still overrides)",
+        + " | ".join(presets.names())
+        + " (vs_bringup/presets.py; --set still overrides)",
     )
     ap.add_argument(
         "--set",

@@ -21,6 +21,7 @@ import yaml
 
 from vs_interfaces.runtime import prepare_environment
 
+from .interrupt import StopRequest
 from .msgtypes import get_message, to_dict
 
 
@@ -37,25 +38,23 @@ def _fill(msg, data: dict, path: str = ""):
     return msg
 
 
-def _resolve_type(node, topic: str, given: str | None, wait: float):
+def _resolve_type(node, stop: StopRequest, topic: str, given: str | None, wait: float):
     if given:
         return get_message(given)
     end = time.monotonic() + wait
-    import rclpy
-
     while time.monotonic() < end:
         for name, types in node.get_topic_names_and_types():
             if name == topic and types:
                 return get_message(types[0])
-        rclpy.spin_once(node, timeout_sec=0.1)
+        stop.spin_once(node, timeout_sec=0.1)
     raise SystemExit(f"vs-topic: topic {topic} not seen on domain within {wait:.0f} s; pass --type")
 
 
-def _measure(node, a, callback, *, raw: bool) -> None:
+def _measure(node, stop: StopRequest, a, callback, *, raw: bool) -> None:
     """The subscription of ``hz`` and ``bw``: best effort (so it never slows a publisher), depth 50."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    cls = _resolve_type(node, a.topic, a.type, 10.0)
+    cls = _resolve_type(node, stop, a.topic, a.type, 10.0)
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
     node.create_subscription(cls, a.topic, callback, qos, raw=raw)
 
@@ -134,18 +133,22 @@ def main(argv: list[str] | None = None) -> int:
     prepare_environment()
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=["vs-topic"] + ros_args)
+    rclpy.init(args=["vs-topic"] + ros_args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopRequest()  # Ctrl-C ends a loop between two spin_once, never inside rclpy (vs_bringup/interrupt.py)
+    stop.install()
+    stop.armed = True
     node = rclpy.create_node("vs_topic")
     try:
         if a.cmd == "list":
             end = time.monotonic() + a.wait
             while time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.1)
+                stop.spin_once(node, timeout_sec=0.1)
             for name, types in sorted(node.get_topic_names_and_types()):
                 print(f"{name} [{', '.join(types)}]")
         elif a.cmd == "echo":
-            cls = _resolve_type(node, a.topic, a.type, 10.0)
+            cls = _resolve_type(node, stop, a.topic, a.type, 10.0)
             n = [0]
             rel = ReliabilityPolicy.BEST_EFFORT if a.best_effort else ReliabilityPolicy.RELIABLE
 
@@ -156,21 +159,21 @@ def main(argv: list[str] | None = None) -> int:
 
             node.create_subscription(cls, a.topic, cb, QoSProfile(depth=10, reliability=rel))
             while rclpy.ok() and (a.count == 0 or n[0] < a.count):
-                rclpy.spin_once(node, timeout_sec=0.1)
+                stop.spin_once(node, timeout_sec=0.1)
         elif a.cmd == "hz":
             stamps: list[float] = []
-            _measure(node, a, lambda m: stamps.append(time.monotonic()), raw=False)
+            _measure(node, stop, a, lambda m: stamps.append(time.monotonic()), raw=False)
             while rclpy.ok():
                 end = time.monotonic() + a.window
                 stamps.clear()
                 while time.monotonic() < end:
-                    rclpy.spin_once(node, timeout_sec=0.05)
+                    stop.spin_once(node, timeout_sec=0.05)
                 rate = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 else 0.0
                 print(f"{a.topic}: {rate:.2f} Hz over {len(stamps)} messages", flush=True)
         elif a.cmd == "info":
             end = time.monotonic() + a.wait
             while time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.1)
+                stop.spin_once(node, timeout_sec=0.1)
             pubs = [p for p in node.get_publishers_info_by_topic(a.topic) if p.node_name != "vs_topic"]
             subs = [s for s in node.get_subscriptions_info_by_topic(a.topic) if s.node_name != "vs_topic"]
             types = sorted({e.topic_type for e in pubs + subs})
@@ -181,13 +184,13 @@ def main(argv: list[str] | None = None) -> int:
                     print(format_endpoint(e))
         elif a.cmd == "bw":
             sizes: list[int] = []
-            _measure(node, a, lambda m: sizes.append(len(m)), raw=True)
+            _measure(node, stop, a, lambda m: sizes.append(len(m)), raw=True)
             windows = 0
             while rclpy.ok() and (a.count == 0 or windows < a.count):
                 sizes.clear()
                 t0 = time.monotonic()
                 while time.monotonic() - t0 < a.window:
-                    rclpy.spin_once(node, timeout_sec=0.05)
+                    stop.spin_once(node, timeout_sec=0.05)
                 print(format_bandwidth(a.topic, sizes, time.monotonic() - t0), flush=True)
                 windows += 1
         elif a.cmd == "pub":
@@ -201,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
                 sent += 1
                 end = time.monotonic() + period
                 while time.monotonic() < end:
-                    rclpy.spin_once(node, timeout_sec=max(0.0, end - time.monotonic()))
+                    stop.spin_once(node, timeout_sec=max(0.0, end - time.monotonic()))
     except KeyboardInterrupt:
         pass
     except ValueError as exc:

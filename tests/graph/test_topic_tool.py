@@ -55,3 +55,43 @@ def test_bw_measures_the_serialized_size(ros_graph):
     line = out.strip().splitlines()[-1]
     assert line.startswith("/bw_me: ") and "messages" in line
     assert "mean 1.01 KB, min 1.01 KB, max 1.01 KB" in line, line
+
+
+def test_ctrl_c_ends_echo_cleanly_while_messages_arrive(ros_graph):
+    """Ctrl-C is how a user ends ``vs-topic echo``; it lands while messages are being taken (a 200 Hz flood), so
+    it must end the loop at a safe point (vs_bringup/interrupt.py): exit 0, no traceback, five times in a row."""
+    import os
+    import signal
+
+    g = ros_graph
+    pub = g.node.create_publisher(String, "/echo_me", QoSProfile(depth=10))
+    g.node.create_timer(0.005, lambda: pub.publish(String(data="x" * 100)))
+    for _ in range(5):
+        proc = subprocess.Popen(
+            [VS_TOPIC, "echo", "/echo_me", "--type", "std_msgs/msg/String"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=g.env,
+        )
+        seen = ""
+        end = time.monotonic() + 30
+        while '"data"' not in seen and time.monotonic() < end:  # echoing: it takes messages now
+            g.spin_for(0.1)
+            seen += os.read(proc.stdout.fileno(), 65536).decode() if _readable(proc.stdout) else ""
+        assert '"data"' in seen, "vs-topic echo printed nothing within 30 s"
+        proc.send_signal(signal.SIGINT)
+        end = time.monotonic() + 30
+        while proc.poll() is None and time.monotonic() < end:
+            g.spin_for(0.1)
+        if proc.poll() is None:
+            proc.kill()
+        _, err = proc.communicate()
+        assert proc.returncode == 0, err
+        assert "Traceback" not in err, err
+
+
+def _readable(f) -> bool:
+    import select
+
+    return bool(select.select([f], [], [], 0)[0])

@@ -251,6 +251,24 @@ def test_resume_is_in_the_command():
     assert rp._command(a) == "vs-run --reproduce --jobs 2 --resume"
 
 
+def test_the_command_names_out_and_results_when_they_are_not_the_defaults():
+    """The recorded command rebuilds the same files: paper_start's went to docs/results/paper_start/."""
+    ns = rp.main.__globals__["argparse"].Namespace
+    common = dict(only=None, quick=False, seeds=list(rp.DEFAULT_SEEDS), jobs=2, allow_dirty=False, resume=False, set=[])
+    whole = ns(presets=list(rp.DEFAULT_PRESETS), out=rp.DEFAULT_OUT, results=rp.RESULTS_JSON, **common)
+    assert rp._command(whole) == "vs-run --reproduce --jobs 2"
+    out = rp.REPO / "runs" / "paper_start"
+    subset = ns(presets=["paper_start"], out=out, results=out / "results.json", **common)
+    assert rp._command(subset) == "vs-run --reproduce --presets paper_start --jobs 2 --out runs/paper_start"
+    documented = ns(
+        presets=["paper_start"], out=out, results=rp.DOCS / "results" / "paper_start" / "results.json", **common
+    )
+    assert rp._command(documented) == (
+        "vs-run --reproduce --presets paper_start --jobs 2 --out runs/paper_start "
+        "--results docs/results/paper_start/results.json"
+    )
+
+
 def test_only_the_documented_results_write_docs_results_md_and_the_readme(tmp_path, monkeypatch, capsys):
     """--report-only (or a run) on other results writes their RESULTS.md beside them and leaves README alone."""
     calls = []
