@@ -20,7 +20,12 @@ a time: against ``paper``, the sample pattern (``paper_wide_pattern``: the first
 the refs' whole disc and a wide strip), the population (``paper_pop400``), the search box (``paper_box_eps0.2``,
 ``paper_box_small``, and ``paper_wide_pattern_box_small``); against ``suite``, one of its extras off at a time
 (``suite_without_guide_weight`` ... ``suite_without_reseed_fraction``). Because F's scale changes with the
-pattern, each run also reports when the estimate first came within 10 mm and 3° of the truth ("near")::
+pattern, each run also reports when the estimate first came within 10 mm and 3° of the truth ("near"). The paper
+only ever starts from a stated pose: ``paper_start_near`` / ``near2`` / ``near4`` draw the first population round
+each start's true pose and keep the whole search box (what the preset ``paper_start`` does),
+``paper_box_near`` / ``near2`` / ``near4`` search only a box round it (smaller mutation steps too), and
+``paper_low_pressure`` / ``paper_one_gene`` change the selection and the mutation, which the paper leaves to its
+references::
 
     .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap --cameras ideal --starts 8 --seeds 4 \
         --configs paper paper_wide_pattern ... --out benchmarks/results/bench_fresh_ga_isolate.json
@@ -28,6 +33,8 @@ pattern, each run also reports when the estimate first came within 10 mm and 3°
     .venv/bin/vs-run e1_step --out /tmp/e1x                # the recorded E1 whose joint states are used (~1 min)
     .venv/bin/python benchmarks/bench_fresh_ga.py --mcap /tmp/e1x/run.mcap   # -> results/bench_fresh_ga.json
     .venv/bin/python benchmarks/bench_fresh_ga.py --summary  # the table again, from the JSON (no measuring)
+    .venv/bin/python benchmarks/bench_fresh_ga.py --out benchmarks/results/bench_fresh_ga_rods.json \
+        --write-docs bench_fresh_ga_rods          # a table into vs_recognition/README.md
 
 The graph test runs E1 without ``--preset``: ideal cameras (vs-sim ``realistic: false``), the suite's GA.
 ``--cameras realistic`` renders through the suite preset's imperfect cameras instead (``realistic: true``; one
@@ -48,7 +55,7 @@ import pinocchio as pin
 from vs_analysis.history import load_recording
 from vs_bringup import scenario as sc
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, TOPICS
-from vs_interfaces.provenance import LoadSampler, read_result, write_result
+from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import params as rec_params
 from vs_recognition.model import ball_centres
@@ -58,6 +65,7 @@ from vs_sim.core import Simulator
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_fresh_ga.json"
+README = HERE.parent / "vs_recognition" / "README.md"
 BALLS = list(MARKER_BALLS)  # red, green, blue: the model's ball order
 
 
@@ -103,11 +111,31 @@ for _extra, _off in (
     CONFIGS[f"suite_without_{_extra}"] = {"ga_preset": "suite", _extra: _off}
 # no re-seeding until 90 frames of a fresh population not yet found (the default waits 3 frames in any case)
 CONFIGS["suite_reseed_patience_start_90"] = {"ga_preset": "suite", "reseed_patience_start": 90}
+# issue #13: the model's rods (self_occlusion balls_rods, the default since the exact ray test) against balls only
+CONFIGS["suite_self_occlusion_balls"] = {"ga_preset": "suite", "self_occlusion": "balls"}
 CONFIGS["paper_wide_pattern_box_small"] = {
     **CONFIGS["paper_wide_pattern"],
     "box_min": CONFIGS["paper_box_small"]["box_min"],
     "box_max": CONFIGS["paper_box_small"]["box_max"],
 }
+# The paper never acquires from a random start: every experiment starts at a stated c_psi_m(0) (Sec. 4.3), and how
+# its population was initialised is not said. "box_around_truth" (a bench key, not a vs-recognition parameter): the
+# search box (so the initial population) is this start's true psi +- these half widths [x, y, z m, eps1..3], i.e. a
+# known start pose. near2 has about paper_box_small's volume, but centred on the truth instead of on the view axis.
+_NEAR = list(rec_params.DEFAULTS["start_half_width"])  # the preset paper_start's first-population half widths
+CONFIGS["paper_box_near"] = {"ga_preset": "paper", "box_around_truth": _NEAR}
+CONFIGS["paper_box_near2"] = {"ga_preset": "paper", "box_around_truth": [2 * h for h in _NEAR]}
+CONFIGS["paper_box_near4"] = {"ga_preset": "paper", "box_around_truth": [4 * h for h in _NEAR]}
+# A box round the truth also confines the search and shrinks every mutation step (they scale with the box).
+# "start_around_truth" (a bench key): only the first population is drawn round this start's true psi (vs-recognition
+# initial_population start, start_c_psi_m = the truth, start_half_width = these), the whole search box and its
+# steps are kept -- what the preset paper_start does with the stated start pose.
+for _k, _f in (("", 1), ("2", 2), ("4", 4)):
+    CONFIGS[f"paper_start_near{_k}"] = {"ga_preset": "paper", "start_around_truth": [_f * h for h in _NEAR]}
+# the selection pressure and the mutation's shape, which the paper leaves to its ref. [3] (ours were tuned with the
+# suite's extras on): a weaker selection; about one gene mutated per child, with larger steps
+CONFIGS["paper_low_pressure"] = {"ga_preset": "paper", "tournament": 2, "elite": 1}
+CONFIGS["paper_one_gene"] = {"ga_preset": "paper", "gene_mutation_rate": 0.17, "sigma_max": 0.5}
 #: "near the truth": the estimate within this position [m] and rotation [deg] error (a criterion on the pose, not
 #: on F, whose scale changes with the sample pattern)
 NEAR_M, NEAR_DEG = 0.010, 3.0
@@ -288,6 +316,19 @@ def stall_lines(figures: dict[str, Any]) -> str:
 CAMERAS: dict[str, str | None] = {"ideal": None, "realistic": "suite"}
 
 
+def config_params(name: str, truth: pin.SE3) -> dict[str, Any]:
+    """Configuration ``name``'s vs-recognition parameters at a start whose true marker pose is ``truth`` (a
+    ``box_around_truth`` becomes the box_min / box_max round the true psi)."""
+    params = dict(CONFIGS[name])
+    psi = se3_to_psi(truth)
+    if (half := params.pop("box_around_truth", None)) is not None:
+        params["box_min"] = (psi - np.asarray(half)).round(6).tolist()
+        params["box_max"] = (psi + np.asarray(half)).round(6).tolist()
+    if (half := params.pop("start_around_truth", None)) is not None:
+        params |= {"initial_population": "start", "start_c_psi_m": psi.round(6).tolist(), "start_half_width": half}
+    return params
+
+
 def measure_cameras(a: argparse.Namespace, cameras: str, starts: list[dict[str, Any]], seeds: list[int]) -> list:
     """Every (start, configuration, seed) run on the pairs vs-sim renders with ``cameras``."""
     s = sc.load(a.scenario, preset=CAMERAS[cameras])
@@ -311,7 +352,7 @@ def measure_cameras(a: argparse.Namespace, cameras: str, starts: list[dict[str, 
             for name in configs:
                 label = name if cameras == "ideal" else f"{name} ({cameras})"
                 for seed in seeds:
-                    settings = rec_params.to_settings({**rec_values, **CONFIGS[name], "seed": seed})
+                    settings = rec_params.to_settings({**rec_values, **config_params(name, truth), "seed": seed})
                     t_cpu = time.process_time()
                     r = run_once(settings, sim.rig, images, truth, a.generations, a.stall)
                     r = {"config": label, "cameras": cameras, "t": st["t"], "seed": seed, **r}
@@ -366,7 +407,19 @@ def main() -> int:
     ap.add_argument("--configs", nargs="*", default=None, help=f"subset of {list(CONFIGS)}")
     ap.add_argument("--out", default=str(RESULT))
     ap.add_argument("--summary", action="store_true", help="only print the table from --out")
+    ap.add_argument(
+        "--write-docs",
+        metavar="BLOCK",
+        help="write the table from --out into the block BLOCK of vs_recognition/README.md (no measuring)",
+    )
     a = ap.parse_args()
+    if a.write_docs:
+        doc = read_result(a.out)
+        source = Path(a.out).resolve().relative_to(HERE.parent)
+        body = f"`{source}`:\n\n{table(doc['figures'])}\n\n({provenance_line(doc)}.)"
+        replace_block(README, a.write_docs, body)
+        print(f"wrote the block {a.write_docs} of {README}")
+        return 0
     if a.summary:
         figures = read_result(a.out)["figures"]
     else:

@@ -112,13 +112,19 @@ def run(
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rss: dict[str, list[tuple[float, float]]] = {n: [] for n in NODES}
+    first: dict[str, tuple[float, float]] = {}  # node -> (s since start, CPU s) of its first sample
+    last: dict[str, tuple[float, float]] = {}  # ... and of its newest
     while proc.poll() is None:
         try:
             for k in psutil.Process(proc.pid).children(recursive=True):
                 line = " ".join(k.cmdline())
                 for n in NODES:
                     if f"/{n} " in line + " " or line.endswith(n):
-                        rss[n].append((time.monotonic() - t0, k.memory_info().rss / 2**20))
+                        now = time.monotonic() - t0
+                        rss[n].append((now, k.memory_info().rss / 2**20))
+                        used = sum(k.cpu_times()[:2])  # user + system seconds of the node's process
+                        first.setdefault(n, (now, used))
+                        last[n] = (now, used)
         except psutil.Error:
             pass
         time.sleep(1.0)
@@ -156,7 +162,20 @@ def run(
                 "end": round(vals[-1], 1),
                 "peak": round(max(vals), 1),
             }
+    res["cpu_cores"] = cpu_cores(first, last)
     return res
+
+
+def cpu_cores(first: dict[str, tuple[float, float]], last: dict[str, tuple[float, float]]) -> dict:
+    """Each node's CPU use in cores (CPU seconds / wall seconds between its first and last sample, each a
+    (wall s, CPU s) pair: start-up and shut-down left out), and their sum: how much of the 2 cores the graph
+    asked for while it ran."""
+    out = {}
+    for n, (t_last, used) in last.items():
+        t_first, used_first = first[n]
+        if t_last - t_first >= 2.0:
+            out[n] = round((used - used_first) / (t_last - t_first), 3)
+    return {"per_node": out, "total": round(sum(out.values()), 3) if out else None}
 
 
 def parse_config(cfg: str) -> dict:
@@ -221,6 +240,11 @@ def main() -> int:
     for r in results:
         for n, m in r["rss_mb"].items():
             print(f"| {r['mode']}/{r['images']} | {n} | {m['first']} | {m['at_25pct']} | {m['end']} | {m['peak']} |")
+    print("\n| run | CPU cores used (sum) | per node |")
+    print("|---|---|---|")
+    for r in results:
+        c = r["cpu_cores"]
+        print(f"| {r['config']} | {c['total']} | {', '.join(f'{n} {v}' for n, v in c['per_node'].items())} |")
     print("\n| run | frames due | sim late | sim slipped | recognition dropped | commands missing | stale stops |")
     print("|---|---|---|---|---|---|---|")
     for r in results:

@@ -2,7 +2,7 @@
 then docs/results/results.json, docs/RESULTS.md, README's results table and the plots.
 
     vs-run --reproduce [--presets paper suite] [--only e1 e2 e3 e2_T20 ...] [--seeds 1 2 3 | --quick]
-                       [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run]
+                       [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run] [--resume]
     vs-run --reproduce --report-only        (rebuild the documents from docs/results/results.json)
 
 Conditions: for each preset, E1, E2 at T = 60/40/20 s and E3, each without and with MFF (``--mff off`` /
@@ -16,17 +16,29 @@ alone and beside another).
 Provenance: a tree with uncommitted changes is refused (exit 2) unless ``--allow-dirty``, which marks the header
 and every row; every run records the commit in its MCAP (vs-run's metadata) and the figures; at the end every
 run's commit must equal the one the reproduction started at, or RESULTS.md is not written (exit 1, naming the
-odd runs). ``--set`` overrides reach every run (e.g. ``--set duration=3`` for a smoke test; the document then
-says the setup is not the paper's). A subset (``--only``, ``--presets``, ``--set``) writes its results.json and
-RESULTS.md into ``--out`` unless ``--results`` / ``--doc`` say otherwise: only the whole reproduction replaces
-docs/results/results.json, docs/RESULTS.md and README's table.
+odd runs). A run that fails (a non-zero exit, no analysis written, or longer than ``--job-timeout``) is run
+again up to ``--retries`` times (default 1: lockstep runs are deterministic, so a second attempt that passes records
+what the first would have); the document names every retried run with its first attempt's reason, and a run that
+fails every attempt leaves RESULTS.md unwritten. ``--set`` overrides reach every run (e.g. ``--set duration=3``
+for a smoke test; the document then says the setup is not the paper's). A subset (``--only``, ``--presets``,
+``--set``) writes its results.json and RESULTS.md into ``--out`` unless ``--results`` / ``--doc`` say otherwise:
+only the whole reproduction replaces docs/results/results.json, docs/RESULTS.md and README's table.
+
+Resuming: every finished run leaves ``job.json`` (its command, exit code, failure, wall time, failed attempts and
+checksums of its recording and analysis) in its folder. ``--resume`` (a clean tree only) keeps a run whose job.json
+has the same command, which passed, whose files are unchanged, and whose recording has this commit, seed and MFF;
+it runs the rest (a run stopped midway has no job.json and runs again).
+results.json then says which runs were kept, and the document gives no whole-set wall time (it was not one run).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -35,7 +47,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from vs_interfaces.paper import E2_PERIODS_S
-from vs_interfaces.provenance import LoadSampler, git_state, provenance
+from vs_interfaces.provenance import LoadSampler, git_commit, git_state, provenance
 
 from . import presets as presets_mod
 
@@ -51,10 +63,28 @@ VARIANTS: dict[str, tuple[str, str | None]] = {
     "still": ("off", None),
 }
 #: the variants each preset runs (the suite's best feed-forward mode only for the suite)
-PRESET_VARIANTS: dict[str, tuple[str, ...]] = {"paper": ("no_mff", "mff"), "suite": ("no_mff", "mff", "mff_ff")}
+PRESET_VARIANTS: dict[str, tuple[str, ...]] = {
+    "paper": ("no_mff", "mff"),
+    "suite": ("no_mff", "mff", "mff_ff"),
+    "paper_start": ("no_mff", "mff"),
+}
+#: the presets of the reproduction (``paper_start`` is an isolating experiment: ``--presets paper_start``)
+DEFAULT_PRESETS: tuple[str, ...] = ("paper", "suite")
+#: the experiments a preset can run (``paper_start`` needs a stated start pose: E1 and E2 have one, E3 not)
+PRESET_EXPERIMENTS: dict[str, tuple[str, ...]] = {"paper_start": ("e1", "e2")}
 DEFAULT_SEEDS = (1, 2, 3)
 #: the still-camera reference: E2's start pose with a constant goal (the hand does not move)
 STILL_DURATION_S = 20.0
+#: E1's sim time in the reproduction: the paper's hand settles after about 30 s without MFF (Sec. 4.3), so a run
+#: must be longer than that to tell "settles late" from "never settles" (the scenario file's 20 s is for demos)
+E1_DURATION_S = 40.0
+#: wall seconds one vs-run may take before it is stopped and counted as failed (the longest, E2 at T = 60 s,
+#: takes a few minutes beside another run here)
+JOB_TIMEOUT_S = 1800.0
+#: a finished run's record in its folder (what --resume reads)
+JOB_RECORD = "job.json"
+#: the files of a run whose checksums job.json keeps (a folder changed after the run finished is not kept)
+RECORDED_FILES = ("run.mcap", "analysis/run_figures.json")
 
 
 @dataclass(frozen=True)
@@ -89,11 +119,11 @@ def conditions(presets: list[str], only: set[str] | None = None) -> list[Conditi
     for p in presets:
         if p not in PRESET_VARIANTS:
             raise ValueError(f"unknown preset {p!r} (known: {', '.join(PRESET_VARIANTS)})")
-        variants = PRESET_VARIANTS[p]
-        out += [Condition(p, "e1", v, "e1_step") for v in variants]
+        variants, mine = PRESET_VARIANTS[p], []
+        mine += [Condition(p, "e1", v, "e1_step", (f"duration={E1_DURATION_S}",)) for v in variants]
         for T in E2_PERIODS_S:
-            out += [Condition(p, f"e2_T{int(T)}", v, "e2_dynamic", _e2_sets(T)) for v in variants]
-        out.append(
+            mine += [Condition(p, f"e2_T{int(T)}", v, "e2_dynamic", _e2_sets(T)) for v in variants]
+        mine.append(
             Condition(
                 p,
                 "e2_still",
@@ -102,10 +132,16 @@ def conditions(presets: list[str], only: set[str] | None = None) -> list[Conditi
                 ("nodes.servo.params.sinusoid_amplitude=0.0", "goal.amplitude=0.0", f"duration={STILL_DURATION_S}"),
             )
         )
-        out += [Condition(p, "e3", v, "e3_moving_target") for v in variants]
+        mine += [Condition(p, "e3", v, "e3_moving_target") for v in variants]
+        allowed = PRESET_EXPERIMENTS.get(p)
+        out += [c for c in mine if allowed is None or c.key.split("_")[0] in allowed]
     if only:
         out = [c for c in out if c.key in only or c.key.split("_")[0] in only]
     return out
+
+
+#: Markdown files that are inputs of the document (git_state ignores *.md: results and docs that scripts write)
+DOCUMENT_INPUTS = ("docs/RESULTS.template.md", "docs/DEVIATIONS.template.md")
 
 
 def dirty_refusal(repo: Path = REPO) -> str | None:
@@ -113,17 +149,22 @@ def dirty_refusal(repo: Path = REPO) -> str | None:
     st = git_state(repo)
     if st["git_dirty"] is None:
         return f"cannot tell whether {repo} has uncommitted changes (not a git checkout?); pass --allow-dirty"
-    if st["git_dirty"]:
+    inputs = subprocess.run(
+        ["git", "status", "--porcelain", "--", *DOCUMENT_INPUTS], cwd=repo, capture_output=True, text=True
+    ).stdout.strip()
+    if st["git_dirty"] or inputs:
+        what = (
+            "uncommitted changes" if st["git_dirty"] else f"uncommitted changes of the document's templates ({inputs})"
+        )
         return (
-            f"the tree has uncommitted changes (commit {st['git_commit'][:10]}): commit them first, or pass "
+            f"the tree has {what} (commit {st['git_commit'][:10]}): commit them first, or pass "
             "--allow-dirty (every row of the results is then marked)"
         )
     return None
 
 
 def expected_commit(repo: Path = REPO) -> str:
-    st = git_state(repo)
-    return st["git_commit"] + ("-dirty" if st["git_dirty"] else "")
+    return git_commit(repo)
 
 
 @dataclass
@@ -136,6 +177,29 @@ class Job:
     t0: float = 0.0
     wall_s: float = 0.0
     code: int | None = None
+    failed_attempts: list[dict] | None = None  # {exit_code, reason, wall_s, log} of each attempt that failed
+    failure: str | None = None  # failure_reason of the attempt kept (None: it passed)
+
+    @property
+    def attempts(self) -> int:
+        return 1 + len(self.failed_attempts or [])
+
+
+def failure_reason(job: Job) -> str | None:
+    """Why a finished attempt failed, or None when it did not: a non-zero exit (with vs-run's last message), or
+    an exit 0 without the analysis the reproduction reads."""
+    log = job.out / "vs-run.log"
+    last = ""
+    if log.exists():
+        lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+        last = next((ln for ln in reversed(lines) if "vs-run" in ln or "Error" in ln), lines[-1] if lines else "")
+    if job.code == 124:
+        return f"stopped after the job timeout ({job.wall_s:.0f} s wall)"
+    if job.code != 0:
+        return f"exit code {job.code}: {last[:300]}"
+    if not (job.out / "analysis" / "run_figures.json").exists():
+        return f"exit 0 but no analysis/run_figures.json (vs-run's analysis failed: {last[:300]})"
+    return None
 
 
 def _executable(argv: list[str]) -> list[str]:
@@ -143,9 +207,29 @@ def _executable(argv: list[str]) -> list[str]:
     return [str(exe) if exe.exists() else argv[0], *argv[1:]]
 
 
-def run_jobs(jobs: list[Job], n_parallel: int, say=print) -> list[Job]:
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT back to its default. A reproduction started in the background (``cmd &``
+    from a script) inherits SIGINT ignored, and so would every vs-run: _stop's SIGINT would then do nothing."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _stop(proc: subprocess.Popen, grace_s: float = 60.0) -> None:
+    """SIGINT (vs-run stops its graph and writes its files), then SIGKILL after ``grace_s``."""
+    proc.send_signal(2)
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def run_jobs(
+    jobs: list[Job], n_parallel: int, say=print, *, retries: int = 1, timeout_s: float = JOB_TIMEOUT_S
+) -> list[Job]:
     """Run every job's ``vs-run`` as its own process, ``n_parallel`` at a time (each leases its own ROS domain);
-    records each one's wall time and exit code. Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
+    records each one's wall time and exit code. A failed attempt (``failure_reason``) is run again, up to
+    ``retries`` times, its log kept beside the run's folder; a job past ``timeout_s`` wall is stopped (exit 124).
+    Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
     pending, running, done = list(jobs), [], []
     try:
         while pending or running:
@@ -156,28 +240,118 @@ def run_jobs(jobs: list[Job], n_parallel: int, say=print) -> list[Job]:
                 j.out.mkdir(parents=True)
                 log = open(j.out / "vs-run.log", "w")  # noqa: SIM115 - closed with the process below
                 j.t0 = time.monotonic()
-                j.proc = subprocess.Popen(_executable(j.argv), stdout=log, stderr=subprocess.STDOUT, cwd=REPO)
+                j.proc = subprocess.Popen(
+                    _executable(j.argv), stdout=log, stderr=subprocess.STDOUT, cwd=REPO, preexec_fn=_default_sigint
+                )
                 log.close()
                 running.append(j)
                 say(f"[reproduce] started {j.condition.name(j.seed)} (pid {j.proc.pid})")
             time.sleep(0.5)
             for j in list(running):
                 assert j.proc is not None
-                if j.proc.poll() is None:
+                timed_out = j.proc.poll() is None and time.monotonic() - j.t0 > timeout_s
+                if timed_out:
+                    _stop(j.proc)
+                elif j.proc.poll() is None:
                     continue
-                j.code, j.wall_s = j.proc.returncode, round(time.monotonic() - j.t0, 1)
+                j.code, j.wall_s = (124 if timed_out else j.proc.returncode), round(time.monotonic() - j.t0, 1)
                 running.remove(j)
+                why = failure_reason(j)
+                name = j.condition.name(j.seed)
+                if why is not None and j.attempts <= retries:
+                    kept = j.out.parent / f"{j.out.name}.attempt{j.attempts}.log"
+                    shutil.copyfile(j.out / "vs-run.log", kept)
+                    j.failed_attempts = [
+                        *(j.failed_attempts or []),
+                        {"exit_code": j.code, "reason": why, "wall_s": j.wall_s, "log": str(kept)},
+                    ]
+                    say(f"[reproduce] {name}: attempt {j.attempts - 1} failed ({why}); running it again")
+                    pending.insert(0, j)
+                    continue
+                j.failure = why
                 done.append(j)
-                say(f"[reproduce] {j.condition.name(j.seed)}: exit {j.code}, wall {j.wall_s:.0f} s")
+                write_record(j)
+                say(f"[reproduce] {name}: exit {j.code}, wall {j.wall_s:.0f} s" + (f" ({why})" if why else ""))
     except KeyboardInterrupt:
         for j in running:
             assert j.proc is not None
-            j.proc.send_signal(2)
-        for j in running:
-            assert j.proc is not None
-            j.proc.wait(timeout=60)
+            _stop(j.proc)
         raise
     return done
+
+
+def _sha256(path: Path) -> str | None:
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
+
+
+def write_record(job: Job) -> None:
+    """The finished run's job.json (what ``--resume`` reads to keep it), written whole or not at all."""
+    record = {
+        "argv": job.argv,
+        "exit_code": job.code,
+        "failure": job.failure,
+        "wall_s": job.wall_s,
+        "failed_attempts": list(job.failed_attempts or []),
+        "sha256": {name: _sha256(job.out / name) for name in RECORDED_FILES},
+        "finished": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+    }
+    tmp = job.out / f"{JOB_RECORD}.tmp"
+    tmp.write_text(json.dumps(record, indent=1) + "\n")
+    os.replace(tmp, job.out / JOB_RECORD)
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        out = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return out if isinstance(out, dict) else None
+
+
+def resumable(job: Job, expected: str) -> str | None:
+    """Why a finished run in ``job.out`` cannot be kept by ``--resume`` (None: keep it, and ``job`` now holds its
+    exit code, wall time and failed attempts). Kept: the same command, passed, its files unchanged since it
+    finished (checksums), recorded at ``expected`` (a clean commit) with this job's seed and MFF."""
+    if expected.endswith("-dirty") or expected.startswith("unknown"):
+        return f"the tree is not one clean commit ({expected[:16]})"
+    path = job.out / JOB_RECORD
+    if not path.exists():
+        return "no job.json (not run, or stopped midway)"
+    record = _read_json(path)
+    if record is None:
+        return "job.json is unreadable"
+    if record.get("argv") != job.argv:
+        return "its command differs"
+    if record.get("exit_code") != 0 or record.get("failure"):
+        return f"it failed ({record.get('failure') or 'exit ' + str(record.get('exit_code'))})"
+    sums = record.get("sha256") or {}
+    if set(sums) != set(RECORDED_FILES):
+        return "job.json has no checksums of the run's files"
+    changed = [name for name in RECORDED_FILES if _sha256(job.out / name) != sums[name]]
+    if changed:
+        return f"{', '.join(changed)} changed since the run finished"
+    figures = _read_json(job.out / "analysis" / "run_figures.json")
+    run = (figures or {}).get("run") or {}
+    got = str(run.get("git_commit") or "none")
+    if got != expected:
+        return f"it ran at {got[:10]}, not {expected[:10]}"
+    if run.get("seed") != str(job.seed) or run.get("mff") != VARIANTS[job.condition.variant][0]:
+        return f"its recording has seed {run.get('seed')}, MFF {run.get('mff')}"
+    job.code, job.wall_s, job.failed_attempts = 0, float(record["wall_s"]), list(record.get("failed_attempts") or [])
+    return None
+
+
+def plan_resume(jobs: list[Job], expected: str) -> tuple[list[Job], list[Job], dict[str, str]]:
+    """``--resume``: (the jobs kept, the jobs to run, why each one to run is not kept)."""
+    kept, to_run, why = [], [], {}
+    for j in jobs:
+        reason = resumable(j, expected)
+        if reason is None:
+            kept.append(j)
+        else:
+            to_run.append(j)
+            why[j.condition.name(j.seed)] = reason
+    return kept, to_run, why
 
 
 def run_figures(job: Job) -> dict:
@@ -198,7 +372,10 @@ def run_figures(job: Job) -> dict:
         "command": " ".join(job.argv),
         "mcap": str(job.out / "run.mcap"),
         "exit_code": job.code,
+        "failure": job.failure,
         "wall_s": job.wall_s,
+        "attempts": job.attempts,
+        "failed_attempts": list(job.failed_attempts or []),
     }
 
 
@@ -214,7 +391,7 @@ def check_commits(runs: list[dict], expected: str) -> list[str]:
 
 def _command(a: argparse.Namespace) -> str:
     parts = ["vs-run --reproduce"]
-    if a.presets != list(PRESET_VARIANTS):
+    if a.presets != list(DEFAULT_PRESETS):
         parts.append("--presets " + " ".join(a.presets))
     if a.only:
         parts.append("--only " + " ".join(a.only))
@@ -226,6 +403,8 @@ def _command(a: argparse.Namespace) -> str:
         parts.append(f"--jobs {a.jobs}")
     if a.allow_dirty:
         parts.append("--allow-dirty")
+    if a.resume:
+        parts.append("--resume")
     parts += [f"--set {s}" for s in a.set]
     return " ".join(parts)
 
@@ -235,25 +414,39 @@ def full_plan() -> dict:
     from . import scenario as sc
 
     by_key: dict[str, float] = {}
-    for c in conditions(list(PRESET_VARIANTS)):
+    for c in conditions(list(DEFAULT_PRESETS)):
         sets = [x.split("=", 1) for x in c.sets]
         duration = next((float(v) for k, v in sets if k == "duration"), None) or sc.load(c.scenario)["duration"]
         by_key[c.key] = by_key.get(c.key, 0.0) + duration * len(DEFAULT_SEEDS)
     return {
-        "runs": len(conditions(list(PRESET_VARIANTS))) * len(DEFAULT_SEEDS),
+        "runs": len(conditions(list(DEFAULT_PRESETS))) * len(DEFAULT_SEEDS),
         "sim_s": sum(by_key.values()),
         "sim_s_by_key": by_key,
         "seeds": list(DEFAULT_SEEDS),
     }
 
 
-def report(results_path: Path, doc: Path | None = None, *, readme: bool = True, plots: bool = True) -> None:
+def report(
+    results_path: Path,
+    doc: Path | None = None,
+    *,
+    readme: bool = True,
+    plots: bool = True,
+    how: str = "report-only",
+    repo: Path = REPO,
+) -> None:
     """Plots (into results.json's folder), then RESULTS.md and README's results table from results.json (with the
-    full reproduction's plan, for the document's time estimate)."""
+    full reproduction's plan, for the document's time estimate). ``how``: reproduce (at the end of the runs) or
+    report-only (a rebuild), recorded with the commit whose code writes the document."""
     from vs_analysis import results_doc
 
     results = json.loads(results_path.read_text())
     results["plan_full"] = full_plan()
+    # the commit whose code writes the document (-dirty: also uncommitted templates, which git_state ignores)
+    commit = git_commit(repo)
+    if not commit.endswith("-dirty") and dirty_refusal(repo):
+        commit += "-dirty"
+    results["document"] = {"commit": commit, "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"), "how": how}
     if results_path.resolve() == RESULTS_JSON.resolve() and results.get("schema") == 2:
         # a new reproduction replaces the documented one: per-run folders of older ones would be stale evidence
         for stale in sorted(RESULTS_JSON.parent.glob("*/run_figures.json")):
@@ -269,11 +462,15 @@ def report(results_path: Path, doc: Path | None = None, *, readme: bool = True, 
 
 def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     ap = argparse.ArgumentParser(prog="vs-run --reproduce", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--presets", nargs="+", default=list(PRESET_VARIANTS), choices=presets_mod.names())
+    ap.add_argument("--presets", nargs="+", default=list(DEFAULT_PRESETS), choices=presets_mod.names())
     ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3, or a key (e2_T20, e2_still)")
     ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
     ap.add_argument("--quick", action="store_true", help="one seed per condition (no spread over seeds)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at once (each in its own ROS domain)")
+    ap.add_argument("--retries", type=int, default=1, help="attempts more for a run that fails (default 1)")
+    ap.add_argument(
+        "--job-timeout", type=float, default=JOB_TIMEOUT_S, help="wall seconds before a run is stopped as failed"
+    )
     ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
     ap.add_argument("--out", type=Path, default=REPO / "runs" / "reproduce", help="runs (MCAPs, logs)")
@@ -283,28 +480,48 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         help="where results.json goes (default docs/results/results.json for the whole reproduction, OUT/results.json "
         "for a subset: --only, --presets or --set)",
     )
-    ap.add_argument("--doc", type=Path, default=None, help="RESULTS.md to write (default beside --results' docs)")
+    ap.add_argument(
+        "--doc",
+        type=Path,
+        default=None,
+        help="RESULTS.md to write (default docs/RESULTS.md for docs/results/results.json, else beside --results; "
+        "only docs/results/results.json updates README's table)",
+    )
     ap.add_argument("--no-readme", action="store_true", help="do not update README's results table")
     ap.add_argument("--dry-run", action="store_true", help="print the vs-run commands and stop")
     ap.add_argument("--report-only", action="store_true", help="rebuild the documents from --results")
+    ap.add_argument("--resume", action="store_true", help="keep the runs that passed at this commit; run the rest")
     a = ap.parse_args(argv)
-    subset = bool(a.only or a.set or a.presets != list(PRESET_VARIANTS))
+    subset = bool(a.only or a.set or a.presets != list(DEFAULT_PRESETS))
     if a.results is None:
         # a subset never replaces the documented reproduction unless asked to
         a.results = (a.out.resolve() / "results.json") if subset and not a.report_only else RESULTS_JSON
-        if subset and not a.report_only:
-            a.doc = a.doc or a.out.resolve() / "RESULTS.md"
-            a.no_readme = True
+    if a.results.resolve() != RESULTS_JSON.resolve():
+        # other results (a subset, an isolating experiment): their document beside them, README untouched
+        a.doc = a.doc or a.results.resolve().parent / "RESULTS.md"
+        a.no_readme = True
     if a.report_only:
-        report(a.results, a.doc, readme=not a.no_readme)
+        if not a.allow_dirty and (why := dirty_refusal(repo)):
+            print(f"vs-run --reproduce --report-only: {why}", file=sys.stderr)
+            return 2
+        report(a.results, a.doc, readme=not a.no_readme, repo=repo)
         print(f"[reproduce] rebuilt the documents from {a.results}")
         return 0
     if a.jobs < 1:
         ap.error("--jobs must be >= 1")
-    seeds = [a.seeds[0]] if a.quick else a.seeds
+    if a.retries < 0 or a.job_timeout <= 0:
+        ap.error("--retries must be >= 0 and --job-timeout > 0")
+    seeds = [a.seeds[0]] if a.quick else list(dict.fromkeys(a.seeds))  # a seed twice would share one folder
     conds = conditions(a.presets, set(a.only) if a.only else None)
     if not conds:
-        print(f"vs-run --reproduce: --only {' '.join(a.only or [])} selects no condition", file=sys.stderr)
+        limits = "; ".join(
+            f"{p} runs only {', '.join(PRESET_EXPERIMENTS[p])}" for p in a.presets if p in PRESET_EXPERIMENTS
+        )
+        print(
+            f"vs-run --reproduce: --only {' '.join(a.only or [])} selects no condition"
+            + (f" ({limits}: the experiments with a stated start pose)" if limits else ""),
+            file=sys.stderr,
+        )
         return 2
     out_root = a.out.resolve()
     jobs = [Job(c, s, out_root / c.preset / f"{c.key}-{c.variant}-seed{s}", []) for c in conds for s in seeds]
@@ -318,6 +535,9 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         print(f"vs-run --reproduce: {why}", file=sys.stderr)
         return 2
     expected = expected_commit(repo)
+    if a.resume and (expected.endswith("-dirty") or expected.startswith("unknown")):
+        print(f"vs-run --reproduce: --resume needs a clean tree at one commit (got {expected[:16]})", file=sys.stderr)
+        return 2
     start = provenance(repo)
     print(
         f"[reproduce] {len(jobs)} runs ({len(conds)} conditions x {len(seeds)} seed(s)"
@@ -325,10 +545,16 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         f"{' (dirty, --allow-dirty)' if a.allow_dirty and expected.endswith('-dirty') else ''}",
         flush=True,
     )
+    kept, to_run, reasons = plan_resume(jobs, expected) if a.resume else ([], jobs, {})
+    if a.resume:
+        for j in jobs:
+            name = j.condition.name(j.seed)
+            print(f"[reproduce] {name}: " + (f"runs ({reasons[name]})" if name in reasons else "kept"))
+        print(f"[reproduce] --resume: {len(kept)} of {len(jobs)} runs kept, {len(to_run)} to run", flush=True)
     t0 = time.monotonic()
     try:
         with LoadSampler() as load:
-            done = run_jobs(jobs, a.jobs)
+            done = kept + run_jobs(to_run, a.jobs, retries=a.retries, timeout_s=a.job_timeout)
     except KeyboardInterrupt:
         print(
             "vs-run --reproduce: interrupted; the running vs-run processes were stopped, nothing written",
@@ -348,25 +574,34 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         "seeds": seeds,
         "jobs": a.jobs,
         "overrides": list(a.set),
-        "wall_s_total": wall_total,
+        # the experiments a preset can run at all (the document marks the others' claims "not applicable")
+        "preset_experiments": {p: list(PRESET_EXPERIMENTS[p]) for p in a.presets if p in PRESET_EXPERIMENTS},
+        # a resumed set ran over several invocations: its whole wall time was not measured
+        "wall_s_total": None if kept else wall_total,
+        "resumed": {"kept": [j.condition.name(j.seed) for j in kept], "wall_s_this_invocation": wall_total}
+        if kept
+        else None,
         "runs": runs,
     }
     a.results.parent.mkdir(parents=True, exist_ok=True)
-    failed = [r["name"] for r in runs if r["exit_code"] != 0]
-    odd = check_commits(runs, expected)
+    failed = [f"{r['name']} ({r['failure']})" for r in runs if r["failure"]]
+    odd = check_commits([r for r in runs if not r["failure"]], expected)
     if failed or odd:
         keep = out_root / "results.json"
         keep.write_text(json.dumps(results, indent=1, default=float) + "\n")
         if failed:
-            print(f"vs-run --reproduce: {len(failed)} run(s) failed: {', '.join(failed)}", file=sys.stderr)
+            print(
+                f"vs-run --reproduce: {len(failed)} run(s) failed every attempt: {'; '.join(failed)}", file=sys.stderr
+            )
         if odd:
             print(f"vs-run --reproduce: not every run has commit {expected[:10]}: {', '.join(odd)}", file=sys.stderr)
         print(f"vs-run --reproduce: RESULTS.md not written; the runs' figures are in {keep}", file=sys.stderr)
         return 1
     a.results.write_text(json.dumps(results, indent=1, default=float) + "\n")
-    report(a.results, a.doc, readme=not a.no_readme)
+    report(a.results, a.doc, readme=not a.no_readme, how="reproduce", repo=repo)
     print(
-        f"[reproduce] {len(runs)} runs at {expected[:10]} in {wall_total:.0f} s wall (jobs {a.jobs}); wrote "
+        f"[reproduce] {len(runs)} runs at {expected[:10]} in {wall_total:.0f} s wall (jobs {a.jobs}"
+        f"{f', {len(kept)} kept from earlier' if kept else ''}); wrote "
         f"{a.results}, {a.doc or DOCS / 'RESULTS.md'}{'' if a.no_readme else ', README.md'} and the plots",
         flush=True,
     )

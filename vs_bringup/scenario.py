@@ -270,8 +270,36 @@ def load(
     s = validate(data, str(path))
     s["_source"] = str(path)
     s["_preset"] = preset or ""
+    check_start_pose(s, str(path))
     check_node_params(s, str(path), origins)
     return s
+
+
+def check_start_pose(s: dict, source: str = "<scenario>") -> None:
+    """A recogniser whose GA starts round a stated pose (``initial_population: start``, the preset paper_start)
+    needs one, and it must be where the sim places the marker (``c_psi_m_at_start``, when the sim places a still
+    marker by it): else ``ScenarioError`` naming both. The two are given separately (each node takes only its own
+    parameters), so an override of one would otherwise leave the GA starting round the old pose."""
+    sims = [sp["params"] for sp in s["nodes"].values() if sp["executable"] == "vs-sim"]
+    for name, spec in s["nodes"].items():
+        params = spec["params"]
+        if spec["executable"] != "vs-recognition" or params.get("initial_population") != "start":
+            continue
+        start = params.get("start_c_psi_m") or []
+        if len(start) != 6:
+            raise ScenarioError(
+                f"scenario file {source}: nodes.{name}: initial_population start (the preset paper_start) needs the "
+                f"stated start pose nodes.{name}.params.start_c_psi_m (6 values); this scenario states none (E1 and "
+                "E2 state the paper's c_psi_m(0), E3 does not)"
+            )
+        for sim in sims:
+            placed = sim.get("c_psi_m_at_start")
+            by_param = sim.get("marker_source", "param") == "param" and not sim.get("w_T_m")
+            if by_param and placed is not None and not all(abs(a - b) < 1e-9 for a, b in zip(start, placed)):
+                raise ScenarioError(
+                    f"scenario file {source}: nodes.{name}.params.start_c_psi_m {list(start)} is not where the sim "
+                    f"places the marker (c_psi_m_at_start {list(placed)}): set both, or neither"
+                )
 
 
 def _leaf_keys(value: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
@@ -355,6 +383,9 @@ def _allowed(spec) -> str:
     return kind + (f", {spec.constraints}" if spec.constraints else "")
 
 
+RECORDER_NODE = "vs_record"  #: vs-record's node name
+
+
 def node_params(s: dict, name: str) -> dict:
     """Parameters of node ``name`` with the scenario-wide values (clock mode, seed, mff) filled in."""
     spec = s["nodes"][name]
@@ -362,15 +393,22 @@ def node_params(s: dict, name: str) -> dict:
     exe = spec["executable"]
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
-        # lockstep: frame 0 only after the whole graph (recorder included) has matched and stayed so 3 s
+        # frame 0 (and in realtime, sim time) only after the whole graph (recorder included) has matched and stayed
+        # so 3 s
         params.setdefault("startup_settle", 3.0)
         others = [EXECUTABLES[sp["executable"]] for n, sp in s["nodes"].items() if sp["executable"] != "vs-sim"]
-        params.setdefault("startup_wait_for_nodes", (["vs_record"] if s["record"]["enabled"] else []) + others or [""])
+        recorder = [RECORDER_NODE] if s["record"]["enabled"] else []
+        params.setdefault("startup_wait_for_nodes", recorder + others or [""])
     if exe == "vs-recognition":
         params["mff"] = s["mff"]
         # wait (wall clock) for a late frame joint state rather than skip MFF: reproducible under load
         params.setdefault("joint_state_wait", 0.5)
         params.setdefault("seed", s["seed"])
+        # its first messages reach the recorder also when it joins a running graph (a respawn, issue #17): when
+        # the recorder records every topic, it must be seen subscribing to each of the node's
+        rec = s["record"]
+        if rec["enabled"] and not rec["topics"]:
+            params.setdefault("publish_match_wait_for_nodes", [RECORDER_NODE])
     return params
 
 

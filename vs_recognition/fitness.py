@@ -27,11 +27,17 @@ cost ``--cost`` are tabulated in the README).
 The model knows its own marker: where a nearer ball hides part of a ball in one image
 (``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
 the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
-ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` also
-knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``): where a
-rod runs in front of its ball, the inner points it covers read nothing (channel 3 of the score map,
-always 0), so F neither gains nor loses by where the real rod lies (``model.RodImages``). It is not
-the default: it costs CPU for a small gain (the isolating experiment in the README).
+ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` (the
+default) also knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``):
+where a rod runs in front of a ball -- its own rod where it leaves the ball on the side a camera sees
+(also at the limb: the rod is 8 mm thick), or another ball's rod -- the inner points it covers read
+nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
+(``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
+cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
+image leaves. The hub sphere at the centre is not modelled: it lies far from every ball. Without the
+rods in the model the still-camera optimum left the bias bounds at two poses of the working range
+(``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
+tabulates them).
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
@@ -103,6 +109,7 @@ from .params import DEFAULTS, SPECS
 
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
+ROD = 3  #: the channel a point covered by one of the marker's rods reads (the score map's fourth, always 0)
 READ_BLOCK = 32  #: individuals read per block in ``Fitness.ball_terms_on`` (a block's temporaries stay in cache)
 
 
@@ -194,6 +201,9 @@ class Fitness:
         self._pattern_h = np.stack([np.ones(len(pattern)), pattern[:, 0], pattern[:, 1]]).astype(np.float32)  # (3, S)
         self.n_samples = pattern.shape[0]
         self._reach = (float(np.abs(self._pattern_u).max()), float(np.abs(self._pattern_v).max()))
+        angle = np.arctan2(pattern[: self.n_inner, 1], pattern[: self.n_inner, 0])  # in [-π, π]
+        by_angle = np.argsort(angle)
+        self._inner_by_angle = (by_angle, angle[by_angle])  # the inner points sorted by angle (rod windows)
         self._chroma = chromaticity(BALL_RGB)  # (3 balls, 3)
         self._interp = INTERPOLATIONS[self.config.interpolation]
         w = np.zeros(self.n_samples, dtype=np.float32)
@@ -289,10 +299,9 @@ class Fitness:
         ni = self.n_inner
         shape = proj.xn.shape + (self.n_samples,)
         ch: np.ndarray | None = None
+        rad = self._silhouette_bound(proj)
         if proj.rods is not None:
-            ch = self._rod_channels(proj, shape)
-        # a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis
-        rad = np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
+            ch = self._rod_channels(proj, shape, rad)
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
         dy = proj.yn[..., :, None] - proj.yn[..., None, :]
         reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
@@ -303,8 +312,7 @@ class Fitness:
         # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
         qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
         a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
-        det = a * d - b * b
-        px, py = (d * qx - b * qy) / det, (a * qy - b * qx) / det
+        px, py = _unit_disc(a, b, d, qx, qy)
         inside = px * px + py * py < 1.0
         if ch is None:
             ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
@@ -326,30 +334,107 @@ class Fitness:
         ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
         return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
 
-    def _rod_channels(self, proj: Projection, shape: tuple[int, ...]) -> np.ndarray | None:
-        """Inner samples of ball k that its own rod covers (``RodImages``: the rod leaves the sphere on the
-        side the camera sees) read channel 3 of the score map, which is 0: the model predicts grey there,
-        so F neither gains nor loses by where the real rod lies under the model's rod."""
+    def _rod_channels(self, proj: Projection, shape: tuple[int, ...], rad: np.ndarray) -> np.ndarray | None:
+        """Inner samples of ball k that a rod covers read channel 3 of the score map, which is 0: the model
+        predicts grey there, so F neither gains nor loses by where the real rod lies under the model's rod.
+        Any rod j may cover ball k: its own rod where it leaves the ball on the side the camera sees (also
+        when it leaves at the limb: the rod is thick, ``RodImages.visible``), another ball's rod where it
+        runs in front of it.
+
+        Cheap tests first, in 2-D: the rows (camera, individual, ball k, rod j) whose rod segment comes within
+        reach of k's inner region; in a row of its own rod, the inner points within an angular window about
+        the rod's direction in the pattern's frame (``_own_rod_candidates``: a few of ``n_inner``); in a row
+        of another ball's rod (rare), the inner points within the rod image's half-width of its line. Then,
+        for those points only, the exact test in 3-D: the point's ray meets rod j's cylinder (between where
+        it enters ball j and the hub) before it meets ball k's sphere. ``rad``: ``_silhouette_bound(proj)``."""
         rods = proj.rods
         assert rods is not None
-        ni = self.n_inner
-        # E's image inside the inner region (|M_k^-1 (e - centre_k)| below the inner radius): else the rod's
-        # image starts outside it and covers no inner sample (it runs away from the ball's centre)
-        ex, ey = rods.ex - proj.xn, rods.ey - proj.yn
-        det = proj.m00 * proj.m11 - proj.m01 * proj.m01
-        px, py = (proj.m11 * ex - proj.m01 * ey) / det, (proj.m00 * ey - proj.m01 * ex) / det
-        c, n, k = np.nonzero(rods.front & (px * px + py * py < self.config.inner_radii[1] ** 2))
+        sx, sy = rods.hx - rods.ex, rods.hy - rods.ey  # (2, N, rod j): the rod's image, from E_j to H
+        seg = np.maximum(sx * sx + sy * sy, 1e-18)
+        dx = proj.xn[..., :, None] - rods.ex[..., None, :]  # (2, N, ball k, rod j)
+        dy = proj.yn[..., :, None] - rods.ey[..., None, :]
+        t = np.clip((dx * sx[..., None, :] + dy * sy[..., None, :]) / seg[..., None, :], 0.0, 1.0)
+        px, py = dx - t * sx[..., None, :], dy - t * sy[..., None, :]
+        reach = rad[..., :, None] * self.config.inner_radii[1] + rods.half_width[..., None, :]
+        own = np.eye(3, dtype=bool)
+        # another ball's rod can cover ball k only if part of it is nearer than k's tangent points
+        tangent = np.sqrt(np.maximum(proj.dist**2 - rods.radius**2, 0.0))  # (2, N, ball k)
+        nearer = rods.nearest[..., None, :] < tangent[..., :, None]
+        near = (px * px + py * py < reach * reach) & np.where(own, rods.visible[..., None, :], nearer)
+        c, n, k, j = np.nonzero(near)
         if c.size == 0:
             return None
-        qx, qy = self._inner_points(proj, (c, n, k), rods.ex[c, n, k, None], rods.ey[c, n, k, None])
-        dx, dy = rods.hx[c, n, k] - rods.ex[c, n, k], rods.hy[c, n, k] - rods.ey[c, n, k]
-        length = np.maximum(np.hypot(dx, dy), 1e-12)
-        dx, dy = (dx / length)[:, None], (dy / length)[:, None]
-        along, across = qx * dx + qy * dy, qx * dy - qy * dx
-        covered = (along > 0.0) & (np.abs(across) < rods.half_width[c, n, k, None])
+        rows, cols = [], []
+        mine = np.flatnonzero(k == j)
+        if mine.size:
+            r, col = self._own_rod_candidates(proj, (c[mine], n[mine], k[mine]))
+            rows.append(mine[r])
+            cols.append(col)
+        other = np.flatnonzero(k != j)  # another ball's rod (rare): every inner point is a candidate
+        if other.size:
+            rows.append(np.repeat(other, self.n_inner))
+            cols.append(np.tile(np.arange(self.n_inner), other.size))
+        row, col = np.concatenate(rows), np.concatenate(cols)
+        # each row's constants gathered once, then read per candidate point by its row (a 1-D gather: the same
+        # floats as indexing the (camera, individual, ball) arrays per point; a generation's CPU did not measurably
+        # change with it, paired on a quiet machine)
+        xn, yn, ma, mb, md = (m[c, n, k][row] for m in (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11))
+        ex, ey, ux, uy, hw, sg = (m[c, n, j][row] for m in (rods.ex, rods.ey, sx, sy, rods.half_width, seg))
+        pu, pv = self._pattern_u[col], self._pattern_v[col]
+        qx = xn + ma * pu + mb * pv
+        qy = yn + mb * pu + md * pv
+        # the band: within the rod image's half-width of its line (the exact test below decides)
+        across = (qx - ex) * uy - (qy - ey) * ux
+        band = np.flatnonzero(np.abs(across) < hw * np.sqrt(sg))
+        if band.size == 0:
+            return None
+        row, col, qx, qy = row[band], col[band], qx[band], qy[band]
+        d = np.stack([qx, qy, np.ones(band.size)], axis=-1)  # the point's ray, t d (t > 0)
+        hit = rods.covers_rows(d, (c, n, k, j), row)
+        if not hit.any():
+            return None
         ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
-        ch[c, n, k, :ni] = np.where(covered, np.int8(3), ch[c, n, k, :ni])
+        r = row[hit]
+        ch[c[r], n[r], k[r], col[hit]] = np.int8(ROD)
         return ch
+
+    def _own_rod_candidates(self, proj: Projection, rows: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """(row, inner point) pairs that ball k's own rod may cover, for the (camera, individual, ball) ``rows``.
+
+        In the pattern's frame (p = M⁻¹ (q - centre), the silhouette is the unit disc) the rod's image is a
+        band from E's image towards H's, of half-width at most hw / λ_min(M), whose line passes the origin at
+        a distance δ (about 0: the rod's axis runs through the ball's centre). An inner point at radius ρ >=
+        ``inner_radii[0]`` and angle φ can lie in the band only if |sin(φ - θ)| <= (δ + hw_p) / ρ, θ the band's
+        direction: the pattern's points sorted by angle give that window by two binary searches. A window
+        wider than ±90° (a rod pointing at the camera, a small inner radius) takes every inner point."""
+        ni = self.n_inner
+        rods = proj.rods
+        a, b, d = proj.m00[rows], proj.m01[rows], proj.m11[rows]
+        x0, y0 = proj.xn[rows], proj.yn[rows]
+        ex, ey = _unit_disc(a, b, d, rods.ex[rows] - x0, rods.ey[rows] - y0)
+        hx, hy = _unit_disc(a, b, d, rods.hx[rows] - x0, rods.hy[rows] - y0)
+        ux, uy = hx - ex, hy - ey
+        length = np.maximum(np.hypot(ux, uy), 1e-12)
+        lam_min = 0.5 * (a + d) - np.sqrt(0.25 * (a - d) ** 2 + b * b)
+        hw = rods.half_width[rows] / np.maximum(lam_min, 1e-12)
+        offset = np.abs(ex * uy - ey * ux) / length
+        reach = (offset + hw) / max(self.config.inner_radii[0], 1e-6)
+        wide = (reach >= 1.0) | (length < hw)
+        half = np.where(wide, np.pi, np.arcsin(np.minimum(reach, 1.0)))
+        theta = np.arctan2(uy, ux)
+        order, angles = self._inner_by_angle
+        lo = np.searchsorted(angles, _wrap(theta - half))
+        hi = np.searchsorted(angles, _wrap(theta + half))
+        count = np.where(wide, ni, (hi - lo) % ni)
+        width = int(count.max(initial=0))
+        span = np.arange(width)
+        r, s = np.nonzero(span < count[:, None])
+        return r, order[(lo[r] + s) % ni]
+
+    @staticmethod
+    def _silhouette_bound(proj: Projection) -> np.ndarray:
+        """(2, N, 3) a radius that bounds each silhouette: the largest row sum of M bounds its largest semi-axis."""
+        return np.maximum(np.abs(proj.m00) + np.abs(proj.m01), np.abs(proj.m01) + np.abs(proj.m11))
 
     def read(
         self, scores: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None = None
@@ -363,7 +448,15 @@ class Fitness:
         if channels is not None:  # only the few (individual, ball) rows the marker hides in part read others
             n, b = np.nonzero((channels != balls[:, None].astype(channels.dtype)).any(axis=-1))
             if n.size:
-                own[b, n] = np.take_along_axis(out[n, b], channels[n, b][..., None].astype(np.intp), axis=-1)[..., 0]
+                ch = channels[n, b]  # (R, S)
+                ball = (ch != b[:, None]) & (ch != ROD)  # points another ball hides: gather its score
+                g = ball.any(axis=-1)
+                if g.any():
+                    idx = ch[g][..., None].astype(np.intp)
+                    own[b[g], n[g]] = np.take_along_axis(out[n[g], b[g]], idx, axis=-1)[..., 0]
+                rod = ~g  # rows only rods hide: their covered points read 0 (channel 3)
+                if rod.any():
+                    own[b[rod], n[rod]] = np.where(ch[rod] == ROD, np.uint8(0), own[b[rod], n[rod]])
         return own
 
     def box_scores(self, image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray) -> tuple[np.ndarray | None, int, int]:
@@ -405,6 +498,8 @@ class Fitness:
                 return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
 
         terms = np.zeros(proj.xn.shape, dtype=np.float32)
+        # per (camera, individual, ball) the inner points a rod covers: their rows' inner mean is renormalised
+        covered = None if ch is None else np.count_nonzero(ch[..., : self.n_inner] == ROD, axis=-1)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
             maps, u0, v0 = self._box_scores(image, *ranges[c])
             if maps is None:  # every sample is off the image and reads 0
@@ -415,7 +510,21 @@ class Fitness:
                 u, v = block_maps(c, b)
                 read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
                 terms[c, b] = (read @ self._weights_u8).T
+                if covered is not None:
+                    self._renormalise_covered(terms[c, b], read, covered[c, b])
         return terms
+
+    def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, m: np.ndarray) -> None:
+        """Inner samples a rod covers (channel ``ROD``) read 0; the inner mean of their rows is taken over the
+        samples the model predicts visible instead, so F's scale does not depend on how much of a ball the
+        model's rods hide: mean_inner = Σ s / (n_inner - m) for the m covered points of each row (``m`` (N, 3)),
+        added to ``terms`` (N, 3) in place."""
+        ni = self.n_inner
+        n, k = np.nonzero(m)
+        if n.size:
+            inner = read[k, n, :ni].sum(axis=-1, dtype=np.float32) / np.float32(255.0)
+            visible = np.maximum(ni - m[n, k], 1)  # a ball the rods hide entirely keeps its (zero) inner mean
+            terms[n, k] += inner * (np.float32(1.0) / visible - np.float32(1.0) / ni)
 
     def _extent(self, coef: np.ndarray, axis: int) -> tuple[float, float]:
         """(min, max) over one camera's silhouettes (N, 3, [x0, m0, m1]) that bound their sample points along
@@ -491,3 +600,15 @@ class Fitness:
                 raise ValueError(
                     f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
                 )
+
+
+def _unit_disc(a, b, d, x, y) -> tuple[np.ndarray, np.ndarray]:
+    """M⁻¹ (x, y) for the symmetric silhouette matrices M = [[a, b], [b, d]]: offsets from a silhouette's centre
+    in the frame where it is the unit disc."""
+    det = a * d - b * b
+    return (d * x - b * y) / det, (a * y - b * x) / det
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles to [-π, π)."""
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi

@@ -27,6 +27,7 @@ circle's share of the depth bias: ``benchmarks/bench_bias.py --isolate``, table 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,43 +126,95 @@ class Projection:
 
 @dataclass(frozen=True)
 class RodImages:
-    """The rod that joins ball k to the marker's centre, seen from each camera: it leaves the sphere at
-    E_k = C_k + r u_k (u_k towards the centre) and runs to the centre H. Where the rod leaves the sphere on
-    the side the camera sees ((E_k - C_k)·(O - E_k) > 0: ``front``), the rod's image covers the ball's
-    silhouette from E_k's image out to its edge, a band of half-width ``half_width`` = r_rod / depth(E_k)
-    (normalised units) along the segment from E_k's image (``ex``, ``ey``) to H's (``hx``, ``hy``); elsewhere
-    the ball hides the rod. All (2 cameras, N, 3 balls)."""
+    """The rod that joins ball k to the marker's centre H, seen from each camera: a cylinder of radius r_rod
+    along the unit axis a_k (from the ball's centre C_k towards H), from where it enters the sphere
+    (|C_k + s a_k - C_k| = s >= sqrt(r² - r_rod²)) to H.
+
+    2-D, for a cheap first test (normalised units): the images of E_k = C_k + r a_k (``ex``, ``ey``) and of
+    H (``hx``, ``hy``), and ``half_width`` = r_rod / (the rod's smallest depth) × 1/cos(its largest angle
+    off the optical axis), a bound on the half-width of the rod's image.
+
+    3-D, for the exact test (``Fitness`` casts each candidate sample's ray at the rod and at the ball):
+    ``centre`` (2, N, 3, 3) each ball's centre in each camera's frame, ``hub`` (2, N, 3) H there, ``axis``
+    (N, 3, 3) a_k (the same in both frames), ``length`` (N, 3) |H - C_k|, ``nearest`` (2, N, 3) the rod's
+    smallest distance from each camera's centre (a rod farther than a ball's tangent points, the farthest
+    points of it a camera sees, cannot cover that ball).
+
+    ``visible`` (2, N, 3): some of the rod near its ball can face the camera (the angle between a_k and the
+    view ray at E_k below 90° + asin(r_rod / r), with a small margin); where it cannot, the ball hides the
+    rod from that camera."""
 
     ex: np.ndarray
     ey: np.ndarray
     hx: np.ndarray
     hy: np.ndarray
     half_width: np.ndarray
-    front: np.ndarray
+    visible: np.ndarray
+    centre: np.ndarray
+    hub: np.ndarray
+    nearest: np.ndarray
+    axis: np.ndarray
+    length: np.ndarray
+    radius: float  #: the balls' radius r [m]
+    rod_radius: float  #: r_rod [m]
+
+    def covers(self, d: np.ndarray, c, n, k, j) -> np.ndarray:
+        """(M,) bool: the rays t d (M, 3) of camera c meet rod j of individual n before ball k (index arrays of
+        length M; ``rod_before_ball``)."""
+        return self.covers_rows(d, (c, n, k, j), np.arange(len(d)))
+
+    def covers_rows(self, d: np.ndarray, rows: tuple, row: np.ndarray) -> np.ndarray:
+        """``covers`` for rays that share their (camera, individual, ball k, rod j): ray i belongs to the
+        ``row[i]``-th of the index arrays ``rows`` = (c, n, k, j); each row's geometry is gathered once."""
+        c, n, k, j = rows
+        geometry = (self.centre[c, n, k], self.centre[c, n, j], self.axis[n, j], self.length[n, j])
+        return rod_before_ball(d, *(g[row] for g in geometry), self.radius, self.rod_radius)
+
+
+def _obliquity(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(...,) the larger of |p| / p_z over the points a, b (..., 3): 1 / cos of the angle off the optical axis."""
+    return np.maximum(*(np.linalg.norm(p, axis=-1) / np.maximum(p[..., 2], MIN_DEPTH) for p in (a, b)))
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(...,) distance of the origin from the segments a-b (..., 3)."""
+    ab = b - a
+    t = np.clip(-np.einsum("...i,...i->...", a, ab) / np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-18), 0, 1)
+    return np.linalg.norm(a + t[..., None] * ab, axis=-1)
 
 
 def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, rod_radius: float) -> RodImages:
     """``RodImages`` for ball centres ``c_p`` (N, 3, 3) and marker centres ``hub`` (N, 3) in Σ_C."""
     to_hub = hub[:, None, :] - c_p
-    u = to_hub / np.maximum(np.linalg.norm(to_hub, axis=-1, keepdims=True), 1e-12)
-    e = c_p + radius * u  # (N, 3, 3)
+    length = np.linalg.norm(to_hub, axis=-1)
+    axis = to_hub / np.maximum(length, 1e-12)[..., None]
+    e = c_p + radius * axis  # (N, 3, 3)
+    margin = -rod_radius / radius - 0.02  # cos(90° + asin(r_rod / r)), less a margin for the ray's spread
     out = []
     for o_x in (-half_b, half_b):  # the left, then the right optical centre along x_C
-        o = np.array([o_x, 0.0, 0.0])
+        shift = np.array([o_x, 0.0, 0.0])
         ez = np.maximum(e[..., 2], MIN_DEPTH)
         hz = np.maximum(hub[:, None, 2], MIN_DEPTH)
-        front = np.einsum("nki,nki->nk", e - c_p, o - e) > 0.0
+        to_cam = shift - e
+        cos_view = np.einsum("nki,nki->nk", axis, to_cam) / np.maximum(np.linalg.norm(to_cam, axis=-1), 1e-12)
         out.append(
             (
                 (e[..., 0] - o_x) / ez,
                 e[..., 1] / ez,
                 np.broadcast_to((hub[:, None, 0] - o_x) / hz, ez.shape),
                 np.broadcast_to(hub[:, None, 1] / hz, ez.shape),
-                rod_radius / ez,
-                front,
+                # r_rod / depth, widened by the obliquity of the rod's farthest-off-axis end: a rod seen
+                # off the axis looks wider by up to 1/cos of that angle (a bound, not the exact width)
+                rod_radius / np.minimum(ez, hz) * _obliquity(e - shift, hub[:, None, :] - shift) * 1.02,
+                cos_view > margin,
+                c_p - shift,
+                hub - shift,
+                _segment_distance(e - shift, hub[:, None, :] - shift) - rod_radius,
             )
         )
-    return RodImages(*(np.stack([a, b]) for a, b in zip(*out)))
+    return RodImages(
+        *(np.stack([a, b]) for a, b in zip(*out)), axis=axis, length=length, radius=radius, rod_radius=rod_radius
+    )
 
 
 SILHOUETTES = ("ellipse", "circle")
@@ -232,3 +285,38 @@ def project_model(
         if rods
         else None,
     )
+
+
+def rod_before_ball(
+    d: np.ndarray, ball: np.ndarray, rod_ball: np.ndarray, axis: np.ndarray, length: np.ndarray, r: float, r_rod: float
+) -> np.ndarray:
+    """(M,) bool: the rays t d (t > 0, from the camera's centre; d (M, 3)) meet the rod -- the cylinder of radius
+    r_rod about ``rod_ball`` + s ``axis``, sqrt(r² - r_rod²) <= s <= ``length`` (from where it enters its ball to
+    the hub), its side or an end -- before the sphere of radius r about ``ball`` (all (M, 3) / (M,), in the
+    camera's frame). The ray is inside the finite cylinder on the intersection of two intervals of t: inside the
+    infinite one (a quadratic in t; all t or none for a ray parallel to the axis) and between the two end planes."""
+    dot = functools.partial(np.einsum, "mi,mi->m")
+    dc = dot(d, ball)
+    dd = dot(d, d)
+    disc = dc * dc - dd * (dot(ball, ball) - r * r)
+    t_ball = np.where(disc > 0.0, (dc - np.sqrt(np.maximum(disc, 0.0))) / dd, np.inf)
+    da = dot(d, axis)
+    ma = -dot(rod_ball, axis)  # the camera's centre, along the rod's axis from its ball's centre
+    d_perp = d - da[:, None] * axis
+    m_perp = -rod_ball - ma[:, None] * axis
+    a, b = dot(d_perp, d_perp), 2.0 * dot(d_perp, m_perp)
+    cc = dot(m_perp, m_perp) - r_rod * r_rod
+    disc = b * b - 4.0 * a * cc
+    s_min = np.sqrt(max(r * r - r_rod * r_rod, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        parallel = a < 1e-18
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t1 = np.where(parallel, np.where(cc < 0.0, -np.inf, np.inf), (-b - root) / (2.0 * a))
+        t2 = np.where(parallel, np.where(cc < 0.0, np.inf, -np.inf), (-b + root) / (2.0 * a))
+        t1 = np.where(~parallel & (disc < 0.0), np.inf, t1)
+        ta, tb = (s_min - ma) / da, (length - ma) / da
+        between = (ma >= s_min) & (ma <= length)  # a ray across the axis (da = 0) stays at s = ma
+        lo = np.where(da != 0.0, np.minimum(ta, tb), np.where(between, -np.inf, np.inf))
+        hi = np.where(da != 0.0, np.maximum(ta, tb), np.where(between, np.inf, -np.inf))
+    t_in = np.maximum(np.maximum(t1, lo), 0.0)
+    return (t_in < np.minimum(t2, hi)) & (t_in < t_ball)

@@ -121,6 +121,8 @@ class RecognitionNode(Node):
         self._worker.start()
         self.get_logger().info(
             f"estimator {s.estimator}, ga_preset {s.ga_preset}, population {s.ga.population}, seed {s.ga.seed}, "
+            f"first population {s.ga.initial_population}"
+            f"{' round ' + str(list(s.ga.start_c_psi_m)) if s.ga.initial_population == 'start' else ''}, "
             f"mff {s.mff + (' (' + s.mff_velocity + ')' if s.mff != 'off' else '')}, "
             f"valid_threshold {s.valid_threshold}"
         )
@@ -317,11 +319,18 @@ class RecognitionNode(Node):
             pubs.append(self.tf.publisher)
         t0 = time.monotonic()
         settle = self.settings.publish_match_settle if joining else 0.0
-        short = wait_publishers_matched(self, pubs, self.settings.publish_match_timeout, settle=settle)
+        short = wait_publishers_matched(
+            self,
+            pubs,
+            self.settings.publish_match_timeout,
+            settle=settle,
+            subscriber_nodes=self.settings.publish_match_wait_for_nodes,
+        )
         if short:
             self.get_logger().warning(
                 f"publishing the first estimate although the publishers have not matched every subscriber within "
-                f"publish_match_timeout {self.settings.publish_match_timeout:g} s (matched, shown): {short}"
+                f"publish_match_timeout {self.settings.publish_match_timeout:g} s (topic: (matched, shown), or a "
+                f"node of publish_match_wait_for_nodes not seen subscribing): {short}"
             )
         elif time.monotonic() - t0 > 0.05:
             self.get_logger().info(f"publishers matched every subscriber after {time.monotonic() - t0:.2f} s")

@@ -163,6 +163,14 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         60.0,
     ),
+    ParamSpec(
+        "publish_match_wait_for_nodes",
+        [""],
+        "before its first estimate, also wait (within publish_match_timeout) until the graph shows each of these "
+        "nodes subscribing to every topic it publishes (estimate, markers, tf) and its publishers matched them "
+        "(vs-run lists its recorder, vs_record, when it records every topic: a joining node's discovery can take "
+        "longer than publish_match_settle to show a reader)",
+    ),
     # --- the GA ----------------------------------------------------------------------------------------
     ParamSpec(
         "ga_preset",
@@ -188,6 +196,33 @@ SPECS: tuple[ParamSpec, ...] = (
         "search box, upper corner [x, y, z (m), eps1, eps2, eps3]",
         -10.0,
         10.0,
+        length=6,
+    ),
+    ParamSpec(
+        "initial_population",
+        "box",
+        "the GA's first population: box (uniform over the search box: the marker is found from nothing) or start "
+        "(uniform within start_half_width of start_c_psi_m, the experiment's stated start pose, as every experiment "
+        "of the paper starts; re-seeding and restarts still draw from the whole box; a respawned node starts round "
+        "it again, wherever the hand has moved since)",
+        choices=("box", "start"),
+    ),
+    ParamSpec(
+        "start_c_psi_m",
+        [],
+        "the experiment's stated start pose c_psi_m(0) [x, y, z (m), eps1, eps2, eps3] (the scenario's, from the "
+        "paper's Sec. 4.3) that initial_population start draws round; empty: none stated",
+        -10.0,
+        10.0,
+        lengths=(0, 6),
+        kind="float_array",
+    ),
+    ParamSpec(
+        "start_half_width",
+        [0.05, 0.05, 0.08, 0.1, 0.1, 0.1],
+        "half widths of the first population's box round start_c_psi_m [x, y, z (m), eps1, eps2, eps3]",
+        1e-6,
+        1.0,
         length=6,
     ),
     ParamSpec("elite", 5, "best individuals copied unchanged into the next generation", 0, 100000),
@@ -279,10 +314,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("interpolation", "bilinear", "how samples read the score maps", choices=INTERPOLATIONS),
     ParamSpec(
         "self_occlusion",
-        "balls",
+        "balls_rods",
         "what of its own marker the model lets hide a ball's samples: balls (a nearer ball's silhouette: the "
-        "hidden samples read the nearer ball's colour), balls_rods (also the grey rod that joins a ball to the "
-        "centre where it runs in front of the ball: those samples read nothing; costs CPU) or none",
+        "hidden samples read the nearer ball's colour), balls_rods (also the grey rods that join the balls to the "
+        "centre, where one runs in front of a ball: those samples read nothing) or none",
         choices=("balls_rods", "balls", "none"),
     ),
     ParamSpec(
@@ -336,6 +371,7 @@ class Settings:
     opencv_threads: int
     publish_match_timeout: float = 5.0
     publish_match_settle: float = 0.5
+    publish_match_wait_for_nodes: tuple[str, ...] = ()
 
 
 def check(values: dict[str, Any]) -> dict[str, Any]:
@@ -380,6 +416,7 @@ def to_settings(values: dict[str, Any]) -> Settings:
         opencv_threads=v["opencv_threads"],
         publish_match_timeout=v["publish_match_timeout"],
         publish_match_settle=v["publish_match_settle"],
+        publish_match_wait_for_nodes=tuple(n for n in v["publish_match_wait_for_nodes"] if n),
     )
 
 
