@@ -47,7 +47,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from vs_interfaces.paper import E2_PERIODS_S
-from vs_interfaces.provenance import LoadSampler, git_commit, git_state, provenance
+from vs_interfaces.provenance import LoadSampler, git_commit, git_state, provenance, repo_relative
 
 from . import presets as presets_mod
 
@@ -410,17 +410,12 @@ def _command(a: argparse.Namespace) -> str:
     # where the runs and the results went, when not the default (the command must rebuild the same files)
     out = getattr(a, "out", None)
     if out is not None and Path(out).resolve() != DEFAULT_OUT.resolve():
-        parts.append(f"--out {_shown(out)}")
+        parts.append(f"--out {repo_relative(out)}")
     results = getattr(a, "results", None)
     derived = RESULTS_JSON if out is None else Path(out).resolve() / "results.json"
     if results is not None and Path(results).resolve() not in (RESULTS_JSON.resolve(), derived):
-        parts.append(f"--results {_shown(results)}")
+        parts.append(f"--results {repo_relative(results)}")
     return " ".join(parts)
-
-
-def _shown(path: Path) -> str:
-    p = Path(path).resolve()
-    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
 
 
 def full_plan() -> dict:

@@ -58,6 +58,12 @@ def git_state(repo: Path = REPO) -> dict[str, Any]:
     return {"git_commit": sha, "git_dirty": bool(status)}
 
 
+def repo_relative(path: str | Path, repo: Path = REPO) -> str:
+    """``path`` relative to the repository when it lies inside it (as a user types it there), else absolute."""
+    p = Path(path).resolve()
+    return str(p.relative_to(repo)) if p.is_relative_to(repo) else str(p)
+
+
 def git_commit(repo: Path = REPO) -> str:
     """The commit as one string: the sha, with ``-dirty`` appended when tracked files have changes."""
     state = git_state(repo)
