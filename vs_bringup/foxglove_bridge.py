@@ -21,12 +21,11 @@ from __future__ import annotations
 import ipaddress
 
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vs_interfaces.contract import IMAGE_TOPICS, LATCHED_TOPICS, TOPIC_TYPES
 from vs_interfaces.mcap_core import ros2msg_definition
-from vs_interfaces.ros_main import run
+from vs_interfaces.ros_main import SuiteNode, run
 
 from .msgtypes import get_message
 
@@ -43,7 +42,7 @@ def check_host(host: str) -> str:
     return host
 
 
-class FoxgloveNode(Node):
+class FoxgloveNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         d = self.declare_parameter

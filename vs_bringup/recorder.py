@@ -37,13 +37,12 @@ from importlib import metadata as importlib_metadata
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from vs_interfaces.contract import IMAGE_TOPICS, LATCHED_TOPICS, TOPIC_TYPES
 from vs_interfaces.mcap_core import McapSink
-from vs_interfaces.ros_main import run
+from vs_interfaces.ros_main import SuiteNode, run
 
 from .loss_count import SequenceLossCounter
 from .msgtypes import get_message
@@ -59,6 +58,7 @@ QOS_YAML_LATCHED = QOS_YAML.replace("depth: 500", "depth: 1").replace("durabilit
 
 #: where the recorder says which publishers it has matched (read by vs-run's lockstep start gate)
 MATCHED_TOPIC = "/vs_record/matched"
+MATCHED_BACKUP_PERIOD_S = 0.25  # the report is re-checked this often besides each match event
 
 PACKAGES = ("vs-suite", "ros-jazzy-rclpy", "pybullet", "pin", "numpy", "opencv-python-headless", "mcap")
 
@@ -74,7 +74,7 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-class RecorderNode(Node):
+class RecorderNode(SuiteNode):
     def __init__(self):
         super().__init__("vs_record")
         d = self.declare_parameter
@@ -144,8 +144,10 @@ class RecorderNode(Node):
         for t in list(self._pending):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
-        self._discover_timer = self.create_timer(0.5, self._discover)
-        self._matched_timer = self.create_timer(0.1, self._report_matched)
+        # topics not seen yet: looked for in the graph until every one is subscribed
+        self._discover_timer = self.create_timer(0.5, self._discover) if self._pending else None
+        # the matched report goes out on each match event; this timer only backs it up
+        self._matched_timer = self.create_timer(MATCHED_BACKUP_PERIOD_S, self._report_matched)
         self._stats_timer = self.create_timer(5.0, self._log_stats)
         self._t0 = time.monotonic()
         self.get_logger().info(f"recording {len(wanted)} topics to {output} (images: {self._images})")
@@ -171,6 +173,7 @@ class RecorderNode(Node):
         def on_matched(info, topic=topic):
             # cumulative: a respawned node's new publisher raises it even while the dead one's is still matched
             self._matched_total[topic] = int(info.total_count)
+            self._report_matched()
 
         self._subs[topic] = self.create_subscription(
             cls, topic, cb, qos, raw=True, event_callbacks=SubscriptionEventCallbacks(matched=on_matched)
@@ -196,11 +199,12 @@ class RecorderNode(Node):
             self._pub_matched.publish(String(data=json.dumps(report)))
 
     def _discover(self) -> None:
-        if not self._pending:
-            return
         for name, types in self.get_topic_names_and_types():
             if name in self._pending and types:
                 self._subscribe(name, types[0])
+        if not self._pending and self._discover_timer is not None:
+            self.destroy_timer(self._discover_timer)
+            self._discover_timer = None
 
     def _log_stats(self) -> None:
         el = time.monotonic() - self._t0

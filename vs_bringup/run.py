@@ -40,6 +40,7 @@ from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
 
 REPO = Path(__file__).resolve().parent.parent
+SAMPLE_PERIOD_S = 0.1  # the observer takes the graph's newest messages this often (wall clock)
 
 
 class SimFinished(Exception):
@@ -53,15 +54,18 @@ class RunFailed(RuntimeError):
 
 
 class Observer:
-    """The orchestrator's own rclpy node in the run's graph: readiness and progress."""
+    """The orchestrator's own rclpy node in the run's graph: readiness and progress.
+
+    It samples the graph rather than following every message: its subscriptions keep only the newest message
+    (depth 1), and ``spin`` takes what is there every ``SAMPLE_PERIOD_S`` (at most one callback per
+    subscription), sleeping in between; a frame's worth of messages costs it nothing."""
 
     def __init__(self, graph: ProcessGraph, stop: StopRequest | None = None):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
 
-        from vs_interfaces.contract import qos
         from vs_interfaces.msg import PoseEstimate, ServoStatus
+        from vs_interfaces.ros_main import SuiteNode, make_executor
 
         for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_LOG_DIR"):
             if k in graph.env:
@@ -73,8 +77,8 @@ class Observer:
         # no rclpy signal handlers: Ctrl-C reaches vs-run's StopRequest, acted on between two spin_once
         self.stop = stop or StopRequest()
         rclpy.init(context=self.context, domain_id=graph.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("vs_run", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.node = SuiteNode("vs_run", context=self.context)  # its callbacks counted (``node.meter``)
+        self.executor = make_executor(context=self.context)
         self.executor.add_node(self.node)
         self.sim_time = None
         self.first_clock_wall = None
@@ -83,11 +87,13 @@ class Observer:
         self.estimate = None
         self.last_estimate_wall = None
         self.last_status_wall = None
-        self.node.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
-        self.node.create_subscription(ServoStatus, TOPICS.servo_status, self._on_status, qos("state"))
-        self.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import String
+
+        newest = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)  # a sample: only the newest counts
+        self.node.create_subscription(Clock, TOPICS.clock, self._on_clock, newest)
+        self.node.create_subscription(ServoStatus, TOPICS.servo_status, self._on_status, newest)
+        self.node.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, newest)
 
         from .recorder import MATCHED_TOPIC
 
@@ -150,14 +156,21 @@ class Observer:
         self.last_estimate_wall = time.monotonic()
 
     def spin(self, seconds: float) -> None:
+        """Take the newest messages every ``SAMPLE_PERIOD_S`` for ``seconds`` (at least once)."""
         end = time.monotonic() + seconds
         while True:
+            self.stop.check()  # a Ctrl-C raises here, never inside rclpy's take_message
+            self._take_newest()
             left = end - time.monotonic()
             if left <= 0:
                 break
-            self.stop.check()  # a Ctrl-C raises here, never inside rclpy's take_message
-            self.executor.spin_once(timeout_sec=min(left, 0.05))
+            time.sleep(min(left, SAMPLE_PERIOD_S))
         self.stop.check()
+
+    def _take_newest(self) -> None:
+        # one spin_once runs at most one callback: enough of them for each subscription's one newest message
+        for _ in range(sum(1 for _sub in self.node.subscriptions) + 1):
+            self.executor.spin_once(timeout_sec=0.0)
 
     def node_names(self) -> set[str]:
         return {n for n, _ns in self.node.get_node_names_and_namespaces()}
@@ -218,6 +231,7 @@ class Run:
         self.recorded_topics: dict[str, set[str]] = {}  # node -> recorded topics it publishes (seen at the start)
         self.mcap = out / "run.mcap"
         self.stop_request = StopRequest()  # main() installs its handler for SIGINT and SIGTERM
+        self.t0 = time.monotonic()
 
     def say(self, text: str) -> None:
         if not self.quiet:
@@ -532,6 +546,7 @@ class Run:
             codes = self.stop()
             final = self.obs.status if self.obs is not None else None
             if self.obs is not None:
+                self.write_own_figures()
                 self.obs.close()
             self.graph.close()
             self.stop_request.armed = False
@@ -557,6 +572,23 @@ class Run:
         if code != 130 and self.mcap.exists():
             self.analyze()
         return code
+
+    def write_own_figures(self) -> None:
+        """``vs_run.json`` in the run's folder: what vs-run itself spent (its process CPU, its observer node's
+        callbacks by kind), for the whole-graph benchmarks."""
+        import resource
+
+        assert self.obs is not None
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        meter = self.obs.node.meter
+        doc = {
+            "cpu_s": ru.ru_utime + ru.ru_stime,
+            "wall_s": time.monotonic() - self.t0,
+            "observer_callbacks": meter.total,
+            "observer_callbacks_by_kind": dict(meter.callbacks),
+            "sim_time_s": self.obs.sim_time,
+        }
+        (self.out / "vs_run.json").write_text(json.dumps(doc, indent=1) + "\n")
 
     def analyze(self) -> None:
         try:

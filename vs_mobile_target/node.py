@@ -10,7 +10,8 @@ with exactly that clock time (copied, never computed):
 * ``TOPICS.mobile_joint_states``  sensor_msgs/JointState of the two wheels
 
 Nothing is published before the first /clock. A /clock earlier than the previous one resets the world
-(one log line) and replays from t = 0; a malformed /clock is logged (throttled) and dropped.
+(one log line) and replays from t = 0; a malformed or implausible /clock (``TrustedClock``: negative, a
+nanosec >= 1e9, a jump of more than ``MAX_CLOCK_JUMP_NS``) is logged (throttled) and dropped.
 
 With ``use_sim_time:=false`` (running alone, no vs_sim) the node steps its world on the wall clock
 instead: every 1/``control_rate`` s (steady clock) it advances to the wall time elapsed since its first tick
@@ -25,14 +26,12 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_MOBILE_BASE, FRAME_ODOM, FRAME_WORLD, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, se3_to_pose, se3_to_pose_stamped, stamp_to_ns
 from vs_interfaces.plausibility import check_nanosec
-from vs_interfaces.ros_main import NodeHealth, declare_parameters, run
+from vs_interfaces.ros_main import NodeHealth, SuiteNode, TrustedClock, declare_parameters, run
 from vs_interfaces.tf_ros import RobotTfPublisher
 from vs_interfaces.tf_tree import UrdfTree, mobile_static_transforms, odom_transform
 
@@ -44,7 +43,7 @@ NODE_NAME = "vs_mobile_target"
 CATCH_UP_LOG_S = 1.0  # log when one /clock makes the world catch up more than this much sim time
 
 
-class MobileTargetNode(Node):
+class MobileTargetNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         values = declare_parameters(self, SPECS)
@@ -65,8 +64,8 @@ class MobileTargetNode(Node):
             )
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self._wall0: int | None = None
-        if self.sim_time:
-            self.create_subscription(Clock, TOPICS.clock, self._on_clock, qos("clock"))
+        if self.sim_time:  # the node's one /clock reader: implausible clocks never reach the world
+            self.clock = TrustedClock(self, self.bad, on_clock=self._on_clock)
         else:  # alone: the world runs on the wall clock
             self.create_timer(
                 1.0 / config.control_rate, self._on_wall_tick, clock=RclClock(clock_type=ClockType.STEADY_TIME)
@@ -80,7 +79,7 @@ class MobileTargetNode(Node):
             + (f"waiting for {TOPICS.clock}" if self.sim_time else "use_sim_time false: running on the wall clock")
         )
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, msg) -> None:
         try:
             check_nanosec(msg.clock.nanosec, "Clock.clock")
         except ValueError as exc:

@@ -35,7 +35,6 @@ import time
 
 import cv2
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
@@ -50,7 +49,7 @@ from vs_interfaces.conversions import (
 )
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_nanosec, check_not_future, check_stamp_not_negative
-from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run, wait_publishers_matched
+from vs_interfaces.ros_main import NodeHealth, SuiteNode, TrustedClock, declare_parameters, run, wait_publishers_matched
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
@@ -66,7 +65,7 @@ STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 FRAME_IDS = {"left": FRAME_CAMERA_LEFT, "right": FRAME_CAMERA_RIGHT}
 
 
-class RecognitionNode(Node):
+class RecognitionNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         values = declare_parameters(self, SPECS)

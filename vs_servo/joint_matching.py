@@ -9,8 +9,8 @@ its forward kinematics). ``JointStateMatcher`` pairs them by stamp (integer ns, 
 3. then the ``/joint_states`` sample nearest in stamp within ``tolerance`` seconds;
 4. else none: the node answers q̇_d = 0 (WAITING).
 
-The node feeds it messages already checked (``vs_interfaces.plausibility``) and answers each ``Answer``
-it hands back, in order.
+The node feeds it messages already checked (``vs_interfaces.plausibility``), answers each ``Answer`` it hands
+back, in order, and arms one timer at :meth:`JointStateMatcher.deadline`.
 """
 
 from __future__ import annotations
@@ -82,6 +82,11 @@ class JointStateMatcher:
         else:
             self._pending = (stamp_ns, item, now)
         return out
+
+    def deadline(self) -> float | None:
+        """The wall time at which :meth:`poll` answers the waiting estimate (None: none waits); the node arms
+        one timer for it instead of polling."""
+        return None if self._pending is None else self._pending[2] + self.wait
 
     def poll(self, now: float) -> list[Answer]:
         """The waiting estimate once it has waited ``wait`` seconds, answered with the fallback."""

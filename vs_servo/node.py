@@ -3,7 +3,8 @@
 Subscribes
 * ``TOPICS.pose_estimate``       vs_interfaces/PoseEstimate, ᶜT_M — one control cycle per estimate
 * ``TOPICS.frame_joint_states``  sensor_msgs/JointState stamped at each camera frame (exact match preferred)
-* ``TOPICS.joint_states``        sensor_msgs/JointState (fallback: nearest within ``joint_state_tolerance``)
+* ``TOPICS.joint_states``        sensor_msgs/JointState (fallback: nearest within ``joint_state_tolerance``);
+  subscribed only until the first frame joint state arrives, and again once an estimate finds none
 * ``TOPICS.servo_goal``          geometry_msgs/PoseStamped ᶜᵈT_M (used when ``goal_mode:=topic``)
 
 Publishes, for every estimate (also while holding: q̇_d = 0, so that vs_sim's lockstep can proceed)
@@ -17,7 +18,7 @@ When no estimate has come for longer than ``estimate_timeout`` (sim time) a thro
 (nothing is published then: a status answers one estimate; vs_sim zeroes a stale command itself).
 
 An estimate whose frame joint state has not arrived yet waits for it up to ``joint_state_wait`` (wall
-clock: in lockstep sim time stands still until we answer); then the nearest /joint_states within
+clock, one timer armed for it: in lockstep sim time stands still until we answer); then the nearest /joint_states within
 ``joint_state_tolerance`` is used, or the cycle is answered with q̇_d = 0 (WAITING). ʷR_C and ʷJ_C come
 from the forward kinematics of the measured q (Pinocchio on the suite's URDF), never from ground truth.
 A malformed message is logged (throttled, ``BadInput``) and dropped; a malformed estimate is still
@@ -31,8 +32,6 @@ import time
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
@@ -53,7 +52,7 @@ from vs_interfaces.plausibility import (
     check_not_future,
     check_stamp_not_negative,
 )
-from vs_interfaces.ros_main import NodeHealth, TrustedClock, declare_parameters, run
+from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, TrustedClock, declare_parameters, run
 
 from . import params as P
 from .control import ServoController, ServoParams, ServoResult, StatusCode
@@ -65,7 +64,7 @@ FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
 JOINT_STATES_KEPT_S = 1.0  # /joint_states history kept for the fallback [s sim time]
 
 
-class ServoNode(Node):
+class ServoNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         self.kin = ArmKinematics()
@@ -103,11 +102,11 @@ class ServoNode(Node):
         self._pub_goal = self.create_publisher(PoseStamped, TOPICS.servo_active_goal, qos("state"))
         self.create_subscription(PoseEstimate, TOPICS.pose_estimate, self._on_estimate, qos("state"))
         self.create_subscription(JointState, TOPICS.frame_joint_states, self._on_frame_joint_state, qos("sensor"))
-        self.create_subscription(JointState, TOPICS.joint_states, self._on_joint_state, qos("state"))
+        self._fallback_sub = None  # /joint_states: only while no frame joint state comes
+        self._subscribe_fallback("no frame joint state yet")
         if isinstance(self.goal, TopicGoal):
             self.create_subscription(PoseStamped, TOPICS.servo_goal, self._on_goal, qos("state"))
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(0.005, self._check_pending, clock=steady)
+        self._pending_deadline = Deadline(self, self._check_pending)  # armed while an estimate waits for its q
         self.create_timer(0.5, self._watchdog)  # sim time
         self.add_on_set_parameters_callback(self._refuse_parameter_change)
         self.get_logger().info(
@@ -122,7 +121,21 @@ class ServoNode(Node):
     def _on_frame_joint_state(self, msg: JointState) -> None:
         q = self._joint_positions(msg, "frame_joint_state", TOPICS.frame_joint_states)
         if q is not None:
+            if self._fallback_sub is not None:
+                self.destroy_subscription(self._fallback_sub)
+                self._fallback_sub = None
+                self.get_logger().info(
+                    f"frame joint states arrive on {TOPICS.frame_joint_states}: {TOPICS.joint_states} (the fallback) "
+                    "is no longer subscribed"
+                )
             self._answer(self.matcher.add_frame_state(stamp_to_ns(msg.header.stamp), q))
+
+    def _subscribe_fallback(self, why: str) -> None:
+        if self._fallback_sub is None:
+            self._fallback_sub = self.create_subscription(
+                JointState, TOPICS.joint_states, self._on_joint_state, qos("state")
+            )
+            self.get_logger().info(f"{why}: subscribing to {TOPICS.joint_states} (the fallback)")
 
     def _on_joint_state(self, msg: JointState) -> None:
         q = self._joint_positions(msg, "joint_state", TOPICS.joint_states)
@@ -170,6 +183,8 @@ class ServoNode(Node):
 
     def _answer(self, answers: list[Answer]) -> None:
         for a in answers:
+            if a.source != "frame":  # an estimate without its frame joint state: the fallback is needed again
+                self._subscribe_fallback(f"no frame joint state for the estimate stamped {a.stamp_ns * 1e-9:.6f} s")
             if a.q is not None:
                 self._cycle(a.item, a.q)
                 continue
@@ -184,6 +199,11 @@ class ServoNode(Node):
                 self.ctrl.zero_result(StatusCode.WAITING, "no joint state for this frame"),
                 self.goal.sample(a.stamp_ns * 1e-9),
             )
+        at = self.matcher.deadline()
+        if at is None:
+            self._pending_deadline.disarm()
+        else:
+            self._pending_deadline.arm(max(0.0, at - time.monotonic()))
 
     # --- one control cycle ---------------------------------------------------------------------------------
     def _cycle(self, est: PoseEstimate, q: np.ndarray) -> None:

@@ -410,6 +410,21 @@ class Simulator:
         self.advance(self.next_frame_step - self._step, on_sample)
 
     @property
+    def overlap_steps(self) -> int:
+        """Lockstep: the physics steps after a frame that the command answering it cannot change (it applies at
+        t_k + command_latency), at most a frame less one step; the node steps them while the command is being
+        computed (``advance_before_command``)."""
+        return min(self.latency_steps, self.steps_per_frame - 1)
+
+    def advance_before_command(self, on_sample: Callable[[JointSample], None] | None = None) -> None:
+        """Right after frame k (at t_k): step to t_k + ``overlap_steps``, which frame k's command cannot change.
+        Then ``advance_to_next_frame`` once it is submitted: the same states, samples and frames as stepping
+        the whole frame after the command."""
+        if not self.at_frame:
+            raise RuntimeError(f"advance_before_command at step {self._step}: not at a frame boundary")
+        self.advance(self.overlap_steps, on_sample)
+
+    @property
     def at_frame(self) -> bool:
         return self._step % self.steps_per_frame == 0
 

@@ -11,6 +11,9 @@ Lockstep, one frame (docs/ARCHITECTURE.md)::
       -> (node advances the Simulator to t_{k+1}) -> advanced(t_{k+1}) -> RENDER | WAIT_MARKER | FINISHED
       -> marker(t_{k+1}, pose) answers WAIT_MARKER, or poll() -> MARKER_TIMEOUT (render with the newest)
 
+The node polls at :meth:`LockstepScheduler.deadline` (one timer armed for the next timeout or re-publish),
+not periodically.
+
 Until the first command is accepted the command wait is *patient*: it never times out and asks for frame 0
 to be re-published every ``republish_period`` (a servo that comes up late still gets its first frame).
 """
@@ -77,6 +80,12 @@ class LockstepWait:
         if self.stamp_ns is not None:
             self.last_stamp_ns = self.stamp_ns
         self.stamp_ns = None
+
+    def deadline(self) -> float | None:
+        """The wall time at which :meth:`poll` next answers something (None: not waiting)."""
+        if self.stamp_ns is None:
+            return None
+        return self._last + self.period if self.patient else self._since + self.timeout
 
     def poll(self, wall_now: float) -> WaitAction:
         if self.stamp_ns is None:
@@ -283,8 +292,17 @@ class LockstepScheduler:
                 out.append(Action(kind, wait.stamp_ns))
         return out
 
+    def deadline(self) -> float | None:
+        """The wall time of the next :meth:`poll` that will answer an action (a timeout or a re-publish), or None
+        when nothing can come of polling (no wait open, held, finished): the node arms one timer for it instead
+        of polling. Ask again after every call that changes a wait."""
+        if self.finished or self.held:
+            return None
+        times = [t for t in (self.commands.deadline(), self.marker_wait.deadline()) if t is not None]
+        return min(times) if times else None
+
     def poll(self, now: float) -> list[Action]:
-        """What the waits ask for now (called every few ms of wall time; nothing while held)."""
+        """What the waits ask for now (at :meth:`deadline`, or whenever; nothing while held)."""
         if self.finished or self.held:
             return []
         out: list[Action] = []

@@ -1,9 +1,10 @@
 """``vs-sim``: the thin ROS 2 node around ``Simulator`` (parameters, messages in and out, the two clocks).
 
 Publishes (stamps are sim time; vs_sim owns ``/clock`` and itself runs on the wall clock)
-* ``TOPICS.clock``               rosgraph_msgs/Clock at every joint-state sample and at every frame
+* ``TOPICS.clock``               rosgraph_msgs/Clock: lockstep, once per frame (sim time only moves with the
+  frames: no node reads it between them); realtime, at every joint-state sample
 * ``TOPICS.joint_states``        sensor_msgs/JointState (position, velocity, effort = amplifier torque) at
-  ``joint_state_rate``
+  ``joint_state_rate`` (default: the frame rate)
 * at each camera frame t_k, in this order: ``TOPICS.frame_joint_states`` (stamped exactly t_k), the ground
   truth ``TOPICS.gt_w_T_c`` / ``gt_w_T_m`` / ``gt_c_T_m`` (geometry_msgs/PoseStamped, evaluation only), and
   ``TOPICS.left_image`` / ``right_image`` (rgb8) with ``left_info`` / ``right_info``
@@ -11,11 +12,14 @@ Subscribes
 * ``TOPICS.joint_command``  sensor_msgs/JointState, velocity = q̇_d, header.stamp = the frame it answers
 * ``TOPICS.mobile_w_T_m``   geometry_msgs/PoseStamped, only with ``marker_source:=topic``
 
-Lockstep (docs/ARCHITECTURE.md): frame k is published, then the node waits for the command stamped t_k
-(frame 0 is re-published every ``startup_republish_period`` until the first answer; later a missing answer
-times out after ``lockstep_timeout`` wall seconds and q̇_d = 0 is applied, counted and logged), applies it
-after ``command_latency`` and steps to t_{k+1}; with a moving marker it then waits for the marker pose
-stamped t_{k+1} before rendering. Realtime: physics paced to the wall clock, frames every 1/``camera_fps``
+Lockstep (docs/ARCHITECTURE.md): frame k is published, then the node steps the physics up to t_k +
+``command_latency`` (``lockstep_overlap``: what the command cannot change yet) and waits for the command
+stamped t_k (frame 0 is re-published every ``startup_republish_period`` until the first answer; later a
+missing answer times out after ``lockstep_timeout`` wall seconds and q̇_d = 0 is applied, counted and
+logged), applies it at t_k + ``command_latency`` and steps to t_{k+1}; with a moving marker it then waits for
+the marker pose stamped t_{k+1} before rendering. The waits are one timer armed at the scheduler's next
+deadline, not a poll. Realtime: physics paced to the wall clock (a timer armed at the wall time of the next
+joint-state sample or frame, and a catch-up to "now" when a command arrives), frames every 1/``camera_fps``
 of sim time, commands applied on arrival, the newest marker pose used.
 Bad input (malformed, wrong length, NaN, stale, unexpected stamps) is logged through ``BadInput``
 (throttled, counted) and never acted upon, or replaced by q̇_d = 0 as the safety rules say.
@@ -31,7 +35,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
@@ -54,7 +57,7 @@ from vs_interfaces.conversions import (
     stereo_camera_infos,
 )
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
-from vs_interfaces.ros_main import NodeHealth, declare_parameters, run, unmatched_publishers
+from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, declare_parameters, run, unmatched_publishers
 from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
@@ -75,13 +78,13 @@ from .params import SPECS, to_settings
 
 NODE_NAME = "vs_sim"
 FINISH_ACK_TIMEOUT_S = 5.0  # wall s: at the duration, wait this long at most for readers to acknowledge
-POLL_PERIOD_S = 0.005  # lockstep: wall-clock poll of the waits
-HOLD_POLL_PERIOD_S = 0.05  # lockstep: wall-clock poll of the graph for lockstep_hold_for_nodes
+HOLD_POLL_PERIOD_S = 0.1  # lockstep: wall-clock poll of the graph for lockstep_hold_for_nodes
+REALTIME_TICK_MARGIN_S = 2e-4  # realtime: the pacing timer fires this long after the step it waits for is due
 STATS_PERIOD_S = 10.0  # wall-clock period of the progress log line
 MARKER_POSES_KEPT = 256
 
 
-class SimNode(Node):
+class SimNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         values = declare_parameters(self, SPECS)
@@ -147,10 +150,10 @@ class SimNode(Node):
         self._stats_at = self._wall0
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
         if self.lockstep:
-            self.create_timer(POLL_PERIOD_S, self._poll_lockstep, clock=steady)
+            self._deadline = Deadline(self, self._poll_lockstep)  # armed at the scheduler's next deadline
         else:
             self._pacer = RealtimePacer(self.sim.rate)
-            self.create_timer(1.0 / s.config.joint_state_rate, self._tick_realtime, clock=steady)
+            self._deadline = Deadline(self, self._tick_realtime)  # armed at the next sample's or frame's wall time
         self.create_timer(STATS_PERIOD_S, self._log_progress, clock=steady)
         self.add_on_set_parameters_callback(self._refuse_parameter_change)
 
@@ -235,8 +238,11 @@ class SimNode(Node):
             if nxt.kind is NextKind.WAIT_MARKER:
                 self._publish_clock(0, force=True)
                 self.get_logger().info(f"lockstep: waiting for the marker pose at t = 0 on {TOPICS.mobile_w_T_m}")
+                self._rearm()
                 return
         self._render_and_publish()
+        if not self.lockstep:
+            self._tick_realtime()  # starts the pacer's wall clock and arms its timer
 
     # --- outputs -------------------------------------------------------------------------------------------
     def _publish_clock(self, ns: int, *, force: bool = False) -> None:
@@ -252,7 +258,8 @@ class SimNode(Node):
 
     def _publish_sample(self, s: JointSample) -> None:
         self._pub_js.publish(self._joint_msg(s))
-        self._publish_clock(s.stamp_ns)
+        if not self.lockstep:
+            self._publish_clock(s.stamp_ns)
 
     def _publish_frame(self, f: Frame, *, again: bool = False) -> None:
         stamp = ns_to_stamp(f.stamp_ns)
@@ -285,6 +292,9 @@ class SimNode(Node):
         self._publish_frame(f)
         if self.lockstep:
             self.scheduler.frame_published(f.stamp_ns, time.monotonic())
+            if self.settings.lockstep_overlap:
+                self.sim.advance_before_command(self._publish_sample)
+            self._rearm()
 
     # --- lockstep ------------------------------------------------------------------------------------------
     def _advance_lockstep(self) -> None:
@@ -292,6 +302,7 @@ class SimNode(Node):
         t = self.sim.time_ns()
         self._publish_clock(t)
         self._follow(self.scheduler.advanced(t, time.monotonic()))
+        self._rearm()
 
     def _follow(self, nxt: Next) -> None:
         if nxt.kind is NextKind.FINISHED:
@@ -321,9 +332,19 @@ class SimNode(Node):
                 f"{list(self.settings.lockstep_hold_for_nodes)} back in the graph; the awaited frame goes out again"
             )
             self._act(self.scheduler.release(now))
+        self._rearm()
 
     def _poll_lockstep(self) -> None:
         self._act(self.scheduler.poll(time.monotonic()))
+        self._rearm()
+
+    def _rearm(self) -> None:
+        """Lockstep: the one timer of the waits, at the scheduler's next deadline (none: disarmed)."""
+        at = self.scheduler.deadline()
+        if at is None:
+            self._deadline.disarm()
+        else:
+            self._deadline.arm(max(0.0, at - time.monotonic()))
 
     def _act(self, actions) -> None:
         for act in actions:
@@ -351,9 +372,13 @@ class SimNode(Node):
                     f"newest one",
                 )
                 self._follow(Next(NextKind.RENDER, t, act.pose))
+        if self.lockstep:
+            self._rearm()
 
     # --- realtime ------------------------------------------------------------------------------------------
     def _tick_realtime(self) -> None:
+        """Realtime: step the physics to where the wall clock is (publishing the samples and frames on the way),
+        then arm the timer at the wall time of the next sample or frame."""
         if self._stop.finished or not self._running:  # not before the start gate opened
             return
         n = self._pacer.steps_due(time.monotonic(), self.sim.step)
@@ -369,11 +394,19 @@ class SimNode(Node):
                 if self._pacer.lateness(time.monotonic(), self.sim.step) > 1.0 / self.settings.config.camera_fps:
                     self.late_frames += 1
         self._drain_events()
+        step = self.sim.step
+        nxt = min(self.sim.next_frame_step, (step // self.sim.steps_per_sample + 1) * self.sim.steps_per_sample)
+        late = self._pacer.lateness(time.monotonic(), nxt)  # negative: that step's wall time is still ahead
+        self._deadline.arm(max(0.0, REALTIME_TICK_MARGIN_S - late))
 
     # --- inputs --------------------------------------------------------------------------------------------
     def _on_command(self, msg: JointState) -> None:
         if self._stop.finished:
             return
+        if not self.lockstep:
+            self._tick_realtime()  # the physics up to now first: the command applies from its arrival
+            if self._stop.finished:
+                return
         stamp = stamp_to_ns(msg.header.stamp)
         if self.lockstep:
             m = self.scheduler.command(stamp)
@@ -422,6 +455,7 @@ class SimNode(Node):
         nxt = self.scheduler.marker(stamp, w_T_m)
         if nxt is not None:
             self._follow(nxt)
+        self._rearm()
 
     # --- housekeeping --------------------------------------------------------------------------------------
     def _reject(self, kind: str, detail: str, level: str = "warn") -> None:
@@ -433,6 +467,7 @@ class SimNode(Node):
         self.sim.events.clear()
 
     def _finish(self) -> None:
+        self._deadline.disarm()
         self.get_logger().info(f"duration {self.settings.duration:g} s reached: {self._summary()}; shutting down")
         # the last samples are still in flight: shutting down at once destroys the writers before every
         # reliable reader (a recorder) has them; wait (bounded) until each is acknowledged

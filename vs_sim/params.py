@@ -67,7 +67,12 @@ SPECS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec("camera_fps", CAMERA_FPS, "stereo frame rate [Hz] (the paper's cameras: 30 fps)", 1.0, 240.0),
     ParamSpec(
-        "joint_state_rate", 120.0, "rate of /joint_states and /clock during physics [Hz], >= 100", 100.0, 20000.0
+        "joint_state_rate",
+        CAMERA_FPS,
+        "rate of /joint_states [Hz] (must divide physics_rate; default: the frame rate, each sample stamped "
+        "like its frame); in realtime also the rate of /clock and of the physics pacing",
+        1.0,
+        20000.0,
     ),
     ParamSpec(
         "command_latency",
@@ -76,6 +81,13 @@ SPECS: tuple[ParamSpec, ...] = (
         "[s sim time] (the paper's image-to-pose time)",
         0.0,
         1.0,
+    ),
+    ParamSpec(
+        "lockstep_overlap",
+        True,
+        "lockstep: after publishing frame t_k, step the physics up to t_k + command_latency (what the command "
+        "answering frame k cannot change) while recognition and servo compute, instead of after the command "
+        "arrives; the same messages either way",
     ),
     ParamSpec(
         "command_timeout",
@@ -307,6 +319,7 @@ DEFAULTS = {s.name: s.default for s in SPECS}
 class NodeSettings:
     config: SimConfig
     lockstep_timeout: float
+    lockstep_overlap: bool
     startup_republish_period: float
     startup_settle: float
     startup_wait_for_nodes: tuple[str, ...]
@@ -361,6 +374,7 @@ def to_settings(values: dict[str, Any]) -> NodeSettings:
     return NodeSettings(
         config,
         v["lockstep_timeout"],
+        bool(v["lockstep_overlap"]),
         v["startup_republish_period"],
         v["startup_settle"],
         tuple(n for n in v["startup_wait_for_nodes"] if n),

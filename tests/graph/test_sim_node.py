@@ -43,8 +43,9 @@ def frames_until(g, responder, n_frames, timeout=120.0):
 
 
 def test_realtime_alone_streams_states_images_and_clock(ros_graph):
-    """Acceptance: vs-sim runs alone in realtime; a plain subscriber sees 7-joint states at 120 Hz and both
-    image streams at 30 fps (checked on the sim-time stamps: every sample and frame present, none lost)."""
+    """Acceptance: vs-sim runs alone in realtime; a plain subscriber sees 7-joint states at the default
+    joint_state_rate (the frame rate) and both image streams at 30 fps (checked on the sim-time stamps: every
+    sample and frame present, none lost)."""
     ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
     ros_graph.wait_for(TOPICS.left_image, Image, timeout=STARTUP, qos="sensor")
     got = {k: [] for k in ("js", "left", "right", "info_l", "info_r", "clock", "gt")}
@@ -65,7 +66,7 @@ def test_realtime_alone_streams_states_images_and_clock(ros_graph):
         n.destroy_subscription(s)
     js = got["js"]
     assert all(len(m.name) == len(m.position) == len(m.velocity) == len(m.effort) == 7 for m in js)
-    for key, period in (("js", S / 120), ("left", FRAME_NS), ("right", FRAME_NS)):
+    for key, period in (("js", FRAME_NS), ("left", FRAME_NS), ("right", FRAME_NS)):
         stamps = np.array([stamp_to_ns(m.header.stamp) for m in got[key]])
         steps = np.diff(stamps) / period
         # on the sim-time grid, in order; a (rare) gap would be the test process's own queue overflowing

@@ -34,6 +34,18 @@ def test_estimate_waits_for_its_frame_state():
     assert a.item == "est1" and a.source == "frame" and np.array_equal(a.q, q(1.0)) and m.pending is None
 
 
+def test_deadline_is_when_the_waiting_estimate_is_answered():
+    """The node arms one timer at ``deadline()`` instead of polling: none while nothing waits."""
+    m = matcher(wait=0.05)
+    assert m.deadline() is None
+    m.add_estimate(F, "est", now=10.0)
+    assert m.deadline() == 10.05
+    assert m.poll(10.049) == [] and len(m.poll(10.05)) == 1 and m.deadline() is None
+    m.add_estimate(2 * F, "est2", now=11.0)
+    m.add_frame_state(2 * F, q(1.0))
+    assert m.deadline() is None
+
+
 def test_wait_expires_to_the_nearest_joint_state_within_tolerance():
     m = matcher(wait=0.05, tolerance=0.02)
     for k in range(10):

@@ -51,13 +51,22 @@ def test_parse_command():
 
 
 def test_time_grid(lock):
-    assert lock.rate == 1200 and lock.steps_per_frame == 40 and lock.steps_per_sample == 10
+    # the default joint-state rate is the frame rate: one sample per frame, stamped like it
+    assert lock.rate == 1200 and lock.steps_per_frame == 40 and lock.steps_per_sample == 40
     assert lock.frame_time_ns(1) == 33_333_333 and lock.frame_time_ns(3) == 100_000_000
     assert lock.step_of(lock.frame_time_ns(7)) == 280
     lock.reset()
     samples = []
     lock.advance_to_next_frame(samples.append)
-    assert [s.stamp_ns for s in samples] == [lock.time_ns(n) for n in (10, 20, 30, 40)]
+    assert [s.stamp_ns for s in samples] == [lock.frame_time_ns(1)]
+    fast = Simulator(SimConfig(clock_mode="lockstep", joint_state_rate=120.0))  # a user asks for more
+    try:
+        assert fast.steps_per_sample == 10
+        samples = []
+        fast.advance_to_next_frame(samples.append)
+        assert [s.stamp_ns for s in samples] == [fast.time_ns(n) for n in (10, 20, 30, 40)]
+    finally:
+        fast.close()
     assert lock.at_frame and samples[-1].stamp_ns == lock.frame_time_ns(1)
 
 
@@ -121,6 +130,41 @@ def test_lockstep_runs_are_bit_identical(lock):
         assert np.array_equal(x.q, y.q) and np.array_equal(x.q_dot, y.q_dot) and np.array_equal(x.tau, y.tau)
         assert np.array_equal(x.q, z.q) and np.array_equal(x.q_dot, z.q_dot)
     assert np.array_equal(fa.left, fc.left) and np.array_equal(fa.right, fc.right)
+
+
+def test_stepping_before_the_command_changes_nothing():
+    """Lockstep with the overlap (vs-sim steps up to t_k + command_latency while frame k's command is computed, then
+    the rest of the frame once it arrives): the same joint samples at every step and the same images as stepping
+    the whole frame after the command, also when the commands change every frame."""
+    rng = np.random.default_rng(11)
+    cmds = rng.uniform(-0.3, 0.3, size=(12, 7))
+    runs = []
+    for overlap in (False, True):
+        sim = Simulator(SimConfig(joint_state_rate=120.0))
+        try:
+            sim.set_marker_pose(marker_pose_from_start(E1_START))
+            samples, frames = [], []
+            for k in range(12):
+                f = sim.render_frame()
+                frames.append((f.left, f.right))
+                if overlap:
+                    sim.advance_before_command(samples.append)
+                    assert sim.step == k * sim.steps_per_frame + sim.overlap_steps
+                sim.submit_command(f.stamp_ns, [], cmds[k])
+                sim.advance_to_next_frame(samples.append)
+                assert sim.at_frame
+            runs.append((samples, frames))
+        finally:
+            sim.close()
+    (sa, fa), (sb, fb) = runs
+    assert Simulator(SimConfig()).overlap_steps == 36  # 30 ms at 1200 Hz: most of the frame overlaps
+    assert len(sa) == len(sb) == 12 * 4
+    for x, y in zip(sa, sb):
+        assert x.stamp_ns == y.stamp_ns
+        assert np.array_equal(x.q, y.q) and np.array_equal(x.q_dot, y.q_dot) and np.array_equal(x.tau, y.tau)
+    for (l1, r1), (l2, r2) in zip(fa, fb):
+        assert np.array_equal(l1, l2) and np.array_equal(r1, r2)
+    assert not np.array_equal(fa[0][0], fa[-1][0])  # the arm moved: the comparison means something
 
 
 def test_stale_command_stops_the_arm_within_the_timeout(rt):
@@ -207,8 +251,8 @@ def test_config_validation():
         SimConfig(physics_rate=1000).validate()  # 30 fps does not divide 1 kHz
     with pytest.raises(ValueError, match="must divide"):
         SimConfig(joint_state_rate=110).validate()
-    with pytest.raises(ValueError, match=r"joint_state_rate = 60 is outside \[100"):  # the table's range
-        SimConfig(joint_state_rate=60).validate()
+    with pytest.raises(ValueError, match=r"joint_state_rate = 0.5 is outside \[1"):  # the table's range
+        SimConfig(joint_state_rate=0.5).validate()
     with pytest.raises(ValueError, match="below command_timeout"):
         SimConfig(command_latency=0.2).validate()
     with pytest.raises(ValueError, match="velocity_limits"):

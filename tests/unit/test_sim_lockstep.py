@@ -228,3 +228,35 @@ def test_scheduler_release_re_sends_the_clock_a_marker_wait_needs():
     s.stop.finished = True
     s.hold()
     assert s.release(200.0) == []  # finished: nothing to ask for
+
+
+def test_scheduler_deadline_is_when_poll_next_answers():
+    """The node arms one timer at ``deadline()`` instead of polling: polling just before it answers nothing, at it
+    answers the action; no deadline while nothing is awaited, held or finished."""
+    s = LockstepScheduler(timeout=1.0, republish_period=0.5, topic_marker=True)
+    assert s.deadline() is None
+    s.start(10.0)  # patient marker wait at t = 0: the re-publish period
+    assert s.deadline() == 10.5
+    assert s.poll(10.49) == [] and s.poll(10.5) == [Action(ActionKind.REPUBLISH_CLOCK, 0)]
+    assert s.deadline() == 11.0  # the next re-publish
+    s.marker(0, "m0")
+    assert s.deadline() is None
+    s.frame_published(0, 11.2)  # patient command wait (no answer yet)
+    assert s.deadline() == pytest.approx(11.7)
+    s.command(0)
+    s.command_accepted()
+    assert s.deadline() is None
+    assert s.advanced(FRAME, 12.0) == Next(NextKind.WAIT_MARKER, FRAME)
+    assert s.deadline() == 13.0  # impatient: the timeout
+    s.marker(FRAME, "m1")
+    s.frame_published(FRAME, 12.1)
+    assert s.deadline() == pytest.approx(13.1)
+    assert s.poll(13.09) == [] and s.poll(13.1) == [Action(ActionKind.COMMAND_TIMEOUT, FRAME)]
+    assert s.deadline() is None
+    s.frame_published(2 * FRAME, 14.0)
+    s.hold()
+    assert s.deadline() is None
+    s.release(20.0)
+    assert s.deadline() == 21.0
+    s.stop.finished = True
+    assert s.deadline() is None
