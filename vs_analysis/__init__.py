@@ -7,6 +7,10 @@
 * ``report`` / ``cli`` — figures JSON, Markdown summary and plots of a run (``vs-analyze``).
 * ``kinematic_loop`` — the servo core closed around the PA-10's kinematics (no ROS, no GA), used by tests,
   the gain tuning and the servo benchmark; ``tuning`` — the gain grid (``python -m vs_analysis.tuning``).
+* ``results_doc`` — docs/RESULTS.md, README's results table and docs/DEVIATIONS.md, assembled from ``runs``
+  (results.json's runs per condition), ``statistics``, ``claims`` (the paper's claims and their verdicts),
+  ``tables``, ``template`` (placeholders, generated blocks, the number check), ``prose`` and ``paths``;
+  ``results_plots`` — the reproduction's plots.
 
 The paper's numbers are in ``vs_interfaces.paper``. Layering: imports vs_interfaces and the node packages' pure
 cores; never vs_bringup (which runs experiments through processes and calls this package to analyse them).

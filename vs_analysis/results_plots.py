@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from . import results_doc as rd
+from . import runs as rn
+from .results_doc import complete
+from .statistics import format_stat
 
 STYLE = {"no_mff": ("tab:red", "--"), "mff": ("tab:blue", "-"), "mff_ff": ("tab:green", "-.")}
 #: E2 bars: source -> (lightness: 0 the variant's colour, 1 white; hatch). "" is the paper's own Table 3.
@@ -42,7 +44,7 @@ def _first_runs(results: dict, key: str) -> dict[tuple[str, str], dict]:
     """(preset, variant) -> the run with the lowest seed whose MCAP exists."""
     out: dict[tuple[str, str], dict] = {}
     for raw in results["runs"]:
-        r = rd.normalise_run(raw)
+        r = rn.normalise_run(raw)
         mcap = raw.get("mcap") or raw.get("file")
         if r["key"] != key or not mcap or not Path(mcap).exists():
             continue
@@ -102,7 +104,7 @@ def plot_e1(results: dict, path: Path) -> Path | None:
                 axes[row, 0].plot(t, 1000 * h.e0_psi[:, k], ls, color=color, lw=1.2 - 0.3 * k, alpha=1 - 0.25 * k)
                 axes[row, 0].plot(t, 1000 * h.e0_psi_d[:, k], ":", color="grey", lw=0.8)
                 if k == 0:
-                    axes[row, 0].plot([], [], ls, color=color, label=f"{rd.VARIANT_TEXT[v]} (seed {r['seed']})")
+                    axes[row, 0].plot([], [], ls, color=color, label=f"{rn.VARIANT_TEXT[v]} (seed {r['seed']})")
             for k in range(3):
                 axes[row, 1].plot(t, h.e0_psi[:, 3 + k], ls, color=color, lw=1.2 - 0.3 * k, alpha=1 - 0.25 * k)
                 axes[row, 1].plot(t, h.e0_psi_d[:, 3 + k], ":", color="grey", lw=0.8)
@@ -122,7 +124,7 @@ def plot_e1(results: dict, path: Path) -> Path | None:
 
 def plot_e2(completed: dict, path: Path) -> Path | None:
     s, t3 = completed["summary"], completed["paper"]["table3"]
-    presets = [p for p in rd._presets(s) if any(k in s[p] for k in rd.E2_KEYS)]
+    presets = [p for p in rn.presets(s) if any(k in s[p] for k in rn.E2_KEYS)]
     if not presets:
         return None
     plt = _plt()
@@ -130,21 +132,21 @@ def plot_e2(completed: dict, path: Path) -> Path | None:
     fig, axes = plt.subplots(1, len(cols), figsize=(15, 4))
     # the paper's own rows are the source "" (a preset may be called "paper": our run of its method)
     bars = [("", v) for v in ("no_mff", "mff")] + [(p, v) for p in presets for v in ("no_mff", "mff", "mff_ff")]
-    bars = [b for b in bars if b[0] == "" or any(b[1] in s[b[0]].get(k, {}) for k in rd.E2_KEYS)]
+    bars = [b for b in bars if b[0] == "" or any(b[1] in s[b[0]].get(k, {}) for k in rn.E2_KEYS)]
     width = 0.8 / len(bars)
     fbars: list[tuple[float, float]] = []
     for ax, (col, label) in zip(axes, cols, strict=True):
         for i, (src, v) in enumerate(bars):
             means, stds = [], []
-            for k in rd.E2_KEYS:
+            for k in rn.E2_KEYS:
                 if src == "":
                     means.append(t3[k][v][col])
                     stds.append(0.0)
                 else:
-                    st = rd._get(s[src], (k, v, col)) or {}
+                    st = rn.get(s[src], (k, v, col)) or {}
                     means.append(math.nan if st.get("mean") is None else st["mean"])
                     stds.append(st.get("std") or 0.0)
-            x = np.arange(len(rd.E2_KEYS)) + (i - (len(bars) - 1) / 2) * width
+            x = np.arange(len(rn.E2_KEYS)) + (i - (len(bars) - 1) / 2) * width
             color, _ = STYLE.get(v, ("k", "-"))
             light, hatch = SOURCE_STYLE.get(src, OTHER_SOURCE_STYLE)
             if col == "fbar":
@@ -158,9 +160,9 @@ def plot_e2(completed: dict, path: Path) -> Path | None:
                 edgecolor=color,
                 linewidth=0.6,
                 hatch=hatch,
-                label=(f"{rd.PAPER_ROW} (Table 3)" if src == "" else f"ours, preset {src}") + f", {rd.VARIANT_TEXT[v]}",
+                label=(f"{rn.PAPER_ROW} (Table 3)" if src == "" else f"ours, preset {src}") + f", {rn.VARIANT_TEXT[v]}",
             )
-        ax.set_xticks(np.arange(len(rd.E2_KEYS)), [f"T = {k.removeprefix('e2_T')} s" for k in rd.E2_KEYS])
+        ax.set_xticks(np.arange(len(rn.E2_KEYS)), [f"T = {k.removeprefix('e2_T')} s" for k in rn.E2_KEYS])
         ax.set_title(label)
         ax.grid(True, axis="y", alpha=0.3)
         if col != "fbar":
@@ -204,14 +206,14 @@ def plot_e3(results: dict, completed: dict, path: Path) -> Path | None:
             if not target_drawn:
                 ax.plot((s_m - t0) * 1e-9, _yaw(w_T_m), color="k", lw=1.5, label="target (marker z_M)")
                 target_drawn = True
-            lag = rd._get(completed["summary"], (p, "e3", v, "lag_x_s"))
+            lag = rn.get(completed["summary"], (p, "e3", v, "lag_x_s"))
             color, ls = STYLE.get(v, ("k", ":"))
             ax.plot(
                 (s_c - t0) * 1e-9,
                 _yaw(w_T_c),
                 ls,
                 color=color,
-                label=f"hand, {rd.VARIANT_TEXT[v]} (seed {r['seed']}); lag x {rd._num(lag)} s",
+                label=f"hand, {rn.VARIANT_TEXT[v]} (seed {r['seed']}); lag x {format_stat(lag)} s",
             )
         ax.set_ylabel(f"{p}: heading about z_W [deg]")
         ax.grid(True, alpha=0.3)
@@ -227,7 +229,7 @@ def plot_e3(results: dict, completed: dict, path: Path) -> Path | None:
 def make_all(results: dict, out_dir: Path) -> dict[str, str | None]:
     """Every plot that the data allows; name -> path (None: not made, e.g. no MCAPs here)."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    completed = rd.complete(results)
+    completed = complete(results)
     made = {
         "e1_hand_pose.png": plot_e1(results, out_dir / "e1_hand_pose.png"),
         "e2_table3.png": plot_e2(completed, out_dir / "e2_table3.png"),

@@ -447,7 +447,7 @@ def report(
     """Plots (into results.json's folder), then RESULTS.md and README's results table from results.json (with the
     full reproduction's plan, for the document's time estimate). ``how``: reproduce (at the end of the runs) or
     report-only (a rebuild), recorded with the commit whose code writes the document."""
-    from vs_analysis import results_doc
+    from vs_analysis import paths, results_doc
 
     results = json.loads(results_path.read_text())
     results["plan_full"] = full_plan()
@@ -466,7 +466,7 @@ def report(
         from vs_analysis import results_plots
 
         results_plots.make_all(json.loads(results_path.read_text()), results_path.parent)
-    results_doc.build(results_path, doc or results_doc.RESULTS_MD, results_doc.README if readme else None)
+    results_doc.build(results_path, doc or paths.RESULTS_MD, paths.README if readme else None)
 
 
 def main(argv: list[str] | None = None, repo: Path = REPO) -> int:

@@ -13,8 +13,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from vs_analysis import results_doc as rd
 from vs_analysis import results_plots as rp
+from vs_analysis import runs as rn
+from vs_analysis.results_doc import complete
 from vs_interfaces.contract import TOPICS, W_T_E0
 from vs_interfaces.mcap_core import ros2msg_definition
 
@@ -78,7 +79,7 @@ def _run(preset: str, key: str, variant: str, seed: int, mcap: Path | None) -> d
     }
 
 
-def _results(mcap: Path | None, keys=("e1", *rd.E2_KEYS, "e3")) -> dict:
+def _results(mcap: Path | None, keys=("e1", *rn.E2_KEYS, "e3")) -> dict:
     runs = [
         _run(p, key, v, seed, mcap)
         for p, variants in (("paper", ("no_mff", "mff")), ("suite", ("no_mff", "mff", "mff_ff")))
@@ -129,14 +130,12 @@ def test_without_mcaps_the_mcap_plots_are_skipped_and_e2_is_drawn(tmp_path, caps
 
 def test_each_plot_returns_none_without_its_data(mcap, tmp_path):
     e1_only = _results(mcap, keys=("e1",))
-    completed = rd.complete(e1_only)
+    completed = complete(e1_only)
     assert rp.plot_e2(completed, tmp_path / "e2.png") is None  # no E2 runs
     assert rp.plot_e3(e1_only, completed, tmp_path / "e3.png") is None  # no E3 runs
     _png(rp.plot_e1(e1_only, tmp_path / "e1.png"))
     none = {"runs": [], "jobs": 1}
-    assert (
-        rp.plot_e1(none, tmp_path / "x.png") is None and rp.plot_e3(none, rd.complete(none), tmp_path / "y.png") is None
-    )
+    assert rp.plot_e1(none, tmp_path / "x.png") is None and rp.plot_e3(none, complete(none), tmp_path / "y.png") is None
     assert not (tmp_path / "e2.png").exists() and not (tmp_path / "x.png").exists()
 
 
@@ -158,7 +157,7 @@ def saved():
 def test_e2_plot_shows_every_bar_and_tells_the_sources_apart(tmp_path, saved):
     """The F̄ axis reaches below the lowest bar (the paper preset's F̄ is far below the paper's), and each
     (source, variant) pair has its own bar style and a legend entry naming the preset."""
-    completed = rd.complete(_results(None, keys=rd.E2_KEYS))
+    completed = complete(_results(None, keys=rn.E2_KEYS))
     _png(rp.plot_e2(completed, tmp_path / "e2.png"))
     ax = saved["fig"].axes[0]
     lows = [b.get_y() + b.get_height() for b in ax.patches if b.get_height() == b.get_height()]
@@ -170,7 +169,7 @@ def test_e2_plot_shows_every_bar_and_tells_the_sources_apart(tmp_path, saved):
             styles[container.get_label()] = (tuple(b.get_facecolor()), b.get_hatch())
     labels = list(styles)
     assert "ours, preset paper, no MFF" in labels and "ours, preset suite, no MFF" in labels
-    assert any(lb.startswith(rd.PAPER_ROW) for lb in labels)
+    assert any(lb.startswith(rn.PAPER_ROW) for lb in labels)
     assert len(set(styles.values())) == len(styles)  # every (source, variant) looks different
 
 
