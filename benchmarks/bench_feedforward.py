@@ -26,7 +26,8 @@ skips runs whose metrics exist, so a subset (``--cases``/``--combos``/``--seeds`
 and the rest later into the same directory; ``report`` merges every metrics file of one or more ``--runs``
 directories into
 ``benchmarks/results/bench_feedforward.json`` (mean ± std over seeds, with provenance) and, with
-``--write-docs``, rewrites the generated tables in README.md, vs_servo/README.md, vs_recognition/README.md.
+``--write-docs``, rewrites the generated tables in docs/BEYOND_THE_PAPER.md, vs_servo/README.md,
+vs_recognition/README.md.
 """
 
 from __future__ import annotations
@@ -654,7 +655,7 @@ def table(doc: dict) -> str:
 
 
 BLOCK = "bench_feedforward"  # <!-- bench_feedforward:begin --> ... :end -->
-DOCS = ("README.md", "vs_servo/README.md", "vs_recognition/README.md")
+DOCS = ("docs/BEYOND_THE_PAPER.md", "vs_servo/README.md", "vs_recognition/README.md")
 
 
 def write_docs(doc: dict) -> None:

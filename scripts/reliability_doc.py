@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Generate the tables of docs/RELIABILITY.md (and the README's reliability counts) from their sources:
+"""Generate the tables of docs/RELIABILITY.md (with its summary's reliability counts) from their sources:
 
 * bad input: the case tables of tests/graph/test_reliability_bad_input.py (every case is sent BURST times);
 * across hosts: benchmarks/results/netns_e1.json (written by scripts/netns_sweep.py, with provenance);
 * ``make test`` runs on fresh clones: docs/reliability_runs.json (one record per scripts/test_runs.py call).
-* the README's one-line summaries of the kills (``readme_faults``, from benchmarks/results/faults.json) and of
+* the summary's one-line summaries of the kills (``readme_faults``, from benchmarks/results/faults.json) and of
   the netns sweep (``readme_netns``, from netns_e1.json).
 
     .venv/bin/python scripts/reliability_doc.py          # rewrite the generated blocks
@@ -26,7 +26,7 @@ from vs_interfaces.provenance import DocsBlockError, replace_block_text
 
 REPO = Path(__file__).resolve().parent.parent
 DOC = REPO / "docs" / "RELIABILITY.md"
-README = REPO / "README.md"
+README = REPO / "docs" / "RELIABILITY.md"
 NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
 RUNS = REPO / "docs" / "reliability_runs.json"
 WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
@@ -93,7 +93,7 @@ def readme_counts_block() -> str:
 
 
 def py312_setup_block() -> str:
-    """The README's Python 3.12 set-up figures, from benchmarks/results/setup_py312.json."""
+    """The Python 3.12 set-up figures (RELIABILITY.md §6), from benchmarks/results/setup_py312.json."""
     doc = json.loads(PY312.read_text())
     prov, fig = doc["provenance"], doc["figures"]
     wheel, setup = fig["pybullet_sdist_build"], fig["make_setup_with_cached_pybullet"]
@@ -151,7 +151,7 @@ def netns_block() -> str:
 
 
 def readme_faults_block(path: Path = FAULTS) -> str:
-    """The README's one-line summary of the kill cases, from benchmarks/results/faults.json."""
+    """The one-line summary of the kill cases, from benchmarks/results/faults.json."""
     got = _recorded_cases(path, "tests/graph/test_reliability_faults.py", " (with `-m 'long or not long'`)")
     if isinstance(got, str):
         return got
@@ -169,7 +169,7 @@ def readme_faults_block(path: Path = FAULTS) -> str:
 
 
 def readme_netns_block() -> str:
-    """The README's one-line summary of the netns sweep, from benchmarks/results/netns_e1.json."""
+    """The one-line summary of the netns sweep, from benchmarks/results/netns_e1.json."""
     if not NETNS.exists():
         return f"(no results yet: run `sudo .venv/bin/python scripts/netns_sweep.py`, which writes {NETNS.name})"
     doc = json.loads(NETNS.read_text())
