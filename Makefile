@@ -1,7 +1,8 @@
 # vs-suite: the two commands of the README.
 #   make demo   set up .venv (if needed) and run the main job: the E1 step-response experiment with MFF
-#   make test   set up .venv (if needed) and run the test suite
-#   make lint   ruff (lint + format check), mypy --strict on the pure cores, the layering contracts, duplicates
+#   make test   set up .venv (if needed) and run the test suite (make test-fast: the pure cores only)
+#   make lint   ruff (lint + format check), mypy --strict on the pure cores, the layering contracts, duplicates,
+#               the document checks (make check-docs)
 # Re-running either is fast when nothing changed: each set-up step has a stamp file in .venv.
 
 SHELL := /bin/bash
@@ -18,7 +19,7 @@ BUILD := build/vs_interfaces
 MSGS := $(wildcard vs_interfaces/msg/*.msg)
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test test-long lint mypy-strict bench bench-full reproduce clean distclean
+.PHONY: setup demo test test-fast test-long check-docs lint mypy-strict bench bench-full reproduce clean distclean
 
 $(VENV)/.stamp-venv:
 	@scripts/check_prereqs.sh $(PYTHON)
@@ -68,12 +69,24 @@ setup: $(VENV)/.stamp-pkg
 demo: setup
 	$(VENV)/bin/vs-run e1_step --mff on
 
+# The tiers (markers set by vs_testing/tiers.py, see there): graph = starts node processes (tests/graph/ or the
+# ros_graph fixtures), process = starts another process, docs = checks documents and golden files, long.
+# test: everything CI needs but the document checks (make lint runs those).
 test: setup
-	$(PY) -m pytest -m "not long" $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not long and not docs" $(PYTEST_ARGS)
+
+# The pure cores: no process, no ROS graph, no document, none of the few that take seconds (slow).
+test-fast: setup
+	$(PY) -m pytest -m "not graph and not process and not docs and not long and not slow" $(PYTEST_ARGS)
 
 # The minutes-long reliability runs (each node killed in turn, hangs, two network namespaces; ~5 min more).
 test-long: setup
 	$(PY) -m pytest -m long $(PYTEST_ARGS)
+
+# Documents, generated tables and golden files against the code, and the layering contracts' own test
+# (tests/docs/, and the tests vs_testing/tiers.py names in DOC_CHECKS). No PYTEST_ARGS: .ci/run's are make test's.
+check-docs: setup
+	$(PY) -m pytest -q -m docs
 
 # The pure modules that mypy checks with --strict (no rclpy: math cores, parameter tables, document builders).
 MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
@@ -99,6 +112,7 @@ lint: setup
 	echo "== mypy --strict (pure cores)"; $(MAKE) -s mypy-strict || fail=1; \
 	echo "== lint-imports (layering, pyproject.toml [tool.importlinter])"; $(VENV)/bin/lint-imports --no-cache || fail=1; \
 	echo "== duplicates (production code)"; $(PY) scripts/check_duplicates.py $(PRODUCTION) || fail=1; \
+	echo "== check-docs (documents and golden files, pytest -m docs)"; $(MAKE) -s check-docs || fail=1; \
 	exit $$fail
 
 # <= 15 min: each benchmark with short settings and its own time budget (benchmarks/run_all.py); results in

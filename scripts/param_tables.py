@@ -5,7 +5,7 @@
     .venv/bin/python scripts/param_tables.py --write   # rewrite the marked section of each README
 
 Each README holds its table between the markers of ``vs_interfaces.params`` (``TABLE_BEGIN`` / ``TABLE_END``);
-nothing outside them is touched. ``tests/unit/test_param_tables.py`` runs the check.
+nothing outside them is touched. ``tests/docs/test_readme_param_tables.py`` runs the check (make check-docs).
 """
 
 from __future__ import annotations

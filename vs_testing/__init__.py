@@ -6,6 +6,8 @@
 * ``plugin``  — the pytest plugin ``vs_harness`` (fixtures ``ros_graph``, ``ros_graph_factory``), registered by
   the suite's ``pytest11`` entry point. Loading it changes nothing; a fixture sets the DDS environment for its
   own test and restores it at teardown.
+* ``tiers``   — the test tiers' markers (``graph``, ``docs`` set from where a test is and what it uses) and the
+  guard that fails a test starting a process without the ``process`` marker (hooks for tests/conftest.py).
 
 Layering: vs_testing may import every package of the suite; no suite package imports vs_testing.
 """

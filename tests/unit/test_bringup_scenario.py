@@ -241,6 +241,7 @@ def test_vs_run_exits_2_before_any_process(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.process
 def test_checking_a_scenario_imports_no_rclpy():
     import subprocess
     import sys

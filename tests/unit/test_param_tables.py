@@ -1,45 +1,12 @@
-"""The parameter tables are the single source: the cores' configs take their defaults and ranges from them,
-and each README's table is generated from them (a README that differs fails here)."""
+"""The parameter tables are the single source: the cores' configs take their defaults and ranges from them, and
+the Markdown table each README shows is built from them (the READMEs: tests/docs/test_readme_param_tables.py)."""
 
 import dataclasses
-import importlib.util
 from dataclasses import dataclass
-from pathlib import Path
 
 import pytest
 
-from vs_interfaces.params import ParamSpec, from_spec, markdown_table, replace_table, spec_config, spec_kwargs
-
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("param_tables", REPO / "scripts" / "param_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_every_readme_table_is_the_one_its_specs_give():
-    tables = _script()
-    assert set(tables.TABLES) == {
-        "vs_sim.params",
-        "vs_servo.params",
-        "vs_recognition.params",
-        "vs_mobile_target.params",
-    }
-    assert tables.stale() == [], "run .venv/bin/python scripts/param_tables.py --write"
-
-
-def test_a_readme_that_differs_is_found_and_rewritten():
-    tables = _script()
-    path = REPO / tables.TABLES["vs_servo.params"]
-    text = path.read_text()
-    assert "| `k_pp` | `1.2` |" in text
-    edited = text.replace("| `k_pp` | `1.2` |", "| `k_pp` | `1.5` |")  # a hand edit of the default
-    assert tables.expected("vs_servo.params", edited) == text  # the check sees it; --write restores it
-    with pytest.raises(ValueError, match="no marked parameter table"):
-        replace_table("# no markers here\n", "vs_servo.params", "| table |")
+from vs_interfaces.params import ParamSpec, from_spec, markdown_table, spec_config, spec_kwargs
 
 
 def test_markdown_table_shows_defaults_and_constraints():

@@ -8,6 +8,7 @@ import pytest
 from vs_interfaces import provenance as pv
 
 
+@pytest.mark.process
 def test_write_result_records_commit_load_and_figures(tmp_path):
     with pv.LoadSampler(period=0.01) as load:
         figures = {"median_ms": 1.5, "n": 3}
@@ -32,6 +33,7 @@ def test_quiet_is_a_fraction_of_the_cores():
     assert not pv.quiet(2.0, cores=2)
 
 
+@pytest.mark.process
 def test_git_state_outside_a_repository(tmp_path):
     assert pv.git_state(tmp_path) == {"git_commit": "unknown", "git_dirty": None}
     assert pv.git_commit(tmp_path) == "unknown"
@@ -94,6 +96,7 @@ def test_replace_block_refuses_missing_or_broken_markers(tmp_path, text, why):
             pv.replace_block_text(text, "x", "body", missing="append")
 
 
+@pytest.mark.process
 def test_generated_outputs_do_not_make_the_tree_dirty(tmp_path):
     """make bench writes results and docs script after script: they must not mark the next script's figures as
     measured on uncommitted code; a code change still does."""

@@ -25,6 +25,7 @@ def errors(psi_est, psi_true):
 CONVERGE_POSES = [E1_START, np.array([0.05, -0.05, 1.3, -0.1, 0.15, 0.05]), np.array([0.0, 0.03, 0.85, 0.2, 0.1, -0.2])]
 
 
+@pytest.mark.slow
 def test_converges_from_a_random_population_within_60_frames(scene):
     """A fresh GA on a still pair, 12 seeds per pose: at least three in four converge within 60 frames (2 s at
     30 fps), at least two in three at every pose. The seeds are fixed, so the count is deterministic (the

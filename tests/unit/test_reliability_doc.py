@@ -1,12 +1,10 @@
-"""docs/RELIABILITY.md and the README's reliability counts are generated (scripts/reliability_doc.py), and the
-make-test run records (scripts/test_runs.py) are parsed and rendered as they say."""
+"""The make-test run records (scripts/test_runs.py) are parsed and rendered (scripts/reliability_doc.py) as they
+say (that docs/RELIABILITY.md is what the script generates: tests/docs/test_reliability_md.py)."""
 
 from __future__ import annotations
 
 import importlib.util
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -17,11 +15,6 @@ def _script(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
-
-
-def test_generated_blocks_are_up_to_date():
-    r = subprocess.run([sys.executable, "scripts/reliability_doc.py", "--check"], cwd=REPO, capture_output=True)
-    assert r.returncode == 0, (r.stdout + r.stderr).decode() + " (run .venv/bin/python scripts/reliability_doc.py)"
 
 
 def test_junit_counts(tmp_path):
@@ -60,12 +53,6 @@ def test_runs_table_counts_consecutive_passes_per_commit_and_leaves_subsets_out(
     assert "with a CPU hog: 1 full runs, 1 passed, longest run of consecutive passes 1." in text
     assert "`t::x`" in text
     assert doc.longest_streak([True, True, False, True]) == 2 and doc.longest_streak([]) == 0
-
-
-def test_every_bad_input_row_has_ten_kinds():
-    rows = _script("reliability_doc").bad_input_rows()
-    short = [(node, topic, k) for node, topic, k, _n in rows if k < 10]
-    assert not short, short
 
 
 def test_the_fresh_clone_runs_without_this_venvs_ros_bootstrap(monkeypatch):

@@ -96,6 +96,7 @@ def dirty_repo(tmp_path):
     return repo
 
 
+@pytest.mark.process
 def test_a_dirty_tree_is_refused_in_one_line_before_anything_starts(dirty_repo, tmp_path, capsys):
     out = tmp_path / "runs"
     assert rp.main(["--quick", "--only", "e1", "--out", str(out)], repo=dirty_repo) == 2
@@ -136,6 +137,7 @@ def _shell_job(tmp_path, name: str, script: str) -> rp.Job:
 ANALYSIS = 'mkdir -p "$1/analysis" && echo "{}" > "$1/analysis/run_figures.json"'
 
 
+@pytest.mark.process
 def test_a_failed_run_is_run_again_and_its_first_attempt_is_kept(tmp_path):
     marker = tmp_path / "failed_once"
     flaky = _shell_job(
@@ -156,6 +158,7 @@ def test_a_failed_run_is_run_again_and_its_first_attempt_is_kept(tmp_path):
     assert fig["attempts"] == 2 and fig["failure"] is None and fig["failed_attempts"] == [first]
 
 
+@pytest.mark.process
 def test_a_run_that_fails_every_attempt_or_writes_no_analysis_or_hangs_is_failed(tmp_path):
     broken = _shell_job(tmp_path, "broken", 'echo "[vs-run] sim died"; exit 1')
     silent = _shell_job(tmp_path, "silent", "exit 0")  # exit 0 without the analysis: a failure, not "commit none"
@@ -178,6 +181,7 @@ def test_e1_runs_longer_than_the_paper_s_settling_time():
     assert rp.full_plan()["sim_s_by_key"]["e1"] == rp.E1_DURATION_S * 5 * len(rp.DEFAULT_SEEDS)
 
 
+@pytest.mark.process
 def test_an_uncommitted_template_of_the_document_counts_as_dirty(tmp_path):
     repo = tmp_path / "repo"
     (repo / "docs").mkdir(parents=True)
@@ -202,6 +206,7 @@ def _passing_job(tmp_path, name, commit, seed=1, mff="hand"):
     return rp.Job(job.condition, seed, job.out, job.argv)
 
 
+@pytest.mark.process
 def test_resume_keeps_only_a_passed_unchanged_run_of_the_same_command_at_this_commit(tmp_path):
     """A finished run leaves job.json; --resume keeps it only when its command is the same, it passed, its files
     are unchanged, and its analysis records this clean commit, this seed and this MFF. A run stopped midway (no

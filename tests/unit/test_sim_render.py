@@ -173,7 +173,7 @@ def _cones_overlap(p: np.ndarray, q: np.ndarray, r: float) -> bool:
     return bool(angle < np.arcsin(r / np.linalg.norm(p)) + np.arcsin(r / np.linalg.norm(q)) + 0.01)
 
 
-@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+@pytest.mark.parametrize("size", [(320, 240), pytest.param((640, 480), marks=pytest.mark.slow)])
 def test_ball_silhouettes_are_the_true_50mm_spheres(flat_scenes, size):
     """Each ball's silhouette has the area of the analytic projection of a 50 mm sphere within 0.5 % at
     every distance in 0.5-2 m: the sum over 12 random placements per distance of every ball wholly in view

@@ -8,9 +8,12 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from vs_testing import plugin
 
 
+@pytest.mark.process
 def test_loading_and_configuring_the_plugin_leaves_the_environment_alone():
     code = (
         "import json, os, sys\n"
