@@ -3,9 +3,9 @@
 * ``harness`` — ``RosGraph``: real node processes in their own ROS domain plus an rclpy node in the test
   process (usable outside pytest: ``with RosGraph() as g: ...``), and ``read_mcap_messages`` (an independent
   MCAP reader for assertions).
-* ``plugin``  — the pytest plugin ``vs_harness`` (fixtures ``ros_graph``, ``ros_graph_factory``), registered by
-  the suite's ``pytest11`` entry point. Loading it changes nothing; a fixture sets the DDS environment for its
-  own test and restores it at teardown.
+* ``plugin``  — the pytest plugin ``vs_harness`` (fixtures ``ros_graph``, ``ros_graph_factory``,
+  ``shared_ros_graph``), registered by the suite's ``pytest11`` entry point. Loading it changes nothing; a fixture
+  sets the DDS environment for its own test(s) and restores it at teardown.
 * ``tiers``   — the test tiers' markers (``graph``, ``docs`` set from where a test is and what it uses) and the
   guard that fails a test starting a process without the ``process`` marker (hooks for tests/conftest.py).
 

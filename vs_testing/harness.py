@@ -11,6 +11,10 @@ Fixtures (pytest plugin ``vs_harness``):
     (``ros_graph.expect_callback_failures("vs_servo")``, or with no name: from any node).
 ``ros_graph_factory``
     Call it to get more graphs in one test (e.g. to show two graphs do not see each other).
+``shared_ros_graph``
+    One ``RosGraph`` for every test of a class (or of a module, outside classes), started once: for tests that only
+    read from the graph or feed one node case after case (a test that kills, restarts or reconfigures a node takes
+    ``ros_graph``). Its health is checked when the class is done.
 
 Example::
 

@@ -5,7 +5,8 @@ Markers (registered in pyproject.toml):
 
 ``graph``
     The test starts node processes (through the harness or vs-run): every test under tests/graph/, and every test
-    anywhere that uses the ``ros_graph`` / ``ros_graph_factory`` fixtures (directly or through another fixture).
+    anywhere that uses the ``ros_graph`` / ``ros_graph_factory`` / ``shared_ros_graph`` fixtures (directly or
+    through another fixture).
 ``process``
     The test starts a process that is not a node graph (git, a script, ``python -c``); the test says so. A test
     with neither ``process`` nor ``graph`` that starts a process fails, in every tier, naming what it started (the
@@ -35,7 +36,7 @@ from typing import Any
 
 import pytest
 
-GRAPH_FIXTURES = frozenset({"ros_graph", "ros_graph_factory"})
+GRAPH_FIXTURES = frozenset({"ros_graph", "ros_graph_factory", "shared_ros_graph"})
 #: Document checks in modules that do not carry the ``docs`` marker themselves (by test function name; each name
 #: is defined once under tests/, tests/unit/test_tiers.py checks it).
 DOC_CHECKS = frozenset(

@@ -1,12 +1,14 @@
 """Bad input on every input topic of every node (issue #9, part 1).
 
-Each test starts one node once and fires a table of malformed messages at every topic it subscribes to,
-each case several times in a burst. Then it checks that the node is alive, that its log has a clear line
-for every kind of bad input and that the lines are throttled (``BadInput``: at most one per kind per
-period), and that nothing was acted upon: vs-sim's arm holds still (it never received a valid command),
-vs-servo answers every bad estimate / estimate without a usable joint state with q̇_d = 0 (never a
-non-finite or non-zero command), vs-recognition publishes no estimate for any bad pair, vs-mobile-target
-publishes no pose for a bad /clock. Finally a valid message shows that the node still serves.
+Each class starts one node once (its own graph, shared by the class's tests: ``shared_ros_graph``) and fires
+the cases of a table at every topic it subscribes to, each case its own test and sent several times in a burst.
+Each case checks that nothing was acted upon: vs-sim's arm holds still and no marker is placed, vs-servo
+answers every bad estimate / estimate without a usable joint state with q̇_d = 0 and keeps its valid goal,
+vs-recognition publishes no estimate for the bad pair, vs-mobile-target publishes no pose for a bad /clock; a
+bad /clock is not taken (what it would have let through is still refused) and the next valid message is served.
+The last tests of each class check the whole barrage: the node is alive, its log has a clear line for every kind
+of bad input and the lines are throttled (``BadInput``: at most one per kind per period), its /diagnostics counts
+every rejection, and a valid message shows that the node still serves.
 
 The tables (``*_CASES``) are what docs/RELIABILITY.md counts; ``-s`` prints the messages sent and the log
 lines per kind.
@@ -37,6 +39,7 @@ from vs_interfaces.contract import (
 from vs_interfaces.conversions import ndarray_to_image, ns_to_stamp, stamp_to_ns
 from vs_interfaces.msg import PoseEstimate, ServoStatus
 from vs_interfaces.paper import E1_GOAL_C_PSI_M
+from vs_interfaces.plausibility import FUTURE_STAMP_TOLERANCE_NS
 from vs_testing.node_inputs import (
     STARTUP,
     RecognitionInputs,
@@ -98,7 +101,7 @@ def check_throttled(text: str, kinds: set[str], elapsed: float) -> Counter:
 # /clock cases, shared by every node that runs on sim time: (case, Clock fields; "ahead" seconds are added to
 # the last valid clock). Every one is rejected as ``clock`` (vs_interfaces.plausibility.ClockGuard, and
 # vs_mobile_target's own checks); rclpy's time source additionally raises on the negative ones (counted as
-# callback failures: the tests expect them).
+# callback failures: each case expects them, FailureLedger).
 # --------------------------------------------------------------------------------------------------------
 CLOCK_CASES = [
     ("sec_negative", dict(sec=-1)),
@@ -110,23 +113,57 @@ CLOCK_CASES = [
     ("far_future_int32_max", dict(sec=2**31 - 1)),
     ("jump_just_over_300_s", dict(ahead=301)),
     ("jump_ahead_1000_s", dict(ahead=1000)),
-    ("jump_ahead_1e6_s", dict(ahead=1_000_000)),  # last: a node that took the bad clocks would now be here
+    ("jump_ahead_1e6_s", dict(ahead=1_000_000)),
 ]
 CLOCK_NEGATIVE = {"sec_negative", "sec_int32_min", "sec_negative_nanosec_max"}
-#: the callback failures a node reports for the bad clocks: rclpy's time source raises on each negative one
-NEGATIVE_CLOCK_FAILURES = {"ValueError": len(CLOCK_NEGATIVE) * BURST}
 
 
 def bad_clock(last_valid_ns: int, sec: int | None = None, ahead: int | None = None, nanosec: int = 0) -> Clock:
     return clock(last_valid_ns // S + ahead if ahead is not None else sec, nanosec)
 
 
-def send_bad_clocks(g, pub_clock, last_valid_ns: int, sent: Counter) -> None:
-    for _case, kw in CLOCK_CASES:
-        for _ in range(BURST):
-            pub_clock.publish(bad_clock(last_valid_ns, **kw))
-            sent["clock"] += 1
-            g.spin_for(0.03)
+def clock_ns(m: Clock) -> int:
+    return m.clock.sec * S + m.clock.nanosec
+
+
+def probe_stamp(bad: Clock, last_valid_ns: int) -> int | None:
+    """Where a bad /clock would have put a node's clock, when that is far enough ahead of the last valid clock for a
+    stamp there to be refused as from the future (FUTURE_STAMP_TOLERANCE_NS, with a second's margin); None if not."""
+    t = clock_ns(bad)
+    return t if t - last_valid_ns > FUTURE_STAMP_TOLERANCE_NS + S else None
+
+
+class FailureLedger:
+    """The callback failures a node's cases provoke on purpose (rclpy's time source raises on each negative /clock),
+    kept as the graph's exact expectation for the node: teardown fails on any other failure or another count."""
+
+    def __init__(self, g, node: str):
+        self.g, self.node, self.kinds = g, node, Counter()
+        g.expect_callback_failures(node, kinds={})
+
+    def add_negative_clocks(self, n: int) -> None:
+        self.kinds["ValueError"] += n
+        self.g.expect_callback_failures(self.node, kinds=dict(self.kinds))
+        want = dict(self.kinds)
+        try:
+            self.g.spin_until(
+                lambda: self.g.callback_failure_kinds(self.node) == want, 30, what=f"{self.node}'s failures {want}"
+            )
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\nreported: {self.g.callback_failure_kinds(self.node)}") from None
+
+
+def send_clock_case(g, pub_clock, last_valid_ns: int, case: str, kw: dict, sent: Counter) -> Clock:
+    """One /clock case, BURST times; the bad clock sent."""
+    m = bad_clock(last_valid_ns, **kw)
+    for _ in range(BURST):
+        pub_clock.publish(m)
+        sent["clock"] += 1
+        g.spin_for(0.03)
+    return m
+
+
+CLOCK_IDS = [c for c, _ in CLOCK_CASES]
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -174,120 +211,179 @@ def _goal(ns, **kw) -> PoseStamped:
     return goal(ns, E1_GOAL, **kw)
 
 
-def test_servo_holds_on_every_kind_of_bad_input(ros_graph):
-    g = ros_graph
-    cmds: dict[int, JointState] = {}
-    status: dict[int, ServoStatus] = {}
-    all_cmds: list[JointState] = []
-    g.node.create_subscription(
-        JointState,
-        TOPICS.joint_command,
-        lambda m: (cmds.__setitem__(stamp_to_ns(m.header.stamp), m), all_cmds.append(m)),
-        qos("command"),
-    )
-    g.node.create_subscription(
-        ServoStatus, TOPICS.servo_status, lambda m: status.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")
-    )
-    pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
-    pub_fjs = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
-    pub_js = g.publisher(TOPICS.joint_states, JointState, "state")
-    pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
-    pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
-    servo = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
-    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
-    g.expect_callback_failures("vs_servo", kinds=NEGATIVE_CLOCK_FAILURES)
-    pubs = (pub_clock, pub_fjs, pub_js, pub_est, pub_goal)
-    g.spin_until(
-        lambda: all(p.get_subscription_count() > 0 for p in pubs) and g.node.count_publishers(TOPICS.joint_command) > 0,
-        STARTUP,
-        what="vs-servo's topics",
-    )
-    g.spin_for(0.5)
+class ServoRig:
+    """vs-servo (goal_mode:=topic) in its own graph, with the test's publishers of its five inputs and what it
+    answered; the reference answer of a valid goal, frame and estimate first."""
 
-    def answer(ns):
-        g.spin_until(lambda: ns in cmds and ns in status, 30, what=f"the answer to the estimate stamped {ns}")
-        return np.array(cmds[ns].velocity), status[ns]
+    def __init__(self, g):
+        self.g = g
+        self.cmds: dict[int, JointState] = {}
+        self.status: dict[int, ServoStatus] = {}
+        self.all_cmds: list[JointState] = []
+        g.node.create_subscription(
+            JointState,
+            TOPICS.joint_command,
+            lambda m: (self.cmds.__setitem__(stamp_to_ns(m.header.stamp), m), self.all_cmds.append(m)),
+            qos("command"),
+        )
+        g.node.create_subscription(
+            ServoStatus,
+            TOPICS.servo_status,
+            lambda m: self.status.__setitem__(stamp_to_ns(m.header.stamp), m),
+            qos("state"),
+        )
+        self.pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
+        self.pub_fjs = g.publisher(TOPICS.frame_joint_states, JointState, "sensor")
+        self.pub_js = g.publisher(TOPICS.joint_states, JointState, "state")
+        self.pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
+        self.pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
+        self.proc = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
+        self.failures = FailureLedger(g, "vs_servo")  # nothing may raise but rclpy's time source on negative clocks
+        pubs = (self.pub_clock, self.pub_fjs, self.pub_js, self.pub_est, self.pub_goal)
+        g.spin_until(
+            lambda: (
+                all(p.get_subscription_count() > 0 for p in pubs) and g.node.count_publishers(TOPICS.joint_command) > 0
+            ),
+            STARTUP,
+            what="vs-servo's topics",
+        )
+        g.spin_for(0.5)
+        self.sent: Counter = Counter()
+        self.t0 = time.monotonic()
+        self.t = 10 * S
+        # a valid goal and a valid cycle first: the reference answer (non-zero)
+        self.pub_goal.publish(_goal(self.t))
+        g.spin_for(0.3)
+        self.frame(self.t)
+        self.pub_est.publish(_estimate(self.t))
+        self.ref_qd, self.ref_st = self.answer(self.t)
 
-    def frame(t, *, fjs=True):
-        pub_clock.publish(Clock(clock=ns_to_stamp(t)))
+    def answer(self, ns):
+        self.g.spin_until(
+            lambda: ns in self.cmds and ns in self.status, 30, what=f"the answer to the estimate stamped {ns}"
+        )
+        return np.array(self.cmds[ns].velocity), self.status[ns]
+
+    def frame(self, t, *, fjs=True):
+        self.pub_clock.publish(Clock(clock=ns_to_stamp(t)))
         if fjs:
-            pub_fjs.publish(joint_state(t))
-        g.spin_for(0.05)
+            self.pub_fjs.publish(joint_state(t))
+        self.g.spin_for(0.05)
 
-    t0 = time.monotonic()
-    t = 10 * S
-    # a valid goal and a valid cycle first: the reference answer (non-zero)
-    pub_goal.publish(_goal(t))
-    g.spin_for(0.3)
-    frame(t)
-    pub_est.publish(_estimate(t))
-    ref_qd, ref_st = answer(t)
-    assert np.linalg.norm(ref_qd) > 0.05 and ref_st.state in (0, 2), ref_st.message
+    def valid_cycle(self):
+        """The next frame with a valid estimate: its answer (q̇_d, status)."""
+        self.t += F
+        self.frame(self.t)
+        self.pub_est.publish(_estimate(self.t))
+        return self.answer(self.t)
 
-    sent = Counter()
-    # 1. bad estimates (each with a valid frame joint state): every one answered with q̇_d = 0
-    for case, kind, kw in ESTIMATE_CASES:
+    def assert_valid_goal_kept(self, why: str) -> None:
+        """A valid cycle is answered as the reference was: the same position error (the valid goal still holds)."""
+        qd, st = self.valid_cycle()
+        assert np.allclose(
+            [st.position_error.x, st.position_error.y, st.position_error.z],
+            [self.ref_st.position_error.x, self.ref_st.position_error.y, self.ref_st.position_error.z],
+            atol=1e-9,
+        ), why
+        assert np.linalg.norm(qd) > 0.0 and np.all(np.isfinite(qd))
+
+
+@pytest.fixture(scope="class")
+def servo(shared_ros_graph):
+    return ServoRig(shared_ros_graph)
+
+
+JOINT_STATE_TOPICS = [
+    (TOPICS.frame_joint_states, "pub_fjs", "frame_joint_state"),
+    (TOPICS.joint_states, "pub_js", "joint_state"),
+]
+
+
+class TestServo:
+    def test_a_valid_estimate_is_answered(self, servo):
+        assert np.linalg.norm(servo.ref_qd) > 0.05 and servo.ref_st.state in (0, 2), servo.ref_st.message
+
+    @pytest.mark.parametrize("case, kind, kw", ESTIMATE_CASES, ids=[c for c, *_ in ESTIMATE_CASES])
+    def test_a_bad_estimate_is_answered_with_zero(self, servo, case, kind, kw):
+        """Each with a valid frame joint state: answered q̇_d = 0."""
         for _ in range(BURST):
-            t += F
-            frame(t)
-            m = _estimate(t, **kw)
-            pub_est.publish(m)
-            ns = stamp_to_ns(m.header.stamp)
-            qd, st = answer(ns)
+            servo.t += F
+            servo.frame(servo.t)
+            m = _estimate(servo.t, **kw)
+            servo.pub_est.publish(m)
+            qd, st = servo.answer(stamp_to_ns(m.header.stamp))
             assert np.all(np.isfinite(qd)) and not qd.any(), f"{case}: answered {qd.tolist()} ({st.message})"
             # a bad estimate stops the arm (STOPPED); one stamped where no joint state is leaves it WAITING
             want = ServoStatus.STOPPED if kind == "estimate" else ServoStatus.WAITING
             assert st.state == want, f"{case}: state {st.state} ({st.message}), expected {want}"
-            sent[kind] += 1
-    # 2. bad frame joint states and bad /joint_states: the estimate has no usable joint state -> q̇_d = 0
-    for topic, pub, kind in (
-        (TOPICS.frame_joint_states, pub_fjs, "frame_joint_state"),
-        (TOPICS.joint_states, pub_js, "joint_state"),
-    ):
-        for case, over in JOINT_STATE_CASES:
-            for _ in range(BURST):
-                t += F
-                frame(t, fjs=False)
-                pub.publish(joint_state(t, **over))
-                g.spin_for(0.02)
-                pub_est.publish(_estimate(t))
-                qd, st = answer(t)
-                assert np.all(np.isfinite(qd)) and not qd.any(), f"{topic} {case}: answered {qd.tolist()}"
-                assert st.state == ServoStatus.WAITING, f"{topic} {case}: state {st.state} ({st.message})"
-                sent[kind] += 1
-    # 3. bad /clocks: ignored by the servo's trusted clock; a goal stamped 1000 s after the last valid clock is
-    # still "from the future" afterwards (it would not be, had the servo taken the 1e6 s jump), and is dropped
-    send_bad_clocks(g, pub_clock, t, sent)
-    pub_goal.publish(goal(t + 1000 * S, E1_START_SHIFTED))
-    sent["goal"] += 1
-    # 4. bad goals: dropped; the valid goal stays (same position error as the reference cycle)
-    for case, kw in GOAL_CASES:
-        for _ in range(BURST):
-            pub_goal.publish(_goal(t, **kw))
-            sent["goal"] += 1
-    g.spin_for(0.5)
-    t += F
-    frame(t)
-    pub_est.publish(_estimate(t))
-    qd, st = answer(t)
-    assert np.allclose(
-        [st.position_error.x, st.position_error.y, st.position_error.z],
-        [ref_st.position_error.x, ref_st.position_error.y, ref_st.position_error.z],
-        atol=1e-9,
-    ), "a bad goal replaced the valid one"
-    assert np.linalg.norm(qd) > 0.0 and np.all(np.isfinite(qd))
-    # no command ever non-finite or above the joint velocity limits
-    from vs_interfaces.kinematics import ArmKinematics
+            servo.sent[kind] += 1
 
-    vmax = ArmKinematics().velocity_limits
-    for c in all_cmds:
-        v = np.array(c.velocity)
-        assert np.all(np.isfinite(v)) and np.all(np.abs(v) <= vmax + 1e-9)
-    g.spin_for(0.5)
-    assert servo.alive()
-    lines = check_throttled(servo.log_path.read_text(), set(sent), time.monotonic() - t0)
-    counted = assert_counted(g, "vs_servo", sent)
-    print("vs-servo bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
+    @pytest.mark.parametrize(
+        "topic, pub, kind, case, over",
+        [(*tp, case, over) for tp in JOINT_STATE_TOPICS for case, over in JOINT_STATE_CASES],
+        ids=[f"{kind}-{case}" for _t, _p, kind in JOINT_STATE_TOPICS for case, _o in JOINT_STATE_CASES],
+    )
+    def test_an_estimate_without_a_usable_joint_state_is_answered_with_zero(self, servo, topic, pub, kind, case, over):
+        """A bad frame joint state or /joint_states: the estimate has no usable joint state -> q̇_d = 0."""
+        for _ in range(BURST):
+            servo.t += F
+            servo.frame(servo.t, fjs=False)
+            getattr(servo, pub).publish(joint_state(servo.t, **over))
+            servo.g.spin_for(0.02)
+            servo.pub_est.publish(_estimate(servo.t))
+            qd, st = servo.answer(servo.t)
+            assert np.all(np.isfinite(qd)) and not qd.any(), f"{topic} {case}: answered {qd.tolist()}"
+            assert st.state == ServoStatus.WAITING, f"{topic} {case}: state {st.state} ({st.message})"
+            servo.sent[kind] += 1
+
+    @pytest.mark.parametrize("case, kw", CLOCK_CASES, ids=CLOCK_IDS)
+    def test_a_bad_clock_is_not_taken(self, servo, case, kw):
+        """Ignored by the servo's trusted clock: a goal stamped where this clock would have put it is still "from
+        the future" afterwards (it would not be, had the servo taken the clock) and is dropped; the next valid
+        estimate is answered as before."""
+        bad = send_clock_case(servo.g, servo.pub_clock, servo.t, case, kw, servo.sent)
+        if case in CLOCK_NEGATIVE:
+            servo.failures.add_negative_clocks(BURST)
+        probe = probe_stamp(bad, servo.t)
+        if probe is not None:
+            servo.pub_goal.publish(goal(probe, E1_START_SHIFTED))
+            servo.sent["goal"] += 1
+            servo.g.spin_for(0.3)
+        try:
+            servo.assert_valid_goal_kept(f"{case}: the goal stamped {probe} ns replaced the valid one")
+        except AssertionError:
+            servo.pub_goal.publish(_goal(servo.t))  # the valid goal again, for the cases after this one
+            raise
+
+    @pytest.mark.parametrize("case, kw", GOAL_CASES, ids=[c for c, _ in GOAL_CASES])
+    def test_a_bad_goal_is_dropped(self, servo, case, kw):
+        """The valid goal stays: the next valid cycle has the reference cycle's position error."""
+        for _ in range(BURST):
+            servo.pub_goal.publish(_goal(servo.t, **kw))
+            servo.sent["goal"] += 1
+        servo.g.spin_for(0.3)
+        try:
+            servo.assert_valid_goal_kept(f"{case}: a bad goal replaced the valid one")
+        except AssertionError:
+            servo.pub_goal.publish(_goal(servo.t))
+            raise
+
+    def test_no_command_was_ever_non_finite_or_above_the_joint_velocity_limits(self, servo):
+        from vs_interfaces.kinematics import ArmKinematics
+
+        vmax = ArmKinematics().velocity_limits
+        assert servo.all_cmds
+        for c in servo.all_cmds:
+            v = np.array(c.velocity)
+            assert np.all(np.isfinite(v)) and np.all(np.abs(v) <= vmax + 1e-9), v.tolist()
+
+    def test_alive_every_kind_logged_throttled_and_counted(self, servo):
+        g, sent = servo.g, servo.sent
+        g.spin_for(0.5)
+        assert servo.proc.alive()
+        lines = check_throttled(servo.proc.log_path.read_text(), set(sent), time.monotonic() - servo.t0)
+        counted = assert_counted(g, "vs_servo", sent)
+        print("vs-servo bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -329,77 +425,115 @@ def _marker(ns, frame_id=FRAME_WORLD, **kw) -> PoseStamped:
     return stamped_pose(PoseStamped(), ns, [1.3, 0.0, 0.5, 0.0, 0.0, 0.0], frame_id, **kw)
 
 
-def test_sim_arm_holds_on_every_kind_of_bad_input(ros_graph):
-    g = ros_graph
-    states: list[JointState] = []
-    gt_m: list[PoseStamped] = []
-    sim_now = [0]
-    g.node.create_subscription(JointState, TOPICS.joint_states, states.append, qos("state"))
-    g.node.create_subscription(PoseStamped, TOPICS.gt_w_T_m, gt_m.append, qos("state"))
-    g.node.create_subscription(
-        Clock, TOPICS.clock, lambda m: sim_now.__setitem__(0, stamp_to_ns(m.clock)), qos("clock")
-    )
-    pub_cmd = g.publisher(TOPICS.joint_command, JointState, "command")
-    pub_marker = g.publisher(TOPICS.mobile_w_T_m, PoseStamped, "state")
-    sim = g.start_node("vs-sim", params={"clock_mode": "realtime", "marker_source": "topic"}, name="sim")
-    g.spin_until(
-        lambda: sim_now[0] > 1 * S and pub_cmd.get_subscription_count() > 0 and pub_marker.get_subscription_count() > 0,
-        STARTUP,
-        what="vs-sim running with its subscriptions",
-    )
-    g.spin_until(lambda: sim_now[0] > 4 * S, STARTUP, what="4 s of sim time (the arm settled)")
-    t0 = time.monotonic()
-    n_before = len(states)
-    sent = Counter()
-    for case, kind, kw in COMMAND_CASES:
+class SimRig:
+    """vs-sim in realtime with the marker from the topic, in its own graph, settled for 4 s of sim time; what it
+    publishes (joint states, the ground-truth marker pose, the clock)."""
+
+    def __init__(self, g):
+        self.g = g
+        self.states: list[JointState] = []
+        self.gt_m: list[PoseStamped] = []
+        self.sim_now = [0]
+        g.node.create_subscription(JointState, TOPICS.joint_states, self.states.append, qos("state"))
+        g.node.create_subscription(PoseStamped, TOPICS.gt_w_T_m, self.gt_m.append, qos("state"))
+        g.node.create_subscription(
+            Clock, TOPICS.clock, lambda m: self.sim_now.__setitem__(0, stamp_to_ns(m.clock)), qos("clock")
+        )
+        self.pub_cmd = g.publisher(TOPICS.joint_command, JointState, "command")
+        self.pub_marker = g.publisher(TOPICS.mobile_w_T_m, PoseStamped, "state")
+        self.proc = g.start_node("vs-sim", params={"clock_mode": "realtime", "marker_source": "topic"}, name="sim")
+        g.spin_until(
+            lambda: (
+                self.sim_now[0] > 1 * S
+                and self.pub_cmd.get_subscription_count() > 0
+                and self.pub_marker.get_subscription_count() > 0
+            ),
+            STARTUP,
+            what="vs-sim running with its subscriptions",
+        )
+        g.spin_until(lambda: self.sim_now[0] > 4 * S, STARTUP, what="4 s of sim time (the arm settled)")
+        self.t0 = time.monotonic()
+        self.n_before = len(self.states)
+        self.sent: Counter = Counter()
+
+    def after_burst(self, n: int, states: int = 30) -> list[JointState]:
+        """The joint states from just before the burst (the first ``n``) until ``states`` more have come."""
+        self.g.spin_until(lambda: len(self.states) >= n + states, 30, what=f"{states} joint states after the burst")
+        return self.states[max(0, n - 5) :]
+
+
+def assert_held(held: list[JointState], what: str) -> None:
+    qd = np.array([m.velocity for m in held])
+    q = np.array([m.position for m in held])
+    assert np.abs(qd).max() < 0.01, f"the arm moved on {what}: max |q̇| = {np.abs(qd).max():.4f} rad/s"
+    assert np.abs(q - q[0]).max() < 2e-3, f"the arm moved on {what}: max |Δq| = {np.abs(q - q[0]).max():.4f} rad"
+
+
+@pytest.fixture(scope="class")
+def sim(shared_ros_graph):
+    return SimRig(shared_ros_graph)
+
+
+class TestSim:
+    @pytest.mark.parametrize("case, kind, kw", COMMAND_CASES, ids=[c for c, *_ in COMMAND_CASES])
+    def test_a_bad_command_does_not_move_the_arm(self, sim, case, kind, kw):
+        n = len(sim.states)
         for _ in range(BURST):
             m = JointState()
-            m.header.stamp = ns_to_stamp(max(0, sim_now[0] + kw.get("stamp", 0)))
+            m.header.stamp = ns_to_stamp(max(0, sim.sim_now[0] + kw.get("stamp", 0)))
             if "sec" in kw:
                 m.header.stamp.sec = kw["sec"]
             m.name, m.velocity = kw["name"], [float(v) for v in kw["velocity"]]
-            pub_cmd.publish(m)
-            sent[kind] += 1
-            g.spin_for(0.03)
-    for case, kw in MARKER_CASES:
+            sim.pub_cmd.publish(m)
+            sim.sent[kind] += 1
+            sim.g.spin_for(0.03)
+        assert_held(sim.after_burst(n), case)
+
+    @pytest.mark.parametrize("case, kw", MARKER_CASES, ids=[c for c, _ in MARKER_CASES])
+    def test_a_bad_marker_pose_is_not_placed(self, sim, case, kw):
+        n = len(sim.states)
         for _ in range(BURST):
-            pub_marker.publish(_marker(sim_now[0], **kw))
-            sent["marker_pose"] += 1
-            g.spin_for(0.03)
-    g.spin_for(1.5)
-    # the arm held: never moved on any of them
-    held = states[n_before - 10 :]
-    qd = np.array([m.velocity for m in held])
-    q = np.array([m.position for m in held])
-    assert len(held) > 50
-    assert np.abs(qd).max() < 0.01, f"the arm moved on bad commands: max |q̇| = {np.abs(qd).max():.4f} rad/s"
-    assert np.abs(q - q[0]).max() < 2e-3
-    # no marker was placed from a bad pose (ground truth shows only finite, valid poses, if any)
-    assert not gt_m, f"a bad marker pose was rendered: {gt_m[-1]}"
-    # still serving: a valid marker pose is placed, a valid command moves W2
-    pub_marker.publish(_marker(sim_now[0]))
-    g.spin_until(lambda: len(gt_m) > 0, 30, what="the valid marker pose rendered")
-    assert gt_m[-1].pose.position.x == pytest.approx(1.3)
-    # ... and a valid command still moves the arm: W2 at 0.3 rad/s for 0.5 s (commands act on arrival in
-    # realtime; each is stamped now, so it is fresh), the other joints at 0
-    w2 = SEVEN.index("W2")
-    n_valid = len(states)
-    q_w2_before = states[-1].position[w2]
-    for _ in range(25):
-        m = JointState()
-        m.header.stamp = ns_to_stamp(sim_now[0])
-        m.name, m.velocity = SEVEN, [0.3 if k == w2 else 0.0 for k in range(7)]
-        pub_cmd.publish(m)
-        g.spin_for(0.02)
-    moved = states[n_valid:]
-    peak_w2 = max(abs(m.velocity[w2]) for m in moved)
-    others = max(abs(v) for m in moved for k, v in enumerate(m.velocity) if k != w2)
-    assert peak_w2 > 0.1, f"a valid command after the bad ones did not move W2 (peak |q̇_W2| {peak_w2:.4f} rad/s)"
-    assert abs(moved[-1].position[w2] - q_w2_before) > 0.01 and others < 0.05
-    assert sim.alive()
-    lines = check_throttled(sim.log_path.read_text(), set(sent), time.monotonic() - t0)
-    counted = assert_counted(g, "vs_sim", sent)
-    print("vs-sim bad inputs sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
+            sim.pub_marker.publish(_marker(sim.sim_now[0], **kw))
+            sim.sent["marker_pose"] += 1
+            sim.g.spin_for(0.03)
+        assert_held(sim.after_burst(n), case)
+        # no marker was placed from a bad pose (ground truth shows only valid poses, and none was sent yet)
+        assert not sim.gt_m, f"{case}: a bad marker pose was rendered: {sim.gt_m[-1]}"
+
+    def test_the_arm_held_through_the_whole_barrage(self, sim):
+        sim.g.spin_for(1.5)
+        held = sim.states[max(0, sim.n_before - 10) :]
+        assert len(held) > 50
+        assert_held(held, "the bad commands and marker poses")
+        assert not sim.gt_m, f"a bad marker pose was rendered: {sim.gt_m[-1] if sim.gt_m else None}"
+
+    def test_a_valid_marker_pose_and_a_valid_command_are_still_served(self, sim):
+        g, states = sim.g, sim.states
+        sim.pub_marker.publish(_marker(sim.sim_now[0]))
+        g.spin_until(lambda: len(sim.gt_m) > 0, 30, what="the valid marker pose rendered")
+        assert sim.gt_m[-1].pose.position.x == pytest.approx(1.3)
+        # ... and a valid command still moves the arm: W2 at 0.3 rad/s for 0.5 s (commands act on arrival in
+        # realtime; each is stamped now, so it is fresh), the other joints at 0
+        w2 = SEVEN.index("W2")
+        n_valid = len(states)
+        q_w2_before = states[-1].position[w2]
+        for _ in range(25):
+            m = JointState()
+            m.header.stamp = ns_to_stamp(sim.sim_now[0])
+            m.name, m.velocity = SEVEN, [0.3 if k == w2 else 0.0 for k in range(7)]
+            sim.pub_cmd.publish(m)
+            g.spin_for(0.02)
+        moved = states[n_valid:]
+        peak_w2 = max(abs(m.velocity[w2]) for m in moved)
+        others = max(abs(v) for m in moved for k, v in enumerate(m.velocity) if k != w2)
+        assert peak_w2 > 0.1, f"a valid command after the bad ones did not move W2 (peak |q̇_W2| {peak_w2:.4f} rad/s)"
+        assert abs(moved[-1].position[w2] - q_w2_before) > 0.01 and others < 0.05
+
+    def test_alive_every_kind_logged_throttled_and_counted(self, sim):
+        assert sim.proc.alive()
+        lines = check_throttled(sim.proc.log_path.read_text(), set(sim.sent), time.monotonic() - sim.t0)
+        counted = assert_counted(sim.g, "vs_sim", sim.sent)
+        print("vs-sim bad inputs sent per kind:", dict(sim.sent), "log lines:", dict(lines), "counted:", counted)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -523,54 +657,99 @@ def _bad_infos(l: CameraInfo, r: CameraInfo, case: str):
     return l, r
 
 
-def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, scene_images):
-    g = ros_graph
-    rig, (left, right) = scene_images
-    inp = RecognitionInputs(g, rig, left, right)
-    estimates: dict[int, PoseEstimate] = {}
-    sub = g.node.create_subscription(
-        PoseEstimate, TOPICS.pose_estimate, lambda m: estimates.setdefault(stamp_to_ns(m.header.stamp), m), qos("state")
-    )
-    rec = g.start_node("vs-recognition", name="rec")
-    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
-    g.expect_callback_failures("vs_recognition", kinds=NEGATIVE_CLOCK_FAILURES)
-    inp.wait_subscribed(lambda: sub.get_publisher_count() > 0 and inp.pub_clock.get_subscription_count() > 0)
-    imgs, frame = inp.images, inp.frame
+class RecognitionRig:
+    """vs-recognition in its own graph, fed by the test (RecognitionInputs) with the marker rendered at E1's start;
+    every estimate it published, by stamp, and the stamps of every bad pair sent."""
 
-    def served(t):
-        g.spin_until(lambda: t in estimates, 30, what=f"the estimate stamped {t}")
-        return estimates[t]
+    def __init__(self, g, scene_images):
+        self.g = g
+        rig, (self.left, self.right) = scene_images
+        self.inp = RecognitionInputs(g, rig, self.left, self.right)
+        self.estimates: dict[int, PoseEstimate] = {}
+        sub = g.node.create_subscription(
+            PoseEstimate,
+            TOPICS.pose_estimate,
+            lambda m: self.estimates.setdefault(stamp_to_ns(m.header.stamp), m),
+            qos("state"),
+        )
+        self.proc = g.start_node("vs-recognition", name="rec")
+        self.failures = FailureLedger(g, "vs_recognition")
+        self.inp.wait_subscribed(
+            lambda: sub.get_publisher_count() > 0 and self.inp.pub_clock.get_subscription_count() > 0
+        )
+        self.t0 = time.monotonic()
+        self.t = 100 * F
+        self.inp.infos(self.t)
+        self.inp.frame(self.t)
+        self.gen0 = self.served(self.t).generation
+        self.bad_stamps: list[int] = []
+        self.sent: Counter = Counter()
 
-    def stamped(img: Image, sec: int, nanosec: int) -> Image:
-        img.header.stamp.sec, img.header.stamp.nanosec = sec, nanosec
-        return img
+    def served(self, t):
+        self.g.spin_until(lambda: t in self.estimates, 30, what=f"the estimate stamped {t}")
+        return self.estimates[t]
 
-    t0 = time.monotonic()
-    t = 100 * F
-    inp.infos(t)
-    frame(t)
-    gen0 = served(t).generation
-    bad_stamps: list[int] = []
-    sent = Counter()
-    # 1. one bad image per pair (left or right), each kind
-    for case in IMAGE_CASES:
+    def next_pair_served(self, *, infos: bool = False) -> PoseEstimate:
+        """A valid pair at the next frame (with valid camera infos before it when ``infos``) is served."""
+        self.t += F
+        if infos:
+            self.inp.infos(self.t)
+            self.g.spin_for(0.2)
+        self.inp.frame(self.t)
+        return self.served(self.t)
+
+    def assert_none_leaked(self, since: int, case: str) -> None:
+        leaked = sorted(set(self.bad_stamps[since:]) & set(self.estimates))
+        assert not leaked, f"{case}: estimates were published for the bad pairs stamped {leaked}"
+
+
+def _stamped(img: Image, sec: int, nanosec: int) -> Image:
+    img.header.stamp.sec, img.header.stamp.nanosec = sec, nanosec
+    return img
+
+
+@pytest.fixture(scope="class")
+def recognition(shared_ros_graph, scene_images):
+    return RecognitionRig(shared_ros_graph, scene_images)
+
+
+REC_JOINT_STATE_CASES = [
+    (case, over)
+    for case, over in JOINT_STATE_CASES
+    # the recogniser takes q, q̇ as measured: the two absurd-magnitude cases are not bad input for it
+    if case not in ("velocity_absurd_1e9", "position_absurd_1e6_rad")
+]
+
+
+class TestRecognition:
+    @pytest.mark.parametrize("case", IMAGE_CASES)
+    def test_a_bad_image_gets_no_estimate(self, recognition, case):
+        """One bad image per pair, left or right; the next valid pair is served."""
+        r, since = recognition, len(recognition.bad_stamps)
         for k in range(BURST):
-            t += F
-            li, ri = imgs(t)
+            r.t += F
+            li, ri = r.inp.images(r.t)
             if k % 2:
-                frame(t, r_img=_bad_image(ri, case))
+                r.inp.frame(r.t, r_img=_bad_image(ri, case))
             else:
-                frame(t, l_img=_bad_image(li, case))
-            bad_stamps.append(t)
-            sent["frame_id" if case == "frame_id_unknown" else "frame"] += 1
-    # 2. whole-pair cases
-    for case, kind in PAIR_CASES:
+                r.inp.frame(r.t, l_img=_bad_image(li, case))
+            r.bad_stamps.append(r.t)
+            r.sent["frame_id" if case == "frame_id_unknown" else "frame"] += 1
+        r.next_pair_served()
+        r.assert_none_leaked(since, case)
+
+    @pytest.mark.parametrize("case, kind", PAIR_CASES, ids=[c for c, _ in PAIR_CASES])
+    def test_a_bad_pair_gets_no_estimate(self, recognition, case, kind):
+        """Whole-pair cases; the next valid pair is served (and makes lone images unpairable)."""
+        r, since = recognition, len(recognition.bad_stamps)
+        inp, imgs, frame = r.inp, r.inp.images, r.inp.frame
         for _ in range(BURST):
-            t += F
+            r.t += F
+            t = r.t
             li, ri = imgs(t)
             half = [
                 ndarray_to_image(np.ascontiguousarray(a[::2, ::2]), ns_to_stamp(t), f)
-                for a, f in ((left, FRAME_CAMERA_LEFT), (right, FRAME_CAMERA_RIGHT))
+                for a, f in ((r.left, FRAME_CAMERA_LEFT), (r.right, FRAME_CAMERA_RIGHT))
             ]
             if case == "left_right_sizes_differ":
                 frame(t, r_img=half[1])
@@ -580,134 +759,188 @@ def test_recognition_publishes_nothing_on_every_kind_of_bad_input(ros_graph, sce
                 far = t + 1_000_000 * S
                 fl, fr = imgs(far)
                 frame(t, l_img=fl, r_img=fr)
-                bad_stamps.append(far)
+                r.bad_stamps.append(far)
             elif case == "stamp_older_than_last_pair":
                 ol, orr = imgs(50 * F)
                 frame(t, l_img=ol, r_img=orr)
-                bad_stamps.append(50 * F)
+                r.bad_stamps.append(50 * F)
             elif case in ("right_image_never_comes", "left_image_never_comes"):
                 inp.pub_clock.publish(clock(t // S, t % S))
                 inp.pubs["left" if case.startswith("right") else "right"].publish(
                     li if case.startswith("right") else ri
                 )
-                g.spin_for(0.05)
+                r.g.spin_for(0.05)
             elif case == "left_right_stamps_differ":  # the right image half a frame later: no partner either
                 frame(t, r_img=imgs(t + F // 2)[1])
-                bad_stamps.append(t + F // 2)
+                r.bad_stamps.append(t + F // 2)
             elif case == "left_image_twice":  # the second left image of a stamp is dropped; the pair is served
                 inp.pubs["left"].publish(imgs(t)[0])
                 frame(t)
-                served(t)
-                sent[kind] += 1
+                r.served(t)
+                r.sent[kind] += 1
                 continue
             elif case == "stamp_negative":
-                frame(t, l_img=stamped(li, -1, 0), r_img=stamped(ri, -1, 0))
+                frame(t, l_img=_stamped(li, -1, 0), r_img=_stamped(ri, -1, 0))
             elif case == "nanosec_not_normalised":
                 sec = t // S
-                frame(t, l_img=stamped(li, sec, 2_000_000_000), r_img=stamped(ri, sec, 2_000_000_000))
-                bad_stamps.append(sec * S + 2_000_000_000)
+                frame(t, l_img=_stamped(li, sec, 2_000_000_000), r_img=_stamped(ri, sec, 2_000_000_000))
+                r.bad_stamps.append(sec * S + 2_000_000_000)
             elif case == "frame_ids_swapped":
                 li.header.frame_id, ri.header.frame_id = FRAME_CAMERA_RIGHT, FRAME_CAMERA_LEFT
                 frame(t, l_img=li, r_img=ri)
-            bad_stamps.append(t)
-            sent[kind] += 1
-        if kind == "unpaired":
-            t += F
-            frame(t)  # the pair that makes the lone images unpairable
-            served(t)
-    # 3. bad camera infos: the next pair is skipped; valid infos again afterwards
-    for case, kind in INFO_CASES:
+            r.bad_stamps.append(t)
+            r.sent[kind] += 1
+        r.next_pair_served()
+        r.assert_none_leaked(since, case)
+
+    @pytest.mark.parametrize("case, kind", INFO_CASES, ids=[c for c, _ in INFO_CASES])
+    def test_bad_camera_infos_skip_the_pair_until_valid_ones_come(self, recognition, case, kind):
+        """The pair after bad camera infos is skipped (``frame_id``: the infos are dropped on arrival and the valid
+        ones before them stay in use); with valid infos again the next pair is served."""
+        r, since = recognition, len(recognition.bad_stamps)
         for _ in range(BURST):
-            t += F
-            inp.infos(t, lambda l_, r_: _bad_infos(l_, r_, case))
-            g.spin_for(0.05)
-            frame(t)
+            r.t += F
+            r.inp.infos(r.t, lambda l_, r_: _bad_infos(l_, r_, case))
+            r.g.spin_for(0.05)
+            r.inp.frame(r.t)
             if kind != "frame_id":  # stored; the pair that needs them is skipped (frame_id: dropped on arrival)
-                bad_stamps.append(t)
-            sent[kind] += 1
-        inp.infos(t)
-    g.spin_for(0.3)
-    # 4. bad frame joint states: rejected; the pair is still served (MFF skipped for it or the next)
-    js_stamps = []
-    for case, over in JOINT_STATE_CASES:
-        if case == "velocity_absurd_1e9" or case == "position_absurd_1e6_rad":
-            continue  # see below: the recogniser takes q, q̇ as measured (checked separately)
+                r.bad_stamps.append(r.t)
+            r.sent[kind] += 1
+        r.next_pair_served(infos=True)
+        r.assert_none_leaked(since, case)
+        if kind == "frame_id":  # dropped on arrival: each pair of the burst was served with the valid infos
+            assert all(t in r.estimates for t in range(r.t - BURST * F, r.t, F)), case
+
+    @pytest.mark.parametrize("case, over", REC_JOINT_STATE_CASES, ids=[c for c, _ in REC_JOINT_STATE_CASES])
+    def test_a_bad_frame_joint_state_is_rejected_and_the_pair_still_served(self, recognition, case, over):
+        """Rejected; the pair is still served (MFF skipped for it or the next)."""
+        r = recognition
+        stamps = []
         for _ in range(BURST):
-            t += F
-            frame(t, js=joint_state(t, **over))
-            js_stamps.append(t)
-            sent["joint_state"] += 1
-    for ts in js_stamps:
-        served(ts)
-    # 5. bad /clocks: ignored by the trusted clock; a pair stamped 1000 s after the last valid clock is still
-    # "from the future" afterwards (it would not be, had the node taken the 1e6 s jump) and gets no estimate
-    send_bad_clocks(g, inp.pub_clock, t, sent)
-    fut = t + 1000 * S
-    fl, fr = imgs(fut)
-    inp.pubs["left"].publish(fl)
-    inp.pubs["right"].publish(fr)
-    bad_stamps.append(fut)
-    sent["future_stamp"] += 1
-    # 6. still serving, the population kept: the bad pairs consumed no generation
-    t += F
-    inp.infos(t)
-    g.spin_for(0.2)
-    frame(t)
-    last = served(t)
-    g.spin_for(1.0)
-    leaked = sorted(set(bad_stamps) & set(estimates))
-    assert not leaked, f"estimates were published for bad pairs stamped {leaked}"
-    assert last.generation == gen0 + len(estimates) - 1, "a bad pair consumed a generation"
-    assert all(np.isfinite([e.pose.position.x, e.pose.position.y, e.pose.position.z]).all() for e in estimates.values())
-    assert rec.alive()
-    kinds = set(sent) | {"mff_skipped"}
-    lines = check_throttled(rec.log_path.read_text(), kinds, time.monotonic() - t0)
-    counted = assert_counted(g, "vs_recognition", sent)
-    print(
-        "vs-recognition bad inputs sent per kind:",
-        dict(sent),
-        "log lines:",
-        dict(lines),
-        "counted:",
-        counted,
-        "estimates:",
-        len(estimates),
-    )
+            r.t += F
+            r.inp.frame(r.t, js=joint_state(r.t, **over))
+            stamps.append(r.t)
+            r.sent["joint_state"] += 1
+        for ts in stamps:
+            r.served(ts)
+
+    @pytest.mark.parametrize("case, kw", CLOCK_CASES, ids=CLOCK_IDS)
+    def test_a_bad_clock_is_not_taken(self, recognition, case, kw):
+        """Ignored by the trusted clock: a pair stamped where this clock would have put it is still "from the
+        future" afterwards (it would not be, had the node taken the clock) and gets no estimate; the next valid
+        pair is served."""
+        r, since = recognition, len(recognition.bad_stamps)
+        bad = send_clock_case(r.g, r.inp.pub_clock, r.t, case, kw, r.sent)
+        if case in CLOCK_NEGATIVE:
+            r.failures.add_negative_clocks(BURST)
+        probe = probe_stamp(bad, r.t)
+        if probe is not None:
+            fl, fr = r.inp.images(probe)
+            r.inp.pubs["left"].publish(fl)
+            r.inp.pubs["right"].publish(fr)
+            r.bad_stamps.append(probe)
+            r.sent["future_stamp"] += 1
+            r.g.spin_for(0.3)
+        r.next_pair_served()
+        r.assert_none_leaked(since, case)
+
+    def test_no_bad_pair_got_an_estimate_or_consumed_a_generation(self, recognition):
+        r = recognition
+        last = r.next_pair_served(infos=True)
+        r.g.spin_for(1.0)
+        r.assert_none_leaked(0, "every case")
+        assert last.generation == r.gen0 + len(r.estimates) - 1, "a bad pair consumed a generation"
+        assert all(
+            np.isfinite([e.pose.position.x, e.pose.position.y, e.pose.position.z]).all() for e in r.estimates.values()
+        )
+
+    def test_alive_every_kind_logged_throttled_and_counted(self, recognition):
+        r = recognition
+        assert r.proc.alive()
+        kinds = set(r.sent) | ({"mff_skipped"} if r.sent["joint_state"] else set())
+        lines = check_throttled(r.proc.log_path.read_text(), kinds, time.monotonic() - r.t0)
+        counted = assert_counted(r.g, "vs_recognition", r.sent)
+        print(
+            "vs-recognition bad inputs sent per kind:",
+            dict(r.sent),
+            "log lines:",
+            dict(lines),
+            "counted:",
+            counted,
+            "estimates:",
+            len(r.estimates),
+        )
 
 
 # --------------------------------------------------------------------------------------------------------
 # vs-mobile-target: its only input is /clock
 # --------------------------------------------------------------------------------------------------------
-def test_mobile_target_drops_bad_clocks(ros_graph):
-    g = ros_graph
-    poses: list[PoseStamped] = []
-    sub = g.node.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, poses.append, qos("state"))
-    pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
-    node = g.start_node("vs-mobile-target", name="mobile")
-    # rclpy's own time source raises on the negative /clocks, and nothing else may raise
-    g.expect_callback_failures("vs_mobile_target", kinds=NEGATIVE_CLOCK_FAILURES)
-    g.spin_until(
-        lambda: pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0,
-        STARTUP,
-        what="vs-mobile-target's topics",
-    )
-    g.spin_for(0.5)
-    t0 = time.monotonic()
-    pub_clock.publish(Clock(clock=ns_to_stamp(S)))
-    g.spin_until(lambda: len(poses) >= 1, 30, what="the pose for t = 1 s")
-    sent = Counter()
-    send_bad_clocks(g, pub_clock, S, sent)
-    g.spin_for(1.0)
-    stamps = [stamp_to_ns(p.header.stamp) for p in poses]
-    assert stamps == [S], f"poses published for bad clocks: {stamps}"
-    pub_clock.publish(Clock(clock=ns_to_stamp(S + F)))
-    g.spin_until(lambda: len(poses) >= 2, 30, what="the pose for the next valid clock")
-    assert stamp_to_ns(poses[-1].header.stamp) == S + F
-    assert node.alive()
-    text = node.log_path.read_text()
-    lines = tagged_lines(text)
-    assert lines["clock"] >= 1 and any(k.startswith("callback:") for k in lines), dict(lines)
-    assert all(n <= 1 + math.ceil((time.monotonic() - t0) / 2.0) for n in lines.values()), dict(lines)
-    # every bad clock counted: the negative ones also by the node itself (not only by rclpy's time source)
-    counted = assert_counted(g, "vs_mobile_target", sent)
-    print("vs-mobile-target bad clocks sent per kind:", dict(sent), "log lines:", dict(lines), "counted:", counted)
+class MobileRig:
+    """vs-mobile-target in its own graph (its only input is /clock), with its pose for t = 1 s published."""
+
+    def __init__(self, g):
+        self.g = g
+        self.poses: list[PoseStamped] = []
+        sub = g.node.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, self.poses.append, qos("state"))
+        self.pub_clock = g.publisher(TOPICS.clock, Clock, "clock")
+        self.proc = g.start_node("vs-mobile-target", name="mobile")
+        self.failures = FailureLedger(g, "vs_mobile_target")
+        g.spin_until(
+            lambda: self.pub_clock.get_subscription_count() > 0 and sub.get_publisher_count() > 0,
+            STARTUP,
+            what="vs-mobile-target's topics",
+        )
+        g.spin_for(0.5)
+        self.t0 = time.monotonic()
+        self.t = S
+        self.pub_clock.publish(Clock(clock=ns_to_stamp(self.t)))
+        g.spin_until(lambda: len(self.poses) >= 1, 30, what="the pose for t = 1 s")
+        self.sent: Counter = Counter()
+
+    def stamps(self) -> list[int]:
+        return [stamp_to_ns(p.header.stamp) for p in self.poses]
+
+
+@pytest.fixture(scope="class")
+def mobile(shared_ros_graph):
+    return MobileRig(shared_ros_graph)
+
+
+class TestMobileTarget:
+    def test_a_valid_clock_gets_its_pose(self, mobile):
+        assert mobile.stamps()[:1] == [S]
+
+    @pytest.mark.parametrize("case, kw", CLOCK_CASES, ids=CLOCK_IDS)
+    def test_a_bad_clock_gets_no_pose_and_the_next_valid_one_is_served(self, mobile, case, kw):
+        g, before = mobile.g, mobile.stamps()
+        send_clock_case(g, mobile.pub_clock, mobile.t, case, kw, mobile.sent)
+        if case in CLOCK_NEGATIVE:
+            mobile.failures.add_negative_clocks(BURST)
+        g.spin_for(0.5)
+        assert mobile.stamps() == before, f"{case}: poses published for bad clocks: {mobile.stamps()[len(before) :]}"
+        mobile.t += F
+        mobile.pub_clock.publish(Clock(clock=ns_to_stamp(mobile.t)))
+        g.spin_until(lambda: len(mobile.poses) > len(before), 30, what="the pose for the next valid clock")
+        assert mobile.stamps()[len(before) :] == [mobile.t]
+
+    def test_alive_every_kind_logged_throttled_and_counted(self, mobile):
+        assert mobile.proc.alive()
+        text = mobile.proc.log_path.read_text()
+        lines = tagged_lines(text)
+        if mobile.sent:
+            assert lines["clock"] >= 1, dict(lines)
+        if mobile.failures.kinds:  # rclpy's time source raised on the negative clocks: logged as callback failures
+            assert any(k.startswith("callback:") for k in lines), dict(lines)
+        assert all(n <= 1 + math.ceil((time.monotonic() - mobile.t0) / THROTTLE_PERIOD) for n in lines.values()), dict(
+            lines
+        )
+        # every bad clock counted: the negative ones also by the node itself (not only by rclpy's time source)
+        counted = assert_counted(mobile.g, "vs_mobile_target", mobile.sent)
+        print(
+            "vs-mobile-target bad clocks sent per kind:",
+            dict(mobile.sent),
+            "log lines:",
+            dict(lines),
+            "counted:",
+            counted,
+        )
