@@ -28,6 +28,7 @@ Usable outside pytest too: ``with RosGraph() as g: ...``.
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -79,6 +80,20 @@ class RosGraph(ProcessGraph):
         if Path(exe).name == "vs-sim" and "startup_wait_for_nodes" not in (params or {}):
             params = {**(params or {}), "startup_wait_for_nodes": [self.node.get_name()]}
         return super().start_node(exe, params, **kw)
+
+    def run_to_exit(self, exe: str, params: dict | None = None, *, name: str, timeout: float = 120.0):
+        """Start a node that is expected to exit on its own (e.g. refusing bad parameters) and wait for it; it is
+        then taken out of the graph (its exit is the outcome under test, not a dead node), so the graph serves the
+        next test. One still running after ``timeout`` s is stopped, and that is a failure."""
+        node = self.start_node(exe, params, name=name)
+        try:
+            node.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            node.stop()
+            raise AssertionError(f"{name} ({exe}) still running after {timeout:.0f} s:\n{node.log_tail()}") from None
+        finally:
+            self.nodes.pop(name, None)
+        return node
 
     # -- health -------------------------------------------------------------------------------------------
     def _on_diagnostics(self, msg) -> None:

@@ -88,93 +88,100 @@ class Client:
         return DecoderFactory().decoder_for("cdr", schema)
 
 
-def test_client_decodes_what_the_graph_published(ros_graph):
-    g = ros_graph
-    node, host, port = _start(g)
-    assert host == "127.0.0.1"
-    pub = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
-    latched = g.node.create_publisher(
-        String,
-        TOPICS.robot_description,
-        QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
-    )
-    latched.publish(String(data="<robot name='x'/>"))
-    g.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=60, what="vs-foxglove to subscribe")
-    c = Client(f"ws://127.0.0.1:{port}")
-    c.pump_until(lambda _o: c.info is not None and TOPICS.servo_goal in c.channels)
-    assert c.info["capabilities"] == [] or not set(c.info["capabilities"]) & {
-        "clientPublish",
-        "parameters",
-        "parametersSubscribe",
-        "services",
-    }
-    c.subscribe(TOPICS.servo_goal, 7)
-    c.subscribe(TOPICS.robot_description, 8)
-    sent = {}
-    got = {}
-    dec = c.decoder(TOPICS.servo_goal)
-    k = 0
-    end = time.monotonic() + 60
-    while len([k for k in got if k != "desc"]) < 5 and time.monotonic() < end:
-        k += 1
-        m = PoseStamped()
-        m.header.frame_id = "camera"
-        m.header.stamp.sec = k
-        m.pose.position.z = 0.5 + 0.01 * k
-        m.pose.orientation.w = 1.0
-        pub.publish(m)
-        sent[k] = m
-        g.spin_for(0.1)
-        try:
-            frames = c.pump_until(lambda o: len(o) >= 1, timeout=0.5)
-        except AssertionError:
-            continue
-        for b in frames:
-            assert b[0] == 0x01  # MessageData
-            sub_id = int.from_bytes(b[1:5], "little")
-            if sub_id == 7:
-                msg = dec(b[13:])
-                got[msg.header.stamp.sec] = msg
-            elif sub_id == 8:
-                got_desc = c.decoder(TOPICS.robot_description)(b[13:])
-                assert got_desc.data == "<robot name='x'/>"
-                got["desc"] = True
-    assert len([k for k in got if k != "desc"]) >= 5, f"decoded {len(got)} messages"
-    for k, msg in got.items():
-        if k == "desc":
-            continue
-        assert msg.header.frame_id == "camera"
-        assert np.isclose(msg.pose.position.z, sent[k].pose.position.z)
-    # a late client still gets the latched description
-    late = Client(f"ws://127.0.0.1:{port}")
-    late.subscribe(TOPICS.robot_description, 1)
-    frames = late.pump_until(lambda o: len(o) >= 1, timeout=30)
-    assert late.decoder(TOPICS.robot_description)(frames[0][13:]).data == "<robot name='x'/>"
-    # a client cannot publish: the advertise is refused and nothing appears on the graph
-    late.ws.send(
-        json.dumps(
-            {
-                "op": "advertise",
-                "channels": [{"id": 1, "topic": "/injected", "encoding": "cdr", "schemaName": "std_msgs/msg/String"}],
-            }
+@pytest.fixture(scope="class")
+def default_bridge(shared_ros_graph):
+    """vs-foxglove with its defaults (any free port), one process for the tests that connect to it or look at it."""
+    return (shared_ros_graph, *_start(shared_ros_graph))
+
+
+class TestDefaultBridge:
+    def test_client_decodes_what_the_graph_published(self, default_bridge):
+        g, node, host, port = default_bridge
+        assert host == "127.0.0.1"
+        pub = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
+        latched = g.node.create_publisher(
+            String,
+            TOPICS.robot_description,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
         )
-    )
-    late.ws.send(b"\x01" + (1).to_bytes(4, "little") + b"\x00\x01\x00\x00\x02\x00\x00\x00x\x00")
-    g.spin_for(3.0)
-    assert "/injected" not in dict(g.node.get_topic_names_and_types())
-    c.ws.close()
-    late.ws.close()
+        latched.publish(String(data="<robot name='x'/>"))
+        g.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=60, what="vs-foxglove to subscribe")
+        c = Client(f"ws://127.0.0.1:{port}")
+        c.pump_until(lambda _o: c.info is not None and TOPICS.servo_goal in c.channels)
+        assert c.info["capabilities"] == [] or not set(c.info["capabilities"]) & {
+            "clientPublish",
+            "parameters",
+            "parametersSubscribe",
+            "services",
+        }
+        c.subscribe(TOPICS.servo_goal, 7)
+        c.subscribe(TOPICS.robot_description, 8)
+        sent = {}
+        got = {}
+        dec = c.decoder(TOPICS.servo_goal)
+        k = 0
+        end = time.monotonic() + 60
+        while len([k for k in got if k != "desc"]) < 5 and time.monotonic() < end:
+            k += 1
+            m = PoseStamped()
+            m.header.frame_id = "camera"
+            m.header.stamp.sec = k
+            m.pose.position.z = 0.5 + 0.01 * k
+            m.pose.orientation.w = 1.0
+            pub.publish(m)
+            sent[k] = m
+            g.spin_for(0.1)
+            try:
+                frames = c.pump_until(lambda o: len(o) >= 1, timeout=0.5)
+            except AssertionError:
+                continue
+            for b in frames:
+                assert b[0] == 0x01  # MessageData
+                sub_id = int.from_bytes(b[1:5], "little")
+                if sub_id == 7:
+                    msg = dec(b[13:])
+                    got[msg.header.stamp.sec] = msg
+                elif sub_id == 8:
+                    got_desc = c.decoder(TOPICS.robot_description)(b[13:])
+                    assert got_desc.data == "<robot name='x'/>"
+                    got["desc"] = True
+        assert len([k for k in got if k != "desc"]) >= 5, f"decoded {len(got)} messages"
+        for k, msg in got.items():
+            if k == "desc":
+                continue
+            assert msg.header.frame_id == "camera"
+            assert np.isclose(msg.pose.position.z, sent[k].pose.position.z)
+        # a late client still gets the latched description
+        late = Client(f"ws://127.0.0.1:{port}")
+        late.subscribe(TOPICS.robot_description, 1)
+        frames = late.pump_until(lambda o: len(o) >= 1, timeout=30)
+        assert late.decoder(TOPICS.robot_description)(frames[0][13:]).data == "<robot name='x'/>"
+        # a client cannot publish: the advertise is refused and nothing appears on the graph
+        late.ws.send(
+            json.dumps(
+                {
+                    "op": "advertise",
+                    "channels": [
+                        {"id": 1, "topic": "/injected", "encoding": "cdr", "schemaName": "std_msgs/msg/String"}
+                    ],
+                }
+            )
+        )
+        late.ws.send(b"\x01" + (1).to_bytes(4, "little") + b"\x00\x01\x00\x00\x02\x00\x00\x00x\x00")
+        g.spin_for(3.0)
+        assert "/injected" not in dict(g.node.get_topic_names_and_types())
+        c.ws.close()
+        late.ws.close()
 
-
-def test_default_listens_on_loopback_only(ros_graph):
-    """The listening socket is bound to 127.0.0.1 (not 0.0.0.0): no other address of this machine accepts."""
-    node, host, port = _start(ros_graph)
-    listening = [
-        c
-        for c in psutil.Process(node.proc.pid).net_connections(kind="inet")
-        if c.status == psutil.CONN_LISTEN and c.laddr.port == port
-    ]
-    assert listening and all(c.laddr.ip == "127.0.0.1" for c in listening)
+    def test_default_listens_on_loopback_only(self, default_bridge):
+        """The listening socket is bound to 127.0.0.1 (not 0.0.0.0): no other address of this machine accepts."""
+        _g, node, host, port = default_bridge
+        listening = [
+            c
+            for c in psutil.Process(node.proc.pid).net_connections(kind="inet")
+            if c.status == psutil.CONN_LISTEN and c.laddr.port == port
+        ]
+        assert listening and all(c.laddr.ip == "127.0.0.1" for c in listening)
 
 
 NS = "vsfoxtest"

@@ -46,14 +46,9 @@ def _ns(stamp) -> int:
 
 
 @pytest.fixture(scope="module")
-def e1_recording(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fox") / "e1"
-    r = subprocess.run(
-        [str(BIN / "vs-run"), "e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=400,
-    )
+def e1_recording(e1_short_run):
+    """The recording of the session's short E1 run (tests/graph/conftest.py)."""
+    out, r = e1_short_run
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     return out / "run.mcap"
 

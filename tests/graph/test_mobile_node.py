@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
 
@@ -19,6 +20,7 @@ from vs_interfaces.conversions import ns_to_stamp, pose_to_se3, stamp_to_ns
 
 pytestmark = pytest.mark.graph
 
+REFUSED = itertools.count()  # node names of the refused starts (one graph for all: each its own log)
 OUTPUTS = {
     TOPICS.mobile_w_T_m: PoseStamped,
     TOPICS.gt_w_T_r: PoseStamped,
@@ -163,8 +165,9 @@ def test_turn_follows_theta_d_every_clock_answered_and_a_backward_jump_replays(r
         ({"profile": "turn", "turn_period": -40.0}, "turn_period"),
     ],
 )
-def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
-    node = ros_graph.start_node("vs-mobile-target", name="mobile", params=params)
-    assert node.proc.wait(timeout=120) == 2
+def test_invalid_parameters_refuse_to_start(shared_ros_graph, params, message):
+    """Each node exits at once: the cases share one graph (each node its own name, so its own log)."""
+    node = shared_ros_graph.run_to_exit("vs-mobile-target", params, name=f"mobile{next(REFUSED)}")
+    assert node.returncode == 2
     log = node.log_path.read_text()
     assert "refusing to start" in log and message in log, log

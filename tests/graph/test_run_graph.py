@@ -10,7 +10,7 @@ import time
 
 import psutil
 import pytest
-from vs_run_cli import VS_RUN, vs_run
+from vs_run_cli import E1_SHORT, VS_RUN, vs_run
 
 from vs_bringup import pdeathsig
 from vs_bringup.graph import fastdds_shm_files, leaked_shm_files
@@ -20,9 +20,8 @@ from vs_testing import read_mcap_messages
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 
-def test_short_e1_runs_records_and_analyses(tmp_path):
-    out = tmp_path / "e1"
-    r = vs_run(["e1_step", "--mff", "on", "--set", "duration=3.0", "--out", str(out)])
+def test_short_e1_runs_records_and_analyses(e1_short_run):
+    out, r = e1_short_run
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     mcap = out / "run.mcap"
     msgs = read_mcap_messages(mcap)  # an independent reader (rosbags' AnyReader) decodes every topic
@@ -182,28 +181,17 @@ def _content(mcap):
     return out
 
 
-def test_lockstep_runs_are_reproducible(tmp_path):
-    """Same scenario and seed in lockstep -> the same recorded messages (apart from wall-clock fields)."""
-    runs = []
-    for i in range(2):
-        out = tmp_path / f"r{i}"
-        # a lockstep_timeout far beyond any answer time: on a loaded machine an answer slower than the default
-        # 1 s wall made the sim proceed with q̇_d = 0 (a missed command) and the runs differ
-        r = vs_run(
-            [
-                "e1_step",
-                "--set",
-                "duration=2.0",
-                "--set",
-                "nodes.sim.params.lockstep_timeout=60",
-                "--out",
-                str(out),
-                "--quiet",
-            ]
-        )
-        assert r.returncode == 0, r.stderr[-3000:]
-        runs.append(_content(out / "run.mcap"))
-    a, b = runs
+def test_lockstep_runs_are_reproducible(e1_short_run, tmp_path):
+    """Same scenario and seed in lockstep -> the same recorded messages (apart from wall-clock fields): the
+    session's short E1 (E1_SHORT, whose lockstep_timeout is far beyond any answer time: with the default 1 s a
+    slow answer on a loaded machine made the sim proceed with q̇_d = 0 and the runs differ) and this test's own
+    run of the same command."""
+    first, r = e1_short_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    second = tmp_path / "r1"
+    r = vs_run([*E1_SHORT, "--out", str(second), "--quiet"])
+    assert r.returncode == 0, r.stderr[-3000:]
+    a, b = _content(first / "run.mcap"), _content(second / "run.mcap")
     for topic in DETERMINISTIC:
         assert a.get(topic) and b.get(topic), f"{topic} not recorded"
         # vs-run releases the sim only once the recorder has matched every publisher, and the sim stops itself
@@ -215,7 +203,7 @@ def test_lockstep_runs_are_reproducible(tmp_path):
         )
         diff = [t for t in sorted(a[topic]) if a[topic][t] != b[topic][t]]
         assert not diff, f"{topic} differs between two identical lockstep runs at {diff[0] * 1e-9:.4f} s"
-    for out in (tmp_path / "r0", tmp_path / "r1"):
+    for out in (first, second):
         lost = _metadata(out / "run.mcap", "lost")
         assert lost.get("total") == "0", f"the recorder lost messages: {lost}"
         assert "missed commands 0," in (out / "logs" / "sim.log").read_text()

@@ -4,6 +4,8 @@ a stale command in realtime; the marker placed from a topic stamp by stamp; refu
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -31,6 +33,7 @@ S = 1_000_000_000
 FRAME_NS = S / 30.0
 E1_START = list(E1_START_C_PSI_M)
 STARTUP = 90.0  # s: generous, the machine is shared
+REFUSED = itertools.count()  # node names of the refused starts (one graph for all: each its own log)
 
 
 def frames_until(g, responder, n_frames, timeout=120.0):
@@ -42,81 +45,88 @@ def frames_until(g, responder, n_frames, timeout=120.0):
     return responder.trajectory()
 
 
-def test_realtime_alone_streams_states_images_and_clock(ros_graph):
-    """Acceptance: vs-sim runs alone in realtime; a plain subscriber sees 7-joint states at 120 Hz and both
-    image streams at 30 fps (checked on the sim-time stamps: every sample and frame present, none lost)."""
-    ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
-    ros_graph.wait_for(TOPICS.left_image, Image, timeout=STARTUP, qos="sensor")
-    got = {k: [] for k in ("js", "left", "right", "info_l", "info_r", "clock", "gt")}
-    n = ros_graph.node
-    subs = [
-        n.create_subscription(JointState, TOPICS.joint_states, got["js"].append, qos("state")),
-        n.create_subscription(Image, TOPICS.left_image, got["left"].append, qos("sensor")),
-        n.create_subscription(Image, TOPICS.right_image, got["right"].append, qos("sensor")),
-        n.create_subscription(CameraInfo, TOPICS.left_info, got["info_l"].append, qos("sensor")),
-        n.create_subscription(CameraInfo, TOPICS.right_info, got["info_r"].append, qos("sensor")),
-        n.create_subscription(Clock, TOPICS.clock, got["clock"].append, qos("clock")),
-        n.create_subscription(PoseStamped, TOPICS.gt_c_T_m, got["gt"].append, qos("state")),
-    ]
-    ros_graph.spin_until(
-        lambda: len(got["left"]) >= 60 and len(got["right"]) >= 60, 120, what="two seconds of stereo frames"
-    )
-    for s in subs:
-        n.destroy_subscription(s)
-    js = got["js"]
-    assert all(len(m.name) == len(m.position) == len(m.velocity) == len(m.effort) == 7 for m in js)
-    for key, period in (("js", S / 120), ("left", FRAME_NS), ("right", FRAME_NS)):
-        stamps = np.array([stamp_to_ns(m.header.stamp) for m in got[key]])
-        steps = np.diff(stamps) / period
-        # on the sim-time grid, in order; a (rare) gap would be the test process's own queue overflowing
-        assert np.all(np.abs(steps - np.round(steps)) < 1e-6) and np.all(np.round(steps) >= 1), key
-        assert np.mean(np.round(steps) == 1) > 0.95, key
-    rights = {stamp_to_ns(m.header.stamp): m for m in got["right"]}
-    left = next(m for m in reversed(got["left"]) if stamp_to_ns(m.header.stamp) in rights)
-    right = rights[stamp_to_ns(left.header.stamp)]  # a stereo pair: same stamp on both streams
-    assert (left.width, left.height, left.encoding) == (320, 240, "rgb8")
-    assert left.header.frame_id == FRAME_CAMERA_LEFT and right.header.frame_id == FRAME_CAMERA_RIGHT
-    assert left.header.stamp == right.header.stamp
-    img = image_to_ndarray(left)
-    red = (img[:, :, 0] > 150) & (img[:, :, 1] < 80) & (img[:, :, 2] < 80)
-    assert red.sum() > 50  # the red ball is in view
-    rig = camera_infos_to_rig(got["info_l"][-1], got["info_r"][-1])
-    assert rig.baseline == pytest.approx(0.15) and rig.camera.fx == pytest.approx(160 / np.tan(np.radians(19)))
-    clocks = [stamp_to_ns(m.clock) for m in got["clock"]]
-    assert clocks == sorted(clocks) and clocks[-1] > clocks[0]
-    np.testing.assert_allclose(se3_to_psi(pose_to_se3(got["gt"][0].pose)), E1_START, atol=1e-4)
-    assert got["gt"][0].header.frame_id == FRAME_CAMERA
+@pytest.fixture(scope="class")
+def realtime_sim(shared_ros_graph):
+    """vs-sim alone in realtime (default parameters), streaming: one process for the tests that only read it."""
+    shared_ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
+    shared_ros_graph.wait_for(TOPICS.left_image, Image, timeout=STARTUP, qos="sensor")
+    return shared_ros_graph
 
 
-def test_realtime_counts_every_frame_due_as_published_or_slipped(ros_graph):
-    """Realtime vs-sim reports on /diagnostics what it could not do on time (issue #15): frames published more
-    than a frame period late (late_frames) and frames' worth of sim time it dropped to stay on the wall clock
-    (slipped_frames). Whatever the machine's speed, published + slipped frames follow the wall clock at 30 fps
-    (within the pacer's 0.1 s catch-up window and the reports' timing), and late frames are published frames."""
-    import time
+class TestRealtimeAlone:
+    def test_streams_states_images_and_clock(self, realtime_sim):
+        """Acceptance: vs-sim runs alone in realtime; a plain subscriber sees 7-joint states at 120 Hz and both
+        image streams at 30 fps (checked on the sim-time stamps: every sample and frame present, none lost)."""
+        ros_graph = realtime_sim
+        got = {k: [] for k in ("js", "left", "right", "info_l", "info_r", "clock", "gt")}
+        n = ros_graph.node
+        subs = [
+            n.create_subscription(JointState, TOPICS.joint_states, got["js"].append, qos("state")),
+            n.create_subscription(Image, TOPICS.left_image, got["left"].append, qos("sensor")),
+            n.create_subscription(Image, TOPICS.right_image, got["right"].append, qos("sensor")),
+            n.create_subscription(CameraInfo, TOPICS.left_info, got["info_l"].append, qos("sensor")),
+            n.create_subscription(CameraInfo, TOPICS.right_info, got["info_r"].append, qos("sensor")),
+            n.create_subscription(Clock, TOPICS.clock, got["clock"].append, qos("clock")),
+            n.create_subscription(PoseStamped, TOPICS.gt_c_T_m, got["gt"].append, qos("state")),
+        ]
+        ros_graph.spin_until(
+            lambda: len(got["left"]) >= 60 and len(got["right"]) >= 60, 120, what="two seconds of stereo frames"
+        )
+        for s in subs:
+            n.destroy_subscription(s)
+        js = got["js"]
+        assert all(len(m.name) == len(m.position) == len(m.velocity) == len(m.effort) == 7 for m in js)
+        for key, period in (("js", S / 120), ("left", FRAME_NS), ("right", FRAME_NS)):
+            stamps = np.array([stamp_to_ns(m.header.stamp) for m in got[key]])
+            steps = np.diff(stamps) / period
+            # on the sim-time grid, in order; a (rare) gap would be the test process's own queue overflowing
+            assert np.all(np.abs(steps - np.round(steps)) < 1e-6) and np.all(np.round(steps) >= 1), key
+            assert np.mean(np.round(steps) == 1) > 0.95, key
+        rights = {stamp_to_ns(m.header.stamp): m for m in got["right"]}
+        left = next(m for m in reversed(got["left"]) if stamp_to_ns(m.header.stamp) in rights)
+        right = rights[stamp_to_ns(left.header.stamp)]  # a stereo pair: same stamp on both streams
+        assert (left.width, left.height, left.encoding) == (320, 240, "rgb8")
+        assert left.header.frame_id == FRAME_CAMERA_LEFT and right.header.frame_id == FRAME_CAMERA_RIGHT
+        assert left.header.stamp == right.header.stamp
+        img = image_to_ndarray(left)
+        red = (img[:, :, 0] > 150) & (img[:, :, 1] < 80) & (img[:, :, 2] < 80)
+        assert red.sum() > 50  # the red ball is in view
+        rig = camera_infos_to_rig(got["info_l"][-1], got["info_r"][-1])
+        assert rig.baseline == pytest.approx(0.15) and rig.camera.fx == pytest.approx(160 / np.tan(np.radians(19)))
+        clocks = [stamp_to_ns(m.clock) for m in got["clock"]]
+        assert clocks == sorted(clocks) and clocks[-1] > clocks[0]
+        np.testing.assert_allclose(se3_to_psi(pose_to_se3(got["gt"][0].pose)), E1_START, atol=1e-4)
+        assert got["gt"][0].header.frame_id == FRAME_CAMERA
 
-    from diagnostic_msgs.msg import DiagnosticArray
+    def test_counts_every_frame_due_as_published_or_slipped(self, realtime_sim):
+        """Realtime vs-sim reports on /diagnostics what it could not do on time (issue #15): frames published more
+        than a frame period late (late_frames) and frames' worth of sim time it dropped to stay on the wall clock
+        (slipped_frames). Whatever the machine's speed, published + slipped frames follow the wall clock at 30 fps
+        (within the pacer's 0.1 s catch-up window and the reports' timing), and late frames are published frames."""
+        import time
 
-    reports: list[tuple[float, dict[str, int]]] = []
+        from diagnostic_msgs.msg import DiagnosticArray
 
-    def on_diag(msg) -> None:
-        for st in msg.status:
-            if st.name == "vs_sim":
-                reports.append((time.monotonic(), {kv.key: int(kv.value) for kv in st.values}))
+        reports: list[tuple[float, dict[str, int]]] = []
 
-    sub = ros_graph.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, on_diag, qos("state"))
-    ros_graph.start_node("vs-sim", params={"clock_mode": "realtime"}, name="sim")
-    ros_graph.spin_until(lambda: reports and reports[-1][1].get("frames", 0) >= 30, STARTUP, what="frames reported")
-    first = reports[-1]
-    ros_graph.spin_until(lambda: reports[-1][0] - first[0] >= 6.0, 60, what="6 s of reports")
-    last = reports[-1]
-    ros_graph.node.destroy_subscription(sub)
-    wall = last[0] - first[0]
-    (a, b) = (first[1], last[1])
-    due = (b["frames"] - a["frames"]) + (b["slipped_frames"] - a["slipped_frames"])
-    assert abs(due - 30.0 * wall) <= 0.15 * 30.0 * wall + 6, (due, wall, a, b)
-    assert 0 <= b["late_frames"] <= b["frames"] and b["slipped_frames"] >= 0
-    assert a["missed_commands"] == b["missed_commands"] == 0  # realtime: nothing waits for answers
+        def on_diag(msg) -> None:
+            for st in msg.status:
+                if st.name == "vs_sim":
+                    reports.append((time.monotonic(), {kv.key: int(kv.value) for kv in st.values}))
+
+        ros_graph = realtime_sim
+        sub = ros_graph.node.create_subscription(DiagnosticArray, TOPICS.diagnostics, on_diag, qos("state"))
+        ros_graph.spin_until(lambda: reports and reports[-1][1].get("frames", 0) >= 30, STARTUP, what="frames reported")
+        first = reports[-1]
+        ros_graph.spin_until(lambda: reports[-1][0] - first[0] >= 6.0, 60, what="6 s of reports")
+        last = reports[-1]
+        ros_graph.node.destroy_subscription(sub)
+        wall = last[0] - first[0]
+        (a, b) = (first[1], last[1])
+        due = (b["frames"] - a["frames"]) + (b["slipped_frames"] - a["slipped_frames"])
+        assert abs(due - 30.0 * wall) <= 0.15 * 30.0 * wall + 6, (due, wall, a, b)
+        assert 0 <= b["late_frames"] <= b["frames"] and b["slipped_frames"] >= 0
+        assert a["missed_commands"] == b["missed_commands"] == 0  # realtime: nothing waits for answers
 
 
 def test_constant_command_on_one_joint_moves_only_that_joint(ros_graph):
@@ -253,9 +263,9 @@ def test_marker_from_topic_waits_for_each_frame_stamp(ros_graph):
         ({"distortion_model": "fisheye"}, "distortion_model"),
     ],
 )
-def test_invalid_parameters_refuse_to_start(ros_graph, params, message):
-    node = ros_graph.start_node("vs-sim", params=params, name="sim")
-    node.proc.wait(timeout=STARTUP)
+def test_invalid_parameters_refuse_to_start(shared_ros_graph, params, message):
+    """Each node exits at once: the cases share one graph (each node its own name, so its own log)."""
+    node = shared_ros_graph.run_to_exit("vs-sim", params, name=f"sim{next(REFUSED)}", timeout=STARTUP)
     assert node.returncode == 2
     log = node.log_tail(40)
     assert "refusing to start" in log and message in log, log

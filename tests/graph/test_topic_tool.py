@@ -1,4 +1,5 @@
-"""vs-topic info (publishers, subscribers, QoS) and bw (bandwidth) against publishers of known QoS and size."""
+"""vs-topic info (publishers, subscribers, QoS) and bw (bandwidth) against publishers of known QoS and size, and
+Ctrl-C ending echo. The tests share one graph (each its own topic): vs-topic only reads from it."""
 
 import subprocess
 import sys
@@ -26,8 +27,8 @@ def _run_spinning(g, args, timeout=60):
     return proc.returncode, out, err
 
 
-def test_info_lists_publisher_subscriber_and_their_qos(ros_graph):
-    g = ros_graph
+def test_info_lists_publisher_subscriber_and_their_qos(shared_ros_graph):
+    g = shared_ros_graph
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pub = g.node.create_publisher(String, "/info_me", latched)
     pub.publish(String(data="x"))
@@ -43,27 +44,30 @@ def test_info_lists_publisher_subscriber_and_their_qos(ros_graph):
     assert "Reliability: BEST_EFFORT" in sub_part and "Durability: VOLATILE" in sub_part
 
 
-def test_bw_measures_the_serialized_size(ros_graph):
-    g = ros_graph
+def test_bw_measures_the_serialized_size(shared_ros_graph):
+    g = shared_ros_graph
     pub = g.node.create_publisher(String, "/bw_me", QoSProfile(depth=10))
     payload = "a" * 1000  # CDR: 4 encapsulation + 4 length + 1000 + NUL, padded
-    g.node.create_timer(0.05, lambda: pub.publish(String(data=payload)))
-    code, out, err = _run_spinning(
-        g, ["bw", "/bw_me", "--type", "std_msgs/msg/String", "--window", "3", "--count", "1"]
-    )
+    timer = g.node.create_timer(0.05, lambda: pub.publish(String(data=payload)))
+    try:
+        code, out, err = _run_spinning(
+            g, ["bw", "/bw_me", "--type", "std_msgs/msg/String", "--window", "3", "--count", "1"]
+        )
+    finally:
+        g.node.destroy_timer(timer)  # the graph serves the module's next tests
     assert code == 0, err
     line = out.strip().splitlines()[-1]
     assert line.startswith("/bw_me: ") and "messages" in line
     assert "mean 1.01 KB, min 1.01 KB, max 1.01 KB" in line, line
 
 
-def test_ctrl_c_ends_echo_cleanly_while_messages_arrive(ros_graph):
+def test_ctrl_c_ends_echo_cleanly_while_messages_arrive(shared_ros_graph):
     """Ctrl-C is how a user ends ``vs-topic echo``; it lands while messages are being taken (a 200 Hz flood), so
     it must end the loop at a safe point (vs_bringup/interrupt.py): exit 0, no traceback, five times in a row."""
     import os
     import signal
 
-    g = ros_graph
+    g = shared_ros_graph
     pub = g.node.create_publisher(String, "/echo_me", QoSProfile(depth=10))
     g.node.create_timer(0.005, lambda: pub.publish(String(data="x" * 100)))
     for _ in range(5):

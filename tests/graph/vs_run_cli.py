@@ -10,6 +10,10 @@ from typing import Any
 from vs_bringup import pdeathsig
 
 VS_RUN = str(Path(sys.executable).parent / "vs-run")
+#: A short E1 in lockstep with MFF (a lockstep_timeout far beyond any answer time: on a loaded machine an answer
+#: slower than the default 1 s wall would make the sim proceed with q̇_d = 0, a missed command); run once per
+#: session by the e1_short_run fixture (tests/graph/conftest.py).
+E1_SHORT = ["e1_step", "--mff", "on", "--set", "duration=3.0", "--set", "nodes.sim.params.lockstep_timeout=60"]
 
 
 def vs_run(args: list[str], timeout: float = 400, **kw: Any) -> subprocess.CompletedProcess[str]:
