@@ -42,7 +42,8 @@ GRAPH_FIXTURES = frozenset({"ros_graph", "ros_graph_factory", "shared_ros_graph"
 DOC_CHECKS = frozenset(
     {
         # docs/RESULTS.md, README's results table, DEVIATIONS.md and the results / benchmark files they are built
-        # from (tests/unit/test_results_doc.py; its other tests check the builder on made-up results)
+        # from (in the results-document modules tests/unit/test_results_*.py, whose other tests check the builder on
+        # made-up results)
         "test_results_json_derived_sections_are_up_to_date",
         "test_results_md_is_what_results_json_builds",
         "test_results_md_states_no_number_results_json_lacks",
