@@ -11,6 +11,10 @@ Fixtures (pytest plugin ``vs_harness``):
     (``ros_graph.expect_callback_failures("vs_servo")``, or with no name: from any node).
 ``ros_graph_factory``
     Call it to get more graphs in one test (e.g. to show two graphs do not see each other).
+``shared_ros_graph``
+    One ``RosGraph`` for every test of a class (or of a module, outside classes), started once: for tests that only
+    read from the graph or feed one node case after case (a test that kills, restarts or reconfigures a node takes
+    ``ros_graph``). Its health is checked when the class is done.
 
 Example::
 
@@ -24,6 +28,7 @@ Usable outside pytest too: ``with RosGraph() as g: ...``.
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -75,6 +80,20 @@ class RosGraph(ProcessGraph):
         if Path(exe).name == "vs-sim" and "startup_wait_for_nodes" not in (params or {}):
             params = {**(params or {}), "startup_wait_for_nodes": [self.node.get_name()]}
         return super().start_node(exe, params, **kw)
+
+    def run_to_exit(self, exe: str, params: dict | None = None, *, name: str, timeout: float = 120.0):
+        """Start a node that is expected to exit on its own (e.g. refusing bad parameters) and wait for it; it is
+        then taken out of the graph (its exit is the outcome under test, not a dead node), so the graph serves the
+        next test. One still running after ``timeout`` s is stopped, and that is a failure."""
+        node = self.start_node(exe, params, name=name)
+        try:
+            node.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            node.stop()
+            raise AssertionError(f"{name} ({exe}) still running after {timeout:.0f} s:\n{node.log_tail()}") from None
+        finally:
+            self.nodes.pop(name, None)
+        return node
 
     # -- health -------------------------------------------------------------------------------------------
     def _on_diagnostics(self, msg) -> None:
