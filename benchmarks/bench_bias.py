@@ -426,6 +426,7 @@ def main() -> int:
     ap.add_argument("--with-random", action="store_true", help="also the suite's GA from a random population")
     ap.add_argument("--isolate", action="store_true", help="the isolating experiment -> bench_bias_isolate.json")
     ap.add_argument("--cost", action="store_true", help="CPU per generation of COST_VARIANTS -> bench_bias_cost.json")
+    ap.add_argument("--out", type=Path, default=RESULT, help="where the grid's JSON goes")
     a = ap.parse_args()
     if a.write_docs:
         write_docs()
@@ -453,8 +454,8 @@ def main() -> int:
         f"passed: {figures['passed']}; MFF on == off: {figures['mff_on_equals_off']}; {time.perf_counter() - t0:.0f} s"
     )
     if not a.quick:
-        write_result(RESULT, figures, load=load, command=sys.argv)
-        print(f"wrote {RESULT}")
+        write_result(a.out, figures, load=load, command=sys.argv)
+        print(f"wrote {a.out}")
     return 0
 
 

@@ -117,7 +117,7 @@ def main() -> None:
     exposure = 1.0 / 60.0
     figures: dict = {"image_size": [320, 240], "pose_c_psi_m": E1_START, "exposure_s": exposure}
     with LoadSampler() as load:
-        with MarkerScene() as plain, MarkerScene(sphere_subdivisions=None) as old:
+        with MarkerScene() as plain, MarkerScene(sphere_frequency=None) as old:
             base = frame_fn(plain, 0.0)
             figures["true_sphere_vs_geom_sphere"] = ratio(base, frame_fn(old, 0.0), a.n)
             with MarkerScene(distortion=REALISTIC["distortion_coeffs"]) as dist:

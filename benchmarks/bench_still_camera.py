@@ -23,7 +23,7 @@ from vs_interfaces.provenance import LoadSampler, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3
 from vs_recognition.ga import GAConfig
 from vs_recognition.recogniser import Recogniser
-from vs_sim.render import SPHERE_SUBDIVISIONS, MarkerScene
+from vs_sim.render import SPHERE_FREQUENCY, MarkerScene
 
 E2_START = np.array([0.0, 0.070, 1.300, 0.0, 0.0, 0.0])  # ᶜψ_M at E2's start [m, rad]
 AXES = ("x_mm", "y_mm", "z_mm", "eps1", "eps2", "eps3")
@@ -93,12 +93,12 @@ def main() -> None:
         "spheres": {},
     }
     with LoadSampler() as load:
-        for label, sub in (("true_sphere", SPHERE_SUBDIVISIONS), ("pybullet_geom_sphere", None)):
-            with MarkerScene(sphere_subdivisions=sub) as scene:
+        for label, sub in (("true_sphere", SPHERE_FREQUENCY), ("pybullet_geom_sphere", None)):
+            with MarkerScene(sphere_frequency=sub) as scene:
                 runs = [settled_error(scene, E2_START, s, a.frames, a.tail_from) for s in range(a.seeds)]
             means = np.array([[r["mean"][k] for k in AXES] for r in runs])
             results["spheres"][label] = {
-                "sphere_subdivisions": sub,
+                "sphere_frequency": sub,
                 "per_seed": runs,
                 "mean_over_seeds": dict(zip(AXES, means.mean(axis=0).round(5).tolist())),
                 "std_over_seeds": dict(zip(AXES, means.std(axis=0, ddof=1).round(5).tolist())),

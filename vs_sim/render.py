@@ -59,13 +59,20 @@ ROD_RADIUS = MARKER_ROD_RADIUS
 ROD_COLOUR = (0.55, 0.55, 0.55, 1.0)
 FLOOR_COLOUR = (0.45, 0.45, 0.45, 1.0)
 WALL_COLOUR = (0.78, 0.78, 0.74, 1.0)
-#: Icosphere level of the balls (see ``add_sphere_visual``): 1280 triangles, silhouette within ±0.05 % of
-#: the true sphere's area from any view direction.
-SPHERE_SUBDIVISIONS = 3
+#: Geodesic frequency of the balls (``add_sphere_visual``, ``unit_geodesic_sphere``): 720 triangles; from any view
+#: direction the silhouette's area within ±0.13 % of the true sphere's and its edge within ±0.05 px of the true
+#: circle at the 12 px radius of a ball 1 m away (tests/unit/test_sim_render.py checks both).
+SPHERE_FREQUENCY = 6
+#: The marker's rods (``add_rod_visual``): prisms of ROD_SIDES sides, cut into pieces of at most ROD_PIECE_LENGTH
+#: along their axis (TinyRenderer scans each triangle's screen bounding box: short pieces keep it small).
+ROD_SIDES = 8
+ROD_PIECE_LENGTH = 0.02
 #: The floor's top face as FLOOR_TILES x FLOOR_TILES quads (``floor_visual``): the same image, rendered faster.
 FLOOR_TILES = 20
 #: Half extents of the floor box (its top face at z = 0 in Σ_W).
 FLOOR_HALF = (5.0, 5.0, 0.05)
+#: Backgrounds (white and the painted floor) a ``StereoCamera`` keeps: the two cameras' last two each.
+BACKGROUNDS_KEPT = 4
 
 
 def gl_projection(camera: Pinhole, near: float, far: float) -> np.ndarray:
@@ -127,50 +134,90 @@ class PaintedFloor:
         base = np.floor(255.0 * np.asarray(self.colour[:3]))
         return np.minimum(np.floor(base * (lighting.ambient + lighting.diffuse * n_dot_l)), 255).astype(np.uint8)
 
-    def mask(self, w_T_opt, camera: Pinhole, depth: np.ndarray, near: float, far: float) -> np.ndarray:
-        """(H, W) bool: the pixels of ``camera`` at ʷT_opt where the floor is the nearest surface (``depth``:
-        TinyRenderer's depth buffer of the render without the floor, 1 = nothing drawn).
+    def row_spans(self, w_T_opt, camera: Pinhole, near: float, far: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per image row v, the columns [a_v, b_v) (ints in [0, W]; empty: a_v >= b_v) whose rays hit the floor's
+        face between the clip planes, whatever is drawn: the pixel centres u with cx + fx lo_v <= u <= cx + fx hi_v.
 
         Along one image row the ray is linear in xn = (u - cx) / fx, and each condition (the ray goes down,
         near < t < far, |x|, |y| within the face) is linear in xn once multiplied by the ray's (negative) z, so
-        the floor's pixels of a row are one interval of u, computed per row; only the pixels where something
-        was drawn need the floor's depth."""
+        the floor's pixels of a row are one interval of u."""
         T = as_se3(w_T_opt)
         R, c = T.rotation, T.translation
-        H, W = depth.shape
+        H, W = camera.height, camera.width
         if c[2] <= 0.0:  # below (or in) the floor: its top face is not seen (``floor_visual`` has no bottom)
-            return np.zeros(depth.shape, dtype=bool)
+            return np.zeros(H, dtype=np.intp), np.zeros(H, dtype=np.intp)
         yn = (np.arange(H) - camera.cy) / camera.fy
         a = R[:, 0]  # the ray of pixel (u, v): d = a xn + b with b = R[:, 1] yn + R[:, 2]; the hit is c + t d
         b = R[:, 1][:, None] * yn[None, :] + R[:, 2][:, None]  # (3, H): one b per row
-        # each condition as k1 xn + k0 >= 0 (k1 the same for all rows, k0 per row)
-        conds = [
-            (-a[2], -b[2]),  # the ray goes down: dz < 0
-            (near * a[2], near * b[2] + c[2]),  # t > near  <=>  near dz + c_z > 0
-            (-far * a[2], -(far * b[2] + c[2])),  # t < far  <=>  far dz + c_z < 0
-        ]
+        # each condition as k1 xn + k0 >= 0 (k1 the same for all rows, k0 per row): the ray goes down (dz < 0),
+        # t > near (near dz + c_z > 0), t < far (far dz + c_z < 0), then x_i <= h ((c_i - h) dz - c_z d_i >= 0) and
+        # x_i >= -h (the same negated) for x and y
+        k1 = [-a[2], near * a[2], -far * a[2]]
+        k0 = [-b[2], near * b[2] + c[2], -(far * b[2] + c[2])]
         for i, h in ((0, self.half_x), (1, self.half_y)):
-            for sgn in (1.0, -1.0):  # x_i <= h: (c_i - h) dz - c_z d_i >= 0; x_i >= -h: the same negated
+            for sgn in (1.0, -1.0):
                 k = c[i] - sgn * h
-                conds.append((sgn * (k * a[2] - c[2] * a[i]), sgn * (k * b[2] - c[2] * b[i])))
-        lo, hi = np.full(H, -np.inf), np.full(H, np.inf)
-        for k1, k0 in conds:
-            if k1 > 0.0:
-                lo = np.maximum(lo, -k0 / k1)
-            elif k1 < 0.0:
-                hi = np.minimum(hi, -k0 / k1)
-            else:
-                hi = np.where(k0 < 0.0, -np.inf, hi)  # never (or always) true along the whole row
-        u = np.arange(W, dtype=float)[None, :]
-        inside = (u >= (camera.cx + camera.fx * lo)[:, None]) & (u <= (camera.cx + camera.fx * hi)[:, None])
+                k1.append(sgn * (k * a[2] - c[2] * a[i]))
+                k0.append(sgn * (k * b[2] - c[2] * b[i]))
+        k1a, k0a = np.array(k1), np.array(k0)  # (7,), (7, H)
+        up, down = k1a > 0.0, k1a < 0.0
+        lo = np.max(-k0a[up] / k1a[up, None], axis=0, initial=-np.inf)
+        hi = np.min(-k0a[down] / k1a[down, None], axis=0, initial=np.inf)
+        flat = ~(up | down)  # never (or always) true along the whole row
+        if flat.any():
+            hi = np.where((k0a[flat] < 0.0).any(axis=0), -np.inf, hi)
+        # integer u >= x  <=>  u >= ceil(x);  u <= y  <=>  u < floor(y) + 1
+        with np.errstate(invalid="ignore"):
+            first = np.clip(np.ceil(camera.cx + camera.fx * lo), 0, W)
+            end = np.clip(np.floor(camera.cx + camera.fx * hi) + 1.0, 0, W)
+        bad = ~(np.isfinite(first) & np.isfinite(end))  # a NaN bound: no floor on that row
+        first[bad], end[bad] = W, 0
+        return first.astype(np.intp), end.astype(np.intp)
+
+    def mask(self, w_T_opt, camera: Pinhole, depth: np.ndarray, near: float, far: float) -> np.ndarray:
+        """(H, W) bool: the pixels of ``camera`` at ʷT_opt where the floor is the nearest surface (``depth``:
+        TinyRenderer's depth buffer of the render without the floor, 1 = nothing drawn): the ``row_spans``, where
+        nothing is drawn or the floor is in front of what is (``floor_in_front``)."""
+        first, end = self.row_spans(w_T_opt, camera, near, far)
+        u = np.arange(camera.width)[None, :]
+        inside = (u >= first[:, None]) & (u < end[:, None])
+        return self.floor_in_front(w_T_opt, camera, inside, depth, (0, 0), near, far)
+
+    def floor_in_front(
+        self,
+        w_T_opt,
+        camera: Pinhole,
+        inside: np.ndarray,
+        depth: np.ndarray,
+        origin: tuple[int, int],
+        near: float,
+        far: float,
+    ) -> np.ndarray:
+        """Of the pixels ``inside`` the row spans (a block of the image whose top-left pixel is ``origin`` = (u0,
+        v0), ``depth`` its depth buffer), those where the floor is the nearest surface: nothing drawn, or the
+        floor's window depth below the buffer's (TinyRenderer's z-test, done analytically)."""
         drawn = depth < 1.0
         mask = inside & ~drawn
         v, u_ = np.nonzero(inside & drawn)  # something drawn where the floor is: TinyRenderer's z-test
         if v.size:
-            xn = (u_ - camera.cx) / camera.fx
-            t = -c[2] / (a[2] * xn + b[2, v])
+            T = as_se3(w_T_opt)
+            R, c = T.rotation, T.translation
+            xn = (u_ + origin[0] - camera.cx) / camera.fx
+            yn = (v + origin[1] - camera.cy) / camera.fy
+            t = -c[2] / (R[2, 0] * xn + (R[2, 1] * yn + R[2, 2]))  # the ray's z: a_z xn + b_z, as in row_spans
             mask[v, u_] = _window_depth(t, near, far) < depth[v, u_]
         return mask
+
+    def paint_spans(self, rgb: np.ndarray, first: np.ndarray, end: np.ndarray, colour: np.ndarray) -> None:
+        """Write ``colour`` into ``rgb`` (H, W, 3) on each row's span [first_v, end_v): whole rows as blocks, the
+        rest row by row."""
+        W = rgb.shape[1]
+        full = (first <= 0) & (end >= W)
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], full.view(np.int8), [0]))))
+        for v0, v1 in zip(edges[::2], edges[1::2]):
+            rgb[v0:v1] = colour
+        for v in np.flatnonzero(~full & (first < end)):
+            rgb[v, first[v] : end[v]] = colour
 
 
 def _window_depth(t, near: float, far: float):
@@ -225,6 +272,7 @@ class StereoCamera:
         m = self.margin
         self.render_camera = Pinhole(cam.width + 2 * m, cam.height + 2 * m, cam.fx, cam.fy, cam.cx + m, cam.cy + m)
         self._proj = _column_major(gl_projection(self.render_camera, near, far))
+        self._backgrounds: dict[tuple[bytes, bytes, bytes], np.ndarray] = {}  # ``_background``'s few last
         self._c_T_left = pin.SE3(np.eye(3), rig.c_p_left)
         self._c_T_right = pin.SE3(np.eye(3), rig.c_p_right)
 
@@ -233,34 +281,79 @@ class StereoCamera:
         w_T_c = as_se3(w_T_c)
         return w_T_c * self._c_T_left, w_T_c * self._c_T_right
 
-    def render_ideal(self, client: int, w_T_opt) -> np.ndarray:
+    def render_ideal(self, client: int, w_T_opt, hulls=None) -> np.ndarray:
         """The undistorted (H + 2 margin, W + 2 margin, 3) uint8 image seen from optical frame ʷT_opt.
 
         With a painted floor and ``bounds`` (hulls that hold every body drawn), TinyRenderer draws only the
         image rectangle those spheres can cover (the same rays: the principal point shifted by the corner),
         the rest is the background (white) and the painted floor: the same image, at the cost of the
-        rectangle (tests/unit/test_sim_render.py::test_cropped_render_is_the_full_render)."""
+        rectangle (tests/unit/test_sim_render.py::test_cropped_render_is_the_full_render). ``hulls``: what
+        ``bounds()`` gives now, when the caller has it already (both cameras of one frame)."""
         w_T_opt = as_se3(w_T_opt)
         cam = self.render_camera
-        rect = None
-        if self.floor is not None and self.bounds is not None:
-            rect = self._rect(w_T_opt, self.bounds())
-        if rect is None:
+        floor = self.floor
+        rect, above = None, False
+        if floor is not None and self.bounds is not None:
+            rect, above = self._view(w_T_opt, self.bounds() if hulls is None else hulls)
+        if rect is None:  # everything drawn: the floor painted where the depth test says
             rgb, depth = self._draw(client, w_T_opt, cam, self._proj)
-        else:
-            rgb = np.full((cam.height, cam.width, 3), 255, dtype=np.uint8)  # TinyRenderer's background
-            depth = np.ones((cam.height, cam.width), dtype=np.float32)
-            if rect:
-                u0, v0, u1, v1 = rect
-                sub = Pinhole(u1 - u0, v1 - v0, cam.fx, cam.fy, cam.cx - u0, cam.cy - v0)
-                proj = _column_major(gl_projection(sub, self.near, self.far))
-                rgb[v0:v1, u0:u1], depth[v0:v1, u0:u1] = self._draw(client, w_T_opt, sub, proj)
-        if self.floor is not None:
-            rgb[self.floor.mask(w_T_opt, cam, depth, self.near, self.far)] = self.floor.shade(w_T_opt, self.lighting)
+            if floor is not None:
+                rgb[floor.mask(w_T_opt, cam, depth, self.near, self.far)] = floor.shade(w_T_opt, self.lighting)
+            return rgb
+        assert floor is not None
+        # outside the rectangle nothing is drawn: TinyRenderer's white background with the floor on its row spans
+        first, end = floor.row_spans(w_T_opt, cam, self.near, self.far)
+        shade = floor.shade(w_T_opt, self.lighting)
+        rgb = self._background(first, end, shade).copy()
+        if rect:  # inside it, what TinyRenderer drew, and the floor where it is nearer or nothing is drawn
+            u0, v0, u1, v1 = rect
+            sub = Pinhole(u1 - u0, v1 - v0, cam.fx, cam.fy, cam.cx - u0, cam.cy - v0)
+            proj = _column_major(gl_projection(sub, self.near, self.far))
+            rgba, depth = self._draw_rgba(client, w_T_opt, sub, proj)
+            region = rgb[v0:v1, u0:u1]
+            region[...] = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)  # (OpenCV's channel copy: numpy's is 20x slower)
+            rows = np.flatnonzero(first[v0:v1] < end[v0:v1])  # the floor's rows are one run
+            if rows.size:
+                r0, r1 = int(rows[0]), int(rows[-1]) + 1
+                u = np.arange(u0, u1)[None, :]
+                inside = (u >= first[v0 + r0 : v0 + r1, None]) & (u < end[v0 + r0 : v0 + r1, None])
+                if above and w_T_opt.translation[2] > 0.0:  # the floor hides nothing drawn: it shows where none is
+                    nearer = inside & (depth[r0:r1] >= 1.0)
+                else:
+                    nearer = floor.floor_in_front(
+                        w_T_opt, cam, inside, depth[r0:r1], (u0, v0 + r0), self.near, self.far
+                    )
+                band = region[r0:r1]
+                cv2.copyTo(np.broadcast_to(shade, band.shape), nearer.view(np.uint8), band)  # band[nearer] = shade
         return rgb
+
+    def _background(self, first: np.ndarray, end: np.ndarray, shade: np.ndarray) -> np.ndarray:
+        """The image with nothing drawn: TinyRenderer's white with the floor's ``shade`` on the row spans [first,
+        end). The last few are kept (a still or slowly moving head sees the same spans frame after frame; the two
+        cameras see different ones): read-only, the caller copies it."""
+        key = (first.tobytes(), end.tobytes(), shade.tobytes())
+        img = self._backgrounds.get(key)
+        if img is None:
+            cam = self.render_camera
+            img = np.empty((cam.height, cam.width, 3), dtype=np.uint8)
+            img.fill(255)
+            assert self.floor is not None
+            self.floor.paint_spans(img, first, end, shade)
+            img.flags.writeable = False
+            if len(self._backgrounds) >= BACKGROUNDS_KEPT:
+                self._backgrounds.pop(next(iter(self._backgrounds)))
+            self._backgrounds[key] = img
+        return img
 
     def _draw(self, client: int, w_T_opt: pin.SE3, cam: Pinhole, proj: list[float]) -> tuple[np.ndarray, np.ndarray]:
         """TinyRenderer's (rgb (H, W, 3) uint8, depth (H, W) float32) of ``cam`` at ʷT_opt."""
+        rgba, depth = self._draw_rgba(client, w_T_opt, cam, proj)
+        return np.ascontiguousarray(rgba[:, :, :3]), depth
+
+    def _draw_rgba(
+        self, client: int, w_T_opt: pin.SE3, cam: Pinhole, proj: list[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """TinyRenderer's (rgba (H, W, 4) uint8, depth (H, W) float32) of ``cam`` at ʷT_opt, as it returns them."""
         light = w_T_opt.rotation @ np.array([0.0, 0.0, -1.0])  # headlight: from the camera towards the scene
         out = p.getCameraImage(
             cam.width,
@@ -279,38 +372,50 @@ class StereoCamera:
             physicsClientId=client,
         )
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(cam.height, cam.width, 4)
-        return np.ascontiguousarray(rgba[:, :, :3]), np.asarray(out[3], dtype=np.float32).reshape(cam.height, cam.width)
+        return rgba, np.asarray(out[3], dtype=np.float32).reshape(cam.height, cam.width)
 
     def _rect(self, w_T_opt: pin.SE3, items) -> tuple[int, ...] | None:
         """The pixel rectangle (u0, v0, u1, v1), end exclusive, that the items (points (k, 3) in Σ_W, radius: their
         hull grown by the radius) can cover, 2 px wider; () when none is in view; None (draw it all) when one
         straddles the near plane or the rectangle is the whole image. An item wholly behind the near plane is
         not drawn by TinyRenderer (clipped) and is skipped."""
+        return self._view(w_T_opt, items)[0]
+
+    def _view(self, w_T_opt: pin.SE3, items) -> tuple[tuple[int, ...] | None, bool]:
+        """(``_rect``, whether every item in view lies wholly above the floor's plane z_W = 0 -- then, seen from a
+        camera above it, the floor hides none of them: the segment from the camera to any of their points stays
+        above the plane)."""
         cam = self.render_camera
-        R, t = w_T_opt.rotation, w_T_opt.translation
-        us: list[float] = []
-        vs: list[float] = []
-        for w_pts, r in items:
-            x, y, z = ((np.asarray(w_pts, dtype=float).reshape(-1, 3) - t) @ R).T  # in the optical frame
-            if z.max() + r <= self.near:
-                continue
-            if z.min() - r <= self.near:
-                return None
-            # each point's box [x +- r] x [y +- r] x [z +- r]: x/z and y/z are extreme at its corners
-            for zz in (z - r, z + r):
-                us += [*((x - r) / zz), *((x + r) / zz)]
-                vs += [*((y - r) / zz), *((y + r) / zz)]
-        if not us:
-            return ()
-        u0 = max(0, int(np.floor(cam.cx + cam.fx * min(us))) - 2)
-        u1 = min(cam.width, int(np.ceil(cam.cx + cam.fx * max(us))) + 3)
-        v0 = max(0, int(np.floor(cam.cy + cam.fy * min(vs))) - 2)
-        v1 = min(cam.height, int(np.ceil(cam.cy + cam.fy * max(vs))) + 3)
+        if not items:
+            return (), True
+        pts = np.concatenate([np.asarray(w, dtype=float).reshape(-1, 3) for w, _r in items])
+        sizes = np.array([np.size(w) // 3 for w, _r in items])
+        starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+        r = np.repeat(np.array([float(rr) for _w, rr in items]), sizes)
+        x, y, z = ((pts - w_T_opt.translation) @ w_T_opt.rotation).T  # in the optical frame
+        behind = np.maximum.reduceat(z + r, starts) <= self.near  # an item wholly behind: skipped
+        straddles = (np.minimum.reduceat(z - r, starts) <= self.near) & ~behind
+        keep = np.repeat(~behind, sizes)
+        above = bool(np.all(pts[keep, 2] - r[keep] > 0.0))
+        if straddles.any():
+            return None, above
+        if not keep.any():
+            return (), above
+        x, y, z, r = x[keep], y[keep], z[keep], r[keep]
+        # each point's box [x +- r] x [y +- r] x [z +- r]: x/z and y/z are extreme at its corners
+        zz = np.concatenate((z - r, z + r))
+        xs, ys, rr = np.concatenate((x, x)), np.concatenate((y, y)), np.concatenate((r, r))
+        us = np.concatenate(((xs - rr) / zz, (xs + rr) / zz))
+        vs = np.concatenate(((ys - rr) / zz, (ys + rr) / zz))
+        u0 = max(0, int(np.floor(cam.cx + cam.fx * us.min())) - 2)
+        u1 = min(cam.width, int(np.ceil(cam.cx + cam.fx * us.max())) + 3)
+        v0 = max(0, int(np.floor(cam.cy + cam.fy * vs.min())) - 2)
+        v1 = min(cam.height, int(np.ceil(cam.cy + cam.fy * vs.max())) + 3)
         if u0 >= u1 or v0 >= v1:
-            return ()
+            return (), above
         if (u0, v0, u1, v1) == (0, 0, cam.width, cam.height):
-            return None
-        return (u0, v0, u1, v1)
+            return None, above
+        return (u0, v0, u1, v1), above
 
     def distort(self, img: np.ndarray) -> np.ndarray:
         """Ideal render (with margin) -> the image through the lens (identity without distortion)."""
@@ -325,7 +430,11 @@ class StereoCamera:
     def render(self, client: int, w_T_c) -> tuple[np.ndarray, np.ndarray]:
         """(left, right) rgb8 images of the stereo head at ʷT_C."""
         w_T_l, w_T_r = self.optical_poses(w_T_c)
-        return self.render_view(client, w_T_l), self.render_view(client, w_T_r)
+        hulls = self.bounds() if self.bounds is not None else None  # the scene is the same for both cameras
+        return (
+            self.distort(self.render_ideal(client, w_T_l, hulls)),
+            self.distort(self.render_ideal(client, w_T_r, hulls)),
+        )
 
     def render_exposure(
         self,
@@ -429,44 +538,52 @@ _ICOSAHEDRON_FACES = (
 
 
 @lru_cache(maxsize=8)
-def unit_icosphere(subdivisions: int = SPHERE_SUBDIVISIONS) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n, 3) on the unit sphere, triangles (m, 3) counter-clockwise seen from outside): the
-    icosahedron with each triangle split into 4, ``subdivisions`` times (level 3: 642 vertices, 1280 faces)."""
-    if not 0 <= subdivisions <= 6:
-        raise ValueError(f"sphere subdivisions must be in 0..6, got {subdivisions}")
+def unit_geodesic_sphere(frequency: int = SPHERE_FREQUENCY) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) on the unit sphere, triangles (m, 3) counter-clockwise seen from outside): the icosahedron
+    with each face cut into ``frequency``² triangles on its barycentric grid, the grid points pushed out onto the
+    sphere (a class-I geodesic sphere: 20 f² faces, 10 f² + 2 vertices, each shared by the faces that meet there)."""
+    if not 1 <= frequency <= 64:
+        raise ValueError(f"sphere frequency must be in 1..64, got {frequency}")
     t = (1.0 + 5.0**0.5) / 2.0
-    corners = (
-        (-1, t, 0),
-        (1, t, 0),
-        (-1, -t, 0),
-        (1, -t, 0),
-        (0, -1, t),
-        (0, 1, t),
-        (0, -1, -t),
-        (0, 1, -t),
-        (t, 0, -1),
-        (t, 0, 1),
-        (-t, 0, -1),
-        (-t, 0, 1),
+    corners = np.array(
+        [
+            (-1, t, 0),
+            (1, t, 0),
+            (-1, -t, 0),
+            (1, -t, 0),
+            (0, -1, t),
+            (0, 1, t),
+            (0, -1, -t),
+            (0, 1, -t),
+            (t, 0, -1),
+            (t, 0, 1),
+            (-t, 0, -1),
+            (-t, 0, 1),
+        ],
+        dtype=float,
     )
-    verts = [np.array(v, dtype=float) / np.linalg.norm(v) for v in corners]
-    faces = list(_ICOSAHEDRON_FACES)
-    for _ in range(subdivisions):
-        midpoint: dict[tuple[int, int], int] = {}
+    corners /= np.linalg.norm(corners, axis=1, keepdims=True)
+    n = int(frequency)
+    index: dict[tuple[tuple[int, int], ...], int] = {}
+    verts: list[np.ndarray] = []
 
-        def mid(a: int, b: int, midpoint: dict[tuple[int, int], int] = midpoint) -> int:
-            key = (min(a, b), max(a, b))
-            if key not in midpoint:
-                m = verts[a] + verts[b]
-                verts.append(m / np.linalg.norm(m))
-                midpoint[key] = len(verts) - 1
-            return midpoint[key]
+    def vertex(weights: dict[int, int]) -> int:
+        # a grid point is the same point of every face that holds it: keyed by its integer corner weights
+        key = tuple(sorted((c, w) for c, w in weights.items() if w))
+        if key not in index:
+            q = sum(corners[c] * w for c, w in key)
+            index[key] = len(verts)
+            verts.append(q / np.linalg.norm(q))
+        return index[key]
 
-        new_faces = []
-        for a, b, c in faces:
-            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
-            new_faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
-        faces = new_faces
+    faces = []
+    for a, b, c in _ICOSAHEDRON_FACES:
+        grid = {(i, j): vertex({a: n - i - j, b: i, c: j}) for i in range(n + 1) for j in range(n + 1 - i)}
+        for i in range(n):
+            for j in range(n - i):
+                faces.append((grid[i, j], grid[i + 1, j], grid[i, j + 1]))
+                if i + j < n - 1:
+                    faces.append((grid[i + 1, j], grid[i + 1, j + 1], grid[i, j + 1]))
     return np.array(verts), np.array(faces, dtype=np.int32)
 
 
@@ -481,17 +598,17 @@ def silhouette_scale(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(np.sqrt(4.0 * np.pi / area))
 
 
-def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int | None = SPHERE_SUBDIVISIONS) -> int:
+def add_sphere_visual(client: int, radius: float, rgba, *, frequency: int | None = SPHERE_FREQUENCY) -> int:
     """A visual shape that looks like a true sphere of ``radius`` in TinyRenderer's images.
 
     PyBullet draws ``GEOM_SPHERE`` as a 42-vertex polyhedron inscribed in the sphere: its silhouette is
     7 % too small in area (3.7 % in radius, measured), which biased the recogniser's depth by +4 mm at 1.3 m.
     This is an icosphere, scaled by ``silhouette_scale`` so its silhouette has the true sphere's area,
-    with smooth (radial) normals so the shading is the sphere's too. ``subdivisions=None``: PyBullet's own
+    with smooth (radial) normals so the shading is the sphere's too. ``frequency=None``: PyBullet's own
     GEOM_SPHERE (only to measure what it did)."""
-    if subdivisions is None:
+    if frequency is None:
         return p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba), physicsClientId=client)
-    verts, faces = unit_icosphere(subdivisions)
+    verts, faces = unit_geodesic_sphere(frequency)
     k = silhouette_scale(verts, faces)
     return p.createVisualShape(
         p.GEOM_MESH,
@@ -503,8 +620,43 @@ def add_sphere_visual(client: int, radius: float, rgba, *, subdivisions: int | N
     )
 
 
+def add_rod_visual(
+    client: int, radius: float, length: float, rgba, *, sides: int = ROD_SIDES, piece: float = ROD_PIECE_LENGTH
+) -> int:
+    """A visual shape that looks like a cylinder of ``radius`` along z (centred, ``length`` long) in TinyRenderer's
+    images: a prism of ``sides`` sides whose mean width seen across its axis is the cylinder's 2 r (the polygon's
+    circumradius r π / (sides sin(π / sides))), smooth (radial) normals on its sides, flat end caps, cut into
+    pieces of at most ``piece`` along z. PyBullet's own GEOM_CYLINDER draws the 8 mm rods about 25 % too wide
+    in TinyRenderer (measured: 5 px against 4 px across at 1 m), and as a few long slivers whose screen bounding
+    boxes TinyRenderer scans pixel by pixel."""
+    if sides < 3 or length <= 0.0 or radius <= 0.0:
+        raise ValueError(f"a rod needs >= 3 sides, length > 0 and radius > 0, got {sides}, {length}, {radius}")
+    circum = radius * np.pi / (sides * np.sin(np.pi / sides))
+    th = 2.0 * np.pi * np.arange(sides) / sides
+    ring = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    zs = np.linspace(-length / 2.0, length / 2.0, max(1, int(np.ceil(length / piece))) + 1)
+    verts = [[circum * c, circum * s_, z] for z in zs for c, s_ in ring]
+    normals = [[c, s_, 0.0] for _z in zs for c, s_ in ring]
+    idx: list[int] = []
+    for j in range(len(zs) - 1):  # the sides, counter-clockwise seen from outside
+        for i in range(sides):
+            a, b = j * sides + i, j * sides + (i + 1) % sides
+            idx += [a, b, b + sides, a, b + sides, a + sides]
+    for z, sgn in ((zs[0], -1.0), (zs[-1], 1.0)):  # the caps, facing out along -z and +z
+        centre = len(verts)
+        verts.append([0.0, 0.0, z])
+        verts += [[circum * c, circum * s_, z] for c, s_ in ring]
+        normals += [[0.0, 0.0, sgn]] * (sides + 1)
+        for i in range(sides):
+            a, b = centre + 1 + i, centre + 1 + (i + 1) % sides
+            idx += [centre, a, b] if sgn > 0 else [centre, b, a]
+    return p.createVisualShape(
+        p.GEOM_MESH, vertices=verts, indices=idx, normals=normals, rgbaColor=list(rgba), physicsClientId=client
+    )
+
+
 def add_marker(
-    client: int, *, rods: bool | Collection[str] = True, sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS
+    client: int, *, rods: bool | Collection[str] = True, sphere_frequency: int | None = SPHERE_FREQUENCY
 ) -> int:
     """The 3-D marker as a visual-only multibody whose base frame is Σ_M; returns the body id. The balls are
     true spheres (``add_sphere_visual``). ``rods``: all the rods and the hub (True), none (False), or only the
@@ -513,21 +665,13 @@ def add_marker(
     vis, pos, orn = [], [], []
     for name, centre in MARKER_BALLS.items():
         vis.append(
-            add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name]), subdivisions=sphere_subdivisions)
+            add_sphere_visual(client, MARKER_BALL_RADIUS, _rgba(MARKER_COLOURS[name]), frequency=sphere_frequency)
         )
         pos.append([float(v) for v in centre])
         orn.append([0.0, 0.0, 0.0, 1.0])
         if name in drawn:
             length = float(np.linalg.norm(centre)) - MARKER_BALL_RADIUS
-            vis.append(
-                p.createVisualShape(
-                    p.GEOM_CYLINDER,
-                    radius=ROD_RADIUS,
-                    length=length,
-                    rgbaColor=list(ROD_COLOUR),
-                    physicsClientId=client,
-                )
-            )
+            vis.append(add_rod_visual(client, ROD_RADIUS, length, ROD_COLOUR))
             pos.append([float(v) for v in centre / np.linalg.norm(centre) * (length / 2.0)])
             orn.append(_z_to(centre))
     hub = -1
@@ -797,7 +941,7 @@ class MarkerScene:
         room: bool = False,
         lighting: Lighting = Lighting(),
         effects: ImageEffects = ImageEffects(),
-        sphere_subdivisions: int | None = SPHERE_SUBDIVISIONS,
+        sphere_frequency: int | None = SPHERE_FREQUENCY,
         distortion=NO_DISTORTION,
         blur: MotionBlur = MotionBlur(),
         floor: str | None = None,
@@ -812,7 +956,7 @@ class MarkerScene:
         self.w_T_c = as_se3(W_T_E0 if w_T_c is None else w_T_c)
         self.client = p.connect(p.DIRECT)
         add_environment(self.client, room=room, floor=floor)
-        self.marker = add_marker(self.client, rods=rods, sphere_subdivisions=sphere_subdivisions)
+        self.marker = add_marker(self.client, rods=rods, sphere_frequency=sphere_frequency)
         if painted is not None and not room:  # draw only the marker's rectangle (``StereoCamera.render_ideal``)
             self.stereo.bounds = functools.partial(marker_bounds, self.client, self.marker)
         self._frame = 0

@@ -332,3 +332,87 @@ def test_cropped_render_is_the_full_render(distortion):
         assert cropped_px < 0.6 * full_px  # the rectangles were smaller than the image: the test means something
     finally:
         sim.close()
+
+
+@pytest.mark.parametrize("frequency", [1, 2, 6])
+def test_geodesic_sphere_is_a_closed_outward_round_mesh(frequency):
+    """The balls' mesh (``unit_geodesic_sphere``): 20 f² faces on 10 f² + 2 shared vertices, every edge in exactly
+    two faces with opposite directions (no crack TinyRenderer could show), every face counter-clockwise seen from
+    outside; at the default frequency, scaled by ``silhouette_scale``, its outline seen from 400 random directions
+    stays within 0.5 % of the radius and its area within 0.15 % of the true circle's (0.05 px at a ball 12 px wide)."""
+    import cv2
+
+    from vs_sim.render import SPHERE_FREQUENCY, silhouette_scale, unit_geodesic_sphere
+
+    v, f = unit_geodesic_sphere(frequency)
+    assert len(f) == 20 * frequency**2 and len(v) == 10 * frequency**2 + 2
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0)
+    edges = {}
+    for tri in f:
+        for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            edges[(int(a), int(b))] = edges.get((int(a), int(b)), 0) + 1
+    assert all(n == 1 and edges.get((b, a)) == 1 for (a, b), n in edges.items())
+    a, b, c = (v[f[:, i]] for i in range(3))
+    assert np.all(np.einsum("ij,ij->i", np.cross(b - a, c - a), a + b + c) > 0)
+    if frequency != SPHERE_FREQUENCY:
+        return
+    v = v * silhouette_scale(v, f)
+    rng = np.random.default_rng(1)
+    th = np.linspace(0.0, 2 * np.pi, 720, endpoint=False)
+    dirs = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    for _ in range(400):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        flat = np.stack([v @ e1, v @ np.cross(d, e1)], axis=-1)
+        assert np.all(np.abs((flat @ dirs.T).max(axis=0) - 1.0) < 0.005)
+        area = cv2.contourArea(cv2.convexHull(flat.astype(np.float32))) / np.pi
+        assert abs(area - 1.0) < 0.0015
+
+
+def test_rods_render_their_true_width():
+    """The marker's rods (``add_rod_visual``) seen across their axis at 1 m are 2 r fx / z wide: the mean count of
+    rod pixels per image column along a rod 8 deg off the image's x axis (so the edges cross the pixel grid at every
+    phase), over rolls of the rod about its axis, is within 0.3 px of it (at 640x480: 7.4 px); PyBullet's own
+    GEOM_CYLINDER of the same radius is drawn over a pixel wider."""
+    import pybullet as pb
+
+    from vs_interfaces.camera import StereoRig
+    from vs_interfaces.contract import MARKER_ROD_RADIUS
+    from vs_sim.render import ROD_COLOUR, StereoCamera, add_rod_visual
+
+    rig = StereoRig(Pinhole.from_hfov(640, 480, CAMERA_HFOV_DEG), STEREO_BASELINE)
+    cam = StereoCamera(rig, lighting=Lighting(1.0, 0.0, 0.0))
+    left, _ = cam.optical_poses(pin.SE3.Identity())
+    tilt = np.radians(8.0)
+    widths = {}
+    for kind in ("mesh", "pybullet"):
+        counts = []
+        for roll in np.linspace(0.0, np.pi / 2, 5):
+            c = pb.connect(pb.DIRECT)
+            try:
+                if kind == "mesh":
+                    vis = add_rod_visual(c, MARKER_ROD_RADIUS, 0.12, ROD_COLOUR)
+                else:
+                    vis = pb.createVisualShape(
+                        pb.GEOM_CYLINDER,
+                        radius=MARKER_ROD_RADIUS,
+                        length=0.12,
+                        rgbaColor=list(ROD_COLOUR),
+                        physicsClientId=c,
+                    )
+                # the rod's axis (its z) along the camera's x turned by tilt about the optical axis, 1 m ahead
+                R = pin.utils.rpyToMatrix(0.0, 0.0, tilt) @ pin.utils.rpyToMatrix(0.0, np.pi / 2, 0.0)
+                R = R @ pin.utils.rpyToMatrix(0.0, 0.0, roll)
+                q = pin.Quaternion(R).coeffs()
+                pb.createMultiBody(0, -1, vis, list(left.translation + [0.0, 0.0, 1.0]), list(q), physicsClientId=c)
+                img = cam.render_view(c, left)
+            finally:
+                pb.disconnect(c)
+            cols = np.any(img != 255, axis=2).sum(axis=0)
+            counts.append(cols[cols > 0][15:-15].mean() * np.cos(tilt))  # away from the ends, across the rod
+        widths[kind] = float(np.mean(counts))
+    true = 2 * MARKER_ROD_RADIUS * rig.camera.fx / 1.0
+    assert abs(widths["mesh"] - true) < 0.3, (widths, true)
+    assert widths["pybullet"] - true > 1.0, (widths, true)
