@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -73,6 +74,85 @@ def losses(diag: dict[str, dict[str, int]], timing: dict) -> dict:
     return out
 
 
+COUNTERS = ROOT / "benchmarks" / "ros_counters"  # the sitecustomize harness: callbacks and publishes per process
+#: the per-process figures are taken over the frames from this long after frame 0 to this long before the last
+WINDOW_SKIP_S, WINDOW_END_S = 2.0, 0.5
+PROCESSES = ("vs-sim", "vs-recognition", "vs-servo", "vs-record", "vs-run")
+
+
+def frame_times(mcap: Path) -> list[int]:
+    """Wall times (ns, the recorder's receive times) of the frames of a recording: the first receipt of each
+    /stereo/joint_states stamp (one per frame; frame 0 may be sent again while the graph starts)."""
+    from mcap.reader import make_reader
+
+    first: dict[bytes, int] = {}
+    with open(mcap, "rb") as f:
+        for _schema, _channel, message in make_reader(f).iter_messages(topics=["/stereo/joint_states"]):
+            key = bytes(message.data[4:12])  # the header's stamp
+            first.setdefault(key, message.log_time)
+    return sorted(first.values())
+
+
+def node_figures(counters: Path, mcap: Path, diag: dict[str, list[tuple[int, dict[str, int]]]] | None = None) -> dict:
+    """Per process, over the same window of frames: callbacks (``received`` messages, ``timers``, ``services``),
+    messages ``published`` and CPU ms (every thread) per frame, from the harness's samples
+    (benchmarks/ros_counters) at the sample times that bracket the window; with ``diag`` (a node's /diagnostics
+    samples: (log time, counters)), also its pure core's CPU (``core_cpu_us``) over the window its samples give."""
+    frames = frame_times(mcap)
+    if len(frames) < 30:
+        return {}
+    t_a, t_b = frames[0] + int(WINDOW_SKIP_S * 1e9), frames[-1] - int(WINDOW_END_S * 1e9)
+    rows: dict[str, list[dict]] = {}
+    for line in counters.read_text().splitlines():
+        r = json.loads(line)
+        rows.setdefault(r["argv0"], []).append(r)
+    out: dict = {"window_frames": None, "per_process": {}}
+    for name in PROCESSES:
+        samples = sorted(rows.get(name, []), key=lambda r: r["t_ns"])
+        before = [r for r in samples if r["t_ns"] <= t_a]
+        upto = [r for r in samples if r["t_ns"] <= t_b]
+        if not before or not upto or upto[-1] is before[-1]:
+            continue
+        a, b = before[-1], upto[-1]
+        n = sum(1 for t in frames if a["t_ns"] < t <= b["t_ns"])
+        if n < 10:
+            continue
+        fig = {k: (b[k] - a[k]) / n for k in ("callbacks", "received", "timers", "services", "published") if k in b}
+        fig["cpu_ms"] = (b["cpu_s"] - a["cpu_s"]) * 1e3 / n
+        fig["frames"] = n
+        out["per_process"][name] = fig
+    node_of = {"vs-sim": "vs_sim", "vs-recognition": "vs_recognition", "vs-servo": "vs_servo", "vs-record": "vs_record"}
+    for proc, node in node_of.items():
+        samples = (diag or {}).get(node) or []
+        inside = [(t, c) for t, c in samples if t_a <= t <= t_b and "core_cpu_us" in c]
+        if proc in out["per_process"] and len(inside) >= 2:
+            (t0, c0), (t1, c1) = inside[0], inside[-1]
+            n = sum(1 for t in frames if t0 < t <= t1)
+            if n >= 10:
+                out["per_process"][proc]["core_ms"] = (c1["core_cpu_us"] - c0["core_cpu_us"]) * 1e-3 / n
+    per = out["per_process"]
+    out["total"] = {
+        k: sum(f.get(k, 0.0) for f in per.values()) for k in ("callbacks", "received", "timers", "published", "cpu_ms")
+    }
+    cores = [f["core_ms"] for f in per.values() if "core_ms" in f]
+    if len(cores) == len(node_of):
+        out["total"]["core_ms"] = sum(cores)
+        out["total"]["outside_core_ms"] = out["total"]["cpu_ms"] - out["total"]["core_ms"]
+    return out
+
+
+def diagnostics_samples(mcap: Path) -> dict[str, list[tuple[int, dict[str, int]]]]:
+    """Every /diagnostics status of a recording, per node name: (log time ns, its integer values)."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    out: dict[str, list[tuple[int, dict[str, int]]]] = {}
+    for m in read_ros2_messages(str(mcap), topics=["/diagnostics"]):
+        for st in m.ros_msg.status:
+            values = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip("-").isdigit()}
+            out.setdefault(st.name, []).append((m.log_time_ns, values))
+    return out
+
+
 def run(
     mode: str,
     images: str,
@@ -81,7 +161,11 @@ def run(
     *,
     size: tuple[int, int] | None = None,
     population: int | None = None,
+    vs_run: str | None = None,
+    extra_sets: tuple[str, ...] = (),
 ) -> dict:
+    """One ``vs-run e1_step`` (``vs_run``: another checkout's vs-run, e.g. a baseline commit's) under the counting
+    harness; its figures. ``images`` "default" leaves the scenario's own record.images."""
     tag = f"{mode}-{images}" + (f"-{size[0]}x{size[1]}" if size else "")
     tag += f"-pop{population}" if population else ""
     out = workdir / tag
@@ -95,22 +179,18 @@ def run(
         ]
     if population:
         extra += ["--set", f"nodes.recognition.params.population={population}"]
-    cmd = [
-        VS_RUN,
-        "e1_step",
-        "--quiet",
-        "--out",
-        str(out),
-        "--set",
-        f"duration={duration}",
-        "--set",
-        f"clock_mode={mode}",
-        "--set",
-        f"record.images={images}",
-        *extra,
-    ]
+    for kv in extra_sets:
+        extra += ["--set", kv]
+    cmd = [vs_run or VS_RUN, "e1_step", "--quiet", "--out", str(out), "--set", f"duration={duration}"]
+    cmd += ["--set", f"clock_mode={mode}"] + ([] if images == "default" else ["--set", f"record.images={images}"])
+    cmd += extra
+    counters = workdir / f"{tag}.counters.jsonl"
+    env = dict(os.environ, VS_BENCH_COUNTERS=str(counters), PYTHONPATH=str(COUNTERS))
+    if vs_run:  # another checkout's Python: the ROS wheels' bootstrap must run again for it
+        for k in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH"):
+            env.pop(k, None)
     t0 = time.monotonic()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     rss: dict[str, list[tuple[float, float]]] = {n: [] for n in NODES}
     first: dict[str, tuple[float, float]] = {}  # node -> (s since start, CPU s) of its first sample
     last: dict[str, tuple[float, float]] = {}  # ... and of its newest
@@ -147,7 +227,18 @@ def run(
         "missing_pose_frames": t.get("image_to_pose_missing_frames"),
         "mcap_mb": round(mcap.stat().st_size / 1e6, 2),
         "losses": losses(diagnostics(mcap), t),
+        "command": cmd,
     }
+    own = out / "vs_run.json"  # vs-run's own figures (a checkout that writes them)
+    if own.exists():
+        vr = json.loads(own.read_text())
+        res["vs_run"] = vr
+        w = vr.get("while_running") or {}
+        if w.get("wall_s"):
+            res["rtf_vs_run"] = round(w["sim_s"] / w["wall_s"], 4)
+    if counters.exists():
+        res["nodes"] = node_figures(counters, mcap, diagnostics_samples(mcap))
+
     rec_wall = t.get("wall_duration_s") or wall
     res["mcap_mb_per_wall_min"] = round(res["mcap_mb"] / rec_wall * 60, 2)
     res["mcap_mb_per_sim_min"] = round(res["mcap_mb"] / (res["sim_s"] or duration) * 60, 2)
@@ -164,6 +255,21 @@ def run(
             }
     res["cpu_cores"] = cpu_cores(first, last)
     return res
+
+
+def demo(workdir: Path, vs_run: str | None = None) -> dict:
+    """What ``make demo`` runs (``vs-run e1_step --mff on``, its defaults), timed by vs-run's own line "reached
+    20.0 s of sim time in ... s wall"."""
+    cmd = [vs_run or VS_RUN, "e1_step", "--mff", "on", "--out", str(workdir / "demo")]
+    env = dict(os.environ)
+    if vs_run:
+        for k in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH"):
+            env.pop(k, None)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    m = re.search(r"reached ([0-9.]+) s of sim time in ([0-9.]+) s wall", p.stdout)
+    if p.returncode != 0 or m is None:
+        raise SystemExit(f"{cmd} failed ({p.returncode}): {p.stdout[-1500:]} {p.stderr[-1500:]}")
+    return {"command": cmd, "sim_s": float(m.group(1)), "wall_s": float(m.group(2)), "line": m.group(0)}
 
 
 def cpu_cores(first: dict[str, tuple[float, float]], last: dict[str, tuple[float, float]]) -> dict:

@@ -80,7 +80,7 @@ class RecorderNode(SuiteNode):
         d = self.declare_parameter
         output = d("output", "", ParameterDescriptor(description="MCAP file to write (required)")).value
         topics = d("topics", [""], ParameterDescriptor(description="topics to record; empty = all suite topics")).value
-        self._images = d("images", "off", ParameterDescriptor(description="off | every_n | all")).value
+        self._images = d("images", "all", ParameterDescriptor(description="all (default) | every_n | off")).value
         self._every_n = d("image_every_n", 10, ParameterDescriptor(description="keep every Nth image")).value
         flush = d("flush_interval", 1.0, ParameterDescriptor(description="seconds between forced chunk flushes")).value
         chunk = d("chunk_size", 4 * 1024 * 1024, ParameterDescriptor(description="MCAP chunk size [bytes]")).value
@@ -166,7 +166,8 @@ class RecorderNode(SuiteNode):
             self._loss[topic].sample(info.get("publication_sequence_number"), self._matched_total.get(topic, 0))
             if image and self._images == "every_n" and n % self._every_n:
                 return
-            self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
+            with self.core_time:
+                self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
 
         qos = self._latched_qos if latched else self._image_qos if image else self._qos
 

@@ -40,7 +40,15 @@ from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
 
 REPO = Path(__file__).resolve().parent.parent
-SAMPLE_PERIOD_S = 0.1  # the observer takes the graph's newest messages this often (wall clock)
+SAMPLE_PERIOD_S = 0.25  # the observer takes the graph's newest messages this often (wall clock)
+
+
+def _cpu_s() -> float:
+    """This process's CPU seconds (user + system, every thread)."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
 
 
 class SimFinished(Exception):
@@ -232,6 +240,9 @@ class Run:
         self.mcap = out / "run.mcap"
         self.stop_request = StopRequest()  # main() installs its handler for SIGINT and SIGTERM
         self.t0 = time.monotonic()
+        # (wall s, vs-run's CPU s, sim s) when the sim time was first seen and when the run reached its duration
+        self.running_from: tuple[float, float, float] | None = None
+        self.running_to: tuple[float, float, float] | None = None
 
     def say(self, text: str) -> None:
         if not self.quiet:
@@ -462,7 +473,9 @@ class Run:
         last_print = 0.0
         tty = sys.stdout.isatty()
         while self.obs.sim_time is None or self.obs.sim_time < self.s["duration"]:
-            self.obs.spin(0.1)
+            self.obs.spin(SAMPLE_PERIOD_S)
+            if self.obs.sim_time is not None and self.running_from is None:
+                self.running_from = (time.monotonic(), _cpu_s(), self.obs.sim_time)
             try:
                 self.check_nodes()
             except SimFinished:
@@ -478,6 +491,7 @@ class Run:
                 print(("\r" + line) if tty else f"[vs-run] {line}", end="" if tty else "\n", flush=True)
         if tty and not self.quiet:
             print()
+        self.running_to = (time.monotonic(), _cpu_s(), self.obs.sim_time)
         self.say(f"reached {self.s['duration']:.1f} s of sim time in {time.monotonic() - wall0:.1f} s wall")
 
     def hold_after_fault(self) -> None:
@@ -576,18 +590,18 @@ class Run:
     def write_own_figures(self) -> None:
         """``vs_run.json`` in the run's folder: what vs-run itself spent (its process CPU, its observer node's
         callbacks by kind), for the whole-graph benchmarks."""
-        import resource
-
         assert self.obs is not None
-        ru = resource.getrusage(resource.RUSAGE_SELF)
         meter = self.obs.node.meter
-        doc = {
-            "cpu_s": ru.ru_utime + ru.ru_stime,
+        doc: dict = {
+            "cpu_s": _cpu_s(),
             "wall_s": time.monotonic() - self.t0,
             "observer_callbacks": meter.total,
             "observer_callbacks_by_kind": dict(meter.callbacks),
             "sim_time_s": self.obs.sim_time,
         }
+        if self.running_from is not None and self.running_to is not None:
+            (w0, c0, s0), (w1, c1, s1) = self.running_from, self.running_to
+            doc["while_running"] = {"wall_s": w1 - w0, "cpu_s": c1 - c0, "sim_s": (s1 or 0.0) - s0}
         (self.out / "vs_run.json").write_text(json.dumps(doc, indent=1) + "\n")
 
     def analyze(self) -> None:

@@ -18,7 +18,7 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
     mff: hand                      # off | hand | hand_target (true = hand, false = off), passed to
                                    # vs-recognition as 'mff' (vs-run --mff off|on|hand|hand_target overrides)
     goal: {...}                    # informative copy of the servo goal, for analysis (optional)
-    record: {topics: [], images: off, image_every_n: 10, flush_interval: 1.0}
+    record: {topics: [], images: all, image_every_n: 10, flush_interval: 1.0}
     nodes:
       <name>:
         executable: vs-sim         # one of EXECUTABLES
@@ -158,7 +158,7 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
             raise ScenarioError(f"{where}: unknown key 'record.{k}' (allowed: {', '.join(sorted(RECORD_KEYS))})")
     rec.setdefault("enabled", True)
     rec.setdefault("topics", [])
-    rec.setdefault("images", "off")
+    rec.setdefault("images", "all")
     if isinstance(rec["images"], bool):  # YAML 1.1 reads a bare off/on as a boolean
         rec["images"] = "all" if rec["images"] else "off"
     rec.setdefault("image_every_n", 10)

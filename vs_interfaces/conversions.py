@@ -68,6 +68,16 @@ def se3_to_pose_stamped(T, stamp: Time, frame_id: str) -> PoseStamped:
     return msg
 
 
+def se3_to_pose_stamped_bytes(T, sec: int, nanosec: int, frame_id: str) -> bytes:
+    """``se3_to_pose_stamped``'s serialized bytes, written directly (``vs_interfaces.cdr``)."""
+    from . import cdr
+
+    p, q = se3.se3_to_quat_xyzw(se3.as_se3(T))
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+        raise ValueError("SE3 is not finite")
+    return cdr.pose_stamped(sec, nanosec, frame_id, p, q)
+
+
 # --- TF ----------------------------------------------------------------------------------------------
 
 
@@ -95,6 +105,14 @@ def transform_to_se3(msg: TransformStamped) -> pin.SE3:
 def tf_message(transforms: Iterable, stamp: Time) -> TFMessage:
     """A tf2_msgs/TFMessage from ``vs_interfaces.tf_tree.Transform`` items, all stamped ``stamp``."""
     return TFMessage(transforms=[se3_to_transform_stamped(t.T, stamp, t.parent, t.child) for t in transforms])
+
+
+def tf_message_bytes(transforms: Iterable, stamp: Time) -> bytes:
+    """``tf_message``'s serialized bytes, written directly (``vs_interfaces.cdr``: what a publisher sends)."""
+    from . import cdr
+
+    rows = [(t.parent, t.child, np.concatenate(se3.se3_to_quat_xyzw(t.T))) for t in transforms]
+    return cdr.tf_message(int(stamp.sec), int(stamp.nanosec), rows)
 
 
 def string_msg(text: str) -> String:

@@ -21,8 +21,10 @@ as ``vs_interfaces.health`` rates them (OK / WARN / ERROR). A node builds one in
 ``vs_interfaces.health.HEALTH_SPECS``: ``fault_inject_raise:=<topic>`` makes that subscription's callback raise
 on every message (fault injection for tests; refused at start when the node does not subscribe to that topic).
 
-``Deadline`` is a one-shot, re-armable timer on the steady clock: a node waits for an event with it ("call me
-at this wall time unless it came") instead of polling.
+``CoreTime`` (``node.core_time``) sums the thread CPU a node spends in its pure core (``core_cpu_us`` on
+``/diagnostics``, beside the whole process's ``process_cpu_us``). ``Deadline`` is a one-shot, re-armable timer on
+the steady clock: a node waits for an event with it ("call me at this wall time unless it came") instead of
+polling.
 
 ``BadInput`` keeps the count of rejected messages per kind and logs one throttled line per kind.
 """
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import resource
 import sys
 import threading
 import time
@@ -172,6 +175,10 @@ class MeteredCallback:
             self.__signature__ = inspect.signature(lambda msg: None)
         self.arity = next((n for n in (1, 0, 2) if _binds(self.__signature__, n)), 1)
 
+    @property
+    def __wrapped__(self) -> Callable:  # what inspect.unwrap finds behind this (and behind any wrapper of it)
+        return self.target
+
     def __call__(self, *args):
         self.meter.callbacks[self.kind] += 1
         if self.arity == 2 and len(args) == 1 and isinstance(args[0], tuple):
@@ -212,6 +219,7 @@ def _suite_node_class():
 
         def __init__(self, node_name: str, **kw):
             self.meter = CallbackMeter()
+            self.core_time = CoreTime()
             super().__init__(node_name, **kw)
 
         def create_subscription(self, msg_type, topic, callback, qos_profile, **kw):
@@ -248,9 +256,35 @@ def __getattr__(name: str):
     raise AttributeError(name)
 
 
-def metered_callback(callback) -> MeteredCallback | None:
-    """The ``MeteredCallback`` of a subscription's or timer's callback (None: not a suite node's)."""
-    return callback if isinstance(callback, MeteredCallback) else None
+def _metered_behind(callback) -> MeteredCallback | None:
+    """The ``MeteredCallback`` a subscription's or timer's callback is, or wraps (None: not a suite node's)."""
+    while callback is not None and not isinstance(callback, MeteredCallback):
+        callback = getattr(callback, "__wrapped__", None)
+    return callback
+
+
+class CoreTime:
+    """The CPU time a node's thread spends in its pure core (``with node.core_time: ...`` around each call of the
+    core: rendering, physics, a GA generation, a control step, an MCAP write), cumulative in microseconds, on
+    ``/diagnostics`` as ``core_cpu_us``: the process's CPU less this is what the ROS side costs (messages,
+    DDS, executor). Thread CPU time: another process's load does not count."""
+
+    __slots__ = ("ns", "_t0")
+
+    def __init__(self) -> None:
+        self.ns = 0
+        self._t0 = 0
+
+    def __enter__(self) -> CoreTime:
+        self._t0 = time.thread_time_ns()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.ns += time.thread_time_ns() - self._t0
+
+    @property
+    def us(self) -> int:
+        return self.ns // 1000
 
 
 class Deadline:
@@ -488,6 +522,11 @@ class NodeHealth:
         if self.meter is not None:
             own["callbacks"] = self.meter.total
             own["published"] = self.meter.published
+        core = getattr(self.node, "core_time", None)
+        if isinstance(core, CoreTime):
+            own["core_cpu_us"] = core.us
+        ru = resource.getrusage(resource.RUSAGE_SELF)  # every thread of the process: DDS's too
+        own["process_cpu_us"] = int((ru.ru_utime + ru.ru_stime) * 1e6)
         return Counters(dict(self.bad.counts), self.failures.snapshot(), dropped, late, own)
 
     def report(self) -> Report:
@@ -531,9 +570,7 @@ class NodeHealth:
         from rclpy.time_source import TimeSource
 
         def own(sub) -> bool:  # the node's own subscriptions (not rclpy's time source, which also listens to /clock)
-            mc = metered_callback(sub.callback)
-            target = sub.callback if mc is None else mc.target
-            return not isinstance(getattr(target, "__self__", None), TimeSource)
+            return not isinstance(getattr(inspect.unwrap(sub.callback), "__self__", None), TimeSource)
 
         subs = [s for s in self.node.subscriptions if s.topic_name == topic and own(s)]
         if not subs:
@@ -547,7 +584,7 @@ class NodeHealth:
             def raising(msg, _topic=topic):
                 raise RuntimeError(f"fault injected by fault_inject_raise:={_topic}")
 
-            mc = metered_callback(sub.callback)
+            mc = _metered_behind(sub.callback)
             if mc is not None:
                 mc.target = raising
             else:
@@ -584,8 +621,7 @@ class TrustedClock:
         if not self.sim_time:
             return
         for sub in list(node.subscriptions):
-            mc = metered_callback(sub.callback)
-            owner = getattr(sub.callback if mc is None else mc.target, "__self__", None)
+            owner = getattr(inspect.unwrap(sub.callback), "__self__", None)
             if sub.topic_name == TOPICS.clock and isinstance(owner, TimeSource):
                 self._time_source = owner
                 node.destroy_subscription(sub)

@@ -15,7 +15,7 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 from .contract import TOPICS, qos
-from .conversions import tf_message
+from .conversions import tf_message, tf_message_bytes
 from .tf_tree import Transform, UrdfTree
 
 
@@ -33,7 +33,7 @@ class TfPublisher:
         return self._pub
 
     def send(self, transforms: Iterable[Transform], stamp: Time) -> None:
-        self._pub.publish(tf_message(transforms, stamp))
+        self._pub.publish(tf_message_bytes(transforms, stamp))  # the message's bytes, written directly
 
     def send_static(self, transforms: Iterable[Transform], stamp: Time) -> None:
         """Add static transforms; the latched message always holds all of this node's (as tf2 does)."""

@@ -97,7 +97,8 @@ class MobileTargetNode(SuiteNode):
         """Step the world to ``t_ns`` and publish its state stamped ``stamp``."""
         first = self.core.last_stamp_ns is None and self.core.resets == 0
         try:
-            state = self.core.advance_to(t_ns)
+            with self.core_time:
+                state = self.core.advance_to(t_ns)
         except ValueError as exc:
             self.bad.reject("clock", f"{source} dropped: {exc}")
             return

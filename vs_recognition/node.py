@@ -1,7 +1,8 @@
 """``vs-recognition``: the thin ROS 2 node around the recogniser cores (parameters, messages in and out).
 
 Subscribes (QoS ``sensor``)
-* ``TOPICS.left_image`` / ``right_image``   sensor_msgs/Image rgb8 (bgr8 accepted), paired by exact stamp
+* ``TOPICS.left_image`` / ``right_image``   sensor_msgs/Image rgb8 (bgr8 accepted), paired by exact stamp (taken
+  raw and read in place)
 * ``TOPICS.left_info`` / ``right_info``     sensor_msgs/CameraInfo (the newest pair defines the rig)
 * ``TOPICS.frame_joint_states``             sensor_msgs/JointState stamped exactly at each frame (q, q̇
   for MFF)
@@ -35,8 +36,10 @@ import time
 
 import cv2
 import numpy as np
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
+from vs_interfaces import cdr
 from vs_interfaces.contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, TOPICS, qos
 from vs_interfaces.conversions import (
     camera_infos_to_rig,
@@ -44,12 +47,12 @@ from vs_interfaces.conversions import (
     joint_state_to_arrays,
     ndarray_to_image,
     ns_to_stamp,
-    se3_to_pose,
     stamp_to_ns,
 )
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.plausibility import check_frame_id, check_nanosec, check_not_future, check_stamp_not_negative
 from vs_interfaces.ros_main import NodeHealth, SuiteNode, TrustedClock, declare_parameters, run, wait_publishers_matched
+from vs_interfaces.se3 import se3_to_quat_xyzw
 from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
@@ -83,11 +86,12 @@ class RecognitionNode(SuiteNode):
         self.pairer = StereoPairer()
         self.joints = JointStateBuffer()
         self.slot = LatestSlot()
-        self._infos: dict[str, CameraInfo | None] = {"left": None, "right": None}
+        self._infos: dict[str, tuple[bytes, int] | None] = {"left": None, "right": None}
+        self._rig_cache: tuple[tuple[bytes, bytes], object] | None = None
         self._lock = threading.Lock()
         self.core: Estimator | None = None
         self._prev_stamp: int | None = None  # the last pair a generation ran on
-        self._last_msg: PoseEstimate | None = None
+        self._last_msg: bytes | None = None  # the last estimate published, serialized
         self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": time.monotonic()}
         self.repeats = 0  # re-sent pairs answered with the estimate already published
         self._matched_once = False  # the first-estimate wait for the publishers' matches (done once)
@@ -109,10 +113,12 @@ class RecognitionNode(SuiteNode):
         )
         self._prev_psi = None
         sensor = qos("sensor")
-        self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor)
-        self.create_subscription(Image, TOPICS.right_image, lambda m: self._on_image("right", m), sensor)
-        self.create_subscription(CameraInfo, TOPICS.left_info, lambda m: self._on_info("left", m), sensor)
-        self.create_subscription(CameraInfo, TOPICS.right_info, lambda m: self._on_info("right", m), sensor)
+        # the images raw: read as views of the bytes they came in (vs_interfaces.cdr.image_view), never copied
+        self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor, raw=True)
+        self.create_subscription(Image, TOPICS.right_image, lambda m: self._on_image("right", m), sensor, raw=True)
+        # the camera infos raw: deserialized (and the rig rebuilt) only when their content changes
+        self.create_subscription(CameraInfo, TOPICS.left_info, lambda m: self._on_info("left", m), sensor, raw=True)
+        self.create_subscription(CameraInfo, TOPICS.right_info, lambda m: self._on_info("right", m), sensor, raw=True)
         self.create_subscription(JointState, TOPICS.frame_joint_states, self._on_joint_state, sensor)
 
         self._running = True
@@ -127,7 +133,12 @@ class RecognitionNode(SuiteNode):
         )
 
     # --- callbacks: cheap, never run the GA -------------------------------------------------------------
-    def _on_image(self, side: str, msg: Image) -> None:
+    def _on_image(self, side: str, data: bytes) -> None:
+        try:
+            msg = cdr.image_view(data)
+        except ValueError as exc:
+            self.bad.reject("frame", f"{side} image dropped: {exc}")
+            return
         stamp = stamp_to_ns(msg.header.stamp)
         try:
             check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} Image")
@@ -152,14 +163,21 @@ class RecognitionNode(SuiteNode):
         if pair is not None:
             self.slot.put((pair, time.perf_counter()))
 
-    def _on_info(self, side: str, msg: CameraInfo) -> None:
+    def _on_info(self, side: str, data: bytes) -> None:
         try:
-            check_frame_id(msg.header.frame_id, FRAME_IDS[side], f"{side} CameraInfo")
+            r = cdr.Reader(data)
+            r.stamp()
+            frame_id = r.string()
+        except (ValueError, IndexError) as exc:
+            self.bad.reject("camera_info", f"{side} CameraInfo dropped: not a serialized CameraInfo ({exc})")
+            return
+        try:
+            check_frame_id(frame_id, FRAME_IDS[side], f"{side} CameraInfo")
         except ValueError as exc:
             self.bad.reject("frame_id", f"{exc}; dropped")
             return
         with self._lock:
-            self._infos[side] = msg
+            self._infos[side] = (data, r.pos)  # (bytes, where the fields after the header start)
 
     def _on_joint_state(self, msg: JointState) -> None:
         try:
@@ -187,12 +205,20 @@ class RecognitionNode(SuiteNode):
                 self.health.publish_soon()
 
     def _rig(self):
+        """The stereo rig the newest pair of camera infos defines (built again only when one of them changed)."""
         with self._lock:
             left, right = self._infos["left"], self._infos["right"]
         if left is None or right is None:
             missing = [k for k, v in (("left", left), ("right", right)) if v is None]
             raise ValueError(f"no {' and '.join(missing)} CameraInfo received yet")
-        return camera_infos_to_rig(left, right)
+        key = (left[0][left[1] :], right[0][right[1] :])  # everything but the stamps
+        if self._rig_cache is None or self._rig_cache[0] != key:
+            try:
+                infos = [deserialize_message(d, CameraInfo) for d, _ in (left, right)]
+            except Exception as exc:  # noqa: BLE001 - rclpy's deserializer raises its own errors on bad bytes
+                raise ValueError(f"a CameraInfo does not deserialize: {exc}") from None
+            self._rig_cache = (key, camera_infos_to_rig(*infos))
+        return self._rig_cache[1]
 
     def _ensure_core(self, rig) -> None:
         s = self.settings
@@ -252,49 +278,58 @@ class RecognitionNode(SuiteNode):
             self.bad.reject("frame", f"stereo pair stamped {stamp} ns skipped: {exc}")
             return
         self._ensure_core(rig)
-        motion = self._motion(stamp)
+        with self.core_time:
+            motion = self._motion(stamp)
         # wait for this frame's joint state only when the stream exists (tests that send bare images don't pay)
         current = self.joints.at(stamp, self.settings.joint_state_wait if self.joints.newest_ns() is not None else 0.0)
-        w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
+        with self.core_time:
+            w_T_c = None if current is None else self.kinematics.w_T_c(current.q)  # ʷT_C(q_k) of this frame
         if current is None:
             self.bad.reject(
                 "target_no_joint_state",
                 f"no frame joint state stamped {stamp} ns: the pair's "
                 f"estimate does not update the target-motion filter",
             )
-        est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
+        with self.core_time:
+            est = self.core.step(left, right, motion, stamp_s=stamp * 1e-9, w_T_c=w_T_c)
         self._prev_stamp = stamp
         if est.lens_warning:  # the GA checks the CameraInfo's D against the images
             self.bad.reject("camera_info_distortion", est.lens_warning)
 
-        msg = PoseEstimate()
-        msg.header.stamp = ns_to_stamp(stamp)
-        msg.header.frame_id = FRAME_CAMERA
-        msg.pose = se3_to_pose(est.c_T_m)
-        msg.fitness = float(est.fitness)
-        msg.generation = int(est.generation)
-        msg.valid = bool(est.valid)
-        msg.mff_applied = bool(est.mff_applied)
-        msg.dropped_frames = int(dropped)
-        msg.estimator = est.estimator
+        header = ns_to_stamp(stamp)
+        p, q = se3_to_quat_xyzw(est.c_T_m)
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+            raise ValueError(f"the estimate for the pair stamped {stamp} ns is not finite")
         tw = est.target
-        if tw is not None:
-            msg.target_twist_valid = bool(tw.converged)
-            (msg.target_twist.linear.x, msg.target_twist.linear.y, msg.target_twist.linear.z) = map(float, tw.linear)
-            (msg.target_twist.angular.x, msg.target_twist.angular.y, msg.target_twist.angular.z) = map(
-                float, tw.angular
-            )
-            msg.target_twist_covariance = [float(x) for x in tw.covariance.reshape(-1)]
-        msg.mff_target_applied = bool(est.mff_target_applied)
-        msg.processing_time = time.perf_counter() - t_arrival
-        self.pub_estimate.publish(msg)  # first: the servo (and in lockstep the whole loop) waits for it
+        twist = np.zeros(6) if tw is None else np.concatenate((tw.linear, tw.angular)).astype(float)
+        covariance = np.zeros(36) if tw is None else np.asarray(tw.covariance, float).reshape(-1)
+        processing = time.perf_counter() - t_arrival
+        data = cdr.pose_estimate(  # the message's bytes, written directly (vs_interfaces.cdr)
+            header.sec,
+            header.nanosec,
+            FRAME_CAMERA,
+            p,
+            q,
+            fitness=float(est.fitness),
+            generation=int(est.generation),
+            valid=bool(est.valid),
+            mff_applied=bool(est.mff_applied),
+            processing_time=processing,
+            dropped_frames=int(dropped),
+            estimator=est.estimator,
+            target_twist_valid=tw is not None and bool(tw.converged),
+            target_twist=twist,
+            target_twist_covariance=covariance,
+            mff_target_applied=bool(est.mff_target_applied),
+        )
+        self.pub_estimate.publish(data)  # first: the servo (and in lockstep the whole loop) waits for it
         if self.tf is not None:  # camera -> marker_estimate, stamped like the estimate
-            self.tf.send([marker_estimate_transform(est.c_T_m)], msg.header.stamp)
-        self._last_msg = msg
+            self.tf.send([marker_estimate_transform(est.c_T_m)], header)
+        self._last_msg = data
         if self.pub_debug is not None:
-            self.pub_debug.publish(self._debug_image(left, rig, est, pair.left.header.stamp))
+            self.pub_debug.publish(self._debug_image(left, rig, est, ns_to_stamp(stamp)))
         if self.pub_debug_r is not None:
-            self.pub_debug_r.publish(self._debug_image(right, rig, est, pair.right.header.stamp, side="right"))
+            self.pub_debug_r.publish(self._debug_image(right, rig, est, ns_to_stamp(stamp), side="right"))
         if self.pub_markers is not None and isinstance(self.core, Recogniser):
             predicted = (
                 mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
@@ -302,12 +337,10 @@ class RecognitionNode(SuiteNode):
                 else None
             )
             self.pub_markers.publish(
-                marker_array(
-                    viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness, predicted), msg.header.stamp
-                )
+                marker_array_bytes(viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness, predicted), header)
             )
         self._prev_psi = np.asarray(est.psi, float).copy()
-        self._log_stats(msg, dropped)
+        self._log_stats(est, bool(est.mff_applied), processing, dropped)
 
     def _wait_matched(self, joining: bool) -> None:
         """Before the first estimate: its publishers must have matched every subscriber in the graph (and, when
@@ -358,20 +391,20 @@ class RecognitionNode(SuiteNode):
     def _health_counters(self) -> dict[str, int]:
         return {"dropped_frames": self.dropped_frames, "pairs_processed": self.processed, "repeats": self.repeats}
 
-    def _log_stats(self, msg: PoseEstimate, dropped: int) -> None:
+    def _log_stats(self, est, mff_applied: bool, processing_time: float, dropped: int) -> None:
         self.processed += 1
         st = self._stats
         st["processed"] += 1
         st["dropped"] += dropped
-        st["mff"] += int(msg.mff_applied)
-        st["time"] += msg.processing_time
+        st["mff"] += int(mff_applied)
+        st["time"] += processing_time
         now = time.monotonic()
         if now - st["since"] >= STATS_PERIOD_S:
             n = st["processed"]
             self.get_logger().info(
                 f"{n} pairs in {now - st['since']:.1f} s, {st['dropped']} dropped, MFF on {st['mff']}, "
-                f"mean processing {st['time'] / n * 1e3:.2f} ms, last F {msg.fitness:.3f} "
-                f"({'valid' if msg.valid else 'invalid'}), re-sent pairs {self.repeats}, "
+                f"mean processing {st['time'] / n * 1e3:.2f} ms, last F {est.fitness:.3f} "
+                f"({'valid' if est.valid else 'invalid'}), re-sent pairs {self.repeats}, "
                 f"rejected inputs {dict(self.bad.counts)}"
             )
             self._stats = {"processed": 0, "dropped": 0, "mff": 0, "time": 0.0, "since": now}
@@ -382,38 +415,29 @@ class RecognitionNode(SuiteNode):
         self._worker.join(timeout=2.0)
 
 
-def marker_array(sc: viz.Scene, stamp):
-    """visualization_msgs/MarkerArray of a ``viz.Scene`` in frame camera (namespaces: model, population, elite,
-    mff_prediction; a frame without MFF deletes the prediction)."""
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray
+def marker_array_bytes(sc: viz.Scene, stamp) -> bytes:
+    """The serialized visualization_msgs/MarkerArray of a ``viz.Scene`` in frame camera (namespaces: model,
+    population, elite, mff_prediction; a frame without MFF deletes the prediction), written directly
+    (``vs_interfaces.cdr``: rclpy's conversion of a hundred Points costs more than sending them)."""
+    from visualization_msgs.msg import Marker
 
-    def marker(ns, kind, points, rgba, size, colours=None):
-        m = Marker()
-        m.header.stamp = stamp
-        m.header.frame_id = FRAME_CAMERA
-        m.ns, m.id, m.type, m.action = ns, 0, kind, Marker.ADD
-        m.pose.orientation.w = 1.0
-        m.scale.x = m.scale.y = m.scale.z = size
-        m.color = ColorRGBA(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]), a=float(rgba[3]))
-        m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
-        if colours is not None:
-            m.colors = [ColorRGBA(r=float(c[0]), g=float(c[1]), b=float(c[2]), a=float(c[3])) for c in colours]
-        return m
-
-    out = MarkerArray()
+    sec, nanosec = int(stamp.sec), int(stamp.nanosec)
+    out = cdr.Writer()
+    out.u32(4)
     ball = 2 * viz.MARKER_BALL_RADIUS
-    out.markers.append(marker("model", Marker.SPHERE_LIST, sc.balls, (1, 1, 1, 1), ball, viz.BALL_RGBA))
-    out.markers.append(marker("population", Marker.POINTS, sc.population, (1, 1, 1, 1), 0.008, sc.population_rgba))
-    out.markers.append(marker("elite", Marker.SPHERE_LIST, [sc.elite], (1.0, 0.85, 0.0, 1.0), 0.025))
+    cam = FRAME_CAMERA
+    cdr.marker(out, sec, nanosec, cam, "model", 0, Marker.SPHERE_LIST, Marker.ADD, scale=ball, rgba=(1, 1, 1, 1),
+               points=sc.balls, colours=viz.BALL_RGBA)  # fmt: skip
+    cdr.marker(out, sec, nanosec, cam, "population", 0, Marker.POINTS, Marker.ADD, scale=0.008, rgba=(1, 1, 1, 1),
+               points=sc.population, colours=sc.population_rgba)  # fmt: skip
+    cdr.marker(out, sec, nanosec, cam, "elite", 0, Marker.SPHERE_LIST, Marker.ADD, scale=0.025,
+               rgba=(1.0, 0.85, 0.0, 1.0), points=np.asarray(sc.elite)[None])  # fmt: skip
     if sc.prediction is not None:
-        out.markers.append(marker("mff_prediction", Marker.SPHERE_LIST, sc.prediction, (1, 1, 1, 0.35), ball))
+        cdr.marker(out, sec, nanosec, cam, "mff_prediction", 0, Marker.SPHERE_LIST, Marker.ADD, scale=ball,
+                   rgba=(1, 1, 1, 0.35), points=sc.prediction)  # fmt: skip
     else:
-        m = Marker()
-        m.header.stamp, m.header.frame_id, m.ns, m.action = stamp, FRAME_CAMERA, "mff_prediction", Marker.DELETE
-        out.markers.append(m)
-    return out
+        cdr.marker(out, sec, nanosec, cam, "mff_prediction", 0, Marker.ARROW, Marker.DELETE)
+    return out.bytes()
 
 
 def main(args=None) -> int:

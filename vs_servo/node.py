@@ -34,12 +34,12 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 
+from vs_interfaces import cdr
 from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
 from vs_interfaces.conversions import (
-    arrays_to_joint_state,
     joint_state_to_arrays,
     pose_to_se3,
-    se3_to_pose_stamped,
+    se3_to_pose_stamped_bytes,
     stamp_to_ns,
 )
 from vs_interfaces.kinematics import ArmKinematics
@@ -222,21 +222,23 @@ class ServoNode(SuiteNode):
                 stamp, self.ctrl.zero_result(StatusCode.STOPPED, f"estimate rejected: {exc}"), self.goal.sample(stamp_s)
             )
             return
-        w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
         now_ns = self.clock.now_ns()
-        goal = self.goal.sample(stamp_s)
-        result = self.ctrl.step(
-            c_T_m,
-            stamp_s,
-            goal,
-            q,
-            w_T_c.rotation,
-            self.kin.w_J_c(q),
-            valid=bool(est.valid),
-            fitness=float(est.fitness),
-            now_s=now_ns * 1e-9 if now_ns > 0 else None,
-            target_twist=self._target_twist(est),
-        )
+        target_twist = self._target_twist(est)
+        with self.core_time:
+            w_T_c = self.kin.w_T_c(q)  # from the measured joint angles (legitimate, not ground truth)
+            goal = self.goal.sample(stamp_s)
+            result = self.ctrl.step(
+                c_T_m,
+                stamp_s,
+                goal,
+                q,
+                w_T_c.rotation,
+                self.kin.w_J_c(q),
+                valid=bool(est.valid),
+                fitness=float(est.fitness),
+                now_s=now_ns * 1e-9 if now_ns > 0 else None,
+                target_twist=target_twist,
+            )
         self._publish(stamp, result, goal)
 
     def _target_twist(self, est: PoseEstimate) -> np.ndarray | None:
@@ -257,11 +259,26 @@ class ServoNode(SuiteNode):
 
     def _publish(self, stamp, r: ServoResult, goal: GoalSample | None) -> None:
         self.cycles += 1
-        cmd = arrays_to_joint_state(stamp, velocity=r.q_dot_d)
-        self._pub_cmd.publish(cmd)
-        self._pub_status.publish(self._status_msg(stamp, r))
+        sec, nanosec = int(stamp.sec), int(stamp.nanosec)
+        # the messages' bytes, written directly (vs_interfaces.cdr)
+        self._pub_cmd.publish(cdr.joint_state(sec, nanosec, JOINT_NAMES, velocity=r.q_dot_d))
+        self._pub_status.publish(
+            cdr.servo_status(
+                sec,
+                nanosec,
+                FRAME_CAMERA,
+                int(r.status),
+                r.message,
+                r.position_error,
+                r.orientation_error,
+                JOINT_NAMES,
+                r.q_dot_d,
+                float(r.condition_number),
+                float(r.velocity_scale),
+            )
+        )
         if goal is not None:
-            self._pub_goal.publish(se3_to_pose_stamped(goal.cd_T_m, stamp, FRAME_CAMERA))
+            self._pub_goal.publish(se3_to_pose_stamped_bytes(goal.cd_T_m, sec, nanosec, FRAME_CAMERA))
         if r.status != self._state:  # one line per change of state (rclpy: one severity per call site)
             line = f"t = {stamp_to_ns(stamp) * 1e-9:.3f} s: {r.status.name}: {r.message}"
             if r.status in (StatusCode.STOPPED, StatusCode.HOLDING_LOST_TARGET):
@@ -269,21 +286,6 @@ class ServoNode(SuiteNode):
             else:
                 self.get_logger().info(line)
             self._state = r.status
-
-    @staticmethod
-    def _status_msg(stamp, r: ServoResult) -> ServoStatus:
-        m = ServoStatus()
-        m.header.stamp = stamp
-        m.header.frame_id = FRAME_CAMERA
-        m.state = int(r.status)
-        m.message = r.message
-        m.position_error.x, m.position_error.y, m.position_error.z = (float(v) for v in r.position_error)
-        m.orientation_error.x, m.orientation_error.y, m.orientation_error.z = (float(v) for v in r.orientation_error)
-        m.joint_names = list(JOINT_NAMES)
-        m.q_dot_d = [float(v) for v in r.q_dot_d]
-        m.condition_number = float(r.condition_number)
-        m.velocity_scale = float(r.velocity_scale)
-        return m
 
     def _watchdog(self) -> None:
         """Log (throttled) when estimates have stopped coming; nothing is published (a status is one per

@@ -38,6 +38,7 @@ from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
+from vs_interfaces import cdr
 from vs_interfaces.contract import (
     FRAME_CAMERA,
     FRAME_CAMERA_LEFT,
@@ -48,11 +49,9 @@ from vs_interfaces.contract import (
     qos,
 )
 from vs_interfaces.conversions import (
-    arrays_to_joint_state,
-    ndarray_to_image,
     ns_to_stamp,
     pose_to_se3,
-    se3_to_pose_stamped,
+    se3_to_pose_stamped_bytes,
     stamp_to_ns,
     stereo_camera_infos,
 )
@@ -141,6 +140,7 @@ class SimNode(SuiteNode):
         self._markers = self.scheduler.markers if self.lockstep else MarkerBuffer(MARKER_POSES_KEPT)
         self._last_frame: Frame | None = None
         self._last_clock_ns = -1
+        self._joint_cache: tuple[int, bytes] = (-1, b"")
         self.frames = 0
         self.holds = 0  # lockstep: holds for lockstep_hold_for_nodes
         self._held_since = 0.0
@@ -249,22 +249,34 @@ class SimNode(SuiteNode):
         if ns == self._last_clock_ns and not force:
             return
         self._last_clock_ns = ns
-        msg = Clock()
-        msg.clock = ns_to_stamp(ns)
-        self._pub_clock.publish(msg)
+        self._pub_clock.publish(cdr.clock(*_sec_nanosec(ns)))
 
-    def _joint_msg(self, s: JointSample) -> JointState:
-        return arrays_to_joint_state(ns_to_stamp(s.stamp_ns), position=s.q, velocity=s.q_dot, effort=s.tau)
+    def _joint_bytes(self, s: JointSample) -> bytes:
+        """The serialized JointState of a sample (the frame's is also its /joint_states sample: written once)."""
+        if self._joint_cache[0] != s.stamp_ns:
+            sec, nanosec = _sec_nanosec(s.stamp_ns)
+            self._joint_cache = (s.stamp_ns, cdr.joint_state(sec, nanosec, JOINT_NAMES, s.q, s.q_dot, s.tau))
+        return self._joint_cache[1]
+
+    def _step_physics(self, advance) -> None:
+        """Run ``advance(on_sample)`` (the core's physics) on the core's clock, then publish the joint-state samples
+        it passed."""
+        samples: list[JointSample] = []
+        with self.core_time:
+            advance(samples.append)
+        for sample in samples:
+            self._publish_sample(sample)
 
     def _publish_sample(self, s: JointSample) -> None:
-        self._pub_js.publish(self._joint_msg(s))
+        self._pub_js.publish(self._joint_bytes(s))
         if not self.lockstep:
             self._publish_clock(s.stamp_ns)
 
     def _publish_frame(self, f: Frame, *, again: bool = False) -> None:
         stamp = ns_to_stamp(f.stamp_ns)
+        sec, nanosec = stamp.sec, stamp.nanosec
         self._publish_clock(f.stamp_ns, force=again)
-        self._pub_frame_js.publish(self._joint_msg(f.joints))
+        self._pub_frame_js.publish(self._joint_bytes(f.joints))
         # What the lockstep chain waits for goes out first (the recogniser starts on the pair at once);
         # TF and ground truth, for viewers, the recorder and evaluation only, follow. The camera infos (small)
         # go just before their images: their publish time is then the frame's, a lower bound of the images'
@@ -274,31 +286,32 @@ class SimNode(SuiteNode):
         self._info_r.header.stamp = stamp
         self._pub_info_l.publish(self._info_l)
         self._pub_info_r.publish(self._info_r)
-        self._pub_img_l.publish(ndarray_to_image(f.left, stamp, FRAME_CAMERA_LEFT))
-        self._pub_img_r.publish(ndarray_to_image(f.right, stamp, FRAME_CAMERA_RIGHT))
+        self._pub_img_l.publish(cdr.image(sec, nanosec, FRAME_CAMERA_LEFT, f.left))
+        self._pub_img_r.publish(cdr.image(sec, nanosec, FRAME_CAMERA_RIGHT, f.right))
         if self._tf is not None:  # the links at exactly the frame's stamp, and the true marker (evaluation only)
             self._tf.send_joints(
                 dict(zip(JOINT_NAMES, f.joints.q)), stamp, [] if f.w_T_m is None else [marker_true_transform(f.w_T_m)]
             )
-        self._pub_gt_c.publish(se3_to_pose_stamped(f.w_T_c, stamp, FRAME_WORLD))
+        self._pub_gt_c.publish(se3_to_pose_stamped_bytes(f.w_T_c, sec, nanosec, FRAME_WORLD))
         if f.w_T_m is not None:
-            self._pub_gt_m.publish(se3_to_pose_stamped(f.w_T_m, stamp, FRAME_WORLD))
-            self._pub_gt_cm.publish(se3_to_pose_stamped(f.c_T_m, stamp, FRAME_CAMERA))
+            self._pub_gt_m.publish(se3_to_pose_stamped_bytes(f.w_T_m, sec, nanosec, FRAME_WORLD))
+            self._pub_gt_cm.publish(se3_to_pose_stamped_bytes(f.c_T_m, sec, nanosec, FRAME_CAMERA))
 
     def _render_and_publish(self) -> None:
-        f = self.sim.render_frame()
+        with self.core_time:
+            f = self.sim.render_frame()
         self._last_frame = f
         self.frames += 1
         self._publish_frame(f)
         if self.lockstep:
             self.scheduler.frame_published(f.stamp_ns, time.monotonic())
             if self.settings.lockstep_overlap:
-                self.sim.advance_before_command(self._publish_sample)
+                self._step_physics(self.sim.advance_before_command)
             self._rearm()
 
     # --- lockstep ------------------------------------------------------------------------------------------
     def _advance_lockstep(self) -> None:
-        self.sim.advance_to_next_frame(self._publish_sample)
+        self._step_physics(self.sim.advance_to_next_frame)
         t = self.sim.time_ns()
         self._publish_clock(t)
         self._follow(self.scheduler.advanced(t, time.monotonic()))
@@ -384,7 +397,7 @@ class SimNode(SuiteNode):
         n = self._pacer.steps_due(time.monotonic(), self.sim.step)
         while n > 0:
             k = min(n, self.sim.next_frame_step - self.sim.step)
-            self.sim.advance(k, self._publish_sample)
+            self._step_physics(lambda on_sample, k=k: self.sim.advance(k, on_sample))
             n -= k
             if self.sim.at_frame:
                 if self._stop.reached(self.sim.time_ns()):
@@ -523,6 +536,10 @@ class SimNode(SuiteNode):
         # after shutdown the node's /rosout publisher is gone: log through a plain logger
         rclpy.logging.get_logger(f"{NODE_NAME}.exit").info(f"stopping: {self._summary()}")
         self.sim.close()
+
+
+def _sec_nanosec(ns: int) -> tuple[int, int]:
+    return int(ns // 1_000_000_000), int(ns % 1_000_000_000)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ clock_mode: lockstep
 seed: 1
 mff: hand
 goal: {mode: sinusoid, amplitude: 0.1, period: 40.0, y: 0.070, z: 1.300}
-record: {images: off}
+record: {images: all}
 nodes:
   sim:
     executable: vs-sim

@@ -10,7 +10,7 @@ clock_mode: lockstep
 seed: 1
 mff: hand
 goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
-record: {images: off}
+record: {images: all}
 nodes:
   mobile:
     executable: vs-mobile-target
