@@ -110,7 +110,7 @@ from .params import DEFAULTS, SPECS
 LUT_BITS = 5  #: colour quantisation of the score table, bits per channel
 INTERPOLATIONS = {"bilinear": cv2.INTER_LINEAR, "nearest": cv2.INTER_NEAREST}
 ROD = 3  #: the channel a point covered by one of the marker's rods reads (the score map's fourth, always 0)
-READ_BLOCK = 32  #: individuals read per block in ``Fitness.ball_terms_on`` (a block's temporaries stay in cache)
+READ_BLOCK = 256  #: individuals read per block in ``Fitness.ball_terms_on`` (bounds a large population's temporaries)
 
 
 @dataclass(frozen=True)
@@ -477,11 +477,12 @@ class Fitness:
     def ball_terms_on(self, proj: Projection, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         """(2 cameras, N, 3 balls): mean_inner s_k - w_out mean_outer s_k for each camera and ball.
 
-        In blocks of ``READ_BLOCK`` individuals: a block's temporaries (its sample maps, the 4-channel reads)
-        stay in the CPU cache, a whole large population's do not (the reading is memory-bound: 4x the
-        population cost about 6x at once). Without lens distortion the block's pixel maps are computed in the
-        block (the box to score is bounded from each silhouette's extent); with it, they are sliced from
-        ``sample_maps``. Either way each sample's pixel coordinates are the same floats as ``sample_maps``'."""
+        In blocks of ``READ_BLOCK`` individuals (a population of the default size is one block), so that a
+        large population's temporaries (its sample maps and reads) stay bounded. Without lens distortion the
+        block's pixel maps are computed in the block (the box to score is bounded from each silhouette's
+        extent); with it, they are sliced from ``sample_maps``. Either way each sample's pixel coordinates are
+        the same floats as ``sample_maps``'. Ball k's samples read plane k of the score maps
+        (``_read_planes``)."""
         ch = self.channels(proj)
         cam = self.rig.camera
         if cam.distorted:
@@ -504,15 +505,42 @@ class Fitness:
             maps, u0, v0 = self._box_scores(image, *ranges[c])
             if maps is None:  # every sample is off the image and reads 0
                 continue
+            planes = cv2.split(maps)  # ball k's samples read plane k: one channel per remap, no gather
             du, dv = np.float32(u0), np.float32(v0)
             for n0 in range(0, terms.shape[1], READ_BLOCK):
                 b = slice(n0, n0 + READ_BLOCK)
                 u, v = block_maps(c, b)
-                read = self.read(maps, u - du, v - dv, None if ch is None else ch[c, b])
+                read = self._read_planes(maps, planes, u - du, v - dv, None if ch is None else ch[c, b])
                 terms[c, b] = (read @ self._weights_u8).T
                 if covered is not None:
                     self._renormalise_covered(terms[c, b], read, covered[c, b])
         return terms
+
+    def _read_planes(
+        self, maps: np.ndarray, planes, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None
+    ) -> np.ndarray:
+        """``read`` with ball k's samples read from plane k of the score maps (``cv2.split``): one single-channel
+        remap per ball, the same bytes as the four-channel read's own channel. The few rows the marker hides
+        in part (``channels``) read the four-channel maps at their points."""
+        n, k, s = map_u.shape
+        own = np.empty((k, n, s), dtype=np.uint8)
+        border = dict(borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        for ball in range(k):
+            own[ball] = cv2.remap(planes[ball], map_u[:, ball], map_v[:, ball], self._interp, **border)
+        if channels is not None:
+            balls = np.arange(k).astype(channels.dtype)
+            i, b = np.nonzero((channels != balls[:, None]).any(axis=-1))
+            if i.size:
+                ch = channels[i, b]  # (R, S)
+                ball = (ch != b[:, None]) & (ch != ROD)  # points another ball hides: read its score
+                g = ball.any(axis=-1)
+                if g.any():
+                    out = remap_points(maps, map_u[i[g], b[g]], map_v[i[g], b[g]], self._interp)  # (R', S, 4)
+                    own[b[g], i[g]] = np.take_along_axis(out, ch[g][..., None].astype(np.intp), axis=-1)[..., 0]
+                rod = ~g  # rows only rods hide: their covered points read 0 (channel 3)
+                if rod.any():
+                    own[b[rod], i[rod]] = np.where(ch[rod] == ROD, np.uint8(0), own[b[rod], i[rod]])
+        return own
 
     def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, m: np.ndarray) -> None:
         """Inner samples a rod covers (channel ``ROD``) read 0; the inner mean of their rows is taken over the
