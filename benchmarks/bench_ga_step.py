@@ -120,7 +120,9 @@ def measure_e1(mods, frames: int, population: int, warmup: int) -> dict:
 
     sim = Simulator(SimConfig(clock_mode="lockstep"))
     kin = ArmKinematics()
-    recs = [Timed(rec_mod.Recogniser(sim.rig, ga_mod.GAConfig(population=population, seed=0))) for rec_mod, ga_mod in mods]
+    recs = [
+        Timed(rec_mod.Recogniser(sim.rig, ga_mod.GAConfig(population=population, seed=0))) for rec_mod, ga_mod in mods
+    ]
     values = dict(SP.validate(SP.DEFAULTS))
     ctrl = ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
     goal = ConstantGoal(E1_GOAL_C_PSI_M)
@@ -167,7 +169,9 @@ def measure_still(mods, frames: int, population: int, warmup: int) -> dict:
     sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
     frame = sim.render_frame()
     sim.close()
-    recs = [Timed(rec_mod.Recogniser(sim.rig, ga_mod.GAConfig(population=population, seed=0))) for rec_mod, ga_mod in mods]
+    recs = [
+        Timed(rec_mod.Recogniser(sim.rig, ga_mod.GAConfig(population=population, seed=0))) for rec_mod, ga_mod in mods
+    ]
     identical = True
     for _, identical in run_pair(recs, (((frame.left, frame.right), {}) for _ in range(frames)), warmup):
         pass

@@ -34,7 +34,7 @@ where a rod runs in front of a ball -- its own rod where it leaves the ball on t
 nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
 (``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
 cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
-image leaves. The hub sphere at the centre is not modelled: it lies far from every ball. Without the
+image leaves (one compiled loop, ``rod_kernel``). The hub sphere at the centre is not modelled: it lies far from every ball. Without the
 rods in the model the still-camera optimum left the bias bounds at two poses of the working range
 (``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
 tabulates them).
@@ -104,6 +104,7 @@ import numpy as np
 from vs_interfaces.camera import StereoRig
 from vs_interfaces.params import from_spec, spec_config
 
+from . import rod_kernel
 from .model import BALL_RGB, Projection, project_model
 from .params import DEFAULTS, SPECS
 
@@ -141,6 +142,21 @@ class FitnessConfig:
         if not (len(self.guide_sigmas) >= 1 and all(0.5 <= g <= 200.0 for g in self.guide_sigmas)):
             raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
         return self
+
+
+@dataclass(frozen=True)
+class Hidden:
+    """What the marker hides of itself in both images (``Fitness.hidden``), sparse.
+
+    ``covered`` (2 cameras, 3 balls, N, n_inner) bool: the inner points a rod covers (None: none); ``count``
+    (2, N, 3): per (camera, individual, ball) the inner points that read channel ``ROD`` in the end; ``rows``
+    (camera, individual, ball) index arrays of the rows where a nearer ball hides some of ball k's inner
+    points, and ``row_channels`` (R, S) int8 those rows' channels (``Fitness.channels``'s rows)."""
+
+    covered: np.ndarray | None
+    count: np.ndarray
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray]
+    row_channels: np.ndarray
 
 
 def _annulus(n: int, a: float, b: float) -> np.ndarray:
@@ -293,39 +309,60 @@ class Fitness:
         not k, so it reads s_j (the model predicts j's colour there). The strip's samples keep s_k (inside
         another ball they read about 0, as they should). Only the pairs whose silhouettes can overlap
         (centre distance below the sum of their bounding radii) are tested, so a marker whose balls are
-        apart costs one comparison per pair."""
+        apart costs one comparison per pair. ``ball_terms_on`` reads the same from ``hidden`` (only the rows
+        it changes)."""
+        hidden = self.hidden(proj)
+        if hidden is None:
+            return None
+        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], proj.xn.shape + (self.n_samples,)).copy()
+        if hidden.covered is not None:  # (2, ball, N, inner) -> (2, N, ball, inner)
+            ch[..., : self.n_inner][hidden.covered.transpose(0, 2, 1, 3)] = np.int8(ROD)
+        c, n, k = hidden.rows
+        ch[c, n, k] = hidden.row_channels
+        return ch
+
+    def hidden(self, proj: Projection) -> Hidden | None:
+        """What the marker hides of itself (``channels``), sparse: the inner points rods cover (``rod_cover``)
+        and the (camera, individual, ball) rows where a nearer ball hides some of ball k's inner points, with
+        those rows' channels; None when nothing is hidden (or ``self_occlusion="none"``)."""
         if self.config.self_occlusion == "none":
             return None
         ni = self.n_inner
-        shape = proj.xn.shape + (self.n_samples,)
-        ch: np.ndarray | None = None
         rad = self._silhouette_bound(proj)
-        if proj.rods is not None:
-            ch = self._rod_channels(proj, shape, rad)
+        cover = self.rod_cover(proj, rad) if proj.rods is not None else None
         dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
         dy = proj.yn[..., :, None] - proj.yn[..., None, :]
         reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
         nearer = proj.dist[..., None, :] < proj.dist[..., :, None]  # j nearer than k (the diagonal is False)
         c, n, k, j = np.nonzero(nearer & (dx * dx + dy * dy < reach * reach))
         if c.size == 0:
-            return ch
+            if cover is None:
+                return None
+            return Hidden(cover[0], cover[1], (c, n, k), np.zeros((0, self.n_samples), dtype=np.int8))
         # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
         qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
         a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
         px, py = _unit_disc(a, b, d, qx, qy)
         inside = px * px + py * py < 1.0
-        if ch is None:
-            ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
+        # the rows (c, n, k) of the pairs, each once, with their channels: k, ROD where a rod covers the point
+        key = (c * proj.xn.shape[1] + n) * 3 + k
+        keys, row = np.unique(key, return_inverse=True)
+        rc, rn, rk = keys // (3 * proj.xn.shape[1]), (keys // 3) % proj.xn.shape[1], keys % 3
+        ch = np.broadcast_to(rk.astype(np.int8)[:, None], (keys.size, self.n_samples)).copy()
+        count = np.zeros(proj.xn.shape, dtype=np.int64)
+        if cover is not None:
+            ch[:, :ni][cover[0][rc, rk, rn]] = np.int8(ROD)
+            count = cover[1].copy()
         # a ball hidden by both others: the nearer occluder is written last
-        order = np.lexsort((-proj.dist[c, n, j], k, n, c))
+        order = np.lexsort((-proj.dist[c, n, j], key))
         first = np.ones(order.size, dtype=bool)
-        key = (c * shape[1] + n) * 3 + k
         first[1:] = key[order][1:] != key[order][:-1]
         for rows in (order[first], order[~first]):
             if rows.size:
-                cur = ch[c[rows], n[rows], k[rows], :ni]
-                ch[c[rows], n[rows], k[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
-        return ch
+                cur = ch[row[rows], :ni]
+                ch[row[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
+        count[rc, rn, rk] = np.count_nonzero(ch[:, :ni] == ROD, axis=-1)
+        return Hidden(None if cover is None else cover[0], count, (rc, rn, rk), ch)
 
     def _inner_points(self, proj: Projection, rows: tuple, x0: np.ndarray, y0: np.ndarray):
         """The inner sample points of the (camera, individual, ball) ``rows`` (normalised coordinates, (R, n_inner))
@@ -334,102 +371,53 @@ class Fitness:
         ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
         return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
 
-    def _rod_channels(self, proj: Projection, shape: tuple[int, ...], rad: np.ndarray) -> np.ndarray | None:
+    def rod_cover(self, proj: Projection, rad: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
         """Inner samples of ball k that a rod covers read channel 3 of the score map, which is 0: the model
         predicts grey there, so F neither gains nor loses by where the real rod lies under the model's rod.
         Any rod j may cover ball k: its own rod where it leaves the ball on the side the camera sees (also
         when it leaves at the limb: the rod is thick, ``RodImages.visible``), another ball's rod where it
         runs in front of it.
 
+        Returns (covered (2 cameras, 3 balls, N, n_inner) bool, count (2, N, 3) of the covered points per row),
+        or None when a rod covers no point. ``rad``: ``_silhouette_bound(proj)``.
+
         Cheap tests first, in 2-D: the rows (camera, individual, ball k, rod j) whose rod segment comes within
         reach of k's inner region; in a row of its own rod, the inner points within an angular window about
-        the rod's direction in the pattern's frame (``_own_rod_candidates``: a few of ``n_inner``); in a row
-        of another ball's rod (rare), the inner points within the rod image's half-width of its line. Then,
-        for those points only, the exact test in 3-D: the point's ray meets rod j's cylinder (between where
-        it enters ball j and the hub) before it meets ball k's sphere. ``rad``: ``_silhouette_bound(proj)``."""
+        the rod's direction in the pattern's frame; in a row of another ball's rod (rare; only where part of
+        the rod is nearer than k's tangent points), every inner point; of these, the points within the rod
+        image's half-width of its line. Then, for those points only, the exact test in 3-D
+        (``model.rod_before_ball``): the point's ray meets rod j's cylinder (between where it enters ball j and
+        the hub) before it meets ball k's sphere.
+
+        The window: in the pattern's frame (p = M⁻¹ (q - centre), the silhouette is the unit disc) the rod's
+        image is a band from E's image towards H's, of half-width at most hw / λ_min(M), whose line passes the
+        origin at a distance δ (about 0: the rod's axis runs through the ball's centre). An inner point at
+        radius ρ >= ``inner_radii[0]`` and angle φ can lie in the band only if |sin(φ - θ)| <= (δ + hw_p) / ρ,
+        θ the band's direction: the pattern's points sorted by angle give that window by two binary searches.
+        A window wider than ±90° (a rod pointing at the camera, a small inner radius) takes every inner point.
+
+        One compiled loop over the rows and their candidate points (``rod_kernel.rod_cover``)."""
         rods = proj.rods
         assert rods is not None
-        sx, sy = rods.hx - rods.ex, rods.hy - rods.ey  # (2, N, rod j): the rod's image, from E_j to H
-        seg = np.maximum(sx * sx + sy * sy, 1e-18)
-        dx = proj.xn[..., :, None] - rods.ex[..., None, :]  # (2, N, ball k, rod j)
-        dy = proj.yn[..., :, None] - rods.ey[..., None, :]
-        t = np.clip((dx * sx[..., None, :] + dy * sy[..., None, :]) / seg[..., None, :], 0.0, 1.0)
-        px, py = dx - t * sx[..., None, :], dy - t * sy[..., None, :]
-        reach = rad[..., :, None] * self.config.inner_radii[1] + rods.half_width[..., None, :]
-        own = np.eye(3, dtype=bool)
-        # another ball's rod can cover ball k only if part of it is nearer than k's tangent points
-        tangent = np.sqrt(np.maximum(proj.dist**2 - rods.radius**2, 0.0))  # (2, N, ball k)
-        nearer = rods.nearest[..., None, :] < tangent[..., :, None]
-        near = (px * px + py * py < reach * reach) & np.where(own, rods.visible[..., None, :], nearer)
-        c, n, k, j = np.nonzero(near)
-        if c.size == 0:
-            return None
-        rows, cols = [], []
-        mine = np.flatnonzero(k == j)
-        if mine.size:
-            r, col = self._own_rod_candidates(proj, (c[mine], n[mine], k[mine]))
-            rows.append(mine[r])
-            cols.append(col)
-        other = np.flatnonzero(k != j)  # another ball's rod (rare): every inner point is a candidate
-        if other.size:
-            rows.append(np.repeat(other, self.n_inner))
-            cols.append(np.tile(np.arange(self.n_inner), other.size))
-        row, col = np.concatenate(rows), np.concatenate(cols)
-        # each row's constants gathered once, then read per candidate point by its row (a 1-D gather: the same
-        # floats as indexing the (camera, individual, ball) arrays per point; a generation's CPU did not measurably
-        # change with it, paired on a quiet machine)
-        xn, yn, ma, mb, md = (m[c, n, k][row] for m in (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11))
-        ex, ey, ux, uy, hw, sg = (m[c, n, j][row] for m in (rods.ex, rods.ey, sx, sy, rods.half_width, seg))
-        pu, pv = self._pattern_u[col], self._pattern_v[col]
-        qx = xn + ma * pu + mb * pv
-        qy = yn + mb * pu + md * pv
-        # the band: within the rod image's half-width of its line (the exact test below decides)
-        across = (qx - ex) * uy - (qy - ey) * ux
-        band = np.flatnonzero(np.abs(across) < hw * np.sqrt(sg))
-        if band.size == 0:
-            return None
-        row, col, qx, qy = row[band], col[band], qx[band], qy[band]
-        d = np.stack([qx, qy, np.ones(band.size)], axis=-1)  # the point's ray, t d (t > 0)
-        hit = rods.covers_rows(d, (c, n, k, j), row)
-        if not hit.any():
-            return None
-        ch = np.broadcast_to(np.arange(3, dtype=np.int8)[:, None], shape).copy()
-        r = row[hit]
-        ch[c[r], n[r], k[r], col[hit]] = np.int8(ROD)
-        return ch
-
-    def _own_rod_candidates(self, proj: Projection, rows: tuple) -> tuple[np.ndarray, np.ndarray]:
-        """(row, inner point) pairs that ball k's own rod may cover, for the (camera, individual, ball) ``rows``.
-
-        In the pattern's frame (p = M⁻¹ (q - centre), the silhouette is the unit disc) the rod's image is a
-        band from E's image towards H's, of half-width at most hw / λ_min(M), whose line passes the origin at
-        a distance δ (about 0: the rod's axis runs through the ball's centre). An inner point at radius ρ >=
-        ``inner_radii[0]`` and angle φ can lie in the band only if |sin(φ - θ)| <= (δ + hw_p) / ρ, θ the band's
-        direction: the pattern's points sorted by angle give that window by two binary searches. A window
-        wider than ±90° (a rod pointing at the camera, a small inner radius) takes every inner point."""
+        rad = self._silhouette_bound(proj) if rad is None else rad
         ni = self.n_inner
-        rods = proj.rods
-        a, b, d = proj.m00[rows], proj.m01[rows], proj.m11[rows]
-        x0, y0 = proj.xn[rows], proj.yn[rows]
-        ex, ey = _unit_disc(a, b, d, rods.ex[rows] - x0, rods.ey[rows] - y0)
-        hx, hy = _unit_disc(a, b, d, rods.hx[rows] - x0, rods.hy[rows] - y0)
-        ux, uy = hx - ex, hy - ey
-        length = np.maximum(np.hypot(ux, uy), 1e-12)
-        lam_min = 0.5 * (a + d) - np.sqrt(0.25 * (a - d) ** 2 + b * b)
-        hw = rods.half_width[rows] / np.maximum(lam_min, 1e-12)
-        offset = np.abs(ex * uy - ey * ux) / length
-        reach = (offset + hw) / max(self.config.inner_radii[0], 1e-6)
-        wide = (reach >= 1.0) | (length < hw)
-        half = np.where(wide, np.pi, np.arcsin(np.minimum(reach, 1.0)))
-        theta = np.arctan2(uy, ux)
         order, angles = self._inner_by_angle
-        lo = np.searchsorted(angles, _wrap(theta - half))
-        hi = np.searchsorted(angles, _wrap(theta + half))
-        count = np.where(wide, ni, (hi - lo) % ni)
-        width = int(count.max(initial=0))
-        span = np.arange(width)
-        r, s = np.nonzero(span < count[:, None])
-        return r, order[(lo[r] + s) % ni]
+        arrays = (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11, proj.dist, rad, rods.ex, rods.ey, rods.hx, rods.hy)
+        arrays += (rods.half_width, rods.visible, rods.nearest, rods.centre, rods.axis, rods.length)
+        covered, count = rod_kernel.rod_cover(
+            *(np.ascontiguousarray(a) for a in arrays),
+            float(rods.radius),
+            float(rods.rod_radius),
+            float(self.config.inner_radii[0]),
+            float(self.config.inner_radii[1]),
+            self._pattern_u[:ni].copy(),
+            self._pattern_v[:ni].copy(),
+            order,
+            angles,
+        )
+        if not count.any():
+            return None
+        return covered, count
 
     @staticmethod
     def _silhouette_bound(proj: Projection) -> np.ndarray:
@@ -483,7 +471,7 @@ class Fitness:
         extent); with it, they are sliced from ``sample_maps``. Either way each sample's pixel coordinates are
         the same floats as ``sample_maps``'. Ball k's samples read plane k of the score maps
         (``_read_planes``)."""
-        ch = self.channels(proj)
+        hidden = self.hidden(proj)
         cam = self.rig.camera
         if cam.distorted:
             map_u, map_v = self.sample_maps(proj)
@@ -499,8 +487,6 @@ class Fitness:
                 return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
 
         terms = np.zeros(proj.xn.shape, dtype=np.float32)
-        # per (camera, individual, ball) the inner points a rod covers: their rows' inner mean is renormalised
-        covered = None if ch is None else np.count_nonzero(ch[..., : self.n_inner] == ROD, axis=-1)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels
             maps, u0, v0 = self._box_scores(image, *ranges[c])
             if maps is None:  # every sample is off the image and reads 0
@@ -510,37 +496,46 @@ class Fitness:
             for n0 in range(0, terms.shape[1], READ_BLOCK):
                 b = slice(n0, n0 + READ_BLOCK)
                 u, v = block_maps(c, b)
-                read = self._read_planes(maps, planes, u - du, v - dv, None if ch is None else ch[c, b])
+                read = self._read_planes(maps, planes, u - du, v - dv)
+                if hidden is not None:
+                    self._read_hidden(read, maps, u - du, v - dv, hidden, c, b)
                 terms[c, b] = (read @ self._weights_u8).T
-                if covered is not None:
-                    self._renormalise_covered(terms[c, b], read, covered[c, b])
+                if hidden is not None:  # rows whose inner points a rod covers: the inner mean is renormalised
+                    self._renormalise_covered(terms[c, b], read, hidden.count[c, b])
         return terms
 
-    def _read_planes(
-        self, maps: np.ndarray, planes, map_u: np.ndarray, map_v: np.ndarray, channels: np.ndarray | None
-    ) -> np.ndarray:
-        """``read`` with ball k's samples read from plane k of the score maps (``cv2.split``): one single-channel
-        remap per ball, the same bytes as the four-channel read's own channel. The few rows the marker hides
-        in part (``channels``) read the four-channel maps at their points."""
+    def _read_planes(self, maps: np.ndarray, planes, map_u: np.ndarray, map_v: np.ndarray) -> np.ndarray:
+        """(3 balls, N, S) uint8: ball k's samples (``map_u``, ``map_v`` (N, 3, S)) read s_k from plane k of the
+        score maps (``cv2.split``): one single-channel remap per ball, the same bytes as ``read``'s."""
         n, k, s = map_u.shape
         own = np.empty((k, n, s), dtype=np.uint8)
         border = dict(borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         for ball in range(k):
             own[ball] = cv2.remap(planes[ball], map_u[:, ball], map_v[:, ball], self._interp, **border)
-        if channels is not None:
-            balls = np.arange(k).astype(channels.dtype)
-            i, b = np.nonzero((channels != balls[:, None]).any(axis=-1))
-            if i.size:
-                ch = channels[i, b]  # (R, S)
-                ball = (ch != b[:, None]) & (ch != ROD)  # points another ball hides: read its score
-                g = ball.any(axis=-1)
-                if g.any():
-                    out = remap_points(maps, map_u[i[g], b[g]], map_v[i[g], b[g]], self._interp)  # (R', S, 4)
-                    own[b[g], i[g]] = np.take_along_axis(out, ch[g][..., None].astype(np.intp), axis=-1)[..., 0]
-                rod = ~g  # rows only rods hide: their covered points read 0 (channel 3)
-                if rod.any():
-                    own[b[rod], i[rod]] = np.where(ch[rod] == ROD, np.uint8(0), own[b[rod], i[rod]])
         return own
+
+    def _read_hidden(
+        self, own: np.ndarray, maps: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, hidden: Hidden, c: int, b: slice
+    ) -> None:
+        """What ``channels`` says, applied to the block ``b`` of camera ``c``'s reads ``own`` (3, n, S) in place:
+        the points a rod covers read 0; a row where a nearer ball hides some points reads, at each point, the
+        score its channel names (read at its points from the four-channel ``maps``; ``ROD`` is channel 3, 0)."""
+        ni = self.n_inner
+        if hidden.covered is not None:
+            np.copyto(own[:, :, :ni], np.uint8(0), where=hidden.covered[c, :, b])
+        rc, rn, rk = hidden.rows
+        if rc.size == 0:
+            return
+        start = b.start or 0
+        sel = np.flatnonzero((rc == c) & (rn >= start) & (rn < start + own.shape[1]))
+        if sel.size == 0:
+            return
+        ch = hidden.row_channels[sel]
+        n, k = rn[sel] - start, rk[sel]
+        g = ((ch != k[:, None].astype(ch.dtype)) & (ch != ROD)).any(axis=-1)  # rows that read another ball
+        if g.any():
+            out = remap_points(maps, map_u[n[g], k[g]], map_v[n[g], k[g]], self._interp)  # (R, S, 4)
+            own[k[g], n[g]] = np.take_along_axis(out, ch[g][..., None].astype(np.intp), axis=-1)[..., 0]
 
     def _renormalise_covered(self, terms: np.ndarray, read: np.ndarray, m: np.ndarray) -> None:
         """Inner samples a rod covers (channel ``ROD``) read 0; the inner mean of their rows is taken over the

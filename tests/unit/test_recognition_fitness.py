@@ -317,10 +317,10 @@ def test_a_ray_meets_a_rod_before_a_ball_only_where_the_rod_is_in_front():
 
 @pytest.mark.parametrize("pattern", ["rim", "disc"])
 def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
-    """``_rod_channels`` tests only a few candidate points per row (an angular window for a ball's own rod,
-    a depth bound and a band for another ball's); its channels must equal the exact ray test run on every
-    inner point against every rod, on random populations over the grid's tilts and beyond (and with the refs'
-    whole-disc pattern, whose window takes every point)."""
+    """``rod_cover`` (a compiled loop) tests only a few candidate points per row (an angular window for a ball's
+    own rod, a depth bound and a band for another ball's); the points it finds must equal the exact ray test
+    (``model.rod_before_ball``, numpy) run on every inner point against every rod, on random populations over
+    the grid's tilts and beyond (and with the refs' whole-disc pattern, whose window takes every point)."""
     cfg = FitnessConfig() if pattern == "rim" else FitnessConfig(samples_inner=64, inner_radii=(0.0, 0.95))
     fit = Fitness(scene.rig, cfg)
     rng = np.random.default_rng(11)
@@ -332,8 +332,8 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
             base = se3_to_psi(pin.SE3(pin.exp3(np.radians(tilt)), np.array(at)))
             psi.append(base + rng.normal(0.0, [0.05, 0.05, 0.2, 0.1, 0.1, 0.1], (12, 6)))
     proj = fit.project(np.concatenate(psi))
-    # the rods' channels alone, before balls hide balls (``channels``)
-    got = fit._rod_channels(proj, proj.xn.shape + (fit.n_samples,), fit._silhouette_bound(proj))
+    # the rods' covers alone, before balls hide balls (``channels``)
+    got = fit.rod_cover(proj)
     rods, ni = proj.rods, fit.n_inner
     n_ind = proj.xn.shape[1]
     c, n, k, s = (a.ravel() for a in np.meshgrid(*map(np.arange, (2, n_ind, 3, ni)), indexing="ij"))
@@ -347,4 +347,5 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
     expect = covered.reshape(2, n_ind, 3, ni)
     assert expect.sum() > 100
     assert got is not None
-    np.testing.assert_array_equal(got[..., :ni] == 3, expect)
+    np.testing.assert_array_equal(got[0].transpose(0, 2, 1, 3), expect)
+    np.testing.assert_array_equal(got[1], expect.sum(axis=-1))
