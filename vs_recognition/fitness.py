@@ -34,8 +34,9 @@ where a rod runs in front of a ball -- its own rod where it leaves the ball on t
 nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
 (``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
 cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
-image leaves (one compiled loop, ``rod_kernel``). The hub sphere at the centre is not modelled: it lies far from every ball. Without the
-rods in the model the still-camera optimum left the bias bounds at two poses of the working range
+image leaves (one compiled loop: ``rod_kernel``). The hub sphere at the centre is not modelled: it lies
+far from every ball. Without the rods in the model the still-camera optimum left the bias bounds at two
+poses of the working range
 (``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
 tabulates them).
 
@@ -484,7 +485,10 @@ class Fitness:
             ranges = [(self._extent(cu[c], 0), self._extent(cv[c], 1)) for c in range(2)]
 
             def block_maps(c: int, b: slice) -> tuple[np.ndarray, np.ndarray]:
-                return cu[c, b] @ self._pattern_h, cv[c, b] @ self._pattern_h
+                # one (rows, 3) x (3, S) product per axis: the same floats as the (n, 3, 3) x (3, S) stack's
+                shape = cu[c, b].shape[:2] + (self.n_samples,)
+                u = cu[c, b].reshape(-1, 3) @ self._pattern_h
+                return u.reshape(shape), (cv[c, b].reshape(-1, 3) @ self._pattern_h).reshape(shape)
 
         terms = np.zeros(proj.xn.shape, dtype=np.float32)
         for c, image in enumerate((left, right)):  # two cameras, not individuals or pixels

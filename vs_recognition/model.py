@@ -190,30 +190,32 @@ def rod_images(c_p: np.ndarray, hub: np.ndarray, half_b: float, radius: float, r
     axis = to_hub / np.maximum(length, 1e-12)[..., None]
     e = c_p + radius * axis  # (N, 3, 3)
     margin = -rod_radius / radius - 0.02  # cos(90° + asin(r_rod / r)), less a margin for the ray's spread
-    out = []
-    for o_x in (-half_b, half_b):  # the left, then the right optical centre along x_C
-        shift = np.array([o_x, 0.0, 0.0])
-        ez = np.maximum(e[..., 2], MIN_DEPTH)
-        hz = np.maximum(hub[:, None, 2], MIN_DEPTH)
-        to_cam = shift - e
-        cos_view = np.einsum("nki,nki->nk", axis, to_cam) / np.maximum(np.linalg.norm(to_cam, axis=-1), 1e-12)
-        out.append(
-            (
-                (e[..., 0] - o_x) / ez,
-                e[..., 1] / ez,
-                np.broadcast_to((hub[:, None, 0] - o_x) / hz, ez.shape),
-                np.broadcast_to(hub[:, None, 1] / hz, ez.shape),
-                # r_rod / depth, widened by the obliquity of the rod's farthest-off-axis end: a rod seen
-                # off the axis looks wider by up to 1/cos of that angle (a bound, not the exact width)
-                rod_radius / np.minimum(ez, hz) * _obliquity(e - shift, hub[:, None, :] - shift) * 1.02,
-                cos_view > margin,
-                c_p - shift,
-                hub - shift,
-                _segment_distance(e - shift, hub[:, None, :] - shift) - rod_radius,
-            )
-        )
+    # both cameras at once, along a leading axis: the left, then the right optical centre along x_C
+    o_x = np.array([-half_b, half_b])
+    shift = np.zeros((2, 1, 1, 3))
+    shift[..., 0] = o_x[:, None, None]
+    ez = np.maximum(e[..., 2], MIN_DEPTH)  # (N, 3): the same depth from both cameras
+    hz = np.maximum(hub[:, None, 2], MIN_DEPTH)
+    to_cam = shift - e  # (2, N, 3, 3)
+    cos_view = np.einsum("cnki,cnki->cnk", axis[None], to_cam) / np.maximum(np.linalg.norm(to_cam, axis=-1), 1e-12)
+    e_c, hub_c = e - shift, hub[:, None, :] - shift  # (2, N, 3, 3), (2, N, 1, 3) in each camera's frame
+    shape = (2,) + ez.shape
     return RodImages(
-        *(np.stack([a, b]) for a, b in zip(*out)), axis=axis, length=length, radius=radius, rod_radius=rod_radius
+        ex=(e[..., 0] - o_x[:, None, None]) / ez,
+        ey=np.broadcast_to(e[..., 1] / ez, shape).copy(),
+        hx=np.broadcast_to((hub[:, None, 0] - o_x[:, None, None]) / hz, shape).copy(),
+        hy=np.broadcast_to(hub[:, None, 1] / hz, shape).copy(),
+        # r_rod / depth, widened by the obliquity of the rod's farthest-off-axis end: a rod seen off the axis
+        # looks wider by up to 1/cos of that angle (a bound, not the exact width)
+        half_width=rod_radius / np.minimum(ez, hz) * _obliquity(e_c, hub_c) * 1.02,
+        visible=cos_view > margin,
+        centre=c_p - shift,
+        hub=hub - shift[:, 0],
+        nearest=_segment_distance(e_c, hub_c) - rod_radius,
+        axis=axis,
+        length=length,
+        radius=radius,
+        rod_radius=rod_radius,
     )
 
 
