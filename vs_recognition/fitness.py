@@ -34,7 +34,7 @@ where a rod runs in front of a ball -- its own rod where it leaves the ball on t
 nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
 (``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
 cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
-image leaves (one compiled loop: ``rod_kernel``). The hub sphere at the centre is not modelled: it lies
+image leaves (one compiled loop: ``kernels``). The hub sphere at the centre is not modelled: it lies
 far from every ball. Without the rods in the model the still-camera optimum left the bias bounds at two
 poses of the working range
 (``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
@@ -105,7 +105,7 @@ import numpy as np
 from vs_interfaces.camera import StereoRig
 from vs_interfaces.params import from_spec, spec_config
 
-from . import rod_kernel
+from . import kernels
 from .model import BALL_RGB, Projection, project_model
 from .params import DEFAULTS, SPECS
 
@@ -255,13 +255,10 @@ class Fitness:
         return table.view(np.uint32).ravel()  # one 4-byte word per colour: s_r, s_g, s_b, 0
 
     def score_maps(self, image: np.ndarray) -> np.ndarray:
-        """(h, w, 4) uint8: s_r, s_g, s_b (1/255 units) of every pixel of an RGB image or crop."""
-        shift = 8 - LUT_BITS
-        x = image >> shift
-        idx = x[..., 0].astype(np.uint16) << (2 * LUT_BITS)
-        idx |= x[..., 1].astype(np.uint16) << LUT_BITS
-        idx |= x[..., 2]
-        return np.take(self._lut, idx).view(np.uint8).reshape(image.shape[0], image.shape[1], 4)
+        """(h, w, 4) uint8: s_r, s_g, s_b (1/255 units) of every pixel of an RGB image or crop (one table
+        look-up per pixel: ``kernels.score_lut``)."""
+        table = kernels.score_lut(image, self._lut, LUT_BITS)
+        return table.view(np.uint8).reshape(image.shape[0], image.shape[1], 4)
 
     # --- sampling --------------------------------------------------------------------------------------------
     def project(self, psi: np.ndarray) -> Projection:
@@ -397,7 +394,7 @@ class Fitness:
         θ the band's direction: the pattern's points sorted by angle give that window by two binary searches.
         A window wider than ±90° (a rod pointing at the camera, a small inner radius) takes every inner point.
 
-        One compiled loop over the rows and their candidate points (``rod_kernel.rod_cover``)."""
+        One compiled loop over the rows and their candidate points (``kernels.rod_cover``)."""
         rods = proj.rods
         assert rods is not None
         rad = self._silhouette_bound(proj) if rad is None else rad
@@ -405,7 +402,7 @@ class Fitness:
         order, angles = self._inner_by_angle
         arrays = (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11, proj.dist, rad, rods.ex, rods.ey, rods.hx, rods.hy)
         arrays += (rods.half_width, rods.visible, rods.nearest, rods.centre, rods.axis, rods.length)
-        covered, count = rod_kernel.rod_cover(
+        covered, count = kernels.rod_cover(
             *(np.ascontiguousarray(a) for a in arrays),
             float(rods.radius),
             float(rods.rod_radius),

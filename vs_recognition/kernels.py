@@ -1,14 +1,17 @@
-"""The rod-cover test of the fitness as one compiled loop (numba, no rclpy): which inner sample points of each
-(camera, individual, ball) one of the marker's rods covers (``Fitness.rod_cover``, ``self_occlusion="balls_rods"``).
+"""Compiled loops of the fitness (numba, no rclpy), where a loop over rows or pixels replaces some hundred
+numpy calls on small arrays (the per-call cost of numpy, not the arithmetic, was the cost). Each computes the
+same as the vectorised formulation it replaces, with the same operations in the same order (so the same
+result, bit for bit):
 
-The same tests as the vectorised formulation they replace, in the same order, with the same float64
-operations (so the same points, bit for bit): per (camera, individual, ball k, rod j) the 2-D reach test of
-the rod's image segment against k's inner region (its own rod only where the camera can see it leave the
-ball, another ball's rod only where part of it is nearer than k's tangent points); for a ball's own rod the
-inner points within the angular window about the rod's direction in the pattern's frame, for another ball's
-rod every inner point; of these, the points within the rod image's half-width of its line; and for those the
-exact ray test ``model.rod_before_ball``. A loop over the rows and their few candidate points instead of some
-hundred numpy calls on small arrays: the per-call cost of numpy, not the arithmetic, was the cost.
+* ``score_lut``: the score table look-up of every pixel of an RGB image or crop (``Fitness.score_maps``);
+* ``rod_cover``: which inner sample points of each (camera, individual, ball) one of the marker's rods
+  covers (``Fitness.rod_cover``, ``self_occlusion="balls_rods"``): per (camera, individual, ball k, rod j)
+  the 2-D reach test of the rod's image segment against k's inner region (its own rod only where the camera
+  can see it leave the ball, another ball's rod only where part of it is nearer than k's tangent points);
+  for a ball's own rod the inner points within the angular window about the rod's direction in the
+  pattern's frame, for another ball's rod every inner point; of these, the points within the rod image's
+  half-width of its line; and for those the exact ray test ``model.rod_before_ball`` (float64, the same
+  operations as the numpy function).
 
 Compiled on first use and cached beside this file (``cache=True``): a process that finds the cache loads it.
 """
@@ -57,6 +60,22 @@ def _search_left(a: np.ndarray, x: float) -> int:
         else:
             hi = mid
     return lo
+
+
+@numba.njit("uint32[:, :](uint8[:, :, :], uint32[:], int64)", cache=True)  # any strides: crops, subsamples
+def score_lut(image: np.ndarray, lut: np.ndarray, bits: int) -> np.ndarray:
+    """(h, w) uint32: ``lut`` at each pixel's colour quantised to ``bits`` per channel, index
+    (r >> (8 - bits)) << 2 bits | (g >> (8 - bits)) << bits | b >> (8 - bits) (``Fitness.score_maps``)."""
+    h, w = image.shape[0], image.shape[1]
+    shift = 8 - bits
+    out = np.empty((h, w), dtype=np.uint32)
+    for y in range(h):
+        for x in range(w):
+            r = np.int64(image[y, x, 0]) >> shift
+            g = np.int64(image[y, x, 1]) >> shift
+            b = np.int64(image[y, x, 2]) >> shift
+            out[y, x] = lut[(r << (2 * bits)) | (g << bits) | b]
+    return out
 
 
 @numba.njit(cache=True)
