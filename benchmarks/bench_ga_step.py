@@ -13,7 +13,9 @@ and the paired ratio B / A (median of the per-frame ratios), and whether A and B
 
     .venv/bin/python benchmarks/bench_ga_step.py --base main      # -> benchmarks/results/ga_step.json
 
-The machine may be loaded: read the ratios; the milliseconds are thread CPU time under that load.
+The machine may be loaded: read the ratios; the milliseconds are thread CPU time under that load. OpenCV's
+worker threads (``--opencv-threads``; the node's ``opencv_threads`` is 1) are not in the calling thread's
+CPU time: with its default, bench_budget's, part of the remaps is not counted.
 """
 
 from __future__ import annotations
@@ -184,8 +186,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=int, default=400, help="E1 frames (and still-scene generations)")
     ap.add_argument("--warmup", type=int, default=80, help="first frames not counted (the search from scratch)")
     ap.add_argument("--population", type=int, default=100)
+    ap.add_argument("--opencv-threads", type=int, default=None, help="cv2.setNumThreads (default: OpenCV's own)")
     ap.add_argument("--out", type=Path, default=RESULT)
     a = ap.parse_args(argv)
+    if a.opencv_threads is not None:
+        import cv2
+
+        cv2.setNumThreads(a.opencv_threads)
     from vs_interfaces.provenance import LoadSampler, write_result
 
     base = subprocess.run(["git", "rev-parse", a.base], cwd=ROOT, check=True, capture_output=True, text=True)
@@ -198,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
             figures = {
                 "base": base.stdout.strip(),
                 "population": a.population,
+                "opencv_threads": a.opencv_threads,
                 "warmup_frames": a.warmup,
                 "e1_lockstep": measure_e1(mods, a.frames, a.population, a.warmup),
                 "still_converged": measure_still(mods, a.frames, a.population, a.warmup),
