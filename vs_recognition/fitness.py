@@ -631,8 +631,3 @@ def _unit_disc(a, b, d, x, y) -> tuple[np.ndarray, np.ndarray]:
     in the frame where it is the unit disc."""
     det = a * d - b * b
     return (d * x - b * y) / det, (a * y - b * x) / det
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles to [-π, π)."""
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi

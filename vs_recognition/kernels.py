@@ -45,7 +45,7 @@ def _nmax(a: float, b: float) -> float:
 
 @numba.njit(cache=True, inline="always")
 def _wrap(angle: float) -> float:
-    """``fitness._wrap``: (angle + π) mod 2π - π (a float ``%`` takes the divisor's sign, as numpy's)."""
+    """Angles to [-π, π): (angle + π) mod 2π - π (a float ``%`` takes the divisor's sign, as numpy's)."""
     return (angle + _PI) % _TWO_PI - _PI
 
 
