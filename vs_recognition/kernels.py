@@ -62,7 +62,13 @@ def _search_left(a: np.ndarray, x: float) -> int:
     return lo
 
 
-@numba.njit("uint32[:, :](uint8[:, :, :], uint32[:], int64)", cache=True)  # any strides: crops, subsamples
+# any strides (crops, subsampled images), read-only or not (a message's buffer is read-only: a writable image
+# is taken as read-only, one signature serves both)
+_IMAGE = numba.types.Array(numba.types.uint8, 3, "A", readonly=True)
+_LUT = numba.types.Array(numba.types.uint32, 1, "C")
+
+
+@numba.njit(numba.types.uint32[:, ::1](_IMAGE, _LUT, numba.types.int64), cache=True)
 def score_lut(image: np.ndarray, lut: np.ndarray, bits: int) -> np.ndarray:
     """(h, w) uint32: ``lut`` at each pixel's colour quantised to ``bits`` per channel, index
     (r >> (8 - bits)) << 2 bits | (g >> (8 - bits)) << bits | b >> (8 - bits) (``Fitness.score_maps``)."""

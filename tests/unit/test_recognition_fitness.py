@@ -349,3 +349,17 @@ def test_the_rod_windows_find_every_point_the_exact_test_covers(scene, pattern):
     assert got is not None
     np.testing.assert_array_equal(got[0].transpose(0, 2, 1, 3), expect)
     np.testing.assert_array_equal(got[1], expect.sum(axis=-1))
+
+
+def test_read_only_images_score_like_writable_ones(fit, renders):
+    """The node's images are views of message buffers (read-only): the compiled table look-up takes them, and
+    scores them, their crops and subsampled views like writable copies."""
+    L, R = renders[0]
+    ro = [img.copy() for img in (L, R)]
+    for img in ro:
+        img.flags.writeable = False
+    pop = np.tile(POSES[0], (5, 1)) + np.linspace(0.0, 0.01, 5)[:, None]
+    for got, want in zip(fit.evaluate(pop, *ro), fit.evaluate(pop, L, R)):
+        np.testing.assert_array_equal(got, want)
+    for view in (lambda a: a, lambda a: a[10:90, 30:200], lambda a: a[3::8, 3::8]):
+        np.testing.assert_array_equal(fit.score_maps(view(ro[0])), fit.score_maps(view(L)))
