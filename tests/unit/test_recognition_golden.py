@@ -12,6 +12,12 @@ interpolation, the circle silhouette, a lens with distortion) and a population o
 
 A change that is meant to keep every output regenerates nothing; one that changes them on purpose
 regenerates the file (``.venv/bin/python tests/unit/test_recognition_golden.py``) and says why.
+
+Exact equality holds on a machine whose BLAS rounds the fitness's float32 matrix products as the recording
+machine's did (the file keeps a probe of them, ``blas_probe``: a fixed product, whose bytes depend on the kernel
+the BLAS picks for the CPU, with or without fused multiply-adds). Elsewhere the same outputs are held to within
+their float32 rounding (F, G and the ball terms to 1e-5) and the trajectories to what they show: the same first
+generation, and the last estimates within 2 mm and 0.002 of the recorded ones.
 """
 
 from __future__ import annotations
@@ -143,11 +149,20 @@ def record(frames) -> dict[str, np.ndarray]:
     return {**fitness_cases(rig, frames), **trajectories(rig, frames)}
 
 
+def blas_probe() -> np.ndarray:
+    """A float32 product shaped like the fitness's sample maps ((N, 3) coefficients times the (3, S) pattern):
+    its bytes tell whether this BLAS rounds such products as the recording machine's did."""
+    rng = np.random.default_rng(5)
+    a = (rng.standard_normal((300, 3)) * [300.0, 20.0, 20.0]).astype(np.float32)
+    b = np.vstack([np.ones(256), rng.uniform(-1.3, 1.3, (2, 256))]).astype(np.float32)
+    return a @ b
+
+
 def write() -> None:
     frames = render_frames()
     images = {f"frame{i}/{side}": img for i, pair in enumerate(frames) for side, img in zip(("left", "right"), pair)}
     DATA.parent.mkdir(exist_ok=True)
-    np.savez_compressed(DATA, **images, **record(frames))
+    np.savez_compressed(DATA, **images, **record(frames), blas_probe=blas_probe())
 
 
 @pytest.fixture(scope="module")
@@ -161,8 +176,20 @@ def golden():
 def test_every_recorded_output_is_reproduced_exactly(golden):
     data, now = golden
     assert set(now) <= set(data)
-    different = [k for k in sorted(now) if not np.array_equal(now[k], data[k])]
-    assert not different, f"differ from {DATA.name}: {different}"
+    if np.array_equal(blas_probe(), data["blas_probe"]):  # this BLAS rounds as the recording machine's did
+        different = [k for k in sorted(now) if not np.array_equal(now[k], data[k])]
+        assert not different, f"differ from {DATA.name}: {different}"
+        return
+    for k in sorted(now):  # another BLAS: float32 rounding apart, the same outputs and the same behaviour
+        if k.startswith("t_"):
+            continue
+        np.testing.assert_allclose(now[k], data[k], rtol=0, atol=1e-5, err_msg=k)
+    for name, *_ in TRAJECTORIES:
+        t = f"t_{name}/"
+        np.testing.assert_allclose(now[t + "psi"][0], data[t + "psi"][0], atol=1e-6, err_msg=name)
+        err = np.abs(now[t + "psi"][-1] - data[t + "psi"][-1])
+        assert np.all(err[:3] < 0.002) and np.all(err[3:] < 0.002), (name, err)
+        assert bool(now[t + "valid"][-1]) == bool(data[t + "valid"][-1]), name
 
 
 def test_the_cases_exercise_what_they_are_for(golden):
