@@ -22,6 +22,7 @@ def same(data: bytes, msg) -> bool:
     differ = np.flatnonzero(np.frombuffer(data, np.uint8) != np.frombuffer(ref[: len(data)], np.uint8))
     return all(data[i] == 0 for i in differ)  # where they differ, the writer wrote padding
 
+
 RNG = np.random.default_rng(4)
 STAMPS = [(0, 0), (12, 345_678_901), (2**31 - 1, 999_999_999)]
 FRAMES = ["", "camera_left_optical", "w" * 37]
@@ -140,8 +141,13 @@ def test_conversions_bytes_are_their_messages():
     from geometry_msgs.msg import PoseStamped
     from tf2_msgs.msg import TFMessage
 
-    from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped, se3_to_pose_stamped_bytes, tf_message
-    from vs_interfaces.conversions import tf_message_bytes
+    from vs_interfaces.conversions import (
+        ns_to_stamp,
+        se3_to_pose_stamped,
+        se3_to_pose_stamped_bytes,
+        tf_message,
+        tf_message_bytes,
+    )
     from vs_interfaces.tf_tree import Transform
 
     stamp = ns_to_stamp(3_000_000_007)
