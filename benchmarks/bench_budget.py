@@ -4,12 +4,14 @@ Runs the pure cores in-process, in lockstep, the way the nodes call them, for ``
 arm servoing from the E1 start to the E1 goal):
 
     vs-sim          physics (Simulator.advance_to_next_frame: 40 steps at 1200 Hz), render (render_frame:
-                    TinyRenderer, blur, effects), image conversion (ndarray_to_image x2), publish
-                    (serialize_message of the two Images: the CDR the DDS writer sends)
-    vs-recognition  receive (deserialize_message x2 + image_to_ndarray x2), GA (Recogniser.step minus MFF:
-                    selection, crossover, mutation, fitness), MFF (mff.shift of the population, Eq. 3)
+                    TinyRenderer, blur, effects), images to CDR (vs_interfaces.cdr.image x2: the bytes the DDS
+                    writer sends)
+    vs-recognition  receive (cdr.image_view x2 + image_to_ndarray x2: views of the bytes), GA
+                    (Recogniser.step minus MFF: selection, crossover, mutation, fitness), MFF (mff.shift of the
+                    population, Eq. 3)
     vs-servo        servo (FK + Jacobian + ServoController.step, Eq. 4-12)
-    vs-record       recorder (serialize the frame joint state and the command + McapSink.write; images off)
+    vs-record       recorder (McapSink.write of both images, the frame joint state and the command, as vs-record's
+                    default records them)
 
 Each stage is timed with its thread's CPU time (time.thread_time_ns: less sensitive to other processes on a
 loaded machine than wall time) and the fractions of the frame's total are reported; cProfile over the same
@@ -48,8 +50,7 @@ BLOCK = "bench_budget"  # <!-- bench_budget:begin --> ... :end -->
 STAGES = [
     ("vs-sim", "physics"),
     ("vs-sim", "render"),
-    ("vs-sim", "image conversion"),
-    ("vs-sim", "publish (CDR)"),
+    ("vs-sim", "images to CDR"),
     ("vs-recognition", "receive (CDR + conversion)"),
     ("vs-recognition", "GA"),
     ("vs-recognition", "MFF"),
@@ -59,11 +60,11 @@ STAGES = [
 
 
 def measure(frames: int, width: int, height: int, population: int) -> dict:
-    from rclpy.serialization import deserialize_message, serialize_message
-    from sensor_msgs.msg import Image
+    from rclpy.serialization import serialize_message
 
+    from vs_interfaces import cdr
     from vs_interfaces.contract import JOINT_NAMES
-    from vs_interfaces.conversions import arrays_to_joint_state, image_to_ndarray, ndarray_to_image, ns_to_stamp
+    from vs_interfaces.conversions import arrays_to_joint_state, image_to_ndarray, ns_to_stamp
     from vs_interfaces.kinematics import ArmKinematics
     from vs_interfaces.mcap_core import McapSink
     from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
@@ -84,6 +85,8 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
     tmp = tempfile.TemporaryDirectory()
     sink = McapSink(Path(tmp.name) / "budget.mcap")
     sink.add_channel("/frame_joint_states", "sensor_msgs/msg/JointState")
+    sink.add_channel("/stereo/left/image_raw", "sensor_msgs/msg/Image")
+    sink.add_channel("/stereo/right/image_raw", "sensor_msgs/msg/Image")
     sink.add_channel("/joint_command", "sensor_msgs/msg/JointState")
     cpu = {s: [] for _, s in STAGES}
     wall_total = []
@@ -105,11 +108,11 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
             frame = sim.render_frame()
             t2 = tick()
             stamp = ns_to_stamp(frame.stamp_ns)
-            msgs = [ndarray_to_image(frame.left, stamp, "left"), ndarray_to_image(frame.right, stamp, "right")]
+            wire = [
+                cdr.image(stamp.sec, stamp.nanosec, side, img) for side, img in (("l", frame.left), ("r", frame.right))
+            ]
             t3 = tick()
-            wire = [serialize_message(m) for m in msgs]
-            t4 = tick()
-            left, right = (image_to_ndarray(deserialize_message(b, Image)) for b in wire)
+            left, right = (image_to_ndarray(cdr.image_view(b)) for b in wire)
             t5 = tick()
             q, q_dot = frame.joints.q, frame.joints.q_dot
             motion = None
@@ -136,6 +139,8 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
                 ("/joint_command", arrays_to_joint_state(stamp, velocity=q_dot_d)),
             ):
                 sink.write(topic, serialize_message(js), frame.stamp_ns, frame.stamp_ns)
+            for topic, b in zip(("/stereo/left/image_raw", "/stereo/right/image_raw"), wire):
+                sink.write(topic, b, frame.stamp_ns, frame.stamp_ns)
             t9 = tick()
             prev = frame.stamp_ns
             if profiled:
@@ -146,7 +151,7 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
                 continue
             for name, dt in zip(
                 [s for _, s in STAGES if s != "MFF" and s != "GA"] + ["motion", "rec"],
-                [t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t8 - t7, t9 - t8, t6 - t5, t7 - t6],
+                [t1 - t0, t2 - t1, t3 - t2, t5 - t3, t8 - t7, t9 - t8, t6 - t5, t7 - t6],
             ):
                 cpu.setdefault(name, []).append(dt)
     finally:
