@@ -209,6 +209,45 @@ def test_lockstep_runs_are_reproducible(e1_short_run, tmp_path):
         assert "missed commands 0," in (out / "logs" / "sim.log").read_text()
 
 
+def test_physics_stepped_during_the_answer_records_the_same_messages(e1_short_run, tmp_path):
+    """vs-sim's lockstep_overlap (the default: after frame k it steps the physics up to t_k + command_latency while
+    the command is computed) against the serial schedule (the whole frame after the command arrives): the same
+    messages on every deterministic topic, the images too, frame for frame -- and the joint states at 120 Hz, the
+    samples the overlap steps before the command arrives among them."""
+    first, r = e1_short_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    runs = {}
+    for overlap in (True, False):
+        out = tmp_path / f"overlap_{overlap}"
+        sets = ["--set", f"nodes.sim.params.lockstep_overlap={str(overlap).lower()}"]
+        sets += ["--set", "nodes.sim.params.joint_state_rate=120"]
+        r = vs_run([*E1_SHORT, *sets, "--out", str(out), "--quiet"])
+        assert r.returncode == 0, r.stderr[-3000:]
+        runs[overlap] = {**_content(out / "run.mcap"), **_image_digests(out / "run.mcap")}
+    a, b = runs[True], runs[False]
+    for topic in (*DETERMINISTIC, TOPICS.left_image, TOPICS.right_image):
+        assert a.get(topic) and b.get(topic), f"{topic} not recorded"
+        assert set(a[topic]) == set(b[topic]), f"{topic}: different frames"
+        diff = [t for t in sorted(a[topic]) if a[topic][t] != b[topic][t]]
+        assert not diff, f"{topic} differs between the overlapped and the serial schedule at {diff[0] * 1e-9:.4f} s"
+    assert len(a[TOPICS.joint_states]) >= 3.5 * len(a[TOPICS.frame_joint_states])  # 120 Hz: 4 samples a frame
+
+
+def _image_digests(mcap) -> dict[str, dict[int, str]]:
+    """Per image topic, {header stamp: SHA-1 of the serialized message} (the first copy of a re-published frame)."""
+    import hashlib
+
+    from mcap.reader import make_reader
+
+    out: dict[str, dict[int, str]] = {}
+    with open(mcap, "rb") as f:
+        for _s, channel, message in make_reader(f).iter_messages(topics=[TOPICS.left_image, TOPICS.right_image]):
+            sec, nanosec = int.from_bytes(message.data[4:8], "little"), int.from_bytes(message.data[8:12], "little")
+            digest = hashlib.sha1(message.data).hexdigest()
+            out.setdefault(channel.topic, {}).setdefault(sec * 1_000_000_000 + nanosec, digest)
+    return out
+
+
 def _metadata(mcap, name: str) -> dict:
     from mcap.reader import make_reader
 
