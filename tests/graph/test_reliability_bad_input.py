@@ -99,9 +99,9 @@ def check_throttled(text: str, kinds: set[str], elapsed: float) -> Counter:
 
 # --------------------------------------------------------------------------------------------------------
 # /clock cases, shared by every node that runs on sim time: (case, Clock fields; "ahead" seconds are added to
-# the last valid clock). Every one is rejected as ``clock`` (vs_interfaces.plausibility.ClockGuard, and
-# vs_mobile_target's own checks); rclpy's time source additionally raises on the negative ones (counted as
-# callback failures: each case expects them, FailureLedger).
+# the last valid clock). Every one is rejected as ``clock`` by the node's one /clock reader
+# (vs_interfaces.ros_main.TrustedClock: plausibility.ClockGuard) before rclpy's time source or the node sees it: no
+# callback raises (FailureLedger holds every node to none).
 # --------------------------------------------------------------------------------------------------------
 CLOCK_CASES = [
     ("sec_negative", dict(sec=-1)),
@@ -115,7 +115,6 @@ CLOCK_CASES = [
     ("jump_ahead_1000_s", dict(ahead=1000)),
     ("jump_ahead_1e6_s", dict(ahead=1_000_000)),
 ]
-CLOCK_NEGATIVE = {"sec_negative", "sec_int32_min", "sec_negative_nanosec_max"}
 
 
 def bad_clock(last_valid_ns: int, sec: int | None = None, ahead: int | None = None, nanosec: int = 0) -> Clock:
@@ -134,23 +133,12 @@ def probe_stamp(bad: Clock, last_valid_ns: int) -> int | None:
 
 
 class FailureLedger:
-    """The callback failures a node's cases provoke on purpose (rclpy's time source raises on each negative /clock),
-    kept as the graph's exact expectation for the node: teardown fails on any other failure or another count."""
+    """The callback failures a node's cases may provoke: none (a bad /clock no longer reaches rclpy's time source,
+    which raised on a negative one), kept as the graph's exact expectation for the node: teardown fails on any."""
 
     def __init__(self, g, node: str):
         self.g, self.node, self.kinds = g, node, Counter()
         g.expect_callback_failures(node, kinds={})
-
-    def add_negative_clocks(self, n: int) -> None:
-        self.kinds["ValueError"] += n
-        self.g.expect_callback_failures(self.node, kinds=dict(self.kinds))
-        want = dict(self.kinds)
-        try:
-            self.g.spin_until(
-                lambda: self.g.callback_failure_kinds(self.node) == want, 30, what=f"{self.node}'s failures {want}"
-            )
-        except AssertionError as exc:
-            raise AssertionError(f"{exc}\nreported: {self.g.callback_failure_kinds(self.node)}") from None
 
 
 def send_clock_case(g, pub_clock, last_valid_ns: int, case: str, kw: dict, sent: Counter) -> Clock:
@@ -238,7 +226,7 @@ class ServoRig:
         self.pub_est = g.publisher(TOPICS.pose_estimate, PoseEstimate, "state")
         self.pub_goal = g.publisher(TOPICS.servo_goal, PoseStamped, "state")
         self.proc = g.start_node("vs-servo", params={"goal_mode": "topic", "joint_state_wait": 0.2}, name="servo")
-        self.failures = FailureLedger(g, "vs_servo")  # nothing may raise but rclpy's time source on negative clocks
+        self.failures = FailureLedger(g, "vs_servo")  # nothing may raise
         pubs = (self.pub_clock, self.pub_fjs, self.pub_js, self.pub_est, self.pub_goal)
         g.spin_until(
             lambda: (
@@ -342,8 +330,6 @@ class TestServo:
         the future" afterwards (it would not be, had the servo taken the clock) and is dropped; the next valid
         estimate is answered as before."""
         bad = send_clock_case(servo.g, servo.pub_clock, servo.t, case, kw, servo.sent)
-        if case in CLOCK_NEGATIVE:
-            servo.failures.add_negative_clocks(BURST)
         probe = probe_stamp(bad, servo.t)
         if probe is not None:
             servo.pub_goal.publish(goal(probe, E1_START_SHIFTED))
@@ -831,8 +817,6 @@ class TestRecognition:
         pair is served."""
         r, since = recognition, len(recognition.bad_stamps)
         bad = send_clock_case(r.g, r.inp.pub_clock, r.t, case, kw, r.sent)
-        if case in CLOCK_NEGATIVE:
-            r.failures.add_negative_clocks(BURST)
         probe = probe_stamp(bad, r.t)
         if probe is not None:
             fl, fr = r.inp.images(probe)
@@ -914,8 +898,6 @@ class TestMobileTarget:
     def test_a_bad_clock_gets_no_pose_and_the_next_valid_one_is_served(self, mobile, case, kw):
         g, before = mobile.g, mobile.stamps()
         send_clock_case(g, mobile.pub_clock, mobile.t, case, kw, mobile.sent)
-        if case in CLOCK_NEGATIVE:
-            mobile.failures.add_negative_clocks(BURST)
         g.spin_for(0.5)
         assert mobile.stamps() == before, f"{case}: poses published for bad clocks: {mobile.stamps()[len(before) :]}"
         mobile.t += F
@@ -929,12 +911,11 @@ class TestMobileTarget:
         lines = tagged_lines(text)
         if mobile.sent:
             assert lines["clock"] >= 1, dict(lines)
-        if mobile.failures.kinds:  # rclpy's time source raised on the negative clocks: logged as callback failures
-            assert any(k.startswith("callback:") for k in lines), dict(lines)
+        assert not any(k.startswith("callback:") for k in lines), dict(lines)  # nothing raised
         assert all(n <= 1 + math.ceil((time.monotonic() - mobile.t0) / THROTTLE_PERIOD) for n in lines.values()), dict(
             lines
         )
-        # every bad clock counted: the negative ones also by the node itself (not only by rclpy's time source)
+        # every bad clock counted (by the node's TrustedClock)
         counted = assert_counted(mobile.g, "vs_mobile_target", mobile.sent)
         print(
             "vs-mobile-target bad clocks sent per kind:",
