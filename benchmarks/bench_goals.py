@@ -269,7 +269,7 @@ def docs_block(doc: dict) -> str:
     cur = summary(f["current"])
     lines += [
         "",
-        "Per process, the lockstep runs' median (baseline → now where both were measured):",
+        "Per process, the lockstep runs' median" + (" (baseline, then now):" if base else ":"),
         "",
         *node_table(doc),
         "",
