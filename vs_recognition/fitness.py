@@ -328,46 +328,20 @@ class Fitness:
         ni = self.n_inner
         rad = self._silhouette_bound(proj)
         cover = self.rod_cover(proj, rad) if proj.rods is not None else None
-        dx = proj.xn[..., :, None] - proj.xn[..., None, :]  # (2, N, k, j)
-        dy = proj.yn[..., :, None] - proj.yn[..., None, :]
-        reach = rad[..., :, None] * self.config.inner_radii[1] + rad[..., None, :]
-        nearer = proj.dist[..., None, :] < proj.dist[..., :, None]  # j nearer than k (the diagonal is False)
-        c, n, k, j = np.nonzero(nearer & (dx * dx + dy * dy < reach * reach))
-        if c.size == 0:
-            if cover is None:
-                return None
-            return Hidden(cover[0], cover[1], (c, n, k), np.zeros((0, self.n_samples), dtype=np.int8))
-        # a sample q of k (its inner points, normalised coordinates) inside j's ellipse: |M_j^-1 (q - centre_j)| < 1
-        qx, qy = self._inner_points(proj, (c, n, k), proj.xn[c, n, j, None], proj.yn[c, n, j, None])
-        a, b, d = (m[c, n, j, None] for m in (proj.m00, proj.m01, proj.m11))
-        px, py = _unit_disc(a, b, d, qx, qy)
-        inside = px * px + py * py < 1.0
-        # the rows (c, n, k) of the pairs, each once, with their channels: k, ROD where a rod covers the point
-        key = (c * proj.xn.shape[1] + n) * 3 + k
-        keys, row = np.unique(key, return_inverse=True)
-        rc, rn, rk = keys // (3 * proj.xn.shape[1]), (keys // 3) % proj.xn.shape[1], keys % 3
-        ch = np.broadcast_to(rk.astype(np.int8)[:, None], (keys.size, self.n_samples)).copy()
-        count = np.zeros(proj.xn.shape, dtype=np.int64)
-        if cover is not None:
-            ch[:, :ni][cover[0][rc, rk, rn]] = np.int8(ROD)
-            count = cover[1].copy()
-        # a ball hidden by both others: the nearer occluder is written last
-        order = np.lexsort((-proj.dist[c, n, j], key))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = key[order][1:] != key[order][:-1]
-        for rows in (order[first], order[~first]):
-            if rows.size:
-                cur = ch[row[rows], :ni]
-                ch[row[rows], :ni] = np.where(inside[rows], j[rows, None].astype(np.int8), cur)
-        count[rc, rn, rk] = np.count_nonzero(ch[:, :ni] == ROD, axis=-1)
+        covered = np.zeros((0, 0, 0, 0), dtype=bool) if cover is None else cover[0]
+        count = np.zeros(proj.xn.shape, dtype=np.int64) if cover is None else cover[1].copy()
+        rc, rn, rk, ch = kernels.ball_occlusion(  # the pairs whose silhouettes overlap, one compiled loop
+            *(np.ascontiguousarray(a) for a in (proj.xn, proj.yn, proj.m00, proj.m01, proj.m11, proj.dist, rad)),
+            float(self.config.inner_radii[1]),
+            self._pattern_u[:ni].copy(),
+            self._pattern_v[:ni].copy(),
+            self.n_samples,
+            covered,
+            count,
+        )
+        if rc.size == 0 and cover is None:
+            return None
         return Hidden(None if cover is None else cover[0], count, (rc, rn, rk), ch)
-
-    def _inner_points(self, proj: Projection, rows: tuple, x0: np.ndarray, y0: np.ndarray):
-        """The inner sample points of the (camera, individual, ball) ``rows`` (normalised coordinates, (R, n_inner))
-        relative to the points (x0, y0) (R, 1)."""
-        pu, pv = self._pattern_u[: self.n_inner], self._pattern_v[: self.n_inner]
-        ka, kb, kd = (m[rows][:, None] for m in (proj.m00, proj.m01, proj.m11))
-        return proj.xn[rows][:, None] + ka * pu + kb * pv - x0, proj.yn[rows][:, None] + kb * pu + kd * pv - y0
 
     def rod_cover(self, proj: Projection, rad: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
         """Inner samples of ball k that a rod covers read channel 3 of the score map, which is 0: the model
@@ -624,10 +598,3 @@ class Fitness:
                 raise ValueError(
                     f"{side} image is {img.shape[1]}x{img.shape[0]}, the camera info says {cam.width}x{cam.height}"
                 )
-
-
-def _unit_disc(a, b, d, x, y) -> tuple[np.ndarray, np.ndarray]:
-    """M⁻¹ (x, y) for the symmetric silhouette matrices M = [[a, b], [b, d]]: offsets from a silhouette's centre
-    in the frame where it is the unit disc."""
-    det = a * d - b * b
-    return (d * x - b * y) / det, (a * y - b * x) / det

@@ -225,3 +225,237 @@ def rod_cover(
                             covered[c, k, n, col] = True
                             count[c, n, k] += 1
     return covered, count
+
+
+@numba.njit(cache=True)
+def ball_occlusion(xn, yn, m00, m01, m11, dist, rad, inner_hi, pattern_u, pattern_v, n_samples, covered, count):
+    """The rows (camera, individual, ball k) where a nearer ball j hides some of k's inner points, and their
+    channels (``Fitness.hidden``): per row, in the order of its key (camera, individual, ball), (S,) int8 with
+    k everywhere, ``ROD`` (3) where ``covered`` says a rod covers an inner point, then j wherever an inner point
+    lies inside j's ellipse (|M_j⁻¹ (q - centre_j)| < 1), the farther occluder first so that the nearer is
+    written last (equal distances: the lower j first). ``xn`` .. ``dist``, ``rad``: the (2, N, 3) arrays;
+    ``covered``: ``rod_cover``'s (2, 3, N, n_inner), or (0, 0, 0, 0) for none; ``count``: the (2, N, 3) covered
+    counts, updated in place for the rows found (the inner points that read ``ROD`` in the end).
+
+    Returns (rc, rn, rk, channels). The same operations in the same order as the numpy formulation it
+    replaces (bit for bit)."""
+    n_cam, n_ind, n_ball = xn.shape
+    ni = pattern_u.shape[0]
+    rods = covered.shape[0] > 0
+    rows = 0
+    hides = np.zeros((n_cam, n_ind, n_ball, n_ball), dtype=np.bool_)  # [c, n, k, j]: j nearer, overlapping
+    for c in range(n_cam):
+        for n in range(n_ind):
+            for k in range(n_ball):
+                any_j = False
+                for j in range(n_ball):
+                    dx = xn[c, n, k] - xn[c, n, j]
+                    dy = yn[c, n, k] - yn[c, n, j]
+                    reach = rad[c, n, k] * inner_hi + rad[c, n, j]
+                    if dist[c, n, j] < dist[c, n, k] and dx * dx + dy * dy < reach * reach:
+                        hides[c, n, k, j] = True
+                        any_j = True
+                if any_j:
+                    rows += 1
+    rc = np.empty(rows, dtype=np.int64)
+    rn = np.empty(rows, dtype=np.int64)
+    rk = np.empty(rows, dtype=np.int64)
+    channels = np.empty((rows, n_samples), dtype=np.int8)
+    r = 0
+    for c in range(n_cam):
+        for n in range(n_ind):
+            for k in range(n_ball):
+                n_occ = 0
+                occ = np.empty(n_ball, dtype=np.int64)
+                for j in range(n_ball):
+                    if hides[c, n, k, j]:
+                        occ[n_occ] = j
+                        n_occ += 1
+                if n_occ == 0:
+                    continue
+                # the farther occluder first (a stable sort by distance, descending)
+                for i in range(1, n_occ):
+                    a = occ[i]
+                    m = i - 1
+                    while m >= 0 and dist[c, n, occ[m]] < dist[c, n, a]:
+                        occ[m + 1] = occ[m]
+                        m -= 1
+                    occ[m + 1] = a
+                rc[r], rn[r], rk[r] = c, n, k
+                ch = channels[r]
+                ch[:] = k
+                if rods:
+                    for s in range(ni):
+                        if covered[c, k, n, s]:
+                            ch[s] = 3
+                ka, kb, kd = m00[c, n, k], m01[c, n, k], m11[c, n, k]
+                for i in range(n_occ):
+                    j = occ[i]
+                    x0, y0 = xn[c, n, j], yn[c, n, j]
+                    a, b, d = m00[c, n, j], m01[c, n, j], m11[c, n, j]
+                    det = a * d - b * b
+                    for s in range(ni):
+                        pu, pv = np.float64(pattern_u[s]), np.float64(pattern_v[s])
+                        qx = xn[c, n, k] + ka * pu + kb * pv - x0
+                        qy = yn[c, n, k] + kb * pu + kd * pv - y0
+                        px = (d * qx - b * qy) / det
+                        py = (a * qy - b * qx) / det
+                        if px * px + py * py < 1.0:
+                            ch[s] = j
+                m_rod = 0
+                for s in range(ni):
+                    if ch[s] == 3:
+                        m_rod += 1
+                count[c, n, k] = m_rod
+                r += 1
+    return rc, rn, rk, channels
+
+
+@numba.njit(cache=True, inline="always")
+def _norm3(x: float, y: float, z: float) -> float:
+    """``np.linalg.norm`` of a 3-vector along a contiguous axis: the squares summed in order."""
+    return math.sqrt((x * x + y * y) + z * z)
+
+
+@numba.njit(cache=True, inline="always")
+def _einsum_dot3(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> float:
+    """``np.einsum("...i,...i->...")`` of two 3-vectors: numpy's two-lane loop adds the products as
+    (a0 b0 + a2 b2) + a1 b1."""
+    return (a0 * b0 + a2 * b2) + a1 * b1
+
+
+@numba.njit(cache=True)
+def project_population(psi, m_p_balls, fx, fy, cx, cy, half_b, radius, min_depth, ellipse, rods, rod_radius):
+    """``model.project_model`` for a population ψ (N, 6): the (2, N, 3) arrays u, v, xn, yn, m00, m01, m11,
+    dist, the (N, 3) ru, rv, z, and (with ``rods``) ``model.rod_images``' arrays (ex, ey, hx, hy, half_width,
+    visible, centre, hub, nearest, axis, length; empty without). The same operations in the same order as the
+    numpy functions (bit for bit)."""
+    n_ind = psi.shape[0]
+    nb = m_p_balls.shape[0]
+    shape = (2, n_ind, nb)
+    u, v = np.empty(shape), np.empty(shape)
+    xn, yn = np.empty(shape), np.empty(shape)
+    m00, m01, m11 = np.empty(shape), np.empty(shape), np.empty(shape)
+    dist = np.empty(shape)
+    ru, rv, zs = np.empty((n_ind, nb)), np.empty((n_ind, nb)), np.empty((n_ind, nb))
+    nr = n_ind if rods else 0
+    ex, ey = np.empty((2, nr, nb)), np.empty((2, nr, nb))
+    hx, hy = np.empty((2, nr, nb)), np.empty((2, nr, nb))
+    half_width = np.empty((2, nr, nb))
+    visible = np.empty((2, nr, nb), dtype=np.bool_)
+    centre = np.empty((2, nr, nb, 3))
+    hub_c = np.empty((2, nr, 3))
+    nearest = np.empty((2, nr, nb))
+    axis = np.empty((nr, nb, 3))
+    length = np.empty((nr, nb))
+    o_x = (-half_b, half_b)
+    r2 = radius * radius
+    fxr, fyr = fx * radius, fy * radius
+    margin = -rod_radius / radius - 0.02
+    c_p = np.empty((nb, 3))
+    for n in range(n_ind):
+        x, y, z = psi[n, 3], psi[n, 4], psi[n, 5]  # ε
+        dot = _einsum_dot3(x, y, z, x, y, z)
+        eta = math.sqrt(_nmin(_nmax(1.0 - dot, 0.0), 1.0))
+        R = np.empty((3, 3))
+        R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+        R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+        R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+        R[0, 1] = 2.0 * (x * y - eta * z)
+        R[1, 0] = 2.0 * (x * y + eta * z)
+        R[0, 2] = 2.0 * (x * z + eta * y)
+        R[2, 0] = 2.0 * (x * z - eta * y)
+        R[1, 2] = 2.0 * (y * z - eta * x)
+        R[2, 1] = 2.0 * (y * z + eta * x)
+        for k in range(nb):  # ᶜp_k = ᶜr_M + ᶜR_M ᵐp_k
+            for i in range(3):
+                s = R[i, 0] * m_p_balls[k, 0] + R[i, 1] * m_p_balls[k, 1] + R[i, 2] * m_p_balls[k, 2]
+                c_p[k, i] = psi[n, i] + s
+        for k in range(nb):
+            zk = _nmax(c_p[k, 2], min_depth)
+            inv_z = 1.0 / zk
+            zs[n, k] = zk
+            ru[n, k] = fxr * inv_z
+            rv[n, k] = fyr * inv_z
+            for c in range(2):
+                xc = c_p[k, 0] + half_b if c == 0 else c_p[k, 0] - half_b
+                yc = c_p[k, 1]
+                u[c, n, k] = xc * (fx * inv_z) + cx
+                v[c, n, k] = yc * (fy * inv_z) + cy
+                dist[c, n, k] = math.sqrt(xc * xc + yc * yc + zk * zk)
+                if not ellipse:
+                    iz = 1.0 / zk
+                    kk = radius * iz
+                    xn[c, n, k], yn[c, n, k] = xc * iz, yc * iz
+                    m00[c, n, k], m01[c, n, k], m11[c, n, k] = kk, 0.0, kk
+                    continue
+                rho2 = xc * xc + yc * yc
+                d2 = rho2 + zk * zk
+                sin2_a = _nmin(r2 / d2, 0.99)
+                cos2_t = zk * zk / d2
+                den = _nmax(cos2_t - sin2_a, 1e-6)
+                sin_a, cos_a = math.sqrt(sin2_a), math.sqrt(1.0 - sin2_a)
+                a_rad = sin_a * cos_a / den
+                b_tan = sin_a / math.sqrt(den)
+                rho = math.sqrt(rho2)
+                inv_rho = 1.0 / _nmax(rho, 1e-12)
+                er_x = xc * inv_rho if rho > 1e-12 else 1.0
+                er_y = yc * inv_rho if rho > 1e-12 else 0.0
+                cen = math.sqrt(cos2_t * (1.0 - cos2_t)) / den
+                diff = a_rad - b_tan
+                xn[c, n, k], yn[c, n, k] = cen * er_x, cen * er_y
+                m00[c, n, k] = b_tan + diff * er_x * er_x
+                m01[c, n, k] = diff * er_x * er_y
+                m11[c, n, k] = b_tan + diff * er_y * er_y
+        if not rods:
+            continue
+        hx0, hy0, hz0 = psi[n, 0], psi[n, 1], psi[n, 2]
+        hz = _nmax(hz0, min_depth)
+        for c in range(2):
+            hub_c[c, n, 0], hub_c[c, n, 1], hub_c[c, n, 2] = hx0 - o_x[c], hy0, hz0
+        for k in range(nb):
+            tx, ty, tz = hx0 - c_p[k, 0], hy0 - c_p[k, 1], hz0 - c_p[k, 2]
+            ln = _norm3(tx, ty, tz)
+            length[n, k] = ln
+            lm = _nmax(ln, 1e-12)
+            ax, ay, az = tx / lm, ty / lm, tz / lm
+            axis[n, k, 0], axis[n, k, 1], axis[n, k, 2] = ax, ay, az
+            e0, e1, e2 = c_p[k, 0] + radius * ax, c_p[k, 1] + radius * ay, c_p[k, 2] + radius * az
+            ez = _nmax(e2, min_depth)
+            for c in range(2):
+                oc = o_x[c]
+                # the view ray at E and the rod's axis
+                vx, vy, vz = (oc if c == 0 else oc) - e0, 0.0 - e1, 0.0 - e2
+                vn = _nmax(_norm3(vx, vy, vz), 1e-12)
+                visible[c, n, k] = _einsum_dot3(ax, ay, az, vx, vy, vz) / vn > margin
+                ex[c, n, k] = (e0 - oc) / ez
+                ey[c, n, k] = e1 / ez
+                hx[c, n, k] = (hx0 - oc) / hz
+                hy[c, n, k] = hy0 / hz
+                ecx, ecy, ecz = e0 - oc, e1 - 0.0, e2 - 0.0
+                hcx, hcy, hcz = hx0 - oc, hy0 - 0.0, hz0 - 0.0
+                ob_e = _norm3(ecx, ecy, ecz) / _nmax(ecz, min_depth)
+                ob_h = _norm3(hcx, hcy, hcz) / _nmax(hcz, min_depth)
+                half_width[c, n, k] = rod_radius / _nmin(ez, hz) * _nmax(ob_e, ob_h) * 1.02
+                for i in range(3):
+                    centre[c, n, k, i] = c_p[k, i] - (oc if i == 0 else 0.0)
+                # distance of the origin from the segment E-H (``model._segment_distance``)
+                abx, aby, abz = hcx - ecx, hcy - ecy, hcz - ecz
+                num = _einsum_dot3(ecx, ecy, ecz, abx, aby, abz)
+                den2 = _nmax(_einsum_dot3(abx, aby, abz, abx, aby, abz), 1e-18)
+                t = _nmin(_nmax(-num / den2, 0.0), 1.0)
+                px, py, pz = ecx + t * abx, ecy + t * aby, ecz + t * abz
+                nearest[c, n, k] = _norm3(px, py, pz) - rod_radius
+    return (u, v, ru, rv, zs, xn, yn, m00, m01, m11, dist), (
+        ex,
+        ey,
+        hx,
+        hy,
+        half_width,
+        visible,
+        centre,
+        hub_c,
+        nearest,
+        axis,
+        length,
+    )

@@ -35,6 +35,8 @@ import numpy as np
 from vs_interfaces.camera import StereoRig
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS, MARKER_ROD_RADIUS
 
+from . import kernels
+
 #: Ball order used everywhere in this package.
 BALL_NAMES: tuple[str, ...] = ("red", "green", "blue")
 #: (3, 3) ball centres in Σ_M, rows in ``BALL_NAMES`` order [m].
@@ -258,7 +260,53 @@ def project_model(
     rod_radius: float = MARKER_ROD_RADIUS,
 ) -> Projection:
     """Project the marker's balls for a population ψ (N, 6) into the left and right image (``rods``: and
-    where each ball's rod covers it, ``RodImages``)."""
+    where each ball's rod covers it, ``RodImages``). One compiled loop over the individuals
+    (``kernels.project_population``, the same floats as ``project_model_numpy``)."""
+    if silhouette not in SILHOUETTES:
+        raise ValueError(f"silhouette must be one of {SILHOUETTES}, got {silhouette!r}")
+    psi = np.ascontiguousarray(np.atleast_2d(np.asarray(psi, dtype=float)))
+    cam = rig.camera
+    (u, v, ru, rv, z, xn, yn, m00, m01, m11, dist), rod = kernels.project_population(
+        psi,
+        np.ascontiguousarray(m_p_balls, dtype=float),
+        float(cam.fx),
+        float(cam.fy),
+        float(cam.cx),
+        float(cam.cy),
+        0.5 * rig.baseline,
+        float(radius),
+        MIN_DEPTH,
+        silhouette == "ellipse",
+        bool(rods),
+        float(rod_radius),
+    )
+    return Projection(
+        u=u,
+        v=v,
+        ru=ru,
+        rv=rv,
+        z=z,
+        xn=xn,
+        yn=yn,
+        m00=m00,
+        m01=m01,
+        m11=m11,
+        dist=dist,
+        rods=RodImages(*rod, radius=float(radius), rod_radius=float(rod_radius)) if rods else None,
+    )
+
+
+def project_model_numpy(
+    psi: np.ndarray,
+    rig: StereoRig,
+    radius: float = MARKER_BALL_RADIUS,
+    m_p_balls: np.ndarray = M_P_BALLS,
+    silhouette: str = "ellipse",
+    rods: bool = False,
+    rod_radius: float = MARKER_ROD_RADIUS,
+) -> Projection:
+    """``project_model`` written with numpy: the formulation the compiled ``kernels.project_population``
+    computes bit for bit (``tests/unit/test_recognition_model.py`` holds it to that)."""
     c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
     cam = rig.camera
     z = np.maximum(c_p[..., 2], MIN_DEPTH)
