@@ -36,7 +36,7 @@ from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import presets
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import Recogniser
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_bias.json"

@@ -25,8 +25,9 @@ import pinocchio as pin
 
 from vs_interfaces.provenance import LoadSampler, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3
+from vs_sim.effects import ImageEffects, MotionBlur
 from vs_sim.params import REALISTIC
-from vs_sim.render import ImageEffects, MarkerScene, MotionBlur
+from vs_sim.scene import MarkerScene
 
 E1_START = [-0.07, 0.07, 1.0, 0.1, -0.2, 0.12]
 OUT = "benchmarks/results/camera_effects.json"

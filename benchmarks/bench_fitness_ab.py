@@ -27,7 +27,7 @@ from vs_interfaces.provenance import LoadSampler, write_result
 from vs_interfaces.se3 import psi_to_se3
 from vs_recognition import presets
 from vs_recognition.recogniser import Recogniser
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "fitness_ab.json"

@@ -31,7 +31,7 @@ from vs_recognition import presets
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import Recogniser
 from vs_sim.params import to_settings as sim_settings
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_mff_presets.json"

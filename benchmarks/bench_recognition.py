@@ -29,7 +29,7 @@ from vs_recognition.ga import GAConfig
 from vs_recognition.mff import Motion
 from vs_recognition.model import project_model
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 E1_START = np.array(E1_START_C_PSI_M)
 POS_TOL, ANG_TOL = 0.010, 2.0  # "converged": within 10 mm and 2 degrees, and valid, from then on
@@ -219,12 +219,12 @@ def baseline_line(label, sc, poses, renders):
 
 
 def bench_accuracy(quick: bool) -> None:
-    from vs_sim.render import ImageEffects
+    from vs_sim.effects import ImageEffects
 
     n = 8 if quick else 24
     print(
         f"== accuracy: still camera, {n} poses over 0.8-1.4 m, tilts up to 25 deg about random axes, GA from a "
-        f"random population (population 100, 150 frames, seed = pose index); images rendered by vs_sim.render"
+        f"random population (population 100, 150 frames, seed = pose index); images rendered by vs_sim's MarkerScene"
     )
     with MarkerScene() as scene:
         rig = scene.rig

@@ -31,8 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _floor_grid(client: int, n: int) -> None:
-    """The 10 m floor's top face as an n x n grid of quads at z = 0 (vs_sim.render.floor_visual), a body of its own."""
-    from vs_sim.render import floor_visual
+    """The 10 m floor's top face as an n x n grid of quads at z = 0 (vs_sim.scene.floor_visual), a body of its own."""
+    from vs_sim.scene import floor_visual
 
     p.createMultiBody(0.0, -1, floor_visual(client, (5.0, 5.0, 0.0), n), physicsClientId=client)
 
@@ -98,7 +98,7 @@ def measure_simulator(
 def measure(reps: int, n: int) -> dict:
     from vs_interfaces.paper import E1_START_C_PSI_M
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
-    from vs_sim.render import add_environment, add_marker, set_body_pose
+    from vs_sim.scene import add_environment, add_marker, set_body_pose
 
     sim = Simulator(SimConfig(floor="tiled"))  # the candidates against the tiled floor (session 2's render)
     try:
@@ -191,7 +191,7 @@ def measure_gil(calls: int = 20) -> dict:
     the part of the call that holds the GIL (measured: the rasterisation; the copy-out at its end does not)."""
     import threading
 
-    from vs_sim.render import add_environment, add_marker
+    from vs_sim.scene import add_environment, add_marker
 
     c = p.connect(p.DIRECT)
     add_environment(c, floor="tiled")

@@ -48,7 +48,7 @@ from vs_recognition import presets
 from vs_recognition.mff import Motion
 from vs_recognition.model import ball_centres
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_robustness.json"

@@ -23,7 +23,7 @@ from vs_interfaces.provenance import LoadSampler, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3
 from vs_recognition.ga import GAConfig
 from vs_recognition.recogniser import Recogniser
-from vs_sim.render import SPHERE_FREQUENCY, MarkerScene
+from vs_sim.scene import SPHERE_FREQUENCY, MarkerScene
 
 E2_START = np.array([0.0, 0.070, 1.300, 0.0, 0.0, 0.0])  # ᶜψ_M at E2's start [m, rad]
 AXES = ("x_mm", "y_mm", "z_mm", "eps1", "eps2", "eps3")

@@ -41,17 +41,10 @@ from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
+from .camera import StereoCamera
+from .effects import ImageEffects, MotionBlur, exposure_poses
 from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
-from .render import (
-    ImageEffects,
-    MotionBlur,
-    PaintedFloor,
-    StereoCamera,
-    exposure_poses,
-    link_bounds,
-    marker_bounds,
-    set_body_pose,
-)
+from .scene import PAINTED_FLOOR, link_bounds, marker_bounds, set_body_pose
 from .world import SimWorld
 
 NS = 1_000_000_000
@@ -252,7 +245,7 @@ class Simulator:
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
         self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg, c.distortion), c.baseline)
-        self.stereo = StereoCamera(self.rig, floor=PaintedFloor() if c.floor == "painted" else None)
+        self.stereo = StereoCamera(self.rig, floor=PAINTED_FLOOR if c.floor == "painted" else None)
         if c.floor == "painted" and not c.room and not c.robot_visual:
             # TinyRenderer draws only the rectangle of the marker and of the arm's links that move relative to
             # the cameras (base .. link6; the links after joint 7 are rigid with the cameras and, as the test

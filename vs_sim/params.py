@@ -338,7 +338,7 @@ def check(values: dict[str, Any]) -> dict[str, Any]:
 
 def to_settings(values: dict[str, Any]) -> NodeSettings:
     from .core import SimConfig, marker_pose_from_start  # the core imports this table
-    from .render import ImageEffects, MotionBlur  # so does the renderer
+    from .effects import ImageEffects, MotionBlur  # so do the image effects
 
     v = dict(DEFAULTS)
     v.update(check(values))

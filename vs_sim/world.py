@@ -20,7 +20,7 @@ from vs_interfaces.se3 import as_se3
 from .amplifier import MotorModel
 from .arm import PyBulletArm
 from .params import HIDE_TARGETS
-from .render import add_environment, add_marker, set_body_pose
+from .scene import add_environment, add_marker, set_body_pose
 
 #: Where the marker is parked when it must not be seen (no pose known yet): far below the floor.
 HIDDEN_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, -50.0]))

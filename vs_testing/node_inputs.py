@@ -85,7 +85,7 @@ def clock(sec: int, nanosec: int = 0) -> Clock:
 
 def render_e1_start():
     """(rig, (left, right)): the marker at E1's start rendered by vs_sim's renderer."""
-    from vs_sim.render import MarkerScene
+    from vs_sim.scene import MarkerScene
 
     with MarkerScene() as scene:
         return scene.rig, scene.render(se3.psi_to_se3(E1_START))

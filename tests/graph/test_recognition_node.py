@@ -23,7 +23,7 @@ from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.msg import PoseEstimate
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 pytestmark = pytest.mark.graph
 

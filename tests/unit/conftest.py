@@ -7,7 +7,7 @@ from collections.abc import Iterator
 import pytest
 
 from vs_interfaces.kinematics import ArmKinematics
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 
 @pytest.fixture(scope="module")

@@ -82,7 +82,7 @@ def _configs():
     from vs_servo.control import ServoParams
     from vs_sim import params as sim
     from vs_sim.core import SimConfig
-    from vs_sim.render import ImageEffects, MotionBlur
+    from vs_sim.effects import ImageEffects, MotionBlur
 
     return [
         (ServoParams, servo, ""),

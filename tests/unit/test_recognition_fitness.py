@@ -249,7 +249,7 @@ def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray
 
 @pytest.fixture(scope="module")
 def barrel():
-    from vs_sim.render import MarkerScene
+    from vs_sim.scene import MarkerScene
 
     with MarkerScene(distortion=(-0.05, 0.0, 0.0, 0.0, 0.0)) as scene:
         yield scene

@@ -10,7 +10,7 @@ from vs_recognition.fitness import FitnessConfig
 from vs_recognition.ga import GAConfig
 from vs_recognition.lens_check import LensCheck, LensCheckConfig
 from vs_recognition.recogniser import Recogniser
-from vs_sim.render import MarkerScene
+from vs_sim.scene import MarkerScene
 
 D = (-0.25, 0.0, 0.0, 0.0, 0.0)  # strong barrel distortion, so that ignoring it costs the model clearly
 PSI = np.array([0.05, -0.04, 0.9, 0.05, -0.1, 0.08])  # off the axis, where the lens bends most

@@ -8,7 +8,9 @@ import pytest
 from vs_interfaces.camera import Pinhole, check_distortion
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS
 from vs_interfaces.se3 import psi_to_se3
-from vs_sim.render import ImageEffects, Lighting, MarkerScene, MotionBlur
+from vs_sim.camera import Lighting
+from vs_sim.effects import ImageEffects, MotionBlur
+from vs_sim.scene import MarkerScene
 
 D_TEST = (-0.12, 0.02, 0.001, -0.001, 0.0)
 FLAT = Lighting(1.0, 0.0, 0.0)

@@ -1,4 +1,4 @@
-"""vs_sim.render: the stereo renderer draws the marker exactly where vs_interfaces.camera projects it."""
+"""vs_sim's stereo renderer (camera, scene, effects) draws the marker exactly where vs_interfaces.camera projects it."""
 
 import numpy as np
 import pinocchio as pin
@@ -15,7 +15,9 @@ from vs_interfaces.contract import (
 )
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3
-from vs_sim.render import ImageEffects, Lighting, MarkerScene, gl_projection, gl_view
+from vs_sim.camera import Lighting, gl_projection, gl_view
+from vs_sim.effects import ImageEffects
+from vs_sim.scene import MarkerScene
 
 E1_START = list(E1_START_C_PSI_M)
 POSES = [E1_START, [0, 0, 0.8, 0, 0, 0], [0.15, -0.1, 1.2, 0.0, 0.3, 0.0], [-0.25, 0.12, 1.3, 0.2, 0.1, -0.3]]
@@ -216,7 +218,8 @@ def test_floor_modes_render_the_box_floor_s_image(floor, lighting):
     import pybullet as pb
 
     from vs_interfaces.camera import StereoRig
-    from vs_sim.render import PaintedFloor, StereoCamera, add_environment, add_marker, set_body_pose
+    from vs_sim.camera import StereoCamera
+    from vs_sim.scene import PAINTED_FLOOR, add_environment, add_marker, set_body_pose
 
     rig = StereoRig(Pinhole.from_hfov(320, 240, CAMERA_HFOV_DEG), STEREO_BASELINE)
     w_T_c0 = pin.SE3(W_T_E0) if not isinstance(W_T_E0, pin.SE3) else W_T_E0
@@ -235,7 +238,7 @@ def test_floor_modes_render_the_box_floor_s_image(floor, lighting):
     for mode in ("box", floor):
         c = pb.connect(pb.DIRECT)
         add_environment(c, floor=mode)
-        painted = PaintedFloor() if mode == "painted" else None
+        painted = PAINTED_FLOOR if mode == "painted" else None
         setups.append((c, add_marker(c), StereoCamera(rig, lighting=lighting, floor=painted)))
     try:
         n_marker = n_floor = 0
@@ -266,11 +269,12 @@ def test_painted_floor_refuses_specular_lighting_and_unknown_modes():
     import pybullet as pb
 
     from vs_interfaces.camera import StereoRig
-    from vs_sim.render import PaintedFloor, StereoCamera, add_environment
+    from vs_sim.camera import StereoCamera
+    from vs_sim.scene import PAINTED_FLOOR, add_environment
 
     rig = StereoRig(Pinhole.from_hfov(64, 48, CAMERA_HFOV_DEG), STEREO_BASELINE)
     with pytest.raises(ValueError, match="specular"):
-        StereoCamera(rig, lighting=Lighting(specular=0.3), floor=PaintedFloor())
+        StereoCamera(rig, lighting=Lighting(specular=0.3), floor=PAINTED_FLOOR)
     c = pb.connect(pb.DIRECT)
     try:
         with pytest.raises(ValueError, match="floor must be one of"):
@@ -286,7 +290,7 @@ def test_cropped_render_is_the_full_render(distortion):
     poses around it (joints moved by up to ~0.6 rad) with the marker at random places in and partly out of
     view, with the marker hidden (then TinyRenderer is not called at all), through the lens."""
     from vs_sim.core import SimConfig, Simulator
-    from vs_sim.render import set_body_pose
+    from vs_sim.scene import set_body_pose
     from vs_sim.world import HIDDEN_POSE
 
     cfg = SimConfig(distortion=(-0.05, 0.01, 0.0, 0.0, 0.0)) if distortion else SimConfig()
@@ -342,7 +346,7 @@ def test_geodesic_sphere_is_a_closed_outward_round_mesh(frequency):
     stays within 0.5 % of the radius and its area within 0.15 % of the true circle's (0.05 px at a ball 12 px wide)."""
     import cv2
 
-    from vs_sim.render import SPHERE_FREQUENCY, silhouette_scale, unit_geodesic_sphere
+    from vs_sim.scene import SPHERE_FREQUENCY, silhouette_scale, unit_geodesic_sphere
 
     v, f = unit_geodesic_sphere(frequency)
     assert len(f) == 20 * frequency**2 and len(v) == 10 * frequency**2 + 2
@@ -380,7 +384,8 @@ def test_rods_render_their_true_width():
 
     from vs_interfaces.camera import StereoRig
     from vs_interfaces.contract import MARKER_ROD_RADIUS
-    from vs_sim.render import ROD_COLOUR, StereoCamera, add_rod_visual
+    from vs_sim.camera import StereoCamera
+    from vs_sim.scene import ROD_COLOUR, add_rod_visual
 
     rig = StereoRig(Pinhole.from_hfov(640, 480, CAMERA_HFOV_DEG), STEREO_BASELINE)
     cam = StereoCamera(rig, lighting=Lighting(1.0, 0.0, 0.0))
