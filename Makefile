@@ -126,7 +126,7 @@ bench-full: setup
 	$(PY) benchmarks/run_all.py --full
 
 reproduce: setup
-	$(VENV)/bin/vs-run --reproduce
+	$(VENV)/bin/vs-run reproduce
 
 clean:
 	rm -rf build runs .pytest_cache

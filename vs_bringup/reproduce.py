@@ -1,9 +1,11 @@
-"""``vs-run --reproduce``: every experiment of the paper, for the ``paper`` and ``suite`` presets, at one commit,
+"""``vs-run reproduce``: every experiment of the paper, for the ``paper`` and ``suite`` presets, at one commit,
 then docs/results/results.json, docs/RESULTS.md, README's results table and the plots.
 
-    vs-run --reproduce [--presets paper suite] [--only e1 e2 e3 e2_T20 ...] [--seeds 1 2 3 | --quick]
-                       [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run] [--resume]
-    vs-run --reproduce --report-only        (rebuild the documents from docs/results/results.json)
+    vs-run reproduce [--presets paper suite] [--only e1 e2 e3 e2_T20 ...] [--seeds 1 2 3 | --quick]
+                     [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run] [--resume]
+    vs-run reproduce --report-only        (rebuild the documents from docs/results/results.json)
+
+(``vs-run --reproduce ...`` is the same command.)
 
 Conditions: for each preset, E1, E2 at T = 60/40/20 s and E3, each without and with MFF (``--mff off`` /
 ``hand``); for ``suite`` also the best feed-forward mode (``--mff hand_target --feedforward goal_target``);
@@ -51,6 +53,9 @@ from vs_interfaces.provenance import LoadSampler, git_commit, git_state, provena
 
 from . import presets as presets_mod
 
+#: The subcommand (``vs-run --reproduce`` is its alias); what results.json records as the command.
+PROG = "vs-run reproduce"
+DESCRIPTION = __doc__.split("\n\n")[0].replace("``", "")
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs"
 RESULTS_JSON = DOCS / "results" / "results.json"
@@ -391,7 +396,7 @@ def check_commits(runs: list[dict], expected: str) -> list[str]:
 
 
 def _command(a: argparse.Namespace) -> str:
-    parts = ["vs-run --reproduce"]
+    parts = [PROG]
     if a.presets != list(DEFAULT_PRESETS):
         parts.append("--presets " + " ".join(a.presets))
     if a.only:
@@ -469,8 +474,8 @@ def report(
     results_doc.build(results_path, doc or paths.RESULTS_MD, paths.README if readme else None)
 
 
-def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
-    ap = argparse.ArgumentParser(prog="vs-run --reproduce", description=__doc__.split("\n\n")[0])
+def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The options of ``vs-run reproduce``, added to ``ap`` (``vs-run``'s subcommand parser, or ``main``'s own)."""
     ap.add_argument("--presets", nargs="+", default=list(DEFAULT_PRESETS), choices=presets_mod.names())
     ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3, or a key (e2_T20, e2_still)")
     ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
@@ -500,7 +505,17 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
     ap.add_argument("--dry-run", action="store_true", help="print the vs-run commands and stop")
     ap.add_argument("--report-only", action="store_true", help="rebuild the documents from --results")
     ap.add_argument("--resume", action="store_true", help="keep the runs that passed at this commit; run the rest")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
+    """``vs-run reproduce ARGS`` as a function: ``argv`` holds only the subcommand's options."""
+    ap = add_arguments(argparse.ArgumentParser(prog=PROG, description=DESCRIPTION))
+    return execute(ap.parse_args(argv), ap, repo)
+
+
+def execute(a: argparse.Namespace, ap: argparse.ArgumentParser, repo: Path = REPO) -> int:
+    """Run the reproduction ``a`` asks for (``add_arguments``' options); ``ap`` reports a bad combination."""
     subset = bool(a.only or a.set or a.presets != list(DEFAULT_PRESETS))
     if a.results is None:
         # a subset never replaces the documented reproduction unless asked to
@@ -511,7 +526,7 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         a.no_readme = True
     if a.report_only:
         if not a.allow_dirty and (why := dirty_refusal(repo)):
-            print(f"vs-run --reproduce --report-only: {why}", file=sys.stderr)
+            print(f"{PROG} --report-only: {why}", file=sys.stderr)
             return 2
         report(a.results, a.doc, readme=not a.no_readme, repo=repo)
         print(f"[reproduce] rebuilt the documents from {a.results}")
@@ -527,7 +542,7 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
             f"{p} runs only {', '.join(PRESET_EXPERIMENTS[p])}" for p in a.presets if p in PRESET_EXPERIMENTS
         )
         print(
-            f"vs-run --reproduce: --only {' '.join(a.only or [])} selects no condition"
+            f"{PROG}: --only {' '.join(a.only or [])} selects no condition"
             + (f" ({limits}: the experiments with a stated start pose)" if limits else ""),
             file=sys.stderr,
         )
@@ -541,11 +556,11 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
             print(" ".join(j.argv))
         return 0
     if not a.allow_dirty and (why := dirty_refusal(repo)):
-        print(f"vs-run --reproduce: {why}", file=sys.stderr)
+        print(f"{PROG}: {why}", file=sys.stderr)
         return 2
     expected = expected_commit(repo)
     if a.resume and (expected.endswith("-dirty") or expected.startswith("unknown")):
-        print(f"vs-run --reproduce: --resume needs a clean tree at one commit (got {expected[:16]})", file=sys.stderr)
+        print(f"{PROG}: --resume needs a clean tree at one commit (got {expected[:16]})", file=sys.stderr)
         return 2
     start = provenance(repo)
     print(
@@ -566,7 +581,7 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
             done = kept + run_jobs(to_run, a.jobs, retries=a.retries, timeout_s=a.job_timeout)
     except KeyboardInterrupt:
         print(
-            "vs-run --reproduce: interrupted; the running vs-run processes were stopped, nothing written",
+            f"{PROG}: interrupted; the running vs-run processes were stopped, nothing written",
             file=sys.stderr,
         )
         return 130
@@ -599,12 +614,10 @@ def main(argv: list[str] | None = None, repo: Path = REPO) -> int:
         keep = out_root / "results.json"
         keep.write_text(json.dumps(results, indent=1, default=float) + "\n")
         if failed:
-            print(
-                f"vs-run --reproduce: {len(failed)} run(s) failed every attempt: {'; '.join(failed)}", file=sys.stderr
-            )
+            print(f"{PROG}: {len(failed)} run(s) failed every attempt: {'; '.join(failed)}", file=sys.stderr)
         if odd:
-            print(f"vs-run --reproduce: not every run has commit {expected[:10]}: {', '.join(odd)}", file=sys.stderr)
-        print(f"vs-run --reproduce: RESULTS.md not written; the runs' figures are in {keep}", file=sys.stderr)
+            print(f"{PROG}: not every run has commit {expected[:10]}: {', '.join(odd)}", file=sys.stderr)
+        print(f"{PROG}: RESULTS.md not written; the runs' figures are in {keep}", file=sys.stderr)
         return 1
     a.results.write_text(json.dumps(results, indent=1, default=float) + "\n")
     report(a.results, a.doc, readme=not a.no_readme, how="reproduce", repo=repo)

@@ -1,9 +1,12 @@
 """``vs-run``: the suite's small orchestrator (``launch`` is not available from PyPI).
 
-    vs-run SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target] [--preset paper|suite]
-           [--set key=value ...] [--out DIR] [--quiet]
+    vs-run [run] SCENARIO [--mff off|on|hand|hand_target] [--feedforward none|goal|goal_target]
+                 [--preset paper|suite] [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
-    vs-run --reproduce [--out DIR]        (all paper experiments ± MFF, then docs/RESULTS.md)
+    vs-run reproduce [...]     (all paper experiments ± MFF, then docs/RESULTS.md; alias vs-run --reproduce)
+
+``run`` is the default command: a first word that is not a command is the scenario. Each command has its own
+``--help``.
 
 It gives the run its own ROS graph (a leased ROS_DOMAIN_ID and localhost discovery), starts the recorder
 and every node of the scenario as its own process with its parameters, waits until each one is up, shows
@@ -34,7 +37,7 @@ from vs_interfaces.contract import TOPICS
 from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
-from . import presets
+from . import presets, reproduce
 from . import scenario as sc
 from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
@@ -618,13 +621,27 @@ class Run:
             self.say(line)
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--reproduce" in argv:  # every paper experiment; the remaining options are the reproducer's
-        from .reproduce import main as reproduce_main
+#: The subcommands; a first word that is none of them (nor -h/--help) is the scenario of ``run``.
+COMMANDS = ("run", "reproduce")
 
-        return reproduce_main([x for x in argv if x != "--reproduce"])
-    ap = argparse.ArgumentParser(prog="vs-run", description=__doc__.split("\n\n")[0])
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """``vs-run``'s parser and its subcommands' (``run``: one scenario; ``reproduce``: every paper experiment)."""
+    top = argparse.ArgumentParser(
+        prog="vs-run",
+        description=__doc__.split("\n\n")[0].replace("``", ""),
+        usage="vs-run [run] SCENARIO [options] | vs-run --list | vs-run reproduce [options]",
+        epilog="Each command has its own --help (vs-run run --help, vs-run reproduce --help). A first word that is "
+        "no command is run's: vs-run e1_step is vs-run run e1_step.",
+    )
+    sub = top.add_subparsers(title="commands", dest="command", metavar="COMMAND", required=True)
+    ap = sub.add_parser(
+        "run",
+        prog="vs-run [run]",
+        help="run one scenario (the default command)",
+        description="Run one scenario (a built-in name or a YAML file) in its own ROS graph: every node a process, "
+        "the MCAP recorded, the analysis at the end.",
+    )
     ap.add_argument("scenario", nargs="?", help="built-in scenario name or path to a YAML file")
     ap.add_argument(
         "--mff",
@@ -676,18 +693,40 @@ def main(argv: list[str] | None = None) -> int:
         "before stopping it (the recording then shows the arm coming to rest); default 0",
     )
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
-    ap.add_argument(
-        "--reproduce",
-        action="store_true",
-        help="run every paper experiment and write the results tables (see vs-run --reproduce --help)",
+    rp = reproduce.add_arguments(
+        sub.add_parser(
+            "reproduce",
+            prog=reproduce.PROG,
+            help="run every paper experiment and write the results documents (alias: --reproduce)",
+            description=reproduce.DESCRIPTION,
+        )
     )
-    a = ap.parse_args(argv)
+    return top, {"run": ap, "reproduce": rp}
+
+
+def with_command(argv: list[str]) -> list[str]:
+    """``argv`` with its subcommand first: ``--reproduce`` as the first word is ``reproduce``; a first word that is
+    no command (a scenario, ``--list``, an option of ``run``) gets ``run`` before it."""
+    if argv[:1] == ["--reproduce"]:
+        return ["reproduce", *argv[1:]]
+    if argv[:1] and argv[0] in (*COMMANDS, "-h", "--help"):
+        return argv
+    return ["run", *argv]
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    top, parsers = build_parser()
+    a = top.parse_args(with_command(argv))
+    if a.command == "reproduce":
+        return reproduce.execute(a, parsers["reproduce"])
+    ap = parsers["run"]
     if a.list:
         for n in sc.builtin_names():
             print(n)
         return 0
     if not a.scenario:
-        ap.error("a scenario is required (or --list / --reproduce)")
+        ap.error("a scenario is required (or --list; every paper experiment: vs-run reproduce)")
     try:
         s = sc.load(a.scenario, sets=a.set, mff=a.mff, preset=a.preset)
         if a.feedforward is not None:

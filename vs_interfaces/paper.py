@@ -1,7 +1,7 @@
 """The paper's numbers (Song & Minami, Sec. 4), written once: the experiments' start and goal poses, the values
 of Eq. 19-24, the figures the paper reports (E1 settling, Table 3), and the suite's documented deviations from
 them. Parameters (node ``SPECS`` defaults), scenarios (checked by tests/unit/test_paper_constants.py), tests and
-the reproduction (``vs-run --reproduce``) take them from here. No rclpy, no numpy: plain tuples.
+the reproduction (``vs-run reproduce``) take them from here. No rclpy, no numpy: plain tuples.
 
 Poses are ψ = [x, y, z, ε1, ε2, ε3] (m, quaternion vector part). ʷT_E0 (Eq. 15) and ᴿT_M (Eq. 20) are frames of
 the contract: ``vs_interfaces.contract.W_T_E0`` and ``R_T_M``.

@@ -1,4 +1,4 @@
-"""vs-run --reproduce --jobs: a lockstep run records the same messages alone and beside another run (each vs-run
+"""vs-run reproduce --jobs: a lockstep run records the same messages alone and beside another run (each vs-run
 leases its own ROS domain), so the reproduction's results do not depend on --jobs (issue #18, item 6).
 
 Three short E1 runs of the same condition and seed through the reproduction's runner (``run_jobs``): one alone,

@@ -221,7 +221,7 @@ def test_the_help_example_is_accepted_and_reaches_the_node(capsys):
     from vs_bringup import run
 
     with pytest.raises(SystemExit):
-        run.main(["--help"])
+        run.main(["run", "--help"])
     helptext = " ".join(capsys.readouterr().out.split())
     example = re.search(r"(nodes\.\w+\.params\.\w+)=(\S+?)[ ,)]", helptext)
     assert example, helptext

@@ -1,7 +1,8 @@
-"""vs-run --reproduce without running the graph: the conditions of issue #18 (two presets, E1, E2 at three
+"""vs-run reproduce without running the graph: the conditions of issue #18 (two presets, E1, E2 at three
 periods, E3, with and without MFF, the suite's best feed-forward mode, a still-camera reference), each one a
 valid vs-run scenario; a dirty tree is refused in one line before anything starts; the commit check names the
-odd runs; --quick is one seed and says so."""
+odd runs; --quick is one seed and says so; ``vs-run reproduce`` (alias ``vs-run --reproduce``) is a subcommand with
+its own --help."""
 
 from __future__ import annotations
 
@@ -105,6 +106,25 @@ def test_a_dirty_tree_is_refused_in_one_line_before_anything_starts(dirty_repo, 
     assert not out.exists()  # nothing started
     # the same through vs-run
     assert vs_run_main(["--reproduce", "--quick", "--only", "e1", "--out", str(out), "--dry-run"]) == 0
+
+
+def test_reproduce_is_a_vs_run_subcommand_with_its_own_help(capsys):
+    for argv in (["reproduce", "--help"], ["--reproduce", "--help"]):  # --reproduce first: the same command
+        with pytest.raises(SystemExit) as exit_:
+            vs_run_main(argv)
+        assert exit_.value.code == 0
+        out = capsys.readouterr().out
+        assert out.startswith("usage: vs-run reproduce") and "--report-only" in out and "--mff" not in out, argv
+    with pytest.raises(SystemExit):
+        vs_run_main(["--help"])
+    top = capsys.readouterr().out
+    assert "reproduce" in top and "run one scenario" in top and "--report-only" not in top
+    assert vs_run_main(["reproduce", "--quick", "--only", "e1", "--presets", "paper", "--dry-run"]) == 0
+    assert len(capsys.readouterr().out.strip().splitlines()) == 2  # E1 without and with MFF
+    # a first word that is no command is run's scenario; --reproduce after it is no alias but an unknown option
+    with pytest.raises(SystemExit) as exit_:
+        vs_run_main(["e1_step", "--reproduce"])
+    assert exit_.value.code == 2 and "unrecognized arguments: --reproduce" in capsys.readouterr().err
 
 
 def test_commit_check_names_the_odd_runs():
@@ -253,7 +273,7 @@ def test_resume_is_in_the_command():
         presets=list(rp.DEFAULT_PRESETS), only=None, quick=False, seeds=list(rp.DEFAULT_SEEDS), jobs=2,
         allow_dirty=False, resume=True, set=[],
     )  # fmt: skip
-    assert rp._command(a) == "vs-run --reproduce --jobs 2 --resume"
+    assert rp._command(a) == "vs-run reproduce --jobs 2 --resume"
 
 
 def test_the_command_names_out_and_results_when_they_are_not_the_defaults():
@@ -261,15 +281,15 @@ def test_the_command_names_out_and_results_when_they_are_not_the_defaults():
     ns = rp.main.__globals__["argparse"].Namespace
     common = dict(only=None, quick=False, seeds=list(rp.DEFAULT_SEEDS), jobs=2, allow_dirty=False, resume=False, set=[])
     whole = ns(presets=list(rp.DEFAULT_PRESETS), out=rp.DEFAULT_OUT, results=rp.RESULTS_JSON, **common)
-    assert rp._command(whole) == "vs-run --reproduce --jobs 2"
+    assert rp._command(whole) == "vs-run reproduce --jobs 2"
     out = rp.REPO / "runs" / "paper_start"
     subset = ns(presets=["paper_start"], out=out, results=out / "results.json", **common)
-    assert rp._command(subset) == "vs-run --reproduce --presets paper_start --jobs 2 --out runs/paper_start"
+    assert rp._command(subset) == "vs-run reproduce --presets paper_start --jobs 2 --out runs/paper_start"
     documented = ns(
         presets=["paper_start"], out=out, results=rp.DOCS / "results" / "paper_start" / "results.json", **common
     )
     assert rp._command(documented) == (
-        "vs-run --reproduce --presets paper_start --jobs 2 --out runs/paper_start "
+        "vs-run reproduce --presets paper_start --jobs 2 --out runs/paper_start "
         "--results docs/results/paper_start/results.json"
     )
 
