@@ -111,7 +111,6 @@ class RecognitionNode(SuiteNode):
             if s.debug_image and values["markers"]
             else None
         )
-        self._prev_psi = None
         sensor = qos("sensor")
         # the images raw: read as views of the bytes they came in (vs_interfaces.cdr.image_view), never copied
         self.create_subscription(Image, TOPICS.left_image, lambda m: self._on_image("left", m), sensor, raw=True)
@@ -331,15 +330,7 @@ class RecognitionNode(SuiteNode):
         if self.pub_debug_r is not None:
             self.pub_debug_r.publish(self._debug_image(right, rig, est, ns_to_stamp(stamp), side="right"))
         if self.pub_markers is not None and isinstance(self.core, Recogniser):
-            predicted = (
-                mff_core.shift(self._prev_psi[None], motion)[0]  # Eq. (3) applied to the last estimate
-                if motion is not None and self._prev_psi is not None
-                else None
-            )
-            self.pub_markers.publish(
-                marker_array_bytes(viz.scene(est.psi, self.core.ga.population, self.core.ga.fitness, predicted), header)
-            )
-        self._prev_psi = np.asarray(est.psi, float).copy()
+            self.pub_markers.publish(marker_array_bytes(viz.recogniser_scene(self.core, est), header))
         self._log_stats(est, bool(est.mff_applied), processing, dropped)
 
     def _wait_matched(self, joining: bool) -> None:

@@ -48,6 +48,9 @@ class Estimate:
     target: TwistEstimate | None = None  #: the target's twist after this frame (None: no hand pose yet)
     mff_target_applied: bool = False  #: the MFF shift included J_N ʷφ̇_M (``mff: hand_target``)
     lens_warning: str | None = None  #: the CameraInfo's D disagrees with the images (``lens_check``)
+    #: the previous frame's estimate moved by this frame's MFF shift (Eq. 3, with the J_N term when applied):
+    #: where MFF predicted the marker (None: no MFF this frame, or no previous estimate)
+    mff_prediction: np.ndarray | None = None
 
     @property
     def c_T_m(self) -> pin.SE3:
@@ -145,6 +148,7 @@ class Recogniser(Estimator):
         self.mff_target = bool(mff_target)
         self.target = TargetMotionFilter(target_config)
         self.lens = LensCheck(rig, fitness_config)
+        self._last_psi: np.ndarray | None = None  # the previous step's estimate (for ``Estimate.mff_prediction``)
 
     def _rebuild(self, rig: StereoRig) -> None:
         """The fitness and the lens check follow the rig; the population is kept."""
@@ -156,6 +160,7 @@ class Recogniser(Estimator):
         left, right, motion = frame.left, frame.right, frame.motion
         info = self.ga.next_generation()
         target_applied = False
+        prediction = None
         if motion is not None:
             if self.mff_target:
                 tw = self.target.converged_twist()  # ʷφ̇_M of the previous frame (None until converged)
@@ -163,6 +168,8 @@ class Recogniser(Estimator):
                     motion = motion.with_target(tw)
                     target_applied = True
             self.ga.shift(lambda psi: mff_core.shift(psi, motion))  # Eq. (3) (+ J_N ʷφ̇_M Δt, Eq. 1)
+            if self._last_psi is not None:
+                prediction = mff_core.shift(self._last_psi[None], motion)[0]  # the same shift, of the last estimate
         f, g, balls = self.fitness.evaluate(self.ga.population, left, right)
         # only what the configuration uses reaches the GA (ga_preset paper: the scalar F alone)
         w = self.fitness.config.guide_weight
@@ -170,6 +177,7 @@ class Recogniser(Estimator):
         best_f = self.ga.best_fitness
         valid = bool(best_f >= self.valid_threshold)
         psi = self.ga.best
+        self._last_psi = psi.copy()
         target = self._track(frame, valid, psi)
         lens_warning = self.lens.update(psi, valid, left, right)
         return Estimate(
@@ -183,6 +191,7 @@ class Recogniser(Estimator):
             target=target,
             mff_target_applied=target_applied,
             lens_warning=lens_warning,
+            mff_prediction=prediction,
         )
 
 

@@ -1,18 +1,23 @@
 """What vs-recognition draws for RViz / Foxglove (no rclpy): the three-ball model at the estimate, the GA's
 whole population coloured by fitness with the elite highlighted, and the MFF prediction (Eq. 3), all in the
-camera frame Σ_C. The node turns a ``Scene`` into a visualization_msgs/MarkerArray.
+camera frame Σ_C. ``recogniser_scene`` builds the ``Scene`` of a recogniser's last step; the node turns it into a
+visualization_msgs/MarkerArray.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, MARKER_COLOURS
 from vs_interfaces.se3 import psi_to_se3
 
-__all__ = ["MARKER_BALL_RADIUS", "Scene", "scene", "balls_in_camera", "fitness_rgba"]
+if TYPE_CHECKING:
+    from .recogniser import Estimate, Recogniser
+
+__all__ = ["MARKER_BALL_RADIUS", "Scene", "scene", "recogniser_scene", "balls_in_camera", "fitness_rgba"]
 BALL_ORDER = ("red", "green", "blue")
 M_P_BALLS = np.stack([MARKER_BALLS[k] for k in BALL_ORDER])  # (3, 3) ball centres in Σ_M
 BALL_RGBA = np.array([[*(c / 255.0 for c in MARKER_COLOURS[k]), 1.0] for k in BALL_ORDER])
@@ -55,3 +60,9 @@ def scene(
         elite=np.asarray(best_psi, float)[:3].copy(),
         prediction=None if predicted_psi is None else balls_in_camera(predicted_psi),
     )
+
+
+def recogniser_scene(recogniser: Recogniser, est: Estimate) -> Scene:
+    """The scene of ``recogniser``'s last ``step``, whose estimate is ``est``: the model at the estimate, the
+    population that step evaluated coloured by its fitness, and the MFF prediction the step used."""
+    return scene(est.psi, recogniser.ga.population, recogniser.ga.fitness, est.mff_prediction)

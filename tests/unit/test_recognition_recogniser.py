@@ -1,6 +1,6 @@
 """vs_recognition.recogniser on images rendered by vs_sim's camera code: the 1-Step GA converges from a
-random population, MFF keeps the estimate on a moving hand camera where the plain GA lags, and the
-classical baseline measures the same poses (or says it lost them)."""
+random population, MFF keeps the estimate on a moving hand camera where the plain GA lags (and the estimate says
+where MFF predicted the marker), and the classical baseline measures the same poses (or says it lost them)."""
 
 import numpy as np
 import pinocchio as pin
@@ -9,6 +9,7 @@ import pytest
 from vs_interfaces.kinematics import Q_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
+from vs_recognition import mff, viz
 from vs_recognition.ga import GAConfig
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import BaselineRecogniser, Recogniser
@@ -91,6 +92,26 @@ def test_mff_tracks_a_moving_hand_camera_better_than_the_plain_ga(scene, kin):
     (err_mff, fit_mff), (err_plain, fit_plain) = result[True], result[False]
     assert err_mff < 0.01 and fit_mff > 0.85, result
     assert err_mff < 0.5 * err_plain and fit_mff > fit_plain + 0.05, result
+
+
+def test_the_estimate_carries_the_mff_prediction_it_used_and_viz_draws_it(scene, kin):
+    """``Estimate.mff_prediction``: the previous estimate moved by this frame's MFF shift (Eq. 3); none without MFF
+    or without a previous estimate. ``viz.recogniser_scene`` draws the step's population and that prediction."""
+    L, R = scene.render(psi_to_se3(E1_START))
+    rec = Recogniser(scene.rig, GAConfig(seed=5))
+    motion = Motion(kin.w_T_c(Q_E0).rotation, kin.w_J_c(Q_E0), np.full(7, 0.1), 1 / 30)
+    first = rec.step(L, R, motion)  # MFF shifts the population, but there is no previous estimate to predict
+    assert first.mff_applied and first.mff_prediction is None
+    plain = rec.step(L, R)
+    assert not plain.mff_applied and plain.mff_prediction is None
+    est = rec.step(L, R, motion)
+    np.testing.assert_allclose(est.mff_prediction, mff.shift(plain.psi[None], motion)[0], atol=1e-12)
+    assert np.linalg.norm(est.mff_prediction[:3] - plain.psi[:3]) > 1e-3  # the shift moved it
+    sc = viz.recogniser_scene(rec, est)
+    np.testing.assert_allclose(sc.prediction, viz.balls_in_camera(est.mff_prediction))
+    np.testing.assert_allclose(sc.population, rec.ga.population[:, :3])
+    np.testing.assert_allclose(sc.balls, viz.balls_in_camera(est.psi))
+    assert viz.recogniser_scene(rec, plain).prediction is None
 
 
 def test_baseline_measures_the_pose_and_says_when_it_lost_it(scene):
