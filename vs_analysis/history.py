@@ -104,6 +104,7 @@ class Recording:
     metadata: dict[str, dict[str, str]]
     truncated: bool
     warnings: list[str] = field(default_factory=list)
+    repeats: dict[str, int] = field(default_factory=dict)  #: per-frame messages of an already seen stamp, dropped
 
     def has(self, topic: str) -> bool:
         return topic in self.streams and len(self.streams[topic]) > 0
@@ -193,8 +194,31 @@ def _flatten(msg: Any, prefix: str, max_array: int) -> dict[str, Any]:
     return out
 
 
+#: Topics with one message per camera frame, stamped with the frame. In lockstep vs-sim publishes frame 0 again
+#: until the loop first answers it, and each node answers each copy: a recording holds a start-up's worth of
+#: repeats, as many as the graph took to come up. ``load_recording`` keeps the first message of each stamp
+#: (the one the loop acted on), so the figures do not depend on how fast the graph started.
+PER_FRAME_TOPICS = frozenset(
+    {
+        TOPICS.frame_joint_states,
+        TOPICS.joint_command,
+        TOPICS.left_image,
+        TOPICS.left_info,
+        TOPICS.right_image,
+        TOPICS.right_info,
+        TOPICS.pose_estimate,
+        TOPICS.servo_status,
+        TOPICS.servo_active_goal,
+        TOPICS.gt_w_T_c,
+        TOPICS.gt_w_T_m,
+        TOPICS.gt_c_T_m,
+    }
+)
+
+
 def load_recording(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> Recording:
-    """Decode a run's MCAP into a ``Recording`` (images are skipped unless ``images``)."""
+    """Decode a run's MCAP into a ``Recording`` (images are skipped unless ``images``). On the
+    ``PER_FRAME_TOPICS`` a repeated frame stamp keeps its first message (``Recording.repeats`` counts the rest)."""
     from mcap_ros2.decoder import DecoderFactory
 
     path = Path(path)
@@ -214,7 +238,14 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
         msg = dec(message.data)
         raw.setdefault(topic, []).append((message.log_time, message.publish_time, msg))
     streams = {}
+    repeats: dict[str, int] = {}
     for topic, rows in raw.items():
+        if topic in PER_FRAME_TOPICS and hasattr(rows[0][2], "header"):
+            seen: set[int] = set()
+            first = [r for r in rows if not (_stamp(r[2].header) in seen or seen.add(_stamp(r[2].header)))]
+            if len(first) < len(rows):
+                repeats[topic] = len(rows) - len(first)
+            rows = first
         msgs = [r[2] for r in rows]
         if hasattr(msgs[0], "header"):
             stamps = np.array([_stamp(m.header) for m in msgs], dtype=np.int64)
@@ -225,7 +256,7 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
         streams[topic] = Stream(
             stamps, np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=np.int64), msgs
         )
-    rec = Recording(path, streams, reader.metadata, reader.truncated)
+    rec = Recording(path, streams, reader.metadata, reader.truncated, repeats=repeats)
     if reader.truncated:
         rec.warnings.append(
             f"{path}: the recording ends without a footer (recorder killed?); analysed up to its last complete chunk"

@@ -28,7 +28,7 @@ def _known_error(k: int) -> np.ndarray:
     return np.array([0.003, -0.001, 0.002, 0.001, -0.002, 0.0005])
 
 
-def write_synthetic(path, n=N, close=True, skip_topic=None):
+def write_synthetic(path, n=N, close=True, skip_topic=None, repeat_first=0):
     sink = McapSink(path, flush_interval=0.0)
     topics = [
         TOPICS.gt_w_T_c,
@@ -71,11 +71,28 @@ def write_synthetic(path, n=N, close=True, skip_topic=None):
         for topic, m in msgs.items():
             if topic != skip_topic:
                 sink.write(topic, serialize_message(m), ns + 1000, ns)
+        for r in range(repeat_first if k == 0 else 0):  # frame 0 published again (lockstep start-up), answered again
+            again = copy.deepcopy(est)
+            again.fitness = 0.0  # a later copy: the analysis must keep the first
+            for topic, m in {**msgs, TOPICS.pose_estimate: again}.items():
+                if topic != skip_topic and topic != TOPICS.clock:
+                    sink.write(topic, serialize_message(m), ns + 2000 + r, ns)
     if close:
         sink.close()
     else:
         sink.flush()
     return path
+
+
+def test_a_frame_published_again_counts_once(tmp_path):
+    """Frame 0 re-published at start-up (and answered again) leaves the figures as they are without it: each
+    per-frame topic keeps the first message of a stamp, ``repeats`` counts the others."""
+    plain = compute_figures(load_recording(write_synthetic(tmp_path / "plain.mcap")))
+    rec = load_recording(write_synthetic(tmp_path / "again.mcap", repeat_first=3))
+    assert rec.repeats == {t: 3 for t in (TOPICS.gt_w_T_c, TOPICS.gt_w_T_m, TOPICS.servo_active_goal,
+                                          TOPICS.pose_estimate, TOPICS.gt_c_T_m)}  # fmt: skip
+    assert len(rec.stream(TOPICS.pose_estimate)) == N
+    assert {**compute_figures(rec), "file": None} == {**plain, "file": None}
 
 
 def test_rms_and_settling_primitives():
