@@ -1,58 +1,41 @@
-"""Model-matching fitness of a population of marker poses on a raw RGB stereo pair (no rclpy).
+"""Model-matching fitness F of a population of marker poses on a raw RGB stereo pair (no rclpy).
 
-No binarisation, no blobs, no thresholded masks: every pixel the model looks at is scored continuously
-from its raw RGB value.
+No binarisation, no blobs, no thresholded masks: every pixel the model looks at is scored continuously from
+its raw RGB value.
 
 The model, per ball k (red, green, blue) and camera c (left, right)
 -------------------------------------------------------------------
-Each ball is projected with the rig (``model.project_model``) as its silhouette: the exact perspective
-ellipse of a sphere (``silhouette="ellipse"``; near the optical axis a disc of radius ρ = fx·r/z, which
-``silhouette="circle"`` uses everywhere). A fixed pattern of unit-disc points is mapped onto it:
+Each ball is projected with the rig (``model.project_model``) as its silhouette: the exact perspective ellipse
+of a sphere (``silhouette="ellipse"``; ``"circle"``: the small-angle disc of radius ρ = fx·r/z). A fixed pattern
+of unit-disc points is mapped onto it: ``samples_inner`` points on a sunflower (Vogel) spiral spread by area
+over ``inner_radii``·ρ, the rim just inside the edge that should show the ball's colour, and ``samples_outer``
+points over the annulus ``outer_radii``·ρ, the strip just outside that should not, with a narrow dead band
+between. The centre is left out: only points within a pixel or two of the edge say where the edge is, so all
+of them sit there and F falls off linearly with the displacement of the model's edge against the image's
+(``benchmarks/bench_bias.py --isolate`` measures the optimum's offset from the truth for other patterns; the
+README tabulates it).
 
-* ``samples_inner`` points (default 128) on a sunflower (Vogel) spiral spread by area over
-  ``inner_radii``·ρ (default 0.8-0.98) -- the rim of the region that should show the ball's colour;
-* ``samples_outer`` points (128) spread by area over the annulus ``outer_radii``·ρ (default 1.02-1.2)
-  -- the surrounding strip that should not.
-
-The pattern crowds the ball's edge from both sides and leaves the centre out: where a ball is, is
-written at its edge, so F falls off linearly with the displacement of the model's edge against the
-image's edge. Only the points within a pixel or two of the edge say where it is, so they are all put
-there, densely, with a narrow dead band (0.98-1.02) between the two sides: with 32 + 32 points over
-0.4-0.95 / 1.05-1.35 (the first default) about 8 + 10 points per ball sat near the edge, the top of F
-was a plateau about a pixel wide, and where the GA found its highest point on it depended on which few
-points crossed a pixel first: the still-camera estimate's mean error reached several mm in z and a few
-0.001 in ε (``benchmarks/bench_bias.py``; the isolating experiment ``--isolate`` and the generation
-cost ``--cost`` are tabulated in the README).
-
-The model knows its own marker: where a nearer ball hides part of a ball in one image
-(``self_occlusion="balls"``), that ball's hidden inner points read the nearer ball's score, which is what
-the model predicts there (``Fitness.channels``). Without this, a ball half behind another looks like a
-ball that does not fit, and the optimum moves to cover that. ``self_occlusion="balls_rods"`` (the
-default) also knows the thin grey rods that join each ball to the centre (``contract.MARKER_ROD_RADIUS``):
-where a rod runs in front of a ball -- its own rod where it leaves the ball on the side a camera sees
-(also at the limb: the rod is 8 mm thick), or another ball's rod -- the inner points it covers read
-nothing (channel 3 of the score map, always 0), so F neither gains nor loses by where the real rod lies
-(``model.RodImages``). Which points a rod covers is an exact ray test (the point's ray meets the rod's
-cylinder before the ball's sphere, ``rod_before_ball``) on the few points a 2-D test near the rod's
-image leaves (one compiled loop: ``kernels``). The hub sphere at the centre is not modelled: it lies
-far from every ball. Without the rods in the model the still-camera optimum left the bias bounds at two
-poses of the working range
-(``benchmarks/bench_bias.py --isolate``: the rows of one rod at a time find which rod, the README
-tabulates them).
+The model knows its own marker (``self_occlusion``): with ``"balls"``, a ball's inner points that a nearer
+ball hides in one image read the nearer ball's score, which is what the model predicts there
+(``Fitness.channels``), so a ball half behind another is not taken for a ball that does not fit. With
+``"balls_rods"`` the inner points that a rod (``contract.MARKER_ROD_RADIUS``, its own ball's or another's) covers
+also read nothing (channel ``ROD`` of the score map, always 0), and that ball's inner mean is taken over the
+points the model predicts visible, so F neither gains nor loses by where the real rod lies
+(``_renormalise_covered``). A point is covered when its ray meets a rod's cylinder before the ball's sphere
+(``rod_before_ball``), tested exactly on the points a 2-D test near the rod's image leaves (one compiled loop:
+``kernels``). The hub sphere at the centre is not modelled: it lies far from every ball.
 
 Colour agreement of one pixel with ball k (from raw RGB)
 --------------------------------------------------------
-With I = R + G + B, the chromaticity χ = (R, G, B) / I (invariant to shading by a white light, which
-scales all channels alike) and χ_k the chromaticity of the ball's nominal colour
-(``contract.MARKER_COLOURS``)::
+With I = R + G + B, the chromaticity χ = (R, G, B) / I (invariant to shading by a white light, which scales all
+channels alike) and χ_k the chromaticity of the ball's nominal colour (``contract.MARKER_COLOURS``)::
 
     s_k = min(1, I / dark_level) · max(0, 1 - |χ - χ_k|² / τ²)          τ = chroma_tolerance
 
-The first factor fades out dark pixels, whose chromaticity is noise; the second is 1 on the ball's hue
-and 0 for white or grey (|χ_grey - χ_k| ≈ 0.5 for all three colours, τ = 0.3) and for another ball's
-colour (≈ 0.9). ``score`` is this formula; it is tabulated once per ``Fitness`` for every colour
-quantised to 5 bits per channel (a 32768-entry table holding s_r, s_g, s_b as bytes), so scoring a
-pixel is one table look-up.
+The first factor fades out dark pixels, whose chromaticity is noise; the second is 1 on the ball's hue and 0 for
+white or grey (|χ_grey - χ_k| ≈ 0.5 for all three colours) and for another ball's colour (≈ 0.9). ``score`` is
+this formula, tabulated once per ``Fitness`` for every colour quantised to ``LUT_BITS`` bits per channel, so
+scoring a pixel is one table look-up.
 
 The fitness (Eq. (14) averages its best value over time)
 --------------------------------------------------------
@@ -60,39 +43,29 @@ The fitness (Eq. (14) averages its best value over time)
 
     F = clip( 1/6 · Σ_{c ∈ {L,R}} Σ_{k ∈ {r,g,b}} [ mean_inner s_k  -  w_out · mean_outer s_k ],  0, 1 )
 
-A correct pose scores about 0.85-0.95 (all inner points on their ball, the strip off it; the points
-next to the edge read the edge pixels in part, and the grey rods that join the balls and shading cost a
-little); a pose that misses scores 0; a pose that
-hits one ball in one image scores about 1/6, which gives the GA partial credit to climb on. The strip
-makes size, and hence depth, observable in one image: a model too far away (too small) keeps its inner
-points on the ball but puts its strip on the ball too. Depth is mainly fixed by the disparity between
-the two images: one pixel of disparity is worth z²/(fx·b) of depth
-(``StereoRig.depth_per_pixel_disparity``: 14.3 mm at 1 m and 28.1 mm at 1.4 m for 320x240, 38°,
-b = 0.15 m).
+A correct pose scores below 1 (the points next to the edge read edge pixels in part; shading costs a little), a
+pose that misses scores 0, and a pose that hits one ball in one image scores about 1/6, which gives the GA
+partial credit to climb on. The strip makes size, and hence depth, observable in one image: a model too far
+away (too small) keeps its inner points on the ball but puts its strip on the ball too. Depth is mainly fixed
+by the disparity between the two images (one pixel of it is ``StereoRig.depth_per_pixel_disparity`` of depth).
 
 Sub-pixel resolution: score first, then interpolate
 ---------------------------------------------------
-Each frame, the pixels inside the bounding box of all sample points are scored (one table look-up per
-pixel; about a third of the image for a converged population, all of it during the search); the
-samples then read these score maps with ``cv2.remap`` (``interpolation="bilinear"``:
-OpenCV's fixed-point bilinear interpolation at 1/32 px; zero outside the image, so a model point that
-falls off the image scores 0). Bilinear reading makes F a continuous, piecewise-linear function of the
-pose: a sample between a ball pixel and a background pixel reads the coverage-weighted score. The order
-matters: interpolating the *colours* first and scoring the mixture would be biased, because the
-chromaticity of a red/white mixture is far from red already at 50 % coverage, so every edge would look
-too small and depth would come out too far (measured on vs_sim renders: median bias of the 1-D
-optimum along z 2.6 mm, up to 15 mm; scoring first: 0.9 mm, at most 3 mm). With
-``interpolation="nearest"`` F is piecewise constant and changes only when a sample crosses a pixel
-boundary.
+Each frame, the pixels inside the bounding box of all sample points are scored; the samples then read these
+score maps with ``cv2.remap`` (``interpolation="bilinear"``: OpenCV's fixed-point bilinear interpolation at
+1/32 px; zero outside the image, so a point off the image scores 0). F is then a continuous, piecewise-linear
+function of the pose: a sample between a ball pixel and a background pixel reads the coverage-weighted score.
+The order is what keeps the edges unbiased: the chromaticity of a ball/background mixture is far from the
+ball's already at half coverage, so scoring interpolated colours would shrink every ball and put depth too far.
+With ``interpolation="nearest"`` F is piecewise constant and changes only when a sample crosses a pixel boundary.
 
 The coarse guide (selection only)
 ---------------------------------
-Far from the target F is 0 everywhere and gives the GA nothing to climb. ``guide`` reads, at each
-ball's projected centre, a blurred map of that ball's score (every ``guide_downsample``-th pixel, Gaussian
-blur of ``guide_sigmas`` px, divided by its maximum; both in pixels of a 320-pixel-wide image, scaled
-with the actual width): G in [0, 1] says which way the balls
-are. The GA ranks by F + ``guide_weight``·G; near the optimum G is flat (the top of the blurred blob)
-and F decides. The reported fitness is F alone.
+Far from the target F is 0 everywhere and gives the GA nothing to climb. ``guide`` reads, at each ball's
+projected centre, a blurred map of that ball's score (every ``guide_downsample``-th pixel, Gaussian blur of
+``guide_sigmas`` px, divided by its maximum; both in pixels of a 320-pixel-wide image, scaled with the actual
+width): G in [0, 1] says which way the balls are. The GA ranks by F + ``guide_weight``·G; near the optimum G is
+flat (the top of the blurred blob) and F decides. The reported fitness is F alone.
 """
 
 from __future__ import annotations

@@ -99,8 +99,8 @@ class SimNode(SuiteNode):
         # publishers
         self._pub_clock = self.create_publisher(Clock, TOPICS.clock, qos("clock"))
         self._pub_js = self.create_publisher(JointState, TOPICS.joint_states, qos("state"))
-        # small and one per frame: a deep history, so that a reader lagging a few frames (the recorder, a test on
-        # a loaded machine) loses none (depth 4, the images' "sensor" depth, lost some: issue #17)
+        # small and one per frame: the "state" QoS's deep history, so that a reader lagging a few frames (the
+        # recorder, a test on a loaded machine) loses none (the images' "sensor" depth of 4 is too shallow for that)
         self._pub_frame_js = self.create_publisher(JointState, TOPICS.frame_joint_states, qos("state"))
         self._pub_gt_c = self.create_publisher(PoseStamped, TOPICS.gt_w_T_c, qos("state"))
         self._pub_gt_m = self.create_publisher(PoseStamped, TOPICS.gt_w_T_m, qos("state"))
@@ -179,8 +179,8 @@ class SimNode(SuiteNode):
     def _start(self) -> None:
         if self.settings.startup_settle > 0:
             # startup gate (both clock modes): frame 0 only once every subscriber the graph shows is matched (and
-            # stays so); in realtime, sim time starts then too -- before it, a recorder or a recogniser started
-            # with the sim missed the run's first seconds (issue #17: 2 s of a 3 s realtime E1 were not recorded)
+            # stays so); in realtime, sim time starts then too, so a recorder or a recogniser started with the sim
+            # sees the run from its first frame
             self._gate = StartGate(
                 self.settings.startup_settle, self.settings.startup_timeout, self.settings.startup_wait_for_nodes
             )
@@ -280,8 +280,8 @@ class SimNode(SuiteNode):
         # What the lockstep chain waits for goes out first (the recogniser starts on the pair at once);
         # TF and ground truth, for viewers, the recorder and evaluation only, follow. The camera infos (small)
         # go just before their images: their publish time is then the frame's, a lower bound of the images'
-        # (the analysis measures image -> pose from it; after the images, a loaded machine could delay it past
-        # the estimate and the latency came out negative)
+        # (the analysis measures image -> pose from it, so it must not come after the estimate, which it could
+        # on a loaded machine if it followed the images)
         self._info_l.header.stamp = stamp
         self._info_r.header.stamp = stamp
         self._pub_info_l.publish(self._info_l)

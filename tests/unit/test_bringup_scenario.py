@@ -177,7 +177,8 @@ def test_preset_values_and_combinations_are_checked_naming_their_origin(tmp_path
 
 
 def test_a_node_mff_that_the_scenario_mff_would_replace_is_refused():
-    """The issue's run: --set nodes.recognition.params.mff=hand_target used to record plain MFF silently."""
+    """--set nodes.recognition.params.mff that the scenario's own mff would replace is refused, naming the key to
+    set instead (so a run never records another MFF mode than the one asked for)."""
     with pytest.raises(
         sc.ScenarioError,
         match=r"^--set nodes.recognition.params.mff=hand_target: key "

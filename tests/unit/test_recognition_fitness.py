@@ -218,8 +218,9 @@ def test_the_models_rods_lie_where_the_rendered_rods_are(scene, depth, tilt_deg,
 
 
 def _reference_terms(fit: Fitness, psi: np.ndarray, L: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """The ball terms as ``ball_terms_on`` computed them before it read in blocks of individuals and fixed
-    up only the partly hidden rows: one remap of the whole population, every sample's channel gathered."""
+    """The ball terms computed the direct way, the reference ``ball_terms_on`` (which reads in blocks of
+    individuals and fixes up only the partly hidden rows) must equal: one remap of the whole population, every
+    sample's channel gathered."""
     import cv2
 
     from vs_recognition.fitness import remap_points

@@ -29,9 +29,7 @@ CONVERGE_POSES = [E1_START, np.array([0.05, -0.05, 1.3, -0.1, 0.15, 0.05]), np.a
 @pytest.mark.slow
 def test_converges_from_a_random_population_within_60_frames(scene):
     """A fresh GA on a still pair, 12 seeds per pose: at least three in four converge within 60 frames (2 s at
-    30 fps), at least two in three at every pose. The seeds are fixed, so the count is deterministic (the
-    defaults give 11, 10, 10; with self_occlusion balls, the default before the rods were modelled, 9, 10, 9, and
-    with reseed_patience_start 90 as well 11, 12, 9)."""
+    30 fps), at least two in three at every pose. The seeds are fixed, so the count is deterministic."""
     counts = []
     for psi in CONVERGE_POSES:
         L, R = scene.render(psi_to_se3(psi))
