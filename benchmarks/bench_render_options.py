@@ -100,7 +100,7 @@ def measure(reps: int, n: int) -> dict:
     from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
     from vs_sim.scene import add_environment, add_marker, set_body_pose
 
-    sim = Simulator(SimConfig(floor="tiled"))  # the candidates against the tiled floor (session 2's render)
+    sim = Simulator(SimConfig(floor="tiled"))  # the candidates against the tiled floor, the whole image drawn
     try:
         sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))
         world = sim.world
