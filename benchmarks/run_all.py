@@ -7,11 +7,12 @@
 Run it on a quiet machine (2 cores: other load changes every wall-clock figure); each script records the load
 average it saw. The scripts that write JSON (benchmarks/results/) and generated docs: bench_goals.py (goals.json
 + the README's goals table), bench_budget.py (budget.json + docs/performance.md), bench_render_options.py
-(render_options.json + docs/performance.md), bench_render_identity.py (render_identity.json + docs/performance.md),
-bench_graph.py (graph.json); the others print their figures. A script that overruns its
-budget is stopped (SIGINT to its process group, then SIGKILL) and the run fails. Not run here (each is a
-reproduction-length experiment with its own README command): bench_bias, bench_feedforward, bench_mff_presets,
-bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load, bench_fresh_ga.
+(render_options.json + docs/performance.md), bench_render_identity.py (render_identity.json + docs/performance.md);
+the others print their figures. A script that overruns its budget is stopped (SIGINT to its process group, then
+SIGKILL) and the run fails. Not run here (each has its own README command): bench_graph (bench_goals runs the
+graph through it), bench_figures_isolation, and the reproduction-length experiments bench_bias, bench_feedforward,
+bench_mff_presets, bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load,
+bench_fresh_ga.
 """
 
 from __future__ import annotations
@@ -33,16 +34,16 @@ PLAN: list[tuple[str, list[str], list[str], float]] = [
     ("bench_sim.py", [], [], 40),
     ("bench_servo.py", [], [], 35),
     ("bench_mobile.py", [], [], 40),
-    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 45),
-    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 45),
+    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 35),
+    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 40),
     ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 30),
-    ("bench_graph.py", ["--duration", "20", "--configs", "lockstep:all"], [], 60),
     ("bench_render_identity.py", ["--duration", "4"], [], 60),
-    ("bench_goals.py", [], ["--full"], 380),
+    # the goals: the graph in lockstep (with the baseline's interleaved), at 640x480, realtime x 3, the demo
+    ("bench_goals.py", ["--lockstep-s", "20"], [], 560),
 ]
 #: seconds to wait at most, before a script whose figures are absolute, for the load average to say quiet
 #: (it trails by a minute: the previous benchmark's own load would count as 'other load' otherwise)
-SETTLE_S = {"bench_goals.py": 120.0}
+SETTLE_S = {"bench_goals.py": 60.0}
 TOTAL_BUDGET_S = 15 * 60
 
 
