@@ -53,8 +53,9 @@ Sub-pixel resolution: score first, then interpolate
 ---------------------------------------------------
 Each frame, the pixels inside the bounding box of all sample points are scored; the samples then read these
 score maps with ``cv2.remap`` (``interpolation="bilinear"``: OpenCV 5's bilinear interpolation, weighted by the
-point's float32 offsets within its pixel; zero outside the image, so a point off the image scores 0). F is then a continuous, piecewise-linear
-function of the pose: a sample between a ball pixel and a background pixel reads the coverage-weighted score.
+point's float32 offsets within its pixel; zero outside the image, so a point off the image scores 0). F is then
+a continuous function of the pose: a sample between a ball pixel and a background pixel reads the
+coverage-weighted score.
 The order is what keeps the edges unbiased: the chromaticity of a ball/background mixture is far from the
 ball's already at half coverage, so scoring interpolated colours would shrink every ball and put depth too far.
 With ``interpolation="nearest"`` F is piecewise constant and changes only when a sample crosses a pixel boundary.

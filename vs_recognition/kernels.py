@@ -446,16 +446,5 @@ def project_population(psi, m_p_balls, fx, fy, cx, cy, half_b, radius, min_depth
                 t = _nmin(_nmax(-num / den2, 0.0), 1.0)
                 px, py, pz = ecx + t * abx, ecy + t * aby, ecz + t * abz
                 nearest[c, n, k] = _norm3(px, py, pz) - rod_radius
-    return (u, v, ru, rv, zs, xn, yn, m00, m01, m11, dist), (
-        ex,
-        ey,
-        hx,
-        hy,
-        half_width,
-        visible,
-        centre,
-        hub_c,
-        nearest,
-        axis,
-        length,
-    )
+    rod_arrays = (ex, ey, hx, hy, half_width, visible, centre, hub_c, nearest, axis, length)
+    return (u, v, ru, rv, zs, xn, yn, m00, m01, m11, dist), rod_arrays

@@ -258,15 +258,21 @@ def project_model(
     silhouette: str = "ellipse",
     rods: bool = False,
     rod_radius: float = MARKER_ROD_RADIUS,
+    *,
+    compiled: bool = True,
 ) -> Projection:
     """Project the marker's balls for a population ψ (N, 6) into the left and right image (``rods``: and
-    where each ball's rod covers it, ``RodImages``). One compiled loop over the individuals
-    (``kernels.project_population``, the same floats as ``project_model_numpy``)."""
+    where each ball's rod covers it, ``RodImages``). ``compiled``: one compiled loop over the individuals
+    (``kernels.project_population``); else the numpy formulation it computes bit for bit
+    (``tests/unit/test_recognition_model.py`` holds the two to that)."""
     if silhouette not in SILHOUETTES:
         raise ValueError(f"silhouette must be one of {SILHOUETTES}, got {silhouette!r}")
     psi = np.ascontiguousarray(np.atleast_2d(np.asarray(psi, dtype=float)))
+    if not compiled:
+        arrays, rod_images_ = _project_numpy(psi, rig, radius, m_p_balls, silhouette, rods, rod_radius)
+        return Projection(*arrays, rods=rod_images_)
     cam = rig.camera
-    (u, v, ru, rv, z, xn, yn, m00, m01, m11, dist), rod = kernels.project_population(
+    arrays, rod = kernels.project_population(
         psi,
         np.ascontiguousarray(m_p_balls, dtype=float),
         float(cam.fx),
@@ -281,32 +287,12 @@ def project_model(
         float(rod_radius),
     )
     return Projection(
-        u=u,
-        v=v,
-        ru=ru,
-        rv=rv,
-        z=z,
-        xn=xn,
-        yn=yn,
-        m00=m00,
-        m01=m01,
-        m11=m11,
-        dist=dist,
-        rods=RodImages(*rod, radius=float(radius), rod_radius=float(rod_radius)) if rods else None,
+        *arrays, rods=RodImages(*rod, radius=float(radius), rod_radius=float(rod_radius)) if rods else None
     )
 
 
-def project_model_numpy(
-    psi: np.ndarray,
-    rig: StereoRig,
-    radius: float = MARKER_BALL_RADIUS,
-    m_p_balls: np.ndarray = M_P_BALLS,
-    silhouette: str = "ellipse",
-    rods: bool = False,
-    rod_radius: float = MARKER_ROD_RADIUS,
-) -> Projection:
-    """``project_model`` written with numpy: the formulation the compiled ``kernels.project_population``
-    computes bit for bit (``tests/unit/test_recognition_model.py`` holds it to that)."""
+def _project_numpy(psi, rig, radius, m_p_balls, silhouette, rods, rod_radius):
+    """``project_model(compiled=False)``: (Projection's arrays in field order, RodImages or None)."""
     c_p = ball_centres(psi, m_p_balls)  # (N, 3, 3)
     cam = rig.camera
     z = np.maximum(c_p[..., 2], MIN_DEPTH)
@@ -319,22 +305,8 @@ def project_model_numpy(
     zz = np.broadcast_to(z, x.shape)
     xn, yn, m00, m01, m11 = silhouettes(x, y, zz, radius, silhouette)
     dist = np.sqrt(x * x + y * y + zz * zz)
-    return Projection(
-        u=u,
-        v=v,
-        ru=cam.fx * radius * inv_z,
-        rv=cam.fy * radius * inv_z,
-        z=z,
-        xn=xn,
-        yn=yn,
-        m00=m00,
-        m01=m01,
-        m11=m11,
-        dist=dist,
-        rods=rod_images(c_p, np.atleast_2d(np.asarray(psi, dtype=float))[:, :3], half_b, radius, rod_radius)
-        if rods
-        else None,
-    )
+    rod_images_ = rod_images(c_p, psi[:, :3], half_b, radius, rod_radius) if rods else None
+    return (u, v, cam.fx * radius * inv_z, cam.fy * radius * inv_z, z, xn, yn, m00, m01, m11, dist), rod_images_
 
 
 def rod_before_ball(

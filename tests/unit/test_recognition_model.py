@@ -13,7 +13,6 @@ from vs_recognition.model import (
     cross,
     eta_of,
     project_model,
-    project_model_numpy,
     project_to_unit_ball,
     rotate,
     rotations,
@@ -113,7 +112,7 @@ def test_silhouette_ellipse_is_the_section_of_the_spheres_tangent_cone():
 
 @pytest.mark.parametrize("silhouette", ["ellipse", "circle"])
 def test_the_compiled_projection_is_the_numpy_formulation_bit_for_bit(silhouette):
-    """kernels.project_population (project_model) gives exactly the floats of project_model_numpy: over the
+    """kernels.project_population (project_model) gives exactly the floats of the numpy formulation: over the
     working range, behind the camera (the minimum depth), at the optical axis and with |ε| > 1 (η clipped)."""
     rng = np.random.default_rng(4)
     n = 4000
@@ -129,7 +128,7 @@ def test_the_compiled_projection_is_the_numpy_formulation_bit_for_bit(silhouette
     psi[5:10, :2] = 0.0  # the hub on the optical axis
     psi[10:15, 3:] = 0.8  # |ε| > 1
     fast = project_model(psi, RIG, silhouette=silhouette, rods=True)
-    ref = project_model_numpy(psi, RIG, silhouette=silhouette, rods=True)
+    ref = project_model(psi, RIG, silhouette=silhouette, rods=True, compiled=False)
     for name in ("u", "v", "ru", "rv", "z", "xn", "yn", "m00", "m01", "m11", "dist"):
         assert np.array_equal(getattr(fast, name), getattr(ref, name)), name
     for name in ("ex", "ey", "hx", "hy", "half_width", "visible", "centre", "hub", "nearest", "axis", "length"):
