@@ -74,6 +74,13 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+def _reliable(depth: int, durability) -> QoSProfile:
+    """A reliable keep-last QoS of ``depth`` and ``durability``."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=durability
+    )
+
+
 class RecorderNode(SuiteNode):
     def __init__(self):
         super().__init__("vs_record")
@@ -109,38 +116,14 @@ class RecorderNode(SuiteNode):
         self._loss: dict[str, SequenceLossCounter] = {}  # per topic, from the samples' DDS sequence numbers
         self._matched_sent: tuple | None = None
         self._matched_total: dict[str, int] = {}  # publishers each subscription has ever matched, by topic
-        self._pub_matched = self.create_publisher(
-            String,
-            MATCHED_TOPIC,
-            QoSProfile(
-                history=HistoryPolicy.KEEP_LAST,
-                depth=1,
-                reliability=ReliabilityPolicy.RELIABLE,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL,
-            ),
-        )
+        self._pub_matched = self.create_publisher(String, MATCHED_TOPIC, _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL))
         # deep reader queues: nothing is dropped on the reader side while the recorder is busy (start-up,
-        # a chunk being compressed); image queues are kept shorter to bound memory
-        self._qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=500,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE,
-        )
-        self._image_qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=60,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE,
-        )
-        # latched topics: transient local, so the message published before the recorder matched is still
-        # delivered once, at the start of the file (as rosbag2 records transient-local topics)
-        self._latched_qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=10,  # one per publisher
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
+        # a chunk being compressed); image queues are kept shorter to bound memory. Latched topics: transient
+        # local, so the message published before the recorder matched is still delivered once, at the start of
+        # the file (as rosbag2 records transient-local topics); one per publisher.
+        self._qos = _reliable(500, DurabilityPolicy.VOLATILE)
+        self._image_qos = _reliable(60, DurabilityPolicy.VOLATILE)
+        self._latched_qos = _reliable(10, DurabilityPolicy.TRANSIENT_LOCAL)
         for t in list(self._pending):
             if t in TOPIC_TYPES:
                 self._subscribe(t, TOPIC_TYPES[t])
