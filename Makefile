@@ -95,6 +95,7 @@ MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.
 	vs_sim/lockstep.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py \
 	vs_interfaces/params.py vs_interfaces/provenance.py vs_interfaces/runtime.py \
 	vs_sim/params.py vs_servo/params.py vs_recognition/params.py vs_mobile_target/params.py \
+	vs_sim/settings.py vs_servo/settings.py vs_recognition/settings.py vs_mobile_target/settings.py \
 	vs_recognition/recogniser.py vs_recognition/ga.py vs_recognition/presets.py vs_recognition/lens_check.py vs_recognition/viz.py \
 	vs_mobile_target/profiles.py vs_mobile_target/target.py vs_mobile_target/world.py \
 	vs_analysis/statistics.py vs_analysis/runs.py vs_analysis/claims.py vs_analysis/template.py vs_analysis/tables.py \

@@ -68,6 +68,7 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
     from vs_interfaces.kinematics import ArmKinematics
     from vs_interfaces.mcap_core import McapSink
     from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
+    from vs_interfaces.params import resolve
     from vs_recognition import mff as mff_core
     from vs_recognition.ga import GAConfig
     from vs_recognition.recogniser import Recogniser
@@ -79,7 +80,7 @@ def measure(frames: int, width: int, height: int, population: int) -> dict:
     sim = Simulator(SimConfig(clock_mode="lockstep", width=width, height=height))
     kin = ArmKinematics()
     rec = Recogniser(sim.rig, GAConfig(population=population, seed=0))
-    values = dict(SP.validate(SP.DEFAULTS))
+    values = resolve(SP.SPECS, {})
     ctrl = ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
     goal = ConstantGoal(E1_GOAL_C_PSI_M)
     tmp = tempfile.TemporaryDirectory()

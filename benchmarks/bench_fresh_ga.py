@@ -58,9 +58,10 @@ from vs_interfaces.contract import MARKER_BALL_RADIUS, MARKER_BALLS, TOPICS
 from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import params as rec_params
+from vs_recognition import settings as rec_node_settings
 from vs_recognition.model import ball_centres
 from vs_recognition.recogniser import Recogniser
-from vs_sim import params as sim_params
+from vs_sim import settings as sim_node_settings
 from vs_sim.core import Simulator
 
 HERE = Path(__file__).resolve().parent
@@ -332,7 +333,7 @@ def config_params(name: str, truth: pin.SE3) -> dict[str, Any]:
 def measure_cameras(a: argparse.Namespace, cameras: str, starts: list[dict[str, Any]], seeds: list[int]) -> list:
     """Every (start, configuration, seed) run on the pairs vs-sim renders with ``cameras``."""
     s = sc.load(a.scenario, preset=CAMERAS[cameras])
-    sim_settings = sim_params.to_settings(sc.node_params(s, "sim"))
+    sim_settings = sim_node_settings.build(sc.node_params(s, "sim"))
     rec_values = sc.node_params(s, "recognition")
     configs = [c for c in CONFIGS if not a.configs or c in a.configs]
     runs = []
@@ -352,7 +353,7 @@ def measure_cameras(a: argparse.Namespace, cameras: str, starts: list[dict[str, 
             for name in configs:
                 label = name if cameras == "ideal" else f"{name} ({cameras})"
                 for seed in seeds:
-                    settings = rec_params.to_settings({**rec_values, **config_params(name, truth), "seed": seed})
+                    settings = rec_node_settings.build({**rec_values, **config_params(name, truth), "seed": seed})
                     t_cpu = time.process_time()
                     r = run_once(settings, sim.rig, images, truth, a.generations, a.stall)
                     r = {"config": label, "cameras": cameras, "t": st["t"], "seed": seed, **r}

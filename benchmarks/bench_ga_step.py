@@ -114,6 +114,7 @@ def measure_e1(mods, frames: int, population: int, warmup: int) -> dict:
     from vs_interfaces.contract import JOINT_NAMES
     from vs_interfaces.kinematics import ArmKinematics
     from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_START_C_PSI_M
+    from vs_interfaces.params import resolve
     from vs_recognition import mff as mff_core
     from vs_servo import params as SP
     from vs_servo.control import ServoController, ServoParams
@@ -125,7 +126,7 @@ def measure_e1(mods, frames: int, population: int, warmup: int) -> dict:
     recs = [
         Timed(rec_mod.Recogniser(sim.rig, ga_mod.GAConfig(population=population, seed=0))) for rec_mod, ga_mod in mods
     ]
-    values = dict(SP.validate(SP.DEFAULTS))
+    values = resolve(SP.SPECS, {})
     ctrl = ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
     goal = ConstantGoal(E1_GOAL_C_PSI_M)
     sim.set_marker_pose(marker_pose_from_start(E1_START_C_PSI_M))

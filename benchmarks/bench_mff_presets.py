@@ -30,8 +30,8 @@ from vs_interfaces.se3 import psi_to_se3, se3_to_psi
 from vs_recognition import presets
 from vs_recognition.mff import Motion
 from vs_recognition.recogniser import Recogniser
-from vs_sim.params import to_settings as sim_settings
 from vs_sim.render import MarkerScene
+from vs_sim.settings import build as sim_settings
 
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "bench_mff_presets.json"

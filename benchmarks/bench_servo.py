@@ -21,6 +21,7 @@ from vs_analysis.tuning import CONDITIONS
 from vs_interfaces import se3
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.paper import E1_START_C_PSI_M
+from vs_interfaces.params import resolve
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 from vs_servo.goals import ConstantGoal
@@ -29,7 +30,7 @@ S = 1_000_000_000
 
 
 def _controller(kin, **kw):
-    values = dict(P.validate(P.DEFAULTS), **kw)
+    values = resolve(P.SPECS, kw)
     return ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
 
 

@@ -28,6 +28,7 @@ import itertools
 import numpy as np
 
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.params import resolve
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 
@@ -134,7 +135,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sim", action="store_true", help="also close the loop through vs_sim's core (PyBullet)")
     args = ap.parse_args(argv)
     kin = ArmKinematics()
-    base = P.validate(P.DEFAULTS)
+    base = resolve(P.SPECS, {})
     print(
         f"{'K_Pp':>5} {'K_Po':>5} {'K_V':>4} {'tau':>4} | {'cond':>5} {'settle s':>8} {'over mm':>7} "
         f"{'over eps':>8} {'jitter mm':>9} {'revs':>5} {'min scale':>9}"

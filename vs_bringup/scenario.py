@@ -3,10 +3,12 @@
 A scenario is data only (YAML loaded with ``yaml.safe_load``; no code is executed, and only the suite's
 own node executables can be started). It is validated before anything starts: an unknown key or a bad
 value raises ``ScenarioError`` naming the file and the key. Each node's parameters are checked against
-that node's parameter table (``SPECS`` in ``vs_<node>/params.py``, imported without rclpy): an unknown
-name, a value of the wrong type or out of range is refused naming the file (or the ``--set``/``--preset``
-that gave it), the key and the allowed names or range; then the node's own conversion (the one it runs
-at start, e.g. ``vs_sim.params.to_settings``) checks what involves several parameters.
+that node's parameter table (``SPECS`` in ``vs_<node>/params.py``, a leaf: no rclpy, no core, no robot model;
+``check_node_tables``): an unknown name, a value of the wrong type or out of range is refused naming the file
+(or the ``--set``/``--preset`` that gave it), the key and the allowed names or range; then the node's own
+conversion, the one it runs at start (``vs_<node>/settings.py`` ``build``, the same in every package; it builds
+the cores' configurations, and vs-sim's checks the start pose against the URDF), checks what involves several
+parameters (``check_node_settings``).
 
 Schema (see ``vs_bringup/scenarios/*.yaml``)::
 
@@ -15,8 +17,12 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
     duration: 30.0                 # sim seconds, > 0
     clock_mode: lockstep           # lockstep | realtime (passed to vs-sim as clock_mode)
     seed: 1                        # passed to every node that declares a 'seed' parameter (GA)
-    mff: hand                      # off | hand | hand_target (true = hand, false = off), passed to
-                                   # vs-recognition as 'mff' (vs-run --mff off|on|hand|hand_target overrides)
+    mff: hand                      # vs_recognition.params.MFF_MODES (or its aliases: true / on = hand, false
+                                   # = off), passed to vs-recognition as 'mff' (vs-run --mff overrides)
+    start_c_psi_m: [x, y, z, e1, e2, e3]  # the experiment's stated start pose c_psi_m(0) (optional; E1, E2):
+                                   # vs-sim's c_psi_m_at_start (the still marker is placed so that the start
+                                   # hand pose sees it there) and vs-recognition's start_c_psi_m (the GA's first
+                                   # population with initial_population start)
     goal: {...}                    # informative copy of the servo goal, for analysis (optional)
     record: {topics: [], images: all, image_every_n: 10, flush_interval: 1.0}
     nodes:
@@ -39,6 +45,8 @@ from typing import Any
 
 import yaml
 
+from vs_recognition.params import MFF_MODES, mff_mode
+
 from . import presets
 
 #: Executables a scenario may start, and the ROS node name each one creates (used to see it is up).
@@ -55,6 +63,7 @@ TOP_KEYS = {
     "clock_mode",
     "seed",
     "mff",
+    "start_c_psi_m",
     "goal",
     "record",
     "nodes",
@@ -63,21 +72,23 @@ TOP_KEYS = {
 }
 RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"}
 NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns", "ready_timeout"}
-#: The recogniser's motion feed-forward modes, and the old boolean values accepted for them.
-MFF_MODES = ("off", "hand", "hand_target")
-MFF_ALIASES: dict[Any, str] = {True: "hand", False: "off", "on": "hand"}
-#: The parameter table of each executable (a ``params`` module: ``SPECS``, ``SPEC_BY_NAME``; no rclpy) and
-#: the function the node runs on its values at start (``ValueError`` on a bad combination).
-PARAM_TABLES: dict[str, tuple[str, str]] = {
-    "vs-sim": ("vs_sim.params", "to_settings"),
-    "vs-mobile-target": ("vs_mobile_target.params", "to_config"),
-    "vs-recognition": ("vs_recognition.params", "to_settings"),
-    "vs-servo": ("vs_servo.params", "validate"),
-}
+#: The package of each executable (its name with underscores): its ``params`` module is the table (``SPECS``,
+#: ``SPEC_BY_NAME``; no rclpy, no core), its ``settings`` module the conversion the node runs on its values at
+#: start (``build(values)``, ``ValueError`` "parameter <name> ..." on a bad value or combination).
+PACKAGES: dict[str, str] = {exe: exe.replace("-", "_") for exe in EXECUTABLES}
 #: Node parameters vs-run fills in from scenario-wide keys (``node_params``): executable -> param -> key.
-FROM_TOP_KEYS = {"vs-sim": {"clock_mode": "clock_mode"}, "vs-recognition": {"mff": "mff", "seed": "seed"}}
-#: ... of which vs-run always takes the scenario's value (the node's own is refused when it differs).
-FORCED_FROM_TOP_KEYS = {"vs-recognition": {"mff": "mff"}}
+FROM_TOP_KEYS = {
+    "vs-sim": {"clock_mode": "clock_mode", "c_psi_m_at_start": "start_c_psi_m"},
+    "vs-recognition": {"mff": "mff", "seed": "seed", "start_c_psi_m": "start_c_psi_m"},
+}
+#: ... of which vs-run always takes the scenario's value when it states one (the node's own is refused when it
+#: differs): the start pose is stated once, for every node that needs it.
+FORCED_FROM_TOP_KEYS = {
+    "vs-sim": {"c_psi_m_at_start": "start_c_psi_m"},
+    "vs-recognition": {"mff": "mff", "start_c_psi_m": "start_c_psi_m"},
+}
+#: vs-run's own option for a scenario-wide key (named in a refusal beside ``--set``).
+CLI_OPTIONS = {"mff": "--mff"}
 #: Start order: the recorder is started by vs-run first; the sim last (it drives the clock).
 START_ORDER = ("vs-mobile-target", "vs-recognition", "vs-servo", "vs-sim")
 
@@ -143,13 +154,20 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
     seed = s.setdefault("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f"{where}: key 'seed' must be a non-negative integer, got {seed!r}")
-    mff = s.setdefault("mff", "hand")
-    if mff not in MFF_MODES and not isinstance(mff, bool) and mff != "on":
+    mff = mff_mode(s.setdefault("mff", "hand"))
+    if mff not in MFF_MODES:
         raise ScenarioError(
-            f"{where}: key 'mff' = {mff!r} is unknown; expected one of: "
+            f"{where}: key 'mff' = {s['mff']!r} is unknown; expected one of: "
             f"{', '.join(MFF_MODES)} (or true/on = hand, false = off)"
         )
-    s["mff"] = MFF_ALIASES.get(mff, mff)
+    s["mff"] = mff
+    start = s.get("start_c_psi_m")
+    if start is not None and not (
+        isinstance(start, list) and len(start) == 6 and all(_scalar(x) and not isinstance(x, bool) for x in start)
+    ):
+        raise ScenarioError(
+            f"{where}: key 'start_c_psi_m' must be the start pose [x, y, z, e1, e2, e3] (6 numbers), got {start!r}"
+        )
     rec = s.setdefault("record", {})
     if not isinstance(rec, dict):
         raise ScenarioError(f"{where}: key 'record' must be a mapping")
@@ -276,30 +294,18 @@ def load(
 
 
 def check_start_pose(s: dict, source: str = "<scenario>") -> None:
-    """A recogniser whose GA starts round a stated pose (``initial_population: start``, the preset paper_start)
-    needs one, and it must be where the sim places the marker (``c_psi_m_at_start``, when the sim places a still
-    marker by it): else ``ScenarioError`` naming both. The two are given separately (each node takes only its own
-    parameters), so an override of one would otherwise leave the GA starting round the old pose."""
-    sims = [sp["params"] for sp in s["nodes"].values() if sp["executable"] == "vs-sim"]
+    """A recogniser whose GA starts round the stated start pose (``initial_population: start``, the preset
+    paper_start) needs one: the scenario's ``start_c_psi_m``, which vs-run also gives the sim (``node_params``), so
+    the GA starts round the pose where the marker is. Else ``ScenarioError``."""
     for name, spec in s["nodes"].items():
-        params = spec["params"]
-        if spec["executable"] != "vs-recognition" or params.get("initial_population") != "start":
+        if spec["executable"] != "vs-recognition" or node_params(s, name).get("initial_population") != "start":
             continue
-        start = params.get("start_c_psi_m") or []
-        if len(start) != 6:
+        if len(node_params(s, name).get("start_c_psi_m") or []) != 6:
             raise ScenarioError(
                 f"scenario file {source}: nodes.{name}: initial_population start (the preset paper_start) needs the "
-                f"stated start pose nodes.{name}.params.start_c_psi_m (6 values); this scenario states none (E1 and "
-                "E2 state the paper's c_psi_m(0), E3 does not)"
+                "stated start pose (the scenario's start_c_psi_m, 6 values); this scenario states none (E1 and E2 "
+                "state the paper's c_psi_m(0), E3 does not)"
             )
-        for sim in sims:
-            placed = sim.get("c_psi_m_at_start")
-            by_param = sim.get("marker_source", "param") == "param" and not sim.get("w_T_m")
-            if by_param and placed is not None and not all(abs(a - b) < 1e-9 for a, b in zip(start, placed)):
-                raise ScenarioError(
-                    f"scenario file {source}: nodes.{name}.params.start_c_psi_m {list(start)} is not where the sim "
-                    f"places the marker (c_psi_m_at_start {list(placed)}): set both, or neither"
-                )
 
 
 def _leaf_keys(value: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
@@ -309,39 +315,55 @@ def _leaf_keys(value: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]
 
 
 def param_table(executable: str):
-    """The ``params`` module of an executable (its ``SPECS``; imports no rclpy)."""
-    return importlib.import_module(PARAM_TABLES[executable][0])
+    """The ``params`` module of an executable (its ``SPECS``; imports no rclpy, no core, no robot model)."""
+    return importlib.import_module(f"{PACKAGES[executable]}.params")
 
 
-def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None) -> None:
-    """Every node's parameters (as ``node_params`` passes them) against its executable's table: an unknown
-    name, a wrong type or a value out of range raises ``ScenarioError`` naming where the value came from
-    (the scenario file, a ``--set`` or a ``--preset``), the key and what is allowed; then the node's own
-    start-up conversion runs on them (``PARAM_TABLES``)."""
-    from vs_interfaces.health import HEALTH_SPECS  # declared by every node (ros_main)
-    from vs_interfaces.params import check_value
+def node_settings(executable: str):
+    """The ``settings`` module of an executable (``build(values) -> Settings``: the node's conversion at start;
+    imports the package's cores)."""
+    return importlib.import_module(f"{PACKAGES[executable]}.settings")
 
-    shared = {p.name: p for p in HEALTH_SPECS}
-    origins = origins or {}
 
+def _origin(source: str, origins: dict[tuple[str, ...], str]):
     def where(path: tuple[str, ...]) -> str:
         for n in range(len(path), 0, -1):  # the most specific --set that covers the key
             if path[:n] in origins:
                 return origins[path[:n]]
         return f"scenario file {source}"
 
+    return where
+
+
+def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None) -> None:
+    """Every node's parameters (as ``node_params`` passes them): against its executable's table
+    (``check_node_tables``), then through the node's own conversion at start (``check_node_settings``)."""
+    check_node_tables(s, source, origins)
+    check_node_settings(s, source, origins)
+
+
+def check_node_tables(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None) -> None:
+    """Every node's parameters (as ``node_params`` passes them) against its executable's table: an unknown
+    name, a wrong type or a value out of range raises ``ScenarioError`` naming where the value came from
+    (the scenario file, a ``--set`` or a ``--preset``), the key and what is allowed. Reads only the tables."""
+    from vs_interfaces.health import HEALTH_SPECS  # declared by every node (ros_main)
+    from vs_interfaces.params import check_value
+
+    shared = {p.name: p for p in HEALTH_SPECS}
+    where = _origin(source, origins or {})
     for name, spec in s["nodes"].items():
         exe = spec["executable"]
         table = param_table(exe)
         by_name = {**table.SPEC_BY_NAME, **shared}
         params = node_params(s, name)
         for key, top in FORCED_FROM_TOP_KEYS.get(exe, {}).items():
-            if key in spec["params"] and _table_value(table, key, spec["params"][key]) != params[key]:
+            if top in s and key in spec["params"] and _table_value(exe, key, spec["params"][key]) != params[key]:
                 path = ("nodes", name, "params", key)
+                option = f" or vs-run {CLI_OPTIONS[top]}" if top in CLI_OPTIONS else ""
                 raise ScenarioError(
                     f"{where(path)}: key {'.'.join(path)!r} = {spec['params'][key]!r} would be "
                     f"replaced by the scenario's {top!r} ({params[key]!r}); set {top!r} instead "
-                    f"(--set {top}=... or vs-run --{top})"
+                    f"(--set {top}=...{option})"
                 )
         for key, value in params.items():
             top = FROM_TOP_KEYS.get(exe, {}).get(key)
@@ -354,21 +376,30 @@ def check_node_params(s: dict, source: str = "<scenario>", origins: dict[tuple[s
                 )
             p = by_name[key]
             try:
-                check_value(p, _table_value(table, key, value), strict=True)
+                check_value(p, _table_value(exe, key, value), strict=True)
             except ValueError as exc:
                 raise ScenarioError(f"{where(path)}: key {dotted!r}: {exc} (allowed: {_allowed(p)})") from None
-        convert = getattr(table, PARAM_TABLES[exe][1])
+
+
+def check_node_settings(s: dict, source: str = "<scenario>", origins: dict[tuple[str, ...], str] | None = None) -> None:
+    """Every node's parameters through the conversion the node runs at start (``settings.build``): what involves
+    several parameters (e.g. a camera_fps that does not divide physics_rate) raises ``ScenarioError`` naming the
+    origins of the node's values."""
+    where = _origin(source, origins or {})
+    for name, spec in s["nodes"].items():
+        exe = spec["executable"]
+        table = param_table(exe)
+        params = node_params(s, name)
         try:
-            convert({k: v for k, v in params.items() if k in table.SPEC_BY_NAME})
+            node_settings(exe).build({k: v for k, v in params.items() if k in table.SPEC_BY_NAME})
         except ValueError as exc:
             given = {where(("nodes", name, "params", k)) for k in spec["params"]} | {f"scenario file {source}"}
             raise ScenarioError(f"{' / '.join(sorted(given))}: nodes.{name} ({exe}): {exc}") from None
 
 
-def _table_value(table, key: str, value: Any) -> Any:
-    """A value as the node reads it (vs-recognition's ``mff`` takes true/false for hand/off)."""
-    alias = getattr(table, "mff_mode", None)
-    return alias(value) if key == "mff" and alias is not None else value
+def _table_value(executable: str, key: str, value: Any) -> Any:
+    """A value as the node reads it (vs-recognition's ``mff`` takes its aliases, true / false for hand / off)."""
+    return mff_mode(value) if executable == "vs-recognition" and key == "mff" else value
 
 
 def _allowed(spec) -> str:
@@ -387,12 +418,15 @@ RECORDER_NODE = "vs_record"  #: vs-record's node name
 
 
 def node_params(s: dict, name: str) -> dict:
-    """Parameters of node ``name`` with the scenario-wide values (clock mode, seed, mff) filled in."""
+    """Parameters of node ``name`` with the scenario-wide values (clock mode, seed, mff, the start pose) filled in."""
     spec = s["nodes"][name]
     params = dict(spec["params"])
     exe = spec["executable"]
+    start = s.get("start_c_psi_m")
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
+        if start is not None:
+            params["c_psi_m_at_start"] = list(start)
         # frame 0 (and in realtime, sim time) only after the whole graph (recorder included) has matched and stayed
         # so 3 s
         params.setdefault("startup_settle", 3.0)
@@ -401,6 +435,8 @@ def node_params(s: dict, name: str) -> dict:
         params.setdefault("startup_wait_for_nodes", recorder + others or [""])
     if exe == "vs-recognition":
         params["mff"] = s["mff"]
+        if start is not None:
+            params["start_c_psi_m"] = list(start)
         # wait (wall clock) for a late frame joint state rather than skip MFF: reproducible under load
         params.setdefault("joint_state_wait", 0.5)
         params.setdefault("seed", s["seed"])

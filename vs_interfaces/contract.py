@@ -77,6 +77,24 @@ W_T_E0 = np.array(
         [0.0, 0.0, 0.0, 1.0],
     ]
 )
+#: ʷT_E0 (Eq. 15) as joint angles [rad], S1..W2, solved once with
+#: ``kinematics.ArmKinematics().solve_ik(W_T_E0, kinematics.Q_E0_GUESS)`` (damped least squares on the SE(3) log
+#: error, null-space pull towards the guess, then polished to a residual < 1e-12). The solution is the elbow-up
+#: posture with the whole arm in the x-z plane of Σ_W: S1 = S3 = E2 = 0, S2 = 43.10°, E1 = 70.30°,
+#: W1 = -23.39° (S2 + E1 + W1 = 90°: the flange normal, hence the optical axis, is horizontal along +x_W)
+#: and W2 = -90° (x_C = -y_W, y_C = -z_W). Every joint is at most 51 % of its range (E1: 70.3° of ±137°),
+#: and the singular values of ʷJ_C there are 2.01 ... 0.18 (no singularity near).
+Q_E0 = np.array(
+    [
+        0.0,
+        0.7521925028244538,
+        0.0,
+        1.2269102858070582,
+        0.0,
+        -0.4083064618366154,
+        -1.5707963267948966,
+    ]
+)
 #: Eq. (20): the marker on the mobile robot, ᴿT_M (300 mm ahead along x_R, 455 mm up, z_M along x_R).
 R_T_M = np.array(
     [

@@ -5,8 +5,8 @@ loads into PyBullet). ``ArmKinematics`` gives ʷT_C(q) and the 6x7 geometric Jac
 [linear; angular], both expressed in Σ_W (Pinocchio ``LOCAL_WORLD_ALIGNED``: the linear rows are the
 velocity of Σ_C's origin), plus the joint limits read from the URDF.
 
-``Q_E0`` is the joint configuration whose Σ_C is the paper's initial hand pose ʷT_E0 (Eq. 15,
-``contract.W_T_E0``), solved once with ``ArmKinematics.solve_ik`` and hard-coded here (a unit test
+``Q_E0`` (``contract.Q_E0``, imported here) is the joint configuration whose Σ_C is the paper's initial hand pose
+ʷT_E0 (Eq. 15, ``contract.W_T_E0``), solved once with ``ArmKinematics.solve_ik`` and hard-coded (a unit test
 checks FK(Q_E0) = ʷT_E0 to 1e-6 and that the solver still finds it).
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES, N_JOINTS
+from .contract import FRAME_CAMERA, FRAME_CAMERA_LEFT, FRAME_CAMERA_RIGHT, JOINT_NAMES, N_JOINTS, Q_E0
 from .robot import PA10_URDF
 
 #: Motor (rotor) inertia referred to each joint, 50:1 gearing [kg m²] (PA10.md). Not in the URDF (it has
@@ -25,25 +25,6 @@ ARMATURE = np.array([0.75, 0.75, 0.2125, 0.2125, 0.00575, 0.00575, 0.00575])
 
 #: Initial guess that selects the natural elbow-up solution for ʷT_E0 (whole arm in the x-z plane of Σ_W).
 Q_E0_GUESS = np.array([0.0, 0.75, 0.0, 1.2, 0.0, -0.4, -np.pi / 2])
-
-#: ʷT_E0 (Eq. 15) as joint angles [rad], S1..W2, solved once with
-#: ``ArmKinematics().solve_ik(contract.W_T_E0, Q_E0_GUESS)`` (damped least squares on the SE(3) log error,
-#: null-space pull towards the guess, then polished to a residual < 1e-12). The solution is the elbow-up
-#: posture with the whole arm in the x-z plane of Σ_W: S1 = S3 = E2 = 0, S2 = 43.10°, E1 = 70.30°,
-#: W1 = -23.39° (S2 + E1 + W1 = 90°: the flange normal, hence the optical axis, is horizontal along +x_W)
-#: and W2 = -90° (x_C = -y_W, y_C = -z_W). Every joint is at most 51 % of its range (E1: 70.3° of ±137°),
-#: and the singular values of ʷJ_C there are 2.01 ... 0.18 (no singularity near).
-Q_E0 = np.array(
-    [
-        0.0,
-        0.7521925028244538,
-        0.0,
-        1.2269102858070582,
-        0.0,
-        -0.4083064618366154,
-        -1.5707963267948966,
-    ]
-)
 
 
 def urdf_path() -> str:
@@ -158,3 +139,15 @@ class ArmKinematics:
         if err > tol:
             raise ValueError(f"IK did not converge (residual {err:.3g}) for target\n{target}")
         return q
+
+
+_URDF_ARM: list[ArmKinematics] = []
+
+
+def urdf_arm() -> ArmKinematics:
+    """The suite's PA-10 model of the URDF, built once per process: what a node's settings read at start (the joint
+    and velocity limits, the start hand pose the still marker is placed from). A loop that computes with it on its
+    own builds its own ``ArmKinematics``."""
+    if not _URDF_ARM:
+        _URDF_ARM.append(ArmKinematics())
+    return _URDF_ARM[0]

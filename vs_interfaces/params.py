@@ -1,17 +1,25 @@
 """The parameter tables of the nodes: one ``ParamSpec`` per parameter and one checker (no rclpy).
 
 Each node package keeps its own table (``SPECS`` in its ``params`` module), the single source of every
-parameter's name, default, range and description (in the spirit of generate_parameter_library):
+parameter's name, default, range and description (in the spirit of generate_parameter_library). The table is a
+leaf: it holds the specs and the names of the modes and choices, and imports nothing of its own package.
 
 * the pure core's config dataclass takes its defaults and range checks from it: a field declared as
   ``k_pp: float = from_spec()`` (or ``width: int = from_spec("image_width")``) in a class decorated with
   ``@spec_config(SPECS)`` gets the parameter's default, and ``__post_init__`` checks the value against the
-  spec (``ValueError`` naming the parameter) before the class's own cross-field checks;
+  spec (``ValueError`` naming the parameter) before the class's own checks, which involve several fields
+  (a check of one field alone belongs in its spec: bounds, open bounds, ``nonzero``, ``whole``, ``increasing``);
   ``spec_kwargs(Config, values)`` picks a config's fields out of the node's parameter values;
-* the node declares exactly these parameters (``ros_main.declare_parameters``: description, constraints,
-  ROS ranges) and checks the values with ``check_values`` before anything runs; a bad value raises
-  ``ValueError`` naming the parameter, which ``ros_main.run`` turns into "refusing to start", exit code 2;
-* ``vs-run`` checks a scenario's node parameters against the same table before any process starts;
+* each node package's ``settings`` module builds the node's settings from the resolved values:
+  ``settings.build(values) -> Settings`` (``resolve`` fills in the defaults and checks each value, the cores'
+  configs check what involves several parameters; ``parameter_errors`` gives every refusal one format: a
+  ``ValueError`` whose message starts ``parameter <name>``);
+* the node declares exactly these parameters, read-only (``ros_main.declare_parameters``: description,
+  constraints, ROS ranges; a node reads its parameters once, at start), and builds its settings before
+  anything runs; a bad value raises ``ValueError``, which ``ros_main.run`` turns into "refusing to start",
+  exit code 2;
+* ``vs-run`` checks a scenario's node parameters against the same table, then with ``settings.build``,
+  before any process starts;
 * each package README's parameter table is generated from it (``scripts/param_tables.py --write``,
   ``markdown_table``); a unit test fails when a README differs.
 
@@ -21,7 +29,8 @@ config if the core uses it), then ``scripts/param_tables.py --write``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -44,17 +53,26 @@ def kind_of(default: Any) -> str:
     return "float"
 
 
+Bound = float | tuple[float, ...] | None  # one bound for every element, or one per element (arrays)
+Open = bool | tuple[bool, ...]  # the bound is exclusive (for every element, or per element)
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     name: str
     default: Any  # None: filled in by the node (e.g. from the URDF); then None is also an accepted value
     description: str
-    min: float | None = None  # inclusive bounds; for arrays, of each element
-    max: float | None = None
+    min: Bound = None  # inclusive bounds (exclusive with exclusive_min / exclusive_max); for arrays, of each element
+    max: Bound = None
     choices: tuple[str, ...] | None = None
     lengths: tuple[int, ...] | None = None  # arrays: the allowed lengths
     length: int | None = None  # arrays: the one allowed length (the same as lengths=(length,))
     kind: str = ""  # one of KINDS; derived from the default when empty
+    exclusive_min: Open = False
+    exclusive_max: Open = False
+    nonzero: bool = False  # numbers: 0 is refused (e.g. a signed distance whose sign is the direction)
+    whole: bool = False  # floats: a whole number (``int`` parameters always are)
+    increasing: bool = False  # float arrays: each value above the one before
 
     def __post_init__(self) -> None:
         if not self.kind:
@@ -67,18 +85,50 @@ class ParamSpec:
             object.__setattr__(self, "length", self.lengths[0])
         elif self.length is not None and self.lengths != (self.length,):
             raise ValueError(f"ParamSpec {self.name}: length {self.length} contradicts lengths {self.lengths}")
+        per_element = [x for x in (self.min, self.max, self.exclusive_min, self.exclusive_max) if isinstance(x, tuple)]
+        if per_element and (self.length is None or any(len(x) != self.length for x in per_element)):
+            raise ValueError(f"ParamSpec {self.name}: per-element bounds need one fixed length, as long as the bounds")
+
+    def interval(self, i: int | None = None) -> str:
+        """The bounds as an interval, ``[lo, hi]`` with ``(`` / ``)`` for an exclusive bound (of element ``i``
+        when the bounds are per element)."""
+        lo, hi, lo_open, hi_open = (_at(x, i) for x in (self.min, self.max, self.exclusive_min, self.exclusive_max))
+        return f"{'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+
+    @property
+    def per_element(self) -> bool:
+        """The bounds differ from element to element (arrays)."""
+        return any(isinstance(x, tuple) for x in (self.min, self.max, self.exclusive_min, self.exclusive_max))
+
+    def bounds_text(self) -> str:
+        """The bounds in words ("" without bounds): the interval, or each element's."""
+        if self.min is None and self.max is None:
+            return ""
+        if self.per_element:
+            return "in " + ", ".join(self.interval(i) for i in range(self.length or 0))
+        return f"{'each ' if self.kind == 'float_array' else ''}in {self.interval()}"
+
+    def rules_text(self) -> list[str]:
+        """The checks beyond the bounds, in words (``nonzero``, ``whole``, ``increasing``, the lengths)."""
+        parts = [
+            w
+            for on, w in ((self.nonzero, "not 0"), (self.whole, "a whole number"), (self.increasing, "increasing"))
+            if on
+        ]
+        if self.lengths:
+            parts.append(" or ".join(str(n) for n in self.lengths) + " values")
+        return parts
 
     @property
     def constraints(self) -> str:
         """The constraints in words (the parameter descriptor's ``additional_constraints``)."""
         if self.choices:
             return "one of " + ", ".join(self.choices)
-        parts = []
-        if self.min is not None or self.max is not None:
-            parts.append(f"{'each ' if self.kind == 'float_array' else ''}in [{self.min}, {self.max}]")
-        if self.lengths:
-            parts.append(" or ".join(str(n) for n in self.lengths) + " values")
-        return "; ".join(parts)
+        return "; ".join([b for b in (self.bounds_text(),) if b] + self.rules_text())
+
+
+def _at(x: Any, i: int | None) -> Any:
+    return x[i] if isinstance(x, tuple) and i is not None else x
 
 
 def check_values(
@@ -91,9 +141,28 @@ def check_values(
     for name, v in values.items():
         s = by_name.get(name)
         if s is None:
-            raise ValueError(f"unknown parameter {name!r}")
+            raise ValueError(f"parameter {name} is unknown: the table has no such parameter")
         out[name] = check_value(s, v, strict=strict)
     return out
+
+
+def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any], *, strict: bool = False) -> dict[str, Any]:
+    """Every parameter's value: the table's defaults with ``values`` over them, each checked (``check_values``;
+    an unknown name is refused). What a ``settings.build`` starts from."""
+    specs = tuple(specs)
+    return check_values(specs, {**{s.name: s.default for s in specs}, **values}, strict=strict)
+
+
+@contextmanager
+def parameter_errors() -> Iterator[None]:
+    """Around the construction of the cores' configs in a ``settings.build``: a ``ValueError`` they raise (a check
+    that involves several parameters; its message starts with the first parameter's name) comes out in the
+    tables' format, ``parameter <its message>``, as ``check_value``'s refusals do: every refusal of a node's
+    parameters starts ``parameter <name>``."""
+    try:
+        yield
+    except ValueError as exc:
+        raise ValueError(f"parameter {exc}") from None
 
 
 def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
@@ -138,21 +207,43 @@ def check_value(spec: ParamSpec, value: Any, *, strict: bool = False) -> Any:
     _check_length(spec, a.size, a.tolist())
     if not np.all(np.isfinite(a)):
         raise ValueError(f"parameter {name} must be finite, got {v!r}")
-    lo, hi = spec.min, spec.max
-    if (lo is not None and np.any(a < lo)) or (hi is not None and np.any(a > hi)):
-        if strict:
-            shown = ", ".join(f"{x:g}" for x in a.flat)
-            raise ValueError(f"parameter {name} = {f'[{shown}]' if array else shown} is outside [{_g(lo)}, {_g(hi)}]")
-        raise ValueError(f"parameter {name} = {v!r} is outside [{lo}, {hi}]")
+    _check_bounds(spec, a, v, array, strict)
+    if spec.nonzero and np.any(a == 0):
+        raise ValueError(f"parameter {name} must not be 0, got {v!r}")
+    if spec.increasing and np.any(np.diff(a) <= 0):
+        raise ValueError(f"parameter {name} = {a.tolist()} must increase (each value above the one before)")
     if array:
         return a.tolist()
     if a.shape != (1,):  # e.g. [0.5] for a number
         raise ValueError(f"parameter {name} = {v!r} must be {want}")
-    if spec.kind == "int":
-        if a[0] != int(a[0]):
-            raise ValueError(f"parameter {name} must be a whole number, got {v!r}")
-        return int(a[0])
-    return float(a[0])
+    if (spec.kind == "int" or spec.whole) and a[0] != int(a[0]):
+        raise ValueError(f"parameter {name} must be a whole number, got {v!r}")
+    return int(a[0]) if spec.kind == "int" else float(a[0])
+
+
+def _outside(a: np.ndarray, lo: Any, hi: Any, lo_open: Any, hi_open: Any) -> np.ndarray:
+    below = np.zeros(a.shape, bool) if lo is None else np.where(lo_open, a <= lo, a < lo)
+    above = np.zeros(a.shape, bool) if hi is None else np.where(hi_open, a >= hi, a > hi)
+    out: np.ndarray = below | above
+    return out
+
+
+def _check_bounds(spec: ParamSpec, a: np.ndarray, v: Any, array: bool, strict: bool) -> None:
+    name = spec.name
+    if spec.per_element:
+        for i, x in enumerate(a.flat):
+            args = (_at(b, i) for b in (spec.min, spec.max, spec.exclusive_min, spec.exclusive_max))
+            if _outside(np.asarray([x]), *args).any():
+                raise ValueError(f"parameter {name}[{i}] = {x:g} is outside {spec.interval(i)}")
+        return
+    if not np.any(_outside(a, spec.min, spec.max, spec.exclusive_min, spec.exclusive_max)):
+        return
+    lo_b, hi_b = "(" if spec.exclusive_min else "[", ")" if spec.exclusive_max else "]"
+    if strict:
+        shown = ", ".join(f"{x:g}" for x in a.flat)
+        shown = f"[{shown}]" if array else shown
+        raise ValueError(f"parameter {name} = {shown} is outside {lo_b}{_g(spec.min)}, {_g(spec.max)}{hi_b}")
+    raise ValueError(f"parameter {name} = {v!r} is outside {lo_b}{spec.min}, {spec.max}{hi_b}")
 
 
 def _check_length(spec: ParamSpec, n: int, shown: list[Any]) -> None:
@@ -164,7 +255,7 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _g(bound: float | None) -> str:
+def _g(bound: Any) -> str:
     return "None" if bound is None else f"{bound:g}"
 
 

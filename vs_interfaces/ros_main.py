@@ -322,7 +322,11 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
     description, constraints and (for a number with both bounds finite) its ROS range, and return the values
     given at start (``defaults`` overrides a spec's default, e.g. limits read from the URDF). Ints are
     accepted for float parameters (dynamic typing; the table's checker cleans them). A value outside a ROS
-    range raises ``ValueError`` naming the parameter (exit code 2 in ``run``)."""
+    range raises ``ValueError`` naming the parameter (exit code 2 in ``run``).
+
+    Every parameter is declared read-only: a suite node reads its parameters once, at start, so a later
+    ``ros2 param set`` (a ``set_parameters`` request) is refused by rclpy itself ("Trying to set a read-only
+    parameter"), not accepted and ignored."""
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.exceptions import InvalidParameterValueException
 
@@ -332,13 +336,14 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
             description=spec.description,
             additional_constraints=spec.constraints,
             dynamic_typing=True,
+            read_only=True,
             **ros_range(spec),
         )
         default = (defaults or {}).get(spec.name, spec.default)
         try:
             values[spec.name] = node.declare_parameter(spec.name, default, desc).value
         except InvalidParameterValueException:  # the descriptor's range
-            raise ValueError(f"parameter {spec.name} is outside [{spec.min:g}, {spec.max:g}]") from None
+            raise ValueError(f"parameter {spec.name} is outside {spec.interval()}") from None
     return values
 
 
@@ -405,18 +410,20 @@ def unmatched_publishers(node, publishers, shown: list[int] | None = None) -> di
 
 
 def ros_range(spec) -> dict:
-    """The descriptor's ``floating_point_range`` / ``integer_range`` of a number spec with finite bounds."""
+    """The descriptor's ``floating_point_range`` / ``integer_range`` of a number spec with finite bounds (the
+    same for every element; an exclusive bound is the range's end point, which the table's check refuses)."""
     import math
 
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange
 
     lo, hi = spec.min, spec.max
-    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)) or spec.choices:
+    if lo is None or hi is None or spec.per_element or not (math.isfinite(lo) and math.isfinite(hi)) or spec.choices:
         return {}
     if spec.kind == "float":
         return {"floating_point_range": [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]}
     if spec.kind == "int" and lo == int(lo) and hi == int(hi):
-        return {"integer_range": [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]}
+        lo, hi = int(lo) + bool(spec.exclusive_min), int(hi) - bool(spec.exclusive_max)
+        return {"integer_range": [IntegerRange(from_value=lo, to_value=hi, step=1)]}
     return {}
 
 

@@ -56,11 +56,7 @@ class TurnGains:
     kv: float = from_spec("turn_kv")  # [m/s per rad/s]
 
     def validate(self) -> TurnGains:
-        if not (math.isfinite(self.kp) and self.kp > 0.0):
-            raise ValueError(f"turn_kp must be > 0, got {self.kp}")
-        if not (math.isfinite(self.kv) and self.kv >= 0.0):
-            raise ValueError(f"turn_kv must be >= 0, got {self.kv}")
-        return self
+        return self  # each field's range: params.SPECS, checked on construction
 
 
 @dataclass(frozen=True)
@@ -73,10 +69,7 @@ class TrackGains:
     v_min: float = 0.02  # [m/s] below this reference speed the cross-track gain fades out
 
     def validate(self) -> TrackGains:
-        for name in ("kx", "omega"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"track_{name} must be >= 0, got {v}")
+        # kx, omega: params.SPECS, checked on construction
         if not (math.isfinite(self.v_min) and self.v_min > 0.0):
             raise ValueError(f"track v_min must be > 0, got {self.v_min}")
         return self

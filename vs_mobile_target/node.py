@@ -35,8 +35,9 @@ from vs_interfaces.ros_main import NodeHealth, SuiteNode, TrustedClock, declare_
 from vs_interfaces.tf_ros import RobotTfPublisher
 from vs_interfaces.tf_tree import UrdfTree, mobile_static_transforms, odom_transform
 
+from . import settings
 from .drive import URDF_PATH, WHEEL_JOINTS
-from .params import SPECS, to_config
+from .params import SPECS
 from .target import NS_PER_S, MobileTarget, TargetStatus
 
 NODE_NAME = "vs_mobile_target"
@@ -46,8 +47,9 @@ CATCH_UP_LOG_S = 1.0  # log when one /clock makes the world catch up more than t
 class MobileTargetNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = declare_parameters(self, SPECS)
-        config = to_config(values)  # ValueError -> "refusing to start", exit 2
+        values = declare_parameters(self, SPECS, settings.node_defaults())  # read-only: read once, here
+        s = settings.build(values)  # ValueError -> "refusing to start", exit 2
+        config = s.config
         self.core = MobileTarget(config)
         self.health = NodeHealth(self, lambda: {"resets": self.core.resets})  # /diagnostics
         self.bad = self.health.bad
@@ -57,7 +59,7 @@ class MobileTargetNode(SuiteNode):
         self._pub_odom = self.create_publisher(Odometry, TOPICS.mobile_odom, qos("state"))
         self._pub_joints = self.create_publisher(JointState, TOPICS.mobile_joint_states, qos("state"))
         self._tf = None
-        if values["tf"]:  # robot_state_publisher for the robot's URDF; odom -> mobile_base as a base driver does
+        if s.tf:  # robot_state_publisher for the robot's URDF; odom -> mobile_base as a base driver does
             tree = UrdfTree(URDF_PATH)
             self._tf = RobotTfPublisher(
                 self, tree, TOPICS.mobile_robot_description, mobile_static_transforms(tree, config.w_T_r0)

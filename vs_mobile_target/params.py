@@ -1,23 +1,21 @@
-"""Every parameter of ``vs-mobile-target`` in one table: name, default, range, description (no rclpy).
+"""Every parameter of ``vs-mobile-target`` in one table: name, default, range, description (no rclpy, no core).
 
 The single source of every parameter (see ``vs_interfaces.params``): the cores' configs (``ProfileSpec``,
 ``TurnGains``, ``TrackGains``, ``WorldConfig``, ``MobileTargetConfig``) take their defaults and ranges from
-here; the node declares exactly these and turns them into a ``MobileTargetConfig`` with ``to_config()``,
-which validates everything (this table's ranges, then the core's own checks) and raises ``ValueError``
-naming the parameter; ``ros_main.run`` turns that into one clear log line and exit code 2.
+here; the node declares exactly these and builds its settings with ``settings.build``, which checks everything
+(this table's ranges, then the cores' checks across parameters) and raises ``ValueError`` naming the parameter;
+``ros_main.run`` turns that into one clear log line and exit code 2. The README's table is generated from
+``SPECS``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 from vs_interfaces import paper
 from vs_interfaces import params as shared
-
-if TYPE_CHECKING:
-    from .target import MobileTargetConfig
 
 INF = math.inf
 PROFILES = ("still", "turn", "line", "circle")
@@ -27,14 +25,14 @@ PROFILES = ("still", "turn", "line", "circle")
 class ParamSpec(shared.ParamSpec):
     """The shared spec with this node's unbounded defaults and its wording of the constraints."""
 
-    min: float = -INF  # inclusive bounds (strict ones are checked by the core, with a message)
-    max: float = INF
+    min: shared.Bound = -INF
+    max: shared.Bound = INF
 
     @property
     def constraints(self) -> str:
         if self.choices:
             return "one of: " + ", ".join(self.choices)
-        return f"range [{self.min}, {self.max}]"
+        return "; ".join([f"range {self.interval()}"] + self.rules_text())
 
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -54,8 +52,8 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         180.0,
     ),
-    ParamSpec("turn_period", paper.E3_TURN_PERIOD_S, "Eq. (21): period T [s]", 0.0, 1e6),
-    ParamSpec("turn_kp", 2.0, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0),
+    ParamSpec("turn_period", paper.E3_TURN_PERIOD_S, "Eq. (21): period T [s]", 0.0, 1e6, exclusive_min=True),
+    ParamSpec("turn_kp", 2.0, "Eq. (22): kp, heading error -> rim speed [m/s per rad]", 0.0, 100.0, exclusive_min=True),
     ParamSpec(
         "turn_kv",
         0.05,
@@ -70,17 +68,33 @@ SPECS: tuple[ParamSpec, ...] = (
         "line profile: distance of the back-and-forth run along x_R of the start pose [m]; negative = backwards first",
         -100.0,
         100.0,
+        nonzero=True,
     ),
-    ParamSpec("line_speed", 0.05, "line profile: cruising speed [m/s]", 0.0, 5.0),
-    ParamSpec("line_accel", 0.5, "line profile: acceleration at both ends of each leg [m/s^2]", 0.0, 100.0),
+    ParamSpec("line_speed", 0.05, "line profile: cruising speed [m/s]", 0.0, 5.0, exclusive_min=True),
+    ParamSpec(
+        "line_accel",
+        0.5,
+        "line profile: acceleration at both ends of each leg [m/s^2]",
+        0.0,
+        100.0,
+        exclusive_min=True,
+    ),
     ParamSpec(
         "circle_radius",
         0.5,
         "circle profile: radius [m]; centre to the left of the start pose, negative = to the right",
         -100.0,
         100.0,
+        nonzero=True,
     ),
-    ParamSpec("circle_speed", 0.05, "circle profile: speed along the circle [m/s]; negative = backwards", -5.0, 5.0),
+    ParamSpec(
+        "circle_speed",
+        0.05,
+        "circle profile: speed along the circle [m/s]; negative = backwards",
+        -5.0,
+        5.0,
+        nonzero=True,
+    ),
     ParamSpec("track_kx", 2.0, "still/line/circle tracker: along-track gain [1/s]", 0.0, 100.0),
     ParamSpec(
         "track_omega",
@@ -110,19 +124,35 @@ SPECS: tuple[ParamSpec, ...] = (
         "40 steps per 30 fps frame)",
         1.0,
         1e5,
+        whole=True,
     ),
-    ParamSpec("control_rate", 100.0, "rate of the robot's controller (must divide physics_rate) [Hz]", 0.0, 1e5),
-    ParamSpec("max_wheel_speed", 0.5, "rim speed limit of the controller [m/s]", 0.0, 10.0),
     ParamSpec(
-        "max_wheel_accel", 1.0, "rim acceleration limit of the controller (a ramp on the command) [m/s^2]", 0.0, 100.0
+        "control_rate",
+        100.0,
+        "rate of the robot's controller (must divide physics_rate) [Hz]",
+        0.0,
+        1e5,
+        exclusive_min=True,
     ),
-    ParamSpec("wheel_max_torque", 5.0, "torque limit of each wheel's velocity motor [N m]", 0.0, 1e3),
+    ParamSpec("max_wheel_speed", 0.5, "rim speed limit of the controller [m/s]", 0.0, 10.0, exclusive_min=True),
+    ParamSpec(
+        "max_wheel_accel",
+        1.0,
+        "rim acceleration limit of the controller (a ramp on the command) [m/s^2]",
+        0.0,
+        100.0,
+        exclusive_min=True,
+    ),
+    ParamSpec(
+        "wheel_max_torque", 5.0, "torque limit of each wheel's velocity motor [N m]", 0.0, 1e3, exclusive_min=True
+    ),
     ParamSpec(
         "floor_friction",
         0.8,
         "Coulomb friction coefficient of the floor (tyres 1.0, caster 0.0; Bullet multiplies the two)",
         0.0,
         10.0,
+        exclusive_min=True,
     ),
     # --- input safety -----------------------------------------------------------------------------------
     ParamSpec(
@@ -132,6 +162,7 @@ SPECS: tuple[ParamSpec, ...] = (
         "(logged, dropped) instead of being stepped to [s]",
         0.0,
         1e6,
+        exclusive_min=True,
     ),
     # --- visualisation ---------------------------------------------------------------------------------
     ParamSpec(
@@ -159,30 +190,3 @@ _C = TypeVar("_C")
 def spec_config(cls: type[_C]) -> type[_C]:
     """``vs_interfaces.params.spec_config`` with this table (strict checks)."""
     return shared.spec_config(SPECS, strict=True)(cls)
-
-
-def to_config(values: dict[str, Any]) -> MobileTargetConfig:
-    """Parameter values (missing ones take their defaults) -> a validated ``MobileTargetConfig``."""
-    from .controller import TrackGains, TurnGains  # the cores import this table
-    from .profiles import ProfileSpec
-    from .target import MobileTargetConfig
-    from .world import WorldConfig
-
-    unknown = sorted(set(values) - set(SPEC_BY_NAME))
-    if unknown:
-        raise ValueError(f"unknown parameter(s): {', '.join(unknown)}")
-    v = shared.check_values(SPECS, {**DEFAULTS, **values}, strict=True)
-    try:
-        cfg = MobileTargetConfig(
-            profile=ProfileSpec(
-                turn_amplitude=math.radians(v["turn_amplitude_deg"]), **shared.spec_kwargs(ProfileSpec, v)
-            ),
-            turn_gains=TurnGains(**shared.spec_kwargs(TurnGains, v)),
-            track_gains=TrackGains(**shared.spec_kwargs(TrackGains, v)),
-            world=WorldConfig(**shared.spec_kwargs(WorldConfig, v)),
-            initial_yaw=math.radians(v["initial_yaw_deg"]),
-            **shared.spec_kwargs(MobileTargetConfig, v),
-        )
-        return cfg.validate()
-    except ValueError as exc:  # the core's own checks: prefix with "parameter" for the log line
-        raise ValueError(f"invalid parameters: {exc}") from None

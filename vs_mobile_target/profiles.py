@@ -56,20 +56,8 @@ class ProfileSpec:
         # the name, and each from_spec() field's range: checked against params.SPECS on construction
         if not math.isfinite(self.turn_amplitude):
             raise ValueError(f"turn_amplitude must be finite, got {self.turn_amplitude}")
-        if self.turn_period <= 0.0:
-            raise ValueError(f"turn_period must be > 0 s, got {self.turn_period}")
         if not 0.0 <= self.turn_amplitude <= math.pi:
             raise ValueError(f"turn_amplitude must be in [0, 180] degrees, got {math.degrees(self.turn_amplitude)}")
-        if self.line_distance == 0.0:
-            raise ValueError("line_distance must not be 0 m (negative = backwards first)")
-        if self.line_speed <= 0.0:
-            raise ValueError(f"line_speed must be > 0 m/s, got {self.line_speed}")
-        if self.line_accel <= 0.0:
-            raise ValueError(f"line_accel must be > 0 m/s², got {self.line_accel}")
-        if self.circle_radius == 0.0:
-            raise ValueError("circle_radius must not be 0 m (negative = centre on the right)")
-        if self.circle_speed == 0.0:
-            raise ValueError("circle_speed must not be 0 m/s (negative = backwards)")
         return self
 
 

@@ -79,28 +79,14 @@ class MobileTargetConfig:
         self.turn_gains.validate()
         self.track_gains.validate()
         self.world.validate()
-        for name in ("initial_x", "initial_y", "initial_yaw"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
-        if not (
-            math.isfinite(self.physics_rate)
-            and self.physics_rate >= 1.0
-            and self.physics_rate == int(self.physics_rate)
-        ):
-            raise ValueError(f"physics_rate must be a whole number of Hz >= 1, got {self.physics_rate}")
-        if not (math.isfinite(self.control_rate) and 0.0 < self.control_rate <= self.physics_rate):
-            raise ValueError(
-                f"control_rate must be in (0, physics_rate = {self.physics_rate}] Hz, got {self.control_rate}"
-            )
+        # each from_spec() field's range: params.SPECS, checked on construction
+        if not math.isfinite(self.initial_yaw):
+            raise ValueError(f"initial_yaw must be finite, got {self.initial_yaw}")
+        if not self.control_rate <= self.physics_rate:
+            raise ValueError(f"control_rate {self.control_rate} Hz must be at most physics_rate {self.physics_rate} Hz")
         ratio = self.physics_rate / self.control_rate
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"control_rate {self.control_rate} Hz must divide physics_rate {self.physics_rate} Hz")
-        if not (math.isfinite(self.max_wheel_speed) and self.max_wheel_speed > 0.0):
-            raise ValueError(f"max_wheel_speed must be > 0 m/s, got {self.max_wheel_speed}")
-        if not (math.isfinite(self.max_wheel_accel) and self.max_wheel_accel > 0.0):
-            raise ValueError(f"max_wheel_accel must be > 0 m/s², got {self.max_wheel_accel}")
-        if not (math.isfinite(self.max_clock_jump) and self.max_clock_jump > 0.0):
-            raise ValueError(f"max_clock_jump must be > 0 s, got {self.max_clock_jump}")
         return self
 
     @property

@@ -30,18 +30,13 @@ class WorldConfig:
     gravity: float = 9.81  # [m/s²]
 
     def validate(self) -> WorldConfig:
-        checks = {
-            "time_step": self.time_step > 0.0,
-            "floor_friction": self.floor_friction > 0.0,
-            "wheel_friction": self.wheel_friction > 0.0,
-            "caster_friction": self.caster_friction >= 0.0,
-            "wheel_max_torque": self.wheel_max_torque > 0.0,
-            "gravity": self.gravity > 0.0,
-        }
-        for name, ok in checks.items():
+        # floor_friction, wheel_max_torque: params.SPECS, checked on construction; these are the world's own
+        for name in ("time_step", "wheel_friction", "gravity"):
             v = getattr(self, name)
-            if not (np.isfinite(v) and ok):
-                raise ValueError(f"{name} is out of range: {v}")
+            if not (np.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be > 0, got {v}")
+        if not (np.isfinite(self.caster_friction) and self.caster_friction >= 0.0):
+            raise ValueError(f"caster_friction must be >= 0, got {self.caster_friction}")
         return self
 
 

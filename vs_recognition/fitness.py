@@ -135,11 +135,7 @@ class FitnessConfig:
     silhouette: str = from_spec()  #: each ball's outline: the exact perspective "ellipse", or the r/z "circle"
 
     def validate(self) -> FitnessConfig:
-        # each from_spec() field's range: params.SPECS, checked on construction
-        if not self.inner_radii[0] < self.inner_radii[1]:
-            raise ValueError(f"inner_radii must satisfy 0 <= inner < outer <= 1, got {self.inner_radii}")
-        if not self.outer_radii[0] < self.outer_radii[1]:
-            raise ValueError(f"outer_radii must satisfy 1 <= inner < outer <= 5, got {self.outer_radii}")
+        # each from_spec() field's range and order: params.SPECS, checked on construction
         if not (len(self.guide_sigmas) >= 1 and all(0.5 <= g <= 200.0 for g in self.guide_sigmas)):
             raise ValueError(f"guide_sigmas must be one or more blur scales in [0.5, 200] px, got {self.guide_sigmas}")
         return self

@@ -110,41 +110,30 @@ class GAConfig:
     seed: int = from_spec()
 
     def validate(self) -> GAConfig:
+        """The checks that involve several fields (each field's own range: ``params.SPECS``, checked on
+        construction). Each message starts with the first parameter's name."""
         lo, hi = np.asarray(self.box_min, float), np.asarray(self.box_max, float)
-        if lo.shape != (6,) or hi.shape != (6,):
-            raise ValueError(f"box_min/box_max must have 6 values [x, y, z, e1, e2, e3], got {lo.size}, {hi.size}")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
-            raise ValueError(f"search box must be finite with box_max > box_min, got {lo.tolist()} .. {hi.tolist()}")
-        if lo[2] <= 0.2:
-            raise ValueError(f"box_min z must be > 0.2 m (the marker must lie in front of the cameras), got {lo[2]}")
-        if np.any(np.abs(np.concatenate([lo[3:], hi[3:]])) >= 1.0):
-            raise ValueError("box bounds of ε must lie strictly inside (-1, 1)")
+        if not np.all(hi > lo):
+            raise ValueError(f"box_max must be above box_min in each element, got {lo.tolist()} .. {hi.tolist()}")
         if self.initial_population == "start":
             start = np.asarray(self.start_c_psi_m, float)
             if start.shape != (6,):
-                raise ValueError("initial_population start needs start_c_psi_m, the stated start pose (6 values)")
+                raise ValueError(
+                    f"start_c_psi_m must be the stated start pose (6 values) for initial_population start, "
+                    f"got {start.tolist()}"
+                )
             if np.any(start < lo) or np.any(start > hi):
                 raise ValueError(f"start_c_psi_m {start.tolist()} lies outside the search box")
-        checks = [  # each field's own range: params.SPECS, checked on construction
-            (self.elite < self.population, f"elite must be in [0, population), got {self.elite}"),
-            (self.tournament <= self.population, f"tournament must be in [1, population], got {self.tournament}"),
-            (
-                self.sigma_min <= self.sigma_max,
-                f"need 0 < sigma_min <= sigma_max <= 1, got {self.sigma_min}, {self.sigma_max}",
-            ),
-            (self.ray_rate <= 1.0 - self.pivot_rate, f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}"),
-            (
-                self.hinge_sweep <= self.population - self.elite,
-                f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}",
-            ),
-            (
-                self.hinge_match[0] < self.hinge_match[1],
-                f"hinge_match must be (lost, matched) with 0 <= lost < matched <= 1, got {self.hinge_match}",
-            ),
-        ]
-        for ok, msg in checks:
-            if not ok:
-                raise ValueError(msg)
+        if not self.elite < self.population:
+            raise ValueError(f"elite must be in [0, population), got {self.elite}")
+        if not self.tournament <= self.population:
+            raise ValueError(f"tournament must be in [1, population], got {self.tournament}")
+        if not self.sigma_min <= self.sigma_max:
+            raise ValueError(f"sigma_min must be at most sigma_max, got {self.sigma_min}, {self.sigma_max}")
+        if not self.ray_rate <= 1.0 - self.pivot_rate:
+            raise ValueError(f"ray_rate must be in [0, 1 - pivot_rate], got {self.ray_rate}")
+        if not self.hinge_sweep <= self.population - self.elite:
+            raise ValueError(f"hinge_sweep must be in [0, population - elite], got {self.hinge_sweep}")
         return self
 
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import cross, eta_of, project_to_unit_ball
+from .params import MFF_VELOCITIES
 
 
 def skew(a: np.ndarray) -> np.ndarray:
@@ -150,10 +151,6 @@ def shift(psi: np.ndarray, motion: Motion) -> np.ndarray:
     out = np.atleast_2d(np.asarray(psi, float)) + rate * motion.dt
     out[:, 3:] = project_to_unit_ball(out[:, 3:])
     return out
-
-
-MFF_VELOCITIES = ("previous", "mean")
-MFF_MODES = ("off", "hand", "hand_target")
 
 
 def motion_between(

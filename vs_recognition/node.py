@@ -57,10 +57,10 @@ from vs_interfaces.tf_ros import TfPublisher
 from vs_interfaces.tf_tree import marker_estimate_transform
 
 from . import mff as mff_core
-from . import viz
+from . import settings, viz
 from .model import BALL_RGB, project_model
 from .pairing import JointStateBuffer, LatestSlot, StereoPairer
-from .params import SPECS, to_settings
+from .params import SPECS
 from .recogniser import BaselineRecogniser, Estimator, Recogniser
 
 NODE_NAME = "vs_recognition"
@@ -71,8 +71,8 @@ FRAME_IDS = {"left": FRAME_CAMERA_LEFT, "right": FRAME_CAMERA_RIGHT}
 class RecognitionNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = declare_parameters(self, SPECS)
-        self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
+        values = declare_parameters(self, SPECS, settings.node_defaults())  # read-only: read once, here
+        self.settings = s = settings.build(values)  # ValueError -> "refusing to start", exit code 2
         cv2.setNumThreads(s.opencv_threads)
         from vs_interfaces.kinematics import ArmKinematics
 

@@ -1,30 +1,25 @@
-"""Every parameter of ``vs-recognition`` in one table: name, default, range, description (no rclpy).
+"""Every parameter of ``vs-recognition`` in one table: name, default, range, description (no rclpy, no core).
 
 The single source of every parameter (see ``vs_interfaces.params``): the cores' configurations
 (``GAConfig``, ``FitnessConfig``, ``BaselineConfig``, ``TargetMotionConfig``) take their defaults and ranges
-from here; the node declares exactly these (with descriptions and constraints) and turns them into the
-cores' configurations with ``to_settings()``, which raises ``ValueError`` naming the parameter (the node
-then refuses to start, exit code 2). The README's table is generated from ``SPECS``.
+from here; the node declares exactly these (with descriptions and constraints) and builds its settings with
+``settings.build``, which raises ``ValueError`` naming the parameter (the node then refuses to start, exit
+code 2). The README's table is generated from ``SPECS``. The motion feed-forward modes and the values accepted
+for them (``MFF_MODES``, ``MFF_ALIASES``, ``mff_mode``) are defined here and only here (vs-run's scenario key
+``mff`` takes them too).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from vs_interfaces import params as shared
-from vs_interfaces.params import ParamSpec, check_values
+from vs_interfaces.params import ParamSpec
 
-from .mff import MFF_MODES
-
-if TYPE_CHECKING:  # the cores import this table; to_settings imports them
-    from .baseline import BaselineConfig
-    from .fitness import FitnessConfig
-    from .ga import GAConfig
-    from .target_motion import TargetMotionConfig
-
+#: Motion feed-forward before each generation (``mff``): off; hand = Eq. (2)-(3); hand_target = Eq. (1) in full.
+MFF_MODES = ("off", "hand", "hand_target")
 ESTIMATORS = ("ga", "baseline")
 MFF_VELOCITIES = ("previous", "mean")
 GA_PRESETS = ("suite", "paper")  # see presets.py
@@ -34,7 +29,7 @@ INTERPOLATIONS = ("bilinear", "nearest")  # how samples read the score maps (fit
 DEFAULT_BOX_MIN = (-0.35, -0.30, 0.60, -0.35, -0.35, -0.35)
 DEFAULT_BOX_MAX = (0.35, 0.30, 1.60, 0.35, 0.35, 0.35)
 #: Old boolean values of ``mff`` (before the modes) still accepted: true = hand, false = off.
-MFF_ALIASES = {True: "hand", False: "off", "on": "hand", "true": "hand", "false": "off"}
+MFF_ALIASES: dict[Any, str] = {True: "hand", False: "off", "on": "hand", "true": "hand", "false": "off"}
 
 
 def mff_mode(value: Any) -> Any:
@@ -185,18 +180,23 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "box_min",
         list(DEFAULT_BOX_MIN),
-        "search box, lower corner [x, y, z (m), eps1, eps2, eps3]",
-        -10.0,
-        10.0,
+        "search box, lower corner [x, y, z (m), eps1, eps2, eps3] (z beyond 0.2 m: the marker in front of the "
+        "cameras; each eps strictly inside (-1, 1)); below box_max in each element",
+        (-10.0, -10.0, 0.2, -1.0, -1.0, -1.0),
+        (10.0, 10.0, 10.0, 1.0, 1.0, 1.0),
         length=6,
+        exclusive_min=(False, False, True, True, True, True),
+        exclusive_max=(False, False, False, True, True, True),
     ),
     ParamSpec(
         "box_max",
         list(DEFAULT_BOX_MAX),
-        "search box, upper corner [x, y, z (m), eps1, eps2, eps3]",
-        -10.0,
-        10.0,
+        "search box, upper corner [x, y, z (m), eps1, eps2, eps3] (each eps strictly inside (-1, 1))",
+        (-10.0, -10.0, -10.0, -1.0, -1.0, -1.0),
+        (10.0, 10.0, 10.0, 1.0, 1.0, 1.0),
         length=6,
+        exclusive_min=(False, False, False, True, True, True),
+        exclusive_max=(False, False, False, True, True, True),
     ),
     ParamSpec(
         "initial_population",
@@ -271,6 +271,7 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         1.0,
         length=2,
+        increasing=True,
     ),
     ParamSpec("reseed_threshold", 0.5, "best fitness below which the target counts as lost", 0.0, 1.0),
     ParamSpec("reseed_patience", 3, "frames below reseed_threshold before re-seeding starts", 1, 100000),
@@ -299,8 +300,24 @@ SPECS: tuple[ParamSpec, ...] = (
     # --- the model and fitness -------------------------------------------------------------------------
     ParamSpec("samples_inner", 128, "sample points on each ball's disc", 1, 1024),
     ParamSpec("samples_outer", 128, "sample points in the strip around each ball", 0, 1024),
-    ParamSpec("inner_radii", [0.8, 0.98], "inner region [from, to] in apparent ball radii", 0.0, 1.0, length=2),
-    ParamSpec("outer_radii", [1.02, 1.2], "surrounding strip [from, to] in apparent ball radii", 1.0, 5.0, length=2),
+    ParamSpec(
+        "inner_radii",
+        [0.8, 0.98],
+        "inner region [from, to] in apparent ball radii",
+        0.0,
+        1.0,
+        length=2,
+        increasing=True,
+    ),
+    ParamSpec(
+        "outer_radii",
+        [1.02, 1.2],
+        "surrounding strip [from, to] in apparent ball radii",
+        1.0,
+        5.0,
+        length=2,
+        increasing=True,
+    ),
     ParamSpec("chroma_tolerance", 0.30, "chromaticity distance at which the colour score reaches 0", 0.01, 1.0),
     ParamSpec("dark_level", 90.0, "R+G+B below which the colour score fades out", 1.0, 765.0),
     ParamSpec("outer_weight", 1.0, "penalty weight of the strip", 0.0, 10.0),
@@ -352,72 +369,6 @@ SPECS: tuple[ParamSpec, ...] = (
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}
-
-
-@dataclass(frozen=True)
-class Settings:
-    estimator: str
-    ga_preset: str
-    mff: str
-    mff_velocity: str
-    mff_max_dt: float
-    joint_state_wait: float
-    valid_threshold: float
-    ga: GAConfig
-    fitness: FitnessConfig
-    baseline: BaselineConfig
-    target: TargetMotionConfig
-    debug_image: bool
-    opencv_threads: int
-    publish_match_timeout: float = 5.0
-    publish_match_settle: float = 0.5
-    publish_match_wait_for_nodes: tuple[str, ...] = ()
-
-
-def check(values: dict[str, Any]) -> dict[str, Any]:
-    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values (``mff``
-    with its boolean aliases resolved)."""
-    values = dict(values)
-    if "mff" in values:
-        values["mff"] = mff_mode(values["mff"])
-    return check_values(SPECS, values)
-
-
-def to_settings(values: dict[str, Any]) -> Settings:
-    from .baseline import BaselineConfig  # the cores import this table
-    from .fitness import FitnessConfig
-    from .ga import GAConfig
-    from .presets import apply as apply_preset
-    from .target_motion import TargetMotionConfig
-
-    v = dict(DEFAULTS)
-    v.update(check(values))
-    try:
-        ga = GAConfig(**shared.spec_kwargs(GAConfig, v)).validate()
-        fitness = FitnessConfig(guide_sigmas=(v["guide_sigma"],), **shared.spec_kwargs(FitnessConfig, v)).validate()
-        ga, fitness = apply_preset(v["ga_preset"], ga, fitness)
-        baseline = BaselineConfig(**shared.spec_kwargs(BaselineConfig, v)).validate()
-        target = TargetMotionConfig(**shared.spec_kwargs(TargetMotionConfig, v)).validate()
-    except ValueError as exc:
-        raise ValueError(f"parameters: {exc}") from None
-    return Settings(
-        estimator=v["estimator"],
-        ga_preset=v["ga_preset"],
-        mff=v["mff"],
-        mff_velocity=v["mff_velocity"],
-        mff_max_dt=v["mff_max_dt"],
-        joint_state_wait=v["joint_state_wait"],
-        valid_threshold=v["valid_threshold"],
-        ga=ga,
-        fitness=fitness,
-        baseline=baseline,
-        target=target,
-        debug_image=v["debug_image"],
-        opencv_threads=v["opencv_threads"],
-        publish_match_timeout=v["publish_match_timeout"],
-        publish_match_settle=v["publish_match_settle"],
-        publish_match_wait_for_nodes=tuple(n for n in v["publish_match_wait_for_nodes"] if n),
-    )
 
 
 def markdown_table() -> str:

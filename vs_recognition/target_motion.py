@@ -77,27 +77,15 @@ class TargetMotionConfig:
     max_mean_nis: float = from_spec("target_max_mean_nis")
 
     def validate(self) -> TargetMotionConfig:
-        for name in (
-            "sigma_position",
-            "sigma_rotation",
-            "q_linear",
-            "q_angular",
-            "initial_linear_std",
-            "initial_angular_std",
-            "max_gap",
-            "converged_linear_std",
-            "converged_angular_std",
-            "max_mean_nis",
-        ):
+        # each from_spec() field's range: params.SPECS, checked on construction; these are the filter's own
+        for name in ("initial_linear_std", "initial_angular_std"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0.0):
                 raise ValueError(f"target motion {name} must be finite and > 0, got {v}")
-        if not (np.isfinite(self.twist_shrinkage) and self.twist_shrinkage >= 0.0):
-            raise ValueError(f"target motion twist_shrinkage must be finite and >= 0, got {self.twist_shrinkage}")
         if not (np.isfinite(self.gate) and self.gate >= 0.0):
             raise ValueError(f"target motion gate must be finite and >= 0, got {self.gate}")
-        if int(self.min_updates) < 1 or int(self.max_rejects) < 1:
-            raise ValueError("target motion min_updates and max_rejects must be >= 1")
+        if int(self.max_rejects) < 1:
+            raise ValueError("target motion max_rejects must be >= 1")
         return self
 
 

@@ -114,8 +114,6 @@ class ServoParams:
         limits; a non-empty ``joint_velocity_limits`` overrides ``q_dot_max``."""
         vmax = values.get("joint_velocity_limits")
         if vmax is not None and len(vmax) > 0:
-            if len(vmax) != N_JOINTS:
-                raise ValueError(f"joint_velocity_limits needs {N_JOINTS} values (or none), got {len(vmax)}")
             q_dot_max = vmax
         return cls(q_lower=q_lower, q_upper=q_upper, q_dot_max=q_dot_max, **spec_kwargs(cls, values))
 
@@ -129,12 +127,10 @@ class ServoParams:
             raise ValueError(f"joint limits must satisfy lower < upper: {self.q_lower} / {self.q_upper}")
         if np.any(self.q_dot_max <= 0):
             raise ValueError(f"joint velocity limits must be > 0, got {self.q_dot_max.tolist()}")
-        if not self.null_space_activation < 1.0:
-            raise ValueError(f"null_space_activation must be in [0, 1), got {self.null_space_activation}")
-        if not self.singularity_slowdown < self.singularity_stop:
+        if not self.singularity_slowdown < self.singularity_stop:  # safety.singularity_scale needs slowdown < stop
             raise ValueError(
-                f"need singularity_slowdown < singularity_stop, got "
-                f"{self.singularity_slowdown} / {self.singularity_stop}"
+                f"singularity_stop ({self.singularity_stop}) must be greater than "
+                f"singularity_slowdown ({self.singularity_slowdown})"
             )
 
 

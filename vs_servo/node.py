@@ -31,7 +31,6 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 
 from vs_interfaces import cdr
@@ -54,10 +53,11 @@ from vs_interfaces.plausibility import (
 )
 from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, TrustedClock, declare_parameters, run
 
-from . import params as P
-from .control import ServoController, ServoParams, ServoResult, StatusCode
-from .goals import GoalSample, TopicGoal, make_goal
+from . import settings
+from .control import ServoController, ServoResult, StatusCode
+from .goals import GoalSample, TopicGoal
 from .joint_matching import Answer, JointStateMatcher
+from .params import SPECS
 
 NODE_NAME = "vs_servo"
 FRAME_STATES_KEPT = 120  # frame joint states remembered (by stamp)
@@ -68,22 +68,12 @@ class ServoNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         self.kin = ArmKinematics()
-        # the URDF's joint velocity limits are the default
-        values = declare_parameters(self, P.SPECS, {"joint_velocity_limits": self.kin.velocity_limits.tolist()})
-        values = P.validate(values)  # ValueError -> "refusing to start", exit code 2
-        sp = ServoParams.from_values(values, self.kin.lower, self.kin.upper, self.kin.velocity_limits)
-        self.values = values
-        self.ctrl = ServoController(sp, jacobian_fn=self.kin.w_J_c)
-        self.goal = make_goal(
-            values["goal_mode"],
-            c_psi_m=values["goal_c_psi_m"],
-            amplitude=values["sinusoid_amplitude"],
-            period=values["sinusoid_period"],
-            y=values["sinusoid_y"],
-            z=values["sinusoid_z"],
-            start_time=values["goal_start_time"],
-            max_gap=values["rate_max_gap"],
-        )
+        # read-only: read once, here (the URDF's joint velocity limits are the default)
+        declared = declare_parameters(self, SPECS, settings.node_defaults())
+        s = settings.build(declared)  # ValueError -> "refusing to start", exit code 2
+        self.values = values = s.values
+        self.ctrl = ServoController(s.params, jacobian_fn=self.kin.w_J_c)
+        self.goal = s.goal
         self.health = NodeHealth(self, lambda: {"cycles": self.cycles})  # /diagnostics
         self.bad = self.health.bad
         self.clock = TrustedClock(self, self.bad)  # "now" from plausible /clocks only (kind ``clock``)
@@ -108,7 +98,6 @@ class ServoNode(SuiteNode):
             self.create_subscription(PoseStamped, TOPICS.servo_goal, self._on_goal, qos("state"))
         self._pending_deadline = Deadline(self, self._check_pending)  # armed while an estimate waits for its q
         self.create_timer(0.5, self._watchdog)  # sim time
-        self.add_on_set_parameters_callback(self._refuse_parameter_change)
         self.get_logger().info(
             f"goal {values['goal_mode']}"
             + (f" {values['goal_c_psi_m']}" if values["goal_mode"] == "constant" else "")
@@ -296,15 +285,6 @@ class ServoNode(SuiteNode):
         elif now_ns - self._last_estimate_ns > self.values["estimate_timeout"] * 1e9:
             age = (now_ns - self._last_estimate_ns) * 1e-9
             self.bad.reject("estimate_stale", f"no estimate on {TOPICS.pose_estimate} for {age:.2f} s (sim time)")
-
-    def _refuse_parameter_change(self, params) -> SetParametersResult:
-        names = ", ".join(p.name for p in params if p.name in P.SPEC_BY_NAME)
-        if not names:
-            return SetParametersResult(successful=True)
-        return SetParametersResult(
-            successful=False,
-            reason=f"vs-servo reads its parameters at start ({names}): restart the node to change them",
-        )
 
 
 def main(args: list[str] | None = None) -> int:

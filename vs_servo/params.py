@@ -1,16 +1,15 @@
-"""Every parameter of ``vs-servo`` in one table: name, default, range, description (no rclpy).
+"""Every parameter of ``vs-servo`` in one table: name, default, range, description (no rclpy, no core).
 
-The node declares exactly these (with their descriptions and ranges) and validates them with
-``validate()`` before anything runs; the pure core takes the controller subset as ``ServoParams``.
+The single source of every parameter (see ``vs_interfaces.params``): the core's ``control.ServoParams`` takes its
+defaults and ranges from here; the node declares exactly these (with their descriptions and ranges) and builds its
+settings with ``settings.build`` before anything runs. The README's table is generated from ``SPECS``.
 Gains: the paper gives none; the defaults were tuned with ``python -m vs_analysis.tuning`` (see the README).
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 from vs_interfaces.paper import E1_GOAL_C_PSI_M, E2_PERIODS_S, E2_SINUSOID_AMPLITUDE, E2_SINUSOID_Y, E2_SINUSOID_Z
-from vs_interfaces.params import ParamSpec, check_values
+from vs_interfaces.params import ParamSpec
 
 #: What an estimate flagged invalid (or below ``fitness_threshold``) does: hold still, or be used anyway.
 ON_INVALID = ("hold", "use")
@@ -139,6 +138,7 @@ SPECS: tuple[ParamSpec, ...] = (
         "joint-limit avoidance acts beyond this fraction of each joint's half range",
         0.0,
         1.0,
+        exclusive_max=True,
     ),
     ParamSpec("max_linear_speed", 0.3, "hand speed limit [m/s] (whole twist scaled, direction kept)", 0.0, 5.0),
     ParamSpec("max_angular_speed", 0.8, "hand angular speed limit [rad/s] (whole twist scaled)", 0.0, 10.0),
@@ -184,15 +184,3 @@ SPECS: tuple[ParamSpec, ...] = (
 
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}
-
-
-def validate(values: dict[str, Any]) -> dict[str, Any]:
-    """Check every value against its spec; raise ``ValueError`` naming the parameter. Returns a clean copy
-    (floats as float, arrays as lists of float)."""
-    out = check_values(SPECS, values)
-    if out.get("singularity_stop", 30.0) <= out.get("singularity_slowdown", 17.0):
-        raise ValueError(
-            f"parameter singularity_stop ({out.get('singularity_stop')}) must be greater than "
-            f"singularity_slowdown ({out.get('singularity_slowdown')})"
-        )
-    return out

@@ -13,8 +13,9 @@ motors by each joint's reflected rotor inertia I_a (the amplifier drives the mot
     K_SP,i [N·m·s/rad] = kp_scale · K_SP,table,i · I_a,i
     K_SI,i [N·m/rad]   = ki_scale · K_SI,table,i · I_a,i
 
-so kp_scale · K_SP,table,i is the loop's bandwidth [rad/s] on the bare rotor. Defaults (``DEFAULT_KP_SCALE``
-= 0.35, ``DEFAULT_KI_SCALE`` = 12; tests/unit/test_sim_amplifier.py measures the step responses):
+so kp_scale · K_SP,table,i is the loop's bandwidth [rad/s] on the bare rotor. Defaults (the parameters'
+``DEFAULT_KP_SCALE`` = 0.35, ``DEFAULT_KI_SCALE`` = 12 in ``params``; tests/unit/test_sim_amplifier.py measures the
+step responses):
 
 * kp_scale = 0.35 keeps K_SP,i · dt / I_a,i < 1 at the 1200 Hz physics step for every joint (0.93 for S1/S2),
   so no joint's explicit velocity loop can ring at the step rate in any configuration (the link inertia only
@@ -36,11 +37,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from .params import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
+
 #: Table 1 of the paper (joints L1..L7 = S1..W2), hardware-amplifier units.
 K_SP_TABLE = np.array([3200.0, 3200.0, 1400.0, 1400.0, 1000.0, 1000.0, 1000.0])
 K_SI_TABLE = np.array([1362.0, 1362.0, 596.0, 596.0, 596.0, 426.0, 426.0])
-DEFAULT_KP_SCALE = 0.35
-DEFAULT_KI_SCALE = 12.0
 
 
 def scaled_gains(

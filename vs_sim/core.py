@@ -34,14 +34,14 @@ from enum import IntEnum
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.camera import Pinhole, StereoRig, check_distortion
+from vs_interfaces.camera import Pinhole, StereoRig
 from vs_interfaces.contract import JOINT_NAMES, N_JOINTS
-from vs_interfaces.kinematics import ARMATURE, ArmKinematics
+from vs_interfaces.kinematics import ARMATURE, ArmKinematics, urdf_arm
 from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import psi_to_se3
 
 from .amplifier import ServoAmplifier, scaled_gains
-from .params import CLOCK_MODES, HIDE_TARGETS, SPECS  # noqa: F401 (CLOCK_MODES: re-exported)
+from .params import SPECS
 from .render import (
     ImageEffects,
     MotionBlur,
@@ -146,7 +146,7 @@ class SimConfig:
     baseline: float = from_spec()
     command_latency: float = from_spec()
     command_timeout: float = from_spec()
-    velocity_limits: tuple[float, ...] = from_spec()
+    velocity_limits: tuple[float, ...] | None = from_spec()  # None: the URDF's
     kp_scale: float = from_spec()
     ki_scale: float = from_spec()
     q_start: tuple[float, ...] = from_spec()  # default Q_E0 (ʷT_E0, Eq. 15)
@@ -173,41 +173,26 @@ class SimConfig:
         return int(round(ratio))
 
     def validate(self) -> SimConfig:
+        """The checks that involve several fields or the URDF (each field's own range: ``params.SPECS``, checked
+        on construction). Each message starts with the first parameter's name."""
         self.steps(self.camera_fps, "camera_fps")
         self.steps(self.joint_state_rate, "joint_state_rate")
         if self.blur.exposure >= 1.0 / self.camera_fps:
             raise ValueError(
-                f"parameter exposure_time {self.blur.exposure} s must be shorter than a frame "
+                f"exposure_time {self.blur.exposure} s must be shorter than a frame "
                 f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
             )
-        check_distortion("plumb_bob", self.distortion, "parameter distortion_coeffs:")
-        iv = self.hide_interval
-        if iv and not (len(iv) == 2 and 0 <= iv[0] < iv[1]):
-            raise ValueError(
-                f"parameter hide_interval must be [] or [t0, t1] with 0 <= t0 < t1 s, got {list(self.hide_interval)}"
-            )
-        if self.hide_target not in HIDE_TARGETS:
-            raise ValueError(f"parameter hide_target {self.hide_target!r} must be one of {HIDE_TARGETS}")
         if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
             raise ValueError(
                 f"command_latency ({self.command_latency} s) must be below command_timeout "
                 f"({self.command_timeout} s), or every lockstep command would arrive stale"
             )
-        if not _urdf().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
+        if not urdf_arm().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
             raise ValueError(
-                f"parameter q_start {list(self.q_start)} is outside the joint limits (each joint "
+                f"q_start {list(self.q_start)} is outside the joint limits (each joint "
                 f"must be within the joint limits minus limit_margin {self.limit_margin} rad)"
             )
         return self
-
-
-_URDF_KINEMATICS: list[ArmKinematics] = []
-
-
-def _urdf() -> ArmKinematics:
-    if not _URDF_KINEMATICS:
-        _URDF_KINEMATICS.append(ArmKinematics())
-    return _URDF_KINEMATICS[0]
 
 
 # --- outputs ---------------------------------------------------------------------------------------------
@@ -246,7 +231,9 @@ class Simulator:
         )
         kin = self.world.kinematics
         self.lower, self.upper = kin.lower, kin.upper
-        self.velocity_limits = np.asarray(c.velocity_limits, dtype=float)
+        self.velocity_limits = np.asarray(
+            kin.velocity_limits if c.velocity_limits is None else c.velocity_limits, float
+        )
         self.effort_limits = kin.effort_limits.copy()
         self.q_start = np.asarray(c.q_start, dtype=float)  # within the joint limits: checked by validate()
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)

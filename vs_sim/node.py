@@ -31,7 +31,6 @@ import time
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.duration import Duration
@@ -60,6 +59,7 @@ from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, declare_para
 from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
+from . import settings
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
 from .lockstep import (
     ActionKind,
@@ -73,7 +73,7 @@ from .lockstep import (
     RealtimePacer,
     StartGate,
 )
-from .params import SPECS, to_settings
+from .params import SPECS
 
 NODE_NAME = "vs_sim"
 FINISH_ACK_TIMEOUT_S = 5.0  # wall s: at the duration, wait this long at most for readers to acknowledge
@@ -86,8 +86,8 @@ MARKER_POSES_KEPT = 256
 class SimNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
-        values = declare_parameters(self, SPECS)
-        self.settings = s = to_settings(values)  # ValueError -> "refusing to start", exit code 2
+        values = declare_parameters(self, SPECS, settings.node_defaults())  # read-only: read once, here
+        self.settings = s = settings.build(values)  # ValueError -> "refusing to start", exit code 2
         self.sim = Simulator(s.config)
         self.lockstep = s.config.clock_mode == "lockstep"
         self.topic_marker = s.marker_source == "topic"
@@ -155,7 +155,6 @@ class SimNode(SuiteNode):
             self._pacer = RealtimePacer(self.sim.rate)
             self._deadline = Deadline(self, self._tick_realtime)  # armed at the next sample's or frame's wall time
         self.create_timer(STATS_PERIOD_S, self._log_progress, clock=steady)
-        self.add_on_set_parameters_callback(self._refuse_parameter_change)
 
         c = s.config
         self.get_logger().info(
@@ -525,12 +524,6 @@ class SimNode(SuiteNode):
     def _log_progress(self) -> None:
         if not self._stop.finished:
             self.get_logger().info(self._summary())
-
-    def _refuse_parameter_change(self, params) -> SetParametersResult:
-        names = [p.name for p in params if p.name != "use_sim_time"]
-        if not names:
-            return SetParametersResult(successful=True)
-        return SetParametersResult(successful=False, reason=f"vs-sim reads its parameters at start ({names})")
 
     def close(self) -> None:
         # after shutdown the node's /rosout publisher is gone: log through a plain logger

@@ -1,29 +1,21 @@
-"""Every parameter of ``vs-sim`` in one table: name, default, range, description (no rclpy).
+"""Every parameter of ``vs-sim`` in one table: name, default, range, description (no rclpy, no core).
 
-The single source of every parameter (see ``vs_interfaces.params``): ``core.SimConfig`` takes its
-defaults and ranges from here, the node declares exactly these (descriptions and ranges included) and turns
-them into a ``SimConfig`` plus the node-level settings with ``to_settings()``, which raises ``ValueError``
+The single source of every parameter (see ``vs_interfaces.params``): ``core.SimConfig`` (and the renderer's
+``ImageEffects``, ``MotionBlur``) take their defaults and ranges from here; the node declares exactly these
+(descriptions and ranges included) and builds its settings with ``settings.build``, which raises ``ValueError``
 naming the parameter ("refusing to start", exit code 2). The README's table is generated from ``SPECS``.
+A leaf: it imports nothing of vs_sim and no robot model (``velocity_limits`` defaults to the URDF's: the node
+fills it in).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
-
-import pinocchio as pin
+from typing import Any
 
 from vs_interfaces.camera import DISTORTION_MODELS, NO_DISTORTION
-from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, STEREO_BASELINE
-from vs_interfaces.kinematics import Q_E0, ArmKinematics
+from vs_interfaces.contract import CAMERA_FPS, CAMERA_HEIGHT, CAMERA_HFOV_DEG, CAMERA_WIDTH, Q_E0, STEREO_BASELINE
 from vs_interfaces.paper import E1_START_C_PSI_M
-from vs_interfaces.params import ParamSpec, check_values, spec_kwargs
-from vs_interfaces.se3 import quat_xyzw_to_se3
-
-from .amplifier import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
-
-if TYPE_CHECKING:
-    from .core import SimConfig
+from vs_interfaces.params import ParamSpec
 
 CLOCK_MODES = ("lockstep", "realtime")
 #: What ``hide_interval`` can hide: the whole marker (balls, rods, hub) or one ball.
@@ -43,8 +35,10 @@ REALISTIC: dict[str, Any] = {
 }
 REALISTIC_NOISE_STD = REALISTIC["image_noise_std"]
 REALISTIC_BRIGHTNESS_AMPLITUDE = REALISTIC["brightness_amplitude"]
-
-_URDF = ArmKinematics()
+#: The servo amplifier's gain scales (vs_sim.amplifier explains the values; tests/unit/test_sim_amplifier.py
+#: measures the step responses).
+DEFAULT_KP_SCALE = 0.35
+DEFAULT_KI_SCALE = 12.0
 
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -246,6 +240,7 @@ SPECS: tuple[ParamSpec, ...] = (
         0.0,
         1e7,
         lengths=(0, 2),
+        increasing=True,
     ),
     ParamSpec("hide_target", "marker", "what hide_interval hides: the whole marker or one ball", choices=HIDE_TARGETS),
     # --- the marker ------------------------------------------------------------------------------------
@@ -284,11 +279,12 @@ SPECS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec(
         "velocity_limits",
-        _URDF.velocity_limits.tolist(),
-        "joint velocity limits S1..W2 [rad/s]; commands are clamped to them",
+        None,
+        "joint velocity limits S1..W2 [rad/s], default the URDF's velocity limits; commands are clamped to them",
         1e-3,
         100.0,
         lengths=(7,),
+        kind="float_array",
     ),
     ParamSpec(
         "kp_scale",
@@ -313,75 +309,3 @@ SPECS: tuple[ParamSpec, ...] = (
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 DEFAULTS = {s.name: s.default for s in SPECS}
-
-
-@dataclass(frozen=True)
-class NodeSettings:
-    config: SimConfig
-    lockstep_timeout: float
-    lockstep_overlap: bool
-    startup_republish_period: float
-    startup_settle: float
-    startup_wait_for_nodes: tuple[str, ...]
-    startup_timeout: float
-    lockstep_hold_for_nodes: tuple[str, ...]
-    duration: float
-    marker_source: str
-    w_T_m: pin.SE3  # the still marker (marker_source:=param)
-    marker_from: str  # which parameter placed it
-
-
-def check(values: dict[str, Any]) -> dict[str, Any]:
-    """Check each value against its spec; ``ValueError`` names the parameter. Returns clean values."""
-    return check_values(SPECS, values)
-
-
-def to_settings(values: dict[str, Any]) -> NodeSettings:
-    from .core import SimConfig, marker_pose_from_start  # the core imports this table
-    from .render import ImageEffects, MotionBlur  # so does the renderer
-
-    v = dict(DEFAULTS)
-    v.update(check(values))
-    if v["realistic"]:
-        for name, value in REALISTIC.items():
-            tuple_valued = isinstance(value, tuple)
-            at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
-            if at_default:
-                v[name] = list(value) if tuple_valued else value
-    effects = ImageEffects(
-        **spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"]))
-    )
-    blur = MotionBlur(**spec_kwargs(MotionBlur, v))
-    config = SimConfig(
-        **spec_kwargs(SimConfig, v),
-        robot_visual=v["render_robot"] and v["marker_source"] == "topic",
-        effects=effects,
-        blur=blur,
-    ).validate()
-    if v["w_T_m"]:
-        w = v["w_T_m"]
-        try:
-            w_T_m = quat_xyzw_to_se3(w[:3], w[3:], name="parameter w_T_m")
-        except ValueError as exc:
-            raise ValueError(str(exc)) from None
-        marker_from = "w_T_m"
-    else:
-        try:
-            w_T_m = marker_pose_from_start(v["c_psi_m_at_start"], config.q_start, _URDF)
-        except ValueError as exc:
-            raise ValueError(f"parameter {exc}") from None
-        marker_from = "c_psi_m_at_start"
-    return NodeSettings(
-        config,
-        v["lockstep_timeout"],
-        bool(v["lockstep_overlap"]),
-        v["startup_republish_period"],
-        v["startup_settle"],
-        tuple(n for n in v["startup_wait_for_nodes"] if n),
-        v["startup_timeout"],
-        tuple(n for n in v["lockstep_hold_for_nodes"] if n),
-        v["duration"],
-        v["marker_source"],
-        w_T_m,
-        marker_from,
-    )

@@ -1,4 +1,6 @@
-"""The layering rules of pyproject.toml ([tool.importlinter]) fail the build when broken.
+"""The layering rules of pyproject.toml ([tool.importlinter]) fail the build when broken: between the packages,
+and inside each node package (the parameter table a leaf: a table that imports its package's core back, or a
+core that imports the settings, is a cycle).
 
 The suite's packages and pyproject.toml are copied into a temporary directory and the real checker
 (``lint-imports``, what ``make lint`` runs) is run on the copy twice: as it is (every contract kept), and with
@@ -21,19 +23,45 @@ pytestmark = pytest.mark.process
 REPO = Path(__file__).resolve().parents[2]
 LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 PACKAGES = sorted(p.name for p in REPO.glob("vs_*") if (p / "__init__.py").is_file())
-CONTRACTS = {
-    c["type"]: c["name"]
-    for c in tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
-}
+CONTRACTS = [
+    c["name"] for c in tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+]
+PACKAGES_CONTRACT = "Packages depend one way: contract <- nodes (independent) <- analysis <- bringup <- test harness"
+RCLPY_CONTRACT = "Pure cores import no rclpy (the node modules are the only ROS side)"
 
-#: (module, the added import, the contract type it breaks, the importer and imported its report names)
+
+def _inside(package: str) -> str:
+    return f"{package} inside: params <- cores <- settings <- node"
+
+
+#: (module, the added import, the contract it breaks, the importer and imported its report names)
 CASES = [
-    ("vs_servo.tuning_probe", "import vs_sim.core", "layers", "vs_servo", "vs_sim"),  # a node package imports another
-    ("vs_sim.world", "from vs_mobile_target import drive", "layers", "vs_sim", "vs_mobile_target"),
-    ("vs_interfaces.se3", "import vs_servo.control", "layers", "vs_interfaces", "vs_servo"),  # the contract imports up
-    ("vs_analysis.metrics", "from vs_bringup import run", "layers", "vs_analysis", "vs_bringup"),  # analysis -> bringup
-    ("vs_bringup.run", "import vs_testing.harness", "layers", "vs_bringup", "vs_testing"),  # runtime -> test harness
-    ("vs_servo.control", "import rclpy", "forbidden", "vs_servo.control", "rclpy"),  # a pure core imports rclpy
+    # a node package imports another
+    ("vs_servo.tuning_probe", "import vs_sim.core", PACKAGES_CONTRACT, "vs_servo", "vs_sim"),
+    ("vs_sim.world", "from vs_mobile_target import drive", PACKAGES_CONTRACT, "vs_sim", "vs_mobile_target"),
+    # the contract imports up; analysis -> bringup; runtime -> test harness
+    ("vs_interfaces.se3", "import vs_servo.control", PACKAGES_CONTRACT, "vs_interfaces", "vs_servo"),
+    ("vs_analysis.metrics", "from vs_bringup import run", PACKAGES_CONTRACT, "vs_analysis", "vs_bringup"),
+    ("vs_bringup.run", "import vs_testing.harness", PACKAGES_CONTRACT, "vs_bringup", "vs_testing"),
+    ("vs_servo.control", "import rclpy", RCLPY_CONTRACT, "vs_servo.control", "rclpy"),  # a pure core imports rclpy
+    # inside a node package: the table imports its core back (a cycle), a core imports the settings or the node
+    ("vs_sim.params", "import vs_sim.core", _inside("vs_sim"), "vs_sim.params", "vs_sim.core"),
+    (
+        "vs_recognition.params",
+        "from vs_recognition import mff",
+        _inside("vs_recognition"),
+        "vs_recognition.params",
+        "vs_recognition.mff",
+    ),
+    (
+        "vs_mobile_target.params",
+        "import vs_mobile_target.target",
+        _inside("vs_mobile_target"),
+        "vs_mobile_target.params",
+        "vs_mobile_target.target",
+    ),
+    ("vs_servo.control", "from vs_servo import settings", _inside("vs_servo"), "vs_servo.control", "vs_servo.settings"),
+    ("vs_sim.settings", "import vs_sim.node", _inside("vs_sim"), "vs_sim.settings", "vs_sim.node"),
 ]
 
 
@@ -61,7 +89,7 @@ def _add_import(root: Path, module: str, line: str) -> None:
 def broken_sections(stdout: str) -> dict[str, str]:
     """Each broken contract's part of the report (after "Broken contracts"), by contract name."""
     tail = stdout.partition("Broken contracts")[2]
-    headings = ((n, re.search(rf"^{re.escape(n)}\n-+$", tail, re.M)) for n in CONTRACTS.values())
+    headings = ((n, re.search(rf"^{re.escape(n)}\n-+$", tail, re.M)) for n in CONTRACTS)
     starts = sorted((m.start(), n) for n, m in headings if m)
     ends = [s for s, _ in starts[1:]] + [len(tail)]
     return {n: tail[s:e] for (s, n), e in zip(starts, ends, strict=True)}
@@ -79,17 +107,17 @@ def test_the_tree_keeps_every_contract(tmp_path):
     r = _lint(_copy(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     assert f"Contracts: {len(CONTRACTS)} kept, 0 broken." in r.stdout, r.stdout
+    assert PACKAGES_CONTRACT in CONTRACTS and RCLPY_CONTRACT in CONTRACTS
 
 
 def test_every_contract_has_a_case_that_breaks_it():
-    assert {kind for _m, _l, kind, *_ in CASES} == set(CONTRACTS)
+    assert {contract for _m, _l, contract, *_ in CASES} == set(CONTRACTS)
 
 
-@pytest.mark.parametrize("module, line, kind, importer, imported", CASES, ids=[f"{c[0]}:{c[1]}" for c in CASES])
-def test_a_broken_rule_fails_the_check(every_rule_broken, module, line, kind, importer, imported):
+@pytest.mark.parametrize("module, line, contract, importer, imported", CASES, ids=[f"{c[0]}:{c[1]}" for c in CASES])
+def test_a_broken_rule_fails_the_check(every_rule_broken, module, line, contract, importer, imported):
     r = every_rule_broken
     assert r.returncode != 0, f"lint-imports passed with the deliberate violations:\n{r.stdout}"
-    contract = CONTRACTS[kind]
     assert f"{contract} BROKEN" in r.stdout, r.stdout
     section = broken_sections(r.stdout).get(contract, "")
     # the contract's report has a paragraph for this importer, and its first chain starts at the added import

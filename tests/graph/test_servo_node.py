@@ -18,6 +18,7 @@ from vs_interfaces.contract import FRAME_CAMERA, JOINT_NAMES, TOPICS, qos
 from vs_interfaces.conversions import arrays_to_joint_state, ns_to_stamp, pose_to_se3, se3_to_pose, stamp_to_ns
 from vs_interfaces.kinematics import ArmKinematics
 from vs_interfaces.paper import E1_START_C_PSI_M
+from vs_interfaces.params import resolve
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams, StatusCode
 from vs_servo.goals import ConstantGoal
@@ -112,7 +113,7 @@ class Rig:
 
 
 def expected(kin, q, c_psi_m=E1_START, goal=P.E1_GOAL_C_PSI_M):
-    values = P.validate(P.DEFAULTS)
+    values = resolve(P.SPECS, {})
     c = ServoController(ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), kin.w_J_c)
     return c.step(se3.psi_to_se3(c_psi_m), 1.0, ConstantGoal(goal).sample(0.0), q, kin.w_T_c(q).rotation, kin.w_J_c(q))
 

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from vs_interfaces.kinematics import ArmKinematics
+from vs_interfaces.params import resolve
 from vs_servo import params as P
 from vs_servo.control import ServoController, ServoParams
 
@@ -27,7 +28,7 @@ def params(**kw: Any) -> ServoParams:
 
 def controller(kin: ArmKinematics, **kw: Any) -> ServoController:
     """The controller of vs-servo's default parameters (``kw``: parameter overrides) on the PA-10."""
-    values = dict(P.validate(P.DEFAULTS), **kw)
+    values = resolve(P.SPECS, kw)
     return ServoController(
         ServoParams.from_values(values, kin.lower, kin.upper, kin.velocity_limits), jacobian_fn=kin.w_J_c
     )

@@ -66,20 +66,21 @@ def test_a_box_around_the_truth_is_the_start_s_true_psi_plus_minus_the_half_widt
 
     from vs_interfaces.se3 import psi_to_se3
     from vs_recognition import params as rec_params
+    from vs_recognition import settings as rec_settings
 
     psi = np.array([-0.02, 0.03, 0.95, 0.07, -0.12, 0.07])
     p = bench_fresh_ga.config_params("paper_box_near2", psi_to_se3(psi))
     assert "box_around_truth" not in p and "box_around_truth" in bench_fresh_ga.CONFIGS["paper_box_near2"]
     np.testing.assert_allclose(p["box_min"], psi - [0.1, 0.1, 0.16, 0.2, 0.2, 0.2], atol=1e-6)
     np.testing.assert_allclose(p["box_max"], psi + [0.1, 0.1, 0.16, 0.2, 0.2, 0.2], atol=1e-6)
-    settings = rec_params.to_settings({**p, "seed": 1})  # a valid vs-recognition configuration
+    settings = rec_settings.build({**p, "seed": 1})  # a valid vs-recognition configuration
     np.testing.assert_allclose(settings.ga.box_min, p["box_min"])
     assert bench_fresh_ga.config_params("paper", pin.SE3.Identity()) == {"ga_preset": "paper"}
     start = bench_fresh_ga.config_params("paper_start_near", psi_to_se3(psi))
     assert start["initial_population"] == "start" and "box_min" not in start  # the whole box is kept
     np.testing.assert_allclose(start["start_c_psi_m"], psi, atol=1e-6)
-    ga = rec_params.to_settings({**start, "seed": 1}).ga
-    assert ga.box_min == rec_params.to_settings({"seed": 1}).ga.box_min
+    ga = rec_settings.build({**start, "seed": 1}).ga
+    assert ga.box_min == rec_settings.build({"seed": 1}).ga.box_min
     assert list(ga.start_half_width) == list(rec_params.DEFAULTS["start_half_width"])
     for name in ("paper_box_near", "paper_box_near4", "paper_start_near4", "paper_low_pressure", "paper_one_gene"):
-        rec_params.to_settings({**bench_fresh_ga.config_params(name, psi_to_se3(psi)), "seed": 1})
+        rec_settings.build({**bench_fresh_ga.config_params(name, psi_to_se3(psi)), "seed": 1})

@@ -170,7 +170,7 @@ def test_preset_values_and_combinations_are_checked_naming_their_origin(tmp_path
     with pytest.raises(
         sc.ScenarioError,
         match=r"^--set nodes.sim.params.physics_rate=1000 / scenario file .*: "
-        r"nodes.sim \(vs-sim\): camera_fps 30.0 Hz must divide",
+        r"nodes.sim \(vs-sim\): parameter camera_fps 30.0 Hz must divide",
     ):
         sc.load("e1_step", sets=["nodes.sim.params.physics_rate=1000"])  # each value fine, the pair is not
     assert sc.load("e2_dynamic", preset="paper")["nodes"]["sim"]["params"]["realistic"] is True
@@ -254,12 +254,65 @@ def test_checking_a_scenario_imports_no_rclpy():
     assert r.returncode == 0, r.stderr
 
 
-def test_the_gas_stated_start_must_be_where_the_sim_places_the_marker():
+@pytest.mark.process
+def test_the_tables_and_their_check_import_no_robot_model():
+    """Importing the scenario checker and every node's table, and checking every built-in scenario against the
+    tables, loads no Pinocchio and reads no URDF: the tables are leaves (only ``settings.build``, the node's own
+    conversion, builds the cores)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, builtins; from pathlib import Path\n"
+        "opened = []; real_open = builtins.open\n"
+        "def spy(f, *a, **k):\n"
+        "    opened.append(str(f)); return real_open(f, *a, **k)\n"
+        "builtins.open = spy\n"
+        "from vs_bringup import scenario as sc\n"
+        "for exe in sc.PACKAGES: sc.param_table(exe)\n"
+        "for n in sc.builtin_names():\n"
+        "    s = sc.validate(__import__('yaml').safe_load(Path(sc.resolve_path(n)).read_text()), n)\n"
+        "    sc.check_start_pose(s); sc.check_node_tables(s)\n"
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('pinocchio', 'pybullet', 'rclpy')]\n"
+        "assert not bad, bad\n"
+        "assert not [f for f in opened if f.endswith('.urdf')], opened\n"
+        "nodes = ('vs_sim', 'vs_servo', 'vs_recognition', 'vs_mobile_target')\n"
+        "own = [m for m in sys.modules if m.split('.')[0] in nodes and m.split('.')[-1] not in ('params', *nodes)]\n"
+        "assert not own, own  # only the tables of the node packages\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+
+
+def test_the_start_pose_is_stated_once_and_reaches_both_nodes():
     s = sc.load("e1_step", preset="paper_start")
     assert sc.node_params(s, "recognition")["start_c_psi_m"] == sc.node_params(s, "sim")["c_psi_m_at_start"]
-    moved = "nodes.sim.params.c_psi_m_at_start=[0.0, 0.0, 1.2, 0.0, 0.0, 0.0]"
-    with pytest.raises(sc.ScenarioError, match="is not where the sim places the marker"):
-        sc.load("e1_step", preset="paper_start", sets=[moved])
-    both = [moved, "nodes.recognition.params.start_c_psi_m=[0.0, 0.0, 1.2, 0.0, 0.0, 0.0]"]
-    assert sc.node_params(sc.load("e1_step", preset="paper_start", sets=both), "recognition")["start_c_psi_m"]
-    sc.load("e1_step", preset="paper", sets=[moved])  # only a GA that starts round the pose needs it to agree
+    assert sc.node_params(s, "sim")["c_psi_m_at_start"] == s["start_c_psi_m"]
+    moved = [0.0, 0.0, 1.2, 0.0, 0.0, 0.0]
+    s = sc.load("e1_step", preset="paper_start", sets=[f"start_c_psi_m={moved}"])  # moves the marker and the GA
+    assert sc.node_params(s, "sim")["c_psi_m_at_start"] == moved == sc.node_params(s, "recognition")["start_c_psi_m"]
+    for key in ("nodes.sim.params.c_psi_m_at_start", "nodes.recognition.params.start_c_psi_m"):
+        with pytest.raises(
+            sc.ScenarioError, match=rf"^--set {key}=.*would be replaced by the scenario's 'start_c_psi_m'"
+        ):
+            sc.load("e1_step", preset="paper", sets=[f"{key}={moved}"])
+    with pytest.raises(
+        sc.ScenarioError, match=r"^--set start_c_psi_m=.*: key 'start_c_psi_m': parameter start_c_psi_m"
+    ):
+        sc.load("e1_step", sets=["start_c_psi_m=[0.0, 0.0, 12.0, 0.0, 0.0, 0.0]"])  # outside the recogniser's range
+    with pytest.raises(sc.ScenarioError, match="key 'start_c_psi_m' must be the start pose"):
+        sc.load("e1_step", sets=["start_c_psi_m=[0.0, 0.0, 1.2]"])
+    assert "start_c_psi_m" not in sc.node_params(sc.load("e3_moving_target"), "sim")  # E3 states none
+
+
+@pytest.mark.parametrize(
+    "value,mode", [(True, "hand"), ("true", "hand"), ("on", "hand"), (False, "off"), ("false", "off")]
+)
+def test_the_scenario_mff_takes_the_recognisers_aliases(value, mode):
+    from vs_recognition.params import MFF_ALIASES
+
+    assert MFF_ALIASES[value] == mode
+    s = sc.load("e1_step", sets=[f"mff='{value}'" if isinstance(value, str) else f"mff={str(value).lower()}"])
+    assert s["mff"] == mode == sc.node_params(s, "recognition")["mff"]
+    with pytest.raises(sc.ScenarioError, match="key 'mff' = 'hands' is unknown"):
+        sc.load("e1_step", sets=["mff=hands"])

@@ -172,11 +172,11 @@ def test_circle_profile_stays_on_its_circle_tangentially(radius, speed):
     "kw,match",
     [
         ({"name": "spin"}, "profile = 'spin' is unknown"),  # the table's choices
-        ({"turn_period": -1.0}, r"turn_period = -1 is outside \[0"),  # the table's range
-        ({"turn_period": 0.0}, "turn_period must be > 0"),
+        ({"turn_period": -1.0}, r"turn_period = -1 is outside \(0"),  # the table's range (0 excluded)
+        ({"turn_period": 0.0}, r"turn_period = 0 is outside \(0"),
         ({"start_delay": -0.1}, "start_delay"),
         ({"line_speed": 0.0}, "line_speed"),
-        ({"line_distance": 0.0}, "line_distance"),
+        ({"line_distance": 0.0}, "line_distance must not be 0"),
         ({"line_accel": 0.0}, "line_accel"),
         ({"circle_radius": 0.0}, "circle_radius"),
         ({"circle_speed": 0.0}, "circle_speed"),

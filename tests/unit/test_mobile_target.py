@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vs_interfaces.contract import R_T_M, W_T_E0
-from vs_mobile_target import params
+from vs_mobile_target import settings as target_settings
 from vs_mobile_target.profiles import ProfileSpec, reference
 from vs_mobile_target.target import NS_PER_S, MobileTarget, MobileTargetConfig, TargetStatus, heading_errors
 
@@ -176,21 +176,22 @@ def test_bad_times_are_refused_and_change_nothing(make):
 
 
 def test_parameter_table_gives_the_e3_defaults_and_refuses_bad_values():
-    cfg = params.to_config({})
+    cfg = target_settings.build({}).config
     assert cfg.profile.name == "still" and cfg.initial_x == 1.938
     assert cfg.profile.turn_amplitude == pytest.approx(math.radians(8.0)) and cfg.profile.turn_period == 40.0
-    assert params.to_config({"turn_period": 20, "profile": "turn"}).profile.turn_period == 20.0  # int ok
+    assert target_settings.build({"turn_period": 20, "profile": "turn"}).config.profile.turn_period == 20.0  # int ok
     bad = [
         ({"profile": "zigzag"}, "profile = 'zigzag' is unknown"),
         ({"turn_period": -1.0}, "turn_period"),
-        ({"turn_period": 0.0}, "turn_period must be > 0"),
+        ({"turn_period": 0.0}, r"turn_period = 0 is outside \(0, 1e\+06\]"),
         ({"turn_period": "40"}, "turn_period must be a number"),
         ({"initial_x": float("nan")}, "initial_x must be finite"),
-        ({"physics_rate": 1200.5}, "whole number of Hz"),
-        ({"control_rate": 700.0}, "must divide"),
+        ({"physics_rate": 1200.5}, "physics_rate must be a whole number"),
+        ({"control_rate": 700.0}, "control_rate .* must divide"),
         ({"line_speed": 0.0}, "line_speed"),
-        ({"no_such": 1.0}, "unknown parameter"),
+        ({"no_such": 1.0}, "no_such is unknown"),
+        ({"line_distance": 0.0}, "line_distance must not be 0"),
     ]
     for values, match in bad:
-        with pytest.raises(ValueError, match=match):
-            params.to_config(values)
+        with pytest.raises(ValueError, match=f"^parameter {match}"):
+            target_settings.build(values)

@@ -26,8 +26,7 @@ def _default(specs, name):
 
 def test_e1_scenario_uses_the_papers_start_and_goal():
     s = _yaml("e1_step")
-    np.testing.assert_allclose(s["nodes"]["sim"]["params"]["c_psi_m_at_start"], paper.E1_START_C_PSI_M)
-    np.testing.assert_allclose(s["nodes"]["recognition"]["params"]["start_c_psi_m"], paper.E1_START_C_PSI_M)
+    np.testing.assert_allclose(s["start_c_psi_m"], paper.E1_START_C_PSI_M)  # stated once: vs-run passes it on
     np.testing.assert_allclose(s["goal"]["c_psi_m"], paper.E1_GOAL_C_PSI_M)
     np.testing.assert_allclose(s["nodes"]["servo"]["params"]["goal_c_psi_m"], paper.E1_GOAL_C_PSI_M)
     assert s["paper"]["settling_s"] == {k: pytest.approx(v) for k, v in paper.E1_SETTLING_S.items()}
@@ -46,8 +45,7 @@ def test_e2_scenario_is_eq19():
     assert servo["sinusoid_y"] == paper.E2_SINUSOID_Y == s["goal"]["y"]
     assert servo["sinusoid_z"] == paper.E2_SINUSOID_Z == s["goal"]["z"]
     assert servo["sinusoid_period"] in paper.E2_PERIODS_S and s["goal"]["period"] == servo["sinusoid_period"]
-    np.testing.assert_allclose(s["nodes"]["sim"]["params"]["c_psi_m_at_start"], paper.E2_START_C_PSI_M)
-    np.testing.assert_allclose(s["nodes"]["recognition"]["params"]["start_c_psi_m"], paper.E2_START_C_PSI_M)
+    np.testing.assert_allclose(s["start_c_psi_m"], paper.E2_START_C_PSI_M)  # stated once: vs-run passes it on
 
 
 def test_e3_scenario_is_eq21_with_the_documented_placement():

@@ -118,7 +118,7 @@ def test_core_configs_take_every_parameter_they_hold_from_the_table(cls, module,
 
 
 def test_start_delay_is_the_same_for_the_core_and_the_node():
-    from vs_mobile_target import params
+    from vs_mobile_target import params, settings
     from vs_mobile_target.profiles import ProfileSpec
 
-    assert ProfileSpec().start_delay == params.DEFAULTS["start_delay"] == params.to_config({}).profile.start_delay
+    assert ProfileSpec().start_delay == params.DEFAULTS["start_delay"] == settings.build({}).config.profile.start_delay

@@ -119,11 +119,11 @@ def test_pivot_mutation_keeps_the_pivot_ball_in_place():
     [
         ({"population": 1}, "population"),
         ({"elite": 100}, "elite"),
-        ({"box_min": (0, 0, 0.1, 0, 0, 0)}, "box_min z"),
+        ({"box_min": (0, 0, 0.1, 0, 0, 0)}, r"box_min\[2\] = 0.1 is outside \(0.2, 10.0\]"),
         ({"box_max": (1, 1, 1, 1, 1, 1)}, "box"),
         ({"sigma_min": 0.5}, "sigma"),
         ({"crossover_rate": 1.5}, "crossover_rate"),
-        ({"initial_population": "start"}, "needs start_c_psi_m"),
+        ({"initial_population": "start"}, "start_c_psi_m must be the stated start pose"),
         ({"initial_population": "start", "start_c_psi_m": (0, 0, 3.0, 0, 0, 0)}, "outside the search box"),
     ],
 )

@@ -1,15 +1,16 @@
-"""vs_recognition.params: the node's parameter table turns into validated core configurations; a bad
-value is refused with a message naming the parameter."""
+"""vs_recognition.settings.build: the node's parameter table turns into validated core configurations; a bad
+value is refused with a message naming the parameter ("parameter <name> ...")."""
 
 import pytest
 
 from vs_recognition.fitness import FitnessConfig
 from vs_recognition.ga import GAConfig
-from vs_recognition.params import DEFAULTS, SPECS, markdown_table, to_settings
+from vs_recognition.params import DEFAULTS, SPECS, markdown_table
+from vs_recognition.settings import build
 
 
 def test_defaults_are_the_cores_defaults():
-    s = to_settings({})
+    s = build({})
     assert s.ga == GAConfig() and s.fitness == FitnessConfig()
     assert s.estimator == "ga" and s.mff == "hand" and s.mff_velocity == "previous"
     assert all(spec.description for spec in SPECS) and len(DEFAULTS) == len(SPECS)
@@ -17,7 +18,7 @@ def test_defaults_are_the_cores_defaults():
 
 
 def test_values_reach_the_configurations():
-    s = to_settings(
+    s = build(
         {
             "population": 200,
             "seed": 9,
@@ -38,11 +39,11 @@ def test_values_reach_the_configurations():
     [(True, "hand"), (False, "off"), ("on", "hand"), ("off", "off"), ("hand", "hand"), ("hand_target", "hand_target")],
 )
 def test_mff_modes_and_their_boolean_aliases(value, mode):
-    assert to_settings({"mff": value}).mff == mode
+    assert build({"mff": value}).mff == mode
 
 
 def test_target_motion_parameters_reach_the_filter():
-    s = to_settings({"target_q_linear": 1e-3, "target_sigma_position": 0.005, "target_min_updates": 3})
+    s = build({"target_q_linear": 1e-3, "target_sigma_position": 0.005, "target_min_updates": 3})
     assert s.target.q_linear == 1e-3 and s.target.sigma_position == 0.005 and s.target.min_updates == 3
 
 
@@ -59,10 +60,14 @@ def test_target_motion_parameters_reach_the_filter():
         ({"elite": 100}, "elite"),
         ({"box_min": [0.5, 0, 0.7, 0, 0, 0]}, "box"),
         ({"inner_radii": [0.9, 0.5]}, "inner_radii"),
-        ({"no_such": 1}, "unknown parameter"),
+        ({"no_such": 1}, "no_such is unknown"),
+        ({"box_min": [0, 0, 0.2, 0, 0, 0]}, r"box_min\[2\] = 0.2 is outside \(0.2, 10.0\]"),
+        ({"box_max": [0.3, 0.3, 1.6, 1.0, 0.3, 0.3]}, r"box_max\[3\] = 1 is outside \(-1.0, 1.0\)"),
+        ({"hinge_match": [0.7, 0.3]}, "hinge_match .* must increase"),
         ({"valid_threshold": 2.0}, "valid_threshold"),
     ],
 )
 def test_bad_values_are_refused_naming_the_parameter(values, text):
-    with pytest.raises(ValueError, match=text):
-        to_settings(values)
+    with pytest.raises(ValueError, match=text) as e:
+        build(values)
+    assert str(e.value).startswith("parameter "), e.value

@@ -9,18 +9,18 @@ from vs_interfaces.camera import Pinhole, StereoRig
 from vs_recognition import presets
 from vs_recognition.fitness import Fitness, FitnessConfig
 from vs_recognition.ga import GAConfig, OneStepGA
-from vs_recognition.params import to_settings
 from vs_recognition.recogniser import Recogniser
+from vs_recognition.settings import build
 
 
 def test_suite_is_the_default_and_unchanged():
-    s = to_settings({})
+    s = build({})
     assert s.ga_preset == "suite" and s.ga == GAConfig() and s.fitness == FitnessConfig()
     assert sorted(presets.uses_image_extras(s.ga, s.fitness)) == sorted(presets.PAPER_OFF)
 
 
 def test_paper_turns_every_extra_off_and_keeps_the_plain_operators():
-    s = to_settings({"ga_preset": "paper", "seed": 3, "population": 60})
+    s = build({"ga_preset": "paper", "seed": 3, "population": 60})
     assert presets.uses_image_extras(s.ga, s.fitness) == []
     assert (s.ga.pivot_rate, s.ga.ray_rate, s.ga.hinge_sweep, s.ga.reseed_fraction, s.ga.restart_patience) == (
         0.0,
@@ -51,7 +51,7 @@ def test_paper_turns_every_extra_off_and_keeps_the_plain_operators():
 )
 def test_unknown_preset_or_a_contradicting_extra_is_refused(values, text):
     with pytest.raises(ValueError, match=text):
-        to_settings(values)
+        build(values)
 
 
 def _forbid(monkeypatch, cls, name):

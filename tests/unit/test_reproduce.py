@@ -52,7 +52,7 @@ def _exe(s: dict, exe: str) -> dict:
 
 
 def test_every_condition_is_a_valid_scenario_with_its_method(tmp_path):
-    from vs_recognition import params as rec_params
+    from vs_recognition import settings as rec_settings
 
     for c in rp.conditions(["paper", "suite", "paper_start"]):
         s = _load(c.argv(2, tmp_path / "x"))  # validates every node parameter against its SPECS
@@ -60,7 +60,7 @@ def test_every_condition_is_a_valid_scenario_with_its_method(tmp_path):
         assert _exe(s, "vs-sim")["realistic"] is True  # both presets: the realistic cameras
         rec = _exe(s, "vs-recognition")
         assert rec["ga_preset"] == c.preset.removesuffix("_start")
-        ga = rec_params.to_settings(rec).ga  # the node's own checks across parameters
+        ga = rec_settings.build(rec).ga  # the node's own checks across parameters
         if c.preset == "paper_start":
             assert ga.initial_population == "start"
             np.testing.assert_allclose(ga.start_c_psi_m, _exe(s, "vs-sim")["c_psi_m_at_start"])

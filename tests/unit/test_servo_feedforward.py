@@ -15,7 +15,7 @@ from servo_setup import controller
 from vs_analysis.kinematic_loop import KinematicLoop, world_marker_for
 from vs_interfaces import se3
 from vs_interfaces.contract import R_T_M
-from vs_servo import params as P
+from vs_servo import settings
 from vs_servo.control import ServoParams, goal_feedforward, target_feedforward
 from vs_servo.goals import ConstantGoal, GoalSample, SinusoidGoal
 
@@ -127,7 +127,7 @@ def test_non_finite_target_twist_stops(kin):
 
 def test_unknown_feedforward_mode_is_refused_naming_it(kin):
     with pytest.raises(ValueError, match="feedforward"):
-        P.validate({"feedforward": "psychic"})
+        settings.build({"feedforward": "psychic"})
     with pytest.raises(ValueError, match="feedforward = 'psychic' must be one of"):
         ServoParams(q_lower=kin.lower, q_upper=kin.upper, q_dot_max=kin.velocity_limits, feedforward="psychic")
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from vs_interfaces import se3
-from vs_servo import params
+from vs_servo import params, settings
 from vs_servo.goals import ConstantGoal, SinusoidGoal, TopicGoal, make_goal
 
 
@@ -49,21 +49,21 @@ def test_topic_goal_waits_then_holds_the_latest_with_a_finite_difference_rate():
     assert not g.sample(5.0).cd_T_m_dot.any()
 
 
-def test_parameter_table_validates():
-    clean = params.validate(params.DEFAULTS)
-    assert clean["goal_c_psi_m"] == list(params.E1_GOAL_C_PSI_M)
-    with pytest.raises(ValueError, match="k_pp"):
-        params.validate({"k_pp": -0.1})
-    with pytest.raises(ValueError, match="goal_mode"):
-        params.validate({"goal_mode": "circle"})
-    with pytest.raises(ValueError, match="goal_c_psi_m needs 6"):
-        params.validate({"goal_c_psi_m": [0.0, 0.9]})
-    with pytest.raises(ValueError, match="finite"):
-        params.validate({"damping": float("nan")})
-    with pytest.raises(ValueError, match="singularity_stop"):
-        params.validate({"singularity_slowdown": 20.0, "singularity_stop": 18.0})
-    with pytest.raises(ValueError, match="unknown"):
-        params.validate({"k_pd": 1.0})
+def test_settings_are_built_from_the_table_with_one_error_format():
+    s = settings.build({})
+    assert s.values["goal_c_psi_m"] == list(params.E1_GOAL_C_PSI_M) and s.params.k_pp == params.DEFAULTS["k_pp"]
+    np.testing.assert_allclose(s.goal.cd_T_m.translation, params.E1_GOAL_C_PSI_M[:3])
+    for values, match in [
+        ({"k_pp": -0.1}, "k_pp"),
+        ({"goal_mode": "circle"}, "goal_mode"),
+        ({"goal_c_psi_m": [0.0, 0.9]}, "goal_c_psi_m needs 6"),
+        ({"damping": float("nan")}, "damping must be finite"),
+        ({"null_space_activation": 1.0}, r"null_space_activation = 1.0 is outside \[0.0, 1.0\)"),
+        ({"singularity_slowdown": 20.0, "singularity_stop": 18.0}, "singularity_stop .* greater than"),
+        ({"k_pd": 1.0}, "k_pd is unknown"),
+    ]:
+        with pytest.raises(ValueError, match=rf"^parameter {match}"):
+            settings.build(values)
     for spec in params.SPECS:
         assert spec.description and spec.name in params.DEFAULTS
 

@@ -5,16 +5,9 @@ import pinocchio as pin
 import pytest
 
 from vs_interfaces.kinematics import ARMATURE, Q_E0, ArmKinematics
-from vs_sim.amplifier import (
-    DEFAULT_KI_SCALE,
-    DEFAULT_KP_SCALE,
-    K_SI_TABLE,
-    K_SP_TABLE,
-    MotorModel,
-    ServoAmplifier,
-    scaled_gains,
-)
+from vs_sim.amplifier import K_SI_TABLE, K_SP_TABLE, MotorModel, ServoAmplifier, scaled_gains
 from vs_sim.core import SimConfig, Simulator
+from vs_sim.params import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 
 CAPS = np.array([200.0, 200, 80, 80, 15, 15, 10])
 

@@ -1,18 +1,19 @@
-"""vs_sim.params: the node's parameter table -> SimConfig, with clear refusals."""
+"""vs_sim.settings.build: the node's parameter table -> SimConfig and the node's settings, with clear refusals
+(every one "parameter <name> ...")."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from vs_interfaces.contract import W_T_E0
-from vs_interfaces.kinematics import Q_E0
+from vs_interfaces.contract import Q_E0, W_T_E0
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_interfaces.se3 import se3_to_psi
-from vs_sim.params import DEFAULTS, REALISTIC_BRIGHTNESS_AMPLITUDE, REALISTIC_NOISE_STD, SPECS, to_settings
+from vs_sim.params import DEFAULTS, REALISTIC_BRIGHTNESS_AMPLITUDE, REALISTIC_NOISE_STD, SPECS
+from vs_sim.settings import build
 
 
 def test_defaults():
-    s = to_settings({})
+    s = build({})
     c = s.config
     assert c.clock_mode == "lockstep" and c.physics_rate == 1200 and c.camera_fps == 30
     assert c.command_latency == 0.030 and c.command_timeout == 0.100
@@ -25,12 +26,12 @@ def test_defaults():
 
 
 def test_w_T_m_wins_and_realistic_preset():
-    s = to_settings({"w_T_m": [2.0, 0.1, 0.5, 0.0, 0.0, 0.0, 1.0], "realistic": True})
+    s = build({"w_T_m": [2.0, 0.1, 0.5, 0.0, 0.0, 0.0, 1.0], "realistic": True})
     assert s.marker_from == "w_T_m"
     np.testing.assert_allclose(s.w_T_m.translation, [2.0, 0.1, 0.5])
     assert s.config.effects.noise_std == REALISTIC_NOISE_STD
     assert s.config.effects.brightness_amplitude == REALISTIC_BRIGHTNESS_AMPLITUDE
-    s = to_settings({"realistic": True, "image_noise_std": 5.0})
+    s = build({"realistic": True, "image_noise_std": 5.0})
     assert s.config.effects.noise_std == 5.0
 
 
@@ -58,24 +59,25 @@ def test_w_T_m_wins_and_realistic_preset():
         ({"velocity_limits": [1.0, float("nan"), 1, 1, 1, 1, 1]}, "must be finite"),
         ({"gravity": "yes"}, "true or false"),
         ({"command_latency": 0.2}, "below command_timeout"),
-        ({"bogus": 1}, "unknown parameter"),
+        ({"bogus": 1}, "bogus is unknown"),
     ],
 )
 def test_refusals_name_the_parameter(values, message):
-    with pytest.raises(ValueError, match=message):
-        to_settings(values)
+    with pytest.raises(ValueError, match=message) as e:
+        build(values)
+    assert str(e.value).startswith("parameter "), e.value
 
 
 def test_realistic_turns_on_every_camera_imperfection():
     from vs_sim.params import REALISTIC
 
-    c = to_settings({"realistic": True}).config
+    c = build({"realistic": True}).config
     assert c.blur.exposure == pytest.approx(1 / 60) and c.distortion == REALISTIC["distortion_coeffs"]
     e = c.effects
     assert e.noise_std > 0 and e.shot_noise > 0 and e.brightness_amplitude > 0
     assert e.camera_gains == ((1.0, 1.0, 1.0), REALISTIC["right_camera_gain"])
     # each one alone, with its own value, overrides the preset; off by default
-    c = to_settings({"realistic": True, "exposure_time": 0.005, "distortion_coeffs": [0.01, 0, 0, 0, 0]}).config
+    c = build({"realistic": True, "exposure_time": 0.005, "distortion_coeffs": [0.01, 0, 0, 0, 0]}).config
     assert c.blur.exposure == 0.005 and c.distortion == (0.01, 0, 0, 0, 0)
-    c = to_settings({}).config
+    c = build({}).config
     assert not c.blur.active and not any(c.distortion) and not c.effects.active and not c.hide_interval

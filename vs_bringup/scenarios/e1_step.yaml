@@ -9,6 +9,10 @@ duration: 20.0
 clock_mode: lockstep
 seed: 1
 mff: hand
+# the stated start pose ᶜψ_M(0), once: vs-run gives it to the sim (the still marker is placed so that the start
+# hand pose sees it there: c_psi_m_at_start) and to the recogniser (start_c_psi_m: its GA's first population with
+# initial_population start, vs-run --preset paper_start; the other presets' GA starts over the whole search box)
+start_c_psi_m: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
 goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
 record: {images: all}
 nodes:
@@ -16,7 +20,6 @@ nodes:
     executable: vs-sim
     params:
       marker_source: param
-      c_psi_m_at_start: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
       # ʷT_E0 (Eq. 15) moved 0.25 m towards the base along x_W: from the printed ʷT_E0 the goal camera pose
       # is out of the PA-10's reach. The shift changes the posture (elbow 112.6 deg instead of 70.3 deg) and
       # keeps the Jacobian's condition number near 10 all the way to the goal: docs/DEVIATIONS.md (generated
@@ -27,9 +30,6 @@ nodes:
     executable: vs-recognition
     params:
       markers: true  # /recognition/markers for Foxglove / RViz (model, GA population, MFF prediction)
-      # the stated start pose (the sim's c_psi_m_at_start, the paper's): used only by initial_population start
-      # (vs-run --preset paper_start); the other presets' GA starts over the whole search box
-      start_c_psi_m: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
   servo:
     executable: vs-servo
     params:

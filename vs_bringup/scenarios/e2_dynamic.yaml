@@ -8,6 +8,9 @@ duration: 60.0
 clock_mode: lockstep
 seed: 1
 mff: hand
+# the stated start pose ᶜψ_M(0), once: vs-run gives it to the sim (c_psi_m_at_start: where the still marker is
+# placed) and to the recogniser (start_c_psi_m: used only by initial_population start, vs-run --preset paper_start)
+start_c_psi_m: [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]
 goal: {mode: sinusoid, amplitude: 0.1, period: 40.0, y: 0.070, z: 1.300}
 record: {images: all}
 nodes:
@@ -15,14 +18,10 @@ nodes:
     executable: vs-sim
     params:
       marker_source: param
-      c_psi_m_at_start: [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]
   recognition:
     executable: vs-recognition
     params:
       markers: true  # /recognition/markers for Foxglove / RViz (model, GA population, MFF prediction)
-      # the stated start pose (the sim's c_psi_m_at_start, the paper's): used only by initial_population start
-      # (vs-run --preset paper_start); the other presets' GA starts over the whole search box
-      start_c_psi_m: [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]
   servo:
     executable: vs-servo
     params:
