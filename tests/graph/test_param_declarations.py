@@ -34,9 +34,11 @@ def test_declarations_carry_description_constraints_and_range(make_node):
 
     node = make_node("k_pp:=2", "image_width:=64.0")  # an int for a float, a float for an int: accepted
     servo = declare_parameters(node, SERVO, {"joint_velocity_limits": [1.0] * 7})
+    assert node.get_parameter("joint_velocity_limits").value == [1.0] * 7  # a default the node fills in
     assert servo["k_pp"] == 2 and set(servo) == {s.name for s in SERVO}
     d = node.describe_parameter("k_pp")
     assert "K_Pp of Eq. (10)" in d.description and d.additional_constraints == "in [0.0, 20.0]"
+    assert d.read_only  # read once, at start: rclpy refuses a later set (tests/graph/test_read_only_params.py)
     assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.0, 20.0)
     assert node.describe_parameter("goal_mode").additional_constraints == "one of constant, sinusoid, topic"
     other = make_node("image_width:=64.0")

@@ -122,3 +122,47 @@ def test_start_delay_is_the_same_for_the_core_and_the_node():
     from vs_mobile_target.profiles import ProfileSpec
 
     assert ProfileSpec().start_delay == params.DEFAULTS["start_delay"] == settings.build({}).config.profile.start_delay
+
+
+def test_a_spec_states_the_checks_of_one_value():
+    from vs_interfaces.params import check_value
+
+    gain = ParamSpec("gain", 1.0, "a gain", 0.0, 5.0, exclusive_min=True)
+    assert gain.constraints == "in (0.0, 5.0]" and check_value(gain, 5) == 5.0
+    with pytest.raises(ValueError, match=r"^parameter gain = 0.0 is outside \(0.0, 5.0\]"):
+        check_value(gain, 0.0)
+    with pytest.raises(ValueError, match=r"^parameter gain = 0 is outside \(0, 5\]"):
+        check_value(gain, 0.0, strict=True)
+    signed = ParamSpec("distance", 0.3, "signed", -1.0, 1.0, nonzero=True)
+    assert signed.constraints == "in [-1.0, 1.0]; not 0" and check_value(signed, -0.5) == -0.5
+    with pytest.raises(ValueError, match="^parameter distance must not be 0"):
+        check_value(signed, 0)
+    rate = ParamSpec("rate", 100.0, "Hz", 1.0, 1e3, whole=True)
+    assert check_value(rate, 200) == 200.0 and isinstance(check_value(rate, 200), float)
+    with pytest.raises(ValueError, match="^parameter rate must be a whole number"):
+        check_value(rate, 200.5)
+    radii = ParamSpec("radii", [0.1, 0.9], "from, to", 0.0, 1.0, length=2, increasing=True)
+    assert radii.constraints == "each in [0.0, 1.0]; increasing; 2 values"
+    with pytest.raises(ValueError, match=r"^parameter radii = \[0.5, 0.5\] must increase"):
+        check_value(radii, [0.5, 0.5])
+    box = ParamSpec(
+        "box", [0.0, 1.0, 0.0], "x, z, eps", (-1.0, 0.2, -1.0), (1.0, 9.0, 1.0), length=3,
+        exclusive_min=(False, True, True), exclusive_max=(False, False, True),
+    )  # fmt: skip
+    assert box.constraints == "in [-1.0, 1.0], (0.2, 9.0], (-1.0, 1.0); 3 values"
+    assert check_value(box, [-1.0, 9.0, 0.99]) == [-1.0, 9.0, 0.99]
+    for bad, element in (([0, 0.2, 0], r"box\[1\] = 0.2 is outside \(0.2, 9.0\]"), ([0, 1, 1], r"box\[2\] = 1")):
+        with pytest.raises(ValueError, match=f"^parameter {element}"):
+            check_value(box, bad)
+    with pytest.raises(ValueError, match="per-element bounds need one fixed length"):
+        ParamSpec("bad", [0.0], "x", (0.0, 1.0), 2.0, lengths=(1, 2))
+
+
+def test_resolve_and_the_one_error_format():
+    from vs_interfaces.params import parameter_errors, resolve
+
+    assert resolve(SPECS, {"rate": 5}) == {"rate": 5.0, "image_width": 320, "box": [0.0, 1.0]}
+    with pytest.raises(ValueError, match="^parameter nope is unknown"):
+        resolve(SPECS, {"nope": 1})
+    with pytest.raises(ValueError, match=r"^parameter extra must not exceed rate$"), parameter_errors():
+        _Config("x", rate=1.0, extra=2.0)  # a core's check across fields, in the tables' format
