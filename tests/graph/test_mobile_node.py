@@ -170,4 +170,4 @@ def test_invalid_parameters_refuse_to_start(shared_ros_graph, params, message):
     node = shared_ros_graph.run_to_exit("vs-mobile-target", params, name=f"mobile{next(REFUSED)}")
     assert node.returncode == 2
     log = node.log_path.read_text()
-    assert "refusing to start" in log and message in log, log
+    assert "refusing to start: parameter " in log and message in log, log  # the one format of every refusal

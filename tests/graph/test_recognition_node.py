@@ -222,7 +222,10 @@ def test_a_re_sent_pair_gets_the_same_answer_without_another_generation(ros_grap
 
 def test_bad_parameters_refuse_to_start(ros_graph):
     """One case through the process (the table's checks are unit-tested in test_recognition_params)."""
-    params, text = {"box_min": [0.0, 0.0, 0.1, 0.0, 0.0, 0.0]}, "box_min z"
+    params, text = (
+        {"box_min": [0.0, 0.0, 0.1, 0.0, 0.0, 0.0]},
+        "refusing to start: parameter box_min[2] = 0.1 is outside",
+    )
     bad = ros_graph.start_node("vs-recognition", params=params, name="bad")
     deadline = time.monotonic() + STARTUP
     while bad.alive() and time.monotonic() < deadline:

@@ -269,7 +269,7 @@ def test_invalid_parameters_refuse_to_start(shared_ros_graph, params, message):
     node = shared_ros_graph.run_to_exit("vs-sim", params, name=f"sim{next(REFUSED)}", timeout=STARTUP)
     assert node.returncode == 2
     log = node.log_tail(40)
-    assert "refusing to start" in log and message in log, log
+    assert "refusing to start: parameter " in log and message in log, log  # the one format of every refusal
 
 
 def test_lockstep_waits_for_late_starters(ros_graph):
