@@ -121,12 +121,16 @@ def _scalar(v) -> bool:
     return isinstance(v, (bool, int, float, str))
 
 
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _check_value(where: str, key: str, v) -> None:
     if _scalar(v):
         return
     if isinstance(v, list) and v and all(_scalar(x) for x in v) and len({type(x) for x in v}) == 1:
         return
-    if isinstance(v, list) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+    if isinstance(v, list) and v and all(_number(x) for x in v):
         return
     raise ScenarioError(
         f"{where}: key {key!r}: parameter values must be scalars or non-empty lists of one scalar type, got {v!r}"
@@ -162,9 +166,7 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
         )
     s["mff"] = mff
     start = s.get("start_c_psi_m")
-    if start is not None and not (
-        isinstance(start, list) and len(start) == 6 and all(_scalar(x) and not isinstance(x, bool) for x in start)
-    ):
+    if start is not None and not (isinstance(start, list) and len(start) == 6 and all(_number(x) for x in start)):
         raise ScenarioError(
             f"{where}: key 'start_c_psi_m' must be the start pose [x, y, z, e1, e2, e3] (6 numbers), got {start!r}"
         )
