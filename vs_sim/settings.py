@@ -21,8 +21,8 @@ from vs_interfaces.params import parameter_errors, resolve, spec_kwargs
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .core import SimConfig, marker_pose_from_start
-from .params import DEFAULTS, REALISTIC, SPECS
 from .effects import ImageEffects, MotionBlur
+from .params import DEFAULTS, REALISTIC, SPECS
 
 
 @dataclass(frozen=True)
