@@ -10,9 +10,9 @@ average it saw. The scripts that write JSON (benchmarks/results/) and generated 
 (render_options.json + docs/performance.md), bench_render_identity.py (render_identity.json + docs/performance.md);
 the others print their figures. A script that overruns its budget is stopped (SIGINT to its process group, then
 SIGKILL) and the run fails. Not run here (each has its own README command): bench_graph (bench_goals runs the
-graph through it), bench_figures_isolation, and the reproduction-length experiments bench_bias, bench_feedforward,
-bench_mff_presets, bench_robustness, bench_still_camera, bench_camera_effects, bench_viz_cost, bench_load,
-bench_fresh_ga.
+graph through it), bench_figures_isolation, bench_recorder (~5 min), and the reproduction-length experiments
+bench_bias, bench_feedforward, bench_mff_presets, bench_robustness, bench_still_camera, bench_camera_effects,
+bench_viz_cost, bench_load, bench_fresh_ga.
 """
 
 from __future__ import annotations
