@@ -271,6 +271,16 @@ def load(
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ScenarioError(f"scenario file {path}: not valid YAML: {exc}") from None
+    return from_data(data, str(path), sets=sets, mff=mff, preset=preset)
+
+
+def from_data(
+    data: Any, source: str, *, sets: list[str] | None = None, mff: bool | str | None = None, preset: str | None = None
+) -> dict:
+    """``load`` on a scenario already read (``source`` names it in errors): e.g. the resolved scenario a recording's
+    metadata holds (``vs-replay``)."""
+    if preset is not None and preset not in presets.PRESETS:
+        raise ScenarioError(f"--preset: unknown preset {preset!r} (known: {', '.join(presets.names())})")
     origins: dict[tuple[str, ...], str] = {}  # key path -> what set it, when not the file
     if preset is not None and isinstance(data, dict):
         data = presets.apply(data, preset)
@@ -287,11 +297,11 @@ def load(
     if mff is not None and isinstance(data, dict):
         data["mff"] = mff
         origins[("mff",)] = f"--mff {mff}"
-    s = validate(data, str(path))
-    s["_source"] = str(path)
+    s = validate(data, source)
+    s["_source"] = source
     s["_preset"] = preset or ""
-    check_start_pose(s, str(path))
-    check_node_params(s, str(path), origins)
+    check_start_pose(s, source)
+    check_node_params(s, source, origins)
     return s
 
 
