@@ -29,7 +29,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from vs_interfaces.contract import TOPICS
+from vs_interfaces.contract import IMAGE_TOPICS, TOPICS
 from vs_interfaces.runtime import prepare_environment
 
 from . import scenario as sc
@@ -109,20 +109,16 @@ class Player:
     def node_names(self) -> set[str]:
         return {n for n, _ns in self.node.get_node_names_and_namespaces()}
 
-    def wait_matched(self, recogniser_inputs: set[str]) -> dict[str, object]:
-        """Until every publisher has matched every subscription the graph shows, the recorder is seen subscribing to
-        every played topic and vs-recognition to its inputs, and vs-recognition's estimates reach this node (what is
-        still missing after ``MATCH_TIMEOUT_S``; empty: all matched)."""
+    def wait_matched(self, subscribers: dict[str, tuple[str, ...]]) -> dict[str, object]:
+        """Until every publisher has matched every subscription the graph shows and the nodes ``subscribers`` names
+        for its topic are seen subscribing to it, and vs-recognition's estimates reach this node (what is still
+        missing after ``MATCH_TIMEOUT_S``; empty: all matched)."""
         from vs_interfaces.ros_main import wait_publishers_matched
 
         short: dict[str, object] = {}
-        groups = (
-            ([p for t, p in self.pubs.items() if t in recogniser_inputs], [sc.RECORDER_NODE, "vs_recognition"]),
-            ([p for t, p in self.pubs.items() if t not in recogniser_inputs], [sc.RECORDER_NODE]),
-        )
-        for pubs, nodes in groups:
-            if pubs:
-                short.update(wait_publishers_matched(self.node, pubs, MATCH_TIMEOUT_S, subscriber_nodes=nodes))
+        for nodes in sorted(set(subscribers.values())):
+            pubs = [p for t, p in self.pubs.items() if subscribers.get(t) == nodes]
+            short.update(wait_publishers_matched(self.node, pubs, MATCH_TIMEOUT_S, subscriber_nodes=nodes))
         end = time.monotonic() + MATCH_TIMEOUT_S
         while self.node.count_publishers(TOPICS.pose_estimate) == 0 and time.monotonic() < end:
             self.spin(0.05)
@@ -204,6 +200,16 @@ class Replay:
                 )
             player.spin(0.1)
 
+    def subscribers(self) -> dict[str, tuple[str, ...]]:
+        """The nodes that subscribe to each played topic: the recorder (to the images only with ``--images all``),
+        vs-recognition to its inputs (not to the evaluation topics)."""
+        out = {}
+        for topic in self.schedule.types:
+            recorded = self.images == "all" or topic not in IMAGE_TOPICS
+            nodes = ((sc.RECORDER_NODE,) if recorded else ()) + (() if is_evaluation(topic) else ("vs_recognition",))
+            out[topic] = nodes
+        return out
+
     def metadata(self) -> dict[str, str]:
         meta = replay_metadata(self.schedule.metadata.get("run", {}), self.rp, self.schedule.path, self.sets)
         meta["command"] = " ".join(self.argv)
@@ -249,8 +255,7 @@ class Replay:
             self.wait_ready(player, recorder, sc.RECORDER_NODE)
             recogniser = graph.start_node("vs-recognition", self.rp.params, name="recognition")
             self.wait_ready(player, recogniser, "vs_recognition")
-            inputs = {t for t in self.schedule.types if not is_evaluation(t)}
-            short = player.wait_matched(inputs)
+            short = player.wait_matched(self.subscribers())
             if short:
                 self.say(f"warning: not every subscriber matched within {MATCH_TIMEOUT_S:g} s: {short}; playing anyway")
             self.play_all(player, graph)
