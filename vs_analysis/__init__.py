@@ -5,6 +5,7 @@
 * ``metrics``  — every figure, one definition each: the paper's (F̄ Eq. 14, ᴱ⁰Δψ Eq. 16, RMS Eq. 17-18), the
   settling time, overshoot, command reversals, recognition error, timing.
 * ``report`` / ``cli`` — figures JSON, Markdown summary and plots of a run (``vs-analyze``).
+* ``compare`` — two recordings compared message by message (wall-clock fields blanked).
 * ``kinematic_loop`` — the servo core closed around the PA-10's kinematics (no ROS, no GA), used by tests,
   the gain tuning and the servo benchmark; ``tuning`` — the gain grid (``python -m vs_analysis.tuning``).
 * ``results_doc`` — docs/RESULTS.md, README's results table and docs/DEVIATIONS.md, assembled from ``runs``

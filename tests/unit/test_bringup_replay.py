@@ -217,3 +217,19 @@ def test_side_by_side_rows():
     }
     table = rc.format_table(rc.side_by_side(a, b))
     assert "0.5000" in table and "0.7000" in table and table.splitlines()[0].split() == ["original", "replay"]
+
+
+def test_the_command_refuses_what_it_cannot_replay_before_anything_starts(tmp_path, capsys):
+    from vs_bringup import replay
+
+    bad = tmp_path / "notes.txt"
+    bad.write_text("not a recording\n")
+    assert replay.main([str(bad), "--out", str(tmp_path / "o1")]) == 2
+    assert "is not an MCAP file" in capsys.readouterr().err
+    no_images = write_recording(tmp_path / "no_images.mcap", images="off")
+    assert replay.main([str(no_images), "--out", str(tmp_path / "o2")]) == 2
+    assert "recorded without images" in capsys.readouterr().err
+    ok = write_recording(tmp_path / "run.mcap", n=2)
+    assert replay.main([str(ok), "--out", str(tmp_path / "o3"), "--set", "nodes.servo.params.k_pp=2"]) == 2
+    assert "runs only the recogniser" in capsys.readouterr().err
+    assert not any((tmp_path / d).exists() for d in ("o1", "o2", "o3"))  # nothing started, nothing written
