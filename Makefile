@@ -100,7 +100,7 @@ MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.
 	vs_mobile_target/profiles.py vs_mobile_target/target.py vs_mobile_target/world.py \
 	vs_analysis/statistics.py vs_analysis/runs.py vs_analysis/claims.py vs_analysis/template.py vs_analysis/tables.py \
 	vs_analysis/prose.py vs_analysis/paths.py vs_analysis/results_doc.py \
-	vs_bringup/presets.py vs_bringup/msgtypes.py vs_bringup/loss_count.py
+	vs_bringup/presets.py vs_bringup/msgtypes.py vs_bringup/loss_count.py vs_bringup/replay_core.py
 # Production code for `duplicates` (tests and benchmarks may repeat themselves).
 PRODUCTION := vs_
 

@@ -133,17 +133,17 @@ def plan(path: str | Path) -> Schedule:
                 inputs[topic][stamp] = ordinal
             continue
         if topic in ONCE_PER_STAMP:
-            stamps = seen_eval.setdefault(topic, set())
-            if stamp in stamps:
+            seen = seen_eval.setdefault(topic, set())
+            if stamp in seen:
                 repeats[topic] = repeats.get(topic, 0) + 1
                 continue
-            stamps.add(stamp)
+            seen.add(stamp)
         evaluation.append((stamp, topic, ordinal))
     left, right = inputs[TOPICS.left_image], inputs[TOPICS.right_image]
     if not left or not right:
-        missing = [t for t in (TOPICS.left_image, TOPICS.right_image) if not inputs[t]]
+        absent = [t for t in (TOPICS.left_image, TOPICS.right_image) if not inputs[t]]
         raise ReplayError(
-            f"{path} holds no {' and no '.join(missing)}: it was recorded without images; {RECORD_IMAGES_HINT}"
+            f"{path} holds no {' and no '.join(absent)}: it was recorded without images; {RECORD_IMAGES_HINT}"
         )
     for info in (TOPICS.left_info, TOPICS.right_info):
         if not inputs[info]:
@@ -187,6 +187,12 @@ def plan(path: str | Path) -> Schedule:
         items += [(TOPICS.left_image, left[s]), (TOPICS.right_image, right[s])]
         sched.frames.append(FramePlan(s, tuple(items)))
     sched.missing = missing
+    if sched.run_info.get("clock_mode") == "realtime":
+        sched.warnings.append(
+            f"{path}: the run was recorded with clock_mode realtime, where the recogniser skips the frames that come "
+            f"while it is busy (PoseEstimate.dropped_frames); the replay answers every frame, so its estimates are not "
+            f"expected to match the recorded ones"
+        )
     if missing.get(TOPICS.frame_joint_states):
         sched.warnings.append(
             f"{path}: {missing[TOPICS.frame_joint_states]} of {len(stamps)} frames have no {TOPICS.frame_joint_states} "

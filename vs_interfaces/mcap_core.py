@@ -12,7 +12,9 @@ import os
 import re
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
@@ -186,7 +188,7 @@ class TolerantReader:
         self.truncated = False
         self.metadata: dict[str, dict[str, str]] = {}
 
-    def messages(self):
+    def messages(self) -> Iterator[tuple[Any, Any, Any]]:
         from mcap.exceptions import McapError
         from mcap.records import Channel, Footer, Message, Metadata, Schema
         from mcap.stream_reader import StreamReader

@@ -63,7 +63,9 @@ def run_metadata(sets: list[str] | None = None) -> dict[str, str]:
     }
 
 
-def write_recording(path, n=5, repeat_first=2, images="all", joints_missing=(), infos=True, metadata=True):
+def write_recording(
+    path, n=5, repeat_first=2, images="all", joints_missing=(), infos=True, metadata=True, clock_mode="lockstep"
+):
     sink = McapSink(path, flush_interval=0.0)
     for t in TOPIC_TYPES:
         if infos or t not in (TOPICS.left_info, TOPICS.right_info):
@@ -78,7 +80,7 @@ def write_recording(path, n=5, repeat_first=2, images="all", joints_missing=(), 
                 log += 1000
                 sink.write(topic, data, log, log)
     if metadata:
-        sink.add_metadata("run", run_metadata())
+        sink.add_metadata("run", {**run_metadata(), "clock_mode": clock_mode})
     sink.close()
     return path
 
@@ -134,6 +136,12 @@ def test_frames_without_an_image_pair_are_not_played_and_said(tmp_path):
     s = rc.plan(write_recording(tmp_path / "run.mcap", n=6, images="every_2"))
     assert [f.stamp_ns // FRAME_NS for f in s.frames] == [0, 2, 4]
     assert any("3 of 6 recorded frames" in w and "cannot match" in w for w in s.warnings)
+
+
+def test_a_realtime_recording_is_replayed_saying_its_estimates_cannot_match(tmp_path):
+    assert not rc.plan(write_recording(tmp_path / "lockstep.mcap", n=2)).warnings
+    s = rc.plan(write_recording(tmp_path / "realtime.mcap", n=2, clock_mode="realtime"))
+    assert len(s.frames) == 2 and any("clock_mode realtime" in w for w in s.warnings)
 
 
 def test_a_recording_without_images_is_refused_saying_how_to_record_them(tmp_path):
