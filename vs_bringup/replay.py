@@ -36,6 +36,7 @@ from . import scenario as sc
 from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
 from .replay_core import (
+    RECOGNISER,
     ReplayError,
     ReplayParams,
     Schedule,
@@ -48,6 +49,7 @@ from .replay_core import (
     side_by_side,
 )
 
+RECOGNISER_NODE = sc.EXECUTABLES[RECOGNISER]  # vs-recognition's node name
 READY_TIMEOUT_S = 60.0
 MATCH_TIMEOUT_S = 60.0
 PLAY_DEPTH = 50  # the player's publishers keep this many samples (one frame is in flight at a time)
@@ -206,7 +208,7 @@ class Replay:
         out = {}
         for topic in self.schedule.types:
             recorded = self.images == "all" or topic not in IMAGE_TOPICS
-            nodes = ((sc.RECORDER_NODE,) if recorded else ()) + (() if is_evaluation(topic) else ("vs_recognition",))
+            nodes = ((sc.RECORDER_NODE,) if recorded else ()) + (() if is_evaluation(topic) else (RECOGNISER_NODE,))
             out[topic] = nodes
         return out
 
@@ -253,8 +255,8 @@ class Replay:
                 name="recorder",
             )
             self.wait_ready(player, recorder, sc.RECORDER_NODE)
-            recogniser = graph.start_node("vs-recognition", self.rp.params, name="recognition")
-            self.wait_ready(player, recogniser, "vs_recognition")
+            recogniser = graph.start_node(RECOGNISER, self.rp.params, name="recognition")
+            self.wait_ready(player, recogniser, RECOGNISER_NODE)
             short = player.wait_matched(self.subscribers())
             if short:
                 self.say(f"warning: not every subscriber matched within {MATCH_TIMEOUT_S:g} s: {short}; playing anyway")
