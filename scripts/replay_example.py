@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "benchmarks" / "results" / "replay_example.json"
 README = REPO / "README.md"
 BIN = Path(sys.executable).parent
-DURATION = 4.0
+DURATION = 10.0
 OTHER = "nodes.recognition.params.population=50"
 
 
