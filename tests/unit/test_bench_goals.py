@@ -91,15 +91,16 @@ def test_rows_take_the_median_of_the_lockstep_runs_and_the_worst_realtime_run():
     assert [r["key"] for r in unmet if not r["met"]] == ["realtime_lost"]
 
 
-def test_docs_block_has_every_goal_the_node_table_and_the_baseline_column():
+def test_docs_blocks_have_every_goal_the_node_table_and_the_baseline_column():
     text = bench_goals.docs_block(_doc())
     for _key, figure, goal, _test in bench_goals.GOALS:
         assert figure in text and goal in text
     assert "baseline 0807c2f" in text and "0.20 % ✗" in text and "2.30 ✓" in text
-    assert "| vs-sim | " in text and "→" in text  # baseline → now in the per-process table
+    nodes = bench_goals.nodes_block(_doc())
+    assert "| vs-sim | " in nodes and "→" in nodes  # baseline → now in the per-process table
     alone = bench_goals.docs_block(_doc(base=False))
     assert "baseline" not in alone.split("\n")[0]
-    assert "| vs-sim | 1.2 | " in alone  # no "baseline → now" in the per-process table
+    assert "| vs-sim | 1.2 | " in bench_goals.nodes_block(_doc(base=False))  # no "baseline → now" per process
 
 
 def _mcap_with_frames(path: Path, frame_ns: list[int], log_ns: list[int]) -> None:
