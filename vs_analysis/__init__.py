@@ -23,10 +23,11 @@ cores; never vs_bringup (which runs experiments through processes and calls this
     rec.dataframe("/servo/status")          # the same as a pandas DataFrame indexed by sim time [s] (needs pandas)
 """
 
-from .history import History, MissingTopicError, Recording, load_recording
+from .history import ForeignRecordingError, History, MissingTopicError, Recording, load_recording
 from .metrics import compute_figures, rms, settling, settling_time
 
 __all__ = [
+    "ForeignRecordingError",
     "History",
     "MissingTopicError",
     "Recording",

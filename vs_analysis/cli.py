@@ -1,8 +1,11 @@
 """``vs-analyze RUN.mcap [more.mcap ...] [--out DIR] [--no-plots]``: the paper's figures from recorded runs.
 
 For each file it writes ``<stem>_figures.json``, ``<stem>_summary.md`` and PNG plots into ``--out``
-(default: an ``analysis`` folder next to the file) and prints a short summary. Exit code 1 when a file
-cannot be analysed (e.g. a needed topic is missing: the message names it).
+(default: an ``analysis`` folder next to the file) and prints a short summary. A recording split by a respawned
+recorder is read whole from its first file (``run.mcap``, then ``run.1.mcap`` ...). Exit code 1 when a file
+cannot be analysed, with one line saying why: it does not exist, it is no MCAP file, it holds no topic of the suite
+(the line lists the topics it has and the ones the analysis needs), or a needed topic is missing (named, with what
+the file has). A truncated file (recorder killed) is analysed up to its last complete chunk and a warning says so.
 """
 
 from __future__ import annotations
@@ -11,7 +14,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from .history import MissingTopicError
+from vs_interfaces.mcap_core import NotMcapError
+
+from .history import ForeignRecordingError, MissingTopicError
 from .report import analyze_to, short_summary
 
 
@@ -26,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
         out = a.out or f.parent / "analysis"
         try:
             fig = analyze_to(f, out, plots=not a.no_plots)
-        except (MissingTopicError, FileNotFoundError) as exc:
+        except (MissingTopicError, ForeignRecordingError, NotMcapError, FileNotFoundError) as exc:
             print(f"vs-analyze: {exc}", file=sys.stderr)
             code = 1
             continue

@@ -9,6 +9,8 @@ definitions on the same signals.
 ``Recording`` — a run's MCAP (ROS 2 profile) decoded per topic (``load_recording``). Decoding uses ``mcap_ros2``
 (the MCAP project's ROS 2 decoder) on top of a record-by-record reader that also reads files whose recorder was
 killed (no summary or footer): such a file is analysed up to where it ends, and ``Recording.truncated`` says so.
+A recording a respawned recorder split (``run.mcap``, then ``run.1.mcap``, ``run.2.mcap`` ...: ``recording_parts``)
+is read whole, part after part; ``Recording.parts`` lists them and a warning says where the recorder was down.
 Every stream is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
 vs_recognition and vs_servo all copy into their headers.
 """
@@ -24,7 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.contract import IMAGE_TOPICS, TOPICS
+from vs_interfaces.contract import IMAGE_TOPICS, TOPIC_TYPES, TOPICS
 from vs_interfaces.mcap_core import TolerantReader
 from vs_interfaces.se3 import quat_xyzw_to_se3
 
@@ -65,9 +67,26 @@ class History:
 
 
 class MissingTopicError(ValueError):
-    def __init__(self, topic: str, path: Path):
-        super().__init__(f"{path}: topic {topic} is not in the recording (needed for this figure)")
+    def __init__(self, topic: str, path: Path, has: Mapping[str, str] | None = None):
+        where = "" if has is None else f"; it has {_topic_list(has)}"
+        super().__init__(f"{path}: topic {topic} is not in the recording (needed for this figure){where}")
         self.topic = topic
+
+
+class ForeignRecordingError(ValueError):
+    """An MCAP file with no topic of the suite's contract (another robot's, another program's)."""
+
+    def __init__(self, path: Path, has: Mapping[str, str], needs: Mapping[str, str], wants: Mapping[str, str]):
+        also = f"; its other figures want {_topic_list(wants)}" if wants else ""
+        super().__init__(
+            f"{path}: no topic of this suite is in the recording (another robot's?); it has {_topic_list(has)}; "
+            f"the analysis needs {_topic_list(needs)}{also}"
+        )
+
+
+def _topic_list(types: Mapping[str, str]) -> str:
+    """``/a (pkg/msg/A), /b (...)`` or ``no topics``."""
+    return ", ".join(f"{t} ({types[t]})" for t in sorted(types)) if types else "no topics"
 
 
 def _stamp(h) -> int:
@@ -105,14 +124,25 @@ class Recording:
     truncated: bool
     warnings: list[str] = field(default_factory=list)
     repeats: dict[str, int] = field(default_factory=dict)  #: per-frame messages of an already seen stamp, dropped
+    types: dict[str, str] = field(default_factory=dict)  #: every channel's topic -> message type (empty ones too)
+    parts: list[Path] = field(default_factory=list)  #: the files read, in order (more than one: a split recording)
 
     def has(self, topic: str) -> bool:
         return topic in self.streams and len(self.streams[topic]) > 0
 
     def stream(self, topic: str) -> Stream:
         if not self.has(topic):
-            raise MissingTopicError(topic, self.path)
+            raise MissingTopicError(topic, self.path, self.types)
         return self.streams[topic]
+
+    def require(self, needs: Mapping[str, str], wants: Mapping[str, str] | None = None) -> None:
+        """Raise ``ForeignRecordingError`` when the recording holds no topic of the suite at all (saying which
+        topics it has, which of ``needs`` (topic -> type) the analysis cannot do without and which ``wants`` its
+        other figures use), ``MissingTopicError`` (naming what it has) when it lacks one of ``needs``."""
+        if not set(self.types) & set(TOPIC_TYPES):
+            raise ForeignRecordingError(self.path, self.types, needs, wants or {})
+        for topic in needs:
+            self.stream(topic)
 
     @property
     def run_info(self) -> dict:
@@ -216,27 +246,76 @@ PER_FRAME_TOPICS = frozenset(
 )
 
 
+def recording_parts(path: str | Path) -> list[Path]:
+    """``path`` and the parts a respawned recorder wrote after it (``run.mcap`` -> ``run.1.mcap``,
+    ``run.2.mcap`` ... as long as they exist), in order."""
+    path = Path(path)
+    parts = [path]
+    while (nxt := path.with_name(f"{path.stem}.{len(parts)}{path.suffix}")).is_file():
+        parts.append(nxt)
+    return parts
+
+
+def _merge_lost(metas: list[dict[str, dict[str, str]]]) -> dict[str, str] | None:
+    """The parts' ``lost`` records as one: per-topic counts and totals added, ``not_counted`` joined; None
+    when a part has none (its recorder was killed: what it missed is unknown)."""
+    if any("lost" not in m for m in metas):
+        return None
+    by_topic: dict[str, dict[str, int]] = {}
+    not_counted: set[str] = set()
+    total = 0
+    for m in metas:
+        for t, v in m["lost"].items():
+            if t == "total":
+                total += int(v)
+            elif t == "not_counted":
+                not_counted.update(json.loads(v))
+            else:
+                acc = by_topic.setdefault(t, {})
+                for k, n in json.loads(v).items():
+                    acc[k] = acc.get(k, 0) + int(n)
+    return {
+        **{t: json.dumps(v) for t, v in by_topic.items()},
+        "total": str(total),
+        "not_counted": json.dumps(sorted(not_counted)),
+    }
+
+
 def load_recording(path: str | Path, *, topics: set[str] | None = None, images: bool = False) -> Recording:
-    """Decode a run's MCAP into a ``Recording`` (images are skipped unless ``images``). On the
-    ``PER_FRAME_TOPICS`` a repeated frame stamp keeps its first message (``Recording.repeats`` counts the rest)."""
+    """Decode a run's MCAP into a ``Recording`` (images are skipped unless ``images``), with the parts a
+    respawned recorder wrote after it (``recording_parts``), in order. On the ``PER_FRAME_TOPICS`` a repeated
+    frame stamp keeps its first message (``Recording.repeats`` counts the rest). A file that is no MCAP raises
+    ``vs_interfaces.mcap_core.NotMcapError``."""
     from mcap_ros2.decoder import DecoderFactory
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no such MCAP file: {path}")
-    reader = TolerantReader(path)
+    parts = recording_parts(path)
     factory = DecoderFactory()
-    decoders: dict[int, object] = {}
     raw: dict[str, list] = {}
-    for schema, channel, message in reader.messages():
-        topic = channel.topic
-        if (topics is not None and topic not in topics) or (not images and topic in IMAGE_TOPICS):
-            continue
-        dec = decoders.get(channel.id)
-        if dec is None:
-            dec = decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
-        msg = dec(message.data)
-        raw.setdefault(topic, []).append((message.log_time, message.publish_time, msg))
+    types: dict[str, str] = {}
+    readers: list[TolerantReader] = []
+    spans: list[tuple[int, int] | None] = []  # each part's first and last log time [ns]
+    for part in parts:
+        reader = TolerantReader(part)
+        readers.append(reader)
+        decoders: dict[int, object] = {}
+        first_ns = last_ns = None
+        for schema, channel, message in reader.messages():
+            topic = channel.topic
+            first_ns = message.log_time if first_ns is None else first_ns
+            last_ns = message.log_time
+            if (topics is not None and topic not in topics) or (not images and topic in IMAGE_TOPICS):
+                continue
+            dec = decoders.get(channel.id)
+            if dec is None:
+                dec = decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+            msg = dec(message.data)
+            raw.setdefault(topic, []).append((message.log_time, message.publish_time, msg))
+        spans.append(None if first_ns is None or last_ns is None else (first_ns, last_ns))
+        for topic, type_name in reader.topics.items():
+            types.setdefault(topic, type_name)
     streams = {}
     repeats: dict[str, int] = {}
     for topic, rows in raw.items():
@@ -256,9 +335,30 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
         streams[topic] = Stream(
             stamps, np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=np.int64), msgs
         )
-    rec = Recording(path, streams, reader.metadata, reader.truncated, repeats=repeats)
-    if reader.truncated:
+    metadata = dict(readers[0].metadata)
+    if len(parts) > 1:
+        lost = _merge_lost([r.metadata for r in readers])
+        if lost is None:
+            metadata.pop("lost", None)
+        else:
+            metadata["lost"] = lost
+    truncated = any(r.truncated for r in readers)
+    rec = Recording(path, streams, metadata, truncated, repeats=repeats, types=types, parts=parts)
+    for part, reader in zip(parts, readers):
+        if reader.truncated:
+            why = f" ({reader.stopped})" if reader.stopped else ""
+            rec.warnings.append(
+                f"{part}: the recording ends without a footer{why} (recorder killed?); analysed up to its last "
+                f"complete chunk"
+            )
+    if len(parts) > 1:
+        gaps = [
+            f"{(b[0] - a[1]) * 1e-9:.3f} s wall between {p.name} and {q.name}"
+            for p, q, a, b in zip(parts, parts[1:], spans, spans[1:])
+            if a is not None and b is not None
+        ]
         rec.warnings.append(
-            f"{path}: the recording ends without a footer (recorder killed?); analysed up to its last complete chunk"
+            f"the recording is split in {len(parts)} parts (the recorder was respawned): "
+            f"{', '.join(p.name for p in parts)}; nothing was recorded in the gaps ({'; '.join(gaps) or 'unknown'})"
         )
     return rec

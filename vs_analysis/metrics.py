@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.contract import TOPICS, W_T_E0
+from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.se3 import as_se3, se3_to_psi
 
 from .history import History, MissingTopicError, Recording
@@ -330,7 +330,13 @@ def compute_figures(rec: Recording) -> dict:
     """All figures of one run as plain data (what ``vs-analyze`` writes to JSON). A recording without the
     /ground_truth topics (e.g. a real arm's, ``ros2 bag record``) gets every figure it allows; the ground-truth
     ones say ``{"unavailable": why}``."""
+    rec.require(
+        {TOPICS.pose_estimate: TOPIC_TYPES[TOPICS.pose_estimate]},
+        {t: TOPIC_TYPES[t] for t in (TOPICS.servo_status, TOPICS.servo_active_goal, *GROUND_TRUTH_TOPICS)},
+    )
     fig: dict = {"file": str(rec.path), "truncated": rec.truncated, "warnings": list(rec.warnings)}
+    if len(rec.parts) > 1:
+        fig["parts"] = [str(p) for p in rec.parts]
     run = rec.run_info
     fig["run"] = {k: run.get(k) for k in ("scenario", "mff", "seed", "clock_mode", "duration", "git_commit")}
     # Eq. (14)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 import sys
 import time
 from pathlib import Path
@@ -174,23 +175,45 @@ class McapSink:
         self._stream.close()
 
 
+#: the 8 bytes every MCAP file starts (and ends) with
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class NotMcapError(ValueError):
+    """The file does not start with the MCAP magic: it is no MCAP file (or not one any more)."""
+
+
+def check_mcap_magic(path: str | Path) -> None:
+    """Raise ``NotMcapError`` naming ``path`` and what it starts with unless it starts with ``MCAP_MAGIC``."""
+    with open(path, "rb") as f:
+        head = f.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        what = "it is empty" if not head else f"it starts with {head!r}, an MCAP file with {MCAP_MAGIC!r}"
+        raise NotMcapError(f"{path} is not an MCAP file ({what})")
+
+
 class TolerantReader:
     """Read an MCAP file record by record, also one whose writer was killed (no summary, no footer).
 
     ``messages()`` yields ``(schema, channel, message)`` in file order; afterwards ``truncated`` tells
-    whether the file ended before its footer (everything up to the last complete chunk is returned).
+    whether the file ended before its footer (everything up to the last complete chunk is returned) and
+    ``stopped`` why reading stopped early (the reader's error), if it did. A file that does not start with
+    the MCAP magic raises ``NotMcapError`` before any record is read.
     """
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.truncated = False
+        self.stopped: str | None = None
         self.metadata: dict[str, dict[str, str]] = {}
+        self.topics: dict[str, str] = {}  #: every channel read: topic -> schema name (also channels without messages)
 
     def messages(self):
         from mcap.exceptions import McapError
         from mcap.records import Channel, Footer, Message, Metadata, Schema
         from mcap.stream_reader import StreamReader
 
+        check_mcap_magic(self.path)
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
         footer = False
@@ -201,6 +224,8 @@ class TolerantReader:
                         schemas[rec.id] = rec
                     elif isinstance(rec, Channel):
                         channels[rec.id] = rec
+                        sch = schemas.get(rec.schema_id)
+                        self.topics.setdefault(rec.topic, sch.name if sch is not None else "?")
                     elif isinstance(rec, Message):
                         ch = channels.get(rec.channel_id)
                         if ch is not None:
@@ -209,6 +234,6 @@ class TolerantReader:
                         self.metadata[rec.name] = dict(rec.metadata)
                     elif isinstance(rec, Footer):
                         footer = True
-            except (McapError, EOFError, ValueError):
-                pass
+            except (McapError, EOFError, ValueError, struct.error) as exc:  # a record cut short: the file ends
+                self.stopped = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         self.truncated = not footer

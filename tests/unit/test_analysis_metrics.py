@@ -1,87 +1,12 @@
 """vs_analysis on synthetic MCAP files written by the test with known errors."""
 
-import copy
-
 import numpy as np
-import pinocchio as pin
 import pytest
-from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
+from mcap_setup import FRAME_NS, N, known_error, write_synthetic
 
 from vs_analysis import MissingTopicError, compute_figures, load_recording, rms, settling_time
 from vs_analysis.metrics import overshoot
-from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
-from vs_interfaces.conversions import ns_to_stamp, se3_to_pose_stamped
-from vs_interfaces.mcap_core import McapSink
-from vs_interfaces.msg import PoseEstimate
-from vs_interfaces.se3 import as_se3, psi_to_se3, se3_to_psi
-
-FRAME_NS = 33_333_333
-N = 300  # 10 s at 30 fps
-
-
-def _known_error(k: int) -> np.ndarray:
-    """Δψ at frame k: 20 mm / 0.02 until 2 s, then a constant small error (settled)."""
-    t = k * FRAME_NS * 1e-9
-    if t < 2.0:
-        return np.array([0.020, -0.020, 0.010, 0.02, 0.0, -0.01])
-    return np.array([0.003, -0.001, 0.002, 0.001, -0.002, 0.0005])
-
-
-def write_synthetic(path, n=N, close=True, skip_topic=None, repeat_first=0):
-    sink = McapSink(path, flush_interval=0.0)
-    topics = [
-        TOPICS.gt_w_T_c,
-        TOPICS.gt_w_T_m,
-        TOPICS.servo_active_goal,
-        TOPICS.pose_estimate,
-        TOPICS.clock,
-        TOPICS.gt_c_T_m,
-    ]
-    for t in topics:
-        if t != skip_topic:
-            sink.add_channel(t, TOPIC_TYPES[t])
-    w_T_m = pin.SE3(pin.utils.rotate("z", 0.1), np.array([1.8, 0.05, 0.45])) * as_se3(
-        np.array([[0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]])
-    )
-    cd_T_m = psi_to_se3([0.0, 0.010, 0.900, 0.0, 0.0, 0.0])
-    e0_T_w = as_se3(W_T_E0).inverse()
-    for k in range(n):
-        ns = k * FRAME_NS
-        stamp = ns_to_stamp(ns)
-        psi_d = se3_to_psi(e0_T_w * w_T_m * cd_T_m.inverse())
-        psi_a = psi_d - _known_error(k)
-        w_T_c = as_se3(W_T_E0) * psi_to_se3(psi_a)
-        msgs = {
-            TOPICS.gt_w_T_c: se3_to_pose_stamped(w_T_c, stamp, "world"),
-            TOPICS.gt_w_T_m: se3_to_pose_stamped(w_T_m, stamp, "world"),
-            TOPICS.servo_active_goal: se3_to_pose_stamped(cd_T_m, stamp, "camera"),
-            TOPICS.gt_c_T_m: se3_to_pose_stamped(w_T_c.inverse() * w_T_m, stamp, "camera"),
-        }
-        est = PoseEstimate()
-        est.header.stamp = stamp
-        est.pose = copy.deepcopy(msgs[TOPICS.gt_c_T_m].pose)
-        est.pose.position.x += 0.004  # a known 4 mm recognition error along x
-        est.fitness = 0.8 if k % 2 else 1.0
-        est.valid = True
-        msgs[TOPICS.pose_estimate] = est
-        clock = Clock()
-        clock.clock = stamp
-        msgs[TOPICS.clock] = clock
-        for topic, m in msgs.items():
-            if topic != skip_topic:
-                sink.write(topic, serialize_message(m), ns + 1000, ns)
-        for r in range(repeat_first if k == 0 else 0):  # frame 0 published again (lockstep start-up), answered again
-            again = copy.deepcopy(est)
-            again.fitness = 0.0  # a later copy: the analysis must keep the first
-            for topic, m in {**msgs, TOPICS.pose_estimate: again}.items():
-                if topic != skip_topic and topic != TOPICS.clock:
-                    sink.write(topic, serialize_message(m), ns + 2000 + r, ns)
-    if close:
-        sink.close()
-    else:
-        sink.flush()
-    return path
+from vs_interfaces.contract import TOPICS
 
 
 def test_a_frame_published_again_counts_once(tmp_path):
@@ -114,7 +39,7 @@ def test_figures_of_synthetic_run_are_exact(tmp_path):
     assert not h.truncated
     fig = compute_figures(h)
     assert fig["fitness_mean"] == pytest.approx(0.9, abs=1e-12)  # Eq. (14)
-    errs = np.array([_known_error(k) for k in range(N)])
+    errs = np.array([known_error(k) for k in range(N)])
     expected = rms(errs)
     got = fig["hand_error"]["rms_whole"]
     for i, c in enumerate(("x", "y", "z")):
