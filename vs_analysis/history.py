@@ -257,26 +257,28 @@ def recording_parts(path: str | Path) -> list[Path]:
 
 
 def _merge_lost(metas: list[dict[str, dict[str, str]]]) -> dict[str, str] | None:
-    """The parts' ``lost`` records as one: per-topic counts and totals added, ``not_counted`` joined; None
-    when a part has none (its recorder was killed: what it missed is unknown)."""
+    """The parts' ``lost`` records as one: the gaps within each part added, and what the first part lacks at
+    its start (``before_first``); a later part's ``before_first`` is what the earlier parts and the outage between
+    them hold, not a loss of its own: left out (the outage shows as missing stamps). None when a part has no
+    record (its recorder was killed: what it missed is unknown)."""
     if any("lost" not in m for m in metas):
         return None
     by_topic: dict[str, dict[str, int]] = {}
     not_counted: set[str] = set()
-    total = 0
-    for m in metas:
+    for i, m in enumerate(metas):
         for t, v in m["lost"].items():
-            if t == "total":
-                total += int(v)
-            elif t == "not_counted":
+            if t == "not_counted":
                 not_counted.update(json.loads(v))
-            else:
-                acc = by_topic.setdefault(t, {})
-                for k, n in json.loads(v).items():
-                    acc[k] = acc.get(k, 0) + int(n)
+            elif t != "total":
+                acc = by_topic.setdefault(t, {"before_first": 0, "gaps": 0})
+                counts = json.loads(v)
+                acc["gaps"] += int(counts.get("gaps", 0))
+                if i == 0:
+                    acc["before_first"] += int(counts.get("before_first", 0))
+    by_topic = {t: v for t, v in by_topic.items() if v["before_first"] or v["gaps"]}
     return {
         **{t: json.dumps(v) for t, v in by_topic.items()},
-        "total": str(total),
+        "total": str(sum(v["before_first"] + v["gaps"] for v in by_topic.values())),
         "not_counted": json.dumps(sorted(not_counted)),
     }
 

@@ -26,10 +26,15 @@ live publishers at once (``/diagnostics``: every node) is not counted, since a s
 number it carries (``loss_count.SequenceLossCounter``, the pure core). The counts are written to the MCAP
 metadata record ``lost`` at close (``{topic: {"before_first": n, "gaps": n}}`` as JSON strings per topic, only
 topics that lost something, plus ``total`` and ``not_counted``, the topics left out) and logged.
+
+When the OS refuses a write (a full disk, an I/O error) it stops: one error line (``stopped recording: ...``), no
+more writes, the file closed as it is (readable up to its last complete chunk; no summary, no ``lost`` record)
+and exit status ``WRITE_FAILED_EXIT``, which vs-run names.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import platform
 import time
@@ -59,6 +64,9 @@ QOS_YAML_LATCHED = QOS_YAML.replace("depth: 500", "depth: 1").replace("durabilit
 #: where the recorder says which publishers it has matched (read by vs-run's lockstep start gate)
 MATCHED_TOPIC = "/vs_record/matched"
 MATCHED_BACKUP_PERIOD_S = 0.25  # the report is re-checked this often besides each match event
+
+#: the recorder's exit status when the OS refused a write (vs-run: "could not write the recording")
+WRITE_FAILED_EXIT = 3
 
 PACKAGES = ("vs-suite", "ros-jazzy-rclpy", "pybullet", "pin", "numpy", "opencv-python-headless", "mcap")
 
@@ -108,6 +116,7 @@ class RecorderNode(SuiteNode):
         if self._images == "off":
             wanted = [t for t in wanted if t not in IMAGE_TOPICS]
         self._sink = McapSink(output, chunk_size=int(chunk), flush_interval=float(flush))
+        self.exit_code = 0  # WRITE_FAILED_EXIT once a write failed (ros_main.run exits with it)
         self._sink.add_metadata("run", {k: v if isinstance(v, str) else json.dumps(v) for k, v in run_meta.items()})
         self._sink.add_metadata("versions", package_versions())
         self._pending = set(wanted)
@@ -149,8 +158,13 @@ class RecorderNode(SuiteNode):
             self._loss[topic].sample(info.get("publication_sequence_number"), self._matched_total.get(topic, 0))
             if image and self._images == "every_n" and n % self._every_n:
                 return
-            with self.core_time:
-                self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
+            if self._sink.failed is not None:
+                return
+            try:
+                with self.core_time:
+                    self._sink.write(topic, data, info["received_timestamp"], info["source_timestamp"])
+            except OSError as exc:
+                self._stop_recording(exc)
 
         qos = self._latched_qos if latched else self._image_qos if image else self._qos
 
@@ -163,6 +177,16 @@ class RecorderNode(SuiteNode):
             cls, topic, cb, qos, raw=True, event_callbacks=SubscriptionEventCallbacks(matched=on_matched)
         )
         self._pending.discard(topic)
+
+    def _stop_recording(self, exc: OSError) -> None:
+        """A write failed: say so once, and stop the node (``run`` exits with ``WRITE_FAILED_EXIT``)."""
+        code = errno.errorcode.get(exc.errno or 0, str(exc.errno))
+        self.get_logger().error(
+            f"stopped recording: cannot write {self._sink.path}: {exc.strerror or exc} ({code}); "
+            f"{self._sink.messages} messages written, the file is readable up to its last complete chunk"
+        )
+        self.exit_code = WRITE_FAILED_EXIT
+        self.context.try_shutdown()
 
     def matched(self) -> dict[str, int]:
         """Publishers each subscription has matched (reader side), by topic."""
@@ -198,6 +222,16 @@ class RecorderNode(SuiteNode):
         )
 
     def close(self) -> None:
+        if self._sink.failed is None:
+            try:
+                self._finish()
+            except OSError as exc:
+                self._stop_recording(exc)
+        self._sink.close()
+        self.get_logger().info(f"closed {self._sink.path}: {self._sink.messages} messages")
+
+    def _finish(self) -> None:
+        """The closing records (``received_counts``, ``lost``) and the file's summary and footer."""
         self._sink.add_metadata("received_counts", {k: str(v) for k, v in self._counts.items()})
         lost = self.lost()
         total = sum(v["before_first"] + v["gaps"] for v in lost.values())
@@ -212,7 +246,6 @@ class RecorderNode(SuiteNode):
         if total:
             self.get_logger().warning(f"lost {total} messages (never received; by topic: {lost})")
         self._sink.close()
-        self.get_logger().info(f"closed {self._sink.path}: {self._sink.messages} messages")
 
 
 def main(args=None) -> int:

@@ -15,6 +15,13 @@ progress (sim time, real-time factor, pose error, fitness), stops the graph afte
 the analysis. If a node dies (and may not respawn) or hangs, it stops everything, keeps the MCAP and logs,
 and exits non-zero naming the node and its log. Ctrl-C stops the whole graph cleanly.
 
+Respawns (``respawn: true`` on a node, or on ``record``): the dead node is started again after its
+``respawn_delay``; a lockstep sim holds meanwhile until the recorder has matched the new node's publishers. A
+respawned recorder writes the next part of the recording (``run.1.mcap``, ``run.2.mcap`` ...; vs-analyze reads
+them all from ``run.mcap``). Each respawn is logged and listed in ``vs_run.json`` (``respawns``: node, exit
+code, wall and sim time). A recorder that stops because the OS refused a write (a full disk) is not respawned:
+the run fails saying so.
+
 Exit codes: 0 ok, 1 a node died or hung, 2 bad scenario or arguments, 130 interrupted.
 """
 
@@ -198,6 +205,11 @@ class Observer:
 RECORDER_MATCHED_NODE = "vs_run_recorder_matched"
 RECORDER_MATCH_TIMEOUT_S = 60.0
 RECORDER_MATCH_STABLE_S = 0.5
+#: sim s a lockstep sim runs on after a node of the loop died (its watchdog: q̇_d = 0) before it holds for the
+#: respawn: the arm is at rest when the new node takes over (tests/graph/test_reliability_faults.py: at rest
+#: within 0.3 s of the last command)
+RESPAWN_SETTLE_S = 0.5
+RESPAWN_SETTLE_WALL_S = 60.0  # ... but not longer than this wall time (a sim that stopped stepping)
 
 STATE_NAMES = {0: "TRACKING", 1: "HOLDING_LOST_TARGET", 2: "LIMIT", 3: "STOPPED", 4: "WAITING"}
 
@@ -239,6 +251,7 @@ class Run:
         self.graph: ProcessGraph | None = None
         self.obs: Observer | None = None
         self.respawns: dict[str, int] = {}
+        self.respawn_log: list[dict] = []  # each respawn: node, exit code, wall s since the start, sim s
         self.recorded_topics: dict[str, set[str]] = {}  # node -> recorded topics it publishes (seen at the start)
         self.mcap = out / "run.mcap"
         self.stop_request = StopRequest()  # main() installs its handler for SIGINT and SIGTERM
@@ -328,22 +341,94 @@ class Run:
         sim. Publishers the recorder has not matched lose their first messages (DDS volatile durability)."""
         assert self.obs is not None
         obs = self.obs
-        nodes = [sc.EXECUTABLES[sp["executable"]] for sp in self.s["nodes"].values()]
-
-        def pending() -> object:
-            m = obs.recorder_matched
-            if m is None:
-                return "no report from the recorder"
-            shown = obs.publishers(m)
-            missing: dict = {t: (m[t], n) for t, n in shown.items() if m[t] < n}
-            missing.update({f"(node {n})": "publishers not seen yet" for n in nodes if not obs.node_publishes(n, m)})
-            return missing
-
-        if self.release_when(pending, RECORDER_MATCH_STABLE_S, "every publisher the graph shows"):
+        if self.release_when(self.unmatched, RECORDER_MATCH_STABLE_S, "every publisher the graph shows"):
             m = obs.recorder_matched or {}
             for name, sp in self.s["nodes"].items():  # what a respawn must see matched again
                 self.recorded_topics[name] = obs.publisher_topics(sc.EXECUTABLES[sp["executable"]]) & set(m)
             self.say(f"recorder matched: { ({t: n for t, n in m.items() if n}) }")
+
+    def unmatched(self) -> object:
+        """What the recorder has not matched yet (falsy: nothing): publishers the graph shows on a recorded topic
+        beyond the recorder's count, and nodes of the scenario not seen publishing yet."""
+        assert self.obs is not None
+        obs = self.obs
+        m = obs.recorder_matched
+        if m is None:
+            return "no report from the recorder"
+        shown = obs.publishers(m)
+        missing: dict = {t: (m[t], n) for t, n in shown.items() if m[t] < n}
+        nodes = [sc.EXECUTABLES[sp["executable"]] for sp in self.s["nodes"].values()]
+        missing.update({f"(node {n})": "publishers not seen yet" for n in nodes if not obs.node_publishes(n, m)})
+        return missing
+
+    def note_respawn(self, name: str, code: int | None) -> None:
+        """Log the respawn of ``name`` (it exited with ``code``) for vs_run.json."""
+        assert self.obs is not None
+        self.respawn_log.append(
+            {
+                "node": name,
+                "exit_code": code,
+                "wall_s": round(time.monotonic() - self.t0, 3),
+                "sim_time_s": self.obs.sim_time,
+            }
+        )
+
+    def hang_checks_from_now(self) -> None:
+        """A hold stopped the clock and the answers: the hang checks count from now."""
+        assert self.obs is not None
+        now = time.monotonic()
+        self.obs.last_clock_change = now
+        for attr in ("last_estimate_wall", "last_status_wall"):
+            if getattr(self.obs, attr) is not None:
+                setattr(self.obs, attr, now)
+
+    def settle(self, name: str) -> None:
+        """Let the sim run ``RESPAWN_SETTLE_S`` of sim time past now (the dead node's loop stopped: the arm comes
+        to rest) before the hold for ``name``'s respawn; at most ``RESPAWN_SETTLE_WALL_S``."""
+        assert self.obs is not None
+        if self.obs.sim_time is None:
+            return
+        until, t0 = self.obs.sim_time + RESPAWN_SETTLE_S, time.monotonic()
+        assert self.graph is not None
+        others = [p for n, p in self.graph.nodes.items() if n != name]
+        while (self.obs.sim_time or 0.0) < until and time.monotonic() - t0 < RESPAWN_SETTLE_WALL_S:
+            if not all(p.alive() for p in others):
+                return  # check_nodes acts on it
+            self.obs.spin(0.05)
+        self.say(
+            f"the arm had {self.obs.sim_time - until + RESPAWN_SETTLE_S:.2f} s of sim time to come to rest; "
+            f"holding the sim for {name}'s respawn"
+        )
+
+    def recorder_exited(self, proc: NodeProcess) -> None:
+        """The recorder ended: respawn it on the recording's next part (``record.respawn``) or fail the run
+        saying why (a write the OS refused is never respawned: the next part would fail the same way)."""
+        from .recorder import WRITE_FAILED_EXIT
+
+        assert self.obs is not None
+        rec, part = self.s["record"], self.mcap_part(self.respawns.get("recorder", 0))
+        if proc.returncode == WRITE_FAILED_EXIT:
+            raise RunFailed("recorder", f"the recorder stopped: {write_failure(proc.log_path, part)}", proc.log_path)
+        n = self.respawns.get("recorder", 0)
+        if not (rec["respawn"] and n < rec["max_respawns"]):
+            raise RunFailed("recorder", f"node 'recorder' died (exit code {proc.returncode})", proc.log_path)
+        self.respawns["recorder"] = n + 1
+        self.note_respawn("recorder", proc.returncode)
+        hold = self.gated() and self.s["clock_mode"] == "lockstep"
+        if hold:
+            self.obs.unrelease()  # the lockstep sim holds at its next frame until the new recorder has matched all
+        self.say(
+            f"recorder exited with code {proc.returncode}; respawning ({n + 1}/{rec['max_respawns']}) in "
+            f"{rec['respawn_delay']:.1f} s: {part.name} ends here, the recording goes on in "
+            f"{self.mcap_part(n + 1).name}"
+        )
+        self.obs.recorder_matched, self.obs.recorder_matched_total = None, {}
+        self.obs.spin(rec["respawn_delay"])
+        self.start_recorder()
+        self.say("recorder respawned")
+        if hold:
+            self.release_when(self.unmatched, RECORDER_MATCH_STABLE_S, "every publisher the graph shows")
+            self.hang_checks_from_now()
 
     def wait_recorder_matched_again(self, name: str, total0: dict[str, int]) -> None:
         """After a respawn: until the recorder has matched a new publisher on each recorded topic the dead node
@@ -374,23 +459,43 @@ class Run:
                 raise RunFailed(name, f"node {name!r} did not come up within {timeout:.0f} s", proc.log_path)
             self.obs.spin(0.1)
 
+    def mcap_part(self, n: int) -> Path:
+        """The recording's part ``n``: run.mcap, then run.1.mcap, run.2.mcap ... (one per respawned recorder)."""
+        return self.mcap if n == 0 else self.mcap.with_name(f"{self.mcap.stem}.{n}{self.mcap.suffix}")
+
+    def mcap_parts(self) -> list[Path]:
+        return [p for p in map(self.mcap_part, range(self.respawns.get("recorder", 0) + 1)) if p.exists()]
+
+    def start_recorder(self) -> None:
+        """Start vs-record on the recording's next part (the first: run.mcap) and wait until it is up."""
+        assert self.graph is not None
+        rec = self.s["record"]
+        part = self.respawns.get("recorder", 0)
+        if "recorder" in self.graph.nodes:
+            old = self.graph.nodes.pop("recorder")
+            old.log_path.rename(old.log_path.with_suffix(f".{part}.log"))
+        meta = self.metadata()
+        if part:
+            meta["recording_part"] = str(part)
+        self.graph.start_node(
+            "vs-record",
+            {
+                "output": str(self.mcap_part(part)),
+                "topics": rec["topics"] or [""],
+                "images": rec["images"],
+                "image_every_n": rec["image_every_n"],
+                "flush_interval": rec["flush_interval"],
+                "metadata_json": json.dumps(meta),
+            },
+            name="recorder",
+        )
+        self.wait_ready("recorder", sc.RECORDER_NODE, 60.0)
+
     def start_all(self) -> None:
         assert self.graph is not None
         rec = self.s["record"]
         if rec["enabled"]:
-            self.graph.start_node(
-                "vs-record",
-                {
-                    "output": str(self.mcap),
-                    "topics": rec["topics"] or [""],
-                    "images": rec["images"],
-                    "image_every_n": rec["image_every_n"],
-                    "flush_interval": rec["flush_interval"],
-                    "metadata_json": json.dumps(self.metadata()),
-                },
-                name="recorder",
-            )
-            self.wait_ready("recorder", sc.RECORDER_NODE, 60.0)
+            self.start_recorder()
             self.say("recorder up")
         if self.live:
             host, _, port = self.live.rpartition(":")
@@ -410,12 +515,16 @@ class Run:
         for name, proc in list(self.graph.nodes.items()):
             if proc.alive():
                 continue
+            if name == "recorder":
+                self.recorder_exited(proc)
+                continue
             spec = self.s["nodes"].get(name)
             if spec and spec["executable"] == "vs-sim" and proc.returncode == 0:
                 raise SimFinished  # it reached the scenario's duration and shut down
             n = self.respawns.get(name, 0)
             if spec and spec["respawn"] and n < spec["max_respawns"]:
                 self.respawns[name] = n + 1
+                self.note_respawn(name, proc.returncode)
                 self.say(
                     f"{name} exited with code {proc.returncode}; respawning ({n + 1}/{spec['max_respawns']}) "
                     f"in {spec['respawn_delay']:.1f} s"
@@ -424,6 +533,7 @@ class Run:
                 # (else the recording lacks its first messages); not for the sim itself (it starts anew)
                 hold = self.gated() and self.s["clock_mode"] == "lockstep" and spec["executable"] != "vs-sim"
                 if hold:
+                    self.settle(name)
                     self.obs.unrelease()
                     node_name = sc.EXECUTABLES[spec["executable"]]
                     # what it published at the start (empty when the start gate timed out) and what the graph
@@ -438,12 +548,7 @@ class Run:
                 self.say(f"{name} respawned")
                 if hold:
                     self.wait_recorder_matched_again(name, total0)
-                    # the hold stopped the clock and the answers: the hang checks count from the release
-                    now = time.monotonic()
-                    self.obs.last_clock_change = now
-                    for attr in ("last_estimate_wall", "last_status_wall"):
-                        if getattr(self.obs, attr) is not None:
-                            setattr(self.obs, attr, now)
+                    self.hang_checks_from_now()
                 continue
             raise RunFailed(name, f"node {name!r} died (exit code {proc.returncode})", proc.log_path)
         # hangs: the clock must advance, and recognition/servo must keep answering while it does
@@ -577,8 +682,8 @@ class Run:
             log = f"; see its log: {failure.log}" if failure.log else ""
             print(f"[vs-run] FAILED: {failure}{log}", file=sys.stderr, flush=True)
         self.say(f"logs: {self.graph.log_dir}")
-        if self.mcap.exists():
-            self.say(f"MCAP: {self.mcap} ({self.mcap.stat().st_size / 1e6:.1f} MB)")
+        for p in self.mcap_parts():
+            self.say(f"MCAP: {p} ({p.stat().st_size / 1e6:.1f} MB)")
         if final is not None:
             e, o = final.position_error, final.orientation_error
             self.say(
@@ -601,11 +706,16 @@ class Run:
             "observer_callbacks": meter.total,
             "observer_callbacks_by_kind": dict(meter.callbacks),
             "sim_time_s": self.obs.sim_time,
+            "respawns": self.respawn_log,
+            "recording_parts": [p.name for p in self.mcap_parts()],
         }
         if self.running_from is not None and self.running_to is not None:
             (w0, c0, s0), (w1, c1, s1) = self.running_from, self.running_to
             doc["while_running"] = {"wall_s": w1 - w0, "cpu_s": c1 - c0, "sim_s": (s1 or 0.0) - s0}
-        (self.out / "vs_run.json").write_text(json.dumps(doc, indent=1) + "\n")
+        try:
+            (self.out / "vs_run.json").write_text(json.dumps(doc, indent=1) + "\n")
+        except OSError as exc:  # a full disk: the run's own figures are lost, the run's outcome is not
+            print(f"[vs-run] could not write vs_run.json: {exc}", file=sys.stderr, flush=True)
 
     def analyze(self) -> None:
         try:
@@ -619,6 +729,24 @@ class Run:
             return
         for line in summary.splitlines():
             self.say(line)
+
+
+def write_failure(log: Path, mcap: Path) -> str:
+    """Why the recorder stopped writing ``mcap``: its own ``stopped recording:`` line when its log has it (a
+    full disk may have cut the log too), and the space left on the file's filesystem."""
+    why = f"it could not write {mcap} (no space left on the device, or an I/O error)"
+    try:
+        lines = [line for line in log.read_text(errors="replace").splitlines() if "stopped recording:" in line]
+        if lines:
+            why = lines[-1].split("stopped recording:", 1)[1].strip()
+    except OSError:
+        pass
+    try:
+        st = os.statvfs(mcap)
+        why += f"; {st.f_bavail * st.f_frsize / 1e6:.1f} MB free on its filesystem"
+    except OSError:
+        pass
+    return why
 
 
 #: The subcommands; a first word that is none of them (nor -h/--help) is the scenario of ``run``.

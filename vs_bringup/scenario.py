@@ -24,7 +24,8 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
                                    # hand pose sees it there) and vs-recognition's start_c_psi_m (the GA's first
                                    # population with initial_population start)
     goal: {...}                    # informative copy of the servo goal, for analysis (optional)
-    record: {topics: [], images: all, image_every_n: 10, flush_interval: 1.0}
+    record: {topics: [], images: all, image_every_n: 10, flush_interval: 1.0,
+             respawn: false, respawn_delay: 1.0, max_respawns: 3}  # a respawned recorder writes run.1.mcap ...
     nodes:
       <name>:
         executable: vs-sim         # one of EXECUTABLES
@@ -70,8 +71,9 @@ TOP_KEYS = {
     "paper",
     "stop_on_settle",
 }
-RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"}
-NODE_KEYS = {"executable", "params", "respawn", "respawn_delay", "max_respawns", "ready_timeout"}
+RESPAWN_KEYS = {"respawn", "respawn_delay", "max_respawns"}
+RECORD_KEYS = {"topics", "images", "image_every_n", "flush_interval", "enabled"} | RESPAWN_KEYS
+NODE_KEYS = {"executable", "params", "ready_timeout"} | RESPAWN_KEYS
 #: The package of each executable (its name with underscores): its ``params`` module is the table (``SPECS``,
 #: ``SPEC_BY_NAME``; no rclpy, no core), its ``settings`` module the conversion the node runs on its values at
 #: start (``build(values)``, ``ValueError`` "parameter <name> ..." on a bad value or combination).
@@ -187,6 +189,7 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
         raise ScenarioError(f"{where}: key 'record.images' must be off, every_n or all, got {rec['images']!r}")
     if not isinstance(rec["topics"], list) or not all(isinstance(t, str) and t.startswith("/") for t in rec["topics"]):
         raise ScenarioError(f"{where}: key 'record.topics' must be a list of absolute topic names")
+    _check_respawn(where, "record", rec)
     nodes = s.get("nodes")
     if not isinstance(nodes, dict) or not nodes:
         raise ScenarioError(f"{where}: key 'nodes' must be a non-empty mapping of node name -> spec")
@@ -210,22 +213,27 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
             raise ScenarioError(f"{where}: key '{w}.params' must be a mapping")
         for k, v in params.items():
             _check_value(where, f"{w}.params.{k}", v)
-        spec.setdefault("respawn", False)
-        spec.setdefault("respawn_delay", 1.0)
-        spec.setdefault("max_respawns", 3)
         spec.setdefault("ready_timeout", 60.0)
-        if not isinstance(spec["respawn"], bool):
-            raise ScenarioError(f"{where}: key '{w}.respawn' must be true or false")
-        for k in ("respawn_delay", "ready_timeout"):
-            if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)) or spec[k] < 0:
-                raise ScenarioError(f"{where}: key '{w}.{k}' must be a non-negative number")
-        if (
-            isinstance(spec["max_respawns"], bool)
-            or not isinstance(spec["max_respawns"], int)
-            or spec["max_respawns"] < 0
-        ):
-            raise ScenarioError(f"{where}: key '{w}.max_respawns' must be a non-negative integer")
+        t = spec["ready_timeout"]
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or t < 0:
+            raise ScenarioError(f"{where}: key '{w}.ready_timeout' must be a non-negative number")
+        _check_respawn(where, w, spec)
     return s
+
+
+def _check_respawn(where: str, w: str, spec: dict) -> None:
+    """The respawn keys of a node (or of ``record``): their defaults, then their types."""
+    spec.setdefault("respawn", False)
+    spec.setdefault("respawn_delay", 1.0)
+    spec.setdefault("max_respawns", 3)
+    if not isinstance(spec["respawn"], bool):
+        raise ScenarioError(f"{where}: key '{w}.respawn' must be true or false")
+    d = spec["respawn_delay"]
+    if isinstance(d, bool) or not isinstance(d, (int, float)) or d < 0:
+        raise ScenarioError(f"{where}: key '{w}.respawn_delay' must be a non-negative number")
+    n = spec["max_respawns"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise ScenarioError(f"{where}: key '{w}.max_respawns' must be a non-negative integer")
 
 
 def parse_set(item: str) -> tuple[list[str], Any]:

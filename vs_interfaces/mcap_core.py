@@ -103,6 +103,10 @@ class McapSink:
     Memory stays bounded: a chunk is compressed and written when it reaches ``chunk_size`` bytes or when
     ``flush_interval`` seconds have passed since the last chunk, and the file is flushed to the OS then,
     so a hard kill loses at most the last ``flush_interval`` seconds.
+
+    A write the OS refuses (``OSError``: a full disk, ``ENOSPC``; an I/O error) is raised once and kept in
+    ``failed``; the sink then writes nothing more and ``close`` only closes the file, which stays readable up to
+    its last complete chunk (``TolerantReader``).
     """
 
     def __init__(
@@ -127,6 +131,7 @@ class McapSink:
         self.messages = 0
         self.bytes = 0
         self.closed = False
+        self.failed: OSError | None = None
 
     def add_channel(self, topic: str, type_name: str, qos_yaml: str = "") -> int:
         if topic in self._channels:
@@ -143,9 +148,22 @@ class McapSink:
         self._seq[topic] = 0
         return cid
 
+    def _guarded(self, op, *args, **kwargs) -> None:
+        """Run a write ``op``; on ``OSError`` keep it in ``failed`` and raise it (and nothing is written after)."""
+        if self.failed is not None:
+            return
+        try:
+            op(*args, **kwargs)
+        except OSError as exc:
+            self.failed = exc
+            raise
+
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
+        if self.failed is not None:
+            return
         cid = self._channels[topic]
-        self._writer.add_message(
+        self._guarded(
+            self._writer.add_message,
             channel_id=cid,
             log_time=int(log_time_ns),
             data=bytes(data),
@@ -160,19 +178,28 @@ class McapSink:
 
     def flush(self) -> None:
         """Close the current chunk and write it out (mcap's ``Writer.flush``), then fsync the file."""
-        self._writer.flush()
-        os.fsync(self._stream.fileno())
+        self._guarded(self._writer.flush)
+        self._guarded(os.fsync, self._stream.fileno())
         self._last_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        self._guarded(self._writer.add_metadata, name, {str(k): str(v) for k, v in data.items()})
 
     def close(self) -> None:
+        """Finish the file (summary, footer) and close it; after a failed write only close it (the OS may refuse
+        the buffered rest too: that is not raised again)."""
         if self.closed:
             return
         self.closed = True
-        self._writer.finish()
-        self._stream.close()
+        try:
+            self._guarded(self._writer.finish)
+        finally:
+            try:
+                self._stream.close()
+            except OSError as exc:
+                if self.failed is None:
+                    self.failed = exc
+                    raise
 
 
 #: the 8 bytes every MCAP file starts (and ends) with

@@ -5,7 +5,7 @@
 ``EventsExecutor`` (``VS_EXECUTOR=single``: the SingleThreadedExecutor instead, for comparison) until the
 context shuts down, and shuts down cleanly on Ctrl-C (SIGINT) or SIGTERM. A node whose parameters are invalid
 raises ``ValueError`` from its constructor: ``run`` logs it as one clear error line and exits with status 2
-before anything runs.
+before anything runs. A node that stops itself shuts its context down and sets ``exit_code``: ``run`` exits with it.
 
 ``SuiteNode`` is the base of every suite node: each subscription, timer and service callback it creates goes
 through its ``CallbackMeter``, which counts the callbacks and the messages the node publishes (both on
@@ -107,7 +107,6 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
                     break
                 health.failures.failed(exc, "the executor")
                 health.publish_soon()
-        return 0
     finally:
         if node is not None:
             close = getattr(node, "close", None)
@@ -115,6 +114,8 @@ def run(factory: Callable[[], object], args: list[str] | None = None, *, sim_tim
                 close()
             node.destroy_node()
         rclpy.try_shutdown()
+    # a node that stops itself (shuts its context down) says why with a non-zero ``exit_code`` (also set by close)
+    return int(getattr(node, "exit_code", 0) or 0)
 
 
 class CallbackMeter:
