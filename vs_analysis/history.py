@@ -294,7 +294,6 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
     if not path.is_file():
         raise FileNotFoundError(f"no such MCAP file: {path}")
     parts = recording_parts(path)
-    factory = DecoderFactory()
     raw: dict[str, list] = {}
     types: dict[str, str] = {}
     readers: list[TolerantReader] = []
@@ -302,6 +301,7 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
     for part in parts:
         reader = TolerantReader(part)
         readers.append(reader)
+        factory = DecoderFactory()  # per part: it caches by schema id, and each part numbers its schemas anew
         decoders: dict[int, object] = {}
         first_ns = last_ns = None
         for schema, channel, message in reader.messages():

@@ -28,6 +28,7 @@ Bad input (malformed, wrong length, NaN, stale, unexpected stamps) is logged thr
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
@@ -144,6 +145,8 @@ class SimNode(SuiteNode):
         self.frames = 0
         self.holds = 0  # lockstep: holds for lockstep_hold_for_nodes
         self._held_since = 0.0
+        # lockstep: a wait answered while held (the loop alive, e.g. a recorder respawning) goes on at the release
+        self._at_release: Callable[[], None] | None = None
         self.late_frames = 0  # realtime: frames published more than one frame period after their wall time
         self._running = False  # both modes: physics and frames only after the start gate
         self._wall0 = time.monotonic()
@@ -344,6 +347,9 @@ class SimNode(SuiteNode):
                 f"{list(self.settings.lockstep_hold_for_nodes)} back in the graph; the awaited frame goes out again"
             )
             self._act(self.scheduler.release(now))
+            go_on, self._at_release = self._at_release, None
+            if go_on is not None:
+                go_on()
         self._rearm()
 
     def _poll_lockstep(self) -> None:
@@ -447,7 +453,10 @@ class SimNode(SuiteNode):
             return  # lockstep: keep waiting for a valid answer (or the timeout)
         if self.lockstep:
             self.scheduler.command_accepted()
-            self._advance_lockstep()
+            if self.scheduler.held:  # a hold stops the clock also while the loop answers (a recorder respawning)
+                self._at_release = self._advance_lockstep
+            else:
+                self._advance_lockstep()
             self._drain_events()
 
     def _on_marker(self, msg: PoseStamped) -> None:
@@ -465,7 +474,9 @@ class SimNode(SuiteNode):
             self.sim.set_marker_pose(w_T_m)
             return
         nxt = self.scheduler.marker(stamp, w_T_m)
-        if nxt is not None:
+        if nxt is not None and self.scheduler.held:
+            self._at_release = lambda: self._follow(nxt)
+        elif nxt is not None:
             self._follow(nxt)
         self._rearm()
 

@@ -40,7 +40,8 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 S = 1_000_000_000
 FRAME_NS = S // 30
 LOCKSTEP_TIMEOUT_S = 0.3  # wall s the sim waits for an answer before stepping on with q̇_d = 0
-KILL_AT_S = 1.5  # sim s: E1's arm moves fast then
+SERVO_RUN_S = 10.0  # sim s: the GA acquires the marker after 0-4 s; a second of frames after the respawn at least
+KILL_AT_S = 1.5  # sim s: the servo is killed at the first TRACKING after this (E1's arm moves fast then)
 
 
 def scenario(tmp_path: Path, name: str, duration: float, **changes) -> Path:
@@ -55,6 +56,23 @@ def scenario(tmp_path: Path, name: str, duration: float, **changes) -> Path:
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(s))
     return path
+
+
+def wait_tracking(run: VsRun, t_min: float, timeout: float = 300) -> float:
+    """Until vs-run's progress line shows the servo TRACKING at sim time >= ``t_min`` (the arm moves then: the
+    GA has acquired the marker); that sim time."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if run.proc.poll() is not None:
+            raise AssertionError(f"vs-run ended early:\n{run.text()[-3000:]}")
+        for _, line in reversed(run.lines):
+            if line.startswith("[vs-run] t="):
+                t = float(line.split("t=")[1].split("/")[0])
+                if t >= t_min and "TRACKING" in line:
+                    return t
+                break
+        time.sleep(0.05)
+    raise AssertionError(f"the servo was not TRACKING after {t_min} s of sim time:\n{run.text()[-3000:]}")
 
 
 def kill(run: VsRun, exe: str) -> int:
@@ -74,10 +92,10 @@ def respawns(out: Path) -> list[dict]:
 
 def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
     respawn = {"respawn": True, "respawn_delay": 0.5, "max_respawns": 2}
-    path = scenario(tmp_path, "e1_step", 6.0, servo=respawn)
+    path = scenario(tmp_path, "e1_step", SERVO_RUN_S, servo=respawn)
     out = tmp_path / "run"
     run = VsRun([str(path), "--progress-interval", "0.2"], out)
-    run.wait_sim_time(KILL_AT_S)
+    t_kill = wait_tracking(run, KILL_AT_S)
     kill(run, "vs-servo")
     rc = run.wait(timeout=400)
     text = run.text()
@@ -94,7 +112,7 @@ def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
         f"servo respawn: last command {t_fault * 1e-9:.3f} s, next {t_back * 1e-9:.3f} s sim: "
         f"{len(unanswered)} frames without a command"
     )
-    assert KILL_AT_S - 0.1 <= t_fault * 1e-9 <= KILL_AT_S + 1.0, t_fault
+    assert t_kill - 0.1 <= t_fault * 1e-9 <= t_kill + 1.0, (t_kill, t_fault)
     assert (t_back - t_fault) * 1e-9 >= RESPAWN_SETTLE_S, "the sim held before the arm could come to rest"
     assert len(unanswered) >= RESPAWN_SETTLE_S * 30 - 1, "the outage is not visible as frames without a command"
     # the arm at rest within the bound after the last command, before the new servo took over
@@ -110,10 +128,10 @@ def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
     assert rest is not None and rest <= REST_WITHIN_S, f"arm at rest only after {rest} s"
     # commands flow again: every frame from the new servo's first command on is answered, to the end
     after = frames[frames >= t_back]
-    assert len(after) > 60 and set(after.tolist()) <= set(cmds.tolist()), "frames unanswered after the respawn"
-    assert frames[-1] * 1e-9 >= 6.0 - 0.05
+    assert len(after) >= 30 and set(after.tolist()) <= set(cmds.tolist()), "frames unanswered after the respawn"
+    assert frames[-1] * 1e-9 >= SERVO_RUN_S - 0.05
     [r] = respawns(out)
-    assert r["node"] == "servo" and r["exit_code"] == -9 and KILL_AT_S - 0.1 <= r["sim_time_s"] <= t_back * 1e-9
+    assert r["node"] == "servo" and r["exit_code"] == -9 and t_kill - 0.1 <= r["sim_time_s"] <= t_back * 1e-9
 
 
 def test_vs_run_respawns_a_killed_mobile_target_which_continues_the_motion(tmp_path):

@@ -25,8 +25,9 @@ def known_error(k: int) -> np.ndarray:
     return np.array([0.003, -0.001, 0.002, 0.001, -0.002, 0.0005])
 
 
-def write_synthetic(path, n=N, close=True, skip_topic=None, repeat_first=0, first=0):
-    """Frames ``first`` .. ``n - 1`` of the synthetic run (``close=False``: flushed, no footer: a killed recorder)."""
+def write_synthetic(path, n=N, close=True, skip_topic=None, repeat_first=0, first=0, reverse=False):
+    """Frames ``first`` .. ``n - 1`` of the synthetic run (``close=False``: flushed, no footer: a killed recorder;
+    ``reverse``: schemas and channels registered in the reverse order, so numbered differently)."""
     sink = McapSink(path, flush_interval=0.0)
     topics = [
         TOPICS.gt_w_T_c,
@@ -36,7 +37,7 @@ def write_synthetic(path, n=N, close=True, skip_topic=None, repeat_first=0, firs
         TOPICS.clock,
         TOPICS.gt_c_T_m,
     ]
-    for t in topics:
+    for t in reversed(topics) if reverse else topics:
         if t != skip_topic:
             sink.add_channel(t, TOPIC_TYPES[t])
     w_T_m = pin.SE3(pin.utils.rotate("z", 0.1), np.array([1.8, 0.05, 0.45])) * as_se3(

@@ -74,7 +74,7 @@ def test_a_suite_recording_without_the_estimates_names_the_topic_and_what_it_has
 def test_a_split_recording_is_read_whole_in_order_and_shows_the_gap(tmp_path, capsys):
     """A respawned recorder's parts: run.mcap (killed: no footer) up to frame 99, run.1.mcap from frame 130."""
     first = write_synthetic(tmp_path / "run.mcap", n=100, close=False)
-    second = write_synthetic(tmp_path / "run.1.mcap", n=N, first=130)
+    second = write_synthetic(tmp_path / "run.1.mcap", n=N, first=130, reverse=True)  # its own schema ids
     assert recording_parts(first) == [first, second]
     rec = load_recording(first)
     assert rec.parts == [first, second] and rec.truncated
@@ -86,3 +86,21 @@ def test_a_split_recording_is_read_whole_in_order_and_shows_the_gap(tmp_path, ca
     assert f"over {100 + N - 130} generations" in out
     assert "warning: the recording is split in 2 parts (the recorder was respawned): run.mcap, run.1.mcap" in out
     assert "without a footer" in out  # the killed recorder's part
+
+
+def test_a_split_recordings_losses_are_the_gaps_within_parts_and_the_first_parts_start():
+    """A later part's ``before_first`` is what the earlier parts and the outage hold: not counted again."""
+    import json
+
+    from vs_analysis.history import _merge_lost
+
+    def lost(**topics):
+        total = sum(v["before_first"] + v["gaps"] for v in topics.values())
+        return {"lost": {**{t: json.dumps(v) for t, v in topics.items()}, "total": str(total), "not_counted": "[]"}}
+
+    a = lost(est={"before_first": 2, "gaps": 1})
+    b = lost(est={"before_first": 300, "gaps": 4}, cmd={"before_first": 290, "gaps": 0})
+    merged = _merge_lost([a, b])
+    assert merged is not None and json.loads(merged["est"]) == {"before_first": 2, "gaps": 5}
+    assert "cmd" not in merged and merged["total"] == "7"
+    assert _merge_lost([{}, b]) is None  # a killed recorder's part: unknown
