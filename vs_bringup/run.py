@@ -446,6 +446,9 @@ class Run:
         assert self.graph is not None
         for name, proc in self.graph.nodes.items():
             if not proc.alive():
+                spec = self.s["nodes"].get(name)
+                if self.running_from is not None and spec and spec["executable"] == "vs-sim" and proc.returncode == 0:
+                    raise SimFinished  # it reached the duration while a respawned node was coming up
                 raise RunFailed(name, f"node {name!r} exited with code {proc.returncode} while starting", proc.log_path)
 
     def wait_ready(self, name: str, node_name: str, timeout: float) -> None:

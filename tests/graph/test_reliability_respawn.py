@@ -135,10 +135,9 @@ def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
 
 
 def test_vs_run_respawns_a_killed_mobile_target_which_continues_the_motion(tmp_path):
-    mobile = {"respawn": True, "respawn_delay": 0.5, "max_respawns": 2, "params": None}
     s = yaml.safe_load(sc.resolve_path("e3_moving_target").read_text())
     params = dict(s["nodes"]["mobile"]["params"], start_delay=0.5, turn_period=4.0)
-    mobile["params"] = params
+    mobile = {"respawn": True, "respawn_delay": 0.5, "max_respawns": 2, "params": params}
     path = scenario(tmp_path, "e3_moving_target", 5.0, mobile=mobile, record={"images": "off"})
     out = tmp_path / "run"
     run = VsRun([str(path), "--progress-interval", "0.2"], out)
@@ -149,23 +148,25 @@ def test_vs_run_respawns_a_killed_mobile_target_which_continues_the_motion(tmp_p
     assert rc == 0, text[-4000:]
     assert "mobile exited with code -9; respawning (1/2)" in text and "mobile respawned" in text, text[-4000:]
     msgs = read_mcap_messages(out / "run.mcap")
-    poses = msgs[TOPICS.mobile_w_T_m]
-    t = np.array([stamp_to_ns(m.header.stamp) for m in poses])
-    order = np.argsort(t, kind="stable")
-    t = t[order]
-    q = np.array([[m.pose.orientation.z, m.pose.orientation.w] for m in poses])[order]
-    heading = 2 * np.arctan2(q[:, 0], q[:, 1])
-    keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated stamp (old and new node) counts once
-    t, heading = t[keep], heading[keep]
-    rate = np.abs(np.diff(heading)) / (np.diff(t) * 1e-9)
-    turning = 2 * np.pi * np.radians(params["turn_amplitude_deg"]) / params["turn_period"]  # peak rad/s
-    print(f"mobile respawn: heading rate max {rate.max():.4f} rad/s (the profile's peak {turning:.4f})")
-    assert rate.max() <= 1.5 * turning, "the target's heading jumped at the respawn"
+    [r] = respawns(out)
+    t_resp = r["sim_time_s"]
+    # the robot's heading (ground truth ʷT_R, yaw) against the profile θ_d(t) (Eq. 21): a robot that started
+    # again from its initial pose would be off by θ_d at the respawn (up to the amplitude) from then on
+    gt = msgs[TOPICS.gt_w_T_r]
+    t = np.array([stamp_to_ns(m.header.stamp) for m in gt]) * 1e-9
+    heading = np.array([2 * np.arctan2(m.pose.orientation.z, m.pose.orientation.w) for m in gt])
+    amp, period, delay = np.radians(params["turn_amplitude_deg"]), params["turn_period"], params["start_delay"]
+    err = np.abs(heading - np.where(t > delay, amp * np.sin(2 * np.pi * (t - delay) / period), 0.0))
+    before, after = err[t < t_resp], err[t > t_resp]
+    print(
+        f"mobile respawn at {t_resp:.2f} s sim: heading off the profile by at most {before.max():.4f} rad before, "
+        f"{after.max():.4f} rad after (amplitude {amp:.4f} rad)"
+    )
+    assert t_resp > delay + 1.0 and len(after) > 30, "the kill must land while the robot turns"
+    assert after.max() <= 2 * before.max(), "the respawned target does not continue the old one's motion"
     cmds = stamps(msgs, TOPICS.joint_command)
     est = stamps(msgs, TOPICS.pose_estimate)
-    [r] = respawns(out)
-    t_resp = r["sim_time_s"] * S
-    assert (cmds > t_resp + 0.5 * S).sum() > 30 and (est > t_resp + 0.5 * S).sum() > 30, "the loop did not resume"
+    assert (cmds > (t_resp + 0.5) * S).sum() > 30 and (est > (t_resp + 0.5) * S).sum() > 30, "the loop did not resume"
 
 
 def test_vs_run_respawns_the_recorder_into_a_second_part_read_whole(tmp_path):
