@@ -44,6 +44,7 @@ from .amplifier import ServoAmplifier, scaled_gains
 from .camera import StereoCamera
 from .effects import ImageEffects, MotionBlur, exposure_poses
 from .params import SPECS
+from .resume import SimState
 from .scene import PAINTED_FLOOR, link_bounds, marker_bounds, set_body_pose
 from .world import SimWorld
 
@@ -286,6 +287,48 @@ class Simulator:
         self.q_dot_d = np.zeros(N_JOINTS)
         self._exposure_w_T_c: dict[int, pin.SE3] = {}
         self._last_marker: tuple[float, pin.SE3] | None = None  # (time, ʷT_M) at the previous frame
+
+    def snapshot(self) -> SimState:
+        """The state the next steps depend on (``vs_sim.resume``); taken at a frame boundary."""
+        q, q_dot = self.world.state()
+
+        def cmd(c: _Command) -> tuple[int, int, list[float]]:
+            return (c.apply_step, c.stamp_step, c.q_dot_d.tolist())
+
+        w_T_m = self.world.w_T_m.homogeneous.flatten().tolist()  # HIDDEN_POSE when hidden
+        last = self._last_marker
+        return SimState(
+            step=self._step,
+            q=q.tolist(),
+            q_dot=q_dot.tolist(),
+            tau=self._tau.tolist(),
+            integral=self.amplifier.integral.tolist(),
+            q_dot_d=self.q_dot_d.tolist(),
+            pending=[cmd(c) for c in self._pending],
+            active=None if self._active is None else cmd(self._active),
+            stale_episode=self._stale_episode,
+            last_marker=None if last is None else (last[0], last[1].homogeneous.flatten().tolist()),
+            w_T_m=w_T_m,
+            frame_stamp_ns=self.time_ns(),
+        )
+
+    def restore(self, st: SimState) -> None:
+        """Go on from ``st`` (a snapshot of a simulator with the same configuration)."""
+        if not (st.step % self.steps_per_frame == 0 and len(st.q) == len(st.q_dot) == N_JOINTS):
+            raise ValueError(f"a state at step {st.step} with {len(st.q)} joints: not a frame of this simulator")
+        self.reset(st.q)
+        self._step = int(st.step)
+        self.world.reset(np.asarray(st.q, float), np.asarray(st.q_dot, float))
+        self._tau = np.asarray(st.tau, float)
+        self.amplifier.integral = np.asarray(st.integral, float)
+        self.q_dot_d = np.asarray(st.q_dot_d, float)
+        self._pending = [_Command(a, s, np.asarray(v, float)) for a, s, v in st.pending]
+        self._active = None if st.active is None else _Command(st.active[0], st.active[1], np.asarray(st.active[2]))
+        self._stale_episode = bool(st.stale_episode)
+        if st.last_marker is not None:
+            self._last_marker = (st.last_marker[0], pin.SE3(np.asarray(st.last_marker[1], float).reshape(4, 4)))
+        if st.w_T_m is not None:
+            self.set_marker_pose(pin.SE3(np.asarray(st.w_T_m, float).reshape(4, 4)))
 
     def joint_sample(self) -> JointSample:
         q, q_dot = self.world.state()
