@@ -16,7 +16,9 @@ the analysis. If a node dies (and may not respawn) or hangs, it stops everything
 and exits non-zero naming the node and its log. Ctrl-C stops the whole graph cleanly.
 
 Respawns (``respawn: true`` on a node, or on ``record``): the dead node is started again after its
-``respawn_delay``; a lockstep sim holds meanwhile until the recorder has matched the new node's publishers. A
+``respawn_delay``; a lockstep sim runs on ``RESPAWN_SETTLE_S`` (the arm comes to rest), then holds until the
+recorder has matched the new node's publishers. A respawned sim goes on from its state at its last frame
+(``sim_state.json``, vs_sim.resume): the same sim time, arm and commands; that frame is published again. A
 respawned recorder writes the next part of the recording (``run.1.mcap``, ``run.2.mcap`` ...; vs-analyze reads
 them all from ``run.mcap``). Each respawn is logged and listed in ``vs_run.json`` (``respawns``: node, exit
 code, wall and sim time). A recorder that stops because the OS refused a write (a full disk) is not respawned:
@@ -254,6 +256,7 @@ class Run:
         self.respawn_log: list[dict] = []  # each respawn: node, exit code, wall s since the start, sim s
         self.recorded_topics: dict[str, set[str]] = {}  # node -> recorded topics it publishes (seen at the start)
         self.mcap = out / "run.mcap"
+        self.sim_state = out / "sim_state.json"  # a sim with respawn: true writes its state here at every frame
         self.stop_request = StopRequest()  # main() installs its handler for SIGINT and SIGTERM
         self.t0 = time.monotonic()
         # (wall s, vs-run's CPU s, sim s) when the sim time was first seen and when the run reached its duration
@@ -294,6 +297,11 @@ class Run:
         if spec["executable"] == "vs-sim":
             # the sim stops itself at the scenario's duration: every run ends at the same frame
             params.setdefault("duration", self.s["duration"])
+            if spec["respawn"]:
+                # its state at each frame: a respawned sim goes on from there (a new run starts from nothing)
+                params.setdefault("state_file", str(self.sim_state))
+                if not self.respawns.get(name, 0):
+                    self.sim_state.unlink(missing_ok=True)
         if spec["executable"] == "vs-sim" and self.gated():
             for key in ("startup_wait_for_nodes", "lockstep_hold_for_nodes"):
                 params[key] = [n for n in params.get(key, []) if n] + [RECORDER_MATCHED_NODE]
@@ -533,10 +541,12 @@ class Run:
                     f"in {spec['respawn_delay']:.1f} s"
                 )
                 # a gated lockstep sim holds until the recorder has matched the new node's publishers too
-                # (else the recording lacks its first messages); not for the sim itself (it starts anew)
-                hold = self.gated() and self.s["clock_mode"] == "lockstep" and spec["executable"] != "vs-sim"
+                # (else the recording lacks its first messages); a respawned sim waits for the same release
+                # before its first frame (its start gate), and goes on from its state_file
+                hold = self.gated() and self.s["clock_mode"] == "lockstep"
                 if hold:
-                    self.settle(name)
+                    if spec["executable"] != "vs-sim":
+                        self.settle(name)
                     self.obs.unrelease()
                     node_name = sc.EXECUTABLES[spec["executable"]]
                     # what it published at the start (empty when the start gate timed out) and what the graph

@@ -229,12 +229,13 @@ class LockstepScheduler:
         return self.stop.finished
 
     # --- the protocol --------------------------------------------------------------------------------------
-    def start(self, now: float) -> Next:
-        """The gate opened: frame 0 needs the marker pose at t = 0 first (a patient wait), or is rendered."""
+    def start(self, now: float, t_ns: int = 0) -> Next:
+        """The gate opened: the first frame (t = 0, or ``t_ns`` for a sim going on from a saved state) needs the
+        marker pose at its time first (a patient wait), or is rendered."""
         if self.topic_marker:
-            self.marker_wait.start(0, now, patient=True)
-            return Next(NextKind.WAIT_MARKER, 0)
-        return Next(NextKind.RENDER, 0)
+            self.marker_wait.start(t_ns, now, patient=True)
+            return Next(NextKind.WAIT_MARKER, t_ns)
+        return Next(NextKind.RENDER, t_ns)
 
     def frame_published(self, stamp_ns: int, now: float) -> None:
         """Frame ``stamp_ns`` is out: wait for its command (patiently until the first one was accepted)."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
@@ -60,7 +61,7 @@ from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, declare_para
 from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
-from . import settings
+from . import resume, settings
 from .core import COMMAND_MESSAGES, REJECTED, CommandStatus, Frame, JointSample, Simulator
 from .lockstep import (
     ActionKind,
@@ -129,6 +130,15 @@ class SimNode(SuiteNode):
             self.create_subscription(PoseStamped, TOPICS.mobile_w_T_m, self._on_marker, qos("state"))
         else:
             self.sim.set_marker_pose(s.w_T_m)
+        # a respawned sim goes on from the state its predecessor wrote at its last frame (vs_sim.resume)
+        self._state_file = Path(values["state_file"]) if values["state_file"] else None
+        if self._state_file is not None and self._state_file.exists():
+            state = resume.read(self._state_file)  # ValueError -> "refusing to start"
+            self.sim.restore(state)
+            self.get_logger().warning(
+                f"resuming from {self._state_file}: sim time {state.frame_stamp_ns * 1e-9:.4f} s (frame "
+                f"{self.sim.frame_index}), the arm and its commands as they were then"
+            )
         # clocks: the decisions are vs_sim.lockstep's (pure); this node only feeds them and acts
         self.scheduler = LockstepScheduler(
             s.lockstep_timeout,
@@ -236,10 +246,13 @@ class SimNode(SuiteNode):
         if self.lockstep and self.settings.lockstep_hold_for_nodes:
             self.create_timer(HOLD_POLL_PERIOD_S, self._poll_hold, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.lockstep:
-            nxt = self.scheduler.start(time.monotonic())
+            t0 = self.sim.time_ns()  # 0, or the frame a resumed sim goes on from
+            nxt = self.scheduler.start(time.monotonic(), t0)
             if nxt.kind is NextKind.WAIT_MARKER:
-                self._publish_clock(0, force=True)
-                self.get_logger().info(f"lockstep: waiting for the marker pose at t = 0 on {TOPICS.mobile_w_T_m}")
+                self._publish_clock(t0, force=True)
+                self.get_logger().info(
+                    f"lockstep: waiting for the marker pose at t = {t0 * 1e-9:g} s on {TOPICS.mobile_w_T_m}"
+                )
                 self._rearm()
                 return
         self._render_and_publish()
@@ -305,11 +318,22 @@ class SimNode(SuiteNode):
         self._last_frame = f
         self.frames += 1
         self._publish_frame(f)
+        if self._state_file is not None:
+            self._save_state()
         if self.lockstep:
             self.scheduler.frame_published(f.stamp_ns, time.monotonic())
             if self.settings.lockstep_overlap:
                 self._step_physics(self.sim.advance_before_command)
             self._rearm()
+
+    def _save_state(self) -> None:
+        """The state at this frame to ``state_file`` (a write the OS refuses: said once, then no more)."""
+        assert self._state_file is not None
+        try:
+            resume.write(self._state_file, self.sim.snapshot())
+        except OSError as exc:
+            self.get_logger().error(f"cannot write state_file {self._state_file}: {exc}; a respawn would start anew")
+            self._state_file = None
 
     # --- lockstep ------------------------------------------------------------------------------------------
     def _advance_lockstep(self) -> None:

@@ -139,6 +139,13 @@ SPECS: tuple[ParamSpec, ...] = (
         3600.0,
     ),
     ParamSpec("duration", 0.0, "stop after this much sim time and exit (0 = run until shut down) [s]", 0.0, 1e7),
+    ParamSpec(
+        "state_file",
+        "",
+        "write the simulator's state (vs_sim.resume) to this file at every frame and, when it exists at the "
+        "start, go on from it: sim time, arm and commands as they were at its last frame (vs-run sets it for a "
+        "sim with respawn: true); empty = off",
+    ),
     # --- cameras ---------------------------------------------------------------------------------------
     ParamSpec("image_width", CAMERA_WIDTH, "image width [px]", 16, 4096),
     ParamSpec("image_height", CAMERA_HEIGHT, "image height [px]", 16, 4096),

@@ -237,3 +237,40 @@ def test_a_full_disk_stops_the_recorder_cleanly_and_vs_run_says_why(tmp_path, sm
     n = sum(1 for _ in reader.messages())
     print(f"full disk: {failed}; {n} messages readable")
     assert reader.truncated and n > 0
+
+
+def test_vs_run_respawns_a_killed_sim_which_goes_on_from_its_last_frame(tmp_path):
+    """The new sim resumes from sim_state.json (its predecessor's last frame): the clock goes on from there (not
+    from 0), the arm is where it was, the loop answers again and the run reaches its duration."""
+    path = scenario(tmp_path, "e1_step", 5.0, sim={"respawn": True, "respawn_delay": 0.5, "max_respawns": 2})
+    out = tmp_path / "run"
+    run = VsRun([str(path), "--progress-interval", "0.2"], out)
+    run.wait_sim_time(2.0)
+    kill(run, "vs-sim")
+    rc = run.wait(timeout=400)
+    text = run.text()
+    assert rc == 0, text[-4000:]
+    assert "sim exited with code -9; respawning (1/2)" in text and "sim respawned" in text, text[-4000:]
+    new_log = (out / "logs" / "sim.log").read_text()
+    assert "resuming from" in new_log and (out / "logs" / "sim.1.log").is_file(), new_log[-2000:]
+    msgs = read_mcap_messages(out / "run.mcap")
+    clock = np.array([stamp_to_ns(m.clock) for m in msgs[TOPICS.clock]])
+    back = np.diff(clock)
+    [r] = respawns(out)
+    print(f"sim respawn at {r['sim_time_s']} s sim: the clock stepped back by {-back.min() * 1e-9:.4f} s at most")
+    # the clock goes on from the last frame rendered: back by one frame at most (the old sim may have stepped to
+    # the next one before the kill), never to 0
+    assert back.min() >= -(FRAME_NS + 1) and (back < 0).sum() <= 1, "the clock restarted"
+    assert clock.max() * 1e-9 >= 5.0 - 0.05 and r["node"] == "sim" and r["sim_time_s"] >= 2.0
+    # the arm where it was: the frame the new sim goes on from is in the recording twice (the old sim's and the
+    # new one's), with the same joint positions (a sim started again from q_start would differ by far more)
+    by_stamp: dict[int, list] = {}
+    for m in msgs[TOPICS.frame_joint_states]:
+        by_stamp.setdefault(stamp_to_ns(m.header.stamp), []).append(np.array(m.position))
+    twice = {t: v for t, v in by_stamp.items() if len(v) > 1}
+    print(f"frames recorded twice: { {round(t * 1e-9, 4): len(v) for t, v in twice.items()} }")
+    assert len(twice) == 1, "the resumed frame should be the one frame published twice"
+    [(t_again, qs)] = twice.items()
+    assert abs(t_again * 1e-9 - r["sim_time_s"]) <= 0.1 and np.abs(qs[0] - qs[-1]).max() < 1e-9, (t_again, qs)
+    cmds = stamps(msgs, TOPICS.joint_command)
+    assert (cmds > r["sim_time_s"] * S + 0.5 * S).sum() > 30, "the loop did not answer the resumed sim"
