@@ -183,7 +183,7 @@ class RecorderNode(SuiteNode):
         code = errno.errorcode.get(exc.errno or 0, str(exc.errno))
         self.get_logger().error(
             f"stopped recording: cannot write {self._sink.path}: {exc.strerror or exc} ({code}); "
-            f"{self._sink.messages} messages written, the file is readable up to its last complete chunk"
+            f"{self._sink.messages} messages taken, the file is readable up to its last complete chunk"
         )
         self.exit_code = WRITE_FAILED_EXIT
         self.context.try_shutdown()
