@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 import sys
 import time
 from collections.abc import Iterator
@@ -104,6 +105,10 @@ class McapSink:
     Memory stays bounded: a chunk is compressed and written when it reaches ``chunk_size`` bytes or when
     ``flush_interval`` seconds have passed since the last chunk, and the file is flushed to the OS then,
     so a hard kill loses at most the last ``flush_interval`` seconds.
+
+    A write the OS refuses (``OSError``: a full disk, ``ENOSPC``; an I/O error) is raised once and kept in
+    ``failed``; the sink then writes nothing more and ``close`` only closes the file, which stays readable up to
+    its last complete chunk (``TolerantReader``).
     """
 
     def __init__(
@@ -128,6 +133,7 @@ class McapSink:
         self.messages = 0
         self.bytes = 0
         self.closed = False
+        self.failed: OSError | None = None
 
     def add_channel(self, topic: str, type_name: str, qos_yaml: str = "") -> int:
         if topic in self._channels:
@@ -144,9 +150,22 @@ class McapSink:
         self._seq[topic] = 0
         return cid
 
+    def _guarded(self, op, *args, **kwargs) -> None:
+        """Run a write ``op``; on ``OSError`` keep it in ``failed`` and raise it (and nothing is written after)."""
+        if self.failed is not None:
+            return
+        try:
+            op(*args, **kwargs)
+        except OSError as exc:
+            self.failed = exc
+            raise
+
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
+        if self.failed is not None:
+            return
         cid = self._channels[topic]
-        self._writer.add_message(
+        self._guarded(
+            self._writer.add_message,
             channel_id=cid,
             log_time=int(log_time_ns),
             data=bytes(data),
@@ -161,38 +180,69 @@ class McapSink:
 
     def flush(self) -> None:
         """Close the current chunk and write it out (mcap's ``Writer.flush``), then fsync the file."""
-        self._writer.flush()
-        os.fsync(self._stream.fileno())
+        self._guarded(self._writer.flush)
+        self._guarded(os.fsync, self._stream.fileno())
         self._last_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        self._guarded(self._writer.add_metadata, name, {str(k): str(v) for k, v in data.items()})
 
     def close(self) -> None:
+        """Finish the file (summary, footer) and close it; after a failed write only close it (the OS may refuse
+        the buffered rest too: that is not raised again)."""
         if self.closed:
             return
         self.closed = True
-        self._writer.finish()
-        self._stream.close()
+        try:
+            self._guarded(self._writer.finish)
+        finally:
+            try:
+                self._stream.close()
+            except OSError as exc:
+                if self.failed is None:
+                    self.failed = exc
+                    raise
+
+
+#: the 8 bytes every MCAP file starts (and ends) with
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class NotMcapError(ValueError):
+    """The file does not start with the MCAP magic: it is no MCAP file (or not one any more)."""
+
+
+def check_mcap_magic(path: str | Path) -> None:
+    """Raise ``NotMcapError`` naming ``path`` and what it starts with unless it starts with ``MCAP_MAGIC``."""
+    with open(path, "rb") as f:
+        head = f.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        what = "it is empty" if not head else f"it starts with {head!r}, an MCAP file with {MCAP_MAGIC!r}"
+        raise NotMcapError(f"{path} is not an MCAP file ({what})")
 
 
 class TolerantReader:
     """Read an MCAP file record by record, also one whose writer was killed (no summary, no footer).
 
     ``messages()`` yields ``(schema, channel, message)`` in file order; afterwards ``truncated`` tells
-    whether the file ended before its footer (everything up to the last complete chunk is returned).
+    whether the file ended before its footer (everything up to the last complete chunk is returned) and
+    ``stopped`` why reading stopped early (the reader's error), if it did. A file that does not start with
+    the MCAP magic raises ``NotMcapError`` before any record is read.
     """
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.truncated = False
+        self.stopped: str | None = None
         self.metadata: dict[str, dict[str, str]] = {}
+        self.topics: dict[str, str] = {}  #: every channel read: topic -> schema name (also channels without messages)
 
     def messages(self) -> Iterator[tuple[Any, Any, Any]]:
         from mcap.exceptions import McapError
         from mcap.records import Channel, Footer, Message, Metadata, Schema
         from mcap.stream_reader import StreamReader
 
+        check_mcap_magic(self.path)
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
         footer = False
@@ -203,6 +253,8 @@ class TolerantReader:
                         schemas[rec.id] = rec
                     elif isinstance(rec, Channel):
                         channels[rec.id] = rec
+                        sch = schemas.get(rec.schema_id)
+                        self.topics.setdefault(rec.topic, sch.name if sch is not None else "?")
                     elif isinstance(rec, Message):
                         ch = channels.get(rec.channel_id)
                         if ch is not None:
@@ -211,6 +263,6 @@ class TolerantReader:
                         self.metadata[rec.name] = dict(rec.metadata)
                     elif isinstance(rec, Footer):
                         footer = True
-            except (McapError, EOFError, ValueError):
-                pass
+            except (McapError, EOFError, ValueError, struct.error) as exc:  # a record cut short: the file ends
+                self.stopped = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         self.truncated = not footer
