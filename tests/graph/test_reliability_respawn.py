@@ -44,13 +44,13 @@ SERVO_RUN_S = 10.0  # sim s: the GA acquires the marker after 0-4 s; a second of
 KILL_AT_S = 1.5  # sim s: the servo is killed at the first TRACKING after this (E1's arm moves fast then)
 
 
-def scenario(tmp_path: Path, name: str, duration: float, **changes) -> Path:
-    """A built-in scenario with ``duration``, a short lockstep_timeout and ``changes`` (node or 'record' ->
-    keys to update), written to tmp_path."""
+def scenario(tmp_path: Path, name: str, duration: float, sim_params: dict | None = None, **changes) -> Path:
+    """A built-in scenario with ``duration``, a short lockstep_timeout (and ``sim_params``) and ``changes`` (node
+    or 'record' -> keys to update), written to tmp_path."""
     s = yaml.safe_load(sc.resolve_path(name).read_text())
     s["duration"] = duration
     sim = next(n for n, sp in s["nodes"].items() if sp["executable"] == "vs-sim")
-    s["nodes"][sim].setdefault("params", {})["lockstep_timeout"] = LOCKSTEP_TIMEOUT_S
+    s["nodes"][sim].setdefault("params", {}).update(lockstep_timeout=LOCKSTEP_TIMEOUT_S, **(sim_params or {}))
     for key, upd in changes.items():
         (s.setdefault("record", {}) if key == "record" else s["nodes"][key]).update(upd)
     path = tmp_path / f"{name}.yaml"
@@ -92,7 +92,8 @@ def respawns(out: Path) -> list[dict]:
 
 def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
     respawn = {"respawn": True, "respawn_delay": 0.5, "max_respawns": 2}
-    path = scenario(tmp_path, "e1_step", SERVO_RUN_S, servo=respawn)
+    # the joint states at the physics' 120 Hz: the time to rest is measured to 1/120 s, not to a frame
+    path = scenario(tmp_path, "e1_step", SERVO_RUN_S, sim_params={"joint_state_rate": 120.0}, servo=respawn)
     out = tmp_path / "run"
     run = VsRun([str(path), "--progress-interval", "0.2"], out)
     t_kill = wait_tracking(run, KILL_AT_S)
@@ -115,11 +116,14 @@ def test_vs_run_respawns_a_killed_servo_once_the_arm_is_at_rest(tmp_path):
     assert t_kill - 0.1 <= t_fault * 1e-9 <= t_kill + 1.0, (t_kill, t_fault)
     assert (t_back - t_fault) * 1e-9 >= RESPAWN_SETTLE_S, "the sim held before the arm could come to rest"
     assert len(unanswered) >= RESPAWN_SETTLE_S * 30 - 1, "the outage is not visible as frames without a command"
-    # the arm at rest within the bound after the last command, before the new servo took over
+    # the arm at rest within the bound after the last command, before the new servo took over: vs-run holds the
+    # sim RESPAWN_SETTLE_S after the death and starts the new servo after that, so no command applies before
+    # t_fault + RESPAWN_SETTLE_S (the new servo's first commands may be published before the recorder has matched
+    # it: then they are counted in the recording's 'lost', and t_back is later than the first one applied)
     js = msgs[TOPICS.joint_states]
     t_js = np.array([stamp_to_ns(m.header.stamp) for m in js])
     qd = np.array([list(m.velocity) for m in js])
-    before = t_js < t_back
+    before = t_js < min(t_back, t_fault + int(RESPAWN_SETTLE_S * S))
     near = np.abs(t_js - t_fault) < 0.05 * S
     moving = float(np.abs(qd[near]).max())
     rest = time_to_rest(t_js[before], qd[before], t_fault)
