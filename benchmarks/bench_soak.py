@@ -122,7 +122,10 @@ def rows_of(samples: list[dict], diag: dict, clock: list[tuple[int, int]]) -> li
 
 
 def judge(rows: list[dict], period_s: float, final: dict) -> dict:
-    """The soak's figures and goals from its rows and the whole recording's losses (``bench_graph.losses``)."""
+    """The soak's figures and goals from its rows and the whole recording's losses (``bench_graph.losses``).
+    Judged: the rows while every node process runs (vs-run's analysis after the run is reported beside)."""
+    after_run = [r for r in rows if not all(n in r["rss_mb"] for n in bench_graph.NODES)]
+    rows = [r for r in rows if all(n in r["rss_mb"] for n in bench_graph.NODES)]
     after = [r for r in rows if r["t_s"] >= 60.0 - 0.5 * period_s]  # the first minute is start-up
     rss: dict[str, dict] = {}
     for n in PROCS:
@@ -164,6 +167,8 @@ def judge(rows: list[dict], period_s: float, final: dict) -> dict:
         "counter_resets": resets,
         "counter_negative": negative,
         "counter_peak": peak,
+        # vs-run analysing the recording after the graph stopped (sampled, so a lower bound of its peak)
+        "analysis_rss_mb": max((r["rss_mb"].get("vs-run", 0.0) for r in after_run if r["t_s"] > 0), default=None),
     }
     out["goals"] = {
         "rss_flat": out["rss_max_dev"] is not None and out["rss_max_dev"] <= RSS_FLAT,
@@ -211,13 +216,14 @@ def measure(minutes: float, period_s: float, sets: list[str], workdir: Path) -> 
         "command": cmd,
         "rows": rows,
         "summary": judge(rows, period_s, final),
+        "final_losses": final,
         "mcap_mb": round(mcap.stat().st_size / 1e6, 1),
     }
 
 
 def docs_block(doc: dict) -> str:
     f = doc["figures"]
-    s = f["summary"]
+    s = judge(f["rows"], f["period_s"], f.get("final_losses") or f["summary"]["lost"])  # from the raw rows
     lost = s["lost"]
     g = s["goals"]
 
@@ -235,8 +241,10 @@ def docs_block(doc: dict) -> str:
         f"| {len(s['counter_resets']) + len(s['counter_negative'])} {mark(g['no_counter_reset_or_overflow'])} |",
         f"| clock drift, sim less wall since the first sample: at the end / largest | — "
         f"| {s['drift_s_end'] or 0:+.3f} s / {s['drift_s_max_abs'] or 0:.3f} s |",
-        f"| recording size at the end, growth after the first minute | — "
+        f"| recording size at the last sample, growth after the first minute | — "
         f"| {s['mcap_mb_end'] or 0:.0f} MB, {s['mcap_mb_per_min'] or 0:.0f} MB/min |",
+        f"| vs-run's resident memory while it analyses the recording after the run (sampled) | — "
+        f"| {s['analysis_rss_mb'] or 0:.0f} MiB |",
         "",
         "| process | resident MiB after 1 min | at the end | largest deviation |",
         "|---|---|---|---|",
@@ -276,7 +284,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_docs:
         replace_block(DOC, "soak", block)
     print(block)
-    return 0 if all(doc["figures"]["summary"]["goals"].values()) else 1
+    f = doc["figures"]
+    goals = judge(f["rows"], f["period_s"], f.get("final_losses") or f["summary"]["lost"])["goals"]
+    return 0 if all(goals.values()) else 1
 
 
 if __name__ == "__main__":

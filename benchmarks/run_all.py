@@ -31,15 +31,16 @@ HERE = Path(__file__).resolve().parent
 
 #: (script, short args, full args, budget in seconds of the short run: about twice its quiet-machine time)
 PLAN: list[tuple[str, list[str], list[str], float]] = [
-    ("bench_sim.py", [], [], 40),
-    ("bench_servo.py", [], [], 35),
-    ("bench_mobile.py", [], [], 40),
-    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 35),
-    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 40),
-    ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 30),
+    ("bench_sim.py", [], [], 25),
+    ("bench_servo.py", [], [], 25),
+    ("bench_mobile.py", [], [], 25),
+    ("bench_recognition.py", ["--only", "speed", "--quick"], [], 15),
+    ("bench_render_options.py", ["--pairs", "3", "--write-docs"], ["--write-docs"], 20),
+    ("bench_budget.py", ["--frames", "90", "--write-docs"], ["--write-docs"], 15),
     ("bench_render_identity.py", ["--duration", "4"], [], 60),
-    # the goals: the graph in lockstep (with the baseline's interleaved), at 640x480, realtime x 3, the demo
-    ("bench_goals.py", ["--lockstep-s", "20"], [], 560),
+    # the goals: the graph in lockstep (with the baseline's interleaved), at 640x480, realtime x 3 (and one of
+    # the baseline), the demo of both: ~10 min
+    ("bench_goals.py", ["--lockstep-s", "20"], [], 655),
 ]
 #: seconds to wait at most, before a script whose figures are absolute, for the load average to say quiet
 #: (it trails by a minute: the previous benchmark's own load would count as 'other load' otherwise)

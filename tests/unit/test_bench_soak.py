@@ -13,7 +13,12 @@ T0 = 1_700_000_000 * S
 
 def _samples(rss_of_minute, minutes=5):
     return [
-        {"t_s": 60.0 * k, "wall_ns": T0 + 60 * k * S, "rss_mb": {"vs-sim": rss_of_minute(k)}, "mcap_mb": 100.0 * k}
+        {
+            "t_s": 60.0 * k,
+            "wall_ns": T0 + 60 * k * S,
+            "rss_mb": dict.fromkeys(NODES, rss_of_minute(k)),
+            "mcap_mb": 100.0 * k,
+        }  # noqa: E501
         for k in range(minutes + 1)
     ]
 
@@ -28,6 +33,7 @@ def _clock(lag_s_at_minute):
     return [(T0 + 60 * k * S, int((60 * k - lag_s_at_minute(k)) * S)) for k in range(6)]
 
 
+NODES = bench_soak.bench_graph.NODES
 FINAL_OK = {"frames_due": 9000, "dropped_anywhere_fraction": 0.0}
 
 
@@ -60,7 +66,15 @@ def test_a_counter_that_goes_down_is_a_reset_and_lost_frames_fail():
     s = bench_soak.judge(rows, 60.0, {"frames_due": 9000, "dropped_anywhere_fraction": 0.002})
     assert s["counter_resets"] == ["vs_sim.frames: 5400 -> 10 at 240 s"]
     assert s["goals"] == {"rss_flat": True, "frames_lost": False, "no_counter_reset_or_overflow": False}
-    text = bench_soak.docs_block(
-        {"provenance": {"commit": "abc"}, "figures": {"minutes": 5, "period_s": 60, "summary": s}}
-    )  # noqa: E501
+    final = {"frames_due": 9000, "dropped_anywhere_fraction": 0.002}
+    fig = {"minutes": 5, "period_s": 60, "rows": rows, "final_losses": final}
+    text = bench_soak.docs_block({"provenance": {"commit": "abc"}, "figures": fig})
     assert "0.200 % ✗" in text and "| vs-sim | 100.0 | 100.0 | 0.0 % |" in text
+
+
+def test_a_sample_after_the_nodes_stopped_is_not_judged_but_reported():
+    samples = _samples(lambda k: 100.0)
+    samples.append({"t_s": 360.0, "wall_ns": T0 + 360 * S, "rss_mb": {"vs-run": 1800.0}, "mcap_mb": 500.0})
+    rows = bench_soak.rows_of(samples, _diag(lambda k: 1800 * k), _clock(lambda k: 0))
+    s = bench_soak.judge(rows, 60.0, FINAL_OK)
+    assert s["samples"] == 6 and s["rss_max_dev"] == 0.0 and s["analysis_rss_mb"] == 1800.0
