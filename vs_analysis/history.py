@@ -13,6 +13,8 @@ A recording a respawned recorder split (``run.mcap``, then ``run.1.mcap``, ``run
 is read whole, part after part; ``Recording.parts`` lists them and a warning says where the recorder was down.
 Every stream is indexed by the *frame stamp* (sim time of the camera frame it belongs to), which vs_sim,
 vs_recognition and vs_servo all copy into their headers.
+The per-frame topics are decoded at load; every other topic (/tf, /clock, the markers ...) when first asked for
+(``LazyStreams``), so the analysis' memory grows with what it reads, not with every topic recorded.
 """
 
 from __future__ import annotations
@@ -114,12 +116,57 @@ class Stream:
         return len(self.msgs)
 
 
+def _stream(rows: list[tuple[int, int, Any]]) -> Stream:
+    """A topic's (log time, publish time, decoded message) rows as a ``Stream``: stamped by header, by the clock
+    it carries (/clock), else by log time."""
+    msgs = [r[2] for r in rows]
+    if hasattr(msgs[0], "header"):
+        stamps = np.array([_stamp(m.header) for m in msgs], dtype=np.int64)
+    elif hasattr(msgs[0], "clock"):
+        stamps = np.array([int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for m in msgs], dtype=np.int64)
+    else:
+        stamps = np.array([r[0] for r in rows], dtype=np.int64)
+    log = np.array([r[0] for r in rows], dtype=np.int64)
+    return Stream(stamps, log, np.array([r[1] for r in rows], dtype=np.int64), msgs)
+
+
+class LazyStreams(Mapping[str, Stream]):
+    """``topic -> Stream``; a topic outside ``PER_FRAME_TOPICS`` is kept as its serialized messages and decoded
+    when first asked for (a decoded MarkerArray or TFMessage takes ten times its bytes, and the analysis reads
+    neither). Iterating, ``in`` and ``count`` decode nothing."""
+
+    def __init__(self, raw: dict[str, list], decoded: dict[str, Stream]):
+        self._raw = raw  # topic -> [(log_ns, publish_ns, data, decoder)]
+        self._decoded = decoded
+
+    def __getitem__(self, topic: str) -> Stream:
+        if topic not in self._decoded:
+            rows = self._raw.pop(topic)  # KeyError: not in the recording
+            self._decoded[topic] = _stream([(log, pub, dec(data)) for log, pub, data, dec in rows])
+        return self._decoded[topic]
+
+    def __iter__(self):
+        return iter([*self._decoded, *self._raw])
+
+    def __len__(self) -> int:
+        return len(self._decoded) + len(self._raw)
+
+    def __contains__(self, topic: object) -> bool:
+        return topic in self._decoded or topic in self._raw
+
+    def count(self, topic: str) -> int:
+        """Messages on ``topic`` (after the per-frame topics' repeats are dropped), without decoding them."""
+        if topic in self._decoded:
+            return len(self._decoded[topic])
+        return len(self._raw.get(topic, ()))
+
+
 @dataclass
 class Recording:
     """A run's topics as recorded: ``streams[topic]``, the MCAP metadata, whether the file was cut short."""
 
     path: Path
-    streams: dict[str, Stream]
+    streams: Mapping[str, Stream]  #: a ``LazyStreams`` from ``load_recording``
     metadata: dict[str, dict[str, str]]
     truncated: bool
     warnings: list[str] = field(default_factory=list)
@@ -127,8 +174,14 @@ class Recording:
     types: dict[str, str] = field(default_factory=dict)  #: every channel's topic -> message type (empty ones too)
     parts: list[Path] = field(default_factory=list)  #: the files read, in order (more than one: a split recording)
 
+    def _count(self, topic: str) -> int:
+        st = self.streams
+        if isinstance(st, LazyStreams):
+            return st.count(topic)
+        return len(st[topic]) if topic in st else 0
+
     def has(self, topic: str) -> bool:
-        return topic in self.streams and len(self.streams[topic]) > 0
+        return self._count(topic) > 0
 
     def stream(self, topic: str) -> Stream:
         if not self.has(topic):
@@ -182,7 +235,7 @@ class Recording:
         return df
 
     def topics(self) -> list[str]:
-        return sorted(t for t in self.streams if len(self.streams[t]))
+        return sorted(t for t in self.streams if self._count(t))
 
     # -- pose tables ------------------------------------------------------------------------------------
     def poses(self, topic: str) -> tuple[np.ndarray, list[pin.SE3]]:
@@ -313,30 +366,23 @@ def load_recording(path: str | Path, *, topics: set[str] | None = None, images: 
             dec = decoders.get(channel.id)
             if dec is None:
                 dec = decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
-            msg = dec(message.data)
-            raw.setdefault(topic, []).append((message.log_time, message.publish_time, msg))
+            # decoded now (per-frame topics) or when first asked for (LazyStreams)
+            raw.setdefault(topic, []).append((message.log_time, message.publish_time, message.data, dec))
         spans.append(None if first_ns is None or last_ns is None else (first_ns, last_ns))
         for topic, type_name in reader.topics.items():
             types.setdefault(topic, type_name)
-    streams = {}
+    decoded: dict[str, Stream] = {}
     repeats: dict[str, int] = {}
-    for topic, rows in raw.items():
-        if topic in PER_FRAME_TOPICS and hasattr(rows[0][2], "header"):
+    for topic in [t for t in raw if t in PER_FRAME_TOPICS]:
+        rows = [(log, pub, dec(data)) for log, pub, data, dec in raw.pop(topic)]
+        if hasattr(rows[0][2], "header"):
             seen: set[int] = set()
             first = [r for r in rows if not (_stamp(r[2].header) in seen or seen.add(_stamp(r[2].header)))]
             if len(first) < len(rows):
                 repeats[topic] = len(rows) - len(first)
             rows = first
-        msgs = [r[2] for r in rows]
-        if hasattr(msgs[0], "header"):
-            stamps = np.array([_stamp(m.header) for m in msgs], dtype=np.int64)
-        elif hasattr(msgs[0], "clock"):
-            stamps = np.array([int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for m in msgs], dtype=np.int64)
-        else:
-            stamps = np.array([r[0] for r in rows], dtype=np.int64)
-        streams[topic] = Stream(
-            stamps, np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=np.int64), msgs
-        )
+        decoded[topic] = _stream(rows)
+    streams = LazyStreams(raw, decoded)
     metadata = dict(readers[0].metadata)
     if len(parts) > 1:
         lost = _merge_lost([r.metadata for r in readers])

@@ -39,3 +39,27 @@ def test_overshoot_and_reversals():
     np.testing.assert_allclose(overshoot(err), [0.03, 0.0])
     cmd = np.array([[1.0], [-1.0], [1.0], [0.0]])
     assert reversals(np.arange(4.0), cmd) == 2 and reversals(np.arange(4.0), cmd, window_start=1.0) == 1
+
+
+def test_a_topic_outside_the_per_frame_ones_is_decoded_only_when_asked_for(tmp_path):
+    """load_recording keeps /clock (and /tf, the markers ...) serialized until a figure reads it: the same
+    stream as decoding at once, and counting or listing topics decodes nothing."""
+    from mcap_setup import write_synthetic
+
+    from vs_analysis.history import LazyStreams, load_recording
+    from vs_interfaces.contract import TOPICS
+
+    rec = load_recording(write_synthetic(tmp_path / "run.mcap"))
+    assert isinstance(rec.streams, LazyStreams)
+    assert TOPICS.clock in rec.streams._raw and TOPICS.pose_estimate not in rec.streams._raw
+    n = rec.streams.count(TOPICS.clock)
+    assert n > 0 and rec.has(TOPICS.clock) and TOPICS.clock in rec.topics()
+    assert TOPICS.clock in rec.streams._raw  # has(), topics() and count() decoded nothing
+    clock = rec.stream(TOPICS.clock)
+    assert len(clock) == n and TOPICS.clock not in rec.streams._raw and rec.stream(TOPICS.clock) is clock
+    assert np.all(np.diff(clock.stamps) > 0) and clock.stamps[0] == int(clock.msgs[0].clock.sec) * 10**9 + int(
+        clock.msgs[0].clock.nanosec
+    )
+    with pytest.raises(KeyError):
+        rec.streams["/not/recorded"]
+    assert not rec.has("/not/recorded")
