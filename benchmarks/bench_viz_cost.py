@@ -19,12 +19,13 @@ from pathlib import Path
 
 from vs_interfaces.provenance import LoadSampler, provenance_line, read_result, replace_block, write_result
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+REPO = Path(__file__).resolve().parent.parent
+DOC = REPO / "docs" / "performance.md"
 BLOCK = "bench_viz_cost"  # <!-- bench_viz_cost:begin --> ... :end -->
 
 
 def docs_block(path: Path) -> str:
-    """The README's sentence on the cost of TF and markers, from the JSON ``path`` (never typed by hand)."""
+    """docs/performance.md's sentence on the cost of TF and markers, from the JSON ``path`` (never typed by hand)."""
     doc = read_result(path)
     f = doc["figures"]
     ratios = ", ".join(f"{p['ratio_on_off']:.3f}" for p in f["pairs"])
@@ -38,13 +39,13 @@ def docs_block(path: Path) -> str:
     return (
         f"Cost of TF and markers, measured (`benchmarks/bench_viz_cost.py --pairs {len(f['pairs'])} "
         f"--duration {f['duration_s']:g}`, lockstep E1, A = `tf:=false` + `markers:=false`, B = defaults, A B A B): "
-        f"on/off RTF ratio per pair {ratios}, {verdict} (`{path.relative_to(README.parent)}`; "
+        f"on/off RTF ratio per pair {ratios}, {verdict} (`{path.relative_to(REPO)}`; "
         f"{provenance_line(doc)})."
     )
 
 
 def write_docs(path: Path) -> None:
-    replace_block(README, BLOCK, docs_block(path))
+    replace_block(DOC, BLOCK, docs_block(path))
 
 
 OFF = [
@@ -85,7 +86,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=2)
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_viz_cost.json"))
-    ap.add_argument("--docs-only", action="store_true", help="only rewrite the README sentence from --out")
+    ap.add_argument("--docs-only", action="store_true", help="only rewrite docs/performance.md's sentence from --out")
     a = ap.parse_args()
     if a.docs_only:
         write_docs(Path(a.out).resolve())

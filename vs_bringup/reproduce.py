@@ -2,7 +2,8 @@
 then docs/results/results.json, docs/RESULTS.md, README's results table and the plots.
 
     vs-run reproduce [--presets paper suite] [--only e1 e2 e3 e2_T20 ...] [--seeds 1 2 3 | --quick]
-                     [--jobs N] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR] [--dry-run] [--resume]
+                     [--jobs N | --scheduler tcp://HOST:8786] [--allow-dirty] [--set KEY=VALUE ...] [--out DIR]
+                     [--dry-run] [--resume]
     vs-run reproduce --report-only        (rebuild the documents from docs/results/results.json)
 
 (``vs-run --reproduce ...`` is the same command.)
@@ -13,7 +14,8 @@ plus one still-camera run per preset (E2's start pose, a constant goal: the refe
 still camera"). Every condition runs for every seed (default 1 2 3; ``--quick``: seed 1 only, and the document
 says so). ``--jobs N`` runs N of them at once, each a ``vs-run`` process with its own leased ROS domain (lockstep:
 the results do not depend on the load, tests/graph/test_reproduce_jobs.py shows a run records the same messages
-alone and beside another).
+alone and beside another); ``--scheduler tcp://HOST:8786`` runs them on a Dask distributed cluster instead
+(vs_bringup/executor.py: every run is a task, its host recorded).
 
 Provenance: a tree with uncommitted changes is refused (exit 2) unless ``--allow-dirty``, which marks the header
 and every row; every run records the commit in its MCAP (vs-run's metadata) and the figures; at the end every
@@ -36,11 +38,9 @@ results.json then says which runs were kept, and the document gives no whole-set
 from __future__ import annotations
 
 import argparse
-import hashlib
+import concurrent.futures as cf
 import json
-import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -51,7 +51,18 @@ from pathlib import Path
 from vs_interfaces.paper import E2_PERIODS_S
 from vs_interfaces.provenance import LoadSampler, git_commit, git_state, provenance, repo_relative
 
+from . import executor
 from . import presets as presets_mod
+from .executor import (  # noqa: F401 - the reproduction's runner, also as rp.<name>
+    JOB_RECORD,
+    JOB_TIMEOUT_S,
+    RECORDED_FILES,
+    check_commits,
+    failure_reason_of,
+    plan_resume,
+    resumable,
+    write_record,
+)
 
 #: The subcommand (``vs-run --reproduce`` is its alias); what results.json records as the command.
 PROG = "vs-run reproduce"
@@ -84,13 +95,6 @@ STILL_DURATION_S = 20.0
 #: E1's sim time in the reproduction: the paper's hand settles after about 30 s without MFF (Sec. 4.3), so a run
 #: must be longer than that to tell "settles late" from "never settles" (the scenario file's 20 s is for demos)
 E1_DURATION_S = 40.0
-#: wall seconds one vs-run may take before it is stopped and counted as failed (the longest, E2 at T = 60 s,
-#: takes a few minutes beside another run here)
-JOB_TIMEOUT_S = 1800.0
-#: a finished run's record in its folder (what --resume reads)
-JOB_RECORD = "job.json"
-#: the files of a run whose checksums job.json keeps (a folder changed after the run finished is not kept)
-RECORDED_FILES = ("run.mcap", "analysis/run_figures.json")
 
 
 @dataclass(frozen=True)
@@ -174,190 +178,37 @@ def expected_commit(repo: Path = REPO) -> str:
 
 
 @dataclass
-class Job:
+class Job(executor.JobOutcome):
     condition: Condition
     seed: int
     out: Path
     argv: list[str]
-    proc: subprocess.Popen | None = None
-    t0: float = 0.0
-    wall_s: float = 0.0
-    code: int | None = None
-    failed_attempts: list[dict] | None = None  # {exit_code, reason, wall_s, log} of each attempt that failed
-    failure: str | None = None  # failure_reason of the attempt kept (None: it passed)
 
     @property
-    def attempts(self) -> int:
-        return 1 + len(self.failed_attempts or [])
+    def name(self) -> str:
+        return self.condition.name(self.seed)
+
+    @property
+    def mff(self) -> str:
+        return VARIANTS[self.condition.variant][0]
 
 
 def failure_reason(job: Job) -> str | None:
-    """Why a finished attempt failed, or None when it did not: a non-zero exit (with vs-run's last message), or
-    an exit 0 without the analysis the reproduction reads."""
-    log = job.out / "vs-run.log"
-    last = ""
-    if log.exists():
-        lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
-        last = next((ln for ln in reversed(lines) if "vs-run" in ln or "Error" in ln), lines[-1] if lines else "")
-    if job.code == 124:
-        return f"stopped after the job timeout ({job.wall_s:.0f} s wall)"
-    if job.code != 0:
-        return f"exit code {job.code}: {last[:300]}"
-    if not (job.out / "analysis" / "run_figures.json").exists():
-        return f"exit 0 but no analysis/run_figures.json (vs-run's analysis failed: {last[:300]})"
-    return None
-
-
-def _executable(argv: list[str]) -> list[str]:
-    exe = Path(sys.executable).parent / argv[0]
-    return [str(exe) if exe.exists() else argv[0], *argv[1:]]
-
-
-def _default_sigint() -> None:
-    """In the child before exec: SIGINT back to its default. A reproduction started in the background (``cmd &``
-    from a script) inherits SIGINT ignored, and so would every vs-run: _stop's SIGINT would then do nothing."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _stop(proc: subprocess.Popen, grace_s: float = 60.0) -> None:
-    """SIGINT (vs-run stops its graph and writes its files), then SIGKILL after ``grace_s``."""
-    proc.send_signal(2)
-    try:
-        proc.wait(timeout=grace_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
+    """Why a finished attempt failed, or None when it did not (``executor.failure_reason_of``)."""
+    return failure_reason_of(job.out, job.code, job.wall_s)
 
 
 def run_jobs(
-    jobs: list[Job], n_parallel: int, say=print, *, retries: int = 1, timeout_s: float = JOB_TIMEOUT_S
+    jobs: list[Job],
+    n_parallel: int,
+    say=print,
+    *,
+    retries: int = 1,
+    timeout_s: float = JOB_TIMEOUT_S,
+    pool: cf.Executor | None = None,
 ) -> list[Job]:
-    """Run every job's ``vs-run`` as its own process, ``n_parallel`` at a time (each leases its own ROS domain);
-    records each one's wall time and exit code. A failed attempt (``failure_reason``) is run again, up to
-    ``retries`` times, its log kept beside the run's folder; a job past ``timeout_s`` wall is stopped (exit 124).
-    Ctrl-C stops the running ones (SIGINT: vs-run stops its graph)."""
-    pending, running, done = list(jobs), [], []
-    try:
-        while pending or running:
-            while pending and len(running) < max(1, n_parallel):
-                j = pending.pop(0)
-                if j.out.exists():  # the run directory holds only this run
-                    shutil.rmtree(j.out)
-                j.out.mkdir(parents=True)
-                log = open(j.out / "vs-run.log", "w")  # noqa: SIM115 - closed with the process below
-                j.t0 = time.monotonic()
-                j.proc = subprocess.Popen(
-                    _executable(j.argv), stdout=log, stderr=subprocess.STDOUT, cwd=REPO, preexec_fn=_default_sigint
-                )
-                log.close()
-                running.append(j)
-                say(f"[reproduce] started {j.condition.name(j.seed)} (pid {j.proc.pid})")
-            time.sleep(0.5)
-            for j in list(running):
-                assert j.proc is not None
-                timed_out = j.proc.poll() is None and time.monotonic() - j.t0 > timeout_s
-                if timed_out:
-                    _stop(j.proc)
-                elif j.proc.poll() is None:
-                    continue
-                j.code, j.wall_s = (124 if timed_out else j.proc.returncode), round(time.monotonic() - j.t0, 1)
-                running.remove(j)
-                why = failure_reason(j)
-                name = j.condition.name(j.seed)
-                if why is not None and j.attempts <= retries:
-                    kept = j.out.parent / f"{j.out.name}.attempt{j.attempts}.log"
-                    shutil.copyfile(j.out / "vs-run.log", kept)
-                    j.failed_attempts = [
-                        *(j.failed_attempts or []),
-                        {"exit_code": j.code, "reason": why, "wall_s": j.wall_s, "log": str(kept)},
-                    ]
-                    say(f"[reproduce] {name}: attempt {j.attempts - 1} failed ({why}); running it again")
-                    pending.insert(0, j)
-                    continue
-                j.failure = why
-                done.append(j)
-                write_record(j)
-                say(f"[reproduce] {name}: exit {j.code}, wall {j.wall_s:.0f} s" + (f" ({why})" if why else ""))
-    except KeyboardInterrupt:
-        for j in running:
-            assert j.proc is not None
-            _stop(j.proc)
-        raise
-    return done
-
-
-def _sha256(path: Path) -> str | None:
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
-
-
-def write_record(job: Job) -> None:
-    """The finished run's job.json (what ``--resume`` reads to keep it), written whole or not at all."""
-    record = {
-        "argv": job.argv,
-        "exit_code": job.code,
-        "failure": job.failure,
-        "wall_s": job.wall_s,
-        "failed_attempts": list(job.failed_attempts or []),
-        "sha256": {name: _sha256(job.out / name) for name in RECORDED_FILES},
-        "finished": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
-    }
-    tmp = job.out / f"{JOB_RECORD}.tmp"
-    tmp.write_text(json.dumps(record, indent=1) + "\n")
-    os.replace(tmp, job.out / JOB_RECORD)
-
-
-def _read_json(path: Path) -> dict | None:
-    try:
-        out = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    return out if isinstance(out, dict) else None
-
-
-def resumable(job: Job, expected: str) -> str | None:
-    """Why a finished run in ``job.out`` cannot be kept by ``--resume`` (None: keep it, and ``job`` now holds its
-    exit code, wall time and failed attempts). Kept: the same command, passed, its files unchanged since it
-    finished (checksums), recorded at ``expected`` (a clean commit) with this job's seed and MFF."""
-    if expected.endswith("-dirty") or expected.startswith("unknown"):
-        return f"the tree is not one clean commit ({expected[:16]})"
-    path = job.out / JOB_RECORD
-    if not path.exists():
-        return "no job.json (not run, or stopped midway)"
-    record = _read_json(path)
-    if record is None:
-        return "job.json is unreadable"
-    if record.get("argv") != job.argv:
-        return "its command differs"
-    if record.get("exit_code") != 0 or record.get("failure"):
-        return f"it failed ({record.get('failure') or 'exit ' + str(record.get('exit_code'))})"
-    sums = record.get("sha256") or {}
-    if set(sums) != set(RECORDED_FILES):
-        return "job.json has no checksums of the run's files"
-    changed = [name for name in RECORDED_FILES if _sha256(job.out / name) != sums[name]]
-    if changed:
-        return f"{', '.join(changed)} changed since the run finished"
-    figures = _read_json(job.out / "analysis" / "run_figures.json")
-    run = (figures or {}).get("run") or {}
-    got = str(run.get("git_commit") or "none")
-    if got != expected:
-        return f"it ran at {got[:10]}, not {expected[:10]}"
-    if run.get("seed") != str(job.seed) or run.get("mff") != VARIANTS[job.condition.variant][0]:
-        return f"its recording has seed {run.get('seed')}, MFF {run.get('mff')}"
-    job.code, job.wall_s, job.failed_attempts = 0, float(record["wall_s"]), list(record.get("failed_attempts") or [])
-    return None
-
-
-def plan_resume(jobs: list[Job], expected: str) -> tuple[list[Job], list[Job], dict[str, str]]:
-    """``--resume``: (the jobs kept, the jobs to run, why each one to run is not kept)."""
-    kept, to_run, why = [], [], {}
-    for j in jobs:
-        reason = resumable(j, expected)
-        if reason is None:
-            kept.append(j)
-        else:
-            to_run.append(j)
-            why[j.condition.name(j.seed)] = reason
-    return kept, to_run, why
+    """Every job's ``vs-run`` through ``pool`` (default a local pool of ``n_parallel``): ``executor.run_jobs``."""
+    return executor.run_jobs(jobs, n_parallel, say, retries=retries, timeout_s=timeout_s, pool=pool)
 
 
 def run_figures(job: Job) -> dict:
@@ -377,22 +228,8 @@ def run_figures(job: Job) -> dict:
         "feedforward": ff or "none",
         "command": " ".join(job.argv),
         "mcap": str(job.out / "run.mcap"),
-        "exit_code": job.code,
-        "failure": job.failure,
-        "wall_s": job.wall_s,
-        "attempts": job.attempts,
-        "failed_attempts": list(job.failed_attempts or []),
+        **executor.outcome(job),
     }
-
-
-def check_commits(runs: list[dict], expected: str) -> list[str]:
-    """The runs whose recorded commit is not ``expected`` (``sha`` or ``sha-dirty``), as 'name (commit)'."""
-    odd = []
-    for r in runs:
-        got = str((r.get("run") or {}).get("git_commit") or "none")
-        if got != expected:
-            odd.append(f"{r['name']} ({got[:10]}{'-dirty' if got.endswith('-dirty') else ''})")
-    return odd
 
 
 def _command(a: argparse.Namespace) -> str:
@@ -407,6 +244,8 @@ def _command(a: argparse.Namespace) -> str:
         parts.append("--seeds " + " ".join(map(str, a.seeds)))
     if a.jobs != 1:
         parts.append(f"--jobs {a.jobs}")
+    if getattr(a, "scheduler", None):
+        parts.append(f"--scheduler {a.scheduler}")
     if a.allow_dirty:
         parts.append("--allow-dirty")
     if a.resume:
@@ -480,12 +319,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
     ap.add_argument("--only", nargs="*", help="subset: e1 e2 e3, or a key (e2_T20, e2_still)")
     ap.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
     ap.add_argument("--quick", action="store_true", help="one seed per condition (no spread over seeds)")
-    ap.add_argument("--jobs", type=int, default=1, help="runs at once (each in its own ROS domain)")
-    ap.add_argument("--retries", type=int, default=1, help="attempts more for a run that fails (default 1)")
-    ap.add_argument(
-        "--job-timeout", type=float, default=JOB_TIMEOUT_S, help="wall seconds before a run is stopped as failed"
-    )
-    ap.add_argument("--allow-dirty", action="store_true", help="run on a tree with uncommitted changes (marked)")
+    executor.add_run_options(ap)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="runs (MCAPs, logs)")
     ap.add_argument(
@@ -502,9 +336,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "only docs/results/results.json updates README's table)",
     )
     ap.add_argument("--no-readme", action="store_true", help="do not update README's results table")
-    ap.add_argument("--dry-run", action="store_true", help="print the vs-run commands and stop")
     ap.add_argument("--report-only", action="store_true", help="rebuild the documents from --results")
-    ap.add_argument("--resume", action="store_true", help="keep the runs that passed at this commit; run the rest")
     return ap
 
 
@@ -551,17 +383,10 @@ def execute(a: argparse.Namespace, ap: argparse.ArgumentParser, repo: Path = REP
     jobs = [Job(c, s, out_root / c.preset / f"{c.key}-{c.variant}-seed{s}", []) for c in conds for s in seeds]
     for j in jobs:
         j.argv = j.condition.argv(j.seed, j.out, tuple(a.set))
-    if a.dry_run:
-        for j in jobs:
-            print(" ".join(j.argv))
-        return 0
-    if not a.allow_dirty and (why := dirty_refusal(repo)):
-        print(f"{PROG}: {why}", file=sys.stderr)
-        return 2
-    expected = expected_commit(repo)
-    if a.resume and (expected.endswith("-dirty") or expected.startswith("unknown")):
-        print(f"{PROG}: --resume needs a clean tree at one commit (got {expected[:16]})", file=sys.stderr)
-        return 2
+    refusal = None if a.dry_run else dirty_refusal(repo)
+    expected = "" if a.dry_run else expected_commit(repo)
+    if (code := executor.preflight(PROG, jobs, a, refusal, expected)) is not None:
+        return code
     start = provenance(repo)
     print(
         f"[reproduce] {len(jobs)} runs ({len(conds)} conditions x {len(seeds)} seed(s)"
@@ -572,13 +397,16 @@ def execute(a: argparse.Namespace, ap: argparse.ArgumentParser, repo: Path = REP
     kept, to_run, reasons = plan_resume(jobs, expected) if a.resume else ([], jobs, {})
     if a.resume:
         for j in jobs:
-            name = j.condition.name(j.seed)
-            print(f"[reproduce] {name}: " + (f"runs ({reasons[name]})" if name in reasons else "kept"))
+            print(f"[reproduce] {j.name}: " + (f"runs ({reasons[j.name]})" if j.name in reasons else "kept"))
         print(f"[reproduce] --resume: {len(kept)} of {len(jobs)} runs kept, {len(to_run)} to run", flush=True)
     t0 = time.monotonic()
     try:
-        with LoadSampler() as load:
-            done = kept + run_jobs(to_run, a.jobs, retries=a.retries, timeout_s=a.job_timeout)
+        with LoadSampler() as load, executor.executor(a.scheduler, a.jobs) as (pool, where):
+            print(f"[reproduce] running on the {where}", flush=True)
+            done = kept + run_jobs(to_run, a.jobs, retries=a.retries, timeout_s=a.job_timeout, pool=pool)
+    except executor.SchedulerError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(
             f"{PROG}: interrupted; the running vs-run processes were stopped, nothing written",
@@ -597,6 +425,7 @@ def execute(a: argparse.Namespace, ap: argparse.ArgumentParser, repo: Path = REP
         "quick": bool(a.quick),
         "seeds": seeds,
         "jobs": a.jobs,
+        "scheduler": a.scheduler,
         "overrides": list(a.set),
         # the experiments a preset can run at all (the document marks the others' claims "not applicable")
         "preset_experiments": {p: list(PRESET_EXPERIMENTS[p]) for p in a.presets if p in PRESET_EXPERIMENTS},

@@ -4,6 +4,7 @@
                  [--preset paper|suite] [--set key=value ...] [--out DIR] [--quiet]
     vs-run --list
     vs-run reproduce [...]     (all paper experiments ± MFF, then docs/RESULTS.md; alias vs-run --reproduce)
+    vs-run sweep FILE [...]    (a grid of overrides x seeds, locally or on Dask; alias vs-run --sweep)
 
 ``run`` is the default command: a first word that is not a command is the scenario. Each command has its own
 ``--help``.
@@ -46,7 +47,7 @@ from vs_interfaces.contract import TOPICS
 from vs_interfaces.provenance import git_commit
 from vs_interfaces.runtime import prepare_environment
 
-from . import presets, reproduce
+from . import presets, reproduce, sweep
 from . import scenario as sc
 from .graph import NodeProcess, ProcessGraph
 from .interrupt import StopRequest
@@ -763,7 +764,7 @@ def write_failure(log: Path, mcap: Path) -> str:
 
 
 #: The subcommands; a first word that is none of them (nor -h/--help) is the scenario of ``run``.
-COMMANDS = ("run", "reproduce")
+COMMANDS = ("run", "reproduce", "sweep")
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
@@ -771,7 +772,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
     top = argparse.ArgumentParser(
         prog="vs-run",
         description=__doc__.split("\n\n")[0].replace("``", ""),
-        usage="vs-run [run] SCENARIO [options] | vs-run --list | vs-run reproduce [options]",
+        usage="vs-run [run] SCENARIO [options] | vs-run --list | vs-run reproduce [options] | vs-run sweep FILE",
         epilog="Each command has its own --help (vs-run run --help, vs-run reproduce --help). A first word that is "
         "no command is run's: vs-run e1_step is vs-run run e1_step.",
     )
@@ -834,22 +835,21 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
         "before stopping it (the recording then shows the arm coming to rest); default 0",
     )
     ap.add_argument("--list", action="store_true", help="list the built-in scenarios")
-    rp = reproduce.add_arguments(
-        sub.add_parser(
-            "reproduce",
-            prog=reproduce.PROG,
-            help="run every paper experiment and write the results documents (alias: --reproduce)",
-            description=reproduce.DESCRIPTION,
-        )
-    )
-    return top, {"run": ap, "reproduce": rp}
+    parsers = {"run": ap}
+    for name, mod, what in (
+        ("reproduce", reproduce, "run every paper experiment and write the results documents"),
+        ("sweep", sweep, "run a grid of scenario overrides x seeds, locally or on Dask"),
+    ):
+        sub_ap = sub.add_parser(name, prog=mod.PROG, help=f"{what} (alias: --{name})", description=mod.DESCRIPTION)
+        parsers[name] = mod.add_arguments(sub_ap)
+    return top, parsers
 
 
 def with_command(argv: list[str]) -> list[str]:
     """``argv`` with its subcommand first: ``--reproduce`` as the first word is ``reproduce``; a first word that is
     no command (a scenario, ``--list``, an option of ``run``) gets ``run`` before it."""
-    if argv[:1] == ["--reproduce"]:
-        return ["reproduce", *argv[1:]]
+    if argv[:1] in (["--reproduce"], ["--sweep"]):
+        return [argv[0][2:], *argv[1:]]
     if argv[:1] and argv[0] in (*COMMANDS, "-h", "--help"):
         return argv
     return ["run", *argv]
@@ -861,6 +861,8 @@ def main(argv: list[str] | None = None) -> int:
     a = top.parse_args(with_command(argv))
     if a.command == "reproduce":
         return reproduce.execute(a, parsers["reproduce"])
+    if a.command == "sweep":
+        return sweep.execute(a, parsers["sweep"])
     ap = parsers["run"]
     if a.list:
         for n in sc.builtin_names():
