@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # E1 across two "hosts": two Linux network namespaces joined by a veth pair, nothing shared but that link.
 #
-#   sudo scripts/netns_e1.sh [--loss PCT] [--rate KBIT] [--delay MS] [--duration S] [--out DIR] [--json FILE]
+#   sudo scripts/netns_e1.sh [--loss PCT] [--rate KBIT] [--delay MS] [--one-host] [--transport udp|shm]
+#                            [--duration S] [--out DIR] [--json FILE]
 #
 # Host A (netns vs_host_a, 10.77.0.1): vs-sim.   Host B (netns vs_host_b, 10.77.0.2): vs-recognition,
-# vs-servo, vs-record. Discovery is limited to the link: ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET plus
+# vs-servo, vs-record. --one-host: all four on host A (the same namespaces, discovery and transport; only the
+# link is not crossed), the baseline a network row is compared with. --transport shm (with --one-host only):
+# the suite's default profile (shared memory within a host) instead of the UDP-only one.
+# Discovery is limited to the link: ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET plus
 # ROS_STATIC_PEERS=<the other host>, and VS_FASTDDS_PROFILE=udp (UDPv4 only, no shared memory; its socket
 # buffers need net.core.rmem_max / wmem_max >= 4194304, checked below). Each node gets its parameters from a
 # params file written from the e1_step scenario (as vs-run does).
@@ -18,7 +22,7 @@
 # kernel cannot emulate what was asked.
 set -euo pipefail
 
-DELAY=0 LOSS=0 RATE=0 DURATION=20 OUT="" KEEP=0 JSON=""
+DELAY=0 LOSS=0 RATE=0 DURATION=20 OUT="" KEEP=0 JSON="" ONE_HOST=0 TRANSPORT=udp
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --delay) DELAY="$2"; shift 2 ;;
@@ -28,7 +32,9 @@ while [[ $# -gt 0 ]]; do
     --duration) DURATION="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
     --keep) KEEP=1; shift ;;
-    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
+    --one-host) ONE_HOST=1; shift ;;
+    --transport) TRANSPORT="$2"; shift 2 ;;
+    -h|--help) sed -n 2,22p "$0"; exit 0 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -37,6 +43,11 @@ REPO="$(cd "$(dirname "$0")/.." && pwd)"
 VENV="$REPO/.venv"
 PY="$VENV/bin/python"
 [[ $EUID -eq 0 ]] || { echo "netns_e1.sh: needs root (network namespaces)" >&2; exit 2; }
+case "$TRANSPORT" in
+  udp) PROFILE=udp ;;
+  shm) PROFILE=shm; [[ $ONE_HOST -eq 1 ]] || { echo "netns_e1.sh: --transport shm needs --one-host" >&2; exit 2; } ;;
+  *) echo "netns_e1.sh: --transport udp|shm, not $TRANSPORT" >&2; exit 2 ;;
+esac
 if ! command -v ip >/dev/null || ! command -v tc >/dev/null; then
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iproute2
 fi
@@ -122,7 +133,7 @@ rec = {"output": str(out / "run.mcap"), "topics": [""], "images": "off", "image_
 (out / "recorder.params.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": rec}}))
 EOF
 
-common_env=(env -u FASTRTPS_DEFAULT_PROFILES_FILE -u ROS_LOCALHOST_ONLY VS_FASTDDS_PROFILE=udp
+common_env=(env -u FASTRTPS_DEFAULT_PROFILES_FILE -u ROS_LOCALHOST_ONLY VS_FASTDDS_PROFILE="$PROFILE"
             ROS_DOMAIN_ID="$DOMAIN" ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET HOME="${HOME:-/root}"
             ROS_LOG_DIR="$OUT/logs/ros" PYTHONUNBUFFERED=1)
 start() {  # start NS PEER NAME EXE
@@ -132,11 +143,14 @@ start() {  # start NS PEER NAME EXE
   PIDS+=($!)
   echo "[netns] $name ($exe) on $ns, pid $!"
 }
+# host B's nodes, or with --one-host the same nodes on host A (their static peer: host A itself)
+HB=("$NB" 10.77.0.1)
+[[ $ONE_HOST -eq 1 ]] && HB=("$NA" 10.77.0.1)
 T0=$(date +%s.%N)
-start "$NB" 10.77.0.1 recorder vs-record
-start "$NB" 10.77.0.1 recognition vs-recognition
-start "$NB" 10.77.0.1 servo vs-servo
-start "$NA" 10.77.0.2 sim vs-sim
+start "${HB[@]}" recorder vs-record
+start "${HB[@]}" recognition vs-recognition
+start "${HB[@]}" servo vs-servo
+start "$NA" "$([[ $ONE_HOST -eq 1 ]] && echo 10.77.0.1 || echo 10.77.0.2)" sim vs-sim
 SIM_PID=${PIDS[3]}
 LIMIT=$(( 600 + ${DURATION%.*} * 30 ))
 waited=0
@@ -157,18 +171,20 @@ if [[ "$LOSS" != 0 ]]; then
   DROPPED=$(for ns in "$NA" "$NB"; do ip netns exec "$ns" nft list table inet vsloss | grep -o "packets [0-9]*" | awk '{s+=$2} END {print s}'; done | paste -sd+ | bc)
 fi
 
-"$PY" - "$OUT" "$DELAY" "$LOSS" "$RATE" "$T0" "$T1" "$JSON" "${DROPPED:-0}" <<'EOF'
+"$PY" - "$OUT" "$DELAY" "$LOSS" "$RATE" "$T0" "$T1" "$JSON" "${DROPPED:-0}" "$ONE_HOST" "$PROFILE" <<'EOF'
 import json, re, sys
 from pathlib import Path
 from vs_analysis.report import analyze_to
 out, delay, loss, rate = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 t0, t1, json_path, dropped = float(sys.argv[5]), float(sys.argv[6]), sys.argv[7], int(sys.argv[8] or 0)
+one_host, profile = sys.argv[9] == "1", sys.argv[10]
 fig = analyze_to(out / "run.mcap", out / "analysis")
 st = fig.get("settling", {})
 sim_log = (out / "logs" / "sim.log").read_text()
 summ = re.findall(r"sim ([\d.]+) s in [\d.]+ s wall .*?(\d+) frames, missed commands (\d+)", sim_log)
 frames, missed = (int(summ[-1][1]), int(summ[-1][2])) if summ else (None, None)
-res = {"delay_ms": delay, "loss_pct": loss, "rate_kbit": rate, "wall_s": round(t1 - t0, 1), "settling": st,
+res = {"hosts": 1 if one_host else 2, "fastdds_profile": profile, "delay_ms": delay, "loss_pct": loss,
+       "rate_kbit": rate, "wall_s": round(t1 - t0, 1), "settling": st,
        "final": fig["hand_error"]["final"], "servo_states": fig.get("servo_states"), "frames": frames,
        "missed_commands": missed, "packets_dropped_by_nft": dropped, "timing": fig.get("timing"),
        "recording": fig.get("recording"), "out": str(out)}

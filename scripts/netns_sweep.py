@@ -2,11 +2,15 @@
 """Run E1 across two network namespaces (scripts/netns_e1.sh) for each network condition and write one JSON
 with provenance: benchmarks/results/netns_e1.json (read by scripts/reliability_doc.py for docs/RELIABILITY.md).
 
-    sudo .venv/bin/python scripts/netns_sweep.py [--duration 20] [--cases base,loss1,loss5,rate5000,delay20]
+    sudo .venv/bin/python scripts/netns_sweep.py [--duration 20] [--cases onehost,onehost_shm,base,loss1,...]
 
-Cases: ``base`` (no shaping), ``lossN`` (N % of the packets leaving each end dropped, nftables),
-``rateK`` (tc tbf, K kbit/s each way), ``delayD`` (tc netem, D ms; this kernel has no sch_netem: the case
-records that). Each case: settling time, final error, missed commands (the sim's count), servo states.
+Cases: ``onehost`` (all four nodes on host A: the same namespaces, discovery and UDP-only transport, the link
+not crossed; the baseline each network row is read against), ``onehost_shm`` (the same with the suite's default
+shared-memory profile: what the UDP transport itself costs), ``base`` (two hosts, no shaping), ``lossN`` (N % of
+the packets leaving each end dropped, nftables), ``rateK`` (tc tbf, K kbit/s each way), ``delayD`` (tc netem, D ms;
+this kernel has no sch_netem: the case records that), ``base_loadN`` (two hosts while N other processes spin on
+the CPU: what a loaded machine does to the same run). Each case: settling time, final error, missed commands (the
+sim's count), servo states.
 """
 
 from __future__ import annotations
@@ -23,8 +27,19 @@ sys.path.insert(0, str(REPO))
 from vs_interfaces.provenance import LoadSampler, provenance, write_result  # noqa: E402
 
 
+def busy(n: int) -> list[subprocess.Popen]:
+    """``n`` processes that spin on the CPU (the load a ``base_loadN`` case runs under)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
 def args_for(case: str) -> list[str]:
     if case == "base":
+        return []
+    if case == "onehost":
+        return ["--one-host"]
+    if case == "onehost_shm":
+        return ["--one-host", "--transport", "shm"]
+    if case.startswith("base_load"):
         return []
     for prefix, opt in (("loss", "--loss"), ("rate", "--rate"), ("delay", "--delay")):
         if case.startswith(prefix):
@@ -35,7 +50,7 @@ def args_for(case: str) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--cases", default="base,loss1,loss5,rate5000,delay20")
+    ap.add_argument("--cases", default="onehost,onehost_shm,base,loss1,loss5,rate5000,delay20")
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "netns_e1.json")
     ap.add_argument("--workdir", type=Path, default=Path("/tmp/vs_netns_sweep"))
     a = ap.parse_args()
@@ -53,7 +68,13 @@ def main() -> int:
                 *args_for(case),
             ]
             print(f"[sweep] {case}: {' '.join(cmd)}", flush=True)
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+            spinners = busy(int(case[len("base_load") :])) if case.startswith("base_load") else []
+            try:
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+            finally:
+                for sp in spinners:
+                    sp.kill()
+                    sp.wait()
             line = next((x for x in r.stdout.splitlines() if x.startswith("NETNS_RESULT ")), None)
             res = json.loads(line.split(" ", 1)[1]) if line else {}
             res.update(

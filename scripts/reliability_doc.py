@@ -28,6 +28,8 @@ REPO = Path(__file__).resolve().parent.parent
 DOC = REPO / "docs" / "RELIABILITY.md"
 README = REPO / "docs" / "RELIABILITY.md"
 NETNS = REPO / "benchmarks" / "results" / "netns_e1.json"
+#: the same run on a loaded machine (scripts/netns_sweep.py --cases base_load22 --out ...)
+NETNS_LOADED = REPO / "benchmarks" / "results" / "netns_e1_loaded.json"
 RUNS = REPO / "docs" / "reliability_runs.json"
 WORKSPACE = REPO / "benchmarks" / "results" / "workspace_faults.json"
 FAULTS = REPO / "benchmarks" / "results" / "faults.json"
@@ -106,10 +108,10 @@ def py312_setup_block() -> str:
     )
 
 
-def netns_block() -> str:
-    if not NETNS.exists():
-        return f"(no results yet: run `sudo .venv/bin/python scripts/netns_sweep.py`, which writes {NETNS.name})"
-    doc = json.loads(NETNS.read_text())
+def netns_block(path: Path = NETNS) -> str:
+    if not path.exists():
+        return f"(no results yet: run `sudo .venv/bin/python scripts/netns_sweep.py`, which writes {path.name})"
+    doc = json.loads(path.read_text())
     prov, fig = doc["provenance"], doc["figures"]
     load = prov.get("load", {})
     lines = [
@@ -117,7 +119,14 @@ def netns_block() -> str:
         "orientation | final error x, y, z | image → command median / p95 / max | wall |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    label = {"base": "no shaping"}
+    label = {
+        "onehost": "one host, UDP profile (the baseline)",
+        "onehost_shm": "one host, shared memory (the default)",
+        "base": "two hosts, no shaping",
+    }
+    for case in fig["cases"]:
+        if case.startswith("base_load"):
+            label[case] = f"two hosts, {case[len('base_load') :]} processes spinning beside"
     for case, r in fig["cases"].items():
         name = label.get(case) or case.replace("loss", "loss ").replace("rate", "tbf ").replace("delay", "delay ")
         name += (
@@ -142,7 +151,7 @@ def netns_block() -> str:
         )
     lines += [
         "",
-        f"From `{NETNS.relative_to(REPO)}`: {fig['duration_s']:g} s of E1 per case, started at commit "
+        f"From `{path.relative_to(REPO)}`: {fig['duration_s']:g} s of E1 per case, started at commit "
         f"{fig['started']['git_commit'][:7]} (clean: {not fig['started']['git_dirty']}), "
         f"{fig['started']['date']}; load average during the sweep {load.get('during_mean')} "
         f"(max {load.get('during_max')}) on {prov.get('cores')} cores; command `{prov.get('command')}`.",
@@ -180,7 +189,13 @@ def readme_netns_block() -> str:
         r = cases.get(case)
         return f"{r['missed_commands']} of {r['frames']}" if r else "not run"
 
+    def latency(case: str) -> str:
+        med = ((cases.get(case) or {}).get("timing") or {}).get("image_to_command_ms", {}).get("median")
+        return "not run" if med is None else f"{med:.0f} ms"
+
     return (
+        f"image → command median {latency('onehost')} on one host and {latency('base')} across the link (UDP "
+        f"both), {latency('onehost_shm')} with shared memory; "
         f"{missed('base')} frames missing their command with no shaping, {missed('loss1')} with 1 % and "
         f"{missed('loss5')} with 5 % packet loss, {missed('rate5000')} at a 5 Mbit/s rate limit "
         f"(`{NETNS.relative_to(REPO)}`, commit {fig['started']['git_commit'][:7]}, {fig['started']['date'][:10]}, "
@@ -400,6 +415,7 @@ def main() -> int:
             {
                 "bad_input": bad_input_block(),
                 "netns": netns_block(),
+                "netns_loaded": netns_block(NETNS_LOADED),
                 "test_runs": test_runs_block(),
                 "workspace_faults": workspace_block(),
                 "faults": faults_block(),

@@ -61,7 +61,8 @@ def time_to_rest(stamps_ns: np.ndarray, qd: np.ndarray, t_fault_ns: int, rest: f
     last_moving = idx[-1]
     if last_moving + 1 >= len(stamps_ns):
         return None  # still moving at the end of the record
-    return (stamps_ns[last_moving + 1] - t_fault_ns) * 1e-9
+    # to the ns the stamps have: 300000000 ns is 0.3 s, not 0.30000000000000004 (the bound is inclusive)
+    return round((stamps_ns[last_moving + 1] - t_fault_ns) * 1e-9, 9)
 
 
 # ------------------------------------------------------------------------------------------------------
