@@ -31,6 +31,7 @@ from vs_interfaces.contract import TOPIC_TYPES, TOPICS, W_T_E0
 from vs_interfaces.se3 import as_se3, se3_to_psi
 
 from .history import History, MissingTopicError, Recording
+from .statistics import band_oscillation, window_mean
 
 COMPONENTS = ("x", "y", "z", "eps1", "eps2", "eps3")
 POSITION_BAND_M = 0.005
@@ -326,6 +327,18 @@ def estimate_figures(rec: Recording) -> dict[str, Any]:
     }
 
 
+def _oscillation(t_rel: np.ndarray, err_mm: np.ndarray) -> dict[str, Any]:
+    """``statistics.band_oscillation`` of the position error [mm] in the settling band, rounded."""
+    osc = band_oscillation(t_rel.tolist(), err_mm.tolist(), [POSITION_BAND_M * 1000.0] * 3)
+    return {
+        "band_mm": POSITION_BAND_M * 1000.0,
+        "first_entry_s": None if osc["first_entry_s"] is None else round(float(osc["first_entry_s"]), 4),
+        "band_exits": osc["band_exits"],
+        "duration_s": None if osc["duration_s"] is None else round(float(osc["duration_s"]), 4),
+        "amplitude_mm": None if osc["amplitude"] is None else round(float(osc["amplitude"]), 3),
+    }
+
+
 def compute_figures(rec: Recording) -> dict:
     """All figures of one run as plain data (what ``vs-analyze`` writes to JSON). A recording without the
     /ground_truth topics (e.g. a real arm's, ``ros2 bag record``) gets every figure it allows; the ground-truth
@@ -342,6 +355,10 @@ def compute_figures(rec: Recording) -> dict:
     # Eq. (14)
     s_e, _est, fit, valid = rec.estimates()
     fig["fitness_mean"] = round(float(np.mean(fit)), 5)
+    # the same over the second half of the run (acquisition left out, alike in runs of any length)
+    t_e = (s_e - s_e[0]) * 1e-9
+    steady = window_mean(t_e.tolist(), fit.tolist(), float(t_e[-1]) / 2.0)
+    fig["fitness_mean_steady"] = None if steady is None else round(steady, 5)
     fig["generations"] = int(len(fit))
     fig["estimates"] = estimate_figures(rec)
     fig["servo_error"] = (
@@ -379,6 +396,9 @@ def compute_figures(rec: Recording) -> dict:
         # how far the hand went past the goal (largest position component, against the sign of its start): the
         # oscillation figure of E1's claim "MFF oscillates less" [mm]
         "overshoot_position_mm": round(1000 * float(np.max(overshoot(dpsi[:, :3]))), 3),
+        # E1's "oscillates less" as the paper describes it (sustained, 6 s to 28 s): exits from the position
+        # band after first entering it, first entry to last return, the largest error after the first entry
+        "oscillation": _oscillation(t_rel, dpsi[:, :3] * 1000.0),
     }
     fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND}, **settling(hist)}
     fig["tracking_lag_s"] = tracking_lag(t_rel, psi_d, psi_a)

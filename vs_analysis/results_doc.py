@@ -26,6 +26,13 @@ from .claims import (
     FLAT_FBAR,
     FLAT_X_RATIO,
     GA_FAILS_INVALID_PCT,
+    MIN_BAND_EXITS,
+    MIN_EPS,
+    MIN_FBAR,
+    MIN_LAG_S,
+    MIN_MM,
+    MIN_OSCILLATION_S,
+    MIN_SETTLING_S,
     NOT_APPLICABLE,
     STILL_FBAR,
     claims,
@@ -47,7 +54,7 @@ from .runs import (
     summarise,
     timing_estimate,
 )
-from .statistics import RESOLVE_SE, stat
+from .statistics import ALPHA, stat
 from .tables import (
     BLOCK,
     MIN_SEEDS,
@@ -73,10 +80,14 @@ SHAPE: Shape = {
         _PRESETS,
         set(EXPERIMENT_KEYS),
         set(VARIANT_TEXT),
-        set(COLUMNS) | {"seeds", "runs", "dirty", "commits"},
-        {"n", "missing", "mean", "std"},
+        set(COLUMNS) | {"seeds", "runs", "dirty", "commits", "duration_s"},
+        {"n", "missing", "mean", "std", "ci95", "values"},
     ],
-    "claims": [_PRESETS, set(CLAIM_IDS), {"claim", "verdict", "figure", "threshold", "plot", "cause", "evidence"}],
+    "claims": [
+        _PRESETS,
+        set(CLAIM_IDS),
+        {"claim", "verdict", "figure", "metric", "threshold", "min_effect", "plot", "cause", "evidence"},
+    ],
     "claims_count": [_PRESETS, {"holds", "of"}],
     "preset_text": [_PRESETS],
     "errors_vs_paper": [_PRESETS],
@@ -95,7 +106,16 @@ def complete(results: dict[str, Any]) -> dict[str, Any]:
     out["commits"] = commits(runs)
     out["preset_text"] = {p: PRESET_TEXT.get(p, p) for p in out["summary"]}
     out["thresholds"] = {
-        "resolve_se": RESOLVE_SE,
+        "alpha": ALPHA,
+        "min_effect": {
+            "settling_s": MIN_SETTLING_S,
+            "band_exits": MIN_BAND_EXITS,
+            "oscillation_s": MIN_OSCILLATION_S,
+            "fbar": MIN_FBAR,
+            "position_mm": MIN_MM,
+            "eps": MIN_EPS,
+            "lag_s": MIN_LAG_S,
+        },
         "flat_fbar": FLAT_FBAR,
         "flat_x_ratio": FLAT_X_RATIO,
         "still_fbar": STILL_FBAR,

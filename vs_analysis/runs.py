@@ -2,9 +2,13 @@
 variant, seed) and figures, the statistics of every condition over its seeds, the commits the runs were made at
 and their health, the time a full reproduction would take, and the paper's numbers in the summary's shape.
 
-A condition's statistics are :func:`vs_analysis.statistics.stat` of each of ``COLUMNS`` (mean and sample
-standard deviation, rounded to the digits the documents print). Session-1 runs (before presets) read as the
-preset ``NO_PRESET``."""
+A condition's statistics are :func:`vs_analysis.statistics.stat` of each of ``COLUMNS`` (mean, sample standard
+deviation and 95 % confidence interval, rounded to the digits the documents print, and each run's value). Some
+columns are read from figures of the analysis (vs_analysis/metrics.py) that older results lack
+(``NOT_YET_ANALYSED``): their claims then say they were not measured. The tracking lag is split into the lags
+found inside the cross-correlation's search and the runs whose lag is at the search limit (``LAG_SEARCH_S``: the
+correlation still grows there, so the lag is not measured). Session-1 runs (before presets) read as the preset
+``NO_PRESET``."""
 
 from __future__ import annotations
 
@@ -33,20 +37,46 @@ COLUMNS: dict[str, tuple[tuple[str, ...], float, int]] = {
     "x": (("hand_error", "rms_whole", "x"), 1.0, 2),
     "y": (("hand_error", "rms_whole", "y"), 1.0, 2),
     "z": (("hand_error", "rms_whole", "z"), 1.0, 2),
-    "eps1": (("hand_error", "rms_whole", "eps1"), 1.0, 4),
-    "eps2": (("hand_error", "rms_whole", "eps2"), 1.0, 4),
-    "eps3": (("hand_error", "rms_whole", "eps3"), 1.0, 4),
+    "eps1": (("hand_error", "rms_whole", "eps1"), 1.0, 5),
+    "eps2": (("hand_error", "rms_whole", "eps2"), 1.0, 5),
+    "eps3": (("hand_error", "rms_whole", "eps3"), 1.0, 5),
     "settling_position_s": (("settling", "position_s"), 1.0, 2),
     "settling_orientation_s": (("settling", "orientation_s"), 1.0, 2),
     "overshoot_mm": (("hand_error", "overshoot_position_mm"), 1.0, 2),
+    "band_exits": (("hand_error", "oscillation", "band_exits"), 1.0, 1),
+    "oscillation_s": (("hand_error", "oscillation", "duration_s"), 1.0, 2),
+    "oscillation_mm": (("hand_error", "oscillation", "amplitude_mm"), 1.0, 2),
+    "fbar_steady": (("fitness_mean_steady",), 1.0, 4),
     "lag_x_s": (("tracking_lag_s", "x"), 1.0, 2),
+    "lag_x_valid_s": (("tracking_lag_s", "x"), 1.0, 2),
+    "lag_x_at_limit": (("tracking_lag_s", "x"), 1.0, 2),
     "lag_eps2_s": (("tracking_lag_s", "eps2"), 1.0, 2),
+    "lag_eps2_valid_s": (("tracking_lag_s", "eps2"), 1.0, 2),
+    "lag_eps2_at_limit": (("tracking_lag_s", "eps2"), 1.0, 2),
     "invalid_pct": (("estimates", "invalid_fraction"), 100.0, 1),
     "frames_without_estimate": (("recording", "frames_without_estimate"), 1.0, 1),
     "frames_without_command": (("recording", "frames_without_command"), 1.0, 1),
     "recorder_lost": (("recording", "lost_total"), 1.0, 1),
     "rtf": (("timing", "real_time_factor"), 1.0, 2),
     "wall_s": (("wall_s",), 1.0, 0),
+}
+#: the figures the claims read that results analysed before vs_analysis/metrics.py computed them lack -> what each is
+NOT_YET_ANALYSED = {
+    "band_exits": "hand_error.oscillation.band_exits (how often the position error leaves the settling band after "
+    "first entering it)",
+    "oscillation_s": "hand_error.oscillation.duration_s (first entry into the settling band to the last return "
+    "into it)",
+    "oscillation_mm": "hand_error.oscillation.amplitude_mm (the largest position error after the first entry)",
+    "fbar_steady": "fitness_mean_steady (F̄ over the steady window, the second half of the run, after acquisition)",
+}
+#: metrics.tracking_lag's search: lags 0 to this [s], in frames (tests/unit/test_results_claims.py pins it)
+LAG_SEARCH_S = 3.0
+#: the lag columns: column -> (the lag figure's component, whether the column is the at-limit flag)
+LAG_COLUMNS = {
+    "lag_x_valid_s": ("x", False),
+    "lag_x_at_limit": ("x", True),
+    "lag_eps2_valid_s": ("eps2", False),
+    "lag_eps2_at_limit": ("eps2", True),
 }
 #: fallbacks for runs analysed before a figure moved (session 1)
 FALLBACK = {
@@ -87,8 +117,36 @@ def normalise_run(r: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def frame_period_s(fig: dict[str, Any]) -> float | None:
+    """The camera's frame period of a run [s]: its simulated duration over its frames (None: not recorded)."""
+    for dur, frames in (
+        (get(fig, ("timing", "sim_duration_s")), get(fig, ("timing", "frames"))),
+        (get(fig, ("run", "duration")), get(fig, ("estimates", "frames"))),
+    ):
+        try:
+            if dur is not None and frames:
+                return float(dur) / float(frames)
+        except (TypeError, ValueError):
+            continue
+    return None
+
+
+def lag_at_limit(lag: float, period_s: float | None) -> bool:
+    """Whether a lag is the last one metrics.tracking_lag searches (within half a frame below LAG_SEARCH_S less
+    one frame; without the frame period, within 2 % of LAG_SEARCH_S): the correlation peaks at the boundary."""
+    if period_s is None:
+        return lag >= 0.98 * LAG_SEARCH_S
+    return lag >= LAG_SEARCH_S - 1.5 * period_s
+
+
 def column_value(fig: dict[str, Any], col: str) -> float | None:
     path, scale, _ = COLUMNS[col]
+    if col in LAG_COLUMNS:
+        lag = get(fig, path)
+        if not isinstance(lag, (int, float)) or isinstance(lag, bool):
+            return None
+        hit = lag_at_limit(float(lag), frame_period_s(fig))
+        return (1.0 if hit else 0.0) if LAG_COLUMNS[col][1] else (None if hit else float(lag))
     v = get(fig, path)
     if v is None and col in FALLBACK:
         v = get(fig, FALLBACK[col])
@@ -102,14 +160,16 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
         groups.setdefault((r["preset"], r["key"], r["variant"]), []).append(r)
     out: dict[str, Any] = {}
     order = {v: i for i, v in enumerate(VARIANT_TEXT)}
-    for (preset, key, variant), rs in sorted(
+    for (preset, key, variant), unsorted in sorted(
         groups.items(), key=lambda kv: (kv[0][0], kv[0][1], order.get(kv[0][2], 9))
     ):
+        rs = sorted(unsorted, key=lambda r: r["seed"])  # each stat's values in the order of the runs
         cell: dict[str, Any] = {
             col: stat([column_value(r["figures"], col) for r in rs], COLUMNS[col][2]) for col in COLUMNS
         }
         cell["seeds"] = sorted(r["seed"] for r in rs)
-        cell["runs"] = [r["name"] for r in sorted(rs, key=lambda r: r["seed"])]
+        cell["duration_s"] = max(r["duration_s"] for r in rs) or None
+        cell["runs"] = [r["name"] for r in rs]
         cell["dirty"] = any(r["dirty"] for r in rs)
         cell["commits"] = sorted({r["commit"][:10] for r in rs})
         out.setdefault(preset, {}).setdefault(key, {})[variant] = cell

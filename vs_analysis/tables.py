@@ -1,8 +1,9 @@
 """The Markdown of RESULTS.md that code writes from a completed results.json: the header (command, commits, run
-health, presets), the summary block README repeats, the claims table with its thresholds, the E1 / E2 / E3
-tables beside the paper's rows, the runs table with the wall times, and the list of plots; and DEVIATIONS.md's E1
-table. A cell is a condition's mean ± std over its seeds, marked (n=…) below ``MIN_SEEDS`` seeds, [k none] for
-runs without the figure and † for runs made with uncommitted changes."""
+health, presets), the summary block README repeats, the claims as tests (metric, threshold, minimum effect, the
+paper's own numbers' verdict) and their verdicts per preset, the E1 / E2 / E3 tables beside the paper's rows, the
+runs table with the wall times, and the list of plots; and DEVIATIONS.md's E1 table. A cell is a condition's
+mean ± std over its seeds, marked (n=…) below ``MIN_SEEDS`` seeds, [k none] for runs without the figure and † for
+runs made with uncommitted changes."""
 
 from __future__ import annotations
 
@@ -11,11 +12,22 @@ from typing import Any
 
 from vs_interfaces.provenance import repo_relative
 
-from .claims import FLAT_FBAR, FLAT_X_RATIO, STILL_FBAR
+from .claims import CLAIMS, PAPER_DATA_CLAIMS
 from .paths import DOCS, RESULTS_JSON
 from .prose import PRESET_TEXT
-from .runs import COLUMNS, E2_KEYS, PAPER_ROW, VARIANT_TEXT, column_value, get, normalise_run, presets, run_health
-from .statistics import RESOLVE_SE, format_stat
+from .runs import (
+    COLUMNS,
+    E2_KEYS,
+    LAG_SEARCH_S,
+    PAPER_ROW,
+    VARIANT_TEXT,
+    column_value,
+    get,
+    normalise_run,
+    presets,
+    run_health,
+)
+from .statistics import ALPHA, format_stat
 
 BLOCK = "results"  # <!-- results:begin --> ... <!-- results:end --> in RESULTS.md and README.md
 MIN_SEEDS = 3  # conditions with fewer seeds are marked (n=…)
@@ -168,7 +180,7 @@ def summary_block(results: dict[str, Any]) -> list[str]:
     lines = [
         f"<!-- {BLOCK}:begin -->",
         "| preset | condition | E1 settling position / orientation [s] | E2 F̄ at T = 60 / 40 / 20 s | "
-        "E2 RMS x at T = 60 / 40 / 20 s [mm] | E3 lag x [s] |",
+        "E2 RMS x at T = 60 / 40 / 20 s [mm] | E3 lag x [s] ([k none]: at the search limit) |",
         "|---|---|---|---|---|---|",
     ]
     for v in ("no_mff", "mff"):
@@ -194,7 +206,7 @@ def summary_block(results: dict[str, Any]) -> list[str]:
             lines.append(
                 f"| {p}{' †' if dirty else ''} | {VARIANT_TEXT[v]} | {g('e1', 'settling_position_s')} / "
                 f"{g('e1', 'settling_orientation_s')} | {' / '.join(g(k, 'fbar') for k in E2_KEYS)} | "
-                f"{' / '.join(g(k, 'x') for k in E2_KEYS)} | {g('e3', 'lag_x_s')} |"
+                f"{' / '.join(g(k, 'x') for k in E2_KEYS)} | {_cell(get(s[p], ('e3', v, 'lag_x_valid_s')))} |"
             )
     verdicts = "; ".join(
         f"{p}: {results['claims_count'][p]['holds']} of {results['claims_count'][p]['of']} hold" for p in presets(s)
@@ -204,12 +216,33 @@ def summary_block(results: dict[str, Any]) -> list[str]:
 
 
 def claims_table(results: dict[str, Any], docs: Path = DOCS) -> list[str]:
-    """The claims of every preset with verdict, measured figure, cause and plot (when ``docs`` has it), then the
-    thresholds and the same code's verdicts on the paper's own Table 3."""
-    lines = _section(
-        "The paper's claims, judged by code",
-        ["preset", "claim", "verdict", "measured", "cause where it does not hold", "plot"],
-    )
+    """The claims as tests (metric, test and threshold, minimum effect, the verdict of the same code on the
+    paper's own numbers), then the claims of every preset with verdict, measured figure (means ± std with their
+    95 % confidence intervals), cause and plot (when ``docs`` has it)."""
+    pc = results["paper_claims"]
+    lines = [
+        "## The paper's claims, judged by code",
+        "",
+        "Each claim is a test: its metric, its test and threshold, and the smallest difference that counts (the "
+        "minimum effect, with its reason). The last column is the same code run on the paper's own numbers "
+        "(Table 3, the E1 settling times, the still camera's F̄; one 'seed', so the sign and size of each difference "
+        "decide).",
+        "",
+        "| claim | metric | test and threshold | minimum effect | the paper's own numbers |",
+        "|---|---|---|---|---|",
+    ]
+    for claim_id, c in CLAIMS.items():
+        own = (
+            pc.get(claim_id, "the paper gives no figure for it")
+            if claim_id in PAPER_DATA_CLAIMS
+            else ("the paper gives no figure for it")
+        )
+        lines.append(f"| {c.text} | {c.metric} | {c.threshold} | {c.min_effect} | {own} |")
+    lines += [
+        "",
+        "| preset | claim | verdict | measured | cause where it does not hold | plot |",
+        "|---|---|---|---|---|---|",
+    ]
     for p in presets(results["summary"]):
         dirty = " †" if any(cell["dirty"] for key in results["summary"][p].values() for cell in key.values()) else ""
         for c in results["claims"][p].values():
@@ -220,15 +253,12 @@ def claims_table(results: dict[str, Any], docs: Path = DOCS) -> list[str]:
                 )
             plot = f"[plot]({c['plot']})" if c.get("plot") and (docs / c["plot"]).exists() else "—"
             lines.append(f"| {p}{dirty} | {c['claim']} | **{c['verdict']}** | {c['figure']} | {cause} | {plot} |")
-    pc = results["paper_claims"]
     lines += [
         "",
-        "Thresholds: two means differ when they differ by more than "
-        f"{RESOLVE_SE} standard errors of the difference (one seed: by the sign); flat = F̄ range at most "
-        f"{FLAT_FBAR} and RMS x max / min at most {FLAT_X_RATIO} over the periods; matches the still camera = within "
-        f"{STILL_FBAR} at every period. The same code on the paper's own Table 3: "
-        + ", ".join(f"{k} {v}" for k, v in pc.items())
-        + ". A cause cites the experiment that isolated it, or says it is not yet isolated.",
+        f"Every test is at the one-sided level {ALPHA} (two-sided 95 % confidence intervals, Student's t; Welch's "
+        "for a difference); a difference resolved but below the minimum effect, or whose interval lies within ± the "
+        "minimum effect, does not count for the claim. A cause cites the experiment that isolated it, or says it "
+        "is not yet isolated.",
         "",
     ]
     return lines
@@ -297,12 +327,13 @@ def e2_table(results: dict[str, Any]) -> list[str]:
 
 def e3_table(results: dict[str, Any]) -> list[str]:
     s = results["summary"]
-    cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3", "lag_x_s", "lag_eps2_s")
+    cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3", "lag_x_valid_s", "lag_eps2_valid_s")
     lines = [
         "## E3 — moving target (robot turning, Eq. 21)",
         "",
         "The paper reports no table for E3; its claim is that with MFF the hand lags less and the other axes "
-        "deviate less. RMS over the whole run; lag of the hand behind the target by cross-correlation.",
+        "deviate less. RMS over the whole run; lag of the hand behind the target by cross-correlation, searched "
+        f"over 0 to {LAG_SEARCH_S:g} s (a lag at the limit is not a lag: left out of the mean, counted as [k none]).",
         "",
         "| preset | condition | F̄ | x [mm] | y [mm] | z [mm] | ε1 | ε2 | ε3 | lag x [s] | lag ε2 [s] | "
         "frames without estimate / command, lost |",

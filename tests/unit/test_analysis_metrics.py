@@ -107,3 +107,28 @@ def test_recording_losses_say_what_the_recording_lacks():
     )
     line = short_summary(fig | {"recording": unknown, "timing": {"frames": 90}, "warnings": []})
     assert "messages the recorder lost unknown;" in line
+
+
+def test_figures_carry_e1_s_oscillation_and_the_steady_window_f_bar(tmp_path):
+    """hand_error.oscillation (band exits after the first entry, first entry to last return, largest error after
+    it) and fitness_mean_steady (F̄ over the second half), as the claims read them."""
+    rec = load_recording(write_synthetic(tmp_path / "run.mcap"))
+    fig = compute_figures(rec)
+    osc = fig["hand_error"]["oscillation"]
+    assert set(osc) == {"band_mm", "first_entry_s", "band_exits", "duration_s", "amplitude_mm"}
+    assert osc["band_mm"] == 5.0
+    stamps, _, fit, _ = rec.estimates()
+    t = (stamps - stamps[0]) * 1e-9
+    assert fig["fitness_mean_steady"] == pytest.approx(float(np.mean(fit[t >= t[-1] / 2])), abs=1e-5)
+
+
+def test_oscillation_counts_band_exits_after_the_first_entry():
+    from vs_analysis.metrics import _oscillation
+
+    t = np.arange(8) * 1.0
+    err = np.zeros((8, 3))
+    err[:, 0] = [20, 4, 7, -6, 3, 2, 1, 0]  # enters at 1 s, out at 2 and 3 s, back at 4 s
+    osc = _oscillation(t, err)
+    assert (osc["first_entry_s"], osc["band_exits"], osc["duration_s"], osc["amplitude_mm"]) == (1.0, 1, 3.0, 7.0)
+    never = _oscillation(t, np.full((8, 3), 9.0))
+    assert never["first_entry_s"] is None and never["band_exits"] is None
