@@ -86,7 +86,7 @@ class Observer:
         from rosgraph_msgs.msg import Clock
 
         from vs_interfaces.msg import PoseEstimate, ServoStatus
-        from vs_interfaces.ros_main import SuiteNode, make_executor
+        from vs_interfaces.ros_main import SuiteNode
 
         for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_LOG_DIR"):
             if k in graph.env:
@@ -99,7 +99,12 @@ class Observer:
         self.stop = stop or StopRequest()
         rclpy.init(context=self.context, domain_id=graph.domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = SuiteNode("vs_run", context=self.context)  # its callbacks counted (``node.meter``)
-        self.executor = make_executor(context=self.context)
+        # a sampler, not a node: every SAMPLE_PERIOD_S it takes each subscription's newest message. The suite's
+        # EventsExecutor queues an event per arrival, more than such sampling drains, and grows without bound
+        # (benchmarks/bench_executor_backlog.py); a wait set holds each ready subscription once
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.sim_time = None
         self.first_clock_wall = None
