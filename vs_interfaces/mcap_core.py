@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from mcap.data_stream import RecordBuilder
 from mcap.writer import CompressionType, Writer
 
 PRIMITIVES = {
@@ -99,12 +100,48 @@ def ros2msg_definition(type_name: str) -> str:
     return "\n".join(parts) + "\n"
 
 
+class PackedChunkIndexes(list):
+    """The chunk indexes a ``Writer`` keeps for its summary, kept as their serialized records.
+
+    mcap's ``Writer`` holds one ``ChunkIndex`` object per chunk until ``finish`` writes the summary: with the
+    suite's ~65 channels about 4.7 KB of Python objects per chunk, 17 MiB for an hour of one-second chunks. Here
+    each is serialized as it is appended (~0.7 KB, the bytes ``finish`` would write) into one buffer, and
+    ``finish`` writes that buffer: the same file, byte for byte (``tests/unit/test_mcap_core.py``)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._packed = bytearray()
+
+    def append(self, index: Any) -> None:
+        rb = RecordBuilder()
+        index.write(rb)
+        self._packed += rb.end()
+
+    def __iter__(self) -> Iterator[Any]:
+        yield self
+
+    def __len__(self) -> int:
+        return 1 if self._packed else 0
+
+    def write(self, stream: RecordBuilder) -> None:
+        stream.write(bytes(self._packed))
+
+    @property
+    def nbytes(self) -> int:
+        return len(self._packed)
+
+
+#: where mcap 1.6's ``Writer`` keeps its chunk indexes (name-mangled ``__chunk_indices``)
+_WRITER_CHUNK_INDEXES = "_Writer__chunk_indices"
+
+
 class McapSink:
     """Writes serialized CDR messages to one MCAP file (profile ``ros2``), chunk by chunk.
 
     Memory stays bounded: a chunk is compressed and written when it reaches ``chunk_size`` bytes or when
     ``flush_interval`` seconds have passed since the last chunk, and the file is flushed to the OS then,
-    so a hard kill loses at most the last ``flush_interval`` seconds.
+    so a hard kill loses at most the last ``flush_interval`` seconds; what the summary needs of each chunk is
+    kept serialized (``PackedChunkIndexes``).
 
     A write the OS refuses (``OSError``: a full disk, ``ENOSPC``; an I/O error) is raised once and kept in
     ``failed``; the sink then writes nothing more and ``close`` only closes the file, which stays readable up to
@@ -124,6 +161,10 @@ class McapSink:
         self._stream = open(self.path, "wb")
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=comp)
+        if not isinstance(getattr(self._writer, _WRITER_CHUNK_INDEXES, None), list):
+            raise RuntimeError(f"mcap's Writer has no list {_WRITER_CHUNK_INDEXES}: PackedChunkIndexes needs updating")
+        self.chunk_indexes = PackedChunkIndexes()
+        setattr(self._writer, _WRITER_CHUNK_INDEXES, self.chunk_indexes)
         self._writer.start(profile="ros2", library="vs-suite vs-record")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
