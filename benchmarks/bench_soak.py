@@ -1,7 +1,8 @@
 """Soak: a long realtime run of E2 (the sinusoidal goal, repeating every period), sampled every minute.
 
     .venv/bin/python benchmarks/bench_soak.py                         # 60 min -> benchmarks/results/soak.json
-    .venv/bin/python benchmarks/bench_soak.py --minutes 10 --out benchmarks/results/soak_10min.json
+    .venv/bin/python benchmarks/bench_soak.py --minutes 10 --period 30 --out benchmarks/results/soak_10min.json \
+        --block soak_10min                                            # the 10-minute version, its own block
     .venv/bin/python benchmarks/bench_soak.py --docs-only             # the docs/RELIABILITY.md block from the JSON
 
 One real `vs-run e2_dynamic --set clock_mode=realtime` with the suite's defaults (every image recorded). While it
@@ -199,6 +200,8 @@ def measure(minutes: float, period_s: float, sets: list[str], workdir: Path) -> 
                 "wall_ns": time.time_ns(),
                 "rss_mb": sample_processes(proc.pid),
                 "mcap_mb": round(mcap.stat().st_size / 1e6, 2) if mcap.exists() else None,
+                # CPU time the hypervisor gave other guests (cumulative, all cores): a stalled sim beside it
+                "cpu_steal_s": round(psutil.cpu_times().steal, 2),
             })  # fmt: skip
             next_t += period_s
         time.sleep(min(1.0, max(0.05, next_t - (time.monotonic() - t0))))
@@ -269,6 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workdir", type=Path, default=None, help="where the run goes (default: a temp dir)")
     ap.add_argument("--docs-only", action="store_true")
     ap.add_argument("--no-docs", action="store_true")
+    ap.add_argument("--block", default="soak", help="the generated block of docs/RELIABILITY.md it fills")
     args = ap.parse_args(argv)
     if not args.docs_only:
         work = args.workdir or Path(tempfile.mkdtemp(prefix="vs_soak_"))
@@ -282,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     block = docs_block(doc)
     if not args.no_docs:
-        replace_block(DOC, "soak", block)
+        replace_block(DOC, args.block, block)
     print(block)
     f = doc["figures"]
     goals = judge(f["rows"], f["period_s"], f.get("final_losses") or f["summary"]["lost"])["goals"]

@@ -12,6 +12,7 @@ import os
 import re
 import struct
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -101,34 +102,40 @@ def ros2msg_definition(type_name: str) -> str:
 
 
 class PackedChunkIndexes(list):
-    """The chunk indexes a ``Writer`` keeps for its summary, kept as their serialized records.
+    """The chunk indexes a ``Writer`` keeps for its summary, kept on disk as their serialized records.
 
     mcap's ``Writer`` holds one ``ChunkIndex`` object per chunk until ``finish`` writes the summary: with the
-    suite's ~65 channels about 4.7 KB of Python objects per chunk, 17 MiB for an hour of one-second chunks. Here
-    each is serialized as it is appended (~0.7 KB, the bytes ``finish`` would write) into one buffer, and
-    ``finish`` writes that buffer: the same file, byte for byte (``tests/unit/test_mcap_core.py``)."""
+    suite's ~65 channels about 4.7 KB of Python objects per chunk, and with every image recorded a chunk closes
+    about every 0.3 s (4 MiB uncompressed): ~55 MiB for an hour. Here each is serialized as it is appended (the
+    bytes ``finish`` would write, ~0.7 KB) into an unnamed temporary file beside the recording, and ``finish``
+    writes them from it: memory stays flat, the file is the same byte for byte (``tests/unit/test_mcap_sink.py``),
+    and a killed recorder leaves no temporary file behind (it has no name)."""
 
-    def __init__(self) -> None:
+    def __init__(self, directory: str | Path) -> None:
         super().__init__()
-        self._packed = bytearray()
+        self._spill = tempfile.TemporaryFile(dir=directory, prefix=".vs-record-chunk-indexes-")
+        self.nbytes = 0
 
     def append(self, index: Any) -> None:
         rb = RecordBuilder()
         index.write(rb)
-        self._packed += rb.end()
+        data = rb.end()
+        self._spill.write(data)
+        self.nbytes += len(data)
 
     def __iter__(self) -> Iterator[Any]:
         yield self
 
     def __len__(self) -> int:
-        return 1 if self._packed else 0
+        return 1 if self.nbytes else 0
 
     def write(self, stream: RecordBuilder) -> None:
-        stream.write(bytes(self._packed))
+        """Write every index kept (``finish`` calls this where it would write each ``ChunkIndex``)."""
+        self._spill.seek(0)
+        stream.write(self._spill.read())
 
-    @property
-    def nbytes(self) -> int:
-        return len(self._packed)
+    def close(self) -> None:
+        self._spill.close()
 
 
 #: where mcap 1.6's ``Writer`` keeps its chunk indexes (name-mangled ``__chunk_indices``)
@@ -141,7 +148,7 @@ class McapSink:
     Memory stays bounded: a chunk is compressed and written when it reaches ``chunk_size`` bytes or when
     ``flush_interval`` seconds have passed since the last chunk, and the file is flushed to the OS then,
     so a hard kill loses at most the last ``flush_interval`` seconds; what the summary needs of each chunk is
-    kept serialized (``PackedChunkIndexes``).
+    kept on disk until the end (``PackedChunkIndexes``).
 
     A write the OS refuses (``OSError``: a full disk, ``ENOSPC``; an I/O error) is raised once and kept in
     ``failed``; the sink then writes nothing more and ``close`` only closes the file, which stays readable up to
@@ -163,7 +170,7 @@ class McapSink:
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=comp)
         if not isinstance(getattr(self._writer, _WRITER_CHUNK_INDEXES, None), list):
             raise RuntimeError(f"mcap's Writer has no list {_WRITER_CHUNK_INDEXES}: PackedChunkIndexes needs updating")
-        self.chunk_indexes = PackedChunkIndexes()
+        self.chunk_indexes = PackedChunkIndexes(self.path.parent)
         setattr(self._writer, _WRITER_CHUNK_INDEXES, self.chunk_indexes)
         self._writer.start(profile="ros2", library="vs-suite vs-record")
         self._schemas: dict[str, int] = {}
@@ -237,6 +244,7 @@ class McapSink:
         try:
             self._guarded(self._writer.finish)
         finally:
+            self.chunk_indexes.close()
             try:
                 self._stream.close()
             except OSError as exc:

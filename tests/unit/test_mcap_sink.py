@@ -1,4 +1,4 @@
-"""vs_interfaces.mcap_core.McapSink: the chunk indexes kept serialized write the same file as mcap's own Writer."""
+"""vs_interfaces.mcap_core.McapSink: the chunk indexes kept on disk write the same file as mcap's own Writer."""
 
 from pathlib import Path
 
@@ -59,8 +59,9 @@ def test_packed_chunk_indexes_write_the_same_file_as_mcaps_writer(tmp_path):
     summary = make_reader(open(ours, "rb")).get_summary()
     assert len(summary.chunk_indexes) == 30
     assert all(len(ci.message_index_offsets) == len(TOPICS) for ci in summary.chunk_indexes)
-    # what was kept for the summary: the serialized records, ~(70 + 10 per channel) bytes a chunk
-    assert sink.chunk_indexes.nbytes < 30 * (100 + 10 * len(TOPICS))
+    # what was kept for the summary, on disk: the serialized records, ~(70 + 10 per channel) bytes a chunk
+    assert 30 * 10 * len(TOPICS) < sink.chunk_indexes.nbytes < 30 * (100 + 10 * len(TOPICS))
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".vs-record")]  # the spill file has no name
 
 
 def test_a_file_without_chunks_is_the_same_too(tmp_path):
