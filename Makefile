@@ -92,7 +92,7 @@ check-docs: setup
 MYPY_STRICT := vs_interfaces/se3.py vs_interfaces/camera.py vs_interfaces/paper.py vs_interfaces/kinematics.py \
 	vs_servo/safety.py vs_servo/goals.py vs_recognition/pairing.py vs_sim/amplifier.py \
 	vs_mobile_target/odometry.py vs_mobile_target/controller.py vs_mobile_target/drive.py \
-	vs_sim/lockstep.py vs_sim/resume.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py \
+	vs_sim/lockstep.py vs_sim/resume.py vs_sim/rig.py vs_servo/joint_matching.py vs_interfaces/plausibility.py vs_interfaces/health.py \
 	vs_interfaces/params.py vs_interfaces/provenance.py vs_interfaces/runtime.py \
 	vs_sim/params.py vs_servo/params.py vs_recognition/params.py vs_mobile_target/params.py \
 	vs_sim/settings.py vs_servo/settings.py vs_recognition/settings.py vs_mobile_target/settings.py \

@@ -16,6 +16,7 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
     description: free text
     duration: 30.0                 # sim seconds, > 0
     clock_mode: lockstep           # lockstep | realtime (passed to vs-sim as clock_mode)
+    rig: ideal                     # ideal | paper: the real rig's imperfections (vs_sim.rig; passed to vs-sim as rig)
     seed: 1                        # passed to every node that declares a 'seed' parameter (GA)
     mff: hand                      # vs_recognition.params.MFF_MODES (or its aliases: true / on = hand, false
                                    # = off), passed to vs-recognition as 'mff' (vs-run --mff overrides)
@@ -62,6 +63,7 @@ TOP_KEYS = {
     "description",
     "duration",
     "clock_mode",
+    "rig",
     "seed",
     "mff",
     "start_c_psi_m",
@@ -80,7 +82,7 @@ NODE_KEYS = {"executable", "params", "ready_timeout"} | RESPAWN_KEYS
 PACKAGES: dict[str, str] = {exe: exe.replace("-", "_") for exe in EXECUTABLES}
 #: Node parameters vs-run fills in from scenario-wide keys (``node_params``): executable -> param -> key.
 FROM_TOP_KEYS = {
-    "vs-sim": {"clock_mode": "clock_mode", "c_psi_m_at_start": "start_c_psi_m"},
+    "vs-sim": {"clock_mode": "clock_mode", "rig": "rig", "c_psi_m_at_start": "start_c_psi_m"},
     "vs-recognition": {"mff": "mff", "seed": "seed", "start_c_psi_m": "start_c_psi_m"},
 }
 #: ... of which vs-run always takes the scenario's value when it states one (the node's own is refused when it
@@ -157,6 +159,9 @@ def validate(data: Any, source: str = "<scenario>") -> dict:
     cm = s.setdefault("clock_mode", "lockstep")
     if cm not in ("lockstep", "realtime"):
         raise ScenarioError(f"{where}: key 'clock_mode' must be lockstep or realtime, got {cm!r}")
+    rig = s.setdefault("rig", "ideal")
+    if rig not in ("ideal", "paper"):
+        raise ScenarioError(f"{where}: key 'rig' must be ideal or paper, got {rig!r}")
     seed = s.setdefault("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f"{where}: key 'seed' must be a non-negative integer, got {seed!r}")
@@ -445,6 +450,7 @@ def node_params(s: dict, name: str) -> dict:
     start = s.get("start_c_psi_m")
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
+        params.setdefault("rig", s["rig"])
         if start is not None:
             params["c_psi_m_at_start"] = list(start)
         # frame 0 (and in realtime, sim time) only after the whole graph (recorder included) has matched and stayed

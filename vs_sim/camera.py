@@ -205,6 +205,7 @@ class StereoCamera:
         far: float = 30.0,
         lighting: Lighting = Lighting(),
         floor: PaintedFloor | None = None,
+        right_error: pin.SE3 | None = None,
     ):
         self.rig = rig
         self.camera = cam = rig.camera
@@ -233,6 +234,8 @@ class StereoCamera:
         self._backgrounds: dict[tuple[bytes, bytes, bytes], np.ndarray] = {}  # ``_background``'s few last
         self._c_T_left = pin.SE3(np.eye(3), rig.c_p_left)
         self._c_T_right = pin.SE3(np.eye(3), rig.c_p_right)
+        if right_error is not None:  # the right camera truly mounted off its calibrated pose (vs_sim.rig)
+            self._c_T_right = self._c_T_right * right_error
 
     def optical_poses(self, w_T_c) -> tuple[pin.SE3, pin.SE3]:
         """(ʷT_left, ʷT_right) of the two optical frames."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 import bisect
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 
 import numpy as np
@@ -45,6 +45,7 @@ from .camera import StereoCamera
 from .effects import ImageEffects, MotionBlur, exposure_poses
 from .params import SPECS
 from .resume import SimState
+from .rig import FIELD_PERIOD_S, MountVibration, RigConfig, interlace, latency_jitter_steps, quantise
 from .scene import PAINTED_FLOOR, link_bounds, marker_bounds, set_body_pose
 from .world import SimWorld
 
@@ -153,6 +154,7 @@ class SimConfig:
     robot_visual: bool = False  # draw the mobile robot under a marker it carries (marker_source:=topic)
     effects: ImageEffects = field(default_factory=ImageEffects)
     blur: MotionBlur = field(default_factory=MotionBlur)
+    rig: RigConfig = field(default_factory=RigConfig)  # what the real rig adds (vs_sim.rig); off by default
     distortion: tuple[float, ...] = from_spec("distortion_coeffs")  # plumb_bob D of both cameras (CameraInfo)
     hide_interval: tuple[float, ...] = from_spec()  # [t0, t1) sim seconds during which hide_target is not drawn
     hide_target: str = from_spec()  # marker | red | green | blue
@@ -176,10 +178,15 @@ class SimConfig:
                 f"exposure_time {self.blur.exposure} s must be shorter than a frame "
                 f"(1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
             )
-        if self.clock_mode == "lockstep" and self.command_latency >= self.command_timeout:
+        if self.clock_mode == "lockstep" and self.command_latency + self.rig.latency_jitter >= self.command_timeout:
             raise ValueError(
-                f"command_latency ({self.command_latency} s) must be below command_timeout "
-                f"({self.command_timeout} s), or every lockstep command would arrive stale"
+                f"command_latency ({self.command_latency} s) + rig_latency_jitter ({self.rig.latency_jitter} s) "
+                f"must be below command_timeout ({self.command_timeout} s), or lockstep commands would arrive stale"
+            )
+        if self.rig.interlace and self.blur.exposure + FIELD_PERIOD_S >= 1.0 / self.camera_fps:
+            raise ValueError(
+                f"rig_interlace: exposure_time {self.blur.exposure} s + one field {FIELD_PERIOD_S:.4g} s must be "
+                f"shorter than a frame (1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
             )
         if not urdf_arm().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
             raise ValueError(
@@ -232,8 +239,17 @@ class Simulator:
         self.q_start = np.asarray(c.q_start, dtype=float)  # within the joint limits: checked by validate()
         kp, ki = scaled_gains(ARMATURE, c.kp_scale, c.ki_scale)
         self.amplifier = ServoAmplifier(kp, ki, self.effort_limits, 1.0 / self.rate)
+        # the calibrated rig (CameraInfo, what the recogniser knows) and the true one the renderer draws with
         self.rig = StereoRig(Pinhole.from_hfov(c.width, c.height, c.hfov_deg, c.distortion), c.baseline)
-        self.stereo = StereoCamera(self.rig, floor=PAINTED_FLOOR if c.floor == "painted" else None)
+        cam, e = self.rig.camera, c.rig.focal_error
+        self.true_rig = StereoRig(replace(cam, fx=cam.fx * (1 + e), fy=cam.fy * (1 + e)), c.baseline) if e else self.rig
+        self.stereo = StereoCamera(
+            self.true_rig,
+            floor=PAINTED_FLOOR if c.floor == "painted" else None,
+            right_error=c.rig.right_error if any(c.rig.stereo_error) else None,
+        )
+        self.mount = MountVibration(c.rig.mount_frequency, c.rig.mount_damping, c.rig.mount_lever, 1.0 / self.rate)
+        self._c_T_head = c.rig.c_T_head
         if c.floor == "painted" and not c.room and not c.robot_visual:
             # TinyRenderer draws only the rectangle of the marker and of the arm's links that move relative to
             # the cameras (base .. link6; the links after joint 7 are rigid with the cameras and, as the test
@@ -244,6 +260,8 @@ class Simulator:
                 marker_bounds(arm.client, self.world.marker) + link_bounds(arm.client, arm.body, moving)
             )
         self.exposure_steps = int(round(c.blur.exposure * self.rate))
+        self.field_steps = int(round(FIELD_PERIOD_S * self.rate)) if c.rig.interlace else 0
+        self.record_steps = self.exposure_steps + self.field_steps  # head poses kept before each frame
         self.last_subframes = 1  # sub-frames of the last frame's exposure (motion blur)
         self.stats: Counter[str] = Counter()
         self.events: list[tuple[str, str]] = []  # (kind, detail) for the node to log
@@ -286,6 +304,7 @@ class Simulator:
         self._stale_episode = False
         self.q_dot_d = np.zeros(N_JOINTS)
         self._exposure_w_T_c: dict[int, pin.SE3] = {}
+        self.mount.reset()
         self._last_marker: tuple[float, pin.SE3] | None = None  # (time, ʷT_M) at the previous frame
 
     def snapshot(self) -> SimState:
@@ -310,6 +329,7 @@ class Simulator:
             last_marker=None if last is None else (last[0], last[1].homogeneous.flatten().tolist()),
             w_T_m=w_T_m,
             frame_stamp_ns=self.time_ns(),
+            mount=self.mount.state(),
         )
 
     def restore(self, st: SimState) -> None:
@@ -329,10 +349,12 @@ class Simulator:
             self._last_marker = (st.last_marker[0], pin.SE3(np.asarray(st.last_marker[1], float).reshape(4, 4)))
         if st.w_T_m is not None:
             self.set_marker_pose(pin.SE3(np.asarray(st.w_T_m, float).reshape(4, 4)))
+        self.mount.restore(st.mount)
 
     def joint_sample(self) -> JointSample:
+        """The joint sensors now: q as the encoders count it (``rig_encoder_resolution``), q̇, the motor torque."""
         q, q_dot = self.world.state()
-        return JointSample(self.time_ns(), q, q_dot, self._tau.copy())
+        return JointSample(self.time_ns(), quantise(q, self.config.rig.encoder_resolution), q_dot, self._tau.copy())
 
     # -- commands ----------------------------------------------------------------------------------------
     def submit_command(
@@ -370,7 +392,11 @@ class Simulator:
             if not np.array_equal(limited, q_dot_d):
                 status = CommandStatus.CLAMPED
                 detail = f"q̇_d {np.round(q_dot_d, 4).tolist()} clamped to ±{np.round(self.velocity_limits, 3).tolist()}"
-            apply = stamp_step + self.latency_steps if self.config.clock_mode == "lockstep" else self._step
+            apply = self._step
+            if self.config.clock_mode == "lockstep":
+                rg = self.config.rig
+                jitter = latency_jitter_steps(rg.seed, stamp_step, rg.latency_jitter, self.rate)
+                apply = stamp_step + self.latency_steps + jitter
             self._enqueue(_Command(max(apply, self._step), stamp_step, limited))
         self.stats[status.name.lower()] += 1
         return status, detail
@@ -418,8 +444,10 @@ class Simulator:
         self._tau = self.amplifier.torque(braked, q_dot)  # Eq. (13)
         self.world.step(q, q_dot, self._tau)
         self._step = n + 1
-        if self.exposure_steps and self.next_frame_step - self._step < self.exposure_steps + 1:
-            self._exposure_w_T_c[self._step] = self.world.w_T_c()  # the shutter of the coming frame is open
+        if self.mount.active:
+            self.mount.step(self.world.w_T_c())
+        if self.record_steps and self.next_frame_step - self._step < self.record_steps + 1:
+            self._exposure_w_T_c[self._step] = self.head_pose()  # the shutter of the coming frame is open
 
     def advance(self, n_steps: int, on_sample: Callable[[JointSample], None] | None = None) -> None:
         """Step physics ``n_steps`` times; ``on_sample`` gets each joint-state sample (every
@@ -452,6 +480,14 @@ class Simulator:
         return self._step % self.steps_per_frame == 0
 
     # -- the marker and the cameras ----------------------------------------------------------------------
+    def head_pose(self) -> pin.SE3:
+        """ʷT_C': where the cameras truly are, the hand frame ʷT_C moved by the hand-eye offset and the mount's
+        deflection (vs_sim.rig); ʷT_C itself on the ideal rig."""
+        w_T_c = self.world.w_T_c()
+        if not self.config.rig.moves_the_head:
+            return w_T_c
+        return w_T_c * self._c_T_head * self.mount.c_T_head()
+
     def set_marker_pose(self, w_T_m) -> None:
         self.world.set_marker(w_T_m)
 
@@ -470,7 +506,7 @@ class Simulator:
         s = t * self.rate
         lo, hi = int(np.floor(s)), int(np.ceil(s))
         rec = self._exposure_w_T_c
-        rec.setdefault(self._step, self.world.w_T_c())
+        rec.setdefault(self._step, self.head_pose())
         if lo in rec and hi in rec:
             w_T_c = pin.SE3.Interpolate(rec[lo], rec[hi], s - lo) if hi != lo else rec[lo]
         else:  # before the first recorded step (e.g. frame 0: nothing moved before it)
@@ -484,26 +520,42 @@ class Simulator:
             w_T_m = pin.SE3.Interpolate(w_T_m0, w_T_m, float(np.clip((t - t0) / (now - t0), 0.0, 1.0)))
         return w_T_c, w_T_m
 
-    def render_frame(self) -> Frame:
-        """The frame at the current time: joint sample, both images (exposed over ``blur.exposure`` before
-        now, through the lens, the sensor's effects), true poses."""
-        sample = self.joint_sample()
-        w_T_c = self.world.w_T_c()
-        t = sample.stamp_ns * 1e-9
-        self.world.set_marker_visibility(self.hidden_at(t))
+    def _render(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Both images exposed up to sim time t (now, or a field earlier), before the sensor's effects."""
         client = self.world.client
+        now = abs(t - self.time_ns() * 1e-9) < 0.5 / self.rate
         if self.config.blur.active:
-            poses, kernel = exposure_poses(self.config.blur, self.rig, self._pose_at, t)
+            poses, kernel = exposure_poses(self.config.blur, self.true_rig, self._pose_at, t)
 
             def place(i: int) -> None:
                 if poses[i][1] is not None:
                     set_body_pose(client, self.world.marker, poses[i][1])
 
-            left, right = self.stereo.render_exposure(client, [c for c, _ in poses], place, kernel)
+            images = self.stereo.render_exposure(client, [c for c, _ in poses], place, kernel)
             set_body_pose(client, self.world.marker, self.world.w_T_m)
             self.last_subframes = len(poses)
-        else:
-            left, right = self.stereo.render(client, w_T_c)
+            return images
+        if now:
+            return self.stereo.render(client, self.head_pose())
+        w_T_c, w_T_m = self._pose_at(t)
+        if w_T_m is not None:
+            set_body_pose(client, self.world.marker, w_T_m)
+        images = self.stereo.render(client, w_T_c)
+        set_body_pose(client, self.world.marker, self.world.w_T_m)
+        return images
+
+    def render_frame(self) -> Frame:
+        """The frame at the current time: joint sample, both images (exposed over ``blur.exposure`` before
+        now, through the lens, the sensor's effects; with ``rig_interlace`` the odd rows a field earlier),
+        true poses (of the hand frame Σ_C: the rig's offsets are the images' only)."""
+        sample = self.joint_sample()
+        w_T_c = self.world.w_T_c()
+        t = sample.stamp_ns * 1e-9
+        self.world.set_marker_visibility(self.hidden_at(t))
+        left, right = self._render(t)
+        if self.field_steps:
+            odd_l, odd_r = self._render(t - self.field_steps / self.rate)  # the earlier field (NTSC)
+            left, right = interlace(left, odd_l), interlace(right, odd_r)
         self._exposure_w_T_c = {}
         k = self._step // self.steps_per_frame
         left, right = self.config.effects.apply((left, right), t, k)

@@ -23,6 +23,17 @@ CLOCK_MODES = ("lockstep", "realtime")
 #: pixels (vs_sim.camera.PaintedFloor, fastest); tiled = vs_sim.scene.floor_visual quads; box = GEOM_BOX.
 FLOOR_MODES = ("painted", "tiled", "box")
 HIDE_TARGETS = ("marker", "red", "green", "blue")
+RIG_MODELS = ("ideal", "paper")
+#: What ``rig:=paper`` switches on, for each rig_* parameter left at its default (sources in vs_sim/README.md).
+RIG_PAPER: dict[str, Any] = {
+    "rig_stereo_error": (0.001, -0.0005, 0.0, 0.0, 0.003, 0.001),  # 1 mm, 0.2 deg: a hand calibration
+    "rig_focal_error": 0.005,  # 0.5 % of f: a zoom lens at its wide stop
+    "rig_hand_eye_offset": (0.002, 0.002, -0.003, 0.003, -0.002, 0.0),  # a few mm, 0.2 deg
+    "rig_mount_frequency": 8.0,  # a camcorder on a sheet-metal bracket
+    "rig_interlace": True,  # Sony CCD-TRV86: NTSC, interlaced
+    "rig_latency_jitter": 0.010,  # image capture to pose: 30 ms nominal, frame grabber and OS jitter
+    "rig_encoder_resolution": 1e-4,  # not given for the PA-10: an assumed 16-bit count after the gear
+}
 
 #: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
 REALISTIC: dict[str, Any] = {
@@ -250,6 +261,76 @@ SPECS: tuple[ParamSpec, ...] = (
         increasing=True,
     ),
     ParamSpec("hide_target", "marker", "what hide_interval hides: the whole marker or one ball", choices=HIDE_TARGETS),
+    # --- the rig (vs_sim.rig): what the real rig adds, seen only in the images and the joint states -------
+    ParamSpec(
+        "rig",
+        "ideal",
+        "ideal: the nominal rig; paper: every rig_* parameter left at its default takes its RIG_PAPER value "
+        "(vs_sim/README.md gives each value's source)",
+        choices=RIG_MODELS,
+    ),
+    ParamSpec(
+        "rig_stereo_error",
+        [0.0] * 6,
+        "stereo calibration error: the right camera's true pose off its calibrated one in Σ_C, [x, y, z] m "
+        "and a rotation vector [rad]; the renderer uses it, CameraInfo does not",
+        -1.0,
+        1.0,
+        lengths=(6,),
+    ),
+    ParamSpec(
+        "rig_focal_error",
+        0.0,
+        "relative error of both lenses' true focal length against the calibrated one (renderer only)",
+        -0.5,
+        0.5,
+    ),
+    ParamSpec(
+        "rig_hand_eye_offset",
+        [0.0] * 6,
+        "hand-eye calibration error: the true camera head in the URDF's Σ_C, [x, y, z] m and a rotation "
+        "vector [rad] (renderer only)",
+        -1.0,
+        1.0,
+        lengths=(6,),
+    ),
+    ParamSpec(
+        "rig_mount_frequency",
+        0.0,
+        "compliant camera mount: natural frequency of the head turning on it [Hz], driven by the hand's own "
+        "accelerations (0 = rigid)",
+        0.0,
+        300.0,
+    ),
+    ParamSpec("rig_mount_damping", 0.05, "compliant camera mount: damping ratio", 0.0, 10.0),
+    ParamSpec(
+        "rig_mount_lever",
+        [0.0, 0.0, 0.05],
+        "compliant camera mount: the head's centre of mass from the mount point, in Σ_C [m]",
+        -1.0,
+        1.0,
+        lengths=(3,),
+    ),
+    ParamSpec(
+        "rig_interlace",
+        False,
+        "interlaced fields: the odd image rows are exposed 1/60 s before the even rows (two renders a frame)",
+    ),
+    ParamSpec(
+        "rig_latency_jitter",
+        0.0,
+        "lockstep: each command applies up to this much later than command_latency, uniformly, deterministic "
+        "per frame and realism_seed [s]",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "rig_encoder_resolution",
+        0.0,
+        "the published joint angles are multiples of this [rad per count] (0 = exact)",
+        0.0,
+        0.1,
+    ),
     # --- the marker ------------------------------------------------------------------------------------
     ParamSpec(
         "marker_source",

@@ -35,6 +35,8 @@ class SimState:
     #: ʷT_M the world holds (16 numbers; the hidden pose when hidden)
     w_T_m: list[float] | None = None
     frame_stamp_ns: int = 0
+    #: the compliant camera mount's state (vs_sim.rig.MountVibration.state; [] when rigid)
+    mount: list[float] = field(default_factory=list)
 
     def to_json(self) -> str:
         return json.dumps({"version": VERSION, **self.__dict__})

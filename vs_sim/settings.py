@@ -22,7 +22,8 @@ from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .core import SimConfig, marker_pose_from_start
 from .effects import ImageEffects, MotionBlur
-from .params import DEFAULTS, REALISTIC, SPECS
+from .params import DEFAULTS, REALISTIC, RIG_PAPER, SPECS
+from .rig import RigConfig
 
 
 @dataclass(frozen=True)
@@ -51,8 +52,10 @@ def build(values: Mapping[str, Any]) -> Settings:
     """The node's settings from its parameter values (missing ones take their defaults); ``ValueError``
     "parameter <name> ..." for a bad value or combination."""
     v = resolve(SPECS, values)
-    if v["realistic"]:
-        for name, value in REALISTIC.items():
+    for switched, preset in ((v["realistic"], REALISTIC), (v["rig"] == "paper", RIG_PAPER)):
+        if not switched:
+            continue
+        for name, value in preset.items():
             tuple_valued = isinstance(value, tuple)
             at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
             if at_default:
@@ -62,11 +65,13 @@ def build(values: Mapping[str, Any]) -> Settings:
             **spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"]))
         )
         blur = MotionBlur(**spec_kwargs(MotionBlur, v))
+        rig = RigConfig(**spec_kwargs(RigConfig, v))
         config = SimConfig(
             **spec_kwargs(SimConfig, v),
             robot_visual=v["render_robot"] and v["marker_source"] == "topic",
             effects=effects,
             blur=blur,
+            rig=rig,
         ).validate()
         if v["w_T_m"]:
             w = v["w_T_m"]

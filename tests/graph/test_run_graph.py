@@ -293,3 +293,30 @@ def test_realtime_run_reports_what_its_recording_lacks(tmp_path):
         f"- recorded frames without an estimate: {rec['frames_without_estimate']}, without a command: "
         f"{rec['frames_without_command']}" in report
     )
+
+
+def test_a_run_on_the_paper_rig_changes_the_images_not_what_the_nodes_are_told(e1_short_run, tmp_path):
+    """``--set rig=paper`` (vs_sim.rig): the same E1 as the session's short one, every frame answered; the camera
+    infos and the ground truth of frame 0 are the ideal run's, its images are not (the rig's errors are the
+    renderer's only), and the recorded frame joint states are whole encoder counts."""
+    import numpy as np
+
+    from vs_sim.params import RIG_PAPER
+
+    first, r = e1_short_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = tmp_path / "rig"
+    r = vs_run([*E1_SHORT, "--set", "rig=paper", "--out", str(out), "--quiet"])
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    ideal, paper = read_mcap_messages(first / "run.mcap"), read_mcap_messages(out / "run.mcap")
+    for topic in (TOPICS.left_info, TOPICS.right_info):
+        assert list(paper[topic][0].p) == list(ideal[topic][0].p) and list(paper[topic][0].k) == list(ideal[topic][0].k)
+    gt_i, gt_p = ideal[TOPICS.gt_c_T_m][0].pose, paper[TOPICS.gt_c_T_m][0].pose
+    assert (gt_i.position.x, gt_i.position.y, gt_i.position.z) == (gt_p.position.x, gt_p.position.y, gt_p.position.z)
+    assert bytes(paper[TOPICS.left_image][0].data) != bytes(ideal[TOPICS.left_image][0].data)
+    res = RIG_PAPER["rig_encoder_resolution"]
+    q = np.array([m.position for m in paper[TOPICS.frame_joint_states]])
+    np.testing.assert_allclose(q / res, np.round(q / res), atol=1e-6)
+    frames = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in paper[TOPICS.left_info]}
+    answered = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in paper[TOPICS.joint_command]}
+    assert len(frames - answered) <= 1
