@@ -122,6 +122,33 @@ def rows_of(samples: list[dict], diag: dict, clock: list[tuple[int, int]]) -> li
     return rows
 
 
+def _slope(pts: list[tuple[float, float]]) -> float:
+    """Least-squares slope of (x, y) points."""
+    n = len(pts)
+    mx, my = sum(p[0] for p in pts) / n, sum(p[1] for p in pts) / n
+    sxx = sum((p[0] - mx) ** 2 for p in pts)
+    return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx else 0.0
+
+
+STEAL_BUSY_S = 2.0  #: a sample interval in which the hypervisor took at least this much CPU from the guest
+
+
+def steal_split(rows: list[dict]) -> dict:
+    """Frames the sim rendered late or slipped, per sample interval, split by the hypervisor's steal time in it
+    (below / at least ``STEAL_BUSY_S``): whether the losses come with the VM losing its CPU."""
+    out = {k: {"intervals": 0, "late_or_slipped": 0, "steal_s": 0.0} for k in ("quiet", "stolen")}
+    for a, b in zip(rows, rows[1:]):
+        if a.get("cpu_steal_s") is None or b.get("cpu_steal_s") is None:
+            continue
+        steal = b["cpu_steal_s"] - a["cpu_steal_s"]
+        lost = (b["lost"]["late"] + b["lost"]["slipped"]) - (a["lost"]["late"] + a["lost"]["slipped"])
+        o = out["stolen" if steal >= STEAL_BUSY_S else "quiet"]
+        o["intervals"] += 1
+        o["late_or_slipped"] += lost
+        o["steal_s"] = round(o["steal_s"] + steal, 2)
+    return out
+
+
 def judge(rows: list[dict], period_s: float, final: dict) -> dict:
     """The soak's figures and goals from its rows and the whole recording's losses (``bench_graph.losses``).
     Judged: the rows while every node process runs (vs-run's analysis after the run is reported beside)."""
@@ -171,6 +198,10 @@ def judge(rows: list[dict], period_s: float, final: dict) -> dict:
         # vs-run analysing the recording after the graph stopped (sampled, so a lower bound of its peak)
         "analysis_rss_mb": max((r["rss_mb"].get("vs-run", 0.0) for r in after_run if r["t_s"] > 0), default=None),
     }
+    for n, r in rss.items():  # the trend beside the deviation: a sawtooth about a level is not a leak
+        pts = [(x["t_s"], x["rss_mb"][n]) for x in after if n in x["rss_mb"]]
+        r["trend_mib_per_h"] = round(_slope(pts) * 3600, 2) if len(pts) >= 3 else None
+    out["by_steal"] = steal_split(rows)
     out["goals"] = {
         "rss_flat": out["rss_max_dev"] is not None and out["rss_max_dev"] <= RSS_FLAT,
         "frames_lost": lost.get("dropped_anywhere_fraction") is not None
@@ -249,11 +280,21 @@ def docs_block(doc: dict) -> str:
         f"| vs-run's resident memory while it analyses the recording after the run (sampled) | — "
         f"| {s['analysis_rss_mb'] or 0:.0f} MiB |",
         "",
-        "| process | resident MiB after 1 min | at the end | largest deviation |",
-        "|---|---|---|---|",
+        "| process | resident MiB after 1 min | at the end | largest deviation | trend [MiB/h] |",
+        "|---|---|---|---|---|",
     ]
     for n, r in s["rss"].items():
-        lines.append(f"| {n} | {r['at_1min']:.1f} | {r['end']:.1f} | {100 * r['max_dev']:.1f} % |")
+        trend = "—" if r.get("trend_mib_per_h") is None else f"{r['trend_mib_per_h']:+.1f}"
+        lines.append(f"| {n} | {r['at_1min']:.1f} | {r['end']:.1f} | {100 * r['max_dev']:.1f} % | {trend} |")
+    q, b = s["by_steal"]["quiet"], s["by_steal"]["stolen"]
+    if q["intervals"] + b["intervals"]:
+        lines += [
+            "",
+            f"Frames the sim rendered late or slipped, by the hypervisor's steal time in each {f['period_s']:g}-s "
+            f"interval: {q['late_or_slipped']} in the {q['intervals']} intervals with less than {STEAL_BUSY_S:g} s "
+            f"stolen ({q['steal_s']:.0f} s in all), {b['late_or_slipped']} in the {b['intervals']} with more "
+            f"({b['steal_s']:.0f} s in all).",
+        ]
     lines += [
         "",
         f"`vs-run e2_dynamic`, realtime, {f['minutes']:g} min, sampled every {f['period_s']:g} s "

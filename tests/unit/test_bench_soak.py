@@ -78,3 +78,12 @@ def test_a_sample_after_the_nodes_stopped_is_not_judged_but_reported():
     rows = bench_soak.rows_of(samples, _diag(lambda k: 1800 * k), _clock(lambda k: 0))
     s = bench_soak.judge(rows, 60.0, FINAL_OK)
     assert s["samples"] == 6 and s["rss_max_dev"] == 0.0 and s["analysis_rss_mb"] == 1800.0
+
+
+def test_late_frames_are_split_by_the_hypervisors_steal_time():
+    rows = []
+    for i, (steal, late) in enumerate(((0.0, 0), (0.3, 0), (9.0, 40), (9.5, 41), (20.0, 90))):
+        rows.append({"t_s": 60.0 * i, "cpu_steal_s": steal, "lost": {"late": late, "slipped": 2 * (late > 50)}})
+    got = bench_soak.steal_split(rows)
+    assert got["quiet"] == {"intervals": 2, "late_or_slipped": 1, "steal_s": 0.8}
+    assert got["stolen"] == {"intervals": 2, "late_or_slipped": 91, "steal_s": 19.2}
