@@ -22,7 +22,7 @@ the refs' whole disc and a wide strip), the population (``paper_pop400``), the s
 (``suite_without_guide_weight`` ... ``suite_without_reseed_fraction``). Because F's scale changes with the
 pattern, each run also reports when the estimate first came within 10 mm and 3° of the truth ("near"). The paper
 only ever starts from a stated pose: ``paper_start_near`` / ``near2`` / ``near4`` draw the first population round
-each start's true pose and keep the whole search box (what the preset ``paper_start`` does),
+each start's true pose and keep the whole search box (what the preset ``paper`` does),
 ``paper_box_near`` / ``near2`` / ``near4`` search only a box round it (smaller mutation steps too), and
 ``paper_low_pressure`` / ``paper_one_gene`` change the selection and the mutation, which the paper leaves to its
 references::
@@ -123,14 +123,14 @@ CONFIGS["paper_wide_pattern_box_small"] = {
 # its population was initialised is not said. "box_around_truth" (a bench key, not a vs-recognition parameter): the
 # search box (so the initial population) is this start's true psi +- these half widths [x, y, z m, eps1..3], i.e. a
 # known start pose. near2 has about paper_box_small's volume, but centred on the truth instead of on the view axis.
-_NEAR = list(rec_params.DEFAULTS["start_half_width"])  # the preset paper_start's first-population half widths
+_NEAR = list(rec_params.DEFAULTS["start_half_width"])  # the preset paper's first-population half widths
 CONFIGS["paper_box_near"] = {"ga_preset": "paper", "box_around_truth": _NEAR}
 CONFIGS["paper_box_near2"] = {"ga_preset": "paper", "box_around_truth": [2 * h for h in _NEAR]}
 CONFIGS["paper_box_near4"] = {"ga_preset": "paper", "box_around_truth": [4 * h for h in _NEAR]}
 # A box round the truth also confines the search and shrinks every mutation step (they scale with the box).
 # "start_around_truth" (a bench key): only the first population is drawn round this start's true psi (vs-recognition
 # initial_population start, start_c_psi_m = the truth, start_half_width = these), the whole search box and its
-# steps are kept -- what the preset paper_start does with the stated start pose.
+# steps are kept -- what the preset paper does with the stated start pose.
 for _k, _f in (("", 1), ("2", 2), ("4", 4)):
     CONFIGS[f"paper_start_near{_k}"] = {"ga_preset": "paper", "start_around_truth": [_f * h for h in _NEAR]}
 # the selection pressure and the mutation's shape, which the paper leaves to its ref. [3] (ours were tuned with the

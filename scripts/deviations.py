@@ -10,8 +10,9 @@ the shift, the redundancy pulled towards q_E0), the goal camera pose ʷT_Cd = ʷ
 start camera sees it at ᶜψ_M(0)), whether the IK reaches it, its posture and the Jacobian's condition number κ
 (σ_max / σ_min of the 6x7 ʷJ_C, as vs-servo's singularity guard computes it) at the goal and along the straight
 (SE(3)-interpolated) path from start to goal.
-E3: the robot's x at which the converged hand pose is exactly ʷT_E0 (ʷT_R = ʷT_E0 ᶜᵈT_M ᴿT_M⁻¹), the start error
-(the hand starts at ʷT_E0), and κ over the turn (θ = ±8°) for several placements.
+E3: the robot's x at which the converged hand pose is exactly ʷT_E0 (ʷT_R = ʷT_E0 ᶜᵈT_M ᴿT_M⁻¹), κ over the turn
+(θ = ±8°) for several placements, and the start pose: what the hand at ʷT_E0 sees of the robot at the printed
+(sign-corrected) x, the hand placed to see the robot at the reachable x in that same pose.
 """
 
 from __future__ import annotations
@@ -30,9 +31,22 @@ from vs_interfaces.kinematics import ArmKinematics
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "benchmarks" / "results" / "deviations.json"
+KV_RESULT = REPO / "benchmarks" / "results" / "paper_kv.json"
 E1_SHIFTS_M = (0.0, 0.05, 0.10, 0.11, 0.12, 0.13, 0.14, 0.15, 0.16, 0.18, 0.20, 0.25, 0.30)
 E3_XS_M = (1.938, 1.7, 1.6, 1.55, 1.518, 1.5, 1.45)
 PATH_STEPS = 40
+#: vs-servo's parameters of the safety layers DEVIATIONS.md lists
+SERVO_SAFETY = (
+    "max_linear_speed",
+    "max_angular_speed",
+    "singularity_slowdown",
+    "singularity_stop",
+    "joint_limit_margin",
+    "null_space_gain",
+    "on_invalid",
+    "fitness_threshold",
+    "estimate_timeout",
+)
 ELBOW = 3  # joint index of the PA-10's elbow (S1 S2 S3 E1 ...): q[3]
 
 
@@ -131,6 +145,47 @@ def e3_exact(kin: ArmKinematics) -> dict:
     }
 
 
+def e3_start(kin: ArmKinematics) -> dict:
+    """E3's start pose ᶜψ_M(0) from Eq. 15, 20 and 24 (sign corrected) and the hand's start posture that keeps it
+    with the robot at the reachable x (``vs_analysis.kinematic_loop.e3_start``): κ at the start, at the goal and
+    along the straight path between them."""
+    from vs_analysis.kinematic_loop import e3_start as setup
+
+    r_T_m = pin.SE3(R_T_M[:3, :3].copy(), R_T_M[:3, 3].copy())
+    cd_T_m = se3.psi_to_se3(paper.E1_GOAL_C_PSI_M)
+    w_T_m = pin.SE3(np.eye(3), np.array([paper.E3_INITIAL_X_REACHABLE, 0.0, 0.0])) * r_T_m
+    try:
+        q0, c_psi_m0 = setup(kin)
+    except ValueError:
+        return {"start_reached": False}
+    w_T_c0 = kin.w_T_c(q0)
+    w_T_e0 = kin.w_T_c(kin.q_e0)
+    w_T_cd = w_T_m * cd_T_m.inverse()
+    qd = _reach(kin, w_T_cd, q0)
+    path = []
+    q = q0
+    for k in range(1, PATH_STEPS + 1):
+        q = _reach(kin, pin.SE3.Interpolate(w_T_c0, w_T_cd, k / PATH_STEPS), q)
+        if q is None:
+            break
+        path.append(kappa(kin, q))
+    start_err = np.asarray(c_psi_m0[:3]) - np.asarray(paper.E1_GOAL_C_PSI_M[:3])
+    return {
+        "start_reached": True,
+        "start_c_psi_m": [round(float(v), 6) for v in c_psi_m0],
+        "start_error_mm": round(1000 * float(np.linalg.norm(start_err)), 1),
+        "behind_w_T_e0_mm": [round(1000 * float(v), 1) for v in (w_T_c0.translation - w_T_e0.translation)],
+        "q_start": [round(float(v), 6) for v in q0],
+        "q_start_deg": _deg(q0),
+        "kappa_start": round(kappa(kin, q0), 1),
+        # the start posture's nearest joint limit (the elbow folds as the hand draws back towards the shoulder)
+        "limit_margin_deg": round(math.degrees(float(np.min(np.minimum(q0 - kin.lower, kin.upper - q0)))), 1),
+        "goal_reached": qd is not None,
+        "kappa_goal": None if qd is None else round(kappa(kin, qd), 1),
+        "kappa_path_max": round(max(path), 1) if len(path) == PATH_STEPS else None,
+    }
+
+
 def measure() -> dict:
     kin = ArmKinematics()
     rows = [e1_row(kin, s) for s in E1_SHIFTS_M]
@@ -140,7 +195,19 @@ def measure() -> dict:
     slowdown = float(SPEC_BY_NAME["singularity_slowdown"].default)
     stop = float(SPEC_BY_NAME["singularity_stop"].default)
     chosen = next(r for r in rows if r["shift_m"] == round(-paper.E1_HAND_START_SHIFT[0], 6))
+    from vs_bringup.presets import PAPER_K_V
+    from vs_interfaces.provenance import read_result
+    from vs_sim.params import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
+
+    kv = read_result(KV_RESULT) if KV_RESULT.exists() else None
     return {
+        # the paper preset's K_V and the E1 sweep it was chosen from (scripts/sweep_result.py of sweeps/paper_kv.yaml)
+        "paper_k_v": PAPER_K_V,
+        "paper_kv": None if kv is None else kv["figures"] | {"provenance": kv["provenance"]},
+        # the servo's safety layers (none of them in the paper) and the amplifier's gain scales, as the nodes
+        # declare them
+        "servo": {n: SPEC_BY_NAME[n].default for n in SERVO_SAFETY},
+        "amplifier": {"kp_scale": DEFAULT_KP_SCALE, "ki_scale": DEFAULT_KI_SCALE},
         "e1": {
             "rows": rows,
             "elbow_q_e0_deg": round(math.degrees(float(kin.q_e0[ELBOW])), 1),
@@ -162,6 +229,7 @@ def measure() -> dict:
         },
         "e3": {
             "exact": e3_exact(kin),
+            "start": e3_start(kin),
             "turn_amplitude_deg": paper.E3_TURN_AMPLITUDE_DEG,
             "rows": (e3 := [e3_row(kin, x) for x in E3_XS_M]),
             "printed": next(r for r in e3 if r["initial_x_m"] == paper.E3_INITIAL_X),
@@ -185,6 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         for r in e1["rows"]:
             print(r)
         print(figures["e3"]["exact"])
+        print(figures["e3"]["start"])
         for r in figures["e3"]["rows"]:
             print(r)
         print(f"wrote {OUT}")

@@ -169,7 +169,7 @@ def _claim(claim_id: str, preset: str, j: Judgement, cells: dict[str, Any]) -> d
         cause, evidence = (NOT_RUN if j.not_run else j.why or NOT_MEASURED), None
     elif specific:
         cause, evidence = specific
-    elif preset == "paper":
+    elif preset in ("paper", "paper_random_start"):  # gated on the GA failing (its invalid share)
         cause, evidence = _paper_cause(cells, j.compared)
     elif preset.startswith("paper") and (got := _invalid_range(cells, j.compared)) is not None:
         cause, evidence = (
@@ -542,11 +542,13 @@ def _e3_lags_less(cells: dict[str, Any]) -> Judgement:
     return Judgement(_verdict([d["outcome"]], _one_seed(d)), figure, compared)
 
 
+#: E3's other axes, over the turn (the RMS while the desired pose moves: the hand's convergence before it is not
+#: what the claim is about)
 _E3_OTHER = (
-    ("y", "RMS y", "mm", MIN_MM),
-    ("z", "RMS z", "mm", MIN_MM),
-    ("eps1", "RMS ε1", "", MIN_EPS),
-    ("eps3", "RMS ε3", "", MIN_EPS),
+    ("y_moving", "RMS y during the turn", "mm", MIN_MM),
+    ("z_moving", "RMS z during the turn", "mm", MIN_MM),
+    ("eps1_moving", "RMS ε1 during the turn", "", MIN_EPS),
+    ("eps3_moving", "RMS ε3 during the turn", "", MIN_EPS),
 )
 
 
@@ -554,6 +556,10 @@ def _e3_other_axes_less(cells: dict[str, Any]) -> Judgement:
     on, off, compared, not_run = _pair(cells, "e3")
     if not_run:
         return not_run
+    if not any(values_of(c.get(col)) for c in (on, off) for col, *_ in _E3_OTHER):
+        figures = ", ".join(NOT_YET_ANALYSED[c] for c, *_ in _E3_OTHER)
+        return Judgement("not measured", "these runs have the RMS over the whole run only", compared,
+                         why=NOT_YET.format(figures))  # fmt: skip
     outcomes, texts, ds = [], [], []
     for col, label, unit, minimum in _E3_OTHER:
         d = better(on.get(col), off.get(col), minimum)
@@ -651,8 +657,8 @@ CLAIMS: dict[str, Claim] = {
     ),
     "e3_lags_less": Claim(
         "E3: with MFF the hand lags less behind the turning target",
-        f"lag of the hand's x behind the goal by cross-correlation over 0 to {LAG_SEARCH_S:g} s; a lag at the "
-        "search limit is not a lag (left out, counted)",
+        f"lag of the hand's x behind the goal by cross-correlation over 0 to {LAG_SEARCH_S:g} s, during the turn; "
+        "a lag at the search limit is not a lag (left out, counted)",
         "lower with MFF (95 % CI of the difference excluding 0, the difference at least the minimum effect)",
         MIN_EFFECT["lag"],
         "results/e3_turn.png",
@@ -660,7 +666,8 @@ CLAIMS: dict[str, Claim] = {
     ),
     "e3_other_axes_less": Claim(
         "E3: with MFF the other axes deviate less",
-        "RMS y, z, ε1, ε3 over the whole run",
+        "RMS y, z, ε1, ε3 during the turn (from when the desired hand pose starts to move: the hand's convergence "
+        "on the still target before it is left out)",
         "every one lower with MFF (95 % CI of the difference excluding 0, the difference at least the minimum effect)",
         f"{MIN_EFFECT['mm']}; {MIN_EFFECT['eps']}",
         "results/e3_turn.png",

@@ -24,8 +24,15 @@ import numpy as np
 import pinocchio as pin
 
 from vs_interfaces import se3
+from vs_interfaces.contract import R_T_M
 from vs_interfaces.kinematics import ArmKinematics
-from vs_interfaces.paper import E1_GOAL_C_PSI_M, E1_HAND_START_SHIFT, E1_START_C_PSI_M
+from vs_interfaces.paper import (
+    E1_GOAL_C_PSI_M,
+    E1_HAND_START_SHIFT,
+    E1_START_C_PSI_M,
+    E3_INITIAL_X,
+    E3_INITIAL_X_REACHABLE,
+)
 from vs_servo.control import ServoController
 from vs_servo.goals import ConstantGoal
 
@@ -43,6 +50,16 @@ def e1_setup(kin: ArmKinematics, shift=E1_HAND_START_SHIFT) -> tuple[np.ndarray,
     w_T_e0 = kin.w_T_c(kin.q_e0)
     q0 = kin.solve_ik(pin.SE3(w_T_e0.rotation, w_T_e0.translation + np.asarray(shift, float)), kin.q_e0)
     return q0, world_marker_for(kin, q0, E1_START_C_PSI_M)
+
+
+def e3_start(kin: ArmKinematics) -> tuple[np.ndarray, np.ndarray]:
+    """(q0, ᶜψ_M(0)) for E3: ᶜψ_M(0) is what the hand at ʷT_E0 (Eq. 15) sees of the marker on the robot at the
+    paper's (sign-corrected) ʷT_R(0) (Eq. 20, 24-25); q0 places the hand where it sees the robot at the suite's
+    reachable x in that same relative pose, ʷT_C(0) = ʷT_M ᶜT_M(0)⁻¹ (docs/DEVIATIONS.md)."""
+    r_T_m = pin.SE3(R_T_M[:3, :3].copy(), R_T_M[:3, 3].copy())
+    c_T_m0 = kin.w_T_c(kin.q_e0).inverse() * pin.SE3(np.eye(3), np.array([E3_INITIAL_X, 0.0, 0.0])) * r_T_m
+    w_T_m = pin.SE3(np.eye(3), np.array([E3_INITIAL_X_REACHABLE, 0.0, 0.0])) * r_T_m
+    return kin.solve_ik(w_T_m * c_T_m0.inverse(), kin.q_e0), se3.se3_to_psi(c_T_m0)
 
 
 class KinematicLoop:

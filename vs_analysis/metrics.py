@@ -155,6 +155,23 @@ def recognition_error(rec: Recording) -> dict:
         out["position_error_mm"] = _stats(pos_mm)
         out["position_error_mm_per_axis_median"] = dict(zip("xyz", np.median(per_mm, axis=0).round(3).tolist()))
         out["orientation_error_deg"] = _stats(np.array(ang))
+    # the recognition's lag behind the truth (every published estimate, valid or not, on the frames with ground
+    # truth), as the hand's lag is measured; from when the marker starts to move in the world (E3's turn), else
+    # over the whole run
+    common = [(i, ig[int(s)]) for i, s in enumerate(s_e) if int(s) in ig]
+    if len(common) >= 10:
+        t = np.array([s_e[i] for i, _ in common], float) * 1e-9
+        truth = np.array([se3_to_psi(gt[j]) for _, j in common])
+        seen = np.array([se3_to_psi(est[i]) for i, _ in common])
+        s_m, w_T_m = rec.poses(TOPICS.gt_w_T_m)
+        t_move = None
+        if len(s_m):
+            t_m = np.asarray(s_m, float) * 1e-9
+            t_move = moving_from(t_m - t_m[0], np.array([se3_to_psi(p) for p in w_T_m]))
+            t_move = None if t_move is None else t_move + t_m[0]
+        w = np.ones(len(t), bool) if t_move is None else t >= t_move
+        if w.sum() >= 10:
+            out["lag_s"] = tracking_lag(t[w] - t[w][0], truth[w], seen[w])
     return out
 
 
@@ -266,6 +283,18 @@ def tracking_lag(t: np.ndarray, desired: np.ndarray, actual: np.ndarray, max_lag
         corr = [float(np.dot(d[: len(d) - L], a[L:])) for L in lags]
         out[name] = round(float(np.argmax(corr) * dt), 4)
     return out
+
+
+#: the desired hand pose has started to move (E2's goal, E3's turning target) once it is this far from its first
+MOVING_POSITION_M, MOVING_EPS = 1e-3, 1e-3
+
+
+def moving_from(t: np.ndarray, desired: np.ndarray) -> float | None:
+    """The first time [s] the desired hand pose is ``MOVING_POSITION_M`` / ``MOVING_EPS`` from where it started
+    (None: it never moves, E1): E3's target stands still while the hand converges, then turns."""
+    d = desired - desired[0]
+    moved = (np.linalg.norm(d[:, :3], axis=1) > MOVING_POSITION_M) | (np.linalg.norm(d[:, 3:], axis=1) > MOVING_EPS)
+    return float(t[int(np.argmax(moved))]) if moved.any() else None
 
 
 def _components(v: np.ndarray) -> dict:
@@ -386,10 +415,14 @@ def compute_figures(rec: Recording) -> dict:
         )
     t_rel = t - t[0]
     half = t_rel >= t_rel[-1] / 2.0
+    t_move = moving_from(t_rel, psi_d)
+    moving = np.ones(len(t_rel), bool) if t_move is None else t_rel >= t_move
     fig["hand_error"] = {
         "units": "x, y, z in mm; eps1..3 dimensionless (quaternion vector part)",
         "rms_whole": _components(rms(dpsi)),  # Eq. (17)-(18)
         "rms_steady": _components(rms(dpsi[half])),
+        # the signed mean over the same window: a steady offset (a bias of the estimate the loop settles on)
+        "mean_steady": _components(dpsi[half].mean(axis=0)),
         "steady_window_s": [round(float(t_rel[half][0]), 3), round(float(t_rel[-1]), 3)],
         "final": _components(dpsi[-1]),
         "max_abs": _components(np.max(np.abs(dpsi), axis=0)),
@@ -399,9 +432,12 @@ def compute_figures(rec: Recording) -> dict:
         # E1's "oscillates less" as the paper describes it (sustained, 6 s to 28 s): exits from the position
         # band after first entering it, first entry to last return, the largest error after the first entry
         "oscillation": _oscillation(t_rel, dpsi[:, :3] * 1000.0),
+        # while the desired pose moves (E3: the turn, after the hand converged on the still target; None in E1)
+        "moving_from_s": None if t_move is None else round(t_move, 4),
+        "rms_moving": None if t_move is None else _components(rms(dpsi[moving])),
     }
     fig["settling"] = {"band": {"position_mm": POSITION_BAND_M * 1000, "eps": ORIENTATION_BAND}, **settling(hist)}
-    fig["tracking_lag_s"] = tracking_lag(t_rel, psi_d, psi_a)
+    fig["tracking_lag_s"] = tracking_lag(t_rel[moving], psi_d[moving], psi_a[moving])  # while the goal moves
     try:
         fig["recognition"] = recognition_error(rec)
     except MissingTopicError as exc:

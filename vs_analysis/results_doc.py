@@ -60,6 +60,7 @@ from .tables import (
     MIN_SEEDS,
     claims_table,
     deviations_e1_rows,
+    deviations_kv_rows,
     e1_table,
     e2_table,
     e3_table,
@@ -176,6 +177,10 @@ def write_deviations(
     """DEVIATIONS.md from deviations.json and its template (``{{f.…}}``: the figures, ``{{e1_table}}``)."""
     doc = json.loads(src.read_text())
     values = {"f": doc["figures"], "provenance": doc["provenance"]}
-    body = fill(template.read_text(), values | {"e1_table": "\n".join(deviations_e1_rows(doc["figures"]))})
+    tables = {
+        "e1_table": "\n".join(deviations_e1_rows(doc["figures"])),
+        "kv_table": "\n".join(deviations_kv_rows(doc["figures"])),
+    }
+    body = fill(template.read_text(), values | tables)
     out.write_text(body)
     return out

@@ -23,7 +23,12 @@ from . import runs as rn
 from .results_doc import complete
 from .statistics import format_stat
 
-STYLE = {"no_mff": ("tab:red", "--"), "mff": ("tab:blue", "-"), "mff_ff": ("tab:green", "-.")}
+STYLE = {
+    "no_mff": ("tab:red", "--"),
+    "mff": ("tab:blue", "-"),
+    "mff_ff": ("tab:green", "-."),
+    "mff_target": ("tab:purple", ":"),
+}
 #: E2 bars: source -> (lightness: 0 the variant's colour, 1 white; hatch). "" is the paper's own Table 3.
 SOURCE_STYLE: dict[str, tuple[float, str | None]] = {"": (0.65, "//"), "paper": (0.35, ".."), "suite": (0.0, None)}
 OTHER_SOURCE_STYLE = (0.2, "\\\\")

@@ -26,11 +26,14 @@ VARIANT_TEXT = {
     "no_mff": "no MFF",
     "mff": "MFF (Eq. 2-3)",
     "mff_ff": "MFF + J_N, goal/target feed-forward",
+    "mff_target": "MFF + J_N, no feed-forward",
     "still": "still camera",
 }
 E2_KEYS = ("e2_T60", "e2_T40", "e2_T20")
 EXPERIMENT_KEYS = ("e1", *E2_KEYS, "e2_still", "e3")
 
+#: the hand error's components (vs_analysis.metrics.COMPONENTS)
+HAND_COMPONENTS = ("x", "y", "z", "eps1", "eps2", "eps3")
 #: column -> (where in a run's figures, scale, digits); mean and std are stored rounded to these digits.
 COLUMNS: dict[str, tuple[tuple[str, ...], float, int]] = {
     "fbar": (("fitness_mean",), 1.0, 4),
@@ -40,6 +43,7 @@ COLUMNS: dict[str, tuple[tuple[str, ...], float, int]] = {
     "eps1": (("hand_error", "rms_whole", "eps1"), 1.0, 5),
     "eps2": (("hand_error", "rms_whole", "eps2"), 1.0, 5),
     "eps3": (("hand_error", "rms_whole", "eps3"), 1.0, 5),
+    **{f"{c}_moving": (("hand_error", "rms_moving", c), 1.0, 2 if c in "xyz" else 5) for c in HAND_COMPONENTS},
     "settling_position_s": (("settling", "position_s"), 1.0, 2),
     "settling_orientation_s": (("settling", "orientation_s"), 1.0, 2),
     "overshoot_mm": (("hand_error", "overshoot_position_mm"), 1.0, 2),
@@ -53,6 +57,7 @@ COLUMNS: dict[str, tuple[tuple[str, ...], float, int]] = {
     "lag_eps2_s": (("tracking_lag_s", "eps2"), 1.0, 2),
     "lag_eps2_valid_s": (("tracking_lag_s", "eps2"), 1.0, 2),
     "lag_eps2_at_limit": (("tracking_lag_s", "eps2"), 1.0, 2),
+    "rec_lag_x_s": (("recognition", "lag_s", "x"), 1.0, 2),  # the recognition's lag behind the truth (E3)
     "invalid_pct": (("estimates", "invalid_fraction"), 100.0, 1),
     "frames_without_estimate": (("recording", "frames_without_estimate"), 1.0, 1),
     "frames_without_command": (("recording", "frames_without_command"), 1.0, 1),
@@ -68,6 +73,10 @@ NOT_YET_ANALYSED = {
     "into it)",
     "oscillation_mm": "hand_error.oscillation.amplitude_mm (the largest position error after the first entry)",
     "fbar_steady": "fitness_mean_steady (F̄ over the steady window, the second half of the run, after acquisition)",
+    **{
+        f"{c}_moving": f"hand_error.rms_moving.{c} (the RMS error while the desired pose moves: E3's turn)"
+        for c in HAND_COMPONENTS
+    },
 }
 #: metrics.tracking_lag's search: lags 0 to this [s], in frames (tests/unit/test_results_claims.py pins it)
 LAG_SEARCH_S = 3.0
@@ -83,6 +92,8 @@ FALLBACK = {
     "invalid_pct": ("recognition", "invalid_fraction"),
     "frames_without_estimate": ("timing", "image_to_pose_missing_frames"),
     "frames_without_command": ("timing", "image_to_command_missing_frames"),
+    # runs analysed before the moving window (their E3 started 10 mm from its goal: the whole run is the turn)
+    **{f"{c}_moving": ("hand_error", "rms_whole", c) for c in HAND_COMPONENTS},
 }
 
 

@@ -327,12 +327,15 @@ def e2_table(results: dict[str, Any]) -> list[str]:
 
 def e3_table(results: dict[str, Any]) -> list[str]:
     s = results["summary"]
-    cols = ("fbar", "x", "y", "z", "eps1", "eps2", "eps3", "lag_x_valid_s", "lag_eps2_valid_s")
+    cols = ("fbar", *(f"{c}_moving" for c in ("x", "y", "z", "eps1", "eps2", "eps3")), "lag_x_valid_s",
+            "lag_eps2_valid_s")  # fmt: skip
     lines = [
         "## E3 — moving target (robot turning, Eq. 21)",
         "",
         "The paper reports no table for E3; its claim is that with MFF the hand lags less and the other axes "
-        "deviate less. RMS over the whole run; lag of the hand behind the target by cross-correlation, searched "
+        "deviate less. RMS during the turn (from when the target starts to move; the whole run for runs analysed "
+        "before that window, whose E3 started at its goal); lag of the hand behind the target by cross-correlation, "
+        "searched "
         f"over 0 to {LAG_SEARCH_S:g} s (a lag at the limit is not a lag: left out of the mean, counted as [k none]).",
         "",
         "| preset | condition | F̄ | x [mm] | y [mm] | z [mm] | ε1 | ε2 | ε3 | lag x [s] | lag ε2 [s] | "
@@ -453,5 +456,33 @@ def deviations_e1_rows(fig: dict[str, Any]) -> list[str]:
             f"| {r['shift_m']}{mark} | {'yes' if r.get('goal_reached') else 'no'} | {r.get('elbow_start_deg', '—')} | "
             f"{r.get('elbow_goal_deg', '—')} | {r.get('kappa_goal', '—')} | {r.get('kappa_path_max', '—')} | "
             f"{r.get('goal_from_shoulder_m', '—')} |"
+        )
+    return rows
+
+
+def deviations_kv_rows(fig: dict[str, Any]) -> list[str]:
+    """DEVIATIONS.md's table of the paper preset's K_V sweep on E1 (``fig["paper_kv"]``: scripts/sweep_result.py's
+    figures of sweeps/paper_kv.yaml, copied into deviations.json); no rows without it."""
+    kv = fig.get("paper_kv")
+    if not kv:
+        return ["(the K_V sweep has not been run at this commit)"]
+    key = next(k for k in kv["sweep"]["grid"] if "k_vp" in k)
+    rows = [
+        "| K_V | MFF | runs settled | settling (all) [s] | band exits | overshoot [mm] | invalid share |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def cell(st: dict[str, Any], digits: int) -> str:
+        if st.get("mean") is None:
+            return "—"
+        return f"{st['mean']:.{digits}f}" + (f" ± {st['std']:.{digits}f}" if st.get("std") is not None else "")
+
+    for c in sorted(kv["conditions"].values(), key=lambda c: (c["axes"][key], str(c["axes"].get("mff")))):
+        f = c["figures"]
+        settled = f["settling.all_s"]
+        rows.append(
+            f"| {c['axes'][key]} | {c['axes'].get('mff')} | {settled['n']} of {settled['n'] + settled['missing']} | "
+            f"{cell(settled, 2)} | {cell(f['hand_error.oscillation.band_exits'], 1)} | "
+            f"{cell(f['hand_error.overshoot_position_mm'], 1)} | {cell(f['estimates.invalid_fraction'], 3)} |"
         )
     return rows

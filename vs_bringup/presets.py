@@ -5,15 +5,14 @@ make "the paper's method" or "the suite's method" (data only, no rclpy).
   re-seeding), a servo that holds still on an invalid estimate (``on_invalid: hold``) and the same imperfect
   cameras as ``paper`` (vs-sim ``realistic: true``), so that the two presets differ only in the method. Its
   feed-forward modes are chosen per run (``--mff hand_target --feedforward goal_target``), not by the preset.
-* ``paper`` -- the plain 1-Step GA of the paper (``ga_preset: paper``), a servo that uses every estimate the
-  GA gives, valid or not (``on_invalid: use``), no goal/target feed-forward in the servo (the controller of
-  Eq. 10-12 with the scenario's gains), and imperfect cameras (vs-sim ``realistic: true``).
-
-* ``paper_start`` -- ``paper`` with the GA's first population drawn round the experiment's stated start pose
-  (vs-recognition ``initial_population: start`` round the scenario's ``start_c_psi_m``, the paper's ᶜψ_M(0) of
-  Sec. 4.3) instead of over the whole search box: every experiment of the paper starts from a stated pose, and
-  the plain GA mostly acquires from a first population round the true pose, rarely from the whole box
-  (benchmarks/results/bench_fresh_ga_start.json). Only scenarios that state a start pose (E1, E2) can run it.
+* ``paper`` -- the paper's method as the paper states it: the plain 1-Step GA (``ga_preset: paper``) with its
+  first population round the experiment's stated start pose (vs-recognition ``initial_population: start`` round
+  the scenario's ``start_c_psi_m``: E1's and E2's ᶜψ_M(0) of Sec. 4.3, E3's derived from Eq. 15, 20 and 24 in
+  docs/DEVIATIONS.md), a servo that uses every estimate the GA gives, valid or not (``on_invalid: use``), the PD
+  controller of Eq. 10-11 (``k_vp``, ``k_vo`` = ``PAPER_K_V``, tuned once on E1: docs/DEVIATIONS.md) with no
+  goal/target feed-forward, and imperfect cameras (vs-sim ``realistic: true``).
+* ``paper_random_start`` -- ``paper`` with the GA's first population over the whole search box (the GA's
+  default): an isolating experiment (acquisition from nowhere, which the paper never shows), not the paper.
 
 A preset is applied to the loaded scenario before ``--set`` overrides, so ``--set`` still wins. MFF is not
 part of a preset: it is the variable the experiments compare (``--mff on|off``).
@@ -24,6 +23,9 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+#: K_V of Eq. 10-11 for the paper preset (k_vp = k_vo, dimensionless): chosen once from the E1 sweep
+#: sweeps/paper_kv.yaml (docs/DEVIATIONS.md)
+PAPER_K_V = 0.0
 #: preset -> executable -> parameters.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "suite": {
@@ -32,14 +34,14 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "vs-sim": {"realistic": True},
     },
     "paper": {
-        "vs-recognition": {"ga_preset": "paper"},
-        "vs-servo": {"on_invalid": "use", "feedforward": "none"},
+        "vs-recognition": {"ga_preset": "paper", "initial_population": "start"},
+        "vs-servo": {"on_invalid": "use", "feedforward": "none", "k_vp": PAPER_K_V, "k_vo": PAPER_K_V},
         "vs-sim": {"realistic": True},
     },
 }
-#: paper_start: paper, with the GA's first population round the scenario's stated start pose
-PRESETS["paper_start"] = {exe: dict(params) for exe, params in PRESETS["paper"].items()}
-PRESETS["paper_start"]["vs-recognition"]["initial_population"] = "start"
+#: paper_random_start: paper, with the GA's first population over the whole search box
+PRESETS["paper_random_start"] = {exe: dict(params) for exe, params in PRESETS["paper"].items()}
+PRESETS["paper_random_start"]["vs-recognition"]["initial_population"] = "box"
 
 
 def names() -> list[str]:

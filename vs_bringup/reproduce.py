@@ -77,18 +77,23 @@ VARIANTS: dict[str, tuple[str, str | None]] = {
     "no_mff": ("off", None),
     "mff": ("hand", None),
     "mff_ff": ("hand_target", "goal_target"),
+    "mff_target": ("hand_target", None),
     "still": ("off", None),
 }
 #: the variants each preset runs (the suite's best feed-forward mode only for the suite)
 PRESET_VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": ("no_mff", "mff"),
     "suite": ("no_mff", "mff", "mff_ff"),
-    "paper_start": ("no_mff", "mff"),
+    "paper_random_start": ("no_mff", "mff"),
 }
-#: the presets of the reproduction (``paper_start`` is an isolating experiment: ``--presets paper_start``)
+#: E3's extra variants per preset: the suite's MFF with the target's motion (J_N term) and no servo feed-forward,
+#: which isolates the recogniser's part of "MFF lags more" from the servo's (the E3 2 x 2 plus one)
+E3_EXTRA_VARIANTS: dict[str, tuple[str, ...]] = {"suite": ("mff_target",)}
+#: the presets of the reproduction (``paper_random_start`` is an isolating experiment: ``--presets
+#: paper_random_start``)
 DEFAULT_PRESETS: tuple[str, ...] = ("paper", "suite")
-#: the experiments a preset can run (``paper_start`` needs a stated start pose: E1 and E2 have one, E3 not)
-PRESET_EXPERIMENTS: dict[str, tuple[str, ...]] = {"paper_start": ("e1", "e2")}
+#: the experiments a preset can run, where it cannot run all (none today: every built-in scenario states its start)
+PRESET_EXPERIMENTS: dict[str, tuple[str, ...]] = {}
 DEFAULT_SEEDS = (1, 2, 3)
 #: the still-camera reference: E2's start pose with a constant goal (the hand does not move)
 STILL_DURATION_S = 20.0
@@ -142,7 +147,7 @@ def conditions(presets: list[str], only: set[str] | None = None) -> list[Conditi
                 ("nodes.servo.params.sinusoid_amplitude=0.0", "goal.amplitude=0.0", f"duration={STILL_DURATION_S}"),
             )
         )
-        mine += [Condition(p, "e3", v, "e3_moving_target") for v in variants]
+        mine += [Condition(p, "e3", v, "e3_moving_target") for v in (*variants, *E3_EXTRA_VARIANTS.get(p, ()))]
         allowed = PRESET_EXPERIMENTS.get(p)
         out += [c for c in mine if allowed is None or c.key.split("_")[0] in allowed]
     if only:

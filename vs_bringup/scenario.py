@@ -20,10 +20,11 @@ Schema (see ``vs_bringup/scenarios/*.yaml``)::
     seed: 1                        # passed to every node that declares a 'seed' parameter (GA)
     mff: hand                      # vs_recognition.params.MFF_MODES (or its aliases: true / on = hand, false
                                    # = off), passed to vs-recognition as 'mff' (vs-run --mff overrides)
-    start_c_psi_m: [x, y, z, e1, e2, e3]  # the experiment's stated start pose c_psi_m(0) (optional; E1, E2):
+    start_c_psi_m: [x, y, z, e1, e2, e3]  # the experiment's stated start pose c_psi_m(0) (optional; E1-E3):
                                    # vs-sim's c_psi_m_at_start (the still marker is placed so that the start
-                                   # hand pose sees it there) and vs-recognition's start_c_psi_m (the GA's first
-                                   # population with initial_population start)
+                                   # hand pose sees it there; not with marker_source topic, whose marker places
+                                   # itself) and vs-recognition's start_c_psi_m (the GA's first population with
+                                   # initial_population start)
     goal: {...}                    # informative copy of the servo goal, for analysis (optional)
     record: {topics: [], images: all, image_every_n: 10, flush_interval: 1.0,
              respawn: false, respawn_delay: 1.0, max_respawns: 3}  # a respawned recorder writes run.1.mcap ...
@@ -320,16 +321,16 @@ def from_data(
 
 def check_start_pose(s: dict, source: str = "<scenario>") -> None:
     """A recogniser whose GA starts round the stated start pose (``initial_population: start``, the preset
-    paper_start) needs one: the scenario's ``start_c_psi_m``, which vs-run also gives the sim (``node_params``), so
+    paper) needs one: the scenario's ``start_c_psi_m``, which vs-run also gives the sim (``node_params``), so
     the GA starts round the pose where the marker is. Else ``ScenarioError``."""
     for name, spec in s["nodes"].items():
         if spec["executable"] != "vs-recognition" or node_params(s, name).get("initial_population") != "start":
             continue
         if len(node_params(s, name).get("start_c_psi_m") or []) != 6:
             raise ScenarioError(
-                f"scenario file {source}: nodes.{name}: initial_population start (the preset paper_start) needs the "
-                "stated start pose (the scenario's start_c_psi_m, 6 values); this scenario states none (E1 and E2 "
-                "state the paper's c_psi_m(0), E3 does not)"
+                f"scenario file {source}: nodes.{name}: initial_population start (the preset paper) needs the "
+                "stated start pose (the scenario's start_c_psi_m, 6 values); this scenario states none (the built-in "
+                "E1, E2 and E3 state the paper's c_psi_m(0))"
             )
 
 
@@ -451,7 +452,7 @@ def node_params(s: dict, name: str) -> dict:
     if exe == "vs-sim":
         params.setdefault("clock_mode", s["clock_mode"])
         params.setdefault("rig", s["rig"])
-        if start is not None:
+        if start is not None and params.get("marker_source") != "topic":  # a topic's marker (E3) places itself
             params["c_psi_m_at_start"] = list(start)
         # frame 0 (and in realtime, sim time) only after the whole graph (recorder included) has matched and stayed
         # so 3 s

@@ -13,6 +13,7 @@ Dask distributed cluster (vs_bringup/executor.py), then one results file and a t
     set: {duration: 10}         # --set overrides of every run
     grid:                       # --set KEY: [values]: every combination is a condition
       nodes.recognition.params.population: [50, 100]
+      nodes.servo.params.k_vp,nodes.servo.params.k_vo: [0.0, 0.2]   # keys joined by ',': one axis, set together
     seeds: [1, 2, 3]            # every condition for every seed (--seeds overrides)
     report: [fitness_mean, settling.all_s, hand_error.rms_whole.x]   # figures of the table (default below)
 
@@ -119,7 +120,7 @@ def load_sweep(path: str | Path) -> Sweep:
     if not isinstance(grid, dict) or not isinstance(sets, dict):
         raise SweepError(f"{path}: 'grid' and 'set' are mappings of --set KEY to values")
     for k, v in grid.items():
-        if k in OPTIONS:
+        if set(set_keys(str(k))) & set(OPTIONS):
             raise SweepError(f"{path}: grid key {k!r} is a vs-run option: give it as '{k}: [values]' at the top")
         if not isinstance(v, list) or not v:
             raise SweepError(f"{path}: grid.{k} must be a non-empty list of values")
@@ -127,7 +128,11 @@ def load_sweep(path: str | Path) -> Sweep:
     for k, v in axes.items():
         if len(set(map(_scalar, v))) != len(v):
             raise SweepError(f"{path}: {k} lists a value twice")
-    both = sorted(set(axes) & set(sets))
+    keys = [k for a in axes if a not in OPTIONS for k in set_keys(a)]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:
+        raise SweepError(f"{path}: {', '.join(twice)} on two axes of the grid")
+    both = sorted(set(keys) & set(sets))
     if both:
         raise SweepError(f"{path}: {', '.join(both)} both in 'set' and in the grid")
     seeds = doc.get("seeds", [1])
@@ -142,9 +147,15 @@ def load_sweep(path: str | Path) -> Sweep:
     return Sweep(name, doc["scenario"], fixed, dict(sets), axes, tuple(dict.fromkeys(seeds)), tuple(report))
 
 
+def set_keys(axis: str) -> list[str]:
+    """The --set keys an axis sets: ``a,b`` sets both to each of its values."""
+    return [k.strip() for k in axis.split(",")]
+
+
 def labels(axes: dict[str, list[Any]]) -> dict[str, str]:
-    """A short label per axis: the key's last part (``population``), the whole key where two would clash."""
-    short = {k: k.rsplit(".", 1)[-1] for k in axes}
+    """A short label per axis: the key's last part (``population``; ``k_vp+k_vo`` for keys set together, which a
+    folder name spells ``k_vp-k_vo``), the whole key where two would clash."""
+    short = {k: "+".join(part.rsplit(".", 1)[-1] for part in set_keys(k)) for k in axes}
     counts: dict[str, int] = {}
     for v in short.values():
         counts[v] = counts.get(v, 0) + 1
@@ -167,7 +178,7 @@ def argv_for(sw: Sweep, cond: dict[str, Any], seed: int, out: Path) -> list[str]
         if opt in opts:
             cmd += [f"--{opt}", _scalar(opts[opt])]
     sets = [f"seed={seed}"] + [f"{k}={_scalar(v)}" for k, v in sw.sets.items()]
-    sets += [f"{k}={_scalar(v)}" for k, v in cond.items() if k not in OPTIONS]
+    sets += [f"{key}={_scalar(v)}" for k, v in cond.items() if k not in OPTIONS for key in set_keys(k)]
     for s in sets:
         cmd += ["--set", s]
     return cmd + ["--out", str(out), "--quiet"]

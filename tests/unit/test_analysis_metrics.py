@@ -132,3 +132,18 @@ def test_oscillation_counts_band_exits_after_the_first_entry():
     assert (osc["first_entry_s"], osc["band_exits"], osc["duration_s"], osc["amplitude_mm"]) == (1.0, 1, 3.0, 7.0)
     never = _oscillation(t, np.full((8, 3), 9.0))
     assert never["first_entry_s"] is None and never["band_exits"] is None
+
+
+def test_the_moving_window_starts_when_the_desired_pose_moves():
+    """E3's target stands still while the hand converges: the turn's figures start when the desired pose moves."""
+    from vs_analysis.metrics import MOVING_POSITION_M, moving_from
+
+    t = np.arange(100) / 30.0
+    desired = np.zeros((100, 6))
+    assert moving_from(t, desired) is None  # E1: a constant goal never moves
+    desired[40:, 0] = np.linspace(0.0, 0.05, 60)  # still until frame 40, then sideways
+    k = int(np.argmax(np.abs(desired[:, 0]) > MOVING_POSITION_M))
+    assert k > 40 and moving_from(t, desired) == pytest.approx(t[k])
+    desired[:, 0] = 0.0
+    desired[70:, 3] = 0.01  # a turn alone counts too
+    assert moving_from(t, desired) == pytest.approx(t[70])

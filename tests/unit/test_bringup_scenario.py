@@ -199,10 +199,6 @@ def test_every_builtin_scenario_and_preset_passes_the_tables():
 
     for n in sc.builtin_names():
         for preset in (None, *presets.names()):
-            if preset == "paper_start" and n == "e3_moving_target":
-                with pytest.raises(sc.ScenarioError, match="needs the stated start pose .* E3 does not"):
-                    sc.load(n, preset=preset)
-                continue
             s = sc.load(n, preset=preset)
             for name in s["nodes"]:
                 table = sc.param_table(s["nodes"][name]["executable"])
@@ -286,11 +282,11 @@ def test_the_tables_and_their_check_import_no_robot_model():
 
 
 def test_the_start_pose_is_stated_once_and_reaches_both_nodes():
-    s = sc.load("e1_step", preset="paper_start")
+    s = sc.load("e1_step", preset="paper")
     assert sc.node_params(s, "recognition")["start_c_psi_m"] == sc.node_params(s, "sim")["c_psi_m_at_start"]
     assert sc.node_params(s, "sim")["c_psi_m_at_start"] == s["start_c_psi_m"]
     moved = [0.0, 0.0, 1.2, 0.0, 0.0, 0.0]
-    s = sc.load("e1_step", preset="paper_start", sets=[f"start_c_psi_m={moved}"])  # moves the marker and the GA
+    s = sc.load("e1_step", preset="paper", sets=[f"start_c_psi_m={moved}"])  # moves the marker and the GA
     assert sc.node_params(s, "sim")["c_psi_m_at_start"] == moved == sc.node_params(s, "recognition")["start_c_psi_m"]
     for key in ("nodes.sim.params.c_psi_m_at_start", "nodes.recognition.params.start_c_psi_m"):
         with pytest.raises(
@@ -303,7 +299,9 @@ def test_the_start_pose_is_stated_once_and_reaches_both_nodes():
         sc.load("e1_step", sets=["start_c_psi_m=[0.0, 0.0, 12.0, 0.0, 0.0, 0.0]"])  # outside the recogniser's range
     with pytest.raises(sc.ScenarioError, match="key 'start_c_psi_m' must be the start pose"):
         sc.load("e1_step", sets=["start_c_psi_m=[0.0, 0.0, 1.2]"])
-    assert "start_c_psi_m" not in sc.node_params(sc.load("e3_moving_target"), "sim")  # E3 states none
+    e3 = sc.load("e3_moving_target")  # the marker rides the robot: the start pose is the recogniser's only
+    assert "c_psi_m_at_start" not in sc.node_params(e3, "sim")
+    assert sc.node_params(e3, "recognition")["start_c_psi_m"] == e3["start_c_psi_m"]
 
 
 @pytest.mark.parametrize(
@@ -317,3 +315,16 @@ def test_the_scenario_mff_takes_the_recognisers_aliases(value, mode):
     assert s["mff"] == mode == sc.node_params(s, "recognition")["mff"]
     with pytest.raises(sc.ScenarioError, match="key 'mff' = 'hands' is unknown"):
         sc.load("e1_step", sets=["mff=hands"])
+
+
+def test_the_paper_preset_needs_a_stated_start_pose(tmp_path):
+    """The paper's GA starts round ᶜψ_M(0): a scenario that states none is refused with the reason, before any node
+    starts (the random-start variant runs it)."""
+    text = (sc.builtin_dir() / "e3_moving_target.yaml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("start_c_psi_m:")]
+    assert len(lines) == len(text.splitlines()) - 1
+    f = tmp_path / "no_start.yaml"
+    f.write_text("\n".join(lines) + "\n")
+    with pytest.raises(sc.ScenarioError, match="initial_population start .* needs the stated start pose"):
+        sc.load(str(f), preset="paper")
+    assert sc.node_params(sc.load(str(f), preset="paper_random_start"), "recognition")["initial_population"] == "box"

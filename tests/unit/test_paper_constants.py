@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from vs_analysis.kinematic_loop import e1_setup
+from vs_analysis.kinematic_loop import e1_setup, e3_start
 from vs_bringup.scenario import builtin_dir
 from vs_interfaces import paper
 from vs_interfaces.kinematics import ArmKinematics
@@ -56,6 +56,19 @@ def test_e3_scenario_is_eq21_with_the_documented_placement():
     assert mobile["initial_x"] == paper.E3_INITIAL_X_REACHABLE
     np.testing.assert_allclose(s["goal"]["c_psi_m"], paper.E1_GOAL_C_PSI_M)
     np.testing.assert_allclose(s["nodes"]["servo"]["params"]["goal_c_psi_m"], paper.E1_GOAL_C_PSI_M)
+
+
+def test_e3_scenario_starts_at_the_derived_pose():
+    """E3's ᶜψ_M(0) is what the hand at ʷT_E0 sees of the robot at the paper's x (Eq. 15, 20, 24); q_start keeps that
+    relative pose with the robot at the reachable x; the robot waits while the hand converges, then turns."""
+    kin = ArmKinematics()
+    q0, c_psi_m0 = e3_start(kin)
+    s = _yaml("e3_moving_target")
+    np.testing.assert_allclose(s["start_c_psi_m"], c_psi_m0, atol=1e-6)
+    np.testing.assert_allclose(s["nodes"]["sim"]["params"]["q_start"], q0, atol=1e-5)
+    assert c_psi_m0[2] - paper.E1_GOAL_C_PSI_M[2] == pytest.approx(paper.E3_INITIAL_X - paper.E3_INITIAL_X_REACHABLE)
+    mobile = s["nodes"]["mobile"]["params"]
+    assert 0 < mobile["start_delay"] < s["duration"] - 2 * paper.E3_TURN_PERIOD_S + 1e-9  # two whole turns after it
 
 
 def test_node_defaults_are_the_papers():

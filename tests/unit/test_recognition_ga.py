@@ -225,7 +225,7 @@ def test_a_start_that_stops_improving_begins_afresh_but_a_found_target_never_doe
 
 
 def test_a_stated_start_draws_the_first_population_round_it_and_later_immigrants_from_the_box():
-    """initial_population start (vs-run --preset paper_start): the first population lies within start_half_width
+    """initial_population start (vs-run --preset paper): the first population lies within start_half_width
     of start_c_psi_m; a restart still draws over the whole box (the marker may have moved since)."""
     half = np.array([0.05, 0.05, 0.08, 0.1, 0.1, 0.1])
     cfg = GAConfig(initial_population="start", start_c_psi_m=tuple(TARGET), start_half_width=tuple(half), seed=3)

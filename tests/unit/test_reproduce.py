@@ -22,14 +22,17 @@ def test_conditions_cover_both_presets_every_experiment_and_variant():
     keys = {(c.preset, c.key, c.variant) for c in conds}
     for p, variants in (("paper", ("no_mff", "mff")), ("suite", ("no_mff", "mff", "mff_ff"))):
         for key in ("e1", "e2_T60", "e2_T40", "e2_T20", "e3"):
-            assert {v for pp, k, v in keys if pp == p and k == key} == set(variants), (p, key)
+            extra = set(rp.E3_EXTRA_VARIANTS.get(p, ())) if key == "e3" else set()
+            assert {v for pp, k, v in keys if pp == p and k == key} == set(variants) | extra, (p, key)
         assert (p, "e2_still", "still") in keys
-    assert len(conds) == 2 * 5 + 3 * 5 + 2
+    # E3's 2 x 2 plus one: the suite's MFF with the target's motion and no servo feed-forward
+    assert {v for pp, k, v in keys if k == "e3" and pp == "suite"} == {"no_mff", "mff", "mff_ff", "mff_target"}
+    assert len(conds) == 2 * 5 + 3 * 5 + 2 + 1
     assert not any(c.variant == "mff_ff" for c in conds if c.preset == "paper")  # the paper has no feed-forward
-    assert rp.conditions(list(rp.DEFAULT_PRESETS)) == conds  # paper_start is not part of the reproduction
-    # paper_start: the experiments with a stated start pose only (E3 states none)
-    start = rp.conditions(["paper_start"])
-    assert {c.key for c in start} == {"e1", "e2_T60", "e2_T40", "e2_T20", "e2_still"} and len(start) == 2 * 4 + 1
+    assert rp.conditions(list(rp.DEFAULT_PRESETS)) == conds  # paper_random_start is not part of the reproduction
+    # paper_random_start: every experiment, as paper
+    rand = rp.conditions(["paper_random_start"])
+    assert {c.key for c in rand} == {"e1", "e2_T60", "e2_T40", "e2_T20", "e2_still", "e3"} and len(rand) == 2 * 5 + 1
 
 
 def _load(argv: list[str]) -> dict:
@@ -55,19 +58,20 @@ def _exe(s: dict, exe: str) -> dict:
 def test_every_condition_is_a_valid_scenario_with_its_method(tmp_path):
     from vs_recognition import settings as rec_settings
 
-    for c in rp.conditions(["paper", "suite", "paper_start"]):
+    for c in rp.conditions(["paper", "suite", "paper_random_start"]):
         s = _load(c.argv(2, tmp_path / "x"))  # validates every node parameter against its SPECS
         assert s["seed"] == 2 and s["_preset"] == c.preset
         assert _exe(s, "vs-sim")["realistic"] is True  # both presets: the realistic cameras
         rec = _exe(s, "vs-recognition")
-        assert rec["ga_preset"] == c.preset.removesuffix("_start")
+        assert rec["ga_preset"] == ("paper" if c.preset.startswith("paper") else "suite")
         ga = rec_settings.build(rec).ga  # the node's own checks across parameters
-        if c.preset == "paper_start":
+        if c.preset == "paper":  # the paper's method starts round the stated pose, E3's derived one included
             assert ga.initial_population == "start"
-            np.testing.assert_allclose(ga.start_c_psi_m, _exe(s, "vs-sim")["c_psi_m_at_start"])
+            np.testing.assert_allclose(ga.start_c_psi_m, s["start_c_psi_m"])  # the scenario's, stated once
         else:
             assert ga.initial_population == "box"
-        assert s["mff"] == {"no_mff": "off", "mff": "hand", "mff_ff": "hand_target", "still": "off"}[c.variant]
+        mffs = {"no_mff": "off", "mff": "hand", "mff_ff": "hand_target", "mff_target": "hand_target", "still": "off"}
+        assert s["mff"] == mffs[c.variant]
         assert _servo(s).get("feedforward", "none") == ("goal_target" if c.variant == "mff_ff" else "none")
         if c.key.startswith("e2_T"):
             assert _servo(s)["sinusoid_period"] == float(c.key.removeprefix("e2_T")) == s["goal"]["period"]
@@ -277,20 +281,23 @@ def test_resume_is_in_the_command():
 
 
 def test_the_command_names_out_and_results_when_they_are_not_the_defaults():
-    """The recorded command rebuilds the same files: paper_start's went to docs/results/paper_start/."""
+    """The recorded command rebuilds the same files: a subset's go to its own folder."""
     ns = rp.main.__globals__["argparse"].Namespace
     common = dict(only=None, quick=False, seeds=list(rp.DEFAULT_SEEDS), jobs=2, allow_dirty=False, resume=False, set=[])
     whole = ns(presets=list(rp.DEFAULT_PRESETS), out=rp.DEFAULT_OUT, results=rp.RESULTS_JSON, **common)
     assert rp._command(whole) == "vs-run reproduce --jobs 2"
-    out = rp.REPO / "runs" / "paper_start"
-    subset = ns(presets=["paper_start"], out=out, results=out / "results.json", **common)
-    assert rp._command(subset) == "vs-run reproduce --presets paper_start --jobs 2 --out runs/paper_start"
+    out = rp.REPO / "runs" / "paper_random_start"
+    subset = ns(presets=["paper_random_start"], out=out, results=out / "results.json", **common)
+    assert rp._command(subset) == "vs-run reproduce --presets paper_random_start --jobs 2 --out runs/paper_random_start"
     documented = ns(
-        presets=["paper_start"], out=out, results=rp.DOCS / "results" / "paper_start" / "results.json", **common
+        presets=["paper_random_start"],
+        out=out,
+        results=rp.DOCS / "results" / "paper_random_start" / "results.json",
+        **common,
     )
     assert rp._command(documented) == (
-        "vs-run reproduce --presets paper_start --jobs 2 --out runs/paper_start "
-        "--results docs/results/paper_start/results.json"
+        "vs-run reproduce --presets paper_random_start --jobs 2 --out runs/paper_random_start "
+        "--results docs/results/paper_random_start/results.json"
     )
 
 
@@ -299,7 +306,7 @@ def test_only_the_documented_results_write_docs_results_md_and_the_readme(tmp_pa
     calls = []
     monkeypatch.setattr(rp, "dirty_refusal", lambda repo=rp.REPO: None)
     monkeypatch.setattr(rp, "report", lambda results, doc, readme, repo: calls.append((results, doc, readme)))
-    other = tmp_path / "paper_start" / "results.json"
+    other = tmp_path / "paper_random_start" / "results.json"
     assert rp.main(["--report-only", "--results", str(other)]) == 0
     assert calls[-1] == (other, other.resolve().parent / "RESULTS.md", False)
     assert rp.main(["--report-only"]) == 0

@@ -252,13 +252,15 @@ def test_other_axes_need_a_difference_that_matters():
     """Differences of a tenth of a millimetre are not 'deviating less', however well resolved."""
     cells = _cells(0.5)
     for v, base in (("mff", 1.6), ("no_mff", 1.7)):
-        cells["e3"][v] |= {c: _st(base, 0.01) for c in ("y", "z")} | {
-            c: _st(base / 1e3, 1e-5) for c in ("eps1", "eps3")
+        cells["e3"][v] |= {c: _st(base, 0.01) for c in ("y_moving", "z_moving")} | {
+            c: _st(base / 1e3, 1e-5) for c in ("eps1_moving", "eps3_moving")
         }
     got = cl.claims_for(cells, "p")["e3_other_axes_less"]
     assert got["verdict"].startswith("does not hold (a difference below the minimum effect"), got["figure"]
     for v, base in (("mff", 2.0), ("no_mff", 5.0)):
-        cells["e3"][v] |= {c: _st(base, 0.1) for c in ("y", "z")} | {c: _st(base / 1e3, 1e-5) for c in ("eps1", "eps3")}
+        cells["e3"][v] |= {c: _st(base, 0.1) for c in ("y_moving", "z_moving")} | {
+            c: _st(base / 1e3, 1e-5) for c in ("eps1_moving", "eps3_moving")
+        }
     assert cl.claims_for(cells, "p")["e3_other_axes_less"]["verdict"] == "holds"
 
 

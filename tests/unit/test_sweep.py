@@ -53,6 +53,19 @@ def test_no_grid_is_one_condition_and_the_scenario_gives_the_mff(tmp_path):
     assert j.name == "base-seed3" and j.mff == "hand"  # e1_step's own MFF setting, as vs-run records it
 
 
+def test_keys_joined_by_a_comma_are_one_axis_set_together(tmp_path):
+    s = sw.load_sweep(
+        _file(tmp_path, "scenario: e1_step\ngrid:\n  nodes.servo.params.k_vp,nodes.servo.params.k_vo: [0.0, 0.2]\n")
+    )
+    assert len(s.conditions()) == 2
+    j = sw.plan(s, tmp_path)[1]
+    assert j.name == "k_vp-k_vo-0.2-seed1"
+    sets = [j.argv[i + 1] for i, a in enumerate(j.argv) if a == "--set"]
+    assert sets == ["seed=1", "nodes.servo.params.k_vp=0.2", "nodes.servo.params.k_vo=0.2"]
+    with pytest.raises(sw.SweepError, match="both in 'set' and in the grid"):
+        sw.load_sweep(_file(tmp_path, "scenario: e1_step\nset: {duration: 2}\ngrid: {'a.k,duration': [3]}\n"))
+
+
 def test_clashing_short_labels_use_the_whole_key():
     lab = sw.labels({"nodes.a.params.k": [1], "nodes.b.params.k": [2], "duration": [3]})
     assert lab == {

@@ -11,7 +11,7 @@ seed: 1
 mff: hand
 # the stated start pose ᶜψ_M(0), once: vs-run gives it to the sim (the still marker is placed so that the start
 # hand pose sees it there: c_psi_m_at_start) and to the recogniser (start_c_psi_m: its GA's first population with
-# initial_population start, vs-run --preset paper_start; the other presets' GA starts over the whole search box)
+# initial_population start, vs-run --preset paper; the other presets' GA starts over the whole search box)
 start_c_psi_m: [-0.070, 0.070, 1.000, 0.1, -0.2, 0.12]
 goal: {mode: constant, c_psi_m: [0.0, 0.010, 0.900, 0.0, 0.0, 0.0]}
 record: {images: all}

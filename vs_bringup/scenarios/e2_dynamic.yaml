@@ -9,7 +9,7 @@ clock_mode: lockstep
 seed: 1
 mff: hand
 # the stated start pose ᶜψ_M(0), once: vs-run gives it to the sim (c_psi_m_at_start: where the still marker is
-# placed) and to the recogniser (start_c_psi_m: used only by initial_population start, vs-run --preset paper_start)
+# placed) and to the recogniser (start_c_psi_m: used only by initial_population start, vs-run --preset paper)
 start_c_psi_m: [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]
 goal: {mode: sinusoid, amplitude: 0.1, period: 40.0, y: 0.070, z: 1.300}
 record: {images: all}
