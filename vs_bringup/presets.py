@@ -23,9 +23,9 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-#: K_V of Eq. 10-11 for the paper preset (k_vp = k_vo, dimensionless): chosen once from the E1 sweep
-#: sweeps/paper_kv.yaml (docs/DEVIATIONS.md)
-PAPER_K_V = 0.0
+#: K_V of Eq. 10-11 for the paper preset (k_vp = k_vo, dimensionless): chosen once from the E1 sweep (the most runs
+#: settled, then the fewest band exits) sweeps/paper_kv.yaml, benchmarks/results/paper_kv.json (docs/DEVIATIONS.md)
+PAPER_K_V = 0.3
 #: preset -> executable -> parameters.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "suite": {
