@@ -172,9 +172,9 @@ def e3_start(kin: ArmKinematics) -> dict:
     start_err = np.asarray(c_psi_m0[:3]) - np.asarray(paper.E1_GOAL_C_PSI_M[:3])
     return {
         "start_reached": True,
-        "start_c_psi_m": [round(float(v), 6) for v in c_psi_m0],
+        "start_c_psi_m": [round(float(v), 6) + 0.0 for v in c_psi_m0],  # + 0.0: no "-0.0"
         "start_error_mm": round(1000 * float(np.linalg.norm(start_err)), 1),
-        "behind_w_T_e0_mm": [round(1000 * float(v), 1) for v in (w_T_c0.translation - w_T_e0.translation)],
+        "behind_w_T_e0_mm": [round(1000 * float(v), 1) + 0.0 for v in (w_T_c0.translation - w_T_e0.translation)],
         "q_start": [round(float(v), 6) for v in q0],
         "q_start_deg": _deg(q0),
         "kappa_start": round(kappa(kin, q0), 1),
