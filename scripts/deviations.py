@@ -32,6 +32,7 @@ from vs_interfaces.kinematics import ArmKinematics
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "benchmarks" / "results" / "deviations.json"
 KV_RESULT = REPO / "benchmarks" / "results" / "paper_kv.json"
+KV_STILL_RESULT = REPO / "benchmarks" / "results" / "paper_kv_still.json"
 E1_SHIFTS_M = (0.0, 0.05, 0.10, 0.11, 0.12, 0.13, 0.14, 0.15, 0.16, 0.18, 0.20, 0.25, 0.30)
 E3_XS_M = (1.938, 1.7, 1.6, 1.55, 1.518, 1.5, 1.45)
 PATH_STEPS = 40
@@ -200,10 +201,12 @@ def measure() -> dict:
     from vs_sim.params import DEFAULT_KI_SCALE, DEFAULT_KP_SCALE
 
     kv = read_result(KV_RESULT) if KV_RESULT.exists() else None
+    kv_still = read_result(KV_STILL_RESULT) if KV_STILL_RESULT.exists() else None
     return {
         # the paper preset's K_V and the E1 sweep it was chosen from (scripts/sweep_result.py of sweeps/paper_kv.yaml)
         "paper_k_v": PAPER_K_V,
         "paper_kv": None if kv is None else kv["figures"] | {"provenance": kv["provenance"]},
+        "paper_kv_still": None if kv_still is None else kv_still["figures"] | {"provenance": kv_still["provenance"]},
         # the servo's safety layers (none of them in the paper) and the amplifier's gain scales, as the nodes
         # declare them
         "servo": {n: SPEC_BY_NAME[n].default for n in SERVO_SAFETY},

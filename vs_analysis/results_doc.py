@@ -61,6 +61,7 @@ from .tables import (
     claims_table,
     deviations_e1_rows,
     deviations_kv_rows,
+    deviations_kv_still_rows,
     e1_table,
     e2_table,
     e3_table,
@@ -180,6 +181,7 @@ def write_deviations(
     tables = {
         "e1_table": "\n".join(deviations_e1_rows(doc["figures"])),
         "kv_table": "\n".join(deviations_kv_rows(doc["figures"])),
+        "kv_still_table": "\n".join(deviations_kv_still_rows(doc["figures"])),
     }
     body = fill(template.read_text(), values | tables)
     out.write_text(body)

@@ -486,3 +486,26 @@ def deviations_kv_rows(fig: dict[str, Any]) -> list[str]:
             f"{cell(f['hand_error.overshoot_position_mm'], 1)} | {cell(f['estimates.invalid_fraction'], 3)} |"
         )
     return rows
+
+
+def deviations_kv_still_rows(fig: dict[str, Any]) -> list[str]:
+    """DEVIATIONS.md's table of the paper preset's K_V on the still camera (``fig["paper_kv_still"]``)."""
+    kv = fig.get("paper_kv_still")
+    if not kv:
+        return ["(the still-camera K_V sweep has not been run at this commit)"]
+    key = next(k for k in kv["sweep"]["grid"] if "k_vp" in k)
+    rows = ["| K_V | invalid share | F̄ | RMS x [mm] | RMS y [mm] | RMS z [mm] |", "|---|---|---|---|---|---|"]
+
+    def cell(st: dict[str, Any], digits: int) -> str:
+        if st.get("mean") is None:
+            return "—"
+        return f"{st['mean']:.{digits}f}" + (f" ± {st['std']:.{digits}f}" if st.get("std") is not None else "")
+
+    for c in sorted(kv["conditions"].values(), key=lambda c: c["axes"][key]):
+        f = c["figures"]
+        rows.append(
+            f"| {c['axes'][key]} | {cell(f['estimates.invalid_fraction'], 3)} | {cell(f['fitness_mean'], 3)} | "
+            + " | ".join(cell(f[f"hand_error.rms_whole.{a}"], 1) for a in "xyz")
+            + " |"
+        )
+    return rows

@@ -23,9 +23,10 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-#: K_V of Eq. 10-11 for the paper preset (k_vp = k_vo, dimensionless): chosen once from the E1 sweep (the most runs
-#: settled, then the fewest band exits) sweeps/paper_kv.yaml, benchmarks/results/paper_kv.json (docs/DEVIATIONS.md)
-PAPER_K_V = 0.3
+#: K_V of Eq. 10-11 for the paper preset (k_vp = k_vo, dimensionless): chosen once, the most E1 runs settled
+#: (sweeps/paper_kv.yaml) among the values that keep the still camera's marker in every run (paper_kv_still.yaml): both
+#: in benchmarks/results/, the tables in docs/DEVIATIONS.md
+PAPER_K_V = 0.1
 #: preset -> executable -> parameters.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "suite": {
