@@ -460,6 +460,13 @@ def deviations_e1_rows(fig: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _fixed(st: dict[str, Any], digits: int) -> str:
+    """``mean ± std`` with fixed decimals ("—" without a mean)."""
+    if st.get("mean") is None:
+        return "—"
+    return f"{st['mean']:.{digits}f}" + (f" ± {st['std']:.{digits}f}" if st.get("std") is not None else "")
+
+
 def deviations_kv_rows(fig: dict[str, Any]) -> list[str]:
     """DEVIATIONS.md's table of the paper preset's K_V sweep on E1 (``fig["paper_kv"]``: scripts/sweep_result.py's
     figures of sweeps/paper_kv.yaml, copied into deviations.json); no rows without it."""
@@ -472,18 +479,13 @@ def deviations_kv_rows(fig: dict[str, Any]) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
 
-    def cell(st: dict[str, Any], digits: int) -> str:
-        if st.get("mean") is None:
-            return "—"
-        return f"{st['mean']:.{digits}f}" + (f" ± {st['std']:.{digits}f}" if st.get("std") is not None else "")
-
     for c in sorted(kv["conditions"].values(), key=lambda c: (c["axes"][key], str(c["axes"].get("mff")))):
         f = c["figures"]
         settled = f["settling.all_s"]
         rows.append(
             f"| {c['axes'][key]} | {c['axes'].get('mff')} | {settled['n']} of {settled['n'] + settled['missing']} | "
-            f"{cell(settled, 2)} | {cell(f['hand_error.oscillation.band_exits'], 1)} | "
-            f"{cell(f['hand_error.overshoot_position_mm'], 1)} | {cell(f['estimates.invalid_fraction'], 3)} |"
+            f"{_fixed(settled, 2)} | {_fixed(f['hand_error.oscillation.band_exits'], 1)} | "
+            f"{_fixed(f['hand_error.overshoot_position_mm'], 1)} | {_fixed(f['estimates.invalid_fraction'], 3)} |"
         )
     return rows
 
@@ -496,16 +498,11 @@ def deviations_kv_still_rows(fig: dict[str, Any]) -> list[str]:
     key = next(k for k in kv["sweep"]["grid"] if "k_vp" in k)
     rows = ["| K_V | invalid share | F̄ | RMS x [mm] | RMS y [mm] | RMS z [mm] |", "|---|---|---|---|---|---|"]
 
-    def cell(st: dict[str, Any], digits: int) -> str:
-        if st.get("mean") is None:
-            return "—"
-        return f"{st['mean']:.{digits}f}" + (f" ± {st['std']:.{digits}f}" if st.get("std") is not None else "")
-
     for c in sorted(kv["conditions"].values(), key=lambda c: c["axes"][key]):
         f = c["figures"]
         rows.append(
-            f"| {c['axes'][key]} | {cell(f['estimates.invalid_fraction'], 3)} | {cell(f['fitness_mean'], 3)} | "
-            + " | ".join(cell(f[f"hand_error.rms_whole.{a}"], 1) for a in "xyz")
+            f"| {c['axes'][key]} | {_fixed(f['estimates.invalid_fraction'], 3)} | {_fixed(f['fitness_mean'], 3)} | "
+            + " | ".join(_fixed(f[f"hand_error.rms_whole.{a}"], 1) for a in "xyz")
             + " |"
         )
     return rows
