@@ -14,7 +14,7 @@ from typing import Any
 
 from vs_interfaces import paper
 
-from .runs import get
+from .runs import figure_at as figure
 from .statistics import stat
 
 #: Table 3's figures and where a run's figures hold them
@@ -36,12 +36,6 @@ E1_FIGURES: dict[str, str] = {
 }
 #: the sweep key that sets E2's period (the servo's goal and the scenario's, one axis)
 PERIOD_AXIS = "nodes.servo.params.sinusoid_period,goal.period"
-
-
-def figure(fig: dict, path: str) -> float | None:
-    """``fig`` at a dotted ``path`` as a number (None where it is not one)."""
-    v = get(fig, tuple(path.split(".")))
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
 
 def paper_row(period_s: float, mff: bool) -> dict[str, float]:

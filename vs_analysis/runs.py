@@ -12,6 +12,7 @@ correlation still grows there, so the lag is not measured). Session-1 runs (befo
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from typing import Any
 
@@ -104,6 +105,12 @@ def get(d: Any, path: Iterable[str]) -> Any:
             return None
         d = d[p]
     return d
+
+
+def figure_at(fig: dict[str, Any], path: str) -> float | None:
+    """``fig`` at a dotted ``path`` (``hand_error.rms_whole.x``) as a finite number, None where it is not one."""
+    v = get(fig, path.split("."))
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
 
 
 def normalise_run(r: dict[str, Any]) -> dict[str, Any]:

@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import math
 import re
 import sys
 import time
@@ -219,13 +218,11 @@ def plan(sw: Sweep, out_root: Path) -> list[SweepJob]:
 
 
 def figure(fig: dict, path: str) -> float | None:
-    """``fig`` at a dotted ``path`` (``hand_error.rms_whole.x``) as a number, None where it is not one."""
-    v: Any = fig
-    for part in path.split("."):
-        if not isinstance(v, dict) or part not in v:
-            return None
-        v = v[part]
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
+    """``vs_analysis.runs.figure_at``: ``fig`` at a dotted ``path`` as a finite number (imported on use, as
+    summary_stat's statistics: vs-run's start-up does not load the analysis)."""
+    from vs_analysis.runs import figure_at
+
+    return figure_at(fig, path)
 
 
 def summary_stat(values: list[float | None]) -> dict[str, Any]:
