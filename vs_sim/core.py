@@ -183,10 +183,11 @@ class SimConfig:
                 f"command_latency ({self.command_latency} s) + rig_latency_jitter ({self.rig.latency_jitter} s) "
                 f"must be below command_timeout ({self.command_timeout} s), or lockstep commands would arrive stale"
             )
-        if self.rig.interlace and self.blur.exposure + FIELD_PERIOD_S >= 1.0 / self.camera_fps:
+        # an NTSC camcorder's two fields are exposed back to back: one field's exposure fills the frame exactly
+        if self.rig.interlace and self.blur.exposure + FIELD_PERIOD_S > 1.0 / self.camera_fps + 1e-9:
             raise ValueError(
-                f"rig_interlace: exposure_time {self.blur.exposure} s + one field {FIELD_PERIOD_S:.4g} s must be "
-                f"shorter than a frame (1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
+                f"rig_interlace: exposure_time {self.blur.exposure} s + one field {FIELD_PERIOD_S:.4g} s must not "
+                f"be longer than a frame (1/camera_fps = {1.0 / self.camera_fps:.4g} s)"
             )
         if not urdf_arm().within_limits(np.asarray(self.q_start), margin=self.limit_margin):
             raise ValueError(
@@ -556,7 +557,8 @@ class Simulator:
         if self.field_steps:
             odd_l, odd_r = self._render(t - self.field_steps / self.rate)  # the earlier field (NTSC)
             left, right = interlace(left, odd_l), interlace(right, odd_r)
-        self._exposure_w_T_c = {}
+        # the head now: the first pose of the next frame's exposure when it reaches back a whole frame
+        self._exposure_w_T_c = {self._step: self.head_pose()} if self.record_steps >= self.steps_per_frame else {}
         k = self._step // self.steps_per_frame
         left, right = self.config.effects.apply((left, right), t, k)
         hidden = self.world.marker_hidden

@@ -7,6 +7,7 @@ import pytest
 from vs_interfaces.paper import E1_START_C_PSI_M
 from vs_sim import resume
 from vs_sim.core import SimConfig, Simulator, marker_pose_from_start
+from vs_sim.effects import MotionBlur
 from vs_sim.params import DEFAULTS, RIG_PAPER
 from vs_sim.rig import FIELD_PERIOD_S, MountVibration, RigConfig, interlace, latency_jitter_steps, quantise
 from vs_sim.settings import build
@@ -153,6 +154,24 @@ def test_interlaced_frames_differ_from_progressive_ones_only_while_things_move()
         inter.close()
 
 
+def test_ntsc_fields_exposed_back_to_back_render_from_the_poses_of_their_own_frame():
+    """The paper rig on the realistic cameras: each field exposed for a whole field (1/60 s), so the odd field's
+    exposure starts at the previous frame's stamp, and every pose it reads was recorded in this frame."""
+    sim = Simulator(SimConfig(clock_mode="lockstep", rig=RigConfig(interlace=True), blur=MotionBlur(exposure=1 / 60)))
+    try:
+        sim.set_marker_pose(marker_pose_from_start(list(E1_START_C_PSI_M)))
+        assert sim.record_steps == sim.steps_per_frame
+        sim.render_frame()
+        for _ in range(4):
+            sim.submit_command(sim.time_ns(), [], [0.0, 0.6, 0.0, -0.6, 0.0, 0.6, 0.0])
+            sim.advance_to_next_frame()
+            start = sim._step - sim.record_steps  # the previous frame's stamp
+            assert min(sim._exposure_w_T_c) == start
+            assert sim.render_frame().left.shape == (240, 320, 3)
+    finally:
+        sim.close()
+
+
 def test_latency_jitter_delays_the_commands_and_encoders_count():
     exact, rig = make(), make(latency_jitter=0.010, encoder_resolution=1e-3)
     try:
@@ -172,7 +191,11 @@ def test_a_rig_too_slow_for_the_command_timeout_is_refused():
             clock_mode="lockstep", command_latency=0.03, command_timeout=0.1, rig=RigConfig(latency_jitter=0.08)
         ).validate()
     with pytest.raises(ValueError, match="rig_interlace"):
-        SimConfig(rig=RigConfig(interlace=True), camera_fps=60.0, physics_rate=1200).validate()
+        SimConfig(
+            rig=RigConfig(interlace=True), blur=MotionBlur(exposure=0.005), camera_fps=60.0, physics_rate=1200
+        ).validate()
+    with pytest.raises(ValueError, match="rig_interlace"):  # a field's exposure longer than the field
+        SimConfig(rig=RigConfig(interlace=True), blur=MotionBlur(exposure=0.02)).validate()
 
 
 def test_a_restored_simulator_with_a_soft_mount_steps_on_as_the_original(tmp_path):
