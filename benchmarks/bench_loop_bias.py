@@ -2,6 +2,8 @@
 
     .venv/bin/python benchmarks/bench_loop_bias.py            # -> benchmarks/results/loop_bias_isolate.json
     .venv/bin/python benchmarks/bench_loop_bias.py --quick    # one seed, fewer frames (a smoke run, no JSON)
+    .venv/bin/python benchmarks/bench_loop_bias.py --seeds 1 --poses "1.3 m" --variants ideal loop \
+        --shift y 0,0.35,0.7,1.05,1.4,1.75,2.1,2.45 --out benchmarks/results/loop_bias_phase.json
     .venv/bin/vs-run sweep sweeps/loop_bias_0.9m.yaml --jobs 2
     .venv/bin/vs-run sweep sweeps/loop_bias_1.3m.yaml --jobs 2
     .venv/bin/python benchmarks/bench_loop_bias.py --closed-loop   # the two sweeps -> benchmarks/results/loop_bias.json
@@ -141,6 +143,23 @@ def run_variant(
     return out
 
 
+def shifted_poses(poses: list[str], axis: str, shifts_mm: list[float]) -> list[str]:
+    """Add to ``POSES`` each pose moved along ``axis`` (x, y or z of Σ_C) by each shift [mm]; their names, in order.
+    A still image's edges fall on the pixel grid at one phase: shifts of a fraction of a pixel show how much of an
+    offset is that phase's (it changes with the shift) and how much the model's (it stays)."""
+    i = "xyz".index(axis)
+    names = []
+    for pose in poses:
+        scenario, psi = POSES[pose]
+        for d in shifts_mm:
+            moved = list(psi)
+            moved[i] += d * 1e-3
+            name = f"{pose} {axis}{d:+.2f} mm"
+            POSES[name] = (scenario, moved)
+            names.append(name)
+    return names
+
+
 def closed_loop(sweeps_dir: Path) -> dict[str, Any]:
     """The two sweeps' runs per preset and pose: hand_error.mean_steady per axis over the seeds, and the goal."""
     from vs_analysis.statistics import stat
@@ -180,6 +199,8 @@ def main() -> int:
     ap.add_argument("--no-json", action="store_true", help="print only")
     ap.add_argument("--out", default=str(RESULT))
     ap.add_argument("--closed-loop", action="store_true", help="gather the two loop_bias sweeps instead")
+    ap.add_argument("--shift", nargs=2, metavar=("AXIS", "MM,MM,..."), default=None,
+                    help="each pose moved along x|y|z of Σ_C by these millimetres (sub-pixel phases)")  # fmt: skip
     ap.add_argument("--sweeps-dir", type=Path, default=HERE.parent / "runs" / "sweeps")
     a = ap.parse_args()
     if a.closed_loop:
@@ -191,6 +212,8 @@ def main() -> int:
         write_result(CLOSED_RESULT, figures, load=load, command=sys.argv)
         print(f"wrote {CLOSED_RESULT}")
         return 0
+    if a.shift:
+        a.poses = shifted_poses(a.poses, a.shift[0], [float(v) for v in a.shift[1].split(",")])
     rec_sets = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in a.rec_set)}
     seeds = [1] if a.quick else list(range(1, a.seeds + 1))
     frames, tail = (30, 15) if a.quick else (a.frames, a.tail)
