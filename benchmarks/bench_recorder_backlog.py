@@ -107,6 +107,11 @@ def step(samples: list[tuple[float, dict[str, float]]], t_stop: float, before: f
     return {"before_mib": pre, "after_mib": post, "step_mib": {k: round(post[k] - pre[k], 2) for k in PARTS}}
 
 
+def _signed(mib: float) -> str:
+    """+1.2 / -0.7 / +0.0 (a change that rounds to zero is shown without a sign's minus)."""
+    return f"{round(mib, 1) + 0.0:+.1f}"
+
+
 def docs_block(doc: dict) -> str:
     """The RELIABILITY.md table: per row, each part before the stop and its step after it."""
     f = doc["figures"]
@@ -118,8 +123,8 @@ def docs_block(doc: dict) -> str:
     for r in f["rows"]:
         b, a, st = r["before_mib"], r["after_mib"], r["step_mib"]
         lines.append(
-            f"| {r['stop_s']:g} s | {b['VmRSS']:.1f} → {a['VmRSS']:.1f} MiB | {st['RssAnon']:+.1f} MiB | "
-            f"{st['RssFile']:+.1f} MiB | {st['RssShmem']:+.1f} MiB |"
+            f"| {r['stop_s']:g} s | {b['VmRSS']:.1f} → {a['VmRSS']:.1f} MiB | {_signed(st['RssAnon'])} MiB | "
+            f"{_signed(st['RssFile'])} MiB | {_signed(st['RssShmem'])} MiB |"
         )
     lines += [
         "",
@@ -149,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out.resolve() == RESULT.resolve():
         replace_block(DOC, BLOCK, docs_block(doc))
     for r in doc["figures"]["rows"]:
-        steps = ", ".join(f"{k} {v:+.1f}" for k, v in r["step_mib"].items())
+        steps = ", ".join(f"{k} {_signed(v)}" for k, v in r["step_mib"].items())
         pre, post = r["before_mib"]["VmRSS"], r["after_mib"]["VmRSS"]
         print(f"stopped {r['stop_s']:g} s: before {pre:.1f} MiB, after {post:.1f} MiB ({steps})")
     return 0

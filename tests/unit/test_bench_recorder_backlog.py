@@ -29,3 +29,7 @@ def test_the_backlog_burst_right_after_the_stop_is_not_averaged_in():
 def test_a_window_without_samples_is_an_error():
     with pytest.raises(ValueError, match="no sample"):
         bb.step(_samples(lambda t: 1.0)[50:], t_stop=40.0, before=15.0, after=40.0)
+
+
+def test_a_change_that_rounds_to_zero_has_no_minus():
+    assert bb._signed(-0.04) == "+0.0" and bb._signed(-0.7) == "-0.7" and bb._signed(3.44) == "+3.4"
