@@ -111,23 +111,37 @@ class ImageEffects:
         return tuple(out)
 
 
+#: Nearest depth [m] at which a ball's image motion counts for the blur (the renderer's near plane)
+MOTION_MIN_DEPTH = 0.02
+
+
 def image_motion_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> tuple[float, np.ndarray]:
     """(longest image path [px], mean displacement first -> last [px, (du, dv)]) of the ball centres through
     the (ʷT_C, ʷT_M) poses, in order, in the left camera's ideal image; with no marker pose, of a point fixed
-    in the world 1 m in front of the last head pose."""
+    in the world 1 m in front of the last head pose. Only the balls in front of the camera (``MOTION_MIN_DEPTH``)
+    in every pose count, and each path is at most the image's diagonal (a smear as long as the image washes all
+    of it out): a ball passing behind the lens has no image to smear, and none would ask for a kernel of
+    millions of pixels. (0, 0) when no ball counts."""
     w_T_c_last = as_se3(poses[-1][0])
     anchor = [w_T_c_last.act(np.array([0.0, 0.0, 1.0]))]
     cam = rig.camera.ideal()
-    tracks = []
+    tracks, depths = [], []
     for w_T_c, w_T_m in poses:
         w_p = anchor if w_T_m is None else [as_se3(w_T_m).act(m_p) for m_p in MARKER_BALLS.values()]
         opt = (as_se3(w_T_c) * pin.SE3(np.eye(3), rig.c_p_left)).inverse()
         pts = np.array([opt.act(x) for x in w_p])
-        pts[:, 2] = np.maximum(pts[:, 2], 1e-3)
+        depths.append(pts[:, 2].copy())
+        pts[:, 2] = np.maximum(pts[:, 2], MOTION_MIN_DEPTH)
         tracks.append(cam.project(pts))
-    tracks = np.array(tracks)  # (poses, points, 2)
-    path = np.linalg.norm(np.diff(tracks, axis=0), axis=2).sum(axis=0)
-    return float(path.max()), (tracks[-1] - tracks[0]).mean(axis=0)
+    seen = np.all(np.array(depths) >= MOTION_MIN_DEPTH, axis=0)
+    if not seen.any():
+        return 0.0, np.zeros(2)
+    tracks = np.array(tracks)[:, seen]  # (poses, points seen, 2)
+    diagonal = float(np.hypot(cam.width, cam.height))
+    path = np.minimum(np.linalg.norm(np.diff(tracks, axis=0), axis=2).sum(axis=0), diagonal)
+    mean_d = (tracks[-1] - tracks[0]).mean(axis=0)
+    length = float(np.linalg.norm(mean_d))
+    return float(path.max()), mean_d * (diagonal / length) if length > diagonal else mean_d
 
 
 def line_kernel(d: np.ndarray) -> np.ndarray | None:

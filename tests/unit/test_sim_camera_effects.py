@@ -254,3 +254,21 @@ def test_hiding_one_ball():
         assert counts["green"] == 0 and counts["red"] > 100 and counts["blue"] > 100, counts
     finally:
         sim.close()
+
+
+def test_a_ball_passing_behind_the_lens_asks_for_no_smear_longer_than_the_image():
+    """A swinging head that puts the marker behind its lens (a soft mount, a servo gone wild): the ball's image
+    motion is not counted (it was clamped to 1 mm depth, a smear of ~10⁵ px and a kernel that hung vs-sim)."""
+    from vs_interfaces.camera import StereoRig
+    from vs_sim.effects import image_motion_px, line_kernel
+
+    rig = StereoRig(Pinhole.from_hfov(320, 240, 38.0), 0.15)
+    w_T_m = psi_to_se3([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # Σ_W = Σ_C at the first pose: the marker 1 m ahead
+    turned = pin.SE3(pin.exp3(np.array([0.0, np.pi - 0.01, 0.0])), np.zeros(3))  # the head turned round
+    path, mean_d = image_motion_px(rig, [(pin.SE3.Identity(), w_T_m), (turned, w_T_m)])
+    assert (path, float(np.linalg.norm(mean_d))) == (0.0, 0.0)  # every ball behind the lens at the end
+    slid = pin.SE3(np.eye(3), np.array([0.0, 0.0, 1.1]))  # the head slid past the marker's blue ball
+    path, mean_d = image_motion_px(rig, [(pin.SE3.Identity(), w_T_m), (slid, w_T_m)])
+    assert path <= np.hypot(320, 240) and np.linalg.norm(mean_d) <= np.hypot(320, 240)
+    k = line_kernel(mean_d)
+    assert k is None or max(k.shape) <= 2 * np.hypot(320, 240)
