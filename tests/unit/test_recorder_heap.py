@@ -17,7 +17,9 @@ PROBE = textwrap.dedent(
     if sys.argv[1] == "set":
         from vs_bringup.recorder import return_large_blocks_to_the_os
         assert return_large_blocks_to_the_os()
-    big = bytearray(300_000); del big      # glibc's dynamic threshold would rise to 300 kB here
+    # a block larger than anything free in a new interpreter's heap, so it is mapped; freeing it raises
+    # glibc's dynamic threshold to its size (a 300 kB one came from the heap in a fresh clone's .venv)
+    big = bytearray(16 * 2**20); del big
     before = libc.mallinfo2().hblks
     images = [bytearray(230_400) for _ in range(50)]  # 320x240 rgb8 images, more than the heap has free
     print(libc.mallinfo2().hblks - before)
