@@ -34,8 +34,6 @@ and exit status ``WRITE_FAILED_EXIT``, which vs-run names.
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import errno
 import json
 import platform
@@ -48,6 +46,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import String
 
 from vs_interfaces.contract import IMAGE_TOPICS, LATCHED_TOPICS, TOPIC_TYPES
+from vs_interfaces.heap import return_large_blocks_to_the_os
 from vs_interfaces.mcap_core import McapSink
 from vs_interfaces.ros_main import SuiteNode, run
 
@@ -248,26 +247,6 @@ class RecorderNode(SuiteNode):
         if total:
             self.get_logger().warning(f"lost {total} messages (never received; by topic: {lost})")
         self._sink.close()
-
-
-#: glibc's mallopt parameter M_MMAP_THRESHOLD, and the size from which the recorder's blocks get their own mapping
-M_MMAP_THRESHOLD = -3
-MMAP_THRESHOLD_BYTES = 128 * 1024
-
-
-def return_large_blocks_to_the_os() -> bool:
-    """Give every allocation of ``MMAP_THRESHOLD_BYTES`` or more (an image message: 230 KB; a chunk's buffers) its own
-    mapping, returned to the OS when it is freed. glibc's default threshold rises to the largest block freed so
-    far (up to 32 MiB), after which such blocks come from the heap, whose freed space the process keeps: the
-    recorder's resident memory then sits higher and swings with every chunk. False where the C library is not
-    glibc (nothing changed)."""
-    name = ctypes.util.find_library("c")
-    try:
-        libc = ctypes.CDLL(name) if name else None
-    except OSError:
-        libc = None
-    mallopt = getattr(libc, "mallopt", None)
-    return bool(mallopt is not None and mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1)
 
 
 def main(args=None) -> int:

@@ -1,5 +1,6 @@
 """vs-record's heap setting: blocks of an image message's size get their own mapping, freed back to the OS."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -15,7 +16,7 @@ PROBE = textwrap.dedent(
     libc = ctypes.CDLL("libc.so.6")
     libc.mallinfo2.restype = MallInfo2
     if sys.argv[1] == "set":
-        from vs_bringup.recorder import return_large_blocks_to_the_os
+        from vs_interfaces.heap import return_large_blocks_to_the_os
         assert return_large_blocks_to_the_os()
     # a block larger than anything free in a new interpreter's heap, so it is mapped; freeing it raises
     # glibc's dynamic threshold to its size (a 300 kB one came from the heap in a fresh clone's .venv)
@@ -28,7 +29,9 @@ PROBE = textwrap.dedent(
 
 
 def _mapped_blocks_added(mode: str) -> int:
-    out = subprocess.run([sys.executable, "-c", PROBE, mode], capture_output=True, text=True, check=True)
+    # a clean environment: no MALLOC_* or GLIBC_TUNABLES of the test run's decide the allocator's behaviour
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}
+    out = subprocess.run([sys.executable, "-c", PROBE, mode], capture_output=True, text=True, check=True, env=env)
     return int(out.stdout.split()[-1])
 
 
