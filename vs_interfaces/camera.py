@@ -22,6 +22,8 @@ from numpy.typing import ArrayLike
 #: The distortion models this suite can render and project (CameraInfo.distortion_model).
 DISTORTION_MODELS = ("plumb_bob",)
 NO_DISTORTION = (0.0, 0.0, 0.0, 0.0, 0.0)
+#: The renderer's near clip plane [m]: nothing nearer the lens is drawn, nor moves in the image for the blur.
+NEAR_PLANE_M = 0.02
 
 
 def check_distortion(model: str, D: Sequence[float], what: str = "distortion") -> tuple[float, ...]:

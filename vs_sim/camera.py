@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 
-from vs_interfaces.camera import Pinhole, StereoRig
+from vs_interfaces.camera import NEAR_PLANE_M, Pinhole, StereoRig
 from vs_interfaces.se3 import as_se3
 
 #: Optical frame (z forward, y down) -> OpenGL camera frame (z backward, y up).
@@ -201,7 +201,7 @@ class StereoCamera:
         self,
         rig: StereoRig,
         *,
-        near: float = 0.02,
+        near: float = NEAR_PLANE_M,
         far: float = 30.0,
         lighting: Lighting = Lighting(),
         floor: PaintedFloor | None = None,

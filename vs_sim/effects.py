@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from vs_interfaces.camera import StereoRig
+from vs_interfaces.camera import NEAR_PLANE_M, StereoRig
 from vs_interfaces.contract import MARKER_BALLS
 from vs_interfaces.params import from_spec, spec_config
 from vs_interfaces.se3 import as_se3
@@ -111,14 +111,10 @@ class ImageEffects:
         return tuple(out)
 
 
-#: Nearest depth [m] at which a ball's image motion counts for the blur (the renderer's near plane)
-MOTION_MIN_DEPTH = 0.02
-
-
 def image_motion_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | None]]) -> tuple[float, np.ndarray]:
     """(longest image path [px], mean displacement first -> last [px, (du, dv)]) of the ball centres through
     the (ʷT_C, ʷT_M) poses, in order, in the left camera's ideal image; with no marker pose, of a point fixed
-    in the world 1 m in front of the last head pose. Only the balls in front of the camera (``MOTION_MIN_DEPTH``)
+    in the world 1 m in front of the last head pose. Only the balls in front of the camera (``NEAR_PLANE_M``)
     in every pose count, and each path is at most the image's diagonal (a smear as long as the image washes all
     of it out): a ball passing behind the lens has no image to smear, and none would ask for a kernel of
     millions of pixels. (0, 0) when no ball counts."""
@@ -131,9 +127,9 @@ def image_motion_px(rig: StereoRig, poses: Sequence[tuple[pin.SE3, pin.SE3 | Non
         opt = (as_se3(w_T_c) * pin.SE3(np.eye(3), rig.c_p_left)).inverse()
         pts = np.array([opt.act(x) for x in w_p])
         depths.append(pts[:, 2].copy())
-        pts[:, 2] = np.maximum(pts[:, 2], MOTION_MIN_DEPTH)
+        pts[:, 2] = np.maximum(pts[:, 2], NEAR_PLANE_M)
         tracks.append(cam.project(pts))
-    seen = np.all(np.array(depths) >= MOTION_MIN_DEPTH, axis=0)
+    seen = np.all(np.array(depths) >= NEAR_PLANE_M, axis=0)
     if not seen.any():
         return 0.0, np.zeros(2)
     tracks = np.array(tracks)[:, seen]  # (poses, points seen, 2)
