@@ -136,6 +136,27 @@ def hand_pose_error(rec: Recording) -> History:
     return History(common * 1e-9, {"e0_dpsi": psi_d - psi_a, "e0_psi_d": psi_d, "e0_psi": psi_a})
 
 
+#: an estimate "near the truth" (issue #28 item 2): within 5 mm (position) and 0.005 (ε) of it
+NEAR_POSITION_M = 0.005
+NEAR_EPS = 0.005
+
+
+def near_truth(t: np.ndarray, seen: np.ndarray, truth: np.ndarray) -> dict[str, Any]:
+    """How many frames' estimates ``seen`` (n, 6) lie near the ``truth`` (n, 6), both ᶜψ_M at times ``t`` [s]:
+    within ``NEAR_POSITION_M`` in position and ``NEAR_EPS`` in ε (Euclidean norms). Acquisition is the first
+    near frame; the fraction after it counts that frame and every later one."""
+    d = np.asarray(seen, float) - np.asarray(truth, float)
+    near = (np.linalg.norm(d[:, :3], axis=1) <= NEAR_POSITION_M) & (np.linalg.norm(d[:, 3:], axis=1) <= NEAR_EPS)
+    first = int(np.argmax(near)) if near.any() else None
+    return {
+        "position_m": NEAR_POSITION_M,
+        "eps": NEAR_EPS,
+        "fraction": round(float(np.mean(near)), 5) if len(near) else None,
+        "acquired_s": None if first is None else round(float(t[first] - t[0]), 6),
+        "fraction_after_acquisition": None if first is None else round(float(np.mean(near[first:])), 5),
+    }
+
+
 def recognition_error(rec: Recording) -> dict:
     s_e, est, fit, valid = rec.estimates()
     s_g, gt = rec.poses(TOPICS.gt_c_T_m)
@@ -163,6 +184,7 @@ def recognition_error(rec: Recording) -> dict:
         t = np.array([s_e[i] for i, _ in common], float) * 1e-9
         truth = np.array([se3_to_psi(gt[j]) for _, j in common])
         seen = np.array([se3_to_psi(est[i]) for i, _ in common])
+        out["near"] = near_truth(t, seen, truth)
         s_m, w_T_m = rec.poses(TOPICS.gt_w_T_m)
         t_move = None
         if len(s_m):

@@ -53,6 +53,26 @@ def test_figures_of_synthetic_run_are_exact(tmp_path):
     assert fig["settling"]["orientation_s"] == pytest.approx(first_settled * FRAME_NS * 1e-9, abs=1e-9)
     assert fig["recognition"]["position_error_mm"]["median"] == pytest.approx(4.0, abs=1e-6)
     assert fig["recognition"]["orientation_error_deg"]["max"] == pytest.approx(0.0, abs=1e-6)
+    assert fig["recognition"]["near"] == {"position_m": 0.005, "eps": 0.005, "fraction": 1.0, "acquired_s": 0.0,
+                                          "fraction_after_acquisition": 1.0}  # 4 mm off: near  # fmt: skip
+
+
+def test_near_truth_counts_from_the_first_near_frame():
+    """Acquisition is the first frame within 5 mm and 0.005; the fraction after it counts every later frame."""
+    from vs_analysis.metrics import near_truth
+
+    t = np.arange(6) / 30.0
+    truth = np.zeros((6, 6))
+    seen = np.zeros((6, 6))
+    seen[0, 0] = 0.050  # 50 mm off: not yet acquired
+    seen[1, 3] = 0.006  # ε 0.006 off: still not
+    seen[2, :3] = 0.0028  # |d| = 4.85 mm: near
+    seen[4, 2] = 0.0051  # 5.1 mm: a drop-out after acquisition
+    got = near_truth(t, seen, truth)
+    assert got["acquired_s"] == pytest.approx(2 / 30.0, abs=1e-6)
+    assert got["fraction"] == pytest.approx(3 / 6, abs=1e-5)
+    assert got["fraction_after_acquisition"] == pytest.approx(3 / 4, abs=1e-5)
+    assert near_truth(t, seen + 1.0, truth)["acquired_s"] is None
 
 
 def test_missing_topic_is_named(tmp_path):
