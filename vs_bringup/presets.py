@@ -8,7 +8,8 @@ make "the paper's method" or "the suite's method" (data only, no rclpy).
 * ``paper`` -- the paper's method as the paper states it: the plain 1-Step GA (``ga_preset: paper``) with its
   first population round the experiment's stated start pose (vs-recognition ``initial_population: start`` round
   the scenario's ``start_c_psi_m``: E1's and E2's ᶜψ_M(0) of Sec. 4.3, E3's derived from Eq. 15, 20 and 24 in
-  docs/DEVIATIONS.md), a servo that uses every estimate the GA gives, valid or not (``on_invalid: use``), the PD
+  docs/DEVIATIONS.md), a servo that holds the hand still until the GA's first valid estimate (``wait_for_valid``)
+  and from then on uses every estimate the GA gives, valid or not (``on_invalid: use``), the PD
   controller of Eq. 10-11 (``k_vp``, ``k_vo`` = ``PAPER_K_V``, tuned once on E1: docs/DEVIATIONS.md) with no
   goal/target feed-forward, and imperfect cameras (vs-sim ``realistic: true``).
 * ``paper_random_start`` -- ``paper`` with the GA's first population over the whole search box (the GA's
@@ -36,7 +37,13 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     },
     "paper": {
         "vs-recognition": {"ga_preset": "paper", "initial_population": "start"},
-        "vs-servo": {"on_invalid": "use", "feedforward": "none", "k_vp": PAPER_K_V, "k_vo": PAPER_K_V},
+        "vs-servo": {
+            "on_invalid": "use",
+            "wait_for_valid": True,
+            "feedforward": "none",
+            "k_vp": PAPER_K_V,
+            "k_vo": PAPER_K_V,
+        },
         "vs-sim": {"realistic": True},
     },
 }

@@ -33,7 +33,8 @@ Then the safety layer (``safety``): hand speed limit, null-space joint-limit avo
 limits; every scale multiplies the whole vector (the direction is kept).
 
 State machine of one cycle (non-latching: each cycle is judged on its own inputs):
-STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet) > HOLDING_LOST_TARGET (estimate
+STOPPED (a non-finite input or result; q̇_d = 0) > WAITING (no goal yet; with ``wait_for_valid``, no valid
+estimate yet since the start) > HOLDING_LOST_TARGET (estimate
 invalid or fitness below threshold -- only with ``on_invalid = "hold"``, the default -- or too old; q̇_d = 0)
 > LIMIT (a safety scale < 1 is active) > TRACKING.
 Losing the target, or stopping, forgets the previous estimate, so the first rate after a return is 0.
@@ -96,6 +97,7 @@ class ServoParams:
     rate_max_gap: float = from_spec()
     fitness_threshold: float = from_spec()
     on_invalid: str = from_spec()  #: "hold" | "use": what an invalid / low-fitness estimate does
+    wait_for_valid: bool = from_spec()  #: WAITING until the first valid estimate, then ``on_invalid``
     estimate_timeout: float = from_spec()
     singularity_slowdown: float = from_spec()
     singularity_stop: float = from_spec()
@@ -245,6 +247,7 @@ class ServoController:
     def __init__(self, params: ServoParams, jacobian_fn: Callable[[np.ndarray], np.ndarray] | None = None):
         self.params = params
         self.jacobian_fn = jacobian_fn
+        self.found = not params.wait_for_valid  #: a valid estimate has arrived (``wait_for_valid``)
         self.reset()
 
     def reset(self) -> None:
@@ -319,6 +322,11 @@ class ServoController:
         c_eps_err = quaternion_error(c_T_cd)
         errors = dict(position_error=c_r_err, orientation_error=c_eps_err)
 
+        if not self.found:
+            good = valid and (fitness is None or fitness >= p.fitness_threshold)
+            if not good:
+                return self.zero_result(StatusCode.WAITING, "no valid estimate yet (wait_for_valid)", **errors)
+            self.found = True
         reason = self.lost_reason(stamp_s, valid=valid, fitness=fitness, now_s=now_s)
         if reason:
             self.reset()

@@ -77,6 +77,13 @@ SPECS: tuple[ParamSpec, ...] = (
         choices=ON_INVALID,
     ),
     ParamSpec(
+        "wait_for_valid",
+        False,
+        "hold still (q_dot_d = 0, WAITING) until the first estimate that is valid and at or above "
+        "fitness_threshold, then servo as on_invalid says: the experiment starts once the recogniser has found "
+        "the target (the paper preset; the paper never shows an acquisition)",
+    ),
+    ParamSpec(
         "estimate_timeout",
         0.2,
         "an estimate older than this (sim time, stamp vs clock) counts as a lost target [s]",

@@ -21,6 +21,7 @@ def test_paper_preset_sets_every_node():
     s = sc.load("e2_dynamic", preset="paper", mff=False)
     assert [p["ga_preset"] for p in _params(s, "vs-recognition")] == ["paper"]
     assert [p["on_invalid"] for p in _params(s, "vs-servo")] == ["use"]
+    assert [p["wait_for_valid"] for p in _params(s, "vs-servo")] == [True]  # the run starts once the GA has found it
     assert [p["feedforward"] for p in _params(s, "vs-servo")] == ["none"]  # the paper's controller
     assert [p["realistic"] for p in _params(s, "vs-sim")] == [True]
     assert s["mff"] == "off" and s["_preset"] == "paper"

@@ -293,6 +293,21 @@ def test_on_invalid_use_servoes_on_an_invalid_estimate_like_the_paper(kw):
     assert stale.status == StatusCode.HOLDING_LOST_TARGET and "old" in stale.message
 
 
+def test_wait_for_valid_holds_until_the_first_valid_estimate_then_uses_every_one():
+    """wait_for_valid with on_invalid = "use" (the paper preset): WAITING with q_dot_d = 0 on invalid or
+    low-fitness estimates before the first valid one; from it on every estimate is servoed on, invalid ones too."""
+    goal = ConstantGoal(E1_GOAL).sample(0.0)
+    c_T_m, q, R, J = _inputs(E1_START_C_PSI_M)
+    ctrl = ServoController(params(on_invalid="use", wait_for_valid=True, fitness_threshold=0.5))
+    for valid, fitness in ((False, 0.9), (True, 0.3)):
+        r = ctrl.step(c_T_m, 0.0, goal, q, R, J, valid=valid, fitness=fitness)
+        assert r.status == StatusCode.WAITING and not np.any(r.q_dot_d) and "wait_for_valid" in r.message
+    assert ctrl.step(c_T_m, 0.0, goal, q, R, J, valid=True, fitness=0.8).status == StatusCode.TRACKING
+    after = ctrl.step(c_T_m, 0.0, goal, q, R, J, valid=False, fitness=0.1)
+    assert after.status == StatusCode.TRACKING and np.linalg.norm(after.q_dot_d) > 0
+    assert ServoController(params()).found  # off by default: nothing to wait for
+
+
 def test_params_are_validated():
     with pytest.raises(ValueError, match="on_invalid"):
         params(on_invalid="ignore")
