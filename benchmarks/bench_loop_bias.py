@@ -33,6 +33,7 @@ import numpy as np
 import yaml
 from builtin_interfaces.msg import Time
 
+from vs_analysis.metrics import near_truth
 from vs_bringup import scenario as sc
 from vs_interfaces.conversions import camera_infos_to_rig, stereo_camera_infos
 from vs_interfaces.provenance import LoadSampler, write_result
@@ -103,12 +104,14 @@ def run_variant(
                 {**rec_values, "initial_population": "start", "start_c_psi_m": truth0.round(6).tolist(), "seed": seed}
             )
             rec = Recogniser(rig, settings.ga, settings.fitness, settings.valid_threshold)
-            errs, offsets, fits, valid = [], [], [], []
+            errs, offsets, fits, valid, seen, truth = [], [], [], [], [], []
             for k in range(frames):
                 if k:
                     sim.advance_to_next_frame()
                     frame = sim.render_frame()
                 e = rec.step(frame.left, frame.right)
+                seen.append(np.asarray(e.psi, float))
+                truth.append(se3_to_psi(frame.c_T_m))
                 if k >= frames - tail:
                     errs.append((np.asarray(e.psi) - se3_to_psi(frame.c_T_m)) * SCALE)
                     # where a loop that nulls this estimate's error leaves the camera: ᶜᵈT_C = ᶜT̂_M ᶜT_M⁻¹
@@ -128,6 +131,9 @@ def run_variant(
                     "fitness_mean": round(float(np.mean(fits)), 4),
                     "valid_fraction": round(float(np.mean(valid)), 4),
                     "near_fraction": round(float(np.mean(near)), 4),
+                    # over every frame: the first near one (acquisition) and the share near from it on
+                    "near_all_frames": near_truth(np.arange(frames) / sim.config.camera_fps, np.array(seen),
+                                                  np.array(truth)),  # fmt: skip
                     "truth_c_psi_m": truth0.round(6).tolist(),
                 }
             )
@@ -227,7 +233,9 @@ def main() -> int:
                     print(
                         f"{preset:6s} {pose:6s} {variant:34s} x {m['x_mm']:+7.3f} y {m['y_mm']:+7.3f} "
                         f"z {m['z_mm']:+7.3f} mm  eps1 {m['eps1']:+.5f}  F {r['per_seed'][0]['fitness_mean']:.3f} "
-                        f"near {min(x['near_fraction'] for x in r['per_seed']):.2f} | hand offset x {h['x_mm']:+6.2f} "
+                        f"near {min(x['near_fraction'] for x in r['per_seed']):.2f} "
+                        f"acquired {sum(x['near_all_frames']['acquired_s'] is not None for x in r['per_seed'])}"
+                        f"/{len(r['per_seed'])} | hand offset x {h['x_mm']:+6.2f} "
                         f"y {h['y_mm']:+6.2f} z {h['z_mm']:+6.2f} mm",
                         flush=True,
                     )
