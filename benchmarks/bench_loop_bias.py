@@ -132,8 +132,9 @@ def run_variant(
                     "valid_fraction": round(float(np.mean(valid)), 4),
                     "near_fraction": round(float(np.mean(near)), 4),
                     # over every frame: the first near one (acquisition) and the share near from it on
-                    "near_all_frames": near_truth(np.arange(frames) / sim.config.camera_fps, np.array(seen),
-                                                  np.array(truth)),  # fmt: skip
+                    "near_all_frames": near_truth(
+                        np.arange(frames) / sim.config.camera_fps, np.array(seen), np.array(truth)
+                    ),
                     "truth_c_psi_m": truth0.round(6).tolist(),
                 }
             )
