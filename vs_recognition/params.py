@@ -219,8 +219,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec(
         "start_half_width",
-        [0.05, 0.05, 0.08, 0.1, 0.1, 0.1],
-        "half widths of the first population's box round start_c_psi_m [x, y, z (m), eps1, eps2, eps3]",
+        [0.02, 0.02, 0.032, 0.04, 0.04, 0.04],
+        "half widths of the first population's box round start_c_psi_m [x, y, z (m), eps1, eps2, eps3]: the stated "
+        "start known to about a ball's radius (25 mm) and 4.6 deg; from a wider start the plain GA can settle on a "
+        "false pose (benchmarks/results/paper_start_width_*.json)",
         1e-6,
         1.0,
         length=6,

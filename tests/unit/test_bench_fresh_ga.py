@@ -71,8 +71,9 @@ def test_a_box_around_the_truth_is_the_start_s_true_psi_plus_minus_the_half_widt
     psi = np.array([-0.02, 0.03, 0.95, 0.07, -0.12, 0.07])
     p = bench_fresh_ga.config_params("paper_box_near2", psi_to_se3(psi))
     assert "box_around_truth" not in p and "box_around_truth" in bench_fresh_ga.CONFIGS["paper_box_near2"]
-    np.testing.assert_allclose(p["box_min"], psi - [0.1, 0.1, 0.16, 0.2, 0.2, 0.2], atol=1e-6)
-    np.testing.assert_allclose(p["box_max"], psi + [0.1, 0.1, 0.16, 0.2, 0.2, 0.2], atol=1e-6)
+    twice = 2 * np.array(rec_params.DEFAULTS["start_half_width"])  # near2: twice the preset paper's half widths
+    np.testing.assert_allclose(p["box_min"], psi - twice, atol=1e-6)
+    np.testing.assert_allclose(p["box_max"], psi + twice, atol=1e-6)
     settings = rec_settings.build({**p, "seed": 1})  # a valid vs-recognition configuration
     np.testing.assert_allclose(settings.ga.box_min, p["box_min"])
     assert bench_fresh_ga.config_params("paper", pin.SE3.Identity()) == {"ga_preset": "paper"}
