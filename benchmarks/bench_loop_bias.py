@@ -34,6 +34,7 @@ import yaml
 from builtin_interfaces.msg import Time
 
 from vs_analysis.metrics import near_truth
+from vs_analysis.statistics import stat
 from vs_bringup import scenario as sc
 from vs_interfaces.conversions import camera_infos_to_rig, stereo_camera_infos
 from vs_interfaces.provenance import LoadSampler, write_result
@@ -48,6 +49,11 @@ from vs_sim.params import REALISTIC
 HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "loop_bias_isolate.json"
 CLOSED_RESULT = HERE / "results" / "loop_bias.json"
+STILL_RESULT = HERE / "results" / "paper_still.json"
+#: the paper preset's still-camera sweeps (issue #28 item 2): pose -> sweeps/NAME.yaml
+STILL_SWEEPS = {"0.9 m": "paper_still_0.9m", "1.3 m": "paper_still_1.3m"}
+STILL_RMS_MM = 5.0  #: the hand within 5 mm (RMS x, y, z) of where it started
+STILL_NEAR = 0.98  #: after acquisition, this share of frames with an estimate near the truth
 SWEEPS = {"0.9 m": "loop_bias_0.9m", "1.3 m": "loop_bias_1.3m"}  # sweeps/NAME.yaml, run into runs/sweeps/NAME/
 CLOSED_AXES = ("x", "y", "z")
 CLOSED_BOUND_MM = 1.0  #: mean true hand error per axis (issue #28 item 2)
@@ -169,8 +175,6 @@ def shifted_poses(poses: list[str], axis: str, shifts_mm: list[float]) -> list[s
 
 def closed_loop(sweeps_dir: Path) -> dict[str, Any]:
     """The two sweeps' runs per preset and pose: hand_error.mean_steady per axis over the seeds, and the goal."""
-    from vs_analysis.statistics import stat
-
     rows, commits = [], set()
     for pose, name in SWEEPS.items():
         doc = json.loads((sweeps_dir / name / "sweep.json").read_text())
@@ -192,6 +196,44 @@ def closed_loop(sweeps_dir: Path) -> dict[str, Any]:
     return {"sweeps": SWEEPS, "sweep_commits": sorted(commits), "bound_mm": CLOSED_BOUND_MM, "rows": rows}
 
 
+def _get(run: dict, dotted: str) -> Any:
+    v: Any = run
+    for k in dotted.split("."):
+        v = v.get(k) if isinstance(v, dict) else None
+    return v
+
+
+def still_camera(labelled: list[tuple[str, Path]]) -> dict[str, Any]:
+    """The paper preset's still-camera sweeps (``STILL_SWEEPS``), one directory per configuration (``label``: what
+    it changes): per pose the hand's RMS x, y, z, the estimates near the truth after acquisition, the runs that
+    never acquired, F̄ (whole run and steady window), over the seeds; each run against the goals."""
+    rows = []
+    for label, root in labelled:
+        for pose, name in STILL_SWEEPS.items():
+            path = root / name / "sweep.json"
+            if not path.exists():
+                continue
+            doc = json.loads(path.read_text())
+            runs = [r for r in doc["runs"] if not r.get("failure")]
+            row: dict[str, Any] = {"label": label, "pose": pose, "commit": doc["expected_commit"],
+                                   "seeds": [r["seed"] for r in runs]}  # fmt: skip
+            for ax in CLOSED_AXES:
+                row[f"rms_{ax}_mm"] = stat([_get(r, f"hand_error.rms_whole.{ax}") for r in runs], 3)
+            after = [_get(r, "recognition.near.fraction_after_acquisition") for r in runs]
+            row["near_after_acquisition"] = stat(after, 4)
+            row["acquired_s"] = stat([_get(r, "recognition.near.acquired_s") for r in runs], 3)
+            row["fitness_mean"] = stat([r.get("fitness_mean") for r in runs], 4)
+            row["fitness_mean_steady"] = stat([r.get("fitness_mean_steady") for r in runs], 4)
+            row["invalid_fraction"] = stat([_get(r, "estimates.invalid_fraction") for r in runs], 4)
+            row["runs_within_goals"] = sum(
+                all((_get(r, f"hand_error.rms_whole.{ax}") or np.inf) <= STILL_RMS_MM for ax in CLOSED_AXES)
+                and (a or 0.0) >= STILL_NEAR
+                for r, a in zip(runs, after)
+            )
+            rows.append(row)
+    return {"sweeps": STILL_SWEEPS, "rms_bound_mm": STILL_RMS_MM, "near_bound": STILL_NEAR, "rows": rows}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=3)
@@ -209,7 +251,21 @@ def main() -> int:
     ap.add_argument("--shift", nargs=2, metavar=("AXIS", "MM,MM,..."), default=None,
                     help="each pose moved along x|y|z of Σ_C by these millimetres (sub-pixel phases)")  # fmt: skip
     ap.add_argument("--sweeps-dir", type=Path, default=HERE.parent / "runs" / "sweeps")
+    ap.add_argument("--still", nargs="+", metavar="LABEL=DIR", default=None,
+                    help="gather the paper_still sweeps under each DIR (one configuration each)")  # fmt: skip
     a = ap.parse_args()
+    if a.still:
+        labelled = [(kv.split("=", 1)[0], Path(kv.split("=", 1)[1])) for kv in a.still]
+        with LoadSampler() as load:
+            figures = still_camera(labelled)
+        for r in figures["rows"]:
+            rms = "  ".join(f"{ax} {r[f'rms_{ax}_mm']['mean']:.2f}" for ax in CLOSED_AXES)
+            print(f"{r['label']:28s} {r['pose']:6s} RMS {rms} mm  near after acq {r['near_after_acquisition']['mean']} "
+                  f"(never acquired {r['near_after_acquisition']['missing']})  F {r['fitness_mean']['mean']}  "
+                  f"within goals {r['runs_within_goals']}/{len(r['seeds'])}")  # fmt: skip
+        write_result(STILL_RESULT, figures, load=load, command=sys.argv)
+        print(f"wrote {STILL_RESULT}")
+        return 0
     if a.closed_loop:
         with LoadSampler() as load:
             figures = closed_loop(a.sweeps_dir)
