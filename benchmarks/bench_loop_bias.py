@@ -74,6 +74,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "loop": {},
     "no crop (whole image drawn)": {"_no_crop": True},
     "flat light (ambient only)": {"_flat_light": True},
+    "supersampled x3 (pixel-area integration)": {"_supersample": 3},
+    "ideal, supersampled x3": {"realistic": False, "_supersample": 3},
     "floor tiled (no crop)": {"render_floor": "tiled"},
     "no rods": {"render_rods": False},
     "no gravity": {"gravity": False},
@@ -97,6 +99,8 @@ def run_variant(
     sim = Simulator(sim_settings.config)
     if VARIANTS[variant].get("_no_crop"):
         sim.stereo.bounds = None  # TinyRenderer draws each whole image, not the rectangle round marker and arm
+    if VARIANTS[variant].get("_supersample"):
+        sim.stereo.supersample = int(VARIANTS[variant]["_supersample"])
     if VARIANTS[variant].get("_flat_light"):
         sim.stereo.lighting = Lighting(ambient=1.0, diffuse=0.0)  # no shading across a ball
     try:

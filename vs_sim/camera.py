@@ -215,6 +215,9 @@ class StereoCamera:
         #: () -> [(points (k, 3) in Σ_W, radius), ...]: hulls (grown by the radius) that hold every body the
         #: cameras can see (the painted floor aside), or None: then each image is drawn whole (``render_ideal``)
         self.bounds: Callable[[], Sequence[tuple[np.ndarray, float]]] | None = None
+        #: draw the bounded rectangle at this many samples per pixel and axis, averaged over each pixel (1: one ray
+        #: per pixel centre, TinyRenderer's own sampling)
+        self.supersample = 1
         if floor is not None:
             floor.shade(pin.SE3.Identity(), lighting)  # refuses a lighting it cannot paint, here and not mid-run
         self._maps = None
@@ -269,8 +272,9 @@ class StereoCamera:
         if rect:  # inside it, what TinyRenderer drew, and the floor where it is nearer or nothing is drawn
             u0, v0, u1, v1 = rect
             sub = Pinhole(u1 - u0, v1 - v0, cam.fx, cam.fy, cam.cx - u0, cam.cy - v0)
-            proj = _column_major(gl_projection(sub, self.near, self.far))
-            rgba, depth = self._draw_rgba(client, w_T_opt, sub, proj)
+            rgba, depth = self._draw_supersampled(client, w_T_opt, sub) if self.supersample > 1 else (
+                self._draw_rgba(client, w_T_opt, sub, _column_major(gl_projection(sub, self.near, self.far)))
+            )  # fmt: skip
             region = rgb[v0:v1, u0:u1]
             region[...] = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)  # (OpenCV's channel copy: numpy's is 20x slower)
             rows = np.flatnonzero(first[v0:v1] < end[v0:v1])  # the floor's rows are one run
@@ -287,6 +291,19 @@ class StereoCamera:
                 band = region[r0:r1]
                 cv2.copyTo(np.broadcast_to(shade, band.shape), nearer.view(np.uint8), band)  # band[nearer] = shade
         return rgb
+
+    def _draw_supersampled(self, client: int, w_T_opt: pin.SE3, sub: Pinhole) -> tuple[np.ndarray, np.ndarray]:
+        """``_draw_rgba`` of ``sub`` drawn at ``supersample`` times its resolution and averaged over each pixel's
+        area (a sensor integrates the light over its pixel; TinyRenderer samples one ray per pixel centre). A
+        fine pixel j's centre lies at (j + 1/2) / s - 1/2 in ``sub``'s pixels, so c' = s (c + 1/2) - 1/2. Depth:
+        the nearest of each pixel's samples (a pixel shows a body if any of its samples does)."""
+        k = self.supersample
+        fine = Pinhole(sub.width * k, sub.height * k, sub.fx * k, sub.fy * k,
+                       k * (sub.cx + 0.5) - 0.5, k * (sub.cy + 0.5) - 0.5)  # fmt: skip
+        rgba, depth = self._draw_rgba(client, w_T_opt, fine, _column_major(gl_projection(fine, self.near, self.far)))
+        rgba = cv2.resize(rgba, (sub.width, sub.height), interpolation=cv2.INTER_AREA)
+        depth = depth.reshape(sub.height, k, sub.width, k).min(axis=(1, 3))
+        return rgba, depth
 
     def _background(self, first: np.ndarray, end: np.ndarray, shade: np.ndarray) -> np.ndarray:
         """The image with nothing drawn: TinyRenderer's white with the floor's ``shade`` on the row spans [first,

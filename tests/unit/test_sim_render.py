@@ -421,3 +421,36 @@ def test_rods_render_their_true_width():
     true = 2 * MARKER_ROD_RADIUS * rig.camera.fx / 1.0
     assert abs(widths["mesh"] - true) < 0.3, (widths, true)
     assert widths["pybullet"] - true > 1.0, (widths, true)
+
+
+def test_supersampled_render_averages_each_pixel_s_area_and_keeps_the_balls_in_place():
+    """``StereoCamera.supersample`` 3 (bench_loop_bias's pixel-area variant): the marker's edge pixels take
+    values between ball and background, and each ball's colour-weighted centre stays where the one-ray render
+    puts it (the fine camera's principal point is the area-average's own)."""
+    from vs_sim.core import SimConfig, Simulator
+    from vs_sim.scene import set_body_pose
+
+    sim = Simulator(SimConfig())
+    try:
+        client, stereo = sim.world.client, sim.stereo
+        w_T_c = sim.world.w_T_c()
+        set_body_pose(client, sim.world.marker, w_T_c * psi_to_se3(E1_START_C_PSI_M))
+        one, _ = stereo.render(client, w_T_c)
+        stereo.supersample = 3
+        area, _ = stereo.render(client, w_T_c)
+        for ch in range(3):  # red, green, blue balls: their channel's excess over the other two
+            others = [c for c in range(3) if c != ch]
+            excess = [
+                np.clip(img[..., ch].astype(float) - img[..., others].max(axis=2), 0, None) for img in (one, area)
+            ]
+            centres = []
+            for m in excess:
+                v, u = np.indices(m.shape)
+                centres.append(np.array([(u * m).sum(), (v * m).sum()]) / m.sum())
+            assert np.linalg.norm(centres[0] - centres[1]) < 0.15, centres  # k c would be 1/3 px off per axis
+            assert abs(excess[1].sum() / excess[0].sum() - 1.0) < 0.05  # the ball's light kept, spread over its edge
+            top = excess[0].max()
+            partial = [int(np.sum((m > 0.1 * top) & (m < 0.5 * top))) for m in excess]
+            assert partial[1] > 1.5 * partial[0], partial  # edge pixels partly covered: between ball and background
+    finally:
+        sim.close()
