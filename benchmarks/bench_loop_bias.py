@@ -4,6 +4,14 @@
     .venv/bin/python benchmarks/bench_loop_bias.py --quick    # one seed, fewer frames (a smoke run, no JSON)
     .venv/bin/python benchmarks/bench_loop_bias.py --seeds 1 --poses "1.3 m" --variants ideal loop \
         --shift y 0,0.35,0.7,1.05,1.4,1.75,2.1,2.45 --out benchmarks/results/loop_bias_phase.json
+    .venv/bin/python benchmarks/bench_loop_bias.py --presets suite --seeds 1 --poses "1.3 m" --variants ideal \
+        "ideal, supersampled x3" loop "supersampled x3 (pixel-area integration)" \
+        --shift y 0,0.35,0.7,1.05,1.4,1.75,2.1,2.45 --out benchmarks/results/loop_bias_phase_supersampled.json
+    .venv/bin/python benchmarks/bench_loop_bias.py --presets paper --variants loop --seeds 40 --frames 150 \
+        --tail 100 --rec-set "start_half_width=[0.05,0.05,0.08,0.1,0.1,0.1]" \
+        --out benchmarks/results/paper_start_width_x1.json     # (and [0.02,...,0.04] -> paper_start_width_x04.json)
+    .venv/bin/vs-run sweep sweeps/paper_still_0.9m.yaml --jobs 2 --out DIR   # and paper_still_1.3m, per configuration
+    .venv/bin/python benchmarks/bench_loop_bias.py --still LABEL=DIR ...    # -> benchmarks/results/paper_still.json
     .venv/bin/vs-run sweep sweeps/loop_bias_0.9m.yaml --jobs 2
     .venv/bin/vs-run sweep sweeps/loop_bias_1.3m.yaml --jobs 2
     .venv/bin/python benchmarks/bench_loop_bias.py --closed-loop   # the two sweeps -> benchmarks/results/loop_bias.json
