@@ -348,6 +348,13 @@ def declare_parameters(node, specs, defaults: dict | None = None) -> dict:
     return values
 
 
+def given_parameter_names(node) -> set[str]:
+    """The names of the parameters the node was started with (``--ros-args -p`` / ``--params-file``: rclpy's
+    overrides), as opposed to those that took their declared default: a preset that fills in parameters
+    (vs-sim ``realistic``, ``rig``) must not overwrite a value given explicitly, even one equal to the default."""
+    return set(node._parameter_overrides)  # rclpy keeps no public copy of the start-up overrides
+
+
 def wait_publishers_matched(
     node,
     publishers,

@@ -57,7 +57,15 @@ from vs_interfaces.conversions import (
     stereo_camera_infos,
 )
 from vs_interfaces.plausibility import check_frame_id, check_marker_in_world, check_stamp_not_negative
-from vs_interfaces.ros_main import Deadline, NodeHealth, SuiteNode, declare_parameters, run, unmatched_publishers
+from vs_interfaces.ros_main import (
+    Deadline,
+    NodeHealth,
+    SuiteNode,
+    declare_parameters,
+    given_parameter_names,
+    run,
+    unmatched_publishers,
+)
 from vs_interfaces.tf_ros import RobotTfPublisher, frustum_markers
 from vs_interfaces.tf_tree import UrdfTree, arm_static_transforms, marker_true_transform
 
@@ -89,7 +97,8 @@ class SimNode(SuiteNode):
     def __init__(self):
         super().__init__(NODE_NAME)
         values = declare_parameters(self, SPECS, settings.node_defaults())  # read-only: read once, here
-        self.settings = s = settings.build(values)  # ValueError -> "refusing to start", exit code 2
+        # ValueError -> "refusing to start", exit code 2
+        self.settings = s = settings.build(values, given=given_parameter_names(self))
         self.sim = Simulator(s.config)
         self.lockstep = s.config.clock_mode == "lockstep"
         self.topic_marker = s.marker_source == "topic"

@@ -24,7 +24,7 @@ CLOCK_MODES = ("lockstep", "realtime")
 FLOOR_MODES = ("painted", "tiled", "box")
 HIDE_TARGETS = ("marker", "red", "green", "blue")
 RIG_MODELS = ("ideal", "paper")
-#: What ``rig:=paper`` switches on, for each rig_* parameter left at its default (sources in vs_sim/README.md).
+#: What ``rig:=paper`` switches on, for each rig_* parameter not given at start (sources in vs_sim/README.md).
 RIG_PAPER: dict[str, Any] = {
     "rig_stereo_error": (0.001, -0.0005, 0.0, 0.0, 0.003, 0.001),  # 1 mm, 0.2 deg: a hand calibration
     "rig_focal_error": 0.005,  # 0.5 % of f: a zoom lens at its wide stop
@@ -35,7 +35,7 @@ RIG_PAPER: dict[str, Any] = {
     "rig_encoder_resolution": 1e-4,  # not given for the PA-10: an assumed 16-bit count after the gear
 }
 
-#: What ``realistic:=true`` switches on, for each parameter left at its default (sources in vs_sim/README.md).
+#: What ``realistic:=true`` switches on, for each parameter not given at start (sources in vs_sim/README.md).
 REALISTIC: dict[str, Any] = {
     "exposure_time": 1.0 / 60.0,  # NTSC camcorder in auto mode: one field
     "image_noise_std": 2.0,  # read noise [grey levels]
@@ -181,8 +181,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "realistic",
         False,
-        "camera realism preset: every camera imperfection below that is left at its "
-        f"default is switched on with its realistic value: exposure_time {REALISTIC['exposure_time']:.4g} s, "
+        "camera realism preset: every camera imperfection below that is not given at "
+        f"start is switched on with its realistic value: exposure_time {REALISTIC['exposure_time']:.4g} s, "
         f"image_noise_std {REALISTIC['image_noise_std']:g}, shot_noise {REALISTIC['shot_noise']:g}, "
         f"distortion_coeffs {list(REALISTIC['distortion_coeffs'])}, right_camera_gain "
         f"{list(REALISTIC['right_camera_gain'])}, brightness_amplitude {REALISTIC['brightness_amplitude']:g}",
@@ -265,7 +265,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "rig",
         "ideal",
-        "ideal: the nominal rig; paper: every rig_* parameter left at its default takes its RIG_PAPER value "
+        "ideal: the nominal rig; paper: every rig_* parameter not given at start takes its RIG_PAPER value "
         "(vs_sim/README.md gives each value's source)",
         choices=RIG_MODELS,
     ),

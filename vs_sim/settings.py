@@ -10,7 +10,7 @@ and the node-level settings. Every refusal is a ``ValueError`` whose message sta
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +22,7 @@ from vs_interfaces.se3 import quat_xyzw_to_se3
 
 from .core import SimConfig, marker_pose_from_start
 from .effects import ImageEffects, MotionBlur
-from .params import DEFAULTS, REALISTIC, RIG_PAPER, SPECS
+from .params import REALISTIC, RIG_PAPER, SPECS
 from .rig import RigConfig
 
 
@@ -48,18 +48,19 @@ def node_defaults() -> dict[str, Any]:
     return {"velocity_limits": urdf_arm().velocity_limits.tolist()}
 
 
-def build(values: Mapping[str, Any]) -> Settings:
+def build(values: Mapping[str, Any], given: Collection[str] | None = None) -> Settings:
     """The node's settings from its parameter values (missing ones take their defaults); ``ValueError``
-    "parameter <name> ..." for a bad value or combination."""
+    "parameter <name> ..." for a bad value or combination. ``realistic`` and ``rig:=paper`` fill in each of
+    their parameters that was not ``given`` (the names set at start; default: the keys of ``values``), so a value
+    given explicitly wins even when it equals the default (``rig_mount_frequency:=0.0``: a rigid mount)."""
     v = resolve(SPECS, values)
+    explicit = set(values) if given is None else set(given)
     for switched, preset in ((v["realistic"], REALISTIC), (v["rig"] == "paper", RIG_PAPER)):
         if not switched:
             continue
         for name, value in preset.items():
-            tuple_valued = isinstance(value, tuple)
-            at_default = list(v[name]) == list(DEFAULTS[name]) if tuple_valued else v[name] == DEFAULTS[name]
-            if at_default:
-                v[name] = list(value) if tuple_valued else value
+            if name not in explicit:
+                v[name] = list(value) if isinstance(value, tuple) else value
     with parameter_errors():
         effects = ImageEffects(
             **spec_kwargs(ImageEffects, v), camera_gains=((1.0, 1.0, 1.0), tuple(v["right_camera_gain"]))

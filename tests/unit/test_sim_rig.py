@@ -35,12 +35,19 @@ def test_every_effect_is_off_by_default():
     assert build({}).config.rig == rig
 
 
-def test_rig_paper_switches_on_what_is_left_at_its_default():
+def test_rig_paper_switches_on_what_is_not_given():
     cfg = build({"rig": "paper", "rig_focal_error": 0.02}).config.rig
     assert cfg.focal_error == 0.02  # set: kept
     assert cfg.mount_frequency == RIG_PAPER["rig_mount_frequency"] and cfg.interlace
     assert cfg.stereo_error == RIG_PAPER["rig_stereo_error"]
     assert DEFAULTS["rig"] == "ideal"
+    # a value given equal to the default is still given: a rigid mount on the paper rig
+    assert DEFAULTS["rig_mount_frequency"] == 0.0
+    assert build({"rig": "paper", "rig_mount_frequency": 0.0}).config.rig.mount_frequency == 0.0
+    # the node passes every declared value and names the given ones
+    every = {**DEFAULTS, "rig": "paper"}
+    assert build(every, given={"rig"}).config.rig.mount_frequency == RIG_PAPER["rig_mount_frequency"]
+    assert build(every, given={"rig", "rig_mount_frequency"}).config.rig.mount_frequency == 0.0
 
 
 def test_encoder_counts():
@@ -211,3 +218,29 @@ def test_a_restored_simulator_with_a_soft_mount_steps_on_as_the_original(tmp_pat
     finally:
         a.close()
         b.close()
+
+
+def test_the_node_names_the_parameters_it_was_started_with():
+    """vs-sim's node hands ``build`` the names given at start (rclpy's overrides): ``-p rig:=paper -p
+    rig_mount_frequency:=0.0`` is the paper rig with a rigid mount, though 0.0 is the parameter's default."""
+    import rclpy
+
+    from vs_interfaces.ros_main import declare_parameters, given_parameter_names
+    from vs_sim.params import SPECS
+    from vs_sim.settings import node_defaults
+
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "-p", "rig:=paper", "-p", "rig_mount_frequency:=0.0"])
+    try:
+        node = rclpy.create_node("rig_params_probe", context=ctx)
+        try:
+            values = declare_parameters(node, SPECS, node_defaults())
+            given = given_parameter_names(node)
+            assert given == {"rig", "rig_mount_frequency"}
+            rig = build(values, given=given).config.rig
+            assert rig.mount_frequency == 0.0 and rig.interlace  # given: kept; not given: the paper rig's
+            assert build(values, given={"rig"}).config.rig.mount_frequency == RIG_PAPER["rig_mount_frequency"]
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
