@@ -13,7 +13,7 @@ set:
   nodes.servo.params.sinusoid_period: 60.0
   goal.period: 60.0
 grid:
-  nodes.sim.params.rig_mount_frequency: [0.0, 12.0, 16.0, 20.0, 24.0, 32.0, 48.0]
+  nodes.sim.params.rig_mount_frequency: [0.0, 8.0, 16.0, 20.0, 24.0, 32.0]
   nodes.sim.params.rig_mount_damping: [0.05, 0.2]
-seeds: [1]
+seeds: [1, 2]
 report: [fitness_mean, estimates.invalid_fraction, hand_error.rms_whole.x, hand_error.rms_whole.y, hand_error.rms_whole.z, hand_error.rms_whole.eps1, hand_error.rms_whole.eps2, hand_error.rms_whole.eps3]
