@@ -2,6 +2,7 @@
 order, a re-published frame played once, the topics of each frame in their order), its errors, the recogniser's
 parameters from the run metadata with --set overrides, and the side-by-side rows."""
 
+import functools
 import json
 
 import numpy as np
@@ -21,6 +22,7 @@ EVAL = (TOPICS.gt_w_T_c, TOPICS.gt_w_T_m, TOPICS.gt_c_T_m, TOPICS.servo_active_g
 NOT_PLAYED = (TOPICS.pose_estimate, TOPICS.joint_command)
 
 
+@functools.cache  # the same bytes for the recording and the comparison: rclpy leaves CDR padding uninitialised
 def _info(ns: int, frame_id: str) -> bytes:
     m = CameraInfo()
     m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
