@@ -41,7 +41,8 @@ import numpy as np
 import yaml
 from builtin_interfaces.msg import Time
 
-from vs_analysis.metrics import near_truth
+from vs_analysis.metrics import near_mask, near_truth
+from vs_analysis.runs import figure_at
 from vs_analysis.statistics import stat
 from vs_bringup import scenario as sc
 from vs_interfaces.conversions import camera_infos_to_rig, stereo_camera_infos
@@ -73,8 +74,6 @@ POSES: dict[str, tuple[str, list[float]]] = {
     "1.3 m": ("e2_dynamic", [0.0, 0.070, 1.300, 0.0, 0.0, 0.0]),
 }
 PRESETS = ("suite", "paper")
-#: an estimate "near the truth" (issue #28 item 2): within 5 mm (position) and 0.005 (ε) of it
-NEAR_MM, NEAR_EPS = 5.0, 0.005
 #: variant -> vs-sim parameters over the loop's (the preset's realistic cameras): one change each; "ideal" turns
 #: every realistic effect off, and "ideal + X" turns one back on; ``_no_crop``: the renderer's crop off;
 #: ``_flat_light``: ambient light only
@@ -131,15 +130,13 @@ def run_variant(
                 seen.append(np.asarray(e.psi, float))
                 truth.append(se3_to_psi(frame.c_T_m))
                 if k >= frames - tail:
-                    errs.append((np.asarray(e.psi) - se3_to_psi(frame.c_T_m)) * SCALE)
+                    errs.append((seen[-1] - truth[-1]) * SCALE)
                     # where a loop that nulls this estimate's error leaves the camera: ᶜᵈT_C = ᶜT̂_M ᶜT_M⁻¹
                     offsets.append(se3_to_psi(psi_to_se3(e.psi) * frame.c_T_m.inverse()) * SCALE)
                     fits.append(e.fitness)
                     valid.append(e.valid)
             errs_a = np.array(errs)
-            near = (np.linalg.norm(errs_a[:, :3], axis=1) <= NEAR_MM) & (
-                np.linalg.norm(errs_a[:, 3:], axis=1) <= NEAR_EPS
-            )
+            near = near_mask(np.array(seen[-tail:]), np.array(truth[-tail:]))  # over the tail
             per_seed.append(
                 {
                     "seed": seed,
@@ -208,13 +205,6 @@ def closed_loop(sweeps_dir: Path) -> dict[str, Any]:
     return {"sweeps": SWEEPS, "sweep_commits": sorted(commits), "bound_mm": CLOSED_BOUND_MM, "rows": rows}
 
 
-def _get(run: dict, dotted: str) -> Any:
-    v: Any = run
-    for k in dotted.split("."):
-        v = v.get(k) if isinstance(v, dict) else None
-    return v
-
-
 def still_camera(labelled: list[tuple[str, Path]]) -> dict[str, Any]:
     """The paper preset's still-camera sweeps (``STILL_SWEEPS``), one directory per configuration (``label``: what
     it changes): per pose the hand's RMS x, y, z, the estimates near the truth after acquisition, the runs that
@@ -230,15 +220,15 @@ def still_camera(labelled: list[tuple[str, Path]]) -> dict[str, Any]:
             row: dict[str, Any] = {"label": label, "pose": pose, "commit": doc["expected_commit"],
                                    "seeds": [r["seed"] for r in runs]}  # fmt: skip
             for ax in CLOSED_AXES:
-                row[f"rms_{ax}_mm"] = stat([_get(r, f"hand_error.rms_whole.{ax}") for r in runs], 3)
-            after = [_get(r, "recognition.near.fraction_after_acquisition") for r in runs]
+                row[f"rms_{ax}_mm"] = stat([figure_at(r, f"hand_error.rms_whole.{ax}") for r in runs], 3)
+            after = [figure_at(r, "recognition.near.fraction_after_acquisition") for r in runs]
             row["near_after_acquisition"] = stat(after, 4)
-            row["acquired_s"] = stat([_get(r, "recognition.near.acquired_s") for r in runs], 3)
+            row["acquired_s"] = stat([figure_at(r, "recognition.near.acquired_s") for r in runs], 3)
             row["fitness_mean"] = stat([r.get("fitness_mean") for r in runs], 4)
             row["fitness_mean_steady"] = stat([r.get("fitness_mean_steady") for r in runs], 4)
-            row["invalid_fraction"] = stat([_get(r, "estimates.invalid_fraction") for r in runs], 4)
+            row["invalid_fraction"] = stat([figure_at(r, "estimates.invalid_fraction") for r in runs], 4)
             row["runs_within_goals"] = sum(
-                all((_get(r, f"hand_error.rms_whole.{ax}") or np.inf) <= STILL_RMS_MM for ax in CLOSED_AXES)
+                all((figure_at(r, f"hand_error.rms_whole.{ax}") or np.inf) <= STILL_RMS_MM for ax in CLOSED_AXES)
                 and (a or 0.0) >= STILL_NEAR
                 for r, a in zip(runs, after)
             )

@@ -141,12 +141,17 @@ NEAR_POSITION_M = 0.005
 NEAR_EPS = 0.005
 
 
-def near_truth(t: np.ndarray, seen: np.ndarray, truth: np.ndarray) -> dict[str, Any]:
-    """How many frames' estimates ``seen`` (n, 6) lie near the ``truth`` (n, 6), both ᶜψ_M at times ``t`` [s]:
-    within ``NEAR_POSITION_M`` in position and ``NEAR_EPS`` in ε (Euclidean norms). Acquisition is the first
-    near frame; the fraction after it counts that frame and every later one."""
+def near_mask(seen: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Per frame, whether the estimate ``seen`` (n, 6) lies near the ``truth`` (n, 6), both ᶜψ_M: within
+    ``NEAR_POSITION_M`` in position and ``NEAR_EPS`` in ε (Euclidean norms)."""
     d = np.asarray(seen, float) - np.asarray(truth, float)
-    near = (np.linalg.norm(d[:, :3], axis=1) <= NEAR_POSITION_M) & (np.linalg.norm(d[:, 3:], axis=1) <= NEAR_EPS)
+    return (np.linalg.norm(d[:, :3], axis=1) <= NEAR_POSITION_M) & (np.linalg.norm(d[:, 3:], axis=1) <= NEAR_EPS)
+
+
+def near_truth(t: np.ndarray, seen: np.ndarray, truth: np.ndarray) -> dict[str, Any]:
+    """How many frames' estimates lie near the truth (``near_mask``), the frames at times ``t`` [s].
+    Acquisition is the first near frame; the fraction after it counts that frame and every later one."""
+    near = near_mask(seen, truth)
     first = int(np.argmax(near)) if near.any() else None
     return {
         "position_m": NEAR_POSITION_M,
