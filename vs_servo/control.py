@@ -260,13 +260,20 @@ class ServoController:
         msg = STATUS_TEXT[status] + (f": {detail}" if detail else "")
         return ServoResult(np.zeros(N_JOINTS), status, msg, **kw)
 
+    def invalid_reason(self, *, valid: bool, fitness: float | None) -> str:
+        """Why the estimate is not a valid one (flagged invalid, or below ``fitness_threshold``); "" if it is."""
+        if not valid:
+            return "the estimate is flagged invalid"
+        if fitness is not None and fitness < self.params.fitness_threshold:
+            return f"fitness {fitness:.3f} < threshold {self.params.fitness_threshold:.3f}"
+        return ""
+
     def lost_reason(self, stamp_s: float, *, valid: bool, fitness: float | None, now_s: float | None) -> str:
         p = self.params
         if p.on_invalid == "hold":  # "use": the paper's servo takes every estimate the GA gives
-            if not valid:
-                return "the estimate is flagged invalid"
-            if fitness is not None and fitness < p.fitness_threshold:
-                return f"fitness {fitness:.3f} < threshold {p.fitness_threshold:.3f}"
+            invalid = self.invalid_reason(valid=valid, fitness=fitness)
+            if invalid:
+                return invalid
         if now_s is not None and now_s - stamp_s > p.estimate_timeout:
             return f"the estimate is {now_s - stamp_s:.3f} s old (> {p.estimate_timeout:g} s)"
         return ""
@@ -323,8 +330,7 @@ class ServoController:
         errors = dict(position_error=c_r_err, orientation_error=c_eps_err)
 
         if not self.found:
-            good = valid and (fitness is None or fitness >= p.fitness_threshold)
-            if not good:
+            if self.invalid_reason(valid=valid, fitness=fitness):
                 return self.zero_result(StatusCode.WAITING, "no valid estimate yet (wait_for_valid)", **errors)
             self.found = True
         reason = self.lost_reason(stamp_s, valid=valid, fitness=fitness, now_s=now_s)
